@@ -1,0 +1,81 @@
+cmake_minimum_required(VERSION 3.22)
+project(lightbake VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(LIGHTBAKE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(LIGHTBAKE_BUILD_BENCH "Build the benchmarks" OFF)
+set(LIGHTBAKE_SANITIZE "" CACHE STRING "Sanitizers to enable, e.g. address,undefined")
+
+if(LIGHTBAKE_SANITIZE)
+  add_compile_options(-fsanitize=${LIGHTBAKE_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${LIGHTBAKE_SANITIZE})
+endif()
+
+find_package(glm REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+
+include(GNUInstallDirs)
+
+add_library(lightbake STATIC
+  src/core/error.cpp
+  src/core/file_util.cpp
+  src/core/image.cpp
+  src/io/gltf_document.cpp
+  src/io/gltf_import.cpp
+  src/io/gltf_export.cpp
+  src/io/obj_import.cpp
+  src/io/scene_load.cpp
+  src/io/surfaces.cpp
+  src/io/inspect.cpp
+)
+add_library(lightbake::lightbake ALIAS lightbake)
+target_include_directories(lightbake
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(lightbake PRIVATE -Wall -Wextra)
+target_link_libraries(lightbake
+  PUBLIC glm::glm
+  PRIVATE nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader
+          fmt::fmt TBB::tbb PkgConfig::STB)
+set_target_properties(lightbake PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_executable(lightbake_cli app/main.cpp)
+set_target_properties(lightbake_cli PROPERTIES OUTPUT_NAME lightbake)
+target_compile_options(lightbake_cli PRIVATE -Wall -Wextra)
+target_link_libraries(lightbake_cli PRIVATE lightbake CLI11::CLI11 fmt::fmt)
+
+# Installed package: find_package(lightbake) then link lightbake::lightbake.
+install(TARGETS lightbake lightbake_cli EXPORT lightbakeTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/lightbake DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT lightbakeTargets NAMESPACE lightbake::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lightbake)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/lightbakeConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/lightbakeConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lightbake)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/lightbakeConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/lightbakeConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/lightbakeConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lightbake)
+
+if(LIGHTBAKE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

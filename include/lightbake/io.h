@@ -1,0 +1,49 @@
+// Reading scenes (glTF 2.0, OBJ + MTL) and writing them back as glTF with light-map UVs and
+// light maps.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <lightbake/scene.h>
+
+namespace lightbake {
+
+// Loads a .gltf, .glb or .obj file into world space. Throws lightbake::Error, naming the file,
+// the element and the problem, for anything malformed; never crashes on untrusted input.
+// Recoverable problems (a missing texture, points and lines, degenerate triangles) are recorded
+// in Scene::warnings and Scene::stats instead.
+Scene loadScene(const std::filesystem::path& path);
+
+// Light-map UVs to add as TEXCOORD_1: one UV per triangle corner, in [0,1] of the page the
+// triangle lies on. Corners of one source vertex that carry different UVs (a chart border) make
+// export duplicate that vertex, and only there.
+struct LightmapUVs {
+  std::vector<glm::vec2> cornerUVs;        // 3 per Scene triangle
+  std::vector<std::int32_t> trianglePage;  // per Scene triangle; empty: everything on page 0
+};
+
+struct ExportOptions {
+  const LightmapUVs* uvs = nullptr;  // null: write the document back without TEXCOORD_1
+  // Encoded light-map images (PNG bytes), one per page. When given, each material gets a
+  // MOZ_lightmap extension pointing at its page's image.
+  std::vector<std::vector<std::uint8_t>> pagePngs;
+  float lightmapIntensity = 1.0f;  // MOZ_lightmap "intensity"
+};
+
+// Writes `scene`'s source document to `path` (.glb or .gltf + .bin, by extension), keeping
+// everything it held (nodes, materials, animations, skins, extensions, extras) and adding what
+// `options` asks for. A mesh placed by several nodes is duplicated so that each placement gets
+// its own light-map UVs; a primitive whose triangles lie on several pages is split into one
+// primitive per page, recorded in its extras as {"lightbake": {"lightmapPage": k}}.
+// Written atomically: the file appears complete or not at all.
+void writeGltf(const Scene& scene, const std::filesystem::path& path,
+               const ExportOptions& options = {});
+
+// A summary of the scene for `lightbake inspect`: counts, bounds, materials, lights, warnings.
+std::string describeScene(const Scene& scene);
+std::string describeSceneJson(const Scene& scene);
+
+}  // namespace lightbake

@@ -1,0 +1,6 @@
+// lightbake: bakes static lighting into light maps. Include this for the whole public API.
+#pragma once
+
+#include <lightbake/error.h>
+#include <lightbake/io.h>
+#include <lightbake/scene.h>

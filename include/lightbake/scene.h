@@ -1,0 +1,136 @@
+// The scene model every stage reads: world-space triangles, materials, lights, cameras, and the
+// link back to the source document so that export can write onto the original structure.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace lightbake {
+
+// An 8-bit RGBA image as stored in the file (colour textures are sRGB-encoded).
+struct Image {
+  std::string name;  // URI or image name, for messages
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgba;  // width * height * 4 bytes, rows top to bottom
+};
+
+enum class WrapMode { Repeat, ClampToEdge, MirroredRepeat };
+
+struct TextureRef {
+  int image = -1;     // index into Scene::images; -1 means no texture
+  int texCoord = 0;   // which TEXCOORD_n set samples it (only 0 is imported)
+  WrapMode wrapS = WrapMode::Repeat;
+  WrapMode wrapT = WrapMode::Repeat;
+};
+
+enum class AlphaMode { Opaque, Mask, Blend };
+
+// A glTF metallic-roughness material, reduced to what light transport needs.
+struct Material {
+  std::string name;
+  glm::vec4 baseColorFactor{1.0f};  // linear
+  TextureRef baseColorTexture;
+  glm::vec3 emissiveFactor{0.0f};  // linear
+  TextureRef emissiveTexture;
+  float emissiveStrength = 1.0f;  // KHR_materials_emissive_strength
+  AlphaMode alphaMode = AlphaMode::Opaque;
+  float alphaCutoff = 0.5f;
+  bool doubleSided = false;
+  int sourceMaterial = -1;  // glTF material index; -1 for the default material
+
+  // Emitted radiance for an untextured point: emissiveFactor x emissiveStrength (W/(sr m^2)-like
+  // glTF units, linear).
+  glm::vec3 emission() const { return emissiveFactor * emissiveStrength; }
+};
+
+enum class LightType { Point, Spot, Directional };
+
+// A KHR_lights_punctual light placed in the world.
+struct Light {
+  std::string name;
+  LightType type = LightType::Point;
+  glm::vec3 color{1.0f};                 // linear
+  float intensity = 1.0f;                // candela (point, spot) or lux (directional)
+  float rangeMetres = 0.0f;              // 0: infinite
+  float innerConeAngle = 0.0f;           // radians, spot only
+  float outerConeAngle = 0.7853981634f;  // radians, spot only (pi/4 by default)
+  glm::vec3 position{0.0f};              // world space (point, spot)
+  glm::vec3 direction{0.0f, 0.0f, -1.0f};  // world space, unit: where the light points
+  float radiusMetres = 0.0f;  // soft-shadow source size, from extras.lightbake.radius
+  int sourceNode = -1;
+};
+
+struct Camera {
+  std::string name;
+  bool perspective = true;
+  float yfovRadians = 0.8f;
+  float aspectRatio = 0.0f;  // 0: unspecified, use the image's
+  float znear = 0.01f;
+  float zfar = 0.0f;  // 0: infinite
+  float xmag = 1.0f, ymag = 1.0f;  // orthographic half extents
+  glm::mat4 worldFromCamera{1.0f};  // the camera looks down its local -Z, +Y up
+  int sourceNode = -1;
+};
+
+// One placement of one source primitive: a glTF (node, mesh, primitive) or an OBJ material group.
+// Its vertices and triangles are contiguous ranges of the Scene arrays.
+struct PrimitiveInstance {
+  int node = -1;       // glTF node index (-1 for OBJ)
+  int mesh = -1;       // glTF mesh index
+  int primitive = -1;  // index in the mesh's primitives
+  std::uint32_t firstVertex = 0, vertexCount = 0;
+  std::uint32_t firstTriangle = 0, triangleCount = 0;
+  std::uint32_t sourceVertexCount = 0;  // vertices of the source primitive's attributes
+  glm::mat4 worldFromLocal{1.0f};
+  bool flipsWinding = false;  // negative-determinant transform: triangles were reversed
+  float texelScale = 1.0f;    // extras.lightbake.texelScale of node x mesh
+};
+
+struct ImportStats {
+  std::uint32_t sourceTriangles = 0;       // triangles read (strips and fans converted)
+  std::uint32_t degenerateTriangles = 0;   // zero-area: kept for export, left out of later stages
+  std::uint32_t repairedNormals = 0;       // missing, zero or NaN normals replaced by face normals
+  std::uint32_t repairedTexcoords = 0;     // NaN/Inf texture coordinates replaced by 0
+  std::uint32_t ignoredPrimitives = 0;     // points and lines
+};
+
+class SourceDocument;  // the parsed source file, kept opaque; see io.h
+
+struct Scene {
+  // Per vertex, world space.
+  std::vector<glm::vec3> positions;
+  std::vector<glm::vec3> normals;     // unit shading normals
+  std::vector<glm::vec2> texcoords0;  // TEXCOORD_0, (0,0) where absent
+  std::vector<std::uint32_t> sourceVertex;  // index into the instance's source vertex arrays
+
+  // Per triangle.
+  std::vector<glm::uvec3> triangles;  // indices into the vertex arrays, counter-clockwise front
+  std::vector<std::uint32_t> triangleMaterial;  // index into materials
+  std::vector<std::uint32_t> triangleSurface;   // surface (polygon) ID, dense from 0
+  std::vector<std::uint32_t> triangleInstance;  // index into instances
+  std::vector<std::uint8_t> triangleDegenerate;  // 1: zero area, skip in later stages
+
+  std::vector<Material> materials;
+  std::vector<Image> images;
+  std::vector<Light> lights;
+  std::vector<Camera> cameras;
+  std::vector<PrimitiveInstance> instances;
+  std::uint32_t surfaceCount = 0;
+
+  std::string sourcePath;  // the file the scene came from, for messages
+  std::vector<std::string> warnings;
+  ImportStats stats;
+  std::shared_ptr<const SourceDocument> source;  // for lossless export
+
+  std::size_t vertexCount() const { return positions.size(); }
+  std::size_t triangleCount() const { return triangles.size(); }
+  // World-space bounds of all vertices of non-degenerate triangles.
+  void bounds(glm::vec3& lo, glm::vec3& hi) const;
+};
+
+}  // namespace lightbake
