@@ -30,7 +30,6 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 include(GNUInstallDirs)
 
 add_library(lightbake STATIC
-  src/core/error.cpp
   src/core/file_util.cpp
   src/core/image.cpp
   src/io/gltf_document.cpp
@@ -39,6 +38,7 @@ add_library(lightbake STATIC
   src/io/obj_import.cpp
   src/io/scene_load.cpp
   src/io/surfaces.cpp
+  src/io/scene_document.cpp
   src/io/inspect.cpp
 )
 add_library(lightbake::lightbake ALIAS lightbake)

@@ -80,7 +80,8 @@ struct Camera {
 // One placement of one source primitive: a glTF (node, mesh, primitive) or an OBJ material group.
 // Its vertices and triangles are contiguous ranges of the Scene arrays.
 struct PrimitiveInstance {
-  int node = -1;       // glTF node index (-1 for OBJ)
+  std::string name;    // node name (glTF) or group name (OBJ)
+  int node = -1;       // glTF node index
   int mesh = -1;       // glTF mesh index
   int primitive = -1;  // index in the mesh's primitives
   std::uint32_t firstVertex = 0, vertexCount = 0;

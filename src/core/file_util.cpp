@@ -1,0 +1,93 @@
+#include "core/file_util.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <lightbake/error.h>
+
+namespace lightbake {
+namespace fs = std::filesystem;
+
+std::vector<std::uint8_t> readFileBytes(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw Error(fmt::format("{}: file not found", path.string()));
+  if (fs::is_directory(path, ec))
+    throw Error(fmt::format("{}: is a directory, not a file", path.string()));
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(fmt::format("{}: cannot open: {}", path.string(), std::strerror(errno)));
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (size < 0) throw Error(fmt::format("{}: cannot read", path.string()));
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
+  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size))
+    throw Error(fmt::format("{}: read failed", path.string()));
+  return bytes;
+}
+
+namespace {
+
+fs::path temporaryPathFor(const fs::path& path) {
+  // Same folder, so the final rename stays on one file system and is atomic.
+  fs::path tmp = path;
+  tmp += fmt::format(".tmp{}", static_cast<long>(::getpid()));
+  return tmp;
+}
+
+void writeTemporary(const fs::path& tmp, const fs::path& path, const std::uint8_t* data,
+                    std::size_t size) {
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw Error(fmt::format("{}: cannot write: {}", path.string(), std::strerror(errno)));
+  const bool ok = (size == 0 || std::fwrite(data, 1, size, f) == size) && std::fflush(f) == 0 &&
+                  ::fsync(::fileno(f)) == 0;
+  const int savedErrno = errno;
+  const bool closed = std::fclose(f) == 0;
+  if (!ok || !closed) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw Error(fmt::format("{}: write failed: {}", path.string(), std::strerror(savedErrno)));
+  }
+}
+
+}  // namespace
+
+void writeFileAtomic(const fs::path& path, const std::uint8_t* data, std::size_t size) {
+  writeFilesAtomic({PendingFile{path, std::vector<std::uint8_t>(data, data + size)}});
+}
+
+void writeFileAtomic(const fs::path& path, const std::string& text) {
+  writeFileAtomic(path, reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
+}
+
+void writeFilesAtomic(const std::vector<PendingFile>& files) {
+  std::vector<fs::path> temporaries;
+  auto removeTemporaries = [&] {
+    std::error_code ec;
+    for (const fs::path& t : temporaries) fs::remove(t, ec);
+  };
+  try {
+    for (const PendingFile& file : files) {
+      temporaries.push_back(temporaryPathFor(file.path));
+      writeTemporary(temporaries.back(), file.path, file.bytes.data(), file.bytes.size());
+    }
+  } catch (...) {
+    removeTemporaries();
+    throw;
+  }
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    std::error_code ec;
+    fs::rename(temporaries[i], files[i].path, ec);
+    if (ec) {
+      removeTemporaries();
+      throw Error(fmt::format("{}: cannot rename into place: {}", files[i].path.string(),
+                              ec.message()));
+    }
+  }
+}
+
+}  // namespace lightbake

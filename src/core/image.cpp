@@ -1,0 +1,42 @@
+#include "core/image.h"
+
+#include <cstring>
+#include <limits>
+
+#include <stb_image.h>
+#include <stb_image_write.h>
+
+namespace lightbake {
+
+bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::string& why) {
+  if (size == 0 || size > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
+    why = size == 0 ? "empty image data" : "image data too large";
+    return false;
+  }
+  int w = 0, h = 0, channels = 0;
+  stbi_uc* pixels = stbi_load_from_memory(data, static_cast<int>(size), &w, &h, &channels, 4);
+  if (!pixels) {
+    why = stbi_failure_reason() ? stbi_failure_reason() : "unknown image format";
+    return false;
+  }
+  out.width = w;
+  out.height = h;
+  out.rgba.assign(pixels, pixels + static_cast<std::size_t>(w) * h * 4);
+  stbi_image_free(pixels);
+  return true;
+}
+
+std::vector<std::uint8_t> encodePng(int width, int height, int channels,
+                                    const std::uint8_t* pixels) {
+  std::vector<std::uint8_t> bytes;
+  stbi_write_png_to_func(
+      [](void* context, void* data, int size) {
+        auto* out = static_cast<std::vector<std::uint8_t>*>(context);
+        const auto* p = static_cast<const std::uint8_t*>(data);
+        out->insert(out->end(), p, p + size);
+      },
+      &bytes, width, height, channels, pixels, width * channels);
+  return bytes;
+}
+
+}  // namespace lightbake

@@ -1,0 +1,175 @@
+#include "io/gltf_document.h"
+
+#include <cstring>
+
+#include <fmt/format.h>
+
+#include <lightbake/error.h>
+
+namespace lightbake {
+
+namespace {
+
+constexpr std::uint32_t kGlbMagic = 0x46546C67;      // "glTF"
+constexpr std::uint32_t kChunkJson = 0x4E4F534A;     // "JSON"
+constexpr std::uint32_t kChunkBin = 0x004E4942;      // "BIN\0"
+constexpr int kMaxJsonDepth = 512;
+
+std::uint32_t readU32(const std::uint8_t* p) {
+  std::uint32_t v;
+  std::memcpy(&v, p, 4);
+  return v;  // glb is little-endian, as is every platform we build for
+}
+
+}  // namespace
+
+bool looksLikeGlb(const std::vector<std::uint8_t>& bytes) {
+  return bytes.size() >= 4 && readU32(bytes.data()) == kGlbMagic;
+}
+
+GlbParts parseGlb(const std::vector<std::uint8_t>& bytes, const std::string& file) {
+  if (bytes.size() < 20) throw Error(fmt::format("{}: truncated .glb: {} bytes", file, bytes.size()));
+  if (readU32(bytes.data()) != kGlbMagic) throw Error(fmt::format("{}: not a .glb file", file));
+  const std::uint32_t version = readU32(bytes.data() + 4);
+  if (version != 2)
+    throw Error(fmt::format("{}: unsupported .glb container version {} (need 2)", file, version));
+  const std::uint32_t length = readU32(bytes.data() + 8);
+  if (length > bytes.size())
+    throw Error(fmt::format("{}: truncated .glb: header says {} bytes, file has {}", file, length,
+                            bytes.size()));
+  GlbParts parts;
+  bool haveJson = false;
+  std::size_t offset = 12;
+  for (int chunk = 0; offset < length; ++chunk) {
+    if (length - offset < 8)
+      throw Error(fmt::format("{}: truncated .glb: chunk {} header cut off", file, chunk));
+    const std::uint32_t chunkLength = readU32(bytes.data() + offset);
+    const std::uint32_t chunkType = readU32(bytes.data() + offset + 4);
+    offset += 8;
+    if (chunkLength > length - offset)
+      throw Error(fmt::format("{}: .glb chunk {} is {} bytes, longer than the {} left in the file",
+                              file, chunk, chunkLength, length - offset));
+    if (chunk == 0) {
+      if (chunkType != kChunkJson)
+        throw Error(fmt::format("{}: .glb's first chunk is not JSON", file));
+      parts.json = std::string_view(reinterpret_cast<const char*>(bytes.data() + offset),
+                                    chunkLength);
+      haveJson = true;
+    } else if (chunk == 1 && chunkType == kChunkBin) {
+      parts.bin = bytes.data() + offset;
+      parts.binSize = chunkLength;
+    }
+    offset += chunkLength;
+  }
+  if (!haveJson) throw Error(fmt::format("{}: .glb has no JSON chunk", file));
+  return parts;
+}
+
+nlohmann::json parseJsonText(std::string_view text, const std::string& file) {
+  // nlohmann's parser recurses once per nesting level; refuse absurd depths up front.
+  int depth = 0;
+  bool inString = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (inString) {
+      if (c == '\\') ++i;
+      else if (c == '"') inString = false;
+    } else if (c == '"') {
+      inString = true;
+    } else if (c == '{' || c == '[') {
+      if (++depth > kMaxJsonDepth)
+        throw Error(fmt::format("{}: bad JSON: nested deeper than {} levels at byte {}", file,
+                                kMaxJsonDepth, i));
+    } else if (c == '}' || c == ']') {
+      --depth;
+    }
+  }
+  try {
+    return nlohmann::json::parse(text.begin(), text.end());
+  } catch (const nlohmann::json::parse_error& e) {
+    throw Error(fmt::format("{}: bad JSON at byte {}: {}", file, e.byte, e.what()));
+  }
+}
+
+std::string decodeUriPath(const std::string& uri) {
+  auto hex = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
+  std::string out;
+  for (std::size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '%' && i + 2 < uri.size() && hex(uri[i + 1]) >= 0 && hex(uri[i + 2]) >= 0) {
+      out += static_cast<char>(hex(uri[i + 1]) * 16 + hex(uri[i + 2]));
+      i += 2;
+    } else {
+      out += uri[i];
+    }
+  }
+  return out;
+}
+
+bool isSafeRelativeUri(const std::string& rawUri) {
+  const std::string uri = decodeUriPath(rawUri);
+  if (uri.empty() || uri.find('\0') != std::string::npos) return false;
+  if (uri[0] == '/' || uri[0] == '\\') return false;
+  // A scheme ("file:", "http:", "C:") makes it absolute.
+  const std::size_t colon = uri.find(':');
+  const std::size_t slash = uri.find_first_of("/\\");
+  if (colon != std::string::npos && (slash == std::string::npos || colon < slash)) return false;
+  int depth = 0;
+  std::size_t start = 0;
+  while (start <= uri.size()) {
+    std::size_t end = uri.find_first_of("/\\", start);
+    if (end == std::string::npos) end = uri.size();
+    const std::string part = uri.substr(start, end - start);
+    if (part == "..") {
+      if (--depth < 0) return false;
+    } else if (!part.empty() && part != ".") {
+      ++depth;
+    }
+    start = end + 1;
+  }
+  return true;
+}
+
+void checkDocumentHeader(const nlohmann::json& doc, const std::string& file) {
+  if (!doc.is_object()) throw Error(fmt::format("{}: bad JSON: top level is not an object", file));
+  const auto asset = doc.find("asset");
+  if (asset == doc.end() || !asset->is_object())
+    throw Error(fmt::format("{}: not a glTF 2.0 file: no \"asset\" object", file));
+  const auto version = asset->find("version");
+  if (version == asset->end() || !version->is_string())
+    throw Error(fmt::format("{}: not a glTF 2.0 file: asset.version missing", file));
+  const std::string v = version->get<std::string>();
+  if (v.rfind("2.", 0) != 0)
+    throw Error(fmt::format("{}: unsupported glTF version \"{}\" (lightbake reads 2.0)", file, v));
+
+  for (const char* kind : {"buffers", "images"}) {
+    const auto list = doc.find(kind);
+    if (list == doc.end()) continue;
+    if (!list->is_array()) throw Error(fmt::format("{}: \"{}\" is not an array", file, kind));
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      const nlohmann::json& item = (*list)[i];
+      if (!item.is_object()) throw Error(fmt::format("{}: {}[{}] is not an object", file, kind, i));
+      const auto uri = item.find("uri");
+      if (uri == item.end()) continue;
+      if (!uri->is_string())
+        throw Error(fmt::format("{}: {}[{}].uri is not a string", file, kind, i));
+      const std::string u = uri->get<std::string>();
+      if (u.rfind("data:", 0) == 0) {
+        if (u.find(',') == std::string::npos)
+          throw Error(fmt::format("{}: {}[{}].uri is a malformed data URI (no comma)", file, kind,
+                                  i));
+        continue;
+      }
+      if (!isSafeRelativeUri(u))
+        throw Error(fmt::format("{}: {}[{}].uri \"{}\" is absolute or points outside the model's "
+                                "folder; refused",
+                                file, kind, i, u));
+    }
+  }
+}
+
+}  // namespace lightbake

@@ -1,0 +1,508 @@
+// glTF export: the source document's JSON is edited in place, never re-serialized from a model,
+// so everything lightbake does not understand (animations, skins, unknown extensions, extras)
+// passes through untouched. All binary data is gathered into one buffer.
+#include <algorithm>
+#include <cstring>
+#include <map>
+#include <set>
+
+#include <fmt/format.h>
+
+#include <lightbake/error.h>
+#include <lightbake/io.h>
+
+#include "core/file_util.h"
+#include "io/gltf_builder.h"
+#include "io/gltf_document.h"
+
+namespace lightbake {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kArrayBuffer = 34962;
+constexpr int kElementArrayBuffer = 34963;
+
+std::size_t componentBytes(int componentType) {
+  switch (componentType) {
+    case 5120:
+    case 5121:
+      return 1;
+    case 5122:
+    case 5123:
+      return 2;
+    case 5125:
+    case 5126:
+      return 4;
+    default:
+      return 0;
+  }
+}
+
+int componentsOf(const std::string& type) {
+  if (type == "SCALAR") return 1;
+  if (type == "VEC2") return 2;
+  if (type == "VEC3") return 3;
+  if (type == "VEC4") return 4;
+  return 0;  // matrices are never vertex attributes
+}
+
+// Reads the raw bytes of each element of a source accessor (honouring byteStride and sparse
+// storage) from the source document, checking every range.
+class RawAccessor {
+ public:
+  RawAccessor(const SourceDocument& src, int index) : src_(src), index_(index) {
+    const json& accessors = src.json.at("accessors");
+    if (index < 0 || static_cast<std::size_t>(index) >= accessors.size()) fail("does not exist");
+    const json& a = accessors[static_cast<std::size_t>(index)];
+    componentType_ = a.value("componentType", 0);
+    components_ = componentsOf(a.value("type", std::string()));
+    count_ = a.value("count", static_cast<std::size_t>(0));
+    elementSize_ = componentBytes(componentType_) * static_cast<std::size_t>(components_);
+    if (elementSize_ == 0) fail("has a type or componentType that cannot be a vertex attribute");
+    dense_.assign(elementSize_ * count_, 0);  // count was bounded by the importer's checks
+    if (a.contains("bufferView")) {
+      std::size_t stride = elementSize_;
+      const std::uint8_t* base = view(a["bufferView"].get<int>(), a.value("byteOffset", 0ull),
+                                      count_, elementSize_, &stride);
+      for (std::size_t i = 0; i < count_; ++i)
+        std::memcpy(&dense_[i * elementSize_], base + i * stride, elementSize_);
+    }
+    if (a.contains("sparse")) {
+      const json& sparse = a["sparse"];
+      const std::size_t n = sparse.value("count", 0ull);
+      const json& idx = sparse.at("indices");
+      const int indexType = idx.value("componentType", 0);
+      const std::size_t indexSize = componentBytes(indexType);
+      if (indexSize == 0 || indexType == 5126) fail("has bad sparse indices");
+      std::size_t unusedStride;
+      const std::uint8_t* indices = view(idx.at("bufferView").get<int>(),
+                                         idx.value("byteOffset", 0ull), n, indexSize, nullptr);
+      const json& values = sparse.at("values");
+      const std::uint8_t* data = view(values.at("bufferView").get<int>(),
+                                      values.value("byteOffset", 0ull), n, elementSize_, nullptr);
+      (void)unusedStride;
+      for (std::size_t k = 0; k < n; ++k) {
+        std::uint32_t target = 0;
+        std::memcpy(&target, indices + k * indexSize, indexSize);  // little-endian
+        if (target >= count_) fail("has a sparse index out of range");
+        std::memcpy(&dense_[target * elementSize_], data + k * elementSize_, elementSize_);
+      }
+    }
+  }
+
+  std::size_t count() const { return count_; }
+  std::size_t elementSize() const { return elementSize_; }
+  const std::uint8_t* element(std::size_t i) const { return &dense_[i * elementSize_]; }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw Error(fmt::format("{}: accessors[{}] {}", src_.path.string(), index_, what));
+  }
+
+  const std::uint8_t* view(int viewIndex, std::size_t offset, std::size_t count,
+                           std::size_t elementSize, std::size_t* stride) const {
+    const json& views = src_.json.at("bufferViews");
+    if (viewIndex < 0 || static_cast<std::size_t>(viewIndex) >= views.size())
+      fail("refers to a bufferView that does not exist");
+    const json& v = views[static_cast<std::size_t>(viewIndex)];
+    const std::size_t buffer = v.value("buffer", 0ull);
+    if (buffer >= src_.buffers.size()) fail("refers to a buffer that does not exist");
+    const std::size_t viewOffset = v.value("byteOffset", 0ull);
+    const std::size_t viewLength = v.value("byteLength", 0ull);
+    const std::size_t s = stride && v.value("byteStride", 0ull) ? v.value("byteStride", 0ull) : elementSize;
+    if (stride) *stride = s;
+    const auto& data = src_.buffers[buffer];
+    if (viewOffset > data.size() || viewLength > data.size() - viewOffset)
+      fail("has a bufferView past the end of its buffer");
+    if (count > 0 && (offset > viewLength || elementSize > viewLength - offset ||
+                      (count - 1) > (viewLength - offset - elementSize) / s))
+      fail("reads past the end of its bufferView");
+    return data.data() + viewOffset + offset;
+  }
+
+  const SourceDocument& src_;
+  int index_;
+  int componentType_ = 0;
+  int components_ = 0;
+  std::size_t count_ = 0;
+  std::size_t elementSize_ = 0;
+  std::vector<std::uint8_t> dense_;
+};
+
+std::string lowerExtension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+void setLightmapPage(json& primitive, int page) {
+  json& extras = primitive["extras"];
+  if (extras.is_null()) extras = json::object();
+  if (!extras.is_object()) return;  // someone else's extras; leave them be
+  extras["lightbake"]["lightmapPage"] = page;
+}
+
+struct PagedPrimitive {
+  int mesh;
+  json primitive;
+  int page;
+};
+
+class Exporter {
+ public:
+  Exporter(const Scene& scene, const ExportOptions& options)
+      : scene_(scene), src_(*scene.source), options_(options), doc_(src_.json),
+        writer_(doc_, bin_) {}
+
+  std::vector<PendingFile> run(const fs::path& path, bool binary) {
+    mergeBuffers();
+    embedImages();
+    if (options_.uvs) addLightmapUVs();
+    if (!options_.pagePngs.empty()) addLightmaps();
+    return serialize(path, binary);
+  }
+
+ private:
+  // Every source buffer is copied into the one output buffer, 16-byte aligned so that every
+  // accessor keeps its alignment.
+  void mergeBuffers() {
+    std::vector<std::size_t> base;
+    for (std::size_t i = 0; i < src_.buffers.size(); ++i) {
+      writer_.align(16);
+      base.push_back(bin_.size());
+      const std::size_t declared = src_.json["buffers"][i].value("byteLength", 0ull);
+      const auto& data = src_.buffers[i];
+      bin_.insert(bin_.end(), data.begin(), data.begin() + std::min(declared, data.size()));
+    }
+    if (doc_.contains("bufferViews"))
+      for (json& view : doc_["bufferViews"]) {
+        const std::size_t b = view.value("buffer", 0ull);
+        if (b < base.size()) {
+          view["byteOffset"] = view.value("byteOffset", 0ull) + base[b];
+          view["buffer"] = 0;
+        }
+      }
+  }
+
+  // External and data-URI images move into the buffer, so the output stands alone.
+  void embedImages() {
+    if (!doc_.contains("images")) return;
+    json& images = doc_["images"];
+    for (std::size_t i = 0; i < images.size(); ++i) {
+      json& image = images[i];
+      if (!image.contains("uri") || i >= src_.imageBytes.size() || src_.imageBytes[i].empty())
+        continue;
+      const char* mime = imageMimeType(src_.imageBytes[i]);
+      if (!*mime) continue;
+      image["bufferView"] = writer_.addView(src_.imageBytes[i].data(), src_.imageBytes[i].size());
+      image["mimeType"] = mime;
+      image.erase("uri");
+    }
+  }
+
+  int targetMesh(const PrimitiveInstance& inst) {
+    if (auto it = meshOfNode_.find(inst.node); it != meshOfNode_.end()) return it->second;
+    int mesh = inst.mesh;
+    if (claimedMeshes_.count(mesh)) {
+      // A second placement of the mesh: light maps are per placement, so it gets its own copy.
+      mesh = writer_.append("meshes", src_.json["meshes"][static_cast<std::size_t>(inst.mesh)]);
+      doc_["nodes"][static_cast<std::size_t>(inst.node)]["mesh"] = mesh;
+    }
+    claimedMeshes_.insert(mesh);
+    meshOfNode_[inst.node] = mesh;
+    return mesh;
+  }
+
+  void addLightmapUVs() {
+    const LightmapUVs& uvs = *options_.uvs;
+    std::map<std::pair<int, int>, std::vector<json>> replaced;  // (mesh, primitive) -> new ones
+    for (std::uint32_t i = 0; i < scene_.instances.size(); ++i) {
+      const PrimitiveInstance& inst = scene_.instances[i];
+      const int mesh = targetMesh(inst);
+      const json& original =
+          src_.json["meshes"][static_cast<std::size_t>(inst.mesh)]["primitives"]
+                   [static_cast<std::size_t>(inst.primitive)];
+      replaced[{mesh, inst.primitive}] = primitivesFor(inst, original, uvs);
+    }
+    for (auto& [key, primitives] : replaced) pendingSplits_[key.first][key.second] = std::move(primitives);
+    for (auto& [mesh, byPrimitive] : pendingSplits_) {
+      json& list = doc_["meshes"][static_cast<std::size_t>(mesh)]["primitives"];
+      json flat = json::array();
+      for (std::size_t p = 0; p < list.size(); ++p) {
+        auto it = byPrimitive.find(static_cast<int>(p));
+        if (it == byPrimitive.end()) {
+          flat.push_back(list[p]);
+          continue;
+        }
+        for (json& prim : it->second) {
+          litPrimitives_.push_back({mesh, static_cast<int>(flat.size())});
+          flat.push_back(std::move(prim));
+        }
+      }
+      list = std::move(flat);
+    }
+  }
+
+  // The primitive(s) that replace `original` for one instance: the original plus TEXCOORD_1
+  // when every source vertex has one light-map UV and all triangles share a page; otherwise a
+  // rebuilt, indexed triangle list per page with vertices duplicated along chart borders.
+  std::vector<json> primitivesFor(const PrimitiveInstance& inst, const json& original,
+                                  const LightmapUVs& uvs) {
+    const std::uint32_t n = inst.sourceVertexCount;
+    std::vector<glm::vec2> firstUV(n, glm::vec2(0.0f));
+    std::vector<bool> hasUV(n, false);
+    std::vector<std::pair<std::uint32_t, glm::vec2>> duplicates;
+    std::map<std::tuple<std::uint32_t, float, float>, std::uint32_t> duplicateIndex;
+    struct Corner3 {
+      std::uint32_t v[3];
+      int page;
+    };
+    std::vector<Corner3> triangles;
+    triangles.reserve(inst.triangleCount);
+
+    auto pageOf = [&](std::uint32_t t) {
+      return uvs.trianglePage.empty() ? 0 : uvs.trianglePage[t];
+    };
+    // Degenerate triangles go last, so they reuse the UVs their vertices got from real ones,
+    // and onto a page the primitive already has.
+    std::set<int> pages;
+    for (int pass = 0; pass < 2; ++pass) {
+      if (pass == 1 && pages.empty()) pages.insert(0);
+      for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+        const bool degenerate = scene_.triangleDegenerate[t] != 0;
+        if (degenerate != (pass == 1)) continue;
+        static constexpr int kSame[3] = {0, 1, 2}, kFlipped[3] = {0, 2, 1};
+        const int* order = inst.flipsWinding ? kFlipped : kSame;
+        Corner3 out{{0, 0, 0}, pageOf(t)};
+        if (degenerate && !pages.count(out.page)) out.page = *pages.begin();
+        if (!degenerate) pages.insert(out.page);
+        for (int k = 0; k < 3; ++k) {
+          const int c = order[k];
+          const std::uint32_t sv = scene_.sourceVertex[scene_.triangles[t][c]];
+          const glm::vec2 uv = uvs.cornerUVs[3 * std::size_t(t) + c];
+          if (!hasUV[sv]) {
+            hasUV[sv] = true;
+            firstUV[sv] = uv;
+          }
+          if (degenerate || firstUV[sv] == uv) {
+            out.v[k] = sv;
+            continue;
+          }
+          auto [it, inserted] = duplicateIndex.emplace(
+              std::make_tuple(sv, uv.x, uv.y), n + static_cast<std::uint32_t>(duplicates.size()));
+          if (inserted) duplicates.emplace_back(sv, uv);
+          out.v[k] = it->second;
+        }
+        triangles.push_back(out);
+      }
+    }
+
+    std::vector<glm::vec2> uv1(firstUV);
+    for (const auto& d : duplicates) uv1.push_back(d.second);
+    const int uvAccessor = writer_.addFloatAccessor(uv1, kArrayBuffer, /*bounds=*/false);
+
+    if (duplicates.empty() && pages.size() == 1) {
+      json prim = original;
+      prim["attributes"]["TEXCOORD_1"] = uvAccessor;
+      setLightmapPage(prim, *pages.begin());
+      return {prim};
+    }
+
+    // Rebuild: every attribute (and morph target) gathered through the new vertex order.
+    std::vector<std::uint32_t> sourceOf(n);
+    for (std::uint32_t v = 0; v < n; ++v) sourceOf[v] = v;
+    for (const auto& d : duplicates) sourceOf.push_back(d.first);
+    gathered_.clear();
+    json base = original;
+    base["mode"] = 4;
+    base.erase("indices");
+    for (auto& [name, accessor] : base["attributes"].items())
+      if (name != "TEXCOORD_1") accessor = gather(accessor.get<int>(), sourceOf);
+    base["attributes"]["TEXCOORD_1"] = uvAccessor;
+    if (base.contains("targets"))
+      for (json& target : base["targets"])
+        for (auto& [name, accessor] : target.items()) accessor = gather(accessor.get<int>(), sourceOf);
+
+    std::vector<json> out;
+    for (int page : pages) {
+      std::vector<std::uint32_t> indices;
+      for (const Corner3& t : triangles)
+        if (t.page == page)
+          indices.insert(indices.end(), {t.v[0], t.v[1], t.v[2]});
+      json prim = base;
+      prim["indices"] = writer_.addIndices(indices);
+      setLightmapPage(prim, page);
+      out.push_back(std::move(prim));
+    }
+    return out;
+  }
+
+  int gather(int accessorIndex, const std::vector<std::uint32_t>& sourceOf) {
+    // Attributes that share an accessor keep sharing it.
+    if (auto cached = gathered_.find(accessorIndex); cached != gathered_.end()) return cached->second;
+    const RawAccessor raw(src_, accessorIndex);
+    // Vertex attribute elements must start on 4-byte boundaries.
+    const std::size_t stride = (raw.elementSize() + 3) / 4 * 4;
+    std::vector<std::uint8_t> data(stride * sourceOf.size(), 0);
+    for (std::size_t i = 0; i < sourceOf.size(); ++i) {
+      if (sourceOf[i] >= raw.count())
+        throw Error(fmt::format("{}: accessors[{}] has fewer elements than POSITION",
+                                src_.path.string(), accessorIndex));
+      std::memcpy(&data[i * stride], raw.element(sourceOf[i]), raw.elementSize());
+    }
+    const int view = writer_.addView(data.data(), data.size(), kArrayBuffer,
+                                     stride != raw.elementSize() ? stride : 0);
+    const json& a = src_.json["accessors"][static_cast<std::size_t>(accessorIndex)];
+    json out = {{"bufferView", view},
+                {"componentType", a["componentType"]},
+                {"count", sourceOf.size()},
+                {"type", a["type"]}};
+    for (const char* key : {"normalized", "min", "max", "name"})
+      if (a.contains(key)) out[key] = a[key];  // the same values, so the same bounds
+    const int index = writer_.append("accessors", std::move(out));
+    gathered_[accessorIndex] = index;
+    return index;
+  }
+
+  void addLightmaps() {
+    if (!options_.uvs) throw Error("writeGltf: light-map images need light-map UVs");
+    const int pageCount = static_cast<int>(options_.pagePngs.size());
+    const int sampler = writer_.append(
+        "samplers", {{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}});
+    std::vector<int> textureOfPage;
+    for (int page = 0; page < pageCount; ++page) {
+      const auto& png = options_.pagePngs[static_cast<std::size_t>(page)];
+      const int view = writer_.addView(png.data(), png.size());
+      const int image = writer_.append(
+          "images", {{"bufferView", view}, {"mimeType", "image/png"},
+                     {"name", fmt::format("lightmap_{}", page)}});
+      textureOfPage.push_back(writer_.append("textures", {{"source", image}, {"sampler", sampler}}));
+    }
+    // A material used by primitives that get no light map stays as it was.
+    std::set<int> reserved;
+    std::set<std::pair<int, int>> lit(litPrimitives_.begin(), litPrimitives_.end());
+    if (doc_.contains("meshes"))
+      for (std::size_t m = 0; m < doc_["meshes"].size(); ++m) {
+        const json& prims = doc_["meshes"][m]["primitives"];
+        for (std::size_t p = 0; p < prims.size(); ++p)
+          if (!lit.count({static_cast<int>(m), static_cast<int>(p)}) && prims[p].contains("material"))
+            reserved.insert(prims[p]["material"].get<int>());
+      }
+    std::map<std::pair<int, int>, int> materialFor;  // (source material, page) -> material
+    std::set<int> claimed;
+    for (const auto& [mesh, p] : litPrimitives_) {
+      json& prim = doc_["meshes"][static_cast<std::size_t>(mesh)]["primitives"][static_cast<std::size_t>(p)];
+      const int page = prim["extras"]["lightbake"]["lightmapPage"].get<int>();
+      if (page < 0 || page >= pageCount)
+        throw Error(fmt::format("writeGltf: a triangle is on page {}, but {} light maps were given",
+                                page, pageCount));
+      const int source = prim.contains("material") ? prim["material"].get<int>() : -1;
+      auto it = materialFor.find({source, page});
+      if (it == materialFor.end()) {
+        int material;
+        if (source >= 0 && !claimed.count(source) && !reserved.count(source)) {
+          material = source;
+        } else {
+          json copy = source >= 0 ? src_.json["materials"][static_cast<std::size_t>(source)]
+                                  : json{{"name", "lightbake_default"}};
+          if (copy.contains("name")) copy["name"] = fmt::format("{} (lightmap {})", copy["name"].get<std::string>(), page);
+          material = writer_.append("materials", std::move(copy));
+        }
+        claimed.insert(material);
+        doc_["materials"][static_cast<std::size_t>(material)]["extensions"]["MOZ_lightmap"] = {
+            {"index", textureOfPage[static_cast<std::size_t>(page)]},
+            {"texCoord", 1},
+            {"intensity", options_.lightmapIntensity}};
+        it = materialFor.emplace(std::make_pair(source, page), material).first;
+      }
+      prim["material"] = it->second;
+    }
+    json& used = doc_["extensionsUsed"];
+    if (!used.is_array()) used = json::array();
+    if (std::find(used.begin(), used.end(), "MOZ_lightmap") == used.end()) used.push_back("MOZ_lightmap");
+  }
+
+  std::vector<PendingFile> serialize(const fs::path& path, bool binary) {
+    writer_.align(4);
+    std::vector<PendingFile> files;
+    if (bin_.empty()) {
+      doc_.erase("buffers");
+    } else {
+      json buffer = {{"byteLength", bin_.size()}};
+      if (!binary) {
+        fs::path binPath = path;
+        binPath.replace_extension(".bin");
+        buffer["uri"] = binPath.filename().string();
+        files.push_back({binPath, bin_});
+      }
+      doc_["buffers"] = json::array({buffer});
+    }
+    std::string text = doc_.dump(binary ? -1 : 1);
+    if (!binary) {
+      const auto* p = reinterpret_cast<const std::uint8_t*>(text.data());
+      files.insert(files.begin(), PendingFile{path, std::vector<std::uint8_t>(p, p + text.size())});
+      return files;
+    }
+    while (text.size() % 4 != 0) text.push_back(' ');
+    std::vector<std::uint8_t> glb;
+    auto u32 = [&glb](std::uint32_t v) {
+      for (int i = 0; i < 4; ++i) glb.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+    };
+    const std::size_t total = 12 + 8 + text.size() + (bin_.empty() ? 0 : 8 + bin_.size());
+    if (total > 0xFFFFFFFFull) throw Error(fmt::format("{}: too large for a .glb (4 GiB)", path.string()));
+    u32(0x46546C67);
+    u32(2);
+    u32(static_cast<std::uint32_t>(total));
+    u32(static_cast<std::uint32_t>(text.size()));
+    u32(0x4E4F534A);
+    glb.insert(glb.end(), text.begin(), text.end());
+    if (!bin_.empty()) {
+      u32(static_cast<std::uint32_t>(bin_.size()));
+      u32(0x004E4942);
+      glb.insert(glb.end(), bin_.begin(), bin_.end());
+    }
+    files.push_back({path, std::move(glb)});
+    return files;
+  }
+
+  const Scene& scene_;
+  const SourceDocument& src_;
+  const ExportOptions& options_;
+  json doc_;
+  std::vector<std::uint8_t> bin_;
+  GltfBufferWriter writer_;
+  std::map<int, int> meshOfNode_;
+  std::set<int> claimedMeshes_;
+  std::map<int, std::map<int, std::vector<json>>> pendingSplits_;
+  std::vector<std::pair<int, int>> litPrimitives_;  // (mesh, primitive) in the output
+  std::map<int, int> gathered_;  // source accessor -> gathered copy, for the current rebuild
+};
+
+}  // namespace
+
+void writeGltf(const Scene& scene, const fs::path& path, const ExportOptions& options) {
+  const std::string ext = lowerExtension(path);
+  if (ext != ".glb" && ext != ".gltf")
+    throw Error(fmt::format("{}: output must end in .glb or .gltf", path.string()));
+  if (!scene.source)
+    throw Error(fmt::format("{}: the scene has no source document to write", path.string()));
+  if (options.uvs) {
+    if (options.uvs->cornerUVs.size() != 3 * scene.triangles.size())
+      throw Error(fmt::format("writeGltf: {} light-map UVs for {} triangle corners",
+                              options.uvs->cornerUVs.size(), 3 * scene.triangles.size()));
+    if (!options.uvs->trianglePage.empty() &&
+        options.uvs->trianglePage.size() != scene.triangles.size())
+      throw Error("writeGltf: trianglePage must have one entry per triangle");
+  }
+  std::error_code ec;
+  if (!path.parent_path().empty() && !fs::is_directory(path.parent_path(), ec))
+    throw Error(fmt::format("{}: folder {} does not exist", path.string(),
+                            path.parent_path().string()));
+  Exporter exporter(scene, options);
+  writeFilesAtomic(exporter.run(path, ext == ".glb"));
+}
+
+}  // namespace lightbake

@@ -1,0 +1,875 @@
+// glTF 2.0 import: tinygltf parses the document and loads its buffers and images; this file
+// checks everything it then reads (tinygltf trusts indices and ranges) and flattens the default
+// scene's node hierarchy into world-space triangles.
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <map>
+
+#include <fmt/format.h>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
+#include <tiny_gltf.h>
+
+#include <lightbake/error.h>
+
+#include "core/file_util.h"
+#include "core/image.h"
+#include "io/import_internal.h"
+
+namespace lightbake {
+namespace fs = std::filesystem;
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Sandboxed file access for tinygltf: every external resource must lie inside the model's
+// folder. checkDocumentHeader already refused bad URIs; this is the second line of defence.
+struct Sandbox {
+  fs::path root;  // canonical model folder
+};
+
+bool insideSandbox(const std::string& file, const Sandbox& sandbox) {
+  std::error_code ec;
+  const fs::path resolved = fs::weakly_canonical(fs::path(file), ec);
+  if (ec) return false;
+  auto r = sandbox.root.begin();
+  auto p = resolved.begin();
+  for (; r != sandbox.root.end(); ++r, ++p)
+    if (p == resolved.end() || *p != *r) return false;
+  return true;
+}
+
+bool sandboxFileExists(const std::string& file, void* user) {
+  std::error_code ec;
+  return insideSandbox(file, *static_cast<Sandbox*>(user)) && fs::is_regular_file(file, ec);
+}
+
+std::string sandboxExpandPath(const std::string& file, void*) { return file; }
+
+bool sandboxReadFile(std::vector<unsigned char>* out, std::string* err, const std::string& file,
+                     void* user) {
+  if (!insideSandbox(file, *static_cast<Sandbox*>(user))) {
+    if (err) *err += fmt::format("'{}' lies outside the model's folder; refused\n", file);
+    return false;
+  }
+  try {
+    *out = readFileBytes(file);
+    return true;
+  } catch (const Error& e) {
+    if (err) *err += std::string(e.what()) + "\n";
+    return false;
+  }
+}
+
+bool refuseWrite(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err += "writing is not allowed while importing\n";
+  return false;
+}
+
+// Images are decoded by us, not by tinygltf, so that a bad or missing image is a warning and so
+// that the encoded bytes are kept for export.
+struct ImageSink {
+  std::vector<std::vector<std::uint8_t>>* encoded;
+  std::vector<Image>* decoded;
+  std::vector<std::string>* failures;
+};
+
+bool keepImage(tinygltf::Image* image, const int index, std::string*, std::string*, int, int,
+               const unsigned char* bytes, int size, void* user) {
+  auto* sink = static_cast<ImageSink*>(user);
+  if (index < 0) return true;
+  const auto i = static_cast<std::size_t>(index);
+  if (sink->encoded->size() <= i) sink->encoded->resize(i + 1);
+  if (sink->decoded->size() <= i) sink->decoded->resize(i + 1);
+  if (size > 0) (*sink->encoded)[i].assign(bytes, bytes + size);
+  std::string why;
+  if (!decodeImage(bytes, static_cast<std::size_t>(std::max(size, 0)), (*sink->decoded)[i], why))
+    sink->failures->push_back(fmt::format("images[{}] ('{}') cannot be decoded: {}", index,
+                                          image->uri.empty() ? image->name : image->uri, why));
+  image->width = (*sink->decoded)[i].width;
+  image->height = (*sink->decoded)[i].height;
+  return true;  // never fail the load over an image
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checked accessor reading.
+class Reader {
+ public:
+  Reader(const tinygltf::Model& model, std::string file) : model_(model), file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw Error(fmt::format("{}: {}", file_, what));
+  }
+
+  const tinygltf::Accessor& accessor(int index, const std::string& where) const {
+    if (index < 0 || static_cast<std::size_t>(index) >= model_.accessors.size())
+      fail(fmt::format("{} refers to accessors[{}], which does not exist ({} accessors)", where,
+                       index, model_.accessors.size()));
+    return model_.accessors[static_cast<std::size_t>(index)];
+  }
+
+  // Reads an accessor's elements as floats (normalized integers mapped to [0,1] / [-1,1]).
+  // `components` must match the accessor's type.
+  std::vector<float> floats(int index, int components, const std::string& where) const {
+    const tinygltf::Accessor& a = accessor(index, where);
+    const std::string name = fmt::format("accessors[{}] ({})", index, where);
+    if (tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type)) != components)
+      fail(fmt::format("{} has the wrong type (need {} components)", name, components));
+    switch (a.componentType) {
+      case TINYGLTF_COMPONENT_TYPE_FLOAT:
+        break;
+      case TINYGLTF_COMPONENT_TYPE_BYTE:
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      case TINYGLTF_COMPONENT_TYPE_SHORT:
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+        break;  // quantized (KHR_mesh_quantization) or normalized
+      default:
+        fail(fmt::format("{} has componentType {}, not valid for a vertex attribute", name,
+                         a.componentType));
+    }
+    std::vector<float> out;
+    forEachElement(a, index, components, name, out, [&](const std::uint8_t* p, float* dst) {
+      for (int c = 0; c < components; ++c) dst[c] = component(p, a, c);
+    });
+    return out;
+  }
+
+  std::vector<std::uint32_t> indices(int index, const std::string& where) const {
+    const tinygltf::Accessor& a = accessor(index, where);
+    const std::string name = fmt::format("accessors[{}] ({})", index, where);
+    if (a.type != TINYGLTF_TYPE_SCALAR) fail(fmt::format("{} is not SCALAR", name));
+    if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+        a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+        a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+      fail(fmt::format("{} has componentType {}; indices must be unsigned byte, short or int", name,
+                       a.componentType));
+    std::vector<float> unused;
+    std::vector<std::uint32_t> out;
+    out.reserve(a.count);
+    forEachRaw(a, index, name, [&](const std::uint8_t* p) { out.push_back(unsignedAt(p, a)); });
+    return out;
+  }
+
+ private:
+  static std::size_t componentSize(int componentType) {
+    switch (componentType) {
+      case TINYGLTF_COMPONENT_TYPE_BYTE:
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+        return 1;
+      case TINYGLTF_COMPONENT_TYPE_SHORT:
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+        return 2;
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+      case TINYGLTF_COMPONENT_TYPE_FLOAT:
+        return 4;
+      default:
+        return 0;
+    }
+  }
+
+  static std::uint32_t unsignedAt(const std::uint8_t* p, const tinygltf::Accessor& a) {
+    switch (a.componentType) {
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+        return *p;
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+        std::uint16_t v;
+        std::memcpy(&v, p, 2);
+        return v;
+      }
+      default: {
+        std::uint32_t v;
+        std::memcpy(&v, p, 4);
+        return v;
+      }
+    }
+  }
+
+  static float component(const std::uint8_t* element, const tinygltf::Accessor& a, int c) {
+    const std::uint8_t* p = element + componentSize(a.componentType) * static_cast<std::size_t>(c);
+    switch (a.componentType) {
+      case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+        float v;
+        std::memcpy(&v, p, 4);
+        return v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_BYTE: {
+        const auto v = static_cast<std::int8_t>(*p);
+        return a.normalized ? std::max(v / 127.0f, -1.0f) : v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+        return a.normalized ? *p / 255.0f : *p;
+      case TINYGLTF_COMPONENT_TYPE_SHORT: {
+        std::int16_t v;
+        std::memcpy(&v, p, 2);
+        return a.normalized ? std::max(v / 32767.0f, -1.0f) : v;
+      }
+      default: {
+        std::uint16_t v;
+        std::memcpy(&v, p, 2);
+        return a.normalized ? v / 65535.0f : v;
+      }
+    }
+  }
+
+  // Resolves a bufferView range, checking every index and length on the way.
+  const std::uint8_t* viewRange(int viewIndex, std::size_t byteOffset, std::size_t stride,
+                                std::size_t count, std::size_t elementSize,
+                                const std::string& name) const {
+    if (viewIndex < 0 || static_cast<std::size_t>(viewIndex) >= model_.bufferViews.size())
+      fail(fmt::format("{} refers to bufferViews[{}], which does not exist", name, viewIndex));
+    const tinygltf::BufferView& view = model_.bufferViews[static_cast<std::size_t>(viewIndex)];
+    if (view.buffer < 0 || static_cast<std::size_t>(view.buffer) >= model_.buffers.size())
+      fail(fmt::format("bufferViews[{}] refers to buffers[{}], which does not exist", viewIndex,
+                       view.buffer));
+    const auto& data = model_.buffers[static_cast<std::size_t>(view.buffer)].data;
+    if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset)
+      fail(fmt::format("bufferViews[{}] (offset {}, length {}) runs past the end of buffers[{}] "
+                       "({} bytes)",
+                       viewIndex, view.byteOffset, view.byteLength, view.buffer, data.size()));
+    if (count == 0) return data.data() + view.byteOffset;
+    // Everything in size_t; the divisions keep the products from overflowing.
+    const std::size_t available = view.byteLength;
+    if (byteOffset > available || elementSize > available - byteOffset ||
+        (count - 1) > (available - byteOffset - elementSize) / stride)
+      fail(fmt::format("{} ({} elements from offset {}) reads past the end of bufferViews[{}] ({} "
+                       "bytes)",
+                       name, count, byteOffset, viewIndex, available));
+    return data.data() + view.byteOffset + byteOffset;
+  }
+
+  // Visits every element's bytes, honouring byteStride and sparse storage.
+  template <typename Visit>
+  void forEachRaw(const tinygltf::Accessor& a, int index, const std::string& name,
+                  Visit visit) const {
+    const std::size_t size = componentSize(a.componentType);
+    const int components = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
+    if (size == 0) fail(fmt::format("{} has bad componentType {}", name, a.componentType));
+    if (components <= 0) fail(fmt::format("{} has a bad type", name));
+    const std::size_t elementSize = size * static_cast<std::size_t>(components);
+    (void)index;
+
+    std::vector<std::uint8_t> zeros;
+    const std::uint8_t* base = nullptr;
+    std::size_t stride = elementSize;
+    if (a.bufferView >= 0) {
+      const auto& views = model_.bufferViews;
+      if (static_cast<std::size_t>(a.bufferView) < views.size()) {
+        const std::size_t declared = views[static_cast<std::size_t>(a.bufferView)].byteStride;
+        if (declared != 0) {
+          if (declared < elementSize || declared > 252 || declared % 4 != 0)
+            fail(fmt::format("{}: bufferViews[{}] has byteStride {}, invalid for {}-byte elements "
+                             "(must be a multiple of 4 from the element size up to 252)",
+                             name, a.bufferView, declared, elementSize));
+          stride = declared;
+        }
+      }
+      base = viewRange(a.bufferView, a.byteOffset, stride, a.count, elementSize, name);
+    } else if (!a.sparse.isSparse) {
+      fail(fmt::format("{} has neither a bufferView nor sparse data", name));
+    }
+    if (!base) {
+      // Sparse accessor without a base view: zeros, which sets the size bound from the sparse
+      // data below rather than from the (untrusted) count alone.
+      if (a.sparse.count < 0 || a.count > static_cast<std::size_t>(1) << 28)
+        fail(fmt::format("{} has count {}, too large for an accessor without a bufferView", name,
+                         a.count));
+      zeros.assign(elementSize * a.count, 0);
+      base = zeros.data();
+    }
+
+    if (!a.sparse.isSparse) {
+      for (std::size_t i = 0; i < a.count; ++i) visit(base + i * stride);
+      return;
+    }
+    // Sparse: substitute the listed elements.
+    const auto sparseCount = static_cast<std::size_t>(std::max(a.sparse.count, 0));
+    if (sparseCount > a.count) fail(fmt::format("{}: sparse.count exceeds count", name));
+    tinygltf::Accessor indexAccessor;
+    indexAccessor.componentType = a.sparse.indices.componentType;
+    indexAccessor.type = TINYGLTF_TYPE_SCALAR;
+    const std::size_t indexSize = componentSize(indexAccessor.componentType);
+    if (indexAccessor.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+        indexAccessor.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+        indexAccessor.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+      fail(fmt::format("{}: sparse.indices has a bad componentType", name));
+    const std::uint8_t* sparseIndices =
+        viewRange(a.sparse.indices.bufferView,
+                  static_cast<std::size_t>(std::max(a.sparse.indices.byteOffset, 0)), indexSize,
+                  sparseCount, indexSize, name + " sparse.indices");
+    const std::uint8_t* sparseValues =
+        viewRange(a.sparse.values.bufferView,
+                  static_cast<std::size_t>(std::max(a.sparse.values.byteOffset, 0)), elementSize,
+                  sparseCount, elementSize, name + " sparse.values");
+    std::vector<std::uint8_t> dense(elementSize * a.count);
+    for (std::size_t i = 0; i < a.count; ++i)
+      std::memcpy(dense.data() + i * elementSize, base + i * stride, elementSize);
+    for (std::size_t k = 0; k < sparseCount; ++k) {
+      const std::uint32_t target = unsignedAt(sparseIndices + k * indexSize, indexAccessor);
+      if (target >= a.count)
+        fail(fmt::format("{}: sparse index {} is out of range (count {})", name, target, a.count));
+      std::memcpy(dense.data() + target * elementSize, sparseValues + k * elementSize, elementSize);
+    }
+    for (std::size_t i = 0; i < a.count; ++i) visit(dense.data() + i * elementSize);
+  }
+
+  template <typename Convert>
+  void forEachElement(const tinygltf::Accessor& a, int index, int components,
+                      const std::string& name, std::vector<float>& out, Convert convert) const {
+    out.clear();
+    std::size_t i = 0;
+    // forEachRaw has checked the byte range before the first visit, so this size is backed by
+    // real data (or bounded for sparse-only accessors).
+    bool sized = false;
+    forEachRaw(a, index, name, [&](const std::uint8_t* p) {
+      if (!sized) {
+        out.resize(a.count * static_cast<std::size_t>(components));
+        sized = true;
+      }
+      convert(p, out.data() + i * static_cast<std::size_t>(components));
+      ++i;
+    });
+  }
+
+  const tinygltf::Model& model_;
+  std::string file_;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+bool finite(const glm::mat4& m) {
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(m[c][r])) return false;
+  return true;
+}
+
+glm::mat4 localTransform(const tinygltf::Node& node, const Reader& reader, int index) {
+  if (!node.matrix.empty()) {
+    if (node.matrix.size() != 16) reader.fail(fmt::format("nodes[{}].matrix needs 16 numbers", index));
+    glm::mat4 m;
+    for (int i = 0; i < 16; ++i) glm::value_ptr(m)[i] = static_cast<float>(node.matrix[i]);
+    return m;
+  }
+  glm::mat4 m(1.0f);
+  if (!node.translation.empty()) {
+    if (node.translation.size() != 3)
+      reader.fail(fmt::format("nodes[{}].translation needs 3 numbers", index));
+    m = glm::translate(m, glm::vec3(node.translation[0], node.translation[1], node.translation[2]));
+  }
+  if (!node.rotation.empty()) {
+    if (node.rotation.size() != 4)
+      reader.fail(fmt::format("nodes[{}].rotation needs 4 numbers", index));
+    const glm::quat q(static_cast<float>(node.rotation[3]), static_cast<float>(node.rotation[0]),
+                      static_cast<float>(node.rotation[1]), static_cast<float>(node.rotation[2]));
+    m = m * glm::mat4_cast(glm::normalize(q));
+  }
+  if (!node.scale.empty()) {
+    if (node.scale.size() != 3) reader.fail(fmt::format("nodes[{}].scale needs 3 numbers", index));
+    m = glm::scale(m, glm::vec3(node.scale[0], node.scale[1], node.scale[2]));
+  }
+  return m;
+}
+
+double numberOr(const tinygltf::Value& object, const char* key, double fallback) {
+  if (!object.IsObject() || !object.Has(key)) return fallback;
+  const tinygltf::Value& v = object.Get(key);
+  return v.IsNumber() ? v.GetNumberAsDouble() : fallback;
+}
+
+// extras.lightbake.<key> as a number, or `fallback`.
+double lightbakeExtra(const tinygltf::Value& extras, const char* key, double fallback) {
+  if (!extras.IsObject() || !extras.Has("lightbake")) return fallback;
+  return numberOr(extras.Get("lightbake"), key, fallback);
+}
+
+WrapMode wrapMode(int gl) {
+  switch (gl) {
+    case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE:
+      return WrapMode::ClampToEdge;
+    case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT:
+      return WrapMode::MirroredRepeat;
+    default:
+      return WrapMode::Repeat;
+  }
+}
+
+class GltfConverter {
+ public:
+  GltfConverter(const tinygltf::Model& model, const std::string& file, Scene& scene)
+      : model_(model), reader_(model, file), scene_(scene) {}
+
+  void run() {
+    convertMaterials();
+    convertLights();
+    const std::vector<int> roots = sceneRoots();
+    checkHierarchy(roots);
+    placeNodes(roots);
+  }
+
+ private:
+  TextureRef texture(int index, int texCoord, const std::string& where) {
+    TextureRef ref;
+    if (index < 0) return ref;
+    if (static_cast<std::size_t>(index) >= model_.textures.size())
+      reader_.fail(fmt::format("{} refers to textures[{}], which does not exist", where, index));
+    const tinygltf::Texture& t = model_.textures[static_cast<std::size_t>(index)];
+    if (t.source >= 0 && static_cast<std::size_t>(t.source) >= model_.images.size())
+      reader_.fail(fmt::format("textures[{}].source refers to images[{}], which does not exist",
+                               index, t.source));
+    if (t.sampler >= 0) {
+      if (static_cast<std::size_t>(t.sampler) >= model_.samplers.size())
+        reader_.fail(fmt::format("textures[{}].sampler refers to samplers[{}], which does not exist",
+                                 index, t.sampler));
+      const tinygltf::Sampler& s = model_.samplers[static_cast<std::size_t>(t.sampler)];
+      ref.wrapS = wrapMode(s.wrapS);
+      ref.wrapT = wrapMode(s.wrapT);
+    }
+    ref.texCoord = texCoord;
+    if (texCoord != 0)
+      scene_.warnings.push_back(fmt::format(
+          "{} uses TEXCOORD_{}; only TEXCOORD_0 is imported, so it is sampled with TEXCOORD_0",
+          where, texCoord));
+    // A texture whose image is missing or undecodable falls back to the material's factor.
+    if (t.source >= 0 && scene_.images[static_cast<std::size_t>(t.source)].width > 0)
+      ref.image = t.source;
+    return ref;
+  }
+
+  void convertMaterials() {
+    for (std::size_t i = 0; i < model_.materials.size(); ++i) {
+      const tinygltf::Material& m = model_.materials[i];
+      const std::string where = fmt::format("materials[{}]", i);
+      Material out;
+      out.name = m.name;
+      out.sourceMaterial = static_cast<int>(i);
+      const auto& pbr = m.pbrMetallicRoughness;
+      if (pbr.baseColorFactor.size() == 4)
+        out.baseColorFactor = glm::vec4(pbr.baseColorFactor[0], pbr.baseColorFactor[1],
+                                        pbr.baseColorFactor[2], pbr.baseColorFactor[3]);
+      out.baseColorTexture = texture(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
+                                     where + ".baseColorTexture");
+      if (m.emissiveFactor.size() == 3)
+        out.emissiveFactor = glm::vec3(m.emissiveFactor[0], m.emissiveFactor[1], m.emissiveFactor[2]);
+      out.emissiveTexture =
+          texture(m.emissiveTexture.index, m.emissiveTexture.texCoord, where + ".emissiveTexture");
+      const auto strength = m.extensions.find("KHR_materials_emissive_strength");
+      if (strength != m.extensions.end())
+        out.emissiveStrength = static_cast<float>(numberOr(strength->second, "emissiveStrength", 1.0));
+      if (m.alphaMode == "MASK") out.alphaMode = AlphaMode::Mask;
+      else if (m.alphaMode == "BLEND") out.alphaMode = AlphaMode::Blend;
+      out.alphaCutoff = static_cast<float>(m.alphaCutoff);
+      out.doubleSided = m.doubleSided;
+      const glm::vec4 c = out.baseColorFactor;
+      const glm::vec3 e = out.emission();
+      if (!std::isfinite(c.x + c.y + c.z + c.w) || !std::isfinite(e.x + e.y + e.z) ||
+          !std::isfinite(out.alphaCutoff))
+        reader_.fail(fmt::format("{} has a non-finite factor", where));
+      scene_.materials.push_back(out);
+    }
+  }
+
+  std::uint32_t materialIndex(int gltfMaterial, const std::string& where) {
+    if (gltfMaterial >= 0) {
+      if (static_cast<std::size_t>(gltfMaterial) >= model_.materials.size())
+        reader_.fail(fmt::format("{} refers to materials[{}], which does not exist", where,
+                                 gltfMaterial));
+      return static_cast<std::uint32_t>(gltfMaterial);
+    }
+    if (defaultMaterial_ < 0) {
+      Material m;
+      m.name = "default";
+      defaultMaterial_ = static_cast<int>(scene_.materials.size());
+      scene_.materials.push_back(m);
+    }
+    return static_cast<std::uint32_t>(defaultMaterial_);
+  }
+
+  void convertLights() {
+    for (const tinygltf::Light& l : model_.lights) {
+      Light out;
+      out.name = l.name;
+      if (l.type == "point") out.type = LightType::Point;
+      else if (l.type == "spot") out.type = LightType::Spot;
+      else if (l.type == "directional") out.type = LightType::Directional;
+      else reader_.fail(fmt::format("light \"{}\" has unknown type \"{}\"", l.name, l.type));
+      if (l.color.size() == 3) out.color = glm::vec3(l.color[0], l.color[1], l.color[2]);
+      out.intensity = static_cast<float>(l.intensity);
+      out.rangeMetres = static_cast<float>(l.range);
+      out.innerConeAngle = static_cast<float>(l.spot.innerConeAngle);
+      out.outerConeAngle = static_cast<float>(l.spot.outerConeAngle);
+      out.radiusMetres = static_cast<float>(lightbakeExtra(l.extras, "radius", 0.0));
+      if (!std::isfinite(out.intensity) || out.intensity < 0 || !std::isfinite(out.rangeMetres) ||
+          out.rangeMetres < 0 || !(out.radiusMetres >= 0))
+        reader_.fail(fmt::format("light \"{}\" has a negative or non-finite value", l.name));
+      lightTemplates_.push_back(out);
+    }
+  }
+
+  std::vector<int> sceneRoots() {
+    if (model_.scenes.empty()) {
+      // No scene: glTF leaves it to the application; take every node without a parent.
+      std::vector<bool> isChild(model_.nodes.size(), false);
+      for (const auto& n : model_.nodes)
+        for (int c : n.children)
+          if (c >= 0 && static_cast<std::size_t>(c) < isChild.size()) isChild[c] = true;
+      std::vector<int> roots;
+      for (std::size_t i = 0; i < model_.nodes.size(); ++i)
+        if (!isChild[i]) roots.push_back(static_cast<int>(i));
+      return roots;
+    }
+    int index = model_.defaultScene;
+    if (index < 0) index = 0;
+    if (static_cast<std::size_t>(index) >= model_.scenes.size())
+      reader_.fail(fmt::format("\"scene\" refers to scenes[{}], which does not exist", index));
+    return model_.scenes[static_cast<std::size_t>(index)].nodes;
+  }
+
+  // Every node must have at most one parent and no node may be its own ancestor.
+  void checkHierarchy(const std::vector<int>& roots) {
+    const std::size_t n = model_.nodes.size();
+    std::vector<int> parent(n, -1);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int c : model_.nodes[i].children) {
+        if (c < 0 || static_cast<std::size_t>(c) >= n)
+          reader_.fail(fmt::format("nodes[{}].children refers to nodes[{}], which does not exist",
+                                   i, c));
+        if (static_cast<std::size_t>(c) == i)
+          reader_.fail(fmt::format("nodes[{}] is its own child: a cycle in the node hierarchy", i));
+        if (parent[c] >= 0)
+          reader_.fail(fmt::format("nodes[{}] has two parents (nodes[{}] and nodes[{}]); the "
+                                   "hierarchy must be a tree",
+                                   c, parent[c], i));
+        parent[c] = static_cast<int>(i);
+      }
+    }
+    // With one parent each, a cycle shows as a walk up the parents that never ends.
+    std::vector<std::uint8_t> state(n, 0);  // 0 unseen, 1 on the current walk, 2 known acyclic
+    for (std::size_t start = 0; start < n; ++start) {
+      std::vector<int> walk;
+      int at = static_cast<int>(start);
+      while (at >= 0 && state[at] == 0) {
+        state[at] = 1;
+        walk.push_back(at);
+        at = parent[at];
+      }
+      if (at >= 0 && state[at] == 1)
+        reader_.fail(fmt::format("a cycle in the node hierarchy passes through nodes[{}]", at));
+      for (int w : walk) state[w] = 2;
+    }
+    std::vector<bool> seen(n, false);
+    for (int r : roots) {
+      if (r < 0 || static_cast<std::size_t>(r) >= n)
+        reader_.fail(fmt::format("the scene refers to nodes[{}], which does not exist", r));
+      if (parent[r] >= 0 || seen[r])
+        reader_.fail(fmt::format("the scene lists nodes[{}] as a root, but it is {}", r,
+                                 seen[r] ? "listed twice" : "a child of another node"));
+      seen[r] = true;
+    }
+  }
+
+  void placeNodes(const std::vector<int>& roots) {
+    struct Pending {
+      int node;
+      glm::mat4 parentFromWorld;  // world from parent
+      float texelScale;
+    };
+    std::vector<Pending> stack;
+    for (auto it = roots.rbegin(); it != roots.rend(); ++it)
+      stack.push_back({*it, glm::mat4(1.0f), 1.0f});
+    while (!stack.empty()) {
+      const Pending p = stack.back();
+      stack.pop_back();
+      const tinygltf::Node& node = model_.nodes[static_cast<std::size_t>(p.node)];
+      const glm::mat4 world = p.parentFromWorld * localTransform(node, reader_, p.node);
+      if (!finite(world)) reader_.fail(fmt::format("nodes[{}] has a non-finite transform", p.node));
+      const float texelScale =
+          p.texelScale * static_cast<float>(lightbakeExtra(node.extras, "texelScale", 1.0));
+      if (!(texelScale > 0) || !std::isfinite(texelScale))
+        reader_.fail(fmt::format("nodes[{}] extras.lightbake.texelScale must be positive", p.node));
+      placeLight(node, p.node, world);
+      placeCamera(node, p.node, world);
+      if (node.mesh >= 0) placeMesh(node, p.node, world, texelScale);
+      else if (node.mesh != -1)
+        reader_.fail(fmt::format("nodes[{}].mesh refers to meshes[{}], which does not exist",
+                                 p.node, node.mesh));
+      for (auto it = node.children.rbegin(); it != node.children.rend(); ++it)
+        stack.push_back({*it, world, texelScale});
+    }
+  }
+
+  void placeLight(const tinygltf::Node& node, int index, const glm::mat4& world) {
+    const auto ext = node.extensions.find("KHR_lights_punctual");
+    if (ext == node.extensions.end()) return;
+    const double light = numberOr(ext->second, "light", -1.0);
+    if (light < 0 || light >= static_cast<double>(lightTemplates_.size()))
+      reader_.fail(fmt::format("nodes[{}] refers to KHR_lights_punctual light {}, which does not "
+                               "exist",
+                               index, light));
+    Light l = lightTemplates_[static_cast<std::size_t>(light)];
+    l.position = glm::vec3(world[3]);
+    const glm::vec3 dir = glm::mat3(world) * glm::vec3(0, 0, -1);
+    l.direction = glm::length(dir) > 0 ? glm::normalize(dir) : glm::vec3(0, 0, -1);
+    l.sourceNode = index;
+    scene_.lights.push_back(l);
+  }
+
+  void placeCamera(const tinygltf::Node& node, int index, const glm::mat4& world) {
+    if (node.camera < 0) return;
+    if (static_cast<std::size_t>(node.camera) >= model_.cameras.size())
+      reader_.fail(fmt::format("nodes[{}].camera refers to cameras[{}], which does not exist", index,
+                               node.camera));
+    const tinygltf::Camera& c = model_.cameras[static_cast<std::size_t>(node.camera)];
+    Camera out;
+    out.name = c.name.empty() ? node.name : c.name;
+    out.perspective = c.type != "orthographic";
+    if (out.perspective) {
+      out.yfovRadians = static_cast<float>(c.perspective.yfov);
+      out.aspectRatio = static_cast<float>(c.perspective.aspectRatio);
+      out.znear = static_cast<float>(c.perspective.znear);
+      out.zfar = static_cast<float>(c.perspective.zfar);
+    } else {
+      out.xmag = static_cast<float>(c.orthographic.xmag);
+      out.ymag = static_cast<float>(c.orthographic.ymag);
+      out.znear = static_cast<float>(c.orthographic.znear);
+      out.zfar = static_cast<float>(c.orthographic.zfar);
+    }
+    out.worldFromCamera = world;
+    out.sourceNode = index;
+    scene_.cameras.push_back(out);
+  }
+
+  void placeMesh(const tinygltf::Node& node, int nodeIndex, const glm::mat4& world,
+                 float texelScale) {
+    if (static_cast<std::size_t>(node.mesh) >= model_.meshes.size())
+      reader_.fail(fmt::format("nodes[{}].mesh refers to meshes[{}], which does not exist",
+                               nodeIndex, node.mesh));
+    const tinygltf::Mesh& mesh = model_.meshes[static_cast<std::size_t>(node.mesh)];
+    const float meshScale = static_cast<float>(lightbakeExtra(mesh.extras, "texelScale", 1.0));
+    if (!(meshScale > 0) || !std::isfinite(meshScale))
+      reader_.fail(fmt::format("meshes[{}] extras.lightbake.texelScale must be positive", node.mesh));
+    if (node.skin >= 0)
+      scene_.warnings.push_back(fmt::format(
+          "nodes[{}] is skinned; its mesh is baked in its bind pose under the node's transform",
+          nodeIndex));
+    for (std::size_t p = 0; p < mesh.primitives.size(); ++p)
+      placePrimitive(mesh.primitives[p], nodeIndex, node.mesh, static_cast<int>(p), world,
+                     texelScale * meshScale);
+  }
+
+  void placePrimitive(const tinygltf::Primitive& prim, int nodeIndex, int meshIndex, int primIndex,
+                      const glm::mat4& world, float texelScale) {
+    const std::string where = fmt::format("meshes[{}].primitives[{}]", meshIndex, primIndex);
+    const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+    if (mode < 0 || mode > 6) reader_.fail(fmt::format("{} has unknown mode {}", where, mode));
+    if (mode < TINYGLTF_MODE_TRIANGLES) {
+      ++scene_.stats.ignoredPrimitives;
+      scene_.warnings.push_back(
+          fmt::format("{} draws points or lines (mode {}); ignored", where, mode));
+      return;
+    }
+    const auto posIt = prim.attributes.find("POSITION");
+    if (posIt == prim.attributes.end()) reader_.fail(fmt::format("{} has no POSITION", where));
+    const std::vector<float> pos = reader_.floats(posIt->second, 3, where + ".attributes.POSITION");
+    const std::size_t n = pos.size() / 3;
+    for (std::size_t i = 0; i < pos.size(); ++i)
+      if (!std::isfinite(pos[i]))
+        reader_.fail(fmt::format("{}: accessors[{}] (POSITION) has a NaN or infinite value at vertex "
+                                 "{}",
+                                 where, posIt->second, i / 3));
+    std::vector<float> nor, uv;
+    if (auto it = prim.attributes.find("NORMAL"); it != prim.attributes.end()) {
+      nor = reader_.floats(it->second, 3, where + ".attributes.NORMAL");
+      if (nor.size() != pos.size())
+        reader_.fail(fmt::format("{}: NORMAL has {} elements, POSITION {}", where, nor.size() / 3, n));
+    }
+    if (auto it = prim.attributes.find("TEXCOORD_0"); it != prim.attributes.end()) {
+      uv = reader_.floats(it->second, 2, where + ".attributes.TEXCOORD_0");
+      if (uv.size() / 2 != n)
+        reader_.fail(fmt::format("{}: TEXCOORD_0 has {} elements, POSITION {}", where, uv.size() / 2, n));
+    }
+    // Validate everything that refers elsewhere even if we do not read it, so a dangling index
+    // is caught here rather than by whoever reads the exported file.
+    for (const auto& [name, accessor] : prim.attributes) reader_.accessor(accessor, where + "." + name);
+    for (const auto& target : prim.targets)
+      for (const auto& [name, accessor] : target) reader_.accessor(accessor, where + ".targets." + name);
+
+    std::vector<std::uint32_t> idx;
+    if (prim.indices >= 0) {
+      idx = reader_.indices(prim.indices, where + ".indices");
+      for (std::size_t i = 0; i < idx.size(); ++i)
+        if (idx[i] >= n)
+          reader_.fail(fmt::format("{}: index {} (at position {} of accessors[{}]) is out of range: "
+                                   "POSITION has {} vertices",
+                                   where, idx[i], i, prim.indices, n));
+    } else if (prim.indices != -1) {
+      reader_.accessor(prim.indices, where + ".indices");
+    } else {
+      idx.resize(n);
+      for (std::size_t i = 0; i < n; ++i) idx[i] = static_cast<std::uint32_t>(i);
+    }
+    const std::uint32_t material = materialIndex(prim.material, where + ".material");
+
+    // Triangle list in source winding.
+    std::vector<glm::uvec3> tris;
+    if (mode == TINYGLTF_MODE_TRIANGLES) {
+      for (std::size_t i = 0; i + 2 < idx.size(); i += 3) tris.emplace_back(idx[i], idx[i + 1], idx[i + 2]);
+      if (idx.size() % 3 != 0)
+        scene_.warnings.push_back(
+            fmt::format("{}: {} indices is not a multiple of 3; the rest is ignored", where, idx.size()));
+    } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+      for (std::size_t i = 0; i + 2 < idx.size(); ++i)
+        tris.push_back(i % 2 == 0 ? glm::uvec3(idx[i], idx[i + 1], idx[i + 2])
+                                  : glm::uvec3(idx[i + 1], idx[i], idx[i + 2]));
+    } else {  // fan
+      for (std::size_t i = 1; i + 1 < idx.size(); ++i) tris.emplace_back(idx[0], idx[i], idx[i + 1]);
+    }
+    if (tris.empty()) return;
+
+    PrimitiveInstance inst;
+    inst.node = nodeIndex;
+    inst.name = model_.nodes[static_cast<std::size_t>(nodeIndex)].name;
+    inst.mesh = meshIndex;
+    inst.primitive = primIndex;
+    inst.worldFromLocal = world;
+    inst.flipsWinding = glm::determinant(glm::mat3(world)) < 0;
+    inst.texelScale = texelScale;
+    inst.sourceVertexCount = static_cast<std::uint32_t>(n);
+    inst.firstVertex = static_cast<std::uint32_t>(scene_.positions.size());
+    inst.firstTriangle = static_cast<std::uint32_t>(scene_.triangles.size());
+    const auto instanceIndex = static_cast<std::uint32_t>(scene_.instances.size());
+
+    const glm::mat3 normalFromLocal = glm::transpose(glm::inverse(glm::mat3(world)));
+    auto addVertex = [&](std::uint32_t s, const glm::vec3& normal) {
+      const glm::vec3 p(pos[3 * s], pos[3 * s + 1], pos[3 * s + 2]);
+      scene_.positions.push_back(glm::vec3(world * glm::vec4(p, 1.0f)));
+      scene_.normals.push_back(normal);
+      glm::vec2 t(0.0f);
+      if (!uv.empty()) {
+        t = glm::vec2(uv[2 * s], uv[2 * s + 1]);
+        if (!std::isfinite(t.x) || !std::isfinite(t.y)) {
+          t = glm::vec2(0.0f);
+          ++scene_.stats.repairedTexcoords;
+        }
+      }
+      scene_.texcoords0.push_back(t);
+      scene_.sourceVertex.push_back(s);
+    };
+    const glm::vec3 kNoNormal(0.0f);
+    if (!nor.empty()) {
+      // Shared vertices: one Scene vertex per source vertex.
+      for (std::size_t s = 0; s < n; ++s) {
+        glm::vec3 v = normalFromLocal * glm::vec3(nor[3 * s], nor[3 * s + 1], nor[3 * s + 2]);
+        const float len = glm::length(v);
+        const bool usable = std::isfinite(len) && len > 0;
+        if (!usable) ++scene_.stats.repairedNormals;
+        addVertex(static_cast<std::uint32_t>(s), usable ? v / len : kNoNormal);
+      }
+      for (const glm::uvec3& t : tris) {
+        const glm::uvec3 v = t + glm::uvec3(inst.firstVertex);
+        pushTriangle(inst.flipsWinding ? glm::uvec3(v.x, v.z, v.y) : v, material, instanceIndex);
+      }
+    } else {
+      // No normals: glTF asks for flat shading, so every corner gets its own vertex.
+      for (const glm::uvec3& t : tris) {
+        const auto base = static_cast<std::uint32_t>(scene_.positions.size());
+        for (int c = 0; c < 3; ++c) addVertex(t[c], kNoNormal);
+        pushTriangle(inst.flipsWinding ? glm::uvec3(base, base + 2, base + 1)
+                                       : glm::uvec3(base, base + 1, base + 2),
+                     material, instanceIndex);
+      }
+    }
+    inst.vertexCount = static_cast<std::uint32_t>(scene_.positions.size()) - inst.firstVertex;
+    inst.triangleCount = static_cast<std::uint32_t>(scene_.triangles.size()) - inst.firstTriangle;
+    scene_.instances.push_back(inst);
+  }
+
+  void pushTriangle(const glm::uvec3& t, std::uint32_t material, std::uint32_t instance) {
+    scene_.triangles.push_back(t);
+    scene_.triangleMaterial.push_back(material);
+    scene_.triangleInstance.push_back(instance);
+  }
+
+  const tinygltf::Model& model_;
+  Reader reader_;
+  Scene& scene_;
+  std::vector<Light> lightTemplates_;
+  int defaultMaterial_ = -1;
+};
+
+}  // namespace
+
+Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
+  const std::string file = path.string();
+  const bool binary = looksLikeGlb(bytes);
+  GlbParts glb;
+  std::string_view jsonText;
+  if (binary) {
+    glb = parseGlb(bytes, file);
+    jsonText = glb.json;
+  } else {
+    jsonText = std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  }
+  auto document = std::make_shared<SourceDocument>();
+  document->path = path;
+  document->json = parseJsonText(jsonText, file);
+  checkDocumentHeader(document->json, file);
+
+  Scene scene;
+  scene.sourcePath = file;
+  std::vector<std::string> imageFailures;
+  ImageSink sink{&document->imageBytes, &scene.images, &imageFailures};
+
+  std::error_code ec;
+  Sandbox sandbox{fs::weakly_canonical(fs::absolute(path, ec).parent_path(), ec)};
+  tinygltf::TinyGLTF loader;
+  tinygltf::FsCallbacks callbacks{&sandboxFileExists, &sandboxExpandPath, &sandboxReadFile,
+                                  &refuseWrite, &sandbox};
+  loader.SetFsCallbacks(callbacks);
+  loader.SetImageLoader(&keepImage, &sink);
+  tinygltf::Model model;
+  std::string err, warn;
+  const std::string baseDir = path.parent_path().string();
+  bool ok;
+  if (binary) {
+    ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
+                                     static_cast<unsigned int>(bytes.size()), baseDir);
+  } else {
+    ok = loader.LoadASCIIFromString(&model, &err, &warn, jsonText.data(),
+                                    static_cast<unsigned int>(jsonText.size()), baseDir);
+  }
+  if (!ok) {
+    while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
+    throw Error(fmt::format("{}: {}", file, err.empty() ? "cannot be read as glTF" : err));
+  }
+  // tinygltf takes a buffer's data URI or file as given; the declared byteLength is the contract.
+  for (std::size_t i = 0; i < model.buffers.size(); ++i) {
+    const auto& declared = document->json["buffers"][i];
+    const auto length = declared.value("byteLength", static_cast<std::uint64_t>(0));
+    if (model.buffers[i].data.size() < length)
+      throw Error(fmt::format("{}: buffers[{}] is too short: byteLength {} but only {} bytes of data",
+                              file, i, length, model.buffers[i].data.size()));
+  }
+  scene.images.resize(model.images.size());
+  document->imageBytes.resize(model.images.size());
+  for (std::size_t i = 0; i < model.images.size(); ++i) {
+    Image& image = scene.images[i];
+    image.name = model.images[i].uri.rfind("data:", 0) == 0 || model.images[i].uri.empty()
+                     ? (model.images[i].name.empty() ? fmt::format("images[{}]", i)
+                                                     : model.images[i].name)
+                     : model.images[i].uri;
+    if (image.width <= 0 && document->imageBytes[i].empty())
+      scene.warnings.push_back(fmt::format(
+          "images[{}] ('{}') is missing; materials using it fall back to their factors", i,
+          image.name));
+  }
+  for (const std::string& failure : imageFailures)
+    scene.warnings.push_back(failure + "; materials using it fall back to their factors");
+
+  GltfConverter(model, file, scene).run();
+  for (auto& buffer : model.buffers) document->buffers.push_back(std::move(buffer.data));
+  scene.source = std::move(document);
+  return scene;
+}
+
+}  // namespace lightbake

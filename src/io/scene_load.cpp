@@ -1,0 +1,114 @@
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include <lightbake/error.h>
+#include <lightbake/io.h>
+
+#include "core/file_util.h"
+#include "io/import_internal.h"
+
+namespace lightbake {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lowerExtension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+bool looksLikeJson(const std::vector<std::uint8_t>& bytes) {
+  std::size_t i = 0;
+  if (bytes.size() >= 3 && bytes[0] == 0xEF && bytes[1] == 0xBB && bytes[2] == 0xBF) i = 3;
+  while (i < bytes.size() && std::isspace(bytes[i])) ++i;
+  return i < bytes.size() && bytes[i] == '{';
+}
+
+}  // namespace
+
+Scene loadScene(const fs::path& path) {
+  const std::string ext = lowerExtension(path);
+  if (ext == ".obj") return importObj(path);
+  Scene scene;
+  {
+    const std::vector<std::uint8_t> bytes = readFileBytes(path);
+    if (!looksLikeGlb(bytes) && !looksLikeJson(bytes))
+      throw Error(fmt::format("{}: not a glTF (.gltf, .glb) or OBJ file", path.string()));
+    if (ext == ".glb" && !looksLikeGlb(bytes) && !looksLikeJson(bytes))
+      throw Error(fmt::format("{}: not a .glb file", path.string()));
+    scene = importGltf(path, bytes);
+    assignSurfaces(scene, /*keepExisting=*/false);
+  }
+  finishScene(scene);
+  return scene;
+}
+
+void finishScene(Scene& scene) {
+  const std::size_t n = scene.triangles.size();
+  scene.triangleDegenerate.assign(n, 0);
+  scene.stats.sourceTriangles = static_cast<std::uint32_t>(n);
+  std::uint32_t degenerate = 0;
+  for (std::size_t t = 0; t < n; ++t) {
+    const glm::uvec3 v = scene.triangles[t];
+    const glm::dvec3 a(scene.positions[v.x]), b(scene.positions[v.y]), c(scene.positions[v.z]);
+    const glm::dvec3 e0 = b - a, e1 = c - a, e2 = c - b;
+    const double longest = std::max({glm::dot(e0, e0), glm::dot(e1, e1), glm::dot(e2, e2)});
+    const double twiceArea = glm::length(glm::cross(e0, e1));
+    // Zero area, up to float rounding of the vertex positions: such a triangle has no normal and
+    // covers no texel.
+    if (!(twiceArea > 1e-7 * longest) || longest == 0.0) {
+      scene.triangleDegenerate[t] = 1;
+      ++degenerate;
+    }
+  }
+  scene.stats.degenerateTriangles = degenerate;
+
+  // Shading normals that were missing or unusable (the importers leave them zero, counting the
+  // unusable ones in stats.repairedNormals) become the face normal of a triangle using
+  // the vertex (area-weighted over all of them).
+  std::vector<glm::dvec3> faceSum(scene.positions.size(), glm::dvec3(0.0));
+  std::vector<bool> needs(scene.positions.size(), false);
+  bool any = false;
+  for (std::size_t i = 0; i < scene.normals.size(); ++i)
+    if (scene.normals[i] == glm::vec3(0.0f)) needs[i] = any = true;
+  if (any) {
+    for (std::size_t t = 0; t < n; ++t) {
+      if (scene.triangleDegenerate[t]) continue;
+      const glm::uvec3 v = scene.triangles[t];
+      const glm::dvec3 a(scene.positions[v.x]), b(scene.positions[v.y]), c(scene.positions[v.z]);
+      const glm::dvec3 face = glm::cross(b - a, c - a);
+      for (int k = 0; k < 3; ++k)
+        if (needs[v[k]]) faceSum[v[k]] += face;
+    }
+    for (std::size_t i = 0; i < needs.size(); ++i) {
+      if (!needs[i]) continue;
+      const double len = glm::length(faceSum[i]);
+      scene.normals[i] = len > 0 ? glm::vec3(faceSum[i] / len) : glm::vec3(0, 0, 1);
+    }
+  }
+
+  if (n == 0)
+    throw Error(fmt::format("{}: no triangles to light{}", scene.sourcePath,
+                            scene.stats.ignoredPrimitives ? " (only points or lines)" : ""));
+  if (degenerate == n)
+    throw Error(fmt::format("{}: no triangles to light: all {} triangles are degenerate (zero area)",
+                            scene.sourcePath, n));
+}
+
+void Scene::bounds(glm::vec3& lo, glm::vec3& hi) const {
+  lo = glm::vec3(std::numeric_limits<float>::max());
+  hi = glm::vec3(-std::numeric_limits<float>::max());
+  for (std::size_t t = 0; t < triangles.size(); ++t) {
+    if (!triangleDegenerate.empty() && triangleDegenerate[t]) continue;
+    for (int k = 0; k < 3; ++k) {
+      lo = glm::min(lo, positions[triangles[t][k]]);
+      hi = glm::max(hi, positions[triangles[t][k]]);
+    }
+  }
+}
+
+}  // namespace lightbake

@@ -1,0 +1,113 @@
+// Surface (polygon) IDs: the unit later stages treat as one face. In glTF a polygon has been
+// triangulated away, so it is recovered as a maximal set of edge-connected coplanar triangles
+// of one primitive and material.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <unordered_map>
+
+#include "io/import_internal.h"
+
+namespace lightbake {
+
+namespace {
+
+struct DisjointSets {
+  std::vector<std::uint32_t> parent;
+  explicit DisjointSets(std::size_t n) : parent(n) {
+    std::iota(parent.begin(), parent.end(), 0u);
+  }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);  // smallest index wins: deterministic
+  }
+};
+
+std::uint64_t positionKey(const glm::vec3& p) {
+  // Exact positions: triangles of one polygon share their corner positions bit for bit, even
+  // when the file splits vertices for other attributes. (+0 and -0 compare equal.)
+  std::uint32_t b[3];
+  for (int i = 0; i < 3; ++i) {
+    const float v = p[i] == 0.0f ? 0.0f : p[i];
+    std::memcpy(&b[i], &v, 4);
+  }
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::uint32_t x : b) h = (h ^ x) * 1099511628211ull;
+  return h;
+}
+
+}  // namespace
+
+void assignSurfaces(Scene& scene, bool keepExisting) {
+  const std::size_t n = scene.triangles.size();
+  if (keepExisting && scene.triangleSurface.size() == n) {
+    std::uint32_t count = 0;
+    for (std::uint32_t s : scene.triangleSurface) count = std::max(count, s + 1);
+    scene.surfaceCount = count;
+    return;
+  }
+  constexpr double kCoplanarCos = 0.99999;  // about 0.26 degrees
+
+  DisjointSets sets(n);
+  for (const PrimitiveInstance& inst : scene.instances) {
+    // Weld by position, then collect each undirected edge's triangles.
+    std::unordered_map<std::uint64_t, std::uint32_t> weld;
+    std::vector<std::uint32_t> welded(inst.vertexCount);
+    std::vector<glm::vec3> firstPosition;
+    for (std::uint32_t v = 0; v < inst.vertexCount; ++v) {
+      const glm::vec3& p = scene.positions[inst.firstVertex + v];
+      auto [it, inserted] = weld.emplace(positionKey(p), static_cast<std::uint32_t>(firstPosition.size()));
+      if (inserted) firstPosition.push_back(p);
+      // A hash collision between different positions would merge them; check and keep apart.
+      welded[v] = firstPosition[it->second] == p ? it->second : static_cast<std::uint32_t>(-1);
+      if (welded[v] == static_cast<std::uint32_t>(-1)) {
+        welded[v] = static_cast<std::uint32_t>(firstPosition.size());
+        firstPosition.push_back(p);
+      }
+    }
+    std::unordered_map<std::uint64_t, std::uint32_t> edgeOwner;
+    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+      const glm::uvec3 tri = scene.triangles[t];
+      const glm::dvec3 a(scene.positions[tri.x]), b(scene.positions[tri.y]), c(scene.positions[tri.z]);
+      const glm::dvec3 nt = glm::cross(b - a, c - a);
+      const double lt = glm::length(nt);
+      if (!(lt > 0)) continue;
+      for (int e = 0; e < 3; ++e) {
+        std::uint32_t w0 = welded[tri[e] - inst.firstVertex];
+        std::uint32_t w1 = welded[tri[(e + 1) % 3] - inst.firstVertex];
+        if (w0 == w1) continue;
+        if (w0 > w1) std::swap(w0, w1);
+        const std::uint64_t key = (static_cast<std::uint64_t>(w0) << 32) | w1;
+        auto [it, inserted] = edgeOwner.emplace(key, t);
+        if (inserted) continue;
+        const std::uint32_t u = it->second;
+        if (scene.triangleMaterial[u] != scene.triangleMaterial[t]) continue;
+        const glm::uvec3 tu = scene.triangles[u];
+        const glm::dvec3 ua(scene.positions[tu.x]), ub(scene.positions[tu.y]), uc(scene.positions[tu.z]);
+        const glm::dvec3 nu = glm::cross(ub - ua, uc - ua);
+        const double lu = glm::length(nu);
+        if (!(lu > 0)) continue;
+        // Same facing plane: normals agree (so no fold back either).
+        if (glm::dot(nt, nu) / (lt * lu) >= kCoplanarCos) sets.unite(u, t);
+      }
+    }
+  }
+  // Dense IDs in order of first triangle.
+  std::vector<std::uint32_t> id(n, static_cast<std::uint32_t>(-1));
+  scene.triangleSurface.assign(n, 0);
+  std::uint32_t next = 0;
+  for (std::uint32_t t = 0; t < n; ++t) {
+    const std::uint32_t root = sets.find(t);
+    if (id[root] == static_cast<std::uint32_t>(-1)) id[root] = next++;
+    scene.triangleSurface[t] = id[root];
+  }
+  scene.surfaceCount = next;
+}
+
+}  // namespace lightbake

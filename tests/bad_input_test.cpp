@@ -1,0 +1,877 @@
+// loadScene on broken input: every case builds a small valid file, checks that it loads (the
+// control), breaks exactly one thing and expects a lightbake::Error that names the file and the
+// problem. Two cases at the end are recoverable problems that must load with a warning.
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <initializer_list>
+#include <iostream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <lightbake/error.h>
+#include <lightbake/io.h>
+#include <lightbake/scene.h>
+
+#include "test_scenes.h"
+
+namespace lightbake::test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// Each needle is one or more alternatives separated by '|'; it matches when the message contains
+// any of them, case-insensitively.
+bool matches(const std::string& message, const std::string& needle) {
+  const std::string m = lower(message);
+  std::stringstream alternatives(needle);
+  std::string alt;
+  while (std::getline(alternatives, alt, '|')) {
+    if (!alt.empty() && m.find(lower(alt)) != std::string::npos) return true;
+  }
+  return false;
+}
+
+// Expects loadScene(path) to throw lightbake::Error whose message contains path's file name and
+// every needle (see matches()). Prints the message.
+void expectLoadError(const fs::path& path, std::initializer_list<std::string> needles,
+                     const char* file = __builtin_FILE(), int line = __builtin_LINE()) {
+  try {
+    Scene scene = loadScene(path);
+    ADD_FAILURE_AT(file, line) << "loadScene(" << path.filename()
+                               << ") succeeded; expected lightbake::Error ("
+                               << scene.triangleCount() << " triangles, " << scene.warnings.size()
+                               << " warnings)";
+  } catch (const lightbake::Error& e) {
+    const std::string message = e.what();
+    std::cout << "[  message ] " << message << "\n";
+    if (!matches(message, path.filename().string())) {
+      ADD_FAILURE_AT(file, line) << "message does not name the file " << path.filename() << ": "
+                                 << message;
+    }
+    for (const std::string& needle : needles) {
+      if (!matches(message, needle)) {
+        ADD_FAILURE_AT(file, line) << "message lacks \"" << needle << "\": " << message;
+      }
+    }
+  } catch (const std::exception& e) {
+    ADD_FAILURE_AT(file, line) << "loadScene(" << path.filename()
+                               << ") threw a non-lightbake exception: " << e.what();
+  } catch (...) {
+    ADD_FAILURE_AT(file, line) << "loadScene(" << path.filename()
+                               << ") threw something that is not a std::exception";
+  }
+}
+
+// Expects loadScene(path) to succeed; returns the scene (empty on failure).
+Scene expectLoads(const fs::path& path, const char* file = __builtin_FILE(),
+                  int line = __builtin_LINE()) {
+  try {
+    return loadScene(path);
+  } catch (const std::exception& e) {
+    ADD_FAILURE_AT(file, line) << "control file " << path.filename()
+                               << " failed to load: " << e.what();
+  } catch (...) {
+    ADD_FAILURE_AT(file, line) << "control file " << path.filename()
+                               << " threw something that is not a std::exception";
+  }
+  return Scene{};
+}
+
+// Writes by extension: .glb as GLB, .gltf with an external .bin (or a data URI when `embed`).
+fs::path write(const GltfBuilder& b, const fs::path& path, bool embed = false) {
+  if (path.extension() == ".glb") {
+    b.writeGlb(path);
+  } else {
+    b.writeGltf(path, embed);
+  }
+  return path;
+}
+
+// Writes `b` unchanged as <dir>/control.<ext> and checks it loads, so that the case's failure is
+// due to the one thing it breaks.
+void expectControlLoads(const GltfBuilder& b, const fs::path& dir, const std::string& ext = ".gltf",
+                        bool embed = false, const char* file = __builtin_FILE(),
+                        int line = __builtin_LINE()) {
+  Scene s = expectLoads(write(b, dir / ("control" + ext), embed), file, line);
+  if (s.triangleCount() == 0) {
+    ADD_FAILURE_AT(file, line) << "control file loaded with no triangles";
+  }
+}
+
+// A 1x1 RGBA PNG.
+const std::vector<uint8_t> kPng1x1 = {
+    0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48,
+    0x44, 0x52, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01, 0x08, 0x06, 0x00, 0x00,
+    0x00, 0x1f, 0x15, 0xc4, 0x89, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x44, 0x41, 0x54, 0x78,
+    0x9c, 0x63, 0xf8, 0xdf, 0xe0, 0xf0, 0x1f, 0x00, 0x07, 0x00, 0x02, 0xbf, 0x2b, 0xd7,
+    0xc7, 0xe2, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82};
+
+// A quad scene whose material has a base-colour texture with image `uri` (a file in `dir`).
+GltfBuilder makeTexturedQuadScene(const std::string& uri) {
+  GltfBuilder b;
+  int image = b.addImage({{"uri", uri}});
+  int texture = b.addTexture({{"source", image}});
+  int material = b.addMaterial({{"name", "textured"},
+                                {"pbrMetallicRoughness",
+                                 {{"baseColorFactor", {0.5, 0.25, 0.125, 1.0}},
+                                  {"baseColorTexture", {{"index", texture}}}}}});
+  int mesh = b.addMesh({makeQuad(1.0f, material)}, "quad");
+  b.addNode({{"mesh", mesh}});
+  return b;
+}
+
+// Patches a little-endian uint32 into a byte array.
+void put32(std::vector<uint8_t>& bytes, size_t offset, uint32_t v) {
+  for (int i = 0; i < 4; ++i) bytes.at(offset + i) = static_cast<uint8_t>(v >> (8 * i));
+}
+uint32_t get32(const std::vector<uint8_t>& bytes, size_t offset) {
+  uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= uint32_t(bytes.at(offset + i)) << (8 * i);
+  return v;
+}
+
+// The JSON-text of `b` with `extras` = `open` x depth followed by `close` x depth, built as text
+// (nlohmann's own dump would recurse that deep).
+std::string withDeepExtras(const GltfBuilder& b, const fs::path& path, const std::string& open,
+                           const std::string& innermost, const std::string& close, int depth) {
+  std::string text = b.finalDocument(path, true, false).dump();
+  const size_t end = text.rfind('}');
+  std::string deep;
+  deep.reserve((open.size() + close.size()) * depth + innermost.size() + 16);
+  deep += ",\"extras\":";
+  for (int i = 0; i < depth; ++i) deep += open;
+  deep += innermost;
+  for (int i = 0; i < depth; ++i) deep += close;
+  text.insert(end, deep);
+  return text;
+}
+
+class BadInput : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = tempDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
+  }
+  void TearDown() override {
+    if (HasFailure()) {
+      std::cout << "[  kept    ] " << dir_.string() << "\n";
+    } else {
+      std::error_code ec;
+      fs::remove_all(dir_, ec);
+    }
+  }
+  fs::path dir_;
+};
+
+// Words that say "this index refers to nothing".
+const std::string kDangling =
+    "range|bound|invalid|exist|missing|refer|dangling|out of|no such|not found|index";
+// Words that say "this does not fit in what holds it".
+const std::string kTooLong =
+    "range|bound|exceed|beyond|outside|overflow|past|fit|larger|too long|too large|too big|"
+    "short|truncat|end of";
+// Words that say "the file ends early / a chunk is wrong".
+const std::string kTruncated =
+    "truncat|chunk|length|short|end of file|eof|size|bytes|exceed|beyond|past";
+const std::string kNoTriangles = "triangle|geometry|empty|nothing|no mesh|degenerate";
+const std::string kNonFinite = "nan|finite|inf";
+const std::string kOutside = "outside|absolute|escape|refus|not allowed|forbidden|parent";
+
+// ---------------------------------------------------------------------------------------------
+// Controls: valid files load, so the cases below can fail.
+
+TEST_F(BadInput, ControlGltfLoads) {
+  GltfBuilder b = makeQuadScene();
+  Scene s = expectLoads(write(b, dir_ / "quad.gltf"));
+  EXPECT_EQ(s.triangleCount(), 2u);
+  EXPECT_EQ(s.vertexCount(), 4u);
+  EXPECT_TRUE(s.warnings.empty());
+}
+
+TEST_F(BadInput, ControlEmbeddedGltfLoads) {
+  GltfBuilder b = makeQuadScene();
+  Scene s = expectLoads(write(b, dir_ / "quad_embedded.gltf", true));
+  EXPECT_EQ(s.triangleCount(), 2u);
+  EXPECT_FALSE(fs::exists(dir_ / "quad_embedded.bin"));
+}
+
+TEST_F(BadInput, ControlGlbLoads) {
+  GltfBuilder b = makeQuadScene();
+  Scene s = expectLoads(write(b, dir_ / "quad.glb"));
+  EXPECT_EQ(s.triangleCount(), 2u);
+}
+
+TEST_F(BadInput, ControlCubeLoads) {
+  GltfBuilder b;
+  int mesh = b.addMesh({makeCube()}, "cube");
+  b.addNode({{"mesh", mesh}, {"translation", {1.0, 2.0, 3.0}}});
+  Scene s = expectLoads(write(b, dir_ / "cube.glb"));
+  EXPECT_EQ(s.triangleCount(), 12u);
+  EXPECT_EQ(s.stats.degenerateTriangles, 0u);
+}
+
+TEST_F(BadInput, ControlTexturedLoads) {
+  writeBytes(dir_ / "white.png", kPng1x1);
+  GltfBuilder b = makeTexturedQuadScene("white.png");
+  Scene s = expectLoads(write(b, dir_ / "textured.gltf"));
+  EXPECT_EQ(s.triangleCount(), 2u);
+  EXPECT_TRUE(s.warnings.empty());
+}
+
+TEST_F(BadInput, ControlObjLoads) {
+  writeText(dir_ / "quad.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n");
+  Scene s = expectLoads(dir_ / "quad.obj");
+  EXPECT_EQ(s.triangleCount(), 2u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Files that are not there or not models.
+
+TEST_F(BadInput, MissingGltfFile) {
+  expectLoadError(dir_ / "nonexistent.gltf", {"no such|not found|exist|open|missing|read"});
+}
+
+TEST_F(BadInput, MissingGlbFile) {
+  expectLoadError(dir_ / "nonexistent.glb", {"no such|not found|exist|open|missing|read"});
+}
+
+TEST_F(BadInput, MissingObjFile) {
+  expectLoadError(dir_ / "nonexistent.obj", {"no such|not found|exist|open|missing|read"});
+}
+
+TEST_F(BadInput, TextFileIsNotAModel) {
+  writeText(dir_ / "notes.txt", "These are not the triangles you are looking for.\n");
+  expectLoadError(dir_ / "notes.txt", {"not a|format|extension|unsupported|recogni|unknown|type"});
+}
+
+TEST_F(BadInput, RandomBytesUnknownExtension) {
+  std::vector<uint8_t> noise(4096);
+  uint32_t x = 12345;
+  for (uint8_t& v : noise) v = static_cast<uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
+  writeBytes(dir_ / "noise.dat", noise);
+  expectLoadError(dir_ / "noise.dat", {"not a|format|extension|unsupported|recogni|unknown|type"});
+}
+
+TEST_F(BadInput, RandomBytesAsGltf) {
+  std::vector<uint8_t> noise(4096);
+  uint32_t x = 777;
+  for (uint8_t& v : noise) v = static_cast<uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
+  noise[0] = 0x01;  // not '{', not "glTF"
+  writeBytes(dir_ / "noise.gltf", noise);
+  expectLoadError(dir_ / "noise.gltf", {"json|parse|syntax|format"});
+}
+
+TEST_F(BadInput, RandomBytesAsGlb) {
+  std::vector<uint8_t> noise(4096);
+  uint32_t x = 4242;
+  for (uint8_t& v : noise) v = static_cast<uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
+  noise[0] = 0x01;  // not "glTF"
+  writeBytes(dir_ / "noise.glb", noise);
+  expectLoadError(dir_ / "noise.glb", {"glb|magic|header|json|format"});
+}
+
+TEST_F(BadInput, EmptyGltfFile) {
+  writeText(dir_ / "empty.gltf", "");
+  expectLoadError(dir_ / "empty.gltf", {"json|parse|syntax|empty"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// GLB container.
+
+TEST_F(BadInput, GlbTruncatedInBinChunk) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_, ".glb");
+  b.writeGlb(dir_ / "truncated.glb");
+  std::vector<uint8_t> bytes = readBytes(dir_ / "truncated.glb");
+  const size_t binChunk = 12 + 8 + get32(bytes, 12);
+  ASSERT_LT(binChunk + 8, bytes.size());
+  const size_t binLength = get32(bytes, binChunk);
+  bytes.resize(binChunk + 8 + binLength / 2);
+  writeBytes(dir_ / "truncated.glb", bytes);
+  expectLoadError(dir_ / "truncated.glb", {kTruncated});
+}
+
+TEST_F(BadInput, GlbBinChunkLengthBeyondFile) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_, ".glb");
+  b.writeGlb(dir_ / "long_bin_chunk.glb");
+  std::vector<uint8_t> bytes = readBytes(dir_ / "long_bin_chunk.glb");
+  const size_t binChunk = 12 + 8 + get32(bytes, 12);
+  put32(bytes, binChunk, get32(bytes, binChunk) + 4096);
+  writeBytes(dir_ / "long_bin_chunk.glb", bytes);
+  expectLoadError(dir_ / "long_bin_chunk.glb", {kTruncated});
+}
+
+TEST_F(BadInput, GlbJsonChunkLengthBeyondFile) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_, ".glb");
+  b.writeGlb(dir_ / "long_json_chunk.glb");
+  std::vector<uint8_t> bytes = readBytes(dir_ / "long_json_chunk.glb");
+  put32(bytes, 12, 0xFFFFFFF0u);
+  writeBytes(dir_ / "long_json_chunk.glb", bytes);
+  expectLoadError(dir_ / "long_json_chunk.glb", {kTruncated});
+}
+
+TEST_F(BadInput, GlbHeaderLengthBeyondFile) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_, ".glb");
+  b.writeGlb(dir_ / "long_header.glb");
+  std::vector<uint8_t> bytes = readBytes(dir_ / "long_header.glb");
+  put32(bytes, 8, static_cast<uint32_t>(bytes.size() + 1000));
+  writeBytes(dir_ / "long_header.glb", bytes);
+  expectLoadError(dir_ / "long_header.glb", {kTruncated});
+}
+
+TEST_F(BadInput, GlbTruncatedHeader) {
+  GltfBuilder b = makeQuadScene();
+  b.writeGlb(dir_ / "short_header.glb");
+  std::vector<uint8_t> bytes = readBytes(dir_ / "short_header.glb");
+  bytes.resize(7);
+  writeBytes(dir_ / "short_header.glb", bytes);
+  expectLoadError(dir_ / "short_header.glb", {kTruncated + "|header|glb"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// JSON and asset.
+
+TEST_F(BadInput, BadJsonSyntax) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  std::string text = b.finalDocument(dir_ / "syntax.gltf", true, false).dump(2);
+  text.insert(text.find('{') + 1, "\"asset\" {,");  // missing ':' and a stray ','
+  writeText(dir_ / "syntax.gltf", text);
+  expectLoadError(dir_ / "syntax.gltf", {"json|parse|syntax"});
+}
+
+TEST_F(BadInput, AssetVersion1) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["asset"]["version"] = "1.0";
+  expectLoadError(write(b, dir_ / "version1.gltf"), {"version"});
+}
+
+TEST_F(BadInput, MissingAsset) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json().erase("asset");
+  expectLoadError(write(b, dir_ / "no_asset.gltf"), {"asset"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Dangling indices.
+
+TEST_F(BadInput, DanglingSceneIndex) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["scene"] = 3;
+  expectLoadError(write(b, dir_ / "dangling_scene.gltf"), {"scene", kDangling});
+}
+
+TEST_F(BadInput, DanglingSceneRootNode) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.setSceneRoots({0, 9});
+  expectLoadError(write(b, dir_ / "dangling_root.gltf"), {"node", kDangling});
+}
+
+TEST_F(BadInput, DanglingNodeChild) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["nodes"][0]["children"] = {9};
+  expectLoadError(write(b, dir_ / "dangling_child.gltf"), {"node|child", kDangling});
+}
+
+TEST_F(BadInput, DanglingNodeMesh) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["nodes"][0]["mesh"] = 4;
+  expectLoadError(write(b, dir_ / "dangling_mesh.gltf"), {"mesh", kDangling});
+}
+
+TEST_F(BadInput, DanglingAttributeAccessor) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 99;
+  expectLoadError(write(b, dir_ / "dangling_position.gltf"), {"accessor|position", kDangling});
+}
+
+TEST_F(BadInput, DanglingIndexAccessor) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["meshes"][0]["primitives"][0]["indices"] = 99;
+  expectLoadError(write(b, dir_ / "dangling_indices.gltf"), {"accessor|indices", kDangling});
+}
+
+TEST_F(BadInput, DanglingAccessorBufferView) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["accessors"][b.refs(0).position]["bufferView"] = 50;
+  expectLoadError(write(b, dir_ / "dangling_view.gltf"), {"bufferView|buffer view", kDangling});
+}
+
+TEST_F(BadInput, DanglingBufferViewBuffer) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["bufferViews"][b.refs(0).positionView]["buffer"] = 3;
+  expectLoadError(write(b, dir_ / "dangling_buffer.gltf"), {"buffer", kDangling});
+}
+
+TEST_F(BadInput, DanglingMaterial) {
+  GltfBuilder b = makeQuadScene();
+  b.addMaterial({{"name", "only"}});
+  b.json()["meshes"][0]["primitives"][0]["material"] = 0;
+  expectControlLoads(b, dir_);
+  b.json()["meshes"][0]["primitives"][0]["material"] = 4;
+  expectLoadError(write(b, dir_ / "dangling_material.gltf"), {"material", kDangling});
+}
+
+TEST_F(BadInput, DanglingTextureIndex) {
+  writeBytes(dir_ / "white.png", kPng1x1);
+  GltfBuilder b = makeTexturedQuadScene("white.png");
+  expectControlLoads(b, dir_);
+  b.json()["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] = 7;
+  expectLoadError(write(b, dir_ / "dangling_texture.gltf"), {"texture", kDangling});
+}
+
+TEST_F(BadInput, DanglingTextureSource) {
+  writeBytes(dir_ / "white.png", kPng1x1);
+  GltfBuilder b = makeTexturedQuadScene("white.png");
+  expectControlLoads(b, dir_);
+  b.json()["textures"][0]["source"] = 5;
+  expectLoadError(write(b, dir_ / "dangling_source.gltf"), {"image|source", kDangling});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Ranges and sizes.
+
+TEST_F(BadInput, AccessorBeyondBufferView) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["accessors"][b.refs(0).position]["byteOffset"] = 4;  // 4 + 48 > 48
+  expectLoadError(write(b, dir_ / "accessor_range.gltf"), {"accessor", kTooLong});
+}
+
+TEST_F(BadInput, BufferViewBeyondBuffer) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  // The index view is the last one and ends where the buffer ends.
+  json& view = b.json()["bufferViews"][b.refs(0).indicesView];
+  ASSERT_EQ(view["byteOffset"].get<size_t>() + view["byteLength"].get<size_t>(), b.bin.size());
+  view["byteLength"] = view["byteLength"].get<size_t>() + 64;
+  expectLoadError(write(b, dir_ / "view_range.gltf"), {"buffer", kTooLong});
+}
+
+TEST_F(BadInput, IndexValueOutOfRange) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  const size_t offset = b.json()["bufferViews"][b.refs(0).indicesView]["byteOffset"].get<size_t>();
+  const uint16_t bad = 200;  // the quad has 4 vertices
+  std::memcpy(b.bin.data() + offset + 2 * 2, &bad, 2);
+  expectLoadError(write(b, dir_ / "index_value.gltf"),
+                  {"index|indices|vertex|vertices", "range|bound|exceed|invalid|count|large|than"});
+}
+
+TEST_F(BadInput, IndexValueOutOfRangeUint32) {
+  MeshData quad = makeQuad();
+  quad.indexComponentType = kUnsignedInt;
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({quad})}});
+  expectControlLoads(b, dir_);
+  const size_t offset = b.json()["bufferViews"][b.refs(0).indicesView]["byteOffset"].get<size_t>();
+  const uint32_t bad = 0xFFFFFFFFu;
+  std::memcpy(b.bin.data() + offset + 4 * 4, &bad, 4);
+  expectLoadError(write(b, dir_ / "index_value32.gltf"),
+                  {"index|indices|vertex|vertices", "range|bound|exceed|invalid|count|large|than"});
+}
+
+TEST_F(BadInput, HugeAccessorCount) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["accessors"][b.refs(0).position]["count"] = 4000000000u;
+  expectLoadError(write(b, dir_ / "huge_count.gltf"), {"accessor", kTooLong + "|count|large"});
+}
+
+TEST_F(BadInput, HugeIndexAccessorCount) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["accessors"][b.refs(0).indices]["count"] = 4000000002u;
+  expectLoadError(write(b, dir_ / "huge_index_count.gltf"),
+                  {"accessor|indices", kTooLong + "|count|large"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Types and strides.
+
+TEST_F(BadInput, BadComponentType) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["accessors"][b.refs(0).position]["componentType"] = 5130;
+  expectLoadError(write(b, dir_ / "component_5130.gltf"),
+                  {"componentType|component type|component"});
+}
+
+TEST_F(BadInput, PositionUnsignedInt) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["accessors"][b.refs(0).position]["componentType"] = kUnsignedInt;
+  expectLoadError(write(b, dir_ / "position_uint.gltf"),
+                  {"componentType|component type|component|position|float"});
+}
+
+TEST_F(BadInput, BadAccessorType) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["accessors"][b.refs(0).position]["type"] = "VEC7";
+  expectLoadError(write(b, dir_ / "type_vec7.gltf"), {"type|vec"});
+}
+
+// Points meshes[0]'s POSITION at a new interleaved-style view with `stride` bytes per vertex.
+void usePositionStride(GltfBuilder& b, int stride) {
+  const std::vector<glm::vec3> positions = {
+      {-0.5f, 0, 0.5f}, {0.5f, 0, 0.5f}, {0.5f, 0, -0.5f}, {-0.5f, 0, -0.5f}};
+  while (b.bin.size() % 4 != 0) b.bin.push_back(0);
+  const size_t offset = b.bin.size();
+  const size_t length = (positions.size() - 1) * stride + sizeof(glm::vec3);
+  b.bin.resize(offset + length + 4, 0);
+  for (size_t i = 0; i < positions.size(); ++i) {
+    std::memcpy(b.bin.data() + offset + i * stride, &positions[i], sizeof(glm::vec3));
+  }
+  json& views = b.json()["bufferViews"];
+  views.push_back({{"buffer", 0},
+                   {"byteOffset", offset},
+                   {"byteLength", length},
+                   {"byteStride", stride},
+                   {"target", 34962}});
+  b.json()["accessors"][b.refs(0).position]["bufferView"] = views.size() - 1;
+}
+
+TEST_F(BadInput, ByteStrideSmallerThanElement) {
+  GltfBuilder b = makeQuadScene();
+  usePositionStride(b, 12);
+  expectControlLoads(b, dir_);
+  b.json()["bufferViews"][b.json()["accessors"][b.refs(0).position]["bufferView"].get<int>()]
+          ["byteStride"] = 4;
+  expectLoadError(write(b, dir_ / "stride_4.gltf"), {"stride"});
+}
+
+TEST_F(BadInput, ByteStrideNotMultipleOf4) {
+  {
+    GltfBuilder control = makeQuadScene();
+    usePositionStride(control, 16);
+    expectControlLoads(control, dir_);
+  }
+  GltfBuilder b = makeQuadScene();
+  usePositionStride(b, 14);
+  expectLoadError(write(b, dir_ / "stride_14.gltf"), {"stride"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Node hierarchy.
+
+TEST_F(BadInput, NodeCycle) {
+  GltfBuilder b = makeQuadScene();
+  b.addNode({{"name", "child"}});
+  b.json()["nodes"][0]["children"] = {1};
+  b.setSceneRoots({0});
+  expectControlLoads(b, dir_);
+  b.json()["nodes"][1]["children"] = {0};
+  expectLoadError(write(b, dir_ / "cycle.gltf"), {"cycle|cyclic|loop|recurs|parent|hierarch"});
+}
+
+TEST_F(BadInput, NodeIsItsOwnChild) {
+  GltfBuilder b = makeQuadScene();
+  b.setSceneRoots({0});
+  expectControlLoads(b, dir_);
+  b.json()["nodes"][0]["children"] = {0};
+  expectLoadError(write(b, dir_ / "own_child.gltf"),
+                  {"cycle|cyclic|loop|recurs|parent|hierarch|itself"});
+}
+
+TEST_F(BadInput, NodeWithTwoParents) {
+  GltfBuilder b = makeQuadScene();
+  b.addNode({{"name", "a"}, {"children", {0}}});
+  b.addNode({{"name", "b"}});
+  b.setSceneRoots({1, 2});
+  expectControlLoads(b, dir_);
+  b.json()["nodes"][2]["children"] = {0};
+  expectLoadError(write(b, dir_ / "two_parents.gltf"), {"parent|cycle|hierarch|child"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Buffer data.
+
+TEST_F(BadInput, ExternalBinTooShort) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.writeGltf(dir_ / "short_bin.gltf");
+  std::vector<uint8_t> data = readBytes(dir_ / "short_bin.bin");
+  data.resize(data.size() / 2);
+  writeBytes(dir_ / "short_bin.bin", data);
+  expectLoadError(dir_ / "short_bin.gltf", {"buffer|bin", kTruncated + "|small|expect"});
+}
+
+TEST_F(BadInput, DataUriTooShort) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_, ".gltf", true);
+  std::vector<uint8_t> half(b.bin.begin(), b.bin.begin() + b.bin.size() / 2);
+  b.json()["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64Encode(half);
+  expectLoadError(write(b, dir_ / "short_data_uri.gltf"),
+                  {"buffer|uri|data", kTruncated + "|small|expect"});
+}
+
+TEST_F(BadInput, DataUriBadBase64) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_, ".gltf", true);
+  b.json()["buffers"][0]["uri"] = "data:application/octet-stream;base64,@@@@!!!!****####";
+  expectLoadError(write(b, dir_ / "bad_base64.gltf"), {"base64|uri|data"});
+}
+
+TEST_F(BadInput, DataUriWithoutComma) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_, ".gltf", true);
+  b.json()["buffers"][0]["uri"] = "data:foo";
+  expectLoadError(write(b, dir_ / "data_no_comma.gltf"), {"uri|data"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Non-finite positions.
+
+TEST_F(BadInput, NanPosition) {
+  MeshData quad = makeQuad();
+  quad.positions[1].x = std::numeric_limits<float>::quiet_NaN();
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({quad})}});
+  expectLoadError(write(b, dir_ / "nan_position.gltf"), {kNonFinite});
+}
+
+TEST_F(BadInput, InfPosition) {
+  MeshData quad = makeQuad();
+  quad.positions[2].y = std::numeric_limits<float>::infinity();
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({quad})}});
+  expectLoadError(write(b, dir_ / "inf_position.glb"), {kNonFinite});
+}
+
+// ---------------------------------------------------------------------------------------------
+// URIs that leave the model's folder. The target files exist and hold valid data, so only a
+// refusal makes these fail.
+
+TEST_F(BadInput, BufferUriOutsideModelFolder) {
+  fs::create_directories(dir_ / "model");
+  GltfBuilder b = makeQuadScene();
+  writeBytes(dir_ / "outside.bin", b.bin);
+  writeBytes(dir_ / "model" / "inside.bin", b.bin);
+  b.json()["buffers"][0]["uri"] = "inside.bin";
+  expectControlLoads(b, dir_ / "model");
+  b.json()["buffers"][0]["uri"] = "../outside.bin";
+  expectLoadError(write(b, dir_ / "model" / "escape.gltf"), {kOutside});
+}
+
+TEST_F(BadInput, BufferUriOutsideModelFolderViaSubdir) {
+  fs::create_directories(dir_ / "model" / "sub");
+  GltfBuilder b = makeQuadScene();
+  writeBytes(dir_ / "outside.bin", b.bin);
+  b.json()["buffers"][0]["uri"] = "sub/../../outside.bin";
+  expectLoadError(write(b, dir_ / "model" / "escape_sub.gltf"), {kOutside});
+}
+
+TEST_F(BadInput, BufferUriAbsoluteEtcPasswd) {
+  GltfBuilder b = makeQuadScene();
+  b.json()["buffers"][0]["uri"] = "/etc/passwd";
+  expectLoadError(write(b, dir_ / "etc_passwd.gltf"), {kOutside});
+}
+
+TEST_F(BadInput, BufferUriAbsoluteToValidFile) {
+  fs::create_directories(dir_ / "model");
+  GltfBuilder b = makeQuadScene();
+  writeBytes(dir_ / "outside.bin", b.bin);
+  b.json()["buffers"][0]["uri"] = fs::absolute(dir_ / "outside.bin").string();
+  expectLoadError(write(b, dir_ / "model" / "absolute.gltf"), {kOutside});
+}
+
+TEST_F(BadInput, BufferUriFileSchemeEtcPasswd) {
+  GltfBuilder b = makeQuadScene();
+  b.json()["buffers"][0]["uri"] = "file:///etc/passwd";
+  expectLoadError(write(b, dir_ / "file_scheme.gltf"), {kOutside + "|scheme|file:|uri"});
+}
+
+TEST_F(BadInput, BufferUriFileSchemeToValidFile) {
+  fs::create_directories(dir_ / "model");
+  GltfBuilder b = makeQuadScene();
+  writeBytes(dir_ / "outside.bin", b.bin);
+  b.json()["buffers"][0]["uri"] = "file://" + fs::absolute(dir_ / "outside.bin").string();
+  expectLoadError(write(b, dir_ / "model" / "file_scheme_valid.gltf"),
+                  {kOutside + "|scheme|file:|uri"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Nothing to bake.
+
+TEST_F(BadInput, OnlyPoints) {
+  MeshData points = makeQuad();
+  points.mode = kModePoints;
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({points})}});
+  expectLoadError(write(b, dir_ / "points.gltf"), {kNoTriangles});
+}
+
+TEST_F(BadInput, NoMeshes) {
+  GltfBuilder b;
+  b.addNode({{"name", "empty"}, {"translation", {1.0, 0.0, 0.0}}});
+  expectLoadError(write(b, dir_ / "no_meshes.gltf"), {kNoTriangles});
+}
+
+TEST_F(BadInput, AllTrianglesDegenerate) {
+  MeshData line = makeQuad();
+  line.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}};  // collinear: zero area
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({line})}});
+  expectLoadError(write(b, dir_ / "all_degenerate.gltf"), {kNoTriangles});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Deep nesting: may error or load, must not crash. Run in a child process so that a stack
+// overflow fails this test instead of ending the whole suite.
+
+void loadInChild(const fs::path& path) {
+  try {
+    Scene s = loadScene(path);
+    std::fprintf(stderr, "loaded: %zu triangles\n", s.triangleCount());
+  } catch (const lightbake::Error& e) {
+    std::fprintf(stderr, "lightbake::Error: %s\n", e.what());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "non-lightbake exception: %s\n", e.what());
+    std::_Exit(2);
+  } catch (...) {
+    std::_Exit(3);
+  }
+  std::_Exit(0);
+}
+
+TEST_F(BadInput, DeeplyNestedArraysInExtras) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  GltfBuilder b = makeQuadScene();
+  const fs::path path = dir_ / "deep_arrays.gltf";
+  writeText(path, withDeepExtras(b, path, "[", "", "]", 100000));
+  EXPECT_EXIT(loadInChild(path), ::testing::ExitedWithCode(0), "");
+}
+
+TEST_F(BadInput, DeeplyNestedObjectsInExtras) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  GltfBuilder b = makeQuadScene();
+  const fs::path path = dir_ / "deep_objects.gltf";
+  writeText(path, withDeepExtras(b, path, "{\"a\":", "0", "}", 100000));
+  EXPECT_EXIT(loadInChild(path), ::testing::ExitedWithCode(0), "");
+}
+
+TEST_F(BadInput, DeeplyNestedArraysInGlb) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  GltfBuilder b = makeQuadScene();
+  const fs::path path = dir_ / "deep_arrays.glb";
+  // Build the GLB around the deep JSON text by hand (the builder's writer dumps the document).
+  b.writeGlb(path);
+  std::vector<uint8_t> glb = readBytes(path);
+  const size_t jsonLength = get32(glb, 12);
+  std::vector<uint8_t> binChunk(glb.begin() + 20 + jsonLength, glb.end());
+  std::string text = b.finalDocument(path, false, true).dump();
+  std::string deep = ",\"extras\":" + std::string(100000, '[') + std::string(100000, ']');
+  text.insert(text.rfind('}'), deep);
+  while (text.size() % 4 != 0) text.push_back(' ');
+  std::vector<uint8_t> out(12 + 8);
+  put32(out, 0, 0x46546C67u);
+  put32(out, 4, 2);
+  put32(out, 8, static_cast<uint32_t>(20 + text.size() + binChunk.size()));
+  put32(out, 12, static_cast<uint32_t>(text.size()));
+  put32(out, 16, 0x4E4F534Au);
+  out.insert(out.end(), text.begin(), text.end());
+  out.insert(out.end(), binChunk.begin(), binChunk.end());
+  writeBytes(path, out);
+  EXPECT_EXIT(loadInChild(path), ::testing::ExitedWithCode(0), "");
+}
+
+// ---------------------------------------------------------------------------------------------
+// OBJ.
+
+TEST_F(BadInput, ObjFaceIndexOutOfRange) {
+  writeText(dir_ / "control.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  expectLoads(dir_ / "control.obj");
+  writeText(dir_ / "face_range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+  expectLoadError(dir_ / "face_range.obj", {"face|index|vertex|vertices", kDangling});
+}
+
+TEST_F(BadInput, ObjNegativeFaceIndexOutOfRange) {
+  writeText(dir_ / "control.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n");
+  expectLoads(dir_ / "control.obj");
+  writeText(dir_ / "negative_range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -9\n");
+  expectLoadError(dir_ / "negative_range.obj", {"face|index|vertex|vertices", kDangling});
+}
+
+TEST_F(BadInput, ObjNoFaces) {
+  writeText(dir_ / "no_faces.obj", "# only vertices\nv 0 0 0\nv 1 0 0\nv 0 1 0\n");
+  expectLoadError(dir_ / "no_faces.obj", {"face|" + kNoTriangles});
+}
+
+TEST_F(BadInput, ObjNanVertex) {
+  writeText(dir_ / "control.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  expectLoads(dir_ / "control.obj");
+  writeText(dir_ / "nan_vertex.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  expectLoadError(dir_ / "nan_vertex.obj", {kNonFinite + "|number"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Recoverable problems: load with a warning.
+
+TEST_F(BadInput, MissingTextureImageWarns) {
+  GltfBuilder b = makeTexturedQuadScene("missing.png");
+  Scene s = expectLoads(write(b, dir_ / "missing_texture.gltf"));
+  EXPECT_EQ(s.triangleCount(), 2u);
+  ASSERT_FALSE(s.warnings.empty()) << "a missing texture image must be reported in warnings";
+  bool named = false;
+  for (const std::string& w : s.warnings) {
+    std::cout << "[  warning ] " << w << "\n";
+    named = named || matches(w, "missing.png");
+  }
+  EXPECT_TRUE(named) << "no warning names missing.png";
+}
+
+TEST_F(BadInput, OneDegenerateTriangleAmongGood) {
+  MeshData mesh = makeQuad();
+  mesh.positions.push_back({0, 0, 0});
+  mesh.positions.push_back({1, 0, 0});
+  mesh.positions.push_back({2, 0, 0});  // collinear with the two above
+  mesh.normals.assign(mesh.positions.size(), glm::vec3(0, 1, 0));
+  mesh.uv0.resize(mesh.positions.size(), glm::vec2(0.0f));
+  mesh.indices.insert(mesh.indices.end(), {4, 5, 6});
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({mesh})}});
+  Scene s = expectLoads(write(b, dir_ / "one_degenerate.gltf"));
+  EXPECT_EQ(s.stats.sourceTriangles, 3u);
+  EXPECT_EQ(s.stats.degenerateTriangles, 1u);
+  ASSERT_EQ(s.triangleDegenerate.size(), s.triangleCount());
+  size_t flagged = 0;
+  for (size_t t = 0; t < s.triangleCount(); ++t) {
+    const glm::uvec3 tri = s.triangles[t];
+    const glm::vec3 e1 = s.positions[tri.y] - s.positions[tri.x];
+    const glm::vec3 e2 = s.positions[tri.z] - s.positions[tri.x];
+    const bool zeroArea = glm::length(glm::cross(e1, e2)) == 0.0f;
+    EXPECT_EQ(s.triangleDegenerate[t] != 0, zeroArea) << "triangle " << t;
+    flagged += s.triangleDegenerate[t] != 0;
+  }
+  EXPECT_EQ(flagged, 1u);
+}
+
+}  // namespace
+}  // namespace lightbake::test
