@@ -107,6 +107,8 @@ struct Scene {
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;     // unit shading normals
   std::vector<glm::vec2> texcoords0;  // TEXCOORD_0, (0,0) where absent
+  std::vector<glm::vec2> texcoords1;  // TEXCOORD_1 (existing light-map UVs); empty unless every
+                                      // primitive has one
   std::vector<std::uint32_t> sourceVertex;  // index into the instance's source vertex arrays
 
   // Per triangle.

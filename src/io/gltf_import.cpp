@@ -405,6 +405,7 @@ class GltfConverter {
     const std::vector<int> roots = sceneRoots();
     checkHierarchy(roots);
     placeNodes(roots);
+    if (!everyPrimitiveHasUV1_) scene_.texcoords1.clear();
   }
 
  private:
@@ -677,7 +678,7 @@ class GltfConverter {
         reader_.fail(fmt::format("{}: accessors[{}] (POSITION) has a NaN or infinite value at vertex "
                                  "{}",
                                  where, posIt->second, i / 3));
-    std::vector<float> nor, uv;
+    std::vector<float> nor, uv, uv1;
     if (auto it = prim.attributes.find("NORMAL"); it != prim.attributes.end()) {
       nor = reader_.floats(it->second, 3, where + ".attributes.NORMAL");
       if (nor.size() != pos.size())
@@ -687,6 +688,13 @@ class GltfConverter {
       uv = reader_.floats(it->second, 2, where + ".attributes.TEXCOORD_0");
       if (uv.size() / 2 != n)
         reader_.fail(fmt::format("{}: TEXCOORD_0 has {} elements, POSITION {}", where, uv.size() / 2, n));
+    }
+    if (auto it = prim.attributes.find("TEXCOORD_1"); it != prim.attributes.end()) {
+      uv1 = reader_.floats(it->second, 2, where + ".attributes.TEXCOORD_1");
+      if (uv1.size() / 2 != n)
+        reader_.fail(fmt::format("{}: TEXCOORD_1 has {} elements, POSITION {}", where, uv1.size() / 2, n));
+    } else {
+      everyPrimitiveHasUV1_ = false;
     }
     // Validate everything that refers elsewhere even if we do not read it, so a dangling index
     // is caught here rather than by whoever reads the exported file.
@@ -753,6 +761,8 @@ class GltfConverter {
         }
       }
       scene_.texcoords0.push_back(t);
+      scene_.texcoords1.push_back(uv1.empty() ? glm::vec2(0.0f)
+                                              : glm::vec2(uv1[2 * s], uv1[2 * s + 1]));
       scene_.sourceVertex.push_back(s);
     };
     const glm::vec3 kNoNormal(0.0f);
@@ -795,6 +805,7 @@ class GltfConverter {
   Scene& scene_;
   std::vector<Light> lightTemplates_;
   int defaultMaterial_ = -1;
+  bool everyPrimitiveHasUV1_ = true;
 };
 
 }  // namespace

@@ -36,10 +36,13 @@ Scene loadScene(const fs::path& path) {
   Scene scene;
   {
     const std::vector<std::uint8_t> bytes = readFileBytes(path);
-    if (!looksLikeGlb(bytes) && !looksLikeJson(bytes))
+    if (!looksLikeGlb(bytes) && !looksLikeJson(bytes)) {
+      if (ext == ".gltf")
+        throw Error(fmt::format("{}: bad JSON: a .gltf file must start with '{{'", path.string()));
+      if (ext == ".glb")
+        throw Error(fmt::format("{}: not a .glb file: no \"glTF\" magic at the start", path.string()));
       throw Error(fmt::format("{}: not a glTF (.gltf, .glb) or OBJ file", path.string()));
-    if (ext == ".glb" && !looksLikeGlb(bytes) && !looksLikeJson(bytes))
-      throw Error(fmt::format("{}: not a .glb file", path.string()));
+    }
     scene = importGltf(path, bytes);
     assignSurfaces(scene, /*keepExisting=*/false);
   }
