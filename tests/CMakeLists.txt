@@ -15,3 +15,18 @@ target_compile_options(lightbake_tests PRIVATE -Wall -Wextra)
 target_link_libraries(lightbake_tests
   PRIVATE lightbake::lightbake GTest::gtest_main nlohmann_json::nlohmann_json glm::glm)
 gtest_discover_tests(lightbake_tests DISCOVERY_TIMEOUT 60)
+
+# The command line's exit codes and messages.
+add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:lightbake_cli>
+                          ${PROJECT_SOURCE_DIR})
+
+# Khronos glTF-Validator on what the exporter writes: 0 errors. Installs the npm package into
+# the build folder on first use; skipped (exit 77) only when node is absent.
+set(LIGHTBAKE_SAMPLE_WRITERS $<TARGET_FILE:lightbake_cli>)
+if(TARGET export_samples)
+  list(APPEND LIGHTBAKE_SAMPLE_WRITERS $<TARGET_FILE:export_samples>)
+endif()
+add_test(NAME gltf_validator
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/validate_exports.sh ${PROJECT_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR} ${LIGHTBAKE_SAMPLE_WRITERS})
+set_tests_properties(gltf_validator PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

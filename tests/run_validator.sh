@@ -24,12 +24,14 @@ script_dir=$(cd "$(dirname "$0")" && pwd)
 build_dir=$1
 shift
 prefix="$build_dir/gltf-validator"
+# Pinned so that a validator release cannot change what passes.
+validator_version=2.0.0-dev.3.10
 
 if [ ! -f "$prefix/node_modules/gltf-validator/package.json" ]; then
   mkdir -p "$prefix" || { echo "cannot create $prefix" >&2; exit 1; }
   echo "installing gltf-validator into $prefix"
   log="$prefix/npm-install.log"
-  if ! npm install --no-audit --no-fund --prefix "$prefix" gltf-validator >"$log" 2>&1 \
+  if ! npm install --no-audit --no-fund --prefix "$prefix" "gltf-validator@$validator_version" >"$log" 2>&1 \
       || [ ! -f "$prefix/node_modules/gltf-validator/package.json" ]; then
     echo "npm install of gltf-validator failed (log: $log):" >&2
     tail -n 20 "$log" >&2

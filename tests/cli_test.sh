@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# The CLI's contract: exit 0 on success, 1 on bad input (message names the file), 2 on bad
+# usage; no output file when the input is bad.
+# usage: tests/cli_test.sh <lightbake-binary> <source-dir>
+set -u
+bin=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+passed=0
+
+expect() {  # expect <code> <description> <command...>
+  local want=$1 what=$2
+  shift 2
+  "$@" >"$tmp/stdout" 2>"$tmp/stderr"
+  local got=$?
+  if [ "$got" -ne "$want" ]; then
+    echo "FAIL: $what: exit $got, expected $want"
+    sed 's/^/  stderr: /' "$tmp/stderr" | head -5
+    failures=$((failures + 1))
+  else
+    passed=$((passed + 1))
+  fi
+}
+
+expect 2 "no subcommand" "$bin"
+expect 2 "unknown subcommand" "$bin" frobnicate
+expect 2 "inspect without a file" "$bin" inspect
+expect 2 "unknown option" "$bin" inspect --no-such-option "$src/examples/cornell_box.gltf"
+expect 0 "--help" "$bin" --help
+expect 0 "inspect --help" "$bin" inspect --help
+expect 0 "convert --help" "$bin" convert --help
+expect 0 "inspect the example" "$bin" inspect "$src/examples/cornell_box.gltf"
+expect 0 "inspect --json the example" "$bin" inspect --json "$src/examples/cornell_box.gltf"
+grep -q '"triangles": 32' "$tmp/stdout" || { echo "FAIL: inspect --json lacks the triangle count"; failures=$((failures + 1)); }
+
+expect 1 "inspect a missing file" "$bin" inspect "$tmp/missing.glb"
+grep -q "missing.glb" "$tmp/stderr" || { echo "FAIL: the error does not name the file"; failures=$((failures + 1)); }
+
+printf 'this is not a scene' > "$tmp/junk.gltf"
+expect 1 "inspect junk" "$bin" inspect "$tmp/junk.gltf"
+grep -q "junk.gltf" "$tmp/stderr" || { echo "FAIL: the junk error does not name the file"; failures=$((failures + 1)); }
+
+expect 1 "convert junk" "$bin" convert "$tmp/junk.gltf" -o "$tmp/out.glb"
+[ -e "$tmp/out.glb" ] && { echo "FAIL: convert of bad input left an output file"; failures=$((failures + 1)); }
+
+expect 1 "convert into a missing folder" "$bin" convert "$src/examples/cornell_box.gltf" -o "$tmp/no/such/dir/out.glb"
+expect 1 "convert to a bad extension" "$bin" convert "$src/examples/cornell_box.gltf" -o "$tmp/out.txt"
+[ -e "$tmp/out.txt" ] && { echo "FAIL: a bad extension left a file"; failures=$((failures + 1)); }
+
+expect 0 "convert the example" "$bin" convert "$src/examples/cornell_box.gltf" -o "$tmp/out.glb"
+expect 0 "inspect the converted example" "$bin" inspect "$tmp/out.glb"
+ls "$tmp" | grep -q '\.tmp' && { echo "FAIL: temporary files left behind"; failures=$((failures + 1)); }
+
+echo "$passed passed, $failures failed"
+[ "$failures" -eq 0 ]

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Writes glTF files with the exporter and checks them with the Khronos glTF-Validator.
+# usage: tests/validate_exports.sh <build-dir> <source-dir> <lightbake> [<export_samples>]
+set -euo pipefail
+build=$1
+src=$2
+lightbake=$3
+samples=${4:-}
+out="$build/validated"
+rm -rf "$out"
+mkdir -p "$out"
+"$lightbake" convert "$src/examples/cornell_box.gltf" -o "$out/cornell_box.glb"
+"$lightbake" convert "$src/examples/cornell_box.gltf" -o "$out/cornell_box.gltf"
+if [ -n "$samples" ]; then "$samples" "$out"; fi
+files=$(find "$out" -name '*.glb' -o -name '*.gltf' | sort)
+exec "$src/tests/run_validator.sh" "$build" $files
