@@ -746,7 +746,10 @@ TEST_F(BadInput, AllTrianglesDegenerate) {
 // Deep nesting: may error or load, must not crash. Run in a child process so that a stack
 // overflow fails this test instead of ending the whole suite.
 
-void loadInChild(const fs::path& path) {
+// Loads `path`, then removes `dir` (the child's own copy of the test directory: it exits without
+// running TearDown) and exits 0 unless loadScene threw something other than lightbake::Error.
+void loadInChild(const fs::path& path, const fs::path& dir) {
+  int code = 0;
   try {
     Scene s = loadScene(path);
     std::fprintf(stderr, "loaded: %zu triangles\n", s.triangleCount());
@@ -754,11 +757,13 @@ void loadInChild(const fs::path& path) {
     std::fprintf(stderr, "lightbake::Error: %s\n", e.what());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "non-lightbake exception: %s\n", e.what());
-    std::_Exit(2);
+    code = 2;
   } catch (...) {
-    std::_Exit(3);
+    code = 3;
   }
-  std::_Exit(0);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  std::_Exit(code);
 }
 
 TEST_F(BadInput, DeeplyNestedArraysInExtras) {
@@ -766,7 +771,7 @@ TEST_F(BadInput, DeeplyNestedArraysInExtras) {
   GltfBuilder b = makeQuadScene();
   const fs::path path = dir_ / "deep_arrays.gltf";
   writeText(path, withDeepExtras(b, path, "[", "", "]", 100000));
-  EXPECT_EXIT(loadInChild(path), ::testing::ExitedWithCode(0), "");
+  EXPECT_EXIT(loadInChild(path, dir_), ::testing::ExitedWithCode(0), "");
 }
 
 TEST_F(BadInput, DeeplyNestedObjectsInExtras) {
@@ -774,7 +779,7 @@ TEST_F(BadInput, DeeplyNestedObjectsInExtras) {
   GltfBuilder b = makeQuadScene();
   const fs::path path = dir_ / "deep_objects.gltf";
   writeText(path, withDeepExtras(b, path, "{\"a\":", "0", "}", 100000));
-  EXPECT_EXIT(loadInChild(path), ::testing::ExitedWithCode(0), "");
+  EXPECT_EXIT(loadInChild(path, dir_), ::testing::ExitedWithCode(0), "");
 }
 
 TEST_F(BadInput, DeeplyNestedArraysInGlb) {
@@ -799,7 +804,7 @@ TEST_F(BadInput, DeeplyNestedArraysInGlb) {
   out.insert(out.end(), text.begin(), text.end());
   out.insert(out.end(), binChunk.begin(), binChunk.end());
   writeBytes(path, out);
-  EXPECT_EXIT(loadInChild(path), ::testing::ExitedWithCode(0), "");
+  EXPECT_EXIT(loadInChild(path, dir_), ::testing::ExitedWithCode(0), "");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -766,6 +766,13 @@ class GltfConverter {
       scene_.sourceVertex.push_back(s);
     };
     const glm::vec3 kNoNormal(0.0f);
+    // Zero area in the file's own coordinates.
+    auto flatInFile = [&](const glm::uvec3& t) {
+      const glm::dvec3 a(pos[3 * t.x], pos[3 * t.x + 1], pos[3 * t.x + 2]);
+      const glm::dvec3 b(pos[3 * t.y], pos[3 * t.y + 1], pos[3 * t.y + 2]);
+      const glm::dvec3 c(pos[3 * t.z], pos[3 * t.z + 1], pos[3 * t.z + 2]);
+      return glm::cross(b - a, c - a) == glm::dvec3(0.0);
+    };
     if (!nor.empty()) {
       // Shared vertices: one Scene vertex per source vertex.
       for (std::size_t s = 0; s < n; ++s) {
@@ -777,7 +784,8 @@ class GltfConverter {
       }
       for (const glm::uvec3& t : tris) {
         const glm::uvec3 v = t + glm::uvec3(inst.firstVertex);
-        pushTriangle(inst.flipsWinding ? glm::uvec3(v.x, v.z, v.y) : v, material, instanceIndex);
+        pushTriangle(inst.flipsWinding ? glm::uvec3(v.x, v.z, v.y) : v, material, instanceIndex,
+                     flatInFile(t));
       }
     } else {
       // No normals: glTF asks for flat shading, so every corner gets its own vertex.
@@ -786,7 +794,7 @@ class GltfConverter {
         for (int c = 0; c < 3; ++c) addVertex(t[c], kNoNormal);
         pushTriangle(inst.flipsWinding ? glm::uvec3(base, base + 2, base + 1)
                                        : glm::uvec3(base, base + 1, base + 2),
-                     material, instanceIndex);
+                     material, instanceIndex, flatInFile(t));
       }
     }
     inst.vertexCount = static_cast<std::uint32_t>(scene_.positions.size()) - inst.firstVertex;
@@ -794,8 +802,10 @@ class GltfConverter {
     scene_.instances.push_back(inst);
   }
 
-  void pushTriangle(const glm::uvec3& t, std::uint32_t material, std::uint32_t instance) {
+  void pushTriangle(const glm::uvec3& t, std::uint32_t material, std::uint32_t instance,
+                    bool degenerate) {
     scene_.triangles.push_back(t);
+    scene_.triangleDegenerate.push_back(degenerate ? 1 : 0);
     scene_.triangleMaterial.push_back(material);
     scene_.triangleInstance.push_back(instance);
   }

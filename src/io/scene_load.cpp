@@ -52,21 +52,17 @@ Scene loadScene(const fs::path& path) {
 
 void finishScene(Scene& scene) {
   const std::size_t n = scene.triangles.size();
-  scene.triangleDegenerate.assign(n, 0);
+  // Importers may already have flagged triangles that are degenerate in the file's own
+  // coordinates (a transform's rounding can make an exactly flat triangle look slightly open).
+  scene.triangleDegenerate.resize(n, 0);
   scene.stats.sourceTriangles = static_cast<std::uint32_t>(n);
   std::uint32_t degenerate = 0;
   for (std::size_t t = 0; t < n; ++t) {
     const glm::uvec3 v = scene.triangles[t];
     const glm::dvec3 a(scene.positions[v.x]), b(scene.positions[v.y]), c(scene.positions[v.z]);
-    const glm::dvec3 e0 = b - a, e1 = c - a, e2 = c - b;
-    const double longest = std::max({glm::dot(e0, e0), glm::dot(e1, e1), glm::dot(e2, e2)});
-    const double twiceArea = glm::length(glm::cross(e0, e1));
-    // Zero area, up to float rounding of the vertex positions: such a triangle has no normal and
-    // covers no texel.
-    if (!(twiceArea > 1e-7 * longest) || longest == 0.0) {
-      scene.triangleDegenerate[t] = 1;
-      ++degenerate;
-    }
+    // Zero area: no normal, no texels.
+    if (glm::cross(b - a, c - a) == glm::dvec3(0.0)) scene.triangleDegenerate[t] = 1;
+    degenerate += scene.triangleDegenerate[t];
   }
   scene.stats.degenerateTriangles = degenerate;
 
