@@ -30,3 +30,8 @@ add_test(NAME gltf_validator
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/validate_exports.sh ${PROJECT_BINARY_DIR}
           ${PROJECT_SOURCE_DIR} ${LIGHTBAKE_SAMPLE_WRITERS})
 set_tests_properties(gltf_validator PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# The installed CMake package works from another project.
+add_test(NAME cmake_package
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(cmake_package PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
