@@ -24,6 +24,7 @@ find_package(tinyobjloader REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)
+find_package(Eigen3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
@@ -40,6 +41,9 @@ add_library(lightbake STATIC
   src/io/surfaces.cpp
   src/io/scene_document.cpp
   src/io/inspect.cpp
+  src/unwrap/adjacency.cpp
+  src/unwrap/lscm.cpp
+  src/unwrap/unwrap.cpp
 )
 add_library(lightbake::lightbake ALIAS lightbake)
 target_include_directories(lightbake
@@ -50,7 +54,7 @@ target_compile_options(lightbake PRIVATE -Wall -Wextra)
 target_link_libraries(lightbake
   PUBLIC glm::glm
   PRIVATE nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader
-          fmt::fmt TBB::tbb PkgConfig::STB)
+          fmt::fmt TBB::tbb Eigen3::Eigen PkgConfig::STB)
 set_target_properties(lightbake PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(lightbake_cli app/main.cpp)

@@ -95,7 +95,7 @@ struct PrimitiveInstance {
 struct ImportStats {
   std::uint32_t sourceTriangles = 0;       // triangles read (strips and fans converted)
   std::uint32_t degenerateTriangles = 0;   // zero-area: kept for export, left out of later stages
-  std::uint32_t repairedNormals = 0;       // missing, zero or NaN normals replaced by face normals
+  std::uint32_t repairedNormals = 0;       // zero or NaN normals in the file, replaced by face normals
   std::uint32_t repairedTexcoords = 0;     // NaN/Inf texture coordinates replaced by 0
   std::uint32_t ignoredPrimitives = 0;     // points and lines
 };

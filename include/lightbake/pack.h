@@ -1,0 +1,47 @@
+// Atlas packing: charts placed into pages (light-map textures) that respect the accelerator's
+// limits, with a gutter between charts so bilinear filtering never bleeds.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <lightbake/io.h>
+#include <lightbake/unwrap.h>
+
+namespace lightbake {
+
+struct PackOptions {
+  int maxSize = 2048;   // largest page side, texels
+  bool pow2 = true;     // page sides are powers of two
+  int padding = 2;      // empty texels between the conservative footprints of two charts
+  int maxPages = 16;    // more pages than this is an error that names a density that would fit
+  bool rotate = true;   // try charts turned by 90 degrees
+};
+
+struct PageSize {
+  int width = 0, height = 0;
+};
+
+// Where one chart landed. `uvs` of the chart, in texels, map to page texels as
+// page = offset + (rotated ? (v, w - u) : (u, v)), with w the chart's width.
+struct ChartPlacement {
+  int page = 0;
+  glm::ivec2 offset{0};
+  bool rotated = false;
+};
+
+struct Atlas {
+  std::vector<PageSize> pages;
+  Charts charts;  // the charts as packed (large ones split to fit a page; rotated to fit best)
+  std::vector<ChartPlacement> placements;  // one per chart
+  // Final light-map UVs in [0,1] of each triangle's page, ready for export. Degenerate
+  // triangles get a UV inside a neighbouring chart.
+  LightmapUVs uvs;
+  std::vector<std::string> warnings;
+};
+
+// Packs `charts` (moved in: large charts are split, each chart is turned to its minimum-area
+// bounding rectangle). Throws Error when more than options.maxPages pages would be needed.
+Atlas pack(const Scene& scene, Charts charts, const PackOptions& options = {});
+
+}  // namespace lightbake

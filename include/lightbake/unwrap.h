@@ -1,0 +1,57 @@
+// Light-map UVs: cutting every primitive instance into charts (UV islands) measured in texels,
+// with one texel density over the whole scene and no seam where neighbouring polygons of a
+// chart share an edge.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include <lightbake/scene.h>
+
+namespace lightbake {
+
+enum class UnwrapMode {
+  // The classic world-space planar mapping: each polygon is projected onto the world plane that
+  // its normal's largest absolute component picks (|z| -> XY, |y| -> ZX, |x| -> YZ); slanted
+  // faces lose density in one direction by design.
+  Axis,
+  // Planar groups projected onto their own best-fit plane, curved regions parameterized by LSCM
+  // (Levy et al. 2002): the axis mode's properties without its stretch.
+  Charts,
+};
+
+struct UnwrapOptions {
+  UnwrapMode mode = UnwrapMode::Charts;
+  float texelsPerUnit = 16.0f;  // texels per metre, times each instance's texelScale
+  // Charts mode: faces within this angle of a planar group's normal join it.
+  float planarConeDegrees = 3.0f;
+  // Charts mode: curved charts grow while normals stay within this angle of the chart's mean.
+  float curvedConeDegrees = 60.0f;
+  // Charts mode: a curved chart whose area-weighted stretch (sigma_max / sigma_min) or whose
+  // local density departs from the target by more than these is split.
+  float maxStretch = 1.05f;
+  float maxDensityDeviation = 0.03f;
+};
+
+// One UV island, in texel units (chart-local: its lower corner is near the origin).
+struct Chart {
+  std::uint32_t instance = 0;            // PrimitiveInstance it belongs to
+  std::vector<std::uint32_t> triangles;  // Scene triangle indices
+  std::vector<glm::vec2> uvs;            // 3 per entry of `triangles`, in texels
+  bool planar = true;                    // planar projection (false: LSCM)
+};
+
+struct Charts {
+  std::vector<Chart> charts;
+  std::vector<std::int32_t> chartOfTriangle;  // per Scene triangle; -1 for degenerate ones
+  UnwrapMode mode = UnwrapMode::Charts;
+  float texelsPerUnit = 0.0f;
+};
+
+// Throws Error for impossible options (a non-positive density).
+Charts unwrap(const Scene& scene, const UnwrapOptions& options = {});
+
+}  // namespace lightbake

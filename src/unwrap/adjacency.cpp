@@ -1,0 +1,101 @@
+#include "unwrap/adjacency.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+namespace lightbake {
+
+namespace {
+
+std::uint64_t cellKey(std::int64_t x, std::int64_t y, std::int64_t z) {
+  // 21 bits per axis is plenty: the tolerance is 1e-6 of the instance's size.
+  auto f = [](std::int64_t v) { return static_cast<std::uint64_t>(v & 0x1FFFFF); };
+  return f(x) | (f(y) << 21) | (f(z) << 42);
+}
+
+}  // namespace
+
+Adjacency buildAdjacency(const Scene& scene) {
+  Adjacency adj;
+  const std::size_t n = scene.triangles.size();
+  adj.neighbour.assign(n, {-1, -1, -1});
+  adj.weldedVertex.resize(scene.positions.size());
+  for (std::uint32_t v = 0; v < adj.weldedVertex.size(); ++v) adj.weldedVertex[v] = v;
+
+  for (const PrimitiveInstance& inst : scene.instances) {
+    if (inst.vertexCount == 0) continue;
+    glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+    for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+      lo = glm::min(lo, scene.positions[v]);
+      hi = glm::max(hi, scene.positions[v]);
+    }
+    const double tolerance = std::max(1e-6 * glm::length(glm::dvec3(hi - lo)), 1e-9);
+    // Weld: a vertex joins the first earlier vertex within the tolerance in its own or a
+    // neighbouring grid cell (cells as large as the tolerance), so the result does not depend
+    // on where cell borders fall.
+    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
+    grid.reserve(inst.vertexCount);
+    for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+      const glm::dvec3 p = (glm::dvec3(scene.positions[v]) - glm::dvec3(lo)) / tolerance;
+      const auto cx = static_cast<std::int64_t>(std::floor(p.x));
+      const auto cy = static_cast<std::int64_t>(std::floor(p.y));
+      const auto cz = static_cast<std::int64_t>(std::floor(p.z));
+      std::uint32_t found = v;
+      for (int dz = -1; dz <= 1 && found == v; ++dz)
+        for (int dy = -1; dy <= 1 && found == v; ++dy)
+          for (int dx = -1; dx <= 1 && found == v; ++dx) {
+            auto it = grid.find(cellKey(cx + dx, cy + dy, cz + dz));
+            if (it == grid.end()) continue;
+            for (std::uint32_t w : it->second)
+              if (glm::length(glm::dvec3(scene.positions[w]) - glm::dvec3(scene.positions[v])) <=
+                  tolerance) {
+                found = w;
+                break;
+              }
+          }
+      adj.weldedVertex[v] = found;
+      if (found == v) grid[cellKey(cx, cy, cz)].push_back(v);
+    }
+
+    // Edges: key (smaller, larger welded vertex); a manifold edge has exactly two triangles.
+    std::unordered_map<std::uint64_t, std::int64_t> firstOwner;  // edge -> tri*3+edge, or -2
+    firstOwner.reserve(static_cast<std::size_t>(inst.triangleCount) * 2);
+    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+      if (scene.triangleDegenerate[t]) continue;
+      for (int e = 0; e < 3; ++e) {
+        std::uint32_t a = adj.weldedVertex[scene.triangles[t][e]];
+        std::uint32_t b = adj.weldedVertex[scene.triangles[t][(e + 1) % 3]];
+        if (a == b) continue;
+        if (a > b) std::swap(a, b);
+        const std::uint64_t key = (static_cast<std::uint64_t>(a) << 32) | b;
+        auto [it, inserted] = firstOwner.emplace(key, static_cast<std::int64_t>(t) * 3 + e);
+        if (inserted) continue;
+        if (it->second >= 0) {
+          const auto other = static_cast<std::uint32_t>(it->second / 3);
+          const int otherEdge = static_cast<int>(it->second % 3);
+          if (adj.neighbour[other][otherEdge] == -1 && other != t) {
+            adj.neighbour[other][otherEdge] = static_cast<std::int32_t>(t);
+            adj.neighbour[t][e] = static_cast<std::int32_t>(other);
+            continue;
+          }
+        }
+        // A third triangle on the edge: non-manifold, so nobody is connected across it.
+        if (it->second >= 0) {
+          const auto other = static_cast<std::uint32_t>(it->second / 3);
+          const int otherEdge = static_cast<int>(it->second % 3);
+          const std::int32_t partner = adj.neighbour[other][otherEdge];
+          if (partner >= 0)
+            for (int k = 0; k < 3; ++k)
+              if (adj.neighbour[partner][k] == static_cast<std::int32_t>(other))
+                adj.neighbour[partner][k] = -1;
+          adj.neighbour[other][otherEdge] = -1;
+        }
+        it->second = -2;
+      }
+    }
+  }
+  return adj;
+}
+
+}  // namespace lightbake

@@ -1,0 +1,524 @@
+// Chart building. Both modes share the skeleton: group triangles of one instance into charts
+// by growing over edges, give each chart a UV function of (welded) position so that shared
+// edges share UVs exactly, and split any chart whose UVs overlap themselves.
+#include <lightbake/unwrap.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <numeric>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+#include <lightbake/error.h>
+
+#include "unwrap/adjacency.h"
+#include "unwrap/distortion.h"
+#include "unwrap/lscm.h"
+
+namespace lightbake {
+
+namespace {
+
+constexpr double kDegrees = 3.14159265358979323846 / 180.0;
+
+struct TriangleInfo {
+  glm::dvec3 normal{0.0};  // unit geometric normal
+  double area = 0.0;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Self-overlap in UV: a uniform grid over the chart's UV bounds; two triangles overlap when no
+// edge normal of either separates their interiors (shared edges and corners do not count).
+class OverlapGrid {
+ public:
+  OverlapGrid(const std::vector<glm::dvec2>& uvs, std::size_t triangleCount) : uvs_(uvs) {
+    lo_ = hi_ = uvs.empty() ? glm::dvec2(0.0) : uvs[0];
+    for (const glm::dvec2& p : uvs) {
+      lo_ = glm::min(lo_, p);
+      hi_ = glm::max(hi_, p);
+    }
+    const glm::dvec2 extent = glm::max(hi_ - lo_, glm::dvec2(1e-12));
+    const double cellsWanted = std::max<double>(1.0, 2.0 * triangleCount);
+    const double cell = std::sqrt(extent.x * extent.y / cellsWanted);
+    cellSize_ = std::max(cell, std::max(extent.x, extent.y) / 4096.0);
+    nx_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(extent.x / cellSize_))));
+    ny_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(extent.y / cellSize_))));
+    cells_.resize(static_cast<std::size_t>(nx_) * ny_);
+  }
+
+  // Does triangle `t` (UVs at 3t..3t+2) overlap any triangle inserted so far?
+  bool overlapsInserted(std::uint32_t t) const {
+    bool hit = false;
+    forCells(t, [&](std::vector<std::uint32_t>& cell) {
+      for (std::uint32_t other : cell)
+        if (other != t && overlap(t, other)) {
+          hit = true;
+          return false;
+        }
+      return true;
+    });
+    return hit;
+  }
+
+  void insert(std::uint32_t t) {
+    forCells(t, [&](std::vector<std::uint32_t>& cell) {
+      cell.push_back(t);
+      return true;
+    });
+  }
+
+ private:
+  template <typename F>
+  void forCells(std::uint32_t t, F f) const {
+    glm::dvec2 lo = uvs_[3 * t], hi = lo;
+    for (int k = 1; k < 3; ++k) {
+      lo = glm::min(lo, uvs_[3 * t + k]);
+      hi = glm::max(hi, uvs_[3 * t + k]);
+    }
+    const int x0 = std::clamp(static_cast<int>((lo.x - lo_.x) / cellSize_), 0, nx_ - 1);
+    const int x1 = std::clamp(static_cast<int>((hi.x - lo_.x) / cellSize_), 0, nx_ - 1);
+    const int y0 = std::clamp(static_cast<int>((lo.y - lo_.y) / cellSize_), 0, ny_ - 1);
+    const int y1 = std::clamp(static_cast<int>((hi.y - lo_.y) / cellSize_), 0, ny_ - 1);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x)
+        if (!f(cells_[static_cast<std::size_t>(y) * nx_ + x])) return;
+  }
+
+  bool overlap(std::uint32_t a, std::uint32_t b) const {
+    const glm::dvec2* p = &uvs_[3 * a];
+    const glm::dvec2* q = &uvs_[3 * b];
+    const double scale = std::max(glm::length(p[1] - p[0]), glm::length(q[1] - q[0]));
+    const double eps = 1e-6 * scale;
+    for (int tri = 0; tri < 2; ++tri) {
+      const glm::dvec2* s = tri == 0 ? p : q;
+      for (int e = 0; e < 3; ++e) {
+        const glm::dvec2 d = s[(e + 1) % 3] - s[e];
+        const glm::dvec2 axis(-d.y, d.x);
+        double minP = INFINITY, maxP = -INFINITY, minQ = INFINITY, maxQ = -INFINITY;
+        for (int k = 0; k < 3; ++k) {
+          const double vp = glm::dot(axis, p[k]), vq = glm::dot(axis, q[k]);
+          minP = std::min(minP, vp);
+          maxP = std::max(maxP, vp);
+          minQ = std::min(minQ, vq);
+          maxQ = std::max(maxQ, vq);
+        }
+        const double len = glm::length(axis);
+        if (len == 0) continue;
+        if (std::min(maxP, maxQ) - std::max(minP, minQ) <= eps * len) return false;
+      }
+    }
+    return true;
+  }
+
+  const std::vector<glm::dvec2>& uvs_;
+  glm::dvec2 lo_, hi_;
+  double cellSize_ = 1.0;
+  int nx_ = 1, ny_ = 1;
+  mutable std::vector<std::vector<std::uint32_t>> cells_;
+};
+
+// A chart under construction: Scene triangles and their corner UVs (texels, double).
+struct Draft {
+  std::vector<std::uint32_t> triangles;
+  std::vector<glm::dvec2> uvs;  // 3 per triangle
+  bool planar = true;
+};
+
+class Unwrapper {
+ public:
+  Unwrapper(const Scene& scene, const UnwrapOptions& options)
+      : scene_(scene), options_(options), adjacency_(buildAdjacency(scene)) {
+    const std::size_t n = scene.triangles.size();
+    info_.resize(n);
+    for (std::size_t t = 0; t < n; ++t) {
+      if (scene.triangleDegenerate[t]) continue;
+      const glm::dvec3 a = position(t, 0), b = position(t, 1), c = position(t, 2);
+      const glm::dvec3 cross = glm::cross(b - a, c - a);
+      const double len = glm::length(cross);
+      info_[t].area = 0.5 * len;
+      info_[t].normal = len > 0 ? cross / len : glm::dvec3(0, 0, 1);
+    }
+    member_.assign(n, -1);
+    assigned_.assign(n, 0);
+  }
+
+  Charts run() {
+    Charts out;
+    out.mode = options_.mode;
+    out.texelsPerUnit = options_.texelsPerUnit;
+    out.chartOfTriangle.assign(scene_.triangles.size(), -1);
+    for (std::uint32_t i = 0; i < scene_.instances.size(); ++i) {
+      density_ = static_cast<double>(options_.texelsPerUnit) * scene_.instances[i].texelScale;
+      std::vector<Draft> drafts =
+          options_.mode == UnwrapMode::Axis ? axisCharts(i) : planarAndCurvedCharts(i);
+      for (Draft& d : drafts) {
+        Chart chart;
+        chart.instance = i;
+        chart.planar = d.planar;
+        chart.triangles = std::move(d.triangles);
+        // Chart-local: shift so the lower corner sits at a whole texel near the origin, which
+        // keeps world-aligned texel grids intact in axis mode.
+        glm::dvec2 lo(INFINITY);
+        for (const glm::dvec2& p : d.uvs) lo = glm::min(lo, p);
+        const glm::dvec2 shift = glm::floor(lo);
+        chart.uvs.reserve(d.uvs.size());
+        for (const glm::dvec2& p : d.uvs) chart.uvs.push_back(glm::vec2(p - shift));
+        const auto index = static_cast<std::int32_t>(out.charts.size());
+        for (std::uint32_t t : chart.triangles) out.chartOfTriangle[t] = index;
+        out.charts.push_back(std::move(chart));
+      }
+    }
+    return out;
+  }
+
+ private:
+  glm::dvec3 position(std::size_t t, int corner) const {
+    return glm::dvec3(scene_.positions[adjacency_.weldedVertex[scene_.triangles[t][corner]]]);
+  }
+
+  // Connected triangles of the instance reachable from `seed` through edges that `accept`s.
+  template <typename Accept>
+  std::vector<std::uint32_t> grow(std::uint32_t seed, Accept accept) {
+    std::vector<std::uint32_t> group{seed};
+    member_[seed] = 1;
+    for (std::size_t head = 0; head < group.size(); ++head) {
+      const std::uint32_t t = group[head];
+      for (int e = 0; e < 3; ++e) {
+        const std::int32_t u = adjacency_.neighbour[t][e];
+        if (u < 0 || member_[u] >= 0 || assigned_[u]) continue;
+        if (!accept(static_cast<std::uint32_t>(u))) continue;
+        member_[u] = 1;
+        group.push_back(static_cast<std::uint32_t>(u));
+      }
+    }
+    for (std::uint32_t t : group) member_[t] = -1;
+    return group;
+  }
+
+  template <typename Project>
+  Draft project(const std::vector<std::uint32_t>& triangles, Project uvOf) const {
+    Draft d;
+    d.triangles = triangles;
+    d.uvs.reserve(3 * triangles.size());
+    for (std::uint32_t t : triangles)
+      for (int k = 0; k < 3; ++k) d.uvs.push_back(uvOf(position(t, k)) * density_);
+    return d;
+  }
+
+  // Splits a draft into parts whose UVs do not overlap: greedy growth that refuses a triangle
+  // overlapping the part grown so far.
+  std::vector<Draft> splitOverlaps(Draft draft) {
+    const std::size_t n = draft.triangles.size();
+    {
+      OverlapGrid grid(draft.uvs, n);
+      bool any = false;
+      for (std::uint32_t i = 0; i < n && !any; ++i) {
+        any = grid.overlapsInserted(i);
+        grid.insert(i);
+      }
+      if (!any) return {std::move(draft)};
+    }
+    std::unordered_map<std::uint32_t, std::uint32_t> local;
+    for (std::uint32_t i = 0; i < n; ++i) local[draft.triangles[i]] = i;
+    std::vector<std::int32_t> part(n, -1);
+    std::vector<Draft> parts;
+    for (std::uint32_t seed = 0; seed < n; ++seed) {
+      if (part[seed] >= 0) continue;
+      const auto id = static_cast<std::int32_t>(parts.size());
+      OverlapGrid grid(draft.uvs, n);
+      std::deque<std::uint32_t> queue{seed};
+      part[seed] = id;
+      grid.insert(seed);
+      Draft piece;
+      piece.planar = draft.planar;
+      while (!queue.empty()) {
+        const std::uint32_t i = queue.front();
+        queue.pop_front();
+        piece.triangles.push_back(draft.triangles[i]);
+        for (int k = 0; k < 3; ++k) piece.uvs.push_back(draft.uvs[3 * i + k]);
+        for (int e = 0; e < 3; ++e) {
+          const std::int32_t u = adjacency_.neighbour[draft.triangles[i]][e];
+          if (u < 0) continue;
+          auto it = local.find(static_cast<std::uint32_t>(u));
+          if (it == local.end() || part[it->second] >= 0) continue;
+          if (grid.overlapsInserted(it->second)) continue;
+          part[it->second] = id;
+          grid.insert(it->second);
+          queue.push_back(it->second);
+        }
+      }
+      parts.push_back(std::move(piece));
+    }
+    return parts;
+  }
+
+  // ---- axis mode ------------------------------------------------------------------------------
+  static int axisKey(const glm::dvec3& n) {
+    const glm::dvec3 a = glm::abs(n);
+    const int axis = a.z >= a.x && a.z >= a.y ? 2 : (a.y >= a.x ? 1 : 0);
+    return axis * 2 + (n[axis] < 0 ? 1 : 0);
+  }
+
+  static glm::dvec2 axisProject(int key, const glm::dvec3& p) {
+    // Right-handed (u, v, n) so that front faces keep their winding; the sign flips u.
+    const double s = key % 2 == 0 ? 1.0 : -1.0;
+    switch (key / 2) {
+      case 2:
+        return glm::dvec2(s * p.x, p.y);  // XY
+      case 1:
+        return glm::dvec2(s * p.z, p.x);  // ZX
+      default:
+        return glm::dvec2(s * p.y, p.z);  // YZ
+    }
+  }
+
+  std::vector<Draft> axisCharts(std::uint32_t instanceIndex) {
+    const PrimitiveInstance& inst = scene_.instances[instanceIndex];
+    std::vector<Draft> drafts;
+    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+      if (scene_.triangleDegenerate[t] || assigned_[t]) continue;
+      const int key = axisKey(info_[t].normal);
+      std::vector<std::uint32_t> group =
+          grow(t, [&](std::uint32_t u) { return axisKey(info_[u].normal) == key; });
+      for (std::uint32_t g : group) assigned_[g] = 1;
+      for (Draft& d : splitOverlaps(
+               project(group, [key](const glm::dvec3& p) { return axisProject(key, p); })))
+        drafts.push_back(std::move(d));
+    }
+    return drafts;
+  }
+
+  // ---- charts mode ----------------------------------------------------------------------------
+  static glm::dvec2 planeProject(const glm::dvec3& normal, const glm::dvec3& p) {
+    // Tangent from the world axis least aligned with the normal: deterministic, and for walls
+    // and floors it lines the texel grid up with the world axes.
+    const glm::dvec3 a = glm::abs(normal);
+    const glm::dvec3 helper = a.x <= a.y && a.x <= a.z ? glm::dvec3(1, 0, 0)
+                              : a.y <= a.z            ? glm::dvec3(0, 1, 0)
+                                                      : glm::dvec3(0, 0, 1);
+    const glm::dvec3 tangent = glm::normalize(glm::cross(helper, normal));
+    const glm::dvec3 bitangent = glm::cross(normal, tangent);
+    return glm::dvec2(glm::dot(p, tangent), glm::dot(p, bitangent));
+  }
+
+  glm::dvec3 bestFitNormal(const std::vector<std::uint32_t>& group) const {
+    glm::dvec3 sum(0.0);
+    for (std::uint32_t t : group) sum += info_[t].normal * info_[t].area;
+    const double len = glm::length(sum);
+    return len > 0 ? sum / len : info_[group[0]].normal;
+  }
+
+  std::vector<Draft> planarAndCurvedCharts(std::uint32_t instanceIndex) {
+    const PrimitiveInstance& inst = scene_.instances[instanceIndex];
+    std::vector<Draft> drafts;
+    const double planarCos = std::cos(options_.planarConeDegrees * kDegrees);
+    const double curvedCos = std::cos(0.5 * options_.curvedConeDegrees * kDegrees);
+
+    // Seeds: triangles of the largest surfaces first, so a big n-gon is never cut by a
+    // neighbour's group.
+    std::unordered_map<std::uint32_t, double> surfaceArea;
+    std::unordered_map<std::uint32_t, std::uint32_t> surfaceTriangles;
+    std::vector<std::uint32_t> order;
+    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+      if (scene_.triangleDegenerate[t]) continue;
+      surfaceArea[scene_.triangleSurface[t]] += info_[t].area;
+      ++surfaceTriangles[scene_.triangleSurface[t]];
+      order.push_back(t);
+    }
+    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+      return surfaceArea[scene_.triangleSurface[a]] > surfaceArea[scene_.triangleSurface[b]];
+    });
+
+    // Planar groups. A group is kept when it holds a polygon of several triangles, or when
+    // every edge around it is a crease (a lone flat face); otherwise its triangles belong to a
+    // curved region and wait for the LSCM pass.
+    std::vector<std::uint8_t> tried(scene_.triangles.size(), 0);
+    for (std::uint32_t seed : order) {
+      if (assigned_[seed] || tried[seed]) continue;
+      const glm::dvec3 n0 = info_[seed].normal;
+      std::vector<std::uint32_t> group =
+          grow(seed, [&](std::uint32_t u) { return glm::dot(info_[u].normal, n0) >= planarCos; });
+      bool polygon = false;
+      for (std::uint32_t t : group) polygon |= surfaceTriangles[scene_.triangleSurface[t]] > 1;
+      bool creased = true;
+      if (!polygon) {
+        for (std::uint32_t t : group) member_[t] = 1;
+        for (std::uint32_t t : group)
+          for (int e = 0; e < 3 && creased; ++e) {
+            const std::int32_t u = adjacency_.neighbour[t][e];
+            if (u >= 0 && member_[u] < 0 && glm::dot(info_[u].normal, n0) >= curvedCos)
+              creased = false;
+          }
+        for (std::uint32_t t : group) member_[t] = -1;
+      }
+      if (!polygon && !creased) {
+        for (std::uint32_t t : group) tried[t] = 1;
+        continue;
+      }
+      for (std::uint32_t t : group) assigned_[t] = 1;
+      const glm::dvec3 normal = bestFitNormal(group);
+      for (Draft& d : splitOverlaps(
+               project(group, [&](const glm::dvec3& p) { return planeProject(normal, p); })))
+        drafts.push_back(std::move(d));
+    }
+
+    // Curved regions: grow within a normal cone, parameterize by LSCM, split what fails.
+    for (std::uint32_t seed : order) {
+      if (assigned_[seed]) continue;
+      const glm::dvec3 n0 = info_[seed].normal;
+      std::vector<std::uint32_t> group =
+          grow(seed, [&](std::uint32_t u) { return glm::dot(info_[u].normal, n0) >= curvedCos; });
+      for (std::uint32_t t : group) assigned_[t] = 1;
+      parameterizeCurved(std::move(group), drafts);
+    }
+    return drafts;
+  }
+
+  void parameterizeCurved(std::vector<std::uint32_t> group, std::vector<Draft>& drafts) {
+    std::vector<std::vector<std::uint32_t>> work{std::move(group)};
+    while (!work.empty()) {
+      std::vector<std::uint32_t> g = std::move(work.back());
+      work.pop_back();
+      if (g.size() <= 2) {
+        // Too small to curve: flat projection onto its own plane.
+        const glm::dvec3 normal = bestFitNormal(g);
+        for (Draft& d :
+             splitOverlaps(project(g, [&](const glm::dvec3& p) { return planeProject(normal, p); })))
+          drafts.push_back(std::move(d));
+        continue;
+      }
+      Draft d;
+      if (lscmDraft(g, d) && acceptable(d)) {
+        drafts.push_back(std::move(d));
+        continue;
+      }
+      auto [a, b] = bisect(g);
+      work.push_back(std::move(b));
+      work.push_back(std::move(a));
+    }
+  }
+
+  bool lscmDraft(const std::vector<std::uint32_t>& g, Draft& d) {
+    std::unordered_map<std::uint32_t, std::uint32_t> vertexOf;  // welded vertex -> chart vertex
+    std::vector<glm::dvec3> positions;
+    std::vector<glm::uvec3> triangles;
+    for (std::uint32_t t : g) {
+      glm::uvec3 tri;
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t w = adjacency_.weldedVertex[scene_.triangles[t][k]];
+        auto [it, inserted] = vertexOf.emplace(w, static_cast<std::uint32_t>(positions.size()));
+        if (inserted) positions.push_back(glm::dvec3(scene_.positions[w]));
+        tri[k] = it->second;
+      }
+      triangles.push_back(tri);
+    }
+    const std::vector<glm::dvec2> uv = lscm(positions, triangles);
+    if (uv.empty()) return false;
+    d.triangles = g;
+    d.planar = false;
+    d.uvs.clear();
+    for (const glm::uvec3& tri : triangles)
+      for (int k = 0; k < 3; ++k) d.uvs.push_back(uv[tri[k]] * density_);
+    return true;
+  }
+
+  // LSCM charts must not fold or overlap, and keep density and stretch within bounds.
+  bool acceptable(const Draft& d) {
+    double stretchSum = 0.0, areaSum = 0.0;
+    for (std::size_t i = 0; i < d.triangles.size(); ++i) {
+      const std::uint32_t t = d.triangles[i];
+      const glm::dvec3 p[3] = {position(t, 0), position(t, 1), position(t, 2)};
+      const glm::dvec2* uv = &d.uvs[3 * i];
+      const glm::dvec2 e1 = uv[1] - uv[0], e2 = uv[2] - uv[0];
+      if (!(e1.x * e2.y - e1.y * e2.x > 0)) return false;  // folded
+      const Distortion dist = triangleDistortion(p, uv);
+      if (std::abs(dist.density() / density_ - 1.0) > options_.maxDensityDeviation) return false;
+      stretchSum += dist.stretch() * info_[t].area;
+      areaSum += info_[t].area;
+    }
+    if (areaSum > 0 && stretchSum / areaSum > options_.maxStretch) return false;
+    OverlapGrid grid(d.uvs, d.triangles.size());
+    for (std::uint32_t i = 0; i < d.triangles.size(); ++i) {
+      if (grid.overlapsInserted(i)) return false;
+      grid.insert(i);
+    }
+    return true;
+  }
+
+  // Two halves grown at once from the two triangles furthest apart.
+  std::pair<std::vector<std::uint32_t>, std::vector<std::uint32_t>> bisect(
+      const std::vector<std::uint32_t>& g) {
+    auto centroid = [&](std::uint32_t t) {
+      return (position(t, 0) + position(t, 1) + position(t, 2)) / 3.0;
+    };
+    auto furthest = [&](const glm::dvec3& from) {
+      std::uint32_t best = g[0];
+      double bestDistance = -1.0;
+      for (std::uint32_t t : g) {
+        const double d = glm::length(centroid(t) - from);
+        if (d > bestDistance) {
+          bestDistance = d;
+          best = t;
+        }
+      }
+      return best;
+    };
+    const std::uint32_t a = furthest(centroid(g[0]));
+    const std::uint32_t b = furthest(centroid(a));
+    for (std::uint32_t t : g) member_[t] = 0;  // in the group, unclaimed
+    std::deque<std::uint32_t> queue[2] = {{a}, {b}};
+    std::vector<std::uint32_t> half[2];
+    member_[a] = 1;
+    member_[b] = 2;
+    while (!queue[0].empty() || !queue[1].empty()) {
+      for (int side = 0; side < 2; ++side) {
+        if (queue[side].empty()) continue;
+        const std::uint32_t t = queue[side].front();
+        queue[side].pop_front();
+        half[side].push_back(t);
+        for (int e = 0; e < 3; ++e) {
+          const std::int32_t u = adjacency_.neighbour[t][e];
+          if (u < 0 || member_[u] != 0) continue;
+          member_[u] = side + 1;
+          queue[side].push_back(static_cast<std::uint32_t>(u));
+        }
+      }
+    }
+    // Anything not reached (the group was grown connected, so only through a chart-local
+    // disconnection) joins the first half.
+    for (std::uint32_t t : g)
+      if (member_[t] == 0) half[0].push_back(t);
+    for (std::uint32_t t : g) member_[t] = -1;
+    if (half[1].empty()) {  // cannot happen for a connected group of 2+; keep progress anyway
+      half[1].push_back(half[0].back());
+      half[0].pop_back();
+    }
+    return {std::move(half[0]), std::move(half[1])};
+  }
+
+  const Scene& scene_;
+  const UnwrapOptions& options_;
+  Adjacency adjacency_;
+  std::vector<TriangleInfo> info_;
+  std::vector<std::int32_t> member_;    // scratch: -1 outside the group being worked on
+  std::vector<std::uint8_t> assigned_;  // triangle already in a chart
+  double density_ = 1.0;                // texels per metre for the current instance
+};
+
+}  // namespace
+
+Charts unwrap(const Scene& scene, const UnwrapOptions& options) {
+  if (!(options.texelsPerUnit > 0) || !std::isfinite(options.texelsPerUnit))
+    throw Error(fmt::format("texels per unit must be a positive number, not {}",
+                            options.texelsPerUnit));
+  if (!(options.planarConeDegrees >= 0 && options.planarConeDegrees < 90) ||
+      !(options.curvedConeDegrees > 0 && options.curvedConeDegrees < 180))
+    throw Error("unwrap: normal cones must lie in (0, 90) and (0, 180) degrees");
+  if (scene.triangleDegenerate.size() != scene.triangles.size())
+    throw Error("unwrap: the scene was not finished by the loader");
+  return Unwrapper(scene, options).run();
+}
+
+}  // namespace lightbake

@@ -1,0 +1,1019 @@
+// writeGltf: every case builds its input in code, exports it, loads the output again and checks
+// the geometry against the known input (triangles matched by their world-space corners), the
+// light-map UVs per corner against the ones given, and the output JSON where the case is about
+// the document's structure.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <lightbake/error.h>
+#include <lightbake/io.h>
+#include <lightbake/scene.h>
+
+#include "test_scenes.h"
+
+namespace lightbake::test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// ---------------------------------------------------------------------------------------------
+// A minimal PNG encoder (stored deflate blocks), so that the tests need no image library.
+
+std::uint32_t crc32(const std::uint8_t* data, std::size_t size, std::uint32_t crc = 0) {
+  crc = ~crc;
+  for (std::size_t i = 0; i < size; ++i) {
+    crc ^= data[i];
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+  }
+  return ~crc;
+}
+
+void putBE32(std::vector<std::uint8_t>& out, std::uint32_t v) {
+  for (int i = 3; i >= 0; --i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+}
+
+void pngChunk(std::vector<std::uint8_t>& out, const char* type,
+              const std::vector<std::uint8_t>& data) {
+  putBE32(out, static_cast<std::uint32_t>(data.size()));
+  std::vector<std::uint8_t> body(type, type + 4);
+  body.insert(body.end(), data.begin(), data.end());
+  out.insert(out.end(), body.begin(), body.end());
+  putBE32(out, crc32(body.data(), body.size()));
+}
+
+// An 8-bit RGBA PNG of `width` x `height` pixels, every pixel `rgba`.
+std::vector<std::uint8_t> makePng(int width, int height, std::array<std::uint8_t, 4> rgba) {
+  std::vector<std::uint8_t> raw;
+  for (int y = 0; y < height; ++y) {
+    raw.push_back(0);  // filter: none
+    for (int x = 0; x < width; ++x) raw.insert(raw.end(), rgba.begin(), rgba.end());
+  }
+  std::vector<std::uint8_t> z = {0x78, 0x01};
+  for (std::size_t at = 0; at < raw.size() || at == 0;) {
+    const std::size_t n = std::min<std::size_t>(65535, raw.size() - at);
+    z.push_back(at + n == raw.size() ? 1 : 0);
+    z.push_back(static_cast<std::uint8_t>(n));
+    z.push_back(static_cast<std::uint8_t>(n >> 8));
+    z.push_back(static_cast<std::uint8_t>(~n));
+    z.push_back(static_cast<std::uint8_t>(~n >> 8));
+    z.insert(z.end(), raw.begin() + static_cast<std::ptrdiff_t>(at),
+             raw.begin() + static_cast<std::ptrdiff_t>(at + n));
+    at += n;
+    if (raw.empty()) break;
+  }
+  std::uint32_t a = 1, b = 0;
+  for (std::uint8_t c : raw) {
+    a = (a + c) % 65521;
+    b = (b + a) % 65521;
+  }
+  putBE32(z, (b << 16) | a);
+  std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  std::vector<std::uint8_t> ihdr;
+  putBE32(ihdr, static_cast<std::uint32_t>(width));
+  putBE32(ihdr, static_cast<std::uint32_t>(height));
+  ihdr.insert(ihdr.end(), {8, 6, 0, 0, 0});
+  pngChunk(png, "IHDR", ihdr);
+  pngChunk(png, "IDAT", z);
+  pngChunk(png, "IEND", {});
+  return png;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading the output back as a document.
+
+std::uint32_t le32(const std::vector<std::uint8_t>& bytes, std::size_t offset) {
+  std::uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= std::uint32_t(bytes.at(offset + i)) << (8 * i);
+  return v;
+}
+
+struct Document {
+  json doc;
+  std::vector<std::uint8_t> bin;  // buffers[0]
+};
+
+// Parses a .glb by hand (checking the container) or a .gltf and its one .bin.
+Document readDocument(const fs::path& path) {
+  Document out;
+  const std::vector<std::uint8_t> bytes = readBytes(path);
+  if (path.extension() == ".glb") {
+    EXPECT_GE(bytes.size(), 20u);
+    if (bytes.size() < 20) return out;
+    EXPECT_EQ(le32(bytes, 0), 0x46546C67u) << "glTF magic";
+    EXPECT_EQ(le32(bytes, 4), 2u) << "container version";
+    EXPECT_EQ(le32(bytes, 8), bytes.size()) << "header length vs file size";
+    const std::uint32_t jsonLength = le32(bytes, 12);
+    EXPECT_EQ(le32(bytes, 16), 0x4E4F534Au) << "first chunk is JSON";
+    EXPECT_EQ(jsonLength % 4, 0u);
+    out.doc = json::parse(bytes.begin() + 20, bytes.begin() + 20 + jsonLength);
+    const std::size_t binAt = 20 + jsonLength;
+    if (binAt + 8 <= bytes.size()) {
+      const std::uint32_t binLength = le32(bytes, binAt);
+      EXPECT_EQ(le32(bytes, binAt + 4), 0x004E4942u) << "second chunk is BIN";
+      EXPECT_EQ(binLength % 4, 0u);
+      EXPECT_EQ(binAt + 8 + binLength, bytes.size());
+      out.bin.assign(bytes.begin() + static_cast<std::ptrdiff_t>(binAt + 8),
+                     bytes.begin() + static_cast<std::ptrdiff_t>(binAt + 8 + binLength));
+      EXPECT_FALSE(out.doc["buffers"][0].contains("uri"));
+    }
+  } else {
+    out.doc = json::parse(bytes.begin(), bytes.end());
+    if (out.doc.contains("buffers")) {
+      EXPECT_EQ(out.doc["buffers"].size(), 1u);
+      const std::string uri = out.doc["buffers"][0].value("uri", std::string());
+      EXPECT_EQ(uri.rfind("data:", 0), std::string::npos);
+      out.bin = readBytes(path.parent_path() / uri);
+    }
+  }
+  if (out.doc.contains("buffers")) {
+    EXPECT_EQ(out.doc["buffers"].size(), 1u);
+    EXPECT_LE(out.doc["buffers"][0]["byteLength"].get<std::size_t>(), out.bin.size());
+  }
+  return out;
+}
+
+// The bytes of bufferViews[view].
+std::vector<std::uint8_t> viewBytes(const Document& d, int view) {
+  const json& v = d.doc.at("bufferViews").at(static_cast<std::size_t>(view));
+  const std::size_t offset = v.value("byteOffset", std::size_t(0));
+  const std::size_t length = v.at("byteLength").get<std::size_t>();
+  EXPECT_EQ(v.value("buffer", 0), 0);
+  EXPECT_LE(offset + length, d.bin.size());
+  if (offset + length > d.bin.size()) return {};
+  return std::vector<std::uint8_t>(d.bin.begin() + static_cast<std::ptrdiff_t>(offset),
+                                   d.bin.begin() + static_cast<std::ptrdiff_t>(offset + length));
+}
+
+const json& primitiveOf(const Document& d, int mesh, int primitive) {
+  return d.doc.at("meshes")
+      .at(static_cast<std::size_t>(mesh))
+      .at("primitives")
+      .at(static_cast<std::size_t>(primitive));
+}
+
+std::size_t accessorCount(const Document& d, int accessor) {
+  return d.doc.at("accessors")
+      .at(static_cast<std::size_t>(accessor))
+      .at("count")
+      .get<std::size_t>();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Matching triangles between scenes by their world-space corners.
+
+using Point = std::array<long long, 3>;
+using TriangleKey = std::array<Point, 3>;
+
+Point roundPoint(const glm::vec3& p) {
+  return {std::llround(p.x * 1e4), std::llround(p.y * 1e4), std::llround(p.z * 1e4)};
+}
+
+Point cornerPoint(const Scene& s, std::size_t t, int c) {
+  return roundPoint(s.positions[s.triangles[t][c]]);
+}
+
+TriangleKey keyOf(const Scene& s, std::size_t t) {
+  TriangleKey k = {cornerPoint(s, t, 0), cornerPoint(s, t, 1), cornerPoint(s, t, 2)};
+  std::sort(k.begin(), k.end());
+  return k;
+}
+
+std::map<TriangleKey, std::size_t> indexTriangles(const Scene& s) {
+  std::map<TriangleKey, std::size_t> index;
+  for (std::size_t t = 0; t < s.triangleCount(); ++t) {
+    const bool fresh = index.emplace(keyOf(s, t), t).second;
+    EXPECT_TRUE(fresh) << "the test scene has two triangles with the same corners (triangle " << t
+                       << ")";
+  }
+  return index;
+}
+
+glm::dvec3 geometricNormal(const Scene& s, std::size_t t) {
+  const glm::dvec3 a(s.positions[s.triangles[t][0]]), b(s.positions[s.triangles[t][1]]),
+      c(s.positions[s.triangles[t][2]]);
+  return glm::cross(b - a, c - a);
+}
+
+// The corner of back's triangle t2 at the position of corner c of original's triangle t; -1 when
+// none is.
+int matchingCorner(const Scene& original, std::size_t t, int c, const Scene& back, std::size_t t2) {
+  const Point p = cornerPoint(original, t, c);
+  for (int k = 0; k < 3; ++k)
+    if (cornerPoint(back, t2, k) == p) return k;
+  return -1;
+}
+
+// `back` holds the same triangles as `original`, each facing the same way, with the same
+// degenerate flags.
+void expectSameTriangles(const Scene& original, const Scene& back) {
+  ASSERT_EQ(back.triangleCount(), original.triangleCount());
+  const auto index = indexTriangles(back);
+  for (std::size_t t = 0; t < original.triangleCount(); ++t) {
+    auto it = index.find(keyOf(original, t));
+    ASSERT_NE(it, index.end()) << "original triangle " << t << " is missing after re-import";
+    const std::size_t t2 = it->second;
+    EXPECT_EQ(back.triangleDegenerate[t2], original.triangleDegenerate[t]) << "triangle " << t;
+    if (original.triangleDegenerate[t]) continue;
+    const glm::dvec3 n1 = glm::normalize(geometricNormal(original, t));
+    const glm::dvec3 n2 = glm::normalize(geometricNormal(back, t2));
+    EXPECT_GT(glm::dot(n1, n2), 0.999) << "triangle " << t << " faces the other way";
+  }
+}
+
+// Every corner of every non-degenerate triangle of `original` has, in `back`, the light-map UV
+// that `uvs` gave it. Also checks the shading normal and TEXCOORD_0 of the corner when
+// `attributes`.
+void expectUVsMatch(const Scene& original, const LightmapUVs& uvs, const Scene& back,
+                    bool attributes = true) {
+  ASSERT_EQ(back.texcoords1.size(), back.vertexCount()) << "no TEXCOORD_1 after re-import";
+  ASSERT_EQ(back.triangleCount(), original.triangleCount());
+  const auto index = indexTriangles(back);
+  int mismatches = 0;
+  for (std::size_t t = 0; t < original.triangleCount(); ++t) {
+    if (original.triangleDegenerate[t]) continue;
+    auto it = index.find(keyOf(original, t));
+    ASSERT_NE(it, index.end()) << "original triangle " << t << " is missing after re-import";
+    for (int c = 0; c < 3; ++c) {
+      const int k = matchingCorner(original, t, c, back, it->second);
+      ASSERT_GE(k, 0);
+      const std::uint32_t v2 = back.triangles[it->second][k];
+      const std::uint32_t v1 = original.triangles[t][c];
+      const glm::vec2 want = uvs.cornerUVs[3 * t + c];
+      const glm::vec2 got = back.texcoords1[v2];
+      if (got != want && ++mismatches <= 10)
+        ADD_FAILURE() << "triangle " << t << " corner " << c << ": TEXCOORD_1 (" << got.x << ", "
+                      << got.y << "), want (" << want.x << ", " << want.y << ")";
+      if (!attributes) continue;
+      EXPECT_LT(glm::distance(back.normals[v2], original.normals[v1]), 1e-5f)
+          << "triangle " << t << " corner " << c << ": shading normal changed";
+      EXPECT_EQ(back.texcoords0[v2], original.texcoords0[v1])
+          << "triangle " << t << " corner " << c << ": TEXCOORD_0 changed";
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Light-map UVs for a scene.
+
+// A function of world position: every corner at one place gets one UV.
+glm::vec2 smoothUV(const glm::vec3& p) {
+  return glm::vec2(0.5f + 0.04f * p.x + 0.01f * p.y, 0.5f + 0.04f * p.z - 0.01f * p.y);
+}
+
+LightmapUVs smoothUVs(const Scene& s) {
+  LightmapUVs uvs;
+  for (const glm::uvec3& t : s.triangles)
+    for (int c = 0; c < 3; ++c) uvs.cornerUVs.push_back(smoothUV(s.positions[t[c]]));
+  return uvs;
+}
+
+// Corner c of triangle `cell` of `cells` in its own cell of a grid over [lo, hi]^2.
+glm::vec2 cellUV(std::size_t cell, std::size_t cells, int c, glm::vec2 lo = glm::vec2(0.0f),
+                 glm::vec2 hi = glm::vec2(1.0f)) {
+  const std::size_t n = static_cast<std::size_t>(std::ceil(std::sqrt(double(cells))));
+  const glm::vec2 size = (hi - lo) / static_cast<float>(n);
+  const glm::vec2 origin = lo + size * glm::vec2(float(cell % n), float(cell / n));
+  static const glm::vec2 kCorner[3] = {{0.1f, 0.1f}, {0.9f, 0.1f}, {0.1f, 0.9f}};
+  return origin + size * kCorner[c];
+}
+
+// Every triangle its own chart: no two corners share a UV.
+LightmapUVs perTriangleUVs(const Scene& s) {
+  LightmapUVs uvs;
+  for (std::size_t t = 0; t < s.triangleCount(); ++t)
+    for (int c = 0; c < 3; ++c) uvs.cornerUVs.push_back(cellUV(t, s.triangleCount(), c));
+  return uvs;
+}
+
+const std::vector<std::uint8_t> kPage0 = makePng(1, 1, {255, 0, 0, 255});
+const std::vector<std::uint8_t> kPage1 = makePng(2, 1, {0, 255, 0, 255});
+
+// ---------------------------------------------------------------------------------------------
+
+class Export : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = tempDir(std::string("export_") +
+                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  }
+  void TearDown() override {
+    if (HasFailure()) {
+      std::cout << "[  kept    ] " << dir_.string() << "\n";
+    } else {
+      std::error_code ec;
+      fs::remove_all(dir_, ec);
+    }
+  }
+  // Writes `b` as <dir>/<name> (.glb or .gltf + .bin) and loads it.
+  Scene writeAndLoad(const GltfBuilder& b, const std::string& name) {
+    const fs::path path = dir_ / name;
+    if (path.extension() == ".glb")
+      b.writeGlb(path);
+    else
+      b.writeGltf(path);
+    return loadScene(path);
+  }
+  fs::path dir_;
+};
+
+std::vector<std::string> tmpFilesIn(const fs::path& dir) {
+  std::vector<std::string> found;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    if (entry.path().filename().string().find(".tmp") != std::string::npos)
+      found.push_back(entry.path().string());
+  return found;
+}
+
+// A 3x3-vertex grid over [-1,1]^2 in XZ with a bump: smooth, distinct normals and TEXCOORD_0 at
+// every vertex, 8 triangles facing +Y.
+MeshData makeGrid(int material = -1) {
+  MeshData m;
+  m.material = material;
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) {
+      const float x = float(i) - 1.0f, z = float(j) - 1.0f;
+      m.positions.push_back({x, (i == 1 && j == 1) ? 0.5f : 0.0f, z});
+      m.normals.push_back(glm::normalize(glm::vec3(-0.3f * x, 1.0f, -0.3f * z + 0.05f * i)));
+      m.uv0.push_back({0.5f * float(i) + 0.01f * float(j), 0.5f * float(j)});
+    }
+  for (std::uint32_t j = 0; j < 2; ++j)
+    for (std::uint32_t i = 0; i < 2; ++i) {
+      const std::uint32_t a = 3 * j + i, b = a + 1, c = a + 3, d = a + 4;
+      m.indices.insert(m.indices.end(), {a, c, b, b, c, d});  // counter-clockwise from +Y
+    }
+  return m;
+}
+
+// ---------------------------------------------------------------------------------------------
+// 1. Without UVs the document comes back as it was.
+
+TEST_F(Export, LosslessRoundTripWithoutUVs) {
+  GltfBuilder b;
+  const int material = b.addMaterial(
+      {{"name", "red"},
+       {"pbrMetallicRoughness",
+        {{"baseColorFactor", {0.8, 0.1, 0.1, 1.0}}, {"metallicFactor", 0.0}}},
+       {"extras", {{"author", "tests"}, {"list", {1, 2, 3}}, {"nested", {{"a", true}}}}}});
+  const int cube = b.addMesh({makeCube(0.5f, glm::vec3(0.0f), material)}, "cube");
+  const int floor = b.addMesh({makeGrid(material)}, "floor");
+  b.json()["meshes"][cube]["extras"] = {{"note", "mesh extras"}, {"weight", 0.25}};
+
+  // Animation: a translation over two keyframes, data appended to the builder's buffer.
+  std::vector<std::uint8_t>& bin = b.buffer();
+  while (bin.size() % 4) bin.push_back(0);
+  const std::size_t timesAt = bin.size();
+  const float times[2] = {0.0f, 1.5f};
+  const float moves[6] = {0, 0, 0, 0, 1, 0};
+  bin.insert(bin.end(), reinterpret_cast<const std::uint8_t*>(times),
+             reinterpret_cast<const std::uint8_t*>(times) + sizeof times);
+  const std::size_t movesAt = bin.size();
+  bin.insert(bin.end(), reinterpret_cast<const std::uint8_t*>(moves),
+             reinterpret_cast<const std::uint8_t*>(moves) + sizeof moves);
+  json& d = b.json();
+  const int timesView = static_cast<int>(d["bufferViews"].size());
+  d["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", timesAt}, {"byteLength", 8}});
+  d["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", movesAt}, {"byteLength", 24}});
+  const int timesAccessor = static_cast<int>(d["accessors"].size());
+  d["accessors"].push_back({{"bufferView", timesView},
+                            {"componentType", kFloat},
+                            {"count", 2},
+                            {"type", "SCALAR"},
+                            {"min", {0.0}},
+                            {"max", {1.5}}});
+  d["accessors"].push_back(
+      {{"bufferView", timesView + 1}, {"componentType", kFloat}, {"count", 2}, {"type", "VEC3"}});
+  d["buffers"][0]["byteLength"] = bin.size();
+
+  // Nodes: root (TRS) -> cube (matrix), floor (animated TRS), camera, light.
+  const int root =
+      b.addNode({{"name", "root"},
+                 {"translation", {1.0, 2.0, 3.0}},
+                 {"rotation", {0.0, 0.3826834, 0.0, 0.9238795}},
+                 {"scale", {2.0, 2.0, 2.0}},
+                 {"children", {1, 2, 3, 4}},
+                 {"extras", {{"tag", "root"}}},
+                 {"extensions", {{"EXT_lightbake_test_unknown", {{"payload", {7, 8}}}}}}});
+  b.addNode({{"name", "cube"},
+             {"mesh", cube},
+             {"matrix", {0, 0, -1, 0, 0, 1, 0, 0, 1, 0, 0, 0, 3, 0.5, 0, 1}},
+             {"extras", {{"kind", "matrix node"}}}});
+  b.addNode({{"name", "floor"}, {"mesh", floor}, {"translation", {0.0, -1.0, 0.0}}});
+  b.addNode({{"name", "eye"}, {"camera", 0}, {"translation", {0.0, 1.0, 5.0}}});
+  b.addNode({{"name", "lamp"},
+             {"translation", {0.0, 3.0, 0.0}},
+             {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+  b.setSceneRoots({root});
+  d["animations"] = {
+      {{"name", "bob"},
+       {"channels", {{{"sampler", 0}, {"target", {{"node", 2}, {"path", "translation"}}}}}},
+       {"samplers",
+        {{{"input", timesAccessor}, {"output", timesAccessor + 1}, {"interpolation", "LINEAR"}}}}}};
+  d["cameras"] = {
+      {{"name", "cam"},
+       {"type", "perspective"},
+       {"perspective", {{"yfov", 0.7}, {"znear", 0.05}, {"zfar", 100.0}, {"aspectRatio", 1.5}}}}};
+  d["extensions"] = {{"KHR_lights_punctual",
+                      {{"lights",
+                        {{{"name", "bulb"},
+                          {"type", "point"},
+                          {"color", {1.0, 0.9, 0.8}},
+                          {"intensity", 20.0}}}}}}};
+  d["extensionsUsed"] = {"KHR_lights_punctual", "EXT_lightbake_test_unknown"};
+  d["extras"] = {{"top", "level"}, {"n", 42}};
+
+  const Scene original = writeAndLoad(b, "in.glb");
+  const Document in = readDocument(dir_ / "in.glb");
+  writeGltf(original, dir_ / "out.glb");
+  const Document out = readDocument(dir_ / "out.glb");
+
+  for (const char* key : {"nodes", "materials", "animations", "cameras", "extensions", "extras",
+                          "extensionsUsed", "meshes", "accessors", "scenes", "scene"}) {
+    ASSERT_TRUE(in.doc.contains(key)) << key;
+    EXPECT_EQ(out.doc.value(key, json()), in.doc[key]) << key << " changed";
+  }
+  // The animation's keyframes still hold their values.
+  const json& timesOut = out.doc["accessors"][timesAccessor];
+  const std::vector<std::uint8_t> timesBytes = viewBytes(out, timesOut["bufferView"].get<int>());
+  ASSERT_GE(timesBytes.size(), timesOut.value("byteOffset", 0u) + sizeof times);
+  EXPECT_EQ(std::memcmp(timesBytes.data() + timesOut.value("byteOffset", 0u), times, sizeof times),
+            0);
+  const json& movesOut = out.doc["accessors"][timesAccessor + 1];
+  const std::vector<std::uint8_t> movesBytes = viewBytes(out, movesOut["bufferView"].get<int>());
+  ASSERT_GE(movesBytes.size(), sizeof moves);
+  EXPECT_EQ(std::memcmp(movesBytes.data() + movesOut.value("byteOffset", 0u), moves, sizeof moves),
+            0);
+
+  const Scene back = loadScene(dir_ / "out.glb");
+  ASSERT_EQ(back.triangleCount(), original.triangleCount());
+  ASSERT_EQ(back.vertexCount(), original.vertexCount());
+  for (std::size_t v = 0; v < original.vertexCount(); ++v)
+    ASSERT_EQ(back.positions[v], original.positions[v]) << "vertex " << v;
+  expectSameTriangles(original, back);
+  EXPECT_TRUE(back.texcoords1.empty());
+  ASSERT_EQ(back.cameras.size(), 1u);
+  EXPECT_EQ(back.cameras[0].worldFromCamera, original.cameras[0].worldFromCamera);
+  ASSERT_EQ(back.lights.size(), 1u);
+  EXPECT_EQ(back.lights[0].position, original.lights[0].position);
+  EXPECT_EQ(back.lights[0].intensity, 20.0f);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. Smooth UVs: one UV per vertex, so TEXCOORD_1 is added and nothing is duplicated.
+
+TEST_F(Export, SmoothUVsAddTexcoord1WithoutNewVertices) {
+  GltfBuilder b;
+  const int material = b.addMaterial({{"name", "grey"}});
+  const int mesh = b.addMesh({makeCube(0.5f, glm::vec3(0, 1, 0), material), makeGrid(material)},
+                             "two primitives");
+  b.addNode({{"mesh", mesh}, {"translation", {0.5, 0.0, -0.25}}, {"scale", {1.0, 2.0, 1.0}}});
+  const Scene original = writeAndLoad(b, "in.glb");
+  const Document in = readDocument(dir_ / "in.glb");
+  const LightmapUVs uvs = smoothUVs(original);
+  writeGltf(original, dir_ / "out.glb", {&uvs});
+
+  const Document out = readDocument(dir_ / "out.glb");
+  ASSERT_EQ(out.doc["meshes"].size(), 1u);
+  ASSERT_EQ(out.doc["meshes"][0]["primitives"].size(), 2u);
+  for (int p = 0; p < 2; ++p) {
+    const json& pin = primitiveOf(in, 0, p);
+    const json& pout = primitiveOf(out, 0, p);
+    ASSERT_TRUE(pout["attributes"].contains("TEXCOORD_1")) << "primitive " << p;
+    const std::size_t n = accessorCount(in, pin["attributes"]["POSITION"].get<int>());
+    EXPECT_EQ(accessorCount(out, pout["attributes"]["POSITION"].get<int>()), n)
+        << "primitive " << p;
+    EXPECT_EQ(accessorCount(out, pout["attributes"]["TEXCOORD_1"].get<int>()), n);
+    EXPECT_EQ(pout["attributes"]["NORMAL"], pin["attributes"]["NORMAL"]);
+    EXPECT_EQ(pout["indices"], pin["indices"]);
+    EXPECT_EQ(pout["material"], pin["material"]);
+  }
+  const Scene back = loadScene(dir_ / "out.glb");
+  expectSameTriangles(original, back);
+  expectUVsMatch(original, uvs, back);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. Per-triangle UVs: shared vertices are duplicated, once per extra (vertex, UV) pair.
+
+TEST_F(Export, PerTriangleUVsDuplicateSharedVertices) {
+  GltfBuilder b;
+  const MeshData grid = makeGrid();
+  const int mesh = b.addMesh({grid}, "grid");
+  b.addNode({{"mesh", mesh}, {"rotation", {0.0, 0.0, 0.258819, 0.9659258}}});
+  const Scene original = writeAndLoad(b, "in.glb");
+  const Document in = readDocument(dir_ / "in.glb");
+  const LightmapUVs uvs = perTriangleUVs(original);
+  writeGltf(original, dir_ / "out.glb", {&uvs});
+
+  // Every corner has its own UV: a vertex used by k corners becomes k vertices.
+  const std::set<std::uint32_t> used(grid.indices.begin(), grid.indices.end());
+  const std::size_t extra = grid.indices.size() - used.size();
+  ASSERT_EQ(extra, 15u);
+  const Document out = readDocument(dir_ / "out.glb");
+  const json& pout = primitiveOf(out, 0, 0);
+  const std::size_t n =
+      accessorCount(in, primitiveOf(in, 0, 0)["attributes"]["POSITION"].get<int>());
+  EXPECT_EQ(accessorCount(out, pout["attributes"]["POSITION"].get<int>()), n + extra);
+  EXPECT_EQ(accessorCount(out, pout["attributes"]["NORMAL"].get<int>()), n + extra);
+  EXPECT_EQ(accessorCount(out, pout["attributes"]["TEXCOORD_0"].get<int>()), n + extra);
+  EXPECT_EQ(accessorCount(out, pout["attributes"]["TEXCOORD_1"].get<int>()), n + extra);
+  EXPECT_EQ(accessorCount(out, pout["indices"].get<int>()), grid.indices.size());
+
+  const Scene back = loadScene(dir_ / "out.glb");
+  expectSameTriangles(original, back);
+  expectUVsMatch(original, uvs, back, /*attributes=*/true);  // NORMAL, TEXCOORD_0 carried over
+}
+
+// ---------------------------------------------------------------------------------------------
+// 4. Pages: a primitive over two pages is split; materials point at their page's light map.
+
+TEST_F(Export, PagesSplitPrimitivesAndAddMozLightmap) {
+  GltfBuilder b;
+  const int shared = b.addMaterial(
+      {{"name", "shared"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.2, 0.4, 0.6, 1.0}}}}});
+  const int solo = b.addMaterial({{"name", "solo"}});
+  const int cube = b.addMesh({makeCube(0.5f, glm::vec3(0, 0.5f, 0), shared)}, "cube");
+  const int floor = b.addMesh({makeGrid(solo)}, "floor");
+  b.json()["meshes"][cube]["primitives"][0]["extras"] = {{"keep", 1}};
+  b.addNode({{"mesh", cube}});
+  b.addNode({{"mesh", floor}, {"translation", {0.0, -1.0, 0.0}}});
+  const Scene original = writeAndLoad(b, "in.glb");
+
+  LightmapUVs uvs = smoothUVs(original);
+  std::map<int, std::size_t> trianglesOnPage;  // cube only
+  for (std::size_t t = 0; t < original.triangleCount(); ++t) {
+    const PrimitiveInstance& inst = original.instances[original.triangleInstance[t]];
+    const int page = inst.mesh == cube ? static_cast<int>(t % 2) : 1;
+    uvs.trianglePage.push_back(page);
+    if (inst.mesh == cube) ++trianglesOnPage[page];
+  }
+  ExportOptions options;
+  options.uvs = &uvs;
+  options.pagePngs = {kPage0, kPage1};
+  options.lightmapIntensity = 2.5f;
+  writeGltf(original, dir_ / "out.glb", options);
+
+  const Document out = readDocument(dir_ / "out.glb");
+  const json& doc = out.doc;
+  ASSERT_EQ(doc["meshes"].size(), 2u);
+  const json& cubePrims = doc["meshes"][cube]["primitives"];
+  ASSERT_EQ(cubePrims.size(), 2u);
+  std::set<int> pages, materials;
+  for (const json& prim : cubePrims) {
+    ASSERT_TRUE(prim["extras"].contains("lightbake")) << prim.dump();
+    const int page = prim["extras"]["lightbake"]["lightmapPage"].get<int>();
+    pages.insert(page);
+    EXPECT_EQ(prim["extras"]["keep"], 1) << "the primitive's own extras are kept";
+    EXPECT_EQ(accessorCount(out, prim["indices"].get<int>()), 3 * trianglesOnPage[page]);
+    materials.insert(prim["material"].get<int>());
+  }
+  EXPECT_EQ(pages, (std::set<int>{0, 1}));
+  EXPECT_EQ(materials.size(), 2u) << "a material on two pages is duplicated";
+  ASSERT_EQ(doc["meshes"][floor]["primitives"].size(), 1u);
+  EXPECT_EQ(doc["meshes"][floor]["primitives"][0]["extras"]["lightbake"]["lightmapPage"], 1);
+  EXPECT_EQ(doc["meshes"][floor]["primitives"][0]["material"], solo) << "used on one page only";
+  EXPECT_EQ(doc["materials"].size(), 3u);
+
+  // Every lit material refers to its page's image.
+  std::vector<json> lit;
+  for (const json& prim : cubePrims) lit.push_back(prim);
+  lit.push_back(doc["meshes"][floor]["primitives"][0]);
+  for (const json& prim : lit) {
+    const int page = prim["extras"]["lightbake"]["lightmapPage"].get<int>();
+    const json& material = doc["materials"][prim["material"].get<std::size_t>()];
+    ASSERT_TRUE(material.contains("extensions") && material["extensions"].contains("MOZ_lightmap"))
+        << material.dump();
+    const json& moz = material["extensions"]["MOZ_lightmap"];
+    EXPECT_EQ(moz["texCoord"], 1);
+    EXPECT_FLOAT_EQ(moz["intensity"].get<float>(), 2.5f);
+    const json& texture = doc["textures"][moz["index"].get<std::size_t>()];
+    const json& image = doc["images"][texture["source"].get<std::size_t>()];
+    EXPECT_EQ(image["mimeType"], "image/png");
+    EXPECT_EQ(viewBytes(out, image["bufferView"].get<int>()), page == 0 ? kPage0 : kPage1)
+        << "page " << page;
+    if (material.value("name", std::string()).rfind("shared", 0) == 0) {
+      EXPECT_EQ(material["pbrMetallicRoughness"],
+                json({{"baseColorFactor", {0.2, 0.4, 0.6, 1.0}}}));
+    }
+  }
+  const json& used = doc["extensionsUsed"];
+  EXPECT_NE(std::find(used.begin(), used.end(), "MOZ_lightmap"), used.end());
+  if (doc.contains("extensionsRequired")) {
+    const json& required = doc["extensionsRequired"];
+    EXPECT_EQ(std::find(required.begin(), required.end(), "MOZ_lightmap"), required.end());
+  }
+
+  const Scene back = loadScene(dir_ / "out.glb");
+  expectSameTriangles(original, back);
+  expectUVsMatch(original, uvs, back);
+  for (const std::string& w : back.warnings)
+    EXPECT_EQ(w.find("cannot be decoded"), std::string::npos) << w;
+  EXPECT_EQ(back.images.size(), 2u);
+}
+
+// A primitive whose extras is not an object (glTF allows any JSON value) still exports onto
+// pages: the page goes elsewhere, or the export fails with lightbake::Error, never with a JSON
+// library exception.
+TEST_F(Export, PagesWithNonObjectPrimitiveExtras) {
+  GltfBuilder b = makeQuadScene();
+  b.json()["meshes"][0]["primitives"][0]["extras"] = "someone else's";
+  const Scene original = writeAndLoad(b, "in.glb");
+  LightmapUVs uvs = smoothUVs(original);
+  uvs.trianglePage = {0, 1};
+  ExportOptions options;
+  options.uvs = &uvs;
+  options.pagePngs = {kPage0, kPage1};
+  try {
+    writeGltf(original, dir_ / "out.glb", options);
+    const Document out = readDocument(dir_ / "out.glb");
+    EXPECT_EQ(out.doc["meshes"][0]["primitives"].size(), 2u);
+    const Scene back = loadScene(dir_ / "out.glb");
+    expectSameTriangles(original, back);
+    expectUVsMatch(original, uvs, back);
+  } catch (const lightbake::Error& e) {
+    std::cout << "[  message ] " << e.what() << "\n";
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "writeGltf threw a non-lightbake exception: " << e.what();
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 5. A mesh placed twice gets a copy, so that each placement has its own UVs.
+
+TEST_F(Export, InstancedMeshIsDuplicatedPerPlacement) {
+  GltfBuilder b;
+  const int mesh = b.addMesh({makeGrid()}, "grid");
+  b.addNode({{"name", "left"}, {"mesh", mesh}, {"translation", {-3.0, 0.0, 0.0}}});
+  b.addNode({{"name", "right"}, {"mesh", mesh}, {"translation", {3.0, 0.0, 0.0}}});
+  const Scene original = writeAndLoad(b, "in.glb");
+  ASSERT_EQ(original.instances.size(), 2u);
+
+  // Left: smooth UVs in the lower half; right: one chart per triangle in the upper half.
+  LightmapUVs uvs;
+  for (std::size_t t = 0; t < original.triangleCount(); ++t) {
+    const PrimitiveInstance& inst = original.instances[original.triangleInstance[t]];
+    for (int c = 0; c < 3; ++c) {
+      if (inst.name == "left") {
+        const glm::vec2 uv = smoothUV(original.positions[original.triangles[t][c]]);
+        uvs.cornerUVs.push_back(glm::vec2(uv.x, 0.5f * uv.y));
+      } else {
+        uvs.cornerUVs.push_back(cellUV(t - inst.firstTriangle, inst.triangleCount, c,
+                                       glm::vec2(0.0f, 0.5f), glm::vec2(1.0f)));
+      }
+    }
+  }
+  writeGltf(original, dir_ / "out.glb", {&uvs});
+
+  const Document out = readDocument(dir_ / "out.glb");
+  ASSERT_EQ(out.doc["meshes"].size(), 2u);
+  const int leftMesh = out.doc["nodes"][0]["mesh"].get<int>();
+  const int rightMesh = out.doc["nodes"][1]["mesh"].get<int>();
+  EXPECT_NE(leftMesh, rightMesh);
+  EXPECT_EQ(out.doc["meshes"][1].value("name", std::string()), "grid");
+  const Scene back = loadScene(dir_ / "out.glb");
+  expectSameTriangles(original, back);
+  expectUVsMatch(original, uvs, back);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. Mirrored placements keep their facing through a rebuild.
+
+TEST_F(Export, NegativeDeterminantKeepsFacing) {
+  GltfBuilder b;
+  const int mesh = b.addMesh({makeCube(0.5f)}, "cube");
+  const int grid = b.addMesh({makeGrid()}, "grid");
+  b.addNode({{"name", "mirrored"}, {"mesh", mesh}, {"scale", {-1.0, 1.0, 1.0}}});
+  b.addNode({{"name", "twice mirrored"},
+             {"translation", {0.0, 3.0, 0.0}},
+             {"scale", {-1.0, 1.0, 1.0}},
+             {"children", {2}}});
+  b.addNode({{"name", "child"}, {"mesh", grid}, {"scale", {1.0, 1.0, -2.0}}});
+  b.addNode({{"name", "mirrored grid"},
+             {"mesh", grid},
+             {"translation", {4.0, 0.0, 0.0}},
+             {"scale", {1.0, -1.0, 1.0}}});
+  const Scene original = writeAndLoad(b, "in.glb");
+  ASSERT_EQ(original.instances.size(), 3u);
+  int flipped = 0;
+  for (const PrimitiveInstance& inst : original.instances) flipped += inst.flipsWinding;
+  EXPECT_EQ(flipped, 2);
+  // The input's triangles face along their shading normals (so "same facing" means something).
+  for (std::size_t t = 0; t < original.triangleCount(); ++t) {
+    const glm::dvec3 n = geometricNormal(original, t);
+    EXPECT_GT(glm::dot(n, glm::dvec3(original.normals[original.triangles[t][0]])), 0.0)
+        << "test scene: triangle " << t;
+  }
+
+  for (const bool perTriangle : {true, false}) {
+    SCOPED_TRACE(perTriangle ? "per-triangle UVs" : "smooth UVs");
+    const LightmapUVs uvs = perTriangle ? perTriangleUVs(original) : smoothUVs(original);
+    writeGltf(original, dir_ / "out.glb", {&uvs});
+    const Scene back = loadScene(dir_ / "out.glb");
+    expectSameTriangles(original, back);
+    expectUVsMatch(original, uvs, back);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 7. Strips, fans, non-indexed primitives and primitives without normals survive a rebuild.
+
+TEST_F(Export, StripsFansNonIndexedAndNoNormals) {
+  std::vector<MeshData> prims;
+  {
+    MeshData strip;  // zig-zag along +X, 6 vertices, 4 triangles
+    for (int i = 0; i < 6; ++i) {
+      strip.positions.push_back({0.5f * float(i / 2), 0.0f, float(i % 2)});
+      strip.normals.push_back({0, 1, 0});
+      strip.uv0.push_back({0.1f * float(i), 0.5f});
+    }
+    strip.indices = {0, 1, 2, 3, 4, 5};
+    strip.mode = kModeTriangleStrip;
+    prims.push_back(strip);
+    MeshData stripFlat = strip;  // the same strip without indices, higher up
+    for (glm::vec3& p : stripFlat.positions) p.y += 1.0f;
+    stripFlat.indices.clear();
+    prims.push_back(stripFlat);
+  }
+  {
+    MeshData fan;  // centre plus a half ring, 3 triangles
+    fan.positions.push_back({0, 2, 0});
+    for (int i = 0; i < 4; ++i) {
+      const float a = 3.14159265f * float(i) / 3.0f;
+      fan.positions.push_back({std::cos(a), 2.0f, std::sin(a)});
+    }
+    fan.normals.assign(5, glm::vec3(0, 1, 0));
+    fan.indices = {0, 4, 3, 2, 1};
+    fan.mode = kModeTriangleFan;
+    prims.push_back(fan);
+  }
+  {
+    MeshData list;  // non-indexed triangle list: 2 triangles, 6 vertices
+    list.positions = {{0, 3, 0}, {0, 3, 1}, {1, 3, 0}, {1, 3, 0}, {0, 3, 1}, {1, 3, 1}};
+    list.normals.assign(6, glm::vec3(0, 1, 0));
+    list.uv0 = {{0, 0}, {0, 1}, {1, 0}, {1, 0}, {0, 1}, {1, 1}};
+    prims.push_back(list);
+  }
+  {
+    MeshData bare = makeGrid();  // indexed, no normals
+    bare.normals.clear();
+    for (glm::vec3& p : bare.positions) p.y += 4.0f;
+    prims.push_back(bare);
+  }
+  GltfBuilder b;
+  const int mesh = b.addMesh(prims, "mixed");
+  b.addNode({{"mesh", mesh}, {"translation", {0.25, 0.0, 0.0}}});
+  const Scene original = writeAndLoad(b, "in.glb");
+  ASSERT_EQ(original.triangleCount(), 4u + 4u + 3u + 2u + 8u);
+
+  const LightmapUVs uvs = perTriangleUVs(original);
+  writeGltf(original, dir_ / "out.glb", {&uvs});
+  const Document out = readDocument(dir_ / "out.glb");
+  for (const json& prim : out.doc["meshes"][0]["primitives"])
+    EXPECT_EQ(prim.value("mode", 4), 4) << prim.dump();
+  const Scene back = loadScene(dir_ / "out.glb");
+  expectSameTriangles(original, back);
+  expectUVsMatch(original, uvs, back);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 8. Degenerate triangles are written back, and never make a page of their own.
+
+TEST_F(Export, DegenerateTrianglesAreKept) {
+  MeshData m = makeQuad(2.0f);
+  // A collinear triangle on three new vertices, and one with a repeated index.
+  m.positions.insert(m.positions.end(), {{-1, 0, 2}, {0, 0, 2}, {1, 0, 2}});
+  m.normals.insert(m.normals.end(), 3, glm::vec3(0, 1, 0));
+  m.uv0.insert(m.uv0.end(), 3, glm::vec2(0.5f));
+  m.indices.insert(m.indices.end(), {4, 5, 6, 1, 1, 2});
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({m}, "quad with degenerates")}});
+  const Scene original = writeAndLoad(b, "in.glb");
+  ASSERT_EQ(original.triangleCount(), 4u);
+  ASSERT_EQ(original.stats.degenerateTriangles, 2u);
+
+  writeGltf(original, dir_ / "plain.glb");
+  const Scene plain = loadScene(dir_ / "plain.glb");
+  expectSameTriangles(original, plain);
+  EXPECT_EQ(plain.stats.degenerateTriangles, 2u);
+
+  // Per-triangle UVs; the good triangles on page 0, the degenerate ones on page 1.
+  LightmapUVs uvs = perTriangleUVs(original);
+  for (std::size_t t = 0; t < original.triangleCount(); ++t)
+    uvs.trianglePage.push_back(original.triangleDegenerate[t] ? 1 : 0);
+  ExportOptions options;
+  options.uvs = &uvs;
+  options.pagePngs = {kPage0, kPage1};
+  writeGltf(original, dir_ / "out.glb", options);
+  const Document out = readDocument(dir_ / "out.glb");
+  ASSERT_EQ(out.doc["meshes"][0]["primitives"].size(), 1u) << "no page just for degenerates";
+  EXPECT_EQ(out.doc["meshes"][0]["primitives"][0]["extras"]["lightbake"]["lightmapPage"], 0);
+  const Scene back = loadScene(dir_ / "out.glb");
+  expectSameTriangles(original, back);
+  EXPECT_EQ(back.stats.degenerateTriangles, original.stats.degenerateTriangles);
+  expectUVsMatch(original, uvs, back);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 9. .gltf output: a .gltf and a .bin that together stand alone.
+
+TEST_F(Export, GltfOutputIsSelfContained) {
+  const std::vector<std::uint8_t> texture = makePng(2, 2, {10, 20, 30, 255});
+  const std::vector<std::uint8_t> glow = makePng(1, 2, {200, 100, 0, 255});
+  writeBytes(dir_ / "texture.png", texture);
+  GltfBuilder b;
+  const int image = b.addImage({{"uri", "texture.png"}});
+  const int glowImage = b.addImage({{"uri", "data:image/png;base64," + base64Encode(glow)}});
+  const int material =
+      b.addMaterial({{"name", "textured"},
+                     {"pbrMetallicRoughness",
+                      {{"baseColorTexture", {{"index", b.addTexture({{"source", image}})}}}}},
+                     {"emissiveTexture", {{"index", b.addTexture({{"source", glowImage}})}}},
+                     {"emissiveFactor", {1.0, 1.0, 1.0}}});
+  b.addNode({{"mesh", b.addMesh({makeGrid(material)}, "grid")}});
+  const Scene original = writeAndLoad(b, "in.gltf");  // with in.bin beside it
+  ASSERT_TRUE(fs::exists(dir_ / "in.bin"));
+  ASSERT_EQ(original.images.size(), 2u);
+  ASSERT_EQ(original.images[0].width, 2);
+
+  const LightmapUVs uvs = perTriangleUVs(original);
+  fs::create_directories(dir_ / "out");
+  ExportOptions options;
+  options.uvs = &uvs;
+  options.pagePngs = {kPage0};
+  writeGltf(original, dir_ / "out" / "scene.gltf", options);
+  writeGltf(original, dir_ / "out" / "scene.glb", options);
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "scene.bin"));
+  EXPECT_TRUE(tmpFilesIn(dir_).empty());
+
+  const Document out = readDocument(dir_ / "out" / "scene.gltf");
+  EXPECT_EQ(out.doc["buffers"][0]["uri"], "scene.bin");
+  EXPECT_EQ(out.doc["buffers"][0]["byteLength"].get<std::size_t>(),
+            fs::file_size(dir_ / "out" / "scene.bin"));
+  for (const json& img : out.doc["images"]) EXPECT_FALSE(img.contains("uri")) << img.dump();
+  EXPECT_EQ(viewBytes(out, out.doc["images"][image]["bufferView"].get<int>()), texture);
+  EXPECT_EQ(viewBytes(out, out.doc["images"][glowImage]["bufferView"].get<int>()), glow);
+  EXPECT_EQ(out.doc["images"][image]["mimeType"], "image/png");
+
+  // Copied alone (just its two files) into another folder, it loads with its textures.
+  fs::create_directories(dir_ / "alone");
+  fs::copy_file(dir_ / "out" / "scene.gltf", dir_ / "alone" / "scene.gltf");
+  fs::copy_file(dir_ / "out" / "scene.bin", dir_ / "alone" / "scene.bin");
+  fs::copy_file(dir_ / "out" / "scene.glb", dir_ / "alone" / "scene.glb");
+  for (const char* name : {"scene.gltf", "scene.glb"}) {
+    SCOPED_TRACE(name);
+    const Scene back = loadScene(dir_ / "alone" / name);
+    for (const std::string& w : back.warnings) ADD_FAILURE() << "warning: " << w;
+    expectSameTriangles(original, back);
+    expectUVsMatch(original, uvs, back);
+    ASSERT_EQ(back.images.size(), 3u);
+    EXPECT_EQ(back.images[0].width, 2);
+    EXPECT_EQ(back.images[0].rgba, original.images[0].rgba);
+    EXPECT_EQ(back.images[1].rgba, original.images[1].rgba);
+    ASSERT_EQ(back.materials.size(), 1u);
+    EXPECT_EQ(back.materials[0].baseColorTexture.image, 0);
+    EXPECT_EQ(back.materials[0].emissiveTexture.image, 1);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 10. Writes are atomic.
+
+TEST_F(Export, MissingFolderThrowsAndCreatesNothing) {
+  const Scene scene = writeAndLoad(makeQuadScene(), "in.glb");
+  for (const char* name : {"out.glb", "out.gltf"}) {
+    EXPECT_THROW(writeGltf(scene, dir_ / "missing" / name), lightbake::Error) << name;
+    EXPECT_FALSE(fs::exists(dir_ / "missing"));
+  }
+  EXPECT_THROW(writeGltf(scene, dir_ / "out.txt"), lightbake::Error);
+  EXPECT_THROW(writeGltf(scene, dir_ / "out"), lightbake::Error);
+  EXPECT_THROW(writeGltf(Scene{}, dir_ / "empty.glb"), lightbake::Error) << "no source document";
+  std::vector<std::string> left;
+  for (const auto& entry : fs::directory_iterator(dir_)) left.push_back(entry.path().filename());
+  EXPECT_EQ(left, std::vector<std::string>{"in.glb"});
+}
+
+TEST_F(Export, SecondWriteReplacesTheFirstCompletely) {
+  GltfBuilder big;
+  big.addNode({{"mesh", big.addMesh({makeCube(), makeGrid()}, "big")}});
+  const Scene bigScene = writeAndLoad(big, "big.glb");
+  const Scene small = writeAndLoad(makeQuadScene(), "small.glb");
+  const LightmapUVs uvs = perTriangleUVs(bigScene);
+  ExportOptions options;
+  options.uvs = &uvs;
+  options.pagePngs = {makePng(64, 64, {1, 2, 3, 255})};
+  for (const char* name : {"out.glb", "out.gltf"}) {
+    SCOPED_TRACE(name);
+    const fs::path path = dir_ / name;
+    fs::path ref = dir_ / (std::string("ref") + path.extension().string());
+    writeGltf(bigScene, path, options);
+    const auto bigSize = fs::file_size(path);
+    writeGltf(small, path);
+    writeGltf(small, ref);
+    EXPECT_LT(fs::file_size(path), bigSize);
+    EXPECT_EQ(readBytes(path), readBytes(ref)) << "not the same bytes as a fresh write";
+    if (path.extension() == ".gltf") {
+      fs::path bin = path, refBin = ref;
+      EXPECT_EQ(readBytes(bin.replace_extension(".bin")),
+                readBytes(refBin.replace_extension(".bin")));
+    }
+    readDocument(path);
+    const Scene back = loadScene(path);
+    expectSameTriangles(small, back);
+    EXPECT_TRUE(back.texcoords1.empty());
+  }
+  EXPECT_TRUE(tmpFilesIn(dir_).empty());
+}
+
+TEST_F(Export, FailedWriteLeavesNoTemporaries) {
+  const Scene scene = writeAndLoad(makeQuadScene(), "in.glb");
+  // The target is a folder: the final rename fails.
+  fs::create_directories(dir_ / "taken.glb");
+  EXPECT_THROW(writeGltf(scene, dir_ / "taken.glb"), lightbake::Error);
+  EXPECT_TRUE(fs::is_directory(dir_ / "taken.glb"));
+  EXPECT_TRUE(tmpFilesIn(dir_).empty()) << tmpFilesIn(dir_).front();
+}
+
+// A .gltf whose .bin cannot be put in place must not appear without it (or point at an old one).
+TEST_F(Export, FailedGltfWriteLeavesNoGltfWithoutItsBin) {
+  const Scene scene = writeAndLoad(makeQuadScene(), "in.glb");
+  fs::create_directories(dir_ / "taken.bin");  // the .bin's place is a folder
+  EXPECT_THROW(writeGltf(scene, dir_ / "taken.gltf"), lightbake::Error);
+  EXPECT_FALSE(fs::exists(dir_ / "taken.gltf"))
+      << "taken.gltf was put in place although its buffer taken.bin could not be";
+  const auto tmp = tmpFilesIn(dir_);
+  EXPECT_TRUE(tmp.empty()) << tmp.front();
+}
+
+// ---------------------------------------------------------------------------------------------
+// 11. OBJ input exports to glTF.
+
+TEST_F(Export, ObjExportsToGlb) {
+  writeText(dir_ / "two.mtl", "newmtl red\nKd 0.8 0.1 0.1\n\nnewmtl blue\nKd 0.1 0.2 0.9\nd 1\n");
+  writeText(dir_ / "two.obj",
+            "mtllib two.mtl\n"
+            "o shapes\n"
+            "v 0 0 0\nv 0 0 1\nv 1 0 1\nv 1 0 0\n"
+            "v 3 0 0\nv 2.5 0 0.8\nv 3.5 0 1.5\nv 4.5 0 0.8\nv 4 0 0\n"
+            "vn 0 1 0\n"
+            "vt 0 0\nvt 0 1\nvt 1 1\nvt 1 0\n"
+            "usemtl red\n"
+            "f 1/1/1 2/2/1 3/3/1 4/4/1\n"
+            "usemtl blue\n"
+            "f 5 6 7 8 9\n");
+  const Scene original = loadScene(dir_ / "two.obj");
+  ASSERT_EQ(original.triangleCount(), 5u);
+  ASSERT_EQ(original.materials.size(), 2u);
+
+  writeGltf(original, dir_ / "plain.glb");
+  const LightmapUVs uvs = perTriangleUVs(original);
+  writeGltf(original, dir_ / "uvs.glb", {&uvs});
+  for (const char* name : {"plain.glb", "uvs.glb"}) {
+    SCOPED_TRACE(name);
+    const Scene back = loadScene(dir_ / name);
+    expectSameTriangles(original, back);
+    ASSERT_EQ(back.materials.size(), 2u);
+    EXPECT_EQ(back.materials[0].name, "red");
+    EXPECT_EQ(back.materials[1].name, "blue");
+    EXPECT_EQ(back.materials[0].baseColorFactor, glm::vec4(0.8f, 0.1f, 0.1f, 1.0f));
+    EXPECT_EQ(back.materials[1].baseColorFactor, glm::vec4(0.1f, 0.2f, 0.9f, 1.0f));
+    for (std::size_t t = 0; t < original.triangleCount(); ++t) {
+      const auto index = indexTriangles(back);
+      const std::size_t t2 = index.at(keyOf(original, t));
+      EXPECT_EQ(back.materials[back.triangleMaterial[t2]].name,
+                original.materials[original.triangleMaterial[t]].name);
+    }
+    if (std::string(name) == "uvs.glb") expectUVsMatch(original, uvs, back);
+  }
+
+  // With pages and light maps.
+  LightmapUVs paged = perTriangleUVs(original);
+  for (std::size_t t = 0; t < original.triangleCount(); ++t)
+    paged.trianglePage.push_back(static_cast<int>(t % 2));
+  ExportOptions options;
+  options.uvs = &paged;
+  options.pagePngs = {kPage0, kPage1};
+  writeGltf(original, dir_ / "paged.glb", options);
+  const Scene back = loadScene(dir_ / "paged.glb");
+  expectSameTriangles(original, back);
+  expectUVsMatch(original, paged, back);
+  const Document out = readDocument(dir_ / "paged.glb");
+  for (const json& mesh : out.doc["meshes"])
+    for (const json& prim : mesh["primitives"]) {
+      const json& material = out.doc["materials"][prim["material"].get<std::size_t>()];
+      EXPECT_TRUE(material["extensions"].contains("MOZ_lightmap")) << material.dump();
+    }
+}
+
+}  // namespace
+}  // namespace lightbake::test
