@@ -41,9 +41,12 @@ add_library(lightbake STATIC
   src/io/surfaces.cpp
   src/io/scene_document.cpp
   src/io/inspect.cpp
+  src/io/report.cpp
   src/unwrap/adjacency.cpp
   src/unwrap/lscm.cpp
   src/unwrap/unwrap.cpp
+  src/pack/pack.cpp
+  src/pack/measure.cpp
 )
 add_library(lightbake::lightbake ALIAS lightbake)
 target_include_directories(lightbake

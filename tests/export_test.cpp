@@ -169,6 +169,40 @@ std::size_t accessorCount(const Document& d, int accessor) {
       .get<std::size_t>();
 }
 
+// The elements of accessors[index] of an output document, as raw bytes (byteStride honoured).
+std::vector<std::vector<std::uint8_t>> accessorElements(const Document& d, int index) {
+  const json& a = d.doc.at("accessors").at(static_cast<std::size_t>(index));
+  EXPECT_FALSE(a.contains("sparse")) << "accessors[" << index << "]";
+  const int type = a.at("componentType").get<int>();
+  const std::size_t component = type == kFloat || type == kUnsignedInt     ? 4
+                                : type == kShort || type == kUnsignedShort ? 2
+                                                                           : 1;
+  const std::string kind = a.at("type").get<std::string>();
+  const std::size_t components = kind == "SCALAR" ? 1 : kind == "VEC2" ? 2 : kind == "VEC3" ? 3 : 4;
+  const std::size_t size = component * components;
+  const json& view = d.doc.at("bufferViews").at(a.at("bufferView").get<std::size_t>());
+  const std::size_t stride = view.value("byteStride", size);
+  const std::vector<std::uint8_t> bytes = viewBytes(d, a.at("bufferView").get<int>());
+  const std::size_t offset = a.value("byteOffset", std::size_t(0));
+  std::vector<std::vector<std::uint8_t>> out;
+  for (std::size_t i = 0; i < a.at("count").get<std::size_t>(); ++i) {
+    const std::size_t at = offset + i * stride;
+    EXPECT_LE(at + size, bytes.size()) << "accessors[" << index << "] element " << i;
+    if (at + size > bytes.size()) break;
+    out.emplace_back(bytes.begin() + static_cast<std::ptrdiff_t>(at),
+                     bytes.begin() + static_cast<std::ptrdiff_t>(at + size));
+  }
+  return out;
+}
+
+template <typename T>
+T elementAs(const std::vector<std::uint8_t>& element) {
+  T value{};
+  EXPECT_EQ(element.size(), sizeof(T));
+  std::memcpy(&value, element.data(), std::min(sizeof(T), element.size()));
+  return value;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Matching triangles between scenes by their world-space corners.
 
@@ -295,6 +329,12 @@ LightmapUVs perTriangleUVs(const Scene& s) {
   for (std::size_t t = 0; t < s.triangleCount(); ++t)
     for (int c = 0; c < 3; ++c) uvs.cornerUVs.push_back(cellUV(t, s.triangleCount(), c));
   return uvs;
+}
+
+ExportOptions withUVs(const LightmapUVs& uvs) {
+  ExportOptions options;
+  options.uvs = &uvs;
+  return options;
 }
 
 const std::vector<std::uint8_t> kPage0 = makePng(1, 1, {255, 0, 0, 255});
@@ -481,7 +521,7 @@ TEST_F(Export, SmoothUVsAddTexcoord1WithoutNewVertices) {
   const Scene original = writeAndLoad(b, "in.glb");
   const Document in = readDocument(dir_ / "in.glb");
   const LightmapUVs uvs = smoothUVs(original);
-  writeGltf(original, dir_ / "out.glb", {&uvs});
+  writeGltf(original, dir_ / "out.glb", withUVs(uvs));
 
   const Document out = readDocument(dir_ / "out.glb");
   ASSERT_EQ(out.doc["meshes"].size(), 1u);
@@ -514,7 +554,7 @@ TEST_F(Export, PerTriangleUVsDuplicateSharedVertices) {
   const Scene original = writeAndLoad(b, "in.glb");
   const Document in = readDocument(dir_ / "in.glb");
   const LightmapUVs uvs = perTriangleUVs(original);
-  writeGltf(original, dir_ / "out.glb", {&uvs});
+  writeGltf(original, dir_ / "out.glb", withUVs(uvs));
 
   // Every corner has its own UV: a vertex used by k corners becomes k vertices.
   const std::set<std::uint32_t> used(grid.indices.begin(), grid.indices.end());
@@ -533,6 +573,184 @@ TEST_F(Export, PerTriangleUVsDuplicateSharedVertices) {
   const Scene back = loadScene(dir_ / "out.glb");
   expectSameTriangles(original, back);
   expectUVsMatch(original, uvs, back, /*attributes=*/true);  // NORMAL, TEXCOORD_0 carried over
+}
+
+// A rebuild carries every attribute through the new vertex order, whatever its storage: an
+// interleaved view in a second (data URI) buffer, a sparse accessor, normalized bytes with a
+// byteStride, and a morph target.
+TEST_F(Export, RebuildGathersEveryAttribute) {
+  const MeshData grid = makeGrid();
+  const std::size_t n = grid.positions.size();
+  GltfBuilder b;
+  json& d = b.json();
+  std::vector<std::uint8_t>& bin = b.buffer();
+  auto view = [&](const void* data, std::size_t size, int target, int stride) {
+    while (bin.size() % 4) bin.push_back(0);
+    json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", size}};
+    if (target) v["target"] = target;
+    if (stride) v["byteStride"] = stride;
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    bin.insert(bin.end(), p, p + size);
+    d["bufferViews"].push_back(v);
+    return static_cast<int>(d["bufferViews"].size() - 1);
+  };
+  auto accessor = [&](json a) {
+    d["accessors"].push_back(std::move(a));
+    return static_cast<int>(d["accessors"].size() - 1);
+  };
+  // Buffer 1, a data URI: POSITION and NORMAL interleaved.
+  std::vector<std::uint8_t> interleaved;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(&grid.positions[i]);
+    const auto* q = reinterpret_cast<const std::uint8_t*>(&grid.normals[i]);
+    interleaved.insert(interleaved.end(), p, p + 12);
+    interleaved.insert(interleaved.end(), q, q + 12);
+  }
+  d["buffers"] =
+      json::array({json::object(),
+                   {{"byteLength", interleaved.size()},
+                    {"uri", "data:application/octet-stream;base64," + base64Encode(interleaved)}}});
+  d["bufferViews"] = json::array();
+  d["accessors"] = json::array();
+  d["bufferViews"].push_back({{"buffer", 1},
+                              {"byteOffset", 0},
+                              {"byteLength", interleaved.size()},
+                              {"byteStride", 24},
+                              {"target", 34962}});
+  const int position = accessor({{"bufferView", 0},
+                                 {"componentType", kFloat},
+                                 {"count", n},
+                                 {"type", "VEC3"},
+                                 {"min", {-1.0, 0.0, -1.0}},
+                                 {"max", {1.0, 0.5, 1.0}}});
+  const int normal = accessor({{"bufferView", 0},
+                               {"byteOffset", 12},
+                               {"componentType", kFloat},
+                               {"count", n},
+                               {"type", "VEC3"}});
+  // Buffer 0: indices, a sparse TEXCOORD_0, colours as normalized bytes 4 apart, a morph target.
+  std::vector<std::uint16_t> indices(grid.indices.begin(), grid.indices.end());
+  const int index = accessor({{"bufferView", view(indices.data(), indices.size() * 2, 34963, 0)},
+                              {"componentType", kUnsignedShort},
+                              {"count", indices.size()},
+                              {"type", "SCALAR"}});
+  std::vector<glm::vec2> uv0 = grid.uv0;
+  const std::uint16_t sparseIndices[2] = {2, 7};
+  const glm::vec2 sparseValues[2] = {{0.9f, 0.9f}, {0.8f, 0.1f}};
+  const int uvBase = view(grid.uv0.data(), n * sizeof(glm::vec2), 34962, 0);
+  const int sparseIndexView = view(sparseIndices, sizeof sparseIndices, 0, 0);
+  const int sparseValueView = view(sparseValues, sizeof sparseValues, 0, 0);
+  const int texcoord =
+      accessor({{"bufferView", uvBase},
+                {"componentType", kFloat},
+                {"count", n},
+                {"type", "VEC2"},
+                {"sparse",
+                 {{"count", 2},
+                  {"indices", {{"bufferView", sparseIndexView}, {"componentType", kUnsignedShort}}},
+                  {"values", {{"bufferView", sparseValueView}}}}}});
+  uv0[2] = sparseValues[0];
+  uv0[7] = sparseValues[1];
+  std::vector<std::array<std::uint8_t, 4>> colours;
+  for (std::size_t i = 0; i < n; ++i)
+    colours.push_back({static_cast<std::uint8_t>(20 * i), static_cast<std::uint8_t>(255 - 20 * i),
+                       static_cast<std::uint8_t>(7 * i), 0});
+  const int colour = accessor({{"bufferView", view(colours.data(), n * 4, 34962, 4)},
+                               {"componentType", kUnsignedByte},
+                               {"normalized", true},
+                               {"count", n},
+                               {"type", "VEC3"}});
+  std::vector<glm::vec3> moves;
+  for (std::size_t i = 0; i < n; ++i) moves.push_back({0.0f, 0.1f * float(i), 0.0f});
+  const int target = accessor({{"bufferView", view(moves.data(), n * 12, 34962, 0)},
+                               {"componentType", kFloat},
+                               {"count", n},
+                               {"type", "VEC3"},
+                               {"min", {0.0, 0.0, 0.0}},
+                               {"max", {0.0, 0.1 * double(n - 1), 0.0}}});
+  d["buffers"][0]["byteLength"] = bin.size();
+  json primitive = {
+      {"attributes",
+       {{"POSITION", position}, {"NORMAL", normal}, {"TEXCOORD_0", texcoord}, {"COLOR_0", colour}}},
+      {"indices", index}};
+  primitive["targets"] = json::array({json{{"POSITION", target}}});
+  json mesh = {{"name", "rich"}, {"weights", {0.5}}};
+  mesh["primitives"] = json::array({primitive});
+  d["meshes"] = json::array({mesh});
+  b.addNode({{"mesh", 0}, {"translation", {0.0, 1.0, 0.0}}});
+
+  const Scene original = writeAndLoad(b, "in.gltf");
+  ASSERT_EQ(original.triangleCount(), 8u);
+  ASSERT_EQ(original.texcoords0[original.vertexCount() - n + 7], sparseValues[1])
+      << "test scene: the sparse TEXCOORD_0 value";
+  LightmapUVs uvs = perTriangleUVs(original);
+  for (std::size_t t = 0; t < original.triangleCount(); ++t)
+    uvs.trianglePage.push_back(static_cast<int>(t % 2));
+  ExportOptions options;
+  options.uvs = &uvs;
+  options.pagePngs = {kPage0, kPage1};
+  writeGltf(original, dir_ / "out.glb", options);
+
+  const Document out = readDocument(dir_ / "out.glb");
+  EXPECT_EQ(out.doc["meshes"][0]["weights"], json({0.5}));
+  const json& prims = out.doc["meshes"][0]["primitives"];
+  ASSERT_EQ(prims.size(), 2u);
+  const std::size_t extra = grid.indices.size() - n;
+  for (const json& prim : prims) {
+    EXPECT_EQ(prim["attributes"], prims[0]["attributes"]) << "the pages share their vertices";
+    const json& attributes = prim["attributes"];
+    ASSERT_TRUE(prim.contains("targets") && prim["targets"].size() == 1) << prim.dump();
+    for (const char* name : {"POSITION", "NORMAL", "TEXCOORD_0", "COLOR_0", "TEXCOORD_1"})
+      EXPECT_EQ(accessorCount(out, attributes[name].get<int>()), n + extra) << name;
+    EXPECT_EQ(accessorCount(out, prim["targets"][0]["POSITION"].get<int>()), n + extra);
+  }
+  const json& colourOut =
+      out.doc["accessors"][prims[0]["attributes"]["COLOR_0"].get<std::size_t>()];
+  EXPECT_EQ(colourOut["componentType"], kUnsignedByte);
+  EXPECT_EQ(colourOut.value("normalized", false), true);
+  const json& colourView = out.doc["bufferViews"][colourOut["bufferView"].get<std::size_t>()];
+  EXPECT_EQ(colourView.value("byteStride", 3) % 4, 0) << "vertex attributes are 4-byte aligned";
+
+  // Every output vertex carries the attributes of the input vertex at its (local) position.
+  const auto outPositions = accessorElements(out, prims[0]["attributes"]["POSITION"].get<int>());
+  const auto outNormals = accessorElements(out, prims[0]["attributes"]["NORMAL"].get<int>());
+  const auto outUV0 = accessorElements(out, prims[0]["attributes"]["TEXCOORD_0"].get<int>());
+  const auto outColours = accessorElements(out, prims[0]["attributes"]["COLOR_0"].get<int>());
+  const auto outMoves = accessorElements(out, prims[0]["targets"][0]["POSITION"].get<int>());
+  ASSERT_EQ(outPositions.size(), n + extra);
+  ASSERT_EQ(outColours.size(), n + extra);
+  ASSERT_EQ(outMoves.size(), n + extra);
+  for (std::size_t i = 0; i < outPositions.size(); ++i) {
+    const glm::vec3 p = elementAs<glm::vec3>(outPositions[i]);
+    const auto j = static_cast<std::size_t>(
+        std::find(grid.positions.begin(), grid.positions.end(), p) - grid.positions.begin());
+    ASSERT_LT(j, n) << "output vertex " << i << " is at no input position";
+    EXPECT_EQ(elementAs<glm::vec3>(outNormals[i]), grid.normals[j]) << "vertex " << i;
+    EXPECT_EQ(elementAs<glm::vec2>(outUV0[i]), uv0[j]) << "vertex " << i;
+    EXPECT_EQ(outColours[i], std::vector<std::uint8_t>(colours[j].begin(), colours[j].begin() + 3))
+        << "vertex " << i;
+    EXPECT_EQ(elementAs<glm::vec3>(outMoves[i]), moves[j]) << "vertex " << i;
+  }
+  const Scene back = loadScene(dir_ / "out.glb");
+  expectSameTriangles(original, back);
+  expectUVsMatch(original, uvs, back);
+
+  // Kept as they are (smooth UVs, one page): the source's own views must still find their data
+  // in the one merged buffer.
+  const LightmapUVs smooth = smoothUVs(original);
+  writeGltf(original, dir_ / "kept.glb", withUVs(smooth));
+  const Document kept = readDocument(dir_ / "kept.glb");
+  const json& keptPrim = kept.doc["meshes"][0]["primitives"][0];
+  EXPECT_EQ(keptPrim["attributes"]["POSITION"], position);
+  EXPECT_EQ(keptPrim["attributes"]["COLOR_0"], colour);
+  const auto keptColours = accessorElements(kept, colour);
+  ASSERT_EQ(keptColours.size(), n);
+  for (std::size_t i = 0; i < n; ++i)
+    EXPECT_EQ(keptColours[i], std::vector<std::uint8_t>(colours[i].begin(), colours[i].begin() + 3))
+        << "vertex " << i;
+  const Scene keptBack = loadScene(dir_ / "kept.glb");
+  expectSameTriangles(original, keptBack);
+  expectUVsMatch(original, smooth, keptBack);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -673,7 +891,7 @@ TEST_F(Export, InstancedMeshIsDuplicatedPerPlacement) {
       }
     }
   }
-  writeGltf(original, dir_ / "out.glb", {&uvs});
+  writeGltf(original, dir_ / "out.glb", withUVs(uvs));
 
   const Document out = readDocument(dir_ / "out.glb");
   ASSERT_EQ(out.doc["meshes"].size(), 2u);
@@ -718,7 +936,7 @@ TEST_F(Export, NegativeDeterminantKeepsFacing) {
   for (const bool perTriangle : {true, false}) {
     SCOPED_TRACE(perTriangle ? "per-triangle UVs" : "smooth UVs");
     const LightmapUVs uvs = perTriangle ? perTriangleUVs(original) : smoothUVs(original);
-    writeGltf(original, dir_ / "out.glb", {&uvs});
+    writeGltf(original, dir_ / "out.glb", withUVs(uvs));
     const Scene back = loadScene(dir_ / "out.glb");
     expectSameTriangles(original, back);
     expectUVsMatch(original, uvs, back);
@@ -777,13 +995,38 @@ TEST_F(Export, StripsFansNonIndexedAndNoNormals) {
   ASSERT_EQ(original.triangleCount(), 4u + 4u + 3u + 2u + 8u);
 
   const LightmapUVs uvs = perTriangleUVs(original);
-  writeGltf(original, dir_ / "out.glb", {&uvs});
+  writeGltf(original, dir_ / "out.glb", withUVs(uvs));
   const Document out = readDocument(dir_ / "out.glb");
   for (const json& prim : out.doc["meshes"][0]["primitives"])
     EXPECT_EQ(prim.value("mode", 4), 4) << prim.dump();
   const Scene back = loadScene(dir_ / "out.glb");
   expectSameTriangles(original, back);
   expectUVsMatch(original, uvs, back);
+}
+
+// TEXCOORD_n sets must be numbered from 0 without gaps (glTF 2.0, 3.7.2.1; the validator's
+// MESH_PRIMITIVE_INDEXED_SEMANTIC_CONTINUITY error): a primitive without TEXCOORD_0 cannot just
+// get a TEXCOORD_1.
+TEST_F(Export, PrimitiveWithoutTexcoord0KeepsTexcoordSetsContiguous) {
+  MeshData bare = makeGrid();
+  bare.uv0.clear();
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({bare, makeQuad()}, "no TEXCOORD_0")}});
+  const Scene original = writeAndLoad(b, "in.glb");
+  for (const bool perTriangle : {false, true}) {
+    SCOPED_TRACE(perTriangle ? "per-triangle UVs (rebuilt)" : "smooth UVs (kept)");
+    const LightmapUVs uvs = perTriangle ? perTriangleUVs(original) : smoothUVs(original);
+    writeGltf(original, dir_ / "out.glb", withUVs(uvs));
+    const Document out = readDocument(dir_ / "out.glb");
+    for (const json& prim : out.doc["meshes"][0]["primitives"]) {
+      ASSERT_TRUE(prim["attributes"].contains("TEXCOORD_1"));
+      EXPECT_TRUE(prim["attributes"].contains("TEXCOORD_0"))
+          << "TEXCOORD_1 without TEXCOORD_0: " << prim["attributes"].dump();
+    }
+    const Scene back = loadScene(dir_ / "out.glb");
+    expectSameTriangles(original, back);
+    expectUVsMatch(original, uvs, back);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -886,6 +1129,22 @@ TEST_F(Export, GltfOutputIsSelfContained) {
   }
 }
 
+// The .bin's name is written as a URI reference, so a file name that holds URI syntax ('%',
+// '#', ' ') still names its .bin.
+TEST_F(Export, GltfOutputNameNeedingUriEscapes) {
+  const Scene scene = writeAndLoad(makeQuadScene(), "in.glb");
+  for (const char* name : {"my scene.gltf", "a%20b.gltf", "100%.gltf", "take#2.gltf"}) {
+    SCOPED_TRACE(name);
+    try {
+      writeGltf(scene, dir_ / name);
+      const Scene back = loadScene(dir_ / name);
+      expectSameTriangles(scene, back);
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << e.what();
+    }
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // 10. Writes are atomic.
 
@@ -921,11 +1180,16 @@ TEST_F(Export, SecondWriteReplacesTheFirstCompletely) {
     writeGltf(small, path);
     writeGltf(small, ref);
     EXPECT_LT(fs::file_size(path), bigSize);
-    EXPECT_EQ(readBytes(path), readBytes(ref)) << "not the same bytes as a fresh write";
-    if (path.extension() == ".gltf") {
-      fs::path bin = path, refBin = ref;
-      EXPECT_EQ(readBytes(bin.replace_extension(".bin")),
-                readBytes(refBin.replace_extension(".bin")));
+    if (path.extension() == ".glb") {
+      EXPECT_EQ(readBytes(path), readBytes(ref)) << "not the same bytes as a fresh write";
+    } else {
+      // The same document but for the .bin's name, and the same .bin.
+      Document now = readDocument(path), fresh = readDocument(ref);
+      EXPECT_EQ(now.doc["buffers"][0]["uri"], "out.bin");
+      now.doc["buffers"][0].erase("uri");
+      fresh.doc["buffers"][0].erase("uri");
+      EXPECT_EQ(now.doc, fresh.doc) << "not the same document as a fresh write";
+      EXPECT_EQ(now.bin, fresh.bin) << "not the same .bin as a fresh write";
     }
     readDocument(path);
     const Scene back = loadScene(path);
@@ -977,7 +1241,7 @@ TEST_F(Export, ObjExportsToGlb) {
 
   writeGltf(original, dir_ / "plain.glb");
   const LightmapUVs uvs = perTriangleUVs(original);
-  writeGltf(original, dir_ / "uvs.glb", {&uvs});
+  writeGltf(original, dir_ / "uvs.glb", withUVs(uvs));
   for (const char* name : {"plain.glb", "uvs.glb"}) {
     SCOPED_TRACE(name);
     const Scene back = loadScene(dir_ / name);

@@ -42,6 +42,10 @@ struct ExportOptions {
 void writeGltf(const Scene& scene, const std::filesystem::path& path,
                const ExportOptions& options = {});
 
+// Writes a file through a temporary beside it and a rename, so it appears whole or not at all.
+void writeFileAtomic(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes);
+void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
+
 // A summary of the scene for `lightbake inspect`: counts, bounds, materials, lights, warnings.
 std::string describeScene(const Scene& scene);
 std::string describeSceneJson(const Scene& scene);

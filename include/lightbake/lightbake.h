@@ -4,3 +4,6 @@
 #include <lightbake/error.h>
 #include <lightbake/io.h>
 #include <lightbake/scene.h>
+#include <lightbake/pack.h>
+#include <lightbake/report.h>
+#include <lightbake/unwrap.h>

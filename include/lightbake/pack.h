@@ -44,4 +44,24 @@ struct Atlas {
 // bounding rectangle). Throws Error when more than options.maxPages pages would be needed.
 Atlas pack(const Scene& scene, Charts charts, const PackOptions& options = {});
 
+
+// The figures the project tracks for an atlas, measured on the final UVs (not taken from the
+// packer's own bookkeeping).
+struct AtlasStats {
+  std::size_t charts = 0, pages = 0;
+  long long pageTexels = 0;
+  double utilization = 0.0;     // chart UV area / page area
+  double densityMean = 0.0;     // texels per metre (at texelScale 1), area-weighted
+  double densityCV = 0.0;       // coefficient of variation of the density, area-weighted
+  double stretchMean = 0.0;     // sigma_max / sigma_min, area-weighted
+  double stretchMax = 0.0;
+  double seamLengthRatio = 0.0;  // length of interior edges that are chart borders / all interior edges
+  long long overlappingTexels = 0;  // texels covered by two charts
+  long long paddingViolations = 0;  // texels of a chart within the padding of another chart
+  long long uvsOutside = 0;         // corner UVs outside [0,1]
+  std::size_t degenerateTriangles = 0;
+};
+
+AtlasStats measureAtlas(const Scene& scene, const Atlas& atlas, int padding);
+
 }  // namespace lightbake

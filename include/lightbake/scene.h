@@ -94,7 +94,10 @@ struct PrimitiveInstance {
 
 struct ImportStats {
   std::uint32_t sourceTriangles = 0;       // triangles read (strips and fans converted)
-  std::uint32_t degenerateTriangles = 0;   // zero-area: kept for export, left out of later stages
+  // Degenerate triangles are kept for export and left out of later stages: zero area, or
+  // collinear up to float rounding (a height below 1e-6 of their distance from the origin).
+  std::uint32_t degenerateTriangles = 0;
+  std::uint32_t zeroAreaTriangles = 0;  // of those, exactly zero area in the file
   std::uint32_t repairedNormals = 0;       // zero or NaN normals in the file, replaced by face normals
   std::uint32_t repairedTexcoords = 0;     // NaN/Inf texture coordinates replaced by 0
   std::uint32_t ignoredPrimitives = 0;     // points and lines

@@ -60,6 +60,10 @@ void writeFileAtomic(const fs::path& path, const std::uint8_t* data, std::size_t
   writeFilesAtomic({PendingFile{path, std::vector<std::uint8_t>(data, data + size)}});
 }
 
+void writeFileAtomic(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
+  writeFilesAtomic({PendingFile{path, bytes}});
+}
+
 void writeFileAtomic(const fs::path& path, const std::string& text) {
   writeFileAtomic(path, reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
 }

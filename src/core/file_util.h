@@ -14,10 +14,7 @@ std::vector<std::uint8_t> readFileBytes(const std::filesystem::path& path);
 // Writes `bytes` to a temporary file beside `path`, then renames it over `path`, so readers
 // never see a partial file. Throws Error on failure and leaves no temporary behind.
 void writeFileAtomic(const std::filesystem::path& path, const std::uint8_t* data, std::size_t size);
-inline void writeFileAtomic(const std::filesystem::path& path,
-                            const std::vector<std::uint8_t>& bytes) {
-  writeFileAtomic(path, bytes.data(), bytes.size());
-}
+void writeFileAtomic(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes);
 void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
 
 // Several files that must appear together (a .gltf and its .bin): all are written to

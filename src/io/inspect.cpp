@@ -42,6 +42,7 @@ nlohmann::json summary(const Scene& scene) {
   j["surfaces"] = scene.surfaceCount;
   j["instances"] = scene.instances.size();
   j["degenerateTriangles"] = scene.stats.degenerateTriangles;
+  j["zeroAreaTriangles"] = scene.stats.zeroAreaTriangles;
   j["repairedNormals"] = scene.stats.repairedNormals;
   j["repairedTexcoords"] = scene.stats.repairedTexcoords;
   j["ignoredPrimitives"] = scene.stats.ignoredPrimitives;
@@ -84,8 +85,10 @@ std::string describeSceneJson(const Scene& scene) { return summary(scene).dump(2
 std::string describeScene(const Scene& scene) {
   const nlohmann::json j = summary(scene);
   std::string out = fmt::format("{}\n", scene.sourcePath);
-  out += fmt::format("  triangles   {} ({} degenerate)\n", scene.triangles.size(),
-                     scene.stats.degenerateTriangles);
+  out += fmt::format("  triangles   {} ({} degenerate: {} of zero area, {} collinear)\n",
+                     scene.triangles.size(), scene.stats.degenerateTriangles,
+                     scene.stats.zeroAreaTriangles,
+                     scene.stats.degenerateTriangles - scene.stats.zeroAreaTriangles);
   out += fmt::format("  vertices    {}\n", scene.positions.size());
   out += fmt::format("  surfaces    {}\n", scene.surfaceCount);
   out += fmt::format("  instances   {}\n", scene.instances.size());

@@ -56,14 +56,25 @@ void finishScene(Scene& scene) {
   // coordinates (a transform's rounding can make an exactly flat triangle look slightly open).
   scene.triangleDegenerate.resize(n, 0);
   scene.stats.sourceTriangles = static_cast<std::uint32_t>(n);
-  std::uint32_t degenerate = 0;
+  std::uint32_t degenerate = 0, zeroArea = 0;
   for (std::size_t t = 0; t < n; ++t) {
     const glm::uvec3 v = scene.triangles[t];
     const glm::dvec3 a(scene.positions[v.x]), b(scene.positions[v.y]), c(scene.positions[v.z]);
-    // Zero area: no normal, no texels.
-    if (glm::cross(b - a, c - a) == glm::dvec3(0.0)) scene.triangleDegenerate[t] = 1;
+    const double twiceArea = glm::length(glm::cross(b - a, c - a));
+    if (twiceArea == 0.0) scene.triangleDegenerate[t] = 1;
+    zeroArea += scene.triangleDegenerate[t];
+    // Collinear up to float rounding: a height below what float positions (and float UVs) can
+    // resolve at this distance from the origin. Such a triangle covers no texel and has no
+    // normal worth the name, so it is degenerate too.
+    if (!scene.triangleDegenerate[t]) {
+      const double longest = std::sqrt(std::max(
+          {glm::dot(b - a, b - a), glm::dot(c - a, c - a), glm::dot(c - b, c - b)}));
+      const double reach = std::max({longest, glm::length(a), glm::length(b), glm::length(c)});
+      if (twiceArea / longest <= 1e-6 * reach) scene.triangleDegenerate[t] = 1;
+    }
     degenerate += scene.triangleDegenerate[t];
   }
+  scene.stats.zeroAreaTriangles = zeroArea;
   scene.stats.degenerateTriangles = degenerate;
 
   // Shading normals that were missing or unusable (the importers leave them zero, counting the

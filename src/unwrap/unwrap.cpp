@@ -174,8 +174,11 @@ class Unwrapper {
   }
 
  private:
+  // The corner's own position: UVs are a continuous function of position, so corners welded
+  // together land within rounding of each other, while a sliver whose short edge is below the
+  // weld tolerance keeps its area.
   glm::dvec3 position(std::size_t t, int corner) const {
-    return glm::dvec3(scene_.positions[adjacency_.weldedVertex[scene_.triangles[t][corner]]]);
+    return glm::dvec3(scene_.positions[scene_.triangles[t][corner]]);
   }
 
   // Connected triangles of the instance reachable from `seed` through edges that `accept`s.
@@ -406,10 +409,15 @@ class Unwrapper {
     std::vector<glm::uvec3> triangles;
     for (std::uint32_t t : g) {
       glm::uvec3 tri;
+      std::uint32_t key[3];
+      for (int k = 0; k < 3; ++k) key[k] = adjacency_.weldedVertex[scene_.triangles[t][k]];
+      // A sliver whose short edge welded shut keeps its own corners.
+      if (key[0] == key[1] || key[1] == key[2] || key[0] == key[2])
+        for (int k = 0; k < 3; ++k) key[k] = 0x80000000u | scene_.triangles[t][k];
       for (int k = 0; k < 3; ++k) {
-        const std::uint32_t w = adjacency_.weldedVertex[scene_.triangles[t][k]];
-        auto [it, inserted] = vertexOf.emplace(w, static_cast<std::uint32_t>(positions.size()));
-        if (inserted) positions.push_back(glm::dvec3(scene_.positions[w]));
+        auto [it, inserted] =
+            vertexOf.emplace(key[k], static_cast<std::uint32_t>(positions.size()));
+        if (inserted) positions.push_back(position(t, k));
         tri[k] = it->second;
       }
       triangles.push_back(tri);

@@ -1,0 +1,25 @@
+// What a run tells its user: report.json and debug images.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <lightbake/pack.h>
+
+namespace lightbake {
+
+// Seconds spent per phase, in the order they ran.
+using PhaseTimes = std::vector<std::pair<std::string, double>>;
+
+// report.json for an unwrap: charts, pages (width, height), utilization, density mean and
+// coefficient of variation, stretch, seam length ratio, warnings, time per phase.
+std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
+                             const PhaseTimes& times);
+
+// A PNG of one page: each chart in its own colour over a checker of texel size; texels no
+// chart covers stay dark.
+std::vector<std::uint8_t> chartDebugPng(const Scene& scene, const Atlas& atlas, int page);
+
+}  // namespace lightbake

@@ -1,0 +1,117 @@
+// Atlas measurements, from the final UVs alone: density and stretch per triangle, and overlap
+// and padding by rasterizing every chart again with the same conservative coverage.
+#include <algorithm>
+#include <cmath>
+
+#include <lightbake/pack.h>
+
+#include "raster/coverage.h"
+#include "unwrap/adjacency.h"
+#include "unwrap/distortion.h"
+
+namespace lightbake {
+
+AtlasStats measureAtlas(const Scene& scene, const Atlas& atlas, int padding) {
+  AtlasStats s;
+  s.charts = atlas.charts.charts.size();
+  s.pages = atlas.pages.size();
+  for (const PageSize& p : atlas.pages) s.pageTexels += static_cast<long long>(p.width) * p.height;
+  const std::size_t n = scene.triangles.size();
+  const auto& uv = atlas.uvs.cornerUVs;
+
+  auto texelsOf = [&](std::size_t t, glm::dvec2 out[3]) {
+    const PageSize& page = atlas.pages[static_cast<std::size_t>(atlas.uvs.trianglePage[t])];
+    for (int k = 0; k < 3; ++k)
+      out[k] = glm::dvec2(uv[3 * t + k]) * glm::dvec2(page.width, page.height);
+  };
+
+  double area = 0.0, uvArea = 0.0, densitySum = 0.0, densitySq = 0.0, stretchSum = 0.0;
+  for (std::size_t t = 0; t < n; ++t) {
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec2 p = uv[3 * t + k];
+      if (!(p.x >= 0 && p.x <= 1 && p.y >= 0 && p.y <= 1)) ++s.uvsOutside;
+    }
+    if (scene.triangleDegenerate[t]) {
+      ++s.degenerateTriangles;
+      continue;
+    }
+    const glm::uvec3 v = scene.triangles[t];
+    const glm::dvec3 p[3] = {glm::dvec3(scene.positions[v.x]), glm::dvec3(scene.positions[v.y]),
+                             glm::dvec3(scene.positions[v.z])};
+    glm::dvec2 q[3];
+    texelsOf(t, q);
+    const double a = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
+    const glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
+    uvArea += 0.5 * std::abs(e1.x * e2.y - e1.y * e2.x);
+    const Distortion d = triangleDistortion(p, q);
+    const double scale = scene.instances[scene.triangleInstance[t]].texelScale;
+    const double density = d.density() / scale;
+    area += a;
+    densitySum += a * density;
+    densitySq += a * density * density;
+    const double stretch = std::isfinite(d.stretch()) ? d.stretch() : 1e9;
+    stretchSum += a * stretch;
+    s.stretchMax = std::max(s.stretchMax, stretch);
+  }
+  if (area > 0) {
+    s.densityMean = densitySum / area;
+    const double variance = std::max(0.0, densitySq / area - s.densityMean * s.densityMean);
+    s.densityCV = s.densityMean > 0 ? std::sqrt(variance) / s.densityMean : 0.0;
+    s.stretchMean = stretchSum / area;
+  }
+  s.utilization = s.pageTexels > 0 ? uvArea / static_cast<double>(s.pageTexels) : 0.0;
+
+  // Seams: interior edges whose two sides are in different charts.
+  const Adjacency adj = buildAdjacency(scene);
+  double seam = 0.0, interior = 0.0;
+  for (std::size_t t = 0; t < n; ++t)
+    for (int e = 0; e < 3; ++e) {
+      const std::int32_t u = adj.neighbour[t][e];
+      if (u < static_cast<std::int32_t>(t)) continue;  // each edge once; borders skipped
+      const double len = glm::length(glm::dvec3(scene.positions[scene.triangles[t][(e + 1) % 3]]) -
+                                     glm::dvec3(scene.positions[scene.triangles[t][e]]));
+      interior += len;
+      if (atlas.charts.chartOfTriangle[t] != atlas.charts.chartOfTriangle[u]) seam += len;
+    }
+  s.seamLengthRatio = interior > 0 ? seam / interior : 0.0;
+
+  // Overlap and padding, page by page.
+  std::vector<std::vector<std::size_t>> trianglesOfPage(atlas.pages.size());
+  for (std::size_t t = 0; t < n; ++t)
+    if (!scene.triangleDegenerate[t] && atlas.charts.chartOfTriangle[t] >= 0)
+      trianglesOfPage[static_cast<std::size_t>(atlas.uvs.trianglePage[t])].push_back(t);
+  for (std::size_t p = 0; p < atlas.pages.size(); ++p) {
+    const int w = atlas.pages[p].width, h = atlas.pages[p].height;
+    std::vector<std::int32_t> owner(static_cast<std::size_t>(w) * h, -1);
+    std::vector<std::uint8_t> shared(owner.size(), 0);
+    for (std::size_t t : trianglesOfPage[p]) {
+      glm::dvec2 q[3];
+      texelsOf(t, q);
+      const glm::vec2 f[3] = {glm::vec2(q[0]), glm::vec2(q[1]), glm::vec2(q[2])};
+      const std::int32_t chart = atlas.charts.chartOfTriangle[t];
+      forEachCoveredTexel(f, w, h, [&](int x, int y) {
+        std::int32_t& o = owner[static_cast<std::size_t>(y) * w + x];
+        if (o >= 0 && o != chart) shared[static_cast<std::size_t>(y) * w + x] = 1;
+        else o = chart;
+      });
+    }
+    for (std::uint8_t x : shared) s.overlappingTexels += x;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const std::int32_t o = owner[static_cast<std::size_t>(y) * w + x];
+        if (o < 0) continue;
+        bool near = false;
+        for (int dy = -padding; dy <= padding && !near; ++dy)
+          for (int dx = -padding; dx <= padding && !near; ++dx) {
+            const int xx = x + dx, yy = y + dy;
+            if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+            const std::int32_t other = owner[static_cast<std::size_t>(yy) * w + xx];
+            near = other >= 0 && other != o;
+          }
+        s.paddingViolations += near;
+      }
+  }
+  return s;
+}
+
+}  // namespace lightbake

@@ -1,0 +1,524 @@
+// Atlas packing: a bitmap packer over conservative chart footprints. Charts go largest first to
+// the lowest, then leftmost, place where their footprint grown by the padding meets no other
+// chart, so small charts fill the gaps that large ones leave.
+#include <lightbake/pack.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include <fmt/format.h>
+
+#include <lightbake/error.h>
+
+#include "raster/coverage.h"
+
+namespace lightbake {
+
+namespace {
+
+// A bitmap of rows of 64-bit words.
+struct Bitmap {
+  int width = 0, height = 0, words = 0;
+  std::vector<std::uint64_t> bits;
+
+  Bitmap() = default;
+  Bitmap(int w, int h) : width(w), height(h), words((w + 63) / 64) {
+    bits.assign(static_cast<std::size_t>(words) * h, 0);
+  }
+  std::uint64_t* row(int y) { return &bits[static_cast<std::size_t>(y) * words]; }
+  const std::uint64_t* row(int y) const { return &bits[static_cast<std::size_t>(y) * words]; }
+  bool get(int x, int y) const { return (row(y)[x >> 6] >> (x & 63)) & 1u; }
+  void set(int x, int y) { row(y)[x >> 6] |= std::uint64_t(1) << (x & 63); }
+};
+
+// 64 bits of `row` starting at bit `start` (may be negative or past the end: zeros there).
+std::uint64_t bitsAt(const std::uint64_t* row, int words, int start) {
+  auto word = [&](int i) -> std::uint64_t { return i >= 0 && i < words ? row[i] : 0; };
+  const int w = start >= 0 ? start / 64 : -((-start + 63) / 64);
+  const int shift = start - w * 64;
+  if (shift == 0) return word(w);
+  return (word(w) >> shift) | (word(w + 1) << (64 - shift));
+}
+
+// A chart ready to place: its footprint, the footprint grown by the padding, and per row of the
+// grown footprint its first set bit when the row is one solid run (-1 otherwise).
+struct Shape {
+  Bitmap footprint;
+  Bitmap grown;
+  std::vector<int> solidStart;
+  int cells = 0;
+};
+
+Shape makeShape(const Bitmap& footprint, int padding) {
+  Shape s;
+  s.footprint = footprint;
+  const int w = footprint.width + 2 * padding, h = footprint.height + 2 * padding;
+  Bitmap horizontal(w, footprint.height);
+  for (int y = 0; y < footprint.height; ++y)
+    for (int x = 0; x < footprint.width; ++x)
+      if (footprint.get(x, y)) {
+        ++s.cells;
+        for (int d = 0; d <= 2 * padding; ++d) horizontal.set(x + d, y);
+      }
+  s.grown = Bitmap(w, h);
+  for (int y = 0; y < footprint.height; ++y)
+    for (int d = 0; d <= 2 * padding; ++d) {
+      std::uint64_t* dst = s.grown.row(y + d);
+      const std::uint64_t* src = horizontal.row(y);
+      for (int k = 0; k < s.grown.words; ++k) dst[k] |= src[k];
+    }
+  s.solidStart.assign(h, -1);
+  for (int y = 0; y < h; ++y) {
+    int first = -1, last = -1, count = 0;
+    for (int x = 0; x < w; ++x)
+      if (s.grown.get(x, y)) {
+        if (first < 0) first = x;
+        last = x;
+        ++count;
+      }
+    if (count > 0 && count == last - first + 1) s.solidStart[y] = first;
+  }
+  return s;
+}
+
+Bitmap rotated(const Bitmap& b) {
+  // (x, y) -> (y, width - 1 - x): a quarter turn, matching ChartPlacement::rotated.
+  Bitmap r(b.height, b.width);
+  for (int y = 0; y < b.height; ++y)
+    for (int x = 0; x < b.width; ++x)
+      if (b.get(x, y)) r.set(y, b.width - 1 - x);
+  return r;
+}
+
+struct Page {
+  Bitmap occupied;
+  long long freeCells = 0;
+  std::vector<int> longestFreeRun;  // per row: the longest run of free texels
+};
+
+Page emptyPage(int w, int h) {
+  Page page;
+  page.occupied = Bitmap(w, h);
+  page.freeCells = static_cast<long long>(w) * h;
+  page.longestFreeRun.assign(h, w);
+  return page;
+}
+
+int longestFreeRun(const Bitmap& b, int y) {
+  const std::uint64_t* row = b.row(y);
+  int best = 0, run = 0;
+  for (int k = 0; k < b.words; ++k) {
+    const int bitsInWord = std::min(64, b.width - 64 * k);
+    const std::uint64_t word = row[k];
+    if (word == 0) {
+      run += bitsInWord;
+      continue;
+    }
+    for (int i = 0; i < bitsInWord; ++i) {
+      if ((word >> i) & 1u) {
+        best = std::max(best, run);
+        run = 0;
+      } else {
+        ++run;
+      }
+    }
+  }
+  return std::max(best, run);
+}
+
+// Lowest-then-leftmost position where `shape`'s grown footprint meets nothing in `page`.
+// Rows are skipped quickly when some row the footprint would cover has no free run as wide as
+// the footprint (a necessary condition, kept per row); `fromRow` resumes a search that an
+// identical shape already made, since occupancy only grows.
+bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow,
+                  glm::ivec2& at) {
+  const Bitmap& occ = page.occupied;
+  const int fw = shape.footprint.width, fh = shape.footprint.height;
+  if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
+  const Bitmap& g = shape.grown;
+  for (int y = std::max(0, fromRow); y + fh <= occ.height; ++y) {
+    bool wideEnough = true;
+    for (int r = fh - 1; r >= 0 && wideEnough; --r) wideEnough = page.longestFreeRun[y + r] >= fw;
+    if (!wideEnough) continue;
+    int x = 0;
+    while (x + fw <= occ.width) {
+      int jumpTo = x + 1;
+      bool collides = false;
+      for (int r = 0; r < g.height && !collides; ++r) {
+        const int py = y - padding + r;
+        if (py < 0 || py >= occ.height) continue;
+        const std::uint64_t* pageRow = occ.row(py);
+        const std::uint64_t* shapeRow = g.row(r);
+        for (int k = 0; k < g.words; ++k) {
+          if (!shapeRow[k]) continue;
+          const std::uint64_t hit =
+              shapeRow[k] & bitsAt(pageRow, occ.words, x - padding + 64 * k);
+          if (!hit) continue;
+          collides = true;
+          if (shape.solidStart[r] >= 0) {
+            // Every x that still covers the highest colliding column fails too.
+            const int column = x - padding + 64 * k + 63 - __builtin_clzll(hit);
+            jumpTo = std::max(jumpTo, column + padding - shape.solidStart[r] + 1);
+          }
+          break;
+        }
+      }
+      if (!collides) {
+        at = glm::ivec2(x, y);
+        return true;
+      }
+      x = jumpTo;
+    }
+  }
+  return false;
+}
+
+void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at) {
+  for (int y = 0; y < footprint.height; ++y) {
+    for (int x = 0; x < footprint.width; ++x)
+      if (footprint.get(x, y)) {
+        page.occupied.set(at.x + x, at.y + y);
+        --page.freeCells;
+      }
+    page.longestFreeRun[at.y + y] = longestFreeRun(page.occupied, at.y + y);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Chart preparation.
+
+double cross2(const glm::dvec2& o, const glm::dvec2& a, const glm::dvec2& b) {
+  return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+}
+
+std::vector<glm::dvec2> convexHull(std::vector<glm::dvec2> p) {
+  std::sort(p.begin(), p.end(), [](const glm::dvec2& a, const glm::dvec2& b) {
+    return a.x < b.x || (a.x == b.x && a.y < b.y);
+  });
+  p.erase(std::unique(p.begin(), p.end()), p.end());
+  if (p.size() < 3) return p;
+  std::vector<glm::dvec2> hull(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross2(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
+    hull[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross2(hull[k - 2], hull[k - 1], p[i - 1]) <= 0) --k;
+    hull[k++] = p[i - 1];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+// Turns the chart to its minimum-area bounding rectangle (rotating calipers over the hull),
+// when that saves more than 1% over the rectangle it has, then moves it to whole-texel
+// coordinates just above the origin.
+void orient(Chart& chart) {
+  std::vector<glm::dvec2> points(chart.uvs.begin(), chart.uvs.end());
+  const std::vector<glm::dvec2> hull = convexHull(points);
+  auto boxArea = [&](const glm::dvec2& axis) {
+    const glm::dvec2 normal(-axis.y, axis.x);
+    double lo0 = INFINITY, hi0 = -INFINITY, lo1 = INFINITY, hi1 = -INFINITY;
+    for (const glm::dvec2& p : hull) {
+      lo0 = std::min(lo0, glm::dot(p, axis));
+      hi0 = std::max(hi0, glm::dot(p, axis));
+      lo1 = std::min(lo1, glm::dot(p, normal));
+      hi1 = std::max(hi1, glm::dot(p, normal));
+    }
+    return (hi0 - lo0) * (hi1 - lo1);
+  };
+  const double current = boxArea(glm::dvec2(1, 0));
+  double best = current;
+  glm::dvec2 bestAxis(1, 0);
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const glm::dvec2 edge = hull[(i + 1) % hull.size()] - hull[i];
+    const double len = glm::length(edge);
+    if (!(len > 0)) continue;
+    const double area = boxArea(edge / len);
+    if (area < best) {
+      best = area;
+      bestAxis = edge / len;
+    }
+  }
+  if (best < 0.99 * current) {
+    const glm::dvec2 normal(-bestAxis.y, bestAxis.x);
+    for (glm::vec2& p : chart.uvs) {
+      const glm::dvec2 q(p);
+      p = glm::vec2(glm::dot(q, bestAxis), glm::dot(q, normal));
+    }
+  }
+  glm::vec2 lo(INFINITY);
+  for (const glm::vec2& p : chart.uvs) lo = glm::min(lo, p);
+  const glm::vec2 shift = glm::floor(lo);
+  // Multiples of 1/256 texel: page offset + local UV is then exact in float for any page up to
+  // 65536 texels, so the final UVs cover exactly the footprint that was packed.
+  for (glm::vec2& p : chart.uvs) p = glm::round((p - shift) * 256.0f) / 256.0f;
+}
+
+glm::ivec2 extentOf(const Chart& chart) {
+  glm::vec2 hi(0.0f);
+  for (const glm::vec2& p : chart.uvs) hi = glm::max(hi, p);
+  return glm::ivec2(std::max(1, static_cast<int>(std::ceil(hi.x - 1e-3f))),
+                    std::max(1, static_cast<int>(std::ceil(hi.y - 1e-3f))));
+}
+
+Bitmap footprintOf(const Chart& chart) {
+  const glm::ivec2 size = extentOf(chart);
+  Bitmap b(size.x, size.y);
+  for (std::size_t i = 0; i < chart.triangles.size(); ++i)
+    forEachCoveredTexel(&chart.uvs[3 * i], size.x, size.y, [&](int x, int y) { b.set(x, y); });
+  return b;
+}
+
+// Cuts a chart too large for a page along straight lines (halving its longer side, triangles
+// by centroid) until every piece fits; a piece that cannot be cut further (one huge triangle)
+// is scaled down to fit, with a warning.
+void splitToFit(Chart chart, int limit, std::vector<Chart>& out, std::vector<std::string>& warnings) {
+  std::vector<Chart> work{std::move(chart)};
+  while (!work.empty()) {
+    Chart c = std::move(work.back());
+    work.pop_back();
+    orient(c);
+    const glm::ivec2 size = extentOf(c);
+    if (size.x <= limit && size.y <= limit) {
+      out.push_back(std::move(c));
+      continue;
+    }
+    const int axis = size.x >= size.y ? 0 : 1;
+    const float cut = std::floor(0.5f * static_cast<float>(axis == 0 ? size.x : size.y));
+    Chart halves[2];
+    for (Chart& h : halves) {
+      h.instance = c.instance;
+      h.planar = c.planar;
+    }
+    for (std::size_t i = 0; i < c.triangles.size(); ++i) {
+      const float centre = (c.uvs[3 * i][axis] + c.uvs[3 * i + 1][axis] + c.uvs[3 * i + 2][axis]) / 3;
+      Chart& h = halves[centre < cut ? 0 : 1];
+      h.triangles.push_back(c.triangles[i]);
+      h.uvs.insert(h.uvs.end(), c.uvs.begin() + 3 * i, c.uvs.begin() + 3 * i + 3);
+    }
+    if (halves[0].triangles.empty() || halves[1].triangles.empty()) {
+      const float scale = 0.999f * static_cast<float>(limit) / static_cast<float>(std::max(size.x, size.y));
+      for (glm::vec2& p : c.uvs) p *= scale;
+      warnings.push_back(fmt::format("a triangle too large for a {0}x{0} page was given {1:.3g}x "
+                                     "fewer texels per metre",
+                                     limit, 1.0f / scale));
+      work.push_back(std::move(c));
+      continue;
+    }
+    work.push_back(std::move(halves[1]));
+    work.push_back(std::move(halves[0]));
+  }
+}
+
+int largestPow2AtMost(int n) {
+  int p = 1;
+  while (p * 2 <= n) p *= 2;
+  return p;
+}
+
+}  // namespace
+
+Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
+  if (options.maxSize < 8 || options.maxSize > 16384)
+    throw Error(fmt::format("max size {} is out of range (8 to 16384 texels)", options.maxSize));
+  if (options.padding < 0 || options.padding * 4 >= options.maxSize)
+    throw Error(fmt::format("padding {} does not fit pages of {} texels", options.padding,
+                            options.maxSize));
+  if (options.maxPages < 1) throw Error("max pages must be at least 1");
+  const int pageSize = options.pow2 ? largestPow2AtMost(options.maxSize) : options.maxSize;
+
+  Atlas atlas;
+  atlas.charts.mode = charts.mode;
+  atlas.charts.texelsPerUnit = charts.texelsPerUnit;
+  for (Chart& c : charts.charts) splitToFit(std::move(c), pageSize, atlas.charts.charts, atlas.warnings);
+  std::vector<Chart>& all = atlas.charts.charts;
+  atlas.charts.chartOfTriangle.assign(scene.triangles.size(), -1);
+  for (std::size_t i = 0; i < all.size(); ++i)
+    for (std::uint32_t t : all[i].triangles) atlas.charts.chartOfTriangle[t] = static_cast<std::int32_t>(i);
+
+  // Shapes in both orientations.
+  std::vector<Shape> shapes[2];
+  for (int r = 0; r < (options.rotate ? 2 : 1); ++r) shapes[r].resize(all.size());
+  std::vector<Bitmap> footprints(all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    footprints[i] = footprintOf(all[i]);
+    shapes[0][i] = makeShape(footprints[i], options.padding);
+    if (options.rotate) shapes[1][i] = makeShape(rotated(footprints[i]), options.padding);
+  }
+  std::vector<std::uint32_t> order(all.size());
+  std::iota(order.begin(), order.end(), 0u);
+  auto sizeKey = [&](std::uint32_t i) {
+    const Bitmap& f = footprints[i];
+    return std::make_tuple(static_cast<long long>(f.width) * f.height, std::max(f.width, f.height));
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return sizeKey(a) > sizeKey(b); });
+
+  // Charts with the same footprint resume where the previous one was placed.
+  std::vector<std::uint64_t> shapeKey(all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    std::uint64_t h = 1469598103934665603ull ^ (static_cast<std::uint64_t>(footprints[i].width) << 32) ^
+                      static_cast<std::uint64_t>(footprints[i].height);
+    for (std::uint64_t word : footprints[i].bits) h = (h ^ word) * 1099511628211ull;
+    shapeKey[i] = h;
+  }
+  auto packInto = [&](std::vector<Page>& pages, const std::vector<std::uint32_t>& which, int w,
+                      int h, bool growPages, std::vector<ChartPlacement>& placed) {
+    std::map<std::uint64_t, std::pair<int, int>> resume;  // shape -> (page, row)
+    for (std::uint32_t i : which) {
+      auto hint = resume.find(shapeKey[i]);
+      const int firstPage = hint != resume.end() ? hint->second.first : 0;
+      bool done = false;
+      for (std::size_t p = static_cast<std::size_t>(firstPage); p <= pages.size() && !done; ++p) {
+        if (p == pages.size()) {
+          if (!growPages && !pages.empty()) return false;
+          if (static_cast<int>(pages.size()) >= options.maxPages) return false;
+          pages.push_back(emptyPage(w, h));
+        }
+        // Prefer the orientation that lands lower, then further left.
+        glm::ivec2 best(0);
+        int bestRotation = -1;
+        for (int r = 0; r < (options.rotate ? 2 : 1); ++r) {
+          glm::ivec2 at;
+          const int fromRow =
+              hint != resume.end() && static_cast<int>(p) == firstPage ? hint->second.second : 0;
+          if (findPosition(pages[p], shapes[r][i], options.padding, fromRow, at) &&
+              (bestRotation < 0 || at.y < best.y || (at.y == best.y && at.x < best.x))) {
+            best = at;
+            bestRotation = r;
+          }
+        }
+        if (bestRotation < 0) {
+          if (p + 1 == pages.size() && pages[p].freeCells == static_cast<long long>(w) * h)
+            return false;  // does not fit an empty page
+          continue;
+        }
+        occupy(pages[p], shapes[bestRotation][i].footprint, best);
+        placed[i] = ChartPlacement{static_cast<int>(p), best, bestRotation == 1};
+        // Both orientations were searched below `best.y` on this page and found nothing.
+        resume[shapeKey[i]] = {static_cast<int>(p), best.y};
+        done = true;
+      }
+      if (!done) return false;
+    }
+    return true;
+  };
+
+  std::vector<Page> pages;
+  atlas.placements.assign(all.size(), ChartPlacement{});
+  if (!packInto(pages, order, pageSize, pageSize, true, atlas.placements)) {
+    // Suggest the density that would roughly fit: area scales with its square.
+    long long cells = 0;
+    for (const Shape& s : shapes[0]) cells += s.cells;
+    const double capacity = 0.7 * options.maxPages * static_cast<double>(pageSize) * pageSize;
+    const double factor = std::sqrt(capacity / std::max<double>(1.0, static_cast<double>(cells)));
+    throw Error(fmt::format("the charts need more than {} pages of {}x{} at {} texels per unit; "
+                            "about {:.3g} texels per unit would fit (or raise --max-pages)",
+                            options.maxPages, pageSize, pageSize, charts.texelsPerUnit,
+                            charts.texelsPerUnit * factor));
+  }
+  atlas.pages.assign(pages.size(), PageSize{pageSize, pageSize});
+
+  // The last page shrinks to the smallest size that holds what it got: with --pow2 by packing
+  // its charts again into ever larger power-of-two pages, otherwise by cropping every page to
+  // what it holds.
+  const int last = static_cast<int>(pages.size()) - 1;
+  if (options.pow2) {
+    std::vector<std::uint32_t> mine;
+    long long cells = 0;
+    for (std::uint32_t i : order)
+      if (atlas.placements[i].page == last) {
+        mine.push_back(i);
+        cells += shapes[0][i].cells;
+      }
+    std::vector<glm::ivec2> sizes;
+    for (int w = 8; w <= pageSize; w *= 2)
+      for (int h = 8; h <= pageSize; h *= 2)
+        if (static_cast<long long>(w) * h >= cells && !(w == pageSize && h == pageSize))
+          sizes.emplace_back(w, h);
+    std::stable_sort(sizes.begin(), sizes.end(), [](const glm::ivec2& a, const glm::ivec2& b) {
+      const long long aa = static_cast<long long>(a.x) * a.y, bb = static_cast<long long>(b.x) * b.y;
+      return aa < bb || (aa == bb && std::abs(a.x - a.y) < std::abs(b.x - b.y));
+    });
+    for (const glm::ivec2& size : sizes) {
+      std::vector<Page> trial;
+      std::vector<ChartPlacement> placed = atlas.placements;
+      if (!packInto(trial, mine, size.x, size.y, false, placed)) continue;
+      for (std::uint32_t i : mine) {
+        placed[i].page = last;
+        atlas.placements[i] = placed[i];
+      }
+      atlas.pages[static_cast<std::size_t>(last)] = PageSize{size.x, size.y};
+      break;
+    }
+  } else {
+    for (PageSize& page : atlas.pages) page = PageSize{1, 1};
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      const ChartPlacement& pl = atlas.placements[i];
+      const Bitmap& f = shapes[pl.rotated ? 1 : 0][i].footprint;
+      PageSize& page = atlas.pages[static_cast<std::size_t>(pl.page)];
+      page.width = std::max(page.width, pl.offset.x + f.width);
+      page.height = std::max(page.height, pl.offset.y + f.height);
+    }
+  }
+
+  // Final UVs in [0,1] of each page.
+  const std::size_t n = scene.triangles.size();
+  atlas.uvs.cornerUVs.assign(3 * n, glm::vec2(0.0f));
+  atlas.uvs.trianglePage.assign(n, 0);
+  std::vector<std::uint8_t> hasUV(n, 0);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const Chart& c = all[i];
+    const ChartPlacement& pl = atlas.placements[i];
+    const PageSize& page = atlas.pages[static_cast<std::size_t>(pl.page)];
+    const float w = static_cast<float>(footprints[i].width);
+    for (std::size_t k = 0; k < c.triangles.size(); ++k) {
+      const std::uint32_t t = c.triangles[k];
+      for (int j = 0; j < 3; ++j) {
+        const glm::vec2 uv = c.uvs[3 * k + j];
+        const glm::vec2 local = pl.rotated ? glm::vec2(uv.y, w - uv.x) : uv;
+        const glm::vec2 texel = glm::vec2(pl.offset) + local;
+        atlas.uvs.cornerUVs[3 * t + j] = texel / glm::vec2(page.width, page.height);
+      }
+      atlas.uvs.trianglePage[t] = pl.page;
+      hasUV[t] = 1;
+    }
+  }
+  // Degenerate triangles: each corner takes the UV its vertex has in a neighbouring chart, on
+  // that chart's page, so export adds no vertex for them.
+  std::vector<std::int64_t> cornerOfVertex(scene.positions.size(), -1);
+  for (std::size_t t = 0; t < n; ++t)
+    if (hasUV[t])
+      for (int j = 0; j < 3; ++j)
+        if (cornerOfVertex[scene.triangles[t][j]] < 0)
+          cornerOfVertex[scene.triangles[t][j]] = static_cast<std::int64_t>(3 * t + j);
+  for (std::size_t t = 0; t < n; ++t) {
+    if (hasUV[t]) continue;
+    std::int64_t anchor = -1;
+    for (int j = 0; j < 3 && anchor < 0; ++j) anchor = cornerOfVertex[scene.triangles[t][j]];
+    if (anchor < 0) {
+      // No shared vertex: the nearest triangle of the same instance that has a chart.
+      const PrimitiveInstance& inst = scene.instances[scene.triangleInstance[t]];
+      for (std::uint32_t d = 1; d < inst.triangleCount && anchor < 0; ++d)
+        for (std::int64_t s : {static_cast<std::int64_t>(t) - d, static_cast<std::int64_t>(t) + d})
+          if (anchor < 0 && s >= inst.firstTriangle && s < inst.firstTriangle + inst.triangleCount &&
+              hasUV[static_cast<std::size_t>(s)])
+            anchor = 3 * s;
+    }
+    if (anchor < 0) continue;  // an instance with no chart at all keeps (0, 0) on page 0
+    const int page = atlas.uvs.trianglePage[static_cast<std::size_t>(anchor / 3)];
+    atlas.uvs.trianglePage[t] = page;
+    for (int j = 0; j < 3; ++j) {
+      const std::int64_t own = cornerOfVertex[scene.triangles[t][j]];
+      const bool samePage = own >= 0 && atlas.uvs.trianglePage[static_cast<std::size_t>(own / 3)] == page;
+      atlas.uvs.cornerUVs[3 * t + j] = atlas.uvs.cornerUVs[static_cast<std::size_t>(samePage ? own : anchor)];
+    }
+  }
+  return atlas;
+}
+
+}  // namespace lightbake
