@@ -570,6 +570,23 @@ TEST_F(Export, PerTriangleUVsDuplicateSharedVertices) {
   EXPECT_EQ(accessorCount(out, pout["attributes"]["TEXCOORD_1"].get<int>()), n + extra);
   EXPECT_EQ(accessorCount(out, pout["indices"].get<int>()), grid.indices.size());
 
+  // Each output vertex, the duplicates included, has the NORMAL and TEXCOORD_0 of the input
+  // vertex at its (local) position.
+  const auto positions = accessorElements(out, pout["attributes"]["POSITION"].get<int>());
+  const auto normals = accessorElements(out, pout["attributes"]["NORMAL"].get<int>());
+  const auto texcoords = accessorElements(out, pout["attributes"]["TEXCOORD_0"].get<int>());
+  ASSERT_EQ(positions.size(), n + extra);
+  ASSERT_EQ(normals.size(), n + extra);
+  ASSERT_EQ(texcoords.size(), n + extra);
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const glm::vec3 p = elementAs<glm::vec3>(positions[i]);
+    const auto j = static_cast<std::size_t>(
+        std::find(grid.positions.begin(), grid.positions.end(), p) - grid.positions.begin());
+    ASSERT_LT(j, n) << "output vertex " << i << " is at no input position";
+    EXPECT_EQ(elementAs<glm::vec3>(normals[i]), grid.normals[j]) << "vertex " << i;
+    EXPECT_EQ(elementAs<glm::vec2>(texcoords[i]), grid.uv0[j]) << "vertex " << i;
+  }
+
   const Scene back = loadScene(dir_ / "out.glb");
   expectSameTriangles(original, back);
   expectUVsMatch(original, uvs, back, /*attributes=*/true);  // NORMAL, TEXCOORD_0 carried over

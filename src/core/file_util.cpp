@@ -83,7 +83,8 @@ void writeFilesAtomic(const std::vector<PendingFile>& files) {
     removeTemporaries();
     throw;
   }
-  for (std::size_t i = 0; i < files.size(); ++i) {
+  // Last to first: the first file (a .gltf) appears only once the files it needs are in place.
+  for (std::size_t i = files.size(); i-- > 0;) {
     std::error_code ec;
     fs::rename(temporaries[i], files[i].path, ec);
     if (ec) {

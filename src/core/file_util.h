@@ -18,7 +18,8 @@ void writeFileAtomic(const std::filesystem::path& path, const std::vector<std::u
 void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
 
 // Several files that must appear together (a .gltf and its .bin): all are written to
-// temporaries first and renamed only when every write succeeded.
+// temporaries first and renamed only when every write succeeded, the first file last, so it
+// never appears without the others.
 struct PendingFile {
   std::filesystem::path path;
   std::vector<std::uint8_t> bytes;

@@ -142,7 +142,32 @@ void setLightmapPage(json& primitive, int page) {
   json& extras = primitive["extras"];
   if (extras.is_null()) extras = json::object();
   if (!extras.is_object()) return;  // someone else's extras; leave them be
-  extras["lightbake"]["lightmapPage"] = page;
+  json& ours = extras["lightbake"];
+  if (!ours.is_null() && !ours.is_object()) return;
+  ours["lightmapPage"] = page;
+}
+
+// Percent-encodes a file name for use as a relative URI.
+std::string uriEscape(const std::string& name) {
+  std::string out;
+  for (unsigned char c : name) {
+    if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~') {
+      out += static_cast<char>(c);
+    } else {
+      out += fmt::format("%{:02X}", c);
+    }
+  }
+  return out;
+}
+
+// Light-map UVs go to TEXCOORD_1; glTF wants TEXCOORD_n sets contiguous from 0, so a primitive
+// without TEXCOORD_0 gets an all-zero one (an accessor without a bufferView: no data).
+void addLightmapAttribute(json& attributes, int accessor, std::size_t count,
+                          GltfBufferWriter& writer) {
+  attributes["TEXCOORD_1"] = accessor;
+  if (!attributes.contains("TEXCOORD_0"))
+    attributes["TEXCOORD_0"] =
+        writer.append("accessors", {{"componentType", 5126}, {"count", count}, {"type", "VEC2"}});
 }
 
 struct PagedPrimitive {
@@ -218,7 +243,7 @@ class Exporter {
 
   void addLightmapUVs() {
     const LightmapUVs& uvs = *options_.uvs;
-    std::map<std::pair<int, int>, std::vector<json>> replaced;  // (mesh, primitive) -> new ones
+    std::map<std::pair<int, int>, std::vector<PagedJson>> replaced;  // (mesh, primitive) -> new
     for (std::uint32_t i = 0; i < scene_.instances.size(); ++i) {
       const PrimitiveInstance& inst = scene_.instances[i];
       const int mesh = targetMesh(inst);
@@ -237,9 +262,9 @@ class Exporter {
           flat.push_back(list[p]);
           continue;
         }
-        for (json& prim : it->second) {
-          litPrimitives_.push_back({mesh, static_cast<int>(flat.size())});
-          flat.push_back(std::move(prim));
+        for (PagedJson& prim : it->second) {
+          litPrimitives_.push_back({mesh, static_cast<int>(flat.size()), prim.page});
+          flat.push_back(std::move(prim.primitive));
         }
       }
       list = std::move(flat);
@@ -249,7 +274,12 @@ class Exporter {
   // The primitive(s) that replace `original` for one instance: the original plus TEXCOORD_1
   // when every source vertex has one light-map UV and all triangles share a page; otherwise a
   // rebuilt, indexed triangle list per page with vertices duplicated along chart borders.
-  std::vector<json> primitivesFor(const PrimitiveInstance& inst, const json& original,
+  struct PagedJson {
+    json primitive;
+    int page;
+  };
+
+  std::vector<PagedJson> primitivesFor(const PrimitiveInstance& inst, const json& original,
                                   const LightmapUVs& uvs) {
     const std::uint32_t n = inst.sourceVertexCount;
     std::vector<glm::vec2> firstUV(n, glm::vec2(0.0f));
@@ -306,9 +336,9 @@ class Exporter {
 
     if (duplicates.empty() && pages.size() == 1) {
       json prim = original;
-      prim["attributes"]["TEXCOORD_1"] = uvAccessor;
+      addLightmapAttribute(prim["attributes"], uvAccessor, uv1.size(), writer_);
       setLightmapPage(prim, *pages.begin());
-      return {prim};
+      return {{prim, *pages.begin()}};
     }
 
     // Rebuild: every attribute (and morph target) gathered through the new vertex order.
@@ -321,12 +351,12 @@ class Exporter {
     base.erase("indices");
     for (auto& [name, accessor] : base["attributes"].items())
       if (name != "TEXCOORD_1") accessor = gather(accessor.get<int>(), sourceOf);
-    base["attributes"]["TEXCOORD_1"] = uvAccessor;
+    addLightmapAttribute(base["attributes"], uvAccessor, uv1.size(), writer_);
     if (base.contains("targets"))
       for (json& target : base["targets"])
         for (auto& [name, accessor] : target.items()) accessor = gather(accessor.get<int>(), sourceOf);
 
-    std::vector<json> out;
+    std::vector<PagedJson> out;
     for (int page : pages) {
       std::vector<std::uint32_t> indices;
       for (const Corner3& t : triangles)
@@ -335,7 +365,7 @@ class Exporter {
       json prim = base;
       prim["indices"] = writer_.addIndices(indices);
       setLightmapPage(prim, page);
-      out.push_back(std::move(prim));
+      out.push_back({std::move(prim), page});
     }
     return out;
   }
@@ -383,7 +413,8 @@ class Exporter {
     }
     // A material used by primitives that get no light map stays as it was.
     std::set<int> reserved;
-    std::set<std::pair<int, int>> lit(litPrimitives_.begin(), litPrimitives_.end());
+    std::set<std::pair<int, int>> lit;
+    for (const LitPrimitive& l : litPrimitives_) lit.insert({l.mesh, l.primitive});
     if (doc_.contains("meshes"))
       for (std::size_t m = 0; m < doc_["meshes"].size(); ++m) {
         const json& prims = doc_["meshes"][m]["primitives"];
@@ -393,9 +424,10 @@ class Exporter {
       }
     std::map<std::pair<int, int>, int> materialFor;  // (source material, page) -> material
     std::set<int> claimed;
-    for (const auto& [mesh, p] : litPrimitives_) {
-      json& prim = doc_["meshes"][static_cast<std::size_t>(mesh)]["primitives"][static_cast<std::size_t>(p)];
-      const int page = prim["extras"]["lightbake"]["lightmapPage"].get<int>();
+    for (const LitPrimitive& l : litPrimitives_) {
+      json& prim =
+          doc_["meshes"][static_cast<std::size_t>(l.mesh)]["primitives"][static_cast<std::size_t>(l.primitive)];
+      const int page = l.page;
       if (page < 0 || page >= pageCount)
         throw Error(fmt::format("writeGltf: a triangle is on page {}, but {} light maps were given",
                                 page, pageCount));
@@ -435,7 +467,7 @@ class Exporter {
       if (!binary) {
         fs::path binPath = path;
         binPath.replace_extension(".bin");
-        buffer["uri"] = binPath.filename().string();
+        buffer["uri"] = uriEscape(binPath.filename().string());
         files.push_back({binPath, bin_});
       }
       doc_["buffers"] = json::array({buffer});
@@ -476,8 +508,11 @@ class Exporter {
   GltfBufferWriter writer_;
   std::map<int, int> meshOfNode_;
   std::set<int> claimedMeshes_;
-  std::map<int, std::map<int, std::vector<json>>> pendingSplits_;
-  std::vector<std::pair<int, int>> litPrimitives_;  // (mesh, primitive) in the output
+  std::map<int, std::map<int, std::vector<PagedJson>>> pendingSplits_;
+  struct LitPrimitive {
+    int mesh, primitive, page;  // in the output
+  };
+  std::vector<LitPrimitive> litPrimitives_;
   std::map<int, int> gathered_;  // source accessor -> gathered copy, for the current rebuild
 };
 

@@ -265,13 +265,11 @@ class Reader {
         }
       }
       base = viewRange(a.bufferView, a.byteOffset, stride, a.count, elementSize, name);
-    } else if (!a.sparse.isSparse) {
-      fail(fmt::format("{} has neither a bufferView nor sparse data", name));
     }
     if (!base) {
-      // Sparse accessor without a base view: zeros, which sets the size bound from the sparse
-      // data below rather than from the (untrusted) count alone.
-      if (a.sparse.count < 0 || a.count > static_cast<std::size_t>(1) << 28)
+      // No bufferView: zeros (glTF allows it, sparse or not). The count is untrusted and backed
+      // by no data, so it is capped.
+      if (a.sparse.count < 0 || a.count > static_cast<std::size_t>(1) << 26)
         fail(fmt::format("{} has count {}, too large for an accessor without a bufferView", name,
                          a.count));
       zeros.assign(elementSize * a.count, 0);
