@@ -20,6 +20,12 @@ gtest_discover_tests(lightbake_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:lightbake_cli>
                           ${PROJECT_SOURCE_DIR})
 
+# Writes exported samples (UVs, pages, MOZ_lightmap, instancing, strips...) for the validator.
+add_executable(export_samples export_samples.cpp test_scenes.cpp)
+target_compile_options(export_samples PRIVATE -Wall -Wextra)
+target_link_libraries(export_samples
+  PRIVATE lightbake::lightbake nlohmann_json::nlohmann_json glm::glm)
+
 # Khronos glTF-Validator on what the exporter writes: 0 errors. Installs the npm package into
 # the build folder on first use; skipped (exit 77) only when node is absent.
 set(LIGHTBAKE_SAMPLE_WRITERS $<TARGET_FILE:lightbake_cli>)

@@ -48,8 +48,18 @@ struct Shape {
   Bitmap footprint;
   Bitmap grown;
   std::vector<int> solidStart;
+  std::vector<int> requiredRun;  // per grown row: its longest run of set bits
+  int minRequiredRun = 0;        // over the rows that have any
+  int keyRow = -1;               // the solid grown row with the longest run, -1 if none
   int cells = 0;
+  // For each probe square size kProbe[i]: the row offset of a solid square of that size inside
+  // the footprint (its lowest), or -1 when there is none.
+  std::vector<int> probeRow;
 };
+
+// Squares the packer tracks the lowest possible row for, per page.
+constexpr int kProbe[] = {1, 2, 4, 8, 16, 32, 64};
+constexpr int kProbes = 7;
 
 Shape makeShape(const Bitmap& footprint, int padding) {
   Shape s;
@@ -70,15 +80,41 @@ Shape makeShape(const Bitmap& footprint, int padding) {
       for (int k = 0; k < s.grown.words; ++k) dst[k] |= src[k];
     }
   s.solidStart.assign(h, -1);
+  s.requiredRun.assign(h, 0);
+  s.minRequiredRun = w;
   for (int y = 0; y < h; ++y) {
-    int first = -1, last = -1, count = 0;
+    int first = -1, last = -1, count = 0, run = 0;
     for (int x = 0; x < w; ++x)
       if (s.grown.get(x, y)) {
         if (first < 0) first = x;
         last = x;
         ++count;
+        s.requiredRun[y] = std::max(s.requiredRun[y], ++run);
+      } else {
+        run = 0;
       }
-    if (count > 0 && count == last - first + 1) s.solidStart[y] = first;
+    if (count > 0 && count == last - first + 1) {
+      s.solidStart[y] = first;
+      if (s.keyRow < 0 || s.requiredRun[y] > s.requiredRun[s.keyRow]) s.keyRow = y;
+    }
+    if (count > 0) s.minRequiredRun = std::min(s.minRequiredRun, s.requiredRun[y]);
+  }
+  // Solid squares inside the footprint, through a summed-area table.
+  const int fw = footprint.width, fh = footprint.height;
+  std::vector<int> sum(static_cast<std::size_t>(fw + 1) * (fh + 1), 0);
+  auto at = [&](int x, int y) -> int& { return sum[static_cast<std::size_t>(y) * (fw + 1) + x]; };
+  for (int y = 0; y < fh; ++y)
+    for (int x = 0; x < fw; ++x)
+      at(x + 1, y + 1) = at(x, y + 1) + at(x + 1, y) - at(x, y) + (footprint.get(x, y) ? 1 : 0);
+  s.probeRow.assign(kProbes, -1);
+  for (int i = 0; i < kProbes; ++i) {
+    const int k = kProbe[i];
+    for (int y = 0; y + k <= fh && s.probeRow[i] < 0; ++y)
+      for (int x = 0; x + k <= fw; ++x)
+        if (at(x + k, y + k) - at(x, y + k) - at(x + k, y) + at(x, y) == k * k) {
+          s.probeRow[i] = y;
+          break;
+        }
   }
   return s;
 }
@@ -95,94 +131,146 @@ Bitmap rotated(const Bitmap& b) {
 struct Page {
   Bitmap occupied;
   long long freeCells = 0;
-  std::vector<int> longestFreeRun;  // per row: the longest run of free texels
+  // Per row: the longest run of free texels, a run that touches the page's side counting the
+  // padding extra (a chart's grown footprint may hang over the side by that much).
+  std::vector<int> longestFreeRun;
+  // Per row: the free runs [start, end), in order.
+  std::vector<std::vector<glm::ivec2>> freeRuns;
+  // Per probe square: no such square (grown by the padding) fits below this row. Occupancy only
+  // grows, so it only ever rises.
+  int probeFloor[kProbes] = {0, 0, 0, 0, 0, 0, 0};
 };
 
-Page emptyPage(int w, int h) {
+Page emptyPage(int w, int h, int padding) {
   Page page;
   page.occupied = Bitmap(w, h);
   page.freeCells = static_cast<long long>(w) * h;
-  page.longestFreeRun.assign(h, w);
+  page.longestFreeRun.assign(h, w + 2 * padding);
+  page.freeRuns.assign(h, std::vector<glm::ivec2>{glm::ivec2(0, w)});
   return page;
 }
 
-int longestFreeRun(const Bitmap& b, int y) {
+// The first set (or clear, when `value` is false) bit at or after `from`; `width` if none.
+int nextBit(const Bitmap& b, int y, int from, bool value) {
   const std::uint64_t* row = b.row(y);
-  int best = 0, run = 0;
-  for (int k = 0; k < b.words; ++k) {
-    const int bitsInWord = std::min(64, b.width - 64 * k);
-    const std::uint64_t word = row[k];
-    if (word == 0) {
-      run += bitsInWord;
-      continue;
-    }
-    for (int i = 0; i < bitsInWord; ++i) {
-      if ((word >> i) & 1u) {
-        best = std::max(best, run);
-        run = 0;
-      } else {
-        ++run;
-      }
-    }
+  for (int k = from >> 6; k < b.words; ++k) {
+    std::uint64_t word = value ? row[k] : ~row[k];
+    if (k == (from >> 6)) word &= ~0ull << (from & 63);
+    if (word) return std::min(b.width, 64 * k + __builtin_ctzll(word));
   }
-  return std::max(best, run);
+  return b.width;
 }
 
 // Lowest-then-leftmost position where `shape`'s grown footprint meets nothing in `page`.
-// Rows are skipped quickly when some row the footprint would cover has no free run as wide as
-// the footprint (a necessary condition, kept per row); `fromRow` resumes a search that an
-// identical shape already made, since occupancy only grows.
+// Rows are skipped quickly when a page row under the grown footprint has no free run as long as
+// the footprint's run there needs (a necessary condition, kept per row); `fromRow` resumes a
+// search that an identical shape already made, since occupancy only grows.
 bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow,
                   glm::ivec2& at) {
   const Bitmap& occ = page.occupied;
   const int fw = shape.footprint.width, fh = shape.footprint.height;
   if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
   const Bitmap& g = shape.grown;
-  for (int y = std::max(0, fromRow); y + fh <= occ.height; ++y) {
-    bool wideEnough = true;
-    for (int r = fh - 1; r >= 0 && wideEnough; --r) wideEnough = page.longestFreeRun[y + r] >= fw;
-    if (!wideEnough) continue;
-    int x = 0;
-    while (x + fw <= occ.width) {
-      int jumpTo = x + 1;
-      bool collides = false;
-      for (int r = 0; r < g.height && !collides; ++r) {
-        const int py = y - padding + r;
-        if (py < 0 || py >= occ.height) continue;
-        const std::uint64_t* pageRow = occ.row(py);
-        const std::uint64_t* shapeRow = g.row(r);
-        for (int k = 0; k < g.words; ++k) {
-          if (!shapeRow[k]) continue;
-          const std::uint64_t hit =
-              shapeRow[k] & bitsAt(pageRow, occ.words, x - padding + 64 * k);
-          if (!hit) continue;
-          collides = true;
-          if (shape.solidStart[r] >= 0) {
-            // Every x that still covers the highest colliding column fails too.
-            const int column = x - padding + 64 * k + 63 - __builtin_clzll(hit);
-            jumpTo = std::max(jumpTo, column + padding - shape.solidStart[r] + 1);
-          }
-          break;
-        }
-      }
-      if (!collides) {
-        at = glm::ivec2(x, y);
-        return true;
-      }
-      x = jumpTo;
+  for (int y = std::max(0, fromRow); y + fh <= occ.height;) {
+    // Rows from the top of the grown footprint down: a row too crowded even for the shape's
+    // narrowest run rules out every y whose footprint covers it.
+    int skipTo = -1;
+    for (int r = g.height - 1; r >= 0; --r) {
+      const int py = y - padding + r;
+      if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
+      const int run = page.longestFreeRun[py];
+      if (run >= shape.requiredRun[r]) continue;
+      skipTo = run < shape.minRequiredRun ? py + padding + 1 : y + 1;
+      break;
     }
+    if (skipTo >= 0) {
+      y = skipTo;
+      continue;
+    }
+    // Candidate x only where the shape's widest solid row lands inside a free run of the page
+    // row under it; every other x collides there.
+    const int key = shape.keyRow;
+    const int keyRow = y - padding + key;
+    auto tryRange = [&](int xFrom, int xTo) {  // inclusive
+      int x = std::max(0, xFrom);
+      const int last = std::min(occ.width - fw, xTo);
+      while (x <= last) {
+        int jumpTo = x + 1;
+        bool collides = false;
+        for (int r = 0; r < g.height && !collides; ++r) {
+          const int py = y - padding + r;
+          if (py < 0 || py >= occ.height) continue;
+          const std::uint64_t* pageRow = occ.row(py);
+          const std::uint64_t* shapeRow = g.row(r);
+          for (int k = 0; k < g.words; ++k) {
+            if (!shapeRow[k]) continue;
+            const std::uint64_t hit =
+                shapeRow[k] & bitsAt(pageRow, occ.words, x - padding + 64 * k);
+            if (!hit) continue;
+            collides = true;
+            if (shape.solidStart[r] >= 0) {
+              // Every x that still covers the highest colliding column fails too.
+              const int column = x - padding + 64 * k + 63 - __builtin_clzll(hit);
+              jumpTo = std::max(jumpTo, column + padding - shape.solidStart[r] + 1);
+            }
+            break;
+          }
+        }
+        if (!collides) {
+          at = glm::ivec2(x, y);
+          return true;
+        }
+        x = jumpTo;
+      }
+      return false;
+    };
+    if (key < 0 || keyRow < 0 || keyRow >= occ.height) {
+      if (tryRange(0, occ.width)) return true;
+    } else {
+      const int need = shape.requiredRun[key], start = shape.solidStart[key];
+      for (const glm::ivec2& run : page.freeRuns[keyRow]) {
+        // Runs at the page's sides extend past it by the padding.
+        const int lo = run.x == 0 ? -padding : run.x;
+        const int hi = run.y == occ.width ? occ.width + padding : run.y;
+        if (hi - lo >= need && tryRange(lo + padding - start, hi + padding - start - need))
+          return true;
+      }
+    }
+    ++y;
   }
   return false;
 }
 
-void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at) {
+// The lowest row where a grown k x k square could go, searched from the last answer on.
+int probeFloor(Page& page, int probe, const std::vector<Shape>& probeShapes, int padding) {
+  glm::ivec2 at;
+  int& floor = page.probeFloor[probe];
+  if (floor >= page.occupied.height) return floor;
+  floor = findPosition(page, probeShapes[static_cast<std::size_t>(probe)], padding, floor, at)
+              ? at.y
+              : page.occupied.height;
+  return floor;
+}
+
+void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
   for (int y = 0; y < footprint.height; ++y) {
     for (int x = 0; x < footprint.width; ++x)
       if (footprint.get(x, y)) {
         page.occupied.set(at.x + x, at.y + y);
         --page.freeCells;
       }
-    page.longestFreeRun[at.y + y] = longestFreeRun(page.occupied, at.y + y);
+    const int width = page.occupied.width;
+    std::vector<glm::ivec2>& runs = page.freeRuns[at.y + y];
+    runs.clear();
+    int longest = 0;
+    for (int a = nextBit(page.occupied, at.y + y, 0, false); a < width;) {
+      const int b = nextBit(page.occupied, at.y + y, a, true);
+      runs.emplace_back(a, b);
+      longest = std::max(longest, b - a + (a == 0 ? padding : 0) + (b == width ? padding : 0));
+      if (b >= width) break;
+      a = nextBit(page.occupied, at.y + y, b, false);
+    }
+    page.longestFreeRun[at.y + y] = longest;
   }
 }
 
@@ -344,10 +432,17 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
   std::vector<Shape> shapes[2];
   for (int r = 0; r < (options.rotate ? 2 : 1); ++r) shapes[r].resize(all.size());
   std::vector<Bitmap> footprints(all.size());
+  std::vector<std::uint8_t> symmetric(all.size(), 0);
   for (std::size_t i = 0; i < all.size(); ++i) {
     footprints[i] = footprintOf(all[i]);
     shapes[0][i] = makeShape(footprints[i], options.padding);
-    if (options.rotate) shapes[1][i] = makeShape(rotated(footprints[i]), options.padding);
+    if (options.rotate) {
+      const Bitmap turned = rotated(footprints[i]);
+      // A footprint that a quarter turn leaves unchanged has nothing to gain from it.
+      if (turned.width == footprints[i].width && turned.bits == footprints[i].bits)
+        symmetric[i] = 1;
+      shapes[1][i] = makeShape(turned, options.padding);
+    }
   }
   std::vector<std::uint32_t> order(all.size());
   std::iota(order.begin(), order.end(), 0u);
@@ -357,6 +452,14 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
   };
   std::stable_sort(order.begin(), order.end(),
                    [&](std::uint32_t a, std::uint32_t b) { return sizeKey(a) > sizeKey(b); });
+
+  std::vector<Shape> probeShapes;
+  for (int k : kProbe) {
+    Bitmap square(k, k);
+    for (int y = 0; y < k; ++y)
+      for (int x = 0; x < k; ++x) square.set(x, y);
+    probeShapes.push_back(makeShape(square, options.padding));
+  }
 
   // Charts with the same footprint resume where the previous one was placed.
   std::vector<std::uint64_t> shapeKey(all.size());
@@ -377,15 +480,23 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
         if (p == pages.size()) {
           if (!growPages && !pages.empty()) return false;
           if (static_cast<int>(pages.size()) >= options.maxPages) return false;
-          pages.push_back(emptyPage(w, h));
+          pages.push_back(emptyPage(w, h, options.padding));
         }
         // Prefer the orientation that lands lower, then further left.
         glm::ivec2 best(0);
         int bestRotation = -1;
-        for (int r = 0; r < (options.rotate ? 2 : 1); ++r) {
+        for (int r = 0; r < (options.rotate && !symmetric[i] ? 2 : 1); ++r) {
           glm::ivec2 at;
-          const int fromRow =
+          int fromRow =
               hint != resume.end() && static_cast<int>(p) == firstPage ? hint->second.second : 0;
+          // A square inside the shape must fit where the shape goes.
+          const Shape& shape = shapes[r][i];
+          for (int k = kProbes - 1; k >= 0; --k)
+            if (shape.probeRow[k] >= 0) {
+              fromRow = std::max(fromRow, probeFloor(pages[p], k, probeShapes, options.padding) -
+                                              shape.probeRow[k]);
+              break;
+            }
           if (findPosition(pages[p], shapes[r][i], options.padding, fromRow, at) &&
               (bestRotation < 0 || at.y < best.y || (at.y == best.y && at.x < best.x))) {
             best = at;
@@ -397,7 +508,7 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
             return false;  // does not fit an empty page
           continue;
         }
-        occupy(pages[p], shapes[bestRotation][i].footprint, best);
+        occupy(pages[p], shapes[bestRotation][i].footprint, best, options.padding);
         placed[i] = ChartPlacement{static_cast<int>(p), best, bestRotation == 1};
         // Both orientations were searched below `best.y` on this page and found nothing.
         resume[shapeKey[i]] = {static_cast<int>(p), best.y};
