@@ -6,8 +6,8 @@
 #include <iostream>
 #include <map>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include <lightbake/lightbake.h>
 
@@ -82,7 +82,8 @@ int runUnwrap(const UnwrapArgs& a) {
   const fs::path dir(a.outputDir);
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw lightbake::Error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
+  if (ec)
+    throw lightbake::Error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
   const fs::path scenePath = dir / (fs::path(a.input).stem().string() + ".glb");
   lightbake::ExportOptions exportOptions;
   exportOptions.uvs = &atlas.uvs;
@@ -121,8 +122,8 @@ int main(int argc, char** argv) {
   convert->add_option("-o,--output", convertOut, "output .glb or .gltf")->required();
 
   UnwrapArgs unwrapArgs;
-  CLI::App* unwrap = app.add_subcommand(
-      "unwrap", "Make light-map UVs (TEXCOORD_1) and pack them into pages");
+  CLI::App* unwrap =
+      app.add_subcommand("unwrap", "Make light-map UVs (TEXCOORD_1) and pack them into pages");
   unwrap->add_option("FILE", unwrapArgs.input, "scene (.gltf, .glb, .obj)")->required();
   unwrap->add_option("-o,--output", unwrapArgs.outputDir, "output folder")->required();
   addUnwrapOptions(unwrap, unwrapArgs);

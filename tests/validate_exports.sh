@@ -11,6 +11,10 @@ rm -rf "$out"
 mkdir -p "$out"
 "$lightbake" convert "$src/examples/cornell_box.gltf" -o "$out/cornell_box.glb"
 "$lightbake" convert "$src/examples/cornell_box.gltf" -o "$out/cornell_box.gltf"
+for mode in axis charts; do
+  "$lightbake" unwrap "$src/examples/cornell_box.gltf" -o "$out/unwrap_$mode" --unwrap "$mode" \
+    --texels-per-unit 64 2>/dev/null
+done
 if [ -n "$samples" ]; then "$samples" "$out"; fi
 files=$(find "$out" -name '*.glb' -o -name '*.gltf' | sort)
 exec "$src/tests/run_validator.sh" "$build" $files

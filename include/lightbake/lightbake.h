@@ -3,7 +3,7 @@
 
 #include <lightbake/error.h>
 #include <lightbake/io.h>
-#include <lightbake/scene.h>
 #include <lightbake/pack.h>
 #include <lightbake/report.h>
+#include <lightbake/scene.h>
 #include <lightbake/unwrap.h>

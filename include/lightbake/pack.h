@@ -11,11 +11,11 @@
 namespace lightbake {
 
 struct PackOptions {
-  int maxSize = 2048;   // largest page side, texels
-  bool pow2 = true;     // page sides are powers of two
-  int padding = 2;      // empty texels between the conservative footprints of two charts
-  int maxPages = 16;    // more pages than this is an error that names a density that would fit
-  bool rotate = true;   // try charts turned by 90 degrees
+  int maxSize = 2048;  // largest page side, texels
+  bool pow2 = true;    // page sides are powers of two
+  int padding = 2;     // empty texels between the conservative footprints of two charts
+  int maxPages = 16;   // more pages than this is an error that names a density that would fit
+  bool rotate = true;  // try charts turned by 90 degrees
 };
 
 struct PageSize {
@@ -44,18 +44,18 @@ struct Atlas {
 // bounding rectangle). Throws Error when more than options.maxPages pages would be needed.
 Atlas pack(const Scene& scene, Charts charts, const PackOptions& options = {});
 
-
 // The figures the project tracks for an atlas, measured on the final UVs (not taken from the
 // packer's own bookkeeping).
 struct AtlasStats {
   std::size_t charts = 0, pages = 0;
   long long pageTexels = 0;
-  double utilization = 0.0;     // chart UV area / page area
-  double densityMean = 0.0;     // texels per metre (at texelScale 1), area-weighted
-  double densityCV = 0.0;       // coefficient of variation of the density, area-weighted
-  double stretchMean = 0.0;     // sigma_max / sigma_min, area-weighted
+  double utilization = 0.0;  // chart UV area / page area
+  double densityMean = 0.0;  // texels per metre (at texelScale 1), area-weighted
+  double densityCV = 0.0;    // coefficient of variation of the density, area-weighted
+  double stretchMean = 0.0;  // sigma_max / sigma_min, area-weighted
   double stretchMax = 0.0;
-  double seamLengthRatio = 0.0;  // length of interior edges that are chart borders / all interior edges
+  double seamLengthRatio =
+      0.0;  // length of interior edges that are chart borders / all interior edges
   long long overlappingTexels = 0;  // texels covered by two charts
   long long paddingViolations = 0;  // texels of a chart within the padding of another chart
   long long uvsOutside = 0;         // corner UVs outside [0,1]

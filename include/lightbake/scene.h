@@ -22,8 +22,8 @@ struct Image {
 enum class WrapMode { Repeat, ClampToEdge, MirroredRepeat };
 
 struct TextureRef {
-  int image = -1;     // index into Scene::images; -1 means no texture
-  int texCoord = 0;   // which TEXCOORD_n set samples it (only 0 is imported)
+  int image = -1;    // index into Scene::images; -1 means no texture
+  int texCoord = 0;  // which TEXCOORD_n set samples it (only 0 is imported)
   WrapMode wrapS = WrapMode::Repeat;
   WrapMode wrapT = WrapMode::Repeat;
 };
@@ -54,14 +54,14 @@ enum class LightType { Point, Spot, Directional };
 struct Light {
   std::string name;
   LightType type = LightType::Point;
-  glm::vec3 color{1.0f};                 // linear
-  float intensity = 1.0f;                // candela (point, spot) or lux (directional)
-  float rangeMetres = 0.0f;              // 0: infinite
-  float innerConeAngle = 0.0f;           // radians, spot only
-  float outerConeAngle = 0.7853981634f;  // radians, spot only (pi/4 by default)
-  glm::vec3 position{0.0f};              // world space (point, spot)
+  glm::vec3 color{1.0f};                   // linear
+  float intensity = 1.0f;                  // candela (point, spot) or lux (directional)
+  float rangeMetres = 0.0f;                // 0: infinite
+  float innerConeAngle = 0.0f;             // radians, spot only
+  float outerConeAngle = 0.7853981634f;    // radians, spot only (pi/4 by default)
+  glm::vec3 position{0.0f};                // world space (point, spot)
   glm::vec3 direction{0.0f, 0.0f, -1.0f};  // world space, unit: where the light points
-  float radiusMetres = 0.0f;  // soft-shadow source size, from extras.lightbake.radius
+  float radiusMetres = 0.0f;               // soft-shadow source size, from extras.lightbake.radius
   int sourceNode = -1;
 };
 
@@ -71,8 +71,8 @@ struct Camera {
   float yfovRadians = 0.8f;
   float aspectRatio = 0.0f;  // 0: unspecified, use the image's
   float znear = 0.01f;
-  float zfar = 0.0f;  // 0: infinite
-  float xmag = 1.0f, ymag = 1.0f;  // orthographic half extents
+  float zfar = 0.0f;                // 0: infinite
+  float xmag = 1.0f, ymag = 1.0f;   // orthographic half extents
   glm::mat4 worldFromCamera{1.0f};  // the camera looks down its local -Z, +Y up
   int sourceNode = -1;
 };
@@ -93,14 +93,14 @@ struct PrimitiveInstance {
 };
 
 struct ImportStats {
-  std::uint32_t sourceTriangles = 0;       // triangles read (strips and fans converted)
+  std::uint32_t sourceTriangles = 0;  // triangles read (strips and fans converted)
   // Degenerate triangles are kept for export and left out of later stages: zero area, or
   // collinear up to float rounding (a height below 1e-6 of their distance from the origin).
   std::uint32_t degenerateTriangles = 0;
   std::uint32_t zeroAreaTriangles = 0;  // of those, exactly zero area in the file
-  std::uint32_t repairedNormals = 0;       // zero or NaN normals in the file, replaced by face normals
-  std::uint32_t repairedTexcoords = 0;     // NaN/Inf texture coordinates replaced by 0
-  std::uint32_t ignoredPrimitives = 0;     // points and lines
+  std::uint32_t repairedNormals = 0;    // zero or NaN normals in the file, replaced by face normals
+  std::uint32_t repairedTexcoords = 0;  // NaN/Inf texture coordinates replaced by 0
+  std::uint32_t ignoredPrimitives = 0;  // points and lines
 };
 
 class SourceDocument;  // the parsed source file, kept opaque; see io.h
@@ -116,9 +116,9 @@ struct Scene {
 
   // Per triangle.
   std::vector<glm::uvec3> triangles;  // indices into the vertex arrays, counter-clockwise front
-  std::vector<std::uint32_t> triangleMaterial;  // index into materials
-  std::vector<std::uint32_t> triangleSurface;   // surface (polygon) ID, dense from 0
-  std::vector<std::uint32_t> triangleInstance;  // index into instances
+  std::vector<std::uint32_t> triangleMaterial;   // index into materials
+  std::vector<std::uint32_t> triangleSurface;    // surface (polygon) ID, dense from 0
+  std::vector<std::uint32_t> triangleInstance;   // index into instances
   std::vector<std::uint8_t> triangleDegenerate;  // 1: zero area, skip in later stages
 
   std::vector<Material> materials;

@@ -89,8 +89,8 @@ void writeFilesAtomic(const std::vector<PendingFile>& files) {
     fs::rename(temporaries[i], files[i].path, ec);
     if (ec) {
       removeTemporaries();
-      throw Error(fmt::format("{}: cannot rename into place: {}", files[i].path.string(),
-                              ec.message()));
+      throw Error(
+          fmt::format("{}: cannot rename into place: {}", files[i].path.string(), ec.message()));
     }
   }
 }

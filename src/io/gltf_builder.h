@@ -28,8 +28,8 @@ class GltfBufferWriter {
 
   int addAccessor(int view, int componentType, std::size_t count, const char* type,
                   bool normalized = false) {
-    nlohmann::json a = {{"bufferView", view}, {"componentType", componentType}, {"count", count},
-                        {"type", type}};
+    nlohmann::json a = {
+        {"bufferView", view}, {"componentType", componentType}, {"count", count}, {"type", type}};
     if (normalized) a["normalized"] = true;
     return append("accessors", std::move(a));
   }

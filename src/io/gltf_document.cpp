@@ -10,15 +10,49 @@ namespace lightbake {
 
 namespace {
 
-constexpr std::uint32_t kGlbMagic = 0x46546C67;      // "glTF"
-constexpr std::uint32_t kChunkJson = 0x4E4F534A;     // "JSON"
-constexpr std::uint32_t kChunkBin = 0x004E4942;      // "BIN\0"
+constexpr std::uint32_t kGlbMagic = 0x46546C67;   // "glTF"
+constexpr std::uint32_t kChunkJson = 0x4E4F534A;  // "JSON"
+constexpr std::uint32_t kChunkBin = 0x004E4942;   // "BIN\0"
 constexpr int kMaxJsonDepth = 512;
 
 std::uint32_t readU32(const std::uint8_t* p) {
   std::uint32_t v;
   std::memcpy(&v, p, 4);
   return v;  // glb is little-endian, as is every platform we build for
+}
+
+// A data URI must carry base64 (what glTF uses); for a buffer, the decoded size must cover the
+// declared byteLength. Checked here so that the message names the element and stays short.
+void checkDataUri(const std::string& uri, const nlohmann::json& item, const std::string& file,
+                  const std::string& element, bool isBuffer) {
+  const std::size_t comma = uri.find(',');
+  if (comma == std::string::npos)
+    throw Error(fmt::format("{}: {}.uri is a malformed data URI (no comma)", file, element));
+  const std::string header = uri.substr(0, comma);
+  if (header.size() < 7 || header.compare(header.size() - 7, 7, ";base64") != 0)
+    throw Error(fmt::format("{}: {}.uri is a data URI without base64 encoding", file, element));
+  std::size_t length = 0, padding = 0;
+  for (std::size_t k = comma + 1; k < uri.size(); ++k) {
+    const char c = uri[k];
+    const bool base64 = std::isalnum(static_cast<unsigned char>(c)) || c == '+' || c == '/';
+    if (c == '=') {
+      ++padding;
+      continue;
+    }
+    if (!base64 || padding > 0)
+      throw Error(fmt::format("{}: {}.uri has malformed base64 at character {}", file, element,
+                              k - comma - 1));
+    ++length;
+  }
+  if (padding > 2 || (length + padding) % 4 == 1)
+    throw Error(fmt::format("{}: {}.uri has malformed base64 (bad length)", file, element));
+  const std::size_t decoded = length * 3 / 4;
+  if (isBuffer) {
+    const auto declared = item.value("byteLength", static_cast<std::uint64_t>(0));
+    if (decoded < declared)
+      throw Error(fmt::format("{}: {} is too short: byteLength {} but its data URI holds {} bytes",
+                              file, element, declared, decoded));
+  }
 }
 
 }  // namespace
@@ -28,7 +62,8 @@ bool looksLikeGlb(const std::vector<std::uint8_t>& bytes) {
 }
 
 GlbParts parseGlb(const std::vector<std::uint8_t>& bytes, const std::string& file) {
-  if (bytes.size() < 20) throw Error(fmt::format("{}: truncated .glb: {} bytes", file, bytes.size()));
+  if (bytes.size() < 20)
+    throw Error(fmt::format("{}: truncated .glb: {} bytes", file, bytes.size()));
   if (readU32(bytes.data()) != kGlbMagic) throw Error(fmt::format("{}: not a .glb file", file));
   const std::uint32_t version = readU32(bytes.data() + 4);
   if (version != 2)
@@ -52,8 +87,8 @@ GlbParts parseGlb(const std::vector<std::uint8_t>& bytes, const std::string& fil
     if (chunk == 0) {
       if (chunkType != kChunkJson)
         throw Error(fmt::format("{}: .glb's first chunk is not JSON", file));
-      parts.json = std::string_view(reinterpret_cast<const char*>(bytes.data() + offset),
-                                    chunkLength);
+      parts.json =
+          std::string_view(reinterpret_cast<const char*>(bytes.data() + offset), chunkLength);
       haveJson = true;
     } else if (chunk == 1 && chunkType == kChunkBin) {
       parts.bin = bytes.data() + offset;
@@ -72,8 +107,10 @@ nlohmann::json parseJsonText(std::string_view text, const std::string& file) {
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (inString) {
-      if (c == '\\') ++i;
-      else if (c == '"') inString = false;
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        inString = false;
     } else if (c == '"') {
       inString = true;
     } else if (c == '{' || c == '[') {
@@ -159,15 +196,14 @@ void checkDocumentHeader(const nlohmann::json& doc, const std::string& file) {
         throw Error(fmt::format("{}: {}[{}].uri is not a string", file, kind, i));
       const std::string u = uri->get<std::string>();
       if (u.rfind("data:", 0) == 0) {
-        if (u.find(',') == std::string::npos)
-          throw Error(fmt::format("{}: {}[{}].uri is a malformed data URI (no comma)", file, kind,
-                                  i));
+        checkDataUri(u, item, file, fmt::format("{}[{}]", kind, i), std::string(kind) == "buffers");
         continue;
       }
       if (!isSafeRelativeUri(u))
-        throw Error(fmt::format("{}: {}[{}].uri \"{}\" is absolute or points outside the model's "
-                                "folder; refused",
-                                file, kind, i, u));
+        throw Error(
+            fmt::format("{}: {}[{}].uri \"{}\" is absolute or points outside the model's "
+                        "folder; refused",
+                        file, kind, i, u));
     }
   }
 }

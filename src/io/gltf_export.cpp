@@ -111,7 +111,8 @@ class RawAccessor {
     if (buffer >= src_.buffers.size()) fail("refers to a buffer that does not exist");
     const std::size_t viewOffset = v.value("byteOffset", 0ull);
     const std::size_t viewLength = v.value("byteLength", 0ull);
-    const std::size_t s = stride && v.value("byteStride", 0ull) ? v.value("byteStride", 0ull) : elementSize;
+    const std::size_t s =
+        stride && v.value("byteStride", 0ull) ? v.value("byteStride", 0ull) : elementSize;
     if (stride) *stride = s;
     const auto& data = src_.buffers[buffer];
     if (viewOffset > data.size() || viewLength > data.size() - viewOffset)
@@ -179,7 +180,10 @@ struct PagedPrimitive {
 class Exporter {
  public:
   Exporter(const Scene& scene, const ExportOptions& options)
-      : scene_(scene), src_(*scene.source), options_(options), doc_(src_.json),
+      : scene_(scene),
+        src_(*scene.source),
+        options_(options),
+        doc_(src_.json),
         writer_(doc_, bin_) {}
 
   std::vector<PendingFile> run(const fs::path& path, bool binary) {
@@ -247,12 +251,12 @@ class Exporter {
     for (std::uint32_t i = 0; i < scene_.instances.size(); ++i) {
       const PrimitiveInstance& inst = scene_.instances[i];
       const int mesh = targetMesh(inst);
-      const json& original =
-          src_.json["meshes"][static_cast<std::size_t>(inst.mesh)]["primitives"]
-                   [static_cast<std::size_t>(inst.primitive)];
+      const json& original = src_.json["meshes"][static_cast<std::size_t>(inst.mesh)]["primitives"]
+                                      [static_cast<std::size_t>(inst.primitive)];
       replaced[{mesh, inst.primitive}] = primitivesFor(inst, original, uvs);
     }
-    for (auto& [key, primitives] : replaced) pendingSplits_[key.first][key.second] = std::move(primitives);
+    for (auto& [key, primitives] : replaced)
+      pendingSplits_[key.first][key.second] = std::move(primitives);
     for (auto& [mesh, byPrimitive] : pendingSplits_) {
       json& list = doc_["meshes"][static_cast<std::size_t>(mesh)]["primitives"];
       json flat = json::array();
@@ -280,7 +284,7 @@ class Exporter {
   };
 
   std::vector<PagedJson> primitivesFor(const PrimitiveInstance& inst, const json& original,
-                                  const LightmapUVs& uvs) {
+                                       const LightmapUVs& uvs) {
     const std::uint32_t n = inst.sourceVertexCount;
     std::vector<glm::vec2> firstUV(n, glm::vec2(0.0f));
     std::vector<bool> hasUV(n, false);
@@ -354,14 +358,14 @@ class Exporter {
     addLightmapAttribute(base["attributes"], uvAccessor, uv1.size(), writer_);
     if (base.contains("targets"))
       for (json& target : base["targets"])
-        for (auto& [name, accessor] : target.items()) accessor = gather(accessor.get<int>(), sourceOf);
+        for (auto& [name, accessor] : target.items())
+          accessor = gather(accessor.get<int>(), sourceOf);
 
     std::vector<PagedJson> out;
     for (int page : pages) {
       std::vector<std::uint32_t> indices;
       for (const Corner3& t : triangles)
-        if (t.page == page)
-          indices.insert(indices.end(), {t.v[0], t.v[1], t.v[2]});
+        if (t.page == page) indices.insert(indices.end(), {t.v[0], t.v[1], t.v[2]});
       json prim = base;
       prim["indices"] = writer_.addIndices(indices);
       setLightmapPage(prim, page);
@@ -372,7 +376,8 @@ class Exporter {
 
   int gather(int accessorIndex, const std::vector<std::uint32_t>& sourceOf) {
     // Attributes that share an accessor keep sharing it.
-    if (auto cached = gathered_.find(accessorIndex); cached != gathered_.end()) return cached->second;
+    if (auto cached = gathered_.find(accessorIndex); cached != gathered_.end())
+      return cached->second;
     const RawAccessor raw(src_, accessorIndex);
     // Vertex attribute elements must start on 4-byte boundaries.
     const std::size_t stride = (raw.elementSize() + 3) / 4 * 4;
@@ -406,10 +411,11 @@ class Exporter {
     for (int page = 0; page < pageCount; ++page) {
       const auto& png = options_.pagePngs[static_cast<std::size_t>(page)];
       const int view = writer_.addView(png.data(), png.size());
-      const int image = writer_.append(
-          "images", {{"bufferView", view}, {"mimeType", "image/png"},
-                     {"name", fmt::format("lightmap_{}", page)}});
-      textureOfPage.push_back(writer_.append("textures", {{"source", image}, {"sampler", sampler}}));
+      const int image = writer_.append("images", {{"bufferView", view},
+                                                  {"mimeType", "image/png"},
+                                                  {"name", fmt::format("lightmap_{}", page)}});
+      textureOfPage.push_back(
+          writer_.append("textures", {{"source", image}, {"sampler", sampler}}));
     }
     // A material used by primitives that get no light map stays as it was.
     std::set<int> reserved;
@@ -419,14 +425,15 @@ class Exporter {
       for (std::size_t m = 0; m < doc_["meshes"].size(); ++m) {
         const json& prims = doc_["meshes"][m]["primitives"];
         for (std::size_t p = 0; p < prims.size(); ++p)
-          if (!lit.count({static_cast<int>(m), static_cast<int>(p)}) && prims[p].contains("material"))
+          if (!lit.count({static_cast<int>(m), static_cast<int>(p)}) &&
+              prims[p].contains("material"))
             reserved.insert(prims[p]["material"].get<int>());
       }
     std::map<std::pair<int, int>, int> materialFor;  // (source material, page) -> material
     std::set<int> claimed;
     for (const LitPrimitive& l : litPrimitives_) {
-      json& prim =
-          doc_["meshes"][static_cast<std::size_t>(l.mesh)]["primitives"][static_cast<std::size_t>(l.primitive)];
+      json& prim = doc_["meshes"][static_cast<std::size_t>(l.mesh)]["primitives"]
+                       [static_cast<std::size_t>(l.primitive)];
       const int page = l.page;
       if (page < 0 || page >= pageCount)
         throw Error(fmt::format("writeGltf: a triangle is on page {}, but {} light maps were given",
@@ -440,7 +447,8 @@ class Exporter {
         } else {
           json copy = source >= 0 ? src_.json["materials"][static_cast<std::size_t>(source)]
                                   : json{{"name", "lightbake_default"}};
-          if (copy.contains("name")) copy["name"] = fmt::format("{} (lightmap {})", copy["name"].get<std::string>(), page);
+          if (copy.contains("name"))
+            copy["name"] = fmt::format("{} (lightmap {})", copy["name"].get<std::string>(), page);
           material = writer_.append("materials", std::move(copy));
         }
         claimed.insert(material);
@@ -454,7 +462,8 @@ class Exporter {
     }
     json& used = doc_["extensionsUsed"];
     if (!used.is_array()) used = json::array();
-    if (std::find(used.begin(), used.end(), "MOZ_lightmap") == used.end()) used.push_back("MOZ_lightmap");
+    if (std::find(used.begin(), used.end(), "MOZ_lightmap") == used.end())
+      used.push_back("MOZ_lightmap");
   }
 
   std::vector<PendingFile> serialize(const fs::path& path, bool binary) {
@@ -484,7 +493,8 @@ class Exporter {
       for (int i = 0; i < 4; ++i) glb.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
     };
     const std::size_t total = 12 + 8 + text.size() + (bin_.empty() ? 0 : 8 + bin_.size());
-    if (total > 0xFFFFFFFFull) throw Error(fmt::format("{}: too large for a .glb (4 GiB)", path.string()));
+    if (total > 0xFFFFFFFFull)
+      throw Error(fmt::format("{}: too large for a .glb (4 GiB)", path.string()));
     u32(0x46546C67);
     u32(2);
     u32(static_cast<std::uint32_t>(total));
@@ -534,8 +544,8 @@ void writeGltf(const Scene& scene, const fs::path& path, const ExportOptions& op
   }
   std::error_code ec;
   if (!path.parent_path().empty() && !fs::is_directory(path.parent_path(), ec))
-    throw Error(fmt::format("{}: folder {} does not exist", path.string(),
-                            path.parent_path().string()));
+    throw Error(
+        fmt::format("{}: folder {} does not exist", path.string(), path.parent_path().string()));
   Exporter exporter(scene, options);
   writeFilesAtomic(exporter.run(path, ext == ".glb"));
 }

@@ -5,11 +5,12 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <sstream>
 
 #include <fmt/format.h>
+#include <tiny_gltf.h>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
-#include <tiny_gltf.h>
 
 #include <lightbake/error.h>
 
@@ -45,7 +46,9 @@ bool sandboxFileExists(const std::string& file, void* user) {
   return insideSandbox(file, *static_cast<Sandbox*>(user)) && fs::is_regular_file(file, ec);
 }
 
-std::string sandboxExpandPath(const std::string& file, void*) { return file; }
+std::string sandboxExpandPath(const std::string& file, void*) {
+  return file;
+}
 
 bool sandboxReadFile(std::vector<unsigned char>* out, std::string* err, const std::string& file,
                      void* user) {
@@ -224,17 +227,19 @@ class Reader {
                        view.buffer));
     const auto& data = model_.buffers[static_cast<std::size_t>(view.buffer)].data;
     if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset)
-      fail(fmt::format("bufferViews[{}] (offset {}, length {}) runs past the end of buffers[{}] "
-                       "({} bytes)",
-                       viewIndex, view.byteOffset, view.byteLength, view.buffer, data.size()));
+      fail(
+          fmt::format("bufferViews[{}] (offset {}, length {}) runs past the end of buffers[{}] "
+                      "({} bytes)",
+                      viewIndex, view.byteOffset, view.byteLength, view.buffer, data.size()));
     if (count == 0) return data.data() + view.byteOffset;
     // Everything in size_t; the divisions keep the products from overflowing.
     const std::size_t available = view.byteLength;
     if (byteOffset > available || elementSize > available - byteOffset ||
         (count - 1) > (available - byteOffset - elementSize) / stride)
-      fail(fmt::format("{} ({} elements from offset {}) reads past the end of bufferViews[{}] ({} "
-                       "bytes)",
-                       name, count, byteOffset, viewIndex, available));
+      fail(
+          fmt::format("{} ({} elements from offset {}) reads past the end of bufferViews[{}] ({} "
+                      "bytes)",
+                      name, count, byteOffset, viewIndex, available));
     return data.data() + view.byteOffset + byteOffset;
   }
 
@@ -258,9 +263,10 @@ class Reader {
         const std::size_t declared = views[static_cast<std::size_t>(a.bufferView)].byteStride;
         if (declared != 0) {
           if (declared < elementSize || declared > 252 || declared % 4 != 0)
-            fail(fmt::format("{}: bufferViews[{}] has byteStride {}, invalid for {}-byte elements "
-                             "(must be a multiple of 4 from the element size up to 252)",
-                             name, a.bufferView, declared, elementSize));
+            fail(
+                fmt::format("{}: bufferViews[{}] has byteStride {}, invalid for {}-byte elements "
+                            "(must be a multiple of 4 from the element size up to 252)",
+                            name, a.bufferView, declared, elementSize));
           stride = declared;
         }
       }
@@ -344,7 +350,8 @@ bool finite(const glm::mat4& m) {
 
 glm::mat4 localTransform(const tinygltf::Node& node, const Reader& reader, int index) {
   if (!node.matrix.empty()) {
-    if (node.matrix.size() != 16) reader.fail(fmt::format("nodes[{}].matrix needs 16 numbers", index));
+    if (node.matrix.size() != 16)
+      reader.fail(fmt::format("nodes[{}].matrix needs 16 numbers", index));
     glm::mat4 m;
     for (int i = 0; i < 16; ++i) glm::value_ptr(m)[i] = static_cast<float>(node.matrix[i]);
     return m;
@@ -418,8 +425,8 @@ class GltfConverter {
                                index, t.source));
     if (t.sampler >= 0) {
       if (static_cast<std::size_t>(t.sampler) >= model_.samplers.size())
-        reader_.fail(fmt::format("textures[{}].sampler refers to samplers[{}], which does not exist",
-                                 index, t.sampler));
+        reader_.fail(fmt::format(
+            "textures[{}].sampler refers to samplers[{}], which does not exist", index, t.sampler));
       const tinygltf::Sampler& s = model_.samplers[static_cast<std::size_t>(t.sampler)];
       ref.wrapS = wrapMode(s.wrapS);
       ref.wrapT = wrapMode(s.wrapT);
@@ -449,14 +456,18 @@ class GltfConverter {
       out.baseColorTexture = texture(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
                                      where + ".baseColorTexture");
       if (m.emissiveFactor.size() == 3)
-        out.emissiveFactor = glm::vec3(m.emissiveFactor[0], m.emissiveFactor[1], m.emissiveFactor[2]);
+        out.emissiveFactor =
+            glm::vec3(m.emissiveFactor[0], m.emissiveFactor[1], m.emissiveFactor[2]);
       out.emissiveTexture =
           texture(m.emissiveTexture.index, m.emissiveTexture.texCoord, where + ".emissiveTexture");
       const auto strength = m.extensions.find("KHR_materials_emissive_strength");
       if (strength != m.extensions.end())
-        out.emissiveStrength = static_cast<float>(numberOr(strength->second, "emissiveStrength", 1.0));
-      if (m.alphaMode == "MASK") out.alphaMode = AlphaMode::Mask;
-      else if (m.alphaMode == "BLEND") out.alphaMode = AlphaMode::Blend;
+        out.emissiveStrength =
+            static_cast<float>(numberOr(strength->second, "emissiveStrength", 1.0));
+      if (m.alphaMode == "MASK")
+        out.alphaMode = AlphaMode::Mask;
+      else if (m.alphaMode == "BLEND")
+        out.alphaMode = AlphaMode::Blend;
       out.alphaCutoff = static_cast<float>(m.alphaCutoff);
       out.doubleSided = m.doubleSided;
       const glm::vec4 c = out.baseColorFactor;
@@ -471,8 +482,8 @@ class GltfConverter {
   std::uint32_t materialIndex(int gltfMaterial, const std::string& where) {
     if (gltfMaterial >= 0) {
       if (static_cast<std::size_t>(gltfMaterial) >= model_.materials.size())
-        reader_.fail(fmt::format("{} refers to materials[{}], which does not exist", where,
-                                 gltfMaterial));
+        reader_.fail(
+            fmt::format("{} refers to materials[{}], which does not exist", where, gltfMaterial));
       return static_cast<std::uint32_t>(gltfMaterial);
     }
     if (defaultMaterial_ < 0) {
@@ -488,10 +499,14 @@ class GltfConverter {
     for (const tinygltf::Light& l : model_.lights) {
       Light out;
       out.name = l.name;
-      if (l.type == "point") out.type = LightType::Point;
-      else if (l.type == "spot") out.type = LightType::Spot;
-      else if (l.type == "directional") out.type = LightType::Directional;
-      else reader_.fail(fmt::format("light \"{}\" has unknown type \"{}\"", l.name, l.type));
+      if (l.type == "point")
+        out.type = LightType::Point;
+      else if (l.type == "spot")
+        out.type = LightType::Spot;
+      else if (l.type == "directional")
+        out.type = LightType::Directional;
+      else
+        reader_.fail(fmt::format("light \"{}\" has unknown type \"{}\"", l.name, l.type));
       if (l.color.size() == 3) out.color = glm::vec3(l.color[0], l.color[1], l.color[2]);
       out.intensity = static_cast<float>(l.intensity);
       out.rangeMetres = static_cast<float>(l.range);
@@ -531,14 +546,15 @@ class GltfConverter {
     for (std::size_t i = 0; i < n; ++i) {
       for (int c : model_.nodes[i].children) {
         if (c < 0 || static_cast<std::size_t>(c) >= n)
-          reader_.fail(fmt::format("nodes[{}].children refers to nodes[{}], which does not exist",
-                                   i, c));
+          reader_.fail(
+              fmt::format("nodes[{}].children refers to nodes[{}], which does not exist", i, c));
         if (static_cast<std::size_t>(c) == i)
           reader_.fail(fmt::format("nodes[{}] is its own child: a cycle in the node hierarchy", i));
         if (parent[c] >= 0)
-          reader_.fail(fmt::format("nodes[{}] has two parents (nodes[{}] and nodes[{}]); the "
-                                   "hierarchy must be a tree",
-                                   c, parent[c], i));
+          reader_.fail(
+              fmt::format("nodes[{}] has two parents (nodes[{}] and nodes[{}]); the "
+                          "hierarchy must be a tree",
+                          c, parent[c], i));
         parent[c] = static_cast<int>(i);
       }
     }
@@ -588,7 +604,8 @@ class GltfConverter {
         reader_.fail(fmt::format("nodes[{}] extras.lightbake.texelScale must be positive", p.node));
       placeLight(node, p.node, world);
       placeCamera(node, p.node, world);
-      if (node.mesh >= 0) placeMesh(node, p.node, world, texelScale);
+      if (node.mesh >= 0)
+        placeMesh(node, p.node, world, texelScale);
       else if (node.mesh != -1)
         reader_.fail(fmt::format("nodes[{}].mesh refers to meshes[{}], which does not exist",
                                  p.node, node.mesh));
@@ -602,9 +619,10 @@ class GltfConverter {
     if (ext == node.extensions.end()) return;
     const double light = numberOr(ext->second, "light", -1.0);
     if (light < 0 || light >= static_cast<double>(lightTemplates_.size()))
-      reader_.fail(fmt::format("nodes[{}] refers to KHR_lights_punctual light {}, which does not "
-                               "exist",
-                               index, light));
+      reader_.fail(
+          fmt::format("nodes[{}] refers to KHR_lights_punctual light {}, which does not "
+                      "exist",
+                      index, light));
     Light l = lightTemplates_[static_cast<std::size_t>(light)];
     l.position = glm::vec3(world[3]);
     const glm::vec3 dir = glm::mat3(world) * glm::vec3(0, 0, -1);
@@ -616,8 +634,8 @@ class GltfConverter {
   void placeCamera(const tinygltf::Node& node, int index, const glm::mat4& world) {
     if (node.camera < 0) return;
     if (static_cast<std::size_t>(node.camera) >= model_.cameras.size())
-      reader_.fail(fmt::format("nodes[{}].camera refers to cameras[{}], which does not exist", index,
-                               node.camera));
+      reader_.fail(fmt::format("nodes[{}].camera refers to cameras[{}], which does not exist",
+                               index, node.camera));
     const tinygltf::Camera& c = model_.cameras[static_cast<std::size_t>(node.camera)];
     Camera out;
     out.name = c.name.empty() ? node.name : c.name;
@@ -646,7 +664,8 @@ class GltfConverter {
     const tinygltf::Mesh& mesh = model_.meshes[static_cast<std::size_t>(node.mesh)];
     const float meshScale = static_cast<float>(lightbakeExtra(mesh.extras, "texelScale", 1.0));
     if (!(meshScale > 0) || !std::isfinite(meshScale))
-      reader_.fail(fmt::format("meshes[{}] extras.lightbake.texelScale must be positive", node.mesh));
+      reader_.fail(
+          fmt::format("meshes[{}] extras.lightbake.texelScale must be positive", node.mesh));
     if (node.skin >= 0)
       scene_.warnings.push_back(fmt::format(
           "nodes[{}] is skinned; its mesh is baked in its bind pose under the node's transform",
@@ -673,41 +692,48 @@ class GltfConverter {
     const std::size_t n = pos.size() / 3;
     for (std::size_t i = 0; i < pos.size(); ++i)
       if (!std::isfinite(pos[i]))
-        reader_.fail(fmt::format("{}: accessors[{}] (POSITION) has a NaN or infinite value at vertex "
-                                 "{}",
-                                 where, posIt->second, i / 3));
+        reader_.fail(
+            fmt::format("{}: accessors[{}] (POSITION) has a NaN or infinite value at vertex "
+                        "{}",
+                        where, posIt->second, i / 3));
     std::vector<float> nor, uv, uv1;
     if (auto it = prim.attributes.find("NORMAL"); it != prim.attributes.end()) {
       nor = reader_.floats(it->second, 3, where + ".attributes.NORMAL");
       if (nor.size() != pos.size())
-        reader_.fail(fmt::format("{}: NORMAL has {} elements, POSITION {}", where, nor.size() / 3, n));
+        reader_.fail(
+            fmt::format("{}: NORMAL has {} elements, POSITION {}", where, nor.size() / 3, n));
     }
     if (auto it = prim.attributes.find("TEXCOORD_0"); it != prim.attributes.end()) {
       uv = reader_.floats(it->second, 2, where + ".attributes.TEXCOORD_0");
       if (uv.size() / 2 != n)
-        reader_.fail(fmt::format("{}: TEXCOORD_0 has {} elements, POSITION {}", where, uv.size() / 2, n));
+        reader_.fail(
+            fmt::format("{}: TEXCOORD_0 has {} elements, POSITION {}", where, uv.size() / 2, n));
     }
     if (auto it = prim.attributes.find("TEXCOORD_1"); it != prim.attributes.end()) {
       uv1 = reader_.floats(it->second, 2, where + ".attributes.TEXCOORD_1");
       if (uv1.size() / 2 != n)
-        reader_.fail(fmt::format("{}: TEXCOORD_1 has {} elements, POSITION {}", where, uv1.size() / 2, n));
+        reader_.fail(
+            fmt::format("{}: TEXCOORD_1 has {} elements, POSITION {}", where, uv1.size() / 2, n));
     } else {
       everyPrimitiveHasUV1_ = false;
     }
     // Validate everything that refers elsewhere even if we do not read it, so a dangling index
     // is caught here rather than by whoever reads the exported file.
-    for (const auto& [name, accessor] : prim.attributes) reader_.accessor(accessor, where + "." + name);
+    for (const auto& [name, accessor] : prim.attributes)
+      reader_.accessor(accessor, where + "." + name);
     for (const auto& target : prim.targets)
-      for (const auto& [name, accessor] : target) reader_.accessor(accessor, where + ".targets." + name);
+      for (const auto& [name, accessor] : target)
+        reader_.accessor(accessor, where + ".targets." + name);
 
     std::vector<std::uint32_t> idx;
     if (prim.indices >= 0) {
       idx = reader_.indices(prim.indices, where + ".indices");
       for (std::size_t i = 0; i < idx.size(); ++i)
         if (idx[i] >= n)
-          reader_.fail(fmt::format("{}: index {} (at position {} of accessors[{}]) is out of range: "
-                                   "POSITION has {} vertices",
-                                   where, idx[i], i, prim.indices, n));
+          reader_.fail(
+              fmt::format("{}: index {} (at position {} of accessors[{}]) is out of range: "
+                          "POSITION has {} vertices",
+                          where, idx[i], i, prim.indices, n));
     } else if (prim.indices != -1) {
       reader_.accessor(prim.indices, where + ".indices");
     } else {
@@ -719,16 +745,18 @@ class GltfConverter {
     // Triangle list in source winding.
     std::vector<glm::uvec3> tris;
     if (mode == TINYGLTF_MODE_TRIANGLES) {
-      for (std::size_t i = 0; i + 2 < idx.size(); i += 3) tris.emplace_back(idx[i], idx[i + 1], idx[i + 2]);
+      for (std::size_t i = 0; i + 2 < idx.size(); i += 3)
+        tris.emplace_back(idx[i], idx[i + 1], idx[i + 2]);
       if (idx.size() % 3 != 0)
-        scene_.warnings.push_back(
-            fmt::format("{}: {} indices is not a multiple of 3; the rest is ignored", where, idx.size()));
+        scene_.warnings.push_back(fmt::format(
+            "{}: {} indices is not a multiple of 3; the rest is ignored", where, idx.size()));
     } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
       for (std::size_t i = 0; i + 2 < idx.size(); ++i)
         tris.push_back(i % 2 == 0 ? glm::uvec3(idx[i], idx[i + 1], idx[i + 2])
                                   : glm::uvec3(idx[i + 1], idx[i], idx[i + 2]));
     } else {  // fan
-      for (std::size_t i = 1; i + 1 < idx.size(); ++i) tris.emplace_back(idx[0], idx[i], idx[i + 1]);
+      for (std::size_t i = 1; i + 1 < idx.size(); ++i)
+        tris.emplace_back(idx[0], idx[i], idx[i + 1]);
     }
     if (tris.empty()) return;
 
@@ -858,29 +886,37 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
                                     static_cast<unsigned int>(jsonText.size()), baseDir);
   }
   if (!ok) {
-    while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
-    throw Error(fmt::format("{}: {}", file, err.empty() ? "cannot be read as glTF" : err));
+    // tinygltf's messages can quote whole data URIs; keep each line short.
+    std::string message, line;
+    std::istringstream lines(err);
+    while (std::getline(lines, line)) {
+      if (line.empty()) continue;
+      if (line.size() > 200) line = line.substr(0, 200) + "...";
+      message += (message.empty() ? "" : "; ") + line;
+    }
+    throw Error(fmt::format("{}: {}", file, message.empty() ? "cannot be read as glTF" : message));
   }
   // tinygltf takes a buffer's data URI or file as given; the declared byteLength is the contract.
   for (std::size_t i = 0; i < model.buffers.size(); ++i) {
     const auto& declared = document->json["buffers"][i];
     const auto length = declared.value("byteLength", static_cast<std::uint64_t>(0));
     if (model.buffers[i].data.size() < length)
-      throw Error(fmt::format("{}: buffers[{}] is too short: byteLength {} but only {} bytes of data",
-                              file, i, length, model.buffers[i].data.size()));
+      throw Error(
+          fmt::format("{}: buffers[{}] is too short: byteLength {} but only {} bytes of data", file,
+                      i, length, model.buffers[i].data.size()));
   }
   scene.images.resize(model.images.size());
   document->imageBytes.resize(model.images.size());
   for (std::size_t i = 0; i < model.images.size(); ++i) {
     Image& image = scene.images[i];
-    image.name = model.images[i].uri.rfind("data:", 0) == 0 || model.images[i].uri.empty()
-                     ? (model.images[i].name.empty() ? fmt::format("images[{}]", i)
-                                                     : model.images[i].name)
-                     : model.images[i].uri;
+    image.name =
+        model.images[i].uri.rfind("data:", 0) == 0 || model.images[i].uri.empty()
+            ? (model.images[i].name.empty() ? fmt::format("images[{}]", i) : model.images[i].name)
+            : model.images[i].uri;
     if (image.width <= 0 && document->imageBytes[i].empty())
-      scene.warnings.push_back(fmt::format(
-          "images[{}] ('{}') is missing; materials using it fall back to their factors", i,
-          image.name));
+      scene.warnings.push_back(
+          fmt::format("images[{}] ('{}') is missing; materials using it fall back to their factors",
+                      i, image.name));
   }
   for (const std::string& failure : imageFailures)
     scene.warnings.push_back(failure + "; materials using it fall back to their factors");

@@ -52,15 +52,16 @@ nlohmann::json summary(const Scene& scene) {
   for (std::size_t m = 0; m < scene.materials.size(); ++m) {
     const Material& mat = scene.materials[m];
     const glm::vec3 e = mat.emission();
-    j["materials"].push_back({{"name", mat.name},
-                              {"triangles", trianglesPerMaterial[static_cast<std::uint32_t>(m)]},
-                              {"baseColor", {mat.baseColorFactor.r, mat.baseColorFactor.g,
-                                             mat.baseColorFactor.b, mat.baseColorFactor.a}},
-                              {"baseColorTexture", mat.baseColorTexture.image >= 0
-                                                       ? scene.images[mat.baseColorTexture.image].name
-                                                       : ""},
-                              {"emission", {e.r, e.g, e.b}},
-                              {"doubleSided", mat.doubleSided}});
+    j["materials"].push_back(
+        {{"name", mat.name},
+         {"triangles", trianglesPerMaterial[static_cast<std::uint32_t>(m)]},
+         {"baseColor",
+          {mat.baseColorFactor.r, mat.baseColorFactor.g, mat.baseColorFactor.b,
+           mat.baseColorFactor.a}},
+         {"baseColorTexture",
+          mat.baseColorTexture.image >= 0 ? scene.images[mat.baseColorTexture.image].name : ""},
+         {"emission", {e.r, e.g, e.b}},
+         {"doubleSided", mat.doubleSided}});
   }
   j["lights"] = nlohmann::json::array();
   for (const Light& l : scene.lights)
@@ -80,7 +81,9 @@ nlohmann::json summary(const Scene& scene) {
 
 }  // namespace
 
-std::string describeSceneJson(const Scene& scene) { return summary(scene).dump(2) + "\n"; }
+std::string describeSceneJson(const Scene& scene) {
+  return summary(scene).dump(2) + "\n";
+}
 
 std::string describeScene(const Scene& scene) {
   const nlohmann::json j = summary(scene);
@@ -104,9 +107,9 @@ std::string describeScene(const Scene& scene) {
   for (const auto& m : j["materials"]) {
     const auto& c = m["baseColor"];
     const auto& e = m["emission"];
-    out += fmt::format("    {:<20} {:>7} tris  base ({:.3g}, {:.3g}, {:.3g})", m["name"].get<std::string>(),
-                       m["triangles"].get<unsigned>(), c[0].get<double>(), c[1].get<double>(),
-                       c[2].get<double>());
+    out += fmt::format("    {:<20} {:>7} tris  base ({:.3g}, {:.3g}, {:.3g})",
+                       m["name"].get<std::string>(), m["triangles"].get<unsigned>(),
+                       c[0].get<double>(), c[1].get<double>(), c[2].get<double>());
     if (e[0].get<double>() + e[1].get<double>() + e[2].get<double>() > 0)
       out += fmt::format("  emits ({:.3g}, {:.3g}, {:.3g})", e[0].get<double>(), e[1].get<double>(),
                          e[2].get<double>());

@@ -48,9 +48,10 @@ void prescanObj(const fs::path& path) {
       std::string name;
       while (names >> name)
         if (!isSafeRelativeUri(name))
-          throw Error(fmt::format("{}: line {}: mtllib \"{}\" is absolute or points outside the "
-                                  "model's folder; refused",
-                                  path.string(), lineNo, name));
+          throw Error(
+              fmt::format("{}: line {}: mtllib \"{}\" is absolute or points outside the "
+                          "model's folder; refused",
+                          path.string(), lineNo, name));
     }
   }
 }
@@ -65,8 +66,8 @@ std::vector<glm::uvec3> triangulate(const std::vector<glm::vec3>& p) {
   glm::dvec3 normal(0.0);
   for (std::size_t i = 0; i < n; ++i) {
     const glm::dvec3 a(p[i]), b(p[(i + 1) % n]);
-    normal += glm::dvec3((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x),
-                         (a.x - b.x) * (a.y + b.y));
+    normal +=
+        glm::dvec3((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y));
   }
   const glm::dvec3 an = glm::abs(normal);
   const int drop = an.x >= an.y && an.x >= an.z ? 0 : (an.y >= an.z ? 1 : 2);
@@ -240,24 +241,27 @@ Scene importObj(const fs::path& path) {
         for (std::size_t k = faceStart[f]; k < faceStart[f + 1]; ++k) {
           const tinyobj::index_t idx = mesh.indices[k];
           if (idx.vertex_index < 0 || static_cast<std::size_t>(idx.vertex_index) >= positionCount)
-            throw Error(fmt::format("{}: group \"{}\" face {} refers to vertex {}, but the file has "
-                                    "{} vertices",
-                                    file, shapes[s].name, f + 1, idx.vertex_index + 1,
-                                    positionCount));
+            throw Error(
+                fmt::format("{}: group \"{}\" face {} refers to vertex {}, but the file has "
+                            "{} vertices",
+                            file, shapes[s].name, f + 1, idx.vertex_index + 1, positionCount));
           if (idx.normal_index >= 0 && static_cast<std::size_t>(idx.normal_index) >= normalCount)
-            throw Error(fmt::format("{}: group \"{}\" face {} refers to normal {}, but the file has "
-                                    "{} normals",
-                                    file, shapes[s].name, f + 1, idx.normal_index + 1, normalCount));
+            throw Error(
+                fmt::format("{}: group \"{}\" face {} refers to normal {}, but the file has "
+                            "{} normals",
+                            file, shapes[s].name, f + 1, idx.normal_index + 1, normalCount));
           if (idx.texcoord_index >= 0 &&
               static_cast<std::size_t>(idx.texcoord_index) >= texcoordCount)
-            throw Error(fmt::format("{}: group \"{}\" face {} refers to texture coordinate {}, but "
-                                    "the file has {}",
-                                    file, shapes[s].name, f + 1, idx.texcoord_index + 1,
-                                    texcoordCount));
+            throw Error(
+                fmt::format("{}: group \"{}\" face {} refers to texture coordinate {}, but "
+                            "the file has {}",
+                            file, shapes[s].name, f + 1, idx.texcoord_index + 1, texcoordCount));
           // Without a normal the face is flat-shaded, so its corners are not shared with others.
           const std::size_t owner = idx.normal_index < 0 ? f + 1 : 0;
-          const auto key = std::make_tuple(idx.vertex_index, idx.texcoord_index, idx.normal_index, owner);
-          auto [it, inserted] = vertexOf.emplace(key, static_cast<std::uint32_t>(scene.positions.size()));
+          const auto key =
+              std::make_tuple(idx.vertex_index, idx.texcoord_index, idx.normal_index, owner);
+          auto [it, inserted] =
+              vertexOf.emplace(key, static_cast<std::uint32_t>(scene.positions.size()));
           const std::size_t v = static_cast<std::size_t>(idx.vertex_index);
           const glm::vec3 position(attrib.vertices[3 * v], attrib.vertices[3 * v + 1],
                                    attrib.vertices[3 * v + 2]);
@@ -269,8 +273,10 @@ Scene importObj(const fs::path& path) {
               const glm::vec3 raw(attrib.normals[3 * ni], attrib.normals[3 * ni + 1],
                                   attrib.normals[3 * ni + 2]);
               const float len = glm::length(raw);
-              if (std::isfinite(len) && len > 0) normal = raw / len;
-              else ++scene.stats.repairedNormals;
+              if (std::isfinite(len) && len > 0)
+                normal = raw / len;
+              else
+                ++scene.stats.repairedNormals;
             }
             scene.normals.push_back(normal);
             glm::vec2 uv(0.0f);

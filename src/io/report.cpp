@@ -17,9 +17,11 @@ std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const Atlas
   j["degenerateTriangles"] = stats.degenerateTriangles;
   j["charts"] = stats.charts;
   j["pages"] = nlohmann::json::array();
-  for (const PageSize& p : atlas.pages) j["pages"].push_back({{"width", p.width}, {"height", p.height}});
+  for (const PageSize& p : atlas.pages)
+    j["pages"].push_back({{"width", p.width}, {"height", p.height}});
   j["utilization"] = stats.utilization;
-  j["density"] = {{"meanTexelsPerUnit", stats.densityMean}, {"coefficientOfVariation", stats.densityCV}};
+  j["density"] = {{"meanTexelsPerUnit", stats.densityMean},
+                  {"coefficientOfVariation", stats.densityCV}};
   j["stretch"] = {{"mean", stats.stretchMean}, {"max", stats.stretchMax}};
   j["seamLengthRatio"] = stats.seamLengthRatio;
   j["overlappingTexels"] = stats.overlappingTexels;

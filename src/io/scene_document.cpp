@@ -35,10 +35,11 @@ std::shared_ptr<SourceDocument> documentFromScene(const Scene& scene,
 
   bool emissiveStrength = false;
   for (const Material& m : scene.materials) {
-    nlohmann::json pbr = {{"baseColorFactor", {m.baseColorFactor.r, m.baseColorFactor.g,
-                                               m.baseColorFactor.b, m.baseColorFactor.a}},
-                          {"metallicFactor", 0.0},
-                          {"roughnessFactor", 1.0}};
+    nlohmann::json pbr = {
+        {"baseColorFactor",
+         {m.baseColorFactor.r, m.baseColorFactor.g, m.baseColorFactor.b, m.baseColorFactor.a}},
+        {"metallicFactor", 0.0},
+        {"roughnessFactor", 1.0}};
     const auto textureOf = [&](const TextureRef& t) {
       return t.image >= 0 && static_cast<std::size_t>(t.image) < textureOfImage.size()
                  ? textureOfImage[static_cast<std::size_t>(t.image)]

@@ -40,7 +40,8 @@ Scene loadScene(const fs::path& path) {
       if (ext == ".gltf")
         throw Error(fmt::format("{}: bad JSON: a .gltf file must start with '{{'", path.string()));
       if (ext == ".glb")
-        throw Error(fmt::format("{}: not a .glb file: no \"glTF\" magic at the start", path.string()));
+        throw Error(
+            fmt::format("{}: not a .glb file: no \"glTF\" magic at the start", path.string()));
       throw Error(fmt::format("{}: not a glTF (.gltf, .glb) or OBJ file", path.string()));
     }
     scene = importGltf(path, bytes);
@@ -67,8 +68,8 @@ void finishScene(Scene& scene) {
     // resolve at this distance from the origin. Such a triangle covers no texel and has no
     // normal worth the name, so it is degenerate too.
     if (!scene.triangleDegenerate[t]) {
-      const double longest = std::sqrt(std::max(
-          {glm::dot(b - a, b - a), glm::dot(c - a, c - a), glm::dot(c - b, c - b)}));
+      const double longest = std::sqrt(
+          std::max({glm::dot(b - a, b - a), glm::dot(c - a, c - a), glm::dot(c - b, c - b)}));
       const double reach = std::max({longest, glm::length(a), glm::length(b), glm::length(c)});
       if (twiceArea / longest <= 1e-6 * reach) scene.triangleDegenerate[t] = 1;
     }
@@ -105,8 +106,9 @@ void finishScene(Scene& scene) {
     throw Error(fmt::format("{}: no triangles to light{}", scene.sourcePath,
                             scene.stats.ignoredPrimitives ? " (only points or lines)" : ""));
   if (degenerate == n)
-    throw Error(fmt::format("{}: no triangles to light: all {} triangles are degenerate (zero area)",
-                            scene.sourcePath, n));
+    throw Error(
+        fmt::format("{}: no triangles to light: all {} triangles are degenerate (zero area)",
+                    scene.sourcePath, n));
 }
 
 void Scene::bounds(glm::vec3& lo, glm::vec3& hi) const {

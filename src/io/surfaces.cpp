@@ -15,9 +15,7 @@ namespace {
 
 struct DisjointSets {
   std::vector<std::uint32_t> parent;
-  explicit DisjointSets(std::size_t n) : parent(n) {
-    std::iota(parent.begin(), parent.end(), 0u);
-  }
+  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
   std::uint32_t find(std::uint32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
@@ -62,7 +60,8 @@ void assignSurfaces(Scene& scene, bool keepExisting) {
     std::vector<glm::vec3> firstPosition;
     for (std::uint32_t v = 0; v < inst.vertexCount; ++v) {
       const glm::vec3& p = scene.positions[inst.firstVertex + v];
-      auto [it, inserted] = weld.emplace(positionKey(p), static_cast<std::uint32_t>(firstPosition.size()));
+      auto [it, inserted] =
+          weld.emplace(positionKey(p), static_cast<std::uint32_t>(firstPosition.size()));
       if (inserted) firstPosition.push_back(p);
       // A hash collision between different positions would merge them; check and keep apart.
       welded[v] = firstPosition[it->second] == p ? it->second : static_cast<std::uint32_t>(-1);
@@ -74,7 +73,8 @@ void assignSurfaces(Scene& scene, bool keepExisting) {
     std::unordered_map<std::uint64_t, std::uint32_t> edgeOwner;
     for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
       const glm::uvec3 tri = scene.triangles[t];
-      const glm::dvec3 a(scene.positions[tri.x]), b(scene.positions[tri.y]), c(scene.positions[tri.z]);
+      const glm::dvec3 a(scene.positions[tri.x]), b(scene.positions[tri.y]),
+          c(scene.positions[tri.z]);
       const glm::dvec3 nt = glm::cross(b - a, c - a);
       const double lt = glm::length(nt);
       if (!(lt > 0)) continue;
@@ -89,7 +89,8 @@ void assignSurfaces(Scene& scene, bool keepExisting) {
         const std::uint32_t u = it->second;
         if (scene.triangleMaterial[u] != scene.triangleMaterial[t]) continue;
         const glm::uvec3 tu = scene.triangles[u];
-        const glm::dvec3 ua(scene.positions[tu.x]), ub(scene.positions[tu.y]), uc(scene.positions[tu.z]);
+        const glm::dvec3 ua(scene.positions[tu.x]), ub(scene.positions[tu.y]),
+            uc(scene.positions[tu.z]);
         const glm::dvec3 nu = glm::cross(ub - ua, uc - ua);
         const double lu = glm::length(nu);
         if (!(lu > 0)) continue;

@@ -91,8 +91,10 @@ AtlasStats measureAtlas(const Scene& scene, const Atlas& atlas, int padding) {
       const std::int32_t chart = atlas.charts.chartOfTriangle[t];
       forEachCoveredTexel(f, w, h, [&](int x, int y) {
         std::int32_t& o = owner[static_cast<std::size_t>(y) * w + x];
-        if (o >= 0 && o != chart) shared[static_cast<std::size_t>(y) * w + x] = 1;
-        else o = chart;
+        if (o >= 0 && o != chart)
+          shared[static_cast<std::size_t>(y) * w + x] = 1;
+        else
+          o = chart;
       });
     }
     for (std::uint8_t x : shared) s.overlappingTexels += x;

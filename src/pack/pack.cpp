@@ -165,8 +165,7 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
 // Rows are skipped quickly when a page row under the grown footprint has no free run as long as
 // the footprint's run there needs (a necessary condition, kept per row); `fromRow` resumes a
 // search that an identical shape already made, since occupancy only grows.
-bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow,
-                  glm::ivec2& at) {
+bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow, glm::ivec2& at) {
   const Bitmap& occ = page.occupied;
   const int fw = shape.footprint.width, fh = shape.footprint.height;
   if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
@@ -364,7 +363,8 @@ Bitmap footprintOf(const Chart& chart) {
 // Cuts a chart too large for a page along straight lines (halving its longer side, triangles
 // by centroid) until every piece fits; a piece that cannot be cut further (one huge triangle)
 // is scaled down to fit, with a warning.
-void splitToFit(Chart chart, int limit, std::vector<Chart>& out, std::vector<std::string>& warnings) {
+void splitToFit(Chart chart, int limit, std::vector<Chart>& out,
+                std::vector<std::string>& warnings) {
   std::vector<Chart> work{std::move(chart)};
   while (!work.empty()) {
     Chart c = std::move(work.back());
@@ -383,17 +383,20 @@ void splitToFit(Chart chart, int limit, std::vector<Chart>& out, std::vector<std
       h.planar = c.planar;
     }
     for (std::size_t i = 0; i < c.triangles.size(); ++i) {
-      const float centre = (c.uvs[3 * i][axis] + c.uvs[3 * i + 1][axis] + c.uvs[3 * i + 2][axis]) / 3;
+      const float centre =
+          (c.uvs[3 * i][axis] + c.uvs[3 * i + 1][axis] + c.uvs[3 * i + 2][axis]) / 3;
       Chart& h = halves[centre < cut ? 0 : 1];
       h.triangles.push_back(c.triangles[i]);
       h.uvs.insert(h.uvs.end(), c.uvs.begin() + 3 * i, c.uvs.begin() + 3 * i + 3);
     }
     if (halves[0].triangles.empty() || halves[1].triangles.empty()) {
-      const float scale = 0.999f * static_cast<float>(limit) / static_cast<float>(std::max(size.x, size.y));
+      const float scale =
+          0.999f * static_cast<float>(limit) / static_cast<float>(std::max(size.x, size.y));
       for (glm::vec2& p : c.uvs) p *= scale;
-      warnings.push_back(fmt::format("a triangle too large for a {0}x{0} page was given {1:.3g}x "
-                                     "fewer texels per metre",
-                                     limit, 1.0f / scale));
+      warnings.push_back(
+          fmt::format("a triangle too large for a {0}x{0} page was given {1:.3g}x "
+                      "fewer texels per metre",
+                      limit, 1.0f / scale));
       work.push_back(std::move(c));
       continue;
     }
@@ -422,11 +425,13 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
   Atlas atlas;
   atlas.charts.mode = charts.mode;
   atlas.charts.texelsPerUnit = charts.texelsPerUnit;
-  for (Chart& c : charts.charts) splitToFit(std::move(c), pageSize, atlas.charts.charts, atlas.warnings);
+  for (Chart& c : charts.charts)
+    splitToFit(std::move(c), pageSize, atlas.charts.charts, atlas.warnings);
   std::vector<Chart>& all = atlas.charts.charts;
   atlas.charts.chartOfTriangle.assign(scene.triangles.size(), -1);
   for (std::size_t i = 0; i < all.size(); ++i)
-    for (std::uint32_t t : all[i].triangles) atlas.charts.chartOfTriangle[t] = static_cast<std::int32_t>(i);
+    for (std::uint32_t t : all[i].triangles)
+      atlas.charts.chartOfTriangle[t] = static_cast<std::int32_t>(i);
 
   // Shapes in both orientations.
   std::vector<Shape> shapes[2];
@@ -464,7 +469,8 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
   // Charts with the same footprint resume where the previous one was placed.
   std::vector<std::uint64_t> shapeKey(all.size());
   for (std::size_t i = 0; i < all.size(); ++i) {
-    std::uint64_t h = 1469598103934665603ull ^ (static_cast<std::uint64_t>(footprints[i].width) << 32) ^
+    std::uint64_t h = 1469598103934665603ull ^
+                      (static_cast<std::uint64_t>(footprints[i].width) << 32) ^
                       static_cast<std::uint64_t>(footprints[i].height);
     for (std::uint64_t word : footprints[i].bits) h = (h ^ word) * 1099511628211ull;
     shapeKey[i] = h;
@@ -527,10 +533,10 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
     for (const Shape& s : shapes[0]) cells += s.cells;
     const double capacity = 0.7 * options.maxPages * static_cast<double>(pageSize) * pageSize;
     const double factor = std::sqrt(capacity / std::max<double>(1.0, static_cast<double>(cells)));
-    throw Error(fmt::format("the charts need more than {} pages of {}x{} at {} texels per unit; "
-                            "about {:.3g} texels per unit would fit (or raise --max-pages)",
-                            options.maxPages, pageSize, pageSize, charts.texelsPerUnit,
-                            charts.texelsPerUnit * factor));
+    throw Error(fmt::format(
+        "the charts need more than {} pages of {}x{} at {} texels per unit; "
+        "about {:.3g} texels per unit would fit (or raise --max-pages)",
+        options.maxPages, pageSize, pageSize, charts.texelsPerUnit, charts.texelsPerUnit * factor));
   }
   atlas.pages.assign(pages.size(), PageSize{pageSize, pageSize});
 
@@ -552,7 +558,8 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
         if (static_cast<long long>(w) * h >= cells && !(w == pageSize && h == pageSize))
           sizes.emplace_back(w, h);
     std::stable_sort(sizes.begin(), sizes.end(), [](const glm::ivec2& a, const glm::ivec2& b) {
-      const long long aa = static_cast<long long>(a.x) * a.y, bb = static_cast<long long>(b.x) * b.y;
+      const long long aa = static_cast<long long>(a.x) * a.y,
+                      bb = static_cast<long long>(b.x) * b.y;
       return aa < bb || (aa == bb && std::abs(a.x - a.y) < std::abs(b.x - b.y));
     });
     for (const glm::ivec2& size : sizes) {
@@ -616,8 +623,8 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
       const PrimitiveInstance& inst = scene.instances[scene.triangleInstance[t]];
       for (std::uint32_t d = 1; d < inst.triangleCount && anchor < 0; ++d)
         for (std::int64_t s : {static_cast<std::int64_t>(t) - d, static_cast<std::int64_t>(t) + d})
-          if (anchor < 0 && s >= inst.firstTriangle && s < inst.firstTriangle + inst.triangleCount &&
-              hasUV[static_cast<std::size_t>(s)])
+          if (anchor < 0 && s >= inst.firstTriangle &&
+              s < inst.firstTriangle + inst.triangleCount && hasUV[static_cast<std::size_t>(s)])
             anchor = 3 * s;
     }
     if (anchor < 0) continue;  // an instance with no chart at all keeps (0, 0) on page 0
@@ -625,8 +632,10 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
     atlas.uvs.trianglePage[t] = page;
     for (int j = 0; j < 3; ++j) {
       const std::int64_t own = cornerOfVertex[scene.triangles[t][j]];
-      const bool samePage = own >= 0 && atlas.uvs.trianglePage[static_cast<std::size_t>(own / 3)] == page;
-      atlas.uvs.cornerUVs[3 * t + j] = atlas.uvs.cornerUVs[static_cast<std::size_t>(samePage ? own : anchor)];
+      const bool samePage =
+          own >= 0 && atlas.uvs.trianglePage[static_cast<std::size_t>(own / 3)] == page;
+      atlas.uvs.cornerUVs[3 * t + j] =
+          atlas.uvs.cornerUVs[static_cast<std::size_t>(samePage ? own : anchor)];
     }
   }
   return atlas;

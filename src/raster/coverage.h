@@ -31,8 +31,8 @@ void forEachCoveredTexel(const glm::vec2 uvIn[3], int width, int height, Visit v
   const int x1 = std::min(width - ox, static_cast<int>(std::ceil(hi.x - kEps)));
   const int y1 = std::min(height - oy, static_cast<int>(std::ceil(hi.y - kEps)));
   // Edge functions, oriented so the interior is positive whatever the winding.
-  const double area = (uv[1].x - uv[0].x) * (uv[2].y - uv[0].y) -
-                      (uv[2].x - uv[0].x) * (uv[1].y - uv[0].y);
+  const double area =
+      (uv[1].x - uv[0].x) * (uv[2].y - uv[0].y) - (uv[2].x - uv[0].x) * (uv[1].y - uv[0].y);
   if (!(std::abs(area) > 0.0)) return;
   const double s = area > 0 ? 1.0 : -1.0;
   glm::dvec2 normal[3];

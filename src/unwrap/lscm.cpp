@@ -22,7 +22,8 @@ std::vector<glm::dvec2> lscm(const std::vector<glm::dvec3>& positions,
     hi = glm::max(hi, p);
   }
   const glm::dvec3 extent = hi - lo;
-  const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
+  const int axis =
+      extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
   std::size_t pin0 = 0, pin1 = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (positions[i][axis] < positions[pin0][axis]) pin0 = i;
@@ -94,7 +95,8 @@ std::vector<glm::dvec2> lscm(const std::vector<glm::dvec3>& positions,
   for (const glm::uvec3& t : triangles) {
     const glm::dvec2 a = uv[t.y] - uv[t.x], b = uv[t.z] - uv[t.x];
     areaUV += 0.5 * (a.x * b.y - a.y * b.x);
-    area3D += 0.5 * glm::length(glm::cross(positions[t.y] - positions[t.x], positions[t.z] - positions[t.x]));
+    area3D += 0.5 * glm::length(glm::cross(positions[t.y] - positions[t.x],
+                                           positions[t.z] - positions[t.x]));
   }
   if (!std::isfinite(areaUV) || areaUV == 0.0) return {};
   const double flip = areaUV < 0 ? -1.0 : 1.0;

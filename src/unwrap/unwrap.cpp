@@ -299,8 +299,8 @@ class Unwrapper {
     // and floors it lines the texel grid up with the world axes.
     const glm::dvec3 a = glm::abs(normal);
     const glm::dvec3 helper = a.x <= a.y && a.x <= a.z ? glm::dvec3(1, 0, 0)
-                              : a.y <= a.z            ? glm::dvec3(0, 1, 0)
-                                                      : glm::dvec3(0, 0, 1);
+                              : a.y <= a.z             ? glm::dvec3(0, 1, 0)
+                                                       : glm::dvec3(0, 0, 1);
     const glm::dvec3 tangent = glm::normalize(glm::cross(helper, normal));
     const glm::dvec3 bitangent = glm::cross(normal, tangent);
     return glm::dvec2(glm::dot(p, tangent), glm::dot(p, bitangent));
@@ -387,8 +387,8 @@ class Unwrapper {
       if (g.size() <= 2) {
         // Too small to curve: flat projection onto its own plane.
         const glm::dvec3 normal = bestFitNormal(g);
-        for (Draft& d :
-             splitOverlaps(project(g, [&](const glm::dvec3& p) { return planeProject(normal, p); })))
+        for (Draft& d : splitOverlaps(
+                 project(g, [&](const glm::dvec3& p) { return planeProject(normal, p); })))
           drafts.push_back(std::move(d));
         continue;
       }
@@ -519,8 +519,8 @@ class Unwrapper {
 
 Charts unwrap(const Scene& scene, const UnwrapOptions& options) {
   if (!(options.texelsPerUnit > 0) || !std::isfinite(options.texelsPerUnit))
-    throw Error(fmt::format("texels per unit must be a positive number, not {}",
-                            options.texelsPerUnit));
+    throw Error(
+        fmt::format("texels per unit must be a positive number, not {}", options.texelsPerUnit));
   if (!(options.planarConeDegrees >= 0 && options.planarConeDegrees < 90) ||
       !(options.curvedConeDegrees > 0 && options.curvedConeDegrees < 180))
     throw Error("unwrap: normal cones must lie in (0, 90) and (0, 180) degrees");

@@ -1,0 +1,608 @@
+// unwrap (and, where a property is only visible in the final UVs, pack) on scenes built in code.
+// Every expectation is a known answer worked out from the scene's own numbers: areas, densities
+// and distortion are measured here from the 3D positions and the UVs, independently of the
+// library's own measurements.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <lightbake/error.h>
+#include <lightbake/io.h>
+#include <lightbake/pack.h>
+#include <lightbake/scene.h>
+#include <lightbake/unwrap.h>
+
+#include "test_scenes.h"
+
+namespace lightbake::test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kCos45 = 0.70710678118654752;
+
+// ---------------------------------------------------------------------------------------------
+// Helpers.
+
+// Writes `b` as .gltf + .bin into a fresh directory and loads it.
+Scene loadBuilt(const GltfBuilder& b) {
+  const fs::path dir = tempDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
+  const fs::path path = dir / "scene.gltf";
+  b.writeGltf(path);
+  Scene scene = loadScene(path);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  return scene;
+}
+
+const char* modeName(UnwrapMode m) { return m == UnwrapMode::Axis ? "Axis" : "Charts"; }
+
+glm::dvec3 corner(const Scene& s, std::uint32_t t, int k) {
+  return glm::dvec3(s.positions[s.triangles[t][k]]);
+}
+
+double area3(const Scene& s, std::uint32_t t) {
+  return 0.5 * glm::length(glm::cross(corner(s, t, 1) - corner(s, t, 0),
+                                      corner(s, t, 2) - corner(s, t, 0)));
+}
+
+double area2(const glm::dvec2 q[3]) {
+  const glm::dvec2 a = q[1] - q[0], b = q[2] - q[0];
+  return 0.5 * std::abs(a.x * b.y - a.y * b.x);
+}
+
+// Singular values of the linear map from the triangle's plane to UV: the eigenvalues of
+// J J^T = B G^-1 B^T, with G the Gram matrix of the 3D edges and B the UV edges as columns.
+struct Sigma {
+  double max = 0.0, min = 0.0;
+};
+Sigma singularValues(const glm::dvec3 p[3], const glm::dvec2 q[3]) {
+  const glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0];
+  const double g11 = glm::dot(e1, e1), g12 = glm::dot(e1, e2), g22 = glm::dot(e2, e2);
+  const double det = g11 * g22 - g12 * g12;
+  const double i11 = g22 / det, i12 = -g12 / det, i22 = g11 / det;
+  const glm::dvec2 d1 = q[1] - q[0], d2 = q[2] - q[0];
+  // M = B Ginv B^T with B = [d1 d2].
+  auto m = [&](int r, int c) {
+    return d1[r] * (i11 * d1[c] + i12 * d2[c]) + d2[r] * (i12 * d1[c] + i22 * d2[c]);
+  };
+  const double tr = m(0, 0) + m(1, 1), dt = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
+  const double root = std::sqrt(std::max(0.0, tr * tr / 4 - dt));
+  Sigma s;
+  s.max = std::sqrt(tr / 2 + root);
+  s.min = std::sqrt(std::max(0.0, tr / 2 - root));
+  return s;
+}
+
+// The chart's UVs (texels) of its i-th triangle.
+void chartUVs(const Chart& c, std::size_t i, glm::dvec2 q[3]) {
+  for (int k = 0; k < 3; ++k) q[k] = glm::dvec2(c.uvs[3 * i + k]);
+}
+
+// Final UVs in texels of triangle t.
+void atlasTexels(const Atlas& a, std::uint32_t t, glm::dvec2 q[3]) {
+  const int page = a.uvs.trianglePage.empty() ? 0 : a.uvs.trianglePage[t];
+  const PageSize& ps = a.pages.at(static_cast<std::size_t>(page));
+  for (int k = 0; k < 3; ++k)
+    q[k] = glm::dvec2(a.uvs.cornerUVs[3 * t + k]) * glm::dvec2(ps.width, ps.height);
+}
+
+// Do the interiors of two UV triangles overlap (by more than `eps` texels on every separating
+// axis)? Shared edges and corners do not count.
+bool trianglesOverlap(const glm::dvec2 a[3], const glm::dvec2 b[3], double eps = 1e-4) {
+  for (const glm::dvec2* s : {a, b})
+    for (int e = 0; e < 3; ++e) {
+      const glm::dvec2 d = s[(e + 1) % 3] - s[e];
+      const double len = glm::length(d);
+      if (!(len > 0)) continue;
+      const glm::dvec2 axis = glm::dvec2(-d.y, d.x) / len;
+      double loA = INFINITY, hiA = -INFINITY, loB = INFINITY, hiB = -INFINITY;
+      for (int k = 0; k < 3; ++k) {
+        loA = std::min(loA, glm::dot(axis, a[k]));
+        hiA = std::max(hiA, glm::dot(axis, a[k]));
+        loB = std::min(loB, glm::dot(axis, b[k]));
+        hiB = std::max(hiB, glm::dot(axis, b[k]));
+      }
+      if (std::min(hiA, hiB) - std::max(loA, loB) <= eps) return false;
+    }
+  return true;
+}
+
+// Pairs of triangles of one chart whose UVs overlap (brute force).
+int selfOverlaps(const Chart& c) {
+  int count = 0;
+  for (std::size_t i = 0; i < c.triangles.size(); ++i)
+    for (std::size_t j = i + 1; j < c.triangles.size(); ++j) {
+      glm::dvec2 a[3], b[3];
+      chartUVs(c, i, a);
+      chartUVs(c, j, b);
+      count += trianglesOverlap(a, b);
+    }
+  return count;
+}
+
+// Every non-degenerate triangle is in exactly one chart, chartOfTriangle says which, and
+// degenerate ones are in none.
+void expectPartition(const Scene& scene, const Charts& charts) {
+  ASSERT_EQ(charts.chartOfTriangle.size(), scene.triangles.size());
+  std::vector<int> seen(scene.triangles.size(), 0);
+  for (std::size_t c = 0; c < charts.charts.size(); ++c) {
+    const Chart& chart = charts.charts[c];
+    ASSERT_EQ(chart.uvs.size(), 3 * chart.triangles.size()) << "chart " << c;
+    EXPECT_FALSE(chart.triangles.empty()) << "chart " << c;
+    for (std::uint32_t t : chart.triangles) {
+      ASSERT_LT(t, scene.triangles.size());
+      ++seen[t];
+      EXPECT_EQ(charts.chartOfTriangle[t], static_cast<std::int32_t>(c)) << "triangle " << t;
+      EXPECT_EQ(scene.triangleInstance[t], chart.instance) << "triangle " << t;
+    }
+  }
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    if (scene.triangleDegenerate[t]) {
+      EXPECT_EQ(seen[t], 0) << "degenerate triangle " << t;
+      EXPECT_EQ(charts.chartOfTriangle[t], -1) << "degenerate triangle " << t;
+    } else {
+      EXPECT_EQ(seen[t], 1) << "triangle " << t;
+    }
+  }
+}
+
+// A rotation of `degrees` about X as a glTF quaternion (x, y, z, w).
+json rotationX(double degrees) {
+  const double h = 0.5 * degrees * kPi / 180.0;
+  return json::array({std::sin(h), 0.0, 0.0, std::cos(h)});
+}
+
+// A rectangle of nx x nz cells of side `cell` in the XZ plane from the origin, facing +Y, with
+// shared vertices.
+MeshData gridPlane(int nx, int nz, float cell) {
+  MeshData m;
+  for (int j = 0; j <= nz; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      m.positions.push_back({i * cell, 0.0f, j * cell});
+      m.normals.push_back({0, 1, 0});
+    }
+  auto v = [&](int i, int j) { return static_cast<std::uint32_t>(j * (nx + 1) + i); };
+  for (int j = 0; j < nz; ++j)
+    for (int i = 0; i < nx; ++i)
+      for (std::uint32_t k :
+           {v(i, j + 1), v(i + 1, j + 1), v(i + 1, j), v(i, j + 1), v(i + 1, j), v(i, j)})
+        m.indices.push_back(k);
+  return m;
+}
+
+class UnwrapModes : public ::testing::TestWithParam<UnwrapMode> {};
+
+std::string paramName(const ::testing::TestParamInfo<UnwrapMode>& info) {
+  return modeName(info.param);
+}
+
+// ---------------------------------------------------------------------------------------------
+// A unit cube: six charts, one per face, each 1 m^2 at T^2 texels, undistorted.
+
+TEST_P(UnwrapModes, CubeHasSixUndistortedFaces) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeCube(0.5f)})}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.triangles.size(), 12u);
+
+  for (float T : {8.0f, 32.0f, 100.0f}) {
+    SCOPED_TRACE("T = " + std::to_string(T));
+    UnwrapOptions o;
+    o.mode = GetParam();
+    o.texelsPerUnit = T;
+    const Charts charts = unwrap(scene, o);
+    EXPECT_EQ(charts.mode, GetParam());
+    EXPECT_EQ(charts.texelsPerUnit, T);
+    ASSERT_EQ(charts.charts.size(), 6u);
+    expectPartition(scene, charts);
+    std::set<std::uint32_t> faces;  // makeCube: triangles 2f and 2f+1 are face f
+    for (const Chart& c : charts.charts) {
+      ASSERT_EQ(c.triangles.size(), 2u);
+      EXPECT_EQ(c.triangles[0] / 2, c.triangles[1] / 2) << "a chart mixes two faces";
+      faces.insert(c.triangles[0] / 2);
+      EXPECT_TRUE(c.planar);
+      double uvArea = 0.0;
+      for (std::size_t i = 0; i < 2; ++i) {
+        const std::uint32_t t = c.triangles[i];
+        const glm::dvec3 p[3] = {corner(scene, t, 0), corner(scene, t, 1), corner(scene, t, 2)};
+        glm::dvec2 q[3];
+        chartUVs(c, i, q);
+        uvArea += area2(q);
+        EXPECT_NEAR(area3(scene, t), 0.5, 1e-9);
+        EXPECT_NEAR(std::sqrt(area2(q) / area3(scene, t)), T, 1e-4 * T) << "triangle " << t;
+        const Sigma s = singularValues(p, q);
+        EXPECT_NEAR(s.max, T, 1e-4 * T);
+        EXPECT_NEAR(s.min, T, 1e-4 * T);
+        EXPECT_NEAR(s.max / s.min, 1.0, 1e-4);
+        // Chart-local: the chart starts near the origin.
+        for (const glm::dvec2& uv : q) {
+          EXPECT_GE(uv.x, 0.0);
+          EXPECT_GE(uv.y, 0.0);
+        }
+      }
+      EXPECT_NEAR(uvArea, 1.0 * T * T, 1e-3 * T * T);
+    }
+    EXPECT_EQ(faces.size(), 6u);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Coplanar quads sharing an edge are one chart without a seam: the corners at the shared edge
+// get identical UVs, in the chart and after packing.
+
+// A 2 x 1 m plane: two 1 m quads sharing the edge x = 1. `splitVertices` gives each quad its
+// own four vertices (the file splits them, as for different TEXCOORD_0); otherwise 6 shared.
+MeshData twoQuads(bool splitVertices) {
+  MeshData m;
+  if (!splitVertices) {
+    m = gridPlane(2, 1, 1.0f);
+    return m;
+  }
+  for (int q = 0; q < 2; ++q) {
+    const float x = static_cast<float>(q);
+    const std::uint32_t base = static_cast<std::uint32_t>(m.positions.size());
+    m.positions.insert(m.positions.end(), {{x, 0, 1}, {x + 1, 0, 1}, {x + 1, 0, 0}, {x, 0, 0}});
+    m.normals.insert(m.normals.end(), 4, glm::vec3(0, 1, 0));
+    m.uv0.insert(m.uv0.end(), {{0.5f * q, 1}, {0.5f * q + 0.5f, 1}, {0.5f * q + 0.5f, 0}, {0, 0}});
+    for (std::uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) m.indices.push_back(base + i);
+  }
+  return m;
+}
+
+TEST_P(UnwrapModes, CoplanarQuadsShareOneSeamlessChart) {
+  for (bool split : {false, true}) {
+    SCOPED_TRACE(split ? "split vertices" : "shared vertices");
+    GltfBuilder b;
+    b.addNode({{"mesh", b.addMesh({twoQuads(split)})}});
+    const Scene scene = loadBuilt(b);
+    ASSERT_EQ(scene.triangles.size(), 4u);
+    ASSERT_EQ(scene.vertexCount(), split ? 8u : 6u);
+    UnwrapOptions o;
+    o.mode = GetParam();
+    o.texelsPerUnit = 16.0f;
+    const Charts charts = unwrap(scene, o);
+    ASSERT_EQ(charts.charts.size(), 1u);
+    expectPartition(scene, charts);
+    EXPECT_EQ(charts.charts[0].triangles.size(), 4u);
+
+    // Total UV area: 2 m^2 at 16^2.
+    double uvArea = 0.0;
+    for (std::size_t i = 0; i < 4; ++i) {
+      glm::dvec2 q[3];
+      chartUVs(charts.charts[0], i, q);
+      uvArea += area2(q);
+    }
+    EXPECT_NEAR(uvArea, 2.0 * 256.0, 1e-3 * 512.0);
+
+    const Atlas atlas = pack(scene, charts, PackOptions{});
+    ASSERT_EQ(atlas.uvs.cornerUVs.size(), 12u);
+    // Every pair of corners at the same position (both ends of the shared edge, and the two
+    // triangles of each quad along their diagonal) carries one UV, bit for bit.
+    int sharedEdgeCorners = 0;
+    for (std::uint32_t t = 0; t < 4; ++t)
+      for (std::uint32_t u = 0; u < 4; ++u)
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) {
+            if (scene.positions[scene.triangles[t][i]] != scene.positions[scene.triangles[u][j]])
+              continue;
+            const glm::vec2 a = atlas.uvs.cornerUVs[3 * t + i];
+            const glm::vec2 c = atlas.uvs.cornerUVs[3 * u + j];
+            EXPECT_EQ(a.x, c.x) << "triangles " << t << ", " << u;
+            EXPECT_EQ(a.y, c.y) << "triangles " << t << ", " << u;
+            if (t / 2 != u / 2) ++sharedEdgeCorners;
+          }
+    // The shared edge's two ends: each seen from both quads, in both orders (at least 2 x 2).
+    EXPECT_GE(sharedEdgeCorners, 4);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// A quad tilted 45 degrees about X: charts mode keeps it undistorted, axis mode compresses it
+// by exactly cos 45 in the direction across X and keeps the full density along X.
+
+TEST_P(UnwrapModes, RampAt45Degrees) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeQuad(2.0f)})}, {"rotation", rotationX(45.0)}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.triangles.size(), 2u);
+  for (std::uint32_t t = 0; t < 2; ++t) {
+    const glm::dvec3 n = glm::normalize(glm::cross(corner(scene, t, 1) - corner(scene, t, 0),
+                                                   corner(scene, t, 2) - corner(scene, t, 0)));
+    ASSERT_NEAR(std::abs(n.y), kCos45, 1e-6);
+    ASSERT_NEAR(std::abs(n.z), kCos45, 1e-6);
+  }
+
+  const double T = 32.0;
+  UnwrapOptions o;
+  o.mode = GetParam();
+  o.texelsPerUnit = static_cast<float>(T);
+  const Charts charts = unwrap(scene, o);
+  ASSERT_EQ(charts.charts.size(), 1u);
+  expectPartition(scene, charts);
+  const Chart& c = charts.charts[0];
+  double uvArea = 0.0;
+  for (std::size_t i = 0; i < c.triangles.size(); ++i) {
+    const std::uint32_t t = c.triangles[i];
+    const glm::dvec3 p[3] = {corner(scene, t, 0), corner(scene, t, 1), corner(scene, t, 2)};
+    glm::dvec2 q[3];
+    chartUVs(c, i, q);
+    uvArea += area2(q);
+    const Sigma s = singularValues(p, q);
+    if (GetParam() == UnwrapMode::Charts) {
+      EXPECT_NEAR(s.max / s.min, 1.0, 1e-4);
+      EXPECT_NEAR(std::sqrt(area2(q) / area3(scene, t)), T, 1e-4 * T);
+    } else {
+      EXPECT_NEAR(s.min / s.max, kCos45, 1e-4);
+      EXPECT_NEAR(s.max, T, 1e-4 * T);  // along X, untouched by the tilt
+      EXPECT_NEAR(s.min, T * kCos45, 1e-4 * T);
+      // The direction of full density is X: the UV edge of the corners along X has T texels/m.
+      for (int e = 0; e < 3; ++e) {
+        const glm::dvec3 d3 = p[(e + 1) % 3] - p[e];
+        if (std::abs(d3.y) > 1e-6 || std::abs(d3.z) > 1e-6) continue;
+        EXPECT_NEAR(glm::length(q[(e + 1) % 3] - q[e]), T * glm::length(d3), 1e-4 * T);
+      }
+    }
+  }
+  // The quad is 2 x 2 m.
+  const double expected = GetParam() == UnwrapMode::Charts ? 4.0 * T * T : 4.0 * T * T * kCos45;
+  EXPECT_NEAR(uvArea, expected, 1e-4 * expected);
+}
+
+// ---------------------------------------------------------------------------------------------
+// extras.lightbake.texelScale scales the density of that node's instance only, and a mesh placed
+// by two nodes gets charts for both placements.
+
+TEST_P(UnwrapModes, TexelScaleAndInstancing) {
+  GltfBuilder b;
+  const int mesh = b.addMesh({makeCube(0.5f)}, "cube");
+  b.addNode({{"mesh", mesh}, {"name", "plain"}});
+  b.addNode({{"mesh", mesh},
+             {"name", "scaled"},
+             {"translation", {3.0, 0.0, 0.0}},
+             {"extras", {{"lightbake", {{"texelScale", 2.0}}}}}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.instances.size(), 2u);
+  ASSERT_EQ(scene.triangles.size(), 24u);
+
+  const double T = 10.0;
+  UnwrapOptions o;
+  o.mode = GetParam();
+  o.texelsPerUnit = static_cast<float>(T);
+  const Charts charts = unwrap(scene, o);
+  expectPartition(scene, charts);
+  int perInstance[2] = {0, 0};
+  for (const Chart& c : charts.charts) {
+    ASSERT_LT(c.instance, 2u);
+    ++perInstance[c.instance];
+    const PrimitiveInstance& inst = scene.instances[c.instance];
+    const double want = inst.name == "scaled" ? 2.0 * T : T;
+    for (std::size_t i = 0; i < c.triangles.size(); ++i) {
+      glm::dvec2 q[3];
+      chartUVs(c, i, q);
+      EXPECT_NEAR(std::sqrt(area2(q) / area3(scene, c.triangles[i])), want, 1e-4 * want)
+          << inst.name << " triangle " << c.triangles[i];
+    }
+  }
+  EXPECT_EQ(perInstance[0], 6);
+  EXPECT_EQ(perInstance[1], 6);
+  for (const PrimitiveInstance& inst : scene.instances)
+    EXPECT_FLOAT_EQ(inst.texelScale, inst.name == "scaled" ? 2.0f : 1.0f) << inst.name;
+
+  // The packed UVs keep both densities.
+  const Atlas atlas = pack(scene, charts, PackOptions{});
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    glm::dvec2 q[3];
+    atlasTexels(atlas, t, q);
+    const double want =
+        scene.instances[scene.triangleInstance[t]].name == "scaled" ? 2.0 * T : T;
+    EXPECT_NEAR(std::sqrt(area2(q) / area3(scene, t)), want, 1e-3 * want) << "triangle " << t;
+  }
+  const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
+  EXPECT_NEAR(stats.densityMean, T, 1e-3 * T);  // per texelScale 1
+}
+
+// ---------------------------------------------------------------------------------------------
+// A ramp winding 1.5 turns round a vertical axis, every face facing up: in axis mode its
+// projection onto ZX covers half a turn twice, so the chart must be split; no chart may
+// overlap itself and every triangle must still be in a chart.
+
+MeshData helixRamp(double turns, int segmentsPerTurn, double inner, double outer, double rise) {
+  MeshData m;
+  const int segments = static_cast<int>(std::lround(turns * segmentsPerTurn));
+  for (int k = 0; k <= segments; ++k) {
+    const double theta = 2.0 * kPi * turns * k / segments;
+    const double y = rise * turns * k / segments;
+    for (double r : {inner, outer}) {
+      m.positions.push_back(glm::vec3(static_cast<float>(r * std::cos(theta)),
+                                      static_cast<float>(y),
+                                      static_cast<float>(r * std::sin(theta))));
+      m.normals.push_back({0, 1, 0});
+    }
+  }
+  for (std::uint32_t k = 0; k < static_cast<std::uint32_t>(segments); ++k) {
+    const std::uint32_t i0 = 2 * k, o0 = 2 * k + 1, i1 = 2 * k + 2, o1 = 2 * k + 3;
+    for (std::uint32_t v : {i0, i1, o0, i1, o1, o0}) m.indices.push_back(v);
+  }
+  return m;
+}
+
+TEST_P(UnwrapModes, SelfOverlappingHelixIsSplit) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({helixRamp(1.5, 32, 1.0, 2.0, 0.2)})}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.triangles.size(), 96u);
+  ASSERT_EQ(scene.stats.degenerateTriangles, 0u);
+  // Every face faces up, so axis mode puts them all on one projection (the premise).
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    const glm::dvec3 n = glm::normalize(glm::cross(corner(scene, t, 1) - corner(scene, t, 0),
+                                                   corner(scene, t, 2) - corner(scene, t, 0)));
+    ASSERT_GT(n.y, 0.99) << "triangle " << t;
+  }
+
+  UnwrapOptions o;
+  o.mode = GetParam();
+  o.texelsPerUnit = 16.0f;
+  const Charts charts = unwrap(scene, o);
+  expectPartition(scene, charts);
+  if (GetParam() == UnwrapMode::Axis) EXPECT_GE(charts.charts.size(), 2u);
+  for (std::size_t c = 0; c < charts.charts.size(); ++c)
+    EXPECT_EQ(selfOverlaps(charts.charts[c]), 0) << "chart " << c;
+
+  // And after packing, no two triangles of one chart overlap either (the texel-level check of
+  // the whole atlas is in pack_test.cpp).
+  const Atlas atlas = pack(scene, charts, PackOptions{});
+  for (std::size_t c = 0; c < atlas.charts.charts.size(); ++c) {
+    const Chart& chart = atlas.charts.charts[c];
+    for (std::size_t i = 0; i < chart.triangles.size(); ++i)
+      for (std::size_t j = i + 1; j < chart.triangles.size(); ++j) {
+        glm::dvec2 a[3], q[3];
+        atlasTexels(atlas, chart.triangles[i], a);
+        atlasTexels(atlas, chart.triangles[j], q);
+        if (atlas.uvs.trianglePage[chart.triangles[i]] == atlas.uvs.trianglePage[chart.triangles[j]])
+          EXPECT_FALSE(trianglesOverlap(a, q))
+              << "triangles " << chart.triangles[i] << ", " << chart.triangles[j];
+      }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Degenerate triangles are in no chart, and after packing their corners lie inside [0,1] on the
+// page of a chart that shares their vertices.
+
+TEST_P(UnwrapModes, DegenerateTriangleHasNoChart) {
+  MeshData m = gridPlane(2, 2, 1.0f);  // 9 vertices, 8 triangles
+  // A zero-area triangle along the edge from vertex 0 (0,0,0) to vertex 1 (1,0,0), through a new
+  // vertex at its midpoint.
+  m.positions.push_back({0.5f, 0.0f, 0.0f});
+  m.normals.push_back({0, 1, 0});
+  const std::uint32_t mid = static_cast<std::uint32_t>(m.positions.size() - 1);
+  for (std::uint32_t v : {0u, mid, 1u}) m.indices.push_back(v);
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({m})}});
+  b.addNode({{"mesh", b.addMesh({makeCube(0.5f, glm::vec3(5, 0, 0))})}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.triangles.size(), 9u + 12u);
+  const std::uint32_t bad = 8;
+  ASSERT_EQ(scene.triangleDegenerate[bad], 1);
+  ASSERT_EQ(scene.stats.degenerateTriangles, 1u);
+
+  UnwrapOptions o;
+  o.mode = GetParam();
+  o.texelsPerUnit = 16.0f;
+  const Charts charts = unwrap(scene, o);
+  expectPartition(scene, charts);
+  EXPECT_EQ(charts.chartOfTriangle[bad], -1);
+
+  PackOptions po;
+  po.maxSize = 32;  // the plane (32 x 32 texels) and the cube cannot share a page
+  po.padding = 1;
+  const Atlas atlas = pack(scene, charts, po);
+  EXPECT_EQ(atlas.charts.chartOfTriangle[bad], -1);
+  ASSERT_EQ(atlas.uvs.cornerUVs.size(), 3 * scene.triangles.size());
+  for (int k = 0; k < 3; ++k) {
+    const glm::vec2 uv = atlas.uvs.cornerUVs[3 * bad + k];
+    EXPECT_TRUE(uv.x >= 0 && uv.x <= 1 && uv.y >= 0 && uv.y <= 1)
+        << "corner " << k << ": " << uv.x << ", " << uv.y;
+  }
+  // The page of the good triangles that share its vertices 0 and 1 (all in one chart).
+  std::set<int> neighbourPages;
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    if (t == bad) continue;
+    for (int k = 0; k < 3; ++k)
+      if (scene.triangles[t][k] == scene.triangles[bad][0] ||
+          scene.triangles[t][k] == scene.triangles[bad][2]) {
+        neighbourPages.insert(atlas.uvs.trianglePage[t]);
+        // Its corner at that vertex takes the vertex's UV there (so export adds no vertex).
+        const int j = scene.triangles[t][k] == scene.triangles[bad][0] ? 0 : 2;
+        EXPECT_EQ(atlas.uvs.cornerUVs[3 * t + k], atlas.uvs.cornerUVs[3 * bad + j])
+            << "triangle " << t;
+      }
+  }
+  ASSERT_EQ(neighbourPages.size(), 1u);
+  EXPECT_EQ(atlas.uvs.trianglePage[bad], *neighbourPages.begin());
+  // Its UVs lie within the bounds of the plane's chart on that page.
+  glm::dvec2 lo(INFINITY), hi(-INFINITY);
+  for (std::uint32_t t = 0; t < 8; ++t)
+    for (int k = 0; k < 3; ++k) {
+      lo = glm::min(lo, glm::dvec2(atlas.uvs.cornerUVs[3 * t + k]));
+      hi = glm::max(hi, glm::dvec2(atlas.uvs.cornerUVs[3 * t + k]));
+    }
+  for (int k = 0; k < 3; ++k) {
+    const glm::dvec2 uv(atlas.uvs.cornerUVs[3 * bad + k]);
+    EXPECT_TRUE(uv.x >= lo.x && uv.x <= hi.x && uv.y >= lo.y && uv.y <= hi.y) << "corner " << k;
+  }
+  const AtlasStats stats = measureAtlas(scene, atlas, po.padding);
+  EXPECT_EQ(stats.degenerateTriangles, 1u);
+  EXPECT_EQ(stats.uvsOutside, 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Impossible densities are errors, not empty or infinite charts.
+
+TEST(UnwrapOptionsTest, NonPositiveOrNonFiniteDensityIsAnError) {
+  GltfBuilder b = makeQuadScene();
+  const Scene scene = loadBuilt(b);
+  for (UnwrapMode mode : {UnwrapMode::Axis, UnwrapMode::Charts})
+    for (float T : {0.0f, -1.0f, std::numeric_limits<float>::quiet_NaN(),
+                    std::numeric_limits<float>::infinity(),
+                    -std::numeric_limits<float>::infinity()}) {
+      UnwrapOptions o;
+      o.mode = mode;
+      o.texelsPerUnit = T;
+      EXPECT_THROW(unwrap(scene, o), Error) << modeName(mode) << " T = " << T;
+    }
+  // The control: a positive density works.
+  UnwrapOptions o;
+  o.texelsPerUnit = 1e-3f;
+  EXPECT_EQ(unwrap(scene, o).charts.size(), 1u);
+}
+
+TEST(UnwrapOptionsTest, BadNormalConesAreErrors) {
+  GltfBuilder b = makeQuadScene();
+  const Scene scene = loadBuilt(b);
+  for (auto [planar, curved] : {std::pair{-1.0f, 60.0f}, std::pair{90.0f, 60.0f},
+                                std::pair{3.0f, 0.0f}, std::pair{3.0f, 180.0f}}) {
+    UnwrapOptions o;
+    o.planarConeDegrees = planar;
+    o.curvedConeDegrees = curved;
+    EXPECT_THROW(unwrap(scene, o), Error) << planar << ", " << curved;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The same scene unwraps the same way every time.
+
+TEST_P(UnwrapModes, Deterministic) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({helixRamp(1.5, 32, 1.0, 2.0, 0.2)})}});
+  b.addNode({{"mesh", b.addMesh({makeCube(0.5f, glm::vec3(0, 3, 0))})},
+             {"rotation", rotationX(30.0)}});
+  const Scene scene = loadBuilt(b);
+  UnwrapOptions o;
+  o.mode = GetParam();
+  o.texelsPerUnit = 20.0f;
+  const Charts a = unwrap(scene, o), c = unwrap(scene, o);
+  ASSERT_EQ(a.charts.size(), c.charts.size());
+  EXPECT_EQ(a.chartOfTriangle, c.chartOfTriangle);
+  for (std::size_t i = 0; i < a.charts.size(); ++i) {
+    EXPECT_EQ(a.charts[i].instance, c.charts[i].instance);
+    EXPECT_EQ(a.charts[i].triangles, c.charts[i].triangles);
+    EXPECT_EQ(a.charts[i].uvs, c.charts[i].uvs);
+    EXPECT_EQ(a.charts[i].planar, c.charts[i].planar);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Unwrap, UnwrapModes,
+                         ::testing::Values(UnwrapMode::Axis, UnwrapMode::Charts), paramName);
+
+}  // namespace
+}  // namespace lightbake::test
