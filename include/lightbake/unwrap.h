@@ -28,12 +28,13 @@ struct UnwrapOptions {
   float texelsPerUnit = 16.0f;  // texels per metre, times each instance's texelScale
   // Charts mode: faces within this angle of a planar group's normal join it.
   float planarConeDegrees = 3.0f;
-  // Charts mode: curved charts grow while normals stay within this angle of the chart's mean.
-  float curvedConeDegrees = 60.0f;
-  // Charts mode: a curved chart whose area-weighted stretch (sigma_max / sigma_min) or whose
-  // local density departs from the target by more than these is split.
+  // Charts mode: curved charts grow while normals stay within half this angle of the seed's.
+  float curvedConeDegrees = 120.0f;
+  // Charts mode: a curved chart is split when its area-weighted stretch (sigma_max / sigma_min)
+  // exceeds maxStretch, or its density departs from the target by more than
+  // maxDensityDeviation (area-weighted RMS; three times that on any one triangle).
   float maxStretch = 1.05f;
-  float maxDensityDeviation = 0.03f;
+  float maxDensityDeviation = 0.02f;
 };
 
 // One UV island, in texel units (chart-local: its lower corner is near the origin).

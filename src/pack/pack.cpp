@@ -303,7 +303,7 @@ std::vector<glm::dvec2> convexHull(std::vector<glm::dvec2> p) {
 // Turns the chart to its minimum-area bounding rectangle (rotating calipers over the hull),
 // when that saves more than 1% over the rectangle it has, then moves it to whole-texel
 // coordinates just above the origin.
-void orient(Chart& chart) {
+void orient(Chart& chart, float quantaPerTexel) {
   std::vector<glm::dvec2> points(chart.uvs.begin(), chart.uvs.end());
   const std::vector<glm::dvec2> hull = convexHull(points);
   auto boxArea = [&](const glm::dvec2& axis) {
@@ -340,9 +340,10 @@ void orient(Chart& chart) {
   glm::vec2 lo(INFINITY);
   for (const glm::vec2& p : chart.uvs) lo = glm::min(lo, p);
   const glm::vec2 shift = glm::floor(lo);
-  // Multiples of 1/256 texel: page offset + local UV is then exact in float for any page up to
-  // 65536 texels, so the final UVs cover exactly the footprint that was packed.
-  for (glm::vec2& p : chart.uvs) p = glm::round((p - shift) * 256.0f) / 256.0f;
+  // Multiples of 2^-24 of the page size: page offset + local UV, and its division by a
+  // power-of-two page size, are then exact in float, so the final UVs cover exactly the
+  // footprint that was packed, while slivers keep corners as distinct as float UVs allow.
+  for (glm::vec2& p : chart.uvs) p = glm::round((p - shift) * quantaPerTexel) / quantaPerTexel;
 }
 
 glm::ivec2 extentOf(const Chart& chart) {
@@ -365,11 +366,14 @@ Bitmap footprintOf(const Chart& chart) {
 // is scaled down to fit, with a warning.
 void splitToFit(Chart chart, int limit, std::vector<Chart>& out,
                 std::vector<std::string>& warnings) {
+  int bits = 0;
+  while ((1 << bits) < limit) ++bits;
+  const float quantaPerTexel = std::ldexp(1.0f, 24 - bits);
   std::vector<Chart> work{std::move(chart)};
   while (!work.empty()) {
     Chart c = std::move(work.back());
     work.pop_back();
-    orient(c);
+    orient(c, quantaPerTexel);
     const glm::ivec2 size = extentOf(c);
     if (size.x <= limit && size.y <= limit) {
       out.push_back(std::move(c));

@@ -384,8 +384,8 @@ class Unwrapper {
     while (!work.empty()) {
       std::vector<std::uint32_t> g = std::move(work.back());
       work.pop_back();
-      if (g.size() <= 2) {
-        // Too small to curve: flat projection onto its own plane.
+      if (g.size() == 1) {
+        // A lone triangle: flat projection onto its own plane.
         const glm::dvec3 normal = bestFitNormal(g);
         for (Draft& d : splitOverlaps(
                  project(g, [&](const glm::dvec3& p) { return planeProject(normal, p); })))
@@ -432,9 +432,11 @@ class Unwrapper {
     return true;
   }
 
-  // LSCM charts must not fold or overlap, and keep density and stretch within bounds.
+  // LSCM charts must not fold or overlap, and keep density and stretch within bounds: the
+  // area-weighted RMS density deviation within maxDensityDeviation, no triangle beyond three
+  // times that, and the area-weighted mean stretch within maxStretch.
   bool acceptable(const Draft& d) {
-    double stretchSum = 0.0, areaSum = 0.0;
+    double stretchSum = 0.0, areaSum = 0.0, deviationSq = 0.0;
     for (std::size_t i = 0; i < d.triangles.size(); ++i) {
       const std::uint32_t t = d.triangles[i];
       const glm::dvec3 p[3] = {position(t, 0), position(t, 1), position(t, 2)};
@@ -442,11 +444,15 @@ class Unwrapper {
       const glm::dvec2 e1 = uv[1] - uv[0], e2 = uv[2] - uv[0];
       if (!(e1.x * e2.y - e1.y * e2.x > 0)) return false;  // folded
       const Distortion dist = triangleDistortion(p, uv);
-      if (std::abs(dist.density() / density_ - 1.0) > options_.maxDensityDeviation) return false;
+      const double deviation = dist.density() / density_ - 1.0;
+      if (std::abs(deviation) > 3.0 * options_.maxDensityDeviation) return false;
+      deviationSq += deviation * deviation * info_[t].area;
       stretchSum += dist.stretch() * info_[t].area;
       areaSum += info_[t].area;
     }
     if (areaSum > 0 && stretchSum / areaSum > options_.maxStretch) return false;
+    if (areaSum > 0 && std::sqrt(deviationSq / areaSum) > options_.maxDensityDeviation)
+      return false;
     OverlapGrid grid(d.uvs, d.triangles.size());
     for (std::uint32_t i = 0; i < d.triangles.size(); ++i) {
       if (grid.overlapsInserted(i)) return false;
