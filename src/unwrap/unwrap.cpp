@@ -334,9 +334,12 @@ class Unwrapper {
       return surfaceArea[scene_.triangleSurface[a]] > surfaceArea[scene_.triangleSurface[b]];
     });
 
-    // Planar groups. A group is kept when it holds a polygon of several triangles, or when
-    // every edge around it is a crease (a lone flat face); otherwise its triangles belong to a
-    // curved region and wait for the LSCM pass.
+    // Planar groups. A group is kept when it is more than a facet (four triangles or more, one
+    // of its polygons made of several: a wall, a floor), or when every edge around it is a
+    // crease (a box's face, a step);
+    // otherwise it is a facet of a curved region (a quad of a cylinder) and waits for the LSCM
+    // pass, where it joins its neighbours in one chart instead of making a tiny chart alone.
+    constexpr std::size_t kMoreThanAFacet = 4;
     std::vector<std::uint8_t> tried(scene_.triangles.size(), 0);
     for (std::uint32_t seed : order) {
       if (assigned_[seed] || tried[seed]) continue;
@@ -345,8 +348,9 @@ class Unwrapper {
           grow(seed, [&](std::uint32_t u) { return glm::dot(info_[u].normal, n0) >= planarCos; });
       bool polygon = false;
       for (std::uint32_t t : group) polygon |= surfaceTriangles[scene_.triangleSurface[t]] > 1;
+      const bool large = polygon && group.size() >= kMoreThanAFacet;
       bool creased = true;
-      if (!polygon) {
+      if (!large) {
         for (std::uint32_t t : group) member_[t] = 1;
         for (std::uint32_t t : group)
           for (int e = 0; e < 3 && creased; ++e) {
@@ -356,7 +360,7 @@ class Unwrapper {
           }
         for (std::uint32_t t : group) member_[t] = -1;
       }
-      if (!polygon && !creased) {
+      if (!large && !creased) {
         for (std::uint32_t t : group) tried[t] = 1;
         continue;
       }
