@@ -43,7 +43,9 @@ Scene loadBuilt(const GltfBuilder& b) {
   return scene;
 }
 
-const char* modeName(UnwrapMode m) { return m == UnwrapMode::Axis ? "Axis" : "Charts"; }
+const char* modeName(UnwrapMode m) {
+  return m == UnwrapMode::Axis ? "Axis" : "Charts";
+}
 
 glm::dvec3 corner(const Scene& s, std::uint32_t t, int k) {
   return glm::dvec3(s.positions[s.triangles[t][k]]);
@@ -402,8 +404,7 @@ TEST_P(UnwrapModes, TexelScaleAndInstancing) {
   for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
     glm::dvec2 q[3];
     atlasTexels(atlas, t, q);
-    const double want =
-        scene.instances[scene.triangleInstance[t]].name == "scaled" ? 2.0 * T : T;
+    const double want = scene.instances[scene.triangleInstance[t]].name == "scaled" ? 2.0 * T : T;
     EXPECT_NEAR(std::sqrt(area2(q) / area3(scene, t)), want, 1e-3 * want) << "triangle " << t;
   }
   const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
@@ -453,7 +454,9 @@ TEST_P(UnwrapModes, SelfOverlappingHelixIsSplit) {
   o.texelsPerUnit = 16.0f;
   const Charts charts = unwrap(scene, o);
   expectPartition(scene, charts);
-  if (GetParam() == UnwrapMode::Axis) EXPECT_GE(charts.charts.size(), 2u);
+  if (GetParam() == UnwrapMode::Axis) {
+    EXPECT_GE(charts.charts.size(), 2u);
+  }
   for (std::size_t c = 0; c < charts.charts.size(); ++c)
     EXPECT_EQ(selfOverlaps(charts.charts[c]), 0) << "chart " << c;
 
@@ -467,9 +470,11 @@ TEST_P(UnwrapModes, SelfOverlappingHelixIsSplit) {
         glm::dvec2 a[3], q[3];
         atlasTexels(atlas, chart.triangles[i], a);
         atlasTexels(atlas, chart.triangles[j], q);
-        if (atlas.uvs.trianglePage[chart.triangles[i]] == atlas.uvs.trianglePage[chart.triangles[j]])
+        if (atlas.uvs.trianglePage[chart.triangles[i]] ==
+            atlas.uvs.trianglePage[chart.triangles[j]]) {
           EXPECT_FALSE(trianglesOverlap(a, q))
               << "triangles " << chart.triangles[i] << ", " << chart.triangles[j];
+        }
       }
   }
 }
@@ -552,9 +557,9 @@ TEST(UnwrapOptionsTest, NonPositiveOrNonFiniteDensityIsAnError) {
   GltfBuilder b = makeQuadScene();
   const Scene scene = loadBuilt(b);
   for (UnwrapMode mode : {UnwrapMode::Axis, UnwrapMode::Charts})
-    for (float T : {0.0f, -1.0f, std::numeric_limits<float>::quiet_NaN(),
-                    std::numeric_limits<float>::infinity(),
-                    -std::numeric_limits<float>::infinity()}) {
+    for (float T :
+         {0.0f, -1.0f, std::numeric_limits<float>::quiet_NaN(),
+          std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()}) {
       UnwrapOptions o;
       o.mode = mode;
       o.texelsPerUnit = T;
@@ -584,8 +589,8 @@ TEST(UnwrapOptionsTest, BadNormalConesAreErrors) {
 TEST_P(UnwrapModes, Deterministic) {
   GltfBuilder b;
   b.addNode({{"mesh", b.addMesh({helixRamp(1.5, 32, 1.0, 2.0, 0.2)})}});
-  b.addNode({{"mesh", b.addMesh({makeCube(0.5f, glm::vec3(0, 3, 0))})},
-             {"rotation", rotationX(30.0)}});
+  b.addNode(
+      {{"mesh", b.addMesh({makeCube(0.5f, glm::vec3(0, 3, 0))})}, {"rotation", rotationX(30.0)}});
   const Scene scene = loadBuilt(b);
   UnwrapOptions o;
   o.mode = GetParam();

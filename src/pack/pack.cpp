@@ -417,7 +417,57 @@ int largestPow2AtMost(int n) {
 
 }  // namespace
 
+namespace {
+
+struct PagesExceeded {
+  std::string message;
+};
+
+Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options);
+
+}  // namespace
+
 Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
+  const Charts original = charts;
+  try {
+    return packCharts(scene, std::move(charts), options);
+  } catch (const PagesExceeded& e) {
+    // Name a density that does fit: estimate from the area (it scales with the square of the
+    // density), then lower it until a real packing succeeds.
+    double cells = 0.0;
+    for (const Chart& c : original.charts)
+      for (std::size_t i = 0; i < c.triangles.size(); ++i) {
+        const glm::vec2 a = c.uvs[3 * i + 1] - c.uvs[3 * i], b = c.uvs[3 * i + 2] - c.uvs[3 * i];
+        cells += 0.5 * std::abs(a.x * b.y - a.y * b.x);
+      }
+    const double pageSize = options.pow2 ? largestPow2AtMost(options.maxSize) : options.maxSize;
+    double factor = std::min(
+        0.95, std::sqrt(0.5 * options.maxPages * pageSize * pageSize / std::max(1.0, cells)));
+    for (int attempt = 0; attempt < 24; ++attempt, factor *= 0.85) {
+      // Round down to three significant digits, so the density printed is the one tried.
+      const double density = original.texelsPerUnit * factor;
+      const double magnitude = std::pow(10.0, std::floor(std::log10(density)) - 2);
+      const double printed = std::floor(density / magnitude) * magnitude;
+      Charts scaled = original;
+      const float scale = static_cast<float>(printed / original.texelsPerUnit);
+      for (Chart& c : scaled.charts)
+        for (glm::vec2& p : c.uvs) p *= scale;
+      scaled.texelsPerUnit = static_cast<float>(printed);
+      try {
+        packCharts(scene, std::move(scaled), options);
+      } catch (const PagesExceeded&) {
+        continue;
+      }
+      throw Error(fmt::format("{}; {:.3g} texels per unit fits (or raise --max-pages)", e.message,
+                              printed));
+    }
+    throw Error(e.message + "; lower --texels-per-unit or raise --max-pages");
+  }
+}
+
+namespace {
+
+Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) {
   if (options.maxSize < 8 || options.maxSize > 16384)
     throw Error(fmt::format("max size {} is out of range (8 to 16384 texels)", options.maxSize));
   if (options.padding < 0 || options.padding * 4 >= options.maxSize)
@@ -532,15 +582,10 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
   std::vector<Page> pages;
   atlas.placements.assign(all.size(), ChartPlacement{});
   if (!packInto(pages, order, pageSize, pageSize, true, atlas.placements)) {
-    // Suggest the density that would roughly fit: area scales with its square.
-    long long cells = 0;
-    for (const Shape& s : shapes[0]) cells += s.cells;
-    const double capacity = 0.7 * options.maxPages * static_cast<double>(pageSize) * pageSize;
-    const double factor = std::sqrt(capacity / std::max<double>(1.0, static_cast<double>(cells)));
-    throw Error(fmt::format(
-        "the charts need more than {} pages of {}x{} at {} texels per unit; "
-        "about {:.3g} texels per unit would fit (or raise --max-pages)",
-        options.maxPages, pageSize, pageSize, charts.texelsPerUnit, charts.texelsPerUnit * factor));
+    throw PagesExceeded{
+        fmt::format("the charts need more than {} pages of {}x{} at {} texels per "
+                    "unit",
+                    options.maxPages, pageSize, pageSize, charts.texelsPerUnit)};
   }
   atlas.pages.assign(pages.size(), PageSize{pageSize, pageSize});
 
@@ -645,4 +690,5 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
   return atlas;
 }
 
+}  // namespace
 }  // namespace lightbake

@@ -1,0 +1,809 @@
+// pack (after unwrap) on scenes built in code and on the bundled example. The atlas is checked
+// here from the final UVs alone: every triangle is rasterized again with an independent
+// conservative coverage test, and overlap, padding, page limits, density and stretch are worked
+// out from that and from the 3D positions, then compared with measureAtlas.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <random>
+#include <regex>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <lightbake/error.h>
+#include <lightbake/io.h>
+#include <lightbake/pack.h>
+#include <lightbake/scene.h>
+#include <lightbake/unwrap.h>
+#include <glm/gtc/quaternion.hpp>
+
+#include "test_scenes.h"
+
+namespace lightbake::test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr double kPi = 3.14159265358979323846;
+
+// ---------------------------------------------------------------------------------------------
+// Helpers.
+
+Scene loadBuilt(const GltfBuilder& b) {
+  const fs::path dir = tempDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
+  const fs::path path = dir / "scene.gltf";
+  b.writeGltf(path);
+  Scene scene = loadScene(path);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  return scene;
+}
+
+const char* modeName(UnwrapMode m) {
+  return m == UnwrapMode::Axis ? "Axis" : "Charts";
+}
+
+bool isPow2(int n) {
+  return n > 0 && (n & (n - 1)) == 0;
+}
+
+glm::dvec3 corner(const Scene& s, std::uint32_t t, int k) {
+  return glm::dvec3(s.positions[s.triangles[t][k]]);
+}
+
+double area3(const Scene& s, std::uint32_t t) {
+  return 0.5 * glm::length(glm::cross(corner(s, t, 1) - corner(s, t, 0),
+                                      corner(s, t, 2) - corner(s, t, 0)));
+}
+
+double area2(const glm::dvec2 q[3]) {
+  const glm::dvec2 a = q[1] - q[0], b = q[2] - q[0];
+  return 0.5 * std::abs(a.x * b.y - a.y * b.x);
+}
+
+// Singular values of the map from the triangle's plane to UV: eigenvalues of B G^-1 B^T (G: Gram
+// matrix of the 3D edges, B: UV edges as columns).
+struct Sigma {
+  double max = 0.0, min = 0.0;
+};
+Sigma singularValues(const glm::dvec3 p[3], const glm::dvec2 q[3]) {
+  const glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0];
+  const double g11 = glm::dot(e1, e1), g12 = glm::dot(e1, e2), g22 = glm::dot(e2, e2);
+  const double det = g11 * g22 - g12 * g12;
+  const double i11 = g22 / det, i12 = -g12 / det, i22 = g11 / det;
+  const glm::dvec2 d1 = q[1] - q[0], d2 = q[2] - q[0];
+  auto m = [&](int r, int c) {
+    return d1[r] * (i11 * d1[c] + i12 * d2[c]) + d2[r] * (i12 * d1[c] + i22 * d2[c]);
+  };
+  const double tr = m(0, 0) + m(1, 1), dt = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
+  const double root = std::sqrt(std::max(0.0, tr * tr / 4 - dt));
+  Sigma s;
+  s.max = std::sqrt(tr / 2 + root);
+  s.min = std::sqrt(std::max(0.0, tr / 2 - root));
+  return s;
+}
+
+int pageOf(const Atlas& a, std::uint32_t t) {
+  return a.uvs.trianglePage.empty() ? 0 : a.uvs.trianglePage[t];
+}
+
+// Final UVs of triangle t in texels of its page.
+void atlasTexels(const Atlas& a, std::uint32_t t, glm::dvec2 q[3]) {
+  const PageSize& ps = a.pages.at(static_cast<std::size_t>(pageOf(a, t)));
+  for (int k = 0; k < 3; ++k)
+    q[k] = glm::dvec2(a.uvs.cornerUVs[3 * t + k]) * glm::dvec2(ps.width, ps.height);
+}
+
+// Texels (x, y) whose square [x, x+1] x [y, y+1] and the triangle overlap by more than kTouch
+// texels along each of the five separating axes (x, y, the three edge normals): touching along
+// a texel line does not count. Written apart from src/raster/coverage.h on purpose.
+template <typename Visit>
+void coveredTexels(const glm::dvec2 q[3], int width, int height, Visit visit) {
+  constexpr double kTouch = 1e-3;
+  const double cross =
+      (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[2].x - q[0].x) * (q[1].y - q[0].y);
+  if (!(std::abs(cross) > 0)) return;
+  glm::dvec2 axes[3];
+  for (int e = 0; e < 3; ++e) {
+    const glm::dvec2 d = q[(e + 1) % 3] - q[e];
+    axes[e] = glm::dvec2(-d.y, d.x) / glm::length(d);
+  }
+  const glm::dvec2 lo = glm::min(q[0], glm::min(q[1], q[2]));
+  const glm::dvec2 hi = glm::max(q[0], glm::max(q[1], q[2]));
+  const int x0 = std::max(0, static_cast<int>(std::floor(lo.x)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(lo.y)));
+  const int x1 = std::min(width - 1, static_cast<int>(std::floor(hi.x)));
+  const int y1 = std::min(height - 1, static_cast<int>(std::floor(hi.y)));
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x) {
+      if (std::min(hi.x, x + 1.0) - std::max(lo.x, double(x)) <= kTouch) continue;
+      if (std::min(hi.y, y + 1.0) - std::max(lo.y, double(y)) <= kTouch) continue;
+      bool separated = false;
+      for (int e = 0; e < 3 && !separated; ++e) {
+        double tLo = INFINITY, tHi = -INFINITY, bLo = INFINITY, bHi = -INFINITY;
+        for (int k = 0; k < 3; ++k) {
+          tLo = std::min(tLo, glm::dot(axes[e], q[k]));
+          tHi = std::max(tHi, glm::dot(axes[e], q[k]));
+        }
+        for (int c = 0; c < 4; ++c) {
+          const double v = glm::dot(axes[e], glm::dvec2(x + (c & 1), y + (c >> 1)));
+          bLo = std::min(bLo, v);
+          bHi = std::max(bHi, v);
+        }
+        separated = std::min(tHi, bHi) - std::max(tLo, bLo) <= kTouch;
+      }
+      if (!separated) visit(x, y);
+    }
+}
+
+struct TexelReport {
+  long long covered = 0;            // texels covered by some chart
+  long long overlapping = 0;        // texels covered by two or more charts
+  long long paddingViolations = 0;  // texels with another chart's texel within the padding
+  long long uvsOutside = 0;         // corner UVs outside [0,1]
+  long long outsidePage = 0;        // triangles whose texels reach past the page
+  long long sharedPages = 0;        // pages holding more than one chart
+};
+
+TexelReport checkTexels(const Scene& scene, const Atlas& atlas, int padding) {
+  TexelReport r;
+  const std::size_t n = scene.triangles.size();
+  for (const glm::vec2& uv : atlas.uvs.cornerUVs)
+    if (!(uv.x >= 0 && uv.x <= 1 && uv.y >= 0 && uv.y <= 1)) ++r.uvsOutside;
+  for (std::size_t p = 0; p < atlas.pages.size(); ++p) {
+    const int w = atlas.pages[p].width, h = atlas.pages[p].height;
+    std::vector<std::int32_t> owner(static_cast<std::size_t>(w) * h, -1);
+    std::vector<std::uint8_t> multiple(owner.size(), 0);
+    std::set<std::int32_t> chartsHere;
+    for (std::uint32_t t = 0; t < n; ++t) {
+      const std::int32_t chart = atlas.charts.chartOfTriangle[t];
+      if (chart < 0 || pageOf(atlas, t) != static_cast<int>(p)) continue;
+      chartsHere.insert(chart);
+      glm::dvec2 q[3];
+      atlasTexels(atlas, t, q);
+      for (const glm::dvec2& c : q)
+        if (c.x < -1e-6 || c.y < -1e-6 || c.x > w + 1e-6 || c.y > h + 1e-6) {
+          ++r.outsidePage;
+          break;
+        }
+      coveredTexels(q, w, h, [&](int x, int y) {
+        const std::size_t i = static_cast<std::size_t>(y) * w + x;
+        if (owner[i] < 0)
+          owner[i] = chart;
+        else if (owner[i] != chart)
+          multiple[i] = 1;
+      });
+    }
+    r.sharedPages += chartsHere.size() > 1;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * w + x;
+        if (owner[i] < 0) continue;
+        ++r.covered;
+        r.overlapping += multiple[i];
+        bool near = multiple[i] != 0;
+        for (int yy = std::max(0, y - padding); yy <= std::min(h - 1, y + padding) && !near; ++yy)
+          for (int xx = std::max(0, x - padding); xx <= std::min(w - 1, x + padding) && !near;
+               ++xx) {
+            const std::size_t j = static_cast<std::size_t>(yy) * w + xx;
+            near = owner[j] >= 0 && (owner[j] != owner[i] || multiple[j]);
+          }
+        r.paddingViolations += near;
+      }
+  }
+  return r;
+}
+
+// The atlas is consistent with itself: one placement per chart, every chart's triangles on its
+// page, chartOfTriangle matching the chart lists, every good triangle in exactly one chart, and
+// the final UVs equal to the chart's UVs moved (and maybe turned) as ChartPlacement documents.
+void expectConsistentAtlas(const Scene& scene, const Atlas& atlas) {
+  const std::size_t n = scene.triangles.size();
+  ASSERT_EQ(atlas.uvs.cornerUVs.size(), 3 * n);
+  ASSERT_EQ(atlas.uvs.trianglePage.size(), n);
+  ASSERT_EQ(atlas.charts.chartOfTriangle.size(), n);
+  ASSERT_EQ(atlas.placements.size(), atlas.charts.charts.size());
+  ASSERT_FALSE(atlas.pages.empty());
+  std::vector<int> seen(n, 0);
+  for (std::size_t c = 0; c < atlas.charts.charts.size(); ++c) {
+    const Chart& chart = atlas.charts.charts[c];
+    const ChartPlacement& pl = atlas.placements[c];
+    ASSERT_GE(pl.page, 0);
+    ASSERT_LT(static_cast<std::size_t>(pl.page), atlas.pages.size());
+    const PageSize& page = atlas.pages[static_cast<std::size_t>(pl.page)];
+    ASSERT_EQ(chart.uvs.size(), 3 * chart.triangles.size());
+    double width = NAN;  // the turned chart's w, the same for all its corners
+    for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
+      const std::uint32_t t = chart.triangles[i];
+      ++seen[t];
+      EXPECT_EQ(atlas.charts.chartOfTriangle[t], static_cast<std::int32_t>(c));
+      EXPECT_EQ(atlas.uvs.trianglePage[t], pl.page) << "triangle " << t;
+      for (int k = 0; k < 3; ++k) {
+        const glm::dvec2 uv(chart.uvs[3 * i + k]);
+        const glm::dvec2 texel =
+            glm::dvec2(atlas.uvs.cornerUVs[3 * t + k]) * glm::dvec2(page.width, page.height) -
+            glm::dvec2(pl.offset);
+        if (!pl.rotated) {
+          EXPECT_NEAR(texel.x, uv.x, 1e-3) << "chart " << c << " triangle " << t;
+          EXPECT_NEAR(texel.y, uv.y, 1e-3) << "chart " << c << " triangle " << t;
+        } else {
+          EXPECT_NEAR(texel.x, uv.y, 1e-3) << "chart " << c << " triangle " << t;
+          const double w = texel.y + uv.x;
+          if (std::isnan(width)) width = w;
+          EXPECT_NEAR(w, width, 1e-3) << "chart " << c << " triangle " << t;
+          EXPECT_NEAR(w, std::round(w), 1e-3) << "chart " << c;
+        }
+      }
+    }
+  }
+  for (std::size_t t = 0; t < n; ++t) {
+    if (scene.triangleDegenerate[t]) {
+      EXPECT_EQ(seen[t], 0) << "degenerate triangle " << t;
+      EXPECT_EQ(atlas.charts.chartOfTriangle[t], -1) << "degenerate triangle " << t;
+    } else {
+      EXPECT_EQ(seen[t], 1) << "triangle " << t;
+    }
+  }
+}
+
+// Everything that must hold for any atlas: consistent, inside its pages, inside the page
+// limits, no overlap, the padding kept, and measureAtlas saying the same.
+void expectCleanAtlas(const Scene& scene, const Atlas& atlas, const PackOptions& o) {
+  expectConsistentAtlas(scene, atlas);
+  EXPECT_LE(static_cast<int>(atlas.pages.size()), o.maxPages);
+  for (const PageSize& p : atlas.pages) {
+    EXPECT_GE(p.width, 1);
+    EXPECT_GE(p.height, 1);
+    EXPECT_LE(p.width, o.maxSize);
+    EXPECT_LE(p.height, o.maxSize);
+    if (o.pow2) {
+      EXPECT_TRUE(isPow2(p.width)) << p.width << " x " << p.height;
+      EXPECT_TRUE(isPow2(p.height)) << p.width << " x " << p.height;
+    }
+  }
+  const TexelReport r = checkTexels(scene, atlas, o.padding);
+  EXPECT_GT(r.covered, 0);
+  EXPECT_EQ(r.uvsOutside, 0);
+  EXPECT_EQ(r.outsidePage, 0);
+  EXPECT_EQ(r.overlapping, 0);
+  EXPECT_EQ(r.paddingViolations, 0) << "padding " << o.padding;
+  const AtlasStats s = measureAtlas(scene, atlas, o.padding);
+  EXPECT_EQ(s.overlappingTexels, 0);
+  EXPECT_EQ(s.paddingViolations, 0) << "padding " << o.padding;
+  EXPECT_EQ(s.uvsOutside, 0);
+  EXPECT_EQ(s.pages, atlas.pages.size());
+  EXPECT_EQ(s.charts, atlas.charts.charts.size());
+}
+
+// Area-weighted density (texels per metre, per texelScale 1) and stretch over the final UVs.
+struct Figures {
+  double densityMean = 0, densityCV = 0, stretchMean = 0, stretchMax = 0, minDensity = INFINITY,
+         maxDensity = 0;
+};
+Figures measure(const Scene& scene, const Atlas& atlas) {
+  Figures f;
+  double area = 0, sum = 0, sq = 0, stretch = 0;
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    if (scene.triangleDegenerate[t]) continue;
+    const glm::dvec3 p[3] = {corner(scene, t, 0), corner(scene, t, 1), corner(scene, t, 2)};
+    glm::dvec2 q[3];
+    atlasTexels(atlas, t, q);
+    const double a = area3(scene, t);
+    const double d =
+        std::sqrt(area2(q) / a) / scene.instances[scene.triangleInstance[t]].texelScale;
+    const Sigma s = singularValues(p, q);
+    area += a;
+    sum += a * d;
+    sq += a * d * d;
+    stretch += a * s.max / s.min;
+    f.stretchMax = std::max(f.stretchMax, s.max / s.min);
+    f.minDensity = std::min(f.minDensity, d);
+    f.maxDensity = std::max(f.maxDensity, d);
+  }
+  f.densityMean = sum / area;
+  f.densityCV = std::sqrt(std::max(0.0, sq / area - f.densityMean * f.densityMean)) / f.densityMean;
+  f.stretchMean = stretch / area;
+  return f;
+}
+
+Atlas unwrapAndPack(const Scene& scene, UnwrapMode mode, float T, const PackOptions& po) {
+  UnwrapOptions uo;
+  uo.mode = mode;
+  uo.texelsPerUnit = T;
+  return pack(scene, unwrap(scene, uo), po);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenes.
+
+// nx x nz cells of side `cell` in the XZ plane from the origin, facing +Y, shared vertices.
+MeshData gridPlane(int nx, int nz, float cell) {
+  MeshData m;
+  for (int j = 0; j <= nz; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      m.positions.push_back({i * cell, 0.0f, j * cell});
+      m.normals.push_back({0, 1, 0});
+    }
+  auto v = [&](int i, int j) { return static_cast<std::uint32_t>(j * (nx + 1) + i); };
+  for (int j = 0; j < nz; ++j)
+    for (int i = 0; i < nx; ++i)
+      for (std::uint32_t k :
+           {v(i, j + 1), v(i + 1, j + 1), v(i + 1, j), v(i, j + 1), v(i + 1, j), v(i, j)})
+        m.indices.push_back(k);
+  return m;
+}
+
+// Uniform in [0, 1) from the raw mt19937 output (its sequence is fixed by the standard, unlike
+// the distributions').
+double uniform(std::mt19937& rng) {
+  return (rng() >> 8) * (1.0 / 16777216.0);
+}
+
+// `count` separate quads, each of random sides (0.1 to 1.5 m) and random orientation, on a grid
+// 2 m apart: many charts of many shapes.
+MeshData randomQuads(int count, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  MeshData m;
+  for (int i = 0; i < count; ++i) {
+    const double a = 0.1 + 1.4 * uniform(rng), b = 0.1 + 1.4 * uniform(rng);
+    // A random rotation: a uniformly random unit quaternion (Shoemake).
+    const double u1 = uniform(rng), u2 = 2 * kPi * uniform(rng), u3 = 2 * kPi * uniform(rng);
+    const glm::dquat rot(std::sqrt(u1) * std::cos(u3), std::sqrt(1 - u1) * std::sin(u2),
+                         std::sqrt(1 - u1) * std::cos(u2), std::sqrt(u1) * std::sin(u3));
+    const glm::dvec3 centre(2.0 * (i % 20), 0.0, 2.0 * (i / 20));
+    const glm::dvec3 n = rot * glm::dvec3(0, 1, 0);
+    const auto base = static_cast<std::uint32_t>(m.positions.size());
+    for (glm::dvec2 c :
+         {glm::dvec2(-1, 1), glm::dvec2(1, 1), glm::dvec2(1, -1), glm::dvec2(-1, -1)}) {
+      m.positions.push_back(glm::vec3(centre + rot * glm::dvec3(0.5 * a * c.x, 0, 0.5 * b * c.y)));
+      m.normals.push_back(glm::vec3(n));
+    }
+    for (std::uint32_t k : {0u, 1u, 2u, 0u, 2u, 3u}) m.indices.push_back(base + k);
+  }
+  return m;
+}
+
+// A ramp winding `turns` round the Y axis between radii `inner` and `outer`, rising `rise` per
+// turn, every face facing up.
+MeshData helixRamp(double turns, int segmentsPerTurn, double inner, double outer, double rise) {
+  MeshData m;
+  const int segments = static_cast<int>(std::lround(turns * segmentsPerTurn));
+  for (int k = 0; k <= segments; ++k) {
+    const double theta = 2.0 * kPi * turns * k / segments;
+    const double y = rise * turns * k / segments;
+    for (double r : {inner, outer}) {
+      m.positions.push_back(glm::vec3(static_cast<float>(r * std::cos(theta)),
+                                      static_cast<float>(y),
+                                      static_cast<float>(r * std::sin(theta))));
+      m.normals.push_back({0, 1, 0});
+    }
+  }
+  for (std::uint32_t k = 0; k < static_cast<std::uint32_t>(segments); ++k) {
+    const std::uint32_t i0 = 2 * k, o0 = 2 * k + 1, i1 = 2 * k + 2, o1 = 2 * k + 3;
+    for (std::uint32_t v : {i0, i1, o0, i1, o1, o0}) m.indices.push_back(v);
+  }
+  return m;
+}
+
+// A UV sphere of radius `r` (`segments` around, `rings` from pole to pole), smooth normals,
+// outward-facing. Its quads are planar (symmetric trapezoids); `staggered` turns every other
+// ring by half a segment, which makes every triangle a face of its own.
+MeshData uvSphere(double r, int segments, int rings, bool staggered = false) {
+  MeshData m;
+  m.positions.push_back({0, static_cast<float>(r), 0});
+  m.normals.push_back({0, 1, 0});
+  for (int i = 1; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const double turn = staggered && i % 2 == 1 ? 0.5 : 0.0;
+      const double phi = kPi * i / rings, theta = 2 * kPi * (j + turn) / segments;
+      const glm::dvec3 n(std::sin(phi) * std::cos(theta), std::cos(phi),
+                         std::sin(phi) * std::sin(theta));
+      m.positions.push_back(glm::vec3(r * n));
+      m.normals.push_back(glm::vec3(n));
+    }
+  m.positions.push_back({0, static_cast<float>(-r), 0});
+  m.normals.push_back({0, -1, 0});
+  const auto south = static_cast<std::uint32_t>(m.positions.size() - 1);
+  auto v = [&](int i, int j) {
+    return static_cast<std::uint32_t>(1 + (i - 1) * segments + (j % segments));
+  };
+  for (int j = 0; j < segments; ++j)
+    for (std::uint32_t k : {0u, v(1, j + 1), v(1, j)}) m.indices.push_back(k);
+  for (int i = 1; i + 1 < rings; ++i)
+    for (int j = 0; j < segments; ++j)
+      for (std::uint32_t k :
+           {v(i, j), v(i, j + 1), v(i + 1, j), v(i, j + 1), v(i + 1, j + 1), v(i + 1, j)})
+        m.indices.push_back(k);
+  for (int j = 0; j < segments; ++j)
+    for (std::uint32_t k : {v(rings - 1, j), v(rings - 1, j + 1), south}) m.indices.push_back(k);
+  return m;
+}
+
+// An open cylinder of radius `r` and height `h` round the Y axis, smooth normals.
+MeshData cylinder(double r, double h, int segments) {
+  MeshData m;
+  for (int j = 0; j < segments; ++j) {
+    const double theta = 2 * kPi * j / segments;
+    const glm::dvec3 n(std::cos(theta), 0, std::sin(theta));
+    for (double y : {0.0, h}) {
+      m.positions.push_back(glm::vec3(r * n + glm::dvec3(0, y, 0)));
+      m.normals.push_back(glm::vec3(n));
+    }
+  }
+  auto v = [&](int j, int top) { return static_cast<std::uint32_t>(2 * (j % segments) + top); };
+  // Outward: (bottom j, top j, bottom j+1) has normal cross(up, tangent) = outward.
+  for (int j = 0; j < segments; ++j)
+    for (std::uint32_t k : {v(j, 0), v(j, 1), v(j + 1, 0), v(j + 1, 0), v(j, 1), v(j + 1, 1)})
+      m.indices.push_back(k);
+  return m;
+}
+
+// Two hundred random quads, two cubes (one turned) and a helix: the many-chart scene.
+Scene manyChartsScene() {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({randomQuads(200, 20240611u)}, "quads")}});
+  const int cube = b.addMesh({makeCube(0.5f)}, "cube");
+  b.addNode({{"mesh", cube}, {"translation", {-3.0, 0.0, 0.0}}});
+  b.addNode(
+      {{"mesh", cube}, {"translation", {-3.0, 0.0, 4.0}}, {"rotation", {0.2, 0.3, 0.1, 0.927362}}});
+  b.addNode({{"mesh", b.addMesh({helixRamp(1.5, 32, 1.0, 2.0, 0.2)}, "helix")},
+             {"translation", {0.0, 5.0, 0.0}}});
+  return loadBuilt(b);
+}
+
+class PackModes : public ::testing::TestWithParam<UnwrapMode> {};
+
+std::string paramName(const ::testing::TestParamInfo<UnwrapMode>& info) {
+  return modeName(info.param);
+}
+
+// ---------------------------------------------------------------------------------------------
+// A 100 m x 1 m strip of 100 quads at 32 texels/m (3200 x 32 texels) with pages of at most 256:
+// it is split, every piece fits a page, the density is untouched, and the pages follow pow2.
+
+TEST_P(PackModes, LargeSurfaceIsSplitToFit) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({gridPlane(100, 1, 1.0f)})}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.triangles.size(), 200u);
+  const float T = 32.0f;
+  UnwrapOptions uo;
+  uo.mode = GetParam();
+  uo.texelsPerUnit = T;
+  const Charts charts = unwrap(scene, uo);
+  ASSERT_EQ(charts.charts.size(), 1u);  // one surface: one chart before packing
+
+  for (bool pow2 : {true, false}) {
+    SCOPED_TRACE(pow2 ? "pow2" : "no pow2");
+    PackOptions po;
+    po.pow2 = pow2;
+    po.maxSize = pow2 ? 256 : 200;
+    const Atlas atlas = pack(scene, charts, po);
+    expectCleanAtlas(scene, atlas, po);
+    EXPECT_TRUE(atlas.warnings.empty());
+    // 3200 texels long: at least 3200 / maxSize pieces.
+    EXPECT_GE(atlas.charts.charts.size(), static_cast<std::size_t>(3200 / po.maxSize));
+    for (const Chart& c : atlas.charts.charts) {
+      glm::dvec2 lo(INFINITY), hi(-INFINITY);
+      for (const glm::vec2& uv : c.uvs) {
+        lo = glm::min(lo, glm::dvec2(uv));
+        hi = glm::max(hi, glm::dvec2(uv));
+      }
+      EXPECT_LE(hi.x - lo.x, po.maxSize);
+      EXPECT_LE(hi.y - lo.y, po.maxSize);
+    }
+    // The full density everywhere: nothing was scaled to fit.
+    for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+      glm::dvec2 q[3];
+      atlasTexels(atlas, t, q);
+      EXPECT_NEAR(std::sqrt(area2(q) / area3(scene, t)), T, 1e-3 * T) << "triangle " << t;
+    }
+    const Figures f = measure(scene, atlas);
+    EXPECT_NEAR(f.stretchMax, 1.0, 1e-3);
+    if (!pow2) {
+      bool anyNonPow2 = false;
+      for (const PageSize& p : atlas.pages) anyNonPow2 |= !isPow2(p.width) || !isPow2(p.height);
+      EXPECT_TRUE(anyNonPow2) << "pages of at most 200 texels, cropped to what they hold";
+    }
+  }
+}
+
+// One 100 m x 1 m quad (two triangles): a triangle cannot be cut, so it is scaled down to fit,
+// with a warning, and the atlas stays within its limits.
+TEST(PackTest, HugeTriangleIsScaledDownWithAWarning) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({gridPlane(1, 1, 1.0f)})}, {"scale", {100.0, 1.0, 1.0}}});
+  const Scene scene = loadBuilt(b);
+  PackOptions po;
+  po.maxSize = 256;
+  const Atlas atlas = unwrapAndPack(scene, UnwrapMode::Charts, 32.0f, po);
+  expectCleanAtlas(scene, atlas, po);
+  EXPECT_FALSE(atlas.warnings.empty());
+  const Figures f = measure(scene, atlas);
+  // 3200 texels long: scaled to at most 256, that is at most 2.56 texels per metre, and no
+  // further than needed.
+  EXPECT_LE(f.maxDensity, 32.0 * 256.0 / 3200.0 * (1 + 1e-3));
+  EXPECT_GE(f.minDensity, 0.95 * 32.0 * 256.0 / 3200.0);
+  EXPECT_LE(f.densityCV, 1e-3);
+  EXPECT_NEAR(f.stretchMax, 1.0, 1e-3);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Many charts: no texel shared, the padding kept, for several paddings, with and without turns,
+// over several pages; measureAtlas agrees.
+
+TEST_P(PackModes, NoOverlapAndPaddingKept) {
+  const Scene scene = manyChartsScene();
+  for (int padding : {0, 1, 2, 4})
+    for (bool rotate : {true, false}) {
+      SCOPED_TRACE("padding " + std::to_string(padding) + (rotate ? " rotate" : " no rotate"));
+      PackOptions po;
+      po.padding = padding;
+      po.rotate = rotate;
+      po.maxSize = 128;
+      const Atlas atlas = unwrapAndPack(scene, GetParam(), 16.0f, po);
+      expectCleanAtlas(scene, atlas, po);
+      EXPECT_GE(atlas.charts.charts.size(), 200u + 12u);
+      EXPECT_GE(atlas.pages.size(), 2u);  // about 43000 texels of charts
+      // The check means something: charts do share pages, so they sit close together.
+      const TexelReport r = checkTexels(scene, atlas, padding);
+      EXPECT_GE(r.sharedPages, 1);
+      // With padding p, charts sit p texels apart somewhere: the packer is tight, so the same
+      // atlas violates a padding of p + 1.
+      const TexelReport wider = checkTexels(scene, atlas, padding + 1);
+      EXPECT_GT(wider.paddingViolations, 0);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The helix that overlaps itself in axis projection: after packing no texel is shared, and every
+// triangle has a chart.
+
+TEST_P(PackModes, SelfOverlappingHelixHasNoSharedTexels) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({helixRamp(1.5, 32, 1.0, 2.0, 0.2)})}});
+  const Scene scene = loadBuilt(b);
+  for (int padding : {0, 2}) {
+    PackOptions po;
+    po.padding = padding;
+    const Atlas atlas = unwrapAndPack(scene, GetParam(), 32.0f, po);
+    expectCleanAtlas(scene, atlas, po);
+    for (std::size_t t = 0; t < scene.triangles.size(); ++t)
+      EXPECT_GE(atlas.charts.chartOfTriangle[t], 0) << "triangle " << t;
+    if (GetParam() == UnwrapMode::Axis) {
+      EXPECT_GE(atlas.charts.charts.size(), 2u);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Curved meshes in charts mode: LSCM charts that are even in density, nearly free of stretch,
+// and large (curved regions grow into charts rather than falling apart into triangles).
+
+class PackCurved : public ::testing::TestWithParam<std::string> {};
+
+MeshData curvedMesh(const std::string& name) {
+  if (name == "Sphere") return uvSphere(1.0, 32, 16);
+  if (name == "StaggeredSphere") return uvSphere(1.0, 32, 16, true);
+  return cylinder(1.0, 2.0, 32);
+}
+
+TEST_P(PackCurved, EvenDensityLittleStretchLargeCharts) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({curvedMesh(GetParam())})}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.stats.degenerateTriangles, 0u);
+  // The premise: outward-facing (away from the centre, or from the axis for the cylinder).
+  const bool sphere = GetParam() != "Cylinder";
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    const glm::dvec3 centroid = corner(scene, t, 0) + corner(scene, t, 1) + corner(scene, t, 2);
+    const glm::dvec3 n = glm::cross(corner(scene, t, 1) - corner(scene, t, 0),
+                                    corner(scene, t, 2) - corner(scene, t, 0));
+    ASSERT_GT(glm::dot(n, centroid * glm::dvec3(1, sphere ? 1 : 0, 1)), 0) << "triangle " << t;
+  }
+  const float T = 64.0f;
+  PackOptions po;
+  const Atlas atlas = unwrapAndPack(scene, UnwrapMode::Charts, T, po);
+  expectCleanAtlas(scene, atlas, po);
+  const Figures f = measure(scene, atlas);
+  EXPECT_NEAR(f.densityMean, T, 0.02 * T);
+  EXPECT_LE(f.densityCV, 0.02);
+  EXPECT_LE(f.stretchMean, 1.05);
+  std::size_t curved = 0;
+  for (const Chart& ch : atlas.charts.charts) curved += !ch.planar;
+  // Curved regions grow into charts: far fewer charts than faces.
+  EXPECT_LT(atlas.charts.charts.size(), scene.triangles.size() / 4)
+      << atlas.charts.charts.size() << " charts (" << curved << " curved) for "
+      << scene.triangles.size() << " triangles";
+  EXPECT_GT(curved, 0u);
+  // measureAtlas computes the same figures from the same UVs.
+  const AtlasStats s = measureAtlas(scene, atlas, po.padding);
+  EXPECT_NEAR(s.densityMean, f.densityMean, 1e-6 * T);
+  EXPECT_NEAR(s.densityCV, f.densityCV, 1e-6);
+  EXPECT_NEAR(s.stretchMean, f.stretchMean, 1e-6);
+  EXPECT_NEAR(s.stretchMax, f.stretchMax, 1e-6);
+  std::printf(
+      "[          ] %s: %zu charts (%zu curved), density CV %.4f, stretch mean %.4f max %.4f\n",
+      GetParam().c_str(), atlas.charts.charts.size(), curved, f.densityCV, f.stretchMean,
+      f.stretchMax);
+}
+
+// UV spheres and cylinders are built of planar quads; the staggered sphere of lone triangles.
+INSTANTIATE_TEST_SUITE_P(Pack, PackCurved,
+                         ::testing::Values("Sphere", "StaggeredSphere", "Cylinder"),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+// ---------------------------------------------------------------------------------------------
+// The checker above finds what it should: two cube faces placed by hand 8 texels apart share
+// 8 x 16 texels, and 2 texels apart they break a padding of 3 along one column each.
+
+TEST(PackTest, TexelCheckFindsOverlapAndPadding) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeCube(0.5f)})}});
+  const Scene scene = loadBuilt(b);
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 16.0f;
+  Atlas atlas;
+  atlas.charts = unwrap(scene, uo);
+  ASSERT_EQ(atlas.charts.charts.size(), 6u);
+  atlas.pages = {PageSize{128, 64}};
+  atlas.uvs.cornerUVs.assign(3 * scene.triangles.size(), glm::vec2(0.0f));
+  atlas.uvs.trianglePage.assign(scene.triangles.size(), 0);
+  auto place = [&](std::size_t c, glm::ivec2 offset) {
+    const Chart& chart = atlas.charts.charts[c];
+    for (std::size_t i = 0; i < chart.triangles.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        const glm::vec2 uv = chart.uvs[3 * i + k];
+        ASSERT_TRUE(uv.x >= 0 && uv.x <= 16 && uv.y >= 0 && uv.y <= 16);
+        atlas.uvs.cornerUVs[3 * chart.triangles[i] + k] =
+            (glm::vec2(offset) + uv) / glm::vec2(128.0f, 64.0f);
+      }
+  };
+  for (std::size_t c = 2; c < 6; ++c) place(c, glm::ivec2(20 * static_cast<int>(c) - 40, 40));
+  place(0, {0, 0});
+  place(1, {8, 0});
+  TexelReport r = checkTexels(scene, atlas, 0);
+  EXPECT_EQ(r.covered, 6 * 256 - 128);
+  EXPECT_EQ(r.overlapping, 128);
+  EXPECT_EQ(measureAtlas(scene, atlas, 0).overlappingTexels, 128);
+
+  place(1, {18, 0});  // columns 16 and 17 empty
+  for (int padding : {0, 1, 2, 3, 4}) {
+    r = checkTexels(scene, atlas, padding);
+    EXPECT_EQ(r.overlapping, 0);
+    const long long want = padding <= 2 ? 0 : 2 * 16 * (padding - 2);
+    EXPECT_EQ(r.paddingViolations, want) << "padding " << padding;
+    EXPECT_EQ(measureAtlas(scene, atlas, padding).paddingViolations, want) << "padding " << padding;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad options.
+
+TEST(PackTest, BadOptionsAreErrors) {
+  GltfBuilder b = makeQuadScene();
+  const Scene scene = loadBuilt(b);
+  const Charts charts = unwrap(scene, UnwrapOptions{});
+  auto with = [](auto edit) {
+    PackOptions o;
+    edit(o);
+    return o;
+  };
+  EXPECT_THROW(pack(scene, charts, with([](PackOptions& o) { o.maxSize = 4; })), Error);
+  EXPECT_THROW(pack(scene, charts, with([](PackOptions& o) { o.maxSize = 0; })), Error);
+  EXPECT_THROW(pack(scene, charts, with([](PackOptions& o) { o.maxSize = 1 << 20; })), Error);
+  EXPECT_THROW(pack(scene, charts, with([](PackOptions& o) { o.padding = -1; })), Error);
+  EXPECT_THROW(pack(scene, charts, with([](PackOptions& o) {
+                      o.maxSize = 32;
+                      o.padding = 8;
+                    })),
+               Error);
+  EXPECT_THROW(pack(scene, charts, with([](PackOptions& o) { o.maxPages = 0; })), Error);
+  // The controls: the smallest legal page, and the default options.
+  EXPECT_NO_THROW(pack(scene, charts, with([](PackOptions& o) {
+                         o.maxSize = 8;
+                         o.padding = 1;
+                       })));
+  EXPECT_NO_THROW(pack(scene, charts, PackOptions{}));
+}
+
+// A 100 m x 100 m plane at 64 texels/m (6400^2 texels) cannot go into two 256^2 pages: the error
+// names a density that would fit, and that density does fit.
+TEST_P(PackModes, TooManyPagesNamesADensityThatFits) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({gridPlane(50, 50, 2.0f)})}});
+  const Scene scene = loadBuilt(b);
+  PackOptions po;
+  po.maxSize = 256;
+  po.maxPages = 2;
+  // The density an error message suggests ("...; X texels per unit fits").
+  auto suggestion = [](const std::string& message) -> double {
+    std::smatch m;
+    if (!std::regex_search(message, m, std::regex(R"(; ([0-9.eE+-]+) texels per unit fits)")))
+      return NAN;
+    return std::stod(m[1].str());
+  };
+  std::string message;
+  try {
+    unwrapAndPack(scene, GetParam(), 64.0f, po);
+    ADD_FAILURE() << "packing 6400^2 texels into 2 pages of 256^2 did not throw";
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  SCOPED_TRACE(message);
+  const double suggested = suggestion(message);
+  ASSERT_TRUE(suggested > 0) << message;
+  // Two pages hold 2 x 256^2 texels, so no density above 64 sqrt(2 x 256^2 / 6400^2) fits.
+  EXPECT_LT(suggested, 64.0 * std::sqrt(2.0 * 256 * 256 / (6400.0 * 6400.0)));
+  Atlas atlas;
+  try {
+    atlas = unwrapAndPack(scene, GetParam(), static_cast<float>(suggested), po);
+  } catch (const Error& e) {
+    ADD_FAILURE() << "the suggested density does not fit: " << e.what();
+    // Were it to fail, a density below the one that failed should be named.
+    EXPECT_LT(suggestion(e.what()), suggested) << e.what();
+    return;
+  }
+  expectCleanAtlas(scene, atlas, po);
+  EXPECT_LE(atlas.pages.size(), 2u);
+  EXPECT_NEAR(measure(scene, atlas).densityMean, suggested, 1e-3 * suggested);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Determinism: the same input gives the same atlas, bit for bit.
+
+TEST_P(PackModes, Deterministic) {
+  const Scene scene = manyChartsScene();
+  PackOptions po;
+  po.maxSize = 256;
+  const Atlas a = unwrapAndPack(scene, GetParam(), 24.0f, po);
+  const Atlas c = unwrapAndPack(scene, GetParam(), 24.0f, po);
+  ASSERT_EQ(a.pages.size(), c.pages.size());
+  for (std::size_t p = 0; p < a.pages.size(); ++p) {
+    EXPECT_EQ(a.pages[p].width, c.pages[p].width);
+    EXPECT_EQ(a.pages[p].height, c.pages[p].height);
+  }
+  EXPECT_EQ(a.uvs.cornerUVs, c.uvs.cornerUVs);
+  EXPECT_EQ(a.uvs.trianglePage, c.uvs.trianglePage);
+  EXPECT_EQ(a.charts.chartOfTriangle, c.charts.chartOfTriangle);
+  ASSERT_EQ(a.placements.size(), c.placements.size());
+  for (std::size_t i = 0; i < a.placements.size(); ++i) {
+    EXPECT_EQ(a.placements[i].page, c.placements[i].page);
+    EXPECT_EQ(a.placements[i].offset, c.placements[i].offset);
+    EXPECT_EQ(a.placements[i].rotated, c.placements[i].rotated);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The bundled Cornell box, as the demo unwraps it (128 texels per metre).
+
+TEST_P(PackModes, CornellBox) {
+  const fs::path path =
+      fs::path(__FILE__).parent_path().parent_path() / "examples" / "cornell_box.gltf";
+  ASSERT_TRUE(fs::exists(path)) << path;
+  const Scene scene = loadScene(path);
+  for (float T : {128.0f, 512.0f}) {
+    SCOPED_TRACE("T = " + std::to_string(T));
+    PackOptions po;
+    const Atlas atlas = unwrapAndPack(scene, GetParam(), T, po);
+    expectCleanAtlas(scene, atlas, po);
+    const Figures f = measure(scene, atlas);
+    if (GetParam() == UnwrapMode::Charts) {
+      EXPECT_LE(f.densityCV, 0.005);
+      EXPECT_NEAR(f.densityMean, T, 0.005 * T);
+      EXPECT_LE(f.stretchMean, 1.0 + 1e-3);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Pack, PackModes, ::testing::Values(UnwrapMode::Axis, UnwrapMode::Charts),
+                         paramName);
+
+}  // namespace
+}  // namespace lightbake::test
