@@ -4,11 +4,13 @@
 #include <lightbake/pack.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <map>
 #include <numeric>
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include <lightbake/error.h>
 
@@ -79,6 +81,18 @@ Shape makeShape(const Bitmap& footprint, int padding) {
       const std::uint64_t* src = horizontal.row(y);
       for (int k = 0; k < s.grown.words; ++k) dst[k] |= src[k];
     }
+  // The tested shape has its rows filled from first to last texel: a placement then never
+  // threads a chart through another's concavity (a small loss), but every row is one solid run,
+  // which lets the search jump past whole occupied runs. Occupancy stays the exact footprint.
+  for (int y = 0; y < h; ++y) {
+    int first = -1, last = -1;
+    for (int x = 0; x < w; ++x)
+      if (s.grown.get(x, y)) {
+        if (first < 0) first = x;
+        last = x;
+      }
+    for (int x = first; first >= 0 && x <= last; ++x) s.grown.set(x, y);
+  }
   s.solidStart.assign(h, -1);
   s.requiredRun.assign(h, 0);
   s.minRequiredRun = w;
@@ -165,12 +179,13 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
 // Rows are skipped quickly when a page row under the grown footprint has no free run as long as
 // the footprint's run there needs (a necessary condition, kept per row); `fromRow` resumes a
 // search that an identical shape already made, since occupancy only grows.
-bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow, glm::ivec2& at) {
+bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow, glm::ivec2& at,
+                  int lastRow = INT_MAX) {
   const Bitmap& occ = page.occupied;
   const int fw = shape.footprint.width, fh = shape.footprint.height;
   if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
   const Bitmap& g = shape.grown;
-  for (int y = std::max(0, fromRow); y + fh <= occ.height;) {
+  for (int y = std::max(0, fromRow); y + fh <= occ.height && y <= lastRow;) {
     // Rows from the top of the grown footprint down: a row too crowded even for the shape's
     // narrowest run rules out every y whose footprint covers it.
     int skipTo = -1;
@@ -557,7 +572,9 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
                                               shape.probeRow[k]);
               break;
             }
-          if (findPosition(pages[p], shapes[r][i], options.padding, fromRow, at) &&
+          // The second orientation only matters where it lands no higher than the first.
+          const int lastRow = bestRotation < 0 ? INT_MAX : best.y;
+          if (findPosition(pages[p], shapes[r][i], options.padding, fromRow, at, lastRow) &&
               (bestRotation < 0 || at.y < best.y || (at.y == best.y && at.x < best.x))) {
             best = at;
             bestRotation = r;
@@ -604,22 +621,39 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     std::vector<glm::ivec2> sizes;
     for (int w = 8; w <= pageSize; w *= 2)
       for (int h = 8; h <= pageSize; h *= 2)
-        if (static_cast<long long>(w) * h >= cells && !(w == pageSize && h == pageSize))
+        // Pages no more elongated than 2:1; longer strips pack badly and cost a trial each.
+        if (static_cast<long long>(w) * h >= cells && !(w == pageSize && h == pageSize) &&
+            std::max(w, h) <= 2 * std::min(w, h))
           sizes.emplace_back(w, h);
     std::stable_sort(sizes.begin(), sizes.end(), [](const glm::ivec2& a, const glm::ivec2& b) {
       const long long aa = static_cast<long long>(a.x) * a.y,
                       bb = static_cast<long long>(b.x) * b.y;
       return aa < bb || (aa == bb && std::abs(a.x - a.y) < std::abs(b.x - b.y));
     });
-    for (const glm::ivec2& size : sizes) {
-      std::vector<Page> trial;
-      std::vector<ChartPlacement> placed = atlas.placements;
-      if (!packInto(trial, mine, size.x, size.y, false, placed)) continue;
-      for (std::uint32_t i : mine) {
-        placed[i].page = last;
-        atlas.placements[i] = placed[i];
+    // Sizes of equal area (w x h and h x w) are tried at once, one per thread; the first that
+    // holds everything, in the order above, wins, whatever the thread count.
+    for (std::size_t first = 0; first < sizes.size();) {
+      std::size_t end = first + 1;
+      while (end < sizes.size() && sizes[end].x * sizes[end].y == sizes[first].x * sizes[first].y)
+        ++end;
+      std::vector<std::vector<ChartPlacement>> placed(end - first, atlas.placements);
+      std::vector<std::uint8_t> fits(end - first, 0);
+      tbb::parallel_for(first, end, [&](std::size_t k) {
+        std::vector<Page> trial;
+        fits[k - first] = packInto(trial, mine, sizes[k].x, sizes[k].y, false, placed[k - first]);
+      });
+      const auto winner = std::find(fits.begin(), fits.end(), 1);
+      if (winner == fits.end()) {
+        first = end;
+        continue;
       }
-      atlas.pages[static_cast<std::size_t>(last)] = PageSize{size.x, size.y};
+      const std::size_t k = static_cast<std::size_t>(winner - fits.begin());
+      for (std::uint32_t i : mine) {
+        atlas.placements[i] = placed[k][i];
+        atlas.placements[i].page = last;
+      }
+      atlas.pages[static_cast<std::size_t>(last)] =
+          PageSize{sizes[first + k].x, sizes[first + k].y};
       break;
     }
   } else {
