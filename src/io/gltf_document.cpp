@@ -183,6 +183,15 @@ void checkDocumentHeader(const nlohmann::json& doc, const std::string& file) {
   if (v.rfind("2.", 0) != 0)
     throw Error(fmt::format("{}: unsupported glTF version \"{}\" (lightbake reads 2.0)", file, v));
 
+  // Compressed geometry is data lightbake cannot decode: say so instead of reading zeros.
+  if (const auto required = doc.find("extensionsRequired");
+      required != doc.end() && required->is_array())
+    for (const auto& name : *required)
+      if (name == "KHR_draco_mesh_compression" || name == "EXT_meshopt_compression")
+        throw Error(fmt::format("{}: requires {}, which lightbake cannot decode; export the model "
+                                "without mesh compression",
+                                file, name.get<std::string>()));
+
   for (const char* kind : {"buffers", "images"}) {
     const auto list = doc.find(kind);
     if (list == doc.end()) continue;

@@ -921,6 +921,11 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
   for (const std::string& failure : imageFailures)
     scene.warnings.push_back(failure + "; materials using it fall back to their factors");
 
+  for (const std::string& name : model.extensionsRequired)
+    if (name != "KHR_lights_punctual" && name != "KHR_materials_emissive_strength" &&
+        name != "KHR_mesh_quantization")
+      scene.warnings.push_back(fmt::format(
+          "the file requires extension {}, which lightbake ignores; lighting may differ", name));
   GltfConverter(model, file, scene).run();
   for (auto& buffer : model.buffers) document->buffers.push_back(std::move(buffer.data));
   scene.source = std::move(document);
