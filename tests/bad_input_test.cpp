@@ -93,11 +93,7 @@ Scene expectLoads(const fs::path& path, const char* file = __builtin_FILE(),
 
 // Writes by extension: .glb as GLB, .gltf with an external .bin (or a data URI when `embed`).
 fs::path write(const GltfBuilder& b, const fs::path& path, bool embed = false) {
-  if (path.extension() == ".glb") {
-    b.writeGlb(path);
-  } else {
-    b.writeGltf(path, embed);
-  }
+  b.write(path, embed);
   return path;
 }
 
@@ -134,6 +130,14 @@ GltfBuilder makeTexturedQuadScene(const std::string& uri) {
   return b;
 }
 
+// 4096 bytes of noise from a linear congruential generator started at `seed`.
+std::vector<uint8_t> noise(uint32_t seed) {
+  std::vector<uint8_t> bytes(4096);
+  uint32_t x = seed;
+  for (uint8_t& v : bytes) v = static_cast<uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
+  return bytes;
+}
+
 // Patches a little-endian uint32 into a byte array.
 void put32(std::vector<uint8_t>& bytes, size_t offset, uint32_t v) {
   for (int i = 0; i < 4; ++i) bytes.at(offset + i) = static_cast<uint8_t>(v >> (8 * i));
@@ -165,14 +169,27 @@ class BadInput : public ::testing::Test {
   void SetUp() override {
     dir_ = tempDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
   }
-  void TearDown() override {
-    if (HasFailure()) {
-      std::cout << "[  kept    ] " << dir_.string() << "\n";
-    } else {
-      std::error_code ec;
-      fs::remove_all(dir_, ec);
-    }
+  void TearDown() override { removeTempDirUnlessFailed(dir_, HasFailure()); }
+
+  // The bytes of the quad scene as a .glb, after checking that they load unchanged.
+  std::vector<uint8_t> controlGlbBytes(const char* file = __builtin_FILE(),
+                                       int line = __builtin_LINE()) {
+    expectControlLoads(makeQuadScene(), dir_, ".glb", false, file, line);
+    return readBytes(dir_ / "control.glb");
   }
+
+  // The quad scene, with its buffer also written to <dir>/outside.bin, for a model in
+  // `modelDir` (created) to reach out of its folder for.
+  GltfBuilder quadSceneWithOutsideBin(const fs::path& modelDir) {
+    fs::create_directories(modelDir);
+    GltfBuilder b = makeQuadScene();
+    writeBytes(dir_ / "outside.bin", b.bin);
+    return b;
+  }
+
+  // Loads `path` in a child process (see loadInChild below), which must not crash.
+  void expectChildLoadSurvives(const fs::path& path);
+
   fs::path dir_;
 };
 
@@ -258,28 +275,21 @@ TEST_F(BadInput, TextFileIsNotAModel) {
 }
 
 TEST_F(BadInput, RandomBytesUnknownExtension) {
-  std::vector<uint8_t> noise(4096);
-  uint32_t x = 12345;
-  for (uint8_t& v : noise) v = static_cast<uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
-  writeBytes(dir_ / "noise.dat", noise);
+  writeBytes(dir_ / "noise.dat", noise(12345));
   expectLoadError(dir_ / "noise.dat", {"not a|format|extension|unsupported|recogni|unknown|type"});
 }
 
 TEST_F(BadInput, RandomBytesAsGltf) {
-  std::vector<uint8_t> noise(4096);
-  uint32_t x = 777;
-  for (uint8_t& v : noise) v = static_cast<uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
-  noise[0] = 0x01;  // not '{', not "glTF"
-  writeBytes(dir_ / "noise.gltf", noise);
+  std::vector<uint8_t> bytes = noise(777);
+  bytes[0] = 0x01;  // not '{', not "glTF"
+  writeBytes(dir_ / "noise.gltf", bytes);
   expectLoadError(dir_ / "noise.gltf", {"json|parse|syntax|format"});
 }
 
 TEST_F(BadInput, RandomBytesAsGlb) {
-  std::vector<uint8_t> noise(4096);
-  uint32_t x = 4242;
-  for (uint8_t& v : noise) v = static_cast<uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
-  noise[0] = 0x01;  // not "glTF"
-  writeBytes(dir_ / "noise.glb", noise);
+  std::vector<uint8_t> bytes = noise(4242);
+  bytes[0] = 0x01;  // not "glTF"
+  writeBytes(dir_ / "noise.glb", bytes);
   expectLoadError(dir_ / "noise.glb", {"glb|magic|header|json|format"});
 }
 
@@ -292,10 +302,7 @@ TEST_F(BadInput, EmptyGltfFile) {
 // GLB container.
 
 TEST_F(BadInput, GlbTruncatedInBinChunk) {
-  GltfBuilder b = makeQuadScene();
-  expectControlLoads(b, dir_, ".glb");
-  b.writeGlb(dir_ / "truncated.glb");
-  std::vector<uint8_t> bytes = readBytes(dir_ / "truncated.glb");
+  std::vector<uint8_t> bytes = controlGlbBytes();
   const size_t binChunk = 12 + 8 + get32(bytes, 12);
   ASSERT_LT(binChunk + 8, bytes.size());
   const size_t binLength = get32(bytes, binChunk);
@@ -305,10 +312,7 @@ TEST_F(BadInput, GlbTruncatedInBinChunk) {
 }
 
 TEST_F(BadInput, GlbBinChunkLengthBeyondFile) {
-  GltfBuilder b = makeQuadScene();
-  expectControlLoads(b, dir_, ".glb");
-  b.writeGlb(dir_ / "long_bin_chunk.glb");
-  std::vector<uint8_t> bytes = readBytes(dir_ / "long_bin_chunk.glb");
+  std::vector<uint8_t> bytes = controlGlbBytes();
   const size_t binChunk = 12 + 8 + get32(bytes, 12);
   put32(bytes, binChunk, get32(bytes, binChunk) + 4096);
   writeBytes(dir_ / "long_bin_chunk.glb", bytes);
@@ -316,20 +320,14 @@ TEST_F(BadInput, GlbBinChunkLengthBeyondFile) {
 }
 
 TEST_F(BadInput, GlbJsonChunkLengthBeyondFile) {
-  GltfBuilder b = makeQuadScene();
-  expectControlLoads(b, dir_, ".glb");
-  b.writeGlb(dir_ / "long_json_chunk.glb");
-  std::vector<uint8_t> bytes = readBytes(dir_ / "long_json_chunk.glb");
+  std::vector<uint8_t> bytes = controlGlbBytes();
   put32(bytes, 12, 0xFFFFFFF0u);
   writeBytes(dir_ / "long_json_chunk.glb", bytes);
   expectLoadError(dir_ / "long_json_chunk.glb", {kTruncated});
 }
 
 TEST_F(BadInput, GlbHeaderLengthBeyondFile) {
-  GltfBuilder b = makeQuadScene();
-  expectControlLoads(b, dir_, ".glb");
-  b.writeGlb(dir_ / "long_header.glb");
-  std::vector<uint8_t> bytes = readBytes(dir_ / "long_header.glb");
+  std::vector<uint8_t> bytes = controlGlbBytes();
   put32(bytes, 8, static_cast<uint32_t>(bytes.size() + 1000));
   writeBytes(dir_ / "long_header.glb", bytes);
   expectLoadError(dir_ / "long_header.glb", {kTruncated});
@@ -670,9 +668,7 @@ TEST_F(BadInput, InfPosition) {
 // refusal makes these fail.
 
 TEST_F(BadInput, BufferUriOutsideModelFolder) {
-  fs::create_directories(dir_ / "model");
-  GltfBuilder b = makeQuadScene();
-  writeBytes(dir_ / "outside.bin", b.bin);
+  GltfBuilder b = quadSceneWithOutsideBin(dir_ / "model");
   writeBytes(dir_ / "model" / "inside.bin", b.bin);
   b.json()["buffers"][0]["uri"] = "inside.bin";
   expectControlLoads(b, dir_ / "model");
@@ -681,9 +677,7 @@ TEST_F(BadInput, BufferUriOutsideModelFolder) {
 }
 
 TEST_F(BadInput, BufferUriOutsideModelFolderViaSubdir) {
-  fs::create_directories(dir_ / "model" / "sub");
-  GltfBuilder b = makeQuadScene();
-  writeBytes(dir_ / "outside.bin", b.bin);
+  GltfBuilder b = quadSceneWithOutsideBin(dir_ / "model" / "sub");
   b.json()["buffers"][0]["uri"] = "sub/../../outside.bin";
   expectLoadError(write(b, dir_ / "model" / "escape_sub.gltf"), {kOutside});
 }
@@ -695,9 +689,7 @@ TEST_F(BadInput, BufferUriAbsoluteEtcPasswd) {
 }
 
 TEST_F(BadInput, BufferUriAbsoluteToValidFile) {
-  fs::create_directories(dir_ / "model");
-  GltfBuilder b = makeQuadScene();
-  writeBytes(dir_ / "outside.bin", b.bin);
+  GltfBuilder b = quadSceneWithOutsideBin(dir_ / "model");
   b.json()["buffers"][0]["uri"] = fs::absolute(dir_ / "outside.bin").string();
   expectLoadError(write(b, dir_ / "model" / "absolute.gltf"), {kOutside});
 }
@@ -709,9 +701,7 @@ TEST_F(BadInput, BufferUriFileSchemeEtcPasswd) {
 }
 
 TEST_F(BadInput, BufferUriFileSchemeToValidFile) {
-  fs::create_directories(dir_ / "model");
-  GltfBuilder b = makeQuadScene();
-  writeBytes(dir_ / "outside.bin", b.bin);
+  GltfBuilder b = quadSceneWithOutsideBin(dir_ / "model");
   b.json()["buffers"][0]["uri"] = "file://" + fs::absolute(dir_ / "outside.bin").string();
   expectLoadError(write(b, dir_ / "model" / "file_scheme_valid.gltf"),
                   {kOutside + "|scheme|file:|uri"});
@@ -766,24 +756,24 @@ void loadInChild(const fs::path& path, const fs::path& dir) {
   std::_Exit(code);
 }
 
-TEST_F(BadInput, DeeplyNestedArraysInExtras) {
+void BadInput::expectChildLoadSurvives(const fs::path& path) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
-  GltfBuilder b = makeQuadScene();
-  const fs::path path = dir_ / "deep_arrays.gltf";
-  writeText(path, withDeepExtras(b, path, "[", "", "]", 100000));
   EXPECT_EXIT(loadInChild(path, dir_), ::testing::ExitedWithCode(0), "");
+}
+
+TEST_F(BadInput, DeeplyNestedArraysInExtras) {
+  const fs::path path = dir_ / "deep_arrays.gltf";
+  writeText(path, withDeepExtras(makeQuadScene(), path, "[", "", "]", 100000));
+  expectChildLoadSurvives(path);
 }
 
 TEST_F(BadInput, DeeplyNestedObjectsInExtras) {
-  GTEST_FLAG_SET(death_test_style, "threadsafe");
-  GltfBuilder b = makeQuadScene();
   const fs::path path = dir_ / "deep_objects.gltf";
-  writeText(path, withDeepExtras(b, path, "{\"a\":", "0", "}", 100000));
-  EXPECT_EXIT(loadInChild(path, dir_), ::testing::ExitedWithCode(0), "");
+  writeText(path, withDeepExtras(makeQuadScene(), path, "{\"a\":", "0", "}", 100000));
+  expectChildLoadSurvives(path);
 }
 
 TEST_F(BadInput, DeeplyNestedArraysInGlb) {
-  GTEST_FLAG_SET(death_test_style, "threadsafe");
   GltfBuilder b = makeQuadScene();
   const fs::path path = dir_ / "deep_arrays.glb";
   // Build the GLB around the deep JSON text by hand (the builder's writer dumps the document).
@@ -796,6 +786,7 @@ TEST_F(BadInput, DeeplyNestedArraysInGlb) {
   text.insert(text.rfind('}'), deep);
   while (text.size() % 4 != 0) text.push_back(' ');
   std::vector<uint8_t> out(12 + 8);
+  out.reserve(20 + text.size() + binChunk.size());
   put32(out, 0, 0x46546C67u);
   put32(out, 4, 2);
   put32(out, 8, static_cast<uint32_t>(20 + text.size() + binChunk.size()));
@@ -804,7 +795,7 @@ TEST_F(BadInput, DeeplyNestedArraysInGlb) {
   out.insert(out.end(), text.begin(), text.end());
   out.insert(out.end(), binChunk.begin(), binChunk.end());
   writeBytes(path, out);
-  EXPECT_EXIT(loadInChild(path, dir_), ::testing::ExitedWithCode(0), "");
+  expectChildLoadSurvives(path);
 }
 
 // ---------------------------------------------------------------------------------------------

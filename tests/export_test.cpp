@@ -28,68 +28,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 // ---------------------------------------------------------------------------------------------
-// A minimal PNG encoder (stored deflate blocks), so that the tests need no image library.
-
-std::uint32_t crc32(const std::uint8_t* data, std::size_t size, std::uint32_t crc = 0) {
-  crc = ~crc;
-  for (std::size_t i = 0; i < size; ++i) {
-    crc ^= data[i];
-    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-  }
-  return ~crc;
-}
-
-void putBE32(std::vector<std::uint8_t>& out, std::uint32_t v) {
-  for (int i = 3; i >= 0; --i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-
-void pngChunk(std::vector<std::uint8_t>& out, const char* type,
-              const std::vector<std::uint8_t>& data) {
-  putBE32(out, static_cast<std::uint32_t>(data.size()));
-  std::vector<std::uint8_t> body(type, type + 4);
-  body.insert(body.end(), data.begin(), data.end());
-  out.insert(out.end(), body.begin(), body.end());
-  putBE32(out, crc32(body.data(), body.size()));
-}
-
-// An 8-bit RGBA PNG of `width` x `height` pixels, every pixel `rgba`.
-std::vector<std::uint8_t> makePng(int width, int height, std::array<std::uint8_t, 4> rgba) {
-  std::vector<std::uint8_t> raw;
-  for (int y = 0; y < height; ++y) {
-    raw.push_back(0);  // filter: none
-    for (int x = 0; x < width; ++x) raw.insert(raw.end(), rgba.begin(), rgba.end());
-  }
-  std::vector<std::uint8_t> z = {0x78, 0x01};
-  for (std::size_t at = 0; at < raw.size() || at == 0;) {
-    const std::size_t n = std::min<std::size_t>(65535, raw.size() - at);
-    z.push_back(at + n == raw.size() ? 1 : 0);
-    z.push_back(static_cast<std::uint8_t>(n));
-    z.push_back(static_cast<std::uint8_t>(n >> 8));
-    z.push_back(static_cast<std::uint8_t>(~n));
-    z.push_back(static_cast<std::uint8_t>(~n >> 8));
-    z.insert(z.end(), raw.begin() + static_cast<std::ptrdiff_t>(at),
-             raw.begin() + static_cast<std::ptrdiff_t>(at + n));
-    at += n;
-    if (raw.empty()) break;
-  }
-  std::uint32_t a = 1, b = 0;
-  for (std::uint8_t c : raw) {
-    a = (a + c) % 65521;
-    b = (b + a) % 65521;
-  }
-  putBE32(z, (b << 16) | a);
-  std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
-  std::vector<std::uint8_t> ihdr;
-  putBE32(ihdr, static_cast<std::uint32_t>(width));
-  putBE32(ihdr, static_cast<std::uint32_t>(height));
-  ihdr.insert(ihdr.end(), {8, 6, 0, 0, 0});
-  pngChunk(png, "IHDR", ihdr);
-  pngChunk(png, "IDAT", z);
-  pngChunk(png, "IEND", {});
-  return png;
-}
-
-// ---------------------------------------------------------------------------------------------
 // Reading the output back as a document.
 
 std::uint32_t le32(const std::vector<std::uint8_t>& bytes, std::size_t offset) {
@@ -299,37 +237,7 @@ void expectUVsMatch(const Scene& original, const LightmapUVs& uvs, const Scene& 
 }
 
 // ---------------------------------------------------------------------------------------------
-// Light-map UVs for a scene.
-
-// A function of world position: every corner at one place gets one UV.
-glm::vec2 smoothUV(const glm::vec3& p) {
-  return glm::vec2(0.5f + 0.04f * p.x + 0.01f * p.y, 0.5f + 0.04f * p.z - 0.01f * p.y);
-}
-
-LightmapUVs smoothUVs(const Scene& s) {
-  LightmapUVs uvs;
-  for (const glm::uvec3& t : s.triangles)
-    for (int c = 0; c < 3; ++c) uvs.cornerUVs.push_back(smoothUV(s.positions[t[c]]));
-  return uvs;
-}
-
-// Corner c of triangle `cell` of `cells` in its own cell of a grid over [lo, hi]^2.
-glm::vec2 cellUV(std::size_t cell, std::size_t cells, int c, glm::vec2 lo = glm::vec2(0.0f),
-                 glm::vec2 hi = glm::vec2(1.0f)) {
-  const std::size_t n = static_cast<std::size_t>(std::ceil(std::sqrt(double(cells))));
-  const glm::vec2 size = (hi - lo) / static_cast<float>(n);
-  const glm::vec2 origin = lo + size * glm::vec2(float(cell % n), float(cell / n));
-  static const glm::vec2 kCorner[3] = {{0.1f, 0.1f}, {0.9f, 0.1f}, {0.1f, 0.9f}};
-  return origin + size * kCorner[c];
-}
-
-// Every triangle its own chart: no two corners share a UV.
-LightmapUVs perTriangleUVs(const Scene& s) {
-  LightmapUVs uvs;
-  for (std::size_t t = 0; t < s.triangleCount(); ++t)
-    for (int c = 0; c < 3; ++c) uvs.cornerUVs.push_back(cellUV(t, s.triangleCount(), c));
-  return uvs;
-}
+// Export options and pages.
 
 ExportOptions withUVs(const LightmapUVs& uvs) {
   ExportOptions options;
@@ -337,8 +245,23 @@ ExportOptions withUVs(const LightmapUVs& uvs) {
   return options;
 }
 
-const std::vector<std::uint8_t> kPage0 = makePng(1, 1, {255, 0, 0, 255});
-const std::vector<std::uint8_t> kPage1 = makePng(2, 1, {0, 255, 0, 255});
+const std::vector<std::uint8_t> kPage0 = solidPng(1, 1, {255, 0, 0, 255});
+const std::vector<std::uint8_t> kPage1 = solidPng(2, 1, {0, 255, 0, 255});
+
+// Options that add `uvs` and the two light maps kPage0 and kPage1.
+ExportOptions withUVsOnTwoPages(const LightmapUVs& uvs) {
+  ExportOptions options = withUVs(uvs);
+  options.pagePngs = {kPage0, kPage1};
+  return options;
+}
+
+// Per-triangle UVs, the triangles on pages 0 and 1 in turn.
+LightmapUVs perTriangleUVsOnTwoPages(const Scene& s) {
+  LightmapUVs uvs = perTriangleUVs(s);
+  for (std::size_t t = 0; t < s.triangleCount(); ++t)
+    uvs.trianglePage.push_back(static_cast<int>(t % 2));
+  return uvs;
+}
 
 // ---------------------------------------------------------------------------------------------
 
@@ -348,22 +271,11 @@ class Export : public ::testing::Test {
     dir_ = tempDir(std::string("export_") +
                    ::testing::UnitTest::GetInstance()->current_test_info()->name());
   }
-  void TearDown() override {
-    if (HasFailure()) {
-      std::cout << "[  kept    ] " << dir_.string() << "\n";
-    } else {
-      std::error_code ec;
-      fs::remove_all(dir_, ec);
-    }
-  }
+  void TearDown() override { removeTempDirUnlessFailed(dir_, HasFailure()); }
   // Writes `b` as <dir>/<name> (.glb or .gltf + .bin) and loads it.
   Scene writeAndLoad(const GltfBuilder& b, const std::string& name) {
-    const fs::path path = dir_ / name;
-    if (path.extension() == ".glb")
-      b.writeGlb(path);
-    else
-      b.writeGltf(path);
-    return loadScene(path);
+    b.write(dir_ / name);
+    return loadScene(dir_ / name);
   }
   fs::path dir_;
 };
@@ -374,26 +286,6 @@ std::vector<std::string> tmpFilesIn(const fs::path& dir) {
     if (entry.path().filename().string().find(".tmp") != std::string::npos)
       found.push_back(entry.path().string());
   return found;
-}
-
-// A 3x3-vertex grid over [-1,1]^2 in XZ with a bump: smooth, distinct normals and TEXCOORD_0 at
-// every vertex, 8 triangles facing +Y.
-MeshData makeGrid(int material = -1) {
-  MeshData m;
-  m.material = material;
-  for (int j = 0; j < 3; ++j)
-    for (int i = 0; i < 3; ++i) {
-      const float x = float(i) - 1.0f, z = float(j) - 1.0f;
-      m.positions.push_back({x, (i == 1 && j == 1) ? 0.5f : 0.0f, z});
-      m.normals.push_back(glm::normalize(glm::vec3(-0.3f * x, 1.0f, -0.3f * z + 0.05f * i)));
-      m.uv0.push_back({0.5f * float(i) + 0.01f * float(j), 0.5f * float(j)});
-    }
-  for (std::uint32_t j = 0; j < 2; ++j)
-    for (std::uint32_t i = 0; i < 2; ++i) {
-      const std::uint32_t a = 3 * j + i, b = a + 1, c = a + 3, d = a + 4;
-      m.indices.insert(m.indices.end(), {a, c, b, b, c, d});  // counter-clockwise from +Y
-    }
-  return m;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -596,117 +488,19 @@ TEST_F(Export, PerTriangleUVsDuplicateSharedVertices) {
 // interleaved view in a second (data URI) buffer, a sparse accessor, normalized bytes with a
 // byteStride, and a morph target.
 TEST_F(Export, RebuildGathersEveryAttribute) {
-  const MeshData grid = makeGrid();
+  const RichAttributesScene rich = makeRichAttributesScene();
+  const MeshData& grid = rich.grid;
   const std::size_t n = grid.positions.size();
-  GltfBuilder b;
-  json& d = b.json();
-  std::vector<std::uint8_t>& bin = b.buffer();
-  auto view = [&](const void* data, std::size_t size, int target, int stride) {
-    while (bin.size() % 4) bin.push_back(0);
-    json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", size}};
-    if (target) v["target"] = target;
-    if (stride) v["byteStride"] = stride;
-    const auto* p = static_cast<const std::uint8_t*>(data);
-    bin.insert(bin.end(), p, p + size);
-    d["bufferViews"].push_back(v);
-    return static_cast<int>(d["bufferViews"].size() - 1);
-  };
-  auto accessor = [&](json a) {
-    d["accessors"].push_back(std::move(a));
-    return static_cast<int>(d["accessors"].size() - 1);
-  };
-  // Buffer 1, a data URI: POSITION and NORMAL interleaved.
-  std::vector<std::uint8_t> interleaved;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto* p = reinterpret_cast<const std::uint8_t*>(&grid.positions[i]);
-    const auto* q = reinterpret_cast<const std::uint8_t*>(&grid.normals[i]);
-    interleaved.insert(interleaved.end(), p, p + 12);
-    interleaved.insert(interleaved.end(), q, q + 12);
-  }
-  d["buffers"] =
-      json::array({json::object(),
-                   {{"byteLength", interleaved.size()},
-                    {"uri", "data:application/octet-stream;base64," + base64Encode(interleaved)}}});
-  d["bufferViews"] = json::array();
-  d["accessors"] = json::array();
-  d["bufferViews"].push_back({{"buffer", 1},
-                              {"byteOffset", 0},
-                              {"byteLength", interleaved.size()},
-                              {"byteStride", 24},
-                              {"target", 34962}});
-  const int position = accessor({{"bufferView", 0},
-                                 {"componentType", kFloat},
-                                 {"count", n},
-                                 {"type", "VEC3"},
-                                 {"min", {-1.0, 0.0, -1.0}},
-                                 {"max", {1.0, 0.5, 1.0}}});
-  const int normal = accessor({{"bufferView", 0},
-                               {"byteOffset", 12},
-                               {"componentType", kFloat},
-                               {"count", n},
-                               {"type", "VEC3"}});
-  // Buffer 0: indices, a sparse TEXCOORD_0, colours as normalized bytes 4 apart, a morph target.
-  std::vector<std::uint16_t> indices(grid.indices.begin(), grid.indices.end());
-  const int index = accessor({{"bufferView", view(indices.data(), indices.size() * 2, 34963, 0)},
-                              {"componentType", kUnsignedShort},
-                              {"count", indices.size()},
-                              {"type", "SCALAR"}});
-  std::vector<glm::vec2> uv0 = grid.uv0;
-  const std::uint16_t sparseIndices[2] = {2, 7};
-  const glm::vec2 sparseValues[2] = {{0.9f, 0.9f}, {0.8f, 0.1f}};
-  const int uvBase = view(grid.uv0.data(), n * sizeof(glm::vec2), 34962, 0);
-  const int sparseIndexView = view(sparseIndices, sizeof sparseIndices, 0, 0);
-  const int sparseValueView = view(sparseValues, sizeof sparseValues, 0, 0);
-  const int texcoord =
-      accessor({{"bufferView", uvBase},
-                {"componentType", kFloat},
-                {"count", n},
-                {"type", "VEC2"},
-                {"sparse",
-                 {{"count", 2},
-                  {"indices", {{"bufferView", sparseIndexView}, {"componentType", kUnsignedShort}}},
-                  {"values", {{"bufferView", sparseValueView}}}}}});
-  uv0[2] = sparseValues[0];
-  uv0[7] = sparseValues[1];
-  std::vector<std::array<std::uint8_t, 4>> colours;
-  for (std::size_t i = 0; i < n; ++i)
-    colours.push_back({static_cast<std::uint8_t>(20 * i), static_cast<std::uint8_t>(255 - 20 * i),
-                       static_cast<std::uint8_t>(7 * i), 0});
-  const int colour = accessor({{"bufferView", view(colours.data(), n * 4, 34962, 4)},
-                               {"componentType", kUnsignedByte},
-                               {"normalized", true},
-                               {"count", n},
-                               {"type", "VEC3"}});
-  std::vector<glm::vec3> moves;
-  for (std::size_t i = 0; i < n; ++i) moves.push_back({0.0f, 0.1f * float(i), 0.0f});
-  const int target = accessor({{"bufferView", view(moves.data(), n * 12, 34962, 0)},
-                               {"componentType", kFloat},
-                               {"count", n},
-                               {"type", "VEC3"},
-                               {"min", {0.0, 0.0, 0.0}},
-                               {"max", {0.0, 0.1 * double(n - 1), 0.0}}});
-  d["buffers"][0]["byteLength"] = bin.size();
-  json primitive = {
-      {"attributes",
-       {{"POSITION", position}, {"NORMAL", normal}, {"TEXCOORD_0", texcoord}, {"COLOR_0", colour}}},
-      {"indices", index}};
-  primitive["targets"] = json::array({json{{"POSITION", target}}});
-  json mesh = {{"name", "rich"}, {"weights", {0.5}}};
-  mesh["primitives"] = json::array({primitive});
-  d["meshes"] = json::array({mesh});
-  b.addNode({{"mesh", 0}, {"translation", {0.0, 1.0, 0.0}}});
-
-  const Scene original = writeAndLoad(b, "in.gltf");
+  const std::vector<glm::vec2>& uv0 = rich.uv0;
+  const auto& colours = rich.colours;
+  const std::vector<glm::vec3>& moves = rich.moves;
+  const int position = rich.position, colour = rich.colour;
+  const Scene original = writeAndLoad(rich.builder, "in.gltf");
   ASSERT_EQ(original.triangleCount(), 8u);
-  ASSERT_EQ(original.texcoords0[original.vertexCount() - n + 7], sparseValues[1])
+  ASSERT_EQ(original.texcoords0[original.vertexCount() - n + 7], uv0[7])
       << "test scene: the sparse TEXCOORD_0 value";
-  LightmapUVs uvs = perTriangleUVs(original);
-  for (std::size_t t = 0; t < original.triangleCount(); ++t)
-    uvs.trianglePage.push_back(static_cast<int>(t % 2));
-  ExportOptions options;
-  options.uvs = &uvs;
-  options.pagePngs = {kPage0, kPage1};
-  writeGltf(original, dir_ / "out.glb", options);
+  const LightmapUVs uvs = perTriangleUVsOnTwoPages(original);
+  writeGltf(original, dir_ / "out.glb", withUVsOnTwoPages(uvs));
 
   const Document out = readDocument(dir_ / "out.glb");
   EXPECT_EQ(out.doc["meshes"][0]["weights"], json({0.5}));
@@ -793,9 +587,7 @@ TEST_F(Export, PagesSplitPrimitivesAndAddMozLightmap) {
     uvs.trianglePage.push_back(page);
     if (inst.mesh == cube) ++trianglesOnPage[page];
   }
-  ExportOptions options;
-  options.uvs = &uvs;
-  options.pagePngs = {kPage0, kPage1};
+  ExportOptions options = withUVsOnTwoPages(uvs);
   options.lightmapIntensity = 2.5f;
   writeGltf(original, dir_ / "out.glb", options);
 
@@ -866,11 +658,8 @@ TEST_F(Export, PagesWithNonObjectPrimitiveExtras) {
   const Scene original = writeAndLoad(b, "in.glb");
   LightmapUVs uvs = smoothUVs(original);
   uvs.trianglePage = {0, 1};
-  ExportOptions options;
-  options.uvs = &uvs;
-  options.pagePngs = {kPage0, kPage1};
   try {
-    writeGltf(original, dir_ / "out.glb", options);
+    writeGltf(original, dir_ / "out.glb", withUVsOnTwoPages(uvs));
     const Document out = readDocument(dir_ / "out.glb");
     EXPECT_EQ(out.doc["meshes"][0]["primitives"].size(), 2u);
     const Scene back = loadScene(dir_ / "out.glb");
@@ -887,27 +676,11 @@ TEST_F(Export, PagesWithNonObjectPrimitiveExtras) {
 // 5. A mesh placed twice gets a copy, so that each placement has its own UVs.
 
 TEST_F(Export, InstancedMeshIsDuplicatedPerPlacement) {
-  GltfBuilder b;
-  const int mesh = b.addMesh({makeGrid()}, "grid");
-  b.addNode({{"name", "left"}, {"mesh", mesh}, {"translation", {-3.0, 0.0, 0.0}}});
-  b.addNode({{"name", "right"}, {"mesh", mesh}, {"translation", {3.0, 0.0, 0.0}}});
-  const Scene original = writeAndLoad(b, "in.glb");
+  const Scene original = writeAndLoad(instancedGridScene(), "in.glb");
   ASSERT_EQ(original.instances.size(), 2u);
 
   // Left: smooth UVs in the lower half; right: one chart per triangle in the upper half.
-  LightmapUVs uvs;
-  for (std::size_t t = 0; t < original.triangleCount(); ++t) {
-    const PrimitiveInstance& inst = original.instances[original.triangleInstance[t]];
-    for (int c = 0; c < 3; ++c) {
-      if (inst.name == "left") {
-        const glm::vec2 uv = smoothUV(original.positions[original.triangles[t][c]]);
-        uvs.cornerUVs.push_back(glm::vec2(uv.x, 0.5f * uv.y));
-      } else {
-        uvs.cornerUVs.push_back(cellUV(t - inst.firstTriangle, inst.triangleCount, c,
-                                       glm::vec2(0.0f, 0.5f), glm::vec2(1.0f)));
-      }
-    }
-  }
+  const LightmapUVs uvs = splitInstanceUVs(original);
   writeGltf(original, dir_ / "out.glb", withUVs(uvs));
 
   const Document out = readDocument(dir_ / "out.glb");
@@ -925,20 +698,7 @@ TEST_F(Export, InstancedMeshIsDuplicatedPerPlacement) {
 // 6. Mirrored placements keep their facing through a rebuild.
 
 TEST_F(Export, NegativeDeterminantKeepsFacing) {
-  GltfBuilder b;
-  const int mesh = b.addMesh({makeCube(0.5f)}, "cube");
-  const int grid = b.addMesh({makeGrid()}, "grid");
-  b.addNode({{"name", "mirrored"}, {"mesh", mesh}, {"scale", {-1.0, 1.0, 1.0}}});
-  b.addNode({{"name", "twice mirrored"},
-             {"translation", {0.0, 3.0, 0.0}},
-             {"scale", {-1.0, 1.0, 1.0}},
-             {"children", {2}}});
-  b.addNode({{"name", "child"}, {"mesh", grid}, {"scale", {1.0, 1.0, -2.0}}});
-  b.addNode({{"name", "mirrored grid"},
-             {"mesh", grid},
-             {"translation", {4.0, 0.0, 0.0}},
-             {"scale", {1.0, -1.0, 1.0}}});
-  const Scene original = writeAndLoad(b, "in.glb");
+  const Scene original = writeAndLoad(mirroredScene(), "in.glb");
   ASSERT_EQ(original.instances.size(), 3u);
   int flipped = 0;
   for (const PrimitiveInstance& inst : original.instances) flipped += inst.flipsWinding;
@@ -964,51 +724,7 @@ TEST_F(Export, NegativeDeterminantKeepsFacing) {
 // 7. Strips, fans, non-indexed primitives and primitives without normals survive a rebuild.
 
 TEST_F(Export, StripsFansNonIndexedAndNoNormals) {
-  std::vector<MeshData> prims;
-  {
-    MeshData strip;  // zig-zag along +X, 6 vertices, 4 triangles
-    for (int i = 0; i < 6; ++i) {
-      strip.positions.push_back({0.5f * float(i / 2), 0.0f, float(i % 2)});
-      strip.normals.push_back({0, 1, 0});
-      strip.uv0.push_back({0.1f * float(i), 0.5f});
-    }
-    strip.indices = {0, 1, 2, 3, 4, 5};
-    strip.mode = kModeTriangleStrip;
-    prims.push_back(strip);
-    MeshData stripFlat = strip;  // the same strip without indices, higher up
-    for (glm::vec3& p : stripFlat.positions) p.y += 1.0f;
-    stripFlat.indices.clear();
-    prims.push_back(stripFlat);
-  }
-  {
-    MeshData fan;  // centre plus a half ring, 3 triangles
-    fan.positions.push_back({0, 2, 0});
-    for (int i = 0; i < 4; ++i) {
-      const float a = 3.14159265f * float(i) / 3.0f;
-      fan.positions.push_back({std::cos(a), 2.0f, std::sin(a)});
-    }
-    fan.normals.assign(5, glm::vec3(0, 1, 0));
-    fan.indices = {0, 4, 3, 2, 1};
-    fan.mode = kModeTriangleFan;
-    prims.push_back(fan);
-  }
-  {
-    MeshData list;  // non-indexed triangle list: 2 triangles, 6 vertices
-    list.positions = {{0, 3, 0}, {0, 3, 1}, {1, 3, 0}, {1, 3, 0}, {0, 3, 1}, {1, 3, 1}};
-    list.normals.assign(6, glm::vec3(0, 1, 0));
-    list.uv0 = {{0, 0}, {0, 1}, {1, 0}, {1, 0}, {0, 1}, {1, 1}};
-    prims.push_back(list);
-  }
-  {
-    MeshData bare = makeGrid();  // indexed, no normals
-    bare.normals.clear();
-    for (glm::vec3& p : bare.positions) p.y += 4.0f;
-    prims.push_back(bare);
-  }
-  GltfBuilder b;
-  const int mesh = b.addMesh(prims, "mixed");
-  b.addNode({{"mesh", mesh}, {"translation", {0.25, 0.0, 0.0}}});
-  const Scene original = writeAndLoad(b, "in.glb");
+  const Scene original = writeAndLoad(stripsAndFansScene(), "in.glb");
   ASSERT_EQ(original.triangleCount(), 4u + 4u + 3u + 2u + 8u);
 
   const LightmapUVs uvs = perTriangleUVs(original);
@@ -1050,15 +766,7 @@ TEST_F(Export, PrimitiveWithoutTexcoord0KeepsTexcoordSetsContiguous) {
 // 8. Degenerate triangles are written back, and never make a page of their own.
 
 TEST_F(Export, DegenerateTrianglesAreKept) {
-  MeshData m = makeQuad(2.0f);
-  // A collinear triangle on three new vertices, and one with a repeated index.
-  m.positions.insert(m.positions.end(), {{-1, 0, 2}, {0, 0, 2}, {1, 0, 2}});
-  m.normals.insert(m.normals.end(), 3, glm::vec3(0, 1, 0));
-  m.uv0.insert(m.uv0.end(), 3, glm::vec2(0.5f));
-  m.indices.insert(m.indices.end(), {4, 5, 6, 1, 1, 2});
-  GltfBuilder b;
-  b.addNode({{"mesh", b.addMesh({m}, "quad with degenerates")}});
-  const Scene original = writeAndLoad(b, "in.glb");
+  const Scene original = writeAndLoad(degenerateScene(), "in.glb");
   ASSERT_EQ(original.triangleCount(), 4u);
   ASSERT_EQ(original.stats.degenerateTriangles, 2u);
 
@@ -1071,10 +779,7 @@ TEST_F(Export, DegenerateTrianglesAreKept) {
   LightmapUVs uvs = perTriangleUVs(original);
   for (std::size_t t = 0; t < original.triangleCount(); ++t)
     uvs.trianglePage.push_back(original.triangleDegenerate[t] ? 1 : 0);
-  ExportOptions options;
-  options.uvs = &uvs;
-  options.pagePngs = {kPage0, kPage1};
-  writeGltf(original, dir_ / "out.glb", options);
+  writeGltf(original, dir_ / "out.glb", withUVsOnTwoPages(uvs));
   const Document out = readDocument(dir_ / "out.glb");
   ASSERT_EQ(out.doc["meshes"][0]["primitives"].size(), 1u) << "no page just for degenerates";
   EXPECT_EQ(out.doc["meshes"][0]["primitives"][0]["extras"]["lightbake"]["lightmapPage"], 0);
@@ -1088,20 +793,11 @@ TEST_F(Export, DegenerateTrianglesAreKept) {
 // 9. .gltf output: a .gltf and a .bin that together stand alone.
 
 TEST_F(Export, GltfOutputIsSelfContained) {
-  const std::vector<std::uint8_t> texture = makePng(2, 2, {10, 20, 30, 255});
-  const std::vector<std::uint8_t> glow = makePng(1, 2, {200, 100, 0, 255});
-  writeBytes(dir_ / "texture.png", texture);
-  GltfBuilder b;
-  const int image = b.addImage({{"uri", "texture.png"}});
-  const int glowImage = b.addImage({{"uri", "data:image/png;base64," + base64Encode(glow)}});
-  const int material =
-      b.addMaterial({{"name", "textured"},
-                     {"pbrMetallicRoughness",
-                      {{"baseColorTexture", {{"index", b.addTexture({{"source", image}})}}}}},
-                     {"emissiveTexture", {{"index", b.addTexture({{"source", glowImage}})}}},
-                     {"emissiveFactor", {1.0, 1.0, 1.0}}});
-  b.addNode({{"mesh", b.addMesh({makeGrid(material)}, "grid")}});
-  const Scene original = writeAndLoad(b, "in.gltf");  // with in.bin beside it
+  const std::vector<std::uint8_t> texture = solidPng(2, 2, {10, 20, 30, 255});
+  const std::vector<std::uint8_t> glow = solidPng(1, 2, {200, 100, 0, 255});
+  const int image = 0, glowImage = 1;  // texturedScene's images
+  const Scene original = writeAndLoad(texturedScene(dir_ / "texture.png", texture, glow),
+                                      "in.gltf");  // with in.bin beside it
   ASSERT_TRUE(fs::exists(dir_ / "in.bin"));
   ASSERT_EQ(original.images.size(), 2u);
   ASSERT_EQ(original.images[0].width, 2);
@@ -1187,7 +883,7 @@ TEST_F(Export, SecondWriteReplacesTheFirstCompletely) {
   const LightmapUVs uvs = perTriangleUVs(bigScene);
   ExportOptions options;
   options.uvs = &uvs;
-  options.pagePngs = {makePng(64, 64, {1, 2, 3, 255})};
+  options.pagePngs = {solidPng(64, 64, {1, 2, 3, 255})};
   for (const char* name : {"out.glb", "out.gltf"}) {
     SCOPED_TRACE(name);
     const fs::path path = dir_ / name;
@@ -1240,18 +936,7 @@ TEST_F(Export, FailedGltfWriteLeavesNoGltfWithoutItsBin) {
 // 11. OBJ input exports to glTF.
 
 TEST_F(Export, ObjExportsToGlb) {
-  writeText(dir_ / "two.mtl", "newmtl red\nKd 0.8 0.1 0.1\n\nnewmtl blue\nKd 0.1 0.2 0.9\nd 1\n");
-  writeText(dir_ / "two.obj",
-            "mtllib two.mtl\n"
-            "o shapes\n"
-            "v 0 0 0\nv 0 0 1\nv 1 0 1\nv 1 0 0\n"
-            "v 3 0 0\nv 2.5 0 0.8\nv 3.5 0 1.5\nv 4.5 0 0.8\nv 4 0 0\n"
-            "vn 0 1 0\n"
-            "vt 0 0\nvt 0 1\nvt 1 1\nvt 1 0\n"
-            "usemtl red\n"
-            "f 1/1/1 2/2/1 3/3/1 4/4/1\n"
-            "usemtl blue\n"
-            "f 5 6 7 8 9\n");
+  writeTwoMaterialObj(dir_ / "two.obj");
   const Scene original = loadScene(dir_ / "two.obj");
   ASSERT_EQ(original.triangleCount(), 5u);
   ASSERT_EQ(original.materials.size(), 2u);
@@ -1278,13 +963,8 @@ TEST_F(Export, ObjExportsToGlb) {
   }
 
   // With pages and light maps.
-  LightmapUVs paged = perTriangleUVs(original);
-  for (std::size_t t = 0; t < original.triangleCount(); ++t)
-    paged.trianglePage.push_back(static_cast<int>(t % 2));
-  ExportOptions options;
-  options.uvs = &paged;
-  options.pagePngs = {kPage0, kPage1};
-  writeGltf(original, dir_ / "paged.glb", options);
+  const LightmapUVs paged = perTriangleUVsOnTwoPages(original);
+  writeGltf(original, dir_ / "paged.glb", withUVsOnTwoPages(paged));
   const Scene back = loadScene(dir_ / "paged.glb");
   expectSameTriangles(original, back);
   expectUVsMatch(original, paged, back);

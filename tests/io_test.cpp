@@ -137,56 +137,6 @@ int addRawView(GltfBuilder& b, const std::vector<std::uint8_t>& bytes) {
   return static_cast<int>(b.json()["bufferViews"].size()) - 1;
 }
 
-// A minimal PNG encoder (RGBA8, one stored deflate block), so the expected pixels are known
-// exactly without any image library.
-std::uint32_t crc32(const std::uint8_t* p, std::size_t n) {
-  std::uint32_t c = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < n; ++i) {
-    c ^= p[i];
-    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
-  }
-  return c ^ 0xFFFFFFFFu;
-}
-
-std::vector<std::uint8_t> makePng(int width, int height, const std::vector<std::uint8_t>& rgba) {
-  std::vector<std::uint8_t> out = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  auto be32 = [](std::vector<std::uint8_t>& v, std::uint32_t x) {
-    for (int i = 3; i >= 0; --i) v.push_back(static_cast<std::uint8_t>(x >> (8 * i)));
-  };
-  auto chunk = [&](const char* type, const std::vector<std::uint8_t>& data) {
-    be32(out, static_cast<std::uint32_t>(data.size()));
-    std::vector<std::uint8_t> body(type, type + 4);
-    body.insert(body.end(), data.begin(), data.end());
-    out.insert(out.end(), body.begin(), body.end());
-    be32(out, crc32(body.data(), body.size()));
-  };
-  std::vector<std::uint8_t> ihdr;
-  be32(ihdr, static_cast<std::uint32_t>(width));
-  be32(ihdr, static_cast<std::uint32_t>(height));
-  ihdr.insert(ihdr.end(), {8, 6, 0, 0, 0});  // 8 bits, RGBA, deflate, no filter set, no interlace
-  chunk("IHDR", ihdr);
-  std::vector<std::uint8_t> raw;  // each row: filter type 0, then the row's pixels
-  for (int y = 0; y < height; ++y) {
-    raw.push_back(0);
-    raw.insert(raw.end(), rgba.begin() + y * width * 4, rgba.begin() + (y + 1) * width * 4);
-  }
-  std::vector<std::uint8_t> z = {0x78, 0x01, 0x01};  // zlib header; final stored block
-  const auto len = static_cast<std::uint16_t>(raw.size());
-  z.insert(z.end(),
-           {static_cast<std::uint8_t>(len & 0xFF), static_cast<std::uint8_t>(len >> 8),
-            static_cast<std::uint8_t>(~len & 0xFF), static_cast<std::uint8_t>((~len >> 8) & 0xFF)});
-  z.insert(z.end(), raw.begin(), raw.end());
-  std::uint32_t a = 1, b2 = 0;  // Adler-32
-  for (std::uint8_t c : raw) {
-    a = (a + c) % 65521u;
-    b2 = (b2 + a) % 65521u;
-  }
-  be32(z, (b2 << 16) | a);
-  chunk("IDAT", z);
-  chunk("IEND", {});
-  return out;
-}
-
 // Rows top to bottom: red, green / blue, translucent grey.
 const std::vector<std::uint8_t> kPixels2x2 = {255, 0, 0,   255, 0,  255, 0,  255,
                                               0,   0, 255, 255, 10, 20,  30, 40};
@@ -215,22 +165,11 @@ class Io : public ::testing::Test {
     dir_ = tempDir(std::string("io_") +
                    ::testing::UnitTest::GetInstance()->current_test_info()->name());
   }
-  void TearDown() override {
-    if (HasFailure()) {
-      std::cout << "[  kept    ] " << dir_.string() << "\n";
-    } else {
-      std::error_code ec;
-      fs::remove_all(dir_, ec);
-    }
-  }
+  void TearDown() override { removeTempDirUnlessFailed(dir_, HasFailure()); }
   // Writes `b` as <dir>/<name> (.glb, or .gltf with an external .bin or a data URI) and loads it.
   Scene load(const GltfBuilder& b, const std::string& name = "scene.gltf", bool embed = false) {
     const fs::path path = dir_ / name;
-    if (path.extension() == ".glb") {
-      b.writeGlb(path);
-    } else {
-      b.writeGltf(path, embed);
-    }
+    b.write(path, embed);
     Scene s = loadScene(path);
     expectConsistent(s);
     return s;

@@ -30,74 +30,11 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-constexpr double kPi = 3.14159265358979323846;
-
 // ---------------------------------------------------------------------------------------------
 // Helpers.
 
-Scene loadBuilt(const GltfBuilder& b) {
-  const fs::path dir = tempDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
-  const fs::path path = dir / "scene.gltf";
-  b.writeGltf(path);
-  Scene scene = loadScene(path);
-  std::error_code ec;
-  fs::remove_all(dir, ec);
-  return scene;
-}
-
-const char* modeName(UnwrapMode m) {
-  return m == UnwrapMode::Axis ? "Axis" : "Charts";
-}
-
 bool isPow2(int n) {
   return n > 0 && (n & (n - 1)) == 0;
-}
-
-glm::dvec3 corner(const Scene& s, std::uint32_t t, int k) {
-  return glm::dvec3(s.positions[s.triangles[t][k]]);
-}
-
-double area3(const Scene& s, std::uint32_t t) {
-  return 0.5 * glm::length(glm::cross(corner(s, t, 1) - corner(s, t, 0),
-                                      corner(s, t, 2) - corner(s, t, 0)));
-}
-
-double area2(const glm::dvec2 q[3]) {
-  const glm::dvec2 a = q[1] - q[0], b = q[2] - q[0];
-  return 0.5 * std::abs(a.x * b.y - a.y * b.x);
-}
-
-// Singular values of the map from the triangle's plane to UV: eigenvalues of B G^-1 B^T (G: Gram
-// matrix of the 3D edges, B: UV edges as columns).
-struct Sigma {
-  double max = 0.0, min = 0.0;
-};
-Sigma singularValues(const glm::dvec3 p[3], const glm::dvec2 q[3]) {
-  const glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0];
-  const double g11 = glm::dot(e1, e1), g12 = glm::dot(e1, e2), g22 = glm::dot(e2, e2);
-  const double det = g11 * g22 - g12 * g12;
-  const double i11 = g22 / det, i12 = -g12 / det, i22 = g11 / det;
-  const glm::dvec2 d1 = q[1] - q[0], d2 = q[2] - q[0];
-  auto m = [&](int r, int c) {
-    return d1[r] * (i11 * d1[c] + i12 * d2[c]) + d2[r] * (i12 * d1[c] + i22 * d2[c]);
-  };
-  const double tr = m(0, 0) + m(1, 1), dt = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
-  const double root = std::sqrt(std::max(0.0, tr * tr / 4 - dt));
-  Sigma s;
-  s.max = std::sqrt(tr / 2 + root);
-  s.min = std::sqrt(std::max(0.0, tr / 2 - root));
-  return s;
-}
-
-int pageOf(const Atlas& a, std::uint32_t t) {
-  return a.uvs.trianglePage.empty() ? 0 : a.uvs.trianglePage[t];
-}
-
-// Final UVs of triangle t in texels of its page.
-void atlasTexels(const Atlas& a, std::uint32_t t, glm::dvec2 q[3]) {
-  const PageSize& ps = a.pages.at(static_cast<std::size_t>(pageOf(a, t)));
-  for (int k = 0; k < 3; ++k)
-    q[k] = glm::dvec2(a.uvs.cornerUVs[3 * t + k]) * glm::dvec2(ps.width, ps.height);
 }
 
 // Texels (x, y) whose square [x, x+1] x [y, y+1] and the triangle overlap by more than kTouch
@@ -322,23 +259,6 @@ Atlas unwrapAndPack(const Scene& scene, UnwrapMode mode, float T, const PackOpti
 // ---------------------------------------------------------------------------------------------
 // Scenes.
 
-// nx x nz cells of side `cell` in the XZ plane from the origin, facing +Y, shared vertices.
-MeshData gridPlane(int nx, int nz, float cell) {
-  MeshData m;
-  for (int j = 0; j <= nz; ++j)
-    for (int i = 0; i <= nx; ++i) {
-      m.positions.push_back({i * cell, 0.0f, j * cell});
-      m.normals.push_back({0, 1, 0});
-    }
-  auto v = [&](int i, int j) { return static_cast<std::uint32_t>(j * (nx + 1) + i); };
-  for (int j = 0; j < nz; ++j)
-    for (int i = 0; i < nx; ++i)
-      for (std::uint32_t k :
-           {v(i, j + 1), v(i + 1, j + 1), v(i + 1, j), v(i, j + 1), v(i + 1, j), v(i, j)})
-        m.indices.push_back(k);
-  return m;
-}
-
 // Uniform in [0, 1) from the raw mt19937 output (its sequence is fixed by the standard, unlike
 // the distributions').
 double uniform(std::mt19937& rng) {
@@ -365,28 +285,6 @@ MeshData randomQuads(int count, std::uint32_t seed) {
       m.normals.push_back(glm::vec3(n));
     }
     for (std::uint32_t k : {0u, 1u, 2u, 0u, 2u, 3u}) m.indices.push_back(base + k);
-  }
-  return m;
-}
-
-// A ramp winding `turns` round the Y axis between radii `inner` and `outer`, rising `rise` per
-// turn, every face facing up.
-MeshData helixRamp(double turns, int segmentsPerTurn, double inner, double outer, double rise) {
-  MeshData m;
-  const int segments = static_cast<int>(std::lround(turns * segmentsPerTurn));
-  for (int k = 0; k <= segments; ++k) {
-    const double theta = 2.0 * kPi * turns * k / segments;
-    const double y = rise * turns * k / segments;
-    for (double r : {inner, outer}) {
-      m.positions.push_back(glm::vec3(static_cast<float>(r * std::cos(theta)),
-                                      static_cast<float>(y),
-                                      static_cast<float>(r * std::sin(theta))));
-      m.normals.push_back({0, 1, 0});
-    }
-  }
-  for (std::uint32_t k = 0; k < static_cast<std::uint32_t>(segments); ++k) {
-    const std::uint32_t i0 = 2 * k, o0 = 2 * k + 1, i1 = 2 * k + 2, o1 = 2 * k + 3;
-    for (std::uint32_t v : {i0, i1, o0, i1, o1, o0}) m.indices.push_back(v);
   }
   return m;
 }
@@ -458,10 +356,6 @@ Scene manyChartsScene() {
 }
 
 class PackModes : public ::testing::TestWithParam<UnwrapMode> {};
-
-std::string paramName(const ::testing::TestParamInfo<UnwrapMode>& info) {
-  return modeName(info.param);
-}
 
 // ---------------------------------------------------------------------------------------------
 // A 100 m x 1 m strip of 100 quads at 32 texels/m (3200 x 32 texels) with pages of at most 256:
@@ -803,7 +697,7 @@ TEST_P(PackModes, CornellBox) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Pack, PackModes, ::testing::Values(UnwrapMode::Axis, UnwrapMode::Charts),
-                         paramName);
+                         ModeParamName());
 
 }  // namespace
 }  // namespace lightbake::test

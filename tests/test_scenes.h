@@ -1,13 +1,20 @@
 // Test helpers: write glTF 2.0 files (.gltf + .bin, .gltf with a data URI, .glb) from code, and
 // small file-system utilities. Tests build a valid document, break one thing through json() or
-// buffer(), and write it.
+// buffer(), and write it. Also the scenes, light-map UVs, PNG images and UV measurements that
+// more than one test file (or export_samples) uses. Nothing here depends on GoogleTest, so that
+// export_samples can use it too.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include <lightbake/io.h>
+#include <lightbake/pack.h>
+#include <lightbake/scene.h>
+#include <lightbake/unwrap.h>
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
@@ -75,6 +82,8 @@ class GltfBuilder {
   void writeGltf(const std::filesystem::path& path, bool embedBufferAsDataUri = false) const;
   // .glb: 12-byte header, JSON chunk padded with spaces, BIN chunk padded with zeros.
   void writeGlb(const std::filesystem::path& path) const;
+  // By `path`'s extension: .glb through writeGlb, anything else through writeGltf.
+  void write(const std::filesystem::path& path, bool embedBufferAsDataUri = false) const;
 
   nlohmann::json doc;
   std::vector<uint8_t> bin;
@@ -88,17 +97,131 @@ class GltfBuilder {
   int64_t syncedByteLength_ = 0;  // the buffers[0].byteLength addMesh last wrote
 };
 
+inline constexpr double kPi = 3.14159265358979323846;
+
 // Geometry helpers. A quad of side `size` in the XZ plane (y = 0) facing +Y, centred on the origin,
 // with normals, UVs and 6 indices (2 triangles).
 MeshData makeQuad(float size = 1.0f, int material = -1);
 // An axis-aligned cube of half-size `half` around `centre`: 24 vertices, 12 outward-facing
 // triangles, with normals and UVs.
 MeshData makeCube(float half = 0.5f, glm::vec3 centre = glm::vec3(0.0f), int material = -1);
+// A 3x3-vertex grid over [-1,1]^2 in XZ with a bump: smooth, distinct normals and TEXCOORD_0 at
+// every vertex, 8 triangles facing +Y.
+MeshData makeGrid(int material = -1);
+// nx x nz cells of side `cell` in the XZ plane from the origin, facing +Y, with shared vertices.
+MeshData gridPlane(int nx, int nz, float cell);
+// A ramp winding `turns` round the Y axis between radii `inner` and `outer`, rising `rise` per
+// turn, every face facing up.
+MeshData helixRamp(double turns, int segmentsPerTurn, double inner, double outer, double rise);
 // A builder holding one quad mesh placed by one root node: the smallest valid scene.
 GltfBuilder makeQuadScene();
 
+// Gives every primitive of every mesh in `b` the new material `material`; returns its index.
+int setMaterialEverywhere(GltfBuilder& b, nlohmann::json material);
+
+// ---------------------------------------------------------------------------------------------
+// Scenes that export_test.cpp checks and export_samples writes for the glTF-Validator.
+
+// One grid mesh ("grid") placed twice: node "left" at x = -3, node "right" at x = +3.
+GltfBuilder instancedGridScene();
+// A cube mesh and a grid mesh placed mirrored: the cube by a node of scale (-1, 1, 1); the grid
+// by a child of scale (1, 1, -2) under a mirrored parent (the two mirrors cancel), and by a node
+// of scale (1, -1, 1).
+GltfBuilder mirroredScene();
+// One mesh "mixed" of five primitives: a triangle strip (4 triangles), the same strip without
+// indices (4), a fan (3), a non-indexed list (2) and an indexed grid without normals (8).
+GltfBuilder stripsAndFansScene();
+// A 2 m quad plus a collinear triangle on three new vertices and one with a repeated index:
+// 4 triangles, 2 of them degenerate.
+GltfBuilder degenerateScene();
+// A grid whose material has a base-colour texture, `texturePng` written to the file
+// `textureFile` (images[0], by its file name), and an emissive texture, `glowPng` in a data URI
+// (images[1]).
+GltfBuilder texturedScene(const std::filesystem::path& textureFile,
+                          const std::vector<uint8_t>& texturePng,
+                          const std::vector<uint8_t>& glowPng);
+// Writes `objPath` (an OBJ with a quad and a pentagon) and "two.mtl" beside it, which it uses:
+// materials "red" (Kd 0.8 0.1 0.1) and "blue" (Kd 0.1 0.2 0.9).
+void writeTwoMaterialObj(const std::filesystem::path& objPath);
+
+// A grid (makeGrid) whose attributes are stored every way a rebuild must gather: POSITION and
+// NORMAL interleaved in a second buffer (a data URI), a sparse TEXCOORD_0, COLOR_0 as normalized
+// bytes 4 apart, and a morph target. One mesh "rich" with weights {0.5}, one node at y = 1.
+struct RichAttributesScene {
+  GltfBuilder builder;
+  MeshData grid;                                // positions, normals and indices as written
+  std::vector<glm::vec2> uv0;                   // TEXCOORD_0 as it reads (the sparse values in)
+  std::vector<std::array<uint8_t, 4>> colours;  // COLOR_0 per vertex (the 4th byte: padding)
+  std::vector<glm::vec3> moves;                 // the morph target's POSITION per vertex
+  int position = -1, colour = -1;               // the POSITION and COLOR_0 accessors
+};
+RichAttributesScene makeRichAttributesScene();
+
+// ---------------------------------------------------------------------------------------------
+// Light-map UVs for a loaded scene.
+
+// A function of world position: every corner at one place gets one UV.
+glm::vec2 smoothUV(const glm::vec3& p);
+LightmapUVs smoothUVs(const Scene& s);
+// Corner c of triangle `cell` of `cells` in its own cell of a grid over [lo, hi]^2.
+glm::vec2 cellUV(std::size_t cell, std::size_t cells, int c, glm::vec2 lo = glm::vec2(0.0f),
+                 glm::vec2 hi = glm::vec2(1.0f));
+// Every triangle its own chart: no two corners share a UV.
+LightmapUVs perTriangleUVs(const Scene& s);
+// For instancedGridScene: instance "left" gets smooth UVs in the lower half, the other one a
+// chart per triangle in the upper half.
+LightmapUVs splitInstanceUVs(const Scene& s);
+
+// ---------------------------------------------------------------------------------------------
+// PNG images, written without an image library (stored deflate blocks), so that the expected
+// pixels are known exactly.
+
+// An 8-bit RGBA PNG of `width` x `height` pixels from `rgba` (4 bytes a pixel, rows top down).
+std::vector<uint8_t> makePng(int width, int height, const std::vector<uint8_t>& rgba);
+// The same with every pixel `rgba`.
+std::vector<uint8_t> solidPng(int width, int height, std::array<uint8_t, 4> rgba);
+
+// ---------------------------------------------------------------------------------------------
+// Measuring UVs (unwrap_test.cpp, pack_test.cpp), independently of the library.
+
+// Writes `b` as .gltf + .bin into a fresh directory (named after `name`), loads it and removes
+// the directory.
+Scene loadBuilt(const GltfBuilder& b, const std::string& name = "built");
+
+const char* modeName(UnwrapMode m);
+// Names the instances of a test parameterized by UnwrapMode ("Axis", "Charts").
+struct ModeParamName {
+  template <typename ParamInfo>
+  std::string operator()(const ParamInfo& info) const {
+    return modeName(info.param);
+  }
+};
+
+// Corner k of triangle t, in world space.
+glm::dvec3 corner(const Scene& s, uint32_t t, int k);
+// The area of triangle t in world space, and of a UV triangle.
+double area3(const Scene& s, uint32_t t);
+double area2(const glm::dvec2 q[3]);
+
+// Singular values of the linear map from the triangle's plane to UV: the eigenvalues of
+// J J^T = B G^-1 B^T, with G the Gram matrix of the 3D edges and B the UV edges as columns.
+struct Sigma {
+  double max = 0.0, min = 0.0;
+};
+Sigma singularValues(const glm::dvec3 p[3], const glm::dvec2 q[3]);
+
+// The page of triangle t, and its final UVs in texels of that page.
+int pageOf(const Atlas& a, uint32_t t);
+void atlasTexels(const Atlas& a, uint32_t t, glm::dvec2 q[3]);
+
+// ---------------------------------------------------------------------------------------------
+// Files.
+
 // A fresh, empty directory under the system temp dir (removed first if it exists).
 std::filesystem::path tempDir(const std::string& testName);
+// For a fixture's TearDown: when `failed`, prints "[  kept    ] <dir>" and keeps the directory
+// to be looked at; otherwise removes it.
+void removeTempDirUnlessFailed(const std::filesystem::path& dir, bool failed);
 void writeText(const std::filesystem::path& path, const std::string& text);
 void writeBytes(const std::filesystem::path& path, const std::vector<uint8_t>& bytes);
 std::vector<uint8_t> readBytes(const std::filesystem::path& path);

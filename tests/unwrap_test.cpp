@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <filesystem>
 #include <limits>
 #include <set>
 #include <string>
@@ -23,78 +22,16 @@
 namespace lightbake::test {
 namespace {
 
-namespace fs = std::filesystem;
 using nlohmann::json;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kCos45 = 0.70710678118654752;
 
 // ---------------------------------------------------------------------------------------------
 // Helpers.
 
-// Writes `b` as .gltf + .bin into a fresh directory and loads it.
-Scene loadBuilt(const GltfBuilder& b) {
-  const fs::path dir = tempDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
-  const fs::path path = dir / "scene.gltf";
-  b.writeGltf(path);
-  Scene scene = loadScene(path);
-  std::error_code ec;
-  fs::remove_all(dir, ec);
-  return scene;
-}
-
-const char* modeName(UnwrapMode m) {
-  return m == UnwrapMode::Axis ? "Axis" : "Charts";
-}
-
-glm::dvec3 corner(const Scene& s, std::uint32_t t, int k) {
-  return glm::dvec3(s.positions[s.triangles[t][k]]);
-}
-
-double area3(const Scene& s, std::uint32_t t) {
-  return 0.5 * glm::length(glm::cross(corner(s, t, 1) - corner(s, t, 0),
-                                      corner(s, t, 2) - corner(s, t, 0)));
-}
-
-double area2(const glm::dvec2 q[3]) {
-  const glm::dvec2 a = q[1] - q[0], b = q[2] - q[0];
-  return 0.5 * std::abs(a.x * b.y - a.y * b.x);
-}
-
-// Singular values of the linear map from the triangle's plane to UV: the eigenvalues of
-// J J^T = B G^-1 B^T, with G the Gram matrix of the 3D edges and B the UV edges as columns.
-struct Sigma {
-  double max = 0.0, min = 0.0;
-};
-Sigma singularValues(const glm::dvec3 p[3], const glm::dvec2 q[3]) {
-  const glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0];
-  const double g11 = glm::dot(e1, e1), g12 = glm::dot(e1, e2), g22 = glm::dot(e2, e2);
-  const double det = g11 * g22 - g12 * g12;
-  const double i11 = g22 / det, i12 = -g12 / det, i22 = g11 / det;
-  const glm::dvec2 d1 = q[1] - q[0], d2 = q[2] - q[0];
-  // M = B Ginv B^T with B = [d1 d2].
-  auto m = [&](int r, int c) {
-    return d1[r] * (i11 * d1[c] + i12 * d2[c]) + d2[r] * (i12 * d1[c] + i22 * d2[c]);
-  };
-  const double tr = m(0, 0) + m(1, 1), dt = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
-  const double root = std::sqrt(std::max(0.0, tr * tr / 4 - dt));
-  Sigma s;
-  s.max = std::sqrt(tr / 2 + root);
-  s.min = std::sqrt(std::max(0.0, tr / 2 - root));
-  return s;
-}
-
 // The chart's UVs (texels) of its i-th triangle.
 void chartUVs(const Chart& c, std::size_t i, glm::dvec2 q[3]) {
   for (int k = 0; k < 3; ++k) q[k] = glm::dvec2(c.uvs[3 * i + k]);
-}
-
-// Final UVs in texels of triangle t.
-void atlasTexels(const Atlas& a, std::uint32_t t, glm::dvec2 q[3]) {
-  const int page = a.uvs.trianglePage.empty() ? 0 : a.uvs.trianglePage[t];
-  const PageSize& ps = a.pages.at(static_cast<std::size_t>(page));
-  for (int k = 0; k < 3; ++k)
-    q[k] = glm::dvec2(a.uvs.cornerUVs[3 * t + k]) * glm::dvec2(ps.width, ps.height);
 }
 
 // Do the interiors of two UV triangles overlap (by more than `eps` texels on every separating
@@ -163,29 +100,7 @@ json rotationX(double degrees) {
   return json::array({std::sin(h), 0.0, 0.0, std::cos(h)});
 }
 
-// A rectangle of nx x nz cells of side `cell` in the XZ plane from the origin, facing +Y, with
-// shared vertices.
-MeshData gridPlane(int nx, int nz, float cell) {
-  MeshData m;
-  for (int j = 0; j <= nz; ++j)
-    for (int i = 0; i <= nx; ++i) {
-      m.positions.push_back({i * cell, 0.0f, j * cell});
-      m.normals.push_back({0, 1, 0});
-    }
-  auto v = [&](int i, int j) { return static_cast<std::uint32_t>(j * (nx + 1) + i); };
-  for (int j = 0; j < nz; ++j)
-    for (int i = 0; i < nx; ++i)
-      for (std::uint32_t k :
-           {v(i, j + 1), v(i + 1, j + 1), v(i + 1, j), v(i, j + 1), v(i + 1, j), v(i, j)})
-        m.indices.push_back(k);
-  return m;
-}
-
 class UnwrapModes : public ::testing::TestWithParam<UnwrapMode> {};
-
-std::string paramName(const ::testing::TestParamInfo<UnwrapMode>& info) {
-  return modeName(info.param);
-}
 
 // ---------------------------------------------------------------------------------------------
 // A unit cube: six charts, one per face, each 1 m^2 at T^2 texels, undistorted.
@@ -416,26 +331,6 @@ TEST_P(UnwrapModes, TexelScaleAndInstancing) {
 // projection onto ZX covers half a turn twice, so the chart must be split; no chart may
 // overlap itself and every triangle must still be in a chart.
 
-MeshData helixRamp(double turns, int segmentsPerTurn, double inner, double outer, double rise) {
-  MeshData m;
-  const int segments = static_cast<int>(std::lround(turns * segmentsPerTurn));
-  for (int k = 0; k <= segments; ++k) {
-    const double theta = 2.0 * kPi * turns * k / segments;
-    const double y = rise * turns * k / segments;
-    for (double r : {inner, outer}) {
-      m.positions.push_back(glm::vec3(static_cast<float>(r * std::cos(theta)),
-                                      static_cast<float>(y),
-                                      static_cast<float>(r * std::sin(theta))));
-      m.normals.push_back({0, 1, 0});
-    }
-  }
-  for (std::uint32_t k = 0; k < static_cast<std::uint32_t>(segments); ++k) {
-    const std::uint32_t i0 = 2 * k, o0 = 2 * k + 1, i1 = 2 * k + 2, o1 = 2 * k + 3;
-    for (std::uint32_t v : {i0, i1, o0, i1, o1, o0}) m.indices.push_back(v);
-  }
-  return m;
-}
-
 TEST_P(UnwrapModes, SelfOverlappingHelixIsSplit) {
   GltfBuilder b;
   b.addNode({{"mesh", b.addMesh({helixRamp(1.5, 32, 1.0, 2.0, 0.2)})}});
@@ -607,7 +502,7 @@ TEST_P(UnwrapModes, Deterministic) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Unwrap, UnwrapModes,
-                         ::testing::Values(UnwrapMode::Axis, UnwrapMode::Charts), paramName);
+                         ::testing::Values(UnwrapMode::Axis, UnwrapMode::Charts), ModeParamName());
 
 }  // namespace
 }  // namespace lightbake::test

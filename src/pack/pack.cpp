@@ -54,14 +54,23 @@ struct Shape {
   int minRequiredRun = 0;        // over the rows that have any
   int keyRow = -1;               // the solid grown row with the longest run, -1 if none
   int cells = 0;
-  // For each probe square size kProbe[i]: the row offset of a solid square of that size inside
-  // the footprint (its lowest), or -1 when there is none.
-  std::vector<int> probeRow;
+  // The largest probe rectangle (see kProbeSides) inside the footprint and the row offset of
+  // its lowest placement there; -1 when none (an empty footprint).
+  int probe = -1;
+  int probeRow = 0;
 };
 
-// Squares the packer tracks the lowest possible row for, per page.
-constexpr int kProbe[] = {1, 2, 4, 8, 16, 32, 64};
-constexpr int kProbes = 7;
+// Rectangles the packer tracks the lowest possible row for, per page: every side from this list
+// in both directions. A shape containing one cannot go lower than the rectangle can.
+constexpr int kProbeSides[] = {1, 2, 4, 8, 16, 32, 64};
+constexpr int kSides = 7;
+constexpr int kProbes = kSides * kSides;
+int probeWidth(int probe) {
+  return kProbeSides[probe / kSides];
+}
+int probeHeight(int probe) {
+  return kProbeSides[probe % kSides];
+}
 
 Shape makeShape(const Bitmap& footprint, int padding) {
   Shape s;
@@ -120,14 +129,18 @@ Shape makeShape(const Bitmap& footprint, int padding) {
   for (int y = 0; y < fh; ++y)
     for (int x = 0; x < fw; ++x)
       at(x + 1, y + 1) = at(x, y + 1) + at(x + 1, y) - at(x, y) + (footprint.get(x, y) ? 1 : 0);
-  s.probeRow.assign(kProbes, -1);
-  for (int i = 0; i < kProbes; ++i) {
-    const int k = kProbe[i];
-    for (int y = 0; y + k <= fh && s.probeRow[i] < 0; ++y)
-      for (int x = 0; x + k <= fw; ++x)
-        if (at(x + k, y + k) - at(x, y + k) - at(x + k, y) + at(x, y) == k * k) {
-          s.probeRow[i] = y;
-          break;
+  int bestArea = 0;
+  for (int probe = 0; probe < kProbes; ++probe) {
+    const int pw = probeWidth(probe), ph = probeHeight(probe);
+    if (pw > fw || ph > fh || pw * ph <= bestArea) continue;
+    bool found = false;
+    for (int y = 0; y + ph <= fh && !found; ++y)
+      for (int x = 0; x + pw <= fw && !found; ++x)
+        if (at(x + pw, y + ph) - at(x, y + ph) - at(x + pw, y) + at(x, y) == pw * ph) {
+          s.probe = probe;
+          s.probeRow = y;
+          bestArea = pw * ph;
+          found = true;
         }
   }
   return s;
@@ -148,11 +161,11 @@ struct Page {
   // Per row: the longest run of free texels, a run that touches the page's side counting the
   // padding extra (a chart's grown footprint may hang over the side by that much).
   std::vector<int> longestFreeRun;
-  // Per row: the free runs [start, end), in order.
+  // Per row: the free runs [start, end) long enough to hold a chart, in order.
   std::vector<std::vector<glm::ivec2>> freeRuns;
   // Per probe square: no such square (grown by the padding) fits below this row. Occupancy only
   // grows, so it only ever rises.
-  int probeFloor[kProbes] = {0, 0, 0, 0, 0, 0, 0};
+  int probeFloor[kProbes] = {};
 };
 
 Page emptyPage(int w, int h, int padding) {
@@ -173,6 +186,22 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
     if (word) return std::min(b.width, 64 * k + __builtin_ctzll(word));
   }
   return b.width;
+}
+
+// The first start >= `from` of a run of `need` free texels in page row `y`, counting the
+// padding past the page's sides as free; INT_MAX when there is none.
+int firstFit(const Page& page, int y, int need, int from, int padding) {
+  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
+  const int width = page.occupied.width;
+  auto end = [&](const glm::ivec2& run) { return run.y == width ? width + padding : run.y; };
+  // Runs ending before from + need cannot hold it.
+  auto it = std::lower_bound(runs.begin(), runs.end(), from + need,
+                             [&](const glm::ivec2& run, int v) { return end(run) < v; });
+  for (; it != runs.end(); ++it) {
+    const int start = std::max(from, it->x == 0 ? -padding : it->x);
+    if (end(*it) - start >= need) return start;
+  }
+  return INT_MAX;
 }
 
 // Lowest-then-leftmost position where `shape`'s grown footprint meets nothing in `page`.
@@ -203,52 +232,31 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
     }
     // Candidate x only where the shape's widest solid row lands inside a free run of the page
     // row under it; every other x collides there.
-    const int key = shape.keyRow;
-    const int keyRow = y - padding + key;
-    auto tryRange = [&](int xFrom, int xTo) {  // inclusive
-      int x = std::max(0, xFrom);
-      const int last = std::min(occ.width - fw, xTo);
-      while (x <= last) {
-        int jumpTo = x + 1;
-        bool collides = false;
-        for (int r = 0; r < g.height && !collides; ++r) {
-          const int py = y - padding + r;
-          if (py < 0 || py >= occ.height) continue;
-          const std::uint64_t* pageRow = occ.row(py);
-          const std::uint64_t* shapeRow = g.row(r);
-          for (int k = 0; k < g.words; ++k) {
-            if (!shapeRow[k]) continue;
-            const std::uint64_t hit =
-                shapeRow[k] & bitsAt(pageRow, occ.words, x - padding + 64 * k);
-            if (!hit) continue;
-            collides = true;
-            if (shape.solidStart[r] >= 0) {
-              // Every x that still covers the highest colliding column fails too.
-              const int column = x - padding + 64 * k + 63 - __builtin_clzll(hit);
-              jumpTo = std::max(jumpTo, column + padding - shape.solidStart[r] + 1);
-            }
-            break;
-          }
+    // Every grown row is one solid run (makeShape fills them), so the shape fits at x exactly
+    // when each row's run lies inside a free run of the page row under it. Leapfrog: each row
+    // in turn moves x to the first place that suits it, until all rows agree.
+    int x = 0;
+    for (bool moved = true; moved && x + fw <= occ.width;) {
+      moved = false;
+      for (int r = 0; r < g.height; ++r) {
+        const int py = y - padding + r;
+        if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
+        const int next =
+            firstFit(page, py, shape.requiredRun[r], x - padding + shape.solidStart[r], padding);
+        if (next == INT_MAX) {
+          x = occ.width;  // this row has no room from x on
+          break;
         }
-        if (!collides) {
-          at = glm::ivec2(x, y);
-          return true;
+        const int nx = next + padding - shape.solidStart[r];
+        if (nx != x) {
+          x = nx;
+          moved = true;
         }
-        x = jumpTo;
       }
-      return false;
-    };
-    if (key < 0 || keyRow < 0 || keyRow >= occ.height) {
-      if (tryRange(0, occ.width)) return true;
-    } else {
-      const int need = shape.requiredRun[key], start = shape.solidStart[key];
-      for (const glm::ivec2& run : page.freeRuns[keyRow]) {
-        // Runs at the page's sides extend past it by the padding.
-        const int lo = run.x == 0 ? -padding : run.x;
-        const int hi = run.y == occ.width ? occ.width + padding : run.y;
-        if (hi - lo >= need && tryRange(lo + padding - start, hi + padding - start - need))
-          return true;
-      }
+    }
+    if (x + fw <= occ.width) {
+      at = glm::ivec2(x, y);
+      return true;
     }
     ++y;
   }
@@ -279,8 +287,11 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
     int longest = 0;
     for (int a = nextBit(page.occupied, at.y + y, 0, false); a < width;) {
       const int b = nextBit(page.occupied, at.y + y, a, true);
-      runs.emplace_back(a, b);
-      longest = std::max(longest, b - a + (a == 0 ? padding : 0) + (b == width ? padding : 0));
+      const int length = b - a + (a == 0 ? padding : 0) + (b == width ? padding : 0);
+      // The gaps that padding leaves between charts (2 x padding wide) can never hold a chart:
+      // a grown row is at least 2 x padding + 1 long. Leaving them out keeps the lists short.
+      if (length > 2 * padding) runs.emplace_back(a, b);
+      longest = std::max(longest, length);
       if (b >= width) break;
       a = nextBit(page.occupied, at.y + y, b, false);
     }
@@ -528,11 +539,11 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
                    [&](std::uint32_t a, std::uint32_t b) { return sizeKey(a) > sizeKey(b); });
 
   std::vector<Shape> probeShapes;
-  for (int k : kProbe) {
-    Bitmap square(k, k);
-    for (int y = 0; y < k; ++y)
-      for (int x = 0; x < k; ++x) square.set(x, y);
-    probeShapes.push_back(makeShape(square, options.padding));
+  for (int probe = 0; probe < kProbes; ++probe) {
+    Bitmap rectangle(probeWidth(probe), probeHeight(probe));
+    for (int y = 0; y < rectangle.height; ++y)
+      for (int x = 0; x < rectangle.width; ++x) rectangle.set(x, y);
+    probeShapes.push_back(makeShape(rectangle, options.padding));
   }
 
   // Charts with the same footprint resume where the previous one was placed.
@@ -564,14 +575,12 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
           glm::ivec2 at;
           int fromRow =
               hint != resume.end() && static_cast<int>(p) == firstPage ? hint->second.second : 0;
-          // A square inside the shape must fit where the shape goes.
+          // A rectangle inside the shape must fit where the shape goes.
           const Shape& shape = shapes[r][i];
-          for (int k = kProbes - 1; k >= 0; --k)
-            if (shape.probeRow[k] >= 0) {
-              fromRow = std::max(fromRow, probeFloor(pages[p], k, probeShapes, options.padding) -
-                                              shape.probeRow[k]);
-              break;
-            }
+          if (shape.probe >= 0)
+            fromRow =
+                std::max(fromRow, probeFloor(pages[p], shape.probe, probeShapes, options.padding) -
+                                      shape.probeRow);
           // The second orientation only matters where it lands no higher than the first.
           const int lastRow = bestRotation < 0 ? INT_MAX : best.y;
           if (findPosition(pages[p], shapes[r][i], options.padding, fromRow, at, lastRow) &&
