@@ -86,3 +86,7 @@ if(LIGHTBAKE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+if(LIGHTBAKE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

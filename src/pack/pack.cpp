@@ -691,8 +691,11 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
       for (int j = 0; j < 3; ++j) {
         const glm::vec2 uv = c.uvs[3 * k + j];
         const glm::vec2 local = pl.rotated ? glm::vec2(uv.y, w - uv.x) : uv;
-        const glm::vec2 texel = glm::vec2(pl.offset) + local;
-        atlas.uvs.cornerUVs[3 * t + j] = texel / glm::vec2(page.width, page.height);
+        // A corner can sit a hair (under the coverage tolerance) past the footprint's last
+        // texel; at the page's side that would be just outside [0,1].
+        const glm::vec2 size(page.width, page.height);
+        const glm::vec2 texel = glm::clamp(glm::vec2(pl.offset) + local, glm::vec2(0.0f), size);
+        atlas.uvs.cornerUVs[3 * t + j] = texel / size;
       }
       atlas.uvs.trianglePage[t] = pl.page;
       hasUV[t] = 1;

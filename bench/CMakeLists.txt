@@ -1,0 +1,20 @@
+# Benchmarks: bench/unwrap_bench.py drives these.
+#
+# As part of the project: the root CMakeLists.txt adds this folder when LIGHTBAKE_BUILD_BENCH is on.
+# On its own (before that, or to keep it out of the main build):
+#   cmake -S bench -B build-bench-standalone -G Ninja && cmake --build build-bench-standalone
+# which builds the library and the CLI from the parent folder too.
+cmake_minimum_required(VERSION 3.22)
+
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  project(lightbake_bench LANGUAGES CXX)
+  set(LIGHTBAKE_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+  set(LIGHTBAKE_BUILD_BENCH OFF CACHE BOOL "" FORCE)  # this folder is added here, not by the root
+  add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/.. lightbake)
+endif()
+find_package(glm REQUIRED)  # imported targets are folder-scoped: needed in the standalone build
+
+add_executable(lightbake_bench bench_tool.cpp)
+target_compile_features(lightbake_bench PRIVATE cxx_std_17)
+target_compile_options(lightbake_bench PRIVATE -Wall -Wextra)
+target_link_libraries(lightbake_bench PRIVATE lightbake::lightbake glm::glm)
