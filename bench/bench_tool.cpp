@@ -41,7 +41,8 @@ void put(std::ofstream& out, const T& v) {
 }
 template <typename T>
 void putVec(std::ofstream& out, const std::vector<T>& v) {
-  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+  out.write(reinterpret_cast<const char*>(v.data()),
+            static_cast<std::streamsize>(v.size() * sizeof(T)));
 }
 template <typename T>
 T get(std::ifstream& in) {
@@ -214,8 +215,10 @@ struct MeshBuilder {
         nrm.insert(nrm.end(), {n.x, n.y, n.z});
       }
       for (int i = 1; i + 1 < segments; ++i) {
-        if (cap) idx.insert(idx.end(), {c0, c0 + i, c0 + i + 1});
-        else idx.insert(idx.end(), {c0, c0 + i + 1, c0 + i});
+        if (cap)
+          idx.insert(idx.end(), {c0, c0 + i, c0 + i + 1});
+        else
+          idx.insert(idx.end(), {c0, c0 + i + 1, c0 + i});
       }
     }
   }
@@ -276,9 +279,9 @@ void building(MeshBuilder& m, std::mt19937& rng, float w, float d, int floors) {
     m.box({0, y, 0}, {w, y + slab, d});  // floor slab
     const float y1 = y + slab, h = fh - slab;
     const int doorOrWin = f == 0 ? -1 : wx;
-    wallX(m, 0, w, 0, t, y1, h, doorOrWin);  // front (door on the ground floor)
-    wallX(m, 0, w, d - t, t, y1, h, wx);     // back
-    wallZ(m, t, d - t, 0, t, y1, h, wz);     // left
+    wallX(m, 0, w, 0, t, y1, h, doorOrWin);   // front (door on the ground floor)
+    wallX(m, 0, w, d - t, t, y1, h, wx);      // back
+    wallZ(m, t, d - t, 0, t, y1, h, wz);      // left
     wallZ(m, t, d - t, w - t, t, y1, h, wz);  // right
     // Partitions with doors: one across, one along.
     wallX(m, t, w * 0.6f, d * 0.5f, 0.12f, y1, h, -1);
@@ -288,7 +291,8 @@ void building(MeshBuilder& m, std::mt19937& rng, float w, float d, int floors) {
     const float run = 0.28f, sw = 1.1f, rise = fh / steps;
     const float sx = w - t - sw, sz = d - t - 0.3f - steps * run;
     for (int s = 0; s < steps && f + 1 < floors; ++s)
-      m.box({sx, y1 + s * rise - slab, sz + s * run}, {sx + sw, y1 + (s + 1) * rise - slab, sz + (s + 1) * run});
+      m.box({sx, y1 + s * rise - slab, sz + s * run},
+            {sx + sw, y1 + (s + 1) * rise - slab, sz + (s + 1) * run});
     // Columns.
     for (float cx : {w * 0.3f, w * 0.6f})
       for (float cz : {d * 0.3f, d * 0.7f}) m.cylinder({cx, y1, cz}, 0.2f, h, 16);
@@ -323,21 +327,33 @@ int city(std::size_t target, const std::string& outPath, unsigned seed) {
       while (idx >= (2 * k + 1) * (2 * k + 1)) ++k;
       const int inner = (2 * k - 1) * (2 * k - 1);
       int r = k == 0 ? 0 : idx - inner;
-      if (k == 0) { gx = 0; gz = 0; }
-      else {
+      if (k == 0) {
+        gx = 0;
+        gz = 0;
+      } else {
         const int side = 2 * k;
         const int s = r / side, o = r % side;
-        if (s == 0) { gx = -k + o; gz = -k; }
-        else if (s == 1) { gx = k; gz = -k + o; }
-        else if (s == 2) { gx = k - o; gz = k; }
-        else { gx = -k; gz = k - o; }
+        if (s == 0) {
+          gx = -k + o;
+          gz = -k;
+        } else if (s == 1) {
+          gx = k;
+          gz = -k + o;
+        } else if (s == 2) {
+          gx = k - o;
+          gz = k;
+        } else {
+          gx = -k;
+          gz = k - o;
+        }
       }
     }
     MeshBuilder m;
     const float w = size(rng), d = size(rng);
     building(m, rng, w, d, floorsOf(rng));
     total += m.triangles();
-    translations.emplace_back(gx * cell + jitter(rng) - w * 0.5f, 0.0f, gz * cell + jitter(rng) - d * 0.5f);
+    translations.emplace_back(gx * cell + jitter(rng) - w * 0.5f, 0.0f,
+                              gz * cell + jitter(rng) - d * 0.5f);
     yaw.push_back(angle(rng));
     meshes.push_back(std::move(m));
     ++i;
@@ -359,7 +375,8 @@ int city(std::size_t target, const std::string& outPath, unsigned seed) {
       const std::size_t off = bin.size();
       append(p, n);
       char buf[160];
-      std::snprintf(buf, sizeof buf, "%s{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu,\"target\":%d}",
+      std::snprintf(buf, sizeof buf,
+                    "%s{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu,\"target\":%d}",
                     view ? "," : "", off, n, target);
       bufferViews += buf;
       return view++;
@@ -391,15 +408,23 @@ int city(std::size_t target, const std::string& outPath, unsigned seed) {
     nodes += buf;
     sceneNodes += (k ? "," : "") + std::to_string(k);
   }
-  std::string json = "{\"asset\":{\"version\":\"2.0\",\"generator\":\"lightbake_bench city\"},"
-                     "\"scene\":0,\"scenes\":[{\"nodes\":[" + sceneNodes + "]}],"
-                     "\"nodes\":[" + nodes + "],\"meshes\":[" + meshesJson + "],"
-                     "\"materials\":["
-                     "{\"name\":\"concrete\",\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.6,0.6,0.6,1]}},"
-                     "{\"name\":\"brick\",\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.7,0.35,0.25,1]}},"
-                     "{\"name\":\"plaster\",\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.9,0.88,0.8,1]}}],"
-                     "\"accessors\":[" + accessors + "],\"bufferViews\":[" + bufferViews + "],"
-                     "\"buffers\":[{\"byteLength\":" + std::to_string(bin.size()) + "}]}";
+  std::string json =
+      "{\"asset\":{\"version\":\"2.0\",\"generator\":\"lightbake_bench city\"},"
+      "\"scene\":0,\"scenes\":[{\"nodes\":[" +
+      sceneNodes +
+      "]}],"
+      "\"nodes\":[" +
+      nodes + "],\"meshes\":[" + meshesJson +
+      "],"
+      "\"materials\":["
+      "{\"name\":\"concrete\",\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.6,0.6,0.6,1]}},"
+      "{\"name\":\"brick\",\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.7,0.35,0.25,1]}},"
+      "{\"name\":\"plaster\",\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.9,0.88,0.8,1]}}],"
+      "\"accessors\":[" +
+      accessors + "],\"bufferViews\":[" + bufferViews +
+      "],"
+      "\"buffers\":[{\"byteLength\":" +
+      std::to_string(bin.size()) + "}]}";
   while (json.size() % 4) json += ' ';
   std::ofstream out(outPath, std::ios::binary);
   if (!out) throw std::runtime_error("cannot write " + outPath);
@@ -433,9 +458,11 @@ int main(int argc, char** argv) {
   try {
     const std::string cmd = argc > 1 ? argv[1] : "";
     if (cmd == "dump" && argc == 4) return dump(argv[2], argv[3]);
-    if (cmd == "measure" && argc == 6) return measure(argv[2], argv[3], std::stoi(argv[4]), argv[5]);
+    if (cmd == "measure" && argc == 6)
+      return measure(argv[2], argv[3], std::stoi(argv[4]), argv[5]);
     if (cmd == "city" && (argc == 4 || argc == 5))
-      return city(std::stoull(argv[2]), argv[3], argc == 5 ? static_cast<unsigned>(std::stoul(argv[4])) : 1u);
+      return city(std::stoull(argv[2]), argv[3],
+                  argc == 5 ? static_cast<unsigned>(std::stoul(argv[4])) : 1u);
     return usage();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lightbake_bench: %s\n", e.what());

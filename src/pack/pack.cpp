@@ -35,15 +35,6 @@ struct Bitmap {
   void set(int x, int y) { row(y)[x >> 6] |= std::uint64_t(1) << (x & 63); }
 };
 
-// 64 bits of `row` starting at bit `start` (may be negative or past the end: zeros there).
-std::uint64_t bitsAt(const std::uint64_t* row, int words, int start) {
-  auto word = [&](int i) -> std::uint64_t { return i >= 0 && i < words ? row[i] : 0; };
-  const int w = start >= 0 ? start / 64 : -((-start + 63) / 64);
-  const int shift = start - w * 64;
-  if (shift == 0) return word(w);
-  return (word(w) >> shift) | (word(w + 1) << (64 - shift));
-}
-
 // A chart ready to place: its footprint, the footprint grown by the padding, and per row of the
 // grown footprint its first set bit when the row is one solid run (-1 otherwise).
 struct Shape {
