@@ -43,7 +43,6 @@ struct Shape {
   std::vector<int> solidStart;
   std::vector<int> requiredRun;  // per grown row: its longest run of set bits
   int minRequiredRun = 0;        // over the rows that have any
-  int keyRow = -1;               // the solid grown row with the longest run, -1 if none
   int cells = 0;
   // The largest probe rectangle (see kProbeSides) inside the footprint and the row offset of
   // its lowest placement there; -1 when none (an empty footprint).
@@ -109,7 +108,6 @@ Shape makeShape(const Bitmap& footprint, int padding) {
       }
     if (count > 0 && count == last - first + 1) {
       s.solidStart[y] = first;
-      if (s.keyRow < 0 || s.requiredRun[y] > s.requiredRun[s.keyRow]) s.keyRow = y;
     }
     if (count > 0) s.minRequiredRun = std::min(s.minRequiredRun, s.requiredRun[y]);
   }
