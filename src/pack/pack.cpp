@@ -150,7 +150,8 @@ struct Page {
   // Per row: the longest run of free texels, a run that touches the page's side counting the
   // padding extra (a chart's grown footprint may hang over the side by that much).
   std::vector<int> longestFreeRun;
-  // Per row: the free runs [start, end) long enough to hold a chart, in order.
+  // Per row: the free runs [start, end) long enough to hold a chart, in order; a run at the
+  // page's side reaches past it by the padding (a grown footprint may hang over by that much).
   std::vector<std::vector<glm::ivec2>> freeRuns;
   // Per probe square: no such square (grown by the padding) fits below this row. Occupancy only
   // grows, so it only ever rises.
@@ -162,7 +163,7 @@ Page emptyPage(int w, int h, int padding) {
   page.occupied = Bitmap(w, h);
   page.freeCells = static_cast<long long>(w) * h;
   page.longestFreeRun.assign(h, w + 2 * padding);
-  page.freeRuns.assign(h, std::vector<glm::ivec2>{glm::ivec2(0, w)});
+  page.freeRuns.assign(h, std::vector<glm::ivec2>{glm::ivec2(-padding, w + padding)});
   return page;
 }
 
@@ -179,16 +180,14 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
 
 // The first start >= `from` of a run of `need` free texels in page row `y`, counting the
 // padding past the page's sides as free; INT_MAX when there is none.
-int firstFit(const Page& page, int y, int need, int from, int padding) {
+int firstFit(const Page& page, int y, int need, int from) {
   const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
-  const int width = page.occupied.width;
-  auto end = [&](const glm::ivec2& run) { return run.y == width ? width + padding : run.y; };
   // Runs ending before from + need cannot hold it.
   auto it = std::lower_bound(runs.begin(), runs.end(), from + need,
-                             [&](const glm::ivec2& run, int v) { return end(run) < v; });
+                             [](const glm::ivec2& run, int v) { return run.y < v; });
   for (; it != runs.end(); ++it) {
-    const int start = std::max(from, it->x == 0 ? -padding : it->x);
-    if (end(*it) - start >= need) return start;
+    const int start = std::max(from, it->x);
+    if (it->y - start >= need) return start;
   }
   return INT_MAX;
 }
@@ -231,7 +230,7 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
         const int py = y - padding + r;
         if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
         const int next =
-            firstFit(page, py, shape.requiredRun[r], x - padding + shape.solidStart[r], padding);
+            firstFit(page, py, shape.requiredRun[r], x - padding + shape.solidStart[r]);
         if (next == INT_MAX) {
           x = occ.width;  // this row has no room from x on
           break;
@@ -276,10 +275,11 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
     int longest = 0;
     for (int a = nextBit(page.occupied, at.y + y, 0, false); a < width;) {
       const int b = nextBit(page.occupied, at.y + y, a, true);
-      const int length = b - a + (a == 0 ? padding : 0) + (b == width ? padding : 0);
+      const int lo = a == 0 ? -padding : a, hi = b == width ? width + padding : b;
+      const int length = hi - lo;
       // The gaps that padding leaves between charts (2 x padding wide) can never hold a chart:
       // a grown row is at least 2 x padding + 1 long. Leaving them out keeps the lists short.
-      if (length > 2 * padding) runs.emplace_back(a, b);
+      if (length > 2 * padding) runs.emplace_back(lo, hi);
       longest = std::max(longest, length);
       if (b >= width) break;
       a = nextBit(page.occupied, at.y + y, b, false);
