@@ -432,6 +432,47 @@ TEST(PackTest, HugeTriangleIsScaledDownWithAWarning) {
 // Many charts: no texel shared, the padding kept, for several paddings, with and without turns,
 // over several pages; measureAtlas agrees.
 
+// A chart that fills its page (a square of 64.0005 texels at 32 texels/m on a 64-texel page, no
+// padding: the last 0.0005 texel is below the coverage tolerance, so the footprint is 64 wide)
+// touches both sides: its UVs must still lie in [0,1].
+TEST_P(PackModes, ChartFlushWithThePageStaysInside) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({gridPlane(4, 4, 0.5f * 64.0005f / 64.0f)})}});
+  const Scene scene = loadBuilt(b);
+  PackOptions po;
+  po.maxSize = 64;
+  po.padding = 0;
+  const Atlas atlas = unwrapAndPack(scene, GetParam(), 32.0f, po);
+  ASSERT_EQ(atlas.pages.size(), 1u);
+  EXPECT_EQ(atlas.pages[0].width, 64);
+  EXPECT_EQ(atlas.pages[0].height, 64);
+  for (const glm::vec2& uv : atlas.uvs.cornerUVs) {
+    EXPECT_GE(uv.x, 0.0f);
+    EXPECT_LE(uv.x, 1.0f);
+    EXPECT_GE(uv.y, 0.0f);
+    EXPECT_LE(uv.y, 1.0f);
+  }
+  expectCleanAtlas(scene, atlas, po);
+}
+
+// A sliver 20 um high and 1 m long (0.0013 texel high at 64 texels/m) keeps a UV triangle with
+// area: chart UVs are kept at the float resolution of the page, not rounded coarser.
+TEST_P(PackModes, SliverKeepsUVArea) {
+  MeshData sliver;
+  const glm::vec3 o(0.5f, 0.0f, 0.5f);
+  sliver.positions = {o, o + glm::vec3(1.0f, 0.0f, 0.0f), o + glm::vec3(0.5f, 0.0f, -2e-5f),
+                      o + glm::vec3(0.0f, 0.0f, -1.0f)};
+  sliver.indices = {0, 1, 2, 0, 2, 3};
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({sliver})}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.stats.degenerateTriangles, 0u);
+  const Atlas atlas = unwrapAndPack(scene, GetParam(), 64.0f, PackOptions{});
+  const AtlasStats stats = measureAtlas(scene, atlas, 2);
+  EXPECT_EQ(stats.degenerateUVs, 0);
+  EXPECT_EQ(stats.uvsOutside, 0);
+}
+
 TEST_P(PackModes, NoOverlapAndPaddingKept) {
   const Scene scene = manyChartsScene();
   for (int padding : {0, 1, 2, 4})

@@ -59,6 +59,7 @@ struct AtlasStats {
   long long overlappingTexels = 0;  // texels covered by two charts
   long long paddingViolations = 0;  // texels of a chart within the padding of another chart
   long long uvsOutside = 0;         // corner UVs outside [0,1]
+  long long degenerateUVs = 0;      // triangles with area whose final UVs have none
   std::size_t degenerateTriangles = 0;
 };
 

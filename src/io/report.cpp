@@ -27,6 +27,7 @@ std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const Atlas
   j["overlappingTexels"] = stats.overlappingTexels;
   j["paddingViolations"] = stats.paddingViolations;
   j["uvsOutside"] = stats.uvsOutside;
+  j["degenerateUVs"] = stats.degenerateUVs;
   j["warnings"] = atlas.warnings;
   nlohmann::json t = nlohmann::json::object();
   for (const auto& [phase, seconds] : times) t[phase] = seconds;

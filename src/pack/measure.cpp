@@ -42,7 +42,9 @@ AtlasStats measureAtlas(const Scene& scene, const Atlas& atlas, int padding) {
     texelsOf(t, q);
     const double a = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
     const glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
-    uvArea += 0.5 * std::abs(e1.x * e2.y - e1.y * e2.x);
+    const double triangleUVArea = 0.5 * std::abs(e1.x * e2.y - e1.y * e2.x);
+    uvArea += triangleUVArea;
+    if (triangleUVArea == 0.0) ++s.degenerateUVs;
     const Distortion d = triangleDistortion(p, q);
     const double scale = scene.instances[scene.triangleInstance[t]].texelScale;
     const double density = d.density() / scale;
