@@ -520,9 +520,11 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   }
   std::vector<std::uint32_t> order(all.size());
   std::iota(order.begin(), order.end(), 0u);
+  // Longest side first, then area: long charts go down while the page is open, and equal sizes
+  // follow each other (they resume one another's search).
   auto sizeKey = [&](std::uint32_t i) {
     const Bitmap& f = footprints[i];
-    return std::make_tuple(static_cast<long long>(f.width) * f.height, std::max(f.width, f.height));
+    return std::make_tuple(std::max(f.width, f.height), static_cast<long long>(f.width) * f.height);
   };
   std::stable_sort(order.begin(), order.end(),
                    [&](std::uint32_t a, std::uint32_t b) { return sizeKey(a) > sizeKey(b); });
