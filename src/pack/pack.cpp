@@ -42,7 +42,6 @@ struct Shape {
   Bitmap grown;
   std::vector<int> solidStart;
   std::vector<int> requiredRun;  // per grown row: its longest run of set bits
-  int minRequiredRun = 0;        // over the rows that have any
   int cells = 0;
   // The largest probe rectangle (see kProbeSides) inside the footprint and the row offset of
   // its lowest placement there; -1 when none (an empty footprint).
@@ -94,7 +93,6 @@ Shape makeShape(const Bitmap& footprint, int padding) {
   }
   s.solidStart.assign(h, -1);
   s.requiredRun.assign(h, 0);
-  s.minRequiredRun = w;
   for (int y = 0; y < h; ++y) {
     int first = -1, last = -1, count = 0, run = 0;
     for (int x = 0; x < w; ++x)
@@ -109,7 +107,6 @@ Shape makeShape(const Bitmap& footprint, int padding) {
     if (count > 0 && count == last - first + 1) {
       s.solidStart[y] = first;
     }
-    if (count > 0) s.minRequiredRun = std::min(s.minRequiredRun, s.requiredRun[y]);
   }
   // Solid squares inside the footprint, through a summed-area table.
   const int fw = footprint.width, fh = footprint.height;
@@ -203,15 +200,19 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
   if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
   const Bitmap& g = shape.grown;
   for (int y = std::max(0, fromRow); y + fh <= occ.height && y <= lastRow;) {
-    // Rows from the top of the grown footprint down: a row too crowded even for the shape's
-    // narrowest run rules out every y whose footprint covers it.
+    // Rows from the top of the grown footprint down. A page row whose longest free run is
+    // shorter than the shape's row there rules out this y, and every higher y that puts a
+    // row needing as much over it: skip to the first y that lands a row needing no more than
+    // that run (or none) on it, as Boyer-Moore skips on a mismatch.
     int skipTo = -1;
     for (int r = g.height - 1; r >= 0; --r) {
       const int py = y - padding + r;
       if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
       const int run = page.longestFreeRun[py];
       if (run >= shape.requiredRun[r]) continue;
-      skipTo = run < shape.minRequiredRun ? py + padding + 1 : y + 1;
+      int below = r - 1;
+      while (below >= 0 && shape.requiredRun[below] > run) --below;
+      skipTo = y + (r - below);
       break;
     }
     if (skipTo >= 0) {
