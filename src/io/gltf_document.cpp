@@ -188,9 +188,10 @@ void checkDocumentHeader(const nlohmann::json& doc, const std::string& file) {
       required != doc.end() && required->is_array())
     for (const auto& name : *required)
       if (name == "KHR_draco_mesh_compression" || name == "EXT_meshopt_compression")
-        throw Error(fmt::format("{}: requires {}, which lightbake cannot decode; export the model "
-                                "without mesh compression",
-                                file, name.get<std::string>()));
+        throw Error(
+            fmt::format("{}: requires {}, which lightbake cannot decode; export the model "
+                        "without mesh compression",
+                        file, name.get<std::string>()));
 
   for (const char* kind : {"buffers", "images"}) {
     const auto list = doc.find(kind);
