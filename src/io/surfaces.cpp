@@ -40,6 +40,15 @@ std::uint64_t positionKey(const glm::vec3& p) {
   return h;
 }
 
+// Unit geometric normal of a triangle; zero when it has no area.
+glm::dvec3 faceNormal(const Scene& scene, std::uint32_t t) {
+  const glm::uvec3 v = scene.triangles[t];
+  const glm::dvec3 a(scene.positions[v.x]), b(scene.positions[v.y]), c(scene.positions[v.z]);
+  const glm::dvec3 n = glm::cross(b - a, c - a);
+  const double len = glm::length(n);
+  return len > 0 ? n / len : glm::dvec3(0.0);
+}
+
 }  // namespace
 
 void assignSurfaces(Scene& scene, bool keepExisting) {
@@ -73,11 +82,8 @@ void assignSurfaces(Scene& scene, bool keepExisting) {
     std::unordered_map<std::uint64_t, std::uint32_t> edgeOwner;
     for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
       const glm::uvec3 tri = scene.triangles[t];
-      const glm::dvec3 a(scene.positions[tri.x]), b(scene.positions[tri.y]),
-          c(scene.positions[tri.z]);
-      const glm::dvec3 nt = glm::cross(b - a, c - a);
-      const double lt = glm::length(nt);
-      if (!(lt > 0)) continue;
+      const glm::dvec3 nt = faceNormal(scene, t);
+      if (nt == glm::dvec3(0.0)) continue;
       for (int e = 0; e < 3; ++e) {
         std::uint32_t w0 = welded[tri[e] - inst.firstVertex];
         std::uint32_t w1 = welded[tri[(e + 1) % 3] - inst.firstVertex];
@@ -88,14 +94,9 @@ void assignSurfaces(Scene& scene, bool keepExisting) {
         if (inserted) continue;
         const std::uint32_t u = it->second;
         if (scene.triangleMaterial[u] != scene.triangleMaterial[t]) continue;
-        const glm::uvec3 tu = scene.triangles[u];
-        const glm::dvec3 ua(scene.positions[tu.x]), ub(scene.positions[tu.y]),
-            uc(scene.positions[tu.z]);
-        const glm::dvec3 nu = glm::cross(ub - ua, uc - ua);
-        const double lu = glm::length(nu);
-        if (!(lu > 0)) continue;
+        const glm::dvec3 nu = faceNormal(scene, u);
         // Same facing plane: normals agree (so no fold back either).
-        if (glm::dot(nt, nu) / (lt * lu) >= kCoplanarCos) sets.unite(u, t);
+        if (nu != glm::dvec3(0.0) && glm::dot(nt, nu) >= kCoplanarCos) sets.unite(u, t);
       }
     }
   }
