@@ -1,6 +1,7 @@
 #include "unwrap/adjacency.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <unordered_map>
 
@@ -58,9 +59,16 @@ Adjacency buildAdjacency(const Scene& scene) {
       if (found == v) grid[cellKey(cx, cy, cz)].push_back(v);
     }
 
-    // Edges: key (smaller, larger welded vertex); a manifold edge has exactly two triangles.
-    std::unordered_map<std::uint64_t, std::int64_t> firstOwner;  // edge -> tri*3+edge, or -2
-    firstOwner.reserve(static_cast<std::size_t>(inst.triangleCount) * 2);
+    // Edges: key (smaller, larger welded vertex). A manifold edge has exactly two triangles,
+    // which become neighbours. Where more meet (coincident duplicate faces, fins), the two
+    // halves of one polygon (same surface ID) still pair up; everything else stays apart.
+    struct EdgeUse {
+      std::uint64_t key;
+      std::uint32_t triangle;
+      int edge;
+    };
+    std::vector<EdgeUse> uses;
+    uses.reserve(static_cast<std::size_t>(inst.triangleCount) * 3);
     for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
       if (scene.triangleDegenerate[t]) continue;
       for (int e = 0; e < 3; ++e) {
@@ -68,31 +76,37 @@ Adjacency buildAdjacency(const Scene& scene) {
         std::uint32_t b = adj.weldedVertex[scene.triangles[t][(e + 1) % 3]];
         if (a == b) continue;
         if (a > b) std::swap(a, b);
-        const std::uint64_t key = (static_cast<std::uint64_t>(a) << 32) | b;
-        auto [it, inserted] = firstOwner.emplace(key, static_cast<std::int64_t>(t) * 3 + e);
-        if (inserted) continue;
-        if (it->second >= 0) {
-          const auto other = static_cast<std::uint32_t>(it->second / 3);
-          const int otherEdge = static_cast<int>(it->second % 3);
-          if (adj.neighbour[other][otherEdge] == -1 && other != t) {
-            adj.neighbour[other][otherEdge] = static_cast<std::int32_t>(t);
-            adj.neighbour[t][e] = static_cast<std::int32_t>(other);
-            continue;
-          }
-        }
-        // A third triangle on the edge: non-manifold, so nobody is connected across it.
-        if (it->second >= 0) {
-          const auto other = static_cast<std::uint32_t>(it->second / 3);
-          const int otherEdge = static_cast<int>(it->second % 3);
-          const std::int32_t partner = adj.neighbour[other][otherEdge];
-          if (partner >= 0)
-            for (int k = 0; k < 3; ++k)
-              if (adj.neighbour[partner][k] == static_cast<std::int32_t>(other))
-                adj.neighbour[partner][k] = -1;
-          adj.neighbour[other][otherEdge] = -1;
-        }
-        it->second = -2;
+        uses.push_back({(static_cast<std::uint64_t>(a) << 32) | b, t, e});
       }
+    }
+    std::sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
+      return x.key < y.key || (x.key == y.key && x.triangle < y.triangle);
+    });
+    auto link = [&](const EdgeUse& x, const EdgeUse& y) {
+      adj.neighbour[x.triangle][x.edge] = static_cast<std::int32_t>(y.triangle);
+      adj.neighbour[y.triangle][y.edge] = static_cast<std::int32_t>(x.triangle);
+    };
+    for (std::size_t i = 0; i < uses.size();) {
+      std::size_t end = i + 1;
+      while (end < uses.size() && uses[end].key == uses[i].key) ++end;
+      if (end - i == 2 && uses[i].triangle != uses[i + 1].triangle) {
+        link(uses[i], uses[i + 1]);
+      } else if (end - i > 2) {
+        for (std::size_t j = i; j < end; ++j) {
+          // Pair a use with the one other use of its surface, if there is exactly one.
+          std::size_t mate = end;
+          int sameSurface = 0;
+          for (std::size_t k = i; k < end; ++k)
+            if (k != j && scene.triangleSurface[uses[k].triangle] ==
+                              scene.triangleSurface[uses[j].triangle]) {
+              mate = k;
+              ++sameSurface;
+            }
+          if (sameSurface == 1 && mate > j && uses[mate].triangle != uses[j].triangle)
+            link(uses[j], uses[mate]);
+        }
+      }
+      i = end;
     }
   }
   return adj;
