@@ -226,6 +226,23 @@ TEST_P(UnwrapModes, CoplanarQuadsShareOneSeamlessChart) {
 // A quad tilted 45 degrees about X: charts mode keeps it undistorted, axis mode compresses it
 // by exactly cos 45 in the direction across X and keeps the full density along X.
 
+// Two coincident quads (an OBJ face written twice) share all four edges, so every edge has
+// more than two triangles; each quad's two halves must still make one chart.
+TEST_P(UnwrapModes, CoincidentQuadsKeepTheirHalvesTogether) {
+  const auto dir = tempDir("UnwrapCoincidentQuads");
+  writeText(dir / "twice.obj",
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+            "f 1 2 3 4\nf 1 2 3 4\n");
+  const Scene scene = loadScene(dir / "twice.obj");
+  ASSERT_EQ(scene.triangles.size(), 4u);
+  UnwrapOptions options;
+  options.mode = GetParam();
+  const Charts charts = unwrap(scene, options);
+  EXPECT_EQ(charts.charts.size(), 2u);
+  for (const Chart& c : charts.charts) EXPECT_EQ(c.triangles.size(), 2u);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_P(UnwrapModes, RampAt45Degrees) {
   GltfBuilder b;
   b.addNode({{"mesh", b.addMesh({makeQuad(2.0f)})}, {"rotation", rotationX(45.0)}});
