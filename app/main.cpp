@@ -91,6 +91,9 @@ int runUnwrap(const UnwrapArgs& a) {
   for (std::size_t p = 0; p < atlas.pages.size(); ++p)
     lightbake::writeFileAtomic(dir / fmt::format("charts_{}.png", p),
                                lightbake::chartDebugPng(scene, atlas, static_cast<int>(p)));
+  // Pages an earlier run wrote beyond this run's count would be mistaken for this run's.
+  for (std::size_t p = atlas.pages.size(); fs::exists(dir / fmt::format("charts_{}.png", p)); ++p)
+    fs::remove(dir / fmt::format("charts_{}.png", p), ec);
   times.emplace_back("write", clock.lap());
   lightbake::writeFileAtomic(dir / "report.json",
                              lightbake::unwrapReportJson(scene, atlas, stats, times));
