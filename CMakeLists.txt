@@ -25,6 +25,7 @@ find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Eigen3 REQUIRED)
+find_package(embree 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
@@ -47,6 +48,9 @@ add_library(lightbake STATIC
   src/unwrap/unwrap.cpp
   src/pack/pack.cpp
   src/pack/measure.cpp
+  src/raster/texels.cpp
+  src/trace/ray_tracer.cpp
+  src/bake/direct.cpp
 )
 add_library(lightbake::lightbake ALIAS lightbake)
 target_include_directories(lightbake
@@ -57,7 +61,7 @@ target_compile_options(lightbake PRIVATE -Wall -Wextra)
 target_link_libraries(lightbake
   PUBLIC glm::glm
   PRIVATE nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader
-          fmt::fmt TBB::tbb Eigen3::Eigen PkgConfig::STB)
+          fmt::fmt TBB::tbb Eigen3::Eigen embree PkgConfig::STB)
 set_target_properties(lightbake PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(lightbake_cli app/main.cpp)

@@ -1,0 +1,48 @@
+// The bake: for every texel of every page, the light arriving at that bit of surface.
+//
+// A texel holds linear RGB E/pi: irradiance divided by pi, so that a renderer's diffuse result is
+// albedo x lightmap + emission (the convention of Unity, Godot and Unreal). Light units follow
+// glTF: point and spot intensity in candela, directional in lux.
+//
+// What is baked so far: direct light with hard shadows from KHR_lights_punctual point, spot
+// (glTF cone falloff) and directional lights, with the spec's recommended range falloff.
+// Emissive area lights, sky, indirect bounces, soft shadows and AO are still to come.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <lightbake/pack.h>
+#include <lightbake/raster.h>
+
+namespace lightbake {
+
+struct BakeOptions {
+  int threads = 0;  // 0: all cores; the result is the same for any count
+};
+
+struct LightmapPage {
+  int width = 0, height = 0;
+  std::vector<glm::vec3> irradianceOverPi;  // row-major; zero where no triangle touches
+  std::vector<std::uint8_t> covered;        // 1 where a triangle touches the texel
+};
+
+struct BakeStats {
+  std::uint64_t texels = 0;      // covered texels
+  std::uint64_t shadowRays = 0;  // rays traced
+  double seconds = 0.0;
+};
+
+struct BakeResult {
+  std::vector<LightmapPage> pages;
+  BakeStats stats;
+};
+
+// Irradiance / pi from one punctual light at a point with unit normal `normal`, ignoring
+// occlusion. Also gives the direction to the light and its distance (infinite for directional).
+glm::vec3 punctualIrradianceOverPi(const Light& light, const glm::vec3& position,
+                                   const glm::vec3& normal, glm::vec3& toLight, float& distance);
+
+BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& options = {});
+
+}  // namespace lightbake

@@ -1,0 +1,126 @@
+#include "trace/ray_tracer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <embree3/rtcore.h>
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+
+#include <fmt/format.h>
+
+#include <lightbake/error.h>
+
+namespace lightbake {
+
+struct RayTracer::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  std::vector<std::int32_t> sceneTriangle;  // Embree primitive ID -> Scene triangle
+  float sceneScale = 1.0f;
+};
+
+void setTracingFloatMode() {
+  _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+  _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+}
+
+RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+  impl_->device = rtcNewDevice("threads=1");  // we thread ourselves; Embree builds on one
+  if (!impl_->device)
+    throw Error(fmt::format("Embree: cannot create a device (error {})",
+                            static_cast<int>(rtcGetDeviceError(nullptr))));
+  impl_->scene = rtcNewScene(impl_->device);
+  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+
+  std::size_t count = 0;
+  for (std::uint8_t d : scene.triangleDegenerate) count += d ? 0 : 1;
+  if (count == 0 || scene.positions.empty()) {  // nothing to hit
+    rtcCommitScene(impl_->scene);
+    return;
+  }
+  RTCGeometry geometry = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                               RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                               scene.positions.size()));
+  for (std::size_t v = 0; v < scene.positions.size(); ++v)
+    for (int k = 0; k < 3; ++k) vertices[3 * v + k] = scene.positions[v][k];
+  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), count));
+  std::size_t k = 0;
+  glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    if (scene.triangleDegenerate[t]) continue;
+    for (int c = 0; c < 3; ++c) {
+      indices[3 * k + c] = scene.triangles[t][c];
+      lo = glm::min(lo, scene.positions[scene.triangles[t][c]]);
+      hi = glm::max(hi, scene.positions[scene.triangles[t][c]]);
+    }
+    impl_->sceneTriangle.push_back(static_cast<std::int32_t>(t));
+    ++k;
+  }
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometry(impl_->scene, geometry);
+  rtcReleaseGeometry(geometry);
+  rtcCommitScene(impl_->scene);
+  impl_->sceneScale = std::max(1e-6f, glm::length(hi - lo));
+}
+
+RayTracer::~RayTracer() {
+  if (impl_->scene) rtcReleaseScene(impl_->scene);
+  if (impl_->device) rtcReleaseDevice(impl_->device);
+}
+
+float RayTracer::originOffset(const glm::vec3& p) const {
+  const float magnitude = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+  return std::max(1e-5f * impl_->sceneScale, 4e-6f * magnitude);
+}
+
+namespace {
+
+RTCRay makeRay(const glm::vec3& o, const glm::vec3& d, float tNear, float tFar) {
+  RTCRay ray{};
+  ray.org_x = o.x;
+  ray.org_y = o.y;
+  ray.org_z = o.z;
+  ray.dir_x = d.x;
+  ray.dir_y = d.y;
+  ray.dir_z = d.z;
+  ray.tnear = tNear;
+  ray.tfar = tFar;
+  ray.mask = 0xFFFFFFFFu;
+  ray.flags = 0;
+  return ray;
+}
+
+}  // namespace
+
+bool RayTracer::occluded(const glm::vec3& origin, const glm::vec3& direction, float tNear,
+                         float tFar) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray = makeRay(origin, direction, tNear, tFar);
+  rtcOccluded1(impl_->scene, &context, &ray);
+  return ray.tfar < 0.0f;  // Embree sets tfar to -inf on a hit
+}
+
+RayTracer::Hit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& direction,
+                                    float tNear, float tFar) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rayHit{};
+  rayHit.ray = makeRay(origin, direction, tNear, tFar);
+  rayHit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &context, &rayHit);
+  Hit hit;
+  if (rayHit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
+  hit.triangle = impl_->sceneTriangle[rayHit.hit.primID];
+  hit.distance = rayHit.ray.tfar;
+  hit.barycentric = glm::vec2(rayHit.hit.u, rayHit.hit.v);
+  return hit;
+}
+
+}  // namespace lightbake

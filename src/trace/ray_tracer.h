@@ -1,0 +1,44 @@
+// The Embree 3 scene over all non-degenerate triangles of a Scene.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include <glm/glm.hpp>
+
+#include <lightbake/scene.h>
+
+namespace lightbake {
+
+class RayTracer {
+ public:
+  explicit RayTracer(const Scene& scene);
+  ~RayTracer();
+  RayTracer(const RayTracer&) = delete;
+  RayTracer& operator=(const RayTracer&) = delete;
+
+  // Is anything hit between origin + tNear * direction and origin + tFar * direction?
+  // Thread-safe.
+  bool occluded(const glm::vec3& origin, const glm::vec3& direction, float tNear, float tFar) const;
+
+  // The nearest hit: Scene triangle index (or -1) and its distance.
+  struct Hit {
+    std::int32_t triangle = -1;
+    float distance = 0.0f;
+    glm::vec2 barycentric{0.0f};  // of corners 1 and 2
+  };
+  Hit intersect(const glm::vec3& origin, const glm::vec3& direction, float tNear, float tFar) const;
+
+  // A distance that lifts a ray's origin off a surface near `p` without self-hits, for any
+  // scene size: float rounding grows with the coordinates' magnitude.
+  float originOffset(const glm::vec3& p) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Embree traversal wants flush-to-zero and denormals-are-zero on every thread that traces.
+void setTracingFloatMode();
+
+}  // namespace lightbake

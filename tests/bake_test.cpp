@@ -1,0 +1,210 @@
+// Direct light from punctual lights against the formulas of KHR_lights_punctual: a point light
+// over a plane, a spot's cone and range falloff, a directional light and the shadow of a box.
+// Each texel holds E/pi; with one sample per texel the value at the texel's sample point is
+// exact, so the tolerances only cover float rounding.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include <cmath>
+#include <glm/gtc/quaternion.hpp>
+
+#include <lightbake/bake.h>
+#include <lightbake/error.h>
+
+#include "test_scenes.h"
+
+namespace lightbake::test {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A 20 m x 20 m floor (y = 0, facing up, centred on the origin).
+GltfBuilder floorScene() {
+  GltfBuilder b;
+  MeshData floor = gridPlane(10, 10, 2.0f);
+  for (glm::vec3& p : floor.positions) p -= glm::vec3(10.0f, 0.0f, 10.0f);
+  b.addNode({{"mesh", b.addMesh({floor})}});
+  return b;
+}
+
+void addLight(GltfBuilder& b, nlohmann::json light, nlohmann::json node) {
+  nlohmann::json& lights = b.json()["extensions"]["KHR_lights_punctual"]["lights"];
+  lights.push_back(std::move(light));
+  node["extensions"]["KHR_lights_punctual"]["light"] = lights.size() - 1;
+  b.addNode(std::move(node));
+  b.json()["extensionsUsed"] = {"KHR_lights_punctual"};
+}
+
+// The node rotation that turns a light's -Z onto -Y (pointing straight down).
+const nlohmann::json kPointDown = {-0.70710678, 0.0, 0.0, 0.70710678};
+
+struct Baked {
+  Atlas atlas;
+  std::vector<TexelSamples> samples;
+  BakeResult result;
+};
+
+Baked bakeScene(const Scene& scene, float texelsPerUnit, int threads = 0) {
+  UnwrapOptions uo;
+  uo.texelsPerUnit = texelsPerUnit;
+  Baked b;
+  b.atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  b.samples = rasterizeTexels(scene, b.atlas);
+  BakeOptions bo;
+  bo.threads = threads;
+  b.result = bake(scene, b.atlas, bo);
+  return b;
+}
+
+// Calls check(position, normal, value) for every covered texel on the floor (normal +Y).
+template <typename Check>
+int forFloorTexels(const Baked& b, Check check) {
+  int count = 0;
+  for (std::size_t p = 0; p < b.samples.size(); ++p) {
+    const TexelSamples& s = b.samples[p];
+    for (std::size_t i = 0; i < s.triangle.size(); ++i) {
+      if (s.triangle[i] < 0 || s.geometricNormal[i].y < 0.99f || std::abs(s.position[i].y) > 1e-4f)
+        continue;
+      check(s.position[i], b.result.pages[p].irradianceOverPi[i]);
+      ++count;
+    }
+  }
+  return count;
+}
+
+TEST(Bake, PointLightOverPlaneIsInverseSquareTimesCosine) {
+  GltfBuilder b = floorScene();
+  const double intensity = 100.0, h = 2.0;
+  addLight(b, {{"type", "point"}, {"intensity", intensity}, {"color", {1.0, 0.5, 0.25}}},
+           {{"translation", {1.0, h, -2.0}}});
+  const Scene scene = loadBuilt(b);
+  const Baked baked = bakeScene(scene, 4.0f);
+  const glm::dvec3 light(1.0, h, -2.0);
+  const int n = forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+    const glm::dvec3 d = light - glm::dvec3(p);
+    const double r = glm::length(d);
+    const double expected = intensity * (d.y / r) / (kPi * r * r);  // E cos(theta) / (pi r^2)
+    EXPECT_NEAR(value.r, expected, 1e-4 * expected) << "at " << p.x << ", " << p.z;
+    EXPECT_NEAR(value.g, 0.5 * expected, 1e-4 * expected);
+    EXPECT_NEAR(value.b, 0.25 * expected, 1e-4 * expected);
+  });
+  EXPECT_GT(n, 5000);  // 80 x 80 texels
+}
+
+TEST(Bake, SpotConeAndRangeFalloffFollowTheSpec) {
+  GltfBuilder b = floorScene();
+  const double intensity = 500.0, h = 3.0, inner = 0.3, outer = 0.6, range = 8.0;
+  addLight(b,
+           {{"type", "spot"},
+            {"intensity", intensity},
+            {"range", range},
+            {"spot", {{"innerConeAngle", inner}, {"outerConeAngle", outer}}}},
+           {{"translation", {0.0, h, 0.0}}, {"rotation", kPointDown}});
+  const Scene scene = loadBuilt(b);
+  const Baked baked = bakeScene(scene, 4.0f);
+  const glm::dvec3 light(0.0, h, 0.0);
+  int lit = 0, dark = 0;
+  forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+    const glm::dvec3 d = light - glm::dvec3(p);
+    const double r = glm::length(d);
+    // KHR_lights_punctual: angular attenuation from the cone, squared; range falloff
+    // clamp(1 - (r/range)^4, 0, 1) / r^2.
+    const double cd = d.y / r;  // cosine between the spot axis (down) and the ray to p
+    const double scale = 1.0 / std::max(0.001, std::cos(inner) - std::cos(outer));
+    const double angular = std::clamp(cd * scale - std::cos(outer) * scale, 0.0, 1.0);
+    const double rangeFalloff = std::clamp(1.0 - std::pow(r / range, 4.0), 0.0, 1.0);
+    const double expected = intensity * angular * angular * rangeFalloff / (r * r) * cd / kPi;
+    EXPECT_NEAR(value.r, expected, 1e-4 * expected + 1e-7) << "at " << p.x << ", " << p.z;
+    (expected > 0 ? lit : dark) += 1;
+  });
+  EXPECT_GT(lit, 100);   // inside the cone
+  EXPECT_GT(dark, 100);  // outside it
+}
+
+TEST(Bake, DirectionalLightAndTheShadowOfABox) {
+  GltfBuilder b = floorScene();
+  // A 2 m cube floating with its bottom at y = 1, centred over the origin.
+  b.addNode({{"mesh", b.addMesh({makeCube(1.0f, glm::vec3(0.0f, 2.0f, 0.0f))})}});
+  const double lux = 1000.0;
+  // Tilted 30 degrees from straight down, towards +X: the light travels along
+  // (sin 30, -cos 30, 0).
+  const double tilt = 30.0 * kPi / 180.0;
+  const glm::dvec3 travel(std::sin(tilt), -std::cos(tilt), 0.0);
+  // The rotation about Z that turns the light's -Z... first -Z onto -Y (kPointDown), then -Y
+  // by the tilt towards +X (a positive turn about +Z moves -Y towards +X).
+  const glm::dquat down(0.70710678, -0.70710678, 0.0, 0.0);  // w, x, y, z
+  const glm::dquat lean = glm::angleAxis(tilt, glm::dvec3(0, 0, 1));
+  const glm::dquat q = lean * down;
+  ASSERT_NEAR(glm::length(q * glm::dvec3(0, 0, -1) - travel), 0.0, 1e-6);
+  addLight(b, {{"type", "directional"}, {"intensity", lux}}, {{"rotation", {q.x, q.y, q.z, q.w}}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.lights.size(), 1u);
+  ASSERT_NEAR(glm::length(glm::dvec3(scene.lights[0].direction) - travel), 0.0, 1e-5);
+  const Baked baked = bakeScene(scene, 8.0f);
+  const double full = lux * std::cos(tilt) / kPi;
+  int lit = 0, shadowed = 0;
+  forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+    // Follow the light back up from p: blocked when the ray meets the cube (x, z in [-1, 1],
+    // y in [1, 3]). Texels within 0.2 m of the shadow's edge (the box grown or shrunk by that
+    // much disagree) are left out: a texel's sample may sit anywhere in it.
+    auto meets = [&](double grow) {
+      const glm::dvec3 lo(-1 - grow, 1 - grow, -1 - grow), hi(1 + grow, 3 + grow, 1 + grow);
+      const glm::dvec3 o(p), d = -travel;
+      double tMin = 0.0, tMax = 1e9;
+      for (int a = 0; a < 3; ++a) {
+        if (std::abs(d[a]) < 1e-12) {
+          if (o[a] < lo[a] || o[a] > hi[a]) return false;
+          continue;
+        }
+        double t0 = (lo[a] - o[a]) / d[a], t1 = (hi[a] - o[a]) / d[a];
+        if (t0 > t1) std::swap(t0, t1);
+        tMin = std::max(tMin, t0);
+        tMax = std::min(tMax, t1);
+      }
+      return tMin <= tMax;
+    };
+    const bool blocked = meets(-0.2);
+    const bool nearEdge = blocked != meets(0.2);
+    if (nearEdge) return;
+    if (blocked) {
+      EXPECT_EQ(value.r, 0.0f) << "lit inside the shadow at " << p.x << ", " << p.z;
+      ++shadowed;
+    } else {
+      EXPECT_NEAR(value.r, full, 1e-4 * full) << "at " << p.x << ", " << p.z;
+      ++lit;
+    }
+  });
+  EXPECT_GT(shadowed, 50);
+  EXPECT_GT(lit, 5000);
+}
+
+TEST(Bake, LightBelowASingleSidedFloorGivesNothing) {
+  GltfBuilder b = floorScene();
+  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, -1.0, 0.0}}});
+  const Scene scene = loadBuilt(b);
+  const Baked baked = bakeScene(scene, 2.0f);
+  forFloorTexels(
+      baked, [&](const glm::vec3&, const glm::vec3& value) { EXPECT_EQ(value, glm::vec3(0.0f)); });
+}
+
+TEST(Bake, SameBytesForAnyThreadCount) {
+  GltfBuilder b = floorScene();
+  b.addNode({{"mesh", b.addMesh({makeCube(1.0f, glm::vec3(0.0f, 2.0f, 0.0f))})}});
+  addLight(b, {{"type", "point"}, {"intensity", 80.0}}, {{"translation", {2.0, 5.0, 1.0}}});
+  const Scene scene = loadBuilt(b);
+  const Baked one = bakeScene(scene, 8.0f, 1);
+  const Baked two = bakeScene(scene, 8.0f, 2);
+  ASSERT_EQ(one.result.pages.size(), two.result.pages.size());
+  for (std::size_t p = 0; p < one.result.pages.size(); ++p) {
+    const auto& a = one.result.pages[p].irradianceOverPi;
+    const auto& c = two.result.pages[p].irradianceOverPi;
+    ASSERT_EQ(a.size(), c.size());
+    EXPECT_EQ(std::memcmp(a.data(), c.data(), a.size() * sizeof(glm::vec3)), 0);
+  }
+  EXPECT_GT(one.result.stats.shadowRays, 0u);
+}
+
+}  // namespace
+}  // namespace lightbake::test
