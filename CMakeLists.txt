@@ -34,6 +34,7 @@ include(GNUInstallDirs)
 add_library(lightbake STATIC
   src/core/file_util.cpp
   src/core/image.cpp
+  src/core/texture.cpp
   src/io/gltf_document.cpp
   src/io/gltf_import.cpp
   src/io/gltf_export.cpp
@@ -50,7 +51,7 @@ add_library(lightbake STATIC
   src/pack/measure.cpp
   src/raster/texels.cpp
   src/trace/ray_tracer.cpp
-  src/bake/direct.cpp
+  src/bake/bake.cpp
 )
 add_library(lightbake::lightbake ALIAS lightbake)
 target_include_directories(lightbake

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <map>
 
 #include <cmath>
 #include <glm/gtc/quaternion.hpp>
@@ -46,15 +47,21 @@ struct Baked {
   BakeResult result;
 };
 
-Baked bakeScene(const Scene& scene, float texelsPerUnit, int threads = 0) {
+// Direct light only unless `options` says otherwise: one sample is exact for punctual lights.
+BakeOptions directOnly() {
+  BakeOptions o;
+  o.bounces = 0;
+  o.samples = 1;
+  return o;
+}
+
+Baked bakeScene(const Scene& scene, float texelsPerUnit, BakeOptions options = directOnly()) {
   UnwrapOptions uo;
   uo.texelsPerUnit = texelsPerUnit;
   Baked b;
   b.atlas = pack(scene, unwrap(scene, uo), PackOptions{});
   b.samples = rasterizeTexels(scene, b.atlas);
-  BakeOptions bo;
-  bo.threads = threads;
-  b.result = bake(scene, b.atlas, bo);
+  b.result = bake(scene, b.atlas, options);
   return b;
 }
 
@@ -194,8 +201,12 @@ TEST(Bake, SameBytesForAnyThreadCount) {
   b.addNode({{"mesh", b.addMesh({makeCube(1.0f, glm::vec3(0.0f, 2.0f, 0.0f))})}});
   addLight(b, {{"type", "point"}, {"intensity", 80.0}}, {{"translation", {2.0, 5.0, 1.0}}});
   const Scene scene = loadBuilt(b);
-  const Baked one = bakeScene(scene, 8.0f, 1);
-  const Baked two = bakeScene(scene, 8.0f, 2);
+  BakeOptions options;  // with bounces and several samples, so random streams matter
+  options.samples = 8;
+  options.threads = 1;
+  const Baked one = bakeScene(scene, 8.0f, options);
+  options.threads = 2;
+  const Baked two = bakeScene(scene, 8.0f, options);
   ASSERT_EQ(one.result.pages.size(), two.result.pages.size());
   for (std::size_t p = 0; p < one.result.pages.size(); ++p) {
     const auto& a = one.result.pages[p].irradianceOverPi;
@@ -204,6 +215,81 @@ TEST(Bake, SameBytesForAnyThreadCount) {
     EXPECT_EQ(std::memcmp(a.data(), c.data(), a.size() * sizeof(glm::vec3)), 0);
   }
   EXPECT_GT(one.result.stats.shadowRays, 0u);
+  EXPECT_GT(one.result.stats.pathRays, 0u);
+}
+
+// Furnace: inside a closed box whose walls all emit L and reflect albedo rho, every texel sees
+// L(1 + rho + ... + rho^B) after B bounces.
+TEST(Bake, FurnaceBoxGivesTheGeometricSeries) {
+  GltfBuilder b;
+  MeshData box = makeCube(1.0f);
+  // Facing inwards: reverse every triangle and the normals.
+  for (std::size_t i = 0; i < box.indices.size(); i += 3)
+    std::swap(box.indices[i + 1], box.indices[i + 2]);
+  for (glm::vec3& n : box.normals) n = -n;
+  const double rho = 0.5, radiance = 2.0;
+  box.material = b.addMaterial(
+      {{"pbrMetallicRoughness",
+        {{"baseColorFactor", {rho, rho, rho, 1.0}}, {"metallicFactor", 0.0}}},
+       {"emissiveFactor", {1.0, 1.0, 1.0}},
+       {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", radiance}}}}}});
+  b.json()["extensionsUsed"] = {"KHR_materials_emissive_strength"};
+  b.addNode({{"mesh", b.addMesh({box})}});
+  const Scene scene = loadBuilt(b);
+  for (int bounces : {0, 1, 3}) {
+    BakeOptions options;
+    options.bounces = bounces;
+    options.samples = 64;
+    const Baked baked = bakeScene(scene, 8.0f, options);
+    double expected = 0.0;
+    for (int k = 0; k <= bounces; ++k) expected += radiance * std::pow(rho, k);
+    double sum = 0.0;
+    int n = 0;
+    for (const LightmapPage& page : baked.result.pages)
+      for (std::size_t i = 0; i < page.covered.size(); ++i)
+        if (page.covered[i]) {
+          sum += page.irradianceOverPi[i].g;
+          ++n;
+        }
+    ASSERT_GT(n, 300);
+    EXPECT_NEAR(sum / n, expected, 0.01 * expected) << bounces << " bounces";
+  }
+}
+
+// Under a constant sky L an open upward plane reads L; beside a long wall of height H at
+// distance d the wall hides (1 - d / sqrt(d^2 + H^2)) / 2 of the cosine-weighted sky.
+TEST(Bake, SkyAndAWallThatHidesPartOfIt) {
+  GltfBuilder b = floorScene();
+  // A wall 200 m long (x), 2 m high, in the plane z = -10 (at the floor's far edge), facing +Z.
+  MeshData wall;
+  wall.positions = {{-100, 0, -10}, {100, 0, -10}, {100, 2, -10}, {-100, 2, -10}};
+  wall.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
+  wall.indices = {0, 1, 2, 0, 2, 3};
+  b.addNode({{"mesh", b.addMesh({wall})}});
+  const Scene scene = loadBuilt(b);
+  BakeOptions options;
+  options.bounces = 0;
+  options.samples = 256;
+  options.skyRadiance = glm::vec3(1.5f);
+  const Baked baked = bakeScene(scene, 4.0f, options);
+  // Average texels in bands of distance from the wall, near the middle of its length.
+  std::map<int, std::pair<double, int>> bands;
+  forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+    if (std::abs(p.x) > 4.0f) return;
+    const int band = static_cast<int>(std::floor((p.z + 10.0f) / 2.0f));  // 2 m bands
+    bands[band].first += value.r;
+    ++bands[band].second;
+  });
+  ASSERT_GE(bands.size(), 8u);
+  for (const auto& [band, acc] : bands) {
+    // Texel centres spread over the band; compare with the mean of the formula over it.
+    double expected = 0.0;
+    for (int k = 0; k < 16; ++k) {
+      const double d = band * 2.0 + (k + 0.5) / 8.0;
+      expected += 1.5 * (1.0 - 0.5 * (1.0 - d / std::sqrt(d * d + 4.0))) / 16.0;
+    }
+    EXPECT_NEAR(acc.first / acc.second, expected, 0.02 * expected) << "band " << band;
+  }
 }
 
 }  // namespace

@@ -4,9 +4,14 @@
 // albedo x lightmap + emission (the convention of Unity, Godot and Unreal). Light units follow
 // glTF: point and spot intensity in candela, directional in lux.
 //
-// What is baked so far: direct light with hard shadows from KHR_lights_punctual point, spot
-// (glTF cone falloff) and directional lights, with the spec's recommended range falloff.
-// Emissive area lights, sky, indirect bounces, soft shadows and AO are still to come.
+// What is baked so far:
+// - direct light with hard shadows from KHR_lights_punctual point, spot (glTF cone falloff) and
+//   directional lights, with the spec's recommended range falloff;
+// - emissive triangles as area lights (next-event estimation, emitters picked by power);
+// - a constant sky;
+// - indirect light by path tracing (`bounces` after direct light, next-event estimation at every
+//   vertex, albedo = baseColorFactor x baseColorTexture, Russian roulette after the second).
+// Still to come: MIS against BSDF sampling, sky images, soft shadows, AO, progressive passes.
 #pragma once
 
 #include <cstdint>
@@ -18,6 +23,10 @@
 namespace lightbake {
 
 struct BakeOptions {
+  int samples = 64;             // per texel
+  int bounces = 3;              // indirect bounces after direct light; 0: direct only
+  glm::vec3 skyRadiance{0.0f};  // constant sky, linear RGB radiance
+  std::uint64_t seed = 0;
   int threads = 0;  // 0: all cores; the result is the same for any count
 };
 
@@ -29,7 +38,8 @@ struct LightmapPage {
 
 struct BakeStats {
   std::uint64_t texels = 0;      // covered texels
-  std::uint64_t shadowRays = 0;  // rays traced
+  std::uint64_t shadowRays = 0;  // occlusion rays traced
+  std::uint64_t pathRays = 0;    // closest-hit rays traced
   double seconds = 0.0;
 };
 

@@ -1,0 +1,339 @@
+// Light transport: punctual lights (one shadow ray each), emissive triangles by next-event
+// estimation, a constant sky, and indirect light by path tracing with cosine-sampled bounces.
+#include <lightbake/bake.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <lightbake/error.h>
+
+#include "core/random.h"
+#include "core/texture.h"
+#include "trace/ray_tracer.h"
+
+namespace lightbake {
+
+namespace {
+constexpr float kInvPi = 0.318309886183790671538f;
+}
+
+glm::vec3 punctualIrradianceOverPi(const Light& light, const glm::vec3& position,
+                                   const glm::vec3& normal, glm::vec3& toLight, float& distance) {
+  glm::vec3 received(0.0f);  // irradiance on a surface facing the light
+  if (light.type == LightType::Directional) {
+    toLight = -light.direction;
+    distance = std::numeric_limits<float>::infinity();
+    received = light.color * light.intensity;  // lux
+  } else {
+    const glm::vec3 d = light.position - position;
+    distance = glm::length(d);
+    if (!(distance > 0)) return glm::vec3(0.0f);
+    toLight = d / distance;
+    // KHR_lights_punctual's recommended range falloff on top of the inverse square law.
+    float attenuation = 1.0f / (distance * distance);
+    if (light.rangeMetres > 0) {
+      const float r = distance / light.rangeMetres;
+      attenuation *= std::clamp(1.0f - r * r * r * r, 0.0f, 1.0f);
+    }
+    if (light.type == LightType::Spot) {
+      // KHR_lights_punctual: smooth falloff between the cone angles, squared.
+      const float cosOuter = std::cos(light.outerConeAngle);
+      const float cosInner = std::cos(light.innerConeAngle);
+      const float scale = 1.0f / std::max(0.001f, cosInner - cosOuter);
+      const float offset = -cosOuter * scale;
+      const float cd = glm::dot(light.direction, -toLight);
+      const float angular = std::clamp(cd * scale + offset, 0.0f, 1.0f);
+      attenuation *= angular * angular;
+    }
+    received = light.color * light.intensity * attenuation;  // candela / m^2 = lux
+  }
+  const float cosine = glm::dot(normal, toLight);
+  return cosine > 0 ? received * (cosine * kInvPi) : glm::vec3(0.0f);
+}
+
+namespace {
+
+// Emissive triangles, picked in proportion to their power with Vose's alias method.
+class Emitters {
+ public:
+  explicit Emitters(const Scene& scene) {
+    std::vector<double> power;
+    for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+      if (scene.triangleDegenerate[t]) continue;
+      const Material& m = scene.materials[scene.triangleMaterial[t]];
+      const glm::vec3 e = m.emission();
+      const double luminance = 0.2126 * e.r + 0.7152 * e.g + 0.0722 * e.b;
+      if (!(luminance > 0)) continue;
+      const glm::uvec3 v = scene.triangles[t];
+      const double area =
+          0.5 * glm::length(glm::cross(glm::dvec3(scene.positions[v.y] - scene.positions[v.x]),
+                                       glm::dvec3(scene.positions[v.z] - scene.positions[v.x])));
+      triangles_.push_back(static_cast<std::uint32_t>(t));
+      areas_.push_back(static_cast<float>(area));
+      power.push_back(luminance * area * (m.doubleSided ? 2.0 : 1.0));
+    }
+    const std::size_t n = power.size();
+    probability_.resize(n);
+    alias_.resize(n);
+    threshold_.resize(n);
+    double total = 0.0;
+    for (double p : power) total += p;
+    std::vector<double> scaled(n);
+    std::vector<std::size_t> small, large;
+    for (std::size_t i = 0; i < n; ++i) {
+      probability_[i] = static_cast<float>(power[i] / total);
+      scaled[i] = power[i] / total * static_cast<double>(n);
+      (scaled[i] < 1.0 ? small : large).push_back(i);
+    }
+    while (!small.empty() && !large.empty()) {
+      const std::size_t s = small.back(), l = large.back();
+      small.pop_back();
+      threshold_[s] = static_cast<float>(scaled[s]);
+      alias_[s] = static_cast<std::uint32_t>(l);
+      scaled[l] -= 1.0 - scaled[s];
+      if (scaled[l] < 1.0) {
+        large.pop_back();
+        small.push_back(l);
+      }
+    }
+    for (std::size_t i : large) threshold_[i] = 1.0f, alias_[i] = static_cast<std::uint32_t>(i);
+    for (std::size_t i : small) threshold_[i] = 1.0f, alias_[i] = static_cast<std::uint32_t>(i);
+  }
+
+  bool empty() const { return triangles_.empty(); }
+
+  // An emitter (index into the table) and its probability.
+  std::size_t pick(float u1, float u2) const {
+    const std::size_t n = triangles_.size();
+    const std::size_t i = std::min(n - 1, static_cast<std::size_t>(u1 * static_cast<float>(n)));
+    return u2 < threshold_[i] ? i : alias_[i];
+  }
+  std::uint32_t triangle(std::size_t i) const { return triangles_[i]; }
+  float probability(std::size_t i) const { return probability_[i]; }
+  float area(std::size_t i) const { return areas_[i]; }
+
+ private:
+  std::vector<std::uint32_t> triangles_;
+  std::vector<float> areas_, probability_, threshold_;
+  std::vector<std::uint32_t> alias_;
+};
+
+struct SurfacePoint {
+  glm::vec3 position, normal, geometricNormal;  // normals unit, on the side light arrives from
+  glm::vec2 uv0;
+  std::uint32_t triangle;
+};
+
+glm::vec3 orthogonal(const glm::vec3& n) {
+  return std::abs(n.x) > 0.5f ? glm::vec3(-n.y, n.x, 0.0f) : glm::vec3(0.0f, -n.z, n.y);
+}
+
+// Cosine-distributed direction around unit `n`.
+glm::vec3 cosineDirection(const glm::vec3& n, float u1, float u2) {
+  const float r = std::sqrt(u1), phi = 6.28318530717958647692f * u2;
+  const glm::vec3 t = glm::normalize(orthogonal(n)), b = glm::cross(n, t);
+  return glm::normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
+                        n * std::sqrt(std::max(0.0f, 1.0f - u1)));
+}
+
+class Integrator {
+ public:
+  Integrator(const Scene& scene, const BakeOptions& options, const RayTracer& tracer)
+      : scene_(scene), options_(options), tracer_(tracer), emitters_(scene) {}
+
+  // E/pi at a texel's sample point, averaged over options.samples paths.
+  glm::vec3 texel(const SurfacePoint& p, std::uint64_t texelId, std::uint64_t& shadowRays,
+                  std::uint64_t& pathRays) const {
+    glm::vec3 sum = punctual(p, shadowRays) * static_cast<float>(options_.samples);
+    for (int s = 0; s < options_.samples; ++s) {
+      Pcg32 rng(mix64(options_.seed ^ mix64(texelId)), static_cast<std::uint64_t>(s));
+      sum += path(p, rng, shadowRays, pathRays);
+    }
+    return sum / static_cast<float>(options_.samples);
+  }
+
+ private:
+  glm::vec3 punctual(const SurfacePoint& p, std::uint64_t& rays) const {
+    glm::vec3 sum(0.0f);
+    const float offset = tracer_.originOffset(p.position);
+    for (const Light& light : scene_.lights) {
+      glm::vec3 toLight;
+      float distance;
+      const glm::vec3 e = punctualIrradianceOverPi(light, p.position, p.normal, toLight, distance);
+      if (e == glm::vec3(0.0f) || glm::dot(p.geometricNormal, toLight) <= 0) continue;
+      const float tFar =
+          std::isinf(distance) ? std::numeric_limits<float>::infinity() : distance * (1.0f - 1e-4f);
+      ++rays;
+      if (!tracer_.occluded(p.position + offset * p.geometricNormal, toLight, 0.0f, tFar)) sum += e;
+    }
+    return sum;
+  }
+
+  // One next-event estimate of E/pi from emissive triangles.
+  glm::vec3 emitted(const SurfacePoint& p, Pcg32& rng, std::uint64_t& rays) const {
+    if (emitters_.empty()) return glm::vec3(0.0f);
+    const std::size_t e = emitters_.pick(rng.uniform(), rng.uniform());
+    const std::uint32_t t = emitters_.triangle(e);
+    if (t == p.triangle) return glm::vec3(0.0f);
+    float a = rng.uniform(), b = rng.uniform();
+    if (a + b > 1.0f) a = 1.0f - a, b = 1.0f - b;
+    const glm::uvec3 v = scene_.triangles[t];
+    const glm::vec3 q = scene_.positions[v.x] * (1.0f - a - b) + scene_.positions[v.y] * a +
+                        scene_.positions[v.z] * b;
+    const glm::vec3 nq = glm::normalize(glm::cross(scene_.positions[v.y] - scene_.positions[v.x],
+                                                   scene_.positions[v.z] - scene_.positions[v.x]));
+    const glm::vec3 d = q - p.position;
+    const float distance2 = glm::dot(d, d);
+    if (!(distance2 > 0)) return glm::vec3(0.0f);
+    const float distance = std::sqrt(distance2);
+    const glm::vec3 w = d / distance;
+    const float cosP = glm::dot(p.normal, w);
+    const Material& m = scene_.materials[scene_.triangleMaterial[t]];
+    float cosQ = -glm::dot(nq, w);
+    if (m.doubleSided) cosQ = std::abs(cosQ);
+    if (cosP <= 0 || cosQ <= 0 || glm::dot(p.geometricNormal, w) <= 0) return glm::vec3(0.0f);
+    ++rays;
+    const float offset = tracer_.originOffset(p.position);
+    if (tracer_.occluded(p.position + offset * p.geometricNormal, w, 0.0f,
+                         distance * (1.0f - 1e-4f)))
+      return glm::vec3(0.0f);
+    glm::vec3 radiance = m.emission();
+    if (m.emissiveTexture.image >= 0) {
+      const glm::vec2 uv = scene_.texcoords0[v.x] * (1.0f - a - b) + scene_.texcoords0[v.y] * a +
+                           scene_.texcoords0[v.z] * b;
+      radiance *= glm::vec3(sampleSrgbTexture(
+          scene_.images[static_cast<std::size_t>(m.emissiveTexture.image)], m.emissiveTexture, uv));
+    }
+    const float pdfArea = emitters_.probability(e) / emitters_.area(e);
+    return radiance * (cosP * cosQ / (distance2 * pdfArea) * kInvPi);
+  }
+
+  glm::vec3 albedo(std::uint32_t t, const glm::vec2& uv) const {
+    const Material& m = scene_.materials[scene_.triangleMaterial[t]];
+    glm::vec3 c(m.baseColorFactor);
+    if (m.baseColorTexture.image >= 0)
+      c *= glm::vec3(
+          sampleSrgbTexture(scene_.images[static_cast<std::size_t>(m.baseColorTexture.image)],
+                            m.baseColorTexture, uv));
+    return glm::clamp(c, glm::vec3(0.0f), glm::vec3(1.0f));
+  }
+
+  // One path's estimate of E/pi from emitters, sky and bounces (punctual light at the first
+  // vertex is added once per texel by the caller; at later vertices it is part of the path).
+  glm::vec3 path(const SurfacePoint& start, Pcg32& rng, std::uint64_t& shadowRays,
+                 std::uint64_t& pathRays) const {
+    glm::vec3 value = emitted(start, rng, shadowRays);
+    glm::vec3 throughput(1.0f);
+    SurfacePoint p = start;
+    for (int bounce = 0;; ++bounce) {
+      // Cosine sampling makes the estimator of E/pi the incoming radiance itself.
+      const glm::vec3 w = cosineDirection(p.normal, rng.uniform(), rng.uniform());
+      if (glm::dot(w, p.geometricNormal) <= 0) break;  // below the surface: no light
+      const float offset = tracer_.originOffset(p.position);
+      ++pathRays;
+      const RayTracer::Hit hit = tracer_.intersect(p.position + offset * p.geometricNormal, w, 0.0f,
+                                                   std::numeric_limits<float>::infinity());
+      if (hit.triangle < 0) {
+        value += throughput * options_.skyRadiance;
+        break;
+      }
+      if (bounce >= options_.bounces) break;
+      // The surface seen: its light towards us is albedo x (E/pi there); its own emission was
+      // counted by next-event estimation already.
+      const auto t = static_cast<std::uint32_t>(hit.triangle);
+      const glm::uvec3 v = scene_.triangles[t];
+      const float b1 = hit.barycentric.x, b2 = hit.barycentric.y, b0 = 1.0f - b1 - b2;
+      SurfacePoint x;
+      x.triangle = t;
+      x.position =
+          scene_.positions[v.x] * b0 + scene_.positions[v.y] * b1 + scene_.positions[v.z] * b2;
+      x.geometricNormal = glm::normalize(glm::cross(scene_.positions[v.y] - scene_.positions[v.x],
+                                                    scene_.positions[v.z] - scene_.positions[v.x]));
+      x.normal = glm::normalize(scene_.normals[v.x] * b0 + scene_.normals[v.y] * b1 +
+                                scene_.normals[v.z] * b2);
+      x.uv0 =
+          scene_.texcoords0[v.x] * b0 + scene_.texcoords0[v.y] * b1 + scene_.texcoords0[v.z] * b2;
+      if (glm::dot(x.geometricNormal, w) > 0) {  // we see its back
+        if (!scene_.materials[scene_.triangleMaterial[t]].doubleSided) break;
+        x.geometricNormal = -x.geometricNormal;
+        x.normal = -x.normal;
+      }
+      throughput *= albedo(t, x.uv0);
+      // Russian roulette after the second bounce keeps long paths cheap and unbiased.
+      if (bounce >= 2) {
+        const float keep =
+            std::clamp(std::max({throughput.r, throughput.g, throughput.b}), 0.05f, 1.0f);
+        if (rng.uniform() >= keep) break;
+        throughput /= keep;
+      }
+      value += throughput * (punctual(x, shadowRays) + emitted(x, rng, shadowRays));
+      p = x;
+    }
+    return value;
+  }
+
+  const Scene& scene_;
+  const BakeOptions& options_;
+  const RayTracer& tracer_;
+  Emitters emitters_;
+};
+
+}  // namespace
+
+BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& options) {
+  if (options.samples < 1 || options.bounces < 0)
+    throw Error("bake: samples must be at least 1 and bounces at least 0");
+  const auto start = std::chrono::steady_clock::now();
+  std::unique_ptr<tbb::global_control> threadLimit;
+  if (options.threads > 0)
+    threadLimit = std::make_unique<tbb::global_control>(
+        tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(options.threads));
+
+  const std::vector<TexelSamples> samples = rasterizeTexels(scene, atlas);
+  const RayTracer tracer(scene);
+  const Integrator integrator(scene, options, tracer);
+  BakeResult result;
+  std::atomic<std::uint64_t> shadowRays{0}, pathRays{0};
+  std::uint64_t firstTexelId = 0;
+  for (const TexelSamples& s : samples) {
+    LightmapPage page;
+    page.width = s.width;
+    page.height = s.height;
+    page.irradianceOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
+    page.covered.assign(s.triangle.size(), 0);
+    // Rows in parallel; each texel's value depends on that texel's own random stream alone, so
+    // any split gives the same bytes.
+    tbb::parallel_for(0, s.height, [&](int y) {
+      setTracingFloatMode();
+      std::uint64_t shadow = 0, path = 0;
+      for (int x = 0; x < s.width; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * s.width + x;
+        if (s.triangle[i] < 0) continue;
+        page.covered[i] = 1;
+        const auto t = static_cast<std::uint32_t>(s.triangle[i]);
+        const glm::uvec3 v = scene.triangles[t];
+        SurfacePoint p{s.position[i], s.normal[i], s.geometricNormal[i], glm::vec2(0.0f), t};
+        (void)v;
+        page.irradianceOverPi[i] = integrator.texel(p, firstTexelId + i, shadow, path);
+      }
+      shadowRays += shadow;
+      pathRays += path;
+    });
+    for (std::uint8_t c : page.covered) result.stats.texels += c;
+    firstTexelId += s.triangle.size();
+    result.pages.push_back(std::move(page));
+  }
+  result.stats.shadowRays = shadowRays.load();
+  result.stats.pathRays = pathRays.load();
+  result.stats.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace lightbake
