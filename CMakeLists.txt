@@ -26,6 +26,7 @@ find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Eigen3 REQUIRED)
 find_package(embree 3 REQUIRED)
+find_package(OpenEXR REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
@@ -44,6 +45,7 @@ add_library(lightbake STATIC
   src/io/scene_document.cpp
   src/io/inspect.cpp
   src/io/report.cpp
+  src/io/encode.cpp
   src/unwrap/adjacency.cpp
   src/unwrap/lscm.cpp
   src/unwrap/unwrap.cpp
@@ -62,7 +64,7 @@ target_compile_options(lightbake PRIVATE -Wall -Wextra)
 target_link_libraries(lightbake
   PUBLIC glm::glm
   PRIVATE nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader
-          fmt::fmt TBB::tbb Eigen3::Eigen embree PkgConfig::STB)
+          fmt::fmt TBB::tbb Eigen3::Eigen embree OpenEXR::OpenEXR PkgConfig::STB)
 set_target_properties(lightbake PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(lightbake_cli app/main.cpp)

@@ -64,44 +64,115 @@ void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
       ->capture_default_str();
 }
 
-int runUnwrap(const UnwrapArgs& a) {
-  Stopwatch clock;
-  lightbake::PhaseTimes times;
-  const lightbake::Scene scene = lightbake::loadScene(a.input);
-  times.emplace_back("import", clock.lap());
-  printWarnings(scene);
-  lightbake::Charts charts = lightbake::unwrap(scene, a.unwrap);
-  times.emplace_back("unwrap", clock.lap());
-  const lightbake::Atlas atlas = lightbake::pack(scene, std::move(charts), a.pack);
-  times.emplace_back("pack", clock.lap());
-  for (const std::string& w : atlas.warnings)
-    std::fprintf(stderr, "%s: warning: %s\n", scene.sourcePath.c_str(), w.c_str());
-  const lightbake::AtlasStats stats = lightbake::measureAtlas(scene, atlas, a.pack.padding);
-  times.emplace_back("measure", clock.lap());
+struct Unwrapped {
+  lightbake::Scene scene;
+  lightbake::Atlas atlas;
+  lightbake::AtlasStats stats;
+};
 
-  const fs::path dir(a.outputDir);
+// Import, unwrap, pack, measure: what `unwrap` and `bake` share.
+Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, lightbake::PhaseTimes& times) {
+  Unwrapped u;
+  u.scene = lightbake::loadScene(a.input);
+  times.emplace_back("import", clock.lap());
+  printWarnings(u.scene);
+  lightbake::Charts charts = lightbake::unwrap(u.scene, a.unwrap);
+  times.emplace_back("unwrap", clock.lap());
+  u.atlas = lightbake::pack(u.scene, std::move(charts), a.pack);
+  times.emplace_back("pack", clock.lap());
+  for (const std::string& w : u.atlas.warnings)
+    std::fprintf(stderr, "%s: warning: %s\n", u.scene.sourcePath.c_str(), w.c_str());
+  u.stats = lightbake::measureAtlas(u.scene, u.atlas, a.pack.padding);
+  times.emplace_back("measure", clock.lap());
+  return u;
+}
+
+fs::path outputFolder(const std::string& folder) {
+  const fs::path dir(folder);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec)
     throw lightbake::Error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
+  return dir;
+}
+
+// Files `prefix_<k>.<ext>` an earlier run wrote beyond this run's page count would be mistaken
+// for this run's.
+void removeStalePages(const fs::path& dir, const char* prefix, const char* ext, std::size_t pages) {
+  std::error_code ec;
+  for (std::size_t p = pages; fs::exists(dir / fmt::format("{}_{}.{}", prefix, p, ext)); ++p)
+    fs::remove(dir / fmt::format("{}_{}.{}", prefix, p, ext), ec);
+}
+
+int runUnwrap(const UnwrapArgs& a) {
+  Stopwatch clock;
+  lightbake::PhaseTimes times;
+  const Unwrapped u = loadAndUnwrap(a, clock, times);
+  const fs::path dir = outputFolder(a.outputDir);
   const fs::path scenePath = dir / (fs::path(a.input).stem().string() + ".glb");
   lightbake::ExportOptions exportOptions;
-  exportOptions.uvs = &atlas.uvs;
-  lightbake::writeGltf(scene, scenePath, exportOptions);
-  for (std::size_t p = 0; p < atlas.pages.size(); ++p)
+  exportOptions.uvs = &u.atlas.uvs;
+  lightbake::writeGltf(u.scene, scenePath, exportOptions);
+  for (std::size_t p = 0; p < u.atlas.pages.size(); ++p)
     lightbake::writeFileAtomic(dir / fmt::format("charts_{}.png", p),
-                               lightbake::chartDebugPng(scene, atlas, static_cast<int>(p)));
-  // Pages an earlier run wrote beyond this run's count would be mistaken for this run's.
-  for (std::size_t p = atlas.pages.size(); fs::exists(dir / fmt::format("charts_{}.png", p)); ++p)
-    fs::remove(dir / fmt::format("charts_{}.png", p), ec);
+                               lightbake::chartDebugPng(u.scene, u.atlas, static_cast<int>(p)));
+  removeStalePages(dir, "charts", "png", u.atlas.pages.size());
   times.emplace_back("write", clock.lap());
   lightbake::writeFileAtomic(dir / "report.json",
-                             lightbake::unwrapReportJson(scene, atlas, stats, times));
+                             lightbake::unwrapReportJson(u.scene, u.atlas, u.stats, times));
   std::fprintf(stderr,
                "%zu charts on %zu pages, utilization %.1f%%, density CV %.4f, stretch %.4f; wrote "
                "%s, charts_*.png, report.json\n",
-               stats.charts, stats.pages, 100.0 * stats.utilization, stats.densityCV,
-               stats.stretchMean, scenePath.string().c_str());
+               u.stats.charts, u.stats.pages, 100.0 * u.stats.utilization, u.stats.densityCV,
+               u.stats.stretchMean, scenePath.string().c_str());
+  return 0;
+}
+
+struct BakeArgs {
+  UnwrapArgs unwrap;
+  lightbake::BakeOptions bake;
+  std::vector<float> sky;
+};
+
+int runBake(const BakeArgs& a) {
+  Stopwatch clock;
+  lightbake::PhaseTimes times;
+  const Unwrapped u = loadAndUnwrap(a.unwrap, clock, times);
+  lightbake::BakeOptions options = a.bake;
+  if (a.sky.size() == 1) options.skyRadiance = glm::vec3(a.sky[0]);
+  if (a.sky.size() == 3) options.skyRadiance = glm::vec3(a.sky[0], a.sky[1], a.sky[2]);
+  const lightbake::BakeResult baked = lightbake::bake(u.scene, u.atlas, options);
+  times.emplace_back("bake", clock.lap());
+
+  const fs::path dir = outputFolder(a.unwrap.outputDir);
+  const std::string stem = fs::path(a.unwrap.input).stem().string();
+  std::vector<const std::vector<glm::vec3>*> values;
+  for (const lightbake::LightmapPage& page : baked.pages) values.push_back(&page.irradianceOverPi);
+  const float scale = lightbake::lightmapScale(values);
+  lightbake::ExportOptions exportOptions;
+  exportOptions.uvs = &u.atlas.uvs;
+  exportOptions.lightmapIntensity = scale * 3.14159265358979f;
+  for (std::size_t p = 0; p < baked.pages.size(); ++p) {
+    const lightbake::LightmapPage& page = baked.pages[p];
+    exportOptions.pagePngs.push_back(
+        lightbake::encodeLightmapPng(page.width, page.height, page.irradianceOverPi, scale));
+    lightbake::writeFileAtomic(
+        dir / fmt::format("lightmap_{}.exr", p),
+        lightbake::encodeExrHalf(page.width, page.height, page.irradianceOverPi));
+  }
+  removeStalePages(dir, "lightmap", "exr", baked.pages.size());
+  const fs::path scenePath = dir / (stem + ".glb");
+  lightbake::writeGltf(u.scene, scenePath, exportOptions);
+  times.emplace_back("write", clock.lap());
+  lightbake::writeFileAtomic(dir / "report.json",
+                             lightbake::bakeReportJson(u.scene, u.atlas, u.stats, baked, times));
+  std::fprintf(stderr,
+               "baked %llu texels on %zu pages (%llu shadow + %llu path rays) in %.2f s; wrote %s, "
+               "lightmap_*.exr, report.json\n",
+               static_cast<unsigned long long>(baked.stats.texels), baked.pages.size(),
+               static_cast<unsigned long long>(baked.stats.shadowRays),
+               static_cast<unsigned long long>(baked.stats.pathRays), baked.stats.seconds,
+               scenePath.string().c_str());
   return 0;
 }
 
@@ -131,6 +202,27 @@ int main(int argc, char** argv) {
   unwrap->add_option("-o,--output", unwrapArgs.outputDir, "output folder")->required();
   addUnwrapOptions(unwrap, unwrapArgs);
 
+  BakeArgs bakeArgs;
+  bakeArgs.unwrap.unwrap.texelsPerUnit = 16.0f;
+  CLI::App* bakeCommand =
+      app.add_subcommand("bake", "Unwrap, then bake light maps (E/pi, linear) by ray tracing");
+  bakeCommand->add_option("FILE", bakeArgs.unwrap.input, "scene (.gltf, .glb, .obj)")->required();
+  bakeCommand->add_option("-o,--output", bakeArgs.unwrap.outputDir, "output folder")->required();
+  addUnwrapOptions(bakeCommand, bakeArgs.unwrap);
+  bakeCommand->add_option("--samples", bakeArgs.bake.samples, "paths per texel")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  bakeCommand
+      ->add_option("--bounces", bakeArgs.bake.bounces,
+                   "indirect bounces after direct light (0: direct only)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  bakeCommand->add_option("--sky", bakeArgs.sky, "constant sky radiance: L or R G B")
+      ->expected(1, 3);
+  bakeCommand->add_option("--seed", bakeArgs.bake.seed, "random seed")->capture_default_str();
+  bakeCommand->add_option("--threads", bakeArgs.bake.threads, "0: all cores")
+      ->check(CLI::NonNegativeNumber);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -151,6 +243,10 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "wrote %s\n", convertOut.c_str());
     } else if (*unwrap) {
       return runUnwrap(unwrapArgs);
+    } else if (*bakeCommand) {
+      if (bakeArgs.sky.size() == 2)
+        throw lightbake::Error("--sky takes one value (grey) or three (R G B)");
+      return runBake(bakeArgs);
     }
   } catch (const lightbake::Error& e) {
     std::fprintf(stderr, "lightbake: error: %s\n", e.what());

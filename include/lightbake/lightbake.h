@@ -2,6 +2,7 @@
 #pragma once
 
 #include <lightbake/bake.h>
+#include <lightbake/encode.h>
 #include <lightbake/error.h>
 #include <lightbake/io.h>
 #include <lightbake/pack.h>

@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include <lightbake/bake.h>
 #include <lightbake/pack.h>
 
 namespace lightbake {
@@ -17,6 +18,10 @@ using PhaseTimes = std::vector<std::pair<std::string, double>>;
 // coefficient of variation, stretch, seam length ratio, warnings, time per phase.
 std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
                              const PhaseTimes& times);
+
+// report.json for a bake: the unwrap's figures plus texels, rays by kind, rays per second.
+std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
+                           const BakeResult& baked, const PhaseTimes& times);
 
 // A PNG of one page: each chart in its own colour over a checker of texel size; texels no
 // chart covers stay dark.

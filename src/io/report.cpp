@@ -7,8 +7,10 @@
 
 namespace lightbake {
 
-std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
-                             const PhaseTimes& times) {
+namespace {
+
+nlohmann::json unwrapReport(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
+                            const PhaseTimes& times) {
   nlohmann::json j;
   j["scene"] = scene.sourcePath;
   j["mode"] = atlas.charts.mode == UnwrapMode::Axis ? "axis" : "charts";
@@ -32,6 +34,24 @@ std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const Atlas
   nlohmann::json t = nlohmann::json::object();
   for (const auto& [phase, seconds] : times) t[phase] = seconds;
   j["seconds"] = t;
+  return j;
+}
+
+}  // namespace
+
+std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
+                             const PhaseTimes& times) {
+  return unwrapReport(scene, atlas, stats, times).dump(2) + "\n";
+}
+
+std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
+                           const BakeResult& baked, const PhaseTimes& times) {
+  nlohmann::json j = unwrapReport(scene, atlas, stats, times);
+  const double rays = static_cast<double>(baked.stats.shadowRays + baked.stats.pathRays);
+  j["bake"] = {{"texels", baked.stats.texels},
+               {"rays", {{"shadow", baked.stats.shadowRays}, {"path", baked.stats.pathRays}}},
+               {"raysPerSecond", baked.stats.seconds > 0 ? rays / baked.stats.seconds : 0.0},
+               {"seconds", baked.stats.seconds}};
   return j.dump(2) + "\n";
 }
 

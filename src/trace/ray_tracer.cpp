@@ -28,7 +28,7 @@ void setTracingFloatMode() {
 }
 
 RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
-  impl_->device = rtcNewDevice("threads=1");  // we thread ourselves; Embree builds on one
+  impl_->device = rtcNewDevice(nullptr);
   if (!impl_->device)
     throw Error(fmt::format("Embree: cannot create a device (error {})",
                             static_cast<int>(rtcGetDeviceError(nullptr))));
