@@ -13,7 +13,8 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 add_executable(lightbake_tests ${LIGHTBAKE_TEST_SOURCES})
 target_compile_options(lightbake_tests PRIVATE -Wall -Wextra)
 target_link_libraries(lightbake_tests
-  PRIVATE lightbake::lightbake GTest::gtest_main nlohmann_json::nlohmann_json glm::glm)
+  PRIVATE lightbake::lightbake GTest::gtest_main nlohmann_json::nlohmann_json glm::glm
+          OpenEXR::OpenEXR)
 gtest_discover_tests(lightbake_tests DISCOVERY_TIMEOUT 60)
 
 # The command line's exit codes and messages.

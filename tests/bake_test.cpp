@@ -11,7 +11,10 @@
 #include <cmath>
 #include <glm/gtc/quaternion.hpp>
 
+#include <ImfRgbaFile.h>
+
 #include <lightbake/bake.h>
+#include <lightbake/encode.h>
 #include <lightbake/error.h>
 
 #include "test_scenes.h"
@@ -290,6 +293,35 @@ TEST(Bake, SkyAndAWallThatHidesPartOfIt) {
     }
     EXPECT_NEAR(acc.first / acc.second, expected, 0.02 * expected) << "band " << band;
   }
+}
+
+}  // namespace
+}  // namespace lightbake::test
+
+namespace lightbake::test {
+namespace {
+
+// The EXR written for a page reads back as the same values (to half precision).
+TEST(Bake, ExrRoundTripsTheValues) {
+  const int w = 5, h = 3;
+  std::vector<glm::vec3> values;
+  for (int i = 0; i < w * h; ++i) values.emplace_back(0.1f * i, 2.0f + i, 1000.0f / (i + 1));
+  const std::vector<std::uint8_t> bytes = encodeExrHalf(w, h, values);
+  const auto dir = tempDir("BakeExr");
+  writeBytes(dir / "page.exr", bytes);
+  Imf::RgbaInputFile file((dir / "page.exr").c_str());
+  const Imath::Box2i window = file.dataWindow();
+  ASSERT_EQ(window.max.x - window.min.x + 1, w);
+  ASSERT_EQ(window.max.y - window.min.y + 1, h);
+  std::vector<Imf::Rgba> pixels(static_cast<std::size_t>(w) * h);
+  file.setFrameBuffer(pixels.data(), 1, w);
+  file.readPixels(window.min.y, window.max.y);
+  for (int i = 0; i < w * h; ++i) {
+    EXPECT_NEAR(pixels[i].r, values[i].r, 1e-3 * values[i].r + 1e-4);
+    EXPECT_NEAR(pixels[i].g, values[i].g, 1e-3 * values[i].g);
+    EXPECT_NEAR(pixels[i].b, values[i].b, 1e-3 * values[i].b);
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

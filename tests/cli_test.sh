@@ -53,5 +53,15 @@ expect 0 "convert the example" "$bin" convert "$src/examples/cornell_box.gltf" -
 expect 0 "inspect the converted example" "$bin" inspect "$tmp/out.glb"
 ls "$tmp" | grep -q '\.tmp' && { echo "FAIL: temporary files left behind"; failures=$((failures + 1)); }
 
+expect 0 "bake --help" "$bin" bake --help
+expect 0 "bake the example" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/baked" \
+  --texels-per-unit 16 --samples 2
+for f in cornell_box.glb lightmap_0.exr report.json; do
+  [ -s "$tmp/baked/$f" ] || { echo "FAIL: bake did not write $f"; failures=$((failures + 1)); }
+done
+expect 2 "bake with zero samples" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b2" --samples 0
+expect 1 "bake junk" "$bin" bake "$tmp/junk.gltf" -o "$tmp/b3"
+[ -e "$tmp/b3/junk.glb" ] && { echo "FAIL: bake of bad input left a scene"; failures=$((failures + 1)); }
+
 echo "$passed passed, $failures failed"
 [ "$failures" -eq 0 ]

@@ -15,6 +15,8 @@ for mode in axis charts; do
   "$lightbake" unwrap "$src/examples/cornell_box.gltf" -o "$out/unwrap_$mode" --unwrap "$mode" \
     --texels-per-unit 64 2>/dev/null
 done
+"$lightbake" bake "$src/examples/cornell_box.gltf" -o "$out/bake" --texels-per-unit 32 --samples 4 \
+  2>/dev/null
 if [ -n "$samples" ]; then "$samples" "$out"; fi
 files=$(find "$out" -name '*.glb' -o -name '*.gltf' | sort)
 exec "$src/tests/run_validator.sh" "$build" $files
