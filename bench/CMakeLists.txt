@@ -18,3 +18,11 @@ add_executable(lightbake_bench bench_tool.cpp)
 target_compile_features(lightbake_bench PRIVATE cxx_std_17)
 target_compile_options(lightbake_bench PRIVATE -Wall -Wextra)
 target_link_libraries(lightbake_bench PRIVATE lightbake::lightbake glm::glm)
+
+# Rays per second of the bake against a bare Embree loop.
+find_package(embree 3 REQUIRED)
+find_package(TBB REQUIRED)
+add_executable(bake_rays_bench bake_rays_bench.cpp)
+target_compile_features(bake_rays_bench PRIVATE cxx_std_17)
+target_compile_options(bake_rays_bench PRIVATE -Wall -Wextra)
+target_link_libraries(bake_rays_bench PRIVATE lightbake::lightbake glm::glm embree TBB::tbb)

@@ -37,10 +37,11 @@ struct LightmapPage {
 };
 
 struct BakeStats {
-  std::uint64_t texels = 0;      // covered texels
-  std::uint64_t shadowRays = 0;  // occlusion rays traced
-  std::uint64_t pathRays = 0;    // closest-hit rays traced
-  double seconds = 0.0;
+  std::uint64_t texels = 0;       // covered texels
+  std::uint64_t shadowRays = 0;   // occlusion rays traced
+  std::uint64_t pathRays = 0;     // closest-hit rays traced
+  double seconds = 0.0;           // everything: texel samples, ray-tracing scene, integration
+  double integrateSeconds = 0.0;  // the per-texel loops alone
 };
 
 struct BakeResult {

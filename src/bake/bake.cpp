@@ -301,6 +301,7 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   BakeResult result;
   std::atomic<std::uint64_t> shadowRays{0}, pathRays{0};
   std::uint64_t firstTexelId = 0;
+  const auto integrateStart = std::chrono::steady_clock::now();
   for (const TexelSamples& s : samples) {
     LightmapPage page;
     page.width = s.width;
@@ -329,6 +330,8 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     firstTexelId += s.triangle.size();
     result.pages.push_back(std::move(page));
   }
+  result.stats.integrateSeconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();
   result.stats.shadowRays = shadowRays.load();
   result.stats.pathRays = pathRays.load();
   result.stats.seconds =

@@ -1,0 +1,144 @@
+// Rays per second of the whole bake against a bare Embree loop in the same process: the same
+// scene, the same texel sample points, the same numbers of occlusion and closest-hit rays, cast
+// as cosine-distributed rays by plain rtcOccluded1 / rtcIntersect1 calls in a TBB loop over the
+// same rows. The target: the bake keeps at least 80% of the bare rate.
+//
+// usage: bake_rays_bench SCENE [texels-per-unit] [samples] [bounces]
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include <embree3/rtcore.h>
+#include <pmmintrin.h>
+#include <tbb/parallel_for.h>
+#include <xmmintrin.h>
+
+#include <lightbake/lightbake.h>
+
+using namespace lightbake;
+
+namespace {
+
+std::uint64_t hash(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+float uniform(std::uint64_t& state) {
+  state = hash(state);
+  return static_cast<float>(state >> 40) * (1.0f / 16777216.0f);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s SCENE [texels-per-unit] [samples] [bounces]\n", argv[0]);
+    return 2;
+  }
+  try {
+    const Scene scene = loadScene(argv[1]);
+    UnwrapOptions uo;
+    uo.texelsPerUnit = argc > 2 ? std::strtof(argv[2], nullptr) : 16.0f;
+    const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+    BakeOptions bo;
+    bo.samples = argc > 3 ? std::atoi(argv[3]) : 16;
+    bo.bounces = argc > 4 ? std::atoi(argv[4]) : 3;
+    bo.skyRadiance = glm::vec3(1.0f);
+    const BakeResult baked = bake(scene, atlas, bo);
+    const std::uint64_t shadow = baked.stats.shadowRays, path = baked.stats.pathRays;
+    const double bakeRate = static_cast<double>(shadow + path) / baked.stats.integrateSeconds;
+
+    // The bare loop: its own Embree device and scene, no lightbake code on the ray path.
+    RTCDevice device = rtcNewDevice(nullptr);
+    RTCScene rtScene = rtcNewScene(device);
+    rtcSetSceneFlags(rtScene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(rtScene, RTC_BUILD_QUALITY_HIGH);
+    RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+        geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, scene.positions.size()));
+    for (std::size_t i = 0; i < scene.positions.size(); ++i)
+      for (int k = 0; k < 3; ++k) v[3 * i + k] = scene.positions[i][k];
+    std::size_t count = 0;
+    for (std::uint8_t d : scene.triangleDegenerate) count += d ? 0 : 1;
+    auto* idx = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 12, count));
+    for (std::size_t t = 0, k = 0; t < scene.triangles.size(); ++t)
+      if (!scene.triangleDegenerate[t]) {
+        for (int c = 0; c < 3; ++c) idx[3 * k + c] = scene.triangles[t][c];
+        ++k;
+      }
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometry(rtScene, geometry);
+    rtcReleaseGeometry(geometry);
+    rtcCommitScene(rtScene);
+
+    const std::vector<TexelSamples> samples = rasterizeTexels(scene, atlas);
+    std::vector<std::pair<std::size_t, std::size_t>> texels;  // (page, index)
+    for (std::size_t p = 0; p < samples.size(); ++p)
+      for (std::size_t i = 0; i < samples[p].triangle.size(); ++i)
+        if (samples[p].triangle[i] >= 0) texels.emplace_back(p, i);
+    const std::uint64_t total = shadow + path;
+    const double shadowShare = static_cast<double>(shadow) / static_cast<double>(total);
+    std::atomic<std::uint64_t> hits{0};
+    const auto start = std::chrono::steady_clock::now();
+    tbb::parallel_for(std::uint64_t(0), total, std::uint64_t(4096), [&](std::uint64_t r0) {
+      _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+      _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+      std::uint64_t local = 0;
+      const std::uint64_t r1 = std::min(total, r0 + 4096);
+      for (std::uint64_t r = r0; r < r1; ++r) {
+        std::uint64_t state = r * 7919;
+        const auto& [p, i] = texels[static_cast<std::size_t>(r % texels.size())];
+        const glm::vec3 n = samples[p].geometricNormal[i];
+        const glm::vec3 o = samples[p].position[i] + n * 1e-4f;
+        // Cosine direction around n.
+        const float u1 = uniform(state), u2 = uniform(state);
+        const glm::vec3 t = glm::normalize(std::abs(n.x) > 0.5f ? glm::vec3(-n.y, n.x, 0)
+                                                                : glm::vec3(0, -n.z, n.y));
+        const glm::vec3 b = glm::cross(n, t);
+        const float rr = std::sqrt(u1), phi = 6.2831853f * u2;
+        const glm::vec3 d = glm::normalize(t * (rr * std::cos(phi)) + b * (rr * std::sin(phi)) +
+                                           n * std::sqrt(1 - u1));
+        RTCIntersectContext context;
+        rtcInitIntersectContext(&context);
+        RTCRayHit rh{};
+        rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
+        rh.ray.dir_x = d.x, rh.ray.dir_y = d.y, rh.ray.dir_z = d.z;
+        rh.ray.tnear = 0.0f;
+        rh.ray.tfar = INFINITY;
+        rh.ray.mask = 0xFFFFFFFFu;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        if (uniform(state) < shadowShare) {
+          rtcOccluded1(rtScene, &context, &rh.ray);
+          local += rh.ray.tfar < 0;
+        } else {
+          rtcIntersect1(rtScene, &context, &rh);
+          local += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        }
+      }
+      hits += local;
+    });
+    const double bareSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double bareRate = static_cast<double>(total) / bareSeconds;
+    std::printf("scene %s, %llu texels, %d samples, %d bounces\n", argv[1],
+                static_cast<unsigned long long>(baked.stats.texels), bo.samples, bo.bounces);
+    std::printf("bake: %llu rays (%llu shadow, %llu path) in %.3f s of integration: %.3g rays/s\n",
+                static_cast<unsigned long long>(total), static_cast<unsigned long long>(shadow),
+                static_cast<unsigned long long>(path), baked.stats.integrateSeconds, bakeRate);
+    std::printf("bare Embree loop: the same number of rays in %.3f s: %.3g rays/s (%llu hits)\n",
+                bareSeconds, bareRate, static_cast<unsigned long long>(hits.load()));
+    std::printf("bake / bare: %.2f\n", bakeRate / bareRate);
+    rtcReleaseScene(rtScene);
+    rtcReleaseDevice(device);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
