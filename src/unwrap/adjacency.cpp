@@ -1,8 +1,8 @@
 #include "unwrap/adjacency.h"
 
 #include <algorithm>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <unordered_map>
 
 namespace lightbake {
