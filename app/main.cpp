@@ -161,6 +161,16 @@ int runBake(const BakeArgs& a) {
         lightbake::encodeExrHalf(page.width, page.height, page.irradianceOverPi));
   }
   removeStalePages(dir, "lightmap", "exr", baked.pages.size());
+  if (options.aoDistance > 0) {
+    for (std::size_t p = 0; p < baked.pages.size(); ++p) {
+      const lightbake::LightmapPage& page = baked.pages[p];
+      std::vector<glm::vec3> grey(page.ambientOcclusion.size());
+      for (std::size_t i = 0; i < grey.size(); ++i) grey[i] = glm::vec3(page.ambientOcclusion[i]);
+      lightbake::writeFileAtomic(dir / fmt::format("ao_{}.exr", p),
+                                 lightbake::encodeExrHalf(page.width, page.height, grey));
+    }
+  }
+  removeStalePages(dir, "ao", "exr", options.aoDistance > 0 ? baked.pages.size() : 0);
   const fs::path scenePath = dir / (stem + ".glb");
   lightbake::writeGltf(u.scene, scenePath, exportOptions);
   times.emplace_back("write", clock.lap());
@@ -219,6 +229,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bakeCommand->add_option("--sky", bakeArgs.sky, "constant sky radiance: L or R G B")
       ->expected(1, 3);
+  bakeCommand
+      ->add_option("--ao", bakeArgs.bake.aoDistance,
+                   "also bake ambient occlusion within this distance (metres) to ao_<k>.exr")
+      ->check(CLI::PositiveNumber);
   bakeCommand->add_option("--seed", bakeArgs.bake.seed, "random seed")->capture_default_str();
   bakeCommand->add_option("--threads", bakeArgs.bake.threads, "0: all cores")
       ->check(CLI::NonNegativeNumber);

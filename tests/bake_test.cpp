@@ -33,6 +33,29 @@ GltfBuilder floorScene() {
   return b;
 }
 
+// The floor plus a wall 200 m long (x), 2 m high, in the plane z = -10 (the floor's far edge),
+// facing +Z: long enough to count as infinite for texels near x = 0.
+GltfBuilder floorAndWall() {
+  GltfBuilder b = floorScene();
+  MeshData wall;
+  wall.positions = {{-100, 0, -10}, {100, 0, -10}, {100, 2, -10}, {-100, 2, -10}};
+  wall.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
+  wall.indices = {0, 1, 2, 0, 2, 3};
+  b.addNode({{"mesh", b.addMesh({wall})}});
+  return b;
+}
+
+// The cosine-weighted share of the sky an upward point at distance d from that wall sees, averaged
+// over the 2 m band `band` (texel centres spread over it).
+double skyViewOfBand(int band) {
+  double view = 0.0;
+  for (int k = 0; k < 16; ++k) {
+    const double d = band * 2.0 + (k + 0.5) / 8.0;
+    view += (1.0 - 0.5 * (1.0 - d / std::sqrt(d * d + 4.0))) / 16.0;
+  }
+  return view;
+}
+
 void addLight(GltfBuilder& b, nlohmann::json light, nlohmann::json node) {
   nlohmann::json& lights = b.json()["extensions"]["KHR_lights_punctual"]["lights"];
   lights.push_back(std::move(light));
@@ -262,14 +285,7 @@ TEST(Bake, FurnaceBoxGivesTheGeometricSeries) {
 // Under a constant sky L an open upward plane reads L; beside a long wall of height H at
 // distance d the wall hides (1 - d / sqrt(d^2 + H^2)) / 2 of the cosine-weighted sky.
 TEST(Bake, SkyAndAWallThatHidesPartOfIt) {
-  GltfBuilder b = floorScene();
-  // A wall 200 m long (x), 2 m high, in the plane z = -10 (at the floor's far edge), facing +Z.
-  MeshData wall;
-  wall.positions = {{-100, 0, -10}, {100, 0, -10}, {100, 2, -10}, {-100, 2, -10}};
-  wall.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
-  wall.indices = {0, 1, 2, 0, 2, 3};
-  b.addNode({{"mesh", b.addMesh({wall})}});
-  const Scene scene = loadBuilt(b);
+  const Scene scene = loadBuilt(floorAndWall());
   BakeOptions options;
   options.bounces = 0;
   options.samples = 256;
@@ -285,12 +301,7 @@ TEST(Bake, SkyAndAWallThatHidesPartOfIt) {
   });
   ASSERT_GE(bands.size(), 8u);
   for (const auto& [band, acc] : bands) {
-    // Texel centres spread over the band; compare with the mean of the formula over it.
-    double expected = 0.0;
-    for (int k = 0; k < 16; ++k) {
-      const double d = band * 2.0 + (k + 0.5) / 8.0;
-      expected += 1.5 * (1.0 - 0.5 * (1.0 - d / std::sqrt(d * d + 4.0))) / 16.0;
-    }
+    const double expected = 1.5 * skyViewOfBand(band);
     EXPECT_NEAR(acc.first / acc.second, expected, 0.02 * expected) << "band " << band;
   }
 }
@@ -300,6 +311,42 @@ TEST(Bake, SkyAndAWallThatHidesPartOfIt) {
 
 namespace lightbake::test {
 namespace {
+
+// Ambient occlusion beside the same 2 m wall: with a reach beyond the wall it is the sky-view
+// formula; with a reach shorter than the distance to the wall nothing blocks it.
+TEST(Bake, AmbientOcclusionSeesTheWallOnlyWithinReach) {
+  const Scene scene = loadBuilt(floorAndWall(), "ao");
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 4.0f;
+  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  const std::vector<TexelSamples> samples = rasterizeTexels(scene, atlas);
+  for (float reach : {1000.0f, 1.0f}) {
+    BakeOptions options;
+    options.bounces = 0;
+    options.samples = 256;
+    options.aoDistance = reach;
+    const BakeResult baked = bake(scene, atlas, options);
+    std::map<int, std::pair<double, int>> bands;
+    for (std::size_t p = 0; p < samples.size(); ++p)
+      for (std::size_t i = 0; i < samples[p].triangle.size(); ++i) {
+        const glm::vec3 x = samples[p].position[i];
+        if (samples[p].triangle[i] < 0 || samples[p].geometricNormal[i].y < 0.99f ||
+            std::abs(x.x) > 4.0f)
+          continue;
+        const int band = static_cast<int>(std::floor((x.z + 10.0f) / 2.0f));
+        bands[band].first += baked.pages[p].ambientOcclusion[i];
+        ++bands[band].second;
+      }
+    ASSERT_GE(bands.size(), 8u);
+    for (const auto& [band, acc] : bands) {
+      // Beyond the reach the wall cannot occlude (band 0 has texels within 1 m of it, so it is
+      // left out for the short reach).
+      if (reach < 100 && band == 0) continue;
+      const double expected = reach > 100 ? skyViewOfBand(band) : 1.0;
+      EXPECT_NEAR(acc.first / acc.second, expected, 0.02) << "reach " << reach << " band " << band;
+    }
+  }
+}
 
 // The EXR written for a page reads back as the same values (to half precision).
 TEST(Bake, ExrRoundTripsTheValues) {

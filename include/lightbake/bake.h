@@ -11,7 +11,8 @@
 // - a constant sky;
 // - indirect light by path tracing (`bounces` after direct light, next-event estimation at every
 //   vertex, albedo = baseColorFactor x baseColorTexture, Russian roulette after the second).
-// Still to come: MIS against BSDF sampling, sky images, soft shadows, AO, progressive passes.
+// - ambient occlusion within a distance, as pages of its own.
+// Still to come: MIS against BSDF sampling, sky images, soft shadows, progressive passes.
 #pragma once
 
 #include <cstdint>
@@ -26,6 +27,8 @@ struct BakeOptions {
   int samples = 64;             // per texel
   int bounces = 3;              // indirect bounces after direct light; 0: direct only
   glm::vec3 skyRadiance{0.0f};  // constant sky, linear RGB radiance
+  // Ambient occlusion within this distance (metres) as a page set of its own; 0: off.
+  float aoDistance = 0.0f;
   std::uint64_t seed = 0;
   int threads = 0;  // 0: all cores; the result is the same for any count
 };
@@ -34,6 +37,7 @@ struct LightmapPage {
   int width = 0, height = 0;
   std::vector<glm::vec3> irradianceOverPi;  // row-major; zero where no triangle touches
   std::vector<std::uint8_t> covered;        // 1 where a triangle touches the texel
+  std::vector<float> ambientOcclusion;      // 1: open; empty unless BakeOptions::aoDistance
 };
 
 struct BakeStats {

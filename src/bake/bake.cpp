@@ -158,6 +158,24 @@ class Integrator {
     return sum / static_cast<float>(options_.samples);
   }
 
+  // Ambient occlusion: the cosine-weighted fraction of the hemisphere not blocked within
+  // options.aoDistance, from options.samples rays (a stream of its own, apart from the paths).
+  float ambientOcclusion(const SurfacePoint& p, std::uint64_t texelId,
+                         std::uint64_t& shadowRays) const {
+    Pcg32 rng(mix64(options_.seed ^ mix64(texelId) ^ 0xA0A0A0A0ull), 0x5EEDull);
+    const float offset = tracer_.originOffset(p.position);
+    int open = 0, cast = 0;
+    for (int s = 0; s < options_.samples; ++s) {
+      const glm::vec3 w = cosineDirection(p.normal, rng.uniform(), rng.uniform());
+      if (glm::dot(w, p.geometricNormal) <= 0) continue;  // below the surface: not a direction
+      ++cast;
+      ++shadowRays;
+      if (!tracer_.occluded(p.position + offset * p.geometricNormal, w, 0.0f, options_.aoDistance))
+        ++open;
+    }
+    return cast > 0 ? static_cast<float>(open) / static_cast<float>(cast) : 1.0f;
+  }
+
  private:
   glm::vec3 punctual(const SurfacePoint& p, std::uint64_t& rays) const {
     glm::vec3 sum(0.0f);
@@ -289,6 +307,8 @@ class Integrator {
 BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& options) {
   if (options.samples < 1 || options.bounces < 0)
     throw Error("bake: samples must be at least 1 and bounces at least 0");
+  if (!(options.aoDistance >= 0))
+    throw Error("bake: the ambient-occlusion distance must be 0 (off) or positive");
   const auto start = std::chrono::steady_clock::now();
   std::unique_ptr<tbb::global_control> threadLimit;
   if (options.threads > 0)
@@ -308,6 +328,7 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     page.height = s.height;
     page.irradianceOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
     page.covered.assign(s.triangle.size(), 0);
+    if (options.aoDistance > 0) page.ambientOcclusion.assign(s.triangle.size(), 1.0f);
     // Rows in parallel; each texel's value depends on that texel's own random stream alone, so
     // any split gives the same bytes.
     tbb::parallel_for(0, s.height, [&](int y) {
@@ -318,10 +339,10 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
         if (s.triangle[i] < 0) continue;
         page.covered[i] = 1;
         const auto t = static_cast<std::uint32_t>(s.triangle[i]);
-        const glm::uvec3 v = scene.triangles[t];
-        SurfacePoint p{s.position[i], s.normal[i], s.geometricNormal[i], glm::vec2(0.0f), t};
-        (void)v;
+        const SurfacePoint p{s.position[i], s.normal[i], s.geometricNormal[i], glm::vec2(0.0f), t};
         page.irradianceOverPi[i] = integrator.texel(p, firstTexelId + i, shadow, path);
+        if (options.aoDistance > 0)
+          page.ambientOcclusion[i] = integrator.ambientOcclusion(p, firstTexelId + i, shadow);
       }
       shadowRays += shadow;
       pathRays += path;
