@@ -233,6 +233,16 @@ int main(int argc, char** argv) {
       ->add_option("--ao", bakeArgs.bake.aoDistance,
                    "also bake ambient occlusion within this distance (metres) to ao_<k>.exr")
       ->check(CLI::PositiveNumber);
+  bakeCommand
+      ->add_option("--light-radius", bakeArgs.bake.lightRadiusOverride,
+                   "soft shadows: radius of every point and spot light (metres), replacing "
+                   "extras.lightbake.radius")
+      ->check(CLI::NonNegativeNumber);
+  bakeCommand
+      ->add_option("--sun-angle", bakeArgs.bake.sunAngleOverrideDegrees,
+                   "soft shadows: angular diameter of every directional light (degrees), "
+                   "replacing extras.lightbake.angularDiameter")
+      ->check(CLI::Range(0.0f, 90.0f));
   bakeCommand->add_option("--seed", bakeArgs.bake.seed, "random seed")->capture_default_str();
   bakeCommand->add_option("--threads", bakeArgs.bake.threads, "0: all cores")
       ->check(CLI::NonNegativeNumber);

@@ -244,6 +244,44 @@ TEST(Bake, SameBytesForAnyThreadCount) {
   EXPECT_GT(one.result.stats.pathRays, 0u);
 }
 
+// A sun with a size gives the box's shadow a penumbra: texels between dark and lit appear
+// around the edge, the umbra stays black and the open floor stays fully lit. A sun without one
+// gives only black or fully lit texels.
+TEST(Bake, SunWithASizeSoftensTheShadow) {
+  GltfBuilder b = floorScene();
+  b.addNode({{"mesh", b.addMesh({makeCube(1.0f, glm::vec3(0.0f, 2.0f, 0.0f))})}});
+  addLight(b,
+           {{"type", "directional"},
+            {"intensity", 1000.0},
+            {"extras", {{"lightbake", {{"angularDiameter", 10.0}}}}}},
+           {{"rotation", kPointDown}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_NEAR(scene.lights[0].angularDiameterRadians, 10.0 * kPi / 180.0, 1e-6);
+  const double full = 1000.0 / kPi;
+  const double reach = 3.0 * std::tan(5.0 * kPi / 180.0);  // penumbra half-width from the edge
+  for (bool soft : {true, false}) {
+    BakeOptions options = directOnly();
+    options.samples = 64;
+    if (!soft) options.sunAngleOverrideDegrees = 0.0f;
+    const Baked baked = bakeScene(scene, 8.0f, options);
+    int between = 0;
+    forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+      const double m = std::max(std::abs(p.x), std::abs(p.z));  // square shadow, edge at 1
+      if (m < 1.0 - reach - 0.2) {
+        EXPECT_EQ(value.r, 0.0f) << "umbra at " << p.x << ", " << p.z;
+      }
+      if (m > 1.0 + reach + 0.2) {
+        EXPECT_NEAR(value.r, full, 1e-4 * full);
+      }
+      if (value.r > 0.05 * full && value.r < 0.95 * full) ++between;
+    });
+    if (soft)
+      EXPECT_GT(between, 40);
+    else
+      EXPECT_EQ(between, 0);
+  }
+}
+
 // Furnace: inside a closed box whose walls all emit L and reflect albedo rho, every texel sees
 // L(1 + rho + ... + rho^B) after B bounces.
 TEST(Bake, FurnaceBoxGivesTheGeometricSeries) {

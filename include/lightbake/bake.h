@@ -8,11 +8,13 @@
 // - direct light with hard shadows from KHR_lights_punctual point, spot (glTF cone falloff) and
 //   directional lights, with the spec's recommended range falloff;
 // - emissive triangles as area lights (next-event estimation, emitters picked by power);
+// - soft shadows from lights with a size (a disk of the light's radius facing the point, or a
+//   cone of the sun's angular diameter), one jittered shadow ray per sample;
 // - a constant sky;
 // - indirect light by path tracing (`bounces` after direct light, next-event estimation at every
 //   vertex, albedo = baseColorFactor x baseColorTexture, Russian roulette after the second).
 // - ambient occlusion within a distance, as pages of its own.
-// Still to come: MIS against BSDF sampling, sky images, soft shadows, progressive passes.
+// Still to come: MIS against BSDF sampling, sky images, progressive passes.
 #pragma once
 
 #include <cstdint>
@@ -27,6 +29,10 @@ struct BakeOptions {
   int samples = 64;             // per texel
   int bounces = 3;              // indirect bounces after direct light; 0: direct only
   glm::vec3 skyRadiance{0.0f};  // constant sky, linear RGB radiance
+  // Soft shadows: when not negative, these replace every point/spot light's radius (metres) and
+  // every directional light's angular diameter (degrees) from the file.
+  float lightRadiusOverride = -1.0f;
+  float sunAngleOverrideDegrees = -1.0f;
   // Ambient occlusion within this distance (metres) as a page set of its own; 0: off.
   float aoDistance = 0.0f;
   std::uint64_t seed = 0;

@@ -61,7 +61,10 @@ struct Light {
   float outerConeAngle = 0.7853981634f;    // radians, spot only (pi/4 by default)
   glm::vec3 position{0.0f};                // world space (point, spot)
   glm::vec3 direction{0.0f, 0.0f, -1.0f};  // world space, unit: where the light points
-  float radiusMetres = 0.0f;               // soft-shadow source size, from extras.lightbake.radius
+  float radiusMetres = 0.0f;  // point/spot soft-shadow size, from extras.lightbake.radius
+  // Directional soft-shadow size (the sun's is about 0.53 degrees), from
+  // extras.lightbake.angularDiameter in degrees.
+  float angularDiameterRadians = 0.0f;
   int sourceNode = -1;
 };
 

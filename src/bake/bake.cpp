@@ -145,15 +145,22 @@ glm::vec3 cosineDirection(const glm::vec3& n, float u1, float u2) {
 class Integrator {
  public:
   Integrator(const Scene& scene, const BakeOptions& options, const RayTracer& tracer)
-      : scene_(scene), options_(options), tracer_(tracer), emitters_(scene) {}
+      : scene_(scene), options_(options), tracer_(tracer), emitters_(scene), lights_(scene.lights) {
+    for (Light& light : lights_) {
+      if (options.lightRadiusOverride >= 0) light.radiusMetres = options.lightRadiusOverride;
+      if (options.sunAngleOverrideDegrees >= 0)
+        light.angularDiameterRadians = options.sunAngleOverrideDegrees * 3.14159265358979f / 180.0f;
+    }
+  }
 
   // E/pi at a texel's sample point, averaged over options.samples paths.
   glm::vec3 texel(const SurfacePoint& p, std::uint64_t texelId, std::uint64_t& shadowRays,
                   std::uint64_t& pathRays) const {
-    glm::vec3 sum = punctual(p, shadowRays) * static_cast<float>(options_.samples);
+    glm::vec3 sum =
+        punctual(p, shadowRays, /*sized=*/false, nullptr) * static_cast<float>(options_.samples);
     for (int s = 0; s < options_.samples; ++s) {
       Pcg32 rng(mix64(options_.seed ^ mix64(texelId)), static_cast<std::uint64_t>(s));
-      sum += path(p, rng, shadowRays, pathRays);
+      sum += punctual(p, shadowRays, /*sized=*/true, &rng) + path(p, rng, shadowRays, pathRays);
     }
     return sum / static_cast<float>(options_.samples);
   }
@@ -177,18 +184,44 @@ class Integrator {
   }
 
  private:
-  glm::vec3 punctual(const SurfacePoint& p, std::uint64_t& rays) const {
+  // Punctual light at p. Lights without a size get one exact shadow ray (`sized` false); lights
+  // with one get one shadow ray to a random point of the light (`sized` true, needs `rng`), so
+  // averaging over samples gives the soft shadow.
+  glm::vec3 punctual(const SurfacePoint& p, std::uint64_t& rays, bool sized, Pcg32* rng) const {
     glm::vec3 sum(0.0f);
     const float offset = tracer_.originOffset(p.position);
-    for (const Light& light : scene_.lights) {
+    const glm::vec3 origin = p.position + offset * p.geometricNormal;
+    for (const Light& light : lights_) {
+      const bool hasSize = light.type == LightType::Directional ? light.angularDiameterRadians > 0
+                                                                : light.radiusMetres > 0;
+      if (hasSize != sized) continue;
       glm::vec3 toLight;
       float distance;
       const glm::vec3 e = punctualIrradianceOverPi(light, p.position, p.normal, toLight, distance);
       if (e == glm::vec3(0.0f) || glm::dot(p.geometricNormal, toLight) <= 0) continue;
-      const float tFar =
+      glm::vec3 direction = toLight;
+      float tFar =
           std::isinf(distance) ? std::numeric_limits<float>::infinity() : distance * (1.0f - 1e-4f);
+      if (sized) {
+        // A point of a disk facing p: of the light's radius at its distance, or of the sun's
+        // angular radius at unit distance.
+        const float r = std::sqrt(rng->uniform()), phi = 6.28318530717958647692f * rng->uniform();
+        const glm::vec3 t = glm::normalize(orthogonal(toLight)), b = glm::cross(toLight, t);
+        const glm::vec3 onDisk = t * (r * std::cos(phi)) + b * (r * std::sin(phi));
+        if (light.type == LightType::Directional) {
+          direction =
+              glm::normalize(toLight + onDisk * std::tan(0.5f * light.angularDiameterRadians));
+        } else {
+          const glm::vec3 target = light.position + onDisk * light.radiusMetres;
+          const glm::vec3 d = target - origin;
+          const float length = glm::length(d);
+          direction = d / length;
+          tFar = length * (1.0f - 1e-4f);
+        }
+        if (glm::dot(direction, p.geometricNormal) <= 0) continue;
+      }
       ++rays;
-      if (!tracer_.occluded(p.position + offset * p.geometricNormal, toLight, 0.0f, tFar)) sum += e;
+      if (!tracer_.occluded(origin, direction, 0.0f, tFar)) sum += e;
     }
     return sum;
   }
@@ -290,7 +323,8 @@ class Integrator {
         if (rng.uniform() >= keep) break;
         throughput /= keep;
       }
-      value += throughput * (punctual(x, shadowRays) + emitted(x, rng, shadowRays));
+      value += throughput * (punctual(x, shadowRays, false, nullptr) +
+                             punctual(x, shadowRays, true, &rng) + emitted(x, rng, shadowRays));
       p = x;
     }
     return value;
@@ -300,6 +334,7 @@ class Integrator {
   const BakeOptions& options_;
   const RayTracer& tracer_;
   Emitters emitters_;
+  std::vector<Light> lights_;  // the scene's, with the options' size overrides
 };
 
 }  // namespace

@@ -513,8 +513,11 @@ class GltfConverter {
       out.innerConeAngle = static_cast<float>(l.spot.innerConeAngle);
       out.outerConeAngle = static_cast<float>(l.spot.outerConeAngle);
       out.radiusMetres = static_cast<float>(lightbakeExtra(l.extras, "radius", 0.0));
+      out.angularDiameterRadians = static_cast<float>(
+          lightbakeExtra(l.extras, "angularDiameter", 0.0) * 3.14159265358979 / 180.0);
       if (!std::isfinite(out.intensity) || out.intensity < 0 || !std::isfinite(out.rangeMetres) ||
-          out.rangeMetres < 0 || !(out.radiusMetres >= 0))
+          out.rangeMetres < 0 || !(out.radiusMetres >= 0) ||
+          !(out.angularDiameterRadians >= 0 && out.angularDiameterRadians < 3.14159f))
         reader_.fail(fmt::format("light \"{}\" has a negative or non-finite value", l.name));
       lightTemplates_.push_back(out);
     }
