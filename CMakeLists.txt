@@ -46,6 +46,7 @@ add_library(lightbake STATIC
   src/io/inspect.cpp
   src/io/report.cpp
   src/io/encode.cpp
+  src/io/environment.cpp
   src/unwrap/adjacency.cpp
   src/unwrap/lscm.cpp
   src/unwrap/unwrap.cpp

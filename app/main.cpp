@@ -1,7 +1,9 @@
 // The `lightbake` command: a thin shell over the library. Exit codes: 0 success, 1 bad input,
 // 2 bad usage.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -131,7 +133,7 @@ int runUnwrap(const UnwrapArgs& a) {
 struct BakeArgs {
   UnwrapArgs unwrap;
   lightbake::BakeOptions bake;
-  std::vector<float> sky;
+  std::vector<std::string> sky;
 };
 
 int runBake(const BakeArgs& a) {
@@ -139,8 +141,23 @@ int runBake(const BakeArgs& a) {
   lightbake::PhaseTimes times;
   const Unwrapped u = loadAndUnwrap(a.unwrap, clock, times);
   lightbake::BakeOptions options = a.bake;
-  if (a.sky.size() == 1) options.skyRadiance = glm::vec3(a.sky[0]);
-  if (a.sky.size() == 3) options.skyRadiance = glm::vec3(a.sky[0], a.sky[1], a.sky[2]);
+  // --sky L, --sky R G B, or --sky FILE (an equirectangular image).
+  lightbake::EnvironmentMap skyMap;
+  auto number = [](const std::string& text, float& out) {
+    char* end = nullptr;
+    out = std::strtof(text.c_str(), &end);
+    return end != text.c_str() && *end == '\0' && std::isfinite(out) && out >= 0;
+  };
+  float rgb[3];
+  if (a.sky.size() == 1 && !number(a.sky[0], rgb[0])) {
+    skyMap = lightbake::loadEnvironmentMap(a.sky[0]);
+    options.skyMap = &skyMap;
+  } else if (!a.sky.empty()) {
+    for (std::size_t k = 0; k < a.sky.size(); ++k)
+      if (!number(a.sky[k], rgb[k]))
+        throw lightbake::Error(fmt::format("--sky: \"{}\" is not a non-negative number", a.sky[k]));
+    options.skyRadiance = a.sky.size() == 1 ? glm::vec3(rgb[0]) : glm::vec3(rgb[0], rgb[1], rgb[2]);
+  }
   const lightbake::BakeResult baked = lightbake::bake(u.scene, u.atlas, options);
   times.emplace_back("bake", clock.lap());
 
@@ -227,7 +244,9 @@ int main(int argc, char** argv) {
                    "indirect bounces after direct light (0: direct only)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  bakeCommand->add_option("--sky", bakeArgs.sky, "constant sky radiance: L or R G B")
+  bakeCommand
+      ->add_option("--sky", bakeArgs.sky,
+                   "sky: constant radiance L or R G B, or an equirectangular image (.hdr)")
       ->expected(1, 3);
   bakeCommand
       ->add_option("--ao", bakeArgs.bake.aoDistance,

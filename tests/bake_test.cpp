@@ -16,6 +16,7 @@
 #include <lightbake/bake.h>
 #include <lightbake/encode.h>
 #include <lightbake/error.h>
+#include <lightbake/io.h>
 
 #include "test_scenes.h"
 
@@ -384,6 +385,38 @@ TEST(Bake, AmbientOcclusionSeesTheWallOnlyWithinReach) {
       EXPECT_NEAR(acc.first / acc.second, expected, 0.02) << "reach " << reach << " band " << band;
     }
   }
+}
+
+// An equirectangular sky whose upper half is 2 and lower half 7 (a 4 x 2 Radiance .hdr written
+// by hand): an upward plane sees only the upper half, so every texel reads exactly 2.
+TEST(Bake, SkyImageUpperHalfLightsAnUpwardPlane) {
+  const auto dir = tempDir("BakeSkyImage");
+  std::string hdr = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 4\n";
+  auto rgbe = [](float v) {
+    int e;
+    const float m = std::frexp(v, &e);  // v = m 2^e, m in [0.5, 1)
+    const auto c = static_cast<char>(static_cast<unsigned char>(m * 256.0f));
+    return std::string{c, c, c, static_cast<char>(e + 128)};
+  };
+  for (int x = 0; x < 4; ++x) hdr += rgbe(2.0f);
+  for (int x = 0; x < 4; ++x) hdr += rgbe(7.0f);
+  writeText(dir / "sky.hdr", hdr);
+  const EnvironmentMap sky = loadEnvironmentMap(dir / "sky.hdr");
+  ASSERT_EQ(sky.width, 4);
+  ASSERT_EQ(sky.height, 2);
+  EXPECT_EQ(sky.lookup(glm::vec3(0, 1, 0)), glm::vec3(2.0f));
+  EXPECT_EQ(sky.lookup(glm::vec3(0, -1, 0)), glm::vec3(7.0f));
+  const Scene scene = loadBuilt(floorScene());
+  BakeOptions options = directOnly();
+  options.samples = 16;
+  options.skyMap = &sky;
+  const Baked baked = bakeScene(scene, 2.0f, options);
+  const int n = forFloorTexels(
+      baked, [&](const glm::vec3&, const glm::vec3& value) { EXPECT_NEAR(value.r, 2.0f, 1e-5f); });
+  EXPECT_GT(n, 1000);
+  writeText(dir / "broken.hdr", "#?RADIANCE\nnot really\n");
+  EXPECT_THROW(loadEnvironmentMap(dir / "broken.hdr"), Error);
+  std::filesystem::remove_all(dir);
 }
 
 // The EXR written for a page reads back as the same values (to half precision).

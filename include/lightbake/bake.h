@@ -10,7 +10,7 @@
 // - emissive triangles as area lights (next-event estimation, emitters picked by power);
 // - soft shadows from lights with a size (a disk of the light's radius facing the point, or a
 //   cone of the sun's angular diameter), one jittered shadow ray per sample;
-// - a constant sky;
+// - a sky: constant, or an equirectangular image (cosine-sampled; importance sampling to come);
 // - indirect light by path tracing (`bounces` after direct light, next-event estimation at every
 //   vertex, albedo = baseColorFactor x baseColorTexture, Russian roulette after the second).
 // - ambient occlusion within a distance, as pages of its own.
@@ -25,10 +25,20 @@
 
 namespace lightbake {
 
+// An equirectangular sky: +Y up at the top row, longitude 0 (the image's middle column) looking
+// down -Z, increasing towards +X. Linear RGB radiance.
+struct EnvironmentMap {
+  int width = 0, height = 0;
+  std::vector<glm::vec3> radiance;  // row-major, top row first
+  glm::vec3 lookup(const glm::vec3& direction) const;
+};
+
 struct BakeOptions {
-  int samples = 64;             // per texel
-  int bounces = 3;              // indirect bounces after direct light; 0: direct only
-  glm::vec3 skyRadiance{0.0f};  // constant sky, linear RGB radiance
+  int samples = 64;                        // per texel
+  int bounces = 3;                         // indirect bounces after direct light; 0: direct only
+  glm::vec3 skyRadiance{0.0f};             // constant sky, linear RGB radiance
+  const EnvironmentMap* skyMap = nullptr;  // sky image instead; not owned
+  float skyMapScale = 1.0f;                // multiplies the image
   // Soft shadows: when not negative, these replace every point/spot light's radius (metres) and
   // every directional light's angular diameter (degrees) from the file.
   float lightRadiusOverride = -1.0f;

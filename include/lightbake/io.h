@@ -46,6 +46,11 @@ void writeGltf(const Scene& scene, const std::filesystem::path& path,
 void writeFileAtomic(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes);
 void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
 
+// Reads an equirectangular sky (.hdr, or any image stb_image reads, decoded as linear).
+// Throws Error naming the file when it cannot be read.
+struct EnvironmentMap;
+EnvironmentMap loadEnvironmentMap(const std::filesystem::path& path);
+
 // A summary of the scene for `lightbake inspect`: counts, bounds, materials, lights, warnings.
 std::string describeScene(const Scene& scene);
 std::string describeSceneJson(const Scene& scene);

@@ -291,7 +291,8 @@ class Integrator {
       const RayTracer::Hit hit = tracer_.intersect(p.position + offset * p.geometricNormal, w, 0.0f,
                                                    std::numeric_limits<float>::infinity());
       if (hit.triangle < 0) {
-        value += throughput * options_.skyRadiance;
+        value += throughput * (options_.skyMap ? options_.skyMapScale * options_.skyMap->lookup(w)
+                                               : options_.skyRadiance);
         break;
       }
       if (bounce >= options_.bounces) break;
