@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+
+#include <unistd.h>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -134,6 +136,7 @@ struct BakeArgs {
   UnwrapArgs unwrap;
   lightbake::BakeOptions bake;
   std::vector<std::string> sky;
+  bool quiet = false;
 };
 
 int runBake(const BakeArgs& a) {
@@ -158,7 +161,27 @@ int runBake(const BakeArgs& a) {
         throw lightbake::Error(fmt::format("--sky: \"{}\" is not a non-negative number", a.sky[k]));
     options.skyRadiance = a.sky.size() == 1 ? glm::vec3(rgb[0]) : glm::vec3(rgb[0], rgb[1], rgb[2]);
   }
+  if (!a.quiet) {
+    const bool terminal = ::isatty(::fileno(stderr)) != 0;
+    options.progress = [terminal](const lightbake::BakeProgress& p) {
+      const double share = static_cast<double>(p.samplesDone) / p.samplesWanted;
+      const double eta = share > 0 ? p.seconds * (1.0 - share) / share : 0.0;
+      if (terminal) {
+        const int filled = static_cast<int>(share * 30.0 + 0.5);
+        std::fprintf(stderr, "\rbaking [%-30s] %3.0f%%  %d/%d samples  %.1f s, ETA %.1f s ",
+                     std::string(static_cast<std::size_t>(filled), '#').c_str(), 100.0 * share,
+                     p.samplesDone, p.samplesWanted, p.seconds, eta);
+        if (p.samplesDone >= p.samplesWanted) std::fputc('\n', stderr);
+      } else {
+        std::fprintf(stderr, "baking: %d/%d samples, %.1f s, ETA %.1f s\n", p.samplesDone,
+                     p.samplesWanted, p.seconds, eta);
+      }
+    };
+  }
   const lightbake::BakeResult baked = lightbake::bake(u.scene, u.atlas, options);
+  if (!a.quiet && baked.stats.samples < options.samples)
+    std::fprintf(stderr, "\ntime budget spent: %d of %d samples per texel\n", baked.stats.samples,
+                 options.samples);
   times.emplace_back("bake", clock.lap());
 
   const fs::path dir = outputFolder(a.unwrap.outputDir);
@@ -262,6 +285,11 @@ int main(int argc, char** argv) {
                    "soft shadows: angular diameter of every directional light (degrees), "
                    "replacing extras.lightbake.angularDiameter")
       ->check(CLI::Range(0.0f, 90.0f));
+  bakeCommand
+      ->add_option("--time-budget", bakeArgs.bake.timeBudgetSeconds,
+                   "stop after the pass that spends this many seconds")
+      ->check(CLI::PositiveNumber);
+  bakeCommand->add_flag("--quiet", bakeArgs.quiet, "no progress on stderr");
   bakeCommand->add_option("--seed", bakeArgs.bake.seed, "random seed")->capture_default_str();
   bakeCommand->add_option("--threads", bakeArgs.bake.threads, "0: all cores")
       ->check(CLI::NonNegativeNumber);

@@ -283,6 +283,44 @@ TEST(Bake, SunWithASizeSoftensTheShadow) {
   }
 }
 
+// Passes of any size add up to the same bytes; a time budget stops after whole passes, and the
+// progress callback sees every pass.
+TEST(Bake, PassesAndTimeBudget) {
+  GltfBuilder b = floorScene();
+  b.addNode({{"mesh", b.addMesh({makeCube(1.0f, glm::vec3(0.0f, 2.0f, 0.0f))})}});
+  addLight(b,
+           {{"type", "point"}, {"intensity", 80.0}, {"extras", {{"lightbake", {{"radius", 0.5}}}}}},
+           {{"translation", {2.0, 5.0, 1.0}}});
+  const Scene scene = loadBuilt(b);
+  BakeOptions options;
+  options.samples = 12;
+  options.skyRadiance = glm::vec3(0.3f);
+  std::vector<std::vector<glm::vec3>> results;
+  for (int pass : {1, 5, 0, 12}) {
+    options.samplesPerPass = pass;
+    std::vector<int> reported;
+    options.progress = [&](const BakeProgress& p) { reported.push_back(p.samplesDone); };
+    const Baked baked = bakeScene(scene, 4.0f, options);
+    EXPECT_EQ(baked.result.stats.samples, 12);
+    ASSERT_FALSE(reported.empty());
+    EXPECT_EQ(reported.back(), 12);
+    EXPECT_TRUE(std::is_sorted(reported.begin(), reported.end()));
+    if (pass == 5) {
+      EXPECT_EQ(reported, (std::vector<int>{5, 10, 12}));
+    }
+    results.push_back(baked.result.pages[0].irradianceOverPi);
+  }
+  for (std::size_t k = 1; k < results.size(); ++k)
+    EXPECT_EQ(
+        std::memcmp(results[0].data(), results[k].data(), results[0].size() * sizeof(glm::vec3)), 0)
+        << "pass size changed the result";
+  options.samplesPerPass = 3;
+  options.timeBudgetSeconds = 1e-9;  // spent after the first pass
+  options.progress = nullptr;
+  const Baked hurried = bakeScene(scene, 4.0f, options);
+  EXPECT_EQ(hurried.result.stats.samples, 3);
+}
+
 // Furnace: inside a closed box whose walls all emit L and reflect albedo rho, every texel sees
 // L(1 + rho + ... + rho^B) after B bounces.
 TEST(Bake, FurnaceBoxGivesTheGeometricSeries) {

@@ -14,10 +14,12 @@
 // - indirect light by path tracing (`bounces` after direct light, next-event estimation at every
 //   vertex, albedo = baseColorFactor x baseColorTexture, Russian roulette after the second).
 // - ambient occlusion within a distance, as pages of its own.
-// Still to come: MIS against BSDF sampling, sky images, progressive passes.
+// - progressive passes with a time budget and a progress callback.
+// Still to come: MIS against BSDF sampling, sky importance sampling.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <lightbake/pack.h>
@@ -33,6 +35,12 @@ struct EnvironmentMap {
   glm::vec3 lookup(const glm::vec3& direction) const;
 };
 
+// Reported after each pass of samples.
+struct BakeProgress {
+  int samplesDone = 0, samplesWanted = 0;
+  double seconds = 0.0;  // since integration began
+};
+
 struct BakeOptions {
   int samples = 64;                        // per texel
   int bounces = 3;                         // indirect bounces after direct light; 0: direct only
@@ -46,6 +54,12 @@ struct BakeOptions {
   // Ambient occlusion within this distance (metres) as a page set of its own; 0: off.
   float aoDistance = 0.0f;
   std::uint64_t seed = 0;
+  // Progressive passes: samples are taken in passes (of samplesPerPass; 0: an eighth of
+  // `samples`), stopping early once timeBudgetSeconds (0: none) is spent. A result without a
+  // time budget is the same whatever the pass size.
+  int samplesPerPass = 0;
+  double timeBudgetSeconds = 0.0;
+  std::function<void(const BakeProgress&)> progress;  // called on the calling thread
   int threads = 0;  // 0: all cores; the result is the same for any count
 };
 
@@ -58,6 +72,7 @@ struct LightmapPage {
 
 struct BakeStats {
   std::uint64_t texels = 0;       // covered texels
+  int samples = 0;                // samples per texel taken (fewer than asked if out of time)
   std::uint64_t shadowRays = 0;   // occlusion rays traced
   std::uint64_t pathRays = 0;     // closest-hit rays traced
   double seconds = 0.0;           // everything: texel samples, ray-tracing scene, integration

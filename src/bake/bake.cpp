@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
@@ -154,15 +155,20 @@ class Integrator {
   }
 
   // E/pi at a texel's sample point, averaged over options.samples paths.
-  glm::vec3 texel(const SurfacePoint& p, std::uint64_t texelId, std::uint64_t& shadowRays,
-                  std::uint64_t& pathRays) const {
-    glm::vec3 sum =
-        punctual(p, shadowRays, /*sized=*/false, nullptr) * static_cast<float>(options_.samples);
-    for (int s = 0; s < options_.samples; ++s) {
+  // The part of E/pi that needs no sampling: lights without a size, one exact ray each.
+  glm::vec3 exact(const SurfacePoint& p, std::uint64_t& shadowRays) const {
+    return punctual(p, shadowRays, /*sized=*/false, nullptr);
+  }
+
+  // Adds samples [first, last) of the sampled part (sized lights, emitters, sky, bounces) to
+  // `sum`, one at a time. Sample s always draws from stream s of the texel, so passes of any
+  // size add up to the same bytes.
+  void addSamples(const SurfacePoint& p, std::uint64_t texelId, int first, int last, glm::vec3& sum,
+                  std::uint64_t& shadowRays, std::uint64_t& pathRays) const {
+    for (int s = first; s < last; ++s) {
       Pcg32 rng(mix64(options_.seed ^ mix64(texelId)), static_cast<std::uint64_t>(s));
       sum += punctual(p, shadowRays, /*sized=*/true, &rng) + path(p, rng, shadowRays, pathRays);
     }
-    return sum / static_cast<float>(options_.samples);
   }
 
   // Ambient occlusion: the cosine-weighted fraction of the hemisphere not blocked within
@@ -356,37 +362,80 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   const Integrator integrator(scene, options, tracer);
   BakeResult result;
   std::atomic<std::uint64_t> shadowRays{0}, pathRays{0};
-  std::uint64_t firstTexelId = 0;
   const auto integrateStart = std::chrono::steady_clock::now();
-  for (const TexelSamples& s : samples) {
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();
+  };
+  // Covered texels, each with its sample point and a texel ID unique over all pages.
+  struct Texel {
+    std::uint32_t page, index;
+    std::uint64_t id;
+  };
+  std::vector<Texel> texels;
+  std::uint64_t firstId = 0;
+  for (std::uint32_t p = 0; p < samples.size(); ++p) {
+    const TexelSamples& s = samples[p];
     LightmapPage page;
     page.width = s.width;
     page.height = s.height;
     page.irradianceOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
     page.covered.assign(s.triangle.size(), 0);
     if (options.aoDistance > 0) page.ambientOcclusion.assign(s.triangle.size(), 1.0f);
-    // Rows in parallel; each texel's value depends on that texel's own random stream alone, so
-    // any split gives the same bytes.
-    tbb::parallel_for(0, s.height, [&](int y) {
-      setTracingFloatMode();
-      std::uint64_t shadow = 0, path = 0;
-      for (int x = 0; x < s.width; ++x) {
-        const std::size_t i = static_cast<std::size_t>(y) * s.width + x;
-        if (s.triangle[i] < 0) continue;
+    for (std::uint32_t i = 0; i < s.triangle.size(); ++i)
+      if (s.triangle[i] >= 0) {
         page.covered[i] = 1;
-        const auto t = static_cast<std::uint32_t>(s.triangle[i]);
-        const SurfacePoint p{s.position[i], s.normal[i], s.geometricNormal[i], glm::vec2(0.0f), t};
-        page.irradianceOverPi[i] = integrator.texel(p, firstTexelId + i, shadow, path);
-        if (options.aoDistance > 0)
-          page.ambientOcclusion[i] = integrator.ambientOcclusion(p, firstTexelId + i, shadow);
+        texels.push_back({p, i, firstId + i});
       }
-      shadowRays += shadow;
-      pathRays += path;
-    });
-    for (std::uint8_t c : page.covered) result.stats.texels += c;
-    firstTexelId += s.triangle.size();
+    firstId += s.triangle.size();
     result.pages.push_back(std::move(page));
   }
+  result.stats.texels = texels.size();
+  auto pointOf = [&](const Texel& t) {
+    const TexelSamples& s = samples[t.page];
+    return SurfacePoint{s.position[t.index], s.normal[t.index], s.geometricNormal[t.index],
+                        glm::vec2(0.0f), static_cast<std::uint32_t>(s.triangle[t.index])};
+  };
+  // Texels in parallel chunks; each texel's value depends on its own random streams alone, so
+  // any split gives the same bytes.
+  auto forEachTexel = [&](auto work) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, texels.size(), 256),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        setTracingFloatMode();
+                        std::uint64_t shadow = 0, path = 0;
+                        for (std::size_t k = range.begin(); k != range.end(); ++k)
+                          work(texels[k], pointOf(texels[k]), shadow, path);
+                        shadowRays += shadow;
+                        pathRays += path;
+                      });
+  };
+
+  // The exact part and ambient occlusion once, then the sampled part in passes until all
+  // samples are in or the time budget is spent (always at least one pass).
+  std::vector<glm::vec3> exactPart(texels.size()), sampledSum(texels.size(), glm::vec3(0.0f));
+  forEachTexel([&](const Texel& t, const SurfacePoint& p, std::uint64_t& shadow, std::uint64_t&) {
+    const std::size_t k = static_cast<std::size_t>(&t - texels.data());
+    exactPart[k] = integrator.exact(p, shadow);
+    if (options.aoDistance > 0)
+      result.pages[t.page].ambientOcclusion[t.index] = integrator.ambientOcclusion(p, t.id, shadow);
+  });
+  const int passSize =
+      std::max(1, options.samplesPerPass > 0 ? options.samplesPerPass : (options.samples + 7) / 8);
+  int done = 0;
+  while (done < options.samples) {
+    const int first = done, last = std::min(options.samples, done + passSize);
+    forEachTexel(
+        [&](const Texel& t, const SurfacePoint& p, std::uint64_t& shadow, std::uint64_t& path) {
+          const std::size_t k = static_cast<std::size_t>(&t - texels.data());
+          integrator.addSamples(p, t.id, first, last, sampledSum[k], shadow, path);
+        });
+    done = last;
+    if (options.progress) options.progress(BakeProgress{done, options.samples, elapsed()});
+    if (options.timeBudgetSeconds > 0 && elapsed() >= options.timeBudgetSeconds) break;
+  }
+  for (std::size_t k = 0; k < texels.size(); ++k)
+    result.pages[texels[k].page].irradianceOverPi[texels[k].index] =
+        exactPart[k] + sampledSum[k] / static_cast<float>(done);
+  result.stats.samples = done;
   result.stats.integrateSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();
   result.stats.shadowRays = shadowRays.load();
