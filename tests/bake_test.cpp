@@ -321,6 +321,52 @@ TEST(Bake, PassesAndTimeBudget) {
   EXPECT_EQ(hurried.result.stats.samples, 3);
 }
 
+// An alphaMode MASK occluder with a 2 x 2 checker of alpha 0 and 1 over the floor: under its
+// opaque cells the floor is in shadow, under its cut-out cells it is lit.
+TEST(Bake, AlphaMaskCutsShadows) {
+  GltfBuilder b = floorScene();
+  const std::vector<std::uint8_t> png =
+      makePng(2, 2, {255, 255, 255, 255, 255, 255, 255, 0, 255, 255, 255, 0, 255, 255, 255, 255});
+  const int image = b.addImage({{"uri", "data:image/png;base64," + base64Encode(png)}});
+  const int texture = b.addTexture({{"source", image}});
+  const int material =
+      b.addMaterial({{"alphaMode", "MASK"},
+                     {"alphaCutoff", 0.5},
+                     {"doubleSided", true},
+                     {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", texture}}}}}});
+  // A 4 m square at y = 1 over x, z in [-2, 2]; UV (0,0) at (-2, -2), (1,1) at (2, 2).
+  MeshData sheet;
+  sheet.positions = {{-2, 1, -2}, {2, 1, -2}, {2, 1, 2}, {-2, 1, 2}};
+  sheet.normals = {{0, 1, 0}, {0, 1, 0}, {0, 1, 0}, {0, 1, 0}};
+  sheet.uv0 = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  sheet.indices = {0, 2, 1, 0, 3, 2};
+  sheet.material = material;
+  b.addNode({{"mesh", b.addMesh({sheet})}});
+  addLight(b, {{"type", "directional"}, {"intensity", 1000.0}}, {{"rotation", kPointDown}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.materials[static_cast<std::size_t>(material)].alphaMode, AlphaMode::Mask);
+  const Baked baked = bakeScene(scene, 8.0f);
+  const double full = 1000.0 / kPi;
+  int lit = 0, shadowed = 0;
+  forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+    // Under the sheet: its UV, and the checker cell (texel) centre nearest to it.
+    const double u = (p.x + 2.0) / 4.0, v = (p.z + 2.0) / 4.0;
+    if (u < 0 || u > 1 || v < 0 || v > 1) return;
+    const double cu = u < 0.5 ? 0.25 : 0.75, cv = v < 0.5 ? 0.25 : 0.75;
+    if (std::abs(u - cu) > 0.1 || std::abs(v - cv) > 0.1) return;  // near a cell centre only
+    const bool opaque = (cu < 0.5) == (cv < 0.5);  // texels (0,0) and (1,1) have alpha 255
+    if (opaque) {
+      EXPECT_EQ(value.r, 0.0f) << "lit under an opaque cell at " << p.x << ", " << p.z;
+      ++shadowed;
+    } else {
+      EXPECT_NEAR(value.r, full, 1e-4 * full) << "shadow under a cut-out at " << p.x << ", " << p.z;
+      ++lit;
+    }
+  });
+  EXPECT_GT(lit, 20);
+  EXPECT_GT(shadowed, 20);
+}
+
 // Furnace: inside a closed box whose walls all emit L and reflect albedo rho, every texel sees
 // L(1 + rho + ... + rho^B) after B bounces.
 TEST(Bake, FurnaceBoxGivesTheGeometricSeries) {

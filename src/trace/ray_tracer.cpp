@@ -1,5 +1,7 @@
 #include "trace/ray_tracer.h"
 
+#include "core/texture.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -20,7 +22,38 @@ struct RayTracer::Impl {
   RTCScene scene = nullptr;
   std::vector<std::int32_t> sceneTriangle;  // Embree primitive ID -> Scene triangle
   float sceneScale = 1.0f;
+  const Scene* source = nullptr;
+  std::vector<std::uint8_t> masked;  // per primitive: alphaMode MASK
 };
+
+namespace {
+
+// alphaMode MASK: a hit where the base colour's alpha (factor x texture at TEXCOORD_0) is below
+// the cutoff is no hit, for shadows and paths alike.
+void alphaMaskFilter(const RTCFilterFunctionNArguments* args) {
+  const auto* impl = static_cast<const RayTracer::Impl*>(args->geometryUserPtr);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const unsigned prim = RTCHitN_primID(args->hit, args->N, i);
+    if (!impl->masked[prim]) continue;
+    const Scene& scene = *impl->source;
+    const auto t = static_cast<std::size_t>(impl->sceneTriangle[prim]);
+    const Material& m = scene.materials[scene.triangleMaterial[t]];
+    float alpha = m.baseColorFactor.a;
+    if (m.baseColorTexture.image >= 0) {
+      const float u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
+      const glm::uvec3 c = scene.triangles[t];
+      const glm::vec2 uv = scene.texcoords0[c.x] * (1.0f - u - v) + scene.texcoords0[c.y] * u +
+                           scene.texcoords0[c.z] * v;
+      alpha *= sampleSrgbTexture(scene.images[static_cast<std::size_t>(m.baseColorTexture.image)],
+                                 m.baseColorTexture, uv)
+                   .a;
+    }
+    if (alpha < m.alphaCutoff) args->valid[i] = 0;
+  }
+}
+
+}  // namespace
 
 void setTracingFloatMode() {
   _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
@@ -60,7 +93,15 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
       hi = glm::max(hi, scene.positions[scene.triangles[t][c]]);
     }
     impl_->sceneTriangle.push_back(static_cast<std::int32_t>(t));
+    impl_->masked.push_back(
+        scene.materials[scene.triangleMaterial[t]].alphaMode == AlphaMode::Mask ? 1 : 0);
     ++k;
+  }
+  impl_->source = &scene;
+  if (std::find(impl_->masked.begin(), impl_->masked.end(), 1) != impl_->masked.end()) {
+    rtcSetGeometryUserData(geometry, impl_.get());
+    rtcSetGeometryIntersectFilterFunction(geometry, &alphaMaskFilter);
+    rtcSetGeometryOccludedFilterFunction(geometry, &alphaMaskFilter);
   }
   rtcCommitGeometry(geometry);
   rtcAttachGeometry(impl_->scene, geometry);

@@ -1,4 +1,6 @@
-// The Embree 3 scene over all non-degenerate triangles of a Scene.
+// The Embree 3 scene over all non-degenerate triangles of a Scene. Materials with alphaMode MASK
+// let rays through where their base colour's alpha is below the cutoff. The Scene must outlive
+// the tracer.
 #pragma once
 
 #include <cstdint>
@@ -33,8 +35,9 @@ class RayTracer {
   // scene size: float rounding grows with the coordinates' magnitude.
   float originOffset(const glm::vec3& p) const;
 
+  struct Impl;  // public so Embree's filter callback can reach it; defined in the .cpp
+
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
