@@ -1,7 +1,7 @@
-// Rays per second of the whole bake against a bare Embree loop in the same process: the same
-// scene, the same texel sample points, the same numbers of occlusion and closest-hit rays, cast
-// as cosine-distributed rays by plain rtcOccluded1 / rtcIntersect1 calls in a TBB loop over the
-// same rows. The target: the bake keeps at least 80% of the bare rate.
+// Rays per second of the whole bake against a bare Embree loop in the same process, tracing the
+// same rays: the bake runs once for its time, once more (same seed, so the same rays) recording
+// every ray, and a plain TBB loop of rtcOccluded1 / rtcIntersect1 calls replays them. The
+// issue's target: the bake keeps at least 80% of the bare rate.
 //
 // usage: bake_rays_bench SCENE [texels-per-unit] [samples] [bounces]
 #include <atomic>
@@ -18,22 +18,6 @@
 #include <lightbake/lightbake.h>
 
 using namespace lightbake;
-
-namespace {
-
-std::uint64_t hash(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-float uniform(std::uint64_t& state) {
-  state = hash(state);
-  return static_cast<float>(state >> 40) * (1.0f / 16777216.0f);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2) {
@@ -77,13 +61,11 @@ int main(int argc, char** argv) {
     rtcReleaseGeometry(geometry);
     rtcCommitScene(rtScene);
 
-    const std::vector<TexelSamples> samples = rasterizeTexels(scene, atlas);
-    std::vector<std::pair<std::size_t, std::size_t>> texels;  // (page, index)
-    for (std::size_t p = 0; p < samples.size(); ++p)
-      for (std::size_t i = 0; i < samples[p].triangle.size(); ++i)
-        if (samples[p].triangle[i] >= 0) texels.emplace_back(p, i);
-    const std::uint64_t total = shadow + path;
-    const double shadowShare = static_cast<double>(shadow) / static_cast<double>(total);
+    std::vector<RecordedRay> rays;
+    BakeOptions recordOptions = bo;
+    recordOptions.recordRays = &rays;
+    bake(scene, atlas, recordOptions);
+    const std::uint64_t total = rays.size();
     std::atomic<std::uint64_t> hits{0};
     const auto start = std::chrono::steady_clock::now();
     tbb::parallel_for(std::uint64_t(0), total, std::uint64_t(4096), [&](std::uint64_t r0) {
@@ -92,28 +74,18 @@ int main(int argc, char** argv) {
       std::uint64_t local = 0;
       const std::uint64_t r1 = std::min(total, r0 + 4096);
       for (std::uint64_t r = r0; r < r1; ++r) {
-        std::uint64_t state = r * 7919;
-        const auto& [p, i] = texels[static_cast<std::size_t>(r % texels.size())];
-        const glm::vec3 n = samples[p].geometricNormal[i];
-        const glm::vec3 o = samples[p].position[i] + n * 1e-4f;
-        // Cosine direction around n.
-        const float u1 = uniform(state), u2 = uniform(state);
-        const glm::vec3 t = glm::normalize(std::abs(n.x) > 0.5f ? glm::vec3(-n.y, n.x, 0)
-                                                                : glm::vec3(0, -n.z, n.y));
-        const glm::vec3 b = glm::cross(n, t);
-        const float rr = std::sqrt(u1), phi = 6.2831853f * u2;
-        const glm::vec3 d = glm::normalize(t * (rr * std::cos(phi)) + b * (rr * std::sin(phi)) +
-                                           n * std::sqrt(1 - u1));
+        const RecordedRay& ray = rays[static_cast<std::size_t>(r)];
         RTCIntersectContext context;
         rtcInitIntersectContext(&context);
         RTCRayHit rh{};
-        rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
-        rh.ray.dir_x = d.x, rh.ray.dir_y = d.y, rh.ray.dir_z = d.z;
+        rh.ray.org_x = ray.origin.x, rh.ray.org_y = ray.origin.y, rh.ray.org_z = ray.origin.z;
+        rh.ray.dir_x = ray.direction.x, rh.ray.dir_y = ray.direction.y;
+        rh.ray.dir_z = ray.direction.z;
         rh.ray.tnear = 0.0f;
-        rh.ray.tfar = INFINITY;
+        rh.ray.tfar = ray.tFar;
         rh.ray.mask = 0xFFFFFFFFu;
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        if (uniform(state) < shadowShare) {
+        if (ray.occlusion) {
           rtcOccluded1(rtScene, &context, &rh.ray);
           local += rh.ray.tfar < 0;
         } else {
@@ -131,7 +103,11 @@ int main(int argc, char** argv) {
     std::printf("bake: %llu rays (%llu shadow, %llu path) in %.3f s of integration: %.3g rays/s\n",
                 static_cast<unsigned long long>(total), static_cast<unsigned long long>(shadow),
                 static_cast<unsigned long long>(path), baked.stats.integrateSeconds, bakeRate);
-    std::printf("bare Embree loop: the same number of rays in %.3f s: %.3g rays/s (%llu hits)\n",
+    if (total != shadow + path)
+      std::printf("warning: recorded %llu rays, the bake counted %llu\n",
+                  static_cast<unsigned long long>(total),
+                  static_cast<unsigned long long>(shadow + path));
+    std::printf("bare Embree loop: the same rays replayed in %.3f s: %.3g rays/s (%llu hits)\n",
                 bareSeconds, bareRate, static_cast<unsigned long long>(hits.load()));
     std::printf("bake / bare: %.2f\n", bakeRate / bareRate);
     rtcReleaseScene(rtScene);

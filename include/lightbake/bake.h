@@ -35,6 +35,13 @@ struct EnvironmentMap {
   glm::vec3 lookup(const glm::vec3& direction) const;
 };
 
+// A ray as the bake traced it, for benchmarks that replay the same rays.
+struct RecordedRay {
+  glm::vec3 origin, direction;
+  float tFar;
+  bool occlusion;  // occlusion query (else closest hit)
+};
+
 // Reported after each pass of samples.
 struct BakeProgress {
   int samplesDone = 0, samplesWanted = 0;
@@ -60,6 +67,8 @@ struct BakeOptions {
   int samplesPerPass = 0;
   double timeBudgetSeconds = 0.0;
   std::function<void(const BakeProgress&)> progress;  // called on the calling thread
+  // Benchmarks only: every ray traced is appended here (in no particular order).
+  std::vector<RecordedRay>* recordRays = nullptr;
   int threads = 0;  // 0: all cores; the result is the same for any count
 };
 

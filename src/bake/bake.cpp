@@ -135,18 +135,29 @@ glm::vec3 orthogonal(const glm::vec3& n) {
   return std::abs(n.x) > 0.5f ? glm::vec3(-n.y, n.x, 0.0f) : glm::vec3(0.0f, -n.z, n.y);
 }
 
-// Cosine-distributed direction around unit `n`.
+// Cosine-distributed direction around unit `n`, in the branchless orthonormal basis of Duff et
+// al. 2017 ("Building an Orthonormal Basis, Revisited"), which needs no normalization.
 glm::vec3 cosineDirection(const glm::vec3& n, float u1, float u2) {
+  const float sign = std::copysign(1.0f, n.z);
+  const float a = -1.0f / (sign + n.z), b = n.x * n.y * a;
+  const glm::vec3 t(1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x);
+  const glm::vec3 s(b, sign + n.y * n.y * a, -n.y);
   const float r = std::sqrt(u1), phi = 6.28318530717958647692f * u2;
-  const glm::vec3 t = glm::normalize(orthogonal(n)), b = glm::cross(n, t);
-  return glm::normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
-                        n * std::sqrt(std::max(0.0f, 1.0f - u1)));
+  return t * (r * std::cos(phi)) + s * (r * std::sin(phi)) +
+         n * std::sqrt(std::max(0.0f, 1.0f - u1));
 }
 
 class Integrator {
  public:
   Integrator(const Scene& scene, const BakeOptions& options, const RayTracer& tracer)
       : scene_(scene), options_(options), tracer_(tracer), emitters_(scene), lights_(scene.lights) {
+    faceNormals_.resize(scene.triangles.size(), glm::vec3(0.0f, 0.0f, 1.0f));
+    for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+      const glm::uvec3 v = scene.triangles[t];
+      const glm::vec3 n = glm::cross(scene.positions[v.y] - scene.positions[v.x],
+                                     scene.positions[v.z] - scene.positions[v.x]);
+      if (glm::length(n) > 0) faceNormals_[t] = glm::normalize(n);
+    }
     for (Light& light : lights_) {
       if (options.lightRadiusOverride >= 0) light.radiusMetres = options.lightRadiusOverride;
       if (options.sunAngleOverrideDegrees >= 0)
@@ -311,8 +322,7 @@ class Integrator {
       x.triangle = t;
       x.position =
           scene_.positions[v.x] * b0 + scene_.positions[v.y] * b1 + scene_.positions[v.z] * b2;
-      x.geometricNormal = glm::normalize(glm::cross(scene_.positions[v.y] - scene_.positions[v.x],
-                                                    scene_.positions[v.z] - scene_.positions[v.x]));
+      x.geometricNormal = faceNormals_[t];
       x.normal = glm::normalize(scene_.normals[v.x] * b0 + scene_.normals[v.y] * b1 +
                                 scene_.normals[v.z] * b2);
       x.uv0 =
@@ -341,7 +351,8 @@ class Integrator {
   const BakeOptions& options_;
   const RayTracer& tracer_;
   Emitters emitters_;
-  std::vector<Light> lights_;  // the scene's, with the options' size overrides
+  std::vector<Light> lights_;           // the scene's, with the options' size overrides
+  std::vector<glm::vec3> faceNormals_;  // unit geometric normal per triangle
 };
 
 }  // namespace
@@ -358,7 +369,8 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
         tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(options.threads));
 
   const std::vector<TexelSamples> samples = rasterizeTexels(scene, atlas);
-  const RayTracer tracer(scene);
+  RayTracer tracer(scene);
+  if (options.recordRays) tracer.startRecording();
   const Integrator integrator(scene, options, tracer);
   BakeResult result;
   std::atomic<std::uint64_t> shadowRays{0}, pathRays{0};
@@ -436,6 +448,7 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     result.pages[texels[k].page].irradianceOverPi[texels[k].index] =
         exactPart[k] + sampledSum[k] / static_cast<float>(done);
   result.stats.samples = done;
+  if (options.recordRays) *options.recordRays = tracer.takeRecorded();
   result.stats.integrateSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();
   result.stats.shadowRays = shadowRays.load();

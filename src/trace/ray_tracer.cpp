@@ -9,6 +9,7 @@
 
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <xmmintrin.h>
 
 #include <fmt/format.h>
@@ -24,6 +25,8 @@ struct RayTracer::Impl {
   float sceneScale = 1.0f;
   const Scene* source = nullptr;
   std::vector<std::uint8_t> masked;  // per primitive: alphaMode MASK
+  bool recording = false;
+  tbb::enumerable_thread_specific<std::vector<RecordedRay>> recorded;
 };
 
 namespace {
@@ -139,8 +142,21 @@ RTCRay makeRay(const glm::vec3& o, const glm::vec3& d, float tNear, float tFar) 
 
 }  // namespace
 
+void RayTracer::startRecording() {
+  impl_->recording = true;
+}
+
+std::vector<RecordedRay> RayTracer::takeRecorded() {
+  std::vector<RecordedRay> all;
+  for (auto& local : impl_->recorded) all.insert(all.end(), local.begin(), local.end());
+  impl_->recorded.clear();
+  impl_->recording = false;
+  return all;
+}
+
 bool RayTracer::occluded(const glm::vec3& origin, const glm::vec3& direction, float tNear,
                          float tFar) const {
+  if (impl_->recording) impl_->recorded.local().push_back({origin, direction, tFar, true});
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRay ray = makeRay(origin, direction, tNear, tFar);
@@ -150,6 +166,7 @@ bool RayTracer::occluded(const glm::vec3& origin, const glm::vec3& direction, fl
 
 RayTracer::Hit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& direction,
                                     float tNear, float tFar) const {
+  if (impl_->recording) impl_->recorded.local().push_back({origin, direction, tFar, false});
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rayHit{};

@@ -8,6 +8,7 @@
 
 #include <glm/glm.hpp>
 
+#include <lightbake/bake.h>
 #include <lightbake/scene.h>
 
 namespace lightbake {
@@ -34,6 +35,10 @@ class RayTracer {
   // A distance that lifts a ray's origin off a surface near `p` without self-hits, for any
   // scene size: float rounding grows with the coordinates' magnitude.
   float originOffset(const glm::vec3& p) const;
+
+  // Benchmarks: record every ray traced from now on (per thread, gathered by takeRecorded).
+  void startRecording();
+  std::vector<RecordedRay> takeRecorded();
 
   struct Impl;  // public so Embree's filter callback can reach it; defined in the .cpp
 
