@@ -254,8 +254,7 @@ class Integrator {
     const glm::uvec3 v = scene_.triangles[t];
     const glm::vec3 q = scene_.positions[v.x] * (1.0f - a - b) + scene_.positions[v.y] * a +
                         scene_.positions[v.z] * b;
-    const glm::vec3 nq = glm::normalize(glm::cross(scene_.positions[v.y] - scene_.positions[v.x],
-                                                   scene_.positions[v.z] - scene_.positions[v.x]));
+    const glm::vec3& nq = faceNormals_[t];
     const glm::vec3 d = q - p.position;
     const float distance2 = glm::dot(d, d);
     if (!(distance2 > 0)) return glm::vec3(0.0f);
