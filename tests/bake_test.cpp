@@ -367,6 +367,48 @@ TEST(Bake, AlphaMaskCutsShadows) {
   EXPECT_GT(shadowed, 20);
 }
 
+// A large 2 m x 2 m emitter 1 m above the floor, facing down with radiance L: below it, E/pi =
+// L x (the view factor to the rectangle), from the classic corner formula summed over the four
+// rectangles the point splits it into.
+TEST(Bake, LargeAreaLightMatchesItsViewFactor) {
+  GltfBuilder b = floorScene();
+  const double radiance = 3.0;
+  const int glow = b.addMaterial(
+      {{"emissiveFactor", {1.0, 1.0, 1.0}},
+       {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", radiance}}}}}});
+  b.json()["extensionsUsed"] = {"KHR_materials_emissive_strength"};
+  MeshData panel;
+  panel.positions = {{-1, 1, -1}, {1, 1, -1}, {1, 1, 1}, {-1, 1, 1}};
+  panel.normals = {{0, -1, 0}, {0, -1, 0}, {0, -1, 0}, {0, -1, 0}};
+  panel.indices = {0, 1, 2, 0, 2, 3};  // counter-clockwise seen from below
+  panel.material = glow;
+  b.addNode({{"mesh", b.addMesh({panel})}});
+  const Scene scene = loadBuilt(b);
+  BakeOptions options;
+  options.bounces = 0;
+  options.samples = 128;
+  const Baked baked = bakeScene(scene, 8.0f, options);
+  // View factor from a point under a corner of a parallel w x l rectangle at height 1.
+  auto corner = [](double w, double l) {
+    const double sw = std::sqrt(1 + w * w), sl = std::sqrt(1 + l * l);
+    return (w / sw * std::atan(l / sw) + l / sl * std::atan(w / sl)) / (2 * kPi);
+  };
+  double error = 0.0, sum = 0.0;
+  int n = 0;
+  forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+    if (std::abs(p.x) > 0.9f || std::abs(p.z) > 0.9f) return;
+    const double f = corner(1 - p.x, 1 - p.z) + corner(1 + p.x, 1 - p.z) +
+                     corner(1 - p.x, 1 + p.z) + corner(1 + p.x, 1 + p.z);
+    error += value.r - radiance * f;
+    sum += radiance * f;
+    ++n;
+    // Per texel, 128 samples leave a few percent of noise.
+    EXPECT_NEAR(value.r, radiance * f, 0.15 * radiance * f) << "at " << p.x << ", " << p.z;
+  });
+  ASSERT_GT(n, 150);
+  EXPECT_NEAR(error / sum, 0.0, 0.01);  // no bias on average
+}
+
 // Furnace: inside a closed box whose walls all emit L and reflect albedo rho, every texel sees
 // L(1 + rho + ... + rho^B) after B bounces.
 TEST(Bake, FurnaceBoxGivesTheGeometricSeries) {

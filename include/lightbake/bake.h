@@ -7,7 +7,9 @@
 // What is baked so far:
 // - direct light with hard shadows from KHR_lights_punctual point, spot (glTF cone falloff) and
 //   directional lights, with the spec's recommended range falloff;
-// - emissive triangles as area lights (next-event estimation, emitters picked by power);
+// - emissive triangles as area lights: next-event estimation (emitters picked by power) and the
+//   cosine-sampled rays that hit them, combined by multiple importance sampling (balance
+//   heuristic);
 // - soft shadows from lights with a size (a disk of the light's radius facing the point, or a
 //   cone of the sun's angular diameter), one jittered shadow ray per sample;
 // - a sky: constant, or an equirectangular image (cosine-sampled; importance sampling to come);
@@ -15,7 +17,7 @@
 //   vertex, albedo = baseColorFactor x baseColorTexture, Russian roulette after the second).
 // - ambient occlusion within a distance, as pages of its own.
 // - progressive passes with a time budget and a progress callback.
-// Still to come: MIS against BSDF sampling, sky importance sampling.
+// Still to come: sky importance sampling.
 #pragma once
 
 #include <cstdint>

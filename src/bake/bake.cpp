@@ -116,6 +116,14 @@ class Emitters {
     return u2 < threshold_[i] ? i : alias_[i];
   }
   std::uint32_t triangle(std::size_t i) const { return triangles_[i]; }
+  // Probability density (per unit area) of next-event estimation picking a point of Scene
+  // triangle t; 0 for a triangle that does not emit.
+  float areaPdf(std::uint32_t t) const {
+    const auto it = std::lower_bound(triangles_.begin(), triangles_.end(), t);
+    if (it == triangles_.end() || *it != t) return 0.0f;
+    const auto i = static_cast<std::size_t>(it - triangles_.begin());
+    return probability_[i] / areas_[i];
+  }
   float probability(std::size_t i) const { return probability_[i]; }
   float area(std::size_t i) const { return areas_[i]; }
 
@@ -243,7 +251,18 @@ class Integrator {
     return sum;
   }
 
-  // One next-event estimate of E/pi from emissive triangles.
+  // Emitted radiance of triangle t at texture coordinate uv.
+  glm::vec3 emission(std::uint32_t t, const glm::vec2& uv) const {
+    const Material& m = scene_.materials[scene_.triangleMaterial[t]];
+    glm::vec3 radiance = m.emission();
+    if (m.emissiveTexture.image >= 0)
+      radiance *= glm::vec3(sampleSrgbTexture(
+          scene_.images[static_cast<std::size_t>(m.emissiveTexture.image)], m.emissiveTexture, uv));
+    return radiance;
+  }
+
+  // One next-event estimate of E/pi from emissive triangles, weighted by multiple importance
+  // sampling (balance heuristic) against the cosine-sampled ray that could hit the same point.
   glm::vec3 emitted(const SurfacePoint& p, Pcg32& rng, std::uint64_t& rays) const {
     if (emitters_.empty()) return glm::vec3(0.0f);
     const std::size_t e = emitters_.pick(rng.uniform(), rng.uniform());
@@ -266,19 +285,20 @@ class Integrator {
     if (m.doubleSided) cosQ = std::abs(cosQ);
     if (cosP <= 0 || cosQ <= 0 || glm::dot(p.geometricNormal, w) <= 0) return glm::vec3(0.0f);
     ++rays;
-    const float offset = tracer_.originOffset(p.position);
-    if (tracer_.occluded(p.position + offset * p.geometricNormal, w, 0.0f,
-                         distance * (1.0f - 1e-4f)))
-      return glm::vec3(0.0f);
-    glm::vec3 radiance = m.emission();
-    if (m.emissiveTexture.image >= 0) {
-      const glm::vec2 uv = scene_.texcoords0[v.x] * (1.0f - a - b) + scene_.texcoords0[v.y] * a +
-                           scene_.texcoords0[v.z] * b;
-      radiance *= glm::vec3(sampleSrgbTexture(
-          scene_.images[static_cast<std::size_t>(m.emissiveTexture.image)], m.emissiveTexture, uv));
-    }
+    // The shadow ray runs from the lifted origin to just short of q: short by the same kind of
+    // offset at q, so that the emitter itself does not count as in the way.
+    const glm::vec3 origin = p.position + tracer_.originOffset(p.position) * p.geometricNormal;
+    const glm::vec3 toQ = q - origin;
+    const float reach = glm::length(toQ);
+    const float tFar = reach - std::max(tracer_.originOffset(q), 1e-4f * reach);
+    if (tFar > 0 && tracer_.occluded(origin, toQ / reach, 0.0f, tFar)) return glm::vec3(0.0f);
+    const glm::vec2 uv = scene_.texcoords0[v.x] * (1.0f - a - b) + scene_.texcoords0[v.y] * a +
+                         scene_.texcoords0[v.z] * b;
     const float pdfArea = emitters_.probability(e) / emitters_.area(e);
-    return radiance * (cosP * cosQ / (distance2 * pdfArea) * kInvPi);
+    const float pdfLight = pdfArea * distance2 / cosQ;  // per solid angle
+    const float pdfCosine = cosP * kInvPi;
+    const float weight = pdfLight / (pdfLight + pdfCosine);
+    return emission(t, uv) * (weight * cosP * cosQ / (distance2 * pdfArea) * kInvPi);
   }
 
   glm::vec3 albedo(std::uint32_t t, const glm::vec2& uv) const {
@@ -311,12 +331,26 @@ class Integrator {
                                                : options_.skyRadiance);
         break;
       }
-      if (bounce >= options_.bounces) break;
-      // The surface seen: its light towards us is albedo x (E/pi there); its own emission was
-      // counted by next-event estimation already.
       const auto t = static_cast<std::uint32_t>(hit.triangle);
       const glm::uvec3 v = scene_.triangles[t];
       const float b1 = hit.barycentric.x, b2 = hit.barycentric.y, b0 = 1.0f - b1 - b2;
+      // An emitter hit by the cosine-sampled ray: its light, weighted against next-event
+      // estimation's chance of sampling the same point (balance heuristic). This is direct
+      // light at p, so it counts whatever the bounce limit.
+      if (const float pdfArea = emitters_.areaPdf(t); pdfArea > 0) {
+        const Material& m = scene_.materials[scene_.triangleMaterial[t]];
+        float cosQ = -glm::dot(faceNormals_[t], w);
+        if (m.doubleSided) cosQ = std::abs(cosQ);
+        if (cosQ > 0) {
+          const float pdfLight = pdfArea * hit.distance * hit.distance / cosQ;
+          const float pdfCosine = glm::dot(p.normal, w) * kInvPi;
+          const glm::vec2 uv = scene_.texcoords0[v.x] * b0 + scene_.texcoords0[v.y] * b1 +
+                               scene_.texcoords0[v.z] * b2;
+          value += throughput * emission(t, uv) * (pdfCosine / (pdfCosine + pdfLight));
+        }
+      }
+      if (bounce >= options_.bounces) break;
+      // The surface seen: its light towards us is albedo x (E/pi there).
       SurfacePoint x;
       x.triangle = t;
       x.position =
