@@ -76,13 +76,11 @@ class RawAccessor {
       const int indexType = idx.value("componentType", 0);
       const std::size_t indexSize = componentBytes(indexType);
       if (indexSize == 0 || indexType == 5126) fail("has bad sparse indices");
-      std::size_t unusedStride;
       const std::uint8_t* indices = view(idx.at("bufferView").get<int>(),
                                          idx.value("byteOffset", 0ull), n, indexSize, nullptr);
       const json& values = sparse.at("values");
       const std::uint8_t* data = view(values.at("bufferView").get<int>(),
                                       values.value("byteOffset", 0ull), n, elementSize_, nullptr);
-      (void)unusedStride;
       for (std::size_t k = 0; k < n; ++k) {
         std::uint32_t target = 0;
         std::memcpy(&target, indices + k * indexSize, indexSize);  // little-endian

@@ -132,7 +132,7 @@ class Reader {
                          a.componentType));
     }
     std::vector<float> out;
-    forEachElement(a, index, components, name, out, [&](const std::uint8_t* p, float* dst) {
+    forEachElement(a, components, name, out, [&](const std::uint8_t* p, float* dst) {
       for (int c = 0; c < components; ++c) dst[c] = component(p, a, c);
     });
     return out;
@@ -147,10 +147,9 @@ class Reader {
         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
       fail(fmt::format("{} has componentType {}; indices must be unsigned byte, short or int", name,
                        a.componentType));
-    std::vector<float> unused;
     std::vector<std::uint32_t> out;
     out.reserve(a.count);
-    forEachRaw(a, index, name, [&](const std::uint8_t* p) { out.push_back(unsignedAt(p, a)); });
+    forEachRaw(a, name, [&](const std::uint8_t* p) { out.push_back(unsignedAt(p, a)); });
     return out;
   }
 
@@ -245,14 +244,12 @@ class Reader {
 
   // Visits every element's bytes, honouring byteStride and sparse storage.
   template <typename Visit>
-  void forEachRaw(const tinygltf::Accessor& a, int index, const std::string& name,
-                  Visit visit) const {
+  void forEachRaw(const tinygltf::Accessor& a, const std::string& name, Visit visit) const {
     const std::size_t size = componentSize(a.componentType);
     const int components = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
     if (size == 0) fail(fmt::format("{} has bad componentType {}", name, a.componentType));
     if (components <= 0) fail(fmt::format("{} has a bad type", name));
     const std::size_t elementSize = size * static_cast<std::size_t>(components);
-    (void)index;
 
     std::vector<std::uint8_t> zeros;
     const std::uint8_t* base = nullptr;
@@ -318,14 +315,14 @@ class Reader {
   }
 
   template <typename Convert>
-  void forEachElement(const tinygltf::Accessor& a, int index, int components,
-                      const std::string& name, std::vector<float>& out, Convert convert) const {
+  void forEachElement(const tinygltf::Accessor& a, int components, const std::string& name,
+                      std::vector<float>& out, Convert convert) const {
     out.clear();
     std::size_t i = 0;
     // forEachRaw has checked the byte range before the first visit, so this size is backed by
     // real data (or bounded for sparse-only accessors).
     bool sized = false;
-    forEachRaw(a, index, name, [&](const std::uint8_t* p) {
+    forEachRaw(a, name, [&](const std::uint8_t* p) {
       if (!sized) {
         out.resize(a.count * static_cast<std::size_t>(components));
         sized = true;

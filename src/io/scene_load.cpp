@@ -34,7 +34,7 @@ Scene loadScene(const fs::path& path) {
   const std::string ext = lowerExtension(path);
   if (ext == ".obj") return importObj(path);
   Scene scene;
-  {
+  {  // the file's bytes are freed before finishScene
     const std::vector<std::uint8_t> bytes = readFileBytes(path);
     if (!looksLikeGlb(bytes) && !looksLikeJson(bytes)) {
       if (ext == ".gltf")
