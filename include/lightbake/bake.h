@@ -77,8 +77,14 @@ struct BakeOptions {
 struct LightmapPage {
   int width = 0, height = 0;
   std::vector<glm::vec3> irradianceOverPi;  // row-major; zero where no triangle touches
-  std::vector<std::uint8_t> covered;        // 1 where a triangle touches the texel
-  std::vector<float> ambientOcclusion;      // 1: open; empty unless BakeOptions::aoDistance
+  // The part of irradianceOverPi that bounced at least once on its way (the rest came straight
+  // from lights, emitters and the sky): what a denoiser may smooth.
+  std::vector<glm::vec3> indirectOverPi;
+  std::vector<std::uint8_t> covered;  // 1 where a triangle touches the texel
+  // Of the texel's first-vertex path rays, the fraction that hit the back of a single-sided
+  // face: high where the sample point lies inside geometry.
+  std::vector<float> backfaceFraction;
+  std::vector<float> ambientOcclusion;  // 1: open; empty unless BakeOptions::aoDistance
 };
 
 struct BakeStats {
@@ -92,6 +98,7 @@ struct BakeStats {
 
 struct BakeResult {
   std::vector<LightmapPage> pages;
+  std::vector<TexelSamples> samples;  // where each page's texels are, as baked
   BakeStats stats;
 };
 

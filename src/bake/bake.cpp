@@ -155,6 +155,13 @@ glm::vec3 cosineDirection(const glm::vec3& n, float u1, float u2) {
          n * std::sqrt(std::max(0.0f, 1.0f - u1));
 }
 
+// What a texel's paths add up to.
+struct PathSums {
+  glm::vec3 direct{0.0f};    // light arriving straight from a light, an emitter or the sky
+  glm::vec3 indirect{0.0f};  // light that bounced at least once on the way
+  std::uint32_t backfaceHits = 0, firstRays = 0;  // first-vertex rays, and those seeing a back face
+};
+
 class Integrator {
  public:
   Integrator(const Scene& scene, const BakeOptions& options, const RayTracer& tracer)
@@ -182,11 +189,12 @@ class Integrator {
   // Adds samples [first, last) of the sampled part (sized lights, emitters, sky, bounces) to
   // `sum`, one at a time. Sample s always draws from stream s of the texel, so passes of any
   // size add up to the same bytes.
-  void addSamples(const SurfacePoint& p, std::uint64_t texelId, int first, int last, glm::vec3& sum,
+  void addSamples(const SurfacePoint& p, std::uint64_t texelId, int first, int last, PathSums& sums,
                   std::uint64_t& shadowRays, std::uint64_t& pathRays) const {
     for (int s = first; s < last; ++s) {
       Pcg32 rng(mix64(options_.seed ^ mix64(texelId)), static_cast<std::uint64_t>(s));
-      sum += punctual(p, shadowRays, /*sized=*/true, &rng) + path(p, rng, shadowRays, pathRays);
+      sums.direct += punctual(p, shadowRays, /*sized=*/true, &rng);
+      path(p, rng, sums, shadowRays, pathRays);
     }
   }
 
@@ -311,11 +319,12 @@ class Integrator {
     return glm::clamp(c, glm::vec3(0.0f), glm::vec3(1.0f));
   }
 
-  // One path's estimate of E/pi from emitters, sky and bounces (punctual light at the first
-  // vertex is added once per texel by the caller; at later vertices it is part of the path).
-  glm::vec3 path(const SurfacePoint& start, Pcg32& rng, std::uint64_t& shadowRays,
-                 std::uint64_t& pathRays) const {
-    glm::vec3 value = emitted(start, rng, shadowRays);
+  // One path's estimate of E/pi from emitters, sky and bounces, added to `sums` (punctual light
+  // at the first vertex is added by the caller; at later vertices it is part of the path). Light
+  // found at the first vertex is direct, the rest indirect.
+  void path(const SurfacePoint& start, Pcg32& rng, PathSums& sums, std::uint64_t& shadowRays,
+            std::uint64_t& pathRays) const {
+    sums.direct += emitted(start, rng, shadowRays);
     glm::vec3 throughput(1.0f);
     SurfacePoint p = start;
     for (int bounce = 0;; ++bounce) {
@@ -326,9 +335,20 @@ class Integrator {
       ++pathRays;
       const RayTracer::Hit hit = tracer_.intersect(p.position + offset * p.geometricNormal, w, 0.0f,
                                                    std::numeric_limits<float>::infinity());
+      if (bounce == 0) {
+        // Texel validity: a sample point inside geometry sees the back of single-sided faces.
+        ++sums.firstRays;
+        if (hit.triangle >= 0) {
+          const auto t = static_cast<std::uint32_t>(hit.triangle);
+          if (glm::dot(faceNormals_[t], w) > 0 &&
+              !scene_.materials[scene_.triangleMaterial[t]].doubleSided)
+            ++sums.backfaceHits;
+        }
+      }
       if (hit.triangle < 0) {
-        value += throughput * (options_.skyMap ? options_.skyMapScale * options_.skyMap->lookup(w)
-                                               : options_.skyRadiance);
+        (bounce == 0 ? sums.direct : sums.indirect) +=
+            throughput * (options_.skyMap ? options_.skyMapScale * options_.skyMap->lookup(w)
+                                          : options_.skyRadiance);
         break;
       }
       const auto t = static_cast<std::uint32_t>(hit.triangle);
@@ -346,7 +366,8 @@ class Integrator {
           const float pdfCosine = glm::dot(p.normal, w) * kInvPi;
           const glm::vec2 uv = scene_.texcoords0[v.x] * b0 + scene_.texcoords0[v.y] * b1 +
                                scene_.texcoords0[v.z] * b2;
-          value += throughput * emission(t, uv) * (pdfCosine / (pdfCosine + pdfLight));
+          (bounce == 0 ? sums.direct : sums.indirect) +=
+              throughput * emission(t, uv) * (pdfCosine / (pdfCosine + pdfLight));
         }
       }
       if (bounce >= options_.bounces) break;
@@ -373,11 +394,11 @@ class Integrator {
         if (rng.uniform() >= keep) break;
         throughput /= keep;
       }
-      value += throughput * (punctual(x, shadowRays, false, nullptr) +
-                             punctual(x, shadowRays, true, &rng) + emitted(x, rng, shadowRays));
+      sums.indirect +=
+          throughput * (punctual(x, shadowRays, false, nullptr) +
+                        punctual(x, shadowRays, true, &rng) + emitted(x, rng, shadowRays));
       p = x;
     }
-    return value;
   }
 
   const Scene& scene_;
@@ -401,11 +422,12 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     threadLimit = std::make_unique<tbb::global_control>(
         tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(options.threads));
 
-  const std::vector<TexelSamples> samples = rasterizeTexels(scene, atlas);
+  BakeResult result;
+  result.samples = rasterizeTexels(scene, atlas);
+  const std::vector<TexelSamples>& samples = result.samples;
   RayTracer tracer(scene);
   if (options.recordRays) tracer.startRecording();
   const Integrator integrator(scene, options, tracer);
-  BakeResult result;
   std::atomic<std::uint64_t> shadowRays{0}, pathRays{0};
   const auto integrateStart = std::chrono::steady_clock::now();
   auto elapsed = [&] {
@@ -425,6 +447,8 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     page.height = s.height;
     page.irradianceOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
     page.covered.assign(s.triangle.size(), 0);
+    page.indirectOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
+    page.backfaceFraction.assign(s.triangle.size(), 0.0f);
     if (options.aoDistance > 0) page.ambientOcclusion.assign(s.triangle.size(), 1.0f);
     for (std::uint32_t i = 0; i < s.triangle.size(); ++i)
       if (s.triangle[i] >= 0) {
@@ -456,7 +480,8 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
 
   // The exact part and ambient occlusion once, then the sampled part in passes until all
   // samples are in or the time budget is spent (always at least one pass).
-  std::vector<glm::vec3> exactPart(texels.size()), sampledSum(texels.size(), glm::vec3(0.0f));
+  std::vector<glm::vec3> exactPart(texels.size());
+  std::vector<PathSums> sampledSum(texels.size());
   forEachTexel([&](const Texel& t, const SurfacePoint& p, std::uint64_t& shadow, std::uint64_t&) {
     const std::size_t k = static_cast<std::size_t>(&t - texels.data());
     exactPart[k] = integrator.exact(p, shadow);
@@ -477,9 +502,16 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     if (options.progress) options.progress(BakeProgress{done, options.samples, elapsed()});
     if (options.timeBudgetSeconds > 0 && elapsed() >= options.timeBudgetSeconds) break;
   }
-  for (std::size_t k = 0; k < texels.size(); ++k)
-    result.pages[texels[k].page].irradianceOverPi[texels[k].index] =
-        exactPart[k] + sampledSum[k] / static_cast<float>(done);
+  for (std::size_t k = 0; k < texels.size(); ++k) {
+    LightmapPage& page = result.pages[texels[k].page];
+    const PathSums& sums = sampledSum[k];
+    const glm::vec3 indirect = sums.indirect / static_cast<float>(done);
+    page.irradianceOverPi[texels[k].index] =
+        exactPart[k] + sums.direct / static_cast<float>(done) + indirect;
+    page.indirectOverPi[texels[k].index] = indirect;
+    page.backfaceFraction[texels[k].index] =
+        sums.firstRays > 0 ? static_cast<float>(sums.backfaceHits) / sums.firstRays : 0.0f;
+  }
   result.stats.samples = done;
   if (options.recordRays) *options.recordRays = tracer.takeRecorded();
   result.stats.integrateSeconds =
