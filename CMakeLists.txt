@@ -55,6 +55,10 @@ add_library(lightbake STATIC
   src/raster/texels.cpp
   src/trace/ray_tracer.cpp
   src/bake/bake.cpp
+  src/post/post.cpp
+  src/post/fill.cpp
+  src/post/denoise.cpp
+  src/post/seams.cpp
 )
 add_library(lightbake::lightbake ALIAS lightbake)
 target_include_directories(lightbake

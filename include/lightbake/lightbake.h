@@ -6,6 +6,7 @@
 #include <lightbake/error.h>
 #include <lightbake/io.h>
 #include <lightbake/pack.h>
+#include <lightbake/post.h>
 #include <lightbake/raster.h>
 #include <lightbake/report.h>
 #include <lightbake/scene.h>

@@ -1,0 +1,42 @@
+// Clean-up of baked light maps: the classic artifacts of raw texels removed before export.
+//
+// In order: texels whose sample lies inside geometry (they see back faces) are marked invalid
+// and refilled from valid texels of their own chart; indirect light is denoised by an
+// edge-aware filter that never crosses charts or normal creases; texels on both sides of a
+// seam between charts are made to agree under bilinear lookups; padding texels are dilated
+// from the nearest valid texels of the chart beside them.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <lightbake/bake.h>
+
+namespace lightbake {
+
+struct PostOptions {
+  // A texel is inside geometry when more than this fraction of its first-vertex rays hit the
+  // back of a single-sided face (Unity's default: 90% must see front faces).
+  float backfaceTolerance = 0.1f;
+  bool denoise = true;      // edge-aware filter on indirect light
+  bool stitchSeams = true;  // continuous light across chart seams
+  bool dilate = true;       // fill padding texels from their chart
+};
+
+struct PostStats {
+  std::uint64_t invalidTexels = 0;   // covered texels judged inside geometry
+  std::uint64_t refilledTexels = 0;  // invalid texels given a value from valid neighbours
+  std::uint64_t dilatedTexels = 0;   // padding texels given a value
+  // Seam steps: the largest and mean relative difference between bilinear lookups on the two
+  // sides of chart seams, sampled along the shared edges, before and after stitching.
+  std::size_t seamEdges = 0;
+  double seamStepMaxBefore = 0.0, seamStepMeanBefore = 0.0;
+  double seamStepMaxAfter = 0.0, seamStepMeanAfter = 0.0;
+};
+
+// Cleans every page of `baked` in place (irradianceOverPi, indirectOverPi and
+// ambientOcclusion). Deterministic, whatever the thread count.
+PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& baked,
+                         const PostOptions& options = {});
+
+}  // namespace lightbake
