@@ -84,6 +84,9 @@ struct LightmapPage {
   // Of the texel's first-vertex path rays, the fraction that hit the back of a single-sided
   // face: high where the sample point lies inside geometry.
   std::vector<float> backfaceFraction;
+  // 1 where the texel is covered and its sample is not inside geometry; set by cleanLightmaps
+  // (post.h), empty before.
+  std::vector<std::uint8_t> valid;
   std::vector<float> ambientOcclusion;  // 1: open; empty unless BakeOptions::aoDistance
 };
 

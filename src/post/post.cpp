@@ -28,6 +28,7 @@ PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& bak
   if (options.denoise) post::denoiseIndirect(pages, atlas);
   post::stitchSeams(scene, atlas, pages, options.stitchSeams, stats);
   if (options.dilate) stats.dilatedTexels = post::dilate(pages);
+  for (post::PageView& view : pages) view.page->valid = view.valid;
   return stats;
 }
 
