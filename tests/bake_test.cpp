@@ -459,7 +459,7 @@ TEST(Bake, SkyAndAWallThatHidesPartOfIt) {
   const Scene scene = loadBuilt(floorAndWall());
   BakeOptions options;
   options.bounces = 0;
-  options.samples = 256;
+  options.samples = 64;
   options.skyRadiance = glm::vec3(1.5f);
   const Baked baked = bakeScene(scene, 4.0f, options);
   // Average texels in bands of distance from the wall, near the middle of its length.
@@ -519,20 +519,26 @@ TEST(Bake, AmbientOcclusionSeesTheWallOnlyWithinReach) {
   }
 }
 
-// An equirectangular sky whose upper half is 2 and lower half 7 (a 4 x 2 Radiance .hdr written
-// by hand): an upward plane sees only the upper half, so every texel reads exactly 2.
-TEST(Bake, SkyImageUpperHalfLightsAnUpwardPlane) {
-  const auto dir = tempDir("BakeSkyImage");
-  std::string hdr = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 4\n";
-  auto rgbe = [](float v) {
+// A Radiance .hdr of the given pixels (rows top first), RGBE written by hand so the test does
+// not lean on the encoder it could be checking.
+void writeHdr(const std::filesystem::path& path, int width, int height,
+              const std::vector<float>& grey) {
+  std::string hdr = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y " + std::to_string(height) + " +X " +
+                    std::to_string(width) + "\n";
+  for (float v : grey) {
     int e;
     const float m = std::frexp(v, &e);  // v = m 2^e, m in [0.5, 1)
     const auto c = static_cast<char>(static_cast<unsigned char>(m * 256.0f));
-    return std::string{c, c, c, static_cast<char>(e + 128)};
-  };
-  for (int x = 0; x < 4; ++x) hdr += rgbe(2.0f);
-  for (int x = 0; x < 4; ++x) hdr += rgbe(7.0f);
-  writeText(dir / "sky.hdr", hdr);
+    hdr += v > 0 ? std::string{c, c, c, static_cast<char>(e + 128)} : std::string(4, '\0');
+  }
+  writeText(path, hdr);
+}
+
+// An equirectangular sky whose upper half is 2 and lower half 7: an upward plane sees only the
+// upper half, so every texel reads 2.
+TEST(Bake, SkyImageUpperHalfLightsAnUpwardPlane) {
+  const auto dir = tempDir("BakeSkyImage");
+  writeHdr(dir / "sky.hdr", 4, 2, {2, 2, 2, 2, 7, 7, 7, 7});
   const EnvironmentMap sky = loadEnvironmentMap(dir / "sky.hdr");
   ASSERT_EQ(sky.width, 4);
   ASSERT_EQ(sky.height, 2);
@@ -540,14 +546,55 @@ TEST(Bake, SkyImageUpperHalfLightsAnUpwardPlane) {
   EXPECT_EQ(sky.lookup(glm::vec3(0, -1, 0)), glm::vec3(7.0f));
   const Scene scene = loadBuilt(floorScene());
   BakeOptions options = directOnly();
-  options.samples = 16;
+  options.samples = 256;
   options.skyMap = &sky;
   const Baked baked = bakeScene(scene, 2.0f, options);
-  const int n = forFloorTexels(
-      baked, [&](const glm::vec3&, const glm::vec3& value) { EXPECT_NEAR(value.r, 2.0f, 1e-5f); });
+  // Sky samples that land in the lower half are wasted, so a texel is unbiased but not exact.
+  double sum = 0.0;
+  const int n = forFloorTexels(baked, [&](const glm::vec3&, const glm::vec3& value) {
+    EXPECT_NEAR(value.r, 2.0f, 0.6f);
+    sum += value.r;
+  });
   EXPECT_GT(n, 1000);
+  EXPECT_NEAR(sum / n, 2.0, 0.005);
   writeText(dir / "broken.hdr", "#?RADIANCE\nnot really\n");
   EXPECT_THROW(loadEnvironmentMap(dir / "broken.hdr"), Error);
+  std::filesystem::remove_all(dir);
+}
+
+// A dim sky with a one-pixel sun 25 000 times brighter: importance sampling finds the sun at
+// every texel, so 64 samples give every texel the analytic E/pi within 12% (the misses are
+// sun samples lost below the horizon). Cosine sampling alone would hit the sun with about
+// one ray in 300, and most texels would read a tenth of the answer.
+TEST(Bake, SkyImageWithASmallSunIsImportanceSampled) {
+  const auto dir = tempDir("BakeSkySun");
+  const int w = 64, h = 32, sunX = 40, sunY = 9;
+  std::vector<float> grey(w * h, 0.2f);
+  grey[sunY * w + sunX] = 5000.0f;
+  writeHdr(dir / "sky.hdr", w, h, grey);
+  const EnvironmentMap sky = loadEnvironmentMap(dir / "sky.hdr");
+  // E/pi on an upward plane: (1/pi) sum of L cos(theta) over the upper rows, each pixel's
+  // integral of cos(theta) d(omega) being dphi (sin^2 theta1 - sin^2 theta0) / 2.
+  const double pi = 3.14159265358979;
+  double expected = 0.0;
+  for (int y = 0; y < h / 2; ++y) {
+    const double s0 = std::sin(y * pi / h), s1 = std::sin((y + 1) * pi / h);
+    for (int x = 0; x < w; ++x)
+      expected += sky.radiance[y * w + x].r * (2.0 * pi / w) * (s1 * s1 - s0 * s0) / 2.0;
+  }
+  expected /= pi;
+  const Scene scene = loadBuilt(floorScene());
+  BakeOptions options = directOnly();
+  options.samples = 64;
+  options.skyMap = &sky;
+  const Baked baked = bakeScene(scene, 2.0f, options);
+  double sum = 0.0;
+  const int n = forFloorTexels(baked, [&](const glm::vec3&, const glm::vec3& value) {
+    EXPECT_NEAR(value.r, expected, 0.12 * expected);
+    sum += value.r;
+  });
+  EXPECT_GT(n, 1000);
+  EXPECT_NEAR(sum / n, expected, 0.005 * expected);
   std::filesystem::remove_all(dir);
 }
 

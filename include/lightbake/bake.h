@@ -12,12 +12,12 @@
 //   heuristic);
 // - soft shadows from lights with a size (a disk of the light's radius facing the point, or a
 //   cone of the sun's angular diameter), one jittered shadow ray per sample;
-// - a sky: constant, or an equirectangular image (cosine-sampled; importance sampling to come);
+// - a sky: constant (cosine-sampled), or an equirectangular image, importance-sampled by its
+//   radiance and combined with the cosine-sampled rays by multiple importance sampling;
 // - indirect light by path tracing (`bounces` after direct light, next-event estimation at every
 //   vertex, albedo = baseColorFactor x baseColorTexture, Russian roulette after the second).
 // - ambient occlusion within a distance, as pages of its own.
 // - progressive passes with a time budget and a progress callback.
-// Still to come: sky importance sampling.
 #pragma once
 
 #include <cstdint>

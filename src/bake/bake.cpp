@@ -16,6 +16,7 @@
 
 #include "core/random.h"
 #include "core/texture.h"
+#include "sky_sampler.h"
 #include "trace/ray_tracer.h"
 
 namespace lightbake {
@@ -165,7 +166,12 @@ struct PathSums {
 class Integrator {
  public:
   Integrator(const Scene& scene, const BakeOptions& options, const RayTracer& tracer)
-      : scene_(scene), options_(options), tracer_(tracer), emitters_(scene), lights_(scene.lights) {
+      : scene_(scene),
+        options_(options),
+        tracer_(tracer),
+        emitters_(scene),
+        lights_(scene.lights),
+        sky_(options.skyMap ? SkySampler(*options.skyMap) : SkySampler(EnvironmentMap{})) {
     faceNormals_.resize(scene.triangles.size(), glm::vec3(0.0f, 0.0f, 1.0f));
     for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
       const glm::uvec3 v = scene.triangles[t];
@@ -309,6 +315,28 @@ class Integrator {
     return emission(t, uv) * (weight * cosP * cosQ / (distance2 * pdfArea) * kInvPi);
   }
 
+  glm::vec3 skyRadiance(const glm::vec3& w) const {
+    return options_.skyMap ? options_.skyMapScale * options_.skyMap->lookup(w)
+                           : options_.skyRadiance;
+  }
+
+  // One next-event estimate of E/pi from a sky image, its directions drawn in proportion to its
+  // radiance, weighted by the balance heuristic against the cosine-sampled ray. A constant sky
+  // needs none: cosine sampling is already exact for it but for visibility.
+  glm::vec3 skyLight(const SurfacePoint& p, Pcg32& rng, std::uint64_t& rays) const {
+    if (sky_.empty()) return glm::vec3(0.0f);
+    float pdfSky = 0.0f;
+    const glm::vec3 w = sky_.sample(rng.uniform(), rng.uniform(), pdfSky);
+    const float cosP = glm::dot(p.normal, w);
+    if (!(pdfSky > 0) || cosP <= 0 || glm::dot(p.geometricNormal, w) <= 0) return glm::vec3(0.0f);
+    ++rays;
+    const glm::vec3 origin = p.position + tracer_.originOffset(p.position) * p.geometricNormal;
+    if (tracer_.occluded(origin, w, 0.0f, std::numeric_limits<float>::infinity()))
+      return glm::vec3(0.0f);
+    // (L cos / pi) / pdfSky x pdfSky / (pdfSky + pdfCosine)
+    return skyRadiance(w) * (cosP * kInvPi / (pdfSky + cosP * kInvPi));
+  }
+
   glm::vec3 albedo(std::uint32_t t, const glm::vec2& uv) const {
     const Material& m = scene_.materials[scene_.triangleMaterial[t]];
     glm::vec3 c(m.baseColorFactor);
@@ -324,7 +352,7 @@ class Integrator {
   // found at the first vertex is direct, the rest indirect.
   void path(const SurfacePoint& start, Pcg32& rng, PathSums& sums, std::uint64_t& shadowRays,
             std::uint64_t& pathRays) const {
-    sums.direct += emitted(start, rng, shadowRays);
+    sums.direct += emitted(start, rng, shadowRays) + skyLight(start, rng, shadowRays);
     glm::vec3 throughput(1.0f);
     SurfacePoint p = start;
     for (int bounce = 0;; ++bounce) {
@@ -346,9 +374,13 @@ class Integrator {
         }
       }
       if (hit.triangle < 0) {
-        (bounce == 0 ? sums.direct : sums.indirect) +=
-            throughput * (options_.skyMap ? options_.skyMapScale * options_.skyMap->lookup(w)
-                                          : options_.skyRadiance);
+        // With a sky image, weighted against its next-event estimate (balance heuristic).
+        float weight = 1.0f;
+        if (!sky_.empty()) {
+          const float pdfCosine = glm::dot(p.normal, w) * kInvPi;
+          weight = pdfCosine / (pdfCosine + sky_.pdf(w));
+        }
+        (bounce == 0 ? sums.direct : sums.indirect) += throughput * skyRadiance(w) * weight;
         break;
       }
       const auto t = static_cast<std::uint32_t>(hit.triangle);
@@ -394,9 +426,9 @@ class Integrator {
         if (rng.uniform() >= keep) break;
         throughput /= keep;
       }
-      sums.indirect +=
-          throughput * (punctual(x, shadowRays, false, nullptr) +
-                        punctual(x, shadowRays, true, &rng) + emitted(x, rng, shadowRays));
+      sums.indirect += throughput * (punctual(x, shadowRays, false, nullptr) +
+                                     punctual(x, shadowRays, true, &rng) +
+                                     emitted(x, rng, shadowRays) + skyLight(x, rng, shadowRays));
       p = x;
     }
   }
@@ -407,6 +439,7 @@ class Integrator {
   Emitters emitters_;
   std::vector<Light> lights_;           // the scene's, with the options' size overrides
   std::vector<glm::vec3> faceNormals_;  // unit geometric normal per triangle
+  SkySampler sky_;                      // empty unless the sky is an image
 };
 
 }  // namespace
