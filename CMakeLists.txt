@@ -52,6 +52,7 @@ add_library(lightbake STATIC
   src/unwrap/unwrap.cpp
   src/pack/pack.cpp
   src/pack/measure.cpp
+  src/pack/existing_uvs.cpp
   src/raster/texels.cpp
   src/trace/ray_tracer.cpp
   src/bake/bake.cpp

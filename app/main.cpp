@@ -44,6 +44,7 @@ struct UnwrapArgs {
   std::string input, outputDir;
   lightbake::UnwrapOptions unwrap;
   lightbake::PackOptions pack;
+  bool keepUv = false;  // bake the scene's own TEXCOORD_1 instead of unwrapping
 };
 
 void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
@@ -80,10 +81,15 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, lightbake::PhaseT
   u.scene = lightbake::loadScene(a.input);
   times.emplace_back("import", clock.lap());
   printWarnings(u.scene);
-  lightbake::Charts charts = lightbake::unwrap(u.scene, a.unwrap);
-  times.emplace_back("unwrap", clock.lap());
-  u.atlas = lightbake::pack(u.scene, std::move(charts), a.pack);
-  times.emplace_back("pack", clock.lap());
+  if (a.keepUv) {
+    u.atlas = lightbake::atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack);
+    times.emplace_back("pages from TEXCOORD_1", clock.lap());
+  } else {
+    lightbake::Charts charts = lightbake::unwrap(u.scene, a.unwrap);
+    times.emplace_back("unwrap", clock.lap());
+    u.atlas = lightbake::pack(u.scene, std::move(charts), a.pack);
+    times.emplace_back("pack", clock.lap());
+  }
   for (const std::string& w : u.atlas.warnings)
     std::fprintf(stderr, "%s: warning: %s\n", u.scene.sourcePath.c_str(), w.c_str());
   u.stats = lightbake::measureAtlas(u.scene, u.atlas, a.pack.padding);
@@ -116,6 +122,8 @@ int runUnwrap(const UnwrapArgs& a) {
   const fs::path scenePath = dir / (fs::path(a.input).stem().string() + ".glb");
   lightbake::ExportOptions exportOptions;
   exportOptions.uvs = &u.atlas.uvs;
+  for (const lightbake::PageSize& page : u.atlas.pages)
+    exportOptions.pageSizes.emplace_back(page.width, page.height);
   lightbake::writeGltf(u.scene, scenePath, exportOptions);
   for (std::size_t p = 0; p < u.atlas.pages.size(); ++p)
     lightbake::writeFileAtomic(dir / fmt::format("charts_{}.png", p),
@@ -192,6 +200,8 @@ int runBake(const BakeArgs& a) {
   lightbake::ExportOptions exportOptions;
   exportOptions.uvs = &u.atlas.uvs;
   exportOptions.lightmapIntensity = scale * 3.14159265358979f;
+  for (const lightbake::PageSize& page : u.atlas.pages)
+    exportOptions.pageSizes.emplace_back(page.width, page.height);
   for (std::size_t p = 0; p < baked.pages.size(); ++p) {
     const lightbake::LightmapPage& page = baked.pages[p];
     exportOptions.pagePngs.push_back(
@@ -259,6 +269,10 @@ int main(int argc, char** argv) {
   bakeCommand->add_option("FILE", bakeArgs.unwrap.input, "scene (.gltf, .glb, .obj)")->required();
   bakeCommand->add_option("-o,--output", bakeArgs.unwrap.outputDir, "output folder")->required();
   addUnwrapOptions(bakeCommand, bakeArgs.unwrap);
+  bakeCommand->add_flag("--keep-uv", bakeArgs.unwrap.keepUv,
+                        "bake the scene's own light-map UVs (TEXCOORD_1) instead of unwrapping; "
+                        "pages as recorded by an earlier lightbake run, else sized by "
+                        "--texels-per-unit");
   bakeCommand->add_option("--samples", bakeArgs.bake.samples, "paths per texel")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

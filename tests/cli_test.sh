@@ -59,6 +59,13 @@ expect 0 "bake the example" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tm
 for f in cornell_box.glb lightmap_0.exr report.json; do
   [ -s "$tmp/baked/$f" ] || { echo "FAIL: bake did not write $f"; failures=$((failures + 1)); }
 done
+expect 0 "bake the baked example again with its own UVs" "$bin" bake "$tmp/baked/cornell_box.glb" \
+  -o "$tmp/rebaked" --keep-uv --samples 2
+cmp -s <(grep -o '"width": *[0-9]*' "$tmp/baked/report.json") \
+  <(grep -o '"width": *[0-9]*' "$tmp/rebaked/report.json") ||
+  { echo "FAIL: --keep-uv changed the page sizes"; failures=$((failures + 1)); }
+expect 1 "keep-uv without light-map UVs" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b4" \
+  --keep-uv
 expect 2 "bake with zero samples" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b2" --samples 0
 expect 1 "bake junk" "$bin" bake "$tmp/junk.gltf" -o "$tmp/b3"
 [ -e "$tmp/b3/junk.glb" ] && { echo "FAIL: bake of bad input left a scene"; failures=$((failures + 1)); }

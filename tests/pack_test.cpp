@@ -737,6 +737,115 @@ TEST_P(PackModes, CornellBox) {
   }
 }
 
+// ---------------------------------------------------------------------------------------------
+// --keep-uv: an atlas from the scene's own TEXCOORD_1.
+
+// UV area of the non-degenerate triangles of each page.
+std::vector<double> uvAreaPerPage(const Scene& scene, const Atlas& atlas) {
+  std::vector<double> area(atlas.pages.size(), 0.0);
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    if (scene.triangleDegenerate[t]) continue;
+    const glm::vec2* c = &atlas.uvs.cornerUVs[3 * t];
+    const glm::vec2 e1 = c[1] - c[0], e2 = c[2] - c[0];
+    area[static_cast<std::size_t>(pageOf(atlas, t))] += 0.5 * std::abs(e1.x * e2.y - e1.y * e2.x);
+  }
+  return area;
+}
+
+// lightbake's own output baked again: the same pages, sizes, charts and UVs come back.
+TEST(KeepUV, OwnExportComesBackAsPacked) {
+  const auto dir = tempDir("KeepUVOwn");
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeCube(0.5f), gridPlane(6, 4, 0.5f)})}});
+  const Scene scene = loadBuilt(b);
+  PackOptions po;
+  po.maxSize = 64;  // two pages at this density
+  const Atlas atlas = pack(scene, unwrap(scene, {UnwrapMode::Charts, 40.0f}), po);
+  ASSERT_GE(atlas.pages.size(), 2u);
+  ExportOptions eo;
+  eo.uvs = &atlas.uvs;
+  for (const PageSize& page : atlas.pages) eo.pageSizes.emplace_back(page.width, page.height);
+  writeGltf(scene, dir / "unwrapped.glb", eo);
+  const Scene again = loadScene(dir / "unwrapped.glb");
+  ASSERT_FALSE(again.texcoords1.empty());
+  const Atlas kept = atlasFromLightmapUVs(again, 40.0f, po);
+  ASSERT_EQ(kept.pages.size(), atlas.pages.size());
+  for (std::size_t p = 0; p < atlas.pages.size(); ++p) {
+    EXPECT_EQ(kept.pages[p].width, atlas.pages[p].width);
+    EXPECT_EQ(kept.pages[p].height, atlas.pages[p].height);
+  }
+  EXPECT_EQ(kept.charts.charts.size(), atlas.charts.charts.size());
+  const std::vector<double> a = uvAreaPerPage(scene, atlas), k = uvAreaPerPage(again, kept);
+  for (std::size_t p = 0; p < a.size(); ++p) EXPECT_NEAR(k[p], a[p], 1e-6);
+  const AtlasStats stats = measureAtlas(again, kept, po.padding);
+  EXPECT_EQ(stats.overlappingTexels, 0);
+  EXPECT_EQ(stats.paddingViolations, 0);
+  EXPECT_NEAR(stats.densityMean, 40.0, 0.01 * 40.0);
+  // Every chart's texel coordinates map back to its UVs through its placement.
+  for (std::size_t c = 0; c < kept.charts.charts.size(); ++c) {
+    const Chart& chart = kept.charts.charts[c];
+    const PageSize& page = kept.pages[static_cast<std::size_t>(kept.placements[c].page)];
+    for (std::size_t i = 0; i < chart.triangles.size(); ++i)
+      for (int j = 0; j < 3; ++j) {
+        const glm::vec2 texel = chart.uvs[3 * i + j] + glm::vec2(kept.placements[c].offset);
+        const glm::vec2 uv = kept.uvs.cornerUVs[3 * chart.triangles[i] + j];
+        EXPECT_NEAR(texel.x, uv.x * page.width, 1e-3);
+        EXPECT_NEAR(texel.y, uv.y * page.height, 1e-3);
+      }
+  }
+  fs::remove_all(dir);
+}
+
+// Someone else's UVs with no recorded page: one square page with the asked density.
+TEST(KeepUV, ForeignUVsGetAPageOfTheAskedDensity) {
+  const auto dir = tempDir("KeepUVForeign");
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeQuad(2.0f)})}});  // 4 square metres
+  const Scene scene = loadBuilt(b);
+  LightmapUVs uvs;
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3 p = scene.positions[scene.triangles[t][k]];
+      uvs.cornerUVs.push_back(glm::vec2(p.x + 1.0f, p.z + 1.0f) * 0.25f);  // a quarter of the page
+    }
+  ExportOptions eo;
+  eo.uvs = &uvs;
+  writeGltf(scene, dir / "foreign.glb", eo);
+  const Scene again = loadScene(dir / "foreign.glb");
+  PackOptions po;
+  // 2 m at 40 texels per metre on half the page's side: 160 texels a side, 256 in powers of two.
+  Atlas kept = atlasFromLightmapUVs(again, 40.0f, po);
+  ASSERT_EQ(kept.pages.size(), 1u);
+  EXPECT_EQ(kept.pages[0].width, 256);
+  EXPECT_EQ(kept.pages[0].height, 256);
+  EXPECT_EQ(kept.charts.charts.size(), 1u);
+  po.pow2 = false;
+  kept = atlasFromLightmapUVs(again, 40.0f, po);
+  EXPECT_EQ(kept.pages[0].width, 160);
+  po.maxSize = 128;
+  kept = atlasFromLightmapUVs(again, 40.0f, po);
+  EXPECT_EQ(kept.pages[0].width, 128);
+  EXPECT_FALSE(kept.warnings.empty());
+
+  // UVs outside the page, and no UVs at all, are errors that name the file.
+  for (glm::vec2& uv : uvs.cornerUVs) uv = uv * 8.0f - 1.0f;
+  writeGltf(scene, dir / "outside.glb", eo);
+  try {
+    atlasFromLightmapUVs(loadScene(dir / "outside.glb"), 40.0f, po);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("outside [0,1]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("outside.glb"), std::string::npos) << e.what();
+  }
+  try {
+    atlasFromLightmapUVs(scene, 40.0f, po);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("TEXCOORD_1"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 INSTANTIATE_TEST_SUITE_P(Pack, PackModes, ::testing::Values(UnwrapMode::Axis, UnwrapMode::Charts),
                          ModeParamName());
 

@@ -31,6 +31,9 @@ struct ExportOptions {
   // MOZ_lightmap extension pointing at its page's image.
   std::vector<std::vector<std::uint8_t>> pagePngs;
   float lightmapIntensity = 1.0f;  // MOZ_lightmap "intensity"
+  // Each page's size in texels, recorded beside lightmapPage in the primitives' extras (as
+  // lightmapPageSize) so that a later `bake --keep-uv` rasterizes at the packed resolution.
+  std::vector<glm::ivec2> pageSizes;
 };
 
 // Writes `scene`'s source document to `path` (.glb or .gltf + .bin, by extension), keeping

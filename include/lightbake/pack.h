@@ -44,6 +44,14 @@ struct Atlas {
 // bounding rectangle). Throws Error when more than options.maxPages pages would be needed.
 Atlas pack(const Scene& scene, Charts charts, const PackOptions& options = {});
 
+// An atlas from the light-map UVs the scene already has (TEXCOORD_1), baked as they are: pages
+// from the primitives' extras.lightbake.lightmapPage, sized as their lightmapPageSize records
+// (lightbake's export writes both) or else square with `texelsPerUnit` texels per metre
+// (options.pow2 and options.maxSize respected). Charts are the islands of triangles joined by
+// edges with the same positions and UVs. Throws Error when a primitive lacks TEXCOORD_1 or a UV
+// lies outside [0,1].
+Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options);
+
 // The figures the project tracks for an atlas, measured on the final UVs (not taken from the
 // packer's own bookkeeping).
 struct AtlasStats {

@@ -93,6 +93,10 @@ struct PrimitiveInstance {
   glm::mat4 worldFromLocal{1.0f};
   bool flipsWinding = false;  // negative-determinant transform: triangles were reversed
   float texelScale = 1.0f;    // extras.lightbake.texelScale of node x mesh
+  // The light-map page its TEXCOORD_1 was packed for, and that page's size (0: not recorded),
+  // from extras.lightbake.lightmapPage / lightmapPageSize of the primitive.
+  int lightmapPage = 0;
+  glm::ivec2 lightmapPageSize{0};
 };
 
 struct ImportStats {

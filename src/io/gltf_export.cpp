@@ -137,13 +137,17 @@ std::string lowerExtension(const fs::path& path) {
   return ext;
 }
 
-void setLightmapPage(json& primitive, int page) {
+void setLightmapPage(json& primitive, int page, const std::vector<glm::ivec2>& pageSizes) {
   json& extras = primitive["extras"];
   if (extras.is_null()) extras = json::object();
   if (!extras.is_object()) return;  // someone else's extras; leave them be
   json& ours = extras["lightbake"];
   if (!ours.is_null() && !ours.is_object()) return;
   ours["lightmapPage"] = page;
+  if (static_cast<std::size_t>(page) < pageSizes.size()) {
+    const glm::ivec2 size = pageSizes[static_cast<std::size_t>(page)];
+    ours["lightmapPageSize"] = {size.x, size.y};
+  }
 }
 
 // Percent-encodes a file name for use as a relative URI.
@@ -339,7 +343,7 @@ class Exporter {
     if (duplicates.empty() && pages.size() == 1) {
       json prim = original;
       addLightmapAttribute(prim["attributes"], uvAccessor, uv1.size(), writer_);
-      setLightmapPage(prim, *pages.begin());
+      setLightmapPage(prim, *pages.begin(), options_.pageSizes);
       return {{prim, *pages.begin()}};
     }
 
@@ -366,7 +370,7 @@ class Exporter {
         if (t.page == page) indices.insert(indices.end(), {t.v[0], t.v[1], t.v[2]});
       json prim = base;
       prim["indices"] = writer_.addIndices(indices);
-      setLightmapPage(prim, page);
+      setLightmapPage(prim, page, options_.pageSizes);
       out.push_back({std::move(prim), page});
     }
     return out;

@@ -385,6 +385,29 @@ double lightbakeExtra(const tinygltf::Value& extras, const char* key, double fal
   return numberOr(extras.Get("lightbake"), key, fallback);
 }
 
+// extras.lightbake.lightmapPage and lightmapPageSize, as lightbake's export writes them, so that
+// `bake --keep-uv` finds the pages the UVs were packed for.
+// Returns what is wrong with them, or an empty string.
+std::string readLightmapPage(const tinygltf::Value& extras, PrimitiveInstance& inst) {
+  const double page = lightbakeExtra(extras, "lightmapPage", 0.0);
+  if (!(page >= 0 && page < 65536) || page != std::floor(page))
+    return "extras.lightbake.lightmapPage must be a page number";
+  inst.lightmapPage = static_cast<int>(page);
+  if (!extras.IsObject() || !extras.Has("lightbake")) return {};
+  const tinygltf::Value& ours = extras.Get("lightbake");
+  if (!ours.IsObject() || !ours.Has("lightmapPageSize")) return {};
+  const tinygltf::Value& size = ours.Get("lightmapPageSize");
+  for (int k = 0; k < 2; ++k) {
+    const double v = size.IsArray() && size.ArrayLen() == 2 && size.Get(k).IsNumber()
+                         ? size.Get(k).GetNumberAsDouble()
+                         : -1.0;
+    if (!(v >= 1 && v <= 65536) || v != std::floor(v))
+      return "extras.lightbake.lightmapPageSize must be [width, height] in texels";
+    inst.lightmapPageSize[k] = static_cast<int>(v);
+  }
+  return {};
+}
+
 WrapMode wrapMode(int gl) {
   switch (gl) {
     case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE:
@@ -768,6 +791,8 @@ class GltfConverter {
     inst.worldFromLocal = world;
     inst.flipsWinding = glm::determinant(glm::mat3(world)) < 0;
     inst.texelScale = texelScale;
+    if (const std::string problem = readLightmapPage(prim.extras, inst); !problem.empty())
+      reader_.fail(fmt::format("{}: {}", where, problem));
     inst.sourceVertexCount = static_cast<std::uint32_t>(n);
     inst.firstVertex = static_cast<std::uint32_t>(scene_.positions.size());
     inst.firstTriangle = static_cast<std::uint32_t>(scene_.triangles.size());

@@ -1,0 +1,187 @@
+// An atlas from light-map UVs the scene already has (TEXCOORD_1), for `bake --keep-uv`: an
+// engine's own unwrap, or lightbake's from an earlier run, baked as it is.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+#include <lightbake/error.h>
+#include <lightbake/pack.h>
+
+namespace lightbake {
+
+namespace {
+
+int findRoot(std::vector<std::uint32_t>& parent, std::uint32_t i) {
+  while (parent[i] != i) i = parent[i] = parent[parent[i]];
+  return static_cast<int>(i);
+}
+
+// An edge as both its ends' position and light-map UV, in a canonical order, by their bits:
+// triangles that share one share the chart (vertices split for normals still join).
+struct EdgeKey {
+  float data[10];
+  bool operator==(const EdgeKey& o) const { return std::memcmp(data, o.data, sizeof data) == 0; }
+};
+struct EdgeKeyHash {
+  std::size_t operator()(const EdgeKey& k) const {
+    std::uint64_t h = 1469598103934665603ull;
+    const auto* bytes = reinterpret_cast<const unsigned char*>(k.data);
+    for (std::size_t i = 0; i < sizeof k.data; ++i) h = (h ^ bytes[i]) * 1099511628211ull;
+    return static_cast<std::size_t>(h);
+  }
+};
+
+EdgeKey edgeKey(const glm::vec3& pa, const glm::vec2& ua, const glm::vec3& pb,
+                const glm::vec2& ub) {
+  const float a[5] = {pa.x, pa.y, pa.z, ua.x, ua.y}, b[5] = {pb.x, pb.y, pb.z, ub.x, ub.y};
+  const bool swap = std::lexicographical_compare(b, b + 5, a, a + 5);
+  EdgeKey key{};
+  std::copy(swap ? b : a, (swap ? b : a) + 5, key.data);
+  std::copy(swap ? a : b, (swap ? a : b) + 5, key.data + 5);
+  for (float& f : key.data) f += 0.0f;  // -0 and +0 alike
+  return key;
+}
+
+int nextPowerOfTwo(int v) {
+  int p = 1;
+  while (p < v) p *= 2;
+  return p;
+}
+
+}  // namespace
+
+Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options) {
+  const std::string& file = scene.sourcePath;
+  if (scene.texcoords1.empty())
+    throw Error(
+        fmt::format("{}: --keep-uv needs light-map UVs (TEXCOORD_1) on every primitive", file));
+  if (!(texelsPerUnit > 0)) throw Error("keep-uv: the texel density must be positive");
+  const std::size_t triangleCount = scene.triangles.size();
+  Atlas atlas;
+  atlas.charts.mode = UnwrapMode::Charts;
+  atlas.charts.texelsPerUnit = texelsPerUnit;
+  atlas.uvs.cornerUVs.resize(3 * triangleCount);
+  atlas.uvs.trianglePage.assign(triangleCount, 0);
+
+  // Pages: their count from the instances, their size as recorded, or else from the density.
+  int pageCount = 1;
+  for (const PrimitiveInstance& inst : scene.instances)
+    pageCount = std::max(pageCount, inst.lightmapPage + 1);
+  if (pageCount > options.maxPages)
+    throw Error(fmt::format("{}: the light-map UVs use {} pages, more than --max-pages {}", file,
+                            pageCount, options.maxPages));
+  std::vector<glm::ivec2> recorded(static_cast<std::size_t>(pageCount), glm::ivec2(0));
+  std::vector<double> texelArea(static_cast<std::size_t>(pageCount), 0.0),
+      uvArea(static_cast<std::size_t>(pageCount), 0.0);
+  for (std::uint32_t i = 0; i < scene.instances.size(); ++i) {
+    const PrimitiveInstance& inst = scene.instances[i];
+    const auto page = static_cast<std::size_t>(inst.lightmapPage);
+    if (inst.lightmapPageSize != glm::ivec2(0)) {
+      if (recorded[page] != glm::ivec2(0) && recorded[page] != inst.lightmapPageSize)
+        throw Error(fmt::format("{}: primitives of light-map page {} record different page sizes",
+                                file, page));
+      recorded[page] = inst.lightmapPageSize;
+    }
+    const double density = static_cast<double>(texelsPerUnit) * inst.texelScale;
+    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+      atlas.uvs.trianglePage[t] = inst.lightmapPage;
+      const glm::uvec3 v = scene.triangles[t];
+      const glm::vec2 uv[3] = {scene.texcoords1[v.x], scene.texcoords1[v.y], scene.texcoords1[v.z]};
+      for (int k = 0; k < 3; ++k) {
+        atlas.uvs.cornerUVs[3 * t + k] = uv[k];
+        if (!(uv[k].x >= -1e-4f && uv[k].x <= 1.0001f && uv[k].y >= -1e-4f && uv[k].y <= 1.0001f))
+          throw Error(fmt::format(
+              "{}: light-map UV ({}, {}) of \"{}\" (mesh {}, primitive {}) lies outside [0,1]; "
+              "--keep-uv needs TEXCOORD_1 inside its page",
+              file, uv[k].x, uv[k].y, inst.name, inst.mesh, inst.primitive));
+        atlas.uvs.cornerUVs[3 * t + k] = glm::clamp(uv[k], glm::vec2(0.0f), glm::vec2(1.0f));
+      }
+      if (scene.triangleDegenerate[t]) continue;
+      const glm::vec3 p0 = scene.positions[v.x], p1 = scene.positions[v.y],
+                      p2 = scene.positions[v.z];
+      texelArea[page] += 0.5 * glm::length(glm::cross(p1 - p0, p2 - p0)) * density * density;
+      const glm::vec2 e1 = uv[1] - uv[0], e2 = uv[2] - uv[0];
+      uvArea[page] +=
+          0.5 * std::abs(static_cast<double>(e1.x) * e2.y - static_cast<double>(e1.y) * e2.x);
+    }
+  }
+  for (std::size_t p = 0; p < recorded.size(); ++p) {
+    glm::ivec2 size = recorded[p];
+    if (size == glm::ivec2(0)) {
+      // Square, with as many texels per metre as asked: side^2 x uvArea = texelArea.
+      int side =
+          uvArea[p] > 0 ? static_cast<int>(std::ceil(std::sqrt(texelArea[p] / uvArea[p]))) : 8;
+      side = std::max(side, 8);
+      if (options.pow2) side = nextPowerOfTwo(side);
+      if (side > options.maxSize) {
+        atlas.warnings.push_back(
+            fmt::format("light-map page {} would need {} texels a side at this density; capped at "
+                        "--max-size {}",
+                        p, side, options.maxSize));
+        side = options.maxSize;
+      }
+      size = glm::ivec2(side);
+    }
+    atlas.pages.push_back(PageSize{size.x, size.y});
+  }
+
+  // Charts: triangles joined by shared edges (same positions, same UVs) within an instance.
+  std::vector<std::uint32_t> parent(triangleCount);
+  std::iota(parent.begin(), parent.end(), 0u);
+  for (const PrimitiveInstance& inst : scene.instances) {
+    std::unordered_map<EdgeKey, std::uint32_t, EdgeKeyHash> firstTriangle;
+    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+      if (scene.triangleDegenerate[t]) continue;
+      const glm::uvec3 v = scene.triangles[t];
+      const std::uint32_t corner[3] = {v.x, v.y, v.z};
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t a = corner[k], b = corner[(k + 1) % 3];
+        const EdgeKey key = edgeKey(scene.positions[a], scene.texcoords1[a], scene.positions[b],
+                                    scene.texcoords1[b]);
+        const auto [it, fresh] = firstTriangle.emplace(key, t);
+        if (!fresh) {
+          const int ra = findRoot(parent, t), rb = findRoot(parent, it->second);
+          if (ra != rb)
+            parent[static_cast<std::size_t>(std::max(ra, rb))] =
+                static_cast<std::uint32_t>(std::min(ra, rb));
+        }
+      }
+    }
+  }
+  atlas.charts.chartOfTriangle.assign(triangleCount, -1);
+  std::vector<std::int32_t> chartOfRoot(triangleCount, -1);
+  for (std::uint32_t t = 0; t < triangleCount; ++t) {
+    if (scene.triangleDegenerate[t]) continue;
+    const auto root = static_cast<std::size_t>(findRoot(parent, t));
+    if (chartOfRoot[root] < 0) {
+      chartOfRoot[root] = static_cast<std::int32_t>(atlas.charts.charts.size());
+      Chart chart;
+      chart.instance = scene.triangleInstance[t];
+      atlas.charts.charts.push_back(chart);
+    }
+    atlas.charts.chartOfTriangle[t] = chartOfRoot[root];
+    atlas.charts.charts[static_cast<std::size_t>(chartOfRoot[root])].triangles.push_back(t);
+  }
+  // Each chart in texels of its page, relative to the texel its lowest corner lies in.
+  for (Chart& chart : atlas.charts.charts) {
+    const int page = atlas.uvs.trianglePage[chart.triangles.front()];
+    const PageSize& size = atlas.pages[static_cast<std::size_t>(page)];
+    const glm::vec2 scale(static_cast<float>(size.width), static_cast<float>(size.height));
+    glm::vec2 low(std::numeric_limits<float>::max());
+    for (std::uint32_t t : chart.triangles)
+      for (int k = 0; k < 3; ++k) low = glm::min(low, atlas.uvs.cornerUVs[3 * t + k] * scale);
+    const glm::ivec2 offset(static_cast<int>(std::floor(low.x)),
+                            static_cast<int>(std::floor(low.y)));
+    for (std::uint32_t t : chart.triangles)
+      for (int k = 0; k < 3; ++k)
+        chart.uvs.push_back(atlas.uvs.cornerUVs[3 * t + k] * scale - glm::vec2(offset));
+    atlas.placements.push_back(ChartPlacement{page, offset, false});
+  }
+  return atlas;
+}
+
+}  // namespace lightbake
