@@ -4,6 +4,7 @@
 #include <lightbake/pack.h>
 
 #include <algorithm>
+#include <atomic>
 #include <climits>
 #include <cmath>
 #include <map>
@@ -11,6 +12,7 @@
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <lightbake/error.h>
 
@@ -43,6 +45,10 @@ struct Shape {
   std::vector<int> solidStart;
   std::vector<int> requiredRun;  // per grown row: its longest run of set bits
   int cells = 0;
+  // Cells of the footprint grown by half the padding (rounded down): grown so, no two charts
+  // overlap, so a page (widened by that much on each side) holds charts only if it has room
+  // for the sum of these.
+  long long halfGrownCells = 0;
   // The largest probe rectangle (see kProbeSides) inside the footprint and the row offset of
   // its lowest placement there; -1 when none (an empty footprint).
   int probe = -1;
@@ -79,6 +85,16 @@ Shape makeShape(const Bitmap& footprint, int padding) {
       const std::uint64_t* src = horizontal.row(y);
       for (int k = 0; k < s.grown.words; ++k) dst[k] |= src[k];
     }
+  {
+    const int k = padding / 2;
+    Bitmap half(footprint.width + 2 * k, footprint.height + 2 * k);
+    for (int y = 0; y < footprint.height; ++y)
+      for (int x = 0; x < footprint.width; ++x)
+        if (footprint.get(x, y))
+          for (int dy = 0; dy <= 2 * k; ++dy)
+            for (int dx = 0; dx <= 2 * k; ++dx) half.set(x + dx, y + dy);
+    for (std::uint64_t word : half.bits) s.halfGrownCells += __builtin_popcountll(word);
+  }
   // The tested shape has its rows filled from first to last texel: a placement then never
   // threads a chart through another's concavity (a small loss), but every row is one solid run,
   // which lets the search jump past whole occupied runs. Occupancy stays the exact footprint.
@@ -194,12 +210,13 @@ int firstFit(const Page& page, int y, int need, int from) {
 // the footprint's run there needs (a necessary condition, kept per row); `fromRow` resumes a
 // search that an identical shape already made, since occupancy only grows.
 bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow, glm::ivec2& at,
-                  int lastRow = INT_MAX) {
+                  const std::atomic<int>& lastRow) {
   const Bitmap& occ = page.occupied;
   const int fw = shape.footprint.width, fh = shape.footprint.height;
   if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
   const Bitmap& g = shape.grown;
-  for (int y = std::max(0, fromRow); y + fh <= occ.height && y <= lastRow;) {
+  for (int y = std::max(0, fromRow);
+       y + fh <= occ.height && y <= lastRow.load(std::memory_order_relaxed);) {
     // Rows from the top of the grown footprint down. A page row whose longest free run is
     // shorter than the shape's row there rules out this y, and every higher y that puts a
     // row needing as much over it: skip to the first y that lands a row needing no more than
@@ -224,23 +241,26 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
     // Every grown row is one solid run (makeShape fills them), so the shape fits at x exactly
     // when each row's run lies inside a free run of the page row under it. Leapfrog: each row
     // in turn moves x to the first place that suits it, until all rows agree.
+    // Rows are visited cyclically; x is settled once every row in a full cycle accepts it.
     int x = 0;
-    for (bool moved = true; moved && x + fw <= occ.width;) {
-      moved = false;
-      for (int r = 0; r < g.height; ++r) {
-        const int py = y - padding + r;
-        if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
-        const int next =
-            firstFit(page, py, shape.requiredRun[r], x - padding + shape.solidStart[r]);
-        if (next == INT_MAX) {
-          x = occ.width;  // this row has no room from x on
-          break;
-        }
-        const int nx = next + padding - shape.solidStart[r];
-        if (nx != x) {
-          x = nx;
-          moved = true;
-        }
+    for (int r = 0, agreeing = 0; agreeing < g.height && x + fw <= occ.width;
+         r = r + 1 == g.height ? 0 : r + 1) {
+      const int py = y - padding + r;
+      if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) {
+        ++agreeing;
+        continue;
+      }
+      const int next = firstFit(page, py, shape.requiredRun[r], x - padding + shape.solidStart[r]);
+      if (next == INT_MAX) {
+        x = occ.width;  // this row has no room from x on
+        break;
+      }
+      const int nx = next + padding - shape.solidStart[r];
+      if (nx != x) {
+        x = nx;
+        agreeing = 1;  // this row accepts the new x; the others must be asked again
+      } else {
+        ++agreeing;
       }
     }
     if (x + fw <= occ.width) {
@@ -257,7 +277,9 @@ int probeFloor(Page& page, int probe, const std::vector<Shape>& probeShapes, int
   glm::ivec2 at;
   int& floor = page.probeFloor[probe];
   if (floor >= page.occupied.height) return floor;
-  floor = findPosition(page, probeShapes[static_cast<std::size_t>(probe)], padding, floor, at)
+  const std::atomic<int> unbounded{INT_MAX};
+  floor = findPosition(page, probeShapes[static_cast<std::size_t>(probe)], padding, floor, at,
+                       unbounded)
               ? at.y
               : page.occupied.height;
   return floor;
@@ -491,7 +513,6 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
                             options.maxSize));
   if (options.maxPages < 1) throw Error("max pages must be at least 1");
   const int pageSize = options.pow2 ? largestPow2AtMost(options.maxSize) : options.maxSize;
-
   Atlas atlas;
   atlas.charts.mode = charts.mode;
   atlas.charts.texelsPerUnit = charts.texelsPerUnit;
@@ -560,27 +581,45 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
           if (static_cast<int>(pages.size()) >= options.maxPages) return false;
           pages.push_back(emptyPage(w, h, options.padding));
         }
-        // Prefer the orientation that lands lower, then further left.
-        glm::ivec2 best(0);
-        int bestRotation = -1;
-        for (int r = 0; r < (options.rotate && !symmetric[i] ? 2 : 1); ++r) {
-          glm::ivec2 at;
-          int fromRow =
+        // Both orientations are searched at once; the one that lands lower, then further
+        // left, wins (ties: unturned). Each search stops past the row where the other found a
+        // place, as it could only lose there, so the answer is the same whatever the timing.
+        const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
+        int fromRow[2] = {0, 0};
+        for (int r = 0; r < orientations; ++r) {
+          fromRow[r] =
               hint != resume.end() && static_cast<int>(p) == firstPage ? hint->second.second : 0;
           // A rectangle inside the shape must fit where the shape goes.
           const Shape& shape = shapes[r][i];
           if (shape.probe >= 0)
-            fromRow =
-                std::max(fromRow, probeFloor(pages[p], shape.probe, probeShapes, options.padding) -
-                                      shape.probeRow);
-          // The second orientation only matters where it lands no higher than the first.
-          const int lastRow = bestRotation < 0 ? INT_MAX : best.y;
-          if (findPosition(pages[p], shapes[r][i], options.padding, fromRow, at, lastRow) &&
-              (bestRotation < 0 || at.y < best.y || (at.y == best.y && at.x < best.x))) {
-            best = at;
+            fromRow[r] = std::max(
+                fromRow[r],
+                probeFloor(pages[p], shape.probe, probeShapes, options.padding) - shape.probeRow);
+        }
+        std::atomic<int> bound[2] = {INT_MAX, INT_MAX};
+        glm::ivec2 at[2];
+        bool found[2] = {false, false};
+        auto search = [&](int r) {
+          found[r] =
+              findPosition(pages[p], shapes[r][i], options.padding, fromRow[r], at[r], bound[r]);
+          if (!found[r]) return;
+          std::atomic<int>& other = bound[1 - r];
+          for (int b = other.load(); at[r].y < b && !other.compare_exchange_weak(b, at[r].y);) {
+          }
+        };
+        if (orientations == 2) {
+          tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
+        } else {
+          search(0);
+        }
+        glm::ivec2 best(0);
+        int bestRotation = -1;
+        for (int r = 0; r < orientations; ++r)
+          if (found[r] &&
+              (bestRotation < 0 || at[r].y < best.y || (at[r].y == best.y && at[r].x < best.x))) {
+            best = at[r];
             bestRotation = r;
           }
-        }
         if (bestRotation < 0) {
           if (p + 1 == pages.size() && pages[p].freeCells == static_cast<long long>(w) * h)
             return false;  // does not fit an empty page
@@ -617,14 +656,16 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     for (std::uint32_t i : order)
       if (atlas.placements[i].page == last) {
         mine.push_back(i);
-        cells += shapes[0][i].cells;
+        cells += shapes[0][i].halfGrownCells;
       }
+    const int halfPadding = options.padding / 2;
     std::vector<glm::ivec2> sizes;
     for (int w = 8; w <= pageSize; w *= 2)
       for (int h = 8; h <= pageSize; h *= 2)
         // Pages no more elongated than 2:1; longer strips pack badly and cost a trial each.
-        if (static_cast<long long>(w) * h >= cells && !(w == pageSize && h == pageSize) &&
-            std::max(w, h) <= 2 * std::min(w, h))
+        // Sizes without room for the charts grown by half the padding would only fail.
+        if (static_cast<long long>(w + 2 * halfPadding) * (h + 2 * halfPadding) >= cells &&
+            !(w == pageSize && h == pageSize) && std::max(w, h) <= 2 * std::min(w, h))
           sizes.emplace_back(w, h);
     std::stable_sort(sizes.begin(), sizes.end(), [](const glm::ivec2& a, const glm::ivec2& b) {
       const long long aa = static_cast<long long>(a.x) * a.y,
