@@ -1,5 +1,6 @@
 // The `lightbake` command: a thin shell over the library. Exit codes: 0 success, 1 bad input,
 // 2 bad usage.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -137,6 +138,8 @@ struct BakeArgs {
   lightbake::BakeOptions bake;
   std::vector<std::string> sky;
   bool quiet = false;
+  std::string format = "exr";          // lightmap_<k>.exr, .hdr or both
+  std::string pngEncoding = "linear";  // of the PNGs in the .glb (encode.h)
 };
 
 int runBake(const BakeArgs& a) {
@@ -188,41 +191,64 @@ int runBake(const BakeArgs& a) {
   const std::string stem = fs::path(a.unwrap.input).stem().string();
   std::vector<const std::vector<glm::vec3>*> values;
   for (const lightbake::LightmapPage& page : baked.pages) values.push_back(&page.irradianceOverPi);
-  const float scale = lightbake::lightmapScale(values);
+  lightbake::PngEncoding pngEncoding = lightbake::PngEncoding::Linear;
+  lightbake::parsePngEncoding(a.pngEncoding, pngEncoding);  // CLI11 checked the name
+  lightbake::LightmapFiles files;
+  files.png = lightbake::chooseLightmapEncoding(pngEncoding, values);
+  files.intensity = lightbake::lightmapIntensity(files.png);
+  files.ambientOcclusion = options.aoDistance > 0;
+  for (const char* format : {"exr", "hdr"})
+    if (a.format == format || a.format == "both") files.formats.emplace_back(format);
+  auto encodeFloat = [](const std::string& format, int width, int height,
+                        const std::vector<glm::vec3>& rgb) {
+    return format == "exr" ? lightbake::encodeExrHalf(width, height, rgb)
+                           : lightbake::encodeRadianceHdr(width, height, rgb);
+  };
   lightbake::ExportOptions exportOptions;
   exportOptions.uvs = &u.atlas.uvs;
-  exportOptions.lightmapIntensity = scale * 3.14159265358979f;
-  for (std::size_t p = 0; p < baked.pages.size(); ++p) {
+  exportOptions.lightmapEncoding = files.png;
+  exportOptions.lightmapIntensity = files.intensity;
+  const std::size_t pages = baked.pages.size();
+  for (std::size_t p = 0; p < pages; ++p) {
     const lightbake::LightmapPage& page = baked.pages[p];
-    exportOptions.pagePngs.push_back(
-        lightbake::encodeLightmapPng(page.width, page.height, page.irradianceOverPi, scale));
+    exportOptions.pagePngs.push_back(lightbake::encodeLightmapPng(
+        page.width, page.height, page.irradianceOverPi, files.png, static_cast<int>(p)));
+    for (const std::string& format : files.formats)
+      lightbake::writeFileAtomic(
+          dir / fmt::format("lightmap_{}.{}", p, format),
+          encodeFloat(format, page.width, page.height, page.irradianceOverPi));
+    if (!files.ambientOcclusion) continue;
+    std::vector<glm::vec3> grey(page.ambientOcclusion.size());
+    for (std::size_t i = 0; i < grey.size(); ++i) grey[i] = glm::vec3(page.ambientOcclusion[i]);
+    for (const std::string& format : files.formats)
+      lightbake::writeFileAtomic(dir / fmt::format("ao_{}.{}", p, format),
+                                 encodeFloat(format, page.width, page.height, grey));
     lightbake::writeFileAtomic(
-        dir / fmt::format("lightmap_{}.exr", p),
-        lightbake::encodeExrHalf(page.width, page.height, page.irradianceOverPi));
+        dir / fmt::format("ao_{}.png", p),
+        lightbake::encodeUnitGreyPng(page.width, page.height, page.ambientOcclusion,
+                                     static_cast<int>(p)));
   }
-  removeStalePages(dir, "lightmap", "exr", baked.pages.size());
-  if (options.aoDistance > 0) {
-    for (std::size_t p = 0; p < baked.pages.size(); ++p) {
-      const lightbake::LightmapPage& page = baked.pages[p];
-      std::vector<glm::vec3> grey(page.ambientOcclusion.size());
-      for (std::size_t i = 0; i < grey.size(); ++i) grey[i] = glm::vec3(page.ambientOcclusion[i]);
-      lightbake::writeFileAtomic(dir / fmt::format("ao_{}.exr", p),
-                                 lightbake::encodeExrHalf(page.width, page.height, grey));
-    }
+  // A format not written this time must not leave an earlier run's pages looking current.
+  for (const char* format : {"exr", "hdr"}) {
+    const bool written =
+        std::find(files.formats.begin(), files.formats.end(), format) != files.formats.end();
+    removeStalePages(dir, "lightmap", format, written ? pages : 0);
+    removeStalePages(dir, "ao", format, written && files.ambientOcclusion ? pages : 0);
   }
-  removeStalePages(dir, "ao", "exr", options.aoDistance > 0 ? baked.pages.size() : 0);
+  removeStalePages(dir, "ao", "png", files.ambientOcclusion ? pages : 0);
   const fs::path scenePath = dir / (stem + ".glb");
   lightbake::writeGltf(u.scene, scenePath, exportOptions);
   times.emplace_back("write", clock.lap());
-  lightbake::writeFileAtomic(dir / "report.json",
-                             lightbake::bakeReportJson(u.scene, u.atlas, u.stats, baked, times));
+  lightbake::writeFileAtomic(
+      dir / "report.json",
+      lightbake::bakeReportJson(u.scene, u.atlas, u.stats, baked, times, &files));
   std::fprintf(stderr,
                "baked %llu texels on %zu pages (%llu shadow + %llu path rays) in %.2f s; wrote %s, "
-               "lightmap_*.exr, report.json\n",
+               "lightmap_*.%s, report.json\n",
                static_cast<unsigned long long>(baked.stats.texels), baked.pages.size(),
                static_cast<unsigned long long>(baked.stats.shadowRays),
                static_cast<unsigned long long>(baked.stats.pathRays), baked.stats.seconds,
-               scenePath.string().c_str());
+               scenePath.string().c_str(), a.format == "both" ? "{exr,hdr}" : a.format.c_str());
   return 0;
 }
 
@@ -273,7 +299,8 @@ int main(int argc, char** argv) {
       ->expected(1, 3);
   bakeCommand
       ->add_option("--ao", bakeArgs.bake.aoDistance,
-                   "also bake ambient occlusion within this distance (metres) to ao_<k>.exr")
+                   "also bake ambient occlusion within this distance (metres) to ao_<k>.exr "
+                   "(or .hdr, as --format) and ao_<k>.png")
       ->check(CLI::PositiveNumber);
   bakeCommand
       ->add_option("--light-radius", bakeArgs.bake.lightRadiusOverride,
@@ -289,6 +316,18 @@ int main(int argc, char** argv) {
       ->add_option("--time-budget", bakeArgs.bake.timeBudgetSeconds,
                    "stop after the pass that spends this many seconds")
       ->check(CLI::PositiveNumber);
+  bakeCommand
+      ->add_option("--format", bakeArgs.format,
+                   "light-map files beside the scene: exr (half float), hdr (Radiance RGBE) or "
+                   "both; E/pi, linear")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"exr", "hdr", "both"}));
+  bakeCommand
+      ->add_option("--png-encoding", bakeArgs.pngEncoding,
+                   "light maps in the .glb: linear (texel x intensity = E), srgb (sRGB curve) "
+                   "or rgbm (RGB x A x 16, linear); see README")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"linear", "srgb", "rgbm"}));
   bakeCommand->add_flag("--quiet", bakeArgs.quiet, "no progress on stderr");
   bakeCommand->add_option("--seed", bakeArgs.bake.seed, "random seed")->capture_default_str();
   bakeCommand->add_option("--threads", bakeArgs.bake.threads, "0: all cores")

@@ -59,6 +59,30 @@ expect 0 "bake the example" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tm
 for f in cornell_box.glb lightmap_0.exr report.json; do
   [ -s "$tmp/baked/$f" ] || { echo "FAIL: bake did not write $f"; failures=$((failures + 1)); }
 done
+# Light-map formats: hdr replaces the exr of the run before; stb (through --sky) reads it back.
+expect 0 "bake --format hdr --png-encoding rgbm --ao" "$bin" bake "$src/examples/cornell_box.gltf" \
+  -o "$tmp/baked" --texels-per-unit 16 --samples 2 --format hdr --png-encoding rgbm --ao 0.5
+for f in lightmap_0.hdr ao_0.hdr ao_0.png; do
+  [ -s "$tmp/baked/$f" ] || { echo "FAIL: --format hdr --ao did not write $f"; failures=$((failures + 1)); }
+done
+[ -e "$tmp/baked/lightmap_0.exr" ] && { echo "FAIL: --format hdr left the stale lightmap_0.exr"; failures=$((failures + 1)); }
+head -c 10 "$tmp/baked/lightmap_0.hdr" | grep -q '^#?RADIANCE' || { echo "FAIL: lightmap_0.hdr is not Radiance"; failures=$((failures + 1)); }
+grep -q '"encoding": "rgbm"' "$tmp/baked/report.json" || { echo "FAIL: report.json lacks the PNG encoding"; failures=$((failures + 1)); }
+expect 0 "lightmap_0.hdr reads back as a sky" "$bin" bake "$src/examples/cornell_box.gltf" \
+  -o "$tmp/b4" --texels-per-unit 4 --samples 1 --bounces 0 --sky "$tmp/baked/lightmap_0.hdr"
+expect 0 "bake --format both --png-encoding srgb" "$bin" bake "$src/examples/cornell_box.gltf" \
+  -o "$tmp/baked" --texels-per-unit 16 --samples 2 --format both --png-encoding srgb
+for f in lightmap_0.exr lightmap_0.hdr; do
+  [ -s "$tmp/baked/$f" ] || { echo "FAIL: --format both did not write $f"; failures=$((failures + 1)); }
+done
+for f in ao_0.hdr ao_0.png; do
+  [ -e "$tmp/baked/$f" ] && { echo "FAIL: a bake without --ao left the stale $f"; failures=$((failures + 1)); }
+done
+expect 2 "bake --png-encoding bogus" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b5" --png-encoding bogus
+grep -q -- "--png-encoding" "$tmp/stderr" || { echo "FAIL: the --png-encoding error does not name the option"; failures=$((failures + 1)); }
+expect 2 "bake --format bogus" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b5" --format tiff
+grep -q -- "--format" "$tmp/stderr" || { echo "FAIL: the --format error does not name the option"; failures=$((failures + 1)); }
+[ -e "$tmp/b5" ] && { echo "FAIL: a bad flag created the output folder"; failures=$((failures + 1)); }
 expect 2 "bake with zero samples" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b2" --samples 0
 expect 1 "bake junk" "$bin" bake "$tmp/junk.gltf" -o "$tmp/b3"
 [ -e "$tmp/b3/junk.glb" ] && { echo "FAIL: bake of bad input left a scene"; failures=$((failures + 1)); }

@@ -672,6 +672,38 @@ TEST_F(Export, PagesWithNonObjectPrimitiveExtras) {
   }
 }
 
+// Each lit material says how its light map decodes (MOZ_lightmap has no field for it), next to
+// the material's own extras; a material whose extras are not an object is left as it was.
+TEST_F(Export, LitMaterialsRecordTheLightmapEncoding) {
+  GltfBuilder b;
+  const int own = b.addMaterial({{"name", "own"}, {"extras", {{"author", "x"}}}});
+  const int foreign = b.addMaterial({{"name", "foreign"}, {"extras", "someone else's"}});
+  const int a = b.addMesh({makeQuad(1.0f, own)}, "a");
+  const int c = b.addMesh({makeQuad(1.0f, foreign)}, "c");
+  b.addNode({{"mesh", a}});
+  b.addNode({{"mesh", c}, {"translation", {3.0, 0.0, 0.0}}});
+  const Scene original = writeAndLoad(b, "in.glb");
+  const LightmapUVs uvs = smoothUVs(original);
+  ExportOptions options = withUVs(uvs);
+  options.pagePngs = {kPage0};
+  options.lightmapEncoding.encoding = PngEncoding::Rgbm;
+  options.lightmapEncoding.scale = 0.25f;
+  options.lightmapIntensity = lightmapIntensity(options.lightmapEncoding);
+  writeGltf(original, dir_ / "out.glb", options);
+
+  const json& doc = readDocument(dir_ / "out.glb").doc;
+  const json& ownOut = doc["materials"][own];
+  EXPECT_EQ(ownOut["extras"]["author"], "x");
+  const json& ours = ownOut["extras"]["lightbake"];
+  EXPECT_EQ(ours["lightmapEncoding"], "rgbm");
+  EXPECT_FLOAT_EQ(ours["lightmapScale"].get<float>(), 0.25f);
+  EXPECT_FLOAT_EQ(ours["lightmapRgbmRange"].get<float>(), kRgbmRange);
+  EXPECT_NEAR(ownOut["extensions"]["MOZ_lightmap"]["intensity"].get<float>(), 0.25 * 3.14159265,
+              1e-5);
+  EXPECT_EQ(doc["materials"][foreign]["extras"], "someone else's");
+  EXPECT_TRUE(doc["materials"][foreign]["extensions"].contains("MOZ_lightmap"));
+}
+
 // ---------------------------------------------------------------------------------------------
 // 5. A mesh placed twice gets a copy, so that each placement has its own UVs.
 

@@ -17,6 +17,10 @@ for mode in axis charts; do
 done
 "$lightbake" bake "$src/examples/cornell_box.gltf" -o "$out/bake" --texels-per-unit 32 --samples 4 \
   2>/dev/null
+for encoding in srgb rgbm; do
+  "$lightbake" bake "$src/examples/cornell_box.gltf" -o "$out/bake_$encoding" --texels-per-unit 16 \
+    --samples 2 --png-encoding "$encoding" 2>/dev/null
+done
 if [ -n "$samples" ]; then "$samples" "$out"; fi
 files=$(find "$out" -name '*.glb' -o -name '*.gltf' | sort)
 exec "$src/tests/run_validator.sh" "$build" $files

@@ -1,22 +1,90 @@
-// Light-map encodings, used only at export: the bake keeps linear float.
+// Light-map encodings, used only at export: the bake keeps linear float E/pi (irradiance over
+// pi), and each file format stores it as stated here so that a reader can get it back.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 namespace lightbake {
 
-// Linear half-float RGBA OpenEXR bytes (alpha 1), rows top to bottom.
+// Linear half-float RGBA OpenEXR bytes (alpha 1), rows top to bottom: E/pi as it is.
 std::vector<std::uint8_t> encodeExrHalf(int width, int height, const std::vector<glm::vec3>& rgb);
 
-// An 8-bit PNG for viewers that read MOZ_lightmap: texel = value / scale (linear, clamped), and
-// the extension's intensity = scale x pi, so that texel x intensity is the irradiance E that a
-// three.js-style reader multiplies by albedo / pi. `scale` is the largest value over all pages,
-// so one intensity serves every page.
+// Radiance .hdr (RGBE, run-length encoded) bytes, rows top to bottom: E/pi as it is, to RGBE
+// precision (8-bit mantissa per channel over a shared exponent: about 1% of the largest channel).
+std::vector<std::uint8_t> encodeRadianceHdr(int width, int height,
+                                            const std::vector<glm::vec3>& rgb);
+
+// ---------------------------------------------------------------------------------------------
+// 8-bit PNG light maps for viewers that read MOZ_lightmap.
+//
+// Every encoding decodes a texel to t (below) and E/pi = t x scale, so MOZ_lightmap's
+// intensity = scale x pi makes t x intensity the irradiance E that a three.js-style reader
+// multiplies by albedo / pi:
+//   linear: t = c / 255                                  (RGB PNG, scale = largest value)
+//   srgb:   t = sRGB-decode(c / 255)                     (RGB PNG, scale = largest value), the
+//           IEC 61966-2-1 curve, for engines that sample the texture as sRGB
+//   rgbm:   t = (c_rgb / 255) x (a / 255) x rgbmRange    (RGBA PNG, linear space, range 16 as
+//           three.js's RGBM16; scale = largest value / rgbmRange, so the brightest texel has
+//           M = 255). Precision: each channel within 1/255 of the texel's largest channel when
+//           that is at least rgbmRange / 255 (in t); below it, within rgbmRange / 255^2 / 2.
+// linear and srgb are dithered before quantization (see quantizeLightmap); rgbm is not: its
+// steps shrink with the value, so dark gradients do not band.
+enum class PngEncoding { Linear, Srgb, Rgbm };
+
+constexpr float kRgbmRange = 16.0f;
+
+struct LightmapEncoding {
+  PngEncoding encoding = PngEncoding::Linear;
+  float scale = 1.0f;            // E/pi = t x scale
+  float rgbmRange = kRgbmRange;  // rgbm only
+};
+
+// "linear", "srgb", "rgbm": the names used on the command line, in report.json and in
+// extras.lightbake.lightmapEncoding.
+const char* pngEncodingName(PngEncoding encoding);
+// False when `name` is none of them.
+bool parsePngEncoding(const std::string& name, PngEncoding& out);
+
+// The largest finite channel over all pages (1 when there is none above zero), so one scale
+// and one intensity serve every page.
 float lightmapScale(const std::vector<const std::vector<glm::vec3>*>& pages);
+// The encoding of `encoding` for these pages: its scale so that the largest value fits.
+LightmapEncoding chooseLightmapEncoding(PngEncoding encoding,
+                                        const std::vector<const std::vector<glm::vec3>*>& pages);
+// MOZ_lightmap's intensity: scale x pi.
+float lightmapIntensity(const LightmapEncoding& encoding);
+
+// 3 for linear and srgb (RGB), 4 for rgbm (RGBA).
+int lightmapChannels(const LightmapEncoding& encoding);
+
+// The 8-bit texels of one page, rows top to bottom, lightmapChannels() bytes each. Dither
+// (linear, srgb): each channel c = floor(x x 255 + u) for the encoded x in [0, 1], where u in
+// [0, 1) is an ordered threshold from the R2 low-discrepancy sequence over (x, y), offset per
+// `page`: the mean over any small window equals the true value (no banding), zero stays 0 and
+// 1 stays 255 without clamping, and the bytes depend only on the input.
+std::vector<std::uint8_t> quantizeLightmap(int width, int height, const std::vector<glm::vec3>& rgb,
+                                           const LightmapEncoding& encoding, int page);
+// quantizeLightmap as PNG bytes.
+std::vector<std::uint8_t> encodeLightmapPng(int width, int height,
+                                            const std::vector<glm::vec3>& rgb,
+                                            const LightmapEncoding& encoding, int page);
+// Linear, page 0.
 std::vector<std::uint8_t> encodeLightmapPng(int width, int height,
                                             const std::vector<glm::vec3>& rgb, float scale);
+
+// One texel back to E/pi = t x scale (so E = t x intensity), for a renderer reading the PNG.
+// For linear and srgb alpha is ignored.
+glm::vec3 decodeLightmapTexel(const LightmapEncoding& encoding,
+                              const std::array<std::uint8_t, 4>& rgba);
+
+// A single-channel 8-bit PNG of values in [0, 1] (ambient occlusion), linear and dithered as
+// quantizeLightmap's linear encoding with scale 1.
+std::vector<std::uint8_t> encodeUnitGreyPng(int width, int height, const std::vector<float>& values,
+                                            int page);
 
 }  // namespace lightbake

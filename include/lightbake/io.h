@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include <lightbake/encode.h>
 #include <lightbake/scene.h>
 
 namespace lightbake {
@@ -30,7 +31,11 @@ struct ExportOptions {
   // Encoded light-map images (PNG bytes), one per page. When given, each material gets a
   // MOZ_lightmap extension pointing at its page's image.
   std::vector<std::vector<std::uint8_t>> pagePngs;
-  float lightmapIntensity = 1.0f;  // MOZ_lightmap "intensity"
+  float lightmapIntensity = 1.0f;  // MOZ_lightmap "intensity"; lightmapIntensity(encoding)
+  // How the PNGs store E/pi (encode.h). Each lit material records it in
+  // extras.lightbake: {"lightmapEncoding": "linear" | "srgb" | "rgbm", "lightmapScale": scale,
+  // and for rgbm "lightmapRgbmRange": range}, so that a reader can decode the texels.
+  LightmapEncoding lightmapEncoding;
 };
 
 // Writes `scene`'s source document to `path` (.glb or .gltf + .bin, by extension), keeping

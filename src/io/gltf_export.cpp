@@ -146,6 +146,24 @@ void setLightmapPage(json& primitive, int page) {
   ours["lightmapPage"] = page;
 }
 
+// Tells a reader of the light map how its texels decode (encode.h); MOZ_lightmap itself has no
+// field for it.
+void setLightmapEncoding(json& material, const LightmapEncoding& encoding) {
+  json& extras = material["extras"];
+  if (extras.is_null()) extras = json::object();
+  if (!extras.is_object()) return;  // someone else's extras; leave them be
+  json& ours = extras["lightbake"];
+  if (ours.is_null()) ours = json::object();
+  if (!ours.is_object()) return;
+  ours["lightmapEncoding"] = pngEncodingName(encoding.encoding);
+  ours["lightmapScale"] = encoding.scale;
+  if (encoding.encoding == PngEncoding::Rgbm) {
+    ours["lightmapRgbmRange"] = encoding.rgbmRange;
+  } else {
+    ours.erase("lightmapRgbmRange");  // from an earlier bake of the source
+  }
+}
+
 // Percent-encodes a file name for use as a relative URI.
 std::string uriEscape(const std::string& name) {
   std::string out;
@@ -454,6 +472,8 @@ class Exporter {
             {"index", textureOfPage[static_cast<std::size_t>(page)]},
             {"texCoord", 1},
             {"intensity", options_.lightmapIntensity}};
+        setLightmapEncoding(doc_["materials"][static_cast<std::size_t>(material)],
+                            options_.lightmapEncoding);
         it = materialFor.emplace(std::make_pair(source, page), material).first;
       }
       prim["material"] = it->second;

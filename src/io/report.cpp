@@ -45,13 +45,40 @@ std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const Atlas
 }
 
 std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
-                           const BakeResult& baked, const PhaseTimes& times) {
+                           const BakeResult& baked, const PhaseTimes& times,
+                           const LightmapFiles* files) {
   nlohmann::json j = unwrapReport(scene, atlas, stats, times);
   const double rays = static_cast<double>(baked.stats.shadowRays + baked.stats.pathRays);
   j["bake"] = {{"texels", baked.stats.texels},
                {"rays", {{"shadow", baked.stats.shadowRays}, {"path", baked.stats.pathRays}}},
                {"raysPerSecond", baked.stats.seconds > 0 ? rays / baked.stats.seconds : 0.0},
                {"seconds", baked.stats.seconds}};
+  if (files) {
+    const LightmapEncoding& e = files->png;
+    nlohmann::json png = {{"encoding", pngEncodingName(e.encoding)},
+                          {"scale", e.scale},
+                          {"intensity", files->intensity},
+                          {"dithered", e.encoding != PngEncoding::Rgbm}};
+    switch (e.encoding) {
+      case PngEncoding::Linear:
+        png["decode"] = "E/pi = (c / 255) * scale";
+        break;
+      case PngEncoding::Srgb:
+        png["decode"] = "E/pi = srgbToLinear(c / 255) * scale";
+        break;
+      case PngEncoding::Rgbm:
+        png["rgbmRange"] = e.rgbmRange;
+        png["decode"] = "E/pi = (c / 255) * (a / 255) * rgbmRange * scale";
+        break;
+    }
+    j["lightmaps"] = {
+        {"values", "E/pi (irradiance over pi), linear"}, {"formats", files->formats}, {"png", png}};
+    if (files->ambientOcclusion) {
+      std::vector<std::string> ao = files->formats;
+      ao.push_back("png");
+      j["ambientOcclusion"] = {{"values", "unoccluded fraction, linear 0..1"}, {"formats", ao}};
+    }
+  }
   return j.dump(2) + "\n";
 }
 
