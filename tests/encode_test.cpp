@@ -124,6 +124,21 @@ TEST(Encode, DitherKeepsZeroAndTopAndIsDeterministic) {
   }
 }
 
+// The dither pattern is part of the format: these bytes (worked out from the formula in
+// encode.h, in double precision) change only when it does.
+TEST(Encode, DitheredBytesMatchTheFormula) {
+  const int w = 6, h = 2;
+  std::vector<glm::vec3> rgb(static_cast<std::size_t>(w) * h);
+  for (std::size_t i = 0; i < rgb.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      rgb[i][c] = static_cast<float>(
+          static_cast<double>(i * 3 + static_cast<std::size_t>(c)) * 0.0137 + 0.001);
+  const std::vector<std::uint8_t> expected = {
+      0,  3,  7,  11, 15, 18, 21, 25, 28, 32, 35, 39,  42,  45,  49,  53,  57,  60,
+      63, 67, 70, 74, 77, 81, 84, 87, 91, 95, 99, 102, 105, 109, 112, 116, 119, 122};
+  EXPECT_EQ(quantizeLightmap(w, h, rgb, encodingOf(PngEncoding::Linear, 1.0f), 1), expected);
+}
+
 TEST(Encode, LinearAndSrgbRoundTripWithinOneStep) {
   const float scale = 3.5f;
   const std::vector<glm::vec3> values = spreadValues(scale, 2000);

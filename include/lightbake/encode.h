@@ -78,7 +78,9 @@ std::vector<std::uint8_t> encodeLightmapPng(int width, int height,
                                             const std::vector<glm::vec3>& rgb, float scale);
 
 // One texel back to E/pi = t x scale (so E = t x intensity), for a renderer reading the PNG.
-// For linear and srgb alpha is ignored.
+// For linear and srgb alpha is ignored. The encoding of a material's light map is in its
+// extras.lightbake (io.h, ExportOptions); without them (another tool, an older lightbake) take
+// linear with scale = MOZ_lightmap intensity / pi.
 glm::vec3 decodeLightmapTexel(const LightmapEncoding& encoding,
                               const std::array<std::uint8_t, 4>& rgba);
 
