@@ -13,6 +13,7 @@
 #include <stb_image.h>
 
 #include <lightbake/encode.h>
+#include <lightbake/error.h>
 
 namespace lightbake::test {
 namespace {
@@ -249,6 +250,13 @@ TEST(Encode, RadianceHdrRoundTripsWithinRgbePrecision) {
   EXPECT_EQ(back[16], 0.0f) << "NaN becomes 0";
   EXPECT_NEAR(back[17], 2.0f, 0.02f);
   stbi_image_free(back);
+}
+
+TEST(Encode, ValueCountMustMatchTheSize) {
+  const std::vector<glm::vec3> three(3);
+  EXPECT_THROW(quantizeLightmap(2, 2, three, LightmapEncoding{}, 0), Error);
+  EXPECT_THROW(encodeRadianceHdr(2, 2, three), Error);
+  EXPECT_THROW(encodeUnitGreyPng(2, 2, std::vector<float>(5), 0), Error);
 }
 
 TEST(Encode, EncodingNamesParse) {

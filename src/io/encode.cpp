@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include <ImfArray.h>
 #include <ImfIO.h>
 #include <ImfRgbaFile.h>
@@ -57,6 +59,13 @@ std::uint8_t roundedByte(double x) {
   return static_cast<std::uint8_t>(std::lround(unitInterval(x) * 255.0));
 }
 
+// A page whose pixel count disagrees with its size is a caller's bug; better an Error than a
+// read past the end.
+void checkSize(const char* who, int width, int height, std::size_t count) {
+  if (width <= 0 || height <= 0 || count != static_cast<std::size_t>(width) * height)
+    throw Error(fmt::format("{}: {} values for a {} x {} image", who, count, width, height));
+}
+
 void appendBytes(void* context, void* data, int size) {
   auto* out = static_cast<std::vector<std::uint8_t>*>(context);
   const auto* p = static_cast<const std::uint8_t*>(data);
@@ -81,6 +90,7 @@ std::vector<std::uint8_t> encodeExrHalf(int width, int height, const std::vector
 
 std::vector<std::uint8_t> encodeRadianceHdr(int width, int height,
                                             const std::vector<glm::vec3>& rgb) {
+  checkSize("encodeRadianceHdr", width, height, rgb.size());
   std::vector<float> floats(static_cast<std::size_t>(width) * height * 3);
   for (std::size_t i = 0; i < floats.size(); ++i) {
     const float v = rgb[i / 3][static_cast<int>(i % 3)];
@@ -141,6 +151,7 @@ int lightmapChannels(const LightmapEncoding& encoding) {
 
 std::vector<std::uint8_t> quantizeLightmap(int width, int height, const std::vector<glm::vec3>& rgb,
                                            const LightmapEncoding& encoding, int page) {
+  checkSize("quantizeLightmap", width, height, rgb.size());
   const int channels = lightmapChannels(encoding);
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(width) * height * channels);
   const double scale = encoding.scale;
@@ -201,6 +212,7 @@ glm::vec3 decodeLightmapTexel(const LightmapEncoding& encoding,
 
 std::vector<std::uint8_t> encodeUnitGreyPng(int width, int height, const std::vector<float>& values,
                                             int page) {
+  checkSize("encodeUnitGreyPng", width, height, values.size());
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(width) * height);
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
