@@ -26,3 +26,10 @@ add_executable(bake_rays_bench bake_rays_bench.cpp)
 target_compile_features(bake_rays_bench PRIVATE cxx_std_17)
 target_compile_options(bake_rays_bench PRIVATE -Wall -Wextra)
 target_link_libraries(bake_rays_bench PRIVATE lightbake::lightbake glm::glm embree TBB::tbb)
+
+# Indirect-light RMSE of a low-sample bake, raw and denoised, against a high-sample one.
+add_executable(denoise_bench denoise_bench.cpp)
+target_compile_features(denoise_bench PRIVATE cxx_std_17)
+target_compile_options(denoise_bench PRIVATE -Wall -Wextra)
+target_include_directories(denoise_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
+target_link_libraries(denoise_bench PRIVATE lightbake::lightbake glm::glm)

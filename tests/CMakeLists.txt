@@ -2,7 +2,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 set(LIGHTBAKE_TEST_SOURCES test_scenes.cpp bad_input_test.cpp)
-foreach(optional io_test.cpp export_test.cpp unwrap_test.cpp pack_test.cpp bake_test.cpp)
+foreach(optional io_test.cpp export_test.cpp unwrap_test.cpp pack_test.cpp bake_test.cpp
+    denoise_test.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${optional})
     list(APPEND LIGHTBAKE_TEST_SOURCES ${optional})
   endif()
@@ -14,7 +15,9 @@ add_executable(lightbake_tests ${LIGHTBAKE_TEST_SOURCES})
 target_compile_options(lightbake_tests PRIVATE -Wall -Wextra)
 target_link_libraries(lightbake_tests
   PRIVATE lightbake::lightbake GTest::gtest_main nlohmann_json::nlohmann_json glm::glm
-          OpenEXR::OpenEXR)
+          OpenEXR::OpenEXR TBB::tbb)
+# Tests of a stage's internal steps (src/*/..._internal.h) include them from src.
+target_include_directories(lightbake_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 gtest_discover_tests(lightbake_tests DISCOVERY_TIMEOUT 60)
 
 # The command line's exit codes and messages.

@@ -1,8 +1,375 @@
-#include "post_internal.h"
+// Denoising indirect light: an edge-avoiding a-trous filter over each page's texel grid, guided
+// by world position, normal and chart.
+//
+// Why this shape: indirect light in a light map is smooth over surfaces but Monte Carlo noisy,
+// and its real edges sit where geometry changes (creases, chart borders, contact). Seams split
+// charts, so within one chart the page grid is the surface's own parameterisation and a grid
+// filter is a surface filter. Direct light is left alone, so shadows stay as sharp as baked.
+//
+// Each texel's result depends only on the previous iteration's buffers, read in a fixed order,
+// so the bytes are the same for any thread count.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "denoise_filter.h"
 
 namespace lightbake::post {
 
-// Not written yet: leaves the indirect light as baked.
-void denoiseIndirect(std::vector<PageView>&, const Atlas&) {}
+namespace {
+
+// The B3-spline taps of a-trous wavelets: the 5 x 5 kernel is their outer product.
+constexpr std::array<float, 5> kSpline = {1.0f / 16, 1.0f / 4, 3.0f / 8, 1.0f / 4, 1.0f / 16};
+
+float luminance(const glm::vec3& c) {
+  return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b;
+}
+
+// What the filter reads about one page, and never changes.
+struct PageGuide {
+  int width = 0, height = 0;
+  const std::int32_t* chart = nullptr;
+  const std::uint8_t* valid = nullptr;
+  const glm::vec3* position = nullptr;
+  const glm::vec3* normal = nullptr;
+  const glm::vec3* geometricNormal = nullptr;
+  // World size of one texel of the texel's chart (0 where the chart has no two valid texels side
+  // by side): distances are judged relative to it, so the filter works the same at any density.
+  std::vector<float> texelSize;
+  // Below this the luminance edge-stopping treats two values as equal: keeps the weights finite
+  // where no noise is left (an unlit region is exactly 0 everywhere).
+  float luminanceFloor = 0.0f;
+
+  std::size_t index(int x, int y) const {
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+           static_cast<std::size_t>(x);
+  }
+  bool usable(int x, int y) const {
+    return x >= 0 && y >= 0 && x < width && y < height && valid[index(x, y)] != 0 &&
+           chart[index(x, y)] >= 0;
+  }
+};
+
+// The median distance between valid texels of a chart that sit side by side on the page. The
+// median ignores texels at chart borders, whose points are clamped onto their triangle.
+void measureTexelSizes(PageGuide& guide) {
+  std::vector<std::vector<float>> distancesOfChart;
+  auto record = [&](std::size_t a, std::size_t b) {
+    if (guide.chart[a] != guide.chart[b]) return;
+    const auto c = static_cast<std::size_t>(guide.chart[a]);
+    if (c >= distancesOfChart.size()) distancesOfChart.resize(c + 1);
+    distancesOfChart[c].push_back(glm::length(guide.position[a] - guide.position[b]));
+  };
+  for (int y = 0; y < guide.height; ++y)
+    for (int x = 0; x < guide.width; ++x) {
+      if (!guide.usable(x, y)) continue;
+      if (guide.usable(x + 1, y)) record(guide.index(x, y), guide.index(x + 1, y));
+      if (guide.usable(x, y + 1)) record(guide.index(x, y), guide.index(x, y + 1));
+    }
+  std::vector<float> sizeOfChart(distancesOfChart.size(), 0.0f);
+  for (std::size_t c = 0; c < distancesOfChart.size(); ++c) {
+    std::vector<float>& d = distancesOfChart[c];
+    if (d.empty()) continue;
+    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+    sizeOfChart[c] = d[d.size() / 2];
+  }
+  guide.texelSize.assign(static_cast<std::size_t>(guide.width) * guide.height, 0.0f);
+  for (std::size_t i = 0; i < guide.texelSize.size(); ++i)
+    if (guide.valid[i] && guide.chart[i] >= 0 &&
+        static_cast<std::size_t>(guide.chart[i]) < sizeOfChart.size())
+      guide.texelSize[i] = sizeOfChart[static_cast<std::size_t>(guide.chart[i])];
+}
+
+// Whether texel q may ever feed texel p: both valid, one chart, no crease between them.
+bool sameSurface(const PageGuide& guide, std::size_t p, std::size_t q, float creaseCosine) {
+  return guide.chart[p] == guide.chart[q] &&
+         glm::dot(guide.normal[p], guide.normal[q]) >= creaseCosine &&
+         glm::dot(guide.geometricNormal[p], guide.geometricNormal[q]) >= creaseCosine;
+}
+
+template <typename RowFunction>
+void forEachRow(int height, RowFunction row) {
+  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y != rows.end(); ++y) row(y);
+  });
+}
+
+// The variance of the noise in each texel's indirect luminance, estimated from the page alone
+// (the bake keeps no per-texel variance). The residual against the mean of the 4 neighbours
+// cancels smooth (linear) variation and keeps the noise: for independent noise of variance s^2
+// and k neighbours, E[r^2] = s^2 (1 + 1/k). Those estimates are averaged over a 5 x 5 window.
+std::vector<float> estimateNoiseVariance(const PageGuide& guide,
+                                         const std::vector<float>& luminanceOf,
+                                         float creaseCosine) {
+  const std::size_t n = luminanceOf.size();
+  std::vector<float> single(n, -1.0f);  // -1: no neighbour to compare with
+  forEachRow(guide.height, [&](int y) {
+    for (int x = 0; x < guide.width; ++x) {
+      const std::size_t p = guide.index(x, y);
+      if (!guide.valid[p]) continue;
+      constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
+      float sum = 0.0f;
+      int k = 0;
+      for (int d = 0; d < 4; ++d) {
+        if (!guide.usable(x + kDx[d], y + kDy[d])) continue;
+        const std::size_t q = guide.index(x + kDx[d], y + kDy[d]);
+        if (!sameSurface(guide, p, q, creaseCosine)) continue;
+        sum += luminanceOf[q];
+        ++k;
+      }
+      if (k == 0) continue;
+      const float r = luminanceOf[p] - sum / static_cast<float>(k);
+      single[p] = r * r * static_cast<float>(k) / static_cast<float>(k + 1);
+    }
+  });
+  std::vector<float> variance(n, 0.0f);
+  forEachRow(guide.height, [&](int y) {
+    for (int x = 0; x < guide.width; ++x) {
+      const std::size_t p = guide.index(x, y);
+      if (!guide.valid[p]) continue;
+      float sum = 0.0f;
+      int count = 0;
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          if (!guide.usable(x + dx, y + dy)) continue;
+          const std::size_t q = guide.index(x + dx, y + dy);
+          if (single[q] < 0.0f || !sameSurface(guide, p, q, creaseCosine)) continue;
+          sum += single[q];
+          ++count;
+        }
+      variance[p] = count > 0 ? sum / static_cast<float>(count) : 0.0f;
+    }
+  });
+  return variance;
+}
+
+// The weight of tap q for texel p apart from the spline and luminance: normal similarity and
+// how well q's point lies on p's surface (0 when q must not feed p at all).
+float geometryWeight(const PageGuide& guide, std::size_t p, std::size_t q, float gridDistance,
+                     int step, const DenoiseSettings& settings) {
+  if (!sameSurface(guide, p, q, settings.creaseCosine)) return 0.0f;
+  const float h = guide.texelSize[p];
+  const glm::vec3 d = guide.position[q] - guide.position[p];
+  // Neighbours on the grid are neighbours on the surface within a chart; a point much further
+  // away than its place on the grid says is somewhere else (a fold, a sliver's clamped sample).
+  const float distance = glm::length(d);
+  if (distance > 2.0f * gridDistance * h + 2.0f * h) return 0.0f;
+  const float offPlane = std::max(std::abs(glm::dot(guide.geometricNormal[p], d)),
+                                  std::abs(glm::dot(guide.geometricNormal[q], d)));
+  const float planeScale = settings.planeSigma * h * static_cast<float>(step);
+  const float plane = std::exp(-0.5f * offPlane * offPlane / (planeScale * planeScale));
+  const float cosine = glm::dot(guide.normal[p], guide.normal[q]);
+  return plane * std::pow(std::min(cosine, 1.0f), settings.normalPower);
+}
+
+// One tap of the kernel: the texel, its weight and its offset in taps.
+struct Tap {
+  std::size_t index;
+  float weight, dx, dy;
+};
+
+// The value at the kernel's centre from its taps: their weighted mean, or with `linearFit` a
+// weighted least-squares plane through them evaluated at the centre. A mean is biased wherever
+// the taps lie mostly on one side and the light has a slope: along chart borders and creases,
+// exactly where indirect light changes fastest (beside a wall), and where edge-stopping dropped
+// one side. The plane is exact for linear light there, and is the mean where the taps are
+// balanced. Written as weights alpha_q (summing to 1) so that the variance follows as
+// sum alpha_q^2 var_q. The result is kept within the taps' range so that extrapolating from a
+// noisy slope never makes light (or negative light) that no tap has.
+void fitAtCentre(const Tap* taps, int count, bool linearFit, const std::vector<glm::vec3>& colour,
+                 const std::vector<float>& variance, glm::vec3& colourOut, float& varianceOut) {
+  float weightSum = 0.0f, meanX = 0.0f, meanY = 0.0f;
+  for (int k = 0; k < count; ++k) {
+    weightSum += taps[k].weight;
+    meanX += taps[k].weight * taps[k].dx;
+    meanY += taps[k].weight * taps[k].dy;
+  }
+  meanX /= weightSum;
+  meanY /= weightSum;
+  // The centre seen from the taps' weighted centroid, through the inverse of their (ridged)
+  // weighted covariance: alpha_q = w_q / W (1 + (d_q - mean) . g). The ridge keeps a row of taps
+  // (a chart one texel wide) from giving a singular covariance; the full kernel's covariance is
+  // 1 on each axis.
+  float gx = 0.0f, gy = 0.0f;
+  if (linearFit) {
+    constexpr float kRidge = 0.05f;
+    float sxx = kRidge, sxy = 0.0f, syy = kRidge;
+    for (int k = 0; k < count; ++k) {
+      const float ex = taps[k].dx - meanX, ey = taps[k].dy - meanY, w = taps[k].weight / weightSum;
+      sxx += w * ex * ex;
+      sxy += w * ex * ey;
+      syy += w * ey * ey;
+    }
+    const float det = sxx * syy - sxy * sxy;
+    gx = -(syy * meanX - sxy * meanY) / det;
+    gy = -(sxx * meanY - sxy * meanX) / det;
+  }
+  glm::vec3 sum(0.0f), lowest(std::numeric_limits<float>::max()),
+      highest(-std::numeric_limits<float>::max());
+  float varianceSum = 0.0f;
+  for (int k = 0; k < count; ++k) {
+    const Tap& t = taps[k];
+    const float alpha = t.weight / weightSum * (1.0f + (t.dx - meanX) * gx + (t.dy - meanY) * gy);
+    const glm::vec3& c = colour[t.index];
+    sum += alpha * c;
+    varianceSum += alpha * alpha * variance[t.index];
+    lowest = glm::min(lowest, c);
+    highest = glm::max(highest, c);
+  }
+  colourOut = glm::clamp(sum, lowest, highest);
+  varianceOut = varianceSum;
+}
+
+// One a-trous iteration at tap spacing `step`: colour and variance in, colour and variance out.
+void filterOnce(const PageGuide& guide, int step, const DenoiseSettings& settings,
+                const std::vector<glm::vec3>& colourIn, const std::vector<float>& varianceIn,
+                std::vector<glm::vec3>& colourOut, std::vector<float>& varianceOut) {
+  forEachRow(guide.height, [&](int y) {
+    for (int x = 0; x < guide.width; ++x) {
+      const std::size_t p = guide.index(x, y);
+      colourOut[p] = colourIn[p];
+      varianceOut[p] = varianceIn[p];
+      if (!guide.valid[p] || !(guide.texelSize[p] > 0.0f)) continue;
+      // The edge-stopping scale from the variance blurred over the 3 x 3 neighbours (as SVGF
+      // does): a single texel's estimate is itself noisy.
+      float blurred = 0.0f, blurWeight = 0.0f;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (!guide.usable(x + dx, y + dy)) continue;
+          const std::size_t q = guide.index(x + dx, y + dy);
+          if (!sameSurface(guide, p, q, settings.creaseCosine)) continue;
+          const float w =
+              kSpline[static_cast<std::size_t>(dx + 2)] * kSpline[static_cast<std::size_t>(dy + 2)];
+          blurred += w * varianceIn[q];
+          blurWeight += w;
+        }
+      if (!(blurWeight > 0.0f)) continue;  // a texel without a usable normal
+      const float scale =
+          settings.luminanceSigma * std::sqrt(blurred / blurWeight) + guide.luminanceFloor;
+      const float centreLuminance = luminance(colourIn[p]);
+      std::array<Tap, 25> taps;
+      int count = 0;
+      for (int ty = -2; ty <= 2; ++ty)
+        for (int tx = -2; tx <= 2; ++tx) {
+          const int qx = x + tx * step, qy = y + ty * step;
+          if (!guide.usable(qx, qy)) continue;
+          const std::size_t q = guide.index(qx, qy);
+          float w =
+              kSpline[static_cast<std::size_t>(tx + 2)] * kSpline[static_cast<std::size_t>(ty + 2)];
+          if (q != p) {
+            const float gridDistance =
+                static_cast<float>(step) * std::sqrt(static_cast<float>(tx * tx + ty * ty));
+            w *= geometryWeight(guide, p, q, gridDistance, step, settings);
+            if (w == 0.0f) continue;
+            w *= std::exp(-std::abs(luminance(colourIn[q]) - centreLuminance) / scale);
+            if (w == 0.0f) continue;
+          }
+          taps[static_cast<std::size_t>(count++)] = {q, w, static_cast<float>(tx),
+                                                     static_cast<float>(ty)};
+        }
+      fitAtCentre(taps.data(), count, settings.linearFit, colourIn, varianceIn, colourOut[p],
+                  varianceOut[p]);
+    }
+  });
+}
+
+// Covered texels inside geometry were refilled before denoising from noisy neighbours and feed
+// nobody; they take the filtered light of the nearest ring of valid texels of their surface, so
+// that they do not stand out as the only noisy texels at a contact line.
+void refreshInvalid(const PageGuide& guide, int maxStep, const DenoiseSettings& settings,
+                    std::vector<glm::vec3>& colour) {
+  const std::vector<glm::vec3> filtered = colour;
+  const std::vector<float> zeroVariance(colour.size(), 0.0f);
+  forEachRow(guide.height, [&](int y) {
+    for (int x = 0; x < guide.width; ++x) {
+      const std::size_t p = guide.index(x, y);
+      if (guide.valid[p] || guide.chart[p] < 0) continue;
+      for (int step = 1; step <= maxStep; step *= 2) {
+        std::array<Tap, 25> taps;
+        int count = 0;
+        for (int ty = -2; ty <= 2; ++ty)
+          for (int tx = -2; tx <= 2; ++tx) {
+            const int qx = x + tx * step, qy = y + ty * step;
+            if (!guide.usable(qx, qy)) continue;
+            const std::size_t q = guide.index(qx, qy);
+            if (!sameSurface(guide, p, q, settings.creaseCosine)) continue;
+            const float w = kSpline[static_cast<std::size_t>(tx + 2)] *
+                            kSpline[static_cast<std::size_t>(ty + 2)];
+            taps[static_cast<std::size_t>(count++)] = {q, w, static_cast<float>(tx),
+                                                       static_cast<float>(ty)};
+          }
+        if (count == 0) continue;
+        float unusedVariance = 0.0f;
+        fitAtCentre(taps.data(), count, settings.linearFit, filtered, zeroVariance, colour[p],
+                    unusedVariance);
+        break;
+      }
+    }
+  });
+}
+
+void denoisePage(PageView& view, const DenoiseSettings& settings) {
+  LightmapPage& page = *view.page;
+  const TexelSamples& samples = *view.samples;
+  PageGuide guide;
+  guide.width = samples.width;
+  guide.height = samples.height;
+  guide.chart = view.chart.data();
+  guide.valid = view.valid.data();
+  guide.position = samples.position.data();
+  guide.normal = samples.normal.data();
+  guide.geometricNormal = samples.geometricNormal.data();
+  const std::size_t n = view.valid.size();
+  if (n == 0 || page.indirectOverPi.size() != n) return;
+  measureTexelSizes(guide);
+
+  std::vector<float> luminanceOf(n);
+  double luminanceTotal = 0.0;
+  std::size_t validCount = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    luminanceOf[i] = luminance(page.indirectOverPi[i]);
+    if (view.valid[i]) luminanceTotal += luminanceOf[i], ++validCount;
+  }
+  if (validCount == 0) return;
+  guide.luminanceFloor = std::max(
+      1e-30f, 1e-4f * static_cast<float>(luminanceTotal / static_cast<double>(validCount)));
+
+  std::vector<glm::vec3> colour = page.indirectOverPi, nextColour(n);
+  std::vector<float> variance = estimateNoiseVariance(guide, luminanceOf, settings.creaseCosine);
+  std::vector<float> nextVariance(n);
+  int step = 1;
+  for (int iteration = 0; iteration < settings.iterations; ++iteration, step *= 2) {
+    filterOnce(guide, step, settings, colour, variance, nextColour, nextVariance);
+    colour.swap(nextColour);
+    variance.swap(nextVariance);
+  }
+  refreshInvalid(guide, std::max(1, step / 2), settings, colour);
+
+  for (std::size_t i = 0; i < n; ++i) {
+    if (view.chart[i] < 0) continue;
+    // Rounding may leave the direct part a hair below zero where there is none.
+    const glm::vec3 direct = glm::max(page.irradianceOverPi[i] - page.indirectOverPi[i], 0.0f);
+    page.irradianceOverPi[i] = direct + colour[i];
+    page.indirectOverPi[i] = colour[i];
+  }
+}
+
+}  // namespace
+
+void denoiseIndirect(std::vector<PageView>& pages, const Atlas& atlas,
+                     const DenoiseSettings& settings) {
+  (void)atlas;  // charts come with the page views; the atlas is not needed beyond them
+  for (PageView& view : pages) denoisePage(view, settings);
+}
+
+void denoiseIndirect(std::vector<PageView>& pages, const Atlas& atlas) {
+  denoiseIndirect(pages, atlas, DenoiseSettings{});
+}
 
 }  // namespace lightbake::post

@@ -1,0 +1,127 @@
+// How much the indirect-light denoiser brings a low-sample bake towards a high-sample one: the
+// RMSE of indirect light and of the total, raw and denoised, against a reference bake of the
+// same atlas with more samples (its own noise is in the figures: at 16x the samples it adds
+// about a quarter of the raw error, in quadrature).
+//
+// usage: denoise_bench [SCENE] [texels-per-unit] [samples] [reference-samples] [bounces]
+//                      [iterations ...]
+// Defaults: ../shared/scenes/cornell_box/CornellBox-Original.obj 32 16 256 3, and the filter's
+// default iterations; several iteration counts compare them on the same bakes.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include <lightbake/lightbake.h>
+
+#include "post/denoise_filter.h"
+
+using namespace lightbake;
+
+namespace {
+
+struct Errors {
+  double indirect = 0.0, total = 0.0, meanIndirect = 0.0, meanTotal = 0.0;
+};
+
+// Over texels covered and not inside geometry (as cleanLightmaps judges them).
+Errors rmse(const BakeResult& a, const BakeResult& reference) {
+  Errors e;
+  std::size_t n = 0;
+  for (std::size_t p = 0; p < a.pages.size(); ++p) {
+    const LightmapPage& page = a.pages[p];
+    const LightmapPage& ref = reference.pages[p];
+    for (std::size_t i = 0; i < page.covered.size(); ++i) {
+      if (!page.covered[i] || page.backfaceFraction[i] > 0.1f) continue;
+      const glm::vec3 di = page.indirectOverPi[i] - ref.indirectOverPi[i];
+      const glm::vec3 dt = page.irradianceOverPi[i] - ref.irradianceOverPi[i];
+      e.indirect += glm::dot(di, di) / 3.0;
+      e.total += glm::dot(dt, dt) / 3.0;
+      e.meanIndirect +=
+          (ref.indirectOverPi[i].r + ref.indirectOverPi[i].g + ref.indirectOverPi[i].b) / 3.0;
+      e.meanTotal +=
+          (ref.irradianceOverPi[i].r + ref.irradianceOverPi[i].g + ref.irradianceOverPi[i].b) / 3.0;
+      ++n;
+    }
+  }
+  const double count = static_cast<double>(n ? n : 1);
+  e.indirect = std::sqrt(e.indirect / count);
+  e.total = std::sqrt(e.total / count);
+  e.meanIndirect /= count;
+  e.meanTotal /= count;
+  return e;
+}
+
+// The page views cleanLightmaps builds, for running the filter alone with chosen settings.
+std::vector<post::PageView> viewsOf(const Atlas& atlas, BakeResult& baked) {
+  std::vector<post::PageView> views(baked.pages.size());
+  for (std::size_t p = 0; p < views.size(); ++p) {
+    post::PageView& view = views[p];
+    view.page = &baked.pages[p];
+    view.samples = &baked.samples[p];
+    const std::size_t n = view.samples->triangle.size();
+    view.chart.assign(n, -1);
+    view.valid.assign(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t t = view.samples->triangle[i];
+      if (t < 0) continue;
+      view.chart[i] = atlas.charts.chartOfTriangle[static_cast<std::size_t>(t)];
+      view.valid[i] = view.page->backfaceFraction[i] > PostOptions{}.backfaceTolerance ? 0 : 1;
+    }
+  }
+  return views;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const char* path = argc > 1 ? argv[1] : "../shared/scenes/cornell_box/CornellBox-Original.obj";
+  try {
+    const Scene scene = loadScene(path);
+    UnwrapOptions uo;
+    uo.texelsPerUnit = argc > 2 ? std::strtof(argv[2], nullptr) : 32.0f;
+    const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+    BakeOptions bo;
+    bo.samples = argc > 3 ? std::atoi(argv[3]) : 16;
+    const int referenceSamples = argc > 4 ? std::atoi(argv[4]) : 256;
+    bo.bounces = argc > 5 ? std::atoi(argv[5]) : 3;
+    std::vector<int> iterations;
+    for (int k = 6; k < argc; ++k) iterations.push_back(std::atoi(argv[k]));
+    if (iterations.empty()) iterations.push_back(post::DenoiseSettings{}.iterations);
+
+    bo.seed = 1;
+    const BakeResult noisy = bake(scene, atlas, bo);
+    BakeOptions ro = bo;
+    ro.samples = referenceSamples;
+    ro.seed = 2;  // independent of the noisy bake
+    const BakeResult reference = bake(scene, atlas, ro);
+    std::printf("%s: %llu texels, %zu pages, %d bounces; bake %.1f s (%d spp), %.1f s (%d spp)\n",
+                path, static_cast<unsigned long long>(noisy.stats.texels), atlas.pages.size(),
+                bo.bounces, noisy.stats.seconds, bo.samples, reference.stats.seconds,
+                referenceSamples);
+    const Errors raw = rmse(noisy, reference);
+    std::printf("reference means: indirect %.5f, total %.5f\n", raw.meanIndirect, raw.meanTotal);
+    std::printf("raw %d spp:            indirect RMSE %.5f, total RMSE %.5f\n", bo.samples,
+                raw.indirect, raw.total);
+    for (int n : iterations) {
+      BakeResult denoised = noisy;
+      std::vector<post::PageView> views = viewsOf(atlas, denoised);
+      post::DenoiseSettings settings;
+      settings.iterations = n;
+      const auto start = std::chrono::steady_clock::now();
+      post::denoiseIndirect(views, atlas, settings);
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const Errors e = rmse(denoised, reference);
+      std::printf(
+          "denoised, %d iterations: indirect RMSE %.5f (%.2fx lower), total RMSE %.5f (%.2fx "
+          "lower); filter %.3f s\n",
+          n, e.indirect, raw.indirect / e.indirect, e.total, raw.total / e.total, seconds);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
