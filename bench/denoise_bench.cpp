@@ -4,9 +4,12 @@
 // about a quarter of the raw error, in quadrature).
 //
 // usage: denoise_bench [SCENE] [texels-per-unit] [samples] [reference-samples] [bounces]
-//                      [iterations ...]
-// Defaults: ../shared/scenes/cornell_box/CornellBox-Original.obj 32 16 256 3, and the filter's
-// default iterations; several iteration counts compare them on the same bakes.
+//                      [iterations,...] [sky-radiance]
+// Defaults: ../shared/scenes/cornell_box/CornellBox-Original.obj 32 16 256 3, the filter's
+// default iterations (a comma-separated list compares several on the same bakes) and no sky
+// (give one for scenes without lights). For tuning, the environment variables
+// DENOISE_LUMINANCE_SIGMA, DENOISE_CREASE_COSINE, DENOISE_NORMAL_POWER, DENOISE_PLANE_SIGMA,
+// DENOISE_SLOPE_RIDGE and DENOISE_LINEAR_FIT (0 or 1) replace those settings.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -73,6 +76,22 @@ std::vector<post::PageView> viewsOf(const Atlas& atlas, BakeResult& baked) {
   return views;
 }
 
+post::DenoiseSettings settingsFromEnvironment() {
+  post::DenoiseSettings s;
+  auto read = [](const char* name, float& value) {
+    if (const char* text = std::getenv(name)) value = std::strtof(text, nullptr);
+  };
+  read("DENOISE_LUMINANCE_SIGMA", s.luminanceSigma);
+  read("DENOISE_CREASE_COSINE", s.creaseCosine);
+  read("DENOISE_NORMAL_POWER", s.normalPower);
+  read("DENOISE_PLANE_SIGMA", s.planeSigma);
+  read("DENOISE_SLOPE_RIDGE", s.slopeRidge);
+  float linear = s.linearFit ? 1.0f : 0.0f;
+  read("DENOISE_LINEAR_FIT", linear);
+  s.linearFit = linear != 0.0f;
+  return s;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -87,7 +106,13 @@ int main(int argc, char** argv) {
     const int referenceSamples = argc > 4 ? std::atoi(argv[4]) : 256;
     bo.bounces = argc > 5 ? std::atoi(argv[5]) : 3;
     std::vector<int> iterations;
-    for (int k = 6; k < argc; ++k) iterations.push_back(std::atoi(argv[k]));
+    for (const char* list = argc > 6 ? argv[6] : ""; *list;) {
+      char* end = nullptr;
+      iterations.push_back(static_cast<int>(std::strtol(list, &end, 10)));
+      list = *end == ',' ? end + 1 : end;
+      if (end == list && *list) break;  // not a number: stop
+    }
+    bo.skyRadiance = glm::vec3(argc > 7 ? std::strtof(argv[7], nullptr) : 0.0f);
     if (iterations.empty()) iterations.push_back(post::DenoiseSettings{}.iterations);
 
     bo.seed = 1;
@@ -107,13 +132,18 @@ int main(int argc, char** argv) {
     for (int n : iterations) {
       BakeResult denoised = noisy;
       std::vector<post::PageView> views = viewsOf(atlas, denoised);
-      post::DenoiseSettings settings;
+      post::DenoiseSettings settings = settingsFromEnvironment();
       settings.iterations = n;
       const auto start = std::chrono::steady_clock::now();
       post::denoiseIndirect(views, atlas, settings);
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const Errors e = rmse(denoised, reference);
+      std::size_t nonFinite = 0;
+      for (const LightmapPage& page : denoised.pages)
+        for (const glm::vec3& v : page.irradianceOverPi)
+          nonFinite += std::isfinite(v.r + v.g + v.b) ? 0 : 1;
+      if (nonFinite) std::printf("  %zu texels not finite!\n", nonFinite);
       std::printf(
           "denoised, %d iterations: indirect RMSE %.5f (%.2fx lower), total RMSE %.5f (%.2fx "
           "lower); filter %.3f s\n",

@@ -306,8 +306,7 @@ TEST(Denoise, NeverMixesAcrossACrease) {
   ASSERT_GT(nearTexels, 50);
   std::cout << "[ measured ] floor within 2 texels of the wall, mean indirect: reference "
             << nearReference / nearTexels << ", raw " << nearRaw / nearTexels << ", denoised "
-            << nearDenoised / nearTexels << ", unguarded blur " << nearMixed / nearTexels
-            << "\n";
+            << nearDenoised / nearTexels << ", unguarded blur " << nearMixed / nearTexels << "\n";
   // The raw 16-sample mean over these texels is within about 2% of the reference; the filter may
   // add a little bias from the floor further out (less lit), far less than the wall's 0 would.
   EXPECT_NEAR(nearDenoised / nearReference, 1.0, 0.08);

@@ -163,9 +163,11 @@ float geometryWeight(const PageGuide& guide, std::size_t p, std::size_t q, float
   const float offPlane = std::max(std::abs(glm::dot(guide.geometricNormal[p], d)),
                                   std::abs(glm::dot(guide.geometricNormal[q], d)));
   const float planeScale = settings.planeSigma * h * static_cast<float>(step);
-  const float plane = std::exp(-0.5f * offPlane * offPlane / (planeScale * planeScale));
+  // Flat charts (most of them) skip the transcendental functions.
+  const float plane =
+      offPlane > 0.0f ? std::exp(-0.5f * offPlane * offPlane / (planeScale * planeScale)) : 1.0f;
   const float cosine = glm::dot(guide.normal[p], guide.normal[q]);
-  return plane * std::pow(std::min(cosine, 1.0f), settings.normalPower);
+  return cosine >= 0.99999f ? plane : plane * std::pow(cosine, settings.normalPower);
 }
 
 // One tap of the kernel: the texel, its weight and its offset in taps.
@@ -182,8 +184,9 @@ struct Tap {
 // balanced. Written as weights alpha_q (summing to 1) so that the variance follows as
 // sum alpha_q^2 var_q. The result is kept within the taps' range so that extrapolating from a
 // noisy slope never makes light (or negative light) that no tap has.
-void fitAtCentre(const Tap* taps, int count, bool linearFit, const std::vector<glm::vec3>& colour,
-                 const std::vector<float>& variance, glm::vec3& colourOut, float& varianceOut) {
+void fitAtCentre(const Tap* taps, int count, bool linearFit, float ridge,
+                 const std::vector<glm::vec3>& colour, const std::vector<float>& variance,
+                 glm::vec3& colourOut, float& varianceOut) {
   float weightSum = 0.0f, meanX = 0.0f, meanY = 0.0f;
   for (int k = 0; k < count; ++k) {
     weightSum += taps[k].weight;
@@ -198,8 +201,7 @@ void fitAtCentre(const Tap* taps, int count, bool linearFit, const std::vector<g
   // 1 on each axis.
   float gx = 0.0f, gy = 0.0f;
   if (linearFit) {
-    constexpr float kRidge = 0.05f;
-    float sxx = kRidge, sxy = 0.0f, syy = kRidge;
+    float sxx = ridge, sxy = 0.0f, syy = ridge;
     for (int k = 0; k < count; ++k) {
       const float ex = taps[k].dx - meanX, ey = taps[k].dy - meanY, w = taps[k].weight / weightSum;
       sxx += w * ex * ex;
@@ -273,8 +275,8 @@ void filterOnce(const PageGuide& guide, int step, const DenoiseSettings& setting
           taps[static_cast<std::size_t>(count++)] = {q, w, static_cast<float>(tx),
                                                      static_cast<float>(ty)};
         }
-      fitAtCentre(taps.data(), count, settings.linearFit, colourIn, varianceIn, colourOut[p],
-                  varianceOut[p]);
+      fitAtCentre(taps.data(), count, settings.linearFit, settings.slopeRidge, colourIn, varianceIn,
+                  colourOut[p], varianceOut[p]);
     }
   });
 }
@@ -306,8 +308,8 @@ void refreshInvalid(const PageGuide& guide, int maxStep, const DenoiseSettings& 
           }
         if (count == 0) continue;
         float unusedVariance = 0.0f;
-        fitAtCentre(taps.data(), count, settings.linearFit, filtered, zeroVariance, colour[p],
-                    unusedVariance);
+        fitAtCentre(taps.data(), count, settings.linearFit, settings.slopeRidge, filtered,
+                    zeroVariance, colour[p], unusedVariance);
         break;
       }
     }

@@ -13,7 +13,7 @@ namespace lightbake::post {
 // with the variance estimated in space instead of time.
 struct DenoiseSettings {
   // Iterations of the 5 x 5 kernel; the last one reaches 2 * (2^iterations - 1) texels away.
-  int iterations = 5;
+  int iterations = 4;
   // Luminance edge-stopping: two texels stop mixing when their indirect luminance differs by
   // several times the local noise (standard deviation) still left.
   float luminanceSigma = 4.0f;
@@ -27,6 +27,9 @@ struct DenoiseSettings {
   // Each kernel fits a plane to its taps instead of averaging them: no bias where the taps lie
   // on one side of a slope (chart borders, creases, edges found by luminance).
   bool linearFit = true;
+  // Added to the taps' covariance (in taps^2; the full kernel's is 1 per axis) before the slope
+  // is solved for: larger values trust noisy slopes less and lean towards the mean.
+  float slopeRidge = 0.1f;
 };
 
 // denoiseIndirect with chosen settings.
