@@ -314,8 +314,9 @@ TEST(Denoise, NeverMixesAcrossACrease) {
 }
 
 // Synthetic page: two charts side by side on one plane (the boundary is invisible to position and
-// normal), indirect levels 1 and 10 with noise, and invalid texels holding huge values. Every
-// filtered texel must stay within the range of its own chart's valid inputs.
+// normal), indirect levels 1 and 10 with noise, invalid texels holding huge values and one NaN.
+// Every filtered texel (the NaN one too) must stay within the range of its own chart's valid
+// finite inputs.
 TEST(Denoise, NeverMixesChartsNorUsesInvalidTexels) {
   const int w = 48, h = 24;
   const float texel = 0.1f;
@@ -340,12 +341,14 @@ TEST(Denoise, NeverMixesChartsNorUsesInvalidTexels) {
       const bool valid = (x * 7 + y * 3) % 11 != 0;
       const float level = chart == 0 ? 1.0f : 10.0f;
       const float noise = static_cast<float>(random() % 1000) / 1000.0f - 0.5f;
-      const float value = valid ? level * (1.0f + noise) : 1e6f;
+      float value = valid ? level * (1.0f + noise) : 1e6f;
+      const bool broken = x == 3 * w / 4 && y == h / 2;  // a valid texel whose light is NaN
+      if (broken) value = std::nanf("");
       page.indirectOverPi.emplace_back(value);
-      page.irradianceOverPi.emplace_back(value + 3.0f);  // direct part 3
+      page.irradianceOverPi.emplace_back(value + 3.0f);  // direct part 3 (NaN for the broken)
       view.chart[i] = chart;
       view.valid[i] = valid ? 1 : 0;
-      if (valid) {
+      if (valid && !broken) {
         lowest[chart] = std::min(lowest[chart], value);
         highest[chart] = std::max(highest[chart], value);
       }
@@ -363,7 +366,8 @@ TEST(Denoise, NeverMixesChartsNorUsesInvalidTexels) {
     // Invalid texels too take only valid light of their own chart.
     EXPECT_GE(v, lowest[chart]) << "texel " << i;
     EXPECT_LE(v, highest[chart]) << "texel " << i;
-    EXPECT_NEAR(page.irradianceOverPi[i].r - v, 3.0f, 1e-3f);
+    const bool broken = std::isnan(before[i].r);
+    EXPECT_NEAR(page.irradianceOverPi[i].r - v, broken ? 0.0f : 3.0f, 1e-3f);
     if (view.valid[i] && chart == 0) {
       spreadBefore += std::abs(before[i].r - 1.0f);
       spreadAfter += std::abs(v - 1.0f);

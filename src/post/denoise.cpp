@@ -319,28 +319,35 @@ void refreshInvalid(const PageGuide& guide, int maxStep, const DenoiseSettings& 
 void denoisePage(PageView& view, const DenoiseSettings& settings) {
   LightmapPage& page = *view.page;
   const TexelSamples& samples = *view.samples;
+  const std::size_t n = view.valid.size();
+  if (n == 0 || n != static_cast<std::size_t>(samples.width) * samples.height ||
+      page.indirectOverPi.size() != n || page.irradianceOverPi.size() != n ||
+      view.chart.size() != n || samples.position.size() != n)
+    return;
+  // A texel whose light is not finite must not spread over the kernel's reach: it feeds nobody
+  // and is given its neighbours' light like a texel inside geometry.
+  std::vector<std::uint8_t> feeds = view.valid;
+  std::vector<float> luminanceOf(n);
+  double luminanceTotal = 0.0;
+  std::size_t feedCount = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    luminanceOf[i] = luminance(page.indirectOverPi[i]);
+    if (!std::isfinite(luminanceOf[i])) feeds[i] = 0;
+    if (feeds[i]) luminanceTotal += luminanceOf[i], ++feedCount;
+  }
+  if (feedCount == 0) return;
+
   PageGuide guide;
   guide.width = samples.width;
   guide.height = samples.height;
   guide.chart = view.chart.data();
-  guide.valid = view.valid.data();
+  guide.valid = feeds.data();
   guide.position = samples.position.data();
   guide.normal = samples.normal.data();
   guide.geometricNormal = samples.geometricNormal.data();
-  const std::size_t n = view.valid.size();
-  if (n == 0 || page.indirectOverPi.size() != n) return;
   measureTexelSizes(guide);
-
-  std::vector<float> luminanceOf(n);
-  double luminanceTotal = 0.0;
-  std::size_t validCount = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    luminanceOf[i] = luminance(page.indirectOverPi[i]);
-    if (view.valid[i]) luminanceTotal += luminanceOf[i], ++validCount;
-  }
-  if (validCount == 0) return;
-  guide.luminanceFloor = std::max(
-      1e-30f, 1e-4f * static_cast<float>(luminanceTotal / static_cast<double>(validCount)));
+  guide.luminanceFloor =
+      std::max(1e-30f, 1e-4f * static_cast<float>(luminanceTotal / static_cast<double>(feedCount)));
 
   std::vector<glm::vec3> colour = page.indirectOverPi, nextColour(n);
   std::vector<float> variance = estimateNoiseVariance(guide, luminanceOf, settings.creaseCosine);
@@ -355,8 +362,10 @@ void denoisePage(PageView& view, const DenoiseSettings& settings) {
 
   for (std::size_t i = 0; i < n; ++i) {
     if (view.chart[i] < 0) continue;
-    // Rounding may leave the direct part a hair below zero where there is none.
-    const glm::vec3 direct = glm::max(page.irradianceOverPi[i] - page.indirectOverPi[i], 0.0f);
+    // Rounding may leave the direct part a hair below zero where there is none; a texel whose
+    // light was not finite keeps no direct part either.
+    glm::vec3 direct = glm::max(page.irradianceOverPi[i] - page.indirectOverPi[i], 0.0f);
+    if (!std::isfinite(direct.r + direct.g + direct.b)) direct = glm::vec3(0.0f);
     page.irradianceOverPi[i] = direct + colour[i];
     page.indirectOverPi[i] = colour[i];
   }
