@@ -9,11 +9,14 @@
 // default iterations (a comma-separated list compares several on the same bakes) and no sky
 // (give one for scenes without lights). For tuning, the environment variables
 // DENOISE_LUMINANCE_SIGMA, DENOISE_CREASE_COSINE, DENOISE_NORMAL_POWER, DENOISE_PLANE_SIGMA,
-// DENOISE_SLOPE_RIDGE and DENOISE_LINEAR_FIT (0 or 1) replace those settings.
+// DENOISE_SLOPE_RIDGE and DENOISE_LINEAR_FIT (0 or 1) replace those settings; DENOISE_PNG=DIR
+// writes page 0's indirect light (reference, raw, denoised per iteration count) as PNGs there.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <string>
 #include <vector>
 
 #include <lightbake/lightbake.h>
@@ -92,6 +95,17 @@ post::DenoiseSettings settingsFromEnvironment() {
   return s;
 }
 
+// Page 0's indirect light as a PNG in $DENOISE_PNG, when set, at a common scale.
+void writeIndirectPng(const BakeResult& baked, float scale, const std::string& name) {
+  const char* dir = std::getenv("DENOISE_PNG");
+  if (!dir || baked.pages.empty()) return;
+  const LightmapPage& page = baked.pages[0];
+  const std::vector<std::uint8_t> png =
+      encodeLightmapPng(page.width, page.height, page.indirectOverPi, scale);
+  std::ofstream(std::string(dir) + "/" + name + ".png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -126,6 +140,10 @@ int main(int argc, char** argv) {
                 bo.bounces, noisy.stats.seconds, bo.samples, reference.stats.seconds,
                 referenceSamples);
     const Errors raw = rmse(noisy, reference);
+    // Half the reference's brightest indirect texel is white: the darker walls stay visible.
+    const float pngScale = 0.5f * lightmapScale({&reference.pages[0].indirectOverPi});
+    writeIndirectPng(reference, pngScale, "reference");
+    writeIndirectPng(noisy, pngScale, "raw");
     std::printf("reference means: indirect %.5f, total %.5f\n", raw.meanIndirect, raw.meanTotal);
     std::printf("raw %d spp:            indirect RMSE %.5f, total RMSE %.5f\n", bo.samples,
                 raw.indirect, raw.total);
@@ -144,6 +162,7 @@ int main(int argc, char** argv) {
         for (const glm::vec3& v : page.irradianceOverPi)
           nonFinite += std::isfinite(v.r + v.g + v.b) ? 0 : 1;
       if (nonFinite) std::printf("  %zu texels not finite!\n", nonFinite);
+      writeIndirectPng(denoised, pngScale, "denoised" + std::to_string(n));
       std::printf(
           "denoised, %d iterations: indirect RMSE %.5f (%.2fx lower), total RMSE %.5f (%.2fx "
           "lower); filter %.3f s\n",

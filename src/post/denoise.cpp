@@ -282,8 +282,9 @@ void filterOnce(const PageGuide& guide, int step, const DenoiseSettings& setting
 }
 
 // Covered texels inside geometry were refilled before denoising from noisy neighbours and feed
-// nobody; they take the filtered light of the nearest ring of valid texels of their surface, so
-// that they do not stand out as the only noisy texels at a contact line.
+// nobody; those within a few texels of valid ones (what bilinear lookups at a contact line can
+// reach) take a fit of the filtered light of their valid neighbours, so that they do not stand
+// out as the only noisy texels there. Deeper ones keep what the refill gave them.
 void refreshInvalid(const PageGuide& guide, int maxStep, const DenoiseSettings& settings,
                     std::vector<glm::vec3>& colour) {
   const std::vector<glm::vec3> filtered = colour;
@@ -358,7 +359,7 @@ void denoisePage(PageView& view, const DenoiseSettings& settings) {
     colour.swap(nextColour);
     variance.swap(nextVariance);
   }
-  refreshInvalid(guide, std::max(1, step / 2), settings, colour);
+  refreshInvalid(guide, /*maxStep=*/2, settings, colour);
 
   for (std::size_t i = 0; i < n; ++i) {
     if (view.chart[i] < 0) continue;
