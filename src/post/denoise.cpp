@@ -35,7 +35,8 @@ float luminance(const glm::vec3& c) {
 struct PageGuide {
   int width = 0, height = 0;
   const std::int32_t* chart = nullptr;
-  const std::uint8_t* valid = nullptr;
+  // 1 where the texel may feed others: valid (covered, not inside geometry) and finite.
+  const std::uint8_t* feeds = nullptr;
   const glm::vec3* position = nullptr;
   const glm::vec3* normal = nullptr;
   const glm::vec3* geometricNormal = nullptr;
@@ -51,7 +52,7 @@ struct PageGuide {
            static_cast<std::size_t>(x);
   }
   bool usable(int x, int y) const {
-    return x >= 0 && y >= 0 && x < width && y < height && valid[index(x, y)] != 0 &&
+    return x >= 0 && y >= 0 && x < width && y < height && feeds[index(x, y)] != 0 &&
            chart[index(x, y)] >= 0;
   }
 };
@@ -81,12 +82,13 @@ void measureTexelSizes(PageGuide& guide) {
   }
   guide.texelSize.assign(static_cast<std::size_t>(guide.width) * guide.height, 0.0f);
   for (std::size_t i = 0; i < guide.texelSize.size(); ++i)
-    if (guide.valid[i] && guide.chart[i] >= 0 &&
+    if (guide.feeds[i] && guide.chart[i] >= 0 &&
         static_cast<std::size_t>(guide.chart[i]) < sizeOfChart.size())
       guide.texelSize[i] = sizeOfChart[static_cast<std::size_t>(guide.chart[i])];
 }
 
-// Whether texel q may ever feed texel p: both valid, one chart, no crease between them.
+// Whether texel q may ever feed texel p as far as geometry goes: one chart, no crease between
+// them (whether q feeds at all is the caller's check).
 bool sameSurface(const PageGuide& guide, std::size_t p, std::size_t q, float creaseCosine) {
   return guide.chart[p] == guide.chart[q] &&
          glm::dot(guide.normal[p], guide.normal[q]) >= creaseCosine &&
@@ -112,7 +114,7 @@ std::vector<float> estimateNoiseVariance(const PageGuide& guide,
   forEachRow(guide.height, [&](int y) {
     for (int x = 0; x < guide.width; ++x) {
       const std::size_t p = guide.index(x, y);
-      if (!guide.valid[p]) continue;
+      if (!guide.feeds[p]) continue;
       constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
       float sum = 0.0f;
       int k = 0;
@@ -132,7 +134,7 @@ std::vector<float> estimateNoiseVariance(const PageGuide& guide,
   forEachRow(guide.height, [&](int y) {
     for (int x = 0; x < guide.width; ++x) {
       const std::size_t p = guide.index(x, y);
-      if (!guide.valid[p]) continue;
+      if (!guide.feeds[p]) continue;
       float sum = 0.0f;
       int count = 0;
       for (int dy = -2; dy <= 2; ++dy)
@@ -237,7 +239,7 @@ void filterOnce(const PageGuide& guide, int step, const DenoiseSettings& setting
       const std::size_t p = guide.index(x, y);
       colourOut[p] = colourIn[p];
       varianceOut[p] = varianceIn[p];
-      if (!guide.valid[p] || !(guide.texelSize[p] > 0.0f)) continue;
+      if (!guide.feeds[p] || !(guide.texelSize[p] > 0.0f)) continue;
       // The edge-stopping scale from the variance blurred over the 3 x 3 neighbours (as SVGF
       // does): a single texel's estimate is itself noisy.
       float blurred = 0.0f, blurWeight = 0.0f;
@@ -292,7 +294,7 @@ void refreshInvalid(const PageGuide& guide, int maxStep, const DenoiseSettings& 
   forEachRow(guide.height, [&](int y) {
     for (int x = 0; x < guide.width; ++x) {
       const std::size_t p = guide.index(x, y);
-      if (guide.valid[p] || guide.chart[p] < 0) continue;
+      if (guide.feeds[p] || guide.chart[p] < 0) continue;
       for (int step = 1; step <= maxStep; step *= 2) {
         std::array<Tap, 25> taps;
         int count = 0;
@@ -342,7 +344,7 @@ void denoisePage(PageView& view, const DenoiseSettings& settings) {
   guide.width = samples.width;
   guide.height = samples.height;
   guide.chart = view.chart.data();
-  guide.valid = feeds.data();
+  guide.feeds = feeds.data();
   guide.position = samples.position.data();
   guide.normal = samples.normal.data();
   guide.geometricNormal = samples.geometricNormal.data();
