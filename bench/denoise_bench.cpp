@@ -40,12 +40,12 @@ Errors rmse(const BakeResult& a, const BakeResult& reference) {
     const LightmapPage& ref = reference.pages[p];
     for (std::size_t i = 0; i < page.covered.size(); ++i) {
       if (!page.covered[i] || page.backfaceFraction[i] > 0.1f) continue;
-      const glm::vec3 di = page.indirectOverPi[i] - ref.indirectOverPi[i];
+      const glm::vec3 di = page.sampledOverPi[i] - ref.sampledOverPi[i];
       const glm::vec3 dt = page.irradianceOverPi[i] - ref.irradianceOverPi[i];
       e.indirect += glm::dot(di, di) / 3.0;
       e.total += glm::dot(dt, dt) / 3.0;
       e.meanIndirect +=
-          (ref.indirectOverPi[i].r + ref.indirectOverPi[i].g + ref.indirectOverPi[i].b) / 3.0;
+          (ref.sampledOverPi[i].r + ref.sampledOverPi[i].g + ref.sampledOverPi[i].b) / 3.0;
       e.meanTotal +=
           (ref.irradianceOverPi[i].r + ref.irradianceOverPi[i].g + ref.irradianceOverPi[i].b) / 3.0;
       ++n;
@@ -101,7 +101,7 @@ void writeIndirectPng(const BakeResult& baked, float scale, const std::string& n
   if (!dir || baked.pages.empty()) return;
   const LightmapPage& page = baked.pages[0];
   const std::vector<std::uint8_t> png =
-      encodeLightmapPng(page.width, page.height, page.indirectOverPi, scale);
+      encodeLightmapPng(page.width, page.height, page.sampledOverPi, scale);
   std::ofstream(std::string(dir) + "/" + name + ".png", std::ios::binary)
       .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
 }
@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
                 referenceSamples);
     const Errors raw = rmse(noisy, reference);
     // Half the reference's brightest indirect texel is white: the darker walls stay visible.
-    const float pngScale = 0.5f * lightmapScale({&reference.pages[0].indirectOverPi});
+    const float pngScale = 0.5f * lightmapScale({&reference.pages[0].sampledOverPi});
     writeIndirectPng(reference, pngScale, "reference");
     writeIndirectPng(noisy, pngScale, "raw");
     std::printf("reference means: indirect %.5f, total %.5f\n", raw.meanIndirect, raw.meanTotal);

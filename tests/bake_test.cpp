@@ -434,21 +434,21 @@ TEST(Bake, FurnaceBoxGivesTheGeometricSeries) {
     const Baked baked = bakeScene(scene, 8.0f, options);
     double expected = 0.0;
     for (int k = 0; k <= bounces; ++k) expected += radiance * std::pow(rho, k);
-    double sum = 0.0, indirect = 0.0, backfaces = 0.0;
+    double sum = 0.0, indirect = 0.0, backfaces = 0.0;  // indirect: the sampled part
     int n = 0;
     for (const LightmapPage& page : baked.result.pages)
       for (std::size_t i = 0; i < page.covered.size(); ++i)
         if (page.covered[i]) {
           sum += page.irradianceOverPi[i].g;
-          indirect += page.indirectOverPi[i].g;
+          indirect += page.sampledOverPi[i].g;
           backfaces += page.backfaceFraction[i];
           ++n;
         }
     ASSERT_GT(n, 300);
     EXPECT_NEAR(sum / n, expected, 0.01 * expected) << bounces << " bounces";
-    // The walls seen directly are direct light; all the rest bounced. Inside the box every
-    // ray sees a wall's front.
-    EXPECT_NEAR(indirect / n, expected - radiance, 0.01 * expected) << bounces << " bounces";
+    // Emitters and bounces are all sampled (nothing here is exact). Inside the box every ray
+    // sees a wall's front.
+    EXPECT_NEAR(indirect / n, expected, 0.01 * expected) << bounces << " bounces";
     EXPECT_EQ(backfaces, 0.0);
   }
 }

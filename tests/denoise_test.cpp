@@ -117,7 +117,7 @@ double indirectRmse(const BakeResult& a, const BakeResult& reference) {
     const LightmapPage& page = a.pages[p];
     for (std::size_t i = 0; i < page.covered.size(); ++i) {
       if (!page.covered[i] || page.backfaceFraction[i] > 0.1f) continue;
-      const glm::vec3 d = page.indirectOverPi[i] - reference.pages[p].indirectOverPi[i];
+      const glm::vec3 d = page.sampledOverPi[i] - reference.pages[p].sampledOverPi[i];
       sum += glm::dot(d, d) / 3.0;
       ++n;
     }
@@ -134,7 +134,7 @@ TEST(Denoise, HalvesTheIndirectErrorOfALowSampleBake) {
   std::size_t n = 0;
   for (const LightmapPage& page : reference.pages)
     for (std::size_t i = 0; i < page.covered.size(); ++i)
-      if (page.covered[i]) mean += page.indirectOverPi[i].g, ++n;
+      if (page.covered[i]) mean += page.sampledOverPi[i].g, ++n;
   mean /= static_cast<double>(n);
   ASSERT_GT(mean, 1.0) << "the room should hold noticeable indirect light";
 
@@ -182,8 +182,8 @@ TEST(Denoise, KeepsTheContactShadowEdge) {
       if (s.triangle[i] < 0 || !raw.pages[p].covered[i]) continue;
       const LightmapPage& before = raw.pages[p];
       const LightmapPage& after = denoised.pages[p];
-      const glm::vec3 directBefore = before.irradianceOverPi[i] - before.indirectOverPi[i];
-      const glm::vec3 directAfter = after.irradianceOverPi[i] - after.indirectOverPi[i];
+      const glm::vec3 directBefore = before.irradianceOverPi[i] - before.sampledOverPi[i];
+      const glm::vec3 directAfter = after.irradianceOverPi[i] - after.sampledOverPi[i];
       EXPECT_NEAR(directAfter.r, directBefore.r, 1e-4f * (directBefore.r + 1.0f));
       ++directChecked;
       const glm::vec3 x = s.position[i];
@@ -289,15 +289,15 @@ TEST(Denoise, NeverMixesAcrossACrease) {
     for (std::size_t i = 0; i < s.triangle.size(); ++i) {
       if (s.triangle[i] < 0) continue;
       if (s.geometricNormal[i].z > 0.99f) {
-        ASSERT_EQ(raw.pages[p].indirectOverPi[i], glm::vec3(0.0f));
-        EXPECT_EQ(denoised.pages[p].indirectOverPi[i], glm::vec3(0.0f))
+        ASSERT_EQ(raw.pages[p].sampledOverPi[i], glm::vec3(0.0f));
+        EXPECT_EQ(denoised.pages[p].sampledOverPi[i], glm::vec3(0.0f))
             << "floor light leaked onto the wall at y = " << s.position[i].y;
         ++wallTexels;
       } else if (s.position[i].z < -4.0f + 2.0f * texel && std::abs(s.position[i].x) < 3.0f) {
-        nearReference += reference.pages[p].indirectOverPi[i].r;
-        nearDenoised += denoised.pages[p].indirectOverPi[i].r;
-        nearRaw += raw.pages[p].indirectOverPi[i].r;
-        nearMixed += mixed.pages[p].indirectOverPi[i].r;
+        nearReference += reference.pages[p].sampledOverPi[i].r;
+        nearDenoised += denoised.pages[p].sampledOverPi[i].r;
+        nearRaw += raw.pages[p].sampledOverPi[i].r;
+        nearMixed += mixed.pages[p].sampledOverPi[i].r;
         ++nearTexels;
       }
     }
@@ -344,7 +344,7 @@ TEST(Denoise, NeverMixesChartsNorUsesInvalidTexels) {
       float value = valid ? level * (1.0f + noise) : 1e6f;
       const bool broken = x == 3 * w / 4 && y == h / 2;  // a valid texel whose light is NaN
       if (broken) value = std::nanf("");
-      page.indirectOverPi.emplace_back(value);
+      page.sampledOverPi.emplace_back(value);
       page.irradianceOverPi.emplace_back(value + 3.0f);  // direct part 3 (NaN for the broken)
       view.chart[i] = chart;
       view.valid[i] = valid ? 1 : 0;
@@ -357,12 +357,12 @@ TEST(Denoise, NeverMixesChartsNorUsesInvalidTexels) {
   view.page = &page;
   view.samples = &samples;
   std::vector<post::PageView> views{view};
-  const std::vector<glm::vec3> before = page.indirectOverPi;
+  const std::vector<glm::vec3> before = page.sampledOverPi;
   post::denoiseIndirect(views, Atlas{});
   double spreadBefore = 0.0, spreadAfter = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const int chart = view.chart[i];
-    const float v = page.indirectOverPi[i].r;
+    const float v = page.sampledOverPi[i].r;
     // Invalid texels too take only valid light of their own chart.
     EXPECT_GE(v, lowest[chart]) << "texel " << i;
     EXPECT_LE(v, highest[chart]) << "texel " << i;
@@ -392,7 +392,7 @@ TEST(Denoise, SameBytesForAnyThreadCount) {
   ASSERT_EQ(one.pages.size(), two.pages.size());
   bool changed = false;
   for (std::size_t p = 0; p < one.pages.size(); ++p) {
-    for (auto field : {&LightmapPage::irradianceOverPi, &LightmapPage::indirectOverPi}) {
+    for (auto field : {&LightmapPage::irradianceOverPi, &LightmapPage::sampledOverPi}) {
       const std::vector<glm::vec3>& a = one.pages[p].*field;
       const std::vector<glm::vec3>& c = two.pages[p].*field;
       ASSERT_EQ(a.size(), c.size());

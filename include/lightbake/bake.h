@@ -77,9 +77,10 @@ struct BakeOptions {
 struct LightmapPage {
   int width = 0, height = 0;
   std::vector<glm::vec3> irradianceOverPi;  // row-major; zero where no triangle touches
-  // The part of irradianceOverPi that bounced at least once on its way (the rest came straight
-  // from lights, emitters and the sky): what a denoiser may smooth.
-  std::vector<glm::vec3> indirectOverPi;
+  // The part of irradianceOverPi estimated by sampling (bounces, emitters, sky, lights with a
+  // size), and so noisy: what a denoiser may smooth. The rest, lights without a size, is exact
+  // (one shadow ray each) and stays sharp.
+  std::vector<glm::vec3> sampledOverPi;
   std::vector<std::uint8_t> covered;  // 1 where a triangle touches the texel
   // Of the texel's first-vertex path rays, the fraction that hit the back of a single-sided
   // face: high where the sample point lies inside geometry.

@@ -1,7 +1,7 @@
 // Clean-up of baked light maps: the classic artifacts of raw texels removed before export.
 //
 // In order: texels whose sample lies inside geometry (they see back faces) are marked invalid
-// and refilled from valid texels of their own chart; indirect light is denoised by an
+// and refilled from valid texels of their own chart; sampled (noisy) light is denoised by an
 // edge-aware filter that never crosses charts or normal creases; texels on both sides of a
 // seam between charts are made to agree under bilinear lookups; padding texels are dilated
 // from the nearest valid texels of the chart beside them.
@@ -18,7 +18,7 @@ struct PostOptions {
   // A texel is inside geometry when more than this fraction of its first-vertex rays hit the
   // back of a single-sided face (Unity's default: 90% must see front faces).
   float backfaceTolerance = 0.1f;
-  bool denoise = true;      // edge-aware filter on indirect light
+  bool denoise = true;      // edge-aware filter on the sampled light (exact lights stay sharp)
   bool stitchSeams = true;  // continuous light across chart seams
   bool dilate = true;       // fill padding texels from their chart
 };
@@ -34,7 +34,7 @@ struct PostStats {
   double seamStepMaxAfter = 0.0, seamStepMeanAfter = 0.0;
 };
 
-// Cleans every page of `baked` in place (irradianceOverPi, indirectOverPi and
+// Cleans every page of `baked` in place (irradianceOverPi, sampledOverPi and
 // ambientOcclusion). Deterministic, whatever the thread count.
 PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& baked,
                          const PostOptions& options = {});

@@ -480,7 +480,7 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     page.height = s.height;
     page.irradianceOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
     page.covered.assign(s.triangle.size(), 0);
-    page.indirectOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
+    page.sampledOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
     page.backfaceFraction.assign(s.triangle.size(), 0.0f);
     if (options.aoDistance > 0) page.ambientOcclusion.assign(s.triangle.size(), 1.0f);
     for (std::uint32_t i = 0; i < s.triangle.size(); ++i)
@@ -538,10 +538,9 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   for (std::size_t k = 0; k < texels.size(); ++k) {
     LightmapPage& page = result.pages[texels[k].page];
     const PathSums& sums = sampledSum[k];
-    const glm::vec3 indirect = sums.indirect / static_cast<float>(done);
-    page.irradianceOverPi[texels[k].index] =
-        exactPart[k] + sums.direct / static_cast<float>(done) + indirect;
-    page.indirectOverPi[texels[k].index] = indirect;
+    const glm::vec3 sampled = (sums.direct + sums.indirect) / static_cast<float>(done);
+    page.irradianceOverPi[texels[k].index] = exactPart[k] + sampled;
+    page.sampledOverPi[texels[k].index] = sampled;
     page.backfaceFraction[texels[k].index] =
         sums.firstRays > 0 ? static_cast<float>(sums.backfaceHits) / sums.firstRays : 0.0f;
   }

@@ -324,7 +324,7 @@ void denoisePage(PageView& view, const DenoiseSettings& settings) {
   const TexelSamples& samples = *view.samples;
   const std::size_t n = view.valid.size();
   if (n == 0 || n != static_cast<std::size_t>(samples.width) * samples.height ||
-      page.indirectOverPi.size() != n || page.irradianceOverPi.size() != n ||
+      page.sampledOverPi.size() != n || page.irradianceOverPi.size() != n ||
       view.chart.size() != n || samples.position.size() != n)
     return;
   // A texel whose light is not finite must not spread over the kernel's reach: it feeds nobody
@@ -334,7 +334,7 @@ void denoisePage(PageView& view, const DenoiseSettings& settings) {
   double luminanceTotal = 0.0;
   std::size_t feedCount = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    luminanceOf[i] = luminance(page.indirectOverPi[i]);
+    luminanceOf[i] = luminance(page.sampledOverPi[i]);
     if (!std::isfinite(luminanceOf[i])) feeds[i] = 0;
     if (feeds[i]) luminanceTotal += luminanceOf[i], ++feedCount;
   }
@@ -352,7 +352,7 @@ void denoisePage(PageView& view, const DenoiseSettings& settings) {
   guide.luminanceFloor =
       std::max(1e-30f, 1e-4f * static_cast<float>(luminanceTotal / static_cast<double>(feedCount)));
 
-  std::vector<glm::vec3> colour = page.indirectOverPi, nextColour(n);
+  std::vector<glm::vec3> colour = page.sampledOverPi, nextColour(n);
   std::vector<float> variance = estimateNoiseVariance(guide, luminanceOf, settings.creaseCosine);
   std::vector<float> nextVariance(n);
   int step = 1;
@@ -367,10 +367,10 @@ void denoisePage(PageView& view, const DenoiseSettings& settings) {
     if (view.chart[i] < 0) continue;
     // Rounding may leave the direct part a hair below zero where there is none; a texel whose
     // light was not finite keeps no direct part either.
-    glm::vec3 direct = glm::max(page.irradianceOverPi[i] - page.indirectOverPi[i], 0.0f);
+    glm::vec3 direct = glm::max(page.irradianceOverPi[i] - page.sampledOverPi[i], 0.0f);
     if (!std::isfinite(direct.r + direct.g + direct.b)) direct = glm::vec3(0.0f);
     page.irradianceOverPi[i] = direct + colour[i];
-    page.indirectOverPi[i] = colour[i];
+    page.sampledOverPi[i] = colour[i];
   }
 }
 

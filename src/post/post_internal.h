@@ -19,8 +19,9 @@ struct PageView {
 // Invalid covered texels of each chart take values from valid texels of the same chart.
 std::uint64_t refillInvalid(std::vector<PageView>& pages);
 
-// Edge-aware filter of indirectOverPi over valid texels, guided by position, normal and chart;
-// irradianceOverPi keeps its direct part and takes the filtered indirect part.
+// Edge-aware filter of sampledOverPi over valid texels, guided by position, normal and chart;
+// irradianceOverPi keeps its exact part and takes the filtered sampled part (the noisy light:
+// bounces, emitters, sky, soft shadows; "indirect" in the looser sense of the issue).
 void denoiseIndirect(std::vector<PageView>& pages, const Atlas& atlas);
 
 // Makes bilinear lookups agree along edges shared by two charts; fills the stats' seam figures.
