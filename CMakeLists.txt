@@ -55,6 +55,7 @@ add_library(lightbake STATIC
   src/raster/texels.cpp
   src/trace/ray_tracer.cpp
   src/bake/bake.cpp
+  src/bake/unocclude.cpp
   src/post/post.cpp
   src/post/fill.cpp
   src/post/denoise.cpp

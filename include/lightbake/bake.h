@@ -63,6 +63,10 @@ struct BakeOptions {
   // Ambient occlusion within this distance (metres) as a page set of its own; 0: off.
   float aoDistance = 0.0f;
   std::uint64_t seed = 0;
+  // Move texel samples that lie inside or behind geometry out past the face they are behind
+  // before integrating (unocclude.h in src/bake), so walls standing on a floor do not leave
+  // black or leaking texels under them.
+  bool unocclude = true;
   // Progressive passes: samples are taken in passes (of samplesPerPass; 0: an eighth of
   // `samples`), stopping early once timeBudgetSeconds (0: none) is spent. A result without a
   // time budget is the same whatever the pass size.
@@ -91,17 +95,18 @@ struct LightmapPage {
 };
 
 struct BakeStats {
-  std::uint64_t texels = 0;       // covered texels
-  int samples = 0;                // samples per texel taken (fewer than asked if out of time)
-  std::uint64_t shadowRays = 0;   // occlusion rays traced
-  std::uint64_t pathRays = 0;     // closest-hit rays traced
-  double seconds = 0.0;           // everything: texel samples, ray-tracing scene, integration
-  double integrateSeconds = 0.0;  // the per-texel loops alone
+  std::uint64_t texels = 0;            // covered texels
+  std::uint64_t unoccludedTexels = 0;  // of those, samples moved out of geometry
+  int samples = 0;                     // samples per texel taken (fewer than asked if out of time)
+  std::uint64_t shadowRays = 0;        // occlusion rays traced
+  std::uint64_t pathRays = 0;          // closest-hit rays traced
+  double seconds = 0.0;                // everything: texel samples, ray-tracing scene, integration
+  double integrateSeconds = 0.0;       // the per-texel loops alone
 };
 
 struct BakeResult {
   std::vector<LightmapPage> pages;
-  std::vector<TexelSamples> samples;  // where each page's texels are, as baked
+  std::vector<TexelSamples> samples;  // where each page's texels are, as baked (unoccluded)
   BakeStats stats;
 };
 

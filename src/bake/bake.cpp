@@ -14,6 +14,7 @@
 
 #include <lightbake/error.h>
 
+#include "bake/unocclude.h"
 #include "core/random.h"
 #include "core/texture.h"
 #include "trace/ray_tracer.h"
@@ -424,8 +425,10 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
 
   BakeResult result;
   result.samples = rasterizeTexels(scene, atlas);
-  const std::vector<TexelSamples>& samples = result.samples;
   RayTracer tracer(scene);
+  if (options.unocclude)
+    result.stats.unoccludedTexels = unoccludeTexels(scene, atlas, tracer, result.samples);
+  const std::vector<TexelSamples>& samples = result.samples;
   if (options.recordRays) tracer.startRecording();
   const Integrator integrator(scene, options, tracer);
   std::atomic<std::uint64_t> shadowRays{0}, pathRays{0};

@@ -1,13 +1,164 @@
+// Refilling invalid texels and dilating into padding: both only ever copy or average values of
+// the texel's own chart, so no light crosses from one chart (or one side of a wall) to another.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "post_internal.h"
 
 namespace lightbake::post {
 
-// Not written yet.
-std::uint64_t refillInvalid(std::vector<PageView>&) {
-  return 0;
+namespace {
+
+// How far one refill pass looks: beyond it, texels wait for the next pass, which also counts
+// the texels refilled before it, so a large invalid region fills from its edges inwards in
+// bounded time.
+constexpr int kRingLimit = 8;
+
+// The values a texel carries, averaged or copied together.
+struct TexelValue {
+  glm::dvec3 irradiance{0.0}, indirect{0.0};
+  double ao = 0.0;
+};
+
+void add(TexelValue& sum, const LightmapPage& page, std::size_t i) {
+  sum.irradiance += glm::dvec3(page.irradianceOverPi[i]);
+  sum.indirect += glm::dvec3(page.indirectOverPi[i]);
+  if (!page.ambientOcclusion.empty()) sum.ao += page.ambientOcclusion[i];
 }
-std::uint64_t dilate(std::vector<PageView>&) {
-  return 0;
+
+void store(LightmapPage& page, std::size_t i, const TexelValue& value) {
+  page.irradianceOverPi[i] = glm::vec3(value.irradiance);
+  page.indirectOverPi[i] = glm::vec3(value.indirect);
+  if (!page.ambientOcclusion.empty()) page.ambientOcclusion[i] = static_cast<float>(value.ao);
+}
+
+}  // namespace
+
+std::uint64_t refillInvalid(std::vector<PageView>& pages) {
+  std::uint64_t refilled = 0;
+  for (PageView& view : pages) {
+    LightmapPage& page = *view.page;
+    const int width = page.width, height = page.height;
+    // Texels whose values may be averaged: valid ones, then also those refilled by earlier passes.
+    std::vector<std::uint8_t> known(view.valid);
+    std::vector<std::size_t> pending;
+    for (std::size_t i = 0; i < view.chart.size(); ++i)
+      if (view.chart[i] >= 0 && !view.valid[i]) pending.push_back(i);
+    while (!pending.empty()) {
+      std::vector<TexelValue> means(pending.size());
+      std::vector<std::uint8_t> found(pending.size(), 0);
+      // Each pending texel reads only texels known before this pass: any split, same bytes.
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(0, pending.size(), 64),
+          [&](const tbb::blocked_range<std::size_t>& range) {
+            for (std::size_t k = range.begin(); k != range.end(); ++k) {
+              const std::size_t i = pending[k];
+              const int x = static_cast<int>(i % width), y = static_cast<int>(i / width);
+              for (int r = 1; r <= kRingLimit && !found[k]; ++r) {
+                TexelValue sum;
+                int count = 0;
+                for (int dy = -r; dy <= r; ++dy) {
+                  const int yy = y + dy;
+                  if (yy < 0 || yy >= height) continue;
+                  const int step = (dy == -r || dy == r) ? 1 : 2 * r;  // the ring's border only
+                  for (int dx = -r; dx <= r; dx += step) {
+                    const int xx = x + dx;
+                    if (xx < 0 || xx >= width) continue;
+                    const std::size_t j = static_cast<std::size_t>(yy) * width + xx;
+                    if (!known[j] || view.chart[j] != view.chart[i]) continue;
+                    add(sum, page, j);
+                    ++count;
+                  }
+                }
+                if (count > 0) {
+                  means[k] = sum;
+                  means[k].ao /= count;
+                  means[k].irradiance /= count;
+                  means[k].indirect /= count;
+                  found[k] = 1;
+                }
+              }
+            }
+          });
+      std::vector<std::size_t> still;
+      for (std::size_t k = 0; k < pending.size(); ++k) {
+        if (found[k]) {
+          store(page, pending[k], means[k]);
+          known[pending[k]] = 1;
+          ++refilled;
+        } else {
+          still.push_back(pending[k]);
+        }
+      }
+      // A chart without a single valid texel keeps its values as baked.
+      if (still.size() == pending.size()) break;
+      pending.swap(still);
+    }
+  }
+  return refilled;
+}
+
+std::vector<std::int32_t> dilationSources(const PageView& view) {
+  const int width = view.page->width, height = view.page->height;
+  const std::size_t n = view.chart.size();
+  std::vector<std::int32_t> source(n, -1);
+  std::vector<int> layer(n, -1);  // BFS ring at which the texel got its source
+  std::vector<std::size_t> frontier;
+  for (std::size_t i = 0; i < n; ++i)
+    if (view.chart[i] >= 0) {
+      source[i] = static_cast<std::int32_t>(i);
+      layer[i] = 0;
+      frontier.push_back(i);
+    }
+  // Neighbours in tie-break order: the four sharing an edge first (nearer), then diagonals.
+  static constexpr int kDx[8] = {-1, 1, 0, 0, -1, 1, -1, 1};
+  static constexpr int kDy[8] = {0, 0, -1, 1, -1, -1, 1, 1};
+  for (int ring = 1; !frontier.empty(); ++ring) {
+    std::vector<std::size_t> next;
+    for (std::size_t i : frontier) {
+      const int x = static_cast<int>(i % width), y = static_cast<int>(i / width);
+      for (int k = 0; k < 8; ++k) {
+        const int xx = x + kDx[k], yy = y + kDy[k];
+        if (xx < 0 || yy < 0 || xx >= width || yy >= height) continue;
+        const std::size_t j = static_cast<std::size_t>(yy) * width + xx;
+        if (layer[j] >= 0) continue;
+        layer[j] = ring;
+        next.push_back(j);
+      }
+    }
+    // Which neighbour a texel copies must not depend on the order the frontier was visited in.
+    for (std::size_t j : next) {
+      const int x = static_cast<int>(j % width), y = static_cast<int>(j / width);
+      for (int k = 0; k < 8; ++k) {
+        const int xx = x + kDx[k], yy = y + kDy[k];
+        if (xx < 0 || yy < 0 || xx >= width || yy >= height) continue;
+        const std::size_t i = static_cast<std::size_t>(yy) * width + xx;
+        if (layer[i] >= 0 && layer[i] < ring) {
+          source[j] = source[i];
+          break;
+        }
+      }
+    }
+    frontier.swap(next);
+  }
+  return source;
+}
+
+std::uint64_t dilate(std::vector<PageView>& pages) {
+  std::uint64_t dilated = 0;
+  for (PageView& view : pages) {
+    LightmapPage& page = *view.page;
+    const std::vector<std::int32_t> source = dilationSources(view);
+    for (std::size_t j = 0; j < source.size(); ++j) {
+      if (view.chart[j] >= 0 || source[j] < 0) continue;
+      const auto i = static_cast<std::size_t>(source[j]);
+      page.irradianceOverPi[j] = page.irradianceOverPi[i];
+      page.indirectOverPi[j] = page.indirectOverPi[i];
+      if (!page.ambientOcclusion.empty()) page.ambientOcclusion[j] = page.ambientOcclusion[i];
+      ++dilated;
+    }
+  }
+  return dilated;
 }
 
 }  // namespace lightbake::post

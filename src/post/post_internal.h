@@ -23,11 +23,19 @@ std::uint64_t refillInvalid(std::vector<PageView>& pages);
 // irradianceOverPi keeps its direct part and takes the filtered indirect part.
 void denoiseIndirect(std::vector<PageView>& pages, const Atlas& atlas);
 
-// Makes bilinear lookups agree along edges shared by two charts; fills the stats' seam figures.
-void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& pages, bool stitch,
-                 PostStats& stats);
+// Measures the steps between bilinear lookups from the two sides of edges shared by two charts
+// (seeing padding texels as what dilation will copy into them when options.dilate) and, when
+// options.stitchSeams, makes them agree; fills the stats' seam figures.
+void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& pages,
+                 const PostOptions& options, PostStats& stats);
 
 // Fills texels no chart covers from the nearest valid texel of the chart beside them.
 std::uint64_t dilate(std::vector<PageView>& pages);
+
+// For every texel of a page, the covered texel whose value dilation gives it: itself when
+// covered, else the nearest covered texel by 8-connected rings (ties: the first of the
+// neighbours left, right, below, above, then the diagonals); -1 on a page with nothing covered.
+// Seam stitching uses it to see padding texels as the covered texels they will copy.
+std::vector<std::int32_t> dilationSources(const PageView& view);
 
 }  // namespace lightbake::post

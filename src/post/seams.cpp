@@ -1,8 +1,226 @@
+// Seam stitching: along every edge where two charts meet on a smooth surface, bilinear lookups
+// from the two sides are made to agree by a small sparse least-squares problem over the texels
+// they read, with a weak pull towards the baked values (Iwanicki, "Lighting Technology of The
+// Last of Us", 2013; Unity's "Stitch Seams" does the same).
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+
+#include <lightbake/error.h>
+
 #include "post_internal.h"
+#include "unwrap/adjacency.h"
 
 namespace lightbake::post {
 
-// Not written yet: neither measures nor stitches.
-void stitchSeams(const Scene&, const Atlas&, std::vector<PageView>&, bool, PostStats&) {}
+namespace {
+
+// Two sides of an edge are one smooth surface when their shading normals agree this closely at
+// both ends; across a sharper crease the light may rightly differ and is left alone.
+const double kSeamNormalCos = std::cos(2.0 * 3.14159265358979323846 / 180.0);
+// Corners closer than this in texels on the same page are one UV: no seam.
+constexpr double kSameUvTexels = 1e-3;
+// Points compared along an edge, per texel of its longer side.
+constexpr double kSamplesPerTexel = 3.0;
+// Weight of keeping a texel at its baked value against one sample's disagreement: small, so
+// the seams close to well under 1%, yet enough to make the system positive definite and keep
+// texels the seams do not constrain where they were.
+constexpr double kRegularization = 1e-3;
+// Relative steps are taken against max(mean of the two sides, this fraction of the mean
+// covered luminance), so that near-black regions do not dominate the figures.
+constexpr double kDarkFraction = 1e-3;
+
+double luminance(const glm::vec3& c) {
+  return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
+}
+
+// One texel of one page, as an unknown of the system.
+struct TexelRef {
+  std::uint32_t page;
+  std::uint32_t texel;
+  bool operator<(const TexelRef& o) const {
+    return page < o.page || (page == o.page && texel < o.texel);
+  }
+};
+
+struct Term {
+  TexelRef texel;
+  double weight;  // positive on side A, negative on side B
+};
+
+// A point of a seam: lookup(A) - lookup(B) as a sum over the covered texels they read.
+using SeamSample = std::vector<Term>;
+
+// Bilinear lookup of page `page` at `uv` (in texels) as weighted texels, clamped to the page as
+// a CLAMP_TO_EDGE sampler does; padding texels are replaced by the covered texels dilation copies
+// into them.
+void addLookup(const PageView& view, std::uint32_t page, const std::vector<std::int32_t>* sources,
+               const glm::dvec2& uv, double sign, SeamSample& out) {
+  const int width = view.page->width, height = view.page->height;
+  const glm::dvec2 q = uv - 0.5;
+  const double fx = q.x - std::floor(q.x), fy = q.y - std::floor(q.y);
+  const int x0 = static_cast<int>(std::floor(q.x)), y0 = static_cast<int>(std::floor(q.y));
+  for (int k = 0; k < 4; ++k) {
+    const int dx = k & 1, dy = k >> 1;
+    const double w = (dx ? fx : 1.0 - fx) * (dy ? fy : 1.0 - fy);
+    if (w == 0.0) continue;
+    const int x = std::clamp(x0 + dx, 0, width - 1), y = std::clamp(y0 + dy, 0, height - 1);
+    std::int32_t texel = y * width + x;
+    if (sources && (*sources)[static_cast<std::size_t>(texel)] >= 0)
+      texel = (*sources)[static_cast<std::size_t>(texel)];
+    out.push_back({{page, static_cast<std::uint32_t>(texel)}, sign * w});
+  }
+}
+
+// Relative step of each sample between its two sides, for the stats.
+void measure(const std::vector<SeamSample>& samples, const std::vector<PageView>& pages,
+             double dark, double& maxStep, double& meanStep) {
+  maxStep = meanStep = 0.0;
+  for (const SeamSample& s : samples) {
+    double a = 0.0, b = 0.0;
+    for (const Term& t : s) {
+      const double v = luminance(pages[t.texel.page].page->irradianceOverPi[t.texel.texel]);
+      (t.weight > 0 ? a : b) += std::abs(t.weight) * v;
+    }
+    const double step = std::abs(a - b) / std::max(0.5 * (a + b), dark);
+    maxStep = std::max(maxStep, step);
+    meanStep += step;
+  }
+  if (!samples.empty()) meanStep /= static_cast<double>(samples.size());
+}
+
+}  // namespace
+
+void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& pages,
+                 const PostOptions& options, PostStats& stats) {
+  const Adjacency adjacency = buildAdjacency(scene);
+  std::vector<std::vector<std::int32_t>> sources(pages.size());
+  if (options.dilate)
+    for (std::size_t p = 0; p < pages.size(); ++p) sources[p] = dilationSources(pages[p]);
+  auto pageOf = [&](std::size_t t) {
+    return static_cast<std::uint32_t>(atlas.uvs.trianglePage.empty() ? 0
+                                                                     : atlas.uvs.trianglePage[t]);
+  };
+  auto texelUv = [&](std::size_t t, int corner) {
+    const PageView& view = pages[pageOf(t)];
+    return glm::dvec2(atlas.uvs.cornerUVs[3 * t + static_cast<std::size_t>(corner)]) *
+           glm::dvec2(view.page->width, view.page->height);
+  };
+
+  std::vector<SeamSample> samples;
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    if (scene.triangleDegenerate[t] || atlas.charts.chartOfTriangle[t] < 0) continue;
+    for (int e = 0; e < 3; ++e) {
+      const std::int32_t other = adjacency.neighbour[t][static_cast<std::size_t>(e)];
+      if (other <= static_cast<std::int32_t>(t)) continue;  // each pair once; -1: a border
+      const auto n = static_cast<std::size_t>(other);
+      if (atlas.charts.chartOfTriangle[n] < 0) continue;
+      // The edge's two corners on each side, matched by welded vertex.
+      const int ends[2] = {e, (e + 1) % 3};
+      int match[2] = {-1, -1};
+      for (int k = 0; k < 2; ++k)
+        for (int c = 0; c < 3; ++c)
+          if (adjacency.weldedVertex[scene.triangles[n][c]] ==
+              adjacency.weldedVertex[scene.triangles[t][ends[k]]])
+            match[k] = c;
+      if (match[0] < 0 || match[1] < 0) continue;
+      glm::dvec2 a[2], b[2];
+      bool sameUv = pageOf(t) == pageOf(n), smooth = true;
+      for (int k = 0; k < 2; ++k) {
+        a[k] = texelUv(t, ends[k]);
+        b[k] = texelUv(n, match[k]);
+        sameUv = sameUv && glm::length(a[k] - b[k]) < kSameUvTexels;
+        smooth = smooth && glm::dot(glm::dvec3(scene.normals[scene.triangles[t][ends[k]]]),
+                                    glm::dvec3(scene.normals[scene.triangles[n][match[k]]])) >=
+                               kSeamNormalCos;
+      }
+      if (sameUv || !smooth) continue;
+      ++stats.seamEdges;
+      const double length = std::max(glm::length(a[1] - a[0]), glm::length(b[1] - b[0]));
+      const int count = std::max(3, static_cast<int>(std::ceil(kSamplesPerTexel * length)));
+      for (int s = 0; s < count; ++s) {
+        const double f = (s + 0.5) / count;  // not at the corners, where other seams meet
+        SeamSample sample;
+        const std::uint32_t pa = pageOf(t), pb = pageOf(n);
+        addLookup(pages[pa], pa, options.dilate ? &sources[pa] : nullptr, a[0] + f * (a[1] - a[0]),
+                  1.0, sample);
+        addLookup(pages[pb], pb, options.dilate ? &sources[pb] : nullptr, b[0] + f * (b[1] - b[0]),
+                  -1.0, sample);
+        samples.push_back(std::move(sample));
+      }
+    }
+  }
+
+  double covered = 0.0;
+  std::size_t coveredCount = 0;
+  for (const PageView& view : pages)
+    for (std::size_t i = 0; i < view.chart.size(); ++i)
+      if (view.chart[i] >= 0) {
+        covered += luminance(view.page->irradianceOverPi[i]);
+        ++coveredCount;
+      }
+  const double dark =
+      std::max(1e-12, kDarkFraction * (coveredCount ? covered / coveredCount : 0.0));
+  measure(samples, pages, dark, stats.seamStepMaxBefore, stats.seamStepMeanBefore);
+  if (!options.stitchSeams || samples.empty()) {
+    stats.seamStepMaxAfter = stats.seamStepMaxBefore;
+    stats.seamStepMeanAfter = stats.seamStepMeanBefore;
+    return;
+  }
+
+  // Unknowns: every texel a seam reads, numbered in order of first use.
+  std::map<TexelRef, int> index;
+  std::vector<TexelRef> unknowns;
+  for (SeamSample& s : samples)
+    for (const Term& term : s)
+      if (index.emplace(term.texel, static_cast<int>(unknowns.size())).second)
+        unknowns.push_back(term.texel);
+  const int n = static_cast<int>(unknowns.size());
+
+  // Normal equations of  sum over samples (lookup A - lookup B)^2 + lambda |x - baked|^2.
+  std::vector<Eigen::Triplet<double>> triplets;
+  for (const SeamSample& s : samples) {
+    // Merge a texel read twice in one sample (clamped at the page edge, or a shared source).
+    std::map<int, double> row;
+    for (const Term& term : s) row[index.at(term.texel)] += term.weight;
+    for (const auto& [i, wi] : row)
+      for (const auto& [j, wj] : row) triplets.emplace_back(i, j, wi * wj);
+  }
+  for (int i = 0; i < n; ++i) triplets.emplace_back(i, i, kRegularization);
+  Eigen::SparseMatrix<double> normal(n, n);
+  normal.setFromTriplets(triplets.begin(), triplets.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
+  if (solver.info() != Eigen::Success)
+    throw Error("post: the seam-stitching system could not be factorized");
+
+  // Channels solved together: E/pi, its indirect part, ambient occlusion.
+  const bool ao = !pages.empty() && !pages[0].page->ambientOcclusion.empty();
+  const int channels = ao ? 7 : 6;
+  Eigen::MatrixXd baked(n, channels);
+  for (int i = 0; i < n; ++i) {
+    const LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
+    const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
+    for (int c = 0; c < 3; ++c) {
+      baked(i, c) = page.irradianceOverPi[texel][c];
+      baked(i, 3 + c) = page.indirectOverPi[texel][c];
+    }
+    if (ao) baked(i, 6) = page.ambientOcclusion[texel];
+  }
+  const Eigen::MatrixXd solved = solver.solve(kRegularization * baked);
+  for (int i = 0; i < n; ++i) {
+    LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
+    const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
+    // Light is never negative; the solve may undershoot by rounding where a side is black.
+    for (int c = 0; c < 3; ++c) {
+      page.irradianceOverPi[texel][c] = static_cast<float>(std::max(0.0, solved(i, c)));
+      page.indirectOverPi[texel][c] = static_cast<float>(std::max(0.0, solved(i, 3 + c)));
+    }
+    if (ao) page.ambientOcclusion[texel] = static_cast<float>(std::clamp(solved(i, 6), 0.0, 1.0));
+  }
+  measure(samples, pages, dark, stats.seamStepMaxAfter, stats.seamStepMeanAfter);
+}
 
 }  // namespace lightbake::post

@@ -1,0 +1,112 @@
+#include "bake/unocclude.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace lightbake {
+
+namespace {
+
+// Unit directions along the UV axes of triangle t on its page (world-space change per texel of
+// u and of v), so that the rays follow the texel grid whatever way the chart was turned.
+// Falls back to any frame of the plane where the UVs have no area.
+void texelAxes(const Scene& scene, const Atlas& atlas, const TexelSamples& page, std::uint32_t t,
+               const glm::vec3& normal, glm::vec3& uAxis, glm::vec3& vAxis) {
+  const glm::uvec3 v = scene.triangles[t];
+  const glm::dvec3 e1 = glm::dvec3(scene.positions[v.y]) - glm::dvec3(scene.positions[v.x]);
+  const glm::dvec3 e2 = glm::dvec3(scene.positions[v.z]) - glm::dvec3(scene.positions[v.x]);
+  const glm::dvec2 size(page.width, page.height);
+  const glm::dvec2 uv0 = glm::dvec2(atlas.uvs.cornerUVs[3 * t]) * size;
+  const glm::dvec2 d1 = glm::dvec2(atlas.uvs.cornerUVs[3 * t + 1]) * size - uv0;
+  const glm::dvec2 d2 = glm::dvec2(atlas.uvs.cornerUVs[3 * t + 2]) * size - uv0;
+  const double det = d1.x * d2.y - d2.x * d1.y;
+  if (std::abs(det) > 1e-12) {
+    const glm::dvec3 dPdu = (e1 * d2.y - e2 * d1.y) / det;
+    const glm::dvec3 dPdv = (e2 * d1.x - e1 * d2.x) / det;
+    if (glm::length(dPdu) > 0 && glm::length(dPdv) > 0) {
+      uAxis = glm::vec3(glm::normalize(dPdu));
+      vAxis = glm::vec3(glm::normalize(dPdv));
+      return;
+    }
+  }
+  const glm::vec3 helper =
+      std::abs(normal.x) > 0.5f ? glm::vec3(0.0f, 1.0f, 0.0f) : glm::vec3(1.0f, 0.0f, 0.0f);
+  uAxis = glm::normalize(glm::cross(helper, normal));
+  vAxis = glm::cross(normal, uAxis);
+}
+
+}  // namespace
+
+std::uint64_t unoccludeTexels(const Scene& scene, const Atlas& atlas, const RayTracer& tracer,
+                              std::vector<TexelSamples>& pages) {
+  std::vector<glm::vec3> faceNormal(scene.triangles.size(), glm::vec3(0.0f));
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    const glm::uvec3 v = scene.triangles[t];
+    const glm::vec3 n = glm::cross(scene.positions[v.y] - scene.positions[v.x],
+                                   scene.positions[v.z] - scene.positions[v.x]);
+    if (glm::length(n) > 0) faceNormal[t] = glm::normalize(n);
+  }
+  std::uint64_t moved = 0;
+  for (TexelSamples& page : pages) {
+    std::vector<std::uint8_t> pageMoved(page.triangle.size(), 0);
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, page.triangle.size(), 1024),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          setTracingFloatMode();
+          for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            if (page.triangle[i] < 0) continue;
+            const auto t = static_cast<std::uint32_t>(page.triangle[i]);
+            const glm::vec3 p = page.position[i], n = page.geometricNormal[i];
+            const float texelWorld = 1.0f / (atlas.charts.texelsPerUnit *
+                                             scene.instances[scene.triangleInstance[t]].texelScale);
+            glm::vec3 u, v;
+            texelAxes(scene, atlas, page, t, n, u, v);
+            const float diagonal = 1.41421356f * texelWorld;
+            const struct {
+              glm::vec3 direction;
+              float length;
+            } rays[8] = {{u, texelWorld},
+                         {-u, texelWorld},
+                         {v, texelWorld},
+                         {-v, texelWorld},
+                         {glm::normalize(u + v), diagonal},
+                         {-glm::normalize(u + v), diagonal},
+                         {glm::normalize(u - v), diagonal},
+                         {-glm::normalize(u - v), diagonal}};
+            const glm::vec3 origin = p + tracer.originOffset(p) * n;
+            float nearest = std::numeric_limits<float>::infinity();
+            glm::vec3 exit(0.0f);
+            for (const auto& ray : rays) {
+              const RayTracer::Hit hit = tracer.intersect(origin, ray.direction, 0.0f, ray.length);
+              if (hit.triangle < 0 || !(hit.distance < nearest)) continue;
+              const auto h = static_cast<std::size_t>(hit.triangle);
+              const glm::vec3& blocker = faceNormal[h];
+              // A front face in the way is an ordinary neighbour; only a single-sided face seen
+              // from behind says the sample is inside something.
+              if (glm::dot(blocker, ray.direction) <= 0 ||
+                  scene.materials[scene.triangleMaterial[h]].doubleSided)
+                continue;
+              nearest = hit.distance;
+              const glm::vec3 onBlocker = origin + ray.direction * hit.distance;
+              // Far enough past the face that the bake's own ray offsets cannot cross it back.
+              const float push =
+                  std::max(4.0f * tracer.originOffset(onBlocker), 0.01f * texelWorld);
+              const glm::vec3 past = onBlocker + push * blocker;
+              exit = past - glm::dot(past - p, n) * n;
+            }
+            if (nearest < std::numeric_limits<float>::infinity()) {
+              page.position[i] = exit;
+              pageMoved[i] = 1;
+            }
+          }
+        });
+    for (std::uint8_t m : pageMoved) moved += m;
+  }
+  return moved;
+}
+
+}  // namespace lightbake

@@ -1,0 +1,504 @@
+// Light-map clean-up against known answers: no light through a closed wall at any texel density
+// (texel validity, unocclude, refill), bilinear lookups that never read black or another chart
+// (dilation), and continuous light across chart seams (stitching).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <tbb/global_control.h>
+
+#include <lightbake/bake.h>
+#include <lightbake/error.h>
+#include <lightbake/post.h>
+
+#include "test_scenes.h"
+
+namespace lightbake::test {
+namespace {
+
+void addPointLight(GltfBuilder& b, double intensity, const glm::vec3& position) {
+  nlohmann::json& lights = b.json()["extensions"]["KHR_lights_punctual"]["lights"];
+  lights.push_back({{"type", "point"}, {"intensity", intensity}});
+  b.addNode({{"translation", {position.x, position.y, position.z}},
+             {"extensions", {{"KHR_lights_punctual", {{"light", lights.size() - 1}}}}}});
+  b.json()["extensionsUsed"] = {"KHR_lights_punctual"};
+}
+
+// A rectangle c +- u +- v facing u x v (two triangles).
+MeshData rectangle(const glm::vec3& c, const glm::vec3& u, const glm::vec3& v) {
+  MeshData m;
+  const glm::vec3 n = glm::normalize(glm::cross(u, v));
+  for (const glm::vec2& k :
+       {glm::vec2(-1, -1), glm::vec2(1, -1), glm::vec2(1, 1), glm::vec2(-1, 1)}) {
+    m.positions.push_back(c + k.x * u + k.y * v);
+    m.normals.push_back(n);
+  }
+  m.indices = {0, 1, 2, 0, 2, 3};
+  return m;
+}
+
+// An axis-aligned box from lo to hi with outward faces.
+MeshData box(const glm::vec3& lo, const glm::vec3& hi) {
+  MeshData m = makeCube(0.5f);
+  for (glm::vec3& p : m.positions) p = lo + (p + glm::vec3(0.5f)) * (hi - lo);
+  return m;
+}
+
+// Two rooms 1.5 m x 2 m x 2 m side by side, x < 0 lit by a point light, x > 0 dark, separated by
+// a closed single-sided wall 5 cm thick (|x - wallCentre| < 0.025) that reaches below the floor
+// and above the ceiling. ONE floor quad (node "floor") runs under the wall through both rooms,
+// so some of its texels lie inside the wall. The outer walls overlap at the corners, so no
+// crack lets light out.
+constexpr float kWallHalf = 0.025f;
+GltfBuilder twoRooms(float wallCentre = 0.0f) {
+  GltfBuilder b;
+  auto place = [&](const MeshData& m, const char* name) {
+    b.addNode({{"mesh", b.addMesh({m})}, {"name", name}});
+  };
+  place(rectangle({0, 0, 0}, {1.5f, 0, 0}, {0, 0, -1.0f}), "floor");
+  place(rectangle({0, 2, 0}, {1.5f, 0, 0}, {0, 0, 1.0f}), "ceiling");
+  place(rectangle({-1.5f, 1, 0}, {0, 1.1f, 0}, {0, 0, 1.1f}), "west");
+  place(rectangle({1.5f, 1, 0}, {0, 0, 1.1f}, {0, 1.1f, 0}), "east");
+  place(rectangle({0, 1, -1.0f}, {1.6f, 0, 0}, {0, 1.1f, 0}), "north");
+  place(rectangle({0, 1, 1.0f}, {0, 1.1f, 0}, {1.6f, 0, 0}), "south");
+  place(box({wallCentre - kWallHalf, -0.1f, -1.1f}, {wallCentre + kWallHalf, 2.1f, 1.1f}),
+        "divider");
+  addPointLight(b, 20.0, {-0.75f, 1.5f, 0.0f});
+  return b;
+}
+
+struct Baked {
+  Atlas atlas;
+  BakeResult result;
+  PostStats post;
+};
+
+Baked bakeAndClean(const Scene& scene, float texelsPerUnit, BakeOptions bakeOptions,
+                   const PostOptions& postOptions = {}, PackOptions packOptions = {}) {
+  UnwrapOptions uo;
+  uo.texelsPerUnit = texelsPerUnit;
+  Baked b;
+  b.atlas = pack(scene, unwrap(scene, uo), packOptions);
+  b.result = bake(scene, b.atlas, bakeOptions);
+  b.post = cleanLightmaps(scene, b.atlas, b.result, postOptions);
+  return b;
+}
+
+BakeOptions quickBake(int samples = 4, int bounces = 1) {
+  BakeOptions o;
+  o.samples = samples;
+  o.bounces = bounces;
+  return o;
+}
+
+double luminance(const glm::vec3& c) {
+  return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
+}
+
+// Bilinear lookup of `page` at `uv` in texels (texel centres at half-integers), clamped to the
+// page like a CLAMP_TO_EDGE sampler.
+glm::dvec3 bilinear(const LightmapPage& page, const glm::dvec2& uv) {
+  const glm::dvec2 q = uv - 0.5;
+  const int x0 = static_cast<int>(std::floor(q.x)), y0 = static_cast<int>(std::floor(q.y));
+  const double fx = q.x - x0, fy = q.y - y0;
+  glm::dvec3 sum(0.0);
+  for (int dy = 0; dy < 2; ++dy)
+    for (int dx = 0; dx < 2; ++dx) {
+      const int x = std::clamp(x0 + dx, 0, page.width - 1);
+      const int y = std::clamp(y0 + dy, 0, page.height - 1);
+      const double w = (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy);
+      sum += w * glm::dvec3(page.irradianceOverPi[static_cast<std::size_t>(y) * page.width + x]);
+    }
+  return sum;
+}
+
+std::uint32_t instanceNamed(const Scene& scene, const std::string& name) {
+  for (std::uint32_t i = 0; i < scene.instances.size(); ++i)
+    if (scene.instances[i].name == name) return i;
+  ADD_FAILURE() << "no instance " << name;
+  return 0;
+}
+
+// Light-map position (page, texels) of the point (x, 0, z) of the floor.
+bool floorUv(const Scene& scene, const Atlas& atlas, std::uint32_t floor, double x, double z,
+             int& page, glm::dvec2& uv) {
+  const PrimitiveInstance& inst = scene.instances[floor];
+  for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+    glm::dvec2 p[3];
+    for (int k = 0; k < 3; ++k) p[k] = glm::dvec2(corner(scene, t, k).x, corner(scene, t, k).z);
+    const double d = (p[1].y - p[2].y) * (p[0].x - p[2].x) + (p[2].x - p[1].x) * (p[0].y - p[2].y);
+    const double b0 = ((p[1].y - p[2].y) * (x - p[2].x) + (p[2].x - p[1].x) * (z - p[2].y)) / d;
+    const double b1 = ((p[2].y - p[0].y) * (x - p[2].x) + (p[0].x - p[2].x) * (z - p[2].y)) / d;
+    const double b2 = 1 - b0 - b1;
+    if (b0 < -1e-9 || b1 < -1e-9 || b2 < -1e-9) continue;
+    page = atlas.uvs.trianglePage.empty() ? 0 : atlas.uvs.trianglePage[t];
+    const glm::dvec2 size(atlas.pages[page].width, atlas.pages[page].height);
+    uv = (b0 * glm::dvec2(atlas.uvs.cornerUVs[3 * t]) +
+          b1 * glm::dvec2(atlas.uvs.cornerUVs[3 * t + 1]) +
+          b2 * glm::dvec2(atlas.uvs.cornerUVs[3 * t + 2])) *
+         size;
+    return true;
+  }
+  return false;
+}
+
+// Calls visit(page, texel, sample position) for every covered texel of the floor.
+template <typename Visit>
+void forFloorTexels(const Scene& scene, const Baked& b, std::uint32_t floor, Visit visit) {
+  for (std::size_t p = 0; p < b.result.samples.size(); ++p) {
+    const TexelSamples& s = b.result.samples[p];
+    for (std::size_t i = 0; i < s.triangle.size(); ++i)
+      if (s.triangle[i] >= 0 &&
+          scene.triangleInstance[static_cast<std::size_t>(s.triangle[i])] == floor)
+        visit(p, i, s.position[i]);
+  }
+}
+
+// Where the floor's texel centres fall along x (the floor's own chart fixes its texel grid).
+std::vector<float> floorTexelCentres(const Scene& scene, const Atlas& atlas) {
+  const std::uint32_t floor = instanceNamed(scene, "floor");
+  std::vector<float> xs;
+  for (const TexelSamples& s : rasterizeTexels(scene, atlas))
+    for (std::size_t i = 0; i < s.triangle.size(); ++i)
+      if (s.triangle[i] >= 0 &&
+          scene.triangleInstance[static_cast<std::size_t>(s.triangle[i])] == floor &&
+          std::abs(s.position[i].z) < 0.5f)
+        xs.push_back(s.position[i].x);
+  return xs;
+}
+
+Atlas packAt(const Scene& scene, float texelsPerUnit) {
+  UnwrapOptions uo;
+  uo.texelsPerUnit = texelsPerUnit;
+  return pack(scene, unwrap(scene, uo), PackOptions{});
+}
+
+// The wall placed so that a column of floor texel centres lies 1 cm from its middle, on the
+// dark side: the texels that would mix both rooms' light if refilled from both sides.
+float wallCentreForDensity(float density) {
+  const Scene probe = loadBuilt(twoRooms(), "post_leak_probe");
+  const std::vector<float> xs = floorTexelCentres(probe, packAt(probe, density));
+  float nearest = xs.at(0);
+  for (float x : xs)
+    if (std::abs(x) < std::abs(nearest)) nearest = x;
+  return nearest - 0.4f * kWallHalf;
+}
+
+struct LeakFigures {
+  double litMean = 0.0;
+  double darkTexelMax = 0.0;  // over floor texels whose sample is in the dark room
+  double lookupMax = 0.0;     // over bilinear lookups on the dark floor
+  double worstX = 0.0;
+  int darkTexels = 0, lookups = 0;
+};
+
+LeakFigures measureLeak(const Scene& scene, const Baked& b, float wallCentre, float density) {
+  const std::uint32_t floor = instanceNamed(scene, "floor");
+  LeakFigures f;
+  int litCount = 0;
+  forFloorTexels(scene, b, floor, [&](std::size_t p, std::size_t i, const glm::vec3& at) {
+    const double value = luminance(b.result.pages[p].irradianceOverPi[i]);
+    EXPECT_TRUE(std::isfinite(value));
+    if (at.x < wallCentre - 0.1f) {
+      f.litMean += value;
+      ++litCount;
+    } else if (at.x > wallCentre + kWallHalf) {
+      f.darkTexelMax = std::max(f.darkTexelMax, value);
+      ++f.darkTexels;
+    }
+  });
+  if (litCount > 0) f.litMean /= litCount;
+  // What a renderer reads on the dark floor. A texel's value reaches one texel from its centre,
+  // so a texel straddling the wall, or sitting in it nearer the lit face, rightly lights the dark
+  // floor up to one texel from the wall's middle: lookups start there (or at the wall's face).
+  const double texel = 1.0 / density;
+  const double start = wallCentre + std::max<double>(kWallHalf, texel) + 1e-3;
+  for (double x = start; x < 1.5; x += 0.25 * texel)
+    for (double z = -0.95; z <= 0.95; z += 0.1) {
+      int page;
+      glm::dvec2 uv;
+      if (!floorUv(scene, b.atlas, floor, x, z, page, uv)) continue;
+      const double value = luminance(glm::vec3(bilinear(b.result.pages[page], uv)));
+      if (value > f.lookupMax) f.lookupMax = value, f.worstX = x;
+      ++f.lookups;
+    }
+  return f;
+}
+
+class PostLeak : public ::testing::TestWithParam<float> {};
+
+TEST_P(PostLeak, NoLightReachesTheDarkRoomFloor) {
+  const float density = GetParam();
+  const float wallCentre = wallCentreForDensity(density);
+  const Scene scene = loadBuilt(twoRooms(wallCentre), "post_leak");
+  {
+    // The premise: some floor texel centres lie in the dark half of the wall.
+    const std::vector<float> xs = floorTexelCentres(scene, packAt(scene, density));
+    ASSERT_TRUE(std::any_of(xs.begin(), xs.end(), [&](float x) {
+      return x > wallCentre + 0.1f * kWallHalf && x < wallCentre + 0.7f * kWallHalf;
+    }));
+  }
+  const Baked b = bakeAndClean(scene, density, quickBake());
+  const LeakFigures f = measureLeak(scene, b, wallCentre, density);
+  ASSERT_GT(f.litMean, 0.1);
+  ASSERT_GT(f.darkTexels, 0);
+  EXPECT_GT(f.lookups, 100);
+  EXPECT_LE(f.darkTexelMax, 1e-3 * f.litMean) << "a dark-room texel";
+  EXPECT_LE(f.lookupMax, 1e-3 * f.litMean) << "bilinear lookup at x = " << f.worstX;
+
+  // Without unocclude, those texels stay in the wall, are invalid and are refilled from valid
+  // texels around them, which at densities under 40 texels/m include the lit room's.
+  if (density < 40.0f) {
+    BakeOptions kept = quickBake();
+    kept.unocclude = false;
+    const Baked leaky = bakeAndClean(scene, density, kept);
+    EXPECT_GT(measureLeak(scene, leaky, wallCentre, density).lookupMax, 1e-3 * f.litMean);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Densities, PostLeak, ::testing::Values(4.0f, 10.0f, 25.0f, 60.0f),
+                         [](const auto& info) {
+                           return std::to_string(static_cast<int>(info.param)) + "PerMetre";
+                         });
+
+TEST(PostValidity, FloorUnderTheWallIsInvalidAndUnoccludeMovesItOut) {
+  const Scene scene = loadBuilt(twoRooms(), "post_validity");
+  const std::uint32_t floor = instanceNamed(scene, "floor");
+  BakeOptions kept = quickBake();
+  kept.unocclude = false;
+  const Baked before = bakeAndClean(scene, 25.0f, kept);
+  EXPECT_EQ(before.result.stats.unoccludedTexels, 0u);
+  int inside = 0;
+  forFloorTexels(scene, before, floor, [&](std::size_t p, std::size_t i, const glm::vec3& at) {
+    // Away from the outer walls, which run through the wall and show it their fronts.
+    if (std::abs(at.x) >= kWallHalf - 1e-3f || std::abs(at.z) > 0.8f) return;
+    ++inside;
+    EXPECT_GE(before.result.pages[p].backfaceFraction[i], 0.5f)
+        << "x = " << at.x << ", z = " << at.z;
+    EXPECT_EQ(before.result.pages[p].valid[i], 0) << "texel at x = " << at.x;
+  });
+  EXPECT_GT(inside, 20);  // a column of texels under the wall
+  EXPECT_GE(before.post.invalidTexels, static_cast<std::uint64_t>(inside));
+  EXPECT_EQ(before.post.refilledTexels, before.post.invalidTexels);
+
+  const Baked after = bakeAndClean(scene, 25.0f, quickBake());
+  EXPECT_GT(after.result.stats.unoccludedTexels, static_cast<std::uint64_t>(inside));
+  // What stays invalid lies outside both rooms (the outer walls and the wall beyond the floor
+  // and the ceiling), with no face near enough to step out through.
+  EXPECT_LT(after.post.invalidTexels, before.post.invalidTexels);
+  // At 4 cm texels every floor sample in the 5 cm wall is within a texel of a face: all out.
+  forFloorTexels(scene, after, floor, [&](std::size_t p, std::size_t i, const glm::vec3& at) {
+    EXPECT_GE(std::abs(at.x), kWallHalf) << "a sample left in the wall";
+    EXPECT_EQ(after.result.pages[p].valid[i], 1);
+  });
+}
+
+TEST(PostValidity, BadToleranceIsAnError) {
+  const Scene scene = loadBuilt(makeQuadScene(), "post_bad");
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 4.0f;
+  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  BakeResult result = bake(scene, atlas, quickBake(1, 0));
+  for (float bad : {-0.1f, 1.5f, std::numeric_limits<float>::quiet_NaN()}) {
+    PostOptions o;
+    o.backfaceTolerance = bad;
+    EXPECT_THROW(cleanLightmaps(scene, atlas, result, o), Error);
+  }
+}
+
+// A floating cube (flat faces: a chart each) over a floor, under a point light and a sky.
+GltfBuilder cubeOverFloor() {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({rectangle({0, 0, 0}, {2, 0, 0}, {0, 0, -2})})}});
+  b.addNode({{"mesh", b.addMesh({makeCube(0.4f, glm::vec3(0.3f, 0.8f, -0.2f))})}});
+  addPointLight(b, 10.0, {1.0f, 2.0f, 1.0f});
+  return b;
+}
+
+// Bilinear lookups all along every triangle edge: each must lie within the values of its own
+// chart's texels around it (never black, never another chart's light).
+void expectEdgeLookupsStayInTheirChart(const Scene& scene, const Baked& b, int& outside,
+                                       int& lookups) {
+  outside = lookups = 0;
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    const std::int32_t chart = b.atlas.charts.chartOfTriangle[t];
+    if (chart < 0) continue;
+    const int p = b.atlas.uvs.trianglePage.empty() ? 0 : b.atlas.uvs.trianglePage[t];
+    const LightmapPage& page = b.result.pages[static_cast<std::size_t>(p)];
+    const TexelSamples& s = b.result.samples[static_cast<std::size_t>(p)];
+    const glm::dvec2 size(page.width, page.height);
+    for (int e = 0; e < 3; ++e) {
+      const glm::dvec2 a = glm::dvec2(b.atlas.uvs.cornerUVs[3 * t + e]) * size;
+      const glm::dvec2 c = glm::dvec2(b.atlas.uvs.cornerUVs[3 * t + (e + 1) % 3]) * size;
+      for (int k = 0; k <= 32; ++k) {
+        const glm::dvec2 uv = a + (c - a) * (k / 32.0);
+        const double value = luminance(glm::vec3(bilinear(page, uv)));
+        double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+        const int cx = static_cast<int>(std::floor(uv.x)), cy = static_cast<int>(std::floor(uv.y));
+        for (int y = cy - 2; y <= cy + 2; ++y)
+          for (int x = cx - 2; x <= cx + 2; ++x) {
+            if (x < 0 || y < 0 || x >= page.width || y >= page.height) continue;
+            const std::size_t i = static_cast<std::size_t>(y) * page.width + x;
+            if (s.triangle[i] < 0 ||
+                b.atlas.charts.chartOfTriangle[static_cast<std::size_t>(s.triangle[i])] != chart)
+              continue;
+            lo = std::min(lo, luminance(page.irradianceOverPi[i]));
+            hi = std::max(hi, luminance(page.irradianceOverPi[i]));
+          }
+        ++lookups;
+        if (!(value > 0.0 && value >= lo * (1 - 1e-4) - 1e-9 && value <= hi * (1 + 1e-4) + 1e-9))
+          ++outside;
+      }
+    }
+  }
+}
+
+TEST(PostDilation, EdgeLookupsReadTheirOwnChart) {
+  const Scene scene = loadBuilt(cubeOverFloor(), "post_dilation");
+  BakeOptions o = quickBake(16, 2);
+  o.skyRadiance = glm::vec3(0.5f);
+  o.aoDistance = 0.5f;
+  const Baked b = bakeAndClean(scene, 20.0f, o);
+  EXPECT_GT(b.post.dilatedTexels, 0u);
+  int outside = 0, lookups = 0;
+  expectEdgeLookupsStayInTheirChart(scene, b, outside, lookups);
+  EXPECT_GT(lookups, 1000);
+  EXPECT_EQ(outside, 0) << "of " << lookups << " lookups";
+  // Every texel of the page holds a value from a chart, for the indirect part and AO too.
+  const LightmapPage& page = b.result.pages[0];
+  for (std::size_t i = 0; i < page.irradianceOverPi.size(); ++i) {
+    ASSERT_GT(luminance(page.irradianceOverPi[i]), 0.0) << "texel " << i;
+    ASSERT_GE(luminance(page.irradianceOverPi[i]), luminance(page.indirectOverPi[i]) * 0.999);
+    ASSERT_LT(page.ambientOcclusion[i], 1.0f + 1e-6f);
+  }
+
+  // Without dilation the same lookups read black padding: the check above means something.
+  PostOptions off;
+  off.dilate = false;
+  const Baked raw = bakeAndClean(scene, 20.0f, o, off);
+  expectEdgeLookupsStayInTheirChart(scene, raw, outside, lookups);
+  EXPECT_GT(outside, 100);
+}
+
+// The relative step between bilinear lookups on the two sides of every edge two charts share,
+// measured here independently of the library: the largest over 20 points per edge.
+double largestSeamStep(const Scene& scene, const Baked& b, int& seams) {
+  double largest = 0.0;
+  seams = 0;
+  auto uvOf = [&](std::size_t t, int k) {
+    const int p = b.atlas.uvs.trianglePage.empty() ? 0 : b.atlas.uvs.trianglePage[t];
+    return glm::dvec2(b.atlas.uvs.cornerUVs[3 * t + k]) *
+           glm::dvec2(b.atlas.pages[p].width, b.atlas.pages[p].height);
+  };
+  auto pageOf = [&](std::size_t t) -> const LightmapPage& {
+    return b.result.pages[b.atlas.uvs.trianglePage.empty() ? 0 : b.atlas.uvs.trianglePage[t]];
+  };
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t)
+    for (std::size_t n = t + 1; n < scene.triangles.size(); ++n) {
+      if (b.atlas.charts.chartOfTriangle[t] == b.atlas.charts.chartOfTriangle[n]) continue;
+      // Corners at the same position: a shared edge when there are two.
+      int ct[2], cn[2], shared = 0;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          if (shared < 2 &&
+              scene.positions[scene.triangles[t][i]] == scene.positions[scene.triangles[n][j]]) {
+            ct[shared] = i;
+            cn[shared] = j;
+            ++shared;
+          }
+      if (shared != 2) continue;
+      ++seams;
+      for (int k = 1; k < 20; ++k) {
+        const double f = k / 20.0;
+        const double a = luminance(
+            glm::vec3(bilinear(pageOf(t), uvOf(t, ct[0]) + f * (uvOf(t, ct[1]) - uvOf(t, ct[0])))));
+        const double c = luminance(
+            glm::vec3(bilinear(pageOf(n), uvOf(n, cn[0]) + f * (uvOf(n, cn[1]) - uvOf(n, cn[0])))));
+        largest = std::max(largest, std::abs(a - c) / std::max(0.5 * (a + c), 1e-9));
+      }
+    }
+  return largest;
+}
+
+// A cube with smooth normals (each corner's normal points away from the centre): six planar
+// charts meeting along twelve edges of one smooth surface, lit unevenly by a point light.
+GltfBuilder smoothCube() {
+  GltfBuilder b;
+  MeshData cube = makeCube(0.5f);
+  for (std::size_t i = 0; i < cube.positions.size(); ++i)
+    cube.normals[i] = glm::normalize(cube.positions[i]);
+  b.addNode({{"mesh", b.addMesh({cube})}});
+  addPointLight(b, 5.0, {0.9f, 1.4f, 0.6f});
+  return b;
+}
+
+TEST(PostSeams, SmoothCubeEdgesAgreeAfterStitching) {
+  const Scene scene = loadBuilt(smoothCube(), "post_seams_cube");
+  BakeOptions o = quickBake(16, 0);
+  o.skyRadiance = glm::vec3(0.2f);
+  PostOptions unstitched;
+  unstitched.stitchSeams = false;
+  const Baked raw = bakeAndClean(scene, 16.0f, o, unstitched);
+  int seams = 0;
+  const double before = largestSeamStep(scene, raw, seams);
+  EXPECT_EQ(seams, 12);
+  EXPECT_EQ(raw.post.seamEdges, 12u);
+  EXPECT_GT(before, 0.05);
+  EXPECT_NEAR(raw.post.seamStepMaxAfter, raw.post.seamStepMaxBefore, 1e-12);
+
+  const Baked b = bakeAndClean(scene, 16.0f, o);
+  EXPECT_EQ(b.post.seamEdges, 12u);
+  EXPECT_NEAR(b.post.seamStepMaxBefore, raw.post.seamStepMaxBefore, 1e-9);
+  EXPECT_LE(b.post.seamStepMaxAfter, 0.01);
+  EXPECT_LT(b.post.seamStepMeanAfter, 0.1 * b.post.seamStepMeanBefore);
+  EXPECT_LE(largestSeamStep(scene, b, seams), 0.01);
+}
+
+// A 6 m x 1 m floor under a point light on pages of at most 32 texels: the packer cuts it into
+// charts along straight lines, so the floor has seams in the middle of its light.
+TEST(PostSeams, FloorCutByThePackerIsContinuous) {
+  GltfBuilder builder;
+  MeshData floor = gridPlane(12, 2, 0.5f);
+  for (glm::vec3& p : floor.positions) p -= glm::vec3(3.0f, 0.0f, 0.5f);
+  builder.addNode({{"mesh", builder.addMesh({floor})}});
+  addPointLight(builder, 10.0, {0.2f, 1.0f, 0.1f});
+  const Scene scene = loadBuilt(builder, "post_seams_floor");
+  PackOptions small;
+  small.maxSize = 32;
+  small.maxPages = 64;
+  const Baked b = bakeAndClean(scene, 16.0f, quickBake(1, 0), {}, small);
+  ASSERT_GT(b.atlas.charts.charts.size(), 2u);
+  EXPECT_GT(b.post.seamEdges, 2u);
+  EXPECT_GT(b.post.seamStepMaxBefore, 0.02);
+  EXPECT_LE(b.post.seamStepMaxAfter, 0.01);
+  int seams = 0;
+  EXPECT_LE(largestSeamStep(scene, b, seams), 0.01);
+  EXPECT_GT(seams, 2);
+}
+
+TEST(PostDeterminism, SameBytesForAnyThreadCount) {
+  const Scene scene = loadBuilt(twoRooms(), "post_threads");
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 10.0f;
+  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  auto run = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    BakeResult result = bake(scene, atlas, quickBake());
+    cleanLightmaps(scene, atlas, result);
+    return result;
+  };
+  const BakeResult one = run(1), two = run(2);
+  ASSERT_EQ(one.pages.size(), two.pages.size());
+  for (std::size_t p = 0; p < one.pages.size(); ++p) {
+    EXPECT_EQ(one.pages[p].irradianceOverPi, two.pages[p].irradianceOverPi);
+    EXPECT_EQ(one.pages[p].indirectOverPi, two.pages[p].indirectOverPi);
+    EXPECT_EQ(one.pages[p].valid, two.pages[p].valid);
+    EXPECT_EQ(one.samples[p].position, two.samples[p].position);
+  }
+}
+
+}  // namespace
+}  // namespace lightbake::test
