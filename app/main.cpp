@@ -135,6 +135,7 @@ int runUnwrap(const UnwrapArgs& a) {
 struct BakeArgs {
   UnwrapArgs unwrap;
   lightbake::BakeOptions bake;
+  lightbake::PostOptions post;
   std::vector<std::string> sky;
   bool quiet = false;
 };
@@ -178,11 +179,21 @@ int runBake(const BakeArgs& a) {
       }
     };
   }
-  const lightbake::BakeResult baked = lightbake::bake(u.scene, u.atlas, options);
+  lightbake::BakeResult baked = lightbake::bake(u.scene, u.atlas, options);
   if (!a.quiet && baked.stats.samples < options.samples)
     std::fprintf(stderr, "\ntime budget spent: %d of %d samples per texel\n", baked.stats.samples,
                  options.samples);
   times.emplace_back("bake", clock.lap());
+  const lightbake::PostStats post = lightbake::cleanLightmaps(u.scene, u.atlas, baked, a.post);
+  times.emplace_back("post", clock.lap());
+  if (!a.quiet)
+    std::fprintf(stderr,
+                 "post: %llu samples moved out of geometry, %llu texels invalid (%llu refilled), "
+                 "%zu seam edges (largest step %.2f%% -> %.2f%%)\n",
+                 static_cast<unsigned long long>(baked.stats.unoccludedTexels),
+                 static_cast<unsigned long long>(post.invalidTexels),
+                 static_cast<unsigned long long>(post.refilledTexels), post.seamEdges,
+                 100.0 * post.seamStepMaxBefore, 100.0 * post.seamStepMaxAfter);
 
   const fs::path dir = outputFolder(a.unwrap.outputDir);
   const std::string stem = fs::path(a.unwrap.input).stem().string();
@@ -214,8 +225,9 @@ int runBake(const BakeArgs& a) {
   const fs::path scenePath = dir / (stem + ".glb");
   lightbake::writeGltf(u.scene, scenePath, exportOptions);
   times.emplace_back("write", clock.lap());
-  lightbake::writeFileAtomic(dir / "report.json",
-                             lightbake::bakeReportJson(u.scene, u.atlas, u.stats, baked, times));
+  lightbake::writeFileAtomic(
+      dir / "report.json",
+      lightbake::bakeReportJson(u.scene, u.atlas, u.stats, baked, times, &post));
   std::fprintf(stderr,
                "baked %llu texels on %zu pages (%llu shadow + %llu path rays) in %.2f s; wrote %s, "
                "lightmap_*.exr, report.json\n",
@@ -289,6 +301,29 @@ int main(int argc, char** argv) {
       ->add_option("--time-budget", bakeArgs.bake.timeBudgetSeconds,
                    "stop after the pass that spends this many seconds")
       ->check(CLI::PositiveNumber);
+  bakeCommand
+      ->add_option("--backface-tolerance", bakeArgs.post.backfaceTolerance,
+                   "a texel whose rays see more than this fraction of back faces is inside "
+                   "geometry: invalid, refilled from its chart")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            char* end = nullptr;
+            const float f = std::strtof(text.c_str(), &end);
+            if (end == text.c_str() || *end != '\0' || !(f >= 0.0f && f <= 1.0f))
+              return "must be a number from 0 to 1, not \"" + text + "\"";
+            return {};
+          },
+          "FRACTION in [0, 1]"))
+      ->capture_default_str();
+  static const std::map<std::string, bool> onOff{{"on", true}, {"off", false}};
+  bakeCommand
+      ->add_option("--denoise", bakeArgs.post.denoise,
+                   "on|off: edge-aware filter on the indirect light (default on)")
+      ->transform(CLI::CheckedTransformer(onOff, CLI::ignore_case));
+  bakeCommand->add_flag("!--no-stitch", bakeArgs.post.stitchSeams,
+                        "leave light steps across chart seams as baked");
+  bakeCommand->add_flag("!--no-unocclude", bakeArgs.bake.unocclude,
+                        "leave texel samples inside geometry where they are (they are refilled)");
   bakeCommand->add_flag("--quiet", bakeArgs.quiet, "no progress on stderr");
   bakeCommand->add_option("--seed", bakeArgs.bake.seed, "random seed")->capture_default_str();
   bakeCommand->add_option("--threads", bakeArgs.bake.threads, "0: all cores")

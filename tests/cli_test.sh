@@ -60,6 +60,11 @@ for f in cornell_box.glb lightmap_0.exr report.json; do
   [ -s "$tmp/baked/$f" ] || { echo "FAIL: bake did not write $f"; failures=$((failures + 1)); }
 done
 expect 2 "bake with zero samples" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b2" --samples 0
+grep -q '"post"' "$tmp/baked/report.json" || { echo "FAIL: report.json lacks the post figures"; failures=$((failures + 1)); }
+expect 2 "bake with a back-face tolerance above 1" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b4" --backface-tolerance 1.5
+expect 2 "bake with --denoise neither on nor off" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b4" --denoise maybe
+expect 0 "bake without clean-up steps" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b5" \
+  --texels-per-unit 8 --samples 1 --denoise off --no-stitch --no-unocclude --backface-tolerance 0.3
 expect 1 "bake junk" "$bin" bake "$tmp/junk.gltf" -o "$tmp/b3"
 [ -e "$tmp/b3/junk.glb" ] && { echo "FAIL: bake of bad input left a scene"; failures=$((failures + 1)); }
 

@@ -8,6 +8,7 @@
 
 #include <lightbake/bake.h>
 #include <lightbake/pack.h>
+#include <lightbake/post.h>
 
 namespace lightbake {
 
@@ -19,9 +20,12 @@ using PhaseTimes = std::vector<std::pair<std::string, double>>;
 std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
                              const PhaseTimes& times);
 
-// report.json for a bake: the unwrap's figures plus texels, rays by kind, rays per second.
+// report.json for a bake: the unwrap's figures plus texels, rays by kind, rays per second, and
+// (when `post` is given) the clean-up's figures as "post": invalid, refilled and dilated texels,
+// seam edges and steps before and after stitching.
 std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
-                           const BakeResult& baked, const PhaseTimes& times);
+                           const BakeResult& baked, const PhaseTimes& times,
+                           const PostStats* post = nullptr);
 
 // A PNG of one page: each chart in its own colour over a checker of texel size; texels no
 // chart covers stay dark.

@@ -45,13 +45,25 @@ std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const Atlas
 }
 
 std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
-                           const BakeResult& baked, const PhaseTimes& times) {
+                           const BakeResult& baked, const PhaseTimes& times,
+                           const PostStats* post) {
   nlohmann::json j = unwrapReport(scene, atlas, stats, times);
   const double rays = static_cast<double>(baked.stats.shadowRays + baked.stats.pathRays);
   j["bake"] = {{"texels", baked.stats.texels},
+               {"unoccludedTexels", baked.stats.unoccludedTexels},
                {"rays", {{"shadow", baked.stats.shadowRays}, {"path", baked.stats.pathRays}}},
                {"raysPerSecond", baked.stats.seconds > 0 ? rays / baked.stats.seconds : 0.0},
                {"seconds", baked.stats.seconds}};
+  if (post)
+    j["post"] = {{"invalidTexels", post->invalidTexels},
+                 {"refilledTexels", post->refilledTexels},
+                 {"dilatedTexels", post->dilatedTexels},
+                 {"seams",
+                  {{"edges", post->seamEdges},
+                   {"stepMaxBefore", post->seamStepMaxBefore},
+                   {"stepMeanBefore", post->seamStepMeanBefore},
+                   {"stepMaxAfter", post->seamStepMaxAfter},
+                   {"stepMeanAfter", post->seamStepMeanAfter}}}};
   return j.dump(2) + "\n";
 }
 
