@@ -25,13 +25,16 @@ const double kSeamNormalCos = std::cos(2.0 * 3.14159265358979323846 / 180.0);
 constexpr double kSameUvTexels = 1e-3;
 // Points compared along an edge, per texel of its longer side.
 constexpr double kSamplesPerTexel = 3.0;
-// Weight of keeping a texel at its baked value against one sample's disagreement: small, so
-// the seams close to well under 1%, yet enough to make the system positive definite and keep
-// texels the seams do not constrain where they were.
-constexpr double kRegularization = 1e-3;
+// Weight of keeping a texel at its baked value against one sample's disagreement. Small, so
+// the solution is close to the least change of the baked values that makes the seams agree
+// (steps well under 1%); not zero, so the system stays positive definite (and well conditioned
+// in double) and texels the seams do not constrain stay where they were.
+constexpr double kRegularization = 1e-5;
 // Relative steps are taken against max(mean of the two sides, this fraction of the mean
 // covered luminance), so that near-black regions do not dominate the figures.
 constexpr double kDarkFraction = 1e-3;
+// Rounds of pinning negative texels at zero and solving again; one or two are the rule.
+constexpr int kActiveSetRounds = 4;
 
 double luminance(const glm::vec3& c) {
   return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
@@ -180,21 +183,15 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
         unknowns.push_back(term.texel);
   const int n = static_cast<int>(unknowns.size());
 
-  // Normal equations of  sum over samples (lookup A - lookup B)^2 + lambda |x - baked|^2.
-  std::vector<Eigen::Triplet<double>> triplets;
+  // Each sample as one row over the unknowns, a texel read twice (clamped at the page edge, or
+  // a shared dilation source) merged.
+  std::vector<std::vector<std::pair<int, double>>> rows;
+  rows.reserve(samples.size());
   for (const SeamSample& s : samples) {
-    // Merge a texel read twice in one sample (clamped at the page edge, or a shared source).
     std::map<int, double> row;
     for (const Term& term : s) row[index.at(term.texel)] += term.weight;
-    for (const auto& [i, wi] : row)
-      for (const auto& [j, wj] : row) triplets.emplace_back(i, j, wi * wj);
+    rows.emplace_back(row.begin(), row.end());
   }
-  for (int i = 0; i < n; ++i) triplets.emplace_back(i, i, kRegularization);
-  Eigen::SparseMatrix<double> normal(n, n);
-  normal.setFromTriplets(triplets.begin(), triplets.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
-  if (solver.info() != Eigen::Success)
-    throw Error("post: the seam-stitching system could not be factorized");
 
   // Channels solved together: E/pi, its indirect part, ambient occlusion.
   const bool ao = !pages.empty() && !pages[0].page->ambientOcclusion.empty();
@@ -209,16 +206,66 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
     }
     if (ao) baked(i, 6) = page.ambientOcclusion[texel];
   }
-  const Eigen::MatrixXd solved = solver.solve(kRegularization * baked);
+
+  // Normal equations of  sum over samples (lookup A - lookup B)^2 + lambda |x - baked|^2.
+  // Light is never negative, but the unconstrained optimum can be where one side is black:
+  // texels that come out negative are pinned at zero and the rest solved again (an active
+  // set), so that the sides still meet instead of a clamp reopening the seam.
+  Eigen::MatrixXd value = baked;
+  std::vector<std::uint8_t> pinned(static_cast<std::size_t>(n), 0);
+  for (int round = 0; round < kActiveSetRounds; ++round) {
+    std::vector<int> freeIndex(static_cast<std::size_t>(n), -1);
+    int m = 0;
+    for (int i = 0; i < n; ++i)
+      if (!pinned[static_cast<std::size_t>(i)]) freeIndex[static_cast<std::size_t>(i)] = m++;
+    if (m == 0) break;
+    std::vector<Eigen::Triplet<double>> triplets;
+    Eigen::MatrixXd rhs(m, channels);
+    for (int i = 0; i < n; ++i)
+      if (freeIndex[static_cast<std::size_t>(i)] >= 0)
+        rhs.row(freeIndex[static_cast<std::size_t>(i)]) = kRegularization * baked.row(i);
+    for (const auto& row : rows) {
+      Eigen::RowVectorXd pinnedPart = Eigen::RowVectorXd::Zero(channels);
+      for (const auto& [j, wj] : row)
+        if (pinned[static_cast<std::size_t>(j)]) pinnedPart += wj * value.row(j);
+      for (const auto& [i, wi] : row) {
+        const int fi = freeIndex[static_cast<std::size_t>(i)];
+        if (fi < 0) continue;
+        rhs.row(fi) -= wi * pinnedPart;
+        for (const auto& [j, wj] : row) {
+          const int fj = freeIndex[static_cast<std::size_t>(j)];
+          if (fj >= 0) triplets.emplace_back(fi, fj, wi * wj);
+        }
+      }
+    }
+    for (int i = 0; i < m; ++i) triplets.emplace_back(i, i, kRegularization);
+    Eigen::SparseMatrix<double> normal(m, m);
+    normal.setFromTriplets(triplets.begin(), triplets.end());
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
+    if (solver.info() != Eigen::Success)
+      throw Error("post: the seam-stitching system could not be factorized");
+    const Eigen::MatrixXd solved = solver.solve(rhs);
+    bool newlyPinned = false;
+    for (int i = 0; i < n; ++i) {
+      const int fi = freeIndex[static_cast<std::size_t>(i)];
+      if (fi < 0) continue;
+      value.row(i) = solved.row(fi);
+      if (value.row(i).head(6).minCoeff() < 0.0) {
+        pinned[static_cast<std::size_t>(i)] = 1;
+        value.row(i) = value.row(i).cwiseMax(0.0);
+        newlyPinned = true;
+      }
+    }
+    if (!newlyPinned) break;
+  }
   for (int i = 0; i < n; ++i) {
     LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
     const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
-    // Light is never negative; the solve may undershoot by rounding where a side is black.
     for (int c = 0; c < 3; ++c) {
-      page.irradianceOverPi[texel][c] = static_cast<float>(std::max(0.0, solved(i, c)));
-      page.indirectOverPi[texel][c] = static_cast<float>(std::max(0.0, solved(i, 3 + c)));
+      page.irradianceOverPi[texel][c] = static_cast<float>(std::max(0.0, value(i, c)));
+      page.indirectOverPi[texel][c] = static_cast<float>(std::max(0.0, value(i, 3 + c)));
     }
-    if (ao) page.ambientOcclusion[texel] = static_cast<float>(std::clamp(solved(i, 6), 0.0, 1.0));
+    if (ao) page.ambientOcclusion[texel] = static_cast<float>(std::clamp(value(i, 6), 0.0, 1.0));
   }
   measure(samples, pages, dark, stats.seamStepMaxAfter, stats.seamStepMeanAfter);
 }
