@@ -296,6 +296,38 @@ TEST(PostValidity, FloorUnderTheWallIsInvalidAndUnoccludeMovesItOut) {
   });
 }
 
+// A 2 m box standing on (and through) a 4 m floor: 80 x 80 floor texels lie under it, most
+// more than the refill's reach from the nearest valid texel, so they fill over several passes.
+TEST(PostValidity, LargeInvalidRegionIsRefilledFromItsChart) {
+  GltfBuilder builder;
+  builder.addNode({{"mesh", builder.addMesh({rectangle({0, 0, 0}, {2, 0, 0}, {0, 0, -2})})},
+                   {"name", "floor"}});
+  builder.addNode({{"mesh", builder.addMesh({box({-1, -0.1f, -1}, {1, 1, 1})})}});
+  const Scene scene = loadBuilt(builder, "post_refill");
+  const std::uint32_t floor = instanceNamed(scene, "floor");
+  BakeOptions o = quickBake(4, 0);
+  o.skyRadiance = glm::vec3(1.0f);
+  const Baked b = bakeAndClean(scene, 40.0f, o);
+  EXPECT_GT(b.post.invalidTexels, 5000u);
+  EXPECT_EQ(b.post.refilledTexels, b.post.invalidTexels);
+  double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+  forFloorTexels(scene, b, floor, [&](std::size_t p, std::size_t i, const glm::vec3&) {
+    if (!b.result.pages[p].valid[i]) return;
+    lo = std::min(lo, luminance(b.result.pages[p].irradianceOverPi[i]));
+    hi = std::max(hi, luminance(b.result.pages[p].irradianceOverPi[i]));
+  });
+  int under = 0;
+  forFloorTexels(scene, b, floor, [&](std::size_t p, std::size_t i, const glm::vec3& at) {
+    if (std::abs(at.x) > 0.9f || std::abs(at.z) > 0.9f) return;
+    ++under;
+    EXPECT_EQ(b.result.pages[p].valid[i], 0);
+    const double value = luminance(b.result.pages[p].irradianceOverPi[i]);
+    EXPECT_GE(value, lo * 0.999);
+    EXPECT_LE(value, hi * 1.001);
+  });
+  EXPECT_GT(under, 5000);
+}
+
 TEST(PostValidity, BadToleranceIsAnError) {
   const Scene scene = loadBuilt(makeQuadScene(), "post_bad");
   UnwrapOptions uo;

@@ -1,5 +1,7 @@
 // Refilling invalid texels and dilating into padding: both only ever copy or average values of
 // the texel's own chart, so no light crosses from one chart (or one side of a wall) to another.
+#include <algorithm>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -41,6 +43,7 @@ std::uint64_t refillInvalid(std::vector<PageView>& pages) {
     const int width = page.width, height = page.height;
     // Texels whose values may be averaged: valid ones, then also those refilled by earlier passes.
     std::vector<std::uint8_t> known(view.valid);
+    std::vector<std::uint8_t> queued(view.chart.size(), 0);
     std::vector<std::size_t> pending;
     for (std::size_t i = 0; i < view.chart.size(); ++i)
       if (view.chart[i] >= 0 && !view.valid[i]) pending.push_back(i);
@@ -80,19 +83,32 @@ std::uint64_t refillInvalid(std::vector<PageView>& pages) {
               }
             }
           });
-      std::vector<std::size_t> still;
-      for (std::size_t k = 0; k < pending.size(); ++k) {
+      std::vector<std::size_t> refilledNow;
+      for (std::size_t k = 0; k < pending.size(); ++k)
         if (found[k]) {
           store(page, pending[k], means[k]);
           known[pending[k]] = 1;
-          ++refilled;
-        } else {
-          still.push_back(pending[k]);
+          refilledNow.push_back(pending[k]);
         }
+      refilled += refilledNow.size();
+      // Only texels within reach of one just refilled can find something new next pass: the
+      // inside of a large invalid region is not searched again and again for nothing. A chart
+      // without a single valid texel keeps its values as baked.
+      std::vector<std::size_t> next;
+      for (std::size_t j : refilledNow) {
+        const int x = static_cast<int>(j % width), y = static_cast<int>(j / width);
+        for (int yy = std::max(0, y - kRingLimit); yy <= std::min(height - 1, y + kRingLimit); ++yy)
+          for (int xx = std::max(0, x - kRingLimit); xx <= std::min(width - 1, x + kRingLimit);
+               ++xx) {
+            const std::size_t i = static_cast<std::size_t>(yy) * width + xx;
+            if (view.chart[i] < 0 || known[i] || queued[i]) continue;
+            queued[i] = 1;
+            next.push_back(i);
+          }
       }
-      // A chart without a single valid texel keeps its values as baked.
-      if (still.size() == pending.size()) break;
-      pending.swap(still);
+      for (std::size_t i : next) queued[i] = 0;
+      std::sort(next.begin(), next.end());
+      pending.swap(next);
     }
   }
   return refilled;
