@@ -21,6 +21,9 @@ namespace {
 // Two sides of an edge are one smooth surface when their shading normals agree this closely at
 // both ends; across a sharper crease the light may rightly differ and is left alone.
 const double kSeamNormalCos = std::cos(2.0 * 3.14159265358979323846 / 180.0);
+// Faces whose geometric normals differ by more than 120 degrees are folded back onto each other
+// (broken or two-faced geometry with copied normals): their light has nothing in common.
+constexpr double kFoldCos = -0.5;
 // Corners closer than this in texels on the same page are one UV: no seam.
 constexpr double kSameUvTexels = 1e-3;
 // Points compared along an edge, per texel of its longer side.
@@ -113,6 +116,12 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
            glm::dvec2(view.page->width, view.page->height);
   };
 
+  auto faceNormal = [&](std::size_t t) {
+    const glm::uvec3 v = scene.triangles[t];
+    return glm::normalize(glm::cross(glm::dvec3(scene.positions[v.y] - scene.positions[v.x]),
+                                     glm::dvec3(scene.positions[v.z] - scene.positions[v.x])));
+  };
+
   std::vector<SeamSample> samples;
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
     if (scene.triangleDegenerate[t] || atlas.charts.chartOfTriangle[t] < 0) continue;
@@ -140,7 +149,7 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
                                     glm::dvec3(scene.normals[scene.triangles[n][match[k]]])) >=
                                kSeamNormalCos;
       }
-      if (sameUv || !smooth) continue;
+      if (sameUv || !smooth || glm::dot(faceNormal(t), faceNormal(n)) < kFoldCos) continue;
       ++stats.seamEdges;
       const double length = std::max(glm::length(a[1] - a[0]), glm::length(b[1] - b[0]));
       const int count = std::max(3, static_cast<int>(std::ceil(kSamplesPerTexel * length)));
