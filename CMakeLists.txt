@@ -57,6 +57,8 @@ add_library(lightbake STATIC
   src/trace/ray_tracer.cpp
   src/bake/bake.cpp
   src/bake/sky_sampler.cpp
+  src/bake/texel_links.cpp
+  src/bake/unocclude.cpp
   src/post/post.cpp
   src/post/fill.cpp
   src/post/denoise.cpp

@@ -179,7 +179,8 @@ TEST(Denoise, KeepsTheContactShadowEdge) {
   for (std::size_t p = 0; p < u.samples.size(); ++p) {
     const TexelSamples& s = u.samples[p];
     for (std::size_t i = 0; i < s.triangle.size(); ++i) {
-      if (s.triangle[i] < 0 || !raw.pages[p].covered[i]) continue;
+      // Texels inside geometry are refilled from their neighbours, exact part and all.
+      if (s.triangle[i] < 0 || !raw.pages[p].covered[i] || !denoised.pages[p].valid[i]) continue;
       const LightmapPage& before = raw.pages[p];
       const LightmapPage& after = denoised.pages[p];
       const glm::vec3 directBefore = before.irradianceOverPi[i] - before.sampledOverPi[i];
@@ -315,8 +316,8 @@ TEST(Denoise, NeverMixesAcrossACrease) {
 
 // Synthetic page: two charts side by side on one plane (the boundary is invisible to position and
 // normal), indirect levels 1 and 10 with noise, invalid texels holding huge values and one NaN.
-// Every filtered texel (the NaN one too) must stay within the range of its own chart's valid
-// finite inputs.
+// Every filtered valid texel must stay within the range of its own chart's valid finite inputs;
+// invalid ones and the NaN one are left to the refill.
 TEST(Denoise, NeverMixesChartsNorUsesInvalidTexels) {
   const int w = 48, h = 24;
   const float texel = 0.1f;
@@ -363,11 +364,16 @@ TEST(Denoise, NeverMixesChartsNorUsesInvalidTexels) {
   for (std::size_t i = 0; i < n; ++i) {
     const int chart = view.chart[i];
     const float v = page.sampledOverPi[i].r;
-    // Invalid texels too take only valid light of their own chart.
+    const bool broken = std::isnan(before[i].r);
+    if (!view.valid[i] || broken) {
+      // Left for the refill, which runs after the denoiser.
+      EXPECT_TRUE(v == before[i].r || (broken && std::isnan(v))) << "texel " << i;
+      continue;
+    }
+    // Valid texels take only valid, finite light of their own chart.
     EXPECT_GE(v, lowest[chart]) << "texel " << i;
     EXPECT_LE(v, highest[chart]) << "texel " << i;
-    const bool broken = std::isnan(before[i].r);
-    EXPECT_NEAR(page.irradianceOverPi[i].r - v, broken ? 0.0f : 3.0f, 1e-3f);
+    EXPECT_NEAR(page.irradianceOverPi[i].r - v, 3.0f, 1e-3f);
     if (view.valid[i] && chart == 0) {
       spreadBefore += std::abs(before[i].r - 1.0f);
       spreadAfter += std::abs(v - 1.0f);

@@ -289,59 +289,6 @@ MeshData randomQuads(int count, std::uint32_t seed) {
   return m;
 }
 
-// A UV sphere of radius `r` (`segments` around, `rings` from pole to pole), smooth normals,
-// outward-facing. Its quads are planar (symmetric trapezoids); `staggered` turns every other
-// ring by half a segment, which makes every triangle a face of its own.
-MeshData uvSphere(double r, int segments, int rings, bool staggered = false) {
-  MeshData m;
-  m.positions.push_back({0, static_cast<float>(r), 0});
-  m.normals.push_back({0, 1, 0});
-  for (int i = 1; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const double turn = staggered && i % 2 == 1 ? 0.5 : 0.0;
-      const double phi = kPi * i / rings, theta = 2 * kPi * (j + turn) / segments;
-      const glm::dvec3 n(std::sin(phi) * std::cos(theta), std::cos(phi),
-                         std::sin(phi) * std::sin(theta));
-      m.positions.push_back(glm::vec3(r * n));
-      m.normals.push_back(glm::vec3(n));
-    }
-  m.positions.push_back({0, static_cast<float>(-r), 0});
-  m.normals.push_back({0, -1, 0});
-  const auto south = static_cast<std::uint32_t>(m.positions.size() - 1);
-  auto v = [&](int i, int j) {
-    return static_cast<std::uint32_t>(1 + (i - 1) * segments + (j % segments));
-  };
-  for (int j = 0; j < segments; ++j)
-    for (std::uint32_t k : {0u, v(1, j + 1), v(1, j)}) m.indices.push_back(k);
-  for (int i = 1; i + 1 < rings; ++i)
-    for (int j = 0; j < segments; ++j)
-      for (std::uint32_t k :
-           {v(i, j), v(i, j + 1), v(i + 1, j), v(i, j + 1), v(i + 1, j + 1), v(i + 1, j)})
-        m.indices.push_back(k);
-  for (int j = 0; j < segments; ++j)
-    for (std::uint32_t k : {v(rings - 1, j), v(rings - 1, j + 1), south}) m.indices.push_back(k);
-  return m;
-}
-
-// An open cylinder of radius `r` and height `h` round the Y axis, smooth normals.
-MeshData cylinder(double r, double h, int segments) {
-  MeshData m;
-  for (int j = 0; j < segments; ++j) {
-    const double theta = 2 * kPi * j / segments;
-    const glm::dvec3 n(std::cos(theta), 0, std::sin(theta));
-    for (double y : {0.0, h}) {
-      m.positions.push_back(glm::vec3(r * n + glm::dvec3(0, y, 0)));
-      m.normals.push_back(glm::vec3(n));
-    }
-  }
-  auto v = [&](int j, int top) { return static_cast<std::uint32_t>(2 * (j % segments) + top); };
-  // Outward: (bottom j, top j, bottom j+1) has normal cross(up, tangent) = outward.
-  for (int j = 0; j < segments; ++j)
-    for (std::uint32_t k : {v(j, 0), v(j, 1), v(j + 1, 0), v(j + 1, 0), v(j, 1), v(j + 1, 1)})
-      m.indices.push_back(k);
-  return m;
-}
-
 // Two hundred random quads, two cubes (one turned) and a helix: the many-chart scene.
 Scene manyChartsScene() {
   GltfBuilder b;

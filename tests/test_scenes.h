@@ -110,6 +110,12 @@ MeshData makeCube(float half = 0.5f, glm::vec3 centre = glm::vec3(0.0f), int mat
 MeshData makeGrid(int material = -1);
 // nx x nz cells of side `cell` in the XZ plane from the origin, facing +Y, with shared vertices.
 MeshData gridPlane(int nx, int nz, float cell);
+// A UV sphere of radius `r` (`segments` around, `rings` from pole to pole), smooth normals,
+// outward-facing. Its quads are planar (symmetric trapezoids); `staggered` turns every other
+// ring by half a segment, which makes every triangle a face of its own.
+MeshData uvSphere(double r, int segments, int rings, bool staggered = false);
+// An open cylinder of radius `r` and height `h` round the Y axis, smooth normals.
+MeshData cylinder(double r, double h, int segments);
 // A ramp winding `turns` round the Y axis between radii `inner` and `outer`, rising `rise` per
 // turn, every face facing up.
 MeshData helixRamp(double turns, int segmentsPerTurn, double inner, double outer, double rise);

@@ -9,6 +9,7 @@
 #include <lightbake/bake.h>
 #include <lightbake/encode.h>
 #include <lightbake/pack.h>
+#include <lightbake/post.h>
 
 namespace lightbake {
 
@@ -28,11 +29,13 @@ struct LightmapFiles {
   bool ambientOcclusion = false;     // ao_<k>.* and ao_<k>.png were written
 };
 
-// report.json for a bake: the unwrap's figures plus texels, rays by kind, rays per second, and
-// with `files` a "lightmaps" section: formats, the PNG encoding, its parameters and formula.
+// report.json for a bake: the unwrap's figures plus texels, rays by kind, rays per second; with
+// `files` a "lightmaps" section (formats, the PNG encoding, its parameters and formula); with
+// `post` the clean-up's figures as "post": invalid, refilled and dilated texels, seam edges and
+// steps before and after stitching.
 std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
                            const BakeResult& baked, const PhaseTimes& times,
-                           const LightmapFiles* files = nullptr);
+                           const LightmapFiles* files = nullptr, const PostStats* post = nullptr);
 
 // A PNG of one page: each chart in its own colour over a checker of texel size; texels no
 // chart covers stay dark.

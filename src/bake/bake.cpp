@@ -14,6 +14,8 @@
 
 #include <lightbake/error.h>
 
+#include "bake/texel_links.h"
+#include "bake/unocclude.h"
 #include "core/random.h"
 #include "core/texture.h"
 #include "sky_sampler.h"
@@ -457,8 +459,11 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
 
   BakeResult result;
   result.samples = rasterizeTexels(scene, atlas);
-  const std::vector<TexelSamples>& samples = result.samples;
   RayTracer tracer(scene);
+  if (options.unocclude)
+    result.stats.unoccludedTexels = unoccludeTexels(scene, atlas, tracer, result.samples);
+  const std::vector<TexelSamples>& samples = result.samples;
+  std::vector<std::vector<std::uint8_t>> links = linkTexels(atlas, tracer, samples);
   if (options.recordRays) tracer.startRecording();
   const Integrator integrator(scene, options, tracer);
   std::atomic<std::uint64_t> shadowRays{0}, pathRays{0};
@@ -482,6 +487,7 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     page.covered.assign(s.triangle.size(), 0);
     page.sampledOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
     page.backfaceFraction.assign(s.triangle.size(), 0.0f);
+    page.links = std::move(links[p]);
     if (options.aoDistance > 0) page.ambientOcclusion.assign(s.triangle.size(), 1.0f);
     for (std::uint32_t i = 0; i < s.triangle.size(); ++i)
       if (s.triangle[i] >= 0) {

@@ -35,6 +35,7 @@ float luminance(const glm::vec3& c) {
 struct PageGuide {
   int width = 0, height = 0;
   const std::int32_t* chart = nullptr;
+  const std::int32_t* region = nullptr;  // texels in sight of each other (PageView::region)
   // 1 where the texel may feed others: valid (covered, not inside geometry) and finite.
   const std::uint8_t* feeds = nullptr;
   const glm::vec3* position = nullptr;
@@ -87,10 +88,10 @@ void measureTexelSizes(PageGuide& guide) {
       guide.texelSize[i] = sizeOfChart[static_cast<std::size_t>(guide.chart[i])];
 }
 
-// Whether texel q may ever feed texel p as far as geometry goes: one chart, no crease between
-// them (whether q feeds at all is the caller's check).
+// Whether texel q may ever feed texel p as far as geometry goes: one region (same chart, no
+// wall between them), no crease between them (whether q feeds at all is the caller's check).
 bool sameSurface(const PageGuide& guide, std::size_t p, std::size_t q, float creaseCosine) {
-  return guide.chart[p] == guide.chart[q] &&
+  return guide.region[p] == guide.region[q] &&
          glm::dot(guide.normal[p], guide.normal[q]) >= creaseCosine &&
          glm::dot(guide.geometricNormal[p], guide.geometricNormal[q]) >= creaseCosine;
 }
@@ -283,42 +284,6 @@ void filterOnce(const PageGuide& guide, int step, const DenoiseSettings& setting
   });
 }
 
-// Covered texels inside geometry were refilled before denoising from noisy neighbours and feed
-// nobody; those within a few texels of valid ones (what bilinear lookups at a contact line can
-// reach) take a fit of the filtered light of their valid neighbours, so that they do not stand
-// out as the only noisy texels there. Deeper ones keep what the refill gave them.
-void refreshInvalid(const PageGuide& guide, int maxStep, const DenoiseSettings& settings,
-                    std::vector<glm::vec3>& colour) {
-  const std::vector<glm::vec3> filtered = colour;
-  const std::vector<float> zeroVariance(colour.size(), 0.0f);
-  forEachRow(guide.height, [&](int y) {
-    for (int x = 0; x < guide.width; ++x) {
-      const std::size_t p = guide.index(x, y);
-      if (guide.feeds[p] || guide.chart[p] < 0) continue;
-      for (int step = 1; step <= maxStep; step *= 2) {
-        std::array<Tap, 25> taps;
-        int count = 0;
-        for (int ty = -2; ty <= 2; ++ty)
-          for (int tx = -2; tx <= 2; ++tx) {
-            const int qx = x + tx * step, qy = y + ty * step;
-            if (!guide.usable(qx, qy)) continue;
-            const std::size_t q = guide.index(qx, qy);
-            if (!sameSurface(guide, p, q, settings.creaseCosine)) continue;
-            const float w = kSpline[static_cast<std::size_t>(tx + 2)] *
-                            kSpline[static_cast<std::size_t>(ty + 2)];
-            taps[static_cast<std::size_t>(count++)] = {q, w, static_cast<float>(tx),
-                                                       static_cast<float>(ty)};
-          }
-        if (count == 0) continue;
-        float unusedVariance = 0.0f;
-        fitAtCentre(taps.data(), count, settings.linearFit, settings.slopeRidge, filtered,
-                    zeroVariance, colour[p], unusedVariance);
-        break;
-      }
-    }
-  });
-}
-
 void denoisePage(PageView& view, const DenoiseSettings& settings) {
   LightmapPage& page = *view.page;
   const TexelSamples& samples = *view.samples;
@@ -344,6 +309,8 @@ void denoisePage(PageView& view, const DenoiseSettings& settings) {
   guide.width = samples.width;
   guide.height = samples.height;
   guide.chart = view.chart.data();
+  // Views built by hand (tests) may come without regions: then each chart is one.
+  guide.region = view.region.size() == n ? view.region.data() : view.chart.data();
   guide.feeds = feeds.data();
   guide.position = samples.position.data();
   guide.normal = samples.normal.data();
@@ -361,7 +328,6 @@ void denoisePage(PageView& view, const DenoiseSettings& settings) {
     colour.swap(nextColour);
     variance.swap(nextVariance);
   }
-  refreshInvalid(guide, /*maxStep=*/2, settings, colour);
 
   for (std::size_t i = 0; i < n; ++i) {
     if (view.chart[i] < 0) continue;

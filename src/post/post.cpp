@@ -1,11 +1,19 @@
 #include <lightbake/post.h>
 
+#include <cmath>
+
+#include <lightbake/error.h>
+
 #include "post_internal.h"
 
 namespace lightbake {
 
 PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& baked,
                          const PostOptions& options) {
+  if (!(options.backfaceTolerance >= 0.0f && options.backfaceTolerance <= 1.0f))
+    throw Error("post: the back-face tolerance must be between 0 and 1");
+  if (baked.samples.size() != baked.pages.size() || atlas.pages.size() != baked.pages.size())
+    throw Error("post: the bake result does not match the atlas it is cleaned with");
   PostStats stats;
   std::vector<post::PageView> pages(baked.pages.size());
   for (std::size_t p = 0; p < pages.size(); ++p) {
@@ -19,17 +27,62 @@ PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& bak
       const std::int32_t t = view.samples->triangle[i];
       if (t < 0) continue;
       view.chart[i] = atlas.charts.chartOfTriangle[static_cast<std::size_t>(t)];
-      const bool inside = view.page->backfaceFraction[i] > options.backfaceTolerance;
+      // A value that is not finite (a bug upstream, or a broken input) is refilled too rather
+      // than spread or written out.
+      const glm::vec3 v = view.page->irradianceOverPi[i];
+      const bool inside = view.page->backfaceFraction[i] > options.backfaceTolerance ||
+                          !std::isfinite(v.r + v.g + v.b);
       view.valid[i] = inside ? 0 : 1;
       stats.invalidTexels += inside ? 1 : 0;
     }
   }
-  stats.refilledTexels = post::refillInvalid(pages);
+  for (post::PageView& view : pages) view.region = post::linkedRegions(*view.page, view.chart);
+  // The denoiser reads valid texels only; the refill then fills the invalid ones from their
+  // filtered neighbours, so a refilled texel is no noisier than the texels around it.
   if (options.denoise) post::denoiseIndirect(pages, atlas);
-  post::stitchSeams(scene, atlas, pages, options.stitchSeams, stats);
+  stats.refilledTexels = post::refillInvalid(pages);
+  // Stitching sees padding texels as the chart texels dilation copies into them, and changes
+  // only chart texels, so dilating afterwards keeps the seams it closed closed.
+  post::stitchSeams(scene, atlas, pages, options, stats);
   if (options.dilate) stats.dilatedTexels = post::dilate(pages);
   for (post::PageView& view : pages) view.page->valid = view.valid;
   return stats;
 }
 
 }  // namespace lightbake
+
+namespace lightbake::post {
+
+std::vector<std::int32_t> linkedRegions(const LightmapPage& page,
+                                        const std::vector<std::int32_t>& chart) {
+  const std::size_t n = chart.size();
+  std::vector<std::int32_t> parent(n);
+  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::int32_t>(i);
+  auto root = [&](std::int32_t i) {
+    while (parent[static_cast<std::size_t>(i)] != i)
+      i = parent[static_cast<std::size_t>(i)] =
+          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    return i;
+  };
+  auto join = [&](std::size_t a, std::size_t b) {
+    const std::int32_t ra = root(static_cast<std::int32_t>(a)),
+                       rb = root(static_cast<std::int32_t>(b));
+    if (ra != rb) parent[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
+  };
+  const auto width = static_cast<std::size_t>(page.width);
+  const bool linked = page.links.size() == n;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (chart[i] < 0) continue;
+    const std::size_t x = i % width;
+    const bool right = x + 1 < width && chart[i + 1] == chart[i];
+    const bool below = i + width < n && chart[i + width] == chart[i];
+    if (right && (!linked || (page.links[i] & 1))) join(i, i + 1);
+    if (below && (!linked || (page.links[i] & 2))) join(i, i + width);
+  }
+  std::vector<std::int32_t> region(n, -1);
+  for (std::size_t i = 0; i < n; ++i)
+    if (chart[i] >= 0) region[i] = root(static_cast<std::int32_t>(i));
+  return region;
+}
+
+}  // namespace lightbake::post

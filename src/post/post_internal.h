@@ -14,7 +14,15 @@ struct PageView {
   const TexelSamples* samples = nullptr;
   std::vector<std::int32_t> chart;  // chart of the texel's triangle; -1 where uncovered
   std::vector<std::uint8_t> valid;  // covered and not inside geometry
+  // Texels joined by LightmapPage::links, one label per connected set (its lowest texel index);
+  // -1 where uncovered. Within a chart, but split where geometry stands between texels.
+  std::vector<std::int32_t> region;
 };
+
+// The connected sets of texels that LightmapPage::links join (PageView::region). Without links
+// (a page not from bake) every chart is one region.
+std::vector<std::int32_t> linkedRegions(const LightmapPage& page,
+                                        const std::vector<std::int32_t>& chart);
 
 // Invalid covered texels of each chart take values from valid texels of the same chart.
 std::uint64_t refillInvalid(std::vector<PageView>& pages);
@@ -24,11 +32,19 @@ std::uint64_t refillInvalid(std::vector<PageView>& pages);
 // bounces, emitters, sky, soft shadows; "indirect" in the looser sense of the issue).
 void denoiseIndirect(std::vector<PageView>& pages, const Atlas& atlas);
 
-// Makes bilinear lookups agree along edges shared by two charts; fills the stats' seam figures.
-void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& pages, bool stitch,
-                 PostStats& stats);
+// Measures the steps between bilinear lookups from the two sides of edges shared by two charts
+// (seeing padding texels as what dilation will copy into them when options.dilate) and, when
+// options.stitchSeams, makes them agree; fills the stats' seam figures.
+void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& pages,
+                 const PostOptions& options, PostStats& stats);
 
 // Fills texels no chart covers from the nearest valid texel of the chart beside them.
 std::uint64_t dilate(std::vector<PageView>& pages);
+
+// For every texel of a page, the covered texel whose value dilation gives it: itself when
+// covered, else the nearest covered texel by 8-connected rings (ties: the first of the
+// neighbours left, right, below, above, then the diagonals); -1 on a page with nothing covered.
+// Seam stitching uses it to see padding texels as the covered texels they will copy.
+std::vector<std::int32_t> dilationSources(const PageView& view);
 
 }  // namespace lightbake::post
