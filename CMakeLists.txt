@@ -59,6 +59,9 @@ add_library(lightbake STATIC
   src/post/fill.cpp
   src/post/denoise.cpp
   src/post/seams.cpp
+  src/render/render.cpp
+  src/render/shade.cpp
+  src/render/output.cpp
 )
 add_library(lightbake::lightbake ALIAS lightbake)
 target_include_directories(lightbake

@@ -226,6 +226,51 @@ int runBake(const BakeArgs& a) {
   return 0;
 }
 
+struct RenderArgs {
+  std::string input, output, camera, size, show = "lit";
+  lightbake::RenderOptions render;
+};
+
+std::string lowerExtension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+int runRender(RenderArgs a) {
+  static const std::map<std::string, lightbake::RenderView> views{
+      {"lit", lightbake::RenderView::Lit},
+      {"lightmap", lightbake::RenderView::Lightmap},
+      {"albedo", lightbake::RenderView::Albedo},
+      {"charts", lightbake::RenderView::Charts},
+      {"validity", lightbake::RenderView::Validity}};
+  a.render.view = views.at(a.show);
+  if (a.size.empty()) {
+    a.render.height = 0;  // from the camera's aspect ratio
+  } else {
+    lightbake::parseImageSize(a.size, a.render.width, a.render.height);  // checked by CLI11
+  }
+  if (a.camera == "auto")
+    a.render.autoCamera = true;
+  else
+    a.render.camera = a.camera;
+  Stopwatch clock;
+  const lightbake::Scene scene = lightbake::loadScene(a.input);
+  printWarnings(scene);
+  const lightbake::RenderResult image = lightbake::render(scene, a.render);
+  for (const std::string& w : image.warnings)
+    std::fprintf(stderr, "%s: warning: %s\n", scene.sourcePath.c_str(), w.c_str());
+  std::fprintf(stderr, "render: %s\n", image.cameraDescription.c_str());
+  const bool exr = lowerExtension(a.output) == ".exr";
+  lightbake::writeFileAtomic(
+      a.output, exr ? lightbake::encodeRenderExr(image) : lightbake::encodeRenderPng(image));
+  std::fprintf(stderr, "rendered %s (%dx%d, %s, %dx%d samples per pixel) in %.2f s; wrote %s\n",
+               a.show.c_str(), image.width, image.height,
+               exr ? "linear half-float" : "tone-mapped sRGB", a.render.supersample,
+               a.render.supersample, clock.lap(), a.output.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -294,6 +339,46 @@ int main(int argc, char** argv) {
   bakeCommand->add_option("--threads", bakeArgs.bake.threads, "0: all cores")
       ->check(CLI::NonNegativeNumber);
 
+  RenderArgs renderArgs;
+  CLI::App* renderCommand = app.add_subcommand(
+      "render", "Draw a baked scene as a real-time engine would (light map x albedo + emission)");
+  renderCommand->add_option("FILE", renderArgs.input, "baked scene (.glb, .gltf)")->required();
+  renderCommand
+      ->add_option("-o,--output", renderArgs.output,
+                   "image: .png (tone-mapped sRGB) or .exr (linear radiance)")
+      ->required()
+      ->check([](const std::string& path) {
+        const std::string ext = lowerExtension(path);
+        return ext == ".png" || ext == ".exr" ? std::string()
+                                              : std::string("the output must end in .png or .exr");
+      });
+  renderCommand->add_option("--camera", renderArgs.camera,
+                            "glTF camera by name (default: the first); auto: one framing the "
+                            "scene (the default when the file has none)");
+  renderCommand
+      ->add_option("--size", renderArgs.size,
+                   "WIDTHxHEIGHT (default 1024 wide, high as the camera's aspect ratio or 4:3)")
+      ->check([](const std::string& text) {
+        int w = 0, h = 0;
+        return lightbake::parseImageSize(text, w, h)
+                   ? std::string()
+                   : "\"" + text + "\" is not WIDTHxHEIGHT with each in 1..16384";
+      });
+  renderCommand
+      ->add_option("--show", renderArgs.show, "lit (default), lightmap, albedo, charts or validity")
+      ->check(CLI::IsMember({"lit", "lightmap", "albedo", "charts", "validity"}));
+  renderCommand
+      ->add_option("--exposure", renderArgs.render.exposure,
+                   "stops of exposure before the tone curve (lit and lightmap)")
+      ->capture_default_str();
+  renderCommand
+      ->add_option("--supersample", renderArgs.render.supersample,
+                   "samples per pixel along each axis")
+      ->check(CLI::Range(1, 8))
+      ->capture_default_str();
+  renderCommand->add_option("--threads", renderArgs.render.threads, "0: all cores")
+      ->check(CLI::NonNegativeNumber);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -318,6 +403,8 @@ int main(int argc, char** argv) {
       if (bakeArgs.sky.size() == 2)
         throw lightbake::Error("--sky takes one value (grey) or three (R G B)");
       return runBake(bakeArgs);
+    } else if (*renderCommand) {
+      return runRender(renderArgs);
     }
   } catch (const lightbake::Error& e) {
     std::fprintf(stderr, "lightbake: error: %s\n", e.what());

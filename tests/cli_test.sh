@@ -59,6 +59,20 @@ expect 0 "bake the example" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tm
 for f in cornell_box.glb lightmap_0.exr report.json; do
   [ -s "$tmp/baked/$f" ] || { echo "FAIL: bake did not write $f"; failures=$((failures + 1)); }
 done
+expect 0 "render the baked example" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/view.png" --size 64x48
+[ -s "$tmp/view.png" ] || { echo "FAIL: render did not write view.png"; failures=$((failures + 1)); }
+grep -q 'camera "camera"' "$tmp/stderr" || { echo "FAIL: render does not say which camera it used"; failures=$((failures + 1)); }
+expect 0 "render linear EXR charts" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/charts.exr" --size 32x32 --show charts
+[ -s "$tmp/charts.exr" ] || { echo "FAIL: render did not write charts.exr"; failures=$((failures + 1)); }
+expect 2 "render with a bad --size" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --size 64by48
+expect 2 "render to a bad extension" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.jpg"
+expect 2 "render an unknown view" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --show normals
+expect 1 "render a missing file" "$bin" render "$tmp/missing.glb" -o "$tmp/bad.png"
+grep -q "missing.glb" "$tmp/stderr" || { echo "FAIL: the render error does not name the file"; failures=$((failures + 1)); }
+expect 1 "render an unknown camera" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --camera nope
+grep -q '"camera"' "$tmp/stderr" || { echo "FAIL: the unknown-camera error does not list the cameras"; failures=$((failures + 1)); }
+expect 1 "render the light map of an unbaked scene" "$bin" render "$src/examples/cornell_box.gltf" -o "$tmp/bad.png" --show lightmap
+[ -e "$tmp/bad.png" ] && { echo "FAIL: a failed render left an image"; failures=$((failures + 1)); }
 expect 2 "bake with zero samples" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b2" --samples 0
 expect 1 "bake junk" "$bin" bake "$tmp/junk.gltf" -o "$tmp/b3"
 [ -e "$tmp/b3/junk.glb" ] && { echo "FAIL: bake of bad input left a scene"; failures=$((failures + 1)); }

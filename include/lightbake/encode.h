@@ -19,4 +19,10 @@ float lightmapScale(const std::vector<const std::vector<glm::vec3>*>& pages);
 std::vector<std::uint8_t> encodeLightmapPng(int width, int height,
                                             const std::vector<glm::vec3>& rgb, float scale);
 
+// A one-channel PNG of a page's validity (LightmapPage::valid and ::covered): 255 where valid,
+// 128 where covered but invalid (the sample lies inside geometry), 0 where no triangle touches.
+std::vector<std::uint8_t> encodeValidityPng(int width, int height,
+                                            const std::vector<std::uint8_t>& covered,
+                                            const std::vector<std::uint8_t>& valid);
+
 }  // namespace lightbake

@@ -31,6 +31,10 @@ struct ExportOptions {
   // MOZ_lightmap extension pointing at its page's image.
   std::vector<std::vector<std::uint8_t>> pagePngs;
   float lightmapIntensity = 1.0f;  // MOZ_lightmap "intensity"
+  // Optional: each page's validity mask (encodeValidityPng), one per page or none. Each becomes
+  // a texture that the page's materials name in extras.lightbake.validityTexture, for
+  // `lightbake render --show validity`.
+  std::vector<std::vector<std::uint8_t>> pageValidityPngs;
 };
 
 // Writes `scene`'s source document to `path` (.glb or .gltf + .bin, by extension), keeping

@@ -8,6 +8,7 @@
 #include <lightbake/pack.h>
 #include <lightbake/post.h>
 #include <lightbake/raster.h>
+#include <lightbake/render.h>
 #include <lightbake/report.h>
 #include <lightbake/scene.h>
 #include <lightbake/unwrap.h>

@@ -23,7 +23,7 @@ enum class WrapMode { Repeat, ClampToEdge, MirroredRepeat };
 
 struct TextureRef {
   int image = -1;    // index into Scene::images; -1 means no texture
-  int texCoord = 0;  // which TEXCOORD_n set samples it (only 0 is imported)
+  int texCoord = 0;  // which TEXCOORD_n set samples it (0, or 1 for light maps)
   WrapMode wrapS = WrapMode::Repeat;
   WrapMode wrapT = WrapMode::Repeat;
 };
@@ -42,6 +42,14 @@ struct Material {
   float alphaCutoff = 0.5f;
   bool doubleSided = false;
   int sourceMaterial = -1;  // glTF material index; -1 for the default material
+  // A baked light map (MOZ_lightmap, at TEXCOORD_1): texel x lightmapIntensity is the irradiance
+  // E, so diffuse radiance = albedo / pi x E, as three.js reads it. See decodeLightmapTexel
+  // (render.h) for how a texel's bytes become a value.
+  TextureRef lightmapTexture;
+  float lightmapIntensity = 1.0f;
+  // The bake's validity mask for that light map (extras.lightbake.validityTexture, at
+  // TEXCOORD_1): 255 valid, 128 covered but invalid (inside geometry), 0 not covered.
+  TextureRef validityTexture;
 
   // Emitted radiance for an untextured point: emissiveFactor x emissiveStrength (W/(sr m^2)-like
   // glTF units, linear).

@@ -146,6 +146,24 @@ void setLightmapPage(json& primitive, int page) {
   ours["lightmapPage"] = page;
 }
 
+// extras.lightbake.validityTexture on a material; -1 removes one left from an earlier bake, so
+// that a re-baked file never points at the old mask. Someone else's non-object extras are left
+// alone: the mask is optional.
+void setValidityTexture(json& material, int texture) {
+  json& extras = material["extras"];
+  if (extras.is_null()) extras = json::object();
+  if (!extras.is_object()) return;
+  json& ours = extras["lightbake"];
+  if (ours.is_null()) ours = json::object();
+  if (!ours.is_object()) return;
+  if (texture >= 0)
+    ours["validityTexture"] = texture;
+  else
+    ours.erase("validityTexture");
+  if (ours.empty()) extras.erase("lightbake");
+  if (extras.empty()) material.erase("extras");
+}
+
 // Percent-encodes a file name for use as a relative URI.
 std::string uriEscape(const std::string& name) {
   std::string out;
@@ -415,6 +433,25 @@ class Exporter {
       textureOfPage.push_back(
           writer_.append("textures", {{"source", image}, {"sampler", sampler}}));
     }
+    // Validity masks are looked up texel by texel, so they get a nearest-texel sampler.
+    std::vector<int> validityOfPage;
+    if (!options_.pageValidityPngs.empty()) {
+      if (options_.pageValidityPngs.size() != options_.pagePngs.size())
+        throw Error(fmt::format("writeGltf: {} validity masks for {} light maps",
+                                options_.pageValidityPngs.size(), pageCount));
+      const int nearest = writer_.append(
+          "samplers",
+          {{"magFilter", 9728}, {"minFilter", 9728}, {"wrapS", 33071}, {"wrapT", 33071}});
+      for (int page = 0; page < pageCount; ++page) {
+        const auto& png = options_.pageValidityPngs[static_cast<std::size_t>(page)];
+        const int view = writer_.addView(png.data(), png.size());
+        const int image = writer_.append("images", {{"bufferView", view},
+                                                    {"mimeType", "image/png"},
+                                                    {"name", fmt::format("validity_{}", page)}});
+        validityOfPage.push_back(
+            writer_.append("textures", {{"source", image}, {"sampler", nearest}}));
+      }
+    }
     // A material used by primitives that get no light map stays as it was.
     std::set<int> reserved;
     std::set<std::pair<int, int>> lit;
@@ -454,6 +491,9 @@ class Exporter {
             {"index", textureOfPage[static_cast<std::size_t>(page)]},
             {"texCoord", 1},
             {"intensity", options_.lightmapIntensity}};
+        setValidityTexture(
+            doc_["materials"][static_cast<std::size_t>(material)],
+            validityOfPage.empty() ? -1 : validityOfPage[static_cast<std::size_t>(page)]);
         it = materialFor.emplace(std::make_pair(source, page), material).first;
       }
       prim["material"] = it->second;

@@ -411,7 +411,9 @@ class GltfConverter {
   }
 
  private:
-  TextureRef texture(int index, int texCoord, const std::string& where) {
+  // `lightmapUVs`: the texture is a light map or its mask, sampled at TEXCOORD_1 (which the
+  // Scene keeps); any other texture is sampled at TEXCOORD_0.
+  TextureRef texture(int index, int texCoord, const std::string& where, bool lightmapUVs = false) {
     TextureRef ref;
     if (index < 0) return ref;
     if (static_cast<std::size_t>(index) >= model_.textures.size())
@@ -429,7 +431,12 @@ class GltfConverter {
       ref.wrapT = wrapMode(s.wrapT);
     }
     ref.texCoord = texCoord;
-    if (texCoord != 0)
+    if (lightmapUVs) {
+      if (texCoord != 1)
+        scene_.warnings.push_back(fmt::format(
+            "{} uses TEXCOORD_{}; light maps are sampled with TEXCOORD_1", where, texCoord));
+      ref.texCoord = 1;
+    } else if (texCoord != 0)
       scene_.warnings.push_back(fmt::format(
           "{} uses TEXCOORD_{}; only TEXCOORD_0 is imported, so it is sampled with TEXCOORD_0",
           where, texCoord));
@@ -461,6 +468,19 @@ class GltfConverter {
       if (strength != m.extensions.end())
         out.emissiveStrength =
             static_cast<float>(numberOr(strength->second, "emissiveStrength", 1.0));
+      if (const auto lightmap = m.extensions.find("MOZ_lightmap"); lightmap != m.extensions.end()) {
+        const double index = numberOr(lightmap->second, "index", -1.0);
+        if (index < 0 || index != std::floor(index))
+          reader_.fail(fmt::format("{}.extensions.MOZ_lightmap has no valid texture index", where));
+        out.lightmapTexture = texture(static_cast<int>(index),
+                                      static_cast<int>(numberOr(lightmap->second, "texCoord", 1.0)),
+                                      where + ".extensions.MOZ_lightmap", /*lightmapUVs=*/true);
+        out.lightmapIntensity = static_cast<float>(numberOr(lightmap->second, "intensity", 1.0));
+      }
+      const double validity = lightbakeExtra(m.extras, "validityTexture", -1.0);
+      if (validity >= 0 && validity == std::floor(validity))
+        out.validityTexture = texture(static_cast<int>(validity), 1,
+                                      where + ".extras.lightbake.validityTexture", true);
       if (m.alphaMode == "MASK")
         out.alphaMode = AlphaMode::Mask;
       else if (m.alphaMode == "BLEND")
@@ -470,7 +490,8 @@ class GltfConverter {
       const glm::vec4 c = out.baseColorFactor;
       const glm::vec3 e = out.emission();
       if (!std::isfinite(c.x + c.y + c.z + c.w) || !std::isfinite(e.x + e.y + e.z) ||
-          !std::isfinite(out.alphaCutoff))
+          !std::isfinite(out.alphaCutoff) || !std::isfinite(out.lightmapIntensity) ||
+          out.lightmapIntensity < 0)
         reader_.fail(fmt::format("{} has a non-finite factor", where));
       scene_.materials.push_back(out);
     }
@@ -923,7 +944,7 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
 
   for (const std::string& name : model.extensionsRequired)
     if (name != "KHR_lights_punctual" && name != "KHR_materials_emissive_strength" &&
-        name != "KHR_mesh_quantization")
+        name != "KHR_mesh_quantization" && name != "MOZ_lightmap")
       scene.warnings.push_back(fmt::format(
           "the file requires extension {}, which lightbake ignores; lighting may differ", name));
   GltfConverter(model, file, scene).run();

@@ -1,0 +1,396 @@
+// The rasterizer: cameras, near-plane clipping, tiled z-buffered coverage, shading, resolve.
+//
+// Triangles are set up in parallel into per-triangle slots, binned to tiles in triangle order,
+// and each tile is rasterized by one task walking its bin in that order, so the z-buffer's ties
+// (the first triangle wins) and hence the image do not depend on the thread count. Samples keep
+// a visibility buffer (triangle + barycentrics); shading runs afterwards, once per visible
+// sample.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <lightbake/error.h>
+#include <lightbake/render.h>
+
+#include "render/render_internal.h"
+
+namespace lightbake {
+namespace {
+
+using renderer::SampleHit;
+using renderer::Shader;
+
+constexpr int kTileSize = 32;  // samples; small enough to balance, large enough to bin cheaply
+constexpr float kAutoFovRadians = 0.8f;
+// About 1 GiB of visibility and depth buffers.
+constexpr long long kMaxSamples = 64'000'000;
+
+// A camera's mapping from view space (looking down -Z) onto a grid of width x height samples
+// (x right, y down, sample centres at half-integers).
+struct Projection {
+  bool perspective = true;
+  double scaleX = 1.0, scaleY = 1.0;  // NDC per view unit (divided by depth in perspective)
+  double width = 1.0, height = 1.0;
+  float znear = 0.0f;
+
+  glm::dvec2 toGrid(const glm::vec3& v) const {
+    const double w = perspective ? -static_cast<double>(v.z) : 1.0;
+    const double ndcX = scaleX * v.x / w, ndcY = scaleY * v.y / w;
+    return {(ndcX * 0.5 + 0.5) * width, (0.5 - ndcY * 0.5) * height};
+  }
+  // Linear in screen space, larger nearer: 1/depth in perspective, z itself orthographically.
+  double depthKey(const glm::vec3& v) const {
+    return perspective ? 1.0 / -static_cast<double>(v.z) : static_cast<double>(v.z);
+  }
+  // The weight that makes interpolation perspective-correct.
+  double weight(const glm::vec3& v) const {
+    return perspective ? 1.0 / -static_cast<double>(v.z) : 1.0;
+  }
+};
+
+Projection makeProjection(const Camera& camera, double width, double height) {
+  Projection p;
+  p.perspective = camera.perspective;
+  p.width = width;
+  p.height = height;
+  const double aspect = width / height;
+  if (camera.perspective) {
+    const double f = 1.0 / std::tan(0.5 * static_cast<double>(camera.yfovRadians));
+    p.scaleY = f;
+    p.scaleX = f / aspect;
+  } else {
+    p.scaleY = 1.0 / camera.ymag;
+    p.scaleX = 1.0 / (camera.ymag * aspect);
+  }
+  // glTF asks for znear > 0 in perspective; orthographic may use 0.
+  p.znear = std::max(camera.znear, camera.perspective ? 1e-6f : 0.0f);
+  return p;
+}
+
+void checkCamera(const Camera& c, const std::string& file) {
+  const bool ok = c.perspective ? c.yfovRadians > 0 && c.yfovRadians < 3.14159f && c.znear >= 0
+                                : c.ymag != 0 && std::isfinite(c.ymag);
+  float sum = 0.0f;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) sum += c.worldFromCamera[i][j];
+  if (!ok || !std::isfinite(sum) || glm::determinant(glm::mat3(c.worldFromCamera)) == 0.0f)
+    throw Error(
+        fmt::format("{}: camera \"{}\" has an unusable projection or transform", file, c.name));
+}
+
+std::string quotedNames(const std::vector<Camera>& cameras) {
+  std::string names;
+  for (const Camera& c : cameras) names += (names.empty() ? "\"" : ", \"") + c.name + "\"";
+  return names;
+}
+
+// The camera the options ask for, and how to describe it in a log line.
+Camera chooseCamera(const Scene& scene, const RenderOptions& options, float aspect,
+                    std::string& description) {
+  const std::string& file = scene.sourcePath;
+  if (!options.camera.empty()) {
+    for (const Camera& c : scene.cameras)
+      if (c.name == options.camera) {
+        description = fmt::format("glTF camera \"{}\"", c.name);
+        return c;
+      }
+    throw Error(fmt::format("{}: no camera named \"{}\"; {}", file, options.camera,
+                            scene.cameras.empty() ? std::string("the file has no cameras")
+                                                  : "the file has " + quotedNames(scene.cameras)));
+  }
+  if (options.autoCamera || scene.cameras.empty()) {
+    description = options.autoCamera
+                      ? "automatic camera framing the scene bounds"
+                      : "automatic camera framing the scene bounds (the file has no camera)";
+    return frameSceneCamera(scene, aspect);
+  }
+  const Camera& first = scene.cameras.front();
+  description =
+      fmt::format("glTF camera \"{}\" (the first of {})", first.name, scene.cameras.size());
+  return first;
+}
+
+// One clipped triangle on the sample grid.
+struct ScreenTriangle {
+  glm::dvec2 p[3];
+  double key[3], weight[3];
+  glm::vec3 bary[3];  // each corner's barycentric coordinates in the source triangle
+  std::uint32_t triangle = 0;
+  int x0 = 0, y0 = 0, x1 = -1, y1 = -1;  // samples it may cover, inclusive
+};
+
+struct ClipVertex {
+  glm::vec3 view;
+  glm::vec3 bary;
+};
+
+// Sets up triangle t: back-face culling, near-plane clipping (one or two triangles), projection.
+// Returns how many of out[0..1] it filled.
+int setUpTriangle(const Scene& scene, std::uint32_t t, const std::vector<glm::vec3>& viewPos,
+                  const Projection& proj, ScreenTriangle out[2]) {
+  if (scene.triangleDegenerate[t]) return 0;
+  const glm::uvec3& tri = scene.triangles[t];
+  const ClipVertex corners[3] = {
+      {viewPos[tri.x], {1, 0, 0}}, {viewPos[tri.y], {0, 1, 0}}, {viewPos[tri.z], {0, 0, 1}}};
+  if (!scene.materials[scene.triangleMaterial[t]].doubleSided) {
+    // Counter-clockwise is the front; the camera sits at the view-space origin.
+    const glm::dvec3 a(corners[0].view), b(corners[1].view), c(corners[2].view);
+    const glm::dvec3 n = glm::cross(b - a, c - a);
+    const bool front = proj.perspective ? glm::dot(n, a) < 0.0 : n.z > 0.0;
+    if (!front) return 0;
+  }
+  // Sutherland-Hodgman against z = -znear. The crossing is always computed from the inside
+  // vertex towards the outside one, so the two triangles sharing a clipped edge agree on it.
+  const float plane = -proj.znear;
+  auto inside = [&](const ClipVertex& v) { return v.view.z <= plane; };
+  ClipVertex poly[4];
+  int count = 0;
+  for (int i = 0; i < 3; ++i) {
+    const ClipVertex& cur = corners[i];
+    const ClipVertex& next = corners[(i + 1) % 3];
+    if (inside(cur)) poly[count++] = cur;
+    if (inside(cur) != inside(next)) {
+      const ClipVertex& in = inside(cur) ? cur : next;
+      const ClipVertex& outside = inside(cur) ? next : cur;
+      const float s = (plane - in.view.z) / (outside.view.z - in.view.z);
+      ClipVertex v{in.view + s * (outside.view - in.view), in.bary + s * (outside.bary - in.bary)};
+      v.view.z = plane;
+      poly[count++] = v;
+    }
+  }
+  int made = 0;
+  for (int k = 1; k + 1 < count; ++k) {
+    ScreenTriangle& st = out[made];
+    const ClipVertex* v[3] = {&poly[0], &poly[k], &poly[k + 1]};
+    for (int i = 0; i < 3; ++i) {
+      st.p[i] = proj.toGrid(v[i]->view);
+      st.key[i] = proj.depthKey(v[i]->view);
+      st.weight[i] = proj.weight(v[i]->view);
+      st.bary[i] = v[i]->bary;
+    }
+    const glm::dvec2 e1 = st.p[1] - st.p[0], e2 = st.p[2] - st.p[0];
+    const double area = e1.x * e2.y - e1.y * e2.x;
+    if (!(std::abs(area) > 0.0) || !std::isfinite(area)) continue;
+    if (area < 0) {  // rasterize every triangle with the same orientation
+      std::swap(st.p[1], st.p[2]);
+      std::swap(st.key[1], st.key[2]);
+      std::swap(st.weight[1], st.weight[2]);
+      std::swap(st.bary[1], st.bary[2]);
+    }
+    const double lo[2] = {std::min({st.p[0].x, st.p[1].x, st.p[2].x}),
+                          std::min({st.p[0].y, st.p[1].y, st.p[2].y})};
+    const double hi[2] = {std::max({st.p[0].x, st.p[1].x, st.p[2].x}),
+                          std::max({st.p[0].y, st.p[1].y, st.p[2].y})};
+    // Sample i has its centre at i + 0.5.
+    st.x0 = static_cast<int>(std::max(0.0, std::ceil(lo[0] - 0.5)));
+    st.y0 = static_cast<int>(std::max(0.0, std::ceil(lo[1] - 0.5)));
+    st.x1 = static_cast<int>(std::min(proj.width - 1.0, std::floor(hi[0] - 0.5)));
+    st.y1 = static_cast<int>(std::min(proj.height - 1.0, std::floor(hi[1] - 0.5)));
+    if (st.x0 > st.x1 || st.y0 > st.y1) continue;
+    st.triangle = t;
+    ++made;
+  }
+  return made;
+}
+
+struct SampleGrid {
+  int width = 0, height = 0;
+  std::vector<float> depthKey;  // larger is nearer
+  std::vector<SampleHit> hits;
+};
+
+// Rasterizes the triangles of one tile's bin, in order, into the grid.
+void rasterizeTile(const std::vector<ScreenTriangle>& triangles,
+                   const std::vector<std::uint32_t>& bin, int tx0, int ty0, int tx1, int ty1,
+                   const Shader& shader, SampleGrid& grid) {
+  for (std::uint32_t index : bin) {
+    const ScreenTriangle& st = triangles[index];
+    const int x0 = std::max(st.x0, tx0), x1 = std::min(st.x1, tx1);
+    const int y0 = std::max(st.y0, ty0), y1 = std::min(st.y1, ty1);
+    const glm::dvec2 e01 = st.p[1] - st.p[0], e12 = st.p[2] - st.p[1], e20 = st.p[0] - st.p[2];
+    const double area = e01.x * (st.p[2].y - st.p[0].y) - e01.y * (st.p[2].x - st.p[0].x);
+    for (int y = y0; y <= y1; ++y) {
+      const double py = y + 0.5;
+      for (int x = x0; x <= x1; ++x) {
+        const double px = x + 0.5;
+        // Edge functions: each is twice the area of the sub-triangle opposite one corner.
+        const double w0 = e12.x * (py - st.p[1].y) - e12.y * (px - st.p[1].x);
+        const double w1 = e20.x * (py - st.p[2].y) - e20.y * (px - st.p[2].x);
+        const double w2 = e01.x * (py - st.p[0].y) - e01.y * (px - st.p[0].x);
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        const double l0 = w0 / area, l1 = w1 / area, l2 = w2 / area;
+        const auto key = static_cast<float>(l0 * st.key[0] + l1 * st.key[1] + l2 * st.key[2]);
+        const std::size_t s = static_cast<std::size_t>(y) * grid.width + x;
+        if (!(key > grid.depthKey[s])) continue;
+        const double q0 = l0 * st.weight[0], q1 = l1 * st.weight[1], q2 = l2 * st.weight[2];
+        const double sum = q0 + q1 + q2;
+        const glm::vec3 bary =
+            glm::vec3(glm::dvec3(st.bary[0]) * (q0 / sum) + glm::dvec3(st.bary[1]) * (q1 / sum) +
+                      glm::dvec3(st.bary[2]) * (q2 / sum));
+        if (!shader.keeps(st.triangle, bary)) continue;
+        grid.depthKey[s] = key;
+        grid.hits[s] = {static_cast<std::int32_t>(st.triangle), bary.y, bary.z};
+      }
+    }
+  }
+}
+
+RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
+  RenderResult result;
+  result.width = options.width;
+  result.height = options.height;
+  const float aspect = static_cast<float>(options.width) / static_cast<float>(options.height);
+  result.camera = chooseCamera(scene, options, aspect, result.cameraDescription);
+  checkCamera(result.camera, scene.sourcePath);
+  if (result.camera.perspective && result.camera.aspectRatio > 0 &&
+      std::abs(result.camera.aspectRatio / aspect - 1.0f) > 0.01f)
+    result.warnings.push_back(fmt::format(
+        "camera \"{}\" has aspect ratio {:.3f}, the image {:.3f}; its vertical field of view is "
+        "kept",
+        result.camera.name, result.camera.aspectRatio, aspect));
+  const Shader shader(scene, options, result.warnings);
+
+  const int ss = options.supersample;
+  SampleGrid grid;
+  grid.width = options.width * ss;
+  grid.height = options.height * ss;
+  const std::size_t sampleCount = static_cast<std::size_t>(grid.width) * grid.height;
+  grid.depthKey.assign(sampleCount, -std::numeric_limits<float>::infinity());
+  grid.hits.assign(sampleCount, SampleHit{});
+  const Projection proj = makeProjection(result.camera, grid.width, grid.height);
+
+  const glm::mat4 viewFromWorld = glm::inverse(result.camera.worldFromCamera);
+  std::vector<glm::vec3> viewPos(scene.vertexCount());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, viewPos.size(), 4096), [&](const auto& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v)
+      viewPos[v] = glm::vec3(viewFromWorld * glm::vec4(scene.positions[v], 1.0f));
+  });
+
+  const auto triangleCount = static_cast<std::uint32_t>(scene.triangleCount());
+  std::vector<ScreenTriangle> slots(2 * static_cast<std::size_t>(triangleCount));
+  std::vector<std::uint8_t> made(triangleCount, 0);
+  tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, triangleCount, 1024), [&](const auto& r) {
+    for (std::uint32_t t = r.begin(); t != r.end(); ++t)
+      made[t] = static_cast<std::uint8_t>(setUpTriangle(scene, t, viewPos, proj, &slots[2 * t]));
+  });
+  std::vector<ScreenTriangle> triangles;
+  for (std::uint32_t t = 0; t < triangleCount; ++t)
+    for (int k = 0; k < made[t]; ++k)
+      triangles.push_back(slots[2 * static_cast<std::size_t>(t) + k]);
+  slots = {};
+
+  const int tilesX = (grid.width + kTileSize - 1) / kTileSize;
+  const int tilesY = (grid.height + kTileSize - 1) / kTileSize;
+  std::vector<std::vector<std::uint32_t>> bins(static_cast<std::size_t>(tilesX) * tilesY);
+  for (std::uint32_t i = 0; i < triangles.size(); ++i) {
+    const ScreenTriangle& st = triangles[i];
+    for (int ty = st.y0 / kTileSize; ty <= st.y1 / kTileSize; ++ty)
+      for (int tx = st.x0 / kTileSize; tx <= st.x1 / kTileSize; ++tx)
+        bins[static_cast<std::size_t>(ty) * tilesX + tx].push_back(i);
+  }
+  tbb::parallel_for(std::size_t(0), bins.size(), [&](std::size_t tile) {
+    const int tx = static_cast<int>(tile % tilesX), ty = static_cast<int>(tile / tilesX);
+    rasterizeTile(triangles, bins[tile], tx * kTileSize, ty * kTileSize,
+                  std::min(grid.width, (tx + 1) * kTileSize) - 1,
+                  std::min(grid.height, (ty + 1) * kTileSize) - 1, shader, grid);
+  });
+
+  // Shade and resolve: a box filter over each pixel's ss x ss samples.
+  const std::size_t pixels = static_cast<std::size_t>(options.width) * options.height;
+  result.linear.assign(pixels, glm::vec3(0.0f));
+  result.display.assign(pixels, glm::vec3(0.0f));
+  result.coverage.assign(pixels, 0.0f);
+  const float perSample = 1.0f / static_cast<float>(ss * ss);
+  tbb::parallel_for(0, options.height, [&](int y) {
+    for (int x = 0; x < options.width; ++x) {
+      glm::vec3 linear(0.0f), display(0.0f);
+      int hits = 0;
+      for (int sy = 0; sy < ss; ++sy)
+        for (int sx = 0; sx < ss; ++sx) {
+          const SampleHit& h =
+              grid.hits[static_cast<std::size_t>(y * ss + sy) * grid.width + x * ss + sx];
+          if (h.triangle < 0) continue;
+          const glm::vec3 bary(1.0f - h.b1 - h.b2, h.b1, h.b2);
+          const glm::vec3 value = shader.shade(static_cast<std::uint32_t>(h.triangle), bary);
+          linear += value;
+          display += shader.display(value);
+          ++hits;
+        }
+      const std::size_t p = static_cast<std::size_t>(y) * options.width + x;
+      result.linear[p] = linear * perSample;
+      result.display[p] = display * perSample;
+      result.coverage[p] = static_cast<float>(hits) * perSample;
+    }
+  });
+  return result;
+}
+
+}  // namespace
+
+Camera frameSceneCamera(const Scene& scene, float aspect) {
+  glm::vec3 lo, hi;
+  scene.bounds(lo, hi);
+  const glm::vec3 centre = 0.5f * (lo + hi);
+  float radius = 0.5f * glm::length(hi - lo) * 1.05f;  // a margin round the bounding sphere
+  if (!(radius > 0.0f) || !std::isfinite(radius)) radius = 1.0f;
+  // The sphere fits when it fits the narrower of the two half-angles.
+  const float halfY = 0.5f * kAutoFovRadians;
+  const float halfX = std::atan(std::tan(halfY) * aspect);
+  const float distance = radius / std::sin(std::min(halfX, halfY));
+  const glm::vec3 eye = centre + distance * glm::normalize(glm::vec3(0.6f, 0.5f, 1.0f));
+  Camera c;
+  c.name = "auto";
+  c.perspective = true;
+  c.yfovRadians = kAutoFovRadians;
+  c.znear = distance - radius;
+  c.zfar = distance + radius;
+  c.worldFromCamera = glm::inverse(glm::lookAt(eye, centre, glm::vec3(0.0f, 1.0f, 0.0f)));
+  return c;
+}
+
+glm::vec3 projectToImage(const Camera& camera, int width, int height, const glm::vec3& world) {
+  const Projection proj = makeProjection(camera, width, height);
+  const glm::vec3 view(glm::inverse(camera.worldFromCamera) * glm::vec4(world, 1.0f));
+  const glm::dvec2 p = proj.toGrid(view);
+  return glm::vec3(static_cast<float>(p.x), static_cast<float>(p.y), -view.z);
+}
+
+RenderResult render(const Scene& scene, const RenderOptions& requested) {
+  RenderOptions options = requested;
+  if (options.height == 0 && options.width >= 1) {
+    // The height follows the glTF camera's aspect ratio when it has one, else 4:3.
+    std::string unused;
+    float aspect = 4.0f / 3.0f;
+    if (!options.autoCamera && !scene.cameras.empty()) {
+      const Camera c = chooseCamera(scene, options, aspect, unused);
+      if (c.perspective && c.aspectRatio > 0 && std::isfinite(c.aspectRatio))
+        aspect = c.aspectRatio;
+    }
+    options.height = std::max(1, static_cast<int>(std::lround(options.width / aspect)));
+  }
+  if (options.width < 1 || options.height < 1 || options.width > 16384 || options.height > 16384)
+    throw Error(fmt::format("render: image size {}x{} is not within 1x1..16384x16384",
+                            options.width, options.height));
+  if (options.supersample < 1 || options.supersample > 8)
+    throw Error(fmt::format("render: supersampling {} is not within 1..8", options.supersample));
+  const double samples = static_cast<double>(options.width) * options.height * options.supersample *
+                         options.supersample;
+  if (samples > kMaxSamples)
+    throw Error(
+        fmt::format("render: {}x{} pixels with {}x{} samples each is more than {} million samples",
+                    options.width, options.height, options.supersample, options.supersample,
+                    kMaxSamples / 1000000));
+  if (!std::isfinite(options.exposure)) throw Error("render: exposure must be finite");
+  if (options.threads > 0) {
+    tbb::task_arena arena(options.threads);
+    return arena.execute([&] { return renderInArena(scene, options); });
+  }
+  return renderInArena(scene, options);
+}
+
+}  // namespace lightbake

@@ -1,0 +1,51 @@
+// Between the rasterizer (render.cpp) and the views it shades (shade.cpp).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include <lightbake/render.h>
+
+namespace lightbake::renderer {
+
+// What one sample of the image sees: a triangle and the perspective-correct barycentric
+// coordinates of its corners 1 and 2 (corner 0 has the rest).
+struct SampleHit {
+  std::int32_t triangle = -1;
+  float b1 = 0.0f, b2 = 0.0f;
+};
+
+// The colour of a surface point under one view. Built once per render; read from many threads.
+class Shader {
+ public:
+  // Throws Error when the scene has nothing to show for the view; adds warnings otherwise.
+  Shader(const Scene& scene, const RenderOptions& options, std::vector<std::string>& warnings);
+
+  // False where alpha MASK cuts the point out.
+  bool keeps(std::uint32_t triangle, const glm::vec3& bary) const;
+  // The linear value of a visible point (radiance for lit views).
+  glm::vec3 shade(std::uint32_t triangle, const glm::vec3& bary) const;
+  // Linear value to display value: exposure and tone curve for lit views, a clamp otherwise.
+  glm::vec3 display(const glm::vec3& linear) const;
+
+ private:
+  glm::vec2 uv0(std::uint32_t triangle, const glm::vec3& bary) const;
+  glm::vec2 uv1(std::uint32_t triangle, const glm::vec3& bary) const;
+  glm::vec4 baseColor(const Material& m, glm::vec2 uv) const;
+  glm::vec3 emission(const Material& m, glm::vec2 uv) const;
+  // E / pi from the material's light map; `has` says whether it has one to read.
+  glm::vec3 lightmapOverPi(const Material& m, glm::vec2 uv, bool& has) const;
+  glm::vec3 chartColour(std::uint32_t triangle, glm::vec2 uv) const;
+  glm::vec3 validityColour(const Material& m, glm::vec2 uv) const;
+
+  const Scene& scene_;
+  RenderView view_;
+  float exposureScale_;
+  bool lightmapsReadable_;              // the scene has TEXCOORD_1 for its light maps
+  std::vector<std::uint32_t> chartOf_;  // per triangle, for the charts view
+};
+
+}  // namespace lightbake::renderer

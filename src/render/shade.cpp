@@ -1,0 +1,270 @@
+// The views: what colour a visible surface point gets.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+#include <lightbake/error.h>
+
+#include "core/texture.h"
+#include "render/render_internal.h"
+
+namespace lightbake {
+
+glm::vec3 decodeLightmapTexel(const Material& material, const std::uint8_t* rgba) {
+  return glm::vec3(rgba[0], rgba[1], rgba[2]) * (material.lightmapIntensity / 255.0f);
+}
+
+namespace renderer {
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+
+bool hasTexture(const Scene& scene, const TextureRef& ref) {
+  return ref.image >= 0 && static_cast<std::size_t>(ref.image) < scene.images.size() &&
+         scene.images[static_cast<std::size_t>(ref.image)].width > 0;
+}
+
+// Light-map charts, numbered, as the exported file shows them: triangles joined where they share a
+// corner with the same position and the same TEXCOORD_1 (export duplicates vertices at chart
+// borders, and only there, so this finds the charts back even in primitives without shared
+// vertices).
+std::vector<std::uint32_t> findCharts(const Scene& scene) {
+  const std::size_t n = scene.triangleCount();
+  std::vector<std::uint32_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto find = [&](std::uint32_t t) {
+    while (parent[t] != t) t = parent[t] = parent[parent[t]];
+    return t;
+  };
+  struct Corner {
+    std::uint32_t instance;
+    std::uint32_t bits[5];  // position and light-map UV, bit for bit
+    bool operator==(const Corner& o) const {
+      return instance == o.instance && std::memcmp(bits, o.bits, sizeof bits) == 0;
+    }
+  };
+  struct CornerHash {
+    std::size_t operator()(const Corner& c) const {
+      std::uint64_t h = c.instance * 0x9E3779B97F4A7C15ull;
+      for (std::uint32_t b : c.bits) h = (h ^ b) * 0x100000001B3ull;
+      return static_cast<std::size_t>(h ^ (h >> 29));
+    }
+  };
+  std::unordered_map<Corner, std::uint32_t, CornerHash> firstTriangleAt;
+  firstTriangleAt.reserve(3 * n);
+  for (std::uint32_t t = 0; t < n; ++t) {
+    if (scene.triangleDegenerate[t]) continue;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = scene.triangles[t][k];
+      Corner c{scene.triangleInstance[t], {}};
+      std::memcpy(c.bits, &scene.positions[v], 12);
+      std::memcpy(c.bits + 3, &scene.texcoords1[v], 8);
+      const auto [it, inserted] = firstTriangleAt.emplace(c, t);
+      if (inserted) continue;
+      const std::uint32_t a = find(t), b = find(it->second);
+      // The smaller triangle index is the root, so chart identities do not depend on order.
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  }
+  // Charts numbered densely in the order of their first triangle.
+  std::vector<std::uint32_t> number(n, 0);
+  std::uint32_t charts = 0;
+  for (std::uint32_t t = 0; t < n; ++t) {
+    const std::uint32_t root = find(t);
+    parent[t] = root;
+    if (root == t) number[t] = charts++;
+  }
+  for (std::uint32_t t = 0; t < n; ++t) parent[t] = number[parent[t]];
+  return parent;
+}
+
+// Chart k's colour: hues a golden-ratio turn apart, so that charts numbered one after the other
+// (neighbours, mostly) never look alike; saturation and value alternate for a second cue.
+glm::vec3 colourOfChart(std::uint32_t k) {
+  const float hue = std::fmod(static_cast<float>(k) * 0.6180339887f, 1.0f) * 6.0f;
+  const float saturation = (k % 2 == 0) ? 0.55f : 0.8f;
+  const float value = (k % 3 == 0) ? 0.8f : 0.95f;
+  const glm::vec3 rgb = glm::clamp(
+      glm::abs(glm::mod(hue + glm::vec3(0.0f, 4.0f, 2.0f), 6.0f) - 3.0f) - 1.0f, 0.0f, 1.0f);
+  return value * glm::mix(glm::vec3(1.0f), rgb, saturation);
+}
+
+}  // namespace
+
+Shader::Shader(const Scene& scene, const RenderOptions& options, std::vector<std::string>& warnings)
+    : scene_(scene),
+      view_(options.view),
+      exposureScale_(std::exp2(options.exposure)),
+      lightmapsReadable_(scene.texcoords1.size() == scene.vertexCount()) {
+  const std::string& file = scene.sourcePath;
+  std::size_t withLightmap = 0, withValidity = 0, used = 0;
+  std::vector<bool> isUsed(scene.materials.size(), false);
+  for (std::size_t t = 0; t < scene.triangleCount(); ++t)
+    if (!scene.triangleDegenerate[t]) isUsed[scene.triangleMaterial[t]] = true;
+  for (std::size_t m = 0; m < scene.materials.size(); ++m) {
+    if (!isUsed[m]) continue;
+    ++used;
+    withLightmap += hasTexture(scene, scene.materials[m].lightmapTexture) ? 1 : 0;
+    withValidity += hasTexture(scene, scene.materials[m].validityTexture) ? 1 : 0;
+  }
+  const bool wantsLightmap =
+      view_ == RenderView::Lit || view_ == RenderView::Lightmap || view_ == RenderView::Validity;
+  if (wantsLightmap && withLightmap > 0 && !lightmapsReadable_) {
+    // The importer keeps TEXCOORD_1 only when every primitive has one.
+    warnings.push_back(
+        "the file has light maps, but not every primitive has TEXCOORD_1; light maps are not "
+        "read");
+    withLightmap = 0;
+  }
+  switch (view_) {
+    case RenderView::Lit:
+      if (withLightmap == 0)
+        warnings.push_back(
+            "no light map (MOZ_lightmap) in the file; showing albedo + emission, unlit");
+      else if (withLightmap < used)
+        warnings.push_back(
+            fmt::format("{} of {} materials have no light map; they show albedo + emission, unlit",
+                        used - withLightmap, used));
+      break;
+    case RenderView::Lightmap:
+      if (withLightmap == 0)
+        throw Error(fmt::format(
+            "{}: no light map (MOZ_lightmap with TEXCOORD_1) to show; bake the scene first", file));
+      if (withLightmap < used)
+        warnings.push_back(fmt::format("{} of {} materials have no light map; they show black",
+                                       used - withLightmap, used));
+      break;
+    case RenderView::Charts:
+      if (!lightmapsReadable_)
+        throw Error(fmt::format(
+            "{}: no light-map UVs (TEXCOORD_1 on every primitive) to show charts of", file));
+      chartOf_ = findCharts(scene);
+      break;
+    case RenderView::Validity:
+      if (withValidity == 0 || !lightmapsReadable_)
+        throw Error(fmt::format(
+            "{}: no light-map validity mask (extras.lightbake.validityTexture on a material, with "
+            "TEXCOORD_1); the bake writes one when its clean-up step has marked invalid texels",
+            file));
+      if (withValidity < used)
+        warnings.push_back(
+            fmt::format("{} of {} materials have no validity mask; they show dark grey",
+                        used - withValidity, used));
+      break;
+    case RenderView::Albedo:
+      break;
+  }
+}
+
+glm::vec2 Shader::uv0(std::uint32_t triangle, const glm::vec3& bary) const {
+  const glm::uvec3& v = scene_.triangles[triangle];
+  return bary.x * scene_.texcoords0[v.x] + bary.y * scene_.texcoords0[v.y] +
+         bary.z * scene_.texcoords0[v.z];
+}
+
+glm::vec2 Shader::uv1(std::uint32_t triangle, const glm::vec3& bary) const {
+  if (!lightmapsReadable_) return glm::vec2(0.0f);
+  const glm::uvec3& v = scene_.triangles[triangle];
+  return bary.x * scene_.texcoords1[v.x] + bary.y * scene_.texcoords1[v.y] +
+         bary.z * scene_.texcoords1[v.z];
+}
+
+glm::vec4 Shader::baseColor(const Material& m, glm::vec2 uv) const {
+  glm::vec4 c = m.baseColorFactor;
+  if (hasTexture(scene_, m.baseColorTexture))
+    c *= sampleSrgbTexture(scene_.images[static_cast<std::size_t>(m.baseColorTexture.image)],
+                           m.baseColorTexture, uv);
+  return c;
+}
+
+glm::vec3 Shader::emission(const Material& m, glm::vec2 uv) const {
+  glm::vec3 e = m.emission();
+  if (e != glm::vec3(0.0f) && hasTexture(scene_, m.emissiveTexture))
+    e *= glm::vec3(sampleSrgbTexture(
+        scene_.images[static_cast<std::size_t>(m.emissiveTexture.image)], m.emissiveTexture, uv));
+  return e;
+}
+
+glm::vec3 Shader::lightmapOverPi(const Material& m, glm::vec2 uv, bool& has) const {
+  has = lightmapsReadable_ && hasTexture(scene_, m.lightmapTexture);
+  if (!has) return glm::vec3(0.0f);
+  const Image& image = scene_.images[static_cast<std::size_t>(m.lightmapTexture.image)];
+  const glm::vec4 irradiance = sampleBilinear(image, m.lightmapTexture, uv, [&](const auto* p) {
+    return glm::vec4(decodeLightmapTexel(m, p), 1.0f);
+  });
+  return glm::vec3(irradiance) / kPi;
+}
+
+glm::vec3 Shader::chartColour(std::uint32_t triangle, glm::vec2 uv) const {
+  const Material& m = scene_.materials[scene_.triangleMaterial[triangle]];
+  // The checker shows the light map's own texels where the page size is known.
+  glm::vec2 texels(64.0f);
+  if (hasTexture(scene_, m.lightmapTexture)) {
+    const Image& page = scene_.images[static_cast<std::size_t>(m.lightmapTexture.image)];
+    texels = glm::vec2(page.width, page.height);
+  }
+  const glm::vec2 cell = glm::floor(uv * texels);
+  const bool odd = (static_cast<long long>(cell.x) + static_cast<long long>(cell.y)) % 2 != 0;
+  return colourOfChart(chartOf_[triangle]) * (odd ? 0.75f : 1.0f);
+}
+
+glm::vec3 Shader::validityColour(const Material& m, glm::vec2 uv) const {
+  if (!hasTexture(scene_, m.validityTexture)) return glm::vec3(0.1f);
+  const std::uint8_t* texel = nearestTexel(
+      scene_.images[static_cast<std::size_t>(m.validityTexture.image)], m.validityTexture, uv);
+  const int level = texel ? texel[0] : 0;
+  if (level >= 192) {
+    // Valid: the light map in grey, so the mask can be read against the lighting.
+    bool has = false;
+    const glm::vec3 light = toneMapAces(lightmapOverPi(m, uv, has) * exposureScale_);
+    const float grey =
+        has ? 0.25f + 0.5f * glm::dot(light, glm::vec3(0.2126f, 0.7152f, 0.0722f)) : 0.5f;
+    return glm::vec3(grey);
+  }
+  return level >= 64 ? glm::vec3(1.0f, 0.0f, 0.0f)   // covered, inside geometry
+                     : glm::vec3(0.0f, 0.3f, 1.0f);  // no triangle touches it: a bake bug
+}
+
+bool Shader::keeps(std::uint32_t triangle, const glm::vec3& bary) const {
+  const Material& m = scene_.materials[scene_.triangleMaterial[triangle]];
+  if (m.alphaMode != AlphaMode::Mask) return true;
+  return baseColor(m, uv0(triangle, bary)).a >= m.alphaCutoff;
+}
+
+glm::vec3 Shader::shade(std::uint32_t triangle, const glm::vec3& bary) const {
+  const Material& m = scene_.materials[scene_.triangleMaterial[triangle]];
+  switch (view_) {
+    case RenderView::Lit: {
+      const glm::vec2 uv = uv0(triangle, bary);
+      const glm::vec3 albedo(baseColor(m, uv));
+      bool has = false;
+      const glm::vec3 light = lightmapOverPi(m, uv1(triangle, bary), has);
+      // Without a light map the surface shows its albedo, as an unlit material would.
+      return albedo * (has ? light : glm::vec3(1.0f)) + emission(m, uv);
+    }
+    case RenderView::Lightmap: {
+      bool has = false;
+      return lightmapOverPi(m, uv1(triangle, bary), has);
+    }
+    case RenderView::Albedo:
+      return glm::vec3(baseColor(m, uv0(triangle, bary)));
+    case RenderView::Charts:
+      return chartColour(triangle, uv1(triangle, bary));
+    case RenderView::Validity:
+      return validityColour(m, uv1(triangle, bary));
+  }
+  return glm::vec3(0.0f);
+}
+
+glm::vec3 Shader::display(const glm::vec3& linear) const {
+  if (view_ == RenderView::Lit || view_ == RenderView::Lightmap)
+    return toneMapAces(linear * exposureScale_);
+  return glm::clamp(linear, glm::vec3(0.0f), glm::vec3(1.0f));
+}
+
+}  // namespace renderer
+}  // namespace lightbake

@@ -1,0 +1,415 @@
+// The renderer against known answers: a constant light map times an albedo, a texture, the
+// depth test, back-face culling, alpha MASK, the automatic camera's framing, the validity and
+// chart views, and its errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include <lightbake/encode.h>
+#include <lightbake/error.h>
+#include <lightbake/io.h>
+#include <lightbake/render.h>
+
+#include "test_scenes.h"
+
+namespace lightbake::test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// The node rotation that turns a camera's -Z onto -Y (looking straight down; its up is -Z).
+const json kLookDown = {-0.70710678, 0.0, 0.0, 0.70710678};
+// ... and onto +Y (looking straight up).
+const json kLookUp = {0.70710678, 0.0, 0.0, 0.70710678};
+
+void addCamera(GltfBuilder& b, const std::string& name, glm::vec3 at, const json& rotation,
+               double yfov = 0.8) {
+  json& cameras = b.json()["cameras"];
+  cameras.push_back({{"name", name},
+                     {"type", "perspective"},
+                     {"perspective", {{"yfov", yfov}, {"znear", 0.01}, {"zfar", 100.0}}}});
+  b.addNode({{"name", name},
+             {"camera", cameras.size() - 1},
+             {"translation", {at.x, at.y, at.z}},
+             {"rotation", rotation}});
+}
+
+// Light-map UVs from world x and z over a square of side `extent` centred on the origin.
+LightmapUVs planarUVs(const Scene& s, float extent) {
+  LightmapUVs uvs;
+  for (const glm::uvec3& t : s.triangles)
+    for (int c = 0; c < 3; ++c) {
+      const glm::vec3& p = s.positions[t[c]];
+      uvs.cornerUVs.emplace_back(p.x / extent + 0.5f, p.z / extent + 0.5f);
+    }
+  return uvs;
+}
+
+std::string pngDataUri(const std::vector<std::uint8_t>& png) {
+  return "data:image/png;base64," + base64Encode(png);
+}
+
+class Render : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = tempDir("render_test"); }
+  void TearDown() override { removeTempDirUnlessFailed(dir_, HasFailure()); }
+
+  // `b` exported with a one-page light map `page` (width x height values, E/pi) at planar UVs
+  // over `extent`, and optionally a validity mask, then loaded back as a baked file.
+  Scene baked(const GltfBuilder& b, int width, int height, const std::vector<glm::vec3>& page,
+              float extent, const std::vector<std::uint8_t>& validityPng = {}) {
+    b.writeGltf(dir_ / "scene.gltf");
+    const Scene scene = loadScene(dir_ / "scene.gltf");
+    const LightmapUVs uvs = planarUVs(scene, extent);
+    const float scale = lightmapScale({&page});
+    ExportOptions options;
+    options.uvs = &uvs;
+    options.pagePngs = {encodeLightmapPng(width, height, page, scale)};
+    options.lightmapIntensity = scale * static_cast<float>(kPi);
+    if (!validityPng.empty()) options.pageValidityPngs = {validityPng};
+    writeGltf(scene, dir_ / "baked.glb", options);
+    return loadScene(dir_ / "baked.glb");
+  }
+
+  fs::path dir_;
+};
+
+std::size_t pixelAt(const RenderResult& image, const glm::vec3& world) {
+  const glm::vec3 p = projectToImage(image.camera, image.width, image.height, world);
+  const int x = static_cast<int>(std::floor(p.x)), y = static_cast<int>(std::floor(p.y));
+  EXPECT_TRUE(x >= 0 && x < image.width && y >= 0 && y < image.height) << x << ", " << y;
+  return static_cast<std::size_t>(std::clamp(y, 0, image.height - 1)) * image.width +
+         static_cast<std::size_t>(std::clamp(x, 0, image.width - 1));
+}
+
+TEST_F(Render, ConstantLightmapTimesAlbedo) {
+  GltfBuilder b = makeQuadScene();
+  const glm::vec3 albedo(0.5f, 0.25f, 0.8f);
+  setMaterialEverywhere(
+      b, {{"pbrMetallicRoughness", {{"baseColorFactor", {albedo.r, albedo.g, albedo.b, 1.0}}}}});
+  addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
+  // Thirds of the largest value are exact in 8 bits (85 and 170 of 255).
+  const glm::vec3 light(0.6f, 0.3f, 0.9f);
+  const Scene scene = baked(b, 4, 4, std::vector<glm::vec3>(16, light), 1.0f);
+  ASSERT_GE(scene.materials[0].lightmapTexture.image, 0);
+  EXPECT_NEAR(scene.materials[0].lightmapIntensity, 0.9 * kPi, 1e-5);
+
+  RenderOptions options;
+  options.width = 64;
+  options.height = 48;
+  const RenderResult image = render(scene, options);
+  EXPECT_NE(image.cameraDescription.find("\"top\""), std::string::npos) << image.cameraDescription;
+  EXPECT_TRUE(image.warnings.empty());
+  std::size_t covered = 0;
+  for (std::size_t i = 0; i < image.linear.size(); ++i) {
+    if (image.coverage[i] < 1.0f) {
+      EXPECT_TRUE(image.coverage[i] > 0.0f || image.linear[i] == glm::vec3(0.0f));
+      continue;
+    }
+    ++covered;
+    for (int c = 0; c < 3; ++c) ASSERT_NEAR(image.linear[i][c], albedo[c] * light[c], 1e-5) << i;
+  }
+  // The 1 m quad seen from 1.5 m with a 0.8 rad field of view: about half the image height.
+  EXPECT_GT(covered, 400u);
+  EXPECT_EQ(image.coverage[pixelAt(image, glm::vec3(0.0f))], 1.0f);
+  EXPECT_EQ(image.coverage[0], 0.0f);  // the corner sees past the quad
+
+  // The display values are the tone curve of the same radiance.
+  const glm::vec3 shown = image.display[pixelAt(image, glm::vec3(0.0f))];
+  const glm::vec3 expected = toneMapAces(albedo * light);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(shown[c], expected[c], 1e-5);
+}
+
+TEST_F(Render, LightmapViewAndEmission) {
+  GltfBuilder b = makeQuadScene();
+  setMaterialEverywhere(b, {{"pbrMetallicRoughness", {{"baseColorFactor", {0.5, 0.5, 0.5, 1.0}}}},
+                            {"emissiveFactor", {0.25, 0.0, 0.0}}});
+  addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
+  const glm::vec3 light(0.6f, 0.3f, 0.9f);
+  const Scene scene = baked(b, 4, 4, std::vector<glm::vec3>(16, light), 1.0f);
+  RenderOptions options;
+  options.width = 32;
+  options.height = 32;
+  const std::size_t centre = pixelAt(render(scene, options), glm::vec3(0.0f));
+  const RenderResult lit = render(scene, options);
+  EXPECT_NEAR(lit.linear[centre].r, 0.5f * 0.6f + 0.25f, 1e-5);
+  EXPECT_NEAR(lit.linear[centre].g, 0.5f * 0.3f, 1e-5);
+  options.view = RenderView::Lightmap;
+  const RenderResult alone = render(scene, options);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(alone.linear[centre][c], light[c], 1e-5);
+}
+
+TEST_F(Render, TexturedQuadShowsItsTexture) {
+  // 4 x 4 texels in 2 x 2 blocks: red, green / blue, white.
+  std::vector<std::uint8_t> rgba;
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) {
+      const int block = (y / 2) * 2 + x / 2;
+      const std::uint8_t colours[4][4] = {
+          {255, 0, 0, 255}, {0, 255, 0, 255}, {0, 0, 255, 255}, {255, 255, 255, 255}};
+      rgba.insert(rgba.end(), colours[block], colours[block] + 4);
+    }
+  GltfBuilder b = makeQuadScene();
+  const int image = b.addImage({{"uri", pngDataUri(makePng(4, 4, rgba))}});
+  const int texture = b.addTexture({{"source", image}});
+  setMaterialEverywhere(b,
+                        {{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", texture}}}}}});
+  addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
+  const Scene scene = loadBuilt(b);
+  RenderOptions options;
+  options.width = 64;
+  options.height = 64;
+  options.view = RenderView::Albedo;
+  const RenderResult img = render(scene, options);
+  // makeQuad's TEXCOORD_0 is (x + 0.5, z + 0.5): the block centres at u, v = 0.25, 0.75.
+  struct Probe {
+    glm::vec3 world, colour;
+  };
+  const Probe probes[] = {{{-0.25f, 0.0f, -0.25f}, {1, 0, 0}},
+                          {{0.25f, 0.0f, -0.25f}, {0, 1, 0}},
+                          {{-0.25f, 0.0f, 0.25f}, {0, 0, 1}},
+                          {{0.25f, 0.0f, 0.25f}, {1, 1, 1}}};
+  for (const Probe& probe : probes) {
+    const glm::vec3 got = img.linear[pixelAt(img, probe.world)];
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(got[c], probe.colour[c], 1e-3) << probe.world.x << " " << probe.world.z;
+  }
+}
+
+// Two quads seen from above: a small red one 0.5 m above a large green one.
+GltfBuilder nearAndFarQuads(bool nearFirst) {
+  GltfBuilder b;
+  const int red = b.addMaterial({{"pbrMetallicRoughness", {{"baseColorFactor", {1, 0, 0, 1}}}}});
+  const int green = b.addMaterial({{"pbrMetallicRoughness", {{"baseColorFactor", {0, 1, 0, 1}}}}});
+  const int nearMesh = b.addMesh({makeQuad(0.5f, red)});
+  const int farMesh = b.addMesh({makeQuad(2.0f, green)});
+  const json nearNode = {{"mesh", nearMesh}, {"translation", {0.0, 0.5, 0.0}}};
+  const json farNode = {{"mesh", farMesh}};
+  b.addNode(nearFirst ? nearNode : farNode);
+  b.addNode(nearFirst ? farNode : nearNode);
+  addCamera(b, "top", {0.0f, 2.0f, 0.0f}, kLookDown);
+  return b;
+}
+
+TEST_F(Render, NearQuadHidesFarQuadInEitherOrder) {
+  for (bool nearFirst : {true, false}) {
+    const Scene scene = loadBuilt(nearAndFarQuads(nearFirst));
+    RenderOptions options;
+    options.width = 64;
+    options.height = 64;
+    options.view = RenderView::Albedo;
+    const RenderResult img = render(scene, options);
+    EXPECT_EQ(img.linear[pixelAt(img, {0.0f, 0.5f, 0.0f})], glm::vec3(1, 0, 0)) << nearFirst;
+    EXPECT_EQ(img.linear[pixelAt(img, {0.8f, 0.0f, 0.8f})], glm::vec3(0, 1, 0)) << nearFirst;
+  }
+}
+
+TEST_F(Render, BackFacesOfSingleSidedMaterialsAreCulled) {
+  for (bool doubleSided : {false, true}) {
+    GltfBuilder b = makeQuadScene();
+    setMaterialEverywhere(b, {{"doubleSided", doubleSided}});
+    addCamera(b, "below", {0.0f, -1.5f, 0.0f}, kLookUp);
+    const Scene scene = loadBuilt(b);
+    RenderOptions options;
+    options.width = 32;
+    options.height = 32;
+    options.view = RenderView::Albedo;
+    const RenderResult img = render(scene, options);
+    float coverage = 0.0f;
+    for (float c : img.coverage) coverage += c;
+    if (doubleSided)
+      EXPECT_GT(coverage, 100.0f);
+    else
+      EXPECT_EQ(coverage, 0.0f);
+  }
+}
+
+TEST_F(Render, AlphaMaskCutsOut) {
+  // Left column transparent, right column opaque.
+  const std::vector<std::uint8_t> rgba = {255, 255, 255, 0, 255, 255, 255, 255,
+                                          255, 255, 255, 0, 255, 255, 255, 255};
+  GltfBuilder b = makeQuadScene();
+  const int image = b.addImage({{"uri", pngDataUri(makePng(2, 2, rgba))}});
+  const int texture = b.addTexture({{"source", image}});
+  setMaterialEverywhere(b,
+                        {{"alphaMode", "MASK"},
+                         {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", texture}}}}}});
+  addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
+  const Scene scene = loadBuilt(b);
+  RenderOptions options;
+  options.width = 64;
+  options.height = 64;
+  options.view = RenderView::Albedo;
+  const RenderResult img = render(scene, options);
+  EXPECT_EQ(img.coverage[pixelAt(img, {-0.4f, 0.0f, 0.0f})], 0.0f);
+  EXPECT_EQ(img.coverage[pixelAt(img, {0.4f, 0.0f, 0.0f})], 1.0f);
+}
+
+TEST_F(Render, AutomaticCameraFramesTheWholeScene) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeCube(0.5f, {5.0f, 0.0f, 0.0f})})}});
+  b.addNode({{"mesh", b.addMesh({makeCube(1.0f, {-3.0f, 2.0f, 7.0f})})}});
+  b.addNode({{"mesh", b.addMesh({makeQuad(4.0f)})}, {"translation", {0.0, -1.0, -2.0}}});
+  const Scene scene = loadBuilt(b);
+  glm::vec3 lo, hi;
+  scene.bounds(lo, hi);
+  for (const glm::ivec2 size : {glm::ivec2(64, 48), glm::ivec2(40, 80), glm::ivec2(100, 20)}) {
+    const Camera camera = frameSceneCamera(scene, static_cast<float>(size.x) / size.y);
+    for (int k = 0; k < 8; ++k) {
+      const glm::vec3 corner((k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z);
+      const glm::vec3 p = projectToImage(camera, size.x, size.y, corner);
+      EXPECT_GT(p.z, camera.znear) << k;
+      EXPECT_TRUE(p.x >= 0 && p.x <= size.x && p.y >= 0 && p.y <= size.y)
+          << size.x << "x" << size.y << " corner " << k << " at " << p.x << ", " << p.y;
+    }
+    RenderOptions options;
+    options.width = size.x;
+    options.height = size.y;
+    options.view = RenderView::Albedo;
+    const RenderResult img = render(scene, options);
+    EXPECT_NE(img.cameraDescription.find("automatic"), std::string::npos);
+    // Nothing drawn touches the image's border: the scene is framed, not cropped.
+    for (int x = 0; x < size.x; ++x) {
+      EXPECT_EQ(img.coverage[static_cast<std::size_t>(x)], 0.0f);
+      EXPECT_EQ(img.coverage[static_cast<std::size_t>(size.y - 1) * size.x + x], 0.0f);
+    }
+  }
+}
+
+TEST_F(Render, SameImageForAnyThreadCount) {
+  const Scene scene = loadBuilt(nearAndFarQuads(true));
+  RenderOptions options;
+  options.width = 96;
+  options.height = 80;
+  options.view = RenderView::Albedo;
+  options.threads = 1;
+  const RenderResult one = render(scene, options);
+  options.threads = 3;
+  const RenderResult three = render(scene, options);
+  EXPECT_EQ(one.linear, three.linear);
+  EXPECT_EQ(one.display, three.display);
+}
+
+TEST_F(Render, ValidityViewShowsInvalidTexels) {
+  GltfBuilder b = makeQuadScene();
+  addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
+  // Two texels: the left (x < 0) valid, the right covered but invalid.
+  const std::vector<std::uint8_t> validity =
+      encodeValidityPng(2, 1, {1, 1}, std::vector<std::uint8_t>{1, 0});
+  const Scene scene = baked(b, 2, 1, std::vector<glm::vec3>(2, glm::vec3(0.5f)), 1.0f, validity);
+  ASSERT_GE(scene.materials[0].validityTexture.image, 0);
+  RenderOptions options;
+  options.width = 48;
+  options.height = 48;
+  options.view = RenderView::Validity;
+  const RenderResult img = render(scene, options);
+  const glm::vec3 left = img.display[pixelAt(img, {-0.3f, 0.0f, 0.0f})];
+  const glm::vec3 right = img.display[pixelAt(img, {0.3f, 0.0f, 0.0f})];
+  EXPECT_EQ(right, glm::vec3(1, 0, 0));
+  EXPECT_EQ(left.r, left.g);  // grey
+  EXPECT_GT(left.r, 0.2f);
+
+  // Without a mask the view is an error that says what is missing.
+  const Scene plain = baked(b, 2, 1, std::vector<glm::vec3>(2, glm::vec3(0.5f)), 1.0f);
+  try {
+    render(plain, options);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("validity"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Render, ChartsViewColoursEachChart) {
+  // Two quads far apart: two light-map islands, two colours.
+  GltfBuilder b;
+  const int mesh = b.addMesh({makeQuad(1.0f)});
+  b.addNode({{"mesh", mesh}, {"translation", {-1.0, 0.0, 0.0}}});
+  b.addNode({{"mesh", mesh}, {"translation", {1.0, 0.0, 0.0}}});
+  addCamera(b, "top", {0.0f, 3.0f, 0.0f}, kLookDown);
+  const Scene scene = baked(b, 8, 8, std::vector<glm::vec3>(64, glm::vec3(1.0f)), 4.0f);
+  RenderOptions options;
+  options.width = 96;
+  options.height = 64;
+  options.view = RenderView::Charts;
+  const RenderResult img = render(scene, options);
+  // The texel checker darkens every other texel by a quarter; compare the bright ones.
+  auto brightest = [&](glm::vec3 world) {
+    glm::vec3 best(0.0f);
+    for (float dx : {-0.1f, -0.05f, 0.0f, 0.05f, 0.1f}) {
+      const glm::vec3 c = img.display[pixelAt(img, world + glm::vec3(dx, 0.0f, 0.0f))];
+      if (c.r + c.g + c.b > best.r + best.g + best.b) best = c;
+    }
+    return best;
+  };
+  const glm::vec3 left = brightest({-1.0f, 0.0f, 0.1f});
+  EXPECT_EQ(left, brightest({-1.2f, 0.0f, -0.3f}));  // one chart, one colour
+  EXPECT_NE(left, brightest({1.0f, 0.0f, 0.1f}));
+}
+
+TEST_F(Render, Errors) {
+  EXPECT_THROW(loadScene(dir_ / "missing.glb"), Error);
+
+  GltfBuilder b = makeQuadScene();
+  addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
+  addCamera(b, "side", {0.0f, 0.0f, 2.0f}, json::array({0.0, 0.0, 0.0, 1.0}));
+  const Scene scene = loadBuilt(b);
+  RenderOptions options;
+  options.width = 16;
+  options.height = 16;
+  options.camera = "nope";
+  try {
+    render(scene, options);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("\"nope\""), std::string::npos) << message;
+    EXPECT_NE(message.find("\"top\", \"side\""), std::string::npos) << message;
+  }
+  options.camera = "side";
+  EXPECT_NE(render(scene, options).cameraDescription.find("\"side\""), std::string::npos);
+
+  // No light map: the light-map view has nothing to show; the lit view warns and goes unlit.
+  options.camera.clear();
+  options.view = RenderView::Lightmap;
+  EXPECT_THROW(render(scene, options), Error);
+  options.view = RenderView::Charts;
+  EXPECT_THROW(render(scene, options), Error);
+  options.view = RenderView::Lit;
+  const RenderResult unlit = render(scene, options);
+  ASSERT_EQ(unlit.warnings.size(), 1u);
+  EXPECT_NE(unlit.warnings[0].find("no light map"), std::string::npos);
+  EXPECT_EQ(unlit.linear[pixelAt(unlit, glm::vec3(0.0f))], glm::vec3(1.0f));
+
+  options.width = 0;
+  EXPECT_THROW(render(scene, options), Error);
+  options.width = 16;
+  options.supersample = 0;
+  EXPECT_THROW(render(scene, options), Error);
+
+  int w = 0, h = 0;
+  EXPECT_TRUE(parseImageSize("1024x768", w, h));
+  EXPECT_EQ(w, 1024);
+  EXPECT_EQ(h, 768);
+  for (const char* bad : {"", "x", "10x", "x10", "0x5", "5x0", "-5x5", "5x5x5", "abc", "20000x10",
+                          "10 x 10", "1e3x10"})
+    EXPECT_FALSE(parseImageSize(bad, w, h)) << bad;
+}
+
+TEST_F(Render, HeightFollowsTheCameraAspectRatio) {
+  GltfBuilder b = makeQuadScene();
+  addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
+  b.json()["cameras"][0]["perspective"]["aspectRatio"] = 2.0;
+  const Scene scene = loadBuilt(b);
+  RenderOptions options;
+  options.width = 64;
+  options.height = 0;
+  const RenderResult img = render(scene, options);
+  EXPECT_EQ(img.height, 32);
+  options.autoCamera = true;
+  EXPECT_EQ(render(scene, options).height, 48);
+}
+
+}  // namespace
+}  // namespace lightbake::test
