@@ -1,5 +1,6 @@
 // The `lightbake` command: a thin shell over the library. Exit codes: 0 success, 1 bad input,
 // 2 bad usage.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -201,6 +202,12 @@ int runBake(const BakeArgs& a) {
         lightbake::encodeExrHalf(page.width, page.height, page.irradianceOverPi));
   }
   removeStalePages(dir, "lightmap", "exr", baked.pages.size());
+  // Validity masks, for `render --show validity`, once the clean-up step has marked the texels.
+  if (std::all_of(baked.pages.begin(), baked.pages.end(),
+                  [](const lightbake::LightmapPage& page) { return !page.valid.empty(); }))
+    for (const lightbake::LightmapPage& page : baked.pages)
+      exportOptions.pageValidityPngs.push_back(
+          lightbake::encodeValidityPng(page.width, page.height, page.covered, page.valid));
   if (options.aoDistance > 0) {
     for (std::size_t p = 0; p < baked.pages.size(); ++p) {
       const lightbake::LightmapPage& page = baked.pages[p];
@@ -262,11 +269,13 @@ int runRender(RenderArgs a) {
     std::fprintf(stderr, "%s: warning: %s\n", scene.sourcePath.c_str(), w.c_str());
   std::fprintf(stderr, "render: %s\n", image.cameraDescription.c_str());
   const bool exr = lowerExtension(a.output) == ".exr";
+  const bool toneMapped = a.render.view == lightbake::RenderView::Lit ||
+                          a.render.view == lightbake::RenderView::Lightmap;
+  const char* encoding = exr ? "linear half-float" : toneMapped ? "tone-mapped sRGB" : "sRGB";
   lightbake::writeFileAtomic(
       a.output, exr ? lightbake::encodeRenderExr(image) : lightbake::encodeRenderPng(image));
   std::fprintf(stderr, "rendered %s (%dx%d, %s, %dx%d samples per pixel) in %.2f s; wrote %s\n",
-               a.show.c_str(), image.width, image.height,
-               exr ? "linear half-float" : "tone-mapped sRGB", a.render.supersample,
+               a.show.c_str(), image.width, image.height, encoding, a.render.supersample,
                a.render.supersample, clock.lap(), a.output.c_str());
   return 0;
 }

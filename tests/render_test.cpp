@@ -6,10 +6,14 @@
 #include <cmath>
 #include <set>
 
+#include <lightbake/bake.h>
 #include <lightbake/encode.h>
 #include <lightbake/error.h>
 #include <lightbake/io.h>
+#include <lightbake/pack.h>
+#include <lightbake/post.h>
 #include <lightbake/render.h>
+#include <lightbake/unwrap.h>
 
 #include "test_scenes.h"
 
@@ -319,6 +323,54 @@ TEST_F(Render, ValidityViewShowsInvalidTexels) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("validity"), std::string::npos) << e.what();
   }
+}
+
+TEST_F(Render, BakedValidityShowsTheFloorInsideABox) {
+  // A double-sided floor through the middle of a single-sided box without a bottom: the
+  // floor's texels inside the box see its back faces, so the clean-up marks them invalid. Seen
+  // from below, through the missing bottom and past the culled sides, they show red.
+  GltfBuilder b;
+  const int floorMaterial = b.addMaterial({{"doubleSided", true}});
+  b.addNode({{"mesh", b.addMesh({makeQuad(4.0f, floorMaterial)})}});
+  MeshData box = makeCube(0.5f);
+  box.indices.erase(box.indices.begin() + 18, box.indices.begin() + 24);  // the -Y face
+  b.addNode({{"mesh", b.addMesh({box})}});
+  addCamera(b, "below", {0.0f, -3.0f, 0.0f}, kLookUp);
+  b.writeGltf(dir_ / "scene.gltf");
+  const Scene scene = loadScene(dir_ / "scene.gltf");
+  UnwrapOptions unwrapOptions;
+  unwrapOptions.texelsPerUnit = 8.0f;
+  const Atlas atlas = pack(scene, unwrap(scene, unwrapOptions));
+  BakeOptions bakeOptions;
+  bakeOptions.samples = 16;
+  bakeOptions.bounces = 1;
+  bakeOptions.skyRadiance = glm::vec3(1.0f);
+  BakeResult result = bake(scene, atlas, bakeOptions);
+  cleanLightmaps(scene, atlas, result);
+  std::vector<const std::vector<glm::vec3>*> values;
+  for (const LightmapPage& page : result.pages) values.push_back(&page.irradianceOverPi);
+  const float scale = lightmapScale(values);
+  ExportOptions options;
+  options.uvs = &atlas.uvs;
+  options.lightmapIntensity = scale * static_cast<float>(kPi);
+  for (const LightmapPage& page : result.pages) {
+    ASSERT_FALSE(page.valid.empty());
+    options.pagePngs.push_back(
+        encodeLightmapPng(page.width, page.height, page.irradianceOverPi, scale));
+    options.pageValidityPngs.push_back(
+        encodeValidityPng(page.width, page.height, page.covered, page.valid));
+  }
+  writeGltf(scene, dir_ / "baked.glb", options);
+
+  RenderOptions renderOptions;
+  renderOptions.width = 64;
+  renderOptions.height = 64;
+  renderOptions.view = RenderView::Validity;
+  const RenderResult img = render(loadScene(dir_ / "baked.glb"), renderOptions);
+  writeBytes(dir_ / "validity.png", encodeRenderPng(img));  // kept to look at if this fails
+  EXPECT_EQ(img.display[pixelAt(img, {0.1f, 0.0f, 0.2f})], glm::vec3(1, 0, 0));
+  const glm::vec3 outside = img.display[pixelAt(img, {0.9f, 0.0f, -0.9f})];
+  EXPECT_EQ(outside.r, outside.g) << "grey: valid";
 }
 
 TEST_F(Render, ChartsViewColoursEachChart) {

@@ -336,20 +336,31 @@ Camera frameSceneCamera(const Scene& scene, float aspect) {
   glm::vec3 lo, hi;
   scene.bounds(lo, hi);
   const glm::vec3 centre = 0.5f * (lo + hi);
-  float radius = 0.5f * glm::length(hi - lo) * 1.05f;  // a margin round the bounding sphere
-  if (!(radius > 0.0f) || !std::isfinite(radius)) radius = 1.0f;
-  // The sphere fits when it fits the narrower of the two half-angles.
-  const float halfY = 0.5f * kAutoFovRadians;
-  const float halfX = std::atan(std::tan(halfY) * aspect);
-  const float distance = radius / std::sin(std::min(halfX, halfY));
-  const glm::vec3 eye = centre + distance * glm::normalize(glm::vec3(0.6f, 0.5f, 1.0f));
+  const glm::vec3 towardsEye = glm::normalize(glm::vec3(0.6f, 0.5f, 1.0f));
+  const glm::vec3 right = glm::normalize(glm::cross(glm::vec3(0.0f, 1.0f, 0.0f), towardsEye));
+  const glm::vec3 up = glm::cross(towardsEye, right);
+  // Close enough to fill the view, far enough that every corner of the bounds lies inside it
+  // (5% in from the border): corner (x, y, z) in the camera's basis, z towards the eye, seen
+  // from distance d projects to x / (d - z), so d >= z + |x| / tan(half angle).
+  const float tanY = 0.95f * std::tan(0.5f * kAutoFovRadians), tanX = tanY * aspect;
+  float distance = 0.0f;
+  for (int k = 0; k < 8; ++k) {
+    const glm::vec3 c =
+        glm::vec3((k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z) - centre;
+    const float x = glm::dot(c, right), y = glm::dot(c, up), z = glm::dot(c, towardsEye);
+    distance = std::max({distance, z + std::abs(x) / tanX, z + std::abs(y) / tanY});
+  }
+  if (!(distance > 0.0f) || !std::isfinite(distance)) distance = 1.0f;  // an empty or flat scene
   Camera c;
   c.name = "auto";
   c.perspective = true;
   c.yfovRadians = kAutoFovRadians;
-  c.znear = distance - radius;
+  const float radius = 0.5f * glm::length(hi - lo);
+  // In front of every corner, and never zero.
+  c.znear = std::max(distance - radius, 1e-4f * distance);
   c.zfar = distance + radius;
-  c.worldFromCamera = glm::inverse(glm::lookAt(eye, centre, glm::vec3(0.0f, 1.0f, 0.0f)));
+  c.worldFromCamera = glm::inverse(
+      glm::lookAt(centre + distance * towardsEye, centre, glm::vec3(0.0f, 1.0f, 0.0f)));
   return c;
 }
 
