@@ -151,6 +151,13 @@ std::vector<Sample> samples() {
          options.lightmapIntensity = 2.5f;
        }},
       {"pages_per_triangle.glb", "pages.glb", pagesSource, perTriangle(alternatePages)},
+      {"pages_validity.glb", "pages.glb", pagesSource,
+       perTriangle([](const Scene& s, LightmapUVs& uvs, ExportOptions& options) {
+         alternatePages(s, uvs, options);
+         // A validity mask per page (extras.lightbake.validityTexture), one grey level each.
+         for (std::uint8_t level : {255, 128})
+           options.pageValidityPngs.push_back(solidPng(4, 4, {level, level, level, 255}));
+       })},
       {"instancing.glb", "instancing.glb", instancingSource,
        [](const Scene& s, LightmapUVs& uvs, ExportOptions& options) {
          uvs = splitInstanceUVs(s);

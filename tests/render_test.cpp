@@ -210,6 +210,27 @@ TEST_F(Render, NearQuadHidesFarQuadInEitherOrder) {
   }
 }
 
+TEST_F(Render, TrianglesCrossingTheNearPlaneAreClipped) {
+  // A camera 1 m above a 200 m floor that runs far behind it, looking along -Z: the floor fills
+  // the image below the horizon and nothing above it.
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeQuad(200.0f)})}});
+  addCamera(b, "level", {0.0f, 1.0f, 0.0f}, json::array({0.0, 0.0, 0.0, 1.0}));
+  const Scene scene = loadBuilt(b);
+  RenderOptions options;
+  options.width = 64;
+  options.height = 48;
+  options.view = RenderView::Albedo;
+  const RenderResult img = render(scene, options);
+  for (int y = 0; y < options.height; ++y)
+    for (int x = 0; x < options.width; ++x) {
+      const float c = img.coverage[static_cast<std::size_t>(y) * options.width + x];
+      // The floor's far edge, 100 m away, is 0.6 px below the horizon.
+      if (y < options.height / 2) EXPECT_EQ(c, 0.0f) << x << ", " << y;
+      if (y > options.height / 2) EXPECT_EQ(c, 1.0f) << x << ", " << y;
+    }
+}
+
 TEST_F(Render, BackFacesOfSingleSidedMaterialsAreCulled) {
   for (bool doubleSided : {false, true}) {
     GltfBuilder b = makeQuadScene();
