@@ -231,6 +231,25 @@ TEST_F(Render, TrianglesCrossingTheNearPlaneAreClipped) {
     }
 }
 
+TEST_F(Render, OrthographicCamera) {
+  // Half-height 1 m: the 1 m quad covers the middle half of a square image, exactly.
+  GltfBuilder b = makeQuadScene();
+  b.json()["cameras"] = json::array(
+      {{{"type", "orthographic"},
+        {"orthographic", {{"xmag", 1.0}, {"ymag", 1.0}, {"znear", 0.0}, {"zfar", 10.0}}}}});
+  b.addNode({{"camera", 0}, {"translation", {0.0, 2.0, 0.0}}, {"rotation", kLookDown}});
+  const Scene scene = loadBuilt(b);
+  RenderOptions options;
+  options.width = 64;
+  options.height = 64;
+  options.view = RenderView::Albedo;
+  const RenderResult img = render(scene, options);
+  float coverage = 0.0f;
+  for (float c : img.coverage) coverage += c;
+  EXPECT_EQ(coverage, 32.0f * 32.0f);
+  EXPECT_EQ(img.coverage[pixelAt(img, {0.49f, 0.0f, 0.49f})], 1.0f);
+}
+
 TEST_F(Render, BackFacesOfSingleSidedMaterialsAreCulled) {
   for (bool doubleSided : {false, true}) {
     GltfBuilder b = makeQuadScene();
@@ -311,10 +330,10 @@ TEST_F(Render, SameImageForAnyThreadCount) {
   options.view = RenderView::Albedo;
   options.threads = 1;
   const RenderResult one = render(scene, options);
-  options.threads = 3;
-  const RenderResult three = render(scene, options);
-  EXPECT_EQ(one.linear, three.linear);
-  EXPECT_EQ(one.display, three.display);
+  options.threads = 0;  // all cores
+  const RenderResult all = render(scene, options);
+  EXPECT_EQ(one.linear, all.linear);
+  EXPECT_EQ(one.display, all.display);
 }
 
 TEST_F(Render, ValidityViewShowsInvalidTexels) {
@@ -460,6 +479,17 @@ TEST_F(Render, Errors) {
   options.width = 16;
   options.supersample = 0;
   EXPECT_THROW(render(scene, options), Error);
+
+  // A light map that names a texture the file does not have.
+  GltfBuilder broken = makeQuadScene();
+  setMaterialEverywhere(broken, {{"extensions", {{"MOZ_lightmap", {{"index", 7}}}}}});
+  broken.writeGltf(dir_ / "broken.gltf");
+  try {
+    loadScene(dir_ / "broken.gltf");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("MOZ_lightmap"), std::string::npos) << e.what();
+  }
 
   int w = 0, h = 0;
   EXPECT_TRUE(parseImageSize("1024x768", w, h));
