@@ -234,9 +234,15 @@ int runBake(const BakeArgs& a) {
 }
 
 struct RenderArgs {
-  std::string input, output, camera, size, show = "lit";
+  std::string input, output, camera, size, show = "lit", exposure = "0";
   lightbake::RenderOptions render;
 };
+
+bool parseStops(const std::string& text, float& stops) {
+  char* end = nullptr;
+  stops = std::strtof(text.c_str(), &end);
+  return end != text.c_str() && *end == '\0' && std::isfinite(stops) && std::abs(stops) <= 64;
+}
 
 std::string lowerExtension(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
@@ -257,6 +263,10 @@ int runRender(RenderArgs a) {
   } else {
     lightbake::parseImageSize(a.size, a.render.width, a.render.height);  // checked by CLI11
   }
+  if (a.exposure == "auto")
+    a.render.autoExposure = true;
+  else
+    parseStops(a.exposure, a.render.exposure);  // checked by CLI11
   if (a.camera == "auto")
     a.render.autoCamera = true;
   else
@@ -268,9 +278,12 @@ int runRender(RenderArgs a) {
   for (const std::string& w : image.warnings)
     std::fprintf(stderr, "%s: warning: %s\n", scene.sourcePath.c_str(), w.c_str());
   std::fprintf(stderr, "render: %s\n", image.cameraDescription.c_str());
-  const bool exr = lowerExtension(a.output) == ".exr";
   const bool toneMapped = a.render.view == lightbake::RenderView::Lit ||
                           a.render.view == lightbake::RenderView::Lightmap;
+  if (toneMapped)
+    std::fprintf(stderr, "render: exposure %+.2f EV%s\n", image.exposure,
+                 a.render.autoExposure ? " (auto)" : "");
+  const bool exr = lowerExtension(a.output) == ".exr";
   const char* encoding = exr ? "linear half-float" : toneMapped ? "tone-mapped sRGB" : "sRGB";
   lightbake::writeFileAtomic(
       a.output, exr ? lightbake::encodeRenderExr(image) : lightbake::encodeRenderPng(image));
@@ -377,9 +390,15 @@ int main(int argc, char** argv) {
       ->add_option("--show", renderArgs.show, "lit (default), lightmap, albedo, charts or validity")
       ->check(CLI::IsMember({"lit", "lightmap", "albedo", "charts", "validity"}));
   renderCommand
-      ->add_option("--exposure", renderArgs.render.exposure,
-                   "stops of exposure before the tone curve (lit and lightmap)")
-      ->capture_default_str();
+      ->add_option("--exposure", renderArgs.exposure,
+                   "stops of exposure before the tone curve (lit and lightmap; default 0), or "
+                   "auto: the log-average luminance shows as mid grey")
+      ->check([](const std::string& text) {
+        float stops = 0.0f;
+        return text == "auto" || parseStops(text, stops)
+                   ? std::string()
+                   : "\"" + text + "\" is neither a number of stops nor auto";
+      });
   renderCommand
       ->add_option("--supersample", renderArgs.render.supersample,
                    "samples per pixel along each axis")

@@ -124,6 +124,13 @@ TEST_F(Render, ConstantLightmapTimesAlbedo) {
   const glm::vec3 shown = image.display[pixelAt(image, glm::vec3(0.0f))];
   const glm::vec3 expected = toneMapAces(albedo * light);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(shown[c], expected[c], 1e-5);
+
+  // Auto exposure brings the one luminance there is to mid grey.
+  options.autoExposure = true;
+  const RenderResult exposed = render(scene, options);
+  const float luminance = glm::dot(albedo * light, glm::vec3(0.2126f, 0.7152f, 0.0722f));
+  EXPECT_NEAR(exposed.exposure, std::log2(0.18f / luminance), 1e-4);
+  EXPECT_EQ(exposed.linear, image.linear);
 }
 
 TEST_F(Render, LightmapViewAndEmission) {

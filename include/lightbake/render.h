@@ -41,7 +41,10 @@ struct RenderOptions {
   bool autoCamera = false;  // the automatic camera even when the file has cameras
   int supersample = 2;      // samples per pixel along each axis, box-filtered
   float exposure = 0.0f;    // stops: lit and light-map values x 2^exposure before the tone curve
-  int threads = 0;          // 0: all cores; the image is the same for any count
+  // Instead of `exposure`: the one that shows the log-average luminance of the lit samples as
+  // mid grey (0.18), as a camera's auto exposure would.
+  bool autoExposure = false;
+  int threads = 0;  // 0: all cores; the image is the same for any count
 };
 
 struct RenderResult {
@@ -49,6 +52,7 @@ struct RenderResult {
   std::vector<glm::vec3> linear;   // per pixel, the mean of its samples; rows top to bottom
   std::vector<glm::vec3> display;  // per pixel, display-referred in [0,1], before sRGB encoding
   std::vector<float> coverage;     // per pixel, the share of its samples that hit a surface
+  float exposure = 0.0f;           // the exposure used (stops)
   Camera camera;                   // the camera drawn from
   std::string cameraDescription;   // which camera, for a log line
   std::vector<std::string> warnings;

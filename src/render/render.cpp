@@ -240,6 +240,32 @@ void rasterizeTile(const std::vector<ScreenTriangle>& triangles,
   }
 }
 
+// The exposure (stops) that shows the log-average luminance of the lit samples as mid grey
+// (0.18), as a camera's auto exposure would; samples without light do not count. Summed per
+// row, then in row order, so that it does not depend on threads.
+float autoExposure(const std::vector<glm::vec3>& values, const std::vector<SampleHit>& hits,
+                   int width, int height) {
+  std::vector<double> rowLogSum(static_cast<std::size_t>(height), 0.0);
+  std::vector<std::size_t> rowCount(static_cast<std::size_t>(height), 0);
+  tbb::parallel_for(0, height, [&](int y) {
+    for (std::size_t s = static_cast<std::size_t>(y) * width, end = s + width; s < end; ++s) {
+      const double luminance = glm::dot(glm::dvec3(values[s]), glm::dvec3(0.2126, 0.7152, 0.0722));
+      if (hits[s].triangle < 0 || !(luminance > 0.0) || !std::isfinite(luminance)) continue;
+      rowLogSum[static_cast<std::size_t>(y)] += std::log(luminance);
+      ++rowCount[static_cast<std::size_t>(y)];
+    }
+  });
+  double logSum = 0.0;
+  std::size_t count = 0;
+  for (int y = 0; y < height; ++y) {
+    logSum += rowLogSum[static_cast<std::size_t>(y)];
+    count += rowCount[static_cast<std::size_t>(y)];
+  }
+  if (count == 0) return 0.0f;
+  const double stops = std::log2(0.18) - logSum / static_cast<double>(count) / std::log(2.0);
+  return static_cast<float>(std::clamp(stops, -32.0, 32.0));
+}
+
 RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
   RenderResult result;
   result.width = options.width;
@@ -300,7 +326,24 @@ RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
                   std::min(grid.height, (ty + 1) * kTileSize) - 1, shader, grid);
   });
 
-  // Shade and resolve: a box filter over each pixel's ss x ss samples.
+  // Shade every visible sample once.
+  std::vector<glm::vec3> values(sampleCount, glm::vec3(0.0f));
+  tbb::parallel_for(0, grid.height, [&](int y) {
+    for (std::size_t s = static_cast<std::size_t>(y) * grid.width,
+                     end = s + static_cast<std::size_t>(grid.width);
+         s < end; ++s) {
+      const SampleHit& h = grid.hits[s];
+      if (h.triangle < 0) continue;
+      values[s] = shader.shade(static_cast<std::uint32_t>(h.triangle),
+                               glm::vec3(1.0f - h.b1 - h.b2, h.b1, h.b2));
+    }
+  });
+  result.exposure = options.exposure;
+  if (options.autoExposure && shader.toneMapped())
+    result.exposure = autoExposure(values, grid.hits, grid.width, grid.height);
+  const float exposureScale = std::exp2(result.exposure);
+
+  // Resolve: a box filter over each pixel's ss x ss samples.
   const std::size_t pixels = static_cast<std::size_t>(options.width) * options.height;
   result.linear.assign(pixels, glm::vec3(0.0f));
   result.display.assign(pixels, glm::vec3(0.0f));
@@ -312,13 +355,10 @@ RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
       int hits = 0;
       for (int sy = 0; sy < ss; ++sy)
         for (int sx = 0; sx < ss; ++sx) {
-          const SampleHit& h =
-              grid.hits[static_cast<std::size_t>(y * ss + sy) * grid.width + x * ss + sx];
-          if (h.triangle < 0) continue;
-          const glm::vec3 bary(1.0f - h.b1 - h.b2, h.b1, h.b2);
-          const glm::vec3 value = shader.shade(static_cast<std::uint32_t>(h.triangle), bary);
-          linear += value;
-          display += shader.display(value);
+          const std::size_t s = static_cast<std::size_t>(y * ss + sy) * grid.width + x * ss + sx;
+          if (grid.hits[s].triangle < 0) continue;
+          linear += values[s];
+          display += shader.display(values[s], exposureScale);
           ++hits;
         }
       const std::size_t p = static_cast<std::size_t>(y) * options.width + x;

@@ -28,8 +28,10 @@ class Shader {
   bool keeps(std::uint32_t triangle, const glm::vec3& bary) const;
   // The linear value of a visible point (radiance for lit views).
   glm::vec3 shade(std::uint32_t triangle, const glm::vec3& bary) const;
-  // Linear value to display value: exposure and tone curve for lit views, a clamp otherwise.
-  glm::vec3 display(const glm::vec3& linear) const;
+  // Linear value to display value: exposure (a factor) and tone curve for lit views, a clamp
+  // otherwise.
+  glm::vec3 display(const glm::vec3& linear, float exposureScale) const;
+  bool toneMapped() const { return view_ == RenderView::Lit || view_ == RenderView::Lightmap; }
 
  private:
   glm::vec2 uv0(std::uint32_t triangle, const glm::vec3& bary) const;
@@ -43,8 +45,8 @@ class Shader {
 
   const Scene& scene_;
   RenderView view_;
-  float exposureScale_;
-  bool lightmapsReadable_;              // the scene has TEXCOORD_1 for its light maps
+  float exposureScale_;     // RenderOptions::exposure, for the validity view's grey shading
+  bool lightmapsReadable_;  // the scene has TEXCOORD_1 for its light maps
   std::vector<std::uint32_t> chartOf_;  // per triangle, for the charts view
 };
 

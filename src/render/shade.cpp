@@ -260,9 +260,8 @@ glm::vec3 Shader::shade(std::uint32_t triangle, const glm::vec3& bary) const {
   return glm::vec3(0.0f);
 }
 
-glm::vec3 Shader::display(const glm::vec3& linear) const {
-  if (view_ == RenderView::Lit || view_ == RenderView::Lightmap)
-    return toneMapAces(linear * exposureScale_);
+glm::vec3 Shader::display(const glm::vec3& linear, float exposureScale) const {
+  if (toneMapped()) return toneMapAces(linear * exposureScale);
   return glm::clamp(linear, glm::vec3(0.0f), glm::vec3(1.0f));
 }
 
