@@ -3,8 +3,8 @@
 // chart views, and its errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
-#include <set>
 
 #include <lightbake/bake.h>
 #include <lightbake/encode.h>
@@ -255,6 +255,43 @@ TEST_F(Render, OrthographicCamera) {
   for (float c : img.coverage) coverage += c;
   EXPECT_EQ(coverage, 32.0f * 32.0f);
   EXPECT_EQ(img.coverage[pixelAt(img, {0.49f, 0.0f, 0.49f})], 1.0f);
+}
+
+TEST_F(Render, BlendCompositesFarToNearInAnyOrder) {
+  // From the top: half-transparent red (y = 0.5) over half-transparent blue (y = 0.25) over
+  // opaque green (y = 0), and a half-transparent quad under the green one, hidden.
+  for (bool reversed : {false, true}) {
+    GltfBuilder b;
+    auto material = [&](glm::vec4 colour, bool blend) {
+      json m = {{"pbrMetallicRoughness",
+                 {{"baseColorFactor", {colour.r, colour.g, colour.b, colour.a}}}}};
+      if (blend) m["alphaMode"] = "BLEND";
+      return b.addMaterial(m);
+    };
+    const int red = material({1, 0, 0, 0.5f}, true), blue = material({0, 0, 1, 0.5f}, true);
+    const int green = material({0, 1, 0, 1}, false), white = material({1, 1, 1, 0.5f}, true);
+    std::vector<json> nodes = {
+        {{"mesh", b.addMesh({makeQuad(0.5f, red)})}, {"translation", {0.0, 0.5, 0.0}}},
+        {{"mesh", b.addMesh({makeQuad(1.0f, blue)})}, {"translation", {0.0, 0.25, 0.0}}},
+        {{"mesh", b.addMesh({makeQuad(2.0f, green)})}},
+        {{"mesh", b.addMesh({makeQuad(3.0f, white)})}, {"translation", {0.0, -0.25, 0.0}}}};
+    if (reversed) std::reverse(nodes.begin(), nodes.end());
+    for (json& node : nodes) b.addNode(node);
+    addCamera(b, "top", {0.0f, 3.0f, 0.0f}, kLookDown);
+    RenderOptions options;
+    options.width = 64;
+    options.height = 64;
+    options.view = RenderView::Albedo;
+    const RenderResult img = render(loadBuilt(b), options);
+    auto expectNear = [&](glm::vec3 world, glm::vec3 want) {
+      const glm::vec3 got = img.linear[pixelAt(img, world)];
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], want[c], 1e-6) << reversed << " " << c;
+    };
+    expectNear({0.0f, 0.5f, 0.0f}, {0.5f, 0.25f, 0.25f});
+    expectNear({0.4f, 0.25f, 0.0f}, {0.0f, 0.5f, 0.5f});
+    expectNear({0.8f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f});
+    expectNear({1.3f, -0.25f, 0.0f}, {0.5f, 0.5f, 0.5f});  // over the black background
+  }
 }
 
 TEST_F(Render, BackFacesOfSingleSidedMaterialsAreCulled) {

@@ -1,7 +1,8 @@
 // A software rasterizer that draws a baked scene as a real-time engine would: the light map
 // (bilinear, at TEXCOORD_1) times the base colour (baseColorTexture at TEXCOORD_0 x
 // baseColorFactor, sRGB-decoded), plus emission. Z-buffered, perspective-correct, back faces of
-// single-sided materials culled, alpha MASK cut out, supersampled and box-filtered.
+// single-sided materials culled, alpha MASK cut out, alpha BLEND composited per sample from far to
+// near, supersampled and box-filtered.
 //
 // Output values: `linear` is radiance (W/(sr m^2)-like glTF units) for the lit view; `display`
 // is what a screen shows before the sRGB transfer function: for the lit and light-map views
@@ -9,8 +10,8 @@
 // the pixel, so that bright edges anti-alias as they do on a GPU that resolves after tone
 // mapping; for the other views the colours themselves.
 //
-// Not drawn (yet): BLEND materials are drawn as if opaque (no sorting); no mipmaps (textures
-// minify by bilinear lookups only, which supersampling softens); a camera's zfar is ignored.
+// Not drawn (yet): no mipmaps (textures minify by bilinear lookups only, which supersampling
+// softens); a camera's zfar is ignored.
 #pragma once
 
 #include <cstdint>

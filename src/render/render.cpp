@@ -204,53 +204,121 @@ struct SampleGrid {
   std::vector<SampleHit> hits;
 };
 
-// Rasterizes the triangles of one tile's bin, in order, into the grid.
-void rasterizeTile(const std::vector<ScreenTriangle>& triangles,
-                   const std::vector<std::uint32_t>& bin, int tx0, int ty0, int tx1, int ty1,
-                   const Shader& shader, SampleGrid& grid) {
-  for (std::uint32_t index : bin) {
-    const ScreenTriangle& st = triangles[index];
-    const int x0 = std::max(st.x0, tx0), x1 = std::min(st.x1, tx1);
-    const int y0 = std::max(st.y0, ty0), y1 = std::min(st.y1, ty1);
-    const glm::dvec2 e01 = st.p[1] - st.p[0], e12 = st.p[2] - st.p[1], e20 = st.p[0] - st.p[2];
-    const double area = e01.x * (st.p[2].y - st.p[0].y) - e01.y * (st.p[2].x - st.p[0].x);
-    for (int y = y0; y <= y1; ++y) {
-      const double py = y + 0.5;
-      for (int x = x0; x <= x1; ++x) {
-        const double px = x + 0.5;
-        // Edge functions: each is twice the area of the sub-triangle opposite one corner.
-        const double w0 = e12.x * (py - st.p[1].y) - e12.y * (px - st.p[1].x);
-        const double w1 = e20.x * (py - st.p[2].y) - e20.y * (px - st.p[2].x);
-        const double w2 = e01.x * (py - st.p[0].y) - e01.y * (px - st.p[0].x);
-        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-        const double l0 = w0 / area, l1 = w1 / area, l2 = w2 / area;
-        const auto key = static_cast<float>(l0 * st.key[0] + l1 * st.key[1] + l2 * st.key[2]);
-        const std::size_t s = static_cast<std::size_t>(y) * grid.width + x;
-        if (!(key > grid.depthKey[s])) continue;
-        const double q0 = l0 * st.weight[0], q1 = l1 * st.weight[1], q2 = l2 * st.weight[2];
-        const double sum = q0 + q1 + q2;
-        const glm::vec3 bary =
-            glm::vec3(glm::dvec3(st.bary[0]) * (q0 / sum) + glm::dvec3(st.bary[1]) * (q1 / sum) +
-                      glm::dvec3(st.bary[2]) * (q2 / sum));
-        if (!shader.keeps(st.triangle, bary)) continue;
-        grid.depthKey[s] = key;
-        grid.hits[s] = {static_cast<std::int32_t>(st.triangle), bary.y, bary.z};
-      }
+// Calls visit(sample, depthKey, bary) for every sample of the grid inside `st` and the tile
+// [tx0, tx1] x [ty0, ty1], with the perspective-correct barycentrics in the source triangle.
+template <typename Visit>
+void forEachCoveredSample(const ScreenTriangle& st, int gridWidth, int tx0, int ty0, int tx1,
+                          int ty1, Visit visit) {
+  const int x0 = std::max(st.x0, tx0), x1 = std::min(st.x1, tx1);
+  const int y0 = std::max(st.y0, ty0), y1 = std::min(st.y1, ty1);
+  const glm::dvec2 e01 = st.p[1] - st.p[0], e12 = st.p[2] - st.p[1], e20 = st.p[0] - st.p[2];
+  const double area = e01.x * (st.p[2].y - st.p[0].y) - e01.y * (st.p[2].x - st.p[0].x);
+  for (int y = y0; y <= y1; ++y) {
+    const double py = y + 0.5;
+    for (int x = x0; x <= x1; ++x) {
+      const double px = x + 0.5;
+      // Edge functions: each is twice the area of the sub-triangle opposite one corner.
+      const double w0 = e12.x * (py - st.p[1].y) - e12.y * (px - st.p[1].x);
+      const double w1 = e20.x * (py - st.p[2].y) - e20.y * (px - st.p[2].x);
+      const double w2 = e01.x * (py - st.p[0].y) - e01.y * (px - st.p[0].x);
+      if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+      const double l0 = w0 / area, l1 = w1 / area, l2 = w2 / area;
+      const auto key = static_cast<float>(l0 * st.key[0] + l1 * st.key[1] + l2 * st.key[2]);
+      const double q0 = l0 * st.weight[0], q1 = l1 * st.weight[1], q2 = l2 * st.weight[2];
+      const double sum = q0 + q1 + q2;
+      const glm::vec3 bary =
+          glm::vec3(glm::dvec3(st.bary[0]) * (q0 / sum) + glm::dvec3(st.bary[1]) * (q1 / sum) +
+                    glm::dvec3(st.bary[2]) * (q2 / sum));
+      visit(static_cast<std::size_t>(y) * gridWidth + x, key, bary);
     }
+  }
+}
+
+// A sample of a BLEND triangle in front of the opaque surface there.
+struct BlendFragment {
+  std::uint32_t sample;
+  float depthKey;
+  std::uint32_t order;  // the triangle's place in the set-up list: ties keep file order
+  SampleHit hit;
+};
+
+struct Tile {
+  int x0, y0, x1, y1;  // samples, inclusive
+};
+
+// Rasterizes one tile: the opaque and masked triangles of its bin into the z-buffer, in order;
+// then the fragments of its blended triangles in front of that, sorted per sample from far to
+// near (an exact, order-independent transparency).
+void rasterizeTile(const std::vector<ScreenTriangle>& triangles,
+                   const std::vector<std::uint32_t>& bin, const std::vector<std::uint8_t>& blended,
+                   const Tile& tile, const Shader& shader, SampleGrid& grid,
+                   std::vector<BlendFragment>& fragments) {
+  for (std::uint32_t index : bin) {
+    if (blended[index]) continue;
+    const ScreenTriangle& st = triangles[index];
+    forEachCoveredSample(st, grid.width, tile.x0, tile.y0, tile.x1, tile.y1,
+                         [&](std::size_t s, float key, const glm::vec3& bary) {
+                           if (!(key > grid.depthKey[s]) || !shader.keeps(st.triangle, bary))
+                             return;
+                           grid.depthKey[s] = key;
+                           grid.hits[s] = {static_cast<std::int32_t>(st.triangle), bary.y, bary.z};
+                         });
+  }
+  for (std::uint32_t index : bin) {
+    if (!blended[index]) continue;
+    const ScreenTriangle& st = triangles[index];
+    forEachCoveredSample(
+        st, grid.width, tile.x0, tile.y0, tile.x1, tile.y1,
+        [&](std::size_t s, float key, const glm::vec3& bary) {
+          if (!(key > grid.depthKey[s])) return;
+          fragments.push_back({static_cast<std::uint32_t>(s),
+                               key,
+                               index,
+                               {static_cast<std::int32_t>(st.triangle), bary.y, bary.z}});
+        });
+  }
+  std::sort(fragments.begin(), fragments.end(), [](const BlendFragment& a, const BlendFragment& b) {
+    if (a.sample != b.sample) return a.sample < b.sample;
+    if (a.depthKey != b.depthKey) return a.depthKey < b.depthKey;  // far first
+    return a.order < b.order;
+  });
+}
+
+// The linear value of every sample of a tile: the opaque surface, with the blended fragments
+// in front of it composited over it ("over", by base-colour alpha). Marks covered samples.
+void shadeTile(const Tile& tile, const SampleGrid& grid,
+               const std::vector<BlendFragment>& fragments, const Shader& shader,
+               std::vector<glm::vec3>& values, std::vector<std::uint8_t>& covered) {
+  auto valueOf = [&](const SampleHit& h) {
+    return shader.shade(static_cast<std::uint32_t>(h.triangle),
+                        glm::vec3(1.0f - h.b1 - h.b2, h.b1, h.b2));
+  };
+  for (int y = tile.y0; y <= tile.y1; ++y)
+    for (int x = tile.x0; x <= tile.x1; ++x) {
+      const std::size_t s = static_cast<std::size_t>(y) * grid.width + x;
+      if (grid.hits[s].triangle < 0) continue;
+      values[s] = valueOf(grid.hits[s]);
+      covered[s] = 1;
+    }
+  for (const BlendFragment& f : fragments) {
+    const glm::vec3 bary(1.0f - f.hit.b1 - f.hit.b2, f.hit.b1, f.hit.b2);
+    const float alpha = shader.opacity(static_cast<std::uint32_t>(f.hit.triangle), bary);
+    values[f.sample] = glm::mix(values[f.sample], valueOf(f.hit), alpha);
+    covered[f.sample] = 1;
   }
 }
 
 // The exposure (stops) that shows the log-average luminance of the lit samples as mid grey
 // (0.18), as a camera's auto exposure would; samples without light do not count. Summed per
 // row, then in row order, so that it does not depend on threads.
-float autoExposure(const std::vector<glm::vec3>& values, const std::vector<SampleHit>& hits,
+float autoExposure(const std::vector<glm::vec3>& values, const std::vector<std::uint8_t>& covered,
                    int width, int height) {
   std::vector<double> rowLogSum(static_cast<std::size_t>(height), 0.0);
   std::vector<std::size_t> rowCount(static_cast<std::size_t>(height), 0);
   tbb::parallel_for(0, height, [&](int y) {
     for (std::size_t s = static_cast<std::size_t>(y) * width, end = s + width; s < end; ++s) {
       const double luminance = glm::dot(glm::dvec3(values[s]), glm::dvec3(0.2126, 0.7152, 0.0722));
-      if (hits[s].triangle < 0 || !(luminance > 0.0) || !std::isfinite(luminance)) continue;
+      if (!covered[s] || !(luminance > 0.0) || !std::isfinite(luminance)) continue;
       rowLogSum[static_cast<std::size_t>(y)] += std::log(luminance);
       ++rowCount[static_cast<std::size_t>(y)];
     }
@@ -310,6 +378,11 @@ RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
       triangles.push_back(slots[2 * static_cast<std::size_t>(t) + k]);
   slots = {};
 
+  std::vector<std::uint8_t> blended(triangles.size());
+  for (std::size_t i = 0; i < triangles.size(); ++i)
+    blended[i] = scene.materials[scene.triangleMaterial[triangles[i].triangle]].alphaMode ==
+                 AlphaMode::Blend;
+
   const int tilesX = (grid.width + kTileSize - 1) / kTileSize;
   const int tilesY = (grid.height + kTileSize - 1) / kTileSize;
   std::vector<std::vector<std::uint32_t>> bins(static_cast<std::size_t>(tilesX) * tilesY);
@@ -319,28 +392,20 @@ RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
       for (int tx = st.x0 / kTileSize; tx <= st.x1 / kTileSize; ++tx)
         bins[static_cast<std::size_t>(ty) * tilesX + tx].push_back(i);
   }
-  tbb::parallel_for(std::size_t(0), bins.size(), [&](std::size_t tile) {
-    const int tx = static_cast<int>(tile % tilesX), ty = static_cast<int>(tile / tilesX);
-    rasterizeTile(triangles, bins[tile], tx * kTileSize, ty * kTileSize,
-                  std::min(grid.width, (tx + 1) * kTileSize) - 1,
-                  std::min(grid.height, (ty + 1) * kTileSize) - 1, shader, grid);
-  });
-
-  // Shade every visible sample once.
+  // Rasterize and shade each tile; every visible sample is shaded once.
   std::vector<glm::vec3> values(sampleCount, glm::vec3(0.0f));
-  tbb::parallel_for(0, grid.height, [&](int y) {
-    for (std::size_t s = static_cast<std::size_t>(y) * grid.width,
-                     end = s + static_cast<std::size_t>(grid.width);
-         s < end; ++s) {
-      const SampleHit& h = grid.hits[s];
-      if (h.triangle < 0) continue;
-      values[s] = shader.shade(static_cast<std::uint32_t>(h.triangle),
-                               glm::vec3(1.0f - h.b1 - h.b2, h.b1, h.b2));
-    }
+  std::vector<std::uint8_t> covered(sampleCount, 0);
+  tbb::parallel_for(std::size_t(0), bins.size(), [&](std::size_t index) {
+    const int tx = static_cast<int>(index % tilesX), ty = static_cast<int>(index / tilesX);
+    const Tile tile{tx * kTileSize, ty * kTileSize, std::min(grid.width, (tx + 1) * kTileSize) - 1,
+                    std::min(grid.height, (ty + 1) * kTileSize) - 1};
+    std::vector<BlendFragment> fragments;
+    rasterizeTile(triangles, bins[index], blended, tile, shader, grid, fragments);
+    shadeTile(tile, grid, fragments, shader, values, covered);
   });
   result.exposure = options.exposure;
   if (options.autoExposure && shader.toneMapped())
-    result.exposure = autoExposure(values, grid.hits, grid.width, grid.height);
+    result.exposure = autoExposure(values, covered, grid.width, grid.height);
   const float exposureScale = std::exp2(result.exposure);
 
   // Resolve: a box filter over each pixel's ss x ss samples.
@@ -356,7 +421,7 @@ RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
       for (int sy = 0; sy < ss; ++sy)
         for (int sx = 0; sx < ss; ++sx) {
           const std::size_t s = static_cast<std::size_t>(y * ss + sy) * grid.width + x * ss + sx;
-          if (grid.hits[s].triangle < 0) continue;
+          if (!covered[s]) continue;
           linear += values[s];
           display += shader.display(values[s], exposureScale);
           ++hits;

@@ -26,6 +26,8 @@ class Shader {
 
   // False where alpha MASK cuts the point out.
   bool keeps(std::uint32_t triangle, const glm::vec3& bary) const;
+  // Base-colour alpha of a BLEND material's point (1 for the others).
+  float opacity(std::uint32_t triangle, const glm::vec3& bary) const;
   // The linear value of a visible point (radiance for lit views).
   glm::vec3 shade(std::uint32_t triangle, const glm::vec3& bary) const;
   // Linear value to display value: exposure (a factor) and tone curve for lit views, a clamp

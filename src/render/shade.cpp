@@ -235,6 +235,12 @@ bool Shader::keeps(std::uint32_t triangle, const glm::vec3& bary) const {
   return baseColor(m, uv0(triangle, bary)).a >= m.alphaCutoff;
 }
 
+float Shader::opacity(std::uint32_t triangle, const glm::vec3& bary) const {
+  const Material& m = scene_.materials[scene_.triangleMaterial[triangle]];
+  if (m.alphaMode != AlphaMode::Blend) return 1.0f;
+  return std::clamp(baseColor(m, uv0(triangle, bary)).a, 0.0f, 1.0f);
+}
+
 glm::vec3 Shader::shade(std::uint32_t triangle, const glm::vec3& bary) const {
   const Material& m = scene_.materials[scene_.triangleMaterial[triangle]];
   switch (view_) {
