@@ -27,8 +27,10 @@ using renderer::Shader;
 
 constexpr int kTileSize = 32;  // samples; small enough to balance, large enough to bin cheaply
 constexpr float kAutoFovRadians = 0.8f;
-// About 1 GiB of visibility and depth buffers.
-constexpr long long kMaxSamples = 64'000'000;
+// About 1 GiB of per-sample buffers (depth, visibility, value: 29 bytes a sample).
+constexpr long long kMaxSamples = 36'000'000;
+// Triangles set up per task; results are gathered in chunk order, so independent of threads.
+constexpr std::uint32_t kSetUpChunk = 4096;
 
 // A camera's mapping from view space (looking down -Z) onto a grid of width x height samples
 // (x right, y down, sample centres at half-integers).
@@ -366,17 +368,21 @@ RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
   });
 
   const auto triangleCount = static_cast<std::uint32_t>(scene.triangleCount());
-  std::vector<ScreenTriangle> slots(2 * static_cast<std::size_t>(triangleCount));
-  std::vector<std::uint8_t> made(triangleCount, 0);
-  tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, triangleCount, 1024), [&](const auto& r) {
-    for (std::uint32_t t = r.begin(); t != r.end(); ++t)
-      made[t] = static_cast<std::uint8_t>(setUpTriangle(scene, t, viewPos, proj, &slots[2 * t]));
+  std::vector<std::vector<ScreenTriangle>> chunks((triangleCount + kSetUpChunk - 1) / kSetUpChunk);
+  tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t c) {
+    const auto first = static_cast<std::uint32_t>(c * kSetUpChunk);
+    const std::uint32_t last = std::min(triangleCount, first + kSetUpChunk);
+    for (std::uint32_t t = first; t < last; ++t) {
+      ScreenTriangle made[2];
+      const int count = setUpTriangle(scene, t, viewPos, proj, made);
+      chunks[c].insert(chunks[c].end(), made, made + count);
+    }
   });
   std::vector<ScreenTriangle> triangles;
-  for (std::uint32_t t = 0; t < triangleCount; ++t)
-    for (int k = 0; k < made[t]; ++k)
-      triangles.push_back(slots[2 * static_cast<std::size_t>(t) + k]);
-  slots = {};
+  for (std::vector<ScreenTriangle>& chunk : chunks) {
+    triangles.insert(triangles.end(), chunk.begin(), chunk.end());
+    chunk = {};
+  }
 
   std::vector<std::uint8_t> blended(triangles.size());
   for (std::size_t i = 0; i < triangles.size(); ++i)
