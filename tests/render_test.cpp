@@ -544,6 +544,24 @@ TEST_F(Render, Errors) {
     EXPECT_FALSE(parseImageSize(bad, w, h)) << bad;
 }
 
+TEST_F(Render, ScaledCameraNodeGivesTheSameView) {
+  RenderOptions options;
+  options.width = 32;
+  options.height = 32;
+  options.view = RenderView::Albedo;
+  std::vector<glm::vec3> images[2];
+  for (int scaled = 0; scaled < 2; ++scaled) {
+    GltfBuilder b = nearAndFarQuads(true);
+    if (scaled) b.json()["nodes"].back()["scale"] = {3.0, 0.5, 2.0};
+    images[scaled] = render(loadBuilt(b), options).linear;
+  }
+  // The same up to rounding: at most a few edge samples may land the other way.
+  float difference = 0.0f;
+  for (std::size_t i = 0; i < images[0].size(); ++i)
+    difference += glm::length(images[0][i] - images[1][i]);
+  EXPECT_LT(difference, 1.0f);
+}
+
 TEST_F(Render, HeightFollowsTheCameraAspectRatio) {
   GltfBuilder b = makeQuadScene();
   addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);

@@ -74,6 +74,18 @@ Projection makeProjection(const Camera& camera, double width, double height) {
   return p;
 }
 
+// The camera node's scale is dropped (glTF cameras do not scale), so that a scaled node still
+// gives an undistorted view with the file's field of view.
+glm::mat4 viewFromWorldOf(const Camera& camera) {
+  glm::mat4 worldFromCamera = camera.worldFromCamera;
+  for (int axis = 0; axis < 3; ++axis) {
+    const glm::vec3 column(worldFromCamera[axis]);
+    const float length = glm::length(column);
+    if (length > 0.0f) worldFromCamera[axis] = glm::vec4(column / length, 0.0f);
+  }
+  return glm::inverse(worldFromCamera);
+}
+
 void checkCamera(const Camera& c, const std::string& file) {
   const bool ok = c.perspective ? c.yfovRadians > 0 && c.yfovRadians < 3.14159f && c.znear >= 0
                                 : c.ymag != 0 && std::isfinite(c.ymag);
@@ -360,7 +372,7 @@ RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
   grid.hits.assign(sampleCount, SampleHit{});
   const Projection proj = makeProjection(result.camera, grid.width, grid.height);
 
-  const glm::mat4 viewFromWorld = glm::inverse(result.camera.worldFromCamera);
+  const glm::mat4 viewFromWorld = viewFromWorldOf(result.camera);
   std::vector<glm::vec3> viewPos(scene.vertexCount());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, viewPos.size(), 4096), [&](const auto& r) {
     for (std::size_t v = r.begin(); v != r.end(); ++v)
@@ -477,7 +489,7 @@ Camera frameSceneCamera(const Scene& scene, float aspect) {
 
 glm::vec3 projectToImage(const Camera& camera, int width, int height, const glm::vec3& world) {
   const Projection proj = makeProjection(camera, width, height);
-  const glm::vec3 view(glm::inverse(camera.worldFromCamera) * glm::vec4(world, 1.0f));
+  const glm::vec3 view(viewFromWorldOf(camera) * glm::vec4(world, 1.0f));
   const glm::dvec2 p = proj.toGrid(view);
   return glm::vec3(static_cast<float>(p.x), static_cast<float>(p.y), -view.z);
 }
