@@ -189,6 +189,43 @@ TEST_F(Render, TexturedQuadShowsItsTexture) {
   }
 }
 
+TEST_F(Render, MinifiedTextureReadsFromMipLevels) {
+  // A black and white checker of single texels, 256 x 256 on a quad that covers about 50
+  // samples across: five texels a sample. Mip levels average it to grey (0.5 in linear light);
+  // the full-size level alone would alias to black or white.
+  const int n = 256;
+  std::vector<std::uint8_t> rgba;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const std::uint8_t v = (x + y) % 2 ? 255 : 0;
+      rgba.insert(rgba.end(), {v, v, v, 255});
+    }
+  GltfBuilder b = makeQuadScene();
+  const int image = b.addImage({{"uri", pngDataUri(makePng(n, n, rgba))}});
+  const int texture = b.addTexture({{"source", image}});
+  setMaterialEverywhere(b,
+                        {{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", texture}}}}}});
+  // Heights at which the samples fall at every phase of the texel grid.
+  for (const float height : {2.7f, 3.1f, 3.7f}) {
+    GltfBuilder seen = b;
+    addCamera(seen, "top", {0.0f, height, 0.0f}, kLookDown);
+    RenderOptions options;
+    options.width = 64;
+    options.height = 64;
+    options.view = RenderView::Albedo;
+    const RenderResult img = render(loadBuilt(seen), options);
+    std::size_t covered = 0;
+    float worst = 0.0f;
+    for (std::size_t i = 0; i < img.linear.size(); ++i) {
+      if (img.coverage[i] < 1.0f) continue;
+      ++covered;
+      for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(img.linear[i][c] - 0.5f));
+    }
+    EXPECT_GT(covered, 200u) << height;
+    EXPECT_LT(worst, 0.02f) << height;
+  }
+}
+
 // Two quads seen from above: a small red one 0.5 m above a large green one.
 GltfBuilder nearAndFarQuads(bool nearFirst) {
   GltfBuilder b;

@@ -10,8 +10,10 @@
 // the pixel, so that bright edges anti-alias as they do on a GPU that resolves after tone
 // mapping; for the other views the colours themselves.
 //
-// Not drawn (yet): no mipmaps (textures minify by bilinear lookups only, which supersampling
-// softens); a camera's zfar is ignored.
+// Colour textures are read trilinearly from mip levels (2 x 2 box averages in linear light), the
+// level picked per sample from the footprint of the next samples on the surface's plane; the
+// alpha MASK test reads the full-size level. Light maps are read bilinearly, without mips, as
+// their sampler asks. A camera's zfar is ignored.
 #pragma once
 
 #include <cstdint>

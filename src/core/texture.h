@@ -16,6 +16,10 @@ inline float srgbToLinear(float c) {
   return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
 }
 
+inline float linearToSrgb(float v) {
+  return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+}
+
 // Texel index `i` of a row or column of `n` texels under the sampler's wrap mode.
 inline int wrapTexelIndex(int i, int n, WrapMode mode) {
   switch (mode) {

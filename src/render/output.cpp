@@ -7,6 +7,7 @@
 #include <lightbake/render.h>
 
 #include "core/image.h"
+#include "core/texture.h"
 
 namespace lightbake {
 
@@ -38,10 +39,7 @@ std::vector<std::uint8_t> encodeRenderPng(const RenderResult& image) {
   for (std::size_t i = 0; i < image.display.size(); ++i)
     for (int c = 0; c < 3; ++c) {
       const float v = std::clamp(image.display[i][c], 0.0f, 1.0f);
-      // The sRGB transfer function (IEC 61966-2-1).
-      const float encoded =
-          v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
-      bytes[3 * i + c] = static_cast<std::uint8_t>(std::lround(encoded * 255.0f));
+      bytes[3 * i + c] = static_cast<std::uint8_t>(std::lround(linearToSrgb(v) * 255.0f));
     }
   return encodePng(image.width, image.height, 3, bytes.data());
 }

@@ -298,26 +298,73 @@ void rasterizeTile(const std::vector<ScreenTriangle>& triangles,
   });
 }
 
+// The barycentric coordinates, in triangle t's plane, of the point the camera sees at grid
+// position (gx, gy): where the ray through it meets the plane. Outside the triangle they are
+// its linear extension, which is what texture footprints need.
+glm::dvec3 baryOnPlane(const Scene& scene, const std::vector<glm::vec3>& viewPos,
+                       const Projection& proj, std::uint32_t t, double gx, double gy) {
+  const double ndcX = gx / proj.width * 2.0 - 1.0, ndcY = 1.0 - gy / proj.height * 2.0;
+  const glm::dvec3 origin =
+      proj.perspective ? glm::dvec3(0.0) : glm::dvec3(ndcX / proj.scaleX, ndcY / proj.scaleY, 0.0);
+  const glm::dvec3 direction = proj.perspective
+                                   ? glm::dvec3(ndcX / proj.scaleX, ndcY / proj.scaleY, -1.0)
+                                   : glm::dvec3(0.0, 0.0, -1.0);
+  const glm::uvec3& tri = scene.triangles[t];
+  const glm::dvec3 a(viewPos[tri.x]), b(viewPos[tri.y]), c(viewPos[tri.z]);
+  const glm::dvec3 n = glm::cross(b - a, c - a);
+  const double distance = glm::dot(n, a - origin) / glm::dot(n, direction);
+  const glm::dvec3 p = origin + distance * direction;
+  const double nn = glm::dot(n, n);
+  const double beta = glm::dot(glm::cross(p - a, c - a), n) / nn;
+  const double gamma = glm::dot(glm::cross(b - a, p - a), n) / nn;
+  return {1.0 - beta - gamma, beta, gamma};
+}
+
+// The footprint of a sample at (x, y) of the grid: the change of its barycentrics to the next
+// sample along x and along y. A grazing plane, which no ray to a neighbour meets, gets an
+// infinite one (the smallest mip level).
+renderer::Footprint footprintOf(const Scene& scene, const std::vector<glm::vec3>& viewPos,
+                                const Projection& proj, std::uint32_t t, int x, int y) {
+  const glm::dvec3 here = baryOnPlane(scene, viewPos, proj, t, x + 0.5, y + 0.5);
+  const glm::dvec3 dx = baryOnPlane(scene, viewPos, proj, t, x + 1.5, y + 0.5) - here;
+  const glm::dvec3 dy = baryOnPlane(scene, viewPos, proj, t, x + 0.5, y + 1.5) - here;
+  renderer::Footprint f{glm::vec3(dx), glm::vec3(dy)};
+  const float inf = std::numeric_limits<float>::infinity();
+  if (!std::isfinite(f.dx.x + f.dx.y + f.dx.z + f.dy.x + f.dy.y + f.dy.z))
+    f = {glm::vec3(inf), glm::vec3(inf)};
+  return f;
+}
+
+struct ShadingContext {
+  const Scene& scene;
+  const std::vector<glm::vec3>& viewPos;
+  const Projection& proj;
+  const Shader& shader;
+};
+
 // The linear value of every sample of a tile: the opaque surface, with the blended fragments
 // in front of it composited over it ("over", by base-colour alpha). Marks covered samples.
 void shadeTile(const Tile& tile, const SampleGrid& grid,
-               const std::vector<BlendFragment>& fragments, const Shader& shader,
+               const std::vector<BlendFragment>& fragments, const ShadingContext& context,
                std::vector<glm::vec3>& values, std::vector<std::uint8_t>& covered) {
-  auto valueOf = [&](const SampleHit& h) {
-    return shader.shade(static_cast<std::uint32_t>(h.triangle),
-                        glm::vec3(1.0f - h.b1 - h.b2, h.b1, h.b2));
+  auto valueOf = [&](const SampleHit& h, std::size_t s) {
+    const auto t = static_cast<std::uint32_t>(h.triangle);
+    const int x = static_cast<int>(s % static_cast<std::size_t>(grid.width));
+    const int y = static_cast<int>(s / static_cast<std::size_t>(grid.width));
+    return context.shader.shade(t, glm::vec3(1.0f - h.b1 - h.b2, h.b1, h.b2),
+                                footprintOf(context.scene, context.viewPos, context.proj, t, x, y));
   };
   for (int y = tile.y0; y <= tile.y1; ++y)
     for (int x = tile.x0; x <= tile.x1; ++x) {
       const std::size_t s = static_cast<std::size_t>(y) * grid.width + x;
       if (grid.hits[s].triangle < 0) continue;
-      values[s] = valueOf(grid.hits[s]);
+      values[s] = valueOf(grid.hits[s], s);
       covered[s] = 1;
     }
   for (const BlendFragment& f : fragments) {
     const glm::vec3 bary(1.0f - f.hit.b1 - f.hit.b2, f.hit.b1, f.hit.b2);
-    const float alpha = shader.opacity(static_cast<std::uint32_t>(f.hit.triangle), bary);
-    values[f.sample] = glm::mix(values[f.sample], valueOf(f.hit), alpha);
+    const float alpha = context.shader.opacity(static_cast<std::uint32_t>(f.hit.triangle), bary);
+    values[f.sample] = glm::mix(values[f.sample], valueOf(f.hit, f.sample), alpha);
     covered[f.sample] = 1;
   }
 }
@@ -419,7 +466,7 @@ RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
                     std::min(grid.height, (ty + 1) * kTileSize) - 1};
     std::vector<BlendFragment> fragments;
     rasterizeTile(triangles, bins[index], blended, tile, shader, grid, fragments);
-    shadeTile(tile, grid, fragments, shader, values, covered);
+    shadeTile(tile, grid, fragments, ShadingContext{scene, viewPos, proj, shader}, values, covered);
   });
   result.exposure = options.exposure;
   if (options.autoExposure && shader.toneMapped())

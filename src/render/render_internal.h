@@ -18,6 +18,12 @@ struct SampleHit {
   float b1 = 0.0f, b2 = 0.0f;
 };
 
+// How the barycentric coordinates of a visible point change from one sample to the next, along x
+// and along y of the sample grid: the footprint that picks a texture's mip level.
+struct Footprint {
+  glm::vec3 dx{0.0f}, dy{0.0f};
+};
+
 // The colour of a surface point under one view. Built once per render; read from many threads.
 class Shader {
  public:
@@ -29,7 +35,7 @@ class Shader {
   // Base-colour alpha of a BLEND material's point (1 for the others).
   float opacity(std::uint32_t triangle, const glm::vec3& bary) const;
   // The linear value of a visible point (radiance for lit views).
-  glm::vec3 shade(std::uint32_t triangle, const glm::vec3& bary) const;
+  glm::vec3 shade(std::uint32_t triangle, const glm::vec3& bary, const Footprint& footprint) const;
   // Linear value to display value: exposure (a factor) and tone curve for lit views, a clamp
   // otherwise.
   glm::vec3 display(const glm::vec3& linear, float exposureScale) const;
@@ -38,8 +44,15 @@ class Shader {
  private:
   glm::vec2 uv0(std::uint32_t triangle, const glm::vec3& bary) const;
   glm::vec2 uv1(std::uint32_t triangle, const glm::vec3& bary) const;
-  glm::vec4 baseColor(const Material& m, glm::vec2 uv) const;
-  glm::vec3 emission(const Material& m, glm::vec2 uv) const;
+  // UV and its change per sample along x and y, at TEXCOORD_0.
+  struct TexturePoint {
+    glm::vec2 uv, dx{0.0f}, dy{0.0f};
+  };
+  TexturePoint uv0(std::uint32_t triangle, const glm::vec3& bary, const Footprint& f) const;
+  // A colour texture, trilinearly from its mip levels (level 0 alone for a zero footprint).
+  glm::vec4 sampleColour(const TextureRef& ref, const TexturePoint& at) const;
+  glm::vec4 baseColor(const Material& m, const TexturePoint& at) const;
+  glm::vec3 emission(const Material& m, const TexturePoint& at) const;
   // E / pi from the material's light map; `has` says whether it has one to read.
   glm::vec3 lightmapOverPi(const Material& m, glm::vec2 uv, bool& has) const;
   glm::vec3 chartColour(std::uint32_t triangle, glm::vec2 uv) const;
@@ -50,6 +63,8 @@ class Shader {
   float exposureScale_;     // RenderOptions::exposure, for the validity view's grey shading
   bool lightmapsReadable_;  // the scene has TEXCOORD_1 for its light maps
   std::vector<std::uint32_t> chartOf_;  // per triangle, for the charts view
+  // Per scene image used as a colour texture: its mip levels after the image itself.
+  std::vector<std::vector<Image>> mipLevels_;
 };
 
 }  // namespace lightbake::renderer

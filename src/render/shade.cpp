@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include <lightbake/error.h>
 
@@ -93,6 +94,40 @@ glm::vec3 colourOfChart(std::uint32_t k) {
   return value * glm::mix(glm::vec3(1.0f), rgb, saturation);
 }
 
+// The mip levels below `image`, each half the size of the one above (rounded down, at least 1)
+// and its 2 x 2 box average in linear light, stored sRGB-encoded again like the image.
+std::vector<Image> buildMipLevels(const Image& image) {
+  std::vector<Image> levels;
+  const Image* above = &image;
+  while (above->width > 1 || above->height > 1) {
+    Image level;
+    level.name = image.name;
+    level.width = std::max(1, above->width / 2);
+    level.height = std::max(1, above->height / 2);
+    level.rgba.resize(static_cast<std::size_t>(level.width) * level.height * 4);
+    for (int y = 0; y < level.height; ++y)
+      for (int x = 0; x < level.width; ++x) {
+        glm::vec4 sum(0.0f);
+        for (int k = 0; k < 4; ++k) {
+          const int sx = std::min(2 * x + (k & 1), above->width - 1);
+          const int sy = std::min(2 * y + (k >> 1), above->height - 1);
+          const std::uint8_t* p =
+              &above->rgba[(static_cast<std::size_t>(sy) * above->width + sx) * 4];
+          sum += glm::vec4(srgbToLinear(p[0] / 255.0f), srgbToLinear(p[1] / 255.0f),
+                           srgbToLinear(p[2] / 255.0f), p[3] / 255.0f);
+        }
+        const glm::vec4 mean = sum * 0.25f;
+        std::uint8_t* out = &level.rgba[(static_cast<std::size_t>(y) * level.width + x) * 4];
+        for (int c = 0; c < 3; ++c)
+          out[c] = static_cast<std::uint8_t>(std::lround(linearToSrgb(mean[c]) * 255.0f));
+        out[3] = static_cast<std::uint8_t>(std::lround(mean.a * 255.0f));
+      }
+    levels.push_back(std::move(level));
+    above = &levels.back();
+  }
+  return levels;
+}
+
 }  // namespace
 
 Shader::Shader(const Scene& scene, const RenderOptions& options, std::vector<std::string>& warnings)
@@ -158,12 +193,46 @@ Shader::Shader(const Scene& scene, const RenderOptions& options, std::vector<std
     case RenderView::Albedo:
       break;
   }
+  // Mip levels for the colour textures that will be read, as a real-time engine makes them.
+  mipLevels_.resize(scene.images.size());
+  std::vector<bool> wanted(scene.images.size(), false);
+  for (std::size_t m = 0; m < scene.materials.size(); ++m)
+    if (isUsed[m])
+      for (const TextureRef* ref :
+           {&scene.materials[m].baseColorTexture, &scene.materials[m].emissiveTexture})
+        if (hasTexture(scene, *ref)) wanted[static_cast<std::size_t>(ref->image)] = true;
+  tbb::parallel_for(std::size_t(0), scene.images.size(), [&](std::size_t i) {
+    if (wanted[i]) mipLevels_[i] = buildMipLevels(scene.images[i]);
+  });
 }
 
-glm::vec2 Shader::uv0(std::uint32_t triangle, const glm::vec3& bary) const {
+Shader::TexturePoint Shader::uv0(std::uint32_t triangle, const glm::vec3& bary,
+                                 const Footprint& f) const {
   const glm::uvec3& v = scene_.triangles[triangle];
-  return bary.x * scene_.texcoords0[v.x] + bary.y * scene_.texcoords0[v.y] +
-         bary.z * scene_.texcoords0[v.z];
+  const glm::vec2 a = scene_.texcoords0[v.x], b = scene_.texcoords0[v.y],
+                  c = scene_.texcoords0[v.z];
+  return {bary.x * a + bary.y * b + bary.z * c, f.dx.x * a + f.dx.y * b + f.dx.z * c,
+          f.dy.x * a + f.dy.y * b + f.dy.z * c};
+}
+
+glm::vec4 Shader::sampleColour(const TextureRef& ref, const TexturePoint& at) const {
+  const Image& image = scene_.images[static_cast<std::size_t>(ref.image)];
+  const std::vector<Image>& levels = mipLevels_[static_cast<std::size_t>(ref.image)];
+  // The level whose texels match the larger of the two steps (OpenGL's choice of lambda).
+  const glm::vec2 size(image.width, image.height);
+  const float step = std::max(glm::length(at.dx * size), glm::length(at.dy * size));
+  const float lod =
+      std::isfinite(step) ? std::log2(std::max(step, 1.0f)) : static_cast<float>(levels.size());
+  if (!(lod > 0.0f) || levels.empty()) return sampleSrgbTexture(image, ref, at.uv);
+  const float clamped = std::min(lod, static_cast<float>(levels.size()));
+  const int fine = static_cast<int>(std::floor(clamped));
+  auto level = [&](int k) -> const Image& {
+    return k == 0 ? image : levels[static_cast<std::size_t>(std::min<int>(k, levels.size())) - 1];
+  };
+  const glm::vec4 a = sampleSrgbTexture(level(fine), ref, at.uv);
+  const float t = clamped - static_cast<float>(fine);
+  if (t == 0.0f) return a;
+  return glm::mix(a, sampleSrgbTexture(level(fine + 1), ref, at.uv), t);
 }
 
 glm::vec2 Shader::uv1(std::uint32_t triangle, const glm::vec3& bary) const {
@@ -173,19 +242,16 @@ glm::vec2 Shader::uv1(std::uint32_t triangle, const glm::vec3& bary) const {
          bary.z * scene_.texcoords1[v.z];
 }
 
-glm::vec4 Shader::baseColor(const Material& m, glm::vec2 uv) const {
+glm::vec4 Shader::baseColor(const Material& m, const TexturePoint& at) const {
   glm::vec4 c = m.baseColorFactor;
-  if (hasTexture(scene_, m.baseColorTexture))
-    c *= sampleSrgbTexture(scene_.images[static_cast<std::size_t>(m.baseColorTexture.image)],
-                           m.baseColorTexture, uv);
+  if (hasTexture(scene_, m.baseColorTexture)) c *= sampleColour(m.baseColorTexture, at);
   return c;
 }
 
-glm::vec3 Shader::emission(const Material& m, glm::vec2 uv) const {
+glm::vec3 Shader::emission(const Material& m, const TexturePoint& at) const {
   glm::vec3 e = m.emission();
   if (e != glm::vec3(0.0f) && hasTexture(scene_, m.emissiveTexture))
-    e *= glm::vec3(sampleSrgbTexture(
-        scene_.images[static_cast<std::size_t>(m.emissiveTexture.image)], m.emissiveTexture, uv));
+    e *= glm::vec3(sampleColour(m.emissiveTexture, at));
   return e;
 }
 
@@ -232,20 +298,22 @@ glm::vec3 Shader::validityColour(const Material& m, glm::vec2 uv) const {
 bool Shader::keeps(std::uint32_t triangle, const glm::vec3& bary) const {
   const Material& m = scene_.materials[scene_.triangleMaterial[triangle]];
   if (m.alphaMode != AlphaMode::Mask) return true;
-  return baseColor(m, uv0(triangle, bary)).a >= m.alphaCutoff;
+  // The full-size level: the cut-out is decided while rasterizing, before any footprint.
+  return baseColor(m, uv0(triangle, bary, Footprint{})).a >= m.alphaCutoff;
 }
 
 float Shader::opacity(std::uint32_t triangle, const glm::vec3& bary) const {
   const Material& m = scene_.materials[scene_.triangleMaterial[triangle]];
   if (m.alphaMode != AlphaMode::Blend) return 1.0f;
-  return std::clamp(baseColor(m, uv0(triangle, bary)).a, 0.0f, 1.0f);
+  return std::clamp(baseColor(m, uv0(triangle, bary, Footprint{})).a, 0.0f, 1.0f);
 }
 
-glm::vec3 Shader::shade(std::uint32_t triangle, const glm::vec3& bary) const {
+glm::vec3 Shader::shade(std::uint32_t triangle, const glm::vec3& bary,
+                        const Footprint& footprint) const {
   const Material& m = scene_.materials[scene_.triangleMaterial[triangle]];
   switch (view_) {
     case RenderView::Lit: {
-      const glm::vec2 uv = uv0(triangle, bary);
+      const TexturePoint uv = uv0(triangle, bary, footprint);
       const glm::vec3 albedo(baseColor(m, uv));
       bool has = false;
       const glm::vec3 light = lightmapOverPi(m, uv1(triangle, bary), has);
@@ -257,7 +325,7 @@ glm::vec3 Shader::shade(std::uint32_t triangle, const glm::vec3& bary) const {
       return lightmapOverPi(m, uv1(triangle, bary), has);
     }
     case RenderView::Albedo:
-      return glm::vec3(baseColor(m, uv0(triangle, bary)));
+      return glm::vec3(baseColor(m, uv0(triangle, bary, footprint)));
     case RenderView::Charts:
       return chartColour(triangle, uv1(triangle, bary));
     case RenderView::Validity:
