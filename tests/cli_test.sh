@@ -64,6 +64,9 @@ expect 0 "render the baked example" "$bin" render "$tmp/baked/cornell_box.glb" -
 grep -q 'camera "camera"' "$tmp/stderr" || { echo "FAIL: render does not say which camera it used"; failures=$((failures + 1)); }
 expect 0 "render linear EXR charts" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/charts.exr" --size 32x32 --show charts
 [ -s "$tmp/charts.exr" ] || { echo "FAIL: render did not write charts.exr"; failures=$((failures + 1)); }
+expect 0 "render with auto exposure" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/auto.png" --size 32x32 --exposure auto
+grep -q 'exposure .* (auto)' "$tmp/stderr" || { echo "FAIL: render does not log the auto exposure"; failures=$((failures + 1)); }
+expect 2 "render with a bad --exposure" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --exposure bright
 expect 2 "render with a bad --size" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --size 64by48
 expect 2 "render to a bad extension" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.jpg"
 expect 2 "render an unknown view" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --show normals
