@@ -1,10 +1,10 @@
 // The rasterizer: cameras, near-plane clipping, tiled z-buffered coverage, shading, resolve.
 //
-// Triangles are set up in parallel into per-triangle slots, binned to tiles in triangle order,
-// and each tile is rasterized by one task walking its bin in that order, so the z-buffer's ties
-// (the first triangle wins) and hence the image do not depend on the thread count. Samples keep
-// a visibility buffer (triangle + barycentrics); shading runs afterwards, once per visible
-// sample.
+// Triangles are set up in parallel (chunks gathered in order), binned to tiles in triangle
+// order, and each tile is rasterized by one task walking its bin in that order, so the
+// z-buffer's ties (the first triangle wins) and hence the image do not depend on the thread
+// count. Samples keep a visibility buffer (triangle + barycentrics); the tile's task then shades
+// each visible sample once, and the resolve averages each pixel's samples.
 #include <algorithm>
 #include <cmath>
 #include <limits>
