@@ -45,6 +45,7 @@ struct UnwrapArgs {
   std::string input, outputDir;
   lightbake::UnwrapOptions unwrap;
   lightbake::PackOptions pack;
+  bool keepUv = false;  // bake the scene's own TEXCOORD_1 instead of unwrapping
 };
 
 void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
@@ -81,10 +82,15 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, lightbake::PhaseT
   u.scene = lightbake::loadScene(a.input);
   times.emplace_back("import", clock.lap());
   printWarnings(u.scene);
-  lightbake::Charts charts = lightbake::unwrap(u.scene, a.unwrap);
-  times.emplace_back("unwrap", clock.lap());
-  u.atlas = lightbake::pack(u.scene, std::move(charts), a.pack);
-  times.emplace_back("pack", clock.lap());
+  if (a.keepUv) {
+    u.atlas = lightbake::atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack);
+    times.emplace_back("pages from TEXCOORD_1", clock.lap());
+  } else {
+    lightbake::Charts charts = lightbake::unwrap(u.scene, a.unwrap);
+    times.emplace_back("unwrap", clock.lap());
+    u.atlas = lightbake::pack(u.scene, std::move(charts), a.pack);
+    times.emplace_back("pack", clock.lap());
+  }
   for (const std::string& w : u.atlas.warnings)
     std::fprintf(stderr, "%s: warning: %s\n", u.scene.sourcePath.c_str(), w.c_str());
   u.stats = lightbake::measureAtlas(u.scene, u.atlas, a.pack.padding);
@@ -117,6 +123,8 @@ int runUnwrap(const UnwrapArgs& a) {
   const fs::path scenePath = dir / (fs::path(a.input).stem().string() + ".glb");
   lightbake::ExportOptions exportOptions;
   exportOptions.uvs = &u.atlas.uvs;
+  for (const lightbake::PageSize& page : u.atlas.pages)
+    exportOptions.pageSizes.emplace_back(page.width, page.height);
   lightbake::writeGltf(u.scene, scenePath, exportOptions);
   for (std::size_t p = 0; p < u.atlas.pages.size(); ++p)
     lightbake::writeFileAtomic(dir / fmt::format("charts_{}.png", p),
@@ -138,6 +146,8 @@ struct BakeArgs {
   lightbake::BakeOptions bake;
   std::vector<std::string> sky;
   bool quiet = false;
+  std::string format = "exr";          // lightmap_<k>.exr, .hdr or both
+  std::string pngEncoding = "linear";  // of the PNGs in the .glb (encode.h)
 };
 
 int runBake(const BakeArgs& a) {
@@ -189,47 +199,72 @@ int runBake(const BakeArgs& a) {
   const std::string stem = fs::path(a.unwrap.input).stem().string();
   std::vector<const std::vector<glm::vec3>*> values;
   for (const lightbake::LightmapPage& page : baked.pages) values.push_back(&page.irradianceOverPi);
-  const float scale = lightbake::lightmapScale(values);
+  lightbake::PngEncoding pngEncoding = lightbake::PngEncoding::Linear;
+  lightbake::parsePngEncoding(a.pngEncoding, pngEncoding);  // CLI11 checked the name
+  lightbake::LightmapFiles files;
+  files.png = lightbake::chooseLightmapEncoding(pngEncoding, values);
+  files.intensity = lightbake::lightmapIntensity(files.png);
+  files.ambientOcclusion = options.aoDistance > 0;
+  for (const char* format : {"exr", "hdr"})
+    if (a.format == format || a.format == "both") files.formats.emplace_back(format);
+  auto encodeFloat = [](const std::string& format, int width, int height,
+                        const std::vector<glm::vec3>& rgb) {
+    return format == "exr" ? lightbake::encodeExrHalf(width, height, rgb)
+                           : lightbake::encodeRadianceHdr(width, height, rgb);
+  };
   lightbake::ExportOptions exportOptions;
   exportOptions.uvs = &u.atlas.uvs;
-  exportOptions.lightmapIntensity = scale * 3.14159265358979f;
-  for (std::size_t p = 0; p < baked.pages.size(); ++p) {
+  exportOptions.lightmapEncoding = files.png;
+  exportOptions.lightmapIntensity = files.intensity;
+  for (const lightbake::PageSize& page : u.atlas.pages)
+    exportOptions.pageSizes.emplace_back(page.width, page.height);
+  const std::size_t pages = baked.pages.size();
+  for (std::size_t p = 0; p < pages; ++p) {
     const lightbake::LightmapPage& page = baked.pages[p];
-    exportOptions.pagePngs.push_back(
-        lightbake::encodeLightmapPng(page.width, page.height, page.irradianceOverPi, scale));
+    exportOptions.pagePngs.push_back(lightbake::encodeLightmapPng(
+        page.width, page.height, page.irradianceOverPi, files.png, static_cast<int>(p)));
+    for (const std::string& format : files.formats)
+      lightbake::writeFileAtomic(
+          dir / fmt::format("lightmap_{}.{}", p, format),
+          encodeFloat(format, page.width, page.height, page.irradianceOverPi));
+    if (!files.ambientOcclusion) continue;
+    std::vector<glm::vec3> grey(page.ambientOcclusion.size());
+    for (std::size_t i = 0; i < grey.size(); ++i) grey[i] = glm::vec3(page.ambientOcclusion[i]);
+    for (const std::string& format : files.formats)
+      lightbake::writeFileAtomic(dir / fmt::format("ao_{}.{}", p, format),
+                                 encodeFloat(format, page.width, page.height, grey));
     lightbake::writeFileAtomic(
-        dir / fmt::format("lightmap_{}.exr", p),
-        lightbake::encodeExrHalf(page.width, page.height, page.irradianceOverPi));
+        dir / fmt::format("ao_{}.png", p),
+        lightbake::encodeUnitGreyPng(page.width, page.height, page.ambientOcclusion,
+                                     static_cast<int>(p)));
   }
-  removeStalePages(dir, "lightmap", "exr", baked.pages.size());
   // Validity masks, for `render --show validity`, once the clean-up step has marked the texels.
   if (std::all_of(baked.pages.begin(), baked.pages.end(),
                   [](const lightbake::LightmapPage& page) { return !page.valid.empty(); }))
     for (const lightbake::LightmapPage& page : baked.pages)
       exportOptions.pageValidityPngs.push_back(
           lightbake::encodeValidityPng(page.width, page.height, page.covered, page.valid));
-  if (options.aoDistance > 0) {
-    for (std::size_t p = 0; p < baked.pages.size(); ++p) {
-      const lightbake::LightmapPage& page = baked.pages[p];
-      std::vector<glm::vec3> grey(page.ambientOcclusion.size());
-      for (std::size_t i = 0; i < grey.size(); ++i) grey[i] = glm::vec3(page.ambientOcclusion[i]);
-      lightbake::writeFileAtomic(dir / fmt::format("ao_{}.exr", p),
-                                 lightbake::encodeExrHalf(page.width, page.height, grey));
-    }
+  // A format not written this time must not leave an earlier run's pages looking current.
+  for (const char* format : {"exr", "hdr"}) {
+    const bool written =
+        std::find(files.formats.begin(), files.formats.end(), format) != files.formats.end();
+    removeStalePages(dir, "lightmap", format, written ? pages : 0);
+    removeStalePages(dir, "ao", format, written && files.ambientOcclusion ? pages : 0);
   }
-  removeStalePages(dir, "ao", "exr", options.aoDistance > 0 ? baked.pages.size() : 0);
+  removeStalePages(dir, "ao", "png", files.ambientOcclusion ? pages : 0);
   const fs::path scenePath = dir / (stem + ".glb");
   lightbake::writeGltf(u.scene, scenePath, exportOptions);
   times.emplace_back("write", clock.lap());
-  lightbake::writeFileAtomic(dir / "report.json",
-                             lightbake::bakeReportJson(u.scene, u.atlas, u.stats, baked, times));
+  lightbake::writeFileAtomic(
+      dir / "report.json",
+      lightbake::bakeReportJson(u.scene, u.atlas, u.stats, baked, times, &files));
   std::fprintf(stderr,
                "baked %llu texels on %zu pages (%llu shadow + %llu path rays) in %.2f s; wrote %s, "
-               "lightmap_*.exr, report.json\n",
+               "lightmap_*.%s, report.json\n",
                static_cast<unsigned long long>(baked.stats.texels), baked.pages.size(),
                static_cast<unsigned long long>(baked.stats.shadowRays),
                static_cast<unsigned long long>(baked.stats.pathRays), baked.stats.seconds,
-               scenePath.string().c_str());
+               scenePath.string().c_str(), a.format == "both" ? "{exr,hdr}" : a.format.c_str());
   return 0;
 }
 
@@ -326,6 +361,10 @@ int main(int argc, char** argv) {
   bakeCommand->add_option("FILE", bakeArgs.unwrap.input, "scene (.gltf, .glb, .obj)")->required();
   bakeCommand->add_option("-o,--output", bakeArgs.unwrap.outputDir, "output folder")->required();
   addUnwrapOptions(bakeCommand, bakeArgs.unwrap);
+  bakeCommand->add_flag("--keep-uv", bakeArgs.unwrap.keepUv,
+                        "bake the scene's own light-map UVs (TEXCOORD_1) instead of unwrapping; "
+                        "pages as recorded by an earlier lightbake run, else sized by "
+                        "--texels-per-unit");
   bakeCommand->add_option("--samples", bakeArgs.bake.samples, "paths per texel")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -340,7 +379,8 @@ int main(int argc, char** argv) {
       ->expected(1, 3);
   bakeCommand
       ->add_option("--ao", bakeArgs.bake.aoDistance,
-                   "also bake ambient occlusion within this distance (metres) to ao_<k>.exr")
+                   "also bake ambient occlusion within this distance (metres) to ao_<k>.exr "
+                   "(or .hdr, as --format) and ao_<k>.png")
       ->check(CLI::PositiveNumber);
   bakeCommand
       ->add_option("--light-radius", bakeArgs.bake.lightRadiusOverride,
@@ -356,6 +396,18 @@ int main(int argc, char** argv) {
       ->add_option("--time-budget", bakeArgs.bake.timeBudgetSeconds,
                    "stop after the pass that spends this many seconds")
       ->check(CLI::PositiveNumber);
+  bakeCommand
+      ->add_option("--format", bakeArgs.format,
+                   "light-map files beside the scene: exr (half float), hdr (Radiance RGBE) or "
+                   "both; E/pi, linear")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"exr", "hdr", "both"}));
+  bakeCommand
+      ->add_option("--png-encoding", bakeArgs.pngEncoding,
+                   "light maps in the .glb: linear (texel x intensity = E), srgb (sRGB curve) "
+                   "or rgbm (RGB x A x 16, linear); see README")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"linear", "srgb", "rgbm"}));
   bakeCommand->add_flag("--quiet", bakeArgs.quiet, "no progress on stderr");
   bakeCommand->add_option("--seed", bakeArgs.bake.seed, "random seed")->capture_default_str();
   bakeCommand->add_option("--threads", bakeArgs.bake.threads, "0: all cores")

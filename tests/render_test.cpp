@@ -60,18 +60,20 @@ class Render : public ::testing::Test {
   void SetUp() override { dir_ = tempDir("render_test"); }
   void TearDown() override { removeTempDirUnlessFailed(dir_, HasFailure()); }
 
-  // `b` exported with a one-page light map `page` (width x height values, E/pi) at planar UVs
-  // over `extent`, and optionally a validity mask, then loaded back as a baked file.
+  // `b` exported with a one-page light map `page` (width x height values, E/pi, as `encoding`
+  // PNG) at planar UVs over `extent`, and optionally a validity mask, then loaded back as a
+  // baked file.
   Scene baked(const GltfBuilder& b, int width, int height, const std::vector<glm::vec3>& page,
-              float extent, const std::vector<std::uint8_t>& validityPng = {}) {
+              float extent, const std::vector<std::uint8_t>& validityPng = {},
+              PngEncoding encoding = PngEncoding::Linear) {
     b.writeGltf(dir_ / "scene.gltf");
     const Scene scene = loadScene(dir_ / "scene.gltf");
     const LightmapUVs uvs = planarUVs(scene, extent);
-    const float scale = lightmapScale({&page});
     ExportOptions options;
     options.uvs = &uvs;
-    options.pagePngs = {encodeLightmapPng(width, height, page, scale)};
-    options.lightmapIntensity = scale * static_cast<float>(kPi);
+    options.lightmapEncoding = chooseLightmapEncoding(encoding, {&page});
+    options.lightmapIntensity = lightmapIntensity(options.lightmapEncoding);
+    options.pagePngs = {encodeLightmapPng(width, height, page, options.lightmapEncoding, 0)};
     if (!validityPng.empty()) options.pageValidityPngs = {validityPng};
     writeGltf(scene, dir_ / "baked.glb", options);
     return loadScene(dir_ / "baked.glb");
@@ -99,6 +101,7 @@ TEST_F(Render, ConstantLightmapTimesAlbedo) {
   const Scene scene = baked(b, 4, 4, std::vector<glm::vec3>(16, light), 1.0f);
   ASSERT_GE(scene.materials[0].lightmapTexture.image, 0);
   EXPECT_NEAR(scene.materials[0].lightmapIntensity, 0.9 * kPi, 1e-5);
+  EXPECT_EQ(scene.materials[0].lightmapEncoding.encoding, PngEncoding::Linear);
 
   RenderOptions options;
   options.width = 64;
@@ -131,6 +134,24 @@ TEST_F(Render, ConstantLightmapTimesAlbedo) {
   const float luminance = glm::dot(albedo * light, glm::vec3(0.2126f, 0.7152f, 0.0722f));
   EXPECT_NEAR(exposed.exposure, std::log2(0.18f / luminance), 1e-4);
   EXPECT_EQ(exposed.linear, image.linear);
+}
+
+TEST_F(Render, EveryPngEncodingDecodesToTheSameLight) {
+  GltfBuilder b = makeQuadScene();
+  addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
+  const glm::vec3 light(0.6f, 0.3f, 0.9f);
+  for (PngEncoding encoding : {PngEncoding::Linear, PngEncoding::Srgb, PngEncoding::Rgbm}) {
+    const Scene scene = baked(b, 4, 4, std::vector<glm::vec3>(16, light), 1.0f, {}, encoding);
+    ASSERT_EQ(scene.materials[0].lightmapEncoding.encoding, encoding);
+    RenderOptions options;
+    options.width = 32;
+    options.height = 32;
+    options.view = RenderView::Lightmap;
+    const RenderResult image = render(scene, options);
+    const glm::vec3 got = image.linear[pixelAt(image, glm::vec3(0.0f))];
+    // Within a code or so of 8 bits (dithered for linear and srgb).
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], light[c], 0.01f) << pngEncodingName(encoding);
+  }
 }
 
 TEST_F(Render, LightmapViewAndEmission) {
@@ -470,14 +491,15 @@ TEST_F(Render, BakedValidityShowsTheFloorInsideABox) {
   cleanLightmaps(scene, atlas, result);
   std::vector<const std::vector<glm::vec3>*> values;
   for (const LightmapPage& page : result.pages) values.push_back(&page.irradianceOverPi);
-  const float scale = lightmapScale(values);
   ExportOptions options;
   options.uvs = &atlas.uvs;
-  options.lightmapIntensity = scale * static_cast<float>(kPi);
+  options.lightmapEncoding = chooseLightmapEncoding(PngEncoding::Linear, values);
+  options.lightmapIntensity = lightmapIntensity(options.lightmapEncoding);
   for (const LightmapPage& page : result.pages) {
     ASSERT_FALSE(page.valid.empty());
-    options.pagePngs.push_back(
-        encodeLightmapPng(page.width, page.height, page.irradianceOverPi, scale));
+    options.pagePngs.push_back(encodeLightmapPng(page.width, page.height, page.irradianceOverPi,
+                                                 options.lightmapEncoding,
+                                                 static_cast<int>(options.pagePngs.size())));
     options.pageValidityPngs.push_back(
         encodeValidityPng(page.width, page.height, page.covered, page.valid));
   }

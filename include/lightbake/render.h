@@ -78,11 +78,6 @@ Camera frameSceneCamera(const Scene& scene, float aspect);
 // behind it).
 glm::vec3 projectToImage(const Camera& camera, int width, int height, const glm::vec3& world);
 
-// The one place a light-map texel's bytes become a value: lightbake writes linear 8-bit PNG
-// values (texel / 255), and texel x material.lightmapIntensity is the irradiance E. Encodings
-// recorded on the material (sRGB, RGBM) belong here.
-glm::vec3 decodeLightmapTexel(const Material& material, const std::uint8_t* rgba);
-
 // The tone curve: the ACES filmic fit of Narkowicz (2015), x (2.51 x + 0.03) /
 // (x (2.43 x + 0.59) + 0.14), per channel, clamped to [0,1].
 glm::vec3 toneMapAces(const glm::vec3& radiance);

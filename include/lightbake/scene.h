@@ -9,6 +9,8 @@
 
 #include <glm/glm.hpp>
 
+#include <lightbake/encode.h>
+
 namespace lightbake {
 
 // An 8-bit RGBA image as stored in the file (colour textures are sRGB-encoded).
@@ -42,11 +44,13 @@ struct Material {
   float alphaCutoff = 0.5f;
   bool doubleSided = false;
   int sourceMaterial = -1;  // glTF material index; -1 for the default material
-  // A baked light map (MOZ_lightmap, at TEXCOORD_1): texel x lightmapIntensity is the irradiance
-  // E, so diffuse radiance = albedo / pi x E, as three.js reads it. See decodeLightmapTexel
-  // (render.h) for how a texel's bytes become a value.
+  // A baked light map (MOZ_lightmap, at TEXCOORD_1): a texel decodes to t (lightmapEncoding, from
+  // extras.lightbake.lightmapEncoding / lightmapScale / lightmapRgbmRange; without them linear
+  // with scale = intensity / pi), and t x lightmapIntensity is the irradiance E, so diffuse
+  // radiance = albedo / pi x E, as three.js reads it (decodeLightmapTexel in encode.h).
   TextureRef lightmapTexture;
   float lightmapIntensity = 1.0f;
+  LightmapEncoding lightmapEncoding;
   // The bake's validity mask for that light map (extras.lightbake.validityTexture, at
   // TEXCOORD_1): 255 valid, 128 covered but invalid (inside geometry), 0 not covered.
   TextureRef validityTexture;
@@ -101,6 +105,10 @@ struct PrimitiveInstance {
   glm::mat4 worldFromLocal{1.0f};
   bool flipsWinding = false;  // negative-determinant transform: triangles were reversed
   float texelScale = 1.0f;    // extras.lightbake.texelScale of node x mesh
+  // The light-map page its TEXCOORD_1 was packed for, and that page's size (0: not recorded),
+  // from extras.lightbake.lightmapPage / lightmapPageSize of the primitive.
+  int lightmapPage = 0;
+  glm::ivec2 lightmapPageSize{0};
 };
 
 struct ImportStats {

@@ -38,29 +38,40 @@ inline int wrapTexelIndex(int i, int n, WrapMode mode) {
   }
 }
 
-// Bilinear lookup at glTF UV (origin top left) with the sampler's wrap modes. Each of the four
-// texels is decoded first (`decode(const std::uint8_t* rgba) -> glm::vec4`), as a GPU does
-// for sRGB textures, so that non-linear encodings filter correctly. An image without pixels
-// or a non-finite UV gives 1.
-template <typename Decode>
-glm::vec4 sampleBilinear(const Image& image, const TextureRef& ref, glm::vec2 uv, Decode decode) {
-  if (image.width <= 0 || image.height <= 0) return glm::vec4(1.0f);
-  const float fx = uv.x * static_cast<float>(image.width) - 0.5f;
-  const float fy = uv.y * static_cast<float>(image.height) - 0.5f;
-  if (!std::isfinite(fx) || !std::isfinite(fy)) return glm::vec4(1.0f);
+// Bilinear lookup at glTF UV (origin top left) over a width x height grid of texels with the
+// sampler's wrap modes; `texel(x, y)` gives the (decoded) value of one. Zero-sized grids and
+// non-finite UVs give `fallback`.
+template <typename Value, typename Texel>
+Value bilinearLookup(int width, int height, const TextureRef& ref, glm::vec2 uv, Texel texel,
+                     Value fallback) {
+  if (width <= 0 || height <= 0) return fallback;
+  const float fx = uv.x * static_cast<float>(width) - 0.5f;
+  const float fy = uv.y * static_cast<float>(height) - 0.5f;
+  if (!std::isfinite(fx) || !std::isfinite(fy)) return fallback;
   const float x0f = std::floor(fx), y0f = std::floor(fy);
   const float tx = fx - x0f, ty = fy - y0f;
   // Keep the integer part in range before converting (UVs can tile far outside [0,1]).
   const auto x0 = static_cast<int>(std::fmod(x0f, 1048576.0f));
   const auto y0 = static_cast<int>(std::fmod(y0f, 1048576.0f));
-  auto texel = [&](int x, int y) {
-    const int xi = wrapTexelIndex(x, image.width, ref.wrapS);
-    const int yi = wrapTexelIndex(y, image.height, ref.wrapT);
-    return decode(&image.rgba[(static_cast<std::size_t>(yi) * image.width + xi) * 4]);
+  auto at = [&](int x, int y) -> Value {
+    return texel(wrapTexelIndex(x, width, ref.wrapS), wrapTexelIndex(y, height, ref.wrapT));
   };
-  const glm::vec4 a = glm::mix(texel(x0, y0), texel(x0 + 1, y0), tx);
-  const glm::vec4 b = glm::mix(texel(x0, y0 + 1), texel(x0 + 1, y0 + 1), tx);
+  const Value a = glm::mix(at(x0, y0), at(x0 + 1, y0), tx);
+  const Value b = glm::mix(at(x0, y0 + 1), at(x0 + 1, y0 + 1), tx);
   return glm::mix(a, b, ty);
+}
+
+// Bilinear lookup of an 8-bit image. Each of the four texels is decoded first
+// (`decode(const std::uint8_t* rgba) -> glm::vec4`), as a GPU does for sRGB textures, so that
+// non-linear encodings filter correctly. An image without pixels or a non-finite UV gives 1.
+template <typename Decode>
+glm::vec4 sampleBilinear(const Image& image, const TextureRef& ref, glm::vec2 uv, Decode decode) {
+  return bilinearLookup(
+      image.width, image.height, ref, uv,
+      [&](int x, int y) {
+        return decode(&image.rgba[(static_cast<std::size_t>(y) * image.width + x) * 4]);
+      },
+      glm::vec4(1.0f));
 }
 
 // The RGBA8 texel nearest to glTF UV `uv`, with the sampler's wrap modes; null for an image

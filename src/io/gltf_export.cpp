@@ -137,13 +137,35 @@ std::string lowerExtension(const fs::path& path) {
   return ext;
 }
 
-void setLightmapPage(json& primitive, int page) {
+void setLightmapPage(json& primitive, int page, const std::vector<glm::ivec2>& pageSizes) {
   json& extras = primitive["extras"];
   if (extras.is_null()) extras = json::object();
   if (!extras.is_object()) return;  // someone else's extras; leave them be
   json& ours = extras["lightbake"];
   if (!ours.is_null() && !ours.is_object()) return;
   ours["lightmapPage"] = page;
+  if (static_cast<std::size_t>(page) < pageSizes.size()) {
+    const glm::ivec2 size = pageSizes[static_cast<std::size_t>(page)];
+    ours["lightmapPageSize"] = {size.x, size.y};
+  }
+}
+
+// Tells a reader of the light map how its texels decode (encode.h); MOZ_lightmap itself has no
+// field for it.
+void setLightmapEncoding(json& material, const LightmapEncoding& encoding) {
+  json& extras = material["extras"];
+  if (extras.is_null()) extras = json::object();
+  if (!extras.is_object()) return;  // someone else's extras; leave them be
+  json& ours = extras["lightbake"];
+  if (ours.is_null()) ours = json::object();
+  if (!ours.is_object()) return;
+  ours["lightmapEncoding"] = pngEncodingName(encoding.encoding);
+  ours["lightmapScale"] = encoding.scale;
+  if (encoding.encoding == PngEncoding::Rgbm) {
+    ours["lightmapRgbmRange"] = encoding.rgbmRange;
+  } else {
+    ours.erase("lightmapRgbmRange");  // from an earlier bake of the source
+  }
 }
 
 // extras.lightbake.validityTexture on a material; -1 removes one left from an earlier bake, so
@@ -357,7 +379,7 @@ class Exporter {
     if (duplicates.empty() && pages.size() == 1) {
       json prim = original;
       addLightmapAttribute(prim["attributes"], uvAccessor, uv1.size(), writer_);
-      setLightmapPage(prim, *pages.begin());
+      setLightmapPage(prim, *pages.begin(), options_.pageSizes);
       return {{prim, *pages.begin()}};
     }
 
@@ -384,7 +406,7 @@ class Exporter {
         if (t.page == page) indices.insert(indices.end(), {t.v[0], t.v[1], t.v[2]});
       json prim = base;
       prim["indices"] = writer_.addIndices(indices);
-      setLightmapPage(prim, page);
+      setLightmapPage(prim, page, options_.pageSizes);
       out.push_back({std::move(prim), page});
     }
     return out;
@@ -491,6 +513,8 @@ class Exporter {
             {"index", textureOfPage[static_cast<std::size_t>(page)]},
             {"texCoord", 1},
             {"intensity", options_.lightmapIntensity}};
+        setLightmapEncoding(doc_["materials"][static_cast<std::size_t>(material)],
+                            options_.lightmapEncoding);
         setValidityTexture(
             doc_["materials"][static_cast<std::size_t>(material)],
             validityOfPage.empty() ? -1 : validityOfPage[static_cast<std::size_t>(page)]);

@@ -385,6 +385,29 @@ double lightbakeExtra(const tinygltf::Value& extras, const char* key, double fal
   return numberOr(extras.Get("lightbake"), key, fallback);
 }
 
+// extras.lightbake.lightmapPage and lightmapPageSize, as lightbake's export writes them, so that
+// `bake --keep-uv` finds the pages the UVs were packed for.
+// Returns what is wrong with them, or an empty string.
+std::string readLightmapPage(const tinygltf::Value& extras, PrimitiveInstance& inst) {
+  const double page = lightbakeExtra(extras, "lightmapPage", 0.0);
+  if (!(page >= 0 && page < 65536) || page != std::floor(page))
+    return "extras.lightbake.lightmapPage must be a page number";
+  inst.lightmapPage = static_cast<int>(page);
+  if (!extras.IsObject() || !extras.Has("lightbake")) return {};
+  const tinygltf::Value& ours = extras.Get("lightbake");
+  if (!ours.IsObject() || !ours.Has("lightmapPageSize")) return {};
+  const tinygltf::Value& size = ours.Get("lightmapPageSize");
+  for (int k = 0; k < 2; ++k) {
+    const double v = size.IsArray() && size.ArrayLen() == 2 && size.Get(k).IsNumber()
+                         ? size.Get(k).GetNumberAsDouble()
+                         : -1.0;
+    if (!(v >= 1 && v <= 65536) || v != std::floor(v))
+      return "extras.lightbake.lightmapPageSize must be [width, height] in texels";
+    inst.lightmapPageSize[k] = static_cast<int>(v);
+  }
+  return {};
+}
+
 WrapMode wrapMode(int gl) {
   switch (gl) {
     case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE:
@@ -446,6 +469,33 @@ class GltfConverter {
     return ref;
   }
 
+  // How a material's light-map texels decode, as lightbake's export records it in
+  // extras.lightbake; a file without it (another tool, an older lightbake) is linear with
+  // scale = intensity / pi.
+  LightmapEncoding lightmapEncodingOf(const tinygltf::Value& extras, float intensity,
+                                      const std::string& where) {
+    LightmapEncoding encoding;
+    encoding.scale = intensity / 3.14159265358979f;
+    if (!extras.IsObject() || !extras.Has("lightbake")) return encoding;
+    const tinygltf::Value& ours = extras.Get("lightbake");
+    if (!ours.IsObject() || !ours.Has("lightmapEncoding")) return encoding;
+    const tinygltf::Value& name = ours.Get("lightmapEncoding");
+    if (!name.IsString() || !parsePngEncoding(name.Get<std::string>(), encoding.encoding)) {
+      scene_.warnings.push_back(fmt::format(
+          "{}.extras.lightbake.lightmapEncoding is not linear, srgb or rgbm; read as linear",
+          where));
+      encoding.encoding = PngEncoding::Linear;
+      return encoding;
+    }
+    encoding.scale = static_cast<float>(numberOr(ours, "lightmapScale", encoding.scale));
+    encoding.rgbmRange = static_cast<float>(numberOr(ours, "lightmapRgbmRange", kRgbmRange));
+    if (!(encoding.scale >= 0) || !std::isfinite(encoding.scale) || !(encoding.rgbmRange > 0) ||
+        !std::isfinite(encoding.rgbmRange))
+      reader_.fail(
+          fmt::format("{}.extras.lightbake has a bad lightmapScale or lightmapRgbmRange", where));
+    return encoding;
+  }
+
   void convertMaterials() {
     for (std::size_t i = 0; i < model_.materials.size(); ++i) {
       const tinygltf::Material& m = model_.materials[i];
@@ -476,6 +526,7 @@ class GltfConverter {
                                       static_cast<int>(numberOr(lightmap->second, "texCoord", 1.0)),
                                       where + ".extensions.MOZ_lightmap", /*lightmapUVs=*/true);
         out.lightmapIntensity = static_cast<float>(numberOr(lightmap->second, "intensity", 1.0));
+        out.lightmapEncoding = lightmapEncodingOf(m.extras, out.lightmapIntensity, where);
       }
       const double validity = lightbakeExtra(m.extras, "validityTexture", -1.0);
       if (validity >= 0 && validity == std::floor(validity))
@@ -789,6 +840,8 @@ class GltfConverter {
     inst.worldFromLocal = world;
     inst.flipsWinding = glm::determinant(glm::mat3(world)) < 0;
     inst.texelScale = texelScale;
+    if (const std::string problem = readLightmapPage(prim.extras, inst); !problem.empty())
+      reader_.fail(fmt::format("{}: {}", where, problem));
     inst.sourceVertexCount = static_cast<std::uint32_t>(n);
     inst.firstVertex = static_cast<std::uint32_t>(scene_.positions.size());
     inst.firstTriangle = static_cast<std::uint32_t>(scene_.triangles.size());

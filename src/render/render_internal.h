@@ -63,6 +63,12 @@ class Shader {
   float exposureScale_;     // RenderOptions::exposure, for the validity view's grey shading
   bool lightmapsReadable_;  // the scene has TEXCOORD_1 for its light maps
   std::vector<std::uint32_t> chartOf_;  // per triangle, for the charts view
+  struct DecodedLightmap {
+    int width = 0, height = 0;
+    std::vector<glm::vec3> overPi;  // E/pi per texel
+  };
+  std::vector<DecodedLightmap> decodedLightmaps_;
+  std::vector<std::int32_t> decodedLightmapOf_;  // per material; -1: no light map to read
   // Per scene image used as a colour texture: its mip levels after the image itself.
   std::vector<std::vector<Image>> mipLevels_;
 };

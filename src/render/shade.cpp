@@ -2,12 +2,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <numeric>
+#include <tuple>
 #include <unordered_map>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
 
+#include <lightbake/encode.h>
 #include <lightbake/error.h>
 
 #include "core/texture.h"
@@ -15,14 +18,8 @@
 
 namespace lightbake {
 
-glm::vec3 decodeLightmapTexel(const Material& material, const std::uint8_t* rgba) {
-  return glm::vec3(rgba[0], rgba[1], rgba[2]) * (material.lightmapIntensity / 255.0f);
-}
-
 namespace renderer {
 namespace {
-
-constexpr float kPi = 3.14159265358979f;
 
 bool hasTexture(const Scene& scene, const TextureRef& ref) {
   return ref.image >= 0 && static_cast<std::size_t>(ref.image) < scene.images.size() &&
@@ -193,6 +190,29 @@ Shader::Shader(const Scene& scene, const RenderOptions& options, std::vector<std
     case RenderView::Albedo:
       break;
   }
+  // Each light map decoded once (E/pi per texel), so lookups filter decoded values as a GPU
+  // does; materials that share a page and its encoding share the decoded copy.
+  decodedLightmapOf_.assign(scene.materials.size(), -1);
+  std::map<std::tuple<int, int, float, float>, std::int32_t> decodedIndex;
+  for (std::size_t m = 0; m < scene.materials.size(); ++m) {
+    const Material& material = scene.materials[m];
+    if (!isUsed[m] || !lightmapsReadable_ || !hasTexture(scene, material.lightmapTexture)) continue;
+    const LightmapEncoding& e = material.lightmapEncoding;
+    const auto key = std::make_tuple(material.lightmapTexture.image, static_cast<int>(e.encoding),
+                                     e.scale, e.rgbmRange);
+    const auto [it, inserted] =
+        decodedIndex.emplace(key, static_cast<std::int32_t>(decodedLightmaps_.size()));
+    decodedLightmapOf_[m] = it->second;
+    if (!inserted) continue;
+    const Image& image = scene.images[static_cast<std::size_t>(material.lightmapTexture.image)];
+    DecodedLightmap page{image.width, image.height, {}};
+    page.overPi.resize(static_cast<std::size_t>(image.width) * image.height);
+    for (std::size_t i = 0; i < page.overPi.size(); ++i) {
+      const std::uint8_t* p = &image.rgba[4 * i];
+      page.overPi[i] = decodeLightmapTexel(e, {p[0], p[1], p[2], p[3]});
+    }
+    decodedLightmaps_.push_back(std::move(page));
+  }
   // Mip levels for the colour textures that will be read, as a real-time engine makes them.
   mipLevels_.resize(scene.images.size());
   std::vector<bool> wanted(scene.images.size(), false);
@@ -256,13 +276,16 @@ glm::vec3 Shader::emission(const Material& m, const TexturePoint& at) const {
 }
 
 glm::vec3 Shader::lightmapOverPi(const Material& m, glm::vec2 uv, bool& has) const {
-  has = lightmapsReadable_ && hasTexture(scene_, m.lightmapTexture);
+  // `m` is always one of scene_.materials.
+  const auto material = static_cast<std::size_t>(&m - scene_.materials.data());
+  const std::int32_t decoded = decodedLightmapOf_[material];
+  has = decoded >= 0;
   if (!has) return glm::vec3(0.0f);
-  const Image& image = scene_.images[static_cast<std::size_t>(m.lightmapTexture.image)];
-  const glm::vec4 irradiance = sampleBilinear(image, m.lightmapTexture, uv, [&](const auto* p) {
-    return glm::vec4(decodeLightmapTexel(m, p), 1.0f);
-  });
-  return glm::vec3(irradiance) / kPi;
+  const DecodedLightmap& page = decodedLightmaps_[static_cast<std::size_t>(decoded)];
+  return bilinearLookup(
+      page.width, page.height, m.lightmapTexture, uv,
+      [&](int x, int y) { return page.overPi[static_cast<std::size_t>(y) * page.width + x]; },
+      glm::vec3(0.0f));
 }
 
 glm::vec3 Shader::chartColour(std::uint32_t triangle, glm::vec2 uv) const {
