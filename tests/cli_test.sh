@@ -59,6 +59,23 @@ expect 0 "bake the example" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tm
 for f in cornell_box.glb lightmap_0.exr report.json; do
   [ -s "$tmp/baked/$f" ] || { echo "FAIL: bake did not write $f"; failures=$((failures + 1)); }
 done
+expect 0 "render the baked example" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/view.png" --size 64x48
+[ -s "$tmp/view.png" ] || { echo "FAIL: render did not write view.png"; failures=$((failures + 1)); }
+grep -q 'camera "camera"' "$tmp/stderr" || { echo "FAIL: render does not say which camera it used"; failures=$((failures + 1)); }
+expect 0 "render linear EXR charts" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/charts.exr" --size 32x32 --show charts
+[ -s "$tmp/charts.exr" ] || { echo "FAIL: render did not write charts.exr"; failures=$((failures + 1)); }
+expect 0 "render with auto exposure" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/auto.png" --size 32x32 --exposure auto
+grep -q 'exposure .* (auto)' "$tmp/stderr" || { echo "FAIL: render does not log the auto exposure"; failures=$((failures + 1)); }
+expect 2 "render with a bad --exposure" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --exposure bright
+expect 2 "render with a bad --size" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --size 64by48
+expect 2 "render to a bad extension" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.jpg"
+expect 2 "render an unknown view" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --show normals
+expect 1 "render a missing file" "$bin" render "$tmp/missing.glb" -o "$tmp/bad.png"
+grep -q "missing.glb" "$tmp/stderr" || { echo "FAIL: the render error does not name the file"; failures=$((failures + 1)); }
+expect 1 "render an unknown camera" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --camera nope
+grep -q '"camera"' "$tmp/stderr" || { echo "FAIL: the unknown-camera error does not list the cameras"; failures=$((failures + 1)); }
+expect 1 "render the light map of an unbaked scene" "$bin" render "$src/examples/cornell_box.gltf" -o "$tmp/bad.png" --show lightmap
+[ -e "$tmp/bad.png" ] && { echo "FAIL: a failed render left an image"; failures=$((failures + 1)); }
 expect 0 "bake the baked example again with its own UVs" "$bin" bake "$tmp/baked/cornell_box.glb" \
   -o "$tmp/rebaked" --keep-uv --samples 2
 cmp -s <(grep -o '"width": *[0-9]*' "$tmp/baked/report.json") \
@@ -75,6 +92,7 @@ done
 [ -e "$tmp/baked/lightmap_0.exr" ] && { echo "FAIL: --format hdr left the stale lightmap_0.exr"; failures=$((failures + 1)); }
 head -c 10 "$tmp/baked/lightmap_0.hdr" | grep -q '^#?RADIANCE' || { echo "FAIL: lightmap_0.hdr is not Radiance"; failures=$((failures + 1)); }
 grep -q '"encoding": "rgbm"' "$tmp/baked/report.json" || { echo "FAIL: report.json lacks the PNG encoding"; failures=$((failures + 1)); }
+expect 0 "render an rgbm bake" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/rgbm.png" --size 32x32
 expect 0 "lightmap_0.hdr reads back as a sky" "$bin" bake "$src/examples/cornell_box.gltf" \
   -o "$tmp/b4" --texels-per-unit 4 --samples 1 --bounces 0 --sky "$tmp/baked/lightmap_0.hdr"
 expect 0 "bake --format both --png-encoding srgb" "$bin" bake "$src/examples/cornell_box.gltf" \

@@ -89,4 +89,10 @@ glm::vec3 decodeLightmapTexel(const LightmapEncoding& encoding,
 std::vector<std::uint8_t> encodeUnitGreyPng(int width, int height, const std::vector<float>& values,
                                             int page);
 
+// A one-channel PNG of a page's validity (LightmapPage::valid and ::covered): 255 where valid,
+// 128 where covered but invalid (the sample lies inside geometry), 0 where no triangle touches.
+std::vector<std::uint8_t> encodeValidityPng(int width, int height,
+                                            const std::vector<std::uint8_t>& covered,
+                                            const std::vector<std::uint8_t>& valid);
+
 }  // namespace lightbake

@@ -39,6 +39,10 @@ struct ExportOptions {
   // Each page's size in texels, recorded beside lightmapPage in the primitives' extras (as
   // lightmapPageSize) so that a later `bake --keep-uv` rasterizes at the packed resolution.
   std::vector<glm::ivec2> pageSizes;
+  // Optional: each page's validity mask (encodeValidityPng), one per page or none. Each becomes
+  // a texture that the page's materials name in extras.lightbake.validityTexture, for
+  // `lightbake render --show validity`.
+  std::vector<std::vector<std::uint8_t>> pageValidityPngs;
 };
 
 // Writes `scene`'s source document to `path` (.glb or .gltf + .bin, by extension), keeping

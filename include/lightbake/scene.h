@@ -9,6 +9,8 @@
 
 #include <glm/glm.hpp>
 
+#include <lightbake/encode.h>
+
 namespace lightbake {
 
 // An 8-bit RGBA image as stored in the file (colour textures are sRGB-encoded).
@@ -23,7 +25,7 @@ enum class WrapMode { Repeat, ClampToEdge, MirroredRepeat };
 
 struct TextureRef {
   int image = -1;    // index into Scene::images; -1 means no texture
-  int texCoord = 0;  // which TEXCOORD_n set samples it (only 0 is imported)
+  int texCoord = 0;  // which TEXCOORD_n set samples it (0, or 1 for light maps)
   WrapMode wrapS = WrapMode::Repeat;
   WrapMode wrapT = WrapMode::Repeat;
 };
@@ -42,6 +44,16 @@ struct Material {
   float alphaCutoff = 0.5f;
   bool doubleSided = false;
   int sourceMaterial = -1;  // glTF material index; -1 for the default material
+  // A baked light map (MOZ_lightmap, at TEXCOORD_1): a texel decodes to t (lightmapEncoding, from
+  // extras.lightbake.lightmapEncoding / lightmapScale / lightmapRgbmRange; without them linear
+  // with scale = intensity / pi), and t x lightmapIntensity is the irradiance E, so diffuse
+  // radiance = albedo / pi x E, as three.js reads it (decodeLightmapTexel in encode.h).
+  TextureRef lightmapTexture;
+  float lightmapIntensity = 1.0f;
+  LightmapEncoding lightmapEncoding;
+  // The bake's validity mask for that light map (extras.lightbake.validityTexture, at
+  // TEXCOORD_1): 255 valid, 128 covered but invalid (inside geometry), 0 not covered.
+  TextureRef validityTexture;
 
   // Emitted radiance for an untextured point: emissiveFactor x emissiveStrength (W/(sr m^2)-like
   // glTF units, linear).

@@ -434,7 +434,9 @@ class GltfConverter {
   }
 
  private:
-  TextureRef texture(int index, int texCoord, const std::string& where) {
+  // `lightmapUVs`: the texture is a light map or its mask, sampled at TEXCOORD_1 (which the
+  // Scene keeps); any other texture is sampled at TEXCOORD_0.
+  TextureRef texture(int index, int texCoord, const std::string& where, bool lightmapUVs = false) {
     TextureRef ref;
     if (index < 0) return ref;
     if (static_cast<std::size_t>(index) >= model_.textures.size())
@@ -452,7 +454,12 @@ class GltfConverter {
       ref.wrapT = wrapMode(s.wrapT);
     }
     ref.texCoord = texCoord;
-    if (texCoord != 0)
+    if (lightmapUVs) {
+      if (texCoord != 1)
+        scene_.warnings.push_back(fmt::format(
+            "{} uses TEXCOORD_{}; light maps are sampled with TEXCOORD_1", where, texCoord));
+      ref.texCoord = 1;
+    } else if (texCoord != 0)
       scene_.warnings.push_back(fmt::format(
           "{} uses TEXCOORD_{}; only TEXCOORD_0 is imported, so it is sampled with TEXCOORD_0",
           where, texCoord));
@@ -460,6 +467,33 @@ class GltfConverter {
     if (t.source >= 0 && scene_.images[static_cast<std::size_t>(t.source)].width > 0)
       ref.image = t.source;
     return ref;
+  }
+
+  // How a material's light-map texels decode, as lightbake's export records it in
+  // extras.lightbake; a file without it (another tool, an older lightbake) is linear with
+  // scale = intensity / pi.
+  LightmapEncoding lightmapEncodingOf(const tinygltf::Value& extras, float intensity,
+                                      const std::string& where) {
+    LightmapEncoding encoding;
+    encoding.scale = intensity / 3.14159265358979f;
+    if (!extras.IsObject() || !extras.Has("lightbake")) return encoding;
+    const tinygltf::Value& ours = extras.Get("lightbake");
+    if (!ours.IsObject() || !ours.Has("lightmapEncoding")) return encoding;
+    const tinygltf::Value& name = ours.Get("lightmapEncoding");
+    if (!name.IsString() || !parsePngEncoding(name.Get<std::string>(), encoding.encoding)) {
+      scene_.warnings.push_back(fmt::format(
+          "{}.extras.lightbake.lightmapEncoding is not linear, srgb or rgbm; read as linear",
+          where));
+      encoding.encoding = PngEncoding::Linear;
+      return encoding;
+    }
+    encoding.scale = static_cast<float>(numberOr(ours, "lightmapScale", encoding.scale));
+    encoding.rgbmRange = static_cast<float>(numberOr(ours, "lightmapRgbmRange", kRgbmRange));
+    if (!(encoding.scale >= 0) || !std::isfinite(encoding.scale) || !(encoding.rgbmRange > 0) ||
+        !std::isfinite(encoding.rgbmRange))
+      reader_.fail(
+          fmt::format("{}.extras.lightbake has a bad lightmapScale or lightmapRgbmRange", where));
+    return encoding;
   }
 
   void convertMaterials() {
@@ -484,6 +518,20 @@ class GltfConverter {
       if (strength != m.extensions.end())
         out.emissiveStrength =
             static_cast<float>(numberOr(strength->second, "emissiveStrength", 1.0));
+      if (const auto lightmap = m.extensions.find("MOZ_lightmap"); lightmap != m.extensions.end()) {
+        const double index = numberOr(lightmap->second, "index", -1.0);
+        if (index < 0 || index != std::floor(index))
+          reader_.fail(fmt::format("{}.extensions.MOZ_lightmap has no valid texture index", where));
+        out.lightmapTexture = texture(static_cast<int>(index),
+                                      static_cast<int>(numberOr(lightmap->second, "texCoord", 1.0)),
+                                      where + ".extensions.MOZ_lightmap", /*lightmapUVs=*/true);
+        out.lightmapIntensity = static_cast<float>(numberOr(lightmap->second, "intensity", 1.0));
+        out.lightmapEncoding = lightmapEncodingOf(m.extras, out.lightmapIntensity, where);
+      }
+      const double validity = lightbakeExtra(m.extras, "validityTexture", -1.0);
+      if (validity >= 0 && validity == std::floor(validity))
+        out.validityTexture = texture(static_cast<int>(validity), 1,
+                                      where + ".extras.lightbake.validityTexture", true);
       if (m.alphaMode == "MASK")
         out.alphaMode = AlphaMode::Mask;
       else if (m.alphaMode == "BLEND")
@@ -493,7 +541,8 @@ class GltfConverter {
       const glm::vec4 c = out.baseColorFactor;
       const glm::vec3 e = out.emission();
       if (!std::isfinite(c.x + c.y + c.z + c.w) || !std::isfinite(e.x + e.y + e.z) ||
-          !std::isfinite(out.alphaCutoff))
+          !std::isfinite(out.alphaCutoff) || !std::isfinite(out.lightmapIntensity) ||
+          out.lightmapIntensity < 0)
         reader_.fail(fmt::format("{} has a non-finite factor", where));
       scene_.materials.push_back(out);
     }
@@ -948,7 +997,7 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
 
   for (const std::string& name : model.extensionsRequired)
     if (name != "KHR_lights_punctual" && name != "KHR_materials_emissive_strength" &&
-        name != "KHR_mesh_quantization")
+        name != "KHR_mesh_quantization" && name != "MOZ_lightmap")
       scene.warnings.push_back(fmt::format(
           "the file requires extension {}, which lightbake ignores; lighting may differ", name));
   GltfConverter(model, file, scene).run();
