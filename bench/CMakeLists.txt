@@ -33,3 +33,10 @@ target_compile_features(denoise_bench PRIVATE cxx_std_17)
 target_compile_options(denoise_bench PRIVATE -Wall -Wextra)
 target_include_directories(denoise_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
 target_link_libraries(denoise_bench PRIVATE lightbake::lightbake glm::glm)
+
+# Light-map error at fixed surface points against a converged reference, vs bake time
+# (bench/bake_vs_blender.py drives it).
+add_executable(bake_error_bench bake_error_bench.cpp)
+target_compile_features(bake_error_bench PRIVATE cxx_std_17)
+target_compile_options(bake_error_bench PRIVATE -Wall -Wextra)
+target_link_libraries(bake_error_bench PRIVATE lightbake::lightbake glm::glm)

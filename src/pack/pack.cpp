@@ -285,29 +285,64 @@ int probeFloor(Page& page, int probe, const std::vector<Shape>& probeShapes, int
   return floor;
 }
 
+// The last set bit before `before` in row `y`; -1 if none.
+int previousSetBit(const Bitmap& b, int y, int before) {
+  if (before <= 0) return -1;
+  const std::uint64_t* row = b.row(y);
+  int k = (before - 1) >> 6;
+  std::uint64_t word = row[k] & (~0ull >> (63 - ((before - 1) & 63)));
+  for (;;) {
+    if (word) return 64 * k + 63 - __builtin_clzll(word);
+    if (--k < 0) return -1;
+    word = row[k];
+  }
+}
+
+// Marks the footprint occupied and updates the free runs of its rows. A placement's grown
+// footprint met nothing, so each of its rows lay inside one free run [A, B); only that run is
+// cut up, and only it is rescanned (a full row is 2048 texels or more, the run mostly short).
 void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
+  const int width = page.occupied.width;
+  std::vector<glm::ivec2> fresh;
   for (int y = 0; y < footprint.height; ++y) {
+    const int py = at.y + y;
+    int first = -1, last = -1;
     for (int x = 0; x < footprint.width; ++x)
       if (footprint.get(x, y)) {
-        page.occupied.set(at.x + x, at.y + y);
+        page.occupied.set(at.x + x, py);
         --page.freeCells;
+        if (first < 0) first = at.x + x;
+        last = at.x + x;
       }
-    const int width = page.occupied.width;
-    std::vector<glm::ivec2>& runs = page.freeRuns[at.y + y];
-    runs.clear();
-    int longest = 0;
-    for (int a = nextBit(page.occupied, at.y + y, 0, false); a < width;) {
-      const int b = nextBit(page.occupied, at.y + y, a, true);
+    if (first < 0) continue;
+    const int a0 = previousSetBit(page.occupied, py, first) + 1;
+    const int b0 = last + 1 < width ? nextBit(page.occupied, py, last + 1, true) : width;
+    fresh.clear();
+    for (int a = nextBit(page.occupied, py, a0, false); a < b0;) {
+      const int b = nextBit(page.occupied, py, a, true);
       const int lo = a == 0 ? -padding : a, hi = b == width ? width + padding : b;
-      const int length = hi - lo;
       // The gaps that padding leaves between charts (2 x padding wide) can never hold a chart:
-      // a grown row is at least 2 x padding + 1 long. Leaving them out keeps the lists short.
-      if (length > 2 * padding) runs.emplace_back(lo, hi);
-      longest = std::max(longest, length);
-      if (b >= width) break;
-      a = nextBit(page.occupied, at.y + y, b, false);
+      // a grown row is at least 2 x padding + 1 long. Leaving them out keeps the lists short,
+      // and a row's longest run is that of the runs kept (0 without any): shorter ones decide
+      // nothing either.
+      if (hi - lo > 2 * padding) fresh.emplace_back(lo, hi);
+      if (b >= b0) break;
+      a = nextBit(page.occupied, py, b, false);
     }
-    page.longestFreeRun[at.y + y] = longest;
+    std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(py)];
+    const int oldLo = a0 == 0 ? -padding : a0, oldHi = b0 == width ? width + padding : b0;
+    auto it = std::lower_bound(runs.begin(), runs.end(), oldLo,
+                               [](const glm::ivec2& run, int v) { return run.x < v; });
+    int& longest = page.longestFreeRun[static_cast<std::size_t>(py)];
+    if (it != runs.end() && it->x == oldLo && it->y == oldHi) {
+      const bool wasLongest = oldHi - oldLo >= longest;
+      it = runs.erase(it);
+      runs.insert(it, fresh.begin(), fresh.end());
+      if (wasLongest) {
+        longest = 0;
+        for (const glm::ivec2& run : runs) longest = std::max(longest, run.y - run.x);
+      }
+    }
   }
 }
 
