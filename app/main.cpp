@@ -173,6 +173,18 @@ int runBake(const BakeArgs& a) {
         throw lightbake::Error(fmt::format("--sky: \"{}\" is not a non-negative number", a.sky[k]));
     options.skyRadiance = a.sky.size() == 1 ? glm::vec3(rgb[0]) : glm::vec3(rgb[0], rgb[1], rgb[2]);
   }
+  // Sample s starts from sub-sample s mod N^2: a multiple of N^2 gives every sub-sample as many
+  // paths, so each part of the texel weighs the same.
+  const int subSamples = options.supersample * options.supersample;
+  if (options.samples % subSamples != 0) {
+    const int rounded = (options.samples / subSamples + 1) * subSamples;
+    if (!a.quiet)
+      std::fprintf(stderr,
+                   "note: --samples %d rounded up to %d, a multiple of %d (--supersample %d "
+                   "squared)\n",
+                   options.samples, rounded, subSamples, options.supersample);
+    options.samples = rounded;
+  }
   if (!a.quiet) {
     const bool terminal = ::isatty(::fileno(stderr)) != 0;
     options.progress = [terminal](const lightbake::BakeProgress& p) {
@@ -378,6 +390,13 @@ int main(int argc, char** argv) {
                         "--texels-per-unit");
   bakeCommand->add_option("--samples", bakeArgs.bake.samples, "paths per texel")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  bakeCommand
+      ->add_option("--supersample", bakeArgs.bake.supersample,
+                   "N x N sample points spread over each texel (1-8): shadow edges anti-alias; "
+                   "--samples is rounded up to a multiple of N^2, and lights without a size cost "
+                   "N^2 shadow rays a texel")
+      ->check(CLI::Range(1, 8))
       ->capture_default_str();
   bakeCommand
       ->add_option("--bounces", bakeArgs.bake.bounces,

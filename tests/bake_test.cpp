@@ -623,3 +623,267 @@ TEST(Bake, ExrRoundTripsTheValues) {
 
 }  // namespace
 }  // namespace lightbake::test
+
+namespace lightbake::test {
+namespace {
+
+// Supersampling (BakeOptions::supersample, issue 4).
+
+// Direct light only, N x N sub-samples and one path per sub-sample.
+BakeOptions supersampled(int n) {
+  BakeOptions o = directOnly();
+  o.supersample = n;
+  o.samples = n * n;
+  return o;
+}
+
+// The affine map from page texel coordinates to world space on triangle t's plane.
+struct TexelToWorld {
+  glm::dvec3 origin, perU, perV;  // world at texel (0, 0), and its change per texel in u and v
+  TexelToWorld(const Scene& scene, const Atlas& atlas, std::uint32_t t) {
+    const PageSize page = atlas.pages[static_cast<std::size_t>(atlas.uvs.trianglePage[t])];
+    const glm::dvec2 size(page.width, page.height);
+    glm::dvec2 q[3];
+    for (int k = 0; k < 3; ++k) q[k] = glm::dvec2(atlas.uvs.cornerUVs[3 * t + k]) * size;
+    const glm::dvec3 p0 = corner(scene, t, 0), e1 = corner(scene, t, 1) - p0,
+                     e2 = corner(scene, t, 2) - p0;
+    const glm::dvec2 d1 = q[1] - q[0], d2 = q[2] - q[0];
+    const double det = d1.x * d2.y - d2.x * d1.y;
+    perU = (e1 * d2.y - e2 * d1.y) / det;
+    perV = (e2 * d1.x - e1 * d2.x) / det;
+    origin = p0 - q[0].x * perU - q[0].y * perV;
+  }
+  glm::dvec3 operator()(double u, double v) const { return origin + u * perU + v * perV; }
+};
+
+// A sun straight down over the floor, and a double-sided sheet at y = 1 over the half-plane
+// x + 0.37 z < 0.3: its shadow edge crosses the floor's texels at a slant, cutting them
+// anywhere. Without supersampling a texel is black or fully lit by where its centre falls;
+// with 4 x 4 sub-samples it reads the lit share of its square (to the 1/16 the sub-samples
+// resolve, and at most half a sub-sample column off).
+TEST(Bake, SupersamplingAntiAliasesAShadowEdge) {
+  GltfBuilder b = floorScene();
+  const int twoSided = b.addMaterial({{"doubleSided", true}});
+  auto lit = [](double x, double z) { return x + 0.37 * z > 0.3; };
+  MeshData sheet;
+  sheet.positions = {{0.3f + 0.37f * 30.0f, 1, -30}, {0.3f - 0.37f * 30.0f, 1, 30}, {-60, 1, 0}};
+  sheet.normals = {{0, 1, 0}, {0, 1, 0}, {0, 1, 0}};
+  sheet.indices = {0, 1, 2};
+  sheet.material = twoSided;
+  b.addNode({{"mesh", b.addMesh({sheet})}});
+  addLight(b, {{"type", "directional"}, {"intensity", 1000.0}}, {{"rotation", kPointDown}});
+  const Scene scene = loadBuilt(b);
+  const double full = 1000.0 / kPi;
+  std::map<int, double> meanError;
+  for (int n : {1, 4}) {
+    const Baked baked = bakeScene(scene, 4.0f, supersampled(n));
+    int cut = 0, between = 0;
+    double errorSum = 0.0, worst = 0.0;
+    for (std::size_t p = 0; p < baked.samples.size(); ++p) {
+      const TexelSamples& s = baked.samples[p];
+      for (std::size_t i = 0; i < s.triangle.size(); ++i) {
+        const glm::vec3 c = s.position[i];
+        if (s.triangle[i] < 0 || s.geometricNormal[i].y < 0.99f || std::abs(c.y) > 1e-4f ||
+            std::max(std::abs(c.x), std::abs(c.z)) > 9.0f)
+          continue;
+        // The lit share of the texel's square, on a 64 x 64 grid (exact to well under 1/64
+        // for a straight edge).
+        const TexelToWorld world(scene, baked.atlas, static_cast<std::uint32_t>(s.triangle[i]));
+        const double x = static_cast<double>(i % s.width), y = static_cast<double>(i / s.width);
+        int litCells = 0;
+        for (int a = 0; a < 64; ++a)
+          for (int k = 0; k < 64; ++k) {
+            const glm::dvec3 w = world(x + (k + 0.5) / 64.0, y + (a + 0.5) / 64.0);
+            litCells += lit(w.x, w.z) ? 1 : 0;
+          }
+        const double share = litCells / 4096.0;
+        const double value = baked.result.pages[p].irradianceOverPi[i].r / full;
+        if (share <= 0.0 || share >= 1.0) {
+          EXPECT_NEAR(value, share, 1e-4) << "texel " << x << ", " << y << " the edge misses";
+          continue;
+        }
+        ++cut;
+        if (value > 1e-4 && value < 1.0 - 1e-4) ++between;
+        if (n == 1) {
+          EXPECT_TRUE(value < 1e-4 || value > 1.0 - 1e-4) << "texel " << x << ", " << y;
+        } else {
+          EXPECT_NEAR(value, share, 0.125 + 1e-3) << "texel " << x << ", " << y;
+        }
+        errorSum += std::abs(value - share);
+        worst = std::max(worst, std::abs(value - share));
+      }
+    }
+    ASSERT_GT(cut, 60);
+    meanError[n] = errorSum / cut;
+    std::printf(
+        "supersample %d: %d texels cut by the edge, %d between dark and lit, "
+        "|value - lit share| mean %.4f, worst %.4f\n",
+        n, cut, between, meanError[n], worst);
+    if (n == 1) {
+      EXPECT_EQ(between, 0);
+    } else {
+      EXPECT_GT(between, cut * 3 / 4);
+      EXPECT_LT(meanError[n], 1.0 / 16.0);
+    }
+  }
+  EXPECT_LT(meanError[4], 0.25 * meanError[1]);
+}
+
+// Under a point light a supersampled texel reads the analytic E/pi averaged over its
+// sub-samples, which on a smooth field is the centre's value to well under a percent; the
+// sub-samples spread evenly round the centre.
+TEST(Bake, SupersampledPointLightIsTheAverageOverTheTexel) {
+  GltfBuilder b = floorScene();
+  const double intensity = 100.0, h = 2.0;
+  addLight(b, {{"type", "point"}, {"intensity", intensity}}, {{"translation", {1.0, h, -2.0}}});
+  const Scene scene = loadBuilt(b);
+  const glm::dvec3 light(1.0, h, -2.0);
+  auto analytic = [&](const glm::vec3& p) {
+    const glm::dvec3 d = light - glm::dvec3(p);
+    const double r = glm::length(d);
+    return intensity * (d.y / r) / (kPi * r * r);
+  };
+  for (int n : {2, 3}) {
+    const Baked baked = bakeScene(scene, 4.0f, supersampled(n));
+    int checked = 0;
+    for (std::size_t p = 0; p < baked.result.samples.size(); ++p) {
+      const TexelSamples& s = baked.result.samples[p];
+      ASSERT_EQ(s.supersample, n);
+      ASSERT_EQ(s.subPosition.size(), s.triangle.size() * n * n);
+      for (std::size_t i = 0; i < s.triangle.size(); ++i) {
+        const glm::vec3 c = s.position[i];
+        if (s.triangle[i] < 0 || std::abs(c.y) > 1e-4f ||
+            std::max(std::abs(c.x), std::abs(c.z)) > 9.5f)
+          continue;
+        double expected = 0.0;
+        glm::dvec3 mean(0.0);
+        for (int k = 0; k < n * n; ++k) {
+          expected += analytic(s.subPosition[i * n * n + k]) / (n * n);
+          mean += glm::dvec3(s.subPosition[i * n * n + k]) / static_cast<double>(n * n);
+        }
+        const double value = baked.result.pages[p].irradianceOverPi[i].r;
+        EXPECT_NEAR(value, expected, 1e-4 * expected) << "at " << c.x << ", " << c.z;
+        EXPECT_NEAR(value, analytic(c), 0.01 * analytic(c)) << "at " << c.x << ", " << c.z;
+        EXPECT_NEAR(glm::length(mean - glm::dvec3(c)), 0.0, 1e-4);
+        ++checked;
+      }
+    }
+    EXPECT_GT(checked, 5000);
+  }
+}
+
+// Bounces, AO and several passes with supersampling: the same bytes for 1 and 2 threads and
+// for any pass size.
+TEST(Bake, SupersampledSameBytesForAnyThreadCountAndPassSize) {
+  GltfBuilder b = floorScene();
+  b.addNode({{"mesh", b.addMesh({makeCube(1.0f, glm::vec3(0.0f, 2.0f, 0.0f))})}});
+  addLight(b, {{"type", "point"}, {"intensity", 80.0}}, {{"translation", {2.0, 5.0, 1.0}}});
+  const Scene scene = loadBuilt(b);
+  BakeOptions options;
+  options.samples = 8;
+  options.supersample = 2;
+  options.aoDistance = 2.0f;
+  options.skyRadiance = glm::vec3(0.2f);
+  std::vector<Baked> runs;
+  for (auto [threads, pass] : {std::pair{1, 0}, std::pair{2, 0}, std::pair{2, 3}}) {
+    options.threads = threads;
+    options.samplesPerPass = pass;
+    runs.push_back(bakeScene(scene, 8.0f, options));
+  }
+  auto same = [](const auto& a, const auto& c) {
+    return a.size() == c.size() && std::memcmp(a.data(), c.data(), a.size() * sizeof(a[0])) == 0;
+  };
+  for (std::size_t r = 1; r < runs.size(); ++r) {
+    ASSERT_EQ(runs[0].result.pages.size(), runs[r].result.pages.size());
+    for (std::size_t p = 0; p < runs[0].result.pages.size(); ++p) {
+      const LightmapPage &a = runs[0].result.pages[p], &c = runs[r].result.pages[p];
+      EXPECT_TRUE(same(a.irradianceOverPi, c.irradianceOverPi)) << "run " << r;
+      EXPECT_TRUE(same(a.sampledOverPi, c.sampledOverPi)) << "run " << r;
+      EXPECT_TRUE(same(a.ambientOcclusion, c.ambientOcclusion)) << "run " << r;
+      EXPECT_TRUE(same(a.backfaceFraction, c.backfaceFraction)) << "run " << r;
+      EXPECT_TRUE(
+          same(runs[0].result.samples[p].subPosition, runs[r].result.samples[p].subPosition));
+    }
+  }
+  EXPECT_EQ(runs[0].result.stats.supersample, 2);
+}
+
+// Texels at chart borders: sub-points beyond every triangle of the chart are clamped onto the
+// nearest one, so every sub-sample of every covered texel lies on a triangle of the texel's own
+// chart, with finite unit normals. On the floor some land on its outer edge (|x| or |z| = 10).
+TEST(Bake, SupersampledTexelsAtChartBordersStayOnTheSurface) {
+  GltfBuilder b = floorScene();
+  b.addNode({{"mesh", b.addMesh({makeCube(0.7f, glm::vec3(0.3f, 2.0f, -0.2f))})}});
+  b.addNode({{"mesh", b.addMesh({uvSphere(0.8, 12, 8)})}, {"translation", {4.0, 1.0, 3.0}}});
+  const Scene scene = loadBuilt(b);
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 3.3f;  // chart borders fall anywhere inside texels
+  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  const int n = 3;
+  const std::vector<TexelSamples> pages = rasterizeTexels(scene, atlas, n);
+  int onFloorEdge = 0, subSamples = 0;
+  for (const TexelSamples& s : pages)
+    for (std::size_t i = 0; i < s.triangle.size(); ++i) {
+      if (s.triangle[i] < 0) {
+        for (int k = 0; k < n * n; ++k) EXPECT_EQ(s.subTriangle[i * n * n + k], -1);
+        continue;
+      }
+      const int chart = atlas.charts.chartOfTriangle[static_cast<std::size_t>(s.triangle[i])];
+      for (int k = 0; k < n * n; ++k) {
+        const std::size_t j = i * n * n + k;
+        ASSERT_GE(s.subTriangle[j], 0);
+        const auto t = static_cast<std::uint32_t>(s.subTriangle[j]);
+        EXPECT_EQ(atlas.charts.chartOfTriangle[t], chart);
+        const glm::vec3 x = s.subPosition[j];
+        ASSERT_TRUE(std::isfinite(x.x) && std::isfinite(x.y) && std::isfinite(x.z));
+        EXPECT_NEAR(glm::length(s.subNormal[j]), 1.0f, 1e-4f);
+        EXPECT_NEAR(glm::length(s.subGeometricNormal[j]), 1.0f, 1e-4f);
+        // On triangle t: in its plane, with barycentric coordinates in [0, 1].
+        const glm::dvec3 a = corner(scene, t, 0), e1 = corner(scene, t, 1) - a,
+                         e2 = corner(scene, t, 2) - a, d = glm::dvec3(x) - a;
+        const glm::dvec3 normal = glm::normalize(glm::cross(e1, e2));
+        EXPECT_NEAR(glm::dot(d, normal), 0.0, 1e-5);
+        const double d11 = glm::dot(e1, e1), d12 = glm::dot(e1, e2), d22 = glm::dot(e2, e2);
+        const double q1 = glm::dot(d, e1), q2 = glm::dot(d, e2), det = d11 * d22 - d12 * d12;
+        const double v = (d22 * q1 - d12 * q2) / det, w = (d11 * q2 - d12 * q1) / det;
+        EXPECT_GE(v, -1e-4);
+        EXPECT_GE(w, -1e-4);
+        EXPECT_LE(v + w, 1.0 + 1e-4);
+        if (std::abs(x.y) < 1e-6f && std::max(std::abs(x.x), std::abs(x.z)) > 10.0f - 1e-4f)
+          ++onFloorEdge;
+        ++subSamples;
+      }
+    }
+  EXPECT_GT(subSamples, 9 * 4000);
+  EXPECT_GT(onFloorEdge, 100);
+}
+
+// Unocclude moves sub-samples as it moves centres: floor sub-samples just inside the footprint
+// of a box standing on the floor (less than half a texel in) end up outside it.
+TEST(Bake, UnoccludeMovesSubSamplesOutOfABox) {
+  GltfBuilder b = floorScene();
+  b.addNode({{"mesh", b.addMesh({makeCube(1.0f, glm::vec3(0.0f, 1.0f, 0.0f))})}});
+  addLight(b, {{"type", "point"}, {"intensity", 80.0}}, {{"translation", {2.0, 5.0, 1.0}}});
+  const Scene scene = loadBuilt(b);
+  const float texelsPerUnit = 8.0f;
+  const Baked baked = bakeScene(scene, texelsPerUnit, supersampled(2));
+  const std::vector<TexelSamples> raw = rasterizeTexels(scene, baked.atlas, 2);
+  int inside = 0;
+  for (std::size_t p = 0; p < raw.size(); ++p)
+    for (std::size_t j = 0; j < raw[p].subTriangle.size(); ++j) {
+      const glm::vec3 x = raw[p].subPosition[j];
+      if (raw[p].subTriangle[j] < 0 || std::abs(x.y) > 1e-6f || raw[p].subNormal[j].y < 0.99f)
+        continue;
+      const double depth = 1.0 - std::max(std::abs(x.x), std::abs(x.z));  // inside the box
+      if (depth <= 0.0 || depth > 0.5 / texelsPerUnit) continue;
+      const glm::vec3 moved = baked.result.samples[p].subPosition[j];
+      EXPECT_GT(std::max(std::abs(moved.x), std::abs(moved.z)), 1.0f)
+          << "sub-sample at " << x.x << ", " << x.z << " left inside the box";
+      ++inside;
+    }
+  EXPECT_GT(inside, 50);
+  EXPECT_GT(baked.result.stats.unoccludedTexels, 0u);
+}
+
+}  // namespace
+}  // namespace lightbake::test

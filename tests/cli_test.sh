@@ -114,6 +114,15 @@ expect 2 "bake with a back-face tolerance above 1" "$bin" bake "$src/examples/co
 expect 2 "bake with --denoise neither on nor off" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b4" --denoise maybe
 expect 0 "bake without clean-up steps" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b5" \
   --texels-per-unit 8 --samples 1 --denoise off --no-stitch --no-unocclude --backface-tolerance 0.3
+expect 0 "bake --supersample 2" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b7" \
+  --texels-per-unit 8 --samples 3 --bounces 1 --supersample 2
+grep -q '"supersample": 2' "$tmp/b7/report.json" || { echo "FAIL: report.json lacks the supersample"; failures=$((failures + 1)); }
+grep -q '"samples": 4' "$tmp/b7/report.json" || { echo "FAIL: --samples 3 was not rounded up to 4 for --supersample 2"; failures=$((failures + 1)); }
+grep -q "rounded up" "$tmp/stderr" || { echo "FAIL: no note that --samples was rounded up"; failures=$((failures + 1)); }
+expect 2 "bake --supersample 0" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b8" --supersample 0
+expect 2 "bake --supersample 9" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b8" --supersample 9
+expect 2 "bake --supersample two" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b8" --supersample two
+grep -q -- "--supersample" "$tmp/stderr" || { echo "FAIL: the --supersample error does not name the option"; failures=$((failures + 1)); }
 expect 1 "bake junk" "$bin" bake "$tmp/junk.gltf" -o "$tmp/b3"
 [ -e "$tmp/b3/junk.glb" ] && { echo "FAIL: bake of bad input left a scene"; failures=$((failures + 1)); }
 

@@ -62,6 +62,13 @@ struct BakeOptions {
   float sunAngleOverrideDegrees = -1.0f;
   // Ambient occlusion within this distance (metres) as a page set of its own; 0: off.
   float aoDistance = 0.0f;
+  // Supersampling (1..16): each texel is sampled at N x N points spread over its square
+  // (TexelSamples' sub-samples) instead of its centre alone, so that a shadow edge crossing a
+  // texel reads the lit share of its area. Sample s of a texel starts from sub-sample s mod N^2:
+  // `samples` should be a multiple of N^2 for every sub-sample to weigh the same. Lights without
+  // a size (one exact ray each) and ambient occlusion are averaged over the sub-samples, which
+  // costs N^2 shadow rays per light and texel.
+  int supersample = 1;
   std::uint64_t seed = 0;
   // Move texel samples that lie inside or behind geometry out past the face they are behind
   // before integrating (unocclude.h in src/bake), so walls standing on a floor do not leave
@@ -103,6 +110,7 @@ struct BakeStats {
   std::uint64_t texels = 0;            // covered texels
   std::uint64_t unoccludedTexels = 0;  // of those, samples moved out of geometry
   int samples = 0;                     // samples per texel taken (fewer than asked if out of time)
+  int supersample = 1;                 // sub-samples per texel along each axis
   std::uint64_t shadowRays = 0;        // occlusion rays traced
   std::uint64_t pathRays = 0;          // closest-hit rays traced
   double seconds = 0.0;                // everything: texel samples, ray-tracing scene, integration

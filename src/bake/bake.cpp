@@ -188,18 +188,23 @@ class Integrator {
     }
   }
 
-  // E/pi at a texel's sample point, averaged over options.samples paths.
-  // The part of E/pi that needs no sampling: lights without a size, one exact ray each.
-  glm::vec3 exact(const SurfacePoint& p, std::uint64_t& shadowRays) const {
-    return punctual(p, shadowRays, /*sized=*/false, nullptr);
+  // The part of E/pi that needs no sampling: lights without a size, one exact ray each from
+  // every one of the texel's `count` points, averaged (in order, so the bytes are fixed).
+  glm::vec3 exact(const SurfacePoint* points, int count, std::uint64_t& shadowRays) const {
+    glm::vec3 sum(0.0f);
+    for (int k = 0; k < count; ++k)
+      sum += punctual(points[k], shadowRays, /*sized=*/false, nullptr);
+    return count == 1 ? sum : sum / static_cast<float>(count);
   }
 
   // Adds samples [first, last) of the sampled part (sized lights, emitters, sky, bounces) to
-  // `sum`, one at a time. Sample s always draws from stream s of the texel, so passes of any
-  // size add up to the same bytes.
-  void addSamples(const SurfacePoint& p, std::uint64_t texelId, int first, int last, PathSums& sums,
-                  std::uint64_t& shadowRays, std::uint64_t& pathRays) const {
+  // `sum`, one at a time. Sample s always draws from stream s of the texel and starts from
+  // points[s mod count] (a supersampled texel's sub-samples in turn), so passes of any size add
+  // up to the same bytes.
+  void addSamples(const SurfacePoint* points, int count, std::uint64_t texelId, int first, int last,
+                  PathSums& sums, std::uint64_t& shadowRays, std::uint64_t& pathRays) const {
     for (int s = first; s < last; ++s) {
+      const SurfacePoint& p = points[s % count];
       Pcg32 rng(mix64(options_.seed ^ mix64(texelId)), static_cast<std::uint64_t>(s));
       sums.direct += punctual(p, shadowRays, /*sized=*/true, &rng);
       path(p, rng, sums, shadowRays, pathRays);
@@ -207,17 +212,19 @@ class Integrator {
   }
 
   // Ambient occlusion: the cosine-weighted fraction of the hemisphere not blocked within
-  // options.aoDistance, from options.samples rays (a stream of its own, apart from the paths).
-  float ambientOcclusion(const SurfacePoint& p, std::uint64_t texelId,
+  // options.aoDistance, from options.samples rays (a stream of its own, apart from the paths),
+  // ray s from points[s mod count] so that a supersampled texel averages over its area.
+  float ambientOcclusion(const SurfacePoint* points, int count, std::uint64_t texelId,
                          std::uint64_t& shadowRays) const {
     Pcg32 rng(mix64(options_.seed ^ mix64(texelId) ^ 0xA0A0A0A0ull), 0x5EEDull);
-    const float offset = tracer_.originOffset(p.position);
     int open = 0, cast = 0;
     for (int s = 0; s < options_.samples; ++s) {
+      const SurfacePoint& p = points[s % count];
       const glm::vec3 w = cosineDirection(p.normal, rng.uniform(), rng.uniform());
       if (glm::dot(w, p.geometricNormal) <= 0) continue;  // below the surface: not a direction
       ++cast;
       ++shadowRays;
+      const float offset = tracer_.originOffset(p.position);
       if (!tracer_.occluded(p.position + offset * p.geometricNormal, w, 0.0f, options_.aoDistance))
         ++open;
     }
@@ -449,6 +456,8 @@ class Integrator {
 BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& options) {
   if (options.samples < 1 || options.bounces < 0)
     throw Error("bake: samples must be at least 1 and bounces at least 0");
+  if (options.supersample < 1 || options.supersample > 16)
+    throw Error("bake: supersample must be from 1 to 16");
   if (!(options.aoDistance >= 0))
     throw Error("bake: the ambient-occlusion distance must be 0 (off) or positive");
   const auto start = std::chrono::steady_clock::now();
@@ -458,7 +467,7 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
         tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(options.threads));
 
   BakeResult result;
-  result.samples = rasterizeTexels(scene, atlas);
+  result.samples = rasterizeTexels(scene, atlas, options.supersample);
   RayTracer tracer(scene);
   if (options.unocclude)
     result.stats.unoccludedTexels = unoccludeTexels(scene, atlas, tracer, result.samples);
@@ -498,10 +507,27 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     result.pages.push_back(std::move(page));
   }
   result.stats.texels = texels.size();
-  auto pointOf = [&](const Texel& t) {
+  // A texel's points: its sub-samples when supersampled, else its centre.
+  const int pointsPerTexel = options.supersample * options.supersample;
+  auto pointsOf = [&](const Texel& t, std::vector<SurfacePoint>& points) {
     const TexelSamples& s = samples[t.page];
-    return SurfacePoint{s.position[t.index], s.normal[t.index], s.geometricNormal[t.index],
-                        glm::vec2(0.0f), static_cast<std::uint32_t>(s.triangle[t.index])};
+    points.clear();
+    if (s.subTriangle.empty()) {
+      points.push_back({s.position[t.index], s.normal[t.index], s.geometricNormal[t.index],
+                        glm::vec2(0.0f), static_cast<std::uint32_t>(s.triangle[t.index])});
+      return;
+    }
+    for (int k = 0; k < pointsPerTexel; ++k) {
+      const std::size_t j = static_cast<std::size_t>(t.index) * pointsPerTexel + k;
+      // Every sub-sample of a covered texel has a triangle (the centre's own touches the
+      // texel); the centre stands in should one not.
+      if (s.subTriangle[j] < 0)
+        points.push_back({s.position[t.index], s.normal[t.index], s.geometricNormal[t.index],
+                          glm::vec2(0.0f), static_cast<std::uint32_t>(s.triangle[t.index])});
+      else
+        points.push_back({s.subPosition[j], s.subNormal[j], s.subGeometricNormal[j],
+                          glm::vec2(0.0f), static_cast<std::uint32_t>(s.subTriangle[j])});
+    }
   };
   // Texels in parallel chunks; each texel's value depends on its own random streams alone, so
   // any split gives the same bytes.
@@ -510,8 +536,12 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         setTracingFloatMode();
                         std::uint64_t shadow = 0, path = 0;
-                        for (std::size_t k = range.begin(); k != range.end(); ++k)
-                          work(texels[k], pointOf(texels[k]), shadow, path);
+                        std::vector<SurfacePoint> points;
+                        for (std::size_t k = range.begin(); k != range.end(); ++k) {
+                          pointsOf(texels[k], points);
+                          work(texels[k], points.data(), static_cast<int>(points.size()), shadow,
+                               path);
+                        }
                         shadowRays += shadow;
                         pathRays += path;
                       });
@@ -521,22 +551,24 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   // samples are in or the time budget is spent (always at least one pass).
   std::vector<glm::vec3> exactPart(texels.size());
   std::vector<PathSums> sampledSum(texels.size());
-  forEachTexel([&](const Texel& t, const SurfacePoint& p, std::uint64_t& shadow, std::uint64_t&) {
+  forEachTexel([&](const Texel& t, const SurfacePoint* points, int count, std::uint64_t& shadow,
+                   std::uint64_t&) {
     const std::size_t k = static_cast<std::size_t>(&t - texels.data());
-    exactPart[k] = integrator.exact(p, shadow);
+    exactPart[k] = integrator.exact(points, count, shadow);
     if (options.aoDistance > 0)
-      result.pages[t.page].ambientOcclusion[t.index] = integrator.ambientOcclusion(p, t.id, shadow);
+      result.pages[t.page].ambientOcclusion[t.index] =
+          integrator.ambientOcclusion(points, count, t.id, shadow);
   });
   const int passSize =
       std::max(1, options.samplesPerPass > 0 ? options.samplesPerPass : (options.samples + 7) / 8);
   int done = 0;
   while (done < options.samples) {
     const int first = done, last = std::min(options.samples, done + passSize);
-    forEachTexel(
-        [&](const Texel& t, const SurfacePoint& p, std::uint64_t& shadow, std::uint64_t& path) {
-          const std::size_t k = static_cast<std::size_t>(&t - texels.data());
-          integrator.addSamples(p, t.id, first, last, sampledSum[k], shadow, path);
-        });
+    forEachTexel([&](const Texel& t, const SurfacePoint* points, int count, std::uint64_t& shadow,
+                     std::uint64_t& path) {
+      const std::size_t k = static_cast<std::size_t>(&t - texels.data());
+      integrator.addSamples(points, count, t.id, first, last, sampledSum[k], shadow, path);
+    });
     done = last;
     if (options.progress) options.progress(BakeProgress{done, options.samples, elapsed()});
     if (options.timeBudgetSeconds > 0 && elapsed() >= options.timeBudgetSeconds) break;
@@ -551,6 +583,7 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
         sums.firstRays > 0 ? static_cast<float>(sums.backfaceHits) / sums.firstRays : 0.0f;
   }
   result.stats.samples = done;
+  result.stats.supersample = options.supersample;
   if (options.recordRays) *options.recordRays = tracer.takeRecorded();
   result.stats.integrateSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();

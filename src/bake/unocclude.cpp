@@ -50,60 +50,72 @@ std::uint64_t unoccludeTexels(const Scene& scene, const Atlas& atlas, const RayT
                                    scene.positions[v.z] - scene.positions[v.x]);
     if (glm::length(n) > 0) faceNormal[t] = glm::normalize(n);
   }
+  // One sample: moved past the nearest single-sided face it is behind, if any. The same rule for
+  // a texel's centre and its sub-samples, each on its own triangle's plane.
+  auto unocclude = [&](const TexelSamples& page, std::uint32_t t, glm::vec3& position,
+                       const glm::vec3& n) {
+    const glm::vec3 p = position;
+    const float texelWorld =
+        1.0f / (atlas.charts.texelsPerUnit * scene.instances[scene.triangleInstance[t]].texelScale);
+    glm::vec3 u, v;
+    texelAxes(scene, atlas, page, t, n, u, v);
+    const float diagonal = 1.41421356f * texelWorld;
+    const struct {
+      glm::vec3 direction;
+      float length;
+    } rays[8] = {{u, texelWorld},
+                 {-u, texelWorld},
+                 {v, texelWorld},
+                 {-v, texelWorld},
+                 {glm::normalize(u + v), diagonal},
+                 {-glm::normalize(u + v), diagonal},
+                 {glm::normalize(u - v), diagonal},
+                 {-glm::normalize(u - v), diagonal}};
+    const glm::vec3 origin = p + tracer.originOffset(p) * n;
+    float nearest = std::numeric_limits<float>::infinity();
+    glm::vec3 exit(0.0f);
+    for (const auto& ray : rays) {
+      const RayTracer::Hit hit = tracer.intersect(origin, ray.direction, 0.0f, ray.length);
+      if (hit.triangle < 0 || !(hit.distance < nearest)) continue;
+      const auto h = static_cast<std::size_t>(hit.triangle);
+      const glm::vec3& blocker = faceNormal[h];
+      // A front face in the way is an ordinary neighbour; only a single-sided face seen
+      // from behind says the sample is inside something.
+      if (glm::dot(blocker, ray.direction) <= 0 ||
+          scene.materials[scene.triangleMaterial[h]].doubleSided)
+        continue;
+      nearest = hit.distance;
+      const glm::vec3 onBlocker = origin + ray.direction * hit.distance;
+      // Far enough past the face that the bake's own ray offsets cannot cross it back.
+      const float push = std::max(4.0f * tracer.originOffset(onBlocker), 0.01f * texelWorld);
+      const glm::vec3 past = onBlocker + push * blocker;
+      exit = past - glm::dot(past - p, n) * n;
+    }
+    if (!(nearest < std::numeric_limits<float>::infinity())) return false;
+    position = exit;
+    return true;
+  };
   std::uint64_t moved = 0;
   for (TexelSamples& page : pages) {
+    const auto perTexel = static_cast<std::size_t>(page.subSamplesPerTexel());
+    const bool hasSubSamples = !page.subTriangle.empty();
     std::vector<std::uint8_t> pageMoved(page.triangle.size(), 0);
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, page.triangle.size(), 1024),
-        [&](const tbb::blocked_range<std::size_t>& range) {
-          setTracingFloatMode();
-          for (std::size_t i = range.begin(); i != range.end(); ++i) {
-            if (page.triangle[i] < 0) continue;
-            const auto t = static_cast<std::uint32_t>(page.triangle[i]);
-            const glm::vec3 p = page.position[i], n = page.geometricNormal[i];
-            const float texelWorld = 1.0f / (atlas.charts.texelsPerUnit *
-                                             scene.instances[scene.triangleInstance[t]].texelScale);
-            glm::vec3 u, v;
-            texelAxes(scene, atlas, page, t, n, u, v);
-            const float diagonal = 1.41421356f * texelWorld;
-            const struct {
-              glm::vec3 direction;
-              float length;
-            } rays[8] = {{u, texelWorld},
-                         {-u, texelWorld},
-                         {v, texelWorld},
-                         {-v, texelWorld},
-                         {glm::normalize(u + v), diagonal},
-                         {-glm::normalize(u + v), diagonal},
-                         {glm::normalize(u - v), diagonal},
-                         {-glm::normalize(u - v), diagonal}};
-            const glm::vec3 origin = p + tracer.originOffset(p) * n;
-            float nearest = std::numeric_limits<float>::infinity();
-            glm::vec3 exit(0.0f);
-            for (const auto& ray : rays) {
-              const RayTracer::Hit hit = tracer.intersect(origin, ray.direction, 0.0f, ray.length);
-              if (hit.triangle < 0 || !(hit.distance < nearest)) continue;
-              const auto h = static_cast<std::size_t>(hit.triangle);
-              const glm::vec3& blocker = faceNormal[h];
-              // A front face in the way is an ordinary neighbour; only a single-sided face seen
-              // from behind says the sample is inside something.
-              if (glm::dot(blocker, ray.direction) <= 0 ||
-                  scene.materials[scene.triangleMaterial[h]].doubleSided)
-                continue;
-              nearest = hit.distance;
-              const glm::vec3 onBlocker = origin + ray.direction * hit.distance;
-              // Far enough past the face that the bake's own ray offsets cannot cross it back.
-              const float push =
-                  std::max(4.0f * tracer.originOffset(onBlocker), 0.01f * texelWorld);
-              const glm::vec3 past = onBlocker + push * blocker;
-              exit = past - glm::dot(past - p, n) * n;
-            }
-            if (nearest < std::numeric_limits<float>::infinity()) {
-              page.position[i] = exit;
-              pageMoved[i] = 1;
-            }
-          }
-        });
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, page.triangle.size(), 1024),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        setTracingFloatMode();
+                        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                          if (page.triangle[i] < 0) continue;
+                          bool any = unocclude(page, static_cast<std::uint32_t>(page.triangle[i]),
+                                               page.position[i], page.geometricNormal[i]);
+                          for (std::size_t k = i * perTexel;
+                               hasSubSamples && k < (i + 1) * perTexel; ++k)
+                            if (page.subTriangle[k] >= 0 &&
+                                unocclude(page, static_cast<std::uint32_t>(page.subTriangle[k]),
+                                          page.subPosition[k], page.subGeometricNormal[k]))
+                              any = true;
+                          pageMoved[i] = any ? 1 : 0;
+                        }
+                      });
     for (std::uint8_t m : pageMoved) moved += m;
   }
   return moved;

@@ -16,7 +16,8 @@ namespace lightbake {
 // reaches (one texel along an axis, sqrt 2 along a diagonal). When one of them hits the back of a
 // single-sided face first, the sample is inside or behind that face: it moves to just past the
 // nearest such face, projected back onto the plane of its own triangle (Godot's LightmapGI and
-// Bakery do the same and call it "unocclude"). Returns the number of samples moved.
+// Bakery do the same and call it "unocclude"). Sub-samples (supersampling) are treated the same
+// way, each on its own. Returns the number of texels with any sample moved.
 // Deterministic: each texel is decided on its own.
 std::uint64_t unoccludeTexels(const Scene& scene, const Atlas& atlas, const RayTracer& tracer,
                               std::vector<TexelSamples>& pages);

@@ -50,6 +50,8 @@ std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasSt
   nlohmann::json j = unwrapReport(scene, atlas, stats, times);
   const double rays = static_cast<double>(baked.stats.shadowRays + baked.stats.pathRays);
   j["bake"] = {{"texels", baked.stats.texels},
+               {"samples", baked.stats.samples},
+               {"supersample", baked.stats.supersample},
                {"unoccludedTexels", baked.stats.unoccludedTexels},
                {"rays", {{"shadow", baked.stats.shadowRays}, {"path", baked.stats.pathRays}}},
                {"raysPerSecond", baked.stats.seconds > 0 ? rays / baked.stats.seconds : 0.0},

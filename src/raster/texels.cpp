@@ -1,5 +1,6 @@
 #include <lightbake/raster.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -42,9 +43,51 @@ glm::dvec3 closestBarycentric(const glm::dvec2& p, const glm::dvec2& a, const gl
   return {1 - v - w, v, w};
 }
 
+// One triangle as the sampler sees it: corners in texel space and in the world, and what a
+// barycentric point of it gives.
+struct TexelTriangle {
+  const Scene& scene;
+  glm::dvec2 uv[3];
+  glm::uvec3 v;
+  glm::dvec3 p0, p1, p2, geometricNormal;
+
+  TexelTriangle(const Scene& s, const Atlas& atlas, std::size_t t, const glm::vec2& pageSize)
+      : scene(s), v(s.triangles[t]) {
+    // Scaled in float, as the packer and the coverage test scale them, so all agree to the bit.
+    for (int k = 0; k < 3; ++k) uv[k] = glm::dvec2(atlas.uvs.cornerUVs[3 * t + k] * pageSize);
+    p0 = glm::dvec3(s.positions[v.x]);
+    p1 = glm::dvec3(s.positions[v.y]);
+    p2 = glm::dvec3(s.positions[v.z]);
+    geometricNormal = glm::normalize(glm::cross(p1 - p0, p2 - p0));
+  }
+
+  // The point of the triangle nearest `target` (texel space): its barycentrics and how far it is.
+  glm::dvec3 nearest(const glm::dvec2& target, double& distance) const {
+    const glm::dvec3 bary = closestBarycentric(target, uv[0], uv[1], uv[2]);
+    distance = glm::length(bary.x * uv[0] + bary.y * uv[1] + bary.z * uv[2] - target);
+    return bary;
+  }
+
+  void write(const glm::dvec3& bary, glm::vec3& position, glm::vec3& normal,
+             glm::vec3& faceNormal) const {
+    position = glm::vec3(bary.x * p0 + bary.y * p1 + bary.z * p2);
+    const glm::vec3 n = static_cast<float>(bary.x) * scene.normals[v.x] +
+                        static_cast<float>(bary.y) * scene.normals[v.y] +
+                        static_cast<float>(bary.z) * scene.normals[v.z];
+    const float len = glm::length(n);
+    normal = len > 0 ? n / len : glm::vec3(geometricNormal);
+    faceNormal = glm::vec3(geometricNormal);
+  }
+};
+
+bool sampled(const Scene& scene, const Atlas& atlas, std::size_t t) {
+  return !scene.triangleDegenerate[t] && atlas.charts.chartOfTriangle[t] >= 0;
+}
+
 }  // namespace
 
-std::vector<TexelSamples> rasterizeTexels(const Scene& scene, const Atlas& atlas) {
+std::vector<TexelSamples> rasterizeTexels(const Scene& scene, const Atlas& atlas, int supersample) {
+  const int n2 = std::max(1, supersample) * std::max(1, supersample);
   std::vector<TexelSamples> pages(atlas.pages.size());
   std::vector<std::vector<double>> best(atlas.pages.size());
   for (std::size_t p = 0; p < pages.size(); ++p) {
@@ -59,35 +102,60 @@ std::vector<TexelSamples> rasterizeTexels(const Scene& scene, const Atlas& atlas
     best[p].assign(n, std::numeric_limits<double>::infinity());
   }
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
-    if (scene.triangleDegenerate[t] || atlas.charts.chartOfTriangle[t] < 0) continue;
+    if (!sampled(scene, atlas, t)) continue;
     const auto page = static_cast<std::size_t>(atlas.uvs.trianglePage[t]);
     TexelSamples& s = pages[page];
-    const glm::vec2 size(s.width, s.height);
-    const glm::vec2 uv[3] = {atlas.uvs.cornerUVs[3 * t] * size,
-                             atlas.uvs.cornerUVs[3 * t + 1] * size,
-                             atlas.uvs.cornerUVs[3 * t + 2] * size};
-    const glm::uvec3 v = scene.triangles[t];
-    const glm::dvec3 p0(scene.positions[v.x]), p1(scene.positions[v.y]), p2(scene.positions[v.z]);
-    const glm::dvec3 ng = glm::normalize(glm::cross(p1 - p0, p2 - p0));
+    const TexelTriangle tri(scene, atlas, t, glm::vec2(s.width, s.height));
+    const glm::vec2 uv[3] = {glm::vec2(tri.uv[0]), glm::vec2(tri.uv[1]), glm::vec2(tri.uv[2])};
     forEachCoveredTexel(uv, s.width, s.height, [&](int x, int y) {
-      const glm::dvec2 centre(x + 0.5, y + 0.5);
-      const glm::dvec3 bary =
-          closestBarycentric(centre, glm::dvec2(uv[0]), glm::dvec2(uv[1]), glm::dvec2(uv[2]));
-      const glm::dvec2 onTriangle =
-          bary.x * glm::dvec2(uv[0]) + bary.y * glm::dvec2(uv[1]) + bary.z * glm::dvec2(uv[2]);
-      const double distance = glm::length(onTriangle - centre);
+      double distance = 0.0;
+      const glm::dvec3 bary = tri.nearest(glm::dvec2(x + 0.5, y + 0.5), distance);
       const std::size_t i = static_cast<std::size_t>(y) * s.width + x;
       // Strictly nearer wins; triangles come in index order, so ties keep the lower index.
       if (!(distance < best[page][i])) return;
       best[page][i] = distance;
       s.triangle[i] = static_cast<std::int32_t>(t);
-      s.position[i] = glm::vec3(bary.x * p0 + bary.y * p1 + bary.z * p2);
-      const glm::vec3 n = static_cast<float>(bary.x) * scene.normals[v.x] +
-                          static_cast<float>(bary.y) * scene.normals[v.y] +
-                          static_cast<float>(bary.z) * scene.normals[v.z];
-      const float len = glm::length(n);
-      s.normal[i] = len > 0 ? n / len : glm::vec3(ng);
-      s.geometricNormal[i] = glm::vec3(ng);
+      tri.write(bary, s.position[i], s.normal[i], s.geometricNormal[i]);
+    });
+  }
+  if (n2 == 1) return pages;
+
+  // Sub-samples: a second sweep once every texel's chart is known (its centre's), so that a
+  // texel's sub-samples never land on another chart that happens to touch it too.
+  for (std::size_t p = 0; p < pages.size(); ++p) {
+    TexelSamples& s = pages[p];
+    const std::size_t n = s.triangle.size() * static_cast<std::size_t>(n2);
+    s.supersample = supersample;
+    s.subTriangle.assign(n, -1);
+    s.subPosition.assign(n, glm::vec3(0.0f));
+    s.subNormal.assign(n, glm::vec3(0.0f));
+    s.subGeometricNormal.assign(n, glm::vec3(0.0f));
+    best[p].assign(n, std::numeric_limits<double>::infinity());
+  }
+  const double step = 1.0 / supersample;
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    if (!sampled(scene, atlas, t)) continue;
+    const auto page = static_cast<std::size_t>(atlas.uvs.trianglePage[t]);
+    TexelSamples& s = pages[page];
+    const std::int32_t chart = atlas.charts.chartOfTriangle[t];
+    const TexelTriangle tri(scene, atlas, t, glm::vec2(s.width, s.height));
+    const glm::vec2 uv[3] = {glm::vec2(tri.uv[0]), glm::vec2(tri.uv[1]), glm::vec2(tri.uv[2])};
+    forEachCoveredTexel(uv, s.width, s.height, [&](int x, int y) {
+      const std::size_t i = static_cast<std::size_t>(y) * s.width + x;
+      if (atlas.charts.chartOfTriangle[static_cast<std::size_t>(s.triangle[i])] != chart) return;
+      for (int row = 0; row < supersample; ++row)
+        for (int column = 0; column < supersample; ++column) {
+          const std::size_t k = i * static_cast<std::size_t>(n2) +
+                                static_cast<std::size_t>(row * supersample + column);
+          double distance = 0.0;
+          const glm::dvec3 bary =
+              tri.nearest(glm::dvec2(x + (column + 0.5) * step, y + (row + 0.5) * step), distance);
+          // The centre's rule: strictly nearer wins, ties keep the lower triangle index.
+          if (!(distance < best[page][k])) continue;
+          best[page][k] = distance;
+          s.subTriangle[k] = static_cast<std::int32_t>(t);
+          tri.write(bary, s.subPosition[k], s.subNormal[k], s.subGeometricNormal[k]);
+        }
     });
   }
   return pages;
