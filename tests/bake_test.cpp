@@ -810,18 +810,19 @@ TEST(Bake, SupersampledSameBytesForAnyThreadCountAndPassSize) {
 
 // Texels at chart borders: sub-points beyond every triangle of the chart are clamped onto the
 // nearest one, so every sub-sample of every covered texel lies on a triangle of the texel's own
-// chart, with finite unit normals. On the floor some land on its outer edge (|x| or |z| = 10).
+// chart, with finite unit normals, less than a texel from their sub-point. On the floor some
+// land on its outer edge (|x| or |z| = 10).
 TEST(Bake, SupersampledTexelsAtChartBordersStayOnTheSurface) {
   GltfBuilder b = floorScene();
   b.addNode({{"mesh", b.addMesh({makeCube(0.7f, glm::vec3(0.3f, 2.0f, -0.2f))})}});
   b.addNode({{"mesh", b.addMesh({uvSphere(0.8, 12, 8)})}, {"translation", {4.0, 1.0, 3.0}}});
   const Scene scene = loadBuilt(b);
   UnwrapOptions uo;
-  uo.texelsPerUnit = 3.3f;  // chart borders fall anywhere inside texels
+  uo.texelsPerUnit = 3.37f;  // the floor's far borders fall 0.4 texels into texels
   const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
   const int n = 3;
   const std::vector<TexelSamples> pages = rasterizeTexels(scene, atlas, n);
-  int onFloorEdge = 0, subSamples = 0;
+  int onFloorEdge = 0, clamped = 0, subSamples = 0;
   for (const TexelSamples& s : pages)
     for (std::size_t i = 0; i < s.triangle.size(); ++i) {
       if (s.triangle[i] < 0) {
@@ -849,12 +850,22 @@ TEST(Bake, SupersampledTexelsAtChartBordersStayOnTheSurface) {
         EXPECT_GE(v, -1e-4);
         EXPECT_GE(w, -1e-4);
         EXPECT_LE(v + w, 1.0 + 1e-4);
+        // Clamped: the sub-point (texel space) is not where the sample lies on the triangle.
+        glm::dvec2 q[3];
+        atlasTexels(atlas, t, q);
+        const glm::dvec2 onTriangle = (1.0 - v - w) * q[0] + v * q[1] + w * q[2];
+        const glm::dvec2 subPoint(static_cast<double>(i % s.width) + (k % n + 0.5) / n,
+                                  static_cast<double>(i / s.width) + (k / n + 0.5) / n);
+        const double off = glm::length(onTriangle - subPoint);
+        EXPECT_LT(off, std::sqrt(2.0)) << "a sub-sample clamped beyond its texel";
+        if (off > 1e-3) ++clamped;
         if (std::abs(x.y) < 1e-6f && std::max(std::abs(x.x), std::abs(x.z)) > 10.0f - 1e-4f)
           ++onFloorEdge;
         ++subSamples;
       }
     }
   EXPECT_GT(subSamples, 9 * 4000);
+  EXPECT_GT(clamped, 500);
   EXPECT_GT(onFloorEdge, 100);
 }
 
