@@ -773,7 +773,7 @@ TEST(Bake, SupersampledPointLightIsTheAverageOverTheTexel) {
 }
 
 // Bounces, AO and several passes with supersampling: the same bytes for 1 and 2 threads and
-// for any pass size.
+// for any pass size; passes are whole rounds of sub-samples.
 TEST(Bake, SupersampledSameBytesForAnyThreadCountAndPassSize) {
   GltfBuilder b = floorScene();
   b.addNode({{"mesh", b.addMesh({makeCube(1.0f, glm::vec3(0.0f, 2.0f, 0.0f))})}});
@@ -785,11 +785,16 @@ TEST(Bake, SupersampledSameBytesForAnyThreadCountAndPassSize) {
   options.aoDistance = 2.0f;
   options.skyRadiance = glm::vec3(0.2f);
   std::vector<Baked> runs;
+  std::vector<int> reported;
   for (auto [threads, pass] : {std::pair{1, 0}, std::pair{2, 0}, std::pair{2, 3}}) {
     options.threads = threads;
     options.samplesPerPass = pass;
+    reported.clear();
+    options.progress = [&](const BakeProgress& p) { reported.push_back(p.samplesDone); };
     runs.push_back(bakeScene(scene, 8.0f, options));
   }
+  // Passes of 3 become whole rounds of the 4 sub-samples.
+  EXPECT_EQ(reported, (std::vector<int>{4, 8}));
   auto same = [](const auto& a, const auto& c) {
     return a.size() == c.size() && std::memcmp(a.data(), c.data(), a.size() * sizeof(a[0])) == 0;
   };

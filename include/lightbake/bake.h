@@ -75,8 +75,9 @@ struct BakeOptions {
   // black or leaking texels under them.
   bool unocclude = true;
   // Progressive passes: samples are taken in passes (of samplesPerPass; 0: an eighth of
-  // `samples`), stopping early once timeBudgetSeconds (0: none) is spent. A result without a
-  // time budget is the same whatever the pass size.
+  // `samples`, rounded up to a multiple of supersample^2), stopping early once
+  // timeBudgetSeconds (0: none) is spent. A result without a time budget is the same whatever
+  // the pass size.
   int samplesPerPass = 0;
   double timeBudgetSeconds = 0.0;
   std::function<void(const BakeProgress&)> progress;  // called on the calling thread

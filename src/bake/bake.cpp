@@ -559,8 +559,11 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
       result.pages[t.page].ambientOcclusion[t.index] =
           integrator.ambientOcclusion(points, count, t.id, shadow);
   });
-  const int passSize =
+  // Whole rounds of sub-samples per pass, so that a bake stopped by its time budget still
+  // weighs every part of each texel the same.
+  const int requestedPass =
       std::max(1, options.samplesPerPass > 0 ? options.samplesPerPass : (options.samples + 7) / 8);
+  const int passSize = (requestedPass + pointsPerTexel - 1) / pointsPerTexel * pointsPerTexel;
   int done = 0;
   while (done < options.samples) {
     const int first = done, last = std::min(options.samples, done + passSize);
