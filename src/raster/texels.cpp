@@ -80,7 +80,8 @@ struct TexelTriangle {
   }
 };
 
-bool sampled(const Scene& scene, const Atlas& atlas, std::size_t t) {
+// Degenerate triangles and those left out of every chart get no texels.
+bool coversTexels(const Scene& scene, const Atlas& atlas, std::size_t t) {
   return !scene.triangleDegenerate[t] && atlas.charts.chartOfTriangle[t] >= 0;
 }
 
@@ -102,7 +103,7 @@ std::vector<TexelSamples> rasterizeTexels(const Scene& scene, const Atlas& atlas
     best[p].assign(n, std::numeric_limits<double>::infinity());
   }
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
-    if (!sampled(scene, atlas, t)) continue;
+    if (!coversTexels(scene, atlas, t)) continue;
     const auto page = static_cast<std::size_t>(atlas.uvs.trianglePage[t]);
     TexelSamples& s = pages[page];
     const TexelTriangle tri(scene, atlas, t, glm::vec2(s.width, s.height));
@@ -134,7 +135,7 @@ std::vector<TexelSamples> rasterizeTexels(const Scene& scene, const Atlas& atlas
   }
   const double step = 1.0 / supersample;
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
-    if (!sampled(scene, atlas, t)) continue;
+    if (!coversTexels(scene, atlas, t)) continue;
     const auto page = static_cast<std::size_t>(atlas.uvs.trianglePage[t]);
     TexelSamples& s = pages[page];
     const std::int32_t chart = atlas.charts.chartOfTriangle[t];
