@@ -16,8 +16,9 @@
 //   radiance and combined with the cosine-sampled rays by multiple importance sampling;
 // - indirect light by path tracing (`bounces` after direct light, next-event estimation at every
 //   vertex, albedo = baseColorFactor x baseColorTexture, Russian roulette after the second).
-// - ambient occlusion within a distance, as pages of its own.
-// - progressive passes with a time budget and a progress callback.
+// - ambient occlusion within a distance, as pages of its own;
+// - progressive passes with a time budget and a progress callback;
+// - supersampling: N x N sample points over each texel, so shadow edges anti-alias.
 #pragma once
 
 #include <cstdint>
