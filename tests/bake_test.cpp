@@ -659,8 +659,9 @@ struct TexelToWorld {
 // A sun straight down over the floor, and a double-sided sheet at y = 1 over the half-plane
 // x + 0.37 z < 0.3: its shadow edge crosses the floor's texels at a slant, cutting them
 // anywhere. Without supersampling a texel is black or fully lit by where its centre falls;
-// with 4 x 4 sub-samples it reads the lit share of its square (to the 1/16 the sub-samples
-// resolve, and at most half a sub-sample column off).
+// with 4 x 4 sub-samples it reads the lit share of its square to within the 1/16 the
+// sub-samples resolve (an edge along the texel grid could be half a column, 1/8, off; one at
+// this slant stays within 1/16).
 TEST(Bake, SupersamplingAntiAliasesAShadowEdge) {
   GltfBuilder b = floorScene();
   const int twoSided = b.addMaterial({{"doubleSided", true}});
@@ -707,7 +708,7 @@ TEST(Bake, SupersamplingAntiAliasesAShadowEdge) {
         if (n == 1) {
           EXPECT_TRUE(value < 1e-4 || value > 1.0 - 1e-4) << "texel " << x << ", " << y;
         } else {
-          EXPECT_NEAR(value, share, 0.125 + 1e-3) << "texel " << x << ", " << y;
+          EXPECT_NEAR(value, share, 1.0 / 16.0) << "texel " << x << ", " << y;
         }
         errorSum += std::abs(value - share);
         worst = std::max(worst, std::abs(value - share));
@@ -723,7 +724,7 @@ TEST(Bake, SupersamplingAntiAliasesAShadowEdge) {
       EXPECT_EQ(between, 0);
     } else {
       EXPECT_GT(between, cut * 3 / 4);
-      EXPECT_LT(meanError[n], 1.0 / 16.0);
+      EXPECT_LT(meanError[n], 1.0 / 32.0);
     }
   }
   EXPECT_LT(meanError[4], 0.25 * meanError[1]);
