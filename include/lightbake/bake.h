@@ -68,7 +68,8 @@ struct BakeOptions {
   // texel reads the lit share of its area. Sample s of a texel starts from sub-sample s mod N^2:
   // `samples` should be a multiple of N^2 for every sub-sample to weigh the same. Lights without
   // a size (one exact ray each) and ambient occlusion are averaged over the sub-samples, which
-  // costs N^2 shadow rays per light and texel.
+  // costs N^2 shadow rays per light and texel; unocclude casts its 8 short rays from every
+  // sub-sample too.
   int supersample = 1;
   std::uint64_t seed = 0;
   // Move texel samples that lie inside or behind geometry out past the face they are behind
@@ -110,7 +111,7 @@ struct LightmapPage {
 
 struct BakeStats {
   std::uint64_t texels = 0;            // covered texels
-  std::uint64_t unoccludedTexels = 0;  // of those, samples moved out of geometry
+  std::uint64_t unoccludedTexels = 0;  // of those, with samples moved out of geometry
   int samples = 0;                     // samples per texel taken (fewer than asked if out of time)
   int supersample = 1;                 // sub-samples per texel along each axis
   std::uint64_t shadowRays = 0;        // occlusion rays traced
