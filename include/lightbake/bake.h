@@ -16,8 +16,9 @@
 //   radiance and combined with the cosine-sampled rays by multiple importance sampling;
 // - indirect light by path tracing (`bounces` after direct light, next-event estimation at every
 //   vertex, albedo = baseColorFactor x baseColorTexture, Russian roulette after the second).
-// - ambient occlusion within a distance, as pages of its own.
-// - progressive passes with a time budget and a progress callback.
+// - ambient occlusion within a distance, as pages of its own;
+// - progressive passes with a time budget and a progress callback;
+// - supersampling: N x N sample points over each texel, so shadow edges anti-alias.
 #pragma once
 
 #include <cstdint>
@@ -62,14 +63,23 @@ struct BakeOptions {
   float sunAngleOverrideDegrees = -1.0f;
   // Ambient occlusion within this distance (metres) as a page set of its own; 0: off.
   float aoDistance = 0.0f;
+  // Supersampling (1..16): each texel is sampled at N x N points spread over its square
+  // (TexelSamples' sub-samples) instead of its centre alone, so that a shadow edge crossing a
+  // texel reads the lit share of its area. Sample s of a texel starts from sub-sample s mod N^2:
+  // `samples` should be a multiple of N^2 for every sub-sample to weigh the same. Lights without
+  // a size (one exact ray each) and ambient occlusion are averaged over the sub-samples, which
+  // costs N^2 shadow rays per light and texel; unocclude casts its 8 short rays from every
+  // sub-sample too.
+  int supersample = 1;
   std::uint64_t seed = 0;
   // Move texel samples that lie inside or behind geometry out past the face they are behind
   // before integrating (unocclude.h in src/bake), so walls standing on a floor do not leave
   // black or leaking texels under them.
   bool unocclude = true;
   // Progressive passes: samples are taken in passes (of samplesPerPass; 0: an eighth of
-  // `samples`), stopping early once timeBudgetSeconds (0: none) is spent. A result without a
-  // time budget is the same whatever the pass size.
+  // `samples`, rounded up to a multiple of supersample^2), stopping early once
+  // timeBudgetSeconds (0: none) is spent. A result without a time budget is the same whatever
+  // the pass size.
   int samplesPerPass = 0;
   double timeBudgetSeconds = 0.0;
   std::function<void(const BakeProgress&)> progress;  // called on the calling thread
@@ -101,8 +111,9 @@ struct LightmapPage {
 
 struct BakeStats {
   std::uint64_t texels = 0;            // covered texels
-  std::uint64_t unoccludedTexels = 0;  // of those, samples moved out of geometry
+  std::uint64_t unoccludedTexels = 0;  // of those, with samples moved out of geometry
   int samples = 0;                     // samples per texel taken (fewer than asked if out of time)
+  int supersample = 1;                 // sub-samples per texel along each axis
   std::uint64_t shadowRays = 0;        // occlusion rays traced
   std::uint64_t pathRays = 0;          // closest-hit rays traced
   double seconds = 0.0;                // everything: texel samples, ray-tracing scene, integration
