@@ -127,6 +127,33 @@ TEST(Bake, PointLightOverPlaneIsInverseSquareTimesCosine) {
   EXPECT_GT(n, 5000);  // 80 x 80 texels
 }
 
+// Normals that disagree with the winding (a floor facing up whose vertex normals point down, as
+// some exporters write): the shading normal is mirrored to the front, so the floor is lit as if
+// its normals were right, rather than baking black.
+TEST(Bake, ShadingNormalsBehindTheFaceAreMirroredToTheFront) {
+  GltfBuilder b;
+  MeshData floor = gridPlane(10, 10, 2.0f);
+  for (glm::vec3& p : floor.positions) p -= glm::vec3(10.0f, 0.0f, 10.0f);
+  for (glm::vec3& n : floor.normals) n = glm::vec3(0.0f, -1.0f, 0.0f);
+  b.addNode({{"mesh", b.addMesh({floor})}});
+  const double intensity = 100.0, h = 2.0;
+  addLight(b, {{"type", "point"}, {"intensity", intensity}}, {{"translation", {1.0, h, -2.0}}});
+  const Scene scene = loadBuilt(b);
+  BakeOptions options;
+  options.samples = 4;
+  options.bounces = 0;
+  options.skyRadiance = glm::vec3(1.0f);  // an open plane under a constant sky reads exactly 1
+  const Baked baked = bakeScene(scene, 4.0f, options);
+  const glm::dvec3 light(1.0, h, -2.0);
+  const int n = forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+    const glm::dvec3 d = light - glm::dvec3(p);
+    const double r = glm::length(d);
+    const double expected = 1.0 + intensity * (d.y / r) / (kPi * r * r);
+    EXPECT_NEAR(value.r, expected, 1e-4 * expected) << "at " << p.x << ", " << p.z;
+  });
+  EXPECT_GT(n, 5000);
+}
+
 TEST(Bake, SpotConeAndRangeFalloffFollowTheSpec) {
   GltfBuilder b = floorScene();
   const double intensity = 500.0, h = 3.0, inner = 0.3, outer = 0.6, range = 8.0;

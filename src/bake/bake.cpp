@@ -422,6 +422,9 @@ class Integrator {
                                 scene_.normals[v.z] * b2);
       x.uv0 =
           scene_.texcoords0[v.x] * b0 + scene_.texcoords0[v.y] * b1 + scene_.texcoords0[v.z] * b2;
+      // A shading normal behind its face, mirrored to the front (as texel samples are).
+      if (const float behind = glm::dot(x.normal, x.geometricNormal); behind < 0)
+        x.normal -= 2.0f * behind * x.geometricNormal;
       if (glm::dot(x.geometricNormal, w) > 0) {  // we see its back
         if (!scene_.materials[scene_.triangleMaterial[t]].doubleSided) break;
         x.geometricNormal = -x.geometricNormal;

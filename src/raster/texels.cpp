@@ -75,8 +75,12 @@ struct TexelTriangle {
                         static_cast<float>(bary.y) * scene.normals[v.y] +
                         static_cast<float>(bary.z) * scene.normals[v.z];
     const float len = glm::length(n);
-    normal = len > 0 ? n / len : glm::vec3(geometricNormal);
-    faceNormal = glm::vec3(geometricNormal);
+    const glm::vec3 g(geometricNormal);
+    normal = len > 0 ? n / len : g;
+    // A shading normal behind its face (normals that disagree with the winding) would send
+    // every path into the surface: mirror it through the face's plane to the front.
+    if (const float behind = glm::dot(normal, g); behind < 0) normal -= 2.0f * behind * g;
+    faceNormal = g;
   }
 };
 
