@@ -6,7 +6,7 @@
 //   bake_error_bench texels SCENE TPU
 //       covered texels of the atlas at TPU texels per unit (no bake)
 //   bake_error_bench points SCENE TPU COUNT POINT_SEED OUT.txt
-//       writes the fixed points: "x y z nx ny nz triangle" per line (world space, geometric
+//       writes the fixed points: "x y z nx ny nz triangle duplicate" per line (world space, geometric
 //       normal), area-weighted over non-emissive, non-degenerate triangles, seeded
 //   bake_error_bench reference SCENE TPU COUNT POINT_SEED BOUNCES SAMPLES SEED OUT.txt [SKY]
 //       bakes with denoise off (the rest of cleanLightmaps on) and writes, per point,
@@ -25,6 +25,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -49,6 +50,7 @@ double since(Clock::time_point t) {
 struct Point {
   glm::vec3 position, normal;
   std::int32_t triangle = -1;
+  bool duplicate = false;  // its triangle has the same three corner positions as another
   glm::vec2 uv{0.0f};  // light-map UV in [0,1] of its page (origin top left, as glTF)
   int page = 0;
 };
@@ -82,6 +84,28 @@ std::vector<Point> fixedPoints(const Setup& s, int count, std::uint64_t seed) {
     cumulative.push_back(total);
     which.push_back(static_cast<std::int32_t>(t));
   }
+  // Triangles repeated with the same corners (the Cornell OBJ's "Bottom Face" quads repeat a
+  // side face's vertices): coincident faces, which ray tracers treat differently.
+  std::vector<std::uint8_t> duplicate(scene.triangles.size(), 0);
+  {
+    std::vector<std::pair<std::array<float, 9>, std::size_t>> keys;
+    for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+      if (scene.triangleDegenerate[t]) continue;
+      std::array<glm::vec3, 3> c{scene.positions[scene.triangles[t][0]],
+                                 scene.positions[scene.triangles[t][1]],
+                                 scene.positions[scene.triangles[t][2]]};
+      std::sort(c.begin(), c.end(), [](const glm::vec3& a, const glm::vec3& b) {
+        return a.x != b.x ? a.x < b.x : a.y != b.y ? a.y < b.y : a.z < b.z;
+      });
+      std::array<float, 9> k{};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) k[static_cast<std::size_t>(3 * i + j)] = c[static_cast<std::size_t>(i)][j];
+      keys.emplace_back(k, t);
+    }
+    std::sort(keys.begin(), keys.end());
+    for (std::size_t i = 1; i < keys.size(); ++i)
+      if (keys[i].first == keys[i - 1].first) duplicate[keys[i].second] = duplicate[keys[i - 1].second] = 1;
+  }
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   std::vector<Point> points;
@@ -99,6 +123,7 @@ std::vector<Point> fixedPoints(const Setup& s, int count, std::uint64_t seed) {
     const glm::uvec3 tri = scene.triangles[static_cast<std::size_t>(t)];
     Point p;
     p.triangle = t;
+    p.duplicate = duplicate[static_cast<std::size_t>(t)] != 0;
     p.position = w0 * scene.positions[tri[0]] + w1 * scene.positions[tri[1]] +
                  w2 * scene.positions[tri[2]];
     p.normal = glm::normalize(glm::cross(scene.positions[tri[1]] - scene.positions[tri[0]],
@@ -263,11 +288,13 @@ int main(int argc, char** argv) {
         fixedPoints(s, std::atoi(argv[4]), std::strtoull(argv[5], nullptr, 10));
     if (mode == "points" && argc == 7) {
       std::ofstream out(argv[6]);
-      out << "# x y z nx ny nz triangle (world space, geometric normal)\n";
+      out << "# x y z nx ny nz triangle duplicate (world space, geometric normal; duplicate: the "
+             "triangle coincides with another)\n";
       char buf[192];
       for (const Point& p : points) {
-        std::snprintf(buf, sizeof buf, "%.9g %.9g %.9g %.7g %.7g %.7g %d\n", p.position.x,
-                      p.position.y, p.position.z, p.normal.x, p.normal.y, p.normal.z, p.triangle);
+        std::snprintf(buf, sizeof buf, "%.9g %.9g %.9g %.7g %.7g %.7g %d %d\n", p.position.x,
+                      p.position.y, p.position.z, p.normal.x, p.normal.y, p.normal.z, p.triangle,
+                      p.duplicate ? 1 : 0);
         out << buf;
       }
       return 0;

@@ -170,6 +170,10 @@ def cornell(args, tools, out, results):
     common = [scene, f"{tpu:g}", str(args.points), str(args.point_seed)]
     points = out / "points.txt"
     run([tool, "points", *common, points])
+    # Points on faces that coincide with another face (the OBJ's "Bottom Face" quads of both
+    # boxes repeat a side face's vertices) are left out: Cycles shadows such a face with its twin.
+    duplicate = [line.split()[7] == "1" for line in open(points) if not line.startswith("#")]
+    keep = [not d or args.keep_duplicate_faces for d in duplicate]
 
     # References: chunks of --reference-chunk samples, each its own seed, averaged (so no single
     # run is long). A = seeds 101.., B = seeds 201.. (independent, for the convergence check).
@@ -184,7 +188,7 @@ def cornell(args, tools, out, results):
                          str(seed0 + k), path])
                 runs.append(json.loads(p.stdout))
             chunks.append(read_values(path))
-        values = average(chunks)
+        values = [(ok and k, v) for (ok, v), k in zip(average(chunks), keep)]
         write_values(out / f"reference_{name}.txt", values,
                      f"mean of {count} bakes of {args.reference_chunk} samples, seeds {seed0}..")
         refs[name] = {"values": values, "samples": count * args.reference_chunk, "runs": runs}
@@ -218,6 +222,8 @@ def cornell(args, tools, out, results):
                          "phaseSeconds": rep["seconds"], "wallSeconds": wall, "cpuSeconds": cpu,
                          "rssMiB": rss, "texels": rep["bake"]["texels"]})
     res = {"scene": str(scene), "texelsPerUnit": tpu, "texels": texels, "points": args.points,
+           "validPoints": sum(ok for ok, _ in ref), "duplicateFacePoints": sum(duplicate),
+           "duplicateFacesKept": args.keep_duplicate_faces,
            "pointSeed": args.point_seed, "bounces": args.bounces,
            "referenceSamples": {"A": na, "B": nb}, "referenceAvsB": ab,
            "referenceOwnError": ref_error, "curve": curve, "cli": cli_rows,
@@ -241,15 +247,21 @@ def blender(args, out, results):
     rows = []
     for samples in [args.blender_samples] + ([args.blender_reference_samples] if args.blender_reference_samples else []):
         for rep in range(args.blender_repeat if samples == args.blender_samples else 1):
-            js = out / f"blender_s{samples}_{rep}.json"
-            log(f"Blender Cycles bake, {samples} samples, {args.blender_threads} threads ...")
-            load0 = os.getloadavg()
-            p, rss, wall, cpu = timed(["blender", "-b", "--factory-startup", "--python", script, "--",
-                                       c["scene"], out / "points.txt", js, str(samples), str(c["texels"]),
-                                       str(args.blender_threads), str(args.bounces)], timeout=600)
+            js = out / f"blender_s{samples}_{rep}_tpu{c['texelsPerUnit']:g}_p{args.points}_{args.point_seed}.json"
+            if not (args.reuse_blender and js.exists()):
+                log(f"Blender Cycles bake, {samples} samples, {args.blender_threads} threads ...")
+                load0 = os.getloadavg()
+                p, rss, wall, cpu = timed(["blender", "-b", "--factory-startup", "--python", script, "--",
+                                           c["scene"], out / "points.txt", js, str(samples), str(c["texels"]),
+                                           str(args.blender_threads), str(args.bounces)], timeout=600)
+                b = json.loads(js.read_text())
+                b.update(processWallSeconds=wall, processCpuSeconds=cpu, rssMiB=rss,
+                         load=[load0, os.getloadavg()], date=time.strftime("%Y-%m-%d %H:%M:%S %Z"))
+                js.write_text(json.dumps(b))
+            else:
+                log(f"Blender: reusing {js.name} (--reuse-blender)")
             b = json.loads(js.read_text())
-            b.update(errors(b.pop("values"), ref), processWallSeconds=wall, processCpuSeconds=cpu,
-                     rssMiB=rss, load=[load0, os.getloadavg()])
+            b.update(errors(b.pop("values"), ref))
             b["values"] = str(js)
             rows.append(b)
             log(f"  bake {b['bakeSeconds']:.2f} s; relative RMSE {b['relativeRmse']:.4f}, "
@@ -320,14 +332,14 @@ def rays(args, tools, out, results):
     _, _, rb = tools
     rows = []
     for name, path, tpu, spp in (("example cornell_box.gltf", REPO / "examples" / "cornell_box.gltf", 256, 16),
-                                 ("zdm2", args.scenes / "zdm2" / "zdm2.glb", 12, 16)):
+                                 ("zdm2", args.scenes / "zdm2" / "zdm2.glb", args.rays_zdm2_tpu, 16)):
         if not path.exists():
             log(f"skipping rays on {name}: {path} is missing")
             continue
         for rep in range(args.repeat):
             log(f"bake_rays_bench {name} {tpu} {spp} {args.bounces} ({rep + 1}/{args.repeat}) ...")
             load0 = os.getloadavg()
-            text = run([rb, path, str(tpu), str(spp), str(args.bounces)], timeout=600).stdout
+            text = run([rb, path, f"{tpu:g}", str(spp), str(args.bounces)], timeout=600).stdout
             m = lambda rx: re.search(rx, text)
             rows.append({"scene": name, "texelsPerUnit": tpu, "samples": spp,
                          "texels": int(m(r"(\d+) texels").group(1)),
@@ -347,7 +359,10 @@ def report(results):
               f"Reference: {c['referenceSamples']['A']} samples (denoise off); a second one of "
               f"{c['referenceSamples']['B']} samples with other seeds differs by relative RMSE "
               f"{c['referenceAvsB']['relativeRmse']:.4f} over {c['referenceAvsB']['points']} points, so "
-              f"the reference's own error is about {c['referenceOwnError']:.4f}.", ""]
+              f"the reference's own error is about {c['referenceOwnError']:.4f}. "
+              f"{c['validPoints']} points measured: not inside geometry, and "
+              + ("including" if c["duplicateFacesKept"] else "leaving out") +
+              f" the {c['duplicateFacePoints']} on faces that coincide with another face.", ""]
         rows = [[("on" if r["denoise"] else "off"), r["samples"], f(r["bakeSeconds"], 2),
                  f(r["bakeCpuSeconds"], 2), f(r["postSeconds"], 3), f(r["seconds"], 2),
                  f"{r['rays'] / r['bakeSeconds'] / 1e6:.2f}", f(r["relativeRmse"], 4),
@@ -417,10 +432,14 @@ def main():
     ap.add_argument("--points", type=int, default=4000)
     ap.add_argument("--point-seed", type=int, default=7)
     ap.add_argument("--reference-chunk", type=int, default=512, help="samples per reference bake")
-    ap.add_argument("--reference-chunks-a", type=int, default=4, help="bakes averaged into reference A")
+    ap.add_argument("--reference-chunks-a", type=int, default=8, help="bakes averaged into reference A")
     ap.add_argument("--reference-chunks-b", type=int, default=2, help="... into reference B")
     ap.add_argument("--no-reuse", dest="reuse", action="store_false",
                     help="re-bake reference chunks even when their files exist")
+    ap.add_argument("--keep-duplicate-faces", action="store_true",
+                    help="measure points on faces that coincide with another face too")
+    ap.add_argument("--reuse-blender", action="store_true",
+                    help="reuse Blender bakes whose result files exist (their times are those runs')")
     ap.add_argument("--samples", default="4,8,16,32,64,128,256")
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--cli-samples", type=int, default=64)
@@ -432,6 +451,9 @@ def main():
     ap.add_argument("--zdm2-texels", type=int, default=1000000)
     ap.add_argument("--zdm2-tpu", type=float, default=None)
     ap.add_argument("--zdm2-samples", type=int, default=16)
+    ap.add_argument("--rays-zdm2-tpu", type=float, default=5.43,
+                    help="zdm2's density for bake_rays_bench (5.43: about 1M texels; it records every "
+                         "ray, 32 bytes each: 12 texels/unit would need about 13 GB)")
     args = ap.parse_args()
     build = args.build.resolve()
     out = (args.out or build / "bench-out" / "bake_error").resolve()
