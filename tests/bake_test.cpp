@@ -57,14 +57,6 @@ double skyViewOfBand(int band) {
   return view;
 }
 
-void addLight(GltfBuilder& b, nlohmann::json light, nlohmann::json node) {
-  nlohmann::json& lights = b.json()["extensions"]["KHR_lights_punctual"]["lights"];
-  lights.push_back(std::move(light));
-  node["extensions"]["KHR_lights_punctual"]["light"] = lights.size() - 1;
-  b.addNode(std::move(node));
-  b.json()["extensionsUsed"] = {"KHR_lights_punctual"};
-}
-
 // The node rotation that turns a light's -Z onto -Y (pointing straight down).
 const nlohmann::json kPointDown = {-0.70710678, 0.0, 0.0, 0.70710678};
 

@@ -21,14 +21,6 @@
 namespace lightbake::test {
 namespace {
 
-void addLight(GltfBuilder& b, nlohmann::json light, nlohmann::json node) {
-  nlohmann::json& lights = b.json()["extensions"]["KHR_lights_punctual"]["lights"];
-  lights.push_back(std::move(light));
-  node["extensions"]["KHR_lights_punctual"]["light"] = lights.size() - 1;
-  b.addNode(std::move(node));
-  b.json()["extensionsUsed"] = {"KHR_lights_punctual"};
-}
-
 // A directional light travelling along `travel` (unit): the node rotation turning -Z onto it.
 void addSun(GltfBuilder& b, double lux, glm::dvec3 travel) {
   const glm::dvec3 from(0.0, 0.0, -1.0);

@@ -385,6 +385,14 @@ MeshData helixRamp(double turns, int segmentsPerTurn, double inner, double outer
   return m;
 }
 
+void addLight(GltfBuilder& b, nlohmann::json light, nlohmann::json node) {
+  nlohmann::json& lights = b.json()["extensions"]["KHR_lights_punctual"]["lights"];
+  lights.push_back(std::move(light));
+  node["extensions"]["KHR_lights_punctual"]["light"] = lights.size() - 1;
+  b.addNode(std::move(node));
+  b.json()["extensionsUsed"] = {"KHR_lights_punctual"};
+}
+
 GltfBuilder makeQuadScene() {
   GltfBuilder b;
   int mesh = b.addMesh({makeQuad()}, "quad");

@@ -121,6 +121,8 @@ MeshData cylinder(double r, double h, int segments);
 MeshData helixRamp(double turns, int segmentsPerTurn, double inner, double outer, double rise);
 // A builder holding one quad mesh placed by one root node: the smallest valid scene.
 GltfBuilder makeQuadScene();
+// Adds a KHR_lights_punctual light and a node carrying it (`node` holds its transform).
+void addLight(GltfBuilder& b, nlohmann::json light, nlohmann::json node);
 
 // Gives every primitive of every mesh in `b` the new material `material`; returns its index.
 int setMaterialEverywhere(GltfBuilder& b, nlohmann::json material);
