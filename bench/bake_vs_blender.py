@@ -410,7 +410,7 @@ def report(results):
     r = results.get("rays")
     if r:
         rows = [[x["scene"], x["texelsPerUnit"], x["texels"], x["samples"], f"{x['bakeRaysPerSecond'] / 1e6:.2f}",
-                 f"{x['bareRaysPerSecond'] / 1e6:.2f}", f(x["ratio"], 2), f(x["load"][0], 2)] for x in r]
+                 f"{x['bareRaysPerSecond'] / 1e6:.2f}", f(x["ratio"], 2), f(x["load"][0][0], 2)] for x in r]
         t += ["## Rays per second: bake against a bare Embree loop (bake_rays_bench)", "",
               fmt_table(["scene", "texels/unit", "texels", "samples", "bake Mrays/s", "bare Mrays/s",
                          "bake / bare", "load avg at start"], rows), ""]
@@ -488,10 +488,10 @@ def main():
         rays(args, tools, out, results)
     results["loadAtEnd"] = os.getloadavg()
     results["totalSeconds"] = time.time() - started
+    (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     text = report(results)
     print(text)
     (out / "results.md").write_text(text + "\n")
-    (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     log(f"wrote {out / 'results.md'} and {out / 'results.json'}")
 
 
