@@ -33,3 +33,9 @@ target_compile_features(denoise_bench PRIVATE cxx_std_17)
 target_compile_options(denoise_bench PRIVATE -Wall -Wextra)
 target_include_directories(denoise_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
 target_link_libraries(denoise_bench PRIVATE lightbake::lightbake glm::glm)
+
+# What cleanLightmaps does to a real bake: invalid texels, seam steps, RMSE against a reference.
+add_executable(post_bench post_bench.cpp)
+target_compile_features(post_bench PRIVATE cxx_std_17)
+target_compile_options(post_bench PRIVATE -Wall -Wextra)
+target_link_libraries(post_bench PRIVATE lightbake::lightbake glm::glm)
