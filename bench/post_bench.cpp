@@ -67,6 +67,9 @@ Errors rmse(const BakeResult& a, const BakeResult& reference) {
 struct ChartFigures {
   std::size_t charts = 0, chartsWithoutValid = 0, texelsInThem = 0;
   std::size_t blackTexels = 0, blackTexelsInChartsWithoutValid = 0;
+  // Texels whose shading normal points behind their face: the bake's paths all start below the
+  // surface there, so they get no light.
+  std::size_t flipped = 0, flippedBlack = 0;
   std::size_t largestWithoutValid = 0;
   std::int32_t largestWithoutValidChart = -1;
 };
@@ -95,7 +98,10 @@ ChartFigures chartFigures(const Atlas& atlas, const BakeResult& r) {
     for (std::size_t i = 0; i < s.triangle.size(); ++i) {
       if (s.triangle[i] < 0) continue;
       const glm::vec3& v = r.pages[p].irradianceOverPi[i];
+      const bool flipped = glm::dot(s.normal[i], s.geometricNormal[i]) <= 0.0f;
+      f.flipped += flipped;
       if (v.r != 0.0f || v.g != 0.0f || v.b != 0.0f) continue;
+      f.flippedBlack += flipped;
       ++f.blackTexels;
       const std::int32_t c = atlas.charts.chartOfTriangle[static_cast<std::size_t>(s.triangle[i])];
       if (count[c].second == 0) ++f.blackTexelsInChartsWithoutValid;
@@ -109,7 +115,7 @@ ChartFigures chartFigures(const Atlas& atlas, const BakeResult& r) {
 void listBlackCharts(const Atlas& atlas, const BakeResult& baked, const BakeResult& cleaned,
                      std::size_t limit) {
   struct Figures {
-    std::size_t texels = 0, valid = 0, black = 0;
+    std::size_t texels = 0, valid = 0, black = 0, flipped = 0;
     double backface = 0.0, baked = 0.0;
     glm::vec3 lo{1e30f}, hi{-1e30f}, normal{0.0f};
   };
@@ -129,19 +135,28 @@ void listBlackCharts(const Atlas& atlas, const BakeResult& baked, const BakeResu
       f.lo = glm::min(f.lo, s.position[i]);
       f.hi = glm::max(f.hi, s.position[i]);
       f.normal += s.geometricNormal[i];
+      f.flipped += glm::dot(s.normal[i], s.geometricNormal[i]) < 0.0f;
     }
   }
   std::vector<std::pair<std::size_t, std::int32_t>> order;
   for (const auto& [c, f] : charts)
     if (f.black > 0) order.push_back({f.black, c});
   std::sort(order.rbegin(), order.rend());
+  if (std::getenv("POST_BENCH_ALL_INVALID_CHARTS")) {
+    // Then every chart without a single valid texel, whatever its colour.
+    order.clear();
+    for (const auto& [c, f] : charts)
+      if (f.valid == 0) order.push_back({f.texels, c});
+    std::sort(order.rbegin(), order.rend());
+    limit = order.size();
+  }
   for (std::size_t k = 0; k < std::min(limit, order.size()); ++k) {
     const std::int32_t c = order[k].second;
     const Figures& f = charts[c];
     const glm::vec3 n = f.normal / static_cast<float>(f.texels);
-    std::printf("  chart %d: %zu texels, %zu valid, %zu black; back faces %.2f, baked luminance "
+    std::printf("  chart %d: %zu texels, %zu valid, %zu black, %zu with the shading normal behind the face; back faces %.2f, baked luminance "
                 "%.4f; (%.1f %.1f %.1f)..(%.1f %.1f %.1f), normal (%.2f %.2f %.2f)\n",
-                c, f.texels, f.valid, f.black, f.backface / f.texels, f.baked / f.texels, f.lo.x,
+                c, f.texels, f.valid, f.black, f.flipped, f.backface / f.texels, f.baked / f.texels, f.lo.x,
                 f.lo.y, f.lo.z, f.hi.x, f.hi.y, f.hi.z, n.x, n.y, n.z);
   }
 }
@@ -185,11 +200,12 @@ int main(int argc, char** argv) {
       BakeResult kept = bake(scene, atlas, ko);
       const PostStats s = cleanLightmaps(scene, atlas, kept);
       const ChartFigures f = chartFigures(atlas, kept);
-      std::printf("unocclude off: %llu invalid texels (%.2f%%), %llu refilled, %zu charts without a "
+      std::printf("unocclude off: %llu invalid texels (%.2f%%), %llu refilled, %llu borrowed, %zu charts without a "
                   "valid texel (%zu texels), %zu black texels\n",
                   static_cast<unsigned long long>(s.invalidTexels),
                   100.0 * s.invalidTexels / std::max<double>(1, kept.stats.texels),
-                  static_cast<unsigned long long>(s.refilledTexels), f.chartsWithoutValid,
+                  static_cast<unsigned long long>(s.refilledTexels),
+                  static_cast<unsigned long long>(s.borrowedTexels), f.chartsWithoutValid,
                   f.texelsInThem, f.blackTexels);
     }
 
@@ -201,12 +217,12 @@ int main(int argc, char** argv) {
     const ChartFigures f = chartFigures(atlas, full);
     std::printf("unocclude on:  %llu invalid texels (%.2f%%), %llu refilled, %zu charts without a "
                 "valid texel (%zu texels; largest chart %d with %zu), %zu black texels (%zu in "
-                "those charts); post %.2f s\n",
+                "those charts); %llu borrowed from touching charts; %zu texels with the shading normal behind the face (%zu black); post %.2f s\n",
                 static_cast<unsigned long long>(s.invalidTexels),
                 100.0 * s.invalidTexels / std::max<double>(1, noisy.stats.texels),
                 static_cast<unsigned long long>(s.refilledTexels), f.chartsWithoutValid,
                 f.texelsInThem, f.largestWithoutValidChart, f.largestWithoutValid, f.blackTexels,
-                f.blackTexelsInChartsWithoutValid, postSeconds);
+                f.blackTexelsInChartsWithoutValid, static_cast<unsigned long long>(s.borrowedTexels), f.flipped, f.flippedBlack, postSeconds);
     printSeams("seams (denoise on)", s);
     if (const char* list = std::getenv("POST_BENCH_BLACK_CHARTS"))
       listBlackCharts(atlas, noisy, full, static_cast<std::size_t>(std::atoi(list)));

@@ -1,7 +1,8 @@
 // Clean-up of baked light maps: the classic artifacts of raw texels removed before export.
 //
-// In order: texels whose sample lies inside geometry (they see back faces) are marked invalid
-// and refilled from valid texels of their own chart; sampled (noisy) light is denoised by an
+// In order: texels whose sample lies inside geometry (they see back faces) or whose shading
+// normal points behind their face are marked invalid and refilled from valid texels of their own
+// chart (or, for a chart with none, of the charts touching it); sampled (noisy) light is denoised by an
 // edge-aware filter that never crosses charts or normal creases; texels on both sides of a
 // seam between charts are made to agree under bilinear lookups; padding texels are dilated
 // from the nearest valid texels of the chart beside them.
@@ -26,6 +27,9 @@ struct PostOptions {
 struct PostStats {
   std::uint64_t invalidTexels = 0;   // covered texels judged inside geometry
   std::uint64_t refilledTexels = 0;  // invalid texels given a value from valid neighbours
+  // Invalid texels of charts with no valid texel at all, given the value of the nearest valid
+  // texel of a chart touching theirs (sharing a vertex, not folded back onto it).
+  std::uint64_t borrowedTexels = 0;
   std::uint64_t dilatedTexels = 0;   // padding texels given a value
   // Seam steps: the largest and mean relative difference between bilinear lookups on the two
   // sides of chart seams, sampled along the shared edges, before and after stitching.

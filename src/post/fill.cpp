@@ -1,11 +1,14 @@
 // Refilling invalid texels and dilating into padding: both only ever copy or average values of
 // the texel's own chart, so no light crosses from one chart (or one side of a wall) to another.
 #include <algorithm>
+#include <limits>
+#include <map>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "post_internal.h"
+#include "unwrap/adjacency.h"
 
 namespace lightbake::post {
 
@@ -42,7 +45,8 @@ std::uint64_t refillInvalid(std::vector<PageView>& pages) {
     LightmapPage& page = *view.page;
     const int width = page.width, height = page.height;
     // Texels whose values may be averaged: valid ones, then also those refilled by earlier passes.
-    std::vector<std::uint8_t> known(view.valid);
+    view.known = view.valid;
+    std::vector<std::uint8_t>& known = view.known;
     std::vector<std::uint8_t> queued(view.chart.size(), 0);
     std::vector<std::size_t> pending;
     for (std::size_t i = 0; i < view.chart.size(); ++i)
@@ -112,6 +116,126 @@ std::uint64_t refillInvalid(std::vector<PageView>& pages) {
     }
   }
   return refilled;
+}
+
+std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
+                                   std::vector<PageView>& pages) {
+  // Charts with texels that have no value yet, and charts with texels that have one.
+  const std::size_t chartCount = atlas.charts.charts.size();
+  std::vector<std::uint8_t> hasKnown(chartCount, 0), hasUnknown(chartCount, 0);
+  for (const PageView& view : pages)
+    for (std::size_t i = 0; i < view.chart.size(); ++i) {
+      const std::int32_t c = view.chart[i];
+      if (c < 0 || static_cast<std::size_t>(c) >= chartCount) continue;
+      (view.known.size() == view.chart.size() && view.known[i] ? hasKnown : hasUnknown)
+          [static_cast<std::size_t>(c)] = 1;
+    }
+  // Only charts with nothing known are orphans: elsewhere refillInvalid reached every texel.
+  std::vector<std::uint8_t> orphan(chartCount, 0);
+  bool any = false;
+  for (std::size_t c = 0; c < chartCount; ++c) {
+    orphan[c] = hasUnknown[c] && !hasKnown[c];
+    any = any || orphan[c];
+  }
+  if (!any) return 0;
+
+  // Triangles by welded vertex, and by chart.
+  const Adjacency adjacency = buildAdjacency(scene);
+  std::map<std::uint32_t, std::vector<std::uint32_t>> trianglesAt;
+  std::vector<std::vector<std::uint32_t>> trianglesOf(chartCount);
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    const std::int32_t c = atlas.charts.chartOfTriangle[t];
+    if (scene.triangleDegenerate[t] || c < 0) continue;
+    if (orphan[static_cast<std::size_t>(c)]) trianglesOf[static_cast<std::size_t>(c)].push_back(t);
+    for (int k = 0; k < 3; ++k) trianglesAt[adjacency.weldedVertex[scene.triangles[t][k]]].push_back(t);
+  }
+
+  // Groups of orphan charts touching each other, and the charts with known texels they touch.
+  std::vector<std::int32_t> group(chartCount, -1);
+  std::vector<std::vector<std::int32_t>> sourcesOf;  // per group: charts to borrow from
+  for (std::size_t start = 0; start < chartCount; ++start) {
+    if (!orphan[start] || group[start] >= 0) continue;
+    const auto g = static_cast<std::int32_t>(sourcesOf.size());
+    std::vector<std::int32_t> sources;
+    std::vector<std::size_t> stack{start};
+    group[start] = g;
+    while (!stack.empty()) {
+      const std::size_t c = stack.back();
+      stack.pop_back();
+      for (std::uint32_t t : trianglesOf[c])
+        for (int k = 0; k < 3; ++k)
+          for (std::uint32_t u : trianglesAt[adjacency.weldedVertex[scene.triangles[t][k]]]) {
+            const auto d = static_cast<std::size_t>(atlas.charts.chartOfTriangle[u]);
+            if (orphan[d]) {
+              if (group[d] < 0) group[d] = g, stack.push_back(d);
+            } else if (hasKnown[d]) {
+              sources.push_back(static_cast<std::int32_t>(d));
+            }
+          }
+    }
+    std::sort(sources.begin(), sources.end());
+    sources.erase(std::unique(sources.begin(), sources.end()), sources.end());
+    sourcesOf.push_back(std::move(sources));
+  }
+
+  // The known texels of every source chart.
+  struct Known {
+    std::uint32_t page, texel;
+  };
+  std::vector<std::vector<Known>> knownOf(chartCount);
+  std::vector<std::uint8_t> isSource(chartCount, 0);
+  for (const auto& sources : sourcesOf)
+    for (std::int32_t c : sources) isSource[static_cast<std::size_t>(c)] = 1;
+  for (std::uint32_t p = 0; p < pages.size(); ++p) {
+    const PageView& view = pages[p];
+    for (std::uint32_t i = 0; i < view.chart.size(); ++i)
+      if (view.chart[i] >= 0 && isSource[static_cast<std::size_t>(view.chart[i])] && view.known[i])
+        knownOf[static_cast<std::size_t>(view.chart[i])].push_back({p, i});
+  }
+
+  // Each orphan texel copies the nearest known texel of its group's sources whose face is not
+  // folded back onto its own (the other side of a two-sided sheet has other light). Reads
+  // known texels only and writes orphans only: the order does not matter.
+  constexpr float kFoldCos = -0.5f, kSameFacingCos = 0.5f;
+  std::uint64_t borrowed = 0;
+  for (PageView& view : pages)
+    for (std::size_t i = 0; i < view.chart.size(); ++i) {
+      const std::int32_t c = view.chart[i];
+      if (c < 0 || !orphan[static_cast<std::size_t>(c)]) continue;
+      const glm::vec3 at = view.samples->position[i];
+      const glm::vec3 facing = view.samples->geometricNormal[i];
+      // Nearest of those facing about the same way (within 60 degrees: the light on a face is
+      // most like that on faces turned as it is), else nearest of any not folded back.
+      float best[2] = {std::numeric_limits<float>::infinity(),
+                       std::numeric_limits<float>::infinity()};
+      const Known* nearest[2] = {nullptr, nullptr};
+      for (std::int32_t s : sourcesOf[static_cast<std::size_t>(group[static_cast<std::size_t>(c)])])
+        for (const Known& k : knownOf[static_cast<std::size_t>(s)]) {
+          const TexelSamples& ks = *pages[k.page].samples;
+          const float cosine = glm::dot(ks.geometricNormal[k.texel], facing);
+          if (cosine < kFoldCos) continue;
+          const glm::vec3 d = ks.position[k.texel] - at;
+          const float distance = glm::dot(d, d);
+          const int tier = cosine >= kSameFacingCos ? 0 : 1;
+          if (distance < best[tier]) best[tier] = distance, nearest[tier] = &k;  // ties: first
+        }
+      const Known* from = nearest[0] ? nearest[0] : nearest[1];
+      if (!from) continue;
+      const LightmapPage& source = *pages[from->page].page;
+      LightmapPage& page = *view.page;
+      page.irradianceOverPi[i] = source.irradianceOverPi[from->texel];
+      page.sampledOverPi[i] = source.sampledOverPi[from->texel];
+      if (!page.ambientOcclusion.empty() && !source.ambientOcclusion.empty())
+        page.ambientOcclusion[i] = source.ambientOcclusion[from->texel];
+      ++borrowed;
+    }
+  // Marked known only now: an orphan never copies another orphan's borrowed value.
+  for (PageView& view : pages)
+    for (std::size_t i = 0; i < view.chart.size(); ++i)
+      if (view.chart[i] >= 0 && orphan[static_cast<std::size_t>(view.chart[i])] &&
+          !view.known[i])
+        view.known[i] = 1;  // whether borrowed or kept as baked: nothing better to give it
+  return borrowed;
 }
 
 std::vector<std::int32_t> dilationSources(const PageView& view) {

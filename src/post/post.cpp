@@ -28,10 +28,13 @@ PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& bak
       if (t < 0) continue;
       view.chart[i] = atlas.charts.chartOfTriangle[static_cast<std::size_t>(t)];
       // A value that is not finite (a bug upstream, or a broken input) is refilled too rather
-      // than spread or written out.
+      // than spread or written out. So is a texel whose shading normal points behind its face
+      // (flipped normals in the file): every path the bake starts there leaves below the
+      // surface and is dropped, so its value is no estimate of anything (it is black).
       const glm::vec3 v = view.page->irradianceOverPi[i];
       const bool inside = view.page->backfaceFraction[i] > options.backfaceTolerance ||
-                          !std::isfinite(v.r + v.g + v.b);
+                          !std::isfinite(v.r + v.g + v.b) ||
+                          !(glm::dot(view.samples->normal[i], view.samples->geometricNormal[i]) > 0.0f);
       view.valid[i] = inside ? 0 : 1;
       stats.invalidTexels += inside ? 1 : 0;
     }
@@ -41,6 +44,10 @@ PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& bak
   // filtered neighbours, so a refilled texel is no noisier than the texels around it.
   if (options.denoise) post::denoiseIndirect(pages, atlas);
   stats.refilledTexels = post::refillInvalid(pages);
+  // A chart without a single valid texel (a small part sunk into others, a face with flipped
+  // normals) would keep its baked values, black or nearly; it takes the nearest valid texels of
+  // the charts it touches instead.
+  stats.borrowedTexels = post::borrowFromNeighbours(scene, atlas, pages);
   // Stitching sees padding texels as the chart texels dilation copies into them, and changes
   // only chart texels, so dilating afterwards keeps the seams it closed closed.
   post::stitchSeams(scene, atlas, pages, options, stats);

@@ -17,6 +17,9 @@ struct PageView {
   // Texels joined by LightmapPage::links, one label per connected set (its lowest texel index);
   // -1 where uncovered. Within a chart, but split where geometry stands between texels.
   std::vector<std::int32_t> region;
+  // Covered texels holding a trusted value: valid, or refilled (set by refillInvalid and
+  // borrowFromNeighbours; empty before).
+  std::vector<std::uint8_t> known;
 };
 
 // The connected sets of texels that LightmapPage::links join (PageView::region). Without links
@@ -26,6 +29,13 @@ std::vector<std::int32_t> linkedRegions(const LightmapPage& page,
 
 // Invalid covered texels of each chart take values from valid texels of the same chart.
 std::uint64_t refillInvalid(std::vector<PageView>& pages);
+
+// Texels of charts that refillInvalid could not reach (no valid texel in the chart) take the
+// value of the nearest (in world space) known texel of the charts whose triangles share a
+// vertex with theirs, through other such charts, skipping faces folded back onto theirs.
+// Returns the texels so filled; the rest keep their baked values.
+std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
+                                   std::vector<PageView>& pages);
 
 // Edge-aware filter of sampledOverPi over valid texels, guided by position, normal and chart;
 // irradianceOverPi keeps its exact part and takes the filtered sampled part (the noisy light:
