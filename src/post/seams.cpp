@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
@@ -36,8 +37,14 @@ constexpr double kRegularization = 1e-5;
 // Relative steps are taken against max(mean of the two sides, this fraction of the mean
 // covered luminance), so that near-black regions do not dominate the figures.
 constexpr double kDarkFraction = 1e-3;
-// Rounds of pinning negative texels at zero and solving again; one or two are the rule.
-constexpr int kActiveSetRounds = 4;
+// Rows are weighed by the mean covered level over their own (see stitchSeams), that level taken
+// as at least this fraction of the mean.
+constexpr double kRowLevelFloor = 1e-3;
+// Most rounds of the non-negative solve per channel (holding negative texels at zero, letting
+// go of held ones that want to rise); ten or so on a game level.
+constexpr int kActiveSetRounds = 32;
+// Factorizations kept for reuse by later channels (each is of one set of held texels).
+constexpr std::size_t kKeptFactorizations = 8;
 
 double luminance(const glm::vec3& c) {
   return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
@@ -196,9 +203,23 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
   // a shared dilation source) merged.
   std::vector<std::vector<std::pair<int, double>>> rows;
   rows.reserve(samples.size());
+  // Steps are judged relative to the light there, so each row is weighed by the mean covered
+  // level over the level its two lookups had as baked (at least the dark floor): a seam in a
+  // corner at 1% of the mean light counts as much, relatively, as one in the open. Weighed in
+  // absolute terms, the weak pull towards the baked values would win there and leave steps of
+  // several percent of that little light.
+  const double meanLevel = coveredCount ? covered / static_cast<double>(coveredCount) : 1.0;
+  const double levelFloor = std::max(dark, kRowLevelFloor * meanLevel);
   for (const SeamSample& s : samples) {
     std::map<int, double> row;
-    for (const Term& term : s) row[index.at(term.texel)] += term.weight;
+    double level = 0.0;
+    for (const Term& term : s) {
+      row[index.at(term.texel)] += term.weight;
+      level += 0.5 * std::abs(term.weight) *
+               luminance(pages[term.texel.page].page->irradianceOverPi[term.texel.texel]);
+    }
+    const double scale = std::sqrt(meanLevel / std::max(level, levelFloor));
+    for (auto& [i, w] : row) w *= scale;
     rows.emplace_back(row.begin(), row.end());
   }
 
@@ -217,55 +238,81 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
   }
 
   // Normal equations of  sum over samples (lookup A - lookup B)^2 + lambda |x - baked|^2.
-  // Light is never negative, but the unconstrained optimum can be where one side is black:
-  // texels that come out negative are pinned at zero and the rest solved again (an active
-  // set), so that the sides still meet instead of a clamp reopening the seam.
-  Eigen::MatrixXd value = baked;
-  std::vector<std::uint8_t> pinned(static_cast<std::size_t>(n), 0);
-  for (int round = 0; round < kActiveSetRounds; ++round) {
+  std::vector<Eigen::Triplet<double>> triplets;
+  for (const auto& row : rows)
+    for (const auto& [i, wi] : row)
+      for (const auto& [j, wj] : row) triplets.emplace_back(i, j, wi * wj);
+  for (int i = 0; i < n; ++i) triplets.emplace_back(i, i, kRegularization);
+  Eigen::SparseMatrix<double> normal(n, n);
+  normal.setFromTriplets(triplets.begin(), triplets.end());
+
+  // Light is never negative, but the unconstrained optimum can be where one side is black. Each
+  // channel is solved with x >= 0 by an active set (Lawson and Hanson's NNLS, all violations
+  // at once): texels driven negative are held at zero and the rest solved again; a held texel
+  // whose gradient says the objective falls as it rises is let go again; until neither
+  // happens. Holding a texel at zero only drops its row and column (its value is 0), and
+  // all-zero is always feasible (every seam agrees there), so the constrained optimum still
+  // closes the seams to within the regularization: no clamp reopens them afterwards. Channels
+  // that hold the same texels (grey light, sampled = total) share a factorization.
+  std::map<std::vector<std::uint8_t>, std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>>
+      factors;
+  auto solveFree = [&](const std::vector<std::uint8_t>& held, const Eigen::VectorXd& rhs) {
     std::vector<int> freeIndex(static_cast<std::size_t>(n), -1);
     int m = 0;
     for (int i = 0; i < n; ++i)
-      if (!pinned[static_cast<std::size_t>(i)]) freeIndex[static_cast<std::size_t>(i)] = m++;
-    if (m == 0) break;
-    std::vector<Eigen::Triplet<double>> triplets;
-    Eigen::MatrixXd rhs(m, channels);
-    for (int i = 0; i < n; ++i)
-      if (freeIndex[static_cast<std::size_t>(i)] >= 0)
-        rhs.row(freeIndex[static_cast<std::size_t>(i)]) = kRegularization * baked.row(i);
-    for (const auto& row : rows) {
-      Eigen::RowVectorXd pinnedPart = Eigen::RowVectorXd::Zero(channels);
-      for (const auto& [j, wj] : row)
-        if (pinned[static_cast<std::size_t>(j)]) pinnedPart += wj * value.row(j);
-      for (const auto& [i, wi] : row) {
-        const int fi = freeIndex[static_cast<std::size_t>(i)];
-        if (fi < 0) continue;
-        rhs.row(fi) -= wi * pinnedPart;
-        for (const auto& [j, wj] : row) {
-          const int fj = freeIndex[static_cast<std::size_t>(j)];
-          if (fj >= 0) triplets.emplace_back(fi, fj, wi * wj);
+      if (!held[static_cast<std::size_t>(i)]) freeIndex[static_cast<std::size_t>(i)] = m++;
+    if (m == 0) return Eigen::VectorXd::Zero(n).eval();
+    if (factors.size() >= kKeptFactorizations && !factors.count(held)) factors.clear();
+    auto& solver = factors[held];
+    if (!solver) {
+      std::vector<Eigen::Triplet<double>> kept;
+      for (int k = 0; k < normal.outerSize(); ++k)
+        for (Eigen::SparseMatrix<double>::InnerIterator it(normal, k); it; ++it) {
+          const int fi = freeIndex[static_cast<std::size_t>(it.row())],
+                    fj = freeIndex[static_cast<std::size_t>(it.col())];
+          if (fi >= 0 && fj >= 0) kept.emplace_back(fi, fj, it.value());
         }
-      }
+      Eigen::SparseMatrix<double> sub(m, m);
+      sub.setFromTriplets(kept.begin(), kept.end());
+      solver = std::make_unique<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>(sub);
+      if (solver->info() != Eigen::Success)
+        throw Error("post: the seam-stitching system could not be factorized");
     }
-    for (int i = 0; i < m; ++i) triplets.emplace_back(i, i, kRegularization);
-    Eigen::SparseMatrix<double> normal(m, m);
-    normal.setFromTriplets(triplets.begin(), triplets.end());
-    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
-    if (solver.info() != Eigen::Success)
-      throw Error("post: the seam-stitching system could not be factorized");
-    const Eigen::MatrixXd solved = solver.solve(rhs);
-    bool newlyPinned = false;
-    for (int i = 0; i < n; ++i) {
-      const int fi = freeIndex[static_cast<std::size_t>(i)];
-      if (fi < 0) continue;
-      value.row(i) = solved.row(fi);
-      if (value.row(i).head(6).minCoeff() < 0.0) {
-        pinned[static_cast<std::size_t>(i)] = 1;
-        value.row(i) = value.row(i).cwiseMax(0.0);
-        newlyPinned = true;
+    Eigen::VectorXd b(m);
+    for (int i = 0; i < n; ++i)
+      if (freeIndex[static_cast<std::size_t>(i)] >= 0) b(freeIndex[static_cast<std::size_t>(i)]) = rhs(i);
+    const Eigen::VectorXd solved = solver->solve(b);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+    for (int i = 0; i < n; ++i)
+      if (freeIndex[static_cast<std::size_t>(i)] >= 0) x(i) = solved(freeIndex[static_cast<std::size_t>(i)]);
+    return x.eval();
+  };
+  Eigen::MatrixXd value(n, channels);
+  for (int c = 0; c < channels; ++c) {
+    const Eigen::VectorXd rhs = kRegularization * baked.col(c);
+    std::vector<std::uint8_t> held(static_cast<std::size_t>(n), 0);
+    Eigen::VectorXd x;
+    for (int round = 0; round < kActiveSetRounds; ++round) {
+      x = solveFree(held, rhs);
+      bool changed = false;
+      for (int i = 0; i < n; ++i)
+        if (x(i) < 0.0) {
+          held[static_cast<std::size_t>(i)] = 1;
+          x(i) = 0.0;
+          changed = true;
+        }
+      if (!changed) {
+        // The gradient of the objective (halved) at held texels: negative, rising would help.
+        const Eigen::VectorXd gradient = normal * x - rhs;
+        for (int i = 0; i < n; ++i)
+          if (held[static_cast<std::size_t>(i)] && gradient(i) < -kRegularization * 1e-9) {
+            held[static_cast<std::size_t>(i)] = 0;
+            changed = true;
+          }
       }
+      if (!changed) break;
     }
-    if (!newlyPinned) break;
+    value.col(c) = x.cwiseMax(0.0);
   }
   for (int i = 0; i < n; ++i) {
     LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
