@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <set>
@@ -291,6 +292,10 @@ TEST_P(PostLeak, NoLightReachesTheDarkRoomFloor) {
   }
   const Baked b = bakeAndClean(scene, density, quickBake());
   const LeakFigures f = measureLeak(scene, b, wallCentre, density);
+  std::printf("leak at %g texels/m: lit floor mean %.4f; dark floor: texel max %.3g (%.2g of lit), "
+              "bilinear lookup max %.3g (%.2g of lit) over %d lookups\n",
+              density, f.litMean, f.darkTexelMax, f.darkTexelMax / f.litMean, f.lookupMax,
+              f.lookupMax / f.litMean, f.lookups);
   ASSERT_GT(f.litMean, 0.1);
   ASSERT_GT(f.darkTexels, 0);
   EXPECT_GT(f.lookups, 100);
@@ -303,7 +308,10 @@ TEST_P(PostLeak, NoLightReachesTheDarkRoomFloor) {
     BakeOptions kept = quickBake();
     kept.unocclude = false;
     const Baked leaky = bakeAndClean(scene, density, kept);
-    EXPECT_GT(measureLeak(scene, leaky, wallCentre, density).lookupMax, 1e-3 * f.litMean);
+    const double leak = measureLeak(scene, leaky, wallCentre, density).lookupMax;
+    std::printf("  without unocclude: dark floor lookup max %.3g (%.2g of lit)\n", leak,
+                leak / f.litMean);
+    EXPECT_GT(leak, 1e-3 * f.litMean);
   }
 }
 
@@ -374,6 +382,63 @@ TEST(PostValidity, LargeInvalidRegionIsRefilledFromItsChart) {
     EXPECT_LE(value, hi * 1.001);
   });
   EXPECT_GT(under, 5000);
+}
+
+// A wall standing on the far edge of a floor under the sky, its shading normals pointing behind
+// its face (as some game levels have them): the bake drops every path that starts below the
+// surface, so the whole wall chart is baked black. Post calls those texels invalid and, with no
+// valid texel in their chart, gives them the light of the floor they touch.
+TEST(PostValidity, FlippedNormalsBorrowFromTheChartTheyTouch) {
+  MeshData floor = rectangle({0, 0, 0}, {1, 0, 0}, {0, 0, -1});
+  MeshData wall = rectangle({0, 1, -1}, {1, 0, 0}, {0, 1, 0});  // faces +z, over the floor
+  for (glm::vec3& n : wall.normals) n = -n;
+  const auto base = static_cast<std::uint32_t>(floor.positions.size());
+  floor.positions.insert(floor.positions.end(), wall.positions.begin(), wall.positions.end());
+  floor.normals.insert(floor.normals.end(), wall.normals.begin(), wall.normals.end());
+  for (std::uint32_t i : wall.indices) floor.indices.push_back(base + i);
+  GltfBuilder builder;
+  builder.addNode({{"mesh", builder.addMesh({floor})}});
+  const Scene scene = loadBuilt(builder, "post_flipped");
+  // Enough samples that no floor texel by the wall is black by chance (bounces off the wall are
+  // dropped too), and no bounces.
+  BakeOptions o = quickBake(32, 0);
+  o.skyRadiance = glm::vec3(1.0f);
+  PostOptions plain;
+  plain.denoise = false;
+  const Baked b = bakeAndClean(scene, 8.0f, o, plain);
+  double floorSum = 0.0, wallMin = std::numeric_limits<double>::infinity();
+  int floorTexels = 0, wallTexels = 0, wallBlackAsBaked = 0;
+  for (std::size_t p = 0; p < b.result.pages.size(); ++p) {
+    const TexelSamples& s = b.result.samples[p];
+    for (std::size_t i = 0; i < s.triangle.size(); ++i) {
+      if (s.triangle[i] < 0) continue;
+      const double value = luminance(b.result.pages[p].irradianceOverPi[i]);
+      if (s.position[i].y < 1e-4f) {
+        floorSum += value;
+        ++floorTexels;
+        continue;
+      }
+      ++wallTexels;
+      EXPECT_EQ(b.result.pages[p].valid[i], 0) << "a texel with a flipped normal is valid";
+      wallMin = std::min(wallMin, value);
+    }
+  }
+  ASSERT_GT(floorTexels, 100);
+  ASSERT_GT(wallTexels, 100);
+  EXPECT_GE(b.post.invalidTexels, static_cast<std::uint64_t>(wallTexels));
+  EXPECT_EQ(b.post.borrowedTexels, static_cast<std::uint64_t>(wallTexels));
+  // Nothing of the wall is left black: its texels hold floor light, which is at least that of
+  // the floor's darkest row (by the wall, which hides half the sky from it).
+  EXPECT_GT(wallMin, 0.2 * floorSum / floorTexels);
+
+  // The premise: as baked, the wall is black.
+  BakeResult raw = bake(scene, b.atlas, o);
+  for (std::size_t p = 0; p < raw.pages.size(); ++p)
+    for (std::size_t i = 0; i < raw.samples[p].triangle.size(); ++i)
+      if (raw.samples[p].triangle[i] >= 0 && raw.samples[p].position[i].y > 1e-4f &&
+          luminance(raw.pages[p].irradianceOverPi[i]) == 0.0)
+        ++wallBlackAsBaked;
+  EXPECT_EQ(wallBlackAsBaked, wallTexels);
 }
 
 TEST(PostValidity, BadToleranceIsAnError) {

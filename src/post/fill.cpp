@@ -1,6 +1,8 @@
 // Refilling invalid texels and dilating into padding: both only ever copy or average values of
 // the texel's own chart, so no light crosses from one chart (or one side of a wall) to another.
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <limits>
 #include <map>
 
@@ -8,7 +10,6 @@
 #include <tbb/parallel_for.h>
 
 #include "post_internal.h"
-#include "unwrap/adjacency.h"
 
 namespace lightbake::post {
 
@@ -139,15 +140,22 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
   }
   if (!any) return 0;
 
-  // Triangles by welded vertex, and by chart.
-  const Adjacency adjacency = buildAdjacency(scene);
-  std::map<std::uint32_t, std::vector<std::uint32_t>> trianglesAt;
+  // Triangles by corner position (on a grid a millionth of the scene's size, across instances:
+  // a part placed on another touches it), and orphan triangles by chart.
+  glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+  for (const glm::vec3& p : scene.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+  const double cell = std::max(1e-6 * static_cast<double>(glm::length(hi - lo)), 1e-12);
+  auto corner = [&](std::uint32_t t, int k) {
+    const glm::dvec3 q = glm::dvec3(scene.positions[scene.triangles[t][k]]) / cell;
+    return std::array<long long, 3>{std::llround(q.x), std::llround(q.y), std::llround(q.z)};
+  };
+  std::map<std::array<long long, 3>, std::vector<std::uint32_t>> trianglesAt;
   std::vector<std::vector<std::uint32_t>> trianglesOf(chartCount);
   for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
     const std::int32_t c = atlas.charts.chartOfTriangle[t];
     if (scene.triangleDegenerate[t] || c < 0) continue;
     if (orphan[static_cast<std::size_t>(c)]) trianglesOf[static_cast<std::size_t>(c)].push_back(t);
-    for (int k = 0; k < 3; ++k) trianglesAt[adjacency.weldedVertex[scene.triangles[t][k]]].push_back(t);
+    for (int k = 0; k < 3; ++k) trianglesAt[corner(t, k)].push_back(t);
   }
 
   // Groups of orphan charts touching each other, and the charts with known texels they touch.
@@ -164,7 +172,7 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
       stack.pop_back();
       for (std::uint32_t t : trianglesOf[c])
         for (int k = 0; k < 3; ++k)
-          for (std::uint32_t u : trianglesAt[adjacency.weldedVertex[scene.triangles[t][k]]]) {
+          for (std::uint32_t u : trianglesAt[corner(t, k)]) {
             const auto d = static_cast<std::size_t>(atlas.charts.chartOfTriangle[u]);
             if (orphan[d]) {
               if (group[d] < 0) group[d] = g, stack.push_back(d);

@@ -31,8 +31,9 @@ std::vector<std::int32_t> linkedRegions(const LightmapPage& page,
 std::uint64_t refillInvalid(std::vector<PageView>& pages);
 
 // Texels of charts that refillInvalid could not reach (no valid texel in the chart) take the
-// value of the nearest (in world space) known texel of the charts whose triangles share a
-// vertex with theirs, through other such charts, skipping faces folded back onto theirs.
+// value of the nearest (in world space) known texel of the charts whose triangles have a corner
+// where theirs have one (any instance), through other such charts, preferring faces turned the
+// same way and never faces folded back onto theirs.
 // Returns the texels so filled; the rest keep their baked values.
 std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
                                    std::vector<PageView>& pages);
