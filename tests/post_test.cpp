@@ -529,8 +529,10 @@ TEST(PostDilation, EdgeLookupsReadTheirOwnChart) {
 }
 
 // The relative step between bilinear lookups on the two sides of every edge two charts share,
-// measured here independently of the library: the largest over 20 points per edge.
-double largestSeamStep(const Scene& scene, const Baked& b, int& seams) {
+// measured here independently of the library: the largest over 20 points per edge, relative to
+// the mean of the two sides or `floor`, whichever is larger.
+double largestSeamStep(const Scene& scene, const Baked& b, int& seams, double floor = 1e-9,
+                       std::uint32_t instance = std::numeric_limits<std::uint32_t>::max()) {
   double largest = 0.0;
   seams = 0;
   auto uvOf = [&](std::size_t t, int k) {
@@ -544,6 +546,9 @@ double largestSeamStep(const Scene& scene, const Baked& b, int& seams) {
   for (std::size_t t = 0; t < scene.triangles.size(); ++t)
     for (std::size_t n = t + 1; n < scene.triangles.size(); ++n) {
       if (b.atlas.charts.chartOfTriangle[t] == b.atlas.charts.chartOfTriangle[n]) continue;
+      if (instance != std::numeric_limits<std::uint32_t>::max() &&
+          (scene.triangleInstance[t] != instance || scene.triangleInstance[n] != instance))
+        continue;
       // Corners at the same position: a shared edge when there are two.
       int ct[2], cn[2], shared = 0;
       for (int i = 0; i < 3; ++i)
@@ -562,7 +567,7 @@ double largestSeamStep(const Scene& scene, const Baked& b, int& seams) {
             glm::vec3(bilinear(pageOf(t), uvOf(t, ct[0]) + f * (uvOf(t, ct[1]) - uvOf(t, ct[0])))));
         const double c = luminance(
             glm::vec3(bilinear(pageOf(n), uvOf(n, cn[0]) + f * (uvOf(n, cn[1]) - uvOf(n, cn[0])))));
-        largest = std::max(largest, std::abs(a - c) / std::max(0.5 * (a + c), 1e-9));
+        largest = std::max(largest, std::abs(a - c) / std::max(0.5 * (a + c), floor));
       }
     }
   return largest;
@@ -621,6 +626,41 @@ TEST(PostSeams, FloorCutByThePackerIsContinuous) {
   EXPECT_LE(b.post.seamStepMaxAfter, 0.01);
   int seams = 0;
   EXPECT_LE(largestSeamStep(scene, b, seams), 0.01);
+  EXPECT_GT(seams, 2);
+}
+
+// The same floor under the sky with a slab lying 3 cm over its middle half: under the slab the
+// light falls to a small fraction of the open floor's, noisy, with texels the solve drives
+// negative. Steps there are judged relative to the light there and must close as well as in the
+// open (the clean-up as first merged left 3% here: held texels were never let go, and in
+// absolute terms the pull towards the baked values won in the dark).
+TEST(PostSeams, SeamsInDimLightCloseToo) {
+  GltfBuilder builder;
+  MeshData floor = gridPlane(12, 2, 0.5f);
+  for (glm::vec3& p : floor.positions) p -= glm::vec3(3.0f, 0.0f, 0.5f);
+  builder.addNode({{"mesh", builder.addMesh({floor})}});
+  builder.addNode({{"mesh", builder.addMesh({box({-1.5f, 0.03f, -0.7f}, {1.5f, 0.2f, 0.7f})})}});
+  const Scene scene = loadBuilt(builder, "post_seams_dim");
+  PackOptions small;
+  small.maxSize = 32;
+  small.maxPages = 64;
+  BakeOptions o = quickBake(4, 1);
+  o.skyRadiance = glm::vec3(1.0f);
+  PostOptions plain;
+  plain.denoise = false;
+  const Baked b = bakeAndClean(scene, 24.0f, o, plain, small);
+  ASSERT_GT(b.post.seamEdges, 2u);
+  EXPECT_GT(b.post.seamStepMaxBefore, 0.02);
+  EXPECT_LE(b.post.seamStepMaxAfter, 0.01);
+  // Measured here on every seam point whose light is at least a thousandth of the floor's mean.
+  double mean = 0.0;
+  int count = 0;
+  for (const LightmapPage& page : b.result.pages)
+    for (std::size_t i = 0; i < page.covered.size(); ++i)
+      if (page.covered[i]) mean += luminance(page.irradianceOverPi[i]), ++count;
+  mean /= std::max(count, 1);
+  int seams = 0;
+  EXPECT_LE(largestSeamStep(scene, b, seams, 1e-3 * mean, 0), 0.01);  // the floor's seams
   EXPECT_GT(seams, 2);
 }
 

@@ -41,8 +41,12 @@ constexpr double kDarkFraction = 1e-3;
 // as at least this fraction of the mean.
 constexpr double kRowLevelFloor = 1e-3;
 // Most rounds of the non-negative solve per channel (holding negative texels at zero, letting
-// go of held ones that want to rise); ten or so on a game level.
-constexpr int kActiveSetRounds = 32;
+// go of held ones that want to rise); ten to thirty on a game level.
+constexpr int kActiveSetRounds = 64;
+// Times a held texel may be let go: holding and letting go of all violations at once can cycle;
+// with this bound the rounds end in a solution that holds every texel at or above zero (a held
+// texel that would still rise is left at zero: the others close the seams around it).
+constexpr std::uint8_t kReleases = 2;
 // Factorizations kept for reuse by later channels (each is of one set of held texels).
 constexpr std::size_t kKeptFactorizations = 8;
 
@@ -290,7 +294,8 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
   Eigen::MatrixXd value(n, channels);
   for (int c = 0; c < channels; ++c) {
     const Eigen::VectorXd rhs = kRegularization * baked.col(c);
-    std::vector<std::uint8_t> held(static_cast<std::size_t>(n), 0);
+    std::vector<std::uint8_t> held(static_cast<std::size_t>(n), 0),
+        releases(static_cast<std::size_t>(n), 0);
     Eigen::VectorXd x;
     for (int round = 0; round < kActiveSetRounds; ++round) {
       x = solveFree(held, rhs);
@@ -305,8 +310,10 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
         // The gradient of the objective (halved) at held texels: negative, rising would help.
         const Eigen::VectorXd gradient = normal * x - rhs;
         for (int i = 0; i < n; ++i)
-          if (held[static_cast<std::size_t>(i)] && gradient(i) < -kRegularization * 1e-9) {
+          if (held[static_cast<std::size_t>(i)] && releases[static_cast<std::size_t>(i)] < kReleases &&
+              gradient(i) < -kRegularization * 1e-9) {
             held[static_cast<std::size_t>(i)] = 0;
+            ++releases[static_cast<std::size_t>(i)];
             changed = true;
           }
       }
