@@ -211,11 +211,12 @@ int runBake(const BakeArgs& a) {
   times.emplace_back("post", clock.lap());
   if (!a.quiet)
     std::fprintf(stderr,
-                 "post: %llu samples moved out of geometry, %llu texels invalid (%llu refilled), "
-                 "%zu seam edges (largest step %.2f%% -> %.2f%%)\n",
+                 "post: %llu samples moved out of geometry, %llu texels invalid (%llu refilled, "
+                 "%llu from touching charts), %zu seam edges (largest step %.2f%% -> %.2f%%)\n",
                  static_cast<unsigned long long>(baked.stats.unoccludedTexels),
                  static_cast<unsigned long long>(post.invalidTexels),
-                 static_cast<unsigned long long>(post.refilledTexels), post.seamEdges,
+                 static_cast<unsigned long long>(post.refilledTexels),
+                 static_cast<unsigned long long>(post.borrowedTexels), post.seamEdges,
                  100.0 * post.seamStepMaxBefore, 100.0 * post.seamStepMaxAfter);
 
   const fs::path dir = outputFolder(a.unwrap.outputDir);

@@ -40,3 +40,9 @@ add_executable(bake_error_bench bake_error_bench.cpp)
 target_compile_features(bake_error_bench PRIVATE cxx_std_17)
 target_compile_options(bake_error_bench PRIVATE -Wall -Wextra)
 target_link_libraries(bake_error_bench PRIVATE lightbake::lightbake glm::glm)
+
+# What cleanLightmaps does to a real bake: invalid texels, seam steps, RMSE against a reference.
+add_executable(post_bench post_bench.cpp)
+target_compile_features(post_bench PRIVATE cxx_std_17)
+target_compile_options(post_bench PRIVATE -Wall -Wextra)
+target_link_libraries(post_bench PRIVATE lightbake::lightbake glm::glm)

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <set>
@@ -291,6 +292,11 @@ TEST_P(PostLeak, NoLightReachesTheDarkRoomFloor) {
   }
   const Baked b = bakeAndClean(scene, density, quickBake());
   const LeakFigures f = measureLeak(scene, b, wallCentre, density);
+  std::printf(
+      "leak at %g texels/m: lit floor mean %.4f; dark floor: texel max %.3g (%.2g of lit), "
+      "bilinear lookup max %.3g (%.2g of lit) over %d lookups\n",
+      density, f.litMean, f.darkTexelMax, f.darkTexelMax / f.litMean, f.lookupMax,
+      f.lookupMax / f.litMean, f.lookups);
   ASSERT_GT(f.litMean, 0.1);
   ASSERT_GT(f.darkTexels, 0);
   EXPECT_GT(f.lookups, 100);
@@ -303,7 +309,10 @@ TEST_P(PostLeak, NoLightReachesTheDarkRoomFloor) {
     BakeOptions kept = quickBake();
     kept.unocclude = false;
     const Baked leaky = bakeAndClean(scene, density, kept);
-    EXPECT_GT(measureLeak(scene, leaky, wallCentre, density).lookupMax, 1e-3 * f.litMean);
+    const double leak = measureLeak(scene, leaky, wallCentre, density).lookupMax;
+    std::printf("  without unocclude: dark floor lookup max %.3g (%.2g of lit)\n", leak,
+                leak / f.litMean);
+    EXPECT_GT(leak, 1e-3 * f.litMean);
   }
 }
 
@@ -374,6 +383,62 @@ TEST(PostValidity, LargeInvalidRegionIsRefilledFromItsChart) {
     EXPECT_LE(value, hi * 1.001);
   });
   EXPECT_GT(under, 5000);
+}
+
+// A wall standing on the far edge of a floor under the sky, every texel of its chart inside
+// geometry (as a face buried in a level's brushes is): with no valid texel in their chart, its
+// texels take the light of the floor they touch rather than staying black.
+TEST(PostValidity, ChartWithoutValidTexelsBorrowsFromTheChartItTouches) {
+  MeshData floor = rectangle({0, 0, 0}, {1, 0, 0}, {0, 0, -1});
+  MeshData wall = rectangle({0, 1, -1}, {1, 0, 0}, {0, 1, 0});  // faces +z, over the floor
+  const auto base = static_cast<std::uint32_t>(floor.positions.size());
+  floor.positions.insert(floor.positions.end(), wall.positions.begin(), wall.positions.end());
+  floor.normals.insert(floor.normals.end(), wall.normals.begin(), wall.normals.end());
+  for (std::uint32_t i : wall.indices) floor.indices.push_back(base + i);
+  GltfBuilder builder;
+  builder.addNode({{"mesh", builder.addMesh({floor})}});
+  const Scene scene = loadBuilt(builder, "post_buried");
+  BakeOptions o = quickBake(32, 0);
+  o.skyRadiance = glm::vec3(1.0f);
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 8.0f;
+  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  BakeResult result = bake(scene, atlas, o);
+  // The wall as if buried: black, every ray seeing back faces.
+  int wallTexels = 0;
+  for (std::size_t p = 0; p < result.pages.size(); ++p)
+    for (std::size_t i = 0; i < result.samples[p].triangle.size(); ++i)
+      if (result.samples[p].triangle[i] >= 0 && result.samples[p].position[i].y > 1e-4f) {
+        result.pages[p].backfaceFraction[i] = 1.0f;
+        result.pages[p].irradianceOverPi[i] = result.pages[p].sampledOverPi[i] = glm::vec3(0.0f);
+        ++wallTexels;
+      }
+  PostOptions plain;
+  plain.denoise = false;
+  const PostStats stats = cleanLightmaps(scene, atlas, result, plain);
+  double floorSum = 0.0, wallMin = std::numeric_limits<double>::infinity();
+  int floorTexels = 0;
+  for (std::size_t p = 0; p < result.pages.size(); ++p) {
+    const TexelSamples& s = result.samples[p];
+    for (std::size_t i = 0; i < s.triangle.size(); ++i) {
+      if (s.triangle[i] < 0) continue;
+      const double value = luminance(result.pages[p].irradianceOverPi[i]);
+      if (s.position[i].y < 1e-4f) {
+        floorSum += value;
+        ++floorTexels;
+        continue;
+      }
+      EXPECT_EQ(result.pages[p].valid[i], 0);
+      wallMin = std::min(wallMin, value);
+    }
+  }
+  ASSERT_GT(floorTexels, 100);
+  ASSERT_GT(wallTexels, 100);
+  EXPECT_GE(stats.invalidTexels, static_cast<std::uint64_t>(wallTexels));
+  EXPECT_EQ(stats.borrowedTexels, static_cast<std::uint64_t>(wallTexels));
+  // Nothing of the wall is left black: its texels hold floor light, which is at least that of
+  // the floor's darkest row (by the wall, which hides half the sky from it).
+  EXPECT_GT(wallMin, 0.2 * floorSum / floorTexels);
 }
 
 TEST(PostValidity, BadToleranceIsAnError) {
@@ -464,8 +529,10 @@ TEST(PostDilation, EdgeLookupsReadTheirOwnChart) {
 }
 
 // The relative step between bilinear lookups on the two sides of every edge two charts share,
-// measured here independently of the library: the largest over 20 points per edge.
-double largestSeamStep(const Scene& scene, const Baked& b, int& seams) {
+// measured here independently of the library: the largest over 20 points per edge, relative to
+// the mean of the two sides or `floor`, whichever is larger.
+double largestSeamStep(const Scene& scene, const Baked& b, int& seams, double floor = 1e-9,
+                       std::uint32_t instance = std::numeric_limits<std::uint32_t>::max()) {
   double largest = 0.0;
   seams = 0;
   auto uvOf = [&](std::size_t t, int k) {
@@ -479,6 +546,9 @@ double largestSeamStep(const Scene& scene, const Baked& b, int& seams) {
   for (std::size_t t = 0; t < scene.triangles.size(); ++t)
     for (std::size_t n = t + 1; n < scene.triangles.size(); ++n) {
       if (b.atlas.charts.chartOfTriangle[t] == b.atlas.charts.chartOfTriangle[n]) continue;
+      if (instance != std::numeric_limits<std::uint32_t>::max() &&
+          (scene.triangleInstance[t] != instance || scene.triangleInstance[n] != instance))
+        continue;
       // Corners at the same position: a shared edge when there are two.
       int ct[2], cn[2], shared = 0;
       for (int i = 0; i < 3; ++i)
@@ -497,7 +567,7 @@ double largestSeamStep(const Scene& scene, const Baked& b, int& seams) {
             glm::vec3(bilinear(pageOf(t), uvOf(t, ct[0]) + f * (uvOf(t, ct[1]) - uvOf(t, ct[0])))));
         const double c = luminance(
             glm::vec3(bilinear(pageOf(n), uvOf(n, cn[0]) + f * (uvOf(n, cn[1]) - uvOf(n, cn[0])))));
-        largest = std::max(largest, std::abs(a - c) / std::max(0.5 * (a + c), 1e-9));
+        largest = std::max(largest, std::abs(a - c) / std::max(0.5 * (a + c), floor));
       }
     }
   return largest;
@@ -556,6 +626,41 @@ TEST(PostSeams, FloorCutByThePackerIsContinuous) {
   EXPECT_LE(b.post.seamStepMaxAfter, 0.01);
   int seams = 0;
   EXPECT_LE(largestSeamStep(scene, b, seams), 0.01);
+  EXPECT_GT(seams, 2);
+}
+
+// The same floor under the sky with a slab lying 3 cm over its middle half: under the slab the
+// light falls to a small fraction of the open floor's, noisy, with texels the solve drives
+// negative. Steps there are judged relative to the light there and must close as well as in the
+// open (the clean-up as first merged left 3% here: held texels were never let go, and in
+// absolute terms the pull towards the baked values won in the dark).
+TEST(PostSeams, SeamsInDimLightCloseToo) {
+  GltfBuilder builder;
+  MeshData floor = gridPlane(12, 2, 0.5f);
+  for (glm::vec3& p : floor.positions) p -= glm::vec3(3.0f, 0.0f, 0.5f);
+  builder.addNode({{"mesh", builder.addMesh({floor})}});
+  builder.addNode({{"mesh", builder.addMesh({box({-1.5f, 0.03f, -0.7f}, {1.5f, 0.2f, 0.7f})})}});
+  const Scene scene = loadBuilt(builder, "post_seams_dim");
+  PackOptions small;
+  small.maxSize = 32;
+  small.maxPages = 64;
+  BakeOptions o = quickBake(4, 1);
+  o.skyRadiance = glm::vec3(1.0f);
+  PostOptions plain;
+  plain.denoise = false;
+  const Baked b = bakeAndClean(scene, 24.0f, o, plain, small);
+  ASSERT_GT(b.post.seamEdges, 2u);
+  EXPECT_GT(b.post.seamStepMaxBefore, 0.02);
+  EXPECT_LE(b.post.seamStepMaxAfter, 0.01);
+  // Measured here on every seam point whose light is at least a thousandth of the floor's mean.
+  double mean = 0.0;
+  int count = 0;
+  for (const LightmapPage& page : b.result.pages)
+    for (std::size_t i = 0; i < page.covered.size(); ++i)
+      if (page.covered[i]) mean += luminance(page.irradianceOverPi[i]), ++count;
+  mean /= std::max(count, 1);
+  int seams = 0;
+  EXPECT_LE(largestSeamStep(scene, b, seams, 1e-3 * mean, 0), 0.01);  // the floor's seams
   EXPECT_GT(seams, 2);
 }
 

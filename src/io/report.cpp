@@ -85,6 +85,7 @@ std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasSt
   if (post)
     j["post"] = {{"invalidTexels", post->invalidTexels},
                  {"refilledTexels", post->refilledTexels},
+                 {"borrowedTexels", post->borrowedTexels},
                  {"dilatedTexels", post->dilatedTexels},
                  {"seams",
                   {{"edges", post->seamEdges},
