@@ -6,8 +6,8 @@
 //   bake_error_bench texels SCENE TPU
 //       covered texels of the atlas at TPU texels per unit (no bake)
 //   bake_error_bench points SCENE TPU COUNT POINT_SEED OUT.txt
-//       writes the fixed points: "x y z nx ny nz triangle duplicate" per line (world space, geometric
-//       normal), area-weighted over non-emissive, non-degenerate triangles, seeded
+//       writes the fixed points: "x y z nx ny nz triangle duplicate" per line (world space,
+//       geometric normal), area-weighted over non-emissive, non-degenerate triangles, seeded
 //   bake_error_bench reference SCENE TPU COUNT POINT_SEED BOUNCES SAMPLES SEED OUT.txt [SKY]
 //       bakes with denoise off (the rest of cleanLightmaps on) and writes, per point,
 //       "valid r g b" (E/pi, bilinear at the point's light-map UV; valid = none of the four
@@ -51,7 +51,7 @@ struct Point {
   glm::vec3 position, normal;
   std::int32_t triangle = -1;
   bool duplicate = false;  // its triangle has the same three corner positions as another
-  glm::vec2 uv{0.0f};  // light-map UV in [0,1] of its page (origin top left, as glTF)
+  glm::vec2 uv{0.0f};      // light-map UV in [0,1] of its page (origin top left, as glTF)
   int page = 0;
 };
 
@@ -78,8 +78,9 @@ std::vector<Point> fixedPoints(const Setup& s, int count, std::uint64_t seed) {
     const Material& m = scene.materials[scene.triangleMaterial[t]];
     if (glm::dot(m.emission(), glm::vec3(1.0f)) > 0.0f) continue;  // lights are not measured
     const glm::uvec3 tri = scene.triangles[t];
-    const double area = 0.5 * glm::length(glm::cross(scene.positions[tri[1]] - scene.positions[tri[0]],
-                                                     scene.positions[tri[2]] - scene.positions[tri[0]]));
+    const double area =
+        0.5 * glm::length(glm::cross(scene.positions[tri[1]] - scene.positions[tri[0]],
+                                     scene.positions[tri[2]] - scene.positions[tri[0]]));
     total += area;
     cumulative.push_back(total);
     which.push_back(static_cast<std::int32_t>(t));
@@ -99,12 +100,14 @@ std::vector<Point> fixedPoints(const Setup& s, int count, std::uint64_t seed) {
       });
       std::array<float, 9> k{};
       for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) k[static_cast<std::size_t>(3 * i + j)] = c[static_cast<std::size_t>(i)][j];
+        for (int j = 0; j < 3; ++j)
+          k[static_cast<std::size_t>(3 * i + j)] = c[static_cast<std::size_t>(i)][j];
       keys.emplace_back(k, t);
     }
     std::sort(keys.begin(), keys.end());
     for (std::size_t i = 1; i < keys.size(); ++i)
-      if (keys[i].first == keys[i - 1].first) duplicate[keys[i].second] = duplicate[keys[i - 1].second] = 1;
+      if (keys[i].first == keys[i - 1].first)
+        duplicate[keys[i].second] = duplicate[keys[i - 1].second] = 1;
   }
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
@@ -112,10 +115,9 @@ std::vector<Point> fixedPoints(const Setup& s, int count, std::uint64_t seed) {
   points.reserve(static_cast<std::size_t>(count));
   for (int i = 0; i < count; ++i) {
     const double pick = u01(rng) * total;
-    const std::size_t k = static_cast<std::size_t>(
-        std::min<std::ptrdiff_t>(std::lower_bound(cumulative.begin(), cumulative.end(), pick) -
-                                     cumulative.begin(),
-                                 static_cast<std::ptrdiff_t>(cumulative.size()) - 1));
+    const std::size_t k = static_cast<std::size_t>(std::min<std::ptrdiff_t>(
+        std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin(),
+        static_cast<std::ptrdiff_t>(cumulative.size()) - 1));
     const std::int32_t t = which[k];
     double a = u01(rng), b = u01(rng);
     if (a + b > 1.0) a = 1.0 - a, b = 1.0 - b;
@@ -124,8 +126,8 @@ std::vector<Point> fixedPoints(const Setup& s, int count, std::uint64_t seed) {
     Point p;
     p.triangle = t;
     p.duplicate = duplicate[static_cast<std::size_t>(t)] != 0;
-    p.position = w0 * scene.positions[tri[0]] + w1 * scene.positions[tri[1]] +
-                 w2 * scene.positions[tri[2]];
+    p.position =
+        w0 * scene.positions[tri[0]] + w1 * scene.positions[tri[1]] + w2 * scene.positions[tri[2]];
     p.normal = glm::normalize(glm::cross(scene.positions[tri[1]] - scene.positions[tri[0]],
                                          scene.positions[tri[2]] - scene.positions[tri[0]]));
     const glm::vec2* uv = &s.atlas.uvs.cornerUVs[3 * static_cast<std::size_t>(t)];
@@ -378,12 +380,12 @@ int main(int argc, char** argv) {
           const PointError& e = errors[d];
           std::printf(
               "{\"denoise\": %s, \"samples\": %d, \"texels\": %llu, \"bakeSeconds\": %.4f, "
-              "\"bakeSecondsAll\": [%s], \"bakeCpuSeconds\": %.4f, \"integrateSeconds\": %.4f, \"postSeconds\": %.4f, "
+              "\"bakeSecondsAll\": [%s], \"bakeCpuSeconds\": %.4f, \"integrateSeconds\": %.4f, "
+              "\"postSeconds\": %.4f, "
               "\"seconds\": %.4f, \"rays\": %llu, \"points\": %zu, \"rmse\": %.6g, "
               "\"referenceMean\": %.6g, \"relativeRmse\": %.6g, \"peakRssKiB\": %ld}\n",
-              denoise[d] ? "true" : "false", samples,
-              static_cast<unsigned long long>(stats.texels), bestBake, all.c_str(), bestCpu, bestIntegrate,
-              bestPost[d], bestBake + bestPost[d],
+              denoise[d] ? "true" : "false", samples, static_cast<unsigned long long>(stats.texels),
+              bestBake, all.c_str(), bestCpu, bestIntegrate, bestPost[d], bestBake + bestPost[d],
               static_cast<unsigned long long>(stats.shadowRays + stats.pathRays), e.points, e.rmse,
               e.mean, e.relative, peakRssKiB());
         }

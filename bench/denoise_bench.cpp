@@ -61,22 +61,8 @@ Errors rmse(const BakeResult& a, const BakeResult& reference) {
 
 // The page views cleanLightmaps builds, for running the filter alone with chosen settings.
 std::vector<post::PageView> viewsOf(const Atlas& atlas, BakeResult& baked) {
-  std::vector<post::PageView> views(baked.pages.size());
-  for (std::size_t p = 0; p < views.size(); ++p) {
-    post::PageView& view = views[p];
-    view.page = &baked.pages[p];
-    view.samples = &baked.samples[p];
-    const std::size_t n = view.samples->triangle.size();
-    view.chart.assign(n, -1);
-    view.valid.assign(n, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::int32_t t = view.samples->triangle[i];
-      if (t < 0) continue;
-      view.chart[i] = atlas.charts.chartOfTriangle[static_cast<std::size_t>(t)];
-      view.valid[i] = view.page->backfaceFraction[i] > PostOptions{}.backfaceTolerance ? 0 : 1;
-    }
-  }
-  return views;
+  std::uint64_t invalid = 0;
+  return post::pageViews(atlas, baked, PostOptions{}.backfaceTolerance, invalid);
 }
 
 post::DenoiseSettings settingsFromEnvironment() {

@@ -24,7 +24,9 @@ using namespace lightbake;
 
 namespace {
 
-double luminance(const glm::vec3& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; }
+double luminance(const glm::vec3& c) {
+  return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
+}
 
 double seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
@@ -91,7 +93,8 @@ ChartFigures chartFigures(const Atlas& atlas, const BakeResult& r) {
     if (n.second == 0) {
       ++f.chartsWithoutValid;
       f.texelsInThem += n.first;
-      if (n.first > f.largestWithoutValid) f.largestWithoutValid = n.first, f.largestWithoutValidChart = c;
+      if (n.first > f.largestWithoutValid)
+        f.largestWithoutValid = n.first, f.largestWithoutValidChart = c;
     }
   for (std::size_t p = 0; p < r.pages.size(); ++p) {
     const TexelSamples& s = r.samples[p];
@@ -154,17 +157,20 @@ void listBlackCharts(const Atlas& atlas, const BakeResult& baked, const BakeResu
     const std::int32_t c = order[k].second;
     const Figures& f = charts[c];
     const glm::vec3 n = f.normal / static_cast<float>(f.texels);
-    std::printf("  chart %d: %zu texels, %zu valid, %zu black, %zu with the shading normal behind the face; back faces %.2f, baked luminance "
-                "%.4f; (%.1f %.1f %.1f)..(%.1f %.1f %.1f), normal (%.2f %.2f %.2f)\n",
-                c, f.texels, f.valid, f.black, f.flipped, f.backface / f.texels, f.baked / f.texels, f.lo.x,
-                f.lo.y, f.lo.z, f.hi.x, f.hi.y, f.hi.z, n.x, n.y, n.z);
+    std::printf(
+        "  chart %d: %zu texels, %zu valid, %zu black, %zu with the shading normal behind the "
+        "face; back faces %.2f, baked luminance "
+        "%.4f; (%.1f %.1f %.1f)..(%.1f %.1f %.1f), normal (%.2f %.2f %.2f)\n",
+        c, f.texels, f.valid, f.black, f.flipped, f.backface / f.texels, f.baked / f.texels, f.lo.x,
+        f.lo.y, f.lo.z, f.hi.x, f.hi.y, f.hi.z, n.x, n.y, n.z);
   }
 }
 
 void printSeams(const char* what, const PostStats& s) {
-  std::printf("%s: %zu seam edges, step max %.2f%% mean %.3f%% before; max %.2f%% mean %.3f%% after\n",
-              what, s.seamEdges, 100.0 * s.seamStepMaxBefore, 100.0 * s.seamStepMeanBefore,
-              100.0 * s.seamStepMaxAfter, 100.0 * s.seamStepMeanAfter);
+  std::printf(
+      "%s: %zu seam edges, step max %.2f%% mean %.3f%% before; max %.2f%% mean %.3f%% after\n",
+      what, s.seamEdges, 100.0 * s.seamStepMaxBefore, 100.0 * s.seamStepMeanBefore,
+      100.0 * s.seamStepMaxAfter, 100.0 * s.seamStepMeanAfter);
 }
 
 }  // namespace
@@ -186,11 +192,12 @@ int main(int argc, char** argv) {
     const bool withKept = !std::getenv("POST_BENCH_NO_UNOCCLUDE_BAKE");
 
     const BakeResult noisy = bake(scene, atlas, bo);
-    std::printf("%s: %zu triangles, %zu charts, %zu pages, %llu texels; %d spp, %d bounces, sky %g; "
-                "bake %.1f s\n",
-                path, scene.triangles.size(), atlas.charts.charts.size(), atlas.pages.size(),
-                static_cast<unsigned long long>(noisy.stats.texels), bo.samples, bo.bounces,
-                bo.skyRadiance.r, noisy.stats.seconds);
+    std::printf(
+        "%s: %zu triangles, %zu charts, %zu pages, %llu texels; %d spp, %d bounces, sky %g; "
+        "bake %.1f s\n",
+        path, scene.triangles.size(), atlas.charts.charts.size(), atlas.pages.size(),
+        static_cast<unsigned long long>(noisy.stats.texels), bo.samples, bo.bounces,
+        bo.skyRadiance.r, noisy.stats.seconds);
     std::printf("unocclude moved %llu samples\n",
                 static_cast<unsigned long long>(noisy.stats.unoccludedTexels));
 
@@ -200,13 +207,15 @@ int main(int argc, char** argv) {
       BakeResult kept = bake(scene, atlas, ko);
       const PostStats s = cleanLightmaps(scene, atlas, kept);
       const ChartFigures f = chartFigures(atlas, kept);
-      std::printf("unocclude off: %llu invalid texels (%.2f%%), %llu refilled, %llu borrowed, %zu charts without a "
-                  "valid texel (%zu texels), %zu black texels\n",
-                  static_cast<unsigned long long>(s.invalidTexels),
-                  100.0 * s.invalidTexels / std::max<double>(1, kept.stats.texels),
-                  static_cast<unsigned long long>(s.refilledTexels),
-                  static_cast<unsigned long long>(s.borrowedTexels), f.chartsWithoutValid,
-                  f.texelsInThem, f.blackTexels);
+      std::printf(
+          "unocclude off: %llu invalid texels (%.2f%%), %llu refilled, %llu borrowed, %zu charts "
+          "without a "
+          "valid texel (%zu texels), %zu black texels\n",
+          static_cast<unsigned long long>(s.invalidTexels),
+          100.0 * s.invalidTexels / std::max<double>(1, kept.stats.texels),
+          static_cast<unsigned long long>(s.refilledTexels),
+          static_cast<unsigned long long>(s.borrowedTexels), f.chartsWithoutValid, f.texelsInThem,
+          f.blackTexels);
     }
 
     // Post with every step, and without the denoiser, on copies of the same bake.
@@ -215,14 +224,17 @@ int main(int argc, char** argv) {
     const PostStats s = cleanLightmaps(scene, atlas, full);
     const double postSeconds = seconds(start);
     const ChartFigures f = chartFigures(atlas, full);
-    std::printf("unocclude on:  %llu invalid texels (%.2f%%), %llu refilled, %zu charts without a "
-                "valid texel (%zu texels; largest chart %d with %zu), %zu black texels (%zu in "
-                "those charts); %llu borrowed from touching charts; %zu texels with the shading normal behind the face (%zu black); post %.2f s\n",
-                static_cast<unsigned long long>(s.invalidTexels),
-                100.0 * s.invalidTexels / std::max<double>(1, noisy.stats.texels),
-                static_cast<unsigned long long>(s.refilledTexels), f.chartsWithoutValid,
-                f.texelsInThem, f.largestWithoutValidChart, f.largestWithoutValid, f.blackTexels,
-                f.blackTexelsInChartsWithoutValid, static_cast<unsigned long long>(s.borrowedTexels), f.flipped, f.flippedBlack, postSeconds);
+    std::printf(
+        "unocclude on:  %llu invalid texels (%.2f%%), %llu refilled, %zu charts without a "
+        "valid texel (%zu texels; largest chart %d with %zu), %zu black texels (%zu in "
+        "those charts); %llu borrowed from touching charts; %zu texels with the shading normal "
+        "behind the face (%zu black); post %.2f s\n",
+        static_cast<unsigned long long>(s.invalidTexels),
+        100.0 * s.invalidTexels / std::max<double>(1, noisy.stats.texels),
+        static_cast<unsigned long long>(s.refilledTexels), f.chartsWithoutValid, f.texelsInThem,
+        f.largestWithoutValidChart, f.largestWithoutValid, f.blackTexels,
+        f.blackTexelsInChartsWithoutValid, static_cast<unsigned long long>(s.borrowedTexels),
+        f.flipped, f.flippedBlack, postSeconds);
     printSeams("seams (denoise on)", s);
     if (const char* list = std::getenv("POST_BENCH_BLACK_CHARTS"))
       listBlackCharts(atlas, noisy, full, static_cast<std::size_t>(std::atoi(list)));

@@ -2,8 +2,8 @@
 //
 // In order: texels whose sample lies inside geometry (they see back faces) or whose shading
 // normal points behind their face are marked invalid and refilled from valid texels of their own
-// chart (or, for a chart with none, of the charts touching it); sampled (noisy) light is denoised by an
-// edge-aware filter that never crosses charts or normal creases; texels on both sides of a
+// chart (or, for a chart with none, of the charts touching it); sampled (noisy) light is denoised
+// by an edge-aware filter that never crosses charts or normal creases; texels on both sides of a
 // seam between charts are made to agree under bilinear lookups; padding texels are dilated
 // from the nearest valid texels of the chart beside them.
 #pragma once
@@ -30,7 +30,7 @@ struct PostStats {
   // Invalid texels of charts with no valid texel at all, given the value of the nearest valid
   // texel of a chart touching theirs (sharing a vertex, not folded back onto it).
   std::uint64_t borrowedTexels = 0;
-  std::uint64_t dilatedTexels = 0;   // padding texels given a value
+  std::uint64_t dilatedTexels = 0;  // padding texels given a value
   // Seam steps: the largest and mean relative difference between bilinear lookups on the two
   // sides of chart seams, sampled along the shared edges, before and after stitching.
   std::size_t seamEdges = 0;

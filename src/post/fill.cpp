@@ -128,8 +128,9 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
     for (std::size_t i = 0; i < view.chart.size(); ++i) {
       const std::int32_t c = view.chart[i];
       if (c < 0 || static_cast<std::size_t>(c) >= chartCount) continue;
-      (view.known.size() == view.chart.size() && view.known[i] ? hasKnown : hasUnknown)
-          [static_cast<std::size_t>(c)] = 1;
+      (view.known.size() == view.chart.size() && view.known[i]
+           ? hasKnown
+           : hasUnknown)[static_cast<std::size_t>(c)] = 1;
     }
   // Only charts with nothing known are orphans: elsewhere refillInvalid reached every texel.
   std::vector<std::uint8_t> orphan(chartCount, 0);
@@ -240,8 +241,7 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
   // Marked known only now: an orphan never copies another orphan's borrowed value.
   for (PageView& view : pages)
     for (std::size_t i = 0; i < view.chart.size(); ++i)
-      if (view.chart[i] >= 0 && orphan[static_cast<std::size_t>(view.chart[i])] &&
-          !view.known[i])
+      if (view.chart[i] >= 0 && orphan[static_cast<std::size_t>(view.chart[i])] && !view.known[i])
         view.known[i] = 1;  // whether borrowed or kept as baked: nothing better to give it
   return borrowed;
 }

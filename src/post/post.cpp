@@ -15,30 +15,8 @@ PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& bak
   if (baked.samples.size() != baked.pages.size() || atlas.pages.size() != baked.pages.size())
     throw Error("post: the bake result does not match the atlas it is cleaned with");
   PostStats stats;
-  std::vector<post::PageView> pages(baked.pages.size());
-  for (std::size_t p = 0; p < pages.size(); ++p) {
-    post::PageView& view = pages[p];
-    view.page = &baked.pages[p];
-    view.samples = &baked.samples[p];
-    const std::size_t n = view.samples->triangle.size();
-    view.chart.assign(n, -1);
-    view.valid.assign(n, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::int32_t t = view.samples->triangle[i];
-      if (t < 0) continue;
-      view.chart[i] = atlas.charts.chartOfTriangle[static_cast<std::size_t>(t)];
-      // A value that is not finite (a bug upstream, or a broken input) is refilled too rather
-      // than spread or written out. So is a texel whose shading normal points behind its face
-      // (flipped normals in the file): every path the bake starts there leaves below the
-      // surface and is dropped, so its value is no estimate of anything (it is black).
-      const glm::vec3 v = view.page->irradianceOverPi[i];
-      const bool inside = view.page->backfaceFraction[i] > options.backfaceTolerance ||
-                          !std::isfinite(v.r + v.g + v.b) ||
-                          !(glm::dot(view.samples->normal[i], view.samples->geometricNormal[i]) > 0.0f);
-      view.valid[i] = inside ? 0 : 1;
-      stats.invalidTexels += inside ? 1 : 0;
-    }
-  }
+  std::vector<post::PageView> pages =
+      post::pageViews(atlas, baked, options.backfaceTolerance, stats.invalidTexels);
   for (post::PageView& view : pages) view.region = post::linkedRegions(*view.page, view.chart);
   // The denoiser reads valid texels only; the refill then fills the invalid ones from their
   // filtered neighbours, so a refilled texel is no noisier than the texels around it.
@@ -59,6 +37,35 @@ PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& bak
 }  // namespace lightbake
 
 namespace lightbake::post {
+
+std::vector<PageView> pageViews(const Atlas& atlas, BakeResult& baked, float backfaceTolerance,
+                                std::uint64_t& invalidTexels) {
+  std::vector<PageView> pages(baked.pages.size());
+  for (std::size_t p = 0; p < pages.size(); ++p) {
+    PageView& view = pages[p];
+    view.page = &baked.pages[p];
+    view.samples = &baked.samples[p];
+    const std::size_t n = view.samples->triangle.size();
+    view.chart.assign(n, -1);
+    view.valid.assign(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t t = view.samples->triangle[i];
+      if (t < 0) continue;
+      view.chart[i] = atlas.charts.chartOfTriangle[static_cast<std::size_t>(t)];
+      // A value that is not finite (a bug upstream, or a broken input) is refilled too rather
+      // than spread or written out. So is a texel whose shading normal points behind its face:
+      // the raster mirrors such normals to the front, so this only catches samples that did
+      // not come from it, whose paths would all have left below the surface.
+      const glm::vec3 v = view.page->irradianceOverPi[i];
+      const bool inside =
+          view.page->backfaceFraction[i] > backfaceTolerance || !std::isfinite(v.r + v.g + v.b) ||
+          !(glm::dot(view.samples->normal[i], view.samples->geometricNormal[i]) > 0.0f);
+      view.valid[i] = inside ? 0 : 1;
+      invalidTexels += inside ? 1 : 0;
+    }
+  }
+  return pages;
+}
 
 std::vector<std::int32_t> linkedRegions(const LightmapPage& page,
                                         const std::vector<std::int32_t>& chart) {

@@ -22,6 +22,11 @@ struct PageView {
   std::vector<std::uint8_t> known;
 };
 
+// The views of every page of `baked`, validity judged with `backfaceTolerance` (and non-finite
+// values, and shading normals behind their face, invalid too); counts the invalid texels.
+std::vector<PageView> pageViews(const Atlas& atlas, BakeResult& baked, float backfaceTolerance,
+                                std::uint64_t& invalidTexels);
+
 // The connected sets of texels that LightmapPage::links join (PageView::region). Without links
 // (a page not from bake) every chart is one region.
 std::vector<std::int32_t> linkedRegions(const LightmapPage& page,

@@ -258,7 +258,8 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
   // all-zero is always feasible (every seam agrees there), so the constrained optimum still
   // closes the seams to within the regularization: no clamp reopens them afterwards. Channels
   // that hold the same texels (grey light, sampled = total) share a factorization.
-  std::map<std::vector<std::uint8_t>, std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>>
+  std::map<std::vector<std::uint8_t>,
+           std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>>
       factors;
   auto solveFree = [&](const std::vector<std::uint8_t>& held, const Eigen::VectorXd& rhs) {
     std::vector<int> freeIndex(static_cast<std::size_t>(n), -1);
@@ -284,11 +285,13 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
     }
     Eigen::VectorXd b(m);
     for (int i = 0; i < n; ++i)
-      if (freeIndex[static_cast<std::size_t>(i)] >= 0) b(freeIndex[static_cast<std::size_t>(i)]) = rhs(i);
+      if (freeIndex[static_cast<std::size_t>(i)] >= 0)
+        b(freeIndex[static_cast<std::size_t>(i)]) = rhs(i);
     const Eigen::VectorXd solved = solver->solve(b);
     Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
     for (int i = 0; i < n; ++i)
-      if (freeIndex[static_cast<std::size_t>(i)] >= 0) x(i) = solved(freeIndex[static_cast<std::size_t>(i)]);
+      if (freeIndex[static_cast<std::size_t>(i)] >= 0)
+        x(i) = solved(freeIndex[static_cast<std::size_t>(i)]);
     return x.eval();
   };
   Eigen::MatrixXd value(n, channels);
@@ -310,7 +313,8 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
         // The gradient of the objective (halved) at held texels: negative, rising would help.
         const Eigen::VectorXd gradient = normal * x - rhs;
         for (int i = 0; i < n; ++i)
-          if (held[static_cast<std::size_t>(i)] && releases[static_cast<std::size_t>(i)] < kReleases &&
+          if (held[static_cast<std::size_t>(i)] &&
+              releases[static_cast<std::size_t>(i)] < kReleases &&
               gradient(i) < -kRegularization * 1e-9) {
             held[static_cast<std::size_t>(i)] = 0;
             ++releases[static_cast<std::size_t>(i)];
