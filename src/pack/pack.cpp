@@ -564,7 +564,8 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   for (int r = 0; r < (options.rotate ? 2 : 1); ++r) shapes[r].resize(all.size());
   std::vector<Bitmap> footprints(all.size());
   std::vector<std::uint8_t> symmetric(all.size(), 0);
-  for (std::size_t i = 0; i < all.size(); ++i) {
+  // Each chart on its own, so in parallel: every slot is written by its chart alone.
+  tbb::parallel_for(std::size_t(0), all.size(), [&](std::size_t i) {
     footprints[i] = footprintOf(all[i]);
     shapes[0][i] = makeShape(footprints[i], options.padding);
     if (options.rotate) {
@@ -574,7 +575,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
         symmetric[i] = 1;
       shapes[1][i] = makeShape(turned, options.padding);
     }
-  }
+  });
   std::vector<std::uint32_t> order(all.size());
   std::iota(order.begin(), order.end(), 0u);
   // Longest side first, then area: long charts go down while the page is open, and equal sizes
