@@ -11,7 +11,6 @@ Python 3 standard library only. See bench/README.md for what is timed and how.
 import argparse
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -19,6 +18,13 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "bench"))
+from bench_util import apt_install, f, fmt_table, log, run, timed  # noqa: E402
+
+
+def fmt_table_right(header, rows):
+    """Tables here: the first two columns name, the rest are numbers."""
+    return fmt_table(header, rows, right_from=2)
 XATLASJS_VERSION = "0.2.0"  # xatlas_run.mjs reads this build's output structs; keep it pinned
 
 # name, path (relative to the scenes folder, or to the repo for the example), texels per unit.
@@ -33,39 +39,10 @@ SCENES = [
 MODES = ("charts", "axis")
 
 
-def log(msg):
-    print(msg, file=sys.stderr, flush=True)
-
-
-def run(cmd, **kw):
-    """Runs cmd; returns CompletedProcess (text). Raises with stderr on failure."""
-    p = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
-    if p.returncode != 0:
-        raise RuntimeError(f"command failed ({p.returncode}): {' '.join(map(str, cmd))}\n"
-                           f"{p.stdout[-2000:]}\n{p.stderr[-4000:]}")
-    return p
-
-
-def timed(cmd, **kw):
-    """Runs cmd under /usr/bin/time -v; returns (CompletedProcess, peak RSS in MiB, wall s)."""
-    p = run(["/usr/bin/time", "-v", *cmd], **kw)
-    m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", p.stderr)
-    w = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): ([\d:.]+)", p.stderr)
-    wall = None
-    if w:
-        parts = [float(x) for x in w.group(1).split(":")]
-        wall = sum(v * 60 ** i for i, v in enumerate(reversed(parts)))
-    return p, (int(m.group(1)) / 1024.0 if m else None), wall
-
-
 def ensure_time():
-    if Path("/usr/bin/time").exists():
-        return
-    if os.geteuid() != 0:
-        sys.exit("/usr/bin/time is missing: install the Debian package 'time'")
-    log("installing the Debian package 'time' for /usr/bin/time -v ...")
-    subprocess.run(["apt-get", "update"], check=False, capture_output=True)
-    run(["apt-get", "install", "-y", "time"])
+    reason = apt_install("time", "/usr/bin/time")
+    if reason:
+        sys.exit(reason)
 
 
 def ensure_build(build):
@@ -109,7 +86,7 @@ def lightbake_once(cli, scene, mode, tpu, odir, padding, max_size, max_pages, cp
            "--padding", str(padding), "--max-size", str(max_size), "--max-pages", str(max_pages)]
     if cpus:
         cmd = ["taskset", "-c", cpus, *cmd]
-    p, rss, wall = timed(cmd)
+    p, rss, wall, _ = timed(cmd)
     r = json.loads((odir / "report.json").read_text())
     return r, rss, wall
 
@@ -146,7 +123,7 @@ def xatlas_row(tool, pkg, scene, tpu, out, padding, resolution, brute_force, tri
     uvs = out / f"{scene.stem}_xatlas_{tpu:g}.uvs.bin"
     mjson = out / f"{scene.stem}_xatlas_{tpu:g}.measure.json"
     run([tool, "dump", scene, dump])
-    p, rss, wall = timed(["node", REPO / "bench" / "xatlas_run.mjs", pkg, dump, uvs, f"{tpu:g}",
+    p, rss, wall, _ = timed(["node", REPO / "bench" / "xatlas_run.mjs", pkg, dump, uvs, f"{tpu:g}",
                           str(padding), str(resolution), "1" if brute_force else "0"])
     x = json.loads(p.stdout.strip().splitlines()[-1])
     run([tool, "measure", scene, uvs, str(padding), mjson])
@@ -163,19 +140,6 @@ def xatlas_row(tool, pkg, scene, tpu, out, padding, resolution, brute_force, tri
         "seconds": x["computeChartsSeconds"] + x["packChartsSeconds"], "rssMiB": rss,
         "wallSeconds": wall, "xatlas": x, "measured": m,
     }
-
-
-def fmt_table(header, rows):
-    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) if rows else len(str(h))
-              for i, h in enumerate(header)]
-    line = lambda cells: "| " + " | ".join(str(c).rjust(w) if i > 1 else str(c).ljust(w)
-                                           for i, (c, w) in enumerate(zip(cells, widths))) + " |"
-    sep = "|" + "|".join("-" * (w + 2) for w in widths) + "|"
-    return "\n".join([line(header), sep, *(line(r) for r in rows)])
-
-
-def f(v, digits=3):
-    return "-" if v is None else f"{v:.{digits}f}"
 
 
 def main():
@@ -274,7 +238,7 @@ def main():
                          f(r["seamRatio"]), r["overlap"], r["paddingViolations"], r["uvsOutside"],
                          f(r["seconds"], 2), f(r["rssMiB"], 0)])
     text = ["## Atlases (all figures measured on the final UVs by lightbake::measureAtlas)", "",
-            fmt_table(header, rows), ""]
+            fmt_table_right(header, rows), ""]
 
     xrows, ratio_rows = [], []
     for e in results["scenes"]:
@@ -300,11 +264,11 @@ def main():
                                f(one / x["seconds"] if one is not None and x["seconds"] else None, 3)])
     if xrows:
         text += ["## xatlas details", "",
-                 fmt_table(["scene", "meshes fed", "atlases", "charts", "xatlas' own util per atlas",
+                 fmt_table_right(["scene", "meshes fed", "atlases", "charts", "xatlas' own util per atlas",
                             "UV-area util", "AddMesh s", "ComputeCharts s", "PackCharts s",
                             "dropped tris", "peak RSS MiB (node)"], xrows), "",
                  "## Ratios lightbake / xatlas (utilization: UV area / page area, both measured alike)", "",
-                 fmt_table(["scene", "pair", "util ratio", "charts ratio", "lightbake s",
+                 fmt_table_right(["scene", "pair", "util ratio", "charts ratio", "lightbake s",
                             "lightbake s (1 CPU)", "xatlas s", "time ratio", "time ratio (1 CPU)"],
                            ratio_rows), ""]
     if results["city"]:
@@ -315,7 +279,7 @@ def main():
                  f(r["phaseSeconds"]["write"], 2), f(r["wallSeconds"], 1), f(r["rssMiB"], 0)]
                 for r in c["rows"]]
         text += [f"## Generated city ({c['generator']}) at {c['texelsPerUnit']:g} texels/unit", "",
-                 fmt_table(["mode", "tris", "charts", "pages", "util", "import s", "unwrap s", "pack s",
+                 fmt_table_right(["mode", "tris", "charts", "pages", "util", "import s", "unwrap s", "pack s",
                             "measure s", "write s", "process wall s", "peak RSS MiB"], crow), ""]
     warnings = [(e["scene"], r["tool"], w) for e in results["scenes"] for r in e["rows"]
                 for w in r.get("warnings", [])]

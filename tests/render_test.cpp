@@ -20,6 +20,22 @@
 namespace lightbake::test {
 namespace {
 
+// Options for the albedo view (no light map needed) of a width x height image.
+RenderOptions albedoView(int width, int height) {
+  RenderOptions options;
+  options.width = width;
+  options.height = height;
+  options.view = RenderView::Albedo;
+  return options;
+}
+
+// Pixels covered by geometry, partial coverage counted by its share.
+float coveredPixels(const RenderResult& img) {
+  float coverage = 0.0f;
+  for (float c : img.coverage) coverage += c;
+  return coverage;
+}
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -190,10 +206,7 @@ TEST_F(Render, TexturedQuadShowsItsTexture) {
                         {{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", texture}}}}}});
   addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
   const Scene scene = loadBuilt(b);
-  RenderOptions options;
-  options.width = 64;
-  options.height = 64;
-  options.view = RenderView::Albedo;
+  RenderOptions options = albedoView(64, 64);
   const RenderResult img = render(scene, options);
   // makeQuad's TEXCOORD_0 is (x + 0.5, z + 0.5): the block centres at u, v = 0.25, 0.75.
   struct Probe {
@@ -230,10 +243,7 @@ TEST_F(Render, MinifiedTextureReadsFromMipLevels) {
   for (const float height : {2.7f, 3.1f, 3.7f}) {
     GltfBuilder seen = b;
     addCamera(seen, "top", {0.0f, height, 0.0f}, kLookDown);
-    RenderOptions options;
-    options.width = 64;
-    options.height = 64;
-    options.view = RenderView::Albedo;
+    RenderOptions options = albedoView(64, 64);
     const RenderResult img = render(loadBuilt(seen), options);
     std::size_t covered = 0;
     float worst = 0.0f;
@@ -265,10 +275,7 @@ GltfBuilder nearAndFarQuads(bool nearFirst) {
 TEST_F(Render, NearQuadHidesFarQuadInEitherOrder) {
   for (bool nearFirst : {true, false}) {
     const Scene scene = loadBuilt(nearAndFarQuads(nearFirst));
-    RenderOptions options;
-    options.width = 64;
-    options.height = 64;
-    options.view = RenderView::Albedo;
+    RenderOptions options = albedoView(64, 64);
     const RenderResult img = render(scene, options);
     EXPECT_EQ(img.linear[pixelAt(img, {0.0f, 0.5f, 0.0f})], glm::vec3(1, 0, 0)) << nearFirst;
     EXPECT_EQ(img.linear[pixelAt(img, {0.8f, 0.0f, 0.8f})], glm::vec3(0, 1, 0)) << nearFirst;
@@ -282,10 +289,7 @@ TEST_F(Render, TrianglesCrossingTheNearPlaneAreClipped) {
   b.addNode({{"mesh", b.addMesh({makeQuad(200.0f)})}});
   addCamera(b, "level", {0.0f, 1.0f, 0.0f}, json::array({0.0, 0.0, 0.0, 1.0}));
   const Scene scene = loadBuilt(b);
-  RenderOptions options;
-  options.width = 64;
-  options.height = 48;
-  options.view = RenderView::Albedo;
+  RenderOptions options = albedoView(64, 48);
   const RenderResult img = render(scene, options);
   for (int y = 0; y < options.height; ++y)
     for (int x = 0; x < options.width; ++x) {
@@ -304,13 +308,9 @@ TEST_F(Render, OrthographicCamera) {
         {"orthographic", {{"xmag", 1.0}, {"ymag", 1.0}, {"znear", 0.0}, {"zfar", 10.0}}}}});
   b.addNode({{"camera", 0}, {"translation", {0.0, 2.0, 0.0}}, {"rotation", kLookDown}});
   const Scene scene = loadBuilt(b);
-  RenderOptions options;
-  options.width = 64;
-  options.height = 64;
-  options.view = RenderView::Albedo;
+  RenderOptions options = albedoView(64, 64);
   const RenderResult img = render(scene, options);
-  float coverage = 0.0f;
-  for (float c : img.coverage) coverage += c;
+  const float coverage = coveredPixels(img);
   EXPECT_EQ(coverage, 32.0f * 32.0f);
   EXPECT_EQ(img.coverage[pixelAt(img, {0.49f, 0.0f, 0.49f})], 1.0f);
 }
@@ -336,10 +336,7 @@ TEST_F(Render, BlendCompositesFarToNearInAnyOrder) {
     if (reversed) std::reverse(nodes.begin(), nodes.end());
     for (json& node : nodes) b.addNode(node);
     addCamera(b, "top", {0.0f, 3.0f, 0.0f}, kLookDown);
-    RenderOptions options;
-    options.width = 64;
-    options.height = 64;
-    options.view = RenderView::Albedo;
+    RenderOptions options = albedoView(64, 64);
     const RenderResult img = render(loadBuilt(b), options);
     auto expectNear = [&](glm::vec3 world, glm::vec3 want) {
       const glm::vec3 got = img.linear[pixelAt(img, world)];
@@ -358,13 +355,9 @@ TEST_F(Render, BackFacesOfSingleSidedMaterialsAreCulled) {
     setMaterialEverywhere(b, {{"doubleSided", doubleSided}});
     addCamera(b, "below", {0.0f, -1.5f, 0.0f}, kLookUp);
     const Scene scene = loadBuilt(b);
-    RenderOptions options;
-    options.width = 32;
-    options.height = 32;
-    options.view = RenderView::Albedo;
+    RenderOptions options = albedoView(32, 32);
     const RenderResult img = render(scene, options);
-    float coverage = 0.0f;
-    for (float c : img.coverage) coverage += c;
+    const float coverage = coveredPixels(img);
     if (doubleSided)
       EXPECT_GT(coverage, 100.0f);
     else
@@ -384,10 +377,7 @@ TEST_F(Render, AlphaMaskCutsOut) {
                          {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", texture}}}}}});
   addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
   const Scene scene = loadBuilt(b);
-  RenderOptions options;
-  options.width = 64;
-  options.height = 64;
-  options.view = RenderView::Albedo;
+  RenderOptions options = albedoView(64, 64);
   const RenderResult img = render(scene, options);
   EXPECT_EQ(img.coverage[pixelAt(img, {-0.4f, 0.0f, 0.0f})], 0.0f);
   EXPECT_EQ(img.coverage[pixelAt(img, {0.4f, 0.0f, 0.0f})], 1.0f);
@@ -410,10 +400,7 @@ TEST_F(Render, AutomaticCameraFramesTheWholeScene) {
       EXPECT_TRUE(p.x >= 0 && p.x <= size.x && p.y >= 0 && p.y <= size.y)
           << size.x << "x" << size.y << " corner " << k << " at " << p.x << ", " << p.y;
     }
-    RenderOptions options;
-    options.width = size.x;
-    options.height = size.y;
-    options.view = RenderView::Albedo;
+    RenderOptions options = albedoView(size.x, size.y);
     const RenderResult img = render(scene, options);
     EXPECT_NE(img.cameraDescription.find("automatic"), std::string::npos);
     // Nothing drawn touches the image's border: the scene is framed, not cropped.
@@ -426,10 +413,7 @@ TEST_F(Render, AutomaticCameraFramesTheWholeScene) {
 
 TEST_F(Render, SameImageForAnyThreadCount) {
   const Scene scene = loadBuilt(nearAndFarQuads(true));
-  RenderOptions options;
-  options.width = 96;
-  options.height = 80;
-  options.view = RenderView::Albedo;
+  RenderOptions options = albedoView(96, 80);
   options.threads = 1;
   const RenderResult one = render(scene, options);
   options.threads = 0;  // all cores
@@ -604,10 +588,7 @@ TEST_F(Render, Errors) {
 }
 
 TEST_F(Render, ScaledCameraNodeGivesTheSameView) {
-  RenderOptions options;
-  options.width = 32;
-  options.height = 32;
-  options.view = RenderView::Albedo;
+  RenderOptions options = albedoView(32, 32);
   std::vector<glm::vec3> images[2];
   for (int scaled = 0; scaled < 2; ++scaled) {
     GltfBuilder b = nearAndFarQuads(true);
