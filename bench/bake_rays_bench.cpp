@@ -3,15 +3,20 @@
 // every ray, and a plain TBB loop of rtcOccluded1 / rtcIntersect1 calls replays them. The
 // issue's target: the bake keeps at least 80% of the bare rate.
 //
-// usage: bake_rays_bench SCENE [texels-per-unit] [samples] [bounces]
+// usage: bake_rays_bench SCENE [texels-per-unit] [samples] [bounces] [threads]
+//
+// threads (default all cores) limits the bake and the bare loop alike; one thread gives steadier
+// figures on a machine that others share.
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <xmmintrin.h>
 
@@ -21,7 +26,8 @@ using namespace lightbake;
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s SCENE [texels-per-unit] [samples] [bounces]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s SCENE [texels-per-unit] [samples] [bounces] [threads]\n",
+                 argv[0]);
     return 2;
   }
   try {
@@ -33,6 +39,11 @@ int main(int argc, char** argv) {
     bo.samples = argc > 3 ? std::atoi(argv[3]) : 16;
     bo.bounces = argc > 4 ? std::atoi(argv[4]) : 3;
     bo.skyRadiance = glm::vec3(1.0f);
+    bo.threads = argc > 5 ? std::atoi(argv[5]) : 0;
+    std::unique_ptr<tbb::global_control> threadLimit;
+    if (bo.threads > 0)
+      threadLimit = std::make_unique<tbb::global_control>(
+          tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(bo.threads));
     const BakeResult baked = bake(scene, atlas, bo);
     const std::uint64_t shadow = baked.stats.shadowRays, path = baked.stats.pathRays;
     const double bakeRate = static_cast<double>(shadow + path) / baked.stats.integrateSeconds;

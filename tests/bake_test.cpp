@@ -405,7 +405,7 @@ TEST(Bake, LargeAreaLightMatchesItsViewFactor) {
   const Scene scene = loadBuilt(b);
   BakeOptions options;
   options.bounces = 0;
-  options.samples = 128;
+  options.samples = 256;
   const Baked baked = bakeScene(scene, 8.0f, options);
   // View factor from a point under a corner of a parallel w x l rectangle at height 1.
   auto corner = [](double w, double l) {
@@ -421,7 +421,8 @@ TEST(Bake, LargeAreaLightMatchesItsViewFactor) {
     error += value.r - radiance * f;
     sum += radiance * f;
     ++n;
-    // Per texel, 128 samples leave a few percent of noise.
+    // Per texel, 256 samples leave about 3.5% of noise (measured RMS); 15% is over 4 sigma for
+    // each of the ~200 texels.
     EXPECT_NEAR(value.r, radiance * f, 0.15 * radiance * f) << "at " << p.x << ", " << p.z;
   });
   ASSERT_GT(n, 150);

@@ -3,10 +3,12 @@
 #include <lightbake/bake.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
@@ -63,10 +65,55 @@ glm::vec3 punctualIrradianceOverPi(const Light& light, const glm::vec3& position
 
 namespace {
 
+// Unit vectors in 32 bits: octahedral mapping (Cigolle et al. 2014, "A Survey of Efficient
+// Representations for Independent Unit Vectors"), 16-bit signed components, error under 1e-4 rad.
+std::array<std::int16_t, 2> octahedral(const glm::vec3& n) {
+  glm::vec2 p = glm::vec2(n) / (std::abs(n.x) + std::abs(n.y) + std::abs(n.z));
+  if (n.z < 0)
+    p = (1.0f - glm::abs(glm::vec2(p.y, p.x))) *
+        glm::vec2(p.x >= 0 ? 1.0f : -1.0f, p.y >= 0 ? 1.0f : -1.0f);
+  return {static_cast<std::int16_t>(std::lround(std::clamp(p.x, -1.0f, 1.0f) * 32767.0f)),
+          static_cast<std::int16_t>(std::lround(std::clamp(p.y, -1.0f, 1.0f) * 32767.0f))};
+}
+
+glm::vec3 fromOctahedral(const std::int16_t* e) {
+  const float x = static_cast<float>(e[0]) * (1.0f / 32767.0f);
+  const float y = static_cast<float>(e[1]) * (1.0f / 32767.0f);
+  glm::vec3 n(x, y, 1.0f - std::abs(x) - std::abs(y));
+  const float t = std::max(-n.z, 0.0f);
+  n.x += n.x >= 0 ? -t : t;
+  n.y += n.y >= 0 ? -t : t;
+  return n;  // not unit: the caller normalizes what it interpolates
+}
+
+// What a path needs of a triangle it hits, in one cache line: a hit then misses the cache once,
+// where the material (a large struct), the index buffer and three vertices' normals cost several
+// dependent misses on a large scene.
+struct alignas(64) TriangleRecord {
+  glm::vec3 faceNormal{0.0f, 0.0f, 1.0f};  // unit geometric normal
+  // Density per unit area of next-event estimation picking a point here; 0: emits nothing.
+  float emitterPdfArea = 0.0f;
+  glm::vec3 albedo{1.0f};                 // baseColorFactor, clamped; unused when albedoTextured
+  glm::vec3 emission{0.0f};               // emissiveFactor x strength; unused when emissionTextured
+  std::int16_t vertexNormals[3][2] = {};  // octahedral; unused when flat
+  bool doubleSided = false, albedoTextured = false, emissionTextured = false;
+  bool flat = true;  // the vertex normals are the face normal
+};
+
+// An emissive triangle as next-event estimation samples it.
+struct Emitter {
+  glm::vec3 corner, edge1, edge2;  // a point of it is corner + a edge1 + b edge2
+  glm::vec3 normal;
+  float probability = 0.0f, pdfArea = 0.0f;  // of picking it; per unit area of its points
+  glm::vec3 emission;  // emissiveFactor x strength; times the texture where textured
+  std::uint32_t triangle = 0;
+  bool doubleSided = false, textured = false;
+};
+
 // Emissive triangles, picked in proportion to their power with Vose's alias method.
 class Emitters {
  public:
-  explicit Emitters(const Scene& scene) {
+  Emitters(const Scene& scene, std::vector<TriangleRecord>& records) {
     std::vector<double> power;
     for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
       if (scene.triangleDegenerate[t]) continue;
@@ -75,15 +122,22 @@ class Emitters {
       const double luminance = 0.2126 * e.r + 0.7152 * e.g + 0.0722 * e.b;
       if (!(luminance > 0)) continue;
       const glm::uvec3 v = scene.triangles[t];
+      Emitter emitter;
+      emitter.corner = scene.positions[v.x];
+      emitter.edge1 = scene.positions[v.y] - scene.positions[v.x];
+      emitter.edge2 = scene.positions[v.z] - scene.positions[v.x];
+      emitter.normal = records[t].faceNormal;
+      emitter.emission = e;
+      emitter.triangle = static_cast<std::uint32_t>(t);
+      emitter.doubleSided = m.doubleSided;
+      emitter.textured = m.emissiveTexture.image >= 0;
       const double area =
-          0.5 * glm::length(glm::cross(glm::dvec3(scene.positions[v.y] - scene.positions[v.x]),
-                                       glm::dvec3(scene.positions[v.z] - scene.positions[v.x])));
-      triangles_.push_back(static_cast<std::uint32_t>(t));
+          0.5 * glm::length(glm::cross(glm::dvec3(emitter.edge1), glm::dvec3(emitter.edge2)));
       areas_.push_back(static_cast<float>(area));
+      emitters_.push_back(emitter);
       power.push_back(luminance * area * (m.doubleSided ? 2.0 : 1.0));
     }
     const std::size_t n = power.size();
-    probability_.resize(n);
     alias_.resize(n);
     threshold_.resize(n);
     double total = 0.0;
@@ -91,7 +145,9 @@ class Emitters {
     std::vector<double> scaled(n);
     std::vector<std::size_t> small, large;
     for (std::size_t i = 0; i < n; ++i) {
-      probability_[i] = static_cast<float>(power[i] / total);
+      emitters_[i].probability = static_cast<float>(power[i] / total);
+      emitters_[i].pdfArea = emitters_[i].probability / areas_[i];
+      records[emitters_[i].triangle].emitterPdfArea = emitters_[i].pdfArea;
       scaled[i] = power[i] / total * static_cast<double>(n);
       (scaled[i] < 1.0 ? small : large).push_back(i);
     }
@@ -110,52 +166,57 @@ class Emitters {
     for (std::size_t i : small) threshold_[i] = 1.0f, alias_[i] = static_cast<std::uint32_t>(i);
   }
 
-  bool empty() const { return triangles_.empty(); }
+  bool empty() const { return emitters_.empty(); }
 
-  // An emitter (index into the table) and its probability.
-  std::size_t pick(float u1, float u2) const {
-    const std::size_t n = triangles_.size();
-    const std::size_t i = std::min(n - 1, static_cast<std::size_t>(u1 * static_cast<float>(n)));
-    return u2 < threshold_[i] ? i : alias_[i];
+  // An emitter, drawn with probability Emitter::probability from one uniform u: its integer
+  // part (scaled by the count) picks a column of the table, the fraction its threshold.
+  const Emitter& pick(float u) const {
+    const float scaled = u * static_cast<float>(emitters_.size());
+    const std::size_t i = std::min(emitters_.size() - 1, static_cast<std::size_t>(scaled));
+    const float fraction = scaled - static_cast<float>(i);
+    return emitters_[fraction < threshold_[i] ? i : alias_[i]];
   }
-  std::uint32_t triangle(std::size_t i) const { return triangles_[i]; }
-  // Probability density (per unit area) of next-event estimation picking a point of Scene
-  // triangle t; 0 for a triangle that does not emit.
-  float areaPdf(std::uint32_t t) const {
-    const auto it = std::lower_bound(triangles_.begin(), triangles_.end(), t);
-    if (it == triangles_.end() || *it != t) return 0.0f;
-    const auto i = static_cast<std::size_t>(it - triangles_.begin());
-    return probability_[i] / areas_[i];
-  }
-  float probability(std::size_t i) const { return probability_[i]; }
-  float area(std::size_t i) const { return areas_[i]; }
 
  private:
-  std::vector<std::uint32_t> triangles_;
-  std::vector<float> areas_, probability_, threshold_;
+  std::vector<Emitter> emitters_;
+  std::vector<float> areas_, threshold_;
   std::vector<std::uint32_t> alias_;
 };
 
 struct SurfacePoint {
   glm::vec3 position, normal, geometricNormal;  // normals unit, on the side light arrives from
-  glm::vec2 uv0;
+  glm::vec3 origin;  // where rays leave from: position lifted off the surface along geometricNormal
   std::uint32_t triangle;
 };
+
+SurfacePoint surfacePoint(const RayTracer& tracer, const glm::vec3& position,
+                          const glm::vec3& normal, const glm::vec3& geometricNormal,
+                          std::uint32_t triangle) {
+  return {position, normal, geometricNormal,
+          position + tracer.originOffset(position) * geometricNormal, triangle};
+}
 
 glm::vec3 orthogonal(const glm::vec3& n) {
   return std::abs(n.x) > 0.5f ? glm::vec3(-n.y, n.x, 0.0f) : glm::vec3(0.0f, -n.z, n.y);
 }
 
-// Cosine-distributed direction around unit `n`, in the branchless orthonormal basis of Duff et
-// al. 2017 ("Building an Orthonormal Basis, Revisited"), which needs no normalization.
-glm::vec3 cosineDirection(const glm::vec3& n, float u1, float u2) {
+// Cosine-distributed direction around unit `n` (Malley's method: a uniform point of the unit disk
+// lifted onto the hemisphere), in the branchless orthonormal basis of Duff et al. 2017
+// ("Building an Orthonormal Basis, Revisited"), which needs no normalization. The disk point is
+// drawn by rejection from the square (1.27 tries on average): cheaper than a sine and a cosine.
+inline glm::vec3 cosineDirection(const glm::vec3& n, Random& rng) {
+  float x, y, r2;
+  do {
+    const glm::vec2 u = rng.uniform2();
+    x = 2.0f * u.x - 1.0f;
+    y = 2.0f * u.y - 1.0f;
+    r2 = x * x + y * y;
+  } while (r2 >= 1.0f);
   const float sign = std::copysign(1.0f, n.z);
   const float a = -1.0f / (sign + n.z), b = n.x * n.y * a;
   const glm::vec3 t(1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x);
   const glm::vec3 s(b, sign + n.y * n.y * a, -n.y);
-  const float r = std::sqrt(u1), phi = 6.28318530717958647692f * u2;
-  return t * (r * std::cos(phi)) + s * (r * std::sin(phi)) +
-         n * std::sqrt(std::max(0.0f, 1.0f - u1));
+  return t * x + s * y + n * std::sqrt(1.0f - r2);
 }
 
 // What a texel's paths add up to.
@@ -165,49 +226,131 @@ struct PathSums {
   std::uint32_t backfaceHits = 0, firstRays = 0;  // first-vertex rays, and those seeing a back face
 };
 
+// One path of a batch, between two of its rays.
+struct PathState {
+  PathState(const SurfacePoint& start, std::uint64_t seed, std::uint64_t stream)
+      : vertex(start), rng(seed, stream) {}
+  SurfacePoint vertex;
+  Random rng;
+  glm::vec3 throughput{1.0f};
+  PathSums sums;  // this path's own
+  int depth = 0;  // rays traced from its vertices so far: 0 at the texel
+};
+
+// A shadow ray and the light it brings to its path's sums when nothing is in the way.
+struct ShadowQuery {
+  glm::vec3 origin;
+  float tFar;
+  glm::vec3 direction;
+  std::uint32_t path;
+  glm::vec3 value;
+  bool direct;
+};
+
+// Queries are written field by field into their slot: built apart and copied in, they made the
+// processor reload wide words of just-written narrow stores (a store-forwarding stall) per ray.
+void push(std::vector<ShadowQuery>& out, const glm::vec3& origin, float tFar,
+          const glm::vec3& direction, std::uint32_t path, const glm::vec3& value, bool direct) {
+  ShadowQuery& q = out.emplace_back();
+  q.origin = origin;
+  q.tFar = tFar;
+  q.direction = direction;
+  q.path = path;
+  q.value = value;
+  q.direct = direct;
+}
+
+// A path's next ray: from its vertex's origin along `direction`.
+struct BounceQuery {
+  glm::vec3 direction;
+  std::uint32_t path;
+};
+
+// Paths traced together, a bounce at a time (a wavefront): every path's shading is done, then all
+// their rays are traced, then all hits are shaded. Shading independent paths back to back lets
+// the processor overlap their latencies (square roots, divisions, cache misses), where one path
+// at a time waits on each; the tracing loops are then as tight as a bare Embree loop. Each path's
+// sums depend on its own stream alone, so a batch of any make-up gives the same bytes.
+struct PathBatch {
+  std::vector<PathState> paths;
+  std::vector<ShadowQuery> shadows, nextShadows;
+  std::vector<BounceQuery> bounces, nextBounces;
+  std::vector<RayTracer::Hit> hits;
+};
+
 class Integrator {
  public:
   Integrator(const Scene& scene, const BakeOptions& options, const RayTracer& tracer)
       : scene_(scene),
         options_(options),
         tracer_(tracer),
-        emitters_(scene),
-        lights_(scene.lights),
+        triangles_(records(scene)),
+        emitters_(scene, triangles_),
         sky_(options.skyMap ? SkySampler(*options.skyMap) : SkySampler(EnvironmentMap{})) {
-    faceNormals_.resize(scene.triangles.size(), glm::vec3(0.0f, 0.0f, 1.0f));
-    for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
-      const glm::uvec3 v = scene.triangles[t];
-      const glm::vec3 n = glm::cross(scene.positions[v.y] - scene.positions[v.x],
-                                     scene.positions[v.z] - scene.positions[v.x]);
-      if (glm::length(n) > 0) faceNormals_[t] = glm::normalize(n);
-    }
-    for (Light& light : lights_) {
+    for (Light light : scene.lights) {
       if (options.lightRadiusOverride >= 0) light.radiusMetres = options.lightRadiusOverride;
       if (options.sunAngleOverrideDegrees >= 0)
         light.angularDiameterRadians = options.sunAngleOverrideDegrees * 3.14159265358979f / 180.0f;
+      const bool hasSize = light.type == LightType::Directional ? light.angularDiameterRadians > 0
+                                                                : light.radiusMetres > 0;
+      (hasSize ? sizedLights_ : exactLights_).push_back(light);
     }
   }
 
   // The part of E/pi that needs no sampling: lights without a size, one exact ray each from
   // every one of the texel's `count` points, averaged (in order, so the bytes are fixed).
-  glm::vec3 exact(const SurfacePoint* points, int count, std::uint64_t& shadowRays) const {
-    glm::vec3 sum(0.0f);
+  glm::vec3 exact(const SurfacePoint* points, int count, std::vector<ShadowQuery>& queries,
+                  std::uint64_t& shadowRays) const {
+    queries.clear();
     for (int k = 0; k < count; ++k)
-      sum += punctual(points[k], shadowRays, /*sized=*/false, nullptr);
+      punctual(points[k], exactLights_, nullptr, glm::vec3(1.0f), 0, true, queries);
+    glm::vec3 sum(0.0f);
+    for (const ShadowQuery& q : queries)
+      if (!tracer_.occluded(q.origin, q.direction, 0.0f, q.tFar)) sum += q.value;
+    shadowRays += queries.size();
     return count == 1 ? sum : sum / static_cast<float>(count);
   }
 
-  // Adds samples [first, last) of the sampled part (sized lights, emitters, sky, bounces) to
-  // `sum`, one at a time. Sample s always draws from stream s of the texel and starts from
-  // points[s mod count] (a supersampled texel's sub-samples in turn), so passes of any size add
-  // up to the same bytes.
-  void addSamples(const SurfacePoint* points, int count, std::uint64_t texelId, int first, int last,
-                  PathSums& sums, std::uint64_t& shadowRays, std::uint64_t& pathRays) const {
-    for (int s = first; s < last; ++s) {
-      const SurfacePoint& p = points[s % count];
-      Pcg32 rng(mix64(options_.seed ^ mix64(texelId)), static_cast<std::uint64_t>(s));
-      sums.direct += punctual(p, shadowRays, /*sized=*/true, &rng);
-      path(p, rng, sums, shadowRays, pathRays);
+  // A path for sample s of a texel, from `point`, drawing from stream s of the texel's seed.
+  // Samples of a supersampled texel start from its sub-samples in turn.
+  static void startPath(PathBatch& batch, const SurfacePoint& point, std::uint64_t texelSeed,
+                        int s) {
+    batch.paths.emplace_back(point, texelSeed, static_cast<std::uint64_t>(s));
+  }
+
+  std::uint64_t texelSeed(std::uint64_t texelId) const {
+    return mix64(options_.seed ^ mix64(texelId));
+  }
+
+  // Traces every path of the batch to its end: each path's estimate of the sampled part of E/pi
+  // (sized lights, emitters, sky, bounces; lights without a size at the texel are the exact
+  // part) lands in its PathState::sums. Light found from the texel's own point is direct, the
+  // rest indirect.
+  void trace(PathBatch& b, std::uint64_t& shadowRays, std::uint64_t& pathRays) const {
+    b.shadows.clear();
+    b.bounces.clear();
+    for (std::uint32_t i = 0; i < b.paths.size(); ++i)
+      atVertex(b.paths[i], i, b.shadows, b.bounces);
+    while (!b.shadows.empty() || !b.bounces.empty()) {
+      for (const ShadowQuery& q : b.shadows)
+        if (!tracer_.occluded(q.origin, q.direction, 0.0f, q.tFar))
+          (q.direct ? b.paths[q.path].sums.direct : b.paths[q.path].sums.indirect) += q.value;
+      shadowRays += b.shadows.size();
+      b.hits.resize(b.bounces.size());
+      for (std::size_t k = 0; k < b.bounces.size(); ++k)
+        b.hits[k] =
+            tracer_.intersect(b.paths[b.bounces[k].path].vertex.origin, b.bounces[k].direction,
+                              0.0f, std::numeric_limits<float>::infinity());
+      pathRays += b.bounces.size();
+      b.nextShadows.clear();
+      b.nextBounces.clear();
+      for (std::size_t k = 0; k < b.bounces.size(); ++k) {
+        const std::uint32_t i = b.bounces[k].path;
+        if (shadeHit(b.paths[i], b.bounces[k].direction, b.hits[k]))
+          atVertex(b.paths[i], i, b.nextShadows, b.nextBounces);
+      }
+      std::swap(b.shadows, b.nextShadows);
+      std::swap(b.bounces, b.nextBounces);
     }
   }
 
@@ -216,33 +359,74 @@ class Integrator {
   // ray s from points[s mod count] so that a supersampled texel averages over its area.
   float ambientOcclusion(const SurfacePoint* points, int count, std::uint64_t texelId,
                          std::uint64_t& shadowRays) const {
-    Pcg32 rng(mix64(options_.seed ^ mix64(texelId) ^ 0xA0A0A0A0ull), 0x5EEDull);
+    Random rng(mix64(options_.seed ^ mix64(texelId) ^ 0xA0A0A0A0ull), 0x5EEDull);
     int open = 0, cast = 0;
     for (int s = 0; s < options_.samples; ++s) {
       const SurfacePoint& p = points[s % count];
-      const glm::vec3 w = cosineDirection(p.normal, rng.uniform(), rng.uniform());
+      const glm::vec3 w = cosineDirection(p.normal, rng);
       if (glm::dot(w, p.geometricNormal) <= 0) continue;  // below the surface: not a direction
       ++cast;
       ++shadowRays;
-      const float offset = tracer_.originOffset(p.position);
-      if (!tracer_.occluded(p.position + offset * p.geometricNormal, w, 0.0f, options_.aoDistance))
-        ++open;
+      if (!tracer_.occluded(p.origin, w, 0.0f, options_.aoDistance)) ++open;
     }
     return cast > 0 ? static_cast<float>(open) / static_cast<float>(cast) : 1.0f;
   }
 
  private:
-  // Punctual light at p. Lights without a size get one exact shadow ray (`sized` false); lights
-  // with one get one shadow ray to a random point of the light (`sized` true, needs `rng`), so
+  static std::vector<TriangleRecord> records(const Scene& scene) {
+    std::vector<TriangleRecord> out(scene.triangles.size());
+    tbb::parallel_for(std::size_t(0), scene.triangles.size(), [&](std::size_t t) {
+      const glm::uvec3 v = scene.triangles[t];
+      const glm::vec3 n = glm::cross(scene.positions[v.y] - scene.positions[v.x],
+                                     scene.positions[v.z] - scene.positions[v.x]);
+      TriangleRecord& r = out[t];
+      if (glm::length(n) > 0) r.faceNormal = glm::normalize(n);
+      for (int c = 0; c < 3; ++c) {
+        const glm::vec3 vn =
+            glm::length(scene.normals[v[c]]) > 0 ? scene.normals[v[c]] : r.faceNormal;
+        const auto e = octahedral(vn);
+        r.vertexNormals[c][0] = e[0];
+        r.vertexNormals[c][1] = e[1];
+        // Within 1e-6 of the face normal (0.08 degrees): the face normal stands for it.
+        if (!(glm::dot(vn, r.faceNormal) > 1.0f - 1e-6f)) r.flat = false;
+      }
+      const Material& m = scene.materials[scene.triangleMaterial[t]];
+      r.albedo = glm::clamp(glm::vec3(m.baseColorFactor), glm::vec3(0.0f), glm::vec3(1.0f));
+      r.emission = m.emission();
+      r.doubleSided = m.doubleSided;
+      r.albedoTextured = m.baseColorTexture.image >= 0;
+      r.emissionTextured = m.emissiveTexture.image >= 0;
+    });
+    return out;
+  }
+
+  // A path at a vertex: its next-event estimates (shadow rays) and its next ray. Lights without a
+  // size at the texel's own point are the exact part, done apart.
+  void atVertex(PathState& s, std::uint32_t i, std::vector<ShadowQuery>& shadows,
+                std::vector<BounceQuery>& bounces) const {
+    const bool direct = s.depth == 0;
+    if (!direct && !exactLights_.empty())
+      punctual(s.vertex, exactLights_, nullptr, s.throughput, i, false, shadows);
+    if (!sizedLights_.empty())
+      punctual(s.vertex, sizedLights_, &s.rng, s.throughput, i, direct, shadows);
+    if (!emitters_.empty()) emitted(s, i, direct, shadows);
+    if (!sky_.empty()) skyLight(s, i, direct, shadows);
+    // Cosine sampling makes the estimator of E/pi the incoming radiance itself.
+    const glm::vec3 w = cosineDirection(s.vertex.normal, s.rng);
+    if (glm::dot(w, s.vertex.geometricNormal) > 0) {  // else below the surface: no light
+      BounceQuery& q = bounces.emplace_back();
+      q.direction = w;
+      q.path = i;
+    }
+  }
+
+  // Punctual lights at p, one shadow ray each, their light times `scale`. Without `rng` (lights
+  // without a size) the ray is exact; with it, it goes to a random point of the light, so that
   // averaging over samples gives the soft shadow.
-  glm::vec3 punctual(const SurfacePoint& p, std::uint64_t& rays, bool sized, Pcg32* rng) const {
-    glm::vec3 sum(0.0f);
-    const float offset = tracer_.originOffset(p.position);
-    const glm::vec3 origin = p.position + offset * p.geometricNormal;
-    for (const Light& light : lights_) {
-      const bool hasSize = light.type == LightType::Directional ? light.angularDiameterRadians > 0
-                                                                : light.radiusMetres > 0;
-      if (hasSize != sized) continue;
+  void punctual(const SurfacePoint& p, const std::vector<Light>& lights, Random* rng,
+                const glm::vec3& scale, std::uint32_t path, bool direct,
+                std::vector<ShadowQuery>& out) const {
+    for (const Light& light : lights) {
       glm::vec3 toLight;
       float distance;
       const glm::vec3 e = punctualIrradianceOverPi(light, p.position, p.normal, toLight, distance);
@@ -250,10 +434,11 @@ class Integrator {
       glm::vec3 direction = toLight;
       float tFar =
           std::isinf(distance) ? std::numeric_limits<float>::infinity() : distance * (1.0f - 1e-4f);
-      if (sized) {
+      if (rng) {
         // A point of a disk facing p: of the light's radius at its distance, or of the sun's
         // angular radius at unit distance.
-        const float r = std::sqrt(rng->uniform()), phi = 6.28318530717958647692f * rng->uniform();
+        const glm::vec2 u = rng->uniform2();
+        const float r = std::sqrt(u.x), phi = 6.28318530717958647692f * u.y;
         const glm::vec3 t = glm::normalize(orthogonal(toLight)), b = glm::cross(toLight, t);
         const glm::vec3 onDisk = t * (r * std::cos(phi)) + b * (r * std::sin(phi));
         if (light.type == LightType::Directional) {
@@ -261,67 +446,81 @@ class Integrator {
               glm::normalize(toLight + onDisk * std::tan(0.5f * light.angularDiameterRadians));
         } else {
           const glm::vec3 target = light.position + onDisk * light.radiusMetres;
-          const glm::vec3 d = target - origin;
+          const glm::vec3 d = target - p.origin;
           const float length = glm::length(d);
           direction = d / length;
           tFar = length * (1.0f - 1e-4f);
         }
         if (glm::dot(direction, p.geometricNormal) <= 0) continue;
       }
-      ++rays;
-      if (!tracer_.occluded(origin, direction, 0.0f, tFar)) sum += e;
+      push(out, p.origin, tFar, direction, path, scale * e, direct);
     }
-    return sum;
   }
 
-  // Emitted radiance of triangle t at texture coordinate uv.
-  glm::vec3 emission(std::uint32_t t, const glm::vec2& uv) const {
+  glm::vec2 texcoord0(std::uint32_t t, float b1, float b2) const {
+    const glm::uvec3 v = scene_.triangles[t];
+    return scene_.texcoords0[v.x] * (1.0f - b1 - b2) + scene_.texcoords0[v.y] * b1 +
+           scene_.texcoords0[v.z] * b2;
+  }
+
+  // Emitted radiance of triangle t at barycentric (b1, b2).
+  glm::vec3 emission(std::uint32_t t, float b1, float b2) const {
+    const TriangleRecord& r = triangles_[t];
+    if (!r.emissionTextured) return r.emission;
     const Material& m = scene_.materials[scene_.triangleMaterial[t]];
-    glm::vec3 radiance = m.emission();
-    if (m.emissiveTexture.image >= 0)
-      radiance *= glm::vec3(sampleSrgbTexture(
-          scene_.images[static_cast<std::size_t>(m.emissiveTexture.image)], m.emissiveTexture, uv));
-    return radiance;
+    return r.emission * glm::vec3(sampleSrgbTexture(
+                            scene_.images[static_cast<std::size_t>(m.emissiveTexture.image)],
+                            m.emissiveTexture, texcoord0(t, b1, b2)));
+  }
+
+  glm::vec3 albedo(std::uint32_t t, float b1, float b2) const {
+    const TriangleRecord& r = triangles_[t];
+    if (!r.albedoTextured) return r.albedo;
+    const Material& m = scene_.materials[scene_.triangleMaterial[t]];
+    const glm::vec3 c = glm::vec3(m.baseColorFactor) *
+                        glm::vec3(sampleSrgbTexture(
+                            scene_.images[static_cast<std::size_t>(m.baseColorTexture.image)],
+                            m.baseColorTexture, texcoord0(t, b1, b2)));
+    return glm::clamp(c, glm::vec3(0.0f), glm::vec3(1.0f));
   }
 
   // One next-event estimate of E/pi from emissive triangles, weighted by multiple importance
   // sampling (balance heuristic) against the cosine-sampled ray that could hit the same point.
-  glm::vec3 emitted(const SurfacePoint& p, Pcg32& rng, std::uint64_t& rays) const {
-    if (emitters_.empty()) return glm::vec3(0.0f);
-    const std::size_t e = emitters_.pick(rng.uniform(), rng.uniform());
-    const std::uint32_t t = emitters_.triangle(e);
-    if (t == p.triangle) return glm::vec3(0.0f);
-    float a = rng.uniform(), b = rng.uniform();
-    if (a + b > 1.0f) a = 1.0f - a, b = 1.0f - b;
-    const glm::uvec3 v = scene_.triangles[t];
-    const glm::vec3 q = scene_.positions[v.x] * (1.0f - a - b) + scene_.positions[v.y] * a +
-                        scene_.positions[v.z] * b;
-    const glm::vec3& nq = faceNormals_[t];
-    const glm::vec3 d = q - p.position;
+  void emitted(PathState& s, std::uint32_t path, bool direct, std::vector<ShadowQuery>& out) const {
+    const SurfacePoint& p = s.vertex;
+    const Emitter& e = emitters_.pick(s.rng.uniform());
+    const glm::vec2 u = s.rng.uniform2();
+    float a = u.x, b = u.y;
+    if (e.triangle == p.triangle) return;
+    // Folded into the triangle without a branch (it goes either way half the time).
+    const float fold = a + b > 1.0f ? 1.0f : 0.0f;
+    a += fold * (1.0f - 2.0f * a);
+    b += fold * (1.0f - 2.0f * b);
+    const glm::vec3 q = e.corner + a * e.edge1 + b * e.edge2;
+    // Directions and distances from the lifted origin, which the shadow ray leaves from (it is a
+    // hair from the surface point: the difference is far under the sampling noise).
+    const glm::vec3 d = q - p.origin;
     const float distance2 = glm::dot(d, d);
-    if (!(distance2 > 0)) return glm::vec3(0.0f);
+    if (!(distance2 > 0)) return;
     const float distance = std::sqrt(distance2);
-    const glm::vec3 w = d / distance;
+    const glm::vec3 w = d * (1.0f / distance);
     const float cosP = glm::dot(p.normal, w);
-    const Material& m = scene_.materials[scene_.triangleMaterial[t]];
-    float cosQ = -glm::dot(nq, w);
-    if (m.doubleSided) cosQ = std::abs(cosQ);
-    if (cosP <= 0 || cosQ <= 0 || glm::dot(p.geometricNormal, w) <= 0) return glm::vec3(0.0f);
-    ++rays;
-    // The shadow ray runs from the lifted origin to just short of q: short by the same kind of
-    // offset at q, so that the emitter itself does not count as in the way.
-    const glm::vec3 origin = p.position + tracer_.originOffset(p.position) * p.geometricNormal;
-    const glm::vec3 toQ = q - origin;
-    const float reach = glm::length(toQ);
-    const float tFar = reach - std::max(tracer_.originOffset(q), 1e-4f * reach);
-    if (tFar > 0 && tracer_.occluded(origin, toQ / reach, 0.0f, tFar)) return glm::vec3(0.0f);
-    const glm::vec2 uv = scene_.texcoords0[v.x] * (1.0f - a - b) + scene_.texcoords0[v.y] * a +
-                         scene_.texcoords0[v.z] * b;
-    const float pdfArea = emitters_.probability(e) / emitters_.area(e);
-    const float pdfLight = pdfArea * distance2 / cosQ;  // per solid angle
-    const float pdfCosine = cosP * kInvPi;
-    const float weight = pdfLight / (pdfLight + pdfCosine);
-    return emission(t, uv) * (weight * cosP * cosQ / (distance2 * pdfArea) * kInvPi);
+    float cosQ = -glm::dot(e.normal, w);
+    if (e.doubleSided) cosQ = std::abs(cosQ);
+    if (cosP <= 0 || cosQ <= 0 || glm::dot(p.geometricNormal, w) <= 0) return;
+    // Estimate L cos / (pi pdfLight), weighted pdfLight / (pdfLight + pdfCosine): that is
+    // L cos / (pi (pdfLight + pdfCosine)) with densities per solid angle, pdfLight =
+    // pdfArea d^2 / cosQ; times cosQ above and below, one division.
+    const float cosPOverPi = cosP * kInvPi;
+    const glm::vec3 value = s.throughput * (e.textured ? emission(e.triangle, a, b) : e.emission) *
+                            (cosPOverPi * cosQ / (e.pdfArea * distance2 + cosPOverPi * cosQ));
+    // The shadow ray stops just short of q, by the same kind of offset as at the origin, so that
+    // the emitter itself does not count as in the way.
+    const float tFar = distance - std::max(tracer_.originOffset(q), 1e-4f * distance);
+    if (tFar > 0)
+      push(out, p.origin, tFar, w, path, value, direct);
+    else
+      (direct ? s.sums.direct : s.sums.indirect) += value;
   }
 
   glm::vec3 skyRadiance(const glm::vec3& w) const {
@@ -332,126 +531,94 @@ class Integrator {
   // One next-event estimate of E/pi from a sky image, its directions drawn in proportion to its
   // radiance, weighted by the balance heuristic against the cosine-sampled ray. A constant sky
   // needs none: cosine sampling is already exact for it but for visibility.
-  glm::vec3 skyLight(const SurfacePoint& p, Pcg32& rng, std::uint64_t& rays) const {
-    if (sky_.empty()) return glm::vec3(0.0f);
+  void skyLight(PathState& s, std::uint32_t path, bool direct,
+                std::vector<ShadowQuery>& out) const {
+    const SurfacePoint& p = s.vertex;
     float pdfSky = 0.0f;
-    const glm::vec3 w = sky_.sample(rng.uniform(), rng.uniform(), pdfSky);
+    const glm::vec2 u = s.rng.uniform2();
+    const glm::vec3 w = sky_.sample(u.x, u.y, pdfSky);
     const float cosP = glm::dot(p.normal, w);
-    if (!(pdfSky > 0) || cosP <= 0 || glm::dot(p.geometricNormal, w) <= 0) return glm::vec3(0.0f);
-    ++rays;
-    const glm::vec3 origin = p.position + tracer_.originOffset(p.position) * p.geometricNormal;
-    if (tracer_.occluded(origin, w, 0.0f, std::numeric_limits<float>::infinity()))
-      return glm::vec3(0.0f);
+    if (!(pdfSky > 0) || cosP <= 0 || glm::dot(p.geometricNormal, w) <= 0) return;
     // (L cos / pi) / pdfSky x pdfSky / (pdfSky + pdfCosine)
-    return skyRadiance(w) * (cosP * kInvPi / (pdfSky + cosP * kInvPi));
+    push(out, p.origin, std::numeric_limits<float>::infinity(), w, path,
+         s.throughput * skyRadiance(w) * (cosP * kInvPi / (pdfSky + cosP * kInvPi)), direct);
   }
 
-  glm::vec3 albedo(std::uint32_t t, const glm::vec2& uv) const {
-    const Material& m = scene_.materials[scene_.triangleMaterial[t]];
-    glm::vec3 c(m.baseColorFactor);
-    if (m.baseColorTexture.image >= 0)
-      c *= glm::vec3(
-          sampleSrgbTexture(scene_.images[static_cast<std::size_t>(m.baseColorTexture.image)],
-                            m.baseColorTexture, uv));
-    return glm::clamp(c, glm::vec3(0.0f), glm::vec3(1.0f));
-  }
-
-  // One path's estimate of E/pi from emitters, sky and bounces, added to `sums` (punctual light
-  // at the first vertex is added by the caller; at later vertices it is part of the path). Light
-  // found at the first vertex is direct, the rest indirect.
-  void path(const SurfacePoint& start, Pcg32& rng, PathSums& sums, std::uint64_t& shadowRays,
-            std::uint64_t& pathRays) const {
-    sums.direct += emitted(start, rng, shadowRays) + skyLight(start, rng, shadowRays);
-    glm::vec3 throughput(1.0f);
-    SurfacePoint p = start;
-    for (int bounce = 0;; ++bounce) {
-      // Cosine sampling makes the estimator of E/pi the incoming radiance itself.
-      const glm::vec3 w = cosineDirection(p.normal, rng.uniform(), rng.uniform());
-      if (glm::dot(w, p.geometricNormal) <= 0) break;  // below the surface: no light
-      const float offset = tracer_.originOffset(p.position);
-      ++pathRays;
-      const RayTracer::Hit hit = tracer_.intersect(p.position + offset * p.geometricNormal, w, 0.0f,
-                                                   std::numeric_limits<float>::infinity());
-      if (bounce == 0) {
-        // Texel validity: a sample point inside geometry sees the back of single-sided faces.
-        ++sums.firstRays;
-        if (hit.triangle >= 0) {
-          const auto t = static_cast<std::uint32_t>(hit.triangle);
-          if (glm::dot(faceNormals_[t], w) > 0 &&
-              !scene_.materials[scene_.triangleMaterial[t]].doubleSided)
-            ++sums.backfaceHits;
-        }
+  // What the path's ray along w found: light from the sky or an emitter, and the next vertex.
+  // False when the path ends here.
+  bool shadeHit(PathState& s, const glm::vec3& w, const RayTracer::Hit& hit) const {
+    const int bounce = s.depth++;
+    glm::vec3& sum = bounce == 0 ? s.sums.direct : s.sums.indirect;
+    SurfacePoint& p = s.vertex;
+    if (bounce == 0) ++s.sums.firstRays;
+    if (hit.triangle < 0) {
+      // With a sky image, weighted against its next-event estimate (balance heuristic).
+      float weight = 1.0f;
+      if (!sky_.empty()) {
+        const float pdfCosine = glm::dot(p.normal, w) * kInvPi;
+        weight = pdfCosine / (pdfCosine + sky_.pdf(w));
       }
-      if (hit.triangle < 0) {
-        // With a sky image, weighted against its next-event estimate (balance heuristic).
-        float weight = 1.0f;
-        if (!sky_.empty()) {
-          const float pdfCosine = glm::dot(p.normal, w) * kInvPi;
-          weight = pdfCosine / (pdfCosine + sky_.pdf(w));
-        }
-        (bounce == 0 ? sums.direct : sums.indirect) += throughput * skyRadiance(w) * weight;
-        break;
-      }
-      const auto t = static_cast<std::uint32_t>(hit.triangle);
-      const glm::uvec3 v = scene_.triangles[t];
-      const float b1 = hit.barycentric.x, b2 = hit.barycentric.y, b0 = 1.0f - b1 - b2;
-      // An emitter hit by the cosine-sampled ray: its light, weighted against next-event
-      // estimation's chance of sampling the same point (balance heuristic). This is direct
-      // light at p, so it counts whatever the bounce limit.
-      if (const float pdfArea = emitters_.areaPdf(t); pdfArea > 0) {
-        const Material& m = scene_.materials[scene_.triangleMaterial[t]];
-        float cosQ = -glm::dot(faceNormals_[t], w);
-        if (m.doubleSided) cosQ = std::abs(cosQ);
-        if (cosQ > 0) {
-          const float pdfLight = pdfArea * hit.distance * hit.distance / cosQ;
-          const float pdfCosine = glm::dot(p.normal, w) * kInvPi;
-          const glm::vec2 uv = scene_.texcoords0[v.x] * b0 + scene_.texcoords0[v.y] * b1 +
-                               scene_.texcoords0[v.z] * b2;
-          (bounce == 0 ? sums.direct : sums.indirect) +=
-              throughput * emission(t, uv) * (pdfCosine / (pdfCosine + pdfLight));
-        }
-      }
-      if (bounce >= options_.bounces) break;
-      // The surface seen: its light towards us is albedo x (E/pi there).
-      SurfacePoint x;
-      x.triangle = t;
-      x.position =
-          scene_.positions[v.x] * b0 + scene_.positions[v.y] * b1 + scene_.positions[v.z] * b2;
-      x.geometricNormal = faceNormals_[t];
-      x.normal = glm::normalize(scene_.normals[v.x] * b0 + scene_.normals[v.y] * b1 +
-                                scene_.normals[v.z] * b2);
-      x.uv0 =
-          scene_.texcoords0[v.x] * b0 + scene_.texcoords0[v.y] * b1 + scene_.texcoords0[v.z] * b2;
-      // A shading normal behind its face, mirrored to the front (as texel samples are).
-      if (const float behind = glm::dot(x.normal, x.geometricNormal); behind < 0)
-        x.normal -= 2.0f * behind * x.geometricNormal;
-      if (glm::dot(x.geometricNormal, w) > 0) {  // we see its back
-        if (!scene_.materials[scene_.triangleMaterial[t]].doubleSided) break;
-        x.geometricNormal = -x.geometricNormal;
-        x.normal = -x.normal;
-      }
-      throughput *= albedo(t, x.uv0);
-      // Russian roulette after the second bounce keeps long paths cheap and unbiased.
-      if (bounce >= 2) {
-        const float keep =
-            std::clamp(std::max({throughput.r, throughput.g, throughput.b}), 0.05f, 1.0f);
-        if (rng.uniform() >= keep) break;
-        throughput /= keep;
-      }
-      sums.indirect += throughput * (punctual(x, shadowRays, false, nullptr) +
-                                     punctual(x, shadowRays, true, &rng) +
-                                     emitted(x, rng, shadowRays) + skyLight(x, rng, shadowRays));
-      p = x;
+      sum += s.throughput * skyRadiance(w) * weight;
+      return false;
     }
+    const auto t = static_cast<std::uint32_t>(hit.triangle);
+    const TriangleRecord& record = triangles_[t];
+    const bool seesBack = glm::dot(record.faceNormal, w) > 0;
+    // Texel validity: a sample point inside geometry sees the back of single-sided faces.
+    if (bounce == 0 && seesBack && !record.doubleSided) ++s.sums.backfaceHits;
+    const float b1 = hit.barycentric.x, b2 = hit.barycentric.y, b0 = 1.0f - b1 - b2;
+    // An emitter hit by the cosine-sampled ray: its light, weighted against next-event
+    // estimation's chance of sampling the same point (balance heuristic). This is direct light
+    // at p, so it counts whatever the bounce limit.
+    if (record.emitterPdfArea > 0) {
+      const float cosQ =
+          record.doubleSided || !seesBack ? std::abs(glm::dot(record.faceNormal, w)) : 0.0f;
+      if (cosQ > 0) {
+        const float pdfLight = record.emitterPdfArea * hit.distance * hit.distance / cosQ;
+        const float pdfCosine = glm::dot(p.normal, w) * kInvPi;
+        sum += s.throughput * emission(t, b1, b2) * (pdfCosine / (pdfCosine + pdfLight));
+      }
+    }
+    if (bounce >= options_.bounces) return false;
+    if (seesBack && !record.doubleSided) return false;  // the back of a single-sided face: black
+    s.throughput *= albedo(t, b1, b2);
+    // Russian roulette after the second bounce keeps long paths cheap and unbiased.
+    if (bounce >= 2) {
+      const float keep =
+          std::clamp(std::max({s.throughput.r, s.throughput.g, s.throughput.b}), 0.05f, 1.0f);
+      if (s.rng.uniform() >= keep) return false;
+      s.throughput /= keep;
+    }
+    // The surface seen: its light towards us is albedo x (E/pi there). The hit point comes from
+    // the ray, not the vertices (no memory to wait for); its error, the distance's rounding, is
+    // far under the origin offset.
+    p.triangle = t;
+    p.position = p.origin + hit.distance * w;
+    p.geometricNormal = record.faceNormal;
+    p.normal = record.flat ? record.faceNormal
+                           : glm::normalize(fromOctahedral(record.vertexNormals[0]) * b0 +
+                                            fromOctahedral(record.vertexNormals[1]) * b1 +
+                                            fromOctahedral(record.vertexNormals[2]) * b2);
+    // A shading normal behind its face, mirrored to the front (as texel samples are).
+    if (const float behind = glm::dot(p.normal, p.geometricNormal); behind < 0)
+      p.normal -= 2.0f * behind * p.geometricNormal;
+    if (seesBack) {  // the back of a double-sided face: its other side
+      p.geometricNormal = -p.geometricNormal;
+      p.normal = -p.normal;
+    }
+    p.origin = p.position + tracer_.originOffset(p.position) * p.geometricNormal;
+    return true;
   }
 
   const Scene& scene_;
   const BakeOptions& options_;
   const RayTracer& tracer_;
+  std::vector<TriangleRecord> triangles_;
   Emitters emitters_;
-  std::vector<Light> lights_;           // the scene's, with the options' size overrides
-  std::vector<glm::vec3> faceNormals_;  // unit geometric normal per triangle
-  SkySampler sky_;                      // empty unless the sky is an image
+  // The scene's lights with the options' size overrides: those without a size (one exact shadow
+  // ray) and those with one (a random point of the light per sample).
+  std::vector<Light> exactLights_, sizedLights_;
+  SkySampler sky_;  // empty unless the sky is an image
 };
 
 }  // namespace
@@ -516,8 +683,9 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     const TexelSamples& s = samples[t.page];
     points.clear();
     if (s.subTriangle.empty()) {
-      points.push_back({s.position[t.index], s.normal[t.index], s.geometricNormal[t.index],
-                        glm::vec2(0.0f), static_cast<std::uint32_t>(s.triangle[t.index])});
+      points.push_back(surfacePoint(tracer, s.position[t.index], s.normal[t.index],
+                                    s.geometricNormal[t.index],
+                                    static_cast<std::uint32_t>(s.triangle[t.index])));
       return;
     }
     for (int k = 0; k < pointsPerTexel; ++k) {
@@ -525,11 +693,13 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
       // Every sub-sample of a covered texel has a triangle (the centre's own touches the
       // texel); the centre stands in should one not.
       if (s.subTriangle[j] < 0)
-        points.push_back({s.position[t.index], s.normal[t.index], s.geometricNormal[t.index],
-                          glm::vec2(0.0f), static_cast<std::uint32_t>(s.triangle[t.index])});
+        points.push_back(surfacePoint(tracer, s.position[t.index], s.normal[t.index],
+                                      s.geometricNormal[t.index],
+                                      static_cast<std::uint32_t>(s.triangle[t.index])));
       else
-        points.push_back({s.subPosition[j], s.subNormal[j], s.subGeometricNormal[j],
-                          glm::vec2(0.0f), static_cast<std::uint32_t>(s.subTriangle[j])});
+        points.push_back(surfacePoint(tracer, s.subPosition[j], s.subNormal[j],
+                                      s.subGeometricNormal[j],
+                                      static_cast<std::uint32_t>(s.subTriangle[j])));
     }
   };
   // Texels in parallel chunks; each texel's value depends on its own random streams alone, so
@@ -556,8 +726,9 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   std::vector<PathSums> sampledSum(texels.size());
   forEachTexel([&](const Texel& t, const SurfacePoint* points, int count, std::uint64_t& shadow,
                    std::uint64_t&) {
+    thread_local std::vector<ShadowQuery> queries;
     const std::size_t k = static_cast<std::size_t>(&t - texels.data());
-    exactPart[k] = integrator.exact(points, count, shadow);
+    exactPart[k] = integrator.exact(points, count, queries, shadow);
     if (options.aoDistance > 0)
       result.pages[t.page].ambientOcclusion[t.index] =
           integrator.ambientOcclusion(points, count, t.id, shadow);
@@ -567,14 +738,47 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   const int requestedPass =
       std::max(1, options.samplesPerPass > 0 ? options.samplesPerPass : (options.samples + 7) / 8);
   const int passSize = (requestedPass + pointsPerTexel - 1) / pointsPerTexel * pointsPerTexel;
+  // Paths per batch: enough independent paths to overlap, few enough that a batch's state
+  // stays in the core's caches.
+  constexpr std::size_t kBatchPaths = 1024;
   int done = 0;
   while (done < options.samples) {
     const int first = done, last = std::min(options.samples, done + passSize);
-    forEachTexel([&](const Texel& t, const SurfacePoint* points, int count, std::uint64_t& shadow,
-                     std::uint64_t& path) {
-      const std::size_t k = static_cast<std::size_t>(&t - texels.data());
-      integrator.addSamples(points, count, t.id, first, last, sampledSum[k], shadow, path);
-    });
+    const auto perTexel = static_cast<std::size_t>(last - first);
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, texels.size(), 256),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          setTracingFloatMode();
+          std::uint64_t shadow = 0, path = 0;
+          std::vector<SurfacePoint> points;
+          PathBatch batch;
+          for (std::size_t k0 = range.begin(); k0 != range.end();) {
+            batch.paths.clear();
+            std::size_t k = k0;
+            for (; k != range.end() && (k == k0 || batch.paths.size() + perTexel <= kBatchPaths);
+                 ++k) {
+              pointsOf(texels[k], points);
+              const std::uint64_t seed = integrator.texelSeed(texels[k].id);
+              for (int s = first; s < last; ++s)
+                Integrator::startPath(batch, points[static_cast<std::size_t>(s) % points.size()],
+                                      seed, s);
+            }
+            integrator.trace(batch, shadow, path);
+            // Each texel's paths, added in sample order.
+            for (std::size_t j = k0; j != k; ++j)
+              for (std::size_t s = 0; s < perTexel; ++s) {
+                const PathSums& from = batch.paths[(j - k0) * perTexel + s].sums;
+                PathSums& to = sampledSum[j];
+                to.direct += from.direct;
+                to.indirect += from.indirect;
+                to.backfaceHits += from.backfaceHits;
+                to.firstRays += from.firstRays;
+              }
+            k0 = k;
+          }
+          shadowRays += shadow;
+          pathRays += path;
+        });
     done = last;
     if (options.progress) options.progress(BakeProgress{done, options.samples, elapsed()});
     if (options.timeBudgetSeconds > 0 && elapsed() >= options.timeBudgetSeconds) break;

@@ -1,8 +1,10 @@
-// Random numbers for the bake: a PCG32 stream per texel and pass, seeded by hashing, so that a
-// texel's samples never depend on which thread draws them or in which order.
+// Random numbers for the bake: a stream per texel sample, seeded by hashing, so that a texel's
+// samples never depend on which thread draws them or in which order.
 #pragma once
 
 #include <cstdint>
+
+#include <glm/vec2.hpp>
 
 namespace lightbake {
 
@@ -14,27 +16,28 @@ inline std::uint64_t mix64(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// PCG32 (O'Neill 2014), XSH-RR output.
-class Pcg32 {
+// SplitMix64 (Steele, Lea and Flood 2014) as a generator: draw k is the hash of state + k x the
+// golden ratio. The draws do not wait on each other (the state only adds), unlike an LCG's
+// multiply chain, and one 64-bit draw gives two 24-bit uniforms.
+class Random {
  public:
-  Pcg32(std::uint64_t seed, std::uint64_t stream) : increment_((stream << 1u) | 1u) {
-    next();
-    state_ += seed;
-    next();
-  }
-  std::uint32_t next() {
-    const std::uint64_t old = state_;
-    state_ = old * 6364136223846793005ull + increment_;
-    const auto xorshifted = static_cast<std::uint32_t>(((old >> 18u) ^ old) >> 27u);
-    const auto rot = static_cast<std::uint32_t>(old >> 59u);
-    return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
+  Random(std::uint64_t seed, std::uint64_t stream) : state_(mix64(seed ^ mix64(stream))) {}
+  std::uint64_t next() {
+    const std::uint64_t draw = mix64(state_);
+    state_ += 0x9E3779B97F4A7C15ull;
+    return draw;
   }
   // Uniform in [0, 1).
-  float uniform() { return static_cast<float>(next() >> 8) * (1.0f / 16777216.0f); }
+  float uniform() { return static_cast<float>(next() >> 40) * (1.0f / 16777216.0f); }
+  // Two independent uniforms in [0, 1) from one draw.
+  glm::vec2 uniform2() {
+    const std::uint64_t draw = next();
+    return glm::vec2(static_cast<float>(draw >> 40), static_cast<float>((draw >> 8) & 0xFFFFFFu)) *
+           (1.0f / 16777216.0f);
+  }
 
  private:
-  std::uint64_t state_ = 0;
-  std::uint64_t increment_;
+  std::uint64_t state_;
 };
 
 }  // namespace lightbake

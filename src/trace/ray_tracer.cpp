@@ -22,7 +22,6 @@ struct RayTracer::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   std::vector<std::int32_t> sceneTriangle;  // Embree primitive ID -> Scene triangle
-  float sceneScale = 1.0f;
   const Scene* source = nullptr;
   std::vector<std::uint8_t> masked;  // per primitive: alphaMode MASK
   bool recording = false;
@@ -110,7 +109,7 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   rtcAttachGeometry(impl_->scene, geometry);
   rtcReleaseGeometry(geometry);
   rtcCommitScene(impl_->scene);
-  impl_->sceneScale = std::max(1e-6f, glm::length(hi - lo));
+  minimumOffset_ = 1e-5f * std::max(1e-6f, glm::length(hi - lo));
 }
 
 RayTracer::~RayTracer() {
@@ -118,26 +117,23 @@ RayTracer::~RayTracer() {
   if (impl_->device) rtcReleaseDevice(impl_->device);
 }
 
-float RayTracer::originOffset(const glm::vec3& p) const {
-  const float magnitude = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
-  return std::max(1e-5f * impl_->sceneScale, 4e-6f * magnitude);
-}
-
 namespace {
 
-RTCRay makeRay(const glm::vec3& o, const glm::vec3& d, float tNear, float tFar) {
-  RTCRay ray{};
+// Writes the ray's fields in place. Building an RTCRay by value and copying it made the compiler
+// reload 16-byte halves of just-written 4-byte stores, a store-forwarding stall on every ray.
+void setRay(RTCRay& ray, const glm::vec3& o, const glm::vec3& d, float tNear, float tFar) {
   ray.org_x = o.x;
   ray.org_y = o.y;
   ray.org_z = o.z;
+  ray.tnear = tNear;
   ray.dir_x = d.x;
   ray.dir_y = d.y;
   ray.dir_z = d.z;
-  ray.tnear = tNear;
+  ray.time = 0.0f;
   ray.tfar = tFar;
   ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
   ray.flags = 0;
-  return ray;
 }
 
 }  // namespace
@@ -159,7 +155,8 @@ bool RayTracer::occluded(const glm::vec3& origin, const glm::vec3& direction, fl
   if (impl_->recording) impl_->recorded.local().push_back({origin, direction, tFar, true});
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  RTCRay ray = makeRay(origin, direction, tNear, tFar);
+  RTCRay ray;
+  setRay(ray, origin, direction, tNear, tFar);
   rtcOccluded1(impl_->scene, &context, &ray);
   return ray.tfar < 0.0f;  // Embree sets tfar to -inf on a hit
 }
@@ -169,9 +166,10 @@ RayTracer::Hit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& di
   if (impl_->recording) impl_->recorded.local().push_back({origin, direction, tFar, false});
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  RTCRayHit rayHit{};
-  rayHit.ray = makeRay(origin, direction, tNear, tFar);
+  RTCRayHit rayHit;
+  setRay(rayHit.ray, origin, direction, tNear, tFar);
   rayHit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rayHit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(impl_->scene, &context, &rayHit);
   Hit hit;
   if (rayHit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;

@@ -3,6 +3,8 @@
 // the tracer.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 
@@ -34,7 +36,11 @@ class RayTracer {
 
   // A distance that lifts a ray's origin off a surface near `p` without self-hits, for any
   // scene size: float rounding grows with the coordinates' magnitude.
-  float originOffset(const glm::vec3& p) const;
+  // Inline: the bake asks it several times per path vertex.
+  float originOffset(const glm::vec3& p) const {
+    const float magnitude = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+    return std::max(minimumOffset_, 4e-6f * magnitude);
+  }
 
   // Benchmarks: record every ray traced from now on (per thread, gathered by takeRecorded).
   void startRecording();
@@ -44,6 +50,7 @@ class RayTracer {
 
  private:
   std::unique_ptr<Impl> impl_;
+  float minimumOffset_ = 1e-5f;  // 1e-5 of the scene's bounding-box diagonal
 };
 
 // Embree traversal wants flush-to-zero and denormals-are-zero on every thread that traces.
