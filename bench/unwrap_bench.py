@@ -28,12 +28,15 @@ def fmt_table_right(header, rows):
 XATLASJS_VERSION = "0.2.0"  # xatlas_run.mjs reads this build's output structs; keep it pinned
 
 # name, path (relative to the scenes folder, or to the repo for the example), texels per unit.
-# Densities are chosen so that each scene fills about one to two 2048 pages with lightbake.
+# Densities are chosen so that each scene fills about one to two 2048 pages with lightbake. The
+# ship at 48 fitted one 2048 page with both tools, so its utilization there only compared the
+# density each delivered (xatlas's charts came out 2.4% denser than asked), not the packing: at
+# 96 both need several pages.
 SCENES = [
     ("zdm2", "zdm2/zdm2.glb", 12.0),
     ("cornell_obj", "cornell_box/CornellBox-Original.obj", 256.0),
     ("spot", "spot/spot.obj", 700.0),
-    ("dutch_ship", "dutch_ship/dutch_ship_medium_1k.gltf", 48.0),
+    ("dutch_ship", "dutch_ship/dutch_ship_medium_1k.gltf", 96.0),
     ("example_cornell", "@repo/examples/cornell_box.gltf", 1024.0),
 ]
 MODES = ("charts", "axis")
@@ -164,6 +167,8 @@ def main():
     ap.add_argument("--max-size", type=int, default=2048)
     ap.add_argument("--max-pages", type=int, default=16)
     ap.add_argument("--only", nargs="*", help="scene names to run (default all)")
+    ap.add_argument("--texels-per-unit", nargs="*", default=[], metavar="SCENE=T",
+                    help="another density for a scene, e.g. dutch_ship=96")
     ap.add_argument("--repeat", type=int, default=3,
                     help="lightbake runs per scene and mode; the fastest unwrap+pack is kept")
     ap.add_argument("--no-one-cpu", action="store_true",
@@ -185,9 +190,11 @@ def main():
     results = {"scenes": [], "city": None,
                "machine": {"cpus": os.cpu_count(), "loadAverageAtStart": os.getloadavg()},
                "commit": commit + (" + uncommitted changes in src/include/app" if dirty else "")}
+    densities = dict(item.split("=", 1) for item in args.texels_per_unit)
     for name, rel, tpu in SCENES:
         if args.only and name not in args.only:
             continue
+        tpu = float(densities.get(name, tpu))
         path = REPO / rel[len("@repo/"):] if rel.startswith("@repo/") else args.scenes / rel
         if not path.exists():
             log(f"skipping {name}: {path} is missing")
