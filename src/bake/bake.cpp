@@ -189,11 +189,15 @@ struct SurfacePoint {
   std::uint32_t triangle;
 };
 
-SurfacePoint surfacePoint(const RayTracer& tracer, const glm::vec3& position,
-                          const glm::vec3& normal, const glm::vec3& geometricNormal,
-                          std::uint32_t triangle) {
-  return {position, normal, geometricNormal,
-          position + tracer.originOffset(position) * geometricNormal, triangle};
+// Fills `p` in place (see push() below on why not by value).
+void setSurfacePoint(SurfacePoint& p, const RayTracer& tracer, const glm::vec3& position,
+                     const glm::vec3& normal, const glm::vec3& geometricNormal,
+                     std::uint32_t triangle) {
+  p.position = position;
+  p.normal = normal;
+  p.geometricNormal = geometricNormal;
+  p.origin = position + tracer.originOffset(position) * geometricNormal;
+  p.triangle = triangle;
 }
 
 glm::vec3 orthogonal(const glm::vec3& n) {
@@ -228,8 +232,7 @@ struct PathSums {
 
 // One path of a batch, between two of its rays.
 struct PathState {
-  PathState(const SurfacePoint& start, std::uint64_t seed, std::uint64_t stream)
-      : vertex(start), rng(seed, stream) {}
+  PathState(std::uint64_t seed, std::uint64_t stream) : rng(seed, stream) {}
   SurfacePoint vertex;
   Random rng;
   glm::vec3 throughput{1.0f};
@@ -311,11 +314,10 @@ class Integrator {
     return count == 1 ? sum : sum / static_cast<float>(count);
   }
 
-  // A path for sample s of a texel, from `point`, drawing from stream s of the texel's seed.
-  // Samples of a supersampled texel start from its sub-samples in turn.
-  static void startPath(PathBatch& batch, const SurfacePoint& point, std::uint64_t texelSeed,
-                        int s) {
-    batch.paths.emplace_back(point, texelSeed, static_cast<std::uint64_t>(s));
+  // A path for sample s of a texel, drawing from stream s of the texel's seed; the caller
+  // sets its vertex (in place) to the texel's point.
+  static PathState& startPath(PathBatch& batch, std::uint64_t texelSeed, int s) {
+    return batch.paths.emplace_back(texelSeed, static_cast<std::uint64_t>(s));
   }
 
   std::uint64_t texelSeed(std::uint64_t texelId) const {
@@ -679,28 +681,21 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   result.stats.texels = texels.size();
   // A texel's points: its sub-samples when supersampled, else its centre.
   const int pointsPerTexel = options.supersample * options.supersample;
-  auto pointsOf = [&](const Texel& t, std::vector<SurfacePoint>& points) {
+  auto pointOf = [&](const Texel& t, int k, SurfacePoint& point) {
     const TexelSamples& s = samples[t.page];
-    points.clear();
-    if (s.subTriangle.empty()) {
-      points.push_back(surfacePoint(tracer, s.position[t.index], s.normal[t.index],
-                                    s.geometricNormal[t.index],
-                                    static_cast<std::uint32_t>(s.triangle[t.index])));
-      return;
-    }
-    for (int k = 0; k < pointsPerTexel; ++k) {
-      const std::size_t j = static_cast<std::size_t>(t.index) * pointsPerTexel + k;
-      // Every sub-sample of a covered texel has a triangle (the centre's own touches the
-      // texel); the centre stands in should one not.
-      if (s.subTriangle[j] < 0)
-        points.push_back(surfacePoint(tracer, s.position[t.index], s.normal[t.index],
-                                      s.geometricNormal[t.index],
-                                      static_cast<std::uint32_t>(s.triangle[t.index])));
-      else
-        points.push_back(surfacePoint(tracer, s.subPosition[j], s.subNormal[j],
-                                      s.subGeometricNormal[j],
-                                      static_cast<std::uint32_t>(s.subTriangle[j])));
-    }
+    const std::size_t j = static_cast<std::size_t>(t.index) * pointsPerTexel + k;
+    // Every sub-sample of a covered texel has a triangle (the centre's own touches the texel);
+    // the centre stands in should one not.
+    if (s.subTriangle.empty() || s.subTriangle[j] < 0)
+      setSurfacePoint(point, tracer, s.position[t.index], s.normal[t.index],
+                      s.geometricNormal[t.index], static_cast<std::uint32_t>(s.triangle[t.index]));
+    else
+      setSurfacePoint(point, tracer, s.subPosition[j], s.subNormal[j], s.subGeometricNormal[j],
+                      static_cast<std::uint32_t>(s.subTriangle[j]));
+  };
+  auto pointsOf = [&](const Texel& t, std::vector<SurfacePoint>& points) {
+    points.resize(static_cast<std::size_t>(pointsPerTexel));
+    for (int k = 0; k < pointsPerTexel; ++k) pointOf(t, k, points[static_cast<std::size_t>(k)]);
   };
   // Texels in parallel chunks; each texel's value depends on its own random streams alone, so
   // any split gives the same bytes.
@@ -757,11 +752,10 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
             std::size_t k = k0;
             for (; k != range.end() && (k == k0 || batch.paths.size() + perTexel <= kBatchPaths);
                  ++k) {
-              pointsOf(texels[k], points);
               const std::uint64_t seed = integrator.texelSeed(texels[k].id);
               for (int s = first; s < last; ++s)
-                Integrator::startPath(batch, points[static_cast<std::size_t>(s) % points.size()],
-                                      seed, s);
+                pointOf(texels[k], s % pointsPerTexel,
+                        Integrator::startPath(batch, seed, s).vertex);
             }
             integrator.trace(batch, shadow, path);
             // Each texel's paths, added in sample order.
