@@ -11,6 +11,7 @@ Python 3 standard library only. See bench/README.md ("Bake: error against time, 
     python3 bench/bake_vs_blender.py --help
 """
 import argparse
+import itertools
 import json
 import math
 import os
@@ -284,12 +285,14 @@ def rays(args, tools, out, results):
         if not path.exists():
             log(f"skipping rays on {name}: {path} is missing")
             continue
-        for rep in range(args.repeat):
-            log(f"bake_rays_bench {name} {tpu} {spp} {args.bounces} ({rep + 1}/{args.repeat}) ...")
+        for threads, rep in itertools.product(args.rays_threads, range(args.repeat)):
+            log(f"bake_rays_bench {name} {tpu} {spp} {args.bounces} threads {threads or 'all'} "
+                f"({rep + 1}/{args.repeat}) ...")
             load0 = os.getloadavg()
-            text = run([rb, path, f"{tpu:g}", str(spp), str(args.bounces)], timeout=600).stdout
+            text = run([rb, path, f"{tpu:g}", str(spp), str(args.bounces), str(threads)],
+                       timeout=600).stdout
             m = lambda rx: re.search(rx, text)
-            rows.append({"scene": name, "texelsPerUnit": tpu, "samples": spp,
+            rows.append({"scene": name, "texelsPerUnit": tpu, "samples": spp, "threads": threads,
                          "texels": int(m(r"(\d+) texels").group(1)),
                          "bakeRaysPerSecond": float(m(r"integration: ([\d.e+]+) rays/s").group(1)),
                          "bareRaysPerSecond": float(m(r"replayed in [\d.]+ s: ([\d.e+]+) rays/s").group(1)),
@@ -357,10 +360,11 @@ def report(results):
               f"- process: wall {z['wallSeconds']:.1f} s, CPU {z['cpuSeconds']:.1f} s, peak RSS {z['rssMiB']:.0f} MiB", ""]
     r = results.get("rays")
     if r:
-        rows = [[x["scene"], x["texelsPerUnit"], x["texels"], x["samples"], f"{x['bakeRaysPerSecond'] / 1e6:.2f}",
+        rows = [[x["scene"], x["texelsPerUnit"], x["texels"], x["samples"], x.get("threads") or "all",
+                 f"{x['bakeRaysPerSecond'] / 1e6:.2f}",
                  f"{x['bareRaysPerSecond'] / 1e6:.2f}", f(x["ratio"], 2), f(x["load"][0][0], 2)] for x in r]
         t += ["## Rays per second: bake against a bare Embree loop (bake_rays_bench)", "",
-              fmt_table(["scene", "texels/unit", "texels", "samples", "bake Mrays/s", "bare Mrays/s",
+              fmt_table(["scene", "texels/unit", "texels", "samples", "threads", "bake Mrays/s", "bare Mrays/s",
                          "bake / bare", "load avg at start"], rows), ""]
     t.append(f"lightbake {results['commit']}; {os.cpu_count()} CPUs; load average "
              f"{results['loadAtStart'][0]:.2f} at start, {results['loadAtEnd'][0]:.2f} at end; "
@@ -399,6 +403,9 @@ def main():
     ap.add_argument("--zdm2-texels", type=int, default=1000000)
     ap.add_argument("--zdm2-tpu", type=float, default=None)
     ap.add_argument("--zdm2-samples", type=int, default=16)
+    ap.add_argument("--rays-threads", type=lambda v: [int(x) for x in v.split(",")], default=[0, 1],
+                    help="thread counts for bake_rays_bench, 0 = all cores (default 0,1: one thread "
+                         "is steadier on a shared machine)")
     ap.add_argument("--rays-zdm2-tpu", type=float, default=5.43,
                     help="zdm2's density for bake_rays_bench (5.43: about 1M texels; it records every "
                          "ray, 32 bytes each: 12 texels/unit would need about 13 GB)")
