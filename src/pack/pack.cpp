@@ -9,6 +9,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <unordered_map>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -53,6 +54,10 @@ struct Shape {
   // its lowest placement there; -1 when none (an empty footprint).
   int probe = -1;
   int probeRow = 0;
+  // The largest rectangle (before growing by the padding) whose grown form lies inside the tested
+  // shape, and the row of the tested shape where that grown form starts; rectWidth 0 when none.
+  // Wherever the shape goes at row y, that rectangle fits at row y + rectRow.
+  int rectWidth = 0, rectHeight = 0, rectRow = 0;
 };
 
 // Rectangles the packer tracks the lowest possible row for, per page: every side from this list
@@ -124,6 +129,28 @@ Shape makeShape(const Bitmap& footprint, int padding) {
       s.solidStart[y] = first;
     }
   }
+  // Row spans [a, b] of the tested shape give rectangles as wide as their rows' common part.
+  {
+    const int minSide = 2 * padding + 1;
+    long long bestArea = 0;
+    for (int a = 0; a < h; ++a) {
+      int lo = INT_MIN, hi = INT_MAX;
+      for (int b = a; b < h && s.requiredRun[b] > 0; ++b) {
+        lo = std::max(lo, s.solidStart[b]);
+        hi = std::min(hi, s.solidStart[b] + s.requiredRun[b]);
+        if (hi - lo < minSide) break;
+        if (b - a + 1 < minSide) continue;
+        const long long area =
+            static_cast<long long>(hi - lo - 2 * padding) * (b - a + 1 - 2 * padding);
+        if (area > bestArea) {
+          bestArea = area;
+          s.rectWidth = hi - lo - 2 * padding;
+          s.rectHeight = b - a + 1 - 2 * padding;
+          s.rectRow = a;
+        }
+      }
+    }
+  }
   // Solid squares inside the footprint, through a summed-area table.
   const int fw = footprint.width, fh = footprint.height;
   std::vector<int> sum(static_cast<std::size_t>(fw + 1) * (fh + 1), 0);
@@ -169,6 +196,13 @@ struct Page {
   // Per probe square: no such square (grown by the padding) fits below this row. Occupancy only
   // grows, so it only ever rises.
   int probeFloor[kProbes] = {};
+  // Per rectangle size (width << 32 | height) asked for so far: its shape and the row below
+  // which it does not fit, as probeFloor.
+  struct Rectangle {
+    Shape shape;
+    int floor = 0;
+  };
+  std::unordered_map<std::uint64_t, Rectangle> rectangles;
 };
 
 Page emptyPage(int w, int h, int padding) {
@@ -214,7 +248,7 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
   const Bitmap& occ = page.occupied;
   const int fw = shape.footprint.width, fh = shape.footprint.height;
   if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
-  const Bitmap& g = shape.grown;
+  const int rows = static_cast<int>(shape.requiredRun.size());
   for (int y = std::max(0, fromRow);
        y + fh <= occ.height && y <= lastRow.load(std::memory_order_relaxed);) {
     // Rows from the top of the grown footprint down. A page row whose longest free run is
@@ -222,7 +256,7 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
     // row needing as much over it: skip to the first y that lands a row needing no more than
     // that run (or none) on it, as Boyer-Moore skips on a mismatch.
     int skipTo = -1;
-    for (int r = g.height - 1; r >= 0; --r) {
+    for (int r = rows - 1; r >= 0; --r) {
       const int py = y - padding + r;
       if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
       const int run = page.longestFreeRun[py];
@@ -243,8 +277,8 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
     // in turn moves x to the first place that suits it, until all rows agree.
     // Rows are visited cyclically; x is settled once every row in a full cycle accepts it.
     int x = 0;
-    for (int r = 0, agreeing = 0; agreeing < g.height && x + fw <= occ.width;
-         r = r + 1 == g.height ? 0 : r + 1) {
+    for (int r = 0, agreeing = 0; agreeing < rows && x + fw <= occ.width;
+         r = r + 1 == rows ? 0 : r + 1) {
       const int py = y - padding + r;
       if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) {
         ++agreeing;
@@ -283,6 +317,42 @@ int probeFloor(Page& page, int probe, const std::vector<Shape>& probeShapes, int
               ? at.y
               : page.occupied.height;
   return floor;
+}
+
+// A solid w x h rectangle's tested shape, for searches only (its footprint holds no bits, as it
+// is never placed).
+Shape rectangleShape(int w, int h, int padding) {
+  Shape s;
+  s.footprint.width = w;
+  s.footprint.height = h;
+  s.cells = w * h;
+  s.solidStart.assign(static_cast<std::size_t>(h + 2 * padding), 0);
+  s.requiredRun.assign(static_cast<std::size_t>(h + 2 * padding), w + 2 * padding);
+  return s;
+}
+
+// The lowest row where a grown w x h rectangle could go. A rectangle asked for the first time
+// starts from the highest floor known for one it contains.
+int rectangleFloor(Page& page, int w, int h, int padding) {
+  const std::uint64_t key = static_cast<std::uint64_t>(w) << 32 | static_cast<std::uint32_t>(h);
+  auto [it, fresh] = page.rectangles.try_emplace(key);
+  Page::Rectangle& rect = it->second;
+  if (fresh) {
+    rect.shape = rectangleShape(w, h, padding);
+    for (const auto& [k, other] : page.rectangles)
+      if (static_cast<int>(k >> 32) <= w && static_cast<int>(k & 0xffffffffu) <= h)
+        rect.floor = std::max(rect.floor, other.floor);
+    for (int probe = 0; probe < kProbes; ++probe)
+      if (probeWidth(probe) <= w && probeHeight(probe) <= h)
+        rect.floor = std::max(rect.floor, page.probeFloor[probe]);
+  }
+  if (rect.floor >= page.occupied.height) return rect.floor;
+  glm::ivec2 at;
+  const std::atomic<int> unbounded{INT_MAX};
+  rect.floor = findPosition(page, rect.shape, padding, rect.floor, at, unbounded)
+                   ? at.y
+                   : page.occupied.height;
+  return rect.floor;
 }
 
 // The last set bit before `before` in row `y`; -1 if none.
@@ -631,6 +701,10 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
             fromRow[r] = std::max(
                 fromRow[r],
                 probeFloor(pages[p], shape.probe, probeShapes, options.padding) - shape.probeRow);
+          if (shape.rectWidth > 0)
+            fromRow[r] = std::max(fromRow[r], rectangleFloor(pages[p], shape.rectWidth,
+                                                             shape.rectHeight, options.padding) -
+                                                  shape.rectRow);
         }
         std::atomic<int> bound[2] = {INT_MAX, INT_MAX};
         glm::ivec2 at[2];
