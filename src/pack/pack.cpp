@@ -4,6 +4,7 @@
 #include <lightbake/pack.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <climits>
 #include <cmath>
@@ -44,7 +45,8 @@ struct Shape {
   Bitmap footprint;
   Bitmap grown;
   std::vector<int> solidStart;
-  std::vector<int> requiredRun;  // per grown row: its longest run of set bits
+  std::vector<int> requiredRun;     // per grown row: its longest run of set bits
+  std::vector<std::uint8_t> level;  // per grown row: levelOf(requiredRun)
   int cells = 0;
   // Cells of the footprint grown by half the padding (rounded down): grown so, no two charts
   // overlap, so a page (widened by that much on each side) holds charts only if it has room
@@ -70,6 +72,25 @@ int probeWidth(int probe) {
 }
 int probeHeight(int probe) {
   return kProbeSides[probe % kSides];
+}
+
+// Run lengths are bucketed into levels 2^(t/4) (rounded up) for the per-block masks of a page.
+constexpr int kLevels = 64;
+const std::array<int, kLevels> kLevelLength = [] {
+  std::array<int, kLevels> lengths{};
+  for (int t = 0; t < kLevels; ++t)
+    lengths[static_cast<std::size_t>(t)] = static_cast<int>(std::ceil(std::exp2(t / 4.0) - 1e-9));
+  return lengths;
+}();
+int levelLength(int t) {
+  return kLevelLength[static_cast<std::size_t>(t)];
+}
+// The highest level whose length is at most `length` (level 0 for lengths below 1).
+int levelOf(int length) {
+  return std::max(
+      0, static_cast<int>(std::upper_bound(kLevelLength.begin(), kLevelLength.end(), length) -
+                          kLevelLength.begin()) -
+             1);
 }
 
 Shape makeShape(const Bitmap& footprint, int padding) {
@@ -151,6 +172,9 @@ Shape makeShape(const Bitmap& footprint, int padding) {
       }
     }
   }
+  s.level.resize(s.requiredRun.size());
+  for (std::size_t r = 0; r < s.requiredRun.size(); ++r)
+    s.level[r] = static_cast<std::uint8_t>(levelOf(s.requiredRun[r]));
   // Solid squares inside the footprint, through a summed-area table.
   const int fw = footprint.width, fh = footprint.height;
   std::vector<int> sum(static_cast<std::size_t>(fw + 1) * (fh + 1), 0);
@@ -203,7 +227,37 @@ struct Page {
     int floor = 0;
   };
   std::unordered_map<std::uint64_t, Rectangle> rectangles;
+  // Columns in blocks of 1 << blockShift, block k starting at column (k << blockShift) -
+  // blockBase (at most 64 blocks, the first starting at or before -padding). Per row and block:
+  // the longest free stretch that starts inside the block (in a free run, from the run's start
+  // or the block's); and per row and level t a mask of the blocks where that stretch is at
+  // least levelLength(t). A row of a chart that needs a run of L can only start in a block of
+  // the mask of levelOf(L): a cheap test of all x at once before any run is searched.
+  int blockShift = 6, blockBase = 0, blocks = 0;
+  std::vector<std::uint16_t> blockRun;
+  std::vector<std::uint64_t> levelMask;
 };
+
+// Recomputes the block stretches of row `y` for blocks [k0, k1] and clears the level bits of
+// those that shrank (occupancy only grows, so stretches only shrink).
+void updateBlocks(Page& page, int y, int k0, int k1) {
+  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
+  const int size = 1 << page.blockShift;
+  auto it = std::upper_bound(runs.begin(), runs.end(), (k0 << page.blockShift) - page.blockBase,
+                             [](int v, const glm::ivec2& run) { return v < run.y; });
+  for (int k = k0; k <= k1; ++k) {
+    const int start = (k << page.blockShift) - page.blockBase, end = start + size;
+    while (it != runs.end() && it->y <= start) ++it;
+    int longest = 0;
+    for (auto jt = it; jt != runs.end() && jt->x < end; ++jt)
+      longest = std::max(longest, jt->y - std::max(jt->x, start));
+    std::uint16_t& old = page.blockRun[static_cast<std::size_t>(y) * page.blocks + k];
+    std::uint64_t* masks = &page.levelMask[static_cast<std::size_t>(y) * kLevels];
+    for (int t = longest > 0 ? levelOf(longest) + 1 : 0; t < kLevels && levelLength(t) <= old; ++t)
+      masks[t] &= ~(std::uint64_t(1) << k);
+    old = static_cast<std::uint16_t>(longest);
+  }
+}
 
 Page emptyPage(int w, int h, int padding) {
   Page page;
@@ -211,6 +265,29 @@ Page emptyPage(int w, int h, int padding) {
   page.freeCells = static_cast<long long>(w) * h;
   page.longestFreeRun.assign(h, w + 2 * padding);
   page.freeRuns.assign(h, std::vector<glm::ivec2>{glm::ivec2(-padding, w + padding)});
+  // The smallest blocks (of at least 64 columns) that cover [-padding, w + padding) in 64.
+  for (;; ++page.blockShift) {
+    const int size = 1 << page.blockShift;
+    page.blockBase = (padding + size - 1) / size * size;
+    page.blocks = (w + padding + page.blockBase + size - 1) / size;
+    if (page.blocks <= 64) break;
+  }
+  // Every row starts as the first.
+  std::vector<std::uint16_t> runs(static_cast<std::size_t>(page.blocks));
+  std::uint64_t masks[kLevels] = {};
+  for (int k = 0; k < page.blocks; ++k) {
+    const int start = (k << page.blockShift) - page.blockBase;
+    const int longest = std::max(0, w + padding - std::max(-padding, start));
+    runs[static_cast<std::size_t>(k)] = static_cast<std::uint16_t>(longest);
+    for (int t = 0; t < kLevels && levelLength(t) <= longest; ++t)
+      masks[t] |= std::uint64_t(1) << k;
+  }
+  page.blockRun.reserve(static_cast<std::size_t>(h) * page.blocks);
+  page.levelMask.reserve(static_cast<std::size_t>(h) * kLevels);
+  for (int y = 0; y < h; ++y) {
+    page.blockRun.insert(page.blockRun.end(), runs.begin(), runs.end());
+    page.levelMask.insert(page.levelMask.end(), masks, masks + kLevels);
+  }
   return page;
 }
 
@@ -239,6 +316,12 @@ int firstFit(const Page& page, int y, int need, int from) {
   return INT_MAX;
 }
 
+// Bit k of the result is bit k + q of `mask` (0 past either end).
+std::uint64_t shiftDown(std::uint64_t mask, int q) {
+  if (q >= 64 || q <= -64) return 0;
+  return q >= 0 ? mask >> q : mask << -q;
+}
+
 // Lowest-then-leftmost position where `shape`'s grown footprint meets nothing in `page`.
 // Rows are skipped quickly when a page row under the grown footprint has no free run as long as
 // the footprint's run there needs (a necessary condition, kept per row); `fromRow` resumes a
@@ -249,6 +332,12 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
   const int fw = shape.footprint.width, fh = shape.footprint.height;
   if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
   const int rows = static_cast<int>(shape.requiredRun.size());
+  const int blockSize = 1 << page.blockShift;
+  // Blocks holding an x in [0, width - fw].
+  const int lastBlock = (occ.width - fw + page.blockBase) >> page.blockShift;
+  const int firstBlock = page.blockBase >> page.blockShift;
+  const std::uint64_t xBlocks =
+      (lastBlock >= 63 ? ~0ull : (std::uint64_t(2) << lastBlock) - 1) & (~0ull << firstBlock);
   for (int y = std::max(0, fromRow);
        y + fh <= occ.height && y <= lastRow.load(std::memory_order_relaxed);) {
     // Rows from the top of the grown footprint down. A page row whose longest free run is
@@ -270,13 +359,30 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
       y = skipTo;
       continue;
     }
-    // Candidate x only where the shape's widest solid row lands inside a free run of the page
-    // row under it; every other x collides there.
+    // The blocks where x may lie: x + o (o: where the row's run starts, relative to x) has to
+    // start a long enough stretch of its page row, so x lies in that block shifted back by
+    // o's whole blocks, or one more when o is not a whole number of blocks.
+    std::uint64_t candidates = xBlocks;
+    for (int r = 0; r < rows && candidates; ++r) {
+      const int py = y - padding + r;
+      if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
+      const std::uint64_t mask =
+          page.levelMask[static_cast<std::size_t>(py) * kLevels + shape.level[r]];
+      const int o = shape.solidStart[r] - padding;
+      const int q = (o + blockSize * 64) / blockSize - 64, m = o - q * blockSize;
+      candidates &= shiftDown(mask, q) | (m > 0 ? shiftDown(mask, q + 1) : 0);
+    }
+    if (!candidates) {
+      ++y;
+      continue;
+    }
     // Every grown row is one solid run (makeShape fills them), so the shape fits at x exactly
     // when each row's run lies inside a free run of the page row under it. Leapfrog: each row
     // in turn moves x to the first place that suits it, until all rows agree.
-    // Rows are visited cyclically; x is settled once every row in a full cycle accepts it.
-    int x = 0;
+    // Rows are visited cyclically; x is settled once every row in a full cycle accepts it. x
+    // starts at, and skips to, the candidate blocks.
+    auto blockStart = [&](int k) { return std::max(0, (k << page.blockShift) - page.blockBase); };
+    int x = blockStart(__builtin_ctzll(candidates));
     for (int r = 0, agreeing = 0; agreeing < rows && x + fw <= occ.width;
          r = r + 1 == rows ? 0 : r + 1) {
       const int py = y - padding + r;
@@ -289,10 +395,24 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
         x = occ.width;  // this row has no room from x on
         break;
       }
-      const int nx = next + padding - shape.solidStart[r];
+      int nx = next + padding - shape.solidStart[r];
       if (nx != x) {
+        // Past the candidate blocks nothing fits: go on at the next one.
+        const int k = (nx + page.blockBase) >> page.blockShift;
+        const std::uint64_t ahead = k < 64 ? candidates & (~0ull << k) : 0;
+        if (!ahead) {
+          x = occ.width;
+          break;
+        }
+        const int kk = __builtin_ctzll(ahead);
+        // This row accepts the new x, unless it moved on to a later block; the others must be
+        // asked again.
+        agreeing = 1;
+        if (kk != k) {
+          nx = std::max(nx, blockStart(kk));
+          agreeing = 0;
+        }
         x = nx;
-        agreeing = 1;  // this row accepts the new x; the others must be asked again
       } else {
         ++agreeing;
       }
@@ -328,6 +448,7 @@ Shape rectangleShape(int w, int h, int padding) {
   s.cells = w * h;
   s.solidStart.assign(static_cast<std::size_t>(h + 2 * padding), 0);
   s.requiredRun.assign(static_cast<std::size_t>(h + 2 * padding), w + 2 * padding);
+  s.level.assign(s.requiredRun.size(), static_cast<std::uint8_t>(levelOf(w + 2 * padding)));
   return s;
 }
 
@@ -408,6 +529,8 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
       const bool wasLongest = oldHi - oldLo >= longest;
       it = runs.erase(it);
       runs.insert(it, fresh.begin(), fresh.end());
+      updateBlocks(page, py, (oldLo + page.blockBase) >> page.blockShift,
+                   (oldHi - 1 + page.blockBase) >> page.blockShift);
       if (wasLongest) {
         longest = 0;
         for (const glm::ivec2& run : runs) longest = std::max(longest, run.y - run.x);
