@@ -76,6 +76,12 @@ int probeHeight(int probe) {
 
 // Run lengths are bucketed into levels 2^(t/4) (rounded up) for the per-block masks of a page.
 constexpr int kLevels = 64;
+using BlockMask = unsigned __int128;
+constexpr int kMaskBits = 128;
+int lowestBit(BlockMask m) {
+  const std::uint64_t lo = static_cast<std::uint64_t>(m);
+  return lo ? __builtin_ctzll(lo) : 64 + __builtin_ctzll(static_cast<std::uint64_t>(m >> 64));
+}
 const std::array<int, kLevels> kLevelLength = [] {
   std::array<int, kLevels> lengths{};
   for (int t = 0; t < kLevels; ++t)
@@ -228,14 +234,14 @@ struct Page {
   };
   std::unordered_map<std::uint64_t, Rectangle> rectangles;
   // Columns in blocks of 1 << blockShift, block k starting at column (k << blockShift) -
-  // blockBase (at most 64 blocks, the first starting at or before -padding). Per row and block:
-  // the longest free stretch that starts inside the block (in a free run, from the run's start
-  // or the block's); and per row and level t a mask of the blocks where that stretch is at
-  // least levelLength(t). A row of a chart that needs a run of L can only start in a block of
-  // the mask of levelOf(L): a cheap test of all x at once before any run is searched.
-  int blockShift = 6, blockBase = 0, blocks = 0;
+  // blockBase (at most 128 blocks, one bit each in a BlockMask, the first starting at or before
+  // -padding). Per row and block: the longest free stretch that starts inside the block (in a free
+  // run, from the run's start or the block's); and per row and level t a mask of the blocks where
+  // that stretch is at least levelLength(t). A row of a chart that needs a run of L can only start
+  // in a block of the mask of levelOf(L): a cheap test of all x at once before any run is searched.
+  int blockShift = 5, blockBase = 0, blocks = 0;
   std::vector<std::uint16_t> blockRun;
-  std::vector<std::uint64_t> levelMask;
+  std::vector<BlockMask> levelMask;
 };
 
 // Recomputes the block stretches of row `y` for blocks [k0, k1] and clears the level bits of
@@ -252,9 +258,9 @@ void updateBlocks(Page& page, int y, int k0, int k1) {
     for (auto jt = it; jt != runs.end() && jt->x < end; ++jt)
       longest = std::max(longest, jt->y - std::max(jt->x, start));
     std::uint16_t& old = page.blockRun[static_cast<std::size_t>(y) * page.blocks + k];
-    std::uint64_t* masks = &page.levelMask[static_cast<std::size_t>(y) * kLevels];
+    BlockMask* masks = &page.levelMask[static_cast<std::size_t>(y) * kLevels];
     for (int t = longest > 0 ? levelOf(longest) + 1 : 0; t < kLevels && levelLength(t) <= old; ++t)
-      masks[t] &= ~(std::uint64_t(1) << k);
+      masks[t] &= ~(BlockMask(1) << k);
     old = static_cast<std::uint16_t>(longest);
   }
 }
@@ -265,22 +271,21 @@ Page emptyPage(int w, int h, int padding) {
   page.freeCells = static_cast<long long>(w) * h;
   page.longestFreeRun.assign(h, w + 2 * padding);
   page.freeRuns.assign(h, std::vector<glm::ivec2>{glm::ivec2(-padding, w + padding)});
-  // The smallest blocks (of at least 64 columns) that cover [-padding, w + padding) in 64.
+  // The smallest blocks (of at least 32 columns) that cover [-padding, w + padding) in 128.
   for (;; ++page.blockShift) {
     const int size = 1 << page.blockShift;
     page.blockBase = (padding + size - 1) / size * size;
     page.blocks = (w + padding + page.blockBase + size - 1) / size;
-    if (page.blocks <= 64) break;
+    if (page.blocks <= kMaskBits) break;
   }
   // Every row starts as the first.
   std::vector<std::uint16_t> runs(static_cast<std::size_t>(page.blocks));
-  std::uint64_t masks[kLevels] = {};
+  BlockMask masks[kLevels] = {};
   for (int k = 0; k < page.blocks; ++k) {
     const int start = (k << page.blockShift) - page.blockBase;
     const int longest = std::max(0, w + padding - std::max(-padding, start));
     runs[static_cast<std::size_t>(k)] = static_cast<std::uint16_t>(longest);
-    for (int t = 0; t < kLevels && levelLength(t) <= longest; ++t)
-      masks[t] |= std::uint64_t(1) << k;
+    for (int t = 0; t < kLevels && levelLength(t) <= longest; ++t) masks[t] |= BlockMask(1) << k;
   }
   page.blockRun.reserve(static_cast<std::size_t>(h) * page.blocks);
   page.levelMask.reserve(static_cast<std::size_t>(h) * kLevels);
@@ -317,8 +322,8 @@ int firstFit(const Page& page, int y, int need, int from) {
 }
 
 // Bit k of the result is bit k + q of `mask` (0 past either end).
-std::uint64_t shiftDown(std::uint64_t mask, int q) {
-  if (q >= 64 || q <= -64) return 0;
+BlockMask shiftDown(BlockMask mask, int q) {
+  if (q >= kMaskBits || q <= -kMaskBits) return 0;
   return q >= 0 ? mask >> q : mask << -q;
 }
 
@@ -336,8 +341,9 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
   // Blocks holding an x in [0, width - fw].
   const int lastBlock = (occ.width - fw + page.blockBase) >> page.blockShift;
   const int firstBlock = page.blockBase >> page.blockShift;
-  const std::uint64_t xBlocks =
-      (lastBlock >= 63 ? ~0ull : (std::uint64_t(2) << lastBlock) - 1) & (~0ull << firstBlock);
+  const BlockMask all = ~BlockMask(0);
+  const BlockMask xBlocks =
+      (lastBlock >= kMaskBits - 1 ? all : (BlockMask(2) << lastBlock) - 1) & (all << firstBlock);
   for (int y = std::max(0, fromRow);
        y + fh <= occ.height && y <= lastRow.load(std::memory_order_relaxed);) {
     // Rows from the top of the grown footprint down. A page row whose longest free run is
@@ -362,14 +368,14 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
     // The blocks where x may lie: x + o (o: where the row's run starts, relative to x) has to
     // start a long enough stretch of its page row, so x lies in that block shifted back by
     // o's whole blocks, or one more when o is not a whole number of blocks.
-    std::uint64_t candidates = xBlocks;
+    BlockMask candidates = xBlocks;
     for (int r = 0; r < rows && candidates; ++r) {
       const int py = y - padding + r;
       if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
-      const std::uint64_t mask =
+      const BlockMask mask =
           page.levelMask[static_cast<std::size_t>(py) * kLevels + shape.level[r]];
       const int o = shape.solidStart[r] - padding;
-      const int q = (o + blockSize * 64) / blockSize - 64, m = o - q * blockSize;
+      const int q = (o + blockSize * 4096) / blockSize - 4096, m = o - q * blockSize;
       candidates &= shiftDown(mask, q) | (m > 0 ? shiftDown(mask, q + 1) : 0);
     }
     if (!candidates) {
@@ -382,7 +388,7 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
     // Rows are visited cyclically; x is settled once every row in a full cycle accepts it. x
     // starts at, and skips to, the candidate blocks.
     auto blockStart = [&](int k) { return std::max(0, (k << page.blockShift) - page.blockBase); };
-    int x = blockStart(__builtin_ctzll(candidates));
+    int x = blockStart(lowestBit(candidates));
     for (int r = 0, agreeing = 0; agreeing < rows && x + fw <= occ.width;
          r = r + 1 == rows ? 0 : r + 1) {
       const int py = y - padding + r;
@@ -399,12 +405,12 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
       if (nx != x) {
         // Past the candidate blocks nothing fits: go on at the next one.
         const int k = (nx + page.blockBase) >> page.blockShift;
-        const std::uint64_t ahead = k < 64 ? candidates & (~0ull << k) : 0;
+        const BlockMask ahead = k < kMaskBits ? candidates & (all << k) : 0;
         if (!ahead) {
           x = occ.width;
           break;
         }
-        const int kk = __builtin_ctzll(ahead);
+        const int kk = lowestBit(ahead);
         // This row accepts the new x, unless it moved on to a later block; the others must be
         // asked again.
         agreeing = 1;
