@@ -39,40 +39,24 @@ struct Bitmap {
   void set(int x, int y) { row(y)[x >> 6] |= std::uint64_t(1) << (x & 63); }
 };
 
-// A chart ready to place: its footprint, the footprint grown by the padding, and per row of the
-// grown footprint its first set bit when the row is one solid run (-1 otherwise).
+// A chart ready to place: its footprint and its tested shape, the footprint grown by the
+// padding with each row filled from its first to its last texel: per row of that, where the
+// row starts and how long it is (-1 and 0 for an empty row).
 struct Shape {
   Bitmap footprint;
-  Bitmap grown;
   std::vector<int> solidStart;
-  std::vector<int> requiredRun;     // per grown row: its longest run of set bits
+  std::vector<int> requiredRun;
   std::vector<std::uint8_t> level;  // per grown row: levelOf(requiredRun)
   int cells = 0;
   // Cells of the footprint grown by half the padding (rounded down): grown so, no two charts
   // overlap, so a page (widened by that much on each side) holds charts only if it has room
   // for the sum of these.
   long long halfGrownCells = 0;
-  // The largest probe rectangle (see kProbeSides) inside the footprint and the row offset of
-  // its lowest placement there; -1 when none (an empty footprint).
-  int probe = -1;
-  int probeRow = 0;
   // The largest rectangle (before growing by the padding) whose grown form lies inside the tested
   // shape, and the row of the tested shape where that grown form starts; rectWidth 0 when none.
   // Wherever the shape goes at row y, that rectangle fits at row y + rectRow.
   int rectWidth = 0, rectHeight = 0, rectRow = 0;
 };
-
-// Rectangles the packer tracks the lowest possible row for, per page: every side from this list
-// in both directions. A shape containing one cannot go lower than the rectangle can.
-constexpr int kProbeSides[] = {1, 2, 4, 8, 16, 32, 64};
-constexpr int kSides = 7;
-constexpr int kProbes = kSides * kSides;
-int probeWidth(int probe) {
-  return kProbeSides[probe / kSides];
-}
-int probeHeight(int probe) {
-  return kProbeSides[probe % kSides];
-}
 
 // Run lengths are bucketed into levels 2^(t/4) (rounded up) for the per-block masks of a page.
 constexpr int kLevels = 64;
@@ -99,62 +83,72 @@ int levelOf(int length) {
              1);
 }
 
+// ORs into `row` (of `words` words) itself shifted by 1 to `d` bits towards higher x: each
+// set bit grows d to the right.
+void growRight(std::uint64_t* row, int words, int d) {
+  for (int span = 1; span < d + 1;) {
+    const int step = std::min(span, d + 1 - span), ws = step >> 6, bs = step & 63;
+    // High words first: every source word is read before it is changed.
+    for (int k = words - 1; k >= ws; --k) {
+      std::uint64_t shifted = row[k - ws] << bs;
+      if (bs && k - ws - 1 >= 0) shifted |= row[k - ws - 1] >> (64 - bs);
+      row[k] |= shifted;
+    }
+    span += step;
+  }
+}
+
+// The first and last set bit of row y; (-1, -1) when it has none.
+glm::ivec2 rowSpan(const Bitmap& b, int y) {
+  const std::uint64_t* row = b.row(y);
+  int first = -1, last = -1;
+  for (int k = 0; k < b.words && first < 0; ++k)
+    if (row[k]) first = 64 * k + __builtin_ctzll(row[k]);
+  for (int k = b.words - 1; k >= 0 && last < 0; --k)
+    if (row[k]) last = 64 * k + 63 - __builtin_clzll(row[k]);
+  return glm::ivec2(first, last);
+}
+
 Shape makeShape(const Bitmap& footprint, int padding) {
   Shape s;
   s.footprint = footprint;
-  const int w = footprint.width + 2 * padding, h = footprint.height + 2 * padding;
-  Bitmap horizontal(w, footprint.height);
-  for (int y = 0; y < footprint.height; ++y)
-    for (int x = 0; x < footprint.width; ++x)
-      if (footprint.get(x, y)) {
-        ++s.cells;
-        for (int d = 0; d <= 2 * padding; ++d) horizontal.set(x + d, y);
-      }
-  s.grown = Bitmap(w, h);
-  for (int y = 0; y < footprint.height; ++y)
-    for (int d = 0; d <= 2 * padding; ++d) {
-      std::uint64_t* dst = s.grown.row(y + d);
-      const std::uint64_t* src = horizontal.row(y);
-      for (int k = 0; k < s.grown.words; ++k) dst[k] |= src[k];
-    }
+  const int fh = footprint.height, h = footprint.height + 2 * padding;
+  for (std::uint64_t word : footprint.bits) s.cells += __builtin_popcountll(word);
   {
     const int k = padding / 2;
     Bitmap half(footprint.width + 2 * k, footprint.height + 2 * k);
-    for (int y = 0; y < footprint.height; ++y)
-      for (int x = 0; x < footprint.width; ++x)
-        if (footprint.get(x, y))
-          for (int dy = 0; dy <= 2 * k; ++dy)
-            for (int dx = 0; dx <= 2 * k; ++dx) half.set(x + dx, y + dy);
+    std::vector<std::uint64_t> grown(static_cast<std::size_t>(half.words));
+    for (int y = 0; y < fh; ++y) {
+      std::fill(grown.begin(), grown.end(), 0);
+      std::copy(footprint.row(y), footprint.row(y) + footprint.words, grown.begin());
+      growRight(grown.data(), half.words, 2 * k);
+      for (int d = 0; d <= 2 * k; ++d) {
+        std::uint64_t* dst = half.row(y + d);
+        for (int j = 0; j < half.words; ++j) dst[j] |= grown[static_cast<std::size_t>(j)];
+      }
+    }
     for (std::uint64_t word : half.bits) s.halfGrownCells += __builtin_popcountll(word);
   }
   // The tested shape has its rows filled from first to last texel: a placement then never
   // threads a chart through another's concavity (a small loss), but every row is one solid run,
   // which lets the search jump past whole occupied runs. Occupancy stays the exact footprint.
-  for (int y = 0; y < h; ++y) {
-    int first = -1, last = -1;
-    for (int x = 0; x < w; ++x)
-      if (s.grown.get(x, y)) {
-        if (first < 0) first = x;
-        last = x;
-      }
-    for (int x = first; first >= 0 && x <= last; ++x) s.grown.set(x, y);
-  }
+  // Row y of the footprint grown by the padding holds footprint rows y - 2 padding to y, each
+  // grown 2 padding to the right.
+  std::vector<glm::ivec2> spans(static_cast<std::size_t>(fh));
+  for (int y = 0; y < fh; ++y) spans[static_cast<std::size_t>(y)] = rowSpan(footprint, y);
   s.solidStart.assign(h, -1);
   s.requiredRun.assign(h, 0);
   for (int y = 0; y < h; ++y) {
-    int first = -1, last = -1, count = 0, run = 0;
-    for (int x = 0; x < w; ++x)
-      if (s.grown.get(x, y)) {
-        if (first < 0) first = x;
-        last = x;
-        ++count;
-        s.requiredRun[y] = std::max(s.requiredRun[y], ++run);
-      } else {
-        run = 0;
-      }
-    if (count > 0 && count == last - first + 1) {
-      s.solidStart[y] = first;
+    int first = INT_MAX, last = -1;
+    for (int src = std::max(0, y - 2 * padding); src <= std::min(fh - 1, y); ++src) {
+      const glm::ivec2 span = spans[static_cast<std::size_t>(src)];
+      if (span.x < 0) continue;
+      first = std::min(first, span.x);
+      last = std::max(last, span.y + 2 * padding);
     }
+    if (last < 0) continue;
+    s.solidStart[y] = first;
+    s.requiredRun[y] = last - first + 1;
   }
   // Row spans [a, b] of the tested shape give rectangles as wide as their rows' common part.
   {
@@ -181,27 +175,6 @@ Shape makeShape(const Bitmap& footprint, int padding) {
   s.level.resize(s.requiredRun.size());
   for (std::size_t r = 0; r < s.requiredRun.size(); ++r)
     s.level[r] = static_cast<std::uint8_t>(levelOf(s.requiredRun[r]));
-  // Solid squares inside the footprint, through a summed-area table.
-  const int fw = footprint.width, fh = footprint.height;
-  std::vector<int> sum(static_cast<std::size_t>(fw + 1) * (fh + 1), 0);
-  auto at = [&](int x, int y) -> int& { return sum[static_cast<std::size_t>(y) * (fw + 1) + x]; };
-  for (int y = 0; y < fh; ++y)
-    for (int x = 0; x < fw; ++x)
-      at(x + 1, y + 1) = at(x, y + 1) + at(x + 1, y) - at(x, y) + (footprint.get(x, y) ? 1 : 0);
-  int bestArea = 0;
-  for (int probe = 0; probe < kProbes; ++probe) {
-    const int pw = probeWidth(probe), ph = probeHeight(probe);
-    if (pw > fw || ph > fh || pw * ph <= bestArea) continue;
-    bool found = false;
-    for (int y = 0; y + ph <= fh && !found; ++y)
-      for (int x = 0; x + pw <= fw && !found; ++x)
-        if (at(x + pw, y + ph) - at(x, y + ph) - at(x + pw, y) + at(x, y) == pw * ph) {
-          s.probe = probe;
-          s.probeRow = y;
-          bestArea = pw * ph;
-          found = true;
-        }
-  }
   return s;
 }
 
@@ -223,11 +196,9 @@ struct Page {
   // Per row: the free runs [start, end) long enough to hold a chart, in order; a run at the
   // page's side reaches past it by the padding (a grown footprint may hang over by that much).
   std::vector<std::vector<glm::ivec2>> freeRuns;
-  // Per probe square: no such square (grown by the padding) fits below this row. Occupancy only
-  // grows, so it only ever rises.
-  int probeFloor[kProbes] = {};
   // Per rectangle size (width << 32 | height) asked for so far: its shape and the row below
-  // which it does not fit, as probeFloor.
+  // which no such rectangle (grown by the padding) fits. Occupancy only grows, so it only ever
+  // rises.
   struct Rectangle {
     Shape shape;
     int floor = 0;
@@ -432,19 +403,6 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
   return false;
 }
 
-// The lowest row where a grown k x k square could go, searched from the last answer on.
-int probeFloor(Page& page, int probe, const std::vector<Shape>& probeShapes, int padding) {
-  glm::ivec2 at;
-  int& floor = page.probeFloor[probe];
-  if (floor >= page.occupied.height) return floor;
-  const std::atomic<int> unbounded{INT_MAX};
-  floor = findPosition(page, probeShapes[static_cast<std::size_t>(probe)], padding, floor, at,
-                       unbounded)
-              ? at.y
-              : page.occupied.height;
-  return floor;
-}
-
 // A solid w x h rectangle's tested shape, for searches only (its footprint holds no bits, as it
 // is never placed).
 Shape rectangleShape(int w, int h, int padding) {
@@ -469,9 +427,6 @@ int rectangleFloor(Page& page, int w, int h, int padding) {
     for (const auto& [k, other] : page.rectangles)
       if (static_cast<int>(k >> 32) <= w && static_cast<int>(k & 0xffffffffu) <= h)
         rect.floor = std::max(rect.floor, other.floor);
-    for (int probe = 0; probe < kProbes; ++probe)
-      if (probeWidth(probe) <= w && probeHeight(probe) <= h)
-        rect.floor = std::max(rect.floor, page.probeFloor[probe]);
   }
   if (rect.floor >= page.occupied.height) return rect.floor;
   glm::ivec2 at;
@@ -786,14 +741,6 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   std::stable_sort(order.begin(), order.end(),
                    [&](std::uint32_t a, std::uint32_t b) { return sizeKey(a) > sizeKey(b); });
 
-  std::vector<Shape> probeShapes;
-  for (int probe = 0; probe < kProbes; ++probe) {
-    Bitmap rectangle(probeWidth(probe), probeHeight(probe));
-    for (int y = 0; y < rectangle.height; ++y)
-      for (int x = 0; x < rectangle.width; ++x) rectangle.set(x, y);
-    probeShapes.push_back(makeShape(rectangle, options.padding));
-  }
-
   // Charts with the same footprint resume where the previous one was placed.
   std::vector<std::uint64_t> shapeKey(all.size());
   for (std::size_t i = 0; i < all.size(); ++i) {
@@ -826,10 +773,6 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
               hint != resume.end() && static_cast<int>(p) == firstPage ? hint->second.second : 0;
           // A rectangle inside the shape must fit where the shape goes.
           const Shape& shape = shapes[r][i];
-          if (shape.probe >= 0)
-            fromRow[r] = std::max(
-                fromRow[r],
-                probeFloor(pages[p], shape.probe, probeShapes, options.padding) - shape.probeRow);
           if (shape.rectWidth > 0)
             fromRow[r] = std::max(fromRow[r], rectangleFloor(pages[p], shape.rectWidth,
                                                              shape.rectHeight, options.padding) -
