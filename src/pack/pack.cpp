@@ -750,10 +750,14 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     for (std::uint64_t word : footprints[i].bits) h = (h ^ word) * 1099511628211ull;
     shapeKey[i] = h;
   }
+  // `held`, when given, is the first trial (in order) known to hold everything: trial `self`
+  // gives up once an earlier one does, as it could only lose.
   auto packInto = [&](std::vector<Page>& pages, const std::vector<std::uint32_t>& which, int w,
-                      int h, bool growPages, std::vector<ChartPlacement>& placed) {
+                      int h, bool growPages, std::vector<ChartPlacement>& placed,
+                      const std::atomic<std::size_t>* held = nullptr, std::size_t self = 0) {
     std::map<std::uint64_t, std::pair<int, int>> resume;  // shape -> (page, row)
     for (std::uint32_t i : which) {
+      if (held && held->load(std::memory_order_relaxed) < self) return false;
       auto hint = resume.find(shapeKey[i]);
       const int firstPage = hint != resume.end() ? hint->second.first : 0;
       bool done = false;
@@ -855,16 +859,22 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
       return aa < bb || (aa == bb && std::abs(a.x - a.y) < std::abs(b.x - b.y));
     });
     // Sizes of equal area (w x h and h x w) are tried at once, one per thread; the first that
-    // holds everything, in the order above, wins, whatever the thread count.
+    // holds everything, in the order above, wins, whatever the thread count. Trials after one
+    // that holds everything stop (on one thread, they do not even start).
     for (std::size_t first = 0; first < sizes.size();) {
       std::size_t end = first + 1;
       while (end < sizes.size() && sizes[end].x * sizes[end].y == sizes[first].x * sizes[first].y)
         ++end;
       std::vector<std::vector<ChartPlacement>> placed(end - first, atlas.placements);
       std::vector<std::uint8_t> fits(end - first, 0);
+      std::atomic<std::size_t> held{end};
       tbb::parallel_for(first, end, [&](std::size_t k) {
         std::vector<Page> trial;
-        fits[k - first] = packInto(trial, mine, sizes[k].x, sizes[k].y, false, placed[k - first]);
+        fits[k - first] =
+            packInto(trial, mine, sizes[k].x, sizes[k].y, false, placed[k - first], &held, k);
+        if (!fits[k - first]) return;
+        for (std::size_t b = held.load(); k < b && !held.compare_exchange_weak(b, k);) {
+        }
       });
       const auto winner = std::find(fits.begin(), fits.end(), 1);
       if (winner == fits.end()) {
