@@ -212,8 +212,23 @@ struct Page {
   // in a block of the mask of levelOf(L): a cheap test of all x at once before any run is searched.
   int blockShift = 5, blockBase = 0, blocks = 0;
   std::vector<std::uint16_t> blockRun;
+  // Per row and block: the index of the first free run that ends at or past the block's start,
+  // where a search for a run reaching past a column in that block can begin.
+  std::vector<std::uint16_t> runIndex;
   std::vector<BlockMask> levelMask;
 };
+
+// Recomputes where each block's runs begin in row `y`.
+void indexRuns(Page& page, int y) {
+  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
+  std::uint16_t* index = &page.runIndex[static_cast<std::size_t>(y) * page.blocks];
+  std::size_t i = 0;
+  for (int k = 0; k < page.blocks; ++k) {
+    const int start = (k << page.blockShift) - page.blockBase;
+    while (i < runs.size() && runs[i].y < start) ++i;
+    index[k] = static_cast<std::uint16_t>(i);
+  }
+}
 
 // Recomputes the block stretches of row `y` for blocks [k0, k1] and clears the level bits of
 // those that shrank (occupancy only grows, so stretches only shrink).
@@ -258,6 +273,12 @@ Page emptyPage(int w, int h, int padding) {
     runs[static_cast<std::size_t>(k)] = static_cast<std::uint16_t>(longest);
     for (int t = 0; t < kLevels && levelLength(t) <= longest; ++t) masks[t] |= BlockMask(1) << k;
   }
+  page.runIndex.resize(static_cast<std::size_t>(page.blocks));
+  indexRuns(page, 0);
+  page.runIndex.reserve(static_cast<std::size_t>(h) * page.blocks);
+  for (int y = 1; y < h; ++y)
+    page.runIndex.insert(page.runIndex.end(), page.runIndex.begin(),
+                         page.runIndex.begin() + page.blocks);
   page.blockRun.reserve(static_cast<std::size_t>(h) * page.blocks);
   page.levelMask.reserve(static_cast<std::size_t>(h) * kLevels);
   for (int y = 0; y < h; ++y) {
@@ -282,9 +303,12 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
 // padding past the page's sides as free; INT_MAX when there is none.
 int firstFit(const Page& page, int y, int need, int from) {
   const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
-  // Runs ending before from + need cannot hold it.
-  auto it = std::lower_bound(runs.begin(), runs.end(), from + need,
-                             [](const glm::ivec2& run, int v) { return run.y < v; });
+  // Runs ending before from + need cannot hold it; the block of the last texel needed says
+  // where to look.
+  const int v = from + need, k = (v - 1 + page.blockBase) >> page.blockShift;
+  if (k >= page.blocks) return INT_MAX;
+  auto it = runs.begin() + page.runIndex[static_cast<std::size_t>(y) * page.blocks + k];
+  while (it != runs.end() && it->y < v) ++it;
   for (; it != runs.end(); ++it) {
     const int start = std::max(from, it->x);
     if (it->y - start >= need) return start;
@@ -492,6 +516,7 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
       runs.insert(it, fresh.begin(), fresh.end());
       updateBlocks(page, py, (oldLo + page.blockBase) >> page.blockShift,
                    (oldHi - 1 + page.blockBase) >> page.blockShift);
+      indexRuns(page, py);
       if (wasLongest) {
         longest = 0;
         for (const glm::ivec2& run : runs) longest = std::max(longest, run.y - run.x);
