@@ -20,6 +20,7 @@
 #include <lightbake/pack.h>
 #include <lightbake/scene.h>
 #include <lightbake/unwrap.h>
+#include <tbb/task_arena.h>
 #include <glm/gtc/quaternion.hpp>
 
 #include "test_scenes.h"
@@ -638,14 +639,17 @@ TEST_P(PackModes, TooManyPagesNamesADensityThatFits) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Determinism: the same input gives the same atlas, bit for bit.
+// Determinism: the same input gives the same atlas, bit for bit, whatever the thread count (the
+// packer searches for several charts at once when it has more than one thread).
 
 TEST_P(PackModes, Deterministic) {
   const Scene scene = manyChartsScene();
   PackOptions po;
   po.maxSize = 256;
   const Atlas a = unwrapAndPack(scene, GetParam(), 24.0f, po);
-  const Atlas c = unwrapAndPack(scene, GetParam(), 24.0f, po);
+  Atlas c;
+  tbb::task_arena oneThread(1);
+  oneThread.execute([&] { c = unwrapAndPack(scene, GetParam(), 24.0f, po); });
   ASSERT_EQ(a.pages.size(), c.pages.size());
   for (std::size_t p = 0; p < a.pages.size(); ++p) {
     EXPECT_EQ(a.pages[p].width, c.pages[p].width);

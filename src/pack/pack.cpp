@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
+#include <tbb/task_arena.h>
 
 #include <lightbake/error.h>
 
@@ -427,6 +428,18 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
   return false;
 }
 
+// Whether `shape`'s grown footprint at `at` meets nothing in `page`.
+bool fitsAt(const Page& page, const Shape& shape, int padding, glm::ivec2 at) {
+  const int rows = static_cast<int>(shape.requiredRun.size());
+  for (int r = 0; r < rows; ++r) {
+    const int py = at.y - padding + r;
+    if (py < 0 || py >= page.occupied.height || shape.requiredRun[r] == 0) continue;
+    const int start = at.x - padding + shape.solidStart[r];
+    if (firstFit(page, py, shape.requiredRun[r], start) != start) return false;
+  }
+  return true;
+}
+
 // A solid w x h rectangle's tested shape, for searches only (its footprint holds no bits, as it
 // is never placed).
 Shape rectangleShape(int w, int h, int padding) {
@@ -775,74 +788,158 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     for (std::uint64_t word : footprints[i].bits) h = (h ^ word) * 1099511628211ull;
     shapeKey[i] = h;
   }
-  // `held`, when given, is the first trial (in order) known to hold everything: trial `self`
-  // gives up once an earlier one does, as it could only lose.
+  // Rows below which chart i cannot go on `page`, per orientation, from `startRow` on: a
+  // rectangle inside the shape must fit where the shape goes.
+  auto floorsOn = [&](Page& page, std::uint32_t i, int startRow, int fromRow[2]) {
+    const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
+    for (int r = 0; r < 2; ++r) {
+      fromRow[r] = startRow;
+      if (r >= orientations) continue;
+      const Shape& shape = shapes[r][i];
+      if (shape.rectWidth > 0)
+        fromRow[r] = std::max(
+            fromRow[r], rectangleFloor(page, shape.rectWidth, shape.rectHeight, options.padding) -
+                            shape.rectRow);
+    }
+  };
+  struct Spot {
+    bool found = false;
+    glm::ivec2 at{0};
+    int rotation = 0;
+  };
+  // The lowest, then leftmost, place for chart i on `page` (which it only reads). Both
+  // orientations are searched at once; the one that lands lower, then further left, wins (ties:
+  // unturned). Each search stops past the row where the other found a place, as it could only
+  // lose there, so the answer is the same whatever the timing.
+  auto searchPage = [&](const Page& page, std::uint32_t i, const int fromRow[2]) {
+    const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
+    std::atomic<int> bound[2] = {INT_MAX, INT_MAX};
+    glm::ivec2 at[2];
+    bool found[2] = {false, false};
+    auto search = [&](int r) {
+      found[r] = findPosition(page, shapes[r][i], options.padding, fromRow[r], at[r], bound[r]);
+      if (!found[r]) return;
+      std::atomic<int>& other = bound[1 - r];
+      for (int b = other.load(); at[r].y < b && !other.compare_exchange_weak(b, at[r].y);) {
+      }
+    };
+    if (orientations == 2) {
+      tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
+    } else {
+      search(0);
+    }
+    Spot best;
+    for (int r = 0; r < orientations; ++r)
+      if (found[r] &&
+          (!best.found || at[r].y < best.at.y || (at[r].y == best.at.y && at[r].x < best.at.x)))
+        best = Spot{true, at[r], r};
+    return best;
+  };
+  // Charts go in order, each to the first page (from its resume hint on) that has room, where
+  // the search of that page puts it. `held`, when given, is the first trial (in order) known to
+  // hold everything: trial `self` gives up once an earlier one does, as it could only lose.
   auto packInto = [&](std::vector<Page>& pages, const std::vector<std::uint32_t>& which, int w,
                       int h, bool growPages, std::vector<ChartPlacement>& placed,
                       const std::atomic<std::size_t>* held = nullptr, std::size_t self = 0) {
     std::map<std::uint64_t, std::pair<int, int>> resume;  // shape -> (page, row)
-    for (std::uint32_t i : which) {
-      if (held && held->load(std::memory_order_relaxed) < self) return false;
+    auto hintOf = [&](std::uint32_t i) {
       auto hint = resume.find(shapeKey[i]);
-      const int firstPage = hint != resume.end() ? hint->second.first : 0;
-      bool done = false;
-      for (std::size_t p = static_cast<std::size_t>(firstPage); p <= pages.size() && !done; ++p) {
+      return hint != resume.end() ? hint->second : std::pair<int, int>(0, 0);
+    };
+    auto commit = [&](std::uint32_t i, std::size_t p, const Spot& spot) {
+      occupy(pages[p], shapes[spot.rotation][i].footprint, spot.at, options.padding);
+      placed[i] = ChartPlacement{static_cast<int>(p), spot.at, spot.rotation == 1};
+      // Both orientations were searched below `at.y` on this page and found nothing.
+      resume[shapeKey[i]] = {static_cast<int>(p), spot.at.y};
+    };
+    // Places chart i on page startPage or a later one (from row startRow on the first): false
+    // when it fits none that may be had.
+    auto placeFrom = [&](std::uint32_t i, std::size_t startPage, int startRow) {
+      for (std::size_t p = startPage;; ++p) {
         if (p == pages.size()) {
           if (!growPages && !pages.empty()) return false;
           if (static_cast<int>(pages.size()) >= options.maxPages) return false;
           pages.push_back(emptyPage(w, h, options.padding));
         }
-        // Both orientations are searched at once; the one that lands lower, then further
-        // left, wins (ties: unturned). Each search stops past the row where the other found a
-        // place, as it could only lose there, so the answer is the same whatever the timing.
-        const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
-        int fromRow[2] = {0, 0};
-        for (int r = 0; r < orientations; ++r) {
-          fromRow[r] =
-              hint != resume.end() && static_cast<int>(p) == firstPage ? hint->second.second : 0;
-          // A rectangle inside the shape must fit where the shape goes.
-          const Shape& shape = shapes[r][i];
-          if (shape.rectWidth > 0)
-            fromRow[r] = std::max(fromRow[r], rectangleFloor(pages[p], shape.rectWidth,
-                                                             shape.rectHeight, options.padding) -
-                                                  shape.rectRow);
+        int fromRow[2];
+        floorsOn(pages[p], i, p == startPage ? startRow : 0, fromRow);
+        const Spot spot = searchPage(pages[p], i, fromRow);
+        if (spot.found) {
+          commit(i, p, spot);
+          return true;
         }
-        std::atomic<int> bound[2] = {INT_MAX, INT_MAX};
-        glm::ivec2 at[2];
-        bool found[2] = {false, false};
-        auto search = [&](int r) {
-          found[r] =
-              findPosition(pages[p], shapes[r][i], options.padding, fromRow[r], at[r], bound[r]);
-          if (!found[r]) return;
-          std::atomic<int>& other = bound[1 - r];
-          for (int b = other.load(); at[r].y < b && !other.compare_exchange_weak(b, at[r].y);) {
-          }
-        };
-        if (orientations == 2) {
-          tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
-        } else {
-          search(0);
-        }
-        glm::ivec2 best(0);
-        int bestRotation = -1;
-        for (int r = 0; r < orientations; ++r)
-          if (found[r] &&
-              (bestRotation < 0 || at[r].y < best.y || (at[r].y == best.y && at[r].x < best.x))) {
-            best = at[r];
-            bestRotation = r;
-          }
-        if (bestRotation < 0) {
-          if (p + 1 == pages.size() && pages[p].freeCells == static_cast<long long>(w) * h)
-            return false;  // does not fit an empty page
-          continue;
-        }
-        occupy(pages[p], shapes[bestRotation][i].footprint, best, options.padding);
-        placed[i] = ChartPlacement{static_cast<int>(p), best, bestRotation == 1};
-        // Both orientations were searched below `best.y` on this page and found nothing.
-        resume[shapeKey[i]] = {static_cast<int>(p), best.y};
-        done = true;
+        if (p + 1 == pages.size() && pages[p].freeCells == static_cast<long long>(w) * h)
+          return false;  // does not fit an empty page
       }
-      if (!done) return false;
+    };
+    // Consecutive charts are searched at once against the pages as they are, then committed in
+    // order. A chart's place found so is still the lowest-then-leftmost once the charts before
+    // it are in (occupancy only grows, so every place before it stays taken) unless one of them
+    // took it: then the search goes on from there. Pages it found full stay full. Either way
+    // the answer is the one-at-a-time answer, so the bytes are the same at any thread count.
+    // A shape identical to one before it in the batch would find the same place; it is not
+    // searched ahead but placed in turn from where that one went (its resume hint).
+    // On one thread the batch would only add the searches that go on after a collision.
+    const std::size_t batch = tbb::this_task_arena::max_concurrency() > 1 ? 8 : 1;
+    constexpr std::size_t kBatch = 8;
+    std::vector<Spot> guess(kBatch);
+    std::vector<std::size_t> guessPage(kBatch), startPage(kBatch);
+    std::vector<std::uint8_t> repeat(kBatch);
+    std::vector<int> rows;
+    for (std::size_t b0 = 0; b0 < which.size();) {
+      if (held && held->load(std::memory_order_relaxed) < self) return false;
+      const std::size_t b1 = std::min(which.size(), b0 + batch), known = pages.size();
+      std::size_t searched = 0;
+      for (std::size_t j = b0; j < b1; ++j) {
+        repeat[j - b0] =
+            std::any_of(which.begin() + static_cast<std::ptrdiff_t>(b0),
+                        which.begin() + static_cast<std::ptrdiff_t>(j),
+                        [&](std::uint32_t k) { return shapeKey[k] == shapeKey[which[j]]; });
+        searched += repeat[j - b0] ? 0 : 1;
+      }
+      if (searched == 1 || known == 0) {
+        const std::pair<int, int> hint = hintOf(which[b0]);
+        if (!placeFrom(which[b0], static_cast<std::size_t>(hint.first), hint.second)) return false;
+        ++b0;
+        continue;
+      }
+      // Floors first, one chart after another, as they update the pages' rectangle floors.
+      rows.assign((b1 - b0) * known * 2, 0);
+      for (std::size_t j = b0; j < b1; ++j) {
+        if (repeat[j - b0]) continue;
+        const std::pair<int, int> hint = hintOf(which[j]);
+        startPage[j - b0] = static_cast<std::size_t>(hint.first);
+        for (std::size_t p = startPage[j - b0]; p < known; ++p)
+          floorsOn(pages[p], which[j], p == startPage[j - b0] ? hint.second : 0,
+                   &rows[((j - b0) * known + p) * 2]);
+      }
+      tbb::parallel_for(b0, b1, [&](std::size_t j) {
+        guess[j - b0] = Spot{};
+        guessPage[j - b0] = known;
+        if (repeat[j - b0]) return;
+        for (std::size_t p = startPage[j - b0]; p < known; ++p) {
+          guess[j - b0] = searchPage(pages[p], which[j], &rows[((j - b0) * known + p) * 2]);
+          if (guess[j - b0].found) {
+            guessPage[j - b0] = p;
+            break;
+          }
+        }
+      });
+      for (std::size_t j = b0; j < b1; ++j) {
+        const std::uint32_t i = which[j];
+        const Spot& spot = guess[j - b0];
+        const std::size_t p = guessPage[j - b0];
+        if (repeat[j - b0]) {
+          const std::pair<int, int> hint = hintOf(i);
+          if (!placeFrom(i, static_cast<std::size_t>(hint.first), hint.second)) return false;
+        } else if (spot.found &&
+                   fitsAt(pages[p], shapes[spot.rotation][i], options.padding, spot.at)) {
+          commit(i, p, spot);
+        } else if (!placeFrom(i, p, spot.found ? spot.at.y : 0)) {
+          return false;
+        }
+      }
+      b0 = b1;
     }
     return true;
   };
