@@ -823,8 +823,28 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
       for (int b = other.load(); at[r].y < b && !other.compare_exchange_weak(b, at[r].y);) {
       }
     };
-    if (orientations == 2) {
+    if (orientations == 2 && tbb::this_task_arena::max_concurrency() > 1) {
       tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
+    } else if (orientations == 2) {
+      // One thread: the two searches take turns, a few rows at a time, the one further behind
+      // first, so that neither goes far past where the other finds a place.
+      constexpr int kRows = 16;
+      int next[2] = {fromRow[0], fromRow[1]};
+      bool done[2] = {false, false};
+      while (!done[0] || !done[1]) {
+        const int r = done[0] ? 1 : done[1] ? 0 : next[1] < next[0] ? 1 : 0;
+        const std::atomic<int> limit{
+            std::min(bound[r].load(), next[r] > INT_MAX - kRows ? INT_MAX : next[r] + kRows - 1)};
+        found[r] = findPosition(page, shapes[r][i], options.padding, next[r], at[r], limit);
+        if (found[r]) {
+          done[r] = true;
+          bound[1 - r] = std::min(bound[1 - r].load(), at[r].y);
+        } else {
+          next[r] = limit.load() + 1;
+          done[r] = limit.load() >= bound[r].load() || next[r] >= page.occupied.height;
+        }
+        if (!done[1 - r] && next[1 - r] > bound[1 - r].load()) done[1 - r] = true;
+      }
     } else {
       search(0);
     }
