@@ -161,6 +161,10 @@ Shape makeShape(const Bitmap& footprint, int padding) {
         lo = std::max(lo, s.solidStart[b]);
         hi = std::min(hi, s.solidStart[b] + s.requiredRun[b]);
         if (hi - lo < minSide) break;
+        // Rows further down only narrow it: stop once even the full height left cannot beat
+        // the best (which keeps long strips linear rather than quadratic).
+        if (static_cast<long long>(hi - lo - 2 * padding) * (h - a - 2 * padding) <= bestArea)
+          break;
         if (b - a + 1 < minSide) continue;
         const long long area =
             static_cast<long long>(hi - lo - 2 * padding) * (b - a + 1 - 2 * padding);
