@@ -305,8 +305,9 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
 }
 
 // The first start >= `from` of a run of `need` free texels in page row `y`, counting the
-// padding past the page's sides as free; INT_MAX when there is none.
-int firstFit(const Page& page, int y, int need, int from) {
+// padding past the page's sides as free; INT_MAX when there is none. Always inlined: it is the
+// search's inner loop, and its second caller (fitsAt) kept the compiler from inlining it there.
+inline __attribute__((always_inline)) int firstFit(const Page& page, int y, int need, int from) {
   const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
   // Runs ending before from + need cannot hold it; the block of the last texel needed says
   // where to look.
