@@ -224,11 +224,13 @@ struct Page {
 };
 
 // Recomputes where each block's runs begin in row `y`.
-void indexRuns(Page& page, int y) {
+// Blocks before `from` keep theirs: a change to the runs from that block on leaves the runs that
+// end before it where they are.
+void indexRuns(Page& page, int y, int from = 0) {
   const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
   std::uint16_t* index = &page.runIndex[static_cast<std::size_t>(y) * page.blocks];
-  std::size_t i = 0;
-  for (int k = 0; k < page.blocks; ++k) {
+  std::size_t i = from > 0 ? index[from - 1] : 0;
+  for (int k = from; k < page.blocks; ++k) {
     const int start = (k << page.blockShift) - page.blockBase;
     while (i < runs.size() && runs[i].y < start) ++i;
     index[k] = static_cast<std::uint16_t>(i);
@@ -500,15 +502,19 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
   std::vector<glm::ivec2> fresh;
   for (int y = 0; y < footprint.height; ++y) {
     const int py = at.y + y;
-    int first = -1, last = -1;
-    for (int x = 0; x < footprint.width; ++x)
-      if (footprint.get(x, y)) {
-        page.occupied.set(at.x + x, py);
-        --page.freeCells;
-        if (first < 0) first = at.x + x;
-        last = at.x + x;
-      }
-    if (first < 0) continue;
+    const glm::ivec2 span = rowSpan(footprint, y);
+    if (span.x < 0) continue;
+    const int first = at.x + span.x, last = at.x + span.y;
+    // The row's words shifted to at.x, a word at a time.
+    std::uint64_t* dst = page.occupied.row(py);
+    const std::uint64_t* src = footprint.row(y);
+    const int shift = at.x & 63, base = at.x >> 6;
+    for (int k = 0; k < footprint.words; ++k) {
+      if (!src[k]) continue;
+      page.freeCells -= __builtin_popcountll(src[k]);
+      dst[base + k] |= src[k] << shift;
+      if (shift && base + k + 1 < page.occupied.words) dst[base + k + 1] |= src[k] >> (64 - shift);
+    }
     const int a0 = previousSetBit(page.occupied, py, first) + 1;
     const int b0 = last + 1 < width ? nextBit(page.occupied, py, last + 1, true) : width;
     fresh.clear();
@@ -534,7 +540,7 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
       runs.insert(it, fresh.begin(), fresh.end());
       updateBlocks(page, py, (oldLo + page.blockBase) >> page.blockShift,
                    (oldHi - 1 + page.blockBase) >> page.blockShift);
-      indexRuns(page, py);
+      indexRuns(page, py, (oldLo + page.blockBase) >> page.blockShift);
       if (wasLongest) {
         longest = 0;
         for (const glm::ivec2& run : runs) longest = std::max(longest, run.y - run.x);
