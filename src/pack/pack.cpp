@@ -4,15 +4,18 @@
 #include <lightbake/pack.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <climits>
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <unordered_map>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
+#include <tbb/task_arena.h>
 
 #include <lightbake/error.h>
 
@@ -37,114 +40,146 @@ struct Bitmap {
   void set(int x, int y) { row(y)[x >> 6] |= std::uint64_t(1) << (x & 63); }
 };
 
-// A chart ready to place: its footprint, the footprint grown by the padding, and per row of the
-// grown footprint its first set bit when the row is one solid run (-1 otherwise).
+// A chart ready to place: its footprint and its tested shape, the footprint grown by the
+// padding with each row filled from its first to its last texel: per row of that, where the
+// row starts and how long it is (-1 and 0 for an empty row).
 struct Shape {
   Bitmap footprint;
-  Bitmap grown;
   std::vector<int> solidStart;
-  std::vector<int> requiredRun;  // per grown row: its longest run of set bits
+  std::vector<int> requiredRun;
+  std::vector<std::uint8_t> level;  // per grown row: levelOf(requiredRun)
   int cells = 0;
   // Cells of the footprint grown by half the padding (rounded down): grown so, no two charts
   // overlap, so a page (widened by that much on each side) holds charts only if it has room
   // for the sum of these.
   long long halfGrownCells = 0;
-  // The largest probe rectangle (see kProbeSides) inside the footprint and the row offset of
-  // its lowest placement there; -1 when none (an empty footprint).
-  int probe = -1;
-  int probeRow = 0;
+  // The largest rectangle (before growing by the padding) whose grown form lies inside the tested
+  // shape, and the row of the tested shape where that grown form starts; rectWidth 0 when none.
+  // Wherever the shape goes at row y, that rectangle fits at row y + rectRow.
+  int rectWidth = 0, rectHeight = 0, rectRow = 0;
 };
 
-// Rectangles the packer tracks the lowest possible row for, per page: every side from this list
-// in both directions. A shape containing one cannot go lower than the rectangle can.
-constexpr int kProbeSides[] = {1, 2, 4, 8, 16, 32, 64};
-constexpr int kSides = 7;
-constexpr int kProbes = kSides * kSides;
-int probeWidth(int probe) {
-  return kProbeSides[probe / kSides];
+// Run lengths are bucketed into levels 2^(t/4) (rounded up) for the per-block masks of a page.
+constexpr int kLevels = 64;
+using BlockMask = unsigned __int128;
+constexpr int kMaskBits = 128;
+int lowestBit(BlockMask m) {
+  const std::uint64_t lo = static_cast<std::uint64_t>(m);
+  return lo ? __builtin_ctzll(lo) : 64 + __builtin_ctzll(static_cast<std::uint64_t>(m >> 64));
 }
-int probeHeight(int probe) {
-  return kProbeSides[probe % kSides];
+const std::array<int, kLevels> kLevelLength = [] {
+  std::array<int, kLevels> lengths{};
+  for (int t = 0; t < kLevels; ++t)
+    lengths[static_cast<std::size_t>(t)] = static_cast<int>(std::ceil(std::exp2(t / 4.0) - 1e-9));
+  return lengths;
+}();
+int levelLength(int t) {
+  return kLevelLength[static_cast<std::size_t>(t)];
+}
+// The highest level whose length is at most `length` (level 0 for lengths below 1).
+int levelOf(int length) {
+  return std::max(
+      0, static_cast<int>(std::upper_bound(kLevelLength.begin(), kLevelLength.end(), length) -
+                          kLevelLength.begin()) -
+             1);
+}
+
+// ORs into `row` (of `words` words) itself shifted by 1 to `d` bits towards higher x: each
+// set bit grows d to the right.
+void growRight(std::uint64_t* row, int words, int d) {
+  for (int span = 1; span < d + 1;) {
+    const int step = std::min(span, d + 1 - span), ws = step >> 6, bs = step & 63;
+    // High words first: every source word is read before it is changed.
+    for (int k = words - 1; k >= ws; --k) {
+      std::uint64_t shifted = row[k - ws] << bs;
+      if (bs && k - ws - 1 >= 0) shifted |= row[k - ws - 1] >> (64 - bs);
+      row[k] |= shifted;
+    }
+    span += step;
+  }
+}
+
+// The first and last set bit of row y; (-1, -1) when it has none.
+glm::ivec2 rowSpan(const Bitmap& b, int y) {
+  const std::uint64_t* row = b.row(y);
+  int first = -1, last = -1;
+  for (int k = 0; k < b.words && first < 0; ++k)
+    if (row[k]) first = 64 * k + __builtin_ctzll(row[k]);
+  for (int k = b.words - 1; k >= 0 && last < 0; --k)
+    if (row[k]) last = 64 * k + 63 - __builtin_clzll(row[k]);
+  return glm::ivec2(first, last);
 }
 
 Shape makeShape(const Bitmap& footprint, int padding) {
   Shape s;
   s.footprint = footprint;
-  const int w = footprint.width + 2 * padding, h = footprint.height + 2 * padding;
-  Bitmap horizontal(w, footprint.height);
-  for (int y = 0; y < footprint.height; ++y)
-    for (int x = 0; x < footprint.width; ++x)
-      if (footprint.get(x, y)) {
-        ++s.cells;
-        for (int d = 0; d <= 2 * padding; ++d) horizontal.set(x + d, y);
-      }
-  s.grown = Bitmap(w, h);
-  for (int y = 0; y < footprint.height; ++y)
-    for (int d = 0; d <= 2 * padding; ++d) {
-      std::uint64_t* dst = s.grown.row(y + d);
-      const std::uint64_t* src = horizontal.row(y);
-      for (int k = 0; k < s.grown.words; ++k) dst[k] |= src[k];
-    }
+  const int fh = footprint.height, h = footprint.height + 2 * padding;
+  for (std::uint64_t word : footprint.bits) s.cells += __builtin_popcountll(word);
   {
     const int k = padding / 2;
     Bitmap half(footprint.width + 2 * k, footprint.height + 2 * k);
-    for (int y = 0; y < footprint.height; ++y)
-      for (int x = 0; x < footprint.width; ++x)
-        if (footprint.get(x, y))
-          for (int dy = 0; dy <= 2 * k; ++dy)
-            for (int dx = 0; dx <= 2 * k; ++dx) half.set(x + dx, y + dy);
+    std::vector<std::uint64_t> grown(static_cast<std::size_t>(half.words));
+    for (int y = 0; y < fh; ++y) {
+      std::fill(grown.begin(), grown.end(), 0);
+      std::copy(footprint.row(y), footprint.row(y) + footprint.words, grown.begin());
+      growRight(grown.data(), half.words, 2 * k);
+      for (int d = 0; d <= 2 * k; ++d) {
+        std::uint64_t* dst = half.row(y + d);
+        for (int j = 0; j < half.words; ++j) dst[j] |= grown[static_cast<std::size_t>(j)];
+      }
+    }
     for (std::uint64_t word : half.bits) s.halfGrownCells += __builtin_popcountll(word);
   }
   // The tested shape has its rows filled from first to last texel: a placement then never
   // threads a chart through another's concavity (a small loss), but every row is one solid run,
   // which lets the search jump past whole occupied runs. Occupancy stays the exact footprint.
-  for (int y = 0; y < h; ++y) {
-    int first = -1, last = -1;
-    for (int x = 0; x < w; ++x)
-      if (s.grown.get(x, y)) {
-        if (first < 0) first = x;
-        last = x;
-      }
-    for (int x = first; first >= 0 && x <= last; ++x) s.grown.set(x, y);
-  }
+  // Row y of the footprint grown by the padding holds footprint rows y - 2 padding to y, each
+  // grown 2 padding to the right.
+  std::vector<glm::ivec2> spans(static_cast<std::size_t>(fh));
+  for (int y = 0; y < fh; ++y) spans[static_cast<std::size_t>(y)] = rowSpan(footprint, y);
   s.solidStart.assign(h, -1);
   s.requiredRun.assign(h, 0);
   for (int y = 0; y < h; ++y) {
-    int first = -1, last = -1, count = 0, run = 0;
-    for (int x = 0; x < w; ++x)
-      if (s.grown.get(x, y)) {
-        if (first < 0) first = x;
-        last = x;
-        ++count;
-        s.requiredRun[y] = std::max(s.requiredRun[y], ++run);
-      } else {
-        run = 0;
+    int first = INT_MAX, last = -1;
+    for (int src = std::max(0, y - 2 * padding); src <= std::min(fh - 1, y); ++src) {
+      const glm::ivec2 span = spans[static_cast<std::size_t>(src)];
+      if (span.x < 0) continue;
+      first = std::min(first, span.x);
+      last = std::max(last, span.y + 2 * padding);
+    }
+    if (last < 0) continue;
+    s.solidStart[y] = first;
+    s.requiredRun[y] = last - first + 1;
+  }
+  // Row spans [a, b] of the tested shape give rectangles as wide as their rows' common part.
+  {
+    const int minSide = 2 * padding + 1;
+    long long bestArea = 0;
+    for (int a = 0; a < h; ++a) {
+      int lo = INT_MIN, hi = INT_MAX;
+      for (int b = a; b < h && s.requiredRun[b] > 0; ++b) {
+        lo = std::max(lo, s.solidStart[b]);
+        hi = std::min(hi, s.solidStart[b] + s.requiredRun[b]);
+        if (hi - lo < minSide) break;
+        // Rows further down only narrow it: stop once even the full height left cannot beat
+        // the best (which keeps long strips linear rather than quadratic).
+        if (static_cast<long long>(hi - lo - 2 * padding) * (h - a - 2 * padding) <= bestArea)
+          break;
+        if (b - a + 1 < minSide) continue;
+        const long long area =
+            static_cast<long long>(hi - lo - 2 * padding) * (b - a + 1 - 2 * padding);
+        if (area > bestArea) {
+          bestArea = area;
+          s.rectWidth = hi - lo - 2 * padding;
+          s.rectHeight = b - a + 1 - 2 * padding;
+          s.rectRow = a;
+        }
       }
-    if (count > 0 && count == last - first + 1) {
-      s.solidStart[y] = first;
     }
   }
-  // Solid squares inside the footprint, through a summed-area table.
-  const int fw = footprint.width, fh = footprint.height;
-  std::vector<int> sum(static_cast<std::size_t>(fw + 1) * (fh + 1), 0);
-  auto at = [&](int x, int y) -> int& { return sum[static_cast<std::size_t>(y) * (fw + 1) + x]; };
-  for (int y = 0; y < fh; ++y)
-    for (int x = 0; x < fw; ++x)
-      at(x + 1, y + 1) = at(x, y + 1) + at(x + 1, y) - at(x, y) + (footprint.get(x, y) ? 1 : 0);
-  int bestArea = 0;
-  for (int probe = 0; probe < kProbes; ++probe) {
-    const int pw = probeWidth(probe), ph = probeHeight(probe);
-    if (pw > fw || ph > fh || pw * ph <= bestArea) continue;
-    bool found = false;
-    for (int y = 0; y + ph <= fh && !found; ++y)
-      for (int x = 0; x + pw <= fw && !found; ++x)
-        if (at(x + pw, y + ph) - at(x, y + ph) - at(x + pw, y) + at(x, y) == pw * ph) {
-          s.probe = probe;
-          s.probeRow = y;
-          bestArea = pw * ph;
-          found = true;
-        }
-  }
+  s.level.resize(s.requiredRun.size());
+  for (std::size_t r = 0; r < s.requiredRun.size(); ++r)
+    s.level[r] = static_cast<std::uint8_t>(levelOf(s.requiredRun[r]));
   return s;
 }
 
@@ -166,10 +201,62 @@ struct Page {
   // Per row: the free runs [start, end) long enough to hold a chart, in order; a run at the
   // page's side reaches past it by the padding (a grown footprint may hang over by that much).
   std::vector<std::vector<glm::ivec2>> freeRuns;
-  // Per probe square: no such square (grown by the padding) fits below this row. Occupancy only
-  // grows, so it only ever rises.
-  int probeFloor[kProbes] = {};
+  // Per rectangle size (width << 32 | height) asked for so far: its shape and the row below
+  // which no such rectangle (grown by the padding) fits. Occupancy only grows, so it only ever
+  // rises.
+  struct Rectangle {
+    Shape shape;
+    int floor = 0;
+  };
+  std::unordered_map<std::uint64_t, Rectangle> rectangles;
+  // Columns in blocks of 1 << blockShift, block k starting at column (k << blockShift) -
+  // blockBase (at most 128 blocks, one bit each in a BlockMask, the first starting at or before
+  // -padding). Per row and block: the longest free stretch that starts inside the block (in a free
+  // run, from the run's start or the block's); and per row and level t a mask of the blocks where
+  // that stretch is at least levelLength(t). A row of a chart that needs a run of L can only start
+  // in a block of the mask of levelOf(L): a cheap test of all x at once before any run is searched.
+  int blockShift = 5, blockBase = 0, blocks = 0;
+  std::vector<std::uint16_t> blockRun;
+  // Per row and block: the index of the first free run that ends at or past the block's start,
+  // where a search for a run reaching past a column in that block can begin.
+  std::vector<std::uint16_t> runIndex;
+  std::vector<BlockMask> levelMask;
 };
+
+// Recomputes where each block's runs begin in row `y`.
+// Blocks before `from` keep theirs: a change to the runs from that block on leaves the runs that
+// end before it where they are.
+void indexRuns(Page& page, int y, int from = 0) {
+  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
+  std::uint16_t* index = &page.runIndex[static_cast<std::size_t>(y) * page.blocks];
+  std::size_t i = from > 0 ? index[from - 1] : 0;
+  for (int k = from; k < page.blocks; ++k) {
+    const int start = (k << page.blockShift) - page.blockBase;
+    while (i < runs.size() && runs[i].y < start) ++i;
+    index[k] = static_cast<std::uint16_t>(i);
+  }
+}
+
+// Recomputes the block stretches of row `y` for blocks [k0, k1] and clears the level bits of
+// those that shrank (occupancy only grows, so stretches only shrink).
+void updateBlocks(Page& page, int y, int k0, int k1) {
+  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
+  const int size = 1 << page.blockShift;
+  auto it = std::upper_bound(runs.begin(), runs.end(), (k0 << page.blockShift) - page.blockBase,
+                             [](int v, const glm::ivec2& run) { return v < run.y; });
+  for (int k = k0; k <= k1; ++k) {
+    const int start = (k << page.blockShift) - page.blockBase, end = start + size;
+    while (it != runs.end() && it->y <= start) ++it;
+    int longest = 0;
+    for (auto jt = it; jt != runs.end() && jt->x < end; ++jt)
+      longest = std::max(longest, jt->y - std::max(jt->x, start));
+    std::uint16_t& old = page.blockRun[static_cast<std::size_t>(y) * page.blocks + k];
+    BlockMask* masks = &page.levelMask[static_cast<std::size_t>(y) * kLevels];
+    for (int t = longest > 0 ? levelOf(longest) + 1 : 0; t < kLevels && levelLength(t) <= old; ++t)
+      masks[t] &= ~(BlockMask(1) << k);
+    old = static_cast<std::uint16_t>(longest);
+  }
+}
 
 Page emptyPage(int w, int h, int padding) {
   Page page;
@@ -177,6 +264,34 @@ Page emptyPage(int w, int h, int padding) {
   page.freeCells = static_cast<long long>(w) * h;
   page.longestFreeRun.assign(h, w + 2 * padding);
   page.freeRuns.assign(h, std::vector<glm::ivec2>{glm::ivec2(-padding, w + padding)});
+  // The smallest blocks (of at least 32 columns) that cover [-padding, w + padding) in 128.
+  for (;; ++page.blockShift) {
+    const int size = 1 << page.blockShift;
+    page.blockBase = (padding + size - 1) / size * size;
+    page.blocks = (w + padding + page.blockBase + size - 1) / size;
+    if (page.blocks <= kMaskBits) break;
+  }
+  // Every row starts as the first.
+  std::vector<std::uint16_t> runs(static_cast<std::size_t>(page.blocks));
+  BlockMask masks[kLevels] = {};
+  for (int k = 0; k < page.blocks; ++k) {
+    const int start = (k << page.blockShift) - page.blockBase;
+    const int longest = std::max(0, w + padding - std::max(-padding, start));
+    runs[static_cast<std::size_t>(k)] = static_cast<std::uint16_t>(longest);
+    for (int t = 0; t < kLevels && levelLength(t) <= longest; ++t) masks[t] |= BlockMask(1) << k;
+  }
+  page.runIndex.resize(static_cast<std::size_t>(page.blocks));
+  indexRuns(page, 0);
+  page.runIndex.reserve(static_cast<std::size_t>(h) * page.blocks);
+  for (int y = 1; y < h; ++y)
+    page.runIndex.insert(page.runIndex.end(), page.runIndex.begin(),
+                         page.runIndex.begin() + page.blocks);
+  page.blockRun.reserve(static_cast<std::size_t>(h) * page.blocks);
+  page.levelMask.reserve(static_cast<std::size_t>(h) * kLevels);
+  for (int y = 0; y < h; ++y) {
+    page.blockRun.insert(page.blockRun.end(), runs.begin(), runs.end());
+    page.levelMask.insert(page.levelMask.end(), masks, masks + kLevels);
+  }
   return page;
 }
 
@@ -192,17 +307,27 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
 }
 
 // The first start >= `from` of a run of `need` free texels in page row `y`, counting the
-// padding past the page's sides as free; INT_MAX when there is none.
-int firstFit(const Page& page, int y, int need, int from) {
+// padding past the page's sides as free; INT_MAX when there is none. Always inlined: it is the
+// search's inner loop, and its second caller (fitsAt) kept the compiler from inlining it there.
+inline __attribute__((always_inline)) int firstFit(const Page& page, int y, int need, int from) {
   const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
-  // Runs ending before from + need cannot hold it.
-  auto it = std::lower_bound(runs.begin(), runs.end(), from + need,
-                             [](const glm::ivec2& run, int v) { return run.y < v; });
+  // Runs ending before from + need cannot hold it; the block of the last texel needed says
+  // where to look.
+  const int v = from + need, k = (v - 1 + page.blockBase) >> page.blockShift;
+  if (k >= page.blocks) return INT_MAX;
+  auto it = runs.begin() + page.runIndex[static_cast<std::size_t>(y) * page.blocks + k];
+  while (it != runs.end() && it->y < v) ++it;
   for (; it != runs.end(); ++it) {
     const int start = std::max(from, it->x);
     if (it->y - start >= need) return start;
   }
   return INT_MAX;
+}
+
+// Bit k of the result is bit k + q of `mask` (0 past either end).
+BlockMask shiftDown(BlockMask mask, int q) {
+  if (q >= kMaskBits || q <= -kMaskBits) return 0;
+  return q >= 0 ? mask >> q : mask << -q;
 }
 
 // Lowest-then-leftmost position where `shape`'s grown footprint meets nothing in `page`.
@@ -214,7 +339,14 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
   const Bitmap& occ = page.occupied;
   const int fw = shape.footprint.width, fh = shape.footprint.height;
   if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
-  const Bitmap& g = shape.grown;
+  const int rows = static_cast<int>(shape.requiredRun.size());
+  const int blockSize = 1 << page.blockShift;
+  // Blocks holding an x in [0, width - fw].
+  const int lastBlock = (occ.width - fw + page.blockBase) >> page.blockShift;
+  const int firstBlock = page.blockBase >> page.blockShift;
+  const BlockMask all = ~BlockMask(0);
+  const BlockMask xBlocks =
+      (lastBlock >= kMaskBits - 1 ? all : (BlockMask(2) << lastBlock) - 1) & (all << firstBlock);
   for (int y = std::max(0, fromRow);
        y + fh <= occ.height && y <= lastRow.load(std::memory_order_relaxed);) {
     // Rows from the top of the grown footprint down. A page row whose longest free run is
@@ -222,7 +354,7 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
     // row needing as much over it: skip to the first y that lands a row needing no more than
     // that run (or none) on it, as Boyer-Moore skips on a mismatch.
     int skipTo = -1;
-    for (int r = g.height - 1; r >= 0; --r) {
+    for (int r = rows - 1; r >= 0; --r) {
       const int py = y - padding + r;
       if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
       const int run = page.longestFreeRun[py];
@@ -236,15 +368,32 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
       y = skipTo;
       continue;
     }
-    // Candidate x only where the shape's widest solid row lands inside a free run of the page
-    // row under it; every other x collides there.
+    // The blocks where x may lie: x + o (o: where the row's run starts, relative to x) has to
+    // start a long enough stretch of its page row, so x lies in that block shifted back by
+    // o's whole blocks, or one more when o is not a whole number of blocks.
+    BlockMask candidates = xBlocks;
+    for (int r = 0; r < rows && candidates; ++r) {
+      const int py = y - padding + r;
+      if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
+      const BlockMask mask =
+          page.levelMask[static_cast<std::size_t>(py) * kLevels + shape.level[r]];
+      const int o = shape.solidStart[r] - padding;
+      const int q = (o + blockSize * 4096) / blockSize - 4096, m = o - q * blockSize;
+      candidates &= shiftDown(mask, q) | (m > 0 ? shiftDown(mask, q + 1) : 0);
+    }
+    if (!candidates) {
+      ++y;
+      continue;
+    }
     // Every grown row is one solid run (makeShape fills them), so the shape fits at x exactly
     // when each row's run lies inside a free run of the page row under it. Leapfrog: each row
     // in turn moves x to the first place that suits it, until all rows agree.
-    // Rows are visited cyclically; x is settled once every row in a full cycle accepts it.
-    int x = 0;
-    for (int r = 0, agreeing = 0; agreeing < g.height && x + fw <= occ.width;
-         r = r + 1 == g.height ? 0 : r + 1) {
+    // Rows are visited cyclically; x is settled once every row in a full cycle accepts it. x
+    // starts at, and skips to, the candidate blocks.
+    auto blockStart = [&](int k) { return std::max(0, (k << page.blockShift) - page.blockBase); };
+    int x = blockStart(lowestBit(candidates));
+    for (int r = 0, agreeing = 0; agreeing < rows && x + fw <= occ.width;
+         r = r + 1 == rows ? 0 : r + 1) {
       const int py = y - padding + r;
       if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) {
         ++agreeing;
@@ -255,10 +404,24 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
         x = occ.width;  // this row has no room from x on
         break;
       }
-      const int nx = next + padding - shape.solidStart[r];
+      int nx = next + padding - shape.solidStart[r];
       if (nx != x) {
+        // Past the candidate blocks nothing fits: go on at the next one.
+        const int k = (nx + page.blockBase) >> page.blockShift;
+        const BlockMask ahead = k < kMaskBits ? candidates & (all << k) : 0;
+        if (!ahead) {
+          x = occ.width;
+          break;
+        }
+        const int kk = lowestBit(ahead);
+        // This row accepts the new x, unless it moved on to a later block; the others must be
+        // asked again.
+        agreeing = 1;
+        if (kk != k) {
+          nx = std::max(nx, blockStart(kk));
+          agreeing = 0;
+        }
         x = nx;
-        agreeing = 1;  // this row accepts the new x; the others must be asked again
       } else {
         ++agreeing;
       }
@@ -272,17 +435,50 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
   return false;
 }
 
-// The lowest row where a grown k x k square could go, searched from the last answer on.
-int probeFloor(Page& page, int probe, const std::vector<Shape>& probeShapes, int padding) {
+// Whether `shape`'s grown footprint at `at` meets nothing in `page`.
+bool fitsAt(const Page& page, const Shape& shape, int padding, glm::ivec2 at) {
+  const int rows = static_cast<int>(shape.requiredRun.size());
+  for (int r = 0; r < rows; ++r) {
+    const int py = at.y - padding + r;
+    if (py < 0 || py >= page.occupied.height || shape.requiredRun[r] == 0) continue;
+    const int start = at.x - padding + shape.solidStart[r];
+    if (firstFit(page, py, shape.requiredRun[r], start) != start) return false;
+  }
+  return true;
+}
+
+// A solid w x h rectangle's tested shape, for searches only (its footprint holds no bits, as it
+// is never placed).
+Shape rectangleShape(int w, int h, int padding) {
+  Shape s;
+  s.footprint.width = w;
+  s.footprint.height = h;
+  s.cells = w * h;
+  s.solidStart.assign(static_cast<std::size_t>(h + 2 * padding), 0);
+  s.requiredRun.assign(static_cast<std::size_t>(h + 2 * padding), w + 2 * padding);
+  s.level.assign(s.requiredRun.size(), static_cast<std::uint8_t>(levelOf(w + 2 * padding)));
+  return s;
+}
+
+// The lowest row where a grown w x h rectangle could go. A rectangle asked for the first time
+// starts from the highest floor known for one it contains.
+int rectangleFloor(Page& page, int w, int h, int padding) {
+  const std::uint64_t key = static_cast<std::uint64_t>(w) << 32 | static_cast<std::uint32_t>(h);
+  auto [it, fresh] = page.rectangles.try_emplace(key);
+  Page::Rectangle& rect = it->second;
+  if (fresh) {
+    rect.shape = rectangleShape(w, h, padding);
+    for (const auto& [k, other] : page.rectangles)
+      if (static_cast<int>(k >> 32) <= w && static_cast<int>(k & 0xffffffffu) <= h)
+        rect.floor = std::max(rect.floor, other.floor);
+  }
+  if (rect.floor >= page.occupied.height) return rect.floor;
   glm::ivec2 at;
-  int& floor = page.probeFloor[probe];
-  if (floor >= page.occupied.height) return floor;
   const std::atomic<int> unbounded{INT_MAX};
-  floor = findPosition(page, probeShapes[static_cast<std::size_t>(probe)], padding, floor, at,
-                       unbounded)
-              ? at.y
-              : page.occupied.height;
-  return floor;
+  rect.floor = findPosition(page, rect.shape, padding, rect.floor, at, unbounded)
+                   ? at.y
+                   : page.occupied.height;
+  return rect.floor;
 }
 
 // The last set bit before `before` in row `y`; -1 if none.
@@ -306,15 +502,19 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
   std::vector<glm::ivec2> fresh;
   for (int y = 0; y < footprint.height; ++y) {
     const int py = at.y + y;
-    int first = -1, last = -1;
-    for (int x = 0; x < footprint.width; ++x)
-      if (footprint.get(x, y)) {
-        page.occupied.set(at.x + x, py);
-        --page.freeCells;
-        if (first < 0) first = at.x + x;
-        last = at.x + x;
-      }
-    if (first < 0) continue;
+    const glm::ivec2 span = rowSpan(footprint, y);
+    if (span.x < 0) continue;
+    const int first = at.x + span.x, last = at.x + span.y;
+    // The row's words shifted to at.x, a word at a time.
+    std::uint64_t* dst = page.occupied.row(py);
+    const std::uint64_t* src = footprint.row(y);
+    const int shift = at.x & 63, base = at.x >> 6;
+    for (int k = 0; k < footprint.words; ++k) {
+      if (!src[k]) continue;
+      page.freeCells -= __builtin_popcountll(src[k]);
+      dst[base + k] |= src[k] << shift;
+      if (shift && base + k + 1 < page.occupied.words) dst[base + k + 1] |= src[k] >> (64 - shift);
+    }
     const int a0 = previousSetBit(page.occupied, py, first) + 1;
     const int b0 = last + 1 < width ? nextBit(page.occupied, py, last + 1, true) : width;
     fresh.clear();
@@ -338,6 +538,9 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
       const bool wasLongest = oldHi - oldLo >= longest;
       it = runs.erase(it);
       runs.insert(it, fresh.begin(), fresh.end());
+      updateBlocks(page, py, (oldLo + page.blockBase) >> page.blockShift,
+                   (oldHi - 1 + page.blockBase) >> page.blockShift);
+      indexRuns(page, py, (oldLo + page.blockBase) >> page.blockShift);
       if (wasLongest) {
         longest = 0;
         for (const glm::ivec2& run : runs) longest = std::max(longest, run.y - run.x);
@@ -587,14 +790,6 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   std::stable_sort(order.begin(), order.end(),
                    [&](std::uint32_t a, std::uint32_t b) { return sizeKey(a) > sizeKey(b); });
 
-  std::vector<Shape> probeShapes;
-  for (int probe = 0; probe < kProbes; ++probe) {
-    Bitmap rectangle(probeWidth(probe), probeHeight(probe));
-    for (int y = 0; y < rectangle.height; ++y)
-      for (int x = 0; x < rectangle.width; ++x) rectangle.set(x, y);
-    probeShapes.push_back(makeShape(rectangle, options.padding));
-  }
-
   // Charts with the same footprint resume where the previous one was placed.
   std::vector<std::uint64_t> shapeKey(all.size());
   for (std::size_t i = 0; i < all.size(); ++i) {
@@ -604,70 +799,178 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     for (std::uint64_t word : footprints[i].bits) h = (h ^ word) * 1099511628211ull;
     shapeKey[i] = h;
   }
+  // Rows below which chart i cannot go on `page`, per orientation, from `startRow` on: a
+  // rectangle inside the shape must fit where the shape goes.
+  auto floorsOn = [&](Page& page, std::uint32_t i, int startRow, int fromRow[2]) {
+    const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
+    for (int r = 0; r < 2; ++r) {
+      fromRow[r] = startRow;
+      if (r >= orientations) continue;
+      const Shape& shape = shapes[r][i];
+      if (shape.rectWidth > 0)
+        fromRow[r] = std::max(
+            fromRow[r], rectangleFloor(page, shape.rectWidth, shape.rectHeight, options.padding) -
+                            shape.rectRow);
+    }
+  };
+  struct Spot {
+    bool found = false;
+    glm::ivec2 at{0};
+    int rotation = 0;
+  };
+  // The lowest, then leftmost, place for chart i on `page` (which it only reads). Both
+  // orientations are searched at once; the one that lands lower, then further left, wins (ties:
+  // unturned). Each search stops past the row where the other found a place, as it could only
+  // lose there, so the answer is the same whatever the timing.
+  auto searchPage = [&](const Page& page, std::uint32_t i, const int fromRow[2]) {
+    const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
+    std::atomic<int> bound[2] = {INT_MAX, INT_MAX};
+    glm::ivec2 at[2];
+    bool found[2] = {false, false};
+    auto search = [&](int r) {
+      found[r] = findPosition(page, shapes[r][i], options.padding, fromRow[r], at[r], bound[r]);
+      if (!found[r]) return;
+      std::atomic<int>& other = bound[1 - r];
+      for (int b = other.load(); at[r].y < b && !other.compare_exchange_weak(b, at[r].y);) {
+      }
+    };
+    if (orientations == 2 && tbb::this_task_arena::max_concurrency() > 1) {
+      tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
+    } else if (orientations == 2) {
+      // One thread: the two searches take turns, a few rows at a time, the one further behind
+      // first, so that neither goes far past where the other finds a place.
+      constexpr int kRows = 16;
+      int next[2] = {fromRow[0], fromRow[1]};
+      bool done[2] = {false, false};
+      while (!done[0] || !done[1]) {
+        const int r = done[0] ? 1 : done[1] ? 0 : next[1] < next[0] ? 1 : 0;
+        const std::atomic<int> limit{
+            std::min(bound[r].load(), next[r] > INT_MAX - kRows ? INT_MAX : next[r] + kRows - 1)};
+        found[r] = findPosition(page, shapes[r][i], options.padding, next[r], at[r], limit);
+        if (found[r]) {
+          done[r] = true;
+          bound[1 - r] = std::min(bound[1 - r].load(), at[r].y);
+        } else {
+          next[r] = limit.load() + 1;
+          done[r] = limit.load() >= bound[r].load() || next[r] >= page.occupied.height;
+        }
+        if (!done[1 - r] && next[1 - r] > bound[1 - r].load()) done[1 - r] = true;
+      }
+    } else {
+      search(0);
+    }
+    Spot best;
+    for (int r = 0; r < orientations; ++r)
+      if (found[r] &&
+          (!best.found || at[r].y < best.at.y || (at[r].y == best.at.y && at[r].x < best.at.x)))
+        best = Spot{true, at[r], r};
+    return best;
+  };
+  // Charts go in order, each to the first page (from its resume hint on) that has room, where
+  // the search of that page puts it. `held`, when given, is the first trial (in order) known to
+  // hold everything: trial `self` gives up once an earlier one does, as it could only lose.
   auto packInto = [&](std::vector<Page>& pages, const std::vector<std::uint32_t>& which, int w,
-                      int h, bool growPages, std::vector<ChartPlacement>& placed) {
+                      int h, bool growPages, std::vector<ChartPlacement>& placed,
+                      const std::atomic<std::size_t>* held = nullptr, std::size_t self = 0) {
     std::map<std::uint64_t, std::pair<int, int>> resume;  // shape -> (page, row)
-    for (std::uint32_t i : which) {
+    auto hintOf = [&](std::uint32_t i) {
       auto hint = resume.find(shapeKey[i]);
-      const int firstPage = hint != resume.end() ? hint->second.first : 0;
-      bool done = false;
-      for (std::size_t p = static_cast<std::size_t>(firstPage); p <= pages.size() && !done; ++p) {
+      return hint != resume.end() ? hint->second : std::pair<int, int>(0, 0);
+    };
+    auto commit = [&](std::uint32_t i, std::size_t p, const Spot& spot) {
+      occupy(pages[p], shapes[spot.rotation][i].footprint, spot.at, options.padding);
+      placed[i] = ChartPlacement{static_cast<int>(p), spot.at, spot.rotation == 1};
+      // Both orientations were searched below `at.y` on this page and found nothing.
+      resume[shapeKey[i]] = {static_cast<int>(p), spot.at.y};
+    };
+    // Places chart i on page startPage or a later one (from row startRow on the first): false
+    // when it fits none that may be had.
+    auto placeFrom = [&](std::uint32_t i, std::size_t startPage, int startRow) {
+      for (std::size_t p = startPage;; ++p) {
         if (p == pages.size()) {
           if (!growPages && !pages.empty()) return false;
           if (static_cast<int>(pages.size()) >= options.maxPages) return false;
           pages.push_back(emptyPage(w, h, options.padding));
         }
-        // Both orientations are searched at once; the one that lands lower, then further
-        // left, wins (ties: unturned). Each search stops past the row where the other found a
-        // place, as it could only lose there, so the answer is the same whatever the timing.
-        const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
-        int fromRow[2] = {0, 0};
-        for (int r = 0; r < orientations; ++r) {
-          fromRow[r] =
-              hint != resume.end() && static_cast<int>(p) == firstPage ? hint->second.second : 0;
-          // A rectangle inside the shape must fit where the shape goes.
-          const Shape& shape = shapes[r][i];
-          if (shape.probe >= 0)
-            fromRow[r] = std::max(
-                fromRow[r],
-                probeFloor(pages[p], shape.probe, probeShapes, options.padding) - shape.probeRow);
+        int fromRow[2];
+        floorsOn(pages[p], i, p == startPage ? startRow : 0, fromRow);
+        const Spot spot = searchPage(pages[p], i, fromRow);
+        if (spot.found) {
+          commit(i, p, spot);
+          return true;
         }
-        std::atomic<int> bound[2] = {INT_MAX, INT_MAX};
-        glm::ivec2 at[2];
-        bool found[2] = {false, false};
-        auto search = [&](int r) {
-          found[r] =
-              findPosition(pages[p], shapes[r][i], options.padding, fromRow[r], at[r], bound[r]);
-          if (!found[r]) return;
-          std::atomic<int>& other = bound[1 - r];
-          for (int b = other.load(); at[r].y < b && !other.compare_exchange_weak(b, at[r].y);) {
-          }
-        };
-        if (orientations == 2) {
-          tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
-        } else {
-          search(0);
-        }
-        glm::ivec2 best(0);
-        int bestRotation = -1;
-        for (int r = 0; r < orientations; ++r)
-          if (found[r] &&
-              (bestRotation < 0 || at[r].y < best.y || (at[r].y == best.y && at[r].x < best.x))) {
-            best = at[r];
-            bestRotation = r;
-          }
-        if (bestRotation < 0) {
-          if (p + 1 == pages.size() && pages[p].freeCells == static_cast<long long>(w) * h)
-            return false;  // does not fit an empty page
-          continue;
-        }
-        occupy(pages[p], shapes[bestRotation][i].footprint, best, options.padding);
-        placed[i] = ChartPlacement{static_cast<int>(p), best, bestRotation == 1};
-        // Both orientations were searched below `best.y` on this page and found nothing.
-        resume[shapeKey[i]] = {static_cast<int>(p), best.y};
-        done = true;
+        if (p + 1 == pages.size() && pages[p].freeCells == static_cast<long long>(w) * h)
+          return false;  // does not fit an empty page
       }
-      if (!done) return false;
+    };
+    // Consecutive charts are searched at once against the pages as they are, then committed in
+    // order. A chart's place found so is still the lowest-then-leftmost once the charts before
+    // it are in (occupancy only grows, so every place before it stays taken) unless one of them
+    // took it: then the search goes on from there. Pages it found full stay full. Either way
+    // the answer is the one-at-a-time answer, so the bytes are the same at any thread count.
+    // A shape identical to one before it in the batch would find the same place; it is not
+    // searched ahead but placed in turn from where that one went (its resume hint).
+    // On one thread the batch would only add the searches that go on after a collision.
+    const std::size_t batch = tbb::this_task_arena::max_concurrency() > 1 ? 8 : 1;
+    constexpr std::size_t kBatch = 8;
+    std::vector<Spot> guess(kBatch);
+    std::vector<std::size_t> guessPage(kBatch), startPage(kBatch);
+    std::vector<std::uint8_t> repeat(kBatch);
+    std::vector<int> rows;
+    for (std::size_t b0 = 0; b0 < which.size();) {
+      if (held && held->load(std::memory_order_relaxed) < self) return false;
+      const std::size_t b1 = std::min(which.size(), b0 + batch), known = pages.size();
+      std::size_t searched = 0;
+      for (std::size_t j = b0; j < b1; ++j) {
+        repeat[j - b0] =
+            std::any_of(which.begin() + static_cast<std::ptrdiff_t>(b0),
+                        which.begin() + static_cast<std::ptrdiff_t>(j),
+                        [&](std::uint32_t k) { return shapeKey[k] == shapeKey[which[j]]; });
+        searched += repeat[j - b0] ? 0 : 1;
+      }
+      if (searched == 1 || known == 0) {
+        const std::pair<int, int> hint = hintOf(which[b0]);
+        if (!placeFrom(which[b0], static_cast<std::size_t>(hint.first), hint.second)) return false;
+        ++b0;
+        continue;
+      }
+      // Floors first, one chart after another, as they update the pages' rectangle floors.
+      rows.assign((b1 - b0) * known * 2, 0);
+      for (std::size_t j = b0; j < b1; ++j) {
+        if (repeat[j - b0]) continue;
+        const std::pair<int, int> hint = hintOf(which[j]);
+        startPage[j - b0] = static_cast<std::size_t>(hint.first);
+        for (std::size_t p = startPage[j - b0]; p < known; ++p)
+          floorsOn(pages[p], which[j], p == startPage[j - b0] ? hint.second : 0,
+                   &rows[((j - b0) * known + p) * 2]);
+      }
+      tbb::parallel_for(b0, b1, [&](std::size_t j) {
+        guess[j - b0] = Spot{};
+        guessPage[j - b0] = known;
+        if (repeat[j - b0]) return;
+        for (std::size_t p = startPage[j - b0]; p < known; ++p) {
+          guess[j - b0] = searchPage(pages[p], which[j], &rows[((j - b0) * known + p) * 2]);
+          if (guess[j - b0].found) {
+            guessPage[j - b0] = p;
+            break;
+          }
+        }
+      });
+      for (std::size_t j = b0; j < b1; ++j) {
+        const std::uint32_t i = which[j];
+        const Spot& spot = guess[j - b0];
+        const std::size_t p = guessPage[j - b0];
+        if (repeat[j - b0]) {
+          const std::pair<int, int> hint = hintOf(i);
+          if (!placeFrom(i, static_cast<std::size_t>(hint.first), hint.second)) return false;
+        } else if (spot.found &&
+                   fitsAt(pages[p], shapes[spot.rotation][i], options.padding, spot.at)) {
+          commit(i, p, spot);
+        } else if (!placeFrom(i, p, spot.found ? spot.at.y : 0)) {
+          return false;
+        }
+      }
+      b0 = b1;
     }
     return true;
   };
@@ -709,16 +1012,22 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
       return aa < bb || (aa == bb && std::abs(a.x - a.y) < std::abs(b.x - b.y));
     });
     // Sizes of equal area (w x h and h x w) are tried at once, one per thread; the first that
-    // holds everything, in the order above, wins, whatever the thread count.
+    // holds everything, in the order above, wins, whatever the thread count. Trials after one
+    // that holds everything stop (on one thread, they do not even start).
     for (std::size_t first = 0; first < sizes.size();) {
       std::size_t end = first + 1;
       while (end < sizes.size() && sizes[end].x * sizes[end].y == sizes[first].x * sizes[first].y)
         ++end;
       std::vector<std::vector<ChartPlacement>> placed(end - first, atlas.placements);
       std::vector<std::uint8_t> fits(end - first, 0);
+      std::atomic<std::size_t> held{end};
       tbb::parallel_for(first, end, [&](std::size_t k) {
         std::vector<Page> trial;
-        fits[k - first] = packInto(trial, mine, sizes[k].x, sizes[k].y, false, placed[k - first]);
+        fits[k - first] =
+            packInto(trial, mine, sizes[k].x, sizes[k].y, false, placed[k - first], &held, k);
+        if (!fits[k - first]) return;
+        for (std::size_t b = held.load(); k < b && !held.compare_exchange_weak(b, k);) {
+        }
       });
       const auto winner = std::find(fits.begin(), fits.end(), 1);
       if (winner == fits.end()) {
