@@ -721,7 +721,7 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   std::vector<PathSums> sampledSum(texels.size());
   forEachTexel([&](const Texel& t, const SurfacePoint* points, int count, std::uint64_t& shadow,
                    std::uint64_t&) {
-    thread_local std::vector<ShadowQuery> queries;
+    thread_local std::vector<ShadowQuery> queries;  // reused by the thread's texels
     const std::size_t k = static_cast<std::size_t>(&t - texels.data());
     exactPart[k] = integrator.exact(points, count, queries, shadow);
     if (options.aoDistance > 0)
