@@ -6,7 +6,9 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <numeric>
 
+#include <tbb/parallel_for.h>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
@@ -107,6 +109,89 @@ void measure(const std::vector<SeamSample>& samples, const std::vector<PageView>
     meanStep += step;
   }
   if (!samples.empty()) meanStep /= static_cast<double>(samples.size());
+}
+
+// The stitched values of one block of unknowns (texels that seams tie together), every channel
+// (column of `baked`) solved for x >= 0 against the normal equations `normal`.
+Eigen::MatrixXd solveNonNegative(const Eigen::SparseMatrix<double>& normal,
+                                 const Eigen::MatrixXd& baked) {
+  const int n = static_cast<int>(baked.rows()), channels = static_cast<int>(baked.cols());
+  // Light is never negative, but the unconstrained optimum can be where one side is black. Each
+  // channel is solved with x >= 0 by an active set (Lawson and Hanson's NNLS, all violations
+  // at once): texels driven negative are held at zero and the rest solved again; a held texel
+  // whose gradient says the objective falls as it rises is let go again; until neither
+  // happens. Holding a texel at zero only drops its row and column (its value is 0), and
+  // all-zero is always feasible (every seam agrees there), so the constrained optimum still
+  // closes the seams to within the regularization: no clamp reopens them afterwards. Channels
+  // that hold the same texels (grey light, sampled = total) share a factorization.
+  std::map<std::vector<std::uint8_t>,
+           std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>>
+      factors;
+  auto solveFree = [&](const std::vector<std::uint8_t>& held, const Eigen::VectorXd& rhs) {
+    std::vector<int> freeIndex(static_cast<std::size_t>(n), -1);
+    int m = 0;
+    for (int i = 0; i < n; ++i)
+      if (!held[static_cast<std::size_t>(i)]) freeIndex[static_cast<std::size_t>(i)] = m++;
+    if (m == 0) return Eigen::VectorXd::Zero(n).eval();
+    if (factors.size() >= kKeptFactorizations && !factors.count(held)) factors.clear();
+    auto& solver = factors[held];
+    if (!solver) {
+      std::vector<Eigen::Triplet<double>> kept;
+      for (int k = 0; k < normal.outerSize(); ++k)
+        for (Eigen::SparseMatrix<double>::InnerIterator it(normal, k); it; ++it) {
+          const int fi = freeIndex[static_cast<std::size_t>(it.row())],
+                    fj = freeIndex[static_cast<std::size_t>(it.col())];
+          if (fi >= 0 && fj >= 0) kept.emplace_back(fi, fj, it.value());
+        }
+      Eigen::SparseMatrix<double> sub(m, m);
+      sub.setFromTriplets(kept.begin(), kept.end());
+      solver = std::make_unique<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>(sub);
+      if (solver->info() != Eigen::Success)
+        throw Error("post: the seam-stitching system could not be factorized");
+    }
+    Eigen::VectorXd b(m);
+    for (int i = 0; i < n; ++i)
+      if (freeIndex[static_cast<std::size_t>(i)] >= 0)
+        b(freeIndex[static_cast<std::size_t>(i)]) = rhs(i);
+    const Eigen::VectorXd solved = solver->solve(b);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+    for (int i = 0; i < n; ++i)
+      if (freeIndex[static_cast<std::size_t>(i)] >= 0)
+        x(i) = solved(freeIndex[static_cast<std::size_t>(i)]);
+    return x.eval();
+  };
+  Eigen::MatrixXd value(n, channels);
+  for (int c = 0; c < channels; ++c) {
+    const Eigen::VectorXd rhs = kRegularization * baked.col(c);
+    std::vector<std::uint8_t> held(static_cast<std::size_t>(n), 0),
+        releases(static_cast<std::size_t>(n), 0);
+    Eigen::VectorXd x;
+    for (int round = 0; round < kActiveSetRounds; ++round) {
+      x = solveFree(held, rhs);
+      bool changed = false;
+      for (int i = 0; i < n; ++i)
+        if (x(i) < 0.0) {
+          held[static_cast<std::size_t>(i)] = 1;
+          x(i) = 0.0;
+          changed = true;
+        }
+      if (!changed) {
+        // The gradient of the objective (halved) at held texels: negative, rising would help.
+        const Eigen::VectorXd gradient = normal * x - rhs;
+        for (int i = 0; i < n; ++i)
+          if (held[static_cast<std::size_t>(i)] &&
+              releases[static_cast<std::size_t>(i)] < kReleases &&
+              gradient(i) < -kRegularization * 1e-9) {
+            held[static_cast<std::size_t>(i)] = 0;
+            ++releases[static_cast<std::size_t>(i)];
+            changed = true;
+          }
+      }
+      if (!changed) break;
+    }
+    value.col(c) = x.cwiseMax(0.0);
+  }
+  return value;
 }
 
 }  // namespace
@@ -241,90 +326,61 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
     if (ao) baked(i, 6) = page.ambientOcclusion[texel];
   }
 
-  // Normal equations of  sum over samples (lookup A - lookup B)^2 + lambda |x - baked|^2.
-  std::vector<Eigen::Triplet<double>> triplets;
-  for (const auto& row : rows)
-    for (const auto& [i, wi] : row)
-      for (const auto& [j, wj] : row) triplets.emplace_back(i, j, wi * wj);
-  for (int i = 0; i < n; ++i) triplets.emplace_back(i, i, kRegularization);
-  Eigen::SparseMatrix<double> normal(n, n);
-  normal.setFromTriplets(triplets.begin(), triplets.end());
-
-  // Light is never negative, but the unconstrained optimum can be where one side is black. Each
-  // channel is solved with x >= 0 by an active set (Lawson and Hanson's NNLS, all violations
-  // at once): texels driven negative are held at zero and the rest solved again; a held texel
-  // whose gradient says the objective falls as it rises is let go again; until neither
-  // happens. Holding a texel at zero only drops its row and column (its value is 0), and
-  // all-zero is always feasible (every seam agrees there), so the constrained optimum still
-  // closes the seams to within the regularization: no clamp reopens them afterwards. Channels
-  // that hold the same texels (grey light, sampled = total) share a factorization.
-  std::map<std::vector<std::uint8_t>,
-           std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>>
-      factors;
-  auto solveFree = [&](const std::vector<std::uint8_t>& held, const Eigen::VectorXd& rhs) {
-    std::vector<int> freeIndex(static_cast<std::size_t>(n), -1);
-    int m = 0;
-    for (int i = 0; i < n; ++i)
-      if (!held[static_cast<std::size_t>(i)]) freeIndex[static_cast<std::size_t>(i)] = m++;
-    if (m == 0) return Eigen::VectorXd::Zero(n).eval();
-    if (factors.size() >= kKeptFactorizations && !factors.count(held)) factors.clear();
-    auto& solver = factors[held];
-    if (!solver) {
-      std::vector<Eigen::Triplet<double>> kept;
-      for (int k = 0; k < normal.outerSize(); ++k)
-        for (Eigen::SparseMatrix<double>::InnerIterator it(normal, k); it; ++it) {
-          const int fi = freeIndex[static_cast<std::size_t>(it.row())],
-                    fj = freeIndex[static_cast<std::size_t>(it.col())];
-          if (fi >= 0 && fj >= 0) kept.emplace_back(fi, fj, it.value());
-        }
-      Eigen::SparseMatrix<double> sub(m, m);
-      sub.setFromTriplets(kept.begin(), kept.end());
-      solver = std::make_unique<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>(sub);
-      if (solver->info() != Eigen::Success)
-        throw Error("post: the seam-stitching system could not be factorized");
-    }
-    Eigen::VectorXd b(m);
-    for (int i = 0; i < n; ++i)
-      if (freeIndex[static_cast<std::size_t>(i)] >= 0)
-        b(freeIndex[static_cast<std::size_t>(i)]) = rhs(i);
-    const Eigen::VectorXd solved = solver->solve(b);
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-    for (int i = 0; i < n; ++i)
-      if (freeIndex[static_cast<std::size_t>(i)] >= 0)
-        x(i) = solved(freeIndex[static_cast<std::size_t>(i)]);
-    return x.eval();
+  // Seams tie together only the texels their lookups share, so the system falls apart into
+  // independent blocks (each group of charts that seams join): each is solved alone by the
+  // same active set, in parallel, and ends on its own rounds, so a texel driven negative
+  // re-factorizes its block and not the whole level's system.
+  std::vector<int> parent(static_cast<std::size_t>(n));
+  std::iota(parent.begin(), parent.end(), 0);
+  auto root = [&](int i) {
+    while (parent[static_cast<std::size_t>(i)] != i)
+      i = parent[static_cast<std::size_t>(i)] =
+          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    return i;
   };
-  Eigen::MatrixXd value(n, channels);
-  for (int c = 0; c < channels; ++c) {
-    const Eigen::VectorXd rhs = kRegularization * baked.col(c);
-    std::vector<std::uint8_t> held(static_cast<std::size_t>(n), 0),
-        releases(static_cast<std::size_t>(n), 0);
-    Eigen::VectorXd x;
-    for (int round = 0; round < kActiveSetRounds; ++round) {
-      x = solveFree(held, rhs);
-      bool changed = false;
-      for (int i = 0; i < n; ++i)
-        if (x(i) < 0.0) {
-          held[static_cast<std::size_t>(i)] = 1;
-          x(i) = 0.0;
-          changed = true;
-        }
-      if (!changed) {
-        // The gradient of the objective (halved) at held texels: negative, rising would help.
-        const Eigen::VectorXd gradient = normal * x - rhs;
-        for (int i = 0; i < n; ++i)
-          if (held[static_cast<std::size_t>(i)] &&
-              releases[static_cast<std::size_t>(i)] < kReleases &&
-              gradient(i) < -kRegularization * 1e-9) {
-            held[static_cast<std::size_t>(i)] = 0;
-            ++releases[static_cast<std::size_t>(i)];
-            changed = true;
-          }
-      }
-      if (!changed) break;
+  for (const auto& row : rows)
+    for (const auto& [i, w] : row) {
+      const int a = root(row.front().first), b = root(i);
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
     }
-    value.col(c) = x.cwiseMax(0.0);
+  std::vector<int> block(static_cast<std::size_t>(n), -1), local(static_cast<std::size_t>(n));
+  std::vector<std::vector<int>> members;
+  for (int i = 0; i < n; ++i) {
+    int& b = block[static_cast<std::size_t>(root(i))];
+    if (b < 0) {
+      b = static_cast<int>(members.size());
+      members.emplace_back();
+    }
+    block[static_cast<std::size_t>(i)] = b;
+    local[static_cast<std::size_t>(i)] =
+        static_cast<int>(members[static_cast<std::size_t>(b)].size());
+    members[static_cast<std::size_t>(b)].push_back(i);
   }
+  std::vector<std::vector<std::size_t>> rowsOf(members.size());
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    if (!rows[r].empty())
+      rowsOf[static_cast<std::size_t>(block[static_cast<std::size_t>(rows[r].front().first)])]
+          .push_back(r);
+
+  Eigen::MatrixXd value(n, channels);
+  tbb::parallel_for(std::size_t(0), members.size(), [&](std::size_t b) {
+    const std::vector<int>& mine = members[b];
+    const int m = static_cast<int>(mine.size());
+    // Normal equations of  sum over samples (lookup A - lookup B)^2 + lambda |x - baked|^2.
+    std::vector<Eigen::Triplet<double>> triplets;
+    for (std::size_t r : rowsOf[b])
+      for (const auto& [i, wi] : rows[r])
+        for (const auto& [j, wj] : rows[r])
+          triplets.emplace_back(local[static_cast<std::size_t>(i)],
+                                local[static_cast<std::size_t>(j)], wi * wj);
+    for (int i = 0; i < m; ++i) triplets.emplace_back(i, i, kRegularization);
+    Eigen::SparseMatrix<double> normal(m, m);
+    normal.setFromTriplets(triplets.begin(), triplets.end());
+    Eigen::MatrixXd mineBaked(m, channels);
+    for (int k = 0; k < m; ++k) mineBaked.row(k) = baked.row(mine[static_cast<std::size_t>(k)]);
+    const Eigen::MatrixXd solved = solveNonNegative(normal, mineBaked);
+    for (int k = 0; k < m; ++k) value.row(mine[static_cast<std::size_t>(k)]) = solved.row(k);
+  });
   for (int i = 0; i < n; ++i) {
     LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
     const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
