@@ -73,6 +73,9 @@ target_include_directories(lightbake
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(lightbake PRIVATE -Wall -Wextra)
+# Nothing reads errno after maths calls; without it, std::sqrt needs no error branch, so the
+# bake's column loops become SIMD code.
+target_compile_options(lightbake PRIVATE -fno-math-errno)
 target_link_libraries(lightbake
   PUBLIC glm::glm
   PRIVATE nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader

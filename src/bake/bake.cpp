@@ -106,6 +106,9 @@ struct Emitter {
   glm::vec3 normal;
   float probability = 0.0f, pdfArea = 0.0f;  // of picking it; per unit area of its points
   glm::vec3 emission;  // emissiveFactor x strength; times the texture where textured
+  // The origin offset (RayTracer::originOffset) of its farthest-out corner, at least that of
+  // any of its points: shadow rays stop this short of it.
+  float offset = 0.0f;
   std::uint32_t triangle = 0;
   bool doubleSided = false, textured = false;
 };
@@ -113,7 +116,7 @@ struct Emitter {
 // Emissive triangles, picked in proportion to their power with Vose's alias method.
 class Emitters {
  public:
-  Emitters(const Scene& scene, std::vector<TriangleRecord>& records) {
+  Emitters(const Scene& scene, const RayTracer& tracer, std::vector<TriangleRecord>& records) {
     std::vector<double> power;
     for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
       if (scene.triangleDegenerate[t]) continue;
@@ -128,6 +131,8 @@ class Emitters {
       emitter.edge2 = scene.positions[v.z] - scene.positions[v.x];
       emitter.normal = records[t].faceNormal;
       emitter.emission = e;
+      for (int c = 0; c < 3; ++c)
+        emitter.offset = std::max(emitter.offset, tracer.originOffset(scene.positions[v[c]]));
       emitter.triangle = static_cast<std::uint32_t>(t);
       emitter.doubleSided = m.doubleSided;
       emitter.textured = m.emissiveTexture.image >= 0;
@@ -274,11 +279,115 @@ struct BounceQuery {
 // the processor overlap their latencies (square roots, divisions, cache misses), where one path
 // at a time waits on each; the tracing loops are then as tight as a bare Embree loop. Each path's
 // sums depend on its own stream alone, so a batch of any make-up gives the same bytes.
+// The vertices of a batch in columns (structure of arrays), for the stages of `atVertices`
+// that are plain arithmetic over all of them: written so, each stage is a short loop of
+// independent iterations that the compiler turns into SIMD code and the core overlaps,
+// where one long loop body per vertex kept one vertex in flight at a time.
+struct VertexColumns {
+  std::vector<float> dx, dy, dz;              // to the emitter point, or the disk point (x, y, r^2)
+  std::vector<float> nx, ny, nz, gx, gy, gz;  // shading and geometric normal
+  std::vector<float> ex, ey, ez, pdfArea, twoSided, offset;  // the emitter's
+  std::vector<float> wx, wy, wz, factor, tFar, ok;           // results
+  void resize(std::size_t n) {
+    for (std::vector<float>* v :
+         {&dx, &dy,      &dz,       &nx,     &ny, &nz, &gx, &gy,     &gz,   &ex, &ey,
+          &ez, &pdfArea, &twoSided, &offset, &wx, &wy, &wz, &factor, &tFar, &ok})
+      v->resize(n);
+  }
+};
+
+// Column k's disk point (dx, dy; dz = its squared radius) lifted onto the hemisphere around the
+// normal (nx, ny, nz), in the basis of Duff et al.: (wx, wy, wz), and ok = 1 where that is
+// above the geometric normal (gx, gy, gz). Plain arithmetic on columns, so SIMD code.
+void liftDiskPoints(std::size_t n, VertexColumns& c) {
+  const float* __restrict x = c.dx.data();
+  const float* __restrict y = c.dy.data();
+  const float* __restrict r2 = c.dz.data();
+  const float* __restrict nx = c.nx.data();
+  const float* __restrict ny = c.ny.data();
+  const float* __restrict nz = c.nz.data();
+  const float* __restrict gx = c.gx.data();
+  const float* __restrict gy = c.gy.data();
+  const float* __restrict gz = c.gz.data();
+  float* __restrict wx = c.wx.data();
+  float* __restrict wy = c.wy.data();
+  float* __restrict wz = c.wz.data();
+  float* __restrict ok = c.ok.data();
+  // The columns are distinct arrays: without saying so, the compiler would need a run-time
+  // overlap check per pair of them, more than it tries, and leave the loop scalar.
+#pragma GCC ivdep
+  for (std::size_t k = 0; k < n; ++k) {
+    const float sign = std::copysign(1.0f, nz[k]);
+    const float a = -1.0f / (sign + nz[k]), b = nx[k] * ny[k] * a;
+    const float up = std::sqrt(1.0f - r2[k]);
+    // t = (1 + sign nx^2 a, sign b, -sign nx), s = (b, sign + ny^2 a, -ny); w = t x + s y + n up
+    const float u = (1.0f + sign * nx[k] * nx[k] * a) * x[k] + b * y[k] + nx[k] * up;
+    const float v = sign * b * x[k] + (sign + ny[k] * ny[k] * a) * y[k] + ny[k] * up;
+    const float w = -sign * nx[k] * x[k] - ny[k] * y[k] + nz[k] * up;
+    wx[k] = u, wy[k] = v, wz[k] = w;
+    ok[k] = static_cast<float>(u * gx[k] + v * gy[k] + w * gz[k] > 0);
+  }
+}
+
+// Column k's emitter point (dx, dy, dz from the ray origin): the unit direction (wx, wy, wz),
+// the estimate's factor (see Integrator::emitted), the shadow ray's length tFar, and ok = 1
+// where the point lights the vertex (in front of both, at a distance).
+void weighEmitterPoints(std::size_t n, VertexColumns& c) {
+  const float* __restrict dx = c.dx.data();
+  const float* __restrict dy = c.dy.data();
+  const float* __restrict dz = c.dz.data();
+  const float* __restrict nx = c.nx.data();
+  const float* __restrict ny = c.ny.data();
+  const float* __restrict nz = c.nz.data();
+  const float* __restrict gx = c.gx.data();
+  const float* __restrict gy = c.gy.data();
+  const float* __restrict gz = c.gz.data();
+  const float* __restrict ex = c.ex.data();
+  const float* __restrict ey = c.ey.data();
+  const float* __restrict ez = c.ez.data();
+  const float* __restrict pdfArea = c.pdfArea.data();
+  const float* __restrict twoSided = c.twoSided.data();
+  const float* __restrict offset = c.offset.data();
+  float* __restrict wx = c.wx.data();
+  float* __restrict wy = c.wy.data();
+  float* __restrict wz = c.wz.data();
+  float* __restrict factor = c.factor.data();
+  float* __restrict tFar = c.tFar.data();
+  float* __restrict ok = c.ok.data();
+  // The columns are distinct arrays: without saying so, the compiler would need a run-time
+  // overlap check per pair of them, more than it tries, and leave the loop scalar.
+#pragma GCC ivdep
+  for (std::size_t k = 0; k < n; ++k) {
+    const float distance2 = dx[k] * dx[k] + dy[k] * dy[k] + dz[k] * dz[k];
+    const float distance = std::sqrt(distance2), inverse = 1.0f / distance;
+    const float u = dx[k] * inverse, v = dy[k] * inverse, w = dz[k] * inverse;
+    const float cosP = nx[k] * u + ny[k] * v + nz[k] * w;
+    const float facing = -(ex[k] * u + ey[k] * v + ez[k] * w);
+    const float cosQ = facing + twoSided[k] * (std::abs(facing) - facing);
+    const float above = gx[k] * u + gy[k] * v + gz[k] * w;
+    // Estimate L cos / (pi pdfLight), weighted pdfLight / (pdfLight + pdfCosine): that is
+    // L cos / (pi (pdfLight + pdfCosine)) with densities per solid angle, pdfLight =
+    // pdfArea d^2 / cosQ; times cosQ above and below, one division.
+    const float cosPOverPi = cosP * kInvPi;
+    factor[k] = cosPOverPi * cosQ / (pdfArea[k] * distance2 + cosPOverPi * cosQ);
+    // The shadow ray stops just short of the point, by the same kind of offset as at the
+    // origin, so that the emitter itself does not count as in the way.
+    tFar[k] = distance - std::max(offset[k], 1e-4f * distance);
+    wx[k] = u, wy[k] = v, wz[k] = w;
+    // & and not &&: no branch, so the loop stays SIMD code.
+    ok[k] = static_cast<float>((distance2 > 0) & (cosP > 0) & (cosQ > 0) & (above > 0));
+  }
+}
+
 struct PathBatch {
   std::vector<PathState> paths;
-  std::vector<ShadowQuery> shadows, nextShadows;
-  std::vector<BounceQuery> bounces, nextBounces;
+  std::vector<std::uint32_t> vertices, nextVertices;  // paths waiting at a vertex
+  std::vector<ShadowQuery> shadows;
+  std::vector<BounceQuery> bounces;
   std::vector<RayTracer::Hit> hits;
+  VertexColumns columns;
+  std::vector<const Emitter*> picked;
+  std::vector<glm::vec2> barycentric;
 };
 
 class Integrator {
@@ -288,7 +397,7 @@ class Integrator {
         options_(options),
         tracer_(tracer),
         triangles_(records(scene)),
-        emitters_(scene, triangles_),
+        emitters_(scene, tracer, triangles_),
         sky_(options.skyMap ? SkySampler(*options.skyMap) : SkySampler(EnvironmentMap{})) {
     for (Light light : scene.lights) {
       if (options.lightRadiusOverride >= 0) light.radiusMetres = options.lightRadiusOverride;
@@ -329,11 +438,12 @@ class Integrator {
   // part) lands in its PathState::sums. Light found from the texel's own point is direct, the
   // rest indirect.
   void trace(PathBatch& b, std::uint64_t& shadowRays, std::uint64_t& pathRays) const {
-    b.shadows.clear();
-    b.bounces.clear();
-    for (std::uint32_t i = 0; i < b.paths.size(); ++i)
-      atVertex(b.paths[i], i, b.shadows, b.bounces);
-    while (!b.shadows.empty() || !b.bounces.empty()) {
+    b.vertices.resize(b.paths.size());
+    std::iota(b.vertices.begin(), b.vertices.end(), 0u);
+    while (!b.vertices.empty()) {
+      b.shadows.clear();
+      b.bounces.clear();
+      atVertices(b);
       for (const ShadowQuery& q : b.shadows)
         if (!tracer_.occluded(q.origin, q.direction, 0.0f, q.tFar))
           (q.direct ? b.paths[q.path].sums.direct : b.paths[q.path].sums.indirect) += q.value;
@@ -344,15 +454,12 @@ class Integrator {
             tracer_.intersect(b.paths[b.bounces[k].path].vertex.origin, b.bounces[k].direction,
                               0.0f, std::numeric_limits<float>::infinity());
       pathRays += b.bounces.size();
-      b.nextShadows.clear();
-      b.nextBounces.clear();
+      b.nextVertices.clear();
       for (std::size_t k = 0; k < b.bounces.size(); ++k) {
         const std::uint32_t i = b.bounces[k].path;
-        if (shadeHit(b.paths[i], b.bounces[k].direction, b.hits[k]))
-          atVertex(b.paths[i], i, b.nextShadows, b.nextBounces);
+        if (shadeHit(b.paths[i], b.bounces[k].direction, b.hits[k])) b.nextVertices.push_back(i);
       }
-      std::swap(b.shadows, b.nextShadows);
-      std::swap(b.bounces, b.nextBounces);
+      std::swap(b.vertices, b.nextVertices);
     }
   }
 
@@ -402,24 +509,57 @@ class Integrator {
     return out;
   }
 
-  // A path at a vertex: its next-event estimates (shadow rays) and its next ray. Lights without a
-  // size at the texel's own point are the exact part, done apart.
-  void atVertex(PathState& s, std::uint32_t i, std::vector<ShadowQuery>& shadows,
-                std::vector<BounceQuery>& bounces) const {
-    const bool direct = s.depth == 0;
-    if (!direct && !exactLights_.empty())
-      punctual(s.vertex, exactLights_, nullptr, s.throughput, i, false, shadows);
-    if (!sizedLights_.empty())
-      punctual(s.vertex, sizedLights_, &s.rng, s.throughput, i, direct, shadows);
-    if (!emitters_.empty()) emitted(s, i, direct, shadows);
-    if (!sky_.empty()) skyLight(s, i, direct, shadows);
-    // Cosine sampling makes the estimator of E/pi the incoming radiance itself.
-    const glm::vec3 w = cosineDirection(s.vertex.normal, s.rng);
-    if (glm::dot(w, s.vertex.geometricNormal) > 0) {  // else below the surface: no light
-      BounceQuery& q = bounces.emplace_back();
-      q.direction = w;
-      q.path = i;
+  // The paths at a vertex (b.vertices): their next-event estimates (shadow rays) and their next
+  // rays. Lights without a size at the texel's own point are the exact part, done apart. Each
+  // path draws its random numbers in the same order whatever the batch: sized lights, emitter,
+  // sky, bounce.
+  void atVertices(PathBatch& b) const {
+    for (std::uint32_t i : b.vertices) {
+      PathState& s = b.paths[i];
+      const bool direct = s.depth == 0;
+      if (!direct && !exactLights_.empty())
+        punctual(s.vertex, exactLights_, nullptr, s.throughput, i, false, b.shadows);
+      if (!sizedLights_.empty())
+        punctual(s.vertex, sizedLights_, &s.rng, s.throughput, i, direct, b.shadows);
     }
+    VertexColumns& c = b.columns;
+    c.resize(b.vertices.size());
+    for (std::size_t k = 0; k < b.vertices.size(); ++k) {
+      const SurfacePoint& p = b.paths[b.vertices[k]].vertex;
+      c.nx[k] = p.normal.x, c.ny[k] = p.normal.y, c.nz[k] = p.normal.z;
+      c.gx[k] = p.geometricNormal.x, c.gy[k] = p.geometricNormal.y, c.gz[k] = p.geometricNormal.z;
+    }
+    if (!emitters_.empty()) emitted(b);
+    if (!sky_.empty())
+      for (std::uint32_t i : b.vertices) skyLight(b.paths[i], i, b.paths[i].depth == 0, b.shadows);
+    bounceDirections(b);
+  }
+
+  // Cosine-distributed next rays (Malley's method: a uniform point of the unit disk, drawn by
+  // rejection, lifted onto the hemisphere), in the branchless orthonormal basis of Duff et al.
+  // 2017 ("Building an Orthonormal Basis, Revisited"). Cosine sampling makes the estimator of
+  // E/pi the incoming radiance itself.
+  void bounceDirections(PathBatch& b) const {
+    VertexColumns& c = b.columns;
+    const std::size_t n = b.vertices.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      PathState& s = b.paths[b.vertices[k]];
+      float x, y, r2;
+      do {
+        const glm::vec2 u = s.rng.uniform2();
+        x = 2.0f * u.x - 1.0f;
+        y = 2.0f * u.y - 1.0f;
+        r2 = x * x + y * y;
+      } while (r2 >= 1.0f);
+      c.dx[k] = x, c.dy[k] = y, c.dz[k] = r2;
+    }
+    liftDiskPoints(n, c);
+    for (std::size_t k = 0; k < n; ++k)
+      if (c.ok[k] != 0.0f) {  // else below the surface: no light
+        BounceQuery& q = b.bounces.emplace_back();
+        q.direction = glm::vec3(c.wx[k], c.wy[k], c.wz[k]);
+        q.path = b.vertices[k];
+      }
   }
 
   // Punctual lights at p, one shadow ray each, their light times `scale`. Without `rng` (lights
@@ -486,43 +626,54 @@ class Integrator {
     return glm::clamp(c, glm::vec3(0.0f), glm::vec3(1.0f));
   }
 
-  // One next-event estimate of E/pi from emissive triangles, weighted by multiple importance
-  // sampling (balance heuristic) against the cosine-sampled ray that could hit the same point.
-  void emitted(PathState& s, std::uint32_t path, bool direct, std::vector<ShadowQuery>& out) const {
-    const SurfacePoint& p = s.vertex;
-    const Emitter& e = emitters_.pick(s.rng.uniform());
-    const glm::vec2 u = s.rng.uniform2();
-    float a = u.x, b = u.y;
-    if (e.triangle == p.triangle) return;
-    // Folded into the triangle without a branch (it goes either way half the time).
-    const float fold = a + b > 1.0f ? 1.0f : 0.0f;
-    a += fold * (1.0f - 2.0f * a);
-    b += fold * (1.0f - 2.0f * b);
-    const glm::vec3 q = e.corner + a * e.edge1 + b * e.edge2;
-    // Directions and distances from the lifted origin, which the shadow ray leaves from (it is a
-    // hair from the surface point: the difference is far under the sampling noise).
-    const glm::vec3 d = q - p.origin;
-    const float distance2 = glm::dot(d, d);
-    if (!(distance2 > 0)) return;
-    const float distance = std::sqrt(distance2);
-    const glm::vec3 w = d * (1.0f / distance);
-    const float cosP = glm::dot(p.normal, w);
-    float cosQ = -glm::dot(e.normal, w);
-    if (e.doubleSided) cosQ = std::abs(cosQ);
-    if (cosP <= 0 || cosQ <= 0 || glm::dot(p.geometricNormal, w) <= 0) return;
-    // Estimate L cos / (pi pdfLight), weighted pdfLight / (pdfLight + pdfCosine): that is
-    // L cos / (pi (pdfLight + pdfCosine)) with densities per solid angle, pdfLight =
-    // pdfArea d^2 / cosQ; times cosQ above and below, one division.
-    const float cosPOverPi = cosP * kInvPi;
-    const glm::vec3 value = s.throughput * (e.textured ? emission(e.triangle, a, b) : e.emission) *
-                            (cosPOverPi * cosQ / (e.pdfArea * distance2 + cosPOverPi * cosQ));
-    // The shadow ray stops just short of q, by the same kind of offset as at the origin, so that
-    // the emitter itself does not count as in the way.
-    const float tFar = distance - std::max(tracer_.originOffset(q), 1e-4f * distance);
-    if (tFar > 0)
-      push(out, p.origin, tFar, w, path, value, direct);
-    else
-      (direct ? s.sums.direct : s.sums.indirect) += value;
+  // One next-event estimate of E/pi from emissive triangles per path at a vertex, weighted by
+  // multiple importance sampling (balance heuristic) against the cosine-sampled ray that could
+  // hit the same point.
+  void emitted(PathBatch& b) const {
+    VertexColumns& c = b.columns;
+    const std::size_t n = b.vertices.size();
+    b.picked.resize(n);
+    b.barycentric.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      PathState& s = b.paths[b.vertices[k]];
+      const SurfacePoint& p = s.vertex;
+      const Emitter& e = emitters_.pick(s.rng.uniform());
+      const glm::vec2 u = s.rng.uniform2();
+      float a = u.x, bb = u.y;
+      // Folded into the triangle without a branch (it goes either way half the time).
+      const float fold = a + bb > 1.0f ? 1.0f : 0.0f;
+      a += fold * (1.0f - 2.0f * a);
+      bb += fold * (1.0f - 2.0f * bb);
+      const glm::vec3 q = e.corner + a * e.edge1 + bb * e.edge2;
+      // Directions and distances from the lifted origin, which the shadow ray leaves from (it
+      // is a hair from the surface point: the difference is far under the sampling noise).
+      const glm::vec3 d = q - p.origin;
+      b.picked[k] = e.triangle == p.triangle ? nullptr : &e;  // an emitter does not light itself
+      b.barycentric[k] = glm::vec2(a, bb);
+      c.dx[k] = d.x, c.dy[k] = d.y, c.dz[k] = d.z;
+      c.ex[k] = e.normal.x, c.ey[k] = e.normal.y, c.ez[k] = e.normal.z;
+      c.pdfArea[k] = e.pdfArea;
+      c.twoSided[k] = e.doubleSided ? 1.0f : 0.0f;
+      c.offset[k] = e.offset;
+    }
+    weighEmitterPoints(n, c);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Emitter* e = b.picked[k];
+      if (!e || c.ok[k] == 0.0f) continue;
+      const std::uint32_t path = b.vertices[k];
+      PathState& s = b.paths[path];
+      const bool direct = s.depth == 0;
+      const glm::vec3 value =
+          s.throughput *
+          (e->textured ? emission(e->triangle, b.barycentric[k].x, b.barycentric[k].y)
+                       : e->emission) *
+          c.factor[k];
+      if (c.tFar[k] > 0)
+        push(b.shadows, s.vertex.origin, c.tFar[k], glm::vec3(c.wx[k], c.wy[k], c.wz[k]), path,
+             value, direct);
+      else
+        (direct ? s.sums.direct : s.sums.indirect) += value;
+    }
   }
 
   glm::vec3 skyRadiance(const glm::vec3& w) const {

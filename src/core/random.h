@@ -28,15 +28,20 @@ class Random {
     return draw;
   }
   // Uniform in [0, 1).
-  float uniform() { return static_cast<float>(next() >> 40) * (1.0f / 16777216.0f); }
+  float uniform() { return toUnit(next() >> 40); }
   // Two independent uniforms in [0, 1) from one draw.
   glm::vec2 uniform2() {
     const std::uint64_t draw = next();
-    return glm::vec2(static_cast<float>(draw >> 40), static_cast<float>((draw >> 8) & 0xFFFFFFu)) *
-           (1.0f / 16777216.0f);
+    return glm::vec2(toUnit(draw >> 40), toUnit((draw >> 8) & 0xFFFFFFu));
   }
 
  private:
+  // 24 bits to [0, 1), converted as a signed 32-bit integer: the same value, but one
+  // instruction, where an unsigned 64-bit one takes a branch and a fix-up on x86-64.
+  static float toUnit(std::uint64_t bits24) {
+    return static_cast<float>(static_cast<std::int32_t>(bits24)) * (1.0f / 16777216.0f);
+  }
+
   std::uint64_t state_;
 };
 
