@@ -300,32 +300,19 @@ struct VertexColumns {
 // normal (nx, ny, nz), in the basis of Duff et al.: (wx, wy, wz), and ok = 1 where that is
 // above the geometric normal (gx, gy, gz). Plain arithmetic on columns, so SIMD code.
 void liftDiskPoints(std::size_t n, VertexColumns& c) {
-  const float* __restrict x = c.dx.data();
-  const float* __restrict y = c.dy.data();
-  const float* __restrict r2 = c.dz.data();
-  const float* __restrict nx = c.nx.data();
-  const float* __restrict ny = c.ny.data();
-  const float* __restrict nz = c.nz.data();
-  const float* __restrict gx = c.gx.data();
-  const float* __restrict gy = c.gy.data();
-  const float* __restrict gz = c.gz.data();
-  float* __restrict wx = c.wx.data();
-  float* __restrict wy = c.wy.data();
-  float* __restrict wz = c.wz.data();
-  float* __restrict ok = c.ok.data();
   // The columns are distinct arrays: without saying so, the compiler would need a run-time
   // overlap check per pair of them, more than it tries, and leave the loop scalar.
 #pragma GCC ivdep
   for (std::size_t k = 0; k < n; ++k) {
-    const float sign = std::copysign(1.0f, nz[k]);
-    const float a = -1.0f / (sign + nz[k]), b = nx[k] * ny[k] * a;
-    const float up = std::sqrt(1.0f - r2[k]);
+    const float sign = std::copysign(1.0f, c.nz[k]);
+    const float a = -1.0f / (sign + c.nz[k]), b = c.nx[k] * c.ny[k] * a;
+    const float up = std::sqrt(1.0f - c.dz[k]);
     // t = (1 + sign nx^2 a, sign b, -sign nx), s = (b, sign + ny^2 a, -ny); w = t x + s y + n up
-    const float u = (1.0f + sign * nx[k] * nx[k] * a) * x[k] + b * y[k] + nx[k] * up;
-    const float v = sign * b * x[k] + (sign + ny[k] * ny[k] * a) * y[k] + ny[k] * up;
-    const float w = -sign * nx[k] * x[k] - ny[k] * y[k] + nz[k] * up;
-    wx[k] = u, wy[k] = v, wz[k] = w;
-    ok[k] = static_cast<float>(u * gx[k] + v * gy[k] + w * gz[k] > 0);
+    const float u = (1.0f + sign * c.nx[k] * c.nx[k] * a) * c.dx[k] + b * c.dy[k] + c.nx[k] * up;
+    const float v = sign * b * c.dx[k] + (sign + c.ny[k] * c.ny[k] * a) * c.dy[k] + c.ny[k] * up;
+    const float w = -sign * c.nx[k] * c.dx[k] - c.ny[k] * c.dy[k] + c.nz[k] * up;
+    c.wx[k] = u, c.wy[k] = v, c.wz[k] = w;
+    c.ok[k] = static_cast<float>(u * c.gx[k] + v * c.gy[k] + w * c.gz[k] > 0);
   }
 }
 
@@ -333,49 +320,28 @@ void liftDiskPoints(std::size_t n, VertexColumns& c) {
 // the estimate's factor (see Integrator::emitted), the shadow ray's length tFar, and ok = 1
 // where the point lights the vertex (in front of both, at a distance).
 void weighEmitterPoints(std::size_t n, VertexColumns& c) {
-  const float* __restrict dx = c.dx.data();
-  const float* __restrict dy = c.dy.data();
-  const float* __restrict dz = c.dz.data();
-  const float* __restrict nx = c.nx.data();
-  const float* __restrict ny = c.ny.data();
-  const float* __restrict nz = c.nz.data();
-  const float* __restrict gx = c.gx.data();
-  const float* __restrict gy = c.gy.data();
-  const float* __restrict gz = c.gz.data();
-  const float* __restrict ex = c.ex.data();
-  const float* __restrict ey = c.ey.data();
-  const float* __restrict ez = c.ez.data();
-  const float* __restrict pdfArea = c.pdfArea.data();
-  const float* __restrict twoSided = c.twoSided.data();
-  const float* __restrict offset = c.offset.data();
-  float* __restrict wx = c.wx.data();
-  float* __restrict wy = c.wy.data();
-  float* __restrict wz = c.wz.data();
-  float* __restrict factor = c.factor.data();
-  float* __restrict tFar = c.tFar.data();
-  float* __restrict ok = c.ok.data();
   // The columns are distinct arrays: without saying so, the compiler would need a run-time
   // overlap check per pair of them, more than it tries, and leave the loop scalar.
 #pragma GCC ivdep
   for (std::size_t k = 0; k < n; ++k) {
-    const float distance2 = dx[k] * dx[k] + dy[k] * dy[k] + dz[k] * dz[k];
+    const float distance2 = c.dx[k] * c.dx[k] + c.dy[k] * c.dy[k] + c.dz[k] * c.dz[k];
     const float distance = std::sqrt(distance2), inverse = 1.0f / distance;
-    const float u = dx[k] * inverse, v = dy[k] * inverse, w = dz[k] * inverse;
-    const float cosP = nx[k] * u + ny[k] * v + nz[k] * w;
-    const float facing = -(ex[k] * u + ey[k] * v + ez[k] * w);
-    const float cosQ = facing + twoSided[k] * (std::abs(facing) - facing);
-    const float above = gx[k] * u + gy[k] * v + gz[k] * w;
+    const float u = c.dx[k] * inverse, v = c.dy[k] * inverse, w = c.dz[k] * inverse;
+    const float cosP = c.nx[k] * u + c.ny[k] * v + c.nz[k] * w;
+    const float facing = -(c.ex[k] * u + c.ey[k] * v + c.ez[k] * w);
+    const float cosQ = facing + c.twoSided[k] * (std::abs(facing) - facing);
+    const float above = c.gx[k] * u + c.gy[k] * v + c.gz[k] * w;
     // Estimate L cos / (pi pdfLight), weighted pdfLight / (pdfLight + pdfCosine): that is
     // L cos / (pi (pdfLight + pdfCosine)) with densities per solid angle, pdfLight =
     // pdfArea d^2 / cosQ; times cosQ above and below, one division.
     const float cosPOverPi = cosP * kInvPi;
-    factor[k] = cosPOverPi * cosQ / (pdfArea[k] * distance2 + cosPOverPi * cosQ);
+    c.factor[k] = cosPOverPi * cosQ / (c.pdfArea[k] * distance2 + cosPOverPi * cosQ);
     // The shadow ray stops just short of the point, by the same kind of offset as at the
     // origin, so that the emitter itself does not count as in the way.
-    tFar[k] = distance - std::max(offset[k], 1e-4f * distance);
-    wx[k] = u, wy[k] = v, wz[k] = w;
+    c.tFar[k] = distance - std::max(c.offset[k], 1e-4f * distance);
+    c.wx[k] = u, c.wy[k] = v, c.wz[k] = w;
     // & and not &&: no branch, so the loop stays SIMD code.
-    ok[k] = static_cast<float>((distance2 > 0) & (cosP > 0) & (cosQ > 0) & (above > 0));
+    c.ok[k] = static_cast<float>((distance2 > 0) & (cosP > 0) & (cosQ > 0) & (above > 0));
   }
 }
 
