@@ -104,7 +104,8 @@ struct alignas(64) TriangleRecord {
 struct Emitter {
   glm::vec3 corner, edge1, edge2;  // a point of it is corner + a edge1 + b edge2
   glm::vec3 normal;
-  float probability = 0.0f, pdfArea = 0.0f;  // of picking it; per unit area of its points
+  // Density per unit area of picking a point of it: its share of the power over its area.
+  float pdfArea = 0.0f;
   glm::vec3 emission;  // emissiveFactor x strength; times the texture where textured
   // The origin offset (RayTracer::originOffset) of its farthest-out corner, at least that of
   // any of its points: shadow rays stop this short of it.
@@ -117,7 +118,7 @@ struct Emitter {
 class Emitters {
  public:
   Emitters(const Scene& scene, const RayTracer& tracer, std::vector<TriangleRecord>& records) {
-    std::vector<double> power;
+    std::vector<double> power, areas;
     for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
       if (scene.triangleDegenerate[t]) continue;
       const Material& m = scene.materials[scene.triangleMaterial[t]];
@@ -138,7 +139,7 @@ class Emitters {
       emitter.textured = m.emissiveTexture.image >= 0;
       const double area =
           0.5 * glm::length(glm::cross(glm::dvec3(emitter.edge1), glm::dvec3(emitter.edge2)));
-      areas_.push_back(static_cast<float>(area));
+      areas.push_back(area);
       emitters_.push_back(emitter);
       power.push_back(luminance * area * (m.doubleSided ? 2.0 : 1.0));
     }
@@ -150,8 +151,7 @@ class Emitters {
     std::vector<double> scaled(n);
     std::vector<std::size_t> small, large;
     for (std::size_t i = 0; i < n; ++i) {
-      emitters_[i].probability = static_cast<float>(power[i] / total);
-      emitters_[i].pdfArea = emitters_[i].probability / areas_[i];
+      emitters_[i].pdfArea = static_cast<float>(power[i] / total) / static_cast<float>(areas[i]);
       records[emitters_[i].triangle].emitterPdfArea = emitters_[i].pdfArea;
       scaled[i] = power[i] / total * static_cast<double>(n);
       (scaled[i] < 1.0 ? small : large).push_back(i);
@@ -173,7 +173,7 @@ class Emitters {
 
   bool empty() const { return emitters_.empty(); }
 
-  // An emitter, drawn with probability Emitter::probability from one uniform u: its integer
+  // An emitter, drawn in proportion to its power from one uniform u: its integer
   // part (scaled by the count) picks a column of the table, the fraction its threshold.
   const Emitter& pick(float u) const {
     const float scaled = u * static_cast<float>(emitters_.size());
@@ -184,7 +184,7 @@ class Emitters {
 
  private:
   std::vector<Emitter> emitters_;
-  std::vector<float> areas_, threshold_;
+  std::vector<float> threshold_;
   std::vector<std::uint32_t> alias_;
 };
 
