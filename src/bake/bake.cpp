@@ -11,6 +11,7 @@
 #include <numeric>
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
@@ -268,9 +269,10 @@ void push(std::vector<ShadowQuery>& out, const glm::vec3& origin, float tFar,
   q.direct = direct;
 }
 
-// A path's next ray: from its vertex's origin along `direction`.
+// A path's next ray. It carries its origin, so that the tracing loop reads its rays in order
+// rather than gathering origins from the paths.
 struct BounceQuery {
-  glm::vec3 direction;
+  glm::vec3 origin, direction;
   std::uint32_t path;
 };
 
@@ -284,17 +286,47 @@ struct BounceQuery {
 // independent iterations that the compiler turns into SIMD code and the core overlaps,
 // where one long loop body per vertex kept one vertex in flight at a time.
 struct VertexColumns {
-  std::vector<float> dx, dy, dz;              // to the emitter point, or the disk point (x, y, r^2)
-  std::vector<float> nx, ny, nz, gx, gy, gz;  // shading and geometric normal
+  std::vector<float> dx, dy, dz;  // to the emitter point, or the disk point (x, y, r^2)
+  std::vector<float> nx, ny, nz, gx, gy, gz, ox, oy, oz;     // normals, ray origin
+  std::vector<float> su, sv;                                 // the disk point's square point
   std::vector<float> ex, ey, ez, pdfArea, twoSided, offset;  // the emitter's
   std::vector<float> wx, wy, wz, factor, tFar, ok;           // results
   void resize(std::size_t n) {
     for (std::vector<float>* v :
-         {&dx, &dy,      &dz,       &nx,     &ny, &nz, &gx, &gy,     &gz,   &ex, &ey,
-          &ez, &pdfArea, &twoSided, &offset, &wx, &wy, &wz, &factor, &tFar, &ok})
+         {&dx, &dy, &dz, &nx, &ny,      &nz,       &gx,     &gy, &gz, &ox, &oy,     &oz,   &su,
+          &sv, &ex, &ey, &ez, &pdfArea, &twoSided, &offset, &wx, &wy, &wz, &factor, &tFar, &ok})
       v->resize(n);
   }
 };
+
+// Column k's point (su, sv) of the unit square mapped onto the unit disk: (dx, dy), and
+// dz = its squared radius. Shirley and Chiu's concentric map, which keeps areas (so a uniform
+// point of the square gives a uniform point of the disk) and needs one draw where rejection
+// from the square takes 1.27 and a branch the processor cannot predict. Its angle's sine and
+// cosine are polynomials (Taylor to within 3e-7 on [-pi/4, pi/4]) and its cases selects, so
+// the loop is SIMD code.
+void concentricDiskPoints(std::size_t n, VertexColumns& c) {
+#pragma GCC ivdep
+  for (std::size_t k = 0; k < n; ++k) {
+    const float a = 2.0f * c.su[k] - 1.0f, b = 2.0f * c.sv[k] - 1.0f;
+    // The larger of |a|, |b| is the radius; the other over it, times pi/4, the angle from the
+    // nearer axis.
+    // Selects as arithmetic on 0 or 1: GCC's vectorizer takes these, not ?: on floats.
+    const float wide = static_cast<float>(std::abs(a) > std::abs(b));
+    const float r = b + wide * (a - b), other = a + wide * (b - a);
+    // |other| <= |r|, so at r = 0 it is 0 too, and so is t.
+    const float t = other / (r + static_cast<float>(r == 0.0f));
+    const float theta = 0.78539816339744831f * t, theta2 = theta * theta;
+    const float sine =
+        theta * (1.0f + theta2 * (-1.0f / 6 + theta2 * (1.0f / 120 + theta2 * (-1.0f / 5040))));
+    const float cosine =
+        1.0f +
+        theta2 * (-0.5f + theta2 * (1.0f / 24 + theta2 * (-1.0f / 720 + theta2 * (1.0f / 40320))));
+    c.dx[k] = r * (sine + wide * (cosine - sine));
+    c.dy[k] = r * (cosine + wide * (sine - cosine));
+    c.dz[k] = r * r;
+  }
+}
 
 // Column k's disk point (dx, dy; dz = its squared radius) lifted onto the hemisphere around the
 // normal (nx, ny, nz), in the basis of Duff et al.: (wx, wy, wz), and ok = 1 where that is
@@ -306,7 +338,7 @@ void liftDiskPoints(std::size_t n, VertexColumns& c) {
   for (std::size_t k = 0; k < n; ++k) {
     const float sign = std::copysign(1.0f, c.nz[k]);
     const float a = -1.0f / (sign + c.nz[k]), b = c.nx[k] * c.ny[k] * a;
-    const float up = std::sqrt(1.0f - c.dz[k]);
+    const float up = std::sqrt(std::max(0.0f, 1.0f - c.dz[k]));
     // t = (1 + sign nx^2 a, sign b, -sign nx), s = (b, sign + ny^2 a, -ny); w = t x + s y + n up
     const float u = (1.0f + sign * c.nx[k] * c.nx[k] * a) * c.dx[k] + b * c.dy[k] + c.nx[k] * up;
     const float v = sign * b * c.dx[k] + (sign + c.ny[k] * c.ny[k] * a) * c.dy[k] + c.ny[k] * up;
@@ -375,6 +407,9 @@ class Integrator {
     }
   }
 
+  // Whether exact() has anything to add: lights without a size.
+  bool hasExactPart() const { return !exactLights_.empty(); }
+
   // The part of E/pi that needs no sampling: lights without a size, one exact ray each from
   // every one of the texel's `count` points, averaged (in order, so the bytes are fixed).
   glm::vec3 exact(const SurfacePoint* points, int count, std::vector<ShadowQuery>& queries,
@@ -416,9 +451,8 @@ class Integrator {
       shadowRays += b.shadows.size();
       b.hits.resize(b.bounces.size());
       for (std::size_t k = 0; k < b.bounces.size(); ++k)
-        b.hits[k] =
-            tracer_.intersect(b.paths[b.bounces[k].path].vertex.origin, b.bounces[k].direction,
-                              0.0f, std::numeric_limits<float>::infinity());
+        b.hits[k] = tracer_.intersect(b.bounces[k].origin, b.bounces[k].direction, 0.0f,
+                                      std::numeric_limits<float>::infinity());
       pathRays += b.bounces.size();
       b.nextVertices.clear();
       for (std::size_t k = 0; k < b.bounces.size(); ++k) {
@@ -488,41 +522,47 @@ class Integrator {
       if (!sizedLights_.empty())
         punctual(s.vertex, sizedLights_, &s.rng, s.throughput, i, direct, b.shadows);
     }
+    // One pass over the paths gathers what the column stages need, and draws their random
+    // numbers: an emitter, a point of it, the bounce's disk point.
     VertexColumns& c = b.columns;
-    c.resize(b.vertices.size());
-    for (std::size_t k = 0; k < b.vertices.size(); ++k) {
-      const SurfacePoint& p = b.paths[b.vertices[k]].vertex;
+    const std::size_t n = b.vertices.size();
+    c.resize(n);
+    b.picked.resize(n);
+    b.barycentric.resize(n);
+    const bool emitters = !emitters_.empty();
+    for (std::size_t k = 0; k < n; ++k) {
+      PathState& s = b.paths[b.vertices[k]];
+      const SurfacePoint& p = s.vertex;
       c.nx[k] = p.normal.x, c.ny[k] = p.normal.y, c.nz[k] = p.normal.z;
       c.gx[k] = p.geometricNormal.x, c.gy[k] = p.geometricNormal.y, c.gz[k] = p.geometricNormal.z;
+      c.ox[k] = p.origin.x, c.oy[k] = p.origin.y, c.oz[k] = p.origin.z;
+      if (emitters) {
+        const Emitter& e = emitters_.pick(s.rng.uniform());
+        b.picked[k] = e.triangle == p.triangle ? nullptr : &e;  // an emitter does not light itself
+        b.barycentric[k] = s.rng.uniform2();
+      }
+      const glm::vec2 u = s.rng.uniform2();
+      c.su[k] = u.x, c.sv[k] = u.y;
     }
-    if (!emitters_.empty()) emitted(b);
+    if (emitters) emitted(b);
     if (!sky_.empty())
       for (std::uint32_t i : b.vertices) skyLight(b.paths[i], i, b.paths[i].depth == 0, b.shadows);
     bounceDirections(b);
   }
 
-  // Cosine-distributed next rays (Malley's method: a uniform point of the unit disk, drawn by
-  // rejection, lifted onto the hemisphere), in the branchless orthonormal basis of Duff et al.
-  // 2017 ("Building an Orthonormal Basis, Revisited"). Cosine sampling makes the estimator of
-  // E/pi the incoming radiance itself.
+  // Cosine-distributed next rays (Malley's method: a uniform point of the unit disk, from the
+  // concentric map, lifted onto the hemisphere), in the branchless orthonormal basis of Duff et
+  // al. 2017 ("Building an Orthonormal Basis, Revisited"). Cosine sampling makes the estimator
+  // of E/pi the incoming radiance itself.
   void bounceDirections(PathBatch& b) const {
     VertexColumns& c = b.columns;
     const std::size_t n = b.vertices.size();
-    for (std::size_t k = 0; k < n; ++k) {
-      PathState& s = b.paths[b.vertices[k]];
-      float x, y, r2;
-      do {
-        const glm::vec2 u = s.rng.uniform2();
-        x = 2.0f * u.x - 1.0f;
-        y = 2.0f * u.y - 1.0f;
-        r2 = x * x + y * y;
-      } while (r2 >= 1.0f);
-      c.dx[k] = x, c.dy[k] = y, c.dz[k] = r2;
-    }
+    concentricDiskPoints(n, c);
     liftDiskPoints(n, c);
     for (std::size_t k = 0; k < n; ++k)
       if (c.ok[k] != 0.0f) {  // else below the surface: no light
         BounceQuery& q = b.bounces.emplace_back();
+        q.origin = glm::vec3(c.ox[k], c.oy[k], c.oz[k]);
         q.direction = glm::vec3(c.wx[k], c.wy[k], c.wz[k]);
         q.path = b.vertices[k];
       }
@@ -598,14 +638,11 @@ class Integrator {
   void emitted(PathBatch& b) const {
     VertexColumns& c = b.columns;
     const std::size_t n = b.vertices.size();
-    b.picked.resize(n);
-    b.barycentric.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
-      PathState& s = b.paths[b.vertices[k]];
-      const SurfacePoint& p = s.vertex;
-      const Emitter& e = emitters_.pick(s.rng.uniform());
-      const glm::vec2 u = s.rng.uniform2();
-      float a = u.x, bb = u.y;
+      // The emitter and the square point that atVertices drew; a self-lit vertex still gets a
+      // point of its emitter, to keep the loop free of branches (its light is dropped below).
+      const Emitter& e = b.picked[k] ? *b.picked[k] : emitters_.pick(0.0f);
+      float a = b.barycentric[k].x, bb = b.barycentric[k].y;
       // Folded into the triangle without a branch (it goes either way half the time).
       const float fold = a + bb > 1.0f ? 1.0f : 0.0f;
       a += fold * (1.0f - 2.0f * a);
@@ -613,10 +650,8 @@ class Integrator {
       const glm::vec3 q = e.corner + a * e.edge1 + bb * e.edge2;
       // Directions and distances from the lifted origin, which the shadow ray leaves from (it
       // is a hair from the surface point: the difference is far under the sampling noise).
-      const glm::vec3 d = q - p.origin;
-      b.picked[k] = e.triangle == p.triangle ? nullptr : &e;  // an emitter does not light itself
       b.barycentric[k] = glm::vec2(a, bb);
-      c.dx[k] = d.x, c.dy[k] = d.y, c.dz[k] = d.z;
+      c.dx[k] = q.x - c.ox[k], c.dy[k] = q.y - c.oy[k], c.dz[k] = q.z - c.oz[k];
       c.ex[k] = e.normal.x, c.ey[k] = e.normal.y, c.ez[k] = e.normal.z;
       c.pdfArea[k] = e.pdfArea;
       c.twoSided[k] = e.doubleSided ? 1.0f : 0.0f;
@@ -765,10 +800,6 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   if (options.recordRays) tracer.startRecording();
   const Integrator integrator(scene, options, tracer);
   std::atomic<std::uint64_t> shadowRays{0}, pathRays{0};
-  const auto integrateStart = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();
-  };
   // Covered texels, each with its sample point and a texel ID unique over all pages.
   struct Texel {
     std::uint32_t page, index;
@@ -796,6 +827,12 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     result.pages.push_back(std::move(page));
   }
   result.stats.texels = texels.size();
+  // Integration starts here: what came before sets up its input and output (texel samples, the
+  // pages' buffers, whose first touch of fresh memory costs page faults but no light).
+  const auto integrateStart = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();
+  };
   // A texel's points: its sub-samples when supersampled, else its centre.
   const int pointsPerTexel = options.supersample * options.supersample;
   auto pointOf = [&](const Texel& t, int k, SurfacePoint& point) {
@@ -834,17 +871,18 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
 
   // The exact part and ambient occlusion once, then the sampled part in passes until all
   // samples are in or the time budget is spent (always at least one pass).
-  std::vector<glm::vec3> exactPart(texels.size());
+  std::vector<glm::vec3> exactPart(texels.size(), glm::vec3(0.0f));
   std::vector<PathSums> sampledSum(texels.size());
-  forEachTexel([&](const Texel& t, const SurfacePoint* points, int count, std::uint64_t& shadow,
-                   std::uint64_t&) {
-    thread_local std::vector<ShadowQuery> queries;  // reused by the thread's texels
-    const std::size_t k = static_cast<std::size_t>(&t - texels.data());
-    exactPart[k] = integrator.exact(points, count, queries, shadow);
-    if (options.aoDistance > 0)
-      result.pages[t.page].ambientOcclusion[t.index] =
-          integrator.ambientOcclusion(points, count, t.id, shadow);
-  });
+  if (integrator.hasExactPart() || options.aoDistance > 0)
+    forEachTexel([&](const Texel& t, const SurfacePoint* points, int count, std::uint64_t& shadow,
+                     std::uint64_t&) {
+      thread_local std::vector<ShadowQuery> queries;  // reused by the thread's texels
+      const std::size_t k = static_cast<std::size_t>(&t - texels.data());
+      exactPart[k] = integrator.exact(points, count, queries, shadow);
+      if (options.aoDistance > 0)
+        result.pages[t.page].ambientOcclusion[t.index] =
+            integrator.ambientOcclusion(points, count, t.id, shadow);
+    });
   // Whole rounds of sub-samples per pass, so that a bake stopped by its time budget still
   // weighs every part of each texel the same.
   const int requestedPass =
@@ -853,6 +891,9 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   // Paths per batch: enough independent paths to overlap, few enough that a batch's state
   // stays in the core's caches.
   constexpr std::size_t kBatchPaths = 1024;
+  // A batch per thread, kept over chunks and passes: its buffers reach their size once, where
+  // a batch per chunk grew them again (allocations, copies) every 256 texels.
+  tbb::enumerable_thread_specific<PathBatch> batches;
   int done = 0;
   while (done < options.samples) {
     const int first = done, last = std::min(options.samples, done + passSize);
@@ -862,8 +903,7 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
         [&](const tbb::blocked_range<std::size_t>& range) {
           setTracingFloatMode();
           std::uint64_t shadow = 0, path = 0;
-          std::vector<SurfacePoint> points;
-          PathBatch batch;
+          PathBatch& batch = batches.local();
           for (std::size_t k0 = range.begin(); k0 != range.end();) {
             batch.paths.clear();
             std::size_t k = k0;
