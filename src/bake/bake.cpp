@@ -512,16 +512,17 @@ class Integrator {
   // The paths at a vertex (b.vertices): their next-event estimates (shadow rays) and their next
   // rays. Lights without a size at the texel's own point are the exact part, done apart. Each
   // path draws its random numbers in the same order whatever the batch: sized lights, emitter,
-  // sky, bounce.
+  // bounce, sky.
   void atVertices(PathBatch& b) const {
-    for (std::uint32_t i : b.vertices) {
-      PathState& s = b.paths[i];
-      const bool direct = s.depth == 0;
-      if (!direct && !exactLights_.empty())
-        punctual(s.vertex, exactLights_, nullptr, s.throughput, i, false, b.shadows);
-      if (!sizedLights_.empty())
-        punctual(s.vertex, sizedLights_, &s.rng, s.throughput, i, direct, b.shadows);
-    }
+    if (!exactLights_.empty() || !sizedLights_.empty())
+      for (std::uint32_t i : b.vertices) {
+        PathState& s = b.paths[i];
+        const bool direct = s.depth == 0;
+        if (!direct && !exactLights_.empty())
+          punctual(s.vertex, exactLights_, nullptr, s.throughput, i, false, b.shadows);
+        if (!sizedLights_.empty())
+          punctual(s.vertex, sizedLights_, &s.rng, s.throughput, i, direct, b.shadows);
+      }
     // One pass over the paths gathers what the column stages need, and draws their random
     // numbers: an emitter, a point of it, the bounce's disk point.
     VertexColumns& c = b.columns;
@@ -670,8 +671,8 @@ class Integrator {
                        : e->emission) *
           c.factor[k];
       if (c.tFar[k] > 0)
-        push(b.shadows, s.vertex.origin, c.tFar[k], glm::vec3(c.wx[k], c.wy[k], c.wz[k]), path,
-             value, direct);
+        push(b.shadows, glm::vec3(c.ox[k], c.oy[k], c.oz[k]), c.tFar[k],
+             glm::vec3(c.wx[k], c.wy[k], c.wz[k]), path, value, direct);
       else
         (direct ? s.sums.direct : s.sums.indirect) += value;
     }
