@@ -291,7 +291,10 @@ struct VertexColumns {
   std::vector<float> su, sv;                                 // the disk point's square point
   std::vector<float> ex, ey, ez, pdfArea, twoSided, offset;  // the emitter's
   std::vector<float> wx, wy, wz, factor, tFar, ok;           // results
-  void resize(std::size_t n) {
+  // At least n rows. Columns never shrink: grown again from a shorter size, a vector zeroes
+  // the rows it adds, work for nothing that every bounce's fewer paths would repeat.
+  void reserveRows(std::size_t n) {
+    if (dx.size() >= n) return;
     for (std::vector<float>* v :
          {&dx, &dy, &dz, &nx, &ny,      &nz,       &gx,     &gy, &gz, &ox, &oy,     &oz,   &su,
           &sv, &ex, &ey, &ez, &pdfArea, &twoSided, &offset, &wx, &wy, &wz, &factor, &tFar, &ok})
@@ -449,7 +452,7 @@ class Integrator {
         if (!tracer_.occluded(q.origin, q.direction, 0.0f, q.tFar))
           (q.direct ? b.paths[q.path].sums.direct : b.paths[q.path].sums.indirect) += q.value;
       shadowRays += b.shadows.size();
-      b.hits.resize(b.bounces.size());
+      if (b.hits.size() < b.bounces.size()) b.hits.resize(b.bounces.size());  // never shrinks
       for (std::size_t k = 0; k < b.bounces.size(); ++k)
         b.hits[k] = tracer_.intersect(b.bounces[k].origin, b.bounces[k].direction, 0.0f,
                                       std::numeric_limits<float>::infinity());
@@ -527,9 +530,10 @@ class Integrator {
     // numbers: an emitter, a point of it, the bounce's disk point.
     VertexColumns& c = b.columns;
     const std::size_t n = b.vertices.size();
-    c.resize(n);
-    b.picked.resize(n);
-    b.barycentric.resize(n);
+    c.reserveRows(n);
+    // These never shrink either (see reserveRows).
+    if (b.picked.size() < n) b.picked.resize(n);
+    if (b.barycentric.size() < n) b.barycentric.resize(n);
     const bool emitters = !emitters_.empty();
     for (std::size_t k = 0; k < n; ++k) {
       PathState& s = b.paths[b.vertices[k]];
