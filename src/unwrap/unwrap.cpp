@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include <lightbake/error.h>
 
@@ -212,7 +213,7 @@ class Unwrapper {
 
   // Splits a draft into parts whose UVs do not overlap: greedy growth that refuses a triangle
   // overlapping the part grown so far.
-  std::vector<Draft> splitOverlaps(Draft draft) {
+  std::vector<Draft> splitOverlaps(Draft draft) const {
     const std::size_t n = draft.triangles.size();
     {
       OverlapGrid grid(draft.uvs, n);
@@ -341,6 +342,14 @@ class Unwrapper {
     // pass, where it joins its neighbours in one chart instead of making a tiny chart alone.
     constexpr std::size_t kMoreThanAFacet = 4;
     std::vector<std::uint8_t> tried(scene_.triangles.size(), 0);
+    // Groups are grown one after another (each takes what earlier ones left) and made into
+    // drafts afterwards, in parallel: a group's drafts depend on it alone, and they are kept in
+    // the groups' order, so the charts are the same at any thread count.
+    struct PlanarGroup {
+      std::vector<std::uint32_t> triangles;
+      glm::dvec3 normal;
+    };
+    std::vector<PlanarGroup> planar;
     for (std::uint32_t seed : order) {
       if (assigned_[seed] || tried[seed]) continue;
       const glm::dvec3 n0 = info_[seed].normal;
@@ -366,24 +375,38 @@ class Unwrapper {
       }
       for (std::uint32_t t : group) assigned_[t] = 1;
       const glm::dvec3 normal = bestFitNormal(group);
-      for (Draft& d : splitOverlaps(
-               project(group, [&](const glm::dvec3& p) { return planeProject(normal, p); })))
-        drafts.push_back(std::move(d));
+      planar.push_back({std::move(group), normal});
     }
+    std::vector<std::vector<Draft>> planarDrafts(planar.size());
+    tbb::parallel_for(std::size_t(0), planar.size(), [&](std::size_t i) {
+      const glm::dvec3 normal = planar[i].normal;
+      planarDrafts[i] = splitOverlaps(project(
+          planar[i].triangles, [&](const glm::dvec3& p) { return planeProject(normal, p); }));
+    });
 
-    // Curved regions: grow within a normal cone, parameterize by LSCM, split what fails.
+    // Curved regions: grow within a normal cone, parameterize by LSCM, split what fails. Grown
+    // in turn and parameterized in parallel, as the planar groups.
+    std::vector<std::vector<std::uint32_t>> curved;
     for (std::uint32_t seed : order) {
       if (assigned_[seed]) continue;
       const glm::dvec3 n0 = info_[seed].normal;
       std::vector<std::uint32_t> group =
           grow(seed, [&](std::uint32_t u) { return glm::dot(info_[u].normal, n0) >= curvedCos; });
       for (std::uint32_t t : group) assigned_[t] = 1;
-      parameterizeCurved(std::move(group), drafts);
+      curved.push_back(std::move(group));
     }
+    std::vector<std::vector<Draft>> curvedDrafts(curved.size());
+    tbb::parallel_for(std::size_t(0), curved.size(), [&](std::size_t i) {
+      parameterizeCurved(std::move(curved[i]), curvedDrafts[i]);
+    });
+    for (std::vector<std::vector<Draft>>* part : {&planarDrafts, &curvedDrafts})
+      for (std::vector<Draft>& group : *part)
+        for (Draft& d : group) drafts.push_back(std::move(d));
     return drafts;
   }
 
-  void parameterizeCurved(std::vector<std::uint32_t> group, std::vector<Draft>& drafts) {
+  // Thread-safe for disjoint groups: it reads the unwrapper's state and writes only `drafts`.
+  void parameterizeCurved(std::vector<std::uint32_t> group, std::vector<Draft>& drafts) const {
     std::vector<std::vector<std::uint32_t>> work{std::move(group)};
     while (!work.empty()) {
       std::vector<std::uint32_t> g = std::move(work.back());
@@ -407,7 +430,7 @@ class Unwrapper {
     }
   }
 
-  bool lscmDraft(const std::vector<std::uint32_t>& g, Draft& d) {
+  bool lscmDraft(const std::vector<std::uint32_t>& g, Draft& d) const {
     std::unordered_map<std::uint32_t, std::uint32_t> vertexOf;  // welded vertex -> chart vertex
     std::vector<glm::dvec3> positions;
     std::vector<glm::uvec3> triangles;
@@ -439,7 +462,7 @@ class Unwrapper {
   // LSCM charts must not fold or overlap, and keep density and stretch within bounds: the
   // area-weighted RMS density deviation within maxDensityDeviation, no triangle beyond three
   // times that, and the area-weighted mean stretch within maxStretch.
-  bool acceptable(const Draft& d) {
+  bool acceptable(const Draft& d) const {
     double stretchSum = 0.0, areaSum = 0.0, deviationSq = 0.0;
     for (std::size_t i = 0; i < d.triangles.size(); ++i) {
       const std::uint32_t t = d.triangles[i];
@@ -465,9 +488,10 @@ class Unwrapper {
     return true;
   }
 
-  // Two halves grown at once from the two triangles furthest apart.
+  // Two halves grown at once from the two triangles furthest apart. Its scratch is its own
+  // (groups are bisected in parallel).
   std::pair<std::vector<std::uint32_t>, std::vector<std::uint32_t>> bisect(
-      const std::vector<std::uint32_t>& g) {
+      const std::vector<std::uint32_t>& g) const {
     auto centroid = [&](std::uint32_t t) {
       return (position(t, 0) + position(t, 1) + position(t, 2)) / 3.0;
     };
@@ -485,11 +509,14 @@ class Unwrapper {
     };
     const std::uint32_t a = furthest(centroid(g[0]));
     const std::uint32_t b = furthest(centroid(a));
-    for (std::uint32_t t : g) member_[t] = 0;  // in the group, unclaimed
+    // Per triangle of the group: 0 unclaimed, else the side (1 or 2) that claimed it.
+    std::unordered_map<std::uint32_t, int> member;
+    member.reserve(g.size());
+    for (std::uint32_t t : g) member.emplace(t, 0);
     std::deque<std::uint32_t> queue[2] = {{a}, {b}};
     std::vector<std::uint32_t> half[2];
-    member_[a] = 1;
-    member_[b] = 2;
+    member[a] = 1;
+    member[b] = 2;
     while (!queue[0].empty() || !queue[1].empty()) {
       for (int side = 0; side < 2; ++side) {
         if (queue[side].empty()) continue;
@@ -498,8 +525,10 @@ class Unwrapper {
         half[side].push_back(t);
         for (int e = 0; e < 3; ++e) {
           const std::int32_t u = adjacency_.neighbour[t][e];
-          if (u < 0 || member_[u] != 0) continue;
-          member_[u] = side + 1;
+          if (u < 0) continue;
+          auto it = member.find(static_cast<std::uint32_t>(u));
+          if (it == member.end() || it->second != 0) continue;
+          it->second = side + 1;
           queue[side].push_back(static_cast<std::uint32_t>(u));
         }
       }
@@ -507,8 +536,7 @@ class Unwrapper {
     // Anything not reached (the group was grown connected, so only through a chart-local
     // disconnection) joins the first half.
     for (std::uint32_t t : g)
-      if (member_[t] == 0) half[0].push_back(t);
-    for (std::uint32_t t : g) member_[t] = -1;
+      if (member[t] == 0) half[0].push_back(t);
     if (half[1].empty()) {  // cannot happen for a connected group of 2+; keep progress anyway
       half[1].push_back(half[0].back());
       half[0].pop_back();
@@ -520,7 +548,7 @@ class Unwrapper {
   const UnwrapOptions& options_;
   Adjacency adjacency_;
   std::vector<TriangleInfo> info_;
-  std::vector<std::int32_t> member_;    // scratch: -1 outside the group being worked on
+  std::vector<std::int32_t> member_;    // scratch of grow: -1 outside the group being grown
   std::vector<std::uint8_t> assigned_;  // triangle already in a chart
   double density_ = 1.0;                // texels per metre for the current instance
 };
