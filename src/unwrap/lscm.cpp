@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include <Eigen/Dense>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
@@ -79,7 +80,21 @@ std::vector<glm::dvec2> lscm(const std::vector<glm::dvec3>& positions,
   std::vector<glm::dvec2> uv(n);
   uv[pin0] = pinned[0];
   uv[pin1] = pinned[1];
-  if (unknowns > 0) {
+  // Small charts (most of a level's curved ones: a few facets) are solved dense: the sparse
+  // solver's set-up (ordering, symbolic factorization, allocations) costs several times the
+  // solve there. Both solve the same normal equations.
+  constexpr int kDenseUnknowns = 48;
+  if (unknowns > 0 && 2 * unknowns <= kDenseUnknowns) {
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(row, 2 * unknowns);
+    for (const Eigen::Triplet<double>& e : entries) a(e.row(), e.col()) += e.value();
+    const Eigen::MatrixXd normalMatrix = a.transpose() * a;
+    const Eigen::LDLT<Eigen::MatrixXd> solver(normalMatrix);
+    if (solver.info() != Eigen::Success) return {};
+    const Eigen::VectorXd x = solver.solve(a.transpose() * rhs.head(row));
+    if (solver.info() != Eigen::Success || !x.allFinite()) return {};
+    for (std::size_t i = 0; i < n; ++i)
+      if (column[i] >= 0) uv[i] = glm::dvec2(x[2 * column[i]], x[2 * column[i] + 1]);
+  } else if (unknowns > 0) {
     Eigen::SparseMatrix<double> a(row, 2 * unknowns);
     a.setFromTriplets(entries.begin(), entries.end());
     const Eigen::SparseMatrix<double> normalMatrix = a.transpose() * a;
