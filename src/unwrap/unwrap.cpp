@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <numeric>
 #include <unordered_map>
 
@@ -322,17 +323,26 @@ class Unwrapper {
 
     // Seeds: triangles of the largest surfaces first, so a big n-gon is never cut by a
     // neighbour's group.
-    std::unordered_map<std::uint32_t, double> surfaceArea;
-    std::unordered_map<std::uint32_t, std::uint32_t> surfaceTriangles;
+    // Per surface of the instance: its area and triangle count, in vectors over its lowest to
+    // highest surface ID (IDs are dense, and an instance's are its own polygons').
+    std::uint32_t firstSurface = std::numeric_limits<std::uint32_t>::max(), endSurface = 0;
+    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+      firstSurface = std::min(firstSurface, scene_.triangleSurface[t]);
+      endSurface = std::max(endSurface, scene_.triangleSurface[t] + 1);
+    }
+    if (inst.triangleCount == 0) return drafts;
+    std::vector<double> surfaceArea(endSurface - firstSurface, 0.0);
+    std::vector<std::uint32_t> surfaceTriangles(endSurface - firstSurface, 0);
+    auto surfaceOf = [&](std::uint32_t t) { return scene_.triangleSurface[t] - firstSurface; };
     std::vector<std::uint32_t> order;
     for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
       if (scene_.triangleDegenerate[t]) continue;
-      surfaceArea[scene_.triangleSurface[t]] += info_[t].area;
-      ++surfaceTriangles[scene_.triangleSurface[t]];
+      surfaceArea[surfaceOf(t)] += info_[t].area;
+      ++surfaceTriangles[surfaceOf(t)];
       order.push_back(t);
     }
     std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return surfaceArea[scene_.triangleSurface[a]] > surfaceArea[scene_.triangleSurface[b]];
+      return surfaceArea[surfaceOf(a)] > surfaceArea[surfaceOf(b)];
     });
 
     // Planar groups. A group is kept when it is more than a facet (four triangles or more, one
@@ -356,7 +366,7 @@ class Unwrapper {
       std::vector<std::uint32_t> group =
           grow(seed, [&](std::uint32_t u) { return glm::dot(info_[u].normal, n0) >= planarCos; });
       bool polygon = false;
-      for (std::uint32_t t : group) polygon |= surfaceTriangles[scene_.triangleSurface[t]] > 1;
+      for (std::uint32_t t : group) polygon |= surfaceTriangles[surfaceOf(t)] > 1;
       const bool large = polygon && group.size() >= kMoreThanAFacet;
       bool creased = true;
       if (!large) {
