@@ -35,8 +35,12 @@ Adjacency buildAdjacency(const Scene& scene) {
     // Weld: a vertex joins the first earlier vertex within the tolerance in its own or a
     // neighbouring grid cell (cells as large as the tolerance), so the result does not depend
     // on where cell borders fall.
-    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
+    // Per cell, its first and last representative; next[] links each to the one after it, in
+    // the order they came (a vector per cell cost an allocation each).
+    std::unordered_map<std::uint64_t, std::pair<std::uint32_t, std::uint32_t>> grid;
     grid.reserve(inst.vertexCount);
+    constexpr std::uint32_t kEnd = 0xFFFFFFFFu;
+    std::vector<std::uint32_t> next(inst.vertexCount, kEnd);
     for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
       const glm::dvec3 p = (glm::dvec3(scene.positions[v]) - glm::dvec3(lo)) / tolerance;
       const auto cx = static_cast<std::int64_t>(std::floor(p.x));
@@ -48,15 +52,24 @@ Adjacency buildAdjacency(const Scene& scene) {
           for (int dx = -1; dx <= 1 && found == v; ++dx) {
             auto it = grid.find(cellKey(cx + dx, cy + dy, cz + dz));
             if (it == grid.end()) continue;
-            for (std::uint32_t w : it->second)
+            for (std::uint32_t i = it->second.first; i != kEnd; i = next[i]) {
+              const std::uint32_t w = inst.firstVertex + i;
               if (glm::length(glm::dvec3(scene.positions[w]) - glm::dvec3(scene.positions[v])) <=
                   tolerance) {
                 found = w;
                 break;
               }
+            }
           }
       adj.weldedVertex[v] = found;
-      if (found == v) grid[cellKey(cx, cy, cz)].push_back(v);
+      if (found == v) {
+        const std::uint32_t i = v - inst.firstVertex;
+        auto [it, fresh] = grid.try_emplace(cellKey(cx, cy, cz), i, i);
+        if (!fresh) {
+          next[it->second.second] = i;
+          it->second.second = i;
+        }
+      }
     }
 
     // Edges: key (smaller, larger welded vertex). A manifold edge has exactly two triangles,
