@@ -42,7 +42,9 @@ class OverlapGrid {
       hi_ = glm::max(hi_, p);
     }
     const glm::dvec2 extent = glm::max(hi_ - lo_, glm::dvec2(1e-12));
-    const double cellsWanted = std::max<double>(1.0, 2.0 * triangleCount);
+    // A few triangles (most charts) test each other in one cell: cheaper than filling a grid.
+    constexpr std::size_t kOneCell = 16;
+    const double cellsWanted = triangleCount <= kOneCell ? 1.0 : 2.0 * triangleCount;
     const double cell = std::sqrt(extent.x * extent.y / cellsWanted);
     cellSize_ = std::max(cell, std::max(extent.x, extent.y) / 4096.0);
     nx_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(extent.x / cellSize_))));
