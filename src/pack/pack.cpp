@@ -4,7 +4,6 @@
 #include <lightbake/pack.h>
 
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <climits>
 #include <cmath>
@@ -47,7 +46,8 @@ struct Shape {
   Bitmap footprint;
   std::vector<int> solidStart;
   std::vector<int> requiredRun;
-  std::vector<std::uint8_t> level;  // per grown row: levelOf(requiredRun)
+  std::vector<std::uint8_t> level;  // per grown row: levelOf(requiredRun), 0 for an empty row
+  std::vector<int> testOrder;       // the grown rows with a run, in the order a search tests them
   int cells = 0;
   // Cells of the footprint grown by half the padding (rounded down): grown so, no two charts
   // overlap, so a page (widened by that much on each side) holds charts only if it has room
@@ -59,29 +59,47 @@ struct Shape {
   int rectWidth = 0, rectHeight = 0, rectRow = 0;
 };
 
-// Run lengths are bucketed into levels 2^(t/4) (rounded up) for the per-block masks of a page.
-constexpr int kLevels = 64;
-using BlockMask = unsigned __int128;
-constexpr int kMaskBits = 128;
-int lowestBit(BlockMask m) {
-  const std::uint64_t lo = static_cast<std::uint64_t>(m);
-  return lo ? __builtin_ctzll(lo) : 64 + __builtin_ctzll(static_cast<std::uint64_t>(m >> 64));
-}
-const std::array<int, kLevels> kLevelLength = [] {
-  std::array<int, kLevels> lengths{};
-  for (int t = 0; t < kLevels; ++t)
-    lengths[static_cast<std::size_t>(t)] = static_cast<int>(std::ceil(std::exp2(t / 4.0) - 1e-9));
-  return lengths;
-}();
-int levelLength(int t) {
-  return kLevelLength[static_cast<std::size_t>(t)];
-}
-// The highest level whose length is at most `length` (level 0 for lengths below 1).
+// A page keeps, per row, masks of the columns where 2^k free texels start, for k = 0 to
+// kTopLevel: a run of L texels, 2^k <= L < 2^(k+1), starts at i exactly when runs of 2^k start
+// at i and at i + L - 2^k, so one mask tests a row of a shape at 64 columns at once. Longer runs
+// take more reads of the top level; it stops at 256 so that the masks of a page cost kTopLevel + 1
+// times its bitmap, whatever its size.
+constexpr int kTopLevel = 8;
+
+// The level whose mask tests runs of `length` (at least 1).
 int levelOf(int length) {
-  return std::max(
-      0, static_cast<int>(std::upper_bound(kLevelLength.begin(), kLevelLength.end(), length) -
-                          kLevelLength.begin()) -
-             1);
+  return std::min(kTopLevel, 31 - __builtin_clz(static_cast<unsigned>(length)));
+}
+
+// The rows with a run, in the order a search tests them: the middle one, the first and the
+// last, then the midpoints between those tested, breadth first. Rows next to each other lie over
+// nearly the same free texels, so one that fails where its neighbour passed is rare; rows far
+// apart rule out an x (or a row of the page) after fewer tests.
+std::vector<int> testOrderOf(const std::vector<int>& requiredRun) {
+  std::vector<int> rows, order;
+  for (std::size_t r = 0; r < requiredRun.size(); ++r)
+    if (requiredRun[r] > 0) rows.push_back(static_cast<int>(r));
+  const int n = static_cast<int>(rows.size());
+  if (n == 0) return order;
+  std::vector<std::uint8_t> taken(rows.size(), 0);
+  auto take = [&](int i) {
+    if (taken[static_cast<std::size_t>(i)]) return;
+    taken[static_cast<std::size_t>(i)] = 1;
+    order.push_back(rows[static_cast<std::size_t>(i)]);
+  };
+  take(n / 2);
+  take(0);
+  take(n - 1);
+  std::vector<std::pair<int, int>> spans{{0, n / 2}, {n / 2, n - 1}};
+  for (std::size_t k = 0; k < spans.size(); ++k) {
+    const auto [a, b] = spans[k];
+    if (b - a < 2) continue;
+    const int m = (a + b) / 2;
+    take(m);
+    spans.emplace_back(a, m);
+    spans.emplace_back(m, b);
+  }
+  return order;
 }
 
 // ORs into `row` (of `words` words) itself shifted by 1 to `d` bits towards higher x: each
@@ -179,7 +197,8 @@ Shape makeShape(const Bitmap& footprint, int padding) {
   }
   s.level.resize(s.requiredRun.size());
   for (std::size_t r = 0; r < s.requiredRun.size(); ++r)
-    s.level[r] = static_cast<std::uint8_t>(levelOf(s.requiredRun[r]));
+    s.level[r] = static_cast<std::uint8_t>(s.requiredRun[r] > 0 ? levelOf(s.requiredRun[r]) : 0);
+  s.testOrder = testOrderOf(s.requiredRun);
   return s;
 }
 
@@ -198,9 +217,6 @@ struct Page {
   // Per row: the longest run of free texels, a run that touches the page's side counting the
   // padding extra (a chart's grown footprint may hang over the side by that much).
   std::vector<int> longestFreeRun;
-  // Per row: the free runs [start, end) long enough to hold a chart, in order; a run at the
-  // page's side reaches past it by the padding (a grown footprint may hang over by that much).
-  std::vector<std::vector<glm::ivec2>> freeRuns;
   // Per rectangle size (width << 32 | height) asked for so far: its shape and the row below
   // which no such rectangle (grown by the padding) fits. Occupancy only grows, so it only ever
   // rises.
@@ -209,90 +225,80 @@ struct Page {
     int floor = 0;
   };
   std::unordered_map<std::uint64_t, Rectangle> rectangles;
-  // Columns in blocks of 1 << blockShift, block k starting at column (k << blockShift) -
-  // blockBase (at most 128 blocks, one bit each in a BlockMask, the first starting at or before
-  // -padding). Per row and block: the longest free stretch that starts inside the block (in a free
-  // run, from the run's start or the block's); and per row and level t a mask of the blocks where
-  // that stretch is at least levelLength(t). A row of a chart that needs a run of L can only start
-  // in a block of the mask of levelOf(L): a cheap test of all x at once before any run is searched.
-  int blockShift = 5, blockBase = 0, blocks = 0;
-  std::vector<std::uint16_t> blockRun;
-  // Per row and block: the index of the first free run that ends at or past the block's start,
-  // where a search for a run reaching past a column in that block can begin.
-  std::vector<std::uint16_t> runIndex;
-  std::vector<BlockMask> levelMask;
+  // Per row and level k (0 to levels - 1), the run mask: bit i says the 2^k texels from column
+  // i - padding on are free, columns past the page's sides by up to the padding counting as
+  // free. Bits from span on are 0, and each mask ends in zero words, so a 64-bit read at any bit
+  // a search asks for needs no bounds check.
+  int span = 0;    // width + 2 x padding: the columns a grown footprint may cover
+  int levels = 0;  // levelOf(span) + 1
+  int words = 0;   // words holding the span
+  int stride = 0;  // words per mask
+  std::vector<std::uint64_t> runMasks;  // [level][row][word]
+  // Per row and level: bit b says the mask has a set bit in its words [b, b + 1) << groupShift
+  // (at most 64 groups). An AND per row of a shape rules out most rows, and the x outside its
+  // groups, before a mask word is read.
+  int groupShift = 0;
+  std::vector<std::uint64_t> summary;  // [level][row]
+
+  std::uint64_t* mask(int y, int k) {
+    return &runMasks[(static_cast<std::size_t>(k) * occupied.height + y) * stride];
+  }
+  const std::uint64_t* mask(int y, int k) const {
+    return &runMasks[(static_cast<std::size_t>(k) * occupied.height + y) * stride];
+  }
+  std::uint64_t& summaryOf(int y, int k) {
+    return summary[static_cast<std::size_t>(k) * occupied.height + y];
+  }
+  std::uint64_t summaryOf(int y, int k) const {
+    return summary[static_cast<std::size_t>(k) * occupied.height + y];
+  }
 };
-
-// Recomputes where each block's runs begin in row `y`.
-// Blocks before `from` keep theirs: a change to the runs from that block on leaves the runs that
-// end before it where they are.
-void indexRuns(Page& page, int y, int from = 0) {
-  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
-  std::uint16_t* index = &page.runIndex[static_cast<std::size_t>(y) * page.blocks];
-  std::size_t i = from > 0 ? index[from - 1] : 0;
-  for (int k = from; k < page.blocks; ++k) {
-    const int start = (k << page.blockShift) - page.blockBase;
-    while (i < runs.size() && runs[i].y < start) ++i;
-    index[k] = static_cast<std::uint16_t>(i);
-  }
-}
-
-// Recomputes the block stretches of row `y` for blocks [k0, k1] and clears the level bits of
-// those that shrank (occupancy only grows, so stretches only shrink).
-void updateBlocks(Page& page, int y, int k0, int k1) {
-  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
-  const int size = 1 << page.blockShift;
-  auto it = std::upper_bound(runs.begin(), runs.end(), (k0 << page.blockShift) - page.blockBase,
-                             [](int v, const glm::ivec2& run) { return v < run.y; });
-  for (int k = k0; k <= k1; ++k) {
-    const int start = (k << page.blockShift) - page.blockBase, end = start + size;
-    while (it != runs.end() && it->y <= start) ++it;
-    int longest = 0;
-    for (auto jt = it; jt != runs.end() && jt->x < end; ++jt)
-      longest = std::max(longest, jt->y - std::max(jt->x, start));
-    std::uint16_t& old = page.blockRun[static_cast<std::size_t>(y) * page.blocks + k];
-    BlockMask* masks = &page.levelMask[static_cast<std::size_t>(y) * kLevels];
-    for (int t = longest > 0 ? levelOf(longest) + 1 : 0; t < kLevels && levelLength(t) <= old; ++t)
-      masks[t] &= ~(BlockMask(1) << k);
-    old = static_cast<std::uint16_t>(longest);
-  }
-}
 
 Page emptyPage(int w, int h, int padding) {
   Page page;
   page.occupied = Bitmap(w, h);
   page.freeCells = static_cast<long long>(w) * h;
-  page.longestFreeRun.assign(h, w + 2 * padding);
-  page.freeRuns.assign(h, std::vector<glm::ivec2>{glm::ivec2(-padding, w + padding)});
-  // The smallest blocks (of at least 32 columns) that cover [-padding, w + padding) in 128.
-  for (;; ++page.blockShift) {
-    const int size = 1 << page.blockShift;
-    page.blockBase = (padding + size - 1) / size * size;
-    page.blocks = (w + padding + page.blockBase + size - 1) / size;
-    if (page.blocks <= kMaskBits) break;
+  page.span = w + 2 * padding;
+  page.longestFreeRun.assign(h, page.span);
+  page.levels = levelOf(page.span) + 1;
+  page.words = (page.span + 63) / 64;
+  page.stride = page.words + 2;
+  while (((page.words - 1) >> page.groupShift) >= 64) ++page.groupShift;
+  // Every row starts as the first: at level k, the bits i with i + 2^k <= span.
+  std::vector<std::uint64_t> masks(static_cast<std::size_t>(page.levels) * page.stride, 0);
+  std::vector<std::uint64_t> sums(static_cast<std::size_t>(page.levels), 0);
+  for (int k = 0; k < page.levels; ++k) {
+    std::uint64_t* m = &masks[static_cast<std::size_t>(k) * page.stride];
+    const int n = page.span - (1 << k) + 1;
+    for (int j = 0; 64 * j < n; ++j) {
+      m[j] = n - 64 * j >= 64 ? ~0ull : (std::uint64_t(1) << (n - 64 * j)) - 1;
+      sums[static_cast<std::size_t>(k)] |= std::uint64_t(1) << (j >> page.groupShift);
+    }
   }
-  // Every row starts as the first.
-  std::vector<std::uint16_t> runs(static_cast<std::size_t>(page.blocks));
-  BlockMask masks[kLevels] = {};
-  for (int k = 0; k < page.blocks; ++k) {
-    const int start = (k << page.blockShift) - page.blockBase;
-    const int longest = std::max(0, w + padding - std::max(-padding, start));
-    runs[static_cast<std::size_t>(k)] = static_cast<std::uint16_t>(longest);
-    for (int t = 0; t < kLevels && levelLength(t) <= longest; ++t) masks[t] |= BlockMask(1) << k;
-  }
-  page.runIndex.resize(static_cast<std::size_t>(page.blocks));
-  indexRuns(page, 0);
-  page.runIndex.reserve(static_cast<std::size_t>(h) * page.blocks);
-  for (int y = 1; y < h; ++y)
-    page.runIndex.insert(page.runIndex.end(), page.runIndex.begin(),
-                         page.runIndex.begin() + page.blocks);
-  page.blockRun.reserve(static_cast<std::size_t>(h) * page.blocks);
-  page.levelMask.reserve(static_cast<std::size_t>(h) * kLevels);
-  for (int y = 0; y < h; ++y) {
-    page.blockRun.insert(page.blockRun.end(), runs.begin(), runs.end());
-    page.levelMask.insert(page.levelMask.end(), masks, masks + kLevels);
-  }
+  page.runMasks.reserve(masks.size() * h);
+  page.summary.reserve(sums.size() * h);
+  for (int k = 0; k < page.levels; ++k)
+    for (int y = 0; y < h; ++y) {
+      page.runMasks.insert(page.runMasks.end(), masks.begin() + k * page.stride,
+                           masks.begin() + (k + 1) * page.stride);
+      page.summary.push_back(sums[static_cast<std::size_t>(k)]);
+    }
   return page;
+}
+
+// The 64 bits of `m` from bit i on (i >= 0; the word after i's must exist).
+inline std::uint64_t bitsAt(const std::uint64_t* m, int i) {
+  const int w = i >> 6, s = i & 63;
+  return (m[w] >> s) | ((m[w + 1] << 1) << (63 - s));
+}
+
+// Bit b says `need` free texels start at mask bit i + b of row y (need >= 1, level levelOf(need)).
+inline std::uint64_t runsFrom(const Page& page, int y, int level, int need, int i) {
+  const std::uint64_t* m = page.mask(y, level);
+  const int step = 1 << level, tail = need - step;
+  std::uint64_t bits = bitsAt(m, i + tail);
+  for (int d = 0; d < tail; d += step) bits &= bitsAt(m, i + d);
+  return bits;
 }
 
 // The first set (or clear, when `value` is false) bit at or after `from`; `width` if none.
@@ -306,30 +312,6 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
   return b.width;
 }
 
-// The first start >= `from` of a run of `need` free texels in page row `y`, counting the
-// padding past the page's sides as free; INT_MAX when there is none. Always inlined: it is the
-// search's inner loop, and its second caller (fitsAt) kept the compiler from inlining it there.
-inline __attribute__((always_inline)) int firstFit(const Page& page, int y, int need, int from) {
-  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
-  // Runs ending before from + need cannot hold it; the block of the last texel needed says
-  // where to look.
-  const int v = from + need, k = (v - 1 + page.blockBase) >> page.blockShift;
-  if (k >= page.blocks) return INT_MAX;
-  auto it = runs.begin() + page.runIndex[static_cast<std::size_t>(y) * page.blocks + k];
-  while (it != runs.end() && it->y < v) ++it;
-  for (; it != runs.end(); ++it) {
-    const int start = std::max(from, it->x);
-    if (it->y - start >= need) return start;
-  }
-  return INT_MAX;
-}
-
-// Bit k of the result is bit k + q of `mask` (0 past either end).
-BlockMask shiftDown(BlockMask mask, int q) {
-  if (q >= kMaskBits || q <= -kMaskBits) return 0;
-  return q >= 0 ? mask >> q : mask << -q;
-}
-
 // Lowest-then-leftmost position where `shape`'s grown footprint meets nothing in `page`.
 // Rows are skipped quickly when a page row under the grown footprint has no free run as long as
 // the footprint's run there needs (a necessary condition, kept per row); `fromRow` resumes a
@@ -340,13 +322,12 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
   const int fw = shape.footprint.width, fh = shape.footprint.height;
   if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
   const int rows = static_cast<int>(shape.requiredRun.size());
-  const int blockSize = 1 << page.blockShift;
-  // Blocks holding an x in [0, width - fw].
-  const int lastBlock = (occ.width - fw + page.blockBase) >> page.blockShift;
-  const int firstBlock = page.blockBase >> page.blockShift;
-  const BlockMask all = ~BlockMask(0);
-  const BlockMask xBlocks =
-      (lastBlock >= kMaskBits - 1 ? all : (BlockMask(2) << lastBlock) - 1) & (all << firstBlock);
+  // The words of x in [0, width - fw], the last one cut to the x in range, and their groups.
+  const int lastX = occ.width - fw, xWords = (lastX >> 6) + 1;
+  const std::uint64_t lastWord =
+      (lastX & 63) == 63 ? ~0ull : (std::uint64_t(2) << (lastX & 63)) - 1;
+  const int groupShift = page.groupShift, lastGroup = (xWords - 1) >> groupShift;
+  const std::uint64_t xGroups = lastGroup == 63 ? ~0ull : (std::uint64_t(2) << lastGroup) - 1;
   for (int y = std::max(0, fromRow);
        y + fh <= occ.height && y <= lastRow.load(std::memory_order_relaxed);) {
     // Rows from the top of the grown footprint down. A page row whose longest free run is
@@ -368,67 +349,34 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
       y = skipTo;
       continue;
     }
-    // The blocks where x may lie: x + o (o: where the row's run starts, relative to x) has to
-    // start a long enough stretch of its page row, so x lies in that block shifted back by
-    // o's whole blocks, or one more when o is not a whole number of blocks.
-    BlockMask candidates = xBlocks;
-    for (int r = 0; r < rows && candidates; ++r) {
-      const int py = y - padding + r;
-      if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
-      const BlockMask mask =
-          page.levelMask[static_cast<std::size_t>(py) * kLevels + shape.level[r]];
-      const int o = shape.solidStart[r] - padding;
-      const int q = (o + blockSize * 4096) / blockSize - 4096, m = o - q * blockSize;
-      candidates &= shiftDown(mask, q) | (m > 0 ? shiftDown(mask, q + 1) : 0);
+    // Grown row r (one solid run: makeShape fills them) lies over mask bits from
+    // x + solidStart[r] on, so the groups where x may lie are the mask's groups shifted back by
+    // that many words' groups, or one more when that is not a whole number of groups.
+    std::uint64_t groups = xGroups;
+    for (std::size_t t = 0; t < shape.testOrder.size() && groups; ++t) {
+      const int r = shape.testOrder[t], py = y - padding + r;
+      if (py < 0 || py >= occ.height) continue;
+      const std::uint64_t sum = page.summaryOf(py, shape.level[r]);
+      const int s = shape.solidStart[r], q = (s >> 6) >> groupShift;
+      const bool straddles = (s & ((64 << groupShift) - 1)) != 0 && q < 63;
+      groups &= (sum >> q) | (straddles ? sum >> (q + 1) : 0);
     }
-    if (!candidates) {
-      ++y;
-      continue;
-    }
-    // Every grown row is one solid run (makeShape fills them), so the shape fits at x exactly
-    // when each row's run lies inside a free run of the page row under it. Leapfrog: each row
-    // in turn moves x to the first place that suits it, until all rows agree.
-    // Rows are visited cyclically; x is settled once every row in a full cycle accepts it. x
-    // starts at, and skips to, the candidate blocks.
-    auto blockStart = [&](int k) { return std::max(0, (k << page.blockShift) - page.blockBase); };
-    int x = blockStart(lowestBit(candidates));
-    for (int r = 0, agreeing = 0; agreeing < rows && x + fw <= occ.width;
-         r = r + 1 == rows ? 0 : r + 1) {
-      const int py = y - padding + r;
-      if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) {
-        ++agreeing;
-        continue;
-      }
-      const int next = firstFit(page, py, shape.requiredRun[r], x - padding + shape.solidStart[r]);
-      if (next == INT_MAX) {
-        x = occ.width;  // this row has no room from x on
-        break;
-      }
-      int nx = next + padding - shape.solidStart[r];
-      if (nx != x) {
-        // Past the candidate blocks nothing fits: go on at the next one.
-        const int k = (nx + page.blockBase) >> page.blockShift;
-        const BlockMask ahead = k < kMaskBits ? candidates & (all << k) : 0;
-        if (!ahead) {
-          x = occ.width;
-          break;
+    // Then 64 x at a time, in order: every row's run has to start a free run as long.
+    for (; groups; groups &= groups - 1) {
+      const int g = __builtin_ctzll(groups);
+      for (int j = g << groupShift, end = std::min(xWords, (g + 1) << groupShift); j < end; ++j) {
+        std::uint64_t fits = j + 1 == xWords ? lastWord : ~0ull;
+        for (std::size_t t = 0; t < shape.testOrder.size() && fits; ++t) {
+          const int r = shape.testOrder[t], py = y - padding + r;
+          if (py < 0 || py >= occ.height) continue;
+          fits &= runsFrom(page, py, shape.level[r], shape.requiredRun[r],
+                           64 * j + shape.solidStart[r]);
         }
-        const int kk = lowestBit(ahead);
-        // This row accepts the new x, unless it moved on to a later block; the others must be
-        // asked again.
-        agreeing = 1;
-        if (kk != k) {
-          nx = std::max(nx, blockStart(kk));
-          agreeing = 0;
+        if (fits) {
+          at = glm::ivec2(64 * j + __builtin_ctzll(fits), y);
+          return true;
         }
-        x = nx;
-      } else {
-        ++agreeing;
       }
-    }
-    if (x + fw <= occ.width) {
-      at = glm::ivec2(x, y);
-      return true;
     }
     ++y;
   }
@@ -437,12 +385,11 @@ bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow
 
 // Whether `shape`'s grown footprint at `at` meets nothing in `page`.
 bool fitsAt(const Page& page, const Shape& shape, int padding, glm::ivec2 at) {
-  const int rows = static_cast<int>(shape.requiredRun.size());
-  for (int r = 0; r < rows; ++r) {
+  for (int r : shape.testOrder) {
     const int py = at.y - padding + r;
-    if (py < 0 || py >= page.occupied.height || shape.requiredRun[r] == 0) continue;
-    const int start = at.x - padding + shape.solidStart[r];
-    if (firstFit(page, py, shape.requiredRun[r], start) != start) return false;
+    if (py < 0 || py >= page.occupied.height) continue;
+    if (!(runsFrom(page, py, shape.level[r], shape.requiredRun[r], at.x + shape.solidStart[r]) & 1))
+      return false;
   }
   return true;
 }
@@ -457,6 +404,7 @@ Shape rectangleShape(int w, int h, int padding) {
   s.solidStart.assign(static_cast<std::size_t>(h + 2 * padding), 0);
   s.requiredRun.assign(static_cast<std::size_t>(h + 2 * padding), w + 2 * padding);
   s.level.assign(s.requiredRun.size(), static_cast<std::uint8_t>(levelOf(w + 2 * padding)));
+  s.testOrder = testOrderOf(s.requiredRun);
   return s;
 }
 
@@ -494,12 +442,77 @@ int previousSetBit(const Bitmap& b, int y, int before) {
   }
 }
 
-// Marks the footprint occupied and updates the free runs of its rows. A placement's grown
-// footprint met nothing, so each of its rows lay inside one free run [A, B); only that run is
-// cut up, and only it is rescanned (a full row is 2048 texels or more, the run mostly short).
+// The 64 bits of row y of `b` from column `start` on; columns outside the bitmap read 0.
+std::uint64_t bitmapBits(const Bitmap& b, int y, int start) {
+  if (start <= -64 || start >= b.width) return 0;
+  if (start < 0) return bitmapBits(b, y, 0) << -start;
+  const std::uint64_t* row = b.row(y);
+  const int w = start >> 6, s = start & 63;
+  const std::uint64_t next = w + 1 < b.words ? row[w + 1] : 0;
+  return (row[w] >> s) | ((next << 1) << (63 - s));
+}
+
+// The longest run of set bits in the first `words` words of `m`.
+int longestRun(const std::uint64_t* m, int words) {
+  int longest = 0, start = -1;  // where the run under way started; -1 between runs
+  for (int j = 0; j < words; ++j) {
+    const std::uint64_t word = m[j];
+    for (int b = 0; b < 64;) {
+      const std::uint64_t ahead = (start < 0 ? word : ~word) >> b;
+      if (!ahead) break;
+      b += __builtin_ctzll(ahead);
+      if (start < 0) {
+        start = 64 * j + b;
+      } else {
+        longest = std::max(longest, 64 * j + b - start);
+        start = -1;
+      }
+    }
+  }
+  return start < 0 ? longest : std::max(longest, 64 * words - start);
+}
+
+// Recomputes row y's run masks once the texels of columns [first, last] are taken: level 0 from
+// the bitmap, each level above from the one below, over the bits whose runs reach into those
+// columns. A level that did not change leaves those above it as they were.
+void updateMasks(Page& page, int y, int first, int last, int padding) {
+  const int lo = first + padding, hi = last + padding;
+  for (int k = 0; k < page.levels; ++k) {
+    std::uint64_t* m = page.mask(y, k);
+    // Bits past span - 2^k are 0 at this level and stay so.
+    const int j0 = std::max(0, lo - (1 << k) + 1) >> 6,
+              j1 = std::min(hi, page.span - (1 << k)) >> 6;
+    bool changed = false;
+    for (int j = j0; j <= j1; ++j) {
+      std::uint64_t word;
+      if (k == 0) {
+        word = ~bitmapBits(page.occupied, y, 64 * j - padding);
+        if (page.span - 64 * j < 64) word &= (std::uint64_t(1) << (page.span - 64 * j)) - 1;
+      } else {
+        const std::uint64_t* below = page.mask(y, k - 1);
+        word = below[j] & bitsAt(below, 64 * j + (1 << (k - 1)));
+      }
+      changed |= word != m[j];
+      m[j] = word;
+    }
+    if (!changed) break;
+    std::uint64_t& sum = page.summaryOf(y, k);
+    for (int g = j0 >> page.groupShift; g <= j1 >> page.groupShift; ++g) {
+      std::uint64_t any = 0;
+      for (int j = g << page.groupShift, end = std::min(page.words, (g + 1) << page.groupShift);
+           j < end; ++j)
+        any |= m[j];
+      const std::uint64_t bit = std::uint64_t(1) << g;
+      sum = any ? sum | bit : sum & ~bit;
+    }
+  }
+}
+
+// Marks the footprint occupied and updates its rows' masks and longest runs. A placement's
+// grown footprint met nothing, so each of its rows lay inside one free run: a row's longest run
+// changes only when that one was it.
 void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
   const int width = page.occupied.width;
-  std::vector<glm::ivec2> fresh;
   for (int y = 0; y < footprint.height; ++y) {
     const int py = at.y + y;
     const glm::ivec2 span = rowSpan(footprint, y);
@@ -515,37 +528,12 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
       dst[base + k] |= src[k] << shift;
       if (shift && base + k + 1 < page.occupied.words) dst[base + k + 1] |= src[k] >> (64 - shift);
     }
+    updateMasks(page, py, first, last, padding);
     const int a0 = previousSetBit(page.occupied, py, first) + 1;
     const int b0 = last + 1 < width ? nextBit(page.occupied, py, last + 1, true) : width;
-    fresh.clear();
-    for (int a = nextBit(page.occupied, py, a0, false); a < b0;) {
-      const int b = nextBit(page.occupied, py, a, true);
-      const int lo = a == 0 ? -padding : a, hi = b == width ? width + padding : b;
-      // The gaps that padding leaves between charts (2 x padding wide) can never hold a chart:
-      // a grown row is at least 2 x padding + 1 long. Leaving them out keeps the lists short,
-      // and a row's longest run is that of the runs kept (0 without any): shorter ones decide
-      // nothing either.
-      if (hi - lo > 2 * padding) fresh.emplace_back(lo, hi);
-      if (b >= b0) break;
-      a = nextBit(page.occupied, py, b, false);
-    }
-    std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(py)];
-    const int oldLo = a0 == 0 ? -padding : a0, oldHi = b0 == width ? width + padding : b0;
-    auto it = std::lower_bound(runs.begin(), runs.end(), oldLo,
-                               [](const glm::ivec2& run, int v) { return run.x < v; });
+    const int oldRun = (b0 == width ? width + padding : b0) - (a0 == 0 ? -padding : a0);
     int& longest = page.longestFreeRun[static_cast<std::size_t>(py)];
-    if (it != runs.end() && it->x == oldLo && it->y == oldHi) {
-      const bool wasLongest = oldHi - oldLo >= longest;
-      it = runs.erase(it);
-      runs.insert(it, fresh.begin(), fresh.end());
-      updateBlocks(page, py, (oldLo + page.blockBase) >> page.blockShift,
-                   (oldHi - 1 + page.blockBase) >> page.blockShift);
-      indexRuns(page, py, (oldLo + page.blockBase) >> page.blockShift);
-      if (wasLongest) {
-        longest = 0;
-        for (const glm::ivec2& run : runs) longest = std::max(longest, run.y - run.x);
-      }
-    }
+    if (oldRun >= longest) longest = longestRun(page.mask(py, 0), page.words);
   }
 }
 
