@@ -8,8 +8,13 @@
 #include <climits>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <unordered_map>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -23,6 +28,47 @@
 namespace lightbake {
 
 namespace {
+
+// Allocates large blocks (a page's masks: megabytes, all written at once) already backed by
+// memory: on Linux, mapped with MAP_POPULATE, so the kernel provides every 4 KiB page in one
+// call instead of one fault each as they are first written (a fault can cost 10 us in a virtual
+// machine: more than the placement of a small chart).
+template <typename T>
+struct PopulatedAllocator {
+  using value_type = T;
+  static constexpr std::size_t kLarge = std::size_t(1) << 20;
+  PopulatedAllocator() = default;
+  template <typename U>
+  PopulatedAllocator(const PopulatedAllocator<U>&) {}
+  T* allocate(std::size_t n) {
+#if defined(__linux__)
+    if (n * sizeof(T) >= kLarge) {
+      void* p = mmap(nullptr, n * sizeof(T), PROT_READ | PROT_WRITE,
+                     MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
+      if (p == MAP_FAILED) throw std::bad_alloc();
+      return static_cast<T*>(p);
+    }
+#endif
+    return std::allocator<T>().allocate(n);
+  }
+  void deallocate(T* p, std::size_t n) {
+#if defined(__linux__)
+    if (n * sizeof(T) >= kLarge) {
+      munmap(p, n * sizeof(T));
+      return;
+    }
+#endif
+    std::allocator<T>().deallocate(p, n);
+  }
+  template <typename U>
+  bool operator==(const PopulatedAllocator<U>&) const {
+    return true;
+  }
+  template <typename U>
+  bool operator!=(const PopulatedAllocator<U>&) const {
+    return false;
+  }
+};
 
 // A bitmap of rows of 64-bit words.
 struct Bitmap {
@@ -40,14 +86,18 @@ struct Bitmap {
 };
 
 // A chart ready to place: its footprint and its tested shape, the footprint grown by the
-// padding with each row filled from its first to its last texel: per row of that, where the
-// row starts and how long it is (-1 and 0 for an empty row).
+// padding with each row filled from its first to its last texel: per row of that, how long it
+// is (0 for an empty row).
 struct Shape {
   Bitmap footprint;
-  std::vector<int> solidStart;
   std::vector<int> requiredRun;
-  std::vector<std::uint8_t> level;  // per grown row: levelOf(requiredRun), 0 for an empty row
-  std::vector<int> testOrder;       // the grown rows with a run, in the order a search tests them
+  // The grown rows with a run, in the order a search tests them, each with its run's start,
+  // length and levelOf(length). 16 bits hold them (pages are at most 16384 texels wide, the
+  // padding under a quarter of that) and keep the shapes of many charts small.
+  struct Test {
+    std::int16_t row, start, need, level;
+  };
+  std::vector<Test> tests;
   int cells = 0;
   // Cells of the footprint grown by half the padding (rounded down): grown so, no two charts
   // overlap, so a page (widened by that much on each side) holds charts only if it has room
@@ -75,17 +125,26 @@ int levelOf(int length) {
 // last, then the midpoints between those tested, breadth first. Rows next to each other lie over
 // nearly the same free texels, so one that fails where its neighbour passed is rare; rows far
 // apart rule out an x (or a row of the page) after fewer tests.
-std::vector<int> testOrderOf(const std::vector<int>& requiredRun) {
-  std::vector<int> rows, order;
+std::vector<Shape::Test> testsOf(const std::vector<int>& solidStart,
+                                 const std::vector<int>& requiredRun) {
+  std::vector<int> rows;
+  std::vector<Shape::Test> order;
+  rows.reserve(requiredRun.size());
   for (std::size_t r = 0; r < requiredRun.size(); ++r)
     if (requiredRun[r] > 0) rows.push_back(static_cast<int>(r));
   const int n = static_cast<int>(rows.size());
   if (n == 0) return order;
+  order.reserve(rows.size());
   std::vector<std::uint8_t> taken(rows.size(), 0);
   auto take = [&](int i) {
     if (taken[static_cast<std::size_t>(i)]) return;
     taken[static_cast<std::size_t>(i)] = 1;
-    order.push_back(rows[static_cast<std::size_t>(i)]);
+    const int r = rows[static_cast<std::size_t>(i)];
+    const int need = requiredRun[static_cast<std::size_t>(r)];
+    order.push_back(Shape::Test{static_cast<std::int16_t>(r),
+                                static_cast<std::int16_t>(solidStart[static_cast<std::size_t>(r)]),
+                                static_cast<std::int16_t>(need),
+                                static_cast<std::int16_t>(levelOf(need))});
   };
   take(n / 2);
   take(0);
@@ -128,9 +187,10 @@ glm::ivec2 rowSpan(const Bitmap& b, int y) {
   return glm::ivec2(first, last);
 }
 
-Shape makeShape(const Bitmap& footprint, int padding) {
+Shape makeShape(Bitmap footprintIn, int padding) {
   Shape s;
-  s.footprint = footprint;
+  s.footprint = std::move(footprintIn);
+  const Bitmap& footprint = s.footprint;
   const int fh = footprint.height, h = footprint.height + 2 * padding;
   for (std::uint64_t word : footprint.bits) s.cells += __builtin_popcountll(word);
   {
@@ -155,7 +215,7 @@ Shape makeShape(const Bitmap& footprint, int padding) {
   // grown 2 padding to the right.
   std::vector<glm::ivec2> spans(static_cast<std::size_t>(fh));
   for (int y = 0; y < fh; ++y) spans[static_cast<std::size_t>(y)] = rowSpan(footprint, y);
-  s.solidStart.assign(h, -1);
+  std::vector<int> solidStart(static_cast<std::size_t>(h), -1);
   s.requiredRun.assign(h, 0);
   for (int y = 0; y < h; ++y) {
     int first = INT_MAX, last = -1;
@@ -166,7 +226,7 @@ Shape makeShape(const Bitmap& footprint, int padding) {
       last = std::max(last, span.y + 2 * padding);
     }
     if (last < 0) continue;
-    s.solidStart[y] = first;
+    solidStart[static_cast<std::size_t>(y)] = first;
     s.requiredRun[y] = last - first + 1;
   }
   // Row spans [a, b] of the tested shape give rectangles as wide as their rows' common part.
@@ -176,8 +236,8 @@ Shape makeShape(const Bitmap& footprint, int padding) {
     for (int a = 0; a < h; ++a) {
       int lo = INT_MIN, hi = INT_MAX;
       for (int b = a; b < h && s.requiredRun[b] > 0; ++b) {
-        lo = std::max(lo, s.solidStart[b]);
-        hi = std::min(hi, s.solidStart[b] + s.requiredRun[b]);
+        lo = std::max(lo, solidStart[static_cast<std::size_t>(b)]);
+        hi = std::min(hi, solidStart[static_cast<std::size_t>(b)] + s.requiredRun[b]);
         if (hi - lo < minSide) break;
         // Rows further down only narrow it: stop once even the full height left cannot beat
         // the best (which keeps long strips linear rather than quadratic).
@@ -195,10 +255,7 @@ Shape makeShape(const Bitmap& footprint, int padding) {
       }
     }
   }
-  s.level.resize(s.requiredRun.size());
-  for (std::size_t r = 0; r < s.requiredRun.size(); ++r)
-    s.level[r] = static_cast<std::uint8_t>(s.requiredRun[r] > 0 ? levelOf(s.requiredRun[r]) : 0);
-  s.testOrder = testOrderOf(s.requiredRun);
+  s.tests = testsOf(solidStart, s.requiredRun);
   return s;
 }
 
@@ -214,52 +271,59 @@ Bitmap rotated(const Bitmap& b) {
 struct Page {
   Bitmap occupied;
   long long freeCells = 0;
-  // Per row: the longest run of free texels, a run that touches the page's side counting the
-  // padding extra (a chart's grown footprint may hang over the side by that much).
+  // A grown footprint may hang over the page's sides by the padding: the rows kept below run
+  // from -padding to height + padding, those past the page all free, and a row's columns from
+  // -padding to width + padding.
+  int margin = 0;  // the padding
+  // Per row: the longest run of free texels.
   std::vector<int> longestFreeRun;
-  // Per rectangle size (width << 32 | height) asked for so far: its shape and the row below
-  // which no such rectangle (grown by the padding) fits. Occupancy only grows, so it only ever
-  // rises.
+  // Per rectangle size (width << 32 | height) asked for so far: its tested shape and the rows
+  // where it may fit, bit y set unless a search found that no such rectangle (grown by the
+  // padding) fits at row y, which stays so as occupancy only grows. Searches at once may clear
+  // bits of one rectangle, hence atomic words; what they find does not depend on the bits, as
+  // a set bit is only tested.
   struct Rectangle {
+    int width = 0, height = 0;
     Shape shape;
-    int floor = 0;
+    std::unique_ptr<std::atomic<std::uint64_t>[]> rows;
   };
   std::unordered_map<std::uint64_t, Rectangle> rectangles;
+  std::vector<const Rectangle*> rectangleList;  // the same, in the order made
   // Per row and level k (0 to levels - 1), the run mask: bit i says the 2^k texels from column
-  // i - padding on are free, columns past the page's sides by up to the padding counting as
-  // free. Bits from span on are 0, and each mask ends in zero words, so a 64-bit read at any bit
-  // a search asks for needs no bounds check.
-  int span = 0;    // width + 2 x padding: the columns a grown footprint may cover
+  // i - padding on are free. Bits from span on are 0, and each mask ends in zero words, so a
+  // 64-bit read at any bit a search asks for needs no bounds check.
+  int span = 0;    // width + 2 x padding
   int levels = 0;  // levelOf(span) + 1
   int words = 0;   // words holding the span
   int stride = 0;  // words per mask
-  std::vector<std::uint64_t> runMasks;  // [level][row][word]
+  int rows = 0;    // rows kept: height + 2 x padding
+  std::vector<std::uint64_t, PopulatedAllocator<std::uint64_t>> runMasks;  // [level][row][word]
   // Per row and level: bit b says the mask has a set bit in its words [b, b + 1) << groupShift
   // (at most 64 groups). An AND per row of a shape rules out most rows, and the x outside its
   // groups, before a mask word is read.
   int groupShift = 0;
   std::vector<std::uint64_t> summary;  // [level][row]
 
-  std::uint64_t* mask(int y, int k) {
-    return &runMasks[(static_cast<std::size_t>(k) * occupied.height + y) * stride];
+  // Row y (from -padding on) of level k.
+  std::size_t rowIndex(int y, int k) const {
+    return static_cast<std::size_t>(k) * rows + static_cast<std::size_t>(y + margin);
   }
-  const std::uint64_t* mask(int y, int k) const {
-    return &runMasks[(static_cast<std::size_t>(k) * occupied.height + y) * stride];
-  }
-  std::uint64_t& summaryOf(int y, int k) {
-    return summary[static_cast<std::size_t>(k) * occupied.height + y];
-  }
-  std::uint64_t summaryOf(int y, int k) const {
-    return summary[static_cast<std::size_t>(k) * occupied.height + y];
-  }
+  std::uint64_t* mask(int y, int k) { return &runMasks[rowIndex(y, k) * stride]; }
+  const std::uint64_t* mask(int y, int k) const { return &runMasks[rowIndex(y, k) * stride]; }
+  std::uint64_t& summaryOf(int y, int k) { return summary[rowIndex(y, k)]; }
+  std::uint64_t summaryOf(int y, int k) const { return summary[rowIndex(y, k)]; }
+  int& longestAt(int y) { return longestFreeRun[static_cast<std::size_t>(y + margin)]; }
+  int longestAt(int y) const { return longestFreeRun[static_cast<std::size_t>(y + margin)]; }
 };
 
 Page emptyPage(int w, int h, int padding) {
   Page page;
   page.occupied = Bitmap(w, h);
   page.freeCells = static_cast<long long>(w) * h;
+  page.margin = padding;
   page.span = w + 2 * padding;
-  page.longestFreeRun.assign(h, page.span);
+  page.rows = h + 2 * padding;
+  page.longestFreeRun.assign(static_cast<std::size_t>(page.rows), page.span);
   page.levels = levelOf(page.span) + 1;
   page.words = (page.span + 63) / 64;
   page.stride = page.words + 2;
@@ -275,10 +339,10 @@ Page emptyPage(int w, int h, int padding) {
       sums[static_cast<std::size_t>(k)] |= std::uint64_t(1) << (j >> page.groupShift);
     }
   }
-  page.runMasks.reserve(masks.size() * h);
-  page.summary.reserve(sums.size() * h);
+  page.runMasks.reserve(masks.size() * page.rows);
+  page.summary.reserve(sums.size() * page.rows);
   for (int k = 0; k < page.levels; ++k)
-    for (int y = 0; y < h; ++y) {
+    for (int y = 0; y < page.rows; ++y) {
       page.runMasks.insert(page.runMasks.end(), masks.begin() + k * page.stride,
                            masks.begin() + (k + 1) * page.stride);
       page.summary.push_back(sums[static_cast<std::size_t>(k)]);
@@ -292,10 +356,9 @@ inline std::uint64_t bitsAt(const std::uint64_t* m, int i) {
   return (m[w] >> s) | ((m[w + 1] << 1) << (63 - s));
 }
 
-// Bit b says `need` free texels start at mask bit i + b of row y (need >= 1, level levelOf(need)).
-inline std::uint64_t runsFrom(const Page& page, int y, int level, int need, int i) {
-  const std::uint64_t* m = page.mask(y, level);
-  const int step = 1 << level, tail = need - step;
+// Bit b says the test's run fits from mask bit i + b of `m`, a mask of its level.
+inline std::uint64_t runsFrom(const std::uint64_t* m, const Shape::Test& test, int i) {
+  const int step = 1 << test.level, tail = test.need - step;
   std::uint64_t bits = bitsAt(m, i + tail);
   for (int d = 0; d < tail; d += step) bits &= bitsAt(m, i + d);
   return bits;
@@ -312,85 +375,154 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
   return b.width;
 }
 
-// Lowest-then-leftmost position where `shape`'s grown footprint meets nothing in `page`.
-// Rows are skipped quickly when a page row under the grown footprint has no free run as long as
-// the footprint's run there needs (a necessary condition, kept per row); `fromRow` resumes a
-// search that an identical shape already made, since occupancy only grows.
-bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow, glm::ivec2& at,
-                  const std::atomic<int>& lastRow) {
-  const Bitmap& occ = page.occupied;
-  const int fw = shape.footprint.width, fh = shape.footprint.height;
-  if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
-  const int rows = static_cast<int>(shape.requiredRun.size());
+// The leftmost x where `shape`'s grown footprint at row y meets nothing in `page`, or -1. `next`
+// is then the next row worth testing: y + 1, or further when a page row under the footprint has
+// no free run as long as the footprint's row there needs.
+int fitInRow(const Page& page, const Shape& shape, int padding, int y, int& next) {
+  const int fw = shape.footprint.width;
+  const Shape::Test* tests = shape.tests.data();
+  const int testCount = static_cast<int>(shape.tests.size());
   // The words of x in [0, width - fw], the last one cut to the x in range, and their groups.
-  const int lastX = occ.width - fw, xWords = (lastX >> 6) + 1;
+  const int lastX = page.occupied.width - fw, xWords = (lastX >> 6) + 1;
   const std::uint64_t lastWord =
       (lastX & 63) == 63 ? ~0ull : (std::uint64_t(2) << (lastX & 63)) - 1;
   const int groupShift = page.groupShift, lastGroup = (xWords - 1) >> groupShift;
   const std::uint64_t xGroups = lastGroup == 63 ? ~0ull : (std::uint64_t(2) << lastGroup) - 1;
-  for (int y = std::max(0, fromRow);
-       y + fh <= occ.height && y <= lastRow.load(std::memory_order_relaxed);) {
-    // Rows from the top of the grown footprint down. A page row whose longest free run is
-    // shorter than the shape's row there rules out this y, and every higher y that puts a
-    // row needing as much over it: skip to the first y that lands a row needing no more than
-    // that run (or none) on it, as Boyer-Moore skips on a mismatch.
-    int skipTo = -1;
-    for (int r = rows - 1; r >= 0; --r) {
-      const int py = y - padding + r;
-      if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
-      const int run = page.longestFreeRun[py];
-      if (run >= shape.requiredRun[r]) continue;
+  const int top = y - padding;  // the page row under grown row 0
+  next = y + 1;
+  // Per row, in test order: a page row whose longest free run is too short rules out this y
+  // (below); else the groups where x may lie. Grown row r (one solid run: makeShape fills
+  // them) lies over mask bits from x + start on, so x lies in the mask's groups shifted back
+  // by that many words' groups, or one more when that is not a whole number of groups.
+  std::uint64_t groups = xGroups;
+  for (int t = 0; t < testCount && groups; ++t) {
+    const Shape::Test& test = tests[t];
+    const int py = top + test.row;
+    if (page.longestAt(py) < test.need) {
+      // That page row also rules out every higher y that puts a row needing as much over it:
+      // skip to the first y that lands a row needing no more (or none) on it, as Boyer-Moore
+      // skips on a mismatch. The highest short row skips furthest.
+      int r = static_cast<int>(shape.requiredRun.size()) - 1;
+      while (r > test.row && page.longestAt(top + r) >= shape.requiredRun[r]) --r;
+      const int run = page.longestAt(top + r);
       int below = r - 1;
       while (below >= 0 && shape.requiredRun[below] > run) --below;
-      skipTo = y + (r - below);
-      break;
+      next = y + r - below;
+      return -1;
     }
-    if (skipTo >= 0) {
-      y = skipTo;
-      continue;
+    const std::uint64_t sum = page.summaryOf(py, test.level);
+    const int q = (test.start >> 6) >> groupShift;
+    const bool straddles = (test.start & ((64 << groupShift) - 1)) != 0 && q < 63;
+    groups &= (sum >> q) | (straddles ? sum >> (q + 1) : 0);
+  }
+  // Then 64 x at a time, in order: every row's run has to start a free run as long.
+  const std::uint64_t* masks = page.runMasks.data();
+  const std::size_t stride = static_cast<std::size_t>(page.stride);
+  for (; groups; groups &= groups - 1) {
+    const int g = __builtin_ctzll(groups);
+    for (int j = g << groupShift, end = std::min(xWords, (g + 1) << groupShift); j < end; ++j) {
+      std::uint64_t fits = j + 1 == xWords ? lastWord : ~0ull;
+      for (int t = 0; t < testCount && fits; ++t) {
+        const Shape::Test& test = tests[t];
+        fits &= runsFrom(masks + page.rowIndex(top + test.row, test.level) * stride, test,
+                         64 * j + test.start);
+      }
+      if (fits) return 64 * j + __builtin_ctzll(fits);
     }
-    // Grown row r (one solid run: makeShape fills them) lies over mask bits from
-    // x + solidStart[r] on, so the groups where x may lie are the mask's groups shifted back by
-    // that many words' groups, or one more when that is not a whole number of groups.
-    std::uint64_t groups = xGroups;
-    for (std::size_t t = 0; t < shape.testOrder.size() && groups; ++t) {
-      const int r = shape.testOrder[t], py = y - padding + r;
-      if (py < 0 || py >= occ.height) continue;
-      const std::uint64_t sum = page.summaryOf(py, shape.level[r]);
-      const int s = shape.solidStart[r], q = (s >> 6) >> groupShift;
-      const bool straddles = (s & ((64 << groupShift) - 1)) != 0 && q < 63;
-      groups &= (sum >> q) | (straddles ? sum >> (q + 1) : 0);
-    }
-    // Then 64 x at a time, in order: every row's run has to start a free run as long.
-    for (; groups; groups &= groups - 1) {
-      const int g = __builtin_ctzll(groups);
-      for (int j = g << groupShift, end = std::min(xWords, (g + 1) << groupShift); j < end; ++j) {
-        std::uint64_t fits = j + 1 == xWords ? lastWord : ~0ull;
-        for (std::size_t t = 0; t < shape.testOrder.size() && fits; ++t) {
-          const int r = shape.testOrder[t], py = y - padding + r;
-          if (py < 0 || py >= occ.height) continue;
-          fits &= runsFrom(page, py, shape.level[r], shape.requiredRun[r],
-                           64 * j + shape.solidStart[r]);
-        }
-        if (fits) {
-          at = glm::ivec2(64 * j + __builtin_ctzll(fits), y);
-          return true;
-        }
+  }
+  return -1;
+}
+
+// The first set bit of `bits` at or after `from`, or `end` (a multiple of 64) if none.
+int nextSetBit(const std::atomic<std::uint64_t>* bits, int from, int end) {
+  for (int k = from >> 6; 64 * k < end; ++k) {
+    std::uint64_t word = bits[k].load(std::memory_order_relaxed);
+    if (k == (from >> 6)) word &= ~0ull << (from & 63);
+    if (word) return 64 * k + __builtin_ctzll(word);
+  }
+  return end;
+}
+
+// Where a shape goes: from row `from` on, and, when `core` is given, only at rows y whose
+// y + coreRow may hold that rectangle (inside the shape, it has to fit where the shape does).
+struct Floor {
+  int from = 0;
+  Page::Rectangle* core = nullptr;
+  int coreRow = 0;
+};
+
+// The search for the lowest-then-leftmost position where a shape's grown footprint meets
+// nothing in a page, a row at a time. Rows where its core rectangle does not fit are passed
+// over a word of rows at a time, and cleared from the rectangle's rows once found so.
+class Search {
+ public:
+  Search(const Page& page, const Shape& shape, int padding, const Floor& floor)
+      : page_(page), shape_(shape), padding_(padding), floor_(floor), y_(std::max(0, floor.from)) {
+    const Bitmap& occ = page.occupied;
+    if (shape.footprint.width > occ.width || shape.footprint.height > occ.height ||
+        shape.cells > page.freeCells)
+      y_ = occ.height;
+    seek();
+  }
+  // The row it tests next; past the last row that can hold the shape once there is none.
+  int row() const { return y_; }
+  bool exhausted() const { return y_ + shape_.footprint.height > page_.occupied.height; }
+  // Tests row(): true when the shape fits there, at `at`.
+  bool test(glm::ivec2& at) {
+    int next = y_ + 1;
+    if (floor_.core) {
+      const int c = y_ + floor_.coreRow;
+      int after;
+      if (fitInRow(page_, floor_.core->shape, padding_, c, after) < 0) {
+        // No such rectangle fits at rows c to after - 1.
+        std::atomic<std::uint64_t>* rows = floor_.core->rows.get();
+        for (int k = c; k < std::min(after, page_.occupied.height); ++k)
+          rows[k >> 6].fetch_and(~(std::uint64_t(1) << (k & 63)), std::memory_order_relaxed);
+        y_ = next;
+        seek();
+        return false;
       }
     }
-    ++y;
+    const int x = fitInRow(page_, shape_, padding_, y_, next);
+    if (x >= 0) {
+      at = glm::ivec2(x, y_);
+      return true;
+    }
+    y_ = next;
+    seek();
+    return false;
   }
+
+ private:
+  // Moves to the next row where the core rectangle may fit.
+  void seek() {
+    if (!floor_.core || exhausted()) return;
+    const int words = (page_.occupied.height + 63) / 64;
+    y_ = nextSetBit(floor_.core->rows.get(), y_ + floor_.coreRow, 64 * words) - floor_.coreRow;
+  }
+
+  const Page& page_;
+  const Shape& shape_;
+  int padding_;
+  Floor floor_;
+  int y_;
+};
+
+// Lowest-then-leftmost position where `shape`'s grown footprint meets nothing in `page`, up to
+// row lastRow.
+bool findPosition(const Page& page, const Shape& shape, int padding, const Floor& floor,
+                  glm::ivec2& at, const std::atomic<int>& lastRow) {
+  Search search(page, shape, padding, floor);
+  while (!search.exhausted() && search.row() <= lastRow.load(std::memory_order_relaxed))
+    if (search.test(at)) return true;
   return false;
 }
 
 // Whether `shape`'s grown footprint at `at` meets nothing in `page`.
 bool fitsAt(const Page& page, const Shape& shape, int padding, glm::ivec2 at) {
-  for (int r : shape.testOrder) {
-    const int py = at.y - padding + r;
-    if (py < 0 || py >= page.occupied.height) continue;
-    if (!(runsFrom(page, py, shape.level[r], shape.requiredRun[r], at.x + shape.solidStart[r]) & 1))
+  for (const Shape::Test& test : shape.tests)
+    if (!(runsFrom(page.mask(at.y - padding + test.row, test.level), test, at.x + test.start) & 1))
       return false;
-  }
   return true;
 }
 
@@ -401,32 +533,40 @@ Shape rectangleShape(int w, int h, int padding) {
   s.footprint.width = w;
   s.footprint.height = h;
   s.cells = w * h;
-  s.solidStart.assign(static_cast<std::size_t>(h + 2 * padding), 0);
   s.requiredRun.assign(static_cast<std::size_t>(h + 2 * padding), w + 2 * padding);
-  s.level.assign(s.requiredRun.size(), static_cast<std::uint8_t>(levelOf(w + 2 * padding)));
-  s.testOrder = testOrderOf(s.requiredRun);
+  s.tests = testsOf(std::vector<int>(s.requiredRun.size(), 0), s.requiredRun);
   return s;
 }
 
-// The lowest row where a grown w x h rectangle could go. A rectangle asked for the first time
-// starts from the highest floor known for one it contains.
-int rectangleFloor(Page& page, int w, int h, int padding) {
+// The rectangle of w x h of `page`, made on first use: its rows start as those of every
+// rectangle it contains (where it fits, they do).
+Page::Rectangle& rectangleOf(Page& page, int w, int h, int padding) {
   const std::uint64_t key = static_cast<std::uint64_t>(w) << 32 | static_cast<std::uint32_t>(h);
   auto [it, fresh] = page.rectangles.try_emplace(key);
   Page::Rectangle& rect = it->second;
-  if (fresh) {
-    rect.shape = rectangleShape(w, h, padding);
-    for (const auto& [k, other] : page.rectangles)
-      if (static_cast<int>(k >> 32) <= w && static_cast<int>(k & 0xffffffffu) <= h)
-        rect.floor = std::max(rect.floor, other.floor);
-  }
-  if (rect.floor >= page.occupied.height) return rect.floor;
-  glm::ivec2 at;
-  const std::atomic<int> unbounded{INT_MAX};
-  rect.floor = findPosition(page, rect.shape, padding, rect.floor, at, unbounded)
-                   ? at.y
-                   : page.occupied.height;
-  return rect.floor;
+  if (!fresh) return rect;
+  rect.width = w;
+  rect.height = h;
+  rect.shape = rectangleShape(w, h, padding);
+  const int words = (page.occupied.height + 63) / 64, last = page.occupied.height - h;
+  // Rows 0 to height - h.
+  std::vector<std::uint64_t> rows(static_cast<std::size_t>(words));
+  for (int k = 0; k < words; ++k)
+    rows[static_cast<std::size_t>(k)] = 64 * k > last ? 0
+                                        : last - 64 * k >= 63
+                                            ? ~0ull
+                                            : (std::uint64_t(2) << (last - 64 * k)) - 1;
+  for (const Page::Rectangle* other : page.rectangleList)
+    if (other->width <= w && other->height <= h)
+      for (int k = 0; k < words; ++k)
+        rows[static_cast<std::size_t>(k)] &=
+            other->rows[static_cast<std::size_t>(k)].load(std::memory_order_relaxed);
+  rect.rows.reset(new std::atomic<std::uint64_t>[static_cast<std::size_t>(words)]);
+  for (int k = 0; k < words; ++k)
+    rect.rows[static_cast<std::size_t>(k)].store(rows[static_cast<std::size_t>(k)],
+                                                 std::memory_order_relaxed);
+  page.rectangleList.push_back(&rect);
+  return rect;
 }
 
 // The last set bit before `before` in row `y`; -1 if none.
@@ -532,7 +672,7 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
     const int a0 = previousSetBit(page.occupied, py, first) + 1;
     const int b0 = last + 1 < width ? nextBit(page.occupied, py, last + 1, true) : width;
     const int oldRun = (b0 == width ? width + padding : b0) - (a0 == 0 ? -padding : a0);
-    int& longest = page.longestFreeRun[static_cast<std::size_t>(py)];
+    int& longest = page.longestAt(py);
     if (oldRun >= longest) longest = longestRun(page.mask(py, 0), page.words);
   }
 }
@@ -753,18 +893,16 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   // Shapes in both orientations.
   std::vector<Shape> shapes[2];
   for (int r = 0; r < (options.rotate ? 2 : 1); ++r) shapes[r].resize(all.size());
-  std::vector<Bitmap> footprints(all.size());
   std::vector<std::uint8_t> symmetric(all.size(), 0);
   // Each chart on its own, so in parallel: every slot is written by its chart alone.
   tbb::parallel_for(std::size_t(0), all.size(), [&](std::size_t i) {
-    footprints[i] = footprintOf(all[i]);
-    shapes[0][i] = makeShape(footprints[i], options.padding);
+    shapes[0][i] = makeShape(footprintOf(all[i]), options.padding);
     if (options.rotate) {
-      const Bitmap turned = rotated(footprints[i]);
+      const Bitmap& footprint = shapes[0][i].footprint;
+      Bitmap turned = rotated(footprint);
       // A footprint that a quarter turn leaves unchanged has nothing to gain from it.
-      if (turned.width == footprints[i].width && turned.bits == footprints[i].bits)
-        symmetric[i] = 1;
-      shapes[1][i] = makeShape(turned, options.padding);
+      if (turned.width == footprint.width && turned.bits == footprint.bits) symmetric[i] = 1;
+      shapes[1][i] = makeShape(std::move(turned), options.padding);
     }
   });
   std::vector<std::uint32_t> order(all.size());
@@ -772,7 +910,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   // Longest side first, then area: long charts go down while the page is open, and equal sizes
   // follow each other (they resume one another's search).
   auto sizeKey = [&](std::uint32_t i) {
-    const Bitmap& f = footprints[i];
+    const Bitmap& f = shapes[0][i].footprint;
     return std::make_tuple(std::max(f.width, f.height), static_cast<long long>(f.width) * f.height);
   };
   std::stable_sort(order.begin(), order.end(),
@@ -781,24 +919,24 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   // Charts with the same footprint resume where the previous one was placed.
   std::vector<std::uint64_t> shapeKey(all.size());
   for (std::size_t i = 0; i < all.size(); ++i) {
-    std::uint64_t h = 1469598103934665603ull ^
-                      (static_cast<std::uint64_t>(footprints[i].width) << 32) ^
-                      static_cast<std::uint64_t>(footprints[i].height);
-    for (std::uint64_t word : footprints[i].bits) h = (h ^ word) * 1099511628211ull;
+    const Bitmap& f = shapes[0][i].footprint;
+    std::uint64_t h = 1469598103934665603ull ^ (static_cast<std::uint64_t>(f.width) << 32) ^
+                      static_cast<std::uint64_t>(f.height);
+    for (std::uint64_t word : f.bits) h = (h ^ word) * 1099511628211ull;
     shapeKey[i] = h;
   }
-  // Rows below which chart i cannot go on `page`, per orientation, from `startRow` on: a
-  // rectangle inside the shape must fit where the shape goes.
-  auto floorsOn = [&](Page& page, std::uint32_t i, int startRow, int fromRow[2]) {
+  // Where chart i may go on `page`, per orientation, from `startRow` on: where the largest
+  // rectangle inside its shape may fit. Makes the rectangles it needs, so not while searches run.
+  auto floorsOn = [&](Page& page, std::uint32_t i, int startRow, Floor floors[2]) {
     const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
     for (int r = 0; r < 2; ++r) {
-      fromRow[r] = startRow;
+      floors[r] = Floor{startRow, nullptr, 0};
       if (r >= orientations) continue;
       const Shape& shape = shapes[r][i];
       if (shape.rectWidth > 0)
-        fromRow[r] = std::max(
-            fromRow[r], rectangleFloor(page, shape.rectWidth, shape.rectHeight, options.padding) -
-                            shape.rectRow);
+        floors[r] =
+            Floor{startRow, &rectangleOf(page, shape.rectWidth, shape.rectHeight, options.padding),
+                  shape.rectRow};
     }
   };
   struct Spot {
@@ -810,13 +948,13 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   // orientations are searched at once; the one that lands lower, then further left, wins (ties:
   // unturned). Each search stops past the row where the other found a place, as it could only
   // lose there, so the answer is the same whatever the timing.
-  auto searchPage = [&](const Page& page, std::uint32_t i, const int fromRow[2]) {
+  auto searchPage = [&](const Page& page, std::uint32_t i, const Floor floors[2]) {
     const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
     std::atomic<int> bound[2] = {INT_MAX, INT_MAX};
     glm::ivec2 at[2];
     bool found[2] = {false, false};
     auto search = [&](int r) {
-      found[r] = findPosition(page, shapes[r][i], options.padding, fromRow[r], at[r], bound[r]);
+      found[r] = findPosition(page, shapes[r][i], options.padding, floors[r], at[r], bound[r]);
       if (!found[r]) return;
       std::atomic<int>& other = bound[1 - r];
       for (int b = other.load(); at[r].y < b && !other.compare_exchange_weak(b, at[r].y);) {
@@ -825,24 +963,21 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     if (orientations == 2 && tbb::this_task_arena::max_concurrency() > 1) {
       tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
     } else if (orientations == 2) {
-      // One thread: the two searches take turns, a few rows at a time, the one further behind
-      // first, so that neither goes far past where the other finds a place.
-      constexpr int kRows = 16;
-      int next[2] = {fromRow[0], fromRow[1]};
-      bool done[2] = {false, false};
-      while (!done[0] || !done[1]) {
-        const int r = done[0] ? 1 : done[1] ? 0 : next[1] < next[0] ? 1 : 0;
-        const std::atomic<int> limit{
-            std::min(bound[r].load(), next[r] > INT_MAX - kRows ? INT_MAX : next[r] + kRows - 1)};
-        found[r] = findPosition(page, shapes[r][i], options.padding, next[r], at[r], limit);
-        if (found[r]) {
-          done[r] = true;
-          bound[1 - r] = std::min(bound[1 - r].load(), at[r].y);
-        } else {
-          next[r] = limit.load() + 1;
-          done[r] = limit.load() >= bound[r].load() || next[r] >= page.occupied.height;
+      // One thread: the two searches take turns a row at a time, the one further behind first
+      // (ties: unturned), each up to the row where the other found a place.
+      Search searches[2] = {Search(page, shapes[0][i], options.padding, floors[0]),
+                            Search(page, shapes[1][i], options.padding, floors[1])};
+      for (;;) {
+        bool live[2];
+        for (int r = 0; r < 2; ++r)
+          live[r] = !found[r] && !searches[r].exhausted() &&
+                    searches[r].row() <= bound[r].load(std::memory_order_relaxed);
+        if (!live[0] && !live[1]) break;
+        const int r = !live[0] ? 1 : !live[1] ? 0 : searches[1].row() < searches[0].row() ? 1 : 0;
+        if (searches[r].test(at[r])) {
+          found[r] = true;
+          bound[1 - r] = at[r].y;
         }
-        if (!done[1 - r] && next[1 - r] > bound[1 - r].load()) done[1 - r] = true;
       }
     } else {
       search(0);
@@ -880,9 +1015,9 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
           if (static_cast<int>(pages.size()) >= options.maxPages) return false;
           pages.push_back(emptyPage(w, h, options.padding));
         }
-        int fromRow[2];
-        floorsOn(pages[p], i, p == startPage ? startRow : 0, fromRow);
-        const Spot spot = searchPage(pages[p], i, fromRow);
+        Floor floors[2];
+        floorsOn(pages[p], i, p == startPage ? startRow : 0, floors);
+        const Spot spot = searchPage(pages[p], i, floors);
         if (spot.found) {
           commit(i, p, spot);
           return true;
@@ -904,7 +1039,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     std::vector<Spot> guess(kBatch);
     std::vector<std::size_t> guessPage(kBatch), startPage(kBatch);
     std::vector<std::uint8_t> repeat(kBatch);
-    std::vector<int> rows;
+    std::vector<Floor> floors;
     for (std::size_t b0 = 0; b0 < which.size();) {
       if (held && held->load(std::memory_order_relaxed) < self) return false;
       const std::size_t b1 = std::min(which.size(), b0 + batch), known = pages.size();
@@ -922,22 +1057,22 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
         ++b0;
         continue;
       }
-      // Floors first, one chart after another, as they update the pages' rectangle floors.
-      rows.assign((b1 - b0) * known * 2, 0);
+      // Floors first, one chart after another, as they make the pages' rectangles.
+      floors.assign((b1 - b0) * known * 2, Floor{});
       for (std::size_t j = b0; j < b1; ++j) {
         if (repeat[j - b0]) continue;
         const std::pair<int, int> hint = hintOf(which[j]);
         startPage[j - b0] = static_cast<std::size_t>(hint.first);
         for (std::size_t p = startPage[j - b0]; p < known; ++p)
           floorsOn(pages[p], which[j], p == startPage[j - b0] ? hint.second : 0,
-                   &rows[((j - b0) * known + p) * 2]);
+                   &floors[((j - b0) * known + p) * 2]);
       }
       tbb::parallel_for(b0, b1, [&](std::size_t j) {
         guess[j - b0] = Spot{};
         guessPage[j - b0] = known;
         if (repeat[j - b0]) return;
         for (std::size_t p = startPage[j - b0]; p < known; ++p) {
-          guess[j - b0] = searchPage(pages[p], which[j], &rows[((j - b0) * known + p) * 2]);
+          guess[j - b0] = searchPage(pages[p], which[j], &floors[((j - b0) * known + p) * 2]);
           if (guess[j - b0].found) {
             guessPage[j - b0] = p;
             break;
@@ -1051,7 +1186,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     const Chart& c = all[i];
     const ChartPlacement& pl = atlas.placements[i];
     const PageSize& page = atlas.pages[static_cast<std::size_t>(pl.page)];
-    const float w = static_cast<float>(footprints[i].width);
+    const float w = static_cast<float>(shapes[0][i].footprint.width);
     for (std::size_t k = 0; k < c.triangles.size(); ++k) {
       const std::uint32_t t = c.triangles[k];
       for (int j = 0; j < 3; ++j) {
