@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 #include <numeric>
+#include <thread>
 #include <unordered_map>
 
 #if defined(__linux__)
@@ -17,6 +18,7 @@
 #endif
 
 #include <fmt/format.h>
+
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
@@ -279,13 +281,11 @@ struct Page {
   std::vector<int> longestFreeRun;
   // Per rectangle size (width << 32 | height) asked for so far: its tested shape and the rows
   // where it may fit, bit y set unless a search found that no such rectangle (grown by the
-  // padding) fits at row y, which stays so as occupancy only grows. Searches at once may clear
-  // bits of one rectangle, hence atomic words; what they find does not depend on the bits, as
-  // a set bit is only tested.
+  // padding) fits at row y, which stays so as occupancy only grows.
   struct Rectangle {
     int width = 0, height = 0;
     Shape shape;
-    std::unique_ptr<std::atomic<std::uint64_t>[]> rows;
+    std::vector<std::uint64_t> rows;
   };
   std::unordered_map<std::uint64_t, Rectangle> rectangles;
   std::vector<const Rectangle*> rectangleList;  // the same, in the order made
@@ -434,9 +434,9 @@ int fitInRow(const Page& page, const Shape& shape, int padding, int y, int& next
 }
 
 // The first set bit of `bits` at or after `from`, or `end` (a multiple of 64) if none.
-int nextSetBit(const std::atomic<std::uint64_t>* bits, int from, int end) {
+int nextSetBit(const std::uint64_t* bits, int from, int end) {
   for (int k = from >> 6; 64 * k < end; ++k) {
-    std::uint64_t word = bits[k].load(std::memory_order_relaxed);
+    std::uint64_t word = bits[k];
     if (k == (from >> 6)) word &= ~0ull << (from & 63);
     if (word) return 64 * k + __builtin_ctzll(word);
   }
@@ -475,9 +475,9 @@ class Search {
       int after;
       if (fitInRow(page_, floor_.core->shape, padding_, c, after) < 0) {
         // No such rectangle fits at rows c to after - 1.
-        std::atomic<std::uint64_t>* rows = floor_.core->rows.get();
+        std::uint64_t* rows = floor_.core->rows.data();
         for (int k = c; k < std::min(after, page_.occupied.height); ++k)
-          rows[k >> 6].fetch_and(~(std::uint64_t(1) << (k & 63)), std::memory_order_relaxed);
+          rows[k >> 6] &= ~(std::uint64_t(1) << (k & 63));
         y_ = next;
         seek();
         return false;
@@ -498,7 +498,7 @@ class Search {
   void seek() {
     if (!floor_.core || exhausted()) return;
     const int words = (page_.occupied.height + 63) / 64;
-    y_ = nextSetBit(floor_.core->rows.get(), y_ + floor_.coreRow, 64 * words) - floor_.coreRow;
+    y_ = nextSetBit(floor_.core->rows.data(), y_ + floor_.coreRow, 64 * words) - floor_.coreRow;
   }
 
   const Page& page_;
@@ -507,24 +507,6 @@ class Search {
   Floor floor_;
   int y_;
 };
-
-// Lowest-then-leftmost position where `shape`'s grown footprint meets nothing in `page`, up to
-// row lastRow.
-bool findPosition(const Page& page, const Shape& shape, int padding, const Floor& floor,
-                  glm::ivec2& at, const std::atomic<int>& lastRow) {
-  Search search(page, shape, padding, floor);
-  while (!search.exhausted() && search.row() <= lastRow.load(std::memory_order_relaxed))
-    if (search.test(at)) return true;
-  return false;
-}
-
-// Whether `shape`'s grown footprint at `at` meets nothing in `page`.
-bool fitsAt(const Page& page, const Shape& shape, int padding, glm::ivec2 at) {
-  for (const Shape::Test& test : shape.tests)
-    if (!(runsFrom(page.mask(at.y - padding + test.row, test.level), test, at.x + test.start) & 1))
-      return false;
-  return true;
-}
 
 // A solid w x h rectangle's tested shape, for searches only (its footprint holds no bits, as it
 // is never placed).
@@ -550,7 +532,8 @@ Page::Rectangle& rectangleOf(Page& page, int w, int h, int padding) {
   rect.shape = rectangleShape(w, h, padding);
   const int words = (page.occupied.height + 63) / 64, last = page.occupied.height - h;
   // Rows 0 to height - h.
-  std::vector<std::uint64_t> rows(static_cast<std::size_t>(words));
+  std::vector<std::uint64_t>& rows = rect.rows;
+  rows.resize(static_cast<std::size_t>(words));
   for (int k = 0; k < words; ++k)
     rows[static_cast<std::size_t>(k)] = 64 * k > last ? 0
                                         : last - 64 * k >= 63
@@ -559,12 +542,7 @@ Page::Rectangle& rectangleOf(Page& page, int w, int h, int padding) {
   for (const Page::Rectangle* other : page.rectangleList)
     if (other->width <= w && other->height <= h)
       for (int k = 0; k < words; ++k)
-        rows[static_cast<std::size_t>(k)] &=
-            other->rows[static_cast<std::size_t>(k)].load(std::memory_order_relaxed);
-  rect.rows.reset(new std::atomic<std::uint64_t>[static_cast<std::size_t>(words)]);
-  for (int k = 0; k < words; ++k)
-    rect.rows[static_cast<std::size_t>(k)].store(rows[static_cast<std::size_t>(k)],
-                                                 std::memory_order_relaxed);
+        rows[static_cast<std::size_t>(k)] &= other->rows[static_cast<std::size_t>(k)];
   page.rectangleList.push_back(&rect);
   return rect;
 }
@@ -890,41 +868,54 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     for (std::uint32_t t : all[i].triangles)
       atlas.charts.chartOfTriangle[t] = static_cast<std::int32_t>(i);
 
-  // Shapes in both orientations.
-  std::vector<Shape> shapes[2];
-  for (int r = 0; r < (options.rotate ? 2 : 1); ++r) shapes[r].resize(all.size());
-  std::vector<std::uint8_t> symmetric(all.size(), 0);
-  // Each chart on its own, so in parallel: every slot is written by its chart alone.
-  tbb::parallel_for(std::size_t(0), all.size(), [&](std::size_t i) {
-    shapes[0][i] = makeShape(footprintOf(all[i]), options.padding);
-    if (options.rotate) {
-      const Bitmap& footprint = shapes[0][i].footprint;
-      Bitmap turned = rotated(footprint);
-      // A footprint that a quarter turn leaves unchanged has nothing to gain from it.
-      if (turned.width == footprint.width && turned.bits == footprint.bits) symmetric[i] = 1;
-      shapes[1][i] = makeShape(std::move(turned), options.padding);
-    }
-  });
-  std::vector<std::uint32_t> order(all.size());
-  std::iota(order.begin(), order.end(), 0u);
   // Longest side first, then area: long charts go down while the page is open, and equal sizes
   // follow each other (they resume one another's search).
+  const std::size_t chartCount = all.size();
+  std::vector<glm::ivec2> extents(chartCount);
+  for (std::size_t i = 0; i < chartCount; ++i) extents[i] = extentOf(all[i]);
+  std::vector<std::uint32_t> order(chartCount);
+  std::iota(order.begin(), order.end(), 0u);
   auto sizeKey = [&](std::uint32_t i) {
-    const Bitmap& f = shapes[0][i].footprint;
-    return std::make_tuple(std::max(f.width, f.height), static_cast<long long>(f.width) * f.height);
+    const glm::ivec2 e = extents[i];
+    return std::make_tuple(std::max(e.x, e.y), static_cast<long long>(e.x) * e.y);
   };
   std::stable_sort(order.begin(), order.end(),
                    [&](std::uint32_t a, std::uint32_t b) { return sizeKey(a) > sizeKey(b); });
 
-  // Charts with the same footprint resume where the previous one was placed.
-  std::vector<std::uint64_t> shapeKey(all.size());
-  for (std::size_t i = 0; i < all.size(); ++i) {
+  // Shapes in both orientations, and a key of the footprint: charts with the same footprint
+  // resume where the previous one was placed. They are made in packing order, on another thread
+  // while the packing runs, when there is one: made[k] says chart order[k]'s are, by whichever
+  // thread took it first.
+  std::vector<Shape> shapes[2];
+  for (int r = 0; r < (options.rotate ? 2 : 1); ++r) shapes[r].resize(chartCount);
+  std::vector<std::uint8_t> symmetric(chartCount, 0);
+  std::vector<std::uint64_t> shapeKey(chartCount);
+  std::unique_ptr<std::atomic<bool>[]> made(new std::atomic<bool>[chartCount]);
+  for (std::size_t k = 0; k < chartCount; ++k) made[k].store(false, std::memory_order_relaxed);
+  std::atomic<std::size_t> taken{0};
+  auto makeNext = [&] {
+    const std::size_t k = taken.fetch_add(1);
+    if (k >= chartCount) return false;
+    const std::uint32_t i = order[k];
+    shapes[0][i] = makeShape(footprintOf(all[i]), options.padding);
     const Bitmap& f = shapes[0][i].footprint;
+    if (options.rotate) {
+      Bitmap turned = rotated(f);
+      // A footprint that a quarter turn leaves unchanged has nothing to gain from it.
+      if (turned.width == f.width && turned.bits == f.bits) symmetric[i] = 1;
+      shapes[1][i] = makeShape(std::move(turned), options.padding);
+    }
     std::uint64_t h = 1469598103934665603ull ^ (static_cast<std::uint64_t>(f.width) << 32) ^
                       static_cast<std::uint64_t>(f.height);
     for (std::uint64_t word : f.bits) h = (h ^ word) * 1099511628211ull;
     shapeKey[i] = h;
-  }
+    made[k].store(true, std::memory_order_release);
+    return true;
+  };
+  auto waitForShapes = [&](std::size_t k) {
+    while (!made[k].load(std::memory_order_acquire))
+      if (!makeNext()) std::this_thread::yield();
+  };
   // Where chart i may go on `page`, per orientation, from `startRow` on: where the largest
   // rectangle inside its shape may fit. Makes the rectangles it needs, so not while searches run.
   auto floorsOn = [&](Page& page, std::uint32_t i, int startRow, Floor floors[2]) {
@@ -944,43 +935,28 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     glm::ivec2 at{0};
     int rotation = 0;
   };
-  // The lowest, then leftmost, place for chart i on `page` (which it only reads). Both
-  // orientations are searched at once; the one that lands lower, then further left, wins (ties:
-  // unturned). Each search stops past the row where the other found a place, as it could only
-  // lose there, so the answer is the same whatever the timing.
+  // The lowest, then leftmost, place for chart i on `page`, in either orientation (ties:
+  // unturned). The two searches take turns a row at a time, the one further behind first (ties:
+  // unturned), each up to the row where the other found a place: past it, it could only lose.
   auto searchPage = [&](const Page& page, std::uint32_t i, const Floor floors[2]) {
     const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
-    std::atomic<int> bound[2] = {INT_MAX, INT_MAX};
+    Search searches[2] = {
+        Search(page, shapes[0][i], options.padding, floors[0]),
+        Search(page, shapes[orientations - 1][i], options.padding, floors[orientations - 1])};
+    int bound[2] = {INT_MAX, INT_MAX};
     glm::ivec2 at[2];
     bool found[2] = {false, false};
-    auto search = [&](int r) {
-      found[r] = findPosition(page, shapes[r][i], options.padding, floors[r], at[r], bound[r]);
-      if (!found[r]) return;
-      std::atomic<int>& other = bound[1 - r];
-      for (int b = other.load(); at[r].y < b && !other.compare_exchange_weak(b, at[r].y);) {
+    for (;;) {
+      bool live[2];
+      for (int r = 0; r < 2; ++r)
+        live[r] = r < orientations && !found[r] && !searches[r].exhausted() &&
+                  searches[r].row() <= bound[r];
+      if (!live[0] && !live[1]) break;
+      const int r = !live[0] ? 1 : !live[1] ? 0 : searches[1].row() < searches[0].row() ? 1 : 0;
+      if (searches[r].test(at[r])) {
+        found[r] = true;
+        bound[1 - r] = at[r].y;
       }
-    };
-    if (orientations == 2 && tbb::this_task_arena::max_concurrency() > 1) {
-      tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
-    } else if (orientations == 2) {
-      // One thread: the two searches take turns a row at a time, the one further behind first
-      // (ties: unturned), each up to the row where the other found a place.
-      Search searches[2] = {Search(page, shapes[0][i], options.padding, floors[0]),
-                            Search(page, shapes[1][i], options.padding, floors[1])};
-      for (;;) {
-        bool live[2];
-        for (int r = 0; r < 2; ++r)
-          live[r] = !found[r] && !searches[r].exhausted() &&
-                    searches[r].row() <= bound[r].load(std::memory_order_relaxed);
-        if (!live[0] && !live[1]) break;
-        const int r = !live[0] ? 1 : !live[1] ? 0 : searches[1].row() < searches[0].row() ? 1 : 0;
-        if (searches[r].test(at[r])) {
-          found[r] = true;
-          bound[1 - r] = at[r].y;
-        }
-      }
-    } else {
-      search(0);
     }
     Spot best;
     for (int r = 0; r < orientations; ++r)
@@ -990,10 +966,11 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     return best;
   };
   // Charts go in order, each to the first page (from its resume hint on) that has room, where
-  // the search of that page puts it. `held`, when given, is the first trial (in order) known to
-  // hold everything: trial `self` gives up once an earlier one does, as it could only lose.
+  // the search of that page puts it; when `waiting`, `which` is `order`, and chart which[k]
+  // waits for its shapes. `held`, when given, is the first trial (in order) known to hold
+  // everything: trial `self` gives up once an earlier one does, as it could only lose.
   auto packInto = [&](std::vector<Page>& pages, const std::vector<std::uint32_t>& which, int w,
-                      int h, bool growPages, std::vector<ChartPlacement>& placed,
+                      int h, bool growPages, bool waiting, std::vector<ChartPlacement>& placed,
                       const std::atomic<std::size_t>* held = nullptr, std::size_t self = 0) {
     std::map<std::uint64_t, std::pair<int, int>> resume;  // shape -> (page, row)
     auto hintOf = [&](std::uint32_t i) {
@@ -1026,81 +1003,25 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
           return false;  // does not fit an empty page
       }
     };
-    // Consecutive charts are searched at once against the pages as they are, then committed in
-    // order. A chart's place found so is still the lowest-then-leftmost once the charts before
-    // it are in (occupancy only grows, so every place before it stays taken) unless one of them
-    // took it: then the search goes on from there. Pages it found full stay full. Either way
-    // the answer is the one-at-a-time answer, so the bytes are the same at any thread count.
-    // A shape identical to one before it in the batch would find the same place; it is not
-    // searched ahead but placed in turn from where that one went (its resume hint).
-    // On one thread the batch would only add the searches that go on after a collision.
-    const std::size_t batch = tbb::this_task_arena::max_concurrency() > 1 ? 8 : 1;
-    constexpr std::size_t kBatch = 8;
-    std::vector<Spot> guess(kBatch);
-    std::vector<std::size_t> guessPage(kBatch), startPage(kBatch);
-    std::vector<std::uint8_t> repeat(kBatch);
-    std::vector<Floor> floors;
-    for (std::size_t b0 = 0; b0 < which.size();) {
+    for (std::size_t k = 0; k < which.size(); ++k) {
       if (held && held->load(std::memory_order_relaxed) < self) return false;
-      const std::size_t b1 = std::min(which.size(), b0 + batch), known = pages.size();
-      std::size_t searched = 0;
-      for (std::size_t j = b0; j < b1; ++j) {
-        repeat[j - b0] =
-            std::any_of(which.begin() + static_cast<std::ptrdiff_t>(b0),
-                        which.begin() + static_cast<std::ptrdiff_t>(j),
-                        [&](std::uint32_t k) { return shapeKey[k] == shapeKey[which[j]]; });
-        searched += repeat[j - b0] ? 0 : 1;
-      }
-      if (searched == 1 || known == 0) {
-        const std::pair<int, int> hint = hintOf(which[b0]);
-        if (!placeFrom(which[b0], static_cast<std::size_t>(hint.first), hint.second)) return false;
-        ++b0;
-        continue;
-      }
-      // Floors first, one chart after another, as they make the pages' rectangles.
-      floors.assign((b1 - b0) * known * 2, Floor{});
-      for (std::size_t j = b0; j < b1; ++j) {
-        if (repeat[j - b0]) continue;
-        const std::pair<int, int> hint = hintOf(which[j]);
-        startPage[j - b0] = static_cast<std::size_t>(hint.first);
-        for (std::size_t p = startPage[j - b0]; p < known; ++p)
-          floorsOn(pages[p], which[j], p == startPage[j - b0] ? hint.second : 0,
-                   &floors[((j - b0) * known + p) * 2]);
-      }
-      tbb::parallel_for(b0, b1, [&](std::size_t j) {
-        guess[j - b0] = Spot{};
-        guessPage[j - b0] = known;
-        if (repeat[j - b0]) return;
-        for (std::size_t p = startPage[j - b0]; p < known; ++p) {
-          guess[j - b0] = searchPage(pages[p], which[j], &floors[((j - b0) * known + p) * 2]);
-          if (guess[j - b0].found) {
-            guessPage[j - b0] = p;
-            break;
-          }
-        }
-      });
-      for (std::size_t j = b0; j < b1; ++j) {
-        const std::uint32_t i = which[j];
-        const Spot& spot = guess[j - b0];
-        const std::size_t p = guessPage[j - b0];
-        if (repeat[j - b0]) {
-          const std::pair<int, int> hint = hintOf(i);
-          if (!placeFrom(i, static_cast<std::size_t>(hint.first), hint.second)) return false;
-        } else if (spot.found &&
-                   fitsAt(pages[p], shapes[spot.rotation][i], options.padding, spot.at)) {
-          commit(i, p, spot);
-        } else if (!placeFrom(i, p, spot.found ? spot.at.y : 0)) {
-          return false;
-        }
-      }
-      b0 = b1;
+      if (waiting) waitForShapes(k);
+      const std::pair<int, int> hint = hintOf(which[k]);
+      if (!placeFrom(which[k], static_cast<std::size_t>(hint.first), hint.second)) return false;
     }
     return true;
   };
 
   std::vector<Page> pages;
   atlas.placements.assign(all.size(), ChartPlacement{});
-  if (!packInto(pages, order, pageSize, pageSize, true, atlas.placements)) {
+  bool packed = false;
+  tbb::parallel_invoke(
+      [&] {
+        while (makeNext()) {
+        }
+      },
+      [&] { packed = packInto(pages, order, pageSize, pageSize, true, true, atlas.placements); });
+  if (!packed) {
     throw PagesExceeded{
         fmt::format("the charts need more than {} pages of {}x{} at {} texels per "
                     "unit",
@@ -1108,9 +1029,9 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   }
   atlas.pages.assign(pages.size(), PageSize{pageSize, pageSize});
 
-  // The last page shrinks to the smallest size that holds what it got: with --pow2 by packing
-  // its charts again into ever larger power-of-two pages, otherwise by cropping every page to
-  // what it holds.
+  // The last page shrinks to the smallest size that holds what it got: with --pow2 by cropping
+  // it to the power-of-two size that covers its charts, or by packing them again into a smaller
+  // power-of-two page when one holds them; otherwise by cropping every page to what it holds.
   const int last = static_cast<int>(pages.size()) - 1;
   if (options.pow2) {
     std::vector<std::uint32_t> mine;
@@ -1120,51 +1041,58 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
         mine.push_back(i);
         cells += shapes[0][i].halfGrownCells;
       }
+    // Pages no more elongated than 2:1; longer strips pack badly (and cost a trial each).
+    glm::ivec2 used(1), crop(1);
+    for (std::uint32_t i : mine) {
+      const ChartPlacement& pl = atlas.placements[i];
+      const Bitmap& f = shapes[pl.rotated ? 1 : 0][i].footprint;
+      used = glm::max(used, pl.offset + glm::ivec2(f.width, f.height));
+    }
+    while (crop.x < used.x) crop.x *= 2;
+    while (crop.y < used.y) crop.y *= 2;
+    while (crop.x > 2 * crop.y) crop.y *= 2;
+    while (crop.y > 2 * crop.x) crop.x *= 2;
+    atlas.pages[static_cast<std::size_t>(last)] = PageSize{crop.x, crop.y};
+    // Only smaller sizes need a trial; not those without room for the charts grown by half the
+    // padding either, as they would only fail.
     const int halfPadding = options.padding / 2;
     std::vector<glm::ivec2> sizes;
     for (int w = 8; w <= pageSize; w *= 2)
       for (int h = 8; h <= pageSize; h *= 2)
-        // Pages no more elongated than 2:1; longer strips pack badly and cost a trial each.
-        // Sizes without room for the charts grown by half the padding would only fail.
         if (static_cast<long long>(w + 2 * halfPadding) * (h + 2 * halfPadding) >= cells &&
-            !(w == pageSize && h == pageSize) && std::max(w, h) <= 2 * std::min(w, h))
+            static_cast<long long>(w) * h < static_cast<long long>(crop.x) * crop.y &&
+            std::max(w, h) <= 2 * std::min(w, h))
           sizes.emplace_back(w, h);
     std::stable_sort(sizes.begin(), sizes.end(), [](const glm::ivec2& a, const glm::ivec2& b) {
       const long long aa = static_cast<long long>(a.x) * a.y,
                       bb = static_cast<long long>(b.x) * b.y;
       return aa < bb || (aa == bb && std::abs(a.x - a.y) < std::abs(b.x - b.y));
     });
-    // Sizes of equal area (w x h and h x w) are tried at once, one per thread; the first that
-    // holds everything, in the order above, wins, whatever the thread count. Trials after one
-    // that holds everything stop (on one thread, they do not even start).
-    for (std::size_t first = 0; first < sizes.size();) {
-      std::size_t end = first + 1;
-      while (end < sizes.size() && sizes[end].x * sizes[end].y == sizes[first].x * sizes[first].y)
-        ++end;
-      std::vector<std::vector<ChartPlacement>> placed(end - first, atlas.placements);
-      std::vector<std::uint8_t> fits(end - first, 0);
-      std::atomic<std::size_t> held{end};
-      tbb::parallel_for(first, end, [&](std::size_t k) {
+    // Sizes are tried in order, as many at once as there are threads: each thread takes the next
+    // size, unless one before it already held everything; the first that holds everything wins,
+    // whatever the thread count. A trial gives up once one before it holds everything.
+    std::vector<std::vector<ChartPlacement>> placed(sizes.size());
+    std::atomic<std::size_t> next{0}, held{sizes.size()};
+    auto trials = [&] {
+      for (std::size_t k; (k = next.fetch_add(1)) < sizes.size() && k < held.load();) {
+        placed[k] = atlas.placements;
         std::vector<Page> trial;
-        fits[k - first] =
-            packInto(trial, mine, sizes[k].x, sizes[k].y, false, placed[k - first], &held, k);
-        if (!fits[k - first]) return;
+        if (!packInto(trial, mine, sizes[k].x, sizes[k].y, false, false, placed[k], &held, k))
+          continue;
         for (std::size_t b = held.load(); k < b && !held.compare_exchange_weak(b, k);) {
         }
-      });
-      const auto winner = std::find(fits.begin(), fits.end(), 1);
-      if (winner == fits.end()) {
-        first = end;
-        continue;
       }
-      const std::size_t k = static_cast<std::size_t>(winner - fits.begin());
+    };
+    const int threads = std::min(tbb::this_task_arena::max_concurrency(),
+                                 static_cast<int>(std::max<std::size_t>(1, sizes.size())));
+    tbb::parallel_for(0, threads, [&](int) { trials(); });
+    const std::size_t k = held.load();
+    if (k < sizes.size()) {
       for (std::uint32_t i : mine) {
         atlas.placements[i] = placed[k][i];
         atlas.placements[i].page = last;
       }
-      atlas.pages[static_cast<std::size_t>(last)] =
-          PageSize{sizes[first + k].x, sizes[first + k].y};
-      break;
+      atlas.pages[static_cast<std::size_t>(last)] = PageSize{sizes[k].x, sizes[k].y};
     }
   } else {
     for (PageSize& page : atlas.pages) page = PageSize{1, 1};
