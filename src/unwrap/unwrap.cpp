@@ -4,12 +4,15 @@
 #include <lightbake/unwrap.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <deque>
 #include <numeric>
 #include <unordered_map>
 
 #include <fmt/format.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 
 #include <lightbake/error.h>
 
@@ -280,16 +283,24 @@ class Unwrapper {
   std::vector<Draft> axisCharts(std::uint32_t instanceIndex) {
     const PrimitiveInstance& inst = scene_.instances[instanceIndex];
     std::vector<Draft> drafts;
+    std::vector<std::pair<int, std::vector<std::uint32_t>>> groups;
     for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
       if (scene_.triangleDegenerate[t] || assigned_[t]) continue;
       const int key = axisKey(info_[t].normal);
       std::vector<std::uint32_t> group =
           grow(t, [&](std::uint32_t u) { return axisKey(info_[u].normal) == key; });
       for (std::uint32_t g : group) assigned_[g] = 1;
-      for (Draft& d : splitOverlaps(
-               project(group, [key](const glm::dvec3& p) { return axisProject(key, p); })))
-        drafts.push_back(std::move(d));
+      groups.emplace_back(key, std::move(group));
     }
+    // Each group's charts on its own, in parallel, in the order of the groups.
+    std::vector<std::vector<Draft>> made(groups.size());
+    tbb::parallel_for(std::size_t(0), groups.size(), [&](std::size_t k) {
+      const int key = groups[k].first;
+      made[k] = splitOverlaps(
+          project(groups[k].second, [key](const glm::dvec3& p) { return axisProject(key, p); }));
+    });
+    for (std::vector<Draft>& part : made)
+      for (Draft& d : part) drafts.push_back(std::move(d));
     return drafts;
   }
 
@@ -321,17 +332,45 @@ class Unwrapper {
 
     // Seeds: triangles of the largest surfaces first, so a big n-gon is never cut by a
     // neighbour's group.
-    std::unordered_map<std::uint32_t, double> surfaceArea;
-    std::unordered_map<std::uint32_t, std::uint32_t> surfaceTriangles;
+    // Per surface of the instance: its area and triangle count, at the surface's slot. The
+    // loader numbers surfaces densely in triangle order, so the surfaces of an instance span about
+    // as many IDs as it has triangles: slots count from the lowest; a wider span is numbered by
+    // rank.
+    const std::uint32_t first = inst.firstTriangle, count = inst.triangleCount;
+    std::vector<std::uint32_t> slot(count);  // per triangle t: that of its surface, at t - first
+    std::uint32_t slots = 0;
+    {
+      std::uint32_t lo = UINT32_MAX, hi = 0;
+      for (std::uint32_t t = first; t < first + count; ++t) {
+        lo = std::min(lo, scene_.triangleSurface[t]);
+        hi = std::max(hi, scene_.triangleSurface[t]);
+      }
+      if (count > 0 && hi - lo <= 2 * count) {
+        for (std::uint32_t t = first; t < first + count; ++t)
+          slot[t - first] = scene_.triangleSurface[t] - lo;
+        slots = count > 0 ? hi - lo + 1 : 0;
+      } else {
+        std::vector<std::uint32_t> ids(scene_.triangleSurface.begin() + first,
+                                       scene_.triangleSurface.begin() + first + count);
+        std::sort(ids.begin(), ids.end());
+        ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+        for (std::uint32_t t = first; t < first + count; ++t)
+          slot[t - first] = static_cast<std::uint32_t>(
+              std::lower_bound(ids.begin(), ids.end(), scene_.triangleSurface[t]) - ids.begin());
+        slots = static_cast<std::uint32_t>(ids.size());
+      }
+    }
+    std::vector<double> surfaceArea(slots, 0.0);
+    std::vector<std::uint32_t> surfaceTriangles(slots, 0);
     std::vector<std::uint32_t> order;
-    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+    for (std::uint32_t t = first; t < first + count; ++t) {
       if (scene_.triangleDegenerate[t]) continue;
-      surfaceArea[scene_.triangleSurface[t]] += info_[t].area;
-      ++surfaceTriangles[scene_.triangleSurface[t]];
+      surfaceArea[slot[t - first]] += info_[t].area;
+      ++surfaceTriangles[slot[t - first]];
       order.push_back(t);
     }
     std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return surfaceArea[scene_.triangleSurface[a]] > surfaceArea[scene_.triangleSurface[b]];
+      return surfaceArea[slot[a - first]] > surfaceArea[slot[b - first]];
     });
 
     // Planar groups. A group is kept when it is more than a facet (four triangles or more, one
@@ -341,13 +380,14 @@ class Unwrapper {
     // pass, where it joins its neighbours in one chart instead of making a tiny chart alone.
     constexpr std::size_t kMoreThanAFacet = 4;
     std::vector<std::uint8_t> tried(scene_.triangles.size(), 0);
+    std::vector<std::vector<std::uint32_t>> planar;
     for (std::uint32_t seed : order) {
       if (assigned_[seed] || tried[seed]) continue;
       const glm::dvec3 n0 = info_[seed].normal;
       std::vector<std::uint32_t> group =
           grow(seed, [&](std::uint32_t u) { return glm::dot(info_[u].normal, n0) >= planarCos; });
       bool polygon = false;
-      for (std::uint32_t t : group) polygon |= surfaceTriangles[scene_.triangleSurface[t]] > 1;
+      for (std::uint32_t t : group) polygon |= surfaceTriangles[slot[t - first]] > 1;
       const bool large = polygon && group.size() >= kMoreThanAFacet;
       bool creased = true;
       if (!large) {
@@ -365,21 +405,34 @@ class Unwrapper {
         continue;
       }
       for (std::uint32_t t : group) assigned_[t] = 1;
-      const glm::dvec3 normal = bestFitNormal(group);
-      for (Draft& d : splitOverlaps(
-               project(group, [&](const glm::dvec3& p) { return planeProject(normal, p); })))
-        drafts.push_back(std::move(d));
+      planar.push_back(std::move(group));
     }
 
     // Curved regions: grow within a normal cone, parameterize by LSCM, split what fails.
+    std::vector<std::vector<std::uint32_t>> curved;
     for (std::uint32_t seed : order) {
       if (assigned_[seed]) continue;
       const glm::dvec3 n0 = info_[seed].normal;
       std::vector<std::uint32_t> group =
           grow(seed, [&](std::uint32_t u) { return glm::dot(info_[u].normal, n0) >= curvedCos; });
       for (std::uint32_t t : group) assigned_[t] = 1;
-      parameterizeCurved(std::move(group), drafts);
+      curved.push_back(std::move(group));
     }
+
+    // Groups are made one after another (each takes what the ones before left), their charts
+    // each on its own, in parallel; the charts come in the order of their groups.
+    std::vector<std::vector<Draft>> made(planar.size() + curved.size());
+    tbb::parallel_for(std::size_t(0), made.size(), [&](std::size_t k) {
+      if (k < planar.size()) {
+        const glm::dvec3 normal = bestFitNormal(planar[k]);
+        made[k] = splitOverlaps(
+            project(planar[k], [&](const glm::dvec3& p) { return planeProject(normal, p); }));
+      } else {
+        parameterizeCurved(std::move(curved[k - planar.size()]), made[k]);
+      }
+    });
+    for (std::vector<Draft>& part : made)
+      for (Draft& d : part) drafts.push_back(std::move(d));
     return drafts;
   }
 
@@ -485,11 +538,14 @@ class Unwrapper {
     };
     const std::uint32_t a = furthest(centroid(g[0]));
     const std::uint32_t b = furthest(centroid(a));
-    for (std::uint32_t t : g) member_[t] = 0;  // in the group, unclaimed
+    // Groups are bisected on several threads at once, each with its own marks.
+    std::vector<std::int32_t>& member = marks_.local();
+    if (member.empty()) member.assign(scene_.triangles.size(), -1);
+    for (std::uint32_t t : g) member[t] = 0;  // in the group, unclaimed
     std::deque<std::uint32_t> queue[2] = {{a}, {b}};
     std::vector<std::uint32_t> half[2];
-    member_[a] = 1;
-    member_[b] = 2;
+    member[a] = 1;
+    member[b] = 2;
     while (!queue[0].empty() || !queue[1].empty()) {
       for (int side = 0; side < 2; ++side) {
         if (queue[side].empty()) continue;
@@ -498,8 +554,8 @@ class Unwrapper {
         half[side].push_back(t);
         for (int e = 0; e < 3; ++e) {
           const std::int32_t u = adjacency_.neighbour[t][e];
-          if (u < 0 || member_[u] != 0) continue;
-          member_[u] = side + 1;
+          if (u < 0 || member[u] != 0) continue;
+          member[u] = side + 1;
           queue[side].push_back(static_cast<std::uint32_t>(u));
         }
       }
@@ -507,8 +563,8 @@ class Unwrapper {
     // Anything not reached (the group was grown connected, so only through a chart-local
     // disconnection) joins the first half.
     for (std::uint32_t t : g)
-      if (member_[t] == 0) half[0].push_back(t);
-    for (std::uint32_t t : g) member_[t] = -1;
+      if (member[t] == 0) half[0].push_back(t);
+    for (std::uint32_t t : g) member[t] = -1;
     if (half[1].empty()) {  // cannot happen for a connected group of 2+; keep progress anyway
       half[1].push_back(half[0].back());
       half[0].pop_back();
@@ -520,9 +576,10 @@ class Unwrapper {
   const UnwrapOptions& options_;
   Adjacency adjacency_;
   std::vector<TriangleInfo> info_;
-  std::vector<std::int32_t> member_;    // scratch: -1 outside the group being worked on
-  std::vector<std::uint8_t> assigned_;  // triangle already in a chart
-  double density_ = 1.0;                // texels per metre for the current instance
+  std::vector<std::int32_t> member_;  // scratch: -1 outside the group being worked on
+  tbb::enumerable_thread_specific<std::vector<std::int32_t>> marks_;  // the same, per thread
+  std::vector<std::uint8_t> assigned_;                                // triangle already in a chart
+  double density_ = 1.0;  // texels per metre for the current instance
 };
 
 }  // namespace
