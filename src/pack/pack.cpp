@@ -375,26 +375,60 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
   return b.width;
 }
 
+// The x range of a shape `width` wide on `page`: the words of x in [0, page width - width], the
+// last one cut to the x in range, and their groups.
+struct XRange {
+  int words;
+  std::uint64_t lastWord, groups;
+  XRange(const Page& page, int width) {
+    const int lastX = page.occupied.width - width;
+    words = (lastX >> 6) + 1;
+    lastWord = (lastX & 63) == 63 ? ~0ull : (std::uint64_t(2) << (lastX & 63)) - 1;
+    const int lastGroup = (words - 1) >> page.groupShift;
+    groups = lastGroup == 63 ? ~0ull : (std::uint64_t(2) << lastGroup) - 1;
+  }
+};
+
+// The leftmost x in `groups` where `shape`'s grown footprint at row y meets nothing in `page`,
+// or -1: 64 x at a time, in order, every row's run has to start a free run as long.
+int firstFit(const Page& page, const Shape& shape, int padding, int y, const XRange& range,
+             std::uint64_t groups) {
+  const Shape::Test* tests = shape.tests.data();
+  const int testCount = static_cast<int>(shape.tests.size());
+  const int top = y - padding;  // the page row under grown row 0
+  const std::uint64_t* masks = page.runMasks.data();
+  const std::size_t stride = static_cast<std::size_t>(page.stride);
+  for (; groups; groups &= groups - 1) {
+    const int g = __builtin_ctzll(groups);
+    for (int j = g << page.groupShift, end = std::min(range.words, (g + 1) << page.groupShift);
+         j < end; ++j) {
+      std::uint64_t fits = j + 1 == range.words ? range.lastWord : ~0ull;
+      for (int t = 0; t < testCount && fits; ++t) {
+        const Shape::Test& test = tests[t];
+        fits &= runsFrom(masks + page.rowIndex(top + test.row, test.level) * stride, test,
+                         64 * j + test.start);
+      }
+      if (fits) return 64 * j + __builtin_ctzll(fits);
+    }
+  }
+  return -1;
+}
+
 // The leftmost x where `shape`'s grown footprint at row y meets nothing in `page`, or -1. `next`
 // is then the next row worth testing: y + 1, or further when a page row under the footprint has
 // no free run as long as the footprint's row there needs.
 int fitInRow(const Page& page, const Shape& shape, int padding, int y, int& next) {
-  const int fw = shape.footprint.width;
   const Shape::Test* tests = shape.tests.data();
   const int testCount = static_cast<int>(shape.tests.size());
-  // The words of x in [0, width - fw], the last one cut to the x in range, and their groups.
-  const int lastX = page.occupied.width - fw, xWords = (lastX >> 6) + 1;
-  const std::uint64_t lastWord =
-      (lastX & 63) == 63 ? ~0ull : (std::uint64_t(2) << (lastX & 63)) - 1;
-  const int groupShift = page.groupShift, lastGroup = (xWords - 1) >> groupShift;
-  const std::uint64_t xGroups = lastGroup == 63 ? ~0ull : (std::uint64_t(2) << lastGroup) - 1;
+  const XRange range(page, shape.footprint.width);
+  const int groupShift = page.groupShift;
   const int top = y - padding;  // the page row under grown row 0
   next = y + 1;
   // Per row, in test order: a page row whose longest free run is too short rules out this y
   // (below); else the groups where x may lie. Grown row r (one solid run: makeShape fills
   // them) lies over mask bits from x + start on, so x lies in the mask's groups shifted back
   // by that many words' groups, or one more when that is not a whole number of groups.
-  std::uint64_t groups = xGroups;
+  std::uint64_t groups = range.groups;
   for (int t = 0; t < testCount && groups; ++t) {
     const Shape::Test& test = tests[t];
     const int py = top + test.row;
@@ -415,22 +449,48 @@ int fitInRow(const Page& page, const Shape& shape, int padding, int y, int& next
     const bool straddles = (test.start & ((64 << groupShift) - 1)) != 0 && q < 63;
     groups &= (sum >> q) | (straddles ? sum >> (q + 1) : 0);
   }
-  // Then 64 x at a time, in order: every row's run has to start a free run as long.
+  return firstFit(page, shape, padding, y, range, groups);
+}
+
+// Whether the grown rectangle of `rect` (a rectangle's tested shape: every row the same run,
+// from its start) fits somewhere at row c of `page`. When not, `next` is the first row where it
+// may. Its rows are taken from the top down, for each x until one of them has no long enough
+// free run starting there: that x is ruled out by a band of page rows from that row up, and so
+// for every rectangle from row c to the one whose top row is the band's lowest. Groups of x
+// whose rows have no such start at all, or page rows too short for any x, go first.
+bool rectangleFits(const Page& page, const Shape& rect, int padding, int c, int& next) {
+  const int rows = static_cast<int>(rect.requiredRun.size());
+  const Shape::Test& test = rect.tests[0];
+  const XRange range(page, rect.footprint.width);
+  const int top = c - padding;
+  // The lowest grown row that rules out some x so far: every x is ruled out by it or a row
+  // above it.
+  int lowest = rows;
+  std::uint64_t groups = range.groups;
+  for (int r = rows - 1; r >= 0 && groups; --r) {
+    const std::uint64_t left =
+        page.longestAt(top + r) < test.need ? 0 : groups & page.summaryOf(top + r, test.level);
+    if (left != groups) lowest = r;
+    groups = left;
+  }
   const std::uint64_t* masks = page.runMasks.data();
   const std::size_t stride = static_cast<std::size_t>(page.stride);
   for (; groups; groups &= groups - 1) {
     const int g = __builtin_ctzll(groups);
-    for (int j = g << groupShift, end = std::min(xWords, (g + 1) << groupShift); j < end; ++j) {
-      std::uint64_t fits = j + 1 == xWords ? lastWord : ~0ull;
-      for (int t = 0; t < testCount && fits; ++t) {
-        const Shape::Test& test = tests[t];
-        fits &= runsFrom(masks + page.rowIndex(top + test.row, test.level) * stride, test,
-                         64 * j + test.start);
+    for (int j = g << page.groupShift, end = std::min(range.words, (g + 1) << page.groupShift);
+         j < end; ++j) {
+      std::uint64_t fits = j + 1 == range.words ? range.lastWord : ~0ull;
+      int r = rows - 1;
+      for (; r >= 0; --r) {
+        fits &= runsFrom(masks + page.rowIndex(top + r, test.level) * stride, test, 64 * j);
+        if (!fits) break;
       }
-      if (fits) return 64 * j + __builtin_ctzll(fits);
+      if (fits) return true;
+      lowest = std::min(lowest, r);
     }
   }
-  return -1;
+  next = c + lowest + 1;
+  return false;
 }
 
 // The first set bit of `bits` at or after `from`, or `end` (a multiple of 64) if none.
@@ -473,7 +533,7 @@ class Search {
     if (floor_.core) {
       const int c = y_ + floor_.coreRow;
       int after;
-      if (fitInRow(page_, floor_.core->shape, padding_, c, after) < 0) {
+      if (!rectangleFits(page_, floor_.core->shape, padding_, c, after)) {
         // No such rectangle fits at rows c to after - 1.
         std::uint64_t* rows = floor_.core->rows.data();
         for (int k = c; k < std::min(after, page_.occupied.height); ++k)
