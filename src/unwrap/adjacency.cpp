@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
+#include <vector>
 
 namespace lightbake {
 
@@ -34,9 +34,25 @@ Adjacency buildAdjacency(const Scene& scene) {
     const double tolerance = std::max(1e-6 * glm::length(glm::dvec3(hi - lo)), 1e-9);
     // Weld: a vertex joins the first earlier vertex within the tolerance in its own or a
     // neighbouring grid cell (cells as large as the tolerance), so the result does not depend
-    // on where cell borders fall.
-    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
-    grid.reserve(inst.vertexCount);
+    // on where cell borders fall. The grid is a hash table of the cells that hold a vertex
+    // (open addressing, at least twice as many slots as vertices), each with the list of its
+    // vertices in the order they came, linked through `after`.
+    constexpr std::uint64_t kFree = ~std::uint64_t(0);  // cell keys use 63 bits
+    constexpr std::uint32_t kNone = ~std::uint32_t(0);
+    struct Cell {
+      std::uint64_t key;
+      std::uint32_t first, last;
+    };
+    int bits = 1;
+    while ((std::size_t(1) << bits) < 2 * static_cast<std::size_t>(inst.vertexCount)) ++bits;
+    std::vector<Cell> cells(std::size_t(1) << bits, Cell{kFree, kNone, kNone});
+    std::vector<std::uint32_t> after(inst.vertexCount, kNone);
+    auto slotOf = [&](std::uint64_t key) {
+      std::size_t slot = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> (64 - bits));
+      while (cells[slot].key != key && cells[slot].key != kFree)
+        slot = (slot + 1) & (cells.size() - 1);
+      return slot;
+    };
     for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
       const glm::dvec3 p = (glm::dvec3(scene.positions[v]) - glm::dvec3(lo)) / tolerance;
       const auto cx = static_cast<std::int64_t>(std::floor(p.x));
@@ -46,9 +62,8 @@ Adjacency buildAdjacency(const Scene& scene) {
       for (int dz = -1; dz <= 1 && found == v; ++dz)
         for (int dy = -1; dy <= 1 && found == v; ++dy)
           for (int dx = -1; dx <= 1 && found == v; ++dx) {
-            auto it = grid.find(cellKey(cx + dx, cy + dy, cz + dz));
-            if (it == grid.end()) continue;
-            for (std::uint32_t w : it->second)
+            const Cell& cell = cells[slotOf(cellKey(cx + dx, cy + dy, cz + dz))];
+            for (std::uint32_t w = cell.first; w != kNone; w = after[w - inst.firstVertex])
               if (glm::length(glm::dvec3(scene.positions[w]) - glm::dvec3(scene.positions[v])) <=
                   tolerance) {
                 found = w;
@@ -56,7 +71,14 @@ Adjacency buildAdjacency(const Scene& scene) {
               }
           }
       adj.weldedVertex[v] = found;
-      if (found == v) grid[cellKey(cx, cy, cz)].push_back(v);
+      if (found != v) continue;
+      Cell& cell = cells[slotOf(cellKey(cx, cy, cz))];
+      if (cell.key == kFree) {
+        cell = Cell{cellKey(cx, cy, cz), v, v};
+      } else {
+        after[cell.last - inst.firstVertex] = v;
+        cell.last = v;
+      }
     }
 
     // Edges: key (smaller, larger welded vertex). A manifold edge has exactly two triangles,
