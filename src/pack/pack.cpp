@@ -920,8 +920,18 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   Atlas atlas;
   atlas.charts.mode = charts.mode;
   atlas.charts.texelsPerUnit = charts.texelsPerUnit;
-  for (Chart& c : charts.charts)
-    splitToFit(std::move(c), pageSize, atlas.charts.charts, atlas.warnings);
+  // Each chart on its own, in parallel; the pieces keep the charts' order.
+  {
+    std::vector<std::vector<Chart>> pieces(charts.charts.size());
+    std::vector<std::vector<std::string>> warnings(charts.charts.size());
+    tbb::parallel_for(std::size_t(0), charts.charts.size(), [&](std::size_t i) {
+      splitToFit(std::move(charts.charts[i]), pageSize, pieces[i], warnings[i]);
+    });
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      for (Chart& c : pieces[i]) atlas.charts.charts.push_back(std::move(c));
+      for (std::string& w : warnings[i]) atlas.warnings.push_back(std::move(w));
+    }
+  }
   std::vector<Chart>& all = atlas.charts.charts;
   atlas.charts.chartOfTriangle.assign(scene.triangles.size(), -1);
   for (std::size_t i = 0; i < all.size(); ++i)
@@ -1170,7 +1180,8 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   atlas.uvs.cornerUVs.assign(3 * n, glm::vec2(0.0f));
   atlas.uvs.trianglePage.assign(n, 0);
   std::vector<std::uint8_t> hasUV(n, 0);
-  for (std::size_t i = 0; i < all.size(); ++i) {
+  // Charts have triangles of their own, so in parallel.
+  tbb::parallel_for(std::size_t(0), all.size(), [&](std::size_t i) {
     const Chart& c = all[i];
     const ChartPlacement& pl = atlas.placements[i];
     const PageSize& page = atlas.pages[static_cast<std::size_t>(pl.page)];
@@ -1189,7 +1200,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
       atlas.uvs.trianglePage[t] = pl.page;
       hasUV[t] = 1;
     }
-  }
+  });
   // Degenerate triangles: each corner takes the UV its vertex has in a neighbouring chart, on
   // that chart's page, so export adds no vertex for them.
   std::vector<std::int64_t> cornerOfVertex(scene.positions.size(), -1);
