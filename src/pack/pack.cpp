@@ -286,6 +286,9 @@ struct Page {
     int width = 0, height = 0;
     Shape shape;
     std::vector<std::uint64_t> rows;
+    // The word of x where it fitted last, -1 before: tried first, as a hole that holds it
+    // mostly does so over several rows.
+    int lastWord = -1;
   };
   std::unordered_map<std::uint64_t, Rectangle> rectangles;
   std::vector<const Rectangle*> rectangleList;  // the same, in the order made
@@ -458,11 +461,24 @@ int fitInRow(const Page& page, const Shape& shape, int padding, int y, int& next
 // free run starting there: that x is ruled out by a band of page rows from that row up, and so
 // for every rectangle from row c to the one whose top row is the band's lowest. Groups of x
 // whose rows have no such start at all, or page rows too short for any x, go first.
-bool rectangleFits(const Page& page, const Shape& rect, int padding, int c, int& next) {
+bool rectangleFits(const Page& page, const Shape& rect, int padding, int c, int& next,
+                   int& lastWord) {
   const int rows = static_cast<int>(rect.requiredRun.size());
   const Shape::Test& test = rect.tests[0];
   const XRange range(page, rect.footprint.width);
   const int top = c - padding;
+  const std::uint64_t* masks = page.runMasks.data();
+  const std::size_t stride = static_cast<std::size_t>(page.stride);
+  // The x of word j where the rectangle fits.
+  auto fitsIn = [&](int j, int& r) {
+    std::uint64_t fits = j + 1 == range.words ? range.lastWord : ~0ull;
+    for (r = rows - 1; r >= 0 && fits; --r)
+      fits &= runsFrom(masks + page.rowIndex(top + r, test.level) * stride, test, 64 * j);
+    ++r;
+    return fits;
+  };
+  int r;
+  if (lastWord >= 0 && fitsIn(lastWord, r)) return true;
   // The lowest grown row that rules out some x so far: every x is ruled out by it or a row
   // above it.
   int lowest = rows;
@@ -473,19 +489,14 @@ bool rectangleFits(const Page& page, const Shape& rect, int padding, int c, int&
     if (left != groups) lowest = r;
     groups = left;
   }
-  const std::uint64_t* masks = page.runMasks.data();
-  const std::size_t stride = static_cast<std::size_t>(page.stride);
   for (; groups; groups &= groups - 1) {
     const int g = __builtin_ctzll(groups);
     for (int j = g << page.groupShift, end = std::min(range.words, (g + 1) << page.groupShift);
          j < end; ++j) {
-      std::uint64_t fits = j + 1 == range.words ? range.lastWord : ~0ull;
-      int r = rows - 1;
-      for (; r >= 0; --r) {
-        fits &= runsFrom(masks + page.rowIndex(top + r, test.level) * stride, test, 64 * j);
-        if (!fits) break;
+      if (fitsIn(j, r)) {
+        lastWord = j;
+        return true;
       }
-      if (fits) return true;
       lowest = std::min(lowest, r);
     }
   }
@@ -533,7 +544,7 @@ class Search {
     if (floor_.core) {
       const int c = y_ + floor_.coreRow;
       int after;
-      if (!rectangleFits(page_, floor_.core->shape, padding_, c, after)) {
+      if (!rectangleFits(page_, floor_.core->shape, padding_, c, after, floor_.core->lastWord)) {
         // No such rectangle fits at rows c to after - 1.
         std::uint64_t* rows = floor_.core->rows.data();
         for (int k = c; k < std::min(after, page_.occupied.height); ++k)
