@@ -291,7 +291,13 @@ struct Page {
     int lastWord = -1;
   };
   std::unordered_map<std::uint64_t, Rectangle> rectangles;
-  std::vector<const Rectangle*> rectangleList;  // the same, in the order made
+  // The same, in the order made, with their sizes at hand for the scan of those a new one
+  // contains.
+  struct RectangleRef {
+    int width, height;
+    const Rectangle* rect;
+  };
+  std::vector<RectangleRef> rectangleList;
   // Per row and level k (0 to levels - 1), the run mask: bit i says the 2^k texels from column
   // i - padding on are free. Bits from span on are 0, and each mask ends in zero words, so a
   // 64-bit read at any bit a search asks for needs no bounds check.
@@ -610,11 +616,11 @@ Page::Rectangle& rectangleOf(Page& page, int w, int h, int padding) {
                                         : last - 64 * k >= 63
                                             ? ~0ull
                                             : (std::uint64_t(2) << (last - 64 * k)) - 1;
-  for (const Page::Rectangle* other : page.rectangleList)
-    if (other->width <= w && other->height <= h)
+  for (const Page::RectangleRef& other : page.rectangleList)
+    if (other.width <= w && other.height <= h)
       for (int k = 0; k < words; ++k)
-        rows[static_cast<std::size_t>(k)] &= other->rows[static_cast<std::size_t>(k)];
-  page.rectangleList.push_back(&rect);
+        rows[static_cast<std::size_t>(k)] &= other.rect->rows[static_cast<std::size_t>(k)];
+  page.rectangleList.push_back(Page::RectangleRef{w, h, &rect});
   return rect;
 }
 
