@@ -85,6 +85,14 @@ struct Bitmap {
   const std::uint64_t* row(int y) const { return &bits[static_cast<std::size_t>(y) * words]; }
   bool get(int x, int y) const { return (row(y)[x >> 6] >> (x & 63)) & 1u; }
   void set(int x, int y) { row(y)[x >> 6] |= std::uint64_t(1) << (x & 63); }
+  // Sets bits x0 to x1 - 1 of row y.
+  void set(int x0, int x1, int y) {
+    std::uint64_t* r = row(y);
+    for (int k = x0 >> 6; k <= (x1 - 1) >> 6; ++k) {
+      const int a = std::max(x0 - 64 * k, 0), b = std::min(x1 - 64 * k, 64);
+      r[k] |= (b == 64 ? ~0ull : (std::uint64_t(1) << b) - 1) & (~0ull << a);
+    }
+  }
 };
 
 // A chart ready to place: its footprint and its tested shape, the footprint grown by the
@@ -816,7 +824,8 @@ Bitmap footprintOf(const Chart& chart) {
   const glm::ivec2 size = extentOf(chart);
   Bitmap b(size.x, size.y);
   for (std::size_t i = 0; i < chart.triangles.size(); ++i)
-    forEachCoveredTexel(&chart.uvs[3 * i], size.x, size.y, [&](int x, int y) { b.set(x, y); });
+    forEachCoveredSpan(&chart.uvs[3 * i], size.x, size.y,
+                       [&](int y, int x0, int x1) { b.set(x0, x1, y); });
   return b;
 }
 

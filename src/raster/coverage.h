@@ -10,12 +10,13 @@
 
 namespace lightbake {
 
-// Calls visit(x, y) for every texel (x, y) whose square [x, x+1] x [y, y+1] overlaps the
+// Calls visit(y, x0, x1) for every row y of texels that the triangle covers, with the texels
+// (x, y), x0 <= x < x1, it covers there: those whose square [x, x+1] x [y, y+1] overlaps the
 // triangle's interior (touching only along an edge or at a corner does not count, so charts
 // whose borders lie on texel lines do not claim the next row). Texels outside [0, width) x
 // [0, height) are skipped. A triangle of zero area covers nothing.
-template <typename Visit>
-void forEachCoveredTexel(const glm::vec2 uvIn[3], int width, int height, Visit visit) {
+template <typename VisitSpan>
+void forEachCoveredSpan(const glm::vec2 uvIn[3], int width, int height, VisitSpan visit) {
   // Below float resolution of UVs on pages up to 8192 texels.
   constexpr double kEps = 1e-3;
   // In double, relative to a whole-texel origin near the triangle, so that the answer does not
@@ -46,17 +47,50 @@ void forEachCoveredTexel(const glm::vec2 uvIn[3], int width, int height, Visit v
     offset[e] = -glm::dot(normal[e], a);
   }
   for (int y = y0; y < y1; ++y) {
-    for (int x = x0; x < x1; ++x) {
-      bool overlaps = true;
-      for (int e = 0; e < 3 && overlaps; ++e) {
-        // The box corner furthest inside this edge.
-        const double cx = normal[e].x > 0 ? x + 1.0 : static_cast<double>(x);
-        const double cy = normal[e].y > 0 ? y + 1.0 : static_cast<double>(y);
-        overlaps = normal[e].x * cx + normal[e].y * cy + offset[e] > kEps;
+    // Whether texel x overlaps the inside of edge e: the box corner furthest inside it is.
+    auto inside = [&](int e, int x) {
+      const double cx = normal[e].x > 0 ? x + 1.0 : static_cast<double>(x);
+      const double cy = normal[e].y > 0 ? y + 1.0 : static_cast<double>(y);
+      return normal[e].x * cx + normal[e].y * cy + offset[e] > kEps;
+    };
+    // Per edge the test is monotone in x (rounding keeps it so), so the texels that pass all
+    // three form one span: each edge moves one end, from where its line crosses the row,
+    // stepped until the test itself agrees.
+    int begin = x0, end = x1;
+    for (int e = 0; e < 3 && begin < end; ++e) {
+      const double nx = normal[e].x;
+      if (nx == 0.0) {
+        if (!inside(e, begin)) end = begin;
+        continue;
       }
-      if (overlaps) visit(x + ox, y + oy);
+      const double cy = normal[e].y > 0 ? y + 1.0 : static_cast<double>(y);
+      const double cross = (kEps - normal[e].y * cy - offset[e]) / nx - (nx > 0 ? 1.0 : 0.0);
+      const double clamped = std::min(std::max(cross, begin - 1.0), end + 1.0);
+      int x = static_cast<int>(std::floor(clamped));
+      if (nx > 0) {
+        // Passes from some x on: the first that passes, within [begin, end].
+        x = std::min(std::max(x, begin), end);
+        while (x > begin && inside(e, x - 1)) --x;
+        while (x < end && !inside(e, x)) ++x;
+        begin = x;
+      } else {
+        // Passes up to some x: one past the last that passes, within [begin, end].
+        x = std::min(std::max(x + 1, begin), end);
+        while (x < end && inside(e, x)) ++x;
+        while (x > begin && !inside(e, x - 1)) --x;
+        end = x;
+      }
     }
+    if (begin < end) visit(y + oy, begin + ox, end + ox);
   }
+}
+
+// Calls visit(x, y) for every texel (x, y) the triangle covers (see forEachCoveredSpan).
+template <typename Visit>
+void forEachCoveredTexel(const glm::vec2 uvIn[3], int width, int height, Visit visit) {
+  forEachCoveredSpan(uvIn, width, height, [&](int y, int x0, int x1) {
+    for (int x = x0; x < x1; ++x) visit(x, y);
+  });
 }
 
 }  // namespace lightbake
