@@ -306,14 +306,17 @@ struct Page {
     const Rectangle* rect;
   };
   std::vector<RectangleRef> rectangleList;
-  // Per row and level k (0 to levels - 1), the run mask: bit i says the 2^k texels from column
-  // i - padding on are free. Bits from span on are 0, and each mask ends in zero words, so a
-  // 64-bit read at any bit a search asks for needs no bounds check.
-  int span = 0;    // width + 2 x padding
-  int levels = 0;  // levelOf(span) + 1
-  int words = 0;   // words holding the span
-  int stride = 0;  // words per mask
-  int rows = 0;    // rows kept: height + 2 x padding
+  // Per row and level k (minLevel to levels - 1), the run mask: bit i says the 2^k texels from
+  // column i - padding on are free. Bits from span on are 0, and each mask ends in zero words,
+  // so a 64-bit read at any bit a search asks for needs no bounds check. Grown rows are at
+  // least 2 x padding + 1 long, so no search asks for a level below theirs (up to 6: that
+  // level's words come from two words of the bitmap).
+  int span = 0;      // width + 2 x padding
+  int minLevel = 0;  // levelOf(2 x padding + 1), at most 6
+  int levels = 0;    // levelOf(span) + 1
+  int words = 0;     // words holding the span
+  int stride = 0;    // words per mask
+  int rows = 0;      // rows kept: height + 2 x padding
   std::vector<std::uint64_t, PopulatedAllocator<std::uint64_t>> runMasks;  // [level][row][word]
   // Per row and level: bit b says the mask has a set bit in its words [b, b + 1) << groupShift
   // (at most 64 groups). An AND per row of a shape rules out most rows, and the x outside its
@@ -323,7 +326,7 @@ struct Page {
 
   // Row y (from -padding on) of level k.
   std::size_t rowIndex(int y, int k) const {
-    return static_cast<std::size_t>(k) * rows + static_cast<std::size_t>(y + margin);
+    return static_cast<std::size_t>(k - minLevel) * rows + static_cast<std::size_t>(y + margin);
   }
   std::uint64_t* mask(int y, int k) { return &runMasks[rowIndex(y, k) * stride]; }
   const std::uint64_t* mask(int y, int k) const { return &runMasks[rowIndex(y, k) * stride]; }
@@ -342,27 +345,30 @@ Page emptyPage(int w, int h, int padding) {
   page.rows = h + 2 * padding;
   page.longestFreeRun.assign(static_cast<std::size_t>(page.rows), page.span);
   page.levels = levelOf(page.span) + 1;
+  page.minLevel = std::min({6, levelOf(2 * padding + 1), page.levels - 1});
   page.words = (page.span + 63) / 64;
   page.stride = page.words + 2;
   while (((page.words - 1) >> page.groupShift) >= 64) ++page.groupShift;
   // Every row starts as the first: at level k, the bits i with i + 2^k <= span.
-  std::vector<std::uint64_t> masks(static_cast<std::size_t>(page.levels) * page.stride, 0);
-  std::vector<std::uint64_t> sums(static_cast<std::size_t>(page.levels), 0);
-  for (int k = 0; k < page.levels; ++k) {
-    std::uint64_t* m = &masks[static_cast<std::size_t>(k) * page.stride];
+  const std::size_t kept = static_cast<std::size_t>(page.levels - page.minLevel);
+  std::vector<std::uint64_t> masks(kept * page.stride, 0);
+  std::vector<std::uint64_t> sums(kept, 0);
+  for (int k = page.minLevel; k < page.levels; ++k) {
+    const std::size_t at = static_cast<std::size_t>(k - page.minLevel);
+    std::uint64_t* m = &masks[at * page.stride];
     const int n = page.span - (1 << k) + 1;
     for (int j = 0; 64 * j < n; ++j) {
       m[j] = n - 64 * j >= 64 ? ~0ull : (std::uint64_t(1) << (n - 64 * j)) - 1;
-      sums[static_cast<std::size_t>(k)] |= std::uint64_t(1) << (j >> page.groupShift);
+      sums[at] |= std::uint64_t(1) << (j >> page.groupShift);
     }
   }
   page.runMasks.reserve(masks.size() * page.rows);
   page.summary.reserve(sums.size() * page.rows);
-  for (int k = 0; k < page.levels; ++k)
+  for (std::size_t k = 0; k < kept; ++k)
     for (int y = 0; y < page.rows; ++y) {
       page.runMasks.insert(page.runMasks.end(), masks.begin() + k * page.stride,
                            masks.begin() + (k + 1) * page.stride);
-      page.summary.push_back(sums[static_cast<std::size_t>(k)]);
+      page.summary.push_back(sums[k]);
     }
   return page;
 }
@@ -655,11 +661,19 @@ std::uint64_t bitmapBits(const Bitmap& b, int y, int start) {
   return (row[w] >> s) | ((next << 1) << (63 - s));
 }
 
-// The longest run of set bits in the first `words` words of `m`.
-int longestRun(const std::uint64_t* m, int words) {
+// Word j of row y's free texels, bit i for column 64 j + i - padding: columns past the sides
+// by up to the padding count as free, those past the span do not.
+std::uint64_t freeWord(const Page& page, int y, int j) {
+  std::uint64_t word = ~bitmapBits(page.occupied, y, 64 * j - page.margin);
+  const int left = page.span - 64 * j;
+  return left >= 64 ? word : left > 0 ? word & ((std::uint64_t(1) << left) - 1) : 0;
+}
+
+// The longest run of free texels of row y.
+int longestRun(const Page& page, int y) {
   int longest = 0, start = -1;  // where the run under way started; -1 between runs
-  for (int j = 0; j < words; ++j) {
-    const std::uint64_t word = m[j];
+  for (int j = 0; j < page.words; ++j) {
+    const std::uint64_t word = freeWord(page, y, j);
     for (int b = 0; b < 64;) {
       const std::uint64_t ahead = (start < 0 ? word : ~word) >> b;
       if (!ahead) break;
@@ -672,15 +686,15 @@ int longestRun(const std::uint64_t* m, int words) {
       }
     }
   }
-  return start < 0 ? longest : std::max(longest, 64 * words - start);
+  return start < 0 ? longest : std::max(longest, 64 * page.words - start);
 }
 
-// Recomputes row y's run masks once the texels of columns [first, last] are taken: level 0 from
-// the bitmap, each level above from the one below, over the bits whose runs reach into those
-// columns. A level that did not change leaves those above it as they were.
+// Recomputes row y's run masks once the texels of columns [first, last] are taken: the lowest
+// level kept from the bitmap, each level above from the one below, over the bits whose runs
+// reach into those columns. A level that did not change leaves those above it as they were.
 void updateMasks(Page& page, int y, int first, int last, int padding) {
   const int lo = first + padding, hi = last + padding;
-  for (int k = 0; k < page.levels; ++k) {
+  for (int k = page.minLevel; k < page.levels; ++k) {
     std::uint64_t* m = page.mask(y, k);
     // Bits past span - 2^k are 0 at this level and stay so.
     const int j0 = std::max(0, lo - (1 << k) + 1) >> 6,
@@ -688,9 +702,13 @@ void updateMasks(Page& page, int y, int first, int last, int padding) {
     bool changed = false;
     for (int j = j0; j <= j1; ++j) {
       std::uint64_t word;
-      if (k == 0) {
-        word = ~bitmapBits(page.occupied, y, 64 * j - padding);
-        if (page.span - 64 * j < 64) word &= (std::uint64_t(1) << (page.span - 64 * j)) - 1;
+      if (k == page.minLevel) {
+        // Free bits 64 j to 64 j + 127 (2^k - 1 <= 63 past the word are needed), halved in
+        // reach k times.
+        unsigned __int128 run =
+            freeWord(page, y, j) | static_cast<unsigned __int128>(freeWord(page, y, j + 1)) << 64;
+        for (int step = 1; step < (1 << k); step *= 2) run &= run >> step;
+        word = static_cast<std::uint64_t>(run);
       } else {
         const std::uint64_t* below = page.mask(y, k - 1);
         word = below[j] & bitsAt(below, 64 * j + (1 << (k - 1)));
@@ -736,7 +754,7 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
     const int b0 = last + 1 < width ? nextBit(page.occupied, py, last + 1, true) : width;
     const int oldRun = (b0 == width ? width + padding : b0) - (a0 == 0 ? -padding : a0);
     int& longest = page.longestAt(py);
-    if (oldRun >= longest) longest = longestRun(page.mask(py, 0), page.words);
+    if (oldRun >= longest) longest = longestRun(page, py);
   }
 }
 
