@@ -4,15 +4,21 @@
 #include <lightbake/pack.h>
 
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <climits>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <numeric>
+#include <thread>
 #include <unordered_map>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include <fmt/format.h>
+
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
@@ -24,6 +30,47 @@
 namespace lightbake {
 
 namespace {
+
+// Allocates large blocks (a page's masks: megabytes, all written at once) already backed by
+// memory: on Linux, mapped with MAP_POPULATE, so the kernel provides every 4 KiB page in one
+// call instead of one fault each as they are first written (a fault can cost 10 us in a virtual
+// machine: more than the placement of a small chart).
+template <typename T>
+struct PopulatedAllocator {
+  using value_type = T;
+  static constexpr std::size_t kLarge = std::size_t(1) << 20;
+  PopulatedAllocator() = default;
+  template <typename U>
+  PopulatedAllocator(const PopulatedAllocator<U>&) {}
+  T* allocate(std::size_t n) {
+#if defined(__linux__)
+    if (n * sizeof(T) >= kLarge) {
+      void* p = mmap(nullptr, n * sizeof(T), PROT_READ | PROT_WRITE,
+                     MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
+      if (p == MAP_FAILED) throw std::bad_alloc();
+      return static_cast<T*>(p);
+    }
+#endif
+    return std::allocator<T>().allocate(n);
+  }
+  void deallocate(T* p, std::size_t n) {
+#if defined(__linux__)
+    if (n * sizeof(T) >= kLarge) {
+      munmap(p, n * sizeof(T));
+      return;
+    }
+#endif
+    std::allocator<T>().deallocate(p, n);
+  }
+  template <typename U>
+  bool operator==(const PopulatedAllocator<U>&) const {
+    return true;
+  }
+  template <typename U>
+  bool operator!=(const PopulatedAllocator<U>&) const {
+    return false;
+  }
+};
 
 // A bitmap of rows of 64-bit words.
 struct Bitmap {
@@ -38,16 +85,29 @@ struct Bitmap {
   const std::uint64_t* row(int y) const { return &bits[static_cast<std::size_t>(y) * words]; }
   bool get(int x, int y) const { return (row(y)[x >> 6] >> (x & 63)) & 1u; }
   void set(int x, int y) { row(y)[x >> 6] |= std::uint64_t(1) << (x & 63); }
+  // Sets bits x0 to x1 - 1 of row y.
+  void set(int x0, int x1, int y) {
+    std::uint64_t* r = row(y);
+    for (int k = x0 >> 6; k <= (x1 - 1) >> 6; ++k) {
+      const int a = std::max(x0 - 64 * k, 0), b = std::min(x1 - 64 * k, 64);
+      r[k] |= (b == 64 ? ~0ull : (std::uint64_t(1) << b) - 1) & (~0ull << a);
+    }
+  }
 };
 
 // A chart ready to place: its footprint and its tested shape, the footprint grown by the
-// padding with each row filled from its first to its last texel: per row of that, where the
-// row starts and how long it is (-1 and 0 for an empty row).
+// padding with each row filled from its first to its last texel: per row of that, how long it
+// is (0 for an empty row).
 struct Shape {
   Bitmap footprint;
-  std::vector<int> solidStart;
   std::vector<int> requiredRun;
-  std::vector<std::uint8_t> level;  // per grown row: levelOf(requiredRun)
+  // The grown rows with a run, in the order a search tests them, each with its run's start,
+  // length and levelOf(length). 16 bits hold them (pages are at most 16384 texels wide, the
+  // padding under a quarter of that) and keep the shapes of many charts small.
+  struct Test {
+    std::int16_t row, start, need, level;
+  };
+  std::vector<Test> tests;
   int cells = 0;
   // Cells of the footprint grown by half the padding (rounded down): grown so, no two charts
   // overlap, so a page (widened by that much on each side) holds charts only if it has room
@@ -59,29 +119,56 @@ struct Shape {
   int rectWidth = 0, rectHeight = 0, rectRow = 0;
 };
 
-// Run lengths are bucketed into levels 2^(t/4) (rounded up) for the per-block masks of a page.
-constexpr int kLevels = 64;
-using BlockMask = unsigned __int128;
-constexpr int kMaskBits = 128;
-int lowestBit(BlockMask m) {
-  const std::uint64_t lo = static_cast<std::uint64_t>(m);
-  return lo ? __builtin_ctzll(lo) : 64 + __builtin_ctzll(static_cast<std::uint64_t>(m >> 64));
-}
-const std::array<int, kLevels> kLevelLength = [] {
-  std::array<int, kLevels> lengths{};
-  for (int t = 0; t < kLevels; ++t)
-    lengths[static_cast<std::size_t>(t)] = static_cast<int>(std::ceil(std::exp2(t / 4.0) - 1e-9));
-  return lengths;
-}();
-int levelLength(int t) {
-  return kLevelLength[static_cast<std::size_t>(t)];
-}
-// The highest level whose length is at most `length` (level 0 for lengths below 1).
+// A page keeps, per row, masks of the columns where 2^k free texels start, for k = 0 to
+// kTopLevel: a run of L texels, 2^k <= L < 2^(k+1), starts at i exactly when runs of 2^k start
+// at i and at i + L - 2^k, so one mask tests a row of a shape at 64 columns at once. Longer runs
+// take more reads of the top level; it stops at 256 so that the masks of a page cost kTopLevel + 1
+// times its bitmap, whatever its size.
+constexpr int kTopLevel = 8;
+
+// The level whose mask tests runs of `length` (at least 1).
 int levelOf(int length) {
-  return std::max(
-      0, static_cast<int>(std::upper_bound(kLevelLength.begin(), kLevelLength.end(), length) -
-                          kLevelLength.begin()) -
-             1);
+  return std::min(kTopLevel, 31 - __builtin_clz(static_cast<unsigned>(length)));
+}
+
+// The rows with a run, in the order a search tests them: the middle one, the first and the
+// last, then the midpoints between those tested, breadth first. Rows next to each other lie over
+// nearly the same free texels, so one that fails where its neighbour passed is rare; rows far
+// apart rule out an x (or a row of the page) after fewer tests.
+std::vector<Shape::Test> testsOf(const std::vector<int>& solidStart,
+                                 const std::vector<int>& requiredRun) {
+  std::vector<int> rows;
+  std::vector<Shape::Test> order;
+  rows.reserve(requiredRun.size());
+  for (std::size_t r = 0; r < requiredRun.size(); ++r)
+    if (requiredRun[r] > 0) rows.push_back(static_cast<int>(r));
+  const int n = static_cast<int>(rows.size());
+  if (n == 0) return order;
+  order.reserve(rows.size());
+  std::vector<std::uint8_t> taken(rows.size(), 0);
+  auto take = [&](int i) {
+    if (taken[static_cast<std::size_t>(i)]) return;
+    taken[static_cast<std::size_t>(i)] = 1;
+    const int r = rows[static_cast<std::size_t>(i)];
+    const int need = requiredRun[static_cast<std::size_t>(r)];
+    order.push_back(Shape::Test{static_cast<std::int16_t>(r),
+                                static_cast<std::int16_t>(solidStart[static_cast<std::size_t>(r)]),
+                                static_cast<std::int16_t>(need),
+                                static_cast<std::int16_t>(levelOf(need))});
+  };
+  take(n / 2);
+  take(0);
+  take(n - 1);
+  std::vector<std::pair<int, int>> spans{{0, n / 2}, {n / 2, n - 1}};
+  for (std::size_t k = 0; k < spans.size(); ++k) {
+    const auto [a, b] = spans[k];
+    if (b - a < 2) continue;
+    const int m = (a + b) / 2;
+    take(m);
+    spans.emplace_back(a, m);
+    spans.emplace_back(m, b);
+  }
+  return order;
 }
 
 // ORs into `row` (of `words` words) itself shifted by 1 to `d` bits towards higher x: each
@@ -110,9 +197,10 @@ glm::ivec2 rowSpan(const Bitmap& b, int y) {
   return glm::ivec2(first, last);
 }
 
-Shape makeShape(const Bitmap& footprint, int padding) {
+Shape makeShape(Bitmap footprintIn, int padding) {
   Shape s;
-  s.footprint = footprint;
+  s.footprint = std::move(footprintIn);
+  const Bitmap& footprint = s.footprint;
   const int fh = footprint.height, h = footprint.height + 2 * padding;
   for (std::uint64_t word : footprint.bits) s.cells += __builtin_popcountll(word);
   {
@@ -137,7 +225,7 @@ Shape makeShape(const Bitmap& footprint, int padding) {
   // grown 2 padding to the right.
   std::vector<glm::ivec2> spans(static_cast<std::size_t>(fh));
   for (int y = 0; y < fh; ++y) spans[static_cast<std::size_t>(y)] = rowSpan(footprint, y);
-  s.solidStart.assign(h, -1);
+  std::vector<int> solidStart(static_cast<std::size_t>(h), -1);
   s.requiredRun.assign(h, 0);
   for (int y = 0; y < h; ++y) {
     int first = INT_MAX, last = -1;
@@ -148,7 +236,7 @@ Shape makeShape(const Bitmap& footprint, int padding) {
       last = std::max(last, span.y + 2 * padding);
     }
     if (last < 0) continue;
-    s.solidStart[y] = first;
+    solidStart[static_cast<std::size_t>(y)] = first;
     s.requiredRun[y] = last - first + 1;
   }
   // Row spans [a, b] of the tested shape give rectangles as wide as their rows' common part.
@@ -158,8 +246,8 @@ Shape makeShape(const Bitmap& footprint, int padding) {
     for (int a = 0; a < h; ++a) {
       int lo = INT_MIN, hi = INT_MAX;
       for (int b = a; b < h && s.requiredRun[b] > 0; ++b) {
-        lo = std::max(lo, s.solidStart[b]);
-        hi = std::min(hi, s.solidStart[b] + s.requiredRun[b]);
+        lo = std::max(lo, solidStart[static_cast<std::size_t>(b)]);
+        hi = std::min(hi, solidStart[static_cast<std::size_t>(b)] + s.requiredRun[b]);
         if (hi - lo < minSide) break;
         // Rows further down only narrow it: stop once even the full height left cannot beat
         // the best (which keeps long strips linear rather than quadratic).
@@ -177,9 +265,7 @@ Shape makeShape(const Bitmap& footprint, int padding) {
       }
     }
   }
-  s.level.resize(s.requiredRun.size());
-  for (std::size_t r = 0; r < s.requiredRun.size(); ++r)
-    s.level[r] = static_cast<std::uint8_t>(levelOf(s.requiredRun[r]));
+  s.tests = testsOf(solidStart, s.requiredRun);
   return s;
 }
 
@@ -195,104 +281,110 @@ Bitmap rotated(const Bitmap& b) {
 struct Page {
   Bitmap occupied;
   long long freeCells = 0;
-  // Per row: the longest run of free texels, a run that touches the page's side counting the
-  // padding extra (a chart's grown footprint may hang over the side by that much).
+  // A grown footprint may hang over the page's sides by the padding: the rows kept below run
+  // from -padding to height + padding, those past the page all free, and a row's columns from
+  // -padding to width + padding.
+  int margin = 0;  // the padding
+  // Per row: the longest run of free texels.
   std::vector<int> longestFreeRun;
-  // Per row: the free runs [start, end) long enough to hold a chart, in order; a run at the
-  // page's side reaches past it by the padding (a grown footprint may hang over by that much).
-  std::vector<std::vector<glm::ivec2>> freeRuns;
-  // Per rectangle size (width << 32 | height) asked for so far: its shape and the row below
-  // which no such rectangle (grown by the padding) fits. Occupancy only grows, so it only ever
-  // rises.
+  // Per rectangle size (width << 32 | height) asked for so far: its tested shape and the rows
+  // where it may fit, bit y set unless a search found that no such rectangle (grown by the
+  // padding) fits at row y, which stays so as occupancy only grows.
   struct Rectangle {
+    int width = 0, height = 0;
     Shape shape;
-    int floor = 0;
+    std::vector<std::uint64_t> rows;
+    // The word of x where it fitted last, -1 before: tried first, as a hole that holds it
+    // mostly does so over several rows.
+    int lastWord = -1;
   };
   std::unordered_map<std::uint64_t, Rectangle> rectangles;
-  // Columns in blocks of 1 << blockShift, block k starting at column (k << blockShift) -
-  // blockBase (at most 128 blocks, one bit each in a BlockMask, the first starting at or before
-  // -padding). Per row and block: the longest free stretch that starts inside the block (in a free
-  // run, from the run's start or the block's); and per row and level t a mask of the blocks where
-  // that stretch is at least levelLength(t). A row of a chart that needs a run of L can only start
-  // in a block of the mask of levelOf(L): a cheap test of all x at once before any run is searched.
-  int blockShift = 5, blockBase = 0, blocks = 0;
-  std::vector<std::uint16_t> blockRun;
-  // Per row and block: the index of the first free run that ends at or past the block's start,
-  // where a search for a run reaching past a column in that block can begin.
-  std::vector<std::uint16_t> runIndex;
-  std::vector<BlockMask> levelMask;
+  // The same, in the order made, with their sizes at hand for the scan of those a new one
+  // contains.
+  struct RectangleRef {
+    int width, height;
+    const Rectangle* rect;
+  };
+  std::vector<RectangleRef> rectangleList;
+  // Per row and level k (minLevel to levels - 1), the run mask: bit i says the 2^k texels from
+  // column i - padding on are free. Bits from span on are 0, and each mask ends in zero words,
+  // so a 64-bit read at any bit a search asks for needs no bounds check. Grown rows are at
+  // least 2 x padding + 1 long, so no search asks for a level below theirs (up to 6: that
+  // level's words come from two words of the bitmap).
+  int span = 0;      // width + 2 x padding
+  int minLevel = 0;  // levelOf(2 x padding + 1), at most 6
+  int levels = 0;    // levelOf(span) + 1
+  int words = 0;     // words holding the span
+  int stride = 0;    // words per mask
+  int rows = 0;      // rows kept: height + 2 x padding
+  std::vector<std::uint64_t, PopulatedAllocator<std::uint64_t>> runMasks;  // [level][row][word]
+  // Per row and level: bit b says the mask has a set bit in its words [b, b + 1) << groupShift
+  // (at most 64 groups). An AND per row of a shape rules out most rows, and the x outside its
+  // groups, before a mask word is read.
+  int groupShift = 0;
+  std::vector<std::uint64_t> summary;  // [level][row]
+
+  // Row y (from -padding on) of level k.
+  std::size_t rowIndex(int y, int k) const {
+    return static_cast<std::size_t>(k - minLevel) * rows + static_cast<std::size_t>(y + margin);
+  }
+  std::uint64_t* mask(int y, int k) { return &runMasks[rowIndex(y, k) * stride]; }
+  const std::uint64_t* mask(int y, int k) const { return &runMasks[rowIndex(y, k) * stride]; }
+  std::uint64_t& summaryOf(int y, int k) { return summary[rowIndex(y, k)]; }
+  std::uint64_t summaryOf(int y, int k) const { return summary[rowIndex(y, k)]; }
+  int& longestAt(int y) { return longestFreeRun[static_cast<std::size_t>(y + margin)]; }
+  int longestAt(int y) const { return longestFreeRun[static_cast<std::size_t>(y + margin)]; }
 };
-
-// Recomputes where each block's runs begin in row `y`.
-// Blocks before `from` keep theirs: a change to the runs from that block on leaves the runs that
-// end before it where they are.
-void indexRuns(Page& page, int y, int from = 0) {
-  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
-  std::uint16_t* index = &page.runIndex[static_cast<std::size_t>(y) * page.blocks];
-  std::size_t i = from > 0 ? index[from - 1] : 0;
-  for (int k = from; k < page.blocks; ++k) {
-    const int start = (k << page.blockShift) - page.blockBase;
-    while (i < runs.size() && runs[i].y < start) ++i;
-    index[k] = static_cast<std::uint16_t>(i);
-  }
-}
-
-// Recomputes the block stretches of row `y` for blocks [k0, k1] and clears the level bits of
-// those that shrank (occupancy only grows, so stretches only shrink).
-void updateBlocks(Page& page, int y, int k0, int k1) {
-  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
-  const int size = 1 << page.blockShift;
-  auto it = std::upper_bound(runs.begin(), runs.end(), (k0 << page.blockShift) - page.blockBase,
-                             [](int v, const glm::ivec2& run) { return v < run.y; });
-  for (int k = k0; k <= k1; ++k) {
-    const int start = (k << page.blockShift) - page.blockBase, end = start + size;
-    while (it != runs.end() && it->y <= start) ++it;
-    int longest = 0;
-    for (auto jt = it; jt != runs.end() && jt->x < end; ++jt)
-      longest = std::max(longest, jt->y - std::max(jt->x, start));
-    std::uint16_t& old = page.blockRun[static_cast<std::size_t>(y) * page.blocks + k];
-    BlockMask* masks = &page.levelMask[static_cast<std::size_t>(y) * kLevels];
-    for (int t = longest > 0 ? levelOf(longest) + 1 : 0; t < kLevels && levelLength(t) <= old; ++t)
-      masks[t] &= ~(BlockMask(1) << k);
-    old = static_cast<std::uint16_t>(longest);
-  }
-}
 
 Page emptyPage(int w, int h, int padding) {
   Page page;
   page.occupied = Bitmap(w, h);
   page.freeCells = static_cast<long long>(w) * h;
-  page.longestFreeRun.assign(h, w + 2 * padding);
-  page.freeRuns.assign(h, std::vector<glm::ivec2>{glm::ivec2(-padding, w + padding)});
-  // The smallest blocks (of at least 32 columns) that cover [-padding, w + padding) in 128.
-  for (;; ++page.blockShift) {
-    const int size = 1 << page.blockShift;
-    page.blockBase = (padding + size - 1) / size * size;
-    page.blocks = (w + padding + page.blockBase + size - 1) / size;
-    if (page.blocks <= kMaskBits) break;
+  page.margin = padding;
+  page.span = w + 2 * padding;
+  page.rows = h + 2 * padding;
+  page.longestFreeRun.assign(static_cast<std::size_t>(page.rows), page.span);
+  page.levels = levelOf(page.span) + 1;
+  page.minLevel = std::min({6, levelOf(2 * padding + 1), page.levels - 1});
+  page.words = (page.span + 63) / 64;
+  page.stride = page.words + 2;
+  while (((page.words - 1) >> page.groupShift) >= 64) ++page.groupShift;
+  // Every row starts as the first: at level k, the bits i with i + 2^k <= span.
+  const std::size_t kept = static_cast<std::size_t>(page.levels - page.minLevel);
+  std::vector<std::uint64_t> masks(kept * page.stride, 0);
+  std::vector<std::uint64_t> sums(kept, 0);
+  for (int k = page.minLevel; k < page.levels; ++k) {
+    const std::size_t at = static_cast<std::size_t>(k - page.minLevel);
+    std::uint64_t* m = &masks[at * page.stride];
+    const int n = page.span - (1 << k) + 1;
+    for (int j = 0; 64 * j < n; ++j) {
+      m[j] = n - 64 * j >= 64 ? ~0ull : (std::uint64_t(1) << (n - 64 * j)) - 1;
+      sums[at] |= std::uint64_t(1) << (j >> page.groupShift);
+    }
   }
-  // Every row starts as the first.
-  std::vector<std::uint16_t> runs(static_cast<std::size_t>(page.blocks));
-  BlockMask masks[kLevels] = {};
-  for (int k = 0; k < page.blocks; ++k) {
-    const int start = (k << page.blockShift) - page.blockBase;
-    const int longest = std::max(0, w + padding - std::max(-padding, start));
-    runs[static_cast<std::size_t>(k)] = static_cast<std::uint16_t>(longest);
-    for (int t = 0; t < kLevels && levelLength(t) <= longest; ++t) masks[t] |= BlockMask(1) << k;
-  }
-  page.runIndex.resize(static_cast<std::size_t>(page.blocks));
-  indexRuns(page, 0);
-  page.runIndex.reserve(static_cast<std::size_t>(h) * page.blocks);
-  for (int y = 1; y < h; ++y)
-    page.runIndex.insert(page.runIndex.end(), page.runIndex.begin(),
-                         page.runIndex.begin() + page.blocks);
-  page.blockRun.reserve(static_cast<std::size_t>(h) * page.blocks);
-  page.levelMask.reserve(static_cast<std::size_t>(h) * kLevels);
-  for (int y = 0; y < h; ++y) {
-    page.blockRun.insert(page.blockRun.end(), runs.begin(), runs.end());
-    page.levelMask.insert(page.levelMask.end(), masks, masks + kLevels);
-  }
+  page.runMasks.reserve(masks.size() * page.rows);
+  page.summary.reserve(sums.size() * page.rows);
+  for (std::size_t k = 0; k < kept; ++k)
+    for (int y = 0; y < page.rows; ++y) {
+      page.runMasks.insert(page.runMasks.end(), masks.begin() + k * page.stride,
+                           masks.begin() + (k + 1) * page.stride);
+      page.summary.push_back(sums[k]);
+    }
   return page;
+}
+
+// The 64 bits of `m` from bit i on (i >= 0; the word after i's must exist).
+inline std::uint64_t bitsAt(const std::uint64_t* m, int i) {
+  const int w = i >> 6, s = i & 63;
+  return (m[w] >> s) | ((m[w + 1] << 1) << (63 - s));
+}
+
+// Bit b says the test's run fits from mask bit i + b of `m`, a mask of its level.
+inline std::uint64_t runsFrom(const std::uint64_t* m, const Shape::Test& test, int i) {
+  const int step = 1 << test.level, tail = test.need - step;
+  std::uint64_t bits = bitsAt(m, i + tail);
+  for (int d = 0; d < tail; d += step) bits &= bitsAt(m, i + d);
+  return bits;
 }
 
 // The first set (or clear, when `value` is false) bit at or after `from`; `width` if none.
@@ -306,146 +398,206 @@ int nextBit(const Bitmap& b, int y, int from, bool value) {
   return b.width;
 }
 
-// The first start >= `from` of a run of `need` free texels in page row `y`, counting the
-// padding past the page's sides as free; INT_MAX when there is none. Always inlined: it is the
-// search's inner loop, and its second caller (fitsAt) kept the compiler from inlining it there.
-inline __attribute__((always_inline)) int firstFit(const Page& page, int y, int need, int from) {
-  const std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(y)];
-  // Runs ending before from + need cannot hold it; the block of the last texel needed says
-  // where to look.
-  const int v = from + need, k = (v - 1 + page.blockBase) >> page.blockShift;
-  if (k >= page.blocks) return INT_MAX;
-  auto it = runs.begin() + page.runIndex[static_cast<std::size_t>(y) * page.blocks + k];
-  while (it != runs.end() && it->y < v) ++it;
-  for (; it != runs.end(); ++it) {
-    const int start = std::max(from, it->x);
-    if (it->y - start >= need) return start;
+// The x range of a shape `width` wide on `page`: the words of x in [0, page width - width], the
+// last one cut to the x in range, and their groups.
+struct XRange {
+  int words;
+  std::uint64_t lastWord, groups;
+  XRange(const Page& page, int width) {
+    const int lastX = page.occupied.width - width;
+    words = (lastX >> 6) + 1;
+    lastWord = (lastX & 63) == 63 ? ~0ull : (std::uint64_t(2) << (lastX & 63)) - 1;
+    const int lastGroup = (words - 1) >> page.groupShift;
+    groups = lastGroup == 63 ? ~0ull : (std::uint64_t(2) << lastGroup) - 1;
   }
-  return INT_MAX;
+};
+
+// The leftmost x in `groups` where `shape`'s grown footprint at row y meets nothing in `page`,
+// or -1: 64 x at a time, in order, every row's run has to start a free run as long.
+int firstFit(const Page& page, const Shape& shape, int padding, int y, const XRange& range,
+             std::uint64_t groups) {
+  const Shape::Test* tests = shape.tests.data();
+  const int testCount = static_cast<int>(shape.tests.size());
+  const int top = y - padding;  // the page row under grown row 0
+  const std::uint64_t* masks = page.runMasks.data();
+  const std::size_t stride = static_cast<std::size_t>(page.stride);
+  for (; groups; groups &= groups - 1) {
+    const int g = __builtin_ctzll(groups);
+    for (int j = g << page.groupShift, end = std::min(range.words, (g + 1) << page.groupShift);
+         j < end; ++j) {
+      std::uint64_t fits = j + 1 == range.words ? range.lastWord : ~0ull;
+      for (int t = 0; t < testCount && fits; ++t) {
+        const Shape::Test& test = tests[t];
+        fits &= runsFrom(masks + page.rowIndex(top + test.row, test.level) * stride, test,
+                         64 * j + test.start);
+      }
+      if (fits) return 64 * j + __builtin_ctzll(fits);
+    }
+  }
+  return -1;
 }
 
-// Bit k of the result is bit k + q of `mask` (0 past either end).
-BlockMask shiftDown(BlockMask mask, int q) {
-  if (q >= kMaskBits || q <= -kMaskBits) return 0;
-  return q >= 0 ? mask >> q : mask << -q;
-}
-
-// Lowest-then-leftmost position where `shape`'s grown footprint meets nothing in `page`.
-// Rows are skipped quickly when a page row under the grown footprint has no free run as long as
-// the footprint's run there needs (a necessary condition, kept per row); `fromRow` resumes a
-// search that an identical shape already made, since occupancy only grows.
-bool findPosition(const Page& page, const Shape& shape, int padding, int fromRow, glm::ivec2& at,
-                  const std::atomic<int>& lastRow) {
-  const Bitmap& occ = page.occupied;
-  const int fw = shape.footprint.width, fh = shape.footprint.height;
-  if (fw > occ.width || fh > occ.height || shape.cells > page.freeCells) return false;
-  const int rows = static_cast<int>(shape.requiredRun.size());
-  const int blockSize = 1 << page.blockShift;
-  // Blocks holding an x in [0, width - fw].
-  const int lastBlock = (occ.width - fw + page.blockBase) >> page.blockShift;
-  const int firstBlock = page.blockBase >> page.blockShift;
-  const BlockMask all = ~BlockMask(0);
-  const BlockMask xBlocks =
-      (lastBlock >= kMaskBits - 1 ? all : (BlockMask(2) << lastBlock) - 1) & (all << firstBlock);
-  for (int y = std::max(0, fromRow);
-       y + fh <= occ.height && y <= lastRow.load(std::memory_order_relaxed);) {
-    // Rows from the top of the grown footprint down. A page row whose longest free run is
-    // shorter than the shape's row there rules out this y, and every higher y that puts a
-    // row needing as much over it: skip to the first y that lands a row needing no more than
-    // that run (or none) on it, as Boyer-Moore skips on a mismatch.
-    int skipTo = -1;
-    for (int r = rows - 1; r >= 0; --r) {
-      const int py = y - padding + r;
-      if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
-      const int run = page.longestFreeRun[py];
-      if (run >= shape.requiredRun[r]) continue;
+// The leftmost x where `shape`'s grown footprint at row y meets nothing in `page`, or -1. `next`
+// is then the next row worth testing: y + 1, or further when a page row under the footprint has
+// no free run as long as the footprint's row there needs.
+int fitInRow(const Page& page, const Shape& shape, int padding, int y, int& next) {
+  const Shape::Test* tests = shape.tests.data();
+  const int testCount = static_cast<int>(shape.tests.size());
+  const XRange range(page, shape.footprint.width);
+  const int groupShift = page.groupShift;
+  const int top = y - padding;  // the page row under grown row 0
+  next = y + 1;
+  // Per row, in test order: a page row whose longest free run is too short rules out this y
+  // (below); else the groups where x may lie. Grown row r (one solid run: makeShape fills
+  // them) lies over mask bits from x + start on, so x lies in the mask's groups shifted back
+  // by that many words' groups, or one more when that is not a whole number of groups.
+  std::uint64_t groups = range.groups;
+  for (int t = 0; t < testCount && groups; ++t) {
+    const Shape::Test& test = tests[t];
+    const int py = top + test.row;
+    if (page.longestAt(py) < test.need) {
+      // That page row also rules out every higher y that puts a row needing as much over it:
+      // skip to the first y that lands a row needing no more (or none) on it, as Boyer-Moore
+      // skips on a mismatch. The highest short row skips furthest.
+      int r = static_cast<int>(shape.requiredRun.size()) - 1;
+      while (r > test.row && page.longestAt(top + r) >= shape.requiredRun[r]) --r;
+      const int run = page.longestAt(top + r);
       int below = r - 1;
       while (below >= 0 && shape.requiredRun[below] > run) --below;
-      skipTo = y + (r - below);
-      break;
+      next = y + r - below;
+      return -1;
     }
-    if (skipTo >= 0) {
-      y = skipTo;
-      continue;
-    }
-    // The blocks where x may lie: x + o (o: where the row's run starts, relative to x) has to
-    // start a long enough stretch of its page row, so x lies in that block shifted back by
-    // o's whole blocks, or one more when o is not a whole number of blocks.
-    BlockMask candidates = xBlocks;
-    for (int r = 0; r < rows && candidates; ++r) {
-      const int py = y - padding + r;
-      if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) continue;
-      const BlockMask mask =
-          page.levelMask[static_cast<std::size_t>(py) * kLevels + shape.level[r]];
-      const int o = shape.solidStart[r] - padding;
-      const int q = (o + blockSize * 4096) / blockSize - 4096, m = o - q * blockSize;
-      candidates &= shiftDown(mask, q) | (m > 0 ? shiftDown(mask, q + 1) : 0);
-    }
-    if (!candidates) {
-      ++y;
-      continue;
-    }
-    // Every grown row is one solid run (makeShape fills them), so the shape fits at x exactly
-    // when each row's run lies inside a free run of the page row under it. Leapfrog: each row
-    // in turn moves x to the first place that suits it, until all rows agree.
-    // Rows are visited cyclically; x is settled once every row in a full cycle accepts it. x
-    // starts at, and skips to, the candidate blocks.
-    auto blockStart = [&](int k) { return std::max(0, (k << page.blockShift) - page.blockBase); };
-    int x = blockStart(lowestBit(candidates));
-    for (int r = 0, agreeing = 0; agreeing < rows && x + fw <= occ.width;
-         r = r + 1 == rows ? 0 : r + 1) {
-      const int py = y - padding + r;
-      if (py < 0 || py >= occ.height || shape.requiredRun[r] == 0) {
-        ++agreeing;
-        continue;
-      }
-      const int next = firstFit(page, py, shape.requiredRun[r], x - padding + shape.solidStart[r]);
-      if (next == INT_MAX) {
-        x = occ.width;  // this row has no room from x on
-        break;
-      }
-      int nx = next + padding - shape.solidStart[r];
-      if (nx != x) {
-        // Past the candidate blocks nothing fits: go on at the next one.
-        const int k = (nx + page.blockBase) >> page.blockShift;
-        const BlockMask ahead = k < kMaskBits ? candidates & (all << k) : 0;
-        if (!ahead) {
-          x = occ.width;
-          break;
-        }
-        const int kk = lowestBit(ahead);
-        // This row accepts the new x, unless it moved on to a later block; the others must be
-        // asked again.
-        agreeing = 1;
-        if (kk != k) {
-          nx = std::max(nx, blockStart(kk));
-          agreeing = 0;
-        }
-        x = nx;
-      } else {
-        ++agreeing;
-      }
-    }
-    if (x + fw <= occ.width) {
-      at = glm::ivec2(x, y);
-      return true;
-    }
-    ++y;
+    const std::uint64_t sum = page.summaryOf(py, test.level);
+    const int q = (test.start >> 6) >> groupShift;
+    const bool straddles = (test.start & ((64 << groupShift) - 1)) != 0 && q < 63;
+    groups &= (sum >> q) | (straddles ? sum >> (q + 1) : 0);
   }
+  return firstFit(page, shape, padding, y, range, groups);
+}
+
+// Whether the grown rectangle of `rect` (a rectangle's tested shape: every row the same run,
+// from its start) fits somewhere at row c of `page`. When not, `next` is the first row where it
+// may. Its rows are taken from the top down, for each x until one of them has no long enough
+// free run starting there: that x is ruled out by a band of page rows from that row up, and so
+// for every rectangle from row c to the one whose top row is the band's lowest. Groups of x
+// whose rows have no such start at all, or page rows too short for any x, go first.
+bool rectangleFits(const Page& page, const Shape& rect, int padding, int c, int& next,
+                   int& lastWord) {
+  const int rows = static_cast<int>(rect.requiredRun.size());
+  const Shape::Test& test = rect.tests[0];
+  const XRange range(page, rect.footprint.width);
+  const int top = c - padding;
+  const std::uint64_t* masks = page.runMasks.data();
+  const std::size_t stride = static_cast<std::size_t>(page.stride);
+  // The x of word j where the rectangle fits.
+  auto fitsIn = [&](int j, int& r) {
+    std::uint64_t fits = j + 1 == range.words ? range.lastWord : ~0ull;
+    for (r = rows - 1; r >= 0 && fits; --r)
+      fits &= runsFrom(masks + page.rowIndex(top + r, test.level) * stride, test, 64 * j);
+    ++r;
+    return fits;
+  };
+  int r;
+  if (lastWord >= 0 && fitsIn(lastWord, r)) return true;
+  // The lowest grown row that rules out some x so far: every x is ruled out by it or a row
+  // above it.
+  int lowest = rows;
+  std::uint64_t groups = range.groups;
+  for (int r = rows - 1; r >= 0 && groups; --r) {
+    const std::uint64_t left =
+        page.longestAt(top + r) < test.need ? 0 : groups & page.summaryOf(top + r, test.level);
+    if (left != groups) lowest = r;
+    groups = left;
+  }
+  for (; groups; groups &= groups - 1) {
+    const int g = __builtin_ctzll(groups);
+    for (int j = g << page.groupShift, end = std::min(range.words, (g + 1) << page.groupShift);
+         j < end; ++j) {
+      if (fitsIn(j, r)) {
+        lastWord = j;
+        return true;
+      }
+      lowest = std::min(lowest, r);
+    }
+  }
+  next = c + lowest + 1;
   return false;
 }
 
-// Whether `shape`'s grown footprint at `at` meets nothing in `page`.
-bool fitsAt(const Page& page, const Shape& shape, int padding, glm::ivec2 at) {
-  const int rows = static_cast<int>(shape.requiredRun.size());
-  for (int r = 0; r < rows; ++r) {
-    const int py = at.y - padding + r;
-    if (py < 0 || py >= page.occupied.height || shape.requiredRun[r] == 0) continue;
-    const int start = at.x - padding + shape.solidStart[r];
-    if (firstFit(page, py, shape.requiredRun[r], start) != start) return false;
+// The first set bit of `bits` at or after `from`, or `end` (a multiple of 64) if none.
+int nextSetBit(const std::uint64_t* bits, int from, int end) {
+  for (int k = from >> 6; 64 * k < end; ++k) {
+    std::uint64_t word = bits[k];
+    if (k == (from >> 6)) word &= ~0ull << (from & 63);
+    if (word) return 64 * k + __builtin_ctzll(word);
   }
-  return true;
+  return end;
 }
+
+// Where a shape goes: from row `from` on, and, when `core` is given, only at rows y whose
+// y + coreRow may hold that rectangle (inside the shape, it has to fit where the shape does).
+struct Floor {
+  int from = 0;
+  Page::Rectangle* core = nullptr;
+  int coreRow = 0;
+};
+
+// The search for the lowest-then-leftmost position where a shape's grown footprint meets
+// nothing in a page, a row at a time. Rows where its core rectangle does not fit are passed
+// over a word of rows at a time, and cleared from the rectangle's rows once found so.
+class Search {
+ public:
+  Search(const Page& page, const Shape& shape, int padding, const Floor& floor)
+      : page_(page), shape_(shape), padding_(padding), floor_(floor), y_(std::max(0, floor.from)) {
+    const Bitmap& occ = page.occupied;
+    if (shape.footprint.width > occ.width || shape.footprint.height > occ.height ||
+        shape.cells > page.freeCells)
+      y_ = occ.height;
+    seek();
+  }
+  // The row it tests next; past the last row that can hold the shape once there is none.
+  int row() const { return y_; }
+  bool exhausted() const { return y_ + shape_.footprint.height > page_.occupied.height; }
+  // Tests row(): true when the shape fits there, at `at`.
+  bool test(glm::ivec2& at) {
+    int next = y_ + 1;
+    if (floor_.core) {
+      const int c = y_ + floor_.coreRow;
+      int after;
+      if (!rectangleFits(page_, floor_.core->shape, padding_, c, after, floor_.core->lastWord)) {
+        // No such rectangle fits at rows c to after - 1.
+        std::uint64_t* rows = floor_.core->rows.data();
+        for (int k = c; k < std::min(after, page_.occupied.height); ++k)
+          rows[k >> 6] &= ~(std::uint64_t(1) << (k & 63));
+        y_ = next;
+        seek();
+        return false;
+      }
+    }
+    const int x = fitInRow(page_, shape_, padding_, y_, next);
+    if (x >= 0) {
+      at = glm::ivec2(x, y_);
+      return true;
+    }
+    y_ = next;
+    seek();
+    return false;
+  }
+
+ private:
+  // Moves to the next row where the core rectangle may fit.
+  void seek() {
+    if (!floor_.core || exhausted()) return;
+    const int words = (page_.occupied.height + 63) / 64;
+    y_ = nextSetBit(floor_.core->rows.data(), y_ + floor_.coreRow, 64 * words) - floor_.coreRow;
+  }
+
+  const Page& page_;
+  const Shape& shape_;
+  int padding_;
+  Floor floor_;
+  int y_;
+};
 
 // A solid w x h rectangle's tested shape, for searches only (its footprint holds no bits, as it
 // is never placed).
@@ -454,31 +606,36 @@ Shape rectangleShape(int w, int h, int padding) {
   s.footprint.width = w;
   s.footprint.height = h;
   s.cells = w * h;
-  s.solidStart.assign(static_cast<std::size_t>(h + 2 * padding), 0);
   s.requiredRun.assign(static_cast<std::size_t>(h + 2 * padding), w + 2 * padding);
-  s.level.assign(s.requiredRun.size(), static_cast<std::uint8_t>(levelOf(w + 2 * padding)));
+  s.tests = testsOf(std::vector<int>(s.requiredRun.size(), 0), s.requiredRun);
   return s;
 }
 
-// The lowest row where a grown w x h rectangle could go. A rectangle asked for the first time
-// starts from the highest floor known for one it contains.
-int rectangleFloor(Page& page, int w, int h, int padding) {
+// The rectangle of w x h of `page`, made on first use: its rows start as those of every
+// rectangle it contains (where it fits, they do).
+Page::Rectangle& rectangleOf(Page& page, int w, int h, int padding) {
   const std::uint64_t key = static_cast<std::uint64_t>(w) << 32 | static_cast<std::uint32_t>(h);
   auto [it, fresh] = page.rectangles.try_emplace(key);
   Page::Rectangle& rect = it->second;
-  if (fresh) {
-    rect.shape = rectangleShape(w, h, padding);
-    for (const auto& [k, other] : page.rectangles)
-      if (static_cast<int>(k >> 32) <= w && static_cast<int>(k & 0xffffffffu) <= h)
-        rect.floor = std::max(rect.floor, other.floor);
-  }
-  if (rect.floor >= page.occupied.height) return rect.floor;
-  glm::ivec2 at;
-  const std::atomic<int> unbounded{INT_MAX};
-  rect.floor = findPosition(page, rect.shape, padding, rect.floor, at, unbounded)
-                   ? at.y
-                   : page.occupied.height;
-  return rect.floor;
+  if (!fresh) return rect;
+  rect.width = w;
+  rect.height = h;
+  rect.shape = rectangleShape(w, h, padding);
+  const int words = (page.occupied.height + 63) / 64, last = page.occupied.height - h;
+  // Rows 0 to height - h.
+  std::vector<std::uint64_t>& rows = rect.rows;
+  rows.resize(static_cast<std::size_t>(words));
+  for (int k = 0; k < words; ++k)
+    rows[static_cast<std::size_t>(k)] = 64 * k > last ? 0
+                                        : last - 64 * k >= 63
+                                            ? ~0ull
+                                            : (std::uint64_t(2) << (last - 64 * k)) - 1;
+  for (const Page::RectangleRef& other : page.rectangleList)
+    if (other.width <= w && other.height <= h)
+      for (int k = 0; k < words; ++k)
+        rows[static_cast<std::size_t>(k)] &= other.rect->rows[static_cast<std::size_t>(k)];
+  page.rectangleList.push_back(Page::RectangleRef{w, h, &rect});
+  return rect;
 }
 
 // The last set bit before `before` in row `y`; -1 if none.
@@ -494,12 +651,89 @@ int previousSetBit(const Bitmap& b, int y, int before) {
   }
 }
 
-// Marks the footprint occupied and updates the free runs of its rows. A placement's grown
-// footprint met nothing, so each of its rows lay inside one free run [A, B); only that run is
-// cut up, and only it is rescanned (a full row is 2048 texels or more, the run mostly short).
+// The 64 bits of row y of `b` from column `start` on; columns outside the bitmap read 0.
+std::uint64_t bitmapBits(const Bitmap& b, int y, int start) {
+  if (start <= -64 || start >= b.width) return 0;
+  if (start < 0) return bitmapBits(b, y, 0) << -start;
+  const std::uint64_t* row = b.row(y);
+  const int w = start >> 6, s = start & 63;
+  const std::uint64_t next = w + 1 < b.words ? row[w + 1] : 0;
+  return (row[w] >> s) | ((next << 1) << (63 - s));
+}
+
+// Word j of row y's free texels, bit i for column 64 j + i - padding: columns past the sides
+// by up to the padding count as free, those past the span do not.
+std::uint64_t freeWord(const Page& page, int y, int j) {
+  std::uint64_t word = ~bitmapBits(page.occupied, y, 64 * j - page.margin);
+  const int left = page.span - 64 * j;
+  return left >= 64 ? word : left > 0 ? word & ((std::uint64_t(1) << left) - 1) : 0;
+}
+
+// The longest run of free texels of row y.
+int longestRun(const Page& page, int y) {
+  int longest = 0, start = -1;  // where the run under way started; -1 between runs
+  for (int j = 0; j < page.words; ++j) {
+    const std::uint64_t word = freeWord(page, y, j);
+    for (int b = 0; b < 64;) {
+      const std::uint64_t ahead = (start < 0 ? word : ~word) >> b;
+      if (!ahead) break;
+      b += __builtin_ctzll(ahead);
+      if (start < 0) {
+        start = 64 * j + b;
+      } else {
+        longest = std::max(longest, 64 * j + b - start);
+        start = -1;
+      }
+    }
+  }
+  return start < 0 ? longest : std::max(longest, 64 * page.words - start);
+}
+
+// Recomputes row y's run masks once the texels of columns [first, last] are taken: the lowest
+// level kept from the bitmap, each level above from the one below, over the bits whose runs
+// reach into those columns. A level that did not change leaves those above it as they were.
+void updateMasks(Page& page, int y, int first, int last, int padding) {
+  const int lo = first + padding, hi = last + padding;
+  for (int k = page.minLevel; k < page.levels; ++k) {
+    std::uint64_t* m = page.mask(y, k);
+    // Bits past span - 2^k are 0 at this level and stay so.
+    const int j0 = std::max(0, lo - (1 << k) + 1) >> 6,
+              j1 = std::min(hi, page.span - (1 << k)) >> 6;
+    bool changed = false;
+    for (int j = j0; j <= j1; ++j) {
+      std::uint64_t word;
+      if (k == page.minLevel) {
+        // Free bits 64 j to 64 j + 127 (2^k - 1 <= 63 past the word are needed), halved in
+        // reach k times.
+        unsigned __int128 run =
+            freeWord(page, y, j) | static_cast<unsigned __int128>(freeWord(page, y, j + 1)) << 64;
+        for (int step = 1; step < (1 << k); step *= 2) run &= run >> step;
+        word = static_cast<std::uint64_t>(run);
+      } else {
+        const std::uint64_t* below = page.mask(y, k - 1);
+        word = below[j] & bitsAt(below, 64 * j + (1 << (k - 1)));
+      }
+      changed |= word != m[j];
+      m[j] = word;
+    }
+    if (!changed) break;
+    std::uint64_t& sum = page.summaryOf(y, k);
+    for (int g = j0 >> page.groupShift; g <= j1 >> page.groupShift; ++g) {
+      std::uint64_t any = 0;
+      for (int j = g << page.groupShift, end = std::min(page.words, (g + 1) << page.groupShift);
+           j < end; ++j)
+        any |= m[j];
+      const std::uint64_t bit = std::uint64_t(1) << g;
+      sum = any ? sum | bit : sum & ~bit;
+    }
+  }
+}
+
+// Marks the footprint occupied and updates its rows' masks and longest runs. A placement's
+// grown footprint met nothing, so each of its rows lay inside one free run: a row's longest run
+// changes only when that one was it.
 void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
   const int width = page.occupied.width;
-  std::vector<glm::ivec2> fresh;
   for (int y = 0; y < footprint.height; ++y) {
     const int py = at.y + y;
     const glm::ivec2 span = rowSpan(footprint, y);
@@ -515,37 +749,12 @@ void occupy(Page& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
       dst[base + k] |= src[k] << shift;
       if (shift && base + k + 1 < page.occupied.words) dst[base + k + 1] |= src[k] >> (64 - shift);
     }
+    updateMasks(page, py, first, last, padding);
     const int a0 = previousSetBit(page.occupied, py, first) + 1;
     const int b0 = last + 1 < width ? nextBit(page.occupied, py, last + 1, true) : width;
-    fresh.clear();
-    for (int a = nextBit(page.occupied, py, a0, false); a < b0;) {
-      const int b = nextBit(page.occupied, py, a, true);
-      const int lo = a == 0 ? -padding : a, hi = b == width ? width + padding : b;
-      // The gaps that padding leaves between charts (2 x padding wide) can never hold a chart:
-      // a grown row is at least 2 x padding + 1 long. Leaving them out keeps the lists short,
-      // and a row's longest run is that of the runs kept (0 without any): shorter ones decide
-      // nothing either.
-      if (hi - lo > 2 * padding) fresh.emplace_back(lo, hi);
-      if (b >= b0) break;
-      a = nextBit(page.occupied, py, b, false);
-    }
-    std::vector<glm::ivec2>& runs = page.freeRuns[static_cast<std::size_t>(py)];
-    const int oldLo = a0 == 0 ? -padding : a0, oldHi = b0 == width ? width + padding : b0;
-    auto it = std::lower_bound(runs.begin(), runs.end(), oldLo,
-                               [](const glm::ivec2& run, int v) { return run.x < v; });
-    int& longest = page.longestFreeRun[static_cast<std::size_t>(py)];
-    if (it != runs.end() && it->x == oldLo && it->y == oldHi) {
-      const bool wasLongest = oldHi - oldLo >= longest;
-      it = runs.erase(it);
-      runs.insert(it, fresh.begin(), fresh.end());
-      updateBlocks(page, py, (oldLo + page.blockBase) >> page.blockShift,
-                   (oldHi - 1 + page.blockBase) >> page.blockShift);
-      indexRuns(page, py, (oldLo + page.blockBase) >> page.blockShift);
-      if (wasLongest) {
-        longest = 0;
-        for (const glm::ivec2& run : runs) longest = std::max(longest, run.y - run.x);
-      }
-    }
+    const int oldRun = (b0 == width ? width + padding : b0) - (a0 == 0 ? -padding : a0);
+    int& longest = page.longestAt(py);
+    if (oldRun >= longest) longest = longestRun(page, py);
   }
 }
 
@@ -633,7 +842,8 @@ Bitmap footprintOf(const Chart& chart) {
   const glm::ivec2 size = extentOf(chart);
   Bitmap b(size.x, size.y);
   for (std::size_t i = 0; i < chart.triangles.size(); ++i)
-    forEachCoveredTexel(&chart.uvs[3 * i], size.x, size.y, [&](int x, int y) { b.set(x, y); });
+    forEachCoveredSpan(&chart.uvs[3 * i], size.x, size.y,
+                       [&](int y, int x0, int x1) { b.set(x0, x1, y); });
   return b;
 }
 
@@ -754,63 +964,84 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   Atlas atlas;
   atlas.charts.mode = charts.mode;
   atlas.charts.texelsPerUnit = charts.texelsPerUnit;
-  for (Chart& c : charts.charts)
-    splitToFit(std::move(c), pageSize, atlas.charts.charts, atlas.warnings);
+  // Each chart on its own, in parallel; the pieces keep the charts' order.
+  {
+    std::vector<std::vector<Chart>> pieces(charts.charts.size());
+    std::vector<std::vector<std::string>> warnings(charts.charts.size());
+    tbb::parallel_for(std::size_t(0), charts.charts.size(), [&](std::size_t i) {
+      splitToFit(std::move(charts.charts[i]), pageSize, pieces[i], warnings[i]);
+    });
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      for (Chart& c : pieces[i]) atlas.charts.charts.push_back(std::move(c));
+      for (std::string& w : warnings[i]) atlas.warnings.push_back(std::move(w));
+    }
+  }
   std::vector<Chart>& all = atlas.charts.charts;
   atlas.charts.chartOfTriangle.assign(scene.triangles.size(), -1);
   for (std::size_t i = 0; i < all.size(); ++i)
     for (std::uint32_t t : all[i].triangles)
       atlas.charts.chartOfTriangle[t] = static_cast<std::int32_t>(i);
 
-  // Shapes in both orientations.
-  std::vector<Shape> shapes[2];
-  for (int r = 0; r < (options.rotate ? 2 : 1); ++r) shapes[r].resize(all.size());
-  std::vector<Bitmap> footprints(all.size());
-  std::vector<std::uint8_t> symmetric(all.size(), 0);
-  // Each chart on its own, so in parallel: every slot is written by its chart alone.
-  tbb::parallel_for(std::size_t(0), all.size(), [&](std::size_t i) {
-    footprints[i] = footprintOf(all[i]);
-    shapes[0][i] = makeShape(footprints[i], options.padding);
-    if (options.rotate) {
-      const Bitmap turned = rotated(footprints[i]);
-      // A footprint that a quarter turn leaves unchanged has nothing to gain from it.
-      if (turned.width == footprints[i].width && turned.bits == footprints[i].bits)
-        symmetric[i] = 1;
-      shapes[1][i] = makeShape(turned, options.padding);
-    }
-  });
-  std::vector<std::uint32_t> order(all.size());
-  std::iota(order.begin(), order.end(), 0u);
   // Longest side first, then area: long charts go down while the page is open, and equal sizes
   // follow each other (they resume one another's search).
+  const std::size_t chartCount = all.size();
+  std::vector<glm::ivec2> extents(chartCount);
+  for (std::size_t i = 0; i < chartCount; ++i) extents[i] = extentOf(all[i]);
+  std::vector<std::uint32_t> order(chartCount);
+  std::iota(order.begin(), order.end(), 0u);
   auto sizeKey = [&](std::uint32_t i) {
-    const Bitmap& f = footprints[i];
-    return std::make_tuple(std::max(f.width, f.height), static_cast<long long>(f.width) * f.height);
+    const glm::ivec2 e = extents[i];
+    return std::make_tuple(std::max(e.x, e.y), static_cast<long long>(e.x) * e.y);
   };
   std::stable_sort(order.begin(), order.end(),
                    [&](std::uint32_t a, std::uint32_t b) { return sizeKey(a) > sizeKey(b); });
 
-  // Charts with the same footprint resume where the previous one was placed.
-  std::vector<std::uint64_t> shapeKey(all.size());
-  for (std::size_t i = 0; i < all.size(); ++i) {
-    std::uint64_t h = 1469598103934665603ull ^
-                      (static_cast<std::uint64_t>(footprints[i].width) << 32) ^
-                      static_cast<std::uint64_t>(footprints[i].height);
-    for (std::uint64_t word : footprints[i].bits) h = (h ^ word) * 1099511628211ull;
+  // Shapes in both orientations, and a key of the footprint: charts with the same footprint
+  // resume where the previous one was placed. They are made in packing order, on another thread
+  // while the packing runs, when there is one: made[k] says chart order[k]'s are, by whichever
+  // thread took it first.
+  std::vector<Shape> shapes[2];
+  for (int r = 0; r < (options.rotate ? 2 : 1); ++r) shapes[r].resize(chartCount);
+  std::vector<std::uint8_t> symmetric(chartCount, 0);
+  std::vector<std::uint64_t> shapeKey(chartCount);
+  std::unique_ptr<std::atomic<bool>[]> made(new std::atomic<bool>[chartCount]);
+  for (std::size_t k = 0; k < chartCount; ++k) made[k].store(false, std::memory_order_relaxed);
+  std::atomic<std::size_t> taken{0};
+  auto makeNext = [&] {
+    const std::size_t k = taken.fetch_add(1);
+    if (k >= chartCount) return false;
+    const std::uint32_t i = order[k];
+    shapes[0][i] = makeShape(footprintOf(all[i]), options.padding);
+    const Bitmap& f = shapes[0][i].footprint;
+    if (options.rotate) {
+      Bitmap turned = rotated(f);
+      // A footprint that a quarter turn leaves unchanged has nothing to gain from it.
+      if (turned.width == f.width && turned.bits == f.bits) symmetric[i] = 1;
+      shapes[1][i] = makeShape(std::move(turned), options.padding);
+    }
+    std::uint64_t h = 1469598103934665603ull ^ (static_cast<std::uint64_t>(f.width) << 32) ^
+                      static_cast<std::uint64_t>(f.height);
+    for (std::uint64_t word : f.bits) h = (h ^ word) * 1099511628211ull;
     shapeKey[i] = h;
-  }
-  // Rows below which chart i cannot go on `page`, per orientation, from `startRow` on: a
-  // rectangle inside the shape must fit where the shape goes.
-  auto floorsOn = [&](Page& page, std::uint32_t i, int startRow, int fromRow[2]) {
+    made[k].store(true, std::memory_order_release);
+    return true;
+  };
+  auto waitForShapes = [&](std::size_t k) {
+    while (!made[k].load(std::memory_order_acquire))
+      if (!makeNext()) std::this_thread::yield();
+  };
+  // Where chart i may go on `page`, per orientation, from `startRow` on: where the largest
+  // rectangle inside its shape may fit. Makes the rectangles it needs, so not while searches run.
+  auto floorsOn = [&](Page& page, std::uint32_t i, int startRow, Floor floors[2]) {
     const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
     for (int r = 0; r < 2; ++r) {
-      fromRow[r] = startRow;
+      floors[r] = Floor{startRow, nullptr, 0};
       if (r >= orientations) continue;
       const Shape& shape = shapes[r][i];
       if (shape.rectWidth > 0)
-        fromRow[r] = std::max(
-            fromRow[r], rectangleFloor(page, shape.rectWidth, shape.rectHeight, options.padding) -
-                            shape.rectRow);
+        floors[r] =
+            Floor{startRow, &rectangleOf(page, shape.rectWidth, shape.rectHeight, options.padding),
+                  shape.rectRow};
     }
   };
   struct Spot {
@@ -818,46 +1049,28 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     glm::ivec2 at{0};
     int rotation = 0;
   };
-  // The lowest, then leftmost, place for chart i on `page` (which it only reads). Both
-  // orientations are searched at once; the one that lands lower, then further left, wins (ties:
-  // unturned). Each search stops past the row where the other found a place, as it could only
-  // lose there, so the answer is the same whatever the timing.
-  auto searchPage = [&](const Page& page, std::uint32_t i, const int fromRow[2]) {
+  // The lowest, then leftmost, place for chart i on `page`, in either orientation (ties:
+  // unturned). The two searches take turns a row at a time, the one further behind first (ties:
+  // unturned), each up to the row where the other found a place: past it, it could only lose.
+  auto searchPage = [&](const Page& page, std::uint32_t i, const Floor floors[2]) {
     const int orientations = options.rotate && !symmetric[i] ? 2 : 1;
-    std::atomic<int> bound[2] = {INT_MAX, INT_MAX};
+    Search searches[2] = {
+        Search(page, shapes[0][i], options.padding, floors[0]),
+        Search(page, shapes[orientations - 1][i], options.padding, floors[orientations - 1])};
+    int bound[2] = {INT_MAX, INT_MAX};
     glm::ivec2 at[2];
     bool found[2] = {false, false};
-    auto search = [&](int r) {
-      found[r] = findPosition(page, shapes[r][i], options.padding, fromRow[r], at[r], bound[r]);
-      if (!found[r]) return;
-      std::atomic<int>& other = bound[1 - r];
-      for (int b = other.load(); at[r].y < b && !other.compare_exchange_weak(b, at[r].y);) {
+    for (;;) {
+      bool live[2];
+      for (int r = 0; r < 2; ++r)
+        live[r] = r < orientations && !found[r] && !searches[r].exhausted() &&
+                  searches[r].row() <= bound[r];
+      if (!live[0] && !live[1]) break;
+      const int r = !live[0] ? 1 : !live[1] ? 0 : searches[1].row() < searches[0].row() ? 1 : 0;
+      if (searches[r].test(at[r])) {
+        found[r] = true;
+        bound[1 - r] = at[r].y;
       }
-    };
-    if (orientations == 2 && tbb::this_task_arena::max_concurrency() > 1) {
-      tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
-    } else if (orientations == 2) {
-      // One thread: the two searches take turns, a few rows at a time, the one further behind
-      // first, so that neither goes far past where the other finds a place.
-      constexpr int kRows = 16;
-      int next[2] = {fromRow[0], fromRow[1]};
-      bool done[2] = {false, false};
-      while (!done[0] || !done[1]) {
-        const int r = done[0] ? 1 : done[1] ? 0 : next[1] < next[0] ? 1 : 0;
-        const std::atomic<int> limit{
-            std::min(bound[r].load(), next[r] > INT_MAX - kRows ? INT_MAX : next[r] + kRows - 1)};
-        found[r] = findPosition(page, shapes[r][i], options.padding, next[r], at[r], limit);
-        if (found[r]) {
-          done[r] = true;
-          bound[1 - r] = std::min(bound[1 - r].load(), at[r].y);
-        } else {
-          next[r] = limit.load() + 1;
-          done[r] = limit.load() >= bound[r].load() || next[r] >= page.occupied.height;
-        }
-        if (!done[1 - r] && next[1 - r] > bound[1 - r].load()) done[1 - r] = true;
-      }
-    } else {
-      search(0);
     }
     Spot best;
     for (int r = 0; r < orientations; ++r)
@@ -867,10 +1080,11 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     return best;
   };
   // Charts go in order, each to the first page (from its resume hint on) that has room, where
-  // the search of that page puts it. `held`, when given, is the first trial (in order) known to
-  // hold everything: trial `self` gives up once an earlier one does, as it could only lose.
+  // the search of that page puts it; when `waiting`, `which` is `order`, and chart which[k]
+  // waits for its shapes. `held`, when given, is the first trial (in order) known to hold
+  // everything: trial `self` gives up once an earlier one does, as it could only lose.
   auto packInto = [&](std::vector<Page>& pages, const std::vector<std::uint32_t>& which, int w,
-                      int h, bool growPages, std::vector<ChartPlacement>& placed,
+                      int h, bool growPages, bool waiting, std::vector<ChartPlacement>& placed,
                       const std::atomic<std::size_t>* held = nullptr, std::size_t self = 0) {
     std::map<std::uint64_t, std::pair<int, int>> resume;  // shape -> (page, row)
     auto hintOf = [&](std::uint32_t i) {
@@ -892,9 +1106,9 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
           if (static_cast<int>(pages.size()) >= options.maxPages) return false;
           pages.push_back(emptyPage(w, h, options.padding));
         }
-        int fromRow[2];
-        floorsOn(pages[p], i, p == startPage ? startRow : 0, fromRow);
-        const Spot spot = searchPage(pages[p], i, fromRow);
+        Floor floors[2];
+        floorsOn(pages[p], i, p == startPage ? startRow : 0, floors);
+        const Spot spot = searchPage(pages[p], i, floors);
         if (spot.found) {
           commit(i, p, spot);
           return true;
@@ -903,81 +1117,25 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
           return false;  // does not fit an empty page
       }
     };
-    // Consecutive charts are searched at once against the pages as they are, then committed in
-    // order. A chart's place found so is still the lowest-then-leftmost once the charts before
-    // it are in (occupancy only grows, so every place before it stays taken) unless one of them
-    // took it: then the search goes on from there. Pages it found full stay full. Either way
-    // the answer is the one-at-a-time answer, so the bytes are the same at any thread count.
-    // A shape identical to one before it in the batch would find the same place; it is not
-    // searched ahead but placed in turn from where that one went (its resume hint).
-    // On one thread the batch would only add the searches that go on after a collision.
-    const std::size_t batch = tbb::this_task_arena::max_concurrency() > 1 ? 8 : 1;
-    constexpr std::size_t kBatch = 8;
-    std::vector<Spot> guess(kBatch);
-    std::vector<std::size_t> guessPage(kBatch), startPage(kBatch);
-    std::vector<std::uint8_t> repeat(kBatch);
-    std::vector<int> rows;
-    for (std::size_t b0 = 0; b0 < which.size();) {
+    for (std::size_t k = 0; k < which.size(); ++k) {
       if (held && held->load(std::memory_order_relaxed) < self) return false;
-      const std::size_t b1 = std::min(which.size(), b0 + batch), known = pages.size();
-      std::size_t searched = 0;
-      for (std::size_t j = b0; j < b1; ++j) {
-        repeat[j - b0] =
-            std::any_of(which.begin() + static_cast<std::ptrdiff_t>(b0),
-                        which.begin() + static_cast<std::ptrdiff_t>(j),
-                        [&](std::uint32_t k) { return shapeKey[k] == shapeKey[which[j]]; });
-        searched += repeat[j - b0] ? 0 : 1;
-      }
-      if (searched == 1 || known == 0) {
-        const std::pair<int, int> hint = hintOf(which[b0]);
-        if (!placeFrom(which[b0], static_cast<std::size_t>(hint.first), hint.second)) return false;
-        ++b0;
-        continue;
-      }
-      // Floors first, one chart after another, as they update the pages' rectangle floors.
-      rows.assign((b1 - b0) * known * 2, 0);
-      for (std::size_t j = b0; j < b1; ++j) {
-        if (repeat[j - b0]) continue;
-        const std::pair<int, int> hint = hintOf(which[j]);
-        startPage[j - b0] = static_cast<std::size_t>(hint.first);
-        for (std::size_t p = startPage[j - b0]; p < known; ++p)
-          floorsOn(pages[p], which[j], p == startPage[j - b0] ? hint.second : 0,
-                   &rows[((j - b0) * known + p) * 2]);
-      }
-      tbb::parallel_for(b0, b1, [&](std::size_t j) {
-        guess[j - b0] = Spot{};
-        guessPage[j - b0] = known;
-        if (repeat[j - b0]) return;
-        for (std::size_t p = startPage[j - b0]; p < known; ++p) {
-          guess[j - b0] = searchPage(pages[p], which[j], &rows[((j - b0) * known + p) * 2]);
-          if (guess[j - b0].found) {
-            guessPage[j - b0] = p;
-            break;
-          }
-        }
-      });
-      for (std::size_t j = b0; j < b1; ++j) {
-        const std::uint32_t i = which[j];
-        const Spot& spot = guess[j - b0];
-        const std::size_t p = guessPage[j - b0];
-        if (repeat[j - b0]) {
-          const std::pair<int, int> hint = hintOf(i);
-          if (!placeFrom(i, static_cast<std::size_t>(hint.first), hint.second)) return false;
-        } else if (spot.found &&
-                   fitsAt(pages[p], shapes[spot.rotation][i], options.padding, spot.at)) {
-          commit(i, p, spot);
-        } else if (!placeFrom(i, p, spot.found ? spot.at.y : 0)) {
-          return false;
-        }
-      }
-      b0 = b1;
+      if (waiting) waitForShapes(k);
+      const std::pair<int, int> hint = hintOf(which[k]);
+      if (!placeFrom(which[k], static_cast<std::size_t>(hint.first), hint.second)) return false;
     }
     return true;
   };
 
   std::vector<Page> pages;
   atlas.placements.assign(all.size(), ChartPlacement{});
-  if (!packInto(pages, order, pageSize, pageSize, true, atlas.placements)) {
+  bool packed = false;
+  tbb::parallel_invoke(
+      [&] {
+        while (makeNext()) {
+        }
+      },
+      [&] { packed = packInto(pages, order, pageSize, pageSize, true, true, atlas.placements); });
+  if (!packed) {
     throw PagesExceeded{
         fmt::format("the charts need more than {} pages of {}x{} at {} texels per "
                     "unit",
@@ -985,9 +1143,9 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   }
   atlas.pages.assign(pages.size(), PageSize{pageSize, pageSize});
 
-  // The last page shrinks to the smallest size that holds what it got: with --pow2 by packing
-  // its charts again into ever larger power-of-two pages, otherwise by cropping every page to
-  // what it holds.
+  // The last page shrinks to the smallest size that holds what it got: with --pow2 by cropping
+  // it to the power-of-two size that covers its charts, or by packing them again into a smaller
+  // power-of-two page when one holds them; otherwise by cropping every page to what it holds.
   const int last = static_cast<int>(pages.size()) - 1;
   if (options.pow2) {
     std::vector<std::uint32_t> mine;
@@ -997,51 +1155,58 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
         mine.push_back(i);
         cells += shapes[0][i].halfGrownCells;
       }
+    // Pages no more elongated than 2:1; longer strips pack badly (and cost a trial each).
+    glm::ivec2 used(1), crop(1);
+    for (std::uint32_t i : mine) {
+      const ChartPlacement& pl = atlas.placements[i];
+      const Bitmap& f = shapes[pl.rotated ? 1 : 0][i].footprint;
+      used = glm::max(used, pl.offset + glm::ivec2(f.width, f.height));
+    }
+    while (crop.x < used.x) crop.x *= 2;
+    while (crop.y < used.y) crop.y *= 2;
+    while (crop.x > 2 * crop.y) crop.y *= 2;
+    while (crop.y > 2 * crop.x) crop.x *= 2;
+    atlas.pages[static_cast<std::size_t>(last)] = PageSize{crop.x, crop.y};
+    // Only smaller sizes need a trial; not those without room for the charts grown by half the
+    // padding either, as they would only fail.
     const int halfPadding = options.padding / 2;
     std::vector<glm::ivec2> sizes;
     for (int w = 8; w <= pageSize; w *= 2)
       for (int h = 8; h <= pageSize; h *= 2)
-        // Pages no more elongated than 2:1; longer strips pack badly and cost a trial each.
-        // Sizes without room for the charts grown by half the padding would only fail.
         if (static_cast<long long>(w + 2 * halfPadding) * (h + 2 * halfPadding) >= cells &&
-            !(w == pageSize && h == pageSize) && std::max(w, h) <= 2 * std::min(w, h))
+            static_cast<long long>(w) * h < static_cast<long long>(crop.x) * crop.y &&
+            std::max(w, h) <= 2 * std::min(w, h))
           sizes.emplace_back(w, h);
     std::stable_sort(sizes.begin(), sizes.end(), [](const glm::ivec2& a, const glm::ivec2& b) {
       const long long aa = static_cast<long long>(a.x) * a.y,
                       bb = static_cast<long long>(b.x) * b.y;
       return aa < bb || (aa == bb && std::abs(a.x - a.y) < std::abs(b.x - b.y));
     });
-    // Sizes of equal area (w x h and h x w) are tried at once, one per thread; the first that
-    // holds everything, in the order above, wins, whatever the thread count. Trials after one
-    // that holds everything stop (on one thread, they do not even start).
-    for (std::size_t first = 0; first < sizes.size();) {
-      std::size_t end = first + 1;
-      while (end < sizes.size() && sizes[end].x * sizes[end].y == sizes[first].x * sizes[first].y)
-        ++end;
-      std::vector<std::vector<ChartPlacement>> placed(end - first, atlas.placements);
-      std::vector<std::uint8_t> fits(end - first, 0);
-      std::atomic<std::size_t> held{end};
-      tbb::parallel_for(first, end, [&](std::size_t k) {
+    // Sizes are tried in order, as many at once as there are threads: each thread takes the next
+    // size, unless one before it already held everything; the first that holds everything wins,
+    // whatever the thread count. A trial gives up once one before it holds everything.
+    std::vector<std::vector<ChartPlacement>> placed(sizes.size());
+    std::atomic<std::size_t> next{0}, held{sizes.size()};
+    auto trials = [&] {
+      for (std::size_t k; (k = next.fetch_add(1)) < sizes.size() && k < held.load();) {
+        placed[k] = atlas.placements;
         std::vector<Page> trial;
-        fits[k - first] =
-            packInto(trial, mine, sizes[k].x, sizes[k].y, false, placed[k - first], &held, k);
-        if (!fits[k - first]) return;
+        if (!packInto(trial, mine, sizes[k].x, sizes[k].y, false, false, placed[k], &held, k))
+          continue;
         for (std::size_t b = held.load(); k < b && !held.compare_exchange_weak(b, k);) {
         }
-      });
-      const auto winner = std::find(fits.begin(), fits.end(), 1);
-      if (winner == fits.end()) {
-        first = end;
-        continue;
       }
-      const std::size_t k = static_cast<std::size_t>(winner - fits.begin());
+    };
+    const int threads = std::min(tbb::this_task_arena::max_concurrency(),
+                                 static_cast<int>(std::max<std::size_t>(1, sizes.size())));
+    tbb::parallel_for(0, threads, [&](int) { trials(); });
+    const std::size_t k = held.load();
+    if (k < sizes.size()) {
       for (std::uint32_t i : mine) {
         atlas.placements[i] = placed[k][i];
         atlas.placements[i].page = last;
       }
-      atlas.pages[static_cast<std::size_t>(last)] =
-          PageSize{sizes[first + k].x, sizes[first + k].y};
-      break;
+      atlas.pages[static_cast<std::size_t>(last)] = PageSize{sizes[k].x, sizes[k].y};
     }
   } else {
     for (PageSize& page : atlas.pages) page = PageSize{1, 1};
@@ -1059,11 +1224,12 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   atlas.uvs.cornerUVs.assign(3 * n, glm::vec2(0.0f));
   atlas.uvs.trianglePage.assign(n, 0);
   std::vector<std::uint8_t> hasUV(n, 0);
-  for (std::size_t i = 0; i < all.size(); ++i) {
+  // Charts have triangles of their own, so in parallel.
+  tbb::parallel_for(std::size_t(0), all.size(), [&](std::size_t i) {
     const Chart& c = all[i];
     const ChartPlacement& pl = atlas.placements[i];
     const PageSize& page = atlas.pages[static_cast<std::size_t>(pl.page)];
-    const float w = static_cast<float>(footprints[i].width);
+    const float w = static_cast<float>(shapes[0][i].footprint.width);
     for (std::size_t k = 0; k < c.triangles.size(); ++k) {
       const std::uint32_t t = c.triangles[k];
       for (int j = 0; j < 3; ++j) {
@@ -1078,7 +1244,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
       atlas.uvs.trianglePage[t] = pl.page;
       hasUV[t] = 1;
     }
-  }
+  });
   // Degenerate triangles: each corner takes the UV its vertex has in a neighbouring chart, on
   // that chart's page, so export adds no vertex for them.
   std::vector<std::int64_t> cornerOfVertex(scene.positions.size(), -1);
