@@ -23,6 +23,7 @@
 #include <tbb/task_arena.h>
 #include <glm/gtc/quaternion.hpp>
 
+#include "raster/coverage.h"
 #include "test_scenes.h"
 
 namespace lightbake::test {
@@ -442,6 +443,47 @@ TEST_P(PackModes, NoOverlapAndPaddingKept) {
       const TexelReport wider = checkTexels(scene, atlas, padding + 1);
       EXPECT_GT(wider.paddingViolations, 0);
     }
+}
+
+// Pages whose sizes are not powers of two (cropped with --no-pow2): their final UVs, floats in
+// [0, 1], are a rounding away from the packed texel positions, and the footprint the packer
+// tested must still hold every texel they cover. zdm2 at 12 texels/unit with --no-pow2
+// --max-size 3000 had 78 padding violations before footprints allowed for that.
+TEST(PackTest, FootprintHoldsTheCoverageOfRoundedUVs) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> corner(0.0f, 12.0f);
+  std::uniform_int_distribution<int> jitter(-1, 1);
+  // UVs on the packer's quantization grid (2^-12 texel, as for 4096 pages), many within a few
+  // steps of texel lines: there the kCoverageEps test is close to flipping.
+  auto onGrid = [&](float v) {
+    const float line = std::round(v);
+    const float near = line + static_cast<float>(jitter(rng) * 4 + jitter(rng)) / 4096.0f;
+    return std::abs(v - line) < 0.1f ? near : std::round(v * 4096.0f) / 4096.0f;
+  };
+  constexpr float kShift = 4.9e-4f;  // the most a final UV is off, in texels (16384 page)
+  int flipped = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    glm::vec2 uv[3];
+    for (glm::vec2& p : uv) p = glm::vec2(onGrid(corner(rng)), onGrid(corner(rng)));
+    std::set<std::pair<int, int>> footprint, plain;
+    forEachCoveredTexel(
+        uv, 16, 16,
+        [&](int x, int y) {
+          footprint.insert({x, y});
+        },
+        kFootprintEps);
+    forEachCoveredTexel(uv, 16, 16, [&](int x, int y) { plain.insert({x, y}); });
+    glm::vec2 moved[3];
+    for (int k = 0; k < 3; ++k) moved[k] = uv[k] + glm::vec2(jitter(rng), jitter(rng)) * kShift;
+    std::set<std::pair<int, int>> after;
+    forEachCoveredTexel(moved, 16, 16, [&](int x, int y) { after.insert({x, y}); });
+    for (const auto& texel : after)
+      ASSERT_TRUE(footprint.count(texel))
+          << "trial " << trial << ": texel " << texel.first << "," << texel.second;
+    flipped += after != plain;
+  }
+  // The check means something: shifts this small do change the plain coverage.
+  EXPECT_GT(flipped, 0);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -831,19 +831,23 @@ void orient(Chart& chart, float quantaPerTexel) {
   for (glm::vec2& p : chart.uvs) p = glm::round((p - shift) * quantaPerTexel) / quantaPerTexel;
 }
 
+// Footprints are conservative against the rounding of the final UVs (kFootprintEps), and so
+// is their extent.
 glm::ivec2 extentOf(const Chart& chart) {
   glm::vec2 hi(0.0f);
   for (const glm::vec2& p : chart.uvs) hi = glm::max(hi, p);
-  return glm::ivec2(std::max(1, static_cast<int>(std::ceil(hi.x - 1e-3f))),
-                    std::max(1, static_cast<int>(std::ceil(hi.y - 1e-3f))));
+  const auto eps = static_cast<float>(kFootprintEps);
+  return glm::ivec2(std::max(1, static_cast<int>(std::ceil(hi.x - eps))),
+                    std::max(1, static_cast<int>(std::ceil(hi.y - eps))));
 }
 
 Bitmap footprintOf(const Chart& chart) {
   const glm::ivec2 size = extentOf(chart);
   Bitmap b(size.x, size.y);
   for (std::size_t i = 0; i < chart.triangles.size(); ++i)
-    forEachCoveredSpan(&chart.uvs[3 * i], size.x, size.y,
-                       [&](int y, int x0, int x1) { b.set(x0, x1, y); });
+    forEachCoveredSpan(
+        &chart.uvs[3 * i], size.x, size.y, [&](int y, int x0, int x1) { b.set(x0, x1, y); },
+        kFootprintEps);
   return b;
 }
 

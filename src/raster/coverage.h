@@ -10,15 +10,25 @@
 
 namespace lightbake {
 
+// How thin an overlap of triangle and texel may be and still not count, in texels: below the
+// float resolution of UVs on pages up to 8192 texels, so rounding never adds a texel.
+constexpr double kCoverageEps = 1e-3;
+// The packer's footprints count thinner overlaps, so that they hold every texel a later
+// rasterization of the final UVs covers: those are floats in [0, 1] of the page, off by up to
+// half a float step (2^-25 x 16384 = 4.9e-4 texels on the largest page) where the page size is
+// not a power of two, which can move an edge across kCoverageEps.
+constexpr double kFootprintEps = 2.5e-4;
+
 // Calls visit(y, x0, x1) for every row y of texels that the triangle covers, with the texels
 // (x, y), x0 <= x < x1, it covers there: those whose square [x, x+1] x [y, y+1] overlaps the
 // triangle's interior (touching only along an edge or at a corner does not count, so charts
 // whose borders lie on texel lines do not claim the next row). Texels outside [0, width) x
-// [0, height) are skipped. A triangle of zero area covers nothing.
+// [0, height) are skipped. A triangle of zero area covers nothing. Overlaps of up to `eps`
+// texels do not count.
 template <typename VisitSpan>
-void forEachCoveredSpan(const glm::vec2 uvIn[3], int width, int height, VisitSpan visit) {
-  // Below float resolution of UVs on pages up to 8192 texels.
-  constexpr double kEps = 1e-3;
+void forEachCoveredSpan(const glm::vec2 uvIn[3], int width, int height, VisitSpan visit,
+                        double eps = kCoverageEps) {
+  const double kEps = eps;
   // In double, relative to a whole-texel origin near the triangle, so that the answer does not
   // depend on where on a large page the triangle sits.
   const glm::dvec2 origin = glm::floor(glm::dvec2(glm::min(uvIn[0], glm::min(uvIn[1], uvIn[2]))));
@@ -87,10 +97,14 @@ void forEachCoveredSpan(const glm::vec2 uvIn[3], int width, int height, VisitSpa
 
 // Calls visit(x, y) for every texel (x, y) the triangle covers (see forEachCoveredSpan).
 template <typename Visit>
-void forEachCoveredTexel(const glm::vec2 uvIn[3], int width, int height, Visit visit) {
-  forEachCoveredSpan(uvIn, width, height, [&](int y, int x0, int x1) {
-    for (int x = x0; x < x1; ++x) visit(x, y);
-  });
+void forEachCoveredTexel(const glm::vec2 uvIn[3], int width, int height, Visit visit,
+                         double eps = kCoverageEps) {
+  forEachCoveredSpan(
+      uvIn, width, height,
+      [&](int y, int x0, int x1) {
+        for (int x = x0; x < x1; ++x) visit(x, y);
+      },
+      eps);
 }
 
 }  // namespace lightbake
