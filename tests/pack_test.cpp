@@ -453,14 +453,16 @@ TEST(PackTest, FootprintHoldsTheCoverageOfRoundedUVs) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> corner(0.0f, 12.0f);
   std::uniform_int_distribution<int> jitter(-1, 1);
-  // UVs on the packer's quantization grid (2^-12 texel, as for 4096 pages), many within a few
+  // UVs on the packer's quantization grid (2^-12 texel, as for 3000 pages), many within a few
   // steps of texel lines: there the kCoverageEps test is close to flipping.
   auto onGrid = [&](float v) {
     const float line = std::round(v);
     const float near = line + static_cast<float>(jitter(rng) * 4 + jitter(rng)) / 4096.0f;
     return std::abs(v - line) < 0.1f ? near : std::round(v * 4096.0f) / 4096.0f;
   };
-  constexpr float kShift = 4.9e-4f;  // the most a final UV is off, in texels (16384 page)
+  // The most a final UV is off per axis on a page of 3000 texels (see footprintEps), in texels.
+  constexpr int kPage = 3000;
+  const auto kShift = static_cast<float>(1.25 * std::ldexp(1.0, -23) * kPage);
   int flipped = 0;
   for (int trial = 0; trial < 20000; ++trial) {
     glm::vec2 uv[3];
@@ -471,7 +473,7 @@ TEST(PackTest, FootprintHoldsTheCoverageOfRoundedUVs) {
         [&](int x, int y) {
           footprint.insert({x, y});
         },
-        kFootprintEps);
+        footprintEps(kPage));
     forEachCoveredTexel(uv, 16, 16, [&](int x, int y) { plain.insert({x, y}); });
     glm::vec2 moved[3];
     for (int k = 0; k < 3; ++k) moved[k] = uv[k] + glm::vec2(jitter(rng), jitter(rng)) * kShift;

@@ -831,30 +831,28 @@ void orient(Chart& chart, float quantaPerTexel) {
   for (glm::vec2& p : chart.uvs) p = glm::round((p - shift) * quantaPerTexel) / quantaPerTexel;
 }
 
-// Footprints are conservative against the rounding of the final UVs (kFootprintEps), and so
-// is their extent.
-glm::ivec2 extentOf(const Chart& chart) {
+// Footprints and their extents count overlaps down to `eps` (footprintEps of the page size), so
+// that they hold what the final UVs cover after rounding.
+glm::ivec2 extentOf(const Chart& chart, double eps) {
   glm::vec2 hi(0.0f);
   for (const glm::vec2& p : chart.uvs) hi = glm::max(hi, p);
-  const auto eps = static_cast<float>(kFootprintEps);
-  return glm::ivec2(std::max(1, static_cast<int>(std::ceil(hi.x - eps))),
-                    std::max(1, static_cast<int>(std::ceil(hi.y - eps))));
+  return glm::ivec2(std::max(1, static_cast<int>(std::ceil(hi.x - static_cast<float>(eps)))),
+                    std::max(1, static_cast<int>(std::ceil(hi.y - static_cast<float>(eps)))));
 }
 
-Bitmap footprintOf(const Chart& chart) {
-  const glm::ivec2 size = extentOf(chart);
+Bitmap footprintOf(const Chart& chart, double eps) {
+  const glm::ivec2 size = extentOf(chart, eps);
   Bitmap b(size.x, size.y);
   for (std::size_t i = 0; i < chart.triangles.size(); ++i)
     forEachCoveredSpan(
-        &chart.uvs[3 * i], size.x, size.y, [&](int y, int x0, int x1) { b.set(x0, x1, y); },
-        kFootprintEps);
+        &chart.uvs[3 * i], size.x, size.y, [&](int y, int x0, int x1) { b.set(x0, x1, y); }, eps);
   return b;
 }
 
 // Cuts a chart too large for a page along straight lines (halving its longer side, triangles
 // by centroid) until every piece fits; a piece that cannot be cut further (one huge triangle)
 // is scaled down to fit, with a warning.
-void splitToFit(Chart chart, int limit, std::vector<Chart>& out,
+void splitToFit(Chart chart, int limit, double eps, std::vector<Chart>& out,
                 std::vector<std::string>& warnings) {
   int bits = 0;
   while ((1 << bits) < limit) ++bits;
@@ -864,7 +862,7 @@ void splitToFit(Chart chart, int limit, std::vector<Chart>& out,
     Chart c = std::move(work.back());
     work.pop_back();
     orient(c, quantaPerTexel);
-    const glm::ivec2 size = extentOf(c);
+    const glm::ivec2 size = extentOf(c, eps);
     if (size.x <= limit && size.y <= limit) {
       out.push_back(std::move(c));
       continue;
@@ -965,6 +963,8 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
                             options.maxSize));
   if (options.maxPages < 1) throw Error("max pages must be at least 1");
   const int pageSize = options.pow2 ? largestPow2AtMost(options.maxSize) : options.maxSize;
+  // How thin an overlap a footprint leaves out (see footprintEps).
+  const double eps = options.pow2 ? kCoverageEps : footprintEps(pageSize);
   Atlas atlas;
   atlas.charts.mode = charts.mode;
   atlas.charts.texelsPerUnit = charts.texelsPerUnit;
@@ -973,7 +973,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     std::vector<std::vector<Chart>> pieces(charts.charts.size());
     std::vector<std::vector<std::string>> warnings(charts.charts.size());
     tbb::parallel_for(std::size_t(0), charts.charts.size(), [&](std::size_t i) {
-      splitToFit(std::move(charts.charts[i]), pageSize, pieces[i], warnings[i]);
+      splitToFit(std::move(charts.charts[i]), pageSize, eps, pieces[i], warnings[i]);
     });
     for (std::size_t i = 0; i < pieces.size(); ++i) {
       for (Chart& c : pieces[i]) atlas.charts.charts.push_back(std::move(c));
@@ -990,7 +990,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   // follow each other (they resume one another's search).
   const std::size_t chartCount = all.size();
   std::vector<glm::ivec2> extents(chartCount);
-  for (std::size_t i = 0; i < chartCount; ++i) extents[i] = extentOf(all[i]);
+  for (std::size_t i = 0; i < chartCount; ++i) extents[i] = extentOf(all[i], eps);
   std::vector<std::uint32_t> order(chartCount);
   std::iota(order.begin(), order.end(), 0u);
   auto sizeKey = [&](std::uint32_t i) {
@@ -1015,7 +1015,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
     const std::size_t k = taken.fetch_add(1);
     if (k >= chartCount) return false;
     const std::uint32_t i = order[k];
-    shapes[0][i] = makeShape(footprintOf(all[i]), options.padding);
+    shapes[0][i] = makeShape(footprintOf(all[i], eps), options.padding);
     const Bitmap& f = shapes[0][i].footprint;
     if (options.rotate) {
       Bitmap turned = rotated(f);

@@ -13,11 +13,16 @@ namespace lightbake {
 // How thin an overlap of triangle and texel may be and still not count, in texels: below the
 // float resolution of UVs on pages up to 8192 texels, so rounding never adds a texel.
 constexpr double kCoverageEps = 1e-3;
-// The packer's footprints count thinner overlaps, so that they hold every texel a later
-// rasterization of the final UVs covers: those are floats in [0, 1] of the page, off by up to
-// half a float step (2^-25 x 16384 = 4.9e-4 texels on the largest page) where the page size is
-// not a power of two, which can move an edge across kCoverageEps.
-constexpr double kFootprintEps = 2.5e-4;
+// On pages whose size S is not a power of two the packer's footprints count thinner overlaps,
+// so that they hold every texel that a later rasterization of the final UVs covers. Packed UVs
+// are exact in texels; the final ones are floats in [0, 1] of the page, half a float step off
+// (up to 2^-25 S texels), and turned back into float texels they round again (up to 2^-23 S):
+// a corner moves by at most 2^-22 S texels (both axes), and an edge with it. (zdm2 with
+// --no-pow2 --max-size 3000 had 78 padding violations before.) On power-of-two pages both
+// steps are exact.
+inline double footprintEps(int pageSize) {
+  return std::max(0.0, kCoverageEps - std::ldexp(static_cast<double>(pageSize), -22));
+}
 
 // Calls visit(y, x0, x1) for every row y of texels that the triangle covers, with the texels
 // (x, y), x0 <= x < x1, it covers there: those whose square [x, x+1] x [y, y+1] overlaps the
