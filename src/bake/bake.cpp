@@ -248,9 +248,7 @@ struct PathState {
 
 // A shadow ray and the light it brings to its path's sums when nothing is in the way.
 struct ShadowQuery {
-  glm::vec3 origin;
-  float tFar;
-  glm::vec3 direction;
+  RayTracer::Ray ray;  // first, so that the queries go to RayTracer::occluded as they are
   std::uint32_t path;
   glm::vec3 value;
   bool direct;
@@ -261,9 +259,9 @@ struct ShadowQuery {
 void push(std::vector<ShadowQuery>& out, const glm::vec3& origin, float tFar,
           const glm::vec3& direction, std::uint32_t path, const glm::vec3& value, bool direct) {
   ShadowQuery& q = out.emplace_back();
-  q.origin = origin;
-  q.tFar = tFar;
-  q.direction = direction;
+  q.ray.origin = origin;
+  q.ray.tFar = tFar;
+  q.ray.direction = direction;
   q.path = path;
   q.value = value;
   q.direct = direct;
@@ -272,7 +270,7 @@ void push(std::vector<ShadowQuery>& out, const glm::vec3& origin, float tFar,
 // A path's next ray. It carries its origin, so that the tracing loop reads its rays in order
 // rather than gathering origins from the paths.
 struct BounceQuery {
-  glm::vec3 origin, direction;
+  RayTracer::Ray ray;  // first, so that the queries go to RayTracer::intersect as they are
   std::uint32_t path;
 };
 
@@ -385,6 +383,7 @@ struct PathBatch {
   std::vector<std::uint32_t> vertices, nextVertices;  // paths waiting at a vertex
   std::vector<ShadowQuery> shadows;
   std::vector<BounceQuery> bounces;
+  std::vector<std::uint8_t> blocked;  // per shadow query
   std::vector<RayTracer::Hit> hits;
   VertexColumns columns;
   std::vector<const Emitter*> picked;
@@ -422,7 +421,7 @@ class Integrator {
       punctual(points[k], exactLights_, nullptr, glm::vec3(1.0f), 0, true, queries);
     glm::vec3 sum(0.0f);
     for (const ShadowQuery& q : queries)
-      if (!tracer_.occluded(q.origin, q.direction, 0.0f, q.tFar)) sum += q.value;
+      if (!tracer_.occluded(q.ray.origin, q.ray.direction, 0.0f, q.ray.tFar)) sum += q.value;
     shadowRays += queries.size();
     return count == 1 ? sum : sum / static_cast<float>(count);
   }
@@ -448,19 +447,26 @@ class Integrator {
       b.shadows.clear();
       b.bounces.clear();
       atVertices(b);
-      for (const ShadowQuery& q : b.shadows)
-        if (!tracer_.occluded(q.origin, q.direction, 0.0f, q.tFar))
+      // Never shrink (see VertexColumns::reserveRows).
+      if (b.blocked.size() < b.shadows.size()) b.blocked.resize(b.shadows.size());
+      if (b.hits.size() < b.bounces.size()) b.hits.resize(b.bounces.size());
+      if (!b.shadows.empty())
+        tracer_.occluded(&b.shadows[0].ray, b.shadows.size(), sizeof(ShadowQuery),
+                         b.blocked.data());
+      for (std::size_t k = 0; k < b.shadows.size(); ++k) {
+        const ShadowQuery& q = b.shadows[k];
+        if (!b.blocked[k])
           (q.direct ? b.paths[q.path].sums.direct : b.paths[q.path].sums.indirect) += q.value;
+      }
       shadowRays += b.shadows.size();
-      if (b.hits.size() < b.bounces.size()) b.hits.resize(b.bounces.size());  // never shrinks
-      for (std::size_t k = 0; k < b.bounces.size(); ++k)
-        b.hits[k] = tracer_.intersect(b.bounces[k].origin, b.bounces[k].direction, 0.0f,
-                                      std::numeric_limits<float>::infinity());
+      if (!b.bounces.empty())
+        tracer_.intersect(&b.bounces[0].ray, b.bounces.size(), sizeof(BounceQuery), b.hits.data());
       pathRays += b.bounces.size();
       b.nextVertices.clear();
       for (std::size_t k = 0; k < b.bounces.size(); ++k) {
         const std::uint32_t i = b.bounces[k].path;
-        if (shadeHit(b.paths[i], b.bounces[k].direction, b.hits[k])) b.nextVertices.push_back(i);
+        if (shadeHit(b.paths[i], b.bounces[k].ray.direction, b.hits[k]))
+          b.nextVertices.push_back(i);
       }
       std::swap(b.vertices, b.nextVertices);
     }
@@ -567,8 +573,9 @@ class Integrator {
     for (std::size_t k = 0; k < n; ++k)
       if (c.ok[k] != 0.0f) {  // else below the surface: no light
         BounceQuery& q = b.bounces.emplace_back();
-        q.origin = glm::vec3(c.ox[k], c.oy[k], c.oz[k]);
-        q.direction = glm::vec3(c.wx[k], c.wy[k], c.wz[k]);
+        q.ray.origin = glm::vec3(c.ox[k], c.oy[k], c.oz[k]);
+        q.ray.tFar = std::numeric_limits<float>::infinity();
+        q.ray.direction = glm::vec3(c.wx[k], c.wy[k], c.wz[k]);
         q.path = b.vertices[k];
       }
   }

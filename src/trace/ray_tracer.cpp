@@ -179,4 +179,60 @@ RayTracer::Hit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& di
   return hit;
 }
 
+namespace {
+
+const RayTracer::Ray& rayAt(const RayTracer::Ray* rays, std::size_t k, std::size_t stride) {
+  return *reinterpret_cast<const RayTracer::Ray*>(reinterpret_cast<const char*>(rays) + k * stride);
+}
+
+}  // namespace
+
+void RayTracer::record(const Ray* rays, std::size_t n, std::size_t stride, bool occlusion) const {
+  if (!impl_->recording) return;
+  std::vector<RecordedRay>& out = impl_->recorded.local();
+  for (std::size_t k = 0; k < n; ++k) {
+    const Ray& r = rayAt(rays, k, stride);
+    out.push_back({r.origin, r.direction, r.tFar, occlusion});
+  }
+}
+
+void RayTracer::occluded(const Ray* rays, std::size_t n, std::size_t stride,
+                         std::uint8_t* blocked) const {
+  record(rays, n, stride, true);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCScene scene = impl_->scene;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Ray& r = rayAt(rays, k, stride);
+    RTCRay ray;
+    setRay(ray, r.origin, r.direction, 0.0f, r.tFar);
+    rtcOccluded1(scene, &context, &ray);
+    blocked[k] = ray.tfar < 0.0f;  // Embree sets tfar to -inf on a hit
+  }
+}
+
+void RayTracer::intersect(const Ray* rays, std::size_t n, std::size_t stride, Hit* hits) const {
+  record(rays, n, stride, false);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCScene scene = impl_->scene;
+  const std::int32_t* sceneTriangle = impl_->sceneTriangle.data();
+  for (std::size_t k = 0; k < n; ++k) {
+    const Ray& r = rayAt(rays, k, stride);
+    RTCRayHit rayHit;
+    setRay(rayHit.ray, r.origin, r.direction, 0.0f, r.tFar);
+    rayHit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rayHit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene, &context, &rayHit);
+    Hit& hit = hits[k];
+    if (rayHit.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
+      hit = Hit{};
+      continue;
+    }
+    hit.triangle = sceneTriangle[rayHit.hit.primID];
+    hit.distance = rayHit.ray.tfar;
+    hit.barycentric = glm::vec2(rayHit.hit.u, rayHit.hit.v);
+  }
+}
+
 }  // namespace lightbake

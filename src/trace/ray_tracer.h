@@ -34,6 +34,20 @@ class RayTracer {
   };
   Hit intersect(const glm::vec3& origin, const glm::vec3& direction, float tNear, float tFar) const;
 
+  // A ray for the batch calls: from origin along direction, from 0 to tFar.
+  struct Ray {
+    glm::vec3 origin;
+    float tFar;
+    glm::vec3 direction;
+  };
+  // occluded and intersect over n rays at once, ray k being the Ray at byte offset k x stride
+  // from `rays` (a caller's records that begin with a Ray go as they are): blocked[k] = 1 when
+  // something is in ray k's way, hits[k] its nearest hit. One loop with Embree's scene and
+  // context at hand, as a bare loop over the same rays has them, where a call per ray paid its
+  // way in and out. Thread-safe.
+  void occluded(const Ray* rays, std::size_t n, std::size_t stride, std::uint8_t* blocked) const;
+  void intersect(const Ray* rays, std::size_t n, std::size_t stride, Hit* hits) const;
+
   // A distance that lifts a ray's origin off a surface near `p` without self-hits, for any
   // scene size: float rounding grows with the coordinates' magnitude.
   // Inline: the bake asks it several times per path vertex.
@@ -49,6 +63,9 @@ class RayTracer {
   struct Impl;  // public so Embree's filter callback can reach it; defined in the .cpp
 
  private:
+  // When recording, appends the batch's rays to this thread's record.
+  void record(const Ray* rays, std::size_t n, std::size_t stride, bool occlusion) const;
+
   std::unique_ptr<Impl> impl_;
   float minimumOffset_ = 1e-5f;  // 1e-5 of the scene's bounding-box diagonal
 };
