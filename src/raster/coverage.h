@@ -33,7 +33,6 @@ inline double footprintEps(int pageSize) {
 template <typename VisitSpan>
 void forEachCoveredSpan(const glm::vec2 uvIn[3], int width, int height, VisitSpan visit,
                         double eps = kCoverageEps) {
-  const double kEps = eps;
   // In double, relative to a whole-texel origin near the triangle, so that the answer does not
   // depend on where on a large page the triangle sits.
   const glm::dvec2 origin = glm::floor(glm::dvec2(glm::min(uvIn[0], glm::min(uvIn[1], uvIn[2]))));
@@ -42,10 +41,10 @@ void forEachCoveredSpan(const glm::vec2 uvIn[3], int width, int height, VisitSpa
   const glm::dvec2 lo = glm::min(uv[0], glm::min(uv[1], uv[2]));
   const glm::dvec2 hi = glm::max(uv[0], glm::max(uv[1], uv[2]));
   const int ox = static_cast<int>(origin.x), oy = static_cast<int>(origin.y);
-  const int x0 = std::max(-ox, static_cast<int>(std::floor(lo.x + kEps)));
-  const int y0 = std::max(-oy, static_cast<int>(std::floor(lo.y + kEps)));
-  const int x1 = std::min(width - ox, static_cast<int>(std::ceil(hi.x - kEps)));
-  const int y1 = std::min(height - oy, static_cast<int>(std::ceil(hi.y - kEps)));
+  const int x0 = std::max(-ox, static_cast<int>(std::floor(lo.x + eps)));
+  const int y0 = std::max(-oy, static_cast<int>(std::floor(lo.y + eps)));
+  const int x1 = std::min(width - ox, static_cast<int>(std::ceil(hi.x - eps)));
+  const int y1 = std::min(height - oy, static_cast<int>(std::ceil(hi.y - eps)));
   // Edge functions, oriented so the interior is positive whatever the winding.
   const double area =
       (uv[1].x - uv[0].x) * (uv[2].y - uv[0].y) - (uv[2].x - uv[0].x) * (uv[1].y - uv[0].y);
@@ -66,7 +65,7 @@ void forEachCoveredSpan(const glm::vec2 uvIn[3], int width, int height, VisitSpa
     auto inside = [&](int e, int x) {
       const double cx = normal[e].x > 0 ? x + 1.0 : static_cast<double>(x);
       const double cy = normal[e].y > 0 ? y + 1.0 : static_cast<double>(y);
-      return normal[e].x * cx + normal[e].y * cy + offset[e] > kEps;
+      return normal[e].x * cx + normal[e].y * cy + offset[e] > eps;
     };
     // Per edge the test is monotone in x (rounding keeps it so), so the texels that pass all
     // three form one span: each edge moves one end, from where its line crosses the row,
@@ -79,7 +78,7 @@ void forEachCoveredSpan(const glm::vec2 uvIn[3], int width, int height, VisitSpa
         continue;
       }
       const double cy = normal[e].y > 0 ? y + 1.0 : static_cast<double>(y);
-      const double cross = (kEps - normal[e].y * cy - offset[e]) / nx - (nx > 0 ? 1.0 : 0.0);
+      const double cross = (eps - normal[e].y * cy - offset[e]) / nx - (nx > 0 ? 1.0 : 0.0);
       const double clamped = std::min(std::max(cross, begin - 1.0), end + 1.0);
       int x = static_cast<int>(std::floor(clamped));
       if (nx > 0) {
