@@ -36,6 +36,7 @@ add_library(lightbake STATIC
   src/core/file_util.cpp
   src/core/image.cpp
   src/core/texture.cpp
+  src/core/huge_pages.cpp
   src/io/gltf_document.cpp
   src/io/gltf_import.cpp
   src/io/gltf_export.cpp

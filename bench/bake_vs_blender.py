@@ -289,14 +289,16 @@ def rays(args, tools, out, results):
             log(f"bake_rays_bench {name} {tpu} {spp} {args.bounces} threads {threads or 'all'} "
                 f"({rep + 1}/{args.repeat}) ...")
             load0 = os.getloadavg()
-            text = run([rb, path, f"{tpu:g}", str(spp), str(args.bounces), str(threads)],
-                       timeout=600).stdout
+            text = run([rb, path, f"{tpu:g}", str(spp), str(args.bounces), str(threads),
+                        str(args.rays_rounds)], timeout=1200).stdout
             m = lambda rx: re.search(rx, text)
             rows.append({"scene": name, "texelsPerUnit": tpu, "samples": spp, "threads": threads,
                          "texels": int(m(r"(\d+) texels").group(1)),
                          "bakeRaysPerSecond": float(m(r"integration: ([\d.e+]+) rays/s").group(1)),
                          "bareRaysPerSecond": float(m(r"replayed in [\d.]+ s: ([\d.e+]+) rays/s").group(1)),
                          "ratio": float(m(r"bake / bare: ([\d.]+)").group(1)),
+                         "medianRatio": float(m(r"median of the rounds' ratios ([\d.]+)").group(1)),
+                         "rounds": args.rays_rounds,
                          "load": [load0, os.getloadavg()], "output": text})
     results["rays"] = rows
 
@@ -362,10 +364,12 @@ def report(results):
     if r:
         rows = [[x["scene"], x["texelsPerUnit"], x["texels"], x["samples"], x.get("threads") or "all",
                  f"{x['bakeRaysPerSecond'] / 1e6:.2f}",
-                 f"{x['bareRaysPerSecond'] / 1e6:.2f}", f(x["ratio"], 2), f(x["load"][0][0], 2)] for x in r]
+                 f"{x['bareRaysPerSecond'] / 1e6:.2f}", f(x["ratio"], 2), f(x["medianRatio"], 2),
+                 f(x["load"][0][0], 2)] for x in r]
         t += ["## Rays per second: bake against a bare Embree loop (bake_rays_bench)", "",
               fmt_table(["scene", "texels/unit", "texels", "samples", "threads", "bake Mrays/s", "bare Mrays/s",
-                         "bake / bare", "load avg at start"], rows), ""]
+                         "bake / bare (fastest rounds)", "median of rounds' ratios", "load avg at start"],
+                        rows), ""]
     t.append(f"lightbake {results['commit']}; {os.cpu_count()} CPUs; load average "
              f"{results['loadAtStart'][0]:.2f} at start, {results['loadAtEnd'][0]:.2f} at end; "
              f"{results['totalSeconds']:.0f} s in all")
@@ -406,6 +410,9 @@ def main():
     ap.add_argument("--rays-threads", type=lambda v: [int(x) for x in v.split(",")], default=[0, 1],
                     help="thread counts for bake_rays_bench, 0 = all cores (default 0,1: one thread "
                          "is steadier on a shared machine)")
+    ap.add_argument("--rays-rounds", type=int, default=5,
+                    help="rounds per bake_rays_bench run, each a timed bake and a timed bare replay "
+                         "(default 5)")
     ap.add_argument("--rays-zdm2-tpu", type=float, default=5.43,
                     help="zdm2's density for bake_rays_bench (5.43: about 1M texels; it records every "
                          "ray, 32 bytes each: 12 texels/unit would need about 13 GB)")

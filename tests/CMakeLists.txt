@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 set(LIGHTBAKE_TEST_SOURCES test_scenes.cpp bad_input_test.cpp)
-foreach(optional io_test.cpp export_test.cpp unwrap_test.cpp pack_test.cpp bake_test.cpp
+foreach(optional core_test.cpp io_test.cpp export_test.cpp unwrap_test.cpp pack_test.cpp bake_test.cpp
                  encode_test.cpp denoise_test.cpp post_test.cpp render_test.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${optional})
     list(APPEND LIGHTBAKE_TEST_SOURCES ${optional})

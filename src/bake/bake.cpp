@@ -19,6 +19,7 @@
 
 #include "bake/texel_links.h"
 #include "bake/unocclude.h"
+#include "core/huge_pages.h"
 #include "core/random.h"
 #include "core/texture.h"
 #include "sky_sampler.h"
@@ -818,18 +819,24 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     std::uint64_t id;
   };
   std::vector<Texel> texels;
+  std::size_t coveredCount = 0;
+  for (const TexelSamples& s : samples)
+    for (std::int32_t t : s.triangle) coveredCount += t >= 0 ? 1 : 0;
+  texels.reserve(coveredCount);
+  adviseHugePages(texels.data(), coveredCount * sizeof(Texel));
   std::uint64_t firstId = 0;
   for (std::uint32_t p = 0; p < samples.size(); ++p) {
     const TexelSamples& s = samples[p];
     LightmapPage page;
     page.width = s.width;
     page.height = s.height;
-    page.irradianceOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
-    page.covered.assign(s.triangle.size(), 0);
-    page.sampledOverPi.assign(s.triangle.size(), glm::vec3(0.0f));
-    page.backfaceFraction.assign(s.triangle.size(), 0.0f);
+    const std::size_t size = s.triangle.size();
+    assignLarge(page.irradianceOverPi, size, glm::vec3(0.0f));
+    assignLarge(page.covered, size, std::uint8_t(0));
+    assignLarge(page.sampledOverPi, size, glm::vec3(0.0f));
+    assignLarge(page.backfaceFraction, size, 0.0f);
     page.links = std::move(links[p]);
-    if (options.aoDistance > 0) page.ambientOcclusion.assign(s.triangle.size(), 1.0f);
+    if (options.aoDistance > 0) assignLarge(page.ambientOcclusion, size, 1.0f);
     for (std::uint32_t i = 0; i < s.triangle.size(); ++i)
       if (s.triangle[i] >= 0) {
         page.covered[i] = 1;
@@ -840,8 +847,10 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
   }
   result.stats.texels = texels.size();
   // Per texel: the exact part (lights without a size) and the sampled part's sums.
-  std::vector<glm::vec3> exactPart(texels.size(), glm::vec3(0.0f));
-  std::vector<PathSums> sampledSum(texels.size());
+  std::vector<glm::vec3> exactPart;
+  if (integrator.hasExactPart()) assignLarge(exactPart, texels.size(), glm::vec3(0.0f));
+  std::vector<PathSums> sampledSum;
+  assignLarge(sampledSum, texels.size(), PathSums{});
   // Integration starts here: what came before sets up its input and output (texel samples, the
   // pages' and texels' buffers: allocation, whose first touch of fresh memory costs page faults,
   // about 10 us per 4 KiB page on the 2-core test machine, but traces no ray).
@@ -892,7 +901,7 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
                      std::uint64_t&) {
       thread_local std::vector<ShadowQuery> queries;  // reused by the thread's texels
       const std::size_t k = static_cast<std::size_t>(&t - texels.data());
-      exactPart[k] = integrator.exact(points, count, queries, shadow);
+      if (!exactPart.empty()) exactPart[k] = integrator.exact(points, count, queries, shadow);
       if (options.aoDistance > 0)
         result.pages[t.page].ambientOcclusion[t.index] =
             integrator.ambientOcclusion(points, count, t.id, shadow);
@@ -952,7 +961,8 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     LightmapPage& page = result.pages[texels[k].page];
     const PathSums& sums = sampledSum[k];
     const glm::vec3 sampled = (sums.direct + sums.indirect) / static_cast<float>(done);
-    page.irradianceOverPi[texels[k].index] = exactPart[k] + sampled;
+    page.irradianceOverPi[texels[k].index] =
+        (exactPart.empty() ? glm::vec3(0.0f) : exactPart[k]) + sampled;
     page.sampledOverPi[texels[k].index] = sampled;
     page.backfaceFraction[texels[k].index] =
         sums.firstRays > 0 ? static_cast<float>(sums.backfaceHits) / sums.firstRays : 0.0f;

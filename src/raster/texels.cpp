@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/huge_pages.h"
 #include "raster/coverage.h"
 
 namespace lightbake {
@@ -100,11 +101,11 @@ std::vector<TexelSamples> rasterizeTexels(const Scene& scene, const Atlas& atlas
     s.width = atlas.pages[p].width;
     s.height = atlas.pages[p].height;
     const std::size_t n = static_cast<std::size_t>(s.width) * s.height;
-    s.triangle.assign(n, -1);
-    s.position.assign(n, glm::vec3(0.0f));
-    s.normal.assign(n, glm::vec3(0.0f));
-    s.geometricNormal.assign(n, glm::vec3(0.0f));
-    best[p].assign(n, std::numeric_limits<double>::infinity());
+    assignLarge(s.triangle, n, -1);
+    assignLarge(s.position, n, glm::vec3(0.0f));
+    assignLarge(s.normal, n, glm::vec3(0.0f));
+    assignLarge(s.geometricNormal, n, glm::vec3(0.0f));
+    assignLarge(best[p], n, std::numeric_limits<double>::infinity());
   }
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
     if (!coversTexels(scene, atlas, t)) continue;
@@ -131,11 +132,11 @@ std::vector<TexelSamples> rasterizeTexels(const Scene& scene, const Atlas& atlas
     TexelSamples& s = pages[p];
     const std::size_t n = s.triangle.size() * static_cast<std::size_t>(n2);
     s.supersample = supersample;
-    s.subTriangle.assign(n, -1);
-    s.subPosition.assign(n, glm::vec3(0.0f));
-    s.subNormal.assign(n, glm::vec3(0.0f));
-    s.subGeometricNormal.assign(n, glm::vec3(0.0f));
-    best[p].assign(n, std::numeric_limits<double>::infinity());
+    assignLarge(s.subTriangle, n, -1);
+    assignLarge(s.subPosition, n, glm::vec3(0.0f));
+    assignLarge(s.subNormal, n, glm::vec3(0.0f));
+    assignLarge(s.subGeometricNormal, n, glm::vec3(0.0f));
+    assignLarge(best[p], n, std::numeric_limits<double>::infinity());
   }
   const double step = 1.0 / supersample;
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
