@@ -16,16 +16,20 @@ inline std::uint64_t mix64(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// SplitMix64 (Steele, Lea and Flood 2014) as a generator: draw k is the hash of state + k x the
-// golden ratio. The draws do not wait on each other (the state only adds), unlike an LCG's
-// multiply chain, and one 64-bit draw gives two 24-bit uniforms.
+// A stream of 64-bit draws: seeded by the seed (a hash already, as every caller's is) mixed with
+// SplitMix64's hash of the stream number, drawn with wyrand
+// (Wang Yi's generator, as in Go's runtime and Zig's standard library): the state walks an odd
+// constant's multiples and each draw is one 64 x 64 -> 128-bit product folded to 64 bits. That
+// is a third of SplitMix64's instructions per draw, and the draws still do not wait on each
+// other (the state only adds). One 64-bit draw gives two 24-bit uniforms.
 class Random {
  public:
-  Random(std::uint64_t seed, std::uint64_t stream) : state_(mix64(seed ^ mix64(stream))) {}
+  Random(std::uint64_t seed, std::uint64_t stream) : state_(seed ^ mix64(stream)) {}
   std::uint64_t next() {
-    const std::uint64_t draw = mix64(state_);
-    state_ += 0x9E3779B97F4A7C15ull;
-    return draw;
+    state_ += 0xA0761D6478BD642Full;
+    const unsigned __int128 product =
+        static_cast<unsigned __int128>(state_) * (state_ ^ 0xE7037ED1A0B428DBull);
+    return static_cast<std::uint64_t>(product >> 64) ^ static_cast<std::uint64_t>(product);
   }
   // Uniform in [0, 1).
   float uniform() { return toUnit(next() >> 40); }
