@@ -260,18 +260,16 @@ struct ShadowQuery {
 void push(std::vector<ShadowQuery>& out, const glm::vec3& origin, float tFar,
           const glm::vec3& direction, std::uint32_t path, const glm::vec3& value, bool direct) {
   ShadowQuery& q = out.emplace_back();
-  q.ray.origin = origin;
-  q.ray.tFar = tFar;
-  q.ray.direction = direction;
+  q.ray.set(origin, tFar, direction);
   q.path = path;
   q.value = value;
   q.direct = direct;
 }
 
-// A path's next ray. It carries its origin, so that the tracing loop reads its rays in order
-// rather than gathering origins from the paths.
+// A path's next ray, and then its hit. It carries its origin, so that the tracing loop reads its
+// rays in order rather than gathering origins from the paths.
 struct BounceQuery {
-  RayTracer::Ray ray;  // first, so that the queries go to RayTracer::intersect as they are
+  RayTracer::RayHit ray;  // first, so that the queries go to RayTracer::intersect as they are
   std::uint32_t path;
 };
 
@@ -384,8 +382,6 @@ struct PathBatch {
   std::vector<std::uint32_t> vertices, nextVertices;  // paths waiting at a vertex
   std::vector<ShadowQuery> shadows;
   std::vector<BounceQuery> bounces;
-  std::vector<std::uint8_t> blocked;  // per shadow query
-  std::vector<RayTracer::Hit> hits;
   VertexColumns columns;
   std::vector<const Emitter*> picked;
   std::vector<glm::vec2> barycentric;
@@ -448,26 +444,21 @@ class Integrator {
       b.shadows.clear();
       b.bounces.clear();
       atVertices(b);
-      // Never shrink (see VertexColumns::reserveRows).
-      if (b.blocked.size() < b.shadows.size()) b.blocked.resize(b.shadows.size());
-      if (b.hits.size() < b.bounces.size()) b.hits.resize(b.bounces.size());
       if (!b.shadows.empty())
-        tracer_.occluded(&b.shadows[0].ray, b.shadows.size(), sizeof(ShadowQuery),
-                         b.blocked.data());
+        tracer_.occluded(&b.shadows[0].ray, b.shadows.size(), sizeof(ShadowQuery));
       for (std::size_t k = 0; k < b.shadows.size(); ++k) {
         const ShadowQuery& q = b.shadows[k];
-        if (!b.blocked[k])
+        if (!q.ray.blocked())
           (q.direct ? b.paths[q.path].sums.direct : b.paths[q.path].sums.indirect) += q.value;
       }
       shadowRays += b.shadows.size();
       if (!b.bounces.empty())
-        tracer_.intersect(&b.bounces[0].ray, b.bounces.size(), sizeof(BounceQuery), b.hits.data());
+        tracer_.intersect(&b.bounces[0].ray, b.bounces.size(), sizeof(BounceQuery));
       pathRays += b.bounces.size();
       b.nextVertices.clear();
       for (std::size_t k = 0; k < b.bounces.size(); ++k) {
         const std::uint32_t i = b.bounces[k].path;
-        if (shadeHit(b.paths[i], b.bounces[k].ray.direction, b.hits[k]))
-          b.nextVertices.push_back(i);
+        if (shadeHit(b.paths[i], b.bounces[k].ray)) b.nextVertices.push_back(i);
       }
       std::swap(b.vertices, b.nextVertices);
     }
@@ -574,9 +565,8 @@ class Integrator {
     for (std::size_t k = 0; k < n; ++k)
       if (c.ok[k] != 0.0f) {  // else below the surface: no light
         BounceQuery& q = b.bounces.emplace_back();
-        q.ray.origin = glm::vec3(c.ox[k], c.oy[k], c.oz[k]);
-        q.ray.tFar = std::numeric_limits<float>::infinity();
-        q.ray.direction = glm::vec3(c.wx[k], c.wy[k], c.wz[k]);
+        q.ray.set(glm::vec3(c.ox[k], c.oy[k], c.oz[k]), std::numeric_limits<float>::infinity(),
+                  glm::vec3(c.wx[k], c.wy[k], c.wz[k]));
         q.path = b.vertices[k];
       }
   }
@@ -713,7 +703,8 @@ class Integrator {
 
   // What the path's ray along w found: light from the sky or an emitter, and the next vertex.
   // False when the path ends here.
-  bool shadeHit(PathState& s, const glm::vec3& w, const RayTracer::Hit& hit) const {
+  bool shadeHit(PathState& s, const RayTracer::RayHit& hit) const {
+    const glm::vec3& w = hit.ray.direction;
     const int bounce = s.depth++;
     glm::vec3& sum = bounce == 0 ? s.sums.direct : s.sums.indirect;
     SurfacePoint& p = s.vertex;
@@ -733,7 +724,7 @@ class Integrator {
     const bool seesBack = glm::dot(record.faceNormal, w) > 0;
     // Texel validity: a sample point inside geometry sees the back of single-sided faces.
     if (bounce == 0 && seesBack && !record.doubleSided) ++s.sums.backfaceHits;
-    const float b1 = hit.barycentric.x, b2 = hit.barycentric.y, b0 = 1.0f - b1 - b2;
+    const float b1 = hit.u, b2 = hit.v, b0 = 1.0f - b1 - b2;
     // An emitter hit by the cosine-sampled ray: its light, weighted against next-event
     // estimation's chance of sampling the same point (balance heuristic). This is direct light
     // at p, so it counts whatever the bounce limit.
@@ -741,7 +732,7 @@ class Integrator {
       const float cosQ =
           record.doubleSided || !seesBack ? std::abs(glm::dot(record.faceNormal, w)) : 0.0f;
       if (cosQ > 0) {
-        const float pdfLight = record.emitterPdfArea * hit.distance * hit.distance / cosQ;
+        const float pdfLight = record.emitterPdfArea * hit.ray.tFar * hit.ray.tFar / cosQ;
         const float pdfCosine = glm::dot(p.normal, w) * kInvPi;
         sum += s.throughput * emission(t, b1, b2) * (pdfCosine / (pdfCosine + pdfLight));
       }
@@ -760,7 +751,7 @@ class Integrator {
     // the ray, not the vertices (no memory to wait for); its error, the distance's rounding, is
     // far under the origin offset.
     p.triangle = t;
-    p.position = p.origin + hit.distance * w;
+    p.position = p.origin + hit.ray.tFar * w;
     p.geometricNormal = record.faceNormal;
     p.normal = record.flat ? record.faceNormal
                            : glm::normalize(fromOctahedral(record.vertexNormals[0]) * b0 +

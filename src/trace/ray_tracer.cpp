@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <vector>
 
@@ -196,42 +197,40 @@ void RayTracer::record(const Ray* rays, std::size_t n, std::size_t stride, bool 
   }
 }
 
-void RayTracer::occluded(const Ray* rays, std::size_t n, std::size_t stride,
-                         std::uint8_t* blocked) const {
+// The batch records go to Embree as they are: their layout must be Embree's.
+static_assert(sizeof(RayTracer::Ray) == sizeof(RTCRay) && alignof(RayTracer::Ray) >= 16 &&
+              offsetof(RayTracer::Ray, direction) == offsetof(RTCRay, dir_x) &&
+              offsetof(RayTracer::Ray, tFar) == offsetof(RTCRay, tfar) &&
+              offsetof(RayTracer::Ray, flags) == offsetof(RTCRay, flags));
+static_assert(sizeof(RayTracer::RayHit) == sizeof(RTCRayHit) && RTC_MAX_INSTANCE_LEVEL_COUNT == 1 &&
+              offsetof(RayTracer::RayHit, u) == offsetof(RTCRayHit, hit.u) &&
+              offsetof(RayTracer::RayHit, triangle) == offsetof(RTCRayHit, hit.primID) &&
+              offsetof(RayTracer::RayHit, geometry) == offsetof(RTCRayHit, hit.geomID) &&
+              offsetof(RayTracer::RayHit, instance) == offsetof(RTCRayHit, hit.instID));
+
+void RayTracer::occluded(Ray* rays, std::size_t n, std::size_t stride) const {
   record(rays, n, stride, true);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCScene scene = impl_->scene;
-  for (std::size_t k = 0; k < n; ++k) {
-    const Ray& r = rayAt(rays, k, stride);
-    RTCRay ray;
-    setRay(ray, r.origin, r.direction, 0.0f, r.tFar);
-    rtcOccluded1(scene, &context, &ray);
-    blocked[k] = ray.tfar < 0.0f;  // Embree sets tfar to -inf on a hit
-  }
+  auto* bytes = reinterpret_cast<char*>(rays);
+  for (std::size_t k = 0; k < n; ++k)
+    rtcOccluded1(scene, &context, reinterpret_cast<RTCRay*>(bytes + k * stride));
 }
 
-void RayTracer::intersect(const Ray* rays, std::size_t n, std::size_t stride, Hit* hits) const {
-  record(rays, n, stride, false);
+void RayTracer::intersect(RayHit* rays, std::size_t n, std::size_t stride) const {
+  record(&rays->ray, n, stride, false);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCScene scene = impl_->scene;
   const std::int32_t* sceneTriangle = impl_->sceneTriangle.data();
+  auto* bytes = reinterpret_cast<char*>(rays);
   for (std::size_t k = 0; k < n; ++k) {
-    const Ray& r = rayAt(rays, k, stride);
-    RTCRayHit rayHit;
-    setRay(rayHit.ray, r.origin, r.direction, 0.0f, r.tFar);
-    rayHit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rayHit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(scene, &context, &rayHit);
-    Hit& hit = hits[k];
-    if (rayHit.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
-      hit = Hit{};
-      continue;
-    }
-    hit.triangle = sceneTriangle[rayHit.hit.primID];
-    hit.distance = rayHit.ray.tfar;
-    hit.barycentric = glm::vec2(rayHit.hit.u, rayHit.hit.v);
+    auto* r = reinterpret_cast<RayHit*>(bytes + k * stride);
+    rtcIntersect1(scene, &context, reinterpret_cast<RTCRayHit*>(r));
+    r->triangle = r->geometry == RTC_INVALID_GEOMETRY_ID
+                      ? -1
+                      : sceneTriangle[static_cast<std::uint32_t>(r->triangle)];
   }
 }
 

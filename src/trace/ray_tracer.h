@@ -34,19 +34,48 @@ class RayTracer {
   };
   Hit intersect(const glm::vec3& origin, const glm::vec3& direction, float tNear, float tFar) const;
 
-  // A ray for the batch calls: from origin along direction, from 0 to tFar.
-  struct Ray {
+  // A ray of the batch calls, laid out as Embree's RTCRay (checked in the .cpp), so that those
+  // calls hand the caller's records to Embree in place, nothing copied: from origin along
+  // direction, from 0 to tFar. set() writes every field.
+  struct alignas(16) Ray {
     glm::vec3 origin;
-    float tFar;
+    float tNear;
     glm::vec3 direction;
+    float time;
+    float tFar;  // occluded(): -infinity when something is in the way
+    std::uint32_t mask, id, flags;
+    void set(const glm::vec3& from, float length, const glm::vec3& along) {
+      origin = from;
+      tNear = 0.0f;
+      direction = along;
+      time = 0.0f;
+      tFar = length;
+      mask = 0xFFFFFFFFu;
+      id = 0;
+      flags = 0;
+    }
+    bool blocked() const { return tFar < 0.0f; }
   };
-  // occluded and intersect over n rays at once, ray k being the Ray at byte offset k x stride
-  // from `rays` (a caller's records that begin with a Ray go as they are): blocked[k] = 1 when
-  // something is in ray k's way, hits[k] its nearest hit. One loop with Embree's scene and
-  // context at hand, as a bare loop over the same rays has them, where a call per ray paid its
-  // way in and out. Thread-safe.
-  void occluded(const Ray* rays, std::size_t n, std::size_t stride, std::uint8_t* blocked) const;
-  void intersect(const Ray* rays, std::size_t n, std::size_t stride, Hit* hits) const;
+  // A ray and its nearest hit, laid out as Embree's RTCRayHit. After intersect(): triangle is
+  // the Scene triangle hit, or -1, ray.tFar its distance, (u, v) the barycentrics of corners
+  // 1 and 2. set() readies it.
+  struct alignas(16) RayHit {
+    Ray ray;
+    glm::vec3 hitNormal;  // Embree's, unnormalized; unused
+    float u, v;
+    std::int32_t triangle;  // Embree's primitive ID, made the Scene triangle by intersect()
+    std::uint32_t geometry, instance;
+    void set(const glm::vec3& from, float length, const glm::vec3& along) {
+      ray.set(from, length, along);
+      geometry = instance = 0xFFFFFFFFu;  // RTC_INVALID_GEOMETRY_ID
+    }
+  };
+  // occluded and intersect over n records at once, record k at byte offset k x stride from
+  // `rays` (a caller's records that begin with a Ray or RayHit go as they are), traced in place.
+  // One loop with Embree's scene and context at hand, as a bare loop over the same rays has
+  // them, where a call per ray paid its way in and out. Thread-safe.
+  void occluded(Ray* rays, std::size_t n, std::size_t stride) const;
+  void intersect(RayHit* rays, std::size_t n, std::size_t stride) const;
 
   // A distance that lifts a ray's origin off a surface near `p` without self-hits, for any
   // scene size: float rounding grows with the coordinates' magnitude.
