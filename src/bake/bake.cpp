@@ -249,6 +249,8 @@ struct PathState {
 
 // A shadow ray and the light it brings to its path's sums when nothing is in the way.
 struct ShadowQuery {
+  // Left uninitialized, as push() writes every field: emplace_back() would zero them first.
+  ShadowQuery() {}
   RayTracer::Ray ray;  // first, so that the queries go to RayTracer::occluded as they are
   std::uint32_t path;
   glm::vec3 value;
@@ -269,6 +271,7 @@ void push(std::vector<ShadowQuery>& out, const glm::vec3& origin, float tFar,
 // A path's next ray, and then its hit. It carries its origin, so that the tracing loop reads its
 // rays in order rather than gathering origins from the paths.
 struct BounceQuery {
+  BounceQuery() {}        // uninitialized, as ShadowQuery: RayHit::set and Embree write it
   RayTracer::RayHit ray;  // first, so that the queries go to RayTracer::intersect as they are
   std::uint32_t path;
 };
@@ -753,13 +756,16 @@ class Integrator {
     p.triangle = t;
     p.position = p.origin + hit.ray.tFar * w;
     p.geometricNormal = record.faceNormal;
-    p.normal = record.flat ? record.faceNormal
-                           : glm::normalize(fromOctahedral(record.vertexNormals[0]) * b0 +
-                                            fromOctahedral(record.vertexNormals[1]) * b1 +
-                                            fromOctahedral(record.vertexNormals[2]) * b2);
-    // A shading normal behind its face, mirrored to the front (as texel samples are).
-    if (const float behind = glm::dot(p.normal, p.geometricNormal); behind < 0)
-      p.normal -= 2.0f * behind * p.geometricNormal;
+    if (record.flat) {
+      p.normal = record.faceNormal;
+    } else {
+      p.normal = glm::normalize(fromOctahedral(record.vertexNormals[0]) * b0 +
+                                fromOctahedral(record.vertexNormals[1]) * b1 +
+                                fromOctahedral(record.vertexNormals[2]) * b2);
+      // A shading normal behind its face, mirrored to the front (as texel samples are).
+      if (const float behind = glm::dot(p.normal, p.geometricNormal); behind < 0)
+        p.normal -= 2.0f * behind * p.geometricNormal;
+    }
     if (seesBack) {  // the back of a double-sided face: its other side
       p.geometricNormal = -p.geometricNormal;
       p.normal = -p.normal;
