@@ -177,12 +177,13 @@ class Emitters {
 
   // An emitter, drawn in proportion to its power from one uniform u: its integer
   // part (scaled by the count) picks a column of the table, the fraction its threshold.
-  const Emitter& pick(float u) const {
+  std::uint32_t pick(float u) const {
     const float scaled = u * static_cast<float>(emitters_.size());
     const std::size_t i = std::min(emitters_.size() - 1, static_cast<std::size_t>(scaled));
     const float fraction = scaled - static_cast<float>(i);
-    return emitters_[fraction < threshold_[i] ? i : alias_[i]];
+    return fraction < threshold_[i] ? static_cast<std::uint32_t>(i) : alias_[i];
   }
+  const Emitter& operator[](std::uint32_t i) const { return emitters_[i]; }
 
  private:
   std::vector<Emitter> emitters_;
@@ -286,20 +287,42 @@ struct BounceQuery {
 // independent iterations that the compiler turns into SIMD code and the core overlaps,
 // where one long loop body per vertex kept one vertex in flight at a time.
 struct VertexColumns {
-  std::vector<float> dx, dy, dz;  // to the emitter point, or the disk point (x, y, r^2)
-  std::vector<float> nx, ny, nz, gx, gy, gz, ox, oy, oz;     // normals, ray origin
-  std::vector<float> su, sv;                                 // the disk point's square point
-  std::vector<float> ex, ey, ez, pdfArea, twoSided, offset;  // the emitter's
-  std::vector<float> wx, wy, wz, factor, tFar, ok;           // results
-  // At least n rows. Columns never shrink: grown again from a shorter size, a vector zeroes
-  // the rows it adds, work for nothing that every bounce's fewer paths would repeat.
+  float *dx, *dy, *dz;  // to the emitter point, or the disk point (x, y, r^2)
+  float *nx, *ny, *nz, *gx, *gy, *gz, *ox, *oy, *oz;  // normals, ray origin
+  float *su, *sv;                                     // the disk point's square point
+  float *ex, *ey, *ez, *pdfArea, *twoSided, *offset;  // the emitter's
+  float *wx, *wy, *wz, *factor, *tFar, *ok;           // results
+  float *ba, *bb;          // the emitter point's barycentrics (of corners 1 and 2)
+  std::uint32_t* emitter;  // the emitter picked, or kNone for one that would light itself
+  static constexpr std::uint32_t kNone = 0xFFFFFFFFu;
+  static constexpr std::size_t kColumns = 29;
+
+  // At least n rows. Columns never shrink: grown again from a shorter size, they would be
+  // zeroed, work for nothing that every bounce's fewer paths would repeat.
+  // The columns share one block, each starting 144 bytes further on modulo 4 KiB than the one
+  // before: columns of a power-of-two size, as separate allocations, sit a multiple of 4 KiB
+  // apart, and then a store to row k of one and a load from row k of another look alike to the
+  // core's memory disambiguation (which compares the low 12 address bits): the load waits for
+  // the store ("4K aliasing"). That made the bake's speed depend on where the allocator put
+  // them, run to run, by up to 20%.
   void reserveRows(std::size_t n) {
-    if (dx.size() >= n) return;
-    for (std::vector<float>* v :
-         {&dx, &dy, &dz, &nx, &ny,      &nz,       &gx,     &gy, &gz, &ox, &oy,     &oz,   &su,
-          &sv, &ex, &ey, &ez, &pdfArea, &twoSided, &offset, &wx, &wy, &wz, &factor, &tFar, &ok})
-      v->resize(n);
+    if (rows_ >= n) return;
+    const std::size_t pitch = (n * sizeof(float) + 4095) / 4096 * 4096 + 144;  // bytes
+    storage_.assign(kColumns * pitch + 64, 0);
+    char* base = storage_.data();
+    base += (64 - reinterpret_cast<std::uintptr_t>(base) % 64) % 64;  // cache-line aligned
+    float** columns[kColumns - 1] = {
+        &dx, &dy, &dz, &nx,      &ny,       &nz,     &gx, &gy, &gz, &ox,     &oy,   &oz, &su, &sv,
+        &ex, &ey, &ez, &pdfArea, &twoSided, &offset, &wx, &wy, &wz, &factor, &tFar, &ok, &ba, &bb};
+    for (std::size_t j = 0; j + 1 < kColumns; ++j)
+      *columns[j] = reinterpret_cast<float*>(base + j * pitch);
+    emitter = reinterpret_cast<std::uint32_t*>(base + (kColumns - 1) * pitch);
+    rows_ = n;
   }
+
+ private:
+  std::vector<char> storage_;
+  std::size_t rows_ = 0;
 };
 
 // Column k's point (su, sv) of the unit square mapped onto the unit disk: (dx, dy), and
@@ -386,8 +409,6 @@ struct PathBatch {
   std::vector<ShadowQuery> shadows;
   std::vector<BounceQuery> bounces;
   VertexColumns columns;
-  std::vector<const Emitter*> picked;
-  std::vector<glm::vec2> barycentric;
 };
 
 class Integrator {
@@ -533,8 +554,6 @@ class Integrator {
     const std::size_t n = b.vertices.size();
     c.reserveRows(n);
     // These never shrink either (see reserveRows).
-    if (b.picked.size() < n) b.picked.resize(n);
-    if (b.barycentric.size() < n) b.barycentric.resize(n);
     const bool emitters = !emitters_.empty();
     for (std::size_t k = 0; k < n; ++k) {
       PathState& s = b.paths[b.vertices[k]];
@@ -543,9 +562,11 @@ class Integrator {
       c.gx[k] = p.geometricNormal.x, c.gy[k] = p.geometricNormal.y, c.gz[k] = p.geometricNormal.z;
       c.ox[k] = p.origin.x, c.oy[k] = p.origin.y, c.oz[k] = p.origin.z;
       if (emitters) {
-        const Emitter& e = emitters_.pick(s.rng.uniform());
-        b.picked[k] = e.triangle == p.triangle ? nullptr : &e;  // an emitter does not light itself
-        b.barycentric[k] = s.rng.uniform2();
+        const std::uint32_t e = emitters_.pick(s.rng.uniform());
+        // An emitter does not light itself.
+        c.emitter[k] = emitters_[e].triangle == p.triangle ? VertexColumns::kNone : e;
+        const glm::vec2 u = s.rng.uniform2();
+        c.ba[k] = u.x, c.bb[k] = u.y;
       }
       const glm::vec2 u = s.rng.uniform2();
       c.su[k] = u.x, c.sv[k] = u.y;
@@ -647,8 +668,8 @@ class Integrator {
     for (std::size_t k = 0; k < n; ++k) {
       // The emitter and the square point that atVertices drew; a self-lit vertex still gets a
       // point of its emitter, to keep the loop free of branches (its light is dropped below).
-      const Emitter& e = b.picked[k] ? *b.picked[k] : emitters_.pick(0.0f);
-      float a = b.barycentric[k].x, bb = b.barycentric[k].y;
+      const Emitter& e = emitters_[c.emitter[k] == VertexColumns::kNone ? 0 : c.emitter[k]];
+      float a = c.ba[k], bb = c.bb[k];
       // Folded into the triangle without a branch (it goes either way half the time).
       const float fold = a + bb > 1.0f ? 1.0f : 0.0f;
       a += fold * (1.0f - 2.0f * a);
@@ -656,7 +677,7 @@ class Integrator {
       const glm::vec3 q = e.corner + a * e.edge1 + bb * e.edge2;
       // Directions and distances from the lifted origin, which the shadow ray leaves from (it
       // is a hair from the surface point: the difference is far under the sampling noise).
-      b.barycentric[k] = glm::vec2(a, bb);
+      c.ba[k] = a, c.bb[k] = bb;
       c.dx[k] = q.x - c.ox[k], c.dy[k] = q.y - c.oy[k], c.dz[k] = q.z - c.oz[k];
       c.ex[k] = e.normal.x, c.ey[k] = e.normal.y, c.ez[k] = e.normal.z;
       c.pdfArea[k] = e.pdfArea;
@@ -665,15 +686,13 @@ class Integrator {
     }
     weighEmitterPoints(n, c);
     for (std::size_t k = 0; k < n; ++k) {
-      const Emitter* e = b.picked[k];
-      if (!e || c.ok[k] == 0.0f) continue;
+      if (c.emitter[k] == VertexColumns::kNone || c.ok[k] == 0.0f) continue;
+      const Emitter* e = &emitters_[c.emitter[k]];
       const std::uint32_t path = b.vertices[k];
       PathState& s = b.paths[path];
       const bool direct = s.depth == 0;
       const glm::vec3 value =
-          s.throughput *
-          (e->textured ? emission(e->triangle, b.barycentric[k].x, b.barycentric[k].y)
-                       : e->emission) *
+          s.throughput * (e->textured ? emission(e->triangle, c.ba[k], c.bb[k]) : e->emission) *
           c.factor[k];
       if (c.tFar[k] > 0)
         push(b.shadows, glm::vec3(c.ox[k], c.oy[k], c.oz[k]), c.tFar[k],
