@@ -377,6 +377,29 @@ TEST(PackTest, HugeTriangleIsScaledDownWithAWarning) {
   EXPECT_NEAR(f.stretchMax, 1.0, 1e-3);
 }
 
+// Densities whose charts pass 2^31 texels: they once wrapped around the int conversion to 1
+// texel per chart, silently. Such a chart is scaled down to a page like any other too large, and
+// one past any float grid is an error.
+TEST(PackTest, DensityBeyondIntRangeIsScaledDownNotWrapped) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({gridPlane(1, 1, 1.0f)})}});
+  const Scene scene = loadBuilt(b);
+  PackOptions po;
+  po.maxSize = 256;
+  for (float density : {2.2e9f, 1e12f}) {
+    const Atlas atlas = unwrapAndPack(scene, UnwrapMode::Charts, density, po);
+    expectCleanAtlas(scene, atlas, po);
+    EXPECT_FALSE(atlas.warnings.empty()) << density;
+    const Figures f = measure(scene, atlas);
+    // The 1 m square fills the 256-texel page, less padding: about 250 texels per metre.
+    EXPECT_GE(f.minDensity, 200.0) << density;
+    EXPECT_LE(f.maxDensity, 256.0) << density;
+  }
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 1e31f;
+  EXPECT_THROW(unwrap(scene, uo), Error);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Many charts: no texel shared, the padding kept, for several paddings, with and without turns,
 // over several pages; measureAtlas agrees.

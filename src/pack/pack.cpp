@@ -833,11 +833,16 @@ void orient(Chart& chart, float quantaPerTexel) {
 
 // Footprints and their extents count overlaps down to `eps` (footprintEps of the page size), so
 // that they hold what the final UVs cover after rounding.
+// Extents beyond 2^30 texels (no page is near that) count as 2^30: the int conversion of a
+// larger float is undefined, and gave 1 texel to charts of 2^31 texels and more.
 glm::ivec2 extentOf(const Chart& chart, double eps) {
   glm::vec2 hi(0.0f);
   for (const glm::vec2& p : chart.uvs) hi = glm::max(hi, p);
-  return glm::ivec2(std::max(1, static_cast<int>(std::ceil(hi.x - static_cast<float>(eps)))),
-                    std::max(1, static_cast<int>(std::ceil(hi.y - static_cast<float>(eps)))));
+  auto texels = [&](float extent) {
+    return std::max(1, static_cast<int>(std::min(std::ceil(extent - static_cast<float>(eps)),
+                                                 static_cast<float>(1 << 30))));
+  };
+  return glm::ivec2(texels(hi.x), texels(hi.y));
 }
 
 Bitmap footprintOf(const Chart& chart, double eps) {
@@ -882,8 +887,10 @@ void splitToFit(Chart chart, int limit, double eps, std::vector<Chart>& out,
       h.uvs.insert(h.uvs.end(), c.uvs.begin() + 3 * i, c.uvs.begin() + 3 * i + 3);
     }
     if (halves[0].triangles.empty() || halves[1].triangles.empty()) {
-      const float scale =
-          0.999f * static_cast<float>(limit) / static_cast<float>(std::max(size.x, size.y));
+      // From the true extent, not the clamped one, so that one scaling fits it.
+      glm::vec2 hi(0.0f);
+      for (const glm::vec2& p : c.uvs) hi = glm::max(hi, p);
+      const float scale = 0.999f * static_cast<float>(limit) / std::max(hi.x, hi.y);
       for (glm::vec2& p : c.uvs) p *= scale;
       warnings.push_back(
           fmt::format("a triangle too large for a {0}x{0} page was given {1:.3g}x "

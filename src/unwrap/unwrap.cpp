@@ -169,7 +169,18 @@ class Unwrapper {
         for (const glm::dvec2& p : d.uvs) lo = glm::min(lo, p);
         const glm::dvec2 shift = glm::floor(lo);
         chart.uvs.reserve(d.uvs.size());
-        for (const glm::dvec2& p : d.uvs) chart.uvs.push_back(glm::vec2(p - shift));
+        for (const glm::dvec2& p : d.uvs) {
+          const glm::vec2 uv(p - shift);
+          // A density times an instance's size near float's range: pack caps charts too large
+          // for a page, with a warning, but its sub-texel grid (2^-24 of a page) would
+          // overflow past 1e30 texels.
+          if (!(std::abs(uv.x) < 1e30f) || !(std::abs(uv.y) < 1e30f))
+            throw Error(fmt::format(
+                "texel density {:g} per unit (x {:g} for instance {}) makes a chart too large "
+                "for any light map: lower --texels-per-unit",
+                options_.texelsPerUnit, scene_.instances[i].texelScale, i));
+          chart.uvs.push_back(uv);
+        }
         const auto index = static_cast<std::int32_t>(out.charts.size());
         for (std::uint32_t t : chart.triangles) out.chartOfTriangle[t] = index;
         out.charts.push_back(std::move(chart));
