@@ -354,6 +354,17 @@ TEST_F(BadInput, BadJsonSyntax) {
   expectLoadError(dir_ / "syntax.gltf", {"json|parse|syntax"});
 }
 
+// A number past double's range: nlohmann throws out_of_range, not parse_error; it was reported
+// as an internal error without the file.
+TEST_F(BadInput, JsonNumberOverflow) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  std::string text = b.finalDocument(dir_ / "overflow.gltf", true, false).dump(2);
+  text.insert(text.find('{') + 1, "\"extras\": {\"big\": 1e999},");
+  writeText(dir_ / "overflow.gltf", text);
+  expectLoadError(dir_ / "overflow.gltf", {"json", "overflow"});
+}
+
 TEST_F(BadInput, AssetVersion1) {
   GltfBuilder b = makeQuadScene();
   expectControlLoads(b, dir_);

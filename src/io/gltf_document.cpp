@@ -125,6 +125,8 @@ nlohmann::json parseJsonText(std::string_view text, const std::string& file) {
     return nlohmann::json::parse(text.begin(), text.end());
   } catch (const nlohmann::json::parse_error& e) {
     throw Error(fmt::format("{}: bad JSON at byte {}: {}", file, e.byte, e.what()));
+  } catch (const nlohmann::json::exception& e) {  // a number past double's range, among others
+    throw Error(fmt::format("{}: bad JSON: {}", file, e.what()));
   }
 }
 
