@@ -944,6 +944,22 @@ TEST_F(Io, ObjMissingMtlIsAWarning) {
   EXPECT_TRUE(near3(faceNormal(s, 0), {0, 0, 1}));
 }
 
+// MTL values outside glTF's ranges were written verbatim into the exported glTF (a validator
+// error): they are clamped, with a warning naming the material.
+TEST_F(Io, ObjMtlValuesOutOfRangeAreClampedWithAWarning) {
+  const Scene s = loadObj("mtllib scene.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl odd\nf 1 2 3\n",
+                          "scene.mtl", "newmtl odd\nKd -1 2 0.5\nKe -5 3 -5\nd 1.5\n");
+  ASSERT_EQ(s.materials.size(), 1u);
+  const Material& m = s.materials[0];
+  EXPECT_EQ(m.baseColorFactor, glm::vec4(0.0f, 1.0f, 0.5f, 1.0f));
+  EXPECT_EQ(m.alphaMode, AlphaMode::Opaque);
+  EXPECT_TRUE(near3(m.emission(), {0, 3, 0}));
+  const bool warned = std::any_of(s.warnings.begin(), s.warnings.end(), [](const std::string& w) {
+    return w.find("\"odd\"") != std::string::npos && w.find("clamped") != std::string::npos;
+  });
+  EXPECT_TRUE(warned);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bounds, degenerate triangles, summaries.
 

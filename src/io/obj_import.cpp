@@ -181,18 +181,26 @@ Scene importObj(const fs::path& path) {
   for (const tinyobj::material_t& m : reader.GetMaterials()) {
     Material out;
     out.name = m.name;
-    out.baseColorFactor = glm::vec4(m.diffuse[0], m.diffuse[1], m.diffuse[2], m.dissolve);
-    if (m.dissolve < 1.0f) out.alphaMode = AlphaMode::Blend;
-    const glm::vec3 ke(m.emission[0], m.emission[1], m.emission[2]);
+    const glm::vec4 given(m.diffuse[0], m.diffuse[1], m.diffuse[2], m.dissolve);
+    const glm::vec3 givenKe(m.emission[0], m.emission[1], m.emission[2]);
+    if (!std::isfinite(given.x + given.y + given.z + given.w + givenKe.x + givenKe.y + givenKe.z))
+      throw Error(fmt::format("{}: material \"{}\" has a non-finite colour", file, m.name));
+    // glTF's ranges, which the exported file must keep: base colour and alpha in [0, 1],
+    // emission at least 0. MTL has no such rule; out-of-range values are clamped, with a warning.
+    out.baseColorFactor = glm::clamp(given, glm::vec4(0.0f), glm::vec4(1.0f));
+    const glm::vec3 ke = glm::max(givenKe, glm::vec3(0.0f));
+    if (out.baseColorFactor != given || ke != givenKe)
+      scene.warnings.push_back(fmt::format(
+          "material \"{}\": Kd {} {} {}, d {}, Ke {} {} {} clamped to Kd and d in [0, 1], Ke at "
+          "least 0",
+          m.name, given.x, given.y, given.z, given.w, givenKe.x, givenKe.y, givenKe.z));
+    if (out.baseColorFactor.a < 1.0f) out.alphaMode = AlphaMode::Blend;
     const float peak = std::max({ke.x, ke.y, ke.z});
     // glTF factors stop at 1; brighter emission goes into KHR_materials_emissive_strength.
     out.emissiveStrength = peak > 1.0f ? peak : 1.0f;
     out.emissiveFactor = ke / out.emissiveStrength;
     out.baseColorTexture.image = loadTexture(m.diffuse_texname, m.name);
     out.emissiveTexture.image = loadTexture(m.emissive_texname, m.name);
-    const glm::vec4 c = out.baseColorFactor;
-    if (!std::isfinite(c.x + c.y + c.z + c.w + ke.x + ke.y + ke.z))
-      throw Error(fmt::format("{}: material \"{}\" has a non-finite colour", file, m.name));
     out.sourceMaterial = static_cast<int>(scene.materials.size());
     scene.materials.push_back(out);
   }
