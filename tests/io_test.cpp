@@ -499,6 +499,39 @@ TEST_F(Io, MaterialsFactorsTexturesAndDefault) {
 // ---------------------------------------------------------------------------------------------
 // Lights and cameras.
 
+// KHR_lights_punctual's ranges: 0 <= innerConeAngle < outerConeAngle <= pi/2; our extras'
+// sun diameter up to 90 degrees. Each violation is an error naming the light and the rule.
+TEST_F(Io, LightValuesOutsideTheirRangesAreErrors) {
+  struct Case {
+    json light;
+    std::string needle;
+  };
+  const std::vector<Case> cases = {
+      {{{"type", "spot"}, {"spot", {{"innerConeAngle", 0.6}, {"outerConeAngle", 0.6}}}}, "cone"},
+      {{{"type", "spot"}, {"spot", {{"innerConeAngle", -0.1}, {"outerConeAngle", 0.6}}}}, "cone"},
+      {{{"type", "spot"}, {"spot", {{"innerConeAngle", 0.1}, {"outerConeAngle", 2.0}}}}, "cone"},
+      {{{"type", "point"}, {"intensity", -1.0}}, "intensity"},
+      {{{"type", "directional"}, {"extras", {{"lightbake", {{"angularDiameter", 179.0}}}}}},
+       "angularDiameter"},
+  };
+  for (const Case& c : cases) {
+    GltfBuilder b = makeQuadScene();
+    json light = c.light;
+    light["name"] = "odd";
+    b.json()["extensionsUsed"] = {"KHR_lights_punctual"};
+    b.json()["extensions"]["KHR_lights_punctual"]["lights"] = {light};
+    b.addNode({{"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+    try {
+      load(b);
+      ADD_FAILURE() << "accepted " << light.dump();
+    } catch (const Error& e) {
+      const std::string message = e.what();
+      EXPECT_NE(message.find("\"odd\""), std::string::npos) << message;
+      EXPECT_NE(message.find(c.needle), std::string::npos) << message;
+    }
+  }
+}
+
 TEST_F(Io, PunctualLights) {
   GltfBuilder b = makeQuadScene();
   b.json()["extensionsUsed"] = {"KHR_lights_punctual"};

@@ -584,10 +584,27 @@ class GltfConverter {
       out.radiusMetres = static_cast<float>(lightbakeExtra(l.extras, "radius", 0.0));
       out.angularDiameterRadians = static_cast<float>(
           lightbakeExtra(l.extras, "angularDiameter", 0.0) * 3.14159265358979 / 180.0);
-      if (!std::isfinite(out.intensity) || out.intensity < 0 || !std::isfinite(out.rangeMetres) ||
-          out.rangeMetres < 0 || !(out.radiusMetres >= 0) ||
-          !(out.angularDiameterRadians >= 0 && out.angularDiameterRadians < 3.14159f))
-        reader_.fail(fmt::format("light \"{}\" has a negative or non-finite value", l.name));
+      auto bad = [&](const char* what, double value, const char* rule) {
+        reader_.fail(fmt::format("light \"{}\": {} {} {}", l.name, what, value, rule));
+      };
+      if (!(std::isfinite(out.intensity) && out.intensity >= 0))
+        bad("intensity", l.intensity, "is not a non-negative number");
+      if (!(std::isfinite(out.rangeMetres) && out.rangeMetres >= 0))
+        bad("range", l.range, "is not a positive number");
+      if (!(std::isfinite(out.radiusMetres) && out.radiusMetres >= 0))
+        bad("extras.lightbake.radius", out.radiusMetres, "is not a non-negative number");
+      // As --sun-angle: up to 90 degrees.
+      if (!(out.angularDiameterRadians >= 0 && out.angularDiameterRadians <= 1.5707964f))
+        bad("extras.lightbake.angularDiameter", lightbakeExtra(l.extras, "angularDiameter", 0.0),
+            "is not an angle from 0 to 90 degrees");
+      // KHR_lights_punctual: 0 <= innerConeAngle < outerConeAngle <= pi / 2.
+      if (out.type == LightType::Spot &&
+          !(out.innerConeAngle >= 0 && out.innerConeAngle < out.outerConeAngle &&
+            out.outerConeAngle <= 1.5707964f))
+        reader_.fail(fmt::format(
+            "light \"{}\": spot cone angles inner {} and outer {} do not satisfy 0 <= inner < "
+            "outer <= pi/2 (KHR_lights_punctual)",
+            l.name, l.spot.innerConeAngle, l.spot.outerConeAngle));
       lightTemplates_.push_back(out);
     }
   }
