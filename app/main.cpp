@@ -203,6 +203,8 @@ int runBake(const BakeArgs& a) {
     };
   }
   lightbake::BakeResult baked = lightbake::bake(u.scene, u.atlas, options);
+  for (const std::string& w : baked.warnings)
+    std::fprintf(stderr, "%s: warning: %s\n", a.unwrap.input.c_str(), w.c_str());
   if (!a.quiet && baked.stats.samples < options.samples)
     std::fprintf(stderr, "\ntime budget spent: %d of %d samples per texel\n", baked.stats.samples,
                  options.samples);

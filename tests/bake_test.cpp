@@ -242,6 +242,20 @@ TEST(Bake, LightBelowASingleSidedFloorGivesNothing) {
       baked, [&](const glm::vec3&, const glm::vec3& value) { EXPECT_EQ(value, glm::vec3(0.0f)); });
 }
 
+// A bake that can only give black says so; one with a light, an emitter or a sky does not.
+TEST(Bake, NothingThatGivesLightIsAWarning) {
+  const Scene dark = loadBuilt(floorScene());
+  const Baked unlit = bakeScene(dark, 2.0f);
+  ASSERT_EQ(unlit.result.warnings.size(), 1u);
+  EXPECT_NE(unlit.result.warnings[0].find("nothing gives light"), std::string::npos);
+  BakeOptions sky = directOnly();
+  sky.skyRadiance = glm::vec3(1.0f);
+  EXPECT_TRUE(bakeScene(dark, 2.0f, sky).result.warnings.empty());
+  GltfBuilder b = floorScene();
+  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
+  EXPECT_TRUE(bakeScene(loadBuilt(b), 2.0f).result.warnings.empty());
+}
+
 TEST(Bake, SameBytesForAnyThreadCount) {
   GltfBuilder b = floorScene();
   b.addNode({{"mesh", b.addMesh({makeCube(1.0f, glm::vec3(0.0f, 2.0f, 0.0f))})}});

@@ -23,6 +23,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include <lightbake/pack.h>
@@ -124,6 +125,8 @@ struct BakeResult {
   std::vector<LightmapPage> pages;
   std::vector<TexelSamples> samples;  // where each page's texels are, as baked (unoccluded)
   BakeStats stats;
+  // What a user should know of a bake that ran: nothing to bake, nothing that gives light.
+  std::vector<std::string> warnings;
 };
 
 // Irradiance / pi from one punctual light at a point with unit normal `normal`, ignoring

@@ -430,6 +430,12 @@ class Integrator {
     }
   }
 
+  // Whether anything gives light: a light, an emissive triangle or a sky.
+  bool hasLight() const {
+    return !exactLights_.empty() || !sizedLights_.empty() || !emitters_.empty() ||
+           options_.skyMap != nullptr || options_.skyRadiance != glm::vec3(0.0f);
+  }
+
   // Whether exact() has anything to add: lights without a size.
   bool hasExactPart() const { return !exactLights_.empty(); }
 
@@ -862,6 +868,13 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     result.pages.push_back(std::move(page));
   }
   result.stats.texels = texels.size();
+  if (texels.empty())
+    result.warnings.push_back(
+        "no texel to bake: every triangle is degenerate in the light-map UVs or too small for "
+        "the texel density");
+  if (!integrator.hasLight())
+    result.warnings.push_back(
+        "nothing gives light (no lights, no emissive surfaces, no sky): the light maps are black");
   // Per texel: the exact part (lights without a size) and the sampled part's sums.
   std::vector<glm::vec3> exactPart;
   if (integrator.hasExactPart()) assignLarge(exactPart, texels.size(), glm::vec3(0.0f));

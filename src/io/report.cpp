@@ -56,6 +56,7 @@ std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasSt
                {"rays", {{"shadow", baked.stats.shadowRays}, {"path", baked.stats.pathRays}}},
                {"raysPerSecond", baked.stats.seconds > 0 ? rays / baked.stats.seconds : 0.0},
                {"seconds", baked.stats.seconds}};
+  for (const std::string& w : baked.warnings) j["warnings"].push_back(w);
   if (files) {
     const LightmapEncoding& e = files->png;
     nlohmann::json png = {{"encoding", pngEncodingName(e.encoding)},
