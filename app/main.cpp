@@ -95,6 +95,16 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, lightbake::PhaseT
     std::fprintf(stderr, "%s: warning: %s\n", u.scene.sourcePath.c_str(), w.c_str());
   u.stats = lightbake::measureAtlas(u.scene, u.atlas, a.pack.padding);
   times.emplace_back("measure", clock.lap());
+  // The file's own UVs may break what a packed atlas never does; say so (the bake goes on:
+  // they are the user's to fix).
+  if (a.keepUv && (u.stats.overlappingTexels > 0 || u.stats.paddingViolations > 0)) {
+    u.atlas.warnings.push_back(fmt::format(
+        "TEXCOORD_1 has {} texels covered by more than one chart and {} padding violations: "
+        "light will bleed between them",
+        u.stats.overlappingTexels, u.stats.paddingViolations));
+    std::fprintf(stderr, "%s: warning: %s\n", u.scene.sourcePath.c_str(),
+                 u.atlas.warnings.back().c_str());
+  }
   return u;
 }
 

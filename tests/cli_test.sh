@@ -81,6 +81,16 @@ expect 0 "bake the baked example again with its own UVs" "$bin" bake "$tmp/baked
 cmp -s <(grep -o '"width": *[0-9]*' "$tmp/baked/report.json") \
   <(grep -o '"width": *[0-9]*' "$tmp/rebaked/report.json") ||
   { echo "FAIL: --keep-uv changed the page sizes"; failures=$((failures + 1)); }
+# Two quads whose own TEXCOORD_1 are the same square: baked with --keep-uv, with a warning.
+cat >"$tmp/overlap.gltf" <<'GLTF'
+{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0,"TEXCOORD_1":2},"indices":1}]}],"accessors":[{"bufferView":0,"componentType":5126,"count":8,"type":"VEC3","min":[0,0,0],"max":[3,0,1]},{"bufferView":1,"componentType":5125,"count":12,"type":"SCALAR"},{"bufferView":2,"componentType":5126,"count":8,"type":"VEC2"}],"bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":96},{"buffer":0,"byteOffset":96,"byteLength":48},{"buffer":0,"byteOffset":144,"byteLength":64}],"buffers":[{"byteLength":208,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAACAPwAAAAAAAIA/AAAAAAAAAAAAAIA/AAAAQAAAAAAAAAAAAABAQAAAAAAAAAAAAABAQAAAAAAAAIA/AAAAQAAAAAAAAIA/AAAAAAIAAAABAAAAAAAAAAMAAAACAAAABAAAAAYAAAAFAAAABAAAAAcAAAAGAAAAzczMPc3MzD1mZmY/zczMPWZmZj9mZmY/zczMPWZmZj/NzMw9zczMPWZmZj/NzMw9ZmZmP2ZmZj/NzMw9ZmZmPw=="}]}
+GLTF
+expect 0 "keep-uv with overlapping light-map UVs" "$bin" bake "$tmp/overlap.gltf" -o "$tmp/b7" \
+  --keep-uv --samples 1 --sky 1 --quiet
+grep -q "overlap.gltf: warning: TEXCOORD_1 has [1-9][0-9]* texels covered by more than one chart" \
+  "$tmp/stderr" || { echo "FAIL: no warning for overlapping TEXCOORD_1"; failures=$((failures + 1)); }
+grep -q "covered by more than one chart" "$tmp/b7/report.json" ||
+  { echo "FAIL: the report lacks the overlap warning"; failures=$((failures + 1)); }
 expect 1 "keep-uv without light-map UVs" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b6" \
   --keep-uv
 # Light-map formats: hdr replaces the exr of the run before; stb (through --sky) reads it back.
