@@ -1,6 +1,7 @@
 // The `lightbake` command: a thin shell over the library. Exit codes: 0 success, 1 bad input,
 // 2 bad usage.
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +10,7 @@
 #include <unistd.h>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <map>
 
 #include <fmt/format.h>
@@ -141,6 +143,47 @@ int runUnwrap(const UnwrapArgs& a) {
   return 0;
 }
 
+// --sky values. One that looks like a number (a sign, digits, point, exponent, hex letters, or
+// nan / inf) is taken as one and must be plain decimal, finite and non-negative, so that
+// "-1" or "nan" is reported as a bad number rather than as a missing file; anything else
+// ("4k_sky.hdr", "./1.hdr") names a file.
+bool looksLikeSkyNumber(const std::string& text) {
+  std::size_t i = text.size() > 0 && (text[0] == '+' || text[0] == '-') ? 1 : 0;
+  std::string rest = text.substr(i);
+  std::transform(rest.begin(), rest.end(), rest.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (rest.rfind("nan", 0) == 0 || rest.rfind("inf", 0) == 0) return true;
+  if (rest.size() > 1 && rest[0] == '.') rest = rest.substr(1);
+  return !rest.empty() && std::isdigit(static_cast<unsigned char>(rest[0])) &&
+         rest.find_first_not_of("0123456789abcdefpx.+-") == std::string::npos;
+}
+
+// [+-]digits[.digits][e[+-]digits], finite as a float and not negative.
+bool parseSkyNumber(const std::string& text, float& out) {
+  std::size_t i = text.size() > 0 && (text[0] == '+' || text[0] == '-') ? 1 : 0;
+  auto digits = [&] {
+    const std::size_t from = i;
+    while (i < text.size() && std::isdigit(static_cast<unsigned char>(text[i]))) ++i;
+    return i - from;
+  };
+  std::size_t mantissa = digits();
+  if (i < text.size() && text[i] == '.') {
+    ++i;
+    mantissa += digits();
+  }
+  if (mantissa == 0) return false;
+  if (i < text.size() && (text[i] == 'e' || text[i] == 'E')) {
+    ++i;
+    if (i < text.size() && (text[i] == '+' || text[i] == '-')) ++i;
+    if (digits() == 0) return false;
+  }
+  if (i != text.size()) return false;
+  const double value = std::strtod(text.c_str(), nullptr);
+  if (!(value >= 0.0 && value <= std::numeric_limits<float>::max())) return false;
+  out = static_cast<float>(value);
+  return true;
+}
+
 struct BakeArgs {
   UnwrapArgs unwrap;
   lightbake::BakeOptions bake;
@@ -158,19 +201,15 @@ int runBake(const BakeArgs& a) {
   lightbake::BakeOptions options = a.bake;
   // --sky L, --sky R G B, or --sky FILE (an equirectangular image).
   lightbake::EnvironmentMap skyMap;
-  auto number = [](const std::string& text, float& out) {
-    char* end = nullptr;
-    out = std::strtof(text.c_str(), &end);
-    return end != text.c_str() && *end == '\0' && std::isfinite(out) && out >= 0;
-  };
   float rgb[3];
-  if (a.sky.size() == 1 && !number(a.sky[0], rgb[0])) {
+  if (a.sky.size() == 1 && !looksLikeSkyNumber(a.sky[0])) {
     skyMap = lightbake::loadEnvironmentMap(a.sky[0]);
     options.skyMap = &skyMap;
   } else if (!a.sky.empty()) {
     for (std::size_t k = 0; k < a.sky.size(); ++k)
-      if (!number(a.sky[k], rgb[k]))
-        throw lightbake::Error(fmt::format("--sky: \"{}\" is not a non-negative number", a.sky[k]));
+      if (!parseSkyNumber(a.sky[k], rgb[k]))
+        throw lightbake::Error(
+            fmt::format("--sky: \"{}\" is not a finite non-negative number", a.sky[k]));
     options.skyRadiance = a.sky.size() == 1 ? glm::vec3(rgb[0]) : glm::vec3(rgb[0], rgb[1], rgb[2]);
   }
   // Sample s starts from sub-sample s mod N^2: a multiple of N^2 gives every sub-sample as many
@@ -407,7 +446,13 @@ int main(int argc, char** argv) {
   bakeCommand
       ->add_option("--sky", bakeArgs.sky,
                    "sky: constant radiance L or R G B, or an equirectangular image (.hdr)")
-      ->expected(1, 3);
+      ->expected(1, 3)
+      ->check([](const std::string& text) {
+        float value = 0.0f;
+        return !looksLikeSkyNumber(text) || parseSkyNumber(text, value)
+                   ? std::string()
+                   : "\"" + text + "\" is not a finite non-negative decimal number";
+      });
   bakeCommand
       ->add_option("--ao", bakeArgs.bake.aoDistance,
                    "also bake ambient occlusion within this distance (metres) to ao_<k>.exr "

@@ -15,7 +15,11 @@
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
+#include <lightbake/bake.h>
 #include <lightbake/error.h>
 #include <lightbake/io.h>
 #include <lightbake/scene.h>
@@ -841,6 +845,198 @@ TEST_F(BadInput, MissingTextureImageWarns) {
     named = named || matches(w, "missing.png");
   }
   EXPECT_TRUE(named) << "no warning names missing.png";
+}
+
+// In a child process that SIGALRM ends after 10 s (a decoder looping forever fails the test
+// instead of hanging it), runs `check`, which prints what it saw and returns whether it holds;
+// the child removes `dir` (it never runs TearDown) and exits 0 when it holds.
+template <typename Check>
+void expectPromptly(const fs::path& dir, Check check) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        alarm(10);
+        int code = 3;
+        try {
+          code = check() ? 0 : 1;
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "unexpected exception: %s\n", e.what());
+        }
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+        std::_Exit(code);
+      },
+      ::testing::ExitedWithCode(0), "");
+}
+
+// A Radiance header for W x H (FORMAT line unless `format` is empty) and the bytes after it.
+std::vector<uint8_t> radiance(int width, int height, const std::vector<uint8_t>& data,
+                              const std::string& format = "FORMAT=32-bit_rle_rgbe\n") {
+  const std::string header = "#?RADIANCE\n# made by a test\n" + format + "\n-Y " +
+                             std::to_string(height) + " +X " + std::to_string(width) + "\n";
+  std::vector<uint8_t> bytes(header.begin(), header.end());
+  bytes.insert(bytes.end(), data.begin(), data.end());
+  return bytes;
+}
+
+// One run-length record of `width` pixels, each channel one run (count 128 + n, then the
+// byte), except that the red channel is written as literals (count n, then n bytes) holding
+// 128 + x, so both kinds of record are read. Pixel x = ((128 + x) / 256 * 2, 0.5, 0.5, ...).
+std::vector<uint8_t> rleRow(int width) {
+  std::vector<uint8_t> row = {2, 2, static_cast<uint8_t>(width >> 8),
+                              static_cast<uint8_t>(width & 0xff)};
+  for (int x = 0; x < width;) {  // red: literals of up to 128
+    const int n = std::min(128, width - x);
+    row.push_back(static_cast<uint8_t>(n));
+    for (int k = 0; k < n; ++k) row.push_back(static_cast<uint8_t>(128 + ((x + k) & 127)));
+    x += n;
+  }
+  for (int channel = 1; channel < 4; ++channel)
+    for (int x = 0; x < width;) {  // green, blue, exponent: runs of up to 127
+      const int n = std::min(127, width - x);
+      row.push_back(static_cast<uint8_t>(128 + n));
+      row.push_back(channel == 3 ? 129 : 128);  // exponent 129: mantissa / 256 * 2
+      x += n;
+    }
+  return row;
+}
+
+std::vector<uint8_t> rleImage(int width, int height) {
+  std::vector<uint8_t> data;
+  for (int y = 0; y < height; ++y) {
+    const std::vector<uint8_t> row = rleRow(width);
+    data.insert(data.end(), row.begin(), row.end());
+  }
+  return data;
+}
+
+// In a child (so that a hang fails the test), loadEnvironmentMap(path) throws lightbake::Error
+// naming the file with every needle. With `capAddressSpace` the child may map at most 768 MiB
+// more than it holds when it starts, so that allocating for a huge declared image fails it.
+void expectSkyError(const fs::path& dir, const fs::path& path,
+                    std::initializer_list<std::string> needles, bool capAddressSpace = false) {
+  expectPromptly(dir, [&] {
+    if (capAddressSpace) {
+      long pages = 0;
+      if (std::FILE* statm = std::fopen("/proc/self/statm", "r")) {
+        if (std::fscanf(statm, "%ld", &pages) != 1) pages = 0;
+        std::fclose(statm);
+      }
+      const rlim_t cap = static_cast<rlim_t>(pages) * static_cast<rlim_t>(sysconf(_SC_PAGESIZE)) +
+                         (rlim_t(768) << 20);
+      const rlimit limit{cap, cap};
+      if (pages == 0 || setrlimit(RLIMIT_AS, &limit) != 0) return false;
+    }
+    try {
+      const EnvironmentMap map = loadEnvironmentMap(path);
+      std::fprintf(stderr, "loaded %d x %d\n", map.width, map.height);
+      return false;
+    } catch (const lightbake::Error& e) {
+      std::fprintf(stderr, "lightbake::Error: %s\n", e.what());
+      bool ok = matches(e.what(), path.filename().string());
+      for (const std::string& needle : needles) ok = ok && matches(e.what(), needle);
+      return ok;
+    }
+  });
+}
+
+// The controls: run-length and flat files, with and without a FORMAT line, read exactly.
+TEST_F(BadInput, SkyRadianceControlsLoad) {
+  writeBytes(dir_ / "rle.hdr", radiance(200, 3, rleImage(200, 3)));
+  const EnvironmentMap rle = loadEnvironmentMap(dir_ / "rle.hdr");
+  ASSERT_EQ(rle.width, 200);
+  ASSERT_EQ(rle.height, 3);
+  for (int x : {0, 1, 127, 128, 199})
+    EXPECT_EQ(rle.radiance[2 * 200 + x], glm::vec3((128 + (x & 127)) / 128.0f, 1.0f, 1.0f))
+        << "x = " << x;
+  writeBytes(dir_ / "no_format.hdr", radiance(200, 3, rleImage(200, 3), ""));
+  EXPECT_EQ(loadEnvironmentMap(dir_ / "no_format.hdr").radiance, rle.radiance);
+  // Flat: 4 x 2 (too narrow for run-length records), and 64 x 2 (wide enough, but not records).
+  for (int width : {4, 64}) {
+    std::vector<uint8_t> flat;
+    for (int i = 0; i < width * 2; ++i) flat.insert(flat.end(), {128, 64, 32, 130});
+    const fs::path path = dir_ / ("flat" + std::to_string(width) + ".hdr");
+    writeBytes(path, radiance(width, 2, flat));
+    const EnvironmentMap map = loadEnvironmentMap(path);
+    ASSERT_EQ(map.width, width);
+    ASSERT_EQ(map.height, 2);
+    EXPECT_EQ(map.radiance.back(), glm::vec3(2.0f, 1.0f, 0.5f));
+  }
+}
+
+// 64 wide, then the first bytes of a row: stb_image read zeros past the end and looped forever.
+TEST_F(BadInput, SkyTruncatedRunLengthRowFailsPromptly) {
+  std::vector<uint8_t> data = rleImage(64, 32);
+  data.resize(4 + 1 + 10);  // the record header, a literal of 64 and 10 of its bytes
+  writeBytes(dir_ / "rle_trunc.hdr", radiance(64, 32, data));
+  expectSkyError(dir_, dir_ / "rle_trunc.hdr", {"truncated/corrupt Radiance HDR", "row 0"});
+  // Cut anywhere in the last row, the file is still refused.
+  const std::vector<uint8_t> whole = rleImage(64, 4);
+  for (std::size_t cut : {whole.size() - 1, whole.size() - 3, whole.size() - 60}) {
+    writeBytes(dir_ / "cut.hdr",
+               radiance(64, 4, std::vector<uint8_t>(whole.begin(), whole.begin() + cut)));
+    expectSkyError(dir_, dir_ / "cut.hdr", {"truncated/corrupt", "row 3"});
+  }
+}
+
+// A literal of length 0 never advances: stb_image looped on it even in a whole file.
+TEST_F(BadInput, SkyZeroLengthRecordIsCorrupt) {
+  std::vector<uint8_t> data = rleImage(64, 2);
+  data[4] = 0;
+  writeBytes(dir_ / "zero_record.hdr", radiance(64, 2, data));
+  expectSkyError(dir_, dir_ / "zero_record.hdr", {"truncated/corrupt", "row 0"});
+  // A run longer than what is left of the row.
+  data = rleImage(64, 2);
+  data[4] = 128 + 100;
+  writeBytes(dir_ / "long_run.hdr", radiance(64, 2, data));
+  expectSkyError(dir_, dir_ / "long_run.hdr", {"truncated/corrupt", "remain"});
+  // A record of another width.
+  data = rleImage(64, 2);
+  data[3] = 63;
+  writeBytes(dir_ / "row_width.hdr", radiance(64, 2, data));
+  expectSkyError(dir_, dir_ / "row_width.hdr", {"truncated/corrupt", "63"});
+}
+
+// 16000 x 8000 declared in a 100-byte file: refused from the data present, before anything
+// W x H is allocated (stb would take 1.5 GB first); the child's address space is capped at
+// 1 GiB so that such an allocation would fail the test.
+TEST_F(BadInput, SkyHugeDeclaredSizeFailsFast) {
+  writeBytes(dir_ / "big_dims.hdr", radiance(16000, 8000, {2, 2, 0x3e, 0x80, 0x80, 7, 7}));
+  expectSkyError(dir_, dir_ / "big_dims.hdr", {"truncated/corrupt", "row 0"}, true);
+  writeBytes(dir_ / "huge_dims.hdr", radiance(100000, 100000, {}));
+  expectSkyError(dir_, dir_ / "huge_dims.hdr", {"over 32768", "at most"});
+  writeBytes(dir_ / "too_many.hdr", radiance(32768, 32768, {}));
+  expectSkyError(dir_, dir_ / "too_many.hdr", {"134217728 pixels in all"});
+}
+
+TEST_F(BadInput, SkyZeroRowsIsAnError) {
+  writeBytes(dir_ / "zero_dims.hdr", radiance(64, 0, {}));
+  expectSkyError(dir_, dir_ / "zero_dims.hdr", {"64 x 0", "at least 1 x 1"});
+}
+
+// 64 x 32 flat pixels need 8192 bytes; 200 are there.
+TEST_F(BadInput, SkyTruncatedFlatData) {
+  writeBytes(dir_ / "trunc.hdr", radiance(64, 32, std::vector<uint8_t>(200, 0x80)));
+  expectSkyError(dir_, dir_ / "trunc.hdr", {"truncated/corrupt", "8192 bytes", "200"});
+  writeBytes(dir_ / "narrow_trunc.hdr", radiance(4, 2, std::vector<uint8_t>(31, 0x80)));
+  expectSkyError(dir_, dir_ / "narrow_trunc.hdr", {"truncated/corrupt", "32 bytes"});
+}
+
+TEST_F(BadInput, SkyHeaderProblems) {
+  writeBytes(dir_ / "sky_png.hdr", kPng1x1);
+  expectSkyError(dir_, dir_ / "sky_png.hdr", {"not a Radiance HDR file"});
+  writeText(dir_ / "empty.hdr", "");
+  expectSkyError(dir_, dir_ / "empty.hdr", {"not a Radiance HDR file"});
+  writeText(dir_ / "header_only.hdr", "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n");
+  expectSkyError(dir_, dir_ / "header_only.hdr", {"truncated/corrupt", "header"});
+  writeBytes(dir_ / "xyze.hdr",
+             radiance(4, 1, std::vector<uint8_t>(16, 0x80), "FORMAT=32-bit_rle_xyze\n"));
+  expectSkyError(dir_, dir_ / "xyze.hdr", {"32-bit_rle_xyze", "not supported"});
+  std::string flipped = "#?RGBE\nFORMAT=32-bit_rle_rgbe\n\n+Y 1 +X 4\n" + std::string(16, '\x80');
+  writeText(dir_ / "flipped.hdr", flipped);
+  expectSkyError(dir_, dir_ / "flipped.hdr", {"+Y 1 +X 4", "-Y H +X W"});
+  writeText(dir_ / "negative.hdr", "#?RGBE\n\n-Y -2 +X 4\n" + std::string(32, '\x80'));
+  expectSkyError(dir_, dir_ / "negative.hdr", {"-Y -2 +X 4", "not supported"});
 }
 
 TEST_F(BadInput, OneDegenerateTriangleAmongGood) {

@@ -123,6 +123,27 @@ expect 2 "bake --supersample 0" "$bin" bake "$src/examples/cornell_box.gltf" -o 
 expect 2 "bake --supersample 9" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b8" --supersample 9
 expect 2 "bake --supersample two" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b8" --supersample two
 grep -q -- "--supersample" "$tmp/stderr" || { echo "FAIL: the --supersample error does not name the option"; failures=$((failures + 1)); }
+# --sky: what looks like a number must be a plain, finite, non-negative decimal (a usage
+# error, not "file not found"); anything else is a Radiance file, checked before it is decoded.
+for value in -1 nan inf 1e39 0x10; do
+  expect 2 "bake --sky $value" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b9" --sky "$value"
+  grep -q "not a finite non-negative" "$tmp/stderr" || { echo "FAIL: --sky $value: no finite non-negative number message"; failures=$((failures + 1)); }
+done
+expect 2 "bake --sky 1 nan 1" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b9" --sky 1 nan 1
+expect 0 "bake --sky .5" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b9" \
+  --texels-per-unit 4 --samples 1 --bounces 0 --sky .5
+# 64 wide, then the first 15 bytes of a run-length row: stb_image looped forever on it.
+printf '#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 32 +X 64\n\002\002\000\100\100abcdefghij' >"$tmp/rle_trunc.hdr"
+expect 1 "bake --sky with a truncated run-length .hdr, promptly" timeout 20 "$bin" bake \
+  "$src/examples/cornell_box.gltf" -o "$tmp/b9" --texels-per-unit 4 --samples 1 --sky "$tmp/rle_trunc.hdr"
+grep -q "rle_trunc.hdr: truncated/corrupt Radiance HDR" "$tmp/stderr" || { echo "FAIL: the truncated .hdr error does not say so"; failures=$((failures + 1)); }
+printf '#?RADIANCE\n\n-Y 8000 +X 16000\n\002\002\076\200\200' >"$tmp/big_dims.hdr"
+expect 1 "bake --sky declaring 16000 x 8000 in 40 bytes, promptly" timeout 20 "$bin" bake \
+  "$src/examples/cornell_box.gltf" -o "$tmp/b9" --texels-per-unit 4 --samples 1 --sky "$tmp/big_dims.hdr"
+grep -q "big_dims.hdr: truncated/corrupt Radiance HDR" "$tmp/stderr" || { echo "FAIL: the 16000 x 8000 .hdr error does not say truncated"; failures=$((failures + 1)); }
+cp "$tmp/rgbm.png" "$tmp/png.hdr"
+expect 1 "bake --sky with a PNG named .hdr" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b9" --sky "$tmp/png.hdr"
+grep -q "png.hdr: not a Radiance HDR file" "$tmp/stderr" || { echo "FAIL: a PNG named .hdr is not refused as not Radiance"; failures=$((failures + 1)); }
 expect 1 "bake junk" "$bin" bake "$tmp/junk.gltf" -o "$tmp/b3"
 [ -e "$tmp/b3/junk.glb" ] && { echo "FAIL: bake of bad input left a scene"; failures=$((failures + 1)); }
 

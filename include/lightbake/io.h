@@ -58,8 +58,10 @@ void writeGltf(const Scene& scene, const std::filesystem::path& path,
 void writeFileAtomic(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes);
 void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
 
-// Reads an equirectangular sky (.hdr, or any image stb_image reads, decoded as linear).
-// Throws Error naming the file when it cannot be read.
+// Reads an equirectangular sky from a Radiance .hdr (RGBE, flat or run-length, "-Y H +X W",
+// at most 32768 a side and 2^27 pixels). The whole file is checked before it is decoded, so a
+// truncated or corrupt one is an Error naming the file, returned at once, never a hang or a
+// huge allocation; so is anything else (a PNG named .hdr, an image of 0 rows).
 struct EnvironmentMap;
 EnvironmentMap loadEnvironmentMap(const std::filesystem::path& path);
 
