@@ -869,6 +869,21 @@ void expectPromptly(const fs::path& dir, Check check) {
       ::testing::ExitedWithCode(0), "");
 }
 
+// loadScene(path) loads, and a warning names `image` and has every needle.
+bool warnsAboutImage(const fs::path& path, const std::string& image,
+                     std::initializer_list<std::string> needles) {
+  const Scene s = loadScene(path);
+  bool found = false;
+  for (const std::string& w : s.warnings) {
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
+    bool all = matches(w, image);
+    for (const std::string& needle : needles) all = all && matches(w, needle);
+    found = found || all;
+  }
+  if (!found) std::fprintf(stderr, "no warning names %s with the expected words\n", image.c_str());
+  return found;
+}
+
 // A Radiance header for W x H (FORMAT line unless `format` is empty) and the bytes after it.
 std::vector<uint8_t> radiance(int width, int height, const std::vector<uint8_t>& data,
                               const std::string& format = "FORMAT=32-bit_rle_rgbe\n") {
@@ -1037,6 +1052,68 @@ TEST_F(BadInput, SkyHeaderProblems) {
   expectSkyError(dir_, dir_ / "flipped.hdr", {"+Y 1 +X 4", "-Y H +X W"});
   writeText(dir_ / "negative.hdr", "#?RGBE\n\n-Y -2 +X 4\n" + std::string(32, '\x80'));
   expectSkyError(dir_, dir_ / "negative.hdr", {"-Y -2 +X 4", "not supported"});
+}
+
+// A Radiance file named .png as a glTF texture (stb_image would loop on it forever), an empty
+// image file and a truncated embedded PNG: each loads with a warning that names the image and
+// says what is wrong.
+TEST_F(BadInput, TextureNotPngOrJpegWarnsPromptly) {
+  std::vector<uint8_t> data = rleImage(64, 32);
+  data.resize(15);
+  writeBytes(dir_ / "hangtex.png", radiance(64, 32, data));
+  write(makeTexturedQuadScene("hangtex.png"), dir_ / "tex_hang.gltf");
+  expectPromptly(dir_, [&] {
+    return warnsAboutImage(dir_ / "tex_hang.gltf", "hangtex.png", {"not a PNG or JPEG"});
+  });
+  // Also from a .glb's bufferView.
+  GltfBuilder b = makeTexturedQuadScene("unused");
+  const std::vector<uint8_t> hdr = radiance(64, 32, data);
+  b.json()["images"][0] = {{"name", "hdr in a view"},
+                           {"mimeType", "image/png"},
+                           {"bufferView", b.json()["bufferViews"].size()}};
+  b.json()["bufferViews"].push_back(
+      {{"buffer", 0}, {"byteOffset", b.bin.size()}, {"byteLength", hdr.size()}});
+  b.bin.insert(b.bin.end(), hdr.begin(), hdr.end());
+  write(b, dir_ / "tex_hang.glb");
+  expectPromptly(dir_, [&] {
+    return warnsAboutImage(dir_ / "tex_hang.glb", "hdr in a view", {"not a PNG or JPEG"});
+  });
+}
+
+TEST_F(BadInput, EmptyTextureFileIsNotMissing) {
+  writeText(dir_ / "empty.png", "");
+  const fs::path path = write(makeTexturedQuadScene("empty.png"), dir_ / "tex_empty.gltf");
+  const Scene s = expectLoads(path);
+  bool named = false;
+  for (const std::string& w : s.warnings) {
+    std::cout << "[  warning ] " << w << "\n";
+    if (!matches(w, "empty.png")) continue;
+    named = true;
+    EXPECT_TRUE(matches(w, "empty file")) << w;
+    EXPECT_FALSE(matches(w, "missing")) << w;
+  }
+  EXPECT_TRUE(named) << "no warning names empty.png";
+  EXPECT_EQ(s.materials.at(0).baseColorTexture.image, -1);
+}
+
+TEST_F(BadInput, TruncatedEmbeddedPngGivesAReason) {
+  const std::vector<uint8_t> png = solidPng(8, 8, {10, 20, 30, 255});
+  const std::vector<uint8_t> cut(png.begin(),
+                                 png.begin() + static_cast<std::ptrdiff_t>(png.size() / 2));
+  const fs::path path = write(makeTexturedQuadScene("data:image/png;base64," + base64Encode(cut)),
+                              dir_ / "tex_cut.gltf");
+  const Scene s = expectLoads(path);
+  bool named = false;
+  for (const std::string& w : s.warnings) {
+    std::cout << "[  warning ] " << w << "\n";
+    const std::size_t at = w.find("cannot be decoded: ");
+    if (at == std::string::npos) continue;
+    named = true;
+    const std::string reason = w.substr(at + 19, w.find(';', at) - at - 19);
+    EXPECT_FALSE(reason.empty()) << w;
+  }
+  EXPECT_TRUE(named) << "no warning says the image cannot be decoded";
+  EXPECT_EQ(s.materials.at(0).baseColorTexture.image, -1);
 }
 
 TEST_F(BadInput, OneDegenerateTriangleAmongGood) {

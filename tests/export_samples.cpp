@@ -107,6 +107,18 @@ void texturedSource(const fs::path& path) {
       .write(path);
 }
 
+// The same with its external image gone and the data-URI one cut short: the output must leave
+// both out (no IO_ERROR for a URI that names nothing, no undecodable image).
+void brokenTexturesSource(const fs::path& path) {
+  GltfBuilder b = texturedScene(path.parent_path() / "broken_texture.png",
+                                solidPng(2, 2, {10, 20, 30, 255}), {});
+  const std::vector<std::uint8_t> png = solidPng(4, 4, {200, 100, 0, 255});
+  b.json()["images"][1]["uri"] = "data:image/png;base64," + base64Encode(std::vector<std::uint8_t>(
+                                                                png.begin(), png.begin() + 40));
+  b.write(path);
+  fs::remove(path.parent_path() / "broken_texture.png");
+}
+
 // Case 11: OBJ + MTL, two materials, a quad and a pentagon.
 void objSource(const fs::path& path) {
   writeTwoMaterialObj(path);
@@ -173,6 +185,7 @@ std::vector<Sample> samples() {
       {"rich_attributes.glb", "rich.gltf", richSource, perTriangle(alternatePages)},
       {"self_contained.gltf", "textured.gltf", texturedSource, perTriangle(alternatePages)},
       {"self_contained.glb", "textured.gltf", texturedSource, perTriangle(onePage)},
+      {"broken_textures.glb", "broken_textures.gltf", brokenTexturesSource, perTriangle(onePage)},
       {"obj.glb", "two.obj", objSource, perTriangle(onePage)},
       {"obj_pages.glb", "two.obj", objSource, perTriangle(alternatePages)},
       {"obj.gltf", "two.obj", objSource, smooth(alternatePages)},

@@ -874,6 +874,74 @@ TEST_F(Export, GltfOutputIsSelfContained) {
   }
 }
 
+// A texture image that could not be read (missing here; corrupt or not PNG/JPEG likewise) is
+// left out of the output with its texture and the material's reference to it, so the output
+// stands alone (glTF-Validator: no IO_ERROR); the readable images keep their references,
+// renumbered. The import's warning says so.
+TEST_F(Export, UnreadableTextureIsLeftOut) {
+  const std::vector<std::uint8_t> glow = solidPng(1, 2, {200, 100, 0, 255});
+  GltfBuilder b = texturedScene(dir_ / "texture.png", solidPng(2, 2, {10, 20, 30, 255}), glow);
+  // An occlusion texture on the same missing image: references in more than one place go.
+  b.json()["materials"][0]["occlusionTexture"] = {{"index", 0}, {"strength", 0.5}};
+  b.write(dir_ / "in.gltf");
+  fs::remove(dir_ / "texture.png");
+  const Scene original = loadScene(dir_ / "in.gltf");
+  bool warned = false;
+  for (const std::string& w : original.warnings)
+    warned = warned || (w.find("texture.png") != std::string::npos &&
+                        w.find("exported files leave it out") != std::string::npos);
+  EXPECT_TRUE(warned) << "no warning names texture.png and says the export leaves it out";
+
+  const LightmapUVs uvs = perTriangleUVs(original);
+  ExportOptions options;
+  options.uvs = &uvs;
+  options.pagePngs = {kPage0};
+  for (const char* name : {"out.glb", "out.gltf"}) {
+    SCOPED_TRACE(name);
+    writeGltf(original, dir_ / name, options);
+    const Document out = readDocument(dir_ / name);
+    const json& doc = out.doc;
+    ASSERT_EQ(doc["images"].size(), 2u) << doc["images"].dump();  // the glow and the light map
+    for (const json& image : doc["images"]) EXPECT_FALSE(image.contains("uri")) << image.dump();
+    EXPECT_EQ(viewBytes(out, doc["images"][0]["bufferView"].get<int>()), glow);
+    ASSERT_EQ(doc["textures"].size(), 2u);
+    for (const json& texture : doc["textures"])
+      EXPECT_LT(texture["source"].get<std::size_t>(), doc["images"].size());
+    for (const json& material : doc["materials"]) {
+      EXPECT_FALSE(material["pbrMetallicRoughness"].contains("baseColorTexture"))
+          << material.dump();
+      EXPECT_FALSE(material.contains("occlusionTexture")) << material.dump();
+      EXPECT_EQ(material["emissiveTexture"]["index"], 0) << material.dump();
+      if (material.contains("extensions")) {
+        EXPECT_EQ(doc["textures"]
+                     [material["extensions"]["MOZ_lightmap"]["index"].get<std::size_t>()]["source"],
+                  1);
+      }
+    }
+    const Scene back = loadScene(dir_ / name);
+    for (const std::string& w : back.warnings) ADD_FAILURE() << "warning: " << w;
+    ASSERT_EQ(back.images.size(), 2u);
+    EXPECT_EQ(back.images[0].rgba, original.images[1].rgba);
+    EXPECT_EQ(back.materials.at(0).baseColorTexture.image, -1);
+    EXPECT_EQ(back.materials.at(0).emissiveTexture.image, 0);
+    expectSameTriangles(original, back);
+  }
+
+  // With no readable image at all, the output has no images or textures arrays (glTF wants
+  // them non-empty when present).
+  GltfBuilder lone = texturedScene(dir_ / "texture.png", solidPng(2, 2, {1, 2, 3, 255}), glow);
+  lone.json()["images"].erase(1);
+  lone.json()["textures"].erase(1);
+  lone.json()["materials"][0].erase("emissiveTexture");
+  lone.write(dir_ / "lone.gltf");
+  fs::remove(dir_ / "texture.png");
+  writeGltf(loadScene(dir_ / "lone.gltf"), dir_ / "lone_out.glb");
+  const json doc = readDocument(dir_ / "lone_out.glb").doc;
+  EXPECT_FALSE(doc.contains("images")) << doc.dump();
+  EXPECT_FALSE(doc.contains("textures")) << doc.dump();
+  EXPECT_FALSE(doc["materials"][0]["pbrMetallicRoughness"].contains("baseColorTexture"));
+}
+
 // The .bin's name is written as a URI reference, so a file name that holds URI syntax ('%',
 // '#', ' ') still names its .bin.
 TEST_F(Export, GltfOutputNameNeedingUriEscapes) {

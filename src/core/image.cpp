@@ -13,10 +13,15 @@ bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::st
     why = size == 0 ? "empty image data" : "image data too large";
     return false;
   }
+  if (stbi_is_hdr_from_memory(data, static_cast<int>(size))) {
+    why = "a Radiance HDR image, not a colour texture";
+    return false;
+  }
   int w = 0, h = 0, channels = 0;
   stbi_uc* pixels = stbi_load_from_memory(data, static_cast<int>(size), &w, &h, &channels, 4);
   if (!pixels) {
-    why = stbi_failure_reason() ? stbi_failure_reason() : "unknown image format";
+    const char* reason = stbi_failure_reason();
+    why = reason && *reason ? reason : "truncated or corrupt";
     return false;
   }
   out.width = w;
@@ -24,6 +29,13 @@ bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::st
   out.rgba.assign(pixels, pixels + static_cast<std::size_t>(w) * h * 4);
   stbi_image_free(pixels);
   return true;
+}
+
+bool isPngOrJpeg(const std::uint8_t* data, std::size_t size) {
+  static constexpr std::uint8_t kPng[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  static constexpr std::uint8_t kJpeg[] = {0xff, 0xd8, 0xff};
+  return (size >= sizeof kPng && std::memcmp(data, kPng, sizeof kPng) == 0) ||
+         (size >= sizeof kJpeg && std::memcmp(data, kJpeg, sizeof kJpeg) == 0);
 }
 
 std::vector<std::uint8_t> encodePng(int width, int height, int channels,

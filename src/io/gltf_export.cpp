@@ -254,20 +254,111 @@ class Exporter {
       }
   }
 
-  // External and data-URI images move into the buffer, so the output stands alone.
+  // External and data-URI images move into the buffer, so the output stands alone. An image the
+  // import could not use (missing, empty, undecodable, not PNG or JPEG: no bytes kept) is left
+  // out, with its textures and the materials' references to them: the bake used the factors
+  // there, and a reader of the output would fail on the image as the import did.
   void embedImages() {
     if (!doc_.contains("images")) return;
     json& images = doc_["images"];
+    std::vector<int> imageIndex(images.size(), -1);
+    json kept = json::array();
     for (std::size_t i = 0; i < images.size(); ++i) {
+      if (i >= src_.imageBytes.size() || src_.imageBytes[i].empty()) continue;
       json& image = images[i];
-      if (!image.contains("uri") || i >= src_.imageBytes.size() || src_.imageBytes[i].empty())
-        continue;
       const char* mime = imageMimeType(src_.imageBytes[i]);
-      if (!*mime) continue;
-      image["bufferView"] = writer_.addView(src_.imageBytes[i].data(), src_.imageBytes[i].size());
-      image["mimeType"] = mime;
-      image.erase("uri");
+      if (image.contains("uri") && *mime) {
+        image["bufferView"] = writer_.addView(src_.imageBytes[i].data(), src_.imageBytes[i].size());
+        image["mimeType"] = mime;
+        image.erase("uri");
+      }
+      imageIndex[i] = static_cast<int>(kept.size());
+      kept.push_back(std::move(image));
     }
+    if (kept.size() == images.size()) {
+      images = std::move(kept);
+      return;
+    }
+    if (kept.empty())
+      doc_.erase("images");  // glTF arrays hold at least one element
+    else
+      images = std::move(kept);
+    dropTexturesOf(imageIndex);
+  }
+
+  // Renumbers the textures' sources by `imageIndex` (-1: image left out); a texture left with no
+  // image goes, and every material's texture reference ("...Texture": {"index": t}) follows.
+  void dropTexturesOf(const std::vector<int>& imageIndex) {
+    if (!doc_.contains("textures")) return;
+    auto remap = [&](json& holder) {  // false when it named an image that was left out
+      if (!holder.contains("source") || !holder["source"].is_number_integer()) return true;
+      const auto source = holder["source"].get<std::int64_t>();
+      if (source < 0 || static_cast<std::size_t>(source) >= imageIndex.size() ||
+          imageIndex[static_cast<std::size_t>(source)] < 0) {
+        holder.erase("source");
+        return false;
+      }
+      holder["source"] = imageIndex[static_cast<std::size_t>(source)];
+      return true;
+    };
+    json& textures = doc_["textures"];
+    std::vector<int> textureIndex(textures.size(), -1);
+    json kept = json::array();
+    for (std::size_t t = 0; t < textures.size(); ++t) {
+      json& texture = textures[t];
+      // An extension's image (EXT_texture_webp...) can stand in for the core one.
+      bool hasImage = remap(texture) && texture.contains("source");
+      if (texture.contains("extensions") && texture["extensions"].is_object())
+        for (auto& [name, extension] : texture["extensions"].items())
+          if (extension.is_object() && remap(extension) && extension.contains("source"))
+            hasImage = true;
+      if (!hasImage) continue;
+      textureIndex[t] = static_cast<int>(kept.size());
+      kept.push_back(std::move(texture));
+    }
+    if (kept.empty())
+      doc_.erase("textures");
+    else
+      textures = std::move(kept);
+    if (!doc_.contains("materials")) return;
+    for (json& material : doc_["materials"]) renumberTextureRefs(material, textureIndex);
+  }
+
+  // Texture references are texture infos ("...Texture" and MOZ_lightmap: {"index": t}) and
+  // lightbake's extras.lightbake.validityTexture (t itself).
+  static void renumberTextureRefs(json& node, const std::vector<int>& textureIndex) {
+    if (node.is_array()) {
+      for (json& element : node) renumberTextureRefs(element, textureIndex);
+      return;
+    }
+    if (!node.is_object()) return;
+    auto renumbered = [&](const json& index) {
+      const auto t = index.get<std::int64_t>();
+      return t >= 0 && static_cast<std::size_t>(t) < textureIndex.size()
+                 ? textureIndex[static_cast<std::size_t>(t)]
+                 : -1;
+    };
+    std::vector<std::string> dropped;
+    for (auto& [key, value] : node.items()) {
+      const bool named = key == "MOZ_lightmap" ||
+                         (key.size() > 7 && key.compare(key.size() - 7, 7, "Texture") == 0);
+      json* index = nullptr;
+      if (named && value.is_object() && value.contains("index") &&
+          value["index"].is_number_integer())
+        index = &value["index"];
+      else if (key == "validityTexture" && value.is_number_integer())
+        index = &value;
+      if (!index) {
+        renumberTextureRefs(value, textureIndex);
+        continue;
+      }
+      const int t = renumbered(*index);
+      if (t < 0)
+        dropped.push_back(key);
+      else
+        *index = t;
+    }
+    for (const std::string& key : dropped) node.erase(key);
   }
 
   int targetMesh(const PrimitiveInstance& inst) {

@@ -73,10 +73,14 @@ bool refuseWrite(std::string* err, const std::string&, const std::vector<unsigne
 // Images are decoded by us, not by tinygltf, so that a bad or missing image is a warning and so
 // that the encoded bytes are kept for export.
 struct ImageSink {
-  std::vector<std::vector<std::uint8_t>>* encoded;
+  std::vector<std::vector<std::uint8_t>>* encoded;  // kept only for images that decode
   std::vector<Image>* decoded;
-  std::vector<std::string>* failures;
+  std::map<std::size_t, std::string>* failures;  // by image index
 };
+
+// What becomes of an image the import cannot use (gltf_export.cpp leaves it out).
+constexpr const char* kDroppedImage =
+    "materials using it fall back to their factors, and exported files leave it out";
 
 bool keepImage(tinygltf::Image* image, const int index, std::string*, std::string*, int, int,
                const unsigned char* bytes, int size, void* user) {
@@ -85,11 +89,23 @@ bool keepImage(tinygltf::Image* image, const int index, std::string*, std::strin
   const auto i = static_cast<std::size_t>(index);
   if (sink->encoded->size() <= i) sink->encoded->resize(i + 1);
   if (sink->decoded->size() <= i) sink->decoded->resize(i + 1);
-  if (size > 0) (*sink->encoded)[i].assign(bytes, bytes + size);
+  const auto length = static_cast<std::size_t>(std::max(size, 0));
   std::string why;
-  if (!decodeImage(bytes, static_cast<std::size_t>(std::max(size, 0)), (*sink->decoded)[i], why))
-    sink->failures->push_back(fmt::format("images[{}] ('{}') cannot be decoded: {}", index,
-                                          image->uri.empty() ? image->name : image->uri, why));
+  bool decoded = false;
+  // glTF 2.0 images are PNG or JPEG; nothing else reaches stb_image, whose other decoders
+  // (Radiance HDR loops forever on a truncated file) are not meant for untrusted textures.
+  if (length > 0 && !isPngOrJpeg(bytes, length))
+    why = "not a PNG or JPEG file (glTF 2.0 allows no other)";
+  else
+    decoded = decodeImage(bytes, length, (*sink->decoded)[i], why);
+  if (decoded)
+    (*sink->encoded)[i].assign(bytes, bytes + length);
+  else
+    (*sink->failures)[i] = fmt::format("images[{}] ('{}') cannot be decoded: {}", index,
+                                       !image->uri.empty()    ? image->uri
+                                       : !image->name.empty() ? image->name
+                                                              : "embedded",
+                                       why);
   image->width = (*sink->decoded)[i].width;
   image->height = (*sink->decoded)[i].height;
   return true;  // never fail the load over an image
@@ -938,7 +954,7 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
 
   Scene scene;
   scene.sourcePath = file;
-  std::vector<std::string> imageFailures;
+  std::map<std::size_t, std::string> imageFailures;
   ImageSink sink{&document->imageBytes, &scene.images, &imageFailures};
 
   std::error_code ec;
@@ -987,13 +1003,21 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
         model.images[i].uri.rfind("data:", 0) == 0 || model.images[i].uri.empty()
             ? (model.images[i].name.empty() ? fmt::format("images[{}]", i) : model.images[i].name)
             : model.images[i].uri;
-    if (image.width <= 0 && document->imageBytes[i].empty())
-      scene.warnings.push_back(
-          fmt::format("images[{}] ('{}') is missing; materials using it fall back to their factors",
-                      i, image.name));
+    if (image.width <= 0 && document->imageBytes[i].empty() && !imageFailures.count(i)) {
+      // tinygltf reports an empty external file like a missing one; say which it is.
+      const std::string& uri = model.images[i].uri;
+      const fs::path imageFile = path.parent_path() / decodeUriPath(uri);
+      std::error_code fileError;
+      const bool empty = !uri.empty() && uri.rfind("data:", 0) != 0 &&
+                         fs::is_regular_file(imageFile, fileError) &&
+                         fs::file_size(imageFile, fileError) == 0;
+      scene.warnings.push_back(fmt::format(
+          "images[{}] ('{}') {}; {}", i, image.name,
+          empty ? "is an empty file, not a PNG or JPEG image" : "is missing", kDroppedImage));
+    }
   }
-  for (const std::string& failure : imageFailures)
-    scene.warnings.push_back(failure + "; materials using it fall back to their factors");
+  for (const auto& [index, failure] : imageFailures)
+    scene.warnings.push_back(failure + "; " + kDroppedImage);
 
   for (const std::string& name : model.extensionsRequired)
     if (name != "KHR_lights_punctual" && name != "KHR_materials_emissive_strength" &&
