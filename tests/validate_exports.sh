@@ -22,5 +22,6 @@ for encoding in srgb rgbm; do
     --samples 2 --png-encoding "$encoding" 2>/dev/null
 done
 if [ -n "$samples" ]; then "$samples" "$out"; fi
-files=$(find "$out" -name '*.glb' -o -name '*.gltf' | sort)
+# Sources named broken_* are broken on purpose (their exports must not be).
+files=$(find "$out" \( -name '*.glb' -o -name '*.gltf' \) -not -path "$out/sources/broken_*" | sort)
 exec "$src/tests/run_validator.sh" "$build" $files
