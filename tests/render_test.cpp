@@ -295,8 +295,12 @@ TEST_F(Render, TrianglesCrossingTheNearPlaneAreClipped) {
     for (int x = 0; x < options.width; ++x) {
       const float c = img.coverage[static_cast<std::size_t>(y) * options.width + x];
       // The floor's far edge, 100 m away, is 0.6 px below the horizon.
-      if (y < options.height / 2) EXPECT_EQ(c, 0.0f) << x << ", " << y;
-      if (y > options.height / 2) EXPECT_EQ(c, 1.0f) << x << ", " << y;
+      if (y < options.height / 2) {
+        EXPECT_EQ(c, 0.0f) << x << ", " << y;
+      }
+      if (y > options.height / 2) {
+        EXPECT_EQ(c, 1.0f) << x << ", " << y;
+      }
     }
 }
 

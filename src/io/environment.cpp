@@ -187,12 +187,14 @@ EnvironmentMap loadEnvironmentMap(const std::filesystem::path& path) {
   bool finite = true;
   for (std::size_t i = 0; i < map.radiance.size(); ++i) {
     map.radiance[i] = glm::vec3(pixels[3 * i], pixels[3 * i + 1], pixels[3 * i + 2]);
-    finite &= std::isfinite(pixels[3 * i] + pixels[3 * i + 1] + pixels[3 * i + 2]) &&
-              pixels[3 * i] >= 0 && pixels[3 * i + 1] >= 0 && pixels[3 * i + 2] >= 0;
+    // Each channel on its own: a sum of three finite ones can overflow. Above 1e30 the
+    // sampler's sums over the image (up to 2^27 pixels) would leave float's range.
+    for (int c = 0; c < 3; ++c) finite &= pixels[3 * i + c] >= 0 && pixels[3 * i + c] <= 1e30f;
   }
   stbi_image_free(pixels);
   if (!finite)
-    throw Error(fmt::format("{}: the sky image has negative or non-finite values", path.string()));
+    throw Error(fmt::format("{}: the sky image has negative, non-finite or huge (over 1e30) values",
+                            path.string()));
   return map;
 }
 
