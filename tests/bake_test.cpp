@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <functional>
+#include <limits>
 #include <map>
 
 #include <cmath>
@@ -240,6 +242,42 @@ TEST(Bake, LightBelowASingleSidedFloorGivesNothing) {
   const Baked baked = bakeScene(scene, 2.0f);
   forFloorTexels(
       baked, [&](const glm::vec3&, const glm::vec3& value) { EXPECT_EQ(value, glm::vec3(0.0f)); });
+}
+
+// A non-finite size, distance or budget would reach Embree as a ray with inf or NaN coordinates
+// (an inf light radius tripped its ray.valid() assertion): bake refuses each before tracing.
+TEST(Bake, NonFiniteOptionsAreRefused) {
+  GltfBuilder b = floorScene();
+  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
+  const Scene scene = loadBuilt(b);
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 2.0f;
+  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::nanf("");
+  const std::vector<std::pair<const char*, std::function<void(BakeOptions&)>>> cases{
+      {"lightRadiusOverride", [&](BakeOptions& o) { o.lightRadiusOverride = inf; }},
+      {"lightRadiusOverride", [&](BakeOptions& o) { o.lightRadiusOverride = nan; }},
+      {"sunAngleOverrideDegrees", [&](BakeOptions& o) { o.sunAngleOverrideDegrees = nan; }},
+      {"timeBudgetSeconds", [&](BakeOptions& o) { o.timeBudgetSeconds = nan; }},
+      {"timeBudgetSeconds", [&](BakeOptions& o) { o.timeBudgetSeconds = inf; }},
+      {"aoDistance", [&](BakeOptions& o) { o.aoDistance = inf; }},
+      {"aoDistance", [&](BakeOptions& o) { o.aoDistance = nan; }},
+      {"skyRadiance", [&](BakeOptions& o) { o.skyRadiance = glm::vec3(1.0f, inf, 1.0f); }},
+      {"skyRadiance", [&](BakeOptions& o) { o.skyRadiance = glm::vec3(nan); }},
+  };
+  for (const auto& [name, set] : cases) {
+    BakeOptions options = directOnly();
+    set(options);
+    try {
+      bake(scene, atlas, options);
+      ADD_FAILURE() << name << " not finite was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+  BakeOptions finite = directOnly();
+  finite.lightRadiusOverride = 0.1f;
+  EXPECT_NO_THROW(bake(scene, atlas, finite));
 }
 
 TEST(Bake, SameBytesForAnyThreadCount) {

@@ -1008,5 +1008,70 @@ TEST_F(Export, ObjExportsToGlb) {
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Outputs that are inputs, and sets of files that appear together or not at all.
+
+// Writing a scene over the files it was read from (the .gltf itself, its .bin, an image it names,
+// also through another spelling of the path) is refused before anything is written.
+TEST_F(Export, RefusesToOverwriteItsInputs) {
+  const std::vector<std::uint8_t> texture = solidPng(2, 2, {10, 20, 30, 255});
+  const std::vector<std::uint8_t> glow = solidPng(1, 2, {200, 100, 0, 255});
+  const Scene scene = writeAndLoad(texturedScene(dir_ / "texture.png", texture, glow), "in.gltf");
+  const std::vector<std::uint8_t> gltf = readBytes(dir_ / "in.gltf"),
+                                  bin = readBytes(dir_ / "in.bin");
+  EXPECT_THROW(writeGltf(scene, dir_ / "in.gltf"), Error);
+  EXPECT_THROW(writeGltf(scene, dir_ / "." / "in.gltf"), Error);
+  fs::create_directory(dir_ / "sub");
+  EXPECT_THROW(writeGltf(scene, dir_ / "sub" / ".." / "in.gltf"), Error);
+  try {
+    writeGltf(scene, dir_ / "in.gltf");
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("in.gltf"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(readBytes(dir_ / "in.gltf"), gltf);
+  EXPECT_EQ(readBytes(dir_ / "in.bin"), bin);
+  // A .gltf of another name whose .bin would replace the input's buffer.
+  fs::rename(dir_ / "in.gltf", dir_ / "moved.gltf");
+  const Scene moved = loadScene(dir_ / "moved.gltf");  // still reads in.bin
+  EXPECT_THROW(writeGltf(moved, dir_ / "in.gltf"), Error);
+  EXPECT_EQ(readBytes(dir_ / "in.bin"), bin);
+  EXPECT_FALSE(fs::exists(dir_ / "in.gltf"));
+  const std::vector<fs::path> inputs = sceneInputFiles(moved);
+  for (const char* name : {"moved.gltf", "in.bin", "texture.png"})
+    EXPECT_TRUE(std::any_of(inputs.begin(), inputs.end(), [&](const fs::path& p) {
+      return p.filename() == name;
+    })) << name;
+  EXPECT_THROW(checkNotOverwritingInputs(moved, {dir_ / "texture.png"}), Error);
+  EXPECT_NO_THROW(checkNotOverwritingInputs(moved, {dir_ / "other.glb"}));
+  EXPECT_NO_THROW(writeGltf(moved, dir_ / "other.glb"));
+  EXPECT_TRUE(tmpFilesIn(dir_).empty());
+}
+
+// A path of the set that is a folder fails the whole set before any file is written.
+TEST_F(Export, FileSetWithAFolderInTheWayWritesNothing) {
+  fs::create_directory(dir_ / "report.json");
+  writeBytes(dir_ / "page.exr", {1, 2, 3});
+  const std::vector<PendingFile> files{
+      {dir_ / "scene.glb", {4, 5}}, {dir_ / "page.exr", {6, 7}}, {dir_ / "report.json", {8}}};
+  try {
+    writeFilesAtomic(files);
+    ADD_FAILURE() << "a folder in the way did not fail the set";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("report.json"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "scene.glb"));
+  EXPECT_EQ(readBytes(dir_ / "page.exr"), (std::vector<std::uint8_t>{1, 2, 3}));
+  EXPECT_TRUE(fs::is_directory(dir_ / "report.json"));
+  EXPECT_TRUE(tmpFilesIn(dir_).empty());
+  // Without it, the set replaces the old file and leaves no backup or temporary.
+  fs::remove(dir_ / "report.json");
+  writeFilesAtomic(files);
+  EXPECT_EQ(readBytes(dir_ / "page.exr"), (std::vector<std::uint8_t>{6, 7}));
+  EXPECT_EQ(readBytes(dir_ / "report.json"), (std::vector<std::uint8_t>{8}));
+  int entries = 0;
+  for ([[maybe_unused]] const auto& entry : fs::directory_iterator(dir_)) ++entries;
+  EXPECT_EQ(entries, 3);
+}
+
 }  // namespace
 }  // namespace lightbake::test

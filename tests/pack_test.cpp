@@ -682,6 +682,63 @@ TEST_P(PackModes, TooManyPagesNamesADensityThatFits) {
   EXPECT_NEAR(measure(scene, atlas).densityMean, suggested, 1e-3 * suggested);
 }
 
+// The suggestion of a failed pack fits these charts scaled; densityThatFits names one at which
+// unwrapping anew and packing fit, as a rerun at it would, and the error names the file.
+TEST_P(PackModes, DensityThatFitsIsVerifiedByUnwrappingAgain) {
+  GltfBuilder b;
+  // Many small separate boxes: at a low density each keeps at least a texel and its padding, so
+  // the charts do not shrink with the density as the estimate assumes.
+  for (int i = 0; i < 10; ++i)
+    b.addNode({{"mesh", b.addMesh({makeCube(0.2f, glm::vec3(i, 0.0f, 0.0f))})}});
+  const Scene scene = loadBuilt(b, "boxes");
+  PackOptions po;
+  po.maxSize = 64;
+  po.maxPages = 1;
+  UnwrapOptions uo;
+  uo.mode = GetParam();
+  uo.texelsPerUnit = 64.0f;
+  float estimate = 0.0f;
+  try {
+    pack(scene, unwrap(scene, uo), po);
+    ADD_FAILURE() << "10 boxes at 64 texels per metre fit one page of 64^2";
+  } catch (const PagesExceededError& e) {
+    EXPECT_NE(std::string(e.what()).find("boxes"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind(e.problem, 0), 0u) << e.what();
+    estimate = e.texelsPerUnit;
+  }
+  const float fits = densityThatFits(scene, uo, po, estimate > 0 ? estimate : 64.0f);
+  ASSERT_GT(fits, 0.0f);
+  EXPECT_LT(fits, 64.0f);
+  UnwrapOptions rerun = uo;
+  rerun.texelsPerUnit = fits;
+  Atlas atlas;
+  ASSERT_NO_THROW(atlas = pack(scene, unwrap(scene, rerun), po));
+  EXPECT_EQ(atlas.pages.size(), 1u);
+}
+
+// The padding is checked against the page as it will be: --max-size 9 gives pages of 8 with
+// pow2, too small for padding 2, and the message says what size would do.
+TEST(Pack, PaddingIsCheckedAgainstThePowerOfTwoPage) {
+  EXPECT_EQ(minimumMaxSize(2, true), 16);
+  EXPECT_EQ(minimumMaxSize(2, false), 9);
+  EXPECT_EQ(minimumMaxSize(1, true), 8);
+  EXPECT_EQ(minimumMaxSize(0, false), 8);
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeQuad()})}});
+  const Scene scene = loadBuilt(b);
+  PackOptions po;
+  po.maxSize = 9;
+  po.padding = 2;
+  try {
+    pack(scene, unwrap(scene, UnwrapOptions{}), po);
+    ADD_FAILURE() << "padding 2 on pages of 8 was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("16"), std::string::npos) << e.what();
+  }
+  po.pow2 = false;
+  EXPECT_NO_THROW(pack(scene, unwrap(scene, UnwrapOptions{}), po));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Determinism: the same input gives the same atlas, bit for bit, whatever the thread count (the
 // packer searches for several charts at once when it has more than one thread).

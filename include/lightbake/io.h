@@ -50,13 +50,39 @@ struct ExportOptions {
 // `options` asks for. A mesh placed by several nodes is duplicated so that each placement gets
 // its own light-map UVs; a primitive whose triangles lie on several pages is split into one
 // primitive per page, recorded in its extras as {"lightbake": {"lightmapPage": k}}.
-// Written atomically: the file appears complete or not at all.
+// Written atomically: the file appears complete or not at all. Throws Error when `path` (or
+// its .bin) is one of the scene's input files.
 void writeGltf(const Scene& scene, const std::filesystem::path& path,
                const ExportOptions& options = {});
+
+// The files writeGltf writes (the .glb, or the .gltf first and then its .bin), encoded but not
+// written, so that a caller can write them in one set with others (writeFilesAtomic).
+struct PendingFile {
+  std::filesystem::path path;
+  std::vector<std::uint8_t> bytes;
+};
+std::vector<PendingFile> encodeGltf(const Scene& scene, const std::filesystem::path& path,
+                                    const ExportOptions& options = {});
 
 // Writes a file through a temporary beside it and a rename, so it appears whole or not at all.
 void writeFileAtomic(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes);
 void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
+
+// Writes files that belong together (a bake's pages, scene and report) as one set: each to a
+// temporary beside it, then, only when every write succeeded, each temporary renamed over its
+// path, the first file last. When anything fails, the temporaries are removed and the files
+// already renamed are put back as they were (or removed, when they did not exist), so the set
+// appears whole or not at all. A path that is a folder is refused before anything is written.
+// Throws Error naming the file and the problem.
+void writeFilesAtomic(const std::vector<PendingFile>& files);
+
+// The files `scene` was read from: the scene file and the external buffers and images it names.
+std::vector<std::filesystem::path> sceneInputFiles(const Scene& scene);
+
+// Throws Error, naming both, when one of `outputs` is one of the scene's input files (the same
+// file, also through another path or a link), so that no write replaces what it was made from.
+void checkNotOverwritingInputs(const Scene& scene,
+                               const std::vector<std::filesystem::path>& outputs);
 
 // Reads an equirectangular sky (.hdr, or any image stb_image reads, decoded as linear).
 // Throws Error naming the file when it cannot be read.

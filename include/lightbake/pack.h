@@ -3,8 +3,11 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
+#include <utility>
 #include <vector>
 
+#include <lightbake/error.h>
 #include <lightbake/io.h>
 #include <lightbake/unwrap.h>
 
@@ -40,9 +43,33 @@ struct Atlas {
   std::vector<std::string> warnings;
 };
 
+// Thrown by pack when the charts need more than options.maxPages pages. The message is
+// `problem` (naming the scene's file, the pages and the density) and a density at which these
+// charts, scaled, fit: `texelsPerUnit` (0 when none was found). Unwrapping at that density can
+// give other charts; densityThatFits checks that.
+class PagesExceededError : public Error {
+ public:
+  PagesExceededError(const std::string& message, std::string problem, float texelsPerUnit)
+      : Error(message), problem(std::move(problem)), texelsPerUnit(texelsPerUnit) {}
+  std::string problem;
+  float texelsPerUnit;
+};
+
+// The smallest PackOptions::maxSize that pages with `padding` allow: a page side must exceed
+// 4 x padding (and be at least 8), and with pow2 be a power of two.
+int minimumMaxSize(int padding, bool pow2);
+
 // Packs `charts` (moved in: large charts are split, each chart is turned to its minimum-area
-// bounding rectangle). Throws Error when more than options.maxPages pages would be needed.
+// bounding rectangle). Throws PagesExceededError when more than options.maxPages pages would be
+// needed, Error for impossible options.
 Atlas pack(const Scene& scene, Charts charts, const PackOptions& options = {});
+
+// A density (texels per metre, three significant digits) at or below `from` at which
+// unwrap(scene, unwrapOptions with it) then pack fit in options.maxPages pages, found as a rerun
+// would: by unwrapping and packing, lowering it while they do not fit (a dozen tries at most).
+// 0 when none of the tries fit.
+float densityThatFits(const Scene& scene, UnwrapOptions unwrapOptions, const PackOptions& options,
+                      float from);
 
 // An atlas from the light-map UVs the scene already has (TEXCOORD_1), baked as they are: pages
 // from the primitives' extras.lightbake.lightmapPage, sized as their lightmapPageSize records

@@ -10,6 +10,7 @@
 #include <limits>
 #include <numeric>
 
+#include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
@@ -811,8 +812,24 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
     throw Error("bake: samples must be at least 1 and bounces at least 0");
   if (options.supersample < 1 || options.supersample > 16)
     throw Error("bake: supersample must be from 1 to 16");
+  // A non-finite size or distance makes rays with infinite or NaN coordinates, which Embree
+  // asserts against (or silently misses with) deep in the trace.
+  auto finite = [](const char* name, double value) {
+    if (!std::isfinite(value))
+      throw Error(fmt::format("bake: {} is {}; it must be finite", name, value));
+  };
+  finite("aoDistance", options.aoDistance);
+  finite("lightRadiusOverride", options.lightRadiusOverride);
+  finite("sunAngleOverrideDegrees", options.sunAngleOverrideDegrees);
+  finite("timeBudgetSeconds", options.timeBudgetSeconds);
+  finite("skyMapScale", options.skyMapScale);
+  for (int c = 0; c < 3; ++c) finite("skyRadiance", options.skyRadiance[c]);
   if (!(options.aoDistance >= 0))
     throw Error("bake: the ambient-occlusion distance must be 0 (off) or positive");
+  if (options.timeBudgetSeconds < 0)
+    throw Error("bake: the time budget must be 0 (none) or positive");
+  if (!(options.skyRadiance.x >= 0 && options.skyRadiance.y >= 0 && options.skyRadiance.z >= 0))
+    throw Error("bake: skyRadiance must not be negative");
   const auto start = std::chrono::steady_clock::now();
   std::unique_ptr<tbb::global_control> threadLimit;
   if (options.threads > 0)

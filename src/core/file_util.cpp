@@ -69,6 +69,13 @@ void writeFileAtomic(const fs::path& path, const std::string& text) {
 }
 
 void writeFilesAtomic(const std::vector<PendingFile>& files) {
+  // A rename cannot replace a folder; finding that out after other files of the set were renamed
+  // would be too late to fail cleanly.
+  for (const PendingFile& file : files) {
+    std::error_code ec;
+    if (fs::is_directory(file.path, ec))
+      throw Error(fmt::format("{}: is a folder; cannot write a file there", file.path.string()));
+  }
   std::vector<fs::path> temporaries;
   auto removeTemporaries = [&] {
     std::error_code ec;
@@ -83,15 +90,47 @@ void writeFilesAtomic(const std::vector<PendingFile>& files) {
     removeTemporaries();
     throw;
   }
+  // A file of a set that this replaces keeps its old contents under a second hard link until
+  // the whole set is in place, so that a failed rename can put it back. One file needs none: its
+  // rename happens or not.
+  struct Renamed {
+    std::size_t file;
+    bool existed;
+    fs::path backup;  // empty: nothing to restore
+  };
+  std::vector<Renamed> renamed;
+  auto undoRenames = [&] {
+    std::error_code ec;
+    for (auto r = renamed.rbegin(); r != renamed.rend(); ++r) {
+      if (!r->backup.empty())
+        fs::rename(r->backup, files[r->file].path, ec);
+      else if (!r->existed)
+        fs::remove(files[r->file].path, ec);
+    }
+  };
   // Last to first: the first file (a .gltf) appears only once the files it needs are in place.
   for (std::size_t i = files.size(); i-- > 0;) {
     std::error_code ec;
+    Renamed r{i, fs::exists(fs::symlink_status(files[i].path, ec)), {}};
+    if (r.existed && files.size() > 1) {
+      r.backup = files[i].path;
+      r.backup += fmt::format(".old{}", static_cast<long>(::getpid()));
+      fs::remove(r.backup, ec);
+      if (::link(files[i].path.c_str(), r.backup.c_str()) != 0) r.backup.clear();
+    }
     fs::rename(temporaries[i], files[i].path, ec);
     if (ec) {
+      const std::string problem = ec.message();
+      if (!r.backup.empty()) fs::remove(r.backup, ec);
+      undoRenames();
       removeTemporaries();
-      throw Error(
-          fmt::format("{}: cannot rename into place: {}", files[i].path.string(), ec.message()));
+      throw Error(fmt::format("{}: cannot rename into place: {}", files[i].path.string(), problem));
     }
+    renamed.push_back(std::move(r));
+  }
+  for (const Renamed& r : renamed) {
+    std::error_code ec;
+    if (!r.backup.empty()) fs::remove(r.backup, ec);
   }
 }
 

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <lightbake/io.h>  // PendingFile, writeFilesAtomic
+
 namespace lightbake {
 
 // Reads a whole file; throws Error naming the file when it is missing or unreadable.
@@ -16,14 +18,5 @@ std::vector<std::uint8_t> readFileBytes(const std::filesystem::path& path);
 void writeFileAtomic(const std::filesystem::path& path, const std::uint8_t* data, std::size_t size);
 void writeFileAtomic(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes);
 void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
-
-// Several files that must appear together (a .gltf and its .bin): all are written to
-// temporaries first and renamed only when every write succeeded, the first file last, so it
-// never appears without the others.
-struct PendingFile {
-  std::filesystem::path path;
-  std::vector<std::uint8_t> bytes;
-};
-void writeFilesAtomic(const std::vector<PendingFile>& files);
 
 }  // namespace lightbake

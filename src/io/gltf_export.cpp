@@ -590,7 +590,8 @@ class Exporter {
 
 }  // namespace
 
-void writeGltf(const Scene& scene, const fs::path& path, const ExportOptions& options) {
+std::vector<PendingFile> encodeGltf(const Scene& scene, const fs::path& path,
+                                    const ExportOptions& options) {
   const std::string ext = lowerExtension(path);
   if (ext != ".glb" && ext != ".gltf")
     throw Error(fmt::format("{}: output must end in .glb or .gltf", path.string()));
@@ -604,12 +605,51 @@ void writeGltf(const Scene& scene, const fs::path& path, const ExportOptions& op
         options.uvs->trianglePage.size() != scene.triangles.size())
       throw Error("writeGltf: trianglePage must have one entry per triangle");
   }
+  Exporter exporter(scene, options);
+  return exporter.run(path, ext == ".glb");
+}
+
+void writeGltf(const Scene& scene, const fs::path& path, const ExportOptions& options) {
+  // The output's names are known before encoding: refuse to replace an input without the work.
+  std::vector<fs::path> outputs{path};
+  if (lowerExtension(path) == ".gltf") outputs.push_back(fs::path(path).replace_extension(".bin"));
+  checkNotOverwritingInputs(scene, outputs);
   std::error_code ec;
   if (!path.parent_path().empty() && !fs::is_directory(path.parent_path(), ec))
     throw Error(
         fmt::format("{}: folder {} does not exist", path.string(), path.parent_path().string()));
-  Exporter exporter(scene, options);
-  writeFilesAtomic(exporter.run(path, ext == ".glb"));
+  writeFilesAtomic(encodeGltf(scene, path, options));
+}
+
+std::vector<fs::path> sceneInputFiles(const Scene& scene) {
+  std::vector<fs::path> inputs;
+  if (!scene.sourcePath.empty()) inputs.emplace_back(scene.sourcePath);
+  if (!scene.source) return inputs;
+  const SourceDocument& src = *scene.source;
+  if (!src.path.empty()) inputs.push_back(src.path);
+  for (const char* kind : {"buffers", "images"}) {
+    if (!src.json.contains(kind) || !src.json[kind].is_array()) continue;
+    for (const json& entry : src.json[kind]) {
+      if (!entry.is_object() || !entry.contains("uri") || !entry["uri"].is_string()) continue;
+      const std::string uri = entry["uri"].get<std::string>();
+      if (uri.rfind("data:", 0) == 0) continue;
+      inputs.push_back(src.path.parent_path() / decodeUriPath(uri));
+    }
+  }
+  return inputs;
+}
+
+void checkNotOverwritingInputs(const Scene& scene, const std::vector<fs::path>& outputs) {
+  const std::vector<fs::path> inputs = sceneInputFiles(scene);
+  for (const fs::path& output : outputs) {
+    std::error_code ec;
+    // A file that does not exist yet cannot be one that was read.
+    if (!fs::exists(output, ec)) continue;
+    for (const fs::path& input : inputs)
+      if (fs::equivalent(output, input, ec))
+        throw Error(fmt::format("{}: would overwrite the input file {}; write elsewhere",
+                                output.string(), input.string()));
+  }
 }
 
 }  // namespace lightbake

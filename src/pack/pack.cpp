@@ -915,6 +915,16 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options);
 
 }  // namespace
 
+namespace {
+
+// Rounded down to three significant digits, so that the density printed is the one tried.
+double roundDown3(double density) {
+  const double magnitude = std::pow(10.0, std::floor(std::log10(density)) - 2);
+  return std::floor(density / magnitude) * magnitude;
+}
+
+}  // namespace
+
 Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
   const Charts original = charts;
   try {
@@ -931,11 +941,9 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
     const double pageSize = options.pow2 ? largestPow2AtMost(options.maxSize) : options.maxSize;
     double factor = std::min(
         0.95, std::sqrt(0.5 * options.maxPages * pageSize * pageSize / std::max(1.0, cells)));
+    const std::string what = fmt::format("{}: {}", scene.sourcePath, e.message);
     for (int attempt = 0; attempt < 24; ++attempt, factor *= 0.85) {
-      // Round down to three significant digits, so the density printed is the one tried.
-      const double density = original.texelsPerUnit * factor;
-      const double magnitude = std::pow(10.0, std::floor(std::log10(density)) - 2);
-      const double printed = std::floor(density / magnitude) * magnitude;
+      const double printed = roundDown3(original.texelsPerUnit * factor);
       Charts scaled = original;
       const float scale = static_cast<float>(printed / original.texelsPerUnit);
       for (Chart& c : scaled.charts)
@@ -946,11 +954,39 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
       } catch (const PagesExceeded&) {
         continue;
       }
-      throw Error(fmt::format("{}; {:.3g} texels per unit fits (or raise --max-pages)", e.message,
-                              printed));
+      throw PagesExceededError(
+          fmt::format("{}; {:.3g} texels per unit fits (or raise --max-pages)", what, printed),
+          what, static_cast<float>(printed));
     }
-    throw Error(e.message + "; lower --texels-per-unit or raise --max-pages");
+    throw PagesExceededError(what + "; lower --texels-per-unit or raise --max-pages", what, 0.0f);
   }
+}
+
+int minimumMaxSize(int padding, bool pow2) {
+  const int least = std::max(8, 4 * std::max(0, padding) + 1);
+  if (!pow2) return least;
+  int side = 8;
+  while (side < least) side *= 2;
+  return side;
+}
+
+float densityThatFits(const Scene& scene, UnwrapOptions unwrapOptions, const PackOptions& options,
+                      float from) {
+  // Unwrapping at a lower density is not the same charts scaled (charts split and merge
+  // differently, each keeps at least a texel), so each try is a full unwrap and pack; a failed
+  // pack's own estimate, when lower, says where to try next.
+  double density = roundDown3(from);
+  for (int attempt = 0; attempt < 12 && density > 0; ++attempt) {
+    unwrapOptions.texelsPerUnit = static_cast<float>(density);
+    try {
+      pack(scene, unwrap(scene, unwrapOptions), options);
+      return static_cast<float>(density);
+    } catch (const PagesExceededError& e) {
+      const double lower = roundDown3(0.9 * density);
+      density = e.texelsPerUnit > 0 ? std::min(lower, roundDown3(e.texelsPerUnit)) : lower;
+    }
+  }
+  return 0.0f;
 }
 
 namespace {
@@ -958,11 +994,15 @@ namespace {
 Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) {
   if (options.maxSize < 8 || options.maxSize > 16384)
     throw Error(fmt::format("max size {} is out of range (8 to 16384 texels)", options.maxSize));
-  if (options.padding < 0 || options.padding * 4 >= options.maxSize)
-    throw Error(fmt::format("padding {} does not fit pages of {} texels", options.padding,
-                            options.maxSize));
-  if (options.maxPages < 1) throw Error("max pages must be at least 1");
   const int pageSize = options.pow2 ? largestPow2AtMost(options.maxSize) : options.maxSize;
+  // Checked against the page as it will be (a power of two at most maxSize), not maxSize.
+  if (options.padding < 0 || options.padding * 4 >= pageSize)
+    throw Error(fmt::format(
+        "padding {} does not fit pages of {} texels (a page side must exceed 4 x padding): "
+        "raise the max size to {} or lower the padding to {}",
+        options.padding, pageSize, minimumMaxSize(options.padding, options.pow2),
+        std::max(0, (pageSize - 1) / 4)));
+  if (options.maxPages < 1) throw Error("max pages must be at least 1");
   // How thin an overlap a footprint leaves out (see footprintEps).
   const double eps = options.pow2 ? kCoverageEps : footprintEps(pageSize);
   Atlas atlas;
