@@ -1,7 +1,9 @@
 // The `lightbake` command: a thin shell over the library. Exit codes: 0 success, 1 bad input,
 // 2 bad usage.
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -41,6 +43,45 @@ class Stopwatch {
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
+// CLI11's own range checks print their bounds with %f (the largest double as 309 digits) and let
+// nan and inf through to the library, where an inf light radius became an inf ray; these say in
+// words what each option takes, and every floating-point option refuses non-finite values.
+CLI::Validator wholeNumber(long long least, long long most = INT_MAX) {
+  const std::string range = most == INT_MAX ? fmt::format("of at least {}", least)
+                                            : fmt::format("from {} to {}", least, most);
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        errno = 0;
+        char* end = nullptr;
+        const long long v = std::strtoll(text.c_str(), &end, 10);
+        if (end == text.c_str() || *end != '\0' || errno == ERANGE || v < least || v > most)
+          return fmt::format("must be a whole number {}, not \"{}\"", range, text);
+        return {};
+      },
+      most == INT_MAX ? fmt::format("INT >= {}", least)
+                      : fmt::format("INT in {}..{}", least, most));
+}
+
+enum class Bound { Positive, NonNegative };
+
+// Finite as a float (1e39 is inf there) and positive or not negative, up to `most` when given.
+CLI::Validator finiteNumber(Bound bound, double most = HUGE_VAL) {
+  const std::string what = most < HUGE_VAL ? fmt::format("a finite number from 0 to {}", most)
+                           : bound == Bound::Positive ? "a positive finite number"
+                                                      : "a finite number, 0 or more";
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        char* end = nullptr;
+        const float v = std::strtof(text.c_str(), &end);
+        const bool ok = end != text.c_str() && *end == '\0' && std::isfinite(v) &&
+                        (bound == Bound::Positive ? v > 0 : v >= 0) && v <= most;
+        return ok ? std::string() : fmt::format("must be {}, not \"{}\"", what, text);
+      },
+      most < HUGE_VAL            ? fmt::format("NUMBER in [0, {}]", most)
+      : bound == Bound::Positive ? "NUMBER > 0"
+                                 : "NUMBER >= 0");
+}
+
 struct UnwrapArgs {
   std::string input, outputDir;
   lightbake::UnwrapOptions unwrap;
@@ -56,18 +97,44 @@ void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
                   "planar projection")
       ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case));
   cmd->add_option("--texels-per-unit", a.unwrap.texelsPerUnit, "texels per metre")
-      ->check(CLI::PositiveNumber)
+      ->check(finiteNumber(Bound::Positive))
       ->capture_default_str();
   cmd->add_option("--max-size", a.pack.maxSize, "largest page side in texels")
-      ->check(CLI::Range(8, 16384))
+      ->check(wholeNumber(8, 16384))
       ->capture_default_str();
   cmd->add_flag("--pow2,!--no-pow2", a.pack.pow2, "page sides are powers of two (default on)");
   cmd->add_option("--padding", a.pack.padding, "empty texels between charts")
-      ->check(CLI::NonNegativeNumber)
+      ->check(wholeNumber(0))
       ->capture_default_str();
   cmd->add_option("--max-pages", a.pack.maxPages, "more pages than this is an error")
-      ->check(CLI::PositiveNumber)
+      ->check(wholeNumber(1))
       ->capture_default_str();
+}
+
+// --max-size and --padding together: pages are at most the largest power of two within
+// --max-size (said, as it silently shrank a page before), and a page side must exceed 4 x padding
+// (pack refuses less). False, with the message printed, when they do not fit.
+bool checkPageOptions(const UnwrapArgs& a) {
+  const int maxSize = a.pack.maxSize, padding = a.pack.padding;
+  int pageSize = maxSize;
+  if (a.pack.pow2) {
+    pageSize = 1;
+    while (pageSize * 2 <= maxSize) pageSize *= 2;
+    if (pageSize != maxSize)
+      std::fprintf(stderr,
+                   "lightbake: warning: --max-size %d is not a power of two: pages are at most "
+                   "%d texels (--no-pow2 keeps %d)\n",
+                   maxSize, pageSize, maxSize);
+  }
+  if (4 * padding < pageSize) return true;
+  const int least = lightbake::minimumMaxSize(padding, a.pack.pow2);
+  const std::string raise =
+      least <= 16384 ? fmt::format("use --max-size {} or more, or ", least) : std::string();
+  std::fprintf(stderr,
+               "lightbake: error: --padding %d does not fit pages of %d texels (a page side must "
+               "exceed 4 x padding): %s--padding %d or less\n",
+               padding, pageSize, raise.c_str(), (pageSize - 1) / 4);
+  return false;
 }
 
 struct Unwrapped {
@@ -82,13 +149,30 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, lightbake::PhaseT
   u.scene = lightbake::loadScene(a.input);
   times.emplace_back("import", clock.lap());
   printWarnings(u.scene);
+  // Refused now as well as when writing (writeOutputs checks every file), so that no unwrap or
+  // bake is spent on a run that cannot write.
+  const fs::path dir(a.outputDir);
+  lightbake::checkNotOverwritingInputs(
+      u.scene, {dir / (fs::path(a.input).stem().string() + ".glb"), dir / "report.json"});
   if (a.keepUv) {
     u.atlas = lightbake::atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack);
     times.emplace_back("pages from TEXCOORD_1", clock.lap());
   } else {
     lightbake::Charts charts = lightbake::unwrap(u.scene, a.unwrap);
     times.emplace_back("unwrap", clock.lap());
-    u.atlas = lightbake::pack(u.scene, std::move(charts), a.pack);
+    try {
+      u.atlas = lightbake::pack(u.scene, std::move(charts), a.pack);
+    } catch (const lightbake::PagesExceededError& e) {
+      // pack's density fits these charts scaled, but a rerun unwraps at it anew: name one that
+      // fits the way the rerun will make them.
+      const float fits = e.texelsPerUnit > 0 ? lightbake::densityThatFits(u.scene, a.unwrap, a.pack,
+                                                                          e.texelsPerUnit)
+                                             : 0.0f;
+      if (fits > 0)
+        throw lightbake::Error(fmt::format(
+            "{}; --texels-per-unit {:.3g} fits (or raise --max-pages)", e.problem, fits));
+      throw lightbake::Error(e.problem + "; lower --texels-per-unit or raise --max-pages");
+    }
     times.emplace_back("pack", clock.lap());
   }
   for (const std::string& w : u.atlas.warnings)
@@ -98,13 +182,36 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, lightbake::PhaseT
   return u;
 }
 
-fs::path outputFolder(const std::string& folder) {
-  const fs::path dir(folder);
+// Writes one run's files as a set (writeFilesAtomic) into their folder, creating it: all appear
+// or none, and a folder this created is removed again when the writes fail, so that a failed
+// run leaves nothing behind. Refuses, before creating anything, a file that is one of the
+// scene's inputs.
+void writeOutputs(const lightbake::Scene& scene, const fs::path& dir,
+                  const std::vector<lightbake::PendingFile>& files) {
+  std::vector<fs::path> paths;
+  for (const lightbake::PendingFile& file : files) paths.push_back(file.path);
+  lightbake::checkNotOverwritingInputs(scene, paths);
+  std::vector<fs::path> created;  // deepest first
   std::error_code ec;
+  for (fs::path p = dir; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+    created.push_back(p);
+    if (p == p.parent_path()) break;
+  }
+  auto removeCreated = [&] {
+    std::error_code ignored;
+    for (const fs::path& p : created) fs::remove(p, ignored);  // only if empty
+  };
   fs::create_directories(dir, ec);
-  if (ec)
+  if (ec) {
+    removeCreated();
     throw lightbake::Error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
-  return dir;
+  }
+  try {
+    lightbake::writeFilesAtomic(files);
+  } catch (...) {
+    removeCreated();
+    throw;
+  }
 }
 
 // Files `prefix_<k>.<ext>` an earlier run wrote beyond this run's page count would be mistaken
@@ -119,20 +226,23 @@ int runUnwrap(const UnwrapArgs& a) {
   Stopwatch clock;
   lightbake::PhaseTimes times;
   const Unwrapped u = loadAndUnwrap(a, clock, times);
-  const fs::path dir = outputFolder(a.outputDir);
+  const fs::path dir(a.outputDir);
   const fs::path scenePath = dir / (fs::path(a.input).stem().string() + ".glb");
   lightbake::ExportOptions exportOptions;
   exportOptions.uvs = &u.atlas.uvs;
   for (const lightbake::PageSize& page : u.atlas.pages)
     exportOptions.pageSizes.emplace_back(page.width, page.height);
-  lightbake::writeGltf(u.scene, scenePath, exportOptions);
+  std::vector<lightbake::PendingFile> files =
+      lightbake::encodeGltf(u.scene, scenePath, exportOptions);
   for (std::size_t p = 0; p < u.atlas.pages.size(); ++p)
-    lightbake::writeFileAtomic(dir / fmt::format("charts_{}.png", p),
-                               lightbake::chartDebugPng(u.scene, u.atlas, static_cast<int>(p)));
-  removeStalePages(dir, "charts", "png", u.atlas.pages.size());
+    files.push_back({dir / fmt::format("charts_{}.png", p),
+                     lightbake::chartDebugPng(u.scene, u.atlas, static_cast<int>(p))});
+  // "write" is the encoding: the report that records it is one of the files written.
   times.emplace_back("write", clock.lap());
-  lightbake::writeFileAtomic(dir / "report.json",
-                             lightbake::unwrapReportJson(u.scene, u.atlas, u.stats, times));
+  const std::string report = lightbake::unwrapReportJson(u.scene, u.atlas, u.stats, times);
+  files.push_back({dir / "report.json", std::vector<std::uint8_t>(report.begin(), report.end())});
+  writeOutputs(u.scene, dir, files);
+  removeStalePages(dir, "charts", "png", u.atlas.pages.size());
   std::fprintf(stderr,
                "%zu charts on %zu pages, utilization %.1f%%, density CV %.4f, stretch %.4f; wrote "
                "%s, charts_*.png, report.json\n",
@@ -219,7 +329,7 @@ int runBake(const BakeArgs& a) {
                  static_cast<unsigned long long>(post.borrowedTexels), post.seamEdges,
                  100.0 * post.seamStepMaxBefore, 100.0 * post.seamStepMaxAfter);
 
-  const fs::path dir = outputFolder(a.unwrap.outputDir);
+  const fs::path dir(a.unwrap.outputDir);
   const std::string stem = fs::path(a.unwrap.input).stem().string();
   std::vector<const std::vector<glm::vec3>*> values;
   for (const lightbake::LightmapPage& page : baked.pages) values.push_back(&page.irradianceOverPi);
@@ -242,25 +352,25 @@ int runBake(const BakeArgs& a) {
   exportOptions.lightmapIntensity = files.intensity;
   for (const lightbake::PageSize& page : u.atlas.pages)
     exportOptions.pageSizes.emplace_back(page.width, page.height);
+  // Every file of the run, encoded before any is written, so that they appear as one set.
+  std::vector<lightbake::PendingFile> out;
   const std::size_t pages = baked.pages.size();
   for (std::size_t p = 0; p < pages; ++p) {
     const lightbake::LightmapPage& page = baked.pages[p];
     exportOptions.pagePngs.push_back(lightbake::encodeLightmapPng(
         page.width, page.height, page.irradianceOverPi, files.png, static_cast<int>(p)));
     for (const std::string& format : files.formats)
-      lightbake::writeFileAtomic(
-          dir / fmt::format("lightmap_{}.{}", p, format),
-          encodeFloat(format, page.width, page.height, page.irradianceOverPi));
+      out.push_back({dir / fmt::format("lightmap_{}.{}", p, format),
+                     encodeFloat(format, page.width, page.height, page.irradianceOverPi)});
     if (!files.ambientOcclusion) continue;
     std::vector<glm::vec3> grey(page.ambientOcclusion.size());
     for (std::size_t i = 0; i < grey.size(); ++i) grey[i] = glm::vec3(page.ambientOcclusion[i]);
     for (const std::string& format : files.formats)
-      lightbake::writeFileAtomic(dir / fmt::format("ao_{}.{}", p, format),
-                                 encodeFloat(format, page.width, page.height, grey));
-    lightbake::writeFileAtomic(
-        dir / fmt::format("ao_{}.png", p),
-        lightbake::encodeUnitGreyPng(page.width, page.height, page.ambientOcclusion,
-                                     static_cast<int>(p)));
+      out.push_back({dir / fmt::format("ao_{}.{}", p, format),
+                     encodeFloat(format, page.width, page.height, grey)});
+    out.push_back({dir / fmt::format("ao_{}.png", p),
+                   lightbake::encodeUnitGreyPng(page.width, page.height, page.ambientOcclusion,
+                                                static_cast<int>(p))});
   }
   // Validity masks, for `render --show validity`, once the clean-up step has marked the texels.
   if (std::all_of(baked.pages.begin(), baked.pages.end(),
@@ -268,7 +378,20 @@ int runBake(const BakeArgs& a) {
     for (const lightbake::LightmapPage& page : baked.pages)
       exportOptions.pageValidityPngs.push_back(
           lightbake::encodeValidityPng(page.width, page.height, page.covered, page.valid));
-  // A format not written this time must not leave an earlier run's pages looking current.
+  const fs::path scenePath = dir / (stem + ".glb");
+  // The scene first: writeFilesAtomic renames it last, once its light maps are in place.
+  std::vector<lightbake::PendingFile> sceneFiles =
+      lightbake::encodeGltf(u.scene, scenePath, exportOptions);
+  out.insert(out.begin(), std::make_move_iterator(sceneFiles.begin()),
+             std::make_move_iterator(sceneFiles.end()));
+  // "write" is the encoding: the report that records it is one of the files written.
+  times.emplace_back("write", clock.lap());
+  const std::string report =
+      lightbake::bakeReportJson(u.scene, u.atlas, u.stats, baked, times, &files, &post);
+  out.push_back({dir / "report.json", std::vector<std::uint8_t>(report.begin(), report.end())});
+  writeOutputs(u.scene, dir, out);
+  // A format not written this time must not leave an earlier run's pages looking current; only
+  // once this run's files are in place, so that a failed run changes nothing.
   for (const char* format : {"exr", "hdr"}) {
     const bool written =
         std::find(files.formats.begin(), files.formats.end(), format) != files.formats.end();
@@ -276,12 +399,6 @@ int runBake(const BakeArgs& a) {
     removeStalePages(dir, "ao", format, written && files.ambientOcclusion ? pages : 0);
   }
   removeStalePages(dir, "ao", "png", files.ambientOcclusion ? pages : 0);
-  const fs::path scenePath = dir / (stem + ".glb");
-  lightbake::writeGltf(u.scene, scenePath, exportOptions);
-  times.emplace_back("write", clock.lap());
-  lightbake::writeFileAtomic(
-      dir / "report.json",
-      lightbake::bakeReportJson(u.scene, u.atlas, u.stats, baked, times, &files, &post));
   std::fprintf(stderr,
                "baked %llu texels on %zu pages (%llu shadow + %llu path rays) in %.2f s; wrote %s, "
                "lightmap_*.%s, report.json\n",
@@ -390,19 +507,19 @@ int main(int argc, char** argv) {
                         "pages as recorded by an earlier lightbake run, else sized by "
                         "--texels-per-unit");
   bakeCommand->add_option("--samples", bakeArgs.bake.samples, "paths per texel")
-      ->check(CLI::PositiveNumber)
+      ->check(wholeNumber(1))
       ->capture_default_str();
   bakeCommand
       ->add_option("--supersample", bakeArgs.bake.supersample,
                    "N x N sample points spread over each texel (1-8): shadow edges anti-alias; "
                    "--samples is rounded up to a multiple of N^2, and lights without a size cost "
                    "N^2 shadow rays a texel")
-      ->check(CLI::Range(1, 8))
+      ->check(wholeNumber(1, 8))
       ->capture_default_str();
   bakeCommand
       ->add_option("--bounces", bakeArgs.bake.bounces,
                    "indirect bounces after direct light (0: direct only)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(wholeNumber(0))
       ->capture_default_str();
   bakeCommand
       ->add_option("--sky", bakeArgs.sky,
@@ -412,21 +529,21 @@ int main(int argc, char** argv) {
       ->add_option("--ao", bakeArgs.bake.aoDistance,
                    "also bake ambient occlusion within this distance (metres) to ao_<k>.exr "
                    "(or .hdr, as --format) and ao_<k>.png")
-      ->check(CLI::PositiveNumber);
+      ->check(finiteNumber(Bound::Positive));
   bakeCommand
       ->add_option("--light-radius", bakeArgs.bake.lightRadiusOverride,
                    "soft shadows: radius of every point and spot light (metres), replacing "
                    "extras.lightbake.radius")
-      ->check(CLI::NonNegativeNumber);
+      ->check(finiteNumber(Bound::NonNegative));
   bakeCommand
       ->add_option("--sun-angle", bakeArgs.bake.sunAngleOverrideDegrees,
                    "soft shadows: angular diameter of every directional light (degrees), "
                    "replacing extras.lightbake.angularDiameter")
-      ->check(CLI::Range(0.0f, 90.0f));
+      ->check(finiteNumber(Bound::NonNegative, 90));
   bakeCommand
       ->add_option("--time-budget", bakeArgs.bake.timeBudgetSeconds,
                    "stop after the pass that spends this many seconds")
-      ->check(CLI::PositiveNumber);
+      ->check(finiteNumber(Bound::Positive));
   bakeCommand
       ->add_option("--format", bakeArgs.format,
                    "light-map files beside the scene: exr (half float), hdr (Radiance RGBE) or "
@@ -443,15 +560,7 @@ int main(int argc, char** argv) {
       ->add_option("--backface-tolerance", bakeArgs.post.backfaceTolerance,
                    "a texel whose rays see more than this fraction of back faces is inside "
                    "geometry: invalid, refilled from its chart")
-      ->check(CLI::Validator(
-          [](std::string& text) -> std::string {
-            char* end = nullptr;
-            const float f = std::strtof(text.c_str(), &end);
-            if (end == text.c_str() || *end != '\0' || !(f >= 0.0f && f <= 1.0f))
-              return "must be a number from 0 to 1, not \"" + text + "\"";
-            return {};
-          },
-          "FRACTION in [0, 1]"))
+      ->check(finiteNumber(Bound::NonNegative, 1))
       ->capture_default_str();
   static const std::map<std::string, bool> onOff{{"on", true}, {"off", false}};
   bakeCommand
@@ -466,7 +575,7 @@ int main(int argc, char** argv) {
   bakeCommand->add_flag("--quiet", bakeArgs.quiet, "no progress on stderr");
   bakeCommand->add_option("--seed", bakeArgs.bake.seed, "random seed")->capture_default_str();
   bakeCommand->add_option("--threads", bakeArgs.bake.threads, "0: all cores")
-      ->check(CLI::NonNegativeNumber);
+      ->check(wholeNumber(0));
 
   RenderArgs renderArgs;
   CLI::App* renderCommand = app.add_subcommand(
@@ -504,15 +613,15 @@ int main(int argc, char** argv) {
         float stops = 0.0f;
         return text == "auto" || parseStops(text, stops)
                    ? std::string()
-                   : "\"" + text + "\" is neither a number of stops nor auto";
+                   : "must be auto or a number of stops from -64 to 64, not \"" + text + "\"";
       });
   renderCommand
       ->add_option("--supersample", renderArgs.render.supersample,
                    "samples per pixel along each axis")
-      ->check(CLI::Range(1, 8))
+      ->check(wholeNumber(1, 8))
       ->capture_default_str();
   renderCommand->add_option("--threads", renderArgs.render.threads, "0: all cores")
-      ->check(CLI::NonNegativeNumber);
+      ->check(wholeNumber(0));
 
   try {
     app.parse(argc, argv);
@@ -533,8 +642,10 @@ int main(int argc, char** argv) {
       lightbake::writeGltf(scene, convertOut);
       std::fprintf(stderr, "wrote %s\n", convertOut.c_str());
     } else if (*unwrap) {
+      if (!checkPageOptions(unwrapArgs)) return kBadUsage;
       return runUnwrap(unwrapArgs);
     } else if (*bakeCommand) {
+      if (!checkPageOptions(bakeArgs.unwrap)) return kBadUsage;
       if (bakeArgs.sky.size() == 2)
         throw lightbake::Error("--sky takes one value (grey) or three (R G B)");
       return runBake(bakeArgs);

@@ -126,5 +126,102 @@ grep -q -- "--supersample" "$tmp/stderr" || { echo "FAIL: the --supersample erro
 expect 1 "bake junk" "$bin" bake "$tmp/junk.gltf" -o "$tmp/b3"
 [ -e "$tmp/b3/junk.glb" ] && { echo "FAIL: bake of bad input left a scene"; failures=$((failures + 1)); }
 
+
+fail() {  # fail <message>
+  echo "FAIL: $1"
+  failures=$((failures + 1))
+}
+cb="$src/examples/cornell_box.gltf"
+
+# Floating-point options refuse nan and inf (1e39 is inf as a float) as usage errors, with a
+# message that names the option; an inf light radius used to abort inside Embree.
+for case in "--light-radius 1e39" "--light-radius nan" "--light-radius inf" "--sun-angle nan" \
+  "--time-budget nan" "--time-budget inf" "--ao nan" "--ao inf" "--texels-per-unit nan" \
+  "--texels-per-unit inf" "--backface-tolerance nan"; do
+  # shellcheck disable=SC2086
+  expect 2 "bake $case" "$bin" bake "$cb" -o "$tmp/nf" --samples 1 $case
+  grep -q -- "${case%% *}.*finite" "$tmp/stderr" || fail "bake $case: no message that it must be finite"
+done
+expect 2 "unwrap --texels-per-unit nan" "$bin" unwrap "$cb" -o "$tmp/nf" --texels-per-unit nan
+[ -e "$tmp/nf" ] && fail "a non-finite option created the output folder"
+
+# Range messages say what is allowed, in words, not "0 to 1797693134862315...".
+for case in "--samples 0" "--threads -1" "--padding -1" "--max-pages 0" "--ao 0" "--ao -1" \
+  "--time-budget 0" "--texels-per-unit 0" "--texels-per-unit -1" "--bounces -1" \
+  "--supersample 9" "--max-size 7" "--max-size 20000" "--sun-angle 91" "--samples 1.5"; do
+  # shellcheck disable=SC2086
+  expect 2 "bake $case" "$bin" bake "$cb" -o "$tmp/nf" $case
+  grep -q -- "^${case%% *}: must be" "$tmp/stderr" || fail "bake $case: no readable message"
+  grep -q '[0-9]\{12\}' "$tmp/stderr" && fail "bake $case: the message prints a huge number"
+done
+expect 2 "bake --samples 0 message" "$bin" bake "$cb" -o "$tmp/nf" --samples 0
+grep -q -- "--samples: must be a whole number of at least 1" "$tmp/stderr" || fail "--samples 0: message"
+expect 2 "render --threads -1" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --threads -1
+grep -q -- "--threads: must be a whole number of at least 0" "$tmp/stderr" || fail "render --threads -1: message"
+expect 2 "render --exposure 1000" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --exposure 1000
+grep -q -- "-64 to 64" "$tmp/stderr" || fail "--exposure 1000: the message does not give the range"
+
+# An output that is the input (also through another path or a link) is refused, writing nothing.
+mkdir -p "$tmp/same"
+expect 0 "convert into same/" "$bin" convert "$cb" -o "$tmp/same/cb.glb"
+cp "$tmp/same/cb.glb" "$tmp/cb.orig"
+expect 1 "bake same/cb.glb -o same" "$bin" bake "$tmp/same/cb.glb" -o "$tmp/same" --samples 1
+grep -q "would overwrite the input" "$tmp/stderr" || fail "bake over its input: no clear message"
+cmp -s "$tmp/same/cb.glb" "$tmp/cb.orig" || fail "bake overwrote its input"
+[ "$(ls "$tmp/same")" = "cb.glb" ] || fail "bake over its input wrote files: $(ls "$tmp/same")"
+expect 1 "convert X.glb -o X.glb via ../" "$bin" convert "$tmp/same/cb.glb" -o "$tmp/same/../same/cb.glb"
+ln -s "$tmp/same/cb.glb" "$tmp/link.glb"
+expect 1 "convert onto a link to the input" "$bin" convert "$tmp/same/cb.glb" -o "$tmp/link.glb"
+cmp -s "$tmp/same/cb.glb" "$tmp/cb.orig" || fail "convert overwrote its input through a link"
+mkdir -p "$tmp/sep"
+expect 0 "convert to .gltf + .bin" "$bin" convert "$cb" -o "$tmp/sep/a.gltf"
+cp "$tmp/sep/a.gltf" "$tmp/sep/a.orig"
+cp "$tmp/sep/a.bin" "$tmp/sep/bin.orig"
+expect 1 "convert X.gltf -o X.gltf" "$bin" convert "$tmp/sep/a.gltf" -o "$tmp/sep/a.gltf"
+cmp -s "$tmp/sep/a.gltf" "$tmp/sep/a.orig" || fail "convert overwrote its input .gltf"
+mv "$tmp/sep/a.gltf" "$tmp/sep/b.gltf"  # still reads a.bin
+expect 1 "convert onto the input's .bin" "$bin" convert "$tmp/sep/b.gltf" -o "$tmp/sep/a.gltf"
+cmp -s "$tmp/sep/a.bin" "$tmp/sep/bin.orig" || fail "convert overwrote its input's .bin"
+[ -e "$tmp/sep/a.gltf" ] && fail "convert onto the input's .bin wrote a.gltf"
+
+# A bake's outputs appear as a set: a folder in the way of report.json fails the run before any
+# file is renamed into place, and a file the set cannot finish (too large, as on a full disk)
+# leaves an existing folder as it was and removes a folder the run created.
+mkdir -p "$tmp/blk/report.json"
+expect 1 "bake with a folder in the way of report.json" "$bin" bake "$cb" -o "$tmp/blk" --samples 1
+grep -q "report.json" "$tmp/stderr" || fail "the blocked bake does not name report.json"
+[ "$(ls -A "$tmp/blk")" = "report.json" ] || fail "the blocked bake left files: $(ls -A "$tmp/blk")"
+expect 0 "bake into keep/" "$bin" bake "$cb" -o "$tmp/keep" --samples 1 --format hdr
+(cd "$tmp/keep" && md5sum ./* >"$tmp/keep.md5")
+limited() { (trap '' XFSZ; ulimit -f "$1"; shift; exec "$@"); }  # writes past $1 KiB fail (EFBIG)
+expect 1 "bake into keep/ that cannot write the .glb" limited 8 "$bin" bake "$cb" -o "$tmp/keep" --samples 2 --ao 0.5
+(cd "$tmp/keep" && md5sum -c --quiet "$tmp/keep.md5") >/dev/null 2>&1 || fail "a failed bake changed keep/"
+[ "$(ls -A "$tmp/keep" | wc -l)" -eq 3 ] || fail "a failed bake left files in keep/: $(ls -A "$tmp/keep")"
+expect 1 "bake into a new folder that cannot write the .glb" limited 8 "$bin" bake "$cb" -o "$tmp/new/sub" --samples 1
+[ -e "$tmp/new" ] && fail "a failed bake left the folder it created"
+expect 1 "unwrap into a new folder that cannot write the .glb" limited 1 "$bin" unwrap "$cb" -o "$tmp/new2"
+[ -e "$tmp/new2" ] && fail "a failed unwrap left the folder it created"
+
+# --max-pages names the input and a density at which a rerun fits.
+expect 1 "bake that needs more pages" "$bin" bake "$cb" -o "$tmp/mp" --texels-per-unit 64 --max-size 16 --max-pages 1 --samples 1
+grep -q "cornell_box.gltf" "$tmp/stderr" || fail "the --max-pages error does not name the file"
+fits=$(sed -n 's/.*--texels-per-unit \([0-9.e+-]*\) fits.*/\1/p' "$tmp/stderr")
+if [ -z "$fits" ]; then
+  fail "the --max-pages error names no density"
+else
+  expect 0 "bake at the suggested density $fits" "$bin" bake "$cb" -o "$tmp/mp" --texels-per-unit "$fits" --max-size 16 --max-pages 1 --samples 1
+fi
+
+# Page sizes: a --max-size that is not a power of two is said to shrink; --max-size and --padding
+# that leave no room are a usage error that says what to change.
+expect 0 "bake --max-size 100" "$bin" bake "$cb" -o "$tmp/ms" --max-size 100 --samples 1
+grep -q "max-size 100 is not a power of two.* 64 texels" "$tmp/stderr" || fail "--max-size 100: no warning that pages are 64"
+expect 2 "bake --max-size 8 with the default padding" "$bin" bake "$cb" -o "$tmp/ms8" --max-size 8
+grep -q -- "--max-size 16 or more, or --padding 1 or less" "$tmp/stderr" || fail "--max-size 8: the message does not say what to change"
+[ -e "$tmp/ms8" ] && fail "--max-size 8 created the output folder"
+expect 2 "unwrap --max-size 9 (pages of 8)" "$bin" unwrap "$cb" -o "$tmp/ms8" --max-size 9
+expect 0 "bake --max-size 8 --padding 1" "$bin" bake "$cb" -o "$tmp/ms8" --max-size 8 --padding 1 --texels-per-unit 4 --samples 1
+expect 0 "bake --max-size 9 --no-pow2" "$bin" bake "$cb" -o "$tmp/ms9" --max-size 9 --no-pow2 --texels-per-unit 4 --samples 1
+
 echo "$passed passed, $failures failed"
 [ "$failures" -eq 0 ]
