@@ -160,7 +160,12 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, lightbake::PhaseT
     u.atlas = lightbake::atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack);
     times.emplace_back("pages from TEXCOORD_1", clock.lap());
   } else {
-    lightbake::Charts charts = lightbake::unwrap(u.scene, a.unwrap);
+    lightbake::Charts charts;
+    try {
+      charts = lightbake::unwrap(u.scene, a.unwrap);
+    } catch (const lightbake::Error& e) {  // unwrap knows the scene, not its file
+      throw lightbake::Error(fmt::format("{}: {}", a.input, e.what()));
+    }
     times.emplace_back("unwrap", clock.lap());
     try {
       u.atlas = lightbake::pack(u.scene, std::move(charts), a.pack);
