@@ -511,6 +511,8 @@ TEST_F(Io, LightValuesOutsideTheirRangesAreErrors) {
       {{{"type", "spot"}, {"spot", {{"innerConeAngle", -0.1}, {"outerConeAngle", 0.6}}}}, "cone"},
       {{{"type", "spot"}, {"spot", {{"innerConeAngle", 0.1}, {"outerConeAngle", 2.0}}}}, "cone"},
       {{{"type", "point"}, {"intensity", -1.0}}, "intensity"},
+      // Our extension's values must be numbers: a string is not silently the default.
+      {{{"type", "point"}, {"extras", {{"lightbake", {{"radius", "x"}}}}}}, "radius"},
       {{{"type", "directional"}, {"extras", {{"lightbake", {{"angularDiameter", 179.0}}}}}},
        "angularDiameter"},
   };

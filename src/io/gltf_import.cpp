@@ -395,10 +395,15 @@ double numberOr(const tinygltf::Value& object, const char* key, double fallback)
   return v.IsNumber() ? v.GetNumberAsDouble() : fallback;
 }
 
-// extras.lightbake.<key> as a number, or `fallback`.
+// extras.lightbake.<key> as a number, or `fallback` when it is absent. A value that is not a
+// number is NaN, which every caller's range check refuses by name: our own extension's typos
+// ("radius": "x") are errors, not silently the default.
 double lightbakeExtra(const tinygltf::Value& extras, const char* key, double fallback) {
   if (!extras.IsObject() || !extras.Has("lightbake")) return fallback;
-  return numberOr(extras.Get("lightbake"), key, fallback);
+  const tinygltf::Value& ours = extras.Get("lightbake");
+  if (ours.IsObject() && ours.Has(key) && !ours.Get(key).IsNumber())
+    return std::numeric_limits<double>::quiet_NaN();
+  return numberOr(ours, key, fallback);
 }
 
 // extras.lightbake.lightmapPage and lightmapPageSize, as lightbake's export writes them, so that
@@ -545,6 +550,8 @@ class GltfConverter {
         out.lightmapEncoding = lightmapEncodingOf(m.extras, out.lightmapIntensity, where);
       }
       const double validity = lightbakeExtra(m.extras, "validityTexture", -1.0);
+      if (std::isnan(validity))
+        reader_.fail(where + ".extras.lightbake.validityTexture must be a texture index");
       if (validity >= 0 && validity == std::floor(validity))
         out.validityTexture = texture(static_cast<int>(validity), 1,
                                       where + ".extras.lightbake.validityTexture", true);
