@@ -414,6 +414,15 @@ TEST_F(BadInput, DanglingNodeMesh) {
   expectLoadError(write(b, dir_ / "dangling_mesh.gltf"), {"mesh", kDangling});
 }
 
+// A zero quaternion has no rotation to give; normalized it was NaN, and a light under it lit
+// nothing, silently.
+TEST_F(BadInput, ZeroRotationQuaternion) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["nodes"][0]["rotation"] = {0.0, 0.0, 0.0, 0.0};
+  expectLoadError(write(b, dir_ / "zero_rotation.gltf"), {"rotation", "quaternion"});
+}
+
 TEST_F(BadInput, DanglingAttributeAccessor) {
   GltfBuilder b = makeQuadScene();
   expectControlLoads(b, dir_);

@@ -380,6 +380,11 @@ glm::mat4 localTransform(const tinygltf::Node& node, const Reader& reader, int i
       reader.fail(fmt::format("nodes[{}].rotation needs 4 numbers", index));
     const glm::quat q(static_cast<float>(node.rotation[3]), static_cast<float>(node.rotation[0]),
                       static_cast<float>(node.rotation[1]), static_cast<float>(node.rotation[2]));
+    // glTF asks for a unit quaternion; a slightly off one is normalized, one of (near) zero
+    // length has no rotation to give (normalized, it was NaN: a light along it gave nothing).
+    if (!(glm::length(q) > 1e-6f))
+      reader.fail(fmt::format("nodes[{}].rotation has length {}, not a unit quaternion", index,
+                              glm::length(q)));
     m = m * glm::mat4_cast(glm::normalize(q));
   }
   if (!node.scale.empty()) {
