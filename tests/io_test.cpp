@@ -633,6 +633,25 @@ TEST_F(Io, PerspectiveCameras) {
   EXPECT_EQ(bare.worldFromCamera, glm::mat4(1.0f));
 }
 
+// A camera outside glTF's ranges serves no preview: left out, with a warning; the good one stays.
+TEST_F(Io, CameraOutsideItsRangesIsLeftOutWithAWarning) {
+  GltfBuilder b = makeQuadScene();
+  b.json()["cameras"] = {
+      {{"type", "perspective"}, {"perspective", {{"yfov", 0.9}, {"znear", 0.0}}}},
+      {{"type", "perspective"}, {"perspective", {{"yfov", 4.0}, {"znear", 0.1}}}},
+      {{"type", "orthographic"},
+       {"orthographic", {{"xmag", 0.0}, {"ymag", 1.0}, {"znear", 0.0}, {"zfar", 10.0}}}},
+      {{"type", "perspective"}, {"perspective", {{"yfov", 0.9}, {"znear", 0.1}}}}};
+  for (int c = 0; c < 4; ++c) b.addNode({{"camera", c}});
+  const Scene s = load(b);
+  ASSERT_EQ(s.cameras.size(), 1u);
+  EXPECT_FLOAT_EQ(s.cameras[0].znear, 0.1f);
+  EXPECT_FLOAT_EQ(s.cameras[0].yfovRadians, 0.9f);
+  int warned = 0;
+  for (const std::string& w : s.warnings) warned += w.find("left out") != std::string::npos;
+  EXPECT_EQ(warned, 3);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Instancing and texel scale.
 

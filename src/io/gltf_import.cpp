@@ -768,6 +768,22 @@ class GltfConverter {
       out.znear = static_cast<float>(c.orthographic.znear);
       out.zfar = static_cast<float>(c.orthographic.zfar);
     }
+    // glTF's camera ranges. A camera serves only the preview renders, so a bad one is left
+    // out with a warning rather than failing the bake.
+    const bool valid =
+        out.perspective ? out.yfovRadians > 0 && out.yfovRadians < 3.14159265f && out.znear > 0 &&
+                              out.aspectRatio >= 0 && std::isfinite(out.aspectRatio) &&
+                              (out.zfar == 0 || out.zfar > out.znear) && std::isfinite(out.zfar)
+                        : out.xmag != 0 && out.ymag != 0 && std::isfinite(out.xmag) &&
+                              std::isfinite(out.ymag) && out.znear >= 0 && out.zfar > out.znear &&
+                              std::isfinite(out.zfar);
+    if (!valid) {
+      scene_.warnings.push_back(fmt::format(
+          "cameras[{}] (on nodes[{}]) has values outside glTF's ranges (yfov in (0, pi), znear "
+          "> 0, aspectRatio > 0, zfar > znear, xmag and ymag not 0); left out",
+          node.camera, index));
+      return;
+    }
     out.worldFromCamera = world;
     out.sourceNode = index;
     scene_.cameras.push_back(out);
