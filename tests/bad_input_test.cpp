@@ -423,6 +423,13 @@ TEST_F(BadInput, ZeroRotationQuaternion) {
   expectLoadError(write(b, dir_ / "zero_rotation.gltf"), {"rotation", "quaternion"});
 }
 
+TEST_F(BadInput, NegativeMaterialIndex) {
+  GltfBuilder b = makeQuadScene();
+  expectControlLoads(b, dir_);
+  b.json()["meshes"][0]["primitives"][0]["material"] = -2;
+  expectLoadError(write(b, dir_ / "negative_material.gltf"), {"material"});
+}
+
 TEST_F(BadInput, DanglingAttributeAccessor) {
   GltfBuilder b = makeQuadScene();
   expectControlLoads(b, dir_);

@@ -577,6 +577,9 @@ class GltfConverter {
   }
 
   std::uint32_t materialIndex(int gltfMaterial, const std::string& where) {
+    // tinygltf's -1 is "absent"; anything lower was written in the file, and no index is < 0.
+    if (gltfMaterial < -1)
+      reader_.fail(fmt::format("{} is {}, not a material index", where, gltfMaterial));
     if (gltfMaterial >= 0) {
       if (static_cast<std::size_t>(gltfMaterial) >= model_.materials.size())
         reader_.fail(
