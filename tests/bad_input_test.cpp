@@ -846,6 +846,12 @@ TEST_F(BadInput, ObjNegativeFaceIndexOutOfRange) {
   expectLoadError(dir_ / "negative_range.obj", {"face|index|vertex|vertices", kDangling});
 }
 
+// Past int's range: the reader's conversion wraps it; it was reported as "vertex -2147483644".
+TEST_F(BadInput, ObjFaceIndexPastIntRange) {
+  writeText(dir_ / "huge_index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 2147483648\n");
+  expectLoadError(dir_ / "huge_index.obj", {"index out of range", "3 vertices"});
+}
+
 TEST_F(BadInput, ObjNoFaces) {
   writeText(dir_ / "no_faces.obj", "# only vertices\nv 0 0 0\nv 1 0 0\nv 0 1 0\n");
   expectLoadError(dir_ / "no_faces.obj", {"face|" + kNoTriangles});

@@ -248,7 +248,14 @@ Scene importObj(const fs::path& path) {
         std::vector<glm::vec3> points;
         for (std::size_t k = faceStart[f]; k < faceStart[f + 1]; ++k) {
           const tinyobj::index_t idx = mesh.indices[k];
-          if (idx.vertex_index < 0 || static_cast<std::size_t>(idx.vertex_index) >= positionCount)
+          // Below 0 after the reader's conversion: index 0, a relative index reaching before
+          // the first vertex, or one past int's range (the number itself is lost by then).
+          if (idx.vertex_index < 0)
+            throw Error(fmt::format(
+                "{}: group \"{}\" face {} has a vertex index out of range (0, before the first "
+                "vertex, or too large); the file has {} vertices",
+                file, shapes[s].name, f + 1, positionCount));
+          if (static_cast<std::size_t>(idx.vertex_index) >= positionCount)
             throw Error(
                 fmt::format("{}: group \"{}\" face {} refers to vertex {}, but the file has "
                             "{} vertices",
