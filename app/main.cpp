@@ -118,16 +118,12 @@ void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
 // (pack refuses less). False, with the message printed, when they do not fit.
 bool checkPageOptions(const UnwrapArgs& a) {
   const int maxSize = a.pack.maxSize, padding = a.pack.padding;
-  int pageSize = maxSize;
-  if (a.pack.pow2) {
-    pageSize = 1;
-    while (pageSize * 2 <= maxSize) pageSize *= 2;
-    if (pageSize != maxSize)
-      std::fprintf(stderr,
-                   "lightbake: warning: --max-size %d is not a power of two: pages are at most "
-                   "%d texels (--no-pow2 keeps %d)\n",
-                   maxSize, pageSize, maxSize);
-  }
+  const int pageSize = lightbake::pageSide(a.pack);
+  if (pageSize != maxSize)
+    std::fprintf(stderr,
+                 "lightbake: warning: --max-size %d is not a power of two: pages are at most "
+                 "%d texels (--no-pow2 keeps %d)\n",
+                 maxSize, pageSize, maxSize);
   if (4 * padding < pageSize) return true;
   const int least = lightbake::minimumMaxSize(padding, a.pack.pow2);
   const std::string raise =

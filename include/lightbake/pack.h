@@ -55,6 +55,10 @@ class PagesExceededError : public Error {
   float texelsPerUnit;
 };
 
+// The side of the pages pack makes: options.maxSize, or with pow2 the largest power of two
+// within it.
+int pageSide(const PackOptions& options);
+
 // The smallest PackOptions::maxSize that pages with `padding` allow: a page side must exceed
 // 4 x padding (and be at least 8), and with pow2 be a power of two.
 int minimumMaxSize(int padding, bool pow2);

@@ -945,7 +945,7 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
         const glm::vec2 a = c.uvs[3 * i + 1] - c.uvs[3 * i], b = c.uvs[3 * i + 2] - c.uvs[3 * i];
         cells += 0.5 * std::abs(a.x * b.y - a.y * b.x);
       }
-    const double pageSize = options.pow2 ? largestPow2AtMost(options.maxSize) : options.maxSize;
+    const double pageSize = pageSide(options);
     double factor = std::min(
         0.95, std::sqrt(0.5 * options.maxPages * pageSize * pageSize / std::max(1.0, cells)));
     const std::string what = fmt::format("{}: {}", scene.sourcePath, e.message);
@@ -967,6 +967,10 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
     }
     throw PagesExceededError(what + "; lower --texels-per-unit or raise --max-pages", what, 0.0f);
   }
+}
+
+int pageSide(const PackOptions& options) {
+  return options.pow2 ? largestPow2AtMost(options.maxSize) : options.maxSize;
 }
 
 int minimumMaxSize(int padding, bool pow2) {
@@ -1001,7 +1005,7 @@ namespace {
 Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) {
   if (options.maxSize < 8 || options.maxSize > 16384)
     throw Error(fmt::format("max size {} is out of range (8 to 16384 texels)", options.maxSize));
-  const int pageSize = options.pow2 ? largestPow2AtMost(options.maxSize) : options.maxSize;
+  const int pageSize = pageSide(options);
   // Checked against the page as it will be (a power of two at most maxSize), not maxSize.
   if (options.padding < 0 || options.padding * 4 >= pageSize)
     throw Error(fmt::format(
