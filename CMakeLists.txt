@@ -32,42 +32,9 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 include(GNUInstallDirs)
 
-add_library(lightbake STATIC
-  src/core/file_util.cpp
-  src/core/image.cpp
-  src/core/texture.cpp
-  src/core/huge_pages.cpp
-  src/io/gltf_document.cpp
-  src/io/gltf_import.cpp
-  src/io/gltf_export.cpp
-  src/io/obj_import.cpp
-  src/io/scene_load.cpp
-  src/io/surfaces.cpp
-  src/io/scene_document.cpp
-  src/io/inspect.cpp
-  src/io/report.cpp
-  src/io/encode.cpp
-  src/io/environment.cpp
-  src/unwrap/adjacency.cpp
-  src/unwrap/lscm.cpp
-  src/unwrap/unwrap.cpp
-  src/pack/pack.cpp
-  src/pack/measure.cpp
-  src/pack/existing_uvs.cpp
-  src/raster/texels.cpp
-  src/trace/ray_tracer.cpp
-  src/bake/bake.cpp
-  src/bake/sky_sampler.cpp
-  src/bake/texel_links.cpp
-  src/bake/unocclude.cpp
-  src/post/post.cpp
-  src/post/fill.cpp
-  src/post/denoise.cpp
-  src/post/seams.cpp
-  src/render/render.cpp
-  src/render/shade.cpp
-  src/render/output.cpp
-)
+# One folder per stage under src/ (docs/ARCHITECTURE.md); every .cpp there is part of the library.
+file(GLOB LIGHTBAKE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
+add_library(lightbake STATIC ${LIGHTBAKE_SOURCES})
 add_library(lightbake::lightbake ALIAS lightbake)
 target_include_directories(lightbake
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

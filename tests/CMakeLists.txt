@@ -1,15 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-set(LIGHTBAKE_TEST_SOURCES test_scenes.cpp bad_input_test.cpp)
-foreach(optional core_test.cpp io_test.cpp export_test.cpp unwrap_test.cpp pack_test.cpp bake_test.cpp
-                 encode_test.cpp denoise_test.cpp post_test.cpp render_test.cpp)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${optional})
-    list(APPEND LIGHTBAKE_TEST_SOURCES ${optional})
-  endif()
-endforeach()
-# Re-configure when a file is added here, so that the optional sources above get picked up.
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR})
+# One *_test.cpp per stage, plus the shared test scenes and the bad-input suite.
+file(GLOB LIGHTBAKE_STAGE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+set(LIGHTBAKE_TEST_SOURCES test_scenes.cpp ${LIGHTBAKE_STAGE_TESTS})
 
 add_executable(lightbake_tests ${LIGHTBAKE_TEST_SOURCES})
 target_compile_options(lightbake_tests PRIVATE -Wall -Wextra)

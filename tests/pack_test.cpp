@@ -23,7 +23,7 @@
 #include <tbb/task_arena.h>
 #include <glm/gtc/quaternion.hpp>
 
-#include "raster/coverage.h"
+#include "geometry/coverage.h"
 #include "test_scenes.h"
 
 namespace lightbake::test {

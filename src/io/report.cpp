@@ -3,7 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/image.h"
-#include "raster/coverage.h"
+#include "geometry/coverage.h"
 
 namespace lightbake {
 

@@ -5,9 +5,9 @@
 
 #include <lightbake/pack.h>
 
-#include "raster/coverage.h"
-#include "unwrap/adjacency.h"
-#include "unwrap/distortion.h"
+#include "geometry/coverage.h"
+#include "geometry/adjacency.h"
+#include "geometry/distortion.h"
 
 namespace lightbake {
 

@@ -25,7 +25,7 @@
 
 #include <lightbake/error.h>
 
-#include "raster/coverage.h"
+#include "geometry/coverage.h"
 
 namespace lightbake {
 

@@ -15,7 +15,7 @@
 #include <lightbake/error.h>
 
 #include "post_internal.h"
-#include "unwrap/adjacency.h"
+#include "geometry/adjacency.h"
 
 namespace lightbake::post {
 

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "core/huge_pages.h"
-#include "raster/coverage.h"
+#include "geometry/coverage.h"
 
 namespace lightbake {
 

@@ -16,8 +16,8 @@
 
 #include <lightbake/error.h>
 
-#include "unwrap/adjacency.h"
-#include "unwrap/distortion.h"
+#include "geometry/adjacency.h"
+#include "geometry/distortion.h"
 #include "unwrap/lscm.h"
 
 namespace lightbake {

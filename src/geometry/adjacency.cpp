@@ -1,4 +1,4 @@
-#include "unwrap/adjacency.h"
+#include "geometry/adjacency.h"
 
 #include <algorithm>
 #include <cmath>
