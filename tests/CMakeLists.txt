@@ -7,6 +7,7 @@ set(LIGHTBAKE_TEST_SOURCES test_scenes.cpp ${LIGHTBAKE_STAGE_TESTS})
 
 add_executable(lightbake_tests ${LIGHTBAKE_TEST_SOURCES})
 target_compile_options(lightbake_tests PRIVATE -Wall -Wextra)
+target_compile_definitions(lightbake_tests PRIVATE LIGHTBAKE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(lightbake_tests
   PRIVATE lightbake::lightbake GTest::gtest_main nlohmann_json::nlohmann_json glm::glm
           OpenEXR::OpenEXR PkgConfig::STB TBB::tbb)
@@ -21,6 +22,7 @@ add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:
 # Writes exported samples (UVs, pages, MOZ_lightmap, instancing, strips...) for the validator.
 add_executable(export_samples export_samples.cpp test_scenes.cpp)
 target_compile_options(export_samples PRIVATE -Wall -Wextra)
+target_compile_definitions(export_samples PRIVATE LIGHTBAKE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(export_samples
   PRIVATE lightbake::lightbake nlohmann_json::nlohmann_json glm::glm)
 

@@ -1080,10 +1080,6 @@ TEST_F(Io, DescribeSceneAndJson) {
 // ---------------------------------------------------------------------------------------------
 // Real files.
 
-fs::path sourceDir() {
-  return fs::path(__FILE__).parent_path().parent_path();
-}
-
 TEST(IoExample, CornellBoxExampleLoads) {
   const fs::path path = sourceDir() / "examples" / "cornell_box.gltf";
   ASSERT_TRUE(fs::exists(path)) << path;
@@ -1104,10 +1100,6 @@ TEST(IoExample, CornellBoxExampleLoads) {
   // The published box: x 0..556 mm, y 0..548.8 mm, z 0..559.2 mm.
   EXPECT_TRUE(near3(lo, {0, 0, 0}, 1e-3f));
   EXPECT_TRUE(near3(hi - lo, {0.556f, 0.5488f, 0.5592f}, 1e-3f));
-}
-
-fs::path sharedScenes() {
-  return fs::path(__FILE__ "/../../../shared/scenes").lexically_normal();
 }
 
 TEST(IoShared, Zdm2Glb) {

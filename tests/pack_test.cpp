@@ -794,8 +794,7 @@ TEST_P(PackModes, Deterministic) {
 // The bundled Cornell box, as the demo unwraps it (128 texels per metre).
 
 TEST_P(PackModes, CornellBox) {
-  const fs::path path =
-      fs::path(__FILE__).parent_path().parent_path() / "examples" / "cornell_box.gltf";
+  const fs::path path = sourceDir() / "examples" / "cornell_box.gltf";
   ASSERT_TRUE(fs::exists(path)) << path;
   const Scene scene = loadScene(path);
   for (float T : {128.0f, 512.0f}) {

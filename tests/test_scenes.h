@@ -20,6 +20,13 @@
 
 namespace lightbake::test {
 
+// The repository's root (set by tests/CMakeLists.txt: __FILE__ may be relative under a compiler
+// cache), and the shared real scenes beside it, which may be absent.
+inline std::filesystem::path sourceDir() { return LIGHTBAKE_SOURCE_DIR; }
+inline std::filesystem::path sharedScenes() {
+  return (sourceDir() / ".." / "shared" / "scenes").lexically_normal();
+}
+
 // glTF constants used by the builder and the tests.
 inline constexpr int kByte = 5120;
 inline constexpr int kUnsignedByte = 5121;
