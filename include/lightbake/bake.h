@@ -31,14 +31,6 @@
 
 namespace lightbake {
 
-// An equirectangular sky: +Y up at the top row, longitude 0 (the image's middle column) looking
-// down -Z, increasing towards +X. Linear RGB radiance.
-struct EnvironmentMap {
-  int width = 0, height = 0;
-  std::vector<glm::vec3> radiance;  // row-major, top row first
-  glm::vec3 lookup(const glm::vec3& direction) const;
-};
-
 // A ray as the bake traced it, for benchmarks that replay the same rays.
 struct RecordedRay {
   glm::vec3 origin, direction;
@@ -133,6 +125,11 @@ struct BakeResult {
 // occlusion. Also gives the direction to the light and its distance (infinite for directional).
 glm::vec3 punctualIrradianceOverPi(const Light& light, const glm::vec3& position,
                                    const glm::vec3& normal, glm::vec3& toLight, float& distance);
+
+// The samples per texel a bake with `options` takes: options.samples rounded up to a multiple of
+// supersample^2, so that every sub-sample of a texel starts as many paths and each part of the
+// texel weighs the same.
+int samplesPerTexel(const BakeOptions& options);
 
 BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& options = {});
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <lightbake/encode.h>
+#include <lightbake/pack.h>
 #include <lightbake/scene.h>
 
 namespace lightbake {
@@ -17,14 +18,6 @@ namespace lightbake {
 // Recoverable problems (a missing texture, points and lines, degenerate triangles) are recorded
 // in Scene::warnings and Scene::stats instead.
 Scene loadScene(const std::filesystem::path& path);
-
-// Light-map UVs to add as TEXCOORD_1: one UV per triangle corner, in [0,1] of the page the
-// triangle lies on. Corners of one source vertex that carry different UVs (a chart border) make
-// export duplicate that vertex, and only there.
-struct LightmapUVs {
-  std::vector<glm::vec2> cornerUVs;        // 3 per Scene triangle
-  std::vector<std::int32_t> trianglePage;  // per Scene triangle; empty: everything on page 0
-};
 
 struct ExportOptions {
   const LightmapUVs* uvs = nullptr;  // null: write the document back without TEXCOORD_1
@@ -88,7 +81,6 @@ void checkNotOverwritingInputs(const Scene& scene,
 // at most 32768 a side and 2^27 pixels). The whole file is checked before it is decoded, so a
 // truncated or corrupt one is an Error naming the file, returned at once, never a hang or a
 // huge allocation; so is anything else (a PNG named .hdr, an image of 0 rows).
-struct EnvironmentMap;
 EnvironmentMap loadEnvironmentMap(const std::filesystem::path& path);
 
 // A summary of the scene for `lightbake inspect`: counts, bounds, materials, lights, warnings.

@@ -8,10 +8,17 @@
 #include <vector>
 
 #include <lightbake/error.h>
-#include <lightbake/io.h>
 #include <lightbake/unwrap.h>
 
 namespace lightbake {
+
+// Light-map UVs to add as TEXCOORD_1: one UV per triangle corner, in [0,1] of the page the
+// triangle lies on. Corners of one source vertex that carry different UVs (a chart border) make
+// export duplicate that vertex, and only there.
+struct LightmapUVs {
+  std::vector<glm::vec2> cornerUVs;        // 3 per Scene triangle
+  std::vector<std::int32_t> trianglePage;  // per Scene triangle; empty: everything on page 0
+};
 
 struct PackOptions {
   int maxSize = 2048;  // largest page side, texels
@@ -74,6 +81,13 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options = {});
 // 0 when none of the tries fit.
 float densityThatFits(const Scene& scene, UnwrapOptions unwrapOptions, const PackOptions& options,
                       float from);
+
+// unwrap then pack, with one fallback for a density that needs too many pages: when the charts
+// need more than options.maxPages pages, throws PagesExceededError whose texelsPerUnit is a
+// density at which unwrap + pack do fit (found by densityThatFits from pack's estimate, so a
+// rerun at it succeeds), or 0 when none was found. Errors name the scene's file.
+Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
+                    const PackOptions& packOptions);
 
 // An atlas from the light-map UVs the scene already has (TEXCOORD_1), baked as they are: pages
 // from the primitives' extras.lightbake.lightmapPage, sized as their lightmapPageSize records

@@ -122,6 +122,14 @@ struct ImportStats {
   std::uint32_t ignoredPrimitives = 0;  // points and lines
 };
 
+// An equirectangular sky: +Y up at the top row, longitude 0 (the image's middle column) looking
+// down -Z, increasing towards +X. Linear RGB radiance.
+struct EnvironmentMap {
+  int width = 0, height = 0;
+  std::vector<glm::vec3> radiance;  // row-major, top row first
+  glm::vec3 lookup(const glm::vec3& direction) const;
+};
+
 class SourceDocument;  // the parsed source file, kept opaque; see io.h
 
 struct Scene {

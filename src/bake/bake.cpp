@@ -813,6 +813,12 @@ class Integrator {
 
 }  // namespace
 
+int samplesPerTexel(const BakeOptions& options) {
+  const int subSamples = options.supersample * options.supersample;
+  return subSamples > 0 ? (options.samples + subSamples - 1) / subSamples * subSamples
+                        : options.samples;
+}
+
 BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& options) {
   if (options.samples < 1 || options.bounces < 0)
     throw Error("bake: samples must be at least 1 and bounces at least 0");

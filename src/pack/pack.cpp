@@ -1000,6 +1000,33 @@ float densityThatFits(const Scene& scene, UnwrapOptions unwrapOptions, const Pac
   return 0.0f;
 }
 
+Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
+                    const PackOptions& packOptions) {
+  Charts charts;
+  try {
+    charts = unwrap(scene, unwrapOptions);
+  } catch (const OptionsError& e) {  // unwrap knows the scene, not its file
+    throw OptionsError(e.option, fmt::format("{}: {}", scene.sourcePath, e.what()));
+  } catch (const Error& e) {
+    throw Error(fmt::format("{}: {}", scene.sourcePath, e.what()));
+  }
+  try {
+    return pack(scene, std::move(charts), packOptions);
+  } catch (const PagesExceededError& e) {
+    // pack's density fits these charts scaled, but a rerun unwraps at it anew: name one that
+    // fits the way the rerun will make them.
+    const float fits = e.texelsPerUnit > 0
+                           ? densityThatFits(scene, unwrapOptions, packOptions, e.texelsPerUnit)
+                           : 0.0f;
+    const std::string advice =
+        fits > 0 ? fmt::format("; UnwrapOptions::texelsPerUnit {:.3g} fits (or raise "
+                               "PackOptions::maxPages)",
+                               fits)
+                 : "; lower UnwrapOptions::texelsPerUnit or raise PackOptions::maxPages";
+    throw PagesExceededError(e.problem + advice, e.problem, fits);
+  }
+}
+
 namespace {
 
 Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) {
