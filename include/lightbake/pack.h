@@ -62,6 +62,13 @@ class PagesExceededError : public Error {
   float texelsPerUnit;
 };
 
+// Checks `options` as pack will: throws OptionsError naming the field (PackOptions::padding,
+// PackOptions::maxSize) and what would work when they cannot make a page; appends to `warnings`
+// (when given) what a user may not expect, such as a maxSize that is not a power of two
+// shrinking the pages. Messages name options as "PackOptions::field value", so that a front end
+// can replace them with its own names.
+void checkPackOptions(const PackOptions& options, std::vector<std::string>* warnings = nullptr);
+
 // The side of the pages pack makes: options.maxSize, or with pow2 the largest power of two
 // within it.
 int pageSide(const PackOptions& options);

@@ -973,6 +973,29 @@ int pageSide(const PackOptions& options) {
   return options.pow2 ? largestPow2AtMost(options.maxSize) : options.maxSize;
 }
 
+void checkPackOptions(const PackOptions& options, std::vector<std::string>* warnings) {
+  if (options.maxSize < 8 || options.maxSize > 16384)
+    throw OptionsError("PackOptions::maxSize",
+                       fmt::format("PackOptions::maxSize {} is out of range (8 to 16384 texels)",
+                                   options.maxSize));
+  const int pageSize = pageSide(options);
+  if (warnings && pageSize != options.maxSize)
+    warnings->push_back(fmt::format(
+        "PackOptions::maxSize {} is not a power of two: pages are at most {} texels "
+        "(PackOptions::pow2 false keeps {})",
+        options.maxSize, pageSize, options.maxSize));
+  if (options.padding >= 0 && 4 * options.padding < pageSize) return;
+  const int least = minimumMaxSize(options.padding, options.pow2);
+  const std::string raise = least <= 16384
+                                ? fmt::format("use PackOptions::maxSize {} or more, or ", least)
+                                : std::string();
+  throw OptionsError(
+      "PackOptions::padding",
+      fmt::format("PackOptions::padding {} does not fit pages of {} texels (a page side must "
+                  "exceed 4 x padding): {}PackOptions::padding {} or less",
+                  options.padding, pageSize, raise, (pageSize - 1) / 4));
+}
+
 int minimumMaxSize(int padding, bool pow2) {
   const int least = std::max(8, 4 * std::max(0, padding) + 1);
   if (!pow2) return least;
