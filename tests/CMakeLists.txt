@@ -41,3 +41,7 @@ set_tests_properties(gltf_validator PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 add_test(NAME cmake_package
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(cmake_package PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The layout rules of docs/ARCHITECTURE.md: includes follow the flow, no overlong function.
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME layout COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layout.py)
