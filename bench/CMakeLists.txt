@@ -25,6 +25,8 @@ find_package(TBB REQUIRED)
 add_executable(bake_rays_bench bake_rays_bench.cpp)
 target_compile_features(bake_rays_bench PRIVATE cxx_std_17)
 target_compile_options(bake_rays_bench PRIVATE -Wall -Wextra)
+# The bake's private benchmark hooks (src/bake/bake_bench.h) are not in the public headers.
+target_include_directories(bake_rays_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
 target_link_libraries(bake_rays_bench PRIVATE lightbake::lightbake glm::glm embree TBB::tbb)
 
 # Indirect-light RMSE of a low-sample bake, raw and denoised, against a high-sample one.

@@ -28,6 +28,8 @@
 
 #include <lightbake/lightbake.h>
 
+#include "bake/bake_bench.h"
+
 using namespace lightbake;
 
 namespace {
@@ -125,9 +127,7 @@ int main(int argc, char** argv) {
     rtcCommitScene(rtScene);
 
     std::vector<RecordedRay> rays;
-    BakeOptions recordOptions = bo;
-    recordOptions.recordRays = &rays;
-    const BakeResult recorded = bake(scene, atlas, recordOptions);
+    const BakeResult recorded = bakeRecordingRays(scene, atlas, bo, &rays);
     const std::uint64_t total = rays.size();
     const std::uint64_t shadow = recorded.stats.shadowRays, path = recorded.stats.pathRays;
     if (total != shadow + path)

@@ -1,24 +1,28 @@
-// The bake: for every texel of every page, the light arriving at that bit of surface.
+// The bake: for every covered texel of every page, the light arriving at that bit of surface.
 //
-// A texel holds linear RGB E/pi: irradiance divided by pi, so that a renderer's diffuse result is
-// albedo x lightmap + emission (the convention of Unity, Godot and Unreal). Light units follow
-// glTF: point and spot intensity in candela, directional in lux.
+// What a texel holds: linear RGB E/pi, irradiance (lux, with glTF's light units) divided by pi,
+// so that a renderer's diffuse result is albedo x lightmap + emission (the convention of Unity,
+// Godot and Unreal). Light units follow glTF: point and spot intensity
+// in candela, directional in lux, emission as radiance (emissiveFactor x
+// KHR_materials_emissive_strength). Distances are in metres.
 //
-// What is baked so far:
-// - direct light with hard shadows from KHR_lights_punctual point, spot (glTF cone falloff) and
-//   directional lights, with the spec's recommended range falloff;
-// - emissive triangles as area lights: next-event estimation (emitters picked by power) and the
-//   cosine-sampled rays that hit them, combined by multiple importance sampling (balance
-//   heuristic);
-// - soft shadows from lights with a size (a disk of the light's radius facing the point, or a
-//   cone of the sun's angular diameter), one jittered shadow ray per sample;
-// - a sky: constant (cosine-sampled), or an equirectangular image, importance-sampled by its
-//   radiance and combined with the cosine-sampled rays by multiple importance sampling;
-// - indirect light by path tracing (`bounces` after direct light, next-event estimation at every
-//   vertex, albedo = baseColorFactor x baseColorTexture, Russian roulette after the second).
-// - ambient occlusion within a distance, as pages of its own;
-// - progressive passes with a time budget and a progress callback;
-// - supersampling: N x N sample points over each texel, so shadow edges anti-alias.
+// What arrives: direct light from KHR_lights_punctual lights (spot cone and range falloff as
+// the spec gives them), with hard shadows, or soft ones from lights with a size; emissive
+// triangles as area lights; a sky (constant, or an equirectangular image); and indirect light
+// over `bounces` diffuse bounces (albedo = baseColorFactor x baseColorTexture). alphaMode MASK
+// surfaces cut shadows and paths alike. Everything but the lights without a size is estimated
+// by Monte Carlo (LightmapPage::sampledOverPi); those are exact (one shadow ray per point).
+//
+// Where a texel is sampled: at its TexelSamples point (raster.h), or at N x N sub-samples with
+// `supersample` N, moved out of geometry first when `unocclude` is on.
+//
+// What throws: OptionsError, naming the BakeOptions field, for options that cannot work (no
+// samples, negative bounces, a supersample out of 1..16, a non-finite or negative distance,
+// budget or sky); CheckFailure when the atlas is not the scene's (a caller's bug).
+//
+// Determinism: each texel draws from random streams of its own, seeded by `seed` and its
+// index, so the bytes are the same for any thread count and, without a time budget, any pass
+// size.
 #pragma once
 
 #include <cstdint>
@@ -31,13 +35,6 @@
 
 namespace lightbake {
 
-// A ray as the bake traced it, for benchmarks that replay the same rays.
-struct RecordedRay {
-  glm::vec3 origin, direction;
-  float tFar;
-  bool occlusion;  // occlusion query (else closest hit)
-};
-
 // Reported after each pass of samples.
 struct BakeProgress {
   int samplesDone = 0, samplesWanted = 0;
@@ -45,26 +42,28 @@ struct BakeProgress {
 };
 
 struct BakeOptions {
-  int samples = 64;                        // per texel
+  // Paths per texel (at least 1), rounded up to whole rounds of sub-samples: see
+  // samplesPerTexel.
+  int samples = 64;
   int bounces = 3;                         // indirect bounces after direct light; 0: direct only
-  glm::vec3 skyRadiance{0.0f};             // constant sky, linear RGB radiance
+  glm::vec3 skyRadiance{0.0f};             // constant sky, linear RGB radiance (not negative)
   const EnvironmentMap* skyMap = nullptr;  // sky image instead; not owned
-  float skyMapScale = 1.0f;                // multiplies the image
-  // Soft shadows: when not negative, these replace every point/spot light's radius (metres) and
-  // every directional light's angular diameter (degrees) from the file.
-  float lightRadiusOverride = -1.0f;
-  float sunAngleOverrideDegrees = -1.0f;
+  float skyMapScale = 1.0f;                // multiplies the image's radiance
+  // Soft shadows: when not negative, these replace every point/spot light's radius and every
+  // directional light's angular diameter from the file.
+  float lightRadiusOverride = -1.0f;      // metres
+  float sunAngleOverrideDegrees = -1.0f;  // degrees
   // Ambient occlusion within this distance (metres) as a page set of its own; 0: off.
   float aoDistance = 0.0f;
   // Supersampling (1..16): each texel is sampled at N x N points spread over its square
   // (TexelSamples' sub-samples) instead of its centre alone, so that a shadow edge crossing a
-  // texel reads the lit share of its area. Sample s of a texel starts from sub-sample s mod N^2:
-  // `samples` should be a multiple of N^2 for every sub-sample to weigh the same. Lights without
-  // a size (one exact ray each) and ambient occlusion are averaged over the sub-samples, which
-  // costs N^2 shadow rays per light and texel; unocclude casts its 8 short rays from every
-  // sub-sample too.
+  // texel reads the lit share of its area. Sample s of a texel starts from sub-sample s mod N^2,
+  // and the bake takes samplesPerTexel(options) samples, a multiple of N^2, so that every
+  // sub-sample weighs the same. Lights without a size (one exact ray each) and ambient
+  // occlusion are averaged over the sub-samples, which costs N^2 shadow rays per light and
+  // texel; unocclude casts its 8 short rays from every sub-sample too.
   int supersample = 1;
-  std::uint64_t seed = 0;
+  std::uint64_t seed = 0;  // of every texel's random streams
   // Move texel samples that lie inside or behind geometry out past the face they are behind
   // before integrating (unocclude.h in src/bake), so walls standing on a floor do not leave
   // black or leaking texels under them.
@@ -74,10 +73,8 @@ struct BakeOptions {
   // timeBudgetSeconds (0: none) is spent. A result without a time budget is the same whatever
   // the pass size.
   int samplesPerPass = 0;
-  double timeBudgetSeconds = 0.0;
+  double timeBudgetSeconds = 0.0;                     // seconds of integration
   std::function<void(const BakeProgress&)> progress;  // called on the calling thread
-  // Benchmarks only: every ray traced is appended here (in no particular order).
-  std::vector<RecordedRay>* recordRays = nullptr;
   int threads = 0;  // 0: all cores; the result is the same for any count
 };
 
@@ -131,6 +128,9 @@ glm::vec3 punctualIrradianceOverPi(const Light& light, const glm::vec3& position
 // texel weighs the same.
 int samplesPerTexel(const BakeOptions& options);
 
+// Bakes every page of `atlas` (packed from `scene`): samplesPerTexel(options) paths per covered
+// texel, fewer when options.timeBudgetSeconds runs out (BakeStats::samples says how many).
+// Throws OptionsError for impossible options, CheckFailure for an atlas of another scene.
 BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& options = {});
 
 }  // namespace lightbake

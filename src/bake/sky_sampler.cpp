@@ -1,12 +1,18 @@
-#include "sky_sampler.h"
+#include "bake/sky_sampler.h"
 
 #include <algorithm>
 #include <cmath>
 
+#include "core/math.h"
+
 namespace lightbake {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+
+// A floor on a row's or pixel's step in its cumulative distribution, which a draw divides by: a
+// step of zero (a black row or pixel, drawn only by rounding) then gives a finite quotient that
+// the clamp brings into [0, 1], not a NaN.
+constexpr double kMinimumCdfStep = 1e-300;
 
 // The index i with cdf[i] <= u < cdf[i + 1], skipping empty entries.
 int findInterval(const double* cdf, int count, double u) {
@@ -27,9 +33,9 @@ SkySampler::SkySampler(const EnvironmentMap& map) : width_(map.width), height_(m
     double* cdf = &columnCdf_[static_cast<std::size_t>(y) * (w + 1)];
     for (int x = 0; x < width_; ++x) {
       const glm::vec3& l = map.radiance[static_cast<std::size_t>(y) * w + x];
-      const double luminance = 0.2126 * l.r + 0.7152 * l.g + 0.0722 * l.b;
-      weight[static_cast<std::size_t>(y) * w + x] = luminance * sinTheta;
-      cdf[x + 1] = cdf[x] + luminance * sinTheta;
+      const double brightness = luminance(glm::dvec3(l));
+      weight[static_cast<std::size_t>(y) * w + x] = brightness * sinTheta;
+      cdf[x + 1] = cdf[x] + brightness * sinTheta;
     }
     rowCdf_[static_cast<std::size_t>(y) + 1] = rowCdf_[static_cast<std::size_t>(y)] + cdf[w];
     if (cdf[w] > 0)
@@ -49,8 +55,10 @@ glm::vec3 SkySampler::sample(float u1, float u2, float& pdf) const {
   const double* cdf = &columnCdf_[static_cast<std::size_t>(y) * (width_ + 1)];
   const int x = findInterval(cdf, width_, u2);
   // Uniform within the pixel, reusing what is left of each uniform.
-  const double fy = std::clamp((u1 - rowLow) / std::max(rowHigh - rowLow, 1e-300), 0.0, 1.0);
-  const double fx = std::clamp((u2 - cdf[x]) / std::max(cdf[x + 1] - cdf[x], 1e-300), 0.0, 1.0);
+  const double fy =
+      std::clamp((u1 - rowLow) / std::max(rowHigh - rowLow, kMinimumCdfStep), 0.0, 1.0);
+  const double fx =
+      std::clamp((u2 - cdf[x]) / std::max(cdf[x + 1] - cdf[x], kMinimumCdfStep), 0.0, 1.0);
   const double u = (x + fx) / width_, v = (y + fy) / height_;
   const double phi = (u - 0.5) * 2.0 * kPi, theta = v * kPi;
   const double sinTheta = std::sin(theta);

@@ -5,10 +5,13 @@
 #include <cstdint>
 #include <vector>
 
-#include <lightbake/bake.h>
+#include <lightbake/scene.h>
 
 namespace lightbake {
 
+// Directions drawn by the sky's pixels, row then column, each by inverting a cumulative
+// distribution (Pharr, Jakob, Humphreys, "Physically Based Rendering", 13.6.7, "Piecewise-Constant
+// 2D Distributions"); uniform within the pixel.
 class SkySampler {
  public:
   // Pixels weighted by luminance x sin(theta), the solid angle a row of the image covers.

@@ -7,6 +7,14 @@
 
 namespace lightbake {
 
+namespace {
+// Both ends of a link's segment are lifted off their surfaces by this share of their distance
+// (at least the ray offset): on a curved chart the chord between two samples then stays above
+// the surface it spans (a sagitta is far less than that at any sane tessellation), while a wall
+// standing on the surface still cuts it.
+constexpr float kLiftPerGap = 0.25f;
+}  // namespace
+
 std::vector<std::vector<std::uint8_t>> linkTexels(const Atlas& atlas, const RayTracer& tracer,
                                                   const std::vector<TexelSamples>& pages) {
   std::vector<std::vector<std::uint8_t>> links(pages.size());
@@ -18,14 +26,11 @@ std::vector<std::vector<std::uint8_t>> linkTexels(const Atlas& atlas, const RayT
                  ? -1
                  : atlas.charts.chartOfTriangle[static_cast<std::size_t>(s.triangle[i])];
     };
-    // Both ends are lifted off their surfaces by a quarter of their distance (at least the ray
-    // offset): on a curved chart the chord between two samples then stays above the surface it
-    // spans (a sagitta is far less than that at any sane tessellation), while a wall standing
-    // on the surface still cuts it.
+    // Both ends lifted by kLiftPerGap of their distance.
     auto sees = [&](std::size_t a, std::size_t b) {
       const float gap = glm::length(s.position[b] - s.position[a]);
-      const float liftA = std::max(tracer.originOffset(s.position[a]), 0.25f * gap);
-      const float liftB = std::max(tracer.originOffset(s.position[b]), 0.25f * gap);
+      const float liftA = std::max(tracer.originOffset(s.position[a]), kLiftPerGap * gap);
+      const float liftB = std::max(tracer.originOffset(s.position[b]), kLiftPerGap * gap);
       const glm::vec3 from = s.position[a] + liftA * s.geometricNormal[a];
       const glm::vec3 to = s.position[b] + liftB * s.geometricNormal[b];
       const glm::vec3 d = to - from;

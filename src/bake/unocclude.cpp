@@ -11,6 +11,16 @@ namespace lightbake {
 
 namespace {
 
+// Under this |determinant| (texel units squared, twice the triangle's area in the light map)
+// the UVs have no area to take axes from.
+constexpr double kMinimumUvDeterminant = 1e-12;
+// A diagonal ray reaches sqrt 2 texels, to the corner of the texel's bilinear footprint.
+constexpr float kSqrt2 = 1.41421356f;
+// How far past the face a moved sample goes: this many origin offsets at the face, so that the
+// bake's own ray offsets cannot cross it back, or this share of a texel when that is more.
+constexpr float kPushOriginOffsets = 4.0f;
+constexpr float kPushPerTexel = 0.01f;
+
 // Unit directions along the UV axes of triangle t on its page (world-space change per texel of
 // u and of v), so that the rays follow the texel grid whatever way the chart was turned.
 // Falls back to any frame of the plane where the UVs have no area.
@@ -24,7 +34,7 @@ void texelAxes(const Scene& scene, const Atlas& atlas, const TexelSamples& page,
   const glm::dvec2 d1 = glm::dvec2(atlas.uvs.cornerUVs[3 * t + 1]) * size - uv0;
   const glm::dvec2 d2 = glm::dvec2(atlas.uvs.cornerUVs[3 * t + 2]) * size - uv0;
   const double det = d1.x * d2.y - d2.x * d1.y;
-  if (std::abs(det) > 1e-12) {
+  if (std::abs(det) > kMinimumUvDeterminant) {
     const glm::dvec3 dPdu = (e1 * d2.y - e2 * d1.y) / det;
     const glm::dvec3 dPdv = (e2 * d1.x - e1 * d2.x) / det;
     if (glm::length(dPdu) > 0 && glm::length(dPdv) > 0) {
@@ -59,7 +69,7 @@ std::uint64_t unoccludeTexels(const Scene& scene, const Atlas& atlas, const RayT
         1.0f / (atlas.charts.texelsPerUnit * scene.instances[scene.triangleInstance[t]].texelScale);
     glm::vec3 u, v;
     texelAxes(scene, atlas, page, t, n, u, v);
-    const float diagonal = 1.41421356f * texelWorld;
+    const float diagonal = kSqrt2 * texelWorld;
     const struct {
       glm::vec3 direction;
       float length;
@@ -86,8 +96,8 @@ std::uint64_t unoccludeTexels(const Scene& scene, const Atlas& atlas, const RayT
         continue;
       nearest = hit.distance;
       const glm::vec3 onBlocker = origin + ray.direction * hit.distance;
-      // Far enough past the face that the bake's own ray offsets cannot cross it back.
-      const float push = std::max(4.0f * tracer.originOffset(onBlocker), 0.01f * texelWorld);
+      const float push =
+          std::max(kPushOriginOffsets * tracer.originOffset(onBlocker), kPushPerTexel * texelWorld);
       const glm::vec3 past = onBlocker + push * blocker;
       exit = past - glm::dot(past - p, n) * n;
     }

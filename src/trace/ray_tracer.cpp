@@ -110,7 +110,7 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   rtcAttachGeometry(impl_->scene, geometry);
   rtcReleaseGeometry(geometry);
   rtcCommitScene(impl_->scene);
-  minimumOffset_ = 1e-5f * std::max(1e-6f, glm::length(hi - lo));
+  minimumOffset_ = kMinimumOffsetPerDiagonal * std::max(kMinimumDiagonal, glm::length(hi - lo));
 }
 
 RayTracer::~RayTracer() {
@@ -132,7 +132,7 @@ void setRay(RTCRay& ray, const glm::vec3& o, const glm::vec3& d, float tNear, fl
   ray.dir_z = d.z;
   ray.time = 0.0f;
   ray.tfar = tFar;
-  ray.mask = 0xFFFFFFFFu;
+  ray.mask = RayTracer::kEveryGeometryMask;
   ray.id = 0;
   ray.flags = 0;
 }

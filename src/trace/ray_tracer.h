@@ -10,8 +10,9 @@
 
 #include <glm/glm.hpp>
 
-#include <lightbake/bake.h>
 #include <lightbake/scene.h>
+
+#include "trace/recorded_ray.h"
 
 namespace lightbake {
 
@@ -50,7 +51,7 @@ class RayTracer {
       direction = along;
       time = 0.0f;
       tFar = length;
-      mask = 0xFFFFFFFFu;
+      mask = kEveryGeometryMask;
       id = 0;
       flags = 0;
     }
@@ -82,8 +83,17 @@ class RayTracer {
   // Inline: the bake asks it several times per path vertex.
   float originOffset(const glm::vec3& p) const {
     const float magnitude = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
-    return std::max(minimumOffset_, 4e-6f * magnitude);
+    return std::max(minimumOffset_, kOffsetPerMagnitude * magnitude);
   }
+  // Float spacing near a coordinate x is x 2^-23 (1.2e-7 x): this is some 30 of those, room for
+  // the rounding of a hit point computed along a ray and of the triangle's own vertices.
+  static constexpr float kOffsetPerMagnitude = 4e-6f;
+  // Scale-free floor of the offset: this share of the scene's bounding-box diagonal, which is
+  // taken to be at least kMinimumDiagonal (metres) so that a scene of one point has an offset.
+  static constexpr float kMinimumOffsetPerDiagonal = 1e-5f;
+  static constexpr float kMinimumDiagonal = 1e-6f;
+  // Embree's ray mask that every geometry passes.
+  static constexpr std::uint32_t kEveryGeometryMask = 0xFFFFFFFFu;
 
   // Benchmarks: record every ray traced from now on (per thread, gathered by takeRecorded).
   void startRecording();
@@ -96,7 +106,7 @@ class RayTracer {
   void record(const Ray* rays, std::size_t n, std::size_t stride, bool occlusion) const;
 
   std::unique_ptr<Impl> impl_;
-  float minimumOffset_ = 1e-5f;  // 1e-5 of the scene's bounding-box diagonal
+  float minimumOffset_ = kMinimumOffsetPerDiagonal;  // kMinimumOffsetPerDiagonal x diagonal
 };
 
 // Embree traversal wants flush-to-zero and denormals-are-zero on every thread that traces.

@@ -1,0 +1,101 @@
+// Light transport for the bake: what a texel's point receives, as E/pi (irradiance over pi,
+// linear RGB).
+//
+// - The exact part: lights without a size, one shadow ray each from every point of the texel.
+// - The sampled part: paths from the texel's point, traced as a wavefront (path_batch.h), with
+//   next-event estimation at every vertex (lights with a size, emitters, a sky image) combined
+//   with the cosine-sampled bounce rays by multiple importance sampling, and Russian roulette.
+// - Ambient occlusion: the cosine-weighted share of the hemisphere open within a distance.
+//
+// Every estimate of a texel draws from the texel's own random streams, so the result does not
+// depend on threads, batches or passes.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <lightbake/bake.h>
+
+#include "bake/emitters.h"
+#include "bake/path_batch.h"
+#include "bake/sky_sampler.h"
+#include "bake/surface.h"
+#include "core/random.h"
+#include "trace/ray_tracer.h"
+
+namespace lightbake {
+
+class Integrator {
+ public:
+  // `samples` is the bake's samples per texel (samplesPerTexel): ambient occlusion casts as
+  // many rays.
+  Integrator(const Scene& scene, const BakeOptions& options, int samples, const RayTracer& tracer);
+
+  // Whether anything gives light: a light, an emissive triangle or a sky.
+  bool hasLight() const {
+    return !exactLights_.empty() || !sizedLights_.empty() || !emitters_.empty() ||
+           options_.skyMap != nullptr || options_.skyRadiance != glm::vec3(0.0f);
+  }
+
+  // Whether exact() has anything to add: lights without a size.
+  bool hasExactPart() const { return !exactLights_.empty(); }
+
+  // The part of E/pi that needs no sampling: lights without a size, one exact ray each from
+  // every one of the texel's `count` points, averaged (in order, so the bytes are fixed).
+  glm::vec3 exact(const SurfacePoint* points, int count, std::vector<ShadowQuery>& queries,
+                  std::uint64_t& shadowRays) const;
+
+  // A path for sample s of a texel, drawing from stream s of the texel's seed; the caller
+  // sets its vertex (in place) to the texel's point.
+  static PathState& startPath(PathBatch& batch, std::uint64_t texelSeed, int s) {
+    return batch.paths.emplace_back(texelSeed, static_cast<std::uint64_t>(s));
+  }
+
+  // The seed of a texel's path streams, from the bake's seed and the texel's ID.
+  std::uint64_t texelSeed(std::uint64_t texelId) const {
+    return mix64(options_.seed ^ mix64(texelId));
+  }
+
+  // Traces every path of the batch to its end: each path's estimate of the sampled part of E/pi
+  // (sized lights, emitters, sky, bounces; lights without a size at the texel are the exact
+  // part) lands in its PathState::sums. Light found from the texel's own point is direct, the
+  // rest indirect.
+  void trace(PathBatch& batch, std::uint64_t& shadowRays, std::uint64_t& pathRays) const;
+
+  // Ambient occlusion: the cosine-weighted fraction of the hemisphere not blocked within
+  // options.aoDistance, from `samples` rays (a stream of its own, apart from the paths'), ray s
+  // from points[s mod count] so that a supersampled texel averages over its area.
+  float ambientOcclusion(const SurfacePoint* points, int count, std::uint64_t texelId,
+                         std::uint64_t& shadowRays) const;
+
+ private:
+  // The per-vertex stages, defined in integrator.cpp and used there only. Those that trace()
+  // calls once are forced into its body (GCC inlines a function called once by itself only
+  // when it has internal linkage): the wavefront's loops then make no call per path.
+  [[gnu::always_inline]] inline void atVertices(PathBatch& b) const;
+  [[gnu::always_inline]] inline void bounceDirections(PathBatch& b) const;
+  inline void punctual(const SurfacePoint& p, const std::vector<Light>& lights, Random* rng,
+                       const glm::vec3& scale, std::uint32_t path, bool direct,
+                       std::vector<ShadowQuery>& out) const;
+  inline glm::vec2 texcoord0(std::uint32_t t, float b1, float b2) const;
+  inline glm::vec3 emission(std::uint32_t t, float b1, float b2) const;
+  inline glm::vec3 albedo(std::uint32_t t, float b1, float b2) const;
+  [[gnu::always_inline]] inline void emitted(PathBatch& b) const;
+  inline glm::vec3 skyRadiance(const glm::vec3& w) const;
+  [[gnu::always_inline]] inline void skyLight(PathState& s, std::uint32_t path, bool direct,
+                                              std::vector<ShadowQuery>& out) const;
+  [[gnu::always_inline]] inline bool shadeHit(PathState& s, const RayTracer::RayHit& hit) const;
+
+  const Scene& scene_;
+  const BakeOptions& options_;
+  int samples_;  // per texel
+  const RayTracer& tracer_;
+  std::vector<TriangleRecord> triangles_;
+  Emitters emitters_;
+  // The scene's lights with the options' size overrides: those without a size (one exact shadow
+  // ray) and those with one (a random point of the light per sample).
+  std::vector<Light> exactLights_, sizedLights_;
+  SkySampler sky_;  // empty unless the sky is an image
+};
+
+}  // namespace lightbake
