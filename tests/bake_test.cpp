@@ -20,6 +20,7 @@
 #include <lightbake/error.h>
 #include <lightbake/io.h>
 
+#include "bake_test_util.h"
 #include "test_scenes.h"
 
 namespace lightbake::test {
@@ -62,45 +63,7 @@ double skyViewOfBand(int band) {
 // The node rotation that turns a light's -Z onto -Y (pointing straight down).
 const nlohmann::json kPointDown = {-0.70710678, 0.0, 0.0, 0.70710678};
 
-struct Baked {
-  Atlas atlas;
-  std::vector<TexelSamples> samples;
-  BakeResult result;
-};
-
-// Direct light only unless `options` says otherwise: one sample is exact for punctual lights.
-BakeOptions directOnly() {
-  BakeOptions o;
-  o.bounces = 0;
-  o.samples = 1;
-  return o;
-}
-
-Baked bakeScene(const Scene& scene, float texelsPerUnit, BakeOptions options = directOnly()) {
-  UnwrapOptions uo;
-  uo.texelsPerUnit = texelsPerUnit;
-  Baked b;
-  b.atlas = pack(scene, unwrap(scene, uo), PackOptions{});
-  b.samples = rasterizeTexels(scene, b.atlas);
-  b.result = bake(scene, b.atlas, options);
-  return b;
-}
-
-// Calls check(position, normal, value) for every covered texel on the floor (normal +Y).
-template <typename Check>
-int forFloorTexels(const Baked& b, Check check) {
-  int count = 0;
-  for (std::size_t p = 0; p < b.samples.size(); ++p) {
-    const TexelSamples& s = b.samples[p];
-    for (std::size_t i = 0; i < s.triangle.size(); ++i) {
-      if (s.triangle[i] < 0 || s.geometricNormal[i].y < 0.99f || std::abs(s.position[i].y) > 1e-4f)
-        continue;
-      check(s.position[i], b.result.pages[p].irradianceOverPi[i]);
-      ++count;
-    }
-  }
-  return count;
-}
+const glm::vec3 kUp(0.0f, 1.0f, 0.0f);
 
 TEST(Bake, PointLightOverPlaneIsInverseSquareTimesCosine) {
   GltfBuilder b = floorScene();
@@ -110,7 +73,7 @@ TEST(Bake, PointLightOverPlaneIsInverseSquareTimesCosine) {
   const Scene scene = loadBuilt(b);
   const Baked baked = bakeScene(scene, 4.0f);
   const glm::dvec3 light(1.0, h, -2.0);
-  const int n = forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+  const int n = forEachTexelOn(baked, kFloor, [&](const glm::vec3& p, const glm::vec3& value) {
     const glm::dvec3 d = light - glm::dvec3(p);
     const double r = glm::length(d);
     const double expected = intensity * (d.y / r) / (kPi * r * r);  // E cos(theta) / (pi r^2)
@@ -119,6 +82,11 @@ TEST(Bake, PointLightOverPlaneIsInverseSquareTimesCosine) {
     EXPECT_NEAR(value.b, 0.25 * expected, 1e-4 * expected);
   });
   EXPECT_GT(n, 5000);  // 80 x 80 texels
+  // Under the light E/pi = I / (pi h^2); the texel's sample is within half a texel diagonal
+  // (0.18 m) of the point, where cos^3 falls by at most 1.2%.
+  const float peak = static_cast<float>(intensity / (kPi * h * h));
+  expectTexelAt(scene, baked, {1.0f, 0.0f, -2.0f}, kUp, glm::vec3(1.0f, 0.5f, 0.25f) * peak,
+                0.012f * peak);
 }
 
 // Normals that disagree with the winding (a floor facing up whose vertex normals point down, as
@@ -139,7 +107,7 @@ TEST(Bake, ShadingNormalsBehindTheFaceAreMirroredToTheFront) {
   options.skyRadiance = glm::vec3(1.0f);  // an open plane under a constant sky reads exactly 1
   const Baked baked = bakeScene(scene, 4.0f, options);
   const glm::dvec3 light(1.0, h, -2.0);
-  const int n = forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+  const int n = forEachTexelOn(baked, kFloor, [&](const glm::vec3& p, const glm::vec3& value) {
     const glm::dvec3 d = light - glm::dvec3(p);
     const double r = glm::length(d);
     const double expected = 1.0 + intensity * (d.y / r) / (kPi * r * r);
@@ -161,7 +129,7 @@ TEST(Bake, SpotConeAndRangeFalloffFollowTheSpec) {
   const Baked baked = bakeScene(scene, 4.0f);
   const glm::dvec3 light(0.0, h, 0.0);
   int lit = 0, dark = 0;
-  forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+  forEachTexelOn(baked, kFloor, [&](const glm::vec3& p, const glm::vec3& value) {
     const glm::dvec3 d = light - glm::dvec3(p);
     const double r = glm::length(d);
     // KHR_lights_punctual: angular attenuation from the cone, squared; range falloff
@@ -176,6 +144,8 @@ TEST(Bake, SpotConeAndRangeFalloffFollowTheSpec) {
   });
   EXPECT_GT(lit, 100);   // inside the cone
   EXPECT_GT(dark, 100);  // outside it
+  // Beyond the range (8 m) and outside the cone: nothing.
+  expectTexelAt(scene, baked, {9.0f, 0.0f, 0.0f}, kUp, glm::vec3(0.0f), 0.0f);
 }
 
 TEST(Bake, DirectionalLightAndTheShadowOfABox) {
@@ -200,7 +170,7 @@ TEST(Bake, DirectionalLightAndTheShadowOfABox) {
   const Baked baked = bakeScene(scene, 8.0f);
   const double full = lux * std::cos(tilt) / kPi;
   int lit = 0, shadowed = 0;
-  forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+  forEachTexelOn(baked, kFloor, [&](const glm::vec3& p, const glm::vec3& value) {
     // Follow the light back up from p: blocked when the ray meets the cube (x, z in [-1, 1],
     // y in [1, 3]). Texels within 0.2 m of the shadow's edge (the box grown or shrunk by that
     // much disagree) are left out: a texel's sample may sit anywhere in it.
@@ -233,6 +203,12 @@ TEST(Bake, DirectionalLightAndTheShadowOfABox) {
   });
   EXPECT_GT(shadowed, 50);
   EXPECT_GT(lit, 5000);
+  // The middle of the shadow (the box's centre followed down the light) is black; the open
+  // floor gets lux cos(30) / pi.
+  expectTexelAt(scene, baked, {static_cast<float>(2.0 * std::tan(tilt)), 0.0f, 0.0f}, kUp,
+                glm::vec3(0.0f), 0.0f);
+  expectTexelAt(scene, baked, {-5.0f, 0.0f, 5.0f}, kUp, glm::vec3(static_cast<float>(full)),
+                static_cast<float>(1e-4 * full));
 }
 
 TEST(Bake, LightBelowASingleSidedFloorGivesNothing) {
@@ -240,8 +216,10 @@ TEST(Bake, LightBelowASingleSidedFloorGivesNothing) {
   addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, -1.0, 0.0}}});
   const Scene scene = loadBuilt(b);
   const Baked baked = bakeScene(scene, 2.0f);
-  forFloorTexels(
-      baked, [&](const glm::vec3&, const glm::vec3& value) { EXPECT_EQ(value, glm::vec3(0.0f)); });
+  forEachTexelOn(baked, kFloor, [&](const glm::vec3&, const glm::vec3& value) {
+    EXPECT_EQ(value, glm::vec3(0.0f));
+  });
+  expectTexelAt(scene, baked, {0.0f, 0.0f, 0.0f}, kUp, glm::vec3(0.0f), 0.0f);
 }
 
 // A bake that can only give black says so; one with a light, an emitter or a sky does not.
@@ -285,13 +263,70 @@ TEST(Bake, NonFiniteOptionsAreRefused) {
     try {
       bake(scene, atlas, options);
       ADD_FAILURE() << name << " not finite was accepted";
-    } catch (const Error& e) {
+    } catch (const OptionsError& e) {
+      EXPECT_EQ(e.option, std::string("BakeOptions::") + name);
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
     }
   }
   BakeOptions finite = directOnly();
   finite.lightRadiusOverride = 0.1f;
   EXPECT_NO_THROW(bake(scene, atlas, finite));
+}
+
+// Options that cannot work throw OptionsError naming the BakeOptions field; an atlas packed from
+// another scene is a caller's bug, a CheckFailure.
+TEST(Bake, ImpossibleOptionsNameTheirFieldAndAForeignAtlasIsACheck) {
+  GltfBuilder b = floorScene();
+  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
+  const Scene scene = loadBuilt(b);
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 2.0f;
+  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  const std::vector<std::pair<const char*, std::function<void(BakeOptions&)>>> cases{
+      {"BakeOptions::samples", [](BakeOptions& o) { o.samples = 0; }},
+      {"BakeOptions::bounces", [](BakeOptions& o) { o.bounces = -1; }},
+      {"BakeOptions::supersample", [](BakeOptions& o) { o.supersample = 0; }},
+      {"BakeOptions::supersample", [](BakeOptions& o) { o.supersample = 17; }},
+      {"BakeOptions::aoDistance", [](BakeOptions& o) { o.aoDistance = -1.0f; }},
+      {"BakeOptions::timeBudgetSeconds", [](BakeOptions& o) { o.timeBudgetSeconds = -1.0; }},
+      {"BakeOptions::skyRadiance", [](BakeOptions& o) { o.skyRadiance.g = -0.5f; }},
+  };
+  for (const auto& [field, set] : cases) {
+    BakeOptions options = directOnly();
+    set(options);
+    try {
+      bake(scene, atlas, options);
+      ADD_FAILURE() << field << " was accepted";
+    } catch (const OptionsError& e) {
+      EXPECT_EQ(e.option, field);
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  }
+  GltfBuilder two = floorScene();
+  two.addNode({{"mesh", two.addMesh({makeCube(1.0f, glm::vec3(0.0f, 2.0f, 0.0f))})}});
+  EXPECT_THROW(bake(loadBuilt(two), atlas, directOnly()), CheckFailure);
+}
+
+// bake() takes samplesPerTexel(options): samples rounded up to whole rounds of sub-samples.
+TEST(Bake, SamplesAreRoundedUpToWholeRoundsOfSubSamples) {
+  BakeOptions options = directOnly();
+  options.samples = 3;
+  options.supersample = 2;
+  EXPECT_EQ(samplesPerTexel(options), 4);
+  options.samples = 8;
+  EXPECT_EQ(samplesPerTexel(options), 8);
+  options.samples = 3;
+  options.supersample = 1;
+  EXPECT_EQ(samplesPerTexel(options), 3);
+  GltfBuilder b = floorScene();
+  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
+  options.samples = 5;
+  options.supersample = 2;
+  int wanted = 0;
+  options.progress = [&](const BakeProgress& p) { wanted = p.samplesWanted; };
+  const Baked baked = bakeScene(loadBuilt(b), 2.0f, options);
+  EXPECT_EQ(baked.result.stats.samples, 8);
+  EXPECT_EQ(wanted, 8);
 }
 
 TEST(Bake, SameBytesForAnyThreadCount) {
@@ -337,7 +372,7 @@ TEST(Bake, SunWithASizeSoftensTheShadow) {
     if (!soft) options.sunAngleOverrideDegrees = 0.0f;
     const Baked baked = bakeScene(scene, 8.0f, options);
     int between = 0;
-    forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+    forEachTexelOn(baked, kFloor, [&](const glm::vec3& p, const glm::vec3& value) {
       const double m = std::max(std::abs(p.x), std::abs(p.z));  // square shadow, edge at 1
       if (m < 1.0 - reach - 0.2) {
         EXPECT_EQ(value.r, 0.0f) << "umbra at " << p.x << ", " << p.z;
@@ -351,6 +386,10 @@ TEST(Bake, SunWithASizeSoftensTheShadow) {
       EXPECT_GT(between, 40);
     else
       EXPECT_EQ(between, 0);
+    // Under the middle of the box: umbra either way; far from it: fully lit.
+    expectTexelAt(scene, baked, {0.0f, 0.0f, 0.0f}, kUp, glm::vec3(0.0f), 0.0f);
+    expectTexelAt(scene, baked, {6.0f, 0.0f, -6.0f}, kUp, glm::vec3(static_cast<float>(full)),
+                  static_cast<float>(1e-4 * full));
   }
 }
 
@@ -419,7 +458,7 @@ TEST(Bake, AlphaMaskCutsShadows) {
   const Baked baked = bakeScene(scene, 8.0f);
   const double full = 1000.0 / kPi;
   int lit = 0, shadowed = 0;
-  forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+  forEachTexelOn(baked, kFloor, [&](const glm::vec3& p, const glm::vec3& value) {
     // Under the sheet: its UV, and the checker cell (texel) centre nearest to it.
     const double u = (p.x + 2.0) / 4.0, v = (p.z + 2.0) / 4.0;
     if (u < 0 || u > 1 || v < 0 || v > 1) return;
@@ -436,6 +475,10 @@ TEST(Bake, AlphaMaskCutsShadows) {
   });
   EXPECT_GT(lit, 20);
   EXPECT_GT(shadowed, 20);
+  // Under the middle of an opaque cell (u, v < 1/2: x, z < 0) and of a cut-out one.
+  expectTexelAt(scene, baked, {-1.0f, 0.0f, -1.0f}, kUp, glm::vec3(0.0f), 0.0f);
+  expectTexelAt(scene, baked, {1.0f, 0.0f, -1.0f}, kUp, glm::vec3(static_cast<float>(full)),
+                static_cast<float>(1e-4 * full));
 }
 
 // A large 2 m x 2 m emitter 1 m above the floor, facing down with radiance L: below it, E/pi =
@@ -466,7 +509,7 @@ TEST(Bake, LargeAreaLightMatchesItsViewFactor) {
   };
   double error = 0.0, sum = 0.0;
   int n = 0;
-  forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+  forEachTexelOn(baked, kFloor, [&](const glm::vec3& p, const glm::vec3& value) {
     if (std::abs(p.x) > 0.9f || std::abs(p.z) > 0.9f) return;
     const double f = corner(1 - p.x, 1 - p.z) + corner(1 + p.x, 1 - p.z) +
                      corner(1 - p.x, 1 + p.z) + corner(1 + p.x, 1 + p.z);
@@ -536,7 +579,7 @@ TEST(Bake, SkyAndAWallThatHidesPartOfIt) {
   const Baked baked = bakeScene(scene, 4.0f, options);
   // Average texels in bands of distance from the wall, near the middle of its length.
   std::map<int, std::pair<double, int>> bands;
-  forFloorTexels(baked, [&](const glm::vec3& p, const glm::vec3& value) {
+  forEachTexelOn(baked, kFloor, [&](const glm::vec3& p, const glm::vec3& value) {
     if (std::abs(p.x) > 4.0f) return;
     const int band = static_cast<int>(std::floor((p.z + 10.0f) / 2.0f));  // 2 m bands
     bands[band].first += value.r;
@@ -559,27 +602,19 @@ namespace {
 // formula; with a reach shorter than the distance to the wall nothing blocks it.
 TEST(Bake, AmbientOcclusionSeesTheWallOnlyWithinReach) {
   const Scene scene = loadBuilt(floorAndWall(), "ao");
-  UnwrapOptions uo;
-  uo.texelsPerUnit = 4.0f;
-  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
-  const std::vector<TexelSamples> samples = rasterizeTexels(scene, atlas);
   for (float reach : {1000.0f, 1.0f}) {
     BakeOptions options;
     options.bounces = 0;
     options.samples = 256;
     options.aoDistance = reach;
-    const BakeResult baked = bake(scene, atlas, options);
+    const Baked baked = bakeScene(scene, 4.0f, options);
     std::map<int, std::pair<double, int>> bands;
-    for (std::size_t p = 0; p < samples.size(); ++p)
-      for (std::size_t i = 0; i < samples[p].triangle.size(); ++i) {
-        const glm::vec3 x = samples[p].position[i];
-        if (samples[p].triangle[i] < 0 || samples[p].geometricNormal[i].y < 0.99f ||
-            std::abs(x.x) > 4.0f)
-          continue;
-        const int band = static_cast<int>(std::floor((x.z + 10.0f) / 2.0f));
-        bands[band].first += baked.pages[p].ambientOcclusion[i];
-        ++bands[band].second;
-      }
+    forEachTexelOn(baked, kFloor, [&](const TexelView& t) {
+      if (std::abs(t.position.x) > 4.0f) return;
+      const int band = static_cast<int>(std::floor((t.position.z + 10.0f) / 2.0f));
+      bands[band].first += t.lightmap->ambientOcclusion[t.index];
+      ++bands[band].second;
+    });
     ASSERT_GE(bands.size(), 8u);
     for (const auto& [band, acc] : bands) {
       // Beyond the reach the wall cannot occlude (band 0 has texels within 1 m of it, so it is
@@ -623,12 +658,13 @@ TEST(Bake, SkyImageUpperHalfLightsAnUpwardPlane) {
   const Baked baked = bakeScene(scene, 2.0f, options);
   // Sky samples that land in the lower half are wasted, so a texel is unbiased but not exact.
   double sum = 0.0;
-  const int n = forFloorTexels(baked, [&](const glm::vec3&, const glm::vec3& value) {
+  const int n = forEachTexelOn(baked, kFloor, [&](const glm::vec3&, const glm::vec3& value) {
     EXPECT_NEAR(value.r, 2.0f, 0.6f);
     sum += value.r;
   });
   EXPECT_GT(n, 1000);
   EXPECT_NEAR(sum / n, 2.0, 0.005);
+  expectTexelAt(scene, baked, {3.0f, 0.0f, 3.0f}, kUp, glm::vec3(2.0f), 0.6f);
   writeText(dir / "broken.hdr", "#?RADIANCE\nnot really\n");
   EXPECT_THROW(loadEnvironmentMap(dir / "broken.hdr"), Error);
   std::filesystem::remove_all(dir);
@@ -661,12 +697,14 @@ TEST(Bake, SkyImageWithASmallSunIsImportanceSampled) {
   options.skyMap = &sky;
   const Baked baked = bakeScene(scene, 2.0f, options);
   double sum = 0.0;
-  const int n = forFloorTexels(baked, [&](const glm::vec3&, const glm::vec3& value) {
+  const int n = forEachTexelOn(baked, kFloor, [&](const glm::vec3&, const glm::vec3& value) {
     EXPECT_NEAR(value.r, expected, 0.12 * expected);
     sum += value.r;
   });
   EXPECT_GT(n, 1000);
   EXPECT_NEAR(sum / n, expected, 0.005 * expected);
+  expectTexelAt(scene, baked, {3.0f, 0.0f, -3.0f}, kUp, glm::vec3(static_cast<float>(expected)),
+                static_cast<float>(0.12 * expected));
   std::filesystem::remove_all(dir);
 }
 
@@ -752,40 +790,34 @@ TEST(Bake, SupersamplingAntiAliasesAShadowEdge) {
     const Baked baked = bakeScene(scene, 4.0f, supersampled(n));
     int cut = 0, between = 0;
     double errorSum = 0.0, worst = 0.0;
-    for (std::size_t p = 0; p < baked.samples.size(); ++p) {
-      const TexelSamples& s = baked.samples[p];
-      for (std::size_t i = 0; i < s.triangle.size(); ++i) {
-        const glm::vec3 c = s.position[i];
-        if (s.triangle[i] < 0 || s.geometricNormal[i].y < 0.99f || std::abs(c.y) > 1e-4f ||
-            std::max(std::abs(c.x), std::abs(c.z)) > 9.0f)
-          continue;
-        // The lit share of the texel's square, on a 64 x 64 grid (exact to well under 1/64
-        // for a straight edge).
-        const TexelToWorld world(scene, baked.atlas, static_cast<std::uint32_t>(s.triangle[i]));
-        const double x = static_cast<double>(i % s.width), y = static_cast<double>(i / s.width);
-        int litCells = 0;
-        for (int a = 0; a < 64; ++a)
-          for (int k = 0; k < 64; ++k) {
-            const glm::dvec3 w = world(x + (k + 0.5) / 64.0, y + (a + 0.5) / 64.0);
-            litCells += lit(w.x, w.z) ? 1 : 0;
-          }
-        const double share = litCells / 4096.0;
-        const double value = baked.result.pages[p].irradianceOverPi[i].r / full;
-        if (share <= 0.0 || share >= 1.0) {
-          EXPECT_NEAR(value, share, 1e-4) << "texel " << x << ", " << y << " the edge misses";
-          continue;
+    forEachTexelOn(baked, kFloor, [&](const TexelView& t) {
+      if (std::max(std::abs(t.position.x), std::abs(t.position.z)) > 9.0f) return;
+      // The lit share of the texel's square, on a 64 x 64 grid (exact to well under 1/64
+      // for a straight edge).
+      const TexelToWorld world(scene, baked.atlas, static_cast<std::uint32_t>(t.triangle));
+      const double x = t.x, y = t.y;
+      int litCells = 0;
+      for (int a = 0; a < 64; ++a)
+        for (int k = 0; k < 64; ++k) {
+          const glm::dvec3 w = world(x + (k + 0.5) / 64.0, y + (a + 0.5) / 64.0);
+          litCells += lit(w.x, w.z) ? 1 : 0;
         }
-        ++cut;
-        if (value > 1e-4 && value < 1.0 - 1e-4) ++between;
-        if (n == 1) {
-          EXPECT_TRUE(value < 1e-4 || value > 1.0 - 1e-4) << "texel " << x << ", " << y;
-        } else {
-          EXPECT_NEAR(value, share, 1.0 / 16.0) << "texel " << x << ", " << y;
-        }
-        errorSum += std::abs(value - share);
-        worst = std::max(worst, std::abs(value - share));
+      const double share = litCells / 4096.0;
+      const double value = t.value.r / full;
+      if (share <= 0.0 || share >= 1.0) {
+        EXPECT_NEAR(value, share, 1e-4) << "texel " << x << ", " << y << " the edge misses";
+        return;
       }
-    }
+      ++cut;
+      if (value > 1e-4 && value < 1.0 - 1e-4) ++between;
+      if (n == 1) {
+        EXPECT_TRUE(value < 1e-4 || value > 1.0 - 1e-4) << "texel " << x << ", " << y;
+      } else {
+        EXPECT_NEAR(value, share, 1.0 / 16.0) << "texel " << x << ", " << y;
+      }
+      errorSum += std::abs(value - share);
+      worst = std::max(worst, std::abs(value - share));
+    });
     ASSERT_GT(cut, 60);
     meanError[n] = errorSum / cut;
     std::printf(
@@ -818,29 +850,26 @@ TEST(Bake, SupersampledPointLightIsTheAverageOverTheTexel) {
   };
   for (int n : {2, 3}) {
     const Baked baked = bakeScene(scene, 4.0f, supersampled(n));
-    int checked = 0;
-    for (std::size_t p = 0; p < baked.result.samples.size(); ++p) {
-      const TexelSamples& s = baked.result.samples[p];
+    for (const TexelSamples& s : baked.result.samples) {
       ASSERT_EQ(s.supersample, n);
       ASSERT_EQ(s.subPosition.size(), s.triangle.size() * n * n);
-      for (std::size_t i = 0; i < s.triangle.size(); ++i) {
-        const glm::vec3 c = s.position[i];
-        if (s.triangle[i] < 0 || std::abs(c.y) > 1e-4f ||
-            std::max(std::abs(c.x), std::abs(c.z)) > 9.5f)
-          continue;
-        double expected = 0.0;
-        glm::dvec3 mean(0.0);
-        for (int k = 0; k < n * n; ++k) {
-          expected += analytic(s.subPosition[i * n * n + k]) / (n * n);
-          mean += glm::dvec3(s.subPosition[i * n * n + k]) / static_cast<double>(n * n);
-        }
-        const double value = baked.result.pages[p].irradianceOverPi[i].r;
-        EXPECT_NEAR(value, expected, 1e-4 * expected) << "at " << c.x << ", " << c.z;
-        EXPECT_NEAR(value, analytic(c), 0.01 * analytic(c)) << "at " << c.x << ", " << c.z;
-        EXPECT_NEAR(glm::length(mean - glm::dvec3(c)), 0.0, 1e-4);
-        ++checked;
-      }
     }
+    int checked = 0;
+    forEachTexelOn(baked, kFloor, [&](const TexelView& t) {
+      // The texel's centre and sub-samples as baked.
+      const glm::vec3 c = t.baked->position[t.index];
+      if (std::max(std::abs(c.x), std::abs(c.z)) > 9.5f) return;
+      double expected = 0.0;
+      glm::dvec3 mean(0.0);
+      for (int k = 0; k < n * n; ++k) {
+        expected += analytic(t.baked->subPosition[t.index * n * n + k]) / (n * n);
+        mean += glm::dvec3(t.baked->subPosition[t.index * n * n + k]) / static_cast<double>(n * n);
+      }
+      EXPECT_NEAR(t.value.r, expected, 1e-4 * expected) << "at " << c.x << ", " << c.z;
+      EXPECT_NEAR(t.value.r, analytic(c), 0.01 * analytic(c)) << "at " << c.x << ", " << c.z;
+      EXPECT_NEAR(glm::length(mean - glm::dvec3(c)), 0.0, 1e-4);
+      ++checked;
+    });
     EXPECT_GT(checked, 5000);
   }
 }
