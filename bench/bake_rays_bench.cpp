@@ -1,16 +1,14 @@
 // Rays per second of the whole bake against a bare Embree loop in the same process, tracing the
 // same rays: the bake runs once recording every ray, then, for each of `rounds` rounds, once for
 // its time (same seed, so the same rays) and a plain TBB loop of rtcOccluded1 / rtcIntersect1
-// calls replays the recorded rays. The target: the bake keeps at least 80% of the bare
-// rate.
+// calls replays the recorded rays. The target: the bake keeps at least 80% of the bare rate.
 //
 // usage: bake_rays_bench SCENE [texels-per-unit] [samples] [bounces] [threads] [rounds]
 //
 // threads (default all cores) limits the bake and the bare loop alike; one thread gives steadier
 // figures on a machine that others share. Rounds (default 5) alternate the two, so that a slow
-// spell of the machine (here the two vCPUs are hyperthreads that a neighbour may share; a run's
-// time swings by up to 10%) falls on both alike. The figures are each one's fastest round, the
-// time least disturbed, and the median of the rounds' ratios.
+// spell of a shared machine (where a run's time may swing by 10%) falls on both alike. The figures
+// are each one's fastest round, the time least disturbed, and the median of the rounds' ratios.
 #include <algorithm>
 #include <atomic>
 #include <chrono>

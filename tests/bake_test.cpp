@@ -237,7 +237,7 @@ TEST(Bake, NothingThatGivesLightIsAWarning) {
 }
 
 // A non-finite size, distance or budget would reach Embree as a ray with inf or NaN coordinates
-// (an inf light radius tripped its ray.valid() assertion): bake refuses each before tracing.
+// (an inf light radius trips its ray.valid() assertion): bake refuses each before tracing.
 TEST(Bake, NonFiniteOptionsAreRefused) {
   GltfBuilder b = floorScene();
   addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
@@ -737,7 +737,7 @@ TEST(Bake, ExrRoundTripsTheValues) {
 namespace lightbake::test {
 namespace {
 
-// Supersampling (BakeOptions::supersample, issue 4).
+// Supersampling (BakeOptions::supersample).
 
 // Direct light only, N x N sub-samples and one path per sub-sample.
 BakeOptions supersampled(int n) {

@@ -256,7 +256,7 @@ int integrateSampledPart(const Integrator& integrator, const BakeOptions& option
                                              : (samples + kDefaultPasses - 1) / kDefaultPasses);
   const int passSize = (requestedPass + pointsPerTexel - 1) / pointsPerTexel * pointsPerTexel;
   // A batch per thread, kept over chunks and passes: its buffers reach their size once, where
-  // a batch per chunk grew them again (allocations, copies) every chunk.
+  // a batch per chunk would grow them again (allocations, copies) every chunk.
   tbb::enumerable_thread_specific<PathBatch> batches;
   int done = 0;
   while (done < samples) {

@@ -45,8 +45,8 @@ struct ShadowQuery {
   bool direct;         // to PathSums::direct, else indirect
 };
 
-// Queries are written field by field into their slot: built apart and copied in, they made the
-// processor reload wide words of just-written narrow stores (a store-forwarding stall) per ray.
+// Queries are written field by field into their slot: built apart and copied in, they would make
+// the processor reload wide words of just-written narrow stores (a store-forwarding stall) per ray.
 inline void pushShadowQuery(std::vector<ShadowQuery>& out, const glm::vec3& origin, float tFar,
                             const glm::vec3& direction, std::uint32_t path, const glm::vec3& value,
                             bool direct) {
@@ -105,8 +105,8 @@ struct VertexColumns {
     // than the one before: columns of a power-of-two size, as separate allocations, sit a
     // multiple of 4 KiB apart, and then a store to row k of one and a load from row k of another
     // look alike to the core's memory disambiguation (which compares the low 12 address bits):
-    // the load waits for the store ("4K aliasing"). That made the bake's speed depend on where
-    // the allocator put them, run to run, by up to 20%.
+    // the load waits for the store ("4K aliasing"). The bake's speed would then depend on where
+    // the allocator put them, by up to 20% from run to run.
     constexpr std::size_t kPage = 4096;  // bytes the disambiguation compares, modulo
     // 144 bytes: the 29 columns' starts spread over the 4 KiB (k x 144 up to 4032), each pair at
     // least two cache lines apart; a multiple of 16, so that every column is SIMD-aligned.

@@ -120,8 +120,9 @@ RayTracer::~RayTracer() {
 
 namespace {
 
-// Writes the ray's fields in place. Building an RTCRay by value and copying it made the compiler
-// reload 16-byte halves of just-written 4-byte stores, a store-forwarding stall on every ray.
+// Writes the ray's fields in place. Building an RTCRay by value and copying it would make the
+// compiler reload 16-byte halves of just-written 4-byte stores, a store-forwarding stall on every
+// ray.
 void setRay(RTCRay& ray, const glm::vec3& o, const glm::vec3& d, float tNear, float tFar) {
   ray.org_x = o.x;
   ray.org_y = o.y;
