@@ -6,8 +6,8 @@
 //   Representations for Independent Unit Vectors" (octahedral mapping);
 // - Duff, Burgess, Christensen, Hery, Kensler, Liani, Villemin 2017, "Building an Orthonormal
 //   Basis, Revisited" (the branchless basis around a normal);
-// - Malley's method (Pharr, Jakob, Humphreys, "Physically Based Rendering", 13.6.3): a uniform
-//   point of the unit disk lifted onto the hemisphere is cosine-distributed;
+// - Malley's method (Pharr, Jakob, Humphreys, "Physically Based Rendering", 3rd ed., 13.6.3): a
+//   uniform point of the unit disk lifted onto the hemisphere is cosine-distributed;
 // - Shirley and Chiu 1997, "A Low Distortion Map Between Disk and Square" (concentric map);
 // - Vose 1991, "A Linear Algorithm for Generating Random Numbers with a Given Distribution"
 //   (the alias table);

@@ -10,8 +10,8 @@
 namespace lightbake {
 
 // Directions drawn by the sky's pixels, row then column, each by inverting a cumulative
-// distribution (Pharr, Jakob, Humphreys, "Physically Based Rendering", 13.6.7, "Piecewise-Constant
-// 2D Distributions"); uniform within the pixel.
+// distribution (Pharr, Jakob, Humphreys, "Physically Based Rendering", 3rd ed., 13.6.7,
+// "Piecewise-Constant 2D Distributions"); uniform within the pixel.
 class SkySampler {
  public:
   // Pixels weighted by luminance x sin(theta), the solid angle a row of the image covers.
