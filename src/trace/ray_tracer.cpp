@@ -110,7 +110,7 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   rtcAttachGeometry(impl_->scene, geometry);
   rtcReleaseGeometry(geometry);
   rtcCommitScene(impl_->scene);
-  minimumOffset_ = 1e-5f * std::max(1e-6f, glm::length(hi - lo));
+  minimumOffset_ = kMinimumOffsetPerDiagonal * std::max(kMinimumDiagonal, glm::length(hi - lo));
 }
 
 RayTracer::~RayTracer() {
@@ -120,8 +120,9 @@ RayTracer::~RayTracer() {
 
 namespace {
 
-// Writes the ray's fields in place. Building an RTCRay by value and copying it made the compiler
-// reload 16-byte halves of just-written 4-byte stores, a store-forwarding stall on every ray.
+// Writes the ray's fields in place. Building an RTCRay by value and copying it would make the
+// compiler reload 16-byte halves of just-written 4-byte stores, a store-forwarding stall on every
+// ray.
 void setRay(RTCRay& ray, const glm::vec3& o, const glm::vec3& d, float tNear, float tFar) {
   ray.org_x = o.x;
   ray.org_y = o.y;
@@ -132,7 +133,7 @@ void setRay(RTCRay& ray, const glm::vec3& o, const glm::vec3& d, float tNear, fl
   ray.dir_z = d.z;
   ray.time = 0.0f;
   ray.tfar = tFar;
-  ray.mask = 0xFFFFFFFFu;
+  ray.mask = RayTracer::kEveryGeometryMask;
   ray.id = 0;
   ray.flags = 0;
 }
