@@ -3,16 +3,18 @@ include(GoogleTest)
 
 # One *_test.cpp per stage, plus the shared test scenes and the bad-input suite.
 file(GLOB LIGHTBAKE_STAGE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-set(LIGHTBAKE_TEST_SOURCES test_scenes.cpp ${LIGHTBAKE_STAGE_TESTS})
+# The CLI's helpers (flag parsing, option-name translation, exit codes) are tested as functions.
+set(LIGHTBAKE_TEST_SOURCES test_scenes.cpp ${LIGHTBAKE_STAGE_TESTS} ${LIGHTBAKE_CLI_HELPERS})
 
 add_executable(lightbake_tests ${LIGHTBAKE_TEST_SOURCES})
 target_compile_options(lightbake_tests PRIVATE -Wall -Wextra)
 target_compile_definitions(lightbake_tests PRIVATE LIGHTBAKE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(lightbake_tests
   PRIVATE lightbake::lightbake GTest::gtest_main nlohmann_json::nlohmann_json glm::glm
-          OpenEXR::OpenEXR PkgConfig::STB TBB::tbb)
-# Tests of a stage's internal steps (src/*/..._internal.h) include them from src.
-target_include_directories(lightbake_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
+          OpenEXR::OpenEXR PkgConfig::STB TBB::tbb CLI11::CLI11 fmt::fmt)
+# Tests of a stage's internal steps (src/*/..._internal.h) include them from src, and the CLI's
+# helpers from app.
+target_include_directories(lightbake_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/app)
 gtest_discover_tests(lightbake_tests DISCOVERY_TIMEOUT 60)
 
 # The command line's exit codes and messages.

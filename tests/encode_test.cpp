@@ -252,11 +252,13 @@ TEST(Encode, RadianceHdrRoundTripsWithinRgbePrecision) {
   stbi_image_free(back);
 }
 
+// A value count that disagrees with the size is the caller's bug: a check, not an input error.
 TEST(Encode, ValueCountMustMatchTheSize) {
   const std::vector<glm::vec3> three(3);
-  EXPECT_THROW(quantizeLightmap(2, 2, three, LightmapEncoding{}, 0), Error);
-  EXPECT_THROW(encodeRadianceHdr(2, 2, three), Error);
-  EXPECT_THROW(encodeUnitGreyPng(2, 2, std::vector<float>(5), 0), Error);
+  EXPECT_THROW(quantizeLightmap(2, 2, three, LightmapEncoding{}, 0), CheckFailure);
+  EXPECT_THROW(encodeRadianceHdr(2, 2, three), CheckFailure);
+  EXPECT_THROW(encodeExrHalf(2, 2, three), CheckFailure);
+  EXPECT_THROW(encodeUnitGreyPng(2, 2, std::vector<float>(5), 0), CheckFailure);
 }
 
 TEST(Encode, EncodingNamesParse) {

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <lightbake/encode.h>
 #include <lightbake/error.h>
 #include <lightbake/io.h>
 #include <lightbake/scene.h>
@@ -969,7 +970,8 @@ TEST_F(Export, MissingFolderThrowsAndCreatesNothing) {
   }
   EXPECT_THROW(writeGltf(scene, dir_ / "out.txt"), lightbake::Error);
   EXPECT_THROW(writeGltf(scene, dir_ / "out"), lightbake::Error);
-  EXPECT_THROW(writeGltf(Scene{}, dir_ / "empty.glb"), lightbake::Error) << "no source document";
+  // A Scene that loadScene did not make has no document to write back: the caller's bug.
+  EXPECT_THROW(writeGltf(Scene{}, dir_ / "empty.glb"), lightbake::CheckFailure);
   std::vector<std::string> left;
   for (const auto& entry : fs::directory_iterator(dir_)) left.push_back(entry.path().filename());
   EXPECT_EQ(left, std::vector<std::string>{"in.glb"});

@@ -10,6 +10,7 @@
 #include <lightbake/encode.h>
 #include <lightbake/error.h>
 #include <lightbake/io.h>
+#include <lightbake/output.h>
 #include <lightbake/pack.h>
 #include <lightbake/post.h>
 #include <lightbake/render.h>
@@ -476,28 +477,19 @@ TEST_F(Render, BakedValidityShowsTheFloorInsideABox) {
   bakeOptions.bounces = 1;
   bakeOptions.skyRadiance = glm::vec3(1.0f);
   BakeResult result = bake(scene, atlas, bakeOptions);
-  cleanLightmaps(scene, atlas, result);
-  std::vector<const std::vector<glm::vec3>*> values;
-  for (const LightmapPage& page : result.pages) values.push_back(&page.irradianceOverPi);
-  ExportOptions options;
-  options.uvs = &atlas.uvs;
-  options.lightmapEncoding = chooseLightmapEncoding(PngEncoding::Linear, values);
-  options.lightmapIntensity = lightmapIntensity(options.lightmapEncoding);
-  for (const LightmapPage& page : result.pages) {
-    ASSERT_FALSE(page.valid.empty());
-    options.pagePngs.push_back(encodeLightmapPng(page.width, page.height, page.irradianceOverPi,
-                                                 options.lightmapEncoding,
-                                                 static_cast<int>(options.pagePngs.size())));
-    options.pageValidityPngs.push_back(
-        encodeValidityPng(page.width, page.height, page.covered, page.valid));
-  }
-  writeGltf(scene, dir_ / "baked.glb", options);
+  const PostStats post = cleanLightmaps(scene, atlas, result);
+  for (const LightmapPage& page : result.pages) ASSERT_FALSE(page.valid.empty());
+  // The files the CLI writes, made as the CLI makes them.
+  BakeOutputOptions outputOptions;
+  outputOptions.folder = dir_ / "baked";
+  const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
+  writeOutputs(scene, encodeBakeOutputs(scene, atlas, stats, result, &post, outputOptions, {}));
 
   RenderOptions renderOptions;
   renderOptions.width = 64;
   renderOptions.height = 64;
   renderOptions.view = RenderView::Validity;
-  const RenderResult img = render(loadScene(dir_ / "baked.glb"), renderOptions);
+  const RenderResult img = render(loadScene(dir_ / "baked" / "scene.glb"), renderOptions);
   writeBytes(dir_ / "validity.png", encodeRenderPng(img));  // kept to look at if this fails
   EXPECT_EQ(img.display[pixelAt(img, {0.1f, 0.0f, 0.2f})], glm::vec3(1, 0, 0));
   const glm::vec3 outside = img.display[pixelAt(img, {0.9f, 0.0f, -0.9f})];
@@ -581,14 +573,6 @@ TEST_F(Render, Errors) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("MOZ_lightmap"), std::string::npos) << e.what();
   }
-
-  int w = 0, h = 0;
-  EXPECT_TRUE(parseImageSize("1024x768", w, h));
-  EXPECT_EQ(w, 1024);
-  EXPECT_EQ(h, 768);
-  for (const char* bad : {"", "x", "10x", "x10", "0x5", "5x0", "-5x5", "5x5x5", "abc", "20000x10",
-                          "10 x 10", "1e3x10"})
-    EXPECT_FALSE(parseImageSize(bad, w, h)) << bad;
 }
 
 TEST_F(Render, ScaledCameraNodeGivesTheSameView) {

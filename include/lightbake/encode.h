@@ -1,5 +1,10 @@
 // Light-map encodings, used only at export: the bake keeps linear float E/pi (irradiance over
 // pi), and each file format stores it as stated here so that a reader can get it back.
+//
+// Contract: images are `width` x `height` values (each at least 1), row-major, rows top to
+// bottom; another value count is a caller's bug and throws CheckFailure (error.h), except that
+// encodeValidityPng reads a missing mask value as 0. Every function returns the file's bytes and
+// depends only on its arguments (no clock, no thread count).
 #pragma once
 
 #include <array>
@@ -8,6 +13,8 @@
 #include <vector>
 
 #include <glm/glm.hpp>
+
+#include <lightbake/lightmap_encoding.h>
 
 namespace lightbake {
 
@@ -20,35 +27,13 @@ std::vector<std::uint8_t> encodeRadianceHdr(int width, int height,
                                             const std::vector<glm::vec3>& rgb);
 
 // ---------------------------------------------------------------------------------------------
-// 8-bit PNG light maps for viewers that read MOZ_lightmap.
+// 8-bit PNG light maps for viewers that read MOZ_lightmap, in the encodings that
+// lightmap_encoding.h defines (PngEncoding, LightmapEncoding: what a texel decodes to).
 //
-// Every encoding decodes a texel to t (below) and E/pi = t x scale, so MOZ_lightmap's
-// intensity = scale x pi makes t x intensity the irradiance E that a three.js-style reader
-// multiplies by albedo / pi:
-//   linear: t = c / 255                                  (RGB PNG, scale = largest value)
-//   srgb:   t = sRGB-decode(c / 255)                     (RGB PNG, scale = largest value), the
-//           IEC 61966-2-1 curve, for engines that sample the texture as sRGB
-//   rgbm:   t = (c_rgb / 255) x (a / 255) x rgbmRange    (RGBA PNG, linear space, range 16 as
-//           three.js's RGBM16; scale = largest value / rgbmRange, so the brightest texel has
-//           M = 255). Precision: each channel within 1/255 of the texel's largest channel when
-//           that is at least rgbmRange / 255 (in t); below it, within rgbmRange / 255^2 / 2.
-// linear and srgb are dithered before quantization (see quantizeLightmap); rgbm is not: its
-// steps shrink with the value, so dark gradients do not band.
-enum class PngEncoding { Linear, Srgb, Rgbm };
-
-constexpr float kRgbmRange = 16.0f;
-
-struct LightmapEncoding {
-  PngEncoding encoding = PngEncoding::Linear;
-  float scale = 1.0f;            // E/pi = t x scale
-  float rgbmRange = kRgbmRange;  // rgbm only
-};
-
-// "linear", "srgb", "rgbm": the names used on the command line, in report.json and in
-// extras.lightbake.lightmapEncoding.
-const char* pngEncodingName(PngEncoding encoding);
-// False when `name` is none of them.
-bool parsePngEncoding(const std::string& name, PngEncoding& out);
+// Precision of rgbm: each channel within 1/255 of the texel's largest channel when that is at
+// least rgbmRange / 255 (in t); below it, within rgbmRange / 255^2 / 2. linear and srgb are
+// dithered before quantization (see quantizeLightmap); rgbm is not: its steps shrink with the
+// value, so dark gradients do not band.
 
 // The largest finite channel over all pages (1 when there is none above zero), so one scale
 // and one intensity serve every page.

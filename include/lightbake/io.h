@@ -1,5 +1,11 @@
 // Reading scenes (glTF 2.0, OBJ + MTL) and writing them back as glTF with light-map UVs and
 // light maps.
+//
+// Contract: every function that reads a file throws lightbake::Error naming the file, the element
+// and the problem for anything malformed, and never crashes on untrusted input. Writes are
+// atomic (files.h). Export options that do not fit the scene (UVs for other triangles, fewer
+// light maps than pages) are a caller's bug: CheckFailure (error.h). What goes into the light-map
+// PNGs is output's (encode.h, output.h); this writes the bytes it is given.
 #pragma once
 
 #include <cstdint>
@@ -7,7 +13,8 @@
 #include <string>
 #include <vector>
 
-#include <lightbake/encode.h>
+#include <lightbake/files.h>
+#include <lightbake/lightmap_encoding.h>
 #include <lightbake/pack.h>
 #include <lightbake/scene.h>
 
@@ -24,8 +31,8 @@ struct ExportOptions {
   // Encoded light-map images (PNG bytes), one per page. When given, each material gets a
   // MOZ_lightmap extension pointing at its page's image.
   std::vector<std::vector<std::uint8_t>> pagePngs;
-  float lightmapIntensity = 1.0f;  // MOZ_lightmap "intensity"; lightmapIntensity(encoding)
-  // How the PNGs store E/pi (encode.h). Each lit material records it in
+  float lightmapIntensity = 1.0f;  // MOZ_lightmap "intensity": lightmapIntensity (encode.h)
+  // How the PNGs store E/pi (lightmap_encoding.h). Each lit material records it in
   // extras.lightbake: {"lightmapEncoding": "linear" | "srgb" | "rgbm", "lightmapScale": scale,
   // and for rgbm "lightmapRgbmRange": range}, so that a reader can decode the texels.
   LightmapEncoding lightmapEncoding;
@@ -44,30 +51,15 @@ struct ExportOptions {
 // its own light-map UVs; a primitive whose triangles lie on several pages is split into one
 // primitive per page, recorded in its extras as {"lightbake": {"lightmapPage": k}}.
 // Written atomically: the file appears complete or not at all. Throws Error when `path` (or
-// its .bin) is one of the scene's input files.
+// its .bin) is one of the scene's input files; CheckFailure for a Scene without a source
+// document (one that loadScene did not make).
 void writeGltf(const Scene& scene, const std::filesystem::path& path,
                const ExportOptions& options = {});
 
 // The files writeGltf writes (the .glb, or the .gltf first and then its .bin), encoded but not
 // written, so that a caller can write them in one set with others (writeFilesAtomic).
-struct PendingFile {
-  std::filesystem::path path;
-  std::vector<std::uint8_t> bytes;
-};
 std::vector<PendingFile> encodeGltf(const Scene& scene, const std::filesystem::path& path,
                                     const ExportOptions& options = {});
-
-// Writes a file through a temporary beside it and a rename, so it appears whole or not at all.
-void writeFileAtomic(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes);
-void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
-
-// Writes files that belong together (a bake's pages, scene and report) as one set: each to a
-// temporary beside it, then, only when every write succeeded, each temporary renamed over its
-// path, the first file last. When anything fails, the temporaries are removed and the files
-// already renamed are put back as they were (or removed, when they did not exist), so the set
-// appears whole or not at all. A path that is a folder is refused before anything is written.
-// Throws Error naming the file and the problem.
-void writeFilesAtomic(const std::vector<PendingFile>& files);
 
 // The files `scene` was read from: the scene file and the external buffers and images it names.
 std::vector<std::filesystem::path> sceneInputFiles(const Scene& scene);
@@ -83,7 +75,8 @@ void checkNotOverwritingInputs(const Scene& scene,
 // huge allocation; so is anything else (a PNG named .hdr, an image of 0 rows).
 EnvironmentMap loadEnvironmentMap(const std::filesystem::path& path);
 
-// A summary of the scene for `lightbake inspect`: counts, bounds, materials, lights, warnings.
+// Output's (output.h, src/output/inspect.cpp); declared here too for readers of scenes that
+// include only this header.
 std::string describeScene(const Scene& scene);
 std::string describeSceneJson(const Scene& scene);
 

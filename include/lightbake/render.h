@@ -82,11 +82,6 @@ glm::vec3 projectToImage(const Camera& camera, int width, int height, const glm:
 // (x (2.43 x + 0.59) + 0.14), per channel, clamped to [0,1].
 glm::vec3 toneMapAces(const glm::vec3& radiance);
 
-// "WIDTHxHEIGHT" (each 1..16384); false for anything else.
-bool parseImageSize(const std::string& text, int& width, int& height);
-
-// 8-bit sRGB PNG of `display`; half-float OpenEXR of `linear`.
-std::vector<std::uint8_t> encodeRenderPng(const RenderResult& image);
-std::vector<std::uint8_t> encodeRenderExr(const RenderResult& image);
+// A RenderResult as PNG or OpenEXR bytes: encodeRenderPng, encodeRenderExr (output.h).
 
 }  // namespace lightbake

@@ -9,7 +9,7 @@
 
 #include <glm/glm.hpp>
 
-#include <lightbake/encode.h>
+#include <lightbake/lightmap_encoding.h>
 
 namespace lightbake {
 

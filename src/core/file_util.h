@@ -1,4 +1,5 @@
-// File helpers shared by the readers and writers.
+// File helpers shared by the readers and writers: whole-file reads, and the atomic writes of
+// <lightbake/files.h> from a raw buffer.
 #pragma once
 
 #include <cstdint>
@@ -6,17 +7,14 @@
 #include <string>
 #include <vector>
 
-#include <lightbake/io.h>  // PendingFile, writeFilesAtomic
+#include <lightbake/files.h>
 
 namespace lightbake {
 
 // Reads a whole file; throws Error naming the file when it is missing or unreadable.
 std::vector<std::uint8_t> readFileBytes(const std::filesystem::path& path);
 
-// Writes `bytes` to a temporary file beside `path`, then renames it over `path`, so readers
-// never see a partial file. Throws Error on failure and leaves no temporary behind.
+// writeFileAtomic (files.h) from `size` bytes at `data`.
 void writeFileAtomic(const std::filesystem::path& path, const std::uint8_t* data, std::size_t size);
-void writeFileAtomic(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes);
-void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
 
 }  // namespace lightbake

@@ -11,6 +11,7 @@
 #include <lightbake/error.h>
 #include <lightbake/io.h>
 
+#include "core/check.h"
 #include "core/file_util.h"
 #include "io/gltf_builder.h"
 #include "io/gltf_document.h"
@@ -532,7 +533,7 @@ class Exporter {
   }
 
   void addLightmaps() {
-    if (!options_.uvs) throw Error("writeGltf: light-map images need light-map UVs");
+    LB_CHECK(options_.uvs) << "writeGltf: light-map images need light-map UVs";
     const int pageCount = static_cast<int>(options_.pagePngs.size());
     const int sampler = writer_.append(
         "samplers", {{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}});
@@ -549,9 +550,9 @@ class Exporter {
     // Validity masks are looked up texel by texel, so they get a nearest-texel sampler.
     std::vector<int> validityOfPage;
     if (!options_.pageValidityPngs.empty()) {
-      if (options_.pageValidityPngs.size() != options_.pagePngs.size())
-        throw Error(fmt::format("writeGltf: {} validity masks for {} light maps",
-                                options_.pageValidityPngs.size(), pageCount));
+      LB_CHECK(options_.pageValidityPngs.size() == options_.pagePngs.size())
+          << fmt::format("writeGltf: {} validity masks for {} light maps",
+                         options_.pageValidityPngs.size(), pageCount);
       const int nearest = writer_.append(
           "samplers",
           {{"magFilter", 9728}, {"minFilter", 9728}, {"wrapS", 33071}, {"wrapT", 33071}});
@@ -583,9 +584,8 @@ class Exporter {
       json& prim = doc_["meshes"][static_cast<std::size_t>(l.mesh)]["primitives"]
                        [static_cast<std::size_t>(l.primitive)];
       const int page = l.page;
-      if (page < 0 || page >= pageCount)
-        throw Error(fmt::format("writeGltf: a triangle is on page {}, but {} light maps were given",
-                                page, pageCount));
+      LB_CHECK(page >= 0 && page < pageCount) << fmt::format(
+          "writeGltf: a triangle is on page {}, but {} light maps were given", page, pageCount);
       const int source = prim.contains("material") ? prim["material"].get<int>() : -1;
       auto it = materialFor.find({source, page});
       if (it == materialFor.end()) {
@@ -686,15 +686,15 @@ std::vector<PendingFile> encodeGltf(const Scene& scene, const fs::path& path,
   const std::string ext = lowerExtension(path);
   if (ext != ".glb" && ext != ".gltf")
     throw Error(fmt::format("{}: output must end in .glb or .gltf", path.string()));
-  if (!scene.source)
-    throw Error(fmt::format("{}: the scene has no source document to write", path.string()));
+  LB_CHECK(scene.source) << fmt::format("{}: the scene has no source document to write",
+                                        path.string());
   if (options.uvs) {
-    if (options.uvs->cornerUVs.size() != 3 * scene.triangles.size())
-      throw Error(fmt::format("writeGltf: {} light-map UVs for {} triangle corners",
-                              options.uvs->cornerUVs.size(), 3 * scene.triangles.size()));
-    if (!options.uvs->trianglePage.empty() &&
-        options.uvs->trianglePage.size() != scene.triangles.size())
-      throw Error("writeGltf: trianglePage must have one entry per triangle");
+    LB_CHECK(options.uvs->cornerUVs.size() == 3 * scene.triangles.size())
+        << fmt::format("writeGltf: {} light-map UVs for {} triangle corners",
+                       options.uvs->cornerUVs.size(), 3 * scene.triangles.size());
+    LB_CHECK(options.uvs->trianglePage.empty() ||
+             options.uvs->trianglePage.size() == scene.triangles.size())
+        << "writeGltf: trianglePage must have one entry per triangle";
   }
   Exporter exporter(scene, options);
   return exporter.run(path, ext == ".glb");

@@ -1,13 +1,6 @@
-// Rendered images out: the tone curve, PNG and EXR bytes, the size argument.
-#include <algorithm>
-#include <cmath>
-#include <cstdlib>
-
-#include <lightbake/encode.h>
+// The render's display transform: the tone curve that turns lit radiance into display values
+// (render.h). Encoding the image into files is output's (src/output/render_images.cpp).
 #include <lightbake/render.h>
-
-#include "core/image.h"
-#include "core/texture.h"
 
 namespace lightbake {
 
@@ -15,37 +8,6 @@ glm::vec3 toneMapAces(const glm::vec3& radiance) {
   const glm::vec3 x = glm::max(radiance, glm::vec3(0.0f));
   const glm::vec3 mapped = x * (2.51f * x + 0.03f) / (x * (2.43f * x + 0.59f) + 0.14f);
   return glm::clamp(mapped, glm::vec3(0.0f), glm::vec3(1.0f));
-}
-
-bool parseImageSize(const std::string& text, int& width, int& height) {
-  const std::size_t x = text.find_first_of("xX");
-  if (x == std::string::npos || x == 0 || x + 1 >= text.size()) return false;
-  auto number = [](const std::string& digits, int& out) {
-    if (digits.empty() || digits.size() > 5 ||
-        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
-      return false;
-    out = std::atoi(digits.c_str());
-    return out >= 1 && out <= 16384;
-  };
-  int w = 0, h = 0;
-  if (!number(text.substr(0, x), w) || !number(text.substr(x + 1), h)) return false;
-  width = w;
-  height = h;
-  return true;
-}
-
-std::vector<std::uint8_t> encodeRenderPng(const RenderResult& image) {
-  std::vector<std::uint8_t> bytes(image.display.size() * 3);
-  for (std::size_t i = 0; i < image.display.size(); ++i)
-    for (int c = 0; c < 3; ++c) {
-      const float v = std::clamp(image.display[i][c], 0.0f, 1.0f);
-      bytes[3 * i + c] = static_cast<std::uint8_t>(std::lround(linearToSrgb(v) * 255.0f));
-    }
-  return encodePng(image.width, image.height, 3, bytes.data());
-}
-
-std::vector<std::uint8_t> encodeRenderExr(const RenderResult& image) {
-  return encodeExrHalf(image.width, image.height, image.linear);
 }
 
 }  // namespace lightbake

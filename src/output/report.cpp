@@ -1,9 +1,8 @@
-#include <lightbake/report.h>
-
+// report.json: what a run tells its user about the atlas, the bake and the clean-up, as figures
+// a script can compare from run to run.
 #include <nlohmann/json.hpp>
 
-#include "core/image.h"
-#include "geometry/coverage.h"
+#include <lightbake/output.h>
 
 namespace lightbake {
 
@@ -95,29 +94,6 @@ std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasSt
                    {"stepMaxAfter", post->seamStepMaxAfter},
                    {"stepMeanAfter", post->seamStepMeanAfter}}}};
   return j.dump(2) + "\n";
-}
-
-std::vector<std::uint8_t> chartDebugPng(const Scene& scene, const Atlas& atlas, int page) {
-  const PageSize size = atlas.pages.at(static_cast<std::size_t>(page));
-  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(size.width) * size.height * 3, 24);
-  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
-    const std::int32_t chart = atlas.charts.chartOfTriangle[t];
-    if (chart < 0 || atlas.uvs.trianglePage[t] != page || scene.triangleDegenerate[t]) continue;
-    // A colour per chart from a hash, bright enough to read against the dark background.
-    std::uint32_t h = static_cast<std::uint32_t>(chart) * 2654435761u;
-    const std::uint8_t base[3] = {static_cast<std::uint8_t>(96 + (h & 127)),
-                                  static_cast<std::uint8_t>(96 + ((h >> 8) & 127)),
-                                  static_cast<std::uint8_t>(96 + ((h >> 16) & 127))};
-    glm::vec2 q[3];
-    for (int k = 0; k < 3; ++k)
-      q[k] = atlas.uvs.cornerUVs[3 * t + k] * glm::vec2(size.width, size.height);
-    forEachCoveredTexel(q, size.width, size.height, [&](int x, int y) {
-      const bool odd = ((x + y) & 1) != 0;
-      std::uint8_t* p = &rgb[(static_cast<std::size_t>(y) * size.width + x) * 3];
-      for (int c = 0; c < 3; ++c) p[c] = odd ? static_cast<std::uint8_t>(base[c] * 3 / 4) : base[c];
-    });
-  }
-  return encodePng(size.width, size.height, 3, rgb.data());
 }
 
 }  // namespace lightbake

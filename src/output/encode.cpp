@@ -1,3 +1,6 @@
+// Light-map and float image encodings (encode.h): OpenEXR half float (OpenEXR's RgbaOutputFile),
+// Radiance RGBE (stb_image_write), and the 8-bit PNG encodings with R2 ordered dithering
+// (Roberts 2018, "The Unreasonable Effectiveness of Quasirandom Sequences").
 #include <lightbake/encode.h>
 
 #include <algorithm>
@@ -13,12 +16,12 @@
 
 #include <lightbake/error.h>
 
+#include "core/check.h"
 #include "core/image.h"
+#include "core/math.h"
 
 namespace lightbake {
 namespace {
-
-constexpr float kPi = 3.14159265358979323846f;
 
 // RGBE and 8-bit codes have no negative, infinite or NaN values: those become 0 (NaN, negative)
 // or the top of the range (infinity), never undefined behaviour in a float-to-int cast.
@@ -59,11 +62,11 @@ std::uint8_t roundedByte(double x) {
   return static_cast<std::uint8_t>(std::lround(unitInterval(x) * 255.0));
 }
 
-// A page whose pixel count disagrees with its size is a caller's bug; better an Error than a
-// read past the end.
+// A page whose pixel count disagrees with its size is a caller's bug; better a check failure
+// than a read past the end.
 void checkSize(const char* who, int width, int height, std::size_t count) {
-  if (width <= 0 || height <= 0 || count != static_cast<std::size_t>(width) * height)
-    throw Error(fmt::format("{}: {} values for a {} x {} image", who, count, width, height));
+  LB_CHECK(width > 0 && height > 0 && count == static_cast<std::size_t>(width) * height)
+      << fmt::format("{}: {} values for a {} x {} image", who, count, width, height);
 }
 
 void appendBytes(void* context, void* data, int size) {
@@ -75,6 +78,7 @@ void appendBytes(void* context, void* data, int size) {
 }  // namespace
 
 std::vector<std::uint8_t> encodeExrHalf(int width, int height, const std::vector<glm::vec3>& rgb) {
+  checkSize("encodeExrHalf", width, height, rgb.size());
   std::vector<Imf::Rgba> pixels(static_cast<std::size_t>(width) * height);
   for (std::size_t i = 0; i < pixels.size(); ++i)
     pixels[i] = Imf::Rgba(rgb[i].r, rgb[i].g, rgb[i].b, 1.0f);
@@ -103,27 +107,6 @@ std::vector<std::uint8_t> encodeRadianceHdr(int width, int height,
   return bytes;
 }
 
-const char* pngEncodingName(PngEncoding encoding) {
-  switch (encoding) {
-    case PngEncoding::Srgb:
-      return "srgb";
-    case PngEncoding::Rgbm:
-      return "rgbm";
-    case PngEncoding::Linear:
-      break;
-  }
-  return "linear";
-}
-
-bool parsePngEncoding(const std::string& name, PngEncoding& out) {
-  for (PngEncoding e : {PngEncoding::Linear, PngEncoding::Srgb, PngEncoding::Rgbm})
-    if (name == pngEncodingName(e)) {
-      out = e;
-      return true;
-    }
-  return false;
-}
-
 float lightmapScale(const std::vector<const std::vector<glm::vec3>*>& pages) {
   float scale = 0.0f;
   for (const auto* page : pages)
@@ -142,7 +125,7 @@ LightmapEncoding chooseLightmapEncoding(PngEncoding encoding,
 }
 
 float lightmapIntensity(const LightmapEncoding& encoding) {
-  return encoding.scale * kPi;
+  return encoding.scale * kPiF;
 }
 
 int lightmapChannels(const LightmapEncoding& encoding) {

@@ -5,7 +5,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include <lightbake/io.h>
+#include <lightbake/output.h>
 
 namespace lightbake {
 

@@ -1,0 +1,262 @@
+#include "commands.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include "cli_util.h"
+#include "exit_codes.h"
+
+namespace lightbake::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+class Stopwatch {
+ public:
+  double lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    return s;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+void printWarnings(const std::string& file, const std::vector<std::string>& warnings) {
+  for (const std::string& w : warnings)
+    std::fprintf(stderr, "%s: warning: %s\n", file.c_str(), w.c_str());
+}
+
+// The pack options' warnings are said even when the check then refuses them.
+void checkPack(const PackOptions& pack) {
+  std::vector<std::string> warnings;
+  auto print = [&] {
+    for (const std::string& w : warnings)
+      std::fprintf(stderr, "lightbake: warning: %s\n", flagNames(w).c_str());
+  };
+  try {
+    checkPackOptions(pack, &warnings);
+  } catch (...) {
+    print();
+    throw;
+  }
+  print();
+}
+
+struct Unwrapped {
+  Scene scene;
+  Atlas atlas;
+  AtlasStats stats;
+};
+
+// Import, unwrap and pack (or the file's own TEXCOORD_1), measure: what `unwrap` and `bake`
+// share.
+Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times) {
+  Unwrapped u;
+  u.scene = loadScene(a.input);
+  times.emplace_back("import", clock.lap());
+  printWarnings(u.scene.sourcePath, u.scene.warnings);
+  // Refused now as well as when writing, so that no unwrap or bake is spent on a run that
+  // cannot write.
+  checkOutputFolder(u.scene, a.outputDir);
+  if (a.keepUv) {
+    u.atlas = atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack);
+    times.emplace_back("pages from TEXCOORD_1", clock.lap());
+  } else {
+    u.atlas = unwrapAndPack(u.scene, a.unwrap, a.pack);
+    times.emplace_back("unwrap and pack", clock.lap());
+  }
+  printWarnings(u.scene.sourcePath, u.atlas.warnings);
+  u.stats = measureAtlas(u.scene, u.atlas, a.pack.padding);
+  times.emplace_back("measure", clock.lap());
+  // The file's own UVs may break what a packed atlas never does; say so (the bake goes on:
+  // they are the user's to fix).
+  if (a.keepUv && (u.stats.overlappingTexels > 0 || u.stats.paddingViolations > 0)) {
+    u.atlas.warnings.push_back(fmt::format(
+        "TEXCOORD_1 has {} texels covered by more than one chart and {} padding violations: "
+        "light will bleed between them",
+        u.stats.overlappingTexels, u.stats.paddingViolations));
+    printWarnings(u.scene.sourcePath, {u.atlas.warnings.back()});
+  }
+  return u;
+}
+
+// --sky L, --sky R G B, or --sky FILE (an equirectangular image, loaded into `skyMap`).
+void setSky(const std::vector<std::string>& sky, BakeOptions& options, EnvironmentMap& skyMap) {
+  if (sky.size() == 1 && !looksLikeSkyNumber(sky[0])) {
+    skyMap = loadEnvironmentMap(sky[0]);
+    options.skyMap = &skyMap;
+    return;
+  }
+  if (sky.empty()) return;
+  float rgb[3];
+  for (std::size_t k = 0; k < sky.size(); ++k)
+    if (!parseSkyNumber(sky[k], rgb[k]))
+      throw Error(fmt::format("--sky: \"{}\" is not a finite non-negative number", sky[k]));
+  options.skyRadiance = sky.size() == 1 ? glm::vec3(rgb[0]) : glm::vec3(rgb[0], rgb[1], rgb[2]);
+}
+
+// A bar on a terminal, a line a pass elsewhere (a log).
+std::function<void(const BakeProgress&)> progressPrinter() {
+  const bool terminal = ::isatty(::fileno(stderr)) != 0;
+  return [terminal](const BakeProgress& p) {
+    const double share = static_cast<double>(p.samplesDone) / p.samplesWanted;
+    const double eta = share > 0 ? p.seconds * (1.0 - share) / share : 0.0;
+    if (terminal) {
+      const int filled = static_cast<int>(share * 30.0 + 0.5);
+      std::fprintf(stderr, "\rbaking [%-30s] %3.0f%%  %d/%d samples  %.1f s, ETA %.1f s ",
+                   std::string(static_cast<std::size_t>(filled), '#').c_str(), 100.0 * share,
+                   p.samplesDone, p.samplesWanted, p.seconds, eta);
+      if (p.samplesDone >= p.samplesWanted) std::fputc('\n', stderr);
+    } else {
+      std::fprintf(stderr, "baking: %d/%d samples, %.1f s, ETA %.1f s\n", p.samplesDone,
+                   p.samplesWanted, p.seconds, eta);
+    }
+  };
+}
+
+// The bake options as the flags give them, with the samples the bake will take.
+BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap) {
+  BakeOptions options = a.bake;
+  setSky(a.sky, options, skyMap);
+  const int samples = samplesPerTexel(options);
+  if (samples != options.samples && !a.quiet)
+    std::fprintf(stderr,
+                 "note: --samples %d rounded up to %d, a multiple of %d (--supersample %d "
+                 "squared)\n",
+                 options.samples, samples, options.supersample * options.supersample,
+                 options.supersample);
+  options.samples = samples;
+  if (!a.quiet) options.progress = progressPrinter();
+  return options;
+}
+
+void printPostStats(const BakeResult& baked, const PostStats& post) {
+  std::fprintf(stderr,
+               "post: %llu samples moved out of geometry, %llu texels invalid (%llu refilled, "
+               "%llu from touching charts), %zu seam edges (largest step %.2f%% -> %.2f%%)\n",
+               static_cast<unsigned long long>(baked.stats.unoccludedTexels),
+               static_cast<unsigned long long>(post.invalidTexels),
+               static_cast<unsigned long long>(post.refilledTexels),
+               static_cast<unsigned long long>(post.borrowedTexels), post.seamEdges,
+               100.0 * post.seamStepMaxBefore, 100.0 * post.seamStepMaxAfter);
+}
+
+}  // namespace
+
+int runInspect(const InspectArgs& a) {
+  const Scene scene = loadScene(a.input);
+  std::cout << (a.json ? describeSceneJson(scene) : describeScene(scene));
+  if (a.json) printWarnings(scene.sourcePath, scene.warnings);
+  return kSuccess;
+}
+
+int runConvert(const ConvertArgs& a) {
+  const Scene scene = loadScene(a.input);
+  printWarnings(scene.sourcePath, scene.warnings);
+  writeGltf(scene, a.output);
+  std::fprintf(stderr, "wrote %s\n", a.output.c_str());
+  return kSuccess;
+}
+
+int runUnwrap(const UnwrapArgs& a) {
+  checkPack(a.pack);
+  Stopwatch clock;
+  PhaseTimes times;
+  const Unwrapped u = loadAndUnwrap(a, clock, times);
+  OutputOptions where;
+  where.folder = a.outputDir;
+  const OutputFiles out = encodeUnwrapOutputs(u.scene, u.atlas, u.stats, where, times);
+  writeOutputs(u.scene, out);
+  std::fprintf(stderr,
+               "%zu charts on %zu pages, utilization %.1f%%, density CV %.4f, stretch %.4f; wrote "
+               "%s, charts_*.png, report.json\n",
+               u.stats.charts, u.stats.pages, 100.0 * u.stats.utilization, u.stats.densityCV,
+               u.stats.stretchMean, out.scene.string().c_str());
+  return kSuccess;
+}
+
+int runBake(const BakeArgs& a) {
+  checkPack(a.unwrap.pack);
+  if (a.sky.size() == 2) throw Error("--sky takes one value (grey) or three (R G B)");
+  Stopwatch clock;
+  PhaseTimes times;
+  const Unwrapped u = loadAndUnwrap(a.unwrap, clock, times);
+  EnvironmentMap skyMap;
+  const BakeOptions options = bakeOptions(a, skyMap);
+  BakeResult baked = bake(u.scene, u.atlas, options);
+  printWarnings(a.unwrap.input, baked.warnings);
+  if (!a.quiet && baked.stats.samples < options.samples)
+    std::fprintf(stderr, "\ntime budget spent: %d of %d samples per texel\n", baked.stats.samples,
+                 options.samples);
+  times.emplace_back("bake", clock.lap());
+  const PostStats post = cleanLightmaps(u.scene, u.atlas, baked, a.post);
+  times.emplace_back("post", clock.lap());
+  if (!a.quiet) printPostStats(baked, post);
+
+  BakeOutputOptions outputOptions;
+  outputOptions.folder = a.unwrap.outputDir;
+  parsePngEncoding(a.pngEncoding, outputOptions.pngEncoding);  // CLI11 checked the name
+  outputOptions.exr = a.format == "exr" || a.format == "both";
+  outputOptions.hdr = a.format == "hdr" || a.format == "both";
+  const OutputFiles out =
+      encodeBakeOutputs(u.scene, u.atlas, u.stats, baked, &post, outputOptions, times);
+  writeOutputs(u.scene, out);
+  std::fprintf(stderr,
+               "baked %llu texels on %zu pages (%llu shadow + %llu path rays) in %.2f s; wrote %s, "
+               "lightmap_*.%s, report.json\n",
+               static_cast<unsigned long long>(baked.stats.texels), baked.pages.size(),
+               static_cast<unsigned long long>(baked.stats.shadowRays),
+               static_cast<unsigned long long>(baked.stats.pathRays), baked.stats.seconds,
+               out.scene.string().c_str(), a.format == "both" ? "{exr,hdr}" : a.format.c_str());
+  return kSuccess;
+}
+
+int runRender(RenderArgs a) {
+  static const std::map<std::string, RenderView> views{{"lit", RenderView::Lit},
+                                                       {"lightmap", RenderView::Lightmap},
+                                                       {"albedo", RenderView::Albedo},
+                                                       {"charts", RenderView::Charts},
+                                                       {"validity", RenderView::Validity}};
+  a.render.view = views.at(a.show);
+  if (a.size.empty())
+    a.render.height = 0;  // from the camera's aspect ratio
+  else
+    parseImageSize(a.size, a.render.width, a.render.height);  // checked by CLI11
+  if (a.exposure == "auto")
+    a.render.autoExposure = true;
+  else
+    parseStops(a.exposure, a.render.exposure);  // checked by CLI11
+  if (a.camera == "auto")
+    a.render.autoCamera = true;
+  else
+    a.render.camera = a.camera;
+  Stopwatch clock;
+  const Scene scene = loadScene(a.input);
+  printWarnings(scene.sourcePath, scene.warnings);
+  const RenderResult image = render(scene, a.render);
+  printWarnings(scene.sourcePath, image.warnings);
+  std::fprintf(stderr, "render: %s\n", image.cameraDescription.c_str());
+  const bool toneMapped = a.render.view == RenderView::Lit || a.render.view == RenderView::Lightmap;
+  if (toneMapped)
+    std::fprintf(stderr, "render: exposure %+.2f EV%s\n", image.exposure,
+                 a.render.autoExposure ? " (auto)" : "");
+  const bool exr = lowerExtension(a.output) == ".exr";
+  const char* encoding = exr ? "linear half-float" : toneMapped ? "tone-mapped sRGB" : "sRGB";
+  writeFileAtomic(a.output, exr ? encodeRenderExr(image) : encodeRenderPng(image));
+  std::fprintf(stderr, "rendered %s (%dx%d, %s, %dx%d samples per pixel) in %.2f s; wrote %s\n",
+               a.show.c_str(), image.width, image.height, encoding, a.render.supersample,
+               a.render.supersample, clock.lap(), a.output.c_str());
+  return kSuccess;
+}
+
+}  // namespace lightbake::cli

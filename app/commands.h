@@ -1,0 +1,49 @@
+// The subcommands of `lightbake`: each takes what its flags set and makes the library calls.
+// Library errors propagate (exit_codes.h maps them); each returns its exit code.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <lightbake/lightbake.h>
+
+namespace lightbake::cli {
+
+struct InspectArgs {
+  std::string input;
+  bool json = false;  // describeSceneJson instead of the text summary
+};
+
+struct ConvertArgs {
+  std::string input, output;
+};
+
+struct UnwrapArgs {
+  std::string input, outputDir;
+  UnwrapOptions unwrap;
+  PackOptions pack;
+  bool keepUv = false;  // bake the scene's own TEXCOORD_1 instead of unwrapping
+};
+
+struct BakeArgs {
+  UnwrapArgs unwrap;
+  BakeOptions bake;
+  PostOptions post;
+  std::vector<std::string> sky;  // L, R G B, or an equirectangular image's file
+  bool quiet = false;
+  std::string format = "exr";          // lightmap_<k>.exr, .hdr or both
+  std::string pngEncoding = "linear";  // of the PNGs in the .glb (lightmap_encoding.h)
+};
+
+struct RenderArgs {
+  std::string input, output, camera, size, show = "lit", exposure = "0";
+  RenderOptions render;
+};
+
+int runInspect(const InspectArgs& a);
+int runConvert(const ConvertArgs& a);
+int runUnwrap(const UnwrapArgs& a);
+int runBake(const BakeArgs& a);
+int runRender(RenderArgs a);
+
+}  // namespace lightbake::cli
