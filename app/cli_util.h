@@ -12,8 +12,8 @@
 namespace lightbake::cli {
 
 // CLI11's own range checks print their bounds with %f (the largest double as 309 digits) and let
-// nan and inf through to the library, where an inf light radius became an inf ray; these say in
-// words what each option takes, and every floating-point option refuses non-finite values.
+// nan and inf through to the library, where an inf light radius would make an inf ray; these say
+// in words what each option takes, and every floating-point option refuses non-finite values.
 CLI::Validator wholeNumber(long long least, long long most = INT_MAX);
 
 enum class Bound { Positive, NonNegative };

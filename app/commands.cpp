@@ -107,13 +107,14 @@ void setSky(const std::vector<std::string>& sky, BakeOptions& options, Environme
 
 // A bar on a terminal, a line a pass elsewhere (a log).
 std::function<void(const BakeProgress&)> progressPrinter() {
+  constexpr int kBarWidth = 30;  // characters
   const bool terminal = ::isatty(::fileno(stderr)) != 0;
   return [terminal](const BakeProgress& p) {
     const double share = static_cast<double>(p.samplesDone) / p.samplesWanted;
     const double eta = share > 0 ? p.seconds * (1.0 - share) / share : 0.0;
     if (terminal) {
-      const int filled = static_cast<int>(share * 30.0 + 0.5);
-      std::fprintf(stderr, "\rbaking [%-30s] %3.0f%%  %d/%d samples  %.1f s, ETA %.1f s ",
+      const int filled = static_cast<int>(share * kBarWidth + 0.5);
+      std::fprintf(stderr, "\rbaking [%-*s] %3.0f%%  %d/%d samples  %.1f s, ETA %.1f s ", kBarWidth,
                    std::string(static_cast<std::size_t>(filled), '#').c_str(), 100.0 * share,
                    p.samplesDone, p.samplesWanted, p.seconds, eta);
       if (p.samplesDone >= p.samplesWanted) std::fputc('\n', stderr);

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The CLI's contract: exit 0 on success, 1 on bad input (message names the file), 2 on bad
-# usage; no output file when the input is bad.
+# usage; no output file when the input is bad. Exit 3 (an internal error) needs a bug to reach:
+# tests/cli_exit_test.cpp asserts it on the function that maps exceptions to exit codes.
 # usage: tests/cli_test.sh <lightbake-binary> <source-dir>
 set -u
 bin=$1
@@ -142,7 +143,7 @@ done
 expect 2 "bake --sky 1 nan 1" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b9" --sky 1 nan 1
 expect 0 "bake --sky .5" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b9" \
   --texels-per-unit 4 --samples 1 --bounces 0 --sky .5
-# 64 wide, then the first 15 bytes of a run-length row: stb_image looped forever on it.
+# 64 wide, then the first 15 bytes of a run-length row: stb_image alone would loop forever on it.
 printf '#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 32 +X 64\n\002\002\000\100\100abcdefghij' >"$tmp/rle_trunc.hdr"
 expect 1 "bake --sky with a truncated run-length .hdr, promptly" timeout 20 "$bin" bake \
   "$src/examples/cornell_box.gltf" -o "$tmp/b9" --texels-per-unit 4 --samples 1 --sky "$tmp/rle_trunc.hdr"
@@ -165,7 +166,7 @@ fail() {  # fail <message>
 cb="$src/examples/cornell_box.gltf"
 
 # Floating-point options refuse nan and inf (1e39 is inf as a float) as usage errors, with a
-# message that names the option; an inf light radius used to abort inside Embree.
+# message that names the option; an inf light radius would abort inside Embree.
 for case in "--light-radius 1e39" "--light-radius nan" "--light-radius inf" "--sun-angle nan" \
   "--time-budget nan" "--time-budget inf" "--ao nan" "--ao inf" "--texels-per-unit nan" \
   "--texels-per-unit inf" "--backface-tolerance nan"; do
@@ -251,6 +252,8 @@ expect 2 "bake --max-size 8 with the default padding" "$bin" bake "$cb" -o "$tmp
 grep -q -- "--max-size 16 or more, or --padding 1 or less" "$tmp/stderr" || fail "--max-size 8: the message does not say what to change"
 [ -e "$tmp/ms8" ] && fail "--max-size 8 created the output folder"
 expect 2 "unwrap --max-size 9 (pages of 8)" "$bin" unwrap "$cb" -o "$tmp/ms8" --max-size 9
+grep -q "warning: --max-size 9 is not a power of two" "$tmp/stderr" || fail "--max-size 9: the shrinking is not said before the refusal"
+grep -q "error: --padding 2 does not fit pages of 8 texels" "$tmp/stderr" || fail "--max-size 9: the refusal does not name --padding"
 expect 0 "bake --max-size 8 --padding 1" "$bin" bake "$cb" -o "$tmp/ms8" --max-size 8 --padding 1 --texels-per-unit 4 --samples 1
 expect 0 "bake --max-size 9 --no-pow2" "$bin" bake "$cb" -o "$tmp/ms9" --max-size 9 --no-pow2 --texels-per-unit 4 --samples 1
 

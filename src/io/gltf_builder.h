@@ -11,6 +11,16 @@
 
 namespace lightbake {
 
+// The numbers the glTF 2.0 specification (after OpenGL) gives its enums.
+namespace gl {
+constexpr int kByte = 5120, kUnsignedByte = 5121, kShort = 5122, kUnsignedShort = 5123,
+              kUnsignedInt = 5125, kFloat = 5126;                 // accessor.componentType
+constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;  // bufferView.target
+constexpr int kNearest = 9728, kLinear = 9729;                    // sampler filters
+constexpr int kClampToEdge = 33071;                               // sampler wrap
+constexpr int kTriangles = 4;                                     // primitive.mode
+}  // namespace gl
+
 class GltfBufferWriter {
  public:
   GltfBufferWriter(nlohmann::json& doc, std::vector<std::uint8_t>& bin) : doc_(doc), bin_(bin) {}
@@ -39,7 +49,7 @@ class GltfBufferWriter {
   int addFloatAccessor(const std::vector<Vec>& values, int target, bool bounds) {
     constexpr int n = Vec::length();
     const int view = addView(values.data(), values.size() * sizeof(Vec), target);
-    const int index = addAccessor(view, 5126, values.size(), n == 2 ? "VEC2" : "VEC3");
+    const int index = addAccessor(view, gl::kFloat, values.size(), n == 2 ? "VEC2" : "VEC3");
     if (bounds && !values.empty()) {
       Vec lo = values[0], hi = values[0];
       for (const Vec& v : values) {
@@ -55,17 +65,18 @@ class GltfBufferWriter {
     return index;
   }
 
-  // Index accessor, as unsigned short when every index fits, else unsigned int.
+  // Index accessor, as unsigned short when every index fits, else unsigned int. glTF forbids an
+  // index of the type's largest value (primitive restart), so 65535 needs unsigned int.
   int addIndices(const std::vector<std::uint32_t>& indices) {
     std::uint32_t maxIndex = 0;
     for (std::uint32_t i : indices) maxIndex = std::max(maxIndex, i);
     if (maxIndex < 65535) {
       std::vector<std::uint16_t> small(indices.begin(), indices.end());
-      const int view = addView(small.data(), small.size() * 2, 34963);
-      return addAccessor(view, 5123, small.size(), "SCALAR");
+      const int view = addView(small.data(), small.size() * 2, gl::kElementArrayBuffer);
+      return addAccessor(view, gl::kUnsignedShort, small.size(), "SCALAR");
     }
-    const int view = addView(indices.data(), indices.size() * 4, 34963);
-    return addAccessor(view, 5125, indices.size(), "SCALAR");
+    const int view = addView(indices.data(), indices.size() * 4, gl::kElementArrayBuffer);
+    return addAccessor(view, gl::kUnsignedInt, indices.size(), "SCALAR");
   }
 
   int append(const char* list, nlohmann::json item) {

@@ -22,19 +22,16 @@ using nlohmann::json;
 
 namespace {
 
-constexpr int kArrayBuffer = 34962;
-constexpr int kElementArrayBuffer = 34963;
-
 std::size_t componentBytes(int componentType) {
   switch (componentType) {
-    case 5120:
-    case 5121:
+    case gl::kByte:
+    case gl::kUnsignedByte:
       return 1;
-    case 5122:
-    case 5123:
+    case gl::kShort:
+    case gl::kUnsignedShort:
       return 2;
-    case 5125:
-    case 5126:
+    case gl::kUnsignedInt:
+    case gl::kFloat:
       return 4;
     default:
       return 0;
@@ -76,7 +73,7 @@ class RawAccessor {
       const json& idx = sparse.at("indices");
       const int indexType = idx.value("componentType", 0);
       const std::size_t indexSize = componentBytes(indexType);
-      if (indexSize == 0 || indexType == 5126) fail("has bad sparse indices");
+      if (indexSize == 0 || indexType == gl::kFloat) fail("has bad sparse indices");
       const std::uint8_t* indices = view(idx.at("bufferView").get<int>(),
                                          idx.value("byteOffset", 0ull), n, indexSize, nullptr);
       const json& values = sparse.at("values");
@@ -206,8 +203,8 @@ void addLightmapAttribute(json& attributes, int accessor, std::size_t count,
                           GltfBufferWriter& writer) {
   attributes["TEXCOORD_1"] = accessor;
   if (!attributes.contains("TEXCOORD_0"))
-    attributes["TEXCOORD_0"] =
-        writer.append("accessors", {{"componentType", 5126}, {"count", count}, {"type", "VEC2"}});
+    attributes["TEXCOORD_0"] = writer.append(
+        "accessors", {{"componentType", gl::kFloat}, {"count", count}, {"type", "VEC2"}});
 }
 
 struct PagedPrimitive {
@@ -466,7 +463,7 @@ class Exporter {
 
     std::vector<glm::vec2> uv1(firstUV);
     for (const auto& d : duplicates) uv1.push_back(d.second);
-    const int uvAccessor = writer_.addFloatAccessor(uv1, kArrayBuffer, /*bounds=*/false);
+    const int uvAccessor = writer_.addFloatAccessor(uv1, gl::kArrayBuffer, /*bounds=*/false);
 
     if (duplicates.empty() && pages.size() == 1) {
       json prim = original;
@@ -481,7 +478,7 @@ class Exporter {
     for (const auto& d : duplicates) sourceOf.push_back(d.first);
     gathered_.clear();
     json base = original;
-    base["mode"] = 4;
+    base["mode"] = gl::kTriangles;
     base.erase("indices");
     for (auto& [name, accessor] : base["attributes"].items())
       if (name != "TEXCOORD_1") accessor = gather(accessor.get<int>(), sourceOf);
@@ -518,7 +515,7 @@ class Exporter {
                                 src_.path.string(), accessorIndex));
       std::memcpy(&data[i * stride], raw.element(sourceOf[i]), raw.elementSize());
     }
-    const int view = writer_.addView(data.data(), data.size(), kArrayBuffer,
+    const int view = writer_.addView(data.data(), data.size(), gl::kArrayBuffer,
                                      stride != raw.elementSize() ? stride : 0);
     const json& a = src_.json["accessors"][static_cast<std::size_t>(accessorIndex)];
     json out = {{"bufferView", view},
@@ -535,8 +532,10 @@ class Exporter {
   void addLightmaps() {
     LB_CHECK(options_.uvs) << "writeGltf: light-map images need light-map UVs";
     const int pageCount = static_cast<int>(options_.pagePngs.size());
-    const int sampler = writer_.append(
-        "samplers", {{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}});
+    const int sampler = writer_.append("samplers", {{"magFilter", gl::kLinear},
+                                                    {"minFilter", gl::kLinear},
+                                                    {"wrapS", gl::kClampToEdge},
+                                                    {"wrapT", gl::kClampToEdge}});
     std::vector<int> textureOfPage;
     for (int page = 0; page < pageCount; ++page) {
       const auto& png = options_.pagePngs[static_cast<std::size_t>(page)];
@@ -553,9 +552,10 @@ class Exporter {
       LB_CHECK(options_.pageValidityPngs.size() == options_.pagePngs.size())
           << fmt::format("writeGltf: {} validity masks for {} light maps",
                          options_.pageValidityPngs.size(), pageCount);
-      const int nearest = writer_.append(
-          "samplers",
-          {{"magFilter", 9728}, {"minFilter", 9728}, {"wrapS", 33071}, {"wrapT", 33071}});
+      const int nearest = writer_.append("samplers", {{"magFilter", gl::kNearest},
+                                                      {"minFilter", gl::kNearest},
+                                                      {"wrapS", gl::kClampToEdge},
+                                                      {"wrapT", gl::kClampToEdge}});
       for (int page = 0; page < pageCount; ++page) {
         const auto& png = options_.pageValidityPngs[static_cast<std::size_t>(page)];
         const int view = writer_.addView(png.data(), png.size());
@@ -640,23 +640,30 @@ class Exporter {
       files.insert(files.begin(), PendingFile{path, std::vector<std::uint8_t>(p, p + text.size())});
       return files;
     }
+    // The GLB container (glTF 2.0, "Binary glTF Layout"): a 12-byte header (magic "glTF",
+    // version 2, total length), then chunks of (length, type, data), the JSON one padded with
+    // spaces to 4 bytes, all little-endian and 32-bit.
+    constexpr std::uint32_t kMagic = 0x46546C67, kVersion = 2;      // "glTF"
+    constexpr std::uint32_t kJson = 0x4E4F534A, kBin = 0x004E4942;  // "JSON", "BIN\0"
+    constexpr std::size_t kHeaderBytes = 12, kChunkHeaderBytes = 8;
     while (text.size() % 4 != 0) text.push_back(' ');
     std::vector<std::uint8_t> glb;
     auto u32 = [&glb](std::uint32_t v) {
       for (int i = 0; i < 4; ++i) glb.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
     };
-    const std::size_t total = 12 + 8 + text.size() + (bin_.empty() ? 0 : 8 + bin_.size());
+    const std::size_t total = kHeaderBytes + kChunkHeaderBytes + text.size() +
+                              (bin_.empty() ? 0 : kChunkHeaderBytes + bin_.size());
     if (total > 0xFFFFFFFFull)
       throw Error(fmt::format("{}: too large for a .glb (4 GiB)", path.string()));
-    u32(0x46546C67);
-    u32(2);
+    u32(kMagic);
+    u32(kVersion);
     u32(static_cast<std::uint32_t>(total));
     u32(static_cast<std::uint32_t>(text.size()));
-    u32(0x4E4F534A);
+    u32(kJson);
     glb.insert(glb.end(), text.begin(), text.end());
     if (!bin_.empty()) {
       u32(static_cast<std::uint32_t>(bin_.size()));
-      u32(0x004E4942);
+      u32(kBin);
       glb.insert(glb.end(), bin_.begin(), bin_.end());
     }
     files.push_back({path, std::move(glb)});

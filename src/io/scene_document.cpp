@@ -90,9 +90,9 @@ std::shared_ptr<SourceDocument> documentFromScene(const Scene& scene,
     for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t)
       for (int k = 0; k < 3; ++k) indices.push_back(scene.triangles[t][k] - inst.firstVertex);
     nlohmann::json attributes = {
-        {"POSITION", writer.addFloatAccessor(positions, 34962, /*bounds=*/true)},
-        {"NORMAL", writer.addFloatAccessor(normals, 34962, false)},
-        {"TEXCOORD_0", writer.addFloatAccessor(texcoords, 34962, false)}};
+        {"POSITION", writer.addFloatAccessor(positions, gl::kArrayBuffer, /*bounds=*/true)},
+        {"NORMAL", writer.addFloatAccessor(normals, gl::kArrayBuffer, false)},
+        {"TEXCOORD_0", writer.addFloatAccessor(texcoords, gl::kArrayBuffer, false)}};
     nlohmann::json primitive = {{"attributes", attributes},
                                 {"indices", writer.addIndices(indices)},
                                 {"material", scene.triangleMaterial[inst.firstTriangle]}};

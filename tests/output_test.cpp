@@ -1,0 +1,143 @@
+// The output stage: which files a bake and an unwrap make, in what order, how they are written as
+// a set (stale pages of an earlier run removed, inputs never replaced), and that results which do
+// not belong together are refused as a caller's bug.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include <lightbake/bake.h>
+#include <lightbake/error.h>
+#include <lightbake/io.h>
+#include <lightbake/output.h>
+#include <lightbake/pack.h>
+#include <lightbake/post.h>
+#include <lightbake/unwrap.h>
+
+#include "test_scenes.h"
+
+namespace lightbake::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+class Output : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = tempDir(std::string("output_") +
+                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    makeQuadScene().write(dir_ / "in.glb");
+    scene_ = loadScene(dir_ / "in.glb");
+    UnwrapOptions unwrapOptions;
+    unwrapOptions.texelsPerUnit = 8.0f;
+    atlas_ = unwrapAndPack(scene_, unwrapOptions, PackOptions{});
+    stats_ = measureAtlas(scene_, atlas_, PackOptions{}.padding);
+  }
+  void TearDown() override { removeTempDirUnlessFailed(dir_, HasFailure()); }
+
+  // One sample of a constant sky, with ambient occlusion when `aoMetres` > 0, cleaned up.
+  BakeResult baked(float aoMetres) {
+    BakeOptions options;
+    options.samples = 1;
+    options.skyRadiance = glm::vec3(1.0f);
+    options.aoDistance = aoMetres;
+    BakeResult result = bake(scene_, atlas_, options);
+    post_ = cleanLightmaps(scene_, atlas_, result);
+    return result;
+  }
+
+  static std::vector<std::string> names(const OutputFiles& out) {
+    std::vector<std::string> found;
+    for (const PendingFile& f : out.files) found.push_back(f.path.filename().string());
+    return found;
+  }
+
+  fs::path dir_;
+  Scene scene_;
+  Atlas atlas_;
+  AtlasStats stats_;
+  PostStats post_;
+};
+
+TEST_F(Output, BakeFilesAreTheSceneFirstAndTheReportLast) {
+  const BakeResult result = baked(0.5f);
+  BakeOutputOptions options;
+  options.folder = dir_ / "out";
+  options.hdr = true;
+  const OutputFiles out =
+      encodeBakeOutputs(scene_, atlas_, stats_, result, &post_, options, {{"bake", 1.5}});
+  ASSERT_EQ(atlas_.pages.size(), 1u);
+  EXPECT_EQ(names(out),
+            (std::vector<std::string>{"in.glb", "lightmap_0.exr", "lightmap_0.hdr", "ao_0.exr",
+                                      "ao_0.hdr", "ao_0.png", "report.json"}));
+  EXPECT_EQ(out.scene, dir_ / "out" / "in.glb");
+  EXPECT_EQ(out.lightmaps.formats, (std::vector<std::string>{"exr", "hdr"}));
+  EXPECT_TRUE(out.lightmaps.ambientOcclusion);
+  EXPECT_FALSE(fs::exists(dir_ / "out")) << "encoding writes nothing";
+
+  const nlohmann::json report = nlohmann::json::parse(
+      std::string(out.files.back().bytes.begin(), out.files.back().bytes.end()));
+  ASSERT_TRUE(report["seconds"].is_object());
+  EXPECT_EQ(report["seconds"]["bake"].get<double>(), 1.5) << "the phases given";
+  EXPECT_TRUE(report["seconds"].contains("write")) << "and the encoding's own";
+  EXPECT_EQ(report["lightmaps"]["formats"], nlohmann::json({"exr", "hdr"}));
+  EXPECT_TRUE(report.contains("post"));
+}
+
+TEST_F(Output, WriteRemovesPagesAnEarlierRunLeft) {
+  const fs::path out = dir_ / "out";
+  fs::create_directories(out);
+  for (const char* name : {"lightmap_0.exr", "lightmap_1.exr", "lightmap_1.hdr", "lightmap_2.hdr",
+                           "ao_0.png", "charts_3.png"})
+    writeText(out / name, "old");
+  BakeOutputOptions options;
+  options.folder = out;
+  options.exr = false;
+  options.hdr = true;
+  writeOutputs(scene_, encodeBakeOutputs(scene_, atlas_, stats_, baked(0.0f), &post_, options, {}));
+  std::vector<std::string> left;
+  for (const auto& entry : fs::directory_iterator(out)) left.push_back(entry.path().filename());
+  std::sort(left.begin(), left.end());
+  // .exr is not written this time, pages past the first are not this run's, nor is AO; charts_*
+  // belong to an unwrap.
+  EXPECT_EQ(left,
+            (std::vector<std::string>{"charts_3.png", "in.glb", "lightmap_0.hdr", "report.json"}));
+}
+
+TEST_F(Output, UnwrapFilesAreTheSceneChartsAndReport) {
+  OutputOptions options;
+  options.folder = dir_ / "unwrap";
+  options.sceneName = "named";
+  const OutputFiles out = encodeUnwrapOutputs(scene_, atlas_, stats_, options, {});
+  EXPECT_EQ(names(out), (std::vector<std::string>{"named.glb", "charts_0.png", "report.json"}));
+  ASSERT_EQ(out.pageSeries.size(), 1u);
+  EXPECT_EQ(out.pageSeries[0].prefix, "charts");
+  EXPECT_EQ(out.pageSeries[0].pages, 1u);
+  writeOutputs(scene_, out);
+  EXPECT_TRUE(fs::exists(dir_ / "unwrap" / "named.glb"));
+}
+
+TEST_F(Output, InputsAreNeverReplaced) {
+  EXPECT_THROW(checkOutputFolder(scene_, dir_), Error) << "in.glb is the input";
+  EXPECT_NO_THROW(checkOutputFolder(scene_, dir_ / "elsewhere"));
+  const std::vector<std::uint8_t> before = readBytes(dir_ / "in.glb");
+  OutputOptions options;
+  options.folder = dir_;
+  EXPECT_THROW(writeOutputs(scene_, encodeUnwrapOutputs(scene_, atlas_, stats_, options, {})),
+               Error);
+  EXPECT_EQ(readBytes(dir_ / "in.glb"), before);
+  EXPECT_FALSE(fs::exists(dir_ / "report.json"));
+}
+
+TEST_F(Output, ABakeOfAnotherAtlasIsACheckFailure) {
+  BakeResult result = baked(0.0f);
+  result.pages.push_back(result.pages.front());
+  EXPECT_THROW(encodeBakeOutputs(scene_, atlas_, stats_, result, &post_, {}, {}), CheckFailure);
+}
+
+}  // namespace
+}  // namespace lightbake::test
