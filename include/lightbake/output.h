@@ -29,12 +29,10 @@
 #include <vector>
 
 #include <lightbake/bake.h>
-#include <lightbake/encode.h>
 #include <lightbake/files.h>
-#include <lightbake/io.h>
+#include <lightbake/lightmap_encoding.h>
 #include <lightbake/pack.h>
 #include <lightbake/post.h>
-#include <lightbake/render.h>
 #include <lightbake/scene.h>
 
 namespace lightbake {
@@ -123,10 +121,5 @@ std::vector<std::uint8_t> chartDebugPng(const Scene& scene, const Atlas& atlas, 
 // A summary of the scene for `lightbake inspect`: counts, bounds, materials, lights, warnings.
 std::string describeScene(const Scene& scene);
 std::string describeSceneJson(const Scene& scene);
-
-// A rendered image (render.h) as an 8-bit sRGB PNG of `display`, or a half-float OpenEXR of
-// `linear`.
-std::vector<std::uint8_t> encodeRenderPng(const RenderResult& image);
-std::vector<std::uint8_t> encodeRenderExr(const RenderResult& image);
 
 }  // namespace lightbake

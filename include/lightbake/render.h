@@ -82,6 +82,8 @@ glm::vec3 projectToImage(const Camera& camera, int width, int height, const glm:
 // (x (2.43 x + 0.59) + 0.14), per channel, clamped to [0,1].
 glm::vec3 toneMapAces(const glm::vec3& radiance);
 
-// A RenderResult as PNG or OpenEXR bytes: encodeRenderPng, encodeRenderExr (output.h).
+// 8-bit sRGB PNG of `display`; half-float OpenEXR of `linear` (encode.h's encodeExrHalf).
+std::vector<std::uint8_t> encodeRenderPng(const RenderResult& image);
+std::vector<std::uint8_t> encodeRenderExr(const RenderResult& image);
 
 }  // namespace lightbake

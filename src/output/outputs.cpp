@@ -6,7 +6,9 @@
 
 #include <fmt/format.h>
 
+#include <lightbake/encode.h>
 #include <lightbake/error.h>
+#include <lightbake/io.h>
 #include <lightbake/output.h>
 
 #include "core/check.h"
