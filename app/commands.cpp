@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <map>
 
@@ -14,8 +13,6 @@
 #include "exit_codes.h"
 
 namespace lightbake::cli {
-namespace fs = std::filesystem;
-
 namespace {
 
 class Stopwatch {
@@ -31,9 +28,10 @@ class Stopwatch {
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
+// The library's warnings, with its option names said as flags.
 void printWarnings(const std::string& file, const std::vector<std::string>& warnings) {
   for (const std::string& w : warnings)
-    std::fprintf(stderr, "%s: warning: %s\n", file.c_str(), w.c_str());
+    std::fprintf(stderr, "%s: warning: %s\n", file.c_str(), flagNames(w).c_str());
 }
 
 // The pack options' warnings are said even when the check then refuses them.
