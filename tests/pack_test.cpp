@@ -23,6 +23,7 @@
 #include <tbb/task_arena.h>
 #include <glm/gtc/quaternion.hpp>
 
+#include "geometry/convex_hull.h"
 #include "geometry/coverage.h"
 #include "test_scenes.h"
 
@@ -470,8 +471,7 @@ TEST_P(PackModes, NoOverlapAndPaddingKept) {
 
 // Pages whose sizes are not powers of two (cropped with --no-pow2): their final UVs, floats in
 // [0, 1], are a rounding away from the packed texel positions, and the footprint the packer
-// tested must still hold every texel they cover. zdm2 at 12 texels/unit with --no-pow2
-// --max-size 3000 had 78 padding violations before footprints allowed for that.
+// tested must still hold every texel they cover (footprintEps allows for the rounding).
 TEST(PackTest, FootprintHoldsTheCoverageOfRoundedUVs) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> corner(0.0f, 12.0f);
@@ -672,16 +672,20 @@ TEST_P(PackModes, TooManyPagesNamesADensityThatFits) {
   PackOptions po;
   po.maxSize = 256;
   po.maxPages = 2;
-  // The density an error message suggests ("...; X texels per unit fits").
+  // The density an error message suggests ("...; UnwrapOptions::texelsPerUnit X fits").
   auto suggestion = [](const std::string& message) -> double {
     std::smatch m;
-    if (!std::regex_search(message, m, std::regex(R"(; ([0-9.eE+-]+) texels per unit fits)")))
+    if (!std::regex_search(message, m,
+                           std::regex(R"(; UnwrapOptions::texelsPerUnit ([0-9.eE+-]+) fits)")))
       return NAN;
     return std::stod(m[1].str());
   };
+  UnwrapOptions uo;
+  uo.mode = GetParam();
+  uo.texelsPerUnit = 64.0f;
   std::string message;
   try {
-    unwrapAndPack(scene, GetParam(), 64.0f, po);
+    lightbake::unwrapAndPack(scene, uo, po);
     ADD_FAILURE() << "packing 6400^2 texels into 2 pages of 256^2 did not throw";
   } catch (const Error& e) {
     message = e.what();
@@ -693,7 +697,8 @@ TEST_P(PackModes, TooManyPagesNamesADensityThatFits) {
   EXPECT_LT(suggested, 64.0 * std::sqrt(2.0 * 256 * 256 / (6400.0 * 6400.0)));
   Atlas atlas;
   try {
-    atlas = unwrapAndPack(scene, GetParam(), static_cast<float>(suggested), po);
+    uo.texelsPerUnit = static_cast<float>(suggested);
+    atlas = lightbake::unwrapAndPack(scene, uo, po);
   } catch (const Error& e) {
     ADD_FAILURE() << "the suggested density does not fit: " << e.what();
     // Were it to fail, a density below the one that failed should be named.
@@ -705,8 +710,9 @@ TEST_P(PackModes, TooManyPagesNamesADensityThatFits) {
   EXPECT_NEAR(measure(scene, atlas).densityMean, suggested, 1e-3 * suggested);
 }
 
-// The suggestion of a failed pack fits these charts scaled; densityThatFits names one at which
-// unwrapping anew and packing fit, as a rerun at it would, and the error names the file.
+// A failed pack names only where to look (a guess from the charts' area); densityThatFits names
+// a density at which unwrapping anew and packing fit, as a rerun at it would, and the error
+// names the file.
 TEST_P(PackModes, DensityThatFitsIsVerifiedByUnwrappingAgain) {
   GltfBuilder b;
   // Many small separate boxes: at a low density each keeps at least a texel and its padding, so
@@ -760,6 +766,46 @@ TEST(Pack, PaddingIsCheckedAgainstThePowerOfTwoPage) {
   }
   po.pow2 = false;
   EXPECT_NO_THROW(pack(scene, unwrap(scene, UnwrapOptions{}), po));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The convex hull that orients charts (geometry/convex_hull.h).
+
+TEST(ConvexHull, CounterClockwiseFromTheLowestXWithoutInteriorOrCollinearPoints) {
+  // A 2 x 1 rectangle with its centre, an edge midpoint, and a corner twice.
+  const std::vector<glm::dvec2> hull =
+      convexHull({{2, 1}, {0, 0}, {1, 0.5}, {2, 0}, {1, 0}, {0, 1}, {2, 1}});
+  const std::vector<glm::dvec2> expected{{0, 0}, {2, 0}, {2, 1}, {0, 1}};
+  EXPECT_EQ(hull, expected);
+}
+
+TEST(ConvexHull, DegenerateInputs) {
+  EXPECT_TRUE(convexHull({}).empty());
+  EXPECT_EQ(convexHull({{1, 2}, {1, 2}}), (std::vector<glm::dvec2>{{1, 2}}));
+  EXPECT_EQ(convexHull({{3, 0}, {1, 1}}), (std::vector<glm::dvec2>{{1, 1}, {3, 0}}));
+  // Collinear: the two ends.
+  EXPECT_EQ(convexHull({{2, 2}, {0, 0}, {1, 1}, {3, 3}}),
+            (std::vector<glm::dvec2>{{0, 0}, {3, 3}}));
+}
+
+// Every point lies inside or on the hull, and the hull turns left at every vertex.
+TEST(ConvexHull, HoldsRandomPointsAndIsStrictlyConvex) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> coord(-10.0, 10.0);
+  for (int round = 0; round < 20; ++round) {
+    std::vector<glm::dvec2> points(50);
+    for (glm::dvec2& p : points) p = glm::dvec2(coord(rng), coord(rng));
+    const std::vector<glm::dvec2> hull = convexHull(points);
+    ASSERT_GE(hull.size(), 3u);
+    auto cross = [](glm::dvec2 o, glm::dvec2 a, glm::dvec2 b) {
+      return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+    };
+    const std::size_t n = hull.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT_GT(cross(hull[i], hull[(i + 1) % n], hull[(i + 2) % n]), 0.0);
+      for (const glm::dvec2& p : points) EXPECT_GE(cross(hull[i], hull[(i + 1) % n], p), -1e-9);
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

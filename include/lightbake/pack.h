@@ -1,5 +1,17 @@
-// Atlas packing: charts placed into pages (light-map textures) that respect the accelerator's
-// limits, with a gutter between charts so bilinear filtering never bleeds.
+// Atlas packing: charts (unwrap.h, in texels) placed into pages, the light-map textures, so that
+// no two charts come closer than a gutter (bilinear filtering never bleeds between them) and no
+// page exceeds the sizes an engine accepts.
+//
+// Contract:
+// - Sizes are in texels; densities in texels per metre (UnwrapOptions::texelsPerUnit, which
+//   unwrap stamps on its Charts). Pages are at most PackOptions::maxSize a side (with pow2, the
+//   largest power of two within it), and at most PackOptions::maxPages of them.
+// - pack takes the charts by value (it splits and turns them) and returns a self-contained Atlas;
+//   nothing is kept between calls, and results do not depend on the thread count.
+// - Throws OptionsError (error.h), naming the PackOptions field, for options that cannot make a
+//   page; PagesExceededError when the charts need more than maxPages pages; Error for bad input
+//   (atlasFromLightmapUVs). Messages name options by their field ("PackOptions::maxPages",
+//   "UnwrapOptions::texelsPerUnit"), so that a front end can say them in its own words.
 #pragma once
 
 #include <cstdint>
@@ -50,10 +62,12 @@ struct Atlas {
   std::vector<std::string> warnings;
 };
 
-// Thrown by pack when the charts need more than options.maxPages pages. The message is
-// `problem` (naming the scene's file, the pages and the density) and a density at which these
-// charts, scaled, fit: `texelsPerUnit` (0 when none was found). Unwrapping at that density can
-// give other charts; densityThatFits checks that.
+// Thrown when the charts need more than PackOptions::maxPages pages. The message is `problem`
+// (naming the scene's file, the pages and the density) and what to change. `texelsPerUnit`:
+// - from unwrapAndPack, a density at which unwrap + pack were run and fit, so that a rerun at it
+//   succeeds; 0 when none of the tries fit;
+// - from pack, which cannot unwrap, only where such a search starts: the density at which the
+//   charts' area would fill about half the pages (not verified).
 class PagesExceededError : public Error {
  public:
   PagesExceededError(const std::string& message, std::string problem, float texelsPerUnit)
@@ -79,20 +93,20 @@ int minimumMaxSize(int padding, bool pow2);
 
 // Packs `charts` (moved in: large charts are split, each chart is turned to its minimum-area
 // bounding rectangle). Throws PagesExceededError when more than options.maxPages pages would be
-// needed, Error for impossible options.
+// needed, OptionsError for options checkPackOptions refuses.
 Atlas pack(const Scene& scene, Charts charts, const PackOptions& options = {});
 
-// A density (texels per metre, three significant digits) at or below `from` at which
-// unwrap(scene, unwrapOptions with it) then pack fit in options.maxPages pages, found as a rerun
-// would: by unwrapping and packing, lowering it while they do not fit (a dozen tries at most).
-// 0 when none of the tries fit.
+// The density fallback that unwrapAndPack runs: a density (texels per metre, three significant
+// digits) at or below `from` at which unwrap(scene, unwrapOptions with it) then pack fit in
+// options.maxPages pages, found as a rerun would: by unwrapping and packing, lowering it while
+// they do not fit (a dozen tries at most). 0 when none of the tries fit.
 float densityThatFits(const Scene& scene, UnwrapOptions unwrapOptions, const PackOptions& options,
                       float from);
 
 // unwrap then pack, with one fallback for a density that needs too many pages: when the charts
 // need more than options.maxPages pages, throws PagesExceededError whose texelsPerUnit is a
-// density at which unwrap + pack do fit (found by densityThatFits from pack's estimate, so a
-// rerun at it succeeds), or 0 when none was found. Errors name the scene's file.
+// density at which unwrap + pack do fit (so a rerun at it succeeds), or 0 when none was found.
+// Errors name the scene's file.
 Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
                     const PackOptions& packOptions);
 

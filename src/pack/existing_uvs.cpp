@@ -1,9 +1,9 @@
-// An atlas from light-map UVs the scene already has (TEXCOORD_1), for `bake --keep-uv`: an
-// engine's own unwrap, or lightbake's from an earlier run, baked as it is.
+// An atlas from light-map UVs the scene already has (TEXCOORD_1): an engine's own unwrap, or
+// lightbake's from an earlier run, baked as it is.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <numeric>
+#include <limits>
 #include <unordered_map>
 
 #include <fmt/format.h>
@@ -11,14 +11,11 @@
 #include <lightbake/error.h>
 #include <lightbake/pack.h>
 
+#include "core/disjoint_sets.h"
+
 namespace lightbake {
 
 namespace {
-
-int findRoot(std::vector<std::uint32_t>& parent, std::uint32_t i) {
-  while (parent[i] != i) i = parent[i] = parent[parent[i]];
-  return static_cast<int>(i);
-}
 
 // An edge as both its ends' position and light-map UV, in a canonical order, by their bits:
 // triangles that share one share the chart (vertices split for normals still join).
@@ -26,11 +23,14 @@ struct EdgeKey {
   float data[10];
   bool operator==(const EdgeKey& o) const { return std::memcmp(data, o.data, sizeof data) == 0; }
 };
+// FNV-1a (64-bit) over the key's bytes.
 struct EdgeKeyHash {
+  static constexpr std::uint64_t kOffsetBasis = 1469598103934665603ull;
+  static constexpr std::uint64_t kPrime = 1099511628211ull;
   std::size_t operator()(const EdgeKey& k) const {
-    std::uint64_t h = 1469598103934665603ull;
+    std::uint64_t h = kOffsetBasis;
     const auto* bytes = reinterpret_cast<const unsigned char*>(k.data);
-    for (std::size_t i = 0; i < sizeof k.data; ++i) h = (h ^ bytes[i]) * 1099511628211ull;
+    for (std::size_t i = 0; i < sizeof k.data; ++i) h = (h ^ bytes[i]) * kPrime;
     return static_cast<std::size_t>(h);
   }
 };
@@ -46,6 +46,14 @@ EdgeKey edgeKey(const glm::vec3& pa, const glm::vec2& ua, const glm::vec3& pb,
   return key;
 }
 
+// Light-map UVs within [kUvLowest, kUvHighest] are taken as float rounding of UVs on the page's
+// side (and clamped to [0,1]); further out they belong to no page.
+constexpr float kUvLowest = -1e-4f;
+constexpr float kUvHighest = 1.0001f;
+// The side of a page with no recorded size and no chart area, in texels (the smallest page
+// PackOptions::maxSize allows).
+constexpr int kSmallestPageSide = 8;
+
 int nextPowerOfTwo(int v) {
   int p = 1;
   while (p < v) p *= 2;
@@ -58,8 +66,13 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
   const std::string& file = scene.sourcePath;
   if (scene.texcoords1.empty())
     throw Error(
-        fmt::format("{}: --keep-uv needs light-map UVs (TEXCOORD_1) on every primitive", file));
-  if (!(texelsPerUnit > 0)) throw Error("keep-uv: the texel density must be positive");
+        fmt::format("{}: baking the scene's own light-map UVs needs them (TEXCOORD_1) on every "
+                    "primitive",
+                    file));
+  if (!(texelsPerUnit > 0))
+    throw OptionsError(
+        "UnwrapOptions::texelsPerUnit",
+        fmt::format("UnwrapOptions::texelsPerUnit {} is not positive", texelsPerUnit));
   const std::size_t triangleCount = scene.triangles.size();
   Atlas atlas;
   atlas.charts.mode = UnwrapMode::Charts;
@@ -72,8 +85,9 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
   for (const PrimitiveInstance& inst : scene.instances)
     pageCount = std::max(pageCount, inst.lightmapPage + 1);
   if (pageCount > options.maxPages)
-    throw Error(fmt::format("{}: the light-map UVs use {} pages, more than --max-pages {}", file,
-                            pageCount, options.maxPages));
+    throw Error(
+        fmt::format("{}: the light-map UVs use {} pages, more than PackOptions::maxPages {}", file,
+                    pageCount, options.maxPages));
   std::vector<glm::ivec2> recorded(static_cast<std::size_t>(pageCount), glm::ivec2(0));
   std::vector<double> texelArea(static_cast<std::size_t>(pageCount), 0.0),
       uvArea(static_cast<std::size_t>(pageCount), 0.0);
@@ -93,10 +107,11 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
       const glm::vec2 uv[3] = {scene.texcoords1[v.x], scene.texcoords1[v.y], scene.texcoords1[v.z]};
       for (int k = 0; k < 3; ++k) {
         atlas.uvs.cornerUVs[3 * t + k] = uv[k];
-        if (!(uv[k].x >= -1e-4f && uv[k].x <= 1.0001f && uv[k].y >= -1e-4f && uv[k].y <= 1.0001f))
+        if (!(uv[k].x >= kUvLowest && uv[k].x <= kUvHighest && uv[k].y >= kUvLowest &&
+              uv[k].y <= kUvHighest))
           throw Error(fmt::format(
               "{}: light-map UV ({}, {}) of \"{}\" (mesh {}, primitive {}) lies outside [0,1]; "
-              "--keep-uv needs TEXCOORD_1 inside its page",
+              "baking the scene's own light-map UVs needs TEXCOORD_1 inside its page",
               file, uv[k].x, uv[k].y, inst.name, inst.mesh, inst.primitive));
         atlas.uvs.cornerUVs[3 * t + k] = glm::clamp(uv[k], glm::vec2(0.0f), glm::vec2(1.0f));
       }
@@ -113,14 +128,14 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
     glm::ivec2 size = recorded[p];
     if (size == glm::ivec2(0)) {
       // Square, with as many texels per metre as asked: side^2 x uvArea = texelArea.
-      int side =
-          uvArea[p] > 0 ? static_cast<int>(std::ceil(std::sqrt(texelArea[p] / uvArea[p]))) : 8;
-      side = std::max(side, 8);
+      int side = uvArea[p] > 0 ? static_cast<int>(std::ceil(std::sqrt(texelArea[p] / uvArea[p])))
+                               : kSmallestPageSide;
+      side = std::max(side, kSmallestPageSide);
       if (options.pow2) side = nextPowerOfTwo(side);
       if (side > options.maxSize) {
         atlas.warnings.push_back(
             fmt::format("light-map page {} would need {} texels a side at this density; capped at "
-                        "--max-size {}",
+                        "PackOptions::maxSize {}",
                         p, side, options.maxSize));
         side = options.maxSize;
       }
@@ -130,8 +145,7 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
   }
 
   // Charts: triangles joined by shared edges (same positions, same UVs) within an instance.
-  std::vector<std::uint32_t> parent(triangleCount);
-  std::iota(parent.begin(), parent.end(), 0u);
+  DisjointSets charts(triangleCount);
   for (const PrimitiveInstance& inst : scene.instances) {
     std::unordered_map<EdgeKey, std::uint32_t, EdgeKeyHash> firstTriangle;
     for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
@@ -143,12 +157,7 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
         const EdgeKey key = edgeKey(scene.positions[a], scene.texcoords1[a], scene.positions[b],
                                     scene.texcoords1[b]);
         const auto [it, fresh] = firstTriangle.emplace(key, t);
-        if (!fresh) {
-          const int ra = findRoot(parent, t), rb = findRoot(parent, it->second);
-          if (ra != rb)
-            parent[static_cast<std::size_t>(std::max(ra, rb))] =
-                static_cast<std::uint32_t>(std::min(ra, rb));
-        }
+        if (!fresh) charts.unite(t, it->second);
       }
     }
   }
@@ -156,7 +165,7 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
   std::vector<std::int32_t> chartOfRoot(triangleCount, -1);
   for (std::uint32_t t = 0; t < triangleCount; ++t) {
     if (scene.triangleDegenerate[t]) continue;
-    const auto root = static_cast<std::size_t>(findRoot(parent, t));
+    const auto root = static_cast<std::size_t>(charts.find(t));
     if (chartOfRoot[root] < 0) {
       chartOfRoot[root] = static_cast<std::int32_t>(atlas.charts.charts.size());
       Chart chart;

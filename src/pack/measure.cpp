@@ -5,8 +5,8 @@
 
 #include <lightbake/pack.h>
 
-#include "geometry/coverage.h"
 #include "geometry/adjacency.h"
+#include "geometry/coverage.h"
 #include "geometry/distortion.h"
 
 namespace lightbake {

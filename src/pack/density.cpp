@@ -1,0 +1,120 @@
+// The fallback for a density that needs too many pages, in one loop: guess a density from the
+// charts' area, then unwrap and pack at it, lowering it while they do not fit. Each try is a real
+// unwrap and pack, as a rerun at the density named would be: unwrapping at a lower density does
+// not give the same charts scaled (charts split and merge differently, each keeps at least a
+// texel and its padding), so no shortcut through scaled charts can promise that a rerun fits.
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include <lightbake/error.h>
+#include <lightbake/pack.h>
+
+#include "pack/pack_internal.h"
+
+namespace lightbake {
+
+namespace {
+
+// The first guess fills this fraction of the pages' texels with chart area: charts grow by their
+// padding and leave gaps between them, and half is about what packings of many charts reach.
+constexpr double kGuessFill = 0.5;
+// The first guess is at most this fraction of the density that failed, so that a near miss
+// still tries a lower one.
+constexpr double kGuessAtMost = 0.95;
+// A try that fails lowers the density at least this much (or more where the area of its charts
+// says so)...
+constexpr double kStep = 0.9;
+// ...and after this many tries (0.9^12: down to about a quarter) the fallback gives up, naming
+// no density rather than spending more unwraps.
+constexpr int kMaxTries = 12;
+
+// The chart area of `charts`, in texels (their UVs' area: texels at the density they have).
+double chartTexels(const Charts& charts) {
+  double cells = 0.0;
+  for (const Chart& c : charts.charts)
+    for (std::size_t i = 0; i < c.triangles.size(); ++i) {
+      const glm::vec2 a = c.uvs[3 * i + 1] - c.uvs[3 * i], b = c.uvs[3 * i + 2] - c.uvs[3 * i];
+      cells += 0.5 * std::abs(a.x * b.y - a.y * b.x);
+    }
+  return cells;
+}
+
+// Where to look for a density at which `charts` fit: their area scales with the square of the
+// density, so the density at which they would fill kGuessFill of the pages (at most kGuessAtMost
+// of theirs), rounded down to three significant digits.
+double densityGuess(const Charts& charts, const PackOptions& options) {
+  const double pageSize = pageSide(options);
+  const double factor =
+      std::min(kGuessAtMost, std::sqrt(kGuessFill * options.maxPages * pageSize * pageSize /
+                                       std::max(1.0, chartTexels(charts))));
+  return packing::roundDown3(charts.texelsPerUnit * factor);
+}
+
+}  // namespace
+
+namespace packing {
+
+double roundDown3(double density) {
+  const double magnitude = std::pow(10.0, std::floor(std::log10(density)) - 2);
+  return std::floor(density / magnitude) * magnitude;
+}
+
+}  // namespace packing
+
+Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
+  const double guess = densityGuess(charts, options);
+  try {
+    return packing::packCharts(scene, std::move(charts), options);
+  } catch (const packing::PagesExceeded& e) {
+    const std::string problem = fmt::format("{}: {}", scene.sourcePath, e.message);
+    throw PagesExceededError(
+        problem + "; lower UnwrapOptions::texelsPerUnit or raise PackOptions::maxPages", problem,
+        static_cast<float>(guess));
+  }
+}
+
+float densityThatFits(const Scene& scene, UnwrapOptions unwrapOptions, const PackOptions& options,
+                      float from) {
+  double density = packing::roundDown3(from);
+  for (int attempt = 0; attempt < kMaxTries && density > 0; ++attempt) {
+    unwrapOptions.texelsPerUnit = static_cast<float>(density);
+    try {
+      pack(scene, unwrap(scene, unwrapOptions), options);
+      return static_cast<float>(density);
+    } catch (const PagesExceededError& e) {
+      const double lower = packing::roundDown3(kStep * density);
+      density = e.texelsPerUnit > 0 ? std::min(lower, packing::roundDown3(e.texelsPerUnit)) : lower;
+    }
+  }
+  return 0.0f;
+}
+
+Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
+                    const PackOptions& packOptions) {
+  Charts charts;
+  try {
+    charts = unwrap(scene, unwrapOptions);
+  } catch (const OptionsError& e) {  // unwrap knows the scene, not its file
+    throw OptionsError(e.option, fmt::format("{}: {}", scene.sourcePath, e.what()));
+  } catch (const Error& e) {
+    throw Error(fmt::format("{}: {}", scene.sourcePath, e.what()));
+  }
+  try {
+    return pack(scene, std::move(charts), packOptions);
+  } catch (const PagesExceededError& e) {
+    const float fits = e.texelsPerUnit > 0
+                           ? densityThatFits(scene, unwrapOptions, packOptions, e.texelsPerUnit)
+                           : 0.0f;
+    const std::string advice =
+        fits > 0 ? fmt::format(
+                       "; UnwrapOptions::texelsPerUnit {:.3g} fits (or raise "
+                       "PackOptions::maxPages)",
+                       fits)
+                 : "; lower UnwrapOptions::texelsPerUnit or raise PackOptions::maxPages";
+    throw PagesExceededError(e.problem + advice, e.problem, fits);
+  }
+}
+
+}  // namespace lightbake

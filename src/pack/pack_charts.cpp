@@ -1,0 +1,457 @@
+// The packing driver: charts prepared (prepare_charts.h), ordered largest first, then placed
+// one after another, each on the first page with room, where the placement search
+// (placement_search.h) finds the lowest, then leftmost, position for its footprint in either
+// orientation, so that small charts fill the gaps that large ones leave. With power-of-two pages
+// the last page is then packed again into the smallest power-of-two page that holds its charts.
+#include <algorithm>
+#include <atomic>
+#include <climits>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <numeric>
+#include <thread>
+#include <tuple>
+
+#include <fmt/format.h>
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+#include <tbb/task_arena.h>
+
+#include "geometry/coverage.h"
+#include "pack/pack_internal.h"
+#include "pack/placement_search.h"
+#include "pack/prepare_charts.h"
+#include "pack/shape.h"
+
+namespace lightbake::packing {
+
+namespace {
+
+// FNV-1a (64-bit), the key of a footprint: charts with equal keys resume each other's search.
+constexpr std::uint64_t kFnvOffsetBasis = 1469598103934665603ull;
+constexpr std::uint64_t kFnvPrime = 1099511628211ull;
+// The smallest page side a shrunk last page is tried at, in texels.
+constexpr int kSmallestPageSide = 8;
+
+// The charts as packed, each small enough for a page and oriented, in atlas.charts, with the
+// warnings of those that had to be scaled.
+void prepareCharts(const Scene& scene, Charts& charts, int pageSize, double eps, Atlas& atlas) {
+  atlas.charts.mode = charts.mode;
+  atlas.charts.texelsPerUnit = charts.texelsPerUnit;
+  // Each chart on its own, in parallel; the pieces keep the charts' order.
+  std::vector<std::vector<Chart>> pieces(charts.charts.size());
+  std::vector<std::vector<std::string>> warnings(charts.charts.size());
+  tbb::parallel_for(std::size_t(0), charts.charts.size(), [&](std::size_t i) {
+    splitToFit(std::move(charts.charts[i]), pageSize, eps, pieces[i], warnings[i]);
+  });
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    for (Chart& c : pieces[i]) atlas.charts.charts.push_back(std::move(c));
+    for (std::string& w : warnings[i]) atlas.warnings.push_back(std::move(w));
+  }
+  const std::vector<Chart>& all = atlas.charts.charts;
+  atlas.charts.chartOfTriangle.assign(scene.triangles.size(), -1);
+  for (std::size_t i = 0; i < all.size(); ++i)
+    for (std::uint32_t t : all[i].triangles)
+      atlas.charts.chartOfTriangle[t] = static_cast<std::int32_t>(i);
+}
+
+// Longest side first, then area: long charts go down while the page is open, and equal sizes
+// follow each other (they resume one another's search).
+std::vector<std::uint32_t> packingOrder(const std::vector<Chart>& all, double eps) {
+  std::vector<glm::ivec2> extents(all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) extents[i] = extentOf(all[i], eps);
+  std::vector<std::uint32_t> order(all.size());
+  std::iota(order.begin(), order.end(), 0u);
+  auto sizeKey = [&](std::uint32_t i) {
+    const glm::ivec2 e = extents[i];
+    return std::make_tuple(std::max(e.x, e.y), static_cast<long long>(e.x) * e.y);
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return sizeKey(a) > sizeKey(b); });
+  return order;
+}
+
+// The charts' shapes in both orientations, and a key of each footprint: charts with the same
+// footprint resume where the previous one was placed. They are made in packing order, on another
+// thread while the packing runs, when there is one: made_[k] says chart order[k]'s are, by
+// whichever thread took it first.
+class ChartShapes {
+ public:
+  ChartShapes(const std::vector<Chart>& charts, const std::vector<std::uint32_t>& order, double eps,
+              const PackOptions& options)
+      : charts_(charts),
+        order_(order),
+        eps_(eps),
+        options_(options),
+        symmetric_(charts.size(), 0),
+        key_(charts.size()),
+        made_(new std::atomic<bool>[charts.size()]) {
+    for (int r = 0; r < (options.rotate ? 2 : 1); ++r) shapes_[r].resize(charts.size());
+    for (std::size_t k = 0; k < charts.size(); ++k)
+      made_[k].store(false, std::memory_order_relaxed);
+  }
+
+  // Makes the shapes of the next chart in order nobody took yet; false when none is left.
+  bool makeNext() {
+    const std::size_t k = taken_.fetch_add(1);
+    if (k >= charts_.size()) return false;
+    const std::uint32_t i = order_[k];
+    shapes_[0][i] = makeShape(footprintOf(charts_[i], eps_), options_.padding);
+    const Bitmap& f = shapes_[0][i].footprint;
+    if (options_.rotate) {
+      Bitmap turned = rotated(f);
+      // A footprint that a quarter turn leaves unchanged has nothing to gain from it.
+      if (turned.width == f.width && turned.bits == f.bits) symmetric_[i] = 1;
+      shapes_[1][i] = makeShape(std::move(turned), options_.padding);
+    }
+    std::uint64_t h = kFnvOffsetBasis ^ (static_cast<std::uint64_t>(f.width) << 32) ^
+                      static_cast<std::uint64_t>(f.height);
+    for (std::uint64_t word : f.bits) h = (h ^ word) * kFnvPrime;
+    key_[i] = h;
+    made_[k].store(true, std::memory_order_release);
+    return true;
+  }
+  // Returns once chart order[k]'s shapes are made, making others' meanwhile.
+  void waitFor(std::size_t k) {
+    while (!made_[k].load(std::memory_order_acquire))
+      if (!makeNext()) std::this_thread::yield();
+  }
+
+  // Chart i's shape, unturned (0) or turned by a quarter (1).
+  const Shape& shape(int rotation, std::uint32_t i) const { return shapes_[rotation][i]; }
+  // 2 when chart i is worth trying turned, else 1.
+  int orientations(std::uint32_t i) const { return options_.rotate && !symmetric_[i] ? 2 : 1; }
+  std::uint64_t key(std::uint32_t i) const { return key_[i]; }
+
+ private:
+  const std::vector<Chart>& charts_;
+  const std::vector<std::uint32_t>& order_;
+  double eps_;
+  const PackOptions& options_;
+  std::vector<Shape> shapes_[2];
+  std::vector<std::uint8_t> symmetric_;
+  std::vector<std::uint64_t> key_;
+  std::unique_ptr<std::atomic<bool>[]> made_;
+  std::atomic<std::size_t> taken_{0};
+};
+
+// Where a search put a chart on a page.
+struct FitOnPage {
+  bool found = false;
+  glm::ivec2 at{0};
+  int rotation = 0;
+};
+
+// Places charts onto pages. Holds no state of its own, so that trials of different page sizes
+// may run at once.
+class Packer {
+ public:
+  Packer(ChartShapes& shapes, const PackOptions& options) : shapes_(shapes), options_(options) {}
+
+  // Charts go in order, each to the first page (from its resume hint on) that has room, where
+  // the search of that page puts it; when `waiting`, `which` is the packing order, and chart
+  // which[k] waits for its shapes. `held`, when given, is the first trial (in order) known to
+  // hold everything: trial `self` gives up once an earlier one does, as it could only lose.
+  // False when some chart fits no page that may be had (growPages: up to maxPages of w x h;
+  // else only those already in `pages`, or one new page when there is none).
+  bool packInto(std::vector<Page>& pages, const std::vector<std::uint32_t>& which, int w, int h,
+                bool growPages, bool waiting, std::vector<ChartPlacement>& placed,
+                const std::atomic<std::size_t>* held = nullptr, std::size_t self = 0) const {
+    std::map<std::uint64_t, std::pair<int, int>> resume;  // shape -> (page, row)
+    auto hintOf = [&](std::uint32_t i) {
+      auto hint = resume.find(shapes_.key(i));
+      return hint != resume.end() ? hint->second : std::pair<int, int>(0, 0);
+    };
+    auto commit = [&](std::uint32_t i, std::size_t p, const FitOnPage& fit) {
+      occupy(pages[p].masks, shapes_.shape(fit.rotation, i).footprint, fit.at, options_.padding);
+      placed[i] = ChartPlacement{static_cast<int>(p), fit.at, fit.rotation == 1};
+      // Both orientations were searched below `at.y` on this page and found nothing.
+      resume[shapes_.key(i)] = {static_cast<int>(p), fit.at.y};
+    };
+    // Places chart i on page startPage or a later one (from row startRow on the first): false
+    // when it fits none that may be had.
+    auto placeFrom = [&](std::uint32_t i, std::size_t startPage, int startRow) {
+      for (std::size_t p = startPage;; ++p) {
+        if (p == pages.size()) {
+          if (!growPages && !pages.empty()) return false;
+          if (static_cast<int>(pages.size()) >= options_.maxPages) return false;
+          pages.push_back(Page{emptyPage(w, h, options_.padding), RectangleCache{}});
+        }
+        CandidateRows candidates[2];
+        candidatesOn(pages[p], i, p == startPage ? startRow : 0, candidates);
+        const FitOnPage fit = searchPage(pages[p].masks, i, candidates);
+        if (fit.found) {
+          commit(i, p, fit);
+          return true;
+        }
+        if (p + 1 == pages.size() && pages[p].masks.freeCells == static_cast<long long>(w) * h)
+          return false;  // does not fit an empty page
+      }
+    };
+    for (std::size_t k = 0; k < which.size(); ++k) {
+      if (held && held->load(std::memory_order_relaxed) < self) return false;
+      if (waiting) shapes_.waitFor(k);
+      const std::pair<int, int> hint = hintOf(which[k]);
+      if (!placeFrom(which[k], static_cast<std::size_t>(hint.first), hint.second)) return false;
+    }
+    return true;
+  }
+
+ private:
+  // The rows chart i may go to on `page`, per orientation, from `startRow` on: where the largest
+  // rectangle inside its shape may fit. Makes the rectangles it needs, so not while searches of
+  // this page run.
+  void candidatesOn(Page& page, std::uint32_t i, int startRow, CandidateRows candidates[2]) const {
+    const int orientations = shapes_.orientations(i);
+    for (int r = 0; r < 2; ++r) {
+      candidates[r] = CandidateRows{startRow, nullptr, 0};
+      if (r >= orientations) continue;
+      const Shape& shape = shapes_.shape(r, i);
+      if (shape.rectWidth > 0)
+        candidates[r] =
+            CandidateRows{startRow,
+                          &page.rectangles.of(shape.rectWidth, shape.rectHeight, options_.padding,
+                                              page.masks.occupied.height),
+                          shape.rectRow};
+    }
+  }
+
+  // The lowest, then leftmost, place for chart i on `page`, in either orientation (ties:
+  // unturned). The two searches take turns a row at a time, the one further behind first (ties:
+  // unturned), each up to the row where the other found a place: past it, it could only lose.
+  FitOnPage searchPage(const PageMasks& page, std::uint32_t i,
+                       const CandidateRows candidates[2]) const {
+    const int orientations = shapes_.orientations(i);
+    PlacementSearch searches[2] = {
+        PlacementSearch(page, shapes_.shape(0, i), options_.padding, candidates[0]),
+        PlacementSearch(page, shapes_.shape(orientations - 1, i), options_.padding,
+                        candidates[orientations - 1])};
+    int bound[2] = {INT_MAX, INT_MAX};
+    glm::ivec2 at[2];
+    bool found[2] = {false, false};
+    for (;;) {
+      bool live[2];
+      for (int r = 0; r < 2; ++r)
+        live[r] = r < orientations && !found[r] && !searches[r].exhausted() &&
+                  searches[r].row() <= bound[r];
+      if (!live[0] && !live[1]) break;
+      const int r = !live[0] ? 1 : !live[1] ? 0 : searches[1].row() < searches[0].row() ? 1 : 0;
+      if (searches[r].test(at[r])) {
+        found[r] = true;
+        bound[1 - r] = at[r].y;
+      }
+    }
+    FitOnPage best;
+    for (int r = 0; r < orientations; ++r)
+      if (found[r] &&
+          (!best.found || at[r].y < best.at.y || (at[r].y == best.at.y && at[r].x < best.at.x)))
+        best = FitOnPage{true, at[r], r};
+    return best;
+  }
+
+  ChartShapes& shapes_;
+  const PackOptions& options_;
+};
+
+// The power-of-two page sizes, smaller than `crop`, worth a trial for charts that need `cells`
+// (grown by half the padding), smallest first (ties: the squarer). Pages are no more elongated
+// than 2:1: longer strips pack badly (and cost a trial each).
+std::vector<glm::ivec2> smallerPageSizes(glm::ivec2 crop, long long cells, int pageSize,
+                                         int halfPadding) {
+  std::vector<glm::ivec2> sizes;
+  for (int w = kSmallestPageSide; w <= pageSize; w *= 2)
+    for (int h = kSmallestPageSide; h <= pageSize; h *= 2)
+      if (static_cast<long long>(w + 2 * halfPadding) * (h + 2 * halfPadding) >= cells &&
+          static_cast<long long>(w) * h < static_cast<long long>(crop.x) * crop.y &&
+          std::max(w, h) <= 2 * std::min(w, h))
+        sizes.emplace_back(w, h);
+  std::stable_sort(sizes.begin(), sizes.end(), [](const glm::ivec2& a, const glm::ivec2& b) {
+    const long long aa = static_cast<long long>(a.x) * a.y, bb = static_cast<long long>(b.x) * b.y;
+    return aa < bb || (aa == bb && std::abs(a.x - a.y) < std::abs(b.x - b.y));
+  });
+  return sizes;
+}
+
+// With power-of-two pages, the last page shrinks to the smallest size that holds what it got:
+// cropped to the power-of-two size that covers its charts, or packed again into a smaller
+// power-of-two page when one holds them.
+void shrinkLastPage(const Packer& packer, const ChartShapes& shapes,
+                    const std::vector<std::uint32_t>& order, int pageSize, int padding,
+                    Atlas& atlas) {
+  const int last = static_cast<int>(atlas.pages.size()) - 1;
+  std::vector<std::uint32_t> mine;
+  long long cells = 0;
+  for (std::uint32_t i : order)
+    if (atlas.placements[i].page == last) {
+      mine.push_back(i);
+      cells += shapes.shape(0, i).halfGrownCells;
+    }
+  // Pages no more elongated than 2:1, as in smallerPageSizes.
+  glm::ivec2 used(1), crop(1);
+  for (std::uint32_t i : mine) {
+    const ChartPlacement& pl = atlas.placements[i];
+    const Bitmap& f = shapes.shape(pl.rotated ? 1 : 0, i).footprint;
+    used = glm::max(used, pl.offset + glm::ivec2(f.width, f.height));
+  }
+  while (crop.x < used.x) crop.x *= 2;
+  while (crop.y < used.y) crop.y *= 2;
+  while (crop.x > 2 * crop.y) crop.y *= 2;
+  while (crop.y > 2 * crop.x) crop.x *= 2;
+  atlas.pages[static_cast<std::size_t>(last)] = PageSize{crop.x, crop.y};
+  // Only smaller sizes need a trial; not those without room for the charts grown by half the
+  // padding either, as they would only fail.
+  const std::vector<glm::ivec2> sizes = smallerPageSizes(crop, cells, pageSize, padding / 2);
+  // Sizes are tried in order, as many at once as there are threads: each thread takes the next
+  // size, unless one before it already held everything; the first that holds everything wins,
+  // whatever the thread count. A trial gives up once one before it holds everything.
+  std::vector<std::vector<ChartPlacement>> placed(sizes.size());
+  std::atomic<std::size_t> next{0}, held{sizes.size()};
+  auto trials = [&] {
+    for (std::size_t k; (k = next.fetch_add(1)) < sizes.size() && k < held.load();) {
+      placed[k] = atlas.placements;
+      std::vector<Page> trial;
+      if (!packer.packInto(trial, mine, sizes[k].x, sizes[k].y, false, false, placed[k], &held, k))
+        continue;
+      for (std::size_t b = held.load(); k < b && !held.compare_exchange_weak(b, k);) {
+      }
+    }
+  };
+  const int threads = std::min(tbb::this_task_arena::max_concurrency(),
+                               static_cast<int>(std::max<std::size_t>(1, sizes.size())));
+  tbb::parallel_for(0, threads, [&](int) { trials(); });
+  const std::size_t k = held.load();
+  if (k < sizes.size()) {
+    for (std::uint32_t i : mine) {
+      atlas.placements[i] = placed[k][i];
+      atlas.placements[i].page = last;
+    }
+    atlas.pages[static_cast<std::size_t>(last)] = PageSize{sizes[k].x, sizes[k].y};
+  }
+}
+
+// Without power-of-two pages, every page is cropped to what it holds.
+void cropPages(const ChartShapes& shapes, Atlas& atlas) {
+  for (PageSize& page : atlas.pages) page = PageSize{1, 1};
+  for (std::size_t i = 0; i < atlas.placements.size(); ++i) {
+    const ChartPlacement& pl = atlas.placements[i];
+    const Bitmap& f = shapes.shape(pl.rotated ? 1 : 0, static_cast<std::uint32_t>(i)).footprint;
+    PageSize& page = atlas.pages[static_cast<std::size_t>(pl.page)];
+    page.width = std::max(page.width, pl.offset.x + f.width);
+    page.height = std::max(page.height, pl.offset.y + f.height);
+  }
+}
+
+// Final UVs in [0,1] of each page, for the triangles of every chart; hasUV[t] set for those.
+void finalUVs(const Scene& scene, const ChartShapes& shapes, Atlas& atlas,
+              std::vector<std::uint8_t>& hasUV) {
+  const std::size_t n = scene.triangles.size();
+  const std::vector<Chart>& all = atlas.charts.charts;
+  atlas.uvs.cornerUVs.assign(3 * n, glm::vec2(0.0f));
+  atlas.uvs.trianglePage.assign(n, 0);
+  hasUV.assign(n, 0);
+  // Charts have triangles of their own, so in parallel.
+  tbb::parallel_for(std::size_t(0), all.size(), [&](std::size_t i) {
+    const Chart& c = all[i];
+    const ChartPlacement& pl = atlas.placements[i];
+    const PageSize& page = atlas.pages[static_cast<std::size_t>(pl.page)];
+    const float w =
+        static_cast<float>(shapes.shape(0, static_cast<std::uint32_t>(i)).footprint.width);
+    for (std::size_t k = 0; k < c.triangles.size(); ++k) {
+      const std::uint32_t t = c.triangles[k];
+      for (int j = 0; j < 3; ++j) {
+        const glm::vec2 uv = c.uvs[3 * k + j];
+        const glm::vec2 local = pl.rotated ? glm::vec2(uv.y, w - uv.x) : uv;
+        // A corner can sit a hair (under the coverage tolerance) past the footprint's last
+        // texel; at the page's side that would be just outside [0,1].
+        const glm::vec2 size(page.width, page.height);
+        const glm::vec2 texel = glm::clamp(glm::vec2(pl.offset) + local, glm::vec2(0.0f), size);
+        atlas.uvs.cornerUVs[3 * t + j] = texel / size;
+      }
+      atlas.uvs.trianglePage[t] = pl.page;
+      hasUV[t] = 1;
+    }
+  });
+}
+
+// Degenerate triangles (those without UVs): each corner takes the UV its vertex has in a
+// neighbouring chart, on that chart's page, so export adds no vertex for them.
+void uvsOfDegenerateTriangles(const Scene& scene, const std::vector<std::uint8_t>& hasUV,
+                              LightmapUVs& uvs) {
+  const std::size_t n = scene.triangles.size();
+  std::vector<std::int64_t> cornerOfVertex(scene.positions.size(), -1);
+  for (std::size_t t = 0; t < n; ++t)
+    if (hasUV[t])
+      for (int j = 0; j < 3; ++j)
+        if (cornerOfVertex[scene.triangles[t][j]] < 0)
+          cornerOfVertex[scene.triangles[t][j]] = static_cast<std::int64_t>(3 * t + j);
+  for (std::size_t t = 0; t < n; ++t) {
+    if (hasUV[t]) continue;
+    std::int64_t anchor = -1;
+    for (int j = 0; j < 3 && anchor < 0; ++j) anchor = cornerOfVertex[scene.triangles[t][j]];
+    if (anchor < 0) {
+      // No shared vertex: the nearest triangle of the same instance that has a chart.
+      const PrimitiveInstance& inst = scene.instances[scene.triangleInstance[t]];
+      for (std::uint32_t d = 1; d < inst.triangleCount && anchor < 0; ++d)
+        for (std::int64_t s : {static_cast<std::int64_t>(t) - d, static_cast<std::int64_t>(t) + d})
+          if (anchor < 0 && s >= inst.firstTriangle &&
+              s < inst.firstTriangle + inst.triangleCount && hasUV[static_cast<std::size_t>(s)])
+            anchor = 3 * s;
+    }
+    if (anchor < 0) continue;  // an instance with no chart at all keeps (0, 0) on page 0
+    const int page = uvs.trianglePage[static_cast<std::size_t>(anchor / 3)];
+    uvs.trianglePage[t] = page;
+    for (int j = 0; j < 3; ++j) {
+      const std::int64_t own = cornerOfVertex[scene.triangles[t][j]];
+      const bool samePage = own >= 0 && uvs.trianglePage[static_cast<std::size_t>(own / 3)] == page;
+      uvs.cornerUVs[3 * t + j] = uvs.cornerUVs[static_cast<std::size_t>(samePage ? own : anchor)];
+    }
+  }
+}
+
+}  // namespace
+
+Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) {
+  checkPackOptions(options);
+  const int pageSize = pageSide(options);
+  // How thin an overlap a footprint leaves out (see footprintEps).
+  const double eps = options.pow2 ? kCoverageEps : footprintEps(pageSize);
+  Atlas atlas;
+  prepareCharts(scene, charts, pageSize, eps, atlas);
+  const std::vector<std::uint32_t> order = packingOrder(atlas.charts.charts, eps);
+  ChartShapes shapes(atlas.charts.charts, order, eps, options);
+  const Packer packer(shapes, options);
+
+  // Shapes are made on one thread while the charts are placed on another.
+  std::vector<Page> pages;
+  atlas.placements.assign(atlas.charts.charts.size(), ChartPlacement{});
+  bool packed = false;
+  tbb::parallel_invoke(
+      [&] {
+        while (shapes.makeNext()) {
+        }
+      },
+      [&] {
+        packed = packer.packInto(pages, order, pageSize, pageSize, true, true, atlas.placements);
+      });
+  if (!packed)
+    throw PagesExceeded{
+        fmt::format("the charts need more than {} pages of {}x{} at {} texels per "
+                    "unit",
+                    options.maxPages, pageSize, pageSize, charts.texelsPerUnit)};
+  atlas.pages.assign(pages.size(), PageSize{pageSize, pageSize});
+  pages.clear();
+
+  if (options.pow2)
+    shrinkLastPage(packer, shapes, order, pageSize, options.padding, atlas);
+  else
+    cropPages(shapes, atlas);
+
+  std::vector<std::uint8_t> hasUV;
+  finalUVs(scene, shapes, atlas, hasUV);
+  uvsOfDegenerateTriangles(scene, hasUV, atlas.uvs);
+  return atlas;
+}
+
+}  // namespace lightbake::packing

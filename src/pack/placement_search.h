@@ -1,0 +1,88 @@
+// The placement search: the lowest, then leftmost, position on a page where a shape's grown
+// footprint meets no chart, found a row at a time with the page's run masks (page_masks.h).
+// Rows where the largest rectangle inside the shape cannot fit are passed over without a test
+// of the shape; which rows those are is remembered per rectangle size, per page, in a
+// rectangle cache, as occupancy only grows.
+#pragma once
+
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "pack/page_masks.h"
+#include "pack/shape.h"
+
+namespace lightbake::packing {
+
+// Per rectangle size asked for on one page: its tested shape and the rows where it may fit.
+class RectangleCache {
+ public:
+  struct Rectangle {
+    int width = 0, height = 0;
+    Shape shape;
+    // Bit y is set unless a search found that no such rectangle (grown by the padding) fits
+    // at row y, which stays so as occupancy only grows.
+    std::vector<std::uint64_t> rows;
+    // The word of x where it fitted last, -1 before: tried first, as a hole that holds it
+    // mostly does so over several rows.
+    int lastWord = -1;
+  };
+
+  // The rectangle of w x h on a page `pageHeight` rows high, made on first use: its rows
+  // start as those of every rectangle it contains (where it fits, they do).
+  Rectangle& of(int w, int h, int padding, int pageHeight);
+
+ private:
+  // Keyed by width << 32 | height.
+  std::unordered_map<std::uint64_t, Rectangle> rectangles_;
+  // The same, in the order made, with their sizes at hand for the scan of those a new one
+  // contains.
+  struct Ref {
+    int width, height;
+    const Rectangle* rect;
+  };
+  std::vector<Ref> list_;
+};
+
+// A page being filled: what it holds and what its searches have learnt.
+struct Page {
+  PageMasks masks;
+  RectangleCache rectangles;
+};
+
+// The rows a search tries: from row `from` on and, when `core` is given, only the rows y whose
+// y + coreRow may hold that rectangle (inside the shape, it has to fit where the shape does).
+struct CandidateRows {
+  int from = 0;
+  RectangleCache::Rectangle* core = nullptr;
+  int coreRow = 0;
+};
+
+// The search for the lowest-then-leftmost position where a shape's grown footprint meets
+// nothing in a page, a row at a time, so that a caller can interleave two of them (the two
+// orientations of a chart). Rows where its core rectangle does not fit are passed over a word
+// of rows at a time, and cleared from the rectangle's rows once found so.
+class PlacementSearch {
+ public:
+  PlacementSearch(const PageMasks& page, const Shape& shape, int padding,
+                  const CandidateRows& candidates);
+  // The row it tests next; past the last row that can hold the shape once there is none.
+  int row() const { return y_; }
+  bool exhausted() const { return y_ + shape_.footprint.height > page_.occupied.height; }
+  // Tests row(): true when the shape fits there, at `at`.
+  bool test(glm::ivec2& at);
+
+ private:
+  // Moves to the next row where the core rectangle may fit.
+  void seek();
+
+  const PageMasks& page_;
+  const Shape& shape_;
+  int padding_;
+  CandidateRows candidates_;
+  int y_;
+};
+
+}  // namespace lightbake::packing
