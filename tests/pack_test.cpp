@@ -25,6 +25,7 @@
 
 #include "geometry/convex_hull.h"
 #include "geometry/coverage.h"
+#include "pack/pack_internal.h"
 #include "test_scenes.h"
 
 namespace lightbake::test {

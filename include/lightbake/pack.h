@@ -77,31 +77,17 @@ class PagesExceededError : public Error {
 };
 
 // Checks `options` as pack will: throws OptionsError naming the field (PackOptions::padding,
-// PackOptions::maxSize) and what would work when they cannot make a page; appends to `warnings`
+// PackOptions::maxSize, PackOptions::maxPages) and what would work when they cannot make a
+// page; appends to `warnings`
 // (when given) what a user may not expect, such as a maxSize that is not a power of two
 // shrinking the pages. Messages name options as "PackOptions::field value", so that a front end
 // can replace them with its own names.
 void checkPackOptions(const PackOptions& options, std::vector<std::string>* warnings = nullptr);
 
-// The side of the pages pack makes: options.maxSize, or with pow2 the largest power of two
-// within it.
-int pageSide(const PackOptions& options);
-
-// The smallest PackOptions::maxSize that pages with `padding` allow: a page side must exceed
-// 4 x padding (and be at least 8), and with pow2 be a power of two.
-int minimumMaxSize(int padding, bool pow2);
-
 // Packs `charts` (moved in: large charts are split, each chart is turned to its minimum-area
 // bounding rectangle). Throws PagesExceededError when more than options.maxPages pages would be
 // needed, OptionsError for options checkPackOptions refuses.
 Atlas pack(const Scene& scene, Charts charts, const PackOptions& options = {});
-
-// The density fallback that unwrapAndPack runs: a density (texels per metre, three significant
-// digits) at or below `from` at which unwrap(scene, unwrapOptions with it) then pack fit in
-// options.maxPages pages, found as a rerun would: by unwrapping and packing, lowering it while
-// they do not fit (a dozen tries at most). 0 when none of the tries fit.
-float densityThatFits(const Scene& scene, UnwrapOptions unwrapOptions, const PackOptions& options,
-                      float from);
 
 // unwrap then pack, with one fallback for a density that needs too many pages: when the charts
 // need more than options.maxPages pages, throws PagesExceededError whose texelsPerUnit is a
@@ -115,7 +101,8 @@ Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
 // (lightbake's export writes both) or else square with `texelsPerUnit` texels per metre
 // (options.pow2 and options.maxSize respected). Charts are the islands of triangles joined by
 // edges with the same positions and UVs. Throws Error when a primitive lacks TEXCOORD_1 or a UV
-// lies outside [0,1].
+// lies outside [0,1], OptionsError (UnwrapOptions::texelsPerUnit) when texelsPerUnit is not
+// positive.
 Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options);
 
 // The figures the project tracks for an atlas, measured on the final UVs (not taken from the

@@ -6,6 +6,8 @@
 #include <lightbake/error.h>
 #include <lightbake/pack.h>
 
+#include "pack/pack_internal.h"
+
 namespace lightbake {
 
 namespace {
