@@ -29,9 +29,9 @@ XATLASJS_VERSION = "0.2.0"  # xatlas_run.mjs reads this build's output structs; 
 
 # name, path (relative to the scenes folder, or to the repo for the example), texels per unit.
 # Densities are chosen so that each scene fills about one to two 2048 pages with lightbake. The
-# ship at 48 fitted one 2048 page with both tools, so its utilization there only compared the
-# density each delivered (xatlas's charts came out 2.4% denser than asked), not the packing: at
-# 96 both need several pages.
+# ship is at 96, where both tools need several pages: at densities that fit one page, utilization
+# compares only the density each tool delivers (xatlas's charts come out denser than asked), not
+# the packing.
 SCENES = [
     ("zdm2", "zdm2/zdm2.glb", 12.0),
     ("cornell_obj", "cornell_box/CornellBox-Original.obj", 256.0),

@@ -60,27 +60,11 @@ int nextPowerOfTwo(int v) {
   return p;
 }
 
-}  // namespace
-
-Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options) {
+// The corner UVs (clamped to [0,1]) and page of every triangle, and the pages: their count from
+// the instances, their size as recorded, or else from the density.
+void pagesFromUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options,
+                  Atlas& atlas) {
   const std::string& file = scene.sourcePath;
-  if (scene.texcoords1.empty())
-    throw Error(
-        fmt::format("{}: baking the scene's own light-map UVs needs them (TEXCOORD_1) on every "
-                    "primitive",
-                    file));
-  if (!(texelsPerUnit > 0))
-    throw OptionsError(
-        "UnwrapOptions::texelsPerUnit",
-        fmt::format("UnwrapOptions::texelsPerUnit {} is not positive", texelsPerUnit));
-  const std::size_t triangleCount = scene.triangles.size();
-  Atlas atlas;
-  atlas.charts.mode = UnwrapMode::Charts;
-  atlas.charts.texelsPerUnit = texelsPerUnit;
-  atlas.uvs.cornerUVs.resize(3 * triangleCount);
-  atlas.uvs.trianglePage.assign(triangleCount, 0);
-
-  // Pages: their count from the instances, their size as recorded, or else from the density.
   int pageCount = 1;
   for (const PrimitiveInstance& inst : scene.instances)
     pageCount = std::max(pageCount, inst.lightmapPage + 1);
@@ -143,8 +127,12 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
     }
     atlas.pages.push_back(PageSize{size.x, size.y});
   }
+}
 
-  // Charts: triangles joined by shared edges (same positions, same UVs) within an instance.
+// The charts: triangles joined by shared edges (same positions, same UVs) within an instance,
+// each in texels of its page, relative to the texel its lowest corner lies in.
+void chartsFromUVs(const Scene& scene, Atlas& atlas) {
+  const std::size_t triangleCount = scene.triangles.size();
   DisjointSets charts(triangleCount);
   for (const PrimitiveInstance& inst : scene.instances) {
     std::unordered_map<EdgeKey, std::uint32_t, EdgeKeyHash> firstTriangle;
@@ -190,6 +178,30 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
         chart.uvs.push_back(atlas.uvs.cornerUVs[3 * t + k] * scale - glm::vec2(offset));
     atlas.placements.push_back(ChartPlacement{page, offset, false});
   }
+}
+
+}  // namespace
+
+Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options) {
+  const std::string& file = scene.sourcePath;
+  if (scene.texcoords1.empty())
+    throw Error(
+        fmt::format("{}: baking the scene's own light-map UVs needs them (TEXCOORD_1) on every "
+                    "primitive",
+                    file));
+  if (!(texelsPerUnit > 0))
+    throw OptionsError(
+        "UnwrapOptions::texelsPerUnit",
+        fmt::format("UnwrapOptions::texelsPerUnit {} is not positive", texelsPerUnit));
+  const std::size_t triangleCount = scene.triangles.size();
+  Atlas atlas;
+  atlas.charts.mode = UnwrapMode::Charts;
+  atlas.charts.texelsPerUnit = texelsPerUnit;
+  atlas.uvs.cornerUVs.resize(3 * triangleCount);
+  atlas.uvs.trianglePage.assign(triangleCount, 0);
+
+  pagesFromUVs(scene, texelsPerUnit, options, atlas);
+  chartsFromUVs(scene, atlas);
   return atlas;
 }
 

@@ -68,6 +68,54 @@ void growRight(std::uint64_t* row, int words, int d) {
   }
 }
 
+// Cells of the footprint grown by half the padding (rounded down): see Shape::halfGrownCells.
+long long halfGrownCellsOf(const Bitmap& footprint, int padding) {
+  const int k = padding / 2;
+  Bitmap half(footprint.width + 2 * k, footprint.height + 2 * k);
+  std::vector<std::uint64_t> grown(static_cast<std::size_t>(half.words));
+  for (int y = 0; y < footprint.height; ++y) {
+    std::fill(grown.begin(), grown.end(), 0);
+    std::copy(footprint.row(y), footprint.row(y) + footprint.words, grown.begin());
+    growRight(grown.data(), half.words, 2 * k);
+    for (int d = 0; d <= 2 * k; ++d) {
+      std::uint64_t* dst = half.row(y + d);
+      for (int j = 0; j < half.words; ++j) dst[j] |= grown[static_cast<std::size_t>(j)];
+    }
+  }
+  long long cells = 0;
+  for (std::uint64_t word : half.bits) cells += __builtin_popcountll(word);
+  return cells;
+}
+
+// The largest rectangle inside the tested shape (rows with their runs' starts `solidStart` and
+// lengths s.requiredRun) into s.rectWidth, rectHeight and rectRow. Row spans [a, b] of the tested
+// shape give rectangles as wide as their rows' common part.
+void findLargestInnerRectangle(Shape& s, const std::vector<int>& solidStart, int padding) {
+  const int h = static_cast<int>(s.requiredRun.size());
+  const int minSide = 2 * padding + 1;
+  long long bestArea = 0;
+  for (int a = 0; a < h; ++a) {
+    int lo = INT_MIN, hi = INT_MAX;
+    for (int b = a; b < h && s.requiredRun[b] > 0; ++b) {
+      lo = std::max(lo, solidStart[static_cast<std::size_t>(b)]);
+      hi = std::min(hi, solidStart[static_cast<std::size_t>(b)] + s.requiredRun[b]);
+      if (hi - lo < minSide) break;
+      // Rows further down only narrow it: stop once even the full height left cannot beat
+      // the best (which keeps long strips linear rather than quadratic).
+      if (static_cast<long long>(hi - lo - 2 * padding) * (h - a - 2 * padding) <= bestArea) break;
+      if (b - a + 1 < minSide) continue;
+      const long long area =
+          static_cast<long long>(hi - lo - 2 * padding) * (b - a + 1 - 2 * padding);
+      if (area > bestArea) {
+        bestArea = area;
+        s.rectWidth = hi - lo - 2 * padding;
+        s.rectHeight = b - a + 1 - 2 * padding;
+        s.rectRow = a;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 Shape makeShape(Bitmap footprintIn, int padding) {
@@ -76,21 +124,7 @@ Shape makeShape(Bitmap footprintIn, int padding) {
   const Bitmap& footprint = s.footprint;
   const int fh = footprint.height, h = footprint.height + 2 * padding;
   for (std::uint64_t word : footprint.bits) s.cells += __builtin_popcountll(word);
-  {
-    const int k = padding / 2;
-    Bitmap half(footprint.width + 2 * k, footprint.height + 2 * k);
-    std::vector<std::uint64_t> grown(static_cast<std::size_t>(half.words));
-    for (int y = 0; y < fh; ++y) {
-      std::fill(grown.begin(), grown.end(), 0);
-      std::copy(footprint.row(y), footprint.row(y) + footprint.words, grown.begin());
-      growRight(grown.data(), half.words, 2 * k);
-      for (int d = 0; d <= 2 * k; ++d) {
-        std::uint64_t* dst = half.row(y + d);
-        for (int j = 0; j < half.words; ++j) dst[j] |= grown[static_cast<std::size_t>(j)];
-      }
-    }
-    for (std::uint64_t word : half.bits) s.halfGrownCells += __builtin_popcountll(word);
-  }
+  s.halfGrownCells = halfGrownCellsOf(footprint, padding);
   // The tested shape has its rows filled from first to last texel: a placement then never
   // threads a chart through another's concavity (a small loss), but every row is one solid run,
   // which lets the search jump past whole occupied runs. Occupancy stays the exact footprint.
@@ -112,32 +146,7 @@ Shape makeShape(Bitmap footprintIn, int padding) {
     solidStart[static_cast<std::size_t>(y)] = first;
     s.requiredRun[y] = last - first + 1;
   }
-  // Row spans [a, b] of the tested shape give rectangles as wide as their rows' common part.
-  {
-    const int minSide = 2 * padding + 1;
-    long long bestArea = 0;
-    for (int a = 0; a < h; ++a) {
-      int lo = INT_MIN, hi = INT_MAX;
-      for (int b = a; b < h && s.requiredRun[b] > 0; ++b) {
-        lo = std::max(lo, solidStart[static_cast<std::size_t>(b)]);
-        hi = std::min(hi, solidStart[static_cast<std::size_t>(b)] + s.requiredRun[b]);
-        if (hi - lo < minSide) break;
-        // Rows further down only narrow it: stop once even the full height left cannot beat
-        // the best (which keeps long strips linear rather than quadratic).
-        if (static_cast<long long>(hi - lo - 2 * padding) * (h - a - 2 * padding) <= bestArea)
-          break;
-        if (b - a + 1 < minSide) continue;
-        const long long area =
-            static_cast<long long>(hi - lo - 2 * padding) * (b - a + 1 - 2 * padding);
-        if (area > bestArea) {
-          bestArea = area;
-          s.rectWidth = hi - lo - 2 * padding;
-          s.rectHeight = b - a + 1 - 2 * padding;
-          s.rectRow = a;
-        }
-      }
-    }
-  }
+  findLargestInnerRectangle(s, solidStart, padding);
   s.tests = testsOf(solidStart, s.requiredRun);
   return s;
 }
