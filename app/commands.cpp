@@ -70,8 +70,11 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times
     u.atlas = atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack);
     times.emplace_back("pages from TEXCOORD_1", clock.lap());
   } else {
-    u.atlas = unwrapAndPack(u.scene, a.unwrap, a.pack);
-    times.emplace_back("unwrap and pack", clock.lap());
+    UnwrapAndPackSeconds seconds;
+    u.atlas = unwrapAndPack(u.scene, a.unwrap, a.pack, &seconds);
+    clock.lap();
+    times.emplace_back("unwrap", seconds.unwrap);
+    times.emplace_back("pack", seconds.pack);
   }
   printWarnings(u.scene.sourcePath, u.atlas.warnings);
   u.stats = measureAtlas(u.scene, u.atlas, a.pack.padding);

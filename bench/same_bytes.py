@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-SHARED = ROOT.parent / "shared" / "scenes"
+SHARED = ROOT.parent / "shared" / "scenes"  # --shared replaces it
 EXAMPLE = ROOT / "examples" / "cornell_box.gltf"
 
 # Keys of report.json whose values are timings (they differ from run to run).
@@ -103,11 +103,18 @@ def strip_timings(value):
     return value
 
 
+def without_paths(text, work):
+    """`text` with the folders that differ between checkouts replaced by names."""
+    for folder, name in ((work, "WORK"), (SHARED, "SHARED"), (ROOT, "ROOT")):
+        text = text.replace(json.dumps(str(folder))[1:-1], name).replace(str(folder), name)
+    return text
+
+
 def digest(path, work):
     data = path.read_bytes()
     if path.name == "report.json":
         text = json.dumps(strip_timings(json.loads(data)), sort_keys=True)
-        data = text.replace(json.dumps(str(work))[1:-1], "WORK").encode()
+        data = without_paths(text, work).encode()
     return hashlib.sha256(data).hexdigest()
 
 
@@ -133,9 +140,10 @@ def record(cli, work):
             argv.append(a)
         run = subprocess.run([str(cli)] + argv, capture_output=True)
         manifest[f"{name}/exit"] = str(run.returncode)
-        manifest[f"{name}/stdout"] = hashlib.sha256(run.stdout).hexdigest()
+        stdout = without_paths(run.stdout.decode(errors="replace"), work)
+        manifest[f"{name}/stdout"] = hashlib.sha256(stdout.encode()).hexdigest()
         if name.startswith("msg_"):
-            manifest[f"{name}/message"] = run.stderr.decode(errors="replace").replace(str(work), "WORK")
+            manifest[f"{name}/message"] = without_paths(run.stderr.decode(errors="replace"), work)
         elif run.returncode != 0:
             print(f"same_bytes: {name} exited {run.returncode}: {run.stderr.decode()[-400:]}",
                   file=sys.stderr)
@@ -162,13 +170,16 @@ def build_ref(commit):
 
 
 def main():
+    global SHARED
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--cli", default=str(ROOT / "build" / "lightbake"), help="the lightbake to run")
     p.add_argument("--record", help="write outputs and manifest.json to this folder")
     p.add_argument("--against", help="compare with the manifest.json in this folder")
     p.add_argument("--ref", help="a commit to build and record, then compare --cli against")
     p.add_argument("--work", default=str(ROOT / "build-same-bytes"), help="scratch folder")
+    p.add_argument("--shared", default=str(SHARED), help="the real scenes (default ../shared/scenes)")
     a = p.parse_args()
+    SHARED = Path(a.shared).resolve()
     work = Path(a.work)
     if a.ref:
         ref_cli = build_ref(a.ref)

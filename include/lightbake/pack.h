@@ -92,9 +92,12 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options = {});
 // unwrap then pack, with one fallback for a density that needs too many pages: when the charts
 // need more than options.maxPages pages, throws PagesExceededError whose texelsPerUnit is a
 // density at which unwrap + pack do fit (so a rerun at it succeeds), or 0 when none was found.
-// Errors name the scene's file.
+// Errors name the scene's file. `seconds`, when given, gets the time each step took.
+struct UnwrapAndPackSeconds {
+  double unwrap = 0.0, pack = 0.0;
+};
 Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
-                    const PackOptions& packOptions);
+                    const PackOptions& packOptions, UnwrapAndPackSeconds* seconds = nullptr);
 
 // An atlas from the light-map UVs the scene already has (TEXCOORD_1), baked as they are: pages
 // from the primitives' extras.lightbake.lightmapPage, sized as their lightmapPageSize records

@@ -4,6 +4,7 @@
 // not give the same charts scaled (charts split and merge differently, each keeps at least a
 // texel and its padding), so no shortcut through scaled charts can promise that a rerun fits.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -92,17 +93,23 @@ float densityThatFits(const Scene& scene, UnwrapOptions unwrapOptions, const Pac
 }
 
 Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
-                    const PackOptions& packOptions) {
+                    const PackOptions& packOptions, UnwrapAndPackSeconds* seconds) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = Clock::now();
   Charts charts;
   try {
     charts = unwrap(scene, unwrapOptions);
+    if (seconds) seconds->unwrap = std::chrono::duration<double>(Clock::now() - start).count();
   } catch (const OptionsError& e) {  // unwrap knows the scene, not its file
     throw OptionsError(e.option, fmt::format("{}: {}", scene.sourcePath, e.what()));
   } catch (const Error& e) {
     throw Error(fmt::format("{}: {}", scene.sourcePath, e.what()));
   }
+  const Clock::time_point packStart = Clock::now();
   try {
-    return pack(scene, std::move(charts), packOptions);
+    Atlas atlas = pack(scene, std::move(charts), packOptions);
+    if (seconds) seconds->pack = std::chrono::duration<double>(Clock::now() - packStart).count();
+    return atlas;
   } catch (const PagesExceededError& e) {
     const float fits = e.texelsPerUnit > 0
                            ? densityThatFits(scene, unwrapOptions, packOptions, e.texelsPerUnit)

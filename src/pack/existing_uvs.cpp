@@ -185,10 +185,8 @@ void chartsFromUVs(const Scene& scene, Atlas& atlas) {
 Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options) {
   const std::string& file = scene.sourcePath;
   if (scene.texcoords1.empty())
-    throw Error(
-        fmt::format("{}: baking the scene's own light-map UVs needs them (TEXCOORD_1) on every "
-                    "primitive",
-                    file));
+    throw Error(fmt::format(
+        "{}: atlasFromLightmapUVs needs light-map UVs (TEXCOORD_1) on every primitive", file));
   if (!(texelsPerUnit > 0))
     throw OptionsError(
         "UnwrapOptions::texelsPerUnit",
