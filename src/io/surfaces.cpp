@@ -4,28 +4,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <numeric>
 #include <unordered_map>
 
+#include "core/disjoint_sets.h"
 #include "io/import_internal.h"
 
 namespace lightbake {
 
 namespace {
-
-struct DisjointSets {
-  std::vector<std::uint32_t> parent;
-  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  std::uint32_t find(std::uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);  // smallest index wins: deterministic
-  }
-};
 
 std::uint64_t positionKey(const glm::vec3& p) {
   // Exact positions: triangles of one polygon share their corner positions bit for bit, even
@@ -101,15 +87,7 @@ void assignSurfaces(Scene& scene, bool keepExisting) {
     }
   }
   // Dense IDs in order of first triangle.
-  std::vector<std::uint32_t> id(n, static_cast<std::uint32_t>(-1));
-  scene.triangleSurface.assign(n, 0);
-  std::uint32_t next = 0;
-  for (std::uint32_t t = 0; t < n; ++t) {
-    const std::uint32_t root = sets.find(t);
-    if (id[root] == static_cast<std::uint32_t>(-1)) id[root] = next++;
-    scene.triangleSurface[t] = id[root];
-  }
-  scene.surfaceCount = next;
+  scene.triangleSurface = sets.denseLabels(&scene.surfaceCount);
 }
 
 }  // namespace lightbake

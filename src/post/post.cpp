@@ -4,6 +4,7 @@
 
 #include <lightbake/error.h>
 
+#include "core/disjoint_sets.h"
 #include "post_internal.h"
 
 namespace lightbake {
@@ -67,22 +68,13 @@ std::vector<PageView> pageViews(const Atlas& atlas, BakeResult& baked, float bac
   return pages;
 }
 
+// LightmapPage::links' bits (bake.h): the texel to the right, the texel below.
+constexpr std::uint8_t kLinkRight = 1, kLinkBelow = 2;
+
 std::vector<std::int32_t> linkedRegions(const LightmapPage& page,
                                         const std::vector<std::int32_t>& chart) {
   const std::size_t n = chart.size();
-  std::vector<std::int32_t> parent(n);
-  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::int32_t>(i);
-  auto root = [&](std::int32_t i) {
-    while (parent[static_cast<std::size_t>(i)] != i)
-      i = parent[static_cast<std::size_t>(i)] =
-          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
-    return i;
-  };
-  auto join = [&](std::size_t a, std::size_t b) {
-    const std::int32_t ra = root(static_cast<std::int32_t>(a)),
-                       rb = root(static_cast<std::int32_t>(b));
-    if (ra != rb) parent[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
-  };
+  DisjointSets sets(n);
   const auto width = static_cast<std::size_t>(page.width);
   const bool linked = page.links.size() == n;
   for (std::size_t i = 0; i < n; ++i) {
@@ -90,12 +82,15 @@ std::vector<std::int32_t> linkedRegions(const LightmapPage& page,
     const std::size_t x = i % width;
     const bool right = x + 1 < width && chart[i + 1] == chart[i];
     const bool below = i + width < n && chart[i + width] == chart[i];
-    if (right && (!linked || (page.links[i] & 1))) join(i, i + 1);
-    if (below && (!linked || (page.links[i] & 2))) join(i, i + width);
+    if (right && (!linked || (page.links[i] & kLinkRight)))
+      sets.unite(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(i + 1));
+    if (below && (!linked || (page.links[i] & kLinkBelow)))
+      sets.unite(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(i + width));
   }
   std::vector<std::int32_t> region(n, -1);
   for (std::size_t i = 0; i < n; ++i)
-    if (chart[i] >= 0) region[i] = root(static_cast<std::int32_t>(i));
+    if (chart[i] >= 0)
+      region[i] = static_cast<std::int32_t>(sets.find(static_cast<std::uint32_t>(i)));
   return region;
 }
 

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <map>
 #include <memory>
-#include <numeric>
 
 #include <tbb/parallel_for.h>
 #include <Eigen/Sparse>
@@ -14,8 +13,10 @@
 
 #include <lightbake/error.h>
 
-#include "post_internal.h"
+#include "core/disjoint_sets.h"
+#include "core/math.h"
 #include "geometry/adjacency.h"
+#include "post_internal.h"
 
 namespace lightbake::post {
 
@@ -23,14 +24,16 @@ namespace {
 
 // Two sides of an edge are one smooth surface when their shading normals agree this closely at
 // both ends; across a sharper crease the light may rightly differ and is left alone.
-const double kSeamNormalCos = std::cos(2.0 * 3.14159265358979323846 / 180.0);
+const double kSeamNormalCos = std::cos(2.0 * kPi / 180.0);
 // Faces whose geometric normals differ by more than 120 degrees are folded back onto each other
 // (broken or two-faced geometry with copied normals): their light has nothing in common.
 constexpr double kFoldCos = -0.5;
 // Corners closer than this in texels on the same page are one UV: no seam.
 constexpr double kSameUvTexels = 1e-3;
-// Points compared along an edge, per texel of its longer side.
+// Points compared along an edge, per texel of its longer side, and at least this many per edge
+// (a seam shorter than a texel still reads two to four texels a side).
 constexpr double kSamplesPerTexel = 3.0;
+constexpr int kMinSamplesPerEdge = 3;
 // Weight of keeping a texel at its baked value against one sample's disagreement. Small, so
 // the solution is close to the least change of the baked values that makes the seams agree
 // (steps well under 1%); not zero, so the system stays positive definite (and well conditioned
@@ -39,6 +42,8 @@ constexpr double kRegularization = 1e-5;
 // Relative steps are taken against max(mean of the two sides, this fraction of the mean
 // covered luminance), so that near-black regions do not dominate the figures.
 constexpr double kDarkFraction = 1e-3;
+// ... and against at least this, so that a page black everywhere gives finite figures.
+constexpr double kDarkFloor = 1e-12;
 // Rows are weighed by the mean covered level over their own (see stitchSeams), that level taken
 // as at least this fraction of the mean.
 constexpr double kRowLevelFloor = 1e-3;
@@ -49,11 +54,15 @@ constexpr int kActiveSetRounds = 64;
 // with this bound the rounds end in a solution that holds every texel at or above zero (a held
 // texel that would still rise is left at zero: the others close the seams around it).
 constexpr std::uint8_t kReleases = 2;
+// A held texel is let go only when its gradient says rising lowers the objective by more than
+// rounding does: this fraction of the regularization.
+constexpr double kReleaseGradient = kRegularization * 1e-9;
 // Factorizations kept for reuse by later channels (each is of one set of held texels).
 constexpr std::size_t kKeptFactorizations = 8;
 
-double luminance(const glm::vec3& c) {
-  return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
+// Luminance of a texel's E/pi, in double.
+double texelLuminance(const PageView& view, std::size_t texel) {
+  return luminance(glm::dvec3(view.page->irradianceOverPi[texel]));
 }
 
 // One texel of one page, as an unknown of the system.
@@ -101,7 +110,7 @@ void measure(const std::vector<SeamSample>& samples, const std::vector<PageView>
   for (const SeamSample& s : samples) {
     double a = 0.0, b = 0.0;
     for (const Term& t : s) {
-      const double v = luminance(pages[t.texel.page].page->irradianceOverPi[t.texel.texel]);
+      const double v = texelLuminance(pages[t.texel.page], t.texel.texel);
       (t.weight > 0 ? a : b) += std::abs(t.weight) * v;
     }
     const double step = std::abs(a - b) / std::max(0.5 * (a + b), dark);
@@ -181,7 +190,7 @@ Eigen::MatrixXd solveNonNegative(const Eigen::SparseMatrix<double>& normal,
         for (int i = 0; i < n; ++i)
           if (held[static_cast<std::size_t>(i)] &&
               releases[static_cast<std::size_t>(i)] < kReleases &&
-              gradient(i) < -kRegularization * 1e-9) {
+              gradient(i) < -kReleaseGradient) {
             held[static_cast<std::size_t>(i)] = 0;
             ++releases[static_cast<std::size_t>(i)];
             changed = true;
@@ -194,30 +203,33 @@ Eigen::MatrixXd solveNonNegative(const Eigen::SparseMatrix<double>& normal,
   return value;
 }
 
-}  // namespace
+// The page of triangle t (page 0 where the atlas records none).
+std::uint32_t pageOf(const Atlas& atlas, std::size_t t) {
+  return static_cast<std::uint32_t>(atlas.uvs.trianglePage.empty() ? 0 : atlas.uvs.trianglePage[t]);
+}
 
-void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& pages,
-                 const PostOptions& options, PostStats& stats) {
+// Corner `corner` of triangle t in texels of its page.
+glm::dvec2 texelUv(const Atlas& atlas, const std::vector<PageView>& pages, std::size_t t,
+                   int corner) {
+  const PageView& view = pages[pageOf(atlas, t)];
+  return glm::dvec2(atlas.uvs.cornerUVs[3 * t + static_cast<std::size_t>(corner)]) *
+         glm::dvec2(view.page->width, view.page->height);
+}
+
+glm::dvec3 unitFaceNormal(const Scene& scene, std::size_t t) {
+  const glm::uvec3 v = scene.triangles[t];
+  return glm::normalize(glm::cross(glm::dvec3(scene.positions[v.y] - scene.positions[v.x]),
+                                   glm::dvec3(scene.positions[v.z] - scene.positions[v.x])));
+}
+
+// The samples of every seam: edges shared by two charted triangles whose UVs differ there, on a
+// smooth surface that is not folded back. `sources` (per page, dilationSources) when padding
+// texels are to be seen as the texels dilation copies into them, else null. Counts the edges.
+std::vector<SeamSample> seamSamples(const Scene& scene, const Atlas& atlas,
+                                    const std::vector<PageView>& pages,
+                                    const std::vector<std::vector<std::int32_t>>* sources,
+                                    std::size_t& seamEdges) {
   const Adjacency adjacency = buildAdjacency(scene);
-  std::vector<std::vector<std::int32_t>> sources(pages.size());
-  if (options.dilate)
-    for (std::size_t p = 0; p < pages.size(); ++p) sources[p] = dilationSources(pages[p]);
-  auto pageOf = [&](std::size_t t) {
-    return static_cast<std::uint32_t>(atlas.uvs.trianglePage.empty() ? 0
-                                                                     : atlas.uvs.trianglePage[t]);
-  };
-  auto texelUv = [&](std::size_t t, int corner) {
-    const PageView& view = pages[pageOf(t)];
-    return glm::dvec2(atlas.uvs.cornerUVs[3 * t + static_cast<std::size_t>(corner)]) *
-           glm::dvec2(view.page->width, view.page->height);
-  };
-
-  auto faceNormal = [&](std::size_t t) {
-    const glm::uvec3 v = scene.triangles[t];
-    return glm::normalize(glm::cross(glm::dvec3(scene.positions[v.y] - scene.positions[v.x]),
-                                     glm::dvec3(scene.positions[v.z] - scene.positions[v.x])));
-  };
-
   std::vector<SeamSample> samples;
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
     if (scene.triangleDegenerate[t] || atlas.charts.chartOfTriangle[t] < 0) continue;
@@ -236,131 +248,100 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
             match[k] = c;
       if (match[0] < 0 || match[1] < 0) continue;
       glm::dvec2 a[2], b[2];
-      bool sameUv = pageOf(t) == pageOf(n), smooth = true;
+      bool sameUv = pageOf(atlas, t) == pageOf(atlas, n), smooth = true;
       for (int k = 0; k < 2; ++k) {
-        a[k] = texelUv(t, ends[k]);
-        b[k] = texelUv(n, match[k]);
+        a[k] = texelUv(atlas, pages, t, ends[k]);
+        b[k] = texelUv(atlas, pages, n, match[k]);
         sameUv = sameUv && glm::length(a[k] - b[k]) < kSameUvTexels;
         smooth = smooth && glm::dot(glm::dvec3(scene.normals[scene.triangles[t][ends[k]]]),
                                     glm::dvec3(scene.normals[scene.triangles[n][match[k]]])) >=
                                kSeamNormalCos;
       }
-      if (sameUv || !smooth || glm::dot(faceNormal(t), faceNormal(n)) < kFoldCos) continue;
-      ++stats.seamEdges;
+      if (sameUv || !smooth ||
+          glm::dot(unitFaceNormal(scene, t), unitFaceNormal(scene, n)) < kFoldCos)
+        continue;
+      ++seamEdges;
       const double length = std::max(glm::length(a[1] - a[0]), glm::length(b[1] - b[0]));
-      const int count = std::max(3, static_cast<int>(std::ceil(kSamplesPerTexel * length)));
+      const int count =
+          std::max(kMinSamplesPerEdge, static_cast<int>(std::ceil(kSamplesPerTexel * length)));
+      const std::uint32_t pa = pageOf(atlas, t), pb = pageOf(atlas, n);
       for (int s = 0; s < count; ++s) {
         const double f = (s + 0.5) / count;  // not at the corners, where other seams meet
         SeamSample sample;
-        const std::uint32_t pa = pageOf(t), pb = pageOf(n);
-        addLookup(pages[pa], pa, options.dilate ? &sources[pa] : nullptr, a[0] + f * (a[1] - a[0]),
-                  1.0, sample);
-        addLookup(pages[pb], pb, options.dilate ? &sources[pb] : nullptr, b[0] + f * (b[1] - b[0]),
+        addLookup(pages[pa], pa, sources ? &(*sources)[pa] : nullptr, a[0] + f * (a[1] - a[0]), 1.0,
+                  sample);
+        addLookup(pages[pb], pb, sources ? &(*sources)[pb] : nullptr, b[0] + f * (b[1] - b[0]),
                   -1.0, sample);
         samples.push_back(std::move(sample));
       }
     }
   }
+  return samples;
+}
 
-  double covered = 0.0;
-  std::size_t coveredCount = 0;
-  for (const PageView& view : pages)
-    for (std::size_t i = 0; i < view.chart.size(); ++i)
-      if (view.chart[i] >= 0) {
-        covered += luminance(view.page->irradianceOverPi[i]);
-        ++coveredCount;
-      }
-  const double dark =
-      std::max(1e-12, kDarkFraction * (coveredCount ? covered / coveredCount : 0.0));
-  measure(samples, pages, dark, stats.seamStepMaxBefore, stats.seamStepMeanBefore);
-  if (!options.stitchSeams || samples.empty()) {
-    stats.seamStepMaxAfter = stats.seamStepMaxBefore;
-    stats.seamStepMeanAfter = stats.seamStepMeanBefore;
-    return;
-  }
-
-  // Unknowns: every texel a seam reads, numbered in order of first use.
-  std::map<TexelRef, int> index;
-  std::vector<TexelRef> unknowns;
-  for (SeamSample& s : samples)
-    for (const Term& term : s)
-      if (index.emplace(term.texel, static_cast<int>(unknowns.size())).second)
-        unknowns.push_back(term.texel);
-  const int n = static_cast<int>(unknowns.size());
-
-  // Each sample as one row over the unknowns, a texel read twice (clamped at the page edge, or
-  // a shared dilation source) merged.
+// The least-squares system of the seams: one unknown per texel a seam reads, one row per sample.
+struct SeamSystem {
+  std::vector<TexelRef> unknowns;  // numbered in order of first use
+  // Per sample: (unknown, weight), unknowns ascending, a texel read twice (clamped at the page
+  // edge, or a shared dilation source) merged.
   std::vector<std::vector<std::pair<int, double>>> rows;
-  rows.reserve(samples.size());
-  // Steps are judged relative to the light there, so each row is weighed by the mean covered
-  // level over the level its two lookups had as baked (at least the dark floor): a seam in a
-  // corner at 1% of the mean light counts as much, relatively, as one in the open. Weighed in
-  // absolute terms, the weak pull towards the baked values would win there and leave steps of
-  // several percent of that little light.
-  const double meanLevel = coveredCount ? covered / static_cast<double>(coveredCount) : 1.0;
-  const double levelFloor = std::max(dark, kRowLevelFloor * meanLevel);
+};
+
+// Steps are judged relative to the light there, so each row is weighed by `meanLevel` (the mean
+// covered level) over the level its two lookups had as baked (at least `levelFloor`): a seam in a
+// corner at 1% of the mean light counts as much, relatively, as one in the open. Weighed in
+// absolute terms, the weak pull towards the baked values would win there and leave steps of
+// several percent of that little light.
+SeamSystem seamSystem(const std::vector<SeamSample>& samples, const std::vector<PageView>& pages,
+                      double meanLevel, double levelFloor) {
+  SeamSystem system;
+  std::map<TexelRef, int> index;
+  for (const SeamSample& s : samples)
+    for (const Term& term : s)
+      if (index.emplace(term.texel, static_cast<int>(system.unknowns.size())).second)
+        system.unknowns.push_back(term.texel);
+  system.rows.reserve(samples.size());
   for (const SeamSample& s : samples) {
     std::map<int, double> row;
     double level = 0.0;
     for (const Term& term : s) {
       row[index.at(term.texel)] += term.weight;
-      level += 0.5 * std::abs(term.weight) *
-               luminance(pages[term.texel.page].page->irradianceOverPi[term.texel.texel]);
+      level +=
+          0.5 * std::abs(term.weight) * texelLuminance(pages[term.texel.page], term.texel.texel);
     }
     const double scale = std::sqrt(meanLevel / std::max(level, levelFloor));
     for (auto& [i, w] : row) w *= scale;
-    rows.emplace_back(row.begin(), row.end());
+    system.rows.emplace_back(row.begin(), row.end());
   }
+  return system;
+}
 
-  // Channels solved together: E/pi, its indirect part, ambient occlusion.
-  const bool ao = !pages.empty() && !pages[0].page->ambientOcclusion.empty();
-  const int channels = ao ? 7 : 6;
-  Eigen::MatrixXd baked(n, channels);
-  for (int i = 0; i < n; ++i) {
-    const LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
-    const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
-    for (int c = 0; c < 3; ++c) {
-      baked(i, c) = page.irradianceOverPi[texel][c];
-      baked(i, 3 + c) = page.sampledOverPi[texel][c];
-    }
-    if (ao) baked(i, 6) = page.ambientOcclusion[texel];
-  }
-
-  // Seams tie together only the texels their lookups share, so the system falls apart into
-  // independent blocks (each group of charts that seams join): each is solved alone by the
-  // same active set, in parallel, and ends on its own rounds, so a texel driven negative
-  // re-factorizes its block and not the whole level's system.
-  std::vector<int> parent(static_cast<std::size_t>(n));
-  std::iota(parent.begin(), parent.end(), 0);
-  auto root = [&](int i) {
-    while (parent[static_cast<std::size_t>(i)] != i)
-      i = parent[static_cast<std::size_t>(i)] =
-          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
-    return i;
-  };
+// The stitched values of every unknown (rows of `baked`, one column per channel). Seams tie
+// together only the texels their lookups share, so the system falls apart into independent
+// blocks (each group of charts that seams join): each is solved alone by the same active set, in
+// parallel, and ends on its own rounds, so a texel driven negative re-factorizes its block and
+// not the whole level's system.
+Eigen::MatrixXd solveSeamSystem(const SeamSystem& system, const Eigen::MatrixXd& baked) {
+  const int n = static_cast<int>(baked.rows()), channels = static_cast<int>(baked.cols());
+  const auto& rows = system.rows;
+  DisjointSets sets(static_cast<std::size_t>(n));
   for (const auto& row : rows)
-    for (const auto& [i, w] : row) {
-      const int a = root(row.front().first), b = root(i);
-      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-    }
-  std::vector<int> block(static_cast<std::size_t>(n), -1), local(static_cast<std::size_t>(n));
-  std::vector<std::vector<int>> members;
+    for (const auto& [i, w] : row)
+      sets.unite(static_cast<std::uint32_t>(row.front().first), static_cast<std::uint32_t>(i));
+  std::uint32_t blockCount = 0;
+  const std::vector<std::uint32_t> block = sets.denseLabels(&blockCount);
+  // Each unknown's index within its block.
+  std::vector<int> local(static_cast<std::size_t>(n));
+  std::vector<std::vector<int>> members(blockCount);
   for (int i = 0; i < n; ++i) {
-    int& b = block[static_cast<std::size_t>(root(i))];
-    if (b < 0) {
-      b = static_cast<int>(members.size());
-      members.emplace_back();
-    }
-    block[static_cast<std::size_t>(i)] = b;
-    local[static_cast<std::size_t>(i)] =
-        static_cast<int>(members[static_cast<std::size_t>(b)].size());
-    members[static_cast<std::size_t>(b)].push_back(i);
+    std::vector<int>& mine = members[block[static_cast<std::size_t>(i)]];
+    local[static_cast<std::size_t>(i)] = static_cast<int>(mine.size());
+    mine.push_back(i);
   }
   std::vector<std::vector<std::size_t>> rowsOf(members.size());
   for (std::size_t r = 0; r < rows.size(); ++r)
     if (!rows[r].empty())
-      rowsOf[static_cast<std::size_t>(block[static_cast<std::size_t>(rows[r].front().first)])]
-          .push_back(r);
+      rowsOf[block[static_cast<std::size_t>(rows[r].front().first)]].push_back(r);
 
   Eigen::MatrixXd value(n, channels);
   tbb::parallel_for(std::size_t(0), members.size(), [&](std::size_t b) {
@@ -381,15 +362,79 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
     const Eigen::MatrixXd solved = solveNonNegative(normal, mineBaked);
     for (int k = 0; k < m; ++k) value.row(mine[static_cast<std::size_t>(k)]) = solved.row(k);
   });
+  return value;
+}
+
+// Channels solved together: E/pi (3), its sampled part (3) and, where baked, ambient occlusion.
+constexpr int kLightChannels = 6;
+constexpr int kAmbientOcclusionChannel = 6;
+
+// The baked values of the unknowns, one row each, one column per channel.
+Eigen::MatrixXd bakedValues(const std::vector<PageView>& pages,
+                            const std::vector<TexelRef>& unknowns, bool ao) {
+  const int n = static_cast<int>(unknowns.size());
+  Eigen::MatrixXd baked(n, ao ? kLightChannels + 1 : kLightChannels);
   for (int i = 0; i < n; ++i) {
+    const LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
+    const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
+    for (int c = 0; c < 3; ++c) {
+      baked(i, c) = page.irradianceOverPi[texel][c];
+      baked(i, 3 + c) = page.sampledOverPi[texel][c];
+    }
+    if (ao) baked(i, kAmbientOcclusionChannel) = page.ambientOcclusion[texel];
+  }
+  return baked;
+}
+
+// Writes the stitched values back, light at least 0 and occlusion in [0, 1].
+void storeValues(const Eigen::MatrixXd& value, const std::vector<TexelRef>& unknowns, bool ao,
+                 std::vector<PageView>& pages) {
+  for (int i = 0; i < static_cast<int>(unknowns.size()); ++i) {
     LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
     const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
     for (int c = 0; c < 3; ++c) {
       page.irradianceOverPi[texel][c] = static_cast<float>(std::max(0.0, value(i, c)));
       page.sampledOverPi[texel][c] = static_cast<float>(std::max(0.0, value(i, 3 + c)));
     }
-    if (ao) page.ambientOcclusion[texel] = static_cast<float>(std::clamp(value(i, 6), 0.0, 1.0));
+    if (ao)
+      page.ambientOcclusion[texel] =
+          static_cast<float>(std::clamp(value(i, kAmbientOcclusionChannel), 0.0, 1.0));
   }
+}
+
+}  // namespace
+
+void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& pages,
+                 const PostOptions& options, PostStats& stats) {
+  std::vector<std::vector<std::int32_t>> sources(pages.size());
+  if (options.dilate)
+    for (std::size_t p = 0; p < pages.size(); ++p) sources[p] = dilationSources(pages[p]);
+  const std::vector<SeamSample> samples =
+      seamSamples(scene, atlas, pages, options.dilate ? &sources : nullptr, stats.seamEdges);
+
+  double covered = 0.0;
+  std::size_t coveredCount = 0;
+  for (const PageView& view : pages)
+    for (std::size_t i = 0; i < view.chart.size(); ++i)
+      if (view.chart[i] >= 0) {
+        covered += texelLuminance(view, i);
+        ++coveredCount;
+      }
+  const double dark =
+      std::max(kDarkFloor, kDarkFraction * (coveredCount ? covered / coveredCount : 0.0));
+  measure(samples, pages, dark, stats.seamStepMaxBefore, stats.seamStepMeanBefore);
+  if (!options.stitchSeams || samples.empty()) {
+    stats.seamStepMaxAfter = stats.seamStepMaxBefore;
+    stats.seamStepMeanAfter = stats.seamStepMeanBefore;
+    return;
+  }
+
+  const double meanLevel = coveredCount ? covered / static_cast<double>(coveredCount) : 1.0;
+  const SeamSystem system =
+      seamSystem(samples, pages, meanLevel, std::max(dark, kRowLevelFloor * meanLevel));
+  const bool ao = !pages.empty() && !pages[0].page->ambientOcclusion.empty();
+  const Eigen::MatrixXd value = solveSeamSystem(system, bakedValues(pages, system.unknowns, ao));
+  storeValues(value, system.unknowns, ao, pages);
   measure(samples, pages, dark, stats.seamStepMaxAfter, stats.seamStepMeanAfter);
 }
 

@@ -1,11 +1,8 @@
 // The views: what colour a visible surface point gets.
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <map>
-#include <numeric>
 #include <tuple>
-#include <unordered_map>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -13,7 +10,9 @@
 #include <lightbake/encode.h>
 #include <lightbake/error.h>
 
+#include "core/math.h"
 #include "core/texture.h"
+#include "geometry/uv_islands.h"
 #include "render/render_internal.h"
 
 namespace lightbake {
@@ -24,60 +23,6 @@ namespace {
 bool hasTexture(const Scene& scene, const TextureRef& ref) {
   return ref.image >= 0 && static_cast<std::size_t>(ref.image) < scene.images.size() &&
          scene.images[static_cast<std::size_t>(ref.image)].width > 0;
-}
-
-// Light-map charts, numbered, as the exported file shows them: triangles joined where they share a
-// corner with the same position and the same TEXCOORD_1 (export duplicates vertices at chart
-// borders, and only there, so this finds the charts back even in primitives without shared
-// vertices).
-std::vector<std::uint32_t> findCharts(const Scene& scene) {
-  const std::size_t n = scene.triangleCount();
-  std::vector<std::uint32_t> parent(n);
-  std::iota(parent.begin(), parent.end(), 0u);
-  auto find = [&](std::uint32_t t) {
-    while (parent[t] != t) t = parent[t] = parent[parent[t]];
-    return t;
-  };
-  struct Corner {
-    std::uint32_t instance;
-    std::uint32_t bits[5];  // position and light-map UV, bit for bit
-    bool operator==(const Corner& o) const {
-      return instance == o.instance && std::memcmp(bits, o.bits, sizeof bits) == 0;
-    }
-  };
-  struct CornerHash {
-    std::size_t operator()(const Corner& c) const {
-      std::uint64_t h = c.instance * 0x9E3779B97F4A7C15ull;
-      for (std::uint32_t b : c.bits) h = (h ^ b) * 0x100000001B3ull;
-      return static_cast<std::size_t>(h ^ (h >> 29));
-    }
-  };
-  std::unordered_map<Corner, std::uint32_t, CornerHash> firstTriangleAt;
-  firstTriangleAt.reserve(3 * n);
-  for (std::uint32_t t = 0; t < n; ++t) {
-    if (scene.triangleDegenerate[t]) continue;
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t v = scene.triangles[t][k];
-      Corner c{scene.triangleInstance[t], {}};
-      std::memcpy(c.bits, &scene.positions[v], 12);
-      std::memcpy(c.bits + 3, &scene.texcoords1[v], 8);
-      const auto [it, inserted] = firstTriangleAt.emplace(c, t);
-      if (inserted) continue;
-      const std::uint32_t a = find(t), b = find(it->second);
-      // The smaller triangle index is the root, so chart identities do not depend on order.
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-  }
-  // Charts numbered densely in the order of their first triangle.
-  std::vector<std::uint32_t> number(n, 0);
-  std::uint32_t charts = 0;
-  for (std::uint32_t t = 0; t < n; ++t) {
-    const std::uint32_t root = find(t);
-    parent[t] = root;
-    if (root == t) number[t] = charts++;
-  }
-  for (std::uint32_t t = 0; t < n; ++t) parent[t] = number[parent[t]];
-  return parent;
 }
 
 // Chart k's colour: hues a golden-ratio turn apart, so that charts numbered one after the other
@@ -174,7 +119,10 @@ Shader::Shader(const Scene& scene, const RenderOptions& options, std::vector<std
       if (!lightmapsReadable_)
         throw Error(fmt::format(
             "{}: no light-map UVs (TEXCOORD_1 on every primitive) to show charts of", file));
-      chartOf_ = findCharts(scene);
+      // The charts as the exported file shows them: export duplicates vertices at chart borders,
+      // and only there, so triangles that share a corner (position and TEXCOORD_1) share a chart,
+      // even in primitives without shared vertices.
+      chartOf_ = uvIslands(scene, scene.texcoords1, IslandLink::Corner);
       break;
     case RenderView::Validity:
       if (withValidity == 0 || !lightmapsReadable_)
@@ -310,8 +258,7 @@ glm::vec3 Shader::validityColour(const Material& m, glm::vec2 uv) const {
     // Valid: the light map in grey, so the mask can be read against the lighting.
     bool has = false;
     const glm::vec3 light = toneMapAces(lightmapOverPi(m, uv, has) * exposureScale_);
-    const float grey =
-        has ? 0.25f + 0.5f * glm::dot(light, glm::vec3(0.2126f, 0.7152f, 0.0722f)) : 0.5f;
+    const float grey = has ? 0.25f + 0.5f * luminance(light) : 0.5f;
     return glm::vec3(grey);
   }
   return level >= 64 ? glm::vec3(1.0f, 0.0f, 0.0f)   // covered, inside geometry
