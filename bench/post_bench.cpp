@@ -24,6 +24,7 @@ using namespace lightbake;
 
 namespace {
 
+// Rec. 709 luminance, as src/core/math.h has it (this bench sees only the public headers).
 double luminance(const glm::vec3& c) {
   return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
 }

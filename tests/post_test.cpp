@@ -17,6 +17,7 @@
 #include <lightbake/error.h>
 #include <lightbake/post.h>
 
+#include "core/math.h"
 #include "post/post_internal.h"
 #include "test_scenes.h"
 
@@ -98,8 +99,9 @@ BakeOptions quickBake(int samples = 4, int bounces = 1) {
   return o;
 }
 
+// Luminance of a float colour, in double.
 double luminance(const glm::vec3& c) {
-  return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
+  return lightbake::luminance(glm::dvec3(c));
 }
 
 // Bilinear lookup of `page` at `uv` in texels (texel centres at half-integers), clamped to the

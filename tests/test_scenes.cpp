@@ -456,7 +456,7 @@ GltfBuilder stripsAndFansScene() {
     MeshData fan;  // centre plus a half ring, 3 triangles
     fan.positions.push_back({0, 2, 0});
     for (int i = 0; i < 4; ++i) {
-      const float a = 3.14159265f * float(i) / 3.0f;
+      const float a = static_cast<float>(kPi) * float(i) / 3.0f;
       fan.positions.push_back({std::cos(a), 2.0f, std::sin(a)});
     }
     fan.normals.assign(5, glm::vec3(0, 1, 0));

@@ -22,7 +22,9 @@ namespace lightbake::test {
 
 // The repository's root (set by tests/CMakeLists.txt: __FILE__ may be relative under a compiler
 // cache), and the shared real scenes beside it, which may be absent.
-inline std::filesystem::path sourceDir() { return LIGHTBAKE_SOURCE_DIR; }
+inline std::filesystem::path sourceDir() {
+  return LIGHTBAKE_SOURCE_DIR;
+}
 inline std::filesystem::path sharedScenes() {
   return (sourceDir() / ".." / "shared" / "scenes").lexically_normal();
 }
@@ -104,6 +106,7 @@ class GltfBuilder {
   int64_t syncedByteLength_ = 0;  // the buffers[0].byteLength addMesh last wrote
 };
 
+// The tests' pi: this header serves export_samples too, which does not see src/core/math.h.
 inline constexpr double kPi = 3.14159265358979323846;
 
 // Geometry helpers. A quad of side `size` in the XZ plane (y = 0) facing +Y, centred on the origin,

@@ -13,6 +13,7 @@
 #include <lightbake/io.h>
 
 #include "core/file_util.h"
+#include "core/math.h"
 
 namespace lightbake {
 namespace {
@@ -200,9 +201,9 @@ EnvironmentMap loadEnvironmentMap(const std::filesystem::path& path) {
 
 glm::vec3 EnvironmentMap::lookup(const glm::vec3& d) const {
   if (width <= 0 || height <= 0) return glm::vec3(0.0f);
-  constexpr float kPi = 3.14159265358979f;
-  const float u = 0.5f + std::atan2(d.x, -d.z) / (2.0f * kPi);
-  const float v = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / kPi;
+  // Equirectangular: u from the azimuth (0.5 looking down -Z), v from the polar angle (0 up).
+  const float u = 0.5f + std::atan2(d.x, -d.z) / kTwoPiF;
+  const float v = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / kPiF;
   const int x = std::clamp(static_cast<int>(u * static_cast<float>(width)), 0, width - 1);
   const int y = std::clamp(static_cast<int>(v * static_cast<float>(height)), 0, height - 1);
   return radiance[static_cast<std::size_t>(y) * width + x];

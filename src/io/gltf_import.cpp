@@ -16,6 +16,7 @@
 
 #include "core/file_util.h"
 #include "core/image.h"
+#include "core/math.h"
 #include "io/import_internal.h"
 
 namespace lightbake {
@@ -400,6 +401,10 @@ double numberOr(const tinygltf::Value& object, const char* key, double fallback)
   return v.IsNumber() ? v.GetNumberAsDouble() : fallback;
 }
 
+// Pi as extras.lightbake.angularDiameter (degrees) is turned into radians with: to 15 digits,
+// one double step off kPi, which would move some angles by a float step and so change bakes.
+constexpr double kPiToFifteenDigits = 3.14159265358979;
+
 // extras.lightbake.<key> as a number, or `fallback` when it is absent. A value that is not a
 // number is NaN, which every caller's range check refuses by name: our own extension's typos
 // ("radius": "x") are errors, not silently the default.
@@ -501,7 +506,7 @@ class GltfConverter {
   LightmapEncoding lightmapEncodingOf(const tinygltf::Value& extras, float intensity,
                                       const std::string& where) {
     LightmapEncoding encoding;
-    encoding.scale = intensity / 3.14159265358979f;
+    encoding.scale = intensity / kPiF;
     if (!extras.IsObject() || !extras.Has("lightbake")) return encoding;
     const tinygltf::Value& ours = extras.Get("lightbake");
     if (!ours.IsObject() || !ours.Has("lightmapEncoding")) return encoding;
@@ -614,7 +619,7 @@ class GltfConverter {
       out.outerConeAngle = static_cast<float>(l.spot.outerConeAngle);
       out.radiusMetres = static_cast<float>(lightbakeExtra(l.extras, "radius", 0.0));
       out.angularDiameterRadians = static_cast<float>(
-          lightbakeExtra(l.extras, "angularDiameter", 0.0) * 3.14159265358979 / 180.0);
+          lightbakeExtra(l.extras, "angularDiameter", 0.0) * kPiToFifteenDigits / 180.0);
       auto bad = [&](const char* what, double value, const char* rule) {
         reader_.fail(fmt::format("light \"{}\": {} {} {}", l.name, what, value, rule));
       };
@@ -625,13 +630,13 @@ class GltfConverter {
       if (!(std::isfinite(out.radiusMetres) && out.radiusMetres >= 0))
         bad("extras.lightbake.radius", out.radiusMetres, "is not a non-negative number");
       // As --sun-angle: up to 90 degrees.
-      if (!(out.angularDiameterRadians >= 0 && out.angularDiameterRadians <= 1.5707964f))
+      if (!(out.angularDiameterRadians >= 0 && out.angularDiameterRadians <= kHalfPiF))
         bad("extras.lightbake.angularDiameter", lightbakeExtra(l.extras, "angularDiameter", 0.0),
             "is not an angle from 0 to 90 degrees");
       // KHR_lights_punctual: 0 <= innerConeAngle < outerConeAngle <= pi / 2.
       if (out.type == LightType::Spot &&
           !(out.innerConeAngle >= 0 && out.innerConeAngle < out.outerConeAngle &&
-            out.outerConeAngle <= 1.5707964f))
+            out.outerConeAngle <= kHalfPiF))
         reader_.fail(fmt::format(
             "light \"{}\": spot cone angles inner {} and outer {} do not satisfy 0 <= inner < "
             "outer <= pi/2 (KHR_lights_punctual)",
@@ -773,13 +778,13 @@ class GltfConverter {
     }
     // glTF's camera ranges. A camera serves only the preview renders, so a bad one is left
     // out with a warning rather than failing the bake.
-    const bool valid =
-        out.perspective ? out.yfovRadians > 0 && out.yfovRadians < 3.14159265f && out.znear > 0 &&
-                              out.aspectRatio >= 0 && std::isfinite(out.aspectRatio) &&
-                              (out.zfar == 0 || out.zfar > out.znear) && std::isfinite(out.zfar)
-                        : out.xmag != 0 && out.ymag != 0 && std::isfinite(out.xmag) &&
-                              std::isfinite(out.ymag) && out.znear >= 0 && out.zfar > out.znear &&
-                              std::isfinite(out.zfar);
+    const bool valid = out.perspective
+                           ? out.yfovRadians > 0 && out.yfovRadians < kPiF && out.znear > 0 &&
+                                 out.aspectRatio >= 0 && std::isfinite(out.aspectRatio) &&
+                                 (out.zfar == 0 || out.zfar > out.znear) && std::isfinite(out.zfar)
+                           : out.xmag != 0 && out.ymag != 0 && std::isfinite(out.xmag) &&
+                                 std::isfinite(out.ymag) && out.znear >= 0 &&
+                                 out.zfar > out.znear && std::isfinite(out.zfar);
     if (!valid) {
       scene_.warnings.push_back(fmt::format(
           "cameras[{}] (on nodes[{}]) has values outside glTF's ranges (yfov in (0, pi), znear "

@@ -18,6 +18,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "core/math.h"
 #include "denoise_filter.h"
 
 namespace lightbake::post {
@@ -26,10 +27,6 @@ namespace {
 
 // The B3-spline taps of a-trous wavelets: the 5 x 5 kernel is their outer product.
 constexpr std::array<float, 5> kSpline = {1.0f / 16, 1.0f / 4, 3.0f / 8, 1.0f / 4, 1.0f / 16};
-
-float luminance(const glm::vec3& c) {
-  return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b;
-}
 
 // What the filter reads about one page, and never changes.
 struct PageGuide {

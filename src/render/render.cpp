@@ -17,6 +17,7 @@
 #include <lightbake/error.h>
 #include <lightbake/render.h>
 
+#include "core/math.h"
 #include "render/render_internal.h"
 
 namespace lightbake {
@@ -87,7 +88,7 @@ glm::mat4 viewFromWorldOf(const Camera& camera) {
 }
 
 void checkCamera(const Camera& c, const std::string& file) {
-  const bool ok = c.perspective ? c.yfovRadians > 0 && c.yfovRadians < 3.14159f && c.znear >= 0
+  const bool ok = c.perspective ? c.yfovRadians > 0 && c.yfovRadians < kPiF && c.znear >= 0
                                 : c.ymag != 0 && std::isfinite(c.ymag);
   float sum = 0.0f;
   for (int i = 0; i < 4; ++i)
@@ -378,9 +379,9 @@ float autoExposure(const std::vector<glm::vec3>& values, const std::vector<std::
   std::vector<std::size_t> rowCount(static_cast<std::size_t>(height), 0);
   tbb::parallel_for(0, height, [&](int y) {
     for (std::size_t s = static_cast<std::size_t>(y) * width, end = s + width; s < end; ++s) {
-      const double luminance = glm::dot(glm::dvec3(values[s]), glm::dvec3(0.2126, 0.7152, 0.0722));
-      if (!covered[s] || !(luminance > 0.0) || !std::isfinite(luminance)) continue;
-      rowLogSum[static_cast<std::size_t>(y)] += std::log(luminance);
+      const double level = luminance(glm::dvec3(values[s]));
+      if (!covered[s] || !(level > 0.0) || !std::isfinite(level)) continue;
+      rowLogSum[static_cast<std::size_t>(y)] += std::log(level);
       ++rowCount[static_cast<std::size_t>(y)];
     }
   });

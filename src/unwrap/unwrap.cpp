@@ -16,6 +16,7 @@
 
 #include <lightbake/error.h>
 
+#include "core/math.h"
 #include "geometry/adjacency.h"
 #include "geometry/distortion.h"
 #include "unwrap/lscm.h"
@@ -24,7 +25,8 @@ namespace lightbake {
 
 namespace {
 
-constexpr double kDegrees = 3.14159265358979323846 / 180.0;
+// Radians per degree, as one factor: angle x kDegrees.
+constexpr double kDegrees = kPi / 180.0;
 
 struct TriangleInfo {
   glm::dvec3 normal{0.0};  // unit geometric normal
