@@ -816,45 +816,42 @@ class GltfConverter {
                      texelScale * meshScale);
   }
 
-  void placePrimitive(const tinygltf::Primitive& prim, int nodeIndex, int meshIndex, int primIndex,
-                      const glm::mat4& world, float texelScale) {
-    const std::string where = fmt::format("meshes[{}].primitives[{}]", meshIndex, primIndex);
-    const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
-    if (mode < 0 || mode > 6) reader_.fail(fmt::format("{} has unknown mode {}", where, mode));
-    if (mode < TINYGLTF_MODE_TRIANGLES) {
-      ++scene_.stats.ignoredPrimitives;
-      scene_.warnings.push_back(
-          fmt::format("{} draws points or lines (mode {}); ignored", where, mode));
-      return;
-    }
+  // A primitive's vertex attributes as floats: POSITION (3 per vertex, finite), NORMAL (3, or
+  // none), TEXCOORD_0 and TEXCOORD_1 (2, or none).
+  struct Attributes {
+    std::vector<float> pos, nor, uv, uv1;
+    std::size_t vertexCount() const { return pos.size() / 3; }
+  };
+
+  Attributes readAttributes(const tinygltf::Primitive& prim, const std::string& where) {
+    Attributes a;
     const auto posIt = prim.attributes.find("POSITION");
     if (posIt == prim.attributes.end()) reader_.fail(fmt::format("{} has no POSITION", where));
-    const std::vector<float> pos = reader_.floats(posIt->second, 3, where + ".attributes.POSITION");
-    const std::size_t n = pos.size() / 3;
-    for (std::size_t i = 0; i < pos.size(); ++i)
-      if (!std::isfinite(pos[i]))
+    a.pos = reader_.floats(posIt->second, 3, where + ".attributes.POSITION");
+    const std::size_t n = a.vertexCount();
+    for (std::size_t i = 0; i < a.pos.size(); ++i)
+      if (!std::isfinite(a.pos[i]))
         reader_.fail(
             fmt::format("{}: accessors[{}] (POSITION) has a NaN or infinite value at vertex "
                         "{}",
                         where, posIt->second, i / 3));
-    std::vector<float> nor, uv, uv1;
     if (auto it = prim.attributes.find("NORMAL"); it != prim.attributes.end()) {
-      nor = reader_.floats(it->second, 3, where + ".attributes.NORMAL");
-      if (nor.size() != pos.size())
+      a.nor = reader_.floats(it->second, 3, where + ".attributes.NORMAL");
+      if (a.nor.size() != a.pos.size())
         reader_.fail(
-            fmt::format("{}: NORMAL has {} elements, POSITION {}", where, nor.size() / 3, n));
+            fmt::format("{}: NORMAL has {} elements, POSITION {}", where, a.nor.size() / 3, n));
     }
     if (auto it = prim.attributes.find("TEXCOORD_0"); it != prim.attributes.end()) {
-      uv = reader_.floats(it->second, 2, where + ".attributes.TEXCOORD_0");
-      if (uv.size() / 2 != n)
+      a.uv = reader_.floats(it->second, 2, where + ".attributes.TEXCOORD_0");
+      if (a.uv.size() / 2 != n)
         reader_.fail(
-            fmt::format("{}: TEXCOORD_0 has {} elements, POSITION {}", where, uv.size() / 2, n));
+            fmt::format("{}: TEXCOORD_0 has {} elements, POSITION {}", where, a.uv.size() / 2, n));
     }
     if (auto it = prim.attributes.find("TEXCOORD_1"); it != prim.attributes.end()) {
-      uv1 = reader_.floats(it->second, 2, where + ".attributes.TEXCOORD_1");
-      if (uv1.size() / 2 != n)
+      a.uv1 = reader_.floats(it->second, 2, where + ".attributes.TEXCOORD_1");
+      if (a.uv1.size() / 2 != n)
         reader_.fail(
-            fmt::format("{}: TEXCOORD_1 has {} elements, POSITION {}", where, uv1.size() / 2, n));
+            fmt::format("{}: TEXCOORD_1 has {} elements, POSITION {}", where, a.uv1.size() / 2, n));
     } else {
       everyPrimitiveHasUV1_ = false;
     }
@@ -865,7 +862,12 @@ class GltfConverter {
     for (const auto& target : prim.targets)
       for (const auto& [name, accessor] : target)
         reader_.accessor(accessor, where + ".targets." + name);
+    return a;
+  }
 
+  // The primitive's vertex indices, each below `n`; 0, 1, ... n-1 when it has none.
+  std::vector<std::uint32_t> vertexIndices(const tinygltf::Primitive& prim, std::size_t n,
+                                           const std::string& where) {
     std::vector<std::uint32_t> idx;
     if (prim.indices >= 0) {
       idx = reader_.indices(prim.indices, where + ".indices");
@@ -881,9 +883,12 @@ class GltfConverter {
       idx.resize(n);
       for (std::size_t i = 0; i < n; ++i) idx[i] = static_cast<std::uint32_t>(i);
     }
-    const std::uint32_t material = materialIndex(prim.material, where + ".material");
+    return idx;
+  }
 
-    // Triangle list in source winding.
+  // The triangle list of a triangles, strip or fan primitive, in source winding.
+  std::vector<glm::uvec3> triangleList(int mode, const std::vector<std::uint32_t>& idx,
+                                       const std::string& where) {
     std::vector<glm::uvec3> tris;
     if (mode == TINYGLTF_MODE_TRIANGLES) {
       for (std::size_t i = 0; i + 2 < idx.size(); i += 3)
@@ -899,6 +904,26 @@ class GltfConverter {
       for (std::size_t i = 1; i + 1 < idx.size(); ++i)
         tris.emplace_back(idx[0], idx[i], idx[i + 1]);
     }
+    return tris;
+  }
+
+  void placePrimitive(const tinygltf::Primitive& prim, int nodeIndex, int meshIndex, int primIndex,
+                      const glm::mat4& world, float texelScale) {
+    const std::string where = fmt::format("meshes[{}].primitives[{}]", meshIndex, primIndex);
+    const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+    if (mode < 0 || mode > TINYGLTF_MODE_TRIANGLE_FAN)
+      reader_.fail(fmt::format("{} has unknown mode {}", where, mode));
+    if (mode < TINYGLTF_MODE_TRIANGLES) {
+      ++scene_.stats.ignoredPrimitives;
+      scene_.warnings.push_back(
+          fmt::format("{} draws points or lines (mode {}); ignored", where, mode));
+      return;
+    }
+    const Attributes attributes = readAttributes(prim, where);
+    const std::size_t n = attributes.vertexCount();
+    const std::vector<std::uint32_t> idx = vertexIndices(prim, n, where);
+    const std::uint32_t material = materialIndex(prim.material, where + ".material");
+    const std::vector<glm::uvec3> tris = triangleList(mode, idx, where);
     if (tris.empty()) return;
 
     PrimitiveInstance inst;
@@ -914,38 +939,48 @@ class GltfConverter {
     inst.sourceVertexCount = static_cast<std::uint32_t>(n);
     inst.firstVertex = static_cast<std::uint32_t>(scene_.positions.size());
     inst.firstTriangle = static_cast<std::uint32_t>(scene_.triangles.size());
-    const auto instanceIndex = static_cast<std::uint32_t>(scene_.instances.size());
+    addGeometry(attributes, tris, material, inst);
+    inst.vertexCount = static_cast<std::uint32_t>(scene_.positions.size()) - inst.firstVertex;
+    inst.triangleCount = static_cast<std::uint32_t>(scene_.triangles.size()) - inst.firstTriangle;
+    scene_.instances.push_back(inst);
+  }
 
+  // The primitive's vertices in world space and its triangles, in world winding, as the scene's
+  // next instance `inst` (whose first vertex and transform are set).
+  void addGeometry(const Attributes& a, const std::vector<glm::uvec3>& tris, std::uint32_t material,
+                   const PrimitiveInstance& inst) {
+    const auto instanceIndex = static_cast<std::uint32_t>(scene_.instances.size());
+    const glm::mat4& world = inst.worldFromLocal;
     const glm::mat3 normalFromLocal = glm::transpose(glm::inverse(glm::mat3(world)));
     auto addVertex = [&](std::uint32_t s, const glm::vec3& normal) {
-      const glm::vec3 p(pos[3 * s], pos[3 * s + 1], pos[3 * s + 2]);
+      const glm::vec3 p(a.pos[3 * s], a.pos[3 * s + 1], a.pos[3 * s + 2]);
       scene_.positions.push_back(glm::vec3(world * glm::vec4(p, 1.0f)));
       scene_.normals.push_back(normal);
       glm::vec2 t(0.0f);
-      if (!uv.empty()) {
-        t = glm::vec2(uv[2 * s], uv[2 * s + 1]);
+      if (!a.uv.empty()) {
+        t = glm::vec2(a.uv[2 * s], a.uv[2 * s + 1]);
         if (!std::isfinite(t.x) || !std::isfinite(t.y)) {
           t = glm::vec2(0.0f);
           ++scene_.stats.repairedTexcoords;
         }
       }
       scene_.texcoords0.push_back(t);
-      scene_.texcoords1.push_back(uv1.empty() ? glm::vec2(0.0f)
-                                              : glm::vec2(uv1[2 * s], uv1[2 * s + 1]));
+      scene_.texcoords1.push_back(a.uv1.empty() ? glm::vec2(0.0f)
+                                                : glm::vec2(a.uv1[2 * s], a.uv1[2 * s + 1]));
       scene_.sourceVertex.push_back(s);
     };
     const glm::vec3 kNoNormal(0.0f);
     // Zero area in the file's own coordinates.
     auto flatInFile = [&](const glm::uvec3& t) {
-      const glm::dvec3 a(pos[3 * t.x], pos[3 * t.x + 1], pos[3 * t.x + 2]);
-      const glm::dvec3 b(pos[3 * t.y], pos[3 * t.y + 1], pos[3 * t.y + 2]);
-      const glm::dvec3 c(pos[3 * t.z], pos[3 * t.z + 1], pos[3 * t.z + 2]);
-      return glm::cross(b - a, c - a) == glm::dvec3(0.0);
+      const glm::dvec3 p0(a.pos[3 * t.x], a.pos[3 * t.x + 1], a.pos[3 * t.x + 2]);
+      const glm::dvec3 p1(a.pos[3 * t.y], a.pos[3 * t.y + 1], a.pos[3 * t.y + 2]);
+      const glm::dvec3 p2(a.pos[3 * t.z], a.pos[3 * t.z + 1], a.pos[3 * t.z + 2]);
+      return glm::cross(p1 - p0, p2 - p0) == glm::dvec3(0.0);
     };
-    if (!nor.empty()) {
+    if (!a.nor.empty()) {
       // Shared vertices: one Scene vertex per source vertex.
-      for (std::size_t s = 0; s < n; ++s) {
-        glm::vec3 v = normalFromLocal * glm::vec3(nor[3 * s], nor[3 * s + 1], nor[3 * s + 2]);
+      for (std::size_t s = 0; s < a.vertexCount(); ++s) {
+        glm::vec3 v = normalFromLocal * glm::vec3(a.nor[3 * s], a.nor[3 * s + 1], a.nor[3 * s + 2]);
         const float len = glm::length(v);
         const bool usable = std::isfinite(len) && len > 0;
         if (!usable) ++scene_.stats.repairedNormals;
@@ -966,9 +1001,6 @@ class GltfConverter {
                      material, instanceIndex, flatInFile(t));
       }
     }
-    inst.vertexCount = static_cast<std::uint32_t>(scene_.positions.size()) - inst.firstVertex;
-    inst.triangleCount = static_cast<std::uint32_t>(scene_.triangles.size()) - inst.firstTriangle;
-    scene_.instances.push_back(inst);
   }
 
   void pushTriangle(const glm::uvec3& t, std::uint32_t material, std::uint32_t instance,

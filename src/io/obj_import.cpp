@@ -56,8 +56,9 @@ void prescanObj(const fs::path& path) {
   }
 }
 
-// Ear clipping in the polygon's dominant plane (Newell normal); falls back to a fan when the
-// polygon is too broken to clip (self-intersecting, collinear).
+// Ear clipping (Meisters, "Polygons have ears", 1975) in the polygon's dominant plane, the one
+// Newell's normal (the sum over edges of the areas projected on each axis plane) faces most;
+// falls back to a fan when the polygon is too broken to clip (self-intersecting, collinear).
 std::vector<glm::uvec3> triangulate(const std::vector<glm::vec3>& p) {
   const std::size_t n = p.size();
   std::vector<glm::uvec3> out;
@@ -113,45 +114,33 @@ std::vector<glm::uvec3> triangulate(const std::vector<glm::vec3>& p) {
   return out;
 }
 
-}  // namespace
-
-Scene importObj(const fs::path& path) {
-  const std::string file = path.string();
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw Error(fmt::format("{}: file not found", file));
-  prescanObj(path);
-
+// Parses the file with tinyobjloader, polygons whole and materials read from beside it.
+void readObj(const fs::path& path, tinyobj::ObjReader& reader) {
   tinyobj::ObjReaderConfig config;
   config.triangulate = false;  // we keep polygons whole
   config.vertex_color = false;
   config.mtl_search_path = path.parent_path().string();
-  tinyobj::ObjReader reader;
-  if (!reader.ParseFromFile(file, config)) {
+  if (!reader.ParseFromFile(path.string(), config)) {
     std::string err = reader.Error();
     while (!err.empty() && err.back() == '\n') err.pop_back();
-    throw Error(fmt::format("{}: {}", file, err.empty() ? "cannot be read as OBJ" : err));
+    throw Error(fmt::format("{}: {}", path.string(), err.empty() ? "cannot be read as OBJ" : err));
   }
-  Scene scene;
-  scene.sourcePath = file;
-  std::istringstream warnings(reader.Warning());
-  for (std::string w; std::getline(warnings, w);)
-    if (!w.empty()) scene.warnings.push_back(w);
+}
 
-  const tinyobj::attrib_t& attrib = reader.GetAttrib();
-  const std::size_t positionCount = attrib.vertices.size() / 3;
-  const std::size_t normalCount = attrib.normals.size() / 3;
-  const std::size_t texcoordCount = attrib.texcoords.size() / 2;
+// The textures the materials name, each read once: decoded into the scene, kept encoded for the
+// document that export writes back.
+class ObjTextures {
+ public:
+  ObjTextures(const fs::path& folder, Scene& scene) : folder_(folder), scene_(scene) {}
 
-  // Materials and their textures.
-  std::vector<std::vector<std::uint8_t>> imageBytes;
-  std::vector<std::string> imageUris;
-  std::map<std::string, int> imageByName;
-  auto loadTexture = [&](const std::string& name, const std::string& material) -> int {
+  // The scene image of texture `name` (relative to the model's folder), or -1 when it is absent,
+  // unreadable or outside the folder (with a warning naming `material`).
+  int load(const std::string& name, const std::string& material) {
     if (name.empty()) return -1;
-    if (auto it = imageByName.find(name); it != imageByName.end()) return it->second;
+    if (auto it = imageByName_.find(name); it != imageByName_.end()) return it->second;
     int index = -1;
     if (!isSafeRelativeUri(name)) {
-      scene.warnings.push_back(fmt::format(
+      scene_.warnings.push_back(fmt::format(
           "material \"{}\": texture \"{}\" is absolute or outside the model's folder; ignored",
           material, name));
     } else {
@@ -160,25 +149,40 @@ Scene importObj(const fs::path& path) {
       std::vector<std::uint8_t> bytes;
       std::string why;
       try {
-        bytes = readFileBytes(path.parent_path() / name);
+        bytes = readFileBytes(folder_ / name);
         if (!decodeImage(bytes.data(), bytes.size(), image, why)) bytes.clear();
       } catch (const Error& e) {
         why = "not found";
       }
       if (bytes.empty()) {
-        scene.warnings.push_back(fmt::format("material \"{}\": texture \"{}\" {}; using its colour",
-                                             material, name, why));
+        scene_.warnings.push_back(fmt::format(
+            "material \"{}\": texture \"{}\" {}; using its colour", material, name, why));
       } else {
-        index = static_cast<int>(scene.images.size());
-        scene.images.push_back(std::move(image));
-        imageBytes.push_back(std::move(bytes));
-        imageUris.push_back(name);
+        index = static_cast<int>(scene_.images.size());
+        scene_.images.push_back(std::move(image));
+        bytes_.push_back(std::move(bytes));
+        uris_.push_back(name);
       }
     }
-    imageByName[name] = index;
+    imageByName_[name] = index;
     return index;
-  };
-  for (const tinyobj::material_t& m : reader.GetMaterials()) {
+  }
+
+  std::vector<std::vector<std::uint8_t>>& bytes() { return bytes_; }
+  const std::vector<std::string>& uris() const { return uris_; }
+
+ private:
+  fs::path folder_;
+  Scene& scene_;
+  std::vector<std::vector<std::uint8_t>> bytes_;  // per scene image, as read
+  std::vector<std::string> uris_;                 // per scene image
+  std::map<std::string, int> imageByName_;
+};
+
+// The MTL materials as glTF materials, in the file's order (OBJ material ID = scene material).
+void convertMaterials(const std::vector<tinyobj::material_t>& materials, const std::string& file,
+                      ObjTextures& textures, Scene& scene) {
+  for (const tinyobj::material_t& m : materials) {
     Material out;
     out.name = m.name;
     const glm::vec4 given(m.diffuse[0], m.diffuse[1], m.diffuse[2], m.dissolve);
@@ -199,139 +203,188 @@ Scene importObj(const fs::path& path) {
     // glTF factors stop at 1; brighter emission goes into KHR_materials_emissive_strength.
     out.emissiveStrength = peak > 1.0f ? peak : 1.0f;
     out.emissiveFactor = ke / out.emissiveStrength;
-    out.baseColorTexture.image = loadTexture(m.diffuse_texname, m.name);
-    out.emissiveTexture.image = loadTexture(m.emissive_texname, m.name);
+    out.baseColorTexture.image = textures.load(m.diffuse_texname, m.name);
+    out.emissiveTexture.image = textures.load(m.emissive_texname, m.name);
     out.sourceMaterial = static_cast<int>(scene.materials.size());
     scene.materials.push_back(out);
   }
-  int defaultMaterial = -1;
+}
 
-  // One primitive instance per (group, material); vertices shared within the instance where the
-  // file shares (position, texcoord, normal) triples.
-  std::uint32_t surface = 0;
-  const auto& shapes = reader.GetShapes();
-  for (std::size_t s = 0; s < shapes.size(); ++s) {
-    const tinyobj::mesh_t& mesh = shapes[s].mesh;
-    std::map<int, std::vector<std::size_t>> facesByMaterial;  // face index lists, ordered
-    std::vector<std::size_t> faceStart(mesh.num_face_vertices.size() + 1, 0);
-    for (std::size_t f = 0; f < mesh.num_face_vertices.size(); ++f) {
-      faceStart[f + 1] = faceStart[f] + mesh.num_face_vertices[f];
-      const int m = f < mesh.material_ids.size() ? mesh.material_ids[f] : -1;
-      facesByMaterial[m].push_back(f);
-    }
-    int primitive = 0;
-    for (const auto& [objMaterial, faces] : facesByMaterial) {
-      std::uint32_t material;
-      if (objMaterial >= 0 && static_cast<std::size_t>(objMaterial) < scene.materials.size()) {
-        material = static_cast<std::uint32_t>(objMaterial);
-      } else {
-        if (defaultMaterial < 0) {
-          Material m;
-          m.name = "default";
-          defaultMaterial = static_cast<int>(scene.materials.size());
-          m.sourceMaterial = defaultMaterial;
-          scene.materials.push_back(m);
-        }
-        material = static_cast<std::uint32_t>(defaultMaterial);
+// Turns the groups' faces into primitive instances: one per (group, material), vertices shared
+// within it where the file shares (position, texcoord, normal) triples, each polygon one surface.
+class ObjShapes {
+ public:
+  ObjShapes(const tinyobj::attrib_t& attrib, std::string file, Scene& scene)
+      : attrib_(attrib), file_(std::move(file)), scene_(scene) {}
+
+  void add(const std::vector<tinyobj::shape_t>& shapes) {
+    for (std::size_t s = 0; s < shapes.size(); ++s) {
+      const tinyobj::mesh_t& mesh = shapes[s].mesh;
+      std::map<int, std::vector<std::size_t>> facesByMaterial;  // face index lists, ordered
+      std::vector<std::size_t> faceStart(mesh.num_face_vertices.size() + 1, 0);
+      for (std::size_t f = 0; f < mesh.num_face_vertices.size(); ++f) {
+        faceStart[f + 1] = faceStart[f] + mesh.num_face_vertices[f];
+        const int m = f < mesh.material_ids.size() ? mesh.material_ids[f] : -1;
+        facesByMaterial[m].push_back(f);
       }
-      PrimitiveInstance inst;
-      inst.name = shapes[s].name;
-      inst.node = static_cast<int>(s);
-      inst.mesh = static_cast<int>(s);
-      inst.primitive = primitive;
-      inst.firstVertex = static_cast<std::uint32_t>(scene.positions.size());
-      inst.firstTriangle = static_cast<std::uint32_t>(scene.triangles.size());
-      const auto instanceIndex = static_cast<std::uint32_t>(scene.instances.size());
-      std::map<std::tuple<int, int, int, std::size_t>, std::uint32_t> vertexOf;
-      for (std::size_t f : faces) {
-        std::vector<std::uint32_t> corners;
-        std::vector<glm::vec3> points;
-        for (std::size_t k = faceStart[f]; k < faceStart[f + 1]; ++k) {
-          const tinyobj::index_t idx = mesh.indices[k];
-          // Below 0 after the reader's conversion: index 0, a relative index reaching before
-          // the first vertex, or one past int's range (the number itself is lost by then).
-          if (idx.vertex_index < 0)
-            throw Error(fmt::format(
-                "{}: group \"{}\" face {} has a vertex index out of range (0, before the first "
-                "vertex, or too large); the file has {} vertices",
-                file, shapes[s].name, f + 1, positionCount));
-          if (static_cast<std::size_t>(idx.vertex_index) >= positionCount)
-            throw Error(
-                fmt::format("{}: group \"{}\" face {} refers to vertex {}, but the file has "
-                            "{} vertices",
-                            file, shapes[s].name, f + 1, idx.vertex_index + 1, positionCount));
-          if (idx.normal_index >= 0 && static_cast<std::size_t>(idx.normal_index) >= normalCount)
-            throw Error(
-                fmt::format("{}: group \"{}\" face {} refers to normal {}, but the file has "
-                            "{} normals",
-                            file, shapes[s].name, f + 1, idx.normal_index + 1, normalCount));
-          if (idx.texcoord_index >= 0 &&
-              static_cast<std::size_t>(idx.texcoord_index) >= texcoordCount)
-            throw Error(
-                fmt::format("{}: group \"{}\" face {} refers to texture coordinate {}, but "
-                            "the file has {}",
-                            file, shapes[s].name, f + 1, idx.texcoord_index + 1, texcoordCount));
-          // Without a normal the face is flat-shaded, so its corners are not shared with others.
-          const std::size_t owner = idx.normal_index < 0 ? f + 1 : 0;
-          const auto key =
-              std::make_tuple(idx.vertex_index, idx.texcoord_index, idx.normal_index, owner);
-          auto [it, inserted] =
-              vertexOf.emplace(key, static_cast<std::uint32_t>(scene.positions.size()));
-          const std::size_t v = static_cast<std::size_t>(idx.vertex_index);
-          const glm::vec3 position(attrib.vertices[3 * v], attrib.vertices[3 * v + 1],
-                                   attrib.vertices[3 * v + 2]);
-          if (inserted) {
-            scene.positions.push_back(position);
-            glm::vec3 normal(0.0f);
-            if (idx.normal_index >= 0) {
-              const std::size_t ni = static_cast<std::size_t>(idx.normal_index);
-              const glm::vec3 raw(attrib.normals[3 * ni], attrib.normals[3 * ni + 1],
-                                  attrib.normals[3 * ni + 2]);
-              const float len = glm::length(raw);
-              if (std::isfinite(len) && len > 0)
-                normal = raw / len;
-              else
-                ++scene.stats.repairedNormals;
-            }
-            scene.normals.push_back(normal);
-            glm::vec2 uv(0.0f);
-            if (idx.texcoord_index >= 0) {
-              const std::size_t ti = static_cast<std::size_t>(idx.texcoord_index);
-              // OBJ's v runs up, glTF's down.
-              uv = glm::vec2(attrib.texcoords[2 * ti], 1.0f - attrib.texcoords[2 * ti + 1]);
-              if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) {
-                uv = glm::vec2(0.0f);
-                ++scene.stats.repairedTexcoords;
-              }
-            }
-            scene.texcoords0.push_back(uv);
-            scene.sourceVertex.push_back(static_cast<std::uint32_t>(scene.positions.size() - 1) -
-                                         inst.firstVertex);
-          }
-          corners.push_back(it->second);
-          points.push_back(position);
-        }
-        for (const glm::uvec3& t : triangulate(points)) {
-          scene.triangles.emplace_back(corners[t.x], corners[t.y], corners[t.z]);
-          scene.triangleMaterial.push_back(material);
-          scene.triangleInstance.push_back(instanceIndex);
-          scene.triangleSurface.push_back(surface);
-        }
-        if (points.size() >= 3) ++surface;
-      }
-      inst.vertexCount = static_cast<std::uint32_t>(scene.positions.size()) - inst.firstVertex;
-      inst.sourceVertexCount = inst.vertexCount;
-      inst.triangleCount = static_cast<std::uint32_t>(scene.triangles.size()) - inst.firstTriangle;
-      if (inst.triangleCount > 0) {
-        scene.instances.push_back(inst);
-        ++primitive;
-      }
+      int primitive = 0;
+      for (const auto& [objMaterial, faces] : facesByMaterial)
+        if (addInstance(shapes[s], s, primitive, material(objMaterial), faces, faceStart))
+          ++primitive;
     }
   }
+
+ private:
+  // The scene material of OBJ material ID `objMaterial`; a "default" one for faces without.
+  std::uint32_t material(int objMaterial) {
+    if (objMaterial >= 0 && static_cast<std::size_t>(objMaterial) < scene_.materials.size())
+      return static_cast<std::uint32_t>(objMaterial);
+    if (defaultMaterial_ < 0) {
+      Material m;
+      m.name = "default";
+      defaultMaterial_ = static_cast<int>(scene_.materials.size());
+      m.sourceMaterial = defaultMaterial_;
+      scene_.materials.push_back(m);
+    }
+    return static_cast<std::uint32_t>(defaultMaterial_);
+  }
+
+  // The instance of `faces` of group `shape`; false (nothing added) when they make no triangle.
+  bool addInstance(const tinyobj::shape_t& shape, std::size_t s, int primitive,
+                   std::uint32_t material, const std::vector<std::size_t>& faces,
+                   const std::vector<std::size_t>& faceStart) {
+    PrimitiveInstance inst;
+    inst.name = shape.name;
+    inst.node = static_cast<int>(s);
+    inst.mesh = static_cast<int>(s);
+    inst.primitive = primitive;
+    inst.firstVertex = static_cast<std::uint32_t>(scene_.positions.size());
+    inst.firstTriangle = static_cast<std::uint32_t>(scene_.triangles.size());
+    const auto instanceIndex = static_cast<std::uint32_t>(scene_.instances.size());
+    std::map<std::tuple<int, int, int, std::size_t>, std::uint32_t> vertexOf;
+    for (std::size_t f : faces) {
+      std::vector<std::uint32_t> corners;
+      std::vector<glm::vec3> points;
+      for (std::size_t k = faceStart[f]; k < faceStart[f + 1]; ++k) {
+        const tinyobj::index_t idx = shape.mesh.indices[k];
+        checkCorner(idx, shape.name, f);
+        // Without a normal the face is flat-shaded, so its corners are not shared with others.
+        const std::size_t owner = idx.normal_index < 0 ? f + 1 : 0;
+        const auto key =
+            std::make_tuple(idx.vertex_index, idx.texcoord_index, idx.normal_index, owner);
+        auto [it, inserted] =
+            vertexOf.emplace(key, static_cast<std::uint32_t>(scene_.positions.size()));
+        const std::size_t v = static_cast<std::size_t>(idx.vertex_index);
+        const glm::vec3 position(attrib_.vertices[3 * v], attrib_.vertices[3 * v + 1],
+                                 attrib_.vertices[3 * v + 2]);
+        if (inserted) addVertex(idx, position, inst.firstVertex);
+        corners.push_back(it->second);
+        points.push_back(position);
+      }
+      for (const glm::uvec3& t : triangulate(points)) {
+        scene_.triangles.emplace_back(corners[t.x], corners[t.y], corners[t.z]);
+        scene_.triangleMaterial.push_back(material);
+        scene_.triangleInstance.push_back(instanceIndex);
+        scene_.triangleSurface.push_back(surface_);
+      }
+      if (points.size() >= 3) ++surface_;
+    }
+    inst.vertexCount = static_cast<std::uint32_t>(scene_.positions.size()) - inst.firstVertex;
+    inst.sourceVertexCount = inst.vertexCount;
+    inst.triangleCount = static_cast<std::uint32_t>(scene_.triangles.size()) - inst.firstTriangle;
+    if (inst.triangleCount == 0) return false;
+    scene_.instances.push_back(inst);
+    return true;
+  }
+
+  // Every index of a face corner must name an element the file has.
+  void checkCorner(const tinyobj::index_t& idx, const std::string& group, std::size_t f) const {
+    const std::size_t positionCount = attrib_.vertices.size() / 3;
+    const std::size_t normalCount = attrib_.normals.size() / 3;
+    const std::size_t texcoordCount = attrib_.texcoords.size() / 2;
+    // Below 0 after the reader's conversion: index 0, a relative index reaching before the first
+    // vertex, or one past int's range (the number itself is lost by then).
+    if (idx.vertex_index < 0)
+      throw Error(fmt::format(
+          "{}: group \"{}\" face {} has a vertex index out of range (0, before the first "
+          "vertex, or too large); the file has {} vertices",
+          file_, group, f + 1, positionCount));
+    if (static_cast<std::size_t>(idx.vertex_index) >= positionCount)
+      throw Error(
+          fmt::format("{}: group \"{}\" face {} refers to vertex {}, but the file has {} vertices",
+                      file_, group, f + 1, idx.vertex_index + 1, positionCount));
+    if (idx.normal_index >= 0 && static_cast<std::size_t>(idx.normal_index) >= normalCount)
+      throw Error(
+          fmt::format("{}: group \"{}\" face {} refers to normal {}, but the file has {} normals",
+                      file_, group, f + 1, idx.normal_index + 1, normalCount));
+    if (idx.texcoord_index >= 0 && static_cast<std::size_t>(idx.texcoord_index) >= texcoordCount)
+      throw Error(
+          fmt::format("{}: group \"{}\" face {} refers to texture coordinate {}, but the file "
+                      "has {}",
+                      file_, group, f + 1, idx.texcoord_index + 1, texcoordCount));
+  }
+
+  // A new scene vertex for a face corner: its position, its unit normal (zero where the file has
+  // none or a broken one: finishScene makes one), its UV with v turned to glTF's direction.
+  void addVertex(const tinyobj::index_t& idx, const glm::vec3& position,
+                 std::uint32_t firstVertex) {
+    scene_.positions.push_back(position);
+    glm::vec3 normal(0.0f);
+    if (idx.normal_index >= 0) {
+      const std::size_t ni = static_cast<std::size_t>(idx.normal_index);
+      const glm::vec3 raw(attrib_.normals[3 * ni], attrib_.normals[3 * ni + 1],
+                          attrib_.normals[3 * ni + 2]);
+      const float len = glm::length(raw);
+      if (std::isfinite(len) && len > 0)
+        normal = raw / len;
+      else
+        ++scene_.stats.repairedNormals;
+    }
+    scene_.normals.push_back(normal);
+    glm::vec2 uv(0.0f);
+    if (idx.texcoord_index >= 0) {
+      const std::size_t ti = static_cast<std::size_t>(idx.texcoord_index);
+      // OBJ's v runs up, glTF's down.
+      uv = glm::vec2(attrib_.texcoords[2 * ti], 1.0f - attrib_.texcoords[2 * ti + 1]);
+      if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) {
+        uv = glm::vec2(0.0f);
+        ++scene_.stats.repairedTexcoords;
+      }
+    }
+    scene_.texcoords0.push_back(uv);
+    scene_.sourceVertex.push_back(static_cast<std::uint32_t>(scene_.positions.size() - 1) -
+                                  firstVertex);
+  }
+
+  const tinyobj::attrib_t& attrib_;
+  std::string file_;
+  Scene& scene_;
+  int defaultMaterial_ = -1;
+  std::uint32_t surface_ = 0;  // the next polygon's surface ID
+};
+
+}  // namespace
+
+Scene importObj(const fs::path& path) {
+  const std::string file = path.string();
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw Error(fmt::format("{}: file not found", file));
+  prescanObj(path);
+  tinyobj::ObjReader reader;
+  readObj(path, reader);
+
+  Scene scene;
+  scene.sourcePath = file;
+  std::istringstream warnings(reader.Warning());
+  for (std::string w; std::getline(warnings, w);)
+    if (!w.empty()) scene.warnings.push_back(w);
+  ObjTextures textures(path.parent_path(), scene);
+  convertMaterials(reader.GetMaterials(), file, textures, scene);
+  ObjShapes(reader.GetAttrib(), file, scene).add(reader.GetShapes());
   assignSurfaces(scene, /*keepExisting=*/true);
   finishScene(scene);
   // After finishScene, so that the document carries the generated normals.
-  scene.source = documentFromScene(scene, std::move(imageBytes), imageUris);
+  scene.source = documentFromScene(scene, std::move(textures.bytes()), textures.uris());
   return scene;
 }
 
