@@ -119,11 +119,25 @@ std::uint64_t refillInvalid(std::vector<PageView>& pages) {
   return refilled;
 }
 
-std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
-                                   std::vector<PageView>& pages) {
-  // Charts with texels that have no value yet, and charts with texels that have one.
+namespace {
+
+// Corners of triangles meet where they round to one point of a grid this fraction of the scene's
+// size (its bounding box diagonal), across instances: a part placed on another touches it. At
+// least kMinCornerCellMetres, for a scene of one point.
+constexpr double kCornerCellFraction = 1e-6;
+constexpr double kMinCornerCellMetres = 1e-12;
+// A borrowed texel's face may not be folded back onto the orphan's (more than 120 degrees
+// between their normals: the other side of a two-sided sheet has other light); faces within 60
+// degrees count as turned the same way, and the light on a face is most like theirs.
+constexpr float kFoldCos = -0.5f, kSameFacingCos = 0.5f;
+
+// The charts with texels that have no value yet and none that has one: those refillInvalid
+// could not reach. `hasKnown` gets the charts with at least one known texel.
+std::vector<std::uint8_t> orphanCharts(const Atlas& atlas, const std::vector<PageView>& pages,
+                                       std::vector<std::uint8_t>& hasKnown) {
   const std::size_t chartCount = atlas.charts.charts.size();
-  std::vector<std::uint8_t> hasKnown(chartCount, 0), hasUnknown(chartCount, 0);
+  hasKnown.assign(chartCount, 0);
+  std::vector<std::uint8_t> hasUnknown(chartCount, 0);
   for (const PageView& view : pages)
     for (std::size_t i = 0; i < view.chart.size(); ++i) {
       const std::int32_t c = view.chart[i];
@@ -132,20 +146,22 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
            ? hasKnown
            : hasUnknown)[static_cast<std::size_t>(c)] = 1;
     }
-  // Only charts with nothing known are orphans: elsewhere refillInvalid reached every texel.
   std::vector<std::uint8_t> orphan(chartCount, 0);
-  bool any = false;
-  for (std::size_t c = 0; c < chartCount; ++c) {
-    orphan[c] = hasUnknown[c] && !hasKnown[c];
-    any = any || orphan[c];
-  }
-  if (!any) return 0;
+  for (std::size_t c = 0; c < chartCount; ++c) orphan[c] = hasUnknown[c] && !hasKnown[c];
+  return orphan;
+}
 
-  // Triangles by corner position (on a grid a millionth of the scene's size, across instances:
-  // a part placed on another touches it), and orphan triangles by chart.
+// Groups of orphan charts that touch each other (a corner at the same place), each orphan's
+// group in `group`; per group, the charts with known texels that it touches, ascending.
+std::vector<std::vector<std::int32_t>> sourcesOfOrphanGroups(
+    const Scene& scene, const Atlas& atlas, const std::vector<std::uint8_t>& orphan,
+    const std::vector<std::uint8_t>& hasKnown, std::vector<std::int32_t>& group) {
+  const std::size_t chartCount = orphan.size();
+  // Triangles by corner position, and orphan triangles by chart.
   glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
   for (const glm::vec3& p : scene.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
-  const double cell = std::max(1e-6 * static_cast<double>(glm::length(hi - lo)), 1e-12);
+  const double cell = std::max(kCornerCellFraction * static_cast<double>(glm::length(hi - lo)),
+                               kMinCornerCellMetres);
   auto corner = [&](std::uint32_t t, int k) {
     const glm::dvec3 q = glm::dvec3(scene.positions[scene.triangles[t][k]]) / cell;
     return std::array<long long, 3>{std::llround(q.x), std::llround(q.y), std::llround(q.z)};
@@ -159,9 +175,8 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
     for (int k = 0; k < 3; ++k) trianglesAt[corner(t, k)].push_back(t);
   }
 
-  // Groups of orphan charts touching each other, and the charts with known texels they touch.
-  std::vector<std::int32_t> group(chartCount, -1);
-  std::vector<std::vector<std::int32_t>> sourcesOf;  // per group: charts to borrow from
+  group.assign(chartCount, -1);
+  std::vector<std::vector<std::int32_t>> sourcesOf;
   for (std::size_t start = 0; start < chartCount; ++start) {
     if (!orphan[start] || group[start] >= 0) continue;
     const auto g = static_cast<std::int32_t>(sourcesOf.size());
@@ -186,12 +201,20 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
     sources.erase(std::unique(sources.begin(), sources.end()), sources.end());
     sourcesOf.push_back(std::move(sources));
   }
+  return sourcesOf;
+}
 
-  // The known texels of every source chart.
-  struct Known {
-    std::uint32_t page, texel;
-  };
-  std::vector<std::vector<Known>> knownOf(chartCount);
+// A texel of one page.
+struct KnownTexel {
+  std::uint32_t page, texel;
+};
+
+// The known texels of every chart that some group borrows from (empty for the others), in page
+// and texel order.
+std::vector<std::vector<KnownTexel>> knownTexelsOfSources(
+    const std::vector<PageView>& pages, const std::vector<std::vector<std::int32_t>>& sourcesOf,
+    std::size_t chartCount) {
+  std::vector<std::vector<KnownTexel>> knownOf(chartCount);
   std::vector<std::uint8_t> isSource(chartCount, 0);
   for (const auto& sources : sourcesOf)
     for (std::int32_t c : sources) isSource[static_cast<std::size_t>(c)] = 1;
@@ -201,11 +224,25 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
       if (view.chart[i] >= 0 && isSource[static_cast<std::size_t>(view.chart[i])] && view.known[i])
         knownOf[static_cast<std::size_t>(view.chart[i])].push_back({p, i});
   }
+  return knownOf;
+}
 
-  // Each orphan texel copies the nearest known texel of its group's sources whose face is not
-  // folded back onto its own (the other side of a two-sided sheet has other light). Reads
-  // known texels only and writes orphans only: the order does not matter.
-  constexpr float kFoldCos = -0.5f, kSameFacingCos = 0.5f;
+}  // namespace
+
+std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
+                                   std::vector<PageView>& pages) {
+  std::vector<std::uint8_t> hasKnown;
+  const std::vector<std::uint8_t> orphan = orphanCharts(atlas, pages, hasKnown);
+  if (std::find(orphan.begin(), orphan.end(), 1) == orphan.end()) return 0;
+  std::vector<std::int32_t> group;
+  const std::vector<std::vector<std::int32_t>> sourcesOf =
+      sourcesOfOrphanGroups(scene, atlas, orphan, hasKnown, group);
+  const std::vector<std::vector<KnownTexel>> knownOf =
+      knownTexelsOfSources(pages, sourcesOf, orphan.size());
+
+  // Each orphan texel copies the nearest known texel of its group's sources that faces about the
+  // same way, else the nearest of any not folded back. Reads known texels only and writes
+  // orphans only: the order does not matter.
   std::uint64_t borrowed = 0;
   for (PageView& view : pages)
     for (std::size_t i = 0; i < view.chart.size(); ++i) {
@@ -213,13 +250,11 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
       if (c < 0 || !orphan[static_cast<std::size_t>(c)]) continue;
       const glm::vec3 at = view.samples->position[i];
       const glm::vec3 facing = view.samples->geometricNormal[i];
-      // Nearest of those facing about the same way (within 60 degrees: the light on a face is
-      // most like that on faces turned as it is), else nearest of any not folded back.
       float best[2] = {std::numeric_limits<float>::infinity(),
                        std::numeric_limits<float>::infinity()};
-      const Known* nearest[2] = {nullptr, nullptr};
+      const KnownTexel* nearest[2] = {nullptr, nullptr};  // same facing, any not folded back
       for (std::int32_t s : sourcesOf[static_cast<std::size_t>(group[static_cast<std::size_t>(c)])])
-        for (const Known& k : knownOf[static_cast<std::size_t>(s)]) {
+        for (const KnownTexel& k : knownOf[static_cast<std::size_t>(s)]) {
           const TexelSamples& ks = *pages[k.page].samples;
           const float cosine = glm::dot(ks.geometricNormal[k.texel], facing);
           if (cosine < kFoldCos) continue;
@@ -228,7 +263,7 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
           const int tier = cosine >= kSameFacingCos ? 0 : 1;
           if (distance < best[tier]) best[tier] = distance, nearest[tier] = &k;  // ties: first
         }
-      const Known* from = nearest[0] ? nearest[0] : nearest[1];
+      const KnownTexel* from = nearest[0] ? nearest[0] : nearest[1];
       if (!from) continue;
       const LightmapPage& source = *pages[from->page].page;
       LightmapPage& page = *view.page;
