@@ -3,16 +3,140 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace lightbake {
 
 namespace {
 
+// Vertices weld within this fraction of their instance's bounding-box diagonal: far below any
+// modelled detail, far above float rounding of positions. At least kMinWeldMetres, for an
+// instance of one point.
+constexpr double kWeldFraction = 1e-6;
+constexpr double kMinWeldMetres = 1e-9;
+// Fibonacci hashing (2^64 / golden ratio): spreads cell keys over the table's slots.
+constexpr std::uint64_t kFibonacciHash = 0x9E3779B97F4A7C15ull;
+
 std::uint64_t cellKey(std::int64_t x, std::int64_t y, std::int64_t z) {
-  // 21 bits per axis is plenty: the tolerance is 1e-6 of the instance's size.
+  // 21 bits per axis is plenty: cells are kWeldFraction of the instance's size, so an instance
+  // spans at most a million cells a side.
   auto f = [](std::int64_t v) { return static_cast<std::uint64_t>(v & 0x1FFFFF); };
   return f(x) | (f(y) << 21) | (f(z) << 42);
+}
+
+// Welds the vertices of one instance (see buildAdjacency): weldedVertex[v] for each of them.
+void weldInstance(const Scene& scene, const PrimitiveInstance& inst,
+                  std::vector<std::uint32_t>& weldedVertex) {
+  glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+  for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+    lo = glm::min(lo, scene.positions[v]);
+    hi = glm::max(hi, scene.positions[v]);
+  }
+  const double tolerance =
+      std::max(kWeldFraction * glm::length(glm::dvec3(hi - lo)), kMinWeldMetres);
+  // Weld: a vertex joins the first earlier vertex within the tolerance in its own or a
+  // neighbouring grid cell (cells as large as the tolerance), so the result does not depend
+  // on where cell borders fall. The grid is a hash table of the cells that hold a vertex
+  // (open addressing, at least twice as many slots as vertices), each with the list of its
+  // vertices in the order they came, linked through `after`.
+  constexpr std::uint64_t kFree = ~std::uint64_t(0);  // cell keys use 63 bits
+  constexpr std::uint32_t kNone = ~std::uint32_t(0);
+  struct Cell {
+    std::uint64_t key;
+    std::uint32_t first, last;
+  };
+  int bits = 1;
+  while ((std::size_t(1) << bits) < 2 * static_cast<std::size_t>(inst.vertexCount)) ++bits;
+  std::vector<Cell> cells(std::size_t(1) << bits, Cell{kFree, kNone, kNone});
+  std::vector<std::uint32_t> after(inst.vertexCount, kNone);
+  auto slotOf = [&](std::uint64_t key) {
+    std::size_t slot = static_cast<std::size_t>((key * kFibonacciHash) >> (64 - bits));
+    while (cells[slot].key != key && cells[slot].key != kFree)
+      slot = (slot + 1) & (cells.size() - 1);
+    return slot;
+  };
+  for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+    const glm::dvec3 p = (glm::dvec3(scene.positions[v]) - glm::dvec3(lo)) / tolerance;
+    const auto cx = static_cast<std::int64_t>(std::floor(p.x));
+    const auto cy = static_cast<std::int64_t>(std::floor(p.y));
+    const auto cz = static_cast<std::int64_t>(std::floor(p.z));
+    std::uint32_t found = v;
+    for (int dz = -1; dz <= 1 && found == v; ++dz)
+      for (int dy = -1; dy <= 1 && found == v; ++dy)
+        for (int dx = -1; dx <= 1 && found == v; ++dx) {
+          const Cell& cell = cells[slotOf(cellKey(cx + dx, cy + dy, cz + dz))];
+          for (std::uint32_t w = cell.first; w != kNone; w = after[w - inst.firstVertex])
+            if (glm::length(glm::dvec3(scene.positions[w]) - glm::dvec3(scene.positions[v])) <=
+                tolerance) {
+              found = w;
+              break;
+            }
+        }
+    weldedVertex[v] = found;
+    if (found != v) continue;
+    Cell& cell = cells[slotOf(cellKey(cx, cy, cz))];
+    if (cell.key == kFree) {
+      cell = Cell{cellKey(cx, cy, cz), v, v};
+    } else {
+      after[cell.last - inst.firstVertex] = v;
+      cell.last = v;
+    }
+  }
+}
+
+// Links the triangles of one instance across their edges (see buildAdjacency), by the welded
+// vertices.
+void linkInstanceEdges(const Scene& scene, const PrimitiveInstance& inst, Adjacency& adj) {
+  // Edges: key (smaller, larger welded vertex). A manifold edge has exactly two triangles,
+  // which become neighbours. Where more meet (coincident duplicate faces, fins), the two
+  // halves of one polygon (same surface ID) still pair up; everything else stays apart.
+  struct EdgeUse {
+    std::uint64_t key;
+    std::uint32_t triangle;
+    int edge;
+  };
+  std::vector<EdgeUse> uses;
+  uses.reserve(static_cast<std::size_t>(inst.triangleCount) * 3);
+  for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+    if (scene.triangleDegenerate[t]) continue;
+    for (int e = 0; e < 3; ++e) {
+      std::uint32_t a = adj.weldedVertex[scene.triangles[t][e]];
+      std::uint32_t b = adj.weldedVertex[scene.triangles[t][(e + 1) % 3]];
+      if (a == b) continue;
+      if (a > b) std::swap(a, b);
+      uses.push_back({(static_cast<std::uint64_t>(a) << 32) | b, t, e});
+    }
+  }
+  std::sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
+    return x.key < y.key || (x.key == y.key && x.triangle < y.triangle);
+  });
+  auto link = [&](const EdgeUse& x, const EdgeUse& y) {
+    adj.neighbour[x.triangle][x.edge] = static_cast<std::int32_t>(y.triangle);
+    adj.neighbour[y.triangle][y.edge] = static_cast<std::int32_t>(x.triangle);
+  };
+  for (std::size_t i = 0; i < uses.size();) {
+    std::size_t end = i + 1;
+    while (end < uses.size() && uses[end].key == uses[i].key) ++end;
+    if (end - i == 2 && uses[i].triangle != uses[i + 1].triangle) {
+      link(uses[i], uses[i + 1]);
+    } else if (end - i > 2) {
+      for (std::size_t j = i; j < end; ++j) {
+        // Pair a use with the one other use of its surface, if there is exactly one.
+        std::size_t mate = end;
+        int sameSurface = 0;
+        for (std::size_t k = i; k < end; ++k)
+          if (k != j &&
+              scene.triangleSurface[uses[k].triangle] == scene.triangleSurface[uses[j].triangle]) {
+            mate = k;
+            ++sameSurface;
+          }
+        if (sameSurface == 1 && mate > j && uses[mate].triangle != uses[j].triangle)
+          link(uses[j], uses[mate]);
+      }
+    }
+    i = end;
+  }
 }
 
 }  // namespace
@@ -23,113 +147,10 @@ Adjacency buildAdjacency(const Scene& scene) {
   adj.neighbour.assign(n, {-1, -1, -1});
   adj.weldedVertex.resize(scene.positions.size());
   for (std::uint32_t v = 0; v < adj.weldedVertex.size(); ++v) adj.weldedVertex[v] = v;
-
   for (const PrimitiveInstance& inst : scene.instances) {
     if (inst.vertexCount == 0) continue;
-    glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
-    for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
-      lo = glm::min(lo, scene.positions[v]);
-      hi = glm::max(hi, scene.positions[v]);
-    }
-    const double tolerance = std::max(1e-6 * glm::length(glm::dvec3(hi - lo)), 1e-9);
-    // Weld: a vertex joins the first earlier vertex within the tolerance in its own or a
-    // neighbouring grid cell (cells as large as the tolerance), so the result does not depend
-    // on where cell borders fall. The grid is a hash table of the cells that hold a vertex
-    // (open addressing, at least twice as many slots as vertices), each with the list of its
-    // vertices in the order they came, linked through `after`.
-    constexpr std::uint64_t kFree = ~std::uint64_t(0);  // cell keys use 63 bits
-    constexpr std::uint32_t kNone = ~std::uint32_t(0);
-    struct Cell {
-      std::uint64_t key;
-      std::uint32_t first, last;
-    };
-    int bits = 1;
-    while ((std::size_t(1) << bits) < 2 * static_cast<std::size_t>(inst.vertexCount)) ++bits;
-    std::vector<Cell> cells(std::size_t(1) << bits, Cell{kFree, kNone, kNone});
-    std::vector<std::uint32_t> after(inst.vertexCount, kNone);
-    auto slotOf = [&](std::uint64_t key) {
-      std::size_t slot = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> (64 - bits));
-      while (cells[slot].key != key && cells[slot].key != kFree)
-        slot = (slot + 1) & (cells.size() - 1);
-      return slot;
-    };
-    for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
-      const glm::dvec3 p = (glm::dvec3(scene.positions[v]) - glm::dvec3(lo)) / tolerance;
-      const auto cx = static_cast<std::int64_t>(std::floor(p.x));
-      const auto cy = static_cast<std::int64_t>(std::floor(p.y));
-      const auto cz = static_cast<std::int64_t>(std::floor(p.z));
-      std::uint32_t found = v;
-      for (int dz = -1; dz <= 1 && found == v; ++dz)
-        for (int dy = -1; dy <= 1 && found == v; ++dy)
-          for (int dx = -1; dx <= 1 && found == v; ++dx) {
-            const Cell& cell = cells[slotOf(cellKey(cx + dx, cy + dy, cz + dz))];
-            for (std::uint32_t w = cell.first; w != kNone; w = after[w - inst.firstVertex])
-              if (glm::length(glm::dvec3(scene.positions[w]) - glm::dvec3(scene.positions[v])) <=
-                  tolerance) {
-                found = w;
-                break;
-              }
-          }
-      adj.weldedVertex[v] = found;
-      if (found != v) continue;
-      Cell& cell = cells[slotOf(cellKey(cx, cy, cz))];
-      if (cell.key == kFree) {
-        cell = Cell{cellKey(cx, cy, cz), v, v};
-      } else {
-        after[cell.last - inst.firstVertex] = v;
-        cell.last = v;
-      }
-    }
-
-    // Edges: key (smaller, larger welded vertex). A manifold edge has exactly two triangles,
-    // which become neighbours. Where more meet (coincident duplicate faces, fins), the two
-    // halves of one polygon (same surface ID) still pair up; everything else stays apart.
-    struct EdgeUse {
-      std::uint64_t key;
-      std::uint32_t triangle;
-      int edge;
-    };
-    std::vector<EdgeUse> uses;
-    uses.reserve(static_cast<std::size_t>(inst.triangleCount) * 3);
-    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
-      if (scene.triangleDegenerate[t]) continue;
-      for (int e = 0; e < 3; ++e) {
-        std::uint32_t a = adj.weldedVertex[scene.triangles[t][e]];
-        std::uint32_t b = adj.weldedVertex[scene.triangles[t][(e + 1) % 3]];
-        if (a == b) continue;
-        if (a > b) std::swap(a, b);
-        uses.push_back({(static_cast<std::uint64_t>(a) << 32) | b, t, e});
-      }
-    }
-    std::sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
-      return x.key < y.key || (x.key == y.key && x.triangle < y.triangle);
-    });
-    auto link = [&](const EdgeUse& x, const EdgeUse& y) {
-      adj.neighbour[x.triangle][x.edge] = static_cast<std::int32_t>(y.triangle);
-      adj.neighbour[y.triangle][y.edge] = static_cast<std::int32_t>(x.triangle);
-    };
-    for (std::size_t i = 0; i < uses.size();) {
-      std::size_t end = i + 1;
-      while (end < uses.size() && uses[end].key == uses[i].key) ++end;
-      if (end - i == 2 && uses[i].triangle != uses[i + 1].triangle) {
-        link(uses[i], uses[i + 1]);
-      } else if (end - i > 2) {
-        for (std::size_t j = i; j < end; ++j) {
-          // Pair a use with the one other use of its surface, if there is exactly one.
-          std::size_t mate = end;
-          int sameSurface = 0;
-          for (std::size_t k = i; k < end; ++k)
-            if (k != j && scene.triangleSurface[uses[k].triangle] ==
-                              scene.triangleSurface[uses[j].triangle]) {
-              mate = k;
-              ++sameSurface;
-            }
-          if (sameSurface == 1 && mate > j && uses[mate].triangle != uses[j].triangle)
-            link(uses[j], uses[mate]);
-        }
-      }
-      i = end;
-    }
+    weldInstance(scene, inst, adj.weldedVertex);
+    linkInstanceEdges(scene, inst, adj);
   }
   return adj;
 }

@@ -1,4 +1,10 @@
-// Triangle adjacency over welded positions, per primitive instance.
+// Triangle adjacency over welded positions, per primitive instance: which triangle lies across
+// each edge. Unwrap grows charts over it, pack measures chart borders with it, post finds the seams
+// it stitches along it.
+//
+// Contract: buildAdjacency reads the scene's positions (metres), triangles, instances, surface IDs
+// and degenerate flags; it allocates and returns the result, never throws, and is deterministic
+// (the result depends only on the scene).
 #pragma once
 
 #include <array>
@@ -18,7 +24,13 @@ struct Adjacency {
   std::vector<std::uint32_t> weldedVertex;
 };
 
-// Degenerate triangles get no neighbours and are nobody's neighbour.
+// A vertex within 1e-6 of its instance's bounding-box diagonal (at least 1e-9 m) of an earlier
+// vertex of the instance takes that vertex's ID (the first found, in a fixed order), else keeps
+// its own. Two
+// triangles are neighbours across an edge when they are the only two to use it (by welded
+// vertices); where more meet (coincident duplicate faces, fins), two that are the only two of one
+// surface (Scene::triangleSurface) still pair up. Degenerate triangles get no neighbours and are
+// nobody's neighbour.
 Adjacency buildAdjacency(const Scene& scene);
 
 }  // namespace lightbake

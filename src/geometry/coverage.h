@@ -1,6 +1,13 @@
 // Conservative coverage: which texels a triangle in texel space touches. Used by the packer
 // (chart footprints), by the atlas measurements and by texel sample generation, so that all
-// three agree on what a chart occupies.
+// three agree on what a chart occupies. A scanline walk of the triangle's three edge functions
+// (Pineda, "A Parallel Algorithm for Polygon Rasterization", 1988), each texel tested at its
+// box corner furthest inside an edge (conservative rasterization as in Hasselgren, Akenine-Moller
+// and Ohlsson, "Conservative Rasterization", GPU Gems 2, 2005).
+//
+// Contract: UVs in texels of a page of width x height texels (texel (x, y) is the square
+// [x, x+1] x [y, y+1]); the visitor is called in row order, left to right, for covered texels
+// inside the page only. Pure, header-only, never throws.
 #pragma once
 
 #include <algorithm>
@@ -17,9 +24,8 @@ constexpr double kCoverageEps = 1e-3;
 // so that they hold every texel that a later rasterization of the final UVs covers. Packed UVs
 // are exact in texels; the final ones are floats in [0, 1] of the page, half a float step off
 // (up to 2^-25 S texels), and turned back into float texels they round again (up to 2^-23 S):
-// a corner moves by at most 2^-22 S texels (both axes), and an edge with it. (zdm2 with
-// --no-pow2 --max-size 3000 had 78 padding violations before.) On power-of-two pages both
-// steps are exact.
+// a corner moves by at most 2^-22 S texels (both axes), and an edge with it. On power-of-two
+// pages both steps are exact.
 inline double footprintEps(int pageSize) {
   return std::max(0.0, kCoverageEps - std::ldexp(static_cast<double>(pageSize), -22));
 }

@@ -1,4 +1,11 @@
-// How a triangle's map from 3D to UV distorts it: the singular values of its Jacobian.
+// How a triangle's map from 3D to UV distorts it: the singular values of its Jacobian, those of
+// the stretch metric of Sander, Snyder, Gortler and Hoppe ("Texture Mapping Progressive Meshes",
+// 2001), here of the map from the surface to the texture. Unwrap and pack's measurements judge
+// charts by them.
+//
+// Contract: triangleDistortion takes the three corners in metres and their UVs in texels (any UV
+// unit gives the singular values in that unit per metre); a triangle without area in 3D gives
+// zeros. Pure, never throws.
 #pragma once
 
 #include <algorithm>
@@ -9,8 +16,11 @@
 namespace lightbake {
 
 struct Distortion {
-  double sigmaMax = 0.0, sigmaMin = 0.0;  // texels per metre along the most / least stretched
-  double density() const { return std::sqrt(sigmaMax * sigmaMin); }  // sqrt(UV area / 3D area)
+  // UV units (texels) per metre along the most and the least stretched directions.
+  double sigmaMax = 0.0, sigmaMin = 0.0;
+  // Texels per metre on average: sqrt(UV area / 3D area).
+  double density() const { return std::sqrt(sigmaMax * sigmaMin); }
+  // Anisotropy, 1 for a similarity; infinite where the UVs fold the triangle to a line.
   double stretch() const { return sigmaMin > 0 ? sigmaMax / sigmaMin : INFINITY; }
 };
 
