@@ -12,6 +12,7 @@
 
 namespace lightbake {
 
+// The sRGB transfer functions (IEC 61966-2-1), on values in [0, 1].
 inline float srgbToLinear(float c) {
   return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
 }

@@ -1,3 +1,5 @@
+// Sky images: an equirectangular Radiance RGBE file (Ward, "Real Pixels", Graphics Gems II, 1991),
+// checked record by record before stb_image decodes it, and looked up by direction.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -23,6 +25,9 @@ namespace {
 constexpr std::int64_t kMaxSide = 32768;
 constexpr std::int64_t kMaxPixels = std::int64_t(1) << 27;
 constexpr std::string_view kFormatLine = "FORMAT=32-bit_rle_rgbe";
+// The largest radiance a sky pixel may have: above it the sampler's sums over the image (up to
+// kMaxPixels) would leave float's range.
+constexpr float kMaxRadiance = 1e30f;
 
 // Parses "-Y H +X W" (rows top down, pixels left to right), the one layout stb_image reads.
 bool parseResolution(std::string_view line, std::int64_t& height, std::int64_t& width) {
@@ -188,9 +193,9 @@ EnvironmentMap loadEnvironmentMap(const std::filesystem::path& path) {
   bool finite = true;
   for (std::size_t i = 0; i < map.radiance.size(); ++i) {
     map.radiance[i] = glm::vec3(pixels[3 * i], pixels[3 * i + 1], pixels[3 * i + 2]);
-    // Each channel on its own: a sum of three finite ones can overflow. Above 1e30 the
-    // sampler's sums over the image (up to 2^27 pixels) would leave float's range.
-    for (int c = 0; c < 3; ++c) finite &= pixels[3 * i + c] >= 0 && pixels[3 * i + c] <= 1e30f;
+    // Each channel on its own: a sum of three finite ones can overflow.
+    for (int c = 0; c < 3; ++c)
+      finite &= pixels[3 * i + c] >= 0 && pixels[3 * i + c] <= kMaxRadiance;
   }
   stbi_image_free(pixels);
   if (!finite)

@@ -51,6 +51,11 @@ Scene loadScene(const fs::path& path) {
   return scene;
 }
 
+// A triangle whose height is below this fraction of its reach (its longest edge or its corners'
+// distance from the origin) is collinear up to float rounding: floats resolve about 6e-8 of a
+// value, so this leaves room for the rounding of a transform and of UVs.
+constexpr double kCollinearFraction = 1e-6;
+
 void finishScene(Scene& scene) {
   const std::size_t n = scene.triangles.size();
   // Importers may already have flagged triangles that are degenerate in the file's own
@@ -71,7 +76,7 @@ void finishScene(Scene& scene) {
       const double longest = std::sqrt(
           std::max({glm::dot(b - a, b - a), glm::dot(c - a, c - a), glm::dot(c - b, c - b)}));
       const double reach = std::max({longest, glm::length(a), glm::length(b), glm::length(c)});
-      if (twiceArea / longest <= 1e-6 * reach) scene.triangleDegenerate[t] = 1;
+      if (twiceArea / longest <= kCollinearFraction * reach) scene.triangleDegenerate[t] = 1;
     }
     degenerate += scene.triangleDegenerate[t];
   }

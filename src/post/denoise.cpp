@@ -1,5 +1,12 @@
 // Denoising indirect light: an edge-avoiding a-trous filter over each page's texel grid, guided
-// by world position, normal and chart.
+// by world position, normal and chart. It follows:
+// - Dammertz, Sewtz, Hanika and Lensch, "Edge-Avoiding A-Trous Wavelet Transform for fast Global
+//   Illumination Filtering", HPG 2010: the B3-spline kernel spread 2^i texels apart, edge-stopping
+//   weights on position and normal;
+// - Schied et al., "Spatiotemporal Variance-Guided Filtering", HPG 2017: the luminance
+//   edge-stopping scaled by the local noise deviation (estimated here in space, from the page);
+// and, in place of the kernel's weighted mean, a weighted least-squares plane through its taps
+// (fitAtCentre), so that a kernel on one side of a slope is not biased.
 //
 // Why this shape: indirect light in a light map is smooth over surfaces but Monte Carlo noisy,
 // and its real edges sit where geometry changes (creases, chart borders, contact). Seams split
@@ -27,6 +34,12 @@ namespace {
 
 // The B3-spline taps of a-trous wavelets: the 5 x 5 kernel is their outer product.
 constexpr std::array<float, 5> kSpline = {1.0f / 16, 1.0f / 4, 3.0f / 8, 1.0f / 4, 1.0f / 16};
+// Shading normals this close count as one (normal weight 1, no pow): the texels of a flat chart.
+constexpr float kSameNormalCos = 0.99999f;
+// The luminance edge-stopping's floor (PageGuide::luminanceFloor): this fraction of the page's
+// mean indirect luminance, and at least kMinLuminanceFloor (a page black everywhere).
+constexpr float kLuminanceFloorFraction = 1e-4f;
+constexpr float kMinLuminanceFloor = 1e-30f;
 
 // What the filter reads about one page, and never changes.
 struct PageGuide {
@@ -167,7 +180,7 @@ float geometryWeight(const PageGuide& guide, std::size_t p, std::size_t q, float
   const float plane =
       offPlane > 0.0f ? std::exp(-0.5f * offPlane * offPlane / (planeScale * planeScale)) : 1.0f;
   const float cosine = glm::dot(guide.normal[p], guide.normal[q]);
-  return cosine >= 0.99999f ? plane : plane * std::pow(cosine, settings.normalPower);
+  return cosine >= kSameNormalCos ? plane : plane * std::pow(cosine, settings.normalPower);
 }
 
 // One tap of the kernel: the texel, its weight and its offset in taps.
@@ -313,8 +326,9 @@ void denoisePage(PageView& view, const DenoiseSettings& settings) {
   guide.normal = samples.normal.data();
   guide.geometricNormal = samples.geometricNormal.data();
   measureTexelSizes(guide);
-  guide.luminanceFloor =
-      std::max(1e-30f, 1e-4f * static_cast<float>(luminanceTotal / static_cast<double>(feedCount)));
+  guide.luminanceFloor = std::max(
+      kMinLuminanceFloor, kLuminanceFloorFraction *
+                              static_cast<float>(luminanceTotal / static_cast<double>(feedCount)));
 
   std::vector<glm::vec3> colour = page.sampledOverPi, nextColour(n);
   std::vector<float> variance = estimateNoiseVariance(guide, luminanceOf, settings.creaseCosine);

@@ -1,3 +1,8 @@
+// Texel samples: per covered texel of every page, the point of the surface it stands for. A texel
+// takes the triangle that covers it conservatively (geometry/coverage.h) and comes nearest its
+// centre, at that nearest point (Ericson, "Real-Time Collision Detection", 2004, 5.1.5), so
+// texels on a chart's border sample its edge rather than empty space; supersampled texels do the
+// same per sub-sample within the centre's chart.
 #include <lightbake/raster.h>
 
 #include <algorithm>

@@ -527,8 +527,10 @@ Camera frameSceneCamera(const Scene& scene, float aspect) {
   c.perspective = true;
   c.yfovRadians = kAutoFovRadians;
   const float radius = 0.5f * glm::length(hi - lo);
-  // In front of every corner, and never zero.
-  c.znear = std::max(distance - radius, 1e-4f * distance);
+  // In front of every corner, and never zero: at least this fraction of the distance, which
+  // keeps the depth buffer's precision.
+  constexpr float kMinNearFraction = 1e-4f;
+  c.znear = std::max(distance - radius, kMinNearFraction * distance);
   c.zfar = distance + radius;
   c.worldFromCamera = glm::inverse(
       glm::lookAt(centre + distance * towardsEye, centre, glm::vec3(0.0f, 1.0f, 0.0f)));

@@ -1,4 +1,7 @@
-// LSCM: per triangle, the complex equation sum_j W_j U_j = 0 with W_j the rotated edge opposite
+// Least squares conformal maps (Levy, Petitjean, Ray and Maillot, "Least Squares Conformal Maps
+// for Automatic Texture Atlas Generation", SIGGRAPH 2002).
+//
+// Per triangle, the complex equation sum_j W_j U_j = 0 with W_j the rotated edge opposite
 // vertex j in the triangle's own plane, weighted by 1/sqrt(2 area); two vertices far apart are
 // pinned and the rest solved in the least-squares sense through the normal equations.
 #include "unwrap/lscm.h"
