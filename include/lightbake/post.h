@@ -6,6 +6,10 @@
 // by an edge-aware filter that never crosses charts or normal creases; texels on both sides of a
 // seam between charts are made to agree under bilinear lookups; padding texels are dilated
 // from the nearest valid texels of the chart beside them.
+//
+// Contract: cleanLightmaps takes the scene, atlas and bake result that belong together and
+// changes the result's pages in place (values stay E/pi, linear, per texel); it allocates nothing
+// the caller keeps beyond the stats.
 #pragma once
 
 #include <cstdint>

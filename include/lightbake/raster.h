@@ -1,5 +1,9 @@
 // Texel samples: where on the scene each light-map texel is, found by conservative coverage of
 // every triangle's light-map UVs.
+//
+// Contract: rasterizeTexels returns one TexelSamples per atlas page, of that page's size, with
+// world positions in metres and unit normals; it reads the scene and atlas only, never throws
+// for a scene and atlas that belong together, and its result does not depend on thread count.
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,12 @@
 // Light-map UVs: cutting every primitive instance into charts (UV islands) measured in texels,
 // with one texel density over the whole scene and no seam where neighbouring polygons of a
 // chart share an edge.
+//
+// Contract: unwrap reads a Scene as the loaders finish it (positions in metres) and returns its
+// charts, UVs in texels at UnwrapOptions::texelsPerUnit texels per metre times each instance's
+// texelScale, not yet placed on a page (pack does that). Every triangle that is not degenerate
+// lies in exactly one chart. The result depends only on the scene and the options, never on the
+// thread count.
 #pragma once
 
 #include <cstdint>
