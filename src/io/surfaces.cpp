@@ -21,8 +21,10 @@ std::uint64_t positionKey(const glm::vec3& p) {
     const float v = p[i] == 0.0f ? 0.0f : p[i];
     std::memcpy(&b[i], &v, 4);
   }
-  std::uint64_t h = 1469598103934665603ull;
-  for (std::uint32_t x : b) h = (h ^ x) * 1099511628211ull;
+  // FNV-1a over the three words: only the speed of the weld depends on it.
+  constexpr std::uint64_t kFnvOffset = 1469598103934665603ull, kFnvPrime = 1099511628211ull;
+  std::uint64_t h = kFnvOffset;
+  for (std::uint32_t x : b) h = (h ^ x) * kFnvPrime;
   return h;
 }
 
@@ -45,7 +47,9 @@ void assignSurfaces(Scene& scene, bool keepExisting) {
     scene.surfaceCount = count;
     return;
   }
-  constexpr double kCoplanarCos = 0.99999;  // about 0.26 degrees
+  // Triangles of one polygon are coplanar up to the rounding of their corners: normals within
+  // about 0.26 degrees.
+  constexpr double kCoplanarCos = 0.99999;
 
   DisjointSets sets(n);
   for (const PrimitiveInstance& inst : scene.instances) {
