@@ -21,7 +21,7 @@ std::uint64_t positionKey(const glm::vec3& p) {
     const float v = p[i] == 0.0f ? 0.0f : p[i];
     std::memcpy(&b[i], &v, 4);
   }
-  // FNV-1a over the three words: only the speed of the weld depends on it.
+  // FNV-1a, a word at a time: only the speed of the weld depends on it.
   constexpr std::uint64_t kFnvOffset = 1469598103934665603ull, kFnvPrime = 1099511628211ull;
   std::uint64_t h = kFnvOffset;
   for (std::uint32_t x : b) h = (h ^ x) * kFnvPrime;
