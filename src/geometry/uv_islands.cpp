@@ -26,15 +26,18 @@ struct LinkKey {
   }
 };
 
-// FNV-1a over the key's bytes; only the speed of the lookups depends on it.
+// FNV-1a a word at a time, folded; only the speed of the lookups depends on it.
 template <std::size_t Floats>
 struct LinkKeyHash {
   std::size_t operator()(const LinkKey<Floats>& k) const {
     constexpr std::uint64_t kFnvOffset = 1469598103934665603ull, kFnvPrime = 1099511628211ull;
     std::uint64_t h = (kFnvOffset ^ k.instance) * kFnvPrime;
-    const auto* bytes = reinterpret_cast<const unsigned char*>(k.values.data());
-    for (std::size_t i = 0; i < sizeof k.values; ++i) h = (h ^ bytes[i]) * kFnvPrime;
-    return static_cast<std::size_t>(h);
+    for (float f : k.values) {
+      std::uint32_t word;
+      std::memcpy(&word, &f, sizeof word);
+      h = (h ^ word) * kFnvPrime;
+    }
+    return static_cast<std::size_t>(h ^ (h >> 29));
   }
 };
 

@@ -68,8 +68,12 @@ std::vector<PageView> pageViews(const Atlas& atlas, BakeResult& baked, float bac
   return pages;
 }
 
+namespace {
+
 // LightmapPage::links' bits (bake.h): the texel to the right, the texel below.
 constexpr std::uint8_t kLinkRight = 1, kLinkBelow = 2;
+
+}  // namespace
 
 std::vector<std::int32_t> linkedRegions(const LightmapPage& page,
                                         const std::vector<std::int32_t>& chart) {
