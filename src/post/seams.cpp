@@ -30,8 +30,8 @@ const double kSeamNormalCos = std::cos(2.0 * kPi / 180.0);
 constexpr double kFoldCos = -0.5;
 // Corners closer than this in texels on the same page are one UV: no seam.
 constexpr double kSameUvTexels = 1e-3;
-// Points compared along an edge, per texel of its longer side, and at least this many per edge
-// (a seam shorter than a texel still reads two to four texels a side).
+// Points compared along an edge, per texel of its longer side, and at least this many per edge,
+// so that a seam shorter than a texel is still compared at its middle and towards both ends.
 constexpr double kSamplesPerTexel = 3.0;
 constexpr int kMinSamplesPerEdge = 3;
 // Weight of keeping a texel at its baked value against one sample's disagreement. Small, so
@@ -44,7 +44,7 @@ constexpr double kRegularization = 1e-5;
 constexpr double kDarkFraction = 1e-3;
 // ... and against at least this, so that a page black everywhere gives finite figures.
 constexpr double kDarkFloor = 1e-12;
-// Rows are weighed by the mean covered level over their own (see stitchSeams), that level taken
+// Rows are weighed by the mean covered level over their own (see seamSystem), that level taken
 // as at least this fraction of the mean.
 constexpr double kRowLevelFloor = 1e-3;
 // Most rounds of the non-negative solve per channel (holding negative texels at zero, letting
