@@ -339,6 +339,37 @@ class Unwrapper {
     return len > 0 ? sum / len : info_[group[0]].normal;
   }
 
+  // Per triangle t of the instance, at t - firstTriangle: a dense slot for its surface, `slots`
+  // of them. The loader numbers surfaces densely in triangle order, so the surfaces of an
+  // instance span about as many IDs as it has triangles: slots count from the lowest; a wider
+  // span is numbered by rank.
+  std::vector<std::uint32_t> surfaceSlots(const PrimitiveInstance& inst,
+                                          std::uint32_t& slots) const {
+    const std::uint32_t first = inst.firstTriangle, count = inst.triangleCount;
+    std::vector<std::uint32_t> slot(count);
+    slots = 0;
+    std::uint32_t lo = UINT32_MAX, hi = 0;
+    for (std::uint32_t t = first; t < first + count; ++t) {
+      lo = std::min(lo, scene_.triangleSurface[t]);
+      hi = std::max(hi, scene_.triangleSurface[t]);
+    }
+    if (count > 0 && hi - lo <= 2 * count) {
+      for (std::uint32_t t = first; t < first + count; ++t)
+        slot[t - first] = scene_.triangleSurface[t] - lo;
+      slots = count > 0 ? hi - lo + 1 : 0;
+    } else {
+      std::vector<std::uint32_t> ids(scene_.triangleSurface.begin() + first,
+                                     scene_.triangleSurface.begin() + first + count);
+      std::sort(ids.begin(), ids.end());
+      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+      for (std::uint32_t t = first; t < first + count; ++t)
+        slot[t - first] = static_cast<std::uint32_t>(
+            std::lower_bound(ids.begin(), ids.end(), scene_.triangleSurface[t]) - ids.begin());
+      slots = static_cast<std::uint32_t>(ids.size());
+    }
+    return slot;
+  }
+
   std::vector<Draft> planarAndCurvedCharts(std::uint32_t instanceIndex) {
     const PrimitiveInstance& inst = scene_.instances[instanceIndex];
     std::vector<Draft> drafts;
@@ -347,34 +378,9 @@ class Unwrapper {
 
     // Seeds: triangles of the largest surfaces first, so a big n-gon is never cut by a
     // neighbour's group.
-    // Per surface of the instance: its area and triangle count, at the surface's slot. The
-    // loader numbers surfaces densely in triangle order, so the surfaces of an instance span about
-    // as many IDs as it has triangles: slots count from the lowest; a wider span is numbered by
-    // rank.
     const std::uint32_t first = inst.firstTriangle, count = inst.triangleCount;
-    std::vector<std::uint32_t> slot(count);  // per triangle t: that of its surface, at t - first
     std::uint32_t slots = 0;
-    {
-      std::uint32_t lo = UINT32_MAX, hi = 0;
-      for (std::uint32_t t = first; t < first + count; ++t) {
-        lo = std::min(lo, scene_.triangleSurface[t]);
-        hi = std::max(hi, scene_.triangleSurface[t]);
-      }
-      if (count > 0 && hi - lo <= 2 * count) {
-        for (std::uint32_t t = first; t < first + count; ++t)
-          slot[t - first] = scene_.triangleSurface[t] - lo;
-        slots = count > 0 ? hi - lo + 1 : 0;
-      } else {
-        std::vector<std::uint32_t> ids(scene_.triangleSurface.begin() + first,
-                                       scene_.triangleSurface.begin() + first + count);
-        std::sort(ids.begin(), ids.end());
-        ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-        for (std::uint32_t t = first; t < first + count; ++t)
-          slot[t - first] = static_cast<std::uint32_t>(
-              std::lower_bound(ids.begin(), ids.end(), scene_.triangleSurface[t]) - ids.begin());
-        slots = static_cast<std::uint32_t>(ids.size());
-      }
-    }
+    const std::vector<std::uint32_t> slot = surfaceSlots(inst, slots);
     std::vector<double> surfaceArea(slots, 0.0);
     std::vector<std::uint32_t> surfaceTriangles(slots, 0);
     std::vector<std::uint32_t> order;
