@@ -14,8 +14,12 @@ constexpr float kInvPiF = static_cast<float>(kInvPi);
 constexpr float kHalfPiF = static_cast<float>(kPi / 2.0);
 
 // Degrees to radians as (degrees x pi) / 180, in the precision of the argument.
-constexpr double radiansFromDegrees(double degrees) { return degrees * kPi / 180.0; }
-constexpr float radiansFromDegrees(float degrees) { return degrees * kPiF / 180.0f; }
+constexpr double radiansFromDegrees(double degrees) {
+  return degrees * kPi / 180.0;
+}
+constexpr float radiansFromDegrees(float degrees) {
+  return degrees * kPiF / 180.0f;
+}
 
 // Rec. 709 / sRGB luminance of linear RGB (the weights of ITU-R BT.709's Y).
 constexpr double kLuminanceR = 0.2126, kLuminanceG = 0.7152, kLuminanceB = 0.0722;
