@@ -1,3 +1,5 @@
+// Sky images: an equirectangular Radiance RGBE file (Ward, "Real Pixels", Graphics Gems II, 1991),
+// checked record by record before stb_image decodes it, and looked up by direction.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -13,6 +15,7 @@
 #include <lightbake/io.h>
 
 #include "core/file_util.h"
+#include "core/math.h"
 
 namespace lightbake {
 namespace {
@@ -22,6 +25,9 @@ namespace {
 constexpr std::int64_t kMaxSide = 32768;
 constexpr std::int64_t kMaxPixels = std::int64_t(1) << 27;
 constexpr std::string_view kFormatLine = "FORMAT=32-bit_rle_rgbe";
+// The largest radiance a sky pixel may have: above it the sampler's sums over the image (up to
+// kMaxPixels) would leave float's range.
+constexpr float kMaxRadiance = 1e30f;
 
 // Parses "-Y H +X W" (rows top down, pixels left to right), the one layout stb_image reads.
 bool parseResolution(std::string_view line, std::int64_t& height, std::int64_t& width) {
@@ -187,9 +193,9 @@ EnvironmentMap loadEnvironmentMap(const std::filesystem::path& path) {
   bool finite = true;
   for (std::size_t i = 0; i < map.radiance.size(); ++i) {
     map.radiance[i] = glm::vec3(pixels[3 * i], pixels[3 * i + 1], pixels[3 * i + 2]);
-    // Each channel on its own: a sum of three finite ones can overflow. Above 1e30 the
-    // sampler's sums over the image (up to 2^27 pixels) would leave float's range.
-    for (int c = 0; c < 3; ++c) finite &= pixels[3 * i + c] >= 0 && pixels[3 * i + c] <= 1e30f;
+    // Each channel on its own: a sum of three finite ones can overflow.
+    for (int c = 0; c < 3; ++c)
+      finite &= pixels[3 * i + c] >= 0 && pixels[3 * i + c] <= kMaxRadiance;
   }
   stbi_image_free(pixels);
   if (!finite)
@@ -200,9 +206,9 @@ EnvironmentMap loadEnvironmentMap(const std::filesystem::path& path) {
 
 glm::vec3 EnvironmentMap::lookup(const glm::vec3& d) const {
   if (width <= 0 || height <= 0) return glm::vec3(0.0f);
-  constexpr float kPi = 3.14159265358979f;
-  const float u = 0.5f + std::atan2(d.x, -d.z) / (2.0f * kPi);
-  const float v = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / kPi;
+  // Equirectangular: u from the azimuth (0.5 looking down -Z), v from the polar angle (0 up).
+  const float u = 0.5f + std::atan2(d.x, -d.z) / kTwoPiF;
+  const float v = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / kPiF;
   const int x = std::clamp(static_cast<int>(u * static_cast<float>(width)), 0, width - 1);
   const int y = std::clamp(static_cast<int>(v * static_cast<float>(height)), 0, height - 1);
   return radiance[static_cast<std::size_t>(y) * width + x];
