@@ -178,7 +178,7 @@ void integrateExactPart(const Integrator& integrator, const BakeOptions& options
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, texels.size(), kTexelsPerChunk),
       [&](const tbb::blocked_range<std::size_t>& range) {
-        setTracingFloatMode();
+        const TracingFloatMode floatMode;
         std::uint64_t shadow = 0;
         std::vector<SurfacePoint> texelPoints;
         thread_local std::vector<ShadowQuery> queries;  // reused by the thread's texels
@@ -207,7 +207,7 @@ void integratePass(const Integrator& integrator, const std::vector<Texel>& texel
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, texels.size(), kTexelsPerChunk),
       [&](const tbb::blocked_range<std::size_t>& range) {
-        setTracingFloatMode();
+        const TracingFloatMode floatMode;
         std::uint64_t shadow = 0, path = 0;
         PathBatch& batch = batches.local();
         for (std::size_t k0 = range.begin(); k0 != range.end();) {

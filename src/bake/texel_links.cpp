@@ -39,7 +39,7 @@ std::vector<std::vector<std::uint8_t>> linkTexels(const Atlas& atlas, const RayT
     };
     tbb::parallel_for(tbb::blocked_range<int>(0, s.height),
                       [&](const tbb::blocked_range<int>& rows) {
-                        setTracingFloatMode();
+                        const TracingFloatMode floatMode;
                         for (int y = rows.begin(); y != rows.end(); ++y)
                           for (int x = 0; x < s.width; ++x) {
                             const std::size_t i = static_cast<std::size_t>(y) * s.width + x;

@@ -112,7 +112,7 @@ std::uint64_t unoccludeTexels(const Scene& scene, const Atlas& atlas, const RayT
     std::vector<std::uint8_t> pageMoved(page.triangle.size(), 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, page.triangle.size(), 1024),
                       [&](const tbb::blocked_range<std::size_t>& range) {
-                        setTracingFloatMode();
+                        const TracingFloatMode floatMode;
                         for (std::size_t i = range.begin(); i != range.end(); ++i) {
                           if (page.triangle[i] < 0) continue;
                           bool any = unocclude(page, static_cast<std::uint32_t>(page.triangle[i]),

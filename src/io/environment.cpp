@@ -10,9 +10,9 @@
 #include <fmt/format.h>
 #include <stb_image.h>
 
-#include <lightbake/bake.h>
 #include <lightbake/error.h>
 #include <lightbake/io.h>
+#include <lightbake/scene.h>
 
 #include "core/file_util.h"
 #include "core/math.h"

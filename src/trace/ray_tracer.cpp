@@ -58,9 +58,13 @@ void alphaMaskFilter(const RTCFilterFunctionNArguments* args) {
 
 }  // namespace
 
-void setTracingFloatMode() {
+TracingFloatMode::TracingFloatMode() : savedControl_(_mm_getcsr()) {
   _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
   _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+}
+
+TracingFloatMode::~TracingFloatMode() {
+  _mm_setcsr(savedControl_);
 }
 
 RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {

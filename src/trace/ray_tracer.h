@@ -109,7 +109,19 @@ class RayTracer {
   float minimumOffset_ = kMinimumOffsetPerDiagonal;  // kMinimumOffsetPerDiagonal x diagonal
 };
 
-// Embree traversal wants flush-to-zero and denormals-are-zero on every thread that traces.
-void setTracingFloatMode();
+// Embree traversal wants flush-to-zero and denormals-are-zero on every thread that traces. A
+// guard sets them for its scope and puts the thread's mode back after: a task that traces runs
+// on a pool thread that later runs other stages' tasks (the denoiser's rows), and with the mode
+// left on, their results would depend on which thread ran which row.
+class TracingFloatMode {
+ public:
+  TracingFloatMode();
+  ~TracingFloatMode();
+  TracingFloatMode(const TracingFloatMode&) = delete;
+  TracingFloatMode& operator=(const TracingFloatMode&) = delete;
+
+ private:
+  unsigned int savedControl_;  // MXCSR as it was
+};
 
 }  // namespace lightbake
