@@ -2,49 +2,18 @@
 // lightbake's from an earlier run, baked as it is.
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
-#include <unordered_map>
 
 #include <fmt/format.h>
 
 #include <lightbake/error.h>
 #include <lightbake/pack.h>
 
-#include "core/disjoint_sets.h"
+#include "geometry/uv_islands.h"
 
 namespace lightbake {
 
 namespace {
-
-// An edge as both its ends' position and light-map UV, in a canonical order, by their bits:
-// triangles that share one share the chart (vertices split for normals still join).
-struct EdgeKey {
-  float data[10];
-  bool operator==(const EdgeKey& o) const { return std::memcmp(data, o.data, sizeof data) == 0; }
-};
-// FNV-1a (64-bit) over the key's bytes.
-struct EdgeKeyHash {
-  static constexpr std::uint64_t kOffsetBasis = 1469598103934665603ull;
-  static constexpr std::uint64_t kPrime = 1099511628211ull;
-  std::size_t operator()(const EdgeKey& k) const {
-    std::uint64_t h = kOffsetBasis;
-    const auto* bytes = reinterpret_cast<const unsigned char*>(k.data);
-    for (std::size_t i = 0; i < sizeof k.data; ++i) h = (h ^ bytes[i]) * kPrime;
-    return static_cast<std::size_t>(h);
-  }
-};
-
-EdgeKey edgeKey(const glm::vec3& pa, const glm::vec2& ua, const glm::vec3& pb,
-                const glm::vec2& ub) {
-  const float a[5] = {pa.x, pa.y, pa.z, ua.x, ua.y}, b[5] = {pb.x, pb.y, pb.z, ub.x, ub.y};
-  const bool swap = std::lexicographical_compare(b, b + 5, a, a + 5);
-  EdgeKey key{};
-  std::copy(swap ? b : a, (swap ? b : a) + 5, key.data);
-  std::copy(swap ? a : b, (swap ? a : b) + 5, key.data + 5);
-  for (float& f : key.data) f += 0.0f;  // -0 and +0 alike
-  return key;
-}
 
 // Light-map UVs within [kUvLowest, kUvHighest] are taken as float rounding of UVs on the page's
 // side (and clamped to [0,1]); further out they belong to no page.
@@ -133,35 +102,20 @@ void pagesFromUVs(const Scene& scene, float texelsPerUnit, const PackOptions& op
 // each in texels of its page, relative to the texel its lowest corner lies in.
 void chartsFromUVs(const Scene& scene, Atlas& atlas) {
   const std::size_t triangleCount = scene.triangles.size();
-  DisjointSets charts(triangleCount);
-  for (const PrimitiveInstance& inst : scene.instances) {
-    std::unordered_map<EdgeKey, std::uint32_t, EdgeKeyHash> firstTriangle;
-    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
-      if (scene.triangleDegenerate[t]) continue;
-      const glm::uvec3 v = scene.triangles[t];
-      const std::uint32_t corner[3] = {v.x, v.y, v.z};
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t a = corner[k], b = corner[(k + 1) % 3];
-        const EdgeKey key = edgeKey(scene.positions[a], scene.texcoords1[a], scene.positions[b],
-                                    scene.texcoords1[b]);
-        const auto [it, fresh] = firstTriangle.emplace(key, t);
-        if (!fresh) charts.unite(t, it->second);
-      }
-    }
-  }
+  const std::vector<std::uint32_t> island = uvIslands(scene, scene.texcoords1, IslandLink::Edge);
   atlas.charts.chartOfTriangle.assign(triangleCount, -1);
-  std::vector<std::int32_t> chartOfRoot(triangleCount, -1);
+  std::vector<std::int32_t> chartOfIsland(triangleCount, -1);
   for (std::uint32_t t = 0; t < triangleCount; ++t) {
     if (scene.triangleDegenerate[t]) continue;
-    const auto root = static_cast<std::size_t>(charts.find(t));
-    if (chartOfRoot[root] < 0) {
-      chartOfRoot[root] = static_cast<std::int32_t>(atlas.charts.charts.size());
-      Chart chart;
-      chart.instance = scene.triangleInstance[t];
-      atlas.charts.charts.push_back(chart);
+    std::int32_t& chart = chartOfIsland[island[t]];
+    if (chart < 0) {
+      chart = static_cast<std::int32_t>(atlas.charts.charts.size());
+      Chart c;
+      c.instance = scene.triangleInstance[t];
+      atlas.charts.charts.push_back(c);
     }
-    atlas.charts.chartOfTriangle[t] = chartOfRoot[root];
-    atlas.charts.charts[static_cast<std::size_t>(chartOfRoot[root])].triangles.push_back(t);
+    atlas.charts.chartOfTriangle[t] = chart;
+    atlas.charts.charts[static_cast<std::size_t>(chart)].triangles.push_back(t);
   }
   // Each chart in texels of its page, relative to the texel its lowest corner lies in.
   for (Chart& chart : atlas.charts.charts) {
