@@ -2,8 +2,11 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include <lightbake/error.h>
 
+#include "core/check.h"
 #include "core/disjoint_sets.h"
 #include "post_internal.h"
 
@@ -12,9 +15,11 @@ namespace lightbake {
 PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& baked,
                          const PostOptions& options) {
   if (!(options.backfaceTolerance >= 0.0f && options.backfaceTolerance <= 1.0f))
-    throw Error("post: the back-face tolerance must be between 0 and 1");
-  if (baked.samples.size() != baked.pages.size() || atlas.pages.size() != baked.pages.size())
-    throw Error("post: the bake result does not match the atlas it is cleaned with");
+    throw OptionsError("PostOptions::backfaceTolerance",
+                       fmt::format("PostOptions::backfaceTolerance {} is not between 0 and 1",
+                                   options.backfaceTolerance));
+  LB_CHECK(baked.samples.size() == baked.pages.size() && atlas.pages.size() == baked.pages.size())
+      << "the bake result does not match the atlas it is cleaned with";
   PostStats stats;
   std::vector<post::PageView> pages =
       post::pageViews(atlas, baked, options.backfaceTolerance, stats.invalidTexels);

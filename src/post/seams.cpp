@@ -13,6 +13,7 @@
 
 #include <lightbake/error.h>
 
+#include "core/check.h"
 #include "core/disjoint_sets.h"
 #include "core/math.h"
 #include "geometry/adjacency.h"
@@ -155,8 +156,9 @@ Eigen::MatrixXd solveNonNegative(const Eigen::SparseMatrix<double>& normal,
       Eigen::SparseMatrix<double> sub(m, m);
       sub.setFromTriplets(kept.begin(), kept.end());
       solver = std::make_unique<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>(sub);
-      if (solver->info() != Eigen::Success)
-        throw Error("post: the seam-stitching system could not be factorized");
+      // Positive definite by construction (the pull towards the baked values is on every
+      // unknown), so a failed factorization is a bug.
+      LB_CHECK(solver->info() == Eigen::Success) << "the seam-stitching system did not factorize";
     }
     Eigen::VectorXd b(m);
     for (int i = 0; i < n; ++i)

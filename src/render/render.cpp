@@ -558,18 +558,24 @@ RenderResult render(const Scene& scene, const RenderOptions& requested) {
     options.height = std::max(1, static_cast<int>(std::lround(options.width / aspect)));
   }
   if (options.width < 1 || options.height < 1 || options.width > 16384 || options.height > 16384)
-    throw Error(fmt::format("render: image size {}x{} is not within 1x1..16384x16384",
-                            options.width, options.height));
+    throw OptionsError("RenderOptions::width",
+                       fmt::format("RenderOptions::width x height {}x{} is not within "
+                                   "1x1..16384x16384",
+                                   options.width, options.height));
   if (options.supersample < 1 || options.supersample > 8)
-    throw Error(fmt::format("render: supersampling {} is not within 1..8", options.supersample));
+    throw OptionsError(
+        "RenderOptions::supersample",
+        fmt::format("RenderOptions::supersample {} is not within 1..8", options.supersample));
   const double samples = static_cast<double>(options.width) * options.height * options.supersample *
                          options.supersample;
   if (samples > kMaxSamples)
-    throw Error(
+    throw OptionsError(
+        "RenderOptions::supersample",
         fmt::format("render: {}x{} pixels with {}x{} samples each is more than {} million samples",
                     options.width, options.height, options.supersample, options.supersample,
                     kMaxSamples / 1000000));
-  if (!std::isfinite(options.exposure)) throw Error("render: exposure must be finite");
+  if (!std::isfinite(options.exposure))
+    throw OptionsError("RenderOptions::exposure", "RenderOptions::exposure must be finite");
   if (options.threads > 0) {
     tbb::task_arena arena(options.threads);
     return arena.execute([&] { return renderInArena(scene, options); });

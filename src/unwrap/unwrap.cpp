@@ -16,6 +16,7 @@
 
 #include <lightbake/error.h>
 
+#include "core/check.h"
 #include "core/math.h"
 #include "geometry/adjacency.h"
 #include "geometry/distortion.h"
@@ -177,10 +178,12 @@ class Unwrapper {
           // for a page, with a warning, but its sub-texel grid (2^-24 of a page) would
           // overflow past 1e30 texels.
           if (!(std::abs(uv.x) < 1e30f) || !(std::abs(uv.y) < 1e30f))
-            throw Error(fmt::format(
-                "texel density {:g} per unit (x {:g} for instance {}) makes a chart too large "
-                "for any light map: lower --texels-per-unit",
-                options_.texelsPerUnit, scene_.instances[i].texelScale, i));
+            throw OptionsError(
+                "UnwrapOptions::texelsPerUnit",
+                fmt::format(
+                    "texel density {:g} per unit (x {:g} for instance {}) makes a chart too large "
+                    "for any light map: lower UnwrapOptions::texelsPerUnit",
+                    options_.texelsPerUnit, scene_.instances[i].texelScale, i));
           chart.uvs.push_back(uv);
         }
         const auto index = static_cast<std::int32_t>(out.charts.size());
@@ -607,13 +610,16 @@ class Unwrapper {
 
 Charts unwrap(const Scene& scene, const UnwrapOptions& options) {
   if (!(options.texelsPerUnit > 0) || !std::isfinite(options.texelsPerUnit))
-    throw Error(
-        fmt::format("texels per unit must be a positive number, not {}", options.texelsPerUnit));
+    throw OptionsError("UnwrapOptions::texelsPerUnit",
+                       fmt::format("UnwrapOptions::texelsPerUnit must be a positive number, not {}",
+                                   options.texelsPerUnit));
   if (!(options.planarConeDegrees >= 0 && options.planarConeDegrees < 90) ||
       !(options.curvedConeDegrees > 0 && options.curvedConeDegrees < 180))
-    throw Error("unwrap: normal cones must lie in (0, 90) and (0, 180) degrees");
-  if (scene.triangleDegenerate.size() != scene.triangles.size())
-    throw Error("unwrap: the scene was not finished by the loader");
+    throw OptionsError("UnwrapOptions::planarConeDegrees",
+                       "UnwrapOptions::planarConeDegrees must lie in [0, 90) and "
+                       "UnwrapOptions::curvedConeDegrees in (0, 180)");
+  LB_CHECK(scene.triangleDegenerate.size() == scene.triangles.size())
+      << "the scene was not finished by a loader (no degenerate-triangle flags)";
   return Unwrapper(scene, options).run();
 }
 
