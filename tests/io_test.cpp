@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <lightbake/error.h>
 #include <lightbake/io.h>
+#include <lightbake/output.h>
 #include <lightbake/scene.h>
 
 #include "test_scenes.h"

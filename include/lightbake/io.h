@@ -75,9 +75,4 @@ void checkNotOverwritingInputs(const Scene& scene,
 // huge allocation; so is anything else (a PNG named .hdr, an image of 0 rows).
 EnvironmentMap loadEnvironmentMap(const std::filesystem::path& path);
 
-// Output's (output.h, src/output/inspect.cpp); declared here too for readers of scenes that
-// include only this header.
-std::string describeScene(const Scene& scene);
-std::string describeSceneJson(const Scene& scene);
-
 }  // namespace lightbake
