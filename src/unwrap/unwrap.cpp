@@ -128,7 +128,7 @@ class OverlapGrid {
 };
 
 // A chart under construction: Scene triangles and their corner UVs (texels, double).
-struct Draft {
+struct ChartInProgress {
   std::vector<std::uint32_t> triangles;
   std::vector<glm::dvec2> uvs;  // 3 per triangle
   bool planar = true;
@@ -159,9 +159,9 @@ class Unwrapper {
     out.chartOfTriangle.assign(scene_.triangles.size(), -1);
     for (std::uint32_t i = 0; i < scene_.instances.size(); ++i) {
       density_ = static_cast<double>(options_.texelsPerUnit) * scene_.instances[i].texelScale;
-      std::vector<Draft> drafts =
+      std::vector<ChartInProgress> drafts =
           options_.mode == UnwrapMode::Axis ? axisCharts(i) : planarAndCurvedCharts(i);
-      for (Draft& d : drafts) {
+      for (ChartInProgress& d : drafts) {
         Chart chart;
         chart.instance = i;
         chart.planar = d.planar;
@@ -222,8 +222,8 @@ class Unwrapper {
   }
 
   template <typename Project>
-  Draft project(const std::vector<std::uint32_t>& triangles, Project uvOf) const {
-    Draft d;
+  ChartInProgress project(const std::vector<std::uint32_t>& triangles, Project uvOf) const {
+    ChartInProgress d;
     d.triangles = triangles;
     d.uvs.reserve(3 * triangles.size());
     for (std::uint32_t t : triangles)
@@ -233,7 +233,7 @@ class Unwrapper {
 
   // Splits a draft into parts whose UVs do not overlap: greedy growth that refuses a triangle
   // overlapping the part grown so far.
-  std::vector<Draft> splitOverlaps(Draft draft) {
+  std::vector<ChartInProgress> splitOverlaps(ChartInProgress draft) {
     const std::size_t n = draft.triangles.size();
     {
       OverlapGrid grid(draft.uvs, n);
@@ -247,7 +247,7 @@ class Unwrapper {
     std::unordered_map<std::uint32_t, std::uint32_t> local;
     for (std::uint32_t i = 0; i < n; ++i) local[draft.triangles[i]] = i;
     std::vector<std::int32_t> part(n, -1);
-    std::vector<Draft> parts;
+    std::vector<ChartInProgress> parts;
     for (std::uint32_t seed = 0; seed < n; ++seed) {
       if (part[seed] >= 0) continue;
       const auto id = static_cast<std::int32_t>(parts.size());
@@ -255,7 +255,7 @@ class Unwrapper {
       std::deque<std::uint32_t> queue{seed};
       part[seed] = id;
       grid.insert(seed);
-      Draft piece;
+      ChartInProgress piece;
       piece.planar = draft.planar;
       while (!queue.empty()) {
         const std::uint32_t i = queue.front();
@@ -298,9 +298,9 @@ class Unwrapper {
     }
   }
 
-  std::vector<Draft> axisCharts(std::uint32_t instanceIndex) {
+  std::vector<ChartInProgress> axisCharts(std::uint32_t instanceIndex) {
     const PrimitiveInstance& inst = scene_.instances[instanceIndex];
-    std::vector<Draft> drafts;
+    std::vector<ChartInProgress> drafts;
     std::vector<std::pair<int, std::vector<std::uint32_t>>> groups;
     for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
       if (scene_.triangleDegenerate[t] || assigned_[t]) continue;
@@ -311,14 +311,14 @@ class Unwrapper {
       groups.emplace_back(key, std::move(group));
     }
     // Each group's charts on its own, in parallel, in the order of the groups.
-    std::vector<std::vector<Draft>> made(groups.size());
+    std::vector<std::vector<ChartInProgress>> made(groups.size());
     tbb::parallel_for(std::size_t(0), groups.size(), [&](std::size_t k) {
       const int key = groups[k].first;
       made[k] = splitOverlaps(
           project(groups[k].second, [key](const glm::dvec3& p) { return axisProject(key, p); }));
     });
-    for (std::vector<Draft>& part : made)
-      for (Draft& d : part) drafts.push_back(std::move(d));
+    for (std::vector<ChartInProgress>& part : made)
+      for (ChartInProgress& d : part) drafts.push_back(std::move(d));
     return drafts;
   }
 
@@ -373,9 +373,9 @@ class Unwrapper {
     return slot;
   }
 
-  std::vector<Draft> planarAndCurvedCharts(std::uint32_t instanceIndex) {
+  std::vector<ChartInProgress> planarAndCurvedCharts(std::uint32_t instanceIndex) {
     const PrimitiveInstance& inst = scene_.instances[instanceIndex];
-    std::vector<Draft> drafts;
+    std::vector<ChartInProgress> drafts;
     const double planarCos = std::cos(options_.planarConeDegrees * kDegrees);
     const double curvedCos = std::cos(0.5 * options_.curvedConeDegrees * kDegrees);
 
@@ -445,7 +445,7 @@ class Unwrapper {
 
     // Groups are made one after another (each takes what the ones before left), their charts
     // each on its own, in parallel; the charts come in the order of their groups.
-    std::vector<std::vector<Draft>> made(planar.size() + curved.size());
+    std::vector<std::vector<ChartInProgress>> made(planar.size() + curved.size());
     tbb::parallel_for(std::size_t(0), made.size(), [&](std::size_t k) {
       if (k < planar.size()) {
         const glm::dvec3 normal = bestFitNormal(planar[k]);
@@ -455,12 +455,12 @@ class Unwrapper {
         parameterizeCurved(std::move(curved[k - planar.size()]), made[k]);
       }
     });
-    for (std::vector<Draft>& part : made)
-      for (Draft& d : part) drafts.push_back(std::move(d));
+    for (std::vector<ChartInProgress>& part : made)
+      for (ChartInProgress& d : part) drafts.push_back(std::move(d));
     return drafts;
   }
 
-  void parameterizeCurved(std::vector<std::uint32_t> group, std::vector<Draft>& drafts) {
+  void parameterizeCurved(std::vector<std::uint32_t> group, std::vector<ChartInProgress>& drafts) {
     std::vector<std::vector<std::uint32_t>> work{std::move(group)};
     while (!work.empty()) {
       std::vector<std::uint32_t> g = std::move(work.back());
@@ -468,12 +468,12 @@ class Unwrapper {
       if (g.size() == 1) {
         // A lone triangle: flat projection onto its own plane.
         const glm::dvec3 normal = bestFitNormal(g);
-        for (Draft& d : splitOverlaps(
+        for (ChartInProgress& d : splitOverlaps(
                  project(g, [&](const glm::dvec3& p) { return planeProject(normal, p); })))
           drafts.push_back(std::move(d));
         continue;
       }
-      Draft d;
+      ChartInProgress d;
       if (lscmDraft(g, d) && acceptable(d)) {
         drafts.push_back(std::move(d));
         continue;
@@ -484,7 +484,7 @@ class Unwrapper {
     }
   }
 
-  bool lscmDraft(const std::vector<std::uint32_t>& g, Draft& d) {
+  bool lscmDraft(const std::vector<std::uint32_t>& g, ChartInProgress& d) {
     std::unordered_map<std::uint32_t, std::uint32_t> vertexOf;  // welded vertex -> chart vertex
     std::vector<glm::dvec3> positions;
     std::vector<glm::uvec3> triangles;
@@ -516,7 +516,7 @@ class Unwrapper {
   // LSCM charts must not fold or overlap, and keep density and stretch within bounds: the
   // area-weighted RMS density deviation within maxDensityDeviation, no triangle beyond three
   // times that, and the area-weighted mean stretch within maxStretch.
-  bool acceptable(const Draft& d) {
+  bool acceptable(const ChartInProgress& d) {
     double stretchSum = 0.0, areaSum = 0.0, deviationSq = 0.0;
     for (std::size_t i = 0; i < d.triangles.size(); ++i) {
       const std::uint32_t t = d.triangles[i];
