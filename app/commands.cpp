@@ -189,7 +189,8 @@ int runUnwrap(const UnwrapArgs& a) {
 
 int runBake(const BakeArgs& a) {
   checkPack(a.unwrap.pack);
-  if (a.sky.size() == 2) throw Error("--sky takes one value (grey) or three (R G B)");
+  if (a.sky.size() == 2)
+    throw OptionsError("BakeOptions::skyRadiance", "--sky takes one value (grey) or three (R G B)");
   Stopwatch clock;
   PhaseTimes times;
   const Unwrapped u = loadAndUnwrap(a.unwrap, clock, times);

@@ -141,6 +141,7 @@ for value in -1 nan inf 1e39 0x10; do
   grep -q "not a finite non-negative" "$tmp/stderr" || { echo "FAIL: --sky $value: no finite non-negative number message"; failures=$((failures + 1)); }
 done
 expect 2 "bake --sky 1 nan 1" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b9" --sky 1 nan 1
+expect 2 "bake --sky 1 1 (two values)" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b9" --sky 1 1
 expect 0 "bake --sky .5" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b9" \
   --texels-per-unit 4 --samples 1 --bounces 0 --sky .5
 # 64 wide, then the first 15 bytes of a run-length row: stb_image alone would loop forever on it.
