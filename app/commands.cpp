@@ -79,15 +79,6 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times
   printWarnings(u.scene.sourcePath, u.atlas.warnings);
   u.stats = measureAtlas(u.scene, u.atlas, a.pack.padding);
   times.emplace_back("measure", clock.lap());
-  // The file's own UVs may break what a packed atlas never does; say so (the bake goes on:
-  // they are the user's to fix).
-  if (a.keepUv && (u.stats.overlappingTexels > 0 || u.stats.paddingViolations > 0)) {
-    u.atlas.warnings.push_back(fmt::format(
-        "TEXCOORD_1 has {} texels covered by more than one chart and {} padding violations: "
-        "light will bleed between them",
-        u.stats.overlappingTexels, u.stats.paddingViolations));
-    printWarnings(u.scene.sourcePath, {u.atlas.warnings.back()});
-  }
   return u;
 }
 

@@ -105,7 +105,8 @@ Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
 // (options.pow2 and options.maxSize respected). Charts are the islands of triangles joined by
 // edges with the same positions and UVs. Throws Error when a primitive lacks TEXCOORD_1 or a UV
 // lies outside [0,1], OptionsError (UnwrapOptions::texelsPerUnit) when texelsPerUnit is not
-// positive.
+// positive. UVs whose charts overlap or come closer than options.padding are baked all the same,
+// with a warning in Atlas::warnings.
 Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options);
 
 // The figures the project tracks for an atlas, measured on the final UVs (not taken from the

@@ -154,6 +154,14 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
 
   pagesFromUVs(scene, texelsPerUnit, options, atlas);
   chartsFromUVs(scene, atlas);
+  // The file's own UVs may break what a packed atlas never does; say so (the bake goes on: they
+  // are the user's to fix).
+  const AtlasStats stats = measureAtlas(scene, atlas, options.padding);
+  if (stats.overlappingTexels > 0 || stats.paddingViolations > 0)
+    atlas.warnings.push_back(fmt::format(
+        "TEXCOORD_1 has {} texels covered by more than one chart and {} padding violations: "
+        "light will bleed between them",
+        stats.overlappingTexels, stats.paddingViolations));
   return atlas;
 }
 
