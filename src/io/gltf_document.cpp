@@ -1,10 +1,14 @@
 #include "io/gltf_document.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include <fmt/format.h>
 
 #include <lightbake/error.h>
+
+#include "core/paths.h"
 
 namespace lightbake {
 
@@ -55,7 +59,125 @@ void checkDataUri(const std::string& uri, const nlohmann::json& item, const std:
   }
 }
 
+// The bytes a base64 data URI decodes to (checkDataUri has checked its form).
+std::uint64_t dataUriBytes(const std::string& uri) {
+  std::uint64_t symbols = 0;
+  for (std::size_t k = uri.find(',') + 1; k < uri.size(); ++k)
+    if (uri[k] != '=') ++symbols;
+  return symbols * 3 / 4;
+}
+
+// A JSON value that must be a non-negative integer (glTF's indices, offsets and lengths).
+std::optional<std::uint64_t> unsignedOf(const nlohmann::json& value) {
+  if (value.is_number_unsigned()) return value.get<std::uint64_t>();
+  if (value.is_number_float()) {
+    const double d = value.get<double>();
+    if (d >= 0 && d < 18446744073709551616.0 && d == std::floor(d))
+      return static_cast<std::uint64_t>(d);
+  }
+  return std::nullopt;
+}
+
+// The bytes buffers[index] really holds, as far as can be known before tinygltf loads it: the
+// BIN chunk, its data URI, or its file; nullopt for a file that is missing (tinygltf says so).
+std::optional<std::uint64_t> bufferBytes(const nlohmann::json& buffer,
+                                         std::optional<std::size_t> glbBinSize,
+                                         const std::filesystem::path& folder) {
+  const std::uint64_t declared =
+      unsignedOf(buffer.value("byteLength", nlohmann::json())).value_or(0);
+  const auto uri = buffer.find("uri");
+  std::uint64_t held = 0;
+  if (uri == buffer.end() || !uri->is_string()) {
+    held = glbBinSize.value_or(0);
+  } else if (uri->get<std::string>().rfind("data:", 0) == 0) {
+    held = dataUriBytes(uri->get<std::string>());
+  } else {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(
+        resolveAgainstFolder(folder, decodeUriPath(uri->get<std::string>())), ec);
+    if (ec) return std::nullopt;
+    held = size;
+  }
+  return std::min(declared, held);
+}
+
+// The bufferViews[view] that images[image] names, checked to lie inside its buffer.
+void checkImageView(const nlohmann::json& doc, std::size_t image, std::uint64_t view,
+                    std::optional<std::size_t> glbBinSize, const std::filesystem::path& folder,
+                    const std::string& file) {
+  const auto views = doc.find("bufferViews");
+  const std::size_t viewCount = views != doc.end() && views->is_array() ? views->size() : 0;
+  if (view >= viewCount)
+    throw Error(fmt::format("{}: images[{}].bufferView is {}, but the file has {} bufferViews",
+                            file, image, view, viewCount));
+  const nlohmann::json& v = (*views)[view];
+  const auto field = [&](const char* name, bool required) -> std::uint64_t {
+    const auto it = v.is_object() ? v.find(name) : v.end();
+    if (!v.is_object() || (it == v.end() && required))
+      throw Error(
+          fmt::format("{}: bufferViews[{}] (of images[{}]) has no {}", file, view, image, name));
+    if (it == v.end()) return 0;
+    const auto value = unsignedOf(*it);
+    if (!value)
+      throw Error(
+          fmt::format("{}: bufferViews[{}].{} (of images[{}]) is not a non-negative "
+                      "integer",
+                      file, view, name, image));
+    return *value;
+  };
+  const std::uint64_t buffer = field("buffer", true);
+  const std::uint64_t offset = field("byteOffset", false);
+  const std::uint64_t length = field("byteLength", true);
+  const auto buffers = doc.find("buffers");
+  const std::size_t bufferCount = buffers != doc.end() && buffers->is_array() ? buffers->size() : 0;
+  if (buffer >= bufferCount)
+    throw Error(
+        fmt::format("{}: bufferViews[{}] (of images[{}]) names buffers[{}], but the "
+                    "file has {} buffers",
+                    file, view, image, buffer, bufferCount));
+  const auto held = bufferBytes((*buffers)[buffer], glbBinSize, folder);
+  if (held && (offset > *held || length > *held - offset))
+    throw Error(
+        fmt::format("{}: bufferViews[{}] (of images[{}]): byteOffset {} + byteLength {} "
+                    "runs past the end of buffers[{}], which holds {} bytes",
+                    file, view, image, offset, length, buffer, *held));
+}
+
 }  // namespace
+
+void checkUrisResolveInside(const nlohmann::json& doc, const std::filesystem::path& folder,
+                            const std::string& file) {
+  for (const char* kind : {"buffers", "images"}) {
+    const auto list = doc.find(kind);
+    if (list == doc.end() || !list->is_array()) continue;
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      const auto uri = (*list)[i].find("uri");
+      if (uri == (*list)[i].end() || !uri->is_string()) continue;
+      const std::string u = uri->get<std::string>();
+      if (u.rfind("data:", 0) == 0) continue;
+      const std::filesystem::path resolved = resolveAgainstFolder(folder, decodeUriPath(u));
+      if (!liesInsideFolder(folder, resolved))
+        throw Error(
+            fmt::format("{}: {}[{}].uri \"{}\" resolves to '{}', outside the model's "
+                        "folder '{}' (symlinks are followed); refused",
+                        file, kind, i, u, resolved.string(), folder.string()));
+    }
+  }
+}
+
+void checkImageBufferViews(const nlohmann::json& doc, std::optional<std::size_t> glbBinSize,
+                           const std::filesystem::path& folder, const std::string& file) {
+  const auto images = doc.find("images");
+  if (images == doc.end() || !images->is_array()) return;
+  for (std::size_t i = 0; i < images->size(); ++i) {
+    const auto view = (*images)[i].find("bufferView");
+    if (view == (*images)[i].end()) continue;
+    const auto index = unsignedOf(*view);
+    if (!index)
+      throw Error(fmt::format("{}: images[{}].bufferView is not a non-negative integer", file, i));
+    checkImageView(doc, i, *index, glbBinSize, folder, file);
+  }
+}
 
 bool looksLikeGlb(const std::vector<std::uint8_t>& bytes) {
   return bytes.size() >= 4 && readU32(bytes.data()) == kGlbMagic;

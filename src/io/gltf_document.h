@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -40,6 +41,18 @@ nlohmann::json parseJsonText(std::string_view text, const std::string& file);
 // Checks asset.version is 2.x and every buffer and image URI is a data URI or a relative path
 // that stays inside the model's folder.
 void checkDocumentHeader(const nlohmann::json& doc, const std::string& file);
+
+// Checks every buffer and image URI that names a file: resolved with every symlink followed, it
+// must lie inside `folder` (the model's, from canonicalModelFolder).
+void checkUrisResolveInside(const nlohmann::json& doc, const std::filesystem::path& folder,
+                            const std::string& file);
+
+// Checks the bufferView of every image that has one, before any image decoder sees its bytes:
+// the view and its buffer exist, and the view's range lies inside the bytes the buffer really
+// holds (its byteLength or its data, whichever is shorter). `glbBinSize`: the .glb's BIN chunk
+// size (0 without one), nullopt for a .gltf. Run after checkDocumentHeader.
+void checkImageBufferViews(const nlohmann::json& doc, std::optional<std::size_t> glbBinSize,
+                           const std::filesystem::path& folder, const std::string& file);
 
 // True when `uri` is a relative reference that, resolved against the model's folder, stays
 // inside it (no absolute paths, no schemes, no '..' escaping the folder).

@@ -17,6 +17,7 @@
 #include "core/file_util.h"
 #include "core/image.h"
 #include "core/math.h"
+#include "core/paths.h"
 #include "io/import_internal.h"
 
 namespace lightbake {
@@ -26,7 +27,8 @@ namespace {
 
 // ---------------------------------------------------------------------------------------------
 // Sandboxed file access for tinygltf: every external resource must lie inside the model's
-// folder. checkDocumentHeader already refused bad URIs; this is the second line of defence.
+// folder. checkDocumentHeader and checkUrisResolveInside already refused bad URIs; this is the
+// second line of defence.
 struct Sandbox {
   fs::path root;  // canonical model folder
 };
@@ -34,12 +36,7 @@ struct Sandbox {
 bool insideSandbox(const std::string& file, const Sandbox& sandbox) {
   std::error_code ec;
   const fs::path resolved = fs::weakly_canonical(fs::path(file), ec);
-  if (ec) return false;
-  auto r = sandbox.root.begin();
-  auto p = resolved.begin();
-  for (; r != sandbox.root.end(); ++r, ++p)
-    if (p == resolved.end() || *p != *r) return false;
-  return true;
+  return !ec && liesInsideFolder(sandbox.root, resolved);
 }
 
 bool sandboxFileExists(const std::string& file, void* user) {
@@ -1036,14 +1033,19 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
   document->path = path;
   document->json = parseJsonText(jsonText, file);
   checkDocumentHeader(document->json, file);
+  const fs::path folder = canonicalModelFolder(path);
+  checkUrisResolveInside(document->json, folder, file);
+  // tinygltf decodes images during its load and hands the decoder a view's bytes unchecked.
+  checkImageBufferViews(document->json,
+                        binary ? std::optional<std::size_t>(glb.binSize) : std::nullopt, folder,
+                        file);
 
   Scene scene;
   scene.sourcePath = file;
   std::map<std::size_t, std::string> imageFailures;
   ImageSink sink{&document->imageBytes, &scene.images, &imageFailures};
 
-  std::error_code ec;
-  Sandbox sandbox{fs::weakly_canonical(fs::absolute(path, ec).parent_path(), ec)};
+  Sandbox sandbox{folder};
   tinygltf::TinyGLTF loader;
   tinygltf::FsCallbacks callbacks{&sandboxFileExists, &sandboxExpandPath, &sandboxReadFile,
                                   &refuseWrite, &sandbox};

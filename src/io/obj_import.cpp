@@ -1,5 +1,6 @@
-// OBJ + MTL import through tinyobjloader. Polygons are kept whole by the loader and
-// triangulated here, so that every triangle of an n-gon carries the n-gon's surface ID.
+// OBJ + MTL import through tinyobjloader. Polygons are kept whole by the loader (their corner
+// counts mended where it cuts them) and triangulated here, so that every triangle of an n-gon
+// carries the n-gon's surface ID.
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -15,6 +16,7 @@
 
 #include "core/file_util.h"
 #include "core/image.h"
+#include "core/paths.h"
 #include "io/import_internal.h"
 
 namespace lightbake {
@@ -22,38 +24,164 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// tinyobjloader reads "nan" or garbage as 0 and never says so, and it opens mtllib files
-// wherever they point; a quick scan of our own catches both, with line numbers.
-void prescanObj(const fs::path& path) {
+// tinyobjloader keeps a face's corner count in one byte, so a face of more corners loses the
+// rest to the faces after it. The pre-scan notes each such face; matchFaceCorners puts the count
+// back. Above kMaxPolygonCorners ear clipping (cubic at worst) would take too long: refused.
+constexpr std::size_t kReaderMaxCorners = 255;
+constexpr std::size_t kMaxPolygonCorners = 4096;
+
+struct LargeFace {
+  std::size_t ordinal;  // among the file's faces of 3 corners or more, in file order
+  std::size_t line;
+  std::size_t corners;
+  long long firstVertex;  // 0-based, as the reader resolves it
+};
+
+struct ObjScan {
+  std::size_t faces = 0;  // faces of 3 corners or more (the ones the reader keeps)
+  std::vector<LargeFace> large;
+};
+
+// tinyobjloader's split of an mtllib line: spaces separate names, a backslash escapes.
+std::vector<std::string> readerMtllibNames(const std::string& rest) {
+  std::vector<std::string> names;
+  std::string token;
+  bool escaping = false;
+  for (const char ch : rest) {
+    if (!escaping && ch == '\\') {
+      escaping = true;
+      continue;
+    }
+    if (!escaping && ch == ' ') {
+      if (!token.empty()) names.push_back(token);
+      token.clear();
+      continue;
+    }
+    escaping = false;
+    token += ch;
+  }
+  if (!token.empty()) names.push_back(token);
+  return names;
+}
+
+// Every name an mtllib line may open, split as the reader splits it and at any whitespace, must
+// stay inside the model's folder once symlinks are followed.
+void checkMtllib(const std::string& rest, const fs::path& folder, const std::string& file,
+                 std::size_t lineNo) {
+  std::vector<std::string> names = readerMtllibNames(rest.empty() ? rest : rest.substr(1));
+  std::istringstream words(rest);
+  for (std::string name; words >> name;) names.push_back(name);
+  for (const std::string& name : names) {
+    if (!isSafeRelativeUri(name))
+      throw Error(
+          fmt::format("{}: line {}: mtllib \"{}\" is absolute or points outside the "
+                      "model's folder; refused",
+                      file, lineNo, name));
+    const fs::path resolved = resolveAgainstFolder(folder, name);
+    if (!liesInsideFolder(folder, resolved))
+      throw Error(fmt::format(
+          "{}: line {}: mtllib \"{}\" resolves to '{}', outside the model's folder '{}' "
+          "(symlinks are followed); refused",
+          file, lineNo, name, resolved.string(), folder.string()));
+  }
+}
+
+// Counts the corners of a face line ("f" and its blank removed) as the reader does; notes it in
+// `scan` when the reader would lose some.
+void scanFace(const std::string& corners, std::size_t vertexCount, std::size_t lineNo,
+              const std::string& file, ObjScan& scan) {
+  std::size_t count = 0, i = 0;
+  const std::size_t end = std::min(corners.size(), corners.find('\0'));
+  while (true) {
+    i = corners.find_first_not_of(" \t", i);
+    if (i >= end) break;
+    ++count;
+    i = corners.find_first_of(" \t", i);
+  }
+  if (count < 3) return;
+  if (count > kReaderMaxCorners) {
+    if (count > kMaxPolygonCorners)
+      throw Error(
+          fmt::format("{}: line {}: a face of {} corners, more than the {} lightbake "
+                      "reads; split it into smaller faces",
+                      file, lineNo, count, kMaxPolygonCorners));
+    const long long index = std::atoll(corners.c_str() + corners.find_first_not_of(" \t"));
+    const long long first = index > 0 ? index - 1 : static_cast<long long>(vertexCount) + index;
+    scan.large.push_back({scan.faces, lineNo, count, first});
+  }
+  ++scan.faces;
+}
+
+// tinyobjloader reads "nan" or garbage as 0 and never says so, opens mtllib files wherever they
+// point and cuts faces of more than 255 corners; a quick scan of our own catches all three, with
+// line numbers.
+ObjScan prescanObj(const fs::path& path, const fs::path& folder) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(fmt::format("{}: file not found", path.string()));
-  std::string line;
-  std::size_t lineNo = 0;
-  while (std::getline(in, line)) {
+  ObjScan scan;
+  std::string fileLine;
+  std::size_t lineNo = 0, vertexCount = 0;
+  while (std::getline(in, fileLine)) {
     ++lineNo;
-    std::size_t i = line.find_first_not_of(" \t");
-    if (i == std::string::npos) continue;
-    if (line.compare(i, 2, "v ") == 0 || line.compare(i, 2, "v\t") == 0) {
-      const char* p = line.c_str() + i + 2;
-      for (int k = 0; k < 3; ++k) {
-        char* end = nullptr;
-        const double value = std::strtod(p, &end);
-        if (end == p || !std::isfinite(value))
-          throw Error(fmt::format("{}: line {}: vertex position is not a finite number: \"{}\"",
-                                  path.string(), lineNo, line));
-        p = end;
+    // The reader also ends a line at a lone carriage return.
+    std::istringstream pieces(fileLine);
+    for (std::string line; std::getline(pieces, line, '\r');) {
+      std::size_t i = line.find_first_not_of(" \t");
+      if (i == std::string::npos) continue;
+      if (line.compare(i, 2, "v ") == 0 || line.compare(i, 2, "v\t") == 0) {
+        ++vertexCount;
+        const char* p = line.c_str() + i + 2;
+        for (int k = 0; k < 3; ++k) {
+          char* end = nullptr;
+          const double value = std::strtod(p, &end);
+          if (end == p || !std::isfinite(value))
+            throw Error(fmt::format("{}: line {}: vertex position is not a finite number: \"{}\"",
+                                    path.string(), lineNo, line));
+          p = end;
+        }
+      } else if (line.compare(i, 2, "f ") == 0 || line.compare(i, 2, "f\t") == 0) {
+        scanFace(line.substr(i + 2), vertexCount, lineNo, path.string(), scan);
+      } else if (line.compare(i, 6, "mtllib") == 0) {
+        checkMtllib(line.substr(i + 6), folder, path.string(), lineNo);
       }
-    } else if (line.compare(i, 6, "mtllib") == 0) {
-      std::istringstream names(line.substr(i + 6));
-      std::string name;
-      while (names >> name)
-        if (!isSafeRelativeUri(name))
-          throw Error(
-              fmt::format("{}: line {}: mtllib \"{}\" is absolute or points outside the "
-                          "model's folder; refused",
-                          path.string(), lineNo, name));
     }
   }
+  return scan;
+}
+
+// The true corner count of every face of every shape: the reader's counts, with those of the
+// faces it cut put back. Each such face is checked to be where the scan saw it (its count modulo
+// 256, its first corner); if not, it is refused rather than read wrong.
+std::vector<std::vector<std::size_t>> matchFaceCorners(const std::vector<tinyobj::shape_t>& shapes,
+                                                       const ObjScan& scan,
+                                                       const std::string& file) {
+  std::vector<std::vector<std::size_t>> corners(shapes.size());
+  std::size_t ordinal = 0, next = 0;
+  bool matched = true;
+  for (std::size_t s = 0; s < shapes.size(); ++s) {
+    const tinyobj::mesh_t& mesh = shapes[s].mesh;
+    std::size_t start = 0;
+    for (const unsigned char stored : mesh.num_face_vertices) {
+      std::size_t count = stored;
+      if (next < scan.large.size() && scan.large[next].ordinal == ordinal) {
+        const LargeFace& face = scan.large[next++];
+        matched = matched && stored == face.corners % (kReaderMaxCorners + 1) &&
+                  start + face.corners <= mesh.indices.size() &&
+                  mesh.indices[start].vertex_index == face.firstVertex;
+        count = face.corners;
+      }
+      corners[s].push_back(count);
+      start += count;
+      ++ordinal;
+    }
+    matched = matched && start == mesh.indices.size();
+  }
+  if (!scan.large.empty() && (!matched || next != scan.large.size() || ordinal != scan.faces))
+    throw Error(
+        fmt::format("{}: line {}: a face of {} corners that lightbake could not read "
+                    "whole; split it into faces of at most {} corners",
+                    file, scan.large.front().line, scan.large.front().corners, kReaderMaxCorners));
+  return corners;
 }
 
 // Ear clipping (Meisters, "Polygons have ears", 1975) in the polygon's dominant plane, the one
@@ -144,12 +272,33 @@ class ObjTextures {
           "material \"{}\": texture \"{}\" is absolute or outside the model's folder; ignored",
           material, name));
     } else {
+      index = loadInside(name, material);
+    }
+    imageByName_[name] = index;
+    return index;
+  }
+
+  std::vector<std::vector<std::uint8_t>>& bytes() { return bytes_; }
+  const std::vector<std::string>& uris() const { return uris_; }
+
+ private:
+  // load() for a name that passed the name check: the file it resolves to, symlinks followed,
+  // must lie inside the folder too.
+  int loadInside(const std::string& name, const std::string& material) {
+    const fs::path resolved = resolveAgainstFolder(folder_, name);
+    int index = -1;
+    if (!liesInsideFolder(folder_, resolved)) {
+      scene_.warnings.push_back(fmt::format(
+          "material \"{}\": texture \"{}\" resolves to '{}', outside the model's folder '{}' "
+          "(symlinks are followed); ignored",
+          material, name, resolved.string(), folder_.string()));
+    } else {
       Image image;
       image.name = name;
       std::vector<std::uint8_t> bytes;
       std::string why;
       try {
-        bytes = readFileBytes(folder_ / name);
+        bytes = readFileBytes(resolved);
         if (!decodeImage(bytes.data(), bytes.size(), image, why)) bytes.clear();
       } catch (const Error& e) {
         why = "not found";
@@ -164,15 +313,10 @@ class ObjTextures {
         uris_.push_back(name);
       }
     }
-    imageByName_[name] = index;
     return index;
   }
 
-  std::vector<std::vector<std::uint8_t>>& bytes() { return bytes_; }
-  const std::vector<std::string>& uris() const { return uris_; }
-
- private:
-  fs::path folder_;
+  fs::path folder_;  // canonical
   Scene& scene_;
   std::vector<std::vector<std::uint8_t>> bytes_;  // per scene image, as read
   std::vector<std::string> uris_;                 // per scene image
@@ -217,13 +361,15 @@ class ObjShapes {
   ObjShapes(const tinyobj::attrib_t& attrib, std::string file, Scene& scene)
       : attrib_(attrib), file_(std::move(file)), scene_(scene) {}
 
-  void add(const std::vector<tinyobj::shape_t>& shapes) {
+  // `corners`: every face's corner count, per shape (from matchFaceCorners).
+  void add(const std::vector<tinyobj::shape_t>& shapes,
+           const std::vector<std::vector<std::size_t>>& corners) {
     for (std::size_t s = 0; s < shapes.size(); ++s) {
       const tinyobj::mesh_t& mesh = shapes[s].mesh;
       std::map<int, std::vector<std::size_t>> facesByMaterial;  // face index lists, ordered
       std::vector<std::size_t> faceStart(mesh.num_face_vertices.size() + 1, 0);
       for (std::size_t f = 0; f < mesh.num_face_vertices.size(); ++f) {
-        faceStart[f + 1] = faceStart[f] + mesh.num_face_vertices[f];
+        faceStart[f + 1] = faceStart[f] + corners[s][f];
         const int m = f < mesh.material_ids.size() ? mesh.material_ids[f] : -1;
         facesByMaterial[m].push_back(f);
       }
@@ -369,18 +515,20 @@ Scene importObj(const fs::path& path) {
   const std::string file = path.string();
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error(fmt::format("{}: file not found", file));
-  prescanObj(path);
+  const fs::path folder = canonicalModelFolder(path);
+  const ObjScan scan = prescanObj(path, folder);
   tinyobj::ObjReader reader;
   readObj(path, reader);
+  const auto corners = matchFaceCorners(reader.GetShapes(), scan, file);
 
   Scene scene;
   scene.sourcePath = file;
   std::istringstream warnings(reader.Warning());
   for (std::string w; std::getline(warnings, w);)
     if (!w.empty()) scene.warnings.push_back(w);
-  ObjTextures textures(path.parent_path(), scene);
+  ObjTextures textures(folder, scene);
   convertMaterials(reader.GetMaterials(), file, textures, scene);
-  ObjShapes(reader.GetAttrib(), file, scene).add(reader.GetShapes());
+  ObjShapes(reader.GetAttrib(), file, scene).add(reader.GetShapes(), corners);
   assignSurfaces(scene, /*keepExisting=*/true);
   finishScene(scene);
   // After finishScene, so that the document carries the generated normals.
