@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 #include <tuple>
+#include <type_traits>
 
 #include <fmt/format.h>
 #include <tiny_obj_loader.h>
@@ -161,11 +162,13 @@ std::vector<std::vector<std::size_t>> matchFaceCorners(const std::vector<tinyobj
   for (std::size_t s = 0; s < shapes.size(); ++s) {
     const tinyobj::mesh_t& mesh = shapes[s].mesh;
     std::size_t start = 0;
-    for (const unsigned char stored : mesh.num_face_vertices) {
+    for (const auto stored : mesh.num_face_vertices) {
       std::size_t count = stored;
       if (next < scan.large.size() && scan.large[next].ordinal == ordinal) {
         const LargeFace& face = scan.large[next++];
-        matched = matched && stored == face.corners % (kReaderMaxCorners + 1) &&
+        // The reader's count is the true one cut to its type (one byte in tinyobjloader 2.0).
+        using Stored = std::decay_t<decltype(stored)>;
+        matched = matched && stored == static_cast<Stored>(face.corners) &&
                   start + face.corners <= mesh.indices.size() &&
                   mesh.indices[start].vertex_index == face.firstVertex;
         count = face.corners;
