@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <functional>
 #include <iostream>
 #include <map>
 
@@ -50,6 +52,22 @@ void checkPack(const PackOptions& pack) {
   print();
 }
 
+// Before a run that writes into `folder`: the temporaries of killed runs go, and a folder that
+// cannot be written is refused before any work is spent.
+void prepareOutputFolder(const std::filesystem::path& folder) {
+  installInterruptHandlers();
+  for (const std::filesystem::path& stale : removeStaleTemporaries(folder))
+    std::fprintf(stderr, "lightbake: removed %s, left by a run that no longer runs\n",
+                 stale.string().c_str());
+  checkFolderWritable(folder);
+}
+
+// The folder of an output file.
+std::filesystem::path folderOf(const std::string& file) {
+  const std::filesystem::path parent = std::filesystem::path(file).parent_path();
+  return parent.empty() ? std::filesystem::path(".") : parent;
+}
+
 struct Unwrapped {
   Scene scene;
   Atlas atlas;
@@ -62,6 +80,7 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times
   Unwrapped u;
   u.scene = loadScene(a.input);
   times.emplace_back("import", clock.lap());
+  throwIfInterrupted();
   printWarnings(u.scene.sourcePath, u.scene.warnings);
   // Refused now as well as when writing, so that no unwrap or bake is spent on a run that
   // cannot write.
@@ -77,8 +96,10 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times
     times.emplace_back("pack", seconds.pack);
   }
   printWarnings(u.scene.sourcePath, u.atlas.warnings);
+  throwIfInterrupted();
   u.stats = measureAtlas(u.scene, u.atlas, a.pack.padding);
   times.emplace_back("measure", clock.lap());
+  throwIfInterrupted();
   return u;
 }
 
@@ -129,7 +150,13 @@ BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap) {
                  options.samples, samples, options.supersample * options.supersample,
                  options.supersample);
   options.samples = samples;
-  if (!a.quiet) options.progress = progressPrinter();
+  // After each pass: the safe point where SIGINT or SIGTERM stops a bake.
+  std::function<void(const BakeProgress&)> print;
+  if (!a.quiet) print = progressPrinter();
+  options.progress = [print](const BakeProgress& p) {
+    throwIfInterrupted();
+    if (print) print(p);
+  };
   return options;
 }
 
@@ -154,8 +181,10 @@ int runInspect(const InspectArgs& a) {
 }
 
 int runConvert(const ConvertArgs& a) {
+  prepareOutputFolder(folderOf(a.output));
   const Scene scene = loadScene(a.input);
   printWarnings(scene.sourcePath, scene.warnings);
+  throwIfInterrupted();
   writeGltf(scene, a.output);
   std::fprintf(stderr, "wrote %s\n", a.output.c_str());
   return kSuccess;
@@ -163,13 +192,15 @@ int runConvert(const ConvertArgs& a) {
 
 int runUnwrap(const UnwrapArgs& a) {
   checkPack(a.pack);
+  prepareOutputFolder(a.outputDir);
   Stopwatch clock;
   PhaseTimes times;
   const Unwrapped u = loadAndUnwrap(a, clock, times);
+  checkFolderWritable(a.outputDir, estimateUnwrapOutputBytes(u.atlas));
   OutputOptions where;
   where.folder = a.outputDir;
   const OutputFiles out = encodeUnwrapOutputs(u.scene, u.atlas, u.stats, where, times);
-  writeOutputs(u.scene, out);
+  writeOutputs(u.scene, out, throwIfInterrupted);
   std::fprintf(stderr,
                "%zu charts on %zu pages, utilization %.1f%%, density CV %.4f, stretch %.4f; wrote "
                "%s, charts_*.png, report.json\n",
@@ -182,9 +213,17 @@ int runBake(const BakeArgs& a) {
   checkPack(a.unwrap.pack);
   if (a.sky.size() == 2)
     throw OptionsError("BakeOptions::skyRadiance", "--sky takes one value (grey) or three (R G B)");
+  prepareOutputFolder(a.unwrap.outputDir);
   Stopwatch clock;
   PhaseTimes times;
   const Unwrapped u = loadAndUnwrap(a.unwrap, clock, times);
+  BakeOutputOptions outputOptions;
+  outputOptions.folder = a.unwrap.outputDir;
+  parsePngEncoding(a.pngEncoding, outputOptions.pngEncoding);  // CLI11 checked the name
+  outputOptions.exr = a.format == "exr" || a.format == "both";
+  outputOptions.hdr = a.format == "hdr" || a.format == "both";
+  checkFolderWritable(outputOptions.folder,
+                      estimateBakeOutputBytes(u.atlas, outputOptions, a.bake.aoDistance > 0));
   EnvironmentMap skyMap;
   const BakeOptions options = bakeOptions(a, skyMap);
   BakeResult baked = bake(u.scene, u.atlas, options);
@@ -193,18 +232,14 @@ int runBake(const BakeArgs& a) {
     std::fprintf(stderr, "\ntime budget spent: %d of %d samples per texel\n", baked.stats.samples,
                  options.samples);
   times.emplace_back("bake", clock.lap());
+  throwIfInterrupted();
   const PostStats post = cleanLightmaps(u.scene, u.atlas, baked, a.post);
   times.emplace_back("post", clock.lap());
   if (!a.quiet) printPostStats(baked, post);
-
-  BakeOutputOptions outputOptions;
-  outputOptions.folder = a.unwrap.outputDir;
-  parsePngEncoding(a.pngEncoding, outputOptions.pngEncoding);  // CLI11 checked the name
-  outputOptions.exr = a.format == "exr" || a.format == "both";
-  outputOptions.hdr = a.format == "hdr" || a.format == "both";
+  throwIfInterrupted();
   const OutputFiles out =
       encodeBakeOutputs(u.scene, u.atlas, u.stats, baked, &post, outputOptions, times);
-  writeOutputs(u.scene, out);
+  writeOutputs(u.scene, out, throwIfInterrupted);
   std::fprintf(stderr,
                "baked %llu texels on %zu pages (%llu shadow + %llu path rays) in %.2f s; wrote %s, "
                "lightmap_*.%s, report.json\n",
@@ -234,10 +269,13 @@ int runRender(RenderArgs a) {
     a.render.autoCamera = true;
   else
     a.render.camera = a.camera;
+  prepareOutputFolder(folderOf(a.output));
   Stopwatch clock;
   const Scene scene = loadScene(a.input);
   printWarnings(scene.sourcePath, scene.warnings);
+  throwIfInterrupted();
   const RenderResult image = render(scene, a.render);
+  throwIfInterrupted();
   printWarnings(scene.sourcePath, image.warnings);
   std::fprintf(stderr, "render: %s\n", image.cameraDescription.c_str());
   const bool toneMapped = a.render.view == RenderView::Lit || a.render.view == RenderView::Lightmap;

@@ -2,15 +2,58 @@
 
 #include <exception>
 
+#include <signal.h>
+
 #include <lightbake/error.h>
 
 #include "cli_util.h"
 
 namespace lightbake::cli {
+namespace {
+
+volatile std::sig_atomic_t pendingSignal = 0;
+
+extern "C" void noteSignal(int signal) {
+  pendingSignal = signal;
+}
+
+}  // namespace
+
+Interrupted::Interrupted(int signal)
+    : std::runtime_error("interrupted (" + signalName(signal) + ")"), signal_(signal) {}
+
+std::string signalName(int signal) {
+  if (signal == SIGINT) return "SIGINT";
+  if (signal == SIGTERM) return "SIGTERM";
+  return "signal " + std::to_string(signal);
+}
+
+void installInterruptHandlers() {
+  struct sigaction action {};
+  action.sa_handler = noteSignal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESETHAND;  // a second signal: the default action, at once
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+void throwIfInterrupted() {
+  if (pendingSignal != 0) throw Interrupted(pendingSignal);
+}
 
 int runReportingErrors(const std::function<int()>& command, std::FILE* err) {
   try {
-    return command();
+    const int code = command();
+    // A signal that came once the last safe point was passed: the run went on to its end.
+    if (pendingSignal != 0) {
+      std::fprintf(err, "lightbake: interrupted (%s) after the last safe point: the run finished\n",
+                   signalName(pendingSignal).c_str());
+      return 128 + pendingSignal;
+    }
+    return code;
+  } catch (const Interrupted& e) {
+    std::fprintf(err, "lightbake: %s: nothing written\n", e.what());
+    return 128 + e.signal();
   } catch (const OptionsError& e) {
     std::fprintf(err, "lightbake: error: %s\n", flagNames(e.what()).c_str());
     return kBadUsage;

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,23 @@ void writeFileAtomic(const std::filesystem::path& path, const std::string& text)
 // path, the first file last. When anything fails, the temporaries are removed and the files
 // already renamed are put back as they were (or removed, when they did not exist), so the set
 // appears whole or not at all. A path that is a folder is refused before anything is written.
-void writeFilesAtomic(const std::vector<PendingFile>& files);
+// `beforeEachWrite`, when given, is called before each temporary is written and once more before
+// the first rename: an exception it throws (a caller's cancel) removes the temporaries and
+// propagates, nothing renamed. The renames themselves are never interrupted by it.
+void writeFilesAtomic(const std::vector<PendingFile>& files,
+                      const std::function<void()>& beforeEachWrite = {});
+
+// The temporary names of these writes are `<path>.tmp<PID>` (and `<path>.old<PID>` for a
+// replaced file kept until its set is in place). A process killed mid-write (SIGKILL cannot be
+// caught) leaves them; this removes every `<name>.tmp<digits>` file directly in `folder` whose
+// PID is no running process (kill(pid, 0) fails with ESRCH), and returns what it removed. A
+// missing folder holds none.
+std::vector<std::filesystem::path> removeStaleTemporaries(const std::filesystem::path& folder);
+
+// Throws Error naming the folder when no file can be created in `folder` (or, when it does not
+// exist yet, in its nearest existing parent, which must be a folder), found by creating and
+// removing a probe file; or when that file system has less than `bytesNeeded` free for this
+// user, naming both sizes. For refusing a run before it spends its time.
+void checkFolderWritable(const std::filesystem::path& folder, std::uint64_t bytesNeeded = 0);
 
 }  // namespace lightbake

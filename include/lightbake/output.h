@@ -24,6 +24,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -92,8 +93,20 @@ OutputFiles encodeBakeOutputs(const Scene& scene, const Atlas& atlas, const Atla
 
 // Writes `outputs` as one set (writeFilesAtomic) into their folder, creating it, then removes the
 // page files of an earlier run that this run's page series leave over. Refuses, before creating
-// anything, a file that is one of the scene's inputs.
-void writeOutputs(const Scene& scene, const OutputFiles& outputs);
+// anything, a file that is one of the scene's inputs. `beforeEachWrite` is writeFilesAtomic's
+// (files.h): an exception it throws (a caller's cancel) leaves every file as it was and removes
+// the folders this call created.
+void writeOutputs(const Scene& scene, const OutputFiles& outputs,
+                  const std::function<void()>& beforeEachWrite = {});
+
+// Rough sizes of a run's files, for checkFolderWritable (files.h) before the work starts: every
+// page's texels times the bytes a texel takes uncompressed in each file made of it (a bake: RGB
+// half-float EXR 6, RGBE HDR 4, the .glb's PNG 4 and its validity mask 1, and ambient occlusion
+// in the same formats plus a grey PNG when `ambientOcclusion`; an unwrap: its RGBA chart PNGs).
+// The files compress, so this is an upper bound for the pages; the scene's own bytes are not in.
+std::uint64_t estimateBakeOutputBytes(const Atlas& atlas, const BakeOutputOptions& options,
+                                      bool ambientOcclusion);
+std::uint64_t estimateUnwrapOutputBytes(const Atlas& atlas);
 
 // Throws Error when the scene file or report.json of a run into `folder` would replace one of
 // the scene's inputs: for refusing such a run before an unwrap or a bake is spent on it

@@ -5,7 +5,10 @@
 #include <cstring>
 #include <fstream>
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <signal.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <lightbake/error.h>
@@ -68,7 +71,8 @@ void writeFileAtomic(const fs::path& path, const std::string& text) {
   writeFileAtomic(path, reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
 }
 
-void writeFilesAtomic(const std::vector<PendingFile>& files) {
+void writeFilesAtomic(const std::vector<PendingFile>& files,
+                      const std::function<void()>& beforeEachWrite) {
   // A rename cannot replace a folder; finding that out after other files of the set were renamed
   // would be too late to fail cleanly.
   for (const PendingFile& file : files) {
@@ -83,9 +87,11 @@ void writeFilesAtomic(const std::vector<PendingFile>& files) {
   };
   try {
     for (const PendingFile& file : files) {
+      if (beforeEachWrite) beforeEachWrite();
       temporaries.push_back(temporaryPathFor(file.path));
       writeTemporary(temporaries.back(), file.path, file.bytes.data(), file.bytes.size());
     }
+    if (beforeEachWrite) beforeEachWrite();
   } catch (...) {
     removeTemporaries();
     throw;
@@ -132,6 +138,67 @@ void writeFilesAtomic(const std::vector<PendingFile>& files) {
     std::error_code ec;
     if (!r.backup.empty()) fs::remove(r.backup, ec);
   }
+}
+
+namespace {
+
+// The PID of a name `<stem>.tmp<digits>` with a non-empty stem; 0 for any other name.
+long temporaryOwner(const std::string& name) {
+  const std::size_t dot = name.rfind(".tmp");
+  if (dot == std::string::npos || dot == 0) return 0;
+  const std::string digits = name.substr(dot + 4);
+  if (digits.empty() || digits.size() > 9 || digits[0] == '0') return 0;
+  for (char c : digits)
+    if (c < '0' || c > '9') return 0;
+  return std::stol(digits);
+}
+
+std::string megabytes(std::uint64_t bytes) {
+  return fmt::format("{:.1f} MB", static_cast<double>(bytes) / 1e6);
+}
+
+}  // namespace
+
+std::vector<fs::path> removeStaleTemporaries(const fs::path& folder) {
+  std::vector<fs::path> removed;
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) return removed;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const long pid = temporaryOwner(it->path().filename().string());
+    if (pid <= 0 || !it->is_regular_file(ec)) continue;
+    // EPERM means a process of another user holds the PID: still running, its file kept.
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;
+    std::error_code removeError;
+    if (fs::remove(it->path(), removeError)) removed.push_back(it->path());
+  }
+  return removed;
+}
+
+void checkFolderWritable(const fs::path& folder, std::uint64_t bytesNeeded) {
+  std::error_code ec;
+  fs::path existing = folder.empty() ? fs::path(".") : folder;
+  while (!fs::exists(existing, ec) && existing.has_parent_path() &&
+         existing != existing.parent_path())
+    existing = existing.parent_path();
+  if (!fs::exists(existing, ec)) existing = ".";
+  if (!fs::is_directory(existing, ec))
+    throw Error(fmt::format("{}: cannot write there: {} is not a folder", folder.string(),
+                            existing.string()));
+  // The probe has the temporaries' own name, so that one left by a killed run is removed later.
+  const fs::path probe =
+      existing / fmt::format(".lightbake_probe.tmp{}", static_cast<long>(::getpid()));
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0)
+    throw Error(fmt::format("{}: cannot write there: {}", existing.string(), std::strerror(errno)));
+  ::close(fd);
+  ::unlink(probe.c_str());
+  struct statvfs fsInfo;
+  if (bytesNeeded == 0 || ::statvfs(existing.c_str(), &fsInfo) != 0) return;
+  const std::uint64_t available =
+      static_cast<std::uint64_t>(fsInfo.f_bavail) * static_cast<std::uint64_t>(fsInfo.f_frsize);
+  if (available < bytesNeeded)
+    throw Error(fmt::format("{}: {} free, the output needs about {}", existing.string(),
+                            megabytes(available), megabytes(bytesNeeded)));
 }
 
 }  // namespace lightbake

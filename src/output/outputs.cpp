@@ -183,7 +183,8 @@ OutputFiles encodeBakeOutputs(const Scene& scene, const Atlas& atlas, const Atla
   return out;
 }
 
-void writeOutputs(const Scene& scene, const OutputFiles& outputs) {
+void writeOutputs(const Scene& scene, const OutputFiles& outputs,
+                  const std::function<void()>& beforeEachWrite) {
   std::vector<fs::path> paths;
   for (const PendingFile& file : outputs.files) paths.push_back(file.path);
   checkNotOverwritingInputs(scene, paths);
@@ -204,13 +205,37 @@ void writeOutputs(const Scene& scene, const OutputFiles& outputs) {
     throw Error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
   }
   try {
-    writeFilesAtomic(outputs.files);
+    writeFilesAtomic(outputs.files, beforeEachWrite);
   } catch (...) {
     removeCreated();
     throw;
   }
   // Only once this run's files are in place, so that a failed run changes nothing.
   for (const PageSeries& series : outputs.pageSeries) removeStalePages(dir, series);
+}
+
+namespace {
+
+std::uint64_t atlasTexels(const Atlas& atlas) {
+  std::uint64_t texels = 0;
+  for (const PageSize& page : atlas.pages)
+    texels += static_cast<std::uint64_t>(page.width) * static_cast<std::uint64_t>(page.height);
+  return texels;
+}
+
+}  // namespace
+
+std::uint64_t estimateBakeOutputBytes(const Atlas& atlas, const BakeOutputOptions& options,
+                                      bool ambientOcclusion) {
+  constexpr std::uint64_t kExr = 6, kHdr = 4, kPng = 4, kMask = 1, kGreyPng = 1;  // per texel
+  const std::uint64_t floats = (options.exr ? kExr : 0) + (options.hdr ? kHdr : 0);
+  const std::uint64_t perTexel = floats + kPng + kMask + (ambientOcclusion ? floats + kGreyPng : 0);
+  return atlasTexels(atlas) * perTexel;
+}
+
+std::uint64_t estimateUnwrapOutputBytes(const Atlas& atlas) {
+  constexpr std::uint64_t kRgbaPng = 4;  // per texel
+  return atlasTexels(atlas) * kRgbaPng;
 }
 
 void checkOutputFolder(const Scene& scene, const fs::path& folder, const std::string& sceneName) {
