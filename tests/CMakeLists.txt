@@ -20,6 +20,10 @@ gtest_discover_tests(lightbake_tests DISCOVERY_TIMEOUT 60)
 # The command line's exit codes and messages.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:lightbake_cli>
                           ${PROJECT_SOURCE_DIR})
+# SIGINT / SIGTERM mid-bake, stale temporaries and unwritable folders leave nothing behind.
+add_test(NAME interrupts COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh
+                                 $<TARGET_FILE:lightbake_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(interrupts PROPERTIES TIMEOUT 120)
 
 # Writes exported samples (UVs, pages, MOZ_lightmap, instancing, strips...) for the validator.
 add_executable(export_samples export_samples.cpp test_scenes.cpp)

@@ -8,10 +8,14 @@
 #include <string>
 #include <vector>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include <lightbake/bake.h>
 #include <lightbake/error.h>
+#include <lightbake/files.h>
 #include <lightbake/io.h>
 #include <lightbake/output.h>
 #include <lightbake/pack.h>
@@ -131,6 +135,119 @@ TEST_F(Output, InputsAreNeverReplaced) {
                Error);
   EXPECT_EQ(readBytes(dir_ / "in.glb"), before);
   EXPECT_FALSE(fs::exists(dir_ / "report.json"));
+}
+
+// What a cancel (the CLI's SIGINT) throws from the write hook.
+struct Cancelled {};
+
+// The folder holds exactly these names.
+std::vector<std::string> listing(const fs::path& folder) {
+  std::vector<std::string> found;
+  for (const auto& entry : fs::directory_iterator(folder)) found.push_back(entry.path().filename());
+  std::sort(found.begin(), found.end());
+  return found;
+}
+
+TEST_F(Output, ACancelDuringTheWriteLeavesTheEarlierSetAndNoTemporary) {
+  BakeOutputOptions options;
+  options.folder = dir_ / "out";
+  const OutputFiles out =
+      encodeBakeOutputs(scene_, atlas_, stats_, baked(0.0f), &post_, options, {});
+  writeOutputs(scene_, out);
+  const std::vector<std::string> before = listing(dir_ / "out");
+  const std::vector<std::uint8_t> sceneBefore = readBytes(out.scene);
+  writeText(dir_ / "out" / "in.glb", "earlier");
+  // Cancelled before each of the files and before the renames: nothing changes at any of them.
+  for (std::size_t cancelAt = 0; cancelAt <= out.files.size(); ++cancelAt) {
+    std::size_t calls = 0;
+    EXPECT_THROW(writeOutputs(scene_, out,
+                              [&] {
+                                if (calls++ == cancelAt) throw Cancelled{};
+                              }),
+                 Cancelled);
+    EXPECT_EQ(listing(dir_ / "out"), before) << "cancelled at call " << cancelAt;
+    EXPECT_EQ(readBytes(out.scene), std::vector<std::uint8_t>({'e', 'a', 'r', 'l', 'i', 'e', 'r'}));
+  }
+  std::size_t calls = 0;
+  writeOutputs(scene_, out, [&] { ++calls; });
+  EXPECT_EQ(calls, out.files.size() + 1) << "once a file and once before the renames";
+  EXPECT_EQ(readBytes(out.scene), sceneBefore);
+}
+
+TEST_F(Output, ACancelDuringTheWriteRemovesTheFolderItCreated) {
+  OutputOptions options;
+  options.folder = dir_ / "new" / "deeper";
+  const OutputFiles out = encodeUnwrapOutputs(scene_, atlas_, stats_, options, {});
+  std::size_t calls = 0;
+  EXPECT_THROW(writeOutputs(scene_, out,
+                            [&] {
+                              if (++calls == 2) throw Cancelled{};
+                            }),
+               Cancelled);
+  EXPECT_FALSE(fs::exists(dir_ / "new"));
+}
+
+// A PID no process holds: a child's, once it has exited and been reaped.
+long deadPid() {
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  return child;
+}
+
+TEST_F(Output, StaleTemporariesOfDeadRunsAreRemoved) {
+  const fs::path folder = dir_ / "stale";
+  fs::create_directories(folder);
+  const long dead = deadPid();
+  const std::string live = std::to_string(static_cast<long>(::getpid()));
+  const std::string d = std::to_string(dead);
+  const std::vector<std::string> names{
+      "x.glb.tmp" + d, "lightmap_0.exr.tmp" + live, ".tmp" + d, "x.tmp", "x.tmp0" + d, "x.tmp12a",
+      "x.old" + d};
+  for (const std::string& name : names) writeText(folder / name, "partial");
+  fs::create_directories(folder / ("sub.tmp" + std::to_string(dead)));
+  const std::vector<fs::path> removed = removeStaleTemporaries(folder);
+  EXPECT_EQ(removed, std::vector<fs::path>{folder / ("x.glb.tmp" + std::to_string(dead))});
+  EXPECT_EQ(listing(folder).size(), 7u) << "a running process's, look-alikes and folders stay";
+  EXPECT_TRUE(removeStaleTemporaries(dir_ / "missing").empty());
+}
+
+TEST_F(Output, AnUnwritableFolderIsRefusedNamingIt) {
+  writeText(dir_ / "plain", "a file");
+  try {
+    checkFolderWritable(dir_ / "plain" / "out");
+    ADD_FAILURE() << "a folder under a regular file was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("plain/out: cannot write there"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW(checkFolderWritable(dir_ / "to" / "be" / "made"));
+  EXPECT_FALSE(fs::exists(dir_ / "to")) << "the check creates nothing";
+  EXPECT_EQ(listing(dir_), (std::vector<std::string>{"in.glb", "plain"})) << "nor leaves a probe";
+  try {
+    checkFolderWritable(dir_, std::uint64_t{1} << 62);  // more than any disk
+    ADD_FAILURE() << "4.6 EB fitted";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(" MB free, the output needs about 4611686018427.4 MB"),
+              std::string::npos)
+        << message;
+  }
+}
+
+TEST_F(Output, TheOutputEstimateCountsEveryPageTexelOfEachFormat) {
+  BakeOutputOptions exrOnly, both;
+  both.hdr = true;
+  std::uint64_t texels = 0;
+  for (const PageSize& page : atlas_.pages)
+    texels += static_cast<std::uint64_t>(page.width) * page.height;
+  ASSERT_GT(texels, 0u);
+  // EXR 6, the .glb's PNG 4 and mask 1; HDR 4 more; AO the float formats again and a grey PNG.
+  EXPECT_EQ(estimateBakeOutputBytes(atlas_, exrOnly, false), texels * 11);
+  EXPECT_EQ(estimateBakeOutputBytes(atlas_, both, false), texels * 15);
+  EXPECT_EQ(estimateBakeOutputBytes(atlas_, both, true), texels * 26);
+  EXPECT_EQ(estimateUnwrapOutputBytes(atlas_), texels * 4);
 }
 
 TEST_F(Output, ABakeOfAnotherAtlasIsACheckFailure) {
