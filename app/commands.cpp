@@ -153,8 +153,14 @@ BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap) {
   // After each pass: the safe point where SIGINT or SIGTERM stops a bake.
   std::function<void(const BakeProgress&)> print;
   if (!a.quiet) print = progressPrinter();
-  options.progress = [print](const BakeProgress& p) {
-    throwIfInterrupted();
+  const bool bar = print && ::isatty(::fileno(stderr)) != 0;
+  options.progress = [print, bar](const BakeProgress& p) {
+    try {
+      throwIfInterrupted();
+    } catch (const Interrupted&) {
+      if (bar) std::fputc('\n', stderr);  // the message below the bar, not over it
+      throw;
+    }
     if (print) print(p);
   };
   return options;

@@ -1,5 +1,6 @@
 // The `lightbake` command: flags to options, options to library calls (commands.h). Exit codes
-// by whose fault a failure is (exit_codes.h): 0 success, 1 bad input, 2 bad usage, 3 a bug.
+// by whose fault a failure is (exit_codes.h): 0 success, 1 bad input, 2 bad usage, 3 a bug;
+// 130 / 143 for a run stopped by SIGINT / SIGTERM.
 #include <map>
 #include <string>
 
