@@ -86,7 +86,8 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times
   // cannot write.
   checkOutputFolder(u.scene, a.outputDir);
   if (a.keepUv) {
-    u.atlas = atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack);
+    // Measured as it is made (for its overlap warning): "pages from TEXCOORD_1" includes that.
+    u.atlas = atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack, &u.stats);
     times.emplace_back("pages from TEXCOORD_1", clock.lap());
   } else {
     UnwrapAndPackSeconds seconds;
@@ -94,11 +95,11 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times
     clock.lap();
     times.emplace_back("unwrap", seconds.unwrap);
     times.emplace_back("pack", seconds.pack);
+    throwIfInterrupted();
+    u.stats = measureAtlas(u.scene, u.atlas, a.pack.padding);
+    times.emplace_back("measure", clock.lap());
   }
   printWarnings(u.scene.sourcePath, u.atlas.warnings);
-  throwIfInterrupted();
-  u.stats = measureAtlas(u.scene, u.atlas, a.pack.padding);
-  times.emplace_back("measure", clock.lap());
   throwIfInterrupted();
   return u;
 }

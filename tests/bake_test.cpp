@@ -37,6 +37,13 @@ GltfBuilder floorScene() {
   return b;
 }
 
+// The floor lit by a 100 cd point light 1 m above its centre.
+Scene litFloor() {
+  GltfBuilder b = floorScene();
+  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
+  return loadBuilt(b);
+}
+
 // The floor plus a wall 200 m long (x), 2 m high, in the plane z = -10 (the floor's far edge),
 // facing +Z: long enough to count as infinite for texels near x = 0.
 GltfBuilder floorAndWall() {
@@ -231,20 +238,14 @@ TEST(Bake, NothingThatGivesLightIsAWarning) {
   BakeOptions sky = directOnly();
   sky.skyRadiance = glm::vec3(1.0f);
   EXPECT_TRUE(bakeScene(dark, 2.0f, sky).result.warnings.empty());
-  GltfBuilder b = floorScene();
-  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
-  EXPECT_TRUE(bakeScene(loadBuilt(b), 2.0f).result.warnings.empty());
+  EXPECT_TRUE(bakeScene(litFloor(), 2.0f).result.warnings.empty());
 }
 
 // A non-finite size, distance or budget would reach Embree as a ray with inf or NaN coordinates
 // (an inf light radius trips its ray.valid() assertion): bake refuses each before tracing.
 TEST(Bake, NonFiniteOptionsAreRefused) {
-  GltfBuilder b = floorScene();
-  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
-  const Scene scene = loadBuilt(b);
-  UnwrapOptions uo;
-  uo.texelsPerUnit = 2.0f;
-  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  const Scene scene = litFloor();
+  const Atlas atlas = packAt(scene, 2.0f);
   const float inf = std::numeric_limits<float>::infinity(), nan = std::nanf("");
   const std::vector<std::pair<const char*, std::function<void(BakeOptions&)>>> cases{
       {"lightRadiusOverride", [&](BakeOptions& o) { o.lightRadiusOverride = inf; }},
@@ -276,12 +277,8 @@ TEST(Bake, NonFiniteOptionsAreRefused) {
 // Options that cannot work throw OptionsError naming the BakeOptions field; an atlas packed from
 // another scene is a caller's bug, a CheckFailure.
 TEST(Bake, ImpossibleOptionsNameTheirFieldAndAForeignAtlasIsACheck) {
-  GltfBuilder b = floorScene();
-  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
-  const Scene scene = loadBuilt(b);
-  UnwrapOptions uo;
-  uo.texelsPerUnit = 2.0f;
-  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  const Scene scene = litFloor();
+  const Atlas atlas = packAt(scene, 2.0f);
   const std::vector<std::pair<const char*, std::function<void(BakeOptions&)>>> cases{
       {"BakeOptions::samples", [](BakeOptions& o) { o.samples = 0; }},
       {"BakeOptions::bounces", [](BakeOptions& o) { o.bounces = -1; }},
@@ -318,13 +315,11 @@ TEST(Bake, SamplesAreRoundedUpToWholeRoundsOfSubSamples) {
   options.samples = 3;
   options.supersample = 1;
   EXPECT_EQ(samplesPerTexel(options), 3);
-  GltfBuilder b = floorScene();
-  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
   options.samples = 5;
   options.supersample = 2;
   int wanted = 0;
   options.progress = [&](const BakeProgress& p) { wanted = p.samplesWanted; };
-  const Baked baked = bakeScene(loadBuilt(b), 2.0f, options);
+  const Baked baked = bakeScene(litFloor(), 2.0f, options);
   EXPECT_EQ(baked.result.stats.samples, 8);
   EXPECT_EQ(wanted, 8);
 }
@@ -924,9 +919,7 @@ TEST(Bake, SupersampledTexelsAtChartBordersStayOnTheSurface) {
   b.addNode({{"mesh", b.addMesh({makeCube(0.7f, glm::vec3(0.3f, 2.0f, -0.2f))})}});
   b.addNode({{"mesh", b.addMesh({uvSphere(0.8, 12, 8)})}, {"translation", {4.0, 1.0, 3.0}}});
   const Scene scene = loadBuilt(b);
-  UnwrapOptions uo;
-  uo.texelsPerUnit = 3.37f;  // the floor's far borders fall 0.4 texels into texels
-  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  const Atlas atlas = packAt(scene, 3.37f);  // the floor's far borders fall 0.4 texels into texels
   const int n = 3;
   const std::vector<TexelSamples> pages = rasterizeTexels(scene, atlas, n);
   int onFloorEdge = 0, clamped = 0, subSamples = 0;

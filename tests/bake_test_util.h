@@ -36,12 +36,17 @@ inline BakeOptions directOnly() {
   return o;
 }
 
-inline Baked bakeScene(const Scene& scene, float texelsPerUnit,
-                       BakeOptions options = directOnly()) {
+// `scene` unwrapped at `texelsPerUnit` and packed with the default options.
+inline Atlas packAt(const Scene& scene, float texelsPerUnit) {
   UnwrapOptions uo;
   uo.texelsPerUnit = texelsPerUnit;
+  return pack(scene, unwrap(scene, uo), PackOptions{});
+}
+
+inline Baked bakeScene(const Scene& scene, float texelsPerUnit,
+                       BakeOptions options = directOnly()) {
   Baked b;
-  b.atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  b.atlas = packAt(scene, texelsPerUnit);
   b.samples = rasterizeTexels(scene, b.atlas);
   b.result = bake(scene, b.atlas, options);
   return b;

@@ -99,15 +99,19 @@ struct UnwrapAndPackSeconds {
 Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
                     const PackOptions& packOptions, UnwrapAndPackSeconds* seconds = nullptr);
 
+struct AtlasStats;  // below
+
 // An atlas from the light-map UVs the scene already has (TEXCOORD_1), baked as they are: pages
 // from the primitives' extras.lightbake.lightmapPage, sized as their lightmapPageSize records
 // (lightbake's export writes both) or else square with `texelsPerUnit` texels per metre
 // (options.pow2 and options.maxSize respected). Charts are the islands of triangles joined by
 // edges with the same positions and UVs. Throws Error when a primitive lacks TEXCOORD_1 or a UV
 // lies outside [0,1], OptionsError (UnwrapOptions::texelsPerUnit) when texelsPerUnit is not
-// positive. UVs whose charts overlap or come closer than options.padding are baked all the same,
-// with a warning in Atlas::warnings.
-Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options);
+// positive. The atlas is measured (measureAtlas, at options.padding): UVs whose charts overlap or
+// come closer than options.padding are baked all the same, with a warning in Atlas::warnings, and
+// `stats`, when given, gets the measurement so that the caller need not measure again.
+Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options,
+                           AtlasStats* stats = nullptr);
 
 // The figures the project tracks for an atlas, measured on the final UVs (not taken from the
 // packer's own bookkeeping).

@@ -136,7 +136,8 @@ void chartsFromUVs(const Scene& scene, Atlas& atlas) {
 
 }  // namespace
 
-Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options) {
+Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOptions& options,
+                           AtlasStats* stats) {
   const std::string& file = scene.sourcePath;
   if (scene.texcoords1.empty())
     throw Error(fmt::format(
@@ -156,12 +157,13 @@ Atlas atlasFromLightmapUVs(const Scene& scene, float texelsPerUnit, const PackOp
   chartsFromUVs(scene, atlas);
   // The file's own UVs may break what a packed atlas never does; say so (the bake goes on: they
   // are the user's to fix).
-  const AtlasStats stats = measureAtlas(scene, atlas, options.padding);
-  if (stats.overlappingTexels > 0 || stats.paddingViolations > 0)
+  const AtlasStats measured = measureAtlas(scene, atlas, options.padding);
+  if (measured.overlappingTexels > 0 || measured.paddingViolations > 0)
     atlas.warnings.push_back(fmt::format(
         "TEXCOORD_1 has {} texels covered by more than one chart and {} padding violations: "
         "light will bleed between them",
-        stats.overlappingTexels, stats.paddingViolations));
+        measured.overlappingTexels, measured.paddingViolations));
+  if (stats) *stats = measured;
   return atlas;
 }
 
