@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
@@ -116,6 +117,25 @@ bool parseStops(const std::string& text, float& stops) {
          std::abs(stops) <= kMaxStops;
 }
 
+bool parseByteSize(const std::string& text, std::uint64_t& bytes) {
+  char* end = nullptr;
+  const double number = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || !std::isfinite(number) || number < 0) return false;
+  std::string unit(end);
+  for (char& c : unit) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  static const std::pair<const char*, int> kUnits[] = {
+      {"", 0},    {"B", 0}, {"K", 1},  {"KB", 1},  {"KIB", 1}, {"M", 2},  {"MB", 2},
+      {"MIB", 2}, {"G", 3}, {"GB", 3}, {"GIB", 3}, {"T", 4},   {"TB", 4}, {"TIB", 4}};
+  for (const auto& [name, power] : kUnits) {
+    if (unit != name) continue;
+    const double value = number * std::pow(1024.0, power);
+    if (value < 1024.0 * 1024.0 || value > std::pow(2.0, 60)) return false;
+    bytes = static_cast<std::uint64_t>(value);
+    return true;
+  }
+  return false;
+}
+
 std::string lowerExtension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -133,6 +153,9 @@ std::string flagNames(std::string message) {
       {"UnwrapOptions::texelsPerUnit", "--texels-per-unit"},
       {"UnwrapOptions::mode", "--unwrap"},
       {"atlasFromLightmapUVs", "--keep-uv"},
+      {"LoadOptions::memoryLimit", "--memory-limit"},
+      {"BakeOptions::memoryLimit", "--memory-limit"},
+      {"LoadOptions::maxTextureSize", "--max-texture-size"},
       {"BakeOptions::samples", "--samples"},
       {"BakeOptions::supersample", "--supersample"},
       {"BakeOptions::bounces", "--bounces"},

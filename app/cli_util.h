@@ -5,6 +5,7 @@
 
 #include <climits>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -33,6 +34,11 @@ bool parseImageSize(const std::string& text, int& width, int& height);
 
 // Stops of exposure: a finite number from -64 to 64.
 bool parseStops(const std::string& text, float& stops);
+
+// A memory size: a number of bytes, or a decimal number with a binary unit K, M, G or T (also
+// KiB, MB, ...: each is 1024 of the one below), as in 512M, 1.5G, 16GiB. False for anything
+// else, for less than 1 MiB and for more than 2^60 bytes.
+bool parseByteSize(const std::string& text, std::uint64_t& bytes);
 
 // The extension of `path`, lower-case, with its dot (".png").
 std::string lowerExtension(const std::string& path);

@@ -75,16 +75,18 @@ struct Unwrapped {
 };
 
 // Import, unwrap and pack (or the file's own TEXCOORD_1), measure: what `unwrap` and `bake`
-// share.
-Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times) {
+// share. `bake`, for a bake: refused before the unwrap when it could not fit in memory.
+Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times,
+                        const BakeOptions* bake = nullptr) {
   Unwrapped u;
-  u.scene = loadScene(a.input);
+  u.scene = loadScene(a.input, a.load);
   times.emplace_back("import", clock.lap());
   throwIfInterrupted();
   printWarnings(u.scene.sourcePath, u.scene.warnings);
   // Refused now as well as when writing, so that no unwrap or bake is spent on a run that
   // cannot write.
   checkOutputFolder(u.scene, a.outputDir);
+  if (bake && !a.keepUv) checkBakeFits(u.scene, a.unwrap.texelsPerUnit, *bake);
   if (a.keepUv) {
     // Measured as it is made (for its overlap warning): "pages from TEXCOORD_1" includes that.
     u.atlas = atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack, &u.stats);
@@ -142,6 +144,7 @@ std::function<void(const BakeProgress&)> progressPrinter() {
 // The bake options as the flags give them, with the samples the bake will take.
 BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap) {
   BakeOptions options = a.bake;
+  options.memoryLimit = a.unwrap.load.memoryLimit;
   setSky(a.sky, options, skyMap);
   const int samples = samplesPerTexel(options);
   if (samples != options.samples && !a.quiet)
@@ -181,7 +184,7 @@ void printPostStats(const BakeResult& baked, const PostStats& post) {
 }  // namespace
 
 int runInspect(const InspectArgs& a) {
-  const Scene scene = loadScene(a.input);
+  const Scene scene = loadScene(a.input, a.load);
   std::cout << (a.json ? describeSceneJson(scene) : describeScene(scene));
   if (a.json) printWarnings(scene.sourcePath, scene.warnings);
   return kSuccess;
@@ -189,7 +192,7 @@ int runInspect(const InspectArgs& a) {
 
 int runConvert(const ConvertArgs& a) {
   prepareOutputFolder(folderOf(a.output));
-  const Scene scene = loadScene(a.input);
+  const Scene scene = loadScene(a.input, a.load);
   printWarnings(scene.sourcePath, scene.warnings);
   throwIfInterrupted();
   writeGltf(scene, a.output);
@@ -223,7 +226,9 @@ int runBake(const BakeArgs& a) {
   prepareOutputFolder(a.unwrap.outputDir);
   Stopwatch clock;
   PhaseTimes times;
-  const Unwrapped u = loadAndUnwrap(a.unwrap, clock, times);
+  BakeOptions fit = a.bake;
+  fit.memoryLimit = a.unwrap.load.memoryLimit;
+  const Unwrapped u = loadAndUnwrap(a.unwrap, clock, times, &fit);
   BakeOutputOptions outputOptions;
   outputOptions.folder = a.unwrap.outputDir;
   parsePngEncoding(a.pngEncoding, outputOptions.pngEncoding);  // CLI11 checked the name
@@ -278,7 +283,7 @@ int runRender(RenderArgs a) {
     a.render.camera = a.camera;
   prepareOutputFolder(folderOf(a.output));
   Stopwatch clock;
-  const Scene scene = loadScene(a.input);
+  const Scene scene = loadScene(a.input, a.load);
   printWarnings(scene.sourcePath, scene.warnings);
   throwIfInterrupted();
   const RenderResult image = render(scene, a.render);

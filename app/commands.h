@@ -11,15 +11,18 @@ namespace lightbake::cli {
 
 struct InspectArgs {
   std::string input;
+  LoadOptions load;
   bool json = false;  // describeSceneJson instead of the text summary
 };
 
 struct ConvertArgs {
   std::string input, output;
+  LoadOptions load;
 };
 
 struct UnwrapArgs {
   std::string input, outputDir;
+  LoadOptions load;  // its memory limit is the bake's too
   UnwrapOptions unwrap;
   PackOptions pack;
   bool keepUv = false;  // bake the scene's own TEXCOORD_1 instead of unwrapping
@@ -37,6 +40,7 @@ struct BakeArgs {
 
 struct RenderArgs {
   std::string input, output, camera, size, show = "lit", exposure = "0";
+  LoadOptions load;
   RenderOptions render;
 };
 

@@ -1,6 +1,7 @@
 #include "exit_codes.h"
 
 #include <exception>
+#include <new>
 
 #include <signal.h>
 
@@ -59,6 +60,14 @@ int runReportingErrors(const std::function<int()>& command, std::FILE* err) {
     return kBadUsage;
   } catch (const Error& e) {
     std::fprintf(err, "lightbake: error: %s\n", flagNames(e.what()).c_str());
+    return kBadInput;
+  } catch (const std::bad_alloc&) {
+    // What the memory estimates let through and the system then refused: the input's (or the
+    // machine's) limit, not a bug.
+    std::fprintf(err,
+                 "lightbake: error: out of memory: the system refused an allocation that the "
+                 "memory limit allowed; lower --memory-limit to be refused before the work "
+                 "starts, or ask for less (a lower --texels-per-unit or --supersample)\n");
     return kBadInput;
   } catch (const CheckFailure& e) {  // what() starts with the file and line of the check
     std::fprintf(err, "lightbake: internal error: %s\n", e.what());

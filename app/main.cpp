@@ -14,10 +14,30 @@ namespace {
 
 using namespace lightbake::cli;
 
+// How much memory the run may take and how large a texture is read: every command that loads.
+void addLoadOptions(CLI::App* cmd, lightbake::LoadOptions& load) {
+  cmd->add_option_function<std::string>(
+         "--memory-limit",
+         [&load](const std::string& text) { parseByteSize(text, load.memoryLimit); },
+         "refuse, before allocating, what would take more memory than this (e.g. 8G, 512M; "
+         "default: 3/4 of physical memory or of the cgroup's limit)")
+      ->check([](const std::string& text) {
+        std::uint64_t bytes = 0;
+        return parseByteSize(text, bytes)
+                   ? std::string()
+                   : "\"" + text + "\" is not a size from 1M to 2^60 bytes (such as 8G or 512M)";
+      });
+  cmd->add_option("--max-texture-size", load.maxTextureSize,
+                  "textures larger on a side are halved until they fit (with a warning)")
+      ->check(wholeNumber(1, 65536))
+      ->capture_default_str();
+}
+
 CLI::App* addInspect(CLI::App& app, InspectArgs& a) {
   CLI::App* cmd = app.add_subcommand("inspect", "Print what a scene holds");
   cmd->add_option("FILE", a.input, "scene (.gltf, .glb, .obj)")->required();
   cmd->add_flag("--json", a.json, "print JSON instead of text");
+  addLoadOptions(cmd, a.load);
   return cmd;
 }
 
@@ -26,6 +46,7 @@ CLI::App* addConvert(CLI::App& app, ConvertArgs& a) {
       "convert", "Write a scene back as .glb or .gltf (lossless round trip; OBJ becomes glTF)");
   cmd->add_option("FILE", a.input, "scene (.gltf, .glb, .obj)")->required();
   cmd->add_option("-o,--output", a.output, "output .glb or .gltf")->required();
+  addLoadOptions(cmd, a.load);
   return cmd;
 }
 
@@ -52,6 +73,7 @@ void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
   cmd->add_option("--max-pages", a.pack.maxPages, "more pages than this is an error")
       ->check(wholeNumber(1))
       ->capture_default_str();
+  addLoadOptions(cmd, a.load);
 }
 
 CLI::App* addUnwrap(CLI::App& app, UnwrapArgs& a) {
@@ -190,6 +212,7 @@ CLI::App* addRender(CLI::App& app, RenderArgs& a) {
       ->check(wholeNumber(1, 8))
       ->capture_default_str();
   cmd->add_option("--threads", a.render.threads, "0: all cores")->check(wholeNumber(0));
+  addLoadOptions(cmd, a.load);
   return cmd;
 }
 

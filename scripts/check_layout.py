@@ -27,7 +27,8 @@ STAGES = ["core", "geometry", "unwrap", "pack", "io", "raster", "trace", "bake",
 
 # Public headers and the stage each belongs to (lightbake.h includes them all and is for users).
 PUBLIC = {
-    "error.h": "core", "scene.h": "core", "files.h": "core", "lightmap_encoding.h": "core", "unwrap.h": "unwrap", "pack.h": "pack", "io.h": "io",
+    "error.h": "core", "scene.h": "core", "files.h": "core", "lightmap_encoding.h": "core", "memory.h": "core",
+    "unwrap.h": "unwrap", "pack.h": "pack", "io.h": "io",
     "raster.h": "raster", "bake.h": "bake", "post.h": "post", "encode.h": "output",
     "report.h": "output", "output.h": "output", "render.h": "render",
 }
@@ -86,6 +87,10 @@ NOT_A_FUNCTION = re.compile(
     r"switch|else|case|do|explicit\s+operator)\b")
 
 
+# String and character literals, whose braces are not the code's.
+LITERAL = re.compile(r'"(?:\\.|[^"\\])*"|\'(?:\\.|[^\'\\])*\'')
+
+
 def function_lengths(path):
     """(name, first line, lines) of each function defined at the left margin of `path`."""
     lines = path.read_text().splitlines()
@@ -105,7 +110,8 @@ def function_lengths(path):
                 depth = 0
                 k = j
                 while k < len(lines):
-                    depth += lines[k].count("{") - lines[k].count("}")
+                    code = LITERAL.sub('""', lines[k]).split("//")[0]
+                    depth += code.count("{") - code.count("}")
                     if depth <= 0:
                         break
                     k += 1

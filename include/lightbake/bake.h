@@ -76,6 +76,9 @@ struct BakeOptions {
   double timeBudgetSeconds = 0.0;                     // seconds of integration
   std::function<void(const BakeProgress&)> progress;  // called on the calling thread
   int threads = 0;  // 0: all cores; the result is the same for any count
+  // What the bake, its clean-up and its outputs may take beside what the process holds already
+  // (memory.h); 0: defaultMemoryLimit(). bake() checks bakeMemoryEstimate before it allocates.
+  std::uint64_t memoryLimit = 0;
 };
 
 struct LightmapPage {
@@ -128,9 +131,23 @@ glm::vec3 punctualIrradianceOverPi(const Light& light, const glm::vec3& position
 // texel weighs the same.
 int samplesPerTexel(const BakeOptions& options);
 
+// What a bake of `pageTexels` page texels, `coveredTexels` of them covered, takes at its peak
+// through its clean-up (post.h) and encoding (output.h): about 80 bytes a page texel (its
+// sums, masks, the filter's copies and the encoded images; 8 more with ambient occlusion) and
+// 100 a sample point (supersample^2 a covered texel: position, frame, sums, links). Measured
+// within 10% on bakes of 10^5 to 10^7 texels at supersample 1 to 8 (docs/ALGORITHMS.md).
+std::uint64_t bakeMemoryEstimate(std::uint64_t pageTexels, std::uint64_t coveredTexels,
+                                 const BakeOptions& options);
+
+// Throws Error, before any unwrap, when a bake of `scene` at `texelsPerUnit` would pass
+// options.memoryLimit even at the least texels its charts can cover (chartTexelsAtLeast, pack.h),
+// naming a density that fits as UnwrapOptions::texelsPerUnit.
+void checkBakeFits(const Scene& scene, float texelsPerUnit, const BakeOptions& options);
+
 // Bakes every page of `atlas` (packed from `scene`): samplesPerTexel(options) paths per covered
 // texel, fewer when options.timeBudgetSeconds runs out (BakeStats::samples says how many).
-// Throws OptionsError for impossible options, CheckFailure for an atlas of another scene.
+// Throws OptionsError for impossible options, CheckFailure for an atlas of another scene, Error
+// when bakeMemoryEstimate for the atlas is past options.memoryLimit.
 BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& options = {});
 
 }  // namespace lightbake

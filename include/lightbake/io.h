@@ -20,11 +20,22 @@
 
 namespace lightbake {
 
+struct LoadOptions {
+  // What the import may allocate (memory.h); 0: defaultMemoryLimit(). Checked before each large
+  // allocation against an estimate from the file's declared counts: its size, its buffers, each
+  // image's width and height, and the vertices and triangles that its nodes place.
+  std::uint64_t memoryLimit = 0;
+  // Textures wider or taller than this are halved (box filter) until they fit, with a warning:
+  // the bake reads albedo per light-map texel and the preview per pixel, so finer detail is
+  // never seen, and a 16384^2 texture takes 1 GiB. Exported files keep the original image.
+  int maxTextureSize = 4096;
+};
+
 // Loads a .gltf, .glb or .obj file into world space. Throws lightbake::Error, naming the file,
-// the element and the problem, for anything malformed; never crashes on untrusted input.
-// Recoverable problems (a missing texture, points and lines, degenerate triangles) are recorded
-// in Scene::warnings and Scene::stats instead.
-Scene loadScene(const std::filesystem::path& path);
+// the element and the problem, for anything malformed or past options.memoryLimit; never crashes
+// on untrusted input. Recoverable problems (a missing texture, points and lines, degenerate
+// triangles, a texture downscaled) are recorded in Scene::warnings and Scene::stats instead.
+Scene loadScene(const std::filesystem::path& path, const LoadOptions& options = {});
 
 struct ExportOptions {
   const LightmapUVs* uvs = nullptr;  // null: write the document back without TEXCOORD_1

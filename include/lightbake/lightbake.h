@@ -13,6 +13,7 @@
 #include <lightbake/files.h>
 #include <lightbake/io.h>
 #include <lightbake/lightmap_encoding.h>
+#include <lightbake/memory.h>
 #include <lightbake/output.h>
 #include <lightbake/pack.h>
 #include <lightbake/post.h>

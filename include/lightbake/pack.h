@@ -99,6 +99,12 @@ struct UnwrapAndPackSeconds {
 Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
                     const PackOptions& packOptions, UnwrapAndPackSeconds* seconds = nullptr);
 
+// The texels that the charts of `scene` cover at `texelsPerUnit` at the least (their area before
+// padding, splits and gaps), from its triangles before any unwrap: what a density asks of the
+// pages and of the bake's memory. unwrapAndPack refuses, before unwrapping, a density at which
+// this is more than the pages hold (PagesExceededError, with a density that fits).
+double chartTexelsAtLeast(const Scene& scene, float texelsPerUnit);
+
 struct AtlasStats;  // below
 
 // An atlas from the light-map UVs the scene already has (TEXCOORD_1), baked as they are: pages

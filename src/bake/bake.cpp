@@ -19,6 +19,7 @@
 
 #include "bake/bake_bench.h"
 #include "bake/integrator.h"
+#include "bake/memory_estimate.h"
 #include "bake/path_batch.h"
 #include "bake/surface.h"
 #include "bake/texel_links.h"
@@ -313,6 +314,7 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
     threadLimit = std::make_unique<tbb::global_control>(
         tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(options.threads));
 
+  checkAtlasBakeFits(scene, atlas, options);
   // Texel samples, moved out of geometry, and which neighbours see each other
   BakeResult result;
   result.samples = rasterizeTexels(scene, atlas, options.supersample);

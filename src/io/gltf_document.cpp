@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -177,6 +178,20 @@ void checkImageBufferViews(const nlohmann::json& doc, std::optional<std::size_t>
       throw Error(fmt::format("{}: images[{}].bufferView is not a non-negative integer", file, i));
     checkImageView(doc, i, *index, glbBinSize, folder, file);
   }
+}
+
+std::uint64_t heldBufferBytes(const nlohmann::json& doc, std::optional<std::size_t> glbBinSize,
+                              const std::filesystem::path& folder) {
+  const auto buffers = doc.find("buffers");
+  if (buffers == doc.end() || !buffers->is_array()) return 0;
+  std::uint64_t total = 0;
+  for (const nlohmann::json& buffer : *buffers) {
+    const std::uint64_t held = bufferBytes(buffer, glbBinSize, folder).value_or(0);
+    total = held > std::numeric_limits<std::uint64_t>::max() - total
+                ? std::numeric_limits<std::uint64_t>::max()
+                : total + held;
+  }
+  return total;
 }
 
 bool looksLikeGlb(const std::vector<std::uint8_t>& bytes) {

@@ -54,6 +54,11 @@ void checkUrisResolveInside(const nlohmann::json& doc, const std::filesystem::pa
 void checkImageBufferViews(const nlohmann::json& doc, std::optional<std::size_t> glbBinSize,
                            const std::filesystem::path& folder, const std::string& file);
 
+// The bytes the document's buffers really hold (each its byteLength or its data, whichever is
+// shorter; a missing file holds none): what tinygltf will read. Run after checkDocumentHeader.
+std::uint64_t heldBufferBytes(const nlohmann::json& doc, std::optional<std::size_t> glbBinSize,
+                              const std::filesystem::path& folder);
+
 // True when `uri` is a relative reference that, resolved against the model's folder, stays
 // inside it (no absolute paths, no schemes, no '..' escaping the folder).
 bool isSafeRelativeUri(const std::string& uri);

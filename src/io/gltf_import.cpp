@@ -15,6 +15,7 @@
 #include <lightbake/error.h>
 
 #include "core/file_util.h"
+#include "core/huge_pages.h"
 #include "core/image.h"
 #include "core/math.h"
 #include "core/paths.h"
@@ -74,6 +75,11 @@ struct ImageSink {
   std::vector<std::vector<std::uint8_t>>* encoded;  // kept only for images that decode
   std::vector<Image>* decoded;
   std::map<std::size_t, std::string>* failures;  // by image index
+  const LoadOptions* options;
+  MemoryBudget* budget;
+  std::vector<std::string>* warnings;  // downscaled textures
+  std::string file;
+  std::string refusal;  // an image past the budget: thrown once tinygltf returns
 };
 
 // What becomes of an image the import cannot use (gltf_export.cpp leaves it out).
@@ -90,20 +96,30 @@ bool keepImage(tinygltf::Image* image, const int index, std::string*, std::strin
   const auto length = static_cast<std::size_t>(std::max(size, 0));
   std::string why;
   bool decoded = false;
+  const std::string what = fmt::format("images[{}] ('{}')", index,
+                                       !image->uri.empty()    ? image->uri.substr(0, 80)
+                                       : !image->name.empty() ? image->name
+                                                              : "embedded");
   // glTF 2.0 images are PNG or JPEG; nothing else reaches stb_image, whose other decoders
   // (Radiance HDR loops forever on a truncated file) are not meant for untrusted textures.
-  if (length > 0 && !isPngOrJpeg(bytes, length))
+  if (length > 0 && !isPngOrJpeg(bytes, length)) {
     why = "not a PNG or JPEG file (glTF 2.0 allows no other)";
-  else
-    decoded = decodeImage(bytes, length, (*sink->decoded)[i], why);
+  } else {
+    try {
+      decoded = decodeTexture(bytes, length, what, *sink->options, *sink->budget,
+                              (*sink->decoded)[i], why, *sink->warnings);
+      // The encoded bytes are kept for export.
+      if (decoded) sink->budget->charge(length, what + ", encoded");
+    } catch (const Error& e) {
+      // Thrown once tinygltf has returned: an exception is not part of its callback contract.
+      sink->refusal = fmt::format("{}: {}", sink->file, e.what());
+      return false;
+    }
+  }
   if (decoded)
     (*sink->encoded)[i].assign(bytes, bytes + length);
   else
-    (*sink->failures)[i] = fmt::format("images[{}] ('{}') cannot be decoded: {}", index,
-                                       !image->uri.empty()    ? image->uri
-                                       : !image->name.empty() ? image->name
-                                                              : "embedded",
-                                       why);
+    (*sink->failures)[i] = fmt::format("{} cannot be decoded: {}", what, why);
   image->width = (*sink->decoded)[i].width;
   image->height = (*sink->decoded)[i].height;
   return true;  // never fail the load over an image
@@ -162,8 +178,11 @@ class Reader {
       fail(fmt::format("{} has componentType {}; indices must be unsigned byte, short or int", name,
                        a.componentType));
     std::vector<std::uint32_t> out;
-    out.reserve(a.count);
-    forEachRaw(a, name, [&](const std::uint8_t* p) { out.push_back(unsignedAt(p, a)); });
+    // Reserved at the first element: forEachRaw has checked the count against the data by then.
+    forEachRaw(a, name, [&](const std::uint8_t* p) {
+      if (out.empty()) out.reserve(a.count);
+      out.push_back(unsignedAt(p, a));
+    });
     return out;
   }
 
@@ -449,14 +468,16 @@ WrapMode wrapMode(int gl) {
 
 class GltfConverter {
  public:
-  GltfConverter(const tinygltf::Model& model, const std::string& file, Scene& scene)
-      : model_(model), reader_(model, file), scene_(scene) {}
+  GltfConverter(const tinygltf::Model& model, const std::string& file, Scene& scene,
+                MemoryBudget& budget)
+      : model_(model), reader_(model, file), scene_(scene), budget_(budget), file_(file) {}
 
   void run() {
     convertMaterials();
     convertLights();
     const std::vector<int> roots = sceneRoots();
     checkHierarchy(roots);
+    chargePlacements(roots);
     placeNodes(roots);
     if (!everyPrimitiveHasUV1_) scene_.texcoords1.clear();
   }
@@ -705,6 +726,102 @@ class GltfConverter {
     }
   }
 
+  // What one placement of a primitive adds to the scene, from its accessors' declared counts.
+  struct PlacedSize {
+    std::uint64_t sourceVertices = 0, indices = 0, vertices = 0, triangles = 0;
+  };
+  // POSITION without a bufferView or sparse values: every vertex is (0, 0, 0) (glTF's zeros),
+  // so every triangle has zero area and nothing of the primitive can be lit.
+  bool positionsAllZero(const tinygltf::Primitive& prim) const {
+    const auto pos = prim.attributes.find("POSITION");
+    if (pos == prim.attributes.end() || pos->second < 0 ||
+        static_cast<std::size_t>(pos->second) >= model_.accessors.size())
+      return false;
+    const tinygltf::Accessor& a = model_.accessors[static_cast<std::size_t>(pos->second)];
+    return a.bufferView < 0 && !a.sparse.isSparse;
+  }
+
+  PlacedSize placedSize(const tinygltf::Primitive& prim) const {
+    PlacedSize size;
+    if (positionsAllZero(prim)) return size;
+    const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+    if (mode < TINYGLTF_MODE_TRIANGLES || mode > TINYGLTF_MODE_TRIANGLE_FAN) return size;
+    auto count = [&](int accessor) -> std::uint64_t {
+      return accessor >= 0 && static_cast<std::size_t>(accessor) < model_.accessors.size()
+                 ? model_.accessors[static_cast<std::size_t>(accessor)].count
+                 : 0;
+    };
+    const auto pos = prim.attributes.find("POSITION");
+    size.sourceVertices = pos == prim.attributes.end() ? 0 : count(pos->second);
+    size.indices = prim.indices >= 0 ? count(prim.indices) : size.sourceVertices;
+    size.triangles = mode == TINYGLTF_MODE_TRIANGLES ? size.indices / 3
+                     : size.indices >= 2             ? size.indices - 2
+                                                     : 0;
+    // Without normals every corner is a vertex of its own (addGeometry).
+    size.vertices = prim.attributes.count("NORMAL") ? size.sourceVertices
+                                                    : saturatingMultiply(3, size.triangles);
+    return size;
+  }
+
+  // The whole scene's size, from the counts its nodes and accessors declare, charged before any
+  // primitive is read: a mesh placed by thousands of nodes is refused here, at once.
+  void chargePlacements(const std::vector<int>& roots) {
+    std::vector<std::uint64_t> placements(model_.meshes.size(), 0);
+    std::vector<int> stack(roots.rbegin(), roots.rend());
+    while (!stack.empty()) {  // checkHierarchy has made sure this is a tree
+      const tinygltf::Node& node = model_.nodes[static_cast<std::size_t>(stack.back())];
+      stack.pop_back();
+      if (node.mesh >= 0 && static_cast<std::size_t>(node.mesh) < placements.size())
+        ++placements[static_cast<std::size_t>(node.mesh)];
+      stack.insert(stack.end(), node.children.rbegin(), node.children.rend());
+    }
+    std::uint64_t vertices = 0, triangles = 0, largestRead = 0;
+    for (std::size_t m = 0; m < placements.size(); ++m) {
+      if (placements[m] == 0) continue;
+      for (const tinygltf::Primitive& prim : model_.meshes[m].primitives) {
+        const PlacedSize size = placedSize(prim);
+        vertices = saturatingAdd(vertices, saturatingMultiply(placements[m], size.vertices));
+        triangles = saturatingAdd(triangles, saturatingMultiply(placements[m], size.triangles));
+        // Reading one primitive: its attributes as floats (up to 10 a vertex), its indices and
+        // its triangle list, freed once it is placed.
+        const std::uint64_t read =
+            saturatingAdd(saturatingMultiply(40, size.sourceVertices),
+                          saturatingAdd(saturatingMultiply(4, size.indices),
+                                        saturatingMultiply(12, size.triangles)));
+        largestRead = std::max(largestRead, read);
+      }
+    }
+    const std::string scene = fmt::format(
+        "{}: the scene its nodes place ({} vertices, {} triangles)", file_, vertices, triangles);
+    if (vertices > std::numeric_limits<std::uint32_t>::max() ||
+        triangles > std::numeric_limits<std::uint32_t>::max())
+      reader_.fail(
+          fmt::format("the scene its nodes place has {} vertices and {} triangles; "
+                      "lightbake holds at most {} of each",
+                      vertices, triangles, std::numeric_limits<std::uint32_t>::max()));
+    budget_.charge(saturatingAdd(saturatingMultiply(kSceneBytesPerVertex, vertices),
+                                 saturatingMultiply(kSceneBytesPerTriangle, triangles)),
+                   scene);
+    budget_.checkTransient(largestRead, file_ + ": reading its largest primitive");
+    reserve(scene_.positions, vertices);
+    reserve(scene_.normals, vertices);
+    reserve(scene_.texcoords0, vertices);
+    reserve(scene_.texcoords1, vertices);
+    reserve(scene_.sourceVertex, vertices);
+    reserve(scene_.triangles, triangles);
+    reserve(scene_.triangleDegenerate, triangles);
+    reserve(scene_.triangleMaterial, triangles);
+    reserve(scene_.triangleInstance, triangles);
+  }
+
+  // Room for what the nodes place, so that the arrays never grow by copying (a scene of 10^7
+  // triangles would copy and fault in each array twice), in huge pages where the system has them.
+  template <typename T>
+  static void reserve(std::vector<T>& v, std::uint64_t n) {
+    v.reserve(static_cast<std::size_t>(n));
+    adviseHugePages(v.data(), static_cast<std::size_t>(n) * sizeof(T));
+  }
+
   void placeNodes(const std::vector<int>& roots) {
     struct Pending {
       int node;
@@ -916,6 +1033,13 @@ class GltfConverter {
           fmt::format("{} draws points or lines (mode {}); ignored", where, mode));
       return;
     }
+    if (positionsAllZero(prim)) {
+      scene_.warnings.push_back(
+          fmt::format("{}: POSITION has no data (no bufferView: every vertex at the origin), so "
+                      "all its triangles are degenerate; ignored",
+                      where));
+      return;
+    }
     const Attributes attributes = readAttributes(prim, where);
     const std::size_t n = attributes.vertexCount();
     const std::vector<std::uint32_t> idx = vertexIndices(prim, n, where);
@@ -1011,6 +1135,8 @@ class GltfConverter {
   const tinygltf::Model& model_;
   Reader reader_;
   Scene& scene_;
+  MemoryBudget& budget_;
+  std::string file_;
   std::vector<Light> lightTemplates_;
   int defaultMaterial_ = -1;
   bool everyPrimitiveHasUV1_ = true;
@@ -1018,7 +1144,8 @@ class GltfConverter {
 
 }  // namespace
 
-Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
+Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes,
+                 const LoadOptions& options, MemoryBudget& budget) {
   const std::string file = path.string();
   const bool binary = looksLikeGlb(bytes);
   GlbParts glb;
@@ -1039,11 +1166,23 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
   checkImageBufferViews(document->json,
                         binary ? std::optional<std::size_t>(glb.binSize) : std::nullopt, folder,
                         file);
+  // tinygltf reads every buffer (copies a .glb's BIN chunk), and the scene keeps them for export.
+  budget.charge(
+      heldBufferBytes(document->json,
+                      binary ? std::optional<std::size_t>(glb.binSize) : std::nullopt, folder),
+      file + ": its buffers");
 
   Scene scene;
   scene.sourcePath = file;
   std::map<std::size_t, std::string> imageFailures;
-  ImageSink sink{&document->imageBytes, &scene.images, &imageFailures};
+  ImageSink sink{&document->imageBytes,
+                 &scene.images,
+                 &imageFailures,
+                 &options,
+                 &budget,
+                 &scene.warnings,
+                 file,
+                 {}};
 
   Sandbox sandbox{folder};
   tinygltf::TinyGLTF loader;
@@ -1062,6 +1201,7 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
     ok = loader.LoadASCIIFromString(&model, &err, &warn, jsonText.data(),
                                     static_cast<unsigned int>(jsonText.size()), baseDir);
   }
+  if (!sink.refusal.empty()) throw Error(sink.refusal);
   if (!ok) {
     // tinygltf's messages can quote whole data URIs; keep each line short.
     std::string message, line;
@@ -1111,7 +1251,7 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
         name != "KHR_mesh_quantization" && name != "MOZ_lightmap")
       scene.warnings.push_back(fmt::format(
           "the file requires extension {}, which lightbake ignores; lighting may differ", name));
-  GltfConverter(model, file, scene).run();
+  GltfConverter(model, file, scene, budget).run();
   for (auto& buffer : model.buffers) document->buffers.push_back(std::move(buffer.data));
   scene.source = std::move(document);
   return scene;

@@ -5,10 +5,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <tuple>
 #include <type_traits>
+#include <unordered_map>
 
 #include <fmt/format.h>
 #include <tiny_obj_loader.h>
@@ -39,7 +41,9 @@ struct LargeFace {
 };
 
 struct ObjScan {
-  std::size_t faces = 0;  // faces of 3 corners or more (the ones the reader keeps)
+  std::size_t faces = 0;        // faces of 3 corners or more (the ones the reader keeps)
+  std::size_t corners = 0;      // of those faces
+  std::size_t vertexLines = 0;  // v, vt and vn
   std::vector<LargeFace> large;
 };
 
@@ -111,6 +115,7 @@ void scanFace(const std::string& corners, std::size_t vertexCount, std::size_t l
     scan.large.push_back({scan.faces, lineNo, count, first});
   }
   ++scan.faces;
+  scan.corners += count;
 }
 
 // tinyobjloader reads "nan" or garbage as 0 and never says so, opens mtllib files wherever they
@@ -131,6 +136,7 @@ ObjScan prescanObj(const fs::path& path, const fs::path& folder) {
       if (i == std::string::npos) continue;
       if (line.compare(i, 2, "v ") == 0 || line.compare(i, 2, "v\t") == 0) {
         ++vertexCount;
+        ++scan.vertexLines;
         const char* p = line.c_str() + i + 2;
         for (int k = 0; k < 3; ++k) {
           char* end = nullptr;
@@ -140,6 +146,8 @@ ObjScan prescanObj(const fs::path& path, const fs::path& folder) {
                                     path.string(), lineNo, line));
           p = end;
         }
+      } else if (line.compare(i, 3, "vt ") == 0 || line.compare(i, 3, "vn ") == 0) {
+        ++scan.vertexLines;
       } else if (line.compare(i, 2, "f ") == 0 || line.compare(i, 2, "f\t") == 0) {
         scanFace(line.substr(i + 2), vertexCount, lineNo, path.string(), scan);
       } else if (line.compare(i, 6, "mtllib") == 0) {
@@ -262,7 +270,9 @@ void readObj(const fs::path& path, tinyobj::ObjReader& reader) {
 // document that export writes back.
 class ObjTextures {
  public:
-  ObjTextures(const fs::path& folder, Scene& scene) : folder_(folder), scene_(scene) {}
+  ObjTextures(const fs::path& folder, Scene& scene, const LoadOptions& options,
+              MemoryBudget& budget)
+      : folder_(folder), scene_(scene), options_(options), budget_(budget) {}
 
   // The scene image of texture `name` (relative to the model's folder), or -1 when it is absent,
   // unreadable or outside the folder (with a warning naming `material`).
@@ -300,12 +310,20 @@ class ObjTextures {
       image.name = name;
       std::vector<std::uint8_t> bytes;
       std::string why;
+      const std::string what = fmt::format("material \"{}\": texture \"{}\"", material, name);
+      std::error_code ec;
+      if (const auto size = fs::file_size(resolved, ec); !ec)
+        budget_.charge(size, what + ", encoded");  // kept for export
       try {
         bytes = readFileBytes(resolved);
-        if (!decodeImage(bytes.data(), bytes.size(), image, why)) bytes.clear();
       } catch (const Error& e) {
         why = "not found";
       }
+      if (bytes.empty() && why.empty()) why = "empty image data";
+      // A texture past the budget is an Error, which goes on up.
+      if (!bytes.empty() && !decodeTexture(bytes.data(), bytes.size(), what, options_, budget_,
+                                           image, why, scene_.warnings))
+        bytes.clear();
       if (bytes.empty()) {
         scene_.warnings.push_back(fmt::format(
             "material \"{}\": texture \"{}\" {}; using its colour", material, name, why));
@@ -321,6 +339,8 @@ class ObjTextures {
 
   fs::path folder_;  // canonical
   Scene& scene_;
+  const LoadOptions& options_;
+  MemoryBudget& budget_;
   std::vector<std::vector<std::uint8_t>> bytes_;  // per scene image, as read
   std::vector<std::string> uris_;                 // per scene image
   std::map<std::string, int> imageByName_;
@@ -356,6 +376,22 @@ void convertMaterials(const std::vector<tinyobj::material_t>& materials, const s
     scene.materials.push_back(out);
   }
 }
+
+// A face corner's (position, texture coordinate, normal) indices.
+struct CornerKey {
+  int vertex, texcoord, normal;
+  bool operator==(const CornerKey& o) const {
+    return vertex == o.vertex && texcoord == o.texcoord && normal == o.normal;
+  }
+};
+struct CornerKeyHash {
+  std::size_t operator()(const CornerKey& k) const {
+    std::uint64_t h = static_cast<std::uint32_t>(k.vertex);
+    h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k.texcoord);
+    h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k.normal);
+    return static_cast<std::size_t>(h ^ (h >> 29));
+  }
+};
 
 // Turns the groups' faces into primitive instances: one per (group, material), vertices shared
 // within it where the file shares (position, texcoord, normal) triples, each polygon one surface.
@@ -410,24 +446,37 @@ class ObjShapes {
     inst.firstVertex = static_cast<std::uint32_t>(scene_.positions.size());
     inst.firstTriangle = static_cast<std::uint32_t>(scene_.triangles.size());
     const auto instanceIndex = static_cast<std::uint32_t>(scene_.instances.size());
-    std::map<std::tuple<int, int, int, std::size_t>, std::uint32_t> vertexOf;
+    // Corners with a normal share a scene vertex with every corner of the same (position, UV,
+    // normal); corners without one are flat-shaded, shared only within their own face.
+    std::unordered_map<CornerKey, std::uint32_t, CornerKeyHash> shared;
+    std::vector<std::pair<CornerKey, std::uint32_t>> flat;  // this face's
+    std::vector<std::uint32_t> corners;
+    std::vector<glm::vec3> points;
     for (std::size_t f : faces) {
-      std::vector<std::uint32_t> corners;
-      std::vector<glm::vec3> points;
+      corners.clear();
+      points.clear();
+      flat.clear();
       for (std::size_t k = faceStart[f]; k < faceStart[f + 1]; ++k) {
         const tinyobj::index_t idx = shape.mesh.indices[k];
         checkCorner(idx, shape.name, f);
-        // Without a normal the face is flat-shaded, so its corners are not shared with others.
-        const std::size_t owner = idx.normal_index < 0 ? f + 1 : 0;
-        const auto key =
-            std::make_tuple(idx.vertex_index, idx.texcoord_index, idx.normal_index, owner);
-        auto [it, inserted] =
-            vertexOf.emplace(key, static_cast<std::uint32_t>(scene_.positions.size()));
+        const CornerKey key{idx.vertex_index, idx.texcoord_index, idx.normal_index};
+        const auto next = static_cast<std::uint32_t>(scene_.positions.size());
+        std::uint32_t vertex = next;
+        if (idx.normal_index >= 0) {
+          vertex = shared.emplace(key, next).first->second;
+        } else {
+          const auto it = std::find_if(flat.begin(), flat.end(),
+                                       [&](const auto& entry) { return entry.first == key; });
+          if (it != flat.end())
+            vertex = it->second;
+          else
+            flat.emplace_back(key, next);
+        }
         const std::size_t v = static_cast<std::size_t>(idx.vertex_index);
         const glm::vec3 position(attrib_.vertices[3 * v], attrib_.vertices[3 * v + 1],
                                  attrib_.vertices[3 * v + 2]);
-        if (inserted) addVertex(idx, position, inst.firstVertex);
-        corners.push_back(it->second);
+        if (vertex == next) addVertex(idx, position, inst.firstVertex);
+        corners.push_back(vertex);
         points.push_back(position);
       }
       for (const glm::uvec3& t : triangulate(points)) {
@@ -514,12 +563,31 @@ class ObjShapes {
 
 }  // namespace
 
-Scene importObj(const fs::path& path) {
+// What reading an OBJ takes at its peak, from the counts the scan found: tinyobjloader's
+// arrays and its per-face lists, then the scene (a vertex per corner where normals are absent).
+// Measured peaks lie between 0.4x and 1.1x this (docs/ALGORITHMS.md, "Memory budgets").
+std::uint64_t objReadBytes(const ObjScan& scan) {
+  constexpr std::uint64_t kPerCorner = 150, kPerFace = 60, kPerVertexLine = 64;
+  return saturatingAdd(saturatingMultiply(kPerCorner, scan.corners),
+                       saturatingAdd(saturatingMultiply(kPerFace, scan.faces),
+                                     saturatingMultiply(kPerVertexLine, scan.vertexLines)));
+}
+
+Scene importObj(const fs::path& path, const LoadOptions& options, MemoryBudget& budget) {
   const std::string file = path.string();
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error(fmt::format("{}: file not found", file));
   const fs::path folder = canonicalModelFolder(path);
   const ObjScan scan = prescanObj(path, folder);
+  if (scan.corners - 2 * scan.faces > std::numeric_limits<std::uint32_t>::max() ||
+      scan.corners > std::numeric_limits<std::uint32_t>::max())
+    throw Error(
+        fmt::format("{}: {} faces of {} corners in all: more triangles or vertices than "
+                    "the {} lightbake holds",
+                    file, scan.faces, scan.corners, std::numeric_limits<std::uint32_t>::max()));
+  budget.charge(objReadBytes(scan),
+                fmt::format("{}: reading {} faces ({} corners) and {} vertex lines", file,
+                            scan.faces, scan.corners, scan.vertexLines));
   tinyobj::ObjReader reader;
   readObj(path, reader);
   const auto corners = matchFaceCorners(reader.GetShapes(), scan, file);
@@ -529,7 +597,7 @@ Scene importObj(const fs::path& path) {
   std::istringstream warnings(reader.Warning());
   for (std::string w; std::getline(warnings, w);)
     if (!w.empty()) scene.warnings.push_back(w);
-  ObjTextures textures(folder, scene);
+  ObjTextures textures(folder, scene, options, budget);
   convertMaterials(reader.GetMaterials(), file, textures, scene);
   ObjShapes(reader.GetAttrib(), file, scene).add(reader.GetShapes(), corners);
   assignSurfaces(scene, /*keepExisting=*/true);

@@ -5,6 +5,7 @@
 
 #include <lightbake/error.h>
 #include <lightbake/io.h>
+#include <lightbake/memory.h>
 
 #include "core/file_util.h"
 #include "io/import_internal.h"
@@ -28,13 +29,19 @@ bool looksLikeJson(const std::vector<std::uint8_t>& bytes) {
   return i < bytes.size() && bytes[i] == '{';
 }
 
-}  // namespace
-
-Scene loadScene(const fs::path& path) {
+Scene loadWithinBudget(const fs::path& path, const LoadOptions& options) {
+  if (options.maxTextureSize < 1)
+    throw OptionsError("LoadOptions::maxTextureSize",
+                       fmt::format("LoadOptions::maxTextureSize must be at least 1, not {}",
+                                   options.maxTextureSize));
+  MemoryBudget budget(options.memoryLimit, "LoadOptions::memoryLimit");
   const std::string ext = lowerExtension(path);
-  if (ext == ".obj") return importObj(path);
+  if (ext == ".obj") return importObj(path, options, budget);
   Scene scene;
   {  // the file's bytes are freed before finishScene
+    std::error_code ec;
+    const std::uintmax_t size = fs::file_size(path, ec);
+    if (!ec) budget.charge(size, path.string() + ": reading the file");
     const std::vector<std::uint8_t> bytes = readFileBytes(path);
     if (!looksLikeGlb(bytes) && !looksLikeJson(bytes)) {
       if (ext == ".gltf")
@@ -44,11 +51,28 @@ Scene loadScene(const fs::path& path) {
             fmt::format("{}: not a .glb file: no \"glTF\" magic at the start", path.string()));
       throw Error(fmt::format("{}: not a glTF (.gltf, .glb) or OBJ file", path.string()));
     }
-    scene = importGltf(path, bytes);
+    scene = importGltf(path, bytes, options, budget);
     assignSurfaces(scene, /*keepExisting=*/false);
   }
   finishScene(scene);
   return scene;
+}
+
+}  // namespace
+
+// The parsers' own allocations are sized from the file too: a count the budget let through but
+// that still cannot be had is a problem of the file (or the machine), not a bug.
+Scene loadScene(const fs::path& path, const LoadOptions& options) {
+  try {
+    return loadWithinBudget(path, options);
+  } catch (const std::bad_alloc&) {
+    throw Error(
+        fmt::format("{}: out of memory while reading it (the memory limit is {}; lower "
+                    "LoadOptions::memoryLimit to be refused sooner)",
+                    path.string(), formatBytes(effectiveMemoryLimit(options.memoryLimit))));
+  } catch (const std::length_error& e) {
+    throw Error(fmt::format("{}: declares a size too large to hold ({})", path.string(), e.what()));
+  }
 }
 
 // A triangle whose height is below this fraction of its reach (its longest edge or its corners'
@@ -108,8 +132,10 @@ void finishScene(Scene& scene) {
   }
 
   if (n == 0)
-    throw Error(fmt::format("{}: no triangles to light{}", scene.sourcePath,
-                            scene.stats.ignoredPrimitives ? " (only points or lines)" : ""));
+    throw Error(fmt::format(
+        "{}: no triangles to light{}{}", scene.sourcePath,
+        scene.stats.ignoredPrimitives ? " (only points or lines)" : "",
+        scene.warnings.empty() ? "" : fmt::format(" (warning: {})", scene.warnings.front())));
   if (degenerate == n)
     throw Error(
         fmt::format("{}: no triangles to light: all {} triangles are degenerate (zero area)",

@@ -92,10 +92,79 @@ float densityThatFits(const Scene& scene, UnwrapOptions unwrapOptions, const Pac
   return 0.0f;
 }
 
+double chartTexelsAtLeast(const Scene& scene, float texelsPerUnit) {
+  // A planar projection keeps at least 1/sqrt(3) of a triangle's area (its normal's largest
+  // component); LSCM charts are scaled to their surface's area.
+  constexpr double kLeastProjectedArea = 0.57735026918962576;
+  double texels = 0.0;
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    if (scene.triangleDegenerate[t]) continue;
+    const glm::uvec3 v = scene.triangles[t];
+    const glm::dvec3 a(scene.positions[v.x]), b(scene.positions[v.y]), c(scene.positions[v.z]);
+    const double density =
+        static_cast<double>(texelsPerUnit) * scene.instances[scene.triangleInstance[t]].texelScale;
+    texels += 0.5 * glm::length(glm::cross(b - a, c - a)) * density * density;
+  }
+  return texels * kLeastProjectedArea;
+}
+
+namespace {
+
+// Refuses, before unwrapping, a density whose charts could not fit on the pages even packed
+// without a gap: their area alone is more than every page holds. At such a density (10^6 texels
+// a metre on a level) unwrap and pack would split charts into millions of pieces first.
+void checkChartsCanFit(const Scene& scene, const UnwrapOptions& unwrapOptions,
+                       const PackOptions& packOptions) {
+  const double least = chartTexelsAtLeast(scene, unwrapOptions.texelsPerUnit);
+  const double side = pageSide(packOptions);
+  const double capacity = static_cast<double>(packOptions.maxPages) * side * side;
+  if (least <= capacity) return;
+  const std::string problem = fmt::format(
+      "{}: at {:g} texels per unit the charts cover at least {:.3g} texels, more than {} pages "
+      "of {}x{} hold",
+      scene.sourcePath, unwrapOptions.texelsPerUnit, least, packOptions.maxPages, side, side);
+  // Where the search for a density that fits starts: the charts' least area filling half the
+  // pages.
+  const double guess =
+      packing::roundDown3(unwrapOptions.texelsPerUnit * std::sqrt(kGuessFill * capacity / least));
+  throw PagesExceededError(problem, problem, static_cast<float>(guess));
+}
+
+// Throws `e` again with a density at which unwrap and pack were run and fit.
+[[noreturn]] void refuseWithDensityThatFits(const Scene& scene, const UnwrapOptions& unwrapOptions,
+                                            const PackOptions& packOptions,
+                                            const PagesExceededError& e) {
+  const float fits = e.texelsPerUnit > 0
+                         ? densityThatFits(scene, unwrapOptions, packOptions, e.texelsPerUnit)
+                         : 0.0f;
+  const std::string advice =
+      fits > 0 ? fmt::format(
+                     "; UnwrapOptions::texelsPerUnit {:.3g} fits (or raise "
+                     "PackOptions::maxPages)",
+                     fits)
+               : "; lower UnwrapOptions::texelsPerUnit or raise PackOptions::maxPages";
+  throw PagesExceededError(e.problem + advice, e.problem, fits);
+}
+
+}  // namespace
+
 Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
                     const PackOptions& packOptions, UnwrapAndPackSeconds* seconds) {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point start = Clock::now();
+  // Options that pack refuses are refused by pack, after unwrap, as ever.
+  bool packOptionsValid = true;
+  try {
+    checkPackOptions(packOptions);
+  } catch (const OptionsError&) {
+    packOptionsValid = false;
+  }
+  try {
+    if (packOptionsValid && unwrapOptions.texelsPerUnit > 0)
+      checkChartsCanFit(scene, unwrapOptions, packOptions);
+  } catch (const PagesExceededError& e) {
+    refuseWithDensityThatFits(scene, unwrapOptions, packOptions, e);
+  }
   Charts charts;
   try {
     charts = unwrap(scene, unwrapOptions);
@@ -111,16 +180,7 @@ Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
     if (seconds) seconds->pack = std::chrono::duration<double>(Clock::now() - packStart).count();
     return atlas;
   } catch (const PagesExceededError& e) {
-    const float fits = e.texelsPerUnit > 0
-                           ? densityThatFits(scene, unwrapOptions, packOptions, e.texelsPerUnit)
-                           : 0.0f;
-    const std::string advice =
-        fits > 0 ? fmt::format(
-                       "; UnwrapOptions::texelsPerUnit {:.3g} fits (or raise "
-                       "PackOptions::maxPages)",
-                       fits)
-                 : "; lower UnwrapOptions::texelsPerUnit or raise PackOptions::maxPages";
-    throw PagesExceededError(e.problem + advice, e.problem, fits);
+    refuseWithDensityThatFits(scene, unwrapOptions, packOptions, e);
   }
 }
 

@@ -93,6 +93,14 @@ void pagesFromUVs(const Scene& scene, float texelsPerUnit, const PackOptions& op
         side = options.maxSize;
       }
       size = glm::ivec2(side);
+    } else if (size.x > options.maxSize || size.y > options.maxSize) {
+      // A recorded size is the file's word, as untrusted as any other: held to the same limit
+      // as the pages lightbake packs itself.
+      throw Error(fmt::format(
+          "{}: light-map page {} records a size of {}x{} texels (extras.lightbake."
+          "lightmapPageSize), larger than PackOptions::maxSize {}; raise PackOptions::maxSize "
+          "to bake it at that size, or unwrap anew (without atlasFromLightmapUVs)",
+          file, p, size.x, size.y, options.maxSize));
     }
     atlas.pages.push_back(PageSize{size.x, size.y});
   }
