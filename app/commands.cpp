@@ -86,7 +86,7 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times
   // Refused now as well as when writing, so that no unwrap or bake is spent on a run that
   // cannot write.
   checkOutputFolder(u.scene, a.outputDir);
-  if (bake && !a.keepUv) checkBakeFits(u.scene, a.unwrap.texelsPerUnit, *bake);
+  if (bake && !a.keepUv) checkBakeFits(u.scene, a.unwrap, a.pack, *bake);
   if (a.keepUv) {
     // Measured as it is made (for its overlap warning): "pages from TEXCOORD_1" includes that.
     u.atlas = atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack, &u.stats);

@@ -2,6 +2,7 @@
 
 #include <exception>
 #include <new>
+#include <stdexcept>
 
 #include <signal.h>
 
@@ -68,6 +69,13 @@ int runReportingErrors(const std::function<int()>& command, std::FILE* err) {
                  "lightbake: error: out of memory: the system refused an allocation that the "
                  "memory limit allowed; lower --memory-limit to be refused before the work "
                  "starts, or ask for less (a lower --texels-per-unit or --supersample)\n");
+    return kBadInput;
+  } catch (const std::length_error& e) {
+    // A container asked for more elements than it can index: a size taken from the input.
+    std::fprintf(err,
+                 "lightbake: error: a size too large to hold (%s); lower --memory-limit to be "
+                 "refused before the work starts\n",
+                 e.what());
     return kBadInput;
   } catch (const CheckFailure& e) {  // what() starts with the file and line of the check
     std::fprintf(err, "lightbake: internal error: %s\n", e.what());

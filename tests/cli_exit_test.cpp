@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <new>
 #include <stdexcept>
 #include <string>
 
@@ -61,6 +62,18 @@ TEST(CliExit, EachKindOfFailureHasItsCode) {
   // Not one of lightbake's errors: a bug too, not bad input.
   EXPECT_EQ(exitCode([]() -> int { throw std::out_of_range("vector::at"); }, message), 3);
   EXPECT_EQ(message, "lightbake: internal error: vector::at\n");
+
+  // Memory the system refused, or a size no container can hold: the input's size (or the
+  // machine's), so bad input, never an internal error.
+  EXPECT_EQ(exitCode([]() -> int { throw std::bad_alloc(); }, message), 1);
+  EXPECT_EQ(message.rfind("lightbake: error: out of memory", 0), 0u) << message;
+  EXPECT_EQ(exitCode([]() -> int { throw std::length_error("vector::reserve"); }, message), 1);
+  EXPECT_EQ(message.rfind("lightbake: error: a size too large to hold (vector::reserve)", 0), 0u)
+      << message;
+  EXPECT_EQ(flagNames("x.glb: its buffers would take about 2 GiB, past the memory limit of 1 GiB "
+                      "(LoadOptions::memoryLimit)"),
+            "x.glb: its buffers would take about 2 GiB, past the memory limit of 1 GiB "
+            "(--memory-limit)");
 }
 
 TEST(CliExit, LibraryOptionNamesBecomeFlags) {

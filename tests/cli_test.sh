@@ -258,5 +258,18 @@ grep -q "error: --padding 2 does not fit pages of 8 texels" "$tmp/stderr" || fai
 expect 0 "bake --max-size 8 --padding 1" "$bin" bake "$cb" -o "$tmp/ms8" --max-size 8 --padding 1 --texels-per-unit 4 --samples 1
 expect 0 "bake --max-size 9 --no-pow2" "$bin" bake "$cb" -o "$tmp/ms9" --max-size 9 --no-pow2 --texels-per-unit 4 --samples 1
 
+# Memory budgets: a bake whose texels cannot fit in --memory-limit is refused before the unwrap,
+# naming a density that fits; a size that is not one is a usage error.
+expect 2 "--memory-limit that is not a size" "$bin" inspect "$cb" --memory-limit 5Q
+expect 1 "bake past --memory-limit" "$bin" bake "$cb" -o "$tmp/mem" --memory-limit 64M --texels-per-unit 2000 --samples 1
+grep -q "past the memory limit of 64.0 MiB (--memory-limit)" "$tmp/stderr" || fail "--memory-limit: the refusal does not name the limit"
+[ -e "$tmp/mem" ] && fail "a bake refused for memory created the output folder"
+fits=$(sed -n 's/.*--texels-per-unit \([0-9.e+-]*\) fits.*/\1/p' "$tmp/stderr")
+if [ -z "$fits" ]; then
+  fail "the --memory-limit refusal names no density"
+else
+  expect 0 "bake at the density that fits in 64M, $fits" "$bin" bake "$cb" -o "$tmp/mem" --memory-limit 64M --texels-per-unit "$fits" --samples 1
+fi
+
 echo "$passed passed, $failures failed"
 [ "$failures" -eq 0 ]

@@ -303,17 +303,24 @@ TEST_F(MemoryBudgets, ABakeThatCannotFitIsRefusedWithADensityThatDoes) {
   BakeOptions options;
   options.memoryLimit = residentBytes() + 64 * kMiB;
   options.supersample = 4;
+  UnwrapOptions unwrapOptions;
+  unwrapOptions.texelsPerUnit = 4096.0f;
+  const PackOptions packOptions;
   try {
-    checkBakeFits(scene, 4096.0f, options);  // 16.8 M texels x 16 sample points
+    checkBakeFits(scene, unwrapOptions, packOptions, options);  // 16.8 M texels x 16 points
     FAIL() << "a bake of 2.7e8 sample points fit in 64 MiB";
   } catch (const Error& e) {
     std::cout << "[  message ] " << e.what() << "\n";
     const std::string text = e.what();
     const std::string key = "UnwrapOptions::texelsPerUnit ";
     ASSERT_TRUE(contains(text, key)) << text;
-    const float fits = std::stof(text.substr(text.find(key) + key.size()));
-    EXPECT_GT(fits, 0.0f);
-    EXPECT_NO_THROW(checkBakeFits(scene, fits, options));
+    unwrapOptions.texelsPerUnit = std::stof(text.substr(text.find(key) + key.size()));
+    EXPECT_GT(unwrapOptions.texelsPerUnit, 0.0f);
+    EXPECT_NO_THROW(checkBakeFits(scene, unwrapOptions, packOptions, options));
+    // The bake itself at that density is not refused either (a bake of one sample, to keep it
+    // short).
+    options.samples = 1;
+    EXPECT_NO_THROW(bake(scene, unwrapAndPack(scene, unwrapOptions, packOptions), options));
   }
 }
 

@@ -139,10 +139,12 @@ int samplesPerTexel(const BakeOptions& options);
 std::uint64_t bakeMemoryEstimate(std::uint64_t pageTexels, std::uint64_t coveredTexels,
                                  const BakeOptions& options);
 
-// Throws Error, before any unwrap, when a bake of `scene` at `texelsPerUnit` would pass
-// options.memoryLimit even at the least texels its charts can cover (chartTexelsAtLeast, pack.h),
-// naming a density that fits as UnwrapOptions::texelsPerUnit.
-void checkBakeFits(const Scene& scene, float texelsPerUnit, const BakeOptions& options);
+// Throws Error, before any unwrap, when a bake of `scene` at unwrapOptions.texelsPerUnit would
+// pass options.memoryLimit even at the least texels its charts can cover (chartTexelsAtLeast,
+// pack.h). The message names, as UnwrapOptions::texelsPerUnit, a density at which unwrap and pack
+// were run and the bake's estimate for their atlas fits, so that a rerun at it is not refused.
+void checkBakeFits(const Scene& scene, const UnwrapOptions& unwrapOptions,
+                   const PackOptions& packOptions, const BakeOptions& options);
 
 // Bakes every page of `atlas` (packed from `scene`): samplesPerTexel(options) paths per covered
 // texel, fewer when options.timeBudgetSeconds runs out (BakeStats::samples says how many).

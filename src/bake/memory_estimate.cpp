@@ -37,6 +37,9 @@ double roundDown3(double value) {
 
 }  // namespace
 
+std::uint64_t atlasBakeEstimate(const Scene& scene, const Atlas& atlas, const BakeOptions& options,
+                                std::uint64_t& pageTexels, std::uint64_t& coveredTexels);
+
 std::uint64_t bakeMemoryEstimate(std::uint64_t pageTexels, std::uint64_t coveredTexels,
                                  const BakeOptions& options) {
   const std::uint64_t perPageTexel =
@@ -47,7 +50,34 @@ std::uint64_t bakeMemoryEstimate(std::uint64_t pageTexels, std::uint64_t covered
                        saturatingMultiply(points, kBytesPerSamplePoint));
 }
 
-void checkBakeFits(const Scene& scene, float texelsPerUnit, const BakeOptions& options) {
+// A density below `from` at which unwrap and pack were run and the bake's estimate fits in
+// `room`, or 0 when none of a few tries does: as for the pages (pack.h), every try is a real
+// unwrap and pack, so that a rerun at the density named fits.
+float bakeDensityThatFits(const Scene& scene, UnwrapOptions unwrapOptions,
+                          const PackOptions& packOptions, const BakeOptions& options, double from,
+                          std::uint64_t room) {
+  constexpr int kTries = 8;
+  constexpr double kStep = 0.85;
+  double density = roundDown3(from);
+  for (int attempt = 0; attempt < kTries && density > 0; ++attempt) {
+    unwrapOptions.texelsPerUnit = static_cast<float>(density);
+    std::uint64_t pageTexels = 0, coveredTexels = 0;
+    try {
+      const Atlas atlas = unwrapAndPack(scene, unwrapOptions, packOptions);
+      const std::uint64_t estimate =
+          atlasBakeEstimate(scene, atlas, options, pageTexels, coveredTexels);
+      if (estimate <= room) return static_cast<float>(density);
+      density = roundDown3(std::min(kStep, 0.95 * densityFactorThatFits(estimate, room)) * density);
+    } catch (const PagesExceededError&) {
+      density = roundDown3(kStep * density);
+    }
+  }
+  return 0.0f;
+}
+
+void checkBakeFits(const Scene& scene, const UnwrapOptions& unwrapOptions,
+                   const PackOptions& packOptions, const BakeOptions& options) {
+  const float texelsPerUnit = unwrapOptions.texelsPerUnit;
   const double least = chartTexelsAtLeast(scene, texelsPerUnit);
   const auto texels = static_cast<std::uint64_t>(std::min(least, 1.8e19));
   const std::uint64_t estimate = bakeMemoryEstimate(texels, texels, options);
@@ -55,18 +85,25 @@ void checkBakeFits(const Scene& scene, float texelsPerUnit, const BakeOptions& o
   const std::uint64_t held = residentBytes();
   if (saturatingAdd(held, estimate) <= limit) return;
   const std::uint64_t room = limit > held ? limit - held : 0;
-  const double fits = roundDown3(texelsPerUnit * 0.9 * densityFactorThatFits(estimate, room));
+  // Pages hold about twice the charts' area, which is up to sqrt(3) times the least: start the
+  // search where such an atlas would fit.
+  const double from =
+      texelsPerUnit * 0.9 * densityFactorThatFits(saturatingMultiply(estimate, 4), room);
+  const float fits = bakeDensityThatFits(scene, unwrapOptions, packOptions, options, from, room);
   MemoryBudget budget(limit, "BakeOptions::memoryLimit");
   budget.charge(held, "");  // within the limit: checked above
   budget.charge(estimate,
                 fmt::format("{}: a bake at {:g} texels per unit ({:.3g} texels at the least)",
                             scene.sourcePath, texelsPerUnit, least),
-                fits > 0 ? fmt::format("; UnwrapOptions::texelsPerUnit {:.3g} would fit", fits)
-                         : std::string());
+                fits > 0 ? fmt::format("; UnwrapOptions::texelsPerUnit {:.3g} fits", fits)
+                         : "; lower UnwrapOptions::texelsPerUnit or BakeOptions::supersample");
 }
 
-void checkAtlasBakeFits(const Scene& scene, const Atlas& atlas, const BakeOptions& options) {
-  std::uint64_t pageTexels = 0;
+// bakeMemoryEstimate for `atlas`, with its covered texels from its UVs' area; `pageTexels` and
+// `coveredTexels` get the counts.
+std::uint64_t atlasBakeEstimate(const Scene& scene, const Atlas& atlas, const BakeOptions& options,
+                                std::uint64_t& pageTexels, std::uint64_t& coveredTexels) {
+  pageTexels = 0;
   for (const PageSize& page : atlas.pages)
     pageTexels += static_cast<std::uint64_t>(page.width) * static_cast<std::uint64_t>(page.height);
   double covered = 0.0;
@@ -80,11 +117,18 @@ void checkAtlasBakeFits(const Scene& scene, const Atlas& atlas, const BakeOption
     const PageSize& page = atlas.pages[static_cast<std::size_t>(p)];
     covered += 0.5 * std::abs(e1.x * e2.y - e1.y * e2.x) * page.width * page.height;
   }
-  const auto coveredTexels = static_cast<std::uint64_t>(
+  coveredTexels = static_cast<std::uint64_t>(
       std::min(static_cast<double>(pageTexels), kCoveredOverArea * covered));
+  return bakeMemoryEstimate(pageTexels, coveredTexels, options);
+}
+
+void checkAtlasBakeFits(const Scene& scene, const Atlas& atlas, const BakeOptions& options) {
+  std::uint64_t pageTexels = 0, coveredTexels = 0;
+  const std::uint64_t estimate =
+      atlasBakeEstimate(scene, atlas, options, pageTexels, coveredTexels);
   MemoryBudget budget(options.memoryLimit, "BakeOptions::memoryLimit");
   budget.charge(std::min(residentBytes(), budget.limit()), "");
-  budget.charge(bakeMemoryEstimate(pageTexels, coveredTexels, options),
+  budget.charge(estimate,
                 fmt::format("{}: baking {} pages of {} texels in all ({} covered, {} sample "
                             "points each)",
                             scene.sourcePath, atlas.pages.size(), pageTexels, coveredTexels,
