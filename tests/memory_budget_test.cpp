@@ -170,9 +170,10 @@ TEST_F(MemoryBudgets, ATextureIsSizedFromItsHeaderBeforeItIsDecoded) {
   GltfBuilder b = texturedScene(dir_ / "wide.png", pngDeclaring(8000, 8000), kPng1x1);
   const fs::path path = dir_ / "wide.gltf";
   b.write(path);
-  // Decoding it would take 8000 x 8000 x 4 bytes twice over: 488 MiB.
+  // Decoding it takes 8000 x 8000 x 4 bytes, and a quarter of that more for its first halving
+  // (it is larger than maxTextureSize): 305 MiB.
   const std::string message = loadError(path, 128 * kMiB);
-  EXPECT_TRUE(contains(message, "8000 x 8000 pixels, decoded would take about 488 MiB")) << message;
+  EXPECT_TRUE(contains(message, "8000 x 8000 pixels, decoded would take about 305 MiB")) << message;
   // Past 2^28 pixels (1 GiB decoded) a texture is not decoded at all, whatever the limit:
   // dropped, with a warning.
   writeBytes(dir_ / "wide.png", pngDeclaring(20000, 20000));
