@@ -13,28 +13,13 @@
 #include <lightbake/io.h>
 #include <lightbake/scene.h>
 
+#include "load_error.h"
 #include "test_scenes.h"
 
 namespace lightbake::test {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The message of the lightbake::Error that loading `path` throws; fails the test (and returns
-// "") when it loads or throws anything else.
-std::string loadError(const fs::path& path) {
-  try {
-    const Scene scene = loadScene(path);
-    ADD_FAILURE() << path.filename() << " loaded (" << scene.triangleCount()
-                  << " triangles); expected lightbake::Error";
-  } catch (const lightbake::Error& e) {
-    std::cout << "[  message ] " << e.what() << "\n";
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << path.filename() << " threw a non-lightbake exception: " << e.what();
-  }
-  return "";
-}
 
 bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;

@@ -18,6 +18,7 @@
 #include "cli_util.h"
 #include "core/image.h"
 #include "core/memory_budget.h"
+#include "load_error.h"
 #include "test_scenes.h"
 
 namespace lightbake::test {
@@ -31,22 +32,11 @@ bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
-// The message of the lightbake::Error that loading `path` within `limit` throws; fails the test
-// when it loads or throws anything else.
+// loadError within a memory limit of `limit` bytes.
 std::string loadError(const fs::path& path, std::uint64_t limit) {
   LoadOptions options;
   options.memoryLimit = limit;
-  try {
-    const Scene scene = loadScene(path, options);
-    ADD_FAILURE() << path.filename() << " loaded (" << scene.triangleCount()
-                  << " triangles); expected lightbake::Error";
-  } catch (const lightbake::Error& e) {
-    std::cout << "[  message ] " << e.what() << "\n";
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << path.filename() << " threw a non-lightbake exception: " << e.what();
-  }
-  return "";
+  return test::loadError(path, options);
 }
 
 class MemoryBudgets : public ::testing::Test {
