@@ -1,6 +1,7 @@
 // Textures within the memory budget: sized from their headers before they are decoded, and
 // halved until they fit LoadOptions::maxTextureSize.
 #include <algorithm>
+#include <cstring>
 #include <limits>
 
 #include <fmt/format.h>
@@ -79,15 +80,16 @@ bool decodeTexture(const std::uint8_t* bytes, std::size_t size, const std::strin
     const std::uint64_t pixels =
         static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
     if (pixels > kMaxTexturePixels) {
-      why = fmt::format(
-          "its header declares {} x {} pixels, more than the {} that lightbake "
-          "decodes",
-          width, height, kMaxTexturePixels);
+      why = fmt::format("declares {} x {} pixels, more than the 2^28 that lightbake decodes", width,
+                        height);
       return false;
     }
     const bool shrinks = std::max(width, height) > options.maxTextureSize;
-    // stb's RGBA pixels, and the copy decodeImage keeps (a quarter of it when halved at once).
-    budget.checkTransient((shrinks ? 5 : 8) * pixels,
+    // stb's RGBA pixels, and the copy decodeImage keeps (a quarter of it when halved at once);
+    // stb's GIF decoder holds three frames of its own (the image, its background, its history).
+    const bool gif = size >= 4 && std::memcmp(bytes, "GIF8", 4) == 0;
+    const std::uint64_t perPixel = (shrinks ? 5 : 8) + (gif ? 9 : 0);
+    budget.checkTransient(perPixel * pixels,
                           fmt::format("{}, {} x {} pixels, decoded", what, width, height));
     if (shrinks && !stbi_is_hdr_from_memory(bytes, static_cast<int>(size))) {
       if (!decodeHalving(bytes, size, options.maxTextureSize, out, why)) return false;
