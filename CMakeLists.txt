@@ -11,10 +11,28 @@ endif()
 option(LIGHTBAKE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LIGHTBAKE_BUILD_BENCH "Build the benchmarks" OFF)
 set(LIGHTBAKE_SANITIZE "" CACHE STRING "Sanitizers to enable, e.g. address,undefined")
+# tinygltf, tinyobjloader and stb_image compiled into the library from their headers, with the
+# library's flags (sanitizers, fuzzing coverage), instead of linking Debian's shared libraries.
+option(LIGHTBAKE_PARSERS_FROM_HEADERS "Compile the third-party parsers into the library" OFF)
+# The libFuzzer targets of fuzz/ (clang only). Turns on the parsers from headers and, unless
+# LIGHTBAKE_SANITIZE says otherwise, AddressSanitizer + UndefinedBehaviorSanitizer.
+option(LIGHTBAKE_FUZZ "Build the libFuzzer targets (clang)" OFF)
+
+if(LIGHTBAKE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "LIGHTBAKE_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(LIGHTBAKE_PARSERS_FROM_HEADERS ON)
+  if(NOT LIGHTBAKE_SANITIZE)
+    set(LIGHTBAKE_SANITIZE address,undefined)
+  endif()
+endif()
 
 if(LIGHTBAKE_SANITIZE)
-  add_compile_options(-fsanitize=${LIGHTBAKE_SANITIZE} -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=${LIGHTBAKE_SANITIZE})
+  # Every report is fatal (libFuzzer and ctest see it as a failure, not a line in a log).
+  add_compile_options(-fsanitize=${LIGHTBAKE_SANITIZE} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${LIGHTBAKE_SANITIZE} -fno-sanitize-recover=all)
 endif()
 
 find_package(glm REQUIRED)
@@ -34,6 +52,13 @@ include(GNUInstallDirs)
 
 # One folder per stage under src/ (docs/ARCHITECTURE.md); every .cpp there is part of the library.
 file(GLOB LIGHTBAKE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
+set(LIGHTBAKE_PARSERS_TU ${CMAKE_CURRENT_SOURCE_DIR}/src/io/parsers_from_headers.cpp)
+list(REMOVE_ITEM LIGHTBAKE_SOURCES ${LIGHTBAKE_PARSERS_TU})
+if(LIGHTBAKE_PARSERS_FROM_HEADERS)
+  list(APPEND LIGHTBAKE_SOURCES ${LIGHTBAKE_PARSERS_TU})
+  # Third-party code: its warnings are not ours to fix.
+  set_source_files_properties(${LIGHTBAKE_PARSERS_TU} PROPERTIES COMPILE_OPTIONS -w)
+endif()
 add_library(lightbake STATIC ${LIGHTBAKE_SOURCES})
 add_library(lightbake::lightbake ALIAS lightbake)
 target_include_directories(lightbake
@@ -46,8 +71,26 @@ target_compile_options(lightbake PRIVATE -Wall -Wextra)
 target_compile_options(lightbake PRIVATE -fno-math-errno)
 target_link_libraries(lightbake
   PUBLIC glm::glm
-  PRIVATE nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader
-          fmt::fmt TBB::tbb Eigen3::Eigen embree OpenEXR::OpenEXR PkgConfig::STB)
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt TBB::tbb Eigen3::Eigen embree OpenEXR::OpenEXR)
+if(LIGHTBAKE_PARSERS_FROM_HEADERS)
+  # The headers only: the definitions come from parsers_from_headers.cpp.
+  target_include_directories(lightbake SYSTEM PRIVATE
+    $<TARGET_PROPERTY:TinyGLTF::TinyGLTF,INTERFACE_INCLUDE_DIRECTORIES>
+    $<TARGET_PROPERTY:tinyobjloader::tinyobjloader,INTERFACE_INCLUDE_DIRECTORIES>
+    ${STB_INCLUDE_DIRS})
+else()
+  target_link_libraries(lightbake
+    PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader PkgConfig::STB)
+endif()
+if(LIGHTBAKE_FUZZ)
+  # Coverage for libFuzzer where untrusted bytes go: the loaders, core's images and files, and
+  # the parsers. The rest of the library (the bake's hot loops) stays uninstrumented so that
+  # the sanitized test suite, which shares this build, keeps its speed.
+  file(GLOB LIGHTBAKE_FUZZED_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
+  set_property(SOURCE ${LIGHTBAKE_FUZZED_SOURCES} APPEND PROPERTY COMPILE_OPTIONS
+               -fsanitize=fuzzer-no-link)
+endif()
 set_target_properties(lightbake PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The CLI: main.cpp (flags), commands.cpp (library calls), and the CLI-only helpers that the
@@ -83,4 +126,9 @@ endif()
 
 if(LIGHTBAKE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+
+if(LIGHTBAKE_FUZZ)
+  enable_testing()
+  add_subdirectory(fuzz)
 endif()

@@ -2,7 +2,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 
-.PHONY: deps build demo test sanitize format clean
+.PHONY: deps build demo test sanitize fuzz format clean
 
 deps:
 	@scripts/install-deps
@@ -19,18 +19,35 @@ demo: build
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
-# The suite under AddressSanitizer + UndefinedBehaviorSanitizer (g++), halting on the first report.
+# One clang build serves both the sanitizers and the fuzzers: ASan + UBSan (every report fatal),
+# -O1 with line tables only (the fastest build that still names file:line in a report), the
+# third-party parsers compiled in from their headers, libFuzzer coverage on the loaders.
+SANITIZE_BUILD ?= build-sanitize
+FUZZ_SECONDS ?= 60
+FUZZ_JOBS ?= 2
+
+$(SANITIZE_BUILD)/build.ninja:
+	cmake -S . -B $(SANITIZE_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
+	  -DLIGHTBAKE_FUZZ=ON
+
+# The whole suite (and the fuzz regressions) under the sanitizers, halting on the first report.
 # The installed-package test is left out: a sanitized static library does not link into the
 # plain consumer project.
-sanitize: deps
-	cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-	  -DLIGHTBAKE_SANITIZE=address,undefined
-	cmake --build build-asan -j $(JOBS)
-	UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
-	  ctest --test-dir build-asan --output-on-failure -j $(JOBS) -E cmake_package
+sanitize: deps $(SANITIZE_BUILD)/build.ninja
+	cmake --build $(SANITIZE_BUILD) -j $(JOBS)
+	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --test-dir $(SANITIZE_BUILD) --output-on-failure -j $(JOBS) -E cmake_package
+
+# Each libFuzzer target for FUZZ_SECONDS, FUZZ_JOBS at a time; fails on any finding and prints
+# its reproducer (under $(SANITIZE_BUILD)/fuzz/artifacts/).
+fuzz: deps $(SANITIZE_BUILD)/build.ninja
+	cmake --build $(SANITIZE_BUILD) -j $(JOBS) --target fuzz_gltf fuzz_glb fuzz_obj fuzz_hdr \
+	  fuzz_image fuzz_seeds
+	fuzz/run.sh $(SANITIZE_BUILD) $(FUZZ_SECONDS) $(FUZZ_JOBS)
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.h')
 
 clean:
-	rm -rf $(BUILD) out
+	rm -rf $(BUILD) $(SANITIZE_BUILD) out
