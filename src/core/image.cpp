@@ -6,6 +6,8 @@
 #include <stb_image.h>
 #include <stb_image_write.h>
 
+#include "core/jpeg_check.h"
+
 namespace lightbake {
 
 bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::string& why) {
@@ -17,6 +19,7 @@ bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::st
     why = "a Radiance HDR image, not a colour texture";
     return false;
   }
+  if (!jpegHuffmanTablesFit(data, size, why)) return false;
   int w = 0, h = 0, channels = 0;
   stbi_uc* pixels = stbi_load_from_memory(data, static_cast<int>(size), &w, &h, &channels, 4);
   if (!pixels) {

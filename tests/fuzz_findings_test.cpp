@@ -1,0 +1,86 @@
+// What the fuzz targets (fuzz/) found, one test per finding, each input built here; the inputs
+// they found are replayed too (fuzz/regressions/, ctest fuzz_replay_* in the fuzz build).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <lightbake/io.h>
+#include <lightbake/scene.h>
+
+#include "core/image.h"
+#include "core/jpeg_check.h"
+#include "test_scenes.h"
+
+namespace lightbake::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+// SOI, then a DHT segment: length, class/slot byte, the 16 code-length counts, the symbols.
+std::vector<std::uint8_t> jpegWithHuffmanTable(const std::vector<int>& counts) {
+  std::vector<std::uint8_t> bytes = {0xFF, 0xD8, 0xFF, 0xC4};
+  int symbols = 0;
+  for (int c : counts) symbols += c;
+  const int length = 2 + 17 + symbols;
+  bytes.push_back(static_cast<std::uint8_t>(length >> 8));
+  bytes.push_back(static_cast<std::uint8_t>(length & 0xFF));
+  bytes.push_back(0x00);  // DC table 0
+  for (int c : counts) bytes.push_back(static_cast<std::uint8_t>(c));
+  for (int i = 0; i < symbols; ++i) bytes.push_back(static_cast<std::uint8_t>(i));
+  bytes.push_back(0xFF);
+  bytes.push_back(0xD9);  // EOI
+  return bytes;
+}
+
+// stb_image 2.27 writes past its Huffman arrays for a table of more than 256 symbols (found by
+// fuzz_image: fuzz/regressions/image/jpeg_dht_*.jpg).
+TEST(FuzzFindings, JpegHuffmanTableOfMoreThan256SymbolsIsRefusedBeforeStbImage) {
+  const std::vector<std::uint8_t> over = jpegWithHuffmanTable(std::vector<int>(16, 20));  // 320
+  Image image;
+  std::string why;
+  EXPECT_FALSE(decodeImage(over.data(), over.size(), image, why));
+  EXPECT_EQ(why, "a JPEG Huffman table of 320 symbols (at most 256)");
+  // The 9-byte input fuzz_image minimized: the counts run past the end of the file, where
+  // stb_image reads zeros.
+  const std::vector<std::uint8_t> found = {0xFF, 0xD8, 0xFF, 0xC4, 0x01, 0xA2, 0x01, 0xDF, 0x61};
+  why.clear();
+  EXPECT_FALSE(decodeImage(found.data(), found.size(), image, why));
+  EXPECT_EQ(why, "a JPEG Huffman table of 320 symbols (at most 256)");
+}
+
+TEST(FuzzFindings, JpegHuffmanTablesUpTo256SymbolsPassTheCheck) {
+  std::vector<int> counts(16, 16);  // exactly 256
+  std::string why;
+  const std::vector<std::uint8_t> full = jpegWithHuffmanTable(counts);
+  EXPECT_TRUE(jpegHuffmanTablesFit(full.data(), full.size(), why)) << why;
+  counts[15] = 17;  // 257
+  const std::vector<std::uint8_t> over = jpegWithHuffmanTable(counts);
+  EXPECT_FALSE(jpegHuffmanTablesFit(over.data(), over.size(), why));
+  // Not a JPEG to stb_image (it does not start with 0xFF): not this check's business, and PNG's
+  // compressed bytes may hold FF C4 anywhere.
+  std::vector<std::uint8_t> png = solidPng(2, 2, {1, 2, 3, 255});
+  png.insert(png.end(), over.begin() + 2, over.end());
+  EXPECT_TRUE(jpegHuffmanTablesFit(png.data(), png.size(), why));
+}
+
+// Through the glTF loader: a texture of such bytes is dropped with a warning naming the reason.
+TEST(FuzzFindings, GltfTextureWithAnOversizedJpegHuffmanTableIsDroppedWithAWarning) {
+  const fs::path dir = tempDir("fuzz_findings_jpeg");
+  writeBytes(dir / "bad.jpg", jpegWithHuffmanTable(std::vector<int>(16, 20)));
+  GltfBuilder b = makeQuadScene();
+  const int image = b.addImage({{"uri", "bad.jpg"}});
+  const int texture = b.addTexture({{"source", image}});
+  setMaterialEverywhere(b,
+                        {{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", texture}}}}}});
+  b.writeGltf(dir / "scene.gltf");
+  const Scene scene = loadScene(dir / "scene.gltf");
+  bool warned = false;
+  for (const std::string& w : scene.warnings)
+    warned |= w.find("a JPEG Huffman table of 320 symbols") != std::string::npos;
+  EXPECT_TRUE(warned);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace lightbake::test
