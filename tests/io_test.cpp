@@ -522,7 +522,8 @@ TEST_F(Io, LightValuesOutsideTheirRangesAreErrors) {
     json light = c.light;
     light["name"] = "odd";
     b.json()["extensionsUsed"] = {"KHR_lights_punctual"};
-    b.json()["extensions"]["KHR_lights_punctual"]["lights"] = {light};
+    // json::array: a braced {light} is a one-element array to g++ but a copy of `light` to clang.
+    b.json()["extensions"]["KHR_lights_punctual"]["lights"] = json::array({light});
     b.addNode({{"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
     try {
       load(b);
