@@ -120,7 +120,9 @@ Warnings loadImageInput(const std::uint8_t* data, std::size_t size) {
     if (why.empty()) throw CheckFailure("decodeImage refused an image without a reason");
     throw Error("image: " + why);
   }
-  if (image.width <= 0 || image.height <= 0 ||
+  // 0 x 0 passes: stb_image 2.27 reads a PNM of 0 x 0 pixels as an image (the texture lookup
+  // treats an image without pixels as none).
+  if (image.width < 0 || image.height < 0 ||
       image.rgba.size() !=
           static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 4)
     throw CheckFailure("decodeImage returned " + std::to_string(image.width) + " x " +
