@@ -40,11 +40,12 @@ sanitize: deps $(SANITIZE_BUILD)/build.ninja
 	  ctest --test-dir $(SANITIZE_BUILD) --output-on-failure -j $(JOBS) -E cmake_package
 
 # Each libFuzzer target for FUZZ_SECONDS, FUZZ_JOBS at a time; fails on any finding and prints
-# its reproducer (under $(SANITIZE_BUILD)/fuzz/artifacts/).
+# its reproducer (under $(SANITIZE_BUILD)/fuzz/artifacts/). FUZZ_KNOWN_OOMS="image": targets whose
+# out-of-memory findings are known and open (fuzz/pending/), reported without failing.
 fuzz: deps $(SANITIZE_BUILD)/build.ninja
 	cmake --build $(SANITIZE_BUILD) -j $(JOBS) --target fuzz_gltf fuzz_glb fuzz_obj fuzz_hdr \
 	  fuzz_image fuzz_seeds
-	fuzz/run.sh $(SANITIZE_BUILD) $(FUZZ_SECONDS) $(FUZZ_JOBS)
+	FUZZ_KNOWN_OOMS="$(FUZZ_KNOWN_OOMS)" fuzz/run.sh $(SANITIZE_BUILD) $(FUZZ_SECONDS) $(FUZZ_JOBS)
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.h')

@@ -8,6 +8,8 @@
 #   BUILD_DIR/fuzz/artifacts/<target>/  crash-*, leak-*, timeout-*, oom-* reproducers
 #   BUILD_DIR/fuzz/logs/<target>.log    libFuzzer's output
 # Extra libFuzzer flags: FUZZ_FLAGS="-use_value_profile=1".
+# FUZZ_KNOWN_OOMS="image ...": targets whose out-of-memory findings are known and open
+# (fuzz/pending/): such a finding is printed with its reproducer but does not fail the run.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=$(cd "$1" && pwd)
@@ -35,12 +37,13 @@ run_one() {
   cat "$here/$t.dict" >"$dict"
   [ "$t" = glb ] && cat "$here/gltf.dict" >>"$dict"
   local status=0
-  # -rss_limit_mb / -malloc_limit_mb: a loader that takes 2 GiB for a small input lets a declared
-  # size decide its memory (an OOM finding). -timeout: seconds for one input.
+  # -rss_limit_mb / -malloc_limit_mb: a loader that holds 2 GiB, or asks for 512 MiB at once, for
+  # an input of at most 64 KiB lets a declared size decide its memory (an OOM finding).
+  # -timeout: seconds for one input.
   # shellcheck disable=SC2086
   ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1} \
   UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1} \
-    "$build/fuzz/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=2048 \
+    "$build/fuzz/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=512 \
     -timeout=10 -max_len="$(max_len "$t")" -dict="$dict" -artifact_prefix="$artifacts/" \
     -print_final_stats=1 ${FUZZ_FLAGS:-} "$corpus" "$build/fuzz/seeds/$t" >"$log" 2>&1 ||
     status=$?
@@ -48,6 +51,10 @@ run_one() {
   stats=$(grep -E "^#[0-9]+.*(DONE|cov:)" "$log" | tail -1 || true)
   if [ $status -eq 0 ]; then
     echo "fuzz_$t: ok, ${seconds}s: $stats"
+  elif [[ " ${FUZZ_KNOWN_OOMS:-} " == *" $t "* ]] && grep -q "ERROR: libFuzzer: out-of-memory" "$log"; then
+    echo "fuzz_$t: stopped at a known out-of-memory (FUZZ_KNOWN_OOMS; fuzz/pending/): $stats"
+    grep -E "ERROR: libFuzzer: out-of-memory|Test unit written to" "$log" | sed 's/^/  /'
+    status=0
   else
     echo "fuzz_$t: FAILED (exit $status); log $log"
     grep -E "ERROR: |SUMMARY: |Test unit written to|==[0-9]+== ?ERROR" "$log" | head -20 | sed 's/^/  /'
@@ -74,4 +81,4 @@ if [ $failed -ne 0 ]; then
   find "$build/fuzz/artifacts" -type f | sort | sed 's/^/  /'
   exit 1
 fi
-echo "fuzz: no findings (${#targets[@]} targets, ${seconds}s each)"
+echo "fuzz: passed (${#targets[@]} targets, ${seconds}s each)"
