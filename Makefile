@@ -41,7 +41,7 @@ sanitize: deps $(SANITIZE_BUILD)/build.ninja
 
 # Each libFuzzer target for FUZZ_SECONDS, FUZZ_JOBS at a time; fails on any finding and prints
 # its reproducer (under $(SANITIZE_BUILD)/fuzz/artifacts/). FUZZ_KNOWN_OOMS="image": targets whose
-# out-of-memory findings are known and open (fuzz/pending/), reported without failing.
+# out-of-memory findings are known and open, reported without failing.
 fuzz: deps $(SANITIZE_BUILD)/build.ninja
 	cmake --build $(SANITIZE_BUILD) -j $(JOBS) --target fuzz_gltf fuzz_glb fuzz_obj fuzz_hdr \
 	  fuzz_image fuzz_seeds

@@ -12,7 +12,9 @@
 #include <lightbake/io.h>
 
 #include "core/image.h"
+#include "core/memory_budget.h"
 #include "image_writers.h"
+#include "io/import_internal.h"
 #include "test_scenes.h"
 
 namespace lightbake::fuzz {
@@ -86,12 +88,18 @@ fs::path writeInput(const std::string& name, const std::uint8_t* data, std::size
   return path;
 }
 
+LoadOptions loadOptions() {
+  LoadOptions options;
+  options.memoryLimit = kMemoryLimit;
+  return options;
+}
+
 Warnings loadGltfInput(const std::uint8_t* data, std::size_t size) {
-  return loadScene(writeInput("scene.gltf", data, size)).warnings;
+  return loadScene(writeInput("scene.gltf", data, size), loadOptions()).warnings;
 }
 
 Warnings loadGlbInput(const std::uint8_t* data, std::size_t size) {
-  return loadScene(writeInput("scene.glb", data, size)).warnings;
+  return loadScene(writeInput("scene.glb", data, size), loadOptions()).warnings;
 }
 
 Warnings loadObjInput(const std::uint8_t* data, std::size_t size) {
@@ -105,7 +113,7 @@ Warnings loadObjInput(const std::uint8_t* data, std::size_t size) {
     const std::uint8_t* mtl = cut + kMtlSeparator.size();
     writeInput(kMtlFile, mtl, static_cast<std::size_t>(end - mtl));
   }
-  return loadScene(obj).warnings;
+  return loadScene(obj, loadOptions()).warnings;
 }
 
 Warnings loadHdrInput(const std::uint8_t* data, std::size_t size) {
@@ -116,7 +124,9 @@ Warnings loadHdrInput(const std::uint8_t* data, std::size_t size) {
 Warnings loadImageInput(const std::uint8_t* data, std::size_t size) {
   Image image;
   std::string why;
-  if (!decodeImage(data, size, image, why)) {
+  Warnings warnings;
+  MemoryBudget budget(kMemoryLimit, "fuzz memory limit");
+  if (!decodeTexture(data, size, "image", loadOptions(), budget, image, why, warnings)) {
     if (why.empty()) throw CheckFailure("decodeImage refused an image without a reason");
     throw Error("image: " + why);
   }
@@ -128,7 +138,7 @@ Warnings loadImageInput(const std::uint8_t* data, std::size_t size) {
     throw CheckFailure("decodeImage returned " + std::to_string(image.width) + " x " +
                        std::to_string(image.height) + " pixels in " +
                        std::to_string(image.rgba.size()) + " bytes");
-  return {};
+  return warnings;
 }
 
 }  // namespace lightbake::fuzz

@@ -39,6 +39,11 @@ std::filesystem::path writeInput(const std::string& name, const std::uint8_t* da
 
 using Warnings = std::vector<std::string>;
 
+// What a loader may take for one input (LoadOptions::memoryLimit): half of make fuzz's
+// -malloc_limit_mb, so that a declared size the budget lets through and the loader then
+// allocates anyway shows as an out-of-memory finding.
+inline constexpr std::uint64_t kMemoryLimit = std::uint64_t(256) << 20;
+
 // What each target does with an input, throwing what the loader throws: fuzz_<target>.cpp runs
 // it under expectOnlyErrors, make_seeds to check that every seed loads (without warnings). A
 // decoded image that is not what decodeImage promises (8-bit RGBA matching its size) is a
@@ -48,7 +53,8 @@ Warnings loadGlbInput(const std::uint8_t* data, std::size_t size);   // scene.gl
 Warnings loadObjInput(const std::uint8_t* data,
                       std::size_t size);  // scene.obj, kMtlSeparator, m.mtl
 Warnings loadHdrInput(const std::uint8_t* data, std::size_t size);  // sky.hdr
-// The image bytes to decodeImage; throws lightbake::Error with its reason when they do not decode.
+// The image bytes to decodeTexture (the loaders' texture path, within kMemoryLimit and
+// LoadOptions' maxTextureSize); throws lightbake::Error with its reason when they do not decode.
 Warnings loadImageInput(const std::uint8_t* data, std::size_t size);
 
 // Runs `load`. lightbake::Error (and OptionsError) is bad input answered properly; anything else

@@ -9,7 +9,7 @@
 #   BUILD_DIR/fuzz/logs/<target>.log    libFuzzer's output
 # Extra libFuzzer flags: FUZZ_FLAGS="-use_value_profile=1".
 # FUZZ_KNOWN_OOMS="image ...": targets whose out-of-memory findings are known and open
-# (fuzz/pending/): such a finding is printed with its reproducer but does not fail the run.
+# (an open fix): such a finding is printed with its reproducer but does not fail the run.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=$(cd "$1" && pwd)
@@ -52,7 +52,7 @@ run_one() {
   if [ $status -eq 0 ]; then
     echo "fuzz_$t: ok, ${seconds}s: $stats"
   elif [[ " ${FUZZ_KNOWN_OOMS:-} " == *" $t "* ]] && grep -q "ERROR: libFuzzer: out-of-memory" "$log"; then
-    echo "fuzz_$t: stopped at a known out-of-memory (FUZZ_KNOWN_OOMS; fuzz/pending/): $stats"
+    echo "fuzz_$t: stopped at a known out-of-memory (FUZZ_KNOWN_OOMS): $stats"
     grep -E "ERROR: libFuzzer: out-of-memory|Test unit written to" "$log" | sed 's/^/  /'
     status=0
   else

@@ -1,7 +1,11 @@
 #include "core/image.h"
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
+#include <utility>
+
+#include <fmt/format.h>
 
 #include <stb_image.h>
 #include <stb_image_write.h>
@@ -10,7 +14,73 @@
 
 namespace lightbake {
 
-bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::string& why) {
+namespace {
+
+// `rgba` (width x height) halved with a 2 x 2 box filter; an odd last row or column is averaged
+// over what it has.
+void halve(const std::uint8_t* rgba, int width, int height, Image& out) {
+  const int w = std::max(1, width / 2), h = std::max(1, height / 2);
+  std::vector<std::uint8_t> half(static_cast<std::size_t>(w) * h * 4);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 4; ++c) {
+        int sum = 0, count = 0;
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const int sx = 2 * x + dx, sy = 2 * y + dy;
+            if (sx >= width || sy >= height) continue;
+            sum += rgba[(static_cast<std::size_t>(sy) * width + sx) * 4 + c];
+            ++count;
+          }
+        half[(static_cast<std::size_t>(y) * w + x) * 4 + c] =
+            static_cast<std::uint8_t>((sum + count / 2) / count);
+      }
+  out.width = w;
+  out.height = h;
+  out.rgba = std::move(half);
+}
+
+std::uint32_t bigEndian32(const std::uint8_t* p) {
+  return std::uint32_t(p[0]) << 24 | std::uint32_t(p[1]) << 16 | std::uint32_t(p[2]) << 8 | p[3];
+}
+
+// stb_image grows its buffer for a PNG's image data to each chunk's declared length before it
+// reads the chunk, so a 100-byte file declaring a 2 GiB chunk takes 2 GiB: every chunk up to
+// IEND must lie inside the bytes.
+bool pngChunksFit(const std::uint8_t* data, std::size_t size, std::string& why) {
+  std::size_t at = 8;
+  while (at + 8 <= size) {
+    const std::uint64_t length = bigEndian32(data + at);
+    if (length > size - at - 8 || size - at - 8 - length < 4) {
+      why = fmt::format("truncated PNG: a chunk at byte {} declares {} bytes, past the end", at,
+                        length);
+      return false;
+    }
+    if (std::memcmp(data + at + 4, "IEND", 4) == 0) return true;
+    at += 12 + length;
+  }
+  why = "truncated PNG: no IEND chunk";
+  return false;
+}
+
+// stb_image's PNM, PSD and PIC readers are not meant for untrusted files (the PNM header reader
+// overflows an int on a long number), and no texture pipeline uses them.
+bool refusedFormat(const std::uint8_t* data, std::size_t size, std::string& why) {
+  const bool pnm = size >= 2 && data[0] == 'P' && data[1] >= '1' && data[1] <= '7';
+  const bool psd = size >= 4 && std::memcmp(data, "8BPS", 4) == 0;
+  const bool pic =
+      size >= 4 && data[0] == 0x53 && data[1] == 0x80 && data[2] == 0xF6 && data[3] == 0x34;
+  if (!pnm && !psd && !pic) return false;
+  why = fmt::format("a {} image; textures are PNG, JPEG, TGA, BMP or GIF", pnm   ? "PNM"
+                                                                           : psd ? "Photoshop"
+                                                                                 : "Softimage PIC");
+  return true;
+}
+
+}  // namespace
+
+bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::string& why,
+                 int maxSide) {
   if (size == 0 || size > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
     why = size == 0 ? "empty image data" : "image data too large";
     return false;
@@ -19,13 +89,28 @@ bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::st
     why = "a Radiance HDR image, not a colour texture";
     return false;
   }
+  if (refusedFormat(data, size, why)) return false;
   if (!jpegHuffmanTablesFit(data, size, why)) return false;
+  static constexpr std::uint8_t kPng[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (size >= sizeof kPng && std::memcmp(data, kPng, sizeof kPng) == 0 &&
+      !pngChunksFit(data, size, why))
+    return false;
   int w = 0, h = 0, channels = 0;
   stbi_uc* pixels = stbi_load_from_memory(data, static_cast<int>(size), &w, &h, &channels, 4);
   if (!pixels) {
     const char* reason = stbi_failure_reason();
     why = reason && *reason ? reason : "truncated or corrupt";
     return false;
+  }
+  if (maxSide > 0 && std::max(w, h) > maxSide) {
+    // Halved straight from stb's pixels: no full-size copy.
+    halve(pixels, w, h, out);
+    stbi_image_free(pixels);
+    while (std::max(out.width, out.height) > maxSide) {
+      const std::vector<std::uint8_t> previous = std::move(out.rgba);
+      halve(previous.data(), out.width, out.height, out);
+    }
+    return true;
   }
   out.width = w;
   out.height = h;

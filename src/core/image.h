@@ -9,10 +9,15 @@
 
 namespace lightbake {
 
-// Decodes PNG/JPEG/... bytes to 8-bit RGBA. Returns false (and sets `why`, never empty) when the
-// bytes are not an image stb_image can read, or are a Radiance HDR (not a texture; stb_image
-// loops forever on a truncated one).
-bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::string& why);
+// Decodes PNG, JPEG, TGA, BMP or GIF bytes to 8-bit RGBA. When `maxSide` is positive and the
+// image is larger on a side, it is halved (2 x 2 box filter) until it fits, straight from the
+// decoder's pixels (no full-size copy is made). Returns false (and sets `why`, never empty) for
+// bytes stb_image cannot read, a Radiance HDR (not a texture; stb_image loops forever on a
+// truncated one), the formats whose stb readers are unsafe (PNM, PSD, PIC), and files that
+// would make stb_image write out of bounds or allocate what they do not hold (jpeg_check.h, a
+// PNG chunk longer than the file).
+bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::string& why,
+                 int maxSide = 0);
 
 // Whether the bytes start with the PNG or the JPEG signature: the image types glTF 2.0 allows.
 bool isPngOrJpeg(const std::uint8_t* data, std::size_t size);
