@@ -77,10 +77,9 @@ bool refusedFormat(const std::uint8_t* data, std::size_t size, std::string& why)
   return true;
 }
 
-}  // namespace
-
-bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::string& why,
-                 int maxSide) {
+// What must hold before stb_image sees the bytes at all, even for their size alone (its JPEG
+// header reader builds the Huffman tables).
+bool safeForStb(const std::uint8_t* data, std::size_t size, std::string& why) {
   if (size == 0 || size > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
     why = size == 0 ? "empty image data" : "image data too large";
     return false;
@@ -92,9 +91,25 @@ bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::st
   if (refusedFormat(data, size, why)) return false;
   if (!jpegHuffmanTablesFit(data, size, why)) return false;
   static constexpr std::uint8_t kPng[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (size >= sizeof kPng && std::memcmp(data, kPng, sizeof kPng) == 0 &&
-      !pngChunksFit(data, size, why))
-    return false;
+  return size < sizeof kPng || std::memcmp(data, kPng, sizeof kPng) != 0 ||
+         pngChunksFit(data, size, why);
+}
+
+}  // namespace
+
+bool readImageSize(const std::uint8_t* data, std::size_t size, int& width, int& height,
+                   std::string& why) {
+  if (!safeForStb(data, size, why)) return false;
+  int channels = 0;
+  if (stbi_info_from_memory(data, static_cast<int>(size), &width, &height, &channels)) return true;
+  const char* reason = stbi_failure_reason();
+  why = reason && *reason ? reason : "not an image stb_image reads";
+  return false;
+}
+
+bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::string& why,
+                 int maxSide) {
+  if (!safeForStb(data, size, why)) return false;
   int w = 0, h = 0, channels = 0;
   stbi_uc* pixels = stbi_load_from_memory(data, static_cast<int>(size), &w, &h, &channels, 4);
   if (!pixels) {

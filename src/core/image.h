@@ -19,6 +19,12 @@ namespace lightbake {
 bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::string& why,
                  int maxSide = 0);
 
+// An image's width and height from its header, after the same checks as decodeImage (which
+// stb_image's header readers need too); false (and `why`) where decodeImage would refuse the
+// bytes before decoding, or stb_image cannot read the header.
+bool readImageSize(const std::uint8_t* data, std::size_t size, int& width, int& height,
+                   std::string& why);
+
 // Whether the bytes start with the PNG or the JPEG signature: the image types glTF 2.0 allows.
 bool isPngOrJpeg(const std::uint8_t* data, std::size_t size);
 

@@ -5,7 +5,6 @@
 #include <limits>
 
 #include <fmt/format.h>
-#include <stb_image.h>
 
 #include <lightbake/memory.h>
 
@@ -25,9 +24,9 @@ constexpr std::uint64_t kMaxTexturePixels = std::uint64_t(1) << 28;
 bool decodeTexture(const std::uint8_t* bytes, std::size_t size, const std::string& what,
                    const LoadOptions& options, MemoryBudget& budget, Image& out, std::string& why,
                    std::vector<std::string>& warnings) {
-  int width = 0, height = 0, channels = 0;
-  if (size > 0 && size <= static_cast<std::size_t>(std::numeric_limits<int>::max()) &&
-      stbi_info_from_memory(bytes, static_cast<int>(size), &width, &height, &channels)) {
+  int width = 0, height = 0;
+  std::string headerProblem;
+  if (readImageSize(bytes, size, width, height, headerProblem)) {
     const std::uint64_t pixels =
         static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
     if (pixels > kMaxTexturePixels) {
