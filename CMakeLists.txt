@@ -95,6 +95,11 @@ if(LIGHTBAKE_FUZZ)
                -fsanitize=fuzzer-no-link)
 endif()
 set_target_properties(lightbake PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(LIGHTBAKE_SANITIZE)
+  # A sanitized library needs its runtime wherever it is linked: the installed package says so
+  # to the projects that use it (which must use the same compiler).
+  target_link_options(lightbake INTERFACE -fsanitize=${LIGHTBAKE_SANITIZE})
+endif()
 
 # The CLI: main.cpp (flags), commands.cpp (library calls), and the CLI-only helpers that the
 # tests link too (LIGHTBAKE_CLI_HELPERS).

@@ -31,13 +31,12 @@ $(SANITIZE_BUILD)/build.ninja:
 	  -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
 	  -DLIGHTBAKE_FUZZ=ON
 
-# The whole suite (and the fuzz regressions) under the sanitizers, halting on the first report.
-# The installed-package test is left out: a sanitized static library does not link into the
-# plain consumer project.
+# The whole suite (and the fuzz regressions) under the sanitizers, halting on the first report;
+# the installed-package test too (the package exports the sanitizers' link options).
 sanitize: deps $(SANITIZE_BUILD)/build.ninja
 	cmake --build $(SANITIZE_BUILD) -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	  ctest --test-dir $(SANITIZE_BUILD) --output-on-failure -j $(JOBS) -E cmake_package
+	  ctest --test-dir $(SANITIZE_BUILD) --output-on-failure -j $(JOBS)
 
 # Each libFuzzer target for FUZZ_SECONDS, FUZZ_JOBS at a time; fails on any finding and prints
 # its reproducer (under $(SANITIZE_BUILD)/fuzz/artifacts/). FUZZ_KNOWN_OOMS="image": targets whose

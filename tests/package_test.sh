@@ -8,8 +8,12 @@ src=$2
 work="$build/package_test"
 rm -rf "$work"
 cmake --install "$build" --prefix "$work/prefix" >/dev/null
+# The consumer is built by the same compiler as the package: a sanitized package (make sanitize)
+# links the sanitizers' runtime of its compiler.
+compiler=$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$build/CMakeCache.txt")
 cmake -S "$src/tests/package_consumer" -B "$work/consumer" -G Ninja \
-  -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release \
+  ${compiler:+-DCMAKE_CXX_COMPILER="$compiler"} >/dev/null
 cmake --build "$work/consumer" >/dev/null
 scene="$src/examples/cornell_box.gltf"
 triangles=$("$work/consumer/consumer" "$scene")
