@@ -88,9 +88,18 @@ fs::path writeInput(const std::string& name, const std::uint8_t* data, std::size
   return path;
 }
 
+std::uint64_t memoryLimit() {
+  static const std::uint64_t limit = [] {
+    const char* mb = std::getenv("LIGHTBAKE_FUZZ_MEMORY_MB");
+    const long long value = mb ? std::atoll(mb) : 0;
+    return std::uint64_t(value > 0 ? value : 256) << 20;
+  }();
+  return limit;
+}
+
 LoadOptions loadOptions() {
   LoadOptions options;
-  options.memoryLimit = kMemoryLimit;
+  options.memoryLimit = memoryLimit();
   return options;
 }
 
@@ -125,7 +134,7 @@ Warnings loadImageInput(const std::uint8_t* data, std::size_t size) {
   Image image;
   std::string why;
   Warnings warnings;
-  MemoryBudget budget(kMemoryLimit, "fuzz memory limit");
+  MemoryBudget budget(memoryLimit(), "fuzz memory limit");
   if (!decodeTexture(data, size, "image", loadOptions(), budget, image, why, warnings)) {
     if (why.empty()) throw CheckFailure("decodeImage refused an image without a reason");
     throw Error("image: " + why);

@@ -41,8 +41,9 @@ using Warnings = std::vector<std::string>;
 
 // What a loader may take for one input (LoadOptions::memoryLimit): half of make fuzz's
 // -malloc_limit_mb, so that a declared size the budget lets through and the loader then
-// allocates anyway shows as an out-of-memory finding.
-inline constexpr std::uint64_t kMemoryLimit = std::uint64_t(256) << 20;
+// allocates anyway shows as an out-of-memory finding. LIGHTBAKE_FUZZ_MEMORY_MB sets another
+// (a smaller one keeps the image target from spending its time on large, valid decodes).
+std::uint64_t memoryLimit();
 
 // What each target does with an input, throwing what the loader throws: fuzz_<target>.cpp runs
 // it under expectOnlyErrors, make_seeds to check that every seed loads (without warnings). A
@@ -53,7 +54,7 @@ Warnings loadGlbInput(const std::uint8_t* data, std::size_t size);   // scene.gl
 Warnings loadObjInput(const std::uint8_t* data,
                       std::size_t size);  // scene.obj, kMtlSeparator, m.mtl
 Warnings loadHdrInput(const std::uint8_t* data, std::size_t size);  // sky.hdr
-// The image bytes to decodeTexture (the loaders' texture path, within kMemoryLimit and
+// The image bytes to decodeTexture (the loaders' texture path, within memoryLimit() and
 // LoadOptions' maxTextureSize); throws lightbake::Error with its reason when they do not decode.
 Warnings loadImageInput(const std::uint8_t* data, std::size_t size);
 
