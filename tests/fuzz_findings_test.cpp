@@ -1,6 +1,7 @@
 // What the fuzz targets (fuzz/) found, one test per finding, each input built here; the inputs
 // they found are replayed too (fuzz/regressions/, ctest fuzz_replay_* in the fuzz build).
 #include <cstdint>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,7 @@
 
 #include "core/image.h"
 #include "core/jpeg_check.h"
+#include "load_error.h"
 #include "test_scenes.h"
 
 namespace lightbake::test {
@@ -79,6 +81,27 @@ TEST(FuzzFindings, GltfTextureWithAnOversizedJpegHuffmanTableIsDroppedWithAWarni
   for (const std::string& w : scene.warnings)
     warned |= w.find("a JPEG Huffman table of 320 symbols") != std::string::npos;
   EXPECT_TRUE(warned);
+  fs::remove_all(dir);
+}
+
+// tinyobjloader converts a vertex weight's joint number to int unchecked: a number past int's
+// range is refused by the pre-scan, naming the line (fuzz/regressions/obj/vw_joint_past_int.txt).
+TEST(FuzzFindings, ObjVertexWeightPastIntIsRefused) {
+  const fs::path dir = tempDir("fuzz_findings_vw");
+  const fs::path path = dir / "weights.obj";
+  writeBytes(path, {});
+  {
+    std::ofstream obj(path);
+    obj << "v 0 0 0\nv 1 0 0\nv 0 1 0\nvw 1 1.1e37 0.5\nf 1 2 3\n";
+  }
+  const std::string message = loadError(path);
+  EXPECT_NE(message.find("line 4: vertex weight line (vw) holds 1.1e37"), std::string::npos)
+      << message;
+  {
+    std::ofstream obj(path);
+    obj << "v 0 0 0\nv 1 0 0\nv 0 1 0\nvw 1 3 0.5\nf 1 2 3\n";  // in range: read as ever
+  }
+  EXPECT_EQ(loadScene(path).triangleCount(), 1u);
   fs::remove_all(dir);
 }
 

@@ -118,6 +118,19 @@ void scanFace(const std::string& corners, std::size_t vertexCount, std::size_t l
   scan.corners += count;
 }
 
+// tinyobjloader converts a vertex weight's joint number to int unchecked (undefined past int's
+// range); lightbake reads no weights, but the reader parses them all the same.
+void checkVertexWeights(const std::string& rest, const std::string& file, std::size_t lineNo) {
+  std::istringstream tokens(rest);
+  for (std::string token; tokens >> token;) {
+    char* end = nullptr;
+    const double value = std::strtod(token.c_str(), &end);
+    if (end != token.c_str() && !(std::abs(value) < 2147483647.0))
+      throw Error(fmt::format("{}: line {}: vertex weight line (vw) holds {}, out of range", file,
+                              lineNo, token));
+  }
+}
+
 // tinyobjloader reads "nan" or garbage as 0 and never says so, opens mtllib files wherever they
 // point and cuts faces of more than 255 corners; a quick scan of our own catches all three, with
 // line numbers.
@@ -146,6 +159,8 @@ ObjScan prescanObj(const fs::path& path, const fs::path& folder) {
                                     path.string(), lineNo, line));
           p = end;
         }
+      } else if (line.compare(i, 3, "vw ") == 0) {
+        checkVertexWeights(line.substr(i + 3), path.string(), lineNo);
       } else if (line.compare(i, 3, "vt ") == 0 || line.compare(i, 3, "vn ") == 0) {
         ++scan.vertexLines;
       } else if (line.compare(i, 2, "f ") == 0 || line.compare(i, 2, "f\t") == 0) {
