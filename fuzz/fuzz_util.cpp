@@ -92,7 +92,7 @@ std::uint64_t memoryLimit() {
   static const std::uint64_t limit = [] {
     const char* mb = std::getenv("LIGHTBAKE_FUZZ_MEMORY_MB");
     const long long value = mb ? std::atoll(mb) : 0;
-    return std::uint64_t(value > 0 ? value : 256) << 20;
+    return std::uint64_t(value > 0 ? value : 32) << 20;
   }();
   return limit;
 }

@@ -39,10 +39,11 @@ std::filesystem::path writeInput(const std::string& name, const std::uint8_t* da
 
 using Warnings = std::vector<std::string>;
 
-// What a loader may take for one input (LoadOptions::memoryLimit): half of make fuzz's
-// -malloc_limit_mb, so that a declared size the budget lets through and the loader then
-// allocates anyway shows as an out-of-memory finding. LIGHTBAKE_FUZZ_MEMORY_MB sets another
-// (a smaller one keeps the image target from spending its time on large, valid decodes).
+// What a loader may take for one input (LoadOptions::memoryLimit): 32 MiB, so that a declared
+// size the budget lets through and the loader then allocates anyway shows as an out-of-memory
+// finding (make fuzz's -malloc_limit_mb is 512), and so that the largest decode it allows (about
+// 6 Mpixel) stays well inside the 10 s timeout under the sanitizers (a 42-byte TGA declaring
+// 53 Mpixel, within a 256 MiB budget, took longer). LIGHTBAKE_FUZZ_MEMORY_MB sets another.
 std::uint64_t memoryLimit();
 
 // What each target does with an input, throwing what the loader throws: fuzz_<target>.cpp runs
