@@ -219,7 +219,6 @@ def make_cases(folder, shared):
 
 
 def run(cli, argv, timeout, limit_bytes):
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     start = time.monotonic()
     # Each case in its own child that reports its own peak: RUSAGE_CHILDREN keeps the maximum.
     wrapper = [sys.executable, "-c",
@@ -235,7 +234,6 @@ def run(cli, argv, timeout, limit_bytes):
     except subprocess.TimeoutExpired:
         return None, f"(killed after {timeout} s)", time.monotonic() - start, None
     seconds = time.monotonic() - start
-    del before
     lines = [l for l in p.stderr.decode(errors="replace").splitlines() if l.strip()]
     message = next((l for l in lines if "error" in l or "warning" in l), lines[0] if lines else "")
     peak_kib = int(p.stdout.decode().split()[-1]) if p.stdout.strip() else None

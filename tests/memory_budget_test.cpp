@@ -164,14 +164,27 @@ TEST_F(MemoryBudgets, ATextureIsSizedFromItsHeaderBeforeItIsDecoded) {
   // (it is larger than maxTextureSize): 305 MiB.
   const std::string message = loadError(path, 128 * kMiB);
   EXPECT_TRUE(contains(message, "8000 x 8000 pixels, decoded would take about 305 MiB")) << message;
-  // Past 2^28 pixels (1 GiB decoded) a texture is not decoded at all, whatever the limit:
-  // dropped, with a warning.
-  writeBytes(dir_ / "wide.png", pngDeclaring(20000, 20000));
-  const Scene scene = loadScene(path);
+}
+
+TEST_F(MemoryBudgets, ATextureOfMoreThan2To28PixelsIsNotDecodedWhateverTheLimit) {
+  // A GIF header (stb_image's own size checks let GIFs of this size through) of 20000 x 20000
+  // pixels, named by an OBJ's material. Within a 64 MiB budget: without the pixel cap, the
+  // budget would refuse the load with an Error; with it, the texture is dropped with a warning.
+  std::vector<std::uint8_t> gif = {'G', 'I', 'F', '8', '9', 'a', 0x20, 0x4E, 0x20, 0x4E, 0, 0, 0};
+  writeBytes(dir_ / "huge.gif", gif);
+  {
+    std::ofstream(dir_ / "huge.mtl") << "newmtl m\nmap_Kd huge.gif\n";
+    std::ofstream(dir_ / "huge.obj") << "mtllib huge.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                                        "vt 0 0\nvt 1 0\nvt 0 1\nusemtl m\nf 1/1 2/2 3/3\n";
+  }
+  LoadOptions options;
+  options.memoryLimit = 64 * kMiB;
+  const Scene scene = loadScene(dir_ / "huge.obj", options);
   bool warned = false;
   for (const std::string& w : scene.warnings)
-    warned = warned || contains(w, "images[0] ('wide.png') cannot be decoded");
+    warned = warned || contains(w, "declares 20000 x 20000 pixels, more than the 2^28");
   EXPECT_TRUE(warned);
+  EXPECT_TRUE(scene.images.empty());
 }
 
 TEST_F(MemoryBudgets, LargeTexturesAreHalvedUntilTheyFit) {
@@ -263,9 +276,6 @@ TEST_F(MemoryBudgets, ADensityWhoseChartsCannotFitIsRefusedBeforeUnwrapping) {
 }
 
 TEST_F(MemoryBudgets, RecordedPageSizesAreHeldToMaxSize) {
-  const fs::path path = dir_ / "quad.gltf";
-  makeQuadScene().write(path);
-  const Scene plain = loadScene(path);
   PackOptions options;
   GltfBuilder b = makeQuadScene();
   b.json()["meshes"][0]["primitives"][0]["extras"] = {
@@ -284,7 +294,6 @@ TEST_F(MemoryBudgets, RecordedPageSizesAreHeldToMaxSize) {
     EXPECT_TRUE(contains(e.what(), "records a size of 65536x65536")) << e.what();
     EXPECT_TRUE(contains(e.what(), "PackOptions::maxSize 2048")) << e.what();
   }
-  (void)plain;
 }
 
 TEST_F(MemoryBudgets, ABakeThatCannotFitIsRefusedWithADensityThatDoes) {

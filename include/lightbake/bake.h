@@ -135,7 +135,8 @@ int samplesPerTexel(const BakeOptions& options);
 // through its clean-up (post.h) and encoding (output.h): about 80 bytes a page texel (its
 // sums, masks, the filter's copies and the encoded images; 8 more with ambient occlusion) and
 // 100 a sample point (supersample^2 a covered texel: position, frame, sums, links). Measured
-// within 10% on bakes of 10^5 to 10^7 texels at supersample 1 to 8 (docs/ALGORITHMS.md).
+// within 6% on bakes of 10^6 to 1.7 x 10^7 page texels at supersample 1, 4 and 8
+// (docs/ALGORITHMS.md).
 std::uint64_t bakeMemoryEstimate(std::uint64_t pageTexels, std::uint64_t coveredTexels,
                                  const BakeOptions& options);
 

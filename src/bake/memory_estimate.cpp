@@ -8,19 +8,22 @@
 #include <lightbake/memory.h>
 
 #include "bake/memory_estimate.h"
+#include "core/math.h"
 #include "core/memory_budget.h"
 
 namespace lightbake {
 
 namespace {
 
-// Measured on the Cornell box example (bench/hostile_inputs.py's notes, docs/ALGORITHMS.md): the
-// process's peak over the page texels and sample points of bakes from 2.6e5 to 1.7e7 page texels.
+// Measured on the Cornell box example (docs/ALGORITHMS.md, "Memory budgets"): the process's peak
+// over the page texels and sample points of bakes of 10^6 to 1.7 x 10^7 page texels (smaller
+// bakes are dominated by the process's base, about 15 MB).
 constexpr std::uint64_t kBytesPerPageTexel = 80;
 constexpr std::uint64_t kBytesPerPageTexelAo = 8;
 constexpr std::uint64_t kBytesPerSamplePoint = 100;
 // Covered texels over the charts' UV area in texels: conservative rasterization takes in the
-// texels that a chart's edge crosses (measured 1.00 to 1.05 on packed atlases).
+// texels that a chart's edge crosses (measured 1.00 on the Cornell box at 1024 texels a metre:
+// 2034001 covered, 0.4836 x 2048^2 of UV area).
 constexpr double kCoveredOverArea = 1.1;
 
 // The fraction of what is left under the limit at which a density's bake would fit: the estimate
@@ -28,11 +31,6 @@ constexpr double kCoveredOverArea = 1.1;
 double densityFactorThatFits(std::uint64_t estimate, std::uint64_t room) {
   return std::sqrt(static_cast<double>(room) /
                    static_cast<double>(std::max<std::uint64_t>(1, estimate)));
-}
-
-double roundDown3(double value) {
-  const double magnitude = std::pow(10.0, std::floor(std::log10(value)) - 2);
-  return std::floor(value / magnitude) * magnitude;
 }
 
 }  // namespace

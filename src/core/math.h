@@ -1,6 +1,8 @@
 // Constants and small functions that every stage uses: pi, angles, luminance.
 #pragma once
 
+#include <cmath>
+
 #include <glm/glm.hpp>
 
 namespace lightbake {
@@ -29,6 +31,13 @@ inline float luminance(const glm::vec3& c) {
 }
 inline double luminance(const glm::dvec3& c) {
   return kLuminanceR * c.r + kLuminanceG * c.g + kLuminanceB * c.b;
+}
+
+// `value` (positive) rounded down to three significant digits, so that a density a message
+// names is the one that was tried.
+inline double roundDown3(double value) {
+  const double magnitude = std::pow(10.0, std::floor(std::log10(value)) - 2);
+  return std::floor(value / magnitude) * magnitude;
 }
 
 }  // namespace lightbake

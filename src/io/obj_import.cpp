@@ -395,18 +395,18 @@ void convertMaterials(const std::vector<tinyobj::material_t>& materials, const s
 // A face corner's (position, texture coordinate, normal) indices.
 struct CornerKey {
   int vertex, texcoord, normal;
-  bool operator==(const CornerKey& o) const {
-    return vertex == o.vertex && texcoord == o.texcoord && normal == o.normal;
-  }
 };
-struct CornerKeyHash {
-  std::size_t operator()(const CornerKey& k) const {
-    std::uint64_t h = static_cast<std::uint32_t>(k.vertex);
-    h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k.texcoord);
-    h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k.normal);
-    return static_cast<std::size_t>(h ^ (h >> 29));
-  }
-};
+
+bool operator==(const CornerKey& a, const CornerKey& b) {
+  return a.vertex == b.vertex && a.texcoord == b.texcoord && a.normal == b.normal;
+}
+
+std::size_t cornerKeyHash(const CornerKey& k) {
+  std::uint64_t h = static_cast<std::uint32_t>(k.vertex);
+  h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k.texcoord);
+  h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k.normal);
+  return static_cast<std::size_t>(h ^ (h >> 29));
+}
 
 // Turns the groups' faces into primitive instances: one per (group, material), vertices shared
 // within it where the file shares (position, texcoord, normal) triples, each polygon one surface.
@@ -463,7 +463,8 @@ class ObjShapes {
     const auto instanceIndex = static_cast<std::uint32_t>(scene_.instances.size());
     // Corners with a normal share a scene vertex with every corner of the same (position, UV,
     // normal); corners without one are flat-shaded, shared only within their own face.
-    std::unordered_map<CornerKey, std::uint32_t, CornerKeyHash> shared;
+    std::unordered_map<CornerKey, std::uint32_t, std::size_t (*)(const CornerKey&)> shared(
+        64, &cornerKeyHash);
     std::vector<std::pair<CornerKey, std::uint32_t>> flat;  // this face's
     std::vector<std::uint32_t> corners;
     std::vector<glm::vec3> points;
@@ -580,7 +581,7 @@ class ObjShapes {
 
 // What reading an OBJ takes at its peak, from the counts the scan found: tinyobjloader's
 // arrays and its per-face lists, then the scene (a vertex per corner where normals are absent).
-// Measured peaks lie between 0.4x and 1.1x this (docs/ALGORITHMS.md, "Memory budgets").
+// Measured peaks lie between 0.3x and 1.0x this (docs/ALGORITHMS.md, "Memory budgets").
 std::uint64_t objReadBytes(const ObjScan& scan) {
   constexpr std::uint64_t kPerCorner = 150, kPerFace = 60, kPerVertexLine = 64;
   return saturatingAdd(saturatingMultiply(kPerCorner, scan.corners),

@@ -12,6 +12,7 @@
 #include <lightbake/error.h>
 #include <lightbake/pack.h>
 
+#include "core/math.h"
 #include "pack/pack_internal.h"
 
 namespace lightbake {
@@ -50,19 +51,10 @@ double densityGuess(const Charts& charts, const PackOptions& options) {
   const double factor =
       std::min(kGuessAtMost, std::sqrt(kGuessFill * options.maxPages * pageSize * pageSize /
                                        std::max(1.0, chartTexels(charts))));
-  return packing::roundDown3(charts.texelsPerUnit * factor);
+  return roundDown3(charts.texelsPerUnit * factor);
 }
 
 }  // namespace
-
-namespace packing {
-
-double roundDown3(double density) {
-  const double magnitude = std::pow(10.0, std::floor(std::log10(density)) - 2);
-  return std::floor(density / magnitude) * magnitude;
-}
-
-}  // namespace packing
 
 Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
   const double guess = densityGuess(charts, options);
@@ -78,15 +70,15 @@ Atlas pack(const Scene& scene, Charts charts, const PackOptions& options) {
 
 float densityThatFits(const Scene& scene, UnwrapOptions unwrapOptions, const PackOptions& options,
                       float from) {
-  double density = packing::roundDown3(from);
+  double density = roundDown3(from);
   for (int attempt = 0; attempt < kMaxTries && density > 0; ++attempt) {
     unwrapOptions.texelsPerUnit = static_cast<float>(density);
     try {
       pack(scene, unwrap(scene, unwrapOptions), options);
       return static_cast<float>(density);
     } catch (const PagesExceededError& e) {
-      const double lower = packing::roundDown3(kStep * density);
-      density = e.texelsPerUnit > 0 ? std::min(lower, packing::roundDown3(e.texelsPerUnit)) : lower;
+      const double lower = roundDown3(kStep * density);
+      density = e.texelsPerUnit > 0 ? std::min(lower, roundDown3(e.texelsPerUnit)) : lower;
     }
   }
   return 0.0f;
@@ -126,7 +118,7 @@ void checkChartsCanFit(const Scene& scene, const UnwrapOptions& unwrapOptions,
   // Where the search for a density that fits starts: the charts' least area filling half the
   // pages.
   const double guess =
-      packing::roundDown3(unwrapOptions.texelsPerUnit * std::sqrt(kGuessFill * capacity / least));
+      roundDown3(unwrapOptions.texelsPerUnit * std::sqrt(kGuessFill * capacity / least));
   throw PagesExceededError(problem, problem, static_cast<float>(guess));
 }
 

@@ -37,8 +37,4 @@ struct PagesExceeded {
 // PagesExceeded then, OptionsError for options checkPackOptions refuses.
 Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options);
 
-// `density` rounded down to three significant digits, so that the density printed is the one
-// tried.
-double roundDown3(double density);
-
 }  // namespace lightbake::packing
