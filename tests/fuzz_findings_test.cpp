@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <lightbake/io.h>
 #include <lightbake/scene.h>
+#include <stb_image_write.h>
 
 #include "core/image.h"
 #include "core/jpeg_check.h"
@@ -64,6 +65,65 @@ TEST(FuzzFindings, JpegHuffmanTablesUpTo256SymbolsPassTheCheck) {
   std::vector<std::uint8_t> png = solidPng(2, 2, {1, 2, 3, 255});
   png.insert(png.end(), over.begin() + 2, over.end());
   EXPECT_TRUE(jpegHuffmanTablesFit(png.data(), png.size(), why));
+}
+
+// A baseline JPEG as stb_image_write writes it (SOI, APP0, DQT, SOF0, DHT, SOS, data, EOI).
+std::vector<std::uint8_t> writtenJpeg(int width, int height) {
+  std::vector<std::uint8_t> pixels(static_cast<std::size_t>(width * height * 3));
+  for (std::size_t i = 0; i < pixels.size(); ++i) pixels[i] = static_cast<std::uint8_t>(i * 37);
+  std::vector<std::uint8_t> bytes;
+  stbi_write_jpg_to_func(
+      [](void* context, void* data, int size) {
+        auto* out = static_cast<std::vector<std::uint8_t>*>(context);
+        out->insert(out->end(), static_cast<std::uint8_t*>(data),
+                    static_cast<std::uint8_t*>(data) + size);
+      },
+      &bytes, width, height, 3, pixels.data(), 90);
+  return bytes;
+}
+
+std::size_t findMarker(const std::vector<std::uint8_t>& bytes, std::uint8_t marker) {
+  for (std::size_t i = 0; i + 1 < bytes.size(); ++i)
+    if (bytes[i] == 0xFF && bytes[i + 1] == marker) return i;
+  return bytes.size();
+}
+
+// stb_image 2.27 decodes a scan with a Huffman table no DHT defined from uninitialised memory
+// (found by fuzz_image: fuzz/regressions/image/jpeg_huff_decode_assert.jpg).
+TEST(FuzzFindings, JpegScanWithAnUndefinedHuffmanTableIsRefusedBeforeStbImage) {
+  const std::vector<std::uint8_t> good = writtenJpeg(19, 13);
+  Image image;
+  std::string why;
+  ASSERT_TRUE(decodeImage(good.data(), good.size(), image, why)) << why;
+  EXPECT_EQ(image.width, 19);
+  const std::size_t scan = findMarker(good, 0xDA);
+  ASSERT_LT(scan, good.size());
+  // SOS: marker, length, component count, then per component its id and DC/AC table byte.
+  std::vector<std::uint8_t> undefinedAc = good;
+  undefinedAc[scan + 6] = 0x03;  // DC 0 (defined), AC 3 (never defined)
+  EXPECT_FALSE(decodeImage(undefinedAc.data(), undefinedAc.size(), image, why));
+  EXPECT_EQ(why, "a JPEG scan that uses a Huffman table no DHT segment defined (AC 3)");
+  std::vector<std::uint8_t> undefinedDc = good;
+  undefinedDc[scan + 8] = 0x21;  // the second component: DC 2
+  EXPECT_FALSE(jpegHuffmanTablesFit(undefinedDc.data(), undefinedDc.size(), why));
+  EXPECT_EQ(why, "a JPEG scan that uses a Huffman table no DHT segment defined (DC 2)");
+  // The same scan after a DHT that defines the table passes: the segments are walked in order.
+  const std::size_t dht = findMarker(good, 0xC4);
+  ASSERT_LT(dht, scan);
+  std::vector<std::uint8_t> defined = undefinedAc;
+  const std::vector<std::uint8_t> acTable3 = {0xFF, 0xC4, 0x00, 0x14, 0x13, 1, 0, 0, 0, 0, 0,
+                                              0,    0,    0,    0,    0,    0, 0, 0, 0, 0, 0x00};
+  defined.insert(defined.begin() + static_cast<std::ptrdiff_t>(scan), acTable3.begin(),
+                 acTable3.end());
+  EXPECT_TRUE(jpegHuffmanTablesFit(defined.data(), defined.size(), why)) << why;
+  // A table byte that names slot 3 inside an APP segment's payload defines nothing: stb_image
+  // skips the payload by its length, and so does the walk.
+  std::vector<std::uint8_t> hidden = undefinedAc;
+  std::vector<std::uint8_t> app = {0xFF, 0xE1, 0x00,
+                                   static_cast<std::uint8_t>(2 + acTable3.size())};
+  app.insert(app.end(), acTable3.begin(), acTable3.end());
+  hidden.insert(hidden.begin() + 2, app.begin(), app.end());
+  EXPECT_FALSE(jpegHuffmanTablesFit(hidden.data(), hidden.size(), why));
 }
 
 // Through the glTF loader: a texture of such bytes is dropped with a warning naming the reason.
