@@ -51,3 +51,10 @@ set_tests_properties(cmake_package PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 # The layout rules of docs/ARCHITECTURE.md: includes follow the flow, no overlong function.
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME layout COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layout.py)
+
+# tools/blender/lightbake_gltf.py in Blender: the wiring of each material, and a Cycles render of
+# the baked Cornell box against `lightbake render` (each 8-bit encoding). Skipped without blender.
+add_test(NAME blender_import
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender_import_test.sh $<TARGET_FILE:lightbake_cli>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(blender_import PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
