@@ -49,11 +49,12 @@ if ! grep -q "no material has a light map" <<<"$message"; then
   echo "FAILED: no 'no material has a light map' message for an unbaked file"
   status=1
 fi
-# A missing file is an error naming it.
+# A missing file is an error naming it, with a non-zero exit.
 if blender -b --factory-startup --python "$repo/tools/blender/lightbake_gltf.py" -- \
-  "$work/missing.glb" --clear >"$work/missing.log" 2>&1 && grep -q "Blender quit" "$work/missing.log" &&
-  ! grep -q "missing.glb" "$work/missing.log"; then
-  echo "FAILED: a missing file is not named"
+  "$work/missing.glb" --clear >"$work/missing.log" 2>&1; then
+  echo "FAILED: a missing file exits 0"
   status=1
 fi
+grep "^lightbake:" "$work/missing.log"
+grep -q "missing.glb: no such file" "$work/missing.log" || { echo "FAILED: the missing file is not named"; status=1; }
 exit $status

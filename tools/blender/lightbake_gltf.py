@@ -322,6 +322,11 @@ def import_lightbake_gltf(path, mode="BAKED", keep_lights=False):
     settings.keep_lights = keep_lights
     global REPORT
     REPORT = Report()
+    import os
+
+    if not os.path.isfile(path):
+        REPORT.errors.append("no such file")
+        return REPORT
     try:
         result = bpy.ops.import_scene.gltf(filepath=path)
     except RuntimeError as error:  # the importer's own report (a broken file, a missing one)
