@@ -126,6 +126,39 @@ TEST(FuzzFindings, JpegScanWithAnUndefinedHuffmanTableIsRefusedBeforeStbImage) {
   EXPECT_FALSE(jpegHuffmanTablesFit(hidden.data(), hidden.size(), why));
 }
 
+// A TGA header and RLE data: type 10 (RLE true colour), 24 bits, `width` x `height`, then
+// `packets` run-length packets of 128 pixels each.
+std::vector<std::uint8_t> rleTga(int width, int height, int packets) {
+  std::vector<std::uint8_t> bytes(18, 0);
+  bytes[2] = 10;
+  bytes[12] = static_cast<std::uint8_t>(width & 0xFF);
+  bytes[13] = static_cast<std::uint8_t>(width >> 8);
+  bytes[14] = static_cast<std::uint8_t>(height & 0xFF);
+  bytes[15] = static_cast<std::uint8_t>(height >> 8);
+  bytes[16] = 24;
+  for (int p = 0; p < packets; ++p) bytes.insert(bytes.end(), {0xFF, 10, 20, 30});
+  return bytes;
+}
+
+// stb_image reads zeros past a TGA's end: a 42-byte RLE file declaring 53 Mpixel decoded for 1 s
+// into 270 MB (in the sanitizer build, past fuzz_image's timeout).
+TEST(FuzzFindings, TgaWhoseRleDataCannotHoldItsPixelsIsRefused) {
+  Image image;
+  std::string why;
+  // 16 x 16 = 256 pixels: two packets of 128 hold them.
+  const std::vector<std::uint8_t> whole = rleTga(16, 16, 2);
+  ASSERT_TRUE(decodeImage(whole.data(), whole.size(), image, why)) << why;
+  EXPECT_EQ(image.width, 16);
+  EXPECT_EQ(image.rgba[0], 30);  // TGA stores BGR
+  const std::vector<std::uint8_t> short1 = rleTga(16, 16, 1);
+  EXPECT_FALSE(decodeImage(short1.data(), short1.size(), image, why));
+  EXPECT_EQ(why, "truncated TGA: 16 x 16 pixels need at least 26 bytes, the data has 22");
+  const std::vector<std::uint8_t> huge = rleTga(65535, 810, 6);
+  int width = 0, height = 0;
+  EXPECT_FALSE(readImageSize(huge.data(), huge.size(), width, height, why));
+  EXPECT_NE(why.find("truncated TGA: 65535 x 810 pixels"), std::string::npos) << why;
+}
+
 // Through the glTF loader: a texture of such bytes is dropped with a warning naming the reason.
 TEST(FuzzFindings, GltfTextureWithAnOversizedJpegHuffmanTableIsDroppedWithAWarning) {
   const fs::path dir = tempDir("fuzz_findings_jpeg");

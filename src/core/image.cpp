@@ -77,6 +77,34 @@ bool refusedFormat(const std::uint8_t* data, std::size_t size, std::string& why)
   return true;
 }
 
+// A TGA as stbi__tga_test takes it (TGA has no signature; stb_image tries it after every other
+// format, none of which passes this test) whose data cannot hold its declared pixels: stb_image
+// reads zeros past the end, so a 42-byte RLE file declaring 53 Mpixel decodes (1 s, 270 MB) to a
+// black image. An RLE packet holds at most 128 pixels in 1 + bytes-per-pixel bytes.
+bool tgaDataFits(const std::uint8_t* data, std::size_t size, std::string& why) {
+  if (size < 18) return true;  // stb_image's test reads zeros there; the decode fails on its own
+  const int colormapType = data[1], imageType = data[2], bits = data[16];
+  const bool colormapped = colormapType == 1;
+  if (colormapType > 1) return true;
+  if (colormapped ? imageType != 1 && imageType != 9
+                  : imageType != 2 && imageType != 3 && imageType != 10 && imageType != 11)
+    return true;
+  const int entryBits = data[7];
+  const std::uint64_t width = data[12] | data[13] << 8, height = data[14] | data[15] << 8;
+  if (width < 1 || height < 1) return true;
+  if (bits != 8 && bits != 15 && bits != 16 && bits != 24 && bits != 32) return true;
+  const std::uint64_t pixels = width * height, bytesPerPixel = (bits + 7) / 8;
+  const bool rle = imageType >= 9;
+  std::uint64_t need = 18 + data[0];
+  if (colormapped)
+    need += static_cast<std::uint64_t>(data[5] | data[6] << 8) * ((entryBits + 7) / 8);
+  need += rle ? (pixels + 127) / 128 * (1 + bytesPerPixel) : pixels * bytesPerPixel;
+  if (size >= need) return true;
+  why = fmt::format("truncated TGA: {} x {} pixels need at least {} bytes, the data has {}", width,
+                    height, need, size);
+  return false;
+}
+
 // What must hold before stb_image sees the bytes at all, even for their size alone (its JPEG
 // header reader builds the Huffman tables).
 bool safeForStb(const std::uint8_t* data, std::size_t size, std::string& why) {
@@ -90,6 +118,7 @@ bool safeForStb(const std::uint8_t* data, std::size_t size, std::string& why) {
   }
   if (refusedFormat(data, size, why)) return false;
   if (!jpegHuffmanTablesFit(data, size, why)) return false;
+  if (!tgaDataFits(data, size, why)) return false;
   static constexpr std::uint8_t kPng[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   return size < sizeof kPng || std::memcmp(data, kPng, sizeof kPng) != 0 ||
          pngChunksFit(data, size, why);
