@@ -15,6 +15,7 @@
 #include <lightbake/bake.h>
 #include <lightbake/post.h>
 
+#include "core/math.h"
 #include "post/denoise_filter.h"
 #include "test_scenes.h"
 
@@ -137,6 +138,85 @@ TEST(Denoise, HalvesTheIndirectErrorOfALowSampleBake) {
             << "): raw " << before << ", denoised " << after << ", ratio " << before / after
             << "\n";
   EXPECT_GE(before / after, 2.0);
+}
+
+// The indirect light summed over each region of valid texels, per page: each chart, and each
+// chart's quarters (split at the median of its texels' page x and y). Uniform texel density makes
+// a texel count stand for area.
+std::vector<double> regionSums(const BakeResult& r, const Atlas& atlas,
+                               const std::vector<TexelSamples>& samples) {
+  std::vector<double> sums;
+  for (std::size_t p = 0; p < r.pages.size(); ++p) {
+    const LightmapPage& page = r.pages[p];
+    const TexelSamples& s = samples[p];
+    std::vector<std::vector<std::size_t>> texelsOfChart;
+    for (std::size_t i = 0; i < page.valid.size(); ++i) {
+      if (!page.valid[i] || s.triangle[i] < 0) continue;
+      const int chart = atlas.charts.chartOfTriangle[static_cast<std::size_t>(s.triangle[i])];
+      if (static_cast<std::size_t>(chart) >= texelsOfChart.size()) texelsOfChart.resize(chart + 1);
+      texelsOfChart[static_cast<std::size_t>(chart)].push_back(i);
+    }
+    for (const std::vector<std::size_t>& texels : texelsOfChart) {
+      if (texels.size() < 64) continue;
+      std::vector<int> xs, ys;
+      for (std::size_t i : texels) {
+        xs.push_back(static_cast<int>(i % static_cast<std::size_t>(s.width)));
+        ys.push_back(static_cast<int>(i / static_cast<std::size_t>(s.width)));
+      }
+      std::vector<int> sx = xs, sy = ys;
+      std::nth_element(sx.begin(), sx.begin() + sx.size() / 2, sx.end());
+      std::nth_element(sy.begin(), sy.begin() + sy.size() / 2, sy.end());
+      const int mx = sx[sx.size() / 2], my = sy[sy.size() / 2];
+      double whole = 0.0, quarter[4] = {0, 0, 0, 0};
+      for (std::size_t k = 0; k < texels.size(); ++k) {
+        const double v = luminance(page.sampledOverPi[texels[k]]);
+        whole += v;
+        quarter[(xs[k] < mx ? 0 : 1) + (ys[k] < my ? 0 : 2)] += v;
+      }
+      sums.push_back(whole);
+      for (double q : quarter) sums.push_back(q);
+    }
+  }
+  return sums;
+}
+
+// The filter moves noise around but keeps each chart's mean (its edge-stopping alone would
+// darken: a bright outlier differs most from its neighbours and is weighted least; 2.7% over
+// the room at 4 samples, 0.9% at 16, before the residual went back).
+TEST(Denoise, KeepsEveryRegionsMean) {
+  const Scene scene = sunlitRoom();
+  const Unwrapped u = unwrapAndPack(scene, 6.0f);
+  for (int samples : {4, 16}) {
+    BakeResult noisy = bakeWith(scene, u.atlas, samples, 2, 3);
+    BakeResult denoised = noisy;
+    cleanLightmaps(scene, u.atlas, denoised, denoiseOnly());
+    // Validity as the clean-up judged it, for both.
+    for (std::size_t p = 0; p < noisy.pages.size(); ++p)
+      noisy.pages[p].valid = denoised.pages[p].valid;
+    const std::vector<double> before = regionSums(noisy, u.atlas, u.samples);
+    const std::vector<double> after = regionSums(denoised, u.atlas, u.samples);
+    ASSERT_EQ(before.size(), after.size());
+    ASSERT_GE(before.size(), 25u);  // 5 walls, each whole and in quarters
+    // Entries come as a chart, then its four quarters.
+    double worstChart = 0.0, worstQuarter = 0.0, total = 0.0, totalAfter = 0.0;
+    for (std::size_t k = 0; k < before.size(); ++k) {
+      if (before[k] <= 0.0) continue;
+      const double off = std::abs(after[k] / before[k] - 1.0);
+      if (k % 5 == 0) {
+        worstChart = std::max(worstChart, off);
+        total += before[k];
+        totalAfter += after[k];
+      } else {
+        worstQuarter = std::max(worstQuarter, off);
+      }
+    }
+    std::cout << "[ measured ] " << samples << " spp: denoised / raw indirect, whole room "
+              << totalAfter / total << "; worst chart off by " << worstChart
+              << ", worst chart quarter by " << worstQuarter
+              << " (light the filter smoothed across the quarters' borders too)\n";
+    EXPECT_LE(std::abs(totalAfter / total - 1.0), 5e-4);
+    EXPECT_LE(worstChart, 5e-4);
+  }
 }
 
 // A 2 m cube standing on a 20 m floor, a sun 30 degrees off vertical towards +X: the shadow's

@@ -30,6 +30,9 @@ struct DenoiseSettings {
   // Added to the taps' covariance (in taps^2; the full kernel's is 1 per axis) before the slope
   // is solved for: larger values trust noisy slopes less and lean towards the mean.
   float slopeRidge = 0.1f;
+  // What the filter took from each texel (raw - filtered) goes back, spread over the texels of
+  // its surface within this many texels (0: not at all): keeps each region's mean.
+  int residualRadius = 8;
 };
 
 // denoiseIndirect with chosen settings.
