@@ -355,6 +355,75 @@ TEST(PostValidity, FloorUnderTheWallIsInvalidAndUnoccludeMovesItOut) {
   });
 }
 
+// A closed 2 m room (faces in) lit by a point light, with a 1 m single-sided panel (facing down,
+// its back to the ceiling) hung `gap` below the ceiling's centre, and a closed 0.5 m box standing
+// on the floor.
+GltfBuilder roomWithPanel(float gap) {
+  GltfBuilder b;
+  auto place = [&](const MeshData& m, const char* name) {
+    b.addNode({{"mesh", b.addMesh({m})}, {"name", name}});
+  };
+  place(rectangle({0, 0, 0}, {1.0f, 0, 0}, {0, 0, -1.0f}), "floor");
+  place(rectangle({0, 2, 0}, {1.0f, 0, 0}, {0, 0, 1.0f}), "ceiling");
+  place(rectangle({-1.0f, 1, 0}, {0, 1.05f, 0}, {0, 0, 1.05f}), "west");
+  place(rectangle({1.0f, 1, 0}, {0, 0, 1.05f}, {0, 1.05f, 0}), "east");
+  place(rectangle({0, 1, -1.0f}, {1.05f, 0, 0}, {0, 1.05f, 0}), "north");
+  place(rectangle({0, 1, 1.0f}, {0, 1.05f, 0}, {1.05f, 0, 0}), "south");
+  place(rectangle({0, 2.0f - gap, 0}, {0.5f, 0, 0}, {0, 0, 0.5f}), "panel");
+  place(box({0.3f, -0.05f, 0.3f}, {0.8f, 0.5f, 0.8f}), "box");
+  addPointLight(b, 20.0, {-0.4f, 1.0f, -0.4f});
+  return b;
+}
+
+// The ceiling above a panel hung 2 cm below it sees the panel's back in nearly every direction,
+// yet it is not inside anything: it is dark in the scene and must stay dark, not be refilled from
+// the lit ceiling around (the bright band a camera sees through the gap). The floor under the
+// closed box is inside it and still refilled.
+TEST(PostValidity, CeilingAboveAPanelInAGapKeepsItsDarkValue) {
+  const Scene scene = loadBuilt(roomWithPanel(0.02f), "post_gap");
+  const std::uint32_t ceiling = instanceNamed(scene, "ceiling");
+  const std::uint32_t floor = instanceNamed(scene, "floor");
+  const Baked b = bakeAndClean(scene, 20.0f, quickBake(32, 3));
+  double gapSum = 0.0, litSum = 0.0;
+  int gapTexels = 0, gapValid = 0, litTexels = 0, underBox = 0, underBoxValid = 0;
+  for (std::size_t p = 0; p < b.result.samples.size(); ++p) {
+    const TexelSamples& s = b.result.samples[p];
+    const LightmapPage& page = b.result.pages[p];
+    for (std::size_t i = 0; i < s.triangle.size(); ++i) {
+      if (s.triangle[i] < 0) continue;
+      const std::uint32_t instance =
+          scene.triangleInstance[static_cast<std::size_t>(s.triangle[i])];
+      const glm::vec3 at = s.position[i];
+      if (instance == ceiling) {
+        // Well inside the panel's footprint (10 cm from its edges), or well outside it.
+        if (std::abs(at.x) < 0.4f && std::abs(at.z) < 0.4f) {
+          ++gapTexels;
+          gapValid += page.valid[i];
+          gapSum += luminance(page.irradianceOverPi[i]);
+        } else if (std::abs(at.x) > 0.6f || std::abs(at.z) > 0.6f) {
+          ++litTexels;
+          litSum += luminance(page.irradianceOverPi[i]);
+        }
+      } else if (instance == floor && at.x > 0.35f && at.x < 0.75f && at.z > 0.35f &&
+                 at.z < 0.75f) {
+        ++underBox;
+        underBoxValid += page.valid[i];
+      }
+    }
+  }
+  ASSERT_GT(gapTexels, 100);
+  ASSERT_GT(litTexels, 100);
+  ASSERT_GT(underBox, 30);
+  const double gapMean = gapSum / gapTexels, litMean = litSum / litTexels;
+  std::cout << "[ measured ] ceiling E/pi: above the panel " << gapMean << " (" << gapValid
+            << " of " << gapTexels << " texels valid), around it " << litMean
+            << "; floor under the box: " << underBoxValid << " of " << underBox << " valid\n";
+  EXPECT_EQ(gapValid, gapTexels);
+  // Light reaches the band only through the 2 cm gap, after bounces: a few percent at most.
+  EXPECT_LT(gapMean, 0.05 * litMean);
+  EXPECT_EQ(underBoxValid, 0);
+}
+
 // A 2 m box standing on (and through) a 4 m floor: 80 x 80 floor texels lie under it, most
 // more than the refill's reach from the nearest valid texel, so they fill over several passes.
 TEST(PostValidity, LargeInvalidRegionIsRefilledFromItsChart) {

@@ -92,6 +92,11 @@ struct LightmapPage {
   // Of the texel's first-vertex path rays, the fraction that hit the back of a single-sided
   // face: high where the sample point lies inside geometry.
   std::vector<float> backfaceFraction;
+  // 1 where the texel saw back faces (backfaceFraction > 0) across open space, not from inside
+  // geometry: rays along its surface leave in most directions (a ceiling above a panel hung just
+  // below it). Such a texel keeps its baked (dark) value. Empty: not judged (every texel that saw
+  // back faces may be inside).
+  std::vector<std::uint8_t> open;
   // Bit 0: the texel to the right, bit 1: the texel below, is of the same chart and in sight of
   // this one (no geometry between the samples). A filter follows these links only, so it never
   // carries light through a wall standing on a surface whose chart runs under it.

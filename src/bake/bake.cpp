@@ -354,6 +354,7 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
   const int done = integrateSampledPart(integrator, options, samples, texels, points,
                                         integrateStart, sampledSum, rayCounts);
   writeTexels(texels, exactPart, sampledSum, done, result.pages);
+  markOpenTexels(scene, atlas, tracer, result.samples, result.pages);
 
   result.stats.samples = done;
   result.stats.supersample = options.supersample;

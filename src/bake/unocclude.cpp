@@ -131,4 +131,52 @@ std::uint64_t unoccludeTexels(const Scene& scene, const Atlas& atlas, const RayT
   return moved;
 }
 
+void markOpenTexels(const Scene& scene, const Atlas& atlas, const RayTracer& tracer,
+                    const std::vector<TexelSamples>& samples, std::vector<LightmapPage>& pages) {
+  for (std::size_t p = 0; p < pages.size() && p < samples.size(); ++p) {
+    LightmapPage& page = pages[p];
+    const TexelSamples& s = samples[p];
+    page.open.assign(s.triangle.size(), 0);
+    if (page.backfaceFraction.size() != s.triangle.size()) continue;
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, s.triangle.size(), 256),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          const TracingFloatMode floatMode;
+          for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            if (s.triangle[i] < 0 || !(page.backfaceFraction[i] > 0.0f)) continue;
+            const auto t = static_cast<std::uint32_t>(s.triangle[i]);
+            const glm::vec3& n = s.geometricNormal[i];
+            glm::vec3 u, v;
+            texelAxes(scene, atlas, s, t, n, u, v);
+            const glm::vec3 directions[8] = {u,
+                                             -u,
+                                             v,
+                                             -v,
+                                             glm::normalize(u + v),
+                                             -glm::normalize(u + v),
+                                             glm::normalize(u - v),
+                                             -glm::normalize(u - v)};
+            const glm::vec3 origin = s.position[i] + tracer.originOffset(s.position[i]) * n;
+            int out = 0;
+            for (const glm::vec3& d : directions) {
+              const RayTracer::Hit hit =
+                  tracer.intersect(origin, d, 0.0f, std::numeric_limits<float>::infinity());
+              if (hit.triangle < 0) {
+                ++out;
+                continue;
+              }
+              const auto h = static_cast<std::size_t>(hit.triangle);
+              const glm::uvec3 c = scene.triangles[h];
+              const glm::vec3 face = glm::cross(scene.positions[c.y] - scene.positions[c.x],
+                                                scene.positions[c.z] - scene.positions[c.x]);
+              if (glm::dot(face, d) <= 0.0f ||
+                  scene.materials[scene.triangleMaterial[h]].doubleSided)
+                ++out;
+            }
+            page.open[i] = out >= 4 ? 1 : 0;
+          }
+        });
+  }
+}
+
 }  // namespace lightbake

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <lightbake/bake.h>
 #include <lightbake/pack.h>
 #include <lightbake/raster.h>
 
@@ -21,5 +22,17 @@ namespace lightbake {
 // Deterministic: each texel is decided on its own.
 std::uint64_t unoccludeTexels(const Scene& scene, const Atlas& atlas, const RayTracer& tracer,
                               std::vector<TexelSamples>& pages);
+
+// For every covered texel of each page whose first rays saw back faces (backfaceFraction > 0):
+// 1 where its sample lies in an open gap rather than inside geometry, so that those back faces
+// are across open space and the texel's dark value is right. Casts 8 rays from the sample along
+// its surface (the texel's UV axes and diagonals, at the bake's origin offset), unbounded; the
+// sample is in the open when at least half of them leave through no back face: they miss, or
+// first meet a front face or a double-sided one. A sample inside a wall or a box (a floor
+// running under it) meets the volume's inner faces in nearly every direction; one in the gap
+// under a panel hung 2 cm below a ceiling runs out between the two in every direction.
+// Deterministic: each texel is decided on its own.
+void markOpenTexels(const Scene& scene, const Atlas& atlas, const RayTracer& tracer,
+                    const std::vector<TexelSamples>& samples, std::vector<LightmapPage>& pages);
 
 }  // namespace lightbake

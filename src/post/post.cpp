@@ -63,8 +63,11 @@ std::vector<PageView> pageViews(const Atlas& atlas, BakeResult& baked, float bac
       // the raster mirrors such normals to the front, so this only catches samples that did
       // not come from it, whose paths would all have left below the surface.
       const glm::vec3 v = view.page->irradianceOverPi[i];
+      // Back faces seen across an open gap do not make a texel inside anything (bake.h).
+      const bool open = view.page->open.size() == n && view.page->open[i] != 0;
       const bool inside =
-          view.page->backfaceFraction[i] > backfaceTolerance || !std::isfinite(v.r + v.g + v.b) ||
+          (view.page->backfaceFraction[i] > backfaceTolerance && !open) ||
+          !std::isfinite(v.r + v.g + v.b) ||
           !(glm::dot(view.samples->normal[i], view.samples->geometricNormal[i]) > 0.0f);
       view.valid[i] = inside ? 0 : 1;
       invalidTexels += inside ? 1 : 0;
