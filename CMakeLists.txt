@@ -104,11 +104,53 @@ endif()
 # The CLI: main.cpp (flags), commands.cpp (library calls), and the CLI-only helpers that the
 # tests link too (LIGHTBAKE_CLI_HELPERS).
 set(LIGHTBAKE_CLI_HELPERS ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_util.cpp
-                          ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.cpp)
+                          ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.cpp
+                          ${CMAKE_CURRENT_SOURCE_DIR}/app/view.cpp)
 add_executable(lightbake_cli app/main.cpp app/commands.cpp ${LIGHTBAKE_CLI_HELPERS})
 set_target_properties(lightbake_cli PROPERTIES OUTPUT_NAME lightbake)
 target_compile_options(lightbake_cli PRIVATE -Wall -Wextra)
 target_link_libraries(lightbake_cli PRIVATE lightbake CLI11::CLI11 fmt::fmt)
+
+# What `lightbake view` serves (app/view.h): web/viewer and web/lightbake-three copied to
+# <build>/web beside the binary, and three.js installed there by npm ci, pinned by
+# web/package-lock.json (once per change of the lock file; cmake/npm_ci.cmake). Installed to
+# <prefix>/share/lightbake/web. No network at run time.
+option(LIGHTBAKE_WEB "Set up the viewer's web files (three.js from npm at build time)" ON)
+set(LIGHTBAKE_WEB_DIR ${CMAKE_CURRENT_BINARY_DIR}/web)
+if(LIGHTBAKE_WEB)
+  find_program(LIGHTBAKE_NPM npm)
+  file(GLOB LIGHTBAKE_WEB_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/viewer/*
+       ${CMAKE_CURRENT_SOURCE_DIR}/web/lightbake-three/*)
+  set(LIGHTBAKE_WEB_OUTPUTS)
+  foreach(source ${LIGHTBAKE_WEB_FILES})
+    file(RELATIVE_PATH relative ${CMAKE_CURRENT_SOURCE_DIR}/web ${source})
+    add_custom_command(OUTPUT ${LIGHTBAKE_WEB_DIR}/${relative}
+      COMMAND ${CMAKE_COMMAND} -E copy ${source} ${LIGHTBAKE_WEB_DIR}/${relative}
+      DEPENDS ${source} VERBATIM)
+    list(APPEND LIGHTBAKE_WEB_OUTPUTS ${LIGHTBAKE_WEB_DIR}/${relative})
+  endforeach()
+  if(LIGHTBAKE_NPM)
+    add_custom_command(OUTPUT ${LIGHTBAKE_WEB_DIR}/npm-ci.stamp
+      COMMAND ${CMAKE_COMMAND} -DNPM=${LIGHTBAKE_NPM} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/web
+              -DWEB=${LIGHTBAKE_WEB_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/npm_ci.cmake
+      DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/package.json
+              ${CMAKE_CURRENT_SOURCE_DIR}/web/package-lock.json
+      COMMENT "npm ci: three.js for lightbake view" VERBATIM)
+    list(APPEND LIGHTBAKE_WEB_OUTPUTS ${LIGHTBAKE_WEB_DIR}/npm-ci.stamp)
+  else()
+    message(WARNING "npm not found: `lightbake view` will lack three.js (scripts/install-deps)")
+  endif()
+  add_custom_target(web ALL DEPENDS ${LIGHTBAKE_WEB_OUTPUTS})
+  install(DIRECTORY ${LIGHTBAKE_WEB_DIR}/viewer ${LIGHTBAKE_WEB_DIR}/lightbake-three
+    DESTINATION ${CMAKE_INSTALL_DATADIR}/lightbake/web)
+  install(DIRECTORY ${LIGHTBAKE_WEB_DIR}/node_modules/three/build
+                    ${LIGHTBAKE_WEB_DIR}/node_modules/three/examples
+    DESTINATION ${CMAKE_INSTALL_DATADIR}/lightbake/web/node_modules/three OPTIONAL
+    PATTERN "*.cjs" EXCLUDE)
+  install(FILES ${LIGHTBAKE_WEB_DIR}/node_modules/three/LICENSE
+                ${LIGHTBAKE_WEB_DIR}/node_modules/three/package.json
+    DESTINATION ${CMAKE_INSTALL_DATADIR}/lightbake/web/node_modules/three OPTIONAL)
+endif()
 
 # Installed package: find_package(lightbake) then link lightbake::lightbake.
 install(TARGETS lightbake lightbake_cli EXPORT lightbakeTargets

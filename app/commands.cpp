@@ -292,8 +292,8 @@ int runRender(RenderArgs a) {
   std::fprintf(stderr, "render: %s\n", image.cameraDescription.c_str());
   const bool toneMapped = a.render.view == RenderView::Lit || a.render.view == RenderView::Lightmap;
   if (toneMapped)
-    std::fprintf(stderr, "render: exposure %+.2f EV%s\n", image.exposure,
-                 a.render.autoExposure ? " (auto)" : "");
+    std::fprintf(stderr, "render: exposure %+.2f EV%s, tone curve %s\n", image.exposure,
+                 a.render.autoExposure ? " (auto)" : "", toneCurveName(a.render.tone));
   const bool exr = lowerExtension(a.output) == ".exr";
   const char* encoding = exr ? "linear half-float" : toneMapped ? "tone-mapped sRGB" : "sRGB";
   writeFileAtomic(a.output, exr ? encodeRenderExr(image) : encodeRenderPng(image));

@@ -9,6 +9,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "exit_codes.h"
+#include "view.h"
 
 namespace {
 
@@ -208,11 +209,28 @@ CLI::App* addRender(CLI::App& app, RenderArgs& a) {
                    ? std::string()
                    : "must be auto or a number of stops from -64 to 64, not \"" + text + "\"";
       });
+  static const std::map<std::string, lightbake::ToneCurve> tones{
+      {"aces", lightbake::ToneCurve::Aces}, {"neutral", lightbake::ToneCurve::Neutral}};
+  cmd->add_option("--tone", a.render.tone,
+                  "tone curve (lit and lightmap): aces (three.js's ACESFilmicToneMapping, "
+                  "default) or neutral (three.js's NeutralToneMapping, Khronos PBR Neutral)")
+      ->transform(CLI::CheckedTransformer(tones, CLI::ignore_case));
   cmd->add_option("--supersample", a.render.supersample, "samples per pixel along each axis")
       ->check(wholeNumber(1, 8))
       ->capture_default_str();
   cmd->add_option("--threads", a.render.threads, "0: all cores")->check(wholeNumber(0));
   addLoadOptions(cmd, a.load);
+  return cmd;
+}
+
+CLI::App* addView(CLI::App& app, ViewArgs& a) {
+  CLI::App* cmd = app.add_subcommand(
+      "view", "Open a baked .glb in the browser (three.js with lightbake's loader plugin)");
+  cmd->add_option("FILE", a.input, "baked scene (.glb)")->required();
+  cmd->add_option("--port", a.port, "port on 127.0.0.1 (0: any free one)")
+      ->check(wholeNumber(0, 65535))
+      ->capture_default_str();
+  cmd->add_flag("!--no-open", a.open, "print the URL only; do not start a browser");
   return cmd;
 }
 
@@ -232,6 +250,8 @@ int main(int argc, char** argv) {
   CLI::App* unwrap = addUnwrap(app, unwrapArgs);
   CLI::App* bake = addBake(app, bakeArgs);
   CLI::App* render = addRender(app, renderArgs);
+  ViewArgs viewArgs;
+  CLI::App* view = addView(app, viewArgs);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -244,6 +264,7 @@ int main(int argc, char** argv) {
         if (*unwrap) return runUnwrap(unwrapArgs);
         if (*bake) return runBake(bakeArgs);
         if (*render) return runRender(renderArgs);
+        if (*view) return runView(viewArgs);
         return kSuccess;
       },
       stderr);

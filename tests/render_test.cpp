@@ -153,6 +153,52 @@ TEST_F(Render, ConstantLightmapTimesAlbedo) {
   EXPECT_EQ(exposed.linear, image.linear);
 }
 
+// Known answers: three.js r187's ACESFilmicToneMapping and NeutralToneMapping
+// (tonemapping_pars_fragment.glsl.js) evaluated in double precision, independently of the C++.
+TEST(ToneCurves, AreThreeJsCurves) {
+  struct Case {
+    glm::vec3 in, aces, neutral;
+  };
+  const Case cases[] = {
+      {{0.18f, 0.18f, 0.18f}, {0.213105f, 0.213105f, 0.213103f}, {0.14f, 0.14f, 0.14f}},
+      {{1.0f, 0.5f, 0.25f}, {0.789263f, 0.569175f, 0.364231f}, {0.869091f, 0.422529f, 0.199248f}},
+      {{4.0f, 2.0f, 0.1f}, {0.983514f, 0.893190f, 0.504384f}, {0.983256f, 0.639951f, 0.313812f}},
+      {{0.05f, 0.02f, 0.01f}, {0.027060f, 0.007393f, 0.003022f}, {0.040625f, 0.010625f, 0.000625f}},
+  };
+  for (const Case& c : cases)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(toneMap(c.in, ToneCurve::Aces)[k], c.aces[k], 2e-5)
+          << c.in[0] << " channel " << k;
+      EXPECT_NEAR(toneMap(c.in, ToneCurve::Neutral)[k], c.neutral[k], 2e-5)
+          << c.in[0] << " channel " << k;
+    }
+  EXPECT_EQ(toneMapAces(glm::vec3(0.0f)), glm::vec3(0.0f));
+  EXPECT_EQ(toneMapAces(glm::vec3(1e6f)), glm::vec3(1.0f));
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(toneMapNeutral(glm::vec3(1e6f))[k], 1.0f, 1e-6);
+  ToneCurve parsed = ToneCurve::Aces;
+  EXPECT_TRUE(parseToneCurve("neutral", parsed));
+  EXPECT_EQ(parsed, ToneCurve::Neutral);
+  EXPECT_FALSE(parseToneCurve("filmic", parsed));
+  EXPECT_STREQ(toneCurveName(ToneCurve::Aces), "aces");
+}
+
+TEST_F(Render, NeutralToneCurveShowsTheSameRadiance) {
+  GltfBuilder b = makeQuadScene();
+  addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
+  const glm::vec3 light(0.6f, 0.3f, 0.9f);
+  const Scene scene =
+      baked(b, 4, 4, std::vector<glm::vec3>(16, light), 1.0f, {}, PngEncoding::Rgbm);
+  RenderOptions options;
+  options.width = 32;
+  options.height = 24;
+  options.exposure = 1.0f;
+  options.tone = ToneCurve::Neutral;
+  const RenderResult image = render(scene, options);
+  const std::size_t centre = pixelAt(image, glm::vec3(0.0f));
+  const glm::vec3 expected = toneMapNeutral(image.linear[centre] * 2.0f);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(image.display[centre][c], expected[c], 1e-5);
+}
+
 TEST_F(Render, EveryPngEncodingDecodesToTheSameLight) {
   GltfBuilder b = makeQuadScene();
   addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);

@@ -6,9 +6,9 @@
 //
 // Output values: `linear` is radiance (W/(sr m^2)-like glTF units) for the lit view; `display`
 // is what a screen shows before the sRGB transfer function: for the lit and light-map views
-// the tone curve of each sample (exposure, then the ACES fit of Narkowicz 2015) averaged over
-// the pixel, so that bright edges anti-alias as they do on a GPU that resolves after tone
-// mapping; for the other views the colours themselves.
+// the tone curve of each sample (exposure, then RenderOptions::tone: three.js's ACES filmic or
+// Khronos PBR Neutral curve) averaged over the pixel, so that bright edges anti-alias as they do
+// on a GPU that resolves after tone mapping; for the other views the colours themselves.
 //
 // Colour textures are read trilinearly from mip levels (2 x 2 box averages in linear light), the
 // level picked per sample from the footprint of the next samples on the surface's plane; the
@@ -34,6 +34,14 @@ enum class RenderView {
   Validity,  // the bake's validity mask: valid grey, invalid red, uncovered blue
 };
 
+// The tone curves, each exactly as three.js r187 computes it (tonemapping_pars_fragment), so that
+// `lightbake render` and a three.js page (`lightbake view`) with the same exposure and curve show
+// the same picture.
+enum class ToneCurve {
+  Aces,     // ACESFilmicToneMapping: x / 0.6, sRGB -> AP1, the RRT + ODT fit, AP1 -> sRGB
+  Neutral,  // NeutralToneMapping: Khronos PBR Neutral (linear below 0.76, hue-keeping above)
+};
+
 struct RenderOptions {
   // Pixels; height 0: from the glTF camera's aspect ratio, or 4:3 when it has none.
   int width = 1024, height = 768;
@@ -47,7 +55,8 @@ struct RenderOptions {
   // Instead of `exposure`: the one that shows the log-average luminance of the lit samples as
   // mid grey (0.18), as a camera's auto exposure would.
   bool autoExposure = false;
-  int threads = 0;  // 0: all cores; the image is the same for any count
+  ToneCurve tone = ToneCurve::Aces;  // lit and light-map views
+  int threads = 0;                   // 0: all cores; the image is the same for any count
 };
 
 struct RenderResult {
@@ -78,9 +87,16 @@ Camera frameSceneCamera(const Scene& scene, float aspect);
 // behind it).
 glm::vec3 projectToImage(const Camera& camera, int width, int height, const glm::vec3& world);
 
-// The tone curve: the ACES filmic fit of Narkowicz (2015), x (2.51 x + 0.03) /
-// (x (2.43 x + 0.59) + 0.14), per channel, clamped to [0,1].
+// The tone curves, on exposed radiance (radiance x 2^exposure), clamped to [0,1]. ACES is
+// three.js's ACESFilmicToneMapping (Hill's fit of the ACES RRT + ODT for sRGB, after three's
+// 1/0.6 brightening); Neutral is three.js's NeutralToneMapping (Khronos PBR Neutral).
 glm::vec3 toneMapAces(const glm::vec3& radiance);
+glm::vec3 toneMapNeutral(const glm::vec3& radiance);
+glm::vec3 toneMap(const glm::vec3& radiance, ToneCurve curve);
+// "aces", "neutral": the names used on the command line and in the viewer's URL.
+const char* toneCurveName(ToneCurve curve);
+// False, leaving `out` as it was, when `name` is neither.
+bool parseToneCurve(const std::string& name, ToneCurve& out);
 
 // 8-bit sRGB PNG of `display`; half-float OpenEXR of `linear` (encode.h's encodeExrHalf).
 std::vector<std::uint8_t> encodeRenderPng(const RenderResult& image);

@@ -60,8 +60,9 @@ class Shader {
 
   const Scene& scene_;
   RenderView view_;
-  float exposureScale_;     // RenderOptions::exposure, for the validity view's grey shading
-  bool lightmapsReadable_;  // the scene has TEXCOORD_1 for its light maps
+  float exposureScale_;  // RenderOptions::exposure, for the validity view's grey shading
+  ToneCurve tone_;
+  bool lightmapsReadable_;              // the scene has TEXCOORD_1 for its light maps
   std::vector<std::uint32_t> chartOf_;  // per triangle, for the charts view
   struct DecodedLightmap {
     int width = 0, height = 0;

@@ -76,6 +76,7 @@ Shader::Shader(const Scene& scene, const RenderOptions& options, std::vector<std
     : scene_(scene),
       view_(options.view),
       exposureScale_(std::exp2(options.exposure)),
+      tone_(options.tone),
       lightmapsReadable_(scene.texcoords1.size() == scene.vertexCount()) {
   const std::string& file = scene.sourcePath;
   std::size_t withLightmap = 0, withValidity = 0, used = 0;
@@ -260,7 +261,7 @@ glm::vec3 Shader::validityColour(const Material& m, glm::vec2 uv) const {
   if (level >= kValidAbove) {
     // Valid: the light map in grey, so the mask can be read against the lighting.
     bool has = false;
-    const glm::vec3 light = toneMapAces(lightmapOverPi(m, uv, has) * exposureScale_);
+    const glm::vec3 light = toneMap(lightmapOverPi(m, uv, has) * exposureScale_, tone_);
     const float grey = has ? 0.25f + 0.5f * luminance(light) : 0.5f;
     return glm::vec3(grey);
   }
@@ -309,7 +310,7 @@ glm::vec3 Shader::shade(std::uint32_t triangle, const glm::vec3& bary,
 }
 
 glm::vec3 Shader::display(const glm::vec3& linear, float exposureScale) const {
-  if (toneMapped()) return toneMapAces(linear * exposureScale);
+  if (toneMapped()) return toneMap(linear * exposureScale, tone_);
   return glm::clamp(linear, glm::vec3(0.0f), glm::vec3(1.0f));
 }
 

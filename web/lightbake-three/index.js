@@ -1,0 +1,277 @@
+// lightbake-three: a GLTFLoader plugin that shows lightbake's light maps in three.js.
+//
+//   import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+//   import { LightbakeLightmapExtension } from 'lightbake-three';
+//   const loader = new GLTFLoader();
+//   loader.register((parser) => new LightbakeLightmapExtension(parser, { keepLights: false }));
+//   const gltf = await loader.loadAsync('scene.glb');
+//   scene.add(gltf.scene);  // gltf.userData.lightbake says what was applied
+//
+// For each material with MOZ_lightmap {index, texCoord, intensity}: material.lightMap is the
+// texture, read through texCoord (texture.channel: 1 is the geometry's uv1, glTF's
+// TEXCOORD_1), and material.lightMapIntensity = intensity. How the texels decode is in the
+// material's extras.lightbake (lightbake's include/lightbake/lightmap_encoding.h):
+//   linear: the PNG as is (LinearSRGBColorSpace)
+//   srgb:   the PNG with the sRGB curve (SRGBColorSpace: the GPU decodes it before filtering)
+//   rgbm:   decoded here, on the CPU, to RGB x A x rgbmRange in a half-float texture; see
+//           README "Why rgbm is decoded on the CPU".
+// The texel t then gives t x intensity = E (irradiance), which three.js adds to the material's
+// indirect diffuse irradiance and multiplies by albedo / pi (README "three.js conventions").
+//
+// KHR_lights_punctual lights are baked into the light maps: when the file has light maps they
+// are turned off (light.visible = false), unless keepLights is set, so that their direct light
+// is not counted twice.
+
+import {
+  ClampToEdgeWrapping,
+  DataTexture,
+  DataUtils,
+  HalfFloatType,
+  LinearFilter,
+  LinearSRGBColorSpace,
+  LoaderUtils,
+  MeshLambertMaterial,
+  RGBAFormat,
+  SRGBColorSpace,
+} from 'three';
+
+import { decodePng } from './png.js';
+
+export { decodePng } from './png.js';
+
+export const EXTENSION_NAME = 'MOZ_lightmap';
+export const ENCODINGS = ['linear', 'srgb', 'rgbm'];
+const DEFAULT_RGBM_RANGE = 16;
+
+function lightbakeExtras(def) {
+  const extras = def && def.extras;
+  const ours = extras && typeof extras === 'object' ? extras.lightbake : undefined;
+  return ours && typeof ours === 'object' ? ours : {};
+}
+
+function finiteOr(value, fallback) {
+  return typeof value === 'number' && Number.isFinite(value) ? value : fallback;
+}
+
+/**
+ * How material `index`'s light map decodes, from its MOZ_lightmap and extras.lightbake. A file
+ * without extras.lightbake (another tool, an older lightbake) is linear with
+ * scale = intensity / pi, as lightbake's importer reads it.
+ */
+export function lightmapEncodingOf(materialDef, warnings = [], where = 'material') {
+  const ext = materialDef.extensions[EXTENSION_NAME];
+  const intensity = finiteOr(ext.intensity, 1);
+  const ours = lightbakeExtras(materialDef);
+  let encoding = ours.lightmapEncoding === undefined ? 'linear' : ours.lightmapEncoding;
+  if (!ENCODINGS.includes(encoding)) {
+    warnings.push(`${where}: extras.lightbake.lightmapEncoding "${encoding}" is not ` +
+                  `${ENCODINGS.join(', ')}; read as linear`);
+    encoding = 'linear';
+  }
+  return {
+    encoding,
+    intensity,
+    texCoord: Number.isInteger(ext.texCoord) ? ext.texCoord : 0,
+    scale: finiteOr(ours.lightmapScale, intensity / Math.PI),
+    rgbmRange: finiteOr(ours.lightmapRgbmRange, DEFAULT_RGBM_RANGE),
+  };
+}
+
+/**
+ * An RGBM PNG (RGB x A/255 x range, linear) as a half-float RGBA texture of the decoded values,
+ * laid out as GLTFLoader lays out glTF textures (flipY false: the first row at v = 0), bilinear
+ * without mips and clamped, as lightbake's light-map sampler asks.
+ */
+export function rgbmTexture(png, range = DEFAULT_RGBM_RANGE) {
+  const { width, height, rgba } = png;
+  const data = new Uint16Array(width * height * 4);
+  const one = DataUtils.toHalfFloat(1);
+  for (let i = 0, n = width * height; i < n; ++i) {
+    const m = (rgba[4 * i + 3] / 255) * range;
+    for (let c = 0; c < 3; ++c) data[4 * i + c] = DataUtils.toHalfFloat((rgba[4 * i + c] / 255) * m);
+    data[4 * i + 3] = one;
+  }
+  const texture = new DataTexture(data, width, height, RGBAFormat, HalfFloatType);
+  texture.flipY = false;
+  texture.magFilter = LinearFilter;
+  texture.minFilter = LinearFilter;
+  texture.generateMipmaps = false;
+  texture.wrapS = texture.wrapT = ClampToEdgeWrapping;
+  texture.colorSpace = LinearSRGBColorSpace;
+  texture.needsUpdate = true;
+  return texture;
+}
+
+/**
+ * A MeshLambertMaterial with what `material` (a MeshStandardMaterial from GLTFLoader) shows
+ * under a light map: colour, map, light map, emission, alpha and sidedness. Lambert's diffuse
+ * is albedo / pi with no Fresnel term, which is the surface lightbake bakes and renders.
+ */
+export function toLambert(material) {
+  const lambert = new MeshLambertMaterial();
+  for (const key of ['name', 'color', 'map', 'lightMap', 'lightMapIntensity', 'emissive',
+                     'emissiveMap', 'emissiveIntensity', 'aoMap', 'aoMapIntensity', 'alphaMap',
+                     'alphaTest', 'transparent', 'opacity', 'side', 'vertexColors', 'normalMap',
+                     'normalScale', 'depthWrite', 'alphaToCoverage', 'userData']) {
+    const value = material[key];
+    if (value === undefined) continue;
+    if (value && typeof value.clone === 'function' && !value.isTexture) lambert[key] = value.clone();
+    else lambert[key] = value;
+  }
+  return lambert;
+}
+
+export class LightbakeLightmapExtension {
+  /**
+   * @param {GLTFParser} parser
+   * @param {{keepLights?: boolean, lambert?: boolean}} [options]
+   *   keepLights: leave the file's KHR_lights_punctual lights on (they are baked in the light
+   *   maps: their direct light then counts twice); lambert: MeshLambertMaterial instead of
+   *   GLTFLoader's MeshStandardMaterial for light-mapped materials (the surface lightbake bakes).
+   */
+  constructor(parser, options = {}) {
+    this.parser = parser;
+    this.name = EXTENSION_NAME;
+    this.options = { keepLights: false, lambert: false, ...options };
+    this.materials = new Map();  // glTF material index -> what was applied
+    this.warnings = [];
+    this.rgbmPages = new Map();  // texture index + range -> Promise<DataTexture>
+  }
+
+  extendMaterialParams(materialIndex, params) {
+    const def = this.parser.json.materials[materialIndex];
+    if (!def.extensions || !def.extensions[EXTENSION_NAME]) return Promise.resolve();
+    const where = `materials[${materialIndex}]`;
+    const ext = def.extensions[EXTENSION_NAME];
+    if (!Number.isInteger(ext.index)) {
+      this.warnings.push(`${where}: MOZ_lightmap has no texture index; no light map`);
+      return Promise.resolve();
+    }
+    const info = { material: materialIndex, texture: ext.index,
+                   ...lightmapEncodingOf(def, this.warnings, where) };
+    this.materials.set(materialIndex, info);
+    params.lightMapIntensity = info.intensity;
+    const pending = [];
+    const validity = lightbakeExtras(def).validityTexture;
+    if (Number.isInteger(validity))
+      pending.push(this.parser.getDependency('texture', validity).then((t) => {
+        info.validityMap = t;
+      }));
+    if (info.encoding === 'rgbm') {
+      pending.push(this.loadRgbm(ext.index, info.rgbmRange, where).then((page) => {
+        const texture = info.texCoord === 0 ? page : page.clone();
+        texture.channel = info.texCoord;
+        params.lightMap = info.lightMap = texture;
+      }));
+    } else {
+      const colorSpace = info.encoding === 'srgb' ? SRGBColorSpace : LinearSRGBColorSpace;
+      pending.push(this.parser
+        .assignTexture(params, 'lightMap', { index: ext.index, texCoord: info.texCoord }, colorSpace)
+        .then((texture) => { info.lightMap = texture; }));
+    }
+    return Promise.all(pending);
+  }
+
+  // The bytes of texture `index`'s image, decoded exactly (png.js), made an RGBM texture.
+  loadRgbm(index, range, where) {
+    const key = `${index}:${range}`;
+    if (!this.rgbmPages.has(key)) {
+      const json = this.parser.json;
+      const textureDef = json.textures[index];
+      const imageDef = textureDef && json.images && json.images[textureDef.source];
+      if (!imageDef) throw new Error(`${where}: MOZ_lightmap texture ${index} has no image`);
+      const name = `${where} light map (image ${textureDef.source})`;
+      let bytes;
+      if (imageDef.bufferView !== undefined) {
+        bytes = this.parser.getDependency('bufferView', imageDef.bufferView);
+      } else {
+        const url = LoaderUtils.resolveURL(imageDef.uri, this.parser.options.path || '');
+        bytes = fetch(url).then((r) => {
+          if (!r.ok) throw new Error(`${name}: ${url}: HTTP ${r.status}`);
+          return r.arrayBuffer();
+        });
+      }
+      this.rgbmPages.set(key, Promise.resolve(bytes)
+        .then((b) => decodePng(b, name))
+        .then((png) => {
+          const texture = rgbmTexture(png, range);
+          texture.name = imageDef.name || '';
+          return texture;
+        }));
+    }
+    return this.rgbmPages.get(key);
+  }
+
+  afterRoot(gltf) {
+    const parser = this.parser;
+    const json = parser.json;
+    const lightmapped = this.materials.size > 0;
+    const summary = {
+      lightmapped,
+      // Per glTF material index with a light map: encoding, scale, rgbmRange, intensity,
+      // texCoord, texture (glTF index), lightMap and validityMap (three textures).
+      materials: [...this.materials.values()],
+      // The light-map pages: the distinct MOZ_lightmap textures, with their sizes.
+      pages: [],
+      bakedLights: [],  // the KHR_lights_punctual lights turned off (or kept: keepLights)
+      lightsKept: Boolean(this.options.keepLights),
+      materialsWithoutLightmap: 0,
+      warnings: this.warnings,
+    };
+    const pages = new Map();
+    for (const info of this.materials.values()) {
+      if (!info.lightMap || pages.has(info.texture)) continue;
+      const image = info.lightMap.image || {};
+      pages.set(info.texture, { texture: info.texture, width: image.width, height: image.height,
+                                encoding: info.encoding, validity: Boolean(info.validityMap) });
+    }
+    summary.pages = [...pages.values()];
+    summary.validity = summary.materials.some((m) => m.validityMap);
+
+    const seen = new Set();
+    const withoutLightmap = new Set();
+    gltf.scene.traverse((object) => {
+      if (object.isLight && lightmapped) {
+        summary.bakedLights.push(object);
+        if (!this.options.keepLights) object.visible = false;
+      }
+      if (!object.isMesh) return;
+      const materials = Array.isArray(object.material) ? object.material : [object.material];
+      materials.forEach((material, slot) => {
+        const ref = parser.associations.get(material);
+        const index = ref ? ref.materials : undefined;
+        const info = index !== undefined ? this.materials.get(index) : undefined;
+        if (!info) {
+          if (!withoutLightmap.has(material)) withoutLightmap.add(material);
+          return;
+        }
+        material.userData.lightbakeLightmap = info;
+        if (this.options.lambert && material.isMeshStandardMaterial) {
+          const lambert = toLambert(material);
+          lambert.userData.lightbakeLightmap = info;
+          if (Array.isArray(object.material)) object.material[slot] = lambert;
+          else object.material = lambert;
+        }
+        seen.add(material);
+      });
+    });
+    summary.materialsWithoutLightmap = withoutLightmap.size;
+    if (!lightmapped)
+      this.warnings.push('the file has no light maps (MOZ_lightmap): nothing baked to show; ' +
+                         'bake it with `lightbake bake`');
+    else if (withoutLightmap.size > 0)
+      this.warnings.push(`${withoutLightmap.size} material(s) have no light map: ` +
+                         'three.js lights them only with the scene\'s lights');
+    const metallic = [...seen].filter((m) => m.metalness > 0).length;
+    if (metallic > 0 && !this.options.lambert)
+      this.warnings.push(`${metallic} light-mapped material(s) are metallic (metalness > 0): ` +
+                         'a light map lights only the diffuse part, so they show dark');
+    // What the file itself says (asset, root extras.lightbake), for the curious.
+    summary.extras = lightbakeExtras(json);
+    gltf.userData = gltf.userData || {};
+    gltf.userData.lightbake = summary;
+    return Promise.resolve();
+  }
+}
+
+export default LightbakeLightmapExtension;
