@@ -51,3 +51,16 @@ set_tests_properties(cmake_package PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 # The layout rules of docs/ARCHITECTURE.md: includes follow the flow, no overlong function.
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME layout COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layout.py)
+
+# Headless Chromium (Debian's chromium, software GL) with playwright-core shows baked files
+# through web/lightbake-three as `lightbake view` serves them, against `lightbake render` of the
+# same camera and tone curve (tests/browser_test.sh). Installs what it needs into the build
+# folder; skipped (77) with the reason when it cannot.
+add_executable(browser_scenes browser_scenes.cpp test_scenes.cpp)
+target_compile_options(browser_scenes PRIVATE -Wall -Wextra)
+target_compile_definitions(browser_scenes PRIVATE LIGHTBAKE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(browser_scenes PRIVATE lightbake::lightbake nlohmann_json::nlohmann_json glm::glm)
+add_test(NAME browser
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          $<TARGET_FILE:lightbake_cli> $<TARGET_FILE:browser_scenes>)
+set_tests_properties(browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
