@@ -52,6 +52,11 @@ set_tests_properties(cmake_package PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME layout COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layout.py)
 
+# `lightbake view` without a browser: what it serves and refuses, its errors, a clean stop.
+add_test(NAME view COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/view_test.sh $<TARGET_FILE:lightbake_cli>
+                           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(view PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+
 # Headless Chromium (Debian's chromium, software GL) with playwright-core shows baked files
 # through web/lightbake-three as `lightbake view` serves them, against `lightbake render` of the
 # same camera and tone curve (tests/browser_test.sh). Installs what it needs into the build

@@ -18,6 +18,13 @@ cmake --build "$work/consumer" >/dev/null
 scene="$src/examples/cornell_box.gltf"
 triangles=$("$work/consumer/consumer" "$scene")
 [ -x "$work/prefix/bin/lightbake" ] || { echo "FAIL: lightbake not installed"; exit 1; }
+# lightbake view's web files, where the installed binary looks for them (when the build has them).
+if [ -f "$build/web/node_modules/three/build/three.module.js" ]; then
+  for f in viewer/index.html lightbake-three/index.js node_modules/three/build/three.module.js \
+      node_modules/three/examples/jsm/loaders/GLTFLoader.js; do
+    [ -f "$work/prefix/share/lightbake/web/$f" ] || { echo "FAIL: share/lightbake/web/$f not installed"; exit 1; }
+  done
+fi
 if [ "$triangles" != 32 ]; then
   echo "FAIL: the consumer read $triangles triangles, expected 32"
   exit 1
