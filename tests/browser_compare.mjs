@@ -11,8 +11,9 @@
 //   relRmse  sqrt(mean((Y_browser - Y_render)^2)) / mean Y (render)   (per pixel), and the same
 //            over the pixels off edges (edges(): where anti-aliasing differs)
 // Asserted: with MeshLambertMaterial (the surface lightbake bakes and renders), ACES and
-// neutral, the lit view's ratio within 2% of 1; the albedo view too; each encoding's lit view
-// within 2% of the rgbm one (in the browser and in render); MeshStandardMaterial (GLTFLoader's
+// neutral, the lit view's ratio within 2% of 1; the albedo and light-map-only views too; each
+// encoding's lit view within 2% of the rgbm one (in the browser and in render); the charts and
+// validity views draw without a page error; MeshStandardMaterial (GLTFLoader's
 // default) darker than Lambert (its diffuse loses what its F0 = 0.04 specular lobe reflects,
 // which a light map does not add back) by less than 15%; a file without light maps shown as
 // render shows it (albedo) with the page saying why it looks unlit.
@@ -161,8 +162,10 @@ try {
       row.neutral = compare(await shot({ material: 'lambert', tone: 'neutral' }),
                             await renderPng(`${folder}/render-neutral.png`));
       row.albedo = compare(await shot({ view: 'albedo' }), await renderPng(`${folder}/render-albedo.png`));
+      row.lightmap = compare(await shot({ view: 'lightmap', tone: 'aces' }),
+                             await renderPng(`${folder}/render-lightmap.png`));
       row.renderY = row.lambert.meanY;
-      for (const key of ['lambert', 'neutral', 'albedo'])
+      for (const key of ['lambert', 'neutral', 'albedo', 'lightmap'])
         check(Math.abs(row[key].ratio - 1) <= 0.02, `${name} ${encoding} ${key}: ratio ${row[key].ratio}`);
       const standardOverLambert = row.standard.ratio / row.lambert.ratio;
       row.standardOverLambert = standardOverLambert;
@@ -170,7 +173,7 @@ try {
             `${name} ${encoding}: standard / lambert ${standardOverLambert}`);
       (litByName[name] ||= {})[encoding] = { browser: lambert, render: aces };
     }
-    for (const view of ['charts', 'validity', 'lightmap']) {
+    for (const view of ['charts', 'validity']) {
       // Each view draws without a page error (no comparison: render numbers charts its own way).
       if (encoding !== 'none') await shot({ view, material: 'lambert' });
     }
@@ -180,8 +183,10 @@ try {
     results.push(row);
     const f = (m) => (m ? `ratio ${pct(m.ratio)} relRMSE ${(m.relRmse * 100).toFixed(2).padStart(5)}% ` +
                           `(off edges ${(m.relRmseOffEdges * 100).toFixed(2)}%)` : '');
-    console.log(`${name.padEnd(8)} ${encoding.padEnd(6)} lambert ${f(row.lambert)} | standard ${f(row.standard)}` +
-                (row.neutral ? ` | neutral ${f(row.neutral)} | albedo ${f(row.albedo)}` : ''));
+    console.log(`${name.padEnd(8)} ${encoding.padEnd(6)} lambert ${f(row.lambert)}` +
+                (row.standard ? ` | standard ${f(row.standard)}` : '') +
+                (row.neutral ? ` | neutral ${f(row.neutral)} | albedo ${f(row.albedo)} | ` +
+                               `light map ${f(row.lightmap)}` : ''));
   }
   // Every encoding gives the same picture: each against rgbm, in the browser and in render.
   for (const [name, byEncoding] of Object.entries(litByName)) {

@@ -96,8 +96,10 @@ for c in "${cases[@]}"; do
       "$lightbake" render "$glb" -o "$out/render-$tone.png" --size "$size" --tone "$tone" \
         >>"$out.log" 2>&1 || fail "render of $name ($encoding, $tone)"
     done
-    "$lightbake" render "$glb" -o "$out/render-albedo.png" --size "$size" --show albedo \
-      >>"$out.log" 2>&1 || fail "render of $name ($encoding, albedo)"
+    for show in albedo lightmap; do
+      "$lightbake" render "$glb" -o "$out/render-$show.png" --size "$size" --show "$show" \
+        >>"$out.log" 2>&1 || fail "render of $name ($encoding, $show)"
+    done
     echo "$name $encoding $glb $out" >>"$config"
   done
 done

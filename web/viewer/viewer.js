@@ -78,7 +78,9 @@ in vec3 position;
 in vec2 uv1;
 in vec3 lbChartColour;
 uniform mat4 modelViewMatrix, projectionMatrix;
-out vec2 vUv1;
+// centroid: with multisampling, a pixel on a triangle's edge reads the light map's masks inside
+// the triangle, not at the pixel centre beyond it (outside the chart).
+centroid out vec2 vUv1;
 out vec3 vChartColour;
 void main() {
   vUv1 = uv1;
@@ -92,7 +94,7 @@ const CHARTS_FRAGMENT = /* glsl */ `
 precision highp float;
 ${TONE_GLSL}
 uniform vec2 pageSize;
-in vec2 vUv1;
+centroid in vec2 vUv1;
 in vec3 vChartColour;
 out vec4 colour;
 void main() {
@@ -110,7 +112,7 @@ uniform sampler2D validityMap, lightMap;
 uniform bool hasValidity, hasLightMap;
 uniform float overPi, exposureScale;
 uniform int tone;
-in vec2 vUv1;
+centroid in vec2 vUv1;
 out vec4 colour;
 void main() {
   vec3 c = vec3(0.1);
