@@ -282,16 +282,25 @@ void serve(const Site& site, const Fd& listener, pid_t& opener) {
   }
 }
 
-// xdg-open URL, its output silenced; 0 when it could not be started.
+// xdg-open URL, its output silenced, in a session of its own: the Ctrl-C that stops the viewer
+// must not reach a browser that xdg-open started. 0 when it could not be started.
 pid_t openBrowser(const std::string& url) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
   posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  posix_spawnattr_t attributes;
+  posix_spawnattr_init(&attributes);
+#ifdef POSIX_SPAWN_SETSID
+  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSID);
+#else
+  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP);
+#endif
   pid_t pid = 0;
   std::string program = "xdg-open", argument = url;
   char* argv[] = {program.data(), argument.data(), nullptr};
-  const int error = ::posix_spawnp(&pid, "xdg-open", &actions, nullptr, argv, environ);
+  const int error = ::posix_spawnp(&pid, "xdg-open", &actions, &attributes, argv, environ);
+  posix_spawnattr_destroy(&attributes);
   posix_spawn_file_actions_destroy(&actions);
   return error == 0 ? pid : 0;
 }

@@ -121,6 +121,14 @@ printf 'not a glb' >"$tmp/broken.glb"
 [ $? -eq 1 ] && grep -q "self-contained .glb" "$tmp/err" || fail "view of a .gltf: not exit 1 saying why"
 "$bin" view "$tmp/unlit.glb" --port 70000 >/dev/null 2>&1
 [ $? -eq 2 ] || fail "view --port 70000 is not a usage error"
+# render --tone, the curve the viewer offers too.
+"$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/neutral.png" --size 16x12 --tone neutral >/dev/null 2>"$tmp/err" &&
+  grep -q "tone curve neutral" "$tmp/err" || fail "render --tone neutral: $(cat "$tmp/err")"
+"$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/x.png" --tone filmic >/dev/null 2>&1
+[ $? -eq 2 ] || fail "render --tone filmic is not a usage error"
+"$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/aces.png" --size 16x12 >/dev/null 2>&1 &&
+  ! cmp -s "$tmp/aces.png" "$tmp/neutral.png" || fail "render --tone neutral draws what aces does"
+
 # A binary with no web files beside it (nor installed): exit 1, saying where it looked.
 mkdir -p "$tmp/bin"
 cp "$bin" "$tmp/bin/lightbake"

@@ -22,6 +22,8 @@ const state = {
   material: params.get('material') || 'standard',
   lights: params.get('lights') === '1',
 };
+const badExposure = !Number.isFinite(state.exposure);
+if (badExposure) state.exposure = 0;
 const fixedSize = /^(\d+)x(\d+)$/.exec(params.get('size') || '');
 if (fixedSize) document.body.classList.add('capture');
 
@@ -421,6 +423,7 @@ async function load() {
         charts += addChartColours(object.geometry, charts);
     }
   });
+  if (badExposure) say(`exposure "${params.get('exposure')}" is not a number of stops; 0 used`);
   for (const w of summary.warnings) say(w);
   if (!summary.lightmapped)
     say('This file has no light maps, so it looks unlit: the lit view shows the base colours ' +
