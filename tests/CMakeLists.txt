@@ -58,3 +58,21 @@ add_test(NAME blender_import
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender_import_test.sh $<TARGET_FILE:lightbake_cli>
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(blender_import PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
+
+# `lightbake view` without a browser: what it serves and refuses, its errors, a clean stop.
+add_test(NAME view COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/view_test.sh $<TARGET_FILE:lightbake_cli>
+                           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(view PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# Headless Chromium (Debian's chromium, software GL) with playwright-core shows baked files
+# through web/lightbake-three as `lightbake view` serves them, against `lightbake render` of the
+# same camera and tone curve (tests/browser_test.sh). Installs what it needs into the build
+# folder; skipped (77) with the reason when it cannot.
+add_executable(browser_scenes browser_scenes.cpp test_scenes.cpp)
+target_compile_options(browser_scenes PRIVATE -Wall -Wextra)
+target_compile_definitions(browser_scenes PRIVATE LIGHTBAKE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(browser_scenes PRIVATE lightbake::lightbake nlohmann_json::nlohmann_json glm::glm)
+add_test(NAME browser
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          $<TARGET_FILE:lightbake_cli> $<TARGET_FILE:browser_scenes>)
+set_tests_properties(browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
