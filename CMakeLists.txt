@@ -105,7 +105,8 @@ endif()
 # tests link too (LIGHTBAKE_CLI_HELPERS).
 set(LIGHTBAKE_CLI_HELPERS ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_util.cpp
                           ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.cpp)
-add_executable(lightbake_cli app/main.cpp app/commands.cpp ${LIGHTBAKE_CLI_HELPERS})
+add_executable(lightbake_cli app/main.cpp app/commands.cpp app/reference.cpp
+                            ${LIGHTBAKE_CLI_HELPERS})
 set_target_properties(lightbake_cli PROPERTIES OUTPUT_NAME lightbake)
 target_compile_options(lightbake_cli PRIVATE -Wall -Wextra)
 target_link_libraries(lightbake_cli PRIVATE lightbake CLI11::CLI11 fmt::fmt)

@@ -180,6 +180,10 @@ std::string flagNames(std::string message) {
       {"RenderOptions::width", "--size"},
       {"RenderOptions::height", "--size"},
       {"RenderOptions::threads", "--threads"},
+      {"RenderOptions::view", "--show"},
+      {"ReferenceOptions::samples", "--samples"},
+      {"CompareOptions::heatRange", "--heat-range"},
+      {"CompareOptions::heatMap", "-o"},
   };
   auto partOfName = [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';

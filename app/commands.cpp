@@ -13,6 +13,7 @@
 
 #include "cli_util.h"
 #include "exit_codes.h"
+#include "reference.h"
 
 namespace lightbake::cli {
 namespace {
@@ -106,6 +107,8 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times
   return u;
 }
 
+}  // namespace
+
 // --sky L, --sky R G B, or --sky FILE (an equirectangular image, loaded into `skyMap`).
 void setSky(const std::vector<std::string>& sky, BakeOptions& options, EnvironmentMap& skyMap) {
   if (sky.size() == 1 && !looksLikeSkyNumber(sky[0])) {
@@ -120,6 +123,8 @@ void setSky(const std::vector<std::string>& sky, BakeOptions& options, Environme
       throw Error(fmt::format("--sky: \"{}\" is not a finite non-negative number", sky[k]));
   options.skyRadiance = sky.size() == 1 ? glm::vec3(rgb[0]) : glm::vec3(rgb[0], rgb[1], rgb[2]);
 }
+
+namespace {
 
 // A bar on a terminal, a line a pass elsewhere (a log).
 std::function<void(const BakeProgress&)> progressPrinter() {
@@ -286,7 +291,8 @@ int runRender(RenderArgs a) {
   const Scene scene = loadScene(a.input, a.load);
   printWarnings(scene.sourcePath, scene.warnings);
   throwIfInterrupted();
-  const RenderResult image = render(scene, a.render);
+  const RenderResult image =
+      a.reference.enabled ? renderReferenceImage(scene, a) : render(scene, a.render);
   throwIfInterrupted();
   printWarnings(scene.sourcePath, image.warnings);
   std::fprintf(stderr, "render: %s\n", image.cameraDescription.c_str());

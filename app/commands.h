@@ -38,11 +38,22 @@ struct BakeArgs {
   std::string pngEncoding = "linear";  // of the PNGs in the .glb (lightmap_encoding.h)
 };
 
+// render --reference: the path tracer's samples and the light, as `bake` takes it.
+struct ReferenceArgs {
+  bool enabled = false;
+  ReferenceOptions options;
+  std::vector<std::string> sky;  // as BakeArgs::sky
+};
+
 struct RenderArgs {
   std::string input, output, camera, size, show = "lit", exposure = "0";
   LoadOptions load;
   RenderOptions render;
+  ReferenceArgs reference;
 };
+
+// --sky L, --sky R G B, or --sky FILE (an equirectangular image, loaded into `skyMap`).
+void setSky(const std::vector<std::string>& sky, BakeOptions& options, EnvironmentMap& skyMap);
 
 int runInspect(const InspectArgs& a);
 int runConvert(const ConvertArgs& a);

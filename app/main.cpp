@@ -9,6 +9,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "exit_codes.h"
+#include "reference.h"
 
 namespace {
 
@@ -212,6 +213,7 @@ CLI::App* addRender(CLI::App& app, RenderArgs& a) {
       ->check(wholeNumber(1, 8))
       ->capture_default_str();
   cmd->add_option("--threads", a.render.threads, "0: all cores")->check(wholeNumber(0));
+  addReferenceOptions(cmd, a.reference);
   addLoadOptions(cmd, a.load);
   return cmd;
 }
@@ -232,6 +234,8 @@ int main(int argc, char** argv) {
   CLI::App* unwrap = addUnwrap(app, unwrapArgs);
   CLI::App* bake = addBake(app, bakeArgs);
   CLI::App* render = addRender(app, renderArgs);
+  CompareArgs compareArgs;
+  CLI::App* compare = addCompare(app, compareArgs);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -244,6 +248,7 @@ int main(int argc, char** argv) {
         if (*unwrap) return runUnwrap(unwrapArgs);
         if (*bake) return runBake(bakeArgs);
         if (*render) return runRender(renderArgs);
+        if (*compare) return runCompare(compareArgs);
         return kSuccess;
       },
       stderr);

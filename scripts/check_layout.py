@@ -31,6 +31,7 @@ PUBLIC = {
     "unwrap.h": "unwrap", "pack.h": "pack", "io.h": "io",
     "raster.h": "raster", "bake.h": "bake", "post.h": "post", "encode.h": "output",
     "report.h": "output", "output.h": "output", "render.h": "render",
+    "compare.h": "render",
 }
 
 MAX_FUNCTION_LINES = 120

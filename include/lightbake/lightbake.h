@@ -8,6 +8,7 @@
 #pragma once
 
 #include <lightbake/bake.h>
+#include <lightbake/compare.h>
 #include <lightbake/encode.h>
 #include <lightbake/error.h>
 #include <lightbake/files.h>

@@ -14,6 +14,9 @@
 // level picked per sample from the footprint of the next samples on the surface's plane; the
 // alpha MASK test reads the full-size level. Light maps are read bilinearly, without mips, as
 // their sampler asks. A camera's zfar is ignored.
+//
+// renderReference draws the same view without the light map: a path tracer (docs/ALGORITHMS.md,
+// "The reference path tracer"), the ground truth that the light map approximates.
 #pragma once
 
 #include <cstdint>
@@ -22,6 +25,7 @@
 
 #include <glm/glm.hpp>
 
+#include <lightbake/bake.h>
 #include <lightbake/scene.h>
 
 namespace lightbake {
@@ -67,6 +71,34 @@ struct RenderResult {
 // sizes. The lit view of a scene without light maps shows albedo + emission, with a warning.
 // Deterministic: the same bytes for any thread count.
 RenderResult render(const Scene& scene, const RenderOptions& options = {});
+
+// What the reference path tracer takes beside the view's RenderOptions.
+struct ReferenceOptions {
+  // Paths per pixel, rounded up to a multiple of RenderOptions::supersample^2: each of a pixel's
+  // supersample x supersample samples of the rasterizer becomes a square stratum of the pixel
+  // with as many jittered paths (see referenceSamplesPerPixel).
+  int samples = 256;
+  // The light as bake() with these options gives it: bounces, skyRadiance / skyMap / skyMapScale,
+  // lightRadiusOverride, sunAngleOverrideDegrees and seed. Its other fields are not used (the
+  // threads are RenderOptions::threads).
+  BakeOptions lighting;
+};
+
+// The paths per pixel renderReference takes: samples rounded up to a multiple of supersample^2.
+int referenceSamplesPerPixel(const RenderOptions& options, const ReferenceOptions& reference);
+
+// The lit view of render() path-traced, no light map read: at the same camera, size and pixel
+// grid, each visible point's radiance is albedo x E/pi + emission, E its irradiance from the
+// scene's lights, emissive surfaces and reference.lighting's sky over lighting.bounces diffuse
+// bounces, estimated as bake() estimates a texel's (the same integrator), but at the point the
+// camera sees. Back faces of single-sided materials are skipped, alpha MASK cuts out and BLEND
+// composites as in render(); the background is black. `linear`, `display` (the tone curve of
+// each stratum's mean, averaged) and `coverage` mean what they mean for render(). Throws what
+// render() throws, and OptionsError for a view other than Lit, samples under 1 or lighting
+// options that bake() refuses. Deterministic: each pixel draws from random streams of its own
+// (seed, pixel, sample), so the bytes are the same for any thread count.
+RenderResult renderReference(const Scene& scene, const RenderOptions& options,
+                             const ReferenceOptions& reference);
 
 // The automatic camera: looking at the centre of the scene's bounds from above and to the
 // front right (+X, +Y, +Z), far enough that the bounding sphere fits the view at `aspect`

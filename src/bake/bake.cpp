@@ -288,6 +288,10 @@ void writeTexels(const std::vector<Texel>& texels, const std::vector<glm::vec3>&
 
 }  // namespace
 
+void checkBakeOptions(const BakeOptions& options) {
+  checkOptions(options);
+}
+
 int samplesPerTexel(const BakeOptions& options) {
   const int subSamples = options.supersample * options.supersample;
   return subSamples > 0 ? (options.samples + subSamples - 1) / subSamples * subSamples

@@ -25,6 +25,10 @@
 
 namespace lightbake {
 
+// Throws OptionsError, naming the BakeOptions field, for options bake() refuses (bake.cpp):
+// for those who take the integrator without bake().
+void checkBakeOptions(const BakeOptions& options);
+
 class Integrator {
  public:
   // `samples` is the bake's samples per texel (samplesPerTexel): ambient occlusion casts as

@@ -370,6 +370,10 @@ void shadeTile(const Tile& tile, const SampleGrid& grid,
   }
 }
 
+}  // namespace
+
+namespace renderer {
+
 // The exposure (stops) that shows the log-average luminance of the lit samples as mid grey
 // (0.18), as a camera's auto exposure would; samples without light do not count. Summed per
 // row, then in row order, so that it does not depend on threads.
@@ -396,19 +400,44 @@ float autoExposure(const std::vector<glm::vec3>& values, const std::vector<std::
   return static_cast<float>(std::clamp(stops, -32.0, 32.0));
 }
 
+void resolveSamples(const std::vector<glm::vec3>& values, const std::vector<std::uint8_t>& covered,
+                    int ss, const Shader& shader, float exposureScale, RenderResult& result) {
+  // A box filter over each pixel's ss x ss samples.
+  const int width = result.width, height = result.height, gridWidth = width * ss;
+  const std::size_t pixels = static_cast<std::size_t>(width) * height;
+  result.linear.assign(pixels, glm::vec3(0.0f));
+  result.display.assign(pixels, glm::vec3(0.0f));
+  result.coverage.assign(pixels, 0.0f);
+  const float perSample = 1.0f / static_cast<float>(ss * ss);
+  tbb::parallel_for(0, height, [&](int y) {
+    for (int x = 0; x < width; ++x) {
+      glm::vec3 linear(0.0f), display(0.0f);
+      int hits = 0;
+      for (int sy = 0; sy < ss; ++sy)
+        for (int sx = 0; sx < ss; ++sx) {
+          const std::size_t s = static_cast<std::size_t>(y * ss + sy) * gridWidth + x * ss + sx;
+          if (!covered[s]) continue;
+          linear += values[s];
+          display += shader.display(values[s], exposureScale);
+          ++hits;
+        }
+      const std::size_t p = static_cast<std::size_t>(y) * width + x;
+      result.linear[p] = linear * perSample;
+      result.display[p] = display * perSample;
+      result.coverage[p] = static_cast<float>(hits) * perSample;
+    }
+  });
+}
+
+}  // namespace renderer
+
+namespace {
+
 RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
   RenderResult result;
   result.width = options.width;
   result.height = options.height;
-  const float aspect = static_cast<float>(options.width) / static_cast<float>(options.height);
-  result.camera = chooseCamera(scene, options, aspect, result.cameraDescription);
-  checkCamera(result.camera, scene.sourcePath);
-  if (result.camera.perspective && result.camera.aspectRatio > 0 &&
-      std::abs(result.camera.aspectRatio / aspect - 1.0f) > 0.01f)
-    result.warnings.push_back(fmt::format(
-        "camera \"{}\" has aspect ratio {:.3f}, the image {:.3f}; its vertical field of view is "
-        "kept",
-        result.camera.name, result.camera.aspectRatio, aspect));
+  renderer::chooseRenderCamera(scene, options, result);
   const Shader shader(scene, options, result.warnings);
 
   const int ss = options.supersample;
@@ -471,33 +500,10 @@ RenderResult renderInArena(const Scene& scene, const RenderOptions& options) {
   });
   result.exposure = options.exposure;
   if (options.autoExposure && shader.toneMapped())
-    result.exposure = autoExposure(values, covered, grid.width, grid.height);
+    result.exposure = renderer::autoExposure(values, covered, grid.width, grid.height);
   const float exposureScale = std::exp2(result.exposure);
 
-  // Resolve: a box filter over each pixel's ss x ss samples.
-  const std::size_t pixels = static_cast<std::size_t>(options.width) * options.height;
-  result.linear.assign(pixels, glm::vec3(0.0f));
-  result.display.assign(pixels, glm::vec3(0.0f));
-  result.coverage.assign(pixels, 0.0f);
-  const float perSample = 1.0f / static_cast<float>(ss * ss);
-  tbb::parallel_for(0, options.height, [&](int y) {
-    for (int x = 0; x < options.width; ++x) {
-      glm::vec3 linear(0.0f), display(0.0f);
-      int hits = 0;
-      for (int sy = 0; sy < ss; ++sy)
-        for (int sx = 0; sx < ss; ++sx) {
-          const std::size_t s = static_cast<std::size_t>(y * ss + sy) * grid.width + x * ss + sx;
-          if (!covered[s]) continue;
-          linear += values[s];
-          display += shader.display(values[s], exposureScale);
-          ++hits;
-        }
-      const std::size_t p = static_cast<std::size_t>(y) * options.width + x;
-      result.linear[p] = linear * perSample;
-      result.display[p] = display * perSample;
-      result.coverage[p] = static_cast<float>(hits) * perSample;
-    }
-  });
+  renderer::resolveSamples(values, covered, ss, shader, exposureScale, result);
   return result;
 }
 
@@ -544,7 +550,9 @@ glm::vec3 projectToImage(const Camera& camera, int width, int height, const glm:
   return glm::vec3(static_cast<float>(p.x), static_cast<float>(p.y), -view.z);
 }
 
-RenderResult render(const Scene& scene, const RenderOptions& requested) {
+namespace renderer {
+
+RenderOptions checkedRenderOptions(const Scene& scene, const RenderOptions& requested) {
   RenderOptions options = requested;
   if (options.height == 0 && options.width >= 1) {
     // The height follows the glTF camera's aspect ratio when it has one, else 4:3.
@@ -576,6 +584,51 @@ RenderResult render(const Scene& scene, const RenderOptions& requested) {
                     kMaxSamples / 1000000));
   if (!std::isfinite(options.exposure))
     throw OptionsError("RenderOptions::exposure", "RenderOptions::exposure must be finite");
+  return options;
+}
+
+void chooseRenderCamera(const Scene& scene, const RenderOptions& options, RenderResult& result) {
+  const float aspect = static_cast<float>(options.width) / static_cast<float>(options.height);
+  result.camera = chooseCamera(scene, options, aspect, result.cameraDescription);
+  checkCamera(result.camera, scene.sourcePath);
+  if (result.camera.perspective && result.camera.aspectRatio > 0 &&
+      std::abs(result.camera.aspectRatio / aspect - 1.0f) > 0.01f)
+    result.warnings.push_back(fmt::format(
+        "camera \"{}\" has aspect ratio {:.3f}, the image {:.3f}; its vertical field of view is "
+        "kept",
+        result.camera.name, result.camera.aspectRatio, aspect));
+}
+
+CameraRays::CameraRays(const Camera& camera, int gridWidth, int gridHeight)
+    : worldFromView_(glm::inverse(viewFromWorldOf(camera))) {
+  const Projection p = makeProjection(camera, gridWidth, gridHeight);
+  perspective_ = p.perspective;
+  scaleX_ = p.scaleX;
+  scaleY_ = p.scaleY;
+  width_ = p.width;
+  height_ = p.height;
+  znear_ = p.znear;
+}
+
+void CameraRays::at(double gx, double gy, glm::vec3& origin, glm::vec3& direction,
+                    float& tNear) const {
+  // Projection::toGrid inverted, as baryOnPlane does.
+  const double ndcX = gx / width_ * 2.0 - 1.0, ndcY = 1.0 - gy / height_ * 2.0;
+  const glm::dvec3 o =
+      perspective_ ? glm::dvec3(0.0) : glm::dvec3(ndcX / scaleX_, ndcY / scaleY_, 0.0);
+  const glm::dvec3 d =
+      perspective_ ? glm::dvec3(ndcX / scaleX_, ndcY / scaleY_, -1.0) : glm::dvec3(0.0, 0.0, -1.0);
+  const double length = glm::length(d);
+  // The near plane z = -znear lies at distance znear x |d| along the unit direction.
+  tNear = static_cast<float>(znear_ * length);
+  origin = glm::vec3(worldFromView_ * glm::vec4(glm::vec3(o), 1.0f));
+  direction = glm::normalize(glm::vec3(worldFromView_ * glm::vec4(glm::vec3(d / length), 0.0f)));
+}
+
+}  // namespace renderer
+
+RenderResult render(const Scene& scene, const RenderOptions& requested) {
+  const RenderOptions options = renderer::checkedRenderOptions(scene, requested);
   if (options.threads > 0) {
     tbb::task_arena arena(options.threads);
     return arena.execute([&] { return renderInArena(scene, options); });

@@ -1,4 +1,5 @@
-// Between the rasterizer (render.cpp) and the views it shades (shade.cpp).
+// Between the rasterizer (render.cpp), the views it shades (shade.cpp) and the reference path
+// tracer (reference.cpp), which draws the same view by other means.
 #pragma once
 
 #include <cstdint>
@@ -72,5 +73,40 @@ class Shader {
   // Per scene image used as a colour texture: its mip levels after the image itself.
   std::vector<std::vector<Image>> mipLevels_;
 };
+
+// The options render() draws with: the height from the camera's aspect ratio where it is 0;
+// OptionsError for sizes, supersampling and exposure out of range.
+RenderOptions checkedRenderOptions(const Scene& scene, const RenderOptions& requested);
+
+// The camera the options ask for, checked (Error for an unknown name or an unusable camera);
+// sets result.camera and result.cameraDescription, and warns of an aspect ratio unlike the
+// image's.
+void chooseRenderCamera(const Scene& scene, const RenderOptions& options, RenderResult& result);
+
+// World-space rays through positions of a gridWidth x gridHeight sample grid (x right, y down,
+// sample i's centre at i + 0.5), as the rasterizer projects: from the eye (or the view plane,
+// orthographic) through the point, starting at the near plane.
+class CameraRays {
+ public:
+  CameraRays(const Camera& camera, int gridWidth, int gridHeight);
+  // The ray through (gx, gy): `direction` unit, the near plane at distance tNear.
+  void at(double gx, double gy, glm::vec3& origin, glm::vec3& direction, float& tNear) const;
+
+ private:
+  glm::mat4 worldFromView_;
+  bool perspective_;
+  double scaleX_, scaleY_, width_, height_;
+  float znear_;
+};
+
+// The exposure (stops) that shows the log-average luminance of the covered samples as mid grey.
+float autoExposure(const std::vector<glm::vec3>& values, const std::vector<std::uint8_t>& covered,
+                   int width, int height);
+
+// result.linear, display and coverage from the samples' values: a box filter over each pixel's
+// ss x ss samples (RenderOptions::supersample), the display value the shader's tone curve of
+// each sample at `exposureScale`, averaged.
+void resolveSamples(const std::vector<glm::vec3>& values, const std::vector<std::uint8_t>& covered,
+                    int ss, const Shader& shader, float exposureScale, RenderResult& result);
 
 }  // namespace lightbake::renderer
