@@ -4,7 +4,7 @@ truth of the same view: relative RMSE (light source pixels masked), mean ratio a
 bake's samples and texel density grow, and as the reference's own samples grow.
 
     python3 bench/reference_vs_bake.py [--lightbake build/lightbake] [--scene examples/cornell_box.gltf]
-        [--size 256] [--reference-samples 4096] [--out out/reference_vs_bake] [--quick]
+        [--size 96] [--reference-samples 16384] [--out out/reference_vs_bake] [--quick]
 
 The scene defaults to the bundled Cornell box (examples/); ../shared/scenes/cornell_box works
 too. The light source is masked out: pixels where the tone-mapped bake render is white (the lamp
@@ -104,16 +104,20 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--lightbake", default="build/lightbake")
     ap.add_argument("--scene", default="examples/cornell_box.gltf")
-    ap.add_argument("--size", type=int, default=256, help="image width and height")
-    ap.add_argument("--reference-samples", type=int, default=4096)
+    ap.add_argument("--size", type=int, default=96, help="image width and height")
+    ap.add_argument("--reference-samples", type=int, default=16384)
     ap.add_argument("--out", default="out/reference_vs_bake")
     ap.add_argument("--quick", action="store_true", help="fewer, smaller runs (a smoke test)")
     args = ap.parse_args()
     lb, out = args.lightbake, Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     size = f"{args.size}x{args.size}"
-    densities = [32, 64, 128] if args.quick else [32, 64, 128, 256]
-    bake_samples = [64, 256] if args.quick else [64, 256, 1024]
+    # Texel density at fixed samples, then samples at fixed density.
+    density_sweep = [32, 64, 128] if args.quick else [32, 64, 128, 256]
+    samples_sweep = [16, 64] if args.quick else [16, 64, 256, 1024]
+    fixed_samples, fixed_density = (64, 64) if args.quick else (256, 128)
+    bakes = [(d, fixed_samples) for d in density_sweep]
+    bakes += [(fixed_density, s) for s in samples_sweep if (fixed_density, s) not in bakes]
     ref_samples = [16, 64, 256] if args.quick else [16, 64, 256, 1024]
 
     # The ground truth, from the source scene (no light map involved).
@@ -123,28 +127,25 @@ def main():
     run([lb, "render", args.scene, "--reference", "--samples", args.reference_samples,
          "--size", size, "-o", reference])
     ref_seconds = time.time() - t
-    run([lb, "render", args.scene, "--reference", "--samples", args.reference_samples,
-         "--size", size, "-o", out / "reference.png"])
 
     rows, mask = [], out / "mask.png"
-    for density in densities:
-        for samples in bake_samples:
-            folder = out / f"bake_{density}_{samples}"
-            log(f"bake: --texels-per-unit {density} --samples {samples} ...")
-            t = time.time()
-            run([lb, "bake", args.scene, "-o", folder, "--texels-per-unit", density,
-                 "--samples", samples, "--quiet"])
-            seconds = time.time() - t
-            glb = next(folder.glob("*.glb"))
-            run([lb, "render", glb, "--size", size, "-o", folder / "render.exr"])
-            run([lb, "render", glb, "--size", size, "-o", folder / "render.png"])
-            if not mask.exists():
-                masked = light_mask(folder / "render.png", mask)
-                log(f"mask: {masked} lamp pixels left out")
-            r = compare(lb, folder / "render.exr", reference, mask, folder / "heat.png")
-            rows.append(["bake", density, samples, f"{seconds:.1f}", f"{r['relative_rmse']:.4f}",
-                         f"{r['pixel_relative_rmse']:.4f}", f"{r['mean_ratio']:.4f}",
-                         f"{r['psnr_db']:.2f}"])
+    for density, samples in bakes:
+        folder = out / f"bake_{density}_{samples}"
+        log(f"bake: --texels-per-unit {density} --samples {samples} ...")
+        t = time.time()
+        run([lb, "bake", args.scene, "-o", folder, "--texels-per-unit", density,
+             "--samples", samples, "--quiet"])
+        seconds = time.time() - t
+        glb = next(folder.glob("*.glb"))
+        run([lb, "render", glb, "--size", size, "-o", folder / "render.exr"])
+        run([lb, "render", glb, "--size", size, "-o", folder / "render.png"])
+        if not rows:  # the first bake's render gives the mask
+            masked = light_mask(folder / "render.png", mask)
+            log(f"mask: {masked} lamp pixels left out")
+        r = compare(lb, folder / "render.exr", reference, mask, folder / "heat.png")
+        rows.append(["bake", density, samples, f"{seconds:.1f}", f"{r['relative_rmse']:.4f}",
+                     f"{r['pixel_relative_rmse']:.4f}", f"{r['mean_ratio']:.4f}",
+                     f"{r['psnr_db']:.2f}"])
     # The reference's own noise: fewer paths against the full count.
     for samples in ref_samples:
         image = out / f"reference_{samples}.exr"
@@ -152,12 +153,16 @@ def main():
         run([lb, "render", args.scene, "--reference", "--samples", samples, "--size", size,
              "--seed", 1, "-o", image])
         seconds = time.time() - t
+        if samples == ref_samples[-1]:
+            run([lb, "render", args.scene, "--reference", "--samples", samples, "--size", size,
+                 "--seed", 1, "-o", image.with_suffix(".png")])
         r = compare(lb, image, reference, mask)
         rows.append(["reference", "-", samples, f"{seconds:.1f}", f"{r['relative_rmse']:.4f}",
                      f"{r['pixel_relative_rmse']:.4f}", f"{r['mean_ratio']:.4f}",
                      f"{r['psnr_db']:.2f}"])
     print(f"{args.scene} at {size}, against the reference of {args.reference_samples} paths per "
-          f"pixel ({ref_seconds:.1f} s); lamp masked\n")
+          f"pixel ({ref_seconds:.1f} s); lamp masked. The reference rows hold the noise of both "
+          f"references (independent seeds).\n")
     print(fmt_table(["image", "texels/m", "samples", "seconds", "relative RMSE",
                      "per-pixel rel. RMSE", "mean ratio", "PSNR dB"], rows, right_from=1))
 

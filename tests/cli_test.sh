@@ -77,6 +77,18 @@ expect 1 "render an unknown camera" "$bin" render "$tmp/baked/cornell_box.glb" -
 grep -q '"camera"' "$tmp/stderr" || { echo "FAIL: the unknown-camera error does not list the cameras"; failures=$((failures + 1)); }
 expect 1 "render the light map of an unbaked scene" "$bin" render "$src/examples/cornell_box.gltf" -o "$tmp/bad.png" --show lightmap
 [ -e "$tmp/bad.png" ] && { echo "FAIL: a failed render left an image"; failures=$((failures + 1)); }
+# render --reference and compare: the path-traced view against the light-map render.
+expect 0 "render --reference" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/ref.exr" --size 32x32 --reference --samples 8
+expect 0 "render the light map for compare" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/lm.exr" --size 32x32
+expect 0 "compare two renders" "$bin" compare "$tmp/lm.exr" "$tmp/ref.exr" -o "$tmp/heat.png" --json
+grep -q '"relative_rmse"' "$tmp/stdout" || { echo "FAIL: compare --json lacks relative_rmse"; failures=$((failures + 1)); }
+[ -s "$tmp/heat.png" ] || { echo "FAIL: compare did not write the heat map"; failures=$((failures + 1)); }
+expect 2 "render --samples without --reference" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --samples 8
+expect 2 "render --reference of another view" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/bad.png" --reference --show albedo
+expect 1 "compare images of different sizes" "$bin" compare "$tmp/lm.exr" "$tmp/view.png"
+grep -q "lm.exr (32x32, 4 channels) and .*view.png (64x48, 3 channels)" "$tmp/stderr" || { echo "FAIL: compare: the size error does not name both files"; failures=$((failures + 1)); }
+expect 1 "compare a missing file" "$bin" compare "$tmp/lm.exr" "$tmp/missing.exr"
+grep -q "missing.exr" "$tmp/stderr" || { echo "FAIL: compare: the error does not name the missing file"; failures=$((failures + 1)); }
 expect 0 "bake the baked example again with its own UVs" "$bin" bake "$tmp/baked/cornell_box.glb" \
   -o "$tmp/rebaked" --keep-uv --samples 2
 cmp -s <(grep -o '"width": *[0-9]*' "$tmp/baked/report.json") \
