@@ -147,6 +147,43 @@ TEST_F(Reference, ClosedGlowingBoxSumsOneGeometricTermPerBounce) {
   }
 }
 
+TEST_F(Reference, BlendCompositesAndSingleSidedBackFacesAreCulledAsInRender) {
+  // Black surfaces that only emit, so that nothing lights anything: a plane emitting white; in
+  // front of it a BLEND quad of alpha 0.25 emitting red (0.25 red over 0.75 white), and a
+  // single-sided quad turned away from the camera emitting blue, which the camera must not see.
+  GltfBuilder b;
+  auto emitting = [&](glm::vec3 e, float alpha, bool blend) {
+    json m = {{"pbrMetallicRoughness", {{"baseColorFactor", {0.0, 0.0, 0.0, alpha}}}},
+              {"emissiveFactor", {e.x, e.y, e.z}}};
+    if (blend) m["alphaMode"] = "BLEND";
+    return b.addMaterial(m);
+  };
+  b.addNode({{"mesh", b.addMesh({makeQuad(20.0f, emitting(glm::vec3(1.0f), 1.0f, false))})}});
+  b.addNode({{"mesh", b.addMesh({makeQuad(0.5f, emitting({1, 0, 0}, 0.25f, true))})},
+             {"translation", {-0.5, 1.0, 0.0}}});
+  MeshData away = makeQuad(0.5f, emitting({0, 0, 1}, 1.0f, false));
+  for (std::size_t k = 0; k < away.indices.size(); k += 3)
+    std::swap(away.indices[k + 1], away.indices[k + 2]);
+  b.addNode({{"mesh", b.addMesh({away})}, {"translation", {0.5, 1.0, 0.0}}});
+  addCamera(b, {0.0f, 3.0f, 0.0f}, kLookDown);
+  ReferenceOptions reference;
+  reference.samples = 4;
+  const Scene scene = loadBuilt(b);
+  // render() without light maps shows albedo + emission: here the same values.
+  for (const RenderResult& image :
+       {renderReference(scene, smallView(64, 64), reference), render(scene, smallView(64, 64))}) {
+    auto seen = [&](glm::vec3 world) {
+      const glm::vec3 p = projectToImage(image.camera, image.width, image.height, world);
+      return image.linear[static_cast<std::size_t>(p.y) * 64 + static_cast<std::size_t>(p.x)];
+    };
+    const glm::vec3 blended = seen({-0.5f, 1.0f, 0.0f});
+    EXPECT_NEAR(blended.r, 1.0f, 1e-5f);
+    EXPECT_NEAR(blended.g, 0.75f, 1e-5f);
+    EXPECT_NEAR(blended.b, 0.75f, 1e-5f);
+    EXPECT_EQ(seen({0.5f, 1.0f, 0.0f}), glm::vec3(1.0f));
+  }
+}
+
 TEST_F(Reference, SameBytesForAnyThreadCount) {
   const Scene scene = loadBuilt(glowingBox(0.7f));
   ReferenceOptions reference;
