@@ -21,6 +21,10 @@ void addReferenceOptions(CLI::App* cmd, ReferenceArgs& a) {
       ->check(wholeNumber(1, 1 << 20))
       ->capture_default_str()
       ->needs(reference);
+  cmd->add_flag("--jitter", a.options.jitter,
+                "--reference: jitter the paths over each sample's square (anti-aliased edges) "
+                "instead of tracing them through render()'s sample points")
+      ->needs(reference);
   cmd->add_option("--bounces", a.options.lighting.bounces,
                   "--reference: indirect bounces after direct light, as bake's --bounces")
       ->check(wholeNumber(0))

@@ -6,7 +6,10 @@ bake's samples and texel density grow, and as the reference's own samples grow.
     python3 bench/reference_vs_bake.py [--lightbake build/lightbake] [--scene examples/cornell_box.gltf]
         [--size 96] [--reference-samples 16384] [--out out/reference_vs_bake] [--quick]
 
-The scene defaults to the bundled Cornell box (examples/); ../shared/scenes/cornell_box works
+The reference traces its paths through render()'s own sample points (2 x 2 a pixel), so that the
+comparison measures the light and not anti-aliasing; --jitter spreads them over each sample's
+square instead, and silhouettes then add their own error. The scene defaults to the bundled
+Cornell box (examples/); ../shared/scenes/cornell_box works
 too. The light source is masked out: pixels where the tone-mapped bake render is white (the lamp
 saturates the tone curve), grown by one pixel so that its anti-aliased edge is out as well.
 
@@ -108,6 +111,9 @@ def main():
     ap.add_argument("--reference-samples", type=int, default=16384)
     ap.add_argument("--out", default="out/reference_vs_bake")
     ap.add_argument("--quick", action="store_true", help="fewer, smaller runs (a smoke test)")
+    ap.add_argument("--jitter", action="store_true",
+                    help="references jittered over each sample's square (render --reference "
+                         "--jitter): silhouettes then differ by anti-aliasing, not light")
     args = ap.parse_args()
     lb, out = args.lightbake, Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -124,8 +130,9 @@ def main():
     reference = out / "reference.exr"
     log(f"reference: {args.reference_samples} paths per pixel at {size} ...")
     t = time.time()
+    jitter = ["--jitter"] if args.jitter else []
     run([lb, "render", args.scene, "--reference", "--samples", args.reference_samples,
-         "--size", size, "-o", reference])
+         "--size", size, "-o", reference, *jitter])
     ref_seconds = time.time() - t
 
     rows, mask = [], out / "mask.png"
@@ -151,17 +158,17 @@ def main():
         image = out / f"reference_{samples}.exr"
         t = time.time()
         run([lb, "render", args.scene, "--reference", "--samples", samples, "--size", size,
-             "--seed", 1, "-o", image])
+             "--seed", 1, "-o", image, *jitter])
         seconds = time.time() - t
         if samples == ref_samples[-1]:
             run([lb, "render", args.scene, "--reference", "--samples", samples, "--size", size,
-                 "--seed", 1, "-o", image.with_suffix(".png")])
+                 "--seed", 1, "-o", image.with_suffix(".png"), *jitter])
         r = compare(lb, image, reference, mask)
         rows.append(["reference", "-", samples, f"{seconds:.1f}", f"{r['relative_rmse']:.4f}",
                      f"{r['pixel_relative_rmse']:.4f}", f"{r['mean_ratio']:.4f}",
                      f"{r['psnr_db']:.2f}"])
     print(f"{args.scene} at {size}, against the reference of {args.reference_samples} paths per "
-          f"pixel ({ref_seconds:.1f} s); lamp masked. The reference rows hold the noise of both "
+          f"pixel ({ref_seconds:.1f} s{', jittered' if args.jitter else ''}); lamp masked. The reference rows hold the noise of both "
           f"references (independent seeds).\n")
     print(fmt_table(["image", "texels/m", "samples", "seconds", "relative RMSE",
                      "per-pixel rel. RMSE", "mean ratio", "PSNR dB"], rows, right_from=1))

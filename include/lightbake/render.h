@@ -78,6 +78,11 @@ struct ReferenceOptions {
   // supersample x supersample samples of the rasterizer becomes a square stratum of the pixel
   // with as many jittered paths (see referenceSamplesPerPixel).
   int samples = 256;
+  // Where a stratum's camera rays go: false, through its centre, the very point render() shades
+  // for that sample, so that a comparison with render() measures the light alone (edges and
+  // textures sampled alike); true, jittered uniformly over the stratum, which integrates the
+  // pixel's box filter over its area (anti-aliased edges, textures averaged over the pixel).
+  bool jitter = false;
   // The light as bake() with these options gives it: bounces, skyRadiance / skyMap / skyMapScale,
   // lightRadiusOverride, sunAngleOverrideDegrees and seed. Its other fields are not used (the
   // threads are RenderOptions::threads).
@@ -87,7 +92,7 @@ struct ReferenceOptions {
 // The paths per pixel renderReference takes: samples rounded up to a multiple of supersample^2.
 int referenceSamplesPerPixel(const RenderOptions& options, const ReferenceOptions& reference);
 
-// The lit view of render() path-traced, no light map read: at the same camera, size and pixel
+// The lit view of render() path-traced, no light map read: at the same camera, size and sample
 // grid, each visible point's radiance is albedo x E/pi + emission, E its irradiance from the
 // scene's lights, emissive surfaces and reference.lighting's sky over lighting.bounces diffuse
 // bounces, estimated as bake() estimates a texel's (the same integrator), but at the point the

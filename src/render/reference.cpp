@@ -2,24 +2,26 @@
 // itself, estimated at the point each camera ray sees.
 //
 // A pixel's supersample x supersample samples of the rasterizer become as many square strata;
-// each stratum takes the same number of camera rays, jittered uniformly within it, so the mean
-// of a stratum is the box-filtered radiance over it and the pixel is their mean (render()'s box
-// filter). A camera ray skips the back faces of single-sided materials (render() culls them),
-// passes alpha MASK cut-outs (the ray tracer's filter) and goes on through BLEND surfaces, each
-// layer weighted by its base-colour alpha over what lies behind it ("over", front to back: the
-// rasterizer's far-to-near composite).
+// each stratum takes the same number of camera rays, through its centre (render()'s sample
+// point: the same surface points, so a comparison measures the light alone) or, with
+// ReferenceOptions::jitter, jittered uniformly within it (the mean of a stratum is then the
+// box-filtered radiance over it); the pixel is their mean (render()'s box filter). A camera ray
+// skips the back faces of single-sided materials (render() culls them), passes alpha MASK cut-outs
+// (the ray tracer's filter) and goes on through BLEND surfaces, each layer weighted by its
+// base-colour alpha over what lies behind it ("over", front to back: the rasterizer's far-to-near
+// composite).
 //
 // At each surface it meets, the radiance towards the camera is albedo x E/pi + emission: the
-// albedo and emission read bilinearly from the full-size textures (the jitter averages them over
-// the pixel, where the rasterizer reads mip levels), and E/pi estimated by the bake's own
-// Integrator (src/bake/integrator.h): the exact part for lights without a size, and one path
-// (next-event estimation of sized lights, emitters and the sky with multiple importance
-// sampling, cosine-sampled bounces, Russian roulette) per camera ray, started at the seen point
-// as the bake starts one at a texel's point. So the light is the bake's to the letter (units,
-// spot cones and ranges, light sizes, bounce count, sky) and what differs from the light-map
-// render is what the light map cannot hold: its texel density, its interpolation, clean-up and
-// encoding, and which side of a double-sided surface it lit (the bake lights the front; the
-// reference lights the side the camera sees).
+// albedo and emission read bilinearly from the full-size textures (where the rasterizer reads
+// mip levels: the same for magnified textures; the jitter averages minified ones), and E/pi
+// estimated by the bake's own Integrator (src/bake/integrator.h): the exact part for lights without
+// a size, and one path (next-event estimation of sized lights, emitters and the sky with multiple
+// importance sampling, cosine-sampled bounces, Russian roulette) per camera ray, started at the
+// seen point as the bake starts one at a texel's point. So the light is the bake's to the letter
+// (units, spot cones and ranges, light sizes, bounce count, sky) and what differs from the
+// light-map render is what the light map cannot hold: its texel density, its interpolation,
+// clean-up and encoding, and which side of a double-sided surface it lit (the bake lights the
+// front; the reference lights the side the camera sees).
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -83,7 +85,8 @@ class ReferenceTracer {
         integrator_(scene, lighting_, 1, tracer_),
         rays_(camera, options.width * options.supersample, options.height * options.supersample),
         perStratum_(referenceSamplesPerPixel(options, reference) /
-                    (options.supersample * options.supersample)) {}
+                    (options.supersample * options.supersample)),
+        jitter_(reference.jitter) {}
 
   bool hasLight() const { return integrator_.hasLight(); }
 
@@ -108,6 +111,7 @@ class ReferenceTracer {
   Integrator integrator_;
   CameraRays rays_;
   int perStratum_;  // camera rays per stratum
+  bool jitter_;     // ReferenceOptions::jitter
 };
 
 glm::vec2 ReferenceTracer::texcoord0(std::uint32_t t, const glm::vec3& bary) const {
@@ -128,8 +132,8 @@ int ReferenceTracer::startCameraRay(std::uint64_t pixelSeed, int sample, double 
                                     std::uint32_t stratum, PathBatch& batch,
                                     std::vector<Layer>& layers) const {
   const auto streamBase = static_cast<std::uint64_t>(sample) << kLayerBits;
-  Random jitter(pixelSeed, streamBase | kJitterStream);
-  const glm::vec2 u = jitter.uniform2();
+  glm::vec2 u(0.5f);  // the stratum's centre: render()'s sample
+  if (jitter_) u = Random(pixelSeed, streamBase | kJitterStream).uniform2();
   glm::vec3 origin, direction;
   float tNear = 0.0f;
   rays_.at(gx + u.x, gy + u.y, origin, direction, tNear);
