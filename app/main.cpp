@@ -10,6 +10,7 @@
 #include "commands.h"
 #include "exit_codes.h"
 #include "view.h"
+#include "reference.h"
 
 namespace {
 
@@ -219,6 +220,7 @@ CLI::App* addRender(CLI::App& app, RenderArgs& a) {
       ->check(wholeNumber(1, 8))
       ->capture_default_str();
   cmd->add_option("--threads", a.render.threads, "0: all cores")->check(wholeNumber(0));
+  addReferenceOptions(cmd, a.reference);
   addLoadOptions(cmd, a.load);
   return cmd;
 }
@@ -252,6 +254,8 @@ int main(int argc, char** argv) {
   CLI::App* render = addRender(app, renderArgs);
   ViewArgs viewArgs;
   CLI::App* view = addView(app, viewArgs);
+  CompareArgs compareArgs;
+  CLI::App* compare = addCompare(app, compareArgs);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -265,6 +269,7 @@ int main(int argc, char** argv) {
         if (*bake) return runBake(bakeArgs);
         if (*render) return runRender(renderArgs);
         if (*view) return runView(viewArgs);
+        if (*compare) return runCompare(compareArgs);
         return kSuccess;
       },
       stderr);
