@@ -563,6 +563,59 @@ TEST(Bake, FurnaceBoxGivesTheGeometricSeries) {
   }
 }
 
+// The furnace box again, modelled facing out with a double-sided material (the way scenes are
+// often published): DoubleSided::Auto bakes each wall for the side inside the box and gets the
+// same series; Front bakes the outside, which sees nothing.
+TEST(Bake, DoubleSidedBoxFacingOutIsBakedFromInside) {
+  GltfBuilder b;
+  MeshData box = makeCube(1.0f);
+  const double rho = 0.5, radiance = 2.0;
+  box.material = b.addMaterial(
+      {{"pbrMetallicRoughness",
+        {{"baseColorFactor", {rho, rho, rho, 1.0}}, {"metallicFactor", 0.0}}},
+       {"doubleSided", true},
+       {"emissiveFactor", {1.0, 1.0, 1.0}},
+       {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", radiance}}}}}});
+  b.json()["extensionsUsed"] = {"KHR_materials_emissive_strength"};
+  b.addNode({{"mesh", b.addMesh({box})}});
+  const Scene scene = loadBuilt(b);
+  BakeOptions options;
+  options.bounces = 3;
+  options.samples = 64;
+  double expected = 0.0;
+  for (int k = 0; k <= options.bounces; ++k) expected += radiance * std::pow(rho, k);
+  auto mean = [](const Baked& baked) {
+    double sum = 0.0;
+    int n = 0;
+    for (const LightmapPage& page : baked.result.pages)
+      for (std::size_t i = 0; i < page.covered.size(); ++i)
+        if (page.covered[i]) sum += page.irradianceOverPi[i].g, ++n;
+    return n ? sum / n : 0.0;
+  };
+  const Baked automatic = bakeScene(scene, 8.0f, options);
+  EXPECT_EQ(automatic.result.stats.doubleSidedCharts, automatic.atlas.charts.charts.size());
+  EXPECT_EQ(automatic.result.stats.backCharts, automatic.result.stats.doubleSidedCharts);
+  EXPECT_NEAR(mean(automatic), expected, 0.01 * expected);
+  options.doubleSided = DoubleSided::Front;
+  const Baked front = bakeScene(scene, 8.0f, options);
+  EXPECT_EQ(front.result.stats.backCharts, 0u);
+  EXPECT_LT(mean(front), 1e-6);
+}
+
+// A double-sided floor in the open under a point light: its back sees no more of the scene than
+// its front (nothing at all), so Auto keeps the front, and the light of a plain floor.
+TEST(Bake, DoubleSidedPlaneInTheOpenKeepsItsFront) {
+  GltfBuilder b = floorScene();
+  b.json()["meshes"][0]["primitives"][0]["material"] = b.addMaterial({{"doubleSided", true}});
+  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
+  const Scene scene = loadBuilt(b);
+  BakeOptions options;
+  options.samples = 4;
+  const Baked baked = bakeScene(scene, 2.0f, options);
+  EXPECT_GT(baked.result.stats.doubleSidedCharts, 0u);
+  EXPECT_EQ(baked.result.stats.backCharts, 0u);
+}
+
 // Under a constant sky L an open upward plane reads L; beside a long wall of height H at
 // distance d the wall hides (1 - d / sqrt(d^2 + H^2)) / 2 of the cosine-weighted sky.
 TEST(Bake, SkyAndAWallThatHidesPartOfIt) {

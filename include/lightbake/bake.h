@@ -41,11 +41,19 @@ struct BakeProgress {
   double seconds = 0.0;  // since integration began
 };
 
+// Which side of a double-sided material's surface its light map holds (an engine shows the one
+// value on both sides).
+enum class DoubleSided {
+  Auto,   // per chart, the side the scene encloses (bake/sides.h): walls modelled facing out
+  Front,  // the side the normal faces, as for single-sided materials
+};
+
 struct BakeOptions {
   // Paths per texel (at least 1), rounded up to whole rounds of sub-samples: see
   // samplesPerTexel.
   int samples = 64;
-  int bounces = 3;                         // indirect bounces after direct light; 0: direct only
+  int bounces = 3;  // indirect bounces after direct light; 0: direct only
+  DoubleSided doubleSided = DoubleSided::Auto;
   glm::vec3 skyRadiance{0.0f};             // constant sky, linear RGB radiance (not negative)
   const EnvironmentMap* skyMap = nullptr;  // sky image instead; not owned
   float skyMapScale = 1.0f;                // multiplies the image's radiance
@@ -108,18 +116,22 @@ struct LightmapPage {
 };
 
 struct BakeStats {
-  std::uint64_t texels = 0;            // covered texels
-  std::uint64_t unoccludedTexels = 0;  // of those, with samples moved out of geometry
-  int samples = 0;                     // samples per texel taken (fewer than asked if out of time)
-  int supersample = 1;                 // sub-samples per texel along each axis
-  std::uint64_t shadowRays = 0;        // occlusion rays traced
-  std::uint64_t pathRays = 0;          // closest-hit rays traced
-  double seconds = 0.0;                // everything: texel samples, ray-tracing scene, integration
-  double integrateSeconds = 0.0;       // the per-texel loops alone
+  std::uint64_t texels = 0;             // covered texels
+  std::uint64_t unoccludedTexels = 0;   // of those, with samples moved out of geometry
+  std::uint64_t doubleSidedCharts = 0;  // charts of double-sided materials
+  std::uint64_t backCharts = 0;         // of those, baked for their back (DoubleSided::Auto)
+  int samples = 0;                      // samples per texel taken (fewer than asked if out of time)
+  int supersample = 1;                  // sub-samples per texel along each axis
+  std::uint64_t shadowRays = 0;         // occlusion rays traced
+  std::uint64_t pathRays = 0;           // closest-hit rays traced
+  double seconds = 0.0;                 // everything: texel samples, ray-tracing scene, integration
+  double integrateSeconds = 0.0;        // the per-texel loops alone
 };
 
 struct BakeResult {
   std::vector<LightmapPage> pages;
+  // Per chart of the atlas: 1 where the light map holds the back side's light (DoubleSided).
+  std::vector<std::uint8_t> chartFromBack;
   std::vector<TexelSamples> samples;  // where each page's texels are, as baked (unoccluded)
   BakeStats stats;
   // What a user should know of a bake that ran: nothing to bake, nothing that gives light.

@@ -21,6 +21,7 @@
 #include "bake/integrator.h"
 #include "bake/memory_estimate.h"
 #include "bake/path_batch.h"
+#include "bake/sides.h"
 #include "bake/surface.h"
 #include "bake/texel_links.h"
 #include "bake/unocclude.h"
@@ -323,6 +324,16 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
   BakeResult result;
   result.samples = rasterizeTexels(scene, atlas, options.supersample);
   RayTracer tracer(scene);
+  result.chartFromBack =
+      chooseBackCharts(scene, atlas, tracer, result.samples, options.doubleSided);
+  turnToBack(atlas, result.chartFromBack, result.samples);
+  for (std::size_t c = 0; c < atlas.charts.charts.size(); ++c) {
+    const Chart& chart = atlas.charts.charts[c];
+    if (!chart.triangles.empty() &&
+        scene.materials[scene.triangleMaterial[chart.triangles[0]]].doubleSided)
+      ++result.stats.doubleSidedCharts;
+    result.stats.backCharts += result.chartFromBack[c];
+  }
   if (options.unocclude)
     result.stats.unoccludedTexels = unoccludeTexels(scene, atlas, tracer, result.samples);
   std::vector<std::vector<std::uint8_t>> links = linkTexels(atlas, tracer, result.samples);
