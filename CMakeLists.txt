@@ -1,5 +1,9 @@
 cmake_minimum_required(VERSION 3.22)
-project(lightbake VERSION 0.1.0 LANGUAGES CXX)
+# The version is the one in include/lightbake/version.h.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/lightbake/version.h LIGHTBAKE_VERSION_LINE
+     REGEX "kVersion = \"[0-9.]+\"")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" LIGHTBAKE_VERSION "${LIGHTBAKE_VERSION_LINE}")
+project(lightbake VERSION ${LIGHTBAKE_VERSION} LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

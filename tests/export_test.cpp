@@ -19,6 +19,7 @@
 #include <lightbake/error.h>
 #include <lightbake/io.h>
 #include <lightbake/scene.h>
+#include <lightbake/version.h>
 
 #include "test_scenes.h"
 
@@ -483,6 +484,47 @@ TEST_F(Export, PerTriangleUVsDuplicateSharedVertices) {
   const Scene back = loadScene(dir_ / "out.glb");
   expectSameTriangles(original, back);
   expectUVsMatch(original, uvs, back, /*attributes=*/true);  // NORMAL, TEXCOORD_0 carried over
+}
+
+// A rebuilt primitive's source accessors (POSITION, NORMAL, TEXCOORD_0, indices) are referenced
+// by nothing afterwards: they go, with their buffer views and bytes, and every index that stays
+// is renumbered. asset.generator names lightbake, the source's generator kept in extras.
+TEST_F(Export, RebuiltPrimitivesLeaveNoUnreferencedAccessors) {
+  GltfBuilder b;
+  const int mesh = b.addMesh({makeGrid()}, "grid");
+  b.addNode({{"mesh", mesh}});
+  b.json()["asset"]["generator"] = "Some Modeller 4.2";
+  const Scene original = writeAndLoad(b, "in.glb");
+  const Document in = readDocument(dir_ / "in.glb");
+  ASSERT_EQ(in.doc["accessors"].size(), 4u);
+  writeGltf(original, dir_ / "out.glb", withUVs(perTriangleUVs(original)));
+  const Document out = readDocument(dir_ / "out.glb");
+
+  // The rebuilt primitive's five accessors and nothing else: 4 gathered or new plus TEXCOORD_1.
+  const json& prim = primitiveOf(out, 0, 0);
+  std::set<int> referenced{prim["indices"].get<int>()};
+  for (const auto& [name, accessor] : prim["attributes"].items())
+    referenced.insert(accessor.get<int>());
+  EXPECT_EQ(referenced.size(), 5u);
+  EXPECT_EQ(out.doc["accessors"].size(), 5u) << "unreferenced accessors left";
+  std::set<int> views;
+  std::size_t viewBytesTotal = 0;
+  for (const json& a : out.doc["accessors"]) views.insert(a["bufferView"].get<int>());
+  EXPECT_EQ(out.doc["bufferViews"].size(), views.size()) << "unreferenced buffer views left";
+  for (const json& v : out.doc["bufferViews"]) viewBytesTotal += v["byteLength"].get<std::size_t>();
+  // Each view at an offset keeping its alignment: at most 15 bytes of padding before it.
+  EXPECT_LE(out.bin.size(), viewBytesTotal + 16 * views.size());
+
+  EXPECT_EQ(out.doc["asset"]["generator"], std::string("lightbake ") + kVersion);
+  EXPECT_EQ(out.doc["asset"]["extras"]["lightbake"]["sourceGenerator"], "Some Modeller 4.2");
+  const Scene back = loadScene(dir_ / "out.glb");
+  expectSameTriangles(original, back);
+
+  // A re-export of lightbake's own file keeps the modeller as the source's generator.
+  writeGltf(back, dir_ / "again.glb", withUVs(perTriangleUVs(back)));
+  const Document again = readDocument(dir_ / "again.glb");
+  EXPECT_EQ(again.doc["asset"]["generator"], std::string("lightbake ") + kVersion);
+  EXPECT_EQ(again.doc["asset"]["extras"]["lightbake"]["sourceGenerator"], "Some Modeller 4.2");
 }
 
 // A rebuild carries every attribute through the new vertex order, whatever its storage: an

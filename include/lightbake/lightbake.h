@@ -21,3 +21,4 @@
 #include <lightbake/render.h>
 #include <lightbake/scene.h>
 #include <lightbake/unwrap.h>
+#include <lightbake/version.h>

@@ -10,11 +10,13 @@
 
 #include <lightbake/error.h>
 #include <lightbake/io.h>
+#include <lightbake/version.h>
 
 #include "core/check.h"
 #include "core/file_util.h"
 #include "io/gltf_builder.h"
 #include "io/gltf_document.h"
+#include "io/gltf_prune.h"
 
 namespace lightbake {
 namespace fs = std::filesystem;
@@ -227,10 +229,37 @@ class Exporter {
     embedImages();
     if (options_.uvs) addLightmapUVs();
     if (!options_.pagePngs.empty()) addLightmaps();
+    // The source's vertex and index data that rebuilt primitives replaced, unused images.
+    pruneUnreferenced(doc_, bin_);
+    setGenerator();
     return serialize(path, binary);
   }
 
  private:
+  // asset.generator names lightbake and its version; the source's generator moves to
+  // asset.extras.lightbake.sourceGenerator. A source lightbake wrote ("lightbake 0.1.0") keeps
+  // the sourceGenerator it has, so that a re-bake still names the tool that made the scene.
+  void setGenerator() {
+    json& asset = doc_["asset"];
+    const std::string ours = std::string("lightbake ") + kVersion;
+    const auto generator = asset.find("generator");
+    if (generator != asset.end() && generator->is_string()) {
+      const std::string theirs = generator->get<std::string>();
+      json& extras = asset["extras"];
+      if (extras.is_null()) extras = json::object();
+      const bool lightbakes = theirs == "lightbake" ||  // OBJ import's document (scene_document)
+                              (theirs.rfind("lightbake ", 0) == 0 && theirs.size() > 10 &&
+                               std::isdigit(static_cast<unsigned char>(theirs[10])));
+      if (!lightbakes && extras.is_object()) {
+        json& lb = extras["lightbake"];
+        if (lb.is_null()) lb = json::object();
+        if (lb.is_object()) lb["sourceGenerator"] = theirs;
+      }
+      if (extras.empty()) asset.erase("extras");
+    }
+    asset["generator"] = ours;
+  }
+
   // Every source buffer is copied into the one output buffer, 16-byte aligned so that every
   // accessor keeps its alignment.
   void mergeBuffers() {
