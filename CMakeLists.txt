@@ -108,6 +108,7 @@ endif()
 # The CLI: main.cpp (flags), commands.cpp (library calls), and the CLI-only helpers that the
 # tests link too (LIGHTBAKE_CLI_HELPERS).
 set(LIGHTBAKE_CLI_HELPERS ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_util.cpp
+                          ${CMAKE_CURRENT_SOURCE_DIR}/app/progress.cpp
                           ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.cpp)
 add_executable(lightbake_cli app/main.cpp app/commands.cpp ${LIGHTBAKE_CLI_HELPERS})
 set_target_properties(lightbake_cli PROPERTIES OUTPUT_NAME lightbake)

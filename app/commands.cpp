@@ -13,6 +13,7 @@
 
 #include "cli_util.h"
 #include "exit_codes.h"
+#include "progress.h"
 
 namespace lightbake::cli {
 namespace {
@@ -76,11 +77,12 @@ struct Unwrapped {
 
 // Import, unwrap and pack (or the file's own TEXCOORD_1), measure: what `unwrap` and `bake`
 // share. `bake`, for a bake: refused before the unwrap when it could not fit in memory.
-Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times,
+Unwrapped loadAndUnwrap(const UnwrapArgs& a, Progress& progress, PhaseTimes& times,
                         const BakeOptions* bake = nullptr) {
   Unwrapped u;
+  progress.begin("import");
   u.scene = loadScene(a.input, a.load);
-  times.emplace_back("import", clock.lap());
+  times.emplace_back("import", progress.end());
   throwIfInterrupted();
   printWarnings(u.scene.sourcePath, u.scene.warnings);
   // Refused now as well as when writing, so that no unwrap or bake is spent on a run that
@@ -89,17 +91,20 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Stopwatch& clock, PhaseTimes& times
   if (bake && !a.keepUv) checkBakeFits(u.scene, a.unwrap, a.pack, *bake);
   if (a.keepUv) {
     // Measured as it is made (for its overlap warning): "pages from TEXCOORD_1" includes that.
+    progress.begin("pages from TEXCOORD_1");
     u.atlas = atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack, &u.stats);
-    times.emplace_back("pages from TEXCOORD_1", clock.lap());
+    times.emplace_back("pages from TEXCOORD_1", progress.end());
   } else {
     UnwrapAndPackSeconds seconds;
+    progress.begin("unwrap + pack");
     u.atlas = unwrapAndPack(u.scene, a.unwrap, a.pack, &seconds);
-    clock.lap();
+    progress.end();
     times.emplace_back("unwrap", seconds.unwrap);
     times.emplace_back("pack", seconds.pack);
     throwIfInterrupted();
+    progress.begin("measure");
     u.stats = measureAtlas(u.scene, u.atlas, a.pack.padding);
-    times.emplace_back("measure", clock.lap());
+    times.emplace_back("measure", progress.end());
   }
   printWarnings(u.scene.sourcePath, u.atlas.warnings);
   throwIfInterrupted();
@@ -121,28 +126,22 @@ void setSky(const std::vector<std::string>& sky, BakeOptions& options, Environme
   options.skyRadiance = sky.size() == 1 ? glm::vec3(rgb[0]) : glm::vec3(rgb[0], rgb[1], rgb[2]);
 }
 
-// A bar on a terminal, a line a pass elsewhere (a log).
-std::function<void(const BakeProgress&)> progressPrinter() {
-  constexpr int kBarWidth = 30;  // characters
-  const bool terminal = ::isatty(::fileno(stderr)) != 0;
-  return [terminal](const BakeProgress& p) {
+// The bake's passes: the live line's bar on a terminal, a line a pass elsewhere (a log).
+std::function<void(const BakeProgress&)> progressPrinter(Progress& progress) {
+  return [&progress](const BakeProgress& p) {
     const double share = static_cast<double>(p.samplesDone) / p.samplesWanted;
-    const double eta = share > 0 ? p.seconds * (1.0 - share) / share : 0.0;
-    if (terminal) {
-      const int filled = static_cast<int>(share * kBarWidth + 0.5);
-      std::fprintf(stderr, "\rbaking [%-*s] %3.0f%%  %d/%d samples  %.1f s, ETA %.1f s ", kBarWidth,
-                   std::string(static_cast<std::size_t>(filled), '#').c_str(), 100.0 * share,
-                   p.samplesDone, p.samplesWanted, p.seconds, eta);
-      if (p.samplesDone >= p.samplesWanted) std::fputc('\n', stderr);
+    const std::string samples = fmt::format("{}/{} samples", p.samplesDone, p.samplesWanted);
+    if (progress.terminal()) {
+      progress.update(share, samples);
     } else {
-      std::fprintf(stderr, "baking: %d/%d samples, %.1f s, ETA %.1f s\n", p.samplesDone,
-                   p.samplesWanted, p.seconds, eta);
+      const double eta = share > 0 ? p.seconds * (1.0 - share) / share : 0.0;
+      std::fprintf(stderr, "baking: %s, %.1f s, ETA %.1f s\n", samples.c_str(), p.seconds, eta);
     }
   };
 }
 
 // The bake options as the flags give them, with the samples the bake will take.
-BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap) {
+BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap, Progress& progress) {
   BakeOptions options = a.bake;
   options.memoryLimit = a.unwrap.load.memoryLimit;
   setSky(a.sky, options, skyMap);
@@ -156,15 +155,9 @@ BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap) {
   options.samples = samples;
   // After each pass: the safe point where SIGINT or SIGTERM stops a bake.
   std::function<void(const BakeProgress&)> print;
-  if (!a.quiet) print = progressPrinter();
-  const bool bar = print && ::isatty(::fileno(stderr)) != 0;
-  options.progress = [print, bar](const BakeProgress& p) {
-    try {
-      throwIfInterrupted();
-    } catch (const Interrupted&) {
-      if (bar) std::fputc('\n', stderr);  // the message below the bar, not over it
-      throw;
-    }
+  if (!a.quiet) print = progressPrinter(progress);
+  options.progress = [print](const BakeProgress& p) {
+    throwIfInterrupted();  // Progress clears its live line before a message below it
     if (print) print(p);
   };
   return options;
@@ -179,6 +172,19 @@ void printPostStats(const BakeResult& baked, const PostStats& post) {
                static_cast<unsigned long long>(post.refilledTexels),
                static_cast<unsigned long long>(post.borrowedTexels), post.seamEdges,
                100.0 * post.seamStepMaxBefore, 100.0 * post.seamStepMaxAfter);
+}
+
+// The settings report.json says back.
+RunSettings runSettings(const UnwrapArgs& a) {
+  RunSettings s;
+  s.unwrap = a.unwrap;
+  s.pack = a.pack;
+  s.keepUv = a.keepUv;
+  return s;
+}
+
+bool stderrIsTerminal() {
+  return ::isatty(::fileno(stderr)) != 0;
 }
 
 }  // namespace
@@ -201,34 +207,39 @@ int runConvert(const ConvertArgs& a) {
 }
 
 int runUnwrap(const UnwrapArgs& a) {
+  Progress progress(a.quiet, stderrIsTerminal());
   checkPack(a.pack);
   prepareOutputFolder(a.outputDir);
-  Stopwatch clock;
   PhaseTimes times;
-  const Unwrapped u = loadAndUnwrap(a, clock, times);
+  const Unwrapped u = loadAndUnwrap(a, progress, times);
   checkFolderWritable(a.outputDir, estimateUnwrapOutputBytes(u.atlas));
+  const RunSettings settings = runSettings(a);
   OutputOptions where;
   where.folder = a.outputDir;
+  where.runStart = progress.start();
+  where.settings = &settings;
+  progress.begin("write");
   const OutputFiles out = encodeUnwrapOutputs(u.scene, u.atlas, u.stats, where, times);
   writeOutputs(u.scene, out, throwIfInterrupted);
+  progress.end();
   std::fprintf(stderr,
                "%zu charts on %zu pages, utilization %.1f%%, density CV %.4f, stretch %.4f; wrote "
-               "%s, charts_*.png, report.json\n",
+               "%s, charts_*.png, report.json in %.2f s\n",
                u.stats.charts, u.stats.pages, 100.0 * u.stats.utilization, u.stats.densityCV,
-               u.stats.stretchMean, out.scene.string().c_str());
+               u.stats.stretchMean, out.scene.string().c_str(), progress.total());
   return kSuccess;
 }
 
 int runBake(const BakeArgs& a) {
+  Progress progress(a.quiet, stderrIsTerminal());
   checkPack(a.unwrap.pack);
   if (a.sky.size() == 2)
     throw OptionsError("BakeOptions::skyRadiance", "--sky takes one value (grey) or three (R G B)");
   prepareOutputFolder(a.unwrap.outputDir);
-  Stopwatch clock;
   PhaseTimes times;
   BakeOptions fit = a.bake;
   fit.memoryLimit = a.unwrap.load.memoryLimit;
-  const Unwrapped u = loadAndUnwrap(a.unwrap, clock, times, &fit);
+  const Unwrapped u = loadAndUnwrap(a.unwrap, progress, times, &fit);
   BakeOutputOptions outputOptions;
   outputOptions.folder = a.unwrap.outputDir;
   parsePngEncoding(a.pngEncoding, outputOptions.pngEncoding);  // CLI11 checked the name
@@ -237,28 +248,41 @@ int runBake(const BakeArgs& a) {
   checkFolderWritable(outputOptions.folder,
                       estimateBakeOutputBytes(u.atlas, outputOptions, a.bake.aoDistance > 0));
   EnvironmentMap skyMap;
-  const BakeOptions options = bakeOptions(a, skyMap);
+  const BakeOptions options = bakeOptions(a, skyMap, progress);
+  progress.begin("bake");
   BakeResult baked = bake(u.scene, u.atlas, options);
+  times.emplace_back("bake", progress.end());
   printWarnings(a.unwrap.input, baked.warnings);
   if (!a.quiet && baked.stats.samples < options.samples)
-    std::fprintf(stderr, "\ntime budget spent: %d of %d samples per texel\n", baked.stats.samples,
+    std::fprintf(stderr, "time budget spent: %d of %d samples per texel\n", baked.stats.samples,
                  options.samples);
-  times.emplace_back("bake", clock.lap());
   throwIfInterrupted();
-  const PostStats post = cleanLightmaps(u.scene, u.atlas, baked, a.post);
-  times.emplace_back("post", clock.lap());
-  if (!a.quiet) printPostStats(baked, post);
+  PostOptions post = a.post;
+  post.progress = [&progress](const char* step) { progress.step(step); };
+  progress.begin("clean-up");
+  const PostStats postStats = cleanLightmaps(u.scene, u.atlas, baked, post);
+  times.emplace_back("post", progress.end());
+  if (!a.quiet) printPostStats(baked, postStats);
   throwIfInterrupted();
+  RunSettings settings = runSettings(a.unwrap);
+  settings.bake = options;
+  if (options.skyMap) settings.skyFile = a.sky[0];
+  settings.post = a.post;
+  outputOptions.runStart = progress.start();
+  outputOptions.settings = &settings;
+  progress.begin("encode + write");
   const OutputFiles out =
-      encodeBakeOutputs(u.scene, u.atlas, u.stats, baked, &post, outputOptions, times);
+      encodeBakeOutputs(u.scene, u.atlas, u.stats, baked, &postStats, outputOptions, times);
   writeOutputs(u.scene, out, throwIfInterrupted);
+  progress.end();
   std::fprintf(stderr,
-               "baked %llu texels on %zu pages (%llu shadow + %llu path rays) in %.2f s; wrote %s, "
-               "lightmap_*.%s, report.json\n",
+               "baked %llu texels on %zu pages (%llu shadow + %llu path rays; bake %.2f s) in "
+               "%.2f s; wrote %s, lightmap_*.%s, report.json\n",
                static_cast<unsigned long long>(baked.stats.texels), baked.pages.size(),
                static_cast<unsigned long long>(baked.stats.shadowRays),
                static_cast<unsigned long long>(baked.stats.pathRays), baked.stats.seconds,
-               out.scene.string().c_str(), a.format == "both" ? "{exr,hdr}" : a.format.c_str());
+               progress.total(), out.scene.string().c_str(),
+               a.format == "both" ? "{exr,hdr}" : a.format.c_str());
   return kSuccess;
 }
 

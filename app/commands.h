@@ -26,6 +26,7 @@ struct UnwrapArgs {
   UnwrapOptions unwrap;
   PackOptions pack;
   bool keepUv = false;  // bake the scene's own TEXCOORD_1 instead of unwrapping
+  bool quiet = false;   // no progress on stderr
 };
 
 struct BakeArgs {
@@ -34,8 +35,8 @@ struct BakeArgs {
   PostOptions post;
   std::vector<std::string> sky;  // L, R G B, or an equirectangular image's file
   bool quiet = false;
-  std::string format = "exr";          // lightmap_<k>.exr, .hdr or both
-  std::string pngEncoding = "linear";  // of the PNGs in the .glb (lightmap_encoding.h)
+  std::string format = "exr";        // lightmap_<k>.exr, .hdr or both
+  std::string pngEncoding = "rgbm";  // of the PNGs in the .glb (lightmap_encoding.h)
 };
 
 struct RenderArgs {

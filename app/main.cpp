@@ -6,6 +6,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <lightbake/version.h>
+
 #include "cli_util.h"
 #include "commands.h"
 #include "exit_codes.h"
@@ -80,6 +82,7 @@ CLI::App* addUnwrap(CLI::App& app, UnwrapArgs& a) {
   CLI::App* cmd =
       app.add_subcommand("unwrap", "Make light-map UVs (TEXCOORD_1) and pack them into pages");
   addUnwrapOptions(cmd, a);
+  cmd->add_flag("--quiet", a.quiet, "no progress on stderr");
   return cmd;
 }
 
@@ -221,7 +224,7 @@ CLI::App* addRender(CLI::App& app, RenderArgs& a) {
 int main(int argc, char** argv) {
   CLI::App app{"lightbake: bakes static lighting into light maps"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "lightbake 0.1.0");
+  app.set_version_flag("--version", std::string("lightbake ") + lightbake::kVersion);
   InspectArgs inspectArgs;
   ConvertArgs convertArgs;
   UnwrapArgs unwrapArgs;

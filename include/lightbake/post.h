@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <lightbake/bake.h>
@@ -26,6 +27,9 @@ struct PostOptions {
   bool denoise = true;      // edge-aware filter on the sampled light (exact lights stay sharp)
   bool stitchSeams = true;  // continuous light across chart seams
   bool dilate = true;       // fill padding texels from their chart
+  // Called on the calling thread as each step begins ("validity", "denoise", "refill",
+  // "stitch", "dilate"), for a caller's progress display.
+  std::function<void(const char* step)> progress;
 };
 
 struct PostStats {

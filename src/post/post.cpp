@@ -21,12 +21,20 @@ PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& bak
   LB_CHECK(baked.samples.size() == baked.pages.size() && atlas.pages.size() == baked.pages.size())
       << "the bake result does not match the atlas it is cleaned with";
   PostStats stats;
+  auto step = [&](const char* name) {
+    if (options.progress) options.progress(name);
+  };
+  step("validity");
   std::vector<post::PageView> pages =
       post::pageViews(atlas, baked, options.backfaceTolerance, stats.invalidTexels);
   for (post::PageView& view : pages) view.region = post::linkedRegions(*view.page, view.chart);
   // The denoiser reads valid texels only; the refill then fills the invalid ones from their
   // filtered neighbours, so a refilled texel is no noisier than the texels around it.
-  if (options.denoise) post::denoiseIndirect(pages, atlas);
+  if (options.denoise) {
+    step("denoise");
+    post::denoiseIndirect(pages, atlas);
+  }
+  step("refill");
   stats.refilledTexels = post::refillInvalid(pages);
   // A chart without a single valid texel (a small part sunk into others, a face with flipped
   // normals) would keep its baked values, black or nearly; it takes the nearest valid texels of
@@ -34,8 +42,12 @@ PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& bak
   stats.borrowedTexels = post::borrowFromNeighbours(scene, atlas, pages);
   // Stitching sees padding texels as the chart texels dilation copies into them, and changes
   // only chart texels, so dilating afterwards keeps the seams it closed closed.
+  step("stitch");
   post::stitchSeams(scene, atlas, pages, options, stats);
-  if (options.dilate) stats.dilatedTexels = post::dilate(pages);
+  if (options.dilate) {
+    step("dilate");
+    stats.dilatedTexels = post::dilate(pages);
+  }
   for (post::PageView& view : pages) view.page->valid = view.valid;
   return stats;
 }
