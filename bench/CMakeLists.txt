@@ -48,3 +48,9 @@ add_executable(post_bench post_bench.cpp)
 target_compile_features(post_bench PRIVATE cxx_std_17)
 target_compile_options(post_bench PRIVATE -Wall -Wextra)
 target_link_libraries(post_bench PRIVATE lightbake::lightbake glm::glm)
+
+# The 8-bit light-map encodings decoded against the float map (README "Light maps in the .glb").
+add_executable(png_encodings_bench png_encodings_bench.cpp)
+target_compile_features(png_encodings_bench PRIVATE cxx_std_17)
+target_compile_options(png_encodings_bench PRIVATE -Wall -Wextra)
+target_link_libraries(png_encodings_bench PRIVATE lightbake::lightbake glm::glm nlohmann_json::nlohmann_json)

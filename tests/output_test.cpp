@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <filesystem>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -14,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include <lightbake/bake.h>
+#include <lightbake/encode.h>
 #include <lightbake/error.h>
 #include <lightbake/files.h>
 #include <lightbake/io.h>
@@ -21,6 +25,7 @@
 #include <lightbake/pack.h>
 #include <lightbake/post.h>
 #include <lightbake/unwrap.h>
+#include <lightbake/version.h>
 
 #include "test_scenes.h"
 
@@ -90,6 +95,112 @@ TEST_F(Output, BakeFilesAreTheSceneFirstAndTheReportLast) {
   EXPECT_TRUE(report["seconds"].contains("write")) << "and the encoding's own";
   EXPECT_EQ(report["lightmaps"]["formats"], nlohmann::json({"exr", "hdr"}));
   EXPECT_TRUE(report.contains("post"));
+}
+
+// report.json says the version, the settings it was given, the run's total time and exactly the
+// files written: each listed path exists with the bytes listed, and the folder holds no other.
+TEST_F(Output, TheReportListsTheVersionSettingsTotalTimeAndEveryFileWritten) {
+  const BakeResult result = baked(0.0f);
+  RunSettings settings;
+  settings.unwrap.texelsPerUnit = 8.0f;
+  settings.pack.padding = 3;
+  settings.bake.bounces = 2;
+  settings.bake.seed = 77;
+  settings.bake.samples = 9;
+  settings.bake.supersample = 3;
+  settings.bake.skyRadiance = glm::vec3(0.5f, 0.25f, 1.0f);
+  settings.post.denoise = false;
+  BakeOutputOptions options;
+  options.folder = dir_ / "out";
+  options.hdr = true;
+  options.pngEncoding = PngEncoding::Rgbm;
+  options.settings = &settings;
+  options.runStart = std::chrono::steady_clock::now() - std::chrono::seconds(30);
+  const OutputFiles out =
+      encodeBakeOutputs(scene_, atlas_, stats_, result, &post_, options, {{"bake", 1.5}});
+  writeOutputs(scene_, out);
+  const nlohmann::json report = nlohmann::json::parse(readBytes(dir_ / "out" / "report.json"));
+
+  EXPECT_EQ(report["lightbakeVersion"], kVersion);
+  const double total = report["seconds"]["total"].get<double>();
+  EXPECT_GE(total, 30.0);
+  EXPECT_LT(total, 300.0);
+  const nlohmann::json& s = report["settings"];
+  EXPECT_EQ(s["bake"]["bounces"], 2);
+  EXPECT_EQ(s["bake"]["seed"], 77);
+  EXPECT_EQ(s["bake"]["samples"], 9);
+  EXPECT_EQ(s["bake"]["supersample"], 3);
+  EXPECT_EQ(s["bake"]["sky"]["radiance"], nlohmann::json({0.5, 0.25, 1.0}));
+  EXPECT_EQ(s["pack"]["padding"], 3);
+  EXPECT_EQ(s["pack"]["maxSize"], PackOptions{}.maxSize);
+  EXPECT_EQ(s["pack"]["pow2"], true);
+  EXPECT_EQ(s["unwrap"]["texelsPerUnit"], 8.0);
+  EXPECT_EQ(s["post"]["denoise"], false);
+  EXPECT_EQ(s["pngEncoding"], "rgbm");
+
+  std::set<std::string> listed;
+  for (const nlohmann::json& f : report["files"]) {
+    const std::string path = f["path"].get<std::string>();
+    listed.insert(path);
+    ASSERT_TRUE(fs::exists(dir_ / "out" / path)) << path;
+    if (path != "report.json") {
+      EXPECT_EQ(f["bytes"].get<std::uintmax_t>(), fs::file_size(dir_ / "out" / path)) << path;
+    }
+  }
+  std::set<std::string> written;
+  for (const auto& entry : fs::directory_iterator(dir_ / "out"))
+    written.insert(entry.path().filename().string());
+  EXPECT_EQ(listed, written);
+  EXPECT_EQ(listed,
+            (std::set<std::string>{"in.glb", "lightmap_0.exr", "lightmap_0.hdr", "report.json"}));
+}
+
+// The default PNG encoding on a normally lit surface: a 4 m floor under a 10 cd point light
+// 0.7 m above its centre (E/pi from 2.0 below the light to 0.028 in the corners, a range of 72),
+// baked direct (exact). Decoded back, the light map is within 0.5% of the float map (relative, RGB)
+// at the 95th percentile over lit texels; rgbm's steps are 1/128 of the texel's largest channel at
+// most, so rounding errs 0.4% at most where the texel is brighter than 1/255 of the hottest. The
+// old default, linear with its scale at the hottest texel, puts the corners at codes of 3 or 4 and
+// errs well past the bound.
+TEST_F(Output, TheDefaultPngEncodingDecodesCloseToTheFloatMap) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeQuad(4.0f)}, "floor")}});
+  addLight(b, {{"type", "point"}, {"intensity", 10.0}}, {{"translation", {0.0, 0.7, 0.0}}});
+  b.write(dir_ / "floor.glb");
+  const Scene scene = loadScene(dir_ / "floor.glb");
+  UnwrapOptions unwrapOptions;
+  unwrapOptions.texelsPerUnit = 16.0f;
+  const Atlas atlas = unwrapAndPack(scene, unwrapOptions, PackOptions{});
+  BakeOptions direct;
+  direct.bounces = 0;
+  direct.samples = 1;
+  BakeResult result = bake(scene, atlas, direct);
+  cleanLightmaps(scene, atlas, result);
+  ASSERT_EQ(result.pages.size(), 1u);
+  const LightmapPage& page = result.pages[0];
+
+  auto p95 = [&](PngEncoding kind) {
+    const LightmapEncoding e = chooseLightmapEncoding(kind, {&page.irradianceOverPi});
+    const std::vector<std::uint8_t> bytes =
+        quantizeLightmap(page.width, page.height, page.irradianceOverPi, e, 0);
+    const std::size_t channels = static_cast<std::size_t>(lightmapChannels(e));
+    std::vector<double> errors;
+    for (std::size_t i = 0; i < page.valid.size(); ++i) {
+      const glm::dvec3 f(page.irradianceOverPi[i]);
+      if (!page.valid[i] || !(glm::length(f) > 0)) continue;
+      std::array<std::uint8_t, 4> rgba{0, 0, 0, 255};
+      for (std::size_t c = 0; c < channels && c < rgba.size(); ++c)
+        rgba[c] = bytes[i * channels + c];
+      errors.push_back(glm::length(glm::dvec3(decodeLightmapTexel(e, rgba)) - f) / glm::length(f));
+    }
+    EXPECT_GT(errors.size(), 2000u) << "lit texels";
+    std::sort(errors.begin(), errors.end());
+    return errors[errors.size() * 95 / 100];
+  };
+  const float hottest = lightmapScale({&page.irradianceOverPi});
+  EXPECT_NEAR(hottest, 10.0 / 0.49 / kPi, 0.05 * 10.0 / 0.49 / kPi) << "E/pi below the light";
+  EXPECT_LE(p95(BakeOutputOptions{}.pngEncoding), 0.005);
+  EXPECT_GT(p95(PngEncoding::Linear), 0.02) << "the old default fails the bound";
 }
 
 TEST_F(Output, WriteRemovesPagesAnEarlierRunLeft) {

@@ -10,7 +10,11 @@
 //           IEC 61966-2-1 curve, for engines that sample the texture as sRGB
 //   rgbm:   t = (c_rgb / 255) x (a / 255) x rgbmRange    (RGBA PNG, linear space, range 16 as
 //           three.js's RGBM16; scale = largest value / rgbmRange, so the brightest texel has
-//           M = 255).
+//           M = 255). The texture is read as data (no sRGB decode, no premultiplied alpha);
+//           a reader filters the codes and decodes after, as three.js's RGBM16 did.
+// rgbm is lightbake's default (BakeOutputOptions, `--png-encoding`): decoded back it is within
+// 0.24% of the float map at the 95th percentile over lit texels, sRGB 2.1%, linear 9.4%
+// (bench/png_encodings_bench.cpp, README "Light-map encodings").
 #pragma once
 
 #include <string>

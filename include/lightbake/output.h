@@ -21,6 +21,7 @@
 //   report.json          the run's figures (unwrapReportJson, bakeReportJson)
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -35,6 +36,7 @@
 #include <lightbake/pack.h>
 #include <lightbake/post.h>
 #include <lightbake/scene.h>
+#include <lightbake/unwrap.h>
 
 namespace lightbake {
 
@@ -49,18 +51,35 @@ struct LightmapFiles {
   bool ambientOcclusion = false;     // ao_<k>.* and ao_<k>.png were written
 };
 
+// What a run was asked for, as report.json's "settings" says it back: the options of every
+// stage that shaped the files, and how the sky was given.
+struct RunSettings {
+  UnwrapOptions unwrap;
+  PackOptions pack;
+  bool keepUv = false;  // the scene's own TEXCOORD_1 baked (atlasFromLightmapUVs)
+  BakeOptions bake;     // its skyMap is not read: `skyFile` names the sky image
+  std::string skyFile;  // the sky image's path; empty: bake.skyRadiance
+  PostOptions post;
+};
+
 // Where a run's files go and what the scene file is called.
 struct OutputOptions {
   std::filesystem::path folder;  // created by writeOutputs when missing
   std::string sceneName;         // <sceneName>.glb; empty: the stem of Scene::sourcePath
+  // When the run began: report.json's seconds.total is the wall time from here until the report
+  // is made (the files' writing after it is not in). Left at its default: the sum of the phases.
+  std::chrono::steady_clock::time_point runStart{};
+  const RunSettings* settings = nullptr;  // report.json's "settings"; none when null
 };
 
 struct BakeOutputOptions {
   std::filesystem::path folder;
   std::string sceneName;
-  PngEncoding pngEncoding = PngEncoding::Linear;  // of the light maps inside the .glb
-  bool exr = true;                                // lightmap_<k>.exr (and ao_<k>.exr)
-  bool hdr = false;                               // lightmap_<k>.hdr (and ao_<k>.hdr)
+  PngEncoding pngEncoding = PngEncoding::Rgbm;       // of the light maps inside the .glb (README)
+  bool exr = true;                                   // lightmap_<k>.exr (and ao_<k>.exr)
+  bool hdr = false;                                  // lightmap_<k>.hdr (and ao_<k>.hdr)
+  std::chrono::steady_clock::time_point runStart{};  // as OutputOptions::runStart
+  const RunSettings* settings = nullptr;             // as OutputOptions::settings
 };
 
 // Files prefix_<k>.extension of which a run writes `pages` (k < pages). An earlier run's files
@@ -114,10 +133,20 @@ std::uint64_t estimateUnwrapOutputBytes(const Atlas& atlas);
 void checkOutputFolder(const Scene& scene, const std::filesystem::path& folder,
                        const std::string& sceneName = {});
 
+// What report.json says of the run as a whole: "lightbakeVersion" always; "settings" when
+// `settings` is given; "seconds.total" when totalSeconds is not negative; "files" (each file
+// written, its path relative to the output folder and its bytes; report.json itself without
+// bytes) when `files` is not empty.
+struct RunReport {
+  const RunSettings* settings = nullptr;
+  double totalSeconds = -1.0;
+  std::vector<std::pair<std::string, std::uint64_t>> files;
+};
+
 // report.json for an unwrap: charts, pages (width, height), utilization, density mean and
 // coefficient of variation, stretch, seam length ratio, warnings, time per phase.
 std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
-                             const PhaseTimes& times);
+                             const PhaseTimes& times, const RunReport& run = {});
 
 // report.json for a bake: the unwrap's figures plus texels, rays by kind, rays per second; with
 // `files` a "lightmaps" section (formats, the PNG encoding, its parameters and formula); with
@@ -125,7 +154,8 @@ std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const Atlas
 // steps before and after stitching.
 std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
                            const BakeResult& baked, const PhaseTimes& times,
-                           const LightmapFiles* files = nullptr, const PostStats* post = nullptr);
+                           const LightmapFiles* files = nullptr, const PostStats* post = nullptr,
+                           const RunReport& run = {});
 
 // A PNG of one page: each chart in its own colour over a checker of texel size; texels no
 // chart covers stay dark.

@@ -49,6 +49,26 @@ ExportOptions atlasExportOptions(const Atlas& atlas) {
   return options;
 }
 
+// report.json's run figures: the settings, the wall time since `runStart` (or the phases' sum)
+// and every file of `files` (report.json comes after them) relative to `folder`.
+RunReport runReport(const fs::path& folder, const std::vector<PendingFile>& files,
+                    const PhaseTimes& times, std::chrono::steady_clock::time_point runStart,
+                    const RunSettings* settings) {
+  RunReport run;
+  run.settings = settings;
+  if (runStart != std::chrono::steady_clock::time_point{}) {
+    run.totalSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - runStart).count();
+  } else {
+    run.totalSeconds = 0.0;
+    for (const auto& phase : times) run.totalSeconds += phase.second;
+  }
+  for (const PendingFile& file : files)
+    run.files.emplace_back(file.path.lexically_relative(folder).generic_string(),
+                           file.bytes.size());
+  return run;
+}
+
 // One light-map format's bytes: "exr" (half float) or "hdr" (Radiance RGBE).
 std::vector<std::uint8_t> encodeFloat(const std::string& format, int width, int height,
                                       const std::vector<glm::vec3>& rgb) {
@@ -152,8 +172,10 @@ OutputFiles encodeUnwrapOutputs(const Scene& scene, const Atlas& atlas, const At
     out.files.push_back({options.folder / fmt::format("charts_{}.png", p),
                          chartDebugPng(scene, atlas, static_cast<int>(p))});
   times.emplace_back("write", clock.seconds());
+  const RunReport run =
+      runReport(options.folder, out.files, times, options.runStart, options.settings);
   out.files.push_back(
-      textFile(options.folder / "report.json", unwrapReportJson(scene, atlas, stats, times)));
+      textFile(options.folder / "report.json", unwrapReportJson(scene, atlas, stats, times, run)));
   out.pageSeries.push_back({"charts", "png", atlas.pages.size()});
   return out;
 }
@@ -176,9 +198,11 @@ OutputFiles encodeBakeOutputs(const Scene& scene, const Atlas& atlas, const Atla
   out.files.insert(out.files.end(), std::make_move_iterator(pages.begin()),
                    std::make_move_iterator(pages.end()));
   times.emplace_back("write", clock.seconds());
+  const RunReport run =
+      runReport(options.folder, out.files, times, options.runStart, options.settings);
   out.files.push_back(
       textFile(options.folder / "report.json",
-               bakeReportJson(scene, atlas, stats, baked, times, &out.lightmaps, post)));
+               bakeReportJson(scene, atlas, stats, baked, times, &out.lightmaps, post, run)));
   out.pageSeries = bakePageSeries(out.lightmaps, baked.pages.size());
   return out;
 }

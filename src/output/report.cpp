@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <lightbake/output.h>
+#include <lightbake/version.h>
 
 namespace lightbake {
 
@@ -36,16 +37,65 @@ nlohmann::json unwrapReport(const Scene& scene, const Atlas& atlas, const AtlasS
   return j;
 }
 
+nlohmann::json settingsJson(const RunSettings& s, const char* pngEncoding) {
+  nlohmann::json j;
+  j["unwrap"] = {{"mode", s.unwrap.mode == UnwrapMode::Axis ? "axis" : "charts"},
+                 {"texelsPerUnit", s.unwrap.texelsPerUnit},
+                 {"keepUv", s.keepUv}};
+  j["pack"] = {{"maxSize", s.pack.maxSize},
+               {"pow2", s.pack.pow2},
+               {"padding", s.pack.padding},
+               {"maxPages", s.pack.maxPages}};
+  if (!pngEncoding) return j;  // an unwrap: no bake
+  const BakeOptions& b = s.bake;
+  nlohmann::json sky;
+  if (!s.skyFile.empty())
+    sky = {{"map", s.skyFile}, {"scale", b.skyMapScale}};
+  else
+    sky = {{"radiance", {b.skyRadiance.r, b.skyRadiance.g, b.skyRadiance.b}}};
+  j["bake"] = {{"samples", b.samples},
+               {"supersample", b.supersample},
+               {"bounces", b.bounces},
+               {"sky", sky},
+               {"seed", b.seed},
+               {"aoDistance", b.aoDistance},
+               {"lightRadiusOverride", b.lightRadiusOverride},
+               {"sunAngleOverrideDegrees", b.sunAngleOverrideDegrees},
+               {"timeBudgetSeconds", b.timeBudgetSeconds},
+               {"unocclude", b.unocclude}};
+  j["post"] = {{"backfaceTolerance", s.post.backfaceTolerance},
+               {"denoise", s.post.denoise},
+               {"stitchSeams", s.post.stitchSeams},
+               {"dilate", s.post.dilate}};
+  j["pngEncoding"] = pngEncoding;
+  return j;
+}
+
+// The run as a whole (RunReport); `pngEncoding` null for an unwrap.
+void addRun(nlohmann::json& j, const RunReport& run, const char* pngEncoding) {
+  j["lightbakeVersion"] = kVersion;
+  if (run.settings) j["settings"] = settingsJson(*run.settings, pngEncoding);
+  if (run.totalSeconds >= 0) j["seconds"]["total"] = run.totalSeconds;
+  if (run.files.empty()) return;
+  nlohmann::json files = nlohmann::json::array();
+  for (const auto& [path, bytes] : run.files) files.push_back({{"path", path}, {"bytes", bytes}});
+  files.push_back({{"path", "report.json"}});
+  j["files"] = files;
+}
+
 }  // namespace
 
 std::string unwrapReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
-                             const PhaseTimes& times) {
-  return unwrapReport(scene, atlas, stats, times).dump(2) + "\n";
+                             const PhaseTimes& times, const RunReport& run) {
+  nlohmann::json j = unwrapReport(scene, atlas, stats, times);
+  addRun(j, run, nullptr);
+  return j.dump(2) + "\n";
 }
 
 std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasStats& stats,
                            const BakeResult& baked, const PhaseTimes& times,
-                           const LightmapFiles* files, const PostStats* post) {
+                           const LightmapFiles* files, const PostStats* post,
+                           const RunReport& run) {
   nlohmann::json j = unwrapReport(scene, atlas, stats, times);
   const double rays = static_cast<double>(baked.stats.shadowRays + baked.stats.pathRays);
   j["bake"] = {{"texels", baked.stats.texels},
@@ -93,6 +143,7 @@ std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasSt
                    {"stepMeanBefore", post->seamStepMeanBefore},
                    {"stepMaxAfter", post->seamStepMaxAfter},
                    {"stepMeanAfter", post->seamStepMeanAfter}}}};
+  addRun(j, run, files ? pngEncodingName(files->png.encoding) : "");
   return j.dump(2) + "\n";
 }
 
