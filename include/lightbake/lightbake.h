@@ -22,3 +22,4 @@
 #include <lightbake/render.h>
 #include <lightbake/scene.h>
 #include <lightbake/unwrap.h>
+#include <lightbake/version.h>
