@@ -166,6 +166,7 @@ std::string flagNames(std::string message) {
       {"BakeOptions::sunAngleOverrideDegrees", "--sun-angle"},
       {"BakeOptions::timeBudgetSeconds", "--time-budget"},
       {"BakeOptions::unocclude false", "--no-unocclude"},
+      {"BakeOptions::doubleSided", "--double-sided"},
       {"BakeOptions::seed", "--seed"},
       {"BakeOptions::threads", "--threads"},
       {"PostOptions::backfaceTolerance", "--backface-tolerance"},

@@ -13,8 +13,8 @@
 
 #include "cli_util.h"
 #include "exit_codes.h"
-#include "reference.h"
 #include "progress.h"
+#include "reference.h"
 
 namespace lightbake::cli {
 namespace {
@@ -149,6 +149,7 @@ std::function<void(const BakeProgress&)> progressPrinter(Progress& progress) {
 BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap, Progress& progress) {
   BakeOptions options = a.bake;
   options.memoryLimit = a.unwrap.load.memoryLimit;
+  options.doubleSided = a.doubleSided == "front" ? DoubleSided::Front : DoubleSided::Auto;
   setSky(a.sky, options, skyMap);
   const int samples = samplesPerTexel(options);
   if (samples != options.samples && !a.quiet)

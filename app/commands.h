@@ -37,6 +37,7 @@ struct BakeArgs {
   bool quiet = false;
   std::string format = "exr";        // lightmap_<k>.exr, .hdr or both
   std::string pngEncoding = "rgbm";  // of the PNGs in the .glb (lightmap_encoding.h)
+  std::string doubleSided = "auto";  // BakeOptions::doubleSided: auto or front
 };
 
 // render --reference: the path tracer's samples and the light, as `bake` takes it.

@@ -11,8 +11,8 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "exit_codes.h"
-#include "view.h"
 #include "reference.h"
+#include "view.h"
 
 namespace {
 
@@ -159,6 +159,12 @@ void addPostOptions(CLI::App* cmd, BakeArgs& a) {
                 "leave light steps across chart seams as baked");
   cmd->add_flag("!--no-unocclude", a.bake.unocclude,
                 "leave texel samples inside geometry where they are (they are refilled)");
+  cmd->add_option("--double-sided", a.doubleSided,
+                  "which side of a double-sided surface its light map holds: auto (per chart, "
+                  "the side the scene encloses: walls modelled facing out) or front (the side "
+                  "its normal faces)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "front"}));
 }
 
 CLI::App* addBake(CLI::App& app, BakeArgs& a) {

@@ -130,6 +130,13 @@ expect 2 "bake --png-encoding bogus" "$bin" bake "$src/examples/cornell_box.gltf
 grep -q -- "--png-encoding" "$tmp/stderr" || { echo "FAIL: the --png-encoding error does not name the option"; failures=$((failures + 1)); }
 expect 2 "bake --format bogus" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b5" --format tiff
 grep -q -- "--format" "$tmp/stderr" || { echo "FAIL: the --format error does not name the option"; failures=$((failures + 1)); }
+expect 2 "bake --double-sided sideways" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b5" \
+  --double-sided sideways
+grep -q -- "--double-sided" "$tmp/stderr" || { echo "FAIL: the --double-sided error does not name the option"; failures=$((failures + 1)); }
+expect 0 "bake --double-sided front" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b6" \
+  --texels-per-unit 8 --samples 1 --double-sided front
+grep -q '"doubleSided": "front"' "$tmp/b6/report.json" ||
+  { echo "FAIL: report.json lacks settings.bake.doubleSided front"; failures=$((failures + 1)); }
 [ -e "$tmp/b5" ] && { echo "FAIL: a bad flag created the output folder"; failures=$((failures + 1)); }
 expect 2 "bake with zero samples" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b2" --samples 0
 grep -q '"post"' "$tmp/baked/report.json" || { echo "FAIL: report.json lacks the post figures"; failures=$((failures + 1)); }

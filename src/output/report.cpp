@@ -62,7 +62,8 @@ nlohmann::json settingsJson(const RunSettings& s, const char* pngEncoding) {
                {"lightRadiusOverride", b.lightRadiusOverride},
                {"sunAngleOverrideDegrees", b.sunAngleOverrideDegrees},
                {"timeBudgetSeconds", b.timeBudgetSeconds},
-               {"unocclude", b.unocclude}};
+               {"unocclude", b.unocclude},
+               {"doubleSided", b.doubleSided == DoubleSided::Auto ? "auto" : "front"}};
   j["post"] = {{"backfaceTolerance", s.post.backfaceTolerance},
                {"denoise", s.post.denoise},
                {"stitchSeams", s.post.stitchSeams},
@@ -102,6 +103,8 @@ std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasSt
                {"samples", baked.stats.samples},
                {"supersample", baked.stats.supersample},
                {"unoccludedTexels", baked.stats.unoccludedTexels},
+               {"doubleSidedCharts", baked.stats.doubleSidedCharts},
+               {"chartsBakedFromBack", baked.stats.backCharts},
                {"rays", {{"shadow", baked.stats.shadowRays}, {"path", baked.stats.pathRays}}},
                {"raysPerSecond", baked.stats.seconds > 0 ? rays / baked.stats.seconds : 0.0},
                {"seconds", baked.stats.seconds}};
