@@ -159,6 +159,33 @@ TEST(FuzzFindings, TgaWhoseRleDataCannotHoldItsPixelsIsRefused) {
   EXPECT_NE(why.find("truncated TGA: 65535 x 810 pixels"), std::string::npos) << why;
 }
 
+// stb_image's BMP reader returns an image of height 0 for a header that declares it; halving it
+// for --max-texture-size divided by its empty pixel count (found by fuzz_image:
+// fuzz/regressions/image/bmp_height_0.bmp).
+TEST(FuzzFindings, ImageOfNoRowsIsRefused) {
+  // BITMAPFILEHEADER (14 bytes) + BITMAPINFOHEADER (40): 4 x 0 pixels, 24 bits, uncompressed.
+  std::vector<std::uint8_t> bmp(54 + 16, 0);
+  auto put32 = [&](std::size_t at, std::uint32_t v) {
+    for (int k = 0; k < 4; ++k) bmp[at + k] = static_cast<std::uint8_t>(v >> (8 * k));
+  };
+  bmp[0] = 'B';
+  bmp[1] = 'M';
+  put32(2, static_cast<std::uint32_t>(bmp.size()));
+  put32(10, 54);
+  put32(14, 40);
+  put32(18, 4);  // width
+  put32(22, 0);  // height
+  bmp[26] = 1;   // planes
+  bmp[28] = 24;  // bits per pixel
+  Image image;
+  std::string why;
+  EXPECT_FALSE(decodeImage(bmp.data(), bmp.size(), image, why, 2));
+  EXPECT_EQ(why, "an image of 4 x 0 pixels");
+  int width = -1, height = -1;
+  EXPECT_FALSE(readImageSize(bmp.data(), bmp.size(), width, height, why));
+  EXPECT_EQ(why, "an image of 4 x 0 pixels");
+}
+
 // Through the glTF loader: a texture of such bytes is dropped with a warning naming the reason.
 TEST(FuzzFindings, GltfTextureWithAnOversizedJpegHuffmanTableIsDroppedWithAWarning) {
   const fs::path dir = tempDir("fuzz_findings_jpeg");

@@ -130,7 +130,11 @@ bool readImageSize(const std::uint8_t* data, std::size_t size, int& width, int& 
                    std::string& why) {
   if (!safeForStb(data, size, why)) return false;
   int channels = 0;
-  if (stbi_info_from_memory(data, static_cast<int>(size), &width, &height, &channels)) return true;
+  if (stbi_info_from_memory(data, static_cast<int>(size), &width, &height, &channels)) {
+    if (width > 0 && height > 0) return true;
+    why = fmt::format("an image of {} x {} pixels", width, height);
+    return false;
+  }
   const char* reason = stbi_failure_reason();
   why = reason && *reason ? reason : "not an image stb_image reads";
   return false;
@@ -144,6 +148,12 @@ bool decodeImage(const std::uint8_t* data, std::size_t size, Image& out, std::st
   if (!pixels) {
     const char* reason = stbi_failure_reason();
     why = reason && *reason ? reason : "truncated or corrupt";
+    return false;
+  }
+  // stb_image's BMP reader hands back an image of height 0 for a header that says 0.
+  if (w <= 0 || h <= 0) {
+    stbi_image_free(pixels);
+    why = fmt::format("an image of {} x {} pixels", w, h);
     return false;
   }
   if (maxSide > 0 && std::max(w, h) > maxSide) {
