@@ -30,8 +30,11 @@ as used by common renderer test scenes (white 0.725/0.71/0.68, red
 stored as emissiveFactor (17, 12, 4) / 17 with KHR_materials_emissive_strength
 emissiveStrength = 17.
 
-Usage: python3 examples/make_cornell_box.py [output.gltf]
-The output is byte-for-byte deterministic.
+Usage: python3 examples/make_cornell_box.py [output.gltf] [--outward-walls] [--light-gap-mm MM]
+The output is byte-for-byte deterministic. The options write variants for tests and benchmarks
+(bench/end_to_end.py), never the bundled example: --outward-walls turns the back, red and green
+walls to face out of the room with double-sided materials (the way many published copies of
+the scene model them); --light-gap-mm hangs the lamp that far below the ceiling (default 0.5).
 """
 
 import base64
@@ -233,7 +236,10 @@ def material(name, rgb, emissive=None, strength=None):
     return m
 
 
-def build():
+def build(outward_walls=False, light_gap_mm=LIGHT_OFFSET_MM):
+    global LIGHT
+    light_y = 548.8 - light_gap_mm
+    LIGHT = [(x, light_y, z) for (x, _, z) in LIGHT]
     box_centre = centroid(FLOOR + CEILING)
     for name, quad in [("floor", FLOOR), ("ceiling", CEILING), ("back wall", BACK_WALL),
                        ("right wall", RIGHT_WALL), ("left wall", LEFT_WALL), ("light", LIGHT)]:
@@ -256,12 +262,26 @@ def build():
     WHITE_M, RED_M, GREEN_M, LIGHT_M = range(4)
 
     b = Builder()
-    meshes = [
-        {"name": "walls", "primitives": [
+    if outward_walls:
+        # The back, red and green walls wound to face out, with double-sided materials.
+        for m in (RED_M, GREEN_M):
+            materials[m]["doubleSided"] = True
+        two_sided_white = dict(material("white (double-sided)", WHITE), doubleSided=True)
+        materials.append(two_sided_white)
+        walls = [
+            b.primitive([FLOOR, CEILING], WHITE_M),
+            b.primitive([list(reversed(BACK_WALL))], len(materials) - 1),
+            b.primitive([list(reversed(LEFT_WALL))], RED_M),
+            b.primitive([list(reversed(RIGHT_WALL))], GREEN_M),
+        ]
+    else:
+        walls = [
             b.primitive([FLOOR, CEILING, BACK_WALL], WHITE_M),
             b.primitive([LEFT_WALL], RED_M),
             b.primitive([RIGHT_WALL], GREEN_M),
-        ]},
+        ]
+    meshes = [
+        {"name": "walls", "primitives": walls},
         {"name": "short_block", "primitives": [b.primitive(SHORT_BLOCK, WHITE_M)]},
         {"name": "tall_block", "primitives": [b.primitive(TALL_BLOCK, WHITE_M)]},
         {"name": "light", "primitives": [b.primitive([LIGHT], LIGHT_M)]},
@@ -325,12 +345,16 @@ def to_json(value, indent=0):
 
 
 def main(argv):
-    if len(argv) > 2:
-        sys.stderr.write("usage: make_cornell_box.py [output.gltf]\n")
-        return 2
+    import argparse
+
+    parser = argparse.ArgumentParser(description="Write the Cornell box as glTF 2.0.")
+    parser.add_argument("output", nargs="?")
+    parser.add_argument("--outward-walls", action="store_true")
+    parser.add_argument("--light-gap-mm", type=float, default=LIGHT_OFFSET_MM)
+    args = parser.parse_args(argv[1:])
     here = os.path.dirname(os.path.abspath(__file__))
-    out = argv[1] if len(argv) == 2 else os.path.join(here, "cornell_box.gltf")
-    text = to_json(build()) + "\n"
+    out = args.output or os.path.join(here, "cornell_box.gltf")
+    text = to_json(build(args.outward_walls, args.light_gap_mm)) + "\n"
     with open(out, "w", encoding="utf-8", newline="\n") as f:
         f.write(text)
     print("wrote %s (%d bytes)" % (out, len(text.encode("utf-8"))))
