@@ -100,9 +100,10 @@ void addLightingOptions(CLI::App* cmd, BakeArgs& a) {
       ->check(wholeNumber(1, 8))
       ->capture_default_str();
   cmd->add_option("--bounces", a.bake.bounces,
-                  "indirect bounces after direct light (0: direct only)")
-      ->check(wholeNumber(0))
-      ->capture_default_str();
+                  "indirect bounces after direct light at most (0: direct only); default: "
+                  "until Russian roulette ends the path (converged, unbiased), at most " +
+                      std::to_string(lightbake::kBounceCap))
+      ->check(wholeNumber(0));
   cmd->add_option("--sky", a.sky,
                   "sky: constant radiance L or R G B, or an equirectangular image (.hdr)")
       ->expected(1, 3)

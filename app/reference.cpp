@@ -26,9 +26,9 @@ void addReferenceOptions(CLI::App* cmd, ReferenceArgs& a) {
                 "instead of tracing them through render()'s sample points")
       ->needs(reference);
   cmd->add_option("--bounces", a.options.lighting.bounces,
-                  "--reference: indirect bounces after direct light, as bake's --bounces")
+                  "--reference: indirect bounces after direct light at most, as bake's "
+                  "--bounces; default: until Russian roulette ends the path, as the bake's")
       ->check(wholeNumber(0))
-      ->capture_default_str()
       ->needs(reference);
   cmd->add_option("--sky", a.sky,
                   "--reference: the sky the bake had: constant radiance L or R G B, or an "
@@ -61,8 +61,14 @@ RenderResult renderReferenceImage(const Scene& scene, const RenderArgs& a) {
   EnvironmentMap skyMap;
   setSky(a.reference.sky, options.lighting, skyMap);
   const int samples = referenceSamplesPerPixel(a.render, options);
-  std::fprintf(stderr, "reference: path tracing %d paths per pixel, %d bounces%s\n", samples,
-               options.lighting.bounces,
+  const std::string bounces = options.lighting.bounces == kUnboundedBounces
+                                  ? fmt::format(
+                                        "bounces until Russian roulette ends the path "
+                                        "(at most {})",
+                                        kBounceCap)
+                                  : fmt::format("{} bounces", options.lighting.bounces);
+  std::fprintf(stderr, "reference: path tracing %d paths per pixel, %s%s\n", samples,
+               bounces.c_str(),
                samples != options.samples ? fmt::format(" (--samples {} rounded up to a multiple "
                                                         "of --supersample squared)",
                                                         options.samples)

@@ -281,7 +281,7 @@ TEST(Bake, ImpossibleOptionsNameTheirFieldAndAForeignAtlasIsACheck) {
   const Atlas atlas = packAt(scene, 2.0f);
   const std::vector<std::pair<const char*, std::function<void(BakeOptions&)>>> cases{
       {"BakeOptions::samples", [](BakeOptions& o) { o.samples = 0; }},
-      {"BakeOptions::bounces", [](BakeOptions& o) { o.bounces = -1; }},
+      {"BakeOptions::bounces", [](BakeOptions& o) { o.bounces = -2; }},
       {"BakeOptions::supersample", [](BakeOptions& o) { o.supersample = 0; }},
       {"BakeOptions::supersample", [](BakeOptions& o) { o.supersample = 17; }},
       {"BakeOptions::aoDistance", [](BakeOptions& o) { o.aoDistance = -1.0f; }},
@@ -519,16 +519,17 @@ TEST(Bake, LargeAreaLightMatchesItsViewFactor) {
   EXPECT_NEAR(error / sum, 0.0, 0.01);  // no bias on average
 }
 
-// Furnace: inside a closed box whose walls all emit L and reflect albedo rho, every texel sees
-// L(1 + rho + ... + rho^B) after B bounces.
-TEST(Bake, FurnaceBoxGivesTheGeometricSeries) {
+// Furnace: inside a closed box whose walls all emit radiance L and reflect albedo rho, the
+// radiance is the same everywhere (each point sees walls alone), so it solves L' = L + rho L':
+// L' = L / (1 - rho), which every texel reads as E/pi. B bounces keep the series' first terms,
+// L(1 + rho + ... + rho^B).
+Scene furnaceBox(double rho, double radiance) {
   GltfBuilder b;
   MeshData box = makeCube(1.0f);
   // Facing inwards: reverse every triangle and the normals.
   for (std::size_t i = 0; i < box.indices.size(); i += 3)
     std::swap(box.indices[i + 1], box.indices[i + 2]);
   for (glm::vec3& n : box.normals) n = -n;
-  const double rho = 0.5, radiance = 2.0;
   box.material = b.addMaterial(
       {{"pbrMetallicRoughness",
         {{"baseColorFactor", {rho, rho, rho, 1.0}}, {"metallicFactor", 0.0}}},
@@ -536,30 +537,68 @@ TEST(Bake, FurnaceBoxGivesTheGeometricSeries) {
        {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", radiance}}}}}});
   b.json()["extensionsUsed"] = {"KHR_materials_emissive_strength"};
   b.addNode({{"mesh", b.addMesh({box})}});
-  const Scene scene = loadBuilt(b);
-  for (int bounces : {0, 1, 3}) {
-    BakeOptions options;
-    options.bounces = bounces;
-    options.samples = 64;
-    const Baked baked = bakeScene(scene, 8.0f, options);
-    double expected = 0.0;
-    for (int k = 0; k <= bounces; ++k) expected += radiance * std::pow(rho, k);
-    double sum = 0.0, indirect = 0.0, backfaces = 0.0;  // indirect: the sampled part
-    int n = 0;
-    for (const LightmapPage& page : baked.result.pages)
-      for (std::size_t i = 0; i < page.covered.size(); ++i)
-        if (page.covered[i]) {
-          sum += page.irradianceOverPi[i].g;
-          indirect += page.sampledOverPi[i].g;
-          backfaces += page.backfaceFraction[i];
-          ++n;
-        }
-    ASSERT_GT(n, 300);
-    EXPECT_NEAR(sum / n, expected, 0.01 * expected) << bounces << " bounces";
-    // Emitters and bounces are all sampled (nothing here is exact). Inside the box every ray
-    // sees a wall's front.
-    EXPECT_NEAR(indirect / n, expected, 0.01 * expected) << bounces << " bounces";
-    EXPECT_EQ(backfaces, 0.0);
+  return loadBuilt(b);
+}
+
+// The furnace box's mean E/pi over its texels: all of it and its sampled part, with the bake.
+struct FurnaceMean {
+  double all = 0.0, sampled = 0.0;
+  Baked baked;
+};
+
+FurnaceMean bakeFurnace(const Scene& scene, const BakeOptions& options,
+                        float texelsPerUnit = 8.0f) {
+  FurnaceMean mean;
+  mean.baked = bakeScene(scene, texelsPerUnit, options);
+  double sum = 0.0, sampled = 0.0, backfaces = 0.0;
+  int n = 0;
+  for (const LightmapPage& page : mean.baked.result.pages)
+    for (std::size_t i = 0; i < page.covered.size(); ++i)
+      if (page.covered[i]) {
+        sum += page.irradianceOverPi[i].g;
+        sampled += page.sampledOverPi[i].g;
+        backfaces += page.backfaceFraction[i];
+        ++n;
+      }
+  EXPECT_GT(n, 300);
+  // Inside the box every ray sees a wall's front.
+  EXPECT_EQ(backfaces, 0.0);
+  EXPECT_EQ(mean.baked.result.stats.bounces, options.bounces);
+  EXPECT_EQ(mean.baked.result.stats.bounceCap,
+            options.bounces == kUnboundedBounces ? kBounceCap : options.bounces);
+  mean.all = sum / std::max(n, 1);
+  mean.sampled = sampled / std::max(n, 1);
+  return mean;
+}
+
+// Mean closest-hit rays a path of the bake traced.
+double raysPerPath(const BakeResult& r) {
+  return static_cast<double>(r.stats.pathRays) /
+         (static_cast<double>(r.stats.texels) * r.stats.samples);
+}
+
+// --bounces N is exactly N bounces: the series' first N + 1 terms, and every path that the
+// roulette does not end traces N + 1 rays.
+TEST(Bake, FurnaceBoxGivesTheTruncatedSeries) {
+  const double radiance = 2.0;
+  for (const double rho : {0.5, 0.8}) {
+    const Scene scene = furnaceBox(rho, radiance);
+    for (const int bounces : {0, 1, 3, 8}) {
+      BakeOptions options;
+      options.bounces = bounces;
+      options.samples = 64;
+      double expected = 0.0;
+      for (int k = 0; k <= bounces; ++k) expected += radiance * std::pow(rho, k);
+      const FurnaceMean mean = bakeFurnace(scene, options);
+      EXPECT_NEAR(mean.all, expected, 0.005 * expected) << rho << ", " << bounces << " bounces";
+      // Emitters and bounces are all sampled (nothing here is exact).
+      EXPECT_NEAR(mean.sampled, expected, 0.005 * expected) << rho << ", " << bounces;
+      EXPECT_LE(raysPerPath(mean.baked.result), bounces + 1.0) << rho << ", " << bounces;
+      if (bounces <= 2) {  // roulette starts at the third ray: none ends earlier in a closed box
+        EXPECT_EQ(raysPerPath(mean.baked.result), bounces + 1.0) << rho << ", " << bounces;
+      }
+      EXPECT_TRUE(mean.baked.result.warnings.empty());
+    }
   }
 }
 
@@ -614,6 +653,69 @@ TEST(Bake, DoubleSidedPlaneInTheOpenKeepsItsFront) {
   const Baked baked = bakeScene(scene, 2.0f, options);
   EXPECT_GT(baked.result.stats.doubleSidedCharts, 0u);
   EXPECT_EQ(baked.result.stats.backCharts, 0u);
+}
+
+// By default paths go on until Russian roulette ends them: the bake reads the whole series,
+// L / (1 - rho), not the 3 bounces' L(1 + rho + rho^2 + rho^3) (6% less at rho = 0.5, 41% at 0.8,
+// 81% at 0.95). The cap of 128 bounces cuts rho^129 of it: 0.13% at 0.95. Roulette's noise: a
+// path's bounce count is geometric, its standard deviation sqrt(rho) / (1 - rho) bounces (19 at
+// 0.95), so the ~1,500 texels' 256 paths give the mean to 0.13% (one standard deviation) at
+// 0.95, better below: 0.5% holds every bias and noise with room.
+TEST(Bake, FurnaceBoxConvergesByDefault) {
+  const double radiance = 2.0;
+  for (const double rho : {0.5, 0.8, 0.95}) {
+    const Scene scene = furnaceBox(rho, radiance);
+    BakeOptions options;
+    ASSERT_EQ(options.bounces, kUnboundedBounces);
+    options.samples = 256;
+    const double converged = radiance / (1.0 - rho);
+    const FurnaceMean mean = bakeFurnace(scene, options, 16.0f);
+    EXPECT_NEAR(mean.all, converged, 0.005 * converged) << "albedo " << rho;
+    // Three rays each, then roulette: kept with the throughput's rho^3, then rho a bounce, so
+    // 3 + rho^3 / (1 - rho) rays on average (3.25, 5.56, 20.1).
+    const double rays = 3.0 + rho * rho * rho / (1.0 - rho);
+    EXPECT_NEAR(raysPerPath(mean.baked.result), rays, 0.02 * rays) << "albedo " << rho;
+    // The cost is said only where paths run long.
+    EXPECT_EQ(mean.baked.result.warnings.size(), rho < 0.9 ? 0u : 1u) << "albedo " << rho;
+  }
+}
+
+// Long paths keep the bytes the same for any thread count.
+TEST(Bake, FurnaceBoxSameBytesForAnyThreadCount) {
+  const Scene scene = furnaceBox(0.9, 1.0);
+  BakeOptions options;
+  options.samples = 8;
+  options.threads = 1;
+  const Baked one = bakeScene(scene, 8.0f, options);
+  options.threads = 2;
+  const Baked two = bakeScene(scene, 8.0f, options);
+  ASSERT_EQ(one.result.pages.size(), two.result.pages.size());
+  for (std::size_t p = 0; p < one.result.pages.size(); ++p)
+    EXPECT_EQ(one.result.pages[p].irradianceOverPi, two.result.pages[p].irradianceOverPi);
+}
+
+// Where roulette cannot end a path (albedo 1 all round: its throughput stays 1, kept with
+// probability 1), the cap does: every path makes kBounceCap bounces and the texels read
+// L(1 + kBounceCap), finite where the physics diverges; the warning names the white material.
+TEST(Bake, FurnaceBoxOfAlbedoOneStopsAtTheCapAndSaysWhy) {
+  const double radiance = 1.0;
+  const Scene scene = furnaceBox(1.0, radiance);
+  BakeOptions options;
+  options.samples = 8;
+  const FurnaceMean mean = bakeFurnace(scene, options);
+  const double capped = radiance * (1 + kBounceCap);
+  EXPECT_NEAR(mean.all, capped, 0.005 * capped);
+  EXPECT_EQ(raysPerPath(mean.baked.result), kBounceCap + 1.0);
+  ASSERT_EQ(mean.baked.result.warnings.size(), 1u);
+  const std::string& w = mean.baked.result.warnings[0];
+  EXPECT_NE(w.find("129.0 rays"), std::string::npos) << w;
+  EXPECT_NE(w.find("100% of the surface area has albedo 0.95 or more"), std::string::npos) << w;
+  EXPECT_NE(w.find("BakeOptions::bounces"), std::string::npos) << w;
+  // --bounces 3 caps it: L(1 + 3), no warning.
+  options.bounces = 3;
+  const FurnaceMean three = bakeFurnace(scene, options);
+  EXPECT_NEAR(three.all, 4.0 * radiance, 0.005 * 4.0 * radiance);
+  EXPECT_TRUE(three.baked.result.warnings.empty());
 }
 
 // Under a constant sky L an open upward plane reads L; beside a long wall of height H at

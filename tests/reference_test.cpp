@@ -209,7 +209,7 @@ TEST_F(Reference, BadOptionsAreRefused) {
   reference.samples = 0;
   EXPECT_THROW(renderReference(scene, options, reference), OptionsError);
   reference.samples = 4;
-  reference.lighting.bounces = -1;
+  reference.lighting.bounces = -2;
   EXPECT_THROW(renderReference(scene, options, reference), OptionsError);
 }
 

@@ -9,16 +9,17 @@
 // What arrives: direct light from KHR_lights_punctual lights (spot cone and range falloff as
 // the spec gives them), with hard shadows, or soft ones from lights with a size; emissive
 // triangles as area lights; a sky (constant, or an equirectangular image); and indirect light
-// over `bounces` diffuse bounces (albedo = baseColorFactor x baseColorTexture). alphaMode MASK
-// surfaces cut shadows and paths alike. Everything but the lights without a size is estimated
+// over diffuse bounces (albedo = baseColorFactor x baseColorTexture): by default until Russian
+// roulette ends the path (the converged answer, unbiased), or `bounces` of them at most. alphaMode
+// MASK surfaces cut shadows and paths alike. Everything but the lights without a size is estimated
 // by Monte Carlo (LightmapPage::sampledOverPi); those are exact (one shadow ray per point).
 //
 // Where a texel is sampled: at its TexelSamples point (raster.h), or at N x N sub-samples with
 // `supersample` N, moved out of geometry first when `unocclude` is on.
 //
 // What throws: OptionsError, naming the BakeOptions field, for options that cannot work (no
-// samples, negative bounces, a supersample out of 1..16, a non-finite or negative distance,
-// budget or sky); CheckFailure when the atlas is not the scene's (a caller's bug).
+// samples, bounces under kUnboundedBounces, a supersample out of 1..16, a non-finite or negative
+// distance, budget or sky); CheckFailure when the atlas is not the scene's (a caller's bug).
 //
 // Determinism: each texel draws from random streams of its own, seeded by `seed` and its
 // index, so the bytes are the same for any thread count and, without a time budget, any pass
@@ -34,6 +35,17 @@
 #include <lightbake/raster.h>
 
 namespace lightbake {
+
+// BakeOptions::bounces for light transport to convergence: a path goes on until Russian
+// roulette ends it (unbiased), kBounceCap bounces at the latest. Roulette keeps a path with the
+// probability of its throughput's largest component, so in a closed enclosure of albedo a a
+// path makes 1 / (1 - a) bounces on average, and the cap cuts a^(kBounceCap + 1) of the
+// converged light: 1e-6 at a = 0.9, 0.13% at 0.95, 7% at 0.98. It binds only where roulette
+// cannot end paths: surfaces of albedo 1 all round (glTF's default material, a scene with no
+// materials), where a path ends only when it escapes. BakeResult::warnings says so when paths
+// run long.
+constexpr int kUnboundedBounces = -1;
+constexpr int kBounceCap = 128;
 
 // Reported after each pass of samples.
 struct BakeProgress {
@@ -52,7 +64,10 @@ struct BakeOptions {
   // Paths per texel (at least 1), rounded up to whole rounds of sub-samples: see
   // samplesPerTexel.
   int samples = 64;
-  int bounces = 3;  // indirect bounces after direct light; 0: direct only
+  // Indirect bounces after direct light at most (0: direct only; N: exactly the first N terms
+  // of the series), or kUnboundedBounces: until Russian roulette ends the path (kBounceCap at
+  // most), the converged answer.
+  int bounces = kUnboundedBounces;
   DoubleSided doubleSided = DoubleSided::Auto;
   glm::vec3 skyRadiance{0.0f};             // constant sky, linear RGB radiance (not negative)
   const EnvironmentMap* skyMap = nullptr;  // sky image instead; not owned
@@ -122,6 +137,8 @@ struct BakeStats {
   std::uint64_t backCharts = 0;         // of those, baked for their back (DoubleSided::Auto)
   int samples = 0;                      // samples per texel taken (fewer than asked if out of time)
   int supersample = 1;                  // sub-samples per texel along each axis
+  int bounces = 0;                      // BakeOptions::bounces: a limit, or kUnboundedBounces
+  int bounceCap = 0;                    // the most bounces a path could make (bounceCap())
   std::uint64_t shadowRays = 0;         // occlusion rays traced
   std::uint64_t pathRays = 0;           // closest-hit rays traced
   double seconds = 0.0;                 // everything: texel samples, ray-tracing scene, integration
@@ -147,6 +164,10 @@ glm::vec3 punctualIrradianceOverPi(const Light& light, const glm::vec3& position
 // supersample^2, so that every sub-sample of a texel starts as many paths and each part of the
 // texel weighs the same.
 int samplesPerTexel(const BakeOptions& options);
+
+// The most indirect bounces a path of a bake with `options` makes: options.bounces, or
+// kBounceCap for kUnboundedBounces.
+int bounceCap(const BakeOptions& options);
 
 // What a bake of `pageTexels` page texels, `coveredTexels` of them covered, takes at its peak
 // through its clean-up (post.h) and encoding (output.h): about 80 bytes a page texel (its

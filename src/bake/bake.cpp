@@ -47,15 +47,52 @@ constexpr int kDefaultPasses = 8;
 // in the core's caches.
 constexpr std::size_t kBatchPaths = 1024;
 
+// With unbounded bounces, paths averaging this many closest-hit rays or more (twice what
+// --bounces 3 costs at most, 4) are worth a warning: the bake costs that much more than a
+// capped one.
+constexpr double kLongPathRays = 8.0;
+// Surfaces whose albedo's largest component is this or more keep nearly every path that reaches
+// them (roulette's survival is the albedo): what makes paths long.
+constexpr float kWhiteAlbedo = 0.95f;
+
+// Why a bake's paths ran long, when they did with unbounded bounces: the share of the scene's
+// surface area whose material is (nearly) white, glTF's default being white. Textured materials
+// count by their factor alone (an upper bound of their albedo).
+std::string longPathWarning(const Scene& scene, const BakeOptions& options, double raysPerPath) {
+  double area = 0.0, white = 0.0;
+  bool defaultMaterial = false;
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    if (scene.triangleDegenerate[t]) continue;
+    const glm::uvec3 v = scene.triangles[t];
+    const double a = 0.5 * glm::length(glm::cross(scene.positions[v.y] - scene.positions[v.x],
+                                                  scene.positions[v.z] - scene.positions[v.x]));
+    const Material& m = scene.materials[scene.triangleMaterial[t]];
+    area += a;
+    if (std::max({m.baseColorFactor.r, m.baseColorFactor.g, m.baseColorFactor.b}) >= kWhiteAlbedo) {
+      white += a;
+      defaultMaterial = defaultMaterial || m.sourceMaterial < 0;
+    }
+  }
+  return fmt::format(
+      "paths averaged {:.1f} rays, light bouncing until Russian roulette ended it (the default, "
+      "{} bounces at most), where 3 bounces take 4 rays at most: {:.0f}% of the surface "
+      "area has albedo {} or more{}, so light bounces many times before it ends and the "
+      "converged light costs that many rays. Give the surfaces their real albedo, or cap the "
+      "bounces with BakeOptions::bounces N (exactly N bounces: cheaper, darker)",
+      raysPerPath, bounceCap(options), area > 0 ? 100.0 * white / area : 0.0, kWhiteAlbedo,
+      defaultMaterial ? " (triangles with no material: glTF's default is white, albedo 1)" : "");
+}
+
 void checkOptions(const BakeOptions& options) {
   if (options.samples < 1)
     throw OptionsError(
         "BakeOptions::samples",
         fmt::format("BakeOptions::samples is {}; it must be at least 1", options.samples));
-  if (options.bounces < 0)
-    throw OptionsError(
-        "BakeOptions::bounces",
-        fmt::format("BakeOptions::bounces is {}; it must be at least 0", options.bounces));
+  if (options.bounces < 0 && options.bounces != kUnboundedBounces)
+    throw OptionsError("BakeOptions::bounces",
+                       fmt::format("BakeOptions::bounces is {}; it must be at least 0, or {} "
+                                   "(kUnboundedBounces: until Russian roulette ends the path)",
+                                   options.bounces, kUnboundedBounces));
   if (options.supersample < 1 || options.supersample > kMaxSupersample)
     throw OptionsError("BakeOptions::supersample",
                        fmt::format("BakeOptions::supersample is {}; it must be from 1 to {}",
@@ -293,6 +330,10 @@ void checkBakeOptions(const BakeOptions& options) {
   checkOptions(options);
 }
 
+int bounceCap(const BakeOptions& options) {
+  return options.bounces == kUnboundedBounces ? kBounceCap : options.bounces;
+}
+
 int samplesPerTexel(const BakeOptions& options) {
   const int subSamples = options.supersample * options.supersample;
   return subSamples > 0 ? (options.samples + subSamples - 1) / subSamples * subSamples
@@ -373,6 +414,12 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
 
   result.stats.samples = done;
   result.stats.supersample = options.supersample;
+  result.stats.bounces = options.bounces;
+  result.stats.bounceCap = bounceCap(options);
+  const double paths = static_cast<double>(texels.size()) * done;
+  const double raysPerPath = paths > 0 ? rayCounts.path.load() / paths : 0.0;
+  if (options.bounces == kUnboundedBounces && raysPerPath >= kLongPathRays)
+    result.warnings.push_back(longPathWarning(scene, options, raysPerPath));
   if (rays) *rays = tracer.takeRecorded();
   result.stats.integrateSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();

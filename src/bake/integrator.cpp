@@ -35,7 +35,11 @@ constexpr float kShadowRayShortening = 1e-4f;
 constexpr float kMinimumSpotCosineGap = 0.001f;
 
 // Russian roulette: paths are kept with the probability of their throughput's largest
-// component, from this bounce on (the first bounces carry most of the light) ...
+// component, from this bounce on (the first bounces carry most of the light) ... A kept path's
+// throughput is divided by that probability, so its largest component comes back to 1 and the
+// next bounce keeps it with its albedo's: path lengths are geometric, 1 / (1 - albedo) bounces
+// on average, and where the default (kUnboundedBounces) leaves them to roulette alone only
+// kBounceCap stops a path among surfaces of albedo 1.
 constexpr int kRouletteFromBounce = 2;
 // ... and never with less than this, so that the weight a surviving path gains (1 / this at
 // most) keeps the estimate's variance bounded.
@@ -145,6 +149,7 @@ Integrator::Integrator(const Scene& scene, const BakeOptions& options, int sampl
     : scene_(scene),
       options_(options),
       samples_(samples),
+      bounceCap_(bounceCap(options)),
       tracer_(tracer),
       triangles_(triangleRecords(scene)),
       emitters_(scene, tracer, triangles_),
@@ -447,8 +452,8 @@ inline bool Integrator::shadeHit(PathState& s, const RayTracer::RayHit& hit) con
       sum += s.throughput * emission(t, b1, b2) * balanceHeuristic(pdfCosine, pdfLight);
     }
   }
-  // End the path at the bounce limit or at the back of a single-sided face (black)
-  if (bounce >= options_.bounces) return false;
+  // End the path at the bounce limit (or cap) or at the back of a single-sided face (black)
+  if (bounce >= bounceCap_) return false;
   if (seesBack && !record.doubleSided) return false;
   s.throughput *= albedo(t, b1, b2);
   // Possibly end the path by Russian roulette, which keeps long paths cheap and unbiased

@@ -92,7 +92,8 @@ class Integrator {
 
   const Scene& scene_;
   const BakeOptions& options_;
-  int samples_;  // per texel
+  int samples_;    // per texel
+  int bounceCap_;  // the most indirect bounces a path makes (bounceCap)
   const RayTracer& tracer_;
   std::vector<TriangleRecord> triangles_;
   Emitters emitters_;

@@ -55,7 +55,8 @@ nlohmann::json settingsJson(const RunSettings& s, const char* pngEncoding) {
     sky = {{"radiance", {b.skyRadiance.r, b.skyRadiance.g, b.skyRadiance.b}}};
   j["bake"] = {{"samples", b.samples},
                {"supersample", b.supersample},
-               {"bounces", b.bounces},
+               {"bounces", b.bounces == kUnboundedBounces ? nlohmann::json("unbounded")
+                                                          : nlohmann::json(b.bounces)},
                {"sky", sky},
                {"seed", b.seed},
                {"aoDistance", b.aoDistance},
@@ -99,15 +100,23 @@ std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasSt
                            const RunReport& run) {
   nlohmann::json j = unwrapReport(scene, atlas, stats, times);
   const double rays = static_cast<double>(baked.stats.shadowRays + baked.stats.pathRays);
-  j["bake"] = {{"texels", baked.stats.texels},
-               {"samples", baked.stats.samples},
-               {"supersample", baked.stats.supersample},
-               {"unoccludedTexels", baked.stats.unoccludedTexels},
-               {"doubleSidedCharts", baked.stats.doubleSidedCharts},
-               {"chartsBakedFromBack", baked.stats.backCharts},
-               {"rays", {{"shadow", baked.stats.shadowRays}, {"path", baked.stats.pathRays}}},
-               {"raysPerSecond", baked.stats.seconds > 0 ? rays / baked.stats.seconds : 0.0},
-               {"seconds", baked.stats.seconds}};
+  const double paths = static_cast<double>(baked.stats.texels) * baked.stats.samples;
+  j["bake"] = {
+      {"texels", baked.stats.texels},
+      {"samples", baked.stats.samples},
+      {"supersample", baked.stats.supersample},
+      // What light transport was used: "unbounded" (until Russian roulette ends the
+      // path, bounceCap at most) or the bounces asked for; raysPerPath, the mean
+      // closest-hit rays of a texel's path (bounces + 1 where none ends early), is what
+      // the bounces cost.
+      {"bounces", baked.stats.bounces == kUnboundedBounces ? nlohmann::json("unbounded")
+                                                           : nlohmann::json(baked.stats.bounces)},
+      {"bounceCap", baked.stats.bounceCap},
+      {"raysPerPath", paths > 0 ? static_cast<double>(baked.stats.pathRays) / paths : 0.0},
+      {"unoccludedTexels", baked.stats.unoccludedTexels},
+      {"rays", {{"shadow", baked.stats.shadowRays}, {"path", baked.stats.pathRays}}},
+      {"raysPerSecond", baked.stats.seconds > 0 ? rays / baked.stats.seconds : 0.0},
+      {"seconds", baked.stats.seconds}};
   for (const std::string& w : baked.warnings) j["warnings"].push_back(w);
   if (files) {
     const LightmapEncoding& e = files->png;
