@@ -589,7 +589,9 @@ TEST(Bake, FurnaceBoxGivesTheTruncatedSeries) {
       options.samples = 64;
       double expected = 0.0;
       for (int k = 0; k <= bounces; ++k) expected += radiance * std::pow(rho, k);
-      const FurnaceMean mean = bakeFurnace(scene, options);
+      // Roulette's noise grows with the bounces: 4 times the texels for 8 (0.2% then, one
+      // standard deviation, at rho = 0.8).
+      const FurnaceMean mean = bakeFurnace(scene, options, bounces > 3 ? 16.0f : 8.0f);
       EXPECT_NEAR(mean.all, expected, 0.005 * expected) << rho << ", " << bounces << " bounces";
       // Emitters and bounces are all sampled (nothing here is exact).
       EXPECT_NEAR(mean.sampled, expected, 0.005 * expected) << rho << ", " << bounces;
