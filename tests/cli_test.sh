@@ -149,6 +149,12 @@ expect 0 "bake --supersample 2" "$bin" bake "$src/examples/cornell_box.gltf" -o 
 grep -q '"supersample": 2' "$tmp/b7/report.json" || { echo "FAIL: report.json lacks the supersample"; failures=$((failures + 1)); }
 grep -q '"samples": 4' "$tmp/b7/report.json" || { echo "FAIL: --samples 3 was not rounded up to 4 for --supersample 2"; failures=$((failures + 1)); }
 grep -q "rounded up" "$tmp/stderr" || { echo "FAIL: no note that --samples was rounded up"; failures=$((failures + 1)); }
+# The bounces used: as given, or "unbounded" (the default) with the cap, and what they cost.
+grep -q '"bounces": 1' "$tmp/b7/report.json" || { echo "FAIL: report.json lacks --bounces 1"; failures=$((failures + 1)); }
+grep -q '"bounceCap": 1' "$tmp/b7/report.json" || { echo "FAIL: report.json lacks the cap of --bounces 1"; failures=$((failures + 1)); }
+grep -q '"bounces": "unbounded"' "$tmp/baked/report.json" || { echo "FAIL: the default bake's report.json does not say its bounces are unbounded"; failures=$((failures + 1)); }
+grep -q '"bounceCap": 128' "$tmp/baked/report.json" || { echo "FAIL: the default bake's report.json lacks its cap"; failures=$((failures + 1)); }
+grep -q '"raysPerPath"' "$tmp/baked/report.json" || { echo "FAIL: report.json lacks raysPerPath"; failures=$((failures + 1)); }
 expect 2 "bake --supersample 0" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b8" --supersample 0
 expect 2 "bake --supersample 9" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b8" --supersample 9
 expect 2 "bake --supersample two" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/b8" --supersample two
