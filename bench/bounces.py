@@ -10,13 +10,15 @@ median ratios default / N. With --convergence it also bakes zdm2 at --bounces 3,
   python3 bench/bounces.py [--build build] [--quick] [--repeats R] [--bounces N] [--convergence]
 
 Scenes: examples/cornell_box.gltf (its own lights) and ../shared/scenes/zdm2/zdm2.glb (sky 1,
-no materials: glTF's default white, albedo 1 everywhere); a missing scene is skipped with a
-message. Python 3 standard library only.
+no materials: glTF's default white, albedo 1 everywhere), and zdm2 again with every primitive
+given one grey material of albedo 0.8 (a copy in a temporary folder); a missing scene is
+skipped with a message. Python 3 standard library only.
 """
 import argparse
 import json
 import os
 import statistics
+import struct
 import subprocess
 import sys
 import tempfile
@@ -68,6 +70,27 @@ def read_hdr(path):
                 total[1] += g * f
                 total[2] += b * f
     return [t / (width * height) for t in total]
+
+
+def with_grey_material(glb, albedo, out):
+    """A copy of a .glb whose every primitive gets one material of base colour `albedo` (zdm2
+    has none: glTF's default is white). Returns its path."""
+    data = open(glb, "rb").read()
+    length, kind = struct.unpack("<II", data[12:20])
+    assert kind == 0x4E4F534A, f"{glb}: the first chunk is not JSON"
+    doc = json.loads(data[20:20 + length])
+    doc["materials"] = [{"name": f"grey {albedo}", "pbrMetallicRoughness": {
+        "baseColorFactor": [albedo, albedo, albedo, 1.0], "metallicFactor": 0.0}}]
+    for mesh in doc["meshes"]:
+        for prim in mesh["primitives"]:
+            prim["material"] = 0
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    rest = data[20 + length:]
+    body = struct.pack("<II", len(text), 0x4E4F534A) + text + rest
+    path = Path(out) / f"{Path(glb).stem}_grey{albedo:g}.glb"
+    path.write_bytes(struct.pack("<III", 0x46546C67, 2, 12 + len(body)) + body)
+    return path
 
 
 def bake(build, scene, extra, bounces):
@@ -126,6 +149,9 @@ def main():
     zdm2 = ["--sky", "1", "--texels-per-unit", "1" if a.quick else "2", "--samples",
             "8" if a.quick else "16"]
     default = compare(a, "zdm2.glb", ZDM2, zdm2)
+    with tempfile.TemporaryDirectory() as tmp:
+        # The same level with a plausible albedo (Blender's default material is 0.8 grey).
+        compare(a, "zdm2.glb, grey 0.8", with_grey_material(ZDM2, 0.8, tmp), zdm2)
     if a.convergence:
         for bounces in (3, 8, 16, 32, 64, 128):
             s, rays, per_path, mean, _ = bake(a.build, ZDM2, zdm2, bounces)
