@@ -103,8 +103,8 @@ int referenceSamplesPerPixel(const RenderOptions& options, const ReferenceOption
 
 // The lit view of render() path-traced, no light map read: at the same camera, size and sample
 // grid, each visible point's radiance is albedo x E/pi + emission, E its irradiance from the
-// scene's lights, emissive surfaces and reference.lighting's sky over lighting.bounces diffuse
-// bounces, estimated as bake() estimates a texel's (the same integrator), but at the point the
+// scene's lights, emissive surfaces and reference.lighting's sky over diffuse bounces (until
+// Russian roulette ends the path by default, at most lighting.bounces), estimated as bake() estimates a texel's (the same integrator), but at the point the
 // camera sees. Back faces of single-sided materials are skipped, alpha MASK cuts out and BLEND
 // composites as in render(); the background is black. `linear`, `display` (the tone curve of
 // each stratum's mean, averaged) and `coverage` mean what they mean for render(). Throws what
