@@ -104,13 +104,14 @@ int referenceSamplesPerPixel(const RenderOptions& options, const ReferenceOption
 // The lit view of render() path-traced, no light map read: at the same camera, size and sample
 // grid, each visible point's radiance is albedo x E/pi + emission, E its irradiance from the
 // scene's lights, emissive surfaces and reference.lighting's sky over diffuse bounces (until
-// Russian roulette ends the path by default, at most lighting.bounces), estimated as bake() estimates a texel's (the same integrator), but at the point the
-// camera sees. Back faces of single-sided materials are skipped, alpha MASK cuts out and BLEND
-// composites as in render(); the background is black. `linear`, `display` (the tone curve of
-// each stratum's mean, averaged) and `coverage` mean what they mean for render(). Throws what
-// render() throws, and OptionsError for a view other than Lit, samples under 1 or lighting
-// options that bake() refuses. Deterministic: each pixel draws from random streams of its own
-// (seed, pixel, sample), so the bytes are the same for any thread count.
+// Russian roulette ends the path by default, at most lighting.bounces), estimated as bake()
+// estimates a texel's (the same integrator), but at the point the camera sees. Back faces of
+// single-sided materials are skipped, alpha MASK cuts out and BLEND composites as in render(); the
+// background is black. `linear`, `display` (the tone curve of each stratum's mean, averaged) and
+// `coverage` mean what they mean for render(). Throws what render() throws, and OptionsError for a
+// view other than Lit, samples under 1 or lighting options that bake() refuses. Deterministic: each
+// pixel draws from random streams of its own (seed, pixel, sample), so the bytes are the same for
+// any thread count.
 RenderResult renderReference(const Scene& scene, const RenderOptions& options,
                              const ReferenceOptions& reference);
 
