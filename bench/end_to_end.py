@@ -8,7 +8,8 @@ output folder, drawn with `lightbake render` from the file's camera, and compare
 material class too (red, green, white surfaces: from `render --show albedo`).
 
     python3 bench/end_to_end.py [--lightbake build/lightbake] [--size 128]
-        [--reference-samples 8192] [--samples 64 256 1024] [--out out/end_to_end] [--quick]
+        [--reference-samples 8192] [--samples 0 256 1024] [--texels-per-unit 0 64 128]
+        [--out out/end_to_end] [--quick]        (0: the default)
 
 The reference takes the bake's default bounces (both have the same --bounces default), so the
 comparison measures what the light map holds, not truncation. Python 3 standard library only.
@@ -53,6 +54,8 @@ def main():
     ap.add_argument("--reference-samples", type=int, default=8192)
     ap.add_argument("--samples", type=int, nargs="+", default=[0, 256, 1024],
                     help="bake samples per texel; 0: the default")
+    ap.add_argument("--texels-per-unit", type=float, nargs="+", default=[0],
+                    help="bake densities; 0: the default")
     ap.add_argument("--out", default="out/end_to_end")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
@@ -76,9 +79,10 @@ def main():
              size, "-o", reference])
         ref_seconds = time.time() - t
         masks = None
-        for samples in args.samples:
-            bake_dir = folder / f"bake_{samples or 'default'}"
-            extra = ["--samples", samples] if samples else []
+        for density, samples in [(d, s) for d in args.texels_per_unit for s in args.samples]:
+            bake_dir = folder / f"bake_{density or 'default'}_{samples or 'default'}"
+            extra = (["--samples", samples] if samples else []) + \
+                (["--texels-per-unit", density] if density else [])
             t = time.time()
             run([lb, "bake", scene, "-o", bake_dir, "--quiet", *extra])
             seconds = time.time() - t
@@ -92,7 +96,8 @@ def main():
                      folder / "albedo.png"])
                 masks = {"all": lamp,
                          **class_masks(folder / "albedo.png", bake_dir / "render.png", folder)}
-            row = [name, samples or "default", f"{seconds:.1f}", f"{ref_seconds:.0f}"]
+            row = [name, f"{density:g}" if density else "default", samples or "default",
+                   f"{seconds:.1f}", f"{ref_seconds:.0f}"]
             for key in ["all", "red", "green", "white"]:
                 r = compare(lb, bake_dir / "render.exr", reference, masks[key],
                             bake_dir / "heat.png" if key == "all" else None)
@@ -102,7 +107,7 @@ def main():
             log(" | ".join(str(c) for c in row))
     print(f"\nDefault options (bake: only the output folder; --samples where given) against "
           f"render --reference at {size}; lamp masked. Per class: relative RMSE / mean ratio.\n")
-    print(fmt_table(["scene", "samples", "bake s", "reference s", "relative RMSE", "mean ratio",
+    print(fmt_table(["scene", "texels/m", "samples", "bake s", "reference s", "relative RMSE", "mean ratio",
                      "red", "green", "white"], rows, right_from=1))
 
 
