@@ -93,6 +93,13 @@ bool parseSkyNumber(const std::string& text, float& out) {
   return true;
 }
 
+std::string checkSkyValue(const std::string& text) {
+  float value = 0.0f;
+  return !looksLikeSkyNumber(text) || parseSkyNumber(text, value)
+             ? std::string()
+             : "\"" + text + "\" is not a finite non-negative decimal number";
+}
+
 bool parseImageSize(const std::string& text, int& width, int& height) {
   const std::size_t x = text.find_first_of("xX");
   if (x == std::string::npos || x == 0 || x + 1 >= text.size()) return false;

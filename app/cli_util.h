@@ -28,6 +28,8 @@ CLI::Validator finiteNumber(Bound bound, double most = HUGE_VAL);
 bool looksLikeSkyNumber(const std::string& text);
 // [+-]digits[.digits][e[+-]digits], finite as a float and not negative; false otherwise.
 bool parseSkyNumber(const std::string& text, float& out);
+// A CLI11 check of one --sky value: a file name, or a number parseSkyNumber takes.
+std::string checkSkyValue(const std::string& text);
 
 // "WIDTHxHEIGHT" (each 1..16384); false, leaving width and height, for anything else.
 bool parseImageSize(const std::string& text, int& width, int& height);

@@ -107,12 +107,7 @@ void addLightingOptions(CLI::App* cmd, BakeArgs& a) {
   cmd->add_option("--sky", a.sky,
                   "sky: constant radiance L or R G B, or an equirectangular image (.hdr)")
       ->expected(1, 3)
-      ->check([](const std::string& text) {
-        float value = 0.0f;
-        return !looksLikeSkyNumber(text) || parseSkyNumber(text, value)
-                   ? std::string()
-                   : "\"" + text + "\" is not a finite non-negative decimal number";
-      });
+      ->check(checkSkyValue);
   cmd->add_option("--ao", a.bake.aoDistance,
                   "also bake ambient occlusion within this distance (metres) to ao_<k>.exr "
                   "(or .hdr, as --format) and ao_<k>.png")

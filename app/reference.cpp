@@ -34,12 +34,7 @@ void addReferenceOptions(CLI::App* cmd, ReferenceArgs& a) {
                   "--reference: the sky the bake had: constant radiance L or R G B, or an "
                   "equirectangular image (.hdr)")
       ->expected(1, 3)
-      ->check([](const std::string& text) {
-        float value = 0.0f;
-        return !looksLikeSkyNumber(text) || parseSkyNumber(text, value)
-                   ? std::string()
-                   : "\"" + text + "\" is not a finite non-negative decimal number";
-      })
+      ->check(checkSkyValue)
       ->needs(reference);
   cmd->add_option("--light-radius", a.options.lighting.lightRadiusOverride,
                   "--reference: as bake's --light-radius")

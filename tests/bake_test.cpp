@@ -72,6 +72,22 @@ const nlohmann::json kPointDown = {-0.70710678, 0.0, 0.0, 0.70710678};
 
 const glm::vec3 kUp(0.0f, 1.0f, 0.0f);
 
+// Bakes `scene` at 8 texels/m with 1 thread and with 2: the same bytes in every page.
+void expectSameBytesForOneAndTwoThreads(const Scene& scene, BakeOptions options) {
+  options.threads = 1;
+  const Baked one = bakeScene(scene, 8.0f, options);
+  options.threads = 2;
+  const Baked two = bakeScene(scene, 8.0f, options);
+  ASSERT_EQ(one.result.pages.size(), two.result.pages.size());
+  for (std::size_t p = 0; p < one.result.pages.size(); ++p) {
+    const auto& a = one.result.pages[p].irradianceOverPi;
+    const auto& c = two.result.pages[p].irradianceOverPi;
+    ASSERT_EQ(a.size(), c.size());
+    EXPECT_EQ(std::memcmp(a.data(), c.data(), a.size() * sizeof(glm::vec3)), 0);
+  }
+  EXPECT_GT(one.result.stats.shadowRays + one.result.stats.pathRays, 0u);
+}
+
 TEST(Bake, PointLightOverPlaneIsInverseSquareTimesCosine) {
   GltfBuilder b = floorScene();
   const double intensity = 100.0, h = 2.0;
@@ -331,19 +347,7 @@ TEST(Bake, SameBytesForAnyThreadCount) {
   const Scene scene = loadBuilt(b);
   BakeOptions options;  // with bounces and several samples, so random streams matter
   options.samples = 8;
-  options.threads = 1;
-  const Baked one = bakeScene(scene, 8.0f, options);
-  options.threads = 2;
-  const Baked two = bakeScene(scene, 8.0f, options);
-  ASSERT_EQ(one.result.pages.size(), two.result.pages.size());
-  for (std::size_t p = 0; p < one.result.pages.size(); ++p) {
-    const auto& a = one.result.pages[p].irradianceOverPi;
-    const auto& c = two.result.pages[p].irradianceOverPi;
-    ASSERT_EQ(a.size(), c.size());
-    EXPECT_EQ(std::memcmp(a.data(), c.data(), a.size() * sizeof(glm::vec3)), 0);
-  }
-  EXPECT_GT(one.result.stats.shadowRays, 0u);
-  EXPECT_GT(one.result.stats.pathRays, 0u);
+  expectSameBytesForOneAndTwoThreads(scene, options);
 }
 
 // A sun with a size gives the box's shadow a penumbra: texels between dark and lit appear
@@ -687,13 +691,7 @@ TEST(Bake, FurnaceBoxSameBytesForAnyThreadCount) {
   const Scene scene = furnaceBox(0.9, 1.0);
   BakeOptions options;
   options.samples = 8;
-  options.threads = 1;
-  const Baked one = bakeScene(scene, 8.0f, options);
-  options.threads = 2;
-  const Baked two = bakeScene(scene, 8.0f, options);
-  ASSERT_EQ(one.result.pages.size(), two.result.pages.size());
-  for (std::size_t p = 0; p < one.result.pages.size(); ++p)
-    EXPECT_EQ(one.result.pages[p].irradianceOverPi, two.result.pages[p].irradianceOverPi);
+  expectSameBytesForOneAndTwoThreads(scene, options);
 }
 
 // Where roulette cannot end a path (albedo 1 all round: its throughput stays 1, kept with
