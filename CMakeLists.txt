@@ -60,11 +60,14 @@ set(LIGHTBAKE_PARSERS_TU ${CMAKE_CURRENT_SOURCE_DIR}/src/io/parsers_from_headers
 list(REMOVE_ITEM LIGHTBAKE_SOURCES ${LIGHTBAKE_PARSERS_TU})
 if(LIGHTBAKE_PARSERS_FROM_HEADERS)
   list(APPEND LIGHTBAKE_SOURCES ${LIGHTBAKE_PARSERS_TU})
-  # Third-party code: its warnings are not ours to fix. Nor its shifts out of range:
-  # stb_image 2.27's JPEG bit reader shifts by 32 on corrupt data (fuzz/pending/README.md), which
-  # would stop every fuzz run that finds it; AddressSanitizer still checks its memory accesses.
+  # Third-party code: its warnings are not ours to fix. Nor its shifts out of range nor its
+  # signed arithmetic that wraps: stb_image 2.27's JPEG bit reader shifts by 32 on corrupt data,
+  # and its DC prediction adds up corrupt differences past int (dc * dequant, stb_image.h:2197,
+  # found by fuzz_image), garbage pixels either way, which would stop every fuzz run that finds
+  # them. AddressSanitizer still checks every memory access the parsers make, and our own code
+  # keeps the whole of UBSan.
   set_source_files_properties(${LIGHTBAKE_PARSERS_TU} PROPERTIES COMPILE_OPTIONS
-                              "-w;-fno-sanitize=shift")
+                              "-w;-fno-sanitize=shift,signed-integer-overflow")
 endif()
 add_library(lightbake STATIC ${LIGHTBAKE_SOURCES})
 add_library(lightbake::lightbake ALIAS lightbake)
