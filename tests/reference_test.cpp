@@ -263,6 +263,55 @@ TEST_F(Reference, LightmapRenderOfABakeMatchesTheReference) {
   EXPECT_GT(compareImages(wrong, truth).relativeRmse, 0.15);
 }
 
+// A closed room modelled facing out with a double-sided material, seen from inside: with the
+// default DoubleSided::Auto its walls are baked for the side the camera sees and the light-map
+// render matches the path-traced view; DoubleSided::Front bakes the outside, which sees nothing.
+TEST_F(Reference, RoomModelledFacingOutMatchesTheReferenceByDefault) {
+  GltfBuilder b;
+  json material = greyMaterial(0.7f);
+  material["doubleSided"] = true;
+  b.addNode({{"mesh", b.addMesh({makeCube(1.0f, glm::vec3(0.0f), b.addMaterial(material))})}});
+  addLight(b,
+           {{"type", "point"}, {"intensity", 4.0}, {"extras", {{"lightbake", {{"radius", 0.1}}}}}},
+           {{"translation", {0.3, 0.5, -0.2}}});
+  addCamera(b, {0.0f, 0.0f, 0.9f}, json::array({0.0, 0.0, 0.0, 1.0}), 1.2);
+  b.writeGltf(dir_ / "room.gltf");
+  const Scene scene = loadScene(dir_ / "room.gltf");
+  UnwrapOptions unwrapOptions;
+  unwrapOptions.texelsPerUnit = 16.0f;
+  const Atlas atlas = pack(scene, unwrap(scene, unwrapOptions));
+  const RenderOptions view = smallView(40, 30);
+  BakeOptions lighting;
+  lighting.samples = 64;
+  ReferenceOptions reference;
+  reference.samples = 256;  // every light here but the point light is sampled: noisy at 64
+  reference.lighting = lighting;
+  ComparedImage truth;
+  truth.width = view.width;
+  truth.height = view.height;
+  truth.channels = 3;
+  truth.rgb = renderReference(scene, view, reference).linear;
+  auto lightmapView = [&](DoubleSided side) {
+    BakeOptions options = lighting;
+    options.doubleSided = side;
+    BakeResult baked = bake(scene, atlas, options);
+    const PostStats post = cleanLightmaps(scene, atlas, baked);
+    BakeOutputOptions outputOptions;
+    outputOptions.folder = dir_ / (side == DoubleSided::Auto ? "auto" : "front");
+    const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
+    writeOutputs(scene, encodeBakeOutputs(scene, atlas, stats, baked, &post, outputOptions, {}));
+    ComparedImage image = truth;
+    image.rgb = render(loadScene(outputOptions.folder / "room.glb"), view).linear;
+    return image;
+  };
+  const CompareResult automatic = compareImages(lightmapView(DoubleSided::Auto), truth);
+  std::cout << "[ measured ] room facing out, double-sided: relative RMSE "
+            << automatic.relativeRmse << ", mean ratio " << automatic.meanRatio << "\n";
+  EXPECT_LT(automatic.relativeRmse, 0.08);
+  EXPECT_NEAR(automatic.meanRatio, 1.0, 0.05);
+  EXPECT_LT(compareImages(lightmapView(DoubleSided::Front), truth).meanRatio, 0.1);
+}
+
 // ---- compare ---------------------------------------------------------------------------------
 
 ComparedImage uniformImage(int width, int height, glm::vec3 value, std::string path = "a") {
