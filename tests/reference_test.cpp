@@ -312,6 +312,63 @@ TEST_F(Reference, RoomModelledFacingOutMatchesTheReferenceByDefault) {
   EXPECT_LT(compareImages(lightmapView(DoubleSided::Front), truth).meanRatio, 0.1);
 }
 
+// A panel (single-sided, facing down) hung 5 cm below the ceiling of a closed room lit by a
+// point light; a camera in the gap looks up at the ceiling above the panel, 15 cm in from its
+// edge. That ceiling sees the
+// panel's back in nearly every direction, yet it is not inside anything: its light map keeps the
+// little light that reaches it through the gap, where a refill would copy the lit ceiling in
+// (66 times the reference, measured with the open-gap probe off). The light-map render against
+// the path-traced view, point by point; the bound leaves room for the light map's texels (5 cm)
+// across the light's steep rise towards the panel's edge and for both estimates' noise (1.2
+// measured).
+TEST_F(Reference, CeilingInAGapAboveAPanelMatchesTheReference) {
+  GltfBuilder b;
+  const int grey = b.addMaterial(greyMaterial(0.7f));
+  MeshData room = makeCube(1.0f, glm::vec3(0.0f, 1.0f, 0.0f), grey);  // y from 0 to 2
+  for (std::size_t i = 0; i < room.indices.size(); i += 3)
+    std::swap(room.indices[i + 1], room.indices[i + 2]);  // facing in
+  for (glm::vec3& n : room.normals) n = -n;
+  b.addNode({{"mesh", b.addMesh({room})}});
+  MeshData panel = makeQuad(1.0f, grey);  // 1 m square in the XZ plane, facing +Y
+  for (std::size_t i = 0; i < panel.indices.size(); i += 3)
+    std::swap(panel.indices[i + 1], panel.indices[i + 2]);  // facing down
+  for (glm::vec3& n : panel.normals) n = -n;
+  for (glm::vec3& p : panel.positions) p.y = 1.95f;
+  b.addNode({{"mesh", b.addMesh({panel})}});
+  addLight(b, {{"type", "point"}, {"intensity", 8.0}}, {{"translation", {0.6, 1.0, 0.6}}});
+  // In the gap, 2.5 cm under the ceiling, looking straight up (-Z turned onto +Y).
+  addCamera(b, {0.35f, 1.975f, 0.0f}, json::array({0.70710678, 0.0, 0.0, 0.70710678}), 1.0);
+  b.json()["cameras"][0]["perspective"]["znear"] = 0.001;
+  b.writeGltf(dir_ / "gap.gltf");
+  const Scene scene = loadScene(dir_ / "gap.gltf");
+  UnwrapOptions unwrapOptions;
+  unwrapOptions.texelsPerUnit = 20.0f;
+  const Atlas atlas = pack(scene, unwrap(scene, unwrapOptions));
+  BakeOptions lighting;
+  lighting.samples = 512;
+  BakeResult baked = bake(scene, atlas, lighting);
+  const PostStats post = cleanLightmaps(scene, atlas, baked);
+  BakeOutputOptions outputOptions;
+  outputOptions.folder = dir_ / "baked";
+  const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
+  writeOutputs(scene, encodeBakeOutputs(scene, atlas, stats, baked, &post, outputOptions, {}));
+  const RenderOptions view = smallView(16, 16);
+  ComparedImage lightmap, truth;
+  lightmap.width = truth.width = view.width;
+  lightmap.height = truth.height = view.height;
+  lightmap.channels = truth.channels = 3;
+  lightmap.rgb = render(loadScene(outputOptions.folder / "gap.glb"), view).linear;
+  ReferenceOptions reference;
+  reference.samples = 1024;
+  reference.lighting = lighting;
+  truth.rgb = renderReference(scene, view, reference).linear;
+  const CompareResult r = compareImages(lightmap, truth);
+  std::cout << "[ measured ] ceiling in the gap: light map " << meanOf(lightmap.rgb).g
+            << ", reference " << meanOf(truth.rgb).g << ", ratio " << r.meanRatio
+            << ", relative RMSE " << r.relativeRmse << "\n";
+  EXPECT_NEAR(r.meanRatio, 1.0, 0.4);
+}
+
 // ---- compare ---------------------------------------------------------------------------------
 
 ComparedImage uniformImage(int width, int height, glm::vec3 value, std::string path = "a") {
