@@ -491,6 +491,17 @@ TEST_F(Render, ValidityViewShowsInvalidTexels) {
   EXPECT_EQ(right, glm::vec3(1, 0, 0));
   EXPECT_EQ(left.r, left.g);  // grey
   EXPECT_GT(left.r, 0.2f);
+  // A valid texel baked for the back of a double-sided surface shows violet-grey.
+  const std::vector<std::uint8_t> back = encodeValidityPng(
+      2, 1, {1, 1}, std::vector<std::uint8_t>{1, 1}, std::vector<std::uint8_t>{0, 1});
+  const RenderResult sides =
+      render(baked(b, 2, 1, std::vector<glm::vec3>(2, glm::vec3(0.5f)), 1.0f, back), options);
+  const glm::vec3 front = sides.display[pixelAt(sides, {-0.3f, 0.0f, 0.0f})];
+  const glm::vec3 fromBack = sides.display[pixelAt(sides, {0.3f, 0.0f, 0.0f})];
+  EXPECT_EQ(front.r, front.g);
+  EXPECT_NEAR(fromBack.r, front.r, 1e-6f);
+  EXPECT_LT(fromBack.g, 0.8f * fromBack.r);
+  EXPECT_NEAR(fromBack.b, fromBack.r, 1e-6f);
 
   // Without a mask the view is an error that says what is missing.
   const Scene plain = baked(b, 2, 1, std::vector<glm::vec3>(2, glm::vec3(0.5f)), 1.0f);

@@ -75,9 +75,12 @@ std::vector<std::uint8_t> encodeUnitGreyPng(int width, int height, const std::ve
                                             int page);
 
 // A one-channel PNG of a page's validity (LightmapPage::valid and ::covered): 255 where valid,
-// 128 where covered but invalid (the sample lies inside geometry), 0 where no triangle touches.
+// 224 where valid and baked for the back of a double-sided surface (`fromBack`, per texel; empty:
+// none; a reader that knows only "192 and up is valid" reads it as valid), 128 where covered but
+// invalid (the sample lies inside geometry), 0 where no triangle touches.
 std::vector<std::uint8_t> encodeValidityPng(int width, int height,
                                             const std::vector<std::uint8_t>& covered,
-                                            const std::vector<std::uint8_t>& valid);
+                                            const std::vector<std::uint8_t>& valid,
+                                            const std::vector<std::uint8_t>& fromBack = {});
 
 }  // namespace lightbake

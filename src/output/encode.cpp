@@ -207,12 +207,14 @@ std::vector<std::uint8_t> encodeUnitGreyPng(int width, int height, const std::ve
 
 std::vector<std::uint8_t> encodeValidityPng(int width, int height,
                                             const std::vector<std::uint8_t>& covered,
-                                            const std::vector<std::uint8_t>& valid) {
+                                            const std::vector<std::uint8_t>& valid,
+                                            const std::vector<std::uint8_t>& fromBack) {
   std::vector<std::uint8_t> grey(static_cast<std::size_t>(width) * height, 0);
   for (std::size_t i = 0; i < grey.size(); ++i) {
     const bool isCovered = i < covered.size() && covered[i] != 0;
     const bool isValid = i < valid.size() && valid[i] != 0;
-    grey[i] = isValid ? 255 : isCovered ? 128 : 0;
+    const bool back = i < fromBack.size() && fromBack[i] != 0;
+    grey[i] = isValid ? (back ? 224 : 255) : isCovered ? 128 : 0;
   }
   return encodePng(width, height, 1, grey.data());
 }

@@ -108,8 +108,9 @@ LightmapFiles chooseLightmapFiles(const BakeResult& baked, const BakeOutputOptio
 
 // lightmap_<k>.* and ao_<k>.* of every page, in page order; the PNGs for the .glb (and the
 // validity masks, once cleanLightmaps has marked every page's texels) go into `exportOptions`.
-std::vector<PendingFile> encodePages(const BakeResult& baked, const LightmapFiles& files,
-                                     const fs::path& folder, ExportOptions& exportOptions) {
+std::vector<PendingFile> encodePages(const Atlas& atlas, const BakeResult& baked,
+                                     const LightmapFiles& files, const fs::path& folder,
+                                     ExportOptions& exportOptions) {
   std::vector<PendingFile> out;
   for (std::size_t p = 0; p < baked.pages.size(); ++p) {
     const LightmapPage& page = baked.pages[p];
@@ -130,9 +131,25 @@ std::vector<PendingFile> encodePages(const BakeResult& baked, const LightmapFile
   }
   if (std::all_of(baked.pages.begin(), baked.pages.end(),
                   [](const LightmapPage& page) { return !page.valid.empty(); }))
-    for (const LightmapPage& page : baked.pages)
+    for (std::size_t p = 0; p < baked.pages.size(); ++p) {
+      const LightmapPage& page = baked.pages[p];
+      // Texels of charts baked for their back (DoubleSided::Auto), for the validity view.
+      std::vector<std::uint8_t> fromBack;
+      if (p < baked.samples.size() && !baked.chartFromBack.empty()) {
+        const std::vector<std::int32_t>& triangle = baked.samples[p].triangle;
+        fromBack.assign(triangle.size(), 0);
+        for (std::size_t i = 0; i < triangle.size(); ++i) {
+          if (triangle[i] < 0) continue;
+          const std::int32_t c =
+              atlas.charts.chartOfTriangle[static_cast<std::size_t>(triangle[i])];
+          fromBack[i] = c >= 0 && static_cast<std::size_t>(c) < baked.chartFromBack.size()
+                            ? baked.chartFromBack[static_cast<std::size_t>(c)]
+                            : 0;
+        }
+      }
       exportOptions.pageValidityPngs.push_back(
-          encodeValidityPng(page.width, page.height, page.covered, page.valid));
+          encodeValidityPng(page.width, page.height, page.covered, page.valid, fromBack));
+    }
   return out;
 }
 
@@ -192,7 +209,8 @@ OutputFiles encodeBakeOutputs(const Scene& scene, const Atlas& atlas, const Atla
   ExportOptions exportOptions = atlasExportOptions(atlas);
   exportOptions.lightmapEncoding = out.lightmaps.png;
   exportOptions.lightmapIntensity = out.lightmaps.intensity;
-  std::vector<PendingFile> pages = encodePages(baked, out.lightmaps, options.folder, exportOptions);
+  std::vector<PendingFile> pages =
+      encodePages(atlas, baked, out.lightmaps, options.folder, exportOptions);
   // The scene first: writeFilesAtomic renames it last, once its light maps are in place.
   out.files = encodeGltf(scene, out.scene, exportOptions);
   out.files.insert(out.files.end(), std::make_move_iterator(pages.begin()),

@@ -254,16 +254,18 @@ glm::vec3 Shader::validityColour(const Material& m, glm::vec2 uv) const {
   if (!hasTexture(scene_, m.validityTexture)) return glm::vec3(0.1f);
   const std::uint8_t* texel = nearestTexel(
       scene_.images[static_cast<std::size_t>(m.validityTexture.image)], m.validityTexture, uv);
-  // The mask holds 255 (valid), 128 (covered, inside geometry) or 0 (uncovered), as
-  // encodeValidityPng writes it; levels are read halfway between.
-  constexpr int kValidAbove = 192, kCoveredAbove = 64;
+  // The mask holds 255 (valid), 224 (valid, baked for the back of a double-sided surface), 128
+  // (covered, inside geometry) or 0 (uncovered), as encodeValidityPng writes it; levels are read
+  // halfway between.
+  constexpr int kValidAbove = 192, kFrontAbove = 240, kCoveredAbove = 64;
   const int level = texel ? texel[0] : 0;
   if (level >= kValidAbove) {
     // Valid: the light map in grey, so the mask can be read against the lighting.
     bool has = false;
     const glm::vec3 light = toneMap(lightmapOverPi(m, uv, has) * exposureScale_, tone_);
     const float grey = has ? 0.25f + 0.5f * luminance(light) : 0.5f;
-    return glm::vec3(grey);
+    // Baked for its back side: violet-grey.
+    return level >= kFrontAbove ? glm::vec3(grey) : grey * glm::vec3(1.0f, 0.7f, 1.0f);
   }
   return level >= kCoveredAbove
              ? glm::vec3(1.0f, 0.0f, 0.0f)   // covered, inside geometry

@@ -105,8 +105,8 @@ void main() {
   colour = vec4(lbSrgb(clamp(vChartColour * (odd ? 0.75 : 1.0), 0.0, 1.0)), 1.0);
 }`;
 
-// Validity: valid texels grey by their light, covered-but-invalid red, uncovered blue (render's
-// validityColour).
+// Validity: valid texels grey by their light (violet-grey where baked for a double-sided
+// surface's back), covered-but-invalid red, uncovered blue (render's validityColour).
 const VALIDITY_FRAGMENT = /* glsl */ `
 precision highp float;
 ${TONE_GLSL}
@@ -124,7 +124,8 @@ void main() {
       vec3 light = hasLightMap ? texture(lightMap, vUv1).rgb * overPi * exposureScale : vec3(0.0);
       vec3 shown = tone == 1 ? lbNeutral(light) : lbAces(light);
       float grey = hasLightMap ? 0.25 + 0.5 * dot(shown, vec3(0.2126, 0.7152, 0.0722)) : 0.5;
-      c = vec3(grey);
+      // 224: baked for the back of a double-sided surface (violet-grey), as render shows it.
+      c = level >= 240.0 ? vec3(grey) : grey * vec3(1.0, 0.7, 1.0);
     } else {
       c = level >= 64.0 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 0.3, 1.0);
     }
