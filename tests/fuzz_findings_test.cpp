@@ -184,6 +184,12 @@ TEST(FuzzFindings, ImageOfNoRowsIsRefused) {
   int width = -1, height = -1;
   EXPECT_FALSE(readImageSize(bmp.data(), bmp.size(), width, height, why));
   EXPECT_EQ(why, "an image of 4 x 0 pixels");
+  // A top-down BMP (negative height) is sized as the rows it decodes to, so that a 70-byte file
+  // declaring 6 x 16777211 pixels is refused from its header (fuzz_image: a 14 s decode).
+  put32(22, static_cast<std::uint32_t>(-16777211));
+  ASSERT_TRUE(readImageSize(bmp.data(), bmp.size(), width, height, why)) << why;
+  EXPECT_EQ(width, 4);
+  EXPECT_EQ(height, 16777211);
 }
 
 // Through the glTF loader: a texture of such bytes is dropped with a warning naming the reason.

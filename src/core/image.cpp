@@ -131,6 +131,10 @@ bool readImageSize(const std::uint8_t* data, std::size_t size, int& width, int& 
   if (!safeForStb(data, size, why)) return false;
   int channels = 0;
   if (stbi_info_from_memory(data, static_cast<int>(size), &width, &height, &channels)) {
+    // stb_image's BMP header reader gives a top-down image's height as negative; its decoder
+    // makes that many rows.
+    if (width < 0 && width > std::numeric_limits<int>::min()) width = -width;
+    if (height < 0 && height > std::numeric_limits<int>::min()) height = -height;
     if (width > 0 && height > 0) return true;
     why = fmt::format("an image of {} x {} pixels", width, height);
     return false;

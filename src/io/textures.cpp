@@ -26,7 +26,13 @@ bool decodeTexture(const std::uint8_t* bytes, std::size_t size, const std::strin
                    std::vector<std::string>& warnings) {
   int width = 0, height = 0;
   std::string headerProblem;
-  if (readImageSize(bytes, size, width, height, headerProblem)) {
+  // A header that cannot be read is the end of it: decoding it anyway would decode pixels that
+  // no budget has been charged for.
+  if (!readImageSize(bytes, size, width, height, headerProblem)) {
+    why = headerProblem;
+    return false;
+  }
+  {
     const std::uint64_t pixels =
         static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
     if (pixels > kMaxTexturePixels) {
@@ -43,7 +49,7 @@ bool decodeTexture(const std::uint8_t* bytes, std::size_t size, const std::strin
                           fmt::format("{}, {} x {} pixels, decoded", what, width, height));
   }
   if (!decodeImage(bytes, size, out, why, options.maxTextureSize)) return false;
-  if (width > 0 && (out.width != width || out.height != height))  // halved
+  if (out.width != width || out.height != height)  // halved
     warnings.push_back(fmt::format(
         "{} is {} x {} pixels; baked and previewed at {} x {} (LoadOptions::maxTextureSize {})",
         what, width, height, out.width, out.height, options.maxTextureSize));
