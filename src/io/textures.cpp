@@ -32,22 +32,20 @@ bool decodeTexture(const std::uint8_t* bytes, std::size_t size, const std::strin
     why = headerProblem;
     return false;
   }
-  {
-    const std::uint64_t pixels =
-        static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
-    if (pixels > kMaxTexturePixels) {
-      why = fmt::format("declares {} x {} pixels, more than the 2^28 that lightbake decodes", width,
-                        height);
-      return false;
-    }
-    const bool shrinks = std::max(width, height) > options.maxTextureSize;
-    // stb's RGBA pixels, and the copy decodeImage keeps (a quarter of it when halved at once);
-    // stb's GIF decoder holds three frames of its own (the image, its background, its history).
-    const bool gif = size >= 4 && std::memcmp(bytes, "GIF8", 4) == 0;
-    const std::uint64_t perPixel = (shrinks ? 5 : 8) + (gif ? 9 : 0);
-    budget.checkTransient(perPixel * pixels,
-                          fmt::format("{}, {} x {} pixels, decoded", what, width, height));
+  const std::uint64_t pixels =
+      static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
+  if (pixels > kMaxTexturePixels) {
+    why = fmt::format("declares {} x {} pixels, more than the 2^28 that lightbake decodes", width,
+                      height);
+    return false;
   }
+  const bool shrinks = std::max(width, height) > options.maxTextureSize;
+  // stb's RGBA pixels, and the copy decodeImage keeps (a quarter of it when halved at once);
+  // stb's GIF decoder holds three frames of its own (the image, its background, its history).
+  const bool gif = size >= 4 && std::memcmp(bytes, "GIF8", 4) == 0;
+  const std::uint64_t perPixel = (shrinks ? 5 : 8) + (gif ? 9 : 0);
+  budget.checkTransient(perPixel * pixels,
+                        fmt::format("{}, {} x {} pixels, decoded", what, width, height));
   if (!decodeImage(bytes, size, out, why, options.maxTextureSize)) return false;
   if (out.width != width || out.height != height)  // halved
     warnings.push_back(fmt::format(
