@@ -60,6 +60,18 @@ class Reference : public ::testing::Test {
  protected:
   void SetUp() override { dir_ = tempDir("reference_test"); }
   void TearDown() override { removeTempDirUnlessFailed(dir_, HasFailure()); }
+  // Bakes `scene` with `lighting`, cleans it, writes the outputs into `folder` under the test's
+  // folder and reads the baked .glb (`name`.glb) back: the file `render` draws.
+  Scene bakedFile(const Scene& scene, const Atlas& atlas, const BakeOptions& lighting,
+                  const std::string& folder, const std::string& name) {
+    BakeResult baked = bake(scene, atlas, lighting);
+    const PostStats post = cleanLightmaps(scene, atlas, baked);
+    BakeOutputOptions outputOptions;
+    outputOptions.folder = dir_ / folder;
+    const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
+    writeOutputs(scene, encodeBakeOutputs(scene, atlas, stats, baked, &post, outputOptions, {}));
+    return loadScene(dir_ / folder / (name + ".glb"));
+  }
   fs::path dir_;
 };
 
@@ -234,13 +246,7 @@ TEST_F(Reference, LightmapRenderOfABakeMatchesTheReference) {
   BakeOptions lighting;
   lighting.samples = 64;
   lighting.skyRadiance = glm::vec3(0.3f);
-  BakeResult baked = bake(scene, atlas, lighting);
-  const PostStats post = cleanLightmaps(scene, atlas, baked);
-  BakeOutputOptions outputOptions;
-  outputOptions.folder = dir_ / "baked";
-  const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
-  writeOutputs(scene, encodeBakeOutputs(scene, atlas, stats, baked, &post, outputOptions, {}));
-  const Scene bakedScene = loadScene(dir_ / "baked" / "scene.glb");
+  const Scene bakedScene = bakedFile(scene, atlas, lighting, "baked", "scene");
 
   const RenderOptions view = smallView(48, 36);
   ComparedImage lightmap, truth;
@@ -294,14 +300,11 @@ TEST_F(Reference, RoomModelledFacingOutMatchesTheReferenceByDefault) {
   auto lightmapView = [&](DoubleSided side) {
     BakeOptions options = lighting;
     options.doubleSided = side;
-    BakeResult baked = bake(scene, atlas, options);
-    const PostStats post = cleanLightmaps(scene, atlas, baked);
-    BakeOutputOptions outputOptions;
-    outputOptions.folder = dir_ / (side == DoubleSided::Auto ? "auto" : "front");
-    const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
-    writeOutputs(scene, encodeBakeOutputs(scene, atlas, stats, baked, &post, outputOptions, {}));
     ComparedImage image = truth;
-    image.rgb = render(loadScene(outputOptions.folder / "room.glb"), view).linear;
+    image.rgb = render(bakedFile(scene, atlas, options,
+                                 side == DoubleSided::Auto ? "auto" : "front", "room"),
+                       view)
+                    .linear;
     return image;
   };
   const CompareResult automatic = compareImages(lightmapView(DoubleSided::Auto), truth);
@@ -346,18 +349,13 @@ TEST_F(Reference, CeilingInAGapAboveAPanelMatchesTheReference) {
   const Atlas atlas = pack(scene, unwrap(scene, unwrapOptions));
   BakeOptions lighting;
   lighting.samples = 512;
-  BakeResult baked = bake(scene, atlas, lighting);
-  const PostStats post = cleanLightmaps(scene, atlas, baked);
-  BakeOutputOptions outputOptions;
-  outputOptions.folder = dir_ / "baked";
-  const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
-  writeOutputs(scene, encodeBakeOutputs(scene, atlas, stats, baked, &post, outputOptions, {}));
+  const Scene bakedScene = bakedFile(scene, atlas, lighting, "baked", "gap");
   const RenderOptions view = smallView(16, 16);
   ComparedImage lightmap, truth;
   lightmap.width = truth.width = view.width;
   lightmap.height = truth.height = view.height;
   lightmap.channels = truth.channels = 3;
-  lightmap.rgb = render(loadScene(outputOptions.folder / "gap.glb"), view).linear;
+  lightmap.rgb = render(bakedScene, view).linear;
   ReferenceOptions reference;
   reference.samples = 1024;
   reference.lighting = lighting;

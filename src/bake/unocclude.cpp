@@ -1,6 +1,7 @@
 #include "bake/unocclude.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -49,6 +50,13 @@ void texelAxes(const Scene& scene, const Atlas& atlas, const TexelSamples& page,
   vAxis = glm::cross(normal, uAxis);
 }
 
+// The texel's UV axes and their diagonals, both ways: the directions along the surface that
+// unocclude and the open-gap probe cast in. The first four run along an axis.
+std::array<glm::vec3, 8> alongSurface(const glm::vec3& u, const glm::vec3& v) {
+  const glm::vec3 d1 = glm::normalize(u + v), d2 = glm::normalize(u - v);
+  return {u, -u, v, -v, d1, -d1, d2, -d2};
+}
+
 }  // namespace
 
 std::uint64_t unoccludeTexels(const Scene& scene, const Atlas& atlas, const RayTracer& tracer,
@@ -70,32 +78,24 @@ std::uint64_t unoccludeTexels(const Scene& scene, const Atlas& atlas, const RayT
     glm::vec3 u, v;
     texelAxes(scene, atlas, page, t, n, u, v);
     const float diagonal = kSqrt2 * texelWorld;
-    const struct {
-      glm::vec3 direction;
-      float length;
-    } rays[8] = {{u, texelWorld},
-                 {-u, texelWorld},
-                 {v, texelWorld},
-                 {-v, texelWorld},
-                 {glm::normalize(u + v), diagonal},
-                 {-glm::normalize(u + v), diagonal},
-                 {glm::normalize(u - v), diagonal},
-                 {-glm::normalize(u - v), diagonal}};
+    const std::array<glm::vec3, 8> directions = alongSurface(u, v);
     const glm::vec3 origin = p + tracer.originOffset(p) * n;
     float nearest = std::numeric_limits<float>::infinity();
     glm::vec3 exit(0.0f);
-    for (const auto& ray : rays) {
-      const RayTracer::Hit hit = tracer.intersect(origin, ray.direction, 0.0f, ray.length);
+    for (std::size_t k = 0; k < directions.size(); ++k) {
+      const glm::vec3& direction = directions[k];
+      const RayTracer::Hit hit =
+          tracer.intersect(origin, direction, 0.0f, k < 4 ? texelWorld : diagonal);
       if (hit.triangle < 0 || !(hit.distance < nearest)) continue;
       const auto h = static_cast<std::size_t>(hit.triangle);
       const glm::vec3& blocker = faceNormal[h];
       // A front face in the way is an ordinary neighbour; only a single-sided face seen
       // from behind says the sample is inside something.
-      if (glm::dot(blocker, ray.direction) <= 0 ||
+      if (glm::dot(blocker, direction) <= 0 ||
           scene.materials[scene.triangleMaterial[h]].doubleSided)
         continue;
       nearest = hit.distance;
-      const glm::vec3 onBlocker = origin + ray.direction * hit.distance;
+      const glm::vec3 onBlocker = origin + direction * hit.distance;
       const float push =
           std::max(kPushOriginOffsets * tracer.originOffset(onBlocker), kPushPerTexel * texelWorld);
       const glm::vec3 past = onBlocker + push * blocker;
@@ -148,14 +148,7 @@ void markOpenTexels(const Scene& scene, const Atlas& atlas, const RayTracer& tra
             const glm::vec3& n = s.geometricNormal[i];
             glm::vec3 u, v;
             texelAxes(scene, atlas, s, t, n, u, v);
-            const glm::vec3 directions[8] = {u,
-                                             -u,
-                                             v,
-                                             -v,
-                                             glm::normalize(u + v),
-                                             -glm::normalize(u + v),
-                                             glm::normalize(u - v),
-                                             -glm::normalize(u - v)};
+            const std::array<glm::vec3, 8> directions = alongSurface(u, v);
             const glm::vec3 origin = s.position[i] + tracer.originOffset(s.position[i]) * n;
             int out = 0;
             for (const glm::vec3& d : directions) {

@@ -129,12 +129,11 @@ class SegmentWalk {
     for (int c = 0; c < components && c < 4; ++c) {
       const int tables = bytes_.at(header + 4 + 2 * static_cast<std::size_t>(c));
       const int dc = tables >> 4, ac = tables & 15;
-      if ((usesDc && dc <= 3 && !(defined_[0] & 1u << dc)) ||
-          (usesAc && ac <= 3 && !(defined_[1] & 1u << ac))) {
-        why = std::string("a JPEG scan that uses a Huffman table no DHT segment defined (") +
-              (usesDc && dc <= 3 && !(defined_[0] & 1u << dc) ? "DC " + std::to_string(dc)
-                                                              : "AC " + std::to_string(ac)) +
-              ")";
+      const bool dcMissing = usesDc && dc <= 3 && !(defined_[0] & 1u << dc);
+      const bool acMissing = usesAc && ac <= 3 && !(defined_[1] & 1u << ac);
+      if (dcMissing || acMissing) {
+        why = "a JPEG scan that uses a Huffman table no DHT segment defined (" +
+              (dcMissing ? "DC " + std::to_string(dc) : "AC " + std::to_string(ac)) + ")";
         return false;
       }
     }
