@@ -74,6 +74,7 @@ struct Unwrapped {
   Scene scene;
   Atlas atlas;
   AtlasStats stats;
+  ContactCuts cuts;
 };
 
 // Import, unwrap and pack (or the file's own TEXCOORD_1), measure: what `unwrap` and `bake`
@@ -89,6 +90,12 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Progress& progress, PhaseTimes& tim
   // Refused now as well as when writing, so that no unwrap or bake is spent on a run that
   // cannot write.
   checkOutputFolder(u.scene, a.outputDir);
+  if (!a.keepUv && a.contactCuts) {
+    progress.begin("contact cuts");
+    u.cuts = cutAtContacts(u.scene);
+    times.emplace_back("contact cuts", progress.end());
+    throwIfInterrupted();
+  }
   if (bake && !a.keepUv) checkBakeFits(u.scene, a.unwrap, a.pack, *bake);
   if (a.keepUv) {
     // Measured as it is made (for its overlap warning): "pages from TEXCOORD_1" includes that.
@@ -181,11 +188,13 @@ void printPostStats(const BakeResult& baked, const PostStats& post) {
 }
 
 // The settings report.json says back.
-RunSettings runSettings(const UnwrapArgs& a) {
+RunSettings runSettings(const UnwrapArgs& a, const Unwrapped& u) {
   RunSettings s;
   s.unwrap = a.unwrap;
   s.pack = a.pack;
   s.keepUv = a.keepUv;
+  s.contactCuts = a.contactCuts && !a.keepUv;
+  s.cuts = u.cuts;
   return s;
 }
 
@@ -219,7 +228,7 @@ int runUnwrap(const UnwrapArgs& a) {
   PhaseTimes times;
   const Unwrapped u = loadAndUnwrap(a, progress, times);
   checkFolderWritable(a.outputDir, estimateUnwrapOutputBytes(u.atlas));
-  const RunSettings settings = runSettings(a);
+  const RunSettings settings = runSettings(a, u);
   OutputOptions where;
   where.folder = a.outputDir;
   where.runStart = progress.start();
@@ -270,7 +279,7 @@ int runBake(const BakeArgs& a) {
   times.emplace_back("post", progress.end());
   if (!a.quiet) printPostStats(baked, postStats);
   throwIfInterrupted();
-  RunSettings settings = runSettings(a.unwrap);
+  RunSettings settings = runSettings(a.unwrap, u);
   settings.bake = options;
   if (options.skyMap) settings.skyFile = a.sky[0];
   settings.post = a.post;

@@ -25,8 +25,9 @@ struct UnwrapArgs {
   LoadOptions load;  // its memory limit is the bake's too
   UnwrapOptions unwrap;
   PackOptions pack;
-  bool keepUv = false;  // bake the scene's own TEXCOORD_1 instead of unwrapping
-  bool quiet = false;   // no progress on stderr
+  bool keepUv = false;      // bake the scene's own TEXCOORD_1 instead of unwrapping
+  bool contactCuts = true;  // cutAtContacts before the unwrap
+  bool quiet = false;       // no progress on stderr
 };
 
 struct BakeArgs {

@@ -71,6 +71,9 @@ void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
       ->check(wholeNumber(8, 16384))
       ->capture_default_str();
   cmd->add_flag("--pow2,!--no-pow2", a.pack.pow2, "page sides are powers of two (default on)");
+  cmd->add_flag("--contact-cuts,!--no-contact-cuts", a.contactCuts,
+                "cut charts where geometry stands on or passes through a surface (a wall on a "
+                "floor), so that no light crosses it at any density (default on)");
   cmd->add_option("--padding", a.pack.padding, "empty texels between charts")
       ->check(wholeNumber(0))
       ->capture_default_str();

@@ -323,6 +323,108 @@ INSTANTIATE_TEST_SUITE_P(Densities, PostLeak, ::testing::Values(4.0f, 10.0f, 25.
                            return std::to_string(static_cast<int>(info.param)) + "PerMetre";
                          });
 
+// Issue 14's leak figure: the wall placed at sub-texel offsets, charts cut at the contacts
+// (cutAtContacts), both unwrap modes. The dark room's floor must read no light: its texels' mean
+// within 0.1% of the lit floor's, and every bilinear lookup 2 cm or more from the wall within 1%.
+struct ContactLeakCase {
+  float density;
+  UnwrapMode mode;
+  float offset;  // of the wall's centre, in texels
+};
+
+class ContactLeak : public ::testing::TestWithParam<ContactLeakCase> {};
+
+struct DarkFloor {
+  double litMean = 0.0, darkMean = 0.0, lookupMax = 0.0, worstX = 0.0;
+  int darkTexels = 0, lookups = 0;
+};
+
+DarkFloor measureDarkFloor(bool cut, const ContactLeakCase& c) {
+  const float wallCentre = c.offset / c.density;
+  Scene scene = loadBuilt(twoRooms(wallCentre), "contact_leak");
+  if (cut) cutAtContacts(scene);
+  UnwrapOptions uo;
+  uo.texelsPerUnit = c.density;
+  uo.mode = c.mode;
+  Baked b;
+  b.atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  b.result = bake(scene, b.atlas, quickBake());
+  b.post = cleanLightmaps(scene, b.atlas, b.result, PostOptions{});
+  const std::uint32_t floor = instanceNamed(scene, "floor");
+  DarkFloor f;
+  int lit = 0;
+  forFloorTexels(scene, b, floor, [&](std::size_t p, std::size_t i, const glm::vec3& at) {
+    const double value = luminance(b.result.pages[p].irradianceOverPi[i]);
+    if (at.x < wallCentre - kWallHalf) {
+      f.litMean += value;
+      ++lit;
+    } else if (at.x > wallCentre + kWallHalf) {
+      f.darkMean += value;
+      ++f.darkTexels;
+    }
+  });
+  if (lit > 0) f.litMean /= lit;
+  if (f.darkTexels > 0) f.darkMean /= f.darkTexels;
+  for (double x = wallCentre + kWallHalf + 0.02; x < 1.5; x += 0.01)
+    for (double z = -0.95; z <= 0.95; z += 0.05) {
+      int page;
+      glm::dvec2 uv;
+      if (!floorUv(scene, b.atlas, floor, x, z, page, uv)) continue;
+      const double value = luminance(glm::vec3(bilinear(b.result.pages[page], uv)));
+      if (value > f.lookupMax) f.lookupMax = value, f.worstX = x;
+      ++f.lookups;
+    }
+  return f;
+}
+
+TEST_P(ContactLeak, NoLightCrossesTheWall) {
+  const ContactLeakCase c = GetParam();
+  const DarkFloor f = measureDarkFloor(true, c);
+  std::printf(
+      "%s %g texels/m, wall at +%.2f texel: lit mean %.4f; dark mean %.3g (%.2g of lit), "
+      "lookup max %.3g (%.2g of lit) at x = %.3f over %d lookups\n",
+      c.mode == UnwrapMode::Axis ? "axis" : "charts", c.density, c.offset, f.litMean, f.darkMean,
+      f.darkMean / f.litMean, f.lookupMax, f.lookupMax / f.litMean, f.worstX, f.lookups);
+  ASSERT_GT(f.litMean, 0.1);
+  ASSERT_GT(f.darkTexels, 0);
+  ASSERT_GT(f.lookups, 1000);
+  EXPECT_LE(f.darkMean, 1e-3 * f.litMean);
+  EXPECT_LE(f.lookupMax, 1e-2 * f.litMean) << "at x = " << f.worstX;
+}
+
+std::vector<ContactLeakCase> contactLeakCases() {
+  std::vector<ContactLeakCase> cases;
+  for (UnwrapMode mode : {UnwrapMode::Charts, UnwrapMode::Axis})
+    for (float density : {4.0f, 6.0f, 10.0f, 25.0f})
+      for (float offset : {0.0f, 0.3f, 0.65f}) cases.push_back({density, mode, offset});
+  return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(DensitiesModesOffsets, ContactLeak,
+                         ::testing::ValuesIn(contactLeakCases()), [](const auto& info) {
+                           const ContactLeakCase& c = info.param;
+                           return std::string(c.mode == UnwrapMode::Axis ? "Axis" : "Charts") +
+                                  std::to_string(static_cast<int>(c.density)) + "PerMetreAt" +
+                                  std::to_string(static_cast<int>(100 * c.offset));
+                         });
+
+// What the cut is for: without it, at low density, lookups near the wall read the lit room
+// beyond the 1% the cut test allows (at some wall offset).
+TEST(ContactLeakWithoutCuts, LookupsNearTheWallReadTheLitRoom) {
+  for (float density : {4.0f, 6.0f}) {
+    double worst = 0.0;
+    for (float offset : {0.0f, 0.3f, 0.65f}) {
+      const DarkFloor f = measureDarkFloor(false, {density, UnwrapMode::Charts, offset});
+      std::printf(
+          "without cuts, %g texels/m, wall at +%.2f texel: lookup max %.3g of lit at "
+          "x = %.3f\n",
+          density, offset, f.lookupMax / f.litMean, f.worstX);
+      worst = std::max(worst, f.lookupMax / f.litMean);
+    }
+    EXPECT_GT(worst, 1e-2) << density << " texels/m";
+  }
+}
+
 TEST(PostValidity, FloorUnderTheWallIsInvalidAndUnoccludeMovesItOut) {
   const Scene scene = loadBuilt(twoRooms(), "post_validity");
   const std::uint32_t floor = instanceNamed(scene, "floor");

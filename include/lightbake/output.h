@@ -56,7 +56,9 @@ struct LightmapFiles {
 struct RunSettings {
   UnwrapOptions unwrap;
   PackOptions pack;
-  bool keepUv = false;  // the scene's own TEXCOORD_1 baked (atlasFromLightmapUVs)
+  bool keepUv = false;       // the scene's own TEXCOORD_1 baked (atlasFromLightmapUVs)
+  bool contactCuts = false;  // cutAtContacts ran before the unwrap; what it did:
+  ContactCuts cuts;
   BakeOptions bake;     // its skyMap is not read: `skyFile` names the sky image
   std::string skyFile;  // the sky image's path; empty: bake.skyRadiance
   PostOptions post;

@@ -140,6 +140,14 @@ struct Scene {
   std::vector<glm::vec2> texcoords1;  // TEXCOORD_1 (existing light-map UVs); empty unless every
                                       // primitive has one
   std::vector<std::uint32_t> sourceVertex;  // index into the instance's source vertex arrays
+  // Per vertex, where cutAtContacts (unwrap.h) made vertices: the source vertices (of the same
+  // instance) that each one blends, with weights summing to 1; a vertex of the file is itself
+  // with weight 1. Empty when no vertex was made; export interpolates the attributes through it.
+  struct VertexBlend {
+    std::uint32_t source[3] = {0, 0, 0};
+    float weight[3] = {1.0f, 0.0f, 0.0f};
+  };
+  std::vector<VertexBlend> vertexBlend;
 
   // Per triangle.
   std::vector<glm::uvec3> triangles;  // indices into the vertex arrays, counter-clockwise front
@@ -147,6 +155,10 @@ struct Scene {
   std::vector<std::uint32_t> triangleSurface;    // surface (polygon) ID, dense from 0
   std::vector<std::uint32_t> triangleInstance;   // index into instances
   std::vector<std::uint8_t> triangleDegenerate;  // 1: zero area, skip in later stages
+  // Bit e set: the triangle's edge e (corners e -> e + 1) lies where other geometry stands on
+  // or passes through the surface (cutAtContacts, unwrap.h), so no chart and no stitched seam
+  // crosses it. Empty: no such edge.
+  std::vector<std::uint8_t> triangleContactEdges;
 
   std::vector<Material> materials;
   std::vector<Image> images;

@@ -61,4 +61,23 @@ struct Charts {
 // Throws Error for impossible options (a non-positive density).
 Charts unwrap(const Scene& scene, const UnwrapOptions& options = {});
 
+struct ContactCuts {
+  std::uint32_t trianglesCut = 0;    // triangles split along a contact line
+  std::uint32_t trianglesAdded = 0;  // triangles the scene gained (cut pieces, T-junctions mended)
+  std::uint32_t verticesAdded = 0;
+  std::uint32_t contactEdges = 0;  // triangle edges marked as contacts (both sides count)
+};
+
+// Cuts the scene's triangles along the lines where other geometry meets or passes through them
+// (a wall standing on a floor, a pillar through a slab, a box on a table), and marks those edges
+// in Scene::triangleContactEdges, so that the charts unwrap makes end there: light on one side of
+// a wall is never mixed into texels, filters or bilinear lookups on the other, at any density.
+// Contact is within 0.1 mm (or 1e-6 of the scene's size) of the surface, on its front side (either
+// side when its material is double-sided); surfaces sharing an edge (a fold of one mesh) are not
+// contacts. New vertices blend the attributes of the source triangle's corners
+// (Scene::vertexBlend); a neighbour across a cut edge gets the same vertices, so the mesh stays
+// free of T-junctions. Run it before unwrap (and not on a scene whose TEXCOORD_1 is kept).
+// Deterministic; a second run changes nothing.
+ContactCuts cutAtContacts(Scene& scene);
+
 }  // namespace lightbake

@@ -100,7 +100,11 @@ void linkInstanceEdges(const Scene& scene, const PrimitiveInstance& inst, Adjace
   uses.reserve(static_cast<std::size_t>(inst.triangleCount) * 3);
   for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
     if (scene.triangleDegenerate[t]) continue;
+    const std::uint8_t contact =
+        scene.triangleContactEdges.empty() ? 0 : scene.triangleContactEdges[t];
     for (int e = 0; e < 3; ++e) {
+      // Where geometry stands on the surface, neither side is the other's neighbour.
+      if (contact & (1u << e)) continue;
       std::uint32_t a = adj.weldedVertex[scene.triangles[t][e]];
       std::uint32_t b = adj.weldedVertex[scene.triangles[t][(e + 1) % 3]];
       if (a == b) continue;

@@ -28,9 +28,10 @@ struct Adjacency {
 // vertex of the instance takes that vertex's ID (the first found, in a fixed order), else keeps
 // its own. Two
 // triangles are neighbours across an edge when they are the only two to use it (by welded
-// vertices); where more meet (coincident duplicate faces, fins), two that are the only two of one
-// surface (Scene::triangleSurface) still pair up. Degenerate triangles get no neighbours and are
-// nobody's neighbour.
+// vertices) and neither marks it as a contact edge (Scene::triangleContactEdges); where more meet
+// (coincident duplicate faces, fins), two that are the only two of one surface
+// (Scene::triangleSurface) still pair up. Degenerate triangles get no neighbours and are nobody's
+// neighbour.
 Adjacency buildAdjacency(const Scene& scene);
 
 }  // namespace lightbake

@@ -92,6 +92,8 @@ class RawAccessor {
 
   std::size_t count() const { return count_; }
   std::size_t elementSize() const { return elementSize_; }
+  int componentType() const { return componentType_; }
+  int components() const { return components_; }
   const std::uint8_t* element(std::size_t i) const { return &dense_[i * elementSize_]; }
 
  private:
@@ -129,6 +131,85 @@ class RawAccessor {
   std::size_t elementSize_ = 0;
   std::vector<std::uint8_t> dense_;
 };
+
+// One component of an element as a number (normalized integers as their [0, 1] or [-1, 1]
+// value) and back, rounding to the nearest and clamping to the type's range.
+double readComponent(const std::uint8_t* p, int type, bool normalized) {
+  auto get = [&](auto v) {
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  };
+  switch (type) {
+    case gl::kFloat:
+      return get(float());
+    case gl::kUnsignedByte:
+      return get(std::uint8_t()) / (normalized ? 255.0 : 1.0);
+    case gl::kByte:
+      return normalized ? std::max(get(std::int8_t()) / 127.0, -1.0) : get(std::int8_t());
+    case gl::kUnsignedShort:
+      return get(std::uint16_t()) / (normalized ? 65535.0 : 1.0);
+    case gl::kShort:
+      return normalized ? std::max(get(std::int16_t()) / 32767.0, -1.0) : get(std::int16_t());
+    default:
+      return get(std::uint32_t());
+  }
+}
+
+void writeComponent(std::uint8_t* p, int type, bool normalized, double value) {
+  auto put = [&](auto v) { std::memcpy(p, &v, sizeof v); };
+  auto integer = [&](double scale, double lo, double hi) {
+    return std::clamp(std::round(value * (normalized ? scale : 1.0)), lo, hi);
+  };
+  switch (type) {
+    case gl::kFloat:
+      return put(static_cast<float>(value));
+    case gl::kUnsignedByte:
+      return put(static_cast<std::uint8_t>(integer(255.0, 0.0, 255.0)));
+    case gl::kByte:
+      return put(static_cast<std::int8_t>(integer(127.0, -127.0, 127.0)));
+    case gl::kUnsignedShort:
+      return put(static_cast<std::uint16_t>(integer(65535.0, 0.0, 65535.0)));
+    case gl::kShort:
+      return put(static_cast<std::int16_t>(integer(32767.0, -32767.0, 32767.0)));
+    default:
+      return put(static_cast<std::uint32_t>(integer(1.0, 0.0, 4294967295.0)));
+  }
+}
+
+// The element of a vertex that cutAtContacts made inside a source triangle: the weighted sum of
+// its sources' elements, each component kept within theirs (so that an accessor's min and max
+// stay true); `unitLength` renormalizes the xyz of a NORMAL or TANGENT. Integers that are not
+// normalized (JOINTS_n, ids) cannot be blended: they are the heaviest source's.
+void blendElement(const RawAccessor& raw, bool normalized, bool unitLength,
+                  const Scene::VertexBlend& blend, std::uint8_t* out) {
+  const int type = raw.componentType();
+  const std::size_t size = componentBytes(type);
+  if (type != gl::kFloat && !normalized) {
+    std::memcpy(out, raw.element(blend.source[0]), raw.elementSize());
+    return;
+  }
+  double value[4] = {0, 0, 0, 0};
+  for (int c = 0; c < raw.components(); ++c) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = 0; k < 3; ++k) {
+      const double x = readComponent(raw.element(blend.source[k]) + c * size, type, normalized);
+      if (blend.weight[k] == 0.0f) continue;
+      value[c] += blend.weight[k] * x;
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+    value[c] = std::clamp(value[c], lo, hi);
+  }
+  if (unitLength && raw.components() >= 3) {
+    const double len = std::sqrt(value[0] * value[0] + value[1] * value[1] + value[2] * value[2]);
+    if (len > 0)
+      for (int c = 0; c < 3; ++c) value[c] /= len;
+    if (raw.components() == 4)  // a tangent's handedness is its heaviest source's
+      value[3] = readComponent(raw.element(blend.source[0]) + 3 * size, type, normalized);
+  }
+  for (int c = 0; c < raw.components(); ++c)
+    writeComponent(out + c * size, type, normalized, value[c]);
+}
 
 std::string lowerExtension(const fs::path& path) {
   std::string ext = path.extension().string();
@@ -441,7 +522,21 @@ class Exporter {
 
   std::vector<PagedJson> primitivesFor(const PrimitiveInstance& inst, const json& original,
                                        const LightmapUVs& uvs) {
-    const std::uint32_t n = inst.sourceVertexCount;
+    // Vertices that cutAtContacts made are numbered past the source's n, in `blends_`.
+    blends_.clear();
+    sourceCountOf_ = inst.sourceVertexCount;
+    std::map<std::uint32_t, std::uint32_t> madeVertex;  // scene vertex -> id past n
+    for (std::uint32_t v = inst.firstVertex;
+         !scene_.vertexBlend.empty() && v < inst.firstVertex + inst.vertexCount; ++v)
+      if (scene_.vertexBlend[v].weight[0] != 1.0f) {
+        madeVertex[v] = inst.sourceVertexCount + static_cast<std::uint32_t>(blends_.size());
+        blends_.push_back(scene_.vertexBlend[v]);
+      }
+    auto sourceId = [&](std::uint32_t v) {
+      auto it = madeVertex.find(v);
+      return it != madeVertex.end() ? it->second : scene_.sourceVertex[v];
+    };
+    const std::uint32_t n = inst.sourceVertexCount + static_cast<std::uint32_t>(blends_.size());
     std::vector<glm::vec2> firstUV(n, glm::vec2(0.0f));
     std::vector<bool> hasUV(n, false);
     std::vector<std::pair<std::uint32_t, glm::vec2>> duplicates;
@@ -471,7 +566,7 @@ class Exporter {
         if (!degenerate) pages.insert(out.page);
         for (int k = 0; k < 3; ++k) {
           const int c = order[k];
-          const std::uint32_t sv = scene_.sourceVertex[scene_.triangles[t][c]];
+          const std::uint32_t sv = sourceId(scene_.triangles[t][c]);
           const glm::vec2 uv = uvs.cornerUVs[3 * std::size_t(t) + c];
           if (!hasUV[sv]) {
             hasUV[sv] = true;
@@ -494,7 +589,7 @@ class Exporter {
     for (const auto& d : duplicates) uv1.push_back(d.second);
     const int uvAccessor = writer_.addFloatAccessor(uv1, gl::kArrayBuffer, /*bounds=*/false);
 
-    if (duplicates.empty() && pages.size() == 1) {
+    if (duplicates.empty() && pages.size() == 1 && blends_.empty()) {
       json prim = original;
       addLightmapAttribute(prim["attributes"], uvAccessor, uv1.size(), writer_);
       setLightmapPage(prim, *pages.begin(), options_.pageSizes);
@@ -510,12 +605,13 @@ class Exporter {
     base["mode"] = gl::kTriangles;
     base.erase("indices");
     for (auto& [name, accessor] : base["attributes"].items())
-      if (name != "TEXCOORD_1") accessor = gather(accessor.get<int>(), sourceOf);
+      if (name != "TEXCOORD_1")
+        accessor = gather(accessor.get<int>(), sourceOf, name == "NORMAL" || name == "TANGENT");
     addLightmapAttribute(base["attributes"], uvAccessor, uv1.size(), writer_);
     if (base.contains("targets"))
       for (json& target : base["targets"])
         for (auto& [name, accessor] : target.items())
-          accessor = gather(accessor.get<int>(), sourceOf);
+          accessor = gather(accessor.get<int>(), sourceOf, false);  // deltas: blended as they are
 
     std::vector<PagedJson> out;
     for (int page : pages) {
@@ -530,23 +626,35 @@ class Exporter {
     return out;
   }
 
-  int gather(int accessorIndex, const std::vector<std::uint32_t>& sourceOf) {
+  // The accessor's elements in the order `sourceOf` gives (ids past the source's vertices are
+  // blends_, interpolated).
+  int gather(int accessorIndex, const std::vector<std::uint32_t>& sourceOf, bool unitLength) {
     // Attributes that share an accessor keep sharing it.
     if (auto cached = gathered_.find(accessorIndex); cached != gathered_.end())
       return cached->second;
     const RawAccessor raw(src_, accessorIndex);
+    const json& a = src_.json["accessors"][static_cast<std::size_t>(accessorIndex)];
     // Vertex attribute elements must start on 4-byte boundaries.
     const std::size_t stride = (raw.elementSize() + 3) / 4 * 4;
     std::vector<std::uint8_t> data(stride * sourceOf.size(), 0);
+    auto fewer = [&] {
+      return Error(fmt::format("{}: accessors[{}] has fewer elements than POSITION",
+                               src_.path.string(), accessorIndex));
+    };
     for (std::size_t i = 0; i < sourceOf.size(); ++i) {
-      if (sourceOf[i] >= raw.count())
-        throw Error(fmt::format("{}: accessors[{}] has fewer elements than POSITION",
-                                src_.path.string(), accessorIndex));
-      std::memcpy(&data[i * stride], raw.element(sourceOf[i]), raw.elementSize());
+      const std::uint32_t v = sourceOf[i];
+      if (v >= sourceCountOf_ && v - sourceCountOf_ < blends_.size()) {
+        const Scene::VertexBlend& blend = blends_[v - sourceCountOf_];
+        for (std::uint32_t from : blend.source)
+          if (from >= raw.count()) throw fewer();
+        blendElement(raw, a.value("normalized", false), unitLength, blend, &data[i * stride]);
+        continue;
+      }
+      if (v >= raw.count()) throw fewer();
+      std::memcpy(&data[i * stride], raw.element(v), raw.elementSize());
     }
     const int view = writer_.addView(data.data(), data.size(), gl::kArrayBuffer,
                                      stride != raw.elementSize() ? stride : 0);
-    const json& a = src_.json["accessors"][static_cast<std::size_t>(accessorIndex)];
     json out = {{"bufferView", view},
                 {"componentType", a["componentType"]},
                 {"count", sourceOf.size()},
@@ -713,6 +821,9 @@ class Exporter {
   };
   std::vector<LitPrimitive> litPrimitives_;
   std::map<int, int> gathered_;  // source accessor -> gathered copy, for the current rebuild
+  // The current instance's made vertices (cutAtContacts), ids from its sourceVertexCount on.
+  std::vector<Scene::VertexBlend> blends_;
+  std::uint32_t sourceCountOf_ = 0;
 };
 
 }  // namespace

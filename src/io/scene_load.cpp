@@ -8,6 +8,7 @@
 #include <lightbake/memory.h>
 
 #include "core/file_util.h"
+#include "geometry/degenerate.h"
 #include "io/import_internal.h"
 
 namespace lightbake {
@@ -75,11 +76,6 @@ Scene loadScene(const fs::path& path, const LoadOptions& options) {
   }
 }
 
-// A triangle whose height is below this fraction of its reach (its longest edge or its corners'
-// distance from the origin) is collinear up to float rounding: floats resolve about 6e-8 of a
-// value, so this leaves room for the rounding of a transform and of UVs.
-constexpr double kCollinearFraction = 1e-6;
-
 void finishScene(Scene& scene) {
   const std::size_t n = scene.triangles.size();
   // Importers may already have flagged triangles that are degenerate in the file's own
@@ -93,15 +89,9 @@ void finishScene(Scene& scene) {
     const double twiceArea = glm::length(glm::cross(b - a, c - a));
     if (twiceArea == 0.0) scene.triangleDegenerate[t] = 1;
     zeroArea += scene.triangleDegenerate[t];
-    // Collinear up to float rounding: a height below what float positions (and float UVs) can
-    // resolve at this distance from the origin. Such a triangle covers no texel and has no
-    // normal worth the name, so it is degenerate too.
-    if (!scene.triangleDegenerate[t]) {
-      const double longest = std::sqrt(
-          std::max({glm::dot(b - a, b - a), glm::dot(c - a, c - a), glm::dot(c - b, c - b)}));
-      const double reach = std::max({longest, glm::length(a), glm::length(b), glm::length(c)});
-      if (twiceArea / longest <= kCollinearFraction * reach) scene.triangleDegenerate[t] = 1;
-    }
+    // Collinear up to float rounding is degenerate too (geometry/degenerate.h).
+    if (!scene.triangleDegenerate[t] && collinearUpToRounding(a, b, c, twiceArea))
+      scene.triangleDegenerate[t] = 1;
     degenerate += scene.triangleDegenerate[t];
   }
   scene.stats.zeroAreaTriangles = zeroArea;

@@ -41,7 +41,12 @@ nlohmann::json settingsJson(const RunSettings& s, const char* pngEncoding) {
   nlohmann::json j;
   j["unwrap"] = {{"mode", s.unwrap.mode == UnwrapMode::Axis ? "axis" : "charts"},
                  {"texelsPerUnit", s.unwrap.texelsPerUnit},
-                 {"keepUv", s.keepUv}};
+                 {"keepUv", s.keepUv},
+                 {"contactCuts",
+                  {{"enabled", s.contactCuts},
+                   {"trianglesCut", s.cuts.trianglesCut},
+                   {"trianglesAdded", s.cuts.trianglesAdded},
+                   {"contactEdges", s.cuts.contactEdges}}}};
   j["pack"] = {{"maxSize", s.pack.maxSize},
                {"pow2", s.pack.pow2},
                {"padding", s.pack.padding},

@@ -9,9 +9,10 @@
 int main(int argc, char** argv) {
   if (argc != 2 && argc != 3) return 2;
   try {
-    const lightbake::Scene scene = lightbake::loadScene(argv[1]);
+    lightbake::Scene scene = lightbake::loadScene(argv[1]);
     std::printf("%zu\n", scene.triangleCount());
     if (argc == 2) return 0;
+    lightbake::cutAtContacts(scene);  // as the CLI does unless --no-contact-cuts
     lightbake::UnwrapOptions unwrap;
     unwrap.texelsPerUnit = 16.0f;  // the CLI's default for bake
     const lightbake::PackOptions pack;

@@ -1,0 +1,736 @@
+// Contact cuts: where another surface meets or passes through a triangle, the triangle is split
+// along that line and the edges on it are marked, so that charts end where a wall stands on a
+// floor. A chart that ran on under the wall would give the texels of both rooms one grid, and a
+// bilinear lookup within a texel of the wall would mix the lit room's texel into the dark one
+// (up to a third of its light at 4 texels/m); cut charts are padded apart in the atlas instead.
+//
+// Per receiving triangle T (in T's plane, 2D):
+//  1. Contacts: every other triangle S near T (a uniform grid over triangle bounds) that touches
+//     or crosses T's plane, reaching T's front side, meets it along a segment; clipped to T, a
+//     segment on one of T's edges marks that edge (unless S is T's neighbour across it: a fold),
+//     one through T's inside is a cut.
+//  2. Pieces: T's polygon is split by each cut's line, but only the convex pieces the cut's
+//     segment passes through, so a ring of cuts (a cylinder standing on a floor) makes a piece
+//     per segment, not a grid of lines across the triangle.
+//  3. T-junctions: the points where cuts end on T's edges are shared with the triangles across
+//     those edges (keyed by the edge's end positions), which insert them too; a polygon with
+//     points along its sides is fanned from a corner that sees them all, or from its centroid.
+//  4. The scene's arrays are rebuilt instance by instance (each keeps contiguous ranges); new
+//     vertices record the blend of T's corners they lie at (Scene::vertexBlend).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <tuple>
+#include <unordered_map>
+#include <vector>
+
+#include <tbb/parallel_for.h>
+
+#include <lightbake/unwrap.h>
+
+#include "core/check.h"
+#include "geometry/adjacency.h"
+#include "geometry/degenerate.h"
+
+namespace lightbake {
+namespace {
+
+// Contact tolerance: 0.1 mm, or this fraction of the scene's diagonal when that is larger.
+constexpr double kTouchMetres = 1e-4;
+constexpr double kTouchFraction = 1e-6;
+// A triangle whose bounds cover more grid cells than this is tested against every receiver by
+// its bounds instead of being listed in each cell.
+constexpr std::size_t kMaxCellsPerTriangle = 512;
+// A contact along an edge is at least this many tolerances long.
+constexpr double kEdgeContactTolerances = 8.0;
+
+using Bary = glm::dvec3;
+
+struct Segment {
+  glm::dvec2 a, b;  // in T's plane
+};
+
+// Step 1's result for one receiver.
+struct Contacts {
+  std::uint8_t edgeMarks = 0;  // bit e: a contact lies along T's edge e
+  std::vector<Segment> cuts;   // contacts through T's inside
+};
+
+// T's plane: origin at corner 0, u along edge 0, v = n x u; corners in 2D run counter-clockwise.
+struct Frame {
+  glm::dvec3 origin{0.0}, u{0.0}, v{0.0}, n{0.0};
+  glm::dvec2 corner[3];
+  glm::dvec2 to2d(const glm::dvec3& p) const {
+    return {glm::dot(p - origin, u), glm::dot(p - origin, v)};
+  }
+  glm::dvec2 at(const Bary& b) const { return b.x * corner[0] + b.y * corner[1] + b.z * corner[2]; }
+};
+
+double cross2(const glm::dvec2& a, const glm::dvec2& b) {
+  return a.x * b.y - a.y * b.x;
+}
+
+// Lexicographic order of positions: an edge's canonical direction, the same from both sides.
+bool positionLess(const glm::vec3& a, const glm::vec3& b) {
+  return std::tie(a.x, a.y, a.z) < std::tie(b.x, b.y, b.z);
+}
+
+struct PositionPairKey {
+  float v[6];
+  bool operator<(const PositionPairKey& o) const {
+    return std::lexicographical_compare(v, v + 6, o.v, o.v + 6);
+  }
+};
+
+class ContactCutter {
+ public:
+  explicit ContactCutter(Scene& scene) : scene_(scene), adjacency_(buildAdjacency(scene)) {
+    glm::vec3 lo, hi;
+    scene.bounds(lo, hi);
+    const double diagonal = glm::length(glm::dvec3(hi) - glm::dvec3(lo));
+    eps_ = std::max(kTouchMetres, kTouchFraction * (std::isfinite(diagonal) ? diagonal : 0.0));
+    const std::size_t n = scene.triangles.size();
+    frames_.resize(n);
+    for (std::size_t t = 0; t < n; ++t) {
+      if (scene.triangleDegenerate[t]) continue;
+      Frame& f = frames_[t];
+      const glm::dvec3 a = corner(t, 0), b = corner(t, 1), c = corner(t, 2);
+      f.origin = a;
+      f.n = glm::normalize(glm::cross(b - a, c - a));
+      f.u = glm::normalize(b - a);
+      f.v = glm::cross(f.n, f.u);
+      for (int k = 0; k < 3; ++k) f.corner[k] = f.to2d(corner(t, k));
+    }
+  }
+
+  ContactCuts run() {
+    const std::size_t n = scene_.triangles.size();
+    std::vector<Contacts> contacts(n);
+    buildGrid();
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
+      if (!scene_.triangleDegenerate[t]) contacts[t] = findContacts(static_cast<std::uint32_t>(t));
+    });
+    pieces_.assign(n, {});
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
+      if (!contacts[t].cuts.empty()) pieces_[t] = cutPieces(t, contacts[t].cuts);
+    });
+    ContactCuts stats;
+    for (std::size_t t = 0; t < n; ++t) {
+      if (pieces_[t].size() > 1) ++stats.trianglesCut;
+      for (const auto& piece : pieces_[t]) registerEdgePoints(t, piece);
+    }
+    mergeEdgePoints();
+    rebuild(contacts, stats);
+    return stats;
+  }
+
+ private:
+  glm::dvec3 corner(std::size_t t, int k) const {
+    return glm::dvec3(scene_.positions[scene_.triangles[t][k]]);
+  }
+
+  // ---- 1. contacts --------------------------------------------------------------------------
+  struct Box {
+    glm::dvec3 lo, hi;
+    bool overlaps(const Box& o) const {
+      return glm::all(glm::lessThanEqual(lo, o.hi)) && glm::all(glm::lessThanEqual(o.lo, hi));
+    }
+  };
+
+  Box boxOf(std::size_t t) const {
+    Box b{glm::min(glm::min(corner(t, 0), corner(t, 1)), corner(t, 2)),
+          glm::max(glm::max(corner(t, 0), corner(t, 1)), corner(t, 2))};
+    b.lo -= eps_;
+    b.hi += eps_;
+    return b;
+  }
+
+  glm::ivec3 cellOf(const glm::dvec3& p) const {
+    return glm::clamp(glm::ivec3(glm::floor((p - gridLo_) / cell_)), glm::ivec3(0), dims_ - 1);
+  }
+
+  static std::uint64_t cellKey(const glm::ivec3& c) {
+    return (static_cast<std::uint64_t>(c.x) << 42) | (static_cast<std::uint64_t>(c.y) << 21) |
+           static_cast<std::uint64_t>(c.z);
+  }
+
+  void buildGrid() {
+    const std::size_t n = scene_.triangles.size();
+    boxes_.resize(n);
+    glm::dvec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
+    std::size_t live = 0;
+    for (std::size_t t = 0; t < n; ++t) {
+      if (scene_.triangleDegenerate[t]) continue;
+      boxes_[t] = boxOf(t);
+      lo = glm::min(lo, boxes_[t].lo);
+      hi = glm::max(hi, boxes_[t].hi);
+      ++live;
+    }
+    if (live == 0) return;
+    gridLo_ = lo;
+    const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, eps_});
+    // About one triangle's size per cell for a scene of evenly sized triangles, at most 256
+    // cells a side.
+    cell_ = std::max(extent / 256.0, 2.0 * extent / std::cbrt(static_cast<double>(live)));
+    dims_ = glm::max(glm::ivec3(glm::ceil((hi - lo) / cell_)), glm::ivec3(1));
+    for (std::size_t t = 0; t < n; ++t) {
+      if (scene_.triangleDegenerate[t]) continue;
+      const glm::ivec3 a = cellOf(boxes_[t].lo), b = cellOf(boxes_[t].hi);
+      const glm::ivec3 span = b - a + 1;
+      if (static_cast<std::size_t>(span.x) * span.y * span.z > kMaxCellsPerTriangle) {
+        large_.push_back(static_cast<std::uint32_t>(t));
+        continue;
+      }
+      for (int x = a.x; x <= b.x; ++x)
+        for (int y = a.y; y <= b.y; ++y)
+          for (int z = a.z; z <= b.z; ++z)
+            cells_[cellKey({x, y, z})].push_back(static_cast<std::uint32_t>(t));
+    }
+  }
+
+  std::vector<std::uint32_t> candidates(std::uint32_t t) const {
+    std::vector<std::uint32_t> out;
+    const Box& box = boxes_[t];
+    const glm::ivec3 a = cellOf(box.lo), b = cellOf(box.hi);
+    const glm::ivec3 span = b - a + 1;
+    if (static_cast<std::size_t>(span.x) * span.y * span.z > kMaxCellsPerTriangle) {
+      // A large receiver (a floor): every triangle by its bounds.
+      for (std::uint32_t s = 0; s < scene_.triangles.size(); ++s)
+        if (s != t && !scene_.triangleDegenerate[s] && box.overlaps(boxes_[s])) out.push_back(s);
+      return out;
+    }
+    for (int x = a.x; x <= b.x; ++x)
+      for (int y = a.y; y <= b.y; ++y)
+        for (int z = a.z; z <= b.z; ++z) {
+          auto it = cells_.find(cellKey({x, y, z}));
+          if (it == cells_.end()) continue;
+          for (std::uint32_t s : it->second)
+            if (s != t && box.overlaps(boxes_[s])) out.push_back(s);
+        }
+    for (std::uint32_t s : large_)
+      if (s != t && box.overlaps(boxes_[s])) out.push_back(s);
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  }
+
+  // Where S meets T's plane, in T's 2D frame; false when it does not (or only at a point).
+  bool meeting(std::uint32_t t, std::uint32_t s, Segment& out) const {
+    const Frame& f = frames_[t];
+    double d[3];
+    glm::dvec3 p[3];
+    for (int k = 0; k < 3; ++k) {
+      p[k] = corner(s, k);
+      d[k] = glm::dot(p[k] - f.origin, f.n);
+    }
+    const double lo = std::min({d[0], d[1], d[2]}), hi = std::max({d[0], d[1], d[2]});
+    if (hi <= eps_ && lo >= -eps_) return false;  // coplanar: the same surface, or lying on it
+    if (lo > eps_ || hi < -eps_) return false;    // all on one side
+    const bool twoSided = scene_.materials[scene_.triangleMaterial[t]].doubleSided;
+    if (!(hi > eps_ || (twoSided && lo < -eps_))) return false;  // only behind T
+    glm::dvec3 points[6];
+    int count = 0;
+    for (int k = 0; k < 3; ++k) {
+      const int j = (k + 1) % 3;
+      if (std::abs(d[k]) <= eps_) points[count++] = p[k];
+      if ((d[k] > eps_ && d[j] < -eps_) || (d[k] < -eps_ && d[j] > eps_))
+        points[count++] = p[k] + (p[j] - p[k]) * (d[k] / (d[k] - d[j]));
+    }
+    if (count < 2) return false;
+    const glm::dvec3 along = glm::cross(f.n, frames_[s].n);
+    if (glm::length(along) < 1e-9) return false;
+    int first = 0, last = 0;
+    for (int k = 1; k < count; ++k) {
+      if (glm::dot(points[k], along) < glm::dot(points[first], along)) first = k;
+      if (glm::dot(points[k], along) > glm::dot(points[last], along)) last = k;
+    }
+    out = {f.to2d(points[first]), f.to2d(points[last])};
+    return glm::length(out.b - out.a) > eps_;
+  }
+
+  // Clips a segment to a convex counter-clockwise polygon grown by `grow` (shrunk when
+  // negative); false when less than eps_ of it is left.
+  bool clip(const std::vector<glm::dvec2>& polygon, Segment& seg, double grow) const {
+    double t0 = 0.0, t1 = 1.0;
+    const glm::dvec2 d = seg.b - seg.a;
+    for (std::size_t i = 0; i < polygon.size(); ++i) {
+      const glm::dvec2 e = polygon[(i + 1) % polygon.size()] - polygon[i];
+      const double len = glm::length(e);
+      if (len == 0.0) continue;
+      // Inside: cross(e, p - polygon[i]) / len >= -grow.
+      const double at = cross2(e, seg.a - polygon[i]) / len + grow;
+      const double rate = cross2(e, d) / len;
+      if (rate == 0.0) {
+        if (at < 0.0) return false;
+        continue;
+      }
+      const double hit = -at / rate;
+      if (rate > 0.0)
+        t0 = std::max(t0, hit);
+      else
+        t1 = std::min(t1, hit);
+      if (t0 >= t1) return false;
+    }
+    const Segment clipped{seg.a + t0 * d, seg.a + t1 * d};
+    if (glm::length(clipped.b - clipped.a) <= eps_) return false;
+    seg = clipped;
+    return true;
+  }
+
+  // The edge of T the segment lies along, or -1. A line through one of T's corners runs within
+  // eps_ of both edges there for a few eps_: a contact along an edge is longer than that.
+  int edgeAlong(std::uint32_t t, const Segment& seg) const {
+    const Frame& f = frames_[t];
+    if (glm::length(seg.b - seg.a) < kEdgeContactTolerances * eps_) return -1;
+    for (int e = 0; e < 3; ++e) {
+      const glm::dvec2 a = f.corner[e], b = f.corner[(e + 1) % 3];
+      const double len = glm::length(b - a);
+      if (std::abs(cross2(b - a, seg.a - a)) / len <= eps_ &&
+          std::abs(cross2(b - a, seg.b - a)) / len <= eps_)
+        return e;
+    }
+    return -1;
+  }
+
+  Contacts findContacts(std::uint32_t t) const {
+    Contacts c;
+    const Frame& f = frames_[t];
+    const std::vector<glm::dvec2> outline(f.corner, f.corner + 3);
+    for (std::uint32_t s : candidates(t)) {
+      Segment seg;
+      if (!meeting(t, s, seg) || !clip(outline, seg, eps_)) continue;
+      const int e = edgeAlong(t, seg);
+      if (e >= 0) {
+        if (adjacency_.neighbour[t][e] != static_cast<std::int32_t>(s)) c.edgeMarks |= 1u << e;
+        continue;
+      }
+      // A cut runs through T's inside, not only near its outline (or a corner).
+      Segment inside = seg;
+      if (clip(outline, inside, -eps_)) c.cuts.push_back(seg);
+    }
+    return c;
+  }
+
+  // ---- 2. pieces ----------------------------------------------------------------------------
+  using Piece = std::vector<Bary>;  // convex, counter-clockwise
+
+  std::vector<Piece> cutPieces(std::size_t t, const std::vector<Segment>& cuts) const {
+    const Frame& f = frames_[t];
+    std::vector<Piece> pieces{{Bary(1, 0, 0), Bary(0, 1, 0), Bary(0, 0, 1)}};
+    for (const Segment& cut : cuts) {
+      const glm::dvec2 dir = glm::normalize(cut.b - cut.a);
+      std::vector<Piece> next;
+      for (Piece& piece : pieces) {
+        std::vector<glm::dvec2> outline;
+        for (const Bary& b : piece) outline.push_back(f.at(b));
+        Segment inside = cut;
+        std::vector<double> side;
+        bool above = false, below = false;
+        if (clip(outline, inside, eps_)) {
+          for (const glm::dvec2& p : outline) {
+            side.push_back(cross2(dir, p - cut.a));
+            above |= side.back() > eps_;
+            below |= side.back() < -eps_;
+          }
+        }
+        if (!(above && below)) {
+          next.push_back(std::move(piece));
+          continue;
+        }
+        for (double sign : {1.0, -1.0}) {
+          Piece half;
+          for (std::size_t i = 0; i < piece.size(); ++i) {
+            const std::size_t j = (i + 1) % piece.size();
+            if (sign * side[i] >= -eps_) half.push_back(piece[i]);
+            // Computed from i to j in the piece's own order, so both halves get the same point.
+            const double si = side[i], sj = side[j];
+            if ((si > eps_ && sj < -eps_) || (si < -eps_ && sj > eps_)) {
+              const double w = si / (si - sj);
+              half.push_back(
+                  exactOnEdges(piece[i] + (piece[j] - piece[i]) * w, piece[i], piece[j]));
+            }
+          }
+          if (half.size() >= 3) next.push_back(std::move(half));
+        }
+      }
+      pieces = std::move(next);
+    }
+    return pieces;
+  }
+
+  // A point between two points on one of T's edges stays exactly on it (its third weight 0).
+  static Bary exactOnEdges(Bary p, const Bary& a, const Bary& b) {
+    for (int k = 0; k < 3; ++k)
+      if (a[k] == 0.0 && b[k] == 0.0) p[k] = 0.0;
+    const double sum = p.x + p.y + p.z;
+    return p / sum;
+  }
+
+  // ---- 3. T-junctions -----------------------------------------------------------------------
+  // T's edge e as the key both its sides agree on, with the position where t = 0.
+  PositionPairKey edgeKey(std::size_t t, int e, bool& reversed) const {
+    const glm::vec3 a = scene_.positions[scene_.triangles[t][e]];
+    const glm::vec3 b = scene_.positions[scene_.triangles[t][(e + 1) % 3]];
+    reversed = positionLess(b, a);
+    const glm::vec3& lo = reversed ? b : a;
+    const glm::vec3& hi = reversed ? a : b;
+    return {{lo.x, lo.y, lo.z, hi.x, hi.y, hi.z}};
+  }
+
+  // The edge a point of T lies on (its weight of the corner opposite is 0 and it is no corner),
+  // or -1; `along` is its weight of the edge's far corner.
+  static int edgeOfPoint(const Bary& b, double& along) {
+    for (int e = 0; e < 3; ++e) {
+      const int opposite = (e + 2) % 3, end = (e + 1) % 3;
+      if (b[opposite] == 0.0 && b[e] != 0.0 && b[end] != 0.0) {
+        along = b[end];
+        return e;
+      }
+    }
+    return -1;
+  }
+
+  void registerEdgePoints(std::size_t t, const Piece& piece) {
+    for (const Bary& b : piece) {
+      double along;
+      const int e = edgeOfPoint(b, along);
+      if (e < 0) continue;
+      bool reversed;
+      const PositionPairKey key = edgeKey(t, e, reversed);
+      edgePoints_[key].push_back(reversed ? 1.0 - along : along);
+    }
+  }
+
+  // Points closer than eps_ along an edge are one point (the first in order).
+  void mergeEdgePoints() {
+    for (auto& [key, ts] : edgePoints_) {
+      std::sort(ts.begin(), ts.end());
+      const double length = glm::length(glm::dvec3(key.v[3], key.v[4], key.v[5]) -
+                                        glm::dvec3(key.v[0], key.v[1], key.v[2]));
+      const double gap = length > 0 ? eps_ / length : 1.0;
+      std::vector<double> kept;
+      for (double v : ts)
+        if (v > gap && v < 1.0 - gap && (kept.empty() || v - kept.back() > gap)) kept.push_back(v);
+      ts = std::move(kept);
+    }
+  }
+
+  // The merged point of T's edge e that `along` (T's own direction) became: the nearest one
+  // kept, or the nearer end when it was dropped there.
+  double snapped(std::size_t t, int e, double along) const {
+    bool reversed;
+    auto it = edgePoints_.find(edgeKey(t, e, reversed));
+    const double v = reversed ? 1.0 - along : along;
+    double best = v < 0.5 ? 0.0 : 1.0;
+    if (it != edgePoints_.end())
+      for (double c : it->second)
+        if (std::abs(c - v) < std::abs(best - v)) best = c;
+    return reversed ? 1.0 - best : best;
+  }
+
+  // The piece's outline with its points snapped to the merged ones and the other triangles'
+  // points along T's edges inserted in order.
+  Piece withEdgePoints(std::size_t t, const Piece& piece) const {
+    Piece snappedPiece;
+    for (Bary b : piece) {
+      double along;
+      const int e = edgeOfPoint(b, along);
+      if (e >= 0) {
+        const double v = snapped(t, e, along);
+        b = Bary(0.0);
+        b[e] = 1.0 - v;
+        b[(e + 1) % 3] = v;
+      }
+      if (snappedPiece.empty() || snappedPiece.back() != b) snappedPiece.push_back(b);
+    }
+    while (snappedPiece.size() > 1 && snappedPiece.front() == snappedPiece.back())
+      snappedPiece.pop_back();
+    Piece out;
+    for (std::size_t i = 0; i < snappedPiece.size(); ++i) {
+      const Bary& a = snappedPiece[i];
+      const Bary& b = snappedPiece[(i + 1) % snappedPiece.size()];
+      out.push_back(a);
+      for (int e = 0; e < 3; ++e) {
+        const int opposite = (e + 2) % 3, end = (e + 1) % 3;
+        if (a[opposite] != 0.0 || b[opposite] != 0.0) continue;
+        bool reversed;
+        auto it = edgePoints_.find(edgeKey(t, e, reversed));
+        if (it == edgePoints_.end()) break;
+        std::vector<double> between;
+        const double from = a[end], to = b[end];
+        for (double c : it->second) {
+          const double v = reversed ? 1.0 - c : c;
+          if ((v - from) * (to - v) > 0.0) between.push_back(v);
+        }
+        std::sort(between.begin(), between.end());
+        if (to < from) std::reverse(between.begin(), between.end());
+        for (double v : between) {
+          Bary p(0.0);
+          p[e] = 1.0 - v;
+          p[end] = v;
+          out.push_back(p);
+        }
+        break;
+      }
+    }
+    return out;
+  }
+
+  // ---- 4. rebuild ---------------------------------------------------------------------------
+  struct NewVertex {
+    glm::vec3 position;
+    Bary weights;      // of T's corners
+    std::uint32_t of;  // T
+  };
+
+  // Fan triangles (indices into the outline, counter-clockwise) of a convex outline whose
+  // sides may hold points in a straight line; -1 stands for the centroid.
+  std::vector<std::array<int, 3>> fan(const std::vector<glm::dvec2>& outline) const {
+    const int k = static_cast<int>(outline.size());
+    auto straight = [&](int i) {  // the outline runs straight through point i
+      const glm::dvec2 a = outline[(i + k - 1) % k], b = outline[i], c = outline[(i + 1) % k];
+      return std::abs(cross2(b - a, c - b)) <= 1e-12 * glm::dot(c - a, c - a);
+    };
+    std::vector<bool> flat(k);
+    for (int i = 0; i < k; ++i) flat[i] = straight(i);
+    for (int apex = 0; apex < k; ++apex) {
+      if (flat[apex]) continue;
+      // The sides through the apex must hold no straight-through point: walk both ways to the
+      // next corner.
+      bool clear = !flat[(apex + 1) % k] && !flat[(apex + k - 1) % k];
+      if (!clear) continue;
+      std::vector<std::array<int, 3>> out;
+      for (int j = 1; j + 1 < k; ++j) out.push_back({apex, (apex + j) % k, (apex + j + 1) % k});
+      return out;
+    }
+    std::vector<std::array<int, 3>> out;
+    for (int i = 0; i < k; ++i) out.push_back({-1, i, (i + 1) % k});
+    return out;
+  }
+
+  // The scene's arrays rebuilt, instance by instance, with the pieces in place of the triangles
+  // they came from: every per-vertex and per-triangle array is kept in step.
+  // Long: one pass over each instance's vertices, then its triangles, in the arrays' own order.
+  void rebuild(const std::vector<Contacts>& contacts, ContactCuts& stats) {
+    Scene& s = scene_;
+    const bool hasUv1 = !s.texcoords1.empty();
+    Scene out;
+    auto blendOf = [&](std::uint32_t v) {
+      return s.vertexBlend.empty() ? Scene::VertexBlend{{s.sourceVertex[v], 0, 0}, {1, 0, 0}}
+                                   : s.vertexBlend[v];
+    };
+    bool anyNew = !s.vertexBlend.empty();
+    std::vector<std::uint8_t> marks;
+    for (PrimitiveInstance inst : s.instances) {
+      const std::uint32_t firstVertex = static_cast<std::uint32_t>(out.positions.size());
+      const std::uint32_t firstTriangle = static_cast<std::uint32_t>(out.triangles.size());
+      for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+        out.positions.push_back(s.positions[v]);
+        out.normals.push_back(s.normals[v]);
+        out.texcoords0.push_back(s.texcoords0[v]);
+        if (hasUv1) out.texcoords1.push_back(s.texcoords1[v]);
+        out.sourceVertex.push_back(s.sourceVertex[v]);
+        out.vertexBlend.push_back(blendOf(v));
+      }
+      auto remap = [&](std::uint32_t v) { return v - inst.firstVertex + firstVertex; };
+      // New vertices of this instance: on an edge by (lower vertex, upper vertex, weight), inside
+      // a triangle by (triangle, weights).
+      std::map<std::tuple<std::uint32_t, std::uint32_t, double>, std::uint32_t> onEdge;
+      std::map<std::tuple<std::uint32_t, double, double>, std::uint32_t> inside;
+      auto addVertex = [&](std::uint32_t t, const Bary& w) -> std::uint32_t {
+        const glm::uvec3 tri = s.triangles[t];
+        for (int k = 0; k < 3; ++k)
+          if (w[k] == 1.0) return remap(tri[k]);
+        double along;
+        const int e = edgeOfPoint(w, along);
+        std::uint32_t* slot = nullptr;
+        glm::vec3 position;
+        if (e >= 0) {
+          // On an edge: from the edge's canonical end, so that both sides get the same bits.
+          bool reversed;
+          const PositionPairKey key = edgeKey(t, e, reversed);
+          const glm::dvec3 lo(key.v[0], key.v[1], key.v[2]), hi(key.v[3], key.v[4], key.v[5]);
+          const double v = reversed ? 1.0 - along : along;
+          position = glm::vec3(lo + (hi - lo) * v);
+          std::uint32_t a = tri[e], b = tri[(e + 1) % 3];
+          if (reversed) std::swap(a, b);
+          auto [it, fresh] = onEdge.emplace(std::make_tuple(a, b, v), 0u);
+          if (!fresh) return it->second;
+          slot = &it->second;
+        } else {
+          position = glm::vec3(w.x * corner(t, 0) + w.y * corner(t, 1) + w.z * corner(t, 2));
+          auto [it, fresh] = inside.emplace(std::make_tuple(t, w.x, w.y), 0u);
+          if (!fresh) return it->second;
+          slot = &it->second;
+        }
+        *slot = static_cast<std::uint32_t>(out.positions.size());
+        appendBlended(out, t, w, position, hasUv1, blendOf);
+        ++stats.verticesAdded;
+        anyNew = true;
+        return *slot;
+      };
+      for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+        const std::uint8_t ownMarks = static_cast<std::uint8_t>(
+            contacts[t].edgeMarks |
+            (s.triangleContactEdges.empty() ? 0 : s.triangleContactEdges[t]));
+        std::vector<Piece> pieces = pieces_[t];
+        if (pieces.empty() && !s.triangleDegenerate[t])
+          pieces.push_back({Bary(1, 0, 0), Bary(0, 1, 0), Bary(0, 0, 1)});
+        bool unchanged = s.triangleDegenerate[t] != 0;
+        if (!unchanged && pieces.size() == 1) {
+          pieces[0] = withEdgePoints(t, pieces[0]);
+          unchanged = pieces[0].size() == 3;
+        }
+        if (unchanged) {
+          emit(
+              out, s, t,
+              glm::uvec3(remap(s.triangles[t].x), remap(s.triangles[t].y), remap(s.triangles[t].z)),
+              s.triangleDegenerate[t] != 0);
+          marks.push_back(ownMarks);
+          continue;
+        }
+        if (pieces.size() > 1)
+          for (Piece& piece : pieces) piece = withEdgePoints(t, piece);
+        const Frame& f = frames_[t];
+        for (const Piece& piece : pieces) {
+          if (piece.size() < 3) continue;
+          std::vector<glm::dvec2> outline;
+          std::vector<std::uint32_t> ids;
+          for (const Bary& b : piece) {
+            outline.push_back(f.at(b));
+            ids.push_back(addVertex(t, b));
+          }
+          Bary centre(0.0);
+          for (const Bary& b : piece) centre += b / static_cast<double>(piece.size());
+          for (const auto& tri : fan(outline)) {
+            glm::uvec3 v;
+            std::uint8_t m = 0;
+            for (int k = 0; k < 3; ++k) v[k] = tri[k] < 0 ? addVertex(t, centre) : ids[tri[k]];
+            for (int k = 0; k < 3; ++k) {
+              const int i = tri[k], j = tri[(k + 1) % 3];
+              const int count = static_cast<int>(piece.size());
+              if (i < 0 || j < 0 || (i + 1) % count != j) continue;  // a spoke of the fan
+              if (sideIsContact(t, piece[i], piece[j], ownMarks, contacts[t].cuts)) m |= 1u << k;
+            }
+            const glm::dvec3 a(out.positions[v.x]), b(out.positions[v.y]), c(out.positions[v.z]);
+            emit(out, s, t, v, degenerateTriangle(a, b, c));
+            marks.push_back(m);
+            ++stats.trianglesAdded;
+          }
+        }
+        --stats.trianglesAdded;  // T itself is gone
+      }
+      inst.firstVertex = firstVertex;
+      inst.vertexCount = static_cast<std::uint32_t>(out.positions.size()) - firstVertex;
+      inst.firstTriangle = firstTriangle;
+      inst.triangleCount = static_cast<std::uint32_t>(out.triangles.size()) - firstTriangle;
+      out.instances.push_back(inst);
+    }
+    for (std::uint8_t m : marks) stats.contactEdges += (m & 1) + ((m >> 1) & 1) + ((m >> 2) & 1);
+    s.positions = std::move(out.positions);
+    s.normals = std::move(out.normals);
+    s.texcoords0 = std::move(out.texcoords0);
+    s.texcoords1 = std::move(out.texcoords1);
+    s.sourceVertex = std::move(out.sourceVertex);
+    s.vertexBlend = anyNew ? std::move(out.vertexBlend) : std::vector<Scene::VertexBlend>{};
+    s.triangles = std::move(out.triangles);
+    s.triangleMaterial = std::move(out.triangleMaterial);
+    s.triangleSurface = std::move(out.triangleSurface);
+    s.triangleInstance = std::move(out.triangleInstance);
+    s.triangleDegenerate = std::move(out.triangleDegenerate);
+    const bool anyMark = std::any_of(marks.begin(), marks.end(), [](std::uint8_t m) { return m; });
+    s.triangleContactEdges = anyMark ? std::move(marks) : std::vector<std::uint8_t>{};
+    s.instances = std::move(out.instances);
+    if (stats.trianglesCut == 0 && stats.verticesAdded == 0) stats.trianglesAdded = 0;
+  }
+
+  // A piece's side from a to b is a contact when it lies along one of T's marked edges or along
+  // a cut's segment (overlapping it by more than the tolerance).
+  bool sideIsContact(std::size_t t, const Bary& a, const Bary& b, std::uint8_t ownMarks,
+                     const std::vector<Segment>& cuts) const {
+    for (int e = 0; e < 3; ++e)
+      if (a[(e + 2) % 3] == 0.0 && b[(e + 2) % 3] == 0.0) return (ownMarks >> e) & 1;
+    const Frame& f = frames_[t];
+    const glm::dvec2 p = f.at(a), q = f.at(b);
+    for (const Segment& cut : cuts) {
+      const glm::dvec2 d = cut.b - cut.a;
+      const double len = glm::length(d);
+      if (std::abs(cross2(d, p - cut.a)) / len > eps_ ||
+          std::abs(cross2(d, q - cut.a)) / len > eps_)
+        continue;
+      const double u0 = glm::dot(p - cut.a, d) / len, u1 = glm::dot(q - cut.a, d) / len;
+      if (std::min(std::max(u0, u1), len) - std::max(std::min(u0, u1), 0.0) > eps_) return true;
+    }
+    return false;
+  }
+
+  template <typename BlendOf>
+  void appendBlended(Scene& out, std::uint32_t t, const Bary& w, const glm::vec3& position,
+                     bool hasUv1, BlendOf blendOf) const {
+    const glm::uvec3 tri = scene_.triangles[t];
+    glm::dvec3 normal(0.0);
+    glm::dvec2 uv0(0.0), uv1(0.0);
+    std::map<std::uint32_t, double> sources;  // source vertex -> weight
+    for (int k = 0; k < 3; ++k) {
+      normal += w[k] * glm::dvec3(scene_.normals[tri[k]]);
+      uv0 += w[k] * glm::dvec2(scene_.texcoords0[tri[k]]);
+      if (hasUv1) uv1 += w[k] * glm::dvec2(scene_.texcoords1[tri[k]]);
+      const Scene::VertexBlend b = blendOf(tri[k]);
+      for (int j = 0; j < 3; ++j)
+        if (b.weight[j] != 0.0f) sources[b.source[j]] += w[k] * b.weight[j];
+    }
+    // The three heaviest sources (a vertex made from made vertices could name more).
+    std::vector<std::pair<double, std::uint32_t>> ranked;
+    for (const auto& [v, weight] : sources) ranked.emplace_back(-weight, v);
+    std::sort(ranked.begin(), ranked.end());
+    Scene::VertexBlend blend;
+    double total = 0.0;
+    for (std::size_t j = 0; j < 3 && j < ranked.size(); ++j) total -= ranked[j].first;
+    for (std::size_t j = 0; j < 3; ++j) {
+      blend.source[j] = j < ranked.size() ? ranked[j].second : ranked[0].second;
+      blend.weight[j] = j < ranked.size() ? static_cast<float>(-ranked[j].first / total) : 0.0f;
+    }
+    const double len = glm::length(normal);
+    out.positions.push_back(position);
+    out.normals.push_back(len > 0 ? glm::vec3(normal / len) : glm::vec3(frames_[t].n));
+    out.texcoords0.push_back(glm::vec2(uv0));
+    if (hasUv1) out.texcoords1.push_back(glm::vec2(uv1));
+    out.sourceVertex.push_back(blend.source[0]);
+    out.vertexBlend.push_back(blend);
+  }
+
+  static void emit(Scene& out, const Scene& s, std::uint32_t t, const glm::uvec3& v,
+                   bool degenerate) {
+    out.triangles.push_back(v);
+    out.triangleMaterial.push_back(s.triangleMaterial[t]);
+    out.triangleSurface.push_back(s.triangleSurface[t]);
+    out.triangleInstance.push_back(s.triangleInstance[t]);
+    out.triangleDegenerate.push_back(degenerate ? 1 : 0);
+  }
+
+  Scene& scene_;
+  Adjacency adjacency_;
+  double eps_ = kTouchMetres;
+  std::vector<Frame> frames_;
+  std::vector<Box> boxes_;
+  glm::dvec3 gridLo_{0.0};
+  double cell_ = 1.0;
+  glm::ivec3 dims_{1};
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells_;
+  std::vector<std::uint32_t> large_;
+  std::vector<std::vector<Piece>> pieces_;
+  std::map<PositionPairKey, std::vector<double>> edgePoints_;
+};
+
+}  // namespace
+
+ContactCuts cutAtContacts(Scene& scene) {
+  LB_CHECK(scene.triangleDegenerate.size() == scene.triangles.size())
+      << "cutAtContacts: a scene as the loaders finish it";
+  return ContactCutter(scene).run();
+}
+
+}  // namespace lightbake
