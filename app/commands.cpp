@@ -92,7 +92,7 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Progress& progress, PhaseTimes& tim
   checkOutputFolder(u.scene, a.outputDir);
   if (!a.keepUv && a.contactCuts) {
     progress.begin("contact cuts");
-    u.cuts = cutAtContacts(u.scene);
+    u.cuts = cutAtContacts(u.scene, a.unwrap);
     times.emplace_back("contact cuts", progress.end());
     throwIfInterrupted();
   }

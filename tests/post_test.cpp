@@ -342,10 +342,10 @@ struct DarkFloor {
 DarkFloor measureDarkFloor(bool cut, const ContactLeakCase& c) {
   const float wallCentre = c.offset / c.density;
   Scene scene = loadBuilt(twoRooms(wallCentre), "contact_leak");
-  if (cut) cutAtContacts(scene);
   UnwrapOptions uo;
   uo.texelsPerUnit = c.density;
   uo.mode = c.mode;
+  if (cut) cutAtContacts(scene, uo);
   Baked b;
   b.atlas = pack(scene, unwrap(scene, uo), PackOptions{});
   b.result = bake(scene, b.atlas, quickBake());

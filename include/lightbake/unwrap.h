@@ -69,7 +69,8 @@ struct ContactCuts {
 };
 
 // Cuts the scene's triangles along the lines where other geometry meets or passes through them
-// (a wall standing on a floor, a pillar through a slab, a box on a table), and marks those edges
+// (a wall standing on a floor, a pillar through a slab, a box on a table) for at least a texel
+// (at options.texelsPerUnit x the instance's texelScale), and marks those edges
 // in Scene::triangleContactEdges, so that the charts unwrap makes end there: light on one side of
 // a wall is never mixed into texels, filters or bilinear lookups on the other, at any density.
 // Contact is within 0.1 mm (or 1e-6 of the scene's size) of the surface, on its front side (either
@@ -78,6 +79,6 @@ struct ContactCuts {
 // (Scene::vertexBlend); a neighbour across a cut edge gets the same vertices, so the mesh stays
 // free of T-junctions. Run it before unwrap (and not on a scene whose TEXCOORD_1 is kept).
 // Deterministic; a second run changes nothing.
-ContactCuts cutAtContacts(Scene& scene);
+ContactCuts cutAtContacts(Scene& scene, const UnwrapOptions& options);
 
 }  // namespace lightbake

@@ -29,6 +29,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <lightbake/error.h>
 #include <lightbake/unwrap.h>
 
 #include "core/check.h"
@@ -44,6 +45,13 @@ constexpr double kTouchFraction = 1e-6;
 // A triangle whose bounds cover more grid cells than this is tested against every receiver by
 // its bounds instead of being listed in each cell.
 constexpr std::size_t kMaxCellsPerTriangle = 512;
+// Grid cells are this many median triangles wide: fewer lookups against longer lists (zdm2:
+// 0.48 s at 8, 0.53 s at 16, 0.94 s at 4).
+constexpr double kCellTriangles = 8.0;
+// A contact shorter than this many texels of the receiver is left uncut: light crossing it
+// reaches less than a texel's area, while each cut costs a chart border, padding and triangles
+// (on zdm2 at 8 texels/m, cutting every contact gives 55% more charts; this, 8%).
+constexpr double kMinContactTexels = 1.0;
 // A contact along an edge is at least this many tolerances long.
 constexpr double kEdgeContactTolerances = 8.0;
 
@@ -87,15 +95,19 @@ struct PositionPairKey {
 
 class ContactCutter {
  public:
-  explicit ContactCutter(Scene& scene) : scene_(scene), adjacency_(buildAdjacency(scene)) {
+  ContactCutter(Scene& scene, double texelsPerUnit)
+      : scene_(scene), adjacency_(buildAdjacency(scene)) {
     glm::vec3 lo, hi;
     scene.bounds(lo, hi);
     const double diagonal = glm::length(glm::dvec3(hi) - glm::dvec3(lo));
     eps_ = std::max(kTouchMetres, kTouchFraction * (std::isfinite(diagonal) ? diagonal : 0.0));
     const std::size_t n = scene.triangles.size();
     frames_.resize(n);
+    minLength_.resize(n);
     for (std::size_t t = 0; t < n; ++t) {
       if (scene.triangleDegenerate[t]) continue;
+      minLength_[t] = kMinContactTexels /
+                      (texelsPerUnit * scene.instances[scene.triangleInstance[t]].texelScale);
       Frame& f = frames_[t];
       const glm::dvec3 a = corner(t, 0), b = corner(t, 1), c = corner(t, 2);
       f.origin = a;
@@ -172,9 +184,16 @@ class ContactCutter {
     if (live == 0) return;
     gridLo_ = lo;
     const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, eps_});
-    // About one triangle's size per cell for a scene of evenly sized triangles, at most 256
-    // cells a side.
-    cell_ = std::max(extent / 256.0, 2.0 * extent / std::cbrt(static_cast<double>(live)));
+    // Cells sized from the median triangle (a level is surfaces, not a volume: a size from the
+    // triangle count would put hundreds in a cell), at most 256 a side.
+    std::vector<double> sizes;
+    for (std::size_t t = 0; t < n; ++t)
+      if (!scene_.triangleDegenerate[t]) {
+        const glm::dvec3 d = boxes_[t].hi - boxes_[t].lo;
+        sizes.push_back(std::max({d.x, d.y, d.z}));
+      }
+    std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
+    cell_ = std::clamp(kCellTriangles * sizes[sizes.size() / 2], extent / 256.0, extent);
     dims_ = glm::max(glm::ivec3(glm::ceil((hi - lo) / cell_)), glm::ivec3(1));
     for (std::size_t t = 0; t < n; ++t) {
       if (scene_.triangleDegenerate[t]) continue;
@@ -302,6 +321,7 @@ class ContactCutter {
     for (std::uint32_t s : candidates(t)) {
       Segment seg;
       if (!meeting(t, s, seg) || !clip(outline, seg, eps_)) continue;
+      if (glm::length(seg.b - seg.a) < minLength_[t]) continue;
       const int e = edgeAlong(t, seg);
       if (e >= 0) {
         if (adjacency_.neighbour[t][e] != static_cast<std::int32_t>(s)) c.edgeMarks |= 1u << e;
@@ -358,7 +378,44 @@ class ContactCutter {
       }
       pieces = std::move(next);
     }
+    mendInnerJunctions(f, pieces);
     return pieces;
+  }
+
+  // A later cut splits only the pieces its segment crosses, so its end can fall on the side of
+  // a piece it did not split: that piece takes the point too (the same bits), so that the pieces
+  // still meet edge to edge.
+  static void mendInnerJunctions(const Frame& f, std::vector<Piece>& pieces) {
+    std::vector<Bary> points;
+    for (const Piece& piece : pieces) points.insert(points.end(), piece.begin(), piece.end());
+    std::sort(points.begin(), points.end(), [](const Bary& a, const Bary& b) {
+      return std::tie(a.x, a.y, a.z) < std::tie(b.x, b.y, b.z);
+    });
+    points.erase(std::unique(points.begin(), points.end()), points.end());
+    for (Piece& piece : pieces) {
+      Piece mended;
+      for (std::size_t i = 0; i < piece.size(); ++i) {
+        const Bary& a = piece[i];
+        const Bary& b = piece[(i + 1) % piece.size()];
+        mended.push_back(a);
+        const glm::dvec2 pa = f.at(a), pb = f.at(b);
+        const glm::dvec2 d = pb - pa;
+        const double len2 = glm::dot(d, d);
+        std::vector<std::pair<double, Bary>> on;
+        for (const Bary& p : points) {
+          if (p == a || p == b) continue;
+          const glm::dvec2 q = f.at(p) - pa;
+          const double along = glm::dot(q, d) / len2;
+          if (along <= 1e-9 || along >= 1.0 - 1e-9) continue;
+          if (std::abs(cross2(d, q)) > 1e-9 * len2) continue;
+          on.emplace_back(along, p);
+        }
+        std::sort(on.begin(), on.end(),
+                  [](const auto& x, const auto& y) { return x.first < y.first; });
+        for (const auto& [along, p] : on) mended.push_back(p);
+      }
+      piece = std::move(mended);
+    }
   }
 
   // A point between two points on one of T's edges stays exactly on it (its third weight 0).
@@ -715,6 +772,7 @@ class ContactCutter {
   Adjacency adjacency_;
   double eps_ = kTouchMetres;
   std::vector<Frame> frames_;
+  std::vector<double> minLength_;  // per receiver: a contact's least length, metres
   std::vector<Box> boxes_;
   glm::dvec3 gridLo_{0.0};
   double cell_ = 1.0;
@@ -727,10 +785,12 @@ class ContactCutter {
 
 }  // namespace
 
-ContactCuts cutAtContacts(Scene& scene) {
+ContactCuts cutAtContacts(Scene& scene, const UnwrapOptions& options) {
   LB_CHECK(scene.triangleDegenerate.size() == scene.triangles.size())
       << "cutAtContacts: a scene as the loaders finish it";
-  return ContactCutter(scene).run();
+  if (!(options.texelsPerUnit > 0.0f) || !std::isfinite(options.texelsPerUnit))
+    throw OptionsError("UnwrapOptions::texelsPerUnit", "must be a positive number");
+  return ContactCutter(scene, options.texelsPerUnit).run();
 }
 
 }  // namespace lightbake

@@ -12,9 +12,9 @@ int main(int argc, char** argv) {
     lightbake::Scene scene = lightbake::loadScene(argv[1]);
     std::printf("%zu\n", scene.triangleCount());
     if (argc == 2) return 0;
-    lightbake::cutAtContacts(scene);  // as the CLI does unless --no-contact-cuts
     lightbake::UnwrapOptions unwrap;
-    unwrap.texelsPerUnit = 16.0f;  // the CLI's default for bake
+    unwrap.texelsPerUnit = 16.0f;            // the CLI's default for bake
+    lightbake::cutAtContacts(scene, unwrap);  // as the CLI does unless --no-contact-cuts
     const lightbake::PackOptions pack;
     lightbake::checkPackOptions(pack);
     const lightbake::Atlas atlas = lightbake::unwrapAndPack(scene, unwrap, pack);

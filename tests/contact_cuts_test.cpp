@@ -1,0 +1,212 @@
+// Contact cuts (cutAtContacts) against known geometry: a box on a floor cuts the floor around its
+// footprint and nowhere else, with the floor's area, outline and attributes kept and no
+// T-junction; a pillar through a slab cuts both; folds of one mesh are no contacts; a second run
+// and the thread count change nothing.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include <tbb/global_control.h>
+
+#include <lightbake/io.h>
+#include <lightbake/unwrap.h>
+
+#include "geometry/adjacency.h"
+#include "test_scenes.h"
+
+namespace lightbake::test {
+namespace {
+
+std::uint32_t instanceNamed(const Scene& scene, const std::string& name) {
+  for (std::uint32_t i = 0; i < scene.instances.size(); ++i)
+    if (scene.instances[i].name == name) return i;
+  ADD_FAILURE() << "no instance " << name;
+  return 0;
+}
+
+// A 4 m floor (node "floor") with `other` standing on it or through it (node "other").
+Scene floorWith(const MeshData& other, const std::string& name) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeQuad(4.0f)})}, {"name", "floor"}});
+  b.addNode({{"mesh", b.addMesh({other})}, {"name", "other"}});
+  return loadBuilt(b, name);
+}
+
+double instanceArea(const Scene& s, std::uint32_t instance) {
+  double sum = 0.0;
+  const PrimitiveInstance& inst = s.instances[instance];
+  for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t)
+    if (!s.triangleDegenerate[t]) sum += area3(s, t);
+  return sum;
+}
+
+// Length of the instance's edges that have no neighbour and are no contact: its outline, plus
+// any T-junction (an edge whose neighbour was split is left without one).
+double openEdgeLength(const Scene& s, std::uint32_t instance) {
+  const Adjacency adjacency = buildAdjacency(s);
+  double length = 0.0;
+  const PrimitiveInstance& inst = s.instances[instance];
+  for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+    if (s.triangleDegenerate[t]) continue;
+    for (int e = 0; e < 3; ++e) {
+      const bool contact = !s.triangleContactEdges.empty() && (s.triangleContactEdges[t] >> e) & 1;
+      if (adjacency.neighbour[t][e] < 0 && !contact)
+        length += glm::length(corner(s, t, (e + 1) % 3) - corner(s, t, e));
+    }
+  }
+  return length;
+}
+
+// Areas of the instance's charts, largest first.
+std::vector<double> chartAreas(const Scene& s, std::uint32_t instance, UnwrapMode mode) {
+  UnwrapOptions o;
+  o.mode = mode;
+  const Charts charts = unwrap(s, o);
+  std::vector<double> areas;
+  for (const Chart& c : charts.charts) {
+    if (c.instance != instance) continue;
+    double a = 0.0;
+    for (std::uint32_t t : c.triangles) a += area3(s, t);
+    areas.push_back(a);
+  }
+  std::sort(areas.rbegin(), areas.rend());
+  return areas;
+}
+
+TEST(ContactCuts, ABoxOnAFloorCutsOutItsFootprint) {
+  Scene scene = floorWith(makeCube(0.5f, {0.3f, 0.5f, -0.2f}), "contact_box");
+  const std::uint32_t floor = instanceNamed(scene, "floor");
+  for (UnwrapMode mode : {UnwrapMode::Charts, UnwrapMode::Axis})
+    EXPECT_EQ(chartAreas(scene, floor, mode).size(), 1u) << "uncut, the floor is one chart";
+  const double areaBefore = instanceArea(scene, floor);
+  const ContactCuts cuts = cutAtContacts(scene, UnwrapOptions{});
+  EXPECT_EQ(cuts.trianglesCut, 2u) << "both floor triangles lie under the box";
+  EXPECT_GT(cuts.contactEdges, 0u);
+  EXPECT_NEAR(instanceArea(scene, floor), areaBefore, 1e-9 * areaBefore);
+  EXPECT_NEAR(openEdgeLength(scene, floor), 16.0, 1e-5) << "the outline, and no T-junction";
+  for (UnwrapMode mode : {UnwrapMode::Charts, UnwrapMode::Axis}) {
+    const std::vector<double> areas = chartAreas(scene, floor, mode);
+    ASSERT_EQ(areas.size(), 2u) << modeName(mode) << ": the floor around the box, its footprint";
+    EXPECT_NEAR(areas[0], 15.0, 1e-5);
+    EXPECT_NEAR(areas[1], 1.0, 1e-5);
+  }
+  // The box only touches the floor along its bottom edges, which are the box's own outline.
+  const std::uint32_t box = instanceNamed(scene, "other");
+  EXPECT_EQ(scene.instances[box].triangleCount, 12u);
+
+  // New vertices carry their source's attributes: the quad's TEXCOORD_0 is (x + 2, z + 2) / 4.
+  const PrimitiveInstance& inst = scene.instances[floor];
+  for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+    const glm::vec3 p = scene.positions[v];
+    EXPECT_NEAR(scene.texcoords0[v].x, (p.x + 2.0f) / 4.0f, 1e-6f);
+    EXPECT_NEAR(scene.texcoords0[v].y, (p.z + 2.0f) / 4.0f, 1e-6f);
+    EXPECT_NEAR(scene.normals[v].y, 1.0f, 1e-6f);
+  }
+
+  // A second run finds the contacts on edges it already marked and changes nothing.
+  const Scene once = scene;
+  const ContactCuts again = cutAtContacts(scene, UnwrapOptions{});
+  EXPECT_EQ(again.trianglesCut, 0u);
+  EXPECT_EQ(again.trianglesAdded, 0u);
+  EXPECT_EQ(scene.positions, once.positions);
+  EXPECT_EQ(scene.triangles, once.triangles);
+  EXPECT_EQ(scene.triangleContactEdges, once.triangleContactEdges);
+}
+
+TEST(ContactCuts, APillarThroughASlabCutsBoth) {
+  MeshData pillar = makeCube(0.5f);
+  for (glm::vec3& p : pillar.positions) p = glm::vec3(p.x * 0.4f, p.y * 3.0f + 0.5f, p.z * 0.4f);
+  Scene scene = floorWith(pillar, "contact_pillar");
+  cutAtContacts(scene, UnwrapOptions{});
+  const std::uint32_t slab = instanceNamed(scene, "floor"), post = instanceNamed(scene, "other");
+  const std::vector<double> areas = chartAreas(scene, slab, UnwrapMode::Charts);
+  ASSERT_EQ(areas.size(), 2u);
+  EXPECT_NEAR(areas[1], 0.16, 1e-5) << "the pillar's cross-section";
+  // No triangle of the pillar's sides straddles the slab, and each side has a chart above it
+  // and one below.
+  const PrimitiveInstance& inst = scene.instances[post];
+  for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = 0; k < 3; ++k)
+      lo = std::min(lo, corner(scene, t, k).y), hi = std::max(hi, corner(scene, t, k).y);
+    EXPECT_TRUE(lo >= -1e-6 || hi <= 1e-6) << "triangle " << t << " spans y " << lo << ".." << hi;
+  }
+  EXPECT_EQ(chartAreas(scene, post, UnwrapMode::Charts).size(), 10u) << "4 sides x 2 + 2 caps";
+}
+
+TEST(ContactCuts, FoldsOfOneMeshAreNoContacts) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({cylinder(0.5, 1.0, 24)})}});
+  b.addNode({{"mesh", b.addMesh({makeCube(0.3f, {2, 0, 0})})}});
+  b.addNode({{"mesh", b.addMesh({uvSphere(0.4, 16, 8)})}, {"translation", {0, 0, 2}}});
+  Scene scene = loadBuilt(b, "contact_folds");
+  const Scene before = scene;
+  const ContactCuts cuts = cutAtContacts(scene, UnwrapOptions{});
+  EXPECT_EQ(cuts.trianglesCut, 0u);
+  EXPECT_EQ(cuts.contactEdges, 0u);
+  EXPECT_EQ(scene.triangles, before.triangles);
+  EXPECT_TRUE(scene.triangleContactEdges.empty());
+}
+
+TEST(ContactCuts, ShorterThanATexelIsLeftUncut) {
+  // A 5 cm post on the floor: cut at 100 texels/m, left alone at 10.
+  MeshData post = makeCube(0.025f, {0.0f, 0.5f, 0.0f});
+  for (glm::vec3& p : post.positions) p.y = p.y > 0.5f ? 1.0f : -0.2f;
+  Scene coarse = floorWith(post, "contact_post");
+  Scene fine = coarse;
+  UnwrapOptions o;
+  o.texelsPerUnit = 10.0f;
+  EXPECT_EQ(cutAtContacts(coarse, o).trianglesCut, 0u);
+  o.texelsPerUnit = 100.0f;
+  EXPECT_GT(cutAtContacts(fine, o).trianglesCut, 0u);
+}
+
+TEST(ContactCuts, TheThreadCountChangesNothing) {
+  auto cut = [](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    GltfBuilder b;
+    b.addNode({{"mesh", b.addMesh({gridPlane(12, 12, 0.25f)})}});
+    for (int k = 0; k < 6; ++k)
+      b.addNode(
+          {{"mesh", b.addMesh({makeCube(0.2f, {0.3f + 0.41f * k, 0.1f, 0.2f + 0.37f * k})})}});
+    Scene scene = loadBuilt(b, "contact_threads");
+    cutAtContacts(scene, UnwrapOptions{});
+    return scene;
+  };
+  const Scene one = cut(1), two = cut(2);
+  EXPECT_GT(one.triangles.size(), 12u * 12u * 2u + 6u * 12u);
+  EXPECT_EQ(one.positions, two.positions);
+  EXPECT_EQ(one.triangles, two.triangles);
+  EXPECT_EQ(one.triangleContactEdges, two.triangleContactEdges);
+}
+
+TEST(ContactCuts, ExportWritesTheCutMeshWithBlendedAttributes) {
+  Scene scene = floorWith(makeCube(0.5f, {0.3f, 0.5f, -0.2f}), "contact_export");
+  cutAtContacts(scene, UnwrapOptions{});
+  const Atlas atlas = unwrapAndPack(scene, UnwrapOptions{}, PackOptions{});
+  const std::filesystem::path dir = tempDir("contact_export");
+  ExportOptions options;
+  options.uvs = &atlas.uvs;
+  writeGltf(scene, dir / "cut.glb", options);
+  const Scene back = loadScene((dir / "cut.glb").string());
+  const std::uint32_t floor = instanceNamed(back, "floor");
+  const std::uint32_t cutFloor = instanceNamed(scene, "floor");
+  EXPECT_EQ(back.instances[floor].triangleCount, scene.instances[cutFloor].triangleCount);
+  EXPECT_NEAR(instanceArea(back, floor), 16.0, 1e-5);
+  const PrimitiveInstance& inst = back.instances[floor];
+  for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+    const glm::vec3 p = back.positions[v];
+    EXPECT_NEAR(back.texcoords0[v].x, (p.x + 2.0f) / 4.0f, 1e-6f);
+    EXPECT_NEAR(back.texcoords0[v].y, (p.z + 2.0f) / 4.0f, 1e-6f);
+    EXPECT_NEAR(back.normals[v].y, 1.0f, 1e-6f);
+  }
+  // Read back, the contact edges are found again: the floor keeps its two charts.
+  Scene again = back;
+  EXPECT_EQ(cutAtContacts(again, UnwrapOptions{}).trianglesCut, 0u);
+  EXPECT_EQ(chartAreas(again, floor, UnwrapMode::Charts).size(), 2u);
+  removeTempDirUnlessFailed(dir, ::testing::Test::HasFailure());
+}
+
+}  // namespace
+}  // namespace lightbake::test
