@@ -96,6 +96,7 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Progress& progress, PhaseTimes& tim
     times.emplace_back("contact cuts", progress.end());
     throwIfInterrupted();
   }
+  if (!a.keepUv && bake && bake->doubleSided == DoubleSided::Both) splitDoubleSided(u.scene);
   if (bake && !a.keepUv) checkBakeFits(u.scene, a.unwrap, a.pack, *bake);
   if (a.keepUv) {
     // Measured as it is made (for its overlap warning): "pages from TEXCOORD_1" includes that.
@@ -152,11 +153,17 @@ std::function<void(const BakeProgress&)> progressPrinter(Progress& progress) {
   };
 }
 
+// --double-sided (CLI11 checked the name).
+DoubleSided doubleSidedMode(const std::string& name) {
+  return name == "front" ? DoubleSided::Front
+                         : (name == "both" ? DoubleSided::Both : DoubleSided::Auto);
+}
+
 // The bake options as the flags give them, with the samples the bake will take.
 BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap, Progress& progress) {
   BakeOptions options = a.bake;
   options.memoryLimit = a.unwrap.load.memoryLimit;
-  options.doubleSided = a.doubleSided == "front" ? DoubleSided::Front : DoubleSided::Auto;
+  options.doubleSided = doubleSidedMode(a.doubleSided);
   setSky(a.sky, options, skyMap);
   const int samples = samplesPerTexel(options);
   if (samples != options.samples && !a.quiet)
@@ -254,6 +261,7 @@ int runBake(const BakeArgs& a) {
   PhaseTimes times;
   BakeOptions fit = a.bake;
   fit.memoryLimit = a.unwrap.load.memoryLimit;
+  fit.doubleSided = doubleSidedMode(a.doubleSided);
   const Unwrapped u = loadAndUnwrap(a.unwrap, progress, times, &fit);
   BakeOutputOptions outputOptions;
   outputOptions.folder = a.unwrap.outputDir;

@@ -160,10 +160,11 @@ void addPostOptions(CLI::App* cmd, BakeArgs& a) {
                 "leave texel samples inside geometry where they are (they are refilled)");
   cmd->add_option("--double-sided", a.doubleSided,
                   "which side of a double-sided surface its light map holds: auto (per chart, "
-                  "the side the scene encloses: walls modelled facing out) or front (the side "
-                  "its normal faces)")
+                  "the side the scene encloses: walls modelled facing out), front (the side "
+                  "its normal faces) or both (each side its own chart and light map, exported as "
+                  "a second, back-facing primitive)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"auto", "front"}));
+      ->check(CLI::IsMember({"auto", "front", "both"}));
 }
 
 CLI::App* addBake(CLI::App& app, BakeArgs& a) {

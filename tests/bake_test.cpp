@@ -661,6 +661,47 @@ TEST(Bake, DoubleSidedPlaneInTheOpenKeepsItsFront) {
   EXPECT_EQ(baked.result.stats.backCharts, 0u);
 }
 
+// --double-sided both: a double-sided floor between a 100 cd light 1 m above it and another
+// 2 m below. Each side gets its own instance, charts and light map, baked for the side it faces:
+// direct irradiance I d / r^3 from its own light, none from the other.
+TEST(Bake, DoubleSidedBothBakesEachSideWithItsOwnLight) {
+  GltfBuilder b = floorScene();
+  b.json()["meshes"][0]["primitives"][0]["material"] = b.addMaterial({{"doubleSided", true}});
+  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, 1.0, 0.0}}});
+  addLight(b, {{"type", "point"}, {"intensity", 100.0}}, {{"translation", {0.0, -2.0, 0.0}}});
+  Scene scene = loadBuilt(b);
+  ASSERT_EQ(splitDoubleSided(scene), 1u);
+  ASSERT_EQ(scene.instances.size(), 2u);
+  EXPECT_EQ(scene.instances[1].backOf, 0);
+  EXPECT_EQ(scene.instances[0].back, 1);
+  EXPECT_FALSE(
+      scene.materials[scene.triangleMaterial[scene.instances[1].firstTriangle]].doubleSided);
+  BakeOptions options = directOnly();
+  options.doubleSided = DoubleSided::Both;
+  options.samples = 16;
+  const Baked baked = bakeScene(scene, 4.0f, options);
+  EXPECT_EQ(baked.result.stats.backCharts, 0u);
+  double ratio[2] = {0, 0};
+  int count[2] = {0, 0};
+  for (std::size_t p = 0; p < baked.samples.size(); ++p)
+    for (std::size_t i = 0; i < baked.samples[p].triangle.size(); ++i) {
+      const std::int32_t t = baked.samples[p].triangle[i];
+      if (t < 0) continue;
+      const glm::vec3 at = baked.samples[p].position[i];
+      if (glm::length(glm::vec2(at.x, at.z)) > 2.0f) continue;
+      const int side = scene.triangleInstance[static_cast<std::size_t>(t)] == 1 ? 1 : 0;
+      const double d = side == 0 ? 1.0 : 2.0;
+      const double r = glm::length(glm::dvec3(at) - glm::dvec3(0.0, side == 0 ? 1.0 : -2.0, 0.0));
+      const double expected = 100.0 * d / (r * r * r) / kPi;
+      ratio[side] += baked.result.pages[p].irradianceOverPi[i].g / expected;
+      ++count[side];
+    }
+  for (int side = 0; side < 2; ++side) {
+    ASSERT_GT(count[side], 20) << side;
+    EXPECT_NEAR(ratio[side] / count[side], 1.0, 0.03) << (side ? "back" : "front");
+  }
+}
+
 // By default paths go on until Russian roulette ends them: the bake reads the whole series,
 // L / (1 - rho), not the 3 bounces' L(1 + rho + rho^2 + rho^3) (6% less at rho = 0.5, 41% at 0.8,
 // 81% at 0.95). The cap of 128 bounces cuts rho^129 of it: 0.13% at 0.95. Roulette's noise: a

@@ -1187,3 +1187,43 @@ TEST_F(Export, FileSetWithAFolderInTheWayWritesNothing) {
 
 }  // namespace
 }  // namespace lightbake::test
+
+namespace lightbake::test {
+namespace {
+
+// --double-sided both: the back side of a double-sided quad is written as a second primitive of
+// its mesh, facing the other way (reversed winding, negated normals), and both primitives get
+// single-sided materials, each with its own TEXCOORD_1.
+TEST_F(Export, BackSideIsASecondBackFacingPrimitive) {
+  GltfBuilder b;
+  MeshData quad = makeQuad(2.0f);
+  quad.material = b.addMaterial({{"name", "paper"}, {"doubleSided", true}});
+  b.addNode({{"mesh", b.addMesh({quad})}, {"name", "sheet"}});
+  Scene scene = loadBuilt(b, "export_back_side");
+  ASSERT_EQ(splitDoubleSided(scene), 1u);
+  const Atlas atlas = unwrapAndPack(scene, UnwrapOptions{}, PackOptions{});
+  ExportOptions options;
+  options.uvs = &atlas.uvs;
+  options.pagePngs.assign(atlas.pages.size(), solidPng(4, 4, {255, 255, 255, 255}));
+  writeGltf(scene, dir_ / "sheet.glb", options);
+  const Scene back = loadScene(dir_ / "sheet.glb");
+  ASSERT_EQ(back.instances.size(), 2u);
+  for (std::uint32_t i = 0; i < 2; ++i) {
+    const PrimitiveInstance& inst = back.instances[i];
+    ASSERT_EQ(inst.triangleCount, 2u);
+    const std::uint32_t t = inst.firstTriangle;
+    const glm::dvec3 face = glm::cross(corner(back, t, 1) - corner(back, t, 0),
+                                       corner(back, t, 2) - corner(back, t, 0));
+    const double facing = i == 0 ? 1.0 : -1.0;  // the front faces +Y, its back -Y
+    EXPECT_GT(face.y * facing, 0.0) << "instance " << i;
+    for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v)
+      EXPECT_NEAR(back.normals[v].y, facing, 1e-6);
+    const Material& m = back.materials[back.triangleMaterial[t]];
+    EXPECT_FALSE(m.doubleSided) << m.name;
+    EXPECT_GE(m.lightmapTexture.image, 0) << m.name;
+  }
+  EXPECT_EQ(back.texcoords1.size(), back.positions.size()) << "both sides have light-map UVs";
+}
+
+}  // namespace
+}  // namespace lightbake::test

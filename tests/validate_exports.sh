@@ -21,6 +21,12 @@ for encoding in srgb rgbm; do
   "$lightbake" bake "$src/examples/cornell_box.gltf" -o "$out/bake_$encoding" --texels-per-unit 16 \
     --samples 2 --png-encoding "$encoding" 2>/dev/null
 done
+# Walls modelled facing out, double-sided, each side baked on its own (a second, back-facing
+# primitive per wall).
+python3 "$src/examples/make_cornell_box.py" "$out/sources_outward.gltf" --outward-walls >/dev/null
+"$lightbake" bake "$out/sources_outward.gltf" -o "$out/bake_both" --texels-per-unit 16 \
+  --samples 2 --double-sided both 2>/dev/null
+rm -f "$out/sources_outward.gltf" "$out/sources_outward.bin"
 if [ -n "$samples" ]; then "$samples" "$out"; fi
 # Sources named broken_* are broken on purpose (their exports must not be).
 files=$(find "$out" \( -name '*.glb' -o -name '*.gltf' \) -not -path "$out/sources/broken_*" | sort)

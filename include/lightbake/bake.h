@@ -58,6 +58,9 @@ struct BakeProgress {
 enum class DoubleSided {
   Auto,   // per chart, the side the scene encloses (bake/sides.h): walls modelled facing out
   Front,  // the side the normal faces, as for single-sided materials
+  // Each side its own chart (the scene went through splitDoubleSided, unwrap.h): every chart is
+  // baked for the side its normal faces.
+  Both,
 };
 
 struct BakeOptions {
@@ -135,6 +138,7 @@ struct BakeStats {
   std::uint64_t unoccludedTexels = 0;   // of those, with samples moved out of geometry
   std::uint64_t doubleSidedCharts = 0;  // charts of double-sided materials
   std::uint64_t backCharts = 0;         // of those, baked for their back (DoubleSided::Auto)
+  std::uint64_t backSideCharts = 0;     // charts of back sides (DoubleSided::Both)
   int samples = 0;                      // samples per texel taken (fewer than asked if out of time)
   int supersample = 1;                  // sub-samples per texel along each axis
   int bounces = 0;                      // BakeOptions::bounces: a limit, or kUnboundedBounces

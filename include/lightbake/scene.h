@@ -109,6 +109,11 @@ struct PrimitiveInstance {
   // from extras.lightbake.lightmapPage / lightmapPageSize of the primitive.
   int lightmapPage = 0;
   glm::ivec2 lightmapPageSize{0};
+  // splitDoubleSided (unwrap.h): this instance is the back side of instance `backOf` (its
+  // triangles reversed, its material single-sided; never ray traced: the original stands for
+  // both sides), or has its back side in instance `back`. -1: neither.
+  int backOf = -1;
+  int back = -1;
 };
 
 struct ImportStats {

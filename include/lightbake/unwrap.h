@@ -81,4 +81,13 @@ struct ContactCuts {
 // Deterministic; a second run changes nothing.
 ContactCuts cutAtContacts(Scene& scene, const UnwrapOptions& options);
 
+// For `--double-sided both`: every instance whose material is double-sided gets a second
+// instance for its back side (PrimitiveInstance::backOf): the same vertices with normals
+// negated, triangles reversed (contact edges kept), and a single-sided copy of the material
+// named "... (back)", appended after the scene's instances. Each side then gets its own charts
+// and light map; the bake traces only the original (double-sided) and bakes both for their
+// front (BakeOptions::doubleSided = Both), and export writes the back as a second, back-facing
+// primitive, both with single-sided materials. Returns the number of back instances made.
+std::uint32_t splitDoubleSided(Scene& scene);
+
 }  // namespace lightbake

@@ -374,6 +374,7 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
         scene.materials[scene.triangleMaterial[chart.triangles[0]]].doubleSided)
       ++result.stats.doubleSidedCharts;
     result.stats.backCharts += result.chartFromBack[c];
+    if (scene.instances[chart.instance].backOf >= 0) ++result.stats.backSideCharts;
   }
   if (options.unocclude)
     result.stats.unoccludedTexels = unoccludeTexels(scene, atlas, tracer, result.samples);

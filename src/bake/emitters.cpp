@@ -15,7 +15,9 @@ Emitters::Emitters(const Scene& scene, const RayTracer& tracer,
                    std::vector<TriangleRecord>& records) {
   std::vector<double> power, areas;
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
-    if (scene.triangleDegenerate[t]) continue;
+    // A back side (splitDoubleSided) emits through its double-sided original.
+    if (scene.triangleDegenerate[t] || scene.instances[scene.triangleInstance[t]].backOf >= 0)
+      continue;
     const Material& m = scene.materials[scene.triangleMaterial[t]];
     const glm::vec3 e = m.emission();
     const double brightness = luminance(glm::dvec3(e));

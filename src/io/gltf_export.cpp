@@ -211,6 +211,16 @@ void blendElement(const RawAccessor& raw, bool normalized, bool unitLength,
     writeComponent(out + c * size, type, normalized, value[c]);
 }
 
+// Negates components [first, first + count) of an element in place (a back side's normals).
+void negateComponents(std::uint8_t* element, const RawAccessor& raw, bool normalized, int first,
+                      int count) {
+  const int type = raw.componentType();
+  const std::size_t size = componentBytes(type);
+  for (int c = first; c < first + count && c < raw.components(); ++c)
+    writeComponent(element + c * size, type, normalized,
+                   -readComponent(element + c * size, type, normalized));
+}
+
 std::string lowerExtension(const fs::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
@@ -490,7 +500,11 @@ class Exporter {
       const int mesh = targetMesh(inst);
       const json& original = src_.json["meshes"][static_cast<std::size_t>(inst.mesh)]["primitives"]
                                       [static_cast<std::size_t>(inst.primitive)];
-      replaced[{mesh, inst.primitive}] = primitivesFor(inst, original, uvs);
+      std::vector<PagedJson> made = primitivesFor(inst, original, uvs);
+      // A back side (splitDoubleSided) follows its front, which comes earlier in the scene.
+      std::vector<PagedJson>& list = replaced[{mesh, inst.primitive}];
+      if (inst.backOf < 0) list.clear();
+      for (PagedJson& p : made) list.push_back(std::move(p));
     }
     for (auto& [key, primitives] : replaced)
       pendingSplits_[key.first][key.second] = std::move(primitives);
@@ -504,7 +518,7 @@ class Exporter {
           continue;
         }
         for (PagedJson& prim : it->second) {
-          litPrimitives_.push_back({mesh, static_cast<int>(flat.size()), prim.page});
+          litPrimitives_.push_back({mesh, static_cast<int>(flat.size()), prim.page, prim.oneSided});
           flat.push_back(std::move(prim.primitive));
         }
       }
@@ -518,6 +532,7 @@ class Exporter {
   struct PagedJson {
     json primitive;
     int page;
+    bool oneSided = false;  // a side of a double-sided surface split in two: single-sided
   };
 
   std::vector<PagedJson> primitivesFor(const PrimitiveInstance& inst, const json& original,
@@ -525,6 +540,8 @@ class Exporter {
     // Vertices that cutAtContacts made are numbered past the source's n, in `blends_`.
     blends_.clear();
     sourceCountOf_ = inst.sourceVertexCount;
+    backSide_ = inst.backOf >= 0;
+    const bool oneSided = inst.backOf >= 0 || inst.back >= 0;
     std::map<std::uint32_t, std::uint32_t> madeVertex;  // scene vertex -> id past n
     for (std::uint32_t v = inst.firstVertex;
          !scene_.vertexBlend.empty() && v < inst.firstVertex + inst.vertexCount; ++v)
@@ -589,11 +606,11 @@ class Exporter {
     for (const auto& d : duplicates) uv1.push_back(d.second);
     const int uvAccessor = writer_.addFloatAccessor(uv1, gl::kArrayBuffer, /*bounds=*/false);
 
-    if (duplicates.empty() && pages.size() == 1 && blends_.empty()) {
+    if (duplicates.empty() && pages.size() == 1 && blends_.empty() && !backSide_) {
       json prim = original;
       addLightmapAttribute(prim["attributes"], uvAccessor, uv1.size(), writer_);
       setLightmapPage(prim, *pages.begin(), options_.pageSizes);
-      return {{prim, *pages.begin()}};
+      return {{prim, *pages.begin(), oneSided}};
     }
 
     // Rebuild: every attribute (and morph target) gathered through the new vertex order.
@@ -605,13 +622,12 @@ class Exporter {
     base["mode"] = gl::kTriangles;
     base.erase("indices");
     for (auto& [name, accessor] : base["attributes"].items())
-      if (name != "TEXCOORD_1")
-        accessor = gather(accessor.get<int>(), sourceOf, name == "NORMAL" || name == "TANGENT");
+      if (name != "TEXCOORD_1") accessor = gather(accessor.get<int>(), sourceOf, name, false);
     addLightmapAttribute(base["attributes"], uvAccessor, uv1.size(), writer_);
     if (base.contains("targets"))
       for (json& target : base["targets"])
         for (auto& [name, accessor] : target.items())
-          accessor = gather(accessor.get<int>(), sourceOf, false);  // deltas: blended as they are
+          accessor = gather(accessor.get<int>(), sourceOf, name, true);
 
     std::vector<PagedJson> out;
     for (int page : pages) {
@@ -621,14 +637,17 @@ class Exporter {
       json prim = base;
       prim["indices"] = writer_.addIndices(indices);
       setLightmapPage(prim, page, options_.pageSizes);
-      out.push_back({std::move(prim), page});
+      out.push_back({std::move(prim), page, oneSided});
     }
     return out;
   }
 
-  // The accessor's elements in the order `sourceOf` gives (ids past the source's vertices are
-  // blends_, interpolated).
-  int gather(int accessorIndex, const std::vector<std::uint32_t>& sourceOf, bool unitLength) {
+  // The accessor of attribute `name` (of a morph target: `inTarget`, a delta) with its elements
+  // in the order `sourceOf` gives: ids past the source's vertices are blends_, interpolated; on
+  // a back side, normals point the other way and tangents change handedness.
+  int gather(int accessorIndex, const std::vector<std::uint32_t>& sourceOf, const std::string& name,
+             bool inTarget) {
+    const bool unitLength = !inTarget && (name == "NORMAL" || name == "TANGENT");
     // Attributes that share an accessor keep sharing it.
     if (auto cached = gathered_.find(accessorIndex); cached != gathered_.end())
       return cached->second;
@@ -641,17 +660,21 @@ class Exporter {
       return Error(fmt::format("{}: accessors[{}] has fewer elements than POSITION",
                                src_.path.string(), accessorIndex));
     };
+    const bool normalized = a.value("normalized", false);
     for (std::size_t i = 0; i < sourceOf.size(); ++i) {
       const std::uint32_t v = sourceOf[i];
       if (v >= sourceCountOf_ && v - sourceCountOf_ < blends_.size()) {
         const Scene::VertexBlend& blend = blends_[v - sourceCountOf_];
         for (std::uint32_t from : blend.source)
           if (from >= raw.count()) throw fewer();
-        blendElement(raw, a.value("normalized", false), unitLength, blend, &data[i * stride]);
-        continue;
+        blendElement(raw, normalized, unitLength, blend, &data[i * stride]);
+      } else {
+        if (v >= raw.count()) throw fewer();
+        std::memcpy(&data[i * stride], raw.element(v), raw.elementSize());
       }
-      if (v >= raw.count()) throw fewer();
-      std::memcpy(&data[i * stride], raw.element(v), raw.elementSize());
+      if (backSide_ && name == "NORMAL") negateComponents(&data[i * stride], raw, normalized, 0, 3);
+      if (backSide_ && name == "TANGENT" && !inTarget)
+        negateComponents(&data[i * stride], raw, normalized, 3, 1);
     }
     const int view = writer_.addView(data.data(), data.size(), gl::kArrayBuffer,
                                      stride != raw.elementSize() ? stride : 0);
@@ -715,7 +738,8 @@ class Exporter {
               prims[p].contains("material"))
             reserved.insert(prims[p]["material"].get<int>());
       }
-    std::map<std::pair<int, int>, int> materialFor;  // (source material, page) -> material
+    // (source material, page, single-sided side of a split double-sided one) -> material
+    std::map<std::tuple<int, int, bool>, int> materialFor;
     std::set<int> claimed;
     for (const LitPrimitive& l : litPrimitives_) {
       json& prim = doc_["meshes"][static_cast<std::size_t>(l.mesh)]["primitives"]
@@ -724,16 +748,20 @@ class Exporter {
       LB_CHECK(page >= 0 && page < pageCount) << fmt::format(
           "writeGltf: a triangle is on page {}, but {} light maps were given", page, pageCount);
       const int source = prim.contains("material") ? prim["material"].get<int>() : -1;
-      auto it = materialFor.find({source, page});
+      const auto key = std::make_tuple(source, page, l.oneSided);
+      auto it = materialFor.find(key);
       if (it == materialFor.end()) {
         int material;
-        if (source >= 0 && !claimed.count(source) && !reserved.count(source)) {
+        if (source >= 0 && !claimed.count(source) && !reserved.count(source) && !l.oneSided) {
           material = source;
         } else {
           json copy = source >= 0 ? src_.json["materials"][static_cast<std::size_t>(source)]
                                   : json{{"name", "lightbake_default"}};
           if (copy.contains("name"))
-            copy["name"] = fmt::format("{} (lightmap {})", copy["name"].get<std::string>(), page);
+            copy["name"] = fmt::format("{} (lightmap {}{})", copy["name"].get<std::string>(), page,
+                                       l.oneSided ? ", one side" : "");
+          // Each side of a split surface is drawn from its own face with its own light.
+          if (l.oneSided) copy.erase("doubleSided");
           material = writer_.append("materials", std::move(copy));
         }
         claimed.insert(material);
@@ -746,7 +774,7 @@ class Exporter {
         setValidityTexture(
             doc_["materials"][static_cast<std::size_t>(material)],
             validityOfPage.empty() ? -1 : validityOfPage[static_cast<std::size_t>(page)]);
-        it = materialFor.emplace(std::make_pair(source, page), material).first;
+        it = materialFor.emplace(key, material).first;
       }
       prim["material"] = it->second;
     }
@@ -818,12 +846,14 @@ class Exporter {
   std::map<int, std::map<int, std::vector<PagedJson>>> pendingSplits_;
   struct LitPrimitive {
     int mesh, primitive, page;  // in the output
+    bool oneSided;              // PagedJson::oneSided
   };
   std::vector<LitPrimitive> litPrimitives_;
   std::map<int, int> gathered_;  // source accessor -> gathered copy, for the current rebuild
   // The current instance's made vertices (cutAtContacts), ids from its sourceVertexCount on.
   std::vector<Scene::VertexBlend> blends_;
   std::uint32_t sourceCountOf_ = 0;
+  bool backSide_ = false;  // the current instance is a back side (splitDoubleSided)
 };
 
 }  // namespace

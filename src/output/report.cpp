@@ -69,7 +69,9 @@ nlohmann::json settingsJson(const RunSettings& s, const char* pngEncoding) {
                {"sunAngleOverrideDegrees", b.sunAngleOverrideDegrees},
                {"timeBudgetSeconds", b.timeBudgetSeconds},
                {"unocclude", b.unocclude},
-               {"doubleSided", b.doubleSided == DoubleSided::Auto ? "auto" : "front"}};
+               {"doubleSided", b.doubleSided == DoubleSided::Auto
+                                   ? "auto"
+                                   : (b.doubleSided == DoubleSided::Both ? "both" : "front")}};
   j["post"] = {{"backfaceTolerance", s.post.backfaceTolerance},
                {"denoise", s.post.denoise},
                {"stitchSeams", s.post.stitchSeams},
@@ -119,6 +121,12 @@ std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasSt
       {"bounceCap", baked.stats.bounceCap},
       {"raysPerPath", paths > 0 ? static_cast<double>(baked.stats.pathRays) / paths : 0.0},
       {"unoccludedTexels", baked.stats.unoccludedTexels},
+      // Which side each double-sided chart holds: its back (auto), or a chart of its own for
+      // each side (both: the back sides' charts).
+      {"doubleSided",
+       {{"charts", baked.stats.doubleSidedCharts},
+        {"bakedFromBack", baked.stats.backCharts},
+        {"backSideCharts", baked.stats.backSideCharts}}},
       {"rays", {{"shadow", baked.stats.shadowRays}, {"path", baked.stats.pathRays}}},
       {"raysPerSecond", baked.stats.seconds > 0 ? rays / baked.stats.seconds : 0.0},
       {"seconds", baked.stats.seconds}};

@@ -25,6 +25,10 @@ bool hasTexture(const Scene& scene, const TextureRef& ref) {
          scene.images[static_cast<std::size_t>(ref.image)].width > 0;
 }
 
+// Validity mask levels (encodeValidityPng: 255 valid, 224 valid and baked for the back, 128
+// covered but inside geometry, 0 uncovered), read halfway between.
+constexpr int kValidityValidAbove = 192, kValidityFrontAbove = 240, kValidityCoveredAbove = 64;
+
 // Chart k's colour: hues a golden-ratio turn apart, so that charts numbered one after the other
 // (neighbours, mostly) never look alike; saturation and value alternate for a second cue.
 glm::vec3 colourOfChart(std::uint32_t k) {
@@ -246,7 +250,16 @@ glm::vec3 Shader::chartColour(std::uint32_t triangle, glm::vec2 uv) const {
     texels = glm::vec2(page.width, page.height);
   }
   const glm::vec2 cell = glm::floor(uv * texels);
-  const bool odd = (static_cast<long long>(cell.x) + static_cast<long long>(cell.y)) % 2 != 0;
+  const long long x = static_cast<long long>(cell.x), y = static_cast<long long>(cell.y);
+  // A chart baked for the back of its double-sided surface (validity level 224) shows diagonal
+  // stripes two texels wide instead of the checker.
+  bool back = false;
+  if (hasTexture(scene_, m.validityTexture)) {
+    const std::uint8_t* level = nearestTexel(
+        scene_.images[static_cast<std::size_t>(m.validityTexture.image)], m.validityTexture, uv);
+    back = level && *level >= kValidityValidAbove && *level < kValidityFrontAbove;
+  }
+  const bool odd = back ? ((x + y) / 2) % 2 != 0 : (x + y) % 2 != 0;
   return colourOfChart(chartOf_[triangle]) * (odd ? 0.75f : 1.0f);
 }
 
@@ -257,17 +270,16 @@ glm::vec3 Shader::validityColour(const Material& m, glm::vec2 uv) const {
   // The mask holds 255 (valid), 224 (valid, baked for the back of a double-sided surface), 128
   // (covered, inside geometry) or 0 (uncovered), as encodeValidityPng writes it; levels are read
   // halfway between.
-  constexpr int kValidAbove = 192, kFrontAbove = 240, kCoveredAbove = 64;
   const int level = texel ? texel[0] : 0;
-  if (level >= kValidAbove) {
+  if (level >= kValidityValidAbove) {
     // Valid: the light map in grey, so the mask can be read against the lighting.
     bool has = false;
     const glm::vec3 light = toneMap(lightmapOverPi(m, uv, has) * exposureScale_, tone_);
     const float grey = has ? 0.25f + 0.5f * luminance(light) : 0.5f;
     // Baked for its back side: violet-grey.
-    return level >= kFrontAbove ? glm::vec3(grey) : grey * glm::vec3(1.0f, 0.7f, 1.0f);
+    return level >= kValidityFrontAbove ? glm::vec3(grey) : grey * glm::vec3(1.0f, 0.7f, 1.0f);
   }
-  return level >= kCoveredAbove
+  return level >= kValidityCoveredAbove
              ? glm::vec3(1.0f, 0.0f, 0.0f)   // covered, inside geometry
              : glm::vec3(0.0f, 0.3f, 1.0f);  // no triangle touches it: a bake bug
 }

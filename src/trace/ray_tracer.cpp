@@ -76,8 +76,13 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
 
+  // A back side that splitDoubleSided made is not traced: its double-sided original stands for
+  // both sides, and a coincident copy would only tie with it.
+  auto traced = [&](std::size_t t) {
+    return !scene.triangleDegenerate[t] && scene.instances[scene.triangleInstance[t]].backOf < 0;
+  };
   std::size_t count = 0;
-  for (std::uint8_t d : scene.triangleDegenerate) count += d ? 0 : 1;
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) count += traced(t) ? 1 : 0;
   if (count == 0 || scene.positions.empty()) {  // nothing to hit
     rtcCommitScene(impl_->scene);
     return;
@@ -93,7 +98,7 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   std::size_t k = 0;
   glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
-    if (scene.triangleDegenerate[t]) continue;
+    if (!traced(t)) continue;
     for (int c = 0; c < 3; ++c) {
       indices[3 * k + c] = scene.triangles[t][c];
       lo = glm::min(lo, scene.positions[scene.triangles[t][c]]);
