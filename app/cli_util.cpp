@@ -156,6 +156,7 @@ std::string flagNames(std::string message) {
       {"PackOptions::pow2 true", "--pow2"},
       {"PackOptions::maxSize", "--max-size"},
       {"PackOptions::padding", "--padding"},
+      {"PackOptions::maxAspect", "--max-aspect"},
       {"PackOptions::maxPages", "--max-pages"},
       {"UnwrapOptions::texelsPerUnit", "--texels-per-unit"},
       {"UnwrapOptions::mode", "--unwrap"},

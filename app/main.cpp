@@ -71,6 +71,10 @@ void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
       ->check(wholeNumber(8, 16384))
       ->capture_default_str();
   cmd->add_flag("--pow2,!--no-pow2", a.pack.pow2, "page sides are powers of two (default on)");
+  cmd->add_option("--max-aspect", a.pack.maxAspect,
+                  "the last page is no more elongated than this (width : height), at least 1")
+      ->check(finiteNumber(Bound::Positive))
+      ->capture_default_str();
   cmd->add_option("--padding", a.pack.padding, "empty texels between charts")
       ->check(wholeNumber(0))
       ->capture_default_str();

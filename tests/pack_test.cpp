@@ -810,6 +810,82 @@ TEST(ConvexHull, HoldsRandomPointsAndIsStrictlyConvex) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Pages sized to what they hold: nine separate 1 m quads at 90 texels per metre (charts of about
+// 90 x 90 texels, 9 x 8100 = 72,900 texels of UV area) fit a 300 x 300 area with padding 2 (a
+// 3 x 3 grid is 274 x 274). The only page is no larger than needed: with pow2 the smallest
+// power-of-two page with room for that area (512 x 256; 256 x 256 has less area than the charts),
+// without it at most 300 x 300 and within a few percent of the 3 x 3 grid, no more elongated
+// than maxAspect; zero overlaps, zero padding violations, and the same bytes on one thread.
+
+Scene nineQuadsScene() {
+  GltfBuilder b;
+  const int quad = b.addMesh({makeQuad(1.0f)}, "quad");
+  for (int k = 0; k < 9; ++k)
+    b.addNode({{"mesh", quad}, {"translation", {2.0 * (k % 3), 0.0, 2.0 * (k / 3)}}});
+  return loadBuilt(b);
+}
+
+TEST_P(PackModes, SmallScenePageIsNoLargerThanNeeded) {
+  const Scene scene = nineQuadsScene();
+  for (bool pow2 : {true, false}) {
+    SCOPED_TRACE(pow2 ? "pow2" : "no pow2");
+    PackOptions po;
+    po.pow2 = pow2;
+    const Atlas atlas = unwrapAndPack(scene, GetParam(), 90.0f, po);
+    expectCleanAtlas(scene, atlas, po);
+    ASSERT_EQ(atlas.pages.size(), 1u);
+    const PageSize page = atlas.pages[0];
+    const long long area = static_cast<long long>(page.width) * page.height;
+    const AtlasStats stats = measureAtlas(scene, atlas, po.padding);
+    EXPECT_EQ(stats.overlappingTexels, 0);
+    EXPECT_EQ(stats.paddingViolations, 0);
+    EXPECT_NEAR(stats.utilization * area, 72900.0, 100.0);  // the charts' UV area
+    EXPECT_LE(std::max(page.width, page.height), 2 * std::min(page.width, page.height));
+    if (pow2) {
+      EXPECT_EQ(area, 512 * 256) << page.width << " x " << page.height;
+    } else {
+      EXPECT_LE(page.width, 300);
+      EXPECT_LE(page.height, 300);
+      EXPECT_LE(area, 1.03 * 274 * 274) << page.width << " x " << page.height;
+      EXPECT_GE(stats.utilization, 0.94);
+    }
+    Atlas one;
+    tbb::task_arena oneThread(1);
+    oneThread.execute([&] { one = unwrapAndPack(scene, GetParam(), 90.0f, po); });
+    EXPECT_EQ(one.pages[0].width, page.width);
+    EXPECT_EQ(one.pages[0].height, page.height);
+    EXPECT_EQ(one.uvs.cornerUVs, atlas.uvs.cornerUVs);
+  }
+}
+
+// maxAspect bounds the last page's shape: a strip of 12 quads in a row (charts of 64 x 64 at
+// 64 texels per metre, one chart per quad) packs into a long page when allowed and into one no
+// more elongated than asked otherwise; a maxAspect below 1 is an OptionsError.
+TEST_P(PackModes, MaxAspectBoundsTheLastPage) {
+  GltfBuilder b;
+  const int quad = b.addMesh({makeQuad(1.0f)}, "quad");
+  for (int k = 0; k < 12; ++k) b.addNode({{"mesh", quad}, {"translation", {2.0 * k, 0.0, 0.0}}});
+  const Scene scene = loadBuilt(b);
+  for (float aspect : {1.0f, 1.5f, 3.0f}) {
+    SCOPED_TRACE("maxAspect " + std::to_string(aspect));
+    PackOptions po;
+    po.pow2 = false;
+    po.maxAspect = aspect;
+    const Atlas atlas = unwrapAndPack(scene, GetParam(), 64.0f, po);
+    expectCleanAtlas(scene, atlas, po);
+    ASSERT_EQ(atlas.pages.size(), 1u);
+    const PageSize page = atlas.pages[0];
+    EXPECT_LE(std::max(page.width, page.height), aspect * std::min(page.width, page.height) + 1);
+    // At most a 4 x 4 grid of the 12 cells (charts with their padding) for the square; less
+    // for the others.
+    EXPECT_LE(static_cast<long long>(page.width) * page.height, 16 * 66 * 66);
+  }
+  PackOptions bad;
+  bad.maxAspect = 0.5f;
+  EXPECT_THROW(checkPackOptions(bad), OptionsError);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Determinism: the same input gives the same atlas, bit for bit, whatever the thread count (the
 // packer searches for several charts at once when it has more than one thread).
 

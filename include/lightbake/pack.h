@@ -38,6 +38,10 @@ struct PackOptions {
   int padding = 2;     // empty texels between the conservative footprints of two charts
   int maxPages = 16;   // more pages than this is an error that names a density that would fit
   bool rotate = true;  // try charts turned by 90 degrees
+  // The last page (the only one of a small scene) is sized to what it holds: the smallest
+  // rectangle (with pow2, of power-of-two sides) its charts pack into, no more elongated than
+  // maxAspect : 1 (at least 1).
+  float maxAspect = 2.0f;
 };
 
 struct PageSize {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <climits>
+#include <cmath>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -257,15 +258,15 @@ class Packer {
 
 // The power-of-two page sizes, smaller than `crop`, worth a trial for charts that need `cells`
 // (grown by half the padding), smallest first (ties: the squarer). Pages are no more elongated
-// than 2:1: longer strips pack badly (and cost a trial each).
+// than PackOptions::maxAspect (2:1 by default): longer strips pack badly (and cost a trial each).
 std::vector<glm::ivec2> smallerPageSizes(glm::ivec2 crop, long long cells, int pageSize,
-                                         int halfPadding) {
+                                         int halfPadding, float maxAspect) {
   std::vector<glm::ivec2> sizes;
   for (int w = kSmallestPageSide; w <= pageSize; w *= 2)
     for (int h = kSmallestPageSide; h <= pageSize; h *= 2)
       if (static_cast<long long>(w + 2 * halfPadding) * (h + 2 * halfPadding) >= cells &&
           static_cast<long long>(w) * h < static_cast<long long>(crop.x) * crop.y &&
-          std::max(w, h) <= 2 * std::min(w, h))
+          std::max(w, h) <= static_cast<double>(maxAspect) * std::min(w, h))
         sizes.emplace_back(w, h);
   std::stable_sort(sizes.begin(), sizes.end(), [](const glm::ivec2& a, const glm::ivec2& b) {
     const long long aa = static_cast<long long>(a.x) * a.y, bb = static_cast<long long>(b.x) * b.y;
@@ -279,7 +280,7 @@ std::vector<glm::ivec2> smallerPageSizes(glm::ivec2 crop, long long cells, int p
 // power-of-two page when one holds them.
 void shrinkLastPage(const Packer& packer, const ChartShapes& shapes,
                     const std::vector<std::uint32_t>& order, int pageSize, int padding,
-                    Atlas& atlas) {
+                    float maxAspect, Atlas& atlas) {
   const int last = static_cast<int>(atlas.pages.size()) - 1;
   std::vector<std::uint32_t> mine;
   long long cells = 0;
@@ -288,7 +289,7 @@ void shrinkLastPage(const Packer& packer, const ChartShapes& shapes,
       mine.push_back(i);
       cells += shapes.shape(0, i).halfGrownCells;
     }
-  // Pages no more elongated than 2:1, as in smallerPageSizes.
+  // Pages no more elongated than maxAspect, as in smallerPageSizes.
   glm::ivec2 used(1), crop(1);
   for (std::uint32_t i : mine) {
     const ChartPlacement& pl = atlas.placements[i];
@@ -297,12 +298,13 @@ void shrinkLastPage(const Packer& packer, const ChartShapes& shapes,
   }
   while (crop.x < used.x) crop.x *= 2;
   while (crop.y < used.y) crop.y *= 2;
-  while (crop.x > 2 * crop.y) crop.y *= 2;
-  while (crop.y > 2 * crop.x) crop.x *= 2;
+  while (crop.x > static_cast<double>(maxAspect) * crop.y) crop.y *= 2;
+  while (crop.y > static_cast<double>(maxAspect) * crop.x) crop.x *= 2;
   atlas.pages[static_cast<std::size_t>(last)] = PageSize{crop.x, crop.y};
   // Only smaller sizes need a trial; not those without room for the charts grown by half the
   // padding either, as they would only fail.
-  const std::vector<glm::ivec2> sizes = smallerPageSizes(crop, cells, pageSize, padding / 2);
+  const std::vector<glm::ivec2> sizes =
+      smallerPageSizes(crop, cells, pageSize, padding / 2, maxAspect);
   // Sizes are tried in order, as many at once as there are threads: each thread takes the next
   // size, unless one before it already held everything; the first that holds everything wins,
   // whatever the thread count. A trial gives up once one before it holds everything.
@@ -341,6 +343,132 @@ void cropPages(const ChartShapes& shapes, Atlas& atlas) {
     page.width = std::max(page.width, pl.offset.x + f.width);
     page.height = std::max(page.height, pl.offset.y + f.height);
   }
+}
+
+// How far charts placed by `placed` reach on `page` (at least 1 x 1).
+glm::ivec2 extentOnPage(const ChartShapes& shapes, const std::vector<std::uint32_t>& which,
+                        const std::vector<ChartPlacement>& placed) {
+  glm::ivec2 used(1);
+  for (std::uint32_t i : which) {
+    const ChartPlacement& pl = placed[i];
+    const Bitmap& f = shapes.shape(pl.rotated ? 1 : 0, i).footprint;
+    used = glm::max(used, pl.offset + glm::ivec2(f.width, f.height));
+  }
+  return used;
+}
+
+// `size` with its shorter side grown until it is no more elongated than maxAspect (the charts
+// stay where they are; the page only gets room).
+glm::ivec2 withAspect(glm::ivec2 size, float maxAspect, int pageSize) {
+  const double a = maxAspect;
+  if (size.x > a * size.y) size.y = std::min(pageSize, static_cast<int>(std::ceil(size.x / a)));
+  if (size.y > a * size.x) size.x = std::min(pageSize, static_cast<int>(std::ceil(size.y / a)));
+  return size;
+}
+
+// The aspects (long side : short side) a last page is tried at, up to maxAspect, squarest first;
+// each but the square both ways (negative: taller than wide).
+std::vector<double> trialAspects(float maxAspect) {
+  std::vector<double> aspects{1.0};
+  for (double a : {1.125, 1.25, 1.375, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0})
+    if (a <= maxAspect) {
+      aspects.push_back(a);
+      aspects.push_back(-a);
+    }
+  if (maxAspect > 4.0f) {
+    aspects.push_back(maxAspect);
+    aspects.push_back(-maxAspect);
+  }
+  return aspects;
+}
+
+// Without power-of-two pages, every page is cropped to what it holds, and the last one becomes
+// the smallest rectangle, no more elongated than maxAspect, that its charts pack into: at each
+// of a few aspects the least short side at which they pack is bisected (every step a packing of
+// the page's charts, from the side at which they would fill it to the side at which the page
+// would be as large as the crop), then cropped to what they cover. The smallest wins (ties: the
+// first aspect); the aspects are tried in parallel, each on its own, so whatever the thread
+// count the same one wins.
+void fitLastPage(const Packer& packer, const ChartShapes& shapes,
+                 const std::vector<std::uint32_t>& order, const PackOptions& options,
+                 Atlas& atlas) {
+  cropPages(shapes, atlas);
+  const int pageSize = pageSide(options);
+  const std::size_t last = atlas.pages.size() - 1;
+  std::vector<std::uint32_t> mine;
+  long long cells = 0;
+  for (std::uint32_t i : order)
+    if (atlas.placements[i].page == static_cast<int>(last)) {
+      mine.push_back(i);
+      cells += shapes.shape(0, i).halfGrownCells;
+    }
+  const glm::ivec2 crop = withAspect(glm::ivec2(atlas.pages[last].width, atlas.pages[last].height),
+                                     options.maxAspect, pageSize);
+  const long long cropArea = static_cast<long long>(crop.x) * crop.y;
+  const int half = options.padding / 2;
+  const std::vector<double> aspects = trialAspects(options.maxAspect);
+  struct Trial {
+    glm::ivec2 size{0};
+    std::vector<ChartPlacement> placed;
+  };
+  std::vector<Trial> trials(aspects.size());
+  tbb::parallel_for(std::size_t(0), aspects.size(), [&](std::size_t k) {
+    const double a = std::abs(aspects[k]);
+    auto dims = [&](int side) {
+      const int along = std::min(pageSize, static_cast<int>(std::ceil(a * side)));
+      return aspects[k] > 0 ? glm::ivec2(along, side) : glm::ivec2(side, along);
+    };
+    auto area = [](glm::ivec2 d) { return static_cast<long long>(d.x) * d.y; };
+    // From the side where the charts grown by half the padding would fill the page ...
+    int lo = 1;
+    while (lo < pageSize &&
+           static_cast<long long>(dims(lo).x + 2 * half) * (dims(lo).y + 2 * half) < cells)
+      ++lo;
+    // ... to the largest whose page is still smaller than the crop.
+    int hi = lo;
+    while (hi < pageSize && area(dims(hi + 1)) < cropArea) ++hi;
+    if (area(dims(hi)) >= cropArea) return;
+    std::vector<ChartPlacement> placed;
+    auto packs = [&](int side) {
+      placed = atlas.placements;
+      std::vector<Page> pages;
+      return packer.packInto(pages, mine, dims(side).x, dims(side).y, false, false, placed);
+    };
+    if (!packs(hi)) return;
+    trials[k].placed = placed;
+    trials[k].size = dims(hi);
+    // Bisection to within 1/128 of the side (each step a packing).
+    while (hi - lo > std::max(0, hi / 128)) {
+      const int mid = lo + (hi - lo) / 2;
+      if (packs(mid)) {
+        hi = mid;
+        trials[k].placed = placed;
+        trials[k].size = dims(mid);
+      } else {
+        lo = mid + 1;
+      }
+    }
+    const glm::ivec2 used = extentOnPage(shapes, mine, trials[k].placed);
+    trials[k].size = withAspect(glm::min(used, trials[k].size), options.maxAspect, pageSize);
+  });
+  std::size_t best = aspects.size();
+  long long bestArea = cropArea;
+  for (std::size_t k = 0; k < trials.size(); ++k) {
+    const long long area = static_cast<long long>(trials[k].size.x) * trials[k].size.y;
+    if (area > 0 && area < bestArea) {
+      best = k;
+      bestArea = area;
+    }
+  }
+  if (best == aspects.size()) {
+    atlas.pages[last] = PageSize{crop.x, crop.y};
+    return;
+  }
+  for (std::uint32_t i : mine) {
+    atlas.placements[i] = trials[best].placed[i];
+    atlas.placements[i].page = static_cast<int>(last);
+  }
+  atlas.pages[last] = PageSize{trials[best].size.x, trials[best].size.y};
 }
 
 // Final UVs in [0,1] of each page, for the triangles of every chart; hasUV[t] set for those.
@@ -444,9 +572,9 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   pages.clear();
 
   if (options.pow2)
-    shrinkLastPage(packer, shapes, order, pageSize, options.padding, atlas);
+    shrinkLastPage(packer, shapes, order, pageSize, options.padding, options.maxAspect, atlas);
   else
-    cropPages(shapes, atlas);
+    fitLastPage(packer, shapes, order, options, atlas);
 
   std::vector<std::uint8_t> hasUV;
   finalUVs(scene, shapes, atlas, hasUV);

@@ -63,6 +63,10 @@ void checkPackOptions(const PackOptions& options, std::vector<std::string>* warn
                     "exceed 4 x padding): {}PackOptions::padding {} or less",
                     options.padding, pageSize, raise, (pageSize - 1) / kPaddingsPerPageSide));
   }
+  if (!(options.maxAspect >= 1.0f) || options.maxAspect > static_cast<float>(kLargestMaxSize))
+    throw OptionsError("PackOptions::maxAspect",
+                       fmt::format("PackOptions::maxAspect {:g} is out of range (1 to {})",
+                                   options.maxAspect, kLargestMaxSize));
   if (options.maxPages < 1)
     throw OptionsError("PackOptions::maxPages",
                        fmt::format("PackOptions::maxPages {} is below 1", options.maxPages));
