@@ -7,6 +7,10 @@
 //   lightbake_bench measure SCENE UVS.bin PADDING OUT.json
 //       Reads the light-map UVs that xatlas made (written by bench/xatlas_run.mjs) and measures
 //       them with lightbake::measureAtlas, the same code that fills lightbake's report.json.
+//   lightbake_bench measure-lightmap UNWRAPPED.glb TEXELS_PER_UNIT PADDING OUT.json
+//       Measures the light-map UVs (TEXCOORD_1) of a file lightbake wrote, at PADDING (through
+//       lightbake::atlasFromLightmapUVs): with the padding one more than the packer's, its
+//       violations show the gap between charts is no wider than asked.
 //   lightbake_bench city TRIANGLES OUT.glb [SEED]
 //       Writes an architectural test scene (a city of buildings with slabs, walls with windows,
 //       partitions with doors, stairs, columns, roofs) of about TRIANGLES triangles.
@@ -96,6 +100,8 @@ int dump(const std::string& scenePath, const std::string& outPath) {
   return 0;
 }
 
+void writeStats(const lightbake::AtlasStats& s, std::size_t dropped, const std::string& outPath);
+
 int measure(const std::string& scenePath, const std::string& uvPath, int padding,
             const std::string& outPath) {
   lightbake::Scene scene = lightbake::loadScene(scenePath);
@@ -135,7 +141,11 @@ int measure(const std::string& scenePath, const std::string& uvPath, int padding
       scene.triangleDegenerate[t] = 1;  // keep them out of density and stretch
     }
   }
-  const lightbake::AtlasStats s = lightbake::measureAtlas(scene, atlas, padding);
+  writeStats(lightbake::measureAtlas(scene, atlas, padding), dropped, outPath);
+  return 0;
+}
+
+void writeStats(const lightbake::AtlasStats& s, std::size_t dropped, const std::string& outPath) {
   std::FILE* f = std::fopen(outPath.c_str(), "w");
   if (!f) throw std::runtime_error("cannot write " + outPath);
   std::fprintf(f,
@@ -148,6 +158,18 @@ int measure(const std::string& scenePath, const std::string& uvPath, int padding
                s.stretchMean, s.stretchMax, s.seamLengthRatio, s.overlappingTexels,
                s.paddingViolations, s.uvsOutside, s.degenerateTriangles, dropped);
   std::fclose(f);
+}
+
+int measureLightmap(const std::string& path, float texelsPerUnit, int padding,
+                    const std::string& outPath) {
+  const lightbake::Scene scene = lightbake::loadScene(path);
+  lightbake::PackOptions options;
+  options.padding = padding;
+  options.pow2 = false;
+  options.maxSize = 16384;
+  lightbake::AtlasStats stats;
+  lightbake::atlasFromLightmapUVs(scene, texelsPerUnit, options, &stats);
+  writeStats(stats, 0, outPath);
   return 0;
 }
 
@@ -445,10 +467,12 @@ int city(std::size_t target, const std::string& outPath, unsigned seed) {
 }
 
 int usage() {
-  std::fprintf(stderr,
-               "usage: lightbake_bench dump SCENE OUT.bin\n"
-               "       lightbake_bench measure SCENE UVS.bin PADDING OUT.json\n"
-               "       lightbake_bench city TRIANGLES OUT.glb [SEED]\n");
+  std::fprintf(
+      stderr,
+      "usage: lightbake_bench dump SCENE OUT.bin\n"
+      "       lightbake_bench measure SCENE UVS.bin PADDING OUT.json\n"
+      "       lightbake_bench measure-lightmap UNWRAPPED.glb TEXELS_PER_UNIT PADDING OUT.json\n"
+      "       lightbake_bench city TRIANGLES OUT.glb [SEED]\n");
   return 2;
 }
 
@@ -460,6 +484,8 @@ int main(int argc, char** argv) {
     if (cmd == "dump" && argc == 4) return dump(argv[2], argv[3]);
     if (cmd == "measure" && argc == 6)
       return measure(argv[2], argv[3], std::stoi(argv[4]), argv[5]);
+    if (cmd == "measure-lightmap" && argc == 6)
+      return measureLightmap(argv[2], std::stof(argv[3]), std::stoi(argv[4]), argv[5]);
     if (cmd == "city" && (argc == 4 || argc == 5))
       return city(std::stoull(argv[2]), argv[3],
                   argc == 5 ? static_cast<unsigned>(std::stoul(argv[4])) : 1u);
