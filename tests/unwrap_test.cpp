@@ -3,9 +3,11 @@
 // and distortion are measured here from the 3D positions and the UVs, independently of the
 // library's own measurements.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -79,9 +81,16 @@ void expectPartition(const Scene& scene, const Charts& charts) {
     EXPECT_FALSE(chart.triangles.empty()) << "chart " << c;
     for (std::uint32_t t : chart.triangles) {
       ASSERT_LT(t, scene.triangles.size());
+      if (t == chart.triangles.front())
+        EXPECT_EQ(scene.triangleInstance[t], chart.instance) << "chart " << c;
       ++seen[t];
       EXPECT_EQ(charts.chartOfTriangle[t], static_cast<std::int32_t>(c)) << "triangle " << t;
-      EXPECT_EQ(scene.triangleInstance[t], chart.instance) << "triangle " << t;
+      // A chart may span the primitives of one object (node and mesh); `instance` is its
+      // first triangle's.
+      const PrimitiveInstance& own = scene.instances[scene.triangleInstance[t]];
+      const PrimitiveInstance& first = scene.instances[chart.instance];
+      EXPECT_EQ(own.node, first.node) << "triangle " << t;
+      EXPECT_EQ(own.mesh, first.mesh) << "triangle " << t;
     }
   }
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
@@ -516,6 +525,117 @@ TEST_P(UnwrapModes, Deterministic) {
     EXPECT_EQ(a.charts[i].uvs, c.charts[i].uvs);
     EXPECT_EQ(a.charts[i].planar, c.charts[i].planar);
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Charts span the primitives (and so the materials) of one object.
+
+// The triangles of `m` that `keep` accepts (by triangle index), as a primitive of their own with
+// its own vertices, in their order.
+template <typename Keep>
+MeshData subMesh(const MeshData& m, Keep keep, int material) {
+  MeshData out;
+  out.material = material;
+  std::map<std::uint32_t, std::uint32_t> remap;
+  for (std::size_t t = 0; 3 * t < m.indices.size(); ++t) {
+    if (!keep(t)) continue;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = m.indices[3 * t + k];
+      auto [it, fresh] = remap.emplace(v, static_cast<std::uint32_t>(out.positions.size()));
+      if (fresh) {
+        out.positions.push_back(m.positions[v]);
+        if (!m.normals.empty()) out.normals.push_back(m.normals[v]);
+      }
+      out.indices.push_back(it->second);
+    }
+  }
+  return out;
+}
+
+// Each chart as the set of its triangles' centroids (rounded to 1e-4 m): charts of scenes whose
+// primitives cut the same triangles differently compare equal when they group them alike.
+std::set<std::set<std::array<long long, 3>>> chartsByPosition(const Scene& scene,
+                                                              const Charts& charts) {
+  std::set<std::set<std::array<long long, 3>>> out;
+  for (const Chart& c : charts.charts) {
+    std::set<std::array<long long, 3>> tris;
+    for (std::uint32_t t : c.triangles) {
+      const glm::dvec3 m = (corner(scene, t, 0) + corner(scene, t, 1) + corner(scene, t, 2)) / 3.0;
+      tris.insert({std::llround(m.x * 1e4), std::llround(m.y * 1e4), std::llround(m.z * 1e4)});
+    }
+    out.insert(tris);
+  }
+  return out;
+}
+
+// A floor of two coplanar primitives with two materials, sharing an edge (each with its own
+// vertices there): one chart, its UVs continuous across the edge after packing.
+TEST_P(UnwrapModes, FloorOfTwoMaterialsIsOneChart) {
+  GltfBuilder b;
+  const int red = b.addMaterial({{"name", "red"}});
+  const int grey = b.addMaterial({{"name", "grey"}});
+  const MeshData quads = twoQuads(true);
+  b.addNode({{"mesh", b.addMesh({subMesh(
+                                     quads, [](std::size_t t) { return t < 2; }, red),
+                                 subMesh(
+                                     quads, [](std::size_t t) { return t >= 2; }, grey)})}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.instances.size(), 2u);
+  ASSERT_EQ(scene.triangles.size(), 4u);
+  ASSERT_NE(scene.triangleMaterial[0], scene.triangleMaterial[3]);
+  UnwrapOptions o;
+  o.mode = GetParam();
+  o.texelsPerUnit = 16.0f;
+  const Charts charts = unwrap(scene, o);
+  expectPartition(scene, charts);
+  ASSERT_EQ(charts.charts.size(), 1u);
+  EXPECT_EQ(charts.charts[0].triangles.size(), 4u);
+  const Atlas atlas = pack(scene, charts, PackOptions{});
+  int across = 0;
+  for (std::uint32_t t = 0; t < 4; ++t)
+    for (std::uint32_t u = 0; u < 4; ++u)
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          if (t / 2 == u / 2 ||
+              scene.positions[scene.triangles[t][i]] != scene.positions[scene.triangles[u][j]])
+            continue;
+          EXPECT_EQ(atlas.uvs.cornerUVs[3 * t + i], atlas.uvs.cornerUVs[3 * u + j]);
+          ++across;
+        }
+  EXPECT_GE(across, 4);  // both ends of the shared edge, seen from both primitives
+  // Two separate nodes are two objects: their quads stay two charts.
+  GltfBuilder apart;
+  apart.addNode({{"mesh", apart.addMesh({subMesh(
+                              quads, [](std::size_t t) { return t < 2; }, -1)})}});
+  apart.addNode({{"mesh", apart.addMesh({subMesh(
+                              quads, [](std::size_t t) { return t >= 2; }, -1)})}});
+  EXPECT_EQ(unwrap(loadBuilt(apart), o).charts.size(), 2u);
+}
+
+// An open cylinder (32 segments) with two materials down its side (the first 16 segments one,
+// the rest the other: two primitives) gets the same charts as with one.
+TEST_P(UnwrapModes, CylinderOfTwoMaterialsHasTheChartsOfOne) {
+  const MeshData side = cylinder(0.5, 1.0, 32);
+  GltfBuilder one;
+  one.addNode({{"mesh", one.addMesh({side})}});
+  GltfBuilder two;
+  const int red = two.addMaterial({{"name", "red"}});
+  const int grey = two.addMaterial({{"name", "grey"}});
+  two.addNode({{"mesh", two.addMesh({subMesh(
+                                         side, [](std::size_t t) { return t < 32; }, red),
+                                     subMesh(
+                                         side, [](std::size_t t) { return t >= 32; }, grey)})}});
+  const Scene a = loadBuilt(one), c = loadBuilt(two);
+  ASSERT_EQ(c.instances.size(), 2u);
+  ASSERT_EQ(a.triangles.size(), c.triangles.size());
+  UnwrapOptions o;
+  o.mode = GetParam();
+  o.texelsPerUnit = 64.0f;
+  const Charts ca = unwrap(a, o), cc = unwrap(c, o);
+  expectPartition(c, cc);
+  EXPECT_EQ(ca.charts.size(), cc.charts.size());
+  EXPECT_EQ(chartsByPosition(a, ca), chartsByPosition(c, cc));
+  EXPECT_LT(cc.charts.size(), 8u);  // not one per facet
 }
 
 INSTANTIATE_TEST_SUITE_P(Unwrap, UnwrapModes,

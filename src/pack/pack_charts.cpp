@@ -275,6 +275,35 @@ std::vector<glm::ivec2> smallerPageSizes(glm::ivec2 crop, long long cells, int p
   return sizes;
 }
 
+// The first of `sizes` (in order) whose page holds the charts `mine`, packed into it alone, and
+// their placements there (in `placed`, from `placements` for the other charts); sizes.size()
+// when none does. Sizes are tried as many at once as there are threads: each thread takes the
+// next size, unless one before it already held everything; a trial gives up once one before it
+// holds everything, so the same one wins whatever the thread count.
+std::size_t firstThatHolds(const Packer& packer, const std::vector<std::uint32_t>& mine,
+                           const std::vector<glm::ivec2>& sizes,
+                           const std::vector<ChartPlacement>& placements,
+                           std::vector<ChartPlacement>& placed) {
+  std::vector<std::vector<ChartPlacement>> trial(sizes.size());
+  std::atomic<std::size_t> next{0}, held{sizes.size()};
+  auto trials = [&] {
+    for (std::size_t k; (k = next.fetch_add(1)) < sizes.size() && k < held.load();) {
+      trial[k] = placements;
+      std::vector<Page> pages;
+      if (!packer.packInto(pages, mine, sizes[k].x, sizes[k].y, false, false, trial[k], &held, k))
+        continue;
+      for (std::size_t b = held.load(); k < b && !held.compare_exchange_weak(b, k);) {
+      }
+    }
+  };
+  const int threads = std::min(tbb::this_task_arena::max_concurrency(),
+                               static_cast<int>(std::max<std::size_t>(1, sizes.size())));
+  tbb::parallel_for(0, threads, [&](int) { trials(); });
+  const std::size_t k = held.load();
+  if (k < sizes.size()) placed = std::move(trial[k]);
+  return k;
+}
+
 // With power-of-two pages, the last page shrinks to the smallest size that holds what it got:
 // cropped to the power-of-two size that covers its charts, or packed again into a smaller
 // power-of-two page when one holds them.
@@ -305,28 +334,11 @@ void shrinkLastPage(const Packer& packer, const ChartShapes& shapes,
   // padding either, as they would only fail.
   const std::vector<glm::ivec2> sizes =
       smallerPageSizes(crop, cells, pageSize, padding / 2, maxAspect);
-  // Sizes are tried in order, as many at once as there are threads: each thread takes the next
-  // size, unless one before it already held everything; the first that holds everything wins,
-  // whatever the thread count. A trial gives up once one before it holds everything.
-  std::vector<std::vector<ChartPlacement>> placed(sizes.size());
-  std::atomic<std::size_t> next{0}, held{sizes.size()};
-  auto trials = [&] {
-    for (std::size_t k; (k = next.fetch_add(1)) < sizes.size() && k < held.load();) {
-      placed[k] = atlas.placements;
-      std::vector<Page> trial;
-      if (!packer.packInto(trial, mine, sizes[k].x, sizes[k].y, false, false, placed[k], &held, k))
-        continue;
-      for (std::size_t b = held.load(); k < b && !held.compare_exchange_weak(b, k);) {
-      }
-    }
-  };
-  const int threads = std::min(tbb::this_task_arena::max_concurrency(),
-                               static_cast<int>(std::max<std::size_t>(1, sizes.size())));
-  tbb::parallel_for(0, threads, [&](int) { trials(); });
-  const std::size_t k = held.load();
+  std::vector<ChartPlacement> placed;
+  const std::size_t k = firstThatHolds(packer, mine, sizes, atlas.placements, placed);
   if (k < sizes.size()) {
     for (std::uint32_t i : mine) {
-      atlas.placements[i] = placed[k][i];
+      atlas.placements[i] = placed[i];
       atlas.placements[i].page = last;
     }
     atlas.pages[static_cast<std::size_t>(last)] = PageSize{sizes[k].x, sizes[k].y};
@@ -370,7 +382,7 @@ glm::ivec2 withAspect(glm::ivec2 size, float maxAspect, int pageSize) {
 // each but the square both ways (negative: taller than wide).
 std::vector<double> trialAspects(float maxAspect) {
   std::vector<double> aspects{1.0};
-  for (double a : {1.125, 1.25, 1.375, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0})
+  for (double a : {1.25, 1.5, 1.75, 2.0, 3.0, 4.0})
     if (a <= maxAspect) {
       aspects.push_back(a);
       aspects.push_back(-a);
@@ -382,13 +394,19 @@ std::vector<double> trialAspects(float maxAspect) {
   return aspects;
 }
 
+// A last page of more charts than this is tried at a few sizes only, and only when its crop is
+// more elongated than maxAspect: each trial packs them all, and with that many charts the crop
+// of the lowest-then-leftmost packing leaves little to gain.
+constexpr std::size_t kChartsForFullSearch = 2000;
+
 // Without power-of-two pages, every page is cropped to what it holds, and the last one becomes
 // the smallest rectangle, no more elongated than maxAspect, that its charts pack into: at each
-// of a few aspects the least short side at which they pack is bisected (every step a packing of
-// the page's charts, from the side at which they would fill it to the side at which the page
-// would be as large as the crop), then cropped to what they cover. The smallest wins (ties: the
-// first aspect); the aspects are tried in parallel, each on its own, so whatever the thread
-// count the same one wins.
+// of a few aspects in turn, the least short side at which they pack is bisected (every step a
+// packing of the page's charts, from the side at which they would fill the page to the side at
+// which it would be as large as the best so far), then cropped to what they cover. The
+// smallest wins (ties: the first aspect). One aspect after another, so the result is the same
+// at any thread count.
+// Long: one search, its bounds and bisection kept together.
 void fitLastPage(const Packer& packer, const ChartShapes& shapes,
                  const std::vector<std::uint32_t>& order, const PackOptions& options,
                  Atlas& atlas) {
@@ -402,73 +420,86 @@ void fitLastPage(const Packer& packer, const ChartShapes& shapes,
       mine.push_back(i);
       cells += shapes.shape(0, i).halfGrownCells;
     }
-  const glm::ivec2 crop = withAspect(glm::ivec2(atlas.pages[last].width, atlas.pages[last].height),
-                                     options.maxAspect, pageSize);
-  const long long cropArea = static_cast<long long>(crop.x) * crop.y;
-  const int half = options.padding / 2;
-  const std::vector<double> aspects = trialAspects(options.maxAspect);
-  struct Trial {
-    glm::ivec2 size{0};
+  const glm::ivec2 cropped(atlas.pages[last].width, atlas.pages[last].height);
+  const glm::ivec2 crop = withAspect(cropped, options.maxAspect, pageSize);
+  atlas.pages[last] = PageSize{crop.x, crop.y};
+  if (mine.size() > kChartsForFullSearch) {
+    if (crop == cropped) return;
+    // At maxAspect, the area of the crop, which held them at the full width, and a little more:
+    // the first that holds them wins.
+    const double a = options.maxAspect;
+    const double side = std::sqrt(static_cast<double>(cropped.x) * cropped.y / a);
+    std::vector<glm::ivec2> sizes;
+    for (double f : {1.0, 1.0 + 1.0 / 32, 1.0 + 1.0 / 16}) {
+      const int s = static_cast<int>(std::ceil(side * f));
+      const int l = std::min(pageSize, static_cast<int>(std::ceil(a * s)));
+      const glm::ivec2 d = cropped.x >= cropped.y ? glm::ivec2(l, s) : glm::ivec2(s, l);
+      if (static_cast<long long>(d.x) * d.y < static_cast<long long>(crop.x) * crop.y &&
+          d.x <= pageSize && d.y <= pageSize)
+        sizes.push_back(d);
+    }
     std::vector<ChartPlacement> placed;
-  };
-  std::vector<Trial> trials(aspects.size());
-  tbb::parallel_for(std::size_t(0), aspects.size(), [&](std::size_t k) {
-    const double a = std::abs(aspects[k]);
+    const std::size_t k = firstThatHolds(packer, mine, sizes, atlas.placements, placed);
+    if (k == sizes.size()) return;
+    const glm::ivec2 size = withAspect(glm::min(extentOnPage(shapes, mine, placed), sizes[k]),
+                                       options.maxAspect, pageSize);
+    for (std::uint32_t i : mine) {
+      atlas.placements[i] = placed[i];
+      atlas.placements[i].page = static_cast<int>(last);
+    }
+    atlas.pages[last] = PageSize{size.x, size.y};
+    return;
+  }
+  const std::vector<double> aspects = trialAspects(options.maxAspect);
+  const int half = options.padding / 2;
+  auto area = [](glm::ivec2 d) { return static_cast<long long>(d.x) * d.y; };
+  long long bestArea = area(crop);
+  std::vector<ChartPlacement> best, placed;
+  for (double aspect : aspects) {
+    const double a = std::abs(aspect);
     auto dims = [&](int side) {
       const int along = std::min(pageSize, static_cast<int>(std::ceil(a * side)));
-      return aspects[k] > 0 ? glm::ivec2(along, side) : glm::ivec2(side, along);
+      return aspect > 0 ? glm::ivec2(along, side) : glm::ivec2(side, along);
     };
-    auto area = [](glm::ivec2 d) { return static_cast<long long>(d.x) * d.y; };
     // From the side where the charts grown by half the padding would fill the page ...
     int lo = 1;
-    while (lo < pageSize &&
-           static_cast<long long>(dims(lo).x + 2 * half) * (dims(lo).y + 2 * half) < cells)
-      ++lo;
-    // ... to the largest whose page is still smaller than the crop.
+    while (lo < pageSize && area(dims(lo) + 2 * half) < cells) ++lo;
+    // ... to the largest whose page is smaller than the best so far.
     int hi = lo;
-    while (hi < pageSize && area(dims(hi + 1)) < cropArea) ++hi;
-    if (area(dims(hi)) >= cropArea) return;
-    std::vector<ChartPlacement> placed;
+    while (hi < pageSize && area(dims(hi + 1)) < bestArea) ++hi;
+    if (area(dims(hi)) >= bestArea) continue;
     auto packs = [&](int side) {
       placed = atlas.placements;
       std::vector<Page> pages;
       return packer.packInto(pages, mine, dims(side).x, dims(side).y, false, false, placed);
     };
-    if (!packs(hi)) return;
-    trials[k].placed = placed;
-    trials[k].size = dims(hi);
-    // Bisection to within 1/128 of the side (each step a packing).
-    while (hi - lo > std::max(0, hi / 128)) {
+    if (!packs(hi)) continue;
+    std::vector<ChartPlacement> found = placed;
+    glm::ivec2 size = dims(hi);
+    // Bisection to within 1/64 of the side (each step a packing).
+    while (hi - lo > std::max(0, hi / 64)) {
       const int mid = lo + (hi - lo) / 2;
       if (packs(mid)) {
         hi = mid;
-        trials[k].placed = placed;
-        trials[k].size = dims(mid);
+        found = placed;
+        size = dims(mid);
       } else {
         lo = mid + 1;
       }
     }
-    const glm::ivec2 used = extentOnPage(shapes, mine, trials[k].placed);
-    trials[k].size = withAspect(glm::min(used, trials[k].size), options.maxAspect, pageSize);
-  });
-  std::size_t best = aspects.size();
-  long long bestArea = cropArea;
-  for (std::size_t k = 0; k < trials.size(); ++k) {
-    const long long area = static_cast<long long>(trials[k].size.x) * trials[k].size.y;
-    if (area > 0 && area < bestArea) {
-      best = k;
-      bestArea = area;
+    size =
+        withAspect(glm::min(extentOnPage(shapes, mine, found), size), options.maxAspect, pageSize);
+    if (area(size) < bestArea) {
+      bestArea = area(size);
+      best = std::move(found);
+      atlas.pages[last] = PageSize{size.x, size.y};
     }
   }
-  if (best == aspects.size()) {
-    atlas.pages[last] = PageSize{crop.x, crop.y};
-    return;
-  }
+  if (best.empty()) return;
   for (std::uint32_t i : mine) {
-    atlas.placements[i] = trials[best].placed[i];
+    atlas.placements[i] = best[i];
     atlas.placements[i].page = static_cast<int>(last);
   }
-  atlas.pages[last] = PageSize{trials[best].size.x, trials[best].size.y};
 }
 
 // Final UVs in [0,1] of each page, for the triangles of every chart; hasUV[t] set for those.

@@ -1,13 +1,16 @@
-// Chart building. Both modes share the skeleton: group triangles of one instance into charts
-// by growing over edges, give each chart a UV function of (welded) position so that shared
-// edges share UVs exactly, and split any chart whose UVs overlap themselves.
+// Chart building. Both modes share the skeleton: group triangles of one object (the primitive
+// instances of one node and mesh: a chart may span its primitives, whatever their materials)
+// into charts by growing over edges, give each chart a UV function of (welded) position so that
+// shared edges share UVs exactly, and split any chart whose UVs overlap themselves.
 #include <lightbake/unwrap.h>
 
 #include <algorithm>
 #include <climits>
 #include <cmath>
 #include <deque>
+#include <map>
 #include <numeric>
+#include <tuple>
 #include <unordered_map>
 
 #include <fmt/format.h>
@@ -28,6 +31,96 @@ namespace {
 
 // Radians per degree, as one factor: angle x kDegrees.
 constexpr double kDegrees = kPi / 180.0;
+// Vertices of different primitives of one object weld within this fraction of the object's
+// bounding-box diagonal (as buildAdjacency welds those of one primitive).
+constexpr double kObjectWeldFraction = 1e-6;
+constexpr double kMinObjectWeldMetres = 1e-9;
+
+// The objects of a scene: its instances grouped by (node, mesh, texelScale), in the order of
+// their first instance. Charts may span the primitives of one object: light does not care
+// which material a wall has, and the export writes TEXCOORD_1 per triangle corner.
+std::vector<std::vector<std::uint32_t>> objectsOf(const Scene& scene) {
+  std::map<std::tuple<int, int, float>, std::size_t> index;
+  std::vector<std::vector<std::uint32_t>> objects;
+  for (std::uint32_t i = 0; i < scene.instances.size(); ++i) {
+    const PrimitiveInstance& inst = scene.instances[i];
+    if (inst.node < 0) {
+      objects.push_back({i});
+      continue;
+    }
+    auto [it, fresh] =
+        index.emplace(std::make_tuple(inst.node, inst.mesh, inst.texelScale), objects.size());
+    if (fresh) objects.emplace_back();
+    objects[it->second].push_back(i);
+  }
+  return objects;
+}
+
+// Joins the primitives of each object of several (objectsOf) in `adjacency`: vertices at the
+// same position (within the tolerance, by grid cell: two that a cell border separates stay
+// apart, a seam as before) share one welded ID, and border edges that exactly two triangles of
+// different primitives use become neighbours.
+void linkObjects(const Scene& scene, const std::vector<std::vector<std::uint32_t>>& objects,
+                 Adjacency& adjacency) {
+  for (const std::vector<std::uint32_t>& object : objects) {
+    if (object.size() < 2) continue;
+    glm::dvec3 lo(INFINITY), hi(-INFINITY);
+    for (std::uint32_t i : object) {
+      const PrimitiveInstance& inst = scene.instances[i];
+      for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+        lo = glm::min(lo, glm::dvec3(scene.positions[v]));
+        hi = glm::max(hi, glm::dvec3(scene.positions[v]));
+      }
+    }
+    if (!(lo.x <= hi.x)) continue;
+    const double tolerance =
+        std::max(kObjectWeldFraction * glm::length(hi - lo), kMinObjectWeldMetres);
+    std::map<std::tuple<std::int64_t, std::int64_t, std::int64_t>, std::uint32_t> cellRep;
+    for (std::uint32_t i : object) {
+      const PrimitiveInstance& inst = scene.instances[i];
+      for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+        const std::uint32_t own = adjacency.weldedVertex[v];
+        const glm::dvec3 c = glm::floor((glm::dvec3(scene.positions[own]) - lo) / tolerance);
+        const auto key =
+            std::make_tuple(static_cast<std::int64_t>(c.x), static_cast<std::int64_t>(c.y),
+                            static_cast<std::int64_t>(c.z));
+        adjacency.weldedVertex[v] = cellRep.emplace(key, own).first->second;
+      }
+    }
+    struct EdgeUse {
+      std::uint64_t key;
+      std::uint32_t triangle;
+      int edge;
+    };
+    std::vector<EdgeUse> uses;
+    for (std::uint32_t i : object) {
+      const PrimitiveInstance& inst = scene.instances[i];
+      for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t)
+        for (int e = 0; e < 3; ++e) {
+          if (scene.triangleDegenerate[t] || adjacency.neighbour[t][e] >= 0) continue;
+          std::uint32_t a = adjacency.weldedVertex[scene.triangles[t][e]];
+          std::uint32_t b = adjacency.weldedVertex[scene.triangles[t][(e + 1) % 3]];
+          if (a == b) continue;
+          if (a > b) std::swap(a, b);
+          uses.push_back({(static_cast<std::uint64_t>(a) << 32) | b, t, e});
+        }
+    }
+    std::sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
+      return x.key < y.key || (x.key == y.key && x.triangle < y.triangle);
+    });
+    for (std::size_t k = 0; k < uses.size();) {
+      std::size_t end = k + 1;
+      while (end < uses.size() && uses[end].key == uses[k].key) ++end;
+      const EdgeUse &x = uses[k], &y = uses[end - 1];
+      if (end - k == 2 &&
+          scene.triangleInstance[x.triangle] != scene.triangleInstance[y.triangle]) {
+        adjacency.neighbour[x.triangle][x.edge] = static_cast<std::int32_t>(y.triangle);
+        adjacency.neighbour[y.triangle][y.edge] = static_cast<std::int32_t>(x.triangle);
+      }
+      k = end;
+    }
+  }
+}
 
 struct TriangleInfo {
   glm::dvec3 normal{0.0};  // unit geometric normal
@@ -137,7 +230,11 @@ struct ChartInProgress {
 class Unwrapper {
  public:
   Unwrapper(const Scene& scene, const UnwrapOptions& options)
-      : scene_(scene), options_(options), adjacency_(buildAdjacency(scene)) {
+      : scene_(scene),
+        options_(options),
+        adjacency_(buildAdjacency(scene)),
+        objects_(objectsOf(scene)) {
+    linkObjects(scene, objects_, adjacency_);
     const std::size_t n = scene.triangles.size();
     info_.resize(n);
     for (std::size_t t = 0; t < n; ++t) {
@@ -157,13 +254,21 @@ class Unwrapper {
     out.mode = options_.mode;
     out.texelsPerUnit = options_.texelsPerUnit;
     out.chartOfTriangle.assign(scene_.triangles.size(), -1);
-    for (std::uint32_t i = 0; i < scene_.instances.size(); ++i) {
+    for (const std::vector<std::uint32_t>& object : objects_) {
+      const std::uint32_t i = object[0];
       density_ = static_cast<double>(options_.texelsPerUnit) * scene_.instances[i].texelScale;
-      std::vector<ChartInProgress> drafts =
-          options_.mode == UnwrapMode::Axis ? axisCharts(i) : planarAndCurvedCharts(i);
+      std::vector<std::uint32_t> triangles;
+      for (std::uint32_t k : object) {
+        const PrimitiveInstance& inst = scene_.instances[k];
+        for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t)
+          triangles.push_back(t);
+      }
+      std::vector<ChartInProgress> drafts = options_.mode == UnwrapMode::Axis
+                                                ? axisCharts(triangles)
+                                                : planarAndCurvedCharts(triangles);
       for (ChartInProgress& d : drafts) {
         Chart chart;
-        chart.instance = i;
+        chart.instance = scene_.triangleInstance[d.triangles[0]];
         chart.planar = d.planar;
         chart.triangles = std::move(d.triangles);
         // Chart-local: shift so the lower corner sits at a whole texel near the origin, which
@@ -202,7 +307,7 @@ class Unwrapper {
     return glm::dvec3(scene_.positions[scene_.triangles[t][corner]]);
   }
 
-  // Connected triangles of the instance reachable from `seed` through edges that `accept`s.
+  // Connected triangles of the object reachable from `seed` through edges that `accept`s.
   template <typename Accept>
   std::vector<std::uint32_t> grow(std::uint32_t seed, Accept accept) {
     std::vector<std::uint32_t> group{seed};
@@ -298,11 +403,10 @@ class Unwrapper {
     }
   }
 
-  std::vector<ChartInProgress> axisCharts(std::uint32_t instanceIndex) {
-    const PrimitiveInstance& inst = scene_.instances[instanceIndex];
+  std::vector<ChartInProgress> axisCharts(const std::vector<std::uint32_t>& triangles) {
     std::vector<ChartInProgress> drafts;
     std::vector<std::pair<int, std::vector<std::uint32_t>>> groups;
-    for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
+    for (std::uint32_t t : triangles) {
       if (scene_.triangleDegenerate[t] || assigned_[t]) continue;
       const int key = axisKey(info_[t].normal);
       std::vector<std::uint32_t> group =
@@ -342,59 +446,61 @@ class Unwrapper {
     return len > 0 ? sum / len : info_[group[0]].normal;
   }
 
-  // Per triangle t of the instance, at t - firstTriangle: a dense slot for its surface, `slots`
-  // of them. The loader numbers surfaces densely in triangle order, so the surfaces of an
-  // instance span about as many IDs as it has triangles: slots count from the lowest; a wider
-  // span is numbered by rank.
-  std::vector<std::uint32_t> surfaceSlots(const PrimitiveInstance& inst,
+  // Per entry k of `triangles` (an object's): a dense slot for its surface, `slots` of them.
+  // The loader numbers surfaces densely in triangle order, so the surfaces of an object span
+  // about as many IDs as it has triangles: slots count from the lowest; a wider span is
+  // numbered by rank.
+  std::vector<std::uint32_t> surfaceSlots(const std::vector<std::uint32_t>& triangles,
                                           std::uint32_t& slots) const {
-    const std::uint32_t first = inst.firstTriangle, count = inst.triangleCount;
+    const auto count = static_cast<std::uint32_t>(triangles.size());
     std::vector<std::uint32_t> slot(count);
     slots = 0;
     std::uint32_t lo = UINT32_MAX, hi = 0;
-    for (std::uint32_t t = first; t < first + count; ++t) {
+    for (std::uint32_t t : triangles) {
       lo = std::min(lo, scene_.triangleSurface[t]);
       hi = std::max(hi, scene_.triangleSurface[t]);
     }
     if (count > 0 && hi - lo <= 2 * count) {
-      for (std::uint32_t t = first; t < first + count; ++t)
-        slot[t - first] = scene_.triangleSurface[t] - lo;
-      slots = count > 0 ? hi - lo + 1 : 0;
+      for (std::uint32_t k = 0; k < count; ++k) slot[k] = scene_.triangleSurface[triangles[k]] - lo;
+      slots = hi - lo + 1;
     } else {
-      std::vector<std::uint32_t> ids(scene_.triangleSurface.begin() + first,
-                                     scene_.triangleSurface.begin() + first + count);
+      std::vector<std::uint32_t> ids;
+      for (std::uint32_t t : triangles) ids.push_back(scene_.triangleSurface[t]);
       std::sort(ids.begin(), ids.end());
       ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-      for (std::uint32_t t = first; t < first + count; ++t)
-        slot[t - first] = static_cast<std::uint32_t>(
-            std::lower_bound(ids.begin(), ids.end(), scene_.triangleSurface[t]) - ids.begin());
+      for (std::uint32_t k = 0; k < count; ++k)
+        slot[k] = static_cast<std::uint32_t>(
+            std::lower_bound(ids.begin(), ids.end(), scene_.triangleSurface[triangles[k]]) -
+            ids.begin());
       slots = static_cast<std::uint32_t>(ids.size());
     }
     return slot;
   }
 
-  std::vector<ChartInProgress> planarAndCurvedCharts(std::uint32_t instanceIndex) {
-    const PrimitiveInstance& inst = scene_.instances[instanceIndex];
+  std::vector<ChartInProgress> planarAndCurvedCharts(const std::vector<std::uint32_t>& triangles) {
     std::vector<ChartInProgress> drafts;
     const double planarCos = std::cos(options_.planarConeDegrees * kDegrees);
     const double curvedCos = std::cos(0.5 * options_.curvedConeDegrees * kDegrees);
 
     // Seeds: triangles of the largest surfaces first, so a big n-gon is never cut by a
     // neighbour's group.
-    const std::uint32_t first = inst.firstTriangle, count = inst.triangleCount;
     std::uint32_t slots = 0;
-    const std::vector<std::uint32_t> slot = surfaceSlots(inst, slots);
+    const std::vector<std::uint32_t> slotOfEntry = surfaceSlots(triangles, slots);
+    // slot_[t]: the surface slot of triangle t of this object.
+    if (slot_.size() != scene_.triangles.size()) slot_.assign(scene_.triangles.size(), 0);
+    for (std::size_t k = 0; k < triangles.size(); ++k) slot_[triangles[k]] = slotOfEntry[k];
+    const std::vector<std::uint32_t>& slot = slot_;
     std::vector<double> surfaceArea(slots, 0.0);
     std::vector<std::uint32_t> surfaceTriangles(slots, 0);
     std::vector<std::uint32_t> order;
-    for (std::uint32_t t = first; t < first + count; ++t) {
+    for (std::uint32_t t : triangles) {
       if (scene_.triangleDegenerate[t]) continue;
-      surfaceArea[slot[t - first]] += info_[t].area;
-      ++surfaceTriangles[slot[t - first]];
+      surfaceArea[slot[t]] += info_[t].area;
+      ++surfaceTriangles[slot[t]];
       order.push_back(t);
     }
     std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return surfaceArea[slot[a - first]] > surfaceArea[slot[b - first]];
+      return surfaceArea[slot[a]] > surfaceArea[slot[b]];
     });
 
     // Planar groups. A group is kept when it is more than a facet (four triangles or more, one
@@ -411,7 +517,7 @@ class Unwrapper {
       std::vector<std::uint32_t> group =
           grow(seed, [&](std::uint32_t u) { return glm::dot(info_[u].normal, n0) >= planarCos; });
       bool polygon = false;
-      for (std::uint32_t t : group) polygon |= surfaceTriangles[slot[t - first]] > 1;
+      for (std::uint32_t t : group) polygon |= surfaceTriangles[slot[t]] > 1;
       const bool large = polygon && group.size() >= kMoreThanAFacet;
       bool creased = true;
       if (!large) {
@@ -598,12 +704,14 @@ class Unwrapper {
 
   const Scene& scene_;
   const UnwrapOptions& options_;
-  Adjacency adjacency_;
+  Adjacency adjacency_;  // with the primitives of each object joined (linkObjects)
+  std::vector<std::vector<std::uint32_t>> objects_;  // instances per object (objectsOf)
+  std::vector<std::uint32_t> slot_;                  // scratch: surface slot per triangle
   std::vector<TriangleInfo> info_;
   std::vector<std::int32_t> member_;  // scratch: -1 outside the group being worked on
   tbb::enumerable_thread_specific<std::vector<std::int32_t>> marks_;  // the same, per thread
   std::vector<std::uint8_t> assigned_;                                // triangle already in a chart
-  double density_ = 1.0;  // texels per metre for the current instance
+  double density_ = 1.0;  // texels per metre for the current object
 };
 
 }  // namespace
