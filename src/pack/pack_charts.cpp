@@ -380,9 +380,12 @@ glm::ivec2 withAspect(glm::ivec2 size, float maxAspect, int pageSize) {
 
 // The aspects (long side : short side) a last page is tried at, up to maxAspect, squarest first;
 // each but the square both ways (negative: taller than wide).
-std::vector<double> trialAspects(float maxAspect) {
+// Pages of few charts (kFewCharts or fewer, cheap to pack) are tried at more aspects.
+std::vector<double> trialAspects(float maxAspect, bool few) {
   std::vector<double> aspects{1.0};
-  for (double a : {1.25, 1.5, 1.75, 2.0, 3.0, 4.0})
+  const std::vector<double> some{1.25, 1.5, 1.75, 2.0, 3.0, 4.0};
+  const std::vector<double> more{1.125, 1.25, 1.375, 1.5, 1.625, 1.75, 1.875, 2.0, 2.5, 3.0, 4.0};
+  for (double a : few ? more : some)
     if (a <= maxAspect) {
       aspects.push_back(a);
       aspects.push_back(-a);
@@ -398,6 +401,8 @@ std::vector<double> trialAspects(float maxAspect) {
 // more elongated than maxAspect: each trial packs them all, and with that many charts the crop
 // of the lowest-then-leftmost packing leaves little to gain.
 constexpr std::size_t kChartsForFullSearch = 2000;
+// A last page of at most this many charts is searched finer: more aspects, sides to 1/128.
+constexpr std::size_t kFewCharts = 500;
 
 // Without power-of-two pages, every page is cropped to what it holds, and the last one becomes
 // the smallest rectangle, no more elongated than maxAspect, that its charts pack into: at each
@@ -450,7 +455,9 @@ void fitLastPage(const Packer& packer, const ChartShapes& shapes,
     atlas.pages[last] = PageSize{size.x, size.y};
     return;
   }
-  const std::vector<double> aspects = trialAspects(options.maxAspect);
+  const bool few = mine.size() <= kFewCharts;
+  const std::vector<double> aspects = trialAspects(options.maxAspect, few);
+  const int precision = few ? 128 : 64;
   const int half = options.padding / 2;
   auto area = [](glm::ivec2 d) { return static_cast<long long>(d.x) * d.y; };
   long long bestArea = area(crop);
@@ -476,8 +483,8 @@ void fitLastPage(const Packer& packer, const ChartShapes& shapes,
     if (!packs(hi)) continue;
     std::vector<ChartPlacement> found = placed;
     glm::ivec2 size = dims(hi);
-    // Bisection to within 1/64 of the side (each step a packing).
-    while (hi - lo > std::max(0, hi / 64)) {
+    // Bisection to within 1/precision of the side (each step a packing).
+    while (hi - lo > std::max(0, hi / precision)) {
       const int mid = lo + (hi - lo) / 2;
       if (packs(mid)) {
         hi = mid;
