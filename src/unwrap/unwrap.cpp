@@ -10,6 +10,7 @@
 #include <deque>
 #include <map>
 #include <numeric>
+#include <set>
 #include <tuple>
 #include <unordered_map>
 
@@ -567,6 +568,8 @@ class Unwrapper {
   }
 
   void parameterizeCurved(std::vector<std::uint32_t> group, std::vector<ChartInProgress>& drafts) {
+    const std::size_t start = drafts.size();
+    std::set<std::vector<std::uint32_t>> failed;  // sorted triangles of groups LSCM refused
     std::vector<std::vector<std::uint32_t>> work{std::move(group)};
     while (!work.empty()) {
       std::vector<std::uint32_t> g = std::move(work.back());
@@ -584,9 +587,76 @@ class Unwrapper {
         drafts.push_back(std::move(d));
         continue;
       }
+      std::vector<std::uint32_t> key = g;
+      std::sort(key.begin(), key.end());
+      failed.insert(std::move(key));
       auto [a, b] = bisect(g);
       work.push_back(std::move(b));
       work.push_back(std::move(a));
+    }
+    mergePieces(drafts, start, failed);
+  }
+
+  // Neighbouring pieces of one curved region whose union still passes (its LSCM acceptable)
+  // become one chart: bisection cuts a region in halves where the whole failed, and pieces on
+  // either side of the cuts of different levels may fit together. Pairs go by the edges they
+  // share (most first; ties: the lower pieces), each piece in one merge a round, rounds until
+  // one merges nothing (kMergeRounds at most); unions known to fail are not tried again.
+  void mergePieces(std::vector<ChartInProgress>& drafts, std::size_t start,
+                   std::set<std::vector<std::uint32_t>>& failed) {
+    constexpr int kMergeRounds = 8;
+    // Only pairs one of which is this small: two large pieces rarely fit together (each grew
+    // as far as it could), and the LSCM of their union costs the most.
+    constexpr std::size_t kMergeSmallest = 64;
+    for (int round = 0; round < kMergeRounds && drafts.size() - start >= 2; ++round) {
+      const std::size_t n = drafts.size() - start;
+      std::unordered_map<std::uint32_t, std::uint32_t> pieceOf;
+      for (std::size_t p = 0; p < n; ++p)
+        for (std::uint32_t t : drafts[start + p].triangles)
+          pieceOf[t] = static_cast<std::uint32_t>(p);
+      std::map<std::pair<std::uint32_t, std::uint32_t>, int> shared;
+      for (std::size_t p = 0; p < n; ++p)
+        for (std::uint32_t t : drafts[start + p].triangles)
+          for (int e = 0; e < 3; ++e) {
+            const std::int32_t u = adjacency_.neighbour[t][e];
+            if (u < 0) continue;
+            auto it = pieceOf.find(static_cast<std::uint32_t>(u));
+            if (it != pieceOf.end() && it->second > p)
+              ++shared[{static_cast<std::uint32_t>(p), it->second}];
+          }
+      std::vector<std::tuple<int, std::uint32_t, std::uint32_t>> pairs;
+      for (const auto& [key, count] : shared) pairs.emplace_back(-count, key.first, key.second);
+      std::sort(pairs.begin(), pairs.end());
+      std::vector<std::uint8_t> used(n, 0), gone(n, 0);
+      bool merged = false;
+      for (const auto& [count, a, b] : pairs) {
+        if (used[a] || used[b]) continue;
+        if (std::min(drafts[start + a].triangles.size(), drafts[start + b].triangles.size()) >
+            kMergeSmallest)
+          continue;
+        std::vector<std::uint32_t> g = drafts[start + a].triangles;
+        g.insert(g.end(), drafts[start + b].triangles.begin(), drafts[start + b].triangles.end());
+        std::vector<std::uint32_t> key = g;
+        std::sort(key.begin(), key.end());
+        if (failed.count(key)) continue;
+        ChartInProgress d;
+        if (!(lscmDraft(g, d) && acceptable(d))) {
+          failed.insert(std::move(key));
+          continue;
+        }
+        drafts[start + a] = std::move(d);
+        gone[b] = 1;
+        used[a] = used[b] = 1;
+        merged = true;
+      }
+      if (!merged) return;
+      std::size_t out = start;
+      for (std::size_t p = 0; p < n; ++p)
+        if (!gone[p]) {
+          if (out != start + p) drafts[out] = std::move(drafts[start + p]);
+          ++out;
+        }
+      drafts.resize(out);
     }
   }
 
