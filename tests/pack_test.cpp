@@ -573,9 +573,10 @@ TEST_P(PackCurved, EvenDensityLittleStretchLargeCharts) {
       << atlas.charts.charts.size() << " charts (" << curved << " curved) for "
       << scene.triangles.size() << " triangles";
   EXPECT_GT(curved, 0u);
-  // Pieces that bisection left beside each other are joined where their union still passes the
-  // bounds: bisection alone left 19 charts on the sphere and 20 on the staggered one.
-  const std::size_t most = GetParam() == "Cylinder" ? 4 : GetParam() == "Sphere" ? 16 : 14;
+  // Neighbouring pieces (of one grown region, then of neighbouring regions) are joined where
+  // their union still passes the bounds: bisection alone left 19 charts on the sphere, 20 on the
+  // staggered one and 4 on the cylinder (whose side unrolls in 2).
+  const std::size_t most = GetParam() == "Cylinder" ? 2 : 11;
   EXPECT_LE(atlas.charts.charts.size(), most);
   // measureAtlas computes the same figures from the same UVs.
   const AtlasStats s = measureAtlas(scene, atlas, po.padding);

@@ -32,6 +32,10 @@ namespace {
 
 // Radians per degree, as one factor: angle x kDegrees.
 constexpr double kDegrees = kPi / 180.0;
+// Rounds of joining neighbouring curved pieces (see mergePieces): within one grown region, and
+// then across the regions of an object.
+constexpr int kMergeRoundsInRegion = 8;
+constexpr int kMergeRoundsAcrossRegions = 1;
 // Vertices of different primitives of one object weld within this fraction of the object's
 // bounding-box diagonal (as buildAdjacency welds those of one primitive).
 constexpr double kObjectWeldFraction = 1e-6;
@@ -562,8 +566,15 @@ class Unwrapper {
         parameterizeCurved(std::move(curved[k - planar.size()]), made[k]);
       }
     });
-    for (std::vector<ChartInProgress>& part : made)
-      for (ChartInProgress& d : part) drafts.push_back(std::move(d));
+    for (std::size_t k = 0; k < planar.size(); ++k)
+      for (ChartInProgress& d : made[k]) drafts.push_back(std::move(d));
+    // The curved charts of neighbouring regions may fit together too: one round over the
+    // object (a second gained little more at twice the cost on zdm2).
+    const std::size_t firstCurved = drafts.size();
+    for (std::size_t k = planar.size(); k < made.size(); ++k)
+      for (ChartInProgress& d : made[k]) drafts.push_back(std::move(d));
+    std::set<std::vector<std::uint32_t>> failed;
+    mergePieces(drafts, firstCurved, failed, kMergeRoundsAcrossRegions);
     return drafts;
   }
 
@@ -594,21 +605,21 @@ class Unwrapper {
       work.push_back(std::move(b));
       work.push_back(std::move(a));
     }
-    mergePieces(drafts, start, failed);
+    mergePieces(drafts, start, failed, kMergeRoundsInRegion);
   }
 
   // Neighbouring pieces of one curved region whose union still passes (its LSCM acceptable)
   // become one chart: bisection cuts a region in halves where the whole failed, and pieces on
   // either side of the cuts of different levels may fit together. Pairs go by the edges they
   // share (most first; ties: the lower pieces), each piece in one merge a round, rounds until
-  // one merges nothing (kMergeRounds at most); unions known to fail are not tried again.
+  // one merges nothing (`rounds` at most); unions known to fail are not tried again. Charts of
+  // different regions (drafts from `start` on) are joined the same way.
   void mergePieces(std::vector<ChartInProgress>& drafts, std::size_t start,
-                   std::set<std::vector<std::uint32_t>>& failed) {
-    constexpr int kMergeRounds = 8;
+                   std::set<std::vector<std::uint32_t>>& failed, int rounds) {
     // Only pairs one of which is this small: two large pieces rarely fit together (each grew
     // as far as it could), and the LSCM of their union costs the most.
     constexpr std::size_t kMergeSmallest = 64;
-    for (int round = 0; round < kMergeRounds && drafts.size() - start >= 2; ++round) {
+    for (int round = 0; round < rounds && drafts.size() - start >= 2; ++round) {
       const std::size_t n = drafts.size() - start;
       std::unordered_map<std::uint32_t, std::uint32_t> pieceOf;
       for (std::size_t p = 0; p < n; ++p)
