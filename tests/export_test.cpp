@@ -18,6 +18,7 @@
 #include <lightbake/encode.h>
 #include <lightbake/error.h>
 #include <lightbake/io.h>
+#include <lightbake/pack.h>
 #include <lightbake/scene.h>
 #include <lightbake/version.h>
 
@@ -435,6 +436,47 @@ TEST_F(Export, SmoothUVsAddTexcoord1WithoutNewVertices) {
   const Scene back = loadScene(dir_ / "out.glb");
   expectSameTriangles(original, back);
   expectUVsMatch(original, uvs, back);
+}
+
+// A chart spanning two primitives of two materials (a floor of two quads sharing an edge, each
+// primitive with its own vertices there): both primitives get TEXCOORD_1 without new vertices,
+// and the corners of the two at the same position read back the same UV.
+TEST_F(Export, ChartAcrossTwoMaterialsExportsOneContinuousUVSet) {
+  GltfBuilder b;
+  const int red = b.addMaterial({{"name", "red"}});
+  const int grey = b.addMaterial({{"name", "grey"}});
+  MeshData left, right;
+  for (MeshData* m : {&left, &right}) {
+    const float x = m == &left ? 0.0f : 1.0f;
+    m->positions = {{x, 0, 1}, {x + 1, 0, 1}, {x + 1, 0, 0}, {x, 0, 0}};
+    m->normals.assign(4, glm::vec3(0, 1, 0));
+    m->indices = {0, 1, 2, 0, 2, 3};
+    m->material = m == &left ? red : grey;
+  }
+  b.addNode({{"mesh", b.addMesh({left, right}, "floor")}});
+  const Scene original = writeAndLoad(b, "in.glb");
+  ASSERT_EQ(original.instances.size(), 2u);
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 16.0f;
+  const Atlas atlas = pack(original, unwrap(original, uo), PackOptions{});
+  ASSERT_EQ(atlas.charts.charts.size(), 1u);
+  writeGltf(original, dir_ / "out.glb", withUVs(atlas.uvs));
+  const Document out = readDocument(dir_ / "out.glb");
+  for (int p = 0; p < 2; ++p) {
+    const json& prim = primitiveOf(out, 0, p);
+    ASSERT_TRUE(prim["attributes"].contains("TEXCOORD_1")) << "primitive " << p;
+    EXPECT_EQ(accessorCount(out, prim["attributes"]["TEXCOORD_1"].get<int>()), 4u);
+  }
+  const Scene back = loadScene(dir_ / "out.glb");
+  ASSERT_EQ(back.texcoords1.size(), back.positions.size());
+  int shared = 0;
+  for (std::uint32_t v = 0; v < back.positions.size(); ++v)
+    for (std::uint32_t w = 0; w < back.positions.size(); ++w)
+      if (v != w && back.positions[v] == back.positions[w]) {
+        EXPECT_EQ(back.texcoords1[v], back.texcoords1[w]) << "vertices " << v << ", " << w;
+        ++shared;
+      }
+  EXPECT_EQ(shared, 4);  // both ends of the shared edge, each seen from both primitives
 }
 
 // ---------------------------------------------------------------------------------------------
