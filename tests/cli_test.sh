@@ -282,6 +282,13 @@ grep -q "warning: --max-size 9 is not a power of two" "$tmp/stderr" || fail "--m
 grep -q "error: --padding 2 does not fit pages of 8 texels" "$tmp/stderr" || fail "--max-size 9: the refusal does not name --padding"
 expect 0 "bake --max-size 8 --padding 1" "$bin" bake "$cb" -o "$tmp/ms8" --max-size 8 --padding 1 --texels-per-unit 4 --samples 1
 expect 0 "bake --max-size 9 --no-pow2" "$bin" bake "$cb" -o "$tmp/ms9" --max-size 9 --no-pow2 --texels-per-unit 4 --samples 1
+# The last page's shape: --max-aspect below 1 is a usage error naming the flag; at 1 the page
+# of a --no-pow2 unwrap is square.
+expect 2 "unwrap --max-aspect 0.5" "$bin" unwrap "$cb" -o "$tmp/ma" --max-aspect 0.5
+grep -q -- "--max-aspect 0.5 is out of range" "$tmp/stderr" || fail "--max-aspect 0.5: the refusal does not name --max-aspect"
+expect 0 "unwrap --no-pow2 --max-aspect 1" "$bin" unwrap "$cb" -o "$tmp/ma" --no-pow2 --max-aspect 1
+python3 -c "import json,sys; p=json.load(open(sys.argv[1]))['pages'][0]; sys.exit(p['width'] != p['height'])" \
+  "$tmp/ma/report.json" || fail "--max-aspect 1: the page is not square"
 
 # Memory budgets: a bake whose texels cannot fit in --memory-limit is refused before the unwrap,
 # naming a density that fits; a size that is not one is a usage error.
