@@ -74,6 +74,10 @@ void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
   cmd->add_flag("--contact-cuts,!--no-contact-cuts", a.contactCuts,
                 "cut charts where geometry stands on or passes through a surface (a wall on a "
                 "floor), so that no light crosses it at any density (default on)");
+  cmd->add_option("--max-aspect", a.pack.maxAspect,
+                  "the last page is no more elongated than this (width : height), at least 1")
+      ->check(finiteNumber(Bound::Positive))
+      ->capture_default_str();
   cmd->add_option("--padding", a.pack.padding, "empty texels between charts")
       ->check(wholeNumber(0))
       ->capture_default_str();

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <climits>
+#include <cmath>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -257,15 +258,15 @@ class Packer {
 
 // The power-of-two page sizes, smaller than `crop`, worth a trial for charts that need `cells`
 // (grown by half the padding), smallest first (ties: the squarer). Pages are no more elongated
-// than 2:1: longer strips pack badly (and cost a trial each).
+// than PackOptions::maxAspect (2:1 by default): longer strips pack badly (and cost a trial each).
 std::vector<glm::ivec2> smallerPageSizes(glm::ivec2 crop, long long cells, int pageSize,
-                                         int halfPadding) {
+                                         int halfPadding, float maxAspect) {
   std::vector<glm::ivec2> sizes;
   for (int w = kSmallestPageSide; w <= pageSize; w *= 2)
     for (int h = kSmallestPageSide; h <= pageSize; h *= 2)
       if (static_cast<long long>(w + 2 * halfPadding) * (h + 2 * halfPadding) >= cells &&
           static_cast<long long>(w) * h < static_cast<long long>(crop.x) * crop.y &&
-          std::max(w, h) <= 2 * std::min(w, h))
+          std::max(w, h) <= static_cast<double>(maxAspect) * std::min(w, h))
         sizes.emplace_back(w, h);
   std::stable_sort(sizes.begin(), sizes.end(), [](const glm::ivec2& a, const glm::ivec2& b) {
     const long long aa = static_cast<long long>(a.x) * a.y, bb = static_cast<long long>(b.x) * b.y;
@@ -274,45 +275,22 @@ std::vector<glm::ivec2> smallerPageSizes(glm::ivec2 crop, long long cells, int p
   return sizes;
 }
 
-// With power-of-two pages, the last page shrinks to the smallest size that holds what it got:
-// cropped to the power-of-two size that covers its charts, or packed again into a smaller
-// power-of-two page when one holds them.
-void shrinkLastPage(const Packer& packer, const ChartShapes& shapes,
-                    const std::vector<std::uint32_t>& order, int pageSize, int padding,
-                    Atlas& atlas) {
-  const int last = static_cast<int>(atlas.pages.size()) - 1;
-  std::vector<std::uint32_t> mine;
-  long long cells = 0;
-  for (std::uint32_t i : order)
-    if (atlas.placements[i].page == last) {
-      mine.push_back(i);
-      cells += shapes.shape(0, i).halfGrownCells;
-    }
-  // Pages no more elongated than 2:1, as in smallerPageSizes.
-  glm::ivec2 used(1), crop(1);
-  for (std::uint32_t i : mine) {
-    const ChartPlacement& pl = atlas.placements[i];
-    const Bitmap& f = shapes.shape(pl.rotated ? 1 : 0, i).footprint;
-    used = glm::max(used, pl.offset + glm::ivec2(f.width, f.height));
-  }
-  while (crop.x < used.x) crop.x *= 2;
-  while (crop.y < used.y) crop.y *= 2;
-  while (crop.x > 2 * crop.y) crop.y *= 2;
-  while (crop.y > 2 * crop.x) crop.x *= 2;
-  atlas.pages[static_cast<std::size_t>(last)] = PageSize{crop.x, crop.y};
-  // Only smaller sizes need a trial; not those without room for the charts grown by half the
-  // padding either, as they would only fail.
-  const std::vector<glm::ivec2> sizes = smallerPageSizes(crop, cells, pageSize, padding / 2);
-  // Sizes are tried in order, as many at once as there are threads: each thread takes the next
-  // size, unless one before it already held everything; the first that holds everything wins,
-  // whatever the thread count. A trial gives up once one before it holds everything.
-  std::vector<std::vector<ChartPlacement>> placed(sizes.size());
+// The first of `sizes` (in order) whose page holds the charts `mine`, packed into it alone, and
+// their placements there (in `placed`, from `placements` for the other charts); sizes.size()
+// when none does. Sizes are tried as many at once as there are threads: each thread takes the
+// next size, unless one before it already held everything; a trial gives up once one before it
+// holds everything, so the same one wins whatever the thread count.
+std::size_t firstThatHolds(const Packer& packer, const std::vector<std::uint32_t>& mine,
+                           const std::vector<glm::ivec2>& sizes,
+                           const std::vector<ChartPlacement>& placements,
+                           std::vector<ChartPlacement>& placed) {
+  std::vector<std::vector<ChartPlacement>> trial(sizes.size());
   std::atomic<std::size_t> next{0}, held{sizes.size()};
   auto trials = [&] {
     for (std::size_t k; (k = next.fetch_add(1)) < sizes.size() && k < held.load();) {
-      placed[k] = atlas.placements;
-      std::vector<Page> trial;
-      if (!packer.packInto(trial, mine, sizes[k].x, sizes[k].y, false, false, placed[k], &held, k))
+      trial[k] = placements;
+      std::vector<Page> pages;
+      if (!packer.packInto(pages, mine, sizes[k].x, sizes[k].y, false, false, trial[k], &held, k))
         continue;
       for (std::size_t b = held.load(); k < b && !held.compare_exchange_weak(b, k);) {
       }
@@ -322,9 +300,45 @@ void shrinkLastPage(const Packer& packer, const ChartShapes& shapes,
                                static_cast<int>(std::max<std::size_t>(1, sizes.size())));
   tbb::parallel_for(0, threads, [&](int) { trials(); });
   const std::size_t k = held.load();
+  if (k < sizes.size()) placed = std::move(trial[k]);
+  return k;
+}
+
+// With power-of-two pages, the last page shrinks to the smallest size that holds what it got:
+// cropped to the power-of-two size that covers its charts, or packed again into a smaller
+// power-of-two page when one holds them.
+void shrinkLastPage(const Packer& packer, const ChartShapes& shapes,
+                    const std::vector<std::uint32_t>& order, int pageSize, int padding,
+                    float maxAspect, Atlas& atlas) {
+  const int last = static_cast<int>(atlas.pages.size()) - 1;
+  std::vector<std::uint32_t> mine;
+  long long cells = 0;
+  for (std::uint32_t i : order)
+    if (atlas.placements[i].page == last) {
+      mine.push_back(i);
+      cells += shapes.shape(0, i).halfGrownCells;
+    }
+  // Pages no more elongated than maxAspect, as in smallerPageSizes.
+  glm::ivec2 used(1), crop(1);
+  for (std::uint32_t i : mine) {
+    const ChartPlacement& pl = atlas.placements[i];
+    const Bitmap& f = shapes.shape(pl.rotated ? 1 : 0, i).footprint;
+    used = glm::max(used, pl.offset + glm::ivec2(f.width, f.height));
+  }
+  while (crop.x < used.x) crop.x *= 2;
+  while (crop.y < used.y) crop.y *= 2;
+  while (crop.x > static_cast<double>(maxAspect) * crop.y) crop.y *= 2;
+  while (crop.y > static_cast<double>(maxAspect) * crop.x) crop.x *= 2;
+  atlas.pages[static_cast<std::size_t>(last)] = PageSize{crop.x, crop.y};
+  // Only smaller sizes need a trial; not those without room for the charts grown by half the
+  // padding either, as they would only fail.
+  const std::vector<glm::ivec2> sizes =
+      smallerPageSizes(crop, cells, pageSize, padding / 2, maxAspect);
+  std::vector<ChartPlacement> placed;
+  const std::size_t k = firstThatHolds(packer, mine, sizes, atlas.placements, placed);
   if (k < sizes.size()) {
     for (std::uint32_t i : mine) {
-      atlas.placements[i] = placed[k][i];
+      atlas.placements[i] = placed[i];
       atlas.placements[i].page = last;
     }
     atlas.pages[static_cast<std::size_t>(last)] = PageSize{sizes[k].x, sizes[k].y};
@@ -340,6 +354,158 @@ void cropPages(const ChartShapes& shapes, Atlas& atlas) {
     PageSize& page = atlas.pages[static_cast<std::size_t>(pl.page)];
     page.width = std::max(page.width, pl.offset.x + f.width);
     page.height = std::max(page.height, pl.offset.y + f.height);
+  }
+}
+
+// How far charts placed by `placed` reach on `page` (at least 1 x 1).
+glm::ivec2 extentOnPage(const ChartShapes& shapes, const std::vector<std::uint32_t>& which,
+                        const std::vector<ChartPlacement>& placed) {
+  glm::ivec2 used(1);
+  for (std::uint32_t i : which) {
+    const ChartPlacement& pl = placed[i];
+    const Bitmap& f = shapes.shape(pl.rotated ? 1 : 0, i).footprint;
+    used = glm::max(used, pl.offset + glm::ivec2(f.width, f.height));
+  }
+  return used;
+}
+
+// `size` with its shorter side grown until it is no more elongated than maxAspect (the charts
+// stay where they are; the page only gets room).
+glm::ivec2 withAspect(glm::ivec2 size, float maxAspect, int pageSize) {
+  const double a = maxAspect;
+  if (size.x > a * size.y) size.y = std::min(pageSize, static_cast<int>(std::ceil(size.x / a)));
+  if (size.y > a * size.x) size.x = std::min(pageSize, static_cast<int>(std::ceil(size.y / a)));
+  return size;
+}
+
+// The aspects (long side : short side) a last page is tried at, up to maxAspect, squarest first;
+// each but the square both ways (negative: taller than wide).
+// Pages of few charts (kFewCharts or fewer, cheap to pack) are tried at more aspects.
+std::vector<double> trialAspects(float maxAspect, bool few) {
+  std::vector<double> aspects{1.0};
+  const std::vector<double> some{1.25, 1.5, 1.75, 2.0, 3.0, 4.0};
+  const std::vector<double> more{1.125, 1.25, 1.375, 1.5, 1.625, 1.75, 1.875, 2.0, 2.5, 3.0, 4.0};
+  for (double a : few ? more : some)
+    if (a <= maxAspect) {
+      aspects.push_back(a);
+      aspects.push_back(-a);
+    }
+  if (maxAspect > 4.0f) {
+    aspects.push_back(maxAspect);
+    aspects.push_back(-maxAspect);
+  }
+  return aspects;
+}
+
+// A last page of more charts than this is tried at a few sizes only, and only when its crop is
+// more elongated than maxAspect: each trial packs them all, and with that many charts the crop
+// of the lowest-then-leftmost packing leaves little to gain.
+constexpr std::size_t kChartsForFullSearch = 2000;
+// A last page of at most this many charts is searched finer: more aspects, sides to 1/128.
+constexpr std::size_t kFewCharts = 500;
+
+// Without power-of-two pages, every page is cropped to what it holds, and the last one becomes
+// the smallest rectangle, no more elongated than maxAspect, that its charts pack into: at each
+// of a few aspects in turn, the least short side at which they pack is bisected (every step a
+// packing of the page's charts, from the side at which they would fill the page to the side at
+// which it would be as large as the best so far), then cropped to what they cover. The
+// smallest wins (ties: the first aspect). One aspect after another, so the result is the same
+// at any thread count.
+// Long: one search, its bounds and bisection kept together.
+void fitLastPage(const Packer& packer, const ChartShapes& shapes,
+                 const std::vector<std::uint32_t>& order, const PackOptions& options,
+                 Atlas& atlas) {
+  cropPages(shapes, atlas);
+  const int pageSize = pageSide(options);
+  const std::size_t last = atlas.pages.size() - 1;
+  std::vector<std::uint32_t> mine;
+  long long cells = 0;
+  for (std::uint32_t i : order)
+    if (atlas.placements[i].page == static_cast<int>(last)) {
+      mine.push_back(i);
+      cells += shapes.shape(0, i).halfGrownCells;
+    }
+  const glm::ivec2 cropped(atlas.pages[last].width, atlas.pages[last].height);
+  const glm::ivec2 crop = withAspect(cropped, options.maxAspect, pageSize);
+  atlas.pages[last] = PageSize{crop.x, crop.y};
+  if (mine.size() > kChartsForFullSearch) {
+    if (crop == cropped) return;
+    // At maxAspect, the area of the crop, which held them at the full width, and a little more:
+    // the first that holds them wins.
+    const double a = options.maxAspect;
+    const double side = std::sqrt(static_cast<double>(cropped.x) * cropped.y / a);
+    std::vector<glm::ivec2> sizes;
+    for (double f : {1.0, 1.0 + 1.0 / 32, 1.0 + 1.0 / 16}) {
+      const int s = static_cast<int>(std::ceil(side * f));
+      const int l = std::min(pageSize, static_cast<int>(std::ceil(a * s)));
+      const glm::ivec2 d = cropped.x >= cropped.y ? glm::ivec2(l, s) : glm::ivec2(s, l);
+      if (static_cast<long long>(d.x) * d.y < static_cast<long long>(crop.x) * crop.y &&
+          d.x <= pageSize && d.y <= pageSize)
+        sizes.push_back(d);
+    }
+    std::vector<ChartPlacement> placed;
+    const std::size_t k = firstThatHolds(packer, mine, sizes, atlas.placements, placed);
+    if (k == sizes.size()) return;
+    const glm::ivec2 size = withAspect(glm::min(extentOnPage(shapes, mine, placed), sizes[k]),
+                                       options.maxAspect, pageSize);
+    for (std::uint32_t i : mine) {
+      atlas.placements[i] = placed[i];
+      atlas.placements[i].page = static_cast<int>(last);
+    }
+    atlas.pages[last] = PageSize{size.x, size.y};
+    return;
+  }
+  const bool few = mine.size() <= kFewCharts;
+  const std::vector<double> aspects = trialAspects(options.maxAspect, few);
+  const int precision = few ? 128 : 64;
+  const int half = options.padding / 2;
+  auto area = [](glm::ivec2 d) { return static_cast<long long>(d.x) * d.y; };
+  long long bestArea = area(crop);
+  std::vector<ChartPlacement> best, placed;
+  for (double aspect : aspects) {
+    const double a = std::abs(aspect);
+    auto dims = [&](int side) {
+      const int along = std::min(pageSize, static_cast<int>(std::ceil(a * side)));
+      return aspect > 0 ? glm::ivec2(along, side) : glm::ivec2(side, along);
+    };
+    // From the side where the charts grown by half the padding would fill the page ...
+    int lo = 1;
+    while (lo < pageSize && area(dims(lo) + 2 * half) < cells) ++lo;
+    // ... to the largest whose page is smaller than the best so far.
+    int hi = lo;
+    while (hi < pageSize && area(dims(hi + 1)) < bestArea) ++hi;
+    if (area(dims(hi)) >= bestArea) continue;
+    auto packs = [&](int side) {
+      placed = atlas.placements;
+      std::vector<Page> pages;
+      return packer.packInto(pages, mine, dims(side).x, dims(side).y, false, false, placed);
+    };
+    if (!packs(hi)) continue;
+    std::vector<ChartPlacement> found = placed;
+    glm::ivec2 size = dims(hi);
+    // Bisection to within 1/precision of the side (each step a packing).
+    while (hi - lo > std::max(0, hi / precision)) {
+      const int mid = lo + (hi - lo) / 2;
+      if (packs(mid)) {
+        hi = mid;
+        found = placed;
+        size = dims(mid);
+      } else {
+        lo = mid + 1;
+      }
+    }
+    size =
+        withAspect(glm::min(extentOnPage(shapes, mine, found), size), options.maxAspect, pageSize);
+    if (area(size) < bestArea) {
+      bestArea = area(size);
+      best = std::move(found);
+      atlas.pages[last] = PageSize{size.x, size.y};
+    }
+  }
+  if (best.empty()) return;
+  for (std::uint32_t i : mine) {
+    atlas.placements[i] = best[i];
+    atlas.placements[i].page = static_cast<int>(last);
   }
 }
 
@@ -444,9 +610,9 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   pages.clear();
 
   if (options.pow2)
-    shrinkLastPage(packer, shapes, order, pageSize, options.padding, atlas);
+    shrinkLastPage(packer, shapes, order, pageSize, options.padding, options.maxAspect, atlas);
   else
-    cropPages(shapes, atlas);
+    fitLastPage(packer, shapes, order, options, atlas);
 
   std::vector<std::uint8_t> hasUV;
   finalUVs(scene, shapes, atlas, hasUV);
