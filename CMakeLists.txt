@@ -114,7 +114,7 @@ set(LIGHTBAKE_CLI_HELPERS ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_util.cpp
                           ${CMAKE_CURRENT_SOURCE_DIR}/app/progress.cpp
                           ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.cpp
                           ${CMAKE_CURRENT_SOURCE_DIR}/app/view.cpp)
-add_executable(lightbake_cli app/main.cpp app/commands.cpp app/reference.cpp
+add_executable(lightbake_cli app/main.cpp app/commands.cpp app/farm_cli.cpp app/reference.cpp
                             ${LIGHTBAKE_CLI_HELPERS})
 set_target_properties(lightbake_cli PROPERTIES OUTPUT_NAME lightbake)
 target_compile_options(lightbake_cli PRIVATE -Wall -Wextra)

@@ -192,6 +192,8 @@ std::string flagNames(std::string message) {
       {"ReferenceOptions::samples", "--samples"},
       {"CompareOptions::heatRange", "--heat-range"},
       {"CompareOptions::heatMap", "-o"},
+      {"Shard::count", "--shard"},
+      {"Shard::index", "--shard"},
   };
   auto partOfName = [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
@@ -211,6 +213,49 @@ std::string flagNames(std::string message) {
     }
   }
   return message;
+}
+
+bool parseShard(const std::string& text, int& index, int& count) {
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos || slash == 0 || slash + 1 == text.size()) return false;
+  auto number = [](const std::string& digits, int& out) {
+    if (digits.empty() || digits.size() > 6) return false;
+    for (char c : digits)
+      if (c < '0' || c > '9') return false;
+    out = std::stoi(digits);
+    return true;
+  };
+  int i = 0, n = 0;
+  if (!number(text.substr(0, slash), i) || !number(text.substr(slash + 1), n)) return false;
+  if (n < 1 || n > kMaxShardCount || i >= n) return false;
+  index = i;
+  count = n;
+  return true;
+}
+
+std::vector<std::string> withoutFlags(const std::vector<std::string>& tokens,
+                                      const std::vector<std::string>& withValue,
+                                      const std::vector<std::string>& bare) {
+  std::vector<std::string> out;
+  auto named = [](const std::vector<std::string>& names, const std::string& t) {
+    return std::find(names.begin(), names.end(), t) != names.end();
+  };
+  for (std::size_t k = 0; k < tokens.size(); ++k) {
+    const std::string& t = tokens[k];
+    if (named(bare, t)) continue;
+    if (named(withValue, t)) {
+      ++k;  // and its value
+      continue;
+    }
+    const std::size_t equals = t.find('=');
+    if (t.rfind("--", 0) == 0 && equals != std::string::npos &&
+        named(withValue, t.substr(0, equals)))
+      continue;
+    // A short flag with its value joined (-oDIR)
+    if (t.size() > 2 && t[0] == '-' && t[1] != '-' && named(withValue, t.substr(0, 2))) continue;
+    out.push_back(t);
+  }
+  return out;
 }
 
 }  // namespace lightbake::cli

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -49,5 +50,16 @@ std::string lowerExtension(const std::string& path);
 // "PackOptions::pow2 false") replaced by the flag that sets it ("--padding 4", "--no-pow2"), so
 // that library messages speak the command line's language.
 std::string flagNames(std::string message);
+
+// --shard I/N: shard I (from 0) of N, N from 1 to kMaxShardCount; false for anything else.
+constexpr int kMaxShardCount = 65536;
+bool parseShard(const std::string& text, int& index, int& count);
+
+// `tokens` (a command's arguments) without the flags named: those of `withValue` with their value
+// (as "--flag value", "--flag=value", or "-fvalue" for a one-letter flag), those of `bare` alone.
+// For the flags a bake farm stores (each process's own ones left out).
+std::vector<std::string> withoutFlags(const std::vector<std::string>& tokens,
+                                      const std::vector<std::string>& withValue,
+                                      const std::vector<std::string>& bare);
 
 }  // namespace lightbake::cli

@@ -13,6 +13,7 @@
 
 #include "cli_util.h"
 #include "exit_codes.h"
+#include "farm_cli.h"
 #include "progress.h"
 #include "reference.h"
 
@@ -236,11 +237,16 @@ int runUnwrap(const UnwrapArgs& a) {
   return kSuccess;
 }
 
-int runBake(const BakeArgs& a) {
+int runBake(const BakeArgs& a, const std::vector<BakeSums>* parts) {
   Progress progress(a.quiet, stderrIsTerminal());
   checkPack(a.unwrap.pack);
   if (a.sky.size() == 2)
     throw OptionsError("BakeOptions::skyRadiance", "--sky takes one value (grey) or three (R G B)");
+  const Shard shard = shardOf(a);
+  if (shard.count > 1 && a.bake.timeBudgetSeconds > 0)
+    throw OptionsError("BakeOptions::timeBudgetSeconds",
+                       "--time-budget cannot bound a shard (--shard): every shard must take all "
+                       "its samples for the merge");
   prepareOutputFolder(a.unwrap.outputDir);
   PhaseTimes times;
   BakeOptions fit = a.bake;
@@ -251,12 +257,23 @@ int runBake(const BakeArgs& a) {
   parsePngEncoding(a.pngEncoding, outputOptions.pngEncoding);  // CLI11 checked the name
   outputOptions.exr = a.format == "exr" || a.format == "both";
   outputOptions.hdr = a.format == "hdr" || a.format == "both";
-  checkFolderWritable(outputOptions.folder,
-                      estimateBakeOutputBytes(u.atlas, outputOptions, a.bake.aoDistance > 0));
+  if (a.shard.empty())
+    checkFolderWritable(outputOptions.folder,
+                        estimateBakeOutputBytes(u.atlas, outputOptions, a.bake.aoDistance > 0));
   EnvironmentMap skyMap;
   const BakeOptions options = bakeOptions(a, skyMap, progress);
-  progress.begin("bake");
-  BakeResult baked = bake(u.scene, u.atlas, options);
+  if (!a.shard.empty()) {
+    progress.begin("bake shard " + a.shard);
+    const std::filesystem::path part = bakeShardToFile(a, u.scene, u.atlas, options);
+    progress.end();
+    std::fprintf(stderr, "baked shard %s in %.2f s; wrote %s\n", a.shard.c_str(), progress.total(),
+                 part.string().c_str());
+    return kSuccess;
+  }
+  progress.begin(parts ? "merge" : "bake");
+  BakeResult baked = parts ? mergeShards(u.scene, u.atlas, options, *parts, farmJob(a, u.scene))
+                     : isFarmBake(a) ? bakeCheckpointed(a, u.scene, u.atlas, options)
+                                     : bake(u.scene, u.atlas, options);
   times.emplace_back("bake", progress.end());
   printWarnings(a.unwrap.input, baked.warnings);
   if (!a.quiet && baked.stats.samples < options.samples)

@@ -38,6 +38,18 @@ struct BakeArgs {
   std::string format = "exr";        // lightmap_<k>.exr, .hdr or both
   std::string pngEncoding = "rgbm";  // of the PNGs in the .glb (lightmap_encoding.h)
   std::string doubleSided = "auto";  // BakeOptions::doubleSided: auto or front
+  // Bake farms (farm_cli.h): --shard I/N, --checkpoint DIR, --resume DIR; and the arguments
+  // after `bake` as given, which a farm's sums files store.
+  std::string shard, checkpoint, resume;
+  std::vector<std::string> flags;
+};
+
+// `lightbake merge PART... -o OUT`: the parts (files, or folders of shard-*.lbpart) of one bake.
+struct MergeArgs {
+  std::vector<std::string> parts;
+  std::string outputDir;
+  int threads = 0;
+  bool quiet = false;
 };
 
 // render --reference: the path tracer's samples and the light, as `bake` takes it.
@@ -60,7 +72,8 @@ void setSky(const std::vector<std::string>& sky, BakeOptions& options, Environme
 int runInspect(const InspectArgs& a);
 int runConvert(const ConvertArgs& a);
 int runUnwrap(const UnwrapArgs& a);
-int runBake(const BakeArgs& a);
+// A bake; with `parts`, the merge of a sharded one (farm_cli.h): their sums instead of tracing.
+int runBake(const BakeArgs& a, const std::vector<BakeSums>* parts = nullptr);
 int runRender(RenderArgs a);
 
 }  // namespace lightbake::cli

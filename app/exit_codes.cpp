@@ -3,6 +3,7 @@
 #include <exception>
 #include <new>
 #include <stdexcept>
+#include <utility>
 
 #include <signal.h>
 
@@ -21,8 +22,10 @@ extern "C" void noteSignal(int signal) {
 
 }  // namespace
 
-Interrupted::Interrupted(int signal)
-    : std::runtime_error("interrupted (" + signalName(signal) + ")"), signal_(signal) {}
+Interrupted::Interrupted(int signal, std::string written)
+    : std::runtime_error("interrupted (" + signalName(signal) + ")"),
+      signal_(signal),
+      written_(std::move(written)) {}
 
 std::string signalName(int signal) {
   if (signal == SIGINT) return "SIGINT";
@@ -54,7 +57,7 @@ int runReportingErrors(const std::function<int()>& command, std::FILE* err) {
     }
     return code;
   } catch (const Interrupted& e) {
-    std::fprintf(err, "lightbake: %s: nothing written\n", e.what());
+    std::fprintf(err, "lightbake: %s: %s\n", e.what(), e.written().c_str());
     return 128 + e.signal();
   } catch (const OptionsError& e) {
     std::fprintf(err, "lightbake: error: %s\n", flagNames(e.what()).c_str());

@@ -24,14 +24,17 @@ int runReportingErrors(const std::function<int()>& command, std::FILE* err);
 
 // Thrown at a safe point of a run after SIGINT or SIGTERM (throwIfInterrupted), so that every
 // temporary of the run is removed on the way out; runReportingErrors prints "lightbake:
-// interrupted (SIGINT): nothing written" and returns 128 + the signal.
+// interrupted (SIGINT): nothing written" (or what `written` says instead: a checkpoint kept) and
+// returns 128 + the signal.
 class Interrupted : public std::runtime_error {
  public:
-  explicit Interrupted(int signal);
+  explicit Interrupted(int signal, std::string written = "nothing written");
   int signal() const { return signal_; }
+  const std::string& written() const { return written_; }
 
  private:
   int signal_;
+  std::string written_;
 };
 
 // SIGINT and SIGTERM only note that they came (the handler sets a flag, which is all a handler

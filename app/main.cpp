@@ -11,6 +11,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "exit_codes.h"
+#include "farm_cli.h"
 #include "reference.h"
 #include "view.h"
 
@@ -163,6 +164,28 @@ void addPostOptions(CLI::App* cmd, BakeArgs& a) {
       ->check(CLI::IsMember({"auto", "front"}));
 }
 
+// Bake farms: shards, checkpoints, resume (README "Bake farms").
+void addFarmOptions(CLI::App* cmd, BakeArgs& a) {
+  cmd->add_option("--shard", a.shard,
+                  "I/N: bake shard I (from 0) of N of the texels and write its raw sums to the "
+                  "output folder as shard-I-of-N.lbpart, for `lightbake merge`")
+      ->check([](const std::string& text) {
+        int i = 0, n = 0;
+        return parseShard(text, i, n)
+                   ? std::string()
+                   : "\"" + text +
+                         "\" is not I/N with 0 <= I < N <= " + std::to_string(kMaxShardCount);
+      });
+  cmd->add_option("--checkpoint", a.checkpoint,
+                  "after each pass, write the running sums to DIR (checkpoint-I-of-N.lbpart), "
+                  "whole or not at all")
+      ->type_name("DIR");
+  cmd->add_option("--resume", a.resume,
+                  "go on from the checkpoint in DIR (written by --checkpoint, also with more "
+                  "--samples than it holds), checkpointing there")
+      ->type_name("DIR");
+}
+
 CLI::App* addBake(CLI::App& app, BakeArgs& a) {
   a.unwrap.unwrap.texelsPerUnit = 16.0f;
   CLI::App* cmd =
@@ -178,7 +201,38 @@ CLI::App* addBake(CLI::App& app, BakeArgs& a) {
   cmd->add_flag("--quiet", a.quiet, "no progress on stderr");
   cmd->add_option("--seed", a.bake.seed, "random seed")->capture_default_str();
   cmd->add_option("--threads", a.bake.threads, "0: all cores")->check(wholeNumber(0));
+  addFarmOptions(cmd, a);
   return cmd;
+}
+
+// Merges the shards of a sharded bake into what `bake` would have written.
+CLI::App* addMerge(CLI::App& app, MergeArgs& a) {
+  CLI::App* cmd = app.add_subcommand(
+      "merge",
+      "Finish a bake from the parts of its shards (bake --shard I/N): the same files "
+      "as one `bake` of the scene");
+  cmd->add_option("PART", a.parts, "part files, or folders of shard-*-of-*.lbpart")->required();
+  cmd->add_option("-o,--output", a.outputDir, "output folder")->required();
+  cmd->add_option("--threads", a.threads, "0: all cores")->check(wholeNumber(0));
+  cmd->add_flag("--quiet", a.quiet, "no progress on stderr");
+  return cmd;
+}
+
+// The bake's flags as a part file stores them (with -o added), parsed as `bake` parses its own.
+BakeArgs parseStoredBakeFlags(const std::vector<std::string>& flags, const std::string& file) {
+  CLI::App app;
+  BakeArgs a;
+  addBake(app, a);
+  std::vector<std::string> args = {"lightbake", "bake"};
+  args.insert(args.end(), flags.begin(), flags.end());
+  std::vector<char*> argv;
+  for (std::string& arg : args) argv.push_back(arg.data());
+  try {
+    app.parse(static_cast<int>(argv.size()), argv.data());
+  } catch (const CLI::ParseError& e) {
+    throw lightbake::Error(file + ": its bake flags do not parse: " + e.what());
+  }
+  return a;
 }
 
 CLI::App* addRender(CLI::App& app, RenderArgs& a) {
@@ -261,6 +315,10 @@ int main(int argc, char** argv) {
   CLI::App* view = addView(app, viewArgs);
   CompareArgs compareArgs;
   CLI::App* compare = addCompare(app, compareArgs);
+  MergeArgs mergeArgs;
+  CLI::App* merge = addMerge(app, mergeArgs);
+  // The bake's arguments as given, which a farm's sums files store
+  if (argc > 1 && std::string(argv[1]) == "bake") bakeArgs.flags.assign(argv + 2, argv + argc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -275,6 +333,7 @@ int main(int argc, char** argv) {
         if (*render) return runRender(renderArgs);
         if (*view) return runView(viewArgs);
         if (*compare) return runCompare(compareArgs);
+        if (*merge) return runMerge(mergeArgs, parseStoredBakeFlags);
         return kSuccess;
       },
       stderr);

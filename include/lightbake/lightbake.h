@@ -11,6 +11,7 @@
 #include <lightbake/compare.h>
 #include <lightbake/encode.h>
 #include <lightbake/error.h>
+#include <lightbake/farm.h>
 #include <lightbake/files.h>
 #include <lightbake/io.h>
 #include <lightbake/lightmap_encoding.h>

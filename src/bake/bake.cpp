@@ -18,6 +18,7 @@
 #include <lightbake/error.h>
 
 #include "bake/bake_bench.h"
+#include "bake/bake_run.h"
 #include "bake/integrator.h"
 #include "bake/memory_estimate.h"
 #include "bake/path_batch.h"
@@ -165,13 +166,8 @@ class TexelPoints {
   int perTexel_;
 };
 
-// The result's pages, one per page of samples: zero, covered where a triangle touches, with
-// their texel links (moved from `links`) and, when `ambientOcclusion`, open. Returns the
-// covered texels, page by page in row order.
-std::vector<Texel> preparePages(const std::vector<TexelSamples>& samples,
-                                std::vector<std::vector<std::uint8_t>>& links,
-                                bool ambientOcclusion, std::vector<LightmapPage>& pages) {
-  LB_CHECK(links.size() == samples.size()) << "texel links for another set of pages";
+// The covered texels of every page, page by page in row order, each with its texel ID.
+std::vector<Texel> coveredTexels(const std::vector<TexelSamples>& samples) {
   std::vector<Texel> texels;
   std::size_t coveredCount = 0;
   for (const TexelSamples& s : samples)
@@ -179,6 +175,21 @@ std::vector<Texel> preparePages(const std::vector<TexelSamples>& samples,
   texels.reserve(coveredCount);
   adviseHugePages(texels.data(), coveredCount * sizeof(Texel));
   std::uint64_t firstId = 0;
+  for (std::uint32_t p = 0; p < samples.size(); ++p) {
+    const TexelSamples& s = samples[p];
+    for (std::uint32_t i = 0; i < s.triangle.size(); ++i)
+      if (s.triangle[i] >= 0) texels.push_back({p, i, firstId + i});
+    firstId += s.triangle.size();
+  }
+  return texels;
+}
+
+// The result's pages, one per page of samples: zero, covered where a triangle touches, with
+// their texel links (moved from `links`) and, when `ambientOcclusion`, open.
+void preparePages(const std::vector<TexelSamples>& samples,
+                  std::vector<std::vector<std::uint8_t>>& links, bool ambientOcclusion,
+                  std::vector<LightmapPage>& pages) {
+  LB_CHECK(links.size() == samples.size()) << "texel links for another set of pages";
   for (std::uint32_t p = 0; p < samples.size(); ++p) {
     const TexelSamples& s = samples[p];
     LightmapPage page;
@@ -192,28 +203,31 @@ std::vector<Texel> preparePages(const std::vector<TexelSamples>& samples,
     page.links = std::move(links[p]);
     if (ambientOcclusion) assignLarge(page.ambientOcclusion, size, 1.0f);
     for (std::uint32_t i = 0; i < s.triangle.size(); ++i)
-      if (s.triangle[i] >= 0) {
-        page.covered[i] = 1;
-        texels.push_back({p, i, firstId + i});
-      }
-    firstId += s.triangle.size();
+      if (s.triangle[i] >= 0) page.covered[i] = 1;
     pages.push_back(std::move(page));
   }
-  return texels;
 }
 
-// Rays traced, added up by the chunks that trace them.
+// Rays traced, added up by the chunks that trace them: the exact part's and ambient occlusion's
+// shadow rays, the paths' shadow rays, the paths' closest-hit rays.
 struct RayCounts {
-  std::atomic<std::uint64_t> shadow{0}, path{0};
+  std::atomic<std::uint64_t> exact{0}, shadow{0}, path{0};
 };
 
-// The exact part of every texel (lights without a size) into exactPart (when not empty), and
-// its ambient occlusion into its page (when options.aoDistance > 0). Texels in parallel chunks;
-// each texel's value depends on its own random streams alone, so any split gives the same bytes.
-void integrateExactPart(const Integrator& integrator, const BakeOptions& options,
-                        const std::vector<Texel>& texels, const TexelPoints& points,
-                        std::vector<glm::vec3>& exactPart, std::vector<LightmapPage>& pages,
-                        RayCounts& rays) {
+// What the integration keeps per texel (texel k of the run's list) and how far it is.
+struct TexelState {
+  std::vector<glm::vec3> exact;  // lights without a size; empty when there are none
+  std::vector<float> ao;         // ambient occlusion; empty unless BakeOptions::aoDistance
+  std::vector<PathSums> sums;    // the sampled part's
+  int done = 0;                  // samples per texel in `sums`
+  RayCounts rays;
+};
+
+// The exact part of every texel (lights without a size) into state.exact (when not empty), and
+// its ambient occlusion into state.ao (when not empty). Texels in parallel chunks; each texel's
+// value depends on its own random streams alone, so any split gives the same bytes.
+void integrateExactPart(const Integrator& integrator, const std::vector<Texel>& texels,
+                        const TexelPoints& points, TexelState& state) {
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, texels.size(), kTexelsPerChunk),
       [&](const tbb::blocked_range<std::size_t>& range) {
@@ -225,13 +239,12 @@ void integrateExactPart(const Integrator& integrator, const BakeOptions& options
           const Texel& t = texels[k];
           points.pointsOf(t, texelPoints);
           const int count = static_cast<int>(texelPoints.size());
-          if (!exactPart.empty())
-            exactPart[k] = integrator.exact(texelPoints.data(), count, queries, shadow);
-          if (options.aoDistance > 0)
-            pages[t.page].ambientOcclusion[t.index] =
-                integrator.ambientOcclusion(texelPoints.data(), count, t.id, shadow);
+          if (!state.exact.empty())
+            state.exact[k] = integrator.exact(texelPoints.data(), count, queries, shadow);
+          if (!state.ao.empty())
+            state.ao[k] = integrator.ambientOcclusion(texelPoints.data(), count, t.id, shadow);
         }
-        rays.shadow += shadow;
+        state.rays.exact += shadow;
       });
 }
 
@@ -278,12 +291,14 @@ void integratePass(const Integrator& integrator, const std::vector<Texel>& texel
       });
 }
 
-// The sampled part of every texel into `sums`, in passes until `samples` per texel are in or
-// the time budget is spent (always at least one pass). Returns the samples per texel taken.
-int integrateSampledPart(const Integrator& integrator, const BakeOptions& options, int samples,
-                         const std::vector<Texel>& texels, const TexelPoints& points,
-                         std::chrono::steady_clock::time_point integrateStart,
-                         std::vector<PathSums>& sums, RayCounts& rays) {
+// The sampled part of every texel into state.sums, from state.done on, in passes until
+// `samples` per texel are in or the time budget is spent (at least one pass when any samples
+// are missing); `afterPass` after each. Passes end at multiples of the pass size, so a bake
+// resumed from any pass takes the same passes on as one that went through.
+void integrateSampledPart(const Integrator& integrator, const BakeOptions& options, int samples,
+                          const std::vector<Texel>& texels, const TexelPoints& points,
+                          std::chrono::steady_clock::time_point integrateStart, TexelState& state,
+                          const std::function<void()>& afterPass) {
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();
   };
@@ -297,31 +312,220 @@ int integrateSampledPart(const Integrator& integrator, const BakeOptions& option
   // A batch per thread, kept over chunks and passes: its buffers reach their size once, where
   // a batch per chunk would grow them again (allocations, copies) every chunk.
   tbb::enumerable_thread_specific<PathBatch> batches;
-  int done = 0;
-  while (done < samples) {
-    const int first = done, last = std::min(samples, done + passSize);
-    integratePass(integrator, texels, points, first, last, batches, sums, rays);
-    done = last;
-    if (options.progress) options.progress(BakeProgress{done, samples, elapsed()});
+  while (state.done < samples) {
+    const int first = state.done;
+    const int last = std::min(samples, (first / passSize + 1) * passSize);
+    integratePass(integrator, texels, points, first, last, batches, state.sums, state.rays);
+    state.done = last;
+    if (afterPass) afterPass();
+    if (options.progress) options.progress(BakeProgress{state.done, samples, elapsed()});
     if (options.timeBudgetSeconds > 0 && elapsed() >= options.timeBudgetSeconds) break;
   }
-  return done;
 }
 
-// Each texel's E/pi (exact part + the mean of its `samples` paths), its sampled part and the
-// share of its first rays that saw a back face, into its page.
-void writeTexels(const std::vector<Texel>& texels, const std::vector<glm::vec3>& exactPart,
-                 const std::vector<PathSums>& sums, int samples, std::vector<LightmapPage>& pages) {
+// Each texel's E/pi (exact part + the mean of its state.done paths), its sampled part, the
+// share of its first rays that saw a back face and its ambient occlusion, into its page.
+void writeTexels(const std::vector<Texel>& texels, const TexelState& state,
+                 std::vector<LightmapPage>& pages) {
   for (std::size_t k = 0; k < texels.size(); ++k) {
     LightmapPage& page = pages[texels[k].page];
-    const PathSums& s = sums[k];
-    const glm::vec3 sampled = (s.direct + s.indirect) / static_cast<float>(samples);
+    const PathSums& s = state.sums[k];
+    const glm::vec3 sampled = (s.direct + s.indirect) / static_cast<float>(state.done);
     page.irradianceOverPi[texels[k].index] =
-        (exactPart.empty() ? glm::vec3(0.0f) : exactPart[k]) + sampled;
+        (state.exact.empty() ? glm::vec3(0.0f) : state.exact[k]) + sampled;
     page.sampledOverPi[texels[k].index] = sampled;
     page.backfaceFraction[texels[k].index] =
         s.firstRays > 0 ? static_cast<float>(s.backfaceHits) / s.firstRays : 0.0f;
+    if (!state.ao.empty()) page.ambientOcclusion[texels[k].index] = state.ao[k];
   }
+}
+
+// Texel samples for the bake: rasterized, each double-sided chart turned to the side it is
+// baked for, moved out of geometry; with the chart counts in result.stats.
+void prepareSamples(const Scene& scene, const Atlas& atlas, const BakeOptions& options,
+                    const RayTracer& tracer, BakeResult& result) {
+  result.samples = rasterizeTexels(scene, atlas, options.supersample);
+  result.chartFromBack =
+      chooseBackCharts(scene, atlas, tracer, result.samples, options.doubleSided);
+  turnToBack(atlas, result.chartFromBack, result.samples);
+  for (std::size_t c = 0; c < atlas.charts.charts.size(); ++c) {
+    const Chart& chart = atlas.charts.charts[c];
+    if (!chart.triangles.empty() &&
+        scene.materials[scene.triangleMaterial[chart.triangles[0]]].doubleSided)
+      ++result.stats.doubleSidedCharts;
+    result.stats.backCharts += result.chartFromBack[c];
+  }
+  if (options.unocclude)
+    result.stats.unoccludedTexels = unoccludeTexels(scene, atlas, tracer, result.samples);
+}
+
+// The farm's view of a run's texels: which shard bakes each tile, this shard's tiles.
+struct ShardPlan {
+  std::vector<std::vector<std::int32_t>> owners;  // shardOfTiles
+  ShardTiles tiles;                               // of run.shard
+};
+
+ShardPlan planShards(const std::vector<TexelSamples>& samples, const Shard& shard) {
+  ShardPlan plan;
+  plan.owners = shardOfTiles(samples, shard.count);
+  for (std::uint32_t p = 0; p < plan.owners.size(); ++p)
+    for (std::uint32_t t = 0; t < plan.owners[p].size(); ++t)
+      if (plan.owners[p][t] == shard.index) {
+        plan.tiles.pages.push_back(p);
+        plan.tiles.tiles.push_back(t);
+      }
+  return plan;
+}
+
+std::int32_t ownerOf(const ShardPlan& plan, const std::vector<TexelSamples>& samples,
+                     const Texel& t) {
+  return plan.owners[t.page][tileOfTexel(t.index, samples[t.page].width)];
+}
+
+// The columns that sums files of this bake carry: exact part and ambient occlusion when made.
+void checkColumns(const BakeSums& sums, bool exact, bool ao) {
+  if (exact != !sums.exact.empty() || ao != !sums.ambientOcclusion.empty())
+    throw Error(
+        fmt::format("{}: its columns do not fit this bake (exact part {}, ambient "
+                    "occlusion {}; the bake has {} and {})",
+                    sums.source, sums.exact.empty() ? "absent" : "present",
+                    sums.ambientOcclusion.empty() ? "absent" : "present", exact ? "one" : "none",
+                    ao ? "one" : "none"));
+}
+
+// Texel j of `from` as texel k of `state`.
+void copyTexel(const BakeSums& from, std::size_t j, TexelState& state, std::size_t k) {
+  if (!state.exact.empty()) state.exact[k] = from.exact[j];
+  if (!state.ao.empty()) state.ao[k] = from.ambientOcclusion[j];
+  PathSums& s = state.sums[k];
+  s.direct = from.direct[j];
+  s.indirect = from.indirect[j];
+  s.backfaceHits = from.backfaceHits[j];
+  s.firstRays = from.firstRays[j];
+}
+
+// The sums a run goes on from: this shard's checkpoint (its tiles those of the plan).
+void resumeFrom(const BakeSums& from, const ShardPlan& plan, const std::vector<Texel>& texels,
+                TexelState& state) {
+  if (from.tilePages != plan.tiles.pages || from.tiles != plan.tiles.tiles ||
+      from.texels() != texels.size())
+    throw Error(
+        fmt::format("{}: its tiles are not those of shard {} of {} of this atlas ({} "
+                    "texels, this shard has {})",
+                    from.source, from.shard.index, from.shard.count, from.texels(), texels.size()));
+  checkColumns(from, !state.exact.empty(), !state.ao.empty());
+  for (std::size_t k = 0; k < texels.size(); ++k) copyTexel(from, k, state, k);
+  state.done = from.samplesDone;
+  state.rays.exact = from.exactShadowRays;
+  state.rays.shadow = from.pathShadowRays;
+  state.rays.path = from.pathRays;
+}
+
+// Every texel's sums from the parts of a sharded bake, each shard once (checkShardSet): each
+// part's texels in order are its tiles' covered texels in the bake's order.
+void takeParts(const std::vector<BakeSums>& parts, const std::vector<TexelSamples>& samples,
+               const std::vector<Texel>& texels, TexelState& state) {
+  const int count = parts.at(0).shard.count;
+  const ShardPlan plan = planShards(samples, Shard{0, count});
+  std::vector<const BakeSums*> byShard(static_cast<std::size_t>(count), nullptr);
+  for (const BakeSums& p : parts) byShard.at(static_cast<std::size_t>(p.shard.index)) = &p;
+  std::vector<std::size_t> next(byShard.size(), 0), expected(byShard.size(), 0);
+  for (const Texel& t : texels) ++expected[static_cast<std::size_t>(ownerOf(plan, samples, t))];
+  for (std::size_t i = 0; i < byShard.size(); ++i) {
+    LB_CHECK(byShard[i] != nullptr) << "shard " << i << " missing: not checked by checkShardSet";
+    const ShardPlan own = planShards(samples, Shard{static_cast<int>(i), count});
+    const BakeSums& p = *byShard[i];
+    if (p.tilePages != own.tiles.pages || p.tiles != own.tiles.tiles || p.texels() != expected[i])
+      throw Error(
+          fmt::format("{}: its tiles are not those of shard {} of {} of this atlas ({} "
+                      "texels, the shard has {})",
+                      p.source, i, count, p.texels(), expected[i]));
+    checkColumns(p, !state.exact.empty(), !state.ao.empty());
+  }
+  for (std::size_t k = 0; k < texels.size(); ++k) {
+    const auto i = static_cast<std::size_t>(ownerOf(plan, samples, texels[k]));
+    copyTexel(*byShard[i], next[i]++, state, k);
+  }
+  state.done = parts[0].samplesDone;
+  for (const BakeSums& p : parts) {
+    state.rays.exact += p.exactShadowRays;
+    state.rays.shadow += p.pathShadowRays;
+    state.rays.path += p.pathRays;
+  }
+}
+
+// The run's state as a sums file holds it.
+void snapshot(const BakeRun& run, const ShardPlan& plan, const TexelState& state, int samples,
+              BakeSums& out) {
+  LB_CHECK(run.identity != nullptr) << "a checkpoint without the bake's identity";
+  out = *run.identity;
+  out.shard = run.shard;
+  out.samplesDone = state.done;
+  out.samplesWanted = samples;
+  out.tilePages = plan.tiles.pages;
+  out.tiles = plan.tiles.tiles;
+  out.exact = state.exact;
+  out.ambientOcclusion = state.ao;
+  const std::size_t n = state.sums.size();
+  out.direct.resize(n);
+  out.indirect.resize(n);
+  out.backfaceHits.resize(n);
+  out.firstRays.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    out.direct[k] = state.sums[k].direct;
+    out.indirect[k] = state.sums[k].indirect;
+    out.backfaceHits[k] = state.sums[k].backfaceHits;
+    out.firstRays[k] = state.sums[k].firstRays;
+  }
+  out.exactShadowRays = state.rays.exact.load();
+  out.pathShadowRays = state.rays.shadow.load();
+  out.pathRays = state.rays.path.load();
+}
+
+// The figures of a finished bake: samples, bounces, rays, and the long-path warning.
+void finishStats(const Scene& scene, const BakeOptions& options, const TexelState& state,
+                 std::size_t texels, BakeResult& result) {
+  result.stats.samples = state.done;
+  result.stats.supersample = options.supersample;
+  result.stats.bounces = options.bounces;
+  result.stats.bounceCap = bounceCap(options);
+  const double paths = static_cast<double>(texels) * state.done;
+  const double raysPerPath = paths > 0 ? state.rays.path.load() / paths : 0.0;
+  if (options.bounces == kUnboundedBounces && raysPerPath >= kLongPathRays)
+    result.warnings.push_back(longPathWarning(scene, options, raysPerPath));
+  result.stats.shadowRays = state.rays.exact.load() + state.rays.shadow.load();
+  result.stats.pathRays = state.rays.path.load();
+}
+
+// The texels' light: from the parts (a merge), or integrated, going on from run.resume.
+void integrateTexels(const Integrator& integrator, const BakeOptions& options, int samples,
+                     const BakeRun& run, const ShardPlan& plan, const BakeResult& result,
+                     const std::vector<Texel>& texels, const TexelPoints& points,
+                     TexelState& state) {
+  if (run.parts) {
+    takeParts(*run.parts, result.samples, texels, state);
+    return;
+  }
+  const auto integrateStart = std::chrono::steady_clock::now();
+  bool exactDone = false;
+  if (run.resume) {
+    resumeFrom(*run.resume, plan, texels, state);
+    // Ambient occlusion casts as many rays as the bake takes samples: made again when that
+    // changed (and with it the exact part, whose rays are counted together).
+    exactDone = run.resume->samplesWanted == samples || state.ao.empty();
+    if (!exactDone) state.rays.exact = 0;
+  }
+  if (!exactDone && (!state.exact.empty() || !state.ao.empty()))
+    integrateExactPart(integrator, texels, points, state);
+  std::function<void()> afterPass;
+  if (run.checkpoint && *run.checkpoint)
+    afterPass = [&] {
+      BakeSums sums;
+      snapshot(run, plan, state, samples, sums);
+      (*run.checkpoint)(sums);
+    };
+  integrateSampledPart(integrator, options, samples, texels, points, integrateStart, state,
+                       afterPass);
 }
 
 }  // namespace
@@ -346,6 +550,11 @@ BakeResult bake(const Scene& scene, const Atlas& atlas, const BakeOptions& optio
 
 BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeOptions& options,
                              std::vector<RecordedRay>* rays) {
+  return runBake(scene, atlas, options, BakeRun{}, rays);
+}
+
+BakeResult runBake(const Scene& scene, const Atlas& atlas, const BakeOptions& options,
+                   const BakeRun& run, std::vector<RecordedRay>* rays) {
   checkOptions(options);
   LB_CHECK(scene.triangleMaterial.size() == scene.triangles.size() &&
            scene.triangleDegenerate.size() == scene.triangles.size())
@@ -361,42 +570,40 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
         tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(options.threads));
 
   checkAtlasBakeFits(scene, atlas, options);
-  // Texel samples, moved out of geometry, and which neighbours see each other
+  // Texel samples, moved out of geometry, and (for the pages) which neighbours see each other
   BakeResult result;
-  result.samples = rasterizeTexels(scene, atlas, options.supersample);
   RayTracer tracer(scene);
-  result.chartFromBack =
-      chooseBackCharts(scene, atlas, tracer, result.samples, options.doubleSided);
-  turnToBack(atlas, result.chartFromBack, result.samples);
-  for (std::size_t c = 0; c < atlas.charts.charts.size(); ++c) {
-    const Chart& chart = atlas.charts.charts[c];
-    if (!chart.triangles.empty() &&
-        scene.materials[scene.triangleMaterial[chart.triangles[0]]].doubleSided)
-      ++result.stats.doubleSidedCharts;
-    result.stats.backCharts += result.chartFromBack[c];
+  prepareSamples(scene, atlas, options, tracer, result);
+  const bool pages = run.sums == nullptr;  // a shard's run makes sums, not pages
+  std::vector<Texel> texels = coveredTexels(result.samples);
+  result.stats.texels = texels.size();
+  if (pages) {
+    std::vector<std::vector<std::uint8_t>> links = linkTexels(atlas, tracer, result.samples);
+    preparePages(result.samples, links, options.aoDistance > 0, result.pages);
   }
-  if (options.unocclude)
-    result.stats.unoccludedTexels = unoccludeTexels(scene, atlas, tracer, result.samples);
-  std::vector<std::vector<std::uint8_t>> links = linkTexels(atlas, tracer, result.samples);
+  // A shard's texels: those of its tiles
+  ShardPlan plan;
+  if (run.identity) plan = planShards(result.samples, run.shard);
+  if (run.shard.count > 1)
+    texels.erase(std::remove_if(texels.begin(), texels.end(),
+                                [&](const Texel& t) {
+                                  return ownerOf(plan, result.samples, t) != run.shard.index;
+                                }),
+                 texels.end());
   if (rays) tracer.startRecording();
   const Integrator integrator(scene, options, samples, tracer);
-
-  // The pages and the covered texels
-  const std::vector<Texel> texels =
-      preparePages(result.samples, links, options.aoDistance > 0, result.pages);
-  result.stats.texels = texels.size();
-  if (texels.empty())
+  if (result.stats.texels == 0)
     result.warnings.push_back(
         "no texel to bake: every triangle is degenerate in the light-map UVs or too small for "
         "the texel density");
   if (!integrator.hasLight())
     result.warnings.push_back(
         "nothing gives light (no lights, no emissive surfaces, no sky): the light maps are black");
-  // Per texel: the exact part (lights without a size) and the sampled part's sums.
-  std::vector<glm::vec3> exactPart;
-  if (integrator.hasExactPart()) assignLarge(exactPart, texels.size(), glm::vec3(0.0f));
-  std::vector<PathSums> sampledSum;
-  assignLarge(sampledSum, texels.size(), PathSums{});
+  // Per texel: the exact part (lights without a size), ambient occlusion, the sampled part's sums
+  TexelState state;
+  if (integrator.hasExactPart()) assignLarge(state.exact, texels.size(), glm::vec3(0.0f));
+  if (options.aoDistance > 0) assignLarge(state.ao, texels.size(), 1.0f);
+  assignLarge(state.sums, texels.size(), PathSums{});
 
   // Integrate: the exact part and ambient occlusion once, then the sampled part in passes
   // What came before sets up the integration's input and output (texel samples, the pages' and
@@ -404,27 +611,17 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
   // it: integrateSeconds leaves it out.
   const auto integrateStart = std::chrono::steady_clock::now();
   const TexelPoints points(result.samples, tracer, options.supersample * options.supersample);
-  RayCounts rayCounts;
-  if (integrator.hasExactPart() || options.aoDistance > 0)
-    integrateExactPart(integrator, options, texels, points, exactPart, result.pages, rayCounts);
-  const int done = integrateSampledPart(integrator, options, samples, texels, points,
-                                        integrateStart, sampledSum, rayCounts);
-  writeTexels(texels, exactPart, sampledSum, done, result.pages);
-  markOpenTexels(scene, atlas, tracer, result.samples, result.pages);
-
-  result.stats.samples = done;
-  result.stats.supersample = options.supersample;
-  result.stats.bounces = options.bounces;
-  result.stats.bounceCap = bounceCap(options);
-  const double paths = static_cast<double>(texels.size()) * done;
-  const double raysPerPath = paths > 0 ? rayCounts.path.load() / paths : 0.0;
-  if (options.bounces == kUnboundedBounces && raysPerPath >= kLongPathRays)
-    result.warnings.push_back(longPathWarning(scene, options, raysPerPath));
+  integrateTexels(integrator, options, samples, run, plan, result, texels, points, state);
+  if (run.sums) {
+    snapshot(run, plan, state, samples, *run.sums);
+  } else {
+    writeTexels(texels, state, result.pages);
+    markOpenTexels(scene, atlas, tracer, result.samples, result.pages);
+  }
+  finishStats(scene, options, state, texels.size(), result);
   if (rays) *rays = tracer.takeRecorded();
   result.stats.integrateSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();
-  result.stats.shadowRays = rayCounts.shadow.load();
-  result.stats.pathRays = rayCounts.path.load();
   result.stats.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
