@@ -24,6 +24,10 @@ add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:
 add_test(NAME interrupts COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh
                                  $<TARGET_FILE:lightbake_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(interrupts PROPERTIES TIMEOUT 120)
+# Bake farms: shards merged, bad parts refused, checkpoints resumed after kill -9 and SIGINT.
+add_test(NAME farm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/farm_test.sh $<TARGET_FILE:lightbake_cli>
+                           ${PROJECT_SOURCE_DIR})
+set_tests_properties(farm PROPERTIES TIMEOUT 300)
 
 # Writes exported samples (UVs, pages, MOZ_lightmap, instancing, strips...) for the validator.
 add_executable(export_samples export_samples.cpp test_scenes.cpp)
