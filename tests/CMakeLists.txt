@@ -28,6 +28,12 @@ set_tests_properties(interrupts PROPERTIES TIMEOUT 120)
 add_test(NAME farm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/farm_test.sh $<TARGET_FILE:lightbake_cli>
                            ${PROJECT_SOURCE_DIR})
 set_tests_properties(farm PROPERTIES TIMEOUT 300)
+# scripts/slurm/lightbake-farm on a one-node Slurm cluster (munged, slurmctld, slurmd started and
+# stopped by the test; slurm-wlm and munge installed with apt-get when missing): the same bytes as
+# a local bake. Skipped (77) with the reason when not root or the packages cannot be had.
+add_test(NAME slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:lightbake_cli>
+                            ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # Writes exported samples (UVs, pages, MOZ_lightmap, instancing, strips...) for the validator.
 add_executable(export_samples export_samples.cpp test_scenes.cpp)
