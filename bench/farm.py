@@ -17,7 +17,9 @@ pass and the checkpoint's bytes.
     python3 bench/farm.py [--cli build/lightbake] [--scene ../shared/scenes/zdm2/zdm2.glb]
         [--densities 4,8] [--shards 2,4] [--samples 16] [--bounces 3] [--checkpoint-density 6]
 
-Timings on a shared machine are noisy; each figure is one run.
+Times are each process's CPU seconds (user + system: what it takes on an idle core, whatever
+else loads the machine), --wall for wall-clock seconds; "2 shards at once" is always wall time.
+Each figure is one run.
 """
 import argparse
 import os
@@ -31,10 +33,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 ZDM2 = ROOT.parent / "shared" / "scenes" / "zdm2" / "zdm2.glb"
+CPU_TIME = True  # --wall turns it off
 
 
 def run(cmd, cpu=None):
-    """Runs cmd (pinned to `cpu` when given); returns (seconds, peak KiB, stderr)."""
+    """Runs cmd (pinned to `cpu` when given); returns (seconds, peak KiB, stderr). The seconds
+    are the process's CPU time (user + system) when CPU_TIME is set: on a machine that others
+    load too, a one-thread process's CPU time is what it would take on an idle core, where its
+    wall time also holds the waits for the core."""
     if cpu is not None:
         cmd = ["taskset", "-c", str(cpu)] + cmd
     start = time.monotonic()
@@ -42,6 +48,8 @@ def run(cmd, cpu=None):
     err = p.stderr.read()
     _, status, usage = os.wait4(p.pid, 0)
     seconds = time.monotonic() - start
+    if CPU_TIME:
+        seconds = usage.ru_utime + usage.ru_stime
     p.returncode = os.waitstatus_to_exitcode(status)
     if p.returncode != 0:
         sys.exit(f"failed ({p.returncode}): {' '.join(cmd)}\n{err}")
@@ -80,13 +88,18 @@ def main():
     ap.add_argument("--cpus", default="0,1", help="two CPUs for the runs: the first for one-CPU runs")
     ap.add_argument("--checkpoint-density", type=float, default=6.0)
     ap.add_argument("--keep", action="store_true", help="keep the work folder")
+    ap.add_argument("--wall", action="store_true",
+                    help="wall-clock seconds instead of CPU seconds (on an idle machine)")
     a = ap.parse_args()
+    global CPU_TIME
+    CPU_TIME = not a.wall
     if not Path(a.scene).exists():
         sys.exit(f"no scene at {a.scene} (../shared/scenes, or --scene)")
     cpus = [int(c) for c in a.cpus.split(",")]
     work = Path(tempfile.mkdtemp(prefix="lightbake-farm-bench-"))
     print(f"scene {a.scene}, {a.samples} samples, {a.bounces} bounces, sky {a.sky}; one thread "
-          f"a process, pinned to CPU {cpus[0]} (and {cpus[1]} for two at once)")
+          f"a process, pinned to CPU {cpus[0]} (and {cpus[1]} for two at once); "
+          f"{'wall' if a.wall else 'CPU (user + system)'} seconds but where said")
     try:
         for tpu in [float(d) for d in a.densities.split(",")]:
             flags = ["--texels-per-unit", str(tpu), "--samples", str(a.samples), "--bounces",

@@ -6,6 +6,7 @@
 #include <new>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <lightbake/error.h>
 
@@ -122,6 +123,30 @@ TEST(CliFlags, Stops) {
   EXPECT_EQ(stops, -2.5f);
   EXPECT_TRUE(parseStops("64", stops));
   for (const char* bad : {"65", "nan", "bright", ""}) EXPECT_FALSE(parseStops(bad, stops)) << bad;
+}
+
+TEST(CliFlags, Shards) {
+  int i = -1, n = -1;
+  EXPECT_TRUE(parseShard("0/1", i, n));
+  EXPECT_EQ(i, 0);
+  EXPECT_EQ(n, 1);
+  EXPECT_TRUE(parseShard("6/7", i, n));
+  EXPECT_EQ(i, 6);
+  EXPECT_EQ(n, 7);
+  for (const char* bad :
+       {"", "/", "1/", "/4", "4/4", "-1/4", "1/0", "a/4", "1/4/2", "1 /4", "0/65537", "1.0/4"})
+    EXPECT_FALSE(parseShard(bad, i, n)) << bad;
+}
+
+// What a farm's part stores of a bake's flags: each process's own ones left out, in each form.
+TEST(CliFlags, FlagsLeftOutOfAFarmsParts) {
+  const std::vector<std::string> flags = {"scene.glb",  "-o",          "out",        "--shard",
+                                          "1/4",        "--samples",   "64",         "--threads=2",
+                                          "--quiet",    "-oOUT",       "--seed",     "3",
+                                          "--output=x", "--no-stitch", "--shards-x", "5"};
+  EXPECT_EQ(withoutFlags(flags, {"-o", "--output", "--shard", "--threads"}, {"--quiet"}),
+            (std::vector<std::string>{"scene.glb", "--samples", "64", "--seed", "3", "--no-stitch",
+                                      "--shards-x", "5"}));
 }
 
 }  // namespace
