@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <optional>
+#include <thread>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -71,32 +74,77 @@ std::optional<BakeSums> resumeSums(const BakeArgs& a) {
 }
 
 // Writes each pass's sums to the checkpoint file (--checkpoint, or --resume's folder), whole or
-// not at all; `last` says what it holds, for the message when the run is stopped.
-CheckpointFunction checkpointWriter(const BakeArgs& a, std::string& last) {
-  const std::string folder = !a.checkpoint.empty() ? a.checkpoint : a.resume;
-  if (folder.empty()) return {};
-  fs::create_directories(folder);
-  for (const fs::path& stale : removeStaleTemporaries(folder))
-    std::fprintf(stderr, "lightbake: removed %s, left by a run that no longer runs\n",
-                 stale.string().c_str());
-  const fs::path file = sumsFile(folder, "checkpoint", shardOf(a));
-  return [file, folder, &last](const BakeSums& sums) {
-    writeFileAtomic(file, encodeBakeSums(sums));
-    last = fmt::format(
+// not at all. The bytes are made on the bake's thread; their write (and its fsync, most of its
+// time) runs on a thread of its own while the next pass bakes. A checkpoint waits for the one
+// before; finish() waits for the last and rethrows a write's error.
+class CheckpointWriter {
+ public:
+  explicit CheckpointWriter(const BakeArgs& a)
+      : folder_(!a.checkpoint.empty() ? a.checkpoint : a.resume) {
+    if (folder_.empty()) return;
+    fs::create_directories(folder_);
+    for (const fs::path& stale : removeStaleTemporaries(folder_))
+      std::fprintf(stderr, "lightbake: removed %s, left by a run that no longer runs\n",
+                   stale.string().c_str());
+    file_ = sumsFile(folder_, "checkpoint", shardOf(a));
+  }
+  ~CheckpointWriter() {
+    if (worker_.joinable()) worker_.join();
+  }
+  CheckpointWriter(const CheckpointWriter&) = delete;
+  CheckpointWriter& operator=(const CheckpointWriter&) = delete;
+
+  CheckpointFunction function() {
+    if (folder_.empty()) return {};
+    return [this](const BakeSums& sums) { write(sums); };
+  }
+
+  void finish() {
+    if (worker_.joinable()) worker_.join();
+    if (failed_) std::rethrow_exception(std::exchange(failed_, nullptr));
+  }
+
+  // What the last checkpoint written holds, for the message when the run is stopped; empty
+  // when none was.
+  const std::string& last() const { return last_; }
+
+ private:
+  void write(const BakeSums& sums) {
+    std::vector<std::uint8_t> bytes = encodeBakeSums(sums);
+    finish();
+    const std::string holds = fmt::format(
         "checkpoint {} holds {} of {} samples per texel; the same command with "
         "--resume {} goes on from it",
-        file.string(), sums.samplesDone, sums.samplesWanted, folder);
-  };
-}
+        file_.string(), sums.samplesDone, sums.samplesWanted, folder_);
+    worker_ = std::thread([this, bytes = std::move(bytes), holds] {
+      try {
+        writeFileAtomic(file_, bytes);
+        last_ = holds;
+      } catch (...) {
+        failed_ = std::current_exception();
+      }
+    });
+  }
 
-// Runs `bakeIt`, turning an interrupt after a checkpoint into one that says where it is.
+  std::string folder_;
+  fs::path file_;
+  std::thread worker_;
+  std::string last_;
+  std::exception_ptr failed_;
+};
+
+// Runs `bakeIt` with the checkpoints of `writer`, waiting for the last one to be written; an
+// interrupt after a checkpoint says where it is.
 template <class F>
-auto keepingCheckpoint(const std::string& last, F bakeIt) {
+auto keepingCheckpoint(CheckpointWriter& writer, F bakeIt) {
   try {
-    return bakeIt();
+    auto result = bakeIt();
+    writer.finish();
+    return result;
   } catch (const Interrupted& e) {
-    if (last.empty()) throw;
-    throw Interrupted(e.signal(), "no light maps written; " + last);
+    writer.finish();
+    if (writer.last().empty()) throw;
+    throw Interrupted(e.signal(), "no light maps written; " + writer.last());
   }
 }
 
@@ -164,11 +212,10 @@ fs::path bakeShardToFile(const BakeArgs& a, const Scene& scene, const Atlas& atl
                          const BakeOptions& options) {
   const Shard shard = shardOf(a);
   const std::optional<BakeSums> resume = resumeSums(a);
-  std::string last;
-  const CheckpointFunction checkpoint = checkpointWriter(a, last);
-  const BakeSums sums = keepingCheckpoint(last, [&] {
+  CheckpointWriter writer(a);
+  const BakeSums sums = keepingCheckpoint(writer, [&] {
     return bakeShard(scene, atlas, options, shard, farmJob(a, scene), resume ? &*resume : nullptr,
-                     checkpoint);
+                     writer.function());
   });
   throwIfInterrupted();
   fs::create_directories(a.unwrap.outputDir);
@@ -183,11 +230,10 @@ BakeResult bakeCheckpointed(const BakeArgs& a, const Scene& scene, const Atlas& 
   if (resume && !a.quiet)
     std::fprintf(stderr, "resuming from %s: %d of %d samples per texel\n", resume->source.c_str(),
                  resume->samplesDone, samplesPerTexel(options));
-  std::string last;
-  const CheckpointFunction checkpoint = checkpointWriter(a, last);
-  return keepingCheckpoint(last, [&] {
+  CheckpointWriter writer(a);
+  return keepingCheckpoint(writer, [&] {
     return bakeWithCheckpoints(scene, atlas, options, farmJob(a, scene),
-                               resume ? &*resume : nullptr, checkpoint);
+                               resume ? &*resume : nullptr, writer.function());
   });
 }
 

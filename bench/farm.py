@@ -122,14 +122,17 @@ def main():
                     mems.append(m)
                 mean = sum(times) / n
                 merged = work / f"merged_{tpu}_{n}"
-                t_merge, m_merge, _ = run([a.cli, "merge", str(parts), "-o", str(merged),
-                                           "--threads", "1"], cpus[0])
+                t_merge, m_merge, err = run([a.cli, "merge", str(parts), "-o", str(merged),
+                                             "--threads", "1"], cpus[0])
+                merge_phases = ", ".join(f"{p} {phase(err, p):.2f}" for p in
+                                         ("import", "unwrap + pack", "merge", "clean-up",
+                                          "encode + write"))
                 part_bytes = sum(p.stat().st_size for p in parts.iterdir())
                 print(f"  {n} shards: " + ", ".join(f"{t:.2f}" for t in times) +
                       f" s (mean {mean:.2f}, imbalance {max(times) / mean:.3f}, serial "
                       f"import/unwrap/pack {sum(serial) / n:.2f} s each, peak "
                       f"{max(mems) / 1024:.0f} MiB); parts {part_bytes / 2**20:.1f} MiB; merge "
-                      f"{t_merge:.2f} s, peak {m_merge / 1024:.0f} MiB; same bytes as one "
+                      f"{t_merge:.2f} s ({merge_phases} s wall), peak {m_merge / 1024:.0f} MiB; same bytes as one "
                       f"process: {'yes' if same_files(ref, merged) else 'NO'}")
                 measured.append((n, mean, max(times) / mean, sum(serial) / n, t_merge))
             # Two shards at once on two CPUs
@@ -155,7 +158,7 @@ def main():
                     mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
                     slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / \
                         sum((x - mx) ** 2 for x in xs)
-                    fixed = max(my - slope * mx, measured[-1][3])
+                    fixed = max(my - slope * mx, 0.0)
                     divisible = max(0.0, (my - fixed) / mx)
                 else:
                     fixed = measured[0][3]

@@ -7,6 +7,8 @@
 # local `lightbake bake`. Every daemon it started is stopped on exit (by its process id).
 #
 # usage: tests/slurm_test.sh <lightbake-binary> <source-dir>
+# LIGHTBAKE_SLURM_SCENE (a scene file) and LIGHTBAKE_SLURM_FLAGS (bake flags, split on spaces)
+# bake another scene than the example, to time it (the wall times are printed).
 # Needs root; installs slurm-wlm and munge with apt-get when they are missing. Exit 0 the same
 # bytes, 1 a difference or a failed step, 77 skipped (the reason printed).
 set -u
@@ -126,12 +128,15 @@ echo "one-node Slurm cluster up on port $port (node $host)"
 
 # The farm: 4 shards and the merge, against a local bake
 scene=$tmp/work/cornell_box.gltf
-cp "$src/examples/cornell_box.gltf" "$src/examples/cornell_box.bin" "$tmp/work/" 2>/dev/null ||
-  cp "$src"/examples/cornell_box.* "$tmp/work/"
+cp "$src/examples/cornell_box.gltf" "$tmp/work/"
 flags=(--texels-per-unit 24 --samples 8 --ao 0.5)
+if [ -n "${LIGHTBAKE_SLURM_SCENE:-}" ]; then
+  scene=$(realpath "$LIGHTBAKE_SLURM_SCENE")
+  read -r -a flags <<<"${LIGHTBAKE_SLURM_FLAGS:-}"
+fi
 start=$(date +%s.%N)
 "$src/scripts/slurm/lightbake-farm" -n 4 -p lbtest -c 1 -t 10 --lightbake "$bin" \
-  "$scene" -o "$tmp/work/out" -- "${flags[@]}" >"$tmp/farm.out" 2>&1 || {
+  "$scene" -o "$tmp/work/out" -- "${flags[@]+"${flags[@]}"}" >"$tmp/farm.out" 2>&1 || {
   cat "$tmp/farm.out"
   fail "lightbake-farm failed"
 }
@@ -147,7 +152,8 @@ wall=$(echo "$(date +%s.%N) - $start" | bc)
 [ "$state" = COMPLETED ] || { dump_logs; fail "the merge job ended $state"; }
 echo "slurm: 4 shards + merge in ${wall} s"
 start=$(date +%s.%N)
-"$bin" bake "$scene" -o "$tmp/work/local" "${flags[@]}" --quiet 2>/dev/null || fail "the local bake failed"
+"$bin" bake "$scene" -o "$tmp/work/local" "${flags[@]+"${flags[@]}"}" --quiet 2>/dev/null ||
+  fail "the local bake failed"
 echo "local bake: $(echo "$(date +%s.%N) - $start" | bc) s"
 for f in $(cd "$tmp/work/local" && ls); do
   [ "$f" = report.json ] && continue
