@@ -217,6 +217,14 @@ TEST(Farm, PartsThatDoNotBelongTogetherAreRefusedNamingTheFiles) {
   EXPECT_NE(mergeError({parts[0], ofTwo, parts[2]})
                 .find("ofTwo: shard 1 of 2, but part0 is shard 0 of 3"),
             std::string::npos);
+  // A part of another scene (a light brighter; the same geometry, so the same atlas)
+  Scene brighter = f.scene;
+  brighter.lights[0].intensity *= 2.0f;
+  BakeSums otherScene = bakeShard(brighter, f.atlas, f.options, Shard{2, 3});
+  otherScene.source = "brighter";
+  EXPECT_NE(mergeError({parts[0], parts[1], otherScene})
+                .find("brighter: not of the same bake as part0: the scene differs"),
+            std::string::npos);
   // A part of another atlas (another density), merged against this one
   const Atlas finer = packAt(f.scene, 14.0f);
   std::vector<BakeSums> finerParts;

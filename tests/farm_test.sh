@@ -2,7 +2,7 @@
 # Bake farms through the command line: `bake --shard I/N` + `merge` write the bytes of one
 # `bake` (2, 4 and 7 shards; parts in one folder or in several; merged from another working
 # folder); parts that do not belong together are refused naming the file, nothing written;
-# `--checkpoint` / `--resume` after kill -9 and after SIGINT give the bytes of an uninterrupted
+# `--checkpoint` / `--resume` after kill -9, SIGINT and SIGTERM give the bytes of an uninterrupted
 # bake, and so does a 16-sample checkpoint resumed to 64 samples.
 # usage: tests/farm_test.sh <lightbake-binary> <source-dir>
 set -u
@@ -125,23 +125,28 @@ wait "$pid" 2>/dev/null
 "$bin" bake "$scene" -o "$tmp/killed" "${slow[@]}" --resume "$tmp/ck" 2>"$tmp/stderr" ||
   fail "the resumed bake failed: $(cat "$tmp/stderr")"
 same "$tmp/straight" "$tmp/killed"
-# SIGINT with a checkpoint: says where the checkpoint is; resumed, the same bytes
-"$bin" bake "$scene" -o "$tmp/stopped" --texels-per-unit 128 --samples 64 --checkpoint "$tmp/ci" \
-  2>"$tmp/stderr" &
-pid=$!
-for _ in $(seq 600); do
-  grep -q '^baking:' "$tmp/stderr" && break
-  sleep 0.02
+# SIGINT / SIGTERM with a checkpoint: says where the checkpoint is; resumed, the same bytes
+for case in INT:130 TERM:143; do
+  IFS=: read -r signal want <<<"$case"
+  "$bin" bake "$scene" -o "$tmp/stopped$signal" --texels-per-unit 128 --samples 64 \
+    --checkpoint "$tmp/ci$signal" 2>"$tmp/stderr" &
+  pid=$!
+  for _ in $(seq 600); do
+    grep -q '^baking:' "$tmp/stderr" && break
+    sleep 0.02
+  done
+  kill "-$signal" "$pid"
+  wait "$pid"
+  code=$?
+  [ "$code" -eq "$want" ] || fail "SIG$signal with --checkpoint: exit $code, expected $want"
+  grep -q "interrupted (SIG$signal): no light maps written; checkpoint $tmp/ci$signal/checkpoint-0-of-1.lbpart holds" \
+    "$tmp/stderr" ||
+    fail "SIG$signal with --checkpoint does not say where the checkpoint is: $(tail -2 "$tmp/stderr")"
+  [ -e "$tmp/stopped$signal" ] && fail "SIG$signal with --checkpoint wrote $(ls -A "$tmp/stopped$signal")"
+  "$bin" bake "$scene" -o "$tmp/stopped$signal" "${slow[@]}" --resume "$tmp/ci$signal" ||
+    fail "resuming after SIG$signal failed"
+  same "$tmp/straight" "$tmp/stopped$signal"
 done
-kill -INT "$pid"
-wait "$pid"
-code=$?
-[ "$code" -eq 130 ] || fail "SIGINT with --checkpoint: exit $code, expected 130"
-grep -q "interrupted (SIGINT): no light maps written; checkpoint $tmp/ci/checkpoint-0-of-1.lbpart holds" \
-  "$tmp/stderr" || fail "SIGINT with --checkpoint does not say where the checkpoint is: $(tail -2 "$tmp/stderr")"
-[ -e "$tmp/stopped" ] && fail "SIGINT with --checkpoint wrote $(ls -A "$tmp/stopped")"
-"$bin" bake "$scene" -o "$tmp/stopped" "${slow[@]}" --resume "$tmp/ci" || fail "resuming after SIGINT failed"
-same "$tmp/straight" "$tmp/stopped"
 
 # More samples onto a finished bake: 16 with --checkpoint, then --resume with 64
 "$bin" bake "$scene" -o "$tmp/s16" --texels-per-unit 32 --samples 16 --ao 0.5 --quiet \

@@ -518,9 +518,9 @@ void integrateTexels(const Integrator& integrator, const BakeOptions& options, i
   if (!exactDone && (!state.exact.empty() || !state.ao.empty()))
     integrateExactPart(integrator, texels, points, state);
   std::function<void()> afterPass;
+  BakeSums sums;  // kept over the passes: its columns are allocated (and paged in) once
   if (run.checkpoint && *run.checkpoint)
     afterPass = [&] {
-      BakeSums sums;
       snapshot(run, plan, state, samples, sums);
       (*run.checkpoint)(sums);
     };
