@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
     std::printf("%zu\n", scene.triangleCount());
     if (argc == 2) return 0;
     lightbake::UnwrapOptions unwrap;
-    unwrap.texelsPerUnit = 16.0f;            // the CLI's default for bake
+    unwrap.texelsPerUnit = 16.0f;             // the CLI's default for bake
     lightbake::cutAtContacts(scene, unwrap);  // as the CLI does unless --no-contact-cuts
     const lightbake::PackOptions pack;
     lightbake::checkPackOptions(pack);
