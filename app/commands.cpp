@@ -150,6 +150,7 @@ BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap, Progress& pro
   BakeOptions options = a.bake;
   options.memoryLimit = a.unwrap.load.memoryLimit;
   options.doubleSided = a.doubleSided == "front" ? DoubleSided::Front : DoubleSided::Auto;
+  options.directional = a.directional == "sh";
   setSky(a.sky, options, skyMap);
   const int samples = samplesPerTexel(options);
   if (samples != options.samples && !a.quiet)

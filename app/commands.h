@@ -36,6 +36,7 @@ struct BakeArgs {
   std::vector<std::string> sky;  // L, R G B, or an equirectangular image's file
   bool quiet = false;
   std::string format = "exr";        // lightmap_<k>.exr, .hdr or both
+  std::string directional = "none";  // --directional: none or sh (BakeOptions::directional)
   std::string pngEncoding = "rgbm";  // of the PNGs in the .glb (lightmap_encoding.h)
   std::string doubleSided = "auto";  // BakeOptions::doubleSided: auto or front
 };

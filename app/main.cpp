@@ -112,6 +112,12 @@ void addLightingOptions(CLI::App* cmd, BakeArgs& a) {
                   "also bake ambient occlusion within this distance (metres) to ao_<k>.exr "
                   "(or .hdr, as --format) and ao_<k>.png")
       ->check(finiteNumber(Bound::Positive));
+  cmd->add_option("--directional", a.directional,
+                  "directional light maps: sh also bakes the L1 of the incoming light per texel "
+                  "(directional_<k>.exr and a PNG in the .glb, extras.lightbake.directional), "
+                  "for normal maps; none: the flat light map alone")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"none", "sh"}));
   cmd->add_option("--light-radius", a.bake.lightRadiusOverride,
                   "soft shadows: radius of every point and spot light (metres), replacing "
                   "extras.lightbake.radius")

@@ -27,7 +27,7 @@ STAGES = ["core", "geometry", "unwrap", "pack", "io", "raster", "trace", "bake",
 
 # Public headers and the stage each belongs to (lightbake.h includes them all and is for users).
 PUBLIC = {
-    "error.h": "core", "scene.h": "core", "files.h": "core", "lightmap_encoding.h": "core", "memory.h": "core", "version.h": "core",
+    "error.h": "core", "scene.h": "core", "files.h": "core", "lightmap_encoding.h": "core", "directional.h": "core", "memory.h": "core", "version.h": "core",
     "unwrap.h": "unwrap", "pack.h": "pack", "io.h": "io",
     "raster.h": "raster", "bake.h": "bake", "post.h": "post", "encode.h": "output",
     "report.h": "output", "output.h": "output", "render.h": "render",

@@ -553,6 +553,60 @@ TEST_F(Render, BakedValidityShowsTheFloorInsideABox) {
   EXPECT_EQ(outside.r, outside.g) << "grey: valid";
 }
 
+// A directional light map read through a normal map: a floor under a sun straight overhead,
+// its normal map tilting every normal 30 degrees towards +u (+X), reads the flat light map x
+// ((1 + cos 30) / 2)^3 (include/lightbake/directional.h, a delta light); without the normal
+// map, the flat light map itself.
+TEST_F(Render, DirectionalLightMapThroughANormalMap) {
+  for (bool mapped : {false, true}) {
+    GltfBuilder b = makeQuadScene();
+    const double tilt = 30.0 * kPi / 180.0;
+    json material = {{"pbrMetallicRoughness", {{"baseColorFactor", {1.0, 1.0, 1.0, 1.0}}}}};
+    if (mapped) {
+      auto code = [](double v) { return static_cast<std::uint8_t>(std::lround(127.5 * (v + 1))); };
+      b.json()["images"].push_back(
+          {{"uri", pngDataUri(solidPng(
+                       2, 2, {code(std::sin(tilt)), code(0.0), code(std::cos(tilt)), 255}))}});
+      b.json()["textures"].push_back({{"source", 0}});
+      material["normalTexture"] = {{"index", 0}};
+    }
+    setMaterialEverywhere(b, material);
+    addLight(b, {{"type", "directional"}, {"intensity", 1000.0}}, {{"rotation", kLookDown}});
+    addCamera(b, "top", {0.0f, 1.5f, 0.0f}, kLookDown);
+    b.writeGltf(dir_ / "scene.gltf");
+    const Scene scene = loadScene(dir_ / "scene.gltf");
+    UnwrapOptions unwrapOptions;
+    unwrapOptions.texelsPerUnit = 8.0f;
+    const Atlas atlas = pack(scene, unwrap(scene, unwrapOptions));
+    BakeOptions bakeOptions;
+    bakeOptions.samples = 1;
+    bakeOptions.bounces = 0;
+    bakeOptions.directional = true;
+    BakeResult result = bake(scene, atlas, bakeOptions);
+    const PostStats post = cleanLightmaps(scene, atlas, result);
+    BakeOutputOptions outputOptions;
+    outputOptions.folder = dir_ / "baked";
+    outputOptions.pngEncoding = PngEncoding::Rgbm;
+    const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
+    writeOutputs(scene, encodeBakeOutputs(scene, atlas, stats, result, &post, outputOptions, {}));
+    ASSERT_TRUE(fs::exists(dir_ / "baked" / "directional_0.exr"));
+    const Scene reloaded = loadScene(dir_ / "baked" / "scene.glb");
+    ASSERT_GE(reloaded.materials[0].directionalTexture.image, 0);
+    EXPECT_EQ(reloaded.materials[0].normalTexture.image >= 0, mapped);
+
+    RenderOptions options;
+    options.width = 32;
+    options.height = 32;
+    options.view = RenderView::Lightmap;
+    const RenderResult img = render(reloaded, options);
+    const double flat = 1000.0 / kPi;
+    const double expected = mapped ? flat * std::pow((1.0 + std::cos(tilt)) / 2.0, 3) : flat;
+    for (const glm::vec3& at : {glm::vec3(0.0f), glm::vec3(0.2f, 0.0f, -0.1f)})
+      EXPECT_NEAR(img.linear[pixelAt(img, at)].g, expected, 0.02 * expected)
+          << (mapped ? "normal-mapped" : "flat");
+  }
+}
+
 TEST_F(Render, ChartsViewColoursEachChart) {
   // Two quads far apart: two light-map islands, two colours.
   GltfBuilder b;

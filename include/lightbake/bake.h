@@ -78,6 +78,10 @@ struct BakeOptions {
   float sunAngleOverrideDegrees = -1.0f;  // degrees
   // Ambient occlusion within this distance (metres) as a page set of its own; 0: off.
   float aoDistance = 0.0f;
+  // Directional light maps (`--directional sh`): per texel, also the L1 of the incoming
+  // radiance's luminance over its L0 (LightmapPage::directional), from the same paths.
+  // irradianceOverPi is the same either way, to the byte.
+  bool directional = false;
   // Supersampling (1..16): each texel is sampled at N x N points spread over its square
   // (TexelSamples' sub-samples) instead of its centre alone, so that a shadow edge crossing a
   // texel reads the lit share of its area. Sample s of a texel starts from sub-sample s mod N^2,
@@ -128,6 +132,13 @@ struct LightmapPage {
   // (post.h), empty before.
   std::vector<std::uint8_t> valid;
   std::vector<float> ambientOcclusion;  // 1: open; empty unless BakeOptions::aoDistance
+  // With BakeOptions::directional: per texel, r = M1 / M0 of the luminance of the radiance
+  // arriving at the texel, where M0 = integral of L over the sphere and M1 = integral of L w
+  // (world space): the SH L1 over L0 of the incoming radiance, less their constants
+  // (L1_m / L0 = sqrt(3) r_m). |r| <= 1: 1 for light from one direction (r is that direction),
+  // 0.5 along the normal for a uniform sky over the texel's hemisphere. Empty otherwise.
+  // docs/ALGORITHMS.md "Directional light maps" gives the estimator and the reconstruction.
+  std::vector<glm::vec3> directional;
 };
 
 struct BakeStats {

@@ -54,6 +54,12 @@ struct ExportOptions {
   // a texture that the page's materials name in extras.lightbake.validityTexture, for
   // `lightbake render --show validity`.
   std::vector<std::vector<std::uint8_t>> pageValidityPngs;
+  // Optional: each page's directional light map (LightmapPage::directional r as an RGB PNG,
+  // c = 255 (r + 1) / 2), one per page or none. Each becomes a texture that the page's
+  // materials name in extras.lightbake.directionalTexture ({"index": t, "texCoord": 1}, beside
+  // "directional": "sh-l1-luminance"), for normal-mapped shading (README "Directional light
+  // maps").
+  std::vector<std::vector<std::uint8_t>> pageDirectionalPngs;
 };
 
 // Writes `scene`'s source document to `path` (.glb or .gltf + .bin, by extension), keeping

@@ -9,6 +9,7 @@
 
 #include <lightbake/bake.h>
 #include <lightbake/compare.h>
+#include <lightbake/directional.h>
 #include <lightbake/encode.h>
 #include <lightbake/error.h>
 #include <lightbake/files.h>

@@ -17,6 +17,8 @@
 //   <scene>.glb          the scene with TEXCOORD_1 (and, baked, MOZ_lightmap PNGs: io.h)
 //   lightmap_<k>.exr     E/pi, linear half float; lightmap_<k>.hdr: the same as Radiance RGBE
 //   ao_<k>.exr|hdr|png   ambient occlusion when the bake made it (BakeOptions::aoDistance > 0)
+//   directional_<k>.exr|hdr  LightmapPage::directional r as it is (BakeOptions::directional);
+//                        in the .glb as an RGB PNG, c = round(255 (r + 1) / 2)
 //   charts_<k>.png       an unwrap's chart debug images
 //   report.json          the run's figures (unwrapReportJson, bakeReportJson)
 #pragma once
@@ -49,6 +51,7 @@ struct LightmapFiles {
   LightmapEncoding png;              // the PNGs in the .glb
   float intensity = 1.0f;            // their MOZ_lightmap intensity
   bool ambientOcclusion = false;     // ao_<k>.* and ao_<k>.png were written
+  bool directional = false;          // directional_<k>.* and their PNGs in the .glb were written
 };
 
 // What a run was asked for, as report.json's "settings" says it back: the options of every

@@ -54,6 +54,14 @@ struct Material {
   // The bake's validity mask for that light map (extras.lightbake.validityTexture, at
   // TEXCOORD_1): 255 valid, 128 covered but invalid (inside geometry), 0 not covered.
   TextureRef validityTexture;
+  // A directional light map for that light map (extras.lightbake.directionalTexture, at
+  // TEXCOORD_1, with extras.lightbake.directional "sh-l1-luminance"): texel c holds
+  // r = 2 c / 255 - 1, LightmapPage::directional (bake.h).
+  TextureRef directionalTexture;
+  // The tangent-space normal map (normalTexture, at TEXCOORD_0; linear RGB, n = 2 c - 1 with x
+  // and y times normalScale), read by `render` with a directional light map.
+  TextureRef normalTexture;
+  float normalScale = 1.0f;
 
   // Emitted radiance for an untextured point: emissiveFactor x emissiveStrength (W/(sr m^2)-like
   // glTF units, linear).

@@ -27,6 +27,7 @@
 #include "bake/unocclude.h"
 #include "core/check.h"
 #include "core/huge_pages.h"
+#include "core/math.h"
 #include "trace/ray_tracer.h"
 
 namespace lightbake {
@@ -170,7 +171,8 @@ class TexelPoints {
 // covered texels, page by page in row order.
 std::vector<Texel> preparePages(const std::vector<TexelSamples>& samples,
                                 std::vector<std::vector<std::uint8_t>>& links,
-                                bool ambientOcclusion, std::vector<LightmapPage>& pages) {
+                                bool ambientOcclusion, bool directional,
+                                std::vector<LightmapPage>& pages) {
   LB_CHECK(links.size() == samples.size()) << "texel links for another set of pages";
   std::vector<Texel> texels;
   std::size_t coveredCount = 0;
@@ -191,6 +193,7 @@ std::vector<Texel> preparePages(const std::vector<TexelSamples>& samples,
     assignLarge(page.backfaceFraction, size, 0.0f);
     page.links = std::move(links[p]);
     if (ambientOcclusion) assignLarge(page.ambientOcclusion, size, 1.0f);
+    if (directional) assignLarge(page.directional, size, glm::vec3(0.0f));
     for (std::uint32_t i = 0; i < s.triangle.size(); ++i)
       if (s.triangle[i] >= 0) {
         page.covered[i] = 1;
@@ -207,13 +210,14 @@ struct RayCounts {
   std::atomic<std::uint64_t> shadow{0}, path{0};
 };
 
-// The exact part of every texel (lights without a size) into exactPart (when not empty), and
-// its ambient occlusion into its page (when options.aoDistance > 0). Texels in parallel chunks;
-// each texel's value depends on its own random streams alone, so any split gives the same bytes.
+// The exact part of every texel (lights without a size) into exactPart (when not empty), its
+// moments into exactMoments (when not empty: directional light maps), and its ambient occlusion
+// into its page (when options.aoDistance > 0). Texels in parallel chunks; each texel's value
+// depends on its own random streams alone, so any split gives the same bytes.
 void integrateExactPart(const Integrator& integrator, const BakeOptions& options,
                         const std::vector<Texel>& texels, const TexelPoints& points,
-                        std::vector<glm::vec3>& exactPart, std::vector<LightmapPage>& pages,
-                        RayCounts& rays) {
+                        std::vector<glm::vec3>& exactPart, std::vector<glm::vec4>& exactMoments,
+                        std::vector<LightmapPage>& pages, RayCounts& rays) {
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, texels.size(), kTexelsPerChunk),
       [&](const tbb::blocked_range<std::size_t>& range) {
@@ -226,7 +230,8 @@ void integrateExactPart(const Integrator& integrator, const BakeOptions& options
           points.pointsOf(t, texelPoints);
           const int count = static_cast<int>(texelPoints.size());
           if (!exactPart.empty())
-            exactPart[k] = integrator.exact(texelPoints.data(), count, queries, shadow);
+            exactPart[k] = integrator.exact(texelPoints.data(), count, queries, shadow,
+                                            exactMoments.empty() ? nullptr : &exactMoments[k]);
           if (options.aoDistance > 0)
             pages[t.page].ambientOcclusion[t.index] =
                 integrator.ambientOcclusion(texelPoints.data(), count, t.id, shadow);
@@ -243,6 +248,7 @@ void integratePass(const Integrator& integrator, const std::vector<Texel>& texel
                    RayCounts& rays) {
   const auto perTexel = static_cast<std::size_t>(last - first);
   const int pointsPerTexel = points.perTexel();
+  const bool directional = integrator.directional();
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, texels.size(), kTexelsPerChunk),
       [&](const tbb::blocked_range<std::size_t>& range) {
@@ -264,12 +270,22 @@ void integratePass(const Integrator& integrator, const std::vector<Texel>& texel
           // Add each texel's paths, in sample order
           for (std::size_t j = k0; j != k; ++j)
             for (std::size_t s = 0; s < perTexel; ++s) {
-              const PathSums& from = batch.paths[(j - k0) * perTexel + s].sums;
+              const PathState& path = batch.paths[(j - k0) * perTexel + s];
+              const PathSums& from = path.sums;
               PathSums& to = sums[j];
               to.direct += from.direct;
               to.indirect += from.indirect;
               to.backfaceHits += from.backfaceHits;
               to.firstRays += from.firstRays;
+              if (directional) {
+                // The path's indirect light came in along its first ray.
+                to.moments += from.moments;
+                const float indirect = luminance(from.indirect);
+                if (path.firstCosine > 1e-6f && indirect > 0.0f) {
+                  const float weight = indirect / path.firstCosine;
+                  to.moments += glm::vec4(weight, weight * path.firstDirection);
+                }
+              }
             }
           k0 = k;
         }
@@ -308,13 +324,20 @@ int integrateSampledPart(const Integrator& integrator, const BakeOptions& option
   return done;
 }
 
-// Each texel's E/pi (exact part + the mean of its `samples` paths), its sampled part and the
-// share of its first rays that saw a back face, into its page.
+// Each texel's E/pi (exact part + the mean of its `samples` paths), its sampled part, the
+// share of its first rays that saw a back face and, for directional light maps (exactMoments
+// sized), its M1 / M0, into its page.
 void writeTexels(const std::vector<Texel>& texels, const std::vector<glm::vec3>& exactPart,
-                 const std::vector<PathSums>& sums, int samples, std::vector<LightmapPage>& pages) {
+                 const std::vector<glm::vec4>& exactMoments, const std::vector<PathSums>& sums,
+                 int samples, std::vector<LightmapPage>& pages) {
   for (std::size_t k = 0; k < texels.size(); ++k) {
     LightmapPage& page = pages[texels[k].page];
     const PathSums& s = sums[k];
+    if (exactMoments.size() == texels.size()) {
+      const glm::vec4 m = exactMoments[k] + s.moments / static_cast<float>(samples);
+      page.directional[texels[k].index] =
+          m.x > 0.0f ? glm::vec3(m.y, m.z, m.w) / m.x : glm::vec3(0.0f);
+    }
     const glm::vec3 sampled = (s.direct + s.indirect) / static_cast<float>(samples);
     page.irradianceOverPi[texels[k].index] =
         (exactPart.empty() ? glm::vec3(0.0f) : exactPart[k]) + sampled;
@@ -382,8 +405,8 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
   const Integrator integrator(scene, options, samples, tracer);
 
   // The pages and the covered texels
-  const std::vector<Texel> texels =
-      preparePages(result.samples, links, options.aoDistance > 0, result.pages);
+  const std::vector<Texel> texels = preparePages(result.samples, links, options.aoDistance > 0,
+                                                 options.directional, result.pages);
   result.stats.texels = texels.size();
   if (texels.empty())
     result.warnings.push_back(
@@ -395,6 +418,9 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
   // Per texel: the exact part (lights without a size) and the sampled part's sums.
   std::vector<glm::vec3> exactPart;
   if (integrator.hasExactPart()) assignLarge(exactPart, texels.size(), glm::vec3(0.0f));
+  // Directional light maps: the exact part's moments (zero without one).
+  std::vector<glm::vec4> exactMoments;
+  if (options.directional) assignLarge(exactMoments, texels.size(), glm::vec4(0.0f));
   std::vector<PathSums> sampledSum;
   assignLarge(sampledSum, texels.size(), PathSums{});
 
@@ -406,10 +432,11 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
   const TexelPoints points(result.samples, tracer, options.supersample * options.supersample);
   RayCounts rayCounts;
   if (integrator.hasExactPart() || options.aoDistance > 0)
-    integrateExactPart(integrator, options, texels, points, exactPart, result.pages, rayCounts);
+    integrateExactPart(integrator, options, texels, points, exactPart, exactMoments, result.pages,
+                       rayCounts);
   const int done = integrateSampledPart(integrator, options, samples, texels, points,
                                         integrateStart, sampledSum, rayCounts);
-  writeTexels(texels, exactPart, sampledSum, done, result.pages);
+  writeTexels(texels, exactPart, exactMoments, sampledSum, done, result.pages);
   markOpenTexels(scene, atlas, tracer, result.samples, result.pages);
 
   result.stats.samples = done;

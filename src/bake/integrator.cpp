@@ -165,20 +165,29 @@ Integrator::Integrator(const Scene& scene, const BakeOptions& options, int sampl
 }
 
 glm::vec3 Integrator::exact(const SurfacePoint* points, int count,
-                            std::vector<ShadowQuery>& queries, std::uint64_t& shadowRays) const {
+                            std::vector<ShadowQuery>& queries, std::uint64_t& shadowRays,
+                            glm::vec4* moments) const {
   queries.clear();
+  // Each query's path is the point it leaves from.
   for (int k = 0; k < count; ++k)
-    punctual(points[k], exactLights_, nullptr, glm::vec3(1.0f), 0, true, queries);
+    punctual(points[k], exactLights_, nullptr, glm::vec3(1.0f), static_cast<std::uint32_t>(k), true,
+             queries);
   glm::vec3 sum(0.0f);
+  glm::vec4 moment(0.0f);
   for (const ShadowQuery& q : queries)
-    if (!tracer_.occluded(q.ray.origin, q.ray.direction, 0.0f, q.ray.tFar)) sum += q.value;
+    if (!tracer_.occluded(q.ray.origin, q.ray.direction, 0.0f, q.ray.tFar)) {
+      sum += q.value;
+      if (moments) addMoments(moment, luminance(q.value), q.ray.direction, points[q.path].normal);
+    }
   shadowRays += queries.size();
+  if (moments) *moments = count == 1 ? moment : moment / static_cast<float>(count);
   return count == 1 ? sum : sum / static_cast<float>(count);
 }
 
 void Integrator::trace(PathBatch& b, std::uint64_t& shadowRays, std::uint64_t& pathRays) const {
   b.vertices.resize(b.paths.size());
   std::iota(b.vertices.begin(), b.vertices.end(), 0u);
+  const bool directional = options_.directional;
   while (!b.vertices.empty()) {
     // Shade every waiting vertex: its shadow rays and its next ray
     b.shadows.clear();
@@ -189,8 +198,12 @@ void Integrator::trace(PathBatch& b, std::uint64_t& shadowRays, std::uint64_t& p
       tracer_.occluded(&b.shadows[0].ray, b.shadows.size(), sizeof(ShadowQuery));
     for (std::size_t k = 0; k < b.shadows.size(); ++k) {
       const ShadowQuery& q = b.shadows[k];
-      if (!q.ray.blocked())
-        (q.direct ? b.paths[q.path].sums.direct : b.paths[q.path].sums.indirect) += q.value;
+      if (q.ray.blocked()) continue;
+      PathState& s = b.paths[q.path];
+      (q.direct ? s.sums.direct : s.sums.indirect) += q.value;
+      // A direct query leaves from the texel's own point, the path's vertex still.
+      if (directional && q.direct)
+        addMoments(s.sums.moments, luminance(q.value), q.ray.direction, s.vertex.normal);
     }
     shadowRays += b.shadows.size();
     // Trace the bounce rays; shade their hits into the next vertices
@@ -423,14 +436,21 @@ inline bool Integrator::shadeHit(PathState& s, const RayTracer::RayHit& hit) con
   const int bounce = s.depth++;
   glm::vec3& sum = bounce == 0 ? s.sums.direct : s.sums.indirect;
   SurfacePoint& p = s.vertex;
-  if (bounce == 0) ++s.sums.firstRays;
+  // With directional light maps, light found along the first ray arrives along w.
+  const bool moments = bounce == 0 && options_.directional;
+  if (bounce == 0) {
+    ++s.sums.firstRays;
+    if (options_.directional) s.firstDirection = w, s.firstCosine = glm::dot(p.normal, w);
+  }
   // Add the sky's light for a ray that escaped, and end the path
   if (hit.triangle < 0) {
     // With a sky image, weighted against its next-event estimate (balance heuristic).
     float weight = 1.0f;
     if (!sky_.empty())
       weight = balanceHeuristic(cosineHemispherePdf(glm::dot(p.normal, w)), sky_.pdf(w));
-    sum += s.throughput * skyRadiance(w) * weight;
+    const glm::vec3 light = s.throughput * skyRadiance(w) * weight;
+    sum += light;
+    if (moments) addMoments(s.sums.moments, luminance(light), w, p.normal);
     return false;
   }
   const auto t = static_cast<std::uint32_t>(hit.triangle);
@@ -449,7 +469,10 @@ inline bool Integrator::shadeHit(PathState& s, const RayTracer::RayHit& hit) con
     if (cosQ > 0) {
       const float pdfLight = record.emitterPdfArea * hit.ray.tFar * hit.ray.tFar / cosQ;
       const float pdfCosine = cosineHemispherePdf(glm::dot(p.normal, w));
-      sum += s.throughput * emission(t, b1, b2) * balanceHeuristic(pdfCosine, pdfLight);
+      const glm::vec3 light =
+          s.throughput * emission(t, b1, b2) * balanceHeuristic(pdfCosine, pdfLight);
+      sum += light;
+      if (moments) addMoments(s.sums.moments, luminance(light), w, p.normal);
     }
   }
   // End the path at the bounce limit (or cap) or at the back of a single-sided face (black)

@@ -41,13 +41,17 @@ class Integrator {
            options_.skyMap != nullptr || options_.skyRadiance != glm::vec3(0.0f);
   }
 
+  // Whether paths gather PathSums::moments (BakeOptions::directional).
+  bool directional() const { return options_.directional; }
+
   // Whether exact() has anything to add: lights without a size.
   bool hasExactPart() const { return !exactLights_.empty(); }
 
   // The part of E/pi that needs no sampling: lights without a size, one exact ray each from
   // every one of the texel's `count` points, averaged (in order, so the bytes are fixed).
+  // With `moments`, also their PathSums::moments (averaged over the points as the light is).
   glm::vec3 exact(const SurfacePoint* points, int count, std::vector<ShadowQuery>& queries,
-                  std::uint64_t& shadowRays) const;
+                  std::uint64_t& shadowRays, glm::vec4* moments = nullptr) const;
 
   // A path for sample s of a texel, drawing from stream s of the texel's seed; the caller
   // sets its vertex (in place) to the texel's point.

@@ -186,6 +186,26 @@ void setValidityTexture(json& material, int texture) {
   if (extras.empty()) material.erase("extras");
 }
 
+// extras.lightbake.directionalTexture (a texture info at TEXCOORD_1) and .directional (its
+// kind) on a material; -1 removes both, left from an earlier directional bake.
+void setDirectionalTexture(json& material, int texture) {
+  json& extras = material["extras"];
+  if (extras.is_null()) extras = json::object();
+  if (!extras.is_object()) return;
+  json& ours = extras["lightbake"];
+  if (ours.is_null()) ours = json::object();
+  if (!ours.is_object()) return;
+  if (texture >= 0) {
+    ours["directionalTexture"] = {{"index", texture}, {"texCoord", 1}};
+    ours["directional"] = "sh-l1-luminance";
+  } else {
+    ours.erase("directionalTexture");
+    ours.erase("directional");
+  }
+  if (ours.empty()) extras.erase("lightbake");
+  if (extras.empty()) material.erase("extras");
+}
+
 // Percent-encodes a file name for use as a relative URI.
 std::string uriEscape(const std::string& name) {
   std::string out;
@@ -595,6 +615,22 @@ class Exporter {
             writer_.append("textures", {{"source", image}, {"sampler", nearest}}));
       }
     }
+    // Directional light maps are filtered as the light map is (same sampler).
+    std::vector<int> directionalOfPage;
+    if (!options_.pageDirectionalPngs.empty()) {
+      LB_CHECK(options_.pageDirectionalPngs.size() == options_.pagePngs.size())
+          << fmt::format("writeGltf: {} directional light maps for {} light maps",
+                         options_.pageDirectionalPngs.size(), pageCount);
+      for (int page = 0; page < pageCount; ++page) {
+        const auto& png = options_.pageDirectionalPngs[static_cast<std::size_t>(page)];
+        const int view = writer_.addView(png.data(), png.size());
+        const int image = writer_.append("images", {{"bufferView", view},
+                                                    {"mimeType", "image/png"},
+                                                    {"name", fmt::format("directional_{}", page)}});
+        directionalOfPage.push_back(
+            writer_.append("textures", {{"source", image}, {"sampler", sampler}}));
+      }
+    }
     // A material used by primitives that get no light map stays as it was.
     std::set<int> reserved;
     std::set<std::pair<int, int>> lit;
@@ -638,6 +674,9 @@ class Exporter {
         setValidityTexture(
             doc_["materials"][static_cast<std::size_t>(material)],
             validityOfPage.empty() ? -1 : validityOfPage[static_cast<std::size_t>(page)]);
+        setDirectionalTexture(
+            doc_["materials"][static_cast<std::size_t>(material)],
+            directionalOfPage.empty() ? -1 : directionalOfPage[static_cast<std::size_t>(page)]);
         it = materialFor.emplace(std::make_pair(source, page), material).first;
       }
       prim["material"] = it->second;

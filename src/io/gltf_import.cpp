@@ -583,6 +583,19 @@ class GltfConverter {
       if (validity >= 0 && validity == std::floor(validity))
         out.validityTexture = texture(static_cast<int>(validity), 1,
                                       where + ".extras.lightbake.validityTexture", true);
+      out.normalTexture =
+          texture(m.normalTexture.index, m.normalTexture.texCoord, where + ".normalTexture");
+      out.normalScale = static_cast<float>(m.normalTexture.scale);
+      if (out.lightmapTexture.image >= 0 && m.extras.IsObject() && m.extras.Has("lightbake")) {
+        const tinygltf::Value& ours = m.extras.Get("lightbake");
+        if (ours.IsObject() && ours.Has("directionalTexture")) {
+          const std::string at = where + ".extras.lightbake.directionalTexture";
+          const double index = numberOr(ours.Get("directionalTexture"), "index", -1.0);
+          if (!(index >= 0) || index != std::floor(index))
+            reader_.fail(at + " has no valid texture index");
+          out.directionalTexture = texture(static_cast<int>(index), 1, at, true);
+        }
+      }
       if (m.alphaMode == "MASK")
         out.alphaMode = AlphaMode::Mask;
       else if (m.alphaMode == "BLEND")

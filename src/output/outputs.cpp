@@ -101,6 +101,12 @@ LightmapFiles chooseLightmapFiles(const BakeResult& baked, const BakeOutputOptio
   LB_CHECK(withAo == 0 || static_cast<std::size_t>(withAo) == baked.pages.size())
       << fmt::format("{} of {} baked pages hold ambient occlusion", withAo, baked.pages.size());
   files.ambientOcclusion = withAo > 0;
+  const auto withDirectional =
+      std::count_if(baked.pages.begin(), baked.pages.end(),
+                    [](const LightmapPage& p) { return !p.directional.empty(); });
+  LB_CHECK(withDirectional == 0 || static_cast<std::size_t>(withDirectional) == baked.pages.size())
+      << fmt::format("{} of {} baked pages are directional", withDirectional, baked.pages.size());
+  files.directional = withDirectional > 0;
   if (options.exr) files.formats.emplace_back("exr");
   if (options.hdr) files.formats.emplace_back("hdr");
   return files;
@@ -119,6 +125,20 @@ std::vector<PendingFile> encodePages(const Atlas& atlas, const BakeResult& baked
     for (const std::string& format : files.formats)
       out.push_back({folder / fmt::format("lightmap_{}.{}", p, format),
                      encodeFloat(format, page.width, page.height, page.irradianceOverPi)});
+    if (files.directional) {
+      // r as it is in the float formats; (r + 1) / 2 in an RGB PNG, linear, scale 1.
+      for (const std::string& format : files.formats)
+        out.push_back({folder / fmt::format("directional_{}.{}", p, format),
+                       encodeFloat(format, page.width, page.height, page.directional)});
+      std::vector<glm::vec3> unit(page.directional.size());
+      for (std::size_t i = 0; i < unit.size(); ++i)
+        unit[i] = glm::clamp(0.5f * (page.directional[i] + 1.0f), 0.0f, 1.0f);
+      LightmapEncoding linear;
+      linear.encoding = PngEncoding::Linear;
+      linear.scale = 1.0f;
+      exportOptions.pageDirectionalPngs.push_back(
+          encodeLightmapPng(page.width, page.height, unit, linear, static_cast<int>(p)));
+    }
     if (!files.ambientOcclusion) continue;
     std::vector<glm::vec3> grey(page.ambientOcclusion.size());
     for (std::size_t i = 0; i < grey.size(); ++i) grey[i] = glm::vec3(page.ambientOcclusion[i]);
@@ -162,6 +182,7 @@ std::vector<PageSeries> bakePageSeries(const LightmapFiles& files, std::size_t p
         std::find(files.formats.begin(), files.formats.end(), format) != files.formats.end();
     series.push_back({"lightmap", format, written ? pages : 0});
     series.push_back({"ao", format, written && files.ambientOcclusion ? pages : 0});
+    series.push_back({"directional", format, written && files.directional ? pages : 0});
   }
   series.push_back({"ao", "png", files.ambientOcclusion ? pages : 0});
   return series;

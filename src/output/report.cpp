@@ -65,6 +65,7 @@ nlohmann::json settingsJson(const RunSettings& s, const char* pngEncoding) {
                {"timeBudgetSeconds", b.timeBudgetSeconds},
                {"unocclude", b.unocclude},
                {"doubleSided", b.doubleSided == DoubleSided::Auto ? "auto" : "front"}};
+  if (b.directional) j["bake"]["directional"] = "sh";  // absent: none, as before it existed
   j["post"] = {{"backfaceTolerance", s.post.backfaceTolerance},
                {"denoise", s.post.denoise},
                {"stitchSeams", s.post.stitchSeams},
@@ -138,6 +139,14 @@ std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasSt
     }
     j["lightmaps"] = {
         {"values", "E/pi (irradiance over pi), linear"}, {"formats", files->formats}, {"png", png}};
+    if (files->directional)
+      j["directional"] = {
+          {"values",
+           "r = M1 / M0 of the incoming radiance's luminance, world space, |r| <= 1 (SH L1 / L0 "
+           "= sqrt(3) r)"},
+          {"formats", files->formats},
+          {"png", {{"decode", "r = 2 * c / 255 - 1 (RGB)"}}},
+          {"reconstruction", "docs/ALGORITHMS.md, Directional light maps"}};
     if (files->ambientOcclusion) {
       std::vector<std::string> ao = files->formats;
       ao.push_back("png");

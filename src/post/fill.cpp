@@ -9,6 +9,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "core/math.h"
 #include "post_internal.h"
 
 namespace lightbake::post {
@@ -24,18 +25,31 @@ constexpr int kRingLimit = 8;
 struct TexelValue {
   glm::dvec3 irradiance{0.0}, indirect{0.0};
   double ao = 0.0;
+  // LightmapPage::directional weighed by the light map's luminance, as directional.cpp filters
+  // it, and that weight's sum.
+  glm::dvec3 directional{0.0};
+  double directionalWeight = 0.0;
 };
 
 void add(TexelValue& sum, const LightmapPage& page, std::size_t i) {
   sum.irradiance += glm::dvec3(page.irradianceOverPi[i]);
   sum.indirect += glm::dvec3(page.sampledOverPi[i]);
   if (!page.ambientOcclusion.empty()) sum.ao += page.ambientOcclusion[i];
+  if (!page.directional.empty()) {
+    const double w = std::max(0.0, luminance(glm::dvec3(page.irradianceOverPi[i])));
+    sum.directional += w * glm::dvec3(page.directional[i]);
+    sum.directionalWeight += w;
+  }
 }
 
 void store(LightmapPage& page, std::size_t i, const TexelValue& value) {
   page.irradianceOverPi[i] = glm::vec3(value.irradiance);
   page.sampledOverPi[i] = glm::vec3(value.indirect);
   if (!page.ambientOcclusion.empty()) page.ambientOcclusion[i] = static_cast<float>(value.ao);
+  if (!page.directional.empty())
+    page.directional[i] = value.directionalWeight > 0.0
+                              ? glm::vec3(value.directional / value.directionalWeight)
+                              : glm::vec3(0.0f);
 }
 
 }  // namespace
@@ -271,6 +285,8 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
       page.sampledOverPi[i] = source.sampledOverPi[from->texel];
       if (!page.ambientOcclusion.empty() && !source.ambientOcclusion.empty())
         page.ambientOcclusion[i] = source.ambientOcclusion[from->texel];
+      if (!page.directional.empty() && !source.directional.empty())
+        page.directional[i] = source.directional[from->texel];
       ++borrowed;
     }
   // Marked known only now: an orphan never copies another orphan's borrowed value.
@@ -338,6 +354,7 @@ std::uint64_t dilate(std::vector<PageView>& pages) {
       page.irradianceOverPi[j] = page.irradianceOverPi[i];
       page.sampledOverPi[j] = page.sampledOverPi[i];
       if (!page.ambientOcclusion.empty()) page.ambientOcclusion[j] = page.ambientOcclusion[i];
+      if (!page.directional.empty()) page.directional[j] = page.directional[i];
       ++dilated;
     }
   }

@@ -33,6 +33,8 @@ PostStats cleanLightmaps(const Scene& scene, const Atlas& atlas, BakeResult& bak
   if (options.denoise) {
     step("denoise");
     post::denoiseIndirect(pages, atlas);
+    // Directional light maps: filtered by the filtered light map's edges.
+    post::filterDirectional(pages);
   }
   step("refill");
   stats.refilledTexels = post::refillInvalid(pages);

@@ -48,6 +48,10 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
 // bounces, emitters, sky, soft shadows; "indirect" in the looser sense of the issue).
 void denoiseIndirect(std::vector<PageView>& pages, const Atlas& atlas);
 
+// Filters each page's LightmapPage::directional (when it has one) over its valid texels with
+// the light map's edges (directional.cpp).
+void filterDirectional(std::vector<PageView>& pages);
+
 // Measures the steps between bilinear lookups from the two sides of edges shared by two charts
 // (seeing padding texels as what dilation will copy into them when options.dilate) and, when
 // options.stitchSeams, makes them agree; fills the stats' seam figures.

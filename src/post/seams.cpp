@@ -367,15 +367,23 @@ Eigen::MatrixXd solveSeamSystem(const SeamSystem& system, const Eigen::MatrixXd&
   return value;
 }
 
-// Channels solved together: E/pi (3), its sampled part (3) and, where baked, ambient occlusion.
+// Channels solved together: E/pi (3), its sampled part (3), where baked ambient occlusion, and
+// for directional light maps lum(E/pi) x (1 + r) (3, LightmapPage::directional r, |r_m| <= 1):
+// not negative, and stitched with the light map's own weights, so that r = channel / lum - 1
+// after is the ratio of the stitched moments.
 constexpr int kLightChannels = 6;
 constexpr int kAmbientOcclusionChannel = 6;
 
+int directionalChannel(bool ao) {
+  return ao ? kAmbientOcclusionChannel + 1 : kLightChannels;
+}
+
 // The baked values of the unknowns, one row each, one column per channel.
 Eigen::MatrixXd bakedValues(const std::vector<PageView>& pages,
-                            const std::vector<TexelRef>& unknowns, bool ao) {
+                            const std::vector<TexelRef>& unknowns, bool ao, bool directional) {
   const int n = static_cast<int>(unknowns.size());
-  Eigen::MatrixXd baked(n, ao ? kLightChannels + 1 : kLightChannels);
+  const int d = directionalChannel(ao);
+  Eigen::MatrixXd baked(n, directional ? d + 3 : d);
   for (int i = 0; i < n; ++i) {
     const LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
     const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
@@ -384,13 +392,18 @@ Eigen::MatrixXd bakedValues(const std::vector<PageView>& pages,
       baked(i, 3 + c) = page.sampledOverPi[texel][c];
     }
     if (ao) baked(i, kAmbientOcclusionChannel) = page.ambientOcclusion[texel];
+    if (directional) {
+      const double level = std::max(0.0, luminance(glm::dvec3(page.irradianceOverPi[texel])));
+      for (int c = 0; c < 3; ++c) baked(i, d + c) = level * (1.0 + page.directional[texel][c]);
+    }
   }
   return baked;
 }
 
 // Writes the stitched values back, light at least 0 and occlusion in [0, 1].
 void storeValues(const Eigen::MatrixXd& value, const std::vector<TexelRef>& unknowns, bool ao,
-                 std::vector<PageView>& pages) {
+                 bool directional, std::vector<PageView>& pages) {
+  const int d = directionalChannel(ao);
   for (int i = 0; i < static_cast<int>(unknowns.size()); ++i) {
     LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
     const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
@@ -401,6 +414,14 @@ void storeValues(const Eigen::MatrixXd& value, const std::vector<TexelRef>& unkn
     if (ao)
       page.ambientOcclusion[texel] =
           static_cast<float>(std::clamp(value(i, kAmbientOcclusionChannel), 0.0, 1.0));
+    if (directional) {
+      const double level = luminance(glm::dvec3(page.irradianceOverPi[texel]));
+      if (!(level > 0.0)) continue;  // no light: r as it was
+      glm::dvec3 r;
+      for (int c = 0; c < 3; ++c) r[c] = std::clamp(value(i, d + c) / level - 1.0, -1.0, 1.0);
+      const double length = glm::length(r);
+      page.directional[texel] = glm::vec3(length > 1.0 ? r / length : r);
+    }
   }
 }
 
@@ -435,8 +456,10 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
   const SeamSystem system =
       seamSystem(samples, pages, meanLevel, std::max(dark, kRowLevelFloor * meanLevel));
   const bool ao = !pages.empty() && !pages[0].page->ambientOcclusion.empty();
-  const Eigen::MatrixXd value = solveSeamSystem(system, bakedValues(pages, system.unknowns, ao));
-  storeValues(value, system.unknowns, ao, pages);
+  const bool directional = !pages.empty() && !pages[0].page->directional.empty();
+  const Eigen::MatrixXd value =
+      solveSeamSystem(system, bakedValues(pages, system.unknowns, ao, directional));
+  storeValues(value, system.unknowns, ao, directional, pages);
   measure(samples, pages, dark, stats.seamStepMaxAfter, stats.seamStepMeanAfter);
 }
 

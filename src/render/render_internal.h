@@ -56,6 +56,14 @@ class Shader {
   glm::vec3 emission(const Material& m, const TexturePoint& at) const;
   // E / pi from the material's light map; `has` says whether it has one to read.
   glm::vec3 lightmapOverPi(const Material& m, glm::vec2 uv, bool& has) const;
+  // With a directional light map (Material::directionalTexture): what the light map's E/pi is
+  // multiplied by for the material's normal map at the point (directional.h); 1 without.
+  float directionalFactor(const Material& m, std::uint32_t triangle, const glm::vec3& bary,
+                          const TexturePoint& at, glm::vec2 lightmapUv) const;
+  // The material's normal-mapped unit normal at the point (the interpolated vertex normal
+  // `surface` without a normal map), in a tangent frame from the triangle's TEXCOORD_0.
+  glm::vec3 mappedNormal(const Material& m, std::uint32_t triangle, const glm::vec3& surface,
+                         const TexturePoint& at) const;
   glm::vec3 chartColour(std::uint32_t triangle, glm::vec2 uv) const;
   glm::vec3 validityColour(const Material& m, glm::vec2 uv) const;
 

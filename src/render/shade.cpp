@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
 
+#include <lightbake/directional.h>
 #include <lightbake/encode.h>
 #include <lightbake/error.h>
 
@@ -237,6 +238,57 @@ glm::vec3 Shader::lightmapOverPi(const Material& m, glm::vec2 uv, bool& has) con
       glm::vec3(0.0f));
 }
 
+glm::vec3 Shader::mappedNormal(const Material& m, std::uint32_t triangle, const glm::vec3& surface,
+                               const TexturePoint& at) const {
+  if (!hasTexture(scene_, m.normalTexture)) return surface;
+  const glm::uvec3& v = scene_.triangles[triangle];
+  const glm::vec3 e1 = scene_.positions[v.y] - scene_.positions[v.x],
+                  e2 = scene_.positions[v.z] - scene_.positions[v.x];
+  const glm::vec2 d1 = scene_.texcoords0[v.y] - scene_.texcoords0[v.x],
+                  d2 = scene_.texcoords0[v.z] - scene_.texcoords0[v.x];
+  const float det = d1.x * d2.y - d2.x * d1.y;
+  if (!(std::abs(det) > 1e-12f)) return surface;
+  // The tangent along +u; the bitangent cross(N, T), turned round where the UVs are mirrored
+  // (+v runs down the image, so "up" in the normal map is -v), as glTF's sample viewer does
+  // for meshes without tangents.
+  glm::vec3 t = (e1 * d2.y - e2 * d1.y) / det;
+  const glm::vec3 dv = (e2 * d1.x - e1 * d2.x) / det;
+  t -= surface * glm::dot(surface, t);
+  if (!(glm::dot(t, t) > 0.0f)) return surface;
+  t = glm::normalize(t);
+  glm::vec3 b = glm::cross(surface, t);
+  if (glm::dot(b, -dv) < 0.0f) b = -b;
+  const Image& image = scene_.images[static_cast<std::size_t>(m.normalTexture.image)];
+  const glm::vec4 c = sampleBilinear(image, m.normalTexture, at.uv, [](const std::uint8_t* p) {
+    return glm::vec4(p[0], p[1], p[2], p[3]) * (1.0f / 255.0f);
+  });
+  const glm::vec3 local(2.0f * c.x - 1.0f, 2.0f * c.y - 1.0f, 2.0f * c.z - 1.0f);
+  const glm::vec3 n =
+      t * (local.x * m.normalScale) + b * (local.y * m.normalScale) + surface * local.z;
+  return glm::dot(n, n) > 0.0f ? glm::normalize(n) : surface;
+}
+
+float Shader::directionalFactor(const Material& m, std::uint32_t triangle, const glm::vec3& bary,
+                                const TexturePoint& at, glm::vec2 lightmapUv) const {
+  if (!lightmapsReadable_ || !hasTexture(scene_, m.directionalTexture) ||
+      scene_.normals.size() != scene_.positions.size())
+    return 1.0f;
+  const Image& image = scene_.images[static_cast<std::size_t>(m.directionalTexture.image)];
+  const glm::vec3 r = bilinearLookup(
+      image.width, image.height, m.directionalTexture, lightmapUv,
+      [&](int x, int y) {
+        const std::uint8_t* p = &image.rgba[(static_cast<std::size_t>(y) * image.width + x) * 4];
+        return decodeDirectionalTexel(p[0], p[1], p[2]);
+      },
+      glm::vec3(0.0f));
+  const glm::uvec3& v = scene_.triangles[triangle];
+  const glm::vec3 sum =
+      bary.x * scene_.normals[v.x] + bary.y * scene_.normals[v.y] + bary.z * scene_.normals[v.z];
+  if (!(glm::dot(sum, sum) > 0.0f)) return 1.0f;
+  const glm::vec3 surface = glm::normalize(sum);
+  return directionalScale(r, surface, mappedNormal(m, triangle, surface, at));
+}
+
 glm::vec3 Shader::chartColour(std::uint32_t triangle, glm::vec2 uv) const {
   const Material& m = scene_.materials[scene_.triangleMaterial[triangle]];
   // The checker shows the light map's own texels where the page size is known.
@@ -293,13 +345,19 @@ glm::vec3 Shader::shade(std::uint32_t triangle, const glm::vec3& bary,
       const TexturePoint uv = uv0(triangle, bary, footprint);
       const glm::vec3 albedo(baseColor(m, uv));
       bool has = false;
-      const glm::vec3 light = lightmapOverPi(m, uv1(triangle, bary), has);
+      const glm::vec2 lightmapUv = uv1(triangle, bary);
+      glm::vec3 light = lightmapOverPi(m, lightmapUv, has);
+      if (has) light *= directionalFactor(m, triangle, bary, uv, lightmapUv);
       // Without a light map the surface shows its albedo, as an unlit material would.
       return albedo * (has ? light : glm::vec3(1.0f)) + emission(m, uv);
     }
     case RenderView::Lightmap: {
       bool has = false;
-      return lightmapOverPi(m, uv1(triangle, bary), has);
+      const glm::vec2 lightmapUv = uv1(triangle, bary);
+      const glm::vec3 light = lightmapOverPi(m, lightmapUv, has);
+      return has ? light * directionalFactor(m, triangle, bary, uv0(triangle, bary, footprint),
+                                             lightmapUv)
+                 : light;
     }
     case RenderView::Albedo:
       return glm::vec3(baseColor(m, uv0(triangle, bary, footprint)));

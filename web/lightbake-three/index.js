@@ -18,6 +18,13 @@
 // The texel t then gives t x intensity = E (irradiance), which three.js adds to the material's
 // indirect diffuse irradiance and multiplies by albedo / pi (README "three.js conventions").
 //
+// Directional light maps (`lightbake bake --directional sh`): a material whose extras.lightbake
+// has directionalTexture ({index, texCoord: 1}, directional "sh-l1-luminance") gets its light
+// map scaled per fragment by g(n) / g(N) (lightbake's include/lightbake/directional.h): r =
+// 2 c - 1 from the texture (world space), N the normal before the normal map, n after it, g the
+// Geomerics L1 reconstruction with |r| clamped to 1 (never negative). Without a normal map n = N
+// and the light map shows as it is.
+//
 // KHR_lights_punctual lights are baked into the light maps: when the file has light maps they
 // are turned off (light.visible = false), unless keepLights is set, so that their direct light
 // is not counted twice.
@@ -33,6 +40,7 @@ import {
   MeshLambertMaterial,
   RGBAFormat,
   SRGBColorSpace,
+  ShaderChunk,
 } from 'three';
 
 import { decodePng } from './png.js';
@@ -40,6 +48,44 @@ import { decodePng } from './png.js';
 export { decodePng } from './png.js';
 
 export const EXTENSION_NAME = 'MOZ_lightmap';
+
+// GLSL of directional.h's directionalShape and directionalScale.
+export const DIRECTIONAL_GLSL = `
+uniform sampler2D lightbakeDirectionalMap;
+float lightbakeShape(vec3 r, vec3 n) {
+  float len = length(r);
+  if (len <= 1e-6) return 1.0;
+  float rho = min(len, 1.0);
+  float q = clamp(0.5 * (1.0 + dot(n, r) / len), 0.0, 1.0);
+  float p = 1.0 + 2.0 * rho;
+  float a = (1.0 - rho) / (1.0 + rho);
+  return a + (1.0 - a) * (p + 1.0) * pow(q, p);
+}
+float lightbakeDirectionalScale(vec3 r, vec3 surface, vec3 n) {
+  return lightbakeShape(r, n) / max(lightbakeShape(r, surface), 1e-4);
+}
+`;
+
+/**
+ * Makes `material` (with a light map) shade its light map through the directional light map
+ * `texture` (RGB: r = 2 c - 1, world space) and its normal map.
+ */
+export function applyDirectional(material, texture) {
+  const maps = ShaderChunk.lights_fragment_maps.replace(
+    'irradiance += lightMapIrradiance;',
+    'vec3 lightbakeR = (viewMatrix * vec4(texture2D(lightbakeDirectionalMap, vLightMapUv).rgb' +
+    ' * 2.0 - 1.0, 0.0)).xyz;\n' +
+    'irradiance += lightMapIrradiance * lightbakeDirectionalScale(lightbakeR, ' +
+    'nonPerturbedNormal, normal);');
+  material.onBeforeCompile = (shader) => {
+    shader.uniforms.lightbakeDirectionalMap = { value: texture };
+    shader.fragmentShader = shader.fragmentShader
+      .replace('#include <common>', `#include <common>\n${DIRECTIONAL_GLSL}`)
+      .replace('#include <lights_fragment_maps>', maps);
+  };
+  material.customProgramCacheKey = () => 'lightbake-directional';
+  material.needsUpdate = true;
+}
 export const ENCODINGS = ['linear', 'srgb', 'rgbm'];
 const DEFAULT_RGBM_RANGE = 16;
 
@@ -152,6 +198,15 @@ export class LightbakeLightmapExtension {
     this.materials.set(materialIndex, info);
     params.lightMapIntensity = info.intensity;
     const pending = [];
+    const directional = lightbakeExtras(def).directionalTexture;
+    if (directional && Number.isInteger(directional.index))
+      pending.push(this.parser.getDependency('texture', directional.index).then((t) => {
+        const texture = t.clone();
+        texture.colorSpace = LinearSRGBColorSpace;
+        texture.channel = 1;
+        texture.needsUpdate = true;
+        info.directionalMap = texture;
+      }));
     const validity = lightbakeExtras(def).validityTexture;
     if (Number.isInteger(validity))
       pending.push(this.parser.getDependency('texture', validity).then((t) => {
@@ -227,6 +282,7 @@ export class LightbakeLightmapExtension {
     }
     summary.pages = [...pages.values()];
     summary.validity = summary.materials.some((m) => m.validityMap);
+    summary.directional = summary.materials.some((m) => m.directionalMap);
 
     const seen = new Set();
     const withoutLightmap = new Set();
@@ -246,11 +302,17 @@ export class LightbakeLightmapExtension {
           return;
         }
         material.userData.lightbakeLightmap = info;
+        let shown = material;
         if (this.options.lambert && material.isMeshStandardMaterial) {
           const lambert = toLambert(material);
           lambert.userData.lightbakeLightmap = info;
           if (Array.isArray(object.material)) object.material[slot] = lambert;
           else object.material = lambert;
+          shown = lambert;
+        }
+        if (info.directionalMap && !shown.userData.lightbakeDirectional) {
+          applyDirectional(shown, info.directionalMap);
+          shown.userData.lightbakeDirectional = true;
         }
         seen.add(material);
       });
