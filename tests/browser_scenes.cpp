@@ -4,6 +4,7 @@
 //                  floor, a point light; a camera inside
 //   textured.gltf  a checker-textured floor and cube under the sky and a point light; a camera
 // Diffuse materials (metallicFactor 0, roughnessFactor 1), each file self-contained (data URIs).
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <iostream>
@@ -132,6 +133,42 @@ GltfBuilder textured() {
   return b;
 }
 
+// A tangent-space normal map of 8 x 8-pixel cells, 32 x 32 pixels: each cell's normals tilted
+// 30 degrees towards +u, -u, +v-up or -v-up of the image in turn (n = 2 c / 255 - 1).
+std::vector<std::uint8_t> bumpsPng() {
+  auto code = [](double v) { return static_cast<std::uint8_t>(std::lround(127.5 * (v + 1.0))); };
+  const double s = 0.5, c = std::sqrt(0.75);
+  const double tilts[4][2] = {{s, 0}, {-s, 0}, {0, s}, {0, -s}};
+  std::vector<std::uint8_t> rgba;
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) {
+      const double* t = tilts[((x / 8) + 2 * ((y / 8) % 2)) % 4];
+      for (std::uint8_t v : {code(t[0]), code(t[1]), code(c), std::uint8_t(255)}) rgba.push_back(v);
+    }
+  return makePng(32, 32, rgba);
+}
+
+// The textured scene's floor with a normal map too, for directional light maps (--directional
+// sh): the bumps show in the baked light.
+GltfBuilder bumpy() {
+  GltfBuilder b;
+  const int image = b.addImage(
+      {{"uri", "data:image/png;base64," + base64Encode(bumpsPng())}, {"mimeType", "image/png"}});
+  const int texture = b.addTexture({{"source", image}});
+  MeshData floor, cube;
+  addQuad(floor, {-2, 0, -2}, {2, 0, -2}, {2, 0, 2}, {-2, 0, 2}, {0, 1, 0}, 2.0f);
+  addBox(cube, {-0.5f, 0.0f, -0.5f}, {0.5f, 1.0f, 0.5f});
+  floor.material = diffuse(b, {0.9f, 0.9f, 0.9f});
+  b.json()["materials"][static_cast<std::size_t>(floor.material)]["normalTexture"] = {
+      {"index", texture}};
+  cube.material = diffuse(b, {0.9f, 0.8f, 0.8f});
+  b.addNode({{"name", "floor"}, {"mesh", b.addMesh({floor}, "floor")}});
+  b.addNode({{"name", "cube"}, {"mesh", b.addMesh({cube}, "cube")}});
+  pointLight(b, {1.0f, 1.2f, 0.6f}, 3.0);
+  addCamera(b, {2.2f, 1.8f, 2.6f}, {0.0f, 0.3f, 0.0f}, 0.9);
+  return b;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -143,6 +180,7 @@ int main(int argc, char** argv) {
   fs::create_directories(out);
   room().writeGltf(out / "room.gltf", true);
   textured().writeGltf(out / "textured.gltf", true);
+  bumpy().writeGltf(out / "bumpy.gltf", true);
   std::cout << "wrote " << (out / "room.gltf").string() << ", " << (out / "textured.gltf").string()
             << "\n";
   return 0;

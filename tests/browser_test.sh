@@ -79,6 +79,7 @@ cases=(
   "cornell|$src/examples/cornell_box.gltf|--texels-per-unit 24 --samples 64"
   "room|$work/sources/room.gltf|--texels-per-unit 12 --samples 64 --sky 0.8"
   "textured|$work/sources/textured.gltf|--texels-per-unit 12 --samples 64 --sky 0.6"
+  "bumpy|$work/sources/bumpy.gltf|--texels-per-unit 12 --samples 64 --sky 0.6 --directional sh"
 )
 size=320x240
 config="$work/cases.txt"

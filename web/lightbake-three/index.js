@@ -164,6 +164,8 @@ export function toLambert(material) {
     if (value && typeof value.clone === 'function' && !value.isTexture) lambert[key] = value.clone();
     else lambert[key] = value;
   }
+  const info = material.userData && material.userData.lightbakeLightmap;
+  if (info && info.directionalMap) applyDirectional(lambert, info.directionalMap);
   return lambert;
 }
 
@@ -302,17 +304,12 @@ export class LightbakeLightmapExtension {
           return;
         }
         material.userData.lightbakeLightmap = info;
-        let shown = material;
+        if (info.directionalMap) applyDirectional(material, info.directionalMap);
         if (this.options.lambert && material.isMeshStandardMaterial) {
-          const lambert = toLambert(material);
+          const lambert = toLambert(material);  // directional too
           lambert.userData.lightbakeLightmap = info;
           if (Array.isArray(object.material)) object.material[slot] = lambert;
           else object.material = lambert;
-          shown = lambert;
-        }
-        if (info.directionalMap && !shown.userData.lightbakeDirectional) {
-          applyDirectional(shown, info.directionalMap);
-          shown.userData.lightbakeDirectional = true;
         }
         seen.add(material);
       });

@@ -11,7 +11,7 @@
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
-import { LightbakeLightmapExtension, toLambert } from 'lightbake-three';
+import { LightbakeLightmapExtension, applyDirectional, toLambert } from 'lightbake-three';
 
 const params = new URLSearchParams(location.search);
 const state = {
@@ -216,6 +216,12 @@ function variantOf(original) {
     if (lm) {
       m.lightMap = original.lightMap;
       m.lightMapIntensity = original.lightMapIntensity;
+      // A directional light map shows through the normal map, as `lightbake render` shows it.
+      if (lm.directionalMap) {
+        m.normalMap = original.normalMap || null;
+        if (original.normalScale) m.normalScale = original.normalScale.clone();
+        applyDirectional(m, lm.directionalMap);
+      }
     }
   } else if (state.view === 'albedo') {
     m = new THREE.MeshBasicMaterial({ color: original.color, map: original.map, side: original.side,
