@@ -58,6 +58,12 @@ CLI::App* addConvert(CLI::App& app, ConvertArgs& a) {
 void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
   cmd->add_option("FILE", a.input, "scene (.gltf, .glb, .obj)")->required();
   cmd->add_option("-o,--output", a.outputDir, "output folder")->required();
+  cmd->add_option("--exclude", a.load.exclude,
+                  "leave this glTF node (and all under it) or OBJ group out of the bake: no light "
+                  "map, no shadow, no light off it (repeat it, or NAME,NAME)")
+      ->delimiter(',')
+      ->expected(1)
+      ->take_all();
   static const std::map<std::string, lightbake::UnwrapMode> modes{
       {"charts", lightbake::UnwrapMode::Charts}, {"axis", lightbake::UnwrapMode::Axis}};
   cmd->add_option("--unwrap", a.unwrap.mode,

@@ -29,6 +29,10 @@ struct LoadOptions {
   // the bake reads albedo per light-map texel and the preview per pixel, so finer detail is
   // never seen, and a 16384^2 texture takes 1 GiB. Exported files keep the original image.
   int maxTextureSize = 4096;
+  // Names of glTF nodes (and of everything under them) or OBJ groups to leave out of the bake
+  // (`--exclude`): PrimitiveInstance::excluded, with castShadows, receiveLightmap and
+  // contributeGI off. A name that matches nothing throws Error.
+  std::vector<std::string> exclude;
 };
 
 // Loads a .gltf, .glb or .obj file into world space. Throws lightbake::Error, naming the file,

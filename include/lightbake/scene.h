@@ -112,7 +112,17 @@ struct PrimitiveInstance {
   std::uint32_t sourceVertexCount = 0;  // vertices of the source primitive's attributes
   glm::mat4 worldFromLocal{1.0f};
   bool flipsWinding = false;  // negative-determinant transform: triangles were reversed
-  float texelScale = 1.0f;    // extras.lightbake.texelScale of node x mesh
+  float texelScale = 1.0f;    // extras.lightbake.texelScale (or lightmapScale) of node x mesh
+  // Per-object bake flags: extras.lightbake.castShadows / receiveLightmap / contributeGI on the
+  // node, any of its ancestors or the mesh (false anywhere is false); LoadOptions::exclude
+  // (`--exclude`) turns all three off. README "Per-object bake flags".
+  //   castShadows false: no ray of the bake sees it (no shadow, no light bounced or emitted
+  //     off it), as if it were not there; it still gets its light map.
+  //   receiveLightmap false: no light-map UVs and no light map; rays still see it (it casts
+  //     shadows and light bounces off it).
+  //   contributeGI false: light does not bounce off it (paths end there); it casts shadows.
+  bool castShadows = true, receiveLightmap = true, contributeGI = true;
+  bool excluded = false;  // named by LoadOptions::exclude (or under a node it names)
   // The light-map page its TEXCOORD_1 was packed for, and that page's size (0: not recorded),
   // from extras.lightbake.lightmapPage / lightmapPageSize of the primitive.
   int lightmapPage = 0;

@@ -245,10 +245,10 @@ void integrateExactPart(const Integrator& integrator, const BakeOptions& options
 void integratePass(const Integrator& integrator, const std::vector<Texel>& texels,
                    const TexelPoints& points, int first, int last,
                    tbb::enumerable_thread_specific<PathBatch>& batches, std::vector<PathSums>& sums,
-                   RayCounts& rays) {
+                   std::vector<glm::vec4>& moments, RayCounts& rays) {
   const auto perTexel = static_cast<std::size_t>(last - first);
   const int pointsPerTexel = points.perTexel();
-  const bool directional = integrator.directional();
+  const bool directional = !moments.empty();
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, texels.size(), kTexelsPerChunk),
       [&](const tbb::blocked_range<std::size_t>& range) {
@@ -279,11 +279,12 @@ void integratePass(const Integrator& integrator, const std::vector<Texel>& texel
               to.firstRays += from.firstRays;
               if (directional) {
                 // The path's indirect light came in along its first ray.
-                to.moments += from.moments;
+                glm::vec4& m = moments[j];
+                m += path.moments;
                 const float indirect = luminance(from.indirect);
                 if (path.firstCosine > 1e-6f && indirect > 0.0f) {
                   const float weight = indirect / path.firstCosine;
-                  to.moments += glm::vec4(weight, weight * path.firstDirection);
+                  m += glm::vec4(weight, weight * path.firstDirection);
                 }
               }
             }
@@ -299,7 +300,8 @@ void integratePass(const Integrator& integrator, const std::vector<Texel>& texel
 int integrateSampledPart(const Integrator& integrator, const BakeOptions& options, int samples,
                          const std::vector<Texel>& texels, const TexelPoints& points,
                          std::chrono::steady_clock::time_point integrateStart,
-                         std::vector<PathSums>& sums, RayCounts& rays) {
+                         std::vector<PathSums>& sums, std::vector<glm::vec4>& moments,
+                         RayCounts& rays) {
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - integrateStart).count();
   };
@@ -316,7 +318,7 @@ int integrateSampledPart(const Integrator& integrator, const BakeOptions& option
   int done = 0;
   while (done < samples) {
     const int first = done, last = std::min(samples, done + passSize);
-    integratePass(integrator, texels, points, first, last, batches, sums, rays);
+    integratePass(integrator, texels, points, first, last, batches, sums, moments, rays);
     done = last;
     if (options.progress) options.progress(BakeProgress{done, samples, elapsed()});
     if (options.timeBudgetSeconds > 0 && elapsed() >= options.timeBudgetSeconds) break;
@@ -329,12 +331,13 @@ int integrateSampledPart(const Integrator& integrator, const BakeOptions& option
 // sized), its M1 / M0, into its page.
 void writeTexels(const std::vector<Texel>& texels, const std::vector<glm::vec3>& exactPart,
                  const std::vector<glm::vec4>& exactMoments, const std::vector<PathSums>& sums,
-                 int samples, std::vector<LightmapPage>& pages) {
+                 const std::vector<glm::vec4>& sampledMoments, int samples,
+                 std::vector<LightmapPage>& pages) {
   for (std::size_t k = 0; k < texels.size(); ++k) {
     LightmapPage& page = pages[texels[k].page];
     const PathSums& s = sums[k];
     if (exactMoments.size() == texels.size()) {
-      const glm::vec4 m = exactMoments[k] + s.moments / static_cast<float>(samples);
+      const glm::vec4 m = exactMoments[k] + sampledMoments[k] / static_cast<float>(samples);
       page.directional[texels[k].index] =
           m.x > 0.0f ? glm::vec3(m.y, m.z, m.w) / m.x : glm::vec3(0.0f);
     }
@@ -387,7 +390,7 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
   // Texel samples, moved out of geometry, and which neighbours see each other
   BakeResult result;
   result.samples = rasterizeTexels(scene, atlas, options.supersample);
-  RayTracer tracer(scene);
+  RayTracer tracer(scene, /*bake=*/true);
   result.chartFromBack =
       chooseBackCharts(scene, atlas, tracer, result.samples, options.doubleSided);
   turnToBack(atlas, result.chartFromBack, result.samples);
@@ -419,8 +422,11 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
   std::vector<glm::vec3> exactPart;
   if (integrator.hasExactPart()) assignLarge(exactPart, texels.size(), glm::vec3(0.0f));
   // Directional light maps: the exact part's moments (zero without one).
-  std::vector<glm::vec4> exactMoments;
-  if (options.directional) assignLarge(exactMoments, texels.size(), glm::vec4(0.0f));
+  std::vector<glm::vec4> exactMoments, sampledMoments;
+  if (options.directional) {
+    assignLarge(exactMoments, texels.size(), glm::vec4(0.0f));
+    assignLarge(sampledMoments, texels.size(), glm::vec4(0.0f));
+  }
   std::vector<PathSums> sampledSum;
   assignLarge(sampledSum, texels.size(), PathSums{});
 
@@ -435,8 +441,8 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
     integrateExactPart(integrator, options, texels, points, exactPart, exactMoments, result.pages,
                        rayCounts);
   const int done = integrateSampledPart(integrator, options, samples, texels, points,
-                                        integrateStart, sampledSum, rayCounts);
-  writeTexels(texels, exactPart, exactMoments, sampledSum, done, result.pages);
+                                        integrateStart, sampledSum, sampledMoments, rayCounts);
+  writeTexels(texels, exactPart, exactMoments, sampledSum, sampledMoments, done, result.pages);
   markOpenTexels(scene, atlas, tracer, result.samples, result.pages);
 
   result.stats.samples = done;

@@ -16,6 +16,9 @@ Emitters::Emitters(const Scene& scene, const RayTracer& tracer,
   std::vector<double> power, areas;
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
     if (scene.triangleDegenerate[t]) continue;
+    // No ray of the bake sees an instance without shadows (the tracer leaves it out): it gives
+    // no light either.
+    if (!scene.instances[scene.triangleInstance[t]].castShadows) continue;
     const Material& m = scene.materials[scene.triangleMaterial[t]];
     const glm::vec3 e = m.emission();
     const double brightness = luminance(glm::dvec3(e));

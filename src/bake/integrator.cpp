@@ -203,7 +203,7 @@ void Integrator::trace(PathBatch& b, std::uint64_t& shadowRays, std::uint64_t& p
       (q.direct ? s.sums.direct : s.sums.indirect) += q.value;
       // A direct query leaves from the texel's own point, the path's vertex still.
       if (directional && q.direct)
-        addMoments(s.sums.moments, luminance(q.value), q.ray.direction, s.vertex.normal);
+        addMoments(s.moments, luminance(q.value), q.ray.direction, s.vertex.normal);
     }
     shadowRays += b.shadows.size();
     // Trace the bounce rays; shade their hits into the next vertices
@@ -450,7 +450,7 @@ inline bool Integrator::shadeHit(PathState& s, const RayTracer::RayHit& hit) con
       weight = balanceHeuristic(cosineHemispherePdf(glm::dot(p.normal, w)), sky_.pdf(w));
     const glm::vec3 light = s.throughput * skyRadiance(w) * weight;
     sum += light;
-    if (moments) addMoments(s.sums.moments, luminance(light), w, p.normal);
+    if (moments) addMoments(s.moments, luminance(light), w, p.normal);
     return false;
   }
   const auto t = static_cast<std::uint32_t>(hit.triangle);
@@ -472,11 +472,12 @@ inline bool Integrator::shadeHit(PathState& s, const RayTracer::RayHit& hit) con
       const glm::vec3 light =
           s.throughput * emission(t, b1, b2) * balanceHeuristic(pdfCosine, pdfLight);
       sum += light;
-      if (moments) addMoments(s.sums.moments, luminance(light), w, p.normal);
+      if (moments) addMoments(s.moments, luminance(light), w, p.normal);
     }
   }
   // End the path at the bounce limit (or cap) or at the back of a single-sided face (black)
   if (bounce >= bounceCap_) return false;
+  if (!record.bounces) return false;  // contributeGI off
   if (seesBack && !record.doubleSided) return false;
   s.throughput *= albedo(t, b1, b2);
   // Possibly end the path by Russian roulette, which keeps long paths cheap and unbiased

@@ -41,9 +41,6 @@ class Integrator {
            options_.skyMap != nullptr || options_.skyRadiance != glm::vec3(0.0f);
   }
 
-  // Whether paths gather PathSums::moments (BakeOptions::directional).
-  bool directional() const { return options_.directional; }
-
   // Whether exact() has anything to add: lights without a size.
   bool hasExactPart() const { return !exactLights_.empty(); }
 

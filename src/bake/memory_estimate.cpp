@@ -20,6 +20,10 @@ namespace {
 // bakes are dominated by the process's base, about 15 MB).
 constexpr std::uint64_t kBytesPerPageTexel = 80;
 constexpr std::uint64_t kBytesPerPageTexelAo = 8;
+// Directional light maps (BakeOptions::directional): r per texel, its filter's two copies, the
+// moments' sums (two vec4 a covered texel) and the encoded EXR and PNG; measured with
+// bench/directional.py (docs/ALGORITHMS.md "Directional light maps").
+constexpr std::uint64_t kBytesPerPageTexelDirectional = 48;
 constexpr std::uint64_t kBytesPerSamplePoint = 100;
 // Covered texels over the charts' UV area in texels: conservative rasterization takes in the
 // texels that a chart's edge crosses (measured 1.00 on the Cornell box at 1024 texels a metre:
@@ -40,8 +44,9 @@ std::uint64_t atlasBakeEstimate(const Scene& scene, const Atlas& atlas, const Ba
 
 std::uint64_t bakeMemoryEstimate(std::uint64_t pageTexels, std::uint64_t coveredTexels,
                                  const BakeOptions& options) {
-  const std::uint64_t perPageTexel =
-      kBytesPerPageTexel + (options.aoDistance > 0 ? kBytesPerPageTexelAo : 0);
+  const std::uint64_t perPageTexel = kBytesPerPageTexel +
+                                     (options.aoDistance > 0 ? kBytesPerPageTexelAo : 0) +
+                                     (options.directional ? kBytesPerPageTexelDirectional : 0);
   const auto subSamples = static_cast<std::uint64_t>(std::max(1, options.supersample));
   const std::uint64_t points = saturatingMultiply(coveredTexels, subSamples * subSamples);
   return saturatingAdd(saturatingMultiply(pageTexels, perPageTexel),

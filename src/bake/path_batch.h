@@ -22,17 +22,10 @@ struct PathSums {
   glm::vec3 direct{0.0f};    // light arriving straight from a light, an emitter or the sky
   glm::vec3 indirect{0.0f};  // light that bounced at least once on the way
   std::uint32_t backfaceHits = 0, firstRays = 0;  // first-vertex rays, and those seeing a back face
-  // With BakeOptions::directional: the luminance of the light arriving at the texel's point
-  // straight from a direction w (next-event estimates and what its first ray found), each
-  // value v weighed by 1 / cos(w, normal): (sum of lum(v) / cos, sum of lum(v) w / cos), the
-  // radiance's M0 and M1 (bake.h, LightmapPage::directional) up to a common factor. The light
-  // arriving through the first ray after a bounce is added by the bake at the path's end
-  // (PathState::firstDirection).
-  glm::vec4 moments{0.0f};
 };
 
 // What a value v of E/pi arriving along unit w at a point of unit normal n adds to
-// PathSums::moments: lum(v) / cos(w, n) x (1, w). Nothing for a direction at or below the
+// PathState::moments: lum(v) / cos(w, n) x (1, w). Nothing for a direction at or below the
 // horizon, which brings no light (v is cosine-weighted).
 inline void addMoments(glm::vec4& moments, float valueLuminance, const glm::vec3& w,
                        const glm::vec3& n) {
@@ -50,8 +43,14 @@ struct PathState {
   glm::vec3 throughput{1.0f};
   PathSums sums;  // this path's own
   int depth = 0;  // rays traced from its vertices so far: 0 at the texel
-  // With BakeOptions::directional: the first ray's direction and its cosine with the texel's
-  // normal (0: no first ray), along which all of the path's indirect light arrives.
+  // With BakeOptions::directional: the luminance of the light arriving at the texel's point
+  // straight from a direction w (next-event estimates and what its first ray found), each
+  // value v weighed by 1 / cos(w, normal): (sum of lum(v) / cos, sum of lum(v) w / cos), the
+  // radiance's M0 and M1 (bake.h, LightmapPage::directional) up to a common factor. The light
+  // arriving through the first ray after a bounce is added by the bake at the path's end, from
+  // the first ray's direction and its cosine with the texel's normal (0: no first ray). Kept
+  // out of PathSums, which the bake keeps per texel: a flat bake holds no more than before.
+  glm::vec4 moments{0.0f};
   glm::vec3 firstDirection{0.0f};
   float firstCosine = 0.0f;
 };

@@ -36,6 +36,7 @@ std::vector<TriangleRecord> triangleRecords(const Scene& scene) {
     r.doubleSided = m.doubleSided;
     r.albedoTextured = m.baseColorTexture.image >= 0;
     r.emissionTextured = m.emissiveTexture.image >= 0;
+    r.bounces = scene.instances[scene.triangleInstance[t]].contributeGI;
   });
   return out;
 }

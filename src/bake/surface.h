@@ -26,6 +26,8 @@ struct alignas(64) TriangleRecord {
   std::int16_t vertexNormals[3][2] = {};  // octahedral (sampling.h); unused when flat
   bool doubleSided = false, albedoTextured = false, emissionTextured = false;
   bool flat = true;  // the vertex normals are the face normal
+  // false: light does not bounce off it (PrimitiveInstance::contributeGI): paths end here.
+  bool bounces = true;
 };
 
 // One record per Scene triangle (emitterPdfArea left 0).

@@ -426,7 +426,8 @@ class Exporter {
     std::map<std::pair<int, int>, std::vector<PagedJson>> replaced;  // (mesh, primitive) -> new
     for (std::uint32_t i = 0; i < scene_.instances.size(); ++i) {
       const PrimitiveInstance& inst = scene_.instances[i];
-      const int mesh = targetMesh(inst);
+      const int mesh = targetMesh(inst);    // claimed even without a light map: its own mesh
+      if (!inst.receiveLightmap) continue;  // no TEXCOORD_1, no light map
       const json& original = src_.json["meshes"][static_cast<std::size_t>(inst.mesh)]["primitives"]
                                       [static_cast<std::size_t>(inst.primitive)];
       replaced[{mesh, inst.primitive}] = primitivesFor(inst, original, uvs);

@@ -1,10 +1,12 @@
 // glTF 2.0 import: tinygltf parses the document and loads its buffers and images; this file
 // checks everything it then reads (tinygltf trusts indices and ranges) and flattens the default
 // scene's node hierarchy into world-space triangles.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -469,8 +471,13 @@ WrapMode wrapMode(int gl) {
 class GltfConverter {
  public:
   GltfConverter(const tinygltf::Model& model, const std::string& file, Scene& scene,
-                MemoryBudget& budget)
-      : model_(model), reader_(model, file), scene_(scene), budget_(budget), file_(file) {}
+                MemoryBudget& budget, const std::vector<std::string>& exclude)
+      : model_(model),
+        reader_(model, file),
+        scene_(scene),
+        budget_(budget),
+        file_(file),
+        exclude_(exclude) {}
 
   void run() {
     convertMaterials();
@@ -479,6 +486,9 @@ class GltfConverter {
     checkHierarchy(roots);
     chargePlacements(roots);
     placeNodes(roots);
+    for (const std::string& name : exclude_)
+      if (!excludeMatched_.count(name))
+        reader_.fail(fmt::format("--exclude {}: no node of the scene is called that", name));
     if (!everyPrimitiveHasUV1_) scene_.texcoords1.clear();
   }
 
@@ -835,15 +845,58 @@ class GltfConverter {
     adviseHugePages(v.data(), static_cast<std::size_t>(n) * sizeof(T));
   }
 
+  // PrimitiveInstance's per-object flags, as a node passes them to its children.
+  struct ObjectFlags {
+    bool castShadows = true, receiveLightmap = true, contributeGI = true, excluded = false;
+  };
+
+  // extras.lightbake's castShadows, receiveLightmap and contributeGI of a node or mesh (`where`)
+  // and-ed into `flags`; anything but a boolean there is an error.
+  void readFlags(const tinygltf::Value& extras, const std::string& where, ObjectFlags& flags) {
+    if (!extras.IsObject() || !extras.Has("lightbake")) return;
+    const tinygltf::Value& ours = extras.Get("lightbake");
+    if (!ours.IsObject()) return;
+    auto flag = [&](const char* key, bool& into) {
+      if (!ours.Has(key)) return;
+      const tinygltf::Value& v = ours.Get(key);
+      if (!v.IsBool())
+        reader_.fail(fmt::format("{}.extras.lightbake.{} must be true or false", where, key));
+      into = into && v.Get<bool>();
+    };
+    flag("castShadows", flags.castShadows);
+    flag("receiveLightmap", flags.receiveLightmap);
+    flag("contributeGI", flags.contributeGI);
+  }
+
+  // extras.lightbake.texelScale, or its alias lightmapScale (not both), of a node or mesh.
+  float scaleOf(const tinygltf::Value& extras, const std::string& where) {
+    auto has = [&](const char* key) {
+      return extras.IsObject() && extras.Has("lightbake") && extras.Get("lightbake").IsObject() &&
+             extras.Get("lightbake").Has(key);
+    };
+    const bool alias = has("lightmapScale");
+    if (alias && has("texelScale"))
+      reader_.fail(
+          fmt::format("{} extras.lightbake has texelScale and lightmapScale (its alias): "
+                      "give one",
+                      where));
+    const char* key = alias ? "lightmapScale" : "texelScale";
+    const double scale = lightbakeExtra(extras, key, 1.0);
+    if (!(scale > 0) || !std::isfinite(scale))
+      reader_.fail(fmt::format("{} extras.lightbake.{} must be positive", where, key));
+    return static_cast<float>(scale);
+  }
+
   void placeNodes(const std::vector<int>& roots) {
     struct Pending {
       int node;
       glm::mat4 parentFromWorld;  // world from parent
       float texelScale;
+      ObjectFlags flags;
     };
     std::vector<Pending> stack;
     for (auto it = roots.rbegin(); it != roots.rend(); ++it)
-      stack.push_back({*it, glm::mat4(1.0f), 1.0f});
+      stack.push_back({*it, glm::mat4(1.0f), 1.0f, ObjectFlags{}});
     while (!stack.empty()) {
       const Pending p = stack.back();
       stack.pop_back();
@@ -851,18 +904,23 @@ class GltfConverter {
       const glm::mat4 world = p.parentFromWorld * localTransform(node, reader_, p.node);
       if (!finite(world)) reader_.fail(fmt::format("nodes[{}] has a non-finite transform", p.node));
       const float texelScale =
-          p.texelScale * static_cast<float>(lightbakeExtra(node.extras, "texelScale", 1.0));
-      if (!(texelScale > 0) || !std::isfinite(texelScale))
-        reader_.fail(fmt::format("nodes[{}] extras.lightbake.texelScale must be positive", p.node));
+          p.texelScale * scaleOf(node.extras, fmt::format("nodes[{}]", p.node));
+      ObjectFlags flags = p.flags;
+      readFlags(node.extras, fmt::format("nodes[{}]", p.node), flags);
+      if (!node.name.empty() &&
+          std::find(exclude_.begin(), exclude_.end(), node.name) != exclude_.end()) {
+        excludeMatched_.insert(node.name);
+        flags = ObjectFlags{false, false, false, true};
+      }
       placeLight(node, p.node, world);
       placeCamera(node, p.node, world);
       if (node.mesh >= 0)
-        placeMesh(node, p.node, world, texelScale);
+        placeMesh(node, p.node, world, texelScale, flags);
       else if (node.mesh != -1)
         reader_.fail(fmt::format("nodes[{}].mesh refers to meshes[{}], which does not exist",
                                  p.node, node.mesh));
       for (auto it = node.children.rbegin(); it != node.children.rend(); ++it)
-        stack.push_back({*it, world, texelScale});
+        stack.push_back({*it, world, texelScale, flags});
     }
   }
 
@@ -925,22 +983,20 @@ class GltfConverter {
   }
 
   void placeMesh(const tinygltf::Node& node, int nodeIndex, const glm::mat4& world,
-                 float texelScale) {
+                 float texelScale, ObjectFlags flags) {
     if (static_cast<std::size_t>(node.mesh) >= model_.meshes.size())
       reader_.fail(fmt::format("nodes[{}].mesh refers to meshes[{}], which does not exist",
                                nodeIndex, node.mesh));
     const tinygltf::Mesh& mesh = model_.meshes[static_cast<std::size_t>(node.mesh)];
-    const float meshScale = static_cast<float>(lightbakeExtra(mesh.extras, "texelScale", 1.0));
-    if (!(meshScale > 0) || !std::isfinite(meshScale))
-      reader_.fail(
-          fmt::format("meshes[{}] extras.lightbake.texelScale must be positive", node.mesh));
+    const float meshScale = scaleOf(mesh.extras, fmt::format("meshes[{}]", node.mesh));
+    readFlags(mesh.extras, fmt::format("meshes[{}]", node.mesh), flags);
     if (node.skin >= 0)
       scene_.warnings.push_back(fmt::format(
           "nodes[{}] is skinned; its mesh is baked in its bind pose under the node's transform",
           nodeIndex));
     for (std::size_t p = 0; p < mesh.primitives.size(); ++p)
       placePrimitive(mesh.primitives[p], nodeIndex, node.mesh, static_cast<int>(p), world,
-                     texelScale * meshScale);
+                     texelScale * meshScale, flags);
   }
 
   // A primitive's vertex attributes as floats: POSITION (3 per vertex, finite), NORMAL (3, or
@@ -1035,7 +1091,7 @@ class GltfConverter {
   }
 
   void placePrimitive(const tinygltf::Primitive& prim, int nodeIndex, int meshIndex, int primIndex,
-                      const glm::mat4& world, float texelScale) {
+                      const glm::mat4& world, float texelScale, const ObjectFlags& flags) {
     const std::string where = fmt::format("meshes[{}].primitives[{}]", meshIndex, primIndex);
     const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
     if (mode < 0 || mode > TINYGLTF_MODE_TRIANGLE_FAN)
@@ -1068,6 +1124,10 @@ class GltfConverter {
     inst.worldFromLocal = world;
     inst.flipsWinding = glm::determinant(glm::mat3(world)) < 0;
     inst.texelScale = texelScale;
+    inst.castShadows = flags.castShadows;
+    inst.receiveLightmap = flags.receiveLightmap;
+    inst.contributeGI = flags.contributeGI;
+    inst.excluded = flags.excluded;
     if (const std::string problem = readLightmapPage(prim.extras, inst); !problem.empty())
       reader_.fail(fmt::format("{}: {}", where, problem));
     inst.sourceVertexCount = static_cast<std::uint32_t>(n);
@@ -1152,6 +1212,8 @@ class GltfConverter {
   std::string file_;
   std::vector<Light> lightTemplates_;
   int defaultMaterial_ = -1;
+  const std::vector<std::string>& exclude_;
+  std::set<std::string> excludeMatched_;  // names of exclude_ some node has
   bool everyPrimitiveHasUV1_ = true;
 };
 
@@ -1264,7 +1326,7 @@ Scene importGltf(const fs::path& path, const std::vector<std::uint8_t>& bytes,
         name != "KHR_mesh_quantization" && name != "MOZ_lightmap")
       scene.warnings.push_back(fmt::format(
           "the file requires extension {}, which lightbake ignores; lighting may differ", name));
-  GltfConverter(model, file, scene, budget).run();
+  GltfConverter(model, file, scene, budget, options.exclude).run();
   for (auto& buffer : model.buffers) document->buffers.push_back(std::move(buffer.data));
   scene.source = std::move(document);
   return scene;

@@ -36,7 +36,22 @@ Scene loadWithinBudget(const fs::path& path, const LoadOptions& options) {
                                    options.maxTextureSize));
   MemoryBudget budget(options.memoryLimit, "LoadOptions::memoryLimit");
   const std::string ext = lowerExtension(path);
-  if (ext == ".obj") return importObj(path, options, budget);
+  if (ext == ".obj") {
+    Scene scene = importObj(path, options, budget);
+    // OBJ has groups, not a hierarchy: --exclude names a group.
+    for (const std::string& name : options.exclude) {
+      bool found = false;
+      for (PrimitiveInstance& inst : scene.instances)
+        if (inst.name == name) {
+          inst.castShadows = inst.receiveLightmap = inst.contributeGI = false;
+          inst.excluded = found = true;
+        }
+      if (!found)
+        throw Error(fmt::format("{}: --exclude {}: no group of the scene is called that",
+                                path.string(), name));
+    }
+    return scene;
+  }
   Scene scene;
   {  // the file's bytes are freed before finishScene
     std::error_code ec;

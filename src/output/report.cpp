@@ -1,5 +1,7 @@
 // report.json: what a run tells its user about the atlas, the bake and the clean-up, as figures
 // a script can compare from run to run.
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 #include <lightbake/output.h>
@@ -31,6 +33,28 @@ nlohmann::json unwrapReport(const Scene& scene, const Atlas& atlas, const AtlasS
   j["uvsOutside"] = stats.uvsOutside;
   j["degenerateUVs"] = stats.degenerateUVs;
   j["warnings"] = atlas.warnings;
+  // Per-object flags (scene.h): only when some instance has one off, so that a scene without
+  // any reports as before. Each instance: its name, node and mesh, and what it got.
+  if (std::any_of(scene.instances.begin(), scene.instances.end(), [](const PrimitiveInstance& i) {
+        return !i.castShadows || !i.receiveLightmap || !i.contributeGI || i.excluded;
+      })) {
+    nlohmann::json objects = nlohmann::json::array();
+    std::size_t withLightmap = 0;
+    for (const PrimitiveInstance& i : scene.instances) {
+      withLightmap += i.receiveLightmap ? 1 : 0;
+      objects.push_back({{"name", i.name},
+                         {"node", i.node},
+                         {"mesh", i.mesh},
+                         {"primitive", i.primitive},
+                         {"lightmap", i.receiveLightmap},
+                         {"castShadows", i.castShadows},
+                         {"contributeGI", i.contributeGI},
+                         {"excluded", i.excluded}});
+    }
+    j["objects"] = {{"instances", scene.instances.size()},
+                    {"withLightmap", withLightmap},
+                    {"each", std::move(objects)}};
+  }
   nlohmann::json t = nlohmann::json::object();
   for (const auto& [phase, seconds] : times) t[phase] = seconds;
   j["seconds"] = t;

@@ -90,7 +90,8 @@ double chartTexelsAtLeast(const Scene& scene, float texelsPerUnit) {
   constexpr double kLeastProjectedArea = 0.57735026918962576;
   double texels = 0.0;
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
-    if (scene.triangleDegenerate[t]) continue;
+    if (scene.triangleDegenerate[t] || !scene.instances[scene.triangleInstance[t]].receiveLightmap)
+      continue;
     const glm::uvec3 v = scene.triangles[t];
     const glm::dvec3 a(scene.positions[v.x]), b(scene.positions[v.y]), c(scene.positions[v.z]);
     const double density =

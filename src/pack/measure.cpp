@@ -35,6 +35,8 @@ AtlasStats measureAtlas(const Scene& scene, const Atlas& atlas, int padding) {
       ++s.degenerateTriangles;
       continue;
     }
+    // An instance without a light map (receiveLightmap off) has no UVs to measure.
+    if (!scene.instances[scene.triangleInstance[t]].receiveLightmap) continue;
     const glm::uvec3 v = scene.triangles[t];
     const glm::dvec3 p[3] = {glm::dvec3(scene.positions[v.x]), glm::dvec3(scene.positions[v.y]),
                              glm::dvec3(scene.positions[v.z])};

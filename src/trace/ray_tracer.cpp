@@ -67,7 +67,7 @@ TracingFloatMode::~TracingFloatMode() {
   _mm_setcsr(savedControl_);
 }
 
-RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+RayTracer::RayTracer(const Scene& scene, bool bake) : impl_(std::make_unique<Impl>()) {
   impl_->device = rtcNewDevice(nullptr);
   if (!impl_->device)
     throw Error(fmt::format("Embree: cannot create a device (error {})",
@@ -77,7 +77,13 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
 
   std::size_t count = 0;
-  for (std::uint8_t d : scene.triangleDegenerate) count += d ? 0 : 1;
+  // What rays see: not degenerate, and for the bake not of an instance that casts no shadow.
+  std::vector<std::uint8_t> seen(scene.triangles.size(), 0);
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    seen[t] = !scene.triangleDegenerate[t] &&
+              (!bake || scene.instances[scene.triangleInstance[t]].castShadows);
+    count += seen[t];
+  }
   if (count == 0 || scene.positions.empty()) {  // nothing to hit
     rtcCommitScene(impl_->scene);
     return;
@@ -93,7 +99,7 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   std::size_t k = 0;
   glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
-    if (scene.triangleDegenerate[t]) continue;
+    if (!seen[t]) continue;
     for (int c = 0; c < 3; ++c) {
       indices[3 * k + c] = scene.triangles[t][c];
       lo = glm::min(lo, scene.positions[scene.triangles[t][c]]);

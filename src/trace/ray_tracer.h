@@ -18,7 +18,9 @@ namespace lightbake {
 
 class RayTracer {
  public:
-  explicit RayTracer(const Scene& scene);
+  // `bake`: the bake's view of the scene, without the triangles of instances whose castShadows
+  // is off (scene.h); else every triangle (what a camera sees).
+  explicit RayTracer(const Scene& scene, bool bake = false);
   ~RayTracer();
   RayTracer(const RayTracer&) = delete;
   RayTracer& operator=(const RayTracer&) = delete;

@@ -158,6 +158,7 @@ class Unwrapper {
     out.texelsPerUnit = options_.texelsPerUnit;
     out.chartOfTriangle.assign(scene_.triangles.size(), -1);
     for (std::uint32_t i = 0; i < scene_.instances.size(); ++i) {
+      if (!scene_.instances[i].receiveLightmap) continue;  // no charts: no light map
       density_ = static_cast<double>(options_.texelsPerUnit) * scene_.instances[i].texelScale;
       std::vector<ChartInProgress> drafts =
           options_.mode == UnwrapMode::Axis ? axisCharts(i) : planarAndCurvedCharts(i);
