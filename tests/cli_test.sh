@@ -60,6 +60,18 @@ expect 0 "bake the example" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tm
 for f in cornell_box.glb lightmap_0.exr report.json; do
   [ -s "$tmp/baked/$f" ] || { echo "FAIL: bake did not write $f"; failures=$((failures + 1)); }
 done
+# Directional light maps and per-object flags (README "Directional light maps", "Per-object bake
+# flags").
+expect 0 "bake --directional sh" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/sh" \
+  --texels-per-unit 16 --samples 2 --directional sh --exclude tall_block,short_block
+for f in cornell_box.glb lightmap_0.exr directional_0.exr report.json; do
+  [ -s "$tmp/sh/$f" ] || { echo "FAIL: bake --directional sh did not write $f"; failures=$((failures + 1)); }
+done
+grep -q '"withLightmap": 4' "$tmp/sh/report.json" ||
+  { echo "FAIL: report.json does not say 4 instances (walls 3, light) got light maps"; failures=$((failures + 1)); }
+expect 2 "bake --directional with a bad mode" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/bad" --directional l2
+expect 1 "bake --exclude of a node that is not there" "$bin" bake "$src/examples/cornell_box.gltf" -o "$tmp/bad" --exclude nothing
+grep -q -- "--exclude nothing" "$tmp/stderr" || { echo "FAIL: the --exclude error does not name it"; failures=$((failures + 1)); }
 expect 0 "render the baked example" "$bin" render "$tmp/baked/cornell_box.glb" -o "$tmp/view.png" --size 64x48
 [ -s "$tmp/view.png" ] || { echo "FAIL: render did not write view.png"; failures=$((failures + 1)); }
 grep -q 'camera "camera"' "$tmp/stderr" || { echo "FAIL: render does not say which camera it used"; failures=$((failures + 1)); }

@@ -21,9 +21,11 @@ namespace {
 constexpr std::uint64_t kBytesPerPageTexel = 80;
 constexpr std::uint64_t kBytesPerPageTexelAo = 8;
 // Directional light maps (BakeOptions::directional): r per texel, its filter's two copies, the
-// moments' sums (two vec4 a covered texel) and the encoded EXR and PNG; measured with
-// bench/directional.py (docs/ALGORITHMS.md "Directional light maps").
-constexpr std::uint64_t kBytesPerPageTexelDirectional = 48;
+// moments' sums (two vec4 a covered texel) and the encoded EXR and PNG. bench/directional.py
+// measured 12 more bytes a page texel at the peak (the Cornell box at 400 texels a metre:
+// 524288 page texels, 100.7 MiB against 94.7 flat); twice that, as the arrays are not all
+// alive at the peak on every scene.
+constexpr std::uint64_t kBytesPerPageTexelDirectional = 24;
 constexpr std::uint64_t kBytesPerSamplePoint = 100;
 // Covered texels over the charts' UV area in texels: conservative rasterization takes in the
 // texels that a chart's edge crosses (measured 1.00 on the Cornell box at 1024 texels a metre:

@@ -905,6 +905,8 @@ class GltfConverter {
       if (!finite(world)) reader_.fail(fmt::format("nodes[{}] has a non-finite transform", p.node));
       const float texelScale =
           p.texelScale * scaleOf(node.extras, fmt::format("nodes[{}]", p.node));
+      if (!(texelScale > 0) || !std::isfinite(texelScale))  // the product of the chain's
+        reader_.fail(fmt::format("nodes[{}] extras.lightbake.texelScale must be positive", p.node));
       ObjectFlags flags = p.flags;
       readFlags(node.extras, fmt::format("nodes[{}]", p.node), flags);
       if (!node.name.empty() &&
