@@ -165,6 +165,7 @@ BakeOptions bakeOptions(const BakeArgs& a, EnvironmentMap& skyMap, Progress& pro
   BakeOptions options = a.bake;
   options.memoryLimit = a.unwrap.load.memoryLimit;
   options.doubleSided = doubleSidedMode(a.doubleSided);
+  options.directional = a.directional == "sh";
   setSky(a.sky, options, skyMap);
   const int samples = samplesPerTexel(options);
   if (samples != options.samples && !a.quiet)
@@ -317,12 +318,13 @@ int runBake(const BakeArgs& a, const std::vector<BakeSums>* parts) {
   progress.end();
   std::fprintf(stderr,
                "baked %llu texels on %zu pages (%llu shadow + %llu path rays; bake %.2f s) in "
-               "%.2f s; wrote %s, lightmap_*.%s, report.json\n",
+               "%.2f s; wrote %s, lightmap_*.%s%s, report.json\n",
                static_cast<unsigned long long>(baked.stats.texels), baked.pages.size(),
                static_cast<unsigned long long>(baked.stats.shadowRays),
                static_cast<unsigned long long>(baked.stats.pathRays), baked.stats.seconds,
                progress.total(), out.scene.string().c_str(),
-               a.format == "both" ? "{exr,hdr}" : a.format.c_str());
+               a.format == "both" ? "{exr,hdr}" : a.format.c_str(),
+               options.directional ? ", directional_*" : "");
   return kSuccess;
 }
 

@@ -59,6 +59,12 @@ CLI::App* addConvert(CLI::App& app, ConvertArgs& a) {
 void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
   cmd->add_option("FILE", a.input, "scene (.gltf, .glb, .obj)")->required();
   cmd->add_option("-o,--output", a.outputDir, "output folder")->required();
+  cmd->add_option("--exclude", a.load.exclude,
+                  "leave this glTF node (and all under it) or OBJ group out of the bake: no light "
+                  "map, no shadow, no light off it (repeat it, or NAME,NAME)")
+      ->delimiter(',')
+      ->expected(1)
+      ->take_all();
   static const std::map<std::string, lightbake::UnwrapMode> modes{
       {"charts", lightbake::UnwrapMode::Charts}, {"axis", lightbake::UnwrapMode::Axis}};
   cmd->add_option("--unwrap", a.unwrap.mode,
@@ -120,6 +126,12 @@ void addLightingOptions(CLI::App* cmd, BakeArgs& a) {
                   "also bake ambient occlusion within this distance (metres) to ao_<k>.exr "
                   "(or .hdr, as --format) and ao_<k>.png")
       ->check(finiteNumber(Bound::Positive));
+  cmd->add_option("--directional", a.directional,
+                  "directional light maps: sh also bakes the L1 of the incoming light per texel "
+                  "(directional_<k>.exr and a PNG in the .glb, extras.lightbake.directional), "
+                  "for normal maps; none: the flat light map alone")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"none", "sh"}));
   cmd->add_option("--light-radius", a.bake.lightRadiusOverride,
                   "soft shadows: radius of every point and spot light (metres), replacing "
                   "extras.lightbake.radius")

@@ -29,6 +29,10 @@ struct LoadOptions {
   // the bake reads albedo per light-map texel and the preview per pixel, so finer detail is
   // never seen, and a 16384^2 texture takes 1 GiB. Exported files keep the original image.
   int maxTextureSize = 4096;
+  // Names of glTF nodes (and of everything under them) or OBJ groups to leave out of the bake
+  // (`--exclude`): PrimitiveInstance::excluded, with castShadows, receiveLightmap and
+  // contributeGI off. A name that matches nothing throws Error.
+  std::vector<std::string> exclude;
 };
 
 // Loads a .gltf, .glb or .obj file into world space. Throws lightbake::Error, naming the file,
@@ -54,6 +58,12 @@ struct ExportOptions {
   // a texture that the page's materials name in extras.lightbake.validityTexture, for
   // `lightbake render --show validity`.
   std::vector<std::vector<std::uint8_t>> pageValidityPngs;
+  // Optional: each page's directional light map (LightmapPage::directional r as an RGB PNG,
+  // c = 255 (r + 1) / 2), one per page or none. Each becomes a texture that the page's
+  // materials name in extras.lightbake.directionalTexture ({"index": t, "texCoord": 1}, beside
+  // "directional": "sh-l1-luminance"), for normal-mapped shading (README "Directional light
+  // maps").
+  std::vector<std::vector<std::uint8_t>> pageDirectionalPngs;
 };
 
 // Writes `scene`'s source document to `path` (.glb or .gltf + .bin, by extension), keeping

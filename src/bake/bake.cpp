@@ -28,6 +28,7 @@
 #include "bake/unocclude.h"
 #include "core/check.h"
 #include "core/huge_pages.h"
+#include "core/math.h"
 #include "trace/ray_tracer.h"
 
 namespace lightbake {
@@ -188,7 +189,7 @@ std::vector<Texel> coveredTexels(const std::vector<TexelSamples>& samples) {
 // their texel links (moved from `links`) and, when `ambientOcclusion`, open.
 void preparePages(const std::vector<TexelSamples>& samples,
                   std::vector<std::vector<std::uint8_t>>& links, bool ambientOcclusion,
-                  std::vector<LightmapPage>& pages) {
+                  bool directional, std::vector<LightmapPage>& pages) {
   LB_CHECK(links.size() == samples.size()) << "texel links for another set of pages";
   for (std::uint32_t p = 0; p < samples.size(); ++p) {
     const TexelSamples& s = samples[p];
@@ -202,6 +203,7 @@ void preparePages(const std::vector<TexelSamples>& samples,
     assignLarge(page.backfaceFraction, size, 0.0f);
     page.links = std::move(links[p]);
     if (ambientOcclusion) assignLarge(page.ambientOcclusion, size, 1.0f);
+    if (directional) assignLarge(page.directional, size, glm::vec3(0.0f));
     for (std::uint32_t i = 0; i < s.triangle.size(); ++i)
       if (s.triangle[i] >= 0) page.covered[i] = 1;
     pages.push_back(std::move(page));
@@ -219,7 +221,10 @@ struct TexelState {
   std::vector<glm::vec3> exact;  // lights without a size; empty when there are none
   std::vector<float> ao;         // ambient occlusion; empty unless BakeOptions::aoDistance
   std::vector<PathSums> sums;    // the sampled part's
-  int done = 0;                  // samples per texel in `sums`
+  // Directional light maps: the luminance moments (M0, M1) of the exact and the sampled part;
+  // empty otherwise.
+  std::vector<glm::vec4> exactMoments, sampledMoments;
+  int done = 0;  // samples per texel in `sums`
   RayCounts rays;
 };
 
@@ -240,7 +245,9 @@ void integrateExactPart(const Integrator& integrator, const std::vector<Texel>& 
           points.pointsOf(t, texelPoints);
           const int count = static_cast<int>(texelPoints.size());
           if (!state.exact.empty())
-            state.exact[k] = integrator.exact(texelPoints.data(), count, queries, shadow);
+            state.exact[k] =
+                integrator.exact(texelPoints.data(), count, queries, shadow,
+                                 state.exactMoments.empty() ? nullptr : &state.exactMoments[k]);
           if (!state.ao.empty())
             state.ao[k] = integrator.ambientOcclusion(texelPoints.data(), count, t.id, shadow);
         }
@@ -253,9 +260,10 @@ void integrateExactPart(const Integrator& integrator, const std::vector<Texel>& 
 void integratePass(const Integrator& integrator, const std::vector<Texel>& texels,
                    const TexelPoints& points, int first, int last,
                    tbb::enumerable_thread_specific<PathBatch>& batches, std::vector<PathSums>& sums,
-                   RayCounts& rays) {
+                   std::vector<glm::vec4>& moments, RayCounts& rays) {
   const auto perTexel = static_cast<std::size_t>(last - first);
   const int pointsPerTexel = points.perTexel();
+  const bool directional = !moments.empty();
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, texels.size(), kTexelsPerChunk),
       [&](const tbb::blocked_range<std::size_t>& range) {
@@ -277,12 +285,23 @@ void integratePass(const Integrator& integrator, const std::vector<Texel>& texel
           // Add each texel's paths, in sample order
           for (std::size_t j = k0; j != k; ++j)
             for (std::size_t s = 0; s < perTexel; ++s) {
-              const PathSums& from = batch.paths[(j - k0) * perTexel + s].sums;
+              const PathState& path = batch.paths[(j - k0) * perTexel + s];
+              const PathSums& from = path.sums;
               PathSums& to = sums[j];
               to.direct += from.direct;
               to.indirect += from.indirect;
               to.backfaceHits += from.backfaceHits;
               to.firstRays += from.firstRays;
+              if (directional) {
+                // The path's indirect light came in along its first ray.
+                glm::vec4& m = moments[j];
+                m += path.moments;
+                const float indirect = luminance(from.indirect);
+                if (path.firstCosine > 1e-6f && indirect > 0.0f) {
+                  const float weight = indirect / path.firstCosine;
+                  m += glm::vec4(weight, weight * path.firstDirection);
+                }
+              }
             }
           k0 = k;
         }
@@ -315,7 +334,8 @@ void integrateSampledPart(const Integrator& integrator, const BakeOptions& optio
   while (state.done < samples) {
     const int first = state.done;
     const int last = std::min(samples, (first / passSize + 1) * passSize);
-    integratePass(integrator, texels, points, first, last, batches, state.sums, state.rays);
+    integratePass(integrator, texels, points, first, last, batches, state.sums,
+                  state.sampledMoments, state.rays);
     state.done = last;
     if (afterPass) afterPass();
     if (options.progress) options.progress(BakeProgress{state.done, samples, elapsed()});
@@ -330,6 +350,12 @@ void writeTexels(const std::vector<Texel>& texels, const TexelState& state,
   for (std::size_t k = 0; k < texels.size(); ++k) {
     LightmapPage& page = pages[texels[k].page];
     const PathSums& s = state.sums[k];
+    if (!state.exactMoments.empty()) {  // directional: M1 / M0 of the incoming luminance
+      const glm::vec4 m =
+          state.exactMoments[k] + state.sampledMoments[k] / static_cast<float>(state.done);
+      page.directional[texels[k].index] =
+          m.x > 0.0f ? glm::vec3(m.y, m.z, m.w) / m.x : glm::vec3(0.0f);
+    }
     const glm::vec3 sampled = (s.direct + s.indirect) / static_cast<float>(state.done);
     page.irradianceOverPi[texels[k].index] =
         (state.exact.empty() ? glm::vec3(0.0f) : state.exact[k]) + sampled;
@@ -557,6 +583,12 @@ BakeResult bakeRecordingRays(const Scene& scene, const Atlas& atlas, const BakeO
 BakeResult runBake(const Scene& scene, const Atlas& atlas, const BakeOptions& options,
                    const BakeRun& run, std::vector<RecordedRay>* rays) {
   checkOptions(options);
+  // The sums files (farm.h) hold no directional moments yet.
+  if (options.directional &&
+      (run.identity || run.resume || run.parts || run.sums || (run.checkpoint && *run.checkpoint)))
+    throw OptionsError("BakeOptions::directional",
+                       "directional light maps cannot be baked in shards or from checkpoints "
+                       "yet: bake them in one run");
   LB_CHECK(scene.triangleMaterial.size() == scene.triangles.size() &&
            scene.triangleDegenerate.size() == scene.triangles.size())
       << "the scene's per-triangle arrays differ in size";
@@ -573,14 +605,14 @@ BakeResult runBake(const Scene& scene, const Atlas& atlas, const BakeOptions& op
   checkAtlasBakeFits(scene, atlas, options);
   // Texel samples, moved out of geometry, and (for the pages) which neighbours see each other
   BakeResult result;
-  RayTracer tracer(scene);
+  RayTracer tracer(scene, /*bake=*/true);
   prepareSamples(scene, atlas, options, tracer, result);
   const bool pages = run.sums == nullptr;  // a shard's run makes sums, not pages
   std::vector<Texel> texels = coveredTexels(result.samples);
   result.stats.texels = texels.size();
   if (pages) {
     std::vector<std::vector<std::uint8_t>> links = linkTexels(atlas, tracer, result.samples);
-    preparePages(result.samples, links, options.aoDistance > 0, result.pages);
+    preparePages(result.samples, links, options.aoDistance > 0, options.directional, result.pages);
   }
   // A shard's texels: those of its tiles
   ShardPlan plan;
@@ -605,6 +637,10 @@ BakeResult runBake(const Scene& scene, const Atlas& atlas, const BakeOptions& op
   if (integrator.hasExactPart()) assignLarge(state.exact, texels.size(), glm::vec3(0.0f));
   if (options.aoDistance > 0) assignLarge(state.ao, texels.size(), 1.0f);
   assignLarge(state.sums, texels.size(), PathSums{});
+  if (options.directional) {
+    assignLarge(state.exactMoments, texels.size(), glm::vec4(0.0f));
+    assignLarge(state.sampledMoments, texels.size(), glm::vec4(0.0f));
+  }
 
   // Integrate: the exact part and ambient occlusion once, then the sampled part in passes
   // What came before sets up the integration's input and output (texel samples, the pages' and

@@ -18,6 +18,9 @@ Emitters::Emitters(const Scene& scene, const RayTracer& tracer,
     // A back side (splitDoubleSided) emits through its double-sided original.
     if (scene.triangleDegenerate[t] || scene.instances[scene.triangleInstance[t]].backOf >= 0)
       continue;
+    // No ray of the bake sees an instance without shadows (the tracer leaves it out): it gives
+    // no light either.
+    if (!scene.instances[scene.triangleInstance[t]].castShadows) continue;
     const Material& m = scene.materials[scene.triangleMaterial[t]];
     const glm::vec3 e = m.emission();
     const double brightness = luminance(glm::dvec3(e));

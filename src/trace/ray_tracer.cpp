@@ -67,7 +67,7 @@ TracingFloatMode::~TracingFloatMode() {
   _mm_setcsr(savedControl_);
 }
 
-RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+RayTracer::RayTracer(const Scene& scene, bool bake) : impl_(std::make_unique<Impl>()) {
   impl_->device = rtcNewDevice(nullptr);
   if (!impl_->device)
     throw Error(fmt::format("Embree: cannot create a device (error {})",
@@ -76,13 +76,16 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
 
-  // A back side that splitDoubleSided made is not traced: its double-sided original stands for
-  // both sides, and a coincident copy would only tie with it.
-  auto traced = [&](std::size_t t) {
-    return !scene.triangleDegenerate[t] && scene.instances[scene.triangleInstance[t]].backOf < 0;
-  };
+  // What rays see: not degenerate; for the bake not of an instance that casts no shadow; never
+  // a back side that splitDoubleSided made (its double-sided original stands for both sides,
+  // and a coincident copy would only tie with it).
+  std::vector<std::uint8_t> seen(scene.triangles.size(), 0);
   std::size_t count = 0;
-  for (std::size_t t = 0; t < scene.triangles.size(); ++t) count += traced(t) ? 1 : 0;
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    const PrimitiveInstance& inst = scene.instances[scene.triangleInstance[t]];
+    seen[t] = !scene.triangleDegenerate[t] && inst.backOf < 0 && (!bake || inst.castShadows);
+    count += seen[t];
+  }
   if (count == 0 || scene.positions.empty()) {  // nothing to hit
     rtcCommitScene(impl_->scene);
     return;
@@ -98,7 +101,7 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   std::size_t k = 0;
   glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
   for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
-    if (!traced(t)) continue;
+    if (!seen[t]) continue;
     for (int c = 0; c < 3; ++c) {
       indices[3 * k + c] = scene.triangles[t][c];
       lo = glm::min(lo, scene.positions[scene.triangles[t][c]]);

@@ -266,6 +266,7 @@ class Unwrapper {
     out.chartOfTriangle.assign(scene_.triangles.size(), -1);
     for (const std::vector<std::uint32_t>& object : objects_) {
       const std::uint32_t i = object[0];
+      if (!scene_.instances[i].receiveLightmap) continue;  // no charts: no light map
       density_ = static_cast<double>(options_.texelsPerUnit) * scene_.instances[i].texelScale;
       std::vector<std::uint32_t> triangles;
       for (std::uint32_t k : object) {
