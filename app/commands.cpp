@@ -72,6 +72,7 @@ std::filesystem::path folderOf(const std::string& file) {
 }
 
 struct Unwrapped {
+  UnwrapOptions unwrap;  // as used: with the density that auto chose
   Scene scene;
   Atlas atlas;
   AtlasStats stats;
@@ -91,23 +92,25 @@ Unwrapped loadAndUnwrap(const UnwrapArgs& a, Progress& progress, PhaseTimes& tim
   // Refused now as well as when writing, so that no unwrap or bake is spent on a run that
   // cannot write.
   checkOutputFolder(u.scene, a.outputDir);
+  u.unwrap = a.unwrap;
+  if (a.autoDensity) u.unwrap.texelsPerUnit = defaultTexelsPerUnit(u.scene, a.pack);
   if (!a.keepUv && a.contactCuts) {
     progress.begin("contact cuts");
-    u.cuts = cutAtContacts(u.scene, a.unwrap);
+    u.cuts = cutAtContacts(u.scene, u.unwrap);
     times.emplace_back("contact cuts", progress.end());
     throwIfInterrupted();
   }
   if (!a.keepUv && bake && bake->doubleSided == DoubleSided::Both) splitDoubleSided(u.scene);
-  if (bake && !a.keepUv) checkBakeFits(u.scene, a.unwrap, a.pack, *bake);
+  if (bake && !a.keepUv) checkBakeFits(u.scene, u.unwrap, a.pack, *bake);
   if (a.keepUv) {
     // Measured as it is made (for its overlap warning): "pages from TEXCOORD_1" includes that.
     progress.begin("pages from TEXCOORD_1");
-    u.atlas = atlasFromLightmapUVs(u.scene, a.unwrap.texelsPerUnit, a.pack, &u.stats);
+    u.atlas = atlasFromLightmapUVs(u.scene, u.unwrap.texelsPerUnit, a.pack, &u.stats);
     times.emplace_back("pages from TEXCOORD_1", progress.end());
   } else {
     UnwrapAndPackSeconds seconds;
     progress.begin("unwrap + pack");
-    u.atlas = unwrapAndPack(u.scene, a.unwrap, a.pack, &seconds);
+    u.atlas = unwrapAndPack(u.scene, u.unwrap, a.pack, &seconds);
     progress.end();
     times.emplace_back("unwrap", seconds.unwrap);
     times.emplace_back("pack", seconds.pack);
@@ -199,7 +202,8 @@ void printPostStats(const BakeResult& baked, const PostStats& post) {
 // The settings report.json says back.
 RunSettings runSettings(const UnwrapArgs& a, const Unwrapped& u) {
   RunSettings s;
-  s.unwrap = a.unwrap;
+  s.unwrap = u.unwrap;
+  s.autoDensity = a.autoDensity;
   s.pack = a.pack;
   s.keepUv = a.keepUv;
   s.contactCuts = a.contactCuts && !a.keepUv;

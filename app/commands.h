@@ -27,6 +27,7 @@ struct UnwrapArgs {
   PackOptions pack;
   bool keepUv = false;      // bake the scene's own TEXCOORD_1 instead of unwrapping
   bool contactCuts = true;  // cutAtContacts before the unwrap
+  bool autoDensity = true;  // --texels-per-unit auto: defaultTexelsPerUnit (pack.h), not unwrap's
   bool quiet = false;       // no progress on stderr
 };
 

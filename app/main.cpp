@@ -71,9 +71,23 @@ void addUnwrapOptions(CLI::App* cmd, UnwrapArgs& a) {
                   "charts: planar groups on their own plane + LSCM (default); axis: world-axis "
                   "planar projection")
       ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case));
-  cmd->add_option("--texels-per-unit", a.unwrap.texelsPerUnit, "texels per metre")
-      ->check(finiteNumber(Bound::Positive))
-      ->capture_default_str();
+  cmd->add_option_function<std::string>(
+         "--texels-per-unit",
+         [&a](const std::string& v) {
+           a.autoDensity = v == "auto";
+           if (!a.autoDensity) a.unwrap.texelsPerUnit = std::stof(v);
+         },
+         "texels per metre, or auto: 16, or more for a small scene so that it gets at least "
+         "128K texels")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            std::string number = text;
+            return text == "auto" || finiteNumber(Bound::Positive)(number).empty()
+                       ? std::string()
+                       : "must be auto or a positive finite number, not \"" + text + "\"";
+          },
+          "auto|NUMBER > 0"))
+      ->default_str("auto");
   cmd->add_option("--max-size", a.pack.maxSize, "largest page side in texels")
       ->check(wholeNumber(8, 16384))
       ->capture_default_str();
@@ -207,7 +221,6 @@ void addFarmOptions(CLI::App* cmd, BakeArgs& a) {
 }
 
 CLI::App* addBake(CLI::App& app, BakeArgs& a) {
-  a.unwrap.unwrap.texelsPerUnit = 16.0f;
   CLI::App* cmd =
       app.add_subcommand("bake", "Unwrap, then bake light maps (E/pi, linear) by ray tracing");
   addUnwrapOptions(cmd, a.unwrap);

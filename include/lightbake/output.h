@@ -60,6 +60,7 @@ struct RunSettings {
   UnwrapOptions unwrap;
   PackOptions pack;
   bool keepUv = false;       // the scene's own TEXCOORD_1 baked (atlasFromLightmapUVs)
+  bool autoDensity = false;  // unwrap.texelsPerUnit is defaultTexelsPerUnit's (pack.h)
   bool contactCuts = false;  // cutAtContacts ran before the unwrap; what it did:
   ContactCuts cuts;
   BakeOptions bake;     // its skyMap is not read: `skyFile` names the sky image

@@ -109,6 +109,16 @@ Atlas unwrapAndPack(const Scene& scene, const UnwrapOptions& unwrapOptions,
 // this is more than the pages hold (PagesExceededError, with a density that fits).
 double chartTexelsAtLeast(const Scene& scene, float texelsPerUnit);
 
+// The density `lightbake bake` and `unwrap` take unless told (--texels-per-unit auto):
+// kDefaultTexelsPerUnit, or more for a small scene, so that its surfaces (area x texelScale^2 of
+// the instances that get light maps) cover at least kDefaultLeastTexels texels (or a quarter of
+// what `pack`'s pages hold, when that is less). A level keeps
+// 16 texels a metre; a 0.55 m Cornell box gets about 250, where 16 left 9 texels across a wall
+// and a light-map render 13% from the path-traced truth (1.6% at 250: bench/end_to_end.py).
+inline constexpr float kDefaultTexelsPerUnit = 16.0f;
+inline constexpr double kDefaultLeastTexels = 131072.0;  // a 512 x 256 page's worth
+float defaultTexelsPerUnit(const Scene& scene, const PackOptions& pack = {});
+
 struct AtlasStats;  // below
 
 // An atlas from the light-map UVs the scene already has (TEXCOORD_1), baked as they are: pages

@@ -65,6 +65,7 @@ nlohmann::json settingsJson(const RunSettings& s, const char* pngEncoding) {
   nlohmann::json j;
   j["unwrap"] = {{"mode", s.unwrap.mode == UnwrapMode::Axis ? "axis" : "charts"},
                  {"texelsPerUnit", s.unwrap.texelsPerUnit},
+                 {"texelsPerUnitAuto", s.autoDensity},
                  {"keepUv", s.keepUv},
                  {"contactCuts",
                   {{"enabled", s.contactCuts},

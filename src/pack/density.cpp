@@ -101,6 +101,24 @@ double chartTexelsAtLeast(const Scene& scene, float texelsPerUnit) {
   return texels * kLeastProjectedArea;
 }
 
+float defaultTexelsPerUnit(const Scene& scene, const PackOptions& pack) {
+  double area = 0.0;  // square metres, times texelScale^2
+  for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
+    const PrimitiveInstance& inst = scene.instances[scene.triangleInstance[t]];
+    if (scene.triangleDegenerate[t] || !inst.receiveLightmap) continue;
+    const glm::uvec3 v = scene.triangles[t];
+    const glm::dvec3 a(scene.positions[v.x]), b(scene.positions[v.y]), c(scene.positions[v.z]);
+    const double scale = inst.texelScale;
+    area += 0.5 * glm::length(glm::cross(b - a, c - a)) * scale * scale;
+  }
+  if (!(area > 0.0) || !std::isfinite(area)) return kDefaultTexelsPerUnit;
+  // A quarter of the pages' texels leaves room for padding, gaps and splits.
+  const double side = pageSide(pack);
+  const double pagesHold = static_cast<double>(std::max(pack.maxPages, 1)) * side * side;
+  const double least = std::sqrt(std::min(kDefaultLeastTexels, 0.25 * pagesHold) / area);
+  return static_cast<float>(std::max<double>(kDefaultTexelsPerUnit, least));
+}
+
 namespace {
 
 // Refuses, before unwrapping, a density whose charts could not fit on the pages even packed

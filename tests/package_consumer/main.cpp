@@ -12,10 +12,10 @@ int main(int argc, char** argv) {
     lightbake::Scene scene = lightbake::loadScene(argv[1]);
     std::printf("%zu\n", scene.triangleCount());
     if (argc == 2) return 0;
-    lightbake::UnwrapOptions unwrap;
-    unwrap.texelsPerUnit = 16.0f;             // the CLI's default for bake
-    lightbake::cutAtContacts(scene, unwrap);  // as the CLI does unless --no-contact-cuts
     const lightbake::PackOptions pack;
+    lightbake::UnwrapOptions unwrap;
+    unwrap.texelsPerUnit = lightbake::defaultTexelsPerUnit(scene, pack);  // the CLI's default
+    lightbake::cutAtContacts(scene, unwrap);  // as the CLI does unless --no-contact-cuts
     lightbake::checkPackOptions(pack);
     const lightbake::Atlas atlas = lightbake::unwrapAndPack(scene, unwrap, pack);
     const lightbake::AtlasStats stats = lightbake::measureAtlas(scene, atlas, pack.padding);
