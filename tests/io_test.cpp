@@ -487,7 +487,8 @@ TEST_F(Io, MaterialsFactorsTexturesAndDefault) {
 
   const Material& d = s.materials[2];
   EXPECT_EQ(d.sourceMaterial, -1);
-  EXPECT_EQ(d.baseColorFactor, glm::vec4(1.0f));
+  // No material: grey 0.8 (kDefaultAlbedo), not glTF's white, which would never let light end.
+  EXPECT_EQ(d.baseColorFactor, glm::vec4(glm::vec3(kDefaultAlbedo), 1.0f));
   EXPECT_EQ(d.baseColorTexture.image, -1);
   EXPECT_EQ(d.emission(), glm::vec3(0.0f));
   EXPECT_EQ(d.alphaMode, AlphaMode::Opaque);
@@ -927,7 +928,7 @@ TEST_F(Io, ObjConcaveHexagonIsOneSurface) {
   // missing quarter would add area 1 to a fan through the reflex corner's wrong side).
   EXPECT_NEAR(area, 3.0f, 1e-5f);
   ASSERT_EQ(s.materials.size(), 1u);  // the default
-  EXPECT_EQ(s.materials[0].baseColorFactor, glm::vec4(1.0f));
+  EXPECT_EQ(s.materials[0].baseColorFactor, glm::vec4(glm::vec3(kDefaultAlbedo), 1.0f));
 }
 
 TEST_F(Io, ObjGroupsMaterialsTexcoordsAndNormals) {
@@ -996,7 +997,7 @@ TEST_F(Io, ObjMissingMtlIsAWarning) {
   EXPECT_FALSE(s.warnings.empty());
   for (const std::string& w : s.warnings) std::cout << "[  warning ] " << w << "\n";
   ASSERT_EQ(s.materials.size(), 1u);
-  EXPECT_EQ(s.materials[0].baseColorFactor, glm::vec4(1.0f));
+  EXPECT_EQ(s.materials[0].baseColorFactor, glm::vec4(glm::vec3(kDefaultAlbedo), 1.0f));
   EXPECT_TRUE(near3(faceNormal(s, 0), {0, 0, 1}));
 }
 

@@ -666,7 +666,7 @@ TEST_F(Render, Errors) {
   const RenderResult unlit = render(scene, options);
   ASSERT_EQ(unlit.warnings.size(), 1u);
   EXPECT_NE(unlit.warnings[0].find("no light map"), std::string::npos);
-  EXPECT_EQ(unlit.linear[pixelAt(unlit, glm::vec3(0.0f))], glm::vec3(1.0f));
+  EXPECT_EQ(unlit.linear[pixelAt(unlit, glm::vec3(0.0f))], glm::vec3(kDefaultAlbedo));
 
   options.width = 0;
   EXPECT_THROW(render(scene, options), Error);

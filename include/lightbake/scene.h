@@ -32,6 +32,12 @@ struct TextureRef {
 
 enum class AlphaMode { Opaque, Mask, Blend };
 
+// What a surface without a material is: diffuse grey 0.8, Blender's default surface. glTF's
+// default material is white, but an albedo of 1 gives light no end (a bounce loses nothing), so
+// a scene without materials would bake brighter than any real one, and slowly; the export gives
+// such primitives a material of this colour, so that an engine shows what was baked.
+inline constexpr float kDefaultAlbedo = 0.8f;
+
 // A glTF metallic-roughness material, reduced to what light transport needs.
 struct Material {
   std::string name;

@@ -793,7 +793,11 @@ class Exporter {
           material = source;
         } else {
           json copy = source >= 0 ? src_.json["materials"][static_cast<std::size_t>(source)]
-                                  : json{{"name", "lightbake_default"}};
+                                  : json{{"name", "lightbake_default"},
+                                         {"pbrMetallicRoughness",
+                                          {{"baseColorFactor",
+                                            {kDefaultAlbedo, kDefaultAlbedo, kDefaultAlbedo, 1.0}},
+                                           {"metallicFactor", 0.0}}}};
           if (copy.contains("name"))
             copy["name"] = fmt::format("{} (lightmap {}{})", copy["name"].get<std::string>(), page,
                                        l.oneSided ? ", one side" : "");

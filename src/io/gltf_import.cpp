@@ -635,6 +635,7 @@ class GltfConverter {
     if (defaultMaterial_ < 0) {
       Material m;
       m.name = "default";
+      m.baseColorFactor = glm::vec4(glm::vec3(kDefaultAlbedo), 1.0f);
       defaultMaterial_ = static_cast<int>(scene_.materials.size());
       scene_.materials.push_back(m);
     }
