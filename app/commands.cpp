@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <iostream>
@@ -196,6 +197,31 @@ void printPostStats(const BakeResult& baked, const PostStats& post) {
                100.0 * post.seamStepMaxBefore, 100.0 * post.seamStepMaxAfter);
 }
 
+// --probes auto | grid SPACING | FILE as ProbeOptions (a file's points read).
+ProbeOptions probeOptions(const BakeArgs& a) {
+  ProbeOptions o;
+  o.samples = a.probeSamples;
+  const std::string& mode = a.probes[0];
+  if (mode == "auto" && a.probes.size() == 1) return o;
+  if (mode == "grid") {
+    if (a.probes.size() != 2)
+      throw OptionsError("ProbeOptions::spacing", "--probes grid takes a spacing in metres");
+    o.placement = ProbePlacement::Grid;
+    char* end = nullptr;
+    o.spacing = std::strtof(a.probes[1].c_str(), &end);
+    if (end == a.probes[1].c_str() || *end != '\0')
+      throw OptionsError("ProbeOptions::spacing",
+                         "--probes grid: '" + a.probes[1] + "' is not a number");
+    return o;
+  }
+  if (a.probes.size() != 1)
+    throw OptionsError("ProbeOptions::placement",
+                       "--probes takes auto, grid SPACING or one points file");
+  o.placement = ProbePlacement::Points;
+  o.points = readProbePoints(mode);
+  return o;
+}
+
 // The settings report.json says back.
 RunSettings runSettings(const UnwrapArgs& a, const Unwrapped& u) {
   RunSettings s;
@@ -264,6 +290,10 @@ int runBake(const BakeArgs& a, const std::vector<BakeSums>* parts) {
     throw OptionsError("BakeOptions::timeBudgetSeconds",
                        "--time-budget cannot bound a shard (--shard): every shard must take all "
                        "its samples for the merge");
+  if (!a.probes.empty() && (!a.shard.empty() || isFarmBake(a) || parts))
+    throw OptionsError("ProbeOptions::placement",
+                       "--probes cannot go with --shard, --checkpoint, --resume or merge yet");
+  const ProbeOptions probes = a.probes.empty() ? ProbeOptions{} : probeOptions(a);
   prepareOutputFolder(a.unwrap.outputDir);
   PhaseTimes times;
   BakeOptions fit = a.bake;
@@ -305,6 +335,17 @@ int runBake(const BakeArgs& a, const std::vector<BakeSums>* parts) {
   times.emplace_back("post", progress.end());
   if (!a.quiet) printPostStats(baked, postStats);
   throwIfInterrupted();
+  ProbeSet probeSet;
+  if (!a.probes.empty()) {
+    progress.begin("probes");
+    probeSet = bakeProbes(u.scene, probes, options);
+    times.emplace_back("probes", progress.end());
+    outputOptions.probes = &probeSet;
+    if (!a.quiet)
+      std::fprintf(stderr, "probes: %zu (%zu invalid, spacing %.3f m) in %.2f s\n",
+                   probeSet.probes.size(), probeSet.invalid, probeSet.spacing, probeSet.seconds);
+    throwIfInterrupted();
+  }
   RunSettings settings = runSettings(a.unwrap, u);
   settings.bake = options;
   if (options.skyMap) settings.skyFile = a.sky[0];
@@ -316,17 +357,65 @@ int runBake(const BakeArgs& a, const std::vector<BakeSums>* parts) {
       encodeBakeOutputs(u.scene, u.atlas, u.stats, baked, &postStats, outputOptions, times);
   writeOutputs(u.scene, out, throwIfInterrupted);
   progress.end();
-  std::fprintf(stderr,
-               "baked %llu texels on %zu pages (%llu shadow + %llu path rays; bake %.2f s) in "
-               "%.2f s; wrote %s, lightmap_*.%s%s, report.json\n",
-               static_cast<unsigned long long>(baked.stats.texels), baked.pages.size(),
-               static_cast<unsigned long long>(baked.stats.shadowRays),
-               static_cast<unsigned long long>(baked.stats.pathRays), baked.stats.seconds,
-               progress.total(), out.scene.string().c_str(),
-               a.format == "both" ? "{exr,hdr}" : a.format.c_str(),
-               options.directional ? ", directional_*" : "");
+  std::fprintf(
+      stderr,
+      "baked %llu texels on %zu pages (%llu shadow + %llu path rays; bake %.2f s) in "
+      "%.2f s; wrote %s, lightmap_*.%s%s%s, report.json\n",
+      static_cast<unsigned long long>(baked.stats.texels), baked.pages.size(),
+      static_cast<unsigned long long>(baked.stats.shadowRays),
+      static_cast<unsigned long long>(baked.stats.pathRays), baked.stats.seconds, progress.total(),
+      out.scene.string().c_str(), a.format == "both" ? "{exr,hdr}" : a.format.c_str(),
+      options.directional ? ", directional_*" : "", a.probes.empty() ? "" : ", probes.json");
   return kSuccess;
 }
+
+namespace {
+
+// --probe-points "x,y,z;...", or up to 27 of the valid probes spread over their order.
+std::vector<glm::vec3> probeTestPoints(const RenderArgs& a, const ProbeSet& probes) {
+  std::vector<glm::vec3> points;
+  if (!a.probePoints.empty()) {
+    std::size_t start = 0;
+    while (start <= a.probePoints.size()) {
+      const std::size_t end = std::min(a.probePoints.find(';', start), a.probePoints.size());
+      const std::string item = a.probePoints.substr(start, end - start);
+      glm::vec3 p;
+      char tail = 0;
+      if (!item.empty() && std::sscanf(item.c_str(), "%f,%f,%f%c", &p.x, &p.y, &p.z, &tail) != 3)
+        throw OptionsError("--probe-points",
+                           "--probe-points: '" + item + "' is not x,y,z (three numbers)");
+      if (!item.empty()) points.push_back(p);
+      start = end + 1;
+    }
+    return points;
+  }
+  std::vector<glm::vec3> valid;
+  for (const Probe& p : probes.probes)
+    if (p.valid) valid.push_back(p.position);
+  constexpr std::size_t kMostSpheres = 27;
+  const std::size_t step =
+      std::max<std::size_t>(1, (valid.size() + kMostSpheres - 1) / kMostSpheres);
+  for (std::size_t i = step / 2; i < valid.size(); i += step) points.push_back(valid[i]);
+  return points;
+}
+
+void drawProbeTest(const RenderArgs& a, const Scene& scene, RenderResult& image) {
+  const std::filesystem::path file =
+      a.probesFile.empty() ? std::filesystem::path(a.input).parent_path() / "probes.json"
+                           : std::filesystem::path(a.probesFile);
+  const ProbeSet probes = readProbesJson(file);
+  const std::vector<glm::vec3> points = probeTestPoints(a, probes);
+  glm::vec3 lo, hi;
+  scene.bounds(lo, hi);
+  const float radius = a.probeRadius > 0 ? a.probeRadius : 0.02f * glm::length(hi - lo);
+  constexpr float kSphereAlbedo = 0.8f;
+  drawProbeSpheres(image, probes, points, radius, kSphereAlbedo, a.render.tone);
+  std::fprintf(stderr,
+               "render: %zu probe spheres (radius %.3f m) from %s (%zu probes, %zu invalid)\n",
+               points.size(), radius, file.string().c_str(), probes.probes.size(), probes.invalid);
+}
+
+}  // namespace
 
 int runRender(RenderArgs a) {
   static const std::map<std::string, RenderView> views{{"lit", RenderView::Lit},
@@ -352,8 +441,9 @@ int runRender(RenderArgs a) {
   const Scene scene = loadScene(a.input, a.load);
   printWarnings(scene.sourcePath, scene.warnings);
   throwIfInterrupted();
-  const RenderResult image =
+  RenderResult image =
       a.reference.enabled ? renderReferenceImage(scene, a) : render(scene, a.render);
+  if (a.probeTest) drawProbeTest(a, scene, image);
   throwIfInterrupted();
   printWarnings(scene.sourcePath, image.warnings);
   std::fprintf(stderr, "render: %s\n", image.cameraDescription.c_str());

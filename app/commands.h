@@ -40,6 +40,9 @@ struct BakeArgs {
   std::string directional = "none";  // --directional: none or sh (BakeOptions::directional)
   std::string pngEncoding = "rgbm";  // of the PNGs in the .glb (lightmap_encoding.h)
   std::string doubleSided = "auto";  // BakeOptions::doubleSided: auto or front
+  // --probes auto | grid SPACING | FILE (probes.h): light probes to probes.json; empty: none.
+  std::vector<std::string> probes;
+  int probeSamples = 1024;  // --probe-samples (ProbeOptions::samples)
   // Bake farms (farm_cli.h): --shard I/N, --checkpoint DIR, --resume DIR; and the arguments
   // after `bake` as given, which a farm's sums files store.
   std::string shard, checkpoint, resume;
@@ -66,6 +69,10 @@ struct RenderArgs {
   LoadOptions load;
   RenderOptions render;
   ReferenceArgs reference;
+  // --probe-test: spheres lit by the light probes (drawProbeSpheres, render.h).
+  bool probeTest = false;
+  std::string probesFile, probePoints;  // default: probes.json beside the input; valid probes
+  float probeRadius = 0.0f;             // 0: 2% of the scene's bounding-box diagonal
 };
 
 // --sky L, --sky R G B, or --sky FILE (an equirectangular image, loaded into `skyMap`).

@@ -132,6 +132,13 @@ void addLightingOptions(CLI::App* cmd, BakeArgs& a) {
                   "for normal maps; none: the flat light map alone")
       ->capture_default_str()
       ->check(CLI::IsMember({"none", "sh"}));
+  cmd->add_option("--probes", a.probes,
+                  "light probes (L2 SH of incoming radiance) to probes.json: auto (a grid over "
+                  "the scene, at most 2048), grid SPACING (metres), or a JSON file of points")
+      ->expected(1, 2);
+  cmd->add_option("--probe-samples", a.probeSamples, "rays per light probe")
+      ->capture_default_str()
+      ->check(wholeNumber(16));
   cmd->add_option("--light-radius", a.bake.lightRadiusOverride,
                   "soft shadows: radius of every point and spot light (metres), replacing "
                   "extras.lightbake.radius")
@@ -299,6 +306,15 @@ CLI::App* addRender(CLI::App& app, RenderArgs& a) {
       ->check(wholeNumber(1, 8))
       ->capture_default_str();
   cmd->add_option("--threads", a.render.threads, "0: all cores")->check(wholeNumber(0));
+  cmd->add_flag("--probe-test", a.probeTest,
+                "draw spheres lit by the interpolated light probes (probes.json beside the "
+                "input, or --probes-file) at --probe-points, or at up to 27 valid probes");
+  cmd->add_option("--probes-file", a.probesFile, "probes.json for --probe-test");
+  cmd->add_option("--probe-points", a.probePoints,
+                  "--probe-test's sphere centres: \"x,y,z;x,y,z;...\" (metres)");
+  cmd->add_option("--probe-radius", a.probeRadius,
+                  "--probe-test's sphere radius (metres); default 2% of the scene's diagonal")
+      ->check(finiteNumber(Bound::Positive));
   addReferenceOptions(cmd, a.reference);
   addLoadOptions(cmd, a.load);
   return cmd;

@@ -29,7 +29,7 @@ STAGES = ["core", "geometry", "unwrap", "pack", "io", "raster", "trace", "bake",
 PUBLIC = {
     "error.h": "core", "scene.h": "core", "files.h": "core", "lightmap_encoding.h": "core", "directional.h": "core", "memory.h": "core", "version.h": "core",
     "unwrap.h": "unwrap", "pack.h": "pack", "io.h": "io",
-    "raster.h": "raster", "bake.h": "bake", "farm.h": "bake", "post.h": "post", "encode.h": "output",
+    "raster.h": "raster", "bake.h": "bake", "farm.h": "bake", "probes.h": "bake", "post.h": "post", "encode.h": "output",
     "report.h": "output", "output.h": "output", "render.h": "render",
     "compare.h": "render",
 }

@@ -64,6 +64,9 @@ struct ExportOptions {
   // "directional": "sh-l1-luminance"), for normal-mapped shading (README "Directional light
   // maps").
   std::vector<std::vector<std::uint8_t>> pageDirectionalPngs;
+  // Optional: the light probes file beside the scene (probes.h), named on every scene as
+  // extras.lightbake.probes = {"uri": probesUri}; empty: none (one from an earlier bake removed).
+  std::string probesUri;
 };
 
 // Writes `scene`'s source document to `path` (.glb or .gltf + .bin, by extension), keeping

@@ -20,6 +20,7 @@
 #include <lightbake/output.h>
 #include <lightbake/pack.h>
 #include <lightbake/post.h>
+#include <lightbake/probes.h>
 #include <lightbake/raster.h>
 #include <lightbake/render.h>
 #include <lightbake/scene.h>

@@ -20,6 +20,7 @@
 //   directional_<k>.exr|hdr  LightmapPage::directional r as it is (BakeOptions::directional);
 //                        in the .glb as an RGB PNG, c = round(255 (r + 1) / 2)
 //   charts_<k>.png       an unwrap's chart debug images
+//   probes.json          light probes (BakeOutputOptions::probes, probes.h)
 //   report.json          the run's figures (unwrapReportJson, bakeReportJson)
 #pragma once
 
@@ -37,6 +38,7 @@
 #include <lightbake/lightmap_encoding.h>
 #include <lightbake/pack.h>
 #include <lightbake/post.h>
+#include <lightbake/probes.h>
 #include <lightbake/scene.h>
 #include <lightbake/unwrap.h>
 
@@ -85,6 +87,9 @@ struct BakeOutputOptions {
   bool hdr = false;                                  // lightmap_<k>.hdr (and ao_<k>.hdr)
   std::chrono::steady_clock::time_point runStart{};  // as OutputOptions::runStart
   const RunSettings* settings = nullptr;             // as OutputOptions::settings
+  // Light probes (`bake --probes`): probes.json (probesJson), named in the .glb's scenes as
+  // extras.lightbake.probes and in report.json as "probes"; null: none.
+  const ProbeSet* probes = nullptr;
 };
 
 // Files prefix_<k>.extension of which a run writes `pages` (k < pages). An earlier run's files
@@ -146,6 +151,7 @@ struct RunReport {
   const RunSettings* settings = nullptr;
   double totalSeconds = -1.0;
   std::vector<std::pair<std::string, std::uint64_t>> files;
+  const ProbeSet* probes = nullptr;  // "probes": count, invalid, spacing, samples, rays, seconds
 };
 
 // report.json for an unwrap: charts, pages (width, height), utilization, density mean and

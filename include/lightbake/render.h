@@ -26,6 +26,7 @@
 #include <glm/glm.hpp>
 
 #include <lightbake/bake.h>
+#include <lightbake/probes.h>
 #include <lightbake/scene.h>
 
 namespace lightbake {
@@ -124,6 +125,16 @@ Camera frameSceneCamera(const Scene& scene, float aspect);
 // aspect): x right and y down in pixels, z the distance in front of the camera (negative:
 // behind it).
 glm::vec3 projectToImage(const Camera& camera, int width, int height, const glm::vec3& world);
+
+// `render --probe-test`: draws over `image` a sphere of `radius` (metres) at each point, lit by
+// the light probes interpolated there (interpolateProbes, probes.h): per pixel, albedo x E/pi for
+// the sphere's normal (shIrradianceOverPi), exposed and tone-mapped as the image was with `tone`.
+// The spheres are drawn on top (no depth test against the scene), nearest last; their outline is
+// the projected disc of radius the projected `radius` (exact for an orthographic camera, a close
+// approximation for a perspective one away from the image's edges).
+void drawProbeSpheres(RenderResult& image, const ProbeSet& probes,
+                      const std::vector<glm::vec3>& points, float radius, float albedo,
+                      ToneCurve tone);
 
 // The tone curves, on exposed radiance (radiance x 2^exposure), clamped to [0,1]. ACES is
 // three.js's ACESFilmicToneMapping (Hill's fit of the ACES RRT + ODT for sRGB, after three's

@@ -235,6 +235,70 @@ float Integrator::ambientOcclusion(const SurfacePoint* points, int count, std::u
   return cast > 0 ? static_cast<float>(open) / static_cast<float>(cast) : 1.0f;
 }
 
+bool Integrator::freeRayHit(const RayTracer::RayHit& hit, SurfacePoint& p, glm::vec3& emitted,
+                            glm::vec3& albedoOut, bool& back, bool& bounces) const {
+  const glm::vec3& w = hit.ray.direction;
+  back = false;
+  bounces = true;
+  albedoOut = glm::vec3(0.0f);
+  if (hit.triangle < 0) {
+    emitted = skyRadiance(w);
+    return false;
+  }
+  const auto t = static_cast<std::uint32_t>(hit.triangle);
+  const TriangleRecord& record = triangles_[t];
+  const bool seesBack = glm::dot(record.faceNormal, w) > 0;
+  emitted = glm::vec3(0.0f);
+  if (seesBack && !record.doubleSided) {
+    back = true;
+    return false;
+  }
+  const float b1 = hit.u, b2 = hit.v, b0 = 1.0f - b1 - b2;
+  if (record.emitterPdfArea > 0 || record.emissionTextured) emitted = emission(t, b1, b2);
+  albedoOut = albedo(t, b1, b2);
+  bounces = record.bounces;
+  // The hit as a path's vertex, as shadeHit makes it.
+  p.triangle = t;
+  p.position = hit.ray.origin + hit.ray.tFar * w;
+  p.geometricNormal = record.faceNormal;
+  if (record.flat) {
+    p.normal = record.faceNormal;
+  } else {
+    p.normal = glm::normalize(decodeOctahedral(record.vertexNormals[0]) * b0 +
+                              decodeOctahedral(record.vertexNormals[1]) * b1 +
+                              decodeOctahedral(record.vertexNormals[2]) * b2);
+    if (const float behind = glm::dot(p.normal, p.geometricNormal); behind < 0)
+      p.normal -= 2.0f * behind * p.geometricNormal;
+  }
+  if (seesBack) {
+    p.geometricNormal = -p.geometricNormal;
+    p.normal = -p.normal;
+  }
+  p.origin = p.position + tracer_.originOffset(p.position) * p.geometricNormal;
+  return true;
+}
+
+void Integrator::lightsSeenFrom(const glm::vec3& position, float originOffset,
+                                std::vector<std::pair<glm::vec3, glm::vec3>>& out,
+                                std::uint64_t& shadowRays) const {
+  out.clear();
+  for (const std::vector<Light>* lights : {&exactLights_, &sizedLights_})
+    for (const Light& light : *lights) {
+      glm::vec3 toLight(0.0f, 0.0f, 1.0f), facing(0.0f, 0.0f, 1.0f);
+      float distance = 0.0f;
+      // The normal-incidence irradiance: first the direction, then E/pi facing it.
+      punctualIrradianceOverPi(light, position, facing, toLight, distance);
+      facing = toLight;
+      const glm::vec3 e = punctualIrradianceOverPi(light, position, facing, toLight, distance);
+      if (e == glm::vec3(0.0f)) continue;
+      const float tFar = std::isinf(distance) ? std::numeric_limits<float>::infinity()
+                                              : distance * (1.0f - kShadowRayShortening);
+      ++shadowRays;
+      if (tracer_.occluded(position, toLight, originOffset, tFar)) continue;
+      out.emplace_back(toLight, e * kPiF);
+    }
+}
+
 // The paths at a vertex (b.vertices): their next-event estimates (shadow rays) and their next
 // rays. Lights without a size at the texel's own point are the exact part, done apart. Each
 // path draws its random numbers in the same order whatever the batch: sized lights, emitter,

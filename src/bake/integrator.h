@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <lightbake/bake.h>
@@ -72,6 +73,23 @@ class Integrator {
   // from points[s mod count] so that a supersampled texel averages over its area.
   float ambientOcclusion(const SurfacePoint* points, int count, std::uint64_t texelId,
                          std::uint64_t& shadowRays) const;
+
+  // Light probes (probes.h): paths from a free point in space rather than a texel.
+  // What a ray from a free point along unit w found (hit, traced by the caller): false when it
+  // escaped (`emitted` is then the sky's radiance along w) or hit the back of a single-sided face
+  // (`back` set, nothing emitted: inside geometry); else true, with `p` set to the hit point on
+  // the side the ray arrived from (as a path's next vertex), `emitted` its emission towards the
+  // ray, `albedo` its albedo, and `bounces` false where light does not bounce off it
+  // (contributeGI). The radiance along -w is then emitted + albedo x (E/pi at p), whose E/pi a
+  // path started at p estimates (exact() + trace()).
+  bool freeRayHit(const RayTracer::RayHit& hit, SurfacePoint& p, glm::vec3& emitted,
+                  glm::vec3& albedo, bool& back, bool& bounces) const;
+  // Lights seen straight from a free point: for each light (those with a size taken at their
+  // centre) not blocked from `position`, the unit direction to it and the irradiance it gives a
+  // surface facing it (lux, not over pi). One exact shadow ray each.
+  void lightsSeenFrom(const glm::vec3& position, float originOffset,
+                      std::vector<std::pair<glm::vec3, glm::vec3>>& out,
+                      std::uint64_t& shadowRays) const;
 
  private:
   // The per-vertex stages, defined in integrator.cpp and used there only. Those that trace()

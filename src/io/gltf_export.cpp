@@ -343,10 +343,37 @@ class Exporter {
     // The source's vertex and index data that rebuilt primitives replaced, unused images.
     pruneUnreferenced(doc_, bin_);
     setGenerator();
+    setProbes();
     return serialize(path, binary);
   }
 
  private:
+  // scenes[*].extras.lightbake.probes = {"uri": probesUri} (GLTFLoader hands a scene's extras to
+  // three.js as gltf.scene.userData); without probes, one left from an earlier bake is removed.
+  void setProbes() {
+    if (!doc_.contains("scenes") || !doc_["scenes"].is_array()) return;
+    for (json& scene : doc_["scenes"]) {
+      if (!scene.is_object()) continue;
+      if (options_.probesUri.empty()) {
+        // Only a stale reference is touched: the document stays as it was otherwise.
+        const auto extras = scene.find("extras");
+        if (extras == scene.end() || !extras->is_object()) continue;
+        const auto ours = extras->find("lightbake");
+        if (ours == extras->end() || !ours->is_object() || !ours->contains("probes")) continue;
+        ours->erase("probes");
+        if (ours->empty()) extras->erase("lightbake");
+        if (extras->empty()) scene.erase("extras");
+        continue;
+      }
+      json& extras = scene["extras"];
+      if (extras.is_null()) extras = json::object();
+      if (!extras.is_object()) continue;  // someone else's extras; leave them be
+      json& ours = extras["lightbake"];
+      if (ours.is_null()) ours = json::object();
+      if (ours.is_object()) ours["probes"] = {{"uri", options_.probesUri}};
+    }
+  }
+
   // asset.generator names lightbake and its version; the source's generator moves to
   // asset.extras.lightbake.sourceGenerator. A source lightbake wrote ("lightbake 0.1.0") keeps
   // the sourceGenerator it has, so that a re-bake still names the tool that made the scene.

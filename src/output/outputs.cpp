@@ -230,15 +230,18 @@ OutputFiles encodeBakeOutputs(const Scene& scene, const Atlas& atlas, const Atla
   ExportOptions exportOptions = atlasExportOptions(atlas);
   exportOptions.lightmapEncoding = out.lightmaps.png;
   exportOptions.lightmapIntensity = out.lightmaps.intensity;
+  if (options.probes) exportOptions.probesUri = "probes.json";
   std::vector<PendingFile> pages =
       encodePages(atlas, baked, out.lightmaps, options.folder, exportOptions);
   // The scene first: writeFilesAtomic renames it last, once its light maps are in place.
   out.files = encodeGltf(scene, out.scene, exportOptions);
   out.files.insert(out.files.end(), std::make_move_iterator(pages.begin()),
                    std::make_move_iterator(pages.end()));
+  if (options.probes)
+    out.files.push_back(textFile(options.folder / "probes.json", probesJson(*options.probes)));
   times.emplace_back("write", clock.seconds());
-  const RunReport run =
-      runReport(options.folder, out.files, times, options.runStart, options.settings);
+  RunReport run = runReport(options.folder, out.files, times, options.runStart, options.settings);
+  run.probes = options.probes;
   out.files.push_back(
       textFile(options.folder / "report.json",
                bakeReportJson(scene, atlas, stats, baked, times, &out.lightmaps, post, run)));

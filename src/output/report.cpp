@@ -110,6 +110,12 @@ void addRun(nlohmann::json& j, const RunReport& run, const char* pngEncoding) {
   j["lightbakeVersion"] = kVersion;
   if (run.settings) j["settings"] = settingsJson(*run.settings, pngEncoding);
   if (run.totalSeconds >= 0) j["seconds"]["total"] = run.totalSeconds;
+  if (run.probes) {
+    const ProbeSet& p = *run.probes;
+    j["probes"] = {{"file", "probes.json"}, {"count", p.probes.size()}, {"invalid", p.invalid},
+                   {"spacing", p.spacing},  {"samples", p.samples},     {"rays", p.rays},
+                   {"seconds", p.seconds}};
+  }
   if (run.files.empty()) return;
   nlohmann::json files = nlohmann::json::array();
   for (const auto& [path, bytes] : run.files) files.push_back({{"path", path}, {"bytes", bytes}});
