@@ -5,11 +5,16 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 
 #include <lightbake/error.h>
 #include <lightbake/io.h>
+#include <lightbake/output.h>
+#include <lightbake/pack.h>
+#include <lightbake/post.h>
 #include <lightbake/probes.h>
+#include <lightbake/unwrap.h>
 
 #include "test_scenes.h"
 #include "trace/ray_tracer.h"
@@ -240,6 +245,40 @@ TEST(Probes, BadOptionsNameTheirField) {
   }
   po.spacing = 1e-4f;
   EXPECT_THROW(bakeProbes(scene, po, BakeOptions{}), OptionsError);
+}
+
+// The output set: probes.json before report.json, the .glb's scenes naming it, report.json's
+// "probes"; without probes none of them, and the other files the same bytes.
+TEST(Probes, OutputsNameTheProbesFileOnlyWhenBaked) {
+  const Scene scene = redWallRoom();
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 4.0f;
+  const Atlas atlas = pack(scene, unwrap(scene, uo), PackOptions{});
+  const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
+  BakeOptions bo;
+  bo.samples = 4;
+  const BakeResult baked = bake(scene, atlas, bo);
+  ProbeOptions po;
+  po.maxAutoProbes = 27;
+  po.samples = 16;
+  const ProbeSet probes = bakeProbes(scene, po, bo);
+  BakeOutputOptions with, without;
+  with.folder = without.folder = "/tmp/unused";
+  with.probes = &probes;
+  const OutputFiles a = encodeBakeOutputs(scene, atlas, stats, baked, nullptr, with, {});
+  const OutputFiles b = encodeBakeOutputs(scene, atlas, stats, baked, nullptr, without, {});
+  ASSERT_EQ(a.files.size(), b.files.size() + 1);
+  const PendingFile& json = a.files[a.files.size() - 2];
+  EXPECT_EQ(json.path.filename(), "probes.json");
+  EXPECT_EQ(std::string(json.bytes.begin(), json.bytes.end()), probesJson(probes));
+  auto text = [](const PendingFile& f) { return std::string(f.bytes.begin(), f.bytes.end()); };
+  const std::string reference = "\"probes\":{\"uri\":\"probes.json\"}";
+  EXPECT_NE(text(a.files[0]).find(reference), std::string::npos);
+  EXPECT_EQ(text(b.files[0]).find("probes"), std::string::npos);
+  EXPECT_NE(text(a.files.back()).find("\"invalid\""), std::string::npos);
+  EXPECT_EQ(text(b.files.back()).find("\"probes\""), std::string::npos);
+  for (std::size_t i = 1; i + 1 < b.files.size(); ++i)
+    EXPECT_EQ(a.files[i].bytes, b.files[i].bytes);
 }
 
 // An independent check that a valid probe is not inside geometry: along each of the 6 axis
