@@ -318,13 +318,14 @@ int runBake(const BakeArgs& a, const std::vector<BakeSums>* parts) {
   progress.end();
   std::fprintf(stderr,
                "baked %llu texels on %zu pages (%llu shadow + %llu path rays; bake %.2f s) in "
-               "%.2f s; wrote %s, lightmap_*.%s%s, report.json\n",
+               "%.2f s; wrote %s, lightmap_*.%s%s%s, report.json\n",
                static_cast<unsigned long long>(baked.stats.texels), baked.pages.size(),
                static_cast<unsigned long long>(baked.stats.shadowRays),
                static_cast<unsigned long long>(baked.stats.pathRays), baked.stats.seconds,
                progress.total(), out.scene.string().c_str(),
                a.format == "both" ? "{exr,hdr}" : a.format.c_str(),
-               options.directional ? ", directional_*" : "");
+               options.directional ? ", directional_*" : "",
+               out.lightmaps.shadowMask ? ", shadowmask_*.png" : "");
   return kSuccess;
 }
 

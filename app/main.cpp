@@ -132,6 +132,10 @@ void addLightingOptions(CLI::App* cmd, BakeArgs& a) {
                   "for normal maps; none: the flat light map alone")
       ->capture_default_str()
       ->check(CLI::IsMember({"none", "sh"}));
+  cmd->add_flag("--shadowmask", a.bake.shadowmask,
+                "lights with extras.lightbake.mode \"mixed\" (4 at most) leave their direct light "
+                "out of the light map: their shadows go to shadowmask_<k>.png (a channel each, "
+                "also in the .glb) for real-time lighting times the mask");
   cmd->add_option("--light-radius", a.bake.lightRadiusOverride,
                   "soft shadows: radius of every point and spot light (metres), replacing "
                   "extras.lightbake.radius")

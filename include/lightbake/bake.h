@@ -85,6 +85,12 @@ struct BakeOptions {
   // radiance's luminance over its L0 (LightmapPage::directional), from the same paths.
   // irradianceOverPi is the same either way, to the byte.
   bool directional = false;
+  // Shadowmask (`--shadowmask`): the first kShadowMaskChannels lights of mode Mixed (scene.h), in
+  // Scene::lights order, get channel 0..3 of the shadow-mask pages (LightmapPage::shadowMask)
+  // and their direct light is left out of the light map (their bounced light stays in it);
+  // further mixed lights bake as baked ones, with a warning naming them. Off: mixed lights bake
+  // as baked, and every output is what it was before the option existed.
+  bool shadowmask = false;
   // Supersampling (1..16): each texel is sampled at N x N points spread over its square
   // (TexelSamples' sub-samples) instead of its centre alone, so that a shadow edge crossing a
   // texel reads the lit share of its area. Sample s of a texel starts from sub-sample s mod N^2,
@@ -142,7 +148,16 @@ struct LightmapPage {
   // 0.5 along the normal for a uniform sky over the texel's hemisphere. Empty otherwise.
   // docs/ALGORITHMS.md "Directional light maps" gives the estimator and the reconstruction.
   std::vector<glm::vec3> directional;
+  // With BakeOptions::shadowmask and a mixed light given a channel: per texel, channel c is the
+  // unoccluded share of light BakeResult::shadowMaskLights[c]'s direct irradiance at the texel
+  // (shadow-ray visibility weighted by the unshadowed irradiance over the texel's points and,
+  // for a light with a size, over the light's disk: a soft shadow), 1 where it does not light
+  // the texel at all and in channels no light has. Empty otherwise.
+  std::vector<glm::vec4> shadowMask;
 };
+
+// A shadow-mask page has four channels (R, G, B, A), so four mixed lights at most.
+constexpr int kShadowMaskChannels = 4;
 
 struct BakeStats {
   std::uint64_t texels = 0;             // covered texels
@@ -166,9 +181,18 @@ struct BakeResult {
   std::vector<std::uint8_t> chartFromBack;
   std::vector<TexelSamples> samples;  // where each page's texels are, as baked (unoccluded)
   BakeStats stats;
+  // With BakeOptions::shadowmask: the Scene::lights index of the light in each shadow-mask
+  // channel (shadowMaskChannels), 0 to kShadowMaskChannels of them; empty otherwise.
+  std::vector<int> shadowMaskLights;
   // What a user should know of a bake that ran: nothing to bake, nothing that gives light.
   std::vector<std::string> warnings;
 };
+
+// The Scene::lights indices that get shadow-mask channels 0, 1, ... under `options` (none
+// without BakeOptions::shadowmask): the mixed lights in order, kShadowMaskChannels at most.
+// A warning naming each mixed light past those goes to `warnings` when not null.
+std::vector<int> shadowMaskChannels(const Scene& scene, const BakeOptions& options,
+                                    std::vector<std::string>* warnings = nullptr);
 
 // Irradiance / pi from one punctual light at a point with unit normal `normal`, ignoring
 // occlusion. Also gives the direction to the light and its distance (infinite for directional).

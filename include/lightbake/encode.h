@@ -74,6 +74,11 @@ glm::vec3 decodeLightmapTexel(const LightmapEncoding& encoding,
 std::vector<std::uint8_t> encodeUnitGreyPng(int width, int height, const std::vector<float>& values,
                                             int page);
 
+// An RGBA 8-bit PNG of four values in [0, 1] per texel (LightmapPage::shadowMask), linear and
+// dithered as encodeUnitGreyPng: c = 255 v.
+std::vector<std::uint8_t> encodeUnitRgbaPng(int width, int height,
+                                            const std::vector<glm::vec4>& values, int page);
+
 // A one-channel PNG of a page's validity (LightmapPage::valid and ::covered): 255 where valid,
 // 224 where valid and baked for the back of a double-sided surface (`fromBack`, per texel; empty:
 // none; a reader that knows only "192 and up is valid" reads it as valid), 128 where covered but

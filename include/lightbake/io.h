@@ -64,6 +64,19 @@ struct ExportOptions {
   // "directional": "sh-l1-luminance"), for normal-mapped shading (README "Directional light
   // maps").
   std::vector<std::vector<std::uint8_t>> pageDirectionalPngs;
+  // Optional (`--shadowmask`): each page's shadow mask (LightmapPage::shadowMask as an RGBA
+  // PNG, linear, c = 255 v), one per page or none. Each becomes a texture that the page's
+  // materials name in extras.lightbake.shadowMaskTexture ({"index": t, "texCoord": 1}), and
+  // each light in shadowMaskLights gets extras.lightbake.shadowMaskChannel (0..3: R, G, B, A)
+  // on its node and, when no other node places it with another channel, on its
+  // KHR_lights_punctual light (README "Shadowmask").
+  std::vector<std::vector<std::uint8_t>> pageShadowMaskPngs;
+  struct ShadowMaskLight {
+    int node = -1;   // glTF node placing the light (Light::sourceNode)
+    int light = -1;  // KHR_lights_punctual light index (Light::sourceLight)
+    int channel = 0;
+  };
+  std::vector<ShadowMaskLight> shadowMaskLights;
 };
 
 // Writes `scene`'s source document to `path` (.glb or .gltf + .bin, by extension), keeping

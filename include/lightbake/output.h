@@ -19,6 +19,8 @@
 //   ao_<k>.exr|hdr|png   ambient occlusion when the bake made it (BakeOptions::aoDistance > 0)
 //   directional_<k>.exr|hdr  LightmapPage::directional r as it is (BakeOptions::directional);
 //                        in the .glb as an RGB PNG, c = round(255 (r + 1) / 2)
+//   shadowmask_<k>.png   LightmapPage::shadowMask (BakeOptions::shadowmask with a mixed light):
+//                        RGBA8, linear, c = round(255 v), also in the .glb
 //   charts_<k>.png       an unwrap's chart debug images
 //   report.json          the run's figures (unwrapReportJson, bakeReportJson)
 #pragma once
@@ -52,6 +54,7 @@ struct LightmapFiles {
   float intensity = 1.0f;            // their MOZ_lightmap intensity
   bool ambientOcclusion = false;     // ao_<k>.* and ao_<k>.png were written
   bool directional = false;          // directional_<k>.* and their PNGs in the .glb were written
+  bool shadowMask = false;           // shadowmask_<k>.png, also in the .glb, were written
 };
 
 // What a run was asked for, as report.json's "settings" says it back: the options of every

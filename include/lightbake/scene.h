@@ -70,6 +70,13 @@ struct Material {
 
 enum class LightType { Point, Spot, Directional };
 
+// How a light is baked (extras.lightbake.mode on the light or its node): "baked" (the
+// default: direct and indirect light in the light map) or "mixed": with BakeOptions::shadowmask
+// its direct light is left out of the light map and its visibility goes to a channel of the
+// shadow-mask pages instead, for an engine to light it in real time times the mask; its
+// indirect light stays in the light map. Without --shadowmask a mixed light bakes as baked.
+enum class LightMode { Baked, Mixed };
+
 // A KHR_lights_punctual light placed in the world.
 struct Light {
   std::string name;
@@ -85,7 +92,9 @@ struct Light {
   // Directional soft-shadow size (the sun's is about 0.53 degrees), from
   // extras.lightbake.angularDiameter in degrees.
   float angularDiameterRadians = 0.0f;
+  LightMode mode = LightMode::Baked;
   int sourceNode = -1;
+  int sourceLight = -1;  // index in KHR_lights_punctual's lights
 };
 
 struct Camera {

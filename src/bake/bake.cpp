@@ -189,7 +189,7 @@ std::vector<Texel> coveredTexels(const std::vector<TexelSamples>& samples) {
 // their texel links (moved from `links`) and, when `ambientOcclusion`, open.
 void preparePages(const std::vector<TexelSamples>& samples,
                   std::vector<std::vector<std::uint8_t>>& links, bool ambientOcclusion,
-                  bool directional, std::vector<LightmapPage>& pages) {
+                  bool directional, bool shadowMask, std::vector<LightmapPage>& pages) {
   LB_CHECK(links.size() == samples.size()) << "texel links for another set of pages";
   for (std::uint32_t p = 0; p < samples.size(); ++p) {
     const TexelSamples& s = samples[p];
@@ -204,6 +204,7 @@ void preparePages(const std::vector<TexelSamples>& samples,
     page.links = std::move(links[p]);
     if (ambientOcclusion) assignLarge(page.ambientOcclusion, size, 1.0f);
     if (directional) assignLarge(page.directional, size, glm::vec3(0.0f));
+    if (shadowMask) assignLarge(page.shadowMask, size, glm::vec4(1.0f));
     for (std::uint32_t i = 0; i < s.triangle.size(); ++i)
       if (s.triangle[i] >= 0) page.covered[i] = 1;
     pages.push_back(std::move(page));
@@ -224,7 +225,8 @@ struct TexelState {
   // Directional light maps: the luminance moments (M0, M1) of the exact and the sampled part;
   // empty otherwise.
   std::vector<glm::vec4> exactMoments, sampledMoments;
-  int done = 0;  // samples per texel in `sums`
+  std::vector<glm::vec4> mask;  // LightmapPage::shadowMask; empty without a channel
+  int done = 0;                 // samples per texel in `sums`
   RayCounts rays;
 };
 
@@ -250,6 +252,8 @@ void integrateExactPart(const Integrator& integrator, const std::vector<Texel>& 
                                  state.exactMoments.empty() ? nullptr : &state.exactMoments[k]);
           if (!state.ao.empty())
             state.ao[k] = integrator.ambientOcclusion(texelPoints.data(), count, t.id, shadow);
+          if (!state.mask.empty())
+            state.mask[k] = integrator.shadowMask(texelPoints.data(), count, t.id, queries, shadow);
         }
         state.rays.exact += shadow;
       });
@@ -363,6 +367,7 @@ void writeTexels(const std::vector<Texel>& texels, const TexelState& state,
     page.backfaceFraction[texels[k].index] =
         s.firstRays > 0 ? static_cast<float>(s.backfaceHits) / s.firstRays : 0.0f;
     if (!state.ao.empty()) page.ambientOcclusion[texels[k].index] = state.ao[k];
+    if (!state.mask.empty()) page.shadowMask[texels[k].index] = state.mask[k];
   }
 }
 
@@ -542,7 +547,7 @@ void integrateTexels(const Integrator& integrator, const BakeOptions& options, i
     exactDone = run.resume->samplesWanted == samples || state.ao.empty();
     if (!exactDone) state.rays.exact = 0;
   }
-  if (!exactDone && (!state.exact.empty() || !state.ao.empty()))
+  if (!exactDone && (!state.exact.empty() || !state.ao.empty() || !state.mask.empty()))
     integrateExactPart(integrator, texels, points, state);
   std::function<void()> afterPass;
   BakeSums sums;  // kept over the passes: its columns are allocated (and paged in) once
@@ -589,6 +594,11 @@ BakeResult runBake(const Scene& scene, const Atlas& atlas, const BakeOptions& op
     throw OptionsError("BakeOptions::directional",
                        "directional light maps cannot be baked in shards or from checkpoints "
                        "yet: bake them in one run");
+  if (options.shadowmask &&
+      (run.identity || run.resume || run.parts || run.sums || (run.checkpoint && *run.checkpoint)))
+    throw OptionsError("BakeOptions::shadowmask",
+                       "shadow masks cannot be baked in shards or from checkpoints yet: bake "
+                       "them in one run");
   LB_CHECK(scene.triangleMaterial.size() == scene.triangles.size() &&
            scene.triangleDegenerate.size() == scene.triangles.size())
       << "the scene's per-triangle arrays differ in size";
@@ -610,9 +620,12 @@ BakeResult runBake(const Scene& scene, const Atlas& atlas, const BakeOptions& op
   const bool pages = run.sums == nullptr;  // a shard's run makes sums, not pages
   std::vector<Texel> texels = coveredTexels(result.samples);
   result.stats.texels = texels.size();
+  result.shadowMaskLights = shadowMaskChannels(scene, options, &result.warnings);
+  const bool shadowMask = !result.shadowMaskLights.empty();
   if (pages) {
     std::vector<std::vector<std::uint8_t>> links = linkTexels(atlas, tracer, result.samples);
-    preparePages(result.samples, links, options.aoDistance > 0, options.directional, result.pages);
+    preparePages(result.samples, links, options.aoDistance > 0, options.directional, shadowMask,
+                 result.pages);
   }
   // A shard's texels: those of its tiles
   ShardPlan plan;
@@ -636,6 +649,7 @@ BakeResult runBake(const Scene& scene, const Atlas& atlas, const BakeOptions& op
   TexelState state;
   if (integrator.hasExactPart()) assignLarge(state.exact, texels.size(), glm::vec3(0.0f));
   if (options.aoDistance > 0) assignLarge(state.ao, texels.size(), 1.0f);
+  if (shadowMask) assignLarge(state.mask, texels.size(), glm::vec4(1.0f));
   assignLarge(state.sums, texels.size(), PathSums{});
   if (options.directional) {
     assignLarge(state.exactMoments, texels.size(), glm::vec4(0.0f));

@@ -50,6 +50,9 @@ constexpr float kRouletteMinimumSurvival = 0.05f;
 // streams the sample numbers).
 constexpr std::uint64_t kAmbientOcclusionSeedSalt = 0xA0A0A0A0ull;
 constexpr std::uint64_t kAmbientOcclusionStream = 0x5EEDull;
+// The shadow mask's rays to lights with a size, likewise: stream kShadowMaskStream + channel.
+constexpr std::uint64_t kShadowMaskSeedSalt = 0x5A5A5A5Aull;
+constexpr std::uint64_t kShadowMaskStream = 0x3A5Cull;
 
 // Column stages of a batch's vertices (VertexColumns): plain arithmetic on columns, so SIMD
 // code. The columns are distinct arrays: without saying so (ivdep), the compiler would need a
@@ -154,14 +157,82 @@ Integrator::Integrator(const Scene& scene, const BakeOptions& options, int sampl
       triangles_(triangleRecords(scene)),
       emitters_(scene, tracer, triangles_),
       sky_(options.skyMap ? SkySampler(*options.skyMap) : SkySampler(EnvironmentMap{})) {
-  for (Light light : scene.lights) {
+  const std::vector<int> masked = shadowMaskChannels(scene, options);
+  for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+    Light light = scene.lights[i];
     if (options.lightRadiusOverride >= 0) light.radiusMetres = options.lightRadiusOverride;
     if (options.sunAngleOverrideDegrees >= 0)
       light.angularDiameterRadians = radiansFromDegrees(options.sunAngleOverrideDegrees);
     const bool hasSize = light.type == LightType::Directional ? light.angularDiameterRadians > 0
                                                               : light.radiusMetres > 0;
     (hasSize ? sizedLights_ : exactLights_).push_back(light);
+    if (std::find(masked.begin(), masked.end(), static_cast<int>(i)) == masked.end())
+      (hasSize ? sizedDirectLights_ : exactDirectLights_).push_back(light);
   }
+  // In channel order, with the size overrides as above.
+  for (int i : masked) {
+    Light light = scene.lights[static_cast<std::size_t>(i)];
+    if (options.lightRadiusOverride >= 0) light.radiusMetres = options.lightRadiusOverride;
+    if (options.sunAngleOverrideDegrees >= 0)
+      light.angularDiameterRadians = radiansFromDegrees(options.sunAngleOverrideDegrees);
+    maskChannels_.push_back({light});
+  }
+}
+
+std::vector<int> shadowMaskChannels(const Scene& scene, const BakeOptions& options,
+                                    std::vector<std::string>* warnings) {
+  std::vector<int> channels;
+  if (!options.shadowmask) return channels;
+  std::string extra;
+  for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+    if (scene.lights[i].mode != LightMode::Mixed) continue;
+    if (channels.size() < static_cast<std::size_t>(kShadowMaskChannels)) {
+      channels.push_back(static_cast<int>(i));
+      continue;
+    }
+    extra += (extra.empty() ? "\"" : ", \"") + scene.lights[i].name + "\"";
+  }
+  if (warnings && !extra.empty())
+    warnings->push_back(
+        "more than 4 mixed lights: baked as static (their direct light in the "
+        "light map, no shadow-mask channel): " +
+        extra);
+  return channels;
+}
+
+glm::vec4 Integrator::shadowMask(const SurfacePoint* points, int count, std::uint64_t texelId,
+                                 std::vector<ShadowQuery>& queries,
+                                 std::uint64_t& shadowRays) const {
+  glm::vec4 mask(1.0f);
+  for (std::size_t c = 0; c < maskChannels_.size(); ++c) {
+    const std::vector<Light>& one = maskChannels_[c];
+    const Light& light = one[0];
+    const bool hasSize = light.type == LightType::Directional ? light.angularDiameterRadians > 0
+                                                              : light.radiusMetres > 0;
+    Random rng(mix64(options_.seed ^ mix64(texelId) ^ kShadowMaskSeedSalt), kShadowMaskStream + c);
+    const int rays = hasSize ? samples_ : count;
+    // The unshadowed irradiance of every ray's point (what the light map's estimate would
+    // have at full visibility, rays below the surface included), and the shadow rays.
+    double unshadowed = 0.0, arrived = 0.0;
+    queries.clear();
+    for (int s = 0; s < rays; ++s) {
+      const SurfacePoint& p = points[s % count];
+      glm::vec3 toLight;
+      float distance;
+      const glm::vec3 e = punctualIrradianceOverPi(light, p.position, p.normal, toLight, distance);
+      if (e == glm::vec3(0.0f) || glm::dot(p.geometricNormal, toLight) <= 0) continue;
+      unshadowed += luminance(e);
+      punctual(p, one, hasSize ? &rng : nullptr, glm::vec3(1.0f), static_cast<std::uint32_t>(s),
+               true, queries);
+    }
+    for (const ShadowQuery& q : queries)
+      if (!tracer_.occluded(q.ray.origin, q.ray.direction, 0.0f, q.ray.tFar))
+        arrived += luminance(q.value);
+    shadowRays += queries.size();
+    if (unshadowed > 0.0)
+      mask[static_cast<int>(c)] = static_cast<float>(std::min(1.0, arrived / unshadowed));
+  }
+  return mask;
 }
 
 glm::vec3 Integrator::exact(const SurfacePoint* points, int count,
@@ -170,8 +241,8 @@ glm::vec3 Integrator::exact(const SurfacePoint* points, int count,
   queries.clear();
   // Each query's path is the point it leaves from.
   for (int k = 0; k < count; ++k)
-    punctual(points[k], exactLights_, nullptr, glm::vec3(1.0f), static_cast<std::uint32_t>(k), true,
-             queries);
+    punctual(points[k], exactDirectLights_, nullptr, glm::vec3(1.0f), static_cast<std::uint32_t>(k),
+             true, queries);
   glm::vec3 sum(0.0f);
   glm::vec4 moment(0.0f);
   for (const ShadowQuery& q : queries)
@@ -247,8 +318,9 @@ inline void Integrator::atVertices(PathBatch& b) const {
       const bool direct = s.depth == 0;
       if (!direct && !exactLights_.empty())
         punctual(s.vertex, exactLights_, nullptr, s.throughput, i, false, b.shadows);
-      if (!sizedLights_.empty())
-        punctual(s.vertex, sizedLights_, &s.rng, s.throughput, i, direct, b.shadows);
+      // Mixed lights in a shadow-mask channel give no direct light, only bounced light.
+      const std::vector<Light>& sized = direct ? sizedDirectLights_ : sizedLights_;
+      if (!sized.empty()) punctual(s.vertex, sized, &s.rng, s.throughput, i, direct, b.shadows);
     }
   // Gather the vertices into columns and draw their random numbers: an emitter, a point of it,
   // the bounce's square point

@@ -41,8 +41,20 @@ class Integrator {
            options_.skyMap != nullptr || options_.skyRadiance != glm::vec3(0.0f);
   }
 
-  // Whether exact() has anything to add: lights without a size.
-  bool hasExactPart() const { return !exactLights_.empty(); }
+  // Whether exact() has anything to add: lights without a size (but mixed ones in a
+  // shadow-mask channel, whose direct light the light map leaves out).
+  bool hasExactPart() const { return !exactDirectLights_.empty(); }
+
+  // Whether shadowMask() has a channel to fill (BakeOptions::shadowmask and a mixed light).
+  bool hasShadowMask() const { return !maskChannels_.empty(); }
+
+  // LightmapPage::shadowMask of a texel: per channel, the share of its light's unshadowed
+  // direct irradiance that arrives unoccluded, over the texel's `count` points (one exact ray
+  // each for a light without a size; for one with a size, `samples` rays to random points of
+  // its disk, from a stream of their own, ray s from points[s mod count]), the light's rays
+  // as the light map would cast them; 1 where the light does not reach the texel at all.
+  glm::vec4 shadowMask(const SurfacePoint* points, int count, std::uint64_t texelId,
+                       std::vector<ShadowQuery>& queries, std::uint64_t& shadowRays) const;
 
   // The part of E/pi that needs no sampling: lights without a size, one exact ray each from
   // every one of the texel's `count` points, averaged (in order, so the bytes are fixed).
@@ -101,6 +113,11 @@ class Integrator {
   // The scene's lights with the options' size overrides: those without a size (one exact shadow
   // ray) and those with one (a random point of the light per sample).
   std::vector<Light> exactLights_, sizedLights_;
+  // Of those, the ones whose direct light goes into the light map: all but the mixed lights in
+  // a shadow-mask channel.
+  std::vector<Light> exactDirectLights_, sizedDirectLights_;
+  // Per shadow-mask channel, its light (a list of one, as punctual() takes).
+  std::vector<std::vector<Light>> maskChannels_;
   SkySampler sky_;  // empty unless the sky is an image
 };
 

@@ -297,6 +297,46 @@ void setDirectionalTexture(json& material, int texture) {
   if (extras.empty()) material.erase("extras");
 }
 
+// extras.lightbake.shadowMaskTexture (a texture info at TEXCOORD_1) on a material; -1 removes
+// it, left from an earlier shadowmask bake.
+void setShadowMaskTexture(json& material, int texture) {
+  json& extras = material["extras"];
+  if (extras.is_null()) extras = json::object();
+  if (!extras.is_object()) return;
+  json& ours = extras["lightbake"];
+  if (ours.is_null()) ours = json::object();
+  if (!ours.is_object()) return;
+  if (texture >= 0)
+    ours["shadowMaskTexture"] = {{"index", texture}, {"texCoord", 1}};
+  else
+    ours.erase("shadowMaskTexture");
+  if (ours.empty()) extras.erase("lightbake");
+  if (extras.empty()) material.erase("extras");
+}
+
+// extras.lightbake.shadowMaskChannel on a node or light: set to `channel`, or removed (-1)
+// where an earlier bake left one; nothing else changes.
+void setShadowMaskChannel(json& object, int channel) {
+  if (channel < 0) {
+    if (!object.contains("extras") || !object["extras"].is_object() ||
+        !object["extras"].contains("lightbake") || !object["extras"]["lightbake"].is_object() ||
+        !object["extras"]["lightbake"].contains("shadowMaskChannel"))
+      return;
+    json& extras = object["extras"];
+    extras["lightbake"].erase("shadowMaskChannel");
+    if (extras["lightbake"].empty()) extras.erase("lightbake");
+    if (extras.empty()) object.erase("extras");
+    return;
+  }
+  json& extras = object["extras"];
+  if (extras.is_null()) extras = json::object();
+  if (!extras.is_object()) return;
+  json& ours = extras["lightbake"];
+  if (ours.is_null()) ours = json::object();
+  if (!ours.is_object()) return;
+  ours["shadowMaskChannel"] = channel;
+}
+
 // Percent-encodes a file name for use as a relative URI.
 std::string uriEscape(const std::string& name) {
   std::string out;
@@ -340,6 +380,7 @@ class Exporter {
     embedImages();
     if (options_.uvs) addLightmapUVs();
     if (!options_.pagePngs.empty()) addLightmaps();
+    markShadowMaskLights();
     // The source's vertex and index data that rebuilt primitives replaced, unused images.
     pruneUnreferenced(doc_, bin_);
     setGenerator();
@@ -710,6 +751,24 @@ class Exporter {
     return index;
   }
 
+  // One texture per page of `pngs` (none or one per light map), images named <name>_<page>;
+  // their indices.
+  std::vector<int> addPageTextures(const std::vector<std::vector<std::uint8_t>>& pngs,
+                                   const char* name, int sampler) {
+    std::vector<int> textures;
+    if (pngs.empty()) return textures;
+    LB_CHECK(pngs.size() == options_.pagePngs.size()) << fmt::format(
+        "writeGltf: {} {} pages for {} light maps", pngs.size(), name, options_.pagePngs.size());
+    for (std::size_t page = 0; page < pngs.size(); ++page) {
+      const int view = writer_.addView(pngs[page].data(), pngs[page].size());
+      const int image = writer_.append("images", {{"bufferView", view},
+                                                  {"mimeType", "image/png"},
+                                                  {"name", fmt::format("{}_{}", name, page)}});
+      textures.push_back(writer_.append("textures", {{"source", image}, {"sampler", sampler}}));
+    }
+    return textures;
+  }
+
   void addLightmaps() {
     LB_CHECK(options_.uvs) << "writeGltf: light-map images need light-map UVs";
     const int pageCount = static_cast<int>(options_.pagePngs.size());
@@ -747,22 +806,11 @@ class Exporter {
             writer_.append("textures", {{"source", image}, {"sampler", nearest}}));
       }
     }
-    // Directional light maps are filtered as the light map is (same sampler).
-    std::vector<int> directionalOfPage;
-    if (!options_.pageDirectionalPngs.empty()) {
-      LB_CHECK(options_.pageDirectionalPngs.size() == options_.pagePngs.size())
-          << fmt::format("writeGltf: {} directional light maps for {} light maps",
-                         options_.pageDirectionalPngs.size(), pageCount);
-      for (int page = 0; page < pageCount; ++page) {
-        const auto& png = options_.pageDirectionalPngs[static_cast<std::size_t>(page)];
-        const int view = writer_.addView(png.data(), png.size());
-        const int image = writer_.append("images", {{"bufferView", view},
-                                                    {"mimeType", "image/png"},
-                                                    {"name", fmt::format("directional_{}", page)}});
-        directionalOfPage.push_back(
-            writer_.append("textures", {{"source", image}, {"sampler", sampler}}));
-      }
-    }
+    // Directional light maps and shadow masks are filtered as the light map is (same sampler).
+    const std::vector<int> directionalOfPage =
+        addPageTextures(options_.pageDirectionalPngs, "directional", sampler);
+    const std::vector<int> shadowMaskOfPage =
+        addPageTextures(options_.pageShadowMaskPngs, "shadowmask", sampler);
     // A material used by primitives that get no light map stays as it was.
     std::set<int> reserved;
     std::set<std::pair<int, int>> lit;
@@ -814,6 +862,9 @@ class Exporter {
         setDirectionalTexture(
             doc_["materials"][static_cast<std::size_t>(material)],
             directionalOfPage.empty() ? -1 : directionalOfPage[static_cast<std::size_t>(page)]);
+        setShadowMaskTexture(
+            doc_["materials"][static_cast<std::size_t>(material)],
+            shadowMaskOfPage.empty() ? -1 : shadowMaskOfPage[static_cast<std::size_t>(page)]);
         it = materialFor.emplace(key, material).first;
       }
       prim["material"] = it->second;
@@ -822,6 +873,35 @@ class Exporter {
     if (!used.is_array()) used = json::array();
     if (std::find(used.begin(), used.end(), "MOZ_lightmap") == used.end())
       used.push_back("MOZ_lightmap");
+  }
+
+  // extras.lightbake.shadowMaskChannel on the nodes and KHR_lights_punctual lights of
+  // options_.shadowMaskLights, and off every other (left from an earlier bake).
+  void markShadowMaskLights() {
+    std::map<int, int> nodeChannel, lightChannel;  // -2: placed with different channels
+    for (const ExportOptions::ShadowMaskLight& l : options_.shadowMaskLights) {
+      if (l.node >= 0) nodeChannel[l.node] = l.channel;
+      if (l.light < 0) continue;
+      auto [it, fresh] = lightChannel.emplace(l.light, l.channel);
+      if (!fresh && it->second != l.channel) it->second = -2;
+    }
+    // A light placed both with a channel and without one takes none on the light itself.
+    for (const Light& light : scene_.lights)
+      if (light.sourceLight >= 0 && !nodeChannel.count(light.sourceNode))
+        if (auto it = lightChannel.find(light.sourceLight); it != lightChannel.end())
+          it->second = -2;
+    if (doc_.contains("nodes") && doc_["nodes"].is_array())
+      for (std::size_t n = 0; n < doc_["nodes"].size(); ++n) {
+        const auto it = nodeChannel.find(static_cast<int>(n));
+        setShadowMaskChannel(doc_["nodes"][n], it == nodeChannel.end() ? -1 : it->second);
+      }
+    if (!doc_.contains("extensions") || !doc_["extensions"].contains("KHR_lights_punctual")) return;
+    json& lights = doc_["extensions"]["KHR_lights_punctual"]["lights"];
+    if (!lights.is_array()) return;
+    for (std::size_t k = 0; k < lights.size(); ++k) {
+      const auto it = lightChannel.find(static_cast<int>(k));
+      setShadowMaskChannel(lights[k], it == lightChannel.end() || it->second < 0 ? -1 : it->second);
+    }
   }
 
   std::vector<PendingFile> serialize(const fs::path& path, bool binary) {

@@ -434,6 +434,24 @@ double lightbakeExtra(const tinygltf::Value& extras, const char* key, double fal
   return numberOr(ours, key, fallback);
 }
 
+// extras.lightbake.mode ("baked" or "mixed") into `mode`, which stays as it is when absent;
+// false for any other value.
+bool readLightMode(const tinygltf::Value& extras, LightMode& mode) {
+  if (!extras.IsObject() || !extras.Has("lightbake")) return true;
+  const tinygltf::Value& ours = extras.Get("lightbake");
+  if (!ours.IsObject() || !ours.Has("mode")) return true;
+  const tinygltf::Value& value = ours.Get("mode");
+  if (!value.IsString()) return false;
+  const std::string& name = value.Get<std::string>();
+  if (name == "baked")
+    mode = LightMode::Baked;
+  else if (name == "mixed")
+    mode = LightMode::Mixed;
+  else
+    return false;
+  return true;
+}
+
 // extras.lightbake.lightmapPage and lightmapPageSize, as lightbake's export writes them, so that
 // `bake --keep-uv` finds the pages the UVs were packed for.
 // Returns what is wrong with them, or an empty string.
@@ -682,6 +700,10 @@ class GltfConverter {
             "light \"{}\": spot cone angles inner {} and outer {} do not satisfy 0 <= inner < "
             "outer <= pi/2 (KHR_lights_punctual)",
             l.name, l.spot.innerConeAngle, l.spot.outerConeAngle));
+      out.sourceLight = static_cast<int>(lightTemplates_.size());
+      if (!readLightMode(l.extras, out.mode))
+        reader_.fail(fmt::format(
+            "light \"{}\": extras.lightbake.mode must be \"baked\" or \"mixed\"", l.name));
       lightTemplates_.push_back(out);
     }
   }
@@ -940,6 +962,10 @@ class GltfConverter {
     const glm::vec3 dir = glm::mat3(world) * glm::vec3(0, 0, -1);
     l.direction = glm::length(dir) > 0 ? glm::normalize(dir) : glm::vec3(0, 0, -1);
     l.sourceNode = index;
+    // The node's extras.lightbake.mode, where it has one, overrides the light's.
+    if (!readLightMode(node.extras, l.mode))
+      reader_.fail(
+          fmt::format("nodes[{}]: extras.lightbake.mode must be \"baked\" or \"mixed\"", index));
     scene_.lights.push_back(l);
   }
 

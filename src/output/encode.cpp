@@ -205,6 +205,19 @@ std::vector<std::uint8_t> encodeUnitGreyPng(int width, int height, const std::ve
   return encodePng(width, height, 1, bytes.data());
 }
 
+std::vector<std::uint8_t> encodeUnitRgbaPng(int width, int height,
+                                            const std::vector<glm::vec4>& values, int page) {
+  checkSize("encodeUnitRgbaPng", width, height, values.size());
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(width) * height * 4);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * width + x;
+      const float threshold = ditherThreshold(x, y, page);
+      for (int c = 0; c < 4; ++c) bytes[4 * i + c] = ditheredByte(values[i][c], threshold);
+    }
+  return encodePng(width, height, 4, bytes.data());
+}
+
 std::vector<std::uint8_t> encodeValidityPng(int width, int height,
                                             const std::vector<std::uint8_t>& covered,
                                             const std::vector<std::uint8_t>& valid,

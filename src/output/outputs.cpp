@@ -107,6 +107,11 @@ LightmapFiles chooseLightmapFiles(const BakeResult& baked, const BakeOutputOptio
   LB_CHECK(withDirectional == 0 || static_cast<std::size_t>(withDirectional) == baked.pages.size())
       << fmt::format("{} of {} baked pages are directional", withDirectional, baked.pages.size());
   files.directional = withDirectional > 0;
+  const auto withMask = std::count_if(baked.pages.begin(), baked.pages.end(),
+                                      [](const LightmapPage& p) { return !p.shadowMask.empty(); });
+  LB_CHECK(withMask == 0 || static_cast<std::size_t>(withMask) == baked.pages.size())
+      << fmt::format("{} of {} baked pages have a shadow mask", withMask, baked.pages.size());
+  files.shadowMask = withMask > 0;
   if (options.exr) files.formats.emplace_back("exr");
   if (options.hdr) files.formats.emplace_back("hdr");
   return files;
@@ -138,6 +143,12 @@ std::vector<PendingFile> encodePages(const Atlas& atlas, const BakeResult& baked
       linear.scale = 1.0f;
       exportOptions.pageDirectionalPngs.push_back(
           encodeLightmapPng(page.width, page.height, unit, linear, static_cast<int>(p)));
+    }
+    if (files.shadowMask) {
+      std::vector<std::uint8_t> png =
+          encodeUnitRgbaPng(page.width, page.height, page.shadowMask, static_cast<int>(p));
+      out.push_back({folder / fmt::format("shadowmask_{}.png", p), png});
+      exportOptions.pageShadowMaskPngs.push_back(std::move(png));
     }
     if (!files.ambientOcclusion) continue;
     std::vector<glm::vec3> grey(page.ambientOcclusion.size());
@@ -185,6 +196,7 @@ std::vector<PageSeries> bakePageSeries(const LightmapFiles& files, std::size_t p
     series.push_back({"directional", format, written && files.directional ? pages : 0});
   }
   series.push_back({"ao", "png", files.ambientOcclusion ? pages : 0});
+  series.push_back({"shadowmask", "png", files.shadowMask ? pages : 0});
   return series;
 }
 
@@ -230,6 +242,11 @@ OutputFiles encodeBakeOutputs(const Scene& scene, const Atlas& atlas, const Atla
   ExportOptions exportOptions = atlasExportOptions(atlas);
   exportOptions.lightmapEncoding = out.lightmaps.png;
   exportOptions.lightmapIntensity = out.lightmaps.intensity;
+  for (std::size_t c = 0; c < baked.shadowMaskLights.size(); ++c) {
+    const Light& light = scene.lights[static_cast<std::size_t>(baked.shadowMaskLights[c])];
+    exportOptions.shadowMaskLights.push_back(
+        {light.sourceNode, light.sourceLight, static_cast<int>(c)});
+  }
   std::vector<PendingFile> pages =
       encodePages(atlas, baked, out.lightmaps, options.folder, exportOptions);
   // The scene first: writeFilesAtomic renames it last, once its light maps are in place.

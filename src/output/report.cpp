@@ -2,6 +2,7 @@
 // a script can compare from run to run.
 #include <algorithm>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <lightbake/output.h>
@@ -97,6 +98,7 @@ nlohmann::json settingsJson(const RunSettings& s, const char* pngEncoding) {
                                    ? "auto"
                                    : (b.doubleSided == DoubleSided::Both ? "both" : "front")}};
   if (b.directional) j["bake"]["directional"] = "sh";  // absent: none, as before it existed
+  if (b.shadowmask) j["bake"]["shadowmask"] = true;    // absent: off, likewise
   j["post"] = {{"backfaceTolerance", s.post.backfaceTolerance},
                {"denoise", s.post.denoise},
                {"stitchSeams", s.post.stitchSeams},
@@ -184,6 +186,27 @@ std::string bakeReportJson(const Scene& scene, const Atlas& atlas, const AtlasSt
           {"formats", files->formats},
           {"png", {{"decode", "r = 2 * c / 255 - 1 (RGB)"}}},
           {"reconstruction", "docs/ALGORITHMS.md, Directional light maps"}};
+    if (files->shadowMask) {
+      nlohmann::json channels = nlohmann::json::array();
+      for (std::size_t c = 0; c < baked.shadowMaskLights.size(); ++c) {
+        const Light& l = scene.lights[static_cast<std::size_t>(baked.shadowMaskLights[c])];
+        channels.push_back({{"channel", c},
+                            {"light", l.name},
+                            {"node", l.sourceNode},
+                            {"lightIndex", l.sourceLight}});
+      }
+      std::vector<std::string> names;
+      for (std::size_t p = 0; p < baked.pages.size(); ++p)
+        names.push_back(fmt::format("shadowmask_{}.png", p));
+      j["shadowMask"] = {
+          {"values",
+           "per channel (R, G, B, A), the unoccluded fraction of that mixed light's direct light, "
+           "linear 0..1 (c / 255); channels without a light are 1"},
+          {"files", names},
+          {"channels", channels},
+          {"note",
+           "the mixed lights' direct light is not in the light maps; their bounced light is"}};
+    }
     if (files->ambientOcclusion) {
       std::vector<std::string> ao = files->formats;
       ao.push_back("png");

@@ -29,6 +29,7 @@ struct TexelValue {
   // it, and that weight's sum.
   glm::dvec3 directional{0.0};
   double directionalWeight = 0.0;
+  glm::dvec4 shadowMask{0.0};  // LightmapPage::shadowMask, averaged as the light is
 };
 
 void add(TexelValue& sum, const LightmapPage& page, std::size_t i) {
@@ -40,6 +41,7 @@ void add(TexelValue& sum, const LightmapPage& page, std::size_t i) {
     sum.directional += w * glm::dvec3(page.directional[i]);
     sum.directionalWeight += w;
   }
+  if (!page.shadowMask.empty()) sum.shadowMask += glm::dvec4(page.shadowMask[i]);
 }
 
 void store(LightmapPage& page, std::size_t i, const TexelValue& value) {
@@ -50,6 +52,7 @@ void store(LightmapPage& page, std::size_t i, const TexelValue& value) {
     page.directional[i] = value.directionalWeight > 0.0
                               ? glm::vec3(value.directional / value.directionalWeight)
                               : glm::vec3(0.0f);
+  if (!page.shadowMask.empty()) page.shadowMask[i] = glm::vec4(value.shadowMask);
 }
 
 }  // namespace
@@ -97,6 +100,7 @@ std::uint64_t refillInvalid(std::vector<PageView>& pages) {
                   means[k].ao /= count;
                   means[k].irradiance /= count;
                   means[k].indirect /= count;
+                  means[k].shadowMask /= count;
                   found[k] = 1;
                 }
               }
@@ -287,6 +291,8 @@ std::uint64_t borrowFromNeighbours(const Scene& scene, const Atlas& atlas,
         page.ambientOcclusion[i] = source.ambientOcclusion[from->texel];
       if (!page.directional.empty() && !source.directional.empty())
         page.directional[i] = source.directional[from->texel];
+      if (!page.shadowMask.empty() && !source.shadowMask.empty())
+        page.shadowMask[i] = source.shadowMask[from->texel];
       ++borrowed;
     }
   // Marked known only now: an orphan never copies another orphan's borrowed value.
@@ -355,6 +361,7 @@ std::uint64_t dilate(std::vector<PageView>& pages) {
       page.sampledOverPi[j] = page.sampledOverPi[i];
       if (!page.ambientOcclusion.empty()) page.ambientOcclusion[j] = page.ambientOcclusion[i];
       if (!page.directional.empty()) page.directional[j] = page.directional[i];
+      if (!page.shadowMask.empty()) page.shadowMask[j] = page.shadowMask[i];
       ++dilated;
     }
   }

@@ -378,12 +378,19 @@ int directionalChannel(bool ao) {
   return ao ? kAmbientOcclusionChannel + 1 : kLightChannels;
 }
 
+// Then, with shadow masks, LightmapPage::shadowMask's four channels, each in [0, 1].
+int shadowMaskChannel(bool ao, bool directional) {
+  return directionalChannel(ao) + (directional ? 3 : 0);
+}
+
 // The baked values of the unknowns, one row each, one column per channel.
 Eigen::MatrixXd bakedValues(const std::vector<PageView>& pages,
-                            const std::vector<TexelRef>& unknowns, bool ao, bool directional) {
+                            const std::vector<TexelRef>& unknowns, bool ao, bool directional,
+                            bool mask) {
   const int n = static_cast<int>(unknowns.size());
   const int d = directionalChannel(ao);
-  Eigen::MatrixXd baked(n, directional ? d + 3 : d);
+  const int sm = shadowMaskChannel(ao, directional);
+  Eigen::MatrixXd baked(n, mask ? sm + 4 : sm);
   for (int i = 0; i < n; ++i) {
     const LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
     const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
@@ -396,14 +403,17 @@ Eigen::MatrixXd bakedValues(const std::vector<PageView>& pages,
       const double level = std::max(0.0, luminance(glm::dvec3(page.irradianceOverPi[texel])));
       for (int c = 0; c < 3; ++c) baked(i, d + c) = level * (1.0 + page.directional[texel][c]);
     }
+    if (mask)
+      for (int c = 0; c < 4; ++c) baked(i, sm + c) = page.shadowMask[texel][c];
   }
   return baked;
 }
 
 // Writes the stitched values back, light at least 0 and occlusion in [0, 1].
 void storeValues(const Eigen::MatrixXd& value, const std::vector<TexelRef>& unknowns, bool ao,
-                 bool directional, std::vector<PageView>& pages) {
+                 bool directional, bool mask, std::vector<PageView>& pages) {
   const int d = directionalChannel(ao);
+  const int sm = shadowMaskChannel(ao, directional);
   for (int i = 0; i < static_cast<int>(unknowns.size()); ++i) {
     LightmapPage& page = *pages[unknowns[static_cast<std::size_t>(i)].page].page;
     const std::size_t texel = unknowns[static_cast<std::size_t>(i)].texel;
@@ -414,6 +424,9 @@ void storeValues(const Eigen::MatrixXd& value, const std::vector<TexelRef>& unkn
     if (ao)
       page.ambientOcclusion[texel] =
           static_cast<float>(std::clamp(value(i, kAmbientOcclusionChannel), 0.0, 1.0));
+    if (mask)
+      for (int c = 0; c < 4; ++c)
+        page.shadowMask[texel][c] = static_cast<float>(std::clamp(value(i, sm + c), 0.0, 1.0));
     if (directional) {
       const double level = luminance(glm::dvec3(page.irradianceOverPi[texel]));
       if (!(level > 0.0)) continue;  // no light: r as it was
@@ -457,9 +470,10 @@ void stitchSeams(const Scene& scene, const Atlas& atlas, std::vector<PageView>& 
       seamSystem(samples, pages, meanLevel, std::max(dark, kRowLevelFloor * meanLevel));
   const bool ao = !pages.empty() && !pages[0].page->ambientOcclusion.empty();
   const bool directional = !pages.empty() && !pages[0].page->directional.empty();
+  const bool mask = !pages.empty() && !pages[0].page->shadowMask.empty();
   const Eigen::MatrixXd value =
-      solveSeamSystem(system, bakedValues(pages, system.unknowns, ao, directional));
-  storeValues(value, system.unknowns, ao, directional, pages);
+      solveSeamSystem(system, bakedValues(pages, system.unknowns, ao, directional, mask));
+  storeValues(value, system.unknowns, ao, directional, mask, pages);
   measure(samples, pages, dark, stats.seamStepMaxAfter, stats.seamStepMeanAfter);
 }
 
