@@ -12,9 +12,13 @@
 #include <string>
 
 #include <lightbake/bake.h>
+#include <lightbake/io.h>
+#include <lightbake/output.h>
 #include <lightbake/post.h>
+#include <lightbake/render.h>
 
 #include "bake_test_util.h"
+#include "core/math.h"
 #include "test_scenes.h"
 
 namespace lightbake::test {
@@ -285,6 +289,63 @@ TEST(Shadowmask, CleanUpDilatesTheMask) {
       }
   }
   EXPECT_GT(checked, 50);
+}
+
+// Written and read back: shadowmask_0.png in the .glb, the materials' shadowMaskTexture, the
+// light's channel; `render` draws the mixed light live times the mask, which shows what the
+// static bake of the same light shows (8-bit mask and light map: within 1% on the mean, and
+// most pixels within 3%).
+TEST(Shadowmask, WrittenReadBackAndRendered) {
+  const Scene scene = occluderScene({{pointLight("lamp", "mixed"), at(kLight)}});
+  const Atlas atlas = packAt(scene, kTexelsPerUnit);
+  const std::filesystem::path dir = tempDir("shadowmask");
+  auto bakeTo = [&](bool shadowmask, const char* name) {
+    BakeResult r = bakeWith(scene, atlas, directOnly(), shadowmask);
+    const PostStats post = cleanLightmaps(scene, atlas, r);
+    BakeOutputOptions out;
+    out.folder = dir / name;
+    out.sceneName = name;
+    writeOutputs(
+        scene, encodeBakeOutputs(scene, atlas, measureAtlas(scene, atlas, PackOptions{}.padding), r,
+                                 &post, out, {}));
+    return loadScene(dir / name / (std::string(name) + ".glb"));
+  };
+  const Scene baked = bakeTo(false, "baked");
+  const Scene masked = bakeTo(true, "masked");
+  EXPECT_TRUE(std::filesystem::exists(dir / "masked" / "shadowmask_0.png"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "baked" / "shadowmask_0.png"));
+  ASSERT_EQ(masked.lights.size(), 1u);
+  EXPECT_EQ(masked.lights[0].shadowMaskChannel, 0);
+  EXPECT_EQ(masked.lights[0].mode, LightMode::Mixed);
+  EXPECT_EQ(baked.lights[0].shadowMaskChannel, -1);
+  for (const Material& m : masked.materials)
+    if (m.lightmapTexture.image >= 0) EXPECT_GE(m.shadowMaskTexture.image, 0) << m.name;
+  for (const Material& m : baked.materials) EXPECT_LT(m.shadowMaskTexture.image, 0) << m.name;
+
+  RenderOptions options;
+  options.width = 160;
+  options.height = 120;
+  options.view = RenderView::Lightmap;
+  options.autoCamera = true;
+  const RenderResult a = render(baked, options), b = render(masked, options);
+  ASSERT_EQ(a.linear.size(), b.linear.size());
+  double sumA = 0.0, sumB = 0.0;
+  int close = 0, pixels = 0, dark = 0;
+  for (std::size_t i = 0; i < a.linear.size(); ++i) {
+    if (a.coverage[i] < 1.0f) continue;
+    const double va = luminance(a.linear[i]), vb = luminance(b.linear[i]);
+    sumA += va, sumB += vb;
+    ++pixels;
+    if (std::abs(va - vb) <= 0.03 * std::max(va, 1e-3)) ++close;
+    if (va < 1e-4) ++dark;
+  }
+  ASSERT_GT(pixels, 1000);
+  EXPECT_GT(dark, 20);  // the shadow is in view
+  EXPECT_NEAR(sumB / sumA, 1.0, 0.01);
+  EXPECT_GT(close, 0.95 * pixels);
+  std::printf("[ shadowmask ] render: mean masked / static %.5f, %d of %d pixels within 3%%\n",
+              sumB / sumA, close, pixels);
+  removeTempDirUnlessFailed(dir, ::testing::Test::HasFailure());
 }
 
 }  // namespace

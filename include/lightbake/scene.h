@@ -58,6 +58,9 @@ struct Material {
   // TEXCOORD_1, with extras.lightbake.directional "sh-l1-luminance"): texel c holds
   // r = 2 c / 255 - 1, LightmapPage::directional (bake.h).
   TextureRef directionalTexture;
+  // A shadow mask for that light map (extras.lightbake.shadowMaskTexture, at TEXCOORD_1): RGBA,
+  // channel c = the unoccluded fraction of the light whose Light::shadowMaskChannel is c.
+  TextureRef shadowMaskTexture;
   // The tangent-space normal map (normalTexture, at TEXCOORD_0; linear RGB, n = 2 c - 1 with x
   // and y times normalScale), read by `render` with a directional light map.
   TextureRef normalTexture;
@@ -93,6 +96,10 @@ struct Light {
   // extras.lightbake.angularDiameter in degrees.
   float angularDiameterRadians = 0.0f;
   LightMode mode = LightMode::Baked;
+  // The channel (0..3) of the materials' shadowMaskTexture holding this light's shadows, from
+  // extras.lightbake.shadowMaskChannel of its node or light (a `bake --shadowmask` wrote it);
+  // -1: none. `render` draws such a light's direct light times the mask.
+  int shadowMaskChannel = -1;
   int sourceNode = -1;
   int sourceLight = -1;  // index in KHR_lights_punctual's lights
 };

@@ -423,6 +423,10 @@ double numberOr(const tinygltf::Value& object, const char* key, double fallback)
 // one double step off kPi, which would move some angles by a float step and so change bakes.
 constexpr double kPiToFifteenDigits = 3.14159265358979;
 
+// A shadow-mask page's channels (R, G, B, A): kShadowMaskChannels of bake.h, which io may not
+// include.
+constexpr int kShadowMaskChannelCount = 4;
+
 // extras.lightbake.<key> as a number, or `fallback` when it is absent. A value that is not a
 // number is NaN, which every caller's range check refuses by name: our own extension's typos
 // ("radius": "x") are errors, not silently the default.
@@ -623,6 +627,13 @@ class GltfConverter {
             reader_.fail(at + " has no valid texture index");
           out.directionalTexture = texture(static_cast<int>(index), 1, at, true);
         }
+        if (ours.IsObject() && ours.Has("shadowMaskTexture")) {
+          const std::string at = where + ".extras.lightbake.shadowMaskTexture";
+          const double index = numberOr(ours.Get("shadowMaskTexture"), "index", -1.0);
+          if (!(index >= 0) || index != std::floor(index))
+            reader_.fail(at + " has no valid texture index");
+          out.shadowMaskTexture = texture(static_cast<int>(index), 1, at, true);
+        }
       }
       if (m.alphaMode == "MASK")
         out.alphaMode = AlphaMode::Mask;
@@ -657,6 +668,14 @@ class GltfConverter {
       scene_.materials.push_back(m);
     }
     return static_cast<std::uint32_t>(defaultMaterial_);
+  }
+
+  // extras.lightbake.shadowMaskChannel (0..3), or `fallback` when absent.
+  int readShadowMaskChannel(const tinygltf::Value& extras, int fallback, const std::string& where) {
+    const double c = lightbakeExtra(extras, "shadowMaskChannel", fallback);
+    if (!(c >= -1 && c < kShadowMaskChannelCount && c == std::floor(c)))
+      reader_.fail(where + ": extras.lightbake.shadowMaskChannel must be 0, 1, 2 or 3");
+    return static_cast<int>(c);
   }
 
   void convertLights() {
@@ -701,6 +720,7 @@ class GltfConverter {
             "outer <= pi/2 (KHR_lights_punctual)",
             l.name, l.spot.innerConeAngle, l.spot.outerConeAngle));
       out.sourceLight = static_cast<int>(lightTemplates_.size());
+      out.shadowMaskChannel = readShadowMaskChannel(l.extras, -1, "light \"" + l.name + "\"");
       if (!readLightMode(l.extras, out.mode))
         reader_.fail(fmt::format(
             "light \"{}\": extras.lightbake.mode must be \"baked\" or \"mixed\"", l.name));
@@ -962,6 +982,8 @@ class GltfConverter {
     const glm::vec3 dir = glm::mat3(world) * glm::vec3(0, 0, -1);
     l.direction = glm::length(dir) > 0 ? glm::normalize(dir) : glm::vec3(0, 0, -1);
     l.sourceNode = index;
+    l.shadowMaskChannel =
+        readShadowMaskChannel(node.extras, l.shadowMaskChannel, fmt::format("nodes[{}]", index));
     // The node's extras.lightbake.mode, where it has one, overrides the light's.
     if (!readLightMode(node.extras, l.mode))
       reader_.fail(

@@ -64,6 +64,11 @@ class Shader {
   // `surface` without a normal map), in a tangent frame from the triangle's TEXCOORD_0.
   glm::vec3 mappedNormal(const Material& m, std::uint32_t triangle, const glm::vec3& surface,
                          const TexturePoint& at) const;
+  // E/pi of the mixed lights (Light::shadowMaskChannel) at the point, each unshadowed
+  // (Lambert, the bake's units: punctualIrradianceOverPi) times its channel of the material's
+  // shadowMaskTexture; 0 without a mask or such a light.
+  glm::vec3 mixedLightOverPi(const Material& m, std::uint32_t triangle, const glm::vec3& bary,
+                             glm::vec2 lightmapUv) const;
   glm::vec3 chartColour(std::uint32_t triangle, glm::vec2 uv) const;
   glm::vec3 validityColour(const Material& m, glm::vec2 uv) const;
 
@@ -81,6 +86,7 @@ class Shader {
   std::vector<std::int32_t> decodedLightmapOf_;  // per material; -1: no light map to read
   // Per scene image used as a colour texture: its mip levels after the image itself.
   std::vector<std::vector<Image>> mipLevels_;
+  std::vector<const Light*> mixedLights_;  // lights with a shadow-mask channel
 };
 
 // The options render() draws with: the height from the camera's aspect ratio where it is 0;

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
 
+#include <lightbake/bake.h>
 #include <lightbake/directional.h>
 #include <lightbake/encode.h>
 #include <lightbake/error.h>
@@ -84,6 +85,8 @@ Shader::Shader(const Scene& scene, const RenderOptions& options, std::vector<std
       tone_(options.tone),
       lightmapsReadable_(scene.texcoords1.size() == scene.vertexCount()) {
   const std::string& file = scene.sourcePath;
+  for (const Light& light : scene.lights)
+    if (light.shadowMaskChannel >= 0) mixedLights_.push_back(&light);
   std::size_t withLightmap = 0, withValidity = 0, used = 0;
   std::vector<bool> isUsed(scene.materials.size(), false);
   for (std::size_t t = 0; t < scene.triangleCount(); ++t)
@@ -293,6 +296,38 @@ float Shader::directionalFactor(const Material& m, std::uint32_t triangle, const
   return directionalScale(r, surface, mappedNormal(m, triangle, surface, at));
 }
 
+glm::vec3 Shader::mixedLightOverPi(const Material& m, std::uint32_t triangle, const glm::vec3& bary,
+                                   glm::vec2 lightmapUv) const {
+  if (mixedLights_.empty() || !lightmapsReadable_ || !hasTexture(scene_, m.shadowMaskTexture))
+    return glm::vec3(0.0f);
+  const Image& image = scene_.images[static_cast<std::size_t>(m.shadowMaskTexture.image)];
+  const glm::vec4 mask = bilinearLookup(
+      image.width, image.height, m.shadowMaskTexture, lightmapUv,
+      [&](int x, int y) {
+        const std::uint8_t* p = &image.rgba[(static_cast<std::size_t>(y) * image.width + x) * 4];
+        return glm::vec4(p[0], p[1], p[2], p[3]) * (1.0f / 255.0f);
+      },
+      glm::vec4(1.0f));
+  const glm::uvec3& v = scene_.triangles[triangle];
+  const glm::vec3 position = bary.x * scene_.positions[v.x] + bary.y * scene_.positions[v.y] +
+                             bary.z * scene_.positions[v.z];
+  glm::vec3 normal = glm::cross(scene_.positions[v.y] - scene_.positions[v.x],
+                                scene_.positions[v.z] - scene_.positions[v.x]);
+  if (scene_.normals.size() == scene_.positions.size())
+    normal =
+        bary.x * scene_.normals[v.x] + bary.y * scene_.normals[v.y] + bary.z * scene_.normals[v.z];
+  if (!(glm::dot(normal, normal) > 0.0f)) return glm::vec3(0.0f);
+  normal = glm::normalize(normal);
+  glm::vec3 sum(0.0f);
+  for (const Light* light : mixedLights_) {
+    glm::vec3 toLight;
+    float distance;
+    sum += punctualIrradianceOverPi(*light, position, normal, toLight, distance) *
+           mask[light->shadowMaskChannel];
+  }
+  return sum;
+}
+
 glm::vec3 Shader::chartColour(std::uint32_t triangle, glm::vec2 uv) const {
   const Material& m = scene_.materials[scene_.triangleMaterial[triangle]];
   // The checker shows the light map's own texels where the page size is known.
@@ -359,7 +394,9 @@ glm::vec3 Shader::shade(std::uint32_t triangle, const glm::vec3& bary,
       bool has = false;
       const glm::vec2 lightmapUv = uv1(triangle, bary);
       glm::vec3 light = lightmapOverPi(m, lightmapUv, has);
-      if (has) light *= directionalFactor(m, triangle, bary, uv, lightmapUv);
+      if (has)
+        light = light * directionalFactor(m, triangle, bary, uv, lightmapUv) +
+                mixedLightOverPi(m, triangle, bary, lightmapUv);
       // Without a light map the surface shows its albedo, as an unlit material would.
       return albedo * (has ? light : glm::vec3(1.0f)) + emission(m, uv);
     }
@@ -368,7 +405,8 @@ glm::vec3 Shader::shade(std::uint32_t triangle, const glm::vec3& bary,
       const glm::vec2 lightmapUv = uv1(triangle, bary);
       const glm::vec3 light = lightmapOverPi(m, lightmapUv, has);
       return has ? light * directionalFactor(m, triangle, bary, uv0(triangle, bary, footprint),
-                                             lightmapUv)
+                                             lightmapUv) +
+                       mixedLightOverPi(m, triangle, bary, lightmapUv)
                  : light;
     }
     case RenderView::Albedo:
