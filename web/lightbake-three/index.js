@@ -28,9 +28,19 @@
 // KHR_lights_punctual lights are baked into the light maps: when the file has light maps they
 // are turned off (light.visible = false), unless keepLights is set, so that their direct light
 // is not counted twice.
+//
+// Shadowmask (`lightbake bake --shadowmask`): a light whose extras.lightbake (on the light or
+// its node) has shadowMaskChannel c (0..3) is mixed: its direct light is not in the light maps,
+// so it stays on, and on every material whose extras.lightbake has shadowMaskTexture ({index,
+// texCoord: 1}; RGBA, linear) its direct light is multiplied by channel c of that texture
+// (onBeforeCompile: after three.js's get*LightInfo for that light). Which shader light is which
+// follows three.js's own order (visible lights in scene order, shadow-casting and textured
+// lights first), worked out again before each draw, so lights added to the scene later are
+// fine.
 
 import {
   ClampToEdgeWrapping,
+  Vector4,
   DataTexture,
   DataUtils,
   HalfFloatType,
@@ -66,6 +76,19 @@ float lightbakeDirectionalScale(vec3 r, vec3 surface, vec3 n) {
 }
 `;
 
+// Adds a shader patch to `material`, after any it has (the directional one and the shadow
+// mask's go together), under a program cache key of them all.
+function addPatch(material, key, patch) {
+  const patches = material.userData.lightbakePatches || [];
+  if (patches.some((p) => p.key === key)) return;
+  patches.push({ key, patch });
+  material.userData.lightbakePatches = patches;
+  material.onBeforeCompile = (shader) => { for (const p of patches) p.patch(shader); };
+  const cacheKey = patches.map((p) => p.key).join('+');
+  material.customProgramCacheKey = () => cacheKey;
+  material.needsUpdate = true;
+}
+
 /**
  * Makes `material` (with a light map) shade its light map through the directional light map
  * `texture` (RGB: r = 2 c - 1, world space) and its normal map.
@@ -77,14 +100,95 @@ export function applyDirectional(material, texture) {
     ' * 2.0 - 1.0, 0.0)).xyz;\n' +
     'irradiance += lightMapIrradiance * lightbakeDirectionalScale(lightbakeR, ' +
     'nonPerturbedNormal, normal);');
-  material.onBeforeCompile = (shader) => {
+  addPatch(material, 'lightbake-directional', (shader) => {
     shader.uniforms.lightbakeDirectionalMap = { value: texture };
     shader.fragmentShader = shader.fragmentShader
       .replace('#include <common>', `#include <common>\n${DIRECTIONAL_GLSL}`)
       .replace('#include <lights_fragment_maps>', maps);
+  });
+}
+
+// Shader lights per kind: three.js's uniform array, the call that fills directLight for it.
+const MASKED_KINDS = [
+  { kind: 'Point', count: 'NUM_POINT_LIGHTS', array: 'lightbakePointMask',
+    call: 'getPointLightInfo( pointLight, geometryPosition, directLight );', is: 'isPointLight' },
+  { kind: 'Spot', count: 'NUM_SPOT_LIGHTS', array: 'lightbakeSpotMask',
+    call: 'getSpotLightInfo( spotLight, geometryPosition, directLight );', is: 'isSpotLight' },
+  { kind: 'Directional', count: 'NUM_DIR_LIGHTS', array: 'lightbakeDirectionalMask',
+    call: 'getDirectionalLightInfo( directionalLight, directLight );', is: 'isDirectionalLight' },
+];
+const MAX_MASKED_LIGHTS = 32;  // per kind: the uniform arrays' JS length
+
+/**
+ * The shadow-mask channel (0..3) of three.js light `object`, from extras.lightbake.
+ * shadowMaskChannel of its light or node (userData, as GLTFLoader puts extras there); undefined
+ * for a light without one.
+ */
+export function shadowMaskChannelOf(object) {
+  for (let o = object; o; o = o.parent) {
+    const ours = o.userData && o.userData.lightbake;
+    if (ours && Number.isInteger(ours.shadowMaskChannel)) return ours.shadowMaskChannel;
+    if (o !== object) break;  // the light itself or the node it was made for
+  }
+  return undefined;
+}
+
+// Per kind, one selector per shader light in three.js's order (WebGLLights: visible lights of
+// the camera's layers in scene order, then sorted shadow-casting and textured first): the
+// one-hot channel of a mixed light, 0 for the others.
+function maskSelectors(scene, camera, arrays) {
+  const lights = [];
+  (function walk(object) {
+    if (!object.visible) return;
+    if (object.isLight && (!camera || object.layers.test(camera.layers))) lights.push(object);
+    for (const child of object.children) walk(child);
+  })(scene);
+  lights.sort((a, b) => (b.castShadow ? 2 : 0) - (a.castShadow ? 2 : 0) +
+                        (b.map ? 1 : 0) - (a.map ? 1 : 0));
+  for (const k of MASKED_KINDS) {
+    const out = arrays[k.array];
+    let i = 0;
+    for (const light of lights) {
+      if (!light[k.is] || i >= out.length) continue;
+      const c = shadowMaskChannelOf(light);
+      out[i++].set(c === 0 ? 1 : 0, c === 1 ? 1 : 0, c === 2 ? 1 : 0, c === 3 ? 1 : 0);
+    }
+    for (; i < out.length; ++i) out[i].set(0, 0, 0, 0);
+  }
+}
+
+/**
+ * Makes `material` (with a light map) multiply the direct light of each mixed light (a
+ * shadowMaskChannel, shadowMaskChannelOf) by that channel of `texture` (RGBA, linear, at the
+ * light map's UVs).
+ */
+export function applyShadowMask(material, texture) {
+  const arrays = {};
+  for (const k of MASKED_KINDS)
+    arrays[k.array] = Array.from({ length: MAX_MASKED_LIGHTS }, () => new Vector4());
+  let begin = ShaderChunk.lights_fragment_begin;
+  for (const k of MASKED_KINDS)
+    begin = begin.replace(k.call,
+      `${k.call}\ndirectLight.color *= lightbakeMaskFactor( ${k.array}[ i ], lightbakeMask );`);
+  begin = 'vec4 lightbakeMask = texture2D( lightbakeShadowMap, vLightMapUv );\n' + begin;
+  const declarations = ['uniform sampler2D lightbakeShadowMap;',
+    'float lightbakeMaskFactor( vec4 s, vec4 m ) {',
+    '  return s.x + s.y + s.z + s.w > 0.5 ? dot( m, s ) : 1.0;', '}',
+    ...MASKED_KINDS.map((k) =>
+      `#if ${k.count} > 0\nuniform vec4 ${k.array}[ ${k.count} ];\n#endif`)].join('\n');
+  addPatch(material, 'lightbake-shadowmask', (shader) => {
+    shader.uniforms.lightbakeShadowMap = { value: texture };
+    for (const k of MASKED_KINDS) shader.uniforms[k.array] = { value: arrays[k.array] };
+    shader.fragmentShader = shader.fragmentShader
+      .replace('#include <common>', `#include <common>\n${declarations}`)
+      .replace('#include <lights_fragment_begin>', begin);
+  });
+  const previous = material.onBeforeRender;
+  material.onBeforeRender = function (renderer, scene, camera, ...rest) {
+    maskSelectors(scene, camera, arrays);
+    this.uniformsNeedUpdate = true;  // the selectors are uniforms changed in place
+    if (previous) previous.call(this, renderer, scene, camera, ...rest);
   };
-  material.customProgramCacheKey = () => 'lightbake-directional';
-  material.needsUpdate = true;
 }
 export const ENCODINGS = ['linear', 'srgb', 'rgbm'];
 const DEFAULT_RGBM_RANGE = 16;
@@ -164,8 +268,12 @@ export function toLambert(material) {
     if (value && typeof value.clone === 'function' && !value.isTexture) lambert[key] = value.clone();
     else lambert[key] = value;
   }
+  // Its own shader patches, not the standard material's.
+  lambert.userData = { ...lambert.userData };
+  delete lambert.userData.lightbakePatches;
   const info = material.userData && material.userData.lightbakeLightmap;
   if (info && info.directionalMap) applyDirectional(lambert, info.directionalMap);
+  if (info && info.shadowMaskMap) applyShadowMask(lambert, info.shadowMaskMap);
   return lambert;
 }
 
@@ -208,6 +316,15 @@ export class LightbakeLightmapExtension {
         texture.channel = 1;
         texture.needsUpdate = true;
         info.directionalMap = texture;
+      }));
+    const shadowMask = lightbakeExtras(def).shadowMaskTexture;
+    if (shadowMask && Number.isInteger(shadowMask.index))
+      pending.push(this.parser.getDependency('texture', shadowMask.index).then((t) => {
+        const texture = t.clone();
+        texture.colorSpace = LinearSRGBColorSpace;
+        texture.channel = 1;
+        texture.needsUpdate = true;
+        info.shadowMaskMap = texture;
       }));
     const validity = lightbakeExtras(def).validityTexture;
     if (Number.isInteger(validity))
@@ -271,6 +388,7 @@ export class LightbakeLightmapExtension {
       // The light-map pages: the distinct MOZ_lightmap textures, with their sizes.
       pages: [],
       bakedLights: [],  // the KHR_lights_punctual lights turned off (or kept: keepLights)
+      mixedLights: [],  // those with a shadow-mask channel: kept on, times the mask
       lightsKept: Boolean(this.options.keepLights),
       materialsWithoutLightmap: 0,
       warnings: this.warnings,
@@ -285,13 +403,18 @@ export class LightbakeLightmapExtension {
     summary.pages = [...pages.values()];
     summary.validity = summary.materials.some((m) => m.validityMap);
     summary.directional = summary.materials.some((m) => m.directionalMap);
+    summary.shadowMask = summary.materials.some((m) => m.shadowMaskMap);
 
     const seen = new Set();
     const withoutLightmap = new Set();
     gltf.scene.traverse((object) => {
       if (object.isLight && lightmapped) {
-        summary.bakedLights.push(object);
-        if (!this.options.keepLights) object.visible = false;
+        if (shadowMaskChannelOf(object) !== undefined) {
+          summary.mixedLights.push(object);  // real-time direct light, its shadows from the mask
+        } else {
+          summary.bakedLights.push(object);
+          if (!this.options.keepLights) object.visible = false;
+        }
       }
       if (!object.isMesh) return;
       const materials = Array.isArray(object.material) ? object.material : [object.material];
@@ -305,6 +428,7 @@ export class LightbakeLightmapExtension {
         }
         material.userData.lightbakeLightmap = info;
         if (info.directionalMap) applyDirectional(material, info.directionalMap);
+        if (info.shadowMaskMap) applyShadowMask(material, info.shadowMaskMap);
         if (this.options.lambert && material.isMeshStandardMaterial) {
           const lambert = toLambert(material);  // directional too
           lambert.userData.lightbakeLightmap = info;
