@@ -2,6 +2,8 @@
 // headless Chromium (through web/lightbake-three) and in `lightbake render`:
 //   room.gltf      a 4 m x 4 m room, 2.5 m high, half its ceiling open to the sky, a box on the
 //                  floor, a point light; a camera inside
+//   room_mixed.gltf  the room with its point light mixed (extras.lightbake.mode), for
+//                  bake --shadowmask
 //   textured.gltf  a checker-textured floor and cube under the sky and a point light; a camera
 // Diffuse materials (metallicFactor 0, roughnessFactor 1), each file self-contained (data URIs).
 #include <cmath>
@@ -76,12 +78,14 @@ void addCamera(GltfBuilder& b, glm::vec3 eye, glm::vec3 at, double yfov) {
              {"rotation", {q.x, q.y, q.z, q.w}}});
 }
 
-void pointLight(GltfBuilder& b, glm::vec3 at, double candela) {
-  addLight(b, {{"type", "point"}, {"color", {1.0, 0.95, 0.85}}, {"intensity", candela}},
-           {{"name", "lamp"}, {"translation", {at.x, at.y, at.z}}});
+void pointLight(GltfBuilder& b, glm::vec3 at, double candela, bool mixed = false) {
+  nlohmann::json light = {{"type", "point"}, {"color", {1.0, 0.95, 0.85}}, {"intensity", candela}};
+  if (mixed) light["extras"] = {{"lightbake", {{"mode", "mixed"}}}};
+  addLight(b, light, {{"name", "lamp"}, {"translation", {at.x, at.y, at.z}}});
 }
 
-GltfBuilder room() {
+// room_mixed.gltf: the room with its lamp a mixed light (bake --shadowmask).
+GltfBuilder room(bool mixedLamp = false) {
   GltfBuilder b;
   const float h = 2.5f;
   MeshData floor, walls, warm, box, ceiling;
@@ -99,7 +103,7 @@ GltfBuilder room() {
   ceiling.material = walls.material;
   box.material = diffuse(b, {0.2f, 0.45f, 0.75f});
   b.addNode({{"name", "room"}, {"mesh", b.addMesh({floor, walls, warm, ceiling, box}, "room")}});
-  pointLight(b, {-1.2f, 2.0f, 0.8f}, 6.0);
+  pointLight(b, {-1.2f, 2.0f, 0.8f}, 6.0, mixedLamp);
   addCamera(b, {0.6f, 1.5f, 1.9f}, {-0.4f, 0.6f, -1.0f}, 1.1);
   return b;
 }
@@ -179,6 +183,7 @@ int main(int argc, char** argv) {
   const fs::path out = argv[1];
   fs::create_directories(out);
   room().writeGltf(out / "room.gltf", true);
+  room(true).writeGltf(out / "room_mixed.gltf", true);
   textured().writeGltf(out / "textured.gltf", true);
   bumpy().writeGltf(out / "bumpy.gltf", true);
   std::cout << "wrote " << (out / "room.gltf").string() << ", " << (out / "textured.gltf").string()

@@ -78,6 +78,7 @@ fail() {
 cases=(
   "cornell|$src/examples/cornell_box.gltf|--texels-per-unit 24 --samples 64"
   "room|$work/sources/room.gltf|--texels-per-unit 12 --samples 64 --sky 0.8"
+  "mixed|$work/sources/room_mixed.gltf|--texels-per-unit 12 --samples 64 --sky 0.8 --shadowmask"
   "textured|$work/sources/textured.gltf|--texels-per-unit 12 --samples 64 --sky 0.6"
   "bumpy|$work/sources/bumpy.gltf|--texels-per-unit 12 --samples 64 --sky 0.6 --directional sh"
 )

@@ -11,7 +11,9 @@
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
-import { LightbakeLightmapExtension, applyDirectional, toLambert } from 'lightbake-three';
+import {
+  LightbakeLightmapExtension, applyDirectional, applyShadowMask, shadowMaskChannelOf, toLambert,
+} from 'lightbake-three';
 
 const params = new URLSearchParams(location.search);
 const state = {
@@ -183,7 +185,7 @@ function addChartColours(geometry, firstChart) {
 let gltf = null, info = {}, bounds = new THREE.Box3();
 const cameras = [];  // {name, object}, in the file's node order (render's)
 const meshes = [];   // {mesh, original: material or [materials]}
-const lights = [];   // the file's KHR_lights_punctual lights (baked: off unless state.lights)
+const lights = [];   // the file's KHR_lights_punctual lights (baked: off unless state.lights; mixed: on)
 const variants = new Map();  // original material -> Map(variant key -> material)
 const white = new THREE.DataTexture(new Uint8Array([255, 255, 255, 255]), 1, 1);
 white.needsUpdate = true;
@@ -222,6 +224,8 @@ function variantOf(original) {
         if (original.normalScale) m.normalScale = original.normalScale.clone();
         applyDirectional(m, lm.directionalMap);
       }
+      // Mixed lights stay on: their direct light times the shadow mask, as `render` shows it.
+      if (lm.shadowMaskMap) applyShadowMask(m, lm.shadowMaskMap);
     }
   } else if (state.view === 'albedo') {
     m = new THREE.MeshBasicMaterial({ color: original.color, map: original.map, side: original.side,
@@ -268,7 +272,9 @@ function applyView() {
   }
   if ((state.view === 'charts' || state.view === 'validity') && missingUv1)
     say('some meshes have no TEXCOORD_1 (light-map UVs): they show dark grey');
-  for (const light of lights) light.visible = state.lights;
+  // Mixed lights (a shadow-mask channel) are real-time: always on, times the mask.
+  for (const light of lights)
+    light.visible = state.lights || shadowMaskChannelOf(light) !== undefined;
   renderer.toneMapping = state.tone === 'neutral' ? THREE.NeutralToneMapping
                                                   : THREE.ACESFilmicToneMapping;
   renderer.toneMappingExposure = 2 ** state.exposure;
