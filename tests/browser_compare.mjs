@@ -167,6 +167,12 @@ try {
       row.renderY = row.lambert.meanY;
       for (const key of ['lambert', 'neutral', 'albedo', 'lightmap'])
         check(Math.abs(row[key].ratio - 1) <= 0.02, `${name} ${encoding} ${key}: ratio ${row[key].ratio}`);
+      // Shadowmask: the mixed lamp's shadows where render draws them. Without the mask the lamp
+      // lights the box's shadow and this room's relative RMSE is 2.8 % (1.9 % light-map view);
+      // with it 0.8 % (0.6 %), as the same room fully baked.
+      if (name === 'mixed')
+        for (const key of ['lambert', 'lightmap'])
+          check(row[key].relRmse <= 0.015, `${name} ${encoding} ${key}: relRMSE ${row[key].relRmse}`);
       const standardOverLambert = row.standard.ratio / row.lambert.ratio;
       row.standardOverLambert = standardOverLambert;
       check(standardOverLambert < 1 && standardOverLambert > 0.85,
