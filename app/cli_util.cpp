@@ -170,6 +170,7 @@ std::string flagNames(std::string message) {
       {"BakeOptions::skyRadiance", "--sky"},
       {"BakeOptions::skyMap", "--sky"},
       {"BakeOptions::aoDistance", "--ao"},
+      {"BakeOptions::shadowmask", "--shadowmask"},
       {"BakeOptions::lightRadiusOverride", "--light-radius"},
       {"BakeOptions::sunAngleOverrideDegrees", "--sun-angle"},
       {"BakeOptions::timeBudgetSeconds", "--time-budget"},
