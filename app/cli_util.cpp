@@ -174,6 +174,7 @@ std::string flagNames(std::string message) {
       {"ProbeOptions::spacing", "--probes grid"},
       {"ProbeOptions::points", "--probes FILE"},
       {"ProbeOptions::samples", "--probe-samples"},
+      {"BakeOptions::shadowmask", "--shadowmask"},
       {"BakeOptions::lightRadiusOverride", "--light-radius"},
       {"BakeOptions::sunAngleOverrideDegrees", "--sun-angle"},
       {"BakeOptions::timeBudgetSeconds", "--time-budget"},

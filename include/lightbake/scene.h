@@ -64,6 +64,9 @@ struct Material {
   // TEXCOORD_1, with extras.lightbake.directional "sh-l1-luminance"): texel c holds
   // r = 2 c / 255 - 1, LightmapPage::directional (bake.h).
   TextureRef directionalTexture;
+  // A shadow mask for that light map (extras.lightbake.shadowMaskTexture, at TEXCOORD_1): RGBA,
+  // channel c = the unoccluded fraction of the light whose Light::shadowMaskChannel is c.
+  TextureRef shadowMaskTexture;
   // The tangent-space normal map (normalTexture, at TEXCOORD_0; linear RGB, n = 2 c - 1 with x
   // and y times normalScale), read by `render` with a directional light map.
   TextureRef normalTexture;
@@ -75,6 +78,13 @@ struct Material {
 };
 
 enum class LightType { Point, Spot, Directional };
+
+// How a light is baked (extras.lightbake.mode on the light or its node): "baked" (the
+// default: direct and indirect light in the light map) or "mixed": with BakeOptions::shadowmask
+// its direct light is left out of the light map and its visibility goes to a channel of the
+// shadow-mask pages instead, for an engine to light it in real time times the mask; its
+// indirect light stays in the light map. Without --shadowmask a mixed light bakes as baked.
+enum class LightMode { Baked, Mixed };
 
 // A KHR_lights_punctual light placed in the world.
 struct Light {
@@ -91,7 +101,13 @@ struct Light {
   // Directional soft-shadow size (the sun's is about 0.53 degrees), from
   // extras.lightbake.angularDiameter in degrees.
   float angularDiameterRadians = 0.0f;
+  LightMode mode = LightMode::Baked;
+  // The channel (0..3) of the materials' shadowMaskTexture holding this light's shadows, from
+  // extras.lightbake.shadowMaskChannel of its node or light (a `bake --shadowmask` wrote it);
+  // -1: none. `render` draws such a light's direct light times the mask.
+  int shadowMaskChannel = -1;
   int sourceNode = -1;
+  int sourceLight = -1;  // index in KHR_lights_punctual's lights
 };
 
 struct Camera {
