@@ -241,100 +241,84 @@ void setLightmapPage(json& primitive, int page, const std::vector<glm::ivec2>& p
   }
 }
 
-// Tells a reader of the light map how its texels decode (encode.h); MOZ_lightmap itself has no
-// field for it.
-void setLightmapEncoding(json& material, const LightmapEncoding& encoding) {
-  json& extras = material["extras"];
-  if (extras.is_null()) extras = json::object();
-  if (!extras.is_object()) return;  // someone else's extras; leave them be
-  json& ours = extras["lightbake"];
-  if (ours.is_null()) ours = json::object();
-  if (!ours.is_object()) return;
-  ours["lightmapEncoding"] = pngEncodingName(encoding.encoding);
-  ours["lightmapScale"] = encoding.scale;
-  if (encoding.encoding == PngEncoding::Rgbm) {
-    ours["lightmapRgbmRange"] = encoding.rgbmRange;
-  } else {
-    ours.erase("lightmapRgbmRange");  // from an earlier bake of the source
-  }
-}
-
-// extras.lightbake.validityTexture on a material; -1 removes one left from an earlier bake, so
-// that a re-baked file never points at the old mask. Someone else's non-object extras are left
-// alone: the mask is optional.
-void setValidityTexture(json& material, int texture) {
-  json& extras = material["extras"];
+// Edits extras.lightbake of `holder` (made when missing) with `edit`, then drops it, and
+// extras, when left empty. Someone else's extras, or a lightbake entry that is not an object,
+// are left alone: what lightbake writes there is optional.
+template <typename Edit>
+void editOurExtras(json& holder, Edit edit) {
+  json& extras = holder["extras"];
   if (extras.is_null()) extras = json::object();
   if (!extras.is_object()) return;
   json& ours = extras["lightbake"];
   if (ours.is_null()) ours = json::object();
-  if (!ours.is_object()) return;
-  if (texture >= 0)
-    ours["validityTexture"] = texture;
-  else
-    ours.erase("validityTexture");
-  if (ours.empty()) extras.erase("lightbake");
-  if (extras.empty()) material.erase("extras");
+  if (ours.is_object()) edit(ours);
+  if (ours.is_object() && ours.empty()) extras.erase("lightbake");
+  if (extras.empty()) holder.erase("extras");
+}
+
+// Tells a reader of the light map how its texels decode (encode.h); MOZ_lightmap itself has no
+// field for it.
+void setLightmapEncoding(json& material, const LightmapEncoding& encoding) {
+  editOurExtras(material, [&](json& ours) {
+    ours["lightmapEncoding"] = pngEncodingName(encoding.encoding);
+    ours["lightmapScale"] = encoding.scale;
+    if (encoding.encoding == PngEncoding::Rgbm)
+      ours["lightmapRgbmRange"] = encoding.rgbmRange;
+    else
+      ours.erase("lightmapRgbmRange");  // from an earlier bake of the source
+  });
+}
+
+// extras.lightbake.validityTexture on a material; -1 removes one left from an earlier bake, so
+// that a re-baked file never points at the old mask.
+void setValidityTexture(json& material, int texture) {
+  editOurExtras(material, [&](json& ours) {
+    if (texture >= 0)
+      ours["validityTexture"] = texture;
+    else
+      ours.erase("validityTexture");
+  });
 }
 
 // extras.lightbake.directionalTexture (a texture info at TEXCOORD_1) and .directional (its
 // kind) on a material; -1 removes both, left from an earlier directional bake.
 void setDirectionalTexture(json& material, int texture) {
-  json& extras = material["extras"];
-  if (extras.is_null()) extras = json::object();
-  if (!extras.is_object()) return;
-  json& ours = extras["lightbake"];
-  if (ours.is_null()) ours = json::object();
-  if (!ours.is_object()) return;
-  if (texture >= 0) {
-    ours["directionalTexture"] = {{"index", texture}, {"texCoord", 1}};
-    ours["directional"] = "sh-l1-luminance";
-  } else {
-    ours.erase("directionalTexture");
-    ours.erase("directional");
-  }
-  if (ours.empty()) extras.erase("lightbake");
-  if (extras.empty()) material.erase("extras");
+  editOurExtras(material, [&](json& ours) {
+    if (texture >= 0) {
+      ours["directionalTexture"] = {{"index", texture}, {"texCoord", 1}};
+      ours["directional"] = "sh-l1-luminance";
+    } else {
+      ours.erase("directionalTexture");
+      ours.erase("directional");
+    }
+  });
 }
 
 // extras.lightbake.shadowMaskTexture (a texture info at TEXCOORD_1) on a material; -1 removes
 // it, left from an earlier shadowmask bake.
 void setShadowMaskTexture(json& material, int texture) {
-  json& extras = material["extras"];
-  if (extras.is_null()) extras = json::object();
-  if (!extras.is_object()) return;
-  json& ours = extras["lightbake"];
-  if (ours.is_null()) ours = json::object();
-  if (!ours.is_object()) return;
-  if (texture >= 0)
-    ours["shadowMaskTexture"] = {{"index", texture}, {"texCoord", 1}};
-  else
-    ours.erase("shadowMaskTexture");
-  if (ours.empty()) extras.erase("lightbake");
-  if (extras.empty()) material.erase("extras");
+  editOurExtras(material, [&](json& ours) {
+    if (texture >= 0)
+      ours["shadowMaskTexture"] = {{"index", texture}, {"texCoord", 1}};
+    else
+      ours.erase("shadowMaskTexture");
+  });
 }
 
 // extras.lightbake.shadowMaskChannel on a node or light: set to `channel`, or removed (-1)
 // where an earlier bake left one; nothing else changes.
 void setShadowMaskChannel(json& object, int channel) {
-  if (channel < 0) {
-    if (!object.contains("extras") || !object["extras"].is_object() ||
-        !object["extras"].contains("lightbake") || !object["extras"]["lightbake"].is_object() ||
-        !object["extras"]["lightbake"].contains("shadowMaskChannel"))
-      return;
-    json& extras = object["extras"];
-    extras["lightbake"].erase("shadowMaskChannel");
-    if (extras["lightbake"].empty()) extras.erase("lightbake");
-    if (extras.empty()) object.erase("extras");
-    return;
-  }
-  json& extras = object["extras"];
-  if (extras.is_null()) extras = json::object();
-  if (!extras.is_object()) return;
-  json& ours = extras["lightbake"];
-  if (ours.is_null()) ours = json::object();
-  if (!ours.is_object()) return;
-  ours["shadowMaskChannel"] = channel;
+  const auto extras = object.find("extras");
+  const bool has = extras != object.end() && extras->is_object() && extras->contains("lightbake") &&
+                   (*extras)["lightbake"].is_object() &&
+                   (*extras)["lightbake"].contains("shadowMaskChannel");
+  if (channel < 0 && !has) return;  // nothing to remove: the object stays as it came
+  editOurExtras(object, [&](json& ours) {
+    if (channel >= 0)
+      ours["shadowMaskChannel"] = channel;
+    else
+      ours.erase("shadowMaskChannel");
+  });
 }
 
 // Percent-encodes a file name for use as a relative URI.
