@@ -111,6 +111,31 @@ void weighEmitterPoints(std::size_t n, VertexColumns& c) {
   }
 }
 
+// Makes `p` the vertex at `position` on triangle t (barycentrics b0, b1, b2): its interpolated
+// shading normal, mirrored to the front where it points behind its face (as texel samples are),
+// and for the back of a double-sided face (`seesBack`) both normals turned to that side.
+inline void hitVertex(SurfacePoint& p, const TriangleRecord& record, std::uint32_t t,
+                      const glm::vec3& position, float b0, float b1, float b2, bool seesBack,
+                      const RayTracer& tracer) {
+  p.triangle = t;
+  p.position = position;
+  p.geometricNormal = record.faceNormal;
+  if (record.flat) {
+    p.normal = record.faceNormal;
+  } else {
+    p.normal = glm::normalize(decodeOctahedral(record.vertexNormals[0]) * b0 +
+                              decodeOctahedral(record.vertexNormals[1]) * b1 +
+                              decodeOctahedral(record.vertexNormals[2]) * b2);
+    if (const float behind = glm::dot(p.normal, p.geometricNormal); behind < 0)
+      p.normal -= 2.0f * behind * p.geometricNormal;
+  }
+  if (seesBack) {
+    p.geometricNormal = -p.geometricNormal;
+    p.normal = -p.normal;
+  }
+  p.origin = p.position + tracer.originOffset(p.position) * p.geometricNormal;
+}
+
 }  // namespace
 
 glm::vec3 punctualIrradianceOverPi(const Light& light, const glm::vec3& position,
@@ -329,23 +354,7 @@ bool Integrator::freeRayHit(const RayTracer::RayHit& hit, SurfacePoint& p, glm::
   albedoOut = albedo(t, b1, b2);
   bounces = record.bounces;
   // The hit as a path's vertex, as shadeHit makes it.
-  p.triangle = t;
-  p.position = hit.ray.origin + hit.ray.tFar * w;
-  p.geometricNormal = record.faceNormal;
-  if (record.flat) {
-    p.normal = record.faceNormal;
-  } else {
-    p.normal = glm::normalize(decodeOctahedral(record.vertexNormals[0]) * b0 +
-                              decodeOctahedral(record.vertexNormals[1]) * b1 +
-                              decodeOctahedral(record.vertexNormals[2]) * b2);
-    if (const float behind = glm::dot(p.normal, p.geometricNormal); behind < 0)
-      p.normal -= 2.0f * behind * p.geometricNormal;
-  }
-  if (seesBack) {
-    p.geometricNormal = -p.geometricNormal;
-    p.normal = -p.normal;
-  }
-  p.origin = p.position + tracer_.originOffset(p.position) * p.geometricNormal;
+  hitVertex(p, record, t, hit.ray.origin + hit.ray.tFar * w, b0, b1, b2, seesBack, tracer_);
   return true;
 }
 
@@ -627,24 +636,7 @@ inline bool Integrator::shadeHit(PathState& s, const RayTracer::RayHit& hit) con
   // Its light towards us is albedo x (E/pi there). The hit point comes from the ray, not the
   // vertices (no memory to wait for); its error, the distance's rounding, is far under the
   // origin offset.
-  p.triangle = t;
-  p.position = p.origin + hit.ray.tFar * w;
-  p.geometricNormal = record.faceNormal;
-  if (record.flat) {
-    p.normal = record.faceNormal;
-  } else {
-    p.normal = glm::normalize(decodeOctahedral(record.vertexNormals[0]) * b0 +
-                              decodeOctahedral(record.vertexNormals[1]) * b1 +
-                              decodeOctahedral(record.vertexNormals[2]) * b2);
-    // A shading normal behind its face, mirrored to the front (as texel samples are).
-    if (const float behind = glm::dot(p.normal, p.geometricNormal); behind < 0)
-      p.normal -= 2.0f * behind * p.geometricNormal;
-  }
-  if (seesBack) {  // the back of a double-sided face: its other side
-    p.geometricNormal = -p.geometricNormal;
-    p.normal = -p.normal;
-  }
-  p.origin = p.position + tracer_.originOffset(p.position) * p.geometricNormal;
+  hitVertex(p, record, t, p.origin + hit.ray.tFar * w, b0, b1, b2, seesBack, tracer_);
   return true;
 }
 
