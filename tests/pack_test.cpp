@@ -1053,3 +1053,25 @@ INSTANTIATE_TEST_SUITE_P(Pack, PackModes, ::testing::Values(UnwrapMode::Axis, Un
 
 }  // namespace
 }  // namespace lightbake::test
+
+namespace lightbake::test {
+namespace {
+
+// --texels-per-unit auto: a 1 m^2 quad gets sqrt(131072) = 362 texels a metre (its 128K
+// texels), a 100 m floor the plain 16, and pages too small for 128K texels a quarter of theirs.
+TEST(PackTest, AutoDensityGivesSmallScenesTheirTexels) {
+  auto density = [](float size, const PackOptions& pack) {
+    GltfBuilder b;
+    b.addNode({{"mesh", b.addMesh({makeQuad(size)})}});
+    return defaultTexelsPerUnit(loadBuilt(b, "auto_density"), pack);
+  };
+  EXPECT_NEAR(density(1.0f, PackOptions{}), std::sqrt(kDefaultLeastTexels), 0.01);
+  EXPECT_EQ(density(100.0f, PackOptions{}), kDefaultTexelsPerUnit);
+  PackOptions small;
+  small.maxSize = 64;
+  small.maxPages = 4;
+  EXPECT_NEAR(density(1.0f, small), std::sqrt(0.25 * 4 * 64 * 64), 0.01);
+}
+
+}  // namespace
+}  // namespace lightbake::test
