@@ -61,14 +61,10 @@ def ensure_build(build):
     p = subprocess.run(["cmake", "--build", str(build), "--target", "lightbake_bench"],
                        capture_output=True, text=True)
     if p.returncode != 0 or not tool.exists():
-        # The root CMakeLists.txt does not add bench/ (yet): build it on its own.
-        standalone = build / "bench-standalone"
-        log(f"lightbake_bench is not a target of {build}; building bench/ alone in {standalone} ...")
-        if not (standalone / "build.ninja").exists() and not (standalone / "Makefile").exists():
-            gen = ["-G", "Ninja"] if shutil.which("ninja") else []
-            run(["cmake", "-S", REPO / "bench", "-B", standalone, *gen])
-        run(["cmake", "--build", standalone, "--target", "lightbake_bench"])
-        tool = standalone / "lightbake_bench"
+        # The build was configured without the benchmarks: switch them on and build again.
+        log(f"lightbake_bench is not a target of {build}; configuring it with LIGHTBAKE_BUILD_BENCH=ON ...")
+        run(["cmake", "-S", REPO, "-B", build, "-DLIGHTBAKE_BUILD_BENCH=ON"])
+        run(["cmake", "--build", build, "--target", "lightbake_bench"])
     return cli, tool
 
 
