@@ -36,6 +36,9 @@ constexpr double kDegrees = kPi / 180.0;
 // then across the regions of an object.
 constexpr int kMergeRoundsInRegion = 8;
 constexpr int kMergeRoundsAcrossRegions = 1;
+// Tries of merges across regions run this many at once (mergePieces): more keep both cores busy
+// through tries of different cost, fewer waste less on tries an earlier merge made moot.
+constexpr std::size_t kMergeBatch = 16;
 // Vertices of different primitives of one object weld within this fraction of the object's
 // bounding-box diagonal (as buildAdjacency welds those of one primitive).
 constexpr double kObjectWeldFraction = 1e-6;
@@ -580,7 +583,7 @@ class Unwrapper {
     for (std::size_t k = planar.size(); k < made.size(); ++k)
       for (ChartInProgress& d : made[k]) drafts.push_back(std::move(d));
     std::set<std::vector<std::uint32_t>> failed;
-    mergePieces(drafts, firstCurved, failed, kMergeRoundsAcrossRegions);
+    mergePieces(drafts, firstCurved, failed, kMergeRoundsAcrossRegions, true);
     return drafts;
   }
 
@@ -611,7 +614,7 @@ class Unwrapper {
       work.push_back(std::move(b));
       work.push_back(std::move(a));
     }
-    mergePieces(drafts, start, failed, kMergeRoundsInRegion);
+    mergePieces(drafts, start, failed, kMergeRoundsInRegion, false);
   }
 
   // Neighbouring pieces of one curved region whose union still passes (its LSCM acceptable)
@@ -620,51 +623,69 @@ class Unwrapper {
   // share (most first; ties: the lower pieces), each piece in one merge a round, rounds until
   // one merges nothing (`rounds` at most); unions known to fail are not tried again. Charts of
   // different regions (drafts from `start` on) are joined the same way.
+  // Long: one round is the pairs by shared edges, then their tries in batches.
   void mergePieces(std::vector<ChartInProgress>& drafts, std::size_t start,
-                   std::set<std::vector<std::uint32_t>>& failed, int rounds) {
+                   std::set<std::vector<std::uint32_t>>& failed, int rounds, bool speculate) {
     // Only pairs one of which is this small: two large pieces rarely fit together (each grew
     // as far as it could), and the LSCM of their union costs the most.
     constexpr std::size_t kMergeSmallest = 64;
     for (int round = 0; round < rounds && drafts.size() - start >= 2; ++round) {
       const std::size_t n = drafts.size() - start;
-      std::unordered_map<std::uint32_t, std::uint32_t> pieceOf;
-      for (std::size_t p = 0; p < n; ++p)
-        for (std::uint32_t t : drafts[start + p].triangles)
-          pieceOf[t] = static_cast<std::uint32_t>(p);
-      std::map<std::pair<std::uint32_t, std::uint32_t>, int> shared;
-      for (std::size_t p = 0; p < n; ++p)
-        for (std::uint32_t t : drafts[start + p].triangles)
-          for (int e = 0; e < 3; ++e) {
-            const std::int32_t u = adjacency_.neighbour[t][e];
-            if (u < 0) continue;
-            auto it = pieceOf.find(static_cast<std::uint32_t>(u));
-            if (it != pieceOf.end() && it->second > p)
-              ++shared[{static_cast<std::uint32_t>(p), it->second}];
-          }
-      std::vector<std::tuple<int, std::uint32_t, std::uint32_t>> pairs;
-      for (const auto& [key, count] : shared) pairs.emplace_back(-count, key.first, key.second);
-      std::sort(pairs.begin(), pairs.end());
+      const std::vector<std::tuple<int, std::uint32_t, std::uint32_t>> pairs =
+          sharedEdgePairs(drafts, start);
       std::vector<std::uint8_t> used(n, 0), gone(n, 0);
       bool merged = false;
-      for (const auto& [count, a, b] : pairs) {
-        if (used[a] || used[b]) continue;
-        if (std::min(drafts[start + a].triangles.size(), drafts[start + b].triangles.size()) >
-            kMergeSmallest)
-          continue;
-        std::vector<std::uint32_t> g = drafts[start + a].triangles;
-        g.insert(g.end(), drafts[start + b].triangles.begin(), drafts[start + b].triangles.end());
-        std::vector<std::uint32_t> key = g;
-        std::sort(key.begin(), key.end());
-        if (failed.count(key)) continue;
-        ChartInProgress d;
-        if (!(lscmDraft(g, d) && acceptable(d))) {
-          failed.insert(std::move(key));
-          continue;
+      // The pairs are tried in order, each as if alone: a try's outcome depends only on its two
+      // pieces, which no earlier merge of the round changed (each piece merges once a round).
+      // So the tries of a batch may run at once, their outcomes applied in order; one whose
+      // piece an earlier pair of the batch took is dropped, as the plain loop would skip it.
+      struct Try {
+        std::uint32_t a, b;
+        std::vector<std::uint32_t> triangles;  // a's, then b's
+        std::vector<std::uint32_t> key;        // the same, sorted
+        ChartInProgress draft;
+        bool ok = false;
+      };
+      const std::size_t batchSize = speculate ? kMergeBatch : 1;
+      std::vector<Try> batch;
+      for (std::size_t next = 0; next < pairs.size();) {
+        batch.clear();
+        for (; next < pairs.size() && batch.size() < batchSize; ++next) {
+          const auto [count, a, b] = pairs[next];
+          if (used[a] || used[b]) continue;
+          if (std::min(drafts[start + a].triangles.size(), drafts[start + b].triangles.size()) >
+              kMergeSmallest)
+            continue;
+          const std::vector<std::uint32_t>&ta = drafts[start + a].triangles,
+                &tb = drafts[start + b].triangles;
+          Try attempt{a, b, {}, {}, {}, false};
+          attempt.triangles.reserve(ta.size() + tb.size());
+          attempt.triangles.insert(attempt.triangles.end(), ta.begin(), ta.end());
+          attempt.triangles.insert(attempt.triangles.end(), tb.begin(), tb.end());
+          attempt.key = attempt.triangles;
+          std::sort(attempt.key.begin(), attempt.key.end());
+          if (failed.count(attempt.key)) continue;
+          batch.push_back(std::move(attempt));
         }
-        drafts[start + a] = std::move(d);
-        gone[b] = 1;
-        used[a] = used[b] = 1;
-        merged = true;
+        auto evaluate = [&](Try& attempt) {
+          attempt.ok = lscmDraft(attempt.triangles, attempt.draft) && acceptable(attempt.draft);
+        };
+        if (batch.size() > 1)
+          tbb::parallel_for(std::size_t(0), batch.size(),
+                            [&](std::size_t i) { evaluate(batch[i]); });
+        else if (!batch.empty())
+          evaluate(batch[0]);
+        for (Try& attempt : batch) {
+          if (used[attempt.a] || used[attempt.b]) continue;
+          if (!attempt.ok) {
+            failed.insert(std::move(attempt.key));
+            continue;
+          }
+          drafts[start + attempt.a] = std::move(attempt.draft);
+          gone[attempt.b] = 1;
+          used[attempt.a] = used[attempt.b] = 1;
+          merged = true;
+        }
       }
       if (!merged) return;
       std::size_t out = start;
@@ -675,6 +696,39 @@ class Unwrapper {
         }
       drafts.resize(out);
     }
+  }
+
+  // The pairs of pieces (drafts from `start` on, by their index from there) that share edges,
+  // as (-shared edges, lower piece, higher piece), sorted: most shared first.
+  std::vector<std::tuple<int, std::uint32_t, std::uint32_t>> sharedEdgePairs(
+      const std::vector<ChartInProgress>& drafts, std::size_t start) {
+    const std::size_t n = drafts.size() - start;
+    std::vector<std::int32_t>& pieceOf = marks_.local();
+    if (pieceOf.empty()) pieceOf.assign(scene_.triangles.size(), -1);
+    for (std::size_t p = 0; p < n; ++p)
+      for (std::uint32_t t : drafts[start + p].triangles) pieceOf[t] = static_cast<std::int32_t>(p);
+    std::vector<std::uint64_t> crossings;  // (lower piece << 32 | higher piece), one per edge
+    for (std::size_t p = 0; p < n; ++p)
+      for (std::uint32_t t : drafts[start + p].triangles)
+        for (int e = 0; e < 3; ++e) {
+          const std::int32_t u = adjacency_.neighbour[t][e];
+          if (u < 0 || pieceOf[u] <= static_cast<std::int32_t>(p)) continue;
+          crossings.push_back(static_cast<std::uint64_t>(p) << 32 |
+                              static_cast<std::uint32_t>(pieceOf[u]));
+        }
+    for (std::size_t p = 0; p < n; ++p)
+      for (std::uint32_t t : drafts[start + p].triangles) pieceOf[t] = -1;
+    std::sort(crossings.begin(), crossings.end());
+    std::vector<std::tuple<int, std::uint32_t, std::uint32_t>> pairs;
+    for (std::size_t i = 0; i < crossings.size();) {
+      std::size_t end = i + 1;
+      while (end < crossings.size() && crossings[end] == crossings[i]) ++end;
+      pairs.emplace_back(-static_cast<int>(end - i), static_cast<std::uint32_t>(crossings[i] >> 32),
+                         static_cast<std::uint32_t>(crossings[i]));
+      i = end;
+    }
+    std::sort(pairs.begin(), pairs.end());
+    return pairs;
   }
 
   bool lscmDraft(const std::vector<std::uint32_t>& g, ChartInProgress& d) {
