@@ -143,6 +143,8 @@ struct TriangleInfo {
 // ---------------------------------------------------------------------------------------------
 // Self-overlap in UV: a uniform grid over the chart's UV bounds; two triangles overlap when no
 // edge normal of either separates their interiors (shared edges and corners do not count).
+// What a test needs of each triangle alone (its bounds, edge normals and its own extent along
+// them) is computed once, by the same operations the pairwise test would repeat.
 class OverlapGrid {
  public:
   OverlapGrid(const std::vector<glm::dvec2>& uvs, std::size_t triangleCount) : uvs_(uvs) {
@@ -159,15 +161,17 @@ class OverlapGrid {
     cellSize_ = std::max(cell, std::max(extent.x, extent.y) / 4096.0);
     nx_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(extent.x / cellSize_))));
     ny_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(extent.y / cellSize_))));
-    cells_.resize(static_cast<std::size_t>(nx_) * ny_);
+    head_.assign(static_cast<std::size_t>(nx_) * ny_, -1);
+    shapes_.resize(triangleCount);
+    for (std::size_t t = 0; t < triangleCount; ++t) shapes_[t] = shapeOf(&uvs_[3 * t]);
   }
 
   // Does triangle `t` (UVs at 3t..3t+2) overlap any triangle inserted so far?
   bool overlapsInserted(std::uint32_t t) const {
     bool hit = false;
-    forCells(t, [&](std::vector<std::uint32_t>& cell) {
-      for (std::uint32_t other : cell)
-        if (other != t && overlap(t, other)) {
+    forCells(t, [&](std::size_t cell) {
+      for (std::int32_t e = head_[cell]; e >= 0; e = entries_[e].next)
+        if (entries_[e].triangle != t && overlap(t, entries_[e].triangle)) {
           hit = true;
           return false;
         }
@@ -177,60 +181,104 @@ class OverlapGrid {
   }
 
   void insert(std::uint32_t t) {
-    forCells(t, [&](std::vector<std::uint32_t>& cell) {
-      cell.push_back(t);
+    forCells(t, [&](std::size_t cell) {
+      if (head_[cell] < 0) touched_.push_back(static_cast<std::uint32_t>(cell));
+      entries_.push_back({t, head_[cell]});
+      head_[cell] = static_cast<std::int32_t>(entries_.size() - 1);
       return true;
     });
   }
 
+  // Empties the grid, as if just made.
+  void clear() {
+    for (std::uint32_t cell : touched_) head_[cell] = -1;
+    touched_.clear();
+    entries_.clear();
+  }
+
  private:
+  struct Shape {
+    glm::dvec2 lo, hi;      // bounds
+    glm::dvec2 axis[3];     // edge normals (unnormalized)
+    double length[3];       // their lengths
+    double min[3], max[3];  // the triangle's own extent along each
+    double edge0;           // the length of its first edge
+  };
+
+  static Shape shapeOf(const glm::dvec2* p) {
+    Shape s;
+    s.lo = p[0];
+    s.hi = s.lo;
+    for (int k = 1; k < 3; ++k) {
+      s.lo = glm::min(s.lo, p[k]);
+      s.hi = glm::max(s.hi, p[k]);
+    }
+    for (int e = 0; e < 3; ++e) {
+      const glm::dvec2 d = p[(e + 1) % 3] - p[e];
+      s.axis[e] = glm::dvec2(-d.y, d.x);
+      s.min[e] = INFINITY;
+      s.max[e] = -INFINITY;
+      for (int k = 0; k < 3; ++k) {
+        const double v = glm::dot(s.axis[e], p[k]);
+        s.min[e] = std::min(s.min[e], v);
+        s.max[e] = std::max(s.max[e], v);
+      }
+      s.length[e] = glm::length(s.axis[e]);
+    }
+    s.edge0 = glm::length(p[1] - p[0]);
+    return s;
+  }
+
   template <typename F>
   void forCells(std::uint32_t t, F f) const {
-    glm::dvec2 lo = uvs_[3 * t], hi = lo;
-    for (int k = 1; k < 3; ++k) {
-      lo = glm::min(lo, uvs_[3 * t + k]);
-      hi = glm::max(hi, uvs_[3 * t + k]);
-    }
+    const glm::dvec2 lo = shapes_[t].lo, hi = shapes_[t].hi;
     const int x0 = std::clamp(static_cast<int>((lo.x - lo_.x) / cellSize_), 0, nx_ - 1);
     const int x1 = std::clamp(static_cast<int>((hi.x - lo_.x) / cellSize_), 0, nx_ - 1);
     const int y0 = std::clamp(static_cast<int>((lo.y - lo_.y) / cellSize_), 0, ny_ - 1);
     const int y1 = std::clamp(static_cast<int>((hi.y - lo_.y) / cellSize_), 0, ny_ - 1);
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x)
-        if (!f(cells_[static_cast<std::size_t>(y) * nx_ + x])) return;
+        if (!f(static_cast<std::size_t>(y) * nx_ + x)) return;
   }
 
   bool overlap(std::uint32_t a, std::uint32_t b) const {
-    const glm::dvec2* p = &uvs_[3 * a];
-    const glm::dvec2* q = &uvs_[3 * b];
-    const double scale = std::max(glm::length(p[1] - p[0]), glm::length(q[1] - q[0]));
-    const double eps = 1e-6 * scale;
-    for (int tri = 0; tri < 2; ++tri) {
-      const glm::dvec2* s = tri == 0 ? p : q;
-      for (int e = 0; e < 3; ++e) {
-        const glm::dvec2 d = s[(e + 1) % 3] - s[e];
-        const glm::dvec2 axis(-d.y, d.x);
-        double minP = INFINITY, maxP = -INFINITY, minQ = INFINITY, maxQ = -INFINITY;
-        for (int k = 0; k < 3; ++k) {
-          const double vp = glm::dot(axis, p[k]), vq = glm::dot(axis, q[k]);
-          minP = std::min(minP, vp);
-          maxP = std::max(maxP, vp);
-          minQ = std::min(minQ, vq);
-          maxQ = std::max(maxQ, vq);
-        }
-        const double len = glm::length(axis);
-        if (len == 0) continue;
-        if (std::min(maxP, maxQ) - std::max(minP, minQ) <= eps * len) return false;
+    const Shape& sa = shapes_[a];
+    const Shape& sb = shapes_[b];
+    const double eps = 1e-6 * std::max(sa.edge0, sb.edge0);
+    // Along each edge normal of one triangle: its own extent (cached), the other's projected;
+    // a's extent first in each min and max, as the test has always taken them.
+    auto separates = [eps](const Shape& own, const glm::dvec2* other, int e, bool ownIsA) {
+      double lo = INFINITY, hi = -INFINITY;
+      for (int k = 0; k < 3; ++k) {
+        const double v = glm::dot(own.axis[e], other[k]);
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
       }
-    }
+      if (own.length[e] == 0) return false;
+      const double overlapping = ownIsA ? std::min(own.max[e], hi) - std::max(own.min[e], lo)
+                                        : std::min(hi, own.max[e]) - std::max(lo, own.min[e]);
+      return overlapping <= eps * own.length[e];
+    };
+    for (int e = 0; e < 3; ++e)
+      if (separates(sa, &uvs_[3 * b], e, true)) return false;
+    for (int e = 0; e < 3; ++e)
+      if (separates(sb, &uvs_[3 * a], e, false)) return false;
     return true;
   }
+
+  struct Entry {
+    std::uint32_t triangle;
+    std::int32_t next;  // the cell's next entry, or -1
+  };
 
   const std::vector<glm::dvec2>& uvs_;
   glm::dvec2 lo_, hi_;
   double cellSize_ = 1.0;
   int nx_ = 1, ny_ = 1;
-  mutable std::vector<std::vector<std::uint32_t>> cells_;
+  std::vector<Shape> shapes_;
+  std::vector<std::int32_t> head_;  // per cell: its latest entry, or -1
+  std::vector<Entry> entries_;
+  std::vector<std::uint32_t> touched_;  // cells with entries
 };
 
 // A chart under construction: Scene triangles and their corner UVs (texels, double).
@@ -354,15 +402,13 @@ class Unwrapper {
   // overlapping the part grown so far.
   std::vector<ChartInProgress> splitOverlaps(ChartInProgress draft) {
     const std::size_t n = draft.triangles.size();
-    {
-      OverlapGrid grid(draft.uvs, n);
-      bool any = false;
-      for (std::uint32_t i = 0; i < n && !any; ++i) {
-        any = grid.overlapsInserted(i);
-        grid.insert(i);
-      }
-      if (!any) return {std::move(draft)};
+    OverlapGrid grid(draft.uvs, n);
+    bool any = false;
+    for (std::uint32_t i = 0; i < n && !any; ++i) {
+      any = grid.overlapsInserted(i);
+      grid.insert(i);
     }
+    if (!any) return {std::move(draft)};
     std::unordered_map<std::uint32_t, std::uint32_t> local;
     for (std::uint32_t i = 0; i < n; ++i) local[draft.triangles[i]] = i;
     std::vector<std::int32_t> part(n, -1);
@@ -370,7 +416,7 @@ class Unwrapper {
     for (std::uint32_t seed = 0; seed < n; ++seed) {
       if (part[seed] >= 0) continue;
       const auto id = static_cast<std::int32_t>(parts.size());
-      OverlapGrid grid(draft.uvs, n);
+      grid.clear();
       std::deque<std::uint32_t> queue{seed};
       part[seed] = id;
       grid.insert(seed);
