@@ -778,24 +778,38 @@ class Unwrapper {
   }
 
   bool lscmDraft(const std::vector<std::uint32_t>& g, ChartInProgress& d) {
-    std::unordered_map<std::uint32_t, std::uint32_t> vertexOf;  // welded vertex -> chart vertex
+    // Welded vertex -> chart vertex, per thread (kNoVertex where unused, and again after each
+    // chart); a sliver's own corners in a map of their own.
+    constexpr std::uint32_t kNoVertex = UINT32_MAX;
+    std::vector<std::uint32_t>& vertexOf = chartVertex_.local();
+    if (vertexOf.empty()) vertexOf.assign(scene_.positions.size(), kNoVertex);
+    std::unordered_map<std::uint32_t, std::uint32_t> sliverVertexOf;
     std::vector<glm::dvec3> positions;
     std::vector<glm::uvec3> triangles;
+    triangles.reserve(g.size());
+    std::vector<std::uint32_t> used;
     for (std::uint32_t t : g) {
       glm::uvec3 tri;
       std::uint32_t key[3];
       for (int k = 0; k < 3; ++k) key[k] = adjacency_.weldedVertex[scene_.triangles[t][k]];
       // A sliver whose short edge welded shut keeps its own corners.
-      if (key[0] == key[1] || key[1] == key[2] || key[0] == key[2])
-        for (int k = 0; k < 3; ++k) key[k] = 0x80000000u | scene_.triangles[t][k];
+      const bool sliver = key[0] == key[1] || key[1] == key[2] || key[0] == key[2];
       for (int k = 0; k < 3; ++k) {
-        auto [it, inserted] =
-            vertexOf.emplace(key[k], static_cast<std::uint32_t>(positions.size()));
-        if (inserted) positions.push_back(position(t, k));
-        tri[k] = it->second;
+        const auto next = static_cast<std::uint32_t>(positions.size());
+        std::uint32_t* slot = &vertexOf[key[k]];
+        if (sliver)
+          slot = &sliverVertexOf.emplace(scene_.triangles[t][k], kNoVertex).first->second;
+        else if (*slot == kNoVertex)
+          used.push_back(key[k]);
+        if (*slot == kNoVertex) {
+          *slot = next;
+          positions.push_back(position(t, k));
+        }
+        tri[k] = *slot;
       }
       triangles.push_back(tri);
     }
+    for (std::uint32_t v : used) vertexOf[v] = kNoVertex;
     const std::vector<glm::dvec2> uv = lscm(positions, triangles);
     if (uv.empty()) return false;
     d.triangles = g;
@@ -896,9 +910,10 @@ class Unwrapper {
   std::vector<std::uint32_t> slot_;                  // scratch: surface slot per triangle
   std::vector<TriangleInfo> info_;
   std::vector<std::int32_t> member_;  // scratch: -1 outside the group being worked on
-  tbb::enumerable_thread_specific<std::vector<std::int32_t>> marks_;  // the same, per thread
-  std::vector<std::uint8_t> assigned_;                                // triangle already in a chart
-  double density_ = 1.0;  // texels per metre for the current object
+  tbb::enumerable_thread_specific<std::vector<std::int32_t>> marks_;         // the same, per thread
+  tbb::enumerable_thread_specific<std::vector<std::uint32_t>> chartVertex_;  // lscmDraft's
+  std::vector<std::uint8_t> assigned_;  // triangle already in a chart
+  double density_ = 1.0;                // texels per metre for the current object
 };
 
 }  // namespace
