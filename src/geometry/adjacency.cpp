@@ -6,6 +6,8 @@
 #include <limits>
 #include <vector>
 
+#include <tbb/parallel_sort.h>
+
 namespace lightbake {
 
 namespace {
@@ -17,6 +19,8 @@ constexpr double kWeldFraction = 1e-6;
 constexpr double kMinWeldMetres = 1e-9;
 // Fibonacci hashing (2^64 / golden ratio): spreads cell keys over the table's slots.
 constexpr std::uint64_t kFibonacciHash = 0x9E3779B97F4A7C15ull;
+
+using Cell64 = glm::vec<3, std::int64_t>;  // grid cell coordinates
 
 std::uint64_t cellKey(std::int64_t x, std::int64_t y, std::int64_t z) {
   // 21 bits per axis is plenty: cells are kWeldFraction of the instance's size, so an instance
@@ -36,12 +40,19 @@ void weldInstance(const Scene& scene, const PrimitiveInstance& inst,
   const double tolerance =
       std::max(kWeldFraction * glm::length(glm::dvec3(hi - lo)), kMinWeldMetres);
   // Weld: a vertex joins the first earlier vertex within the tolerance in its own or a
-  // neighbouring grid cell (cells as large as the tolerance), so the result does not depend
-  // on where cell borders fall. The grid is a hash table of the cells that hold a vertex
-  // (open addressing, at least twice as many slots as vertices), each with the list of its
-  // vertices in the order they came, linked through `after`.
+  // neighbouring grid cell (cells as large as the tolerance), scanning the 27 cells in a fixed
+  // order (z, then y, then x, each from -1 to +1) and each cell's vertices in the order they
+  // came, so the result does not depend on where cell borders fall. Only vertices that joined
+  // none (representatives) are candidates; they lie more than the tolerance apart, so a vertex
+  // rarely has two within reach. They are found through a coarser grid (cells twice the
+  // tolerance, so that the tolerance's ball touches at most 2 a side, not 3), a hash table of
+  // the cells that hold one (open addressing, at least twice as many slots as vertices), each
+  // with the list of its vertices in the order they came, linked through `after`; of those
+  // within the tolerance, the one the 27-cell scan meets first wins.
   constexpr std::uint64_t kFree = ~std::uint64_t(0);  // cell keys use 63 bits
   constexpr std::uint32_t kNone = ~std::uint32_t(0);
+  // Reach beyond the tolerance's ball in coarse cells: far above the rounding of positions.
+  constexpr double kReachMargin = 1e-6;
   struct Cell {
     std::uint64_t key;
     std::uint32_t first, last;
@@ -56,31 +67,56 @@ void weldInstance(const Scene& scene, const PrimitiveInstance& inst,
       slot = (slot + 1) & (cells.size() - 1);
     return slot;
   };
-  for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+  // The fine cell of a vertex (as large as the tolerance): the scan order's reference.
+  auto fineCell = [&](std::uint32_t v) {
     const glm::dvec3 p = (glm::dvec3(scene.positions[v]) - glm::dvec3(lo)) / tolerance;
-    const auto cx = static_cast<std::int64_t>(std::floor(p.x));
-    const auto cy = static_cast<std::int64_t>(std::floor(p.y));
-    const auto cz = static_cast<std::int64_t>(std::floor(p.z));
+    return Cell64(static_cast<std::int64_t>(std::floor(p.x)),
+                  static_cast<std::int64_t>(std::floor(p.y)),
+                  static_cast<std::int64_t>(std::floor(p.z)));
+  };
+  const double coarse = 2.0 * tolerance;
+  for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
+    const glm::dvec3 q = (glm::dvec3(scene.positions[v]) - glm::dvec3(lo)) / coarse;
+    const auto cell = [](double x) { return static_cast<std::int64_t>(std::floor(x)); };
+    const Cell64 from(cell(q.x - 0.5 - kReachMargin), cell(q.y - 0.5 - kReachMargin),
+                      cell(q.z - 0.5 - kReachMargin));
+    const Cell64 to(cell(q.x + 0.5 + kReachMargin), cell(q.y + 0.5 + kReachMargin),
+                    cell(q.z + 0.5 + kReachMargin));
     std::uint32_t found = v;
-    for (int dz = -1; dz <= 1 && found == v; ++dz)
-      for (int dy = -1; dy <= 1 && found == v; ++dy)
-        for (int dx = -1; dx <= 1 && found == v; ++dx) {
-          const Cell& cell = cells[slotOf(cellKey(cx + dx, cy + dy, cz + dz))];
-          for (std::uint32_t w = cell.first; w != kNone; w = after[w - inst.firstVertex])
-            if (glm::length(glm::dvec3(scene.positions[w]) - glm::dvec3(scene.positions[v])) <=
-                tolerance) {
-              found = w;
-              break;
+    int foundRank = 0;  // where the 27-cell scan meets `found`: its cell's offset, 0 to 26
+    Cell64 own(0);
+    bool ownKnown = false;
+    for (std::int64_t z = from.z; z <= to.z; ++z)
+      for (std::int64_t y = from.y; y <= to.y; ++y)
+        for (std::int64_t x = from.x; x <= to.x; ++x) {
+          const Cell& c = cells[slotOf(cellKey(x, y, z))];
+          for (std::uint32_t w = c.first; w != kNone; w = after[w - inst.firstVertex]) {
+            if (glm::length(glm::dvec3(scene.positions[w]) - glm::dvec3(scene.positions[v])) >
+                tolerance)
+              continue;
+            if (!ownKnown) {
+              own = fineCell(v);
+              ownKnown = true;
             }
+            const Cell64 d = fineCell(w) - own;
+            if (glm::any(glm::greaterThan(glm::abs(d), Cell64(1)))) continue;  // unscanned
+            const int rank = static_cast<int>((d.z + 1) * 9 + (d.y + 1) * 3 + (d.x + 1));
+            // The scan meets cells in rank order, and in a cell the earlier vertex first.
+            if (found == v || rank < foundRank || (rank == foundRank && w < found)) {
+              found = w;
+              foundRank = rank;
+            }
+          }
         }
     weldedVertex[v] = found;
     if (found != v) continue;
-    Cell& cell = cells[slotOf(cellKey(cx, cy, cz))];
-    if (cell.key == kFree) {
-      cell = Cell{cellKey(cx, cy, cz), v, v};
+    const std::uint64_t key = cellKey(cell(q.x), cell(q.y), cell(q.z));
+    Cell& c = cells[slotOf(key)];
+    if (c.key == kFree) {
+      c = Cell{key, v, v};
     } else {
-      after[cell.last - inst.firstVertex] = v;
-      cell.last = v;
+      after[c.last - inst.firstVertex] = v;
+      c.last = v;
     }
   }
 }
@@ -112,8 +148,11 @@ void linkInstanceEdges(const Scene& scene, const PrimitiveInstance& inst, Adjace
       uses.push_back({(static_cast<std::uint64_t>(a) << 32) | b, t, e});
     }
   }
-  std::sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
-    return x.key < y.key || (x.key == y.key && x.triangle < y.triangle);
+  // In parallel, by a total order (a triangle's two uses of one edge, where it folds onto
+  // itself, go by their edge numbers): no two orders of equal uses can differ.
+  tbb::parallel_sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
+    return x.key < y.key || (x.key == y.key && (x.triangle < y.triangle ||
+                                                (x.triangle == y.triangle && x.edge < y.edge)));
   });
   auto link = [&](const EdgeUse& x, const EdgeUse& y) {
     adj.neighbour[x.triangle][x.edge] = static_cast<std::int32_t>(y.triangle);
