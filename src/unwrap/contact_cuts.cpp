@@ -5,7 +5,7 @@
 // (up to a third of its light at 4 texels/m); cut charts are padded apart in the atlas instead.
 //
 // Per receiving triangle T (in T's plane, 2D):
-//  1. Contacts: every other triangle S near T (a uniform grid over triangle bounds) that touches
+//  1. Contacts: every other triangle S near T (a tree over triangle bounds) that touches
 //     or crosses T's plane, reaching T's front side, meets it along a segment; clipped to T, a
 //     segment on one of T's edges marks that edge (unless S is T's neighbour across it: a fold),
 //     one through T's inside is a cut.
@@ -42,12 +42,13 @@ namespace {
 // Contact tolerance: 0.1 mm, or this fraction of the scene's diagonal when that is larger.
 constexpr double kTouchMetres = 1e-4;
 constexpr double kTouchFraction = 1e-6;
-// A triangle whose bounds cover more grid cells than this is tested against every receiver by
-// its bounds instead of being listed in each cell.
+// A triangle whose bounds cover more cells than this of a grid of kCellTriangles median
+// triangles a cell is tested against every receiver by its bounds instead of being kept in the
+// broad phase's tree (whose nodes it would all widen).
 constexpr std::size_t kMaxCellsPerTriangle = 512;
-// Grid cells are this many median triangles wide: fewer lookups against longer lists (zdm2:
-// 0.48 s at 8, 0.53 s at 16, 0.94 s at 4).
 constexpr double kCellTriangles = 8.0;
+// Leaves of the broad phase's tree hold at most this many triangles.
+constexpr std::size_t kLeafTriangles = 4;
 // A contact shorter than this many texels of the receiver is left uncut: light crossing it
 // reaches less than a texel's area, while each cut costs a chart border, padding and triangles
 // (on zdm2 at 8 texels/m, cutting every contact gives 55% more charts; this, 8%).
@@ -121,10 +122,13 @@ class ContactCutter {
   ContactCuts run() {
     const std::size_t n = scene_.triangles.size();
     std::vector<Contacts> contacts(n);
-    buildGrid();
-    tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
-      if (!scene_.triangleDegenerate[t]) contacts[t] = findContacts(static_cast<std::uint32_t>(t));
-    });
+    buildTree();
+    // Receivers in the tree's order (neighbours one after another), then the large ones; each
+    // one's contacts depend on it alone.
+    std::vector<std::uint32_t> receivers = order_;
+    receivers.insert(receivers.end(), large_.begin(), large_.end());
+    tbb::parallel_for(std::size_t(0), receivers.size(),
+                      [&](std::size_t i) { contacts[receivers[i]] = findContacts(receivers[i]); });
     pieces_.assign(n, {});
     tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
       if (!contacts[t].cuts.empty()) pieces_[t] = cutPieces(t, contacts[t].cuts);
@@ -148,7 +152,8 @@ class ContactCutter {
   struct Box {
     glm::dvec3 lo, hi;
     bool overlaps(const Box& o) const {
-      return glm::all(glm::lessThanEqual(lo, o.hi)) && glm::all(glm::lessThanEqual(o.lo, hi));
+      return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y &&
+             lo.z <= o.hi.z && o.lo.z <= hi.z;
     }
   };
 
@@ -164,75 +169,133 @@ class ContactCutter {
     return glm::clamp(glm::ivec3(glm::floor((p - gridLo_) / cell_)), glm::ivec3(0), dims_ - 1);
   }
 
-  static std::uint64_t cellKey(const glm::ivec3& c) {
-    return (static_cast<std::uint64_t>(c.x) << 42) | (static_cast<std::uint64_t>(c.y) << 21) |
-           static_cast<std::uint64_t>(c.z);
-  }
+  // The broad phase. Triangles whose bounds span more than kMaxCellsPerTriangle cells of a grid
+  // sized from the median triangle are tested against every receiver by their bounds; the rest
+  // sit in a bounding-volume hierarchy (median splits along the longest axis of the boxes'
+  // centres, kLeafTriangles a leaf, each leaf's boxes side by side). A query lists
+  // exactly the triangles whose box overlaps the receiver's, as testing every box would.
+  struct Node {
+    Box box;
+    std::uint32_t first = 0;  // a leaf: its first entry in order_; an inner node: its second child
+    std::uint32_t count = 0;  // a leaf: its triangles; 0 for an inner node (first child: next)
+  };
 
-  void buildGrid() {
+  void buildTree() {
     const std::size_t n = scene_.triangles.size();
     boxes_.resize(n);
     glm::dvec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
-    std::size_t live = 0;
+    std::vector<double> sizes;
     for (std::size_t t = 0; t < n; ++t) {
       if (scene_.triangleDegenerate[t]) continue;
       boxes_[t] = boxOf(t);
       lo = glm::min(lo, boxes_[t].lo);
       hi = glm::max(hi, boxes_[t].hi);
-      ++live;
+      const glm::dvec3 d = boxes_[t].hi - boxes_[t].lo;
+      sizes.push_back(std::max({d.x, d.y, d.z}));
     }
-    if (live == 0) return;
+    if (sizes.empty()) return;
     gridLo_ = lo;
     const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, eps_});
-    // Cells sized from the median triangle (a level is surfaces, not a volume: a size from the
-    // triangle count would put hundreds in a cell), at most 256 a side.
-    std::vector<double> sizes;
-    for (std::size_t t = 0; t < n; ++t)
-      if (!scene_.triangleDegenerate[t]) {
-        const glm::dvec3 d = boxes_[t].hi - boxes_[t].lo;
-        sizes.push_back(std::max({d.x, d.y, d.z}));
-      }
+    // Cells sized from the median triangle (a level is surfaces, not a volume), at most 256 a
+    // side.
     std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
     cell_ = std::clamp(kCellTriangles * sizes[sizes.size() / 2], extent / 256.0, extent);
     dims_ = glm::max(glm::ivec3(glm::ceil((hi - lo) / cell_)), glm::ivec3(1));
     for (std::size_t t = 0; t < n; ++t) {
       if (scene_.triangleDegenerate[t]) continue;
-      const glm::ivec3 a = cellOf(boxes_[t].lo), b = cellOf(boxes_[t].hi);
-      const glm::ivec3 span = b - a + 1;
-      if (static_cast<std::size_t>(span.x) * span.y * span.z > kMaxCellsPerTriangle) {
-        large_.push_back(static_cast<std::uint32_t>(t));
-        continue;
-      }
-      for (int x = a.x; x <= b.x; ++x)
-        for (int y = a.y; y <= b.y; ++y)
-          for (int z = a.z; z <= b.z; ++z)
-            cells_[cellKey({x, y, z})].push_back(static_cast<std::uint32_t>(t));
+      const glm::ivec3 span = cellOf(boxes_[t].hi) - cellOf(boxes_[t].lo) + 1;
+      const bool large = static_cast<std::size_t>(span.x) * span.y * span.z > kMaxCellsPerTriangle;
+      (large ? large_ : order_).push_back(static_cast<std::uint32_t>(t));
     }
+    if (order_.empty()) return;
+    items_.resize(order_.size());
+    for (std::size_t i = 0; i < order_.size(); ++i) {
+      const Box& b = boxes_[order_[i]];
+      items_[i] = {b.lo + b.hi, order_[i]};  // twice the centre
+    }
+    nodes_.reserve(2 * order_.size() / kLeafTriangles + 2);
+    buildNode(0, order_.size());
+    for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = items_[i].triangle;
+    std::vector<Item>().swap(items_);
+    leafBoxes_.resize(order_.size());
+    for (std::size_t i = 0; i < order_.size(); ++i) leafBoxes_[i] = boxes_[order_[i]];
+    setBoxes(0);
   }
 
+  // The node of items_[begin, end) and those below it (their boxes: setBoxes).
+  void buildNode(std::size_t begin, std::size_t end) {
+    const std::size_t index = nodes_.size();
+    nodes_.emplace_back();
+    if (end - begin <= kLeafTriangles) {
+      nodes_[index].first = static_cast<std::uint32_t>(begin);
+      nodes_[index].count = static_cast<std::uint32_t>(end - begin);
+      return;
+    }
+    glm::dvec3 lo = items_[begin].centre, hi = lo;
+    for (std::size_t i = begin + 1; i < end; ++i) {
+      lo = glm::min(lo, items_[i].centre);
+      hi = glm::max(hi, items_[i].centre);
+    }
+    const glm::dvec3 spread = hi - lo;
+    const int axis =
+        spread.x >= spread.y && spread.x >= spread.z ? 0 : (spread.y >= spread.z ? 1 : 2);
+    const std::size_t mid = begin + (end - begin) / 2;
+    std::nth_element(items_.begin() + static_cast<std::ptrdiff_t>(begin),
+                     items_.begin() + static_cast<std::ptrdiff_t>(mid),
+                     items_.begin() + static_cast<std::ptrdiff_t>(end),
+                     [axis](const Item& a, const Item& b) {
+                       return a.centre[axis] < b.centre[axis] ||
+                              (a.centre[axis] == b.centre[axis] && a.triangle < b.triangle);
+                     });
+    buildNode(begin, mid);
+    nodes_[index].first = static_cast<std::uint32_t>(nodes_.size());
+    buildNode(mid, end);
+  }
+
+  // Each node's box from its leaves' boxes, bottom up; returns node `index`'s.
+  Box setBoxes(std::uint32_t index) {
+    Node& node = nodes_[index];
+    Box box;
+    if (node.count > 0) {
+      box = leafBoxes_[node.first];
+      for (std::uint32_t i = node.first + 1; i < node.first + node.count; ++i) {
+        box.lo = glm::min(box.lo, leafBoxes_[i].lo);
+        box.hi = glm::max(box.hi, leafBoxes_[i].hi);
+      }
+    } else {
+      box = setBoxes(index + 1);
+      const Box second = setBoxes(node.first);
+      box.lo = glm::min(box.lo, second.lo);
+      box.hi = glm::max(box.hi, second.hi);
+    }
+    nodes_[index].box = box;
+    return box;
+  }
+
+  // The other non-degenerate triangles whose boxes overlap T's, in index order.
   std::vector<std::uint32_t> candidates(std::uint32_t t) const {
     std::vector<std::uint32_t> out;
     const Box& box = boxes_[t];
-    const glm::ivec3 a = cellOf(box.lo), b = cellOf(box.hi);
-    const glm::ivec3 span = b - a + 1;
-    if (static_cast<std::size_t>(span.x) * span.y * span.z > kMaxCellsPerTriangle) {
-      // A large receiver (a floor): every triangle by its bounds.
-      for (std::uint32_t s = 0; s < scene_.triangles.size(); ++s)
-        if (s != t && !scene_.triangleDegenerate[s] && box.overlaps(boxes_[s])) out.push_back(s);
-      return out;
-    }
-    for (int x = a.x; x <= b.x; ++x)
-      for (int y = a.y; y <= b.y; ++y)
-        for (int z = a.z; z <= b.z; ++z) {
-          auto it = cells_.find(cellKey({x, y, z}));
-          if (it == cells_.end()) continue;
-          for (std::uint32_t s : it->second)
-            if (s != t && box.overlaps(boxes_[s])) out.push_back(s);
-        }
     for (std::uint32_t s : large_)
       if (s != t && box.overlaps(boxes_[s])) out.push_back(s);
+    if (!nodes_.empty()) {
+      std::uint32_t stack[64];  // a median split's tree is at most 33 deep
+      int top = 0;
+      stack[top++] = 0;
+      while (top > 0) {
+        const std::uint32_t index = stack[--top];
+        const Node& node = nodes_[index];
+        if (!box.overlaps(node.box)) continue;
+        if (node.count == 0) {
+          stack[top++] = node.first;
+          stack[top++] = index + 1;
+          continue;
+        }
+        for (std::uint32_t i = node.first; i < node.first + node.count; ++i)
+          if (order_[i] != t && box.overlaps(leafBoxes_[i])) out.push_back(order_[i]);
+      }
+    }
     std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
     return out;
   }
 
@@ -777,8 +840,15 @@ class ContactCutter {
   glm::dvec3 gridLo_{0.0};
   double cell_ = 1.0;
   glm::ivec3 dims_{1};
-  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells_;
-  std::vector<std::uint32_t> large_;
+  std::vector<std::uint32_t> large_;  // tested against every receiver
+  std::vector<Node> nodes_;           // the tree over the rest (buildTree), root first
+  std::vector<std::uint32_t> order_;  // the rest, each leaf's a range
+  std::vector<Box> leafBoxes_;        // their boxes, in that order
+  struct Item {
+    glm::dvec3 centre;  // twice the box's centre
+    std::uint32_t triangle;
+  };
+  std::vector<Item> items_;  // buildTree's scratch
   std::vector<std::vector<Piece>> pieces_;
   std::map<PositionPairKey, std::vector<double>> edgePoints_;
 };
