@@ -89,8 +89,23 @@ bool positionLess(const glm::vec3& a, const glm::vec3& b) {
 
 struct PositionPairKey {
   float v[6];
-  bool operator<(const PositionPairKey& o) const {
-    return std::lexicographical_compare(v, v + 6, o.v, o.v + 6);
+  bool operator==(const PositionPairKey& o) const {
+    for (int i = 0; i < 6; ++i)
+      if (!(v[i] == o.v[i])) return false;
+    return true;
+  }
+};
+
+// Equal keys (by ==: -0 and +0 alike) hash alike.
+struct PositionPairHash {
+  std::size_t operator()(const PositionPairKey& k) const {
+    std::uint64_t h = 0;
+    for (float f : k.v) {
+      std::uint32_t bits = 0;
+      if (f != 0.0f) std::memcpy(&bits, &f, sizeof bits);
+      h = (h ^ bits) * 0x100000001B3ull;  // FNV-1a's prime, a word at a time
+    }
+    return static_cast<std::size_t>(h ^ (h >> 29));
   }
 };
 
@@ -139,6 +154,7 @@ class ContactCutter {
       for (const auto& piece : pieces_[t]) registerEdgePoints(t, piece);
     }
     mergeEdgePoints();
+    markEdgesWithPoints();
     rebuild(contacts, stats);
     return stats;
   }
@@ -538,6 +554,23 @@ class ContactCutter {
     }
   }
 
+  // edgesWithPoints_ from the merged points: a triangle that is not cut and holds none on its
+  // edges stays as it is.
+  void markEdgesWithPoints() {
+    const std::size_t n = scene_.triangles.size();
+    edgesWithPoints_.assign(n, 0);
+    if (edgePoints_.empty()) return;
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
+      if (scene_.triangleDegenerate[t]) return;
+      for (int e = 0; e < 3; ++e) {
+        bool reversed;
+        auto it = edgePoints_.find(edgeKey(t, e, reversed));
+        if (it != edgePoints_.end() && !it->second.empty())
+          edgesWithPoints_[t] |= static_cast<std::uint8_t>(1u << e);
+      }
+    });
+  }
+
   // The merged point of T's edge e that `along` (T's own direction) became: the nearest one
   // kept, or the nearer end when it was dropped there.
   double snapped(std::size_t t, int e, double along) const {
@@ -644,6 +677,18 @@ class ContactCutter {
     };
     bool anyNew = !s.vertexBlend.empty();
     std::vector<std::uint8_t> marks;
+    out.positions.reserve(s.positions.size());
+    out.normals.reserve(s.positions.size());
+    out.texcoords0.reserve(s.positions.size());
+    if (hasUv1) out.texcoords1.reserve(s.positions.size());
+    out.sourceVertex.reserve(s.positions.size());
+    out.vertexBlend.reserve(s.positions.size());
+    out.triangles.reserve(s.triangles.size());
+    out.triangleMaterial.reserve(s.triangles.size());
+    out.triangleSurface.reserve(s.triangles.size());
+    out.triangleInstance.reserve(s.triangles.size());
+    out.triangleDegenerate.reserve(s.triangles.size());
+    marks.reserve(s.triangles.size());
     for (PrimitiveInstance inst : s.instances) {
       const std::uint32_t firstVertex = static_cast<std::uint32_t>(out.positions.size());
       const std::uint32_t firstTriangle = static_cast<std::uint32_t>(out.triangles.size());
@@ -696,6 +741,17 @@ class ContactCutter {
         const std::uint8_t ownMarks = static_cast<std::uint8_t>(
             contacts[t].edgeMarks |
             (s.triangleContactEdges.empty() ? 0 : s.triangleContactEdges[t]));
+        // Not cut and no other triangle's points on its edges: the triangle as it was.
+        const bool asItWas =
+            s.triangleDegenerate[t] != 0 || (pieces_[t].empty() && edgesWithPoints_[t] == 0);
+        if (asItWas) {
+          emit(
+              out, s, t,
+              glm::uvec3(remap(s.triangles[t].x), remap(s.triangles[t].y), remap(s.triangles[t].z)),
+              s.triangleDegenerate[t] != 0);
+          marks.push_back(ownMarks);
+          continue;
+        }
         std::vector<Piece> pieces = pieces_[t];
         if (pieces.empty() && !s.triangleDegenerate[t])
           pieces.push_back({Bary(1, 0, 0), Bary(0, 1, 0), Bary(0, 0, 1)});
@@ -850,7 +906,8 @@ class ContactCutter {
   };
   std::vector<Item> items_;  // buildTree's scratch
   std::vector<std::vector<Piece>> pieces_;
-  std::map<PositionPairKey, std::vector<double>> edgePoints_;
+  std::unordered_map<PositionPairKey, std::vector<double>, PositionPairHash> edgePoints_;
+  std::vector<std::uint8_t> edgesWithPoints_;  // per triangle, bit e: edge e holds merged points
 };
 
 }  // namespace
