@@ -692,14 +692,20 @@ class ContactCutter {
     for (PrimitiveInstance inst : s.instances) {
       const std::uint32_t firstVertex = static_cast<std::uint32_t>(out.positions.size());
       const std::uint32_t firstTriangle = static_cast<std::uint32_t>(out.triangles.size());
-      for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
-        out.positions.push_back(s.positions[v]);
-        out.normals.push_back(s.normals[v]);
-        out.texcoords0.push_back(s.texcoords0[v]);
-        if (hasUv1) out.texcoords1.push_back(s.texcoords1[v]);
-        out.sourceVertex.push_back(s.sourceVertex[v]);
-        out.vertexBlend.push_back(blendOf(v));
-      }
+      const auto copyRange = [&](auto& to, const auto& from) {
+        to.insert(to.end(), from.begin() + inst.firstVertex,
+                  from.begin() + inst.firstVertex + inst.vertexCount);
+      };
+      copyRange(out.positions, s.positions);
+      copyRange(out.normals, s.normals);
+      copyRange(out.texcoords0, s.texcoords0);
+      if (hasUv1) copyRange(out.texcoords1, s.texcoords1);
+      copyRange(out.sourceVertex, s.sourceVertex);
+      if (!s.vertexBlend.empty())
+        copyRange(out.vertexBlend, s.vertexBlend);
+      else
+        for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v)
+          out.vertexBlend.push_back(blendOf(v));
       auto remap = [&](std::uint32_t v) { return v - inst.firstVertex + firstVertex; };
       // New vertices of this instance: on an edge by (lower vertex, upper vertex, weight), inside
       // a triangle by (triangle, weights).
