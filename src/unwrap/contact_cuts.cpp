@@ -28,6 +28,7 @@
 #include <vector>
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <lightbake/error.h>
 #include <lightbake/unwrap.h>
@@ -47,8 +48,10 @@ constexpr double kTouchFraction = 1e-6;
 // broad phase's tree (whose nodes it would all widen).
 constexpr std::size_t kMaxCellsPerTriangle = 512;
 constexpr double kCellTriangles = 8.0;
-// Leaves of the broad phase's tree hold at most this many triangles.
+// Leaves of the broad phase's tree hold at most this many triangles; the halves of a node over
+// at least kParallelNode are built at once.
 constexpr std::size_t kLeafTriangles = 4;
+constexpr std::size_t kParallelNode = 4096;
 // A contact shorter than this many texels of the receiver is left uncut: light crossing it
 // reaches less than a texel's area, while each cut costs a chart border, padding and triangles
 // (on zdm2 at 8 texels/m, cutting every contact gives 55% more charts; this, 8%).
@@ -120,8 +123,8 @@ class ContactCutter {
     const std::size_t n = scene.triangles.size();
     frames_.resize(n);
     minLength_.resize(n);
-    for (std::size_t t = 0; t < n; ++t) {
-      if (scene.triangleDegenerate[t]) continue;
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
+      if (scene.triangleDegenerate[t]) return;
       minLength_[t] = kMinContactTexels /
                       (texelsPerUnit * scene.instances[scene.triangleInstance[t]].texelScale);
       Frame& f = frames_[t];
@@ -131,7 +134,7 @@ class ContactCutter {
       f.u = glm::normalize(b - a);
       f.v = glm::cross(f.n, f.u);
       for (int k = 0; k < 3; ++k) f.corner[k] = f.to2d(corner(t, k));
-    }
+    });
   }
 
   ContactCuts run() {
@@ -201,9 +204,11 @@ class ContactCutter {
     boxes_.resize(n);
     glm::dvec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
     std::vector<double> sizes;
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
+      if (!scene_.triangleDegenerate[t]) boxes_[t] = boxOf(t);
+    });
     for (std::size_t t = 0; t < n; ++t) {
       if (scene_.triangleDegenerate[t]) continue;
-      boxes_[t] = boxOf(t);
       lo = glm::min(lo, boxes_[t].lo);
       hi = glm::max(hi, boxes_[t].hi);
       const glm::dvec3 d = boxes_[t].hi - boxes_[t].lo;
@@ -229,8 +234,8 @@ class ContactCutter {
       const Box& b = boxes_[order_[i]];
       items_[i] = {b.lo + b.hi, order_[i]};  // twice the centre
     }
-    nodes_.reserve(2 * order_.size() / kLeafTriangles + 2);
-    buildNode(0, order_.size());
+    nodes_.resize(nodesFor(order_.size()));
+    buildNode(0, order_.size(), 0);
     for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = items_[i].triangle;
     std::vector<Item>().swap(items_);
     leafBoxes_.resize(order_.size());
@@ -238,13 +243,18 @@ class ContactCutter {
     setBoxes(0);
   }
 
-  // The node of items_[begin, end) and those below it (their boxes: setBoxes).
-  void buildNode(std::size_t begin, std::size_t end) {
-    const std::size_t index = nodes_.size();
-    nodes_.emplace_back();
+  // Nodes of the tree over `count` entries: where each subtree's nodes go is known before it is
+  // built, so that both halves of a large node can be built at once.
+  static std::size_t nodesFor(std::size_t count) {
+    return count <= kLeafTriangles ? 1 : 1 + nodesFor(count / 2) + nodesFor(count - count / 2);
+  }
+
+  // Node `index`, over items_[begin, end), and those below it (their boxes: setBoxes).
+  void buildNode(std::size_t begin, std::size_t end, std::size_t index) {
+    Node& node = nodes_[index];
     if (end - begin <= kLeafTriangles) {
-      nodes_[index].first = static_cast<std::uint32_t>(begin);
-      nodes_[index].count = static_cast<std::uint32_t>(end - begin);
+      node.first = static_cast<std::uint32_t>(begin);
+      node.count = static_cast<std::uint32_t>(end - begin);
       return;
     }
     glm::dvec3 lo = items_[begin].centre, hi = lo;
@@ -263,9 +273,15 @@ class ContactCutter {
                        return a.centre[axis] < b.centre[axis] ||
                               (a.centre[axis] == b.centre[axis] && a.triangle < b.triangle);
                      });
-    buildNode(begin, mid);
-    nodes_[index].first = static_cast<std::uint32_t>(nodes_.size());
-    buildNode(mid, end);
+    const std::size_t second = index + 1 + nodesFor(mid - begin);
+    node.first = static_cast<std::uint32_t>(second);
+    if (end - begin >= kParallelNode)
+      tbb::parallel_invoke([&] { buildNode(begin, mid, index + 1); },
+                           [&] { buildNode(mid, end, second); });
+    else {
+      buildNode(begin, mid, index + 1);
+      buildNode(mid, end, second);
+    }
   }
 
   // Each node's box from its leaves' boxes, bottom up; returns node `index`'s.
@@ -279,12 +295,18 @@ class ContactCutter {
         box.hi = glm::max(box.hi, leafBoxes_[i].hi);
       }
     } else {
-      box = setBoxes(index + 1);
-      const Box second = setBoxes(node.first);
+      Box second;
+      if (nodes_.size() - index >= kParallelNode / kLeafTriangles)
+        tbb::parallel_invoke([&] { box = setBoxes(index + 1); },
+                             [&] { second = setBoxes(node.first); });
+      else {
+        box = setBoxes(index + 1);
+        second = setBoxes(node.first);
+      }
       box.lo = glm::min(box.lo, second.lo);
       box.hi = glm::max(box.hi, second.hi);
     }
-    nodes_[index].box = box;
+    node.box = box;
     return box;
   }
 
