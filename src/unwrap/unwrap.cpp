@@ -17,6 +17,7 @@
 #include <fmt/format.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <lightbake/error.h>
 
@@ -36,9 +37,10 @@ constexpr double kDegrees = kPi / 180.0;
 // then across the regions of an object.
 constexpr int kMergeRoundsInRegion = 8;
 constexpr int kMergeRoundsAcrossRegions = 1;
-// Tries of merges across regions run this many at once (mergePieces): more keep both cores busy
-// through tries of different cost, fewer waste less on tries an earlier merge made moot.
-constexpr std::size_t kMergeBatch = 16;
+// Tries of merges across regions run this many at once per thread (mergePieces): more keep the
+// threads busy through tries of different cost, fewer waste less on tries an earlier merge of
+// the batch made moot. (The outcome is the same at any batch size.)
+constexpr std::size_t kMergeBatchPerThread = 4;
 // Vertices of different primitives of one object weld within this fraction of the object's
 // bounding-box diagonal (as buildAdjacency welds those of one primitive).
 constexpr double kObjectWeldFraction = 1e-6;
@@ -692,7 +694,9 @@ class Unwrapper {
         ChartInProgress draft;
         bool ok = false;
       };
-      const std::size_t batchSize = speculate ? kMergeBatch : 1;
+      // One at a time on one thread: nothing to gain from trying ahead.
+      const auto threads = static_cast<std::size_t>(tbb::this_task_arena::max_concurrency());
+      const std::size_t batchSize = speculate && threads > 1 ? kMergeBatchPerThread * threads : 1;
       std::vector<Try> batch;
       for (std::size_t next = 0; next < pairs.size();) {
         batch.clear();
