@@ -6,6 +6,7 @@
 #include <limits>
 #include <vector>
 
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
 namespace lightbake {
@@ -190,11 +191,25 @@ Adjacency buildAdjacency(const Scene& scene) {
   adj.neighbour.assign(n, {-1, -1, -1});
   adj.weldedVertex.resize(scene.positions.size());
   for (std::uint32_t v = 0; v < adj.weldedVertex.size(); ++v) adj.weldedVertex[v] = v;
-  for (const PrimitiveInstance& inst : scene.instances) {
-    if (inst.vertexCount == 0) continue;
+  // Instances whose triangles use only their own vertices (as the loaders make them) are done
+  // each on its own, at once; otherwise in order, each seeing what those before it welded.
+  const bool ownVertices = std::all_of(
+      scene.instances.begin(), scene.instances.end(), [&](const PrimitiveInstance& inst) {
+        for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t)
+          for (int k = 0; k < 3; ++k)
+            if (scene.triangles[t][k] - inst.firstVertex >= inst.vertexCount) return false;
+        return true;
+      });
+  auto one = [&](std::size_t i) {
+    const PrimitiveInstance& inst = scene.instances[i];
+    if (inst.vertexCount == 0) return;
     weldInstance(scene, inst, adj.weldedVertex);
     linkInstanceEdges(scene, inst, adj);
-  }
+  };
+  if (ownVertices)
+    tbb::parallel_for(std::size_t(0), scene.instances.size(), one);
+  else
+    for (std::size_t i = 0; i < scene.instances.size(); ++i) one(i);
   return adj;
 }
 
