@@ -404,6 +404,7 @@ class Unwrapper {
   // overlapping the part grown so far.
   std::vector<ChartInProgress> splitOverlaps(ChartInProgress draft) {
     const std::size_t n = draft.triangles.size();
+    if (n < 2) return {std::move(draft)};  // nothing to overlap
     OverlapGrid grid(draft.uvs, n);
     bool any = false;
     for (std::uint32_t i = 0; i < n && !any; ++i) {
