@@ -310,31 +310,29 @@ class ContactCutter {
     return box;
   }
 
-  // The other non-degenerate triangles whose boxes overlap T's, in index order.
-  std::vector<std::uint32_t> candidates(std::uint32_t t) const {
-    std::vector<std::uint32_t> out;
+  // Calls f(s) for each other non-degenerate triangle S whose box overlaps T's (in no
+  // particular order).
+  template <typename F>
+  void forEachCandidate(std::uint32_t t, F f) const {
     const Box& box = boxes_[t];
     for (std::uint32_t s : large_)
-      if (s != t && box.overlaps(boxes_[s])) out.push_back(s);
-    if (!nodes_.empty()) {
-      std::uint32_t stack[64];  // a median split's tree is at most 33 deep
-      int top = 0;
-      stack[top++] = 0;
-      while (top > 0) {
-        const std::uint32_t index = stack[--top];
-        const Node& node = nodes_[index];
-        if (!box.overlaps(node.box)) continue;
-        if (node.count == 0) {
-          stack[top++] = node.first;
-          stack[top++] = index + 1;
-          continue;
-        }
-        for (std::uint32_t i = node.first; i < node.first + node.count; ++i)
-          if (order_[i] != t && box.overlaps(leafBoxes_[i])) out.push_back(order_[i]);
+      if (s != t && box.overlaps(boxes_[s])) f(s);
+    if (nodes_.empty()) return;
+    std::uint32_t stack[64];  // a median split's tree is at most 33 deep
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const std::uint32_t index = stack[--top];
+      const Node& node = nodes_[index];
+      if (!box.overlaps(node.box)) continue;
+      if (node.count == 0) {
+        stack[top++] = node.first;
+        stack[top++] = index + 1;
+        continue;
       }
+      for (std::uint32_t i = node.first; i < node.first + node.count; ++i)
+        if (order_[i] != t && box.overlaps(leafBoxes_[i])) f(order_[i]);
     }
-    std::sort(out.begin(), out.end());
-    return out;
   }
 
   // Where S meets T's plane, in T's 2D frame; false when it does not (or only at a point).
@@ -419,19 +417,24 @@ class ContactCutter {
     Contacts c;
     const Frame& f = frames_[t];
     const std::vector<glm::dvec2> outline(f.corner, f.corner + 3);
-    for (std::uint32_t s : candidates(t)) {
+    std::vector<std::pair<std::uint32_t, Segment>> cuts;  // by the triangle S that makes each
+    forEachCandidate(t, [&](std::uint32_t s) {
       Segment seg;
-      if (!meeting(t, s, seg) || !clip(outline, seg, eps_)) continue;
-      if (glm::length(seg.b - seg.a) < minLength_[t]) continue;
+      if (!meeting(t, s, seg) || !clip(outline, seg, eps_)) return;
+      if (glm::length(seg.b - seg.a) < minLength_[t]) return;
       const int e = edgeAlong(t, seg);
       if (e >= 0) {
         if (adjacency_.neighbour[t][e] != static_cast<std::int32_t>(s)) c.edgeMarks |= 1u << e;
-        continue;
+        return;
       }
       // A cut runs through T's inside, not only near its outline (or a corner).
       Segment inside = seg;
-      if (clip(outline, inside, -eps_)) c.cuts.push_back(seg);
-    }
+      if (clip(outline, inside, -eps_)) cuts.emplace_back(s, seg);
+    });
+    // The cuts in the order of the triangles that make them.
+    std::sort(cuts.begin(), cuts.end(),
+              [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (const auto& [s, seg] : cuts) c.cuts.push_back(seg);
     return c;
   }
 
