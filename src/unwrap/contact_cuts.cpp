@@ -371,7 +371,8 @@ class ContactCutter {
 
   // Clips a segment to a convex counter-clockwise polygon grown by `grow` (shrunk when
   // negative); false when less than eps_ of it is left.
-  bool clip(const std::vector<glm::dvec2>& polygon, Segment& seg, double grow) const {
+  template <typename Polygon>
+  bool clip(const Polygon& polygon, Segment& seg, double grow) const {
     double t0 = 0.0, t1 = 1.0;
     const glm::dvec2 d = seg.b - seg.a;
     for (std::size_t i = 0; i < polygon.size(); ++i) {
@@ -416,7 +417,7 @@ class ContactCutter {
   Contacts findContacts(std::uint32_t t) const {
     Contacts c;
     const Frame& f = frames_[t];
-    const std::vector<glm::dvec2> outline(f.corner, f.corner + 3);
+    const std::array<glm::dvec2, 3> outline = {f.corner[0], f.corner[1], f.corner[2]};
     std::vector<std::pair<std::uint32_t, Segment>> cuts;  // by the triangle S that makes each
     forEachCandidate(t, [&](std::uint32_t s) {
       Segment seg;
