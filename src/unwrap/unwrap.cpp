@@ -310,6 +310,8 @@ class Unwrapper {
     }
     member_.assign(n, -1);
     assigned_.assign(n, 0);
+    slot_.assign(n, 0);
+    density_.assign(n, 1.0);
   }
 
   Charts run() {
@@ -317,20 +319,33 @@ class Unwrapper {
     out.mode = options_.mode;
     out.texelsPerUnit = options_.texelsPerUnit;
     out.chartOfTriangle.assign(scene_.triangles.size(), -1);
+    // Objects share no triangle and no edge: each one's drafts are made on its own, all at once,
+    // and their charts come in the order of the objects.
+    std::vector<std::vector<ChartInProgress>> draftsOf(objects_.size());
     for (const std::vector<std::uint32_t>& object : objects_) {
-      const std::uint32_t i = object[0];
-      if (!scene_.instances[i].receiveLightmap) continue;  // no charts: no light map
-      density_ = static_cast<double>(options_.texelsPerUnit) * scene_.instances[i].texelScale;
+      const double density =
+          static_cast<double>(options_.texelsPerUnit) * scene_.instances[object[0]].texelScale;
+      for (std::uint32_t k : object) {
+        const PrimitiveInstance& inst = scene_.instances[k];
+        for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t)
+          density_[t] = density;
+      }
+    }
+    tbb::parallel_for(std::size_t(0), objects_.size(), [&](std::size_t o) {
+      const std::vector<std::uint32_t>& object = objects_[o];
+      if (!scene_.instances[object[0]].receiveLightmap) return;  // no charts: no light map
       std::vector<std::uint32_t> triangles;
       for (std::uint32_t k : object) {
         const PrimitiveInstance& inst = scene_.instances[k];
         for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t)
           triangles.push_back(t);
       }
-      std::vector<ChartInProgress> drafts = options_.mode == UnwrapMode::Axis
-                                                ? axisCharts(triangles)
-                                                : planarAndCurvedCharts(triangles);
-      for (ChartInProgress& d : drafts) {
+      draftsOf[o] = options_.mode == UnwrapMode::Axis ? axisCharts(triangles)
+                                                      : planarAndCurvedCharts(triangles);
+    });
+    for (std::size_t o = 0; o < objects_.size(); ++o) {
+      const std::uint32_t i = objects_[o][0];
+      for (ChartInProgress& d : draftsOf[o]) {
         Chart chart;
         chart.instance = scene_.triangleInstance[d.triangles[0]];
         chart.planar = d.planar;
@@ -396,7 +411,7 @@ class Unwrapper {
     d.triangles = triangles;
     d.uvs.reserve(3 * triangles.size());
     for (std::uint32_t t : triangles)
-      for (int k = 0; k < 3; ++k) d.uvs.push_back(uvOf(position(t, k)) * density_);
+      for (int k = 0; k < 3; ++k) d.uvs.push_back(uvOf(position(t, k)) * density_[t]);
     return d;
   }
 
@@ -550,7 +565,6 @@ class Unwrapper {
     std::uint32_t slots = 0;
     const std::vector<std::uint32_t> slotOfEntry = surfaceSlots(triangles, slots);
     // slot_[t]: the surface slot of triangle t of this object.
-    if (slot_.size() != scene_.triangles.size()) slot_.assign(scene_.triangles.size(), 0);
     for (std::size_t k = 0; k < triangles.size(); ++k) slot_[triangles[k]] = slotOfEntry[k];
     const std::vector<std::uint32_t>& slot = slot_;
     std::vector<double> surfaceArea(slots, 0.0);
@@ -821,7 +835,7 @@ class Unwrapper {
     d.planar = false;
     d.uvs.clear();
     for (const glm::uvec3& tri : triangles)
-      for (int k = 0; k < 3; ++k) d.uvs.push_back(uv[tri[k]] * density_);
+      for (int k = 0; k < 3; ++k) d.uvs.push_back(uv[tri[k]] * density_[g[0]]);
     return true;
   }
 
@@ -837,7 +851,7 @@ class Unwrapper {
       const glm::dvec2 e1 = uv[1] - uv[0], e2 = uv[2] - uv[0];
       if (!(e1.x * e2.y - e1.y * e2.x > 0)) return false;  // folded
       const Distortion dist = triangleDistortion(p, uv);
-      const double deviation = dist.density() / density_ - 1.0;
+      const double deviation = dist.density() / density_[t] - 1.0;
       if (std::abs(deviation) > 3.0 * options_.maxDensityDeviation) return false;
       deviationSq += deviation * deviation * info_[t].area;
       stretchSum += dist.stretch() * info_[t].area;
@@ -918,7 +932,7 @@ class Unwrapper {
   tbb::enumerable_thread_specific<std::vector<std::int32_t>> marks_;         // the same, per thread
   tbb::enumerable_thread_specific<std::vector<std::uint32_t>> chartVertex_;  // lscmDraft's
   std::vector<std::uint8_t> assigned_;  // triangle already in a chart
-  double density_ = 1.0;                // texels per metre for the current object
+  std::vector<double> density_;         // per triangle: texels per metre for its object
 };
 
 }  // namespace
