@@ -5,7 +5,7 @@
 // (up to a third of its light at 4 texels/m); cut charts are padded apart in the atlas instead.
 //
 // Per receiving triangle T (in T's plane, 2D):
-//  1. Contacts: every other triangle S near T (a uniform grid over triangle bounds) that touches
+//  1. Contacts: every other triangle S near T (a tree over triangle bounds) that touches
 //     or crosses T's plane, reaching T's front side, meets it along a segment; clipped to T, a
 //     segment on one of T's edges marks that edge (unless S is T's neighbour across it: a fold),
 //     one through T's inside is a cut.
@@ -28,6 +28,7 @@
 #include <vector>
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <lightbake/error.h>
 #include <lightbake/unwrap.h>
@@ -42,12 +43,15 @@ namespace {
 // Contact tolerance: 0.1 mm, or this fraction of the scene's diagonal when that is larger.
 constexpr double kTouchMetres = 1e-4;
 constexpr double kTouchFraction = 1e-6;
-// A triangle whose bounds cover more grid cells than this is tested against every receiver by
-// its bounds instead of being listed in each cell.
+// A triangle whose bounds cover more cells than this of a grid of kCellTriangles median
+// triangles a cell is tested against every receiver by its bounds instead of being kept in the
+// broad phase's tree (whose nodes it would all widen).
 constexpr std::size_t kMaxCellsPerTriangle = 512;
-// Grid cells are this many median triangles wide: fewer lookups against longer lists (zdm2:
-// 0.48 s at 8, 0.53 s at 16, 0.94 s at 4).
 constexpr double kCellTriangles = 8.0;
+// Leaves of the broad phase's tree hold at most this many triangles; the halves of a node over
+// at least kParallelNode are built at once.
+constexpr std::size_t kLeafTriangles = 4;
+constexpr std::size_t kParallelNode = 4096;
 // A contact shorter than this many texels of the receiver is left uncut: light crossing it
 // reaches less than a texel's area, while each cut costs a chart border, padding and triangles
 // (on zdm2 at 8 texels/m, cutting every contact gives 55% more charts; this, 8%).
@@ -88,8 +92,23 @@ bool positionLess(const glm::vec3& a, const glm::vec3& b) {
 
 struct PositionPairKey {
   float v[6];
-  bool operator<(const PositionPairKey& o) const {
-    return std::lexicographical_compare(v, v + 6, o.v, o.v + 6);
+  bool operator==(const PositionPairKey& o) const {
+    for (int i = 0; i < 6; ++i)
+      if (!(v[i] == o.v[i])) return false;
+    return true;
+  }
+};
+
+// Equal keys (by ==: -0 and +0 alike) hash alike.
+struct PositionPairHash {
+  std::size_t operator()(const PositionPairKey& k) const {
+    std::uint64_t h = 0;
+    for (float f : k.v) {
+      std::uint32_t bits = 0;
+      if (f != 0.0f) std::memcpy(&bits, &f, sizeof bits);
+      h = (h ^ bits) * 0x100000001B3ull;  // FNV-1a's prime, a word at a time
+    }
+    return static_cast<std::size_t>(h ^ (h >> 29));
   }
 };
 
@@ -104,8 +123,8 @@ class ContactCutter {
     const std::size_t n = scene.triangles.size();
     frames_.resize(n);
     minLength_.resize(n);
-    for (std::size_t t = 0; t < n; ++t) {
-      if (scene.triangleDegenerate[t]) continue;
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
+      if (scene.triangleDegenerate[t]) return;
       minLength_[t] = kMinContactTexels /
                       (texelsPerUnit * scene.instances[scene.triangleInstance[t]].texelScale);
       Frame& f = frames_[t];
@@ -115,16 +134,19 @@ class ContactCutter {
       f.u = glm::normalize(b - a);
       f.v = glm::cross(f.n, f.u);
       for (int k = 0; k < 3; ++k) f.corner[k] = f.to2d(corner(t, k));
-    }
+    });
   }
 
   ContactCuts run() {
     const std::size_t n = scene_.triangles.size();
     std::vector<Contacts> contacts(n);
-    buildGrid();
-    tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
-      if (!scene_.triangleDegenerate[t]) contacts[t] = findContacts(static_cast<std::uint32_t>(t));
-    });
+    buildTree();
+    // Receivers in the tree's order (neighbours one after another), then the large ones; each
+    // one's contacts depend on it alone.
+    std::vector<std::uint32_t> receivers = order_;
+    receivers.insert(receivers.end(), large_.begin(), large_.end());
+    tbb::parallel_for(std::size_t(0), receivers.size(),
+                      [&](std::size_t i) { contacts[receivers[i]] = findContacts(receivers[i]); });
     pieces_.assign(n, {});
     tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
       if (!contacts[t].cuts.empty()) pieces_[t] = cutPieces(t, contacts[t].cuts);
@@ -135,6 +157,7 @@ class ContactCutter {
       for (const auto& piece : pieces_[t]) registerEdgePoints(t, piece);
     }
     mergeEdgePoints();
+    markEdgesWithPoints();
     rebuild(contacts, stats);
     return stats;
   }
@@ -148,7 +171,8 @@ class ContactCutter {
   struct Box {
     glm::dvec3 lo, hi;
     bool overlaps(const Box& o) const {
-      return glm::all(glm::lessThanEqual(lo, o.hi)) && glm::all(glm::lessThanEqual(o.lo, hi));
+      return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y &&
+             lo.z <= o.hi.z && o.lo.z <= hi.z;
     }
   };
 
@@ -164,76 +188,151 @@ class ContactCutter {
     return glm::clamp(glm::ivec3(glm::floor((p - gridLo_) / cell_)), glm::ivec3(0), dims_ - 1);
   }
 
-  static std::uint64_t cellKey(const glm::ivec3& c) {
-    return (static_cast<std::uint64_t>(c.x) << 42) | (static_cast<std::uint64_t>(c.y) << 21) |
-           static_cast<std::uint64_t>(c.z);
-  }
+  // The broad phase. Triangles whose bounds span more than kMaxCellsPerTriangle cells of a grid
+  // sized from the median triangle are tested against every receiver by their bounds; the rest
+  // sit in a bounding-volume hierarchy (median splits along the longest axis of the boxes'
+  // centres, kLeafTriangles a leaf, each leaf's boxes side by side). A query lists
+  // exactly the triangles whose box overlaps the receiver's, as testing every box would.
+  struct Node {
+    Box box;
+    std::uint32_t first = 0;  // a leaf: its first entry in order_; an inner node: its second child
+    std::uint32_t count = 0;  // a leaf: its triangles; 0 for an inner node (first child: next)
+  };
 
-  void buildGrid() {
+  void buildTree() {
     const std::size_t n = scene_.triangles.size();
     boxes_.resize(n);
     glm::dvec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
-    std::size_t live = 0;
+    std::vector<double> sizes;
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
+      if (!scene_.triangleDegenerate[t]) boxes_[t] = boxOf(t);
+    });
     for (std::size_t t = 0; t < n; ++t) {
       if (scene_.triangleDegenerate[t]) continue;
-      boxes_[t] = boxOf(t);
       lo = glm::min(lo, boxes_[t].lo);
       hi = glm::max(hi, boxes_[t].hi);
-      ++live;
+      const glm::dvec3 d = boxes_[t].hi - boxes_[t].lo;
+      sizes.push_back(std::max({d.x, d.y, d.z}));
     }
-    if (live == 0) return;
+    if (sizes.empty()) return;
     gridLo_ = lo;
     const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, eps_});
-    // Cells sized from the median triangle (a level is surfaces, not a volume: a size from the
-    // triangle count would put hundreds in a cell), at most 256 a side.
-    std::vector<double> sizes;
-    for (std::size_t t = 0; t < n; ++t)
-      if (!scene_.triangleDegenerate[t]) {
-        const glm::dvec3 d = boxes_[t].hi - boxes_[t].lo;
-        sizes.push_back(std::max({d.x, d.y, d.z}));
-      }
+    // Cells sized from the median triangle (a level is surfaces, not a volume), at most 256 a
+    // side.
     std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
     cell_ = std::clamp(kCellTriangles * sizes[sizes.size() / 2], extent / 256.0, extent);
     dims_ = glm::max(glm::ivec3(glm::ceil((hi - lo) / cell_)), glm::ivec3(1));
     for (std::size_t t = 0; t < n; ++t) {
       if (scene_.triangleDegenerate[t]) continue;
-      const glm::ivec3 a = cellOf(boxes_[t].lo), b = cellOf(boxes_[t].hi);
-      const glm::ivec3 span = b - a + 1;
-      if (static_cast<std::size_t>(span.x) * span.y * span.z > kMaxCellsPerTriangle) {
-        large_.push_back(static_cast<std::uint32_t>(t));
-        continue;
-      }
-      for (int x = a.x; x <= b.x; ++x)
-        for (int y = a.y; y <= b.y; ++y)
-          for (int z = a.z; z <= b.z; ++z)
-            cells_[cellKey({x, y, z})].push_back(static_cast<std::uint32_t>(t));
+      const glm::ivec3 span = cellOf(boxes_[t].hi) - cellOf(boxes_[t].lo) + 1;
+      const bool large = static_cast<std::size_t>(span.x) * span.y * span.z > kMaxCellsPerTriangle;
+      (large ? large_ : order_).push_back(static_cast<std::uint32_t>(t));
+    }
+    if (order_.empty()) return;
+    items_.resize(order_.size());
+    for (std::size_t i = 0; i < order_.size(); ++i) {
+      const Box& b = boxes_[order_[i]];
+      items_[i] = {b.lo + b.hi, order_[i]};  // twice the centre
+    }
+    nodes_.resize(nodesFor(order_.size()));
+    buildNode(0, order_.size(), 0);
+    for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = items_[i].triangle;
+    std::vector<Item>().swap(items_);
+    leafBoxes_.resize(order_.size());
+    for (std::size_t i = 0; i < order_.size(); ++i) leafBoxes_[i] = boxes_[order_[i]];
+    setBoxes(0);
+  }
+
+  // Nodes of the tree over `count` entries: where each subtree's nodes go is known before it is
+  // built, so that both halves of a large node can be built at once.
+  static std::size_t nodesFor(std::size_t count) {
+    return count <= kLeafTriangles ? 1 : 1 + nodesFor(count / 2) + nodesFor(count - count / 2);
+  }
+
+  // Node `index`, over items_[begin, end), and those below it (their boxes: setBoxes).
+  void buildNode(std::size_t begin, std::size_t end, std::size_t index) {
+    Node& node = nodes_[index];
+    if (end - begin <= kLeafTriangles) {
+      node.first = static_cast<std::uint32_t>(begin);
+      node.count = static_cast<std::uint32_t>(end - begin);
+      return;
+    }
+    glm::dvec3 lo = items_[begin].centre, hi = lo;
+    for (std::size_t i = begin + 1; i < end; ++i) {
+      lo = glm::min(lo, items_[i].centre);
+      hi = glm::max(hi, items_[i].centre);
+    }
+    const glm::dvec3 spread = hi - lo;
+    const int axis =
+        spread.x >= spread.y && spread.x >= spread.z ? 0 : (spread.y >= spread.z ? 1 : 2);
+    const std::size_t mid = begin + (end - begin) / 2;
+    std::nth_element(items_.begin() + static_cast<std::ptrdiff_t>(begin),
+                     items_.begin() + static_cast<std::ptrdiff_t>(mid),
+                     items_.begin() + static_cast<std::ptrdiff_t>(end),
+                     [axis](const Item& a, const Item& b) {
+                       return a.centre[axis] < b.centre[axis] ||
+                              (a.centre[axis] == b.centre[axis] && a.triangle < b.triangle);
+                     });
+    const std::size_t second = index + 1 + nodesFor(mid - begin);
+    node.first = static_cast<std::uint32_t>(second);
+    if (end - begin >= kParallelNode)
+      tbb::parallel_invoke([&] { buildNode(begin, mid, index + 1); },
+                           [&] { buildNode(mid, end, second); });
+    else {
+      buildNode(begin, mid, index + 1);
+      buildNode(mid, end, second);
     }
   }
 
-  std::vector<std::uint32_t> candidates(std::uint32_t t) const {
-    std::vector<std::uint32_t> out;
-    const Box& box = boxes_[t];
-    const glm::ivec3 a = cellOf(box.lo), b = cellOf(box.hi);
-    const glm::ivec3 span = b - a + 1;
-    if (static_cast<std::size_t>(span.x) * span.y * span.z > kMaxCellsPerTriangle) {
-      // A large receiver (a floor): every triangle by its bounds.
-      for (std::uint32_t s = 0; s < scene_.triangles.size(); ++s)
-        if (s != t && !scene_.triangleDegenerate[s] && box.overlaps(boxes_[s])) out.push_back(s);
-      return out;
+  // Each node's box from its leaves' boxes, bottom up; returns node `index`'s.
+  Box setBoxes(std::uint32_t index) {
+    Node& node = nodes_[index];
+    Box box;
+    if (node.count > 0) {
+      box = leafBoxes_[node.first];
+      for (std::uint32_t i = node.first + 1; i < node.first + node.count; ++i) {
+        box.lo = glm::min(box.lo, leafBoxes_[i].lo);
+        box.hi = glm::max(box.hi, leafBoxes_[i].hi);
+      }
+    } else {
+      Box second;
+      if (nodes_.size() - index >= kParallelNode / kLeafTriangles)
+        tbb::parallel_invoke([&] { box = setBoxes(index + 1); },
+                             [&] { second = setBoxes(node.first); });
+      else {
+        box = setBoxes(index + 1);
+        second = setBoxes(node.first);
+      }
+      box.lo = glm::min(box.lo, second.lo);
+      box.hi = glm::max(box.hi, second.hi);
     }
-    for (int x = a.x; x <= b.x; ++x)
-      for (int y = a.y; y <= b.y; ++y)
-        for (int z = a.z; z <= b.z; ++z) {
-          auto it = cells_.find(cellKey({x, y, z}));
-          if (it == cells_.end()) continue;
-          for (std::uint32_t s : it->second)
-            if (s != t && box.overlaps(boxes_[s])) out.push_back(s);
-        }
+    node.box = box;
+    return box;
+  }
+
+  // Calls f(s) for each other non-degenerate triangle S whose box overlaps T's (in no
+  // particular order).
+  template <typename F>
+  void forEachCandidate(std::uint32_t t, F f) const {
+    const Box& box = boxes_[t];
     for (std::uint32_t s : large_)
-      if (s != t && box.overlaps(boxes_[s])) out.push_back(s);
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-    return out;
+      if (s != t && box.overlaps(boxes_[s])) f(s);
+    if (nodes_.empty()) return;
+    std::uint32_t stack[64];  // a median split's tree is at most 33 deep
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const std::uint32_t index = stack[--top];
+      const Node& node = nodes_[index];
+      if (!box.overlaps(node.box)) continue;
+      if (node.count == 0) {
+        stack[top++] = node.first;
+        stack[top++] = index + 1;
+        continue;
+      }
+      for (std::uint32_t i = node.first; i < node.first + node.count; ++i)
+        if (order_[i] != t && box.overlaps(leafBoxes_[i])) f(order_[i]);
+    }
   }
 
   // Where S meets T's plane, in T's 2D frame; false when it does not (or only at a point).
@@ -272,7 +371,8 @@ class ContactCutter {
 
   // Clips a segment to a convex counter-clockwise polygon grown by `grow` (shrunk when
   // negative); false when less than eps_ of it is left.
-  bool clip(const std::vector<glm::dvec2>& polygon, Segment& seg, double grow) const {
+  template <typename Polygon>
+  bool clip(const Polygon& polygon, Segment& seg, double grow) const {
     double t0 = 0.0, t1 = 1.0;
     const glm::dvec2 d = seg.b - seg.a;
     for (std::size_t i = 0; i < polygon.size(); ++i) {
@@ -317,20 +417,25 @@ class ContactCutter {
   Contacts findContacts(std::uint32_t t) const {
     Contacts c;
     const Frame& f = frames_[t];
-    const std::vector<glm::dvec2> outline(f.corner, f.corner + 3);
-    for (std::uint32_t s : candidates(t)) {
+    const std::array<glm::dvec2, 3> outline = {f.corner[0], f.corner[1], f.corner[2]};
+    std::vector<std::pair<std::uint32_t, Segment>> cuts;  // by the triangle S that makes each
+    forEachCandidate(t, [&](std::uint32_t s) {
       Segment seg;
-      if (!meeting(t, s, seg) || !clip(outline, seg, eps_)) continue;
-      if (glm::length(seg.b - seg.a) < minLength_[t]) continue;
+      if (!meeting(t, s, seg) || !clip(outline, seg, eps_)) return;
+      if (glm::length(seg.b - seg.a) < minLength_[t]) return;
       const int e = edgeAlong(t, seg);
       if (e >= 0) {
         if (adjacency_.neighbour[t][e] != static_cast<std::int32_t>(s)) c.edgeMarks |= 1u << e;
-        continue;
+        return;
       }
       // A cut runs through T's inside, not only near its outline (or a corner).
       Segment inside = seg;
-      if (clip(outline, inside, -eps_)) c.cuts.push_back(seg);
-    }
+      if (clip(outline, inside, -eps_)) cuts.emplace_back(s, seg);
+    });
+    // The cuts in the order of the triangles that make them.
+    std::sort(cuts.begin(), cuts.end(),
+              [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (const auto& [s, seg] : cuts) c.cuts.push_back(seg);
     return c;
   }
 
@@ -475,6 +580,23 @@ class ContactCutter {
     }
   }
 
+  // edgesWithPoints_ from the merged points: a triangle that is not cut and holds none on its
+  // edges stays as it is.
+  void markEdgesWithPoints() {
+    const std::size_t n = scene_.triangles.size();
+    edgesWithPoints_.assign(n, 0);
+    if (edgePoints_.empty()) return;
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
+      if (scene_.triangleDegenerate[t]) return;
+      for (int e = 0; e < 3; ++e) {
+        bool reversed;
+        auto it = edgePoints_.find(edgeKey(t, e, reversed));
+        if (it != edgePoints_.end() && !it->second.empty())
+          edgesWithPoints_[t] |= static_cast<std::uint8_t>(1u << e);
+      }
+    });
+  }
+
   // The merged point of T's edge e that `along` (T's own direction) became: the nearest one
   // kept, or the nearer end when it was dropped there.
   double snapped(std::size_t t, int e, double along) const {
@@ -581,17 +703,35 @@ class ContactCutter {
     };
     bool anyNew = !s.vertexBlend.empty();
     std::vector<std::uint8_t> marks;
+    out.positions.reserve(s.positions.size());
+    out.normals.reserve(s.positions.size());
+    out.texcoords0.reserve(s.positions.size());
+    if (hasUv1) out.texcoords1.reserve(s.positions.size());
+    out.sourceVertex.reserve(s.positions.size());
+    out.vertexBlend.reserve(s.positions.size());
+    out.triangles.reserve(s.triangles.size());
+    out.triangleMaterial.reserve(s.triangles.size());
+    out.triangleSurface.reserve(s.triangles.size());
+    out.triangleInstance.reserve(s.triangles.size());
+    out.triangleDegenerate.reserve(s.triangles.size());
+    marks.reserve(s.triangles.size());
     for (PrimitiveInstance inst : s.instances) {
       const std::uint32_t firstVertex = static_cast<std::uint32_t>(out.positions.size());
       const std::uint32_t firstTriangle = static_cast<std::uint32_t>(out.triangles.size());
-      for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v) {
-        out.positions.push_back(s.positions[v]);
-        out.normals.push_back(s.normals[v]);
-        out.texcoords0.push_back(s.texcoords0[v]);
-        if (hasUv1) out.texcoords1.push_back(s.texcoords1[v]);
-        out.sourceVertex.push_back(s.sourceVertex[v]);
-        out.vertexBlend.push_back(blendOf(v));
-      }
+      const auto copyRange = [&](auto& to, const auto& from) {
+        to.insert(to.end(), from.begin() + inst.firstVertex,
+                  from.begin() + inst.firstVertex + inst.vertexCount);
+      };
+      copyRange(out.positions, s.positions);
+      copyRange(out.normals, s.normals);
+      copyRange(out.texcoords0, s.texcoords0);
+      if (hasUv1) copyRange(out.texcoords1, s.texcoords1);
+      copyRange(out.sourceVertex, s.sourceVertex);
+      if (!s.vertexBlend.empty())
+        copyRange(out.vertexBlend, s.vertexBlend);
+      else
+        for (std::uint32_t v = inst.firstVertex; v < inst.firstVertex + inst.vertexCount; ++v)
+          out.vertexBlend.push_back(blendOf(v));
       auto remap = [&](std::uint32_t v) { return v - inst.firstVertex + firstVertex; };
       // New vertices of this instance: on an edge by (lower vertex, upper vertex, weight), inside
       // a triangle by (triangle, weights).
@@ -633,6 +773,17 @@ class ContactCutter {
         const std::uint8_t ownMarks = static_cast<std::uint8_t>(
             contacts[t].edgeMarks |
             (s.triangleContactEdges.empty() ? 0 : s.triangleContactEdges[t]));
+        // Not cut and no other triangle's points on its edges: the triangle as it was.
+        const bool asItWas =
+            s.triangleDegenerate[t] != 0 || (pieces_[t].empty() && edgesWithPoints_[t] == 0);
+        if (asItWas) {
+          emit(
+              out, s, t,
+              glm::uvec3(remap(s.triangles[t].x), remap(s.triangles[t].y), remap(s.triangles[t].z)),
+              s.triangleDegenerate[t] != 0);
+          marks.push_back(ownMarks);
+          continue;
+        }
         std::vector<Piece> pieces = pieces_[t];
         if (pieces.empty() && !s.triangleDegenerate[t])
           pieces.push_back({Bary(1, 0, 0), Bary(0, 1, 0), Bary(0, 0, 1)});
@@ -777,10 +928,18 @@ class ContactCutter {
   glm::dvec3 gridLo_{0.0};
   double cell_ = 1.0;
   glm::ivec3 dims_{1};
-  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells_;
-  std::vector<std::uint32_t> large_;
+  std::vector<std::uint32_t> large_;  // tested against every receiver
+  std::vector<Node> nodes_;           // the tree over the rest (buildTree), root first
+  std::vector<std::uint32_t> order_;  // the rest, each leaf's a range
+  std::vector<Box> leafBoxes_;        // their boxes, in that order
+  struct Item {
+    glm::dvec3 centre;  // twice the box's centre
+    std::uint32_t triangle;
+  };
+  std::vector<Item> items_;  // buildTree's scratch
   std::vector<std::vector<Piece>> pieces_;
-  std::map<PositionPairKey, std::vector<double>> edgePoints_;
+  std::unordered_map<PositionPairKey, std::vector<double>, PositionPairHash> edgePoints_;
+  std::vector<std::uint8_t> edgesWithPoints_;  // per triangle, bit e: edge e holds merged points
 };
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include <fmt/format.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <lightbake/error.h>
 
@@ -36,6 +37,10 @@ constexpr double kDegrees = kPi / 180.0;
 // then across the regions of an object.
 constexpr int kMergeRoundsInRegion = 8;
 constexpr int kMergeRoundsAcrossRegions = 1;
+// Tries of merges across regions run this many at once per thread (mergePieces): more keep the
+// threads busy through tries of different cost, fewer waste less on tries an earlier merge of
+// the batch made moot. (The outcome is the same at any batch size.)
+constexpr std::size_t kMergeBatchPerThread = 4;
 // Vertices of different primitives of one object weld within this fraction of the object's
 // bounding-box diagonal (as buildAdjacency welds those of one primitive).
 constexpr double kObjectWeldFraction = 1e-6;
@@ -140,6 +145,8 @@ struct TriangleInfo {
 // ---------------------------------------------------------------------------------------------
 // Self-overlap in UV: a uniform grid over the chart's UV bounds; two triangles overlap when no
 // edge normal of either separates their interiors (shared edges and corners do not count).
+// What a test needs of each triangle alone (its bounds, edge normals and its own extent along
+// them) is computed once, by the same operations the pairwise test would repeat.
 class OverlapGrid {
  public:
   OverlapGrid(const std::vector<glm::dvec2>& uvs, std::size_t triangleCount) : uvs_(uvs) {
@@ -156,15 +163,17 @@ class OverlapGrid {
     cellSize_ = std::max(cell, std::max(extent.x, extent.y) / 4096.0);
     nx_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(extent.x / cellSize_))));
     ny_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(extent.y / cellSize_))));
-    cells_.resize(static_cast<std::size_t>(nx_) * ny_);
+    head_.assign(static_cast<std::size_t>(nx_) * ny_, -1);
+    shapes_.resize(triangleCount);
+    for (std::size_t t = 0; t < triangleCount; ++t) shapes_[t] = shapeOf(&uvs_[3 * t]);
   }
 
   // Does triangle `t` (UVs at 3t..3t+2) overlap any triangle inserted so far?
   bool overlapsInserted(std::uint32_t t) const {
     bool hit = false;
-    forCells(t, [&](std::vector<std::uint32_t>& cell) {
-      for (std::uint32_t other : cell)
-        if (other != t && overlap(t, other)) {
+    forCells(t, [&](std::size_t cell) {
+      for (std::int32_t e = head_[cell]; e >= 0; e = entries_[e].next)
+        if (entries_[e].triangle != t && overlap(t, entries_[e].triangle)) {
           hit = true;
           return false;
         }
@@ -174,60 +183,104 @@ class OverlapGrid {
   }
 
   void insert(std::uint32_t t) {
-    forCells(t, [&](std::vector<std::uint32_t>& cell) {
-      cell.push_back(t);
+    forCells(t, [&](std::size_t cell) {
+      if (head_[cell] < 0) touched_.push_back(static_cast<std::uint32_t>(cell));
+      entries_.push_back({t, head_[cell]});
+      head_[cell] = static_cast<std::int32_t>(entries_.size() - 1);
       return true;
     });
   }
 
+  // Empties the grid, as if just made.
+  void clear() {
+    for (std::uint32_t cell : touched_) head_[cell] = -1;
+    touched_.clear();
+    entries_.clear();
+  }
+
  private:
+  struct Shape {
+    glm::dvec2 lo, hi;      // bounds
+    glm::dvec2 axis[3];     // edge normals (unnormalized)
+    double length[3];       // their lengths
+    double min[3], max[3];  // the triangle's own extent along each
+    double edge0;           // the length of its first edge
+  };
+
+  static Shape shapeOf(const glm::dvec2* p) {
+    Shape s;
+    s.lo = p[0];
+    s.hi = s.lo;
+    for (int k = 1; k < 3; ++k) {
+      s.lo = glm::min(s.lo, p[k]);
+      s.hi = glm::max(s.hi, p[k]);
+    }
+    for (int e = 0; e < 3; ++e) {
+      const glm::dvec2 d = p[(e + 1) % 3] - p[e];
+      s.axis[e] = glm::dvec2(-d.y, d.x);
+      s.min[e] = INFINITY;
+      s.max[e] = -INFINITY;
+      for (int k = 0; k < 3; ++k) {
+        const double v = glm::dot(s.axis[e], p[k]);
+        s.min[e] = std::min(s.min[e], v);
+        s.max[e] = std::max(s.max[e], v);
+      }
+      s.length[e] = glm::length(s.axis[e]);
+    }
+    s.edge0 = glm::length(p[1] - p[0]);
+    return s;
+  }
+
   template <typename F>
   void forCells(std::uint32_t t, F f) const {
-    glm::dvec2 lo = uvs_[3 * t], hi = lo;
-    for (int k = 1; k < 3; ++k) {
-      lo = glm::min(lo, uvs_[3 * t + k]);
-      hi = glm::max(hi, uvs_[3 * t + k]);
-    }
+    const glm::dvec2 lo = shapes_[t].lo, hi = shapes_[t].hi;
     const int x0 = std::clamp(static_cast<int>((lo.x - lo_.x) / cellSize_), 0, nx_ - 1);
     const int x1 = std::clamp(static_cast<int>((hi.x - lo_.x) / cellSize_), 0, nx_ - 1);
     const int y0 = std::clamp(static_cast<int>((lo.y - lo_.y) / cellSize_), 0, ny_ - 1);
     const int y1 = std::clamp(static_cast<int>((hi.y - lo_.y) / cellSize_), 0, ny_ - 1);
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x)
-        if (!f(cells_[static_cast<std::size_t>(y) * nx_ + x])) return;
+        if (!f(static_cast<std::size_t>(y) * nx_ + x)) return;
   }
 
   bool overlap(std::uint32_t a, std::uint32_t b) const {
-    const glm::dvec2* p = &uvs_[3 * a];
-    const glm::dvec2* q = &uvs_[3 * b];
-    const double scale = std::max(glm::length(p[1] - p[0]), glm::length(q[1] - q[0]));
-    const double eps = 1e-6 * scale;
-    for (int tri = 0; tri < 2; ++tri) {
-      const glm::dvec2* s = tri == 0 ? p : q;
-      for (int e = 0; e < 3; ++e) {
-        const glm::dvec2 d = s[(e + 1) % 3] - s[e];
-        const glm::dvec2 axis(-d.y, d.x);
-        double minP = INFINITY, maxP = -INFINITY, minQ = INFINITY, maxQ = -INFINITY;
-        for (int k = 0; k < 3; ++k) {
-          const double vp = glm::dot(axis, p[k]), vq = glm::dot(axis, q[k]);
-          minP = std::min(minP, vp);
-          maxP = std::max(maxP, vp);
-          minQ = std::min(minQ, vq);
-          maxQ = std::max(maxQ, vq);
-        }
-        const double len = glm::length(axis);
-        if (len == 0) continue;
-        if (std::min(maxP, maxQ) - std::max(minP, minQ) <= eps * len) return false;
+    const Shape& sa = shapes_[a];
+    const Shape& sb = shapes_[b];
+    const double eps = 1e-6 * std::max(sa.edge0, sb.edge0);
+    // Along each edge normal of one triangle: its own extent (cached), the other's projected;
+    // a's extent first in each min and max, as the test has always taken them.
+    auto separates = [eps](const Shape& own, const glm::dvec2* other, int e, bool ownIsA) {
+      double lo = INFINITY, hi = -INFINITY;
+      for (int k = 0; k < 3; ++k) {
+        const double v = glm::dot(own.axis[e], other[k]);
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
       }
-    }
+      if (own.length[e] == 0) return false;
+      const double overlapping = ownIsA ? std::min(own.max[e], hi) - std::max(own.min[e], lo)
+                                        : std::min(hi, own.max[e]) - std::max(lo, own.min[e]);
+      return overlapping <= eps * own.length[e];
+    };
+    for (int e = 0; e < 3; ++e)
+      if (separates(sa, &uvs_[3 * b], e, true)) return false;
+    for (int e = 0; e < 3; ++e)
+      if (separates(sb, &uvs_[3 * a], e, false)) return false;
     return true;
   }
+
+  struct Entry {
+    std::uint32_t triangle;
+    std::int32_t next;  // the cell's next entry, or -1
+  };
 
   const std::vector<glm::dvec2>& uvs_;
   glm::dvec2 lo_, hi_;
   double cellSize_ = 1.0;
   int nx_ = 1, ny_ = 1;
-  mutable std::vector<std::vector<std::uint32_t>> cells_;
+  std::vector<Shape> shapes_;
+  std::vector<std::int32_t> head_;  // per cell: its latest entry, or -1
+  std::vector<Entry> entries_;
+  std::vector<std::uint32_t> touched_;  // cells with entries
 };
 
 // A chart under construction: Scene triangles and their corner UVs (texels, double).
@@ -257,6 +310,8 @@ class Unwrapper {
     }
     member_.assign(n, -1);
     assigned_.assign(n, 0);
+    slot_.assign(n, 0);
+    density_.assign(n, 1.0);
   }
 
   Charts run() {
@@ -264,20 +319,33 @@ class Unwrapper {
     out.mode = options_.mode;
     out.texelsPerUnit = options_.texelsPerUnit;
     out.chartOfTriangle.assign(scene_.triangles.size(), -1);
+    // Objects share no triangle and no edge: each one's drafts are made on its own, all at once,
+    // and their charts come in the order of the objects.
+    std::vector<std::vector<ChartInProgress>> draftsOf(objects_.size());
     for (const std::vector<std::uint32_t>& object : objects_) {
-      const std::uint32_t i = object[0];
-      if (!scene_.instances[i].receiveLightmap) continue;  // no charts: no light map
-      density_ = static_cast<double>(options_.texelsPerUnit) * scene_.instances[i].texelScale;
+      const double density =
+          static_cast<double>(options_.texelsPerUnit) * scene_.instances[object[0]].texelScale;
+      for (std::uint32_t k : object) {
+        const PrimitiveInstance& inst = scene_.instances[k];
+        for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t)
+          density_[t] = density;
+      }
+    }
+    tbb::parallel_for(std::size_t(0), objects_.size(), [&](std::size_t o) {
+      const std::vector<std::uint32_t>& object = objects_[o];
+      if (!scene_.instances[object[0]].receiveLightmap) return;  // no charts: no light map
       std::vector<std::uint32_t> triangles;
       for (std::uint32_t k : object) {
         const PrimitiveInstance& inst = scene_.instances[k];
         for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t)
           triangles.push_back(t);
       }
-      std::vector<ChartInProgress> drafts = options_.mode == UnwrapMode::Axis
-                                                ? axisCharts(triangles)
-                                                : planarAndCurvedCharts(triangles);
-      for (ChartInProgress& d : drafts) {
+      draftsOf[o] = options_.mode == UnwrapMode::Axis ? axisCharts(triangles)
+                                                      : planarAndCurvedCharts(triangles);
+    });
+    for (std::size_t o = 0; o < objects_.size(); ++o) {
+      const std::uint32_t i = objects_[o][0];
+      for (ChartInProgress& d : draftsOf[o]) {
         Chart chart;
         chart.instance = scene_.triangleInstance[d.triangles[0]];
         chart.planar = d.planar;
@@ -343,7 +411,7 @@ class Unwrapper {
     d.triangles = triangles;
     d.uvs.reserve(3 * triangles.size());
     for (std::uint32_t t : triangles)
-      for (int k = 0; k < 3; ++k) d.uvs.push_back(uvOf(position(t, k)) * density_);
+      for (int k = 0; k < 3; ++k) d.uvs.push_back(uvOf(position(t, k)) * density_[t]);
     return d;
   }
 
@@ -351,15 +419,14 @@ class Unwrapper {
   // overlapping the part grown so far.
   std::vector<ChartInProgress> splitOverlaps(ChartInProgress draft) {
     const std::size_t n = draft.triangles.size();
-    {
-      OverlapGrid grid(draft.uvs, n);
-      bool any = false;
-      for (std::uint32_t i = 0; i < n && !any; ++i) {
-        any = grid.overlapsInserted(i);
-        grid.insert(i);
-      }
-      if (!any) return {std::move(draft)};
+    if (n < 2) return {std::move(draft)};  // nothing to overlap
+    OverlapGrid grid(draft.uvs, n);
+    bool any = false;
+    for (std::uint32_t i = 0; i < n && !any; ++i) {
+      any = grid.overlapsInserted(i);
+      grid.insert(i);
     }
+    if (!any) return {std::move(draft)};
     std::unordered_map<std::uint32_t, std::uint32_t> local;
     for (std::uint32_t i = 0; i < n; ++i) local[draft.triangles[i]] = i;
     std::vector<std::int32_t> part(n, -1);
@@ -367,7 +434,7 @@ class Unwrapper {
     for (std::uint32_t seed = 0; seed < n; ++seed) {
       if (part[seed] >= 0) continue;
       const auto id = static_cast<std::int32_t>(parts.size());
-      OverlapGrid grid(draft.uvs, n);
+      grid.clear();
       std::deque<std::uint32_t> queue{seed};
       part[seed] = id;
       grid.insert(seed);
@@ -498,7 +565,6 @@ class Unwrapper {
     std::uint32_t slots = 0;
     const std::vector<std::uint32_t> slotOfEntry = surfaceSlots(triangles, slots);
     // slot_[t]: the surface slot of triangle t of this object.
-    if (slot_.size() != scene_.triangles.size()) slot_.assign(scene_.triangles.size(), 0);
     for (std::size_t k = 0; k < triangles.size(); ++k) slot_[triangles[k]] = slotOfEntry[k];
     const std::vector<std::uint32_t>& slot = slot_;
     std::vector<double> surfaceArea(slots, 0.0);
@@ -580,7 +646,7 @@ class Unwrapper {
     for (std::size_t k = planar.size(); k < made.size(); ++k)
       for (ChartInProgress& d : made[k]) drafts.push_back(std::move(d));
     std::set<std::vector<std::uint32_t>> failed;
-    mergePieces(drafts, firstCurved, failed, kMergeRoundsAcrossRegions);
+    mergePieces(drafts, firstCurved, failed, kMergeRoundsAcrossRegions, true);
     return drafts;
   }
 
@@ -611,7 +677,7 @@ class Unwrapper {
       work.push_back(std::move(b));
       work.push_back(std::move(a));
     }
-    mergePieces(drafts, start, failed, kMergeRoundsInRegion);
+    mergePieces(drafts, start, failed, kMergeRoundsInRegion, false);
   }
 
   // Neighbouring pieces of one curved region whose union still passes (its LSCM acceptable)
@@ -620,51 +686,71 @@ class Unwrapper {
   // share (most first; ties: the lower pieces), each piece in one merge a round, rounds until
   // one merges nothing (`rounds` at most); unions known to fail are not tried again. Charts of
   // different regions (drafts from `start` on) are joined the same way.
+  // Long: one round is the pairs by shared edges, then their tries in batches.
   void mergePieces(std::vector<ChartInProgress>& drafts, std::size_t start,
-                   std::set<std::vector<std::uint32_t>>& failed, int rounds) {
+                   std::set<std::vector<std::uint32_t>>& failed, int rounds, bool speculate) {
     // Only pairs one of which is this small: two large pieces rarely fit together (each grew
     // as far as it could), and the LSCM of their union costs the most.
     constexpr std::size_t kMergeSmallest = 64;
     for (int round = 0; round < rounds && drafts.size() - start >= 2; ++round) {
       const std::size_t n = drafts.size() - start;
-      std::unordered_map<std::uint32_t, std::uint32_t> pieceOf;
-      for (std::size_t p = 0; p < n; ++p)
-        for (std::uint32_t t : drafts[start + p].triangles)
-          pieceOf[t] = static_cast<std::uint32_t>(p);
-      std::map<std::pair<std::uint32_t, std::uint32_t>, int> shared;
-      for (std::size_t p = 0; p < n; ++p)
-        for (std::uint32_t t : drafts[start + p].triangles)
-          for (int e = 0; e < 3; ++e) {
-            const std::int32_t u = adjacency_.neighbour[t][e];
-            if (u < 0) continue;
-            auto it = pieceOf.find(static_cast<std::uint32_t>(u));
-            if (it != pieceOf.end() && it->second > p)
-              ++shared[{static_cast<std::uint32_t>(p), it->second}];
-          }
-      std::vector<std::tuple<int, std::uint32_t, std::uint32_t>> pairs;
-      for (const auto& [key, count] : shared) pairs.emplace_back(-count, key.first, key.second);
-      std::sort(pairs.begin(), pairs.end());
+      const std::vector<std::tuple<int, std::uint32_t, std::uint32_t>> pairs =
+          sharedEdgePairs(drafts, start);
       std::vector<std::uint8_t> used(n, 0), gone(n, 0);
       bool merged = false;
-      for (const auto& [count, a, b] : pairs) {
-        if (used[a] || used[b]) continue;
-        if (std::min(drafts[start + a].triangles.size(), drafts[start + b].triangles.size()) >
-            kMergeSmallest)
-          continue;
-        std::vector<std::uint32_t> g = drafts[start + a].triangles;
-        g.insert(g.end(), drafts[start + b].triangles.begin(), drafts[start + b].triangles.end());
-        std::vector<std::uint32_t> key = g;
-        std::sort(key.begin(), key.end());
-        if (failed.count(key)) continue;
-        ChartInProgress d;
-        if (!(lscmDraft(g, d) && acceptable(d))) {
-          failed.insert(std::move(key));
-          continue;
+      // The pairs are tried in order, each as if alone: a try's outcome depends only on its two
+      // pieces, which no earlier merge of the round changed (each piece merges once a round).
+      // So the tries of a batch may run at once, their outcomes applied in order; one whose
+      // piece an earlier pair of the batch took is dropped, as the plain loop would skip it.
+      struct Try {
+        std::uint32_t a, b;
+        std::vector<std::uint32_t> triangles;  // a's, then b's
+        std::vector<std::uint32_t> key;        // the same, sorted
+        ChartInProgress draft;
+        bool ok = false;
+      };
+      // One at a time on one thread: nothing to gain from trying ahead.
+      const auto threads = static_cast<std::size_t>(tbb::this_task_arena::max_concurrency());
+      const std::size_t batchSize = speculate && threads > 1 ? kMergeBatchPerThread * threads : 1;
+      std::vector<Try> batch;
+      for (std::size_t next = 0; next < pairs.size();) {
+        batch.clear();
+        for (; next < pairs.size() && batch.size() < batchSize; ++next) {
+          const auto [count, a, b] = pairs[next];
+          if (used[a] || used[b]) continue;
+          if (std::min(drafts[start + a].triangles.size(), drafts[start + b].triangles.size()) >
+              kMergeSmallest)
+            continue;
+          const std::vector<std::uint32_t>&ta = drafts[start + a].triangles,
+                &tb = drafts[start + b].triangles;
+          Try attempt{a, b, {}, {}, {}, false};
+          attempt.triangles.reserve(ta.size() + tb.size());
+          attempt.triangles.insert(attempt.triangles.end(), ta.begin(), ta.end());
+          attempt.triangles.insert(attempt.triangles.end(), tb.begin(), tb.end());
+          attempt.key = attempt.triangles;
+          std::sort(attempt.key.begin(), attempt.key.end());
+          if (failed.count(attempt.key)) continue;
+          batch.push_back(std::move(attempt));
         }
-        drafts[start + a] = std::move(d);
-        gone[b] = 1;
-        used[a] = used[b] = 1;
-        merged = true;
+        auto evaluate = [&](Try& attempt) {
+          attempt.ok = lscmDraft(attempt.triangles, attempt.draft) && acceptable(attempt.draft);
+        };
+        if (batch.size() > 1)
+          tbb::parallel_for(std::size_t(0), batch.size(),
+                            [&](std::size_t i) { evaluate(batch[i]); });
+        else if (!batch.empty())
+          evaluate(batch[0]);
+        for (Try& attempt : batch) {
+          if (used[attempt.a] || used[attempt.b]) continue;
+          if (!attempt.ok) {
+            failed.insert(std::move(attempt.key));
+            continue;
+          }
+          drafts[start + attempt.a] = std::move(attempt.draft);
+          gone[attempt.b] = 1;
+          used[attempt.a] = used[attempt.b] = 1;
+          merged = true;
+        }
       }
       if (!merged) return;
       std::size_t out = start;
@@ -677,32 +763,79 @@ class Unwrapper {
     }
   }
 
+  // The pairs of pieces (drafts from `start` on, by their index from there) that share edges,
+  // as (-shared edges, lower piece, higher piece), sorted: most shared first.
+  std::vector<std::tuple<int, std::uint32_t, std::uint32_t>> sharedEdgePairs(
+      const std::vector<ChartInProgress>& drafts, std::size_t start) {
+    const std::size_t n = drafts.size() - start;
+    std::vector<std::int32_t>& pieceOf = marks_.local();
+    if (pieceOf.empty()) pieceOf.assign(scene_.triangles.size(), -1);
+    for (std::size_t p = 0; p < n; ++p)
+      for (std::uint32_t t : drafts[start + p].triangles) pieceOf[t] = static_cast<std::int32_t>(p);
+    std::vector<std::uint64_t> crossings;  // (lower piece << 32 | higher piece), one per edge
+    for (std::size_t p = 0; p < n; ++p)
+      for (std::uint32_t t : drafts[start + p].triangles)
+        for (int e = 0; e < 3; ++e) {
+          const std::int32_t u = adjacency_.neighbour[t][e];
+          if (u < 0 || pieceOf[u] <= static_cast<std::int32_t>(p)) continue;
+          crossings.push_back(static_cast<std::uint64_t>(p) << 32 |
+                              static_cast<std::uint32_t>(pieceOf[u]));
+        }
+    for (std::size_t p = 0; p < n; ++p)
+      for (std::uint32_t t : drafts[start + p].triangles) pieceOf[t] = -1;
+    std::sort(crossings.begin(), crossings.end());
+    std::vector<std::tuple<int, std::uint32_t, std::uint32_t>> pairs;
+    for (std::size_t i = 0; i < crossings.size();) {
+      std::size_t end = i + 1;
+      while (end < crossings.size() && crossings[end] == crossings[i]) ++end;
+      pairs.emplace_back(-static_cast<int>(end - i), static_cast<std::uint32_t>(crossings[i] >> 32),
+                         static_cast<std::uint32_t>(crossings[i]));
+      i = end;
+    }
+    std::sort(pairs.begin(), pairs.end());
+    return pairs;
+  }
+
   bool lscmDraft(const std::vector<std::uint32_t>& g, ChartInProgress& d) {
-    std::unordered_map<std::uint32_t, std::uint32_t> vertexOf;  // welded vertex -> chart vertex
+    // Welded vertex -> chart vertex, per thread (kNoVertex where unused, and again after each
+    // chart); a sliver's own corners in a map of their own.
+    constexpr std::uint32_t kNoVertex = UINT32_MAX;
+    std::vector<std::uint32_t>& vertexOf = chartVertex_.local();
+    if (vertexOf.empty()) vertexOf.assign(scene_.positions.size(), kNoVertex);
+    std::unordered_map<std::uint32_t, std::uint32_t> sliverVertexOf;
     std::vector<glm::dvec3> positions;
     std::vector<glm::uvec3> triangles;
+    triangles.reserve(g.size());
+    std::vector<std::uint32_t> used;
     for (std::uint32_t t : g) {
       glm::uvec3 tri;
       std::uint32_t key[3];
       for (int k = 0; k < 3; ++k) key[k] = adjacency_.weldedVertex[scene_.triangles[t][k]];
       // A sliver whose short edge welded shut keeps its own corners.
-      if (key[0] == key[1] || key[1] == key[2] || key[0] == key[2])
-        for (int k = 0; k < 3; ++k) key[k] = 0x80000000u | scene_.triangles[t][k];
+      const bool sliver = key[0] == key[1] || key[1] == key[2] || key[0] == key[2];
       for (int k = 0; k < 3; ++k) {
-        auto [it, inserted] =
-            vertexOf.emplace(key[k], static_cast<std::uint32_t>(positions.size()));
-        if (inserted) positions.push_back(position(t, k));
-        tri[k] = it->second;
+        const auto next = static_cast<std::uint32_t>(positions.size());
+        std::uint32_t* slot = &vertexOf[key[k]];
+        if (sliver)
+          slot = &sliverVertexOf.emplace(scene_.triangles[t][k], kNoVertex).first->second;
+        else if (*slot == kNoVertex)
+          used.push_back(key[k]);
+        if (*slot == kNoVertex) {
+          *slot = next;
+          positions.push_back(position(t, k));
+        }
+        tri[k] = *slot;
       }
       triangles.push_back(tri);
     }
+    for (std::uint32_t v : used) vertexOf[v] = kNoVertex;
     const std::vector<glm::dvec2> uv = lscm(positions, triangles);
     if (uv.empty()) return false;
     d.triangles = g;
     d.planar = false;
     d.uvs.clear();
     for (const glm::uvec3& tri : triangles)
-      for (int k = 0; k < 3; ++k) d.uvs.push_back(uv[tri[k]] * density_);
+      for (int k = 0; k < 3; ++k) d.uvs.push_back(uv[tri[k]] * density_[g[0]]);
     return true;
   }
 
@@ -718,7 +851,7 @@ class Unwrapper {
       const glm::dvec2 e1 = uv[1] - uv[0], e2 = uv[2] - uv[0];
       if (!(e1.x * e2.y - e1.y * e2.x > 0)) return false;  // folded
       const Distortion dist = triangleDistortion(p, uv);
-      const double deviation = dist.density() / density_ - 1.0;
+      const double deviation = dist.density() / density_[t] - 1.0;
       if (std::abs(deviation) > 3.0 * options_.maxDensityDeviation) return false;
       deviationSq += deviation * deviation * info_[t].area;
       stretchSum += dist.stretch() * info_[t].area;
@@ -796,9 +929,10 @@ class Unwrapper {
   std::vector<std::uint32_t> slot_;                  // scratch: surface slot per triangle
   std::vector<TriangleInfo> info_;
   std::vector<std::int32_t> member_;  // scratch: -1 outside the group being worked on
-  tbb::enumerable_thread_specific<std::vector<std::int32_t>> marks_;  // the same, per thread
-  std::vector<std::uint8_t> assigned_;                                // triangle already in a chart
-  double density_ = 1.0;  // texels per metre for the current object
+  tbb::enumerable_thread_specific<std::vector<std::int32_t>> marks_;         // the same, per thread
+  tbb::enumerable_thread_specific<std::vector<std::uint32_t>> chartVertex_;  // lscmDraft's
+  std::vector<std::uint8_t> assigned_;  // triangle already in a chart
+  std::vector<double> density_;         // per triangle: texels per metre for its object
 };
 
 }  // namespace
