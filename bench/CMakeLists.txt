@@ -19,6 +19,12 @@ target_compile_features(lightbake_bench PRIVATE cxx_std_17)
 target_compile_options(lightbake_bench PRIVATE -Wall -Wextra)
 target_link_libraries(lightbake_bench PRIVATE lightbake::lightbake glm::glm)
 
+# The pack stage alone on a scene's charts (time, pages, utilization).
+add_executable(pack_bench pack_bench.cpp)
+target_compile_features(pack_bench PRIVATE cxx_std_17)
+target_compile_options(pack_bench PRIVATE -Wall -Wextra)
+target_link_libraries(pack_bench PRIVATE lightbake::lightbake glm::glm)
+
 # Rays per second of the bake against a bare Embree loop.
 find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
