@@ -33,6 +33,9 @@ namespace {
 // FNV-1a (64-bit), the key of a footprint: charts with equal keys resume each other's search.
 constexpr std::uint64_t kFnvOffsetBasis = 1469598103934665603ull;
 constexpr std::uint64_t kFnvPrime = 1099511628211ull;
+// Tested shapes keep every gap of their grown rows (see makeShape): charts then interlock where
+// their outlines allow, which on curved charts saves far more than it costs the search.
+constexpr int kFillGapsBelow = 1;
 // The smallest page side a shrunk last page is tried at, in texels.
 constexpr int kSmallestPageSide = 8;
 
@@ -99,13 +102,13 @@ class ChartShapes {
     const std::size_t k = taken_.fetch_add(1);
     if (k >= charts_.size()) return false;
     const std::uint32_t i = order_[k];
-    shapes_[0][i] = makeShape(footprintOf(charts_[i], eps_), options_.padding);
+    shapes_[0][i] = makeShape(footprintOf(charts_[i], eps_), options_.padding, kFillGapsBelow);
     const Bitmap& f = shapes_[0][i].footprint;
     if (options_.rotate) {
       Bitmap turned = rotated(f);
       // A footprint that a quarter turn leaves unchanged has nothing to gain from it.
       if (turned.width == f.width && turned.bits == f.bits) symmetric_[i] = 1;
-      shapes_[1][i] = makeShape(std::move(turned), options_.padding);
+      shapes_[1][i] = makeShape(std::move(turned), options_.padding, kFillGapsBelow);
     }
     std::uint64_t h = kFnvOffsetBasis ^ (static_cast<std::uint64_t>(f.width) << 32) ^
                       static_cast<std::uint64_t>(f.height);
@@ -426,6 +429,12 @@ void fitLastPage(const Packer& packer, const ChartShapes& shapes,
       cells += shapes.shape(0, i).halfGrownCells;
     }
   const glm::ivec2 cropped(atlas.pages[last].width, atlas.pages[last].height);
+  if (std::getenv("LB_PACK_DEBUG")) {
+    long long fp = 0;
+    for (std::uint32_t i : mine) fp += shapes.shape(0, i).cells;
+    fmt::print(stderr, "charts {} cells {} halfGrown {} cropped {}x{}\n", mine.size(), fp, cells,
+               cropped.x, cropped.y);
+  }
   const glm::ivec2 crop = withAspect(cropped, options.maxAspect, pageSize);
   atlas.pages[last] = PageSize{crop.x, crop.y};
   if (mine.size() > kChartsForFullSearch) {

@@ -70,9 +70,9 @@ int fitInRow(const PageMasks& page, const Shape& shape, int padding, int y, int&
   const int top = y - padding;  // the page row under grown row 0
   next = y + 1;
   // Per row, in test order: a page row whose longest free run is too short rules out this y
-  // (below); else the groups where x may lie. Grown row r (one solid run: makeShape fills
-  // them) lies over mask bits from x + start on, so x lies in the mask's groups shifted back
-  // by that many words' groups, or one more when that is not a whole number of groups.
+  // (below); else the groups where x may lie. A run of grown row r lies over mask bits from
+  // x + start on, so x lies in the mask's groups shifted back by that many words' groups, or
+  // one more when that is not a whole number of groups.
   std::uint64_t groups = range.groups;
   for (int t = 0; t < testCount && groups; ++t) {
     const Shape::Test& test = tests[t];

@@ -1,4 +1,4 @@
-// Tested shapes (shape.h): a chart's footprint grown by the padding, its rows made solid and
+// Tested shapes (shape.h): a chart's footprint grown by the padding, its rows cut into runs
 // ordered for the search, and the largest rectangle inside it, which the search uses to pass
 // over rows where no such rectangle fits (see placement_search.h).
 #include "pack/shape.h"
@@ -13,17 +13,17 @@ namespace lightbake::packing {
 
 namespace {
 
-// The rows with a run, in the order a search tests them: the middle one, the first and the
-// last, then the midpoints between those tested, breadth first. Rows next to each other lie over
-// nearly the same free texels, so one that fails where its neighbour passed is rare; rows far
-// apart rule out an x (or a row of the page) after fewer tests.
-std::vector<Shape::Test> testsOf(const std::vector<int>& solidStart,
-                                 const std::vector<int>& requiredRun) {
+// The runs of the grown rows, in the order a search tests them: the middle row, the first and
+// the last, then the midpoints between the rows tested, breadth first; a row's runs longest
+// first. Rows next to each other lie over nearly the same free texels, so one that fails where
+// its neighbour passed is rare; rows far apart rule out an x (or a row of the page) after fewer
+// tests.
+std::vector<Shape::Test> testsOf(const std::vector<std::vector<glm::ivec2>>& runs) {
   std::vector<int> rows;
   std::vector<Shape::Test> order;
-  rows.reserve(requiredRun.size());
-  for (std::size_t r = 0; r < requiredRun.size(); ++r)
-    if (requiredRun[r] > 0) rows.push_back(static_cast<int>(r));
+  rows.reserve(runs.size());
+  for (std::size_t r = 0; r < runs.size(); ++r)
+    if (!runs[r].empty()) rows.push_back(static_cast<int>(r));
   const int n = static_cast<int>(rows.size());
   if (n == 0) return order;
   order.reserve(rows.size());
@@ -32,11 +32,13 @@ std::vector<Shape::Test> testsOf(const std::vector<int>& solidStart,
     if (taken[static_cast<std::size_t>(i)]) return;
     taken[static_cast<std::size_t>(i)] = 1;
     const int r = rows[static_cast<std::size_t>(i)];
-    const int need = requiredRun[static_cast<std::size_t>(r)];
-    order.push_back(Shape::Test{static_cast<std::int16_t>(r),
-                                static_cast<std::int16_t>(solidStart[static_cast<std::size_t>(r)]),
-                                static_cast<std::int16_t>(need),
-                                static_cast<std::int16_t>(levelOf(need))});
+    std::vector<glm::ivec2> row = runs[static_cast<std::size_t>(r)];
+    std::stable_sort(row.begin(), row.end(),
+                     [](const glm::ivec2& a, const glm::ivec2& b) { return a.y > b.y; });
+    for (const glm::ivec2& run : row)
+      order.push_back(Shape::Test{static_cast<std::int16_t>(r), static_cast<std::int16_t>(run.x),
+                                  static_cast<std::int16_t>(run.y),
+                                  static_cast<std::int16_t>(levelOf(run.y))});
   };
   take(n / 2);
   take(0);
@@ -87,9 +89,9 @@ long long halfGrownCellsOf(const Bitmap& footprint, int padding) {
   return cells;
 }
 
-// The largest rectangle inside the tested shape (rows with their runs' starts `solidStart` and
-// lengths s.requiredRun) into s.rectWidth, rectHeight and rectRow. Row spans [a, b] of the tested
-// shape give rectangles as wide as their rows' common part.
+// The largest rectangle inside the tested shape (rows with their longest runs' starts
+// `solidStart` and lengths s.requiredRun) into s.rectWidth, rectHeight and rectRow. Row spans [a,
+// b] of the tested shape give rectangles as wide as their rows' common part.
 void findLargestInnerRectangle(Shape& s, const std::vector<int>& solidStart, int padding) {
   const int h = static_cast<int>(s.requiredRun.size());
   const int minSide = 2 * padding + 1;
@@ -118,36 +120,43 @@ void findLargestInnerRectangle(Shape& s, const std::vector<int>& solidStart, int
 
 }  // namespace
 
-Shape makeShape(Bitmap footprintIn, int padding) {
+Shape makeShape(Bitmap footprintIn, int padding, int fillGapsBelow) {
   Shape s;
   s.footprint = std::move(footprintIn);
   const Bitmap& footprint = s.footprint;
   const int fh = footprint.height, h = footprint.height + 2 * padding;
   for (std::uint64_t word : footprint.bits) s.cells += __builtin_popcountll(word);
   s.halfGrownCells = halfGrownCellsOf(footprint, padding);
-  // The tested shape has its rows filled from first to last texel: a placement then never
-  // threads a chart through another's concavity (a small loss), but every row is one solid run,
-  // which lets the search jump past whole occupied runs. Occupancy stays the exact footprint.
   // Row y of the footprint grown by the padding holds footprint rows y - 2 padding to y, each
-  // grown 2 padding to the right.
-  std::vector<glm::ivec2> spans(static_cast<std::size_t>(fh));
-  for (int y = 0; y < fh; ++y) spans[static_cast<std::size_t>(y)] = rowSpan(footprint, y);
-  std::vector<int> solidStart(static_cast<std::size_t>(h), -1);
+  // grown 2 padding to the right. Its gaps narrower than fillGapsBelow are filled: a placement
+  // then never threads a chart through such a gap (a small loss), and rows of fewer, longer
+  // runs let the search jump past whole occupied runs. Occupancy stays the exact footprint.
+  Bitmap grown(footprint.width + 2 * padding, 1);
+  std::vector<std::vector<glm::ivec2>> runs(static_cast<std::size_t>(h));
   s.requiredRun.assign(h, 0);
+  std::vector<int> longestStart(static_cast<std::size_t>(h), -1);
   for (int y = 0; y < h; ++y) {
-    int first = INT_MAX, last = -1;
-    for (int src = std::max(0, y - 2 * padding); src <= std::min(fh - 1, y); ++src) {
-      const glm::ivec2 span = spans[static_cast<std::size_t>(src)];
-      if (span.x < 0) continue;
-      first = std::min(first, span.x);
-      last = std::max(last, span.y + 2 * padding);
+    std::fill(grown.bits.begin(), grown.bits.end(), 0);
+    for (int src = std::max(0, y - 2 * padding); src <= std::min(fh - 1, y); ++src)
+      for (int k = 0; k < footprint.words; ++k) grown.bits[k] |= footprint.row(src)[k];
+    growRight(grown.bits.data(), grown.words, 2 * padding);
+    std::vector<glm::ivec2>& row = runs[static_cast<std::size_t>(y)];
+    for (int x = nextBit(grown, 0, 0, true); x < grown.width;) {
+      const int end = nextBit(grown, 0, x, false);
+      if (!row.empty() && x - (row.back().x + row.back().y) < fillGapsBelow)
+        row.back().y = end - row.back().x;
+      else
+        row.emplace_back(x, end - x);
+      x = end < grown.width ? nextBit(grown, 0, end, true) : grown.width;
     }
-    if (last < 0) continue;
-    solidStart[static_cast<std::size_t>(y)] = first;
-    s.requiredRun[y] = last - first + 1;
+    for (const glm::ivec2& run : row)
+      if (run.y > s.requiredRun[y]) {
+        s.requiredRun[y] = run.y;
+        longestStart[static_cast<std::size_t>(y)] = run.x;
+      }
   }
-  findLargestInnerRectangle(s, solidStart, padding);
-  s.tests = testsOf(solidStart, s.requiredRun);
+  findLargestInnerRectangle(s, longestStart, padding);
+  s.tests = testsOf(runs);
   return s;
 }
 
@@ -159,7 +168,8 @@ Shape rectangleShape(int w, int h, int padding) {
   s.footprint.height = h;
   s.cells = w * h;
   s.requiredRun.assign(static_cast<std::size_t>(h + 2 * padding), w + 2 * padding);
-  s.tests = testsOf(std::vector<int>(s.requiredRun.size(), 0), s.requiredRun);
+  s.tests = testsOf(std::vector<std::vector<glm::ivec2>>(
+      s.requiredRun.size(), std::vector<glm::ivec2>{glm::ivec2(0, w + 2 * padding)}));
   return s;
 }
 

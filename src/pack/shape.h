@@ -1,6 +1,6 @@
 // A chart as the placement search tests it: its footprint (the texels it occupies, kept exact)
-// and its tested shape, the footprint grown by the padding with each row filled from its first
-// to its last texel, so that every row is one solid run a page's run masks test at once.
+// and its tested shape, the footprint grown by the padding, each row as its runs, so that a
+// page's run masks test a run at 64 columns at once.
 #pragma once
 
 #include <cstdint>
@@ -12,10 +12,10 @@ namespace lightbake::packing {
 
 struct Shape {
   Bitmap footprint;
-  // Per row of the tested shape (footprint height + 2 x padding rows): its run's length, 0 for
-  // an empty row.
+  // Per row of the tested shape (footprint height + 2 x padding rows): its longest run's
+  // length, 0 for an empty row.
   std::vector<int> requiredRun;
-  // The grown rows with a run, in the order a search tests them, each with its run's start,
+  // The runs of the grown rows, in the order a search tests them, each with its row, start,
   // length and levelOf(length). 16 bits hold them (pages are at most 16384 texels wide, the
   // padding under a quarter of that) and keep the shapes of many charts small.
   struct Test {
@@ -33,8 +33,9 @@ struct Shape {
   int rectWidth = 0, rectHeight = 0, rectRow = 0;
 };
 
-// The shape of a chart with this footprint, `padding` texels from any other.
-Shape makeShape(Bitmap footprint, int padding);
+// The shape of a chart with this footprint, `padding` texels from any other; gaps in its grown
+// rows narrower than `fillGapsBelow` are filled (INT_MAX: every row one solid run).
+Shape makeShape(Bitmap footprint, int padding, int fillGapsBelow);
 
 // A solid w x h rectangle's tested shape, for searches only (its footprint holds no bits, as it
 // is never placed).
