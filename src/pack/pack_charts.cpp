@@ -406,6 +406,13 @@ std::vector<double> trialAspects(float maxAspect, bool few) {
 constexpr std::size_t kChartsForFullSearch = 2000;
 // A last page of at most this many charts is searched finer: more aspects, sides to 1/128.
 constexpr std::size_t kFewCharts = 500;
+// Many charts fill about this much of a page with their cells grown by half the padding (the
+// dutch ship 0.93, zdm2 0.97): a page that they should fill is a little wider than that
+// suggests, so that it comes out square or taller, never too wide.
+constexpr double kExpectedFill = 0.97;
+// Charts whose square page would take less than this share of a full page go to that square
+// page first: packing them would rarely fail there.
+constexpr double kOnePageShare = 0.6;
 
 // Without power-of-two pages, every page is cropped to what it holds, and the last one becomes
 // the smallest rectangle, no more elongated than maxAspect, that its charts pack into: at each
@@ -429,12 +436,6 @@ void fitLastPage(const Packer& packer, const ChartShapes& shapes,
       cells += shapes.shape(0, i).halfGrownCells;
     }
   const glm::ivec2 cropped(atlas.pages[last].width, atlas.pages[last].height);
-  if (std::getenv("LB_PACK_DEBUG")) {
-    long long fp = 0;
-    for (std::uint32_t i : mine) fp += shapes.shape(0, i).cells;
-    fmt::print(stderr, "charts {} cells {} halfGrown {} cropped {}x{}\n", mine.size(), fp, cells,
-               cropped.x, cropped.y);
-  }
   const glm::ivec2 crop = withAspect(cropped, options.maxAspect, pageSize);
   atlas.pages[last] = PageSize{crop.x, crop.y};
   if (mine.size() > kChartsForFullSearch) {
@@ -598,29 +599,61 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   ChartShapes shapes(atlas.charts.charts, order, eps, options);
   const Packer packer(shapes, options);
 
-  // Shapes are made on one thread while the charts are placed on another.
   std::vector<Page> pages;
   atlas.placements.assign(atlas.charts.charts.size(), ChartPlacement{});
-  bool packed = false;
-  tbb::parallel_invoke(
-      [&] {
-        while (shapes.makeNext()) {
-        }
-      },
-      [&] {
-        packed = packer.packInto(pages, order, pageSize, pageSize, true, true, atlas.placements);
-      });
+  bool packed = false, fitted = false;
+  if (!options.pow2 && order.size() > kChartsForFullSearch) {
+    // Many charts, pages of any size: when they would take well under a page, they go straight
+    // to one page about as wide as it would be tall once full, rather than to a full page first
+    // and then again to a page of a better shape. Each chart's shapes are independent, so they
+    // are made first, in parallel.
+    tbb::parallel_for(0, tbb::this_task_arena::max_concurrency(), [&](int) {
+      while (shapes.makeNext()) {
+      }
+    });
+    long long cells = 0;
+    for (std::uint32_t i : order) cells += shapes.shape(0, i).halfGrownCells;
+    const double side = std::ceil(std::sqrt(static_cast<double>(cells) / kExpectedFill));
+    if (side * side < kOnePageShare * pageSize * pageSize) {
+      std::vector<ChartPlacement> placed = atlas.placements;
+      fitted =
+          packer.packInto(pages, order, static_cast<int>(side), pageSize, false, false, placed);
+      if (fitted) {
+        atlas.placements = std::move(placed);
+        packed = true;
+      } else {
+        pages.clear();
+      }
+    }
+  }
+  // Shapes are made on one thread while the charts are placed on another.
+  if (!fitted)
+    tbb::parallel_invoke(
+        [&] {
+          while (shapes.makeNext()) {
+          }
+        },
+        [&] {
+          packed = packer.packInto(pages, order, pageSize, pageSize, true, true, atlas.placements);
+        });
   if (!packed)
     throw PagesExceeded{
         fmt::format("the charts need more than {} pages of {}x{} at {} texels per "
                     "unit",
                     options.maxPages, pageSize, pageSize, charts.texelsPerUnit)};
   atlas.pages.assign(pages.size(), PageSize{pageSize, pageSize});
+  if (fitted) {
+    // Cropped to what it holds, no more elongated than maxAspect.
+    cropPages(shapes, atlas);
+    const glm::ivec2 size = withAspect(glm::ivec2(atlas.pages[0].width, atlas.pages[0].height),
+                                       options.maxAspect, pageSize);
+    atlas.pages[0] = PageSize{size.x, size.y};
+  }
   pages.clear();
 
   if (options.pow2)
     shrinkLastPage(packer, shapes, order, pageSize, options.padding, options.maxAspect, atlas);
-  else
+  else if (!fitted)
     fitLastPage(packer, shapes, order, options, atlas);
 
   std::vector<std::uint8_t> hasUV;
