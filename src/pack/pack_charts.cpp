@@ -108,7 +108,8 @@ class ChartShapes {
       Bitmap turned = rotated(f);
       // A footprint that a quarter turn leaves unchanged has nothing to gain from it.
       if (turned.width == f.width && turned.bits == f.bits) symmetric_[i] = 1;
-      shapes_[1][i] = makeShape(std::move(turned), options_.padding, kFillGapsBelow);
+      shapes_[1][i] = makeShape(std::move(turned), options_.padding, kFillGapsBelow,
+                                shapes_[0][i].halfGrownCells);
     }
     std::uint64_t h = kFnvOffsetBasis ^ (static_cast<std::uint64_t>(f.width) << 32) ^
                       static_cast<std::uint64_t>(f.height);

@@ -18,27 +18,33 @@ namespace {
 // first. Rows next to each other lie over nearly the same free texels, so one that fails where
 // its neighbour passed is rare; rows far apart rule out an x (or a row of the page) after fewer
 // tests.
-std::vector<Shape::Test> testsOf(const std::vector<std::vector<glm::ivec2>>& runs) {
+std::vector<Shape::Test> testsOf(const std::vector<glm::ivec2>& runs,
+                                 const std::vector<int>& rowBegin) {
   std::vector<int> rows;
   std::vector<Shape::Test> order;
-  rows.reserve(runs.size());
-  for (std::size_t r = 0; r < runs.size(); ++r)
-    if (!runs[r].empty()) rows.push_back(static_cast<int>(r));
+  const int h = static_cast<int>(rowBegin.size()) - 1;
+  rows.reserve(static_cast<std::size_t>(h));
+  for (int r = 0; r < h; ++r)
+    if (rowBegin[static_cast<std::size_t>(r) + 1] > rowBegin[static_cast<std::size_t>(r)])
+      rows.push_back(r);
   const int n = static_cast<int>(rows.size());
   if (n == 0) return order;
-  order.reserve(rows.size());
+  order.reserve(runs.size());
   std::vector<std::uint8_t> taken(rows.size(), 0);
   auto take = [&](int i) {
     if (taken[static_cast<std::size_t>(i)]) return;
     taken[static_cast<std::size_t>(i)] = 1;
     const int r = rows[static_cast<std::size_t>(i)];
-    std::vector<glm::ivec2> row = runs[static_cast<std::size_t>(r)];
-    std::stable_sort(row.begin(), row.end(),
-                     [](const glm::ivec2& a, const glm::ivec2& b) { return a.y > b.y; });
-    for (const glm::ivec2& run : row)
+    const std::size_t first = order.size();
+    for (int k = rowBegin[static_cast<std::size_t>(r)];
+         k < rowBegin[static_cast<std::size_t>(r) + 1]; ++k) {
+      const glm::ivec2 run = runs[static_cast<std::size_t>(k)];
       order.push_back(Shape::Test{static_cast<std::int16_t>(r), static_cast<std::int16_t>(run.x),
                                   static_cast<std::int16_t>(run.y),
                                   static_cast<std::int16_t>(levelOf(run.y))});
+    }
+    std::stable_sort(order.begin() + static_cast<std::ptrdiff_t>(first), order.end(),
+                     [](const Shape::Test& a, const Shape::Test& b) { return a.need > b.need; });
   };
   take(n / 2);
   take(0);
@@ -120,19 +126,20 @@ void findLargestInnerRectangle(Shape& s, const std::vector<int>& solidStart, int
 
 }  // namespace
 
-Shape makeShape(Bitmap footprintIn, int padding, int fillGapsBelow) {
+Shape makeShape(Bitmap footprintIn, int padding, int fillGapsBelow, long long halfGrownCells) {
   Shape s;
   s.footprint = std::move(footprintIn);
   const Bitmap& footprint = s.footprint;
   const int fh = footprint.height, h = footprint.height + 2 * padding;
   for (std::uint64_t word : footprint.bits) s.cells += __builtin_popcountll(word);
-  s.halfGrownCells = halfGrownCellsOf(footprint, padding);
+  s.halfGrownCells = halfGrownCells >= 0 ? halfGrownCells : halfGrownCellsOf(footprint, padding);
   // Row y of the footprint grown by the padding holds footprint rows y - 2 padding to y, each
   // grown 2 padding to the right. Its gaps narrower than fillGapsBelow are filled: a placement
   // then never threads a chart through such a gap (a small loss), and rows of fewer, longer
   // runs let the search jump past whole occupied runs. Occupancy stays the exact footprint.
   Bitmap grown(footprint.width + 2 * padding, 1);
-  std::vector<std::vector<glm::ivec2>> runs(static_cast<std::size_t>(h));
+  std::vector<glm::ivec2> runs;  // (start, length), row after row
+  std::vector<int> rowBegin(static_cast<std::size_t>(h) + 1, 0);
   s.requiredRun.assign(h, 0);
   std::vector<int> longestStart(static_cast<std::size_t>(h), -1);
   for (int y = 0; y < h; ++y) {
@@ -140,23 +147,24 @@ Shape makeShape(Bitmap footprintIn, int padding, int fillGapsBelow) {
     for (int src = std::max(0, y - 2 * padding); src <= std::min(fh - 1, y); ++src)
       for (int k = 0; k < footprint.words; ++k) grown.bits[k] |= footprint.row(src)[k];
     growRight(grown.bits.data(), grown.words, 2 * padding);
-    std::vector<glm::ivec2>& row = runs[static_cast<std::size_t>(y)];
+    const std::size_t begin = runs.size();
     for (int x = nextBit(grown, 0, 0, true); x < grown.width;) {
       const int end = nextBit(grown, 0, x, false);
-      if (!row.empty() && x - (row.back().x + row.back().y) < fillGapsBelow)
-        row.back().y = end - row.back().x;
+      if (runs.size() > begin && x - (runs.back().x + runs.back().y) < fillGapsBelow)
+        runs.back().y = end - runs.back().x;
       else
-        row.emplace_back(x, end - x);
+        runs.emplace_back(x, end - x);
       x = end < grown.width ? nextBit(grown, 0, end, true) : grown.width;
     }
-    for (const glm::ivec2& run : row)
-      if (run.y > s.requiredRun[y]) {
-        s.requiredRun[y] = run.y;
-        longestStart[static_cast<std::size_t>(y)] = run.x;
+    rowBegin[static_cast<std::size_t>(y) + 1] = static_cast<int>(runs.size());
+    for (std::size_t k = begin; k < runs.size(); ++k)
+      if (runs[k].y > s.requiredRun[y]) {
+        s.requiredRun[y] = runs[k].y;
+        longestStart[static_cast<std::size_t>(y)] = runs[k].x;
       }
   }
   findLargestInnerRectangle(s, longestStart, padding);
-  s.tests = testsOf(runs);
+  s.tests = testsOf(runs, rowBegin);
   return s;
 }
 
@@ -168,8 +176,10 @@ Shape rectangleShape(int w, int h, int padding) {
   s.footprint.height = h;
   s.cells = w * h;
   s.requiredRun.assign(static_cast<std::size_t>(h + 2 * padding), w + 2 * padding);
-  s.tests = testsOf(std::vector<std::vector<glm::ivec2>>(
-      s.requiredRun.size(), std::vector<glm::ivec2>{glm::ivec2(0, w + 2 * padding)}));
+  std::vector<int> rowBegin(s.requiredRun.size() + 1);
+  for (std::size_t r = 0; r < rowBegin.size(); ++r) rowBegin[r] = static_cast<int>(r);
+  s.tests = testsOf(std::vector<glm::ivec2>(s.requiredRun.size(), glm::ivec2(0, w + 2 * padding)),
+                    rowBegin);
   return s;
 }
 

@@ -35,7 +35,9 @@ struct Shape {
 
 // The shape of a chart with this footprint, `padding` texels from any other; gaps in its grown
 // rows narrower than `fillGapsBelow` are filled (INT_MAX: every row one solid run).
-Shape makeShape(Bitmap footprint, int padding, int fillGapsBelow);
+// `halfGrownCells`, when not negative, is taken as the footprint's (that of the same footprint
+// turned, which has as many), else counted.
+Shape makeShape(Bitmap footprint, int padding, int fillGapsBelow, long long halfGrownCells = -1);
 
 // A solid w x h rectangle's tested shape, for searches only (its footprint holds no bits, as it
 // is never placed).
