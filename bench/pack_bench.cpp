@@ -3,7 +3,8 @@
 //   pack_bench SCENE TEXELS_PER_UNIT [--pow2|--no-pow2] [REPEAT] [PADDING]
 //       Loads SCENE, cuts it at contacts and unwraps it as `lightbake unwrap` does, then packs
 //       the charts REPEAT times (default 5) with --max-size 2048 --max-pages 64 and the padding
-//       (default 2), and prints one line: the least pack time in seconds, the pages, the
+//       (default 2), and prints one line: the least pack time in seconds, the mean CPU seconds
+//       (all threads) per packing, the pages, the
 //       utilization, overlapping texels and padding violations (measured by
 //       lightbake::measureAtlas on the final UVs). bench/atlas_vs_xatlas.py times whole runs;
 //       this tool is for comparing packers on the same charts.
@@ -12,6 +13,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+
+#include <sys/resource.h>
 
 #include <lightbake/lightbake.h>
 
@@ -35,20 +38,31 @@ int main(int argc, char** argv) {
     const lightbake::Charts charts = lightbake::unwrap(scene, unwrap);
     double best = 1e30;
     lightbake::Atlas atlas;
+    // CPU seconds of the whole process (every thread), per packing: steadier than the wall
+    // clock on a machine that others share.
+    auto cpuSeconds = [] {
+      rusage u{};
+      getrusage(RUSAGE_SELF, &u);
+      return u.ru_utime.tv_sec + u.ru_stime.tv_sec +
+             1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+    };
+    const double cpuStart = cpuSeconds();
     for (int k = 0; k < repeat; ++k) {
       const auto start = std::chrono::steady_clock::now();
       atlas = lightbake::pack(scene, charts, pack);
       best = std::min(
           best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
+    const double cpu = (cpuSeconds() - cpuStart) / repeat;
     const lightbake::AtlasStats stats = lightbake::measureAtlas(scene, atlas, pack.padding);
     std::string pages;
     for (const lightbake::PageSize& p : atlas.pages)
       pages +=
           (pages.empty() ? "" : ",") + std::to_string(p.width) + "x" + std::to_string(p.height);
-    std::printf("charts %zu pack %.4f s pages %s util %.4f overlap %lld violations %lld\n",
-                stats.charts, best, pages.c_str(), stats.utilization, stats.overlappingTexels,
-                stats.paddingViolations);
+    std::printf(
+        "charts %zu pack %.4f s cpu %.4f s pages %s util %.4f overlap %lld violations %lld\n",
+        stats.charts, best, cpu, pages.c_str(), stats.utilization, stats.overlappingTexels,
+        stats.paddingViolations);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pack_bench: %s\n", e.what());
     return 1;
