@@ -415,14 +415,35 @@ constexpr double kExpectedFill = 0.97;
 // page first: packing them would rarely fail there.
 constexpr double kOnePageShare = 0.6;
 
+// A last page of at most this many charts is also tried in a second order (see trialOrders).
+constexpr std::size_t kChartsForTwoOrders = 64;
+
+// The orders a last page's charts are tried in: the packing order and, for very few charts,
+// largest bounding rectangle first too: which packs tighter depends on their shapes (a sphere's
+// 11 charts: 0.547 then 0.572 of the page; the Cornell box OBJ's 20: 0.887 then 0.891).
+std::vector<std::vector<std::uint32_t>> trialOrders(const ChartShapes& shapes,
+                                                    const std::vector<std::uint32_t>& mine) {
+  std::vector<std::vector<std::uint32_t>> orders{mine};
+  if (mine.size() > kChartsForTwoOrders) return orders;
+  std::vector<std::uint32_t> byBox = mine;
+  auto box = [&](std::uint32_t i) {
+    const Bitmap& f = shapes.shape(0, i).footprint;
+    return static_cast<long long>(f.width) * f.height;
+  };
+  std::stable_sort(byBox.begin(), byBox.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return box(a) > box(b); });
+  orders.push_back(std::move(byBox));
+  return orders;
+}
+
 // Without power-of-two pages, every page is cropped to what it holds, and the last one becomes
-// the smallest rectangle, no more elongated than maxAspect, that its charts pack into: at each
-// of a few aspects in turn, the least short side at which they pack is bisected (every step a
-// packing of the page's charts, from the side at which they would fill the page to the side at
-// which it would be as large as the best so far), then cropped to what they cover. The
-// smallest wins (ties: the first aspect). One aspect after another, so the result is the same
-// at any thread count.
-// Long: one search, its bounds and bisection kept together.
+// the smallest rectangle, no more elongated than maxAspect, that its charts pack into: in each
+// of its trial orders and at each of a few aspects in turn, the least short side at which they pack
+// is bisected (every step a packing of the page's charts, from the side at which they would fill
+// the page to the side at which it would be as large as the best so far), then cropped to what they
+// cover. The smallest wins (ties: the first order, then the first aspect). One after another, so
+// the result is the same at any thread count. Long: one search, its bounds and bisection kept
+// together.
 void fitLastPage(const Packer& packer, const ChartShapes& shapes,
                  const std::vector<std::uint32_t>& order, const PackOptions& options,
                  Atlas& atlas) {
@@ -473,46 +494,48 @@ void fitLastPage(const Packer& packer, const ChartShapes& shapes,
   auto area = [](glm::ivec2 d) { return static_cast<long long>(d.x) * d.y; };
   long long bestArea = area(crop);
   std::vector<ChartPlacement> best, placed;
-  for (double aspect : aspects) {
-    const double a = std::abs(aspect);
-    auto dims = [&](int side) {
-      const int along = std::min(pageSize, static_cast<int>(std::ceil(a * side)));
-      return aspect > 0 ? glm::ivec2(along, side) : glm::ivec2(side, along);
-    };
-    // From the side where the charts grown by half the padding would fill the page ...
-    int lo = 1;
-    while (lo < pageSize && area(dims(lo) + 2 * half) < cells) ++lo;
-    // ... to the largest whose page is smaller than the best so far.
-    int hi = lo;
-    while (hi < pageSize && area(dims(hi + 1)) < bestArea) ++hi;
-    if (area(dims(hi)) >= bestArea) continue;
-    auto packs = [&](int side) {
-      placed = atlas.placements;
-      std::vector<Page> pages;
-      return packer.packInto(pages, mine, dims(side).x, dims(side).y, false, false, placed);
-    };
-    if (!packs(hi)) continue;
-    std::vector<ChartPlacement> found = placed;
-    glm::ivec2 size = dims(hi);
-    // Bisection to within 1/precision of the side (each step a packing).
-    while (hi - lo > std::max(0, hi / precision)) {
-      const int mid = lo + (hi - lo) / 2;
-      if (packs(mid)) {
-        hi = mid;
-        found = placed;
-        size = dims(mid);
-      } else {
-        lo = mid + 1;
+  const std::vector<std::vector<std::uint32_t>> orders = trialOrders(shapes, mine);
+  for (const std::vector<std::uint32_t>& which : orders)
+    for (double aspect : aspects) {
+      const double a = std::abs(aspect);
+      auto dims = [&](int side) {
+        const int along = std::min(pageSize, static_cast<int>(std::ceil(a * side)));
+        return aspect > 0 ? glm::ivec2(along, side) : glm::ivec2(side, along);
+      };
+      // From the side where the charts grown by half the padding would fill the page ...
+      int lo = 1;
+      while (lo < pageSize && area(dims(lo) + 2 * half) < cells) ++lo;
+      // ... to the largest whose page is smaller than the best so far.
+      int hi = lo;
+      while (hi < pageSize && area(dims(hi + 1)) < bestArea) ++hi;
+      if (area(dims(hi)) >= bestArea) continue;
+      auto packs = [&](int side) {
+        placed = atlas.placements;
+        std::vector<Page> pages;
+        return packer.packInto(pages, which, dims(side).x, dims(side).y, false, false, placed);
+      };
+      if (!packs(hi)) continue;
+      std::vector<ChartPlacement> found = placed;
+      glm::ivec2 size = dims(hi);
+      // Bisection to within 1/precision of the side (each step a packing).
+      while (hi - lo > std::max(0, hi / precision)) {
+        const int mid = lo + (hi - lo) / 2;
+        if (packs(mid)) {
+          hi = mid;
+          found = placed;
+          size = dims(mid);
+        } else {
+          lo = mid + 1;
+        }
+      }
+      size = withAspect(glm::min(extentOnPage(shapes, mine, found), size), options.maxAspect,
+                        pageSize);
+      if (area(size) < bestArea) {
+        bestArea = area(size);
+        best = std::move(found);
+        atlas.pages[last] = PageSize{size.x, size.y};
       }
     }
-    size =
-        withAspect(glm::min(extentOnPage(shapes, mine, found), size), options.maxAspect, pageSize);
-    if (area(size) < bestArea) {
-      bestArea = area(size);
-      best = std::move(found);
-      atlas.pages[last] = PageSize{size.x, size.y};
-    }
-  }
   if (best.empty()) return;
   for (std::uint32_t i : mine) {
     atlas.placements[i] = best[i];
