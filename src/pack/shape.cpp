@@ -43,8 +43,10 @@ std::vector<Shape::Test> testsOf(const std::vector<glm::ivec2>& runs,
                                   static_cast<std::int16_t>(run.y),
                                   static_cast<std::int16_t>(levelOf(run.y))});
     }
-    std::stable_sort(order.begin() + static_cast<std::ptrdiff_t>(first), order.end(),
-                     [](const Shape::Test& a, const Shape::Test& b) { return a.need > b.need; });
+    // Longest first, ties in x order: an insertion sort, as a row has few runs.
+    for (std::size_t k = first + 1; k < order.size(); ++k)
+      for (std::size_t j = k; j > first && order[j - 1].need < order[j].need; --j)
+        std::swap(order[j - 1], order[j]);
   };
   take(n / 2);
   take(0);
