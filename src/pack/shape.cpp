@@ -20,17 +20,20 @@ namespace {
 // tests.
 std::vector<Shape::Test> testsOf(const std::vector<glm::ivec2>& runs,
                                  const std::vector<int>& rowBegin) {
-  std::vector<int> rows;
+  // Scratch kept per thread: shapes are made by the thousand.
+  thread_local std::vector<int> rows;
+  thread_local std::vector<std::uint8_t> taken;
+  thread_local std::vector<std::pair<int, int>> spans;
+  rows.clear();
   std::vector<Shape::Test> order;
   const int h = static_cast<int>(rowBegin.size()) - 1;
-  rows.reserve(static_cast<std::size_t>(h));
   for (int r = 0; r < h; ++r)
     if (rowBegin[static_cast<std::size_t>(r) + 1] > rowBegin[static_cast<std::size_t>(r)])
       rows.push_back(r);
   const int n = static_cast<int>(rows.size());
   if (n == 0) return order;
   order.reserve(runs.size());
-  std::vector<std::uint8_t> taken(rows.size(), 0);
+  taken.assign(rows.size(), 0);
   auto take = [&](int i) {
     if (taken[static_cast<std::size_t>(i)]) return;
     taken[static_cast<std::size_t>(i)] = 1;
@@ -51,7 +54,7 @@ std::vector<Shape::Test> testsOf(const std::vector<glm::ivec2>& runs,
   take(n / 2);
   take(0);
   take(n - 1);
-  std::vector<std::pair<int, int>> spans{{0, n / 2}, {n / 2, n - 1}};
+  spans.assign({{0, n / 2}, {n / 2, n - 1}});
   for (std::size_t k = 0; k < spans.size(); ++k) {
     const auto [a, b] = spans[k];
     if (b - a < 2) continue;
@@ -81,19 +84,22 @@ void growRight(std::uint64_t* row, int words, int d) {
 // Cells of the footprint grown by half the padding (rounded down): see Shape::halfGrownCells.
 long long halfGrownCellsOf(const Bitmap& footprint, int padding) {
   const int k = padding / 2;
-  Bitmap half(footprint.width + 2 * k, footprint.height + 2 * k);
-  std::vector<std::uint64_t> grown(static_cast<std::size_t>(half.words));
+  const int words = (footprint.width + 2 * k + 63) / 64;
+  // Scratch kept per thread: shapes are made by the thousand.
+  thread_local std::vector<std::uint64_t> half, grown;
+  half.assign(static_cast<std::size_t>(words) * (footprint.height + 2 * k), 0);
+  grown.resize(static_cast<std::size_t>(words));
   for (int y = 0; y < footprint.height; ++y) {
     std::fill(grown.begin(), grown.end(), 0);
     std::copy(footprint.row(y), footprint.row(y) + footprint.words, grown.begin());
-    growRight(grown.data(), half.words, 2 * k);
+    growRight(grown.data(), words, 2 * k);
     for (int d = 0; d <= 2 * k; ++d) {
-      std::uint64_t* dst = half.row(y + d);
-      for (int j = 0; j < half.words; ++j) dst[j] |= grown[static_cast<std::size_t>(j)];
+      std::uint64_t* dst = &half[static_cast<std::size_t>(y + d) * words];
+      for (int j = 0; j < words; ++j) dst[j] |= grown[static_cast<std::size_t>(j)];
     }
   }
   long long cells = 0;
-  for (std::uint64_t word : half.bits) cells += __builtin_popcountll(word);
+  for (std::uint64_t word : half) cells += __builtin_popcountll(word);
   return cells;
 }
 
@@ -139,11 +145,18 @@ Shape makeShape(Bitmap footprintIn, int padding, int fillGapsBelow, long long ha
   // grown 2 padding to the right. Its gaps narrower than fillGapsBelow are filled: a placement
   // then never threads a chart through such a gap (a small loss), and rows of fewer, longer
   // runs let the search jump past whole occupied runs. Occupancy stays the exact footprint.
-  Bitmap grown(footprint.width + 2 * padding, 1);
-  std::vector<glm::ivec2> runs;  // (start, length), row after row
-  std::vector<int> rowBegin(static_cast<std::size_t>(h) + 1, 0);
+  // Scratch kept per thread: shapes are made by the thousand.
+  thread_local Bitmap grown;
+  grown.width = footprint.width + 2 * padding;
+  grown.height = 1;
+  grown.words = (grown.width + 63) / 64;
+  grown.bits.resize(static_cast<std::size_t>(grown.words));
+  thread_local std::vector<glm::ivec2> runs;  // (start, length), row after row
+  thread_local std::vector<int> rowBegin, longestStart;
+  runs.clear();
+  rowBegin.assign(static_cast<std::size_t>(h) + 1, 0);
+  longestStart.assign(static_cast<std::size_t>(h), -1);
   s.requiredRun.assign(h, 0);
-  std::vector<int> longestStart(static_cast<std::size_t>(h), -1);
   for (int y = 0; y < h; ++y) {
     std::fill(grown.bits.begin(), grown.bits.end(), 0);
     for (int src = std::max(0, y - 2 * padding); src <= std::min(fh - 1, y); ++src)
