@@ -890,6 +890,59 @@ TEST_P(PackModes, MaxAspectBoundsTheLastPage) {
   EXPECT_THROW(checkPackOptions(bad), OptionsError);
 }
 
+// Two combs, charts made by hand at 1 texel per metre, each a 40 x 8 back with teeth 4 wide and
+// 20 long: one with 4 teeth pointing up, at x = 0, 12, 24 and 36; the other with 3 teeth pointing
+// down, at x = 6, 18 and 30. Interlocked, each tooth 2 texels (the padding) from its
+// neighbours and from the other back, they take 40 x 38 texels, and without power-of-two pages
+// that is the page. (A shape tested as solid rows, each from its first texel to its last, cannot
+// take a neighbour between its teeth: the combs would need 40 x 58 or 82 x 28.)
+TEST(PackTest, CombsInterlock) {
+  MeshData mesh;
+  auto rect = [&](float x0, float z0, float x1, float z1) {
+    const auto first = static_cast<std::uint32_t>(mesh.positions.size());
+    for (const glm::vec3& p :
+         {glm::vec3(x0, 0, z0), glm::vec3(x0, 0, z1), glm::vec3(x1, 0, z1), glm::vec3(x1, 0, z0)}) {
+      mesh.positions.push_back(p);
+      mesh.normals.push_back(glm::vec3(0, 1, 0));
+    }
+    for (std::uint32_t k : {0u, 1u, 2u, 0u, 2u, 3u}) mesh.indices.push_back(first + k);
+  };
+  rect(0, 0, 40, 8);  // the first comb's back, then its teeth
+  for (float x : {0.0f, 12.0f, 24.0f, 36.0f}) rect(x, 8, x + 4, 28);
+  rect(100, 20, 140, 28);  // the second comb, far from it in the scene
+  for (float x : {6.0f, 18.0f, 30.0f}) rect(100 + x, 0, 104 + x, 20);
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({mesh})}});
+  const Scene scene = loadBuilt(b);
+  ASSERT_EQ(scene.triangles.size(), 18u);
+  Charts charts;
+  charts.mode = UnwrapMode::Charts;
+  charts.texelsPerUnit = 1.0f;
+  charts.chartOfTriangle.assign(18, 0);
+  charts.charts.resize(2);
+  for (std::uint32_t t = 0; t < 18; ++t) {
+    const int c = t < 10 ? 0 : 1;
+    charts.chartOfTriangle[t] = c;
+    charts.charts[c].triangles.push_back(t);
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3 p = scene.positions[scene.triangles[t][k]];
+      charts.charts[c].uvs.push_back(glm::vec2(c == 0 ? p.x : p.x - 100.0f, p.z));
+    }
+  }
+  PackOptions po;
+  po.pow2 = false;
+  // Turned, the teeth would run along the rows, which solid rows handle as well.
+  po.rotate = false;
+  const Atlas atlas = pack(scene, charts, po);
+  expectCleanAtlas(scene, atlas, po);
+  ASSERT_EQ(atlas.pages.size(), 1u);
+  EXPECT_LE(static_cast<long long>(atlas.pages[0].width) * atlas.pages[0].height, 40 * 38)
+      << atlas.pages[0].width << " x " << atlas.pages[0].height;
+  const AtlasStats stats = measureAtlas(scene, atlas, po.padding);
+  EXPECT_EQ(stats.overlappingTexels, 0);
+  EXPECT_EQ(stats.paddingViolations, 0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Determinism: the same input gives the same atlas, bit for bit, whatever the thread count (the
 // packer searches for several charts at once when it has more than one thread).
