@@ -943,6 +943,34 @@ TEST(PackTest, CombsInterlock) {
   EXPECT_EQ(stats.paddingViolations, 0);
 }
 
+// Many charts (2400 random quads at 4 texels per metre, some 120,000 texels with their padding)
+// without power-of-two pages: they go straight to one page of about their size, not a strip of
+// the full width, no more elongated than maxAspect, clean, and the same with one thread.
+TEST(PackTest, ManyChartsGetAPageOfTheirSize) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({randomQuads(2400, 20261222u)}, "quads")}});
+  const Scene scene = loadBuilt(b);
+  PackOptions po;
+  po.pow2 = false;
+  const Atlas atlas = unwrapAndPack(scene, UnwrapMode::Charts, 4.0f, po);
+  ASSERT_GT(atlas.charts.charts.size(), 2000u);
+  expectCleanAtlas(scene, atlas, po);
+  ASSERT_EQ(atlas.pages.size(), 1u);
+  const PageSize page = atlas.pages[0];
+  EXPECT_LE(std::max(page.width, page.height), 2 * std::min(page.width, page.height) + 1);
+  EXPECT_LE(std::max(page.width, page.height), 512) << page.width << " x " << page.height;
+  const AtlasStats stats = measureAtlas(scene, atlas, po.padding);
+  EXPECT_EQ(stats.overlappingTexels, 0);
+  EXPECT_EQ(stats.paddingViolations, 0);
+  Atlas one;
+  tbb::task_arena oneThread(1);
+  oneThread.execute([&] { one = unwrapAndPack(scene, UnwrapMode::Charts, 4.0f, po); });
+  ASSERT_EQ(one.pages.size(), 1u);
+  EXPECT_EQ(one.pages[0].width, page.width);
+  EXPECT_EQ(one.pages[0].height, page.height);
+  EXPECT_EQ(one.uvs.cornerUVs, atlas.uvs.cornerUVs);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Determinism: the same input gives the same atlas, bit for bit, whatever the thread count (the
 // packer searches for several charts at once when it has more than one thread).
