@@ -438,12 +438,12 @@ std::vector<std::vector<std::uint32_t>> trialOrders(const ChartShapes& shapes,
 
 // Without power-of-two pages, every page is cropped to what it holds, and the last one becomes
 // the smallest rectangle, no more elongated than maxAspect, that its charts pack into: in each
-// of its trial orders and at each of a few aspects in turn, the least short side at which they pack
-// is bisected (every step a packing of the page's charts, from the side at which they would fill
-// the page to the side at which it would be as large as the best so far), then cropped to what they
-// cover. The smallest wins (ties: the first order, then the first aspect). One after another, so
-// the result is the same at any thread count. Long: one search, its bounds and bisection kept
-// together.
+// of its trial orders and at each of a few aspects in turn, the least short side at which they
+// pack is bisected (every step a packing of the page's charts, from the side at which they
+// would fill the page to the side at which it would be as large as the best so far), then
+// cropped to what they cover. The smallest wins (ties: the first order, then the first aspect).
+// One after another, so the result is the same at any thread count.
+// Long: one search, its bounds and bisection kept together.
 void fitLastPage(const Packer& packer, const ChartShapes& shapes,
                  const std::vector<std::uint32_t>& order, const PackOptions& options,
                  Atlas& atlas) {
