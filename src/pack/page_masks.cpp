@@ -117,6 +117,7 @@ PageMasks emptyPage(int w, int h, int padding) {
 // grown footprint met nothing, so each of its rows lay inside one free run: a row's longest run
 // changes only when that one was it.
 void occupy(PageMasks& page, const Bitmap& footprint, glm::ivec2 at, int padding) {
+  ++page.version;
   const int width = page.occupied.width;
   for (int y = 0; y < footprint.height; ++y) {
     const int py = at.y + y;

@@ -34,6 +34,8 @@ inline int levelOf(int length) {
 struct PageMasks {
   Bitmap occupied;
   long long freeCells = 0;
+  // Counts the footprints occupied: what a search learnt at one count holds while it stays.
+  std::uint64_t version = 0;
   // A grown footprint may hang over the page's sides by the padding: the rows kept below run
   // from -padding to height + padding, those past the page all free, and a row's columns from
   // -padding to width + padding.

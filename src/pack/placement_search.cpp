@@ -7,10 +7,15 @@
 #include "pack/placement_search.h"
 
 #include <algorithm>
+#include <cstdlib>
 
 namespace lightbake::packing {
 
 namespace {
+
+// How many rows from where a rectangle last fitted its search takes the shortcut through what it
+// learnt there (see RectangleCache::Rectangle::lastBits).
+constexpr int kNearRows = 4;
 
 // Bit b says the test's run fits from mask bit i + b of `m`, a mask of its level.
 inline std::uint64_t runsFrom(const std::uint64_t* m, const Shape::Test& test, int i) {
@@ -103,8 +108,11 @@ int fitInRow(const PageMasks& page, const Shape& shape, int padding, int y, int&
 // free run starting there: that x is ruled out by a band of page rows from that row up, and so
 // for every rectangle from row c to the one whose top row is the band's lowest. Groups of x
 // whose rows have no such start at all, or page rows too short for any x, go first.
-bool rectangleFits(const PageMasks& page, const Shape& rect, int padding, int c, int& next,
-                   int& lastWord) {
+// Long: the scan and its shortcuts kept together.
+bool rectangleFits(const PageMasks& page, RectangleCache::Rectangle& cached, int padding, int c,
+                   int& next) {
+  const Shape& rect = cached.shape;
+  int& lastWord = cached.lastWord;
   const int rows = static_cast<int>(rect.requiredRun.size());
   const Shape::Test& test = rect.tests[0];
   const XRange range(page, rect.footprint.width);
@@ -119,8 +127,31 @@ bool rectangleFits(const PageMasks& page, const Shape& rect, int padding, int c,
     ++r;
     return fits;
   };
+  // Where it fitted, for the next search near that row.
+  auto fitted = [&](int j, std::uint64_t bits) {
+    lastWord = j;
+    cached.lastRow = c;
+    cached.lastBits = bits;
+    cached.lastVersion = page.version;
+    return true;
+  };
+  if (lastWord >= 0 && cached.lastVersion == page.version) {
+    // The x that fitted at lastRow, less those that the rows new to this row rule out: those of
+    // grown rows from rows - d on (d > 0) or below -d (d < 0).
+    const int d = c - cached.lastRow;
+    if (d == 0) return true;
+    if (std::abs(d) <= kNearRows && std::abs(d) < rows) {
+      std::uint64_t fits = cached.lastBits;
+      for (int r = d > 0 ? rows - d : 0, end = d > 0 ? rows : -d; r < end && fits; ++r)
+        fits &= runsFrom(masks + page.rowIndex(top + r, test.level) * stride, test, 64 * lastWord);
+      if (fits) return fitted(lastWord, fits);
+    }
+  }
   int r;
-  if (lastWord >= 0 && fitsIn(lastWord, r)) return true;
+  if (lastWord >= 0) {
+    const std::uint64_t fits = fitsIn(lastWord, r);
+    if (fits) return fitted(lastWord, fits);
+  }
   // The lowest grown row that rules out some x so far: every x is ruled out by it or a row
   // above it.
   int lowest = rows;
@@ -135,10 +166,8 @@ bool rectangleFits(const PageMasks& page, const Shape& rect, int padding, int c,
     const int g = __builtin_ctzll(groups);
     for (int j = g << page.groupShift, end = std::min(range.words, (g + 1) << page.groupShift);
          j < end; ++j) {
-      if (fitsIn(j, r)) {
-        lastWord = j;
-        return true;
-      }
+      const std::uint64_t fits = fitsIn(j, r);
+      if (fits) return fitted(j, fits);
       lowest = std::min(lowest, r);
     }
   }
@@ -167,8 +196,7 @@ bool PlacementSearch::test(glm::ivec2& at) {
   if (candidates_.core) {
     const int c = y_ + candidates_.coreRow;
     int after;
-    if (!rectangleFits(page_, candidates_.core->shape, padding_, c, after,
-                       candidates_.core->lastWord)) {
+    if (!rectangleFits(page_, *candidates_.core, padding_, c, after)) {
       // No such rectangle fits at rows c to after - 1.
       std::uint64_t* rows = candidates_.core->rows.data();
       for (int k = c; k < std::min(after, page_.occupied.height); ++k)

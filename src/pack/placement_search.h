@@ -26,8 +26,11 @@ class RectangleCache {
     // at row y, which stays so as occupancy only grows.
     std::vector<std::uint64_t> rows;
     // The word of x where it fitted last, -1 before: tried first, as a hole that holds it
-    // mostly does so over several rows.
-    int lastWord = -1;
+    // mostly does so over several rows. There, at row lastRow and page version lastVersion,
+    // lastBits are x where it fitted: while the page is unchanged, a row near it needs only the
+    // page rows the two do not share.
+    int lastWord = -1, lastRow = 0;
+    std::uint64_t lastBits = 0, lastVersion = ~0ull;
   };
 
   // The rectangle of w x h on a page `pageHeight` rows high, made on first use: its rows
