@@ -33,6 +33,9 @@ namespace {
 // FNV-1a (64-bit), the key of a footprint: charts with equal keys resume each other's search.
 constexpr std::uint64_t kFnvOffsetBasis = 1469598103934665603ull;
 constexpr std::uint64_t kFnvPrime = 1099511628211ull;
+// Tested shapes keep every gap of their grown rows (see makeShape): charts then interlock where
+// their outlines allow, which on curved charts saves far more than it costs the search.
+constexpr int kFillGapsBelow = 1;
 // The smallest page side a shrunk last page is tried at, in texels.
 constexpr int kSmallestPageSide = 8;
 
@@ -99,13 +102,14 @@ class ChartShapes {
     const std::size_t k = taken_.fetch_add(1);
     if (k >= charts_.size()) return false;
     const std::uint32_t i = order_[k];
-    shapes_[0][i] = makeShape(footprintOf(charts_[i], eps_), options_.padding);
+    shapes_[0][i] = makeShape(footprintOf(charts_[i], eps_), options_.padding, kFillGapsBelow);
     const Bitmap& f = shapes_[0][i].footprint;
     if (options_.rotate) {
       Bitmap turned = rotated(f);
       // A footprint that a quarter turn leaves unchanged has nothing to gain from it.
       if (turned.width == f.width && turned.bits == f.bits) symmetric_[i] = 1;
-      shapes_[1][i] = makeShape(std::move(turned), options_.padding);
+      shapes_[1][i] = makeShape(std::move(turned), options_.padding, kFillGapsBelow,
+                                shapes_[0][i].halfGrownCells);
     }
     std::uint64_t h = kFnvOffsetBasis ^ (static_cast<std::uint64_t>(f.width) << 32) ^
                       static_cast<std::uint64_t>(f.height);
@@ -403,14 +407,42 @@ std::vector<double> trialAspects(float maxAspect, bool few) {
 constexpr std::size_t kChartsForFullSearch = 2000;
 // A last page of at most this many charts is searched finer: more aspects, sides to 1/128.
 constexpr std::size_t kFewCharts = 500;
+// Many charts fill about this much of a page with their cells grown by half the padding (the
+// dutch ship 0.93, zdm2 0.97): a page that they should fill is a little wider than that
+// suggests, so that it comes out square or taller, never too wide.
+constexpr double kExpectedFill = 0.97;
+// Charts whose square page would take less than this share of a full page go to that square
+// page first: packing them would rarely fail there.
+constexpr double kOnePageShare = 0.6;
+
+// A last page of at most this many charts is also tried in a second order (see trialOrders).
+constexpr std::size_t kChartsForTwoOrders = 64;
+
+// The orders a last page's charts are tried in: the packing order and, for very few charts,
+// largest bounding rectangle first too: which packs tighter depends on their shapes (a sphere's
+// 11 charts: 0.547 then 0.572 of the page; the Cornell box OBJ's 20: 0.887 then 0.891).
+std::vector<std::vector<std::uint32_t>> trialOrders(const ChartShapes& shapes,
+                                                    const std::vector<std::uint32_t>& mine) {
+  std::vector<std::vector<std::uint32_t>> orders{mine};
+  if (mine.size() > kChartsForTwoOrders) return orders;
+  std::vector<std::uint32_t> byBox = mine;
+  auto box = [&](std::uint32_t i) {
+    const Bitmap& f = shapes.shape(0, i).footprint;
+    return static_cast<long long>(f.width) * f.height;
+  };
+  std::stable_sort(byBox.begin(), byBox.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return box(a) > box(b); });
+  orders.push_back(std::move(byBox));
+  return orders;
+}
 
 // Without power-of-two pages, every page is cropped to what it holds, and the last one becomes
-// the smallest rectangle, no more elongated than maxAspect, that its charts pack into: at each
-// of a few aspects in turn, the least short side at which they pack is bisected (every step a
-// packing of the page's charts, from the side at which they would fill the page to the side at
-// which it would be as large as the best so far), then cropped to what they cover. The
-// smallest wins (ties: the first aspect). One aspect after another, so the result is the same
-// at any thread count.
+// the smallest rectangle, no more elongated than maxAspect, that its charts pack into: in each
+// of its trial orders and at each of a few aspects in turn, the least short side at which they
+// pack is bisected (every step a packing of the page's charts, from the side at which they
+// would fill the page to the side at which it would be as large as the best so far), then
+// cropped to what they cover. The smallest wins (ties: the first order, then the first aspect).
+// One after another, so the result is the same at any thread count.
 // Long: one search, its bounds and bisection kept together.
 void fitLastPage(const Packer& packer, const ChartShapes& shapes,
                  const std::vector<std::uint32_t>& order, const PackOptions& options,
@@ -462,46 +494,48 @@ void fitLastPage(const Packer& packer, const ChartShapes& shapes,
   auto area = [](glm::ivec2 d) { return static_cast<long long>(d.x) * d.y; };
   long long bestArea = area(crop);
   std::vector<ChartPlacement> best, placed;
-  for (double aspect : aspects) {
-    const double a = std::abs(aspect);
-    auto dims = [&](int side) {
-      const int along = std::min(pageSize, static_cast<int>(std::ceil(a * side)));
-      return aspect > 0 ? glm::ivec2(along, side) : glm::ivec2(side, along);
-    };
-    // From the side where the charts grown by half the padding would fill the page ...
-    int lo = 1;
-    while (lo < pageSize && area(dims(lo) + 2 * half) < cells) ++lo;
-    // ... to the largest whose page is smaller than the best so far.
-    int hi = lo;
-    while (hi < pageSize && area(dims(hi + 1)) < bestArea) ++hi;
-    if (area(dims(hi)) >= bestArea) continue;
-    auto packs = [&](int side) {
-      placed = atlas.placements;
-      std::vector<Page> pages;
-      return packer.packInto(pages, mine, dims(side).x, dims(side).y, false, false, placed);
-    };
-    if (!packs(hi)) continue;
-    std::vector<ChartPlacement> found = placed;
-    glm::ivec2 size = dims(hi);
-    // Bisection to within 1/precision of the side (each step a packing).
-    while (hi - lo > std::max(0, hi / precision)) {
-      const int mid = lo + (hi - lo) / 2;
-      if (packs(mid)) {
-        hi = mid;
-        found = placed;
-        size = dims(mid);
-      } else {
-        lo = mid + 1;
+  const std::vector<std::vector<std::uint32_t>> orders = trialOrders(shapes, mine);
+  for (const std::vector<std::uint32_t>& which : orders)
+    for (double aspect : aspects) {
+      const double a = std::abs(aspect);
+      auto dims = [&](int side) {
+        const int along = std::min(pageSize, static_cast<int>(std::ceil(a * side)));
+        return aspect > 0 ? glm::ivec2(along, side) : glm::ivec2(side, along);
+      };
+      // From the side where the charts grown by half the padding would fill the page ...
+      int lo = 1;
+      while (lo < pageSize && area(dims(lo) + 2 * half) < cells) ++lo;
+      // ... to the largest whose page is smaller than the best so far.
+      int hi = lo;
+      while (hi < pageSize && area(dims(hi + 1)) < bestArea) ++hi;
+      if (area(dims(hi)) >= bestArea) continue;
+      auto packs = [&](int side) {
+        placed = atlas.placements;
+        std::vector<Page> pages;
+        return packer.packInto(pages, which, dims(side).x, dims(side).y, false, false, placed);
+      };
+      if (!packs(hi)) continue;
+      std::vector<ChartPlacement> found = placed;
+      glm::ivec2 size = dims(hi);
+      // Bisection to within 1/precision of the side (each step a packing).
+      while (hi - lo > std::max(0, hi / precision)) {
+        const int mid = lo + (hi - lo) / 2;
+        if (packs(mid)) {
+          hi = mid;
+          found = placed;
+          size = dims(mid);
+        } else {
+          lo = mid + 1;
+        }
+      }
+      size = withAspect(glm::min(extentOnPage(shapes, mine, found), size), options.maxAspect,
+                        pageSize);
+      if (area(size) < bestArea) {
+        bestArea = area(size);
+        best = std::move(found);
+        atlas.pages[last] = PageSize{size.x, size.y};
       }
     }
-    size =
-        withAspect(glm::min(extentOnPage(shapes, mine, found), size), options.maxAspect, pageSize);
-    if (area(size) < bestArea) {
-      bestArea = area(size);
-      best = std::move(found);
-      atlas.pages[last] = PageSize{size.x, size.y};
-    }
-  }
   if (best.empty()) return;
   for (std::uint32_t i : mine) {
     atlas.placements[i] = best[i];
@@ -589,29 +623,61 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   ChartShapes shapes(atlas.charts.charts, order, eps, options);
   const Packer packer(shapes, options);
 
-  // Shapes are made on one thread while the charts are placed on another.
   std::vector<Page> pages;
   atlas.placements.assign(atlas.charts.charts.size(), ChartPlacement{});
-  bool packed = false;
-  tbb::parallel_invoke(
-      [&] {
-        while (shapes.makeNext()) {
-        }
-      },
-      [&] {
-        packed = packer.packInto(pages, order, pageSize, pageSize, true, true, atlas.placements);
-      });
+  bool packed = false, fitted = false;
+  if (!options.pow2 && order.size() > kChartsForFullSearch) {
+    // Many charts, pages of any size: when they would take well under a page, they go straight
+    // to one page about as wide as it would be tall once full, rather than to a full page first
+    // and then again to a page of a better shape. Each chart's shapes are independent, so they
+    // are made first, in parallel.
+    tbb::parallel_for(0, tbb::this_task_arena::max_concurrency(), [&](int) {
+      while (shapes.makeNext()) {
+      }
+    });
+    long long cells = 0;
+    for (std::uint32_t i : order) cells += shapes.shape(0, i).halfGrownCells;
+    const double side = std::ceil(std::sqrt(static_cast<double>(cells) / kExpectedFill));
+    if (side * side < kOnePageShare * pageSize * pageSize) {
+      std::vector<ChartPlacement> placed = atlas.placements;
+      fitted =
+          packer.packInto(pages, order, static_cast<int>(side), pageSize, false, false, placed);
+      if (fitted) {
+        atlas.placements = std::move(placed);
+        packed = true;
+      } else {
+        pages.clear();
+      }
+    }
+  }
+  // Shapes are made on one thread while the charts are placed on another.
+  if (!fitted)
+    tbb::parallel_invoke(
+        [&] {
+          while (shapes.makeNext()) {
+          }
+        },
+        [&] {
+          packed = packer.packInto(pages, order, pageSize, pageSize, true, true, atlas.placements);
+        });
   if (!packed)
     throw PagesExceeded{
         fmt::format("the charts need more than {} pages of {}x{} at {} texels per "
                     "unit",
                     options.maxPages, pageSize, pageSize, charts.texelsPerUnit)};
   atlas.pages.assign(pages.size(), PageSize{pageSize, pageSize});
+  if (fitted) {
+    // Cropped to what it holds, no more elongated than maxAspect.
+    cropPages(shapes, atlas);
+    const glm::ivec2 size = withAspect(glm::ivec2(atlas.pages[0].width, atlas.pages[0].height),
+                                       options.maxAspect, pageSize);
+    atlas.pages[0] = PageSize{size.x, size.y};
+  }
   pages.clear();
 
   if (options.pow2)
     shrinkLastPage(packer, shapes, order, pageSize, options.padding, options.maxAspect, atlas);
-  else
+  else if (!fitted)
     fitLastPage(packer, shapes, order, options, atlas);
 
   std::vector<std::uint8_t> hasUV;
