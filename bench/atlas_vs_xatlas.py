@@ -148,7 +148,10 @@ def lightbake_row(cli, tool, scene, tpu, out, pow2, padding, max_size, repeat, e
     gap = out / f"{scene.stem}_lightbake_{tag}.gap.json"
     run([tool, "measure-lightmap", glb, f"{tpu:g}", str(padding + 1), gap])
     pages = [f"{q['width']}x{q['height']}" for q in r["pages"]]
+    cuts = r.get("settings", {}).get("unwrap", {}).get("contactCuts", {})
     row = {"tool": f"lightbake --{tag}", "charts": r["charts"], "pages": pages,
+           "hiddenPieces": cuts.get("hiddenPieces", 0), "hiddenArea": cuts.get("hiddenArea", 0.0),
+           "contactCutsSeconds": r["seconds"].get("contact cuts", 0.0),
            "pageTexels": sum(q["width"] * q["height"] for q in r["pages"]),
            "seconds": secs, "rssMiB": max(x[1] for x in runs),
            "violationsAtGapPlus1": measure_json(gap)["paddingViolations"],
@@ -250,13 +253,13 @@ def main():
                         entry.setdefault("failures", []).append(str(e).splitlines()[0])
         results.append(entry)
 
-    header = ["scene @T", "tool", "charts", "pages", "util", "dens mean", "dens CV", "stretch", "seam", "overlap",
+    header = ["scene @T", "tool", "charts", "hidden", "pages", "util", "dens mean", "dens CV", "stretch", "seam", "overlap",
               f"viol @{args.padding}", f"viol @{args.padding + 1}", "unwrap+pack s", "peak RSS MiB"]
     rows, goals = [], []
     for e in results:
         for r in e["rows"]:
             ps = sorted(set(r["pages"]))
-            rows.append([f"{e['scene']} @{e['texelsPerUnit']:g}", r["tool"], r["charts"],
+            rows.append([f"{e['scene']} @{e['texelsPerUnit']:g}", r["tool"], r["charts"], r.get("hiddenPieces", "-"),
                          f"{len(r['pages'])} x {', '.join(ps)}", f(r["utilization"]), f(r["densityMean"], 1),
                          f(r["densityCV"], 4),
                          f(r["stretchMean"], 4), f(r["seamRatio"]), r["overlap"], r["paddingViolations"],

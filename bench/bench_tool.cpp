@@ -11,6 +11,11 @@
 //       Measures the light-map UVs (TEXCOORD_1) of a file lightbake wrote, at PADDING (through
 //       lightbake::atlasFromLightmapUVs): with the padding one more than the packer's, its
 //       violations show the gap between charts is no wider than asked.
+//   lightbake_bench census SCENE TEXELS_PER_UNIT [--no-contact-cuts] [--max-stretch S]
+//                          [--max-deviation D]
+//       Prints how the charts split up: by size, planar or LSCM, against the mesh's connected
+//       pieces (a lower bound on the charts), how many pieces contact cuts hid, and the atlas's
+//       density CV and stretch (UnwrapOptions' per-chart bounds as given).
 //   lightbake_bench city TRIANGLES OUT.glb [SEED]
 //       Writes an architectural test scene (a city of buildings with slabs, walls with windows,
 //       partitions with doors, stairs, columns, roofs) of about TRIANGLES triangles.
@@ -22,14 +27,17 @@
 //   uvs:   "LBXUVS01", u32 sceneTriangles, u32 pages, u32 width, u32 height, u32 charts; per
 //          scene triangle: i32 chart (-1: not charted), i32 page, f32 uv[6] (in [0,1] of the page).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -153,10 +161,12 @@ void writeStats(const lightbake::AtlasStats& s, std::size_t dropped, const std::
                " \"density\": {\"meanTexelsPerUnit\": %.9g, \"coefficientOfVariation\": %.9g},\n"
                " \"stretch\": {\"mean\": %.9g, \"max\": %.9g}, \"seamLengthRatio\": %.9g,\n"
                " \"overlappingTexels\": %lld, \"paddingViolations\": %lld, \"uvsOutside\": %lld,\n"
-               " \"degenerateTriangles\": %zu, \"droppedByXatlas\": %zu}\n",
+               " \"degenerateTriangles\": %zu, \"droppedByXatlas\": %zu,\n"
+               " \"hidden\": {\"triangles\": %lld, \"area\": %.9g}}\n",
                s.charts, s.pages, s.pageTexels, s.utilization, s.densityMean, s.densityCV,
                s.stretchMean, s.stretchMax, s.seamLengthRatio, s.overlappingTexels,
-               s.paddingViolations, s.uvsOutside, s.degenerateTriangles, dropped);
+               s.paddingViolations, s.uvsOutside, s.degenerateTriangles, dropped, s.hiddenTriangles,
+               s.hiddenArea);
   std::fclose(f);
 }
 
@@ -466,13 +476,110 @@ int city(std::size_t target, const std::string& outPath, unsigned seed) {
   return 0;
 }
 
+// How the charts of a scene split up: by size in triangles, planar or LSCM, and against the
+// connected pieces of its meshes (triangles joined through edges whose two ends have the same
+// positions, per (node, mesh)): a chart never spans two pieces, so their count bounds the charts
+// from below.
+int census(const std::string& path, lightbake::UnwrapOptions options, bool cuts) {
+  lightbake::Scene scene = lightbake::loadScene(path);
+  const float texelsPerUnit = options.texelsPerUnit;
+  lightbake::ContactCuts c;
+  if (cuts) c = lightbake::cutAtContacts(scene, options);
+  const lightbake::Charts charts = lightbake::unwrap(scene, options);
+  // Pieces: union-find over triangles sharing an edge by exact positions, per (node, mesh).
+  std::vector<std::uint32_t> parent(scene.triangles.size());
+  for (std::uint32_t t = 0; t < parent.size(); ++t) parent[t] = t;
+  auto find = [&](std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::map<std::tuple<int, int, std::array<float, 6>>, std::uint32_t> edgeOwner;
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    if (scene.triangleDegenerate[t]) continue;
+    const lightbake::PrimitiveInstance& inst = scene.instances[scene.triangleInstance[t]];
+    for (int e = 0; e < 3; ++e) {
+      glm::vec3 a = scene.positions[scene.triangles[t][e]];
+      glm::vec3 b = scene.positions[scene.triangles[t][(e + 1) % 3]];
+      if (std::tie(b.x, b.y, b.z) < std::tie(a.x, a.y, a.z)) std::swap(a, b);
+      auto [it, fresh] = edgeOwner.emplace(
+          std::make_tuple(inst.node, inst.mesh, std::array<float, 6>{a.x, a.y, a.z, b.x, b.y, b.z}),
+          t);
+      if (!fresh) parent[find(t)] = find(it->second);
+    }
+  }
+  std::size_t pieces = 0, pieceTriangles1 = 0;
+  std::map<std::uint32_t, std::size_t> pieceSize;
+  for (std::uint32_t t = 0; t < parent.size(); ++t)
+    if (!scene.triangleDegenerate[t] &&
+        scene.instances[scene.triangleInstance[t]].receiveLightmap &&
+        !(t < scene.triangleHidden.size() && scene.triangleHidden[t]))
+      ++pieceSize[find(t)];
+  pieces = pieceSize.size();
+  for (const auto& [root, n] : pieceSize) pieceTriangles1 += n == 1;
+  // Charts that are a whole piece cannot grow without joining pieces.
+  std::size_t whole = 0, planar = 0;
+  const std::size_t buckets[] = {1, 2, 4, 8, 16, 64, 256, SIZE_MAX};
+  std::size_t inBucket[8] = {}, planarInBucket[8] = {};
+  for (const lightbake::Chart& chart : charts.charts) {
+    planar += chart.planar;
+    const std::size_t n = chart.triangles.size();
+    int k = 0;
+    while (n > buckets[k]) ++k;
+    ++inBucket[k];
+    planarInBucket[k] += chart.planar;
+    whole += pieceSize[find(chart.triangles[0])] == n;
+  }
+  std::printf("%s at %g texels/m%s: %zu charts (%zu planar, %zu LSCM), %zu hidden pieces\n",
+              path.c_str(), texelsPerUnit, cuts ? ", contact cuts" : "", charts.charts.size(),
+              planar, charts.charts.size() - planar, static_cast<std::size_t>(c.hiddenPieces));
+  std::printf("mesh pieces %zu (of one triangle: %zu); charts that are a whole piece: %zu\n",
+              pieces, pieceTriangles1, whole);
+  std::printf("charts by triangles:");
+  for (int k = 0; k < 8; ++k)
+    std::printf(" <=%s: %zu (%zu planar)",
+                buckets[k] == SIZE_MAX ? "inf" : std::to_string(buckets[k]).c_str(), inBucket[k],
+                planarInBucket[k]);
+  std::printf("\n");
+  lightbake::PackOptions po;
+  po.pow2 = false;
+  po.maxSize = 4096;
+  po.maxPages = 64;
+  const lightbake::AtlasStats st =
+      lightbake::measureAtlas(scene, lightbake::pack(scene, charts, po), po.padding);
+  std::printf("density CV %.4f, stretch mean %.4f (max %.3f), seam ratio %.3f, hidden area %.4g\n",
+              st.densityCV, st.stretchMean, st.stretchMax, st.seamLengthRatio, st.hiddenArea);
+  return 0;
+}
+
+// census SCENE TEXELS_PER_UNIT [--no-contact-cuts] [--max-stretch S] [--max-deviation D]
+int censusCommand(int argc, char** argv) {
+  lightbake::UnwrapOptions options;
+  options.texelsPerUnit = std::stof(argv[3]);
+  bool cuts = true;
+  for (int k = 4; k < argc; ++k) {
+    const std::string flag = argv[k];
+    if (flag == "--no-contact-cuts") {
+      cuts = false;
+    } else if (flag == "--max-stretch" && k + 1 < argc) {
+      options.maxStretch = std::stof(argv[++k]);
+    } else if (flag == "--max-deviation" && k + 1 < argc) {
+      options.maxDensityDeviation = std::stof(argv[++k]);
+    } else {
+      throw std::runtime_error("census: unknown flag " + flag);
+    }
+  }
+  return census(argv[2], options, cuts);
+}
+
 int usage() {
   std::fprintf(
       stderr,
       "usage: lightbake_bench dump SCENE OUT.bin\n"
       "       lightbake_bench measure SCENE UVS.bin PADDING OUT.json\n"
       "       lightbake_bench measure-lightmap UNWRAPPED.glb TEXELS_PER_UNIT PADDING OUT.json\n"
-      "       lightbake_bench city TRIANGLES OUT.glb [SEED]\n");
+      "       lightbake_bench city TRIANGLES OUT.glb [SEED]\n"
+      "       lightbake_bench census SCENE TEXELS_PER_UNIT [--no-contact-cuts] [--max-stretch S]\n"
+      "                              [--max-deviation D]\n");
   return 2;
 }
 
@@ -489,6 +596,7 @@ int main(int argc, char** argv) {
     if (cmd == "city" && (argc == 4 || argc == 5))
       return city(std::stoull(argv[2]), argv[3],
                   argc == 5 ? static_cast<unsigned>(std::stoul(argv[4])) : 1u);
+    if (cmd == "census" && argc >= 4) return censusCommand(argc, argv);
     return usage();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lightbake_bench: %s\n", e.what());

@@ -1,7 +1,8 @@
 // Contact cuts (cutAtContacts) against known geometry: a box on a floor cuts the floor around its
 // footprint and nowhere else, with the floor's area, outline and attributes kept and no
 // T-junction; a pillar through a slab cuts both; folds of one mesh are no contacts; a second run
-// and the thread count change nothing.
+// and the thread count change nothing. What the cuts close off inside a solid (the box's
+// footprint) is hidden: no chart; the floor inside an open tube is not.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -85,11 +86,13 @@ TEST(ContactCuts, ABoxOnAFloorCutsOutItsFootprint) {
   EXPECT_GT(cuts.contactEdges, 0u);
   EXPECT_NEAR(instanceArea(scene, floor), areaBefore, 1e-9 * areaBefore);
   EXPECT_NEAR(openEdgeLength(scene, floor), 16.0, 1e-5) << "the outline, and no T-junction";
+  // The footprint lies inside the closed box: hidden, no chart (hidden_pieces below).
+  EXPECT_EQ(cuts.hiddenPieces, 1u);
+  EXPECT_NEAR(cuts.hiddenArea, 1.0, 1e-5);
   for (UnwrapMode mode : {UnwrapMode::Charts, UnwrapMode::Axis}) {
     const std::vector<double> areas = chartAreas(scene, floor, mode);
-    ASSERT_EQ(areas.size(), 2u) << modeName(mode) << ": the floor around the box, its footprint";
+    ASSERT_EQ(areas.size(), 1u) << modeName(mode) << ": the floor around the box";
     EXPECT_NEAR(areas[0], 15.0, 1e-5);
-    EXPECT_NEAR(areas[1], 1.0, 1e-5);
   }
   // The box only touches the floor along its bottom edges, which are the box's own outline.
   const std::uint32_t box = instanceNamed(scene, "other");
@@ -121,8 +124,8 @@ TEST(ContactCuts, APillarThroughASlabCutsBoth) {
   cutAtContacts(scene, UnwrapOptions{});
   const std::uint32_t slab = instanceNamed(scene, "floor"), post = instanceNamed(scene, "other");
   const std::vector<double> areas = chartAreas(scene, slab, UnwrapMode::Charts);
-  ASSERT_EQ(areas.size(), 2u);
-  EXPECT_NEAR(areas[1], 0.16, 1e-5) << "the pillar's cross-section";
+  ASSERT_EQ(areas.size(), 1u) << "the pillar's cross-section lies inside it: hidden";
+  EXPECT_NEAR(areas[0], 16.0 - 0.16, 1e-5);
   // No triangle of the pillar's sides straddles the slab, and each side has a chart above it
   // and one below.
   const PrimitiveInstance& inst = scene.instances[post];
@@ -201,11 +204,129 @@ TEST(ContactCuts, ExportWritesTheCutMeshWithBlendedAttributes) {
     EXPECT_NEAR(back.texcoords0[v].y, (p.z + 2.0f) / 4.0f, 1e-6f);
     EXPECT_NEAR(back.normals[v].y, 1.0f, 1e-6f);
   }
-  // Read back, the contact edges are found again: the floor keeps its two charts.
+  // Read back, the contact edges are found again, and the footprint hidden again: the floor
+  // keeps its one chart.
   Scene again = back;
-  EXPECT_EQ(cutAtContacts(again, UnwrapOptions{}).trianglesCut, 0u);
-  EXPECT_EQ(chartAreas(again, floor, UnwrapMode::Charts).size(), 2u);
+  const ContactCuts cutAgain = cutAtContacts(again, UnwrapOptions{});
+  EXPECT_EQ(cutAgain.trianglesCut, 0u);
+  EXPECT_EQ(cutAgain.hiddenPieces, 1u);
+  EXPECT_EQ(chartAreas(again, floor, UnwrapMode::Charts).size(), 1u);
+  // The hidden footprint's TEXCOORD_1 collapsed onto a point: read back as it was written, its
+  // triangles have no UV area and are measured apart (not as a density of 0).
+  PackOptions keep;
+  keep.pow2 = false;
+  keep.maxSize = 4096;
+  AtlasStats kept;
+  atlasFromLightmapUVs(back, UnwrapOptions{}.texelsPerUnit, keep, &kept);
+  EXPECT_EQ(kept.hiddenTriangles, static_cast<long long>(cutAgain.hiddenTriangles));
+  EXPECT_NEAR(kept.hiddenArea, 1.0, 1e-5);
+  EXPECT_LT(kept.densityCV, 1e-3) << "the footprint is no density of 0";
+  EXPECT_EQ(kept.overlappingTexels, 0);
   removeTempDirUnlessFailed(dir, ::testing::Test::HasFailure());
+}
+
+// A cube without its bottom face (a level's brush often has none): the floor under it is still
+// inside, the ray up meets the lid's back.
+MeshData openBottomCube(float half, glm::vec3 centre) {
+  MeshData cube = makeCube(half, centre);
+  MeshData open;
+  open.positions = cube.positions;
+  open.normals = cube.normals;
+  for (std::size_t k = 0; k + 2 < cube.indices.size(); k += 3) {
+    float y = 0.0f;
+    for (int c = 0; c < 3; ++c) y += cube.positions[cube.indices[k + c]].y;
+    if (y / 3.0f < centre.y - half + 1e-4f) continue;  // the bottom face
+    for (int c = 0; c < 3; ++c) open.indices.push_back(cube.indices[k + c]);
+  }
+  return open;
+}
+
+TEST(HiddenPieces, ABoxOnAFloorHidesItsFootprintWithOrWithoutABottom) {
+  for (bool bottom : {true, false}) {
+    const glm::vec3 centre(0.3f, 0.5f, -0.2f);
+    Scene scene =
+        floorWith(bottom ? makeCube(0.5f, centre) : openBottomCube(0.5f, centre), "hidden_box");
+    const ContactCuts cuts = cutAtContacts(scene, UnwrapOptions{});
+    EXPECT_EQ(cuts.hiddenPieces, 1u) << (bottom ? "closed box" : "no bottom face");
+    EXPECT_NEAR(cuts.hiddenArea, 1.0, 1e-5);
+    const std::uint32_t floor = instanceNamed(scene, "floor");
+    const Charts charts = unwrap(scene, UnwrapOptions{});
+    double hiddenArea = 0.0;
+    for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+      if (scene.triangleDegenerate[t]) continue;
+      const bool hidden = !scene.triangleHidden.empty() && scene.triangleHidden[t];
+      EXPECT_EQ(charts.chartOfTriangle[t] < 0, hidden) << "triangle " << t;
+      if (hidden) {
+        EXPECT_EQ(scene.triangleInstance[t], floor) << "only the floor hides";
+        hiddenArea += area3(scene, t);
+        // The footprint's triangles lie under the box.
+        for (int k = 0; k < 3; ++k) {
+          EXPECT_LE(std::abs(corner(scene, t, k).x - centre.x), 0.5 + 1e-5);
+          EXPECT_LE(std::abs(corner(scene, t, k).z - centre.z), 0.5 + 1e-5);
+        }
+      }
+    }
+    EXPECT_NEAR(hiddenArea, 1.0, 1e-5);
+    // The atlas measures the hidden area apart, and the rest at its exact density.
+    const Atlas atlas = pack(scene, charts, PackOptions{});
+    const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
+    EXPECT_EQ(stats.hiddenTriangles, static_cast<long long>(cuts.hiddenTriangles));
+    EXPECT_NEAR(stats.hiddenArea, 1.0, 1e-5);
+    EXPECT_EQ(stats.degenerateUVs, 0);
+    EXPECT_LT(stats.densityCV, 1e-4);
+    EXPECT_EQ(stats.overlappingTexels, 0);
+  }
+}
+
+// An open tube standing on the floor: the floor inside it is bounded by contacts just like a
+// box's footprint, but seen from above; it keeps its chart.
+TEST(HiddenPieces, AnOpenTubeOnAFloorKeepsTheFloorInsideIt) {
+  constexpr int kSegments = 32;
+  Scene scene = floorWith(cylinder(0.5, 1.0, kSegments), "hidden_tube");
+  const ContactCuts cuts = cutAtContacts(scene, UnwrapOptions{});
+  EXPECT_GT(cuts.contactEdges, 0u);
+  EXPECT_EQ(cuts.hiddenPieces, 0u);
+  EXPECT_TRUE(scene.triangleHidden.empty());
+  const std::vector<double> areas =
+      chartAreas(scene, instanceNamed(scene, "floor"), UnwrapMode::Charts);
+  ASSERT_EQ(areas.size(), 2u) << "the floor round the tube, and inside it";
+  const double disc = 0.5 * kSegments * 0.25 * std::sin(2.0 * M_PI / kSegments);
+  EXPECT_NEAR(areas[1], disc, 1e-4);
+  // A lid on the tube closes it: now the floor inside is hidden.
+  MeshData lid;
+  for (int j = 0; j < kSegments; ++j) {
+    const double a = 2.0 * M_PI * j / kSegments;
+    lid.positions.push_back(glm::vec3(0.5 * std::cos(a), 1.0, 0.5 * std::sin(a)));
+  }
+  lid.positions.push_back(glm::vec3(0.0f, 1.0f, 0.0f));
+  for (std::uint32_t j = 0; j < kSegments; ++j)  // facing up: (centre, j + 1, j)
+    lid.indices.insert(lid.indices.end(), {kSegments, (j + 1) % kSegments, j});
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeQuad(4.0f)})}, {"name", "floor"}});
+  b.addNode({{"mesh", b.addMesh({cylinder(0.5, 1.0, kSegments), lid})}, {"name", "other"}});
+  Scene closed = loadBuilt(b, "hidden_tube_lid");
+  const ContactCuts closedCuts = cutAtContacts(closed, UnwrapOptions{});
+  EXPECT_EQ(closedCuts.hiddenPieces, 1u);
+  EXPECT_NEAR(closedCuts.hiddenArea, disc, 1e-4);
+}
+
+// The back of a double-sided surface is a solid's inside only where the surface closes round a
+// volume: a closed double-sided box hides its footprint; one without a bottom face (whose lid
+// might as well be a sheet seen from below) does not.
+TEST(HiddenPieces, ADoubleSidedBoxHidesItsFootprintOnlyWhenClosed) {
+  for (bool closed : {true, false}) {
+    GltfBuilder b;
+    const int material = static_cast<int>(b.addMaterial({{"doubleSided", true}}));
+    const glm::vec3 centre(0.3f, 0.5f, -0.2f);
+    MeshData box = closed ? makeCube(0.5f, centre) : openBottomCube(0.5f, centre);
+    box.material = material;
+    b.addNode({{"mesh", b.addMesh({makeQuad(4.0f)})}, {"name", "floor"}});
+    b.addNode({{"mesh", b.addMesh({box})}, {"name", "other"}});
+    Scene scene = loadBuilt(b, "hidden_double_sided");
+    const ContactCuts cuts = cutAtContacts(scene, UnwrapOptions{});
+    EXPECT_GT(cuts.trianglesCut, 0u);
+    EXPECT_EQ(cuts.hiddenPieces, closed ? 1u : 0u) << (closed ? "closed" : "open bottom");
+  }
 }
 
 }  // namespace

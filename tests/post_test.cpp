@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -422,6 +423,70 @@ TEST(ContactLeakWithoutCuts, LookupsNearTheWallReadTheLitRoom) {
       worst = std::max(worst, f.lookupMax / f.litMean);
     }
     EXPECT_GT(worst, 1e-2) << density << " texels/m";
+  }
+}
+
+// A box on a floor, its footprint hidden by the contact cuts (no chart, no texels): the bake
+// gives no NaN anywhere and the same light on the floor round the box, texel for texel, as when
+// the footprint keeps a chart of its own (the hidden flags cleared). Direct light from a point
+// light is exact (one shadow ray per texel), and the floor's texel grid is fixed by its outline,
+// so the two bakes' floor texels sit at the same places and must agree to rounding.
+TEST(HiddenPieces, ABakeWithAHiddenFootprintKeepsTheLightElsewhere) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeQuad(4.0f)})}, {"name", "floor"}});
+  b.addNode({{"mesh", b.addMesh({makeCube(0.5f, {0.3f, 0.5f, -0.2f})})}, {"name", "box"}});
+  addPointLight(b, 30.0, {-0.8f, 2.0f, 0.6f});
+  Scene hidden = loadBuilt(b, "post_hidden");
+  UnwrapOptions uo;
+  uo.texelsPerUnit = 16.0f;
+  const ContactCuts cuts = cutAtContacts(hidden, uo);
+  ASSERT_EQ(cuts.hiddenPieces, 1u);
+  Scene shown = hidden;
+  shown.triangleHidden.clear();
+  const std::uint32_t floor = instanceNamed(hidden, "floor");
+  for (int bounces : {0, 1}) {
+    const Baked h = bakeAndClean(hidden, uo.texelsPerUnit, quickBake(4, bounces));
+    const Baked s = bakeAndClean(shown, uo.texelsPerUnit, quickBake(4, bounces));
+    EXPECT_EQ(s.atlas.charts.charts.size(), h.atlas.charts.charts.size() + 1) << "the footprint";
+    for (const Baked* baked : {&h, &s})
+      for (const LightmapPage& page : baked->result.pages)
+        for (const glm::vec3& c : page.irradianceOverPi)
+          ASSERT_TRUE(std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z));
+    // Floor texels of the shown bake by position (0.1 mm), outside the footprint.
+    std::map<std::array<long long, 3>, double> shownAt;
+    auto key = [](const glm::vec3& p) {
+      return std::array<long long, 3>{std::llround(p.x * 1e4), std::llround(p.y * 1e4),
+                                      std::llround(p.z * 1e4)};
+    };
+    forFloorTexels(shown, s, floor, [&](std::size_t p, std::size_t i, const glm::vec3& at) {
+      const std::int32_t t = s.result.samples[p].triangle[i];
+      if (hidden.triangleHidden[static_cast<std::size_t>(t)]) return;  // the footprint's own
+      shownAt[key(at)] = luminance(s.result.pages[p].irradianceOverPi[i]);
+    });
+    int matched = 0, total = 0, inFootprint = 0;
+    double worst = 0.0, sumH = 0.0, sumS = 0.0;
+    forFloorTexels(hidden, h, floor, [&](std::size_t p, std::size_t i, const glm::vec3& at) {
+      ++total;
+      const std::int32_t t = h.result.samples[p].triangle[i];
+      inFootprint += hidden.triangleHidden[static_cast<std::size_t>(t)];
+      auto it = shownAt.find(key(at));
+      if (it == shownAt.end()) return;
+      const double v = luminance(h.result.pages[p].irradianceOverPi[i]);
+      ++matched;
+      sumH += v;
+      sumS += it->second;
+      worst = std::max(worst, std::abs(v - it->second) / std::max(it->second, 1e-3));
+    });
+    std::printf(
+        "hidden footprint, %d bounces: %d of %d floor texels matched, worst difference "
+        "%.3g, mean %.5f against %.5f\n",
+        bounces, matched, total, worst, sumH / std::max(matched, 1), sumS / std::max(matched, 1));
+    EXPECT_EQ(inFootprint, 0) << "no texel samples a hidden triangle";
+    EXPECT_GE(matched, total * 95 / 100) << "the floor's texels sit where they did";
+    if (bounces == 0) {
+      EXPECT_LE(worst, 1e-4) << "direct light is exact";
+    }
+    EXPECT_NEAR(sumH / matched, sumS / matched, 0.02 * sumS / matched);
   }
 }
 

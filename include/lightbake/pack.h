@@ -148,7 +148,11 @@ struct AtlasStats {
   long long overlappingTexels = 0;  // texels covered by two charts
   long long paddingViolations = 0;  // texels of a chart within the padding of another chart
   long long uvsOutside = 0;         // corner UVs outside [0,1]
-  long long degenerateUVs = 0;      // triangles with area whose final UVs have none
+  long long degenerateUVs = 0;      // triangles with area whose final UVs have none, not hidden
+  // Triangles with area but no texels, left out of density and stretch: hidden ones
+  // (Scene::triangleHidden) and those whose UVs have no area; their area in square metres.
+  long long hiddenTriangles = 0;
+  double hiddenArea = 0.0;
   std::size_t degenerateTriangles = 0;
 };
 

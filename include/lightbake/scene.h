@@ -204,6 +204,10 @@ struct Scene {
   // or passes through the surface (cutAtContacts, unwrap.h), so no chart and no stitched seam
   // crosses it. Empty: no such edge.
   std::vector<std::uint8_t> triangleContactEdges;
+  // 1: the triangle lies in a piece that contact cuts closed off inside solid geometry (the
+  // floor under a box: cutAtContacts, unwrap.h), seen by neither eye nor light; it gets no
+  // chart and no texels, and export collapses its TEXCOORD_1 onto one point. Empty: none.
+  std::vector<std::uint8_t> triangleHidden;
 
   std::vector<Material> materials;
   std::vector<Image> images;

@@ -4,9 +4,9 @@
 //
 // Contract: unwrap reads a Scene as the loaders finish it (positions in metres) and returns its
 // charts, UVs in texels at UnwrapOptions::texelsPerUnit texels per metre times each instance's
-// texelScale, not yet placed on a page (pack does that). Every triangle that is not degenerate
-// lies in exactly one chart. The result depends only on the scene and the options, never on the
-// thread count.
+// texelScale, not yet placed on a page (pack does that). Every triangle that is neither degenerate
+// nor hidden (Scene::triangleHidden) lies in exactly one chart. The result depends only on the
+// scene and the options, never on the thread count.
 #pragma once
 
 #include <cstdint>
@@ -66,6 +66,11 @@ struct ContactCuts {
   std::uint32_t trianglesAdded = 0;  // triangles the scene gained (cut pieces, T-junctions mended)
   std::uint32_t verticesAdded = 0;
   std::uint32_t contactEdges = 0;  // triangle edges marked as contacts (both sides count)
+  // Pieces that the cuts closed off inside solid geometry (Scene::triangleHidden), their
+  // triangles and area (square metres): no chart, no texels.
+  std::uint32_t hiddenPieces = 0;
+  std::uint32_t hiddenTriangles = 0;
+  double hiddenArea = 0.0;
 };
 
 // Cuts the scene's triangles along the lines where other geometry meets or passes through them
@@ -78,6 +83,9 @@ struct ContactCuts {
 // contacts. New vertices blend the attributes of the source triangle's corners
 // (Scene::vertexBlend); a neighbour across a cut edge gets the same vertices, so the mesh stays
 // free of T-junctions. Run it before unwrap (and not on a scene whose TEXCOORD_1 is kept).
+// A piece bounded by contact edges all round that lies inside a solid (every ray from it along
+// and around its normal first meets the back of an opaque single-sided surface: the floor under
+// a closed box, not the floor inside an open tube) is marked Scene::triangleHidden.
 // Deterministic; a second run changes nothing.
 ContactCuts cutAtContacts(Scene& scene, const UnwrapOptions& options);
 

@@ -641,23 +641,25 @@ class Exporter {
     auto pageOf = [&](std::uint32_t t) {
       return uvs.trianglePage.empty() ? 0 : uvs.trianglePage[t];
     };
-    // Degenerate triangles go last, so they reuse the UVs their vertices got from real ones,
-    // and onto a page the primitive already has.
+    // Degenerate and hidden triangles go last, so they reuse the UVs their vertices got from
+    // real ones, and onto a page the primitive already has. A hidden one (Scene::triangleHidden:
+    // no chart) has its corners collapsed onto its first corner's UV, so that it covers no texel.
     std::set<int> pages;
     for (int pass = 0; pass < 2; ++pass) {
       if (pass == 1 && pages.empty()) pages.insert(0);
       for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
         const bool degenerate = scene_.triangleDegenerate[t] != 0;
-        if (degenerate != (pass == 1)) continue;
+        const bool hidden = t < scene_.triangleHidden.size() && scene_.triangleHidden[t];
+        if ((degenerate || hidden) != (pass == 1)) continue;
         static constexpr int kSame[3] = {0, 1, 2}, kFlipped[3] = {0, 2, 1};
         const int* order = inst.flipsWinding ? kFlipped : kSame;
         Corner3 out{{0, 0, 0}, pageOf(t)};
-        if (degenerate && !pages.count(out.page)) out.page = *pages.begin();
-        if (!degenerate) pages.insert(out.page);
+        if ((degenerate || hidden) && !pages.count(out.page)) out.page = *pages.begin();
+        if (!degenerate && !hidden) pages.insert(out.page);
         for (int k = 0; k < 3; ++k) {
           const int c = order[k];
           const std::uint32_t sv = sourceId(scene_.triangles[t][c]);
-          const glm::vec2 uv = uvs.cornerUVs[3 * std::size_t(t) + c];
+          const glm::vec2 uv = uvs.cornerUVs[3 * std::size_t(t) + (hidden ? order[0] : c)];
           if (!hasUV[sv]) {
             hasUV[sv] = true;
             firstUV[sv] = uv;

@@ -33,6 +33,7 @@ nlohmann::json unwrapReport(const Scene& scene, const Atlas& atlas, const AtlasS
   j["paddingViolations"] = stats.paddingViolations;
   j["uvsOutside"] = stats.uvsOutside;
   j["degenerateUVs"] = stats.degenerateUVs;
+  j["hidden"] = {{"triangles", stats.hiddenTriangles}, {"area", stats.hiddenArea}};
   j["warnings"] = atlas.warnings;
   // Per-object flags (scene.h): only when some instance has one off, so that a scene without
   // any reports as before. Each instance: its name, node and mesh, and what it got.
@@ -72,7 +73,10 @@ nlohmann::json settingsJson(const RunSettings& s, const char* pngEncoding) {
                   {{"enabled", s.contactCuts},
                    {"trianglesCut", s.cuts.trianglesCut},
                    {"trianglesAdded", s.cuts.trianglesAdded},
-                   {"contactEdges", s.cuts.contactEdges}}}};
+                   {"contactEdges", s.cuts.contactEdges},
+                   {"hiddenPieces", s.cuts.hiddenPieces},
+                   {"hiddenTriangles", s.cuts.hiddenTriangles},
+                   {"hiddenArea", s.cuts.hiddenArea}}}};
   j["pack"] = {{"maxSize", s.pack.maxSize},
                {"pow2", s.pack.pow2},
                {"padding", s.pack.padding},

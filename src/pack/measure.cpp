@@ -1,5 +1,6 @@
-// Atlas measurements, from the final UVs alone: density and stretch per triangle, and overlap
-// and padding by rasterizing every chart again with the same conservative coverage.
+// Atlas measurements, from the final UVs alone: density and stretch per triangle (of those with
+// UV area: hidden ones are counted apart), and overlap and padding by rasterizing every chart
+// again with the same conservative coverage.
 #include <algorithm>
 #include <cmath>
 
@@ -45,8 +46,17 @@ AtlasStats measureAtlas(const Scene& scene, const Atlas& atlas, int padding) {
     const double a = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
     const glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
     const double triangleUVArea = 0.5 * std::abs(e1.x * e2.y - e1.y * e2.x);
+    // A hidden triangle (no chart), or one whose UVs collapsed onto a point (a hidden one read
+    // back from a baked file), has no texels and so no density: its area is counted apart
+    // rather than as a density of 0.
+    const bool hidden = t < scene.triangleHidden.size() && scene.triangleHidden[t];
+    if (hidden || triangleUVArea == 0.0) {
+      ++s.hiddenTriangles;
+      s.hiddenArea += a;
+      if (!hidden) ++s.degenerateUVs;
+      continue;
+    }
     uvArea += triangleUVArea;
-    if (triangleUVArea == 0.0) ++s.degenerateUVs;
     const Distortion d = triangleDistortion(p, q);
     const double scale = scene.instances[scene.triangleInstance[t]].texelScale;
     const double density = d.density() / scale;

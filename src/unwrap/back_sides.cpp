@@ -51,6 +51,7 @@ std::uint32_t splitDoubleSided(Scene& scene) {
       scene.triangleSurface.push_back(s->second);
       scene.triangleInstance.push_back(static_cast<std::uint32_t>(scene.instances.size()));
       scene.triangleDegenerate.push_back(scene.triangleDegenerate[t]);
+      if (!scene.triangleHidden.empty()) scene.triangleHidden.push_back(scene.triangleHidden[t]);
       if (!scene.triangleContactEdges.empty()) {
         const std::uint8_t m = scene.triangleContactEdges[t];
         scene.triangleContactEdges.push_back(

@@ -35,6 +35,7 @@
 #include "core/check.h"
 #include "geometry/adjacency.h"
 #include "geometry/degenerate.h"
+#include "unwrap/hidden_pieces.h"
 
 namespace lightbake {
 namespace {
@@ -790,7 +791,12 @@ ContactCuts cutAtContacts(Scene& scene, const UnwrapOptions& options) {
       << "cutAtContacts: a scene as the loaders finish it";
   if (!(options.texelsPerUnit > 0.0f) || !std::isfinite(options.texelsPerUnit))
     throw OptionsError("UnwrapOptions::texelsPerUnit", "must be a positive number");
-  return ContactCutter(scene, options.texelsPerUnit).run();
+  ContactCuts cuts = ContactCutter(scene, options.texelsPerUnit).run();
+  const HiddenPieces hidden = hideEnclosedPieces(scene);
+  cuts.hiddenPieces = hidden.pieces;
+  cuts.hiddenTriangles = hidden.triangles;
+  cuts.hiddenArea = hidden.area;
+  return cuts;
 }
 
 }  // namespace lightbake

@@ -24,6 +24,7 @@
 #include "core/math.h"
 #include "geometry/adjacency.h"
 #include "geometry/distortion.h"
+#include "unwrap/chart_merge.h"
 #include "unwrap/lscm.h"
 
 namespace lightbake {
@@ -257,6 +258,9 @@ class Unwrapper {
     }
     member_.assign(n, -1);
     assigned_.assign(n, 0);
+    // Hidden pieces (Scene::triangleHidden) get no chart: taken before any chart grows.
+    for (std::size_t t = 0; t < std::min(n, scene.triangleHidden.size()); ++t)
+      assigned_[t] = scene.triangleHidden[t];
   }
 
   Charts run() {
@@ -307,6 +311,7 @@ class Unwrapper {
         out.charts.push_back(std::move(chart));
       }
     }
+    mergeNeighbourCharts(scene_, adjacency_, options_, out);
     return out;
   }
 

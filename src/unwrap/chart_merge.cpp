@@ -1,0 +1,312 @@
+// Chart merging: after the charts of a scene are grown (planar groups, curved regions split by
+// bisection), neighbouring charts are joined wherever an LSCM (Levy et al. 2002) of their union
+// keeps the bounds every curved chart keeps (UnwrapOptions::maxStretch, maxDensityDeviation, no
+// fold, no overlap): a small planar group beside a curved region, the cut pieces of a plank, the
+// halves that bisection left. Charts are only joined across edges whose faces turn by less than
+// half the curved cone (UnwrapOptions::curvedConeDegrees), and the union's normals stay within
+// that cone: a crease (a box's edge) stays a chart border, as the planar groups have it.
+//
+// Rounds: the pairs of neighbouring charts, by the edges they share (most first; ties: lower
+// indices), one merge per chart a round; each round's unions are parameterized in parallel and
+// applied in that order, so the result does not depend on the thread count.
+#include "unwrap/chart_merge.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <tuple>
+#include <unordered_map>
+#include <vector>
+
+#include <tbb/parallel_for.h>
+
+#include "core/math.h"
+#include "geometry/distortion.h"
+#include "unwrap/lscm.h"
+
+namespace lightbake {
+namespace {
+
+// Rounds of merging (each joins every chart at most once).
+constexpr int kRounds = 8;
+// A union of more triangles than this is not tried: its LSCM costs the most and rarely passes.
+constexpr std::size_t kMaxUnionTriangles = 4096;
+
+glm::dvec3 cornerOf(const Scene& s, std::uint32_t t, int k) {
+  return glm::dvec3(s.positions[s.triangles[t][k]]);
+}
+
+glm::dvec3 normalOf(const Scene& s, std::uint32_t t) {
+  const glm::dvec3 c =
+      glm::cross(cornerOf(s, t, 1) - cornerOf(s, t, 0), cornerOf(s, t, 2) - cornerOf(s, t, 0));
+  const double len = glm::length(c);
+  return len > 0 ? c / len : glm::dvec3(0.0);
+}
+
+// Two UV triangles overlap when no edge normal of either separates their interiors (shared edges
+// and corners do not count), as unwrap's own overlap test has it.
+bool trianglesOverlap(const glm::dvec2* p, const glm::dvec2* q) {
+  const double scale = std::max(glm::length(p[1] - p[0]), glm::length(q[1] - q[0]));
+  const double eps = 1e-6 * scale;
+  for (int tri = 0; tri < 2; ++tri) {
+    const glm::dvec2* s = tri == 0 ? p : q;
+    for (int e = 0; e < 3; ++e) {
+      const glm::dvec2 d = s[(e + 1) % 3] - s[e];
+      const glm::dvec2 axis(-d.y, d.x);
+      const double len = glm::length(axis);
+      if (len == 0) continue;
+      double minP = INFINITY, maxP = -INFINITY, minQ = INFINITY, maxQ = -INFINITY;
+      for (int k = 0; k < 3; ++k) {
+        const double vp = glm::dot(axis, p[k]), vq = glm::dot(axis, q[k]);
+        minP = std::min(minP, vp);
+        maxP = std::max(maxP, vp);
+        minQ = std::min(minQ, vq);
+        maxQ = std::max(maxQ, vq);
+      }
+      if (std::min(maxP, maxQ) - std::max(minP, minQ) <= eps * len) return false;  // separated
+    }
+  }
+  return true;
+}
+
+// Does any pair of the triangles (UVs at 3i..3i+2) overlap? A uniform grid over their bounds.
+bool anyOverlap(const std::vector<glm::dvec2>& uv) {
+  const std::size_t n = uv.size() / 3;
+  glm::dvec2 lo(INFINITY), hi(-INFINITY);
+  for (const glm::dvec2& p : uv) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  const glm::dvec2 extent = glm::max(hi - lo, glm::dvec2(1e-12));
+  const double cell =
+      std::max(std::sqrt(extent.x * extent.y / (2.0 * n)), std::max(extent.x, extent.y) / 1024.0);
+  const int nx = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.x / cell))));
+  const int ny = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.y / cell))));
+  std::vector<std::vector<std::uint32_t>> cells(static_cast<std::size_t>(nx) * ny);
+  std::vector<std::uint32_t> stamp(n, UINT32_MAX);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    glm::dvec2 a = uv[3 * i], b = uv[3 * i];
+    for (int k = 1; k < 3; ++k) {
+      a = glm::min(a, uv[3 * i + k]);
+      b = glm::max(b, uv[3 * i + k]);
+    }
+    const int x0 = std::clamp(static_cast<int>((a.x - lo.x) / cell), 0, nx - 1);
+    const int x1 = std::clamp(static_cast<int>((b.x - lo.x) / cell), 0, nx - 1);
+    const int y0 = std::clamp(static_cast<int>((a.y - lo.y) / cell), 0, ny - 1);
+    const int y1 = std::clamp(static_cast<int>((b.y - lo.y) / cell), 0, ny - 1);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        std::vector<std::uint32_t>& c = cells[static_cast<std::size_t>(y) * nx + x];
+        for (std::uint32_t j : c) {
+          if (stamp[j] == i) continue;
+          stamp[j] = i;
+          if (trianglesOverlap(&uv[3 * i], &uv[3 * j])) return true;
+        }
+        c.push_back(i);
+      }
+  }
+  return false;
+}
+
+class Merger {
+ public:
+  Merger(const Scene& scene, const Adjacency& adjacency, const UnwrapOptions& options,
+         Charts& charts)
+      : scene_(scene), adjacency_(adjacency), options_(options), charts_(charts) {}
+
+  void run() {
+    std::vector<Chart>& cs = charts_.charts;
+    alive_.assign(cs.size(), 1);
+    version_.assign(cs.size(), 0);
+    for (int round = 0; round < kRounds; ++round)
+      if (!mergeRound()) break;
+    std::vector<Chart> kept;
+    for (std::size_t c = 0; c < cs.size(); ++c)
+      if (alive_[c]) kept.push_back(std::move(cs[c]));
+    cs = std::move(kept);
+    std::fill(charts_.chartOfTriangle.begin(), charts_.chartOfTriangle.end(), -1);
+    for (std::size_t c = 0; c < cs.size(); ++c)
+      for (std::uint32_t t : cs[c].triangles)
+        charts_.chartOfTriangle[t] = static_cast<std::int32_t>(c);
+  }
+
+ private:
+  struct Pair {
+    std::uint32_t a, b;
+    int shared;
+  };
+
+  // The pairs to try this round: neighbours across gentle edges, not known to fail, each chart
+  // in one pair at most.
+  std::vector<Pair> pairsToTry() const {
+    const std::vector<Chart>& cs = charts_.charts;
+    // A crease as the planar groups have it: a turn beyond half the curved cone.
+    const double minCos = std::cos(0.5 * options_.curvedConeDegrees * kPi / 180.0);
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<int, bool>> shared;
+    for (std::uint32_t c = 0; c < cs.size(); ++c) {
+      if (!alive_[c]) continue;
+      for (std::uint32_t t : cs[c].triangles)
+        for (int e = 0; e < 3; ++e) {
+          const std::int32_t u = adjacency_.neighbour[t][e];
+          if (u < 0) continue;
+          const std::int32_t d = charts_.chartOfTriangle[static_cast<std::size_t>(u)];
+          if (d <= static_cast<std::int32_t>(c)) continue;
+          auto& entry = shared[{c, static_cast<std::uint32_t>(d)}];
+          ++entry.first;
+          if (glm::dot(normalOf(scene_, t), normalOf(scene_, static_cast<std::uint32_t>(u))) <
+              minCos)
+            entry.second = true;  // a crease
+        }
+    }
+    std::vector<Pair> pairs;
+    for (const auto& [key, entry] : shared) {
+      if (entry.second) continue;
+      const auto [a, b] = key;
+      if (cs[a].triangles.size() + cs[b].triangles.size() > kMaxUnionTriangles) continue;
+      if (failed_.count(std::make_tuple(a, version_[a], b, version_[b]))) continue;
+      pairs.push_back({a, b, entry.first});
+    }
+    std::sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) {
+      return std::tie(y.shared, x.a, x.b) < std::tie(x.shared, y.a, y.b);
+    });
+    std::vector<std::uint8_t> used(cs.size(), 0);
+    std::vector<Pair> chosen;
+    for (const Pair& p : pairs) {
+      if (used[p.a] || used[p.b]) continue;
+      used[p.a] = used[p.b] = 1;
+      chosen.push_back(p);
+    }
+    return chosen;
+  }
+
+  bool mergeRound() {
+    const std::vector<Pair> pairs = pairsToTry();
+    if (pairs.empty()) return false;
+    std::vector<Chart> unions(pairs.size());
+    std::vector<std::uint8_t> passed(pairs.size(), 0);
+    tbb::parallel_for(std::size_t(0), pairs.size(), [&](std::size_t k) {
+      passed[k] = tryUnion(pairs[k].a, pairs[k].b, unions[k]) ? 1 : 0;
+    });
+    bool merged = false;
+    std::vector<Chart>& cs = charts_.charts;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto [a, b, shared] = pairs[k];
+      if (!passed[k]) {
+        failed_.insert(std::make_tuple(a, version_[a], b, version_[b]));
+        continue;
+      }
+      for (std::uint32_t t : cs[b].triangles)
+        charts_.chartOfTriangle[t] = static_cast<std::int32_t>(a);
+      cs[a] = std::move(unions[k]);
+      cs[b] = Chart{};
+      alive_[b] = 0;
+      ++version_[a];
+      merged = true;
+    }
+    return merged;
+  }
+
+  // The union of charts a and b, parameterized by LSCM, when it keeps the bounds.
+  bool tryUnion(std::uint32_t a, std::uint32_t b, Chart& out) const {
+    const std::vector<Chart>& cs = charts_.charts;
+    std::vector<std::uint32_t> g = cs[a].triangles;
+    g.insert(g.end(), cs[b].triangles.begin(), cs[b].triangles.end());
+    // Within the curved cone round the union's mean normal.
+    glm::dvec3 mean(0.0);
+    for (std::uint32_t t : g)
+      mean += glm::cross(cornerOf(scene_, t, 1) - cornerOf(scene_, t, 0),
+                         cornerOf(scene_, t, 2) - cornerOf(scene_, t, 0));
+    if (!(glm::length(mean) > 0)) return false;
+    mean = glm::normalize(mean);
+    const double coneCos = std::cos(0.5 * options_.curvedConeDegrees * kPi / 180.0);
+    for (std::uint32_t t : g)
+      if (glm::dot(normalOf(scene_, t), mean) < coneCos) return false;
+    const double density =
+        static_cast<double>(options_.texelsPerUnit) * scene_.instances[cs[a].instance].texelScale;
+    std::vector<glm::dvec2> uv;
+    if (!parameterize(g, density, uv) || !acceptable(g, uv, density)) return false;
+    glm::dvec2 lo(INFINITY);
+    for (const glm::dvec2& p : uv) lo = glm::min(lo, p);
+    const glm::dvec2 shift = glm::floor(lo);
+    out.instance = cs[a].instance;
+    out.planar = false;
+    out.triangles = std::move(g);
+    out.uvs.reserve(uv.size());
+    for (const glm::dvec2& p : uv) out.uvs.push_back(glm::vec2(p - shift));
+    return true;
+  }
+
+  // LSCM over welded vertices (a sliver whose short edge welded shut keeps its own corners), as
+  // unwrap parameterizes curved charts; UVs in texels, 3 per triangle.
+  bool parameterize(const std::vector<std::uint32_t>& g, double density,
+                    std::vector<glm::dvec2>& uv) const {
+    std::unordered_map<std::uint32_t, std::uint32_t> vertexOf;
+    std::vector<glm::dvec3> positions;
+    std::vector<glm::uvec3> triangles;
+    for (std::uint32_t t : g) {
+      std::uint32_t key[3];
+      for (int k = 0; k < 3; ++k) key[k] = adjacency_.weldedVertex[scene_.triangles[t][k]];
+      if (key[0] == key[1] || key[1] == key[2] || key[0] == key[2])
+        for (int k = 0; k < 3; ++k) key[k] = 0x80000000u | scene_.triangles[t][k];
+      glm::uvec3 tri;
+      for (int k = 0; k < 3; ++k) {
+        auto [it, inserted] =
+            vertexOf.emplace(key[k], static_cast<std::uint32_t>(positions.size()));
+        if (inserted) positions.push_back(cornerOf(scene_, t, k));
+        tri[k] = it->second;
+      }
+      triangles.push_back(tri);
+    }
+    const std::vector<glm::dvec2> solved = lscm(positions, triangles);
+    if (solved.empty()) return false;
+    uv.clear();
+    for (const glm::uvec3& tri : triangles)
+      for (int k = 0; k < 3; ++k) uv.push_back(solved[tri[k]] * density);
+    return true;
+  }
+
+  // No fold, the density within maxDensityDeviation (area-weighted RMS; three times that on any
+  // triangle), the mean stretch within maxStretch, no overlap.
+  bool acceptable(const std::vector<std::uint32_t>& g, const std::vector<glm::dvec2>& uv,
+                  double density) const {
+    double stretchSum = 0.0, areaSum = 0.0, deviationSq = 0.0;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const std::uint32_t t = g[i];
+      const glm::dvec3 p[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
+                               cornerOf(scene_, t, 2)};
+      const glm::dvec2* q = &uv[3 * i];
+      const glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
+      if (!(e1.x * e2.y - e1.y * e2.x > 0)) return false;
+      const Distortion d = triangleDistortion(p, q);
+      const double deviation = d.density() / density - 1.0;
+      if (std::abs(deviation) > 3.0 * options_.maxDensityDeviation) return false;
+      const double area = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
+      deviationSq += deviation * deviation * area;
+      stretchSum += d.stretch() * area;
+      areaSum += area;
+    }
+    if (areaSum > 0 && stretchSum / areaSum > options_.maxStretch) return false;
+    if (areaSum > 0 && std::sqrt(deviationSq / areaSum) > options_.maxDensityDeviation)
+      return false;
+    return !anyOverlap(uv);
+  }
+
+  const Scene& scene_;
+  const Adjacency& adjacency_;
+  const UnwrapOptions& options_;
+  Charts& charts_;
+  std::vector<std::uint8_t> alive_;
+  std::vector<std::uint32_t> version_;  // bumped by each merge into the chart
+  std::set<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t, std::uint32_t>> failed_;
+};
+
+}  // namespace
+
+void mergeNeighbourCharts(const Scene& scene, const Adjacency& adjacency,
+                          const UnwrapOptions& options, Charts& charts) {
+  if (charts.mode != UnwrapMode::Charts) return;
+  Merger(scene, adjacency, options, charts).run();
+}
+
+}  // namespace lightbake

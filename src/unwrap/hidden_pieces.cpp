@@ -1,0 +1,332 @@
+// Hidden pieces: after contact cuts, the piece of a floor under a box (or of a slab inside a
+// pillar) is bounded by contact edges all round and lies inside solid geometry, where neither an
+// eye nor light can reach it. Such a piece gets no chart and no texels (Scene::triangleHidden).
+//
+// A piece is a connected set of triangles of one instance (across edges that are neither borders
+// nor contacts: geometry/adjacency.h). It is a candidate when a contact edge borders it (most are
+// closed by contacts all round; where a wall stands at a floor's edge the footprint reaches the
+// floor's outline); it is hidden when, from sample points all over it (each triangle's centroid
+// and points near its corners), every ray (along the piece's normal and four directions tilted
+// from it) first meets the back face of an opaque, single-sided triangle: the inside of a
+// closed solid, or the void behind a level's walls. An open tube standing on a floor leaves the
+// floor inside it visible (the ray up its axis leaves through the top), and so does anything under
+// an alpha-masked surface, or under a double-sided one that does not close round a volume: their
+// backs are no solid's inside.
+#include "unwrap/hidden_pieces.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <tuple>
+#include <vector>
+
+#include <embree3/rtcore.h>
+#include <tbb/parallel_for.h>
+
+#include <lightbake/error.h>
+
+#include "geometry/adjacency.h"
+
+namespace lightbake {
+namespace {
+
+// Hits nearer than this (a fraction of the scene's diagonal, at least 1 mm) are the surface the
+// ray starts on or one lying on it within the contact tolerance (a box's bottom face on the
+// floor), not what encloses the piece.
+constexpr double kNearFraction = 1e-5;
+constexpr double kNearMetres = 1e-3;
+// Hits within this distance of the nearest tie with it.
+constexpr double kTieFraction = 1e-7;
+// A piece of more triangles than this is not sampled (and stays visible): what lies hidden under
+// a box or inside a wall is a few cut pieces.
+constexpr std::size_t kMaxTrianglesSampled = 256;
+// Sample points inset from a triangle's corners lie this far from its centroid towards them.
+constexpr double kInset = 0.8;
+// The tilted rays lean this far from the normal (tan of about 40 degrees).
+constexpr double kTilt = 0.85;
+
+glm::dvec3 cornerOf(const Scene& s, std::uint32_t t, int k) {
+  return glm::dvec3(s.positions[s.triangles[t][k]]);
+}
+
+glm::dvec3 normalOf(const Scene& s, std::uint32_t t) {
+  const glm::dvec3 c =
+      glm::cross(cornerOf(s, t, 1) - cornerOf(s, t, 0), cornerOf(s, t, 2) - cornerOf(s, t, 0));
+  const double len = glm::length(c);
+  return len > 0 ? c / len : glm::dvec3(0.0);
+}
+
+double areaOf(const Scene& s, std::uint32_t t) {
+  return 0.5 * glm::length(glm::cross(cornerOf(s, t, 1) - cornerOf(s, t, 0),
+                                      cornerOf(s, t, 2) - cornerOf(s, t, 0)));
+}
+
+// Every hit along a ray, kept (the filter rejects each so that traversal goes on) as the nearest
+// distance and whether a hit tied with it is a solid's back face: the ray leaves a solid there,
+// whatever lies on the solid's face (a pillar's top against the ceiling shows the ceiling's
+// front at the same distance). The answer does not depend on the order Embree visits hits in.
+struct HitCollector {
+  RTCIntersectContext context;  // first: Embree hands the filter a pointer to it
+  const Scene* scene = nullptr;
+  const std::vector<std::uint32_t>* triangleOf = nullptr;  // Embree primitive -> Scene triangle
+  const std::vector<std::uint8_t>* closed = nullptr;       // per Scene triangle (closedShells)
+  glm::dvec3 direction{0.0};
+  double tie = 0.0;
+  double nearest = std::numeric_limits<double>::infinity();
+  bool nearestSolidBack = false;
+};
+
+bool solidBack(const HitCollector& c, std::uint32_t t) {
+  const Material& m = c.scene->materials[c.scene->triangleMaterial[t]];
+  return glm::dot(normalOf(*c.scene, t), c.direction) > 0 && m.alphaMode == AlphaMode::Opaque &&
+         (!m.doubleSided || (*c.closed)[t]);
+}
+
+void collectHit(const RTCFilterFunctionNArguments* args) {
+  auto* c = reinterpret_cast<HitCollector*>(args->context);
+  if (args->valid[0] == 0) return;
+  const double t = RTCRayN_tfar(args->ray, args->N, 0);
+  const std::uint32_t tri = (*c->triangleOf)[RTCHitN_primID(args->hit, args->N, 0)];
+  const bool back = solidBack(*c, tri);
+  if (t < c->nearest - c->tie) {
+    c->nearest = t;
+    c->nearestSolidBack = back;
+  } else if (t <= c->nearest + c->tie) {
+    c->nearestSolidBack = c->nearestSolidBack || back;
+    c->nearest = std::min(c->nearest, t);
+  }
+  args->valid[0] = 0;  // go on: every hit is seen
+}
+
+class HiddenFinder {
+ public:
+  explicit HiddenFinder(Scene& scene) : scene_(scene) {}
+
+  HiddenPieces run() {
+    HiddenPieces stats;
+    const std::size_t n = scene_.triangles.size();
+    scene_.triangleHidden.assign(n, 0);
+    if (n == 0 || scene_.triangleContactEdges.empty()) return finish(stats);
+    std::vector<std::vector<std::uint32_t>> candidates = candidatePieces();
+    if (candidates.empty()) return finish(stats);
+    closed_ = closedShells();
+    buildTracer();
+    std::vector<std::uint8_t> hidden(candidates.size(), 0);
+    tbb::parallel_for(std::size_t(0), candidates.size(),
+                      [&](std::size_t k) { hidden[k] = enclosed(candidates[k]) ? 1 : 0; });
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      if (!hidden[k]) continue;
+      ++stats.pieces;
+      for (std::uint32_t t : candidates[k]) {
+        scene_.triangleHidden[t] = 1;
+        ++stats.triangles;
+        stats.area += areaOf(scene_, t);
+      }
+    }
+    return finish(stats);
+  }
+
+  ~HiddenFinder() {
+    if (rtcScene_) rtcReleaseScene(rtcScene_);
+    if (device_) rtcReleaseDevice(device_);
+  }
+
+ private:
+  HiddenPieces finish(HiddenPieces stats) {
+    if (stats.pieces == 0) scene_.triangleHidden.clear();  // empty: none hidden
+    return stats;
+  }
+
+  // Pieces of instances with a light map that a contact edge borders.
+  std::vector<std::vector<std::uint32_t>> candidatePieces() const {
+    const Adjacency adjacency = buildAdjacency(scene_);
+    const std::size_t n = scene_.triangles.size();
+    std::vector<std::uint8_t> seen(n, 0);
+    std::vector<std::vector<std::uint32_t>> pieces;
+    for (std::uint32_t seed = 0; seed < n; ++seed) {
+      if (seen[seed] || scene_.triangleDegenerate[seed]) continue;
+      if (!scene_.instances[scene_.triangleInstance[seed]].receiveLightmap) continue;
+      std::vector<std::uint32_t> piece{seed};
+      seen[seed] = 1;
+      bool anyContact = false;
+      for (std::size_t head = 0; head < piece.size(); ++head) {
+        const std::uint32_t t = piece[head];
+        for (int e = 0; e < 3; ++e) {
+          const std::int32_t u = adjacency.neighbour[t][e];
+          if (u < 0) {
+            const bool contact = (scene_.triangleContactEdges[t] >> e) & 1;
+            anyContact = anyContact || contact;
+            continue;
+          }
+          if (seen[u]) continue;
+          seen[u] = 1;
+          piece.push_back(static_cast<std::uint32_t>(u));
+        }
+      }
+      if (anyContact) pieces.push_back(std::move(piece));
+    }
+    return pieces;
+  }
+
+  // Per triangle: 1 when its shell (the triangles of its instance joined through edges with the
+  // same end positions, cuts or not) is closed, every edge used by exactly two triangles. The
+  // back of a double-sided surface is a solid's inside only when the surface closes round it.
+  std::vector<std::uint8_t> closedShells() const {
+    const std::size_t n = scene_.triangles.size();
+    std::vector<std::uint32_t> parent(n);
+    for (std::uint32_t t = 0; t < n; ++t) parent[t] = t;
+    auto find = [&](std::uint32_t x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    struct EdgeUse {
+      std::uint32_t instance;
+      glm::vec3 a, b;
+      std::uint32_t triangle;
+    };
+    auto less = [](const glm::vec3& p, const glm::vec3& q) {
+      return std::tie(p.x, p.y, p.z) < std::tie(q.x, q.y, q.z);
+    };
+    std::vector<EdgeUse> uses;
+    for (std::uint32_t t = 0; t < n; ++t) {
+      if (scene_.triangleDegenerate[t]) continue;
+      if (!scene_.materials[scene_.triangleMaterial[t]].doubleSided) continue;
+      for (int e = 0; e < 3; ++e) {
+        glm::vec3 a = scene_.positions[scene_.triangles[t][e]];
+        glm::vec3 b = scene_.positions[scene_.triangles[t][(e + 1) % 3]];
+        if (less(b, a)) std::swap(a, b);
+        uses.push_back({scene_.triangleInstance[t], a, b, t});
+      }
+    }
+    auto key = [](const EdgeUse& u) {
+      return std::make_tuple(u.instance, u.a.x, u.a.y, u.a.z, u.b.x, u.b.y, u.b.z);
+    };
+    std::sort(uses.begin(), uses.end(), [&](const EdgeUse& x, const EdgeUse& y) {
+      return key(x) < key(y) || (key(x) == key(y) && x.triangle < y.triangle);
+    });
+    std::vector<std::uint8_t> open(n, 0);
+    for (std::size_t k = 0; k < uses.size();) {
+      std::size_t end = k + 1;
+      while (end < uses.size() && key(uses[end]) == key(uses[k])) ++end;
+      if (end - k != 2) open[uses[k].triangle] = 1;
+      for (std::size_t j = k + 1; j < end; ++j)
+        parent[find(uses[j].triangle)] = find(uses[k].triangle);
+      k = end;
+    }
+    std::vector<std::uint8_t> shellOpen(n, 0), closed(n, 0);
+    for (std::uint32_t t = 0; t < n; ++t)
+      if (open[t]) shellOpen[find(t)] = 1;
+    for (const EdgeUse& u : uses) closed[u.triangle] = shellOpen[find(u.triangle)] ? 0 : 1;
+    return closed;
+  }
+
+  void buildTracer() {
+    device_ = rtcNewDevice(nullptr);
+    if (!device_)
+      throw Error("Embree: cannot create a device for finding hidden pieces (error " +
+                  std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
+    rtcScene_ = rtcNewScene(device_);
+    rtcSetSceneFlags(rtcScene_, RTC_SCENE_FLAG_ROBUST);
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
+    for (std::uint32_t t = 0; t < scene_.triangles.size(); ++t) {
+      if (scene_.triangleDegenerate[t] || scene_.instances[scene_.triangleInstance[t]].backOf >= 0)
+        continue;
+      triangleOf_.push_back(t);
+      for (int k = 0; k < 3; ++k) {
+        lo = glm::min(lo, cornerOf(scene_, t, k));
+        hi = glm::max(hi, cornerOf(scene_, t, k));
+      }
+    }
+    const double diagonal = triangleOf_.empty() ? 0.0 : glm::length(hi - lo);
+    near_ = std::max(kNearMetres, kNearFraction * diagonal);
+    tie_ = kTieFraction * std::max(diagonal, 1.0);
+    if (!triangleOf_.empty()) {
+      RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+      auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                            RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                            scene_.positions.size()));
+      for (std::size_t i = 0; i < scene_.positions.size(); ++i)
+        for (int k = 0; k < 3; ++k) v[3 * i + k] = scene_.positions[i][k];
+      auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+          g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), triangleOf_.size()));
+      for (std::size_t i = 0; i < triangleOf_.size(); ++i)
+        for (int k = 0; k < 3; ++k) idx[3 * i + k] = scene_.triangles[triangleOf_[i]][k];
+      rtcSetGeometryIntersectFilterFunction(g, &collectHit);
+      rtcCommitGeometry(g);
+      rtcAttachGeometry(rtcScene_, g);
+      rtcReleaseGeometry(g);
+    }
+    rtcCommitScene(rtcScene_);
+  }
+
+  // Does the first thing the ray from `origin` along `direction` meets show a solid's inside?
+  bool meetsSolidBack(const glm::dvec3& origin, const glm::dvec3& direction) const {
+    HitCollector c;
+    rtcInitIntersectContext(&c.context);
+    c.scene = &scene_;
+    c.triangleOf = &triangleOf_;
+    c.closed = &closed_;
+    c.direction = direction;
+    c.tie = tie_;
+    RTCRayHit rh{};
+    rh.ray.org_x = static_cast<float>(origin.x);
+    rh.ray.org_y = static_cast<float>(origin.y);
+    rh.ray.org_z = static_cast<float>(origin.z);
+    rh.ray.dir_x = static_cast<float>(direction.x);
+    rh.ray.dir_y = static_cast<float>(direction.y);
+    rh.ray.dir_z = static_cast<float>(direction.z);
+    rh.ray.tnear = static_cast<float>(near_);
+    rh.ray.tfar = std::numeric_limits<float>::infinity();
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(rtcScene_, &c.context, &rh);
+    return std::isfinite(c.nearest) && c.nearestSolidBack;
+  }
+
+  // Every ray from every sample point meets a solid's inside first. Every triangle is sampled,
+  // at its centroid and at points inset from its corners, so that no corner of the piece that
+  // reaches out of the solid goes unseen; a piece too large to sample so is left visible.
+  bool enclosed(const std::vector<std::uint32_t>& piece) const {
+    if (piece.size() > kMaxTrianglesSampled) return false;
+    std::vector<std::uint32_t> order = piece;
+    // The largest first: a visible piece is usually found out at once.
+    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+      return areaOf(scene_, a) > areaOf(scene_, b);
+    });
+    for (std::uint32_t t : order) {
+      const glm::dvec3 n = normalOf(scene_, t);
+      if (glm::dot(n, n) == 0) continue;
+      const glm::dvec3 c[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
+                               cornerOf(scene_, t, 2)};
+      const glm::dvec3 centroid = (c[0] + c[1] + c[2]) / 3.0;
+      const glm::dvec3 a = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+      const glm::dvec3 u = glm::normalize(glm::cross(a, n)), v = glm::cross(n, u);
+      const glm::dvec3 directions[5] = {n, n + kTilt * u, n - kTilt * u, n + kTilt * v,
+                                        n - kTilt * v};
+      const glm::dvec3 points[4] = {centroid, glm::mix(centroid, c[0], kInset),
+                                    glm::mix(centroid, c[1], kInset),
+                                    glm::mix(centroid, c[2], kInset)};
+      for (const glm::dvec3& origin : points)
+        for (const glm::dvec3& d : directions)
+          if (!meetsSolidBack(origin, glm::normalize(d))) return false;
+    }
+    return true;
+  }
+
+  Scene& scene_;
+  RTCDevice device_ = nullptr;
+  RTCScene rtcScene_ = nullptr;
+  std::vector<std::uint32_t> triangleOf_;  // Embree primitive -> Scene triangle
+  std::vector<std::uint8_t> closed_;       // closedShells
+  double near_ = kNearMetres, tie_ = 0.0;
+};
+
+}  // namespace
+
+HiddenPieces hideEnclosedPieces(Scene& scene) {
+  return HiddenFinder(scene).run();
+}
+
+}  // namespace lightbake
