@@ -86,9 +86,10 @@ TEST(ContactCuts, ABoxOnAFloorCutsOutItsFootprint) {
   EXPECT_GT(cuts.contactEdges, 0u);
   EXPECT_NEAR(instanceArea(scene, floor), areaBefore, 1e-9 * areaBefore);
   EXPECT_NEAR(openEdgeLength(scene, floor), 16.0, 1e-5) << "the outline, and no T-junction";
-  // The footprint lies inside the closed box: hidden, no chart (hidden_pieces below).
-  EXPECT_EQ(cuts.hiddenPieces, 1u);
-  EXPECT_NEAR(cuts.hiddenArea, 1.0, 1e-5);
+  // The footprint lies inside the closed box, and the box's bottom against the floor: both
+  // hidden, no chart (HiddenPieces below).
+  EXPECT_EQ(cuts.hiddenPieces, 2u);
+  EXPECT_NEAR(cuts.hiddenArea, 2.0, 1e-5);
   for (UnwrapMode mode : {UnwrapMode::Charts, UnwrapMode::Axis}) {
     const std::vector<double> areas = chartAreas(scene, floor, mode);
     ASSERT_EQ(areas.size(), 1u) << modeName(mode) << ": the floor around the box";
@@ -209,7 +210,7 @@ TEST(ContactCuts, ExportWritesTheCutMeshWithBlendedAttributes) {
   Scene again = back;
   const ContactCuts cutAgain = cutAtContacts(again, UnwrapOptions{});
   EXPECT_EQ(cutAgain.trianglesCut, 0u);
-  EXPECT_EQ(cutAgain.hiddenPieces, 1u);
+  EXPECT_EQ(cutAgain.hiddenPieces, 2u) << "the footprint and the box's bottom";
   EXPECT_EQ(chartAreas(again, floor, UnwrapMode::Charts).size(), 1u);
   // The hidden footprint's TEXCOORD_1 collapsed onto a point: read back as it was written, its
   // triangles have no UV area and are measured apart (not as a density of 0).
@@ -219,7 +220,7 @@ TEST(ContactCuts, ExportWritesTheCutMeshWithBlendedAttributes) {
   AtlasStats kept;
   atlasFromLightmapUVs(back, UnwrapOptions{}.texelsPerUnit, keep, &kept);
   EXPECT_EQ(kept.hiddenTriangles, static_cast<long long>(cutAgain.hiddenTriangles));
-  EXPECT_NEAR(kept.hiddenArea, 1.0, 1e-5);
+  EXPECT_NEAR(kept.hiddenArea, 2.0, 1e-5);
   EXPECT_LT(kept.densityCV, 1e-3) << "the footprint is no density of 0";
   EXPECT_EQ(kept.overlappingTexels, 0);
   removeTempDirUnlessFailed(dir, ::testing::Test::HasFailure());
@@ -247,8 +248,10 @@ TEST(HiddenPieces, ABoxOnAFloorHidesItsFootprintWithOrWithoutABottom) {
     Scene scene =
         floorWith(bottom ? makeCube(0.5f, centre) : openBottomCube(0.5f, centre), "hidden_box");
     const ContactCuts cuts = cutAtContacts(scene, UnwrapOptions{});
-    EXPECT_EQ(cuts.hiddenPieces, 1u) << (bottom ? "closed box" : "no bottom face");
-    EXPECT_NEAR(cuts.hiddenArea, 1.0, 1e-5);
+    // The footprint; and the closed box's bottom, which lies against the floor's front.
+    const double expected = bottom ? 2.0 : 1.0;
+    EXPECT_EQ(cuts.hiddenPieces, bottom ? 2u : 1u) << (bottom ? "closed box" : "no bottom face");
+    EXPECT_NEAR(cuts.hiddenArea, expected, 1e-5);
     const std::uint32_t floor = instanceNamed(scene, "floor");
     const Charts charts = unwrap(scene, UnwrapOptions{});
     double hiddenArea = 0.0;
@@ -257,21 +260,21 @@ TEST(HiddenPieces, ABoxOnAFloorHidesItsFootprintWithOrWithoutABottom) {
       const bool hidden = !scene.triangleHidden.empty() && scene.triangleHidden[t];
       EXPECT_EQ(charts.chartOfTriangle[t] < 0, hidden) << "triangle " << t;
       if (hidden) {
-        EXPECT_EQ(scene.triangleInstance[t], floor) << "only the floor hides";
         hiddenArea += area3(scene, t);
-        // The footprint's triangles lie under the box.
+        // The footprint's triangles, and the box's bottom, lie under the box.
         for (int k = 0; k < 3; ++k) {
+          EXPECT_NEAR(corner(scene, t, k).y, 0.0, 1e-5) << "instance " << scene.triangleInstance[t];
           EXPECT_LE(std::abs(corner(scene, t, k).x - centre.x), 0.5 + 1e-5);
           EXPECT_LE(std::abs(corner(scene, t, k).z - centre.z), 0.5 + 1e-5);
         }
       }
     }
-    EXPECT_NEAR(hiddenArea, 1.0, 1e-5);
+    EXPECT_NEAR(hiddenArea, expected, 1e-5);
     // The atlas measures the hidden area apart, and the rest at its exact density.
     const Atlas atlas = pack(scene, charts, PackOptions{});
     const AtlasStats stats = measureAtlas(scene, atlas, PackOptions{}.padding);
     EXPECT_EQ(stats.hiddenTriangles, static_cast<long long>(cuts.hiddenTriangles));
-    EXPECT_NEAR(stats.hiddenArea, 1.0, 1e-5);
+    EXPECT_NEAR(stats.hiddenArea, expected, 1e-5);
     EXPECT_EQ(stats.degenerateUVs, 0);
     EXPECT_LT(stats.densityCV, 1e-4);
     EXPECT_EQ(stats.overlappingTexels, 0);
@@ -310,9 +313,41 @@ TEST(HiddenPieces, AnOpenTubeOnAFloorKeepsTheFloorInsideIt) {
   EXPECT_NEAR(closedCuts.hiddenArea, disc, 1e-4);
 }
 
+// Two cubes stacked: the lower one's top lies against the upper one's bottom, each inside the
+// other cube, and both faces are hidden; the upper cube's bottom is no contact piece (its
+// outline is the cube's own folds), so it is found face by face. The lower cube's bottom lies
+// against the floor's front: covered, hidden too.
+TEST(HiddenPieces, FacesAgainstEachOtherInsideSolidsAreHidden) {
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({makeQuad(4.0f)})}, {"name", "floor"}});
+  b.addNode({{"mesh", b.addMesh({makeCube(0.5f, {0.0f, 0.5f, 0.0f})})}, {"name", "lower"}});
+  b.addNode({{"mesh", b.addMesh({makeCube(0.5f, {0.0f, 1.5f, 0.0f})})}, {"name", "upper"}});
+  Scene scene = loadBuilt(b, "hidden_stacked");
+  const ContactCuts cuts = cutAtContacts(scene, UnwrapOptions{});
+  const std::uint32_t floor = instanceNamed(scene, "floor");
+  const std::uint32_t lower = instanceNamed(scene, "lower"), upper = instanceNamed(scene, "upper");
+  double hidden[3] = {0.0, 0.0, 0.0};  // floor, lower, upper
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    if (scene.triangleHidden.empty() || !scene.triangleHidden[t]) continue;
+    const std::uint32_t i = scene.triangleInstance[t];
+    const int k = i == floor ? 0 : i == lower ? 1 : i == upper ? 2 : -1;
+    ASSERT_GE(k, 0);
+    hidden[k] += area3(scene, t);
+    const double y = (corner(scene, t, 0).y + corner(scene, t, 1).y + corner(scene, t, 2).y) / 3;
+    EXPECT_TRUE(std::abs(y) < 1e-6 || (k > 0 && std::abs(y - 1.0) < 1e-6))
+        << "only the footprint and the faces between, y = " << y;
+  }
+  EXPECT_NEAR(hidden[0], 1.0, 1e-5) << "the floor under the lower cube";
+  EXPECT_NEAR(hidden[1], 2.0, 1e-5) << "the lower cube's top and bottom";
+  EXPECT_NEAR(hidden[2], 1.0, 1e-5) << "the upper cube's bottom";
+  EXPECT_NEAR(cuts.hiddenArea, 4.0, 1e-5);
+  const Charts charts = unwrap(scene, UnwrapOptions{});
+  EXPECT_EQ(charts.charts.size(), 1u + 4u + 5u) << "the floor, the cubes' faces in the open";
+}
+
 // The back of a double-sided surface is a solid's inside only where the surface closes round a
-// volume: a closed double-sided box hides its footprint; one without a bottom face (whose lid
-// might as well be a sheet seen from below) does not.
+// volume: a closed double-sided box hides its footprint (and its bottom, against the floor); one
+// without a bottom face (whose lid might as well be a sheet seen from below) does not.
 TEST(HiddenPieces, ADoubleSidedBoxHidesItsFootprintOnlyWhenClosed) {
   for (bool closed : {true, false}) {
     GltfBuilder b;
@@ -325,7 +360,8 @@ TEST(HiddenPieces, ADoubleSidedBoxHidesItsFootprintOnlyWhenClosed) {
     Scene scene = loadBuilt(b, "hidden_double_sided");
     const ContactCuts cuts = cutAtContacts(scene, UnwrapOptions{});
     EXPECT_GT(cuts.trianglesCut, 0u);
-    EXPECT_EQ(cuts.hiddenPieces, closed ? 1u : 0u) << (closed ? "closed" : "open bottom");
+    // Closed: the footprint, and the box's bottom against the floor.
+    EXPECT_EQ(cuts.hiddenPieces, closed ? 2u : 0u) << (closed ? "closed" : "open bottom");
   }
 }
 

@@ -440,14 +440,15 @@ TEST(HiddenPieces, ABakeWithAHiddenFootprintKeepsTheLightElsewhere) {
   UnwrapOptions uo;
   uo.texelsPerUnit = 16.0f;
   const ContactCuts cuts = cutAtContacts(hidden, uo);
-  ASSERT_EQ(cuts.hiddenPieces, 1u);
+  ASSERT_EQ(cuts.hiddenPieces, 2u) << "the footprint, the box's bottom";
   Scene shown = hidden;
   shown.triangleHidden.clear();
   const std::uint32_t floor = instanceNamed(hidden, "floor");
   for (int bounces : {0, 1}) {
     const Baked h = bakeAndClean(hidden, uo.texelsPerUnit, quickBake(4, bounces));
     const Baked s = bakeAndClean(shown, uo.texelsPerUnit, quickBake(4, bounces));
-    EXPECT_EQ(s.atlas.charts.charts.size(), h.atlas.charts.charts.size() + 1) << "the footprint";
+    EXPECT_EQ(s.atlas.charts.charts.size(), h.atlas.charts.charts.size() + 2)
+        << "the footprint, the box's bottom";
     for (const Baked* baked : {&h, &s})
       for (const LightmapPage& page : baked->result.pages)
         for (const glm::vec3& c : page.irradianceOverPi)

@@ -18,6 +18,7 @@
 #include <lightbake/pack.h>
 #include <lightbake/scene.h>
 #include <lightbake/unwrap.h>
+#include <tbb/global_control.h>
 
 #include "test_scenes.h"
 
@@ -525,6 +526,54 @@ TEST_P(UnwrapModes, Deterministic) {
     EXPECT_EQ(a.charts[i].uvs, c.charts[i].uvs);
     EXPECT_EQ(a.charts[i].planar, c.charts[i].planar);
   }
+}
+
+// Charts joined after they are grown (chart_merge.cpp): on curved shapes with facets beside
+// them, every LSCM chart still keeps the bounds (no fold; density within maxDensityDeviation,
+// RMS, and three times that on each triangle; mean stretch within maxStretch), every triangle
+// lies in one chart, and one thread gives what two do.
+TEST(ChartMerge, MergedChartsKeepTheBoundsAtAnyThreadCount) {
+  auto charts = [](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    GltfBuilder b;
+    b.addNode({{"mesh", b.addMesh({uvSphere(0.5, 24, 12, true)})}});
+    b.addNode({{"mesh", b.addMesh({cylinder(0.3, 1.0, 10)})}, {"translation", {2, 0, 0}}});
+    b.addNode(
+        {{"mesh", b.addMesh({helixRamp(1.0, 24, 0.5, 1.0, 0.3)})}, {"translation", {0, 0, 3}}});
+    const Scene scene = loadBuilt(b, "chart_merge");
+    UnwrapOptions o;
+    o.texelsPerUnit = 64.0f;
+    return std::make_pair(scene, unwrap(scene, o));
+  };
+  const auto [scene, one] = charts(1);
+  const Charts two = charts(2).second;
+  ASSERT_EQ(one.charts.size(), two.charts.size());
+  EXPECT_EQ(one.chartOfTriangle, two.chartOfTriangle);
+  const UnwrapOptions o;
+  for (std::size_t c = 0; c < one.charts.size(); ++c) {
+    const Chart& chart = one.charts[c];
+    EXPECT_EQ(chart.uvs, two.charts[c].uvs);
+    double area = 0.0, stretch = 0.0, deviationSq = 0.0;
+    for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
+      const std::uint32_t t = chart.triangles[i];
+      EXPECT_EQ(one.chartOfTriangle[t], static_cast<std::int32_t>(c));
+      const glm::dvec3 p[3] = {corner(scene, t, 0), corner(scene, t, 1), corner(scene, t, 2)};
+      const glm::dvec2 q[3] = {glm::dvec2(chart.uvs[3 * i]), glm::dvec2(chart.uvs[3 * i + 1]),
+                               glm::dvec2(chart.uvs[3 * i + 2])};
+      EXPECT_GT(area2(q), 0.0) << "chart " << c << " folds";
+      const Sigma sv = singularValues(p, q);
+      const double deviation = std::sqrt(sv.max * sv.min) / 64.0 - 1.0;
+      EXPECT_LE(std::abs(deviation), 3.0 * o.maxDensityDeviation + 1e-4);
+      const double a = area3(scene, t);
+      area += a;
+      stretch += a * sv.max / sv.min;
+      deviationSq += a * deviation * deviation;
+    }
+    EXPECT_LE(stretch / area, o.maxStretch + 1e-4) << "chart " << c;
+    EXPECT_LE(std::sqrt(deviationSq / area), o.maxDensityDeviation + 1e-4) << "chart " << c;
+  }
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t)
+    if (!scene.triangleDegenerate[t]) EXPECT_GE(one.chartOfTriangle[t], 0);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -66,8 +66,9 @@ struct ContactCuts {
   std::uint32_t trianglesAdded = 0;  // triangles the scene gained (cut pieces, T-junctions mended)
   std::uint32_t verticesAdded = 0;
   std::uint32_t contactEdges = 0;  // triangle edges marked as contacts (both sides count)
-  // Pieces that the cuts closed off inside solid geometry (Scene::triangleHidden), their
-  // triangles and area (square metres): no chart, no texels.
+  // Pieces that the cuts closed off inside solid geometry, and flat faces lying inside it (a
+  // leg's top against a table's underside): Scene::triangleHidden, their triangles and area
+  // (square metres): no chart, no texels.
   std::uint32_t hiddenPieces = 0;
   std::uint32_t hiddenTriangles = 0;
   double hiddenArea = 0.0;
@@ -83,9 +84,10 @@ struct ContactCuts {
 // contacts. New vertices blend the attributes of the source triangle's corners
 // (Scene::vertexBlend); a neighbour across a cut edge gets the same vertices, so the mesh stays
 // free of T-junctions. Run it before unwrap (and not on a scene whose TEXCOORD_1 is kept).
-// A piece bounded by contact edges all round that lies inside a solid (every ray from it along
-// and around its normal first meets the back of an opaque single-sided surface: the floor under
-// a closed box, not the floor inside an open tube) is marked Scene::triangleHidden.
+// A piece that contact edges border, or a flat face, that lies inside a solid (every ray from
+// all over it, along and around its normal, first meets the back of an opaque surface that is
+// single-sided or closes round a volume: the floor under a closed box, not the floor inside an
+// open tube) is marked Scene::triangleHidden.
 // Deterministic; a second run changes nothing.
 ContactCuts cutAtContacts(Scene& scene, const UnwrapOptions& options);
 

@@ -3,8 +3,9 @@
 // keeps the bounds every curved chart keeps (UnwrapOptions::maxStretch, maxDensityDeviation, no
 // fold, no overlap): a small planar group beside a curved region, the cut pieces of a plank, the
 // halves that bisection left. Charts are only joined across edges whose faces turn by less than
-// half the curved cone (UnwrapOptions::curvedConeDegrees), and the union's normals stay within
-// that cone: a crease (a box's edge) stays a chart border, as the planar groups have it.
+// half the curved cone (UnwrapOptions::curvedConeDegrees): a crease (a box's edge) stays a chart
+// border, as the planar groups have it. The union's normals may spread wider than the cone that
+// curved regions grow in: the LSCM's bounds are what a chart must keep.
 //
 // Rounds: the pairs of neighbouring charts, by the edges they share (most first; ties: lower
 // indices), one merge per chart a round; each round's unions are parameterized in parallel and
@@ -29,9 +30,12 @@ namespace lightbake {
 namespace {
 
 // Rounds of merging (each joins every chart at most once).
-constexpr int kRounds = 8;
+constexpr int kRounds = 32;
+// A merged chart's triangles stretch by at most this much (or as much as one of its two charts'
+// did): LSCM keeps the mean within maxStretch but may leave a sliver far beyond.
+constexpr double kMaxTriangleStretch = 2.0;
 // A union of more triangles than this is not tried: its LSCM costs the most and rarely passes.
-constexpr std::size_t kMaxUnionTriangles = 4096;
+constexpr std::size_t kMaxUnionTriangles = 1024;
 
 glm::dvec3 cornerOf(const Scene& s, std::uint32_t t, int k) {
   return glm::dvec3(s.positions[s.triangles[t][k]]);
@@ -212,20 +216,23 @@ class Merger {
     const std::vector<Chart>& cs = charts_.charts;
     std::vector<std::uint32_t> g = cs[a].triangles;
     g.insert(g.end(), cs[b].triangles.begin(), cs[b].triangles.end());
-    // Within the curved cone round the union's mean normal.
-    glm::dvec3 mean(0.0);
-    for (std::uint32_t t : g)
-      mean += glm::cross(cornerOf(scene_, t, 1) - cornerOf(scene_, t, 0),
-                         cornerOf(scene_, t, 2) - cornerOf(scene_, t, 0));
-    if (!(glm::length(mean) > 0)) return false;
-    mean = glm::normalize(mean);
-    const double coneCos = std::cos(0.5 * options_.curvedConeDegrees * kPi / 180.0);
-    for (std::uint32_t t : g)
-      if (glm::dot(normalOf(scene_, t), mean) < coneCos) return false;
     const double density =
         static_cast<double>(options_.texelsPerUnit) * scene_.instances[cs[a].instance].texelScale;
+    // No triangle of the union stretches more than kMaxTriangleStretch, or than the most any
+    // triangle of the two charts did.
+    double stretchCap = kMaxTriangleStretch;
+    for (std::uint32_t c : {a, b})
+      for (std::size_t i = 0; i < cs[c].triangles.size(); ++i) {
+        const std::uint32_t t = cs[c].triangles[i];
+        const glm::dvec3 p[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
+                                 cornerOf(scene_, t, 2)};
+        const glm::dvec2 q[3] = {glm::dvec2(cs[c].uvs[3 * i]), glm::dvec2(cs[c].uvs[3 * i + 1]),
+                                 glm::dvec2(cs[c].uvs[3 * i + 2])};
+        const double stretch = triangleDistortion(p, q).stretch();
+        if (std::isfinite(stretch)) stretchCap = std::max(stretchCap, stretch);
+      }
     std::vector<glm::dvec2> uv;
-    if (!parameterize(g, density, uv) || !acceptable(g, uv, density)) return false;
+    if (!parameterize(g, density, uv) || !acceptable(g, uv, density, stretchCap)) return false;
     glm::dvec2 lo(INFINITY);
     for (const glm::dvec2& p : uv) lo = glm::min(lo, p);
     const glm::dvec2 shift = glm::floor(lo);
@@ -267,9 +274,10 @@ class Merger {
   }
 
   // No fold, the density within maxDensityDeviation (area-weighted RMS; three times that on any
-  // triangle), the mean stretch within maxStretch, no overlap.
+  // triangle), the mean stretch within maxStretch and each triangle's within stretchCap, no
+  // overlap.
   bool acceptable(const std::vector<std::uint32_t>& g, const std::vector<glm::dvec2>& uv,
-                  double density) const {
+                  double density, double stretchCap) const {
     double stretchSum = 0.0, areaSum = 0.0, deviationSq = 0.0;
     for (std::size_t i = 0; i < g.size(); ++i) {
       const std::uint32_t t = g[i];
@@ -281,6 +289,7 @@ class Merger {
       const Distortion d = triangleDistortion(p, q);
       const double deviation = d.density() / density - 1.0;
       if (std::abs(deviation) > 3.0 * options_.maxDensityDeviation) return false;
+      if (!(d.stretch() <= stretchCap)) return false;
       const double area = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
       deviationSq += deviation * deviation * area;
       stretchSum += d.stretch() * area;

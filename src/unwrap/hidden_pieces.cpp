@@ -5,13 +5,18 @@
 // A piece is a connected set of triangles of one instance (across edges that are neither borders
 // nor contacts: geometry/adjacency.h). It is a candidate when a contact edge borders it (most are
 // closed by contacts all round; where a wall stands at a floor's edge the footprint reaches the
-// floor's outline); it is hidden when, from sample points all over it (each triangle's centroid
-// and points near its corners), every ray (along the piece's normal and four directions tilted
-// from it) first meets the back face of an opaque, single-sided triangle: the inside of a
-// closed solid, or the void behind a level's walls. An open tube standing on a floor leaves the
-// floor inside it visible (the ray up its axis leaves through the top), and so does anything under
-// an alpha-masked surface, or under a double-sided one that does not close round a volume: their
-// backs are no solid's inside.
+// floor's outline). What is left is then tried face by face (flat faces: a table leg's top
+// against the table's underside lies inside the table, though the rest of the leg does not).
+// A candidate is hidden when, from sample points all over it (each triangle's centroid and points
+// near its corners), every ray (along its normal and four directions tilted from it) first meets
+// the back face of an opaque triangle that is single-sided or belongs to a closed shell (the
+// inside of a solid, or the void behind a level's walls), or meets within a millimetre an opaque
+// surface that lies against the candidate and faces it (a box's bottom on a floor: it could only
+// be seen through the floor from behind, from under the level). An open tube
+// standing on a floor leaves the floor inside it visible (the ray up its axis leaves through the
+// top), and so does anything under an alpha-masked surface, or under a double-sided one that does
+// not close round a volume: their backs are no solid's inside. Sampling, not proof: a visible
+// sliver between sample points could go unseen.
 #include "unwrap/hidden_pieces.h"
 
 #include <algorithm>
@@ -25,6 +30,7 @@
 
 #include <lightbake/error.h>
 
+#include "core/math.h"
 #include "geometry/adjacency.h"
 
 namespace lightbake {
@@ -42,6 +48,9 @@ constexpr double kTieFraction = 1e-7;
 constexpr std::size_t kMaxTrianglesSampled = 256;
 // Sample points inset from a triangle's corners lie this far from its centroid towards them.
 constexpr double kInset = 0.8;
+// Flat faces: neighbours whose normals lie within this angle of the face's first triangle's
+// (UnwrapOptions::planarConeDegrees' default).
+constexpr double kFaceConeDegrees = 3.0;
 // The tilted rays lean this far from the normal (tan of about 40 degrees).
 constexpr double kTilt = 0.85;
 
@@ -70,10 +79,13 @@ struct HitCollector {
   const Scene* scene = nullptr;
   const std::vector<std::uint32_t>* triangleOf = nullptr;  // Embree primitive -> Scene triangle
   const std::vector<std::uint8_t>* closed = nullptr;       // per Scene triangle (closedShells)
+  const std::vector<std::int32_t>* candidateOf = nullptr;  // per Scene triangle, or -1
+  std::int32_t self = -1;                                  // the candidate the ray starts on
   glm::dvec3 direction{0.0};
-  double tie = 0.0;
+  double near = 0.0, tie = 0.0;
   double nearest = std::numeric_limits<double>::infinity();
   bool nearestSolidBack = false;
+  bool covered = false;  // an opaque surface lies against the candidate, facing it
 };
 
 bool solidBack(const HitCollector& c, std::uint32_t t) {
@@ -87,6 +99,17 @@ void collectHit(const RTCFilterFunctionNArguments* args) {
   if (args->valid[0] == 0) return;
   const double t = RTCRayN_tfar(args->ray, args->N, 0);
   const std::uint32_t tri = (*c->triangleOf)[RTCHitN_primID(args->hit, args->N, 0)];
+  args->valid[0] = 0;                             // go on: every hit is seen
+  if ((*c->candidateOf)[tri] == c->self) return;  // the candidate itself
+  if (t < c->near) {
+    // What the candidate lies on or against: an opaque surface there that faces it (a floor
+    // under a box's bottom) covers it; one turned away from it is seen through.
+    const Material& m = c->scene->materials[c->scene->triangleMaterial[tri]];
+    if (m.alphaMode == AlphaMode::Opaque &&
+        (m.doubleSided || glm::dot(normalOf(*c->scene, tri), c->direction) < 0))
+      c->covered = true;
+    return;
+  }
   const bool back = solidBack(*c, tri);
   if (t < c->nearest - c->tie) {
     c->nearest = t;
@@ -95,7 +118,6 @@ void collectHit(const RTCFilterFunctionNArguments* args) {
     c->nearestSolidBack = c->nearestSolidBack || back;
     c->nearest = std::min(c->nearest, t);
   }
-  args->valid[0] = 0;  // go on: every hit is seen
 }
 
 class HiddenFinder {
@@ -107,22 +129,13 @@ class HiddenFinder {
     const std::size_t n = scene_.triangles.size();
     scene_.triangleHidden.assign(n, 0);
     if (n == 0 || scene_.triangleContactEdges.empty()) return finish(stats);
-    std::vector<std::vector<std::uint32_t>> candidates = candidatePieces();
-    if (candidates.empty()) return finish(stats);
+    adjacency_ = buildAdjacency(scene_);
     closed_ = closedShells();
     buildTracer();
-    std::vector<std::uint8_t> hidden(candidates.size(), 0);
-    tbb::parallel_for(std::size_t(0), candidates.size(),
-                      [&](std::size_t k) { hidden[k] = enclosed(candidates[k]) ? 1 : 0; });
-    for (std::size_t k = 0; k < candidates.size(); ++k) {
-      if (!hidden[k]) continue;
-      ++stats.pieces;
-      for (std::uint32_t t : candidates[k]) {
-        scene_.triangleHidden[t] = 1;
-        ++stats.triangles;
-        stats.area += areaOf(scene_, t);
-      }
-    }
+    // Pieces first, then the flat faces of what is left: a table leg's top against the table's
+    // underside lies inside the table, though the leg around it does not.
+    hideEnclosed(candidatePieces(), stats);
+    hideEnclosed(flatFaces(), stats);
     return finish(stats);
   }
 
@@ -132,6 +145,52 @@ class HiddenFinder {
   }
 
  private:
+  void hideEnclosed(const std::vector<std::vector<std::uint32_t>>& candidates,
+                    HiddenPieces& stats) {
+    candidateOf_.assign(scene_.triangles.size(), -1);
+    for (std::size_t k = 0; k < candidates.size(); ++k)
+      for (std::uint32_t t : candidates[k]) candidateOf_[t] = static_cast<std::int32_t>(k);
+    std::vector<std::uint8_t> hidden(candidates.size(), 0);
+    tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t k) {
+      hidden[k] = enclosed(candidates[k], static_cast<std::int32_t>(k)) ? 1 : 0;
+    });
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      if (!hidden[k]) continue;
+      ++stats.pieces;
+      for (std::uint32_t t : candidates[k]) {
+        scene_.triangleHidden[t] = 1;
+        ++stats.triangles;
+        stats.area += areaOf(scene_, t);
+      }
+    }
+  }
+
+  // Flat faces of instances with a light map, not hidden yet: triangles joined across edges to
+  // neighbours whose normals lie within kFaceConeDegrees of the first one's.
+  std::vector<std::vector<std::uint32_t>> flatFaces() const {
+    const std::size_t n = scene_.triangles.size();
+    const double minCos = std::cos(kFaceConeDegrees * kPi / 180.0);
+    std::vector<std::uint8_t> seen(n, 0);
+    std::vector<std::vector<std::uint32_t>> faces;
+    for (std::uint32_t seed = 0; seed < n; ++seed) {
+      if (seen[seed] || scene_.triangleDegenerate[seed] || scene_.triangleHidden[seed]) continue;
+      if (!scene_.instances[scene_.triangleInstance[seed]].receiveLightmap) continue;
+      const glm::dvec3 n0 = normalOf(scene_, seed);
+      std::vector<std::uint32_t> face{seed};
+      seen[seed] = 1;
+      for (std::size_t head = 0; head < face.size(); ++head)
+        for (int e = 0; e < 3; ++e) {
+          const std::int32_t u = adjacency_.neighbour[face[head]][e];
+          if (u < 0 || seen[u] || scene_.triangleHidden[u]) continue;
+          if (glm::dot(normalOf(scene_, static_cast<std::uint32_t>(u)), n0) < minCos) continue;
+          seen[u] = 1;
+          face.push_back(static_cast<std::uint32_t>(u));
+        }
+      faces.push_back(std::move(face));
+    }
+    return faces;
+  }
+
   HiddenPieces finish(HiddenPieces stats) {
     if (stats.pieces == 0) scene_.triangleHidden.clear();  // empty: none hidden
     return stats;
@@ -139,7 +198,7 @@ class HiddenFinder {
 
   // Pieces of instances with a light map that a contact edge borders.
   std::vector<std::vector<std::uint32_t>> candidatePieces() const {
-    const Adjacency adjacency = buildAdjacency(scene_);
+    const Adjacency& adjacency = adjacency_;
     const std::size_t n = scene_.triangles.size();
     std::vector<std::uint8_t> seen(n, 0);
     std::vector<std::vector<std::uint32_t>> pieces;
@@ -259,14 +318,19 @@ class HiddenFinder {
     rtcCommitScene(rtcScene_);
   }
 
-  // Does the first thing the ray from `origin` along `direction` meets show a solid's inside?
-  bool meetsSolidBack(const glm::dvec3& origin, const glm::dvec3& direction) const {
+  // Does the ray from `origin` (on candidate `self`) along `direction` meet an opaque surface
+  // lying against the candidate, or else show a solid's inside first?
+  bool meetsSolidBack(const glm::dvec3& origin, const glm::dvec3& direction,
+                      std::int32_t self) const {
     HitCollector c;
     rtcInitIntersectContext(&c.context);
     c.scene = &scene_;
     c.triangleOf = &triangleOf_;
     c.closed = &closed_;
+    c.candidateOf = &candidateOf_;
+    c.self = self;
     c.direction = direction;
+    c.near = near_;
     c.tie = tie_;
     RTCRayHit rh{};
     rh.ray.org_x = static_cast<float>(origin.x);
@@ -275,20 +339,20 @@ class HiddenFinder {
     rh.ray.dir_x = static_cast<float>(direction.x);
     rh.ray.dir_y = static_cast<float>(direction.y);
     rh.ray.dir_z = static_cast<float>(direction.z);
-    rh.ray.tnear = static_cast<float>(near_);
+    rh.ray.tnear = 0.0f;
     rh.ray.tfar = std::numeric_limits<float>::infinity();
     rh.ray.mask = 0xFFFFFFFFu;
     rh.ray.flags = 0;
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(rtcScene_, &c.context, &rh);
-    return std::isfinite(c.nearest) && c.nearestSolidBack;
+    return c.covered || (std::isfinite(c.nearest) && c.nearestSolidBack);
   }
 
   // Every ray from every sample point meets a solid's inside first. Every triangle is sampled,
   // at its centroid and at points inset from its corners, so that no corner of the piece that
   // reaches out of the solid goes unseen; a piece too large to sample so is left visible.
-  bool enclosed(const std::vector<std::uint32_t>& piece) const {
+  bool enclosed(const std::vector<std::uint32_t>& piece, std::int32_t self) const {
     if (piece.size() > kMaxTrianglesSampled) return false;
     std::vector<std::uint32_t> order = piece;
     // The largest first: a visible piece is usually found out at once.
@@ -310,7 +374,7 @@ class HiddenFinder {
                                     glm::mix(centroid, c[2], kInset)};
       for (const glm::dvec3& origin : points)
         for (const glm::dvec3& d : directions)
-          if (!meetsSolidBack(origin, glm::normalize(d))) return false;
+          if (!meetsSolidBack(origin, glm::normalize(d), self)) return false;
     }
     return true;
   }
@@ -320,6 +384,8 @@ class HiddenFinder {
   RTCScene rtcScene_ = nullptr;
   std::vector<std::uint32_t> triangleOf_;  // Embree primitive -> Scene triangle
   std::vector<std::uint8_t> closed_;       // closedShells
+  Adjacency adjacency_;
+  std::vector<std::int32_t> candidateOf_;  // per triangle: the candidate being tried, or -1
   double near_ = kNearMetres, tie_ = 0.0;
 };
 
