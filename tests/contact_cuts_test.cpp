@@ -183,6 +183,8 @@ TEST(ContactCuts, TheThreadCountChangesNothing) {
   EXPECT_EQ(one.positions, two.positions);
   EXPECT_EQ(one.triangles, two.triangles);
   EXPECT_EQ(one.triangleContactEdges, two.triangleContactEdges);
+  EXPECT_FALSE(one.triangleHidden.empty()) << "the cubes' footprints";
+  EXPECT_EQ(one.triangleHidden, two.triangleHidden);
 }
 
 TEST(ContactCuts, ExportWritesTheCutMeshWithBlendedAttributes) {

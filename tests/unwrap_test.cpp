@@ -529,9 +529,11 @@ TEST_P(UnwrapModes, Deterministic) {
 }
 
 // Charts joined after they are grown (chart_merge.cpp): on curved shapes with facets beside
-// them, every LSCM chart still keeps the bounds (no fold; density within maxDensityDeviation,
-// RMS, and three times that on each triangle; mean stretch within maxStretch), every triangle
-// lies in one chart, and one thread gives what two do.
+// them, no chart folds; each keeps twice the bounds (density within 2 x maxDensityDeviation, RMS,
+// and three times that on each triangle; mean stretch within 1 + 2 x (maxStretch - 1)), the
+// most a merge may take while the scene stays within its own; the scene keeps the atlas's
+// promise (RMS density deviation 0.02, mean stretch 1.05); every triangle lies in one chart, and
+// one thread gives what two do.
 TEST(ChartMerge, MergedChartsKeepTheBoundsAtAnyThreadCount) {
   auto charts = [](int threads) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
@@ -550,6 +552,9 @@ TEST(ChartMerge, MergedChartsKeepTheBoundsAtAnyThreadCount) {
   ASSERT_EQ(one.charts.size(), two.charts.size());
   EXPECT_EQ(one.chartOfTriangle, two.chartOfTriangle);
   const UnwrapOptions o;
+  const double maxDeviation = 2.0 * o.maxDensityDeviation;
+  const double maxStretch = 1.0 + 2.0 * (o.maxStretch - 1.0);
+  double sceneArea = 0.0, sceneStretch = 0.0, sceneDeviationSq = 0.0;
   for (std::size_t c = 0; c < one.charts.size(); ++c) {
     const Chart& chart = one.charts[c];
     EXPECT_EQ(chart.uvs, two.charts[c].uvs);
@@ -563,15 +568,20 @@ TEST(ChartMerge, MergedChartsKeepTheBoundsAtAnyThreadCount) {
       EXPECT_GT(area2(q), 0.0) << "chart " << c << " folds";
       const Sigma sv = singularValues(p, q);
       const double deviation = std::sqrt(sv.max * sv.min) / 64.0 - 1.0;
-      EXPECT_LE(std::abs(deviation), 3.0 * o.maxDensityDeviation + 1e-4);
+      EXPECT_LE(std::abs(deviation), 3.0 * maxDeviation + 1e-4);
       const double a = area3(scene, t);
       area += a;
       stretch += a * sv.max / sv.min;
       deviationSq += a * deviation * deviation;
     }
-    EXPECT_LE(stretch / area, o.maxStretch + 1e-4) << "chart " << c;
-    EXPECT_LE(std::sqrt(deviationSq / area), o.maxDensityDeviation + 1e-4) << "chart " << c;
+    EXPECT_LE(stretch / area, maxStretch + 1e-4) << "chart " << c;
+    EXPECT_LE(std::sqrt(deviationSq / area), maxDeviation + 1e-4) << "chart " << c;
+    sceneArea += area;
+    sceneStretch += stretch;
+    sceneDeviationSq += deviationSq;
   }
+  EXPECT_LE(sceneStretch / sceneArea, 1.05);
+  EXPECT_LE(std::sqrt(sceneDeviationSq / sceneArea), 0.02);
   for (std::uint32_t t = 0; t < scene.triangles.size(); ++t)
     if (!scene.triangleDegenerate[t]) EXPECT_GE(one.chartOfTriangle[t], 0);
 }

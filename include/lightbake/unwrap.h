@@ -38,7 +38,10 @@ struct UnwrapOptions {
   float curvedConeDegrees = 120.0f;
   // Charts mode: a curved chart is split when its area-weighted stretch (sigma_max / sigma_min)
   // exceeds maxStretch, or its density departs from the target by more than
-  // maxDensityDeviation (area-weighted RMS; three times that on any one triangle).
+  // maxDensityDeviation (area-weighted RMS; three times that on any one triangle). Neighbouring
+  // charts joined afterwards may take up to twice these bounds (stretch: twice its excess over
+  // 1) while the scene's charts together stay within an RMS density deviation of 0.015 and a
+  // mean stretch of 1.04 (src/unwrap/chart_merge.cpp).
   float maxStretch = 1.05f;
   float maxDensityDeviation = 0.02f;
 };

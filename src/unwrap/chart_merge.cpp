@@ -34,6 +34,13 @@ constexpr int kRounds = 32;
 // A merged chart's triangles stretch by at most this much (or as much as one of its two charts'
 // did): LSCM keeps the mean within maxStretch but may leave a sliver far beyond.
 constexpr double kMaxTriangleStretch = 2.0;
+// A union may go beyond the bounds every curved chart keeps (UnwrapOptions::maxDensityDeviation,
+// and maxStretch's excess over 1) by this factor, as long as the scene's charts together stay
+// within kSceneDeviation (area-weighted RMS density deviation) and kSceneStretch (mean stretch):
+// a margin under the bounds the atlas promises (density CV 0.02, mean stretch 1.05).
+constexpr double kRelaxed = 2.0;
+constexpr double kSceneDeviation = 0.015;
+constexpr double kSceneStretch = 1.04;
 // A union of more triangles than this is not tried: its LSCM costs the most and rarely passes.
 constexpr std::size_t kMaxUnionTriangles = 1024;
 
@@ -113,6 +120,12 @@ bool anyOverlap(const std::vector<glm::dvec2>& uv) {
   return false;
 }
 
+// A chart's distortion, area-weighted sums over its triangles: area, squared density deviation
+// from the target, stretch.
+struct Distortions {
+  double area = 0.0, deviationSq = 0.0, stretch = 0.0;
+};
+
 class Merger {
  public:
   Merger(const Scene& scene, const Adjacency& adjacency, const UnwrapOptions& options,
@@ -123,6 +136,13 @@ class Merger {
     std::vector<Chart>& cs = charts_.charts;
     alive_.assign(cs.size(), 1);
     version_.assign(cs.size(), 0);
+    stats_.resize(cs.size());
+    for (std::size_t c = 0; c < cs.size(); ++c) {
+      stats_[c] = measure(cs[c]);
+      total_.area += stats_[c].area;
+      total_.deviationSq += stats_[c].deviationSq;
+      total_.stretch += stats_[c].stretch;
+    }
     for (int round = 0; round < kRounds; ++round)
       if (!mergeRound()) break;
     std::vector<Chart> kept;
@@ -188,18 +208,29 @@ class Merger {
     const std::vector<Pair> pairs = pairsToTry();
     if (pairs.empty()) return false;
     std::vector<Chart> unions(pairs.size());
-    std::vector<std::uint8_t> passed(pairs.size(), 0);
+    std::vector<Distortions> unionStats(pairs.size());
+    std::vector<std::uint8_t> passed(pairs.size(), 0);  // 1: within the bounds, 2: relaxed ones
     tbb::parallel_for(std::size_t(0), pairs.size(), [&](std::size_t k) {
-      passed[k] = tryUnion(pairs[k].a, pairs[k].b, unions[k]) ? 1 : 0;
+      passed[k] = tryUnion(pairs[k].a, pairs[k].b, unions[k], unionStats[k]);
     });
     bool merged = false;
     std::vector<Chart>& cs = charts_.charts;
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       const auto [a, b, shared] = pairs[k];
-      if (!passed[k]) {
+      const Distortions& u = unionStats[k];
+      Distortions after = total_;
+      after.deviationSq += u.deviationSq - stats_[a].deviationSq - stats_[b].deviationSq;
+      after.stretch += u.stretch - stats_[a].stretch - stats_[b].stretch;
+      // A union within only the relaxed bounds must leave the scene within its own.
+      const bool fits = after.deviationSq <= after.area * kSceneDeviation * kSceneDeviation &&
+                        after.stretch <= after.area * kSceneStretch;
+      if (!passed[k] || (passed[k] == 2 && !fits)) {
         failed_.insert(std::make_tuple(a, version_[a], b, version_[b]));
         continue;
       }
+      total_.deviationSq = after.deviationSq;
+      total_.stretch = after.stretch;
+      stats_[a] = u;
       for (std::uint32_t t : cs[b].triangles)
         charts_.chartOfTriangle[t] = static_cast<std::int32_t>(a);
       cs[a] = std::move(unions[k]);
@@ -211,8 +242,9 @@ class Merger {
     return merged;
   }
 
-  // The union of charts a and b, parameterized by LSCM, when it keeps the bounds.
-  bool tryUnion(std::uint32_t a, std::uint32_t b, Chart& out) const {
+  // The union of charts a and b, parameterized by LSCM: 1 when it keeps the bounds, 2 when only
+  // the relaxed ones (kRelaxed), else 0.
+  int tryUnion(std::uint32_t a, std::uint32_t b, Chart& out, Distortions& stats) const {
     const std::vector<Chart>& cs = charts_.charts;
     std::vector<std::uint32_t> g = cs[a].triangles;
     g.insert(g.end(), cs[b].triangles.begin(), cs[b].triangles.end());
@@ -232,7 +264,9 @@ class Merger {
         if (std::isfinite(stretch)) stretchCap = std::max(stretchCap, stretch);
       }
     std::vector<glm::dvec2> uv;
-    if (!parameterize(g, density, uv) || !acceptable(g, uv, density, stretchCap)) return false;
+    if (!parameterize(g, density, uv)) return 0;
+    const int tier = acceptable(g, uv, density, stretchCap, stats);
+    if (tier == 0) return 0;
     glm::dvec2 lo(INFINITY);
     for (const glm::dvec2& p : uv) lo = glm::min(lo, p);
     const glm::dvec2 shift = glm::floor(lo);
@@ -241,7 +275,28 @@ class Merger {
     out.triangles = std::move(g);
     out.uvs.reserve(uv.size());
     for (const glm::dvec2& p : uv) out.uvs.push_back(glm::vec2(p - shift));
-    return true;
+    return tier;
+  }
+
+  // A chart's distortion sums, from its UVs (texels).
+  Distortions measure(const Chart& chart) const {
+    const double density =
+        static_cast<double>(options_.texelsPerUnit) * scene_.instances[chart.instance].texelScale;
+    Distortions out;
+    for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
+      const std::uint32_t t = chart.triangles[i];
+      const glm::dvec3 p[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
+                               cornerOf(scene_, t, 2)};
+      const glm::dvec2 q[3] = {glm::dvec2(chart.uvs[3 * i]), glm::dvec2(chart.uvs[3 * i + 1]),
+                               glm::dvec2(chart.uvs[3 * i + 2])};
+      const Distortion d = triangleDistortion(p, q);
+      const double area = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
+      const double deviation = d.density() / density - 1.0;
+      out.area += area;
+      out.deviationSq += deviation * deviation * area;
+      out.stretch += (std::isfinite(d.stretch()) ? d.stretch() : 1.0) * area;
+    }
+    return out;
   }
 
   // LSCM over welded vertices (a sliver whose short edge welded shut keeps its own corners), as
@@ -276,29 +331,35 @@ class Merger {
   // No fold, the density within maxDensityDeviation (area-weighted RMS; three times that on any
   // triangle), the mean stretch within maxStretch and each triangle's within stretchCap, no
   // overlap.
-  bool acceptable(const std::vector<std::uint32_t>& g, const std::vector<glm::dvec2>& uv,
-                  double density, double stretchCap) const {
-    double stretchSum = 0.0, areaSum = 0.0, deviationSq = 0.0;
+  int acceptable(const std::vector<std::uint32_t>& g, const std::vector<glm::dvec2>& uv,
+                 double density, double stretchCap, Distortions& stats) const {
+    const double maxDeviation = kRelaxed * options_.maxDensityDeviation;
+    const double maxStretch = 1.0 + kRelaxed * (options_.maxStretch - 1.0);
+    double stretchSum = 0.0, areaSum = 0.0, deviationSq = 0.0, worstDeviation = 0.0;
     for (std::size_t i = 0; i < g.size(); ++i) {
       const std::uint32_t t = g[i];
       const glm::dvec3 p[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
                                cornerOf(scene_, t, 2)};
       const glm::dvec2* q = &uv[3 * i];
       const glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
-      if (!(e1.x * e2.y - e1.y * e2.x > 0)) return false;
+      if (!(e1.x * e2.y - e1.y * e2.x > 0)) return 0;
       const Distortion d = triangleDistortion(p, q);
       const double deviation = d.density() / density - 1.0;
-      if (std::abs(deviation) > 3.0 * options_.maxDensityDeviation) return false;
-      if (!(d.stretch() <= stretchCap)) return false;
+      if (std::abs(deviation) > 3.0 * maxDeviation) return 0;
+      if (!(d.stretch() <= stretchCap)) return 0;
+      worstDeviation = std::max(worstDeviation, std::abs(deviation));
       const double area = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
       deviationSq += deviation * deviation * area;
       stretchSum += d.stretch() * area;
       areaSum += area;
     }
-    if (areaSum > 0 && stretchSum / areaSum > options_.maxStretch) return false;
-    if (areaSum > 0 && std::sqrt(deviationSq / areaSum) > options_.maxDensityDeviation)
-      return false;
-    return !anyOverlap(uv);
+    if (!(areaSum > 0)) return 0;
+    const double rms = std::sqrt(deviationSq / areaSum), mean = stretchSum / areaSum;
+    if (rms > maxDeviation || mean > maxStretch || anyOverlap(uv)) return 0;
+    stats = {areaSum, deviationSq, stretchSum};
+    const bool strict = rms <= options_.maxDensityDeviation && mean <= options_.maxStretch &&
+                        worstDeviation <= 3.0 * options_.maxDensityDeviation;
+    return strict ? 1 : 2;
   }
 
   const Scene& scene_;
@@ -307,6 +368,8 @@ class Merger {
   Charts& charts_;
   std::vector<std::uint8_t> alive_;
   std::vector<std::uint32_t> version_;  // bumped by each merge into the chart
+  std::vector<Distortions> stats_;      // per chart
+  Distortions total_;                   // over the scene's charts
   std::set<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t, std::uint32_t>> failed_;
 };
 
