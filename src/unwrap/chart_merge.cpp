@@ -42,7 +42,7 @@ constexpr double kRelaxed = 2.0;
 constexpr double kSceneDeviation = 0.015;
 constexpr double kSceneStretch = 1.04;
 // A union of more triangles than this is not tried: its LSCM costs the most and rarely passes.
-constexpr std::size_t kMaxUnionTriangles = 1024;
+constexpr std::size_t kMaxUnionTriangles = 512;
 
 glm::dvec3 cornerOf(const Scene& s, std::uint32_t t, int k) {
   return glm::dvec3(s.positions[s.triangles[t][k]]);
