@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <tuple>
 #include <vector>
@@ -43,6 +44,9 @@ constexpr double kNearFraction = 1e-5;
 constexpr double kNearMetres = 1e-3;
 // Hits within this distance of the nearest tie with it.
 constexpr double kTieFraction = 1e-7;
+// Rays are traced this far first (a fraction of the scene's diagonal): most meet what decides
+// within it, and the rest of the scene along the ray need not be visited.
+constexpr double kSpanFraction = 1.0 / 32;
 // A piece of more triangles than this is not sampled (and stays visible): what lies hidden under
 // a box or inside a wall is a few cut pieces.
 constexpr std::size_t kMaxTrianglesSampled = 256;
@@ -238,30 +242,26 @@ class HiddenFinder {
       while (parent[x] != x) x = parent[x] = parent[parent[x]];
       return x;
     };
+    // Edges by the IDs of their end positions (equal floats, -0 as +0: one ID), smaller first.
+    const std::vector<std::uint32_t> positionId = positionIds();
     struct EdgeUse {
-      std::uint32_t instance;
-      glm::vec3 a, b;
-      std::uint32_t triangle;
+      std::uint32_t instance, a, b, triangle;
     };
-    auto less = [](const glm::vec3& p, const glm::vec3& q) {
-      return std::tie(p.x, p.y, p.z) < std::tie(q.x, q.y, q.z);
-    };
+    auto key = [](const EdgeUse& u) { return std::make_tuple(u.instance, u.a, u.b); };
     std::vector<EdgeUse> uses;
     for (std::uint32_t t = 0; t < n; ++t) {
       if (scene_.triangleDegenerate[t]) continue;
       if (!scene_.materials[scene_.triangleMaterial[t]].doubleSided) continue;
       for (int e = 0; e < 3; ++e) {
-        glm::vec3 a = scene_.positions[scene_.triangles[t][e]];
-        glm::vec3 b = scene_.positions[scene_.triangles[t][(e + 1) % 3]];
-        if (less(b, a)) std::swap(a, b);
+        std::uint32_t a = positionId[scene_.triangles[t][e]];
+        std::uint32_t b = positionId[scene_.triangles[t][(e + 1) % 3]];
+        if (b < a) std::swap(a, b);
         uses.push_back({scene_.triangleInstance[t], a, b, t});
       }
     }
-    auto key = [](const EdgeUse& u) {
-      return std::make_tuple(u.instance, u.a.x, u.a.y, u.a.z, u.b.x, u.b.y, u.b.z);
-    };
     std::sort(uses.begin(), uses.end(), [&](const EdgeUse& x, const EdgeUse& y) {
-      return key(x) < key(y) || (key(x) == key(y) && x.triangle < y.triangle);
+      return std::make_tuple(x.instance, x.a, x.b, x.triangle) <
+             std::make_tuple(y.instance, y.a, y.b, y.triangle);
     });
     std::vector<std::uint8_t> open(n, 0);
     for (std::size_t k = 0; k < uses.size();) {
@@ -277,6 +277,43 @@ class HiddenFinder {
       if (open[t]) shellOpen[find(t)] = 1;
     for (const EdgeUse& u : uses) closed[u.triangle] = shellOpen[find(u.triangle)] ? 0 : 1;
     return closed;
+  }
+
+  // Per Scene vertex of a double-sided triangle: one ID for all such vertices at exactly the
+  // same position (-0 as +0).
+  std::vector<std::uint32_t> positionIds() const {
+    auto bits = [&](std::uint32_t v, int k) {
+      const float x = scene_.positions[v][k] + 0.0f;  // -0 becomes +0
+      std::uint32_t b;
+      std::memcpy(&b, &x, sizeof b);
+      return b;
+    };
+    struct Keyed {
+      std::uint32_t x, y, z, vertex;
+    };
+    std::vector<Keyed> order;
+    std::vector<std::uint8_t> used(scene_.positions.size(), 0);
+    for (std::uint32_t t = 0; t < scene_.triangles.size(); ++t) {
+      if (scene_.triangleDegenerate[t]) continue;
+      if (!scene_.materials[scene_.triangleMaterial[t]].doubleSided) continue;
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = scene_.triangles[t][k];
+        if (used[v]) continue;
+        used[v] = 1;
+        order.push_back({bits(v, 0), bits(v, 1), bits(v, 2), v});
+      }
+    }
+    auto less = [](const Keyed& p, const Keyed& q) {
+      return std::tie(p.x, p.y, p.z, p.vertex) < std::tie(q.x, q.y, q.z, q.vertex);
+    };
+    std::sort(order.begin(), order.end(), less);
+    std::vector<std::uint32_t> id(scene_.positions.size(), 0);
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      const bool same = i > 0 && order[i].x == order[i - 1].x && order[i].y == order[i - 1].y &&
+                        order[i].z == order[i - 1].z;
+      id[order[i].vertex] = same ? id[order[i - 1].vertex] : order[i].vertex;
+    }
+    return id;
   }
 
   void buildTracer() {
@@ -299,6 +336,7 @@ class HiddenFinder {
     const double diagonal = triangleOf_.empty() ? 0.0 : glm::length(hi - lo);
     near_ = std::max(kNearMetres, kNearFraction * diagonal);
     tie_ = kTieFraction * std::max(diagonal, 1.0);
+    span_ = static_cast<float>(std::max(kSpanFraction * diagonal, 16.0 * near_));
     if (!triangleOf_.empty()) {
       RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
       auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
@@ -319,9 +357,23 @@ class HiddenFinder {
   }
 
   // Does the ray from `origin` (on candidate `self`) along `direction` meet an opaque surface
-  // lying against the candidate, or else show a solid's inside first?
+  // lying against the candidate, or else show a solid's inside first? Traced to span_ first:
+  // where that finds the nearest hit and everything tied with it, nothing further can change
+  // the answer; else again to infinity.
   bool meetsSolidBack(const glm::dvec3& origin, const glm::dvec3& direction,
                       std::int32_t self) const {
+    for (const float tfar : {span_, std::numeric_limits<float>::infinity()}) {
+      const HitCollector c = trace(origin, direction, self, tfar);
+      if (c.covered) return true;
+      if (std::isfinite(c.nearest) && c.nearest + c.tie < 0.999 * tfar) return c.nearestSolidBack;
+      if (std::isinf(tfar)) return false;
+    }
+    return false;
+  }
+
+  // Every hit along the ray up to `tfar`, collected.
+  HitCollector trace(const glm::dvec3& origin, const glm::dvec3& direction, std::int32_t self,
+                     float tfar) const {
     HitCollector c;
     rtcInitIntersectContext(&c.context);
     c.scene = &scene_;
@@ -340,13 +392,13 @@ class HiddenFinder {
     rh.ray.dir_y = static_cast<float>(direction.y);
     rh.ray.dir_z = static_cast<float>(direction.z);
     rh.ray.tnear = 0.0f;
-    rh.ray.tfar = std::numeric_limits<float>::infinity();
+    rh.ray.tfar = tfar;
     rh.ray.mask = 0xFFFFFFFFu;
     rh.ray.flags = 0;
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(rtcScene_, &c.context, &rh);
-    return c.covered || (std::isfinite(c.nearest) && c.nearestSolidBack);
+    return c;
   }
 
   // Every ray from every sample point meets a solid's inside first. Every triangle is sampled,
@@ -387,6 +439,7 @@ class HiddenFinder {
   Adjacency adjacency_;
   std::vector<std::int32_t> candidateOf_;  // per triangle: the candidate being tried, or -1
   double near_ = kNearMetres, tie_ = 0.0;
+  float span_ = 0.0f;  // the first trace's length
 };
 
 }  // namespace
