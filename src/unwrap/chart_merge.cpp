@@ -137,8 +137,11 @@ class Merger {
     alive_.assign(cs.size(), 1);
     version_.assign(cs.size(), 0);
     stats_.resize(cs.size());
+    worstStretch_.resize(cs.size());
+    linkNeighbours();
     for (std::size_t c = 0; c < cs.size(); ++c) {
       stats_[c] = measure(cs[c]);
+      worstStretch_[c] = worstStretch(cs[c]);
       total_.area += stats_[c].area;
       total_.deviationSq += stats_[c].deviationSq;
       total_.stretch += stats_[c].stretch;
@@ -161,35 +164,64 @@ class Merger {
     int shared;
   };
 
-  // The pairs to try this round: neighbours across gentle edges, not known to fail, each chart
-  // in one pair at most.
-  std::vector<Pair> pairsToTry() const {
+  // What charts c and d share: the edges between them, and whether one of them is a crease.
+  struct Link {
+    int shared = 0;
+    bool crease = false;
+  };
+
+  // The links between neighbouring charts, each edge counted once (from the chart of the lower
+  // index), kept both ways.
+  void linkNeighbours() {
     const std::vector<Chart>& cs = charts_.charts;
     // A crease as the planar groups have it: a turn beyond half the curved cone.
     const double minCos = std::cos(0.5 * options_.curvedConeDegrees * kPi / 180.0);
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<int, bool>> shared;
-    for (std::uint32_t c = 0; c < cs.size(); ++c) {
-      if (!alive_[c]) continue;
+    links_.assign(cs.size(), {});
+    for (std::uint32_t c = 0; c < cs.size(); ++c)
       for (std::uint32_t t : cs[c].triangles)
         for (int e = 0; e < 3; ++e) {
           const std::int32_t u = adjacency_.neighbour[t][e];
           if (u < 0) continue;
           const std::int32_t d = charts_.chartOfTriangle[static_cast<std::size_t>(u)];
           if (d <= static_cast<std::int32_t>(c)) continue;
-          auto& entry = shared[{c, static_cast<std::uint32_t>(d)}];
-          ++entry.first;
+          Link& link = links_[c][static_cast<std::uint32_t>(d)];
+          ++link.shared;
           if (glm::dot(normalOf(scene_, t), normalOf(scene_, static_cast<std::uint32_t>(u))) <
               minCos)
-            entry.second = true;  // a crease
+            link.crease = true;
         }
+    for (std::uint32_t c = 0; c < cs.size(); ++c)
+      for (const auto& [d, link] : links_[c])
+        if (d > c) links_[d][c] = link;
+  }
+
+  // Chart b joined chart a: b's links become a's.
+  void moveLinks(std::uint32_t a, std::uint32_t b) {
+    for (const auto& [d, link] : links_[b]) {
+      links_[d].erase(b);
+      if (d == a) continue;
+      Link& mine = links_[a][d];
+      mine.shared += link.shared;
+      mine.crease = mine.crease || link.crease;
+      links_[d][a] = mine;
     }
+    links_[b].clear();
+  }
+
+  // The pairs to try this round: neighbours across gentle edges, not known to fail, each chart
+  // in one pair at most.
+  std::vector<Pair> pairsToTry() const {
+    const std::vector<Chart>& cs = charts_.charts;
     std::vector<Pair> pairs;
-    for (const auto& [key, entry] : shared) {
-      if (entry.second) continue;
-      const auto [a, b] = key;
-      if (cs[a].triangles.size() + cs[b].triangles.size() > kMaxUnionTriangles) continue;
-      if (failed_.count(std::make_tuple(a, version_[a], b, version_[b]))) continue;
-      pairs.push_back({a, b, entry.first});
+    for (std::uint32_t a = 0; a < cs.size(); ++a) {
+      if (!alive_[a]) continue;
+      for (auto it = links_[a].upper_bound(a); it != links_[a].end(); ++it) {
+        const std::uint32_t b = it->first;
+        if (it->second.crease) continue;
+        if (cs[a].triangles.size() + cs[b].triangles.size() > kMaxUnionTriangles) continue;
+        if (failed_.count(std::make_tuple(a, version_[a], b, version_[b]))) continue;
+        pairs.push_back({a, b, it->second.shared});
+      }
     }
     std::sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) {
       return std::tie(y.shared, x.a, x.b) < std::tie(x.shared, y.a, y.b);
@@ -209,9 +241,11 @@ class Merger {
     if (pairs.empty()) return false;
     std::vector<Chart> unions(pairs.size());
     std::vector<Distortions> unionStats(pairs.size());
+    std::vector<double> unionWorst(pairs.size(), 0.0);
     std::vector<std::uint8_t> passed(pairs.size(), 0);  // 1: within the bounds, 2: relaxed ones
     tbb::parallel_for(std::size_t(0), pairs.size(), [&](std::size_t k) {
       passed[k] = tryUnion(pairs[k].a, pairs[k].b, unions[k], unionStats[k]);
+      if (passed[k]) unionWorst[k] = worstStretch(unions[k]);
     });
     bool merged = false;
     std::vector<Chart>& cs = charts_.charts;
@@ -231,6 +265,8 @@ class Merger {
       total_.deviationSq = after.deviationSq;
       total_.stretch = after.stretch;
       stats_[a] = u;
+      worstStretch_[a] = unionWorst[k];
+      moveLinks(a, b);
       for (std::uint32_t t : cs[b].triangles)
         charts_.chartOfTriangle[t] = static_cast<std::int32_t>(a);
       cs[a] = std::move(unions[k]);
@@ -252,17 +288,8 @@ class Merger {
         static_cast<double>(options_.texelsPerUnit) * scene_.instances[cs[a].instance].texelScale;
     // No triangle of the union stretches more than kMaxTriangleStretch, or than the most any
     // triangle of the two charts did.
-    double stretchCap = kMaxTriangleStretch;
-    for (std::uint32_t c : {a, b})
-      for (std::size_t i = 0; i < cs[c].triangles.size(); ++i) {
-        const std::uint32_t t = cs[c].triangles[i];
-        const glm::dvec3 p[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
-                                 cornerOf(scene_, t, 2)};
-        const glm::dvec2 q[3] = {glm::dvec2(cs[c].uvs[3 * i]), glm::dvec2(cs[c].uvs[3 * i + 1]),
-                                 glm::dvec2(cs[c].uvs[3 * i + 2])};
-        const double stretch = triangleDistortion(p, q).stretch();
-        if (std::isfinite(stretch)) stretchCap = std::max(stretchCap, stretch);
-      }
+    const double stretchCap =
+        std::max(kMaxTriangleStretch, std::max(worstStretch_[a], worstStretch_[b]));
     std::vector<glm::dvec2> uv;
     if (!parameterize(g, density, uv)) return 0;
     const int tier = acceptable(g, uv, density, stretchCap, stats);
@@ -276,6 +303,21 @@ class Merger {
     out.uvs.reserve(uv.size());
     for (const glm::dvec2& p : uv) out.uvs.push_back(glm::vec2(p - shift));
     return tier;
+  }
+
+  // The most any triangle of the chart stretches (finite ones; 0 when none is).
+  double worstStretch(const Chart& chart) const {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
+      const std::uint32_t t = chart.triangles[i];
+      const glm::dvec3 p[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
+                               cornerOf(scene_, t, 2)};
+      const glm::dvec2 q[3] = {glm::dvec2(chart.uvs[3 * i]), glm::dvec2(chart.uvs[3 * i + 1]),
+                               glm::dvec2(chart.uvs[3 * i + 2])};
+      const double stretch = triangleDistortion(p, q).stretch();
+      if (std::isfinite(stretch)) worst = std::max(worst, stretch);
+    }
+    return worst;
   }
 
   // A chart's distortion sums, from its UVs (texels).
@@ -367,9 +409,11 @@ class Merger {
   const UnwrapOptions& options_;
   Charts& charts_;
   std::vector<std::uint8_t> alive_;
-  std::vector<std::uint32_t> version_;  // bumped by each merge into the chart
-  std::vector<Distortions> stats_;      // per chart
-  Distortions total_;                   // over the scene's charts
+  std::vector<std::uint32_t> version_;                // bumped by each merge into the chart
+  std::vector<Distortions> stats_;                    // per chart
+  std::vector<double> worstStretch_;                  // per chart: worstStretch
+  std::vector<std::map<std::uint32_t, Link>> links_;  // per chart: its neighbours
+  Distortions total_;                                 // over the scene's charts
   std::set<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t, std::uint32_t>> failed_;
 };
 
