@@ -9,7 +9,8 @@
 //
 // Rounds: the pairs of neighbouring charts, by the edges they share (most first; ties: lower
 // indices), one merge per chart a round; each round's unions are parameterized in parallel and
-// applied in that order, so the result does not depend on the thread count.
+// applied in that order, so the result does not depend on the thread count. A pair whose union
+// failed is not tried again, though one of its charts grow later.
 #include "unwrap/chart_merge.h"
 
 #include <algorithm>
@@ -135,7 +136,6 @@ class Merger {
   void run() {
     std::vector<Chart>& cs = charts_.charts;
     alive_.assign(cs.size(), 1);
-    version_.assign(cs.size(), 0);
     stats_.resize(cs.size());
     worstStretch_.resize(cs.size());
     linkNeighbours();
@@ -219,7 +219,7 @@ class Merger {
         const std::uint32_t b = it->first;
         if (it->second.crease) continue;
         if (cs[a].triangles.size() + cs[b].triangles.size() > kMaxUnionTriangles) continue;
-        if (failed_.count(std::make_tuple(a, version_[a], b, version_[b]))) continue;
+        if (failed_.count({a, b})) continue;
         pairs.push_back({a, b, it->second.shared});
       }
     }
@@ -259,7 +259,7 @@ class Merger {
       const bool fits = after.deviationSq <= after.area * kSceneDeviation * kSceneDeviation &&
                         after.stretch <= after.area * kSceneStretch;
       if (!passed[k] || (passed[k] == 2 && !fits)) {
-        failed_.insert(std::make_tuple(a, version_[a], b, version_[b]));
+        failed_.insert({a, b});
         continue;
       }
       total_.deviationSq = after.deviationSq;
@@ -272,7 +272,6 @@ class Merger {
       cs[a] = std::move(unions[k]);
       cs[b] = Chart{};
       alive_[b] = 0;
-      ++version_[a];
       merged = true;
     }
     return merged;
@@ -409,12 +408,14 @@ class Merger {
   const UnwrapOptions& options_;
   Charts& charts_;
   std::vector<std::uint8_t> alive_;
-  std::vector<std::uint32_t> version_;                // bumped by each merge into the chart
   std::vector<Distortions> stats_;                    // per chart
   std::vector<double> worstStretch_;                  // per chart: worstStretch
   std::vector<std::map<std::uint32_t, Link>> links_;  // per chart: its neighbours
   Distortions total_;                                 // over the scene's charts
-  std::set<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t, std::uint32_t>> failed_;
+  // Pairs (lower index first) whose union failed: not tried again, even after one of the two
+  // grew (retrying re-solved a large chart's union round after round for a few merges more:
+  // the ship, 5716 charts against 5730 for half the merging time).
+  std::set<std::pair<std::uint32_t, std::uint32_t>> failed_;
 };
 
 }  // namespace
