@@ -18,7 +18,6 @@
 #include <map>
 #include <set>
 #include <tuple>
-#include <unordered_map>
 #include <vector>
 
 #include <tbb/parallel_for.h>
@@ -82,7 +81,8 @@ bool trianglesOverlap(const glm::dvec2* p, const glm::dvec2* q) {
   return true;
 }
 
-// Does any pair of the triangles (UVs at 3i..3i+2) overlap? A uniform grid over their bounds.
+// Does any pair of the triangles (UVs at 3i..3i+2) overlap? A uniform grid over their bounds,
+// laid out flat (counts, then offsets): each pair that shares a cell is tested once.
 bool anyOverlap(const std::vector<glm::dvec2>& uv) {
   const std::size_t n = uv.size() / 3;
   glm::dvec2 lo(INFINITY), hi(-INFINITY);
@@ -95,28 +95,39 @@ bool anyOverlap(const std::vector<glm::dvec2>& uv) {
       std::max(std::sqrt(extent.x * extent.y / (2.0 * n)), std::max(extent.x, extent.y) / 1024.0);
   const int nx = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.x / cell))));
   const int ny = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.y / cell))));
-  std::vector<std::vector<std::uint32_t>> cells(static_cast<std::size_t>(nx) * ny);
-  std::vector<std::uint32_t> stamp(n, UINT32_MAX);
+  std::vector<glm::ivec4> range(n);  // x0, x1, y0, y1
   for (std::uint32_t i = 0; i < n; ++i) {
     glm::dvec2 a = uv[3 * i], b = uv[3 * i];
     for (int k = 1; k < 3; ++k) {
       a = glm::min(a, uv[3 * i + k]);
       b = glm::max(b, uv[3 * i + k]);
     }
-    const int x0 = std::clamp(static_cast<int>((a.x - lo.x) / cell), 0, nx - 1);
-    const int x1 = std::clamp(static_cast<int>((b.x - lo.x) / cell), 0, nx - 1);
-    const int y0 = std::clamp(static_cast<int>((a.y - lo.y) / cell), 0, ny - 1);
-    const int y1 = std::clamp(static_cast<int>((b.y - lo.y) / cell), 0, ny - 1);
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        std::vector<std::uint32_t>& c = cells[static_cast<std::size_t>(y) * nx + x];
-        for (std::uint32_t j : c) {
-          if (stamp[j] == i) continue;
-          stamp[j] = i;
-          if (trianglesOverlap(&uv[3 * i], &uv[3 * j])) return true;
-        }
-        c.push_back(i);
+    range[i] = {std::clamp(static_cast<int>((a.x - lo.x) / cell), 0, nx - 1),
+                std::clamp(static_cast<int>((b.x - lo.x) / cell), 0, nx - 1),
+                std::clamp(static_cast<int>((a.y - lo.y) / cell), 0, ny - 1),
+                std::clamp(static_cast<int>((b.y - lo.y) / cell), 0, ny - 1)};
+  }
+  auto forCells = [&](std::uint32_t i, auto&& f) {
+    for (int y = range[i].z; y <= range[i].w; ++y)
+      for (int x = range[i].x; x <= range[i].y; ++x) f(static_cast<std::size_t>(y) * nx + x);
+  };
+  std::vector<std::uint32_t> start(static_cast<std::size_t>(nx) * ny + 1, 0);
+  for (std::uint32_t i = 0; i < n; ++i) forCells(i, [&](std::size_t c) { ++start[c + 1]; });
+  for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1), members(start.back());
+  std::vector<std::uint32_t> stamp(n, UINT32_MAX);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    bool overlap = false;
+    forCells(i, [&](std::size_t c) {
+      for (std::uint32_t k = start[c]; k < fill[c] && !overlap; ++k) {
+        const std::uint32_t j = members[k];
+        if (stamp[j] == i) continue;
+        stamp[j] = i;
+        overlap = trianglesOverlap(&uv[3 * i], &uv[3 * j]);
       }
+      members[fill[c]++] = i;
+    });
+    if (overlap) return true;
   }
   return false;
 }
@@ -344,20 +355,36 @@ class Merger {
   // unwrap parameterizes curved charts; UVs in texels, 3 per triangle.
   bool parameterize(const std::vector<std::uint32_t>& g, double density,
                     std::vector<glm::dvec2>& uv) const {
-    std::unordered_map<std::uint32_t, std::uint32_t> vertexOf;
+    // Chart vertex per welded vertex (0 ..) and per own corner (1 ..): kept per thread, each
+    // entry valid while its stamp is this call's.
+    struct Numbering {
+      std::vector<std::uint32_t> index, stamp;
+      std::uint32_t call = 0;
+    };
+    static thread_local Numbering numbering;
+    Numbering& num = numbering;
+    if (num.index.size() != 2 * scene_.positions.size()) {
+      num.index.assign(2 * scene_.positions.size(), 0);
+      num.stamp.assign(2 * scene_.positions.size(), 0);
+      num.call = 0;
+    }
+    ++num.call;
     std::vector<glm::dvec3> positions;
     std::vector<glm::uvec3> triangles;
+    triangles.reserve(g.size());
     for (std::uint32_t t : g) {
-      std::uint32_t key[3];
+      std::size_t key[3];
       for (int k = 0; k < 3; ++k) key[k] = adjacency_.weldedVertex[scene_.triangles[t][k]];
       if (key[0] == key[1] || key[1] == key[2] || key[0] == key[2])
-        for (int k = 0; k < 3; ++k) key[k] = 0x80000000u | scene_.triangles[t][k];
+        for (int k = 0; k < 3; ++k) key[k] = scene_.positions.size() + scene_.triangles[t][k];
       glm::uvec3 tri;
       for (int k = 0; k < 3; ++k) {
-        auto [it, inserted] =
-            vertexOf.emplace(key[k], static_cast<std::uint32_t>(positions.size()));
-        if (inserted) positions.push_back(cornerOf(scene_, t, k));
-        tri[k] = it->second;
+        if (num.stamp[key[k]] != num.call) {
+          num.stamp[key[k]] = num.call;
+          num.index[key[k]] = static_cast<std::uint32_t>(positions.size());
+          positions.push_back(cornerOf(scene_, t, k));
+        }
+        tri[k] = num.index[key[k]];
       }
       triangles.push_back(tri);
     }
