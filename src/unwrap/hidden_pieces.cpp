@@ -28,6 +28,7 @@
 
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <lightbake/error.h>
 
@@ -244,10 +245,12 @@ class HiddenFinder {
     };
     // Edges by the IDs of their end positions (equal floats, -0 as +0: one ID), smaller first.
     const std::vector<std::uint32_t> positionId = positionIds();
+    // Sorted by (instance, a) in `high`, then (b, triangle) in `low`.
     struct EdgeUse {
-      std::uint32_t instance, a, b, triangle;
+      std::uint64_t high, low;
+      std::uint32_t triangle() const { return static_cast<std::uint32_t>(low); }
     };
-    auto key = [](const EdgeUse& u) { return std::make_tuple(u.instance, u.a, u.b); };
+    auto key = [](const EdgeUse& u) { return std::make_pair(u.high, u.low >> 32); };
     std::vector<EdgeUse> uses;
     for (std::uint32_t t = 0; t < n; ++t) {
       if (scene_.triangleDegenerate[t]) continue;
@@ -256,26 +259,26 @@ class HiddenFinder {
         std::uint32_t a = positionId[scene_.triangles[t][e]];
         std::uint32_t b = positionId[scene_.triangles[t][(e + 1) % 3]];
         if (b < a) std::swap(a, b);
-        uses.push_back({scene_.triangleInstance[t], a, b, t});
+        uses.push_back(
+            {(std::uint64_t{scene_.triangleInstance[t]} << 32) | a, (std::uint64_t{b} << 32) | t});
       }
     }
-    std::sort(uses.begin(), uses.end(), [&](const EdgeUse& x, const EdgeUse& y) {
-      return std::make_tuple(x.instance, x.a, x.b, x.triangle) <
-             std::make_tuple(y.instance, y.a, y.b, y.triangle);
+    tbb::parallel_sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
+      return x.high < y.high || (x.high == y.high && x.low < y.low);
     });
     std::vector<std::uint8_t> open(n, 0);
     for (std::size_t k = 0; k < uses.size();) {
       std::size_t end = k + 1;
       while (end < uses.size() && key(uses[end]) == key(uses[k])) ++end;
-      if (end - k != 2) open[uses[k].triangle] = 1;
+      if (end - k != 2) open[uses[k].triangle()] = 1;
       for (std::size_t j = k + 1; j < end; ++j)
-        parent[find(uses[j].triangle)] = find(uses[k].triangle);
+        parent[find(uses[j].triangle())] = find(uses[k].triangle());
       k = end;
     }
     std::vector<std::uint8_t> shellOpen(n, 0), closed(n, 0);
     for (std::uint32_t t = 0; t < n; ++t)
       if (open[t]) shellOpen[find(t)] = 1;
-    for (const EdgeUse& u : uses) closed[u.triangle] = shellOpen[find(u.triangle)] ? 0 : 1;
+    for (const EdgeUse& u : uses) closed[u.triangle()] = shellOpen[find(u.triangle())] ? 0 : 1;
     return closed;
   }
 
@@ -306,7 +309,7 @@ class HiddenFinder {
     auto less = [](const Keyed& p, const Keyed& q) {
       return std::tie(p.x, p.y, p.z, p.vertex) < std::tie(q.x, q.y, q.z, q.vertex);
     };
-    std::sort(order.begin(), order.end(), less);
+    tbb::parallel_sort(order.begin(), order.end(), less);
     std::vector<std::uint32_t> id(scene_.positions.size(), 0);
     for (std::size_t i = 0; i < order.size(); ++i) {
       const bool same = i > 0 && order[i].x == order[i - 1].x && order[i].y == order[i - 1].y &&
