@@ -4,9 +4,9 @@
 //
 // Contract: unwrap reads a Scene as the loaders finish it (positions in metres) and returns its
 // charts, UVs in texels at UnwrapOptions::texelsPerUnit texels per metre times each instance's
-// texelScale, not yet placed on a page (pack does that). Every triangle that is not degenerate
-// lies in exactly one chart. The result depends only on the scene and the options, never on the
-// thread count.
+// texelScale, not yet placed on a page (pack does that). Every triangle that is neither degenerate
+// nor hidden (Scene::triangleHidden) lies in exactly one chart. The result depends only on the
+// scene and the options, never on the thread count.
 #pragma once
 
 #include <cstdint>
@@ -38,7 +38,10 @@ struct UnwrapOptions {
   float curvedConeDegrees = 120.0f;
   // Charts mode: a curved chart is split when its area-weighted stretch (sigma_max / sigma_min)
   // exceeds maxStretch, or its density departs from the target by more than
-  // maxDensityDeviation (area-weighted RMS; three times that on any one triangle).
+  // maxDensityDeviation (area-weighted RMS; three times that on any one triangle). Neighbouring
+  // charts joined afterwards may take up to twice these bounds (stretch: twice its excess over
+  // 1) while the scene's charts together stay within an RMS density deviation of 0.015 and a
+  // mean stretch of 1.04 (src/unwrap/chart_merge.cpp).
   float maxStretch = 1.05f;
   float maxDensityDeviation = 0.02f;
 };
@@ -66,6 +69,12 @@ struct ContactCuts {
   std::uint32_t trianglesAdded = 0;  // triangles the scene gained (cut pieces, T-junctions mended)
   std::uint32_t verticesAdded = 0;
   std::uint32_t contactEdges = 0;  // triangle edges marked as contacts (both sides count)
+  // Pieces that the cuts closed off inside solid geometry, and flat faces lying inside it (a
+  // leg's top against a table's underside): Scene::triangleHidden, their triangles and area
+  // (square metres): no chart, no texels.
+  std::uint32_t hiddenPieces = 0;
+  std::uint32_t hiddenTriangles = 0;
+  double hiddenArea = 0.0;
 };
 
 // Cuts the scene's triangles along the lines where other geometry meets or passes through them
@@ -78,6 +87,10 @@ struct ContactCuts {
 // contacts. New vertices blend the attributes of the source triangle's corners
 // (Scene::vertexBlend); a neighbour across a cut edge gets the same vertices, so the mesh stays
 // free of T-junctions. Run it before unwrap (and not on a scene whose TEXCOORD_1 is kept).
+// A piece that contact edges border, or a flat face, that lies inside a solid (every ray from
+// all over it, along and around its normal, first meets the back of an opaque surface that is
+// single-sided or closes round a volume: the floor under a closed box, not the floor inside an
+// open tube) is marked Scene::triangleHidden.
 // Deterministic; a second run changes nothing.
 ContactCuts cutAtContacts(Scene& scene, const UnwrapOptions& options);
 

@@ -25,6 +25,7 @@
 #include "core/math.h"
 #include "geometry/adjacency.h"
 #include "geometry/distortion.h"
+#include "unwrap/chart_merge.h"
 #include "unwrap/lscm.h"
 
 namespace lightbake {
@@ -312,6 +313,9 @@ class Unwrapper {
     assigned_.assign(n, 0);
     slot_.assign(n, 0);
     density_.assign(n, 1.0);
+    // Hidden pieces (Scene::triangleHidden) get no chart: taken before any chart grows.
+    for (std::size_t t = 0; t < std::min(n, scene.triangleHidden.size()); ++t)
+      assigned_[t] = scene.triangleHidden[t];
   }
 
   Charts run() {
@@ -375,6 +379,7 @@ class Unwrapper {
         out.charts.push_back(std::move(chart));
       }
     }
+    mergeNeighbourCharts(scene_, adjacency_, options_, out);
     return out;
   }
 
