@@ -143,6 +143,7 @@ def lightbake_row(cli, tool, scene, tpu, out, pow2, padding, max_size, repeat, e
         _, rss, _, _ = timed(cmd)
         r = json.loads((odir / "report.json").read_text())
         runs.append((r["seconds"]["unwrap"] + r["seconds"]["pack"], rss, r))
+    cut_seconds = min(x[2]["seconds"].get("contact cuts", 0.0) for x in runs)
     secs, _, r = min(runs, key=lambda x: x[0])
     glb = next(odir.glob("*.glb"))
     gap = out / f"{scene.stem}_lightbake_{tag}.gap.json"
@@ -153,7 +154,7 @@ def lightbake_row(cli, tool, scene, tpu, out, pow2, padding, max_size, repeat, e
            "hiddenPieces": cuts.get("hiddenPieces", 0), "hiddenArea": cuts.get("hiddenArea", 0.0),
            "contactCutsSeconds": r["seconds"].get("contact cuts", 0.0),
            "pageTexels": sum(q["width"] * q["height"] for q in r["pages"]),
-           "seconds": secs, "rssMiB": max(x[1] for x in runs),
+           "seconds": secs, "cutSeconds": cut_seconds, "rssMiB": max(x[1] for x in runs),
            "violationsAtGapPlus1": measure_json(gap)["paddingViolations"],
            **quality({"utilization": r["utilization"], "density": r["density"], "stretch": r["stretch"],
                       "seamLengthRatio": r["seamLengthRatio"], "overlappingTexels": r["overlappingTexels"],
@@ -254,7 +255,7 @@ def main():
         results.append(entry)
 
     header = ["scene @T", "tool", "charts", "hidden", "pages", "util", "dens mean", "dens CV", "stretch", "seam", "overlap",
-              f"viol @{args.padding}", f"viol @{args.padding + 1}", "unwrap+pack s", "peak RSS MiB"]
+              f"viol @{args.padding}", f"viol @{args.padding + 1}", "unwrap+pack s", "cuts s", "peak RSS MiB"]
     rows, goals = [], []
     for e in results:
         for r in e["rows"]:
@@ -263,7 +264,8 @@ def main():
                          f"{len(r['pages'])} x {', '.join(ps)}", f(r["utilization"]), f(r["densityMean"], 1),
                          f(r["densityCV"], 4),
                          f(r["stretchMean"], 4), f(r["seamRatio"]), r["overlap"], r["paddingViolations"],
-                         r["violationsAtGapPlus1"], f(r["seconds"], 3), f(r["rssMiB"], 0)])
+                         r["violationsAtGapPlus1"], f(r["seconds"], 3), f(r.get("cutSeconds"), 3),
+                         f(r["rssMiB"], 0)])
         by = {r["tool"]: r for r in e["rows"]}
         lp, ln = by.get("lightbake --pow2"), by.get("lightbake --no-pow2")
         xt = by.get("xatlas brute tight") or by.get("xatlas fast tight")
@@ -283,7 +285,8 @@ def main():
                       f"{'yes' if lp['pageTexels'] <= pw * ph else 'no'} ({lp['pageTexels'] / (pw * ph):.2f}x)",
                       f"{ln['charts']} / {xt['charts']}", "yes" if ln["charts"] <= xt["charts"] else "no",
                       f(ln["seamRatio"] / xt["seamRatio"] if xt["seamRatio"] else None, 2),
-                      f(xf["seconds"] / ln["seconds"] if xf and ln["seconds"] else None, 1)])
+                      f(xf["seconds"] / ln["seconds"] if xf and ln["seconds"] else None, 1),
+                      f(xf["seconds"] / (ln["seconds"] + ln["cutSeconds"]) if xf and ln["seconds"] else None, 1)])
     text = ["## Atlases (every quality figure measured on the final UVs by lightbake::measureAtlas)", "",
             f"lightbake `--padding {args.padding}`, xatlas `padding {args.xatlas_padding}` (both leave "
             f"{args.padding} empty texels: zero violations at {args.padding}, and some at {args.padding + 1} "
@@ -292,7 +295,7 @@ def main():
             "## Targets of issue 15", "",
             fmt_table(["scene", "xatlas ref", "util no-pow2", "xatlas tight", "met", "util pow2",
                        "xatlas in pow2 rect", "met (page texels / rect)", "charts lb / xa", "met", "seam ratio lb/xa",
-                       "speed-up vs xatlas fast"], goals, right_from=2), ""]
+                       "speed-up vs xatlas fast", "with contact cuts"], goals, right_from=2), ""]
     fails = [(e["scene"], m) for e in results for m in e.get("failures", [])]
     if fails:
         text += ["## Failures", ""] + [f"- {s}: {m}" for s, m in fails] + [""]
