@@ -45,9 +45,6 @@ constexpr double kNearFraction = 1e-5;
 constexpr double kNearMetres = 1e-3;
 // Hits within this distance of the nearest tie with it.
 constexpr double kTieFraction = 1e-7;
-// Rays are traced this far first (a fraction of the scene's diagonal): most meet what decides
-// within it, and the rest of the scene along the ray need not be visited.
-constexpr double kSpanFraction = 1.0 / 32;
 // A piece of more triangles than this is not sampled (and stays visible): what lies hidden under
 // a box or inside a wall is a few cut pieces.
 constexpr std::size_t kMaxTrianglesSampled = 256;
@@ -91,6 +88,7 @@ struct HitCollector {
   double nearest = std::numeric_limits<double>::infinity();
   bool nearestSolidBack = false;
   bool covered = false;  // an opaque surface lies against the candidate, facing it
+  bool closest = false;  // keep hits beyond near: Embree then only looks nearer than the last
 };
 
 bool solidBack(const HitCollector& c, std::uint32_t t) {
@@ -113,6 +111,11 @@ void collectHit(const RTCFilterFunctionNArguments* args) {
     if (m.alphaMode == AlphaMode::Opaque &&
         (m.doubleSided || glm::dot(normalOf(*c->scene, tri), c->direction) < 0))
       c->covered = true;
+    return;
+  }
+  if (c->closest) {
+    args->valid[0] = -1;  // kept: the ray now ends here
+    c->nearest = std::min(c->nearest, t);
     return;
   }
   const bool back = solidBack(*c, tri);
@@ -339,7 +342,6 @@ class HiddenFinder {
     const double diagonal = triangleOf_.empty() ? 0.0 : glm::length(hi - lo);
     near_ = std::max(kNearMetres, kNearFraction * diagonal);
     tie_ = kTieFraction * std::max(diagonal, 1.0);
-    span_ = static_cast<float>(std::max(kSpanFraction * diagonal, 16.0 * near_));
     if (!triangleOf_.empty()) {
       RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
       auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
@@ -360,24 +362,27 @@ class HiddenFinder {
   }
 
   // Does the ray from `origin` (on candidate `self`) along `direction` meet an opaque surface
-  // lying against the candidate, or else show a solid's inside first? Traced to span_ first:
-  // where that finds the nearest hit and everything tied with it, nothing further can change
-  // the answer; else again to infinity.
+  // lying against the candidate, or else show a solid's inside first? A closest-hit query finds
+  // the nearest hit beyond near_ (and sees every hit nearer than near_); then every hit up to it
+  // and those tied with it are collected: nothing farther can change the answer, and collecting
+  // all hits along the whole ray (through every building of a city) cost most of the time.
   bool meetsSolidBack(const glm::dvec3& origin, const glm::dvec3& direction,
                       std::int32_t self) const {
-    for (const float tfar : {span_, std::numeric_limits<float>::infinity()}) {
-      const HitCollector c = trace(origin, direction, self, tfar);
-      if (c.covered) return true;
-      if (std::isfinite(c.nearest) && c.nearest + c.tie < 0.999 * tfar) return c.nearestSolidBack;
-      if (std::isinf(tfar)) return false;
-    }
-    return false;
+    const HitCollector first =
+        trace(origin, direction, self, std::numeric_limits<float>::infinity(), true);
+    if (first.covered) return true;
+    if (!std::isfinite(first.nearest)) return false;  // nothing beyond: the ray leaves
+    const float reach = static_cast<float>(first.nearest + 2.0 * tie_);
+    const HitCollector c = trace(origin, direction, self, std::nextafter(reach, INFINITY), false);
+    return c.covered || c.nearestSolidBack;
   }
 
-  // Every hit along the ray up to `tfar`, collected.
+  // Every hit along the ray up to `tfar`, collected; or, `closest`, only the nearest beyond
+  // near_ (and every one nearer than near_).
   HitCollector trace(const glm::dvec3& origin, const glm::dvec3& direction, std::int32_t self,
-                     float tfar) const {
+                     float tfar, bool closest) const {
     HitCollector c;
+    c.closest = closest;
     rtcInitIntersectContext(&c.context);
     c.scene = &scene_;
     c.triangleOf = &triangleOf_;
@@ -442,7 +447,6 @@ class HiddenFinder {
   Adjacency adjacency_;
   std::vector<std::int32_t> candidateOf_;  // per triangle: the candidate being tried, or -1
   double near_ = kNearMetres, tie_ = 0.0;
-  float span_ = 0.0f;  // the first trace's length
 };
 
 }  // namespace
