@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "core/disjoint_sets.h"
+#include "geometry/scene_triangle.h"
 #include "io/import_internal.h"
 
 namespace lightbake {
@@ -26,15 +27,6 @@ std::uint64_t positionKey(const glm::vec3& p) {
   std::uint64_t h = kFnvOffset;
   for (std::uint32_t x : b) h = (h ^ x) * kFnvPrime;
   return h;
-}
-
-// Unit geometric normal of a triangle; zero when it has no area.
-glm::dvec3 faceNormal(const Scene& scene, std::uint32_t t) {
-  const glm::uvec3 v = scene.triangles[t];
-  const glm::dvec3 a(scene.positions[v.x]), b(scene.positions[v.y]), c(scene.positions[v.z]);
-  const glm::dvec3 n = glm::cross(b - a, c - a);
-  const double len = glm::length(n);
-  return len > 0 ? n / len : glm::dvec3(0.0);
 }
 
 }  // namespace
@@ -72,7 +64,7 @@ void assignSurfaces(Scene& scene, bool keepExisting) {
     std::unordered_map<std::uint64_t, std::uint32_t> edgeOwner;
     for (std::uint32_t t = inst.firstTriangle; t < inst.firstTriangle + inst.triangleCount; ++t) {
       const glm::uvec3 tri = scene.triangles[t];
-      const glm::dvec3 nt = faceNormal(scene, t);
+      const glm::dvec3 nt = triangleNormal(scene, t);
       if (nt == glm::dvec3(0.0)) continue;
       for (int e = 0; e < 3; ++e) {
         std::uint32_t w0 = welded[tri[e] - inst.firstVertex];
@@ -84,7 +76,7 @@ void assignSurfaces(Scene& scene, bool keepExisting) {
         if (inserted) continue;
         const std::uint32_t u = it->second;
         if (scene.triangleMaterial[u] != scene.triangleMaterial[t]) continue;
-        const glm::dvec3 nu = faceNormal(scene, u);
+        const glm::dvec3 nu = triangleNormal(scene, u);
         // Same facing plane: normals agree (so no fold back either).
         if (nu != glm::dvec3(0.0) && glm::dot(nt, nu) >= kCoplanarCos) sets.unite(u, t);
       }

@@ -24,6 +24,7 @@
 
 #include "core/math.h"
 #include "geometry/distortion.h"
+#include "geometry/scene_triangle.h"
 #include "unwrap/lscm.h"
 
 namespace lightbake {
@@ -43,17 +44,6 @@ constexpr double kSceneDeviation = 0.015;
 constexpr double kSceneStretch = 1.04;
 // A union of more triangles than this is not tried: its LSCM costs the most and rarely passes.
 constexpr std::size_t kMaxUnionTriangles = 512;
-
-glm::dvec3 cornerOf(const Scene& s, std::uint32_t t, int k) {
-  return glm::dvec3(s.positions[s.triangles[t][k]]);
-}
-
-glm::dvec3 normalOf(const Scene& s, std::uint32_t t) {
-  const glm::dvec3 c =
-      glm::cross(cornerOf(s, t, 1) - cornerOf(s, t, 0), cornerOf(s, t, 2) - cornerOf(s, t, 0));
-  const double len = glm::length(c);
-  return len > 0 ? c / len : glm::dvec3(0.0);
-}
 
 // Two UV triangles overlap when no edge normal of either separates their interiors (shared edges
 // and corners do not count), as unwrap's own overlap test has it.
@@ -197,8 +187,8 @@ class Merger {
           if (d <= static_cast<std::int32_t>(c)) continue;
           Link& link = links_[c][static_cast<std::uint32_t>(d)];
           ++link.shared;
-          if (glm::dot(normalOf(scene_, t), normalOf(scene_, static_cast<std::uint32_t>(u))) <
-              minCos)
+          if (glm::dot(triangleNormal(scene_, t),
+                       triangleNormal(scene_, static_cast<std::uint32_t>(u))) < minCos)
             link.crease = true;
         }
     for (std::uint32_t c = 0; c < cs.size(); ++c)
@@ -320,8 +310,8 @@ class Merger {
     double worst = 0.0;
     for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
       const std::uint32_t t = chart.triangles[i];
-      const glm::dvec3 p[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
-                               cornerOf(scene_, t, 2)};
+      const glm::dvec3 p[3] = {triangleCorner(scene_, t, 0), triangleCorner(scene_, t, 1),
+                               triangleCorner(scene_, t, 2)};
       const glm::dvec2 q[3] = {glm::dvec2(chart.uvs[3 * i]), glm::dvec2(chart.uvs[3 * i + 1]),
                                glm::dvec2(chart.uvs[3 * i + 2])};
       const double stretch = triangleDistortion(p, q).stretch();
@@ -337,8 +327,8 @@ class Merger {
     Distortions out;
     for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
       const std::uint32_t t = chart.triangles[i];
-      const glm::dvec3 p[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
-                               cornerOf(scene_, t, 2)};
+      const glm::dvec3 p[3] = {triangleCorner(scene_, t, 0), triangleCorner(scene_, t, 1),
+                               triangleCorner(scene_, t, 2)};
       const glm::dvec2 q[3] = {glm::dvec2(chart.uvs[3 * i]), glm::dvec2(chart.uvs[3 * i + 1]),
                                glm::dvec2(chart.uvs[3 * i + 2])};
       const Distortion d = triangleDistortion(p, q);
@@ -382,7 +372,7 @@ class Merger {
         if (num.stamp[key[k]] != num.call) {
           num.stamp[key[k]] = num.call;
           num.index[key[k]] = static_cast<std::uint32_t>(positions.size());
-          positions.push_back(cornerOf(scene_, t, k));
+          positions.push_back(triangleCorner(scene_, t, k));
         }
         tri[k] = num.index[key[k]];
       }
@@ -406,8 +396,8 @@ class Merger {
     double stretchSum = 0.0, areaSum = 0.0, deviationSq = 0.0, worstDeviation = 0.0;
     for (std::size_t i = 0; i < g.size(); ++i) {
       const std::uint32_t t = g[i];
-      const glm::dvec3 p[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
-                               cornerOf(scene_, t, 2)};
+      const glm::dvec3 p[3] = {triangleCorner(scene_, t, 0), triangleCorner(scene_, t, 1),
+                               triangleCorner(scene_, t, 2)};
       const glm::dvec2* q = &uv[3 * i];
       const glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
       if (!(e1.x * e2.y - e1.y * e2.x > 0)) return 0;

@@ -34,6 +34,7 @@
 
 #include "core/math.h"
 #include "geometry/adjacency.h"
+#include "geometry/scene_triangle.h"
 
 namespace lightbake {
 namespace {
@@ -56,22 +57,6 @@ constexpr double kFaceConeDegrees = 3.0;
 // The tilted rays lean this far from the normal (tan of about 40 degrees).
 constexpr double kTilt = 0.85;
 
-glm::dvec3 cornerOf(const Scene& s, std::uint32_t t, int k) {
-  return glm::dvec3(s.positions[s.triangles[t][k]]);
-}
-
-glm::dvec3 normalOf(const Scene& s, std::uint32_t t) {
-  const glm::dvec3 c =
-      glm::cross(cornerOf(s, t, 1) - cornerOf(s, t, 0), cornerOf(s, t, 2) - cornerOf(s, t, 0));
-  const double len = glm::length(c);
-  return len > 0 ? c / len : glm::dvec3(0.0);
-}
-
-double areaOf(const Scene& s, std::uint32_t t) {
-  return 0.5 * glm::length(glm::cross(cornerOf(s, t, 1) - cornerOf(s, t, 0),
-                                      cornerOf(s, t, 2) - cornerOf(s, t, 0)));
-}
-
 // Every hit along a ray, kept (the filter rejects each so that traversal goes on) as the nearest
 // distance and whether a hit tied with it is a solid's back face: the ray leaves a solid there,
 // whatever lies on the solid's face (a pillar's top against the ceiling shows the ceiling's
@@ -93,8 +78,8 @@ struct HitCollector {
 
 bool solidBack(const HitCollector& c, std::uint32_t t) {
   const Material& m = c.scene->materials[c.scene->triangleMaterial[t]];
-  return glm::dot(normalOf(*c.scene, t), c.direction) > 0 && m.alphaMode == AlphaMode::Opaque &&
-         (!m.doubleSided || (*c.closed)[t]);
+  return glm::dot(triangleNormal(*c.scene, t), c.direction) > 0 &&
+         m.alphaMode == AlphaMode::Opaque && (!m.doubleSided || (*c.closed)[t]);
 }
 
 void collectHit(const RTCFilterFunctionNArguments* args) {
@@ -109,7 +94,7 @@ void collectHit(const RTCFilterFunctionNArguments* args) {
     // under a box's bottom) covers it; one turned away from it is seen through.
     const Material& m = c->scene->materials[c->scene->triangleMaterial[tri]];
     if (m.alphaMode == AlphaMode::Opaque &&
-        (m.doubleSided || glm::dot(normalOf(*c->scene, tri), c->direction) < 0))
+        (m.doubleSided || glm::dot(triangleNormal(*c->scene, tri), c->direction) < 0))
       c->covered = true;
     return;
   }
@@ -168,7 +153,7 @@ class HiddenFinder {
       for (std::uint32_t t : candidates[k]) {
         scene_.triangleHidden[t] = 1;
         ++stats.triangles;
-        stats.area += areaOf(scene_, t);
+        stats.area += triangleArea(scene_, t);
       }
     }
   }
@@ -183,14 +168,15 @@ class HiddenFinder {
     for (std::uint32_t seed = 0; seed < n; ++seed) {
       if (seen[seed] || scene_.triangleDegenerate[seed] || scene_.triangleHidden[seed]) continue;
       if (!scene_.instances[scene_.triangleInstance[seed]].receiveLightmap) continue;
-      const glm::dvec3 n0 = normalOf(scene_, seed);
+      const glm::dvec3 n0 = triangleNormal(scene_, seed);
       std::vector<std::uint32_t> face{seed};
       seen[seed] = 1;
       for (std::size_t head = 0; head < face.size(); ++head)
         for (int e = 0; e < 3; ++e) {
           const std::int32_t u = adjacency_.neighbour[face[head]][e];
           if (u < 0 || seen[u] || scene_.triangleHidden[u]) continue;
-          if (glm::dot(normalOf(scene_, static_cast<std::uint32_t>(u)), n0) < minCos) continue;
+          if (glm::dot(triangleNormal(scene_, static_cast<std::uint32_t>(u)), n0) < minCos)
+            continue;
           seen[u] = 1;
           face.push_back(static_cast<std::uint32_t>(u));
         }
@@ -335,8 +321,8 @@ class HiddenFinder {
         continue;
       triangleOf_.push_back(t);
       for (int k = 0; k < 3; ++k) {
-        lo = glm::min(lo, cornerOf(scene_, t, k));
-        hi = glm::max(hi, cornerOf(scene_, t, k));
+        lo = glm::min(lo, triangleCorner(scene_, t, k));
+        hi = glm::max(hi, triangleCorner(scene_, t, k));
       }
     }
     const double diagonal = triangleOf_.empty() ? 0.0 : glm::length(hi - lo);
@@ -417,13 +403,13 @@ class HiddenFinder {
     std::vector<std::uint32_t> order = piece;
     // The largest first: a visible piece is usually found out at once.
     std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return areaOf(scene_, a) > areaOf(scene_, b);
+      return triangleArea(scene_, a) > triangleArea(scene_, b);
     });
     for (std::uint32_t t : order) {
-      const glm::dvec3 n = normalOf(scene_, t);
+      const glm::dvec3 n = triangleNormal(scene_, t);
       if (glm::dot(n, n) == 0) continue;
-      const glm::dvec3 c[3] = {cornerOf(scene_, t, 0), cornerOf(scene_, t, 1),
-                               cornerOf(scene_, t, 2)};
+      const glm::dvec3 c[3] = {triangleCorner(scene_, t, 0), triangleCorner(scene_, t, 1),
+                               triangleCorner(scene_, t, 2)};
       const glm::dvec3 centroid = (c[0] + c[1] + c[2]) / 3.0;
       const glm::dvec3 a = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
       const glm::dvec3 u = glm::normalize(glm::cross(a, n)), v = glm::cross(n, u);
