@@ -774,15 +774,18 @@ class ContactCutter {
         const std::uint8_t ownMarks = static_cast<std::uint8_t>(
             contacts[t].edgeMarks |
             (s.triangleContactEdges.empty() ? 0 : s.triangleContactEdges[t]));
-        // Not cut and no other triangle's points on its edges: the triangle as it was.
-        const bool asItWas =
-            s.triangleDegenerate[t] != 0 || (pieces_[t].empty() && edgesWithPoints_[t] == 0);
-        if (asItWas) {
+        auto keepAsItWas = [&] {
           emit(
               out, s, t,
               glm::uvec3(remap(s.triangles[t].x), remap(s.triangles[t].y), remap(s.triangles[t].z)),
               s.triangleDegenerate[t] != 0);
           marks.push_back(ownMarks);
+        };
+        // Not cut and no other triangle's points on its edges: the triangle as it was.
+        const bool asItWas =
+            s.triangleDegenerate[t] != 0 || (pieces_[t].empty() && edgesWithPoints_[t] == 0);
+        if (asItWas) {
+          keepAsItWas();
           continue;
         }
         std::vector<Piece> pieces = pieces_[t];
@@ -794,11 +797,7 @@ class ContactCutter {
           unchanged = pieces[0].size() == 3;
         }
         if (unchanged) {
-          emit(
-              out, s, t,
-              glm::uvec3(remap(s.triangles[t].x), remap(s.triangles[t].y), remap(s.triangles[t].z)),
-              s.triangleDegenerate[t] != 0);
-          marks.push_back(ownMarks);
+          keepAsItWas();
           continue;
         }
         if (pieces.size() > 1)
