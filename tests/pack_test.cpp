@@ -1153,6 +1153,101 @@ TEST(PackTest, AutoDensityGivesSmallScenesTheirTexels) {
   small.maxPages = 4;
   EXPECT_NEAR(density(1.0f, small), std::sqrt(0.25 * 4 * 64 * 64), 0.01);
 }
+// ---------------------------------------------------------------------------------------------
+// The last page of few charts is searched in more orders and with charts never turned, as
+// xatlas's bruteForce does: rectangles cut from a 64 x 64 square by guillotine cuts 2 texels
+// (the padding) wide, charts made by hand at 1 texel per metre, tile that square exactly, so
+// 64 x 64 is the smallest page that holds them. In the packing order alone (longest side first,
+// lowest then leftmost) they need a larger page; the search finds the square.
+
+// Rectangles (x0, y0, x1, y1) tiling `r` with gaps of 2: cut across its longer side at a random
+// place, `depth` times deep, leaving no side under 6.
+void guillotine(glm::ivec4 r, int depth, std::mt19937& rng, std::vector<glm::ivec4>& out) {
+  const int w = r.z - r.x, h = r.w - r.y;
+  const bool acrossX = w >= h;
+  const int side = acrossX ? w : h;
+  if (depth == 0 || side < 2 * 6 + 2) {
+    out.push_back(r);
+    return;
+  }
+  const int cut = 6 + static_cast<int>(rng() % static_cast<unsigned>(side - 2 * 6 - 2 + 1));
+  glm::ivec4 a = r, b = r;
+  if (acrossX) {
+    a.z = r.x + cut;
+    b.x = a.z + 2;
+  } else {
+    a.w = r.y + cut;
+    b.y = a.w + 2;
+  }
+  guillotine(a, depth - 1, rng, out);
+  guillotine(b, depth - 1, rng, out);
+}
+
+// The rectangles as a scene and hand-made charts, one per rectangle (two triangles), far apart.
+std::pair<Scene, Charts> rectangleCharts(const std::vector<glm::ivec4>& rects) {
+  MeshData mesh;
+  for (std::size_t k = 0; k < rects.size(); ++k) {
+    const float dx = 1000.0f * static_cast<float>(k);
+    const glm::vec4 r(rects[k]);
+    const auto first = static_cast<std::uint32_t>(mesh.positions.size());
+    for (const glm::vec3& p : {glm::vec3(dx + r.x, 0, r.y), glm::vec3(dx + r.x, 0, r.w),
+                               glm::vec3(dx + r.z, 0, r.w), glm::vec3(dx + r.z, 0, r.y)}) {
+      mesh.positions.push_back(p);
+      mesh.normals.push_back(glm::vec3(0, 1, 0));
+    }
+    for (std::uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) mesh.indices.push_back(first + i);
+  }
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({mesh})}});
+  Scene scene = loadBuilt(b);
+  Charts charts;
+  charts.mode = UnwrapMode::Charts;
+  charts.texelsPerUnit = 1.0f;
+  charts.chartOfTriangle.assign(scene.triangles.size(), 0);
+  charts.charts.resize(rects.size());
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    const int c = static_cast<int>(t / 2);
+    charts.chartOfTriangle[t] = c;
+    charts.charts[c].triangles.push_back(t);
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3 p = scene.positions[scene.triangles[t][k]];
+      charts.charts[c].uvs.push_back(glm::vec2(p.x - 1000.0f * static_cast<float>(c), p.z));
+    }
+  }
+  return {std::move(scene), std::move(charts)};
+}
+
+TEST(PackTest, FewChartsSearchFindsTheTightPage) {
+  // Eight rectangles each. The charts grown by half the padding (1 texel) take 66 x 66 cells, so
+  // no page within 2:1 smaller than 64 x 64 can hold them. The packing order, and largest
+  // rectangle first, alone gave 62 x 70, 88 x 50 and 75 x 60 (the search before this one).
+  for (std::uint32_t seed : {4u, 26u, 16u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    std::mt19937 rng(seed);
+    std::vector<glm::ivec4> rects;
+    guillotine(glm::ivec4(0, 0, 64, 64), 3, rng, rects);
+    ASSERT_EQ(rects.size(), 8u);
+    long long cells = 0;
+    for (const glm::ivec4& r : rects)
+      cells += static_cast<long long>(r.z - r.x + 2) * (r.w - r.y + 2);
+    ASSERT_EQ(cells, 66 * 66);
+    auto [scene, charts] = rectangleCharts(rects);
+    PackOptions po;
+    po.pow2 = false;
+    const Atlas atlas = pack(scene, charts, po);
+    expectCleanAtlas(scene, atlas, po);
+    ASSERT_EQ(atlas.pages.size(), 1u);
+    EXPECT_EQ(atlas.pages[0].width, 64);
+    EXPECT_EQ(atlas.pages[0].height, 64);
+    const AtlasStats stats = measureAtlas(scene, atlas, po.padding);
+    EXPECT_EQ(stats.overlappingTexels, 0);
+    EXPECT_EQ(stats.paddingViolations, 0);
+    Atlas one;
+    tbb::task_arena oneThread(1);
+    oneThread.execute([&, &scene = scene, &charts = charts] { one = pack(scene, charts, po); });
+    EXPECT_EQ(one.uvs.cornerUVs, atlas.uvs.cornerUVs);
+  }
+}
 
 }  // namespace
 }  // namespace lightbake::test

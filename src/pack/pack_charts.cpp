@@ -153,7 +153,10 @@ struct FitOnPage {
 // may run at once.
 class Packer {
  public:
-  Packer(ChartShapes& shapes, const PackOptions& options) : shapes_(shapes), options_(options) {}
+  // `turns` false: charts are placed as prepared only, never turned (a second orientation
+  // policy that the fitting of a last page of few charts also tries).
+  Packer(ChartShapes& shapes, const PackOptions& options, bool turns = true)
+      : shapes_(shapes), options_(options), turns_(turns) {}
 
   // Charts go in order, each to the first page (from its resume hint on) that has room, where
   // the search of that page puts it; when `waiting`, `which` is the packing order, and chart
@@ -209,7 +212,7 @@ class Packer {
   // rectangle inside its shape may fit. Makes the rectangles it needs, so not while searches of
   // this page run.
   void candidatesOn(Page& page, std::uint32_t i, int startRow, CandidateRows candidates[2]) const {
-    const int orientations = shapes_.orientations(i);
+    const int orientations = orientationsOf(i);
     for (int r = 0; r < 2; ++r) {
       candidates[r] = CandidateRows{startRow, nullptr, 0};
       if (r >= orientations) continue;
@@ -228,7 +231,7 @@ class Packer {
   // unturned), each up to the row where the other found a place: past it, it could only lose.
   FitOnPage searchPage(const PageMasks& page, std::uint32_t i,
                        const CandidateRows candidates[2]) const {
-    const int orientations = shapes_.orientations(i);
+    const int orientations = orientationsOf(i);
     PlacementSearch searches[2] = {
         PlacementSearch(page, shapes_.shape(0, i), options_.padding, candidates[0]),
         PlacementSearch(page, shapes_.shape(orientations - 1, i), options_.padding,
@@ -256,8 +259,11 @@ class Packer {
     return best;
   }
 
+  int orientationsOf(std::uint32_t i) const { return turns_ ? shapes_.orientations(i) : 1; }
+
   ChartShapes& shapes_;
   const PackOptions& options_;
+  bool turns_;
 };
 
 // The power-of-two page sizes, smaller than `crop`, worth a trial for charts that need `cells`
@@ -417,23 +423,55 @@ constexpr double kOnePageShare = 0.6;
 
 // A last page of at most this many charts is also tried in a second order (see trialOrders).
 constexpr std::size_t kChartsForTwoOrders = 64;
+// A last page of at most this many charts is also tried in more orders and with charts never
+// turned (see trialOrders), as long as the packings of the search have placed fewer charts
+// than kSearchBudget in all: a few tenths of a second at most.
+constexpr std::size_t kChartsForManyOrders = 160;
+constexpr long long kSearchBudget = 60000;
 
-// The orders a last page's charts are tried in: the packing order and, for very few charts,
-// largest bounding rectangle first too: which packs tighter depends on their shapes (a sphere's
-// 11 charts: 0.547 then 0.572 of the page; the Cornell box OBJ's 20: 0.887 then 0.891).
-std::vector<std::vector<std::uint32_t>> trialOrders(const ChartShapes& shapes,
-                                                    const std::vector<std::uint32_t>& mine) {
-  std::vector<std::vector<std::uint32_t>> orders{mine};
-  if (mine.size() > kChartsForTwoOrders) return orders;
-  std::vector<std::uint32_t> byBox = mine;
-  auto box = [&](std::uint32_t i) {
-    const Bitmap& f = shapes.shape(0, i).footprint;
-    return static_cast<long long>(f.width) * f.height;
+// One way to pack a last page's charts: their order, and whether they may be turned.
+struct Trial {
+  std::vector<std::uint32_t> order;
+  bool turns = true;
+};
+
+// The trials of a last page's charts: the packing order and, for very few charts, largest
+// bounding rectangle first too: which packs tighter depends on their shapes (a sphere's 11
+// charts: 0.547 then 0.572 of the page; the Cornell box OBJ's 20: 0.887 then 0.891). For few
+// charts then, as xatlas's bruteForce searches more, more orders (by cells, height, width,
+// perimeter, each descending, ties in packing order), each with and without turns, and the
+// first two without turns; orders equal to an earlier one are left out.
+std::vector<Trial> trialOrders(const ChartShapes& shapes, const std::vector<std::uint32_t>& mine) {
+  std::vector<Trial> trials{Trial{mine, true}};
+  if (mine.size() > kChartsForManyOrders) return trials;
+  auto sortedBy = [&](auto key) {
+    std::vector<std::uint32_t> sorted = mine;
+    std::stable_sort(sorted.begin(), sorted.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return key(a) > key(b); });
+    return sorted;
   };
-  std::stable_sort(byBox.begin(), byBox.end(),
-                   [&](std::uint32_t a, std::uint32_t b) { return box(a) > box(b); });
-  orders.push_back(std::move(byBox));
-  return orders;
+  auto foot = [&](std::uint32_t i) -> const Bitmap& { return shapes.shape(0, i).footprint; };
+  std::vector<std::vector<std::uint32_t>> orders{mine};
+  if (mine.size() <= kChartsForTwoOrders)
+    orders.push_back(sortedBy(
+        [&](std::uint32_t i) { return static_cast<long long>(foot(i).width) * foot(i).height; }));
+  const std::size_t first = orders.size();
+  orders.push_back(sortedBy([&](std::uint32_t i) { return shapes.shape(0, i).halfGrownCells; }));
+  orders.push_back(sortedBy([&](std::uint32_t i) { return foot(i).height; }));
+  orders.push_back(sortedBy([&](std::uint32_t i) { return foot(i).width; }));
+  orders.push_back(sortedBy([&](std::uint32_t i) { return foot(i).width + foot(i).height; }));
+  auto seen = [&](std::size_t k) {
+    return std::find(orders.begin(), orders.begin() + static_cast<std::ptrdiff_t>(k), orders[k]) !=
+           orders.begin() + static_cast<std::ptrdiff_t>(k);
+  };
+  for (std::size_t k = 1; k < first; ++k) trials.push_back(Trial{orders[k], true});
+  for (std::size_t k = 0; k < first; ++k) trials.push_back(Trial{orders[k], false});
+  for (std::size_t k = first; k < orders.size(); ++k)
+    if (!seen(k)) {
+      trials.push_back(Trial{orders[k], true});
+      trials.push_back(Trial{orders[k], false});
+    }
+  return trials;
 }
 
 // Without power-of-two pages, every page is cropped to what it holds, and the last one becomes
@@ -444,7 +482,7 @@ std::vector<std::vector<std::uint32_t>> trialOrders(const ChartShapes& shapes,
 // cropped to what they cover. The smallest wins (ties: the first order, then the first aspect).
 // One after another, so the result is the same at any thread count.
 // Long: one search, its bounds and bisection kept together.
-void fitLastPage(const Packer& packer, const ChartShapes& shapes,
+void fitLastPage(const Packer& packer, const Packer& unturned, const ChartShapes& shapes,
                  const std::vector<std::uint32_t>& order, const PackOptions& options,
                  Atlas& atlas) {
   cropPages(shapes, atlas);
@@ -494,8 +532,15 @@ void fitLastPage(const Packer& packer, const ChartShapes& shapes,
   auto area = [](glm::ivec2 d) { return static_cast<long long>(d.x) * d.y; };
   long long bestArea = area(crop);
   std::vector<ChartPlacement> best, placed;
-  const std::vector<std::vector<std::uint32_t>> orders = trialOrders(shapes, mine);
-  for (const std::vector<std::uint32_t>& which : orders)
+  const std::vector<Trial> trials = trialOrders(shapes, mine);
+  // The packings' placements so far: trials past the orders of old (one, or two for very few
+  // charts) start only within the budget.
+  const std::size_t always = mine.size() <= kChartsForTwoOrders ? 2 : 1;
+  long long spent = 0;
+  for (std::size_t t = 0; t < trials.size(); ++t) {
+    if (t >= always && spent >= kSearchBudget) break;
+    const std::vector<std::uint32_t>& which = trials[t].order;
+    const Packer& with = trials[t].turns ? packer : unturned;
     for (double aspect : aspects) {
       const double a = std::abs(aspect);
       auto dims = [&](int side) {
@@ -512,7 +557,8 @@ void fitLastPage(const Packer& packer, const ChartShapes& shapes,
       auto packs = [&](int side) {
         placed = atlas.placements;
         std::vector<Page> pages;
-        return packer.packInto(pages, which, dims(side).x, dims(side).y, false, false, placed);
+        spent += static_cast<long long>(which.size());
+        return with.packInto(pages, which, dims(side).x, dims(side).y, false, false, placed);
       };
       if (!packs(hi)) continue;
       std::vector<ChartPlacement> found = placed;
@@ -536,6 +582,7 @@ void fitLastPage(const Packer& packer, const ChartShapes& shapes,
         atlas.pages[last] = PageSize{size.x, size.y};
       }
     }
+  }
   if (best.empty()) return;
   for (std::uint32_t i : mine) {
     atlas.placements[i] = best[i];
@@ -621,7 +668,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   prepareCharts(scene, charts, pageSize, eps, atlas);
   const std::vector<std::uint32_t> order = packingOrder(atlas.charts.charts, eps);
   ChartShapes shapes(atlas.charts.charts, order, eps, options);
-  const Packer packer(shapes, options);
+  const Packer packer(shapes, options), unturned(shapes, options, false);
 
   std::vector<Page> pages;
   atlas.placements.assign(atlas.charts.charts.size(), ChartPlacement{});
@@ -678,7 +725,7 @@ Atlas packCharts(const Scene& scene, Charts charts, const PackOptions& options) 
   if (options.pow2)
     shrinkLastPage(packer, shapes, order, pageSize, options.padding, options.maxAspect, atlas);
   else if (!fitted)
-    fitLastPage(packer, shapes, order, options, atlas);
+    fitLastPage(packer, unturned, shapes, order, options, atlas);
 
   std::vector<std::uint8_t> hasUV;
   finalUVs(scene, shapes, atlas, hasUV);
