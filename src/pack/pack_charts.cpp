@@ -423,11 +423,11 @@ constexpr double kOnePageShare = 0.6;
 
 // A last page of at most this many charts is also tried in a second order (see trialOrders).
 constexpr std::size_t kChartsForTwoOrders = 64;
-// A last page of at most this many charts is also tried in more orders and with charts never
-// turned (see trialOrders), as long as the packings of the search have placed fewer charts
-// than kSearchBudget in all: a few tenths of a second at most.
+// A last page of at most this many charts is also packed into strips of many widths, in more
+// orders and with charts never turned (see trialOrders and stripSearch), the packings placing
+// at most about kSearchBudget charts in all: some 0.05 s.
 constexpr std::size_t kChartsForManyOrders = 160;
-constexpr long long kSearchBudget = 60000;
+constexpr long long kSearchBudget = 24000;
 
 // One way to pack a last page's charts: their order, and whether they may be turned.
 struct Trial {
@@ -472,6 +472,55 @@ std::vector<Trial> trialOrders(const ChartShapes& shapes, const std::vector<std:
       trials.push_back(Trial{orders[k], false});
     }
   return trials;
+}
+
+// A last page of few charts, as xatlas's bruteForce searches: in each trial, the charts are
+// packed into strips of many widths (as tall as a full page, lowest then leftmost), from the
+// width of a page of maxAspect that they would fill (grown by half the padding) to that of one
+// as wide the other way, evenly spaced, as many as kSearchBudget affords, each cropped to what
+// they reach. True when one is smaller than `bestArea`: the smallest (ties: the first trial,
+// then the narrowest) then is in `best`, its page in `size`. One after another.
+bool stripSearch(const Packer& packer, const Packer& unturned, const ChartShapes& shapes,
+                 const std::vector<Trial>& trials, long long cells, const PackOptions& options,
+                 const std::vector<ChartPlacement>& placements, long long& bestArea,
+                 std::vector<ChartPlacement>& best, glm::ivec2& size) {
+  const int pageSize = pageSide(options);
+  const double a = options.maxAspect;
+  const int half = options.padding / 2;
+  const std::vector<std::uint32_t>& mine = trials[0].order;
+  const int lo = std::max(1, static_cast<int>(std::sqrt(cells / a)) - 2 * half);
+  const int hi = std::min(pageSize, static_cast<int>(std::ceil(std::sqrt(cells * a))));
+  if (hi < lo) return false;
+  const long long perTrial =
+      kSearchBudget / static_cast<long long>(std::max<std::size_t>(1, mine.size() * trials.size()));
+  const int count = static_cast<int>(std::min<long long>(hi - lo + 1, std::max(2ll, perTrial)));
+  bool improved = false;
+  std::vector<ChartPlacement> placed;
+  for (const Trial& trial : trials)
+    for (int k = 0; k < count; ++k) {
+      const int w =
+          count == 1 ? lo
+                     : lo + static_cast<int>((static_cast<long long>(k) * (hi - lo)) / (count - 1));
+      // No page of this width within maxAspect is smaller than the best so far.
+      const long long least =
+          std::max<long long>(static_cast<long long>(std::ceil(w / a)),
+                              std::max<long long>(1, cells / (w + 2 * half) - 2 * half));
+      if (static_cast<long long>(w) * least >= bestArea) continue;
+      placed = placements;
+      std::vector<Page> pages;
+      if (!(trial.turns ? packer : unturned)
+               .packInto(pages, trial.order, w, pageSize, false, false, placed))
+        continue;
+      const glm::ivec2 d =
+          withAspect(extentOnPage(shapes, mine, placed), options.maxAspect, pageSize);
+      if (static_cast<long long>(d.x) * d.y < bestArea && d.x <= pageSize && d.y <= pageSize) {
+        bestArea = static_cast<long long>(d.x) * d.y;
+        best = placed;
+        size = d;
+        improved = true;
+      }
+    }
+  return improved;
 }
 
 // Without power-of-two pages, every page is cropped to what it holds, and the last one becomes
@@ -533,14 +582,10 @@ void fitLastPage(const Packer& packer, const Packer& unturned, const ChartShapes
   long long bestArea = area(crop);
   std::vector<ChartPlacement> best, placed;
   const std::vector<Trial> trials = trialOrders(shapes, mine);
-  // The packings' placements so far: trials past the orders of old (one, or two for very few
-  // charts) start only within the budget.
-  const std::size_t always = mine.size() <= kChartsForTwoOrders ? 2 : 1;
-  long long spent = 0;
-  for (std::size_t t = 0; t < trials.size(); ++t) {
-    if (t >= always && spent >= kSearchBudget) break;
+  // The bisection in the first orders (one, or two for very few charts), with turns.
+  const std::size_t bisected = mine.size() <= kChartsForTwoOrders ? 2 : 1;
+  for (std::size_t t = 0; t < bisected; ++t) {
     const std::vector<std::uint32_t>& which = trials[t].order;
-    const Packer& with = trials[t].turns ? packer : unturned;
     for (double aspect : aspects) {
       const double a = std::abs(aspect);
       auto dims = [&](int side) {
@@ -557,8 +602,7 @@ void fitLastPage(const Packer& packer, const Packer& unturned, const ChartShapes
       auto packs = [&](int side) {
         placed = atlas.placements;
         std::vector<Page> pages;
-        spent += static_cast<long long>(which.size());
-        return with.packInto(pages, which, dims(side).x, dims(side).y, false, false, placed);
+        return packer.packInto(pages, which, dims(side).x, dims(side).y, false, false, placed);
       };
       if (!packs(hi)) continue;
       std::vector<ChartPlacement> found = placed;
@@ -582,6 +626,12 @@ void fitLastPage(const Packer& packer, const Packer& unturned, const ChartShapes
         atlas.pages[last] = PageSize{size.x, size.y};
       }
     }
+  }
+  if (mine.size() <= kChartsForManyOrders) {
+    glm::ivec2 size(atlas.pages[last].width, atlas.pages[last].height);
+    if (stripSearch(packer, unturned, shapes, trials, cells, options, atlas.placements, bestArea,
+                    best, size))
+      atlas.pages[last] = PageSize{size.x, size.y};
   }
   if (best.empty()) return;
   for (std::uint32_t i : mine) {
