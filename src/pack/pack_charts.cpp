@@ -425,9 +425,9 @@ constexpr double kOnePageShare = 0.6;
 constexpr std::size_t kChartsForTwoOrders = 64;
 // A last page of at most this many charts is also packed into strips of many widths, in more
 // orders and with charts never turned (see trialOrders and stripSearch), the packings placing
-// at most about kSearchBudget charts in all: some 0.05 s.
+// at most about kSearchBudget charts in all: about 0.1 s on the bench's small scenes.
 constexpr std::size_t kChartsForManyOrders = 160;
-constexpr long long kSearchBudget = 24000;
+constexpr long long kSearchBudget = 8000;
 
 // One way to pack a last page's charts: their order, and whether they may be turned.
 struct Trial {
@@ -475,11 +475,11 @@ std::vector<Trial> trialOrders(const ChartShapes& shapes, const std::vector<std:
 }
 
 // A last page of few charts, as xatlas's bruteForce searches: in each trial, the charts are
-// packed into strips of many widths (as tall as a full page, lowest then leftmost), from the
-// width of a page of maxAspect that they would fill (grown by half the padding) to that of one
-// as wide the other way, evenly spaced, as many as kSearchBudget affords, each cropped to what
-// they reach. True when one is smaller than `bestArea`: the smallest (ties: the first trial,
-// then the narrowest) then is in `best`, its page in `size`. One after another.
+// packed into strips of many widths (lowest then leftmost, as tall as a page smaller than the best
+// so far may be), from the width of a page of maxAspect that they would fill (grown by half the
+// padding) to that of one as wide the other way, evenly spaced, as many as kSearchBudget affords,
+// each cropped to what they reach. True when one is smaller than `bestArea`: the smallest (ties:
+// the first trial, then the narrowest) then is in `best`, its page in `size`. One after another.
 bool stripSearch(const Packer& packer, const Packer& unturned, const ChartShapes& shapes,
                  const std::vector<Trial>& trials, long long cells, const PackOptions& options,
                  const std::vector<ChartPlacement>& placements, long long& bestArea,
@@ -506,10 +506,14 @@ bool stripSearch(const Packer& packer, const Packer& unturned, const ChartShapes
           std::max<long long>(static_cast<long long>(std::ceil(w / a)),
                               std::max<long long>(1, cells / (w + 2 * half) - 2 * half));
       if (static_cast<long long>(w) * least >= bestArea) continue;
+      // Only as tall as a page smaller than the best so far may be (the packing of a page with
+      // much room to spare costs far more, and cannot win).
+      const int h = static_cast<int>(std::min<long long>(pageSize, (bestArea - 1) / w));
+      if (h < 1) continue;
       placed = placements;
       std::vector<Page> pages;
       if (!(trial.turns ? packer : unturned)
-               .packInto(pages, trial.order, w, pageSize, false, false, placed))
+               .packInto(pages, trial.order, w, h, false, false, placed))
         continue;
       const glm::ivec2 d =
           withAspect(extentOnPage(shapes, mine, placed), options.maxAspect, pageSize);
