@@ -532,8 +532,9 @@ bool stripSearch(const Packer& packer, const Packer& unturned, const ChartShapes
 // of its trial orders and at each of a few aspects in turn, the least short side at which they
 // pack is bisected (every step a packing of the page's charts, from the side at which they
 // would fill the page to the side at which it would be as large as the best so far), then
-// cropped to what they cover. The smallest wins (ties: the first order, then the first aspect).
-// One after another, so the result is the same at any thread count.
+// cropped to what they cover; then, for few charts, stripSearch. The smallest wins (ties: the
+// first order, then the first aspect, then the bisection over the strips). One after another,
+// so the result is the same at any thread count.
 // Long: one search, its bounds and bisection kept together.
 void fitLastPage(const Packer& packer, const Packer& unturned, const ChartShapes& shapes,
                  const std::vector<std::uint32_t>& order, const PackOptions& options,
