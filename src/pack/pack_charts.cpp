@@ -501,7 +501,8 @@ bool stripSearch(const Packer& packer, const Packer& unturned, const ChartShapes
       const int w =
           count == 1 ? lo
                      : lo + static_cast<int>((static_cast<long long>(k) * (hi - lo)) / (count - 1));
-      // No page of this width within maxAspect is smaller than the best so far.
+      // Skipped when a page this wide, within maxAspect and with room for the cells, is no
+      // smaller than the best so far (a heuristic: the crop may come out narrower).
       const long long least =
           std::max<long long>(static_cast<long long>(std::ceil(w / a)),
                               std::max<long long>(1, cells / (w + 2 * half) - 2 * half));
