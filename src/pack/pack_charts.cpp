@@ -425,8 +425,9 @@ constexpr double kOnePageShare = 0.6;
 constexpr std::size_t kChartsForTwoOrders = 64;
 // A last page of at most this many charts is also packed into strips of many widths, in more
 // orders and with charts never turned (see trialOrders and stripSearch), the packings placing
-// at most about kSearchBudget charts in all: about 0.1 s on the bench's small scenes.
-constexpr std::size_t kChartsForManyOrders = 160;
+// at most about kSearchBudget charts in all: about 0.1 s on the bench's small scenes. Not for more
+// charts: spot's 66 gained nothing from it, and its pack time went from 0.07 to 0.2 s.
+constexpr std::size_t kChartsForManyOrders = 48;
 constexpr long long kSearchBudget = 8000;
 
 // One way to pack a last page's charts: their order, and whether they may be turned.
