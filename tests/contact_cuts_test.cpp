@@ -254,7 +254,6 @@ TEST(HiddenPieces, ABoxOnAFloorHidesItsFootprintWithOrWithoutABottom) {
     const double expected = bottom ? 2.0 : 1.0;
     EXPECT_EQ(cuts.hiddenPieces, bottom ? 2u : 1u) << (bottom ? "closed box" : "no bottom face");
     EXPECT_NEAR(cuts.hiddenArea, expected, 1e-5);
-    const std::uint32_t floor = instanceNamed(scene, "floor");
     const Charts charts = unwrap(scene, UnwrapOptions{});
     double hiddenArea = 0.0;
     for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {

@@ -318,8 +318,11 @@ TEST(Shadowmask, WrittenReadBackAndRendered) {
   EXPECT_EQ(masked.lights[0].shadowMaskChannel, 0);
   EXPECT_EQ(masked.lights[0].mode, LightMode::Mixed);
   EXPECT_EQ(baked.lights[0].shadowMaskChannel, -1);
-  for (const Material& m : masked.materials)
-    if (m.lightmapTexture.image >= 0) EXPECT_GE(m.shadowMaskTexture.image, 0) << m.name;
+  for (const Material& m : masked.materials) {
+    if (m.lightmapTexture.image >= 0) {
+      EXPECT_GE(m.shadowMaskTexture.image, 0) << m.name;
+    }
+  }
   for (const Material& m : baked.materials) EXPECT_LT(m.shadowMaskTexture.image, 0) << m.name;
 
   RenderOptions options;

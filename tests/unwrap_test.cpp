@@ -82,8 +82,9 @@ void expectPartition(const Scene& scene, const Charts& charts) {
     EXPECT_FALSE(chart.triangles.empty()) << "chart " << c;
     for (std::uint32_t t : chart.triangles) {
       ASSERT_LT(t, scene.triangles.size());
-      if (t == chart.triangles.front())
+      if (t == chart.triangles.front()) {
         EXPECT_EQ(scene.triangleInstance[t], chart.instance) << "chart " << c;
+      }
       ++seen[t];
       EXPECT_EQ(charts.chartOfTriangle[t], static_cast<std::int32_t>(c)) << "triangle " << t;
       // A chart may span the primitives of one object (node and mesh); `instance` is its
@@ -582,8 +583,11 @@ TEST(ChartMerge, MergedChartsKeepTheBoundsAtAnyThreadCount) {
   }
   EXPECT_LE(sceneStretch / sceneArea, 1.05);
   EXPECT_LE(std::sqrt(sceneDeviationSq / sceneArea), 0.02);
-  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t)
-    if (!scene.triangleDegenerate[t]) EXPECT_GE(one.chartOfTriangle[t], 0);
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    if (!scene.triangleDegenerate[t]) {
+      EXPECT_GE(one.chartOfTriangle[t], 0);
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
