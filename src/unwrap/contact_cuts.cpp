@@ -693,7 +693,6 @@ class ContactCutter {
 
   // The scene's arrays rebuilt, instance by instance, with the pieces in place of the triangles
   // they came from: every per-vertex and per-triangle array is kept in step.
-  // Long: one pass over each instance's vertices, then its triangles, in the arrays' own order.
   void rebuild(const std::vector<Contacts>& contacts, ContactCuts& stats) {
     Scene& s = scene_;
     const bool hasUv1 = !s.texcoords1.empty();
@@ -704,17 +703,7 @@ class ContactCutter {
     };
     bool anyNew = !s.vertexBlend.empty();
     std::vector<std::uint8_t> marks;
-    out.positions.reserve(s.positions.size());
-    out.normals.reserve(s.positions.size());
-    out.texcoords0.reserve(s.positions.size());
-    if (hasUv1) out.texcoords1.reserve(s.positions.size());
-    out.sourceVertex.reserve(s.positions.size());
-    out.vertexBlend.reserve(s.positions.size());
-    out.triangles.reserve(s.triangles.size());
-    out.triangleMaterial.reserve(s.triangles.size());
-    out.triangleSurface.reserve(s.triangles.size());
-    out.triangleInstance.reserve(s.triangles.size());
-    out.triangleDegenerate.reserve(s.triangles.size());
+    reserveLike(out, s, hasUv1);
     marks.reserve(s.triangles.size());
     for (PrimitiveInstance inst : s.instances) {
       const std::uint32_t firstVertex = static_cast<std::uint32_t>(out.positions.size());
@@ -802,33 +791,9 @@ class ContactCutter {
         }
         if (pieces.size() > 1)
           for (Piece& piece : pieces) piece = withEdgePoints(t, piece);
-        const Frame& f = frames_[t];
-        for (const Piece& piece : pieces) {
-          if (piece.size() < 3) continue;
-          std::vector<glm::dvec2> outline;
-          std::vector<std::uint32_t> ids;
-          for (const Bary& b : piece) {
-            outline.push_back(f.at(b));
-            ids.push_back(addVertex(t, b));
-          }
-          Bary centre(0.0);
-          for (const Bary& b : piece) centre += b / static_cast<double>(piece.size());
-          for (const auto& tri : fan(outline)) {
-            glm::uvec3 v;
-            std::uint8_t m = 0;
-            for (int k = 0; k < 3; ++k) v[k] = tri[k] < 0 ? addVertex(t, centre) : ids[tri[k]];
-            for (int k = 0; k < 3; ++k) {
-              const int i = tri[k], j = tri[(k + 1) % 3];
-              const int count = static_cast<int>(piece.size());
-              if (i < 0 || j < 0 || (i + 1) % count != j) continue;  // a spoke of the fan
-              if (sideIsContact(t, piece[i], piece[j], ownMarks, contacts[t].cuts)) m |= 1u << k;
-            }
-            const glm::dvec3 a(out.positions[v.x]), b(out.positions[v.y]), c(out.positions[v.z]);
-            emit(out, s, t, v, degenerateTriangle(a, b, c));
-            marks.push_back(m);
-            ++stats.trianglesAdded;
-          }
-        }
+        for (const Piece& piece : pieces)
+          emitPiece(t, piece, ownMarks, contacts[t], out, marks, stats,
+                    [&](const Bary& w) { return addVertex(t, w); });
         --stats.trianglesAdded;  // T itself is gone
       }
       inst.firstVertex = firstVertex;
@@ -838,6 +803,62 @@ class ContactCutter {
       out.instances.push_back(inst);
     }
     for (std::uint8_t m : marks) stats.contactEdges += (m & 1) + ((m >> 1) & 1) + ((m >> 2) & 1);
+    adopt(std::move(out), std::move(marks), anyNew);
+    if (stats.trianglesCut == 0 && stats.verticesAdded == 0) stats.trianglesAdded = 0;
+  }
+
+  // Room in `out` for as many vertices and triangles as `s` has (the cuts add a few).
+  static void reserveLike(Scene& out, const Scene& s, bool hasUv1) {
+    out.positions.reserve(s.positions.size());
+    out.normals.reserve(s.positions.size());
+    out.texcoords0.reserve(s.positions.size());
+    if (hasUv1) out.texcoords1.reserve(s.positions.size());
+    out.sourceVertex.reserve(s.positions.size());
+    out.vertexBlend.reserve(s.positions.size());
+    out.triangles.reserve(s.triangles.size());
+    out.triangleMaterial.reserve(s.triangles.size());
+    out.triangleSurface.reserve(s.triangles.size());
+    out.triangleInstance.reserve(s.triangles.size());
+    out.triangleDegenerate.reserve(s.triangles.size());
+  }
+
+  // A piece of triangle t as a fan of triangles (a centre vertex where the outline needs one),
+  // each side along a contact marked; `addVertex` gives the vertex at barycentric weights.
+  template <typename AddVertex>
+  void emitPiece(std::uint32_t t, const Piece& piece, std::uint8_t ownMarks,
+                 const Contacts& contacts, Scene& out, std::vector<std::uint8_t>& marks,
+                 ContactCuts& stats, AddVertex&& addVertex) const {
+    if (piece.size() < 3) return;
+    const Frame& f = frames_[t];
+    std::vector<glm::dvec2> outline;
+    std::vector<std::uint32_t> ids;
+    for (const Bary& b : piece) {
+      outline.push_back(f.at(b));
+      ids.push_back(addVertex(b));
+    }
+    Bary centre(0.0);
+    for (const Bary& b : piece) centre += b / static_cast<double>(piece.size());
+    for (const auto& tri : fan(outline)) {
+      glm::uvec3 v;
+      std::uint8_t m = 0;
+      for (int k = 0; k < 3; ++k) v[k] = tri[k] < 0 ? addVertex(centre) : ids[tri[k]];
+      for (int k = 0; k < 3; ++k) {
+        const int i = tri[k], j = tri[(k + 1) % 3];
+        const int count = static_cast<int>(piece.size());
+        if (i < 0 || j < 0 || (i + 1) % count != j) continue;  // a spoke of the fan
+        if (sideIsContact(t, piece[i], piece[j], ownMarks, contacts.cuts)) m |= 1u << k;
+      }
+      const glm::dvec3 a(out.positions[v.x]), b(out.positions[v.y]), c(out.positions[v.z]);
+      emit(out, scene_, t, v, degenerateTriangle(a, b, c));
+      marks.push_back(m);
+      ++stats.trianglesAdded;
+    }
+  }
+
+  // The rebuilt arrays take the place of the scene's; vertex blends only where a vertex is new,
+  // contact marks only where an edge has one.
+  void adopt(Scene out, std::vector<std::uint8_t> marks, bool anyNew) {
+    Scene& s = scene_;
     s.positions = std::move(out.positions);
     s.normals = std::move(out.normals);
     s.texcoords0 = std::move(out.texcoords0);
@@ -852,7 +873,6 @@ class ContactCutter {
     const bool anyMark = std::any_of(marks.begin(), marks.end(), [](std::uint8_t m) { return m; });
     s.triangleContactEdges = anyMark ? std::move(marks) : std::vector<std::uint8_t>{};
     s.instances = std::move(out.instances);
-    if (stats.trianglesCut == 0 && stats.verticesAdded == 0) stats.trianglesAdded = 0;
   }
 
   // A piece's side from a to b is a contact when it lies along one of T's marked edges or along
