@@ -395,11 +395,10 @@ void convertMaterials(const std::vector<tinyobj::material_t>& materials, const s
 // A face corner's (position, texture coordinate, normal) indices.
 struct CornerKey {
   int vertex, texcoord, normal;
+  bool operator==(const CornerKey& o) const {
+    return vertex == o.vertex && texcoord == o.texcoord && normal == o.normal;
+  }
 };
-
-bool operator==(const CornerKey& a, const CornerKey& b) {
-  return a.vertex == b.vertex && a.texcoord == b.texcoord && a.normal == b.normal;
-}
 
 std::size_t cornerKeyHash(const CornerKey& k) {
   std::uint64_t h = static_cast<std::uint32_t>(k.vertex);

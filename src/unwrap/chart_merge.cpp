@@ -305,39 +305,39 @@ class Merger {
     return tier;
   }
 
-  // The most any triangle of the chart stretches (finite ones; 0 when none is).
-  double worstStretch(const Chart& chart) const {
-    double worst = 0.0;
+  // Calls f(distortion, 3D area) for each triangle of the chart, from its UVs (texels).
+  template <typename F>
+  void forEachDistortion(const Chart& chart, F&& f) const {
     for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
       const std::uint32_t t = chart.triangles[i];
       const glm::dvec3 p[3] = {triangleCorner(scene_, t, 0), triangleCorner(scene_, t, 1),
                                triangleCorner(scene_, t, 2)};
       const glm::dvec2 q[3] = {glm::dvec2(chart.uvs[3 * i]), glm::dvec2(chart.uvs[3 * i + 1]),
                                glm::dvec2(chart.uvs[3 * i + 2])};
-      const double stretch = triangleDistortion(p, q).stretch();
-      if (std::isfinite(stretch)) worst = std::max(worst, stretch);
+      f(triangleDistortion(p, q), 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0])));
     }
+  }
+
+  // The most any triangle of the chart stretches (finite ones; 0 when none is).
+  double worstStretch(const Chart& chart) const {
+    double worst = 0.0;
+    forEachDistortion(chart, [&](const Distortion& d, double) {
+      if (std::isfinite(d.stretch())) worst = std::max(worst, d.stretch());
+    });
     return worst;
   }
 
-  // A chart's distortion sums, from its UVs (texels).
+  // A chart's distortion sums.
   Distortions measure(const Chart& chart) const {
     const double density =
         static_cast<double>(options_.texelsPerUnit) * scene_.instances[chart.instance].texelScale;
     Distortions out;
-    for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
-      const std::uint32_t t = chart.triangles[i];
-      const glm::dvec3 p[3] = {triangleCorner(scene_, t, 0), triangleCorner(scene_, t, 1),
-                               triangleCorner(scene_, t, 2)};
-      const glm::dvec2 q[3] = {glm::dvec2(chart.uvs[3 * i]), glm::dvec2(chart.uvs[3 * i + 1]),
-                               glm::dvec2(chart.uvs[3 * i + 2])};
-      const Distortion d = triangleDistortion(p, q);
-      const double area = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
+    forEachDistortion(chart, [&](const Distortion& d, double area) {
       const double deviation = d.density() / density - 1.0;
       out.area += area;
       out.deviationSq += deviation * deviation * area;
       out.stretch += (std::isfinite(d.stretch()) ? d.stretch() : 1.0) * area;
-    }
+    });
     return out;
   }
 
