@@ -3,10 +3,12 @@
 //
 // Per triangle, the complex equation sum_j W_j U_j = 0 with W_j the rotated edge opposite
 // vertex j in the triangle's own plane, weighted by 1/sqrt(2 area); two vertices far apart are
-// pinned and the rest solved in the least-squares sense through the normal equations.
+// pinned and the rest solved in the least-squares sense through the normal equations, in
+// complex numbers.
 #include "unwrap/lscm.h"
 
 #include <cmath>
+#include <complex>
 
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
@@ -36,18 +38,21 @@ std::vector<glm::dvec2> lscm(const std::vector<glm::dvec3>& positions,
   if (pin0 == pin1) return {};
   const double pinDistance = glm::length(positions[pin1] - positions[pin0]);
 
-  // Unknowns: (u, v) of every vertex except the pins.
+  // Unknowns: U = u + i v of every vertex except the pins. The energy is |C U + C_p U_p|^2
+  // with one complex row per triangle; its normal equations (C^H C) U = -C^H C_p U_p are
+  // assembled per triangle straight into the Hermitian matrix, half the size of the real
+  // system of (u, v) pairs with the same solution, and factored once.
+  using Complex = std::complex<double>;
   std::vector<int> column(n, -1);
   int unknowns = 0;
   for (std::size_t i = 0; i < n; ++i)
     if (i != pin0 && i != pin1) column[i] = unknowns++;
-  const glm::dvec2 pinned[2] = {glm::dvec2(0.0), glm::dvec2(pinDistance, 0.0)};
+  const Complex pinned[2] = {Complex(0.0), Complex(pinDistance, 0.0)};
   auto pinValue = [&](std::size_t i) { return i == pin0 ? pinned[0] : pinned[1]; };
 
-  std::vector<Eigen::Triplet<double>> entries;
-  entries.reserve(triangles.size() * 12);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(2 * static_cast<Eigen::Index>(triangles.size()));
-  Eigen::Index row = 0;
+  std::vector<Eigen::Triplet<Complex>> entries;  // lower triangle of C^H C
+  entries.reserve(triangles.size() * 6);
+  Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(unknowns);
   for (const glm::uvec3& t : triangles) {
     const glm::dvec3 p0 = positions[t.x], p1 = positions[t.y], p2 = positions[t.z];
     // The triangle in its own 2D frame.
@@ -61,53 +66,50 @@ std::vector<glm::dvec2> lscm(const std::vector<glm::dvec3>& positions,
     const glm::dvec2 q[3] = {glm::dvec2(0.0), glm::dvec2(len1, 0.0),
                              glm::dvec2(glm::dot(e2, xAxis), glm::dot(e2, yAxis))};
     const double weight = 1.0 / std::sqrt(twiceArea);
+    // W_j = (x_{j+2} - x_{j+1}) + i (y_{j+2} - y_{j+1}), the row's coefficient of vertex j.
+    Complex w[3];
     for (int j = 0; j < 3; ++j) {
-      // W_j = (x_{j+2} - x_{j+1}) + i (y_{j+2} - y_{j+1})
-      const glm::dvec2 w = (q[(j + 2) % 3] - q[(j + 1) % 3]) * weight;
-      const std::size_t vertex = t[j];
-      // Real row: wr*u - wi*v ; imaginary row: wi*u + wr*v
-      if (column[vertex] >= 0) {
-        const int c = column[vertex];
-        entries.emplace_back(row, 2 * c, w.x);
-        entries.emplace_back(row, 2 * c + 1, -w.y);
-        entries.emplace_back(row + 1, 2 * c, w.y);
-        entries.emplace_back(row + 1, 2 * c + 1, w.x);
-      } else {
-        const glm::dvec2 uv = pinValue(vertex);
-        rhs[row] -= w.x * uv.x - w.y * uv.y;
-        rhs[row + 1] -= w.y * uv.x + w.x * uv.y;
+      const glm::dvec2 d = (q[(j + 2) % 3] - q[(j + 1) % 3]) * weight;
+      w[j] = Complex(d.x, d.y);
+    }
+    Complex pinnedPart(0.0);  // the row's known part, C_p U_p
+    for (int j = 0; j < 3; ++j)
+      if (column[t[j]] < 0) pinnedPart += w[j] * pinValue(t[j]);
+    for (int j = 0; j < 3; ++j) {
+      const int r = column[t[j]];
+      if (r < 0) continue;
+      rhs[r] -= std::conj(w[j]) * pinnedPart;
+      for (int k = 0; k < 3; ++k) {
+        const int c = column[t[k]];
+        if (c >= 0 && c <= r) entries.emplace_back(r, c, std::conj(w[j]) * w[k]);
       }
     }
-    row += 2;
   }
   std::vector<glm::dvec2> uv(n);
-  uv[pin0] = pinned[0];
-  uv[pin1] = pinned[1];
+  uv[pin0] = glm::dvec2(pinned[0].real(), pinned[0].imag());
+  uv[pin1] = glm::dvec2(pinned[1].real(), pinned[1].imag());
+  Eigen::VectorXcd x;
   // Small charts (most of a level's curved ones: a few facets) are solved dense: the sparse
   // solver's set-up (ordering, symbolic factorization, allocations) costs several times the
-  // solve there. Both solve the same normal equations.
-  constexpr int kDenseUnknowns = 48;
-  if (unknowns > 0 && 2 * unknowns <= kDenseUnknowns) {
-    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(row, 2 * unknowns);
-    for (const Eigen::Triplet<double>& e : entries) a(e.row(), e.col()) += e.value();
-    const Eigen::MatrixXd normalMatrix = a.transpose() * a;
-    const Eigen::LDLT<Eigen::MatrixXd> solver(normalMatrix);
+  // solve there.
+  constexpr int kDenseUnknowns = 24;
+  if (unknowns > 0 && unknowns <= kDenseUnknowns) {
+    Eigen::MatrixXcd normalMatrix = Eigen::MatrixXcd::Zero(unknowns, unknowns);
+    for (const Eigen::Triplet<Complex>& e : entries) normalMatrix(e.row(), e.col()) += e.value();
+    const Eigen::LDLT<Eigen::MatrixXcd, Eigen::Lower> solver(normalMatrix);
     if (solver.info() != Eigen::Success) return {};
-    const Eigen::VectorXd x = solver.solve(a.transpose() * rhs.head(row));
-    if (solver.info() != Eigen::Success || !x.allFinite()) return {};
-    for (std::size_t i = 0; i < n; ++i)
-      if (column[i] >= 0) uv[i] = glm::dvec2(x[2 * column[i]], x[2 * column[i] + 1]);
+    x = solver.solve(rhs);
   } else if (unknowns > 0) {
-    Eigen::SparseMatrix<double> a(row, 2 * unknowns);
-    a.setFromTriplets(entries.begin(), entries.end());
-    const Eigen::SparseMatrix<double> normalMatrix = a.transpose() * a;
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normalMatrix);
+    Eigen::SparseMatrix<Complex> normalMatrix(unknowns, unknowns);
+    normalMatrix.setFromTriplets(entries.begin(), entries.end());
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<Complex>, Eigen::Lower> solver(normalMatrix);
     if (solver.info() != Eigen::Success) return {};
-    const Eigen::VectorXd x = solver.solve(a.transpose() * rhs.head(row));
+    x = solver.solve(rhs);
     if (solver.info() != Eigen::Success) return {};
-    for (std::size_t i = 0; i < n; ++i)
-      if (column[i] >= 0) uv[i] = glm::dvec2(x[2 * column[i]], x[2 * column[i] + 1]);
   }
+  if (!x.allFinite()) return {};
+  for (std::size_t i = 0; i < n; ++i)
+    if (column[i] >= 0) uv[i] = glm::dvec2(x[column[i]].real(), x[column[i]].imag());
   // Orientation and scale: same winding as in 3D, UV area = 3D area.
   double areaUV = 0.0, area3D = 0.0;
   for (const glm::uvec3& t : triangles) {
