@@ -51,10 +51,11 @@ void expectIsometric(const Mesh& m, const std::vector<glm::dvec2>& uv) {
   }
 }
 
-TEST(Lscm, BentStripFlattensIsometrically) {
-  // A strip folded along two lines: three planar panels at 0, 40 and -25 degrees.
-  const Mesh m = grid(12, 3, [](int i, int j) {
-    const double x = 0.25 * i, y = 0.3 * j;
+// A strip folded along two lines: three planar panels at 0, 40 and -25 degrees, `columns`
+// cells along (4 per metre) and 3 across.
+Mesh bentStrip(int columns) {
+  return grid(columns, 3, [&](int i, int j) {
+    const double x = 3.0 * i / columns, y = 0.3 * j;
     if (x <= 1.0) return glm::dvec3(x, y, 0.0);
     const double a1 = 40.0 * M_PI / 180.0;
     if (x <= 2.0) return glm::dvec3(1.0 + (x - 1.0) * std::cos(a1), y, (x - 1.0) * std::sin(a1));
@@ -62,7 +63,14 @@ TEST(Lscm, BentStripFlattensIsometrically) {
     const double a2 = -25.0 * M_PI / 180.0;
     return glm::dvec3(knee.x + (x - 2.0) * std::cos(a2), y, knee.z + (x - 2.0) * std::sin(a2));
   });
-  expectIsometric(m, lscm(m.positions, m.triangles));
+}
+
+TEST(Lscm, BentStripFlattensIsometrically) {
+  for (int columns : {3, 12}) {  // 14 unknowns (the dense solve) and 50 (the sparse one)
+    SCOPED_TRACE(columns);
+    const Mesh m = bentStrip(columns);
+    expectIsometric(m, lscm(m.positions, m.triangles));
+  }
 }
 
 TEST(Lscm, CylinderSideFlattensIsometrically) {

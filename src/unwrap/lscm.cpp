@@ -91,12 +91,13 @@ std::vector<glm::dvec2> lscm(const std::vector<glm::dvec3>& positions,
   Eigen::VectorXcd x;
   // Small charts (most of a level's curved ones: a few facets) are solved dense: the sparse
   // solver's set-up (ordering, symbolic factorization, allocations) costs several times the
-  // solve there.
-  constexpr int kDenseUnknowns = 24;
+  // solve there. With two vertices pinned the matrix is positive definite: Cholesky needs no
+  // pivoting.
+  constexpr int kDenseUnknowns = 32;
   if (unknowns > 0 && unknowns <= kDenseUnknowns) {
     Eigen::MatrixXcd normalMatrix = Eigen::MatrixXcd::Zero(unknowns, unknowns);
     for (const Eigen::Triplet<Complex>& e : entries) normalMatrix(e.row(), e.col()) += e.value();
-    const Eigen::LDLT<Eigen::MatrixXcd, Eigen::Lower> solver(normalMatrix);
+    const Eigen::LLT<Eigen::MatrixXcd, Eigen::Lower> solver(normalMatrix);
     if (solver.info() != Eigen::Success) return {};
     x = solver.solve(rhs);
   } else if (unknowns > 0) {
