@@ -467,6 +467,9 @@ TEST_P(PackModes, NoOverlapAndPaddingKept) {
       // atlas violates a padding of p + 1.
       const TexelReport wider = checkTexels(scene, atlas, padding + 1);
       EXPECT_GT(wider.paddingViolations, 0);
+      // measureAtlas (separable window minima and maxima) counts what the plain window scan
+      // counts.
+      EXPECT_EQ(measureAtlas(scene, atlas, padding + 1).paddingViolations, wider.paddingViolations);
     }
 }
 

@@ -3,14 +3,65 @@
 // again with the same conservative coverage.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <vector>
 
 #include <lightbake/pack.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include "geometry/adjacency.h"
 #include "geometry/coverage.h"
 #include "geometry/distortion.h"
 
 namespace lightbake {
+
+namespace {
+
+// Texels of a chart (owner >= 0) with another chart's texel within `padding` texels (in x and
+// in y): some other chart lies in the window exactly where the window's least or greatest
+// owner differs from the texel's own. Both come from separable sliding minima and maxima,
+// a row pass then a column pass, rows in parallel.
+long long paddingViolations(const std::vector<std::int32_t>& owner, int w, int h, int padding) {
+  constexpr std::int32_t kNoChart = -1;
+  const auto index = [w](int x, int y) { return static_cast<std::size_t>(y) * w + x; };
+  std::vector<std::int32_t> rowLo(owner.size()), rowHi(owner.size());
+  tbb::parallel_for(0, h, [&](int y) {
+    for (int x = 0; x < w; ++x) {
+      std::int32_t lo = std::numeric_limits<std::int32_t>::max(), hi = kNoChart;
+      for (int xx = std::max(0, x - padding); xx <= std::min(w - 1, x + padding); ++xx) {
+        const std::int32_t o = owner[index(xx, y)];
+        if (o == kNoChart) continue;
+        lo = std::min(lo, o);
+        hi = std::max(hi, o);
+      }
+      rowLo[index(x, y)] = lo;
+      rowHi[index(x, y)] = hi;
+    }
+  });
+  return tbb::parallel_reduce(
+      tbb::blocked_range<int>(0, h), 0LL,
+      [&](const tbb::blocked_range<int>& rows, long long count) {
+        for (int y = rows.begin(); y != rows.end(); ++y)
+          for (int x = 0; x < w; ++x) {
+            const std::int32_t o = owner[index(x, y)];
+            if (o == kNoChart) continue;
+            std::int32_t lo = o, hi = o;
+            for (int yy = std::max(0, y - padding); yy <= std::min(h - 1, y + padding); ++yy) {
+              lo = std::min(lo, rowLo[index(x, yy)]);
+              hi = std::max(hi, rowHi[index(x, yy)]);
+            }
+            count += lo != o || hi != o;
+          }
+        return count;
+      },
+      std::plus<long long>());
+}
+
+}  // namespace
 
 AtlasStats measureAtlas(const Scene& scene, const Atlas& atlas, int padding) {
   AtlasStats s;
@@ -112,20 +163,7 @@ AtlasStats measureAtlas(const Scene& scene, const Atlas& atlas, int padding) {
       });
     }
     for (std::uint8_t x : shared) s.overlappingTexels += x;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const std::int32_t o = owner[static_cast<std::size_t>(y) * w + x];
-        if (o < 0) continue;
-        bool near = false;
-        for (int dy = -padding; dy <= padding && !near; ++dy)
-          for (int dx = -padding; dx <= padding && !near; ++dx) {
-            const int xx = x + dx, yy = y + dy;
-            if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-            const std::int32_t other = owner[static_cast<std::size_t>(yy) * w + xx];
-            near = other >= 0 && other != o;
-          }
-        s.paddingViolations += near;
-      }
+    s.paddingViolations += paddingViolations(owner, w, h, padding);
   }
   return s;
 }
