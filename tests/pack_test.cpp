@@ -1252,5 +1252,31 @@ TEST(PackTest, FewChartsSearchFindsTheTightPage) {
   }
 }
 
+// Last pages of every chart count around the bounds of the few-chart searches (48: more
+// orders and strips; 64: two orders bisected) pack cleanly onto one page at any thread count.
+// 49 to 64 charts once read a second trial order that only 48 or fewer got.
+TEST(PackTest, LastPagesAroundTheSearchBoundsPackCleanly) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> side(2, 9);
+  for (int count : {47, 48, 49, 56, 64, 65}) {
+    SCOPED_TRACE(std::to_string(count) + " charts");
+    std::vector<glm::ivec4> rects;
+    for (int k = 0; k < count; ++k) rects.emplace_back(0, 0, side(rng), side(rng));
+    auto [scene, charts] = rectangleCharts(rects);
+    PackOptions po;
+    po.pow2 = false;
+    const Atlas atlas = pack(scene, charts, po);
+    expectCleanAtlas(scene, atlas, po);
+    ASSERT_EQ(atlas.pages.size(), 1u);
+    const AtlasStats stats = measureAtlas(scene, atlas, po.padding);
+    EXPECT_EQ(stats.overlappingTexels, 0);
+    EXPECT_EQ(stats.paddingViolations, 0);
+    Atlas one;
+    tbb::task_arena oneThread(1);
+    oneThread.execute([&, &scene = scene, &charts = charts] { one = pack(scene, charts, po); });
+    EXPECT_EQ(one.uvs.cornerUVs, atlas.uvs.cornerUVs);
+  }
+}
+
 }  // namespace
 }  // namespace lightbake::test

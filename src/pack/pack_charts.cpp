@@ -444,7 +444,7 @@ struct Trial {
 // first two without turns; orders equal to an earlier one are left out.
 std::vector<Trial> trialOrders(const ChartShapes& shapes, const std::vector<std::uint32_t>& mine) {
   std::vector<Trial> trials{Trial{mine, true}};
-  if (mine.size() > kChartsForManyOrders) return trials;
+  if (mine.size() > kChartsForTwoOrders) return trials;
   auto sortedBy = [&](auto key) {
     std::vector<std::uint32_t> sorted = mine;
     std::stable_sort(sorted.begin(), sorted.end(),
@@ -457,6 +457,10 @@ std::vector<Trial> trialOrders(const ChartShapes& shapes, const std::vector<std:
     orders.push_back(sortedBy(
         [&](std::uint32_t i) { return static_cast<long long>(foot(i).width) * foot(i).height; }));
   const std::size_t first = orders.size();
+  if (mine.size() > kChartsForManyOrders) {
+    for (std::size_t k = 1; k < first; ++k) trials.push_back(Trial{orders[k], true});
+    return trials;
+  }
   orders.push_back(sortedBy([&](std::uint32_t i) { return shapes.shape(0, i).halfGrownCells; }));
   orders.push_back(sortedBy([&](std::uint32_t i) { return foot(i).height; }));
   orders.push_back(sortedBy([&](std::uint32_t i) { return foot(i).width; }));
