@@ -1249,5 +1249,63 @@ TEST(PackTest, FewChartsSearchFindsTheTightPage) {
   }
 }
 
+// Charts each the union of some rectangles (two triangles each), far apart in the scene.
+std::pair<Scene, Charts> rectangleUnionCharts(const std::vector<std::vector<glm::ivec4>>& unions) {
+  MeshData mesh;
+  std::vector<int> chartOf;
+  for (std::size_t k = 0; k < unions.size(); ++k)
+    for (const glm::ivec4& ri : unions[k]) {
+      const float dx = 1000.0f * static_cast<float>(k);
+      const glm::vec4 r(ri);
+      const auto first = static_cast<std::uint32_t>(mesh.positions.size());
+      for (const glm::vec3& p : {glm::vec3(dx + r.x, 0, r.y), glm::vec3(dx + r.x, 0, r.w),
+                                 glm::vec3(dx + r.z, 0, r.w), glm::vec3(dx + r.z, 0, r.y)}) {
+        mesh.positions.push_back(p);
+        mesh.normals.push_back(glm::vec3(0, 1, 0));
+      }
+      for (std::uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) mesh.indices.push_back(first + i);
+      chartOf.insert(chartOf.end(), 2, static_cast<int>(k));
+    }
+  GltfBuilder b;
+  b.addNode({{"mesh", b.addMesh({mesh})}});
+  Scene scene = loadBuilt(b);
+  Charts charts;
+  charts.mode = UnwrapMode::Charts;
+  charts.texelsPerUnit = 1.0f;
+  charts.chartOfTriangle.assign(scene.triangles.size(), 0);
+  charts.charts.resize(unions.size());
+  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
+    const int c = chartOf[t];
+    charts.chartOfTriangle[t] = c;
+    charts.charts[c].triangles.push_back(t);
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3 p = scene.positions[scene.triangles[t][k]];
+      charts.charts[c].uvs.push_back(glm::vec2(p.x - 1000.0f * static_cast<float>(c), p.z));
+    }
+  }
+  return {std::move(scene), std::move(charts)};
+}
+
+TEST(PackTest, TwoLShapesTileWithAHalfTurn) {
+  // Two equal L shapes, 42 x 40: a 42 x 20 bar and a 20 x 20 arm on its left half. One turned
+  // half a turn fills the other's notch, 2 texels apart everywhere: 42 x 62 (2604 texels), the
+  // least page that holds them (side by side they take 42 x 82 or 86 x 40; turned a quarter
+  // against each other, at least 64 x 42). Only the extent packing, with its half turns, finds
+  // it; the search before it gave 42 x 82.
+  const std::vector<glm::ivec4> l{glm::ivec4(0, 0, 42, 20), glm::ivec4(0, 20, 20, 40)};
+  auto [scene, charts] = rectangleUnionCharts({l, l});
+  PackOptions po;
+  po.pow2 = false;
+  const Atlas atlas = pack(scene, charts, po);
+  expectCleanAtlas(scene, atlas, po);
+  ASSERT_EQ(atlas.pages.size(), 1u);
+  EXPECT_EQ(std::min(atlas.pages[0].width, atlas.pages[0].height), 42);
+  EXPECT_EQ(std::max(atlas.pages[0].width, atlas.pages[0].height), 62);
+  const AtlasStats stats = measureAtlas(scene, atlas, po.padding);
+  EXPECT_EQ(stats.overlappingTexels, 0);
+  EXPECT_EQ(stats.paddingViolations, 0);
+  EXPECT_NEAR(stats.utilization, 2.0 * (42 * 20 + 20 * 20) / (42 * 62), 1e-6);
+}
+
 }  // namespace
 }  // namespace lightbake::test

@@ -21,6 +21,7 @@
 #include <tbb/task_arena.h>
 
 #include "geometry/coverage.h"
+#include "pack/extent_packing.h"
 #include "pack/pack_internal.h"
 #include "pack/placement_search.h"
 #include "pack/prepare_charts.h"
@@ -429,6 +430,12 @@ constexpr std::size_t kChartsForTwoOrders = 64;
 // charts: spot's 66 gained nothing from it, and its pack time went from 0.07 to 0.2 s.
 constexpr std::size_t kChartsForManyOrders = 48;
 constexpr long long kSearchBudget = 8000;
+// A last page of at most this many charts is also packed by the extent rule (extent_packing.h),
+// in orders and towards aspects in turn while the packings so far have tested fewer rows than
+// the budget: about 0.05 s on the bench's small scenes (the Cornell box OBJ gets 7 packings, the
+// sphere 18, spot 2).
+constexpr std::size_t kChartsForExtentSearch = 128;
+constexpr long long kExtentSearchBudget = 100000;
 
 // One way to pack a last page's charts: their order, and whether they may be turned.
 struct Trial {
@@ -639,6 +646,26 @@ void fitLastPage(const Packer& packer, const Packer& unturned, const ChartShapes
     if (stripSearch(packer, unturned, shapes, trials, cells, options, atlas.placements, bestArea,
                     best, size))
       atlas.pages[last] = PageSize{size.x, size.y};
+  }
+  std::vector<ExtentPlacement> byExtent;
+  glm::ivec2 size;
+  const ExtentInput extent{mine,
+                           [&](int r, std::uint32_t i) {
+                             return r < shapes.orientations(i) ? &shapes.shape(r, i) : nullptr;
+                           },
+                           options.padding,
+                           kFillGapsBelow,
+                           pageSize,
+                           options.maxAspect,
+                           kExtentSearchBudget};
+  if (mine.size() <= kChartsForExtentSearch && extentSearch(extent, bestArea, byExtent, size)) {
+    atlas.pages[last] = PageSize{size.x, size.y};
+    best = atlas.placements;
+    for (std::uint32_t i : mine) {
+      best[i] = ChartPlacement{0, byExtent[i].at, (byExtent[i].quarterTurns & 1) != 0};
+      const Bitmap& f = shapes.shape(0, i).footprint;
+      if (byExtent[i].quarterTurns >= 2) turnHalfway(atlas.charts.charts[i], {f.width, f.height});
+    }
   }
   if (best.empty()) return;
   for (std::uint32_t i : mine) {
