@@ -117,9 +117,7 @@ bool packOnce(const std::vector<Oriented>& charts, const std::vector<std::size_t
 
 // The orders tried (positions in `charts`): by perimeter (xatlas's), by height, as given (the
 // packing order), by bounding area and by width, each descending with ties as given; repeats
-// left out. Perimeter and height first: in this order, the budget of the bench's small scenes
-// reaches the packings that won on the Cornell box OBJ (perimeter), spot (perimeter) and the
-// sphere (height).
+// left out. xatlas's first, as the budget may stop the search after a few packings.
 std::vector<std::vector<std::size_t>> ordersOf(const std::vector<Oriented>& charts) {
   std::vector<std::size_t> given(charts.size());
   std::iota(given.begin(), given.end(), std::size_t(0));

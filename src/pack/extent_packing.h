@@ -16,8 +16,9 @@
 
 namespace lightbake::packing {
 
-// Where the extent packing puts a chart: its offset and quarter turns (0 to 3, counter to
-// ChartPlacement's sense as bitmap.h's `rotated` turns: 1 is ChartPlacement::rotated).
+// Where the extent packing puts a chart: its offset and its quarter turns (0 to 3), each as
+// bitmap.h's `rotated` turns a footprint. 1 is ChartPlacement::rotated; 2 and 3 are a half turn
+// of the chart's UVs (turnHalfway), then ChartPlacement::rotated false and true.
 struct ExtentPlacement {
   glm::ivec2 at{0};
   int quarterTurns = 0;

@@ -431,11 +431,13 @@ constexpr std::size_t kChartsForTwoOrders = 64;
 constexpr std::size_t kChartsForManyOrders = 48;
 constexpr long long kSearchBudget = 8000;
 // A last page of at most this many charts is also packed by the extent rule (extent_packing.h),
-// in orders and towards aspects in turn while the packings so far have tested fewer rows than
-// the budget: about 0.05 s on the bench's small scenes (the Cornell box OBJ gets 7 packings, the
-// sphere 18, spot 2).
+// in orders and towards aspects in turn while the packings so far have tested fewer rows than a
+// budget: the smaller one where stripSearch ran too, so that the pack time of a small scene stays
+// near where that left it (a row test costs 0.3 to 1 microseconds on the bench's small scenes).
+// The packings that gained on the Cornell box OBJ and spot lie within these; the sphere's
+// would need 80,000 (0.572 -> 0.580, at 0.03 s more on the Cornell box OBJ).
 constexpr std::size_t kChartsForExtentSearch = 128;
-constexpr long long kExtentSearchBudget = 100000;
+constexpr long long kExtentSearchBudget = 130000, kExtentSearchBudgetAfterStrips = 40000;
 
 // One way to pack a last page's charts: their order, and whether they may be turned.
 struct Trial {
@@ -649,15 +651,16 @@ void fitLastPage(const Packer& packer, const Packer& unturned, const ChartShapes
   }
   std::vector<ExtentPlacement> byExtent;
   glm::ivec2 size;
-  const ExtentInput extent{mine,
-                           [&](int r, std::uint32_t i) {
-                             return r < shapes.orientations(i) ? &shapes.shape(r, i) : nullptr;
-                           },
-                           options.padding,
-                           kFillGapsBelow,
-                           pageSize,
-                           options.maxAspect,
-                           kExtentSearchBudget};
+  const ExtentInput extent{
+      mine,
+      [&](int r, std::uint32_t i) {
+        return r < shapes.orientations(i) ? &shapes.shape(r, i) : nullptr;
+      },
+      options.padding,
+      kFillGapsBelow,
+      pageSize,
+      options.maxAspect,
+      mine.size() <= kChartsForManyOrders ? kExtentSearchBudgetAfterStrips : kExtentSearchBudget};
   if (mine.size() <= kChartsForExtentSearch && extentSearch(extent, bestArea, byExtent, size)) {
     atlas.pages[last] = PageSize{size.x, size.y};
     best = atlas.placements;
