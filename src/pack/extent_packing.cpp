@@ -24,7 +24,7 @@ namespace {
 
 // The aspects (width : height) the measure aims at in each order, xatlas's square first; those
 // past maxAspect left out.
-constexpr double kAspects[] = {1.0, 1.5, 1.25, 0.8, 1.0 / 1.5, 2.0, 0.5};
+constexpr double kAspects[] = {1.0, 1.5, 1.0 / 1.5, 2.0, 0.5};
 
 // A chart's shapes by quarter turns (nullptr: not tried).
 struct Oriented {

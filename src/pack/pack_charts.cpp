@@ -437,7 +437,7 @@ constexpr long long kSearchBudget = 8000;
 // The packings that gained on the Cornell box OBJ and spot lie within these; the sphere's
 // would need 80,000 (0.572 -> 0.580, at 0.03 s more on the Cornell box OBJ).
 constexpr std::size_t kChartsForExtentSearch = 128;
-constexpr long long kExtentSearchBudget = 100000, kExtentSearchBudgetAfterStrips = 40000;
+constexpr long long kExtentSearchBudget = 100000, kExtentSearchBudgetAfterStrips = 50000;
 
 // One way to pack a last page's charts: their order, and whether they may be turned.
 struct Trial {
