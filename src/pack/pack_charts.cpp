@@ -434,8 +434,7 @@ constexpr long long kSearchBudget = 8000;
 // in orders and towards aspects in turn while the packings so far have tested fewer rows than a
 // budget: the smaller one where stripSearch ran too, so that the pack time of a small scene stays
 // near where that left it (a row test costs 0.3 to 1 microseconds on the bench's small scenes).
-// The packings that gained on the Cornell box OBJ and spot lie within these; the sphere's
-// would need 80,000 (0.572 -> 0.580, at 0.03 s more on the Cornell box OBJ).
+// The packings that gained on the Cornell box OBJ, spot and the sphere lie within these.
 constexpr std::size_t kChartsForExtentSearch = 128;
 constexpr long long kExtentSearchBudget = 100000, kExtentSearchBudgetAfterStrips = 50000;
 
