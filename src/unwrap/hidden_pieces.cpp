@@ -57,59 +57,90 @@ constexpr double kFaceConeDegrees = 3.0;
 // The tilted rays lean this far from the normal (tan of about 40 degrees).
 constexpr double kTilt = 0.85;
 
+// What the filter needs of an Embree primitive, gathered once: its Scene triangle, its unit
+// normal (triangleNormal) and its material's flags.
+struct Primitive {
+  glm::dvec3 normal{0.0};
+  std::uint32_t triangle = 0;
+  bool opaque = false;
+  bool doubleSided = false;
+  bool closed = false;  // closedShells
+};
+
+// How a trace collects its hits.
+enum class Collect : std::uint8_t {
+  // Keep hits beyond near: Embree then only looks nearer than the last one kept.
+  Closest,
+  // Every hit up to tfar, in Embree's order, through the tie rule below.
+  Ties,
+  // Every hit up to tfar, each one's distance and side: the caller checks they all tie.
+  Spread,
+};
+
 // Every hit along a ray, kept (the filter rejects each so that traversal goes on) as the nearest
 // distance and whether a hit tied with it is a solid's back face: the ray leaves a solid there,
 // whatever lies on the solid's face (a pillar's top against the ceiling shows the ceiling's
-// front at the same distance). The answer does not depend on the order Embree visits hits in.
+// front at the same distance).
 struct HitCollector {
-  RTCIntersectContext context;  // first: Embree hands the filter a pointer to it
-  const Scene* scene = nullptr;
-  const std::vector<std::uint32_t>* triangleOf = nullptr;  // Embree primitive -> Scene triangle
-  const std::vector<std::uint8_t>* closed = nullptr;       // per Scene triangle (closedShells)
+  RTCIntersectContext context;            // first: Embree hands the filter a pointer to it
+  const Primitive* primitives = nullptr;  // per Embree primitive
   const std::vector<std::int32_t>* candidateOf = nullptr;  // per Scene triangle, or -1
   std::int32_t self = -1;                                  // the candidate the ray starts on
   glm::dvec3 direction{0.0};
   double near = 0.0, tie = 0.0;
   double nearest = std::numeric_limits<double>::infinity();
-  bool nearestSolidBack = false;
-  bool covered = false;  // an opaque surface lies against the candidate, facing it
-  bool closest = false;  // keep hits beyond near: Embree then only looks nearer than the last
+  double farthest = -std::numeric_limits<double>::infinity();  // Spread: the farthest hit
+  bool nearestSolidBack = false;  // Closest: a hit kept at `nearest` is a solid's back
+  bool anySolidBack = false;      // Spread
+  bool covered = false;           // an opaque surface lies against the candidate, facing it
+  Collect collect = Collect::Closest;
 };
 
-bool solidBack(const HitCollector& c, std::uint32_t t) {
-  const Material& m = c.scene->materials[c.scene->triangleMaterial[t]];
-  return glm::dot(triangleNormal(*c.scene, t), c.direction) > 0 &&
-         m.alphaMode == AlphaMode::Opaque && (!m.doubleSided || (*c.closed)[t]);
+bool solidBack(const HitCollector& c, const Primitive& p) {
+  return glm::dot(p.normal, c.direction) > 0 && p.opaque && (!p.doubleSided || p.closed);
 }
 
 void collectHit(const RTCFilterFunctionNArguments* args) {
   auto* c = reinterpret_cast<HitCollector*>(args->context);
   if (args->valid[0] == 0) return;
   const double t = RTCRayN_tfar(args->ray, args->N, 0);
-  const std::uint32_t tri = (*c->triangleOf)[RTCHitN_primID(args->hit, args->N, 0)];
-  args->valid[0] = 0;                             // go on: every hit is seen
-  if ((*c->candidateOf)[tri] == c->self) return;  // the candidate itself
+  const Primitive& p = c->primitives[RTCHitN_primID(args->hit, args->N, 0)];
+  args->valid[0] = 0;                                    // go on: every hit is seen
+  if ((*c->candidateOf)[p.triangle] == c->self) return;  // the candidate itself
   if (t < c->near) {
     // What the candidate lies on or against: an opaque surface there that faces it (a floor
-    // under a box's bottom) covers it; one turned away from it is seen through.
-    const Material& m = c->scene->materials[c->scene->triangleMaterial[tri]];
-    if (m.alphaMode == AlphaMode::Opaque &&
-        (m.doubleSided || glm::dot(triangleNormal(*c->scene, tri), c->direction) < 0))
+    // under a box's bottom) covers it; one turned away from it is seen through. A covered
+    // candidate's ray has its answer: kept, the hit ends it (Embree looks no farther).
+    if (p.opaque && (p.doubleSided || glm::dot(p.normal, c->direction) < 0)) {
       c->covered = true;
+      if (c->collect == Collect::Closest) args->valid[0] = -1;
+    }
     return;
   }
-  if (c->closest) {
-    args->valid[0] = -1;  // kept: the ray now ends here
-    c->nearest = std::min(c->nearest, t);
-    return;
-  }
-  const bool back = solidBack(*c, tri);
-  if (t < c->nearest - c->tie) {
-    c->nearest = t;
-    c->nearestSolidBack = back;
-  } else if (t <= c->nearest + c->tie) {
-    c->nearestSolidBack = c->nearestSolidBack || back;
-    c->nearest = std::min(c->nearest, t);
+  const bool back = solidBack(*c, p);
+  switch (c->collect) {
+    case Collect::Closest:
+      args->valid[0] = -1;  // kept: the ray now ends here
+      if (t < c->nearest)
+        c->nearestSolidBack = back;
+      else if (t == c->nearest)
+        c->nearestSolidBack = c->nearestSolidBack || back;
+      c->nearest = std::min(c->nearest, t);
+      return;
+    case Collect::Ties:
+      if (t < c->nearest - c->tie) {
+        c->nearest = t;
+        c->nearestSolidBack = back;
+      } else if (t <= c->nearest + c->tie) {
+        c->nearestSolidBack = c->nearestSolidBack || back;
+        c->nearest = std::min(c->nearest, t);
+      }
+      return;
+    case Collect::Spread:
+      c->nearest = std::min(c->nearest, t);
+      c->farthest = std::max(c->farthest, t);
+      c->anySolidBack = c->anySolidBack || back;
+      return;
   }
 }
 
@@ -325,6 +356,13 @@ class HiddenFinder {
         hi = glm::max(hi, triangleCorner(scene_, t, k));
       }
     }
+    primitives_.resize(triangleOf_.size());
+    tbb::parallel_for(std::size_t(0), triangleOf_.size(), [&](std::size_t i) {
+      const std::uint32_t t = triangleOf_[i];
+      const Material& m = scene_.materials[scene_.triangleMaterial[t]];
+      primitives_[i] = {triangleNormal(scene_, t), t, m.alphaMode == AlphaMode::Opaque,
+                        m.doubleSided, closed_[t] != 0};
+    });
     const double diagonal = triangleOf_.empty() ? 0.0 : glm::length(hi - lo);
     near_ = std::max(kNearMetres, kNearFraction * diagonal);
     tie_ = kTieFraction * std::max(diagonal, 1.0);
@@ -352,27 +390,37 @@ class HiddenFinder {
   // the nearest hit beyond near_ (and sees every hit nearer than near_); then every hit up to it
   // and those tied with it are collected: nothing farther can change the answer, and collecting
   // all hits along the whole ray (through every building of a city) cost most of the time.
+  //
+  // The tie rule (Collect::Ties) always keeps the nearest hits' sides, so a solid's back kept
+  // there answers at once. Otherwise the hits from the nearest on are gathered first (a short
+  // span of the ray, cheap to traverse): when they lie within half a tie of the nearest, the
+  // rule joins them all in any order and their sides answer; only hits spread wider are
+  // collected again from the ray's start, in Embree's order, as the rule reads them.
   bool meetsSolidBack(const glm::dvec3& origin, const glm::dvec3& direction,
                       std::int32_t self) const {
-    const HitCollector first =
-        trace(origin, direction, self, std::numeric_limits<float>::infinity(), true);
+    const HitCollector first = trace(origin, direction, self, 0.0f,
+                                     std::numeric_limits<float>::infinity(), Collect::Closest);
     if (first.covered) return true;
     if (!std::isfinite(first.nearest)) return false;  // nothing beyond: the ray leaves
-    const float reach = static_cast<float>(first.nearest + 2.0 * tie_);
-    const HitCollector c = trace(origin, direction, self, std::nextafter(reach, INFINITY), false);
+    if (first.nearestSolidBack) return true;
+    const float reach = std::nextafter(static_cast<float>(first.nearest + 2.0 * tie_), INFINITY);
+    const float from =
+        std::nextafter(std::nextafter(static_cast<float>(first.nearest), 0.0f), 0.0f);
+    const HitCollector spread = trace(origin, direction, self, from, reach, Collect::Spread);
+    if (spread.nearest == first.nearest && spread.farthest <= first.nearest + 0.5 * tie_)
+      return spread.anySolidBack;
+    const HitCollector c = trace(origin, direction, self, 0.0f, reach, Collect::Ties);
     return c.covered || c.nearestSolidBack;
   }
 
-  // Every hit along the ray up to `tfar`, collected; or, `closest`, only the nearest beyond
-  // near_ (and every one nearer than near_).
+  // The hits along the ray from `tnear` to `tfar`, collected as `collect` says (Closest: only
+  // the nearest beyond near_, and every one nearer than near_).
   HitCollector trace(const glm::dvec3& origin, const glm::dvec3& direction, std::int32_t self,
-                     float tfar, bool closest) const {
+                     float tnear, float tfar, Collect collect) const {
     HitCollector c;
-    c.closest = closest;
+    c.collect = collect;
     rtcInitIntersectContext(&c.context);
-    c.scene = &scene_;
-    c.triangleOf = &triangleOf_;
-    c.closed = &closed_;
+    c.primitives = primitives_.data();
     c.candidateOf = &candidateOf_;
     c.self = self;
     c.direction = direction;
@@ -385,7 +433,7 @@ class HiddenFinder {
     rh.ray.dir_x = static_cast<float>(direction.x);
     rh.ray.dir_y = static_cast<float>(direction.y);
     rh.ray.dir_z = static_cast<float>(direction.z);
-    rh.ray.tnear = 0.0f;
+    rh.ray.tnear = tnear;
     rh.ray.tfar = tfar;
     rh.ray.mask = 0xFFFFFFFFu;
     rh.ray.flags = 0;
@@ -429,6 +477,7 @@ class HiddenFinder {
   RTCDevice device_ = nullptr;
   RTCScene rtcScene_ = nullptr;
   std::vector<std::uint32_t> triangleOf_;  // Embree primitive -> Scene triangle
+  std::vector<Primitive> primitives_;      // per Embree primitive
   std::vector<std::uint8_t> closed_;       // closedShells
   Adjacency adjacency_;
   std::vector<std::int32_t> candidateOf_;  // per triangle: the candidate being tried, or -1
