@@ -51,7 +51,7 @@ constexpr std::size_t kMaxCellsPerTriangle = 512;
 constexpr double kCellTriangles = 8.0;
 // Leaves of the broad phase's tree hold at most this many triangles; the halves of a node over
 // at least kParallelNode are built at once.
-constexpr std::size_t kLeafTriangles = 4;
+constexpr std::size_t kLeafTriangles = 8;
 constexpr std::size_t kParallelNode = 4096;
 // A contact shorter than this many texels of the receiver is left uncut: light crossing it
 // reaches less than a texel's area, while each cut costs a chart border, padding and triangles
@@ -194,8 +194,33 @@ class ContactCutter {
   // sit in a bounding-volume hierarchy (median splits along the longest axis of the boxes'
   // centres, kLeafTriangles a leaf, each leaf's boxes side by side). A query lists
   // exactly the triangles whose box overlaps the receiver's, as testing every box would.
-  struct Node {
+  // A box in floats, rounded outwards: overlapping ones are a superset of the double boxes'
+  // overlaps, so that the tree's nodes (half the bytes) only prune what the exact test would.
+  struct FloatBox {
+    glm::vec3 lo, hi;
+    explicit FloatBox(const Box& b = {}) {
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = static_cast<float>(b.lo[k]);
+        if (static_cast<double>(lo[k]) > b.lo[k]) lo[k] = std::nextafter(lo[k], -INFINITY);
+        hi[k] = static_cast<float>(b.hi[k]);
+        if (static_cast<double>(hi[k]) < b.hi[k]) hi[k] = std::nextafter(hi[k], INFINITY);
+      }
+    }
+    bool overlaps(const FloatBox& o) const {
+      return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y &&
+             lo.z <= o.hi.z && o.lo.z <= hi.z;
+    }
+  };
+
+  // A leaf's entry: the triangle, its box and its corners side by side.
+  struct Entry {
     Box box;
+    glm::vec3 corner[3];
+    std::uint32_t triangle;
+  };
+
+  struct Node {
+    FloatBox box;
     std::uint32_t first = 0;  // a leaf: its first entry in order_; an inner node: its second child
     std::uint32_t count = 0;  // a leaf: its triangles; 0 for an inner node (first child: next)
   };
@@ -239,8 +264,13 @@ class ContactCutter {
     buildNode(0, order_.size(), 0);
     for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = items_[i].triangle;
     std::vector<Item>().swap(items_);
-    leafBoxes_.resize(order_.size());
-    for (std::size_t i = 0; i < order_.size(); ++i) leafBoxes_[i] = boxes_[order_[i]];
+    entries_.resize(order_.size());
+    tbb::parallel_for(std::size_t(0), order_.size(), [&](std::size_t i) {
+      const std::uint32_t t = order_[i];
+      entries_[i].box = boxes_[t];
+      for (int k = 0; k < 3; ++k) entries_[i].corner[k] = scene_.positions[scene_.triangles[t][k]];
+      entries_[i].triangle = t;
+    });
     setBoxes(0);
   }
 
@@ -290,10 +320,10 @@ class ContactCutter {
     Node& node = nodes_[index];
     Box box;
     if (node.count > 0) {
-      box = leafBoxes_[node.first];
+      box = entries_[node.first].box;
       for (std::uint32_t i = node.first + 1; i < node.first + node.count; ++i) {
-        box.lo = glm::min(box.lo, leafBoxes_[i].lo);
-        box.hi = glm::max(box.hi, leafBoxes_[i].hi);
+        box.lo = glm::min(box.lo, entries_[i].box.lo);
+        box.hi = glm::max(box.hi, entries_[i].box.hi);
       }
     } else {
       Box second;
@@ -307,42 +337,50 @@ class ContactCutter {
       box.lo = glm::min(box.lo, second.lo);
       box.hi = glm::max(box.hi, second.hi);
     }
-    node.box = box;
+    node.box = FloatBox(box);
     return box;
   }
 
-  // Calls f(s) for each other non-degenerate triangle S whose box overlaps T's (in no
-  // particular order).
+  // Calls f(s, corners) for each other non-degenerate triangle S whose box overlaps T's (in no
+  // particular order), with S's corners.
   template <typename F>
   void forEachCandidate(std::uint32_t t, F f) const {
     const Box& box = boxes_[t];
     for (std::uint32_t s : large_)
-      if (s != t && box.overlaps(boxes_[s])) f(s);
+      if (s != t && box.overlaps(boxes_[s])) {
+        const glm::vec3 corners[3] = {scene_.positions[scene_.triangles[s][0]],
+                                      scene_.positions[scene_.triangles[s][1]],
+                                      scene_.positions[scene_.triangles[s][2]]};
+        f(s, corners);
+      }
     if (nodes_.empty()) return;
+    const FloatBox rounded(box);
     std::uint32_t stack[64];  // a median split's tree is at most 33 deep
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
       const std::uint32_t index = stack[--top];
       const Node& node = nodes_[index];
-      if (!box.overlaps(node.box)) continue;
+      if (!rounded.overlaps(node.box)) continue;
       if (node.count == 0) {
         stack[top++] = node.first;
         stack[top++] = index + 1;
         continue;
       }
-      for (std::uint32_t i = node.first; i < node.first + node.count; ++i)
-        if (order_[i] != t && box.overlaps(leafBoxes_[i])) f(order_[i]);
+      for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
+        const Entry& entry = entries_[i];
+        if (entry.triangle != t && box.overlaps(entry.box)) f(entry.triangle, entry.corner);
+      }
     }
   }
 
   // Where S meets T's plane, in T's 2D frame; false when it does not (or only at a point).
-  bool meeting(std::uint32_t t, std::uint32_t s, Segment& out) const {
+  bool meeting(std::uint32_t t, std::uint32_t s, const glm::vec3* corners, Segment& out) const {
     const Frame& f = frames_[t];
     double d[3];
     glm::dvec3 p[3];
     for (int k = 0; k < 3; ++k) {
-      p[k] = corner(s, k);
+      p[k] = glm::dvec3(corners[k]);
       d[k] = glm::dot(p[k] - f.origin, f.n);
     }
     const double lo = std::min({d[0], d[1], d[2]}), hi = std::max({d[0], d[1], d[2]});
@@ -400,16 +438,56 @@ class ContactCutter {
     return true;
   }
 
+  // T's outline in its frame, each edge's vector and length worked out once for the receiver
+  // (the same values clip and edgeAlong would work out for each candidate).
+  struct Outline {
+    glm::dvec2 from[3], along[3];
+    double length[3];
+    explicit Outline(const Frame& f) {
+      for (int e = 0; e < 3; ++e) {
+        from[e] = f.corner[e];
+        along[e] = f.corner[(e + 1) % 3] - f.corner[e];
+        length[e] = glm::length(along[e]);
+      }
+    }
+  };
+
+  // clip, to T's outline.
+  bool clip(const Outline& outline, Segment& seg, double grow) const {
+    double t0 = 0.0, t1 = 1.0;
+    const glm::dvec2 d = seg.b - seg.a;
+    for (int i = 0; i < 3; ++i) {
+      const glm::dvec2 e = outline.along[i];
+      const double len = outline.length[i];
+      if (len == 0.0) continue;
+      const double at = cross2(e, seg.a - outline.from[i]) / len + grow;
+      const double rate = cross2(e, d) / len;
+      if (rate == 0.0) {
+        if (at < 0.0) return false;
+        continue;
+      }
+      const double hit = -at / rate;
+      if (rate > 0.0)
+        t0 = std::max(t0, hit);
+      else
+        t1 = std::min(t1, hit);
+      if (t0 >= t1) return false;
+    }
+    const Segment clipped{seg.a + t0 * d, seg.a + t1 * d};
+    if (glm::length(clipped.b - clipped.a) <= eps_) return false;
+    seg = clipped;
+    return true;
+  }
+
   // The edge of T the segment lies along, or -1. A line through one of T's corners runs within
   // eps_ of both edges there for a few eps_: a contact along an edge is longer than that.
-  int edgeAlong(std::uint32_t t, const Segment& seg) const {
-    const Frame& f = frames_[t];
+  int edgeAlong(const Outline& outline, const Segment& seg) const {
     if (glm::length(seg.b - seg.a) < kEdgeContactTolerances * eps_) return -1;
     for (int e = 0; e < 3; ++e) {
-      const glm::dvec2 a = f.corner[e], b = f.corner[(e + 1) % 3];
-      const double len = glm::length(b - a);
-      if (std::abs(cross2(b - a, seg.a - a)) / len <= eps_ &&
-          std::abs(cross2(b - a, seg.b - a)) / len <= eps_)
+      const glm::dvec2 a = outline.from[e], ab = outline.along[e];
+      const double len = outline.length[e];
+      if (std::abs(cross2(ab, seg.a - a)) / len <= eps_ &&
+          std::abs(cross2(ab, seg.b - a)) / len <= eps_)
         return e;
     }
     return -1;
@@ -418,13 +496,13 @@ class ContactCutter {
   Contacts findContacts(std::uint32_t t) const {
     Contacts c;
     const Frame& f = frames_[t];
-    const std::array<glm::dvec2, 3> outline = {f.corner[0], f.corner[1], f.corner[2]};
+    const Outline outline(f);
     std::vector<std::pair<std::uint32_t, Segment>> cuts;  // by the triangle S that makes each
-    forEachCandidate(t, [&](std::uint32_t s) {
+    forEachCandidate(t, [&](std::uint32_t s, const glm::vec3* corners) {
       Segment seg;
-      if (!meeting(t, s, seg) || !clip(outline, seg, eps_)) return;
+      if (!meeting(t, s, corners, seg) || !clip(outline, seg, eps_)) return;
       if (glm::length(seg.b - seg.a) < minLength_[t]) return;
-      const int e = edgeAlong(t, seg);
+      const int e = edgeAlong(outline, seg);
       if (e >= 0) {
         if (adjacency_.neighbour[t][e] != static_cast<std::int32_t>(s)) c.edgeMarks |= 1u << e;
         return;
@@ -901,25 +979,31 @@ class ContactCutter {
     const glm::uvec3 tri = scene_.triangles[t];
     glm::dvec3 normal(0.0);
     glm::dvec2 uv0(0.0), uv1(0.0);
-    std::map<std::uint32_t, double> sources;  // source vertex -> weight
+    // (-weight, source vertex), each source once: at most three per corner.
+    std::array<std::pair<double, std::uint32_t>, 9> ranked;
+    std::size_t count = 0;
     for (int k = 0; k < 3; ++k) {
       normal += w[k] * glm::dvec3(scene_.normals[tri[k]]);
       uv0 += w[k] * glm::dvec2(scene_.texcoords0[tri[k]]);
       if (hasUv1) uv1 += w[k] * glm::dvec2(scene_.texcoords1[tri[k]]);
       const Scene::VertexBlend b = blendOf(tri[k]);
-      for (int j = 0; j < 3; ++j)
-        if (b.weight[j] != 0.0f) sources[b.source[j]] += w[k] * b.weight[j];
+      for (int j = 0; j < 3; ++j) {
+        if (b.weight[j] == 0.0f) continue;
+        std::size_t i = 0;
+        while (i < count && ranked[i].second != b.source[j]) ++i;
+        if (i == count) ranked[count++] = {0.0, b.source[j]};
+        ranked[i].first += w[k] * b.weight[j];
+      }
     }
+    for (std::size_t i = 0; i < count; ++i) ranked[i].first = -ranked[i].first;
     // The three heaviest sources (a vertex made from made vertices could name more).
-    std::vector<std::pair<double, std::uint32_t>> ranked;
-    for (const auto& [v, weight] : sources) ranked.emplace_back(-weight, v);
-    std::sort(ranked.begin(), ranked.end());
+    std::sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(count));
     Scene::VertexBlend blend;
     double total = 0.0;
-    for (std::size_t j = 0; j < 3 && j < ranked.size(); ++j) total -= ranked[j].first;
+    for (std::size_t j = 0; j < 3 && j < count; ++j) total -= ranked[j].first;
     for (std::size_t j = 0; j < 3; ++j) {
-      blend.source[j] = j < ranked.size() ? ranked[j].second : ranked[0].second;
-      blend.weight[j] = j < ranked.size() ? static_cast<float>(-ranked[j].first / total) : 0.0f;
+      blend.source[j] = j < count ? ranked[j].second : ranked[0].second;
+      blend.weight[j] = j < count ? static_cast<float>(-ranked[j].first / total) : 0.0f;
     }
     const double len = glm::length(normal);
     out.positions.push_back(position);
@@ -951,7 +1035,7 @@ class ContactCutter {
   std::vector<std::uint32_t> large_;  // tested against every receiver
   std::vector<Node> nodes_;           // the tree over the rest (buildTree), root first
   std::vector<std::uint32_t> order_;  // the rest, each leaf's a range
-  std::vector<Box> leafBoxes_;        // their boxes, in that order
+  std::vector<Entry> entries_;        // their entries, in that order
   struct Item {
     glm::dvec3 centre;  // twice the box's centre
     std::uint32_t triangle;

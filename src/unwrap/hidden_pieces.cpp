@@ -448,12 +448,13 @@ class HiddenFinder {
   // reaches out of the solid goes unseen; a piece too large to sample so is left visible.
   bool enclosed(const std::vector<std::uint32_t>& piece, std::int32_t self) const {
     if (piece.size() > kMaxTrianglesSampled) return false;
-    std::vector<std::uint32_t> order = piece;
     // The largest first: a visible piece is usually found out at once.
-    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return triangleArea(scene_, a) > triangleArea(scene_, b);
-    });
-    for (std::uint32_t t : order) {
+    std::vector<std::pair<double, std::uint32_t>> order;
+    order.reserve(piece.size());
+    for (std::uint32_t t : piece) order.emplace_back(triangleArea(scene_, t), t);
+    std::stable_sort(order.begin(), order.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (const auto& [area, t] : order) {
       const glm::dvec3 n = triangleNormal(scene_, t);
       if (glm::dot(n, n) == 0) continue;
       const glm::dvec3 c[3] = {triangleCorner(scene_, t, 0), triangleCorner(scene_, t, 1),
