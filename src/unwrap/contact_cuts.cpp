@@ -53,6 +53,8 @@ constexpr double kCellTriangles = 8.0;
 // at least kParallelNode are built at once.
 constexpr std::size_t kLeafTriangles = 8;
 constexpr std::size_t kParallelNode = 4096;
+// Receivers are taken in groups of neighbours of at most this many (a subtree of the tree).
+constexpr std::size_t kGroupTriangles = 16;
 // A contact shorter than this many texels of the receiver is left uncut: light crossing it
 // reaches less than a texel's area, while each cut costs a chart border, padding and triangles
 // (on zdm2 at 8 texels/m, cutting every contact gives 55% more charts; this, 8%).
@@ -144,10 +146,36 @@ class ContactCutter {
     buildTree();
     // Receivers in the tree's order (neighbours one after another), then the large ones; each
     // one's contacts depend on it alone.
-    std::vector<std::uint32_t> receivers = order_;
-    receivers.insert(receivers.end(), large_.begin(), large_.end());
-    tbb::parallel_for(std::size_t(0), receivers.size(),
-                      [&](std::size_t i) { contacts[receivers[i]] = findContacts(receivers[i]); });
+    // The tree's receivers go in groups (subtrees of neighbours): one traversal lists what lies
+    // near the group, and each receiver then tests those boxes against its own.
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> groups;  // ranges of entries_
+    if (!nodes_.empty()) collectGroups(0, groups);
+    tbb::parallel_for(std::size_t(0), groups.size() + large_.size(), [&](std::size_t g) {
+      if (g >= groups.size()) {
+        const std::uint32_t t = large_[g - groups.size()];
+        contacts[t] = findContacts(t, [&](auto f) { forEachCandidate(t, f); });
+        return;
+      }
+      const auto [begin, end] = groups[g];
+      Box around = entries_[begin].box;
+      for (std::uint32_t i = begin + 1; i < end; ++i) {
+        around.lo = glm::min(around.lo, entries_[i].box.lo);
+        around.hi = glm::max(around.hi, entries_[i].box.hi);
+      }
+      std::vector<std::uint32_t> near;
+      forEachEntryNear(around, [&](std::uint32_t i) { near.push_back(i); });
+      for (std::uint32_t r = begin; r < end; ++r) {
+        const std::uint32_t t = entries_[r].triangle;
+        const Box& box = entries_[r].box;
+        contacts[t] = findContacts(t, [&](auto f) {
+          forEachLarge(t, f);
+          for (std::uint32_t i : near) {
+            const Entry& entry = entries_[i];
+            if (entry.triangle != t && box.overlaps(entry.box)) f(entry.triangle, entry.corner);
+          }
+        });
+      }
+    });
     pieces_.assign(n, {});
     tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
       if (!contacts[t].cuts.empty()) pieces_[t] = cutPieces(t, contacts[t].cuts);
@@ -345,6 +373,16 @@ class ContactCutter {
   // particular order), with S's corners.
   template <typename F>
   void forEachCandidate(std::uint32_t t, F f) const {
+    forEachLarge(t, f);
+    forEachEntryNear(boxes_[t], [&](std::uint32_t i) {
+      const Entry& entry = entries_[i];
+      if (entry.triangle != t) f(entry.triangle, entry.corner);
+    });
+  }
+
+  // The large triangles' part of forEachCandidate.
+  template <typename F>
+  void forEachLarge(std::uint32_t t, F f) const {
     const Box& box = boxes_[t];
     for (std::uint32_t s : large_)
       if (s != t && box.overlaps(boxes_[s])) {
@@ -353,6 +391,11 @@ class ContactCutter {
                                       scene_.positions[scene_.triangles[s][2]]};
         f(s, corners);
       }
+  }
+
+  // Calls f(i) for each entry of the tree whose box overlaps `box`.
+  template <typename F>
+  void forEachEntryNear(const Box& box, F f) const {
     if (nodes_.empty()) return;
     const FloatBox rounded(box);
     std::uint32_t stack[64];  // a median split's tree is at most 33 deep
@@ -367,11 +410,29 @@ class ContactCutter {
         stack[top++] = index + 1;
         continue;
       }
-      for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
-        const Entry& entry = entries_[i];
-        if (entry.triangle != t && box.overlaps(entry.box)) f(entry.triangle, entry.corner);
-      }
+      for (std::uint32_t i = node.first; i < node.first + node.count; ++i)
+        if (box.overlaps(entries_[i].box)) f(i);
     }
+  }
+
+  // The ranges of entries_ under the largest subtrees below node `index` of at most
+  // kGroupTriangles entries, in order; returns node `index`'s range.
+  std::pair<std::uint32_t, std::uint32_t> collectGroups(
+      std::uint32_t index, std::vector<std::pair<std::uint32_t, std::uint32_t>>& groups) const {
+    const Node& node = nodes_[index];
+    if (node.count > 0) {
+      groups.emplace_back(node.first, node.first + node.count);
+      return groups.back();
+    }
+    const std::size_t mark = groups.size();
+    const auto first = collectGroups(index + 1, groups);
+    const auto second = collectGroups(node.first, groups);
+    const std::pair<std::uint32_t, std::uint32_t> range{first.first, second.second};
+    if (range.second - range.first <= kGroupTriangles) {
+      groups.resize(mark);
+      groups.push_back(range);
+    }
+    return range;
   }
 
   // Where S meets T's plane, in T's 2D frame; false when it does not (or only at a point).
@@ -493,12 +554,14 @@ class ContactCutter {
     return -1;
   }
 
-  Contacts findContacts(std::uint32_t t) const {
+  // T's contacts; `forEach(f)` calls f(s, corners) for each candidate S (forEachCandidate).
+  template <typename ForEach>
+  Contacts findContacts(std::uint32_t t, ForEach forEach) const {
     Contacts c;
     const Frame& f = frames_[t];
     const Outline outline(f);
     std::vector<std::pair<std::uint32_t, Segment>> cuts;  // by the triangle S that makes each
-    forEachCandidate(t, [&](std::uint32_t s, const glm::vec3* corners) {
+    forEach([&](std::uint32_t s, const glm::vec3* corners) {
       Segment seg;
       if (!meeting(t, s, corners, seg) || !clip(outline, seg, eps_)) return;
       if (glm::length(seg.b - seg.a) < minLength_[t]) return;
