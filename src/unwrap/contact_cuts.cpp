@@ -124,19 +124,13 @@ class ContactCutter {
     const double diagonal = glm::length(glm::dvec3(hi) - glm::dvec3(lo));
     eps_ = std::max(kTouchMetres, kTouchFraction * (std::isfinite(diagonal) ? diagonal : 0.0));
     const std::size_t n = scene.triangles.size();
-    frames_.resize(n);
+    normals_.resize(n);
     minLength_.resize(n);
     tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
       if (scene.triangleDegenerate[t]) return;
       minLength_[t] = kMinContactTexels /
                       (texelsPerUnit * scene.instances[scene.triangleInstance[t]].texelScale);
-      Frame& f = frames_[t];
-      const glm::dvec3 a = corner(t, 0), b = corner(t, 1), c = corner(t, 2);
-      f.origin = a;
-      f.n = glm::normalize(glm::cross(b - a, c - a));
-      f.u = glm::normalize(b - a);
-      f.v = glm::cross(f.n, f.u);
-      for (int k = 0; k < 3; ++k) f.corner[k] = f.to2d(corner(t, k));
+      normals_[t] = frameOf(t).n;
     });
   }
 
@@ -194,6 +188,19 @@ class ContactCutter {
  private:
   glm::dvec3 corner(std::size_t t, int k) const {
     return glm::dvec3(scene_.positions[scene_.triangles[t][k]]);
+  }
+
+  // T's frame, worked out where it is needed (once per receiver): keeping one for every
+  // triangle (144 bytes each) cost more to write and read back than this.
+  Frame frameOf(std::size_t t) const {
+    Frame f;
+    const glm::dvec3 a = corner(t, 0), b = corner(t, 1), c = corner(t, 2);
+    f.origin = a;
+    f.n = glm::normalize(glm::cross(b - a, c - a));
+    f.u = glm::normalize(b - a);
+    f.v = glm::cross(f.n, f.u);
+    for (int k = 0; k < 3; ++k) f.corner[k] = f.to2d(corner(t, k));
+    return f;
   }
 
   // ---- 1. contacts --------------------------------------------------------------------------
@@ -436,8 +443,8 @@ class ContactCutter {
   }
 
   // Where S meets T's plane, in T's 2D frame; false when it does not (or only at a point).
-  bool meeting(std::uint32_t t, std::uint32_t s, const glm::vec3* corners, Segment& out) const {
-    const Frame& f = frames_[t];
+  bool meeting(std::uint32_t t, const Frame& f, std::uint32_t s, const glm::vec3* corners,
+               Segment& out) const {
     double d[3];
     glm::dvec3 p[3];
     for (int k = 0; k < 3; ++k) {
@@ -458,7 +465,7 @@ class ContactCutter {
         points[count++] = p[k] + (p[j] - p[k]) * (d[k] / (d[k] - d[j]));
     }
     if (count < 2) return false;
-    const glm::dvec3 along = glm::cross(f.n, frames_[s].n);
+    const glm::dvec3 along = glm::cross(f.n, normals_[s]);
     if (glm::length(along) < 1e-9) return false;
     int first = 0, last = 0;
     for (int k = 1; k < count; ++k) {
@@ -558,12 +565,12 @@ class ContactCutter {
   template <typename ForEach>
   Contacts findContacts(std::uint32_t t, ForEach forEach) const {
     Contacts c;
-    const Frame& f = frames_[t];
+    const Frame f = frameOf(t);
     const Outline outline(f);
     std::vector<std::pair<std::uint32_t, Segment>> cuts;  // by the triangle S that makes each
     forEach([&](std::uint32_t s, const glm::vec3* corners) {
       Segment seg;
-      if (!meeting(t, s, corners, seg) || !clip(outline, seg, eps_)) return;
+      if (!meeting(t, f, s, corners, seg) || !clip(outline, seg, eps_)) return;
       if (glm::length(seg.b - seg.a) < minLength_[t]) return;
       const int e = edgeAlong(outline, seg);
       if (e >= 0) {
@@ -585,7 +592,7 @@ class ContactCutter {
   using Piece = std::vector<Bary>;  // convex, counter-clockwise
 
   std::vector<Piece> cutPieces(std::size_t t, const std::vector<Segment>& cuts) const {
-    const Frame& f = frames_[t];
+    const Frame f = frameOf(t);
     std::vector<Piece> pieces{{Bary(1, 0, 0), Bary(0, 1, 0), Bary(0, 0, 1)}};
     for (const Segment& cut : cuts) {
       const glm::dvec2 dir = glm::normalize(cut.b - cut.a);
@@ -970,7 +977,7 @@ class ContactCutter {
                  const Contacts& contacts, Scene& out, std::vector<std::uint8_t>& marks,
                  ContactCuts& stats, AddVertex&& addVertex) const {
     if (piece.size() < 3) return;
-    const Frame& f = frames_[t];
+    const Frame f = frameOf(t);
     std::vector<glm::dvec2> outline;
     std::vector<std::uint32_t> ids;
     for (const Bary& b : piece) {
@@ -987,7 +994,7 @@ class ContactCutter {
         const int i = tri[k], j = tri[(k + 1) % 3];
         const int count = static_cast<int>(piece.size());
         if (i < 0 || j < 0 || (i + 1) % count != j) continue;  // a spoke of the fan
-        if (sideIsContact(t, piece[i], piece[j], ownMarks, contacts.cuts)) m |= 1u << k;
+        if (sideIsContact(f, piece[i], piece[j], ownMarks, contacts.cuts)) m |= 1u << k;
       }
       const glm::dvec3 a(out.positions[v.x]), b(out.positions[v.y]), c(out.positions[v.z]);
       emit(out, scene_, t, v, degenerateTriangle(a, b, c));
@@ -1018,11 +1025,10 @@ class ContactCutter {
 
   // A piece's side from a to b is a contact when it lies along one of T's marked edges or along
   // a cut's segment (overlapping it by more than the tolerance).
-  bool sideIsContact(std::size_t t, const Bary& a, const Bary& b, std::uint8_t ownMarks,
+  bool sideIsContact(const Frame& f, const Bary& a, const Bary& b, std::uint8_t ownMarks,
                      const std::vector<Segment>& cuts) const {
     for (int e = 0; e < 3; ++e)
       if (a[(e + 2) % 3] == 0.0 && b[(e + 2) % 3] == 0.0) return (ownMarks >> e) & 1;
-    const Frame& f = frames_[t];
     const glm::dvec2 p = f.at(a), q = f.at(b);
     for (const Segment& cut : cuts) {
       const glm::dvec2 d = cut.b - cut.a;
@@ -1070,7 +1076,7 @@ class ContactCutter {
     }
     const double len = glm::length(normal);
     out.positions.push_back(position);
-    out.normals.push_back(len > 0 ? glm::vec3(normal / len) : glm::vec3(frames_[t].n));
+    out.normals.push_back(len > 0 ? glm::vec3(normal / len) : glm::vec3(normals_[t]));
     out.texcoords0.push_back(glm::vec2(uv0));
     if (hasUv1) out.texcoords1.push_back(glm::vec2(uv1));
     out.sourceVertex.push_back(blend.source[0]);
@@ -1089,8 +1095,8 @@ class ContactCutter {
   Scene& scene_;
   Adjacency adjacency_;
   double eps_ = kTouchMetres;
-  std::vector<Frame> frames_;
-  std::vector<double> minLength_;  // per receiver: a contact's least length, metres
+  std::vector<glm::dvec3> normals_;  // per triangle: its frame's n
+  std::vector<double> minLength_;    // per receiver: a contact's least length, metres
   std::vector<Box> boxes_;
   glm::dvec3 gridLo_{0.0};
   double cell_ = 1.0;
