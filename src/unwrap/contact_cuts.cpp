@@ -51,8 +51,10 @@ constexpr std::size_t kMaxCellsPerTriangle = 512;
 constexpr double kCellTriangles = 8.0;
 // Leaves of the broad phase's tree hold at most this many triangles; the halves of a node over
 // at least kParallelNode are built at once.
-constexpr std::size_t kLeafTriangles = 4;
+constexpr std::size_t kLeafTriangles = 8;
 constexpr std::size_t kParallelNode = 4096;
+// Receivers are taken in groups of neighbours of at most this many (a subtree of the tree).
+constexpr std::size_t kGroupTriangles = 16;
 // A contact shorter than this many texels of the receiver is left uncut: light crossing it
 // reaches less than a texel's area, while each cut costs a chart border, padding and triangles
 // (on zdm2 at 8 texels/m, cutting every contact gives 55% more charts; this, 8%).
@@ -122,19 +124,13 @@ class ContactCutter {
     const double diagonal = glm::length(glm::dvec3(hi) - glm::dvec3(lo));
     eps_ = std::max(kTouchMetres, kTouchFraction * (std::isfinite(diagonal) ? diagonal : 0.0));
     const std::size_t n = scene.triangles.size();
-    frames_.resize(n);
+    normals_.resize(n);
     minLength_.resize(n);
     tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
       if (scene.triangleDegenerate[t]) return;
       minLength_[t] = kMinContactTexels /
                       (texelsPerUnit * scene.instances[scene.triangleInstance[t]].texelScale);
-      Frame& f = frames_[t];
-      const glm::dvec3 a = corner(t, 0), b = corner(t, 1), c = corner(t, 2);
-      f.origin = a;
-      f.n = glm::normalize(glm::cross(b - a, c - a));
-      f.u = glm::normalize(b - a);
-      f.v = glm::cross(f.n, f.u);
-      for (int k = 0; k < 3; ++k) f.corner[k] = f.to2d(corner(t, k));
+      normals_[t] = frameOf(t).n;
     });
   }
 
@@ -144,10 +140,36 @@ class ContactCutter {
     buildTree();
     // Receivers in the tree's order (neighbours one after another), then the large ones; each
     // one's contacts depend on it alone.
-    std::vector<std::uint32_t> receivers = order_;
-    receivers.insert(receivers.end(), large_.begin(), large_.end());
-    tbb::parallel_for(std::size_t(0), receivers.size(),
-                      [&](std::size_t i) { contacts[receivers[i]] = findContacts(receivers[i]); });
+    // The tree's receivers go in groups (subtrees of neighbours): one traversal lists what lies
+    // near the group, and each receiver then tests those boxes against its own.
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> groups;  // ranges of entries_
+    if (!nodes_.empty()) collectGroups(0, groups);
+    tbb::parallel_for(std::size_t(0), groups.size() + large_.size(), [&](std::size_t g) {
+      if (g >= groups.size()) {
+        const std::uint32_t t = large_[g - groups.size()];
+        contacts[t] = findContacts(t, [&](auto f) { forEachCandidate(t, f); });
+        return;
+      }
+      const auto [begin, end] = groups[g];
+      Box around = entries_[begin].box;
+      for (std::uint32_t i = begin + 1; i < end; ++i) {
+        around.lo = glm::min(around.lo, entries_[i].box.lo);
+        around.hi = glm::max(around.hi, entries_[i].box.hi);
+      }
+      std::vector<std::uint32_t> near;
+      forEachEntryNear(around, [&](std::uint32_t i) { near.push_back(i); });
+      for (std::uint32_t r = begin; r < end; ++r) {
+        const std::uint32_t t = entries_[r].triangle;
+        const Box& box = entries_[r].box;
+        contacts[t] = findContacts(t, [&](auto f) {
+          forEachLarge(t, f);
+          for (std::uint32_t i : near) {
+            const Entry& entry = entries_[i];
+            if (entry.triangle != t && box.overlaps(entry.box)) f(entry.triangle, entry.corner);
+          }
+        });
+      }
+    });
     pieces_.assign(n, {});
     tbb::parallel_for(std::size_t(0), n, [&](std::size_t t) {
       if (!contacts[t].cuts.empty()) pieces_[t] = cutPieces(t, contacts[t].cuts);
@@ -166,6 +188,19 @@ class ContactCutter {
  private:
   glm::dvec3 corner(std::size_t t, int k) const {
     return glm::dvec3(scene_.positions[scene_.triangles[t][k]]);
+  }
+
+  // T's frame, worked out where it is needed (once per receiver): keeping one for every
+  // triangle (144 bytes each) cost more to write and read back than this.
+  Frame frameOf(std::size_t t) const {
+    Frame f;
+    const glm::dvec3 a = corner(t, 0), b = corner(t, 1), c = corner(t, 2);
+    f.origin = a;
+    f.n = glm::normalize(glm::cross(b - a, c - a));
+    f.u = glm::normalize(b - a);
+    f.v = glm::cross(f.n, f.u);
+    for (int k = 0; k < 3; ++k) f.corner[k] = f.to2d(corner(t, k));
+    return f;
   }
 
   // ---- 1. contacts --------------------------------------------------------------------------
@@ -194,8 +229,33 @@ class ContactCutter {
   // sit in a bounding-volume hierarchy (median splits along the longest axis of the boxes'
   // centres, kLeafTriangles a leaf, each leaf's boxes side by side). A query lists
   // exactly the triangles whose box overlaps the receiver's, as testing every box would.
-  struct Node {
+  // A box in floats, rounded outwards: overlapping ones are a superset of the double boxes'
+  // overlaps, so that the tree's nodes (half the bytes) only prune what the exact test would.
+  struct FloatBox {
+    glm::vec3 lo, hi;
+    explicit FloatBox(const Box& b = {}) {
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = static_cast<float>(b.lo[k]);
+        if (static_cast<double>(lo[k]) > b.lo[k]) lo[k] = std::nextafter(lo[k], -INFINITY);
+        hi[k] = static_cast<float>(b.hi[k]);
+        if (static_cast<double>(hi[k]) < b.hi[k]) hi[k] = std::nextafter(hi[k], INFINITY);
+      }
+    }
+    bool overlaps(const FloatBox& o) const {
+      return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y &&
+             lo.z <= o.hi.z && o.lo.z <= hi.z;
+    }
+  };
+
+  // A leaf's entry: the triangle, its box and its corners side by side.
+  struct Entry {
     Box box;
+    glm::vec3 corner[3];
+    std::uint32_t triangle;
+  };
+
+  struct Node {
+    FloatBox box;
     std::uint32_t first = 0;  // a leaf: its first entry in order_; an inner node: its second child
     std::uint32_t count = 0;  // a leaf: its triangles; 0 for an inner node (first child: next)
   };
@@ -239,8 +299,13 @@ class ContactCutter {
     buildNode(0, order_.size(), 0);
     for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = items_[i].triangle;
     std::vector<Item>().swap(items_);
-    leafBoxes_.resize(order_.size());
-    for (std::size_t i = 0; i < order_.size(); ++i) leafBoxes_[i] = boxes_[order_[i]];
+    entries_.resize(order_.size());
+    tbb::parallel_for(std::size_t(0), order_.size(), [&](std::size_t i) {
+      const std::uint32_t t = order_[i];
+      entries_[i].box = boxes_[t];
+      for (int k = 0; k < 3; ++k) entries_[i].corner[k] = scene_.positions[scene_.triangles[t][k]];
+      entries_[i].triangle = t;
+    });
     setBoxes(0);
   }
 
@@ -290,10 +355,10 @@ class ContactCutter {
     Node& node = nodes_[index];
     Box box;
     if (node.count > 0) {
-      box = leafBoxes_[node.first];
+      box = entries_[node.first].box;
       for (std::uint32_t i = node.first + 1; i < node.first + node.count; ++i) {
-        box.lo = glm::min(box.lo, leafBoxes_[i].lo);
-        box.hi = glm::max(box.hi, leafBoxes_[i].hi);
+        box.lo = glm::min(box.lo, entries_[i].box.lo);
+        box.hi = glm::max(box.hi, entries_[i].box.hi);
       }
     } else {
       Box second;
@@ -307,42 +372,83 @@ class ContactCutter {
       box.lo = glm::min(box.lo, second.lo);
       box.hi = glm::max(box.hi, second.hi);
     }
-    node.box = box;
+    node.box = FloatBox(box);
     return box;
   }
 
-  // Calls f(s) for each other non-degenerate triangle S whose box overlaps T's (in no
-  // particular order).
+  // Calls f(s, corners) for each other non-degenerate triangle S whose box overlaps T's (in no
+  // particular order), with S's corners.
   template <typename F>
   void forEachCandidate(std::uint32_t t, F f) const {
+    forEachLarge(t, f);
+    forEachEntryNear(boxes_[t], [&](std::uint32_t i) {
+      const Entry& entry = entries_[i];
+      if (entry.triangle != t) f(entry.triangle, entry.corner);
+    });
+  }
+
+  // The large triangles' part of forEachCandidate.
+  template <typename F>
+  void forEachLarge(std::uint32_t t, F f) const {
     const Box& box = boxes_[t];
     for (std::uint32_t s : large_)
-      if (s != t && box.overlaps(boxes_[s])) f(s);
+      if (s != t && box.overlaps(boxes_[s])) {
+        const glm::vec3 corners[3] = {scene_.positions[scene_.triangles[s][0]],
+                                      scene_.positions[scene_.triangles[s][1]],
+                                      scene_.positions[scene_.triangles[s][2]]};
+        f(s, corners);
+      }
+  }
+
+  // Calls f(i) for each entry of the tree whose box overlaps `box`.
+  template <typename F>
+  void forEachEntryNear(const Box& box, F f) const {
     if (nodes_.empty()) return;
+    const FloatBox rounded(box);
     std::uint32_t stack[64];  // a median split's tree is at most 33 deep
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
       const std::uint32_t index = stack[--top];
       const Node& node = nodes_[index];
-      if (!box.overlaps(node.box)) continue;
+      if (!rounded.overlaps(node.box)) continue;
       if (node.count == 0) {
         stack[top++] = node.first;
         stack[top++] = index + 1;
         continue;
       }
       for (std::uint32_t i = node.first; i < node.first + node.count; ++i)
-        if (order_[i] != t && box.overlaps(leafBoxes_[i])) f(order_[i]);
+        if (box.overlaps(entries_[i].box)) f(i);
     }
   }
 
+  // The ranges of entries_ under the largest subtrees below node `index` of at most
+  // kGroupTriangles entries, in order; returns node `index`'s range.
+  std::pair<std::uint32_t, std::uint32_t> collectGroups(
+      std::uint32_t index, std::vector<std::pair<std::uint32_t, std::uint32_t>>& groups) const {
+    const Node& node = nodes_[index];
+    if (node.count > 0) {
+      groups.emplace_back(node.first, node.first + node.count);
+      return groups.back();
+    }
+    const std::size_t mark = groups.size();
+    const auto first = collectGroups(index + 1, groups);
+    const auto second = collectGroups(node.first, groups);
+    const std::pair<std::uint32_t, std::uint32_t> range{first.first, second.second};
+    if (range.second - range.first <= kGroupTriangles) {
+      groups.resize(mark);
+      groups.push_back(range);
+    }
+    return range;
+  }
+
   // Where S meets T's plane, in T's 2D frame; false when it does not (or only at a point).
-  bool meeting(std::uint32_t t, std::uint32_t s, Segment& out) const {
-    const Frame& f = frames_[t];
+  bool meeting(std::uint32_t t, const Frame& f, std::uint32_t s, const glm::vec3* corners,
+               Segment& out) const {
     double d[3];
     glm::dvec3 p[3];
     for (int k = 0; k < 3; ++k) {
-      p[k] = corner(s, k);
+      p[k] = glm::dvec3(corners[k]);
       d[k] = glm::dot(p[k] - f.origin, f.n);
     }
     const double lo = std::min({d[0], d[1], d[2]}), hi = std::max({d[0], d[1], d[2]});
@@ -359,7 +465,7 @@ class ContactCutter {
         points[count++] = p[k] + (p[j] - p[k]) * (d[k] / (d[k] - d[j]));
     }
     if (count < 2) return false;
-    const glm::dvec3 along = glm::cross(f.n, frames_[s].n);
+    const glm::dvec3 along = glm::cross(f.n, normals_[s]);
     if (glm::length(along) < 1e-9) return false;
     int first = 0, last = 0;
     for (int k = 1; k < count; ++k) {
@@ -400,31 +506,73 @@ class ContactCutter {
     return true;
   }
 
+  // T's outline in its frame, each edge's vector and length worked out once for the receiver
+  // (the same values clip and edgeAlong would work out for each candidate).
+  struct Outline {
+    glm::dvec2 from[3], along[3];
+    double length[3];
+    explicit Outline(const Frame& f) {
+      for (int e = 0; e < 3; ++e) {
+        from[e] = f.corner[e];
+        along[e] = f.corner[(e + 1) % 3] - f.corner[e];
+        length[e] = glm::length(along[e]);
+      }
+    }
+  };
+
+  // clip, to T's outline.
+  bool clip(const Outline& outline, Segment& seg, double grow) const {
+    double t0 = 0.0, t1 = 1.0;
+    const glm::dvec2 d = seg.b - seg.a;
+    for (int i = 0; i < 3; ++i) {
+      const glm::dvec2 e = outline.along[i];
+      const double len = outline.length[i];
+      if (len == 0.0) continue;
+      const double at = cross2(e, seg.a - outline.from[i]) / len + grow;
+      const double rate = cross2(e, d) / len;
+      if (rate == 0.0) {
+        if (at < 0.0) return false;
+        continue;
+      }
+      const double hit = -at / rate;
+      if (rate > 0.0)
+        t0 = std::max(t0, hit);
+      else
+        t1 = std::min(t1, hit);
+      if (t0 >= t1) return false;
+    }
+    const Segment clipped{seg.a + t0 * d, seg.a + t1 * d};
+    if (glm::length(clipped.b - clipped.a) <= eps_) return false;
+    seg = clipped;
+    return true;
+  }
+
   // The edge of T the segment lies along, or -1. A line through one of T's corners runs within
   // eps_ of both edges there for a few eps_: a contact along an edge is longer than that.
-  int edgeAlong(std::uint32_t t, const Segment& seg) const {
-    const Frame& f = frames_[t];
+  int edgeAlong(const Outline& outline, const Segment& seg) const {
     if (glm::length(seg.b - seg.a) < kEdgeContactTolerances * eps_) return -1;
     for (int e = 0; e < 3; ++e) {
-      const glm::dvec2 a = f.corner[e], b = f.corner[(e + 1) % 3];
-      const double len = glm::length(b - a);
-      if (std::abs(cross2(b - a, seg.a - a)) / len <= eps_ &&
-          std::abs(cross2(b - a, seg.b - a)) / len <= eps_)
+      const glm::dvec2 a = outline.from[e], ab = outline.along[e];
+      const double len = outline.length[e];
+      if (std::abs(cross2(ab, seg.a - a)) / len <= eps_ &&
+          std::abs(cross2(ab, seg.b - a)) / len <= eps_)
         return e;
     }
     return -1;
   }
 
-  Contacts findContacts(std::uint32_t t) const {
+  // T's contacts; `forEach(f)` calls f(s, corners) for each candidate S (forEachCandidate).
+  template <typename ForEach>
+  Contacts findContacts(std::uint32_t t, ForEach forEach) const {
     Contacts c;
-    const Frame& f = frames_[t];
-    const std::array<glm::dvec2, 3> outline = {f.corner[0], f.corner[1], f.corner[2]};
+    const Frame f = frameOf(t);
+    const Outline outline(f);
     std::vector<std::pair<std::uint32_t, Segment>> cuts;  // by the triangle S that makes each
-    forEachCandidate(t, [&](std::uint32_t s) {
+    forEach([&](std::uint32_t s, const glm::vec3* corners) {
       Segment seg;
-      if (!meeting(t, s, seg) || !clip(outline, seg, eps_)) return;
+      if (!meeting(t, f, s, corners, seg) || !clip(outline, seg, eps_)) return;
       if (glm::length(seg.b - seg.a) < minLength_[t]) return;
-      const int e = edgeAlong(t, seg);
+      const int e = edgeAlong(outline, seg);
       if (e >= 0) {
         if (adjacency_.neighbour[t][e] != static_cast<std::int32_t>(s)) c.edgeMarks |= 1u << e;
         return;
@@ -444,7 +592,7 @@ class ContactCutter {
   using Piece = std::vector<Bary>;  // convex, counter-clockwise
 
   std::vector<Piece> cutPieces(std::size_t t, const std::vector<Segment>& cuts) const {
-    const Frame& f = frames_[t];
+    const Frame f = frameOf(t);
     std::vector<Piece> pieces{{Bary(1, 0, 0), Bary(0, 1, 0), Bary(0, 0, 1)}};
     for (const Segment& cut : cuts) {
       const glm::dvec2 dir = glm::normalize(cut.b - cut.a);
@@ -829,7 +977,7 @@ class ContactCutter {
                  const Contacts& contacts, Scene& out, std::vector<std::uint8_t>& marks,
                  ContactCuts& stats, AddVertex&& addVertex) const {
     if (piece.size() < 3) return;
-    const Frame& f = frames_[t];
+    const Frame f = frameOf(t);
     std::vector<glm::dvec2> outline;
     std::vector<std::uint32_t> ids;
     for (const Bary& b : piece) {
@@ -846,7 +994,7 @@ class ContactCutter {
         const int i = tri[k], j = tri[(k + 1) % 3];
         const int count = static_cast<int>(piece.size());
         if (i < 0 || j < 0 || (i + 1) % count != j) continue;  // a spoke of the fan
-        if (sideIsContact(t, piece[i], piece[j], ownMarks, contacts.cuts)) m |= 1u << k;
+        if (sideIsContact(f, piece[i], piece[j], ownMarks, contacts.cuts)) m |= 1u << k;
       }
       const glm::dvec3 a(out.positions[v.x]), b(out.positions[v.y]), c(out.positions[v.z]);
       emit(out, scene_, t, v, degenerateTriangle(a, b, c));
@@ -877,11 +1025,10 @@ class ContactCutter {
 
   // A piece's side from a to b is a contact when it lies along one of T's marked edges or along
   // a cut's segment (overlapping it by more than the tolerance).
-  bool sideIsContact(std::size_t t, const Bary& a, const Bary& b, std::uint8_t ownMarks,
+  bool sideIsContact(const Frame& f, const Bary& a, const Bary& b, std::uint8_t ownMarks,
                      const std::vector<Segment>& cuts) const {
     for (int e = 0; e < 3; ++e)
       if (a[(e + 2) % 3] == 0.0 && b[(e + 2) % 3] == 0.0) return (ownMarks >> e) & 1;
-    const Frame& f = frames_[t];
     const glm::dvec2 p = f.at(a), q = f.at(b);
     for (const Segment& cut : cuts) {
       const glm::dvec2 d = cut.b - cut.a;
@@ -901,29 +1048,35 @@ class ContactCutter {
     const glm::uvec3 tri = scene_.triangles[t];
     glm::dvec3 normal(0.0);
     glm::dvec2 uv0(0.0), uv1(0.0);
-    std::map<std::uint32_t, double> sources;  // source vertex -> weight
+    // (-weight, source vertex), each source once: at most three per corner.
+    std::array<std::pair<double, std::uint32_t>, 9> ranked;
+    std::size_t count = 0;
     for (int k = 0; k < 3; ++k) {
       normal += w[k] * glm::dvec3(scene_.normals[tri[k]]);
       uv0 += w[k] * glm::dvec2(scene_.texcoords0[tri[k]]);
       if (hasUv1) uv1 += w[k] * glm::dvec2(scene_.texcoords1[tri[k]]);
       const Scene::VertexBlend b = blendOf(tri[k]);
-      for (int j = 0; j < 3; ++j)
-        if (b.weight[j] != 0.0f) sources[b.source[j]] += w[k] * b.weight[j];
+      for (int j = 0; j < 3; ++j) {
+        if (b.weight[j] == 0.0f) continue;
+        std::size_t i = 0;
+        while (i < count && ranked[i].second != b.source[j]) ++i;
+        if (i == count) ranked[count++] = {0.0, b.source[j]};
+        ranked[i].first += w[k] * b.weight[j];
+      }
     }
+    for (std::size_t i = 0; i < count; ++i) ranked[i].first = -ranked[i].first;
     // The three heaviest sources (a vertex made from made vertices could name more).
-    std::vector<std::pair<double, std::uint32_t>> ranked;
-    for (const auto& [v, weight] : sources) ranked.emplace_back(-weight, v);
-    std::sort(ranked.begin(), ranked.end());
+    std::sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(count));
     Scene::VertexBlend blend;
     double total = 0.0;
-    for (std::size_t j = 0; j < 3 && j < ranked.size(); ++j) total -= ranked[j].first;
+    for (std::size_t j = 0; j < 3 && j < count; ++j) total -= ranked[j].first;
     for (std::size_t j = 0; j < 3; ++j) {
-      blend.source[j] = j < ranked.size() ? ranked[j].second : ranked[0].second;
-      blend.weight[j] = j < ranked.size() ? static_cast<float>(-ranked[j].first / total) : 0.0f;
+      blend.source[j] = j < count ? ranked[j].second : ranked[0].second;
+      blend.weight[j] = j < count ? static_cast<float>(-ranked[j].first / total) : 0.0f;
     }
     const double len = glm::length(normal);
     out.positions.push_back(position);
-    out.normals.push_back(len > 0 ? glm::vec3(normal / len) : glm::vec3(frames_[t].n));
+    out.normals.push_back(len > 0 ? glm::vec3(normal / len) : glm::vec3(normals_[t]));
     out.texcoords0.push_back(glm::vec2(uv0));
     if (hasUv1) out.texcoords1.push_back(glm::vec2(uv1));
     out.sourceVertex.push_back(blend.source[0]);
@@ -942,8 +1095,8 @@ class ContactCutter {
   Scene& scene_;
   Adjacency adjacency_;
   double eps_ = kTouchMetres;
-  std::vector<Frame> frames_;
-  std::vector<double> minLength_;  // per receiver: a contact's least length, metres
+  std::vector<glm::dvec3> normals_;  // per triangle: its frame's n
+  std::vector<double> minLength_;    // per receiver: a contact's least length, metres
   std::vector<Box> boxes_;
   glm::dvec3 gridLo_{0.0};
   double cell_ = 1.0;
@@ -951,7 +1104,7 @@ class ContactCutter {
   std::vector<std::uint32_t> large_;  // tested against every receiver
   std::vector<Node> nodes_;           // the tree over the rest (buildTree), root first
   std::vector<std::uint32_t> order_;  // the rest, each leaf's a range
-  std::vector<Box> leafBoxes_;        // their boxes, in that order
+  std::vector<Entry> entries_;        // their entries, in that order
   struct Item {
     glm::dvec3 centre;  // twice the box's centre
     std::uint32_t triangle;
