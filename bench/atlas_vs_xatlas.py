@@ -279,6 +279,10 @@ def main():
         xpow2 = xt["utilization"] * w * h / (pw * ph)
         goals.append([e["scene"], xt["tool"], f(ln["utilization"]), f(xt["utilization"]),
                       "yes" if ln["utilization"] >= xt["utilization"] else "no",
+                      # the texture memory each asks for: lightbake's no-pow2 pages against
+                      # xatlas's tight atlas (hidden pieces, which lightbake leaves out, lower
+                      # its utilization but not its page)
+                      f(ln["pageTexels"] / (w * h), 3),
                       f(lp["utilization"]), f"{f(xpow2)} ({pw}x{ph})",
                       # met: lightbake's pow2 pages take no more texels than that rectangle (the
                       # utilizations also differ by the density each tool delivers)
@@ -293,7 +297,7 @@ def main():
             "where charts come that close).", "",
             fmt_table(header, rows, right_from=2), "",
             "## Targets of issue 15", "",
-            fmt_table(["scene", "xatlas ref", "util no-pow2", "xatlas tight", "met", "util pow2",
+            fmt_table(["scene", "xatlas ref", "util no-pow2", "xatlas tight", "met", "page texels lb/xa", "util pow2",
                        "xatlas in pow2 rect", "met (page texels / rect)", "charts lb / xa", "met", "seam ratio lb/xa",
                        "speed-up vs xatlas fast", "with contact cuts"], goals, right_from=2), ""]
     fails = [(e["scene"], m) for e in results for m in e.get("failures", [])]
