@@ -23,8 +23,9 @@ namespace {
 
 // Texels of a chart (owner >= 0) with another chart's texel within `padding` texels (in x and
 // in y): some other chart lies in the window exactly where the window's least or greatest
-// owner differs from the texel's own. Both come from separable sliding minima and maxima,
-// a row pass then a column pass, rows in parallel.
+// owner differs from the texel's own. Both are separable: the minima and maxima over each
+// texel's row window (2 padding + 1 reads), then over those in its column window, rows in
+// parallel.
 long long paddingViolations(const std::vector<std::int32_t>& owner, int w, int h, int padding) {
   constexpr std::int32_t kNoChart = -1;
   const auto index = [w](int x, int y) { return static_cast<std::size_t>(y) * w + x; };

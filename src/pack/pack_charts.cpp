@@ -461,9 +461,8 @@ std::vector<Trial> trialOrders(const ChartShapes& shapes, const std::vector<std:
   };
   auto foot = [&](std::uint32_t i) -> const Bitmap& { return shapes.shape(0, i).footprint; };
   std::vector<std::vector<std::uint32_t>> orders{mine};
-  if (mine.size() <= kChartsForTwoOrders)
-    orders.push_back(sortedBy(
-        [&](std::uint32_t i) { return static_cast<long long>(foot(i).width) * foot(i).height; }));
+  orders.push_back(sortedBy(
+      [&](std::uint32_t i) { return static_cast<long long>(foot(i).width) * foot(i).height; }));
   const std::size_t first = orders.size();
   if (mine.size() > kChartsForManyOrders) {
     for (std::size_t k = 1; k < first; ++k) trials.push_back(Trial{orders[k], true});
@@ -602,7 +601,9 @@ void fitLastPage(const Packer& packer, const Packer& unturned, const ChartShapes
   std::vector<ChartPlacement> best, placed;
   const std::vector<Trial> trials = trialOrders(shapes, mine);
   // The bisection in the first orders (one, or two for very few charts), with turns.
-  const std::size_t bisected = mine.size() <= kChartsForTwoOrders ? 2 : 1;
+  // (trialOrders gives both of them to pages of kChartsForTwoOrders or fewer.)
+  const std::size_t bisected =
+      std::min<std::size_t>(trials.size(), mine.size() <= kChartsForTwoOrders ? 2 : 1);
   for (std::size_t t = 0; t < bisected; ++t) {
     const std::vector<std::uint32_t>& which = trials[t].order;
     for (double aspect : aspects) {
