@@ -7,6 +7,13 @@
 // border, as the planar groups have it. The union's normals may spread wider than the cone that
 // curved regions grow in: the LSCM's bounds are what a chart must keep.
 //
+// A union is first solved with the larger chart held where it is but for a ring of vertices
+// round the seam, which move with the smaller chart's (an LSCM the size of the smaller chart);
+// the whole union is scaled to its area. Where that fails the density bounds (a large chart
+// whose conformal scale a whole solve would spread), or the larger chart cannot be held, the
+// whole union is solved. A chart's per-triangle metrics are kept, so that a union measures
+// and tests for overlap only the triangles that moved.
+//
 // Rounds: the pairs of neighbouring charts, by the edges they share (most first; ties: lower
 // indices), one merge per chart a round; each round's unions are parameterized in parallel and
 // applied in that order, so the result does not depend on the thread count. A pair whose union
@@ -14,6 +21,7 @@
 #include "unwrap/chart_merge.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <set>
@@ -44,6 +52,9 @@ constexpr double kSceneDeviation = 0.015;
 constexpr double kSceneStretch = 1.04;
 // A union of more triangles than this is not tried: its LSCM costs the most and rarely passes.
 constexpr std::size_t kMaxUnionTriangles = 512;
+// Rings of the larger chart's vertices round the seam that move when a smaller chart joins it
+// (the ship: 1 ring 5,649 charts, 2 rings 5,7xx, and each ring costs).
+constexpr int kRelaxRings = 1;
 
 // Two UV triangles overlap when no edge normal of either separates their interiors (shared edges
 // and corners do not count), as unwrap's own overlap test has it.
@@ -71,51 +82,92 @@ bool trianglesOverlap(const glm::dvec2* p, const glm::dvec2* q) {
   return true;
 }
 
-// Does any pair of the triangles (UVs at 3i..3i+2) overlap? A uniform grid over their bounds,
-// laid out flat (counts, then offsets): each pair that shares a cell is tested once.
-bool anyOverlap(const std::vector<glm::dvec2>& uv) {
+// Does any of the moved triangles (UVs at 3i..3i+2; all when `moved` is empty) overlap another
+// triangle? Those not moved are known not to overlap each other. A uniform grid over the moved
+// triangles' bounds, laid out flat (counts, then offsets): each pair that shares a cell is
+// tested once; triangles not moved and outside those bounds are not looked at.
+bool anyOverlap(const std::vector<glm::dvec2>& uv, const std::vector<std::uint8_t>& moved) {
   const std::size_t n = uv.size() / 3;
+  auto isMoved = [&](std::size_t i) { return moved.empty() || moved[i]; };
   glm::dvec2 lo(INFINITY), hi(-INFINITY);
-  for (const glm::dvec2& p : uv) {
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
+  std::size_t movedCount = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!isMoved(i)) continue;
+    ++movedCount;
+    for (int k = 0; k < 3; ++k) {
+      lo = glm::min(lo, uv[3 * i + k]);
+      hi = glm::max(hi, uv[3 * i + k]);
+    }
   }
+  if (movedCount == 0) return false;
+  // Scratch kept per thread: most unions are a few triangles, tried by the thousand.
+  struct Scratch {
+    std::vector<std::uint32_t> inPlay, start, fill, members, stamp;
+    std::vector<glm::ivec4> range;
+    std::vector<glm::dvec4> box;
+  };
+  static thread_local Scratch scratch;
+  // The triangles in play: the moved ones, then those held that reach their bounds.
+  std::vector<std::uint32_t>& inPlay = scratch.inPlay;
+  inPlay.clear();
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (isMoved(i)) inPlay.push_back(i);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    if (isMoved(i)) continue;
+    const glm::dvec2* q = &uv[3 * i];
+    const glm::dvec2 a = glm::min(q[0], glm::min(q[1], q[2])),
+                     b = glm::max(q[0], glm::max(q[1], q[2]));
+    if (a.x <= hi.x && a.y <= hi.y && b.x >= lo.x && b.y >= lo.y) inPlay.push_back(i);
+  }
+  const std::size_t m = inPlay.size();
   const glm::dvec2 extent = glm::max(hi - lo, glm::dvec2(1e-12));
-  const double cell =
-      std::max(std::sqrt(extent.x * extent.y / (2.0 * n)), std::max(extent.x, extent.y) / 1024.0);
+  const double cell = std::max(std::sqrt(extent.x * extent.y / (2.0 * movedCount)),
+                               std::max(extent.x, extent.y) / 1024.0);
   const int nx = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.x / cell))));
   const int ny = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.y / cell))));
-  std::vector<glm::ivec4> range(n);  // x0, x1, y0, y1
-  for (std::uint32_t i = 0; i < n; ++i) {
-    glm::dvec2 a = uv[3 * i], b = uv[3 * i];
-    for (int k = 1; k < 3; ++k) {
-      a = glm::min(a, uv[3 * i + k]);
-      b = glm::max(b, uv[3 * i + k]);
-    }
-    range[i] = {std::clamp(static_cast<int>((a.x - lo.x) / cell), 0, nx - 1),
+  std::vector<glm::ivec4>& range = scratch.range;  // x0, x1, y0, y1
+  std::vector<glm::dvec4>& box = scratch.box;      // x0, y0, x1, y1
+  range.resize(m);
+  box.resize(m);
+  for (std::size_t j = 0; j < m; ++j) {
+    const glm::dvec2* q = &uv[3 * inPlay[j]];
+    const glm::dvec2 a = glm::min(q[0], glm::min(q[1], q[2])),
+                     b = glm::max(q[0], glm::max(q[1], q[2]));
+    box[j] = {a.x, a.y, b.x, b.y};
+    range[j] = {std::clamp(static_cast<int>((a.x - lo.x) / cell), 0, nx - 1),
                 std::clamp(static_cast<int>((b.x - lo.x) / cell), 0, nx - 1),
                 std::clamp(static_cast<int>((a.y - lo.y) / cell), 0, ny - 1),
                 std::clamp(static_cast<int>((b.y - lo.y) / cell), 0, ny - 1)};
   }
-  auto forCells = [&](std::uint32_t i, auto&& f) {
-    for (int y = range[i].z; y <= range[i].w; ++y)
-      for (int x = range[i].x; x <= range[i].y; ++x) f(static_cast<std::size_t>(y) * nx + x);
+  auto forCells = [&](std::size_t j, auto&& f) {
+    for (int y = range[j].z; y <= range[j].w; ++y)
+      for (int x = range[j].x; x <= range[j].y; ++x) f(static_cast<std::size_t>(y) * nx + x);
   };
-  std::vector<std::uint32_t> start(static_cast<std::size_t>(nx) * ny + 1, 0);
-  for (std::uint32_t i = 0; i < n; ++i) forCells(i, [&](std::size_t c) { ++start[c + 1]; });
+  std::vector<std::uint32_t>& start = scratch.start;
+  start.assign(static_cast<std::size_t>(nx) * ny + 1, 0);
+  for (std::size_t j = 0; j < m; ++j) forCells(j, [&](std::size_t c) { ++start[c + 1]; });
   for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
-  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1), members(start.back());
-  std::vector<std::uint32_t> stamp(n, UINT32_MAX);
-  for (std::uint32_t i = 0; i < n; ++i) {
+  std::vector<std::uint32_t>&fill = scratch.fill, &members = scratch.members,
+  &stamp = scratch.stamp;
+  fill.assign(start.begin(), start.end() - 1);
+  members.resize(start.back());
+  stamp.assign(m, UINT32_MAX);
+  // Held triangles first, untested; then each moved one against all before it.
+  for (std::size_t j = movedCount; j < m; ++j)
+    forCells(j, [&](std::size_t c) { members[fill[c]++] = static_cast<std::uint32_t>(j); });
+  for (std::uint32_t j = 0; j < movedCount; ++j) {
     bool overlap = false;
-    forCells(i, [&](std::size_t c) {
+    forCells(j, [&](std::size_t c) {
       for (std::uint32_t k = start[c]; k < fill[c] && !overlap; ++k) {
-        const std::uint32_t j = members[k];
-        if (stamp[j] == i) continue;
-        stamp[j] = i;
-        overlap = trianglesOverlap(&uv[3 * i], &uv[3 * j]);
+        const std::uint32_t other = members[k];
+        if (stamp[other] == j) continue;
+        stamp[other] = j;
+        // Bounds apart (touching counts as apart) cannot overlap.
+        const glm::dvec4 &p = box[j], &q = box[other];
+        if (p.z <= q.x || q.z <= p.x || p.w <= q.y || q.w <= p.y) continue;
+        overlap = trianglesOverlap(&uv[3 * inPlay[j]], &uv[3 * inPlay[other]]);
       }
-      members[fill[c]++] = i;
+      members[fill[c]++] = j;
     });
     if (overlap) return true;
   }
@@ -128,6 +180,39 @@ struct Distortions {
   double area = 0.0, deviationSq = 0.0, stretch = 0.0;
 };
 
+// One triangle of a chart: its 3D area, its density over the target, its stretch.
+struct TriangleMetric {
+  double area = 0.0, ratio = 1.0, stretch = 1.0;
+};
+
+// A chart's per-triangle metrics (in its triangles' order), their sums, the most any of its
+// triangles stretches, and whether any folds (a chart unwrap made that way: never held).
+struct ChartMetrics {
+  std::vector<TriangleMetric> triangles;
+  Distortions sums;
+  double worstStretch = 0.0;
+  bool folds = false;
+};
+
+// A union being judged: UVs (texels, 3 per triangle: the first chart's, then the second's), per
+// triangle whether it was solved (moved) or held where the larger chart had it, and the metrics
+// (held ones: the larger chart's).
+struct Draft {
+  std::vector<glm::dvec2> uv;
+  std::vector<std::uint8_t> moved;  // empty: all moved
+  std::vector<TriangleMetric> metric;
+};
+
+// Why a union failed, or how it passed.
+enum class Verdict { kFails, kFailsDensity, kRelaxed, kStrict };
+
+// A union that passed (or not: verdict): the chart and its metrics.
+struct Union {
+  Chart chart;
+  ChartMetrics metrics;
+  Verdict verdict = Verdict::kFails;
+};
+
 class Merger {
  public:
   Merger(const Scene& scene, const Adjacency& adjacency, const UnwrapOptions& options,
@@ -137,15 +222,14 @@ class Merger {
   void run() {
     std::vector<Chart>& cs = charts_.charts;
     alive_.assign(cs.size(), 1);
-    stats_.resize(cs.size());
-    worstStretch_.resize(cs.size());
+    metrics_.resize(cs.size());
+    indexCorners();
     linkNeighbours();
     for (std::size_t c = 0; c < cs.size(); ++c) {
-      stats_[c] = measure(cs[c]);
-      worstStretch_[c] = worstStretch(cs[c]);
-      total_.area += stats_[c].area;
-      total_.deviationSq += stats_[c].deviationSq;
-      total_.stretch += stats_[c].stretch;
+      metrics_[c] = measure(cs[c]);
+      total_.area += metrics_[c].sums.area;
+      total_.deviationSq += metrics_[c].sums.deviationSq;
+      total_.stretch += metrics_[c].sums.stretch;
     }
     for (int round = 0; round < kRounds; ++round)
       if (!mergeRound()) break;
@@ -170,6 +254,36 @@ class Merger {
     int shared = 0;
     bool crease = false;
   };
+
+  // Each charted triangle's corner keys (its welded vertices, or a sliver whose short edge
+  // welded shut: its own, after all welded ones), its place in its chart, and per key the
+  // triangles that use it.
+  void indexCorners() {
+    const std::vector<Chart>& cs = charts_.charts;
+    const std::size_t keys = 2 * scene_.positions.size();
+    keys_.assign(scene_.triangles.size(), {0, 0, 0});
+    slot_.assign(scene_.triangles.size(), 0);
+    keyStart_.assign(keys + 1, 0);
+    for (const Chart& chart : cs)
+      for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
+        const std::uint32_t t = chart.triangles[i];
+        const glm::uvec3& v = scene_.triangles[t];
+        std::array<std::uint32_t, 3> key;
+        for (int k = 0; k < 3; ++k) key[k] = adjacency_.weldedVertex[v[k]];
+        if (key[0] == key[1] || key[1] == key[2] || key[0] == key[2])
+          for (int k = 0; k < 3; ++k)
+            key[k] = static_cast<std::uint32_t>(scene_.positions.size() + v[k]);
+        keys_[t] = key;
+        slot_[t] = static_cast<std::uint32_t>(i);
+        for (int k = 0; k < 3; ++k) ++keyStart_[key[k] + 1];
+      }
+    for (std::size_t k = 0; k < keys; ++k) keyStart_[k + 1] += keyStart_[k];
+    keyTriangles_.resize(keyStart_.back());
+    std::vector<std::uint32_t> fill(keyStart_.begin(), keyStart_.end() - 1);
+    for (const Chart& chart : cs)
+      for (std::uint32_t t : chart.triangles)
+        for (int k = 0; k < 3; ++k) keyTriangles_[fill[keys_[t][k]]++] = t;
+  }
 
   // The links between neighbouring charts, each edge counted once (from the chart of the lower
   // index), kept both ways.
@@ -240,37 +354,38 @@ class Merger {
   bool mergeRound() {
     const std::vector<Pair> pairs = pairsToTry();
     if (pairs.empty()) return false;
-    std::vector<Chart> unions(pairs.size());
-    std::vector<Distortions> unionStats(pairs.size());
-    std::vector<double> unionWorst(pairs.size(), 0.0);
-    std::vector<std::uint8_t> passed(pairs.size(), 0);  // 1: within the bounds, 2: relaxed ones
-    tbb::parallel_for(std::size_t(0), pairs.size(), [&](std::size_t k) {
-      passed[k] = tryUnion(pairs[k].a, pairs[k].b, unions[k], unionStats[k]);
-      if (passed[k]) unionWorst[k] = worstStretch(unions[k]);
-    });
+    std::vector<Union> unions(pairs.size());
+    tbb::parallel_for(std::size_t(0), pairs.size(),
+                      [&](std::size_t k) { tryUnion(pairs[k].a, pairs[k].b, unions[k]); });
     bool merged = false;
     std::vector<Chart>& cs = charts_.charts;
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       const auto [a, b, shared] = pairs[k];
-      const Distortions& u = unionStats[k];
+      const Distortions& u = unions[k].metrics.sums;
+      const Distortions &sa = metrics_[a].sums, &sb = metrics_[b].sums;
       Distortions after = total_;
-      after.deviationSq += u.deviationSq - stats_[a].deviationSq - stats_[b].deviationSq;
-      after.stretch += u.stretch - stats_[a].stretch - stats_[b].stretch;
+      after.deviationSq += u.deviationSq - sa.deviationSq - sb.deviationSq;
+      after.stretch += u.stretch - sa.stretch - sb.stretch;
       // A union within only the relaxed bounds must leave the scene within its own.
       const bool fits = after.deviationSq <= after.area * kSceneDeviation * kSceneDeviation &&
                         after.stretch <= after.area * kSceneStretch;
-      if (!passed[k] || (passed[k] == 2 && !fits)) {
+      const Verdict verdict = unions[k].verdict;
+      if (verdict != Verdict::kStrict && (verdict != Verdict::kRelaxed || !fits)) {
         failed_.insert({a, b});
         continue;
       }
       total_.deviationSq = after.deviationSq;
       total_.stretch = after.stretch;
-      stats_[a] = u;
-      worstStretch_[a] = unionWorst[k];
+      metrics_[a] = std::move(unions[k].metrics);
+      metrics_[b] = ChartMetrics{};
       moveLinks(a, b);
-      for (std::uint32_t t : cs[b].triangles)
+      const auto offset = static_cast<std::uint32_t>(cs[a].triangles.size());
+      for (std::size_t i = 0; i < cs[b].triangles.size(); ++i) {
+        const std::uint32_t t = cs[b].triangles[i];
         charts_.chartOfTriangle[t] = static_cast<std::int32_t>(a);
-      cs[a] = std::move(unions[k]);
+        slot_[t] = offset + static_cast<std::uint32_t>(i);
+      }
+      cs[a] = std::move(unions[k].chart);
       cs[b] = Chart{};
       alive_[b] = 0;
       merged = true;
@@ -278,103 +393,205 @@ class Merger {
     return merged;
   }
 
-  // The union of charts a and b, parameterized by LSCM: 1 when it keeps the bounds, 2 when only
-  // the relaxed ones (kRelaxed), else 0.
-  int tryUnion(std::uint32_t a, std::uint32_t b, Chart& out, Distortions& stats) const {
+  // The union of charts a and b, judged: the larger chart held (parameterizeHeld), else (or
+  // where that fails the density bounds) the whole union solved.
+  void tryUnion(std::uint32_t a, std::uint32_t b, Union& out) const {
     const std::vector<Chart>& cs = charts_.charts;
-    std::vector<std::uint32_t> g = cs[a].triangles;
-    g.insert(g.end(), cs[b].triangles.begin(), cs[b].triangles.end());
     const double density =
         static_cast<double>(options_.texelsPerUnit) * scene_.instances[cs[a].instance].texelScale;
     // No triangle of the union stretches more than kMaxTriangleStretch, or than the most any
     // triangle of the two charts did.
     const double stretchCap =
-        std::max(kMaxTriangleStretch, std::max(worstStretch_[a], worstStretch_[b]));
-    std::vector<glm::dvec2> uv;
-    if (!parameterize(g, density, uv)) return 0;
-    const int tier = acceptable(g, uv, density, stretchCap, stats);
-    if (tier == 0) return 0;
-    glm::dvec2 lo(INFINITY);
-    for (const glm::dvec2& p : uv) lo = glm::min(lo, p);
-    const glm::dvec2 shift = glm::floor(lo);
-    out.instance = cs[a].instance;
-    out.planar = false;
-    out.triangles = std::move(g);
-    out.uvs.reserve(uv.size());
-    for (const glm::dvec2& p : uv) out.uvs.push_back(glm::vec2(p - shift));
-    return tier;
-  }
-
-  // Calls f(distortion, 3D area) for each triangle of the chart, from its UVs (texels).
-  template <typename F>
-  void forEachDistortion(const Chart& chart, F&& f) const {
-    for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
-      const std::uint32_t t = chart.triangles[i];
-      const glm::dvec3 p[3] = {triangleCorner(scene_, t, 0), triangleCorner(scene_, t, 1),
-                               triangleCorner(scene_, t, 2)};
-      const glm::dvec2 q[3] = {glm::dvec2(chart.uvs[3 * i]), glm::dvec2(chart.uvs[3 * i + 1]),
-                               glm::dvec2(chart.uvs[3 * i + 2])};
-      f(triangleDistortion(p, q), 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0])));
+        std::max(kMaxTriangleStretch, std::max(metrics_[a].worstStretch, metrics_[b].worstStretch));
+    std::vector<std::uint32_t> g = cs[a].triangles;
+    g.insert(g.end(), cs[b].triangles.begin(), cs[b].triangles.end());
+    Draft draft;
+    const bool held = parameterizeHeld(a, b, draft);
+    if (held) out.verdict = judge(g, density, stretchCap, draft, out.metrics);
+    if (!held || out.verdict == Verdict::kFailsDensity) {
+      draft = Draft{};
+      if (!parameterize(g, density, draft.uv)) return;
+      out.verdict = judge(g, density, stretchCap, draft, out.metrics);
     }
+    if (out.verdict != Verdict::kStrict && out.verdict != Verdict::kRelaxed) return;
+    glm::dvec2 lo(INFINITY);
+    for (const glm::dvec2& p : draft.uv) lo = glm::min(lo, p);
+    const glm::dvec2 shift = glm::floor(lo);
+    out.chart.instance = cs[a].instance;
+    out.chart.planar = false;
+    out.chart.triangles = std::move(g);
+    out.chart.uvs.reserve(draft.uv.size());
+    for (const glm::dvec2& p : draft.uv) out.chart.uvs.push_back(glm::vec2(p - shift));
   }
 
-  // The most any triangle of the chart stretches (finite ones; 0 when none is).
-  double worstStretch(const Chart& chart) const {
-    double worst = 0.0;
-    forEachDistortion(chart, [&](const Distortion& d, double) {
-      if (std::isfinite(d.stretch())) worst = std::max(worst, d.stretch());
-    });
-    return worst;
+  // The metrics of triangle t with UVs q (texels).
+  TriangleMetric metricOf(std::uint32_t t, const glm::dvec2* q, double density) const {
+    const glm::dvec3 p[3] = {triangleCorner(scene_, t, 0), triangleCorner(scene_, t, 1),
+                             triangleCorner(scene_, t, 2)};
+    const Distortion d = triangleDistortion(p, q);
+    return {0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0])), d.density() / density,
+            d.stretch()};
   }
 
-  // A chart's distortion sums.
-  Distortions measure(const Chart& chart) const {
+  // A chart's metrics, from its UVs (texels).
+  ChartMetrics measure(const Chart& chart) const {
     const double density =
         static_cast<double>(options_.texelsPerUnit) * scene_.instances[chart.instance].texelScale;
-    Distortions out;
-    forEachDistortion(chart, [&](const Distortion& d, double area) {
-      const double deviation = d.density() / density - 1.0;
-      out.area += area;
-      out.deviationSq += deviation * deviation * area;
-      out.stretch += (std::isfinite(d.stretch()) ? d.stretch() : 1.0) * area;
-    });
+    ChartMetrics out;
+    out.triangles.resize(chart.triangles.size());
+    for (std::size_t i = 0; i < chart.triangles.size(); ++i) {
+      const glm::dvec2 q[3] = {glm::dvec2(chart.uvs[3 * i]), glm::dvec2(chart.uvs[3 * i + 1]),
+                               glm::dvec2(chart.uvs[3 * i + 2])};
+      const glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
+      TriangleMetric m = metricOf(chart.triangles[i], q, density);
+      if (!(e1.x * e2.y - e1.y * e2.x > 0) || !std::isfinite(m.stretch)) out.folds = true;
+      if (std::isfinite(m.stretch))
+        out.worstStretch = std::max(out.worstStretch, m.stretch);
+      else
+        m.stretch = 1.0;
+      const double deviation = m.ratio - 1.0;
+      out.sums.area += m.area;
+      out.sums.deviationSq += deviation * deviation * m.area;
+      out.sums.stretch += m.stretch * m.area;
+      out.triangles[i] = m;
+    }
     return out;
+  }
+
+  // Per thread, by corner key: a chart vertex's index and ring (valid while its stamp is the
+  // call's), and per triangle a stamp.
+  struct Numbering {
+    std::vector<std::uint32_t> index, stamp, triangleStamp;
+    std::vector<std::uint8_t> level;
+    std::uint32_t call = 0;
+  };
+  Numbering& numbering() const {
+    static thread_local Numbering numbering;
+    if (numbering.index.size() != 2 * scene_.positions.size() ||
+        numbering.triangleStamp.size() != scene_.triangles.size()) {
+      numbering.index.assign(2 * scene_.positions.size(), 0);
+      numbering.stamp.assign(2 * scene_.positions.size(), 0);
+      numbering.level.assign(2 * scene_.positions.size(), 0);
+      numbering.triangleStamp.assign(scene_.triangles.size(), 0);
+      numbering.call = 0;
+    }
+    ++numbering.call;
+    return numbering;
+  }
+
+  // The union of charts a and b by LSCM with the larger chart held where it is, but for
+  // kRelaxRings rings of its vertices round the seam, which move with the smaller chart's: a
+  // solve the size of the smaller chart, in the larger's UVs (texels). False where the larger
+  // chart folds or too little of it is held.
+  // Long: the free vertices ring by ring, the system, the solve, the draft.
+  bool parameterizeHeld(std::uint32_t a, std::uint32_t b, Draft& draft) const {
+    const std::vector<Chart>& cs = charts_.charts;
+    const bool aBig = cs[a].triangles.size() >= cs[b].triangles.size();
+    const std::uint32_t big = aBig ? a : b;
+    const Chart& small = aBig ? cs[b] : cs[a];
+    if (metrics_[big].folds) return false;
+    Numbering& num = numbering();
+    std::vector<glm::dvec3> positions;
+    std::vector<std::uint32_t> frontier, next, system;  // keys; the larger chart's triangles
+    auto freeKey = [&](std::uint32_t key, std::uint32_t t, int k, int level) {
+      num.stamp[key] = num.call;
+      num.level[key] = static_cast<std::uint8_t>(level);
+      num.index[key] = static_cast<std::uint32_t>(positions.size());
+      positions.push_back(triangleCorner(scene_, t, k));
+    };
+    // Ring 0: the smaller chart's vertices (so the seam's); then rings into the larger one.
+    for (std::uint32_t t : small.triangles)
+      for (int k = 0; k < 3; ++k)
+        if (num.stamp[keys_[t][k]] != num.call) {
+          freeKey(keys_[t][k], t, k, 0);
+          frontier.push_back(keys_[t][k]);
+        }
+    for (int ring = 0; ring <= kRelaxRings; ++ring) {
+      next.clear();
+      for (std::uint32_t key : frontier)
+        for (std::uint32_t e = keyStart_[key]; e < keyStart_[key + 1]; ++e) {
+          const std::uint32_t t = keyTriangles_[e];
+          if (charts_.chartOfTriangle[t] != static_cast<std::int32_t>(big) ||
+              num.triangleStamp[t] == num.call)
+            continue;
+          num.triangleStamp[t] = num.call;
+          system.push_back(t);
+          if (ring == kRelaxRings) continue;
+          for (int k = 0; k < 3; ++k)
+            if (num.stamp[keys_[t][k]] != num.call) {
+              freeKey(keys_[t][k], t, k, ring + 1);
+              next.push_back(keys_[t][k]);
+            }
+        }
+      frontier.swap(next);
+    }
+    // The system: the smaller chart's triangles, and the larger one's that touch a free vertex
+    // (one held vertex per held corner).
+    const std::size_t freeCount = positions.size();
+    const Chart& bigChart = cs[big];
+    std::vector<glm::uvec3> triangles;
+    std::vector<glm::dvec2> held;
+    triangles.reserve(small.triangles.size() + system.size());
+    for (std::uint32_t t : small.triangles)
+      triangles.emplace_back(num.index[keys_[t][0]], num.index[keys_[t][1]],
+                             num.index[keys_[t][2]]);
+    for (std::uint32_t t : system) {
+      glm::uvec3 tri;
+      for (int k = 0; k < 3; ++k) {
+        if (num.stamp[keys_[t][k]] == num.call) {
+          tri[k] = num.index[keys_[t][k]];
+          continue;
+        }
+        tri[k] = static_cast<std::uint32_t>(positions.size());
+        positions.push_back(triangleCorner(scene_, t, k));
+        held.push_back(glm::dvec2(bigChart.uvs[3 * slot_[t] + k]));
+      }
+      triangles.push_back(tri);
+    }
+    if (held.size() < 2) return false;
+    const std::vector<glm::dvec2> solved = lscmHeld(positions, triangles, freeCount, held);
+    if (solved.empty()) return false;
+    // The draft: every triangle as its chart had it, then the moved ones' free corners.
+    const std::size_t n = cs[a].triangles.size() + cs[b].triangles.size();
+    draft.uv.resize(3 * n);
+    draft.moved.assign(n, 0);
+    draft.metric.resize(n);
+    const std::size_t bigOffset = aBig ? 0 : cs[a].triangles.size();
+    const std::size_t smallOffset = aBig ? cs[a].triangles.size() : 0;
+    for (std::size_t c = 0; c < 3 * bigChart.triangles.size(); ++c)
+      draft.uv[3 * bigOffset + c] = glm::dvec2(bigChart.uvs[c]);
+    std::copy(metrics_[big].triangles.begin(), metrics_[big].triangles.end(),
+              draft.metric.begin() + static_cast<std::ptrdiff_t>(bigOffset));
+    auto place = [&](std::size_t i, std::uint32_t t) {
+      draft.moved[i] = 1;
+      for (int k = 0; k < 3; ++k)
+        if (num.stamp[keys_[t][k]] == num.call)
+          draft.uv[3 * i + k] = solved[num.index[keys_[t][k]]];
+    };
+    for (std::size_t i = 0; i < small.triangles.size(); ++i)
+      place(smallOffset + i, small.triangles[i]);
+    for (std::uint32_t t : system) place(bigOffset + slot_[t], t);
+    return true;
   }
 
   // LSCM over welded vertices (a sliver whose short edge welded shut keeps its own corners), as
   // unwrap parameterizes curved charts; UVs in texels, 3 per triangle.
   bool parameterize(const std::vector<std::uint32_t>& g, double density,
                     std::vector<glm::dvec2>& uv) const {
-    // Chart vertex per welded vertex (0 ..) and per own corner (1 ..): kept per thread, each
-    // entry valid while its stamp is this call's.
-    struct Numbering {
-      std::vector<std::uint32_t> index, stamp;
-      std::uint32_t call = 0;
-    };
-    static thread_local Numbering numbering;
-    Numbering& num = numbering;
-    if (num.index.size() != 2 * scene_.positions.size()) {
-      num.index.assign(2 * scene_.positions.size(), 0);
-      num.stamp.assign(2 * scene_.positions.size(), 0);
-      num.call = 0;
-    }
-    ++num.call;
+    Numbering& num = numbering();
     std::vector<glm::dvec3> positions;
     std::vector<glm::uvec3> triangles;
     triangles.reserve(g.size());
     for (std::uint32_t t : g) {
-      std::size_t key[3];
-      for (int k = 0; k < 3; ++k) key[k] = adjacency_.weldedVertex[scene_.triangles[t][k]];
-      if (key[0] == key[1] || key[1] == key[2] || key[0] == key[2])
-        for (int k = 0; k < 3; ++k) key[k] = scene_.positions.size() + scene_.triangles[t][k];
       glm::uvec3 tri;
       for (int k = 0; k < 3; ++k) {
-        if (num.stamp[key[k]] != num.call) {
-          num.stamp[key[k]] = num.call;
-          num.index[key[k]] = static_cast<std::uint32_t>(positions.size());
+        const std::uint32_t key = keys_[t][k];
+        if (num.stamp[key] != num.call) {
+          num.stamp[key] = num.call;
+          num.index[key] = static_cast<std::uint32_t>(positions.size());
           positions.push_back(triangleCorner(scene_, t, k));
         }
-        tri[k] = num.index[key[k]];
+        tri[k] = num.index[key];
       }
       triangles.push_back(tri);
     }
@@ -386,38 +603,55 @@ class Merger {
     return true;
   }
 
-  // No fold, the density within maxDensityDeviation (area-weighted RMS; three times that on any
+  // Judges a union's draft, scaled so that its UV area is its 3D area at the target density:
+  // no fold, the density within maxDensityDeviation (area-weighted RMS; three times that on any
   // triangle), the mean stretch within maxStretch and each triangle's within stretchCap, no
-  // overlap.
-  int acceptable(const std::vector<std::uint32_t>& g, const std::vector<glm::dvec2>& uv,
-                 double density, double stretchCap, Distortions& stats) const {
+  // overlap; or within the relaxed bounds (kRelaxed). Fills `metrics` and scales the draft's
+  // UVs where it passes.
+  // Long: the bounds, one after another, as unwrap's own acceptance has them.
+  Verdict judge(const std::vector<std::uint32_t>& g, double density, double stretchCap,
+                Draft& draft, ChartMetrics& metrics) const {
     const double maxDeviation = kRelaxed * options_.maxDensityDeviation;
     const double maxStretch = 1.0 + kRelaxed * (options_.maxStretch - 1.0);
-    double stretchSum = 0.0, areaSum = 0.0, deviationSq = 0.0, worstDeviation = 0.0;
+    draft.metric.resize(g.size());
+    double area = 0.0, ratioSum = 0.0, ratioSqSum = 0.0, stretchSum = 0.0, worst = 0.0;
+    double lowRatio = INFINITY, highRatio = 0.0;
     for (std::size_t i = 0; i < g.size(); ++i) {
-      const std::uint32_t t = g[i];
-      const glm::dvec3 p[3] = {triangleCorner(scene_, t, 0), triangleCorner(scene_, t, 1),
-                               triangleCorner(scene_, t, 2)};
-      const glm::dvec2* q = &uv[3 * i];
-      const glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
-      if (!(e1.x * e2.y - e1.y * e2.x > 0)) return 0;
-      const Distortion d = triangleDistortion(p, q);
-      const double deviation = d.density() / density - 1.0;
-      if (std::abs(deviation) > 3.0 * maxDeviation) return 0;
-      if (!(d.stretch() <= stretchCap)) return 0;
-      worstDeviation = std::max(worstDeviation, std::abs(deviation));
-      const double area = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
-      deviationSq += deviation * deviation * area;
-      stretchSum += d.stretch() * area;
-      areaSum += area;
+      TriangleMetric& m = draft.metric[i];
+      if (draft.moved.empty() || draft.moved[i]) {
+        const glm::dvec2* q = &draft.uv[3 * i];
+        const glm::dvec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
+        if (!(e1.x * e2.y - e1.y * e2.x > 0)) return Verdict::kFails;  // folded
+        m = metricOf(g[i], q, density);
+        if (!(m.stretch <= stretchCap)) return Verdict::kFails;
+      }
+      area += m.area;
+      ratioSum += m.ratio * m.area;
+      ratioSqSum += m.ratio * m.ratio * m.area;
+      stretchSum += m.stretch * m.area;
+      worst = std::max(worst, m.stretch);
+      lowRatio = std::min(lowRatio, m.ratio);
+      highRatio = std::max(highRatio, m.ratio);
     }
-    if (!(areaSum > 0)) return 0;
-    const double rms = std::sqrt(deviationSq / areaSum), mean = stretchSum / areaSum;
-    if (rms > maxDeviation || mean > maxStretch || anyOverlap(uv)) return 0;
-    stats = {areaSum, deviationSq, stretchSum};
+    if (!(area > 0) || !(ratioSqSum > 0)) return Verdict::kFails;
+    // UV area = density^2 x the sum of area x ratio^2.
+    const double scale = std::sqrt(area / ratioSqSum);
+    const double deviationSq =
+        std::max(0.0, scale * scale * ratioSqSum - 2.0 * scale * ratioSum + area);
+    const double worstDeviation =
+        std::max(std::abs(scale * highRatio - 1.0), std::abs(scale * lowRatio - 1.0));
+    const double rms = std::sqrt(deviationSq / area), mean = stretchSum / area;
+    if (worstDeviation > 3.0 * maxDeviation || rms > maxDeviation) return Verdict::kFailsDensity;
+    if (mean > maxStretch || anyOverlap(draft.uv, draft.moved)) return Verdict::kFails;
+    for (glm::dvec2& p : draft.uv) p *= scale;
+    for (TriangleMetric& m : draft.metric) m.ratio *= scale;
+    metrics.triangles = std::move(draft.metric);
+    metrics.sums = {area, deviationSq, stretchSum};
+    metrics.worstStretch = worst;
+    metrics.folds = false;
     const bool strict = rms <= options_.maxDensityDeviation && mean <= options_.maxStretch &&
                         worstDeviation <= 3.0 * options_.maxDensityDeviation;
-    return strict ? 1 : 2;
+    return strict ? Verdict::kStrict : Verdict::kRelaxed;
   }
 
   const Scene& scene_;
@@ -425,10 +659,12 @@ class Merger {
   const UnwrapOptions& options_;
   Charts& charts_;
   std::vector<std::uint8_t> alive_;
-  std::vector<Distortions> stats_;                    // per chart
-  std::vector<double> worstStretch_;                  // per chart: worstStretch
-  std::vector<std::map<std::uint32_t, Link>> links_;  // per chart: its neighbours
-  Distortions total_;                                 // over the scene's charts
+  std::vector<ChartMetrics> metrics_;                   // per chart
+  std::vector<std::map<std::uint32_t, Link>> links_;    // per chart: its neighbours
+  Distortions total_;                                   // over the scene's charts
+  std::vector<std::array<std::uint32_t, 3>> keys_;      // per triangle: its corners' keys
+  std::vector<std::uint32_t> slot_;                     // per triangle: its place in its chart
+  std::vector<std::uint32_t> keyStart_, keyTriangles_;  // per key: the triangles using it
   // Pairs (lower index first) whose union failed: not tried again, even after one of the two
   // grew (retrying re-solved a large chart's union round after round for a few merges more:
   // the ship, 5716 charts against 5730 for half the merging time).

@@ -1,132 +1,156 @@
 // Least squares conformal maps (Levy, Petitjean, Ray and Maillot, "Least Squares Conformal Maps
 // for Automatic Texture Atlas Generation", SIGGRAPH 2002).
 //
-// Per triangle, the complex equation sum_j W_j U_j = 0 with W_j the rotated edge opposite
-// vertex j in the triangle's own plane, weighted by 1/sqrt(2 area); two vertices far apart are
-// pinned and the rest solved in the least-squares sense through the normal equations, in
-// complex numbers.
+// Per triangle, the complex equation sum_j W_j z_j = 0 (z = u + iv) with W_j the rotated edge
+// opposite vertex j in the triangle's own plane, weighted by 1/sqrt(2 area); some vertices are
+// held (two far apart, or those a caller gives) and the rest solved in the least-squares sense
+// through the normal equations. Those are Hermitian, H_ik = sum over triangles of
+// conj(W_i) W_k: one complex unknown per vertex, half the size of the real system (u and v
+// apart) and a quarter of its entries, assembled straight from the triangles.
 #include "unwrap/lscm.h"
 
-#include <algorithm>
 #include <cmath>
 #include <complex>
-#include <cstdint>
-#include <utility>
 
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
 namespace lightbake {
-
 namespace {
 
-// Below this many vertices a part of the dissection is not cut further.
-constexpr std::size_t kDissectionLeaf = 16;
+using Complex = std::complex<double>;
 
-// A fill-reducing order for the normal matrix, by nested dissection on the geometry: the
-// unknowns are split at the median of their longest 3D extent, the vertices of the upper half
-// that border the lower half become the separator, which goes last, and both halves are
-// ordered the same way first. The matrix's graph is the mesh's, so this gives the
-// near-minimal fill that a general minimum-degree ordering finds, for a fraction of its cost.
-// Returns the new column of each unknown; `vertexOf` gives an unknown's vertex.
-class Dissection {
- public:
-  Dissection(const std::vector<glm::dvec3>& positions, const std::vector<glm::uvec3>& triangles,
-             const std::vector<int>& column, const std::vector<std::uint32_t>& vertexOf)
-      : positions_(positions), vertexOf_(vertexOf), stamp_(vertexOf.size(), 0) {
-    const std::size_t unknowns = vertexOf.size();
-    first_.assign(unknowns + 1, 0);
-    auto forEachLink = [&](auto visit) {
-      for (const glm::uvec3& t : triangles)
-        for (int j = 0; j < 3; ++j) {
-          const int a = column[t[j]], b = column[t[(j + 1) % 3]];
-          if (a >= 0 && b >= 0) visit(a, b);
-        }
-    };
-    forEachLink([&](int a, int b) {
-      ++first_[a + 1];
-      ++first_[b + 1];
-    });
-    for (std::size_t i = 0; i < unknowns; ++i) first_[i + 1] += first_[i];
-    neighbours_.resize(first_[unknowns]);
-    std::vector<std::uint32_t> fill(first_.begin(), first_.end() - 1);
-    forEachLink([&](int a, int b) {
-      neighbours_[fill[a]++] = b;
-      neighbours_[fill[b]++] = a;
-    });
+// The triangle's coefficients W_j; false for a triangle without area.
+bool lscmCoefficients(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2,
+                      Complex w[3]) {
+  const glm::dvec3 e1 = p1 - p0, e2 = p2 - p0;
+  const double len1 = glm::length(e1);
+  const glm::dvec3 normal = glm::cross(e1, e2);
+  const double twiceArea = glm::length(normal);
+  if (!(len1 > 0) || !(twiceArea > 0)) return false;
+  // The triangle in its own 2D frame.
+  const glm::dvec3 xAxis = e1 / len1;
+  const glm::dvec3 yAxis = glm::cross(normal / twiceArea, xAxis);
+  const glm::dvec2 q[3] = {glm::dvec2(0.0), glm::dvec2(len1, 0.0),
+                           glm::dvec2(glm::dot(e2, xAxis), glm::dot(e2, yAxis))};
+  const double weight = 1.0 / std::sqrt(twiceArea);
+  for (int j = 0; j < 3; ++j) {
+    const glm::dvec2 d = (q[(j + 2) % 3] - q[(j + 1) % 3]) * weight;  // W_j
+    w[j] = Complex(d.x, d.y);
   }
+  return true;
+}
 
-  std::vector<int> newColumns() {
-    std::vector<int> work(vertexOf_.size());
-    for (std::size_t i = 0; i < work.size(); ++i) work[i] = static_cast<int>(i);
-    order_.clear();
-    order_.reserve(work.size());
-    dissect(work.data(), work.data() + work.size());
-    std::vector<int> newColumn(work.size());
-    for (std::size_t k = 0; k < order_.size(); ++k) newColumn[order_[k]] = static_cast<int>(k);
-    return newColumn;
+// A reverse Cuthill-McKee order of the unknowns (breadth first from a vertex of least degree,
+// neighbours by degree, reversed), over the graph of the triangles' free corners: a mesh's
+// normal matrix then factors with fill like a band's, without the minimum-degree ordering that
+// costs more than the factorization at these sizes. order[rank] = the unknown; rank[unknown].
+std::vector<int> bandOrder(const std::vector<glm::uvec3>& triangles, const std::vector<int>& column,
+                           int unknowns) {
+  std::vector<int> start(static_cast<std::size_t>(unknowns) + 1, 0);
+  for (const glm::uvec3& t : triangles)
+    for (int i = 0; i < 3; ++i)
+      if (column[t[i]] >= 0)
+        for (int k = 0; k < 3; ++k)
+          if (k != i && column[t[k]] >= 0) ++start[column[t[i]] + 1];
+  for (int c = 0; c < unknowns; ++c) start[c + 1] += start[c];
+  std::vector<int> fill(start.begin(), start.end() - 1), next(start.back());
+  for (const glm::uvec3& t : triangles)
+    for (int i = 0; i < 3; ++i)
+      if (column[t[i]] >= 0)
+        for (int k = 0; k < 3; ++k)
+          if (k != i && column[t[k]] >= 0) next[fill[column[t[i]]]++] = column[t[k]];
+  // Degree: distinct neighbours are not needed, the count of incidences orders as well.
+  auto degree = [&](int c) { return start[c + 1] - start[c]; };
+  std::vector<int> order;
+  order.reserve(unknowns);
+  std::vector<std::uint8_t> placed(unknowns, 0);
+  std::vector<int> byDegree(unknowns);
+  for (int c = 0; c < unknowns; ++c) byDegree[c] = c;
+  std::stable_sort(byDegree.begin(), byDegree.end(),
+                   [&](int x, int y) { return degree(x) < degree(y); });
+  std::vector<int> around;
+  for (int seed : byDegree) {
+    if (placed[seed]) continue;
+    placed[seed] = 1;
+    for (std::size_t head = order.size(), end = (order.push_back(seed), order.size()); head < end;
+         head = end, end = order.size())
+      for (std::size_t q = head; q < end; ++q) {
+        around.clear();
+        for (int e = start[order[q]]; e < start[order[q] + 1]; ++e)
+          if (!placed[next[e]]) {
+            placed[next[e]] = 1;
+            around.push_back(next[e]);
+          }
+        std::stable_sort(around.begin(), around.end(),
+                         [&](int x, int y) { return degree(x) < degree(y); });
+        order.insert(order.end(), around.begin(), around.end());
+      }
   }
+  std::vector<int> rank(unknowns);
+  for (int r = 0; r < unknowns; ++r) rank[order[unknowns - 1 - r]] = r;
+  return rank;
+}
 
- private:
-  void dissect(int* begin, int* end) {
-    const auto size = static_cast<std::size_t>(end - begin);
-    if (size <= kDissectionLeaf) {
-      order_.insert(order_.end(), begin, end);
-      return;
+// Solves for the vertices whose column is >= 0 (columns 0 .. unknowns-1), every other vertex v
+// held at heldAt(v). Empty when the system cannot be solved.
+template <typename HeldAt>
+std::vector<Complex> solveHeld(const std::vector<glm::dvec3>& positions,
+                               const std::vector<glm::uvec3>& triangles,
+                               const std::vector<int>& column, int unknowns, HeldAt&& heldAt) {
+  const Eigen::Index n = unknowns;
+  // Small systems (most charts: a few facets) are solved dense: the sparse solver's set-up
+  // costs several times the solve there.
+  constexpr Eigen::Index kDenseUnknowns = 24;
+  const bool dense = n <= kDenseUnknowns;
+  std::vector<int> rank;
+  if (dense) {
+    rank.resize(unknowns);
+    for (int c = 0; c < unknowns; ++c) rank[c] = c;
+  } else {
+    rank = bandOrder(triangles, column, unknowns);
+  }
+  std::vector<Eigen::Triplet<Complex>> entries;  // the lower triangle, by rank
+  entries.reserve(triangles.size() * 6);
+  Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(n);
+  for (const glm::uvec3& t : triangles) {
+    Complex w[3];
+    if (!lscmCoefficients(positions[t.x], positions[t.y], positions[t.z], w)) continue;
+    int r[3];
+    for (int k = 0; k < 3; ++k) r[k] = column[t[k]] < 0 ? -1 : rank[column[t[k]]];
+    Complex heldSum(0.0);
+    for (int k = 0; k < 3; ++k)
+      if (r[k] < 0) heldSum += w[k] * heldAt(t[k]);
+    for (int i = 0; i < 3; ++i) {
+      if (r[i] < 0) continue;
+      const Complex wi = std::conj(w[i]);
+      rhs[r[i]] -= wi * heldSum;
+      for (int k = 0; k < 3; ++k)
+        if (r[k] >= 0 && r[k] <= r[i]) entries.emplace_back(r[i], r[k], wi * w[k]);
     }
-    glm::dvec3 lo = at(*begin), hi = lo;
-    for (const int* u = begin; u != end; ++u) {
-      lo = glm::min(lo, at(*u));
-      hi = glm::max(hi, at(*u));
-    }
-    const glm::dvec3 extent = hi - lo;
-    const int axis =
-        extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
-    int* middle = begin + size / 2;
-    std::nth_element(begin, middle, end, [&](int a, int b) {
-      const double pa = at(a)[axis], pb = at(b)[axis];
-      return pa < pb || (pa == pb && a < b);
-    });
-    const std::uint32_t lower = ++stamps_;
-    for (const int* u = begin; u != middle; ++u) stamp_[*u] = lower;
-    // The upper half's vertices with a neighbour in the lower half: the separator, moved last.
-    int* separator = std::stable_partition(middle, end, [&](int u) {
-      for (std::uint32_t k = first_[u]; k < first_[u + 1]; ++k)
-        if (stamp_[neighbours_[k]] == lower) return false;
-      return true;
-    });
-    dissect(begin, middle);
-    dissect(middle, separator);
-    order_.insert(order_.end(), separator, end);
   }
-
-  glm::dvec3 at(int unknown) const { return positions_[vertexOf_[unknown]]; }
-
-  const std::vector<glm::dvec3>& positions_;
-  const std::vector<std::uint32_t>& vertexOf_;
-  std::vector<std::uint32_t> first_, neighbours_;  // each unknown's neighbours (with repeats)
-  std::vector<std::uint32_t> stamp_;
-  std::uint32_t stamps_ = 0;
-  std::vector<int> order_;
-};
-
-// Pins: the two vertices furthest apart along the mesh's longest bounding-box axis.
-std::pair<std::size_t, std::size_t> pinsOf(const std::vector<glm::dvec3>& positions) {
-  glm::dvec3 lo = positions[0], hi = positions[0];
-  for (const glm::dvec3& p : positions) {
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
+  Eigen::VectorXcd z;
+  if (dense) {
+    Eigen::MatrixXcd h = Eigen::MatrixXcd::Zero(n, n);
+    for (const Eigen::Triplet<Complex>& e : entries) h(e.row(), e.col()) += e.value();
+    const Eigen::LDLT<Eigen::MatrixXcd, Eigen::Lower> solver(h);
+    if (solver.info() != Eigen::Success) return {};
+    z = solver.solve(rhs);
+  } else {
+    Eigen::SparseMatrix<Complex> h(n, n);
+    h.setFromTriplets(entries.begin(), entries.end());
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<Complex>, Eigen::Lower,
+                                Eigen::NaturalOrdering<int>>
+        solver(h);
+    if (solver.info() != Eigen::Success) return {};
+    z = solver.solve(rhs);
+    if (solver.info() != Eigen::Success) return {};
   }
-  const glm::dvec3 extent = hi - lo;
-  const int axis =
-      extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
-  std::size_t pin0 = 0, pin1 = 0;
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    if (positions[i][axis] < positions[pin0][axis]) pin0 = i;
-    if (positions[i][axis] > positions[pin1][axis]) pin1 = i;
-  }
-  return {pin0, pin1};
+  if (!z.allFinite()) return {};
+  std::vector<Complex> out(unknowns);
+  for (int c = 0; c < unknowns; ++c) out[c] = z[rank[c]];
+  return out;
 }
 
 }  // namespace
@@ -136,96 +160,39 @@ std::vector<glm::dvec2> lscm(const std::vector<glm::dvec3>& positions,
   const std::size_t n = positions.size();
   if (n < 3 || triangles.empty()) return {};
 
-  const std::pair<std::size_t, std::size_t> pins = pinsOf(positions);
-  const std::size_t pin0 = pins.first, pin1 = pins.second;
+  // Pins: the two vertices furthest apart along the mesh's longest bounding-box axis.
+  glm::dvec3 lo = positions[0], hi = positions[0];
+  for (const glm::dvec3& p : positions) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  const glm::dvec3 extent = hi - lo;
+  const int axis =
+      extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
+  std::size_t pin0 = 0, pin1 = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (positions[i][axis] < positions[pin0][axis]) pin0 = i;
+    if (positions[i][axis] > positions[pin1][axis]) pin1 = i;
+  }
   if (pin0 == pin1) return {};
   const double pinDistance = glm::length(positions[pin1] - positions[pin0]);
 
-  // Unknowns: U = u + i v of every vertex except the pins. The energy is |C U + C_p U_p|^2
-  // with one complex row per triangle; its normal equations (C^H C) U = -C^H C_p U_p are
-  // assembled per triangle straight into the Hermitian matrix, half the size of the real
-  // system of (u, v) pairs with the same solution, and factored once.
-  using Complex = std::complex<double>;
+  // Unknowns: every vertex but the pins.
   std::vector<int> column(n, -1);
   int unknowns = 0;
   for (std::size_t i = 0; i < n; ++i)
     if (i != pin0 && i != pin1) column[i] = unknowns++;
-  // Small charts (most of a level's curved ones: a few facets) are solved dense: the sparse
-  // solver's set-up (ordering, symbolic factorization, allocations) costs several times the
-  // solve there. Larger ones are numbered in a fill-reducing order first.
-  constexpr int kDenseUnknowns = 32;
-  if (unknowns > kDenseUnknowns) {
-    std::vector<std::uint32_t> vertexOf(static_cast<std::size_t>(unknowns));
-    for (std::size_t i = 0; i < n; ++i)
-      if (column[i] >= 0) vertexOf[column[i]] = static_cast<std::uint32_t>(i);
-    const std::vector<int> newColumn =
-        Dissection(positions, triangles, column, vertexOf).newColumns();
-    for (int& c : column)
-      if (c >= 0) c = newColumn[c];
-  }
-  const Complex pinned[2] = {Complex(0.0), Complex(pinDistance, 0.0)};
-  auto pinValue = [&](std::size_t i) { return i == pin0 ? pinned[0] : pinned[1]; };
-
-  std::vector<Eigen::Triplet<Complex>> entries;  // lower triangle of C^H C
-  entries.reserve(triangles.size() * 6);
-  Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(unknowns);
-  for (const glm::uvec3& t : triangles) {
-    const glm::dvec3 p0 = positions[t.x], p1 = positions[t.y], p2 = positions[t.z];
-    // The triangle in its own 2D frame.
-    const glm::dvec3 e1 = p1 - p0, e2 = p2 - p0;
-    const double len1 = glm::length(e1);
-    const glm::dvec3 normal = glm::cross(e1, e2);
-    const double twiceArea = glm::length(normal);
-    if (!(len1 > 0) || !(twiceArea > 0)) continue;
-    const glm::dvec3 xAxis = e1 / len1;
-    const glm::dvec3 yAxis = glm::cross(normal / twiceArea, xAxis);
-    const glm::dvec2 q[3] = {glm::dvec2(0.0), glm::dvec2(len1, 0.0),
-                             glm::dvec2(glm::dot(e2, xAxis), glm::dot(e2, yAxis))};
-    const double weight = 1.0 / std::sqrt(twiceArea);
-    // W_j = (x_{j+2} - x_{j+1}) + i (y_{j+2} - y_{j+1}), the row's coefficient of vertex j.
-    Complex w[3];
-    for (int j = 0; j < 3; ++j) {
-      const glm::dvec2 d = (q[(j + 2) % 3] - q[(j + 1) % 3]) * weight;
-      w[j] = Complex(d.x, d.y);
-    }
-    Complex pinnedPart(0.0);  // the row's known part, C_p U_p
-    for (int j = 0; j < 3; ++j)
-      if (column[t[j]] < 0) pinnedPart += w[j] * pinValue(t[j]);
-    for (int j = 0; j < 3; ++j) {
-      const int r = column[t[j]];
-      if (r < 0) continue;
-      rhs[r] -= std::conj(w[j]) * pinnedPart;
-      for (int k = 0; k < 3; ++k) {
-        const int c = column[t[k]];
-        if (c >= 0 && c <= r) entries.emplace_back(r, c, std::conj(w[j]) * w[k]);
-      }
-    }
-  }
   std::vector<glm::dvec2> uv(n);
-  uv[pin0] = glm::dvec2(pinned[0].real(), pinned[0].imag());
-  uv[pin1] = glm::dvec2(pinned[1].real(), pinned[1].imag());
-  Eigen::VectorXcd x;
-  // With two vertices pinned the matrix is positive definite: Cholesky needs no pivoting.
-  if (unknowns > 0 && unknowns <= kDenseUnknowns) {
-    Eigen::MatrixXcd normalMatrix = Eigen::MatrixXcd::Zero(unknowns, unknowns);
-    for (const Eigen::Triplet<Complex>& e : entries) normalMatrix(e.row(), e.col()) += e.value();
-    const Eigen::LLT<Eigen::MatrixXcd, Eigen::Lower> solver(normalMatrix);
-    if (solver.info() != Eigen::Success) return {};
-    x = solver.solve(rhs);
-  } else if (unknowns > 0) {
-    Eigen::SparseMatrix<Complex> normalMatrix(unknowns, unknowns);
-    normalMatrix.setFromTriplets(entries.begin(), entries.end());
-    // The columns are in dissection order already.
-    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<Complex>, Eigen::Lower,
-                                Eigen::NaturalOrdering<int>>
-        solver(normalMatrix);
-    if (solver.info() != Eigen::Success) return {};
-    x = solver.solve(rhs);
-    if (solver.info() != Eigen::Success) return {};
+  uv[pin0] = glm::dvec2(0.0);
+  uv[pin1] = glm::dvec2(pinDistance, 0.0);
+  if (unknowns > 0) {
+    const std::vector<Complex> z =
+        solveHeld(positions, triangles, column, unknowns,
+                  [&](std::size_t v) { return v == pin0 ? Complex(0.0) : Complex(pinDistance); });
+    if (z.empty()) return {};
+    for (std::size_t i = 0; i < n; ++i)
+      if (column[i] >= 0) uv[i] = glm::dvec2(z[column[i]].real(), z[column[i]].imag());
   }
-  if (!x.allFinite()) return {};
-  for (std::size_t i = 0; i < n; ++i)
-    if (column[i] >= 0) uv[i] = glm::dvec2(x[column[i]].real(), x[column[i]].imag());
   // Orientation and scale: same winding as in 3D, UV area = 3D area.
   double areaUV = 0.0, area3D = 0.0;
   for (const glm::uvec3& t : triangles) {
@@ -238,6 +205,23 @@ std::vector<glm::dvec2> lscm(const std::vector<glm::dvec3>& positions,
   const double flip = areaUV < 0 ? -1.0 : 1.0;
   const double scale = std::sqrt(area3D / std::abs(areaUV));
   for (glm::dvec2& p : uv) p = glm::dvec2(flip * p.x, p.y) * scale;
+  return uv;
+}
+
+std::vector<glm::dvec2> lscmHeld(const std::vector<glm::dvec3>& positions,
+                                 const std::vector<glm::uvec3>& triangles, std::size_t freeCount,
+                                 const std::vector<glm::dvec2>& held) {
+  if (freeCount == 0 || held.size() < 2 || held.size() + freeCount != positions.size()) return {};
+  std::vector<int> column(positions.size(), -1);
+  for (std::size_t i = 0; i < freeCount; ++i) column[i] = static_cast<int>(i);
+  const std::vector<Complex> z =
+      solveHeld(positions, triangles, column, static_cast<int>(freeCount), [&](std::size_t v) {
+        const glm::dvec2 uv = held[v - freeCount];
+        return Complex(uv.x, uv.y);
+      });
+  if (z.empty()) return {};
+  std::vector<glm::dvec2> uv(freeCount);
+  for (std::size_t i = 0; i < freeCount; ++i) uv[i] = glm::dvec2(z[i].real(), z[i].imag());
   return uv;
 }
 

@@ -15,4 +15,13 @@ namespace lightbake {
 std::vector<glm::dvec2> lscm(const std::vector<glm::dvec3>& positions,
                              const std::vector<glm::uvec3>& triangles);
 
+// LSCM with vertices held: vertices [0, freeCount) of `positions` are solved for, every other
+// vertex v stays at held[v - freeCount] (UVs in any unit: the solution comes in the same one,
+// neither scaled nor turned). `triangles` need only be those touching a free vertex. Returns
+// the free vertices' UVs, or an empty vector when the system cannot be solved (too few held
+// vertices to fix the map).
+std::vector<glm::dvec2> lscmHeld(const std::vector<glm::dvec3>& positions,
+                                 const std::vector<glm::uvec3>& triangles, std::size_t freeCount,
+                                 const std::vector<glm::dvec2>& held);
+
 }  // namespace lightbake
