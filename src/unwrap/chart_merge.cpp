@@ -121,7 +121,7 @@ bool anyOverlap(const std::vector<glm::dvec2>& uv, const std::vector<std::uint8_
   }
   const std::size_t m = inPlay.size();
   const glm::dvec2 extent = glm::max(hi - lo, glm::dvec2(1e-12));
-  const double cell = std::max(std::sqrt(extent.x * extent.y / (2.0 * movedCount)),
+  const double cell = std::max(std::sqrt(extent.x * extent.y / (2.0 * m)),
                                std::max(extent.x, extent.y) / 1024.0);
   const int nx = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.x / cell))));
   const int ny = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.y / cell))));

@@ -9,10 +9,11 @@
 // apart) and a quarter of its entries, assembled straight from the triangles.
 #include "unwrap/lscm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
@@ -93,27 +94,76 @@ std::vector<int> bandOrder(const std::vector<glm::uvec3>& triangles, const std::
   return rank;
 }
 
+// One entry of the normal matrix's lower triangle (row >= column; entries at one place add up).
+struct Entry {
+  int row, column;
+  Complex value;
+};
+
+// a * conj(b), without the NaN recovery of std::complex's product.
+inline Complex timesConj(const Complex& a, const Complex& b) {
+  return {a.real() * b.real() + a.imag() * b.imag(), a.imag() * b.real() - a.real() * b.imag()};
+}
+
+// Solves H z = rhs for the Hermitian positive definite H of `entries` by a Cholesky
+// factorization H = L L^H within H's envelope (each row from its first entry to the diagonal):
+// in a band order the envelope is the fill, with no symbolic analysis. False where H is not
+// positive definite (a free vertex no held one reaches).
+bool solveEnvelope(int n, const std::vector<Entry>& entries, std::vector<Complex>& z) {
+  std::vector<int> first(n);
+  for (int r = 0; r < n; ++r) first[r] = r;
+  for (const Entry& e : entries) first[e.row] = std::min(first[e.row], e.column);
+  std::vector<std::size_t> offset(static_cast<std::size_t>(n) + 1, 0);
+  for (int r = 0; r < n; ++r)
+    offset[r + 1] = offset[r] + static_cast<std::size_t>(r - first[r] + 1);
+  std::vector<Complex> l(offset[n], Complex(0.0));
+  auto at = [&](int r, int c) -> Complex& { return l[offset[r] + (c - first[r])]; };
+  for (const Entry& e : entries) at(e.row, e.column) += e.value;
+  for (int i = 0; i < n; ++i) {
+    const double diagonal = at(i, i).real();
+    for (int j = first[i]; j < i; ++j) {
+      Complex sum = at(i, j);
+      for (int k = std::max(first[i], first[j]); k < j; ++k) sum -= timesConj(at(i, k), at(j, k));
+      at(i, j) = sum / at(j, j).real();
+    }
+    double d = diagonal;
+    for (int k = first[i]; k < i; ++k) d -= std::norm(at(i, k));
+    if (!(d > 1e-12 * diagonal)) return false;
+    at(i, i) = Complex(std::sqrt(d), 0.0);
+  }
+  // L y = rhs, then L^H z = y.
+  for (int i = 0; i < n; ++i) {
+    Complex sum = z[i];
+    for (int k = first[i]; k < i; ++k) sum -= at(i, k) * z[k];
+    z[i] = sum / at(i, i).real();
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    z[i] /= at(i, i).real();
+    for (int k = first[i]; k < i; ++k) z[k] -= std::conj(at(i, k)) * z[i];
+  }
+  return true;
+}
+
 // Solves for the vertices whose column is >= 0 (columns 0 .. unknowns-1), every other vertex v
 // held at heldAt(v). Empty when the system cannot be solved.
 template <typename HeldAt>
 std::vector<Complex> solveHeld(const std::vector<glm::dvec3>& positions,
                                const std::vector<glm::uvec3>& triangles,
                                const std::vector<int>& column, int unknowns, HeldAt&& heldAt) {
-  const Eigen::Index n = unknowns;
-  // Small systems (most charts: a few facets) are solved dense: the sparse solver's set-up
-  // costs several times the solve there.
-  constexpr Eigen::Index kDenseUnknowns = 24;
-  const bool dense = n <= kDenseUnknowns;
+  // Up to this size the envelope of a band order is cheap (a curved chart of a level: at most a
+  // few hundred vertices); beyond, a minimum-degree ordering's fill is worth its cost.
+  constexpr int kEnvelopeUnknowns = 3000;
+  const bool envelope = unknowns <= kEnvelopeUnknowns;
   std::vector<int> rank;
-  if (dense) {
+  if (envelope) {
+    rank = bandOrder(triangles, column, unknowns);
+  } else {
     rank.resize(unknowns);
     for (int c = 0; c < unknowns; ++c) rank[c] = c;
-  } else {
-    rank = bandOrder(triangles, column, unknowns);
   }
-  std::vector<Eigen::Triplet<Complex>> entries;  // the lower triangle, by rank
+  std::vector<Entry> entries;  // the lower triangle, by rank
   entries.reserve(triangles.size() * 6);
-  Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(n);
+  std::vector<Complex> z(unknowns, Complex(0.0));  // the right-hand side, then the solution
   for (const glm::uvec3& t : triangles) {
     Complex w[3];
     if (!lscmCoefficients(positions[t.x], positions[t.y], positions[t.z], w)) continue;
@@ -124,32 +174,30 @@ std::vector<Complex> solveHeld(const std::vector<glm::dvec3>& positions,
       if (r[k] < 0) heldSum += w[k] * heldAt(t[k]);
     for (int i = 0; i < 3; ++i) {
       if (r[i] < 0) continue;
-      const Complex wi = std::conj(w[i]);
-      rhs[r[i]] -= wi * heldSum;
+      z[r[i]] -= timesConj(heldSum, w[i]);
       for (int k = 0; k < 3; ++k)
-        if (r[k] >= 0 && r[k] <= r[i]) entries.emplace_back(r[i], r[k], wi * w[k]);
+        if (r[k] >= 0 && r[k] <= r[i]) entries.push_back({r[i], r[k], timesConj(w[k], w[i])});
     }
   }
-  Eigen::VectorXcd z;
-  if (dense) {
-    Eigen::MatrixXcd h = Eigen::MatrixXcd::Zero(n, n);
-    for (const Eigen::Triplet<Complex>& e : entries) h(e.row(), e.col()) += e.value();
-    const Eigen::LDLT<Eigen::MatrixXcd, Eigen::Lower> solver(h);
-    if (solver.info() != Eigen::Success) return {};
-    z = solver.solve(rhs);
+  if (envelope) {
+    if (!solveEnvelope(unknowns, entries, z)) return {};
   } else {
-    Eigen::SparseMatrix<Complex> h(n, n);
-    h.setFromTriplets(entries.begin(), entries.end());
-    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<Complex>, Eigen::Lower,
-                                Eigen::NaturalOrdering<int>>
-        solver(h);
+    std::vector<Eigen::Triplet<Complex>> triplets;
+    triplets.reserve(entries.size());
+    for (const Entry& e : entries) triplets.emplace_back(e.row, e.column, e.value);
+    Eigen::SparseMatrix<Complex> h(unknowns, unknowns);
+    h.setFromTriplets(triplets.begin(), triplets.end());
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<Complex>, Eigen::Lower> solver(h);
     if (solver.info() != Eigen::Success) return {};
-    z = solver.solve(rhs);
+    const Eigen::VectorXcd x = solver.solve(Eigen::Map<const Eigen::VectorXcd>(z.data(), unknowns));
     if (solver.info() != Eigen::Success) return {};
+    for (int c = 0; c < unknowns; ++c) z[c] = x[c];
   }
-  if (!z.allFinite()) return {};
   std::vector<Complex> out(unknowns);
-  for (int c = 0; c < unknowns; ++c) out[c] = z[rank[c]];
+  for (int c = 0; c < unknowns; ++c) {
+    out[c] = z[rank[c]];
+    if (!std::isfinite(out[c].real()) || !std::isfinite(out[c].imag())) return {};
+  }
   return out;
 }
 
