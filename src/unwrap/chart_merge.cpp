@@ -120,25 +120,40 @@ bool anyOverlap(const std::vector<glm::dvec2>& uv, const std::vector<std::uint8_
     if (a.x <= hi.x && a.y <= hi.y && b.x >= lo.x && b.y >= lo.y) inPlay.push_back(i);
   }
   const std::size_t m = inPlay.size();
-  const glm::dvec2 extent = glm::max(hi - lo, glm::dvec2(1e-12));
-  const double cell = std::max(std::sqrt(extent.x * extent.y / (2.0 * m)),
-                               std::max(extent.x, extent.y) / 1024.0);
-  const int nx = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.x / cell))));
-  const int ny = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.y / cell))));
-  std::vector<glm::ivec4>& range = scratch.range;  // x0, x1, y0, y1
-  std::vector<glm::dvec4>& box = scratch.box;      // x0, y0, x1, y1
-  range.resize(m);
+  std::vector<glm::dvec4>& box = scratch.box;  // x0, y0, x1, y1
   box.resize(m);
   for (std::size_t j = 0; j < m; ++j) {
     const glm::dvec2* q = &uv[3 * inPlay[j]];
     const glm::dvec2 a = glm::min(q[0], glm::min(q[1], q[2])),
                      b = glm::max(q[0], glm::max(q[1], q[2]));
     box[j] = {a.x, a.y, b.x, b.y};
-    range[j] = {std::clamp(static_cast<int>((a.x - lo.x) / cell), 0, nx - 1),
-                std::clamp(static_cast<int>((b.x - lo.x) / cell), 0, nx - 1),
-                std::clamp(static_cast<int>((a.y - lo.y) / cell), 0, ny - 1),
-                std::clamp(static_cast<int>((b.y - lo.y) / cell), 0, ny - 1)};
   }
+  // Bounds apart (touching counts as apart) cannot overlap.
+  auto test = [&](std::size_t j, std::size_t k) {
+    const glm::dvec4 &p = box[j], &q = box[k];
+    if (p.z <= q.x || q.z <= p.x || p.w <= q.y || q.w <= p.y) return false;
+    return trianglesOverlap(&uv[3 * inPlay[j]], &uv[3 * inPlay[k]]);
+  };
+  // A few triangles: each moved one against all the others, cheaper than a grid.
+  constexpr std::size_t kAllPairs = 65536;
+  if (movedCount * m <= kAllPairs) {
+    for (std::size_t j = 0; j < movedCount; ++j)
+      for (std::size_t k = j + 1; k < m; ++k)
+        if (test(j, k)) return true;
+    return false;
+  }
+  const glm::dvec2 extent = glm::max(hi - lo, glm::dvec2(1e-12));
+  const double cell =
+      std::max(std::sqrt(extent.x * extent.y / (0.5 * m)), std::max(extent.x, extent.y) / 1024.0);
+  const int nx = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.x / cell))));
+  const int ny = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.y / cell))));
+  std::vector<glm::ivec4>& range = scratch.range;  // x0, x1, y0, y1
+  range.resize(m);
+  for (std::size_t j = 0; j < m; ++j)
+    range[j] = {std::clamp(static_cast<int>((box[j].x - lo.x) / cell), 0, nx - 1),
+                std::clamp(static_cast<int>((box[j].z - lo.x) / cell), 0, nx - 1),
+                std::clamp(static_cast<int>((box[j].y - lo.y) / cell), 0, ny - 1),
+                std::clamp(static_cast<int>((box[j].w - lo.y) / cell), 0, ny - 1)};
   auto forCells = [&](std::size_t j, auto&& f) {
     for (int y = range[j].z; y <= range[j].w; ++y)
       for (int x = range[j].x; x <= range[j].y; ++x) f(static_cast<std::size_t>(y) * nx + x);
@@ -162,10 +177,7 @@ bool anyOverlap(const std::vector<glm::dvec2>& uv, const std::vector<std::uint8_
         const std::uint32_t other = members[k];
         if (stamp[other] == j) continue;
         stamp[other] = j;
-        // Bounds apart (touching counts as apart) cannot overlap.
-        const glm::dvec4 &p = box[j], &q = box[other];
-        if (p.z <= q.x || q.z <= p.x || p.w <= q.y || q.w <= p.y) continue;
-        overlap = trianglesOverlap(&uv[3 * inPlay[j]], &uv[3 * inPlay[other]]);
+        overlap = test(j, other);
       }
       members[fill[c]++] = j;
     });
