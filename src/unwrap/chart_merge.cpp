@@ -53,7 +53,8 @@ constexpr double kSceneStretch = 1.04;
 // A union of more triangles than this is not tried: its LSCM costs the most and rarely passes.
 constexpr std::size_t kMaxUnionTriangles = 512;
 // Rings of the larger chart's vertices round the seam that move when a smaller chart joins it
-// (the ship: 1 ring 5,649 charts, 2 rings 5,7xx, and each ring costs).
+// (the ship, a whole solve after every failure: 1 ring 5,640 charts, 2 rings 5,637 for more
+// solving; held solves alone: 5,754 and 5,778).
 constexpr int kRelaxRings = 1;
 
 // Two UV triangles overlap when no edge normal of either separates their interiors (shared edges
@@ -406,7 +407,9 @@ class Merger {
   }
 
   // The union of charts a and b, judged: the larger chart held (parameterizeHeld), else (or
-  // where that fails the density bounds) the whole union solved.
+  // where that fails the density bounds) the whole union solved. Held unions that failed
+  // otherwise rarely pass whole (the ship: 7 of 359 that folded, overlapped or stretched, 174
+  // of 802 beyond the density bounds).
   void tryUnion(std::uint32_t a, std::uint32_t b, Union& out) const {
     const std::vector<Chart>& cs = charts_.charts;
     const double density =
