@@ -8,8 +8,8 @@
 //   arrays): asks for transparent huge pages before the first write, so that Linux, in its
 //   common "madvise" mode, faults in 2 MiB at a time.
 // - LargeBufferAllocator, for a vector whose type can name its allocator (the packer's run
-//   masks): blocks of kLargeBufferBytes or more are mapped already backed (MAP_POPULATE), every
-//   page provided in one call.
+//   masks): blocks of kLargeBufferBytes or more get a mapping of their own, 2 MiB-aligned and
+//   advised to be huge pages (or, where the kernel refuses that, every page backed in one call).
 //
 // Both are best effort: where the system offers neither, memory is ordinary and only slower.
 #pragma once
@@ -39,9 +39,9 @@ void assignLarge(std::vector<T>& v, std::size_t n,
 // cost more than the system call.
 constexpr std::size_t kLargeBufferBytes = std::size_t(1) << 20;
 
-// `bytes` of memory (meant for kLargeBufferBytes or more), every page already backed on Linux,
-// plain operator new elsewhere; throws std::bad_alloc when the system has none. Release with
-// releaseBacked(p, bytes).
+// `bytes` of memory (meant for kLargeBufferBytes or more), on Linux a mapping of its own in huge
+// pages where the kernel gives them, plain operator new elsewhere; throws std::bad_alloc when the
+// system has none. Release with releaseBacked(p, bytes).
 void* allocateBacked(std::size_t bytes);
 void releaseBacked(void* p, std::size_t bytes);
 

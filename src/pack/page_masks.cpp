@@ -102,14 +102,22 @@ PageMasks emptyPage(int w, int h, int padding) {
       sums[at] |= std::uint64_t(1) << (j >> page.groupShift);
     }
   }
-  page.runMasks.reserve(masks.size() * page.rows);
-  page.summary.reserve(sums.size() * page.rows);
-  for (std::size_t k = 0; k < kept; ++k)
-    for (int y = 0; y < page.rows; ++y) {
-      page.runMasks.insert(page.runMasks.end(), masks.begin() + k * page.stride,
-                           masks.begin() + (k + 1) * page.stride);
-      page.summary.push_back(sums[k]);
+  // Each level's first row written, then copied over the rows after it in doubling blocks:
+  // megabytes at memory speed, not a row at a time.
+  const std::size_t stride = static_cast<std::size_t>(page.stride);
+  const std::size_t rows = static_cast<std::size_t>(page.rows);
+  page.runMasks.resize(kept * rows * stride);
+  page.summary.resize(kept * rows);
+  for (std::size_t k = 0; k < kept; ++k) {
+    std::uint64_t* level = &page.runMasks[k * rows * stride];
+    std::copy(masks.begin() + k * stride, masks.begin() + (k + 1) * stride, level);
+    for (std::size_t done = 1; done < rows;) {
+      const std::size_t n = std::min(done, rows - done);
+      std::copy(level, level + n * stride, level + done * stride);
+      done += n;
     }
+    std::fill(page.summary.begin() + k * rows, page.summary.begin() + (k + 1) * rows, sums[k]);
+  }
   return page;
 }
 

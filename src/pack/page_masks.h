@@ -10,6 +10,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <new>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -25,6 +27,27 @@ constexpr int kTopLevel = 8;
 // The lowest level a page may keep: 2^6 = 64 texels, the longest run whose level-k word comes
 // from two words of the bitmap (see updateMasks).
 constexpr int kLowestKeptLevelCap = 6;
+
+// A LargeBufferAllocator whose resize leaves the words unwritten: the run masks are written
+// once, by emptyPage, not zeroed first.
+template <typename T>
+struct UnwrittenAllocator : LargeBufferAllocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = UnwrittenAllocator<U>;
+  };
+  UnwrittenAllocator() = default;
+  template <typename U>
+  UnwrittenAllocator(const UnwrittenAllocator<U>&) {}
+  template <typename U>
+  void construct(U* p) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
 
 // The level whose mask tests runs of `length` (at least 1).
 inline int levelOf(int length) {
@@ -54,7 +77,7 @@ struct PageMasks {
   int stride = 0;    // words per mask
   int rows = 0;      // rows kept: height + 2 x padding
   // [level][row][word]: megabytes for a large page, all written when the page opens.
-  LargeVector<std::uint64_t> runMasks;
+  std::vector<std::uint64_t, UnwrittenAllocator<std::uint64_t>> runMasks;
   // Per row and level: bit b says the mask has a set bit in its words [b, b + 1) << groupShift
   // (at most 64 groups). An AND per row of a shape rules out most rows, and the x outside its
   // groups, before a mask word is read.
