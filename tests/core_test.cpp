@@ -43,6 +43,25 @@ TEST(HugePagesTest, AdviceOnRangesWithoutAWholeHugePageIsHarmless) {
   EXPECT_TRUE(std::all_of(bytes.begin(), bytes.end(), [](std::uint8_t b) { return b == 3; }));
 }
 
+// A block of kLargeBufferBytes or more gets its own mapping: zero, writable to its last byte
+// (its size no multiple of any page size), and released whole; one of them in a vector too.
+TEST(HugePagesTest, BackedBlocksAreZeroWritableAndReleased) {
+  for (int round = 0; round < 3; ++round) {
+    const std::size_t bytes = 3 * kLargeBufferBytes + 4099;
+    auto* p = static_cast<std::uint8_t*>(allocateBacked(bytes));
+    ASSERT_NE(p, nullptr);
+    EXPECT_TRUE(std::all_of(p, p + bytes, [](std::uint8_t b) { return b == 0; }));
+    std::fill(p, p + bytes, std::uint8_t(7));
+    EXPECT_EQ(p[bytes - 1], 7);
+    releaseBacked(p, bytes);
+  }
+  std::vector<std::uint64_t, LargeBufferAllocator<std::uint64_t>> words(kLargeBufferBytes / 4, 5);
+  words.push_back(6);  // grows into a second, larger block
+  EXPECT_EQ(words.front(), 5u);
+  EXPECT_EQ(words[kLargeBufferBytes / 4 - 1], 5u);
+  EXPECT_EQ(words.back(), 6u);
+}
+
 TEST(DisjointSetsTest, RootsAreTheSmallestMembers) {
   DisjointSets sets(8);
   EXPECT_TRUE(sets.unite(5, 3));

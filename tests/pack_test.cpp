@@ -25,7 +25,9 @@
 
 #include "geometry/convex_hull.h"
 #include "geometry/coverage.h"
+#include "pack/bitmap.h"
 #include "pack/pack_internal.h"
+#include "pack/page_masks.h"
 #include "test_scenes.h"
 
 namespace lightbake::test {
@@ -888,6 +890,97 @@ TEST_P(PackModes, MaxAspectBoundsTheLastPage) {
   PackOptions bad;
   bad.maxAspect = 0.5f;
   EXPECT_THROW(checkPackOptions(bad), OptionsError);
+}
+
+// A page's run masks, summaries and longest runs, as emptyPage writes them and occupy keeps
+// them, against their definitions worked out texel by texel (page_masks.h): bit i of row y's
+// level-k mask says the 2^k texels of row y from column i - padding on are free (columns and
+// rows past the sides by up to the padding count as free), and is 0 where those texels would
+// leave the span.
+TEST(PackTest, PageMasksFollowTheirDefinition) {
+  std::mt19937 rng(15);
+  for (const glm::ivec3 size : {glm::ivec3(70, 9, 2), glm::ivec3(300, 40, 2),
+                                glm::ivec3(131, 17, 5), glm::ivec3(520, 12, 0)}) {
+    const int w = size.x, h = size.y, pad = size.z;
+    packing::PageMasks page = packing::emptyPage(w, h, pad);
+    std::vector<std::uint8_t> taken(static_cast<std::size_t>(w) * h, 0);
+    auto check = [&](const char* when) {
+      for (int y = -pad; y < h + pad; ++y) {
+        auto free = [&](int x) {
+          return x < -pad || x >= w + pad ? false
+                 : x < 0 || x >= w || y < 0 || y >= h
+                     ? true
+                     : !taken[static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x)];
+        };
+        int longest = 0;
+        for (int x = -pad, run = 0; x < w + pad; ++x)
+          longest = std::max(longest, run = free(x) ? run + 1 : 0);
+        ASSERT_EQ(page.longestAt(y), longest) << when << ", row " << y;
+        for (int k = page.minLevel; k < page.levels; ++k) {
+          const std::uint64_t* m = page.mask(y, k);
+          for (int i = 0; i < 64 * page.words; ++i) {
+            bool want = i + (1 << k) <= page.span;
+            for (int d = 0; d < (1 << k) && want; ++d) want = free(i - pad + d);
+            ASSERT_EQ(((m[i >> 6] >> (i & 63)) & 1) != 0, want)
+                << when << ", row " << y << ", level " << k << ", bit " << i;
+          }
+          for (int j = 0; j < page.words; ++j)
+            if (m[j]) ASSERT_TRUE((page.summaryOf(y, k) >> (j >> page.groupShift)) & 1);
+        }
+      }
+    };
+    check("empty");
+    // Footprints dropped where their grown form meets nothing, as a search would put them.
+    for (int n = 0; n < 40; ++n) {
+      const int fw = 1 + static_cast<int>(rng() % 12), fh = 1 + static_cast<int>(rng() % 6);
+      packing::Bitmap f(fw, fh);
+      for (int y = 0; y < fh; ++y)
+        for (int x = 0; x < fw; ++x)
+          if (rng() % 4) f.set(x, y);
+      if (fw > w || fh > h) continue;
+      const glm::ivec2 at(static_cast<int>(rng() % (w - fw + 1)),
+                          static_cast<int>(rng() % (h - fh + 1)));
+      bool clear = true;
+      for (int y = 0; y < fh && clear; ++y)
+        for (int x = 0; x < fw && clear; ++x)
+          if (f.get(x, y))
+            for (int dy = -pad; dy <= pad && clear; ++dy)
+              for (int dx = -pad; dx <= pad && clear; ++dx) {
+                const int px = at.x + x + dx, py = at.y + y + dy;
+                if (px >= 0 && px < w && py >= 0 && py < h &&
+                    taken[static_cast<std::size_t>(py) * w + static_cast<std::size_t>(px)])
+                  clear = false;
+              }
+      if (!clear) continue;
+      packing::occupy(page, f, at, pad);
+      for (int y = 0; y < fh; ++y)
+        for (int x = 0; x < fw; ++x)
+          if (f.get(x, y))
+            taken[static_cast<std::size_t>(at.y + y) * w + static_cast<std::size_t>(at.x + x)] = 1;
+    }
+    long long freeCells = 0;
+    for (std::uint8_t t : taken) freeCells += !t;
+    EXPECT_EQ(page.freeCells, freeCells);
+    check("filled");
+  }
+}
+
+// A quarter turn takes texel (x, y) to (y, width - 1 - x), and only those.
+TEST(PackTest, TurnedFootprintMovesEveryTexel) {
+  std::mt19937 rng(3);
+  for (const glm::ivec2 size :
+       {glm::ivec2(1, 1), glm::ivec2(5, 70), glm::ivec2(130, 3), glm::ivec2(65, 66)}) {
+    packing::Bitmap b(size.x, size.y);
+    for (int y = 0; y < size.y; ++y)
+      for (int x = 0; x < size.x; ++x)
+        if (rng() % 3 == 0) b.set(x, y);
+    const packing::Bitmap r = packing::rotated(b);
+    ASSERT_EQ(r.width, size.y);
+    ASSERT_EQ(r.height, size.x);
+    for (int y = 0; y < r.height; ++y)
+      for (int x = 0; x < r.width; ++x)
+        ASSERT_EQ(r.get(x, y), b.get(size.x - 1 - y, x)) << x << ", " << y;
+  }
 }
 
 // Two combs, charts made by hand at 1 texel per metre, each a 40 x 8 back with teeth 4 wide and
