@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -34,7 +35,7 @@ constexpr float kOversizeScaleMargin = 0.999f;
 // rectangle it has, then moves it to whole-texel coordinates just above the origin.
 void orient(Chart& chart, float quantaPerTexel) {
   std::vector<glm::dvec2> points(chart.uvs.begin(), chart.uvs.end());
-  const std::vector<glm::dvec2> hull = convexHull(points);
+  const std::vector<glm::dvec2> hull = convexHull(std::move(points));
   auto boxArea = [&](const glm::dvec2& axis) {
     const glm::dvec2 normal(-axis.y, axis.x);
     double lo0 = INFINITY, hi0 = -INFINITY, lo1 = INFINITY, hi1 = -INFINITY;
