@@ -16,6 +16,10 @@ namespace {
 // How many rows from where a rectangle last fitted its search takes the shortcut through what it
 // learnt there (see RectangleCache::Rectangle::lastBits).
 constexpr int kNearRows = 4;
+// How many of a shape's tests, at most, narrow the groups of x before its row is tested 64 x at a
+// time (see fitInRow): 16 took zdm2's pack 1.06x and the ship's 1.11x faster than all of them, 24
+// 1.05x and 1.08x, 8 0.99x and 1.08x.
+constexpr int kFilterTests = 16;
 
 // Bit b says the test's run fits from mask bit i + b of `m`, a mask of its level.
 inline std::uint64_t runsFrom(const std::uint64_t* m, const Shape::Test& test, int i) {
@@ -79,7 +83,10 @@ int fitInRow(const PageMasks& page, const Shape& shape, int padding, int y, int&
   // x + start on, so x lies in the mask's groups shifted back by that many words' groups, or
   // one more when that is not a whole number of groups.
   std::uint64_t groups = range.groups;
-  for (int t = 0; t < testCount && groups; ++t) {
+  // Only the first kFilterTests: the rest gain little on what they leave (firstFit tests them all
+  // anyway), and a long thin chart with a hundred runs would pay for each at every row.
+  const int setupTests = std::min(testCount, kFilterTests);
+  for (int t = 0; t < setupTests && groups; ++t) {
     const Shape::Test& test = tests[t];
     const int py = top + test.row;
     if (page.longestAt(py) < test.need) {
