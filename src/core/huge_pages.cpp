@@ -9,12 +9,14 @@
 
 namespace lightbake {
 
+#if defined(__linux__)
 namespace {
 
 // The size of a huge page on x86-64 and most ARM64 kernels.
 constexpr std::size_t kHuge = std::size_t(1) << 21;
 
 }  // namespace
+#endif
 
 void adviseHugePages(void* p, std::size_t bytes) {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
