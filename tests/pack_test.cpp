@@ -928,7 +928,9 @@ TEST(PackTest, PageMasksFollowTheirDefinition) {
                 << when << ", row " << y << ", level " << k << ", bit " << i;
           }
           for (int j = 0; j < page.words; ++j)
-            if (m[j]) ASSERT_TRUE((page.summaryOf(y, k) >> (j >> page.groupShift)) & 1);
+            if (m[j]) {
+              ASSERT_TRUE((page.summaryOf(y, k) >> (j >> page.groupShift)) & 1);
+            }
         }
       }
     };
