@@ -476,18 +476,20 @@ class ContactCutter {
     return glm::length(out.b - out.a) > eps_;
   }
 
-  // Clips a segment to a convex counter-clockwise polygon grown by `grow` (shrunk when
-  // negative); false when less than eps_ of it is left.
-  template <typename Polygon>
-  bool clip(const Polygon& polygon, Segment& seg, double grow) const {
+  // Clips a segment to a convex counter-clockwise polygon of `count` edges grown by `grow`
+  // (shrunk when negative); false when less than eps_ of it is left. edge(i, from, along, len)
+  // gives edge i's start, vector and length.
+  template <typename Edge>
+  bool clipToEdges(std::size_t count, Edge edge, Segment& seg, double grow) const {
     double t0 = 0.0, t1 = 1.0;
     const glm::dvec2 d = seg.b - seg.a;
-    for (std::size_t i = 0; i < polygon.size(); ++i) {
-      const glm::dvec2 e = polygon[(i + 1) % polygon.size()] - polygon[i];
-      const double len = glm::length(e);
+    for (std::size_t i = 0; i < count; ++i) {
+      glm::dvec2 from, e;
+      double len = 0.0;
+      edge(i, from, e, len);
       if (len == 0.0) continue;
-      // Inside: cross(e, p - polygon[i]) / len >= -grow.
-      const double at = cross2(e, seg.a - polygon[i]) / len + grow;
+      // Inside: cross(e, p - from) / len >= -grow.
+      const double at = cross2(e, seg.a - from) / len + grow;
       const double rate = cross2(e, d) / len;
       if (rate == 0.0) {
         if (at < 0.0) return false;
@@ -506,6 +508,18 @@ class ContactCutter {
     return true;
   }
 
+  template <typename Polygon>
+  bool clip(const Polygon& polygon, Segment& seg, double grow) const {
+    return clipToEdges(
+        polygon.size(),
+        [&](std::size_t i, glm::dvec2& from, glm::dvec2& along, double& len) {
+          from = polygon[i];
+          along = polygon[(i + 1) % polygon.size()] - polygon[i];
+          len = glm::length(along);
+        },
+        seg, grow);
+  }
+
   // T's outline in its frame, each edge's vector and length worked out once for the receiver
   // (the same values clip and edgeAlong would work out for each candidate).
   struct Outline {
@@ -522,29 +536,14 @@ class ContactCutter {
 
   // clip, to T's outline.
   bool clip(const Outline& outline, Segment& seg, double grow) const {
-    double t0 = 0.0, t1 = 1.0;
-    const glm::dvec2 d = seg.b - seg.a;
-    for (int i = 0; i < 3; ++i) {
-      const glm::dvec2 e = outline.along[i];
-      const double len = outline.length[i];
-      if (len == 0.0) continue;
-      const double at = cross2(e, seg.a - outline.from[i]) / len + grow;
-      const double rate = cross2(e, d) / len;
-      if (rate == 0.0) {
-        if (at < 0.0) return false;
-        continue;
-      }
-      const double hit = -at / rate;
-      if (rate > 0.0)
-        t0 = std::max(t0, hit);
-      else
-        t1 = std::min(t1, hit);
-      if (t0 >= t1) return false;
-    }
-    const Segment clipped{seg.a + t0 * d, seg.a + t1 * d};
-    if (glm::length(clipped.b - clipped.a) <= eps_) return false;
-    seg = clipped;
-    return true;
+    return clipToEdges(
+        3,
+        [&](std::size_t i, glm::dvec2& from, glm::dvec2& along, double& len) {
+          from = outline.from[i];
+          along = outline.along[i];
+          len = outline.length[i];
+        },
+        seg, grow);
   }
 
   // The edge of T the segment lies along, or -1. A line through one of T's corners runs within
