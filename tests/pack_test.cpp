@@ -1281,20 +1281,23 @@ void guillotine(glm::ivec4 r, int depth, std::mt19937& rng, std::vector<glm::ive
   guillotine(b, depth - 1, rng, out);
 }
 
-// The rectangles as a scene and hand-made charts, one per rectangle (two triangles), far apart.
-std::pair<Scene, Charts> rectangleCharts(const std::vector<glm::ivec4>& rects) {
+// Charts each the union of some rectangles (two triangles each), far apart in the scene.
+std::pair<Scene, Charts> rectangleUnionCharts(const std::vector<std::vector<glm::ivec4>>& unions) {
   MeshData mesh;
-  for (std::size_t k = 0; k < rects.size(); ++k) {
-    const float dx = 1000.0f * static_cast<float>(k);
-    const glm::vec4 r(rects[k]);
-    const auto first = static_cast<std::uint32_t>(mesh.positions.size());
-    for (const glm::vec3& p : {glm::vec3(dx + r.x, 0, r.y), glm::vec3(dx + r.x, 0, r.w),
-                               glm::vec3(dx + r.z, 0, r.w), glm::vec3(dx + r.z, 0, r.y)}) {
-      mesh.positions.push_back(p);
-      mesh.normals.push_back(glm::vec3(0, 1, 0));
+  std::vector<int> chartOf;
+  for (std::size_t k = 0; k < unions.size(); ++k)
+    for (const glm::ivec4& ri : unions[k]) {
+      const float dx = 1000.0f * static_cast<float>(k);
+      const glm::vec4 r(ri);
+      const auto first = static_cast<std::uint32_t>(mesh.positions.size());
+      for (const glm::vec3& p : {glm::vec3(dx + r.x, 0, r.y), glm::vec3(dx + r.x, 0, r.w),
+                                 glm::vec3(dx + r.z, 0, r.w), glm::vec3(dx + r.z, 0, r.y)}) {
+        mesh.positions.push_back(p);
+        mesh.normals.push_back(glm::vec3(0, 1, 0));
+      }
+      for (std::uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) mesh.indices.push_back(first + i);
+      chartOf.insert(chartOf.end(), 2, static_cast<int>(k));
     }
-    for (std::uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) mesh.indices.push_back(first + i);
-  }
   GltfBuilder b;
   b.addNode({{"mesh", b.addMesh({mesh})}});
   Scene scene = loadBuilt(b);
@@ -1302,9 +1305,9 @@ std::pair<Scene, Charts> rectangleCharts(const std::vector<glm::ivec4>& rects) {
   charts.mode = UnwrapMode::Charts;
   charts.texelsPerUnit = 1.0f;
   charts.chartOfTriangle.assign(scene.triangles.size(), 0);
-  charts.charts.resize(rects.size());
+  charts.charts.resize(unions.size());
   for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
-    const int c = static_cast<int>(t / 2);
+    const int c = chartOf[t];
     charts.chartOfTriangle[t] = c;
     charts.charts[c].triangles.push_back(t);
     for (int k = 0; k < 3; ++k) {
@@ -1313,6 +1316,13 @@ std::pair<Scene, Charts> rectangleCharts(const std::vector<glm::ivec4>& rects) {
     }
   }
   return {std::move(scene), std::move(charts)};
+}
+
+// The rectangles as a scene and hand-made charts, one per rectangle (two triangles), far apart.
+std::pair<Scene, Charts> rectangleCharts(const std::vector<glm::ivec4>& rects) {
+  std::vector<std::vector<glm::ivec4>> unions;
+  for (const glm::ivec4& r : rects) unions.push_back({r});
+  return rectangleUnionCharts(unions);
 }
 
 TEST(PackTest, FewChartsSearchFindsTheTightPage) {
@@ -1371,43 +1381,6 @@ TEST(PackTest, LastPagesAroundTheSearchBoundsPackCleanly) {
     oneThread.execute([&, &scene = scene, &charts = charts] { one = pack(scene, charts, po); });
     EXPECT_EQ(one.uvs.cornerUVs, atlas.uvs.cornerUVs);
   }
-}
-
-// Charts each the union of some rectangles (two triangles each), far apart in the scene.
-std::pair<Scene, Charts> rectangleUnionCharts(const std::vector<std::vector<glm::ivec4>>& unions) {
-  MeshData mesh;
-  std::vector<int> chartOf;
-  for (std::size_t k = 0; k < unions.size(); ++k)
-    for (const glm::ivec4& ri : unions[k]) {
-      const float dx = 1000.0f * static_cast<float>(k);
-      const glm::vec4 r(ri);
-      const auto first = static_cast<std::uint32_t>(mesh.positions.size());
-      for (const glm::vec3& p : {glm::vec3(dx + r.x, 0, r.y), glm::vec3(dx + r.x, 0, r.w),
-                                 glm::vec3(dx + r.z, 0, r.w), glm::vec3(dx + r.z, 0, r.y)}) {
-        mesh.positions.push_back(p);
-        mesh.normals.push_back(glm::vec3(0, 1, 0));
-      }
-      for (std::uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) mesh.indices.push_back(first + i);
-      chartOf.insert(chartOf.end(), 2, static_cast<int>(k));
-    }
-  GltfBuilder b;
-  b.addNode({{"mesh", b.addMesh({mesh})}});
-  Scene scene = loadBuilt(b);
-  Charts charts;
-  charts.mode = UnwrapMode::Charts;
-  charts.texelsPerUnit = 1.0f;
-  charts.chartOfTriangle.assign(scene.triangles.size(), 0);
-  charts.charts.resize(unions.size());
-  for (std::uint32_t t = 0; t < scene.triangles.size(); ++t) {
-    const int c = chartOf[t];
-    charts.chartOfTriangle[t] = c;
-    charts.charts[c].triangles.push_back(t);
-    for (int k = 0; k < 3; ++k) {
-      const glm::vec3 p = scene.positions[scene.triangles[t][k]];
-      charts.charts[c].uvs.push_back(glm::vec2(p.x - 1000.0f * static_cast<float>(c), p.z));
-    }
-  }
-  return {std::move(scene), std::move(charts)};
 }
 
 TEST(PackTest, TwoLShapesTileWithAHalfTurn) {
