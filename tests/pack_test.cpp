@@ -1325,6 +1325,18 @@ std::pair<Scene, Charts> rectangleCharts(const std::vector<glm::ivec4>& rects) {
   return rectangleUnionCharts(unions);
 }
 
+// measureAtlas finds no overlap and no padding violation, and one thread packs the same UVs.
+void expectMeasuredCleanOnOneThreadToo(const Scene& scene, const Charts& charts,
+                                       const PackOptions& po, const Atlas& atlas) {
+  const AtlasStats stats = measureAtlas(scene, atlas, po.padding);
+  EXPECT_EQ(stats.overlappingTexels, 0);
+  EXPECT_EQ(stats.paddingViolations, 0);
+  Atlas one;
+  tbb::task_arena oneThread(1);
+  oneThread.execute([&] { one = pack(scene, charts, po); });
+  EXPECT_EQ(one.uvs.cornerUVs, atlas.uvs.cornerUVs);
+}
+
 TEST(PackTest, FewChartsSearchFindsTheTightPage) {
   // Eight rectangles each. The charts grown by half the padding (1 texel) take 66 x 66 cells, so
   // no page within 2:1 smaller than 64 x 64 can hold them. The packing order, and largest
@@ -1347,13 +1359,7 @@ TEST(PackTest, FewChartsSearchFindsTheTightPage) {
     ASSERT_EQ(atlas.pages.size(), 1u);
     EXPECT_EQ(atlas.pages[0].width, 64);
     EXPECT_EQ(atlas.pages[0].height, 64);
-    const AtlasStats stats = measureAtlas(scene, atlas, po.padding);
-    EXPECT_EQ(stats.overlappingTexels, 0);
-    EXPECT_EQ(stats.paddingViolations, 0);
-    Atlas one;
-    tbb::task_arena oneThread(1);
-    oneThread.execute([&, &scene = scene, &charts = charts] { one = pack(scene, charts, po); });
-    EXPECT_EQ(one.uvs.cornerUVs, atlas.uvs.cornerUVs);
+    expectMeasuredCleanOnOneThreadToo(scene, charts, po, atlas);
   }
 }
 
@@ -1373,13 +1379,7 @@ TEST(PackTest, LastPagesAroundTheSearchBoundsPackCleanly) {
     const Atlas atlas = pack(scene, charts, po);
     expectCleanAtlas(scene, atlas, po);
     ASSERT_EQ(atlas.pages.size(), 1u);
-    const AtlasStats stats = measureAtlas(scene, atlas, po.padding);
-    EXPECT_EQ(stats.overlappingTexels, 0);
-    EXPECT_EQ(stats.paddingViolations, 0);
-    Atlas one;
-    tbb::task_arena oneThread(1);
-    oneThread.execute([&, &scene = scene, &charts = charts] { one = pack(scene, charts, po); });
-    EXPECT_EQ(one.uvs.cornerUVs, atlas.uvs.cornerUVs);
+    expectMeasuredCleanOnOneThreadToo(scene, charts, po, atlas);
   }
 }
 
