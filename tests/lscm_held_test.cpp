@@ -58,7 +58,7 @@ void heldLast(IsHeld isHeld, std::vector<glm::dvec3>& positions, std::vector<glm
 }
 
 TEST(LscmHeld, FreeVerticesLandOnTheHeldSimilarityOfAnIsometricFlattening) {
-  for (int columns : {4, 40}) {  // a dense solve and a sparse one
+  for (int columns : {4, 40}) {  // a few unknowns and many
     std::vector<glm::dvec3> positions;
     std::vector<glm::uvec3> triangles;
     std::vector<glm::dvec2> flat;

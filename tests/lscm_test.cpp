@@ -66,7 +66,7 @@ Mesh bentStrip(int columns) {
 }
 
 TEST(Lscm, BentStripFlattensIsometrically) {
-  for (int columns : {3, 12}) {  // 14 unknowns (the dense solve) and 50 (the sparse one)
+  for (int columns : {3, 12}) {  // 14 unknowns and 50
     SCOPED_TRACE(columns);
     const Mesh m = bentStrip(columns);
     expectIsometric(m, lscm(m.positions, m.triangles));
@@ -74,7 +74,7 @@ TEST(Lscm, BentStripFlattensIsometrically) {
 }
 
 TEST(Lscm, CylinderSideFlattensIsometrically) {
-  // 120 degrees of a cylinder's side, large enough for the sparse solver (hundreds of unknowns).
+  // 120 degrees of a cylinder's side (hundreds of unknowns).
   const int columns = 24, rows = 10;
   const Mesh m = grid(columns, rows, [&](int i, int j) {
     const double a = (120.0 * M_PI / 180.0) * i / columns;
@@ -115,6 +115,24 @@ TEST(Lscm, SphereBandIsNearlyConformalWithTheAreaKept) {
     }
   }
   EXPECT_NEAR(areaUV, area3D, 1e-9 * area3D);
+}
+
+// Systems whose band envelope passes 2^22 entries go to Eigen's sparse LDLT: a 170 x 170 grid
+// (29,000 unknowns, an envelope of about 5M). It must flatten a cylinder's side as the
+// envelope does, and refuse two grids that share no vertex (the one without the pins is free
+// to move: the system is singular, which rounding would otherwise hide as a tiny pivot).
+TEST(Lscm, LargeSystemsFlattenAndRefuseSingularOnes) {
+  const int n = 170;
+  const Mesh m = grid(n, n, [&](int i, int j) {
+    const double a = (90.0 * M_PI / 180.0) * i / n;
+    return glm::dvec3(3.0 * std::cos(a), 3.0 * std::sin(a), 0.02 * j);
+  });
+  expectIsometric(m, lscm(m.positions, m.triangles));
+  Mesh two = m;
+  for (const glm::dvec3& p : m.positions) two.positions.push_back(p + glm::dvec3(0.0, 0.0, 10.0));
+  const auto offset = static_cast<unsigned>(m.positions.size());
+  for (const glm::uvec3& t : m.triangles) two.triangles.push_back(t + glm::uvec3(offset));
+  EXPECT_TRUE(lscm(two.positions, two.triangles).empty());
 }
 
 TEST(Lscm, TooFewVerticesGiveNothing) {

@@ -109,10 +109,9 @@ inline Complex timesConj(const Complex& a, const Complex& b) {
 // factorization H = L L^H within H's envelope (each row from its first entry to the diagonal):
 // in a band order the envelope is the fill, with no symbolic analysis. False where H is not
 // positive definite (a free vertex no held one reaches).
-bool solveEnvelope(int n, const std::vector<Entry>& entries, std::vector<Complex>& z) {
-  std::vector<int> first(n);
-  for (int r = 0; r < n; ++r) first[r] = r;
-  for (const Entry& e : entries) first[e.row] = std::min(first[e.row], e.column);
+// first[r]: the column of row r's first entry (envelopeOf).
+bool solveEnvelope(int n, const std::vector<Entry>& entries, const std::vector<int>& first,
+                   std::vector<Complex>& z) {
   std::vector<std::size_t> offset(static_cast<std::size_t>(n) + 1, 0);
   for (int r = 0; r < n; ++r)
     offset[r + 1] = offset[r] + static_cast<std::size_t>(r - first[r] + 1);
@@ -144,23 +143,28 @@ bool solveEnvelope(int n, const std::vector<Entry>& entries, std::vector<Complex
   return true;
 }
 
+// Each row's first column in the lower triangle of `entries` (n rows), and the envelope's
+// size: the entries from each row's first to its diagonal.
+std::size_t envelopeOf(int n, const std::vector<Entry>& entries, std::vector<int>& first) {
+  first.resize(static_cast<std::size_t>(n));
+  for (int r = 0; r < n; ++r) first[r] = r;
+  for (const Entry& e : entries) first[e.row] = std::min(first[e.row], e.column);
+  std::size_t size = 0;
+  for (int r = 0; r < n; ++r) size += static_cast<std::size_t>(r - first[r] + 1);
+  return size;
+}
+
 // Solves for the vertices whose column is >= 0 (columns 0 .. unknowns-1), every other vertex v
 // held at heldAt(v). Empty when the system cannot be solved.
 template <typename HeldAt>
 std::vector<Complex> solveHeld(const std::vector<glm::dvec3>& positions,
                                const std::vector<glm::uvec3>& triangles,
                                const std::vector<int>& column, int unknowns, HeldAt&& heldAt) {
-  // Up to this size the envelope of a band order is cheap (a curved chart of a level: at most a
-  // few hundred vertices); beyond, a minimum-degree ordering's fill is worth its cost.
-  constexpr int kEnvelopeUnknowns = 3000;
-  const bool envelope = unknowns <= kEnvelopeUnknowns;
-  std::vector<int> rank;
-  if (envelope) {
-    rank = bandOrder(triangles, column, unknowns);
-  } else {
-    rank.resize(unknowns);
-    for (int c = 0; c < unknowns; ++c) rank[c] = c;
-  }
+  // Up to this many entries (64 MiB) the envelope of the band order is factored as it is: it
+  // is faster than a minimum-degree ordering and its sparse factorization up to about 20,000
+  // unknowns on a square grid, far more on a strip; beyond, the ordering's smaller fill wins.
+  constexpr std::size_t kEnvelopeEntries = std::size_t(1) << 22;
+  const std::vector<int> rank = bandOrder(triangles, column, unknowns);
   std::vector<Entry> entries;  // the lower triangle, by rank
   entries.reserve(triangles.size() * 6);
   std::vector<Complex> z(unknowns, Complex(0.0));  // the right-hand side, then the solution
@@ -179,8 +183,9 @@ std::vector<Complex> solveHeld(const std::vector<glm::dvec3>& positions,
         if (r[k] >= 0 && r[k] <= r[i]) entries.push_back({r[i], r[k], timesConj(w[k], w[i])});
     }
   }
-  if (envelope) {
-    if (!solveEnvelope(unknowns, entries, z)) return {};
+  std::vector<int> first;
+  if (envelopeOf(unknowns, entries, first) <= kEnvelopeEntries) {
+    if (!solveEnvelope(unknowns, entries, first, z)) return {};
   } else {
     std::vector<Eigen::Triplet<Complex>> triplets;
     triplets.reserve(entries.size());
@@ -189,6 +194,11 @@ std::vector<Complex> solveHeld(const std::vector<glm::dvec3>& positions,
     h.setFromTriplets(triplets.begin(), triplets.end());
     const Eigen::SimplicialLDLT<Eigen::SparseMatrix<Complex>, Eigen::Lower> solver(h);
     if (solver.info() != Eigen::Success) return {};
+    // Not positive definite (a part no held vertex reaches): rounding leaves a tiny pivot
+    // rather than a zero one, so the pivots are held to the envelope's bound.
+    const Eigen::VectorXd diagonal = solver.permutationP() * h.diagonal().real();
+    for (Eigen::Index i = 0; i < diagonal.size(); ++i)
+      if (!(solver.vectorD()[i].real() > 1e-12 * diagonal[i])) return {};
     const Eigen::VectorXcd x = solver.solve(Eigen::Map<const Eigen::VectorXcd>(z.data(), unknowns));
     if (solver.info() != Eigen::Success) return {};
     for (int c = 0; c < unknowns; ++c) z[c] = x[c];
