@@ -150,11 +150,14 @@ bool anyOverlap(const std::vector<glm::dvec2>& uv, const std::vector<std::uint8_
   const int ny = std::max(1, std::min(1024, static_cast<int>(std::ceil(extent.y / cell))));
   std::vector<glm::ivec4>& range = scratch.range;  // x0, x1, y0, y1
   range.resize(m);
+  // Clamped before the conversion: a held triangle far beyond the moved ones' extent would
+  // overflow an int.
+  auto cellOf = [cell](double offset, int cells) {
+    return static_cast<int>(std::clamp(offset / cell, 0.0, static_cast<double>(cells - 1)));
+  };
   for (std::size_t j = 0; j < m; ++j)
-    range[j] = {std::clamp(static_cast<int>((box[j].x - lo.x) / cell), 0, nx - 1),
-                std::clamp(static_cast<int>((box[j].z - lo.x) / cell), 0, nx - 1),
-                std::clamp(static_cast<int>((box[j].y - lo.y) / cell), 0, ny - 1),
-                std::clamp(static_cast<int>((box[j].w - lo.y) / cell), 0, ny - 1)};
+    range[j] = {cellOf(box[j].x - lo.x, nx), cellOf(box[j].z - lo.x, nx),
+                cellOf(box[j].y - lo.y, ny), cellOf(box[j].w - lo.y, ny)};
   auto forCells = [&](std::size_t j, auto&& f) {
     for (int y = range[j].z; y <= range[j].w; ++y)
       for (int x = range[j].x; x <= range[j].y; ++x) f(static_cast<std::size_t>(y) * nx + x);
