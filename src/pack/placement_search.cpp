@@ -16,10 +16,6 @@ namespace {
 // How many rows from where a rectangle last fitted its search takes the shortcut through what it
 // learnt there (see RectangleCache::Rectangle::lastBits).
 constexpr int kNearRows = 4;
-// How many of a shape's tests, at most, narrow the groups of x before its row is tested 64 x at a
-// time (see fitInRow): 16 took zdm2's pack 1.06x and the ship's 1.11x faster than all of them, 24
-// 1.05x and 1.08x, 8 0.99x and 1.08x.
-constexpr int kFilterTests = 16;
 
 // Bit b says the test's run fits from mask bit i + b of `m`, a mask of its level.
 inline std::uint64_t runsFrom(const std::uint64_t* m, const Shape::Test& test, int i) {
@@ -70,12 +66,11 @@ int firstFit(const PageMasks& page, const Shape& shape, int padding, int y, cons
 
 // The leftmost x where `shape`'s grown footprint at row y meets nothing in `page`, or -1. `next`
 // is then the next row worth testing: y + 1, or further when a page row under the footprint has
-// no free run as long as the footprint's row there needs.
-int fitInRow(const PageMasks& page, const Shape& shape, int padding, int y, int& next) {
-  const Shape::Test* tests = shape.tests.data();
-  const int testCount = static_cast<int>(shape.tests.size());
+// no free run as long as the footprint's row there needs. `filters` are the shape's first tests
+// as PlacementSearch::Filter.
+int fitInRow(const PageMasks& page, const Shape& shape, int padding, int y, int& next,
+             const PlacementSearch::Filter* filters, int filterCount) {
   const XRange range(page, shape.footprint.width);
-  const int groupShift = page.groupShift;
   const int top = y - padding;  // the page row under grown row 0
   next = y + 1;
   // Per row, in test order: a page row whose longest free run is too short rules out this y
@@ -83,28 +78,24 @@ int fitInRow(const PageMasks& page, const Shape& shape, int padding, int y, int&
   // x + start on, so x lies in the mask's groups shifted back by that many words' groups, or
   // one more when that is not a whole number of groups.
   std::uint64_t groups = range.groups;
-  // Only the first kFilterTests: the rest gain little on what they leave (firstFit tests them all
-  // anyway), and a long thin chart with a hundred runs would pay for each at every row.
-  const int setupTests = std::min(testCount, kFilterTests);
-  for (int t = 0; t < setupTests && groups; ++t) {
-    const Shape::Test& test = tests[t];
-    const int py = top + test.row;
-    if (page.longestAt(py) < test.need) {
+  const int* longest = page.longestFreeRun.data() + y;
+  const std::uint64_t* summary = page.summary.data() + y;
+  for (int t = 0; t < filterCount && groups; ++t) {
+    const PlacementSearch::Filter& f = filters[t];
+    if (longest[f.longestAt] < f.need) {
       // That page row also rules out every higher y that puts a row needing as much over it:
       // skip to the first y that lands a row needing no more (or none) on it, as Boyer-Moore
       // skips on a mismatch. The highest short row skips furthest.
       int r = static_cast<int>(shape.requiredRun.size()) - 1;
-      while (r > test.row && page.longestAt(top + r) >= shape.requiredRun[r]) --r;
+      while (r > f.row && page.longestAt(top + r) >= shape.requiredRun[r]) --r;
       const int run = page.longestAt(top + r);
       int below = r - 1;
       while (below >= 0 && shape.requiredRun[below] > run) --below;
       next = y + r - below;
       return -1;
     }
-    const std::uint64_t sum = page.summaryOf(py, test.level);
-    const int q = (test.start >> 6) >> groupShift;
-    const bool straddles = (test.start & ((64 << groupShift) - 1)) != 0 && q < 63;
-    groups &= (sum >> q) | (straddles ? sum >> (q + 1) : 0);
+    const std::uint64_t sum = summary[f.summaryAt];
+    groups &= (sum >> f.q) | (f.straddles ? sum >> (f.q + 1) : 0);
   }
   return firstFit(page, shape, padding, y, range, groups);
 }
@@ -154,10 +145,24 @@ bool rectangleFits(const PageMasks& page, RectangleCache::Rectangle& cached, int
       if (fits) return fitted(lastWord, fits);
     }
   }
+  // Words found empty from an earlier row on (see Rectangle::deadFrom), passed over here.
+  if (cached.deadFrom.empty()) {
+    cached.deadFrom.assign(static_cast<std::size_t>(range.words), 1);
+    cached.deadTo.assign(static_cast<std::size_t>(range.words), 0);
+  }
+  int* deadFrom = cached.deadFrom.data();
+  int* deadTo = cached.deadTo.data();
+  auto dead = [&](int j) { return deadFrom[j] <= c && c <= deadTo[j]; };
+  // Word j found empty at row c, by the page rows of grown rows r on.
+  auto died = [&](int j, int r) {
+    deadFrom[j] = c;
+    deadTo[j] = c + r;
+  };
   int r;
-  if (lastWord >= 0) {
+  if (lastWord >= 0 && !dead(lastWord)) {
     const std::uint64_t fits = fitsIn(lastWord, r);
     if (fits) return fitted(lastWord, fits);
+    died(lastWord, r);
   }
   // The lowest grown row that rules out some x so far: every x is ruled out by it or a row
   // above it.
@@ -173,8 +178,13 @@ bool rectangleFits(const PageMasks& page, RectangleCache::Rectangle& cached, int
     const int g = __builtin_ctzll(groups);
     for (int j = g << page.groupShift, end = std::min(range.words, (g + 1) << page.groupShift);
          j < end; ++j) {
+      if (dead(j)) {
+        lowest = std::min(lowest, deadTo[j] - c);
+        continue;
+      }
       const std::uint64_t fits = fitsIn(j, r);
       if (fits) return fitted(j, fits);
+      died(j, r);
       lowest = std::min(lowest, r);
     }
   }
@@ -191,6 +201,21 @@ PlacementSearch::PlacementSearch(const PageMasks& page, const Shape& shape, int 
       padding_(padding),
       candidates_(candidates),
       y_(std::max(0, candidates.from)) {
+  // Only the first kFilterTests: the rest gain little on what they leave (firstFit tests them all
+  // anyway), and a long thin chart with a hundred runs would pay for each at every row.
+  filterCount_ = std::min(static_cast<int>(shape.tests.size()), kFilterTests);
+  const int groupShift = page.groupShift;
+  for (int t = 0; t < filterCount_; ++t) {
+    const Shape::Test& test = shape.tests[static_cast<std::size_t>(t)];
+    Filter& f = filters_[t];
+    f.row = test.row;
+    f.need = test.need;
+    // Indices at row 0 of the search, linear in its row.
+    f.longestAt = test.row - padding + page.margin;
+    f.summaryAt = static_cast<int>(page.rowIndex(test.row - padding, test.level));
+    f.q = (test.start >> 6) >> groupShift;
+    f.straddles = (test.start & ((64 << groupShift) - 1)) != 0 && f.q < 63;
+  }
   const Bitmap& occ = page.occupied;
   if (shape.footprint.width > occ.width || shape.footprint.height > occ.height ||
       shape.cells > page.freeCells)
@@ -213,7 +238,7 @@ bool PlacementSearch::test(glm::ivec2& at) {
       return false;
     }
   }
-  const int x = fitInRow(page_, shape_, padding_, y_, next);
+  const int x = fitInRow(page_, shape_, padding_, y_, next, filters_, filterCount_);
   if (x >= 0) {
     at = glm::ivec2(x, y_);
     return true;

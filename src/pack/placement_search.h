@@ -31,6 +31,11 @@ class RectangleCache {
     // page rows the two do not share.
     int lastWord = -1, lastRow = 0;
     std::uint64_t lastBits = 0, lastVersion = ~0ull;
+    // Per word of x: the rows deadFrom to deadTo (none while deadFrom > deadTo) at which none of
+    // its x holds the rectangle. A search that found the word empty at row c, its rows from grown
+    // row r up having no free run where it needs them, rules out the word at c to c + r: those
+    // page rows lie under the same grown rows of each. Occupancy only grows, so that stays so.
+    std::vector<int> deadFrom, deadTo;
   };
 
   // The rectangle of w x h on a page `pageHeight` rows high, made on first use: its rows
@@ -77,6 +82,20 @@ class PlacementSearch {
   // Tests row(): true when the shape fits there, at `at`.
   bool test(glm::ivec2& at);
 
+  // How many of a shape's tests, at most, narrow the groups of x before its row is tested 64 x
+  // at a time: 16 took zdm2's pack 1.06x and the ship's 1.11x faster than all of them, 24 1.05x
+  // and 1.08x, 8 0.99x and 1.08x.
+  static constexpr int kFilterTests = 16;
+  // One of those tests as the search reads it at row y: its page row's longest run at
+  // longestFreeRun[y + longestAt] and summary at summary[y + summaryAt], and the groups of x
+  // its run's start shifts the summary by (q, and one more when it straddles them).
+  struct Filter {
+    int longestAt, summaryAt;
+    std::int16_t row, need;
+    std::uint8_t q;
+    bool straddles;
+  };
+
  private:
   // Moves to the next row where the core rectangle may fit.
   void seek();
@@ -86,6 +105,8 @@ class PlacementSearch {
   int padding_;
   CandidateRows candidates_;
   int y_;
+  Filter filters_[kFilterTests];
+  int filterCount_ = 0;
 };
 
 }  // namespace lightbake::packing
