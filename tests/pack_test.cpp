@@ -28,6 +28,8 @@
 #include "pack/bitmap.h"
 #include "pack/pack_internal.h"
 #include "pack/page_masks.h"
+#include "pack/placement_search.h"
+#include "pack/shape.h"
 #include "test_scenes.h"
 
 namespace lightbake::test {
@@ -967,6 +969,73 @@ TEST(PackTest, PageMasksFollowTheirDefinition) {
     for (std::uint8_t t : taken) freeCells += !t;
     EXPECT_EQ(page.freeCells, freeCells);
     check("filled");
+  }
+}
+
+// The search, with its rectangle cache shared by every chart of the page as the packer has it,
+// finds the lowest, then leftmost, place where the footprint's texels lie more than the padding
+// from every texel taken: compact blobs, whose inner rectangles pass over rows, and sparse rings
+// and combs, which the cache cannot rule out.
+TEST(PackTest, PlacementSearchFindsTheLowestLeftmostFit) {
+  std::mt19937 rng(7);
+  for (const glm::ivec3 size : {glm::ivec3(150, 90, 2), glm::ivec3(700, 60, 2),
+                                glm::ivec3(200, 80, 1), glm::ivec3(130, 70, 0)}) {
+    const int w = size.x, h = size.y, pad = size.z;
+    packing::Page page{packing::emptyPage(w, h, pad), packing::RectangleCache{}};
+    // Texels within the padding of a taken one.
+    std::vector<std::uint8_t> blocked(static_cast<std::size_t>(w) * h, 0);
+    auto fitsAt = [&](const packing::Bitmap& f, int ax, int ay) {
+      for (int y = 0; y < f.height; ++y)
+        for (int x = 0; x < f.width; ++x)
+          if (f.get(x, y) &&
+              blocked[static_cast<std::size_t>(ay + y) * w + static_cast<std::size_t>(ax + x)])
+            return false;
+      return true;
+    };
+    int placed = 0, sparse = 0;
+    for (int n = 0; n < 300; ++n) {
+      const int kind = static_cast<int>(rng() % 3);
+      const int fw = 2 + static_cast<int>(rng() % (kind == 0 ? 14 : 30)),
+                fh = 2 + static_cast<int>(rng() % (kind == 0 ? 10 : 24));
+      packing::Bitmap f(fw, fh);
+      for (int y = 0; y < fh; ++y)
+        for (int x = 0; x < fw; ++x) {
+          const bool edge = x == 0 || y == 0 || x == fw - 1 || y == fh - 1;
+          if (kind == 0 ? rng() % 8 != 0 : kind == 1 ? edge : (x % 4 == 0 || y == 0)) f.set(x, y);
+        }
+      const packing::Shape shape = packing::makeShape(f, pad, 0);
+      sparse += kind != 0;
+      packing::CandidateRows rows;
+      if (shape.rectWidth > 0)
+        rows = packing::CandidateRows{
+            0, &page.rectangles.of(shape.rectWidth, shape.rectHeight, pad, h), shape.rectRow};
+      packing::PlacementSearch search(page.masks, shape, pad, rows);
+      glm::ivec2 at(-1, -1);
+      bool found = false;
+      while (!found && !search.exhausted()) found = search.test(at);
+      glm::ivec2 want(-1, -1);
+      for (int y = 0; y + fh <= h && want.x < 0; ++y)
+        for (int x = 0; x + fw <= w && want.x < 0; ++x)
+          if (fitsAt(f, x, y)) want = glm::ivec2(x, y);
+      ASSERT_EQ(found, want.x >= 0) << "chart " << n << " on " << w << "x" << h;
+      if (!found) continue;
+      ASSERT_EQ(at, want) << "chart " << n << " on " << w << "x" << h;
+      packing::occupy(page.masks, f, at, pad);
+      ++placed;
+      for (int y = 0; y < fh; ++y)
+        for (int x = 0; x < fw; ++x)
+          if (f.get(x, y))
+            for (int dy = -pad; dy <= pad; ++dy)
+              for (int dx = -pad; dx <= pad; ++dx) {
+                const int px = at.x + x + dx, py = at.y + y + dy;
+                if (px >= 0 && px < w && py >= 0 && py < h)
+                  blocked[static_cast<std::size_t>(py) * w + static_cast<std::size_t>(px)] = 1;
+              }
+    }
+    // The page filled up: later charts met the searches' failures, not an empty page.
+    EXPECT_GT(placed, 20);
+    EXPECT_LT(placed, 300);
+    EXPECT_GT(sparse, 50);
   }
 }
 

@@ -174,12 +174,17 @@ bool rectangleFits(const PageMasks& page, RectangleCache::Rectangle& cached, int
     if (left != groups) lowest = r;
     groups = left;
   }
+  // The words not known empty first; then those known empty from a band of rows lower than
+  // the lowest found, scanned afresh (which finds a band at least as high): `next` is then what
+  // a scan of every word gives.
+  const std::uint64_t words = groups;
+  int deadLowest = rows;
   for (; groups; groups &= groups - 1) {
     const int g = __builtin_ctzll(groups);
     for (int j = g << page.groupShift, end = std::min(range.words, (g + 1) << page.groupShift);
          j < end; ++j) {
       if (dead(j)) {
-        lowest = std::min(lowest, deadTo[j] - c);
+        deadLowest = std::min(deadLowest, deadTo[j] - c);
         continue;
       }
       const std::uint64_t fits = fitsIn(j, r);
@@ -187,6 +192,16 @@ bool rectangleFits(const PageMasks& page, RectangleCache::Rectangle& cached, int
       died(j, r);
       lowest = std::min(lowest, r);
     }
+  }
+  for (groups = deadLowest < lowest ? words : 0; groups; groups &= groups - 1) {
+    const int g = __builtin_ctzll(groups);
+    for (int j = g << page.groupShift, end = std::min(range.words, (g + 1) << page.groupShift);
+         j < end; ++j)
+      if (dead(j) && deadTo[j] - c < lowest) {
+        fitsIn(j, r);
+        died(j, r);
+        lowest = std::min(lowest, r);
+      }
   }
   next = c + lowest + 1;
   return false;
