@@ -10,8 +10,11 @@ namespace lightbake {
 
 // Parameterizes a triangle mesh given as `positions` (one per chart vertex) and `triangles`
 // (indices into them). Returns one UV per vertex, scaled so that the UV area equals the 3D area
-// and oriented so that triangles keep their winding. Returns an empty vector when the system
-// cannot be solved (fewer than two distinct vertices).
+// and oriented so that triangles keep their winding. The mesh must be one piece joined through
+// edges: two pins fix the map, and a part they do not reach (another piece, a bow-tie's far
+// side, a sliver with corners of its own, an unused vertex) is free, so the system is
+// singular. Returns an empty vector when the system cannot be solved (that, or fewer than two
+// distinct vertices).
 std::vector<glm::dvec2> lscm(const std::vector<glm::dvec3>& positions,
                              const std::vector<glm::uvec3>& triangles);
 
