@@ -2,6 +2,7 @@
 // counts mended where it cuts them) and triangulated here, so that every triangle of an n-gon
 // carries the n-gon's surface ID.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -393,17 +394,12 @@ void convertMaterials(const std::vector<tinyobj::material_t>& materials, const s
 }
 
 // A face corner's (position, texture coordinate, normal) indices.
-struct CornerKey {
-  int vertex, texcoord, normal;
-  bool operator==(const CornerKey& o) const {
-    return vertex == o.vertex && texcoord == o.texcoord && normal == o.normal;
-  }
-};
+using CornerKey = std::array<int, 3>;
 
 std::size_t cornerKeyHash(const CornerKey& k) {
-  std::uint64_t h = static_cast<std::uint32_t>(k.vertex);
-  h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k.texcoord);
-  h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k.normal);
+  std::uint64_t h = static_cast<std::uint32_t>(k[0]);
+  h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k[1]);
+  h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k[2]);
   return static_cast<std::size_t>(h ^ (h >> 29));
 }
 
