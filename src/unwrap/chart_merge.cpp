@@ -476,11 +476,10 @@ class Merger {
     return out;
   }
 
-  // Per thread, by corner key: a chart vertex's index and ring (valid while its stamp is the
-  // call's), and per triangle a stamp.
+  // Per thread, by corner key: a chart vertex's index (valid while its stamp is the call's),
+  // and per triangle a stamp.
   struct Numbering {
     std::vector<std::uint32_t> index, stamp, triangleStamp;
-    std::vector<std::uint8_t> level;
     std::uint32_t call = 0;
   };
   Numbering& numbering() const {
@@ -489,7 +488,6 @@ class Merger {
         numbering.triangleStamp.size() != scene_.triangles.size()) {
       numbering.index.assign(2 * scene_.positions.size(), 0);
       numbering.stamp.assign(2 * scene_.positions.size(), 0);
-      numbering.level.assign(2 * scene_.positions.size(), 0);
       numbering.triangleStamp.assign(scene_.triangles.size(), 0);
       numbering.call = 0;
     }
@@ -511,9 +509,8 @@ class Merger {
     Numbering& num = numbering();
     std::vector<glm::dvec3> positions;
     std::vector<std::uint32_t> frontier, next, system;  // keys; the larger chart's triangles
-    auto freeKey = [&](std::uint32_t key, std::uint32_t t, int k, int level) {
+    auto freeKey = [&](std::uint32_t key, std::uint32_t t, int k) {
       num.stamp[key] = num.call;
-      num.level[key] = static_cast<std::uint8_t>(level);
       num.index[key] = static_cast<std::uint32_t>(positions.size());
       positions.push_back(triangleCorner(scene_, t, k));
     };
@@ -521,7 +518,7 @@ class Merger {
     for (std::uint32_t t : small.triangles)
       for (int k = 0; k < 3; ++k)
         if (num.stamp[keys_[t][k]] != num.call) {
-          freeKey(keys_[t][k], t, k, 0);
+          freeKey(keys_[t][k], t, k);
           frontier.push_back(keys_[t][k]);
         }
     for (int ring = 0; ring <= kRelaxRings; ++ring) {
@@ -537,7 +534,7 @@ class Merger {
           if (ring == kRelaxRings) continue;
           for (int k = 0; k < 3; ++k)
             if (num.stamp[keys_[t][k]] != num.call) {
-              freeKey(keys_[t][k], t, k, ring + 1);
+              freeKey(keys_[t][k], t, k);
               next.push_back(keys_[t][k]);
             }
         }
